@@ -798,6 +798,12 @@ pub fn fmi2_do_step<U: Unit>(c: *mut c_void, t: f64, h: f64, _no_set_prior: c_in
                 }
                 Ok(FMI2_OK)
             }
+            Ok(StepOutcome::CompletedOutputsPending) => {
+                // Outputs are computed (and checked finite) when next read.
+                inst.now.time = t + h;
+                inst.now.outputs_stale = true;
+                Ok(FMI2_OK)
+            }
             Ok(StepOutcome::Discard(why)) => {
                 inst.log(FMI2_DISCARD, c"logStatusDiscard", &format!("fmi2DoStep from t = {t} with h = {h} discarded: {why}"));
                 Ok(FMI2_DISCARD)

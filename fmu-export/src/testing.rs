@@ -35,8 +35,14 @@ impl<U: Unit> Harness<U> {
     pub fn step(&mut self, h: f64) -> Result<StepOutcome, UnitError> {
         let out = self.unit.do_step(self.time, h, &mut self.store, &mut self.ctx)?;
         self.store.clear_input_derivatives();
-        if out == StepOutcome::Completed {
-            self.time += h;
+        match out {
+            StepOutcome::Completed => self.time += h,
+            StepOutcome::CompletedOutputsPending => {
+                // As the FMI shell does when the outputs are next read.
+                self.time += h;
+                self.unit.compute_outputs(self.time, &mut self.store, &mut self.ctx)?;
+            }
+            _ => {}
         }
         Ok(out)
     }

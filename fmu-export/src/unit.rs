@@ -186,6 +186,13 @@ impl UnitError {
 pub enum StepOutcome {
     /// The step was taken; outputs are at the step end.
     Completed,
+    /// The step was taken (the state is at the step end) but the outputs were
+    /// not written: the shell calls [`Unit::compute_outputs`] when they are
+    /// next read, with the inputs current then. For units whose outputs are
+    /// algebraic in the inputs (films, contacts): the master sets the new
+    /// inputs at the step end before reading, so evaluating in `do_step` too
+    /// would be wasted work (the ring's thermal loop is 170 us an evaluation).
+    CompletedOutputsPending,
     /// The unit cannot take a step this large (`fmi2Discard`); the master
     /// should retry with a smaller one after restoring a saved state.
     Discard(String),

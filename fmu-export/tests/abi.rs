@@ -18,8 +18,10 @@ declare_variables! {
     TAU = real("tau").parameter().start(0.5).unit("s");
     GAIN = real("gain").tunable().start(1.0);
     PANIC_AT = real("panic_at").parameter().start(1e9).unit("s");
+    LAZY = real("lazy_outputs").parameter().start(0.0).describe("1: do_step returns CompletedOutputsPending");
     X = real("x").output().no_feedthrough();
     Y = real("y").output();
+    EVALS = real("evaluations").output().no_feedthrough().describe("compute_outputs calls so far");
 }
 
 #[derive(Clone, Serialize, Deserialize)]
@@ -27,6 +29,8 @@ struct Lag {
     x: f64,
     tau: f64,
     panic_at: f64,
+    lazy: bool,
+    evaluations: u32,
 }
 
 impl Unit for Lag {
@@ -37,11 +41,13 @@ impl Unit for Lag {
         if s.real(TAU) <= 0.0 {
             return Err(UnitError::parameter("tau", s.real(TAU), "must be positive"));
         }
-        Ok(Lag { x: 0.0, tau: s.real(TAU), panic_at: s.real(PANIC_AT) })
+        Ok(Lag { x: 0.0, tau: s.real(TAU), panic_at: s.real(PANIC_AT), lazy: s.real(LAZY) != 0.0, evaluations: 0 })
     }
     fn compute_outputs(&mut self, _: f64, s: &mut Store, _: &mut Ctx) -> Result<(), UnitError> {
+        self.evaluations += 1;
         s.set_real(X, self.x);
         s.set_real(Y, s.real(GAIN) * (self.x + s.real(U)));
+        s.set_real(EVALS, self.evaluations as f64);
         Ok(())
     }
     fn do_step(&mut self, t: f64, h: f64, s: &mut Store, ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
@@ -51,6 +57,9 @@ impl Unit for Lag {
         // Exact solution for a held input: x(t+h) = u + (x - u) e^{-h/tau}.
         let u = s.real(U);
         self.x = u + (self.x - u) * (-h / self.tau).exp();
+        if self.lazy {
+            return Ok(StepOutcome::CompletedOutputsPending);
+        }
         self.compute_outputs(t + h, s, ctx)?;
         Ok(StepOutcome::Completed)
     }
@@ -311,4 +320,35 @@ fn file_uris_become_paths() {
     assert_eq!(file_uri_to_path("file:///a/b%20c/res").unwrap().to_str().unwrap(), "/a/b c/res");
     assert_eq!(file_uri_to_path("file:/x/y").unwrap().to_str().unwrap(), "/x/y");
     assert!(file_uri_to_path("http://x").is_none());
+}
+
+#[test]
+fn pending_outputs_are_computed_once_when_read_with_the_new_inputs() {
+    // A step that returns CompletedOutputsPending leaves the outputs to the next
+    // read: after the master sets the inputs at the step end, one evaluation
+    // gives outputs from the new state and the new input; a step that writes its
+    // outputs (Completed) costs a second evaluation for the same values.
+    let x_end = 1.0 + (0.0 - 1.0) * (-0.1f64 / 0.5).exp(); // exact lag from x = 0, u = 1
+    let mut counts = Vec::new();
+    for lazy in [0.0, 1.0] {
+        let c = instantiate(&format!("lazy{lazy}"));
+        assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+        assert_eq!(set(c, LAZY.0, lazy), FMI2_OK);
+        assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+        assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+        let n0 = get(c, EVALS.0).1;
+        assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.1, 1), FMI2_OK);
+        assert_eq!(set(c, U.0, 3.0), FMI2_OK);
+        let (s, y) = get(c, Y.0);
+        assert_eq!(s, FMI2_OK);
+        assert!((y - (x_end + 3.0)).abs() < 1e-15, "lazy {lazy}: y = {y}");
+        assert!((get(c, X.0).1 - x_end).abs() < 1e-15);
+        counts.push(get(c, EVALS.0).1 - n0);
+        // Reading without a new input right after a pending step: the held input.
+        assert_eq!(fmi2_do_step::<Lag>(c, 0.1, 0.1, 1), FMI2_OK);
+        let x2 = 3.0 + (x_end - 3.0) * (-0.1f64 / 0.5).exp();
+        assert!((get(c, Y.0).1 - (x2 + 3.0)).abs() < 1e-14);
+        fmi2_free_instance::<Lag>(c);
+    }
+    assert_eq!(counts, vec![2.0, 1.0], "evaluations per step (Completed, CompletedOutputsPending)");
 }

@@ -3,7 +3,8 @@
 //! Runs one 1800 rpm cycle (720 deg, 66.7 ms) of `scenarios/e6_1800rpm.toml`
 //! (and of `scenarios/e6_1800rpm_coupled.toml`, the interface-Jacobian
 //! coupling, when it exists) at rtol 1e-3, 1e-4 and 1e-5, and at fixed
-//! macro steps; reports macro steps, rejected steps, wall time per cycle
+//! macro steps; the coupled scenario also without its `[[coupling]]` tables
+//! (explicit coupling with the same tolerances, extrapolation 1 and 2); reports macro steps, rejected steps, wall time per cycle
 //! against the real-time budget (66.7 ms per cycle), and the accuracy of
 //! each run: the largest deviation of the rear journal position `crank.mb2_y`
 //! from the rtol 1e-5 run on the 1e-4 s output grid, relative to its range.
@@ -69,6 +70,13 @@ fn one_cycle(file: &str, fmus: &Path, label: &str, edit: &dyn Fn(String) -> Stri
     })
 }
 
+/// The coupled scenario without its `[[coupling]]` tables: explicit coupling
+/// with exactly the coupled run's tolerances (`atol_for`), extrapolation order `p`.
+fn uncoupled(text: String, p: u8) -> String {
+    let cut = text.find("\n[[coupling]]").unwrap_or(text.len());
+    text[..cut].replace("extrapolation = 2", &format!("extrapolation = {p}"))
+}
+
 fn main() {
     let fmus = export();
     let mut runs = Vec::new();
@@ -81,6 +89,16 @@ fn main() {
             let edit = move |t: String| t.replace("rtol = 1e-4", &format!("rtol = {rtol}"));
             if let Some(r) = one_cycle(file, &fmus, &label, &edit) {
                 runs.push(r);
+            }
+            if file == "e6_1800rpm_coupled.toml" {
+                // The fair baseline: explicit coupling at the same rtol and atol_for.
+                for p in [1u8, 2] {
+                    let label = format!("{file} without [[coupling]], extrapolation {p}, rtol {rtol}");
+                    let edit = move |t: String| uncoupled(t.replace("rtol = 1e-4", &format!("rtol = {rtol}")), p);
+                    if let Some(r) = one_cycle(file, &fmus, &label, &edit) {
+                        runs.push(r);
+                    }
+                }
             }
         }
         for h in ["2e-6", "1e-6"] {

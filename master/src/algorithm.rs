@@ -5,7 +5,9 @@
 //! # Call order (FMI 2.0 co-simulation)
 //! 1. per unit: `fmi2Instantiate`, `fmi2SetupExperiment`, the scenario's
 //!    settings (`fmi2Set*`), `fmi2EnterInitializationMode`;
-//! 2. [`Master::propagate`] in initialization mode: read all outputs, then in
+//! 2. [`Master::propagate`] in initialization mode: read all outputs (except,
+//!    without algebraic loops, those of units whose connected outputs all feed
+//!    through: they are read once, after their inputs are set), then in
 //!    the order of direct feedthrough set each unit's connected inputs and read
 //!    its outputs again; algebraic loops (cycles of feedthrough) are iterated as
 //!    a fixed point until no value changes by more than
@@ -201,6 +203,10 @@ pub struct Outcome {
     pub initialized: bool,
     /// Steps accepted at `min_step` although the error test failed (discontinuities).
     pub forced_steps: u64,
+    /// Which coupling signals limit the step: for every connection that had the
+    /// largest weighted defect at least once, `(name, accepted, rejected)` step
+    /// counts, most frequent first (empty without error control).
+    pub limiting: Vec<(String, u64, u64)>,
 }
 
 struct History {
@@ -255,6 +261,8 @@ struct Scratch {
     old: Vec<f64>,
     /// Absolute tolerance per input (from `atol` / `atol_for` of the source output).
     atol: Vec<f64>,
+    /// Steps (accepted, rejected) in which this input had the largest weighted defect.
+    limiting: Vec<[u64; 2]>,
 }
 
 /// A running co-simulation.
@@ -277,6 +285,9 @@ pub struct Master<'s> {
     hold: Vec<Vec<bool>>,
     /// Per `[[coupling]]`: Jacobian and buffers.
     cpl: Vec<crate::coupling::CouplingState>,
+    /// Per unit: [`Master::propagate`] need not read its outputs before setting the
+    /// inputs, because [`Master::propagate_inputs`] reads them all right after (see `new`).
+    read_after_inputs: Vec<bool>,
 }
 
 /// Topological order of `n` nodes over `edges` (a -> b); when a cycle blocks,
@@ -359,6 +370,7 @@ impl<'s> Master<'s> {
                     der_orders: Vec::with_capacity(2 * m),
                     der_values: Vec::with_capacity(2 * m),
                     old: vec![0.0; p.outputs.len()],
+                    limiting: vec![[0; 2]; m],
                     atol: p
                         .inputs
                         .iter()
@@ -394,6 +406,25 @@ impl<'s> Master<'s> {
             }
         }
         let (prop_order, has_loops) = order(n, &ft_edges, |_| false);
+        // Without algebraic loops, a unit with inputs and feedthrough whose every
+        // connected output feeds through is read by `propagate_inputs` after its
+        // inputs are set, before any unit that uses those outputs (the order follows
+        // the feedthrough edges): reading it before as well would cost a film unit a
+        // second evaluation per step, with the old inputs. A unit with a connected
+        // state output (the crank train's kinematics) must be read first.
+        let read_after_inputs: Vec<bool> = (0..n)
+            .map(|u| {
+                let p = &sys.units[u];
+                !has_loops
+                    && p.has_feedthrough()
+                    && !p.inputs.is_empty()
+                    && sys.units.iter().all(|d| {
+                        d.inputs
+                            .iter()
+                            .all(|i| i.src_unit != u || p.output_feedthrough[i.src_out])
+                    })
+            })
+            .collect();
         let prop_order = prop_order
             .into_iter()
             .filter(|&u| !sys.units[u].inputs.is_empty())
@@ -445,6 +476,7 @@ impl<'s> Master<'s> {
             forced_steps: 0,
             hold,
             cpl,
+            read_after_inputs,
         })
     }
 
@@ -493,7 +525,14 @@ impl<'s> Master<'s> {
     /// Read every output, then set inputs and re-read feedthrough units in
     /// feedthrough order; iterate algebraic loops to a fixed point.
     pub fn propagate(&mut self, t: f64, tol: f64, max_iter: u32) -> Result<(), Failure> {
-        self.read_all(t)?;
+        for (u, inst) in self.inst.iter_mut().enumerate() {
+            inst.time = t;
+            if self.read_after_inputs[u] {
+                continue;
+            }
+            inst.get_real(&self.sys.units[u].outputs, &mut self.out[u])
+                .map_err(Failure::Call)?;
+        }
         self.propagate_inputs(t, tol, max_iter)
     }
 
@@ -894,10 +933,12 @@ impl<'s> Master<'s> {
         worst.1
     }
 
-    /// Weighted error of the coupling defect after a step.
-    fn error_estimate(&self, c: &ErrorControl) -> f64 {
+    /// Weighted error of the coupling defect after a step, and the (unit, input)
+    /// with the largest weighted defect.
+    fn error_estimate(&self, c: &ErrorControl) -> (f64, Option<(usize, usize)>) {
         let mut sum = 0.0;
         let mut max: f64 = 0.0;
+        let mut argmax = None;
         let mut count = 0usize;
         for (u, p) in self.sys.units.iter().enumerate() {
             let s = &self.scratch[u];
@@ -907,15 +948,39 @@ impl<'s> Master<'s> {
                 let e =
                     (y - pr) / (s.atol[j] + c.rtol * y.abs().max(pr.abs())).max(f64::MIN_POSITIVE);
                 sum += e * e;
-                max = max.max(e.abs());
+                if e.abs() > max {
+                    max = e.abs();
+                    argmax = Some((u, j));
+                }
                 count += 1;
             }
         }
-        match c.norm {
+        let e = match c.norm {
             Norm::Rms if count > 0 => (sum / count as f64).sqrt(),
             Norm::Rms => 0.0,
             Norm::Max => max,
+        };
+        (e, argmax)
+    }
+
+    /// The `limiting` statistics of [`Outcome`], most frequent first.
+    fn limiting_summary(&self) -> Vec<(String, u64, u64)> {
+        let mut v = Vec::new();
+        for (u, p) in self.sys.units.iter().enumerate() {
+            for (j, i) in p.inputs.iter().enumerate() {
+                let [a, r] = self.scratch[u].limiting[j];
+                if a + r > 0 {
+                    let src = &self.sys.units[i.src_unit];
+                    let name = format!(
+                        "{}.{} -> {}.{}",
+                        src.name, src.output_names[i.src_out], p.name, i.name
+                    );
+                    v.push((name, a, r));
+                }
+            }
         }
+        v.sort_by(|x, y| (y.1 + y.2).cmp(&(x.1 + x.2)).then_with(|| x.0.cmp(&y.0)));
+        v
     }
 
     fn roll_back(&mut self) -> Result<(), Failure> {
@@ -974,6 +1039,7 @@ impl<'s> Master<'s> {
                 warnings: s.warnings.clone(),
                 initialized: s.initialized,
                 forced_steps: s.forced_steps,
+                limiting: s.limiting_summary(),
             }
         };
         if let Err(f) = self.initialize() {
@@ -1092,13 +1158,19 @@ impl<'s> Master<'s> {
                 h = target - t;
                 grid_target = Some(target);
             }
+            // Whether the step was shortened for a forced point (landing on it, or the
+            // first of two equal steps before it): the controller then keeps its own
+            // larger step instead of growing from the shortened one.
+            let mut shortened = false;
             if forced.is_finite() && !prescribed {
                 if t + h * 1.01 >= forced {
                     h = forced - t;
                     lands = true;
+                    shortened = true;
                 } else if grid_target.is_none() && t + 1.5 * h > forced {
                     // Two equal steps instead of a full one and a sliver.
                     h = 0.5 * (forced - t);
+                    shortened = true;
                 }
             }
             if prescribed && forced.is_finite() && (t + h - forced).abs() <= 1e-9 * h {
@@ -1203,7 +1275,10 @@ impl<'s> Master<'s> {
             if !sys.couplings.is_empty() {
                 self.coupled_predictions();
             }
-            let err = estimate_with.as_ref().map(|c| self.error_estimate(c));
+            let (err, limiting) = match estimate_with.as_ref().map(|c| self.error_estimate(c)) {
+                Some((e, l)) => (Some(e), l),
+                None => (None, None),
+            };
 
             // Start-up: until the history holds p + 1 points the extrapolation runs at a
             // lower order than configured; these first p steps take the initial step
@@ -1224,7 +1299,11 @@ impl<'s> Master<'s> {
                         ));
                     }
                 }
-                if e > 1.0 && terminate.is_none() && !step_over {
+                let rejecting = e > 1.0 && terminate.is_none() && !step_over;
+                if let Some((u, j)) = limiting {
+                    self.scratch[u].limiting[j][rejecting as usize] += 1;
+                }
+                if rejecting {
                     rejected += 1;
                     consecutive += 1;
                     for o in observers.iter_mut() {
@@ -1278,21 +1357,23 @@ impl<'s> Master<'s> {
                     last_rejected = true;
                     continue;
                 }
-                let e_eff = e.max(1e-10);
+                // A step shortened for a forced point (landing on it, or half of the
+                // way there) says little about the controller's own step `h_ctrl`: scale
+                // its error to `h_ctrl` with the asymptotic model `err ~ h^k` and grow
+                // from `h_ctrl`. (Growing from the shortened step instead caps the steps
+                // below an output interval I at I/2: each half step grows to just under
+                // I, which is split again.)
+                let (base, e_eff) = if shortened && h < h_ctrl {
+                    (h_ctrl, (e * (h_ctrl / h).powf(k)).max(1e-10))
+                } else {
+                    (h, e.max(1e-10))
+                };
                 let mut fac = c.safety * e_eff.powf(-0.7 / k) * err_prev.powf(0.4 / k);
                 fac = fac.clamp(c.max_shrink, c.max_growth);
                 if last_rejected {
                     fac = fac.min(1.0);
                 }
-                let proposed = h * fac;
-                // A step shortened to land on a forced point says little about larger steps:
-                // keep the controller's step if it was larger.
-                h_ctrl = if lands && h < h_ctrl {
-                    proposed.max(h_ctrl)
-                } else {
-                    proposed
-                };
-                h_ctrl = h_ctrl.clamp(alg.min_step, alg.max_step);
+                h_ctrl = (base * fac).clamp(alg.min_step, alg.max_step);
                 err_prev = e_eff;
             }
             // Accept.

@@ -5,7 +5,9 @@
 //!
 //! `summary.json` keys: `status` (`completed` | `terminated` | `failed`),
 //! `start_time`, `stop_time` (time reached), `macro_steps`, `rejected_steps`,
-//! `wall_time_s`, `forced_steps` (accepted at `min_step` despite the error test), `scenario`, `algorithm`, `instances.NAME.{power_loss,
+//! `wall_time_s`, `forced_steps` (accepted at `min_step` despite the error test),
+//! `limiting_signals` (`[{signal, accepted, rejected}]`: how often each connection
+//! had the largest weighted defect, i.e. set the step size; most frequent first), `scenario`, `algorithm`, `instances.NAME.{power_loss,
 //! calls, call_time_s}` (`power_loss`: time mean over the recorded span, only
 //! for units with that output), `error_estimate.{count, mean, max,
 //! accepted_max, min_step, max_step}`, `results.{file, rows, columns}`,
@@ -122,6 +124,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
                 warnings: sys.warnings.clone(),
                 initialized: false,
                 forced_steps: 0,
+                limiting: Vec::new(),
             };
             (o, Vec::new(), Vec::new(), None)
         }
@@ -164,6 +167,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         "macro_steps": outcome.macro_steps,
         "rejected_steps": outcome.rejected_steps,
         "forced_steps": outcome.forced_steps,
+        "limiting_signals": outcome.limiting.iter().map(|(n, a, r)| json!({"signal": n, "accepted": a, "rejected": r})).collect::<Vec<_>>(),
         "wall_time_s": outcome.wall_time_s,
         "scenario": sys.scenario.file.display().to_string(),
         "algorithm": sys.scenario.algorithm,

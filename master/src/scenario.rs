@@ -18,7 +18,8 @@
 //!   `on_min_step = "accept" | "fail"` (error test failing at `min_step`: step
 //!   over it with a warning, the default, or fail the run), and
 //!   `[algorithm.atol_for]` (`"bearing_*.fx" = 1e-2`: absolute tolerance of the
-//!   coupling variables whose source output matches; first match in sorted order).
+//!   coupling variables whose source output matches; the most specific pattern, the
+//!   one with the most non-wildcard characters, wins).
 //! - `[unit.parameters]` may also give start values of inputs.
 //! - `[[coupling]] force = "instance", motion = "instance"`: interface-Jacobian
 //!   coupling between a force unit and a motion unit (see [`crate::coupling`]).
@@ -150,7 +151,7 @@ pub enum Norm {
 pub struct ErrorControl {
     pub rtol: f64,
     pub atol: f64,
-    /// `(pattern, atol)` overrides, first match wins (patterns in sorted order).
+    /// `(pattern, atol)` overrides, most specific first (the first match wins).
     pub atol_for: Vec<(String, f64)>,
     pub norm: Norm,
     pub safety: f64,
@@ -443,6 +444,10 @@ impl Scenario {
                     }
                     atol_for.push((k.clone(), *v));
                 }
+                // The most specific pattern wins: most literal (non-wildcard) characters
+                // first, then the name order, so `"combustion.p_gas"` overrides `"combustion.*"`.
+                let literal = |p: &str| p.chars().filter(|c| *c != '*' && *c != '?').count();
+                atol_for.sort_by(|a, b| literal(&b.0).cmp(&literal(&a.0)).then_with(|| a.0.cmp(&b.0)));
                 let accept_at_min_step = match a.on_min_step.as_deref() {
                     None | Some("accept") => true,
                     Some("fail") => false,
@@ -659,6 +664,16 @@ mod tests {
         assert_eq!(
             s.algorithm.control.unwrap().atol_for,
             vec![("a.*".to_string(), 1e-2)]
+        );
+        // The specific pattern wins over the wildcard whatever the order in the file.
+        let s = parse(&OK.replace(
+            "rtol = 1e-4",
+            "rtol = 1e-4\n[algorithm.atol_for]\n\"a.*\" = 1e-2\n\"a.p_gas\" = 5.0\n\"*.*\" = 1.0",
+        ))
+        .unwrap();
+        assert_eq!(
+            s.algorithm.control.unwrap().atol_for,
+            vec![("a.p_gas".to_string(), 5.0), ("a.*".to_string(), 1e-2), ("*.*".to_string(), 1.0)]
         );
         let s = parse(&OK.replace("stop_time = 1.0", "cycles = 2\nsettle_cycles = 3")).unwrap();
         match s.stop {

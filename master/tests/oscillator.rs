@@ -238,9 +238,10 @@ fn a_unit_that_cannot_roll_back_forces_a_fixed_step_with_a_warning() {
 fn call_counts_snapshot_for_ten_fixed_jacobi_steps() {
     // Expected from the documented call order (algorithm module docs):
     // initialization propagates twice (in and after initialization mode), each
-    // step propagates once; m2 (feedthrough f_c) is read before and after its
-    // inputs are set; input derivatives start with the 2nd step (history of 2);
+    // step propagates once; input derivatives start with the 2nd step (history of 2);
     // one SetReal per unit for the scenario's x0.
+    // m2's only connected output (f_c) feeds through, so each propagation reads
+    // it once, after setting its inputs (12 = 2 + 10), not before as well.
     let dir = tempfile::tempdir().unwrap();
     let sys = system(
         dir.path(),
@@ -257,7 +258,7 @@ fn call_counts_snapshot_for_ten_fixed_jacobi_steps() {
         ("fmi2EnterInitializationMode", 1, 1),
         ("fmi2ExitInitializationMode", 1, 1),
         ("fmi2DoStep", 10, 10),
-        ("fmi2GetReal", 12, 24),
+        ("fmi2GetReal", 12, 12),
         ("fmi2SetReal", 13, 13),
         ("fmi2SetRealInputDerivatives", 9, 9),
         ("fmi2GetFMUstate", 0, 0),
@@ -265,4 +266,49 @@ fn call_counts_snapshot_for_ten_fixed_jacobi_steps() {
     for (f, a, b) in expect {
         assert_eq!((count(0, f), count(1, f)), (a, b), "{f}");
     }
+}
+
+#[test]
+fn an_output_interval_does_not_cap_the_step_below_it() {
+    // The controller's own step here is about 0.054 s on average (185 steps over
+    // 10 s without an output grid, measured). With an output interval I = 0.05 s
+    // the steps should reach I (200 grid intervals, some split where the error
+    // needs it). Growing the step from the shortened one before a grid point (the
+    // half step of "two equal steps instead of a sliver") instead of from the
+    // controller's step kept them near I/2: 408 steps, largest 0.033 s, measured
+    // before the fix; 251 steps, largest = I, after.
+    let dir = tempfile::tempdir().unwrap();
+    let alg = "extrapolation = 2\nstep = 1e-3\nrtol = 1e-2\natol = 1e-4";
+    let sys = system(dir.path(), &oscillator(10.0, alg, "", "", "interval = 0.05"));
+    let (o, rec) = run(&sys, None);
+    assert!(matches!(o.status, cosim::algorithm::Status::Completed), "{:?}", o.status);
+    let max = rec.steps.iter().cloned().fold(0.0, f64::max);
+    eprintln!("{} steps, largest {max}", o.macro_steps);
+    assert!(o.macro_steps < 300, "{} macro steps for 200 output intervals", o.macro_steps);
+    assert!((max - 0.05).abs() < 1e-9, "largest step {max}, expected the output interval");
+}
+
+#[test]
+fn limiting_signals_count_every_error_test() {
+    // Every error test (accepted or rejected) has one connection with the largest
+    // weighted defect: the counts add up to the tested steps (all but the first
+    // `extrapolation` start-up steps) and to the rejected steps.
+    let dir = tempfile::tempdir().unwrap();
+    let alg = "extrapolation = 1\nstep = 1e-3\nrtol = 1e-4\natol = 1e-6";
+    let sys = system(dir.path(), &oscillator(5.0, alg, "", "", "interval = 0.1"));
+    let (o, _) = run(&sys, None);
+    assert!(matches!(o.status, cosim::algorithm::Status::Completed), "{:?}", o.status);
+    let accepted: u64 = o.limiting.iter().map(|l| l.1).sum();
+    let rejected: u64 = o.limiting.iter().map(|l| l.2).sum();
+    assert_eq!(accepted, o.macro_steps - 1, "{:?}", o.limiting);
+    assert_eq!(rejected, o.rejected_steps, "{:?}", o.limiting);
+    let names: Vec<&str> = o.limiting.iter().map(|l| l.0.as_str()).collect();
+    for n in &names {
+        assert!(
+            ["m1.x1 -> m2.x1", "m1.v1 -> m2.v1", "m2.f_c -> m1.f_c"].contains(n),
+            "unexpected signal name {n}"
+        );
+    }
+    // Most frequent first.
+    assert!(o.limiting.windows(2).all(|w| w[0].1 + w[0].2 >= w[1].1 + w[1].2));
 }

@@ -172,6 +172,8 @@ declare_variables! {
     LOAD_TORQUE_APPLIED = real("load_torque_applied").output().no_feedthrough().unit("N.m").describe("Resisting load torque at the current speed");
     FLYWHEEL_OMEGA = real("flywheel_omega").output().no_feedthrough().unit("rad/s").describe("Flywheel spin rate about its axis (differs from omega by the twist rate when flexible)");
     FLYWHEEL_TWIST = real("flywheel_twist").output().no_feedthrough().unit("rad").describe("Flywheel twist against the crank throw (flexible torsion; 0 when rigid)");
+    CRANK_BENDING_1 = real("crank_bending_1").output().no_feedthrough().unit("m").describe("Crankshaft bending mode 1 (in the throw plane, 420.5 Hz free-free): elastic crank-pin deflection along the throw (body y); 0 when rigid");
+    CRANK_BENDING_2 = real("crank_bending_2").output().no_feedthrough().unit("m").describe("Crankshaft bending mode 2 (normal to the throw plane, 516.0 Hz free-free): elastic crank-pin deflection along body x; 0 when rigid");
     INTERNAL_STEPS = real("internal_steps").output().no_feedthrough().describe("Internal integrator steps in the last macro step");
     // outputs that need the accelerations (direct feedthrough)
     PISTON_A = real("piston_a").output().depends_on(&FORCE_INPUTS).unit("m/s2").describe("Piston axial acceleration");
@@ -233,6 +235,8 @@ declare_variables! {
     FLEXIBLE = boolean("flexible").parameter().start_bool(false).describe("Flexible crankshaft torsion: the flywheel twists against the crank throw (first torsional mode); false = rigid");
     TORSION_STIFFNESS = real("torsion_stiffness").parameter().start(physics::model::TORSION_STIFFNESS_DEFAULT).unit("N.m/rad").describe("Torsional stiffness throw - flywheel (default: the flexbody assembly's 735.9 Hz torsional mode with Table 5.2 inertias)");
     TORSION_DAMPING_RATIO = real("torsion_damping_ratio").parameter().start(0.01).describe("Modal damping ratio of the torsional mode");
+    CRANK_BENDING = boolean("crank_bending").parameter().start_bool(true).describe("With flexible = true: also the crankshaft's first two free-free bending modes (needs floating bearings; locked with ideal_bearings)");
+    BENDING_DAMPING_RATIO = real("bending_damping_ratio").parameter().start(0.01).describe("Modal damping ratio of the crankshaft bending modes");
     RTOL = real("rtol").parameter().start(1e-6).describe("Relative tolerance of the internal integration");
     ATOL_POSITION = real("atol_position").parameter().start(1e-10).unit("m").describe("Absolute tolerance on coordinates (m or rad)");
     ATOL_VELOCITY = real("atol_velocity").parameter().start(1e-6).unit("m/s").describe("Absolute tolerance on velocities (m/s or rad/s)");
@@ -318,6 +322,8 @@ pub fn params_from_store(s: &Store, ctx: &Ctx) -> Result<Params, UnitError> {
         flexible: s.boolean(FLEXIBLE),
         torsion_stiffness: s.real(TORSION_STIFFNESS),
         torsion_damping_ratio: s.real(TORSION_DAMPING_RATIO),
+        crank_bending: s.boolean(CRANK_BENDING),
+        bending_damping_ratio: s.real(BENDING_DAMPING_RATIO),
     })
 }
 
@@ -374,6 +380,8 @@ fn write_outputs(o: &Outputs, stats_steps: u32, piston_mass: f64, store: &mut St
         (FLYWHEEL_Y, o.flywheel[1]),
         (FLYWHEEL_OMEGA, o.flywheel_omega),
         (FLYWHEEL_TWIST, o.flywheel_twist),
+        (CRANK_BENDING_1, o.crank_bending[0]),
+        (CRANK_BENDING_2, o.crank_bending[1]),
         (CRANK_TILT_X, o.crank_tilt[0]),
         (CRANK_TILT_Y, o.crank_tilt[1]),
         (KINETIC_ENERGY, o.kinetic_energy),
@@ -814,6 +822,65 @@ mod tests {
         let worst = reference.iter().zip(&split).map(|(r, s)| (r[0] - s[0]).abs().max((r[1] - s[1]).abs())).fold(0.0, f64::max);
         assert!(worst < 1e-4 * scale, "split vs guide springs: {worst:e} of {scale:e}");
         eprintln!("skirt split vs guide: {worst:e} of {scale:e}");
+    }
+
+    #[test]
+    fn bending_variables_are_declared_and_report_the_pin_deflection() {
+        // issue 8: the two bending outputs come from the state; two new parameters
+        let spec = CrankTrainUnit::spec();
+        for name in ["crank_bending_1", "crank_bending_2"] {
+            let v = spec.find(name).unwrap_or_else(|| panic!("{name} missing"));
+            assert_eq!(v.causality, fmu_export::Causality::Output, "{name}");
+            assert_eq!(v.depends_on, Some(vec![]), "{name} must come from the state");
+        }
+        let store = Store::from_spec(&spec);
+        assert!(store.boolean(CRANK_BENDING));
+        assert_eq!(store.real(BENDING_DAMPING_RATIO), 0.01);
+        // rigid default: no bending. Flexible on stiff spring bearings at rest (TDC), gas
+        // force F on the (ideally guided) piston: statics of the mode in the mean-axis
+        // frame, k_1 b_1 = Q_1 = -F u_pin + (F/2) (u_mb1 + u_mb2) (the journals at -/+70 mm
+        // share F equally, the pin at z = 0; u = the mode's y deflections 1, 0.0228,
+        // 0.0956 of CRANK_BENDING_MODES), k_1 = m_1 (2 pi f_1)^2. The step load rings
+        // about the static value; its mean over 40 ms (~16 periods) is within ~1 % of it.
+        let setup = |flexible: bool| {
+            move |s: &mut Store| {
+                s.set_real(SUPPORT_STIFFNESS, 2e9);
+                s.set_real(SUPPORT_DAMPING, 1.2e7);
+                s.set_boolean(IDEAL_PISTON_GUIDE, true);
+                s.set_boolean(FLEXIBLE, flexible);
+                s.set_real(SPEED_INITIAL, 0.0);
+                s.set_boolean(GRAVITY, false);
+            }
+        };
+        let f = 5e3;
+        let mode = &physics::model::CRANK_BENDING_MODES[0];
+        let k1 = mode.modal_mass * (2.0 * std::f64::consts::PI * mode.frequency_hz).powi(2);
+        let expected = (-f * mode.crank_pin[1] + 0.5 * f * (mode.main_front[1] + mode.main_rear[1])) / k1;
+        for flexible in [false, true] {
+            let mut h = Harness::<CrankTrainUnit>::new(setup(flexible)).unwrap();
+            h.store.set_real(F_GAS, f);
+            let steps = 2000;
+            let mut mean = 0.0;
+            for _ in 0..steps {
+                h.step(2e-5).unwrap();
+                mean += h.store.real(CRANK_BENDING_1) / steps as f64;
+            }
+            let b1 = h.store.real(CRANK_BENDING_1);
+            if flexible {
+                assert!((mean / expected - 1.0).abs() < 0.03, "mean b1 = {mean:e} vs static {expected:e}");
+                assert_eq!(h.unit.sim.q[physics::model::B1], b1);
+                eprintln!("gas force {f} N: mean crank_bending_1 {mean:e} m, static {expected:e} m");
+            } else {
+                assert_eq!((b1, h.store.real(CRANK_BENDING_2)), (0.0, 0.0));
+            }
+        }
+        let e = Harness::<CrankTrainUnit>::new(|s| {
+            s.set_boolean(FLEXIBLE, true);
+            s.set_real(BENDING_DAMPING_RATIO, -0.1);
+        })
+        .err()
+        .unwrap();
+        assert!(e.to_string().contains("bending_damping_ratio"), "{e}");
     }
 
     #[test]

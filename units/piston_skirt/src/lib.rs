@@ -2,8 +2,9 @@
 //!
 //! The thin FMI shell over [`physics`] (model, sources and sign conventions are
 //! documented there). The unit is stateless (a force element): every output is
-//! a direct function of the inputs, and `do_step` evaluates them at the step end
-//! (with the input derivatives the master passed).
+//! a direct function of the inputs, so `do_step` has nothing to advance and
+//! returns `StepOutcome::CompletedOutputsPending`: the outputs are evaluated
+//! once, when read, with the inputs at the step end.
 //!
 //! Interface (engine-model.md section 8): inputs `e_top, e_bot, de_top, de_bot,
 //! u, s`; outputs `f_tt, f_ta, f_bt, f_ba, friction, h_tt, h_ta, h_bt, h_ba,
@@ -163,8 +164,8 @@ impl PistonSkirtUnit {
         physics::evaluate(&self.params, &SkirtInputs { e_top: x[0], e_bot: x[1], de_top: x[2], de_bot: x[3], u: x[4], s: x[5] })
     }
 
-    fn inputs(store: &Store, dt: f64) -> [f64; 6] {
-        INPUTS.map(|vr| store.input_at(vr, dt))
+    fn inputs(store: &Store) -> [f64; 6] {
+        INPUTS.map(|vr| store.real(vr))
     }
 
     fn write(store: &mut Store, o: &SkirtOutputs) {
@@ -193,15 +194,15 @@ impl Unit for PistonSkirtUnit {
     }
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
-        let o = self.eval(&Self::inputs(store, 0.0));
+        let o = self.eval(&Self::inputs(store));
         Self::write(store, &o);
         Ok(())
     }
 
-    fn do_step(&mut self, _time: f64, h: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
-        let o = self.eval(&Self::inputs(store, h));
-        Self::write(store, &o);
-        Ok(StepOutcome::Completed)
+    /// Stateless: nothing to advance; the outputs are evaluated when read, with
+    /// the inputs the master sets at the step end (one evaluation per step).
+    fn do_step(&mut self, _time: f64, _h: f64, _store: &mut Store, _ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
+        Ok(StepOutcome::CompletedOutputsPending)
     }
 
     fn directional_derivative(
@@ -214,7 +215,7 @@ impl Unit for PistonSkirtUnit {
         out: &mut [f64],
         _ctx: &mut Ctx,
     ) -> Result<(), UnitError> {
-        let x0 = Self::inputs(store, 0.0);
+        let x0 = Self::inputs(store);
         let mut dx = [0.0; 6];
         for (j, &k) in knowns.iter().enumerate() {
             let i = INPUTS

@@ -27,7 +27,10 @@ fn bad_parameters_are_refused() {
 }
 
 #[test]
-fn step_output_matches_the_physics_at_the_step_end() {
+fn step_outputs_are_the_physics_at_the_inputs_of_the_step_end() {
+    // Stateless unit: do_step leaves the outputs pending; they are the physics at
+    // whatever inputs hold when read - the held ones right after the step, the
+    // new ones once the master sets the kinematics at the step end.
     let mut h = Harness::<PistonSkirtUnit>::new(|s| {
         s.set_real(E_TOP, 15e-6);
         s.set_real(E_BOT, -5e-6);
@@ -35,12 +38,18 @@ fn step_output_matches_the_physics_at_the_step_end() {
         s.set_real(S, 0.03);
     })
     .unwrap();
-    // A first derivative of u: the step must use u(t + h) = 6 + 100 * 1e-4.
-    h.store.set_input_derivative(U, 1, 100.0);
-    h.step(1e-4).unwrap();
-    let want = physics::evaluate(&h.unit.params, &SkirtInputs { e_top: 15e-6, e_bot: -5e-6, de_top: 0.0, de_bot: 0.0, u: 6.01, s: 0.03 });
-    assert_eq!(h.store.real(F_TT), want.contacts[0].normal_force);
-    assert_eq!(h.store.real(FRICTION), want.friction);
+    assert_eq!(h.step(1e-4).unwrap(), StepOutcome::CompletedOutputsPending);
+    let params = h.unit.params.clone();
+    let at = |u: f64| physics::evaluate(&params, &SkirtInputs { e_top: 15e-6, e_bot: -5e-6, de_top: 0.0, de_bot: 0.0, u, s: 0.03 });
+    let held = at(6.0);
+    assert_eq!(h.store.real(F_TT), held.contacts[0].normal_force);
+    assert_eq!(h.store.real(FRICTION), held.friction);
+    h.store.set_real(U, 6.01);
+    h.refresh().unwrap();
+    let new = at(6.01);
+    assert_eq!(h.store.real(F_TT), new.contacts[0].normal_force);
+    assert_eq!(h.store.real(FRICTION), new.friction);
+    assert_ne!(new.friction, held.friction);
 }
 
 #[test]

@@ -15,8 +15,11 @@
 //!
 //! State: none with `squeeze = false` (the default: outputs are a function of
 //! the inputs). With `squeeze = true` the unit keeps the film at the end of the
-//! last step and the history used for it, so that `compute_outputs` after a
-//! step reproduces the step's outputs and rollback restores both.
+//! last step and the history used for it (`compute_outputs` evaluates the film
+//! over that history with the current inputs, and its result starts the next
+//! history); rollback restores both. `do_step` only advances the history: the
+//! outputs are evaluated when read, with the inputs at the step end
+//! (`StepOutcome::CompletedOutputsPending`).
 //!
 //! A multi-ring pack (second ring, oil control ring) would add instances of the
 //! same physics with their own parameters; the top ring alone is the model here.
@@ -179,8 +182,8 @@ pub fn output_values(o: &RingOutputs) -> [(Vr, f64); 18] {
 }
 
 impl RingPackUnit {
-    fn inputs(store: &Store, dt: f64) -> RingInputs {
-        RingInputs { u: store.input_at(U, dt), s: store.input_at(S, dt), p_gas: store.input_at(P_GAS, dt) }
+    fn inputs(store: &Store) -> RingInputs {
+        RingInputs { u: store.real(U), s: store.real(S), p_gas: store.real(P_GAS) }
     }
 
     fn write(&self, time: f64, store: &mut Store, ctx: &mut Ctx, o: &RingOutputs) {
@@ -217,28 +220,29 @@ impl Unit for RingPackUnit {
 
     fn compute_outputs(&mut self, time: f64, store: &mut Store, ctx: &mut Ctx) -> Result<(), UnitError> {
         let hist = self.history.map(|(h_prev, dt)| SqueezeHistory { h_prev, dt });
-        let o = physics::evaluate(&self.params, &Self::inputs(store, 0.0), hist);
+        let o = physics::evaluate(&self.params, &Self::inputs(store), hist);
+        if self.params.squeeze {
+            // The film at the current time with the current inputs: the start of the
+            // next step's squeeze history. Idempotent (the history does not change
+            // here), so repeated evaluations while the master sets inputs agree.
+            self.h_last = Some(o.h_min);
+        }
         self.write(time, store, ctx, &o);
         Ok(())
     }
 
-    fn do_step(&mut self, time: f64, h: f64, store: &mut Store, ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
-        let hist = if self.params.squeeze {
+    /// Advance the squeeze history only: the outputs are evaluated once, when
+    /// read, with the inputs the master sets at the step end
+    /// ([`StepOutcome::CompletedOutputsPending`]; one thermal loop per step, not two).
+    fn do_step(&mut self, _time: f64, h: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
+        if self.params.squeeze {
             let h_prev = match self.h_last {
                 Some(v) => v,
-                None => physics::evaluate(&self.params, &Self::inputs(store, 0.0), None).h_min,
+                None => physics::evaluate(&self.params, &Self::inputs(store), None).h_min,
             };
-            Some(SqueezeHistory { h_prev, dt: h })
-        } else {
-            None
-        };
-        let o = physics::evaluate(&self.params, &Self::inputs(store, h), hist);
-        if self.params.squeeze {
-            self.h_last = Some(o.h_min);
-            self.history = hist.map(|s| (s.h_prev, s.dt));
+            self.history = Some((h_prev, h));
         }
-        self.write(time + h, store, ctx, &o);
-        Ok(StepOutcome::Completed)
+        Ok(StepOutcome::CompletedOutputsPending)
     }
 }
 

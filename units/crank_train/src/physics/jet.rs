@@ -14,8 +14,10 @@
 use std::ops::{Add, Mul, Neg, Sub};
 
 /// Number of generalised coordinates of the crank train (see
-/// [`crate::physics::model`] for their meaning).
-pub const N: usize = 8;
+/// [`crate::physics::model`] for their meaning): seven rigid-body coordinates,
+/// the flywheel twist and two crankshaft bending modes (the last three locked
+/// unless `flexible`).
+pub const N: usize = 10;
 
 /// A position-level quantity `p(q)` along the motion `q(t)` with `q' = v`, `q'' = 0`.
 #[derive(Copy, Clone, Debug, PartialEq)]

@@ -80,6 +80,62 @@ pub const XP: usize = 5;
 pub const GP: usize = 6;
 /// Flywheel twist relative to the crank throw about the body axis (`flexible`; else locked at 0).
 pub const ET: usize = 7;
+/// First crankshaft bending mode (in the throw plane), scaled to the crank-pin
+/// deflection along body `+y` in m ([`CRANK_BENDING_MODES`]`[0]`; locked unless
+/// [`Params::bending_active`]).
+pub const B1: usize = 8;
+/// Second crankshaft bending mode (normal to the throw plane), scaled to the
+/// crank-pin deflection along body `+x` in m ([`CRANK_BENDING_MODES`]`[1]`).
+pub const B2: usize = 9;
+
+/// One free-free elastic mode of the crankshaft in its mean-axis (Tisserand) body
+/// frame, scaled so that the crank pin deflects by 1 m along the mode's dominant
+/// direction per unit coordinate. Deflections are translations per unit coordinate
+/// in the crank body frame (`x`, `y` = throw direction, `z` = axis towards the
+/// flywheel), which coincides with the part frame of `flexbody::e6::crankshaft`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BendingMode {
+    /// Free-free natural frequency, Hz.
+    pub frequency_hz: f64,
+    /// Modal mass for this scaling, kg (`1 / phi_pin^2` of the mass-normalised mode).
+    pub modal_mass: f64,
+    /// Deflection of the front main-journal centre (`z = -70 mm`).
+    pub main_front: [f64; 3],
+    /// Deflection of the crank-pin centre (`(0, r, 0)`).
+    pub crank_pin: [f64; 3],
+    /// Deflection of the flywheel-end main-journal centre (`z = +70 mm`).
+    pub main_rear: [f64; 3],
+    /// Deflection of the flywheel seat (`z = +180 mm`): documented, not applied
+    /// (the flywheel rides on the body frame, see the module docs).
+    pub flywheel_seat: [f64; 3],
+}
+
+/// The first two free-free bending modes of the tuned E6 crankshaft beam model
+/// (`flexbody::e6::crankshaft(&CrankshaftDims::default())`, consistent mass,
+/// `Part::free_modes`, modes 7 and 8 after the six rigid-body modes): mode 1 bends
+/// in the throw plane (420.5 Hz; thesis Table 6.3 FE 415 Hz), mode 2 normal to it
+/// (516.0 Hz; thesis 513 Hz). Signs: mode 1 positive moves the pin along `+y`
+/// (outwards along the throw), mode 2 along `+x`. Components below 1e-13 of the
+/// pin deflection (round-off of the symmetric beam model) are set to 0. Recomputed
+/// from flexbody and compared by `tests/bending_modes.rs`.
+pub const CRANK_BENDING_MODES: [BendingMode; 2] = [
+    BendingMode {
+        frequency_hz: 420.5010804371,
+        modal_mass: 47.6336024696,
+        main_front: [0.0, 2.278851359055e-2, 8.295088837367e-1],
+        crank_pin: [0.0, 1.0, 2.405128745329e-2],
+        main_rear: [0.0, 9.563714969524e-2, -7.233902235367e-1],
+        flywheel_seat: [0.0, -2.450595623719, -7.250952864843e-1],
+    },
+    BendingMode {
+        frequency_hz: 515.9708574513,
+        modal_mass: 24.5826119127,
+        main_front: [8.085118907006e-2, 0.0, 0.0],
+        crank_pin: [1.0, 0.0, 0.0],
+        main_rear: [9.832676006551e-2, 0.0, 0.0],
+        flywheel_seat: [-2.046791371374, 0.0, 0.0],
+    },
+];
 
 /// Default torsional stiffness between the crank throw and the flywheel, N m/rad:
 /// the two-inertia equivalent `k = (2 pi f)^2 I_c I_f / (I_c + I_f)` of the flexbody
@@ -145,6 +201,11 @@ pub struct Params {
     pub torsion_stiffness: f64,
     /// Modal damping ratio of the torsional mode (1 %).
     pub torsion_damping_ratio: f64,
+    /// With `flexible`: also the crankshaft's two bending modes [`B1`], [`B2`]
+    /// (active only on floating bearings, see [`Params::bending_active`]).
+    pub crank_bending: bool,
+    /// Modal damping ratio of the bending modes (1 %).
+    pub bending_damping_ratio: f64,
 }
 
 impl Params {
@@ -186,7 +247,27 @@ impl Params {
             flexible: false,
             torsion_stiffness: TORSION_STIFFNESS_DEFAULT,
             torsion_damping_ratio: 0.01,
+            crank_bending: true,
+            bending_damping_ratio: 0.01,
         }
+    }
+
+    /// Whether the bending coordinates [`B1`], [`B2`] are free: `flexible`,
+    /// `crank_bending` and floating bearings. With `ideal_bearings` the frame
+    /// coordinates are locked, and holding the mean axis is not holding the
+    /// journals (they deflect with the modes), so the bending modes are locked
+    /// too: an ideal bearing for a flexible shaft would need the journal positions
+    /// as constraints, which this minimal-coordinate model does not have.
+    pub fn bending_active(&self) -> bool {
+        self.flexible && self.crank_bending && !self.ideal_bearings
+    }
+
+    /// Modal stiffness `m_i (2 pi f_i)^2` (N/m) and damping `2 zeta m_i 2 pi f_i`
+    /// (N s/m) of bending mode `i` in the pin-deflection scaling of [`CRANK_BENDING_MODES`].
+    pub fn bending_stiffness_damping(&self, i: usize) -> (f64, f64) {
+        let mode = &CRANK_BENDING_MODES[i];
+        let w = 2.0 * std::f64::consts::PI * mode.frequency_hz;
+        (mode.modal_mass * w * w, 2.0 * self.bending_damping_ratio * mode.modal_mass * w)
     }
 
     /// Torsional damping `c = 2 zeta sqrt(k I_c I_f / (I_c + I_f))` (modal damping of
@@ -212,6 +293,9 @@ impl Params {
             f[GP] = false;
         }
         f[ET] = self.flexible;
+        let bend = self.bending_active();
+        f[B1] = bend;
+        f[B2] = bend;
         f
     }
 
@@ -278,6 +362,7 @@ impl Params {
             nonneg("torsion_damping_ratio", self.torsion_damping_ratio)?;
             pos("crankshaft_izz", self.crankshaft_inertia[2])?;
             pos("flywheel_izz", self.flywheel_inertia[2])?;
+            nonneg("bending_damping_ratio", self.bending_damping_ratio)?;
             if self.flywheel_inertia[0] != self.flywheel_inertia[1] {
                 return Err(("flywheel_iyy", self.flywheel_inertia[1], "must equal flywheel_ixx with flexible = true (axisymmetric flywheel)"));
             }
@@ -430,6 +515,8 @@ pub struct Kinematics {
     pub flywheel_w3: Rate,
     /// Flywheel twist against the throw (coordinate [`ET`]).
     pub twist: Jet,
+    /// Bending coordinates [`B1`], [`B2`] (crank-pin deflections, m).
+    pub bending: [Jet; 2],
 }
 
 /// The rotation matrix `R = Ry(b) Rx(a) Rz(th)` as jets, from the sines and cosines.
@@ -459,6 +546,20 @@ fn rotate(r: &[[Jet; 3]; 3], rho: [f64; 3]) -> [Jet; 3] {
     })
 }
 
+/// `R rho` for a body vector `rho` given as jets (components flagged `false` in
+/// `nonzero` are the constant 0 and skipped).
+fn rotate_jets(r: &[[Jet; 3]; 3], rho: &[Jet; 3], nonzero: [bool; 3]) -> [Jet; 3] {
+    [0, 1, 2].map(|i| {
+        let mut acc = Jet::c(0.0);
+        for k in 0..3 {
+            if nonzero[k] {
+                acc = acc + r[i][k] * rho[k];
+            }
+        }
+        acc
+    })
+}
+
 /// The kinematic map at `(q, v)`; fails only if the mechanism cannot close
 /// (`|P_x - B_x| >= L`).
 pub fn kinematics(p: &Params, q: &Vec7, v: &Vec7) -> Result<Kinematics, String> {
@@ -474,11 +575,35 @@ pub fn kinematics(p: &Params, q: &Vec7, v: &Vec7) -> Result<Kinematics, String> 
         let r = rotate(&rot, rho);
         [x0 + r[0], y0 + r[1], r[2]]
     };
-    let j1 = point([0.0, 0.0, p.mb1_z]);
-    let j2 = point([0.0, 0.0, p.mb2_z]);
+    let bending = [c(B1), c(B2)];
+    let (j1, j2, cp) = if p.bending_active() {
+        // interface points of the elastic crankshaft: O + R (rho_0 + sum_i u_i b_i)
+        let modes = &CRANK_BENDING_MODES;
+        let elastic = |rho0: [f64; 3], shape: fn(&BendingMode) -> [f64; 3]| {
+            let u = [shape(&modes[0]), shape(&modes[1])];
+            let nonzero = [0, 1, 2].map(|k| rho0[k] != 0.0 || u[0][k] != 0.0 || u[1][k] != 0.0);
+            let rho = [0, 1, 2].map(|k| {
+                let mut x = Jet::c(rho0[k]);
+                for i in 0..2 {
+                    if u[i][k] != 0.0 {
+                        x = x + bending[i].scale(u[i][k]);
+                    }
+                }
+                x
+            });
+            let r = rotate_jets(&rot, &rho, nonzero);
+            [x0 + r[0], y0 + r[1], r[2]]
+        };
+        (
+            elastic([0.0, 0.0, p.mb1_z], |m| m.main_front),
+            elastic([0.0, 0.0, p.mb2_z], |m| m.main_rear),
+            elastic([0.0, p.crank_radius, 0.0], |m| m.crank_pin),
+        )
+    } else {
+        (point([0.0, 0.0, p.mb1_z]), point([0.0, 0.0, p.mb2_z]), point([0.0, p.crank_radius, 0.0]))
+    };
     let fly = point([0.0, 0.0, p.flywheel_z]);
     let cs = point(p.crankshaft_com);
-    let cp = point([0.0, p.crank_radius, 0.0]);
     // body-frame angular velocity of the crank body
     let (ad, bd) = (Rate::coord(AX, v[AX]), Rate::coord(AY, v[AY]));
     let w1 = ad.times(sct.1) + bd.times(sca.1 * sct.0);
@@ -519,10 +644,11 @@ pub fn kinematics(p: &Params, q: &Vec7, v: &Vec7) -> Result<Kinematics, String> 
         piston_com: pc,
         flywheel_w3,
         twist: c(ET),
+        bending,
     })
 }
 
-/// The full (all seven coordinates) equations of motion at one state.
+/// The full (all `N` coordinates) equations of motion at one state.
 #[derive(Clone, Debug)]
 pub struct Assembled {
     pub m: Mat,
@@ -642,6 +768,20 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
             out.c[ET][ET] += ct;
         }
     }
+    if p.bending_active() {
+        // crankshaft bending modes in the mean-axis frame: modal mass, stiffness and
+        // damping; the coupling to the rest is through the interface points above
+        for i in 0..2 {
+            let b = &kin.bending[i];
+            let (kb, cb) = p.bending_stiffness_damping(i);
+            add_outer(&mut out.m, CRANK_BENDING_MODES[i].modal_mass, &b.g, &b.g);
+            out.q[B1 + i] -= kb * b.v + cb * b.d;
+            if jac {
+                out.k[B1 + i][B1 + i] += kb;
+                out.c[B1 + i][B1 + i] += cb;
+            }
+        }
+    }
     // planar rotations of conrod and piston
     for (inertia, a) in [(p.conrod_inertia, &kin.conrod_angle), (p.piston_inertia, &kin.tilt)] {
         add_outer(&mut out.m, inertia, &a.g, &a.g);
@@ -735,6 +875,11 @@ pub fn potential_energy(p: &Params, kin: &Kinematics) -> f64 {
     u += 0.5 * p.guide_stiffness * (kin.e_top.v.powi(2) + kin.e_bot.v.powi(2));
     if p.flexible {
         u += 0.5 * p.torsion_stiffness * kin.twist.v * kin.twist.v;
+    }
+    if p.bending_active() {
+        for i in 0..2 {
+            u += 0.5 * p.bending_stiffness_damping(i).0 * kin.bending[i].v * kin.bending[i].v;
+        }
     }
     u
 }

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct CrankTrain {
     pub params: Params,
-    /// All seven coordinates (locked ones hold their prescription).
+    /// All `N` coordinates (locked ones hold their prescription).
     pub q: Vec7,
     pub v: Vec7,
     pub integrator: TrBdf2,
@@ -47,6 +47,9 @@ pub struct Outputs {
     pub flywheel_omega: f64,
     /// Flywheel twist against the crank throw (0 when rigid), rad.
     pub flywheel_twist: f64,
+    /// Crankshaft bending coordinates `[B1, B2]`: elastic crank-pin deflection along
+    /// body `y` (throw) and body `x` in the two modes, m (0 unless bending is active).
+    pub crank_bending: [f64; 2],
     pub crank_tilt: [f64; 2],
     pub conrod_angle: f64,
     pub kinetic_energy: f64,
@@ -245,6 +248,7 @@ impl CrankTrain {
             flywheel: [kin.flywheel[0].v, kin.flywheel[1].v],
             flywheel_omega: kin.flywheel_w3.w,
             flywheel_twist: kin.twist.v,
+            crank_bending: [kin.bending[0].v, kin.bending[1].v],
             crank_tilt: [self.q[AX], self.q[AY]],
             conrod_angle: kin.conrod_angle.v,
             kinetic_energy: kinetic_energy(&asm, &self.v),

@@ -420,8 +420,8 @@ fn jet_convective_terms_agree_with_kinetic_energy_rate() {
     // Here simply: T computed from M equals the sum of body kinetic energies from
     // finite-difference velocities of the body points (independent of the Jacobians).
     let p = Params::e6();
-    let q = [0.7, 1e-5, -2e-5, 3e-4, -2e-4, 1e-5, 2e-3, 0.0];
-    let v = [180.0, 0.01, -0.02, 0.05, 0.03, 0.2, 1.5, 0.0];
+    let q = [0.7, 1e-5, -2e-5, 3e-4, -2e-4, 1e-5, 2e-3, 0.0, 0.0, 0.0];
+    let v = [180.0, 0.01, -0.02, 0.05, 0.03, 0.2, 1.5, 0.0, 0.0, 0.0];
     let kin = kinematics(&p, &q, &v).unwrap();
     let asm = assemble(&p, &kin, &v, &Loads::default(), &Linearisation::default());
     let t_m = kinetic_energy(&asm, &v);
@@ -502,21 +502,29 @@ fn default_torsion_stiffness_is_the_two_inertia_equivalent() {
 
 #[test]
 fn flexible_free_undamped_run_conserves_energy() {
-    // conservative with the twist: E = T + V (V includes k eta^2 / 2). Floating crank on
-    // springs at 1800 rpm with an initial twist; two revolutions (~48 torsional periods).
+    // conservative with the twist and the crankshaft bending modes: E = T + V (V includes
+    // k eta^2 / 2 and k_i b_i^2 / 2). Floating crank on springs at 1800 rpm with an initial
+    // twist and initial bending; two revolutions (~48 torsional, ~28 bending periods).
+    // (issue 8 bending: the bending damping is zeroed and initial bending added here;
+    // the bending modes are active on these floating supports)
     let mut p = Params::e6();
     p.support_stiffness = 5e7;
     p.guide_stiffness = 1e6;
     p.flexible = true;
     p.torsion_damping_ratio = 0.0;
+    p.bending_damping_ratio = 0.0;
     let mut ct = CrankTrain::new(p.clone(), tol(1e-8)).unwrap();
     ct.q[ET] = 2e-4;
+    ct.q[B1] = 5e-6;
+    ct.q[B2] = -3e-6;
     let o = out(&ct);
     let e0 = o.kinetic_energy + o.potential_energy;
     let e_twist = 0.5 * p.torsion_stiffness * 2e-4 * 2e-4;
+    let e_bend = 0.5 * (p.bending_stiffness_damping(0).0 * 25e-12 + p.bending_stiffness_damping(1).0 * 9e-12);
     let h = 0.1 * PI / 180.0 / p.speed_initial;
     let mut max_dev = 0.0f64;
     let mut late_twist = 0.0f64;
+    let mut late_bend = [0.0f64; 2];
     let steps = 7200;
     for i in 0..steps {
         ct.step(h, &LoadPath::default()).unwrap();
@@ -524,15 +532,20 @@ fn flexible_free_undamped_run_conserves_energy() {
         max_dev = max_dev.max((o.kinetic_energy + o.potential_energy - e0).abs());
         if i > steps - 300 {
             late_twist = late_twist.max(o.flywheel_twist.abs());
+            for k in 0..2 {
+                late_bend[k] = late_bend[k].max(o.crank_bending[k].abs());
+            }
         }
     }
-    // the integrator tolerance bounds the drift relative to E; the twist energy itself
-    // (0.013 J) must be kept far better than its own size
-    assert!(max_dev < 1e-8 * e0 && max_dev < 1e-2 * e_twist, "energy deviation {max_dev} J of {e0} J (twist {e_twist} J)");
+    // the integrator tolerance bounds the drift relative to E; the twist and bending
+    // energies themselves (0.013 J, 0.005 J) must be kept far better than their own size
+    assert!(max_dev < 1e-8 * e0 && max_dev < 1e-2 * e_twist && max_dev < 1e-2 * e_bend, "energy deviation {max_dev} J of {e0} J (twist {e_twist} J, bending {e_bend} J)");
     // undamped: the torsional oscillation neither decays nor grows (the rod and piston
     // inertia torques also force it around the cycle, so only the order is checked)
     assert!(late_twist > 0.5 * 2e-4 && late_twist < 2.0 * 2e-4, "twist amplitude {late_twist}");
-    println!("flexible: E0 = {e0} J, max |E - E0| = {max_dev:e} J, late twist {late_twist:e} rad");
+    // the bending modes keep ringing (the reciprocating inertia forces also load the pin)
+    assert!(late_bend[0] > 0.5 * 5e-6 && late_bend[1] > 0.5 * 3e-6, "bending amplitudes {late_bend:?}");
+    println!("flexible: E0 = {e0} J, max |E - E0| = {max_dev:e} J (relative {:e}), late twist {late_twist:e} rad, late bending {late_bend:?} m", max_dev / e0);
 }
 
 #[test]
@@ -569,4 +582,96 @@ fn rigid_coordinate_twist_stays_locked() {
     assert_eq!(ct.v[ET], 0.0);
     let o = out(&ct);
     assert_eq!(o.flywheel_twist, 0.0);
+}
+
+#[test]
+fn flexible_mass_matrix_is_the_kinetic_energy_of_the_deflected_map() {
+    // with the twist and the bending modes active, 1/2 v^T M v must equal the body
+    // kinetic energies from finite-difference velocities of the (deflected) body points,
+    // the crankshaft and flywheel rotations, and the modal energy 1/2 sum m_i b_i'^2
+    // (independent of the Jacobians; the rod and piston move with the elastic crank pin)
+    let mut p = Params::e6();
+    p.flexible = true;
+    assert!(p.bending_active());
+    let q = [0.7, 1e-5, -2e-5, 3e-4, -2e-4, 1e-5, 2e-3, 1e-3, 2e-5, -1e-5];
+    let v = [180.0, 0.01, -0.02, 0.05, 0.03, 0.2, 1.5, 3.0, 0.05, -0.08];
+    let kin = kinematics(&p, &q, &v).unwrap();
+    let asm = assemble(&p, &kin, &v, &Loads::default(), &Linearisation::default());
+    let t_m = kinetic_energy(&asm, &v);
+    let h = 1e-7;
+    let at = |s: f64| {
+        let mut qq = q;
+        for i in 0..N {
+            qq[i] += s * v[i];
+        }
+        kinematics(&p, &qq, &v).unwrap()
+    };
+    let (kp, km) = (at(h), at(-h));
+    let vel = |f: &dyn Fn(&Kinematics) -> Jet| (f(&kp).v - f(&km).v) / (2.0 * h);
+    let mut t = 0.0;
+    type Com<'a> = &'a dyn Fn(&Kinematics) -> [Jet; 3];
+    let bodies: [(f64, Com); 4] = [
+        (p.crankshaft_mass, &|k| k.crankshaft_com),
+        (p.flywheel_mass, &|k| k.flywheel),
+        (p.conrod_mass, &|k| [k.conrod_com[0], k.conrod_com[1], Jet::c(0.0)]),
+        (p.piston_mass, &|k| [k.piston_com[0], k.piston_com[1], Jet::c(0.0)]),
+    ];
+    for (m, f) in bodies {
+        for i in 0..3 {
+            let vi = vel(&|k| f(k)[i]);
+            t += 0.5 * m * vi * vi;
+        }
+    }
+    for i in 0..3 {
+        t += 0.5 * p.crankshaft_inertia[i] * kin.crank_w[i].w.powi(2);
+    }
+    t += 0.5 * p.flywheel_inertia[0] * (kin.crank_w[0].w.powi(2) + kin.crank_w[1].w.powi(2));
+    t += 0.5 * p.flywheel_inertia[2] * kin.flywheel_w3.w.powi(2);
+    t += 0.5 * p.conrod_inertia * vel(&|k| k.conrod_angle).powi(2);
+    t += 0.5 * p.piston_inertia * v[GP].powi(2);
+    for i in 0..2 {
+        t += 0.5 * CRANK_BENDING_MODES[i].modal_mass * v[B1 + i].powi(2);
+    }
+    assert!((t - t_m).abs() < 1e-8 * t_m, "{t} vs {t_m}");
+    // the pin really carries the deflection: body-frame pin = (b2, r + b1, ...) rotated
+    let rigid = kinematics(&Params { crank_bending: false, ..p.clone() }, &q, &v).unwrap();
+    let d = [kin.crank_pin[0].v - rigid.crank_pin[0].v, kin.crank_pin[1].v - rigid.crank_pin[1].v];
+    let (s, c) = q[TH].sin_cos();
+    // small tilts: in-plane rotation by theta of the body-frame deflection (b2, b1)
+    let expect = [c * q[B2] - s * q[B1], s * q[B2] + c * q[B1]];
+    for k in 0..2 {
+        assert!((d[k] - expect[k]).abs() < 1e-3 * 2e-5, "pin deflection {d:?} vs {expect:?}");
+    }
+}
+
+#[test]
+fn flexible_bending_on_floating_springs_conserves_its_elastic_energy() {
+    // at rest, gravity off, floating undamped supports and guides: all the energy starts in
+    // the bending modes, E = sum k_i b_i^2 / 2 exactly (modal stiffness of
+    // CRANK_BENDING_MODES); it is exchanged with the frame, the rod and the piston
+    let mut p = Params::e6();
+    p.support_stiffness = 1e9;
+    p.guide_stiffness = 1e7;
+    p.flexible = true;
+    p.torsion_damping_ratio = 0.0;
+    p.bending_damping_ratio = 0.0;
+    p.gravity = 0.0;
+    p.speed_initial = 0.0;
+    let mut ct = CrankTrain::new(p.clone(), tol(1e-9)).unwrap();
+    ct.q[B1] = 2e-5;
+    ct.q[B2] = -1e-5;
+    let e0 = 0.5 * (p.bending_stiffness_damping(0).0 * 4e-10 + p.bending_stiffness_damping(1).0 * 1e-10);
+    let o = out(&ct);
+    assert!((o.kinetic_energy + o.potential_energy - e0).abs() < 1e-12 * e0);
+    let mut max_dev = 0.0f64;
+    let mut moved = 0.0f64;
+    for _ in 0..4000 {
+        ct.step(1e-5, &LoadPath::default()).unwrap();
+        let o = out(&ct);
+        max_dev = max_dev.max((o.kinetic_energy + o.potential_energy - e0).abs());
+        moved = moved.max(o.mb[1][1].abs()).max(o.piston_e_top.abs());
+    }
+    assert!(max_dev < 1e-6 * e0, "energy deviation {max_dev:e} J of {e0:e} J");
+    assert!(moved > 1e-9, "the frame and piston must take part: {moved:e}");
+    println!("bending at rest: E0 = {e0:e} J, max |E - E0| = {max_dev:e} J (relative {:e})", max_dev / e0);
 }
