@@ -98,8 +98,15 @@
 //!   `J` is only as good as the frozen Jacobian.
 //! - The error estimate still includes the kinematic connections into the
 //!   force unit; for a purely algebraic force unit they overestimate the error
-//!   (its force at the step end is recomputed from the actual kinematics), and
-//!   in the E6 they, not the films, limit the coupled step (measured).
+//!   (its force at the step end is recomputed from the actual kinematics), so
+//!   the E6 scenario switches them off with a large `atol_for`.
+//! - What limits the coupled E6 step (`limiting_signals` in `summary.json`):
+//!   the ring friction and the skirt's normal forces around the dead centres
+//!   (the friction reverses with the sliding speed; the piston slaps across the
+//!   clearance), i.e. the smooth-but-fast part of the forces that no
+//!   linearisation removes, not the film stiffness. Linearising them in the
+//!   sliding speed would not help: that speed is set by the crank angle, and
+//!   the predicted force already follows it.
 //!
 //! Architecture invariant: no FMU calls here; [`crate::algorithm`] calls the
 //! units, [`crate::system`] validates through [`resolve`].

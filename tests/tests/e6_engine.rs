@@ -12,14 +12,19 @@ const UNITS: [&str; 6] = ["combustion", "crank_train", "journal_bearing", "pisto
 
 /// The shipped scenario with FMU and table paths made absolute, `edit` applied.
 fn scenario(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
+    scenario_file(dir, "e6_1800rpm.toml", edit)
+}
+
+/// `scenarios/<file>` with FMU and table paths made absolute, `edit` applied.
+fn scenario_file(dir: &Path, file: &str, edit: impl Fn(String) -> String) -> PathBuf {
     for u in UNITS {
         fmu(u);
     }
-    let text = std::fs::read_to_string(workspace().join("scenarios/e6_1800rpm.toml")).unwrap();
+    let text = std::fs::read_to_string(workspace().join("scenarios").join(file)).unwrap();
     let text = text
         .replace("\"../dist/", &format!("\"{}/", fmu_dir().display()))
         .replace("\"e6_dyno_load.csv\"", &format!("\"{}\"", workspace().join("scenarios/e6_dyno_load.csv").display()));
-    let path = dir.join("e6.toml");
+    let path = dir.join(file);
     std::fs::write(&path, edit(text)).unwrap();
     path
 }
@@ -99,4 +104,51 @@ fn a_unit_failing_mid_cycle_still_writes_results_and_says_where() {
     let angle = s["failure"]["cycle_angle_deg"].as_f64().unwrap();
     // The run starts at the start of suction (-360 deg); 5 ms at 1800 rpm is 54 deg of crank.
     assert!((-310.0..-300.0).contains(&angle), "failure at {angle} deg");
+}
+
+fn summary(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn interface_jacobian_coupling_gives_the_same_engine_in_ten_times_fewer_steps() {
+    // Issue 10: the shipped coupled scenario against the same scenario without its
+    // [[coupling]] tables (explicit coupling, the same rtol and atol_for, at its best
+    // extrapolation order 1), one cycle each. Step counts are deterministic.
+    let dir = tempfile::tempdir().unwrap();
+    let coupled = scenario_file(dir.path(), "e6_1800rpm_coupled.toml", short);
+    let explicit_dir = dir.path().join("explicit");
+    std::fs::create_dir_all(&explicit_dir).unwrap();
+    let explicit = scenario_file(&explicit_dir, "e6_1800rpm_coupled.toml", |t| {
+        let t = short(t);
+        let cut = t.find("\n[[coupling]]").expect("the coupled scenario has [[coupling]] tables");
+        t[..cut].replace("extrapolation = 2", "extrapolation = 1")
+    });
+    let (out_c, out_e) = (dir.path().join("out_c"), dir.path().join("out_e"));
+    let (code, log) = run(&coupled, &out_c);
+    assert_eq!(code, 0, "{log}");
+    let (code, log) = run(&explicit, &out_e);
+    assert_eq!(code, 0, "{log}");
+    let (sc, se) = (summary(&out_c), summary(&out_e));
+    let steps = |s: &serde_json::Value| s["macro_steps"].as_f64().unwrap();
+    let ratio = steps(&se) / steps(&sc);
+    eprintln!("macro steps: explicit {}, coupled {}, ratio {ratio:.2}", steps(&se), steps(&sc));
+    assert!(ratio >= 10.0, "explicit {} vs coupled {} macro steps: {ratio:.2}x", steps(&se), steps(&sc));
+    // The same engine: bearing peaks and eccentricities, and the minimum films.
+    let (ec, ee) = (&sc["engine"], &se["engine"]);
+    for b in 0..2 {
+        let (bc, be) = (&ec["bearings"][b], &ee["bearings"][b]);
+        let rel = |k: &str, sub: &str| {
+            let (c, e) = (bc[k][sub].as_f64().unwrap(), be[k][sub].as_f64().unwrap());
+            (c - e).abs() / e.abs()
+        };
+        assert!(rel("peak_load_n", "value") < 5e-3, "{}: peak load {} vs {}", be["instance"], bc["peak_load_n"], be["peak_load_n"]);
+        assert!(rel("eccentricity_ratio", "max") < 5e-3, "{}: eps {} vs {}", be["instance"], bc["eccentricity_ratio"], be["eccentricity_ratio"]);
+    }
+    let (tc, te) = (Table::read(&out_c.join("results.csv")), Table::read(&out_e.join("results.csv")));
+    for c in ["bearing_front.h_min", "bearing_rear.h_min", "skirt.h_min"] {
+        let min = |t: &Table| t.col(c).iter().cloned().fold(f64::INFINITY, f64::min);
+        let (a, b) = (min(&tc), min(&te));
+        assert!((a - b).abs() < 1e-2 * b, "{c}: smallest film {a} coupled vs {b} explicit");
+    }
 }
