@@ -244,13 +244,18 @@ impl LineContact {
             }
             return sol;
         }
-        let phi_lo = (0.1 / s.abs().max(1.0)).min(1e-3);
-        let root = brent(|phi| rupture_fn(phi, s), phi_lo, PI, 1e-14);
-        let (phi_e, iters) = match root {
-            Ok(r) => (r.x, r.iterations),
-            // Cannot happen (g > 0 at phi_lo, g < 0 at pi by construction); documented fallback: Martin.
-            Err(_) => (PI / 2.0 + 0.4751_f64.atan(), 0),
+        let rupture = |s: f64| {
+            let phi_lo = (0.1 / s.abs().max(1.0)).min(1e-3);
+            match brent(|phi| rupture_fn(phi, s), phi_lo, PI, 1e-14) {
+                Ok(r) => (r.x, r.iterations),
+                // Cannot happen (g > 0 at phi_lo, g < 0 at pi by construction); documented fallback: Martin.
+                Err(_) => (PI / 2.0 + 0.4751_f64.atan(), 0),
+            }
         };
+        // Pure sliding (S = 0, every call of a unit without squeeze): the rupture
+        // angle is a constant; solve it once (the same Brent solve, so the same bits).
+        static PURE_SLIDING: std::sync::OnceLock<(f64, u32)> = std::sync::OnceLock::new();
+        let (phi_e, iters) = if s == 0.0 { *PURE_SLIDING.get_or_init(|| rupture(0.0)) } else { rupture(s) };
         sol.phi_e = phi_e;
         sol.iterations = iters;
         let (se, ce) = phi_e.sin_cos();
