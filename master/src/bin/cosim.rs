@@ -172,6 +172,18 @@ fn main() -> ExitCode {
                         r.outcome.wall_time_s,
                         out.display()
                     );
+                    // What set the step size (error control only): the top three.
+                    let tested: u64 = r.outcome.limiting.iter().map(|l| l.1 + l.2).sum();
+                    if tested > 0 {
+                        let top: Vec<String> = r
+                            .outcome
+                            .limiting
+                            .iter()
+                            .take(3)
+                            .map(|(n, a, j)| format!("{n} {:.0} %", 100.0 * (a + j) as f64 / tested as f64))
+                            .collect();
+                        eprintln!("step limited by: {}", top.join(", "));
+                    }
                     ExitCode::from(r.exit_code() as u8)
                 }
                 Err(e) => {
