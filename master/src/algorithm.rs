@@ -207,6 +207,8 @@ pub struct Outcome {
     /// largest weighted defect at least once, `(name, accepted, rejected)` step
     /// counts, most frequent first (empty without error control).
     pub limiting: Vec<(String, u64, u64)>,
+    /// Adaptive settling: how it ended and the signal its difference is of.
+    pub settling: Option<(crate::settling::SettleReport, String)>,
 }
 
 struct History {
@@ -288,6 +290,8 @@ pub struct Master<'s> {
     /// Per unit: [`Master::propagate`] need not read its outputs before setting the
     /// inputs, because [`Master::propagate_inputs`] reads them all right after (see `new`).
     read_after_inputs: Vec<bool>,
+    /// How adaptive settling ended, and the name of the signal it reports.
+    settled: Option<(crate::settling::SettleReport, String)>,
 }
 
 /// Topological order of `n` nodes over `edges` (a -> b); when a cycle blocks,
@@ -327,6 +331,9 @@ fn cycle_progress(sys: &System) -> Option<(usize, usize)> {
 }
 
 const FOUR_PI: f64 = 4.0 * std::f64::consts::PI;
+
+/// Samples per cycle of the adaptive-settling comparison (every 2 deg of a 720 deg cycle).
+const SETTLE_SAMPLES: usize = 360;
 
 impl<'s> Master<'s> {
     /// Instantiate every unit and apply the settings (before initialization).
@@ -477,6 +484,7 @@ impl<'s> Master<'s> {
             hold,
             cpl,
             read_after_inputs,
+            settled: None,
         })
     }
 
@@ -1040,21 +1048,46 @@ impl<'s> Master<'s> {
                 initialized: s.initialized,
                 forced_steps: s.forced_steps,
                 limiting: s.limiting_summary(),
+                settling: s.settled.clone(),
             }
         };
         if let Err(f) = self.initialize() {
             return finish(self, Status::Failed(f), observers, true, false, 0, 0);
         }
         let angle0 = cycle_progress(sys).map(|(u, o)| self.out[u][o]);
-        let (record_from, angle_end) = match (cycle, angle0) {
+        let adaptive = match &sys.scenario.stop {
+            Stop::Cycles { adaptive: Some(a), settle, .. } => Some((a.clone(), *settle)),
+            _ => None,
+        };
+        // Adaptive settling: the recorded span is known once settling has ended.
+        let mut settling = match (&adaptive, angle0) {
+            (Some((a, settle)), Some(a0)) => Some(crate::settling::Settling::new(
+                a0,
+                sys.settle_signals.len(),
+                SETTLE_SAMPLES,
+                a.tolerance,
+                settle.ceil() as u32,
+                a.max_cycles,
+            )),
+            _ => None,
+        };
+        let (mut record_from, mut angle_end) = match (cycle, angle0) {
+            _ if settling.is_some() => (f64::INFINITY, f64::INFINITY),
             (Some((c, s)), Some(a0)) => (a0 + s * FOUR_PI, a0 + (s + c) * FOUR_PI),
             _ => (f64::NEG_INFINITY, f64::INFINITY),
         };
-        let recording_at = |out: &[Vec<f64>]| match cycle_progress(sys) {
+        let recording_at = |out: &[Vec<f64>], record_from: f64| match cycle_progress(sys) {
             Some((u, o)) => out[u][o] >= record_from,
             None => true,
         };
-        let mut recording = recording_at(&self.out);
+        let mut signal_values = vec![0.0; sys.settle_signals.len()];
+        if let (Some(s), Some((u, o))) = (settling.as_mut(), cycle_progress(sys)) {
+            for (v, &(su, so)) in signal_values.iter_mut().zip(&sys.settle_signals) {
+                *v = self.out[su][so];
+            }
+            s.point(self.out[u][o], &signal_values);
+        }
+        let mut recording = recording_at(&self.out, record_from);
         {
             let view = View {
                 time: t0,
@@ -1397,11 +1430,37 @@ impl<'s> Master<'s> {
                 true
             };
             last_sample = sample;
-            recording = recording_at(&self.out);
-            let progress = match (cycle_progress(sys), cycle) {
-                (Some((u, o)), Some(_)) => {
-                    angle0.map(|a0| (self.out[u][o] - a0) / (angle_end - a0))
+            if let (Some(s), Some((u, o))) = (settling.as_mut(), cycle_progress(sys)) {
+                for (v, &(su, so)) in signal_values.iter_mut().zip(&sys.settle_signals) {
+                    *v = self.out[su][so];
                 }
+                if let Some(r) = s.point(self.out[u][o], &signal_values) {
+                    let cycles = cycle.map_or(0.0, |c| c.0);
+                    record_from = r.end_angle;
+                    angle_end = r.end_angle + cycles * FOUR_PI;
+                    let (su, so) = sys.settle_signals[r.signal];
+                    let name = format!("{}.{}", sys.units[su].name, sys.units[su].output_names[so]);
+                    if !r.converged {
+                        self.warnings.push(format!(
+                            "not periodic after {} settling cycles: the last two differ by {:.3e} (relative, in `{name}`), more than settle_tolerance; recording anyway",
+                            r.cycles, r.difference
+                        ));
+                    }
+                    self.settled = Some((r, name));
+                    settling = None;
+                }
+            }
+            recording = recording_at(&self.out, record_from);
+            let progress = match (cycle_progress(sys), cycle) {
+                (Some((u, o)), Some((c, _))) => angle0.map(|a0| {
+                    // While settling adaptively the end is unknown: estimate it from
+                    // the fewest settling cycles (progress then only ever jumps back once).
+                    let end = match &settling {
+                        Some(s) => a0 + (s.min_cycles() as f64 + c) * FOUR_PI,
+                        None => angle_end,
+                    };
+                    ((self.out[u][o] - a0) / (end - a0)).min(1.0)
+                }),
                 _ => Some((t_new - t0) / (stop_time - t0)),
             };
             let view = View {

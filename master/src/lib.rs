@@ -4,6 +4,7 @@
 //! - [`fmi`]: FMI 2.0 co-simulation import (archive, model description, library, safe instance);
 //! - [`scenario`]: the scenario TOML as data, and its validation against the FMUs ([`system`]);
 //! - [`algorithm`]: initialization and macro stepping (Jacobi / Gauss-Seidel, extrapolation, error control, rollback);
+//! - [`settling`]: when a cyclic run has reached its periodic steady state (adaptive settling);
 //! - [`observer`]: read-only views of the run: CSV results, summary, progress;
 //! - [`sweep`]: design studies, one `cosim run` per point.
 //!
@@ -14,5 +15,6 @@ pub mod fmi;
 pub mod observer;
 pub mod run;
 pub mod scenario;
+pub mod settling;
 pub mod sweep;
 pub mod system;

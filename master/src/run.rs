@@ -7,7 +7,8 @@
 //! `start_time`, `stop_time` (time reached), `macro_steps`, `rejected_steps`,
 //! `wall_time_s`, `forced_steps` (accepted at `min_step` despite the error test),
 //! `limiting_signals` (`[{signal, accepted, rejected}]`: how often each connection
-//! had the largest weighted defect, i.e. set the step size; most frequent first), `scenario`, `algorithm`, `instances.NAME.{power_loss,
+//! had the largest weighted defect, i.e. set the step size; most frequent first),
+//! `settling` (adaptive settling only: `{cycles, difference, signal, converged}`), `scenario`, `algorithm`, `instances.NAME.{power_loss,
 //! calls, call_time_s}` (`power_loss`: time mean over the recorded span, only
 //! for units with that output), `error_estimate.{count, mean, max,
 //! accepted_max, min_step, max_step}`, `results.{file, rows, columns}`,
@@ -125,6 +126,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
                 initialized: false,
                 forced_steps: 0,
                 limiting: Vec::new(),
+                settling: None,
             };
             (o, Vec::new(), Vec::new(), None)
         }
@@ -168,6 +170,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         "rejected_steps": outcome.rejected_steps,
         "forced_steps": outcome.forced_steps,
         "limiting_signals": outcome.limiting.iter().map(|(n, a, r)| json!({"signal": n, "accepted": a, "rejected": r})).collect::<Vec<_>>(),
+        "settling": outcome.settling.as_ref().map(|(r, name)| json!({"cycles": r.cycles, "difference": r.difference, "signal": name, "converged": r.converged})),
         "wall_time_s": outcome.wall_time_s,
         "scenario": sys.scenario.file.display().to_string(),
         "algorithm": sys.scenario.algorithm,

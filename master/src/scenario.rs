@@ -10,6 +10,11 @@
 //!   value after initialization; the run ends at the first communication point
 //!   past that angle, so it overshoots by at most one macro step),
 //!   `settle_cycles = M` (M more cycles run first and are not recorded),
+//!   `settle_tolerance = tol` with `settle_signals = ["crank.omega", ...]`
+//!   (adaptive settling: settle until two consecutive cycles agree, at equal
+//!   cycle angle, to `tol` relative to each signal's largest magnitude over the
+//!   cycle; at least `max(M, 2)` cycles, at most `max_settle_cycles` (default
+//!   10), after which the run records anyway with a warning),
 //!   `stop_time` together with `cycles` (or `--stop`) is an upper bound on time:
 //!   the run ends there successfully, with a warning saying how far it got.
 //! - `[algorithm] threads` (Jacobi: step units on this many threads, default 1),
@@ -83,6 +88,9 @@ pub struct RawSimulation {
     pub cycles: Option<f64>,
     pub settle_cycles: Option<f64>,
     pub cycle_variable: Option<String>,
+    pub settle_tolerance: Option<f64>,
+    pub max_settle_cycles: Option<u32>,
+    pub settle_signals: Option<Vec<String>>,
 }
 
 #[derive(Deserialize, Debug, Clone, Default)]
@@ -228,7 +236,18 @@ pub enum Stop {
         cycles: f64,
         settle: f64,
         max_time: Option<f64>,
+        /// Adaptive settling (`settle_tolerance`), else `None`: `settle` cycles.
+        adaptive: Option<AdaptiveSettling>,
     },
+}
+
+/// Settle until the last two settling cycles agree (see the module docs).
+#[derive(Clone, Debug, serde::Serialize, PartialEq)]
+pub struct AdaptiveSettling {
+    pub tolerance: f64,
+    pub max_cycles: u32,
+    /// `instance.variable` outputs compared between cycles.
+    pub signals: Vec<(String, String)>,
 }
 
 /// A parsed scenario, paths resolved.
@@ -305,10 +324,15 @@ impl Scenario {
         let stop_time = positive(sim.stop_time, "stop_time", sim_line)?;
         let stop = match (stop_time, positive(sim.cycles, "cycles", sim_line)?) {
             (Some(t), None) => {
-                if sim.settle_cycles.is_some() || sim.cycle_variable.is_some() {
+                if sim.settle_cycles.is_some()
+                    || sim.cycle_variable.is_some()
+                    || sim.settle_tolerance.is_some()
+                    || sim.settle_signals.is_some()
+                    || sim.max_settle_cycles.is_some()
+                {
                     return Err(err(
                         Some(sim_line),
-                        "`settle_cycles`/`cycle_variable` need `cycles`".into(),
+                        "`settle_cycles`/`settle_tolerance`/`settle_signals`/`max_settle_cycles`/`cycle_variable` need `cycles`".into(),
                     ));
                 }
                 if t <= start_time {
@@ -337,11 +361,39 @@ impl Scenario {
                         format!("settle_cycles must be >= 0, got {settle}"),
                     ));
                 }
+                let adaptive = match (sim.settle_tolerance, &sim.settle_signals) {
+                    (None, None) if sim.max_settle_cycles.is_none() => None,
+                    (Some(tol), Some(names)) if tol > 0.0 && tol.is_finite() && !names.is_empty() => {
+                        let signals = names
+                            .iter()
+                            .map(|n| {
+                                split_name(n).ok_or_else(|| {
+                                    err(Some(sim_line), format!("settle_signals: `{n}` is not `instance.variable`"))
+                                })
+                            })
+                            .collect::<Result<Vec<_>, _>>()?;
+                        let max_cycles = sim.max_settle_cycles.unwrap_or(10);
+                        if (max_cycles as f64) < settle.max(2.0) {
+                            return Err(err(
+                                Some(sim_line),
+                                format!("max_settle_cycles = {max_cycles} is below the minimum of max(settle_cycles, 2) = {}", settle.max(2.0)),
+                            ));
+                        }
+                        Some(AdaptiveSettling { tolerance: tol, max_cycles, signals })
+                    }
+                    _ => {
+                        return Err(err(
+                            Some(sim_line),
+                            "adaptive settling needs `settle_tolerance` > 0 and a non-empty `settle_signals` list (and optionally `max_settle_cycles`)".into(),
+                        ))
+                    }
+                };
                 Stop::Cycles {
                     variable,
                     cycles,
                     settle,
                     max_time,
+                    adaptive,
                 }
             }
             (None, None) => {
@@ -682,11 +734,37 @@ mod tests {
                 cycles,
                 settle,
                 max_time,
+                adaptive,
             } => {
                 assert_eq!(variable, ("crank".to_string(), "theta".to_string()));
                 assert_eq!((cycles, settle, max_time), (2.0, 3.0, None));
+                assert_eq!(adaptive, None);
             }
             other => panic!("{other:?}"),
+        }
+        // Adaptive settling: tolerance and signals together, a sane maximum.
+        let s = parse(&OK.replace(
+            "stop_time = 1.0",
+            "cycles = 2\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nmax_settle_cycles = 6",
+        ))
+        .unwrap();
+        match s.stop {
+            Stop::Cycles { adaptive: Some(a), .. } => {
+                assert_eq!((a.tolerance, a.max_cycles), (1e-3, 6));
+                assert_eq!(a.signals, vec![("crank".to_string(), "omega".to_string())]);
+            }
+            other => panic!("{other:?}"),
+        }
+        for bad in [
+            "cycles = 2\nsettle_tolerance = 1e-3",
+            "cycles = 2\nsettle_signals = [\"crank.omega\"]",
+            "cycles = 2\nsettle_tolerance = -1\nsettle_signals = [\"crank.omega\"]",
+            "cycles = 2\nsettle_tolerance = 1e-3\nsettle_signals = [\"omega\"]",
+            "cycles = 2\nsettle_cycles = 4\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nmax_settle_cycles = 3",
+            "stop_time = 1.0\nsettle_tolerance = 1e-3",
+        ] {
+            let e = parse(&OK.replace("stop_time = 1.0", bad)).unwrap_err();
+            assert_eq!(e.line, Some(1), "{bad}: {e}");
         }
         let e = parse(&OK.replace("stop_time = 1.0", "")).unwrap_err();
         assert!(e.message.contains("stop_time") && e.line == Some(1), "{e}");

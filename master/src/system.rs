@@ -78,6 +78,8 @@ pub struct System {
     pub cycle_variable: Option<(usize, usize)>,
     /// The crank angle [rad] (cycle variable, or `crank.theta`), for `failure.cycle_angle_deg`.
     pub angle_variable: Option<(usize, usize)>,
+    /// Adaptive settling (`settle_signals`): (unit, output index) per signal.
+    pub settle_signals: Vec<(usize, usize)>,
     pub warnings: Vec<String>,
     /// Interface-Jacobian couplings (`[[coupling]]`), in scenario order.
     pub couplings: Vec<crate::coupling::CouplingPlan>,
@@ -411,6 +413,24 @@ impl System {
             }
             Stop::Time(_) => None,
         };
+        // Adaptive settling: the compared signals, as (unit, output index).
+        let mut settle_signals = Vec::new();
+        if let Stop::Cycles { adaptive: Some(a), .. } = &scenario.stop {
+            let line = scenario.lines.get("simulation").copied();
+            for (inst, var) in &a.signals {
+                let &ui = index
+                    .get(inst.as_str())
+                    .ok_or_else(|| err(line, format!("settle_signals: no unit `{inst}`")))?;
+                let v = units[ui]
+                    .fmu
+                    .md
+                    .find(var)
+                    .filter(|v| v.var_type == VarType::Real)
+                    .ok_or_else(|| err(line, format!("settle_signals: unit `{inst}` has no Real variable `{var}`")))?;
+                let vr = v.vr;
+                settle_signals.push((ui, read_index(&mut units[ui], vr, var)));
+            }
+        }
         // The crank angle for failure reports: the cycle variable, else `crank.theta` if present.
         let angle_variable = cycle_variable.or_else(|| {
             let &ui = index.get("crank")?;
@@ -483,6 +503,7 @@ impl System {
             column_names,
             cycle_variable,
             angle_variable,
+            settle_signals,
             warnings,
             couplings,
         })

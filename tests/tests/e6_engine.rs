@@ -152,3 +152,44 @@ fn interface_jacobian_coupling_gives_the_same_engine_in_ten_times_fewer_steps() 
         assert!((a - b).abs() < 1e-2 * b, "{c}: smallest film {a} coupled vs {b} explicit");
     }
 }
+
+#[test]
+fn adaptive_settling_runs_until_two_cycles_agree_or_says_it_did_not() {
+    // The coupled scenario with `settle_tolerance`: settling ends at the first
+    // cycle boundary where the last two settling cycles agree to the tolerance
+    // (crank speed and bearing forces at equal crank angle); with a tolerance
+    // the engine cannot meet in two cycles and `max_settle_cycles = 2`, the run
+    // still records, warns and reports `converged = false`.
+    let signals = r#"settle_signals = ["crank.omega", "bearing_front.fx", "bearing_front.fy", "bearing_rear.fx", "bearing_rear.fy"]"#;
+    for (tol, max, converged) in [(2e-3, 10, true), (1e-7, 2, false)] {
+        let dir = tempfile::tempdir().unwrap();
+        let sc = scenario_file(dir.path(), "e6_1800rpm_coupled.toml", |t| {
+            t.replace("cycles = 2 ", "cycles = 1 ").replace(
+                "settle_cycles = 1\n",
+                &format!("settle_cycles = 1\nsettle_tolerance = {tol}\nmax_settle_cycles = {max}\n{signals}\n"),
+            )
+        });
+        let out = dir.path().join("out");
+        let (code, log) = run(&sc, &out);
+        assert_eq!(code, 0, "{log}");
+        let s = summary(&out);
+        let st = &s["settling"];
+        eprintln!("tolerance {tol}: {st}");
+        assert_eq!(st["converged"], converged, "{st}");
+        let cycles = st["cycles"].as_u64().unwrap();
+        let d = st["difference"].as_f64().unwrap();
+        if converged {
+            assert!((2..=max).contains(&cycles) && d <= tol, "{st}");
+        } else {
+            assert!(cycles == 2 && d > tol, "{st}");
+            let warned = s["warnings"].as_array().unwrap().iter().any(|w| w.as_str().unwrap_or("").contains("not periodic after 2 settling cycles"));
+            assert!(warned, "{}", s["warnings"]);
+        }
+        // One recorded cycle after settling: about 667 rows at 1e-4 s.
+        let t = Table::read(&out.join("results.csv"));
+        assert!((600..750).contains(&t.rows.len()), "{} rows", t.rows.len());
+        let theta = t.col("crank.theta");
+        let span = theta.last().unwrap() - theta[0];
+        assert!((span - 4.0 * std::f64::consts::PI).abs() < 0.05, "recorded span {span} rad");
+    }
+}

@@ -78,12 +78,14 @@ fn load(scenario: &Path, set: &[String], stop: Option<f64>) -> Result<System, St
                 variable,
                 cycles,
                 settle,
+                adaptive,
                 ..
             } => cosim::scenario::Stop::Cycles {
                 variable,
                 cycles,
                 settle,
                 max_time: Some(t),
+                adaptive,
             },
             cosim::scenario::Stop::Time(_) => cosim::scenario::Stop::Time(t),
         };
