@@ -1,7 +1,8 @@
 //! # piston_skirt: the thesis four-point piston-skirt unit
 //!
 //! The thin FMI shell over [`physics`] (model, sources and sign conventions are
-//! documented there). The unit is stateless (a force element): every output is
+//! documented there). The unit has no physical state (a force element; only a
+//! derivative cache, below): every output is
 //! a direct function of the inputs, so `do_step` has nothing to advance and
 //! returns `StepOutcome::CompletedOutputsPending`: the outputs are evaluated
 //! once, when read, with the inputs at the step end.
@@ -17,11 +18,42 @@
 //! bottom edge `f_ba - f_bt` (`lateral_force` is their sum); `friction` acts
 //! along +Y on the piston (it opposes `u`).
 //!
-//! Directional derivatives (`provides_directional_derivative = true`): central
-//! finite differences of the physics along the seed, step 1e-6 of each input's
-//! natural scale (clearance for `e_*`, `max(|de|, 1 mm/s)` for `de_*`,
-//! `max(|u|, 1 m/s)`, stroke for `s`). Each normal force depends on one edge only
-//! (`f_tt, f_ta` on `e_top, de_top`; `f_bt, f_ba` on `e_bot, de_bot`), plus `u` and `s`.
+//! Directional derivatives (`provides_directional_derivative = true`). The
+//! master's interface coupling asks at every macro step start for one column
+//! per known (`e_top, e_bot, de_top, de_bot`, unit seed) of the four normal
+//! forces, at the inputs whose outputs it has just read. Served as follows:
+//!
+//! - **Fast outputs** `f_tt, f_ta, f_bt, f_ba, lateral_force, asperity_load`:
+//!   `J . seed` with the analytic 4x6 Jacobian of [`physics::derivatives`]
+//!   (each force depends on its own film, squeeze velocity, `u` and `s` only:
+//!   16 structural zeros, exact; the hydrodynamic part by implicit
+//!   differentiation of the closed-form line-contact solution, the asperity part
+//!   by `dF_5/2/dlambda = -5/2 F_3/2`). Agrees with Richardson differences of the
+//!   full evaluation to better than 1e-8 relative wherever those differences are
+//!   themselves accurate (tests); the old central difference was good to ~1e-6.
+//!   `h_tt .. h_ba` are exactly linear (`-+1` on their edge's `e`).
+//! - **Other outputs** (`friction`, `power_loss`, `p_max`, `h_min`, ...): central
+//!   difference of the full evaluation along the seed, step 1e-6 of each
+//!   input's natural scale (clearance for `e_*`, `max(|de|, 1 mm/s)` for `de_*`,
+//!   `max(|u|, 1 m/s)`, stroke for `s`), one pair of evaluations for all of them.
+//! - Any knowns (all six inputs, repeated knowns add their seeds), any seed; a
+//!   zero seed returns zeros; unknowns that are not outputs or knowns that are not
+//!   inputs are an error.
+//! - Kinks: `d/du` at `u = 0` is 0 (the forces are even in `u`); `d/ds` uses the
+//!   liner profile's interior slope on `[0, stroke]` and 0 outside.
+//!
+//! **Cache.** The unit keeps, keyed by the bit patterns of the six inputs, the
+//! four points' line-contact states of the last evaluation (`compute_outputs`)
+//! and the Jacobian built from them by the first derivative call. The master's
+//! four calls per step therefore cost one Jacobian (no Reynolds solve: the
+//! states of the output evaluation are reused; about 2-4 us) instead of eight
+//! full evaluations (about 80-100 us). Why it is safe: every cached value is a
+//! pure function of the parameters and of the key (the states are the very
+//! numbers the evaluation used; the Jacobian from cached states is bit-identical
+//! to one solved from scratch, tested), any other input bits discard the cache,
+//! and the cache is a field of the unit, so it is cloned and postcard-serialized
+//! with the FMU state: restore and rollback give bit-identical results whether
+//! the restored cache is warm, cold or from another point (tested).
 //!
 //! The 2-D alternative (Reynolds over the skirt surface) would keep this
 //! interface: it replaces [`physics::contact`].
@@ -35,8 +67,8 @@ pub mod physics;
 #[cfg(test)]
 mod tests;
 
-use fmu_export::{boolean, declare_variables, real, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, Vr};
-use physics::{SkirtInputs, SkirtOutputs, SkirtParams};
+use fmu_export::{boolean, declare_variables, real, seed_on_inputs, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, Vr};
+use physics::{HydroState, SkirtInputs, SkirtJacobian, SkirtOutputs, SkirtParams};
 use serde::{Deserialize, Serialize};
 use tribology::friction::ShearModel;
 use tribology::greenwood_tripp::AsperityModel;
@@ -97,10 +129,25 @@ declare_variables! {
 /// The inputs in declaration order.
 pub const INPUTS: [Vr; 6] = [E_TOP, E_BOT, DE_TOP, DE_BOT, U, S];
 
-/// The skirt unit: its parameters (no state).
+/// The skirt unit: its parameters (no physical state) and the derivative cache.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PistonSkirtUnit {
     pub params: SkirtParams,
+    /// Results of the last evaluation / Jacobian, keyed by the exact input bits
+    /// (module docs: a pure function of the parameters and the key, so it can
+    /// never change a result; it is serialized with the unit anyway).
+    cache: DerivativeCache,
+}
+
+/// The derivative cache of [`PistonSkirtUnit`].
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+struct DerivativeCache {
+    /// Bit patterns of `[e_top, e_bot, de_top, de_bot, u, s]` the entries below belong to.
+    key: Option<[u64; 6]>,
+    /// The four points' hydrodynamic states of the evaluation at `key`.
+    states: Option<[HydroState; 4]>,
+    /// The Jacobian at `key`.
+    jacobian: Option<SkirtJacobian>,
 }
 
 /// Read the parameters from the store.
@@ -158,10 +205,89 @@ pub fn output_values(o: &SkirtOutputs) -> [(Vr, f64); 18] {
     ]
 }
 
+/// An output whose directional derivative comes from the analytic Jacobian.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum FastRow {
+    /// Normal force of point k (tt, ta, bt, ba).
+    Force(usize),
+    /// Film of point k: `c -+ e`, exactly linear.
+    Film(usize),
+    /// `f_ta + f_ba - f_tt - f_bt`.
+    Lateral,
+    /// Sum of the asperity loads.
+    Asperity,
+}
+
+fn fast_row(vr: Vr) -> Option<FastRow> {
+    Some(match vr {
+        F_TT => FastRow::Force(0),
+        F_TA => FastRow::Force(1),
+        F_BT => FastRow::Force(2),
+        F_BA => FastRow::Force(3),
+        H_TT => FastRow::Film(0),
+        H_TA => FastRow::Film(1),
+        H_BT => FastRow::Film(2),
+        H_BA => FastRow::Film(3),
+        LATERAL_FORCE => FastRow::Lateral,
+        ASPERITY_LOAD => FastRow::Asperity,
+        _ => return None,
+    })
+}
+
+/// `row . dx` of the analytic Jacobian `j` for a fast output.
+fn fast_derivative(j: &SkirtJacobian, row: FastRow, dx: &[f64; 6]) -> f64 {
+    let dot = |r: &[f64; 6]| r.iter().zip(dx).map(|(a, b)| a * b).sum::<f64>();
+    match row {
+        FastRow::Force(k) => dot(&j.normal_force[k]),
+        // h_tt = c - e_top, h_ta = c + e_top, h_bt = c - e_bot, h_ba = c + e_bot.
+        FastRow::Film(k) => [-1.0, 1.0, -1.0, 1.0][k] * dx[k / 2],
+        FastRow::Lateral => {
+            let f = &j.normal_force;
+            dot(&f[1]) + dot(&f[3]) - dot(&f[0]) - dot(&f[2])
+        }
+        FastRow::Asperity => dot(&j.asperity_load),
+    }
+}
+
 impl PistonSkirtUnit {
+    /// A unit with these parameters and an empty cache.
+    pub fn with_params(params: SkirtParams) -> Self {
+        PistonSkirtUnit { params, cache: DerivativeCache::default() }
+    }
+
     /// Outputs for the input vector `[e_top, e_bot, de_top, de_bot, u, s]`.
     pub fn eval(&self, x: &[f64; 6]) -> SkirtOutputs {
-        physics::evaluate(&self.params, &SkirtInputs { e_top: x[0], e_bot: x[1], de_top: x[2], de_bot: x[3], u: x[4], s: x[5] })
+        physics::evaluate(&self.params, &to_inputs(x))
+    }
+
+    /// The analytic Jacobian at `x` (cached by the exact input bits).
+    pub fn jacobian(&mut self, x: &[f64; 6]) -> SkirtJacobian {
+        let key = x.map(f64::to_bits);
+        if self.cache.key != Some(key) {
+            self.cache = DerivativeCache { key: Some(key), states: None, jacobian: None };
+        }
+        if let Some(j) = self.cache.jacobian {
+            return j;
+        }
+        let i = to_inputs(x);
+        let states = match self.cache.states {
+            Some(s) => s,
+            None => physics::derivatives::hydro_states(&self.params, &i),
+        };
+        let j = physics::jacobian(&self.params, &i, Some(&states));
+        self.cache.states = Some(states);
+        self.cache.jacobian = Some(j);
+        j
+    }
+
+    /// Forget the cached evaluation and Jacobian (results never depend on it).
+    pub fn clear_cache(&mut self) {
+        self.cache = DerivativeCache::default();
+    }
+
+    /// Whether a Jacobian is cached for exactly the inputs `x`.
+    pub fn has_cached_jacobian(&self, x: &[f64; 6]) -> bool {
+        self.cache.key == Some(x.map(f64::to_bits)) && self.cache.jacobian.is_some()
     }
 
     fn inputs(store: &Store) -> [f64; 6] {
@@ -173,6 +299,10 @@ impl PistonSkirtUnit {
             store.set_real(vr, v);
         }
     }
+}
+
+fn to_inputs(x: &[f64; 6]) -> SkirtInputs {
+    SkirtInputs { e_top: x[0], e_bot: x[1], de_top: x[2], de_bot: x[3], u: x[4], s: x[5] }
 }
 
 impl Unit for PistonSkirtUnit {
@@ -190,11 +320,16 @@ impl Unit for PistonSkirtUnit {
     fn new(store: &Store, _ctx: &mut Ctx) -> Result<Self, UnitError> {
         let params = params_from_store(store);
         params.validate().map_err(|(name, value, reason)| UnitError::parameter(name, value, reason))?;
-        Ok(PistonSkirtUnit { params })
+        Ok(PistonSkirtUnit::with_params(params))
     }
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
-        let o = self.eval(&Self::inputs(store));
+        let x = Self::inputs(store);
+        let (o, states) = physics::evaluate_with_states(&self.params, &to_inputs(&x));
+        let key = x.map(f64::to_bits);
+        if self.cache.key != Some(key) {
+            self.cache = DerivativeCache { key: Some(key), states: Some(states), jacobian: None };
+        }
         Self::write(store, &o);
         Ok(())
     }
@@ -216,27 +351,44 @@ impl Unit for PistonSkirtUnit {
         _ctx: &mut Ctx,
     ) -> Result<(), UnitError> {
         let x0 = Self::inputs(store);
-        let mut dx = [0.0; 6];
-        for (j, &k) in knowns.iter().enumerate() {
-            let i = INPUTS
-                .iter()
-                .position(|&v| v == k)
-                .ok_or_else(|| UnitError::Other(format!("directional derivative: value reference {} is not an input", k.0)))?;
-            dx[i] += seed[j];
+        let dx = seed_on_inputs(&INPUTS, knowns, seed)?;
+        let mut slow = false;
+        for &vr in unknowns {
+            if fast_row(vr).is_none() {
+                if !output_values(&SkirtOutputs::default()).iter().any(|(v, _)| *v == vr) {
+                    return Err(UnitError::Other(format!("directional derivative: value reference {} is not an output", vr.0)));
+                }
+                slow = true;
+            }
         }
-        let t = fd_step(&x0, &self.params, &dx);
-        let (mut xp, mut xm) = (x0, x0);
-        for i in 0..6 {
-            xp[i] += t * dx[i];
-            xm[i] -= t * dx[i];
+        if dx.iter().all(|&d| d == 0.0) {
+            out.iter_mut().for_each(|o| *o = 0.0);
+            return Ok(());
         }
-        let (op, om) = (output_values(&self.eval(&xp)), output_values(&self.eval(&xm)));
-        for (k, &vr) in unknowns.iter().enumerate() {
-            let i = op
-                .iter()
-                .position(|(v, _)| *v == vr)
-                .ok_or_else(|| UnitError::Other(format!("directional derivative: value reference {} is not an output", vr.0)))?;
-            out[k] = if t > 0.0 { (op[i].1 - om[i].1) / (2.0 * t) } else { 0.0 };
+        let fast = unknowns.iter().any(|&vr| fast_row(vr).is_some());
+        let j = if fast { Some(self.jacobian(&x0)) } else { None };
+        // The other outputs (friction, power loss, p_max, ...): central difference
+        // of the full evaluation along the seed (one pair for all of them).
+        let fd = if slow {
+            let t = fd_step(&x0, &self.params, &dx);
+            let (mut xp, mut xm) = (x0, x0);
+            for i in 0..6 {
+                xp[i] += t * dx[i];
+                xm[i] -= t * dx[i];
+            }
+            Some((output_values(&self.eval(&xp)), output_values(&self.eval(&xm)), t))
+        } else {
+            None
+        };
+        for (o, &vr) in out.iter_mut().zip(unknowns) {
+            // (j is Some whenever a fast row is asked for, fd whenever a slow one is.)
+            *o = match fast_row(vr) {
+                Some(row) => j.as_ref().map_or(0.0, |j| fast_derivative(j, row, &dx)),
+                None => fd.as_ref().map_or(0.0, |(op, om, t)| match op.iter().position(|(v, _)| *v == vr) {
+                    Some(i) if *t > 0.0 => (op[i].1 - om[i].1) / (2.0 * t),
+                    _ => 0.0,
+                }),
+            };
         }
         Ok(())
     }

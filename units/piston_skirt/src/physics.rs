@@ -36,13 +36,26 @@
 //! `F_x,bot = f_ba - f_bt` at the bottom edge. `friction` is the axial force on
 //! the piston along +Y, opposing `u`; `power_loss = -friction * u >= 0`.
 //!
+//! Derivatives: [`derivatives`] gives the analytic Jacobian of the four normal
+//! forces (and of the total asperity load) with respect to the six inputs;
+//! [`evaluate_with_states`] hands over the four line-contact states it solved so
+//! that the Jacobian at the same inputs needs no further Reynolds solve.
+//!
+//! Cost (criterion, `benches/evaluate.rs`): the Greenwood-Tripp profile integrals
+//! (64 spline evaluations per function per point with `lambda < 12`) and the
+//! Reynolds rupture root (about 1 us per point) dominate; the real contact area
+//! is only computed where it is used (boundary friction, `lambda < 3`).
+//!
 //! Must never: panic, or return non-finite outputs for finite inputs.
 
 use serde::{Deserialize, Serialize};
 use tribology::friction::{boundary_friction, shear_force_per_width, BoundaryFriction, ShearModel};
 use tribology::greenwood_tripp::{composite_modulus, AsperityModel, GreenwoodTripp, StatFunctions};
 use tribology::lubricant::{LinerTemperature, Vogel};
-use tribology::reynolds::{effective_film, effective_film_slope, LineContact};
+use tribology::reynolds::{effective_film, effective_film_slope, LineContact, LineContactSolution};
+
+pub mod derivatives;
+pub use derivatives::{jacobian, HydroState, PointPartials, SkirtJacobian};
 
 /// Skirt parameters (E6 defaults, engine-model.md section 2).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -157,22 +170,42 @@ pub struct ContactResult {
     pub lambda: f64,
 }
 
-/// Normal force and friction at one point of film `h`, squeeze `dh_dt`,
-/// sliding speed `u`, viscosity `eta`.
-pub fn contact(p: &SkirtParams, eta: f64, u: f64, h: f64, dh_dt: f64) -> ContactResult {
+/// The hydrodynamic line-contact solution at one point: the effective film
+/// `h_eff(h)` and its squeeze velocity `dh_dt h_eff'(h)` solved by
+/// [`LineContact::solve`] (the part of [`contact`] the derivatives reuse).
+pub fn hydro_solution(p: &SkirtParams, eta: f64, u: f64, h: f64, dh_dt: f64) -> LineContactSolution {
     let hf = p.h_floor;
     let h_eff = effective_film(h, hf);
     // The squeeze velocity of the effective film.
     let dh_eff = dh_dt * effective_film_slope(h, hf);
-    let sol = LineContact { radius: p.radius }.solve(eta, u, h_eff, dh_eff);
+    LineContact { radius: p.radius }.solve(eta, u, h_eff, dh_eff)
+}
+
+/// Normal force and friction at one point of film `h`, squeeze `dh_dt`,
+/// sliding speed `u`, viscosity `eta`.
+pub fn contact(p: &SkirtParams, eta: f64, u: f64, h: f64, dh_dt: f64) -> ContactResult {
+    contact_with_solution(p, eta, u, h, dh_dt).0
+}
+
+/// [`contact`] together with the hydrodynamic solution it used.
+///
+/// The real asperity contact area is only needed for the boundary friction,
+/// so it is computed only where `lambda < lambda_boundary` (the same results
+/// as computing it always, at half the asperity cost for `3 <= lambda < 12`).
+pub fn contact_with_solution(p: &SkirtParams, eta: f64, u: f64, h: f64, dh_dt: f64) -> (ContactResult, LineContactSolution) {
+    let sol = hydro_solution(p, eta, u, h, dh_dt);
     let hydro = p.width * sol.load_per_width;
     let half = 0.5 * p.length;
-    let (w_a, a_a) = p.gt.load_and_area(p.asperity_model, h, p.radius, half, p.width);
     let lambda = p.gt.lambda(h);
+    let (w_a, bound) = if lambda < p.lambda_boundary {
+        let (w_a, a_a) = p.gt.load_and_area(p.asperity_model, h, p.radius, half, p.width);
+        (w_a, boundary_friction(&p.boundary, a_a, w_a))
+    } else {
+        (p.gt.load_profile_or_uniform(p.asperity_model, h, p.radius, half, p.width), 0.0)
+    };
     let visc = p.width * shear_force_per_width(p.shear, &sol, half, p.boundary.tau0);
-    let bound = if lambda < p.lambda_boundary { boundary_friction(&p.boundary, a_a, w_a) } else { 0.0 };
     let dir = u.abs() / (u * u + p.u_reg * p.u_reg).sqrt();
-    ContactResult {
+    let c = ContactResult {
         h,
         normal_force: hydro + w_a,
         hydro_force: hydro,
@@ -182,7 +215,8 @@ pub fn contact(p: &SkirtParams, eta: f64, u: f64, h: f64, dh_dt: f64) -> Contact
         boundary_friction_directed: bound * dir,
         p_max: sol.p_max,
         lambda,
-    }
+    };
+    (c, sol)
 }
 
 /// The unit's inputs.
@@ -232,10 +266,18 @@ pub fn films(c: f64, i: &SkirtInputs) -> ([f64; 4], [f64; 4]) {
 
 /// Evaluate the four-point model.
 pub fn evaluate(p: &SkirtParams, i: &SkirtInputs) -> SkirtOutputs {
+    evaluate_with_states(p, i).0
+}
+
+/// [`evaluate`] together with the four points' solved hydrodynamic states (tt,
+/// ta, bt, ba), which [`derivatives::jacobian`] reuses at the same inputs.
+pub fn evaluate_with_states(p: &SkirtParams, i: &SkirtInputs) -> (SkirtOutputs, [HydroState; 4]) {
     let temperature = p.liner.at(i.s);
     let eta = p.vogel.viscosity(temperature);
     let (h, hd) = films(p.clearance, i);
-    let contacts = [0, 1, 2, 3].map(|k| contact(p, eta, i.u, h[k], hd[k]));
+    let solved = [0, 1, 2, 3].map(|k| contact_with_solution(p, eta, i.u, h[k], hd[k]));
+    let contacts = solved.map(|(c, _)| c);
+    let states = solved.map(|(_, s)| HydroState::from(&s));
     let visc: f64 = contacts.iter().map(|c| c.viscous_friction).sum();
     let bound: f64 = contacts.iter().map(|c| c.boundary_friction_directed).sum();
     let sgn = if i.u > 0.0 {
@@ -247,7 +289,7 @@ pub fn evaluate(p: &SkirtParams, i: &SkirtInputs) -> SkirtOutputs {
     };
     let friction = -sgn * (visc + bound) + 0.0;
     let normal: f64 = contacts.iter().map(|c| c.normal_force).sum();
-    SkirtOutputs {
+    let o = SkirtOutputs {
         contacts,
         friction,
         friction_viscous: -sgn * visc + 0.0, // + 0.0: no negative zero
@@ -260,7 +302,8 @@ pub fn evaluate(p: &SkirtParams, i: &SkirtInputs) -> SkirtOutputs {
         lateral_force: contacts[1].normal_force + contacts[3].normal_force - contacts[0].normal_force - contacts[2].normal_force,
         p_max: contacts.iter().map(|c| c.p_max).fold(0.0, f64::max),
         h_min: h.iter().copied().fold(f64::INFINITY, f64::min),
-    }
+    };
+    (o, states)
 }
 
 #[cfg(test)]

@@ -96,6 +96,10 @@ pub fn f_1(lambda: f64) -> f64 {
     (normal_pdf(lambda) - lambda * normal_q(lambda)).max(0.0)
 }
 
+/// Film parameter beyond which the profile integrals of [`GreenwoodTripp`] are
+/// cut: `F_n(12) < 1e-33`, nothing left to integrate.
+pub const PROFILE_LAMBDA_CUT: f64 = 12.0;
+
 /// Hermite table of ln F_n on a uniform grid, with exact node slopes.
 struct Table {
     lo: f64,
@@ -341,12 +345,11 @@ impl GreenwoodTripp {
     /// `int_{-half_len}^{half_len} F(lambda(x)) dx` over a parabolic face
     /// `h(x) = h_m + x^2/(2R)` (symmetric about the minimum film).
     fn profile_integral<F: Fn(f64) -> f64>(&self, f: F, h_m: f64, radius: f64, half_len: f64) -> f64 {
-        const LAMBDA_CUT: f64 = 12.0; // F_n(12) < 1e-33: nothing left to integrate
         let l_m = self.lambda(h_m);
-        if l_m >= LAMBDA_CUT {
+        if l_m >= PROFILE_LAMBDA_CUT {
             return 0.0;
         }
-        let x_end = (2.0 * radius * self.sigma * (LAMBDA_CUT - l_m)).sqrt().min(half_len);
+        let x_end = (2.0 * radius * self.sigma * (PROFILE_LAMBDA_CUT - l_m)).sqrt().min(half_len);
         // Panels graded towards the minimum film.
         let (x, w) = gl16();
         let mut sum = 0.0;

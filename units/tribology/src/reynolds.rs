@@ -51,7 +51,7 @@ use crate::roots::brent;
 use std::f64::consts::PI;
 
 /// `x - sin(x)` without cancellation for small `x`.
-fn x_minus_sin(x: f64) -> f64 {
+pub fn x_minus_sin(x: f64) -> f64 {
     if x.abs() < 1.0 {
         // x^3/3! - x^5/5! + ...
         let x2 = x * x;
@@ -73,13 +73,13 @@ fn x_minus_sin(x: f64) -> f64 {
 }
 
 /// `I2(phi) = int_0^phi sin^2 t dt = (2 phi - sin 2phi)/4`.
-fn i2(phi: f64) -> f64 {
+pub fn i2(phi: f64) -> f64 {
     x_minus_sin(2.0 * phi) / 4.0
 }
 
 /// `I4(phi) = int_0^phi sin^4 t dt = 3phi/8 - sin(2phi)/4 + sin(4phi)/32`, by its
 /// Maclaurin series for `phi < 0.5` (the closed form cancels to `phi^5/5` there).
-fn i4(phi: f64) -> f64 {
+pub fn i4(phi: f64) -> f64 {
     if phi < 0.5 {
         // sin^4 t = sum_{k>=2} (-1)^k (4^(2k) - 4^(k+1)) / (8 (2k)!) t^(2k)
         let mut sum = 0.0;
@@ -104,7 +104,7 @@ fn i4(phi: f64) -> f64 {
 }
 
 /// `K(phi) = int_0^phi sin^2 cos^2 - cos(phi) sin^3(phi) / 4`.
-fn k_fun(phi: f64) -> f64 {
+pub fn k_fun(phi: f64) -> f64 {
     x_minus_sin(4.0 * phi) / 32.0 - phi.cos() * phi.sin().powi(3) / 4.0
 }
 
@@ -124,7 +124,7 @@ fn pressure_dimless(phi: f64, phi_e: f64, s: f64) -> f64 {
 
 /// Beyond this `|S|` the squeeze dominates completely (rupture at the inlet for
 /// separation, no rupture for approach).
-const S_LIMIT: f64 = 1e10;
+pub const S_LIMIT: f64 = 1e10;
 
 /// A smooth film bounded below by `h_floor`, for the hydrodynamic solution:
 /// `h_eff = h_floor + s ln(1 + exp((h - h_floor)/s))` with `s = h_floor/2`
