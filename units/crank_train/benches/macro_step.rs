@@ -1,6 +1,6 @@
 //! Cost of one macro step of 0.1 deg of crank at 1800 rpm (9.26 us) with all
-//! inputs held, for the floating E6 crank train (7 coordinates) and the
-//! idealised one, at the unit's default tolerances.
+//! inputs held, for the floating E6 crank train (7 coordinates; and flexible,
+//! 10 coordinates) and the idealised one, at the unit's default tolerances.
 use criterion::{criterion_group, criterion_main, Criterion};
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::{LoadPath, Params};
@@ -31,6 +31,13 @@ fn bench(c: &mut Criterion) {
     let (ct0, path, h) = setup(floating);
     c.bench_function("macro_step_0.1deg_floating_7dof", |b| {
         b.iter_batched(|| ct0.clone(), |mut ct| { ct.step(black_box(h), &path).unwrap(); ct }, criterion::BatchSize::SmallInput)
+    });
+    // the same with the flexible crankshaft (twist + two bending modes: 10 coordinates, issue 8)
+    let mut flexible = ct0.params.clone();
+    flexible.flexible = true;
+    let (ctf, pathf, _) = setup(flexible);
+    c.bench_function("macro_step_0.1deg_floating_flexible_10dof", |b| {
+        b.iter_batched(|| ctf.clone(), |mut ct| { ct.step(black_box(h), &pathf).unwrap(); ct }, criterion::BatchSize::SmallInput)
     });
     let mut free_inputs = Params::e6();
     free_inputs.ideal_bearings = false;

@@ -9,7 +9,8 @@
 //! connecting rod closes the loop by exact kinematics.
 //!
 //! ## Formulation
-//! Minimal coordinates `q = [theta, X0, Y0, alpha, beta, x_p, gamma]` with a
+//! Minimal coordinates `q = [theta, X0, Y0, alpha, beta, x_p, gamma]` (plus
+//! `eta, b_1, b_2` when `flexible`, locked otherwise) with a
 //! Lagrangian (projected Newton-Euler) model and no constraint equations:
 //! see [`physics::model`] for the map and the equations, [`physics`] for why,
 //! and [`physics::integrator`] for the implicit TR-BDF2 integration with
@@ -25,6 +26,26 @@
 //! `torsion_damping_ratio` (1 %). The bearing torques act on the throw side,
 //! the load torque on the flywheel; `flywheel_omega` and `flywheel_twist`
 //! report the flywheel side. Default false: the rigid model, unchanged.
+//!
+//! ## Flexible bending (issue 8)
+//! With `flexible = true` and `crank_bending = true` (default) on floating
+//! bearings, the crankshaft's first two free-free bending modes of flexbody's
+//! tuned E6 beam model are added (coordinates `B1`, `B2` of [`physics::model`]):
+//! 420.5 Hz in the throw plane and 516.0 Hz normal to it (thesis Table 6.3 FE:
+//! 415, 513 Hz), mass-normalised modes in the crankshaft's mean-axis frame,
+//! modal damping `bending_damping_ratio` (1 %). They deflect the crank pin
+//! (hence the rod/piston loop) and the two journal centres (hence `mb*_x/y/vx/vy`);
+//! the outputs `crank_bending_1`, `crank_bending_2` are the elastic crank-pin
+//! deflections in the two modes (m, along the throw and normal to it, body
+//! frame). The spin couples the two modes (Coriolis, flexbody's `G_z`
+//! invariant: 415.7 / 521.9 Hz in the body frame at 1800 rpm); global-frame
+//! outputs (`piston_a`, `mb*_y`) see the body-frame vibration shifted by
+//! +- the crank speed. The neglected terms (centrifugal softening, -0.2 % /
+//! -0.1 % at 1800 rpm) and why the flywheel rides on the body frame (its
+//! nodding on the overhang is not modelled): see [`physics::model`]. With
+//! `ideal_bearings` the bending modes are locked (the bearings hold the body
+//! frame, not the deflecting journals); `crank_bending = false` keeps the
+//! torsion-only flexible model.
 //!
 //! ## Inputs and signs
 //! - `f_gas` (N): gas force, positive pushing the piston along -Y (at the pin, on the piston axis).

@@ -87,3 +87,12 @@ fn fmpy_simulation_equals_the_rust_physics() {
     assert!(fm[2].iter().any(|x| x.abs() > 1e-8), "the journals must move");
     eprintln!("fmpy vs rust over {steps} steps: worst relative difference {worst:e}");
 }
+
+#[test]
+fn flexible_bending_passes_the_fmpy_roundtrip() {
+    // issue 8: the flexible crank (twist and the two bending modes, floating on the test
+    // springs) through fmpy's validation, state round trip and two instances
+    let mut sets: Vec<(&str, f64)> = FLOATING.to_vec();
+    sets.extend([("flexible", 1.0), ("f_gas", 8e3), ("mb1_fy", -200.0)]);
+    standard_fmpy_checks("crank_train", 0.1f64.to_radians() / 188.5, 40, &sets);
+}

@@ -53,7 +53,7 @@
 //! crank axis `Z`, `w = (0, 0, omega)`):
 //! - translation: `m a + S_t q'' + (rigid terms) = sum F` (body axes),
 //! - rotation about Z: `J_zz omega' + (S_r)_z q'' = sum M_z`,
-//! - elastic: `M_ff q'' + C q' + (K - omega^2 (H_xx + H_yy)) q + omega (G_z - G_z^T) q' + omega' G_z q
+//! - elastic: `M_ff q'' + C q' + (K - omega^2 H_zz) q + omega (G_z - G_z^T) q' + omega' G_z q
 //!   = Q - S_t^T a_B - (S_r)_z^T omega' + omega (N_z [v; w])` where `a_B` is the body-axis
 //!   acceleration of the origin.
 //!

@@ -7,23 +7,22 @@
 //! position from the crank-pin position and the lateral pin position), so a
 //! minimal-coordinate Lagrangian formulation has no constraint equations, no
 //! drift and no stabilisation to tune, and it is the smallest system to
-//! solve (seven rigid-body coordinates, plus the flywheel twist when `flexible`). Body contributions are projected onto
+//! solve (seven rigid-body coordinates, plus the flywheel twist and two
+//! crankshaft bending modes when `flexible`). Body contributions are projected onto
 //! the coordinates through Jacobians computed by forward jets ([`jet`]), so
-//! the equations are exactly consistent with the kinetic energy; a modal
-//! (flexible) body later adds its modal coordinates to `q` and its
-//! floating-frame terms to the same projection (issue 8).
+//! the equations are exactly consistent with the kinetic energy.
 //!
-//! Extending to modal bodies (issue 8): the jets carry gradients of fixed
-//! length [`jet::N`] = 8 (seven rigid coordinates and the flywheel twist
-//! [`model::ET`] of the `flexible` torsion, locked when rigid: the extra zero
-//! gradient entries leave rigid runs bit-identical); a further floating-frame modal body adds its modal
-//! coordinates `eta` to `q` (raise `N`, or make it a const generic), maps its
-//! marker points as `O + R (rho_0 + Phi eta)` with the same jet arithmetic
-//! (the Jacobian columns `R Phi` and the Coriolis terms `2 w x Phi eta'` then
-//! come out of the chain rule), and adds `K_modal eta + C_modal eta'` to the
-//! generalised forces and to Newton's `k`, `c` matrices exactly as the linear
-//! force elements do now. The integrator is independent of `N` up to the
-//! stack-array size.
+//! Modal bodies (issue 8): the jets carry gradients of fixed length
+//! [`jet::N`] = 10 (seven rigid coordinates, the flywheel twist [`model::ET`] and
+//! the crankshaft bending modes [`model::B1`], [`model::B2`], locked when rigid:
+//! the extra zero gradient entries leave rigid runs bit-identical). The bending
+//! modes map the interface points as `O + R (rho_0 + Phi b)` with the same jet
+//! arithmetic (the Jacobian columns `R Phi` and their convective terms come out of
+//! the chain rule) and add `K_modal b + C_modal b'` to the generalised forces and
+//! to Newton's `k`, `c` matrices exactly as the linear force elements do; see
+//! [`model`] for the mean-axis frame and the neglected terms. A further modal
+//! body (conrod, flywheel) would follow the same pattern (raise `N`). The
+//! integrator is independent of `N` up to the stack-array size.
 //!
 //! Sources: thesis ch. 3 and 5 (bodies, joints, the ADAMS rigid model of
 //! Table 5.1, data of Table 5.2); engine-model.md sections 1, 2, 4, 8;

@@ -2,7 +2,7 @@
 //! generalised coordinates to the bodies, and the projected equations of
 //! motion `M(q) q'' + h(q, q') = Q(t, q, q')`.
 //!
-//! Generalised coordinates `q` (indices [`TH`] .. [`GP`]):
+//! Generalised coordinates `q` (indices [`TH`] .. [`B2`], `N` = 10):
 //!
 //! | index | coordinate | meaning |
 //! |---|---|---|
@@ -12,6 +12,8 @@
 //! | `XP` | `x_p` | lateral pin displacement from the cylinder axis `x = -delta`, m |
 //! | `GP` | `gamma` | piston tilt about +Z (right-handed), rad |
 //! | `ET` | `eta` | flywheel twist against the crank throw about the body axis, rad (`flexible` only) |
+//! | `B1` | `b_1` | crankshaft bending mode 1 (in the throw plane, 420.5 Hz free-free): elastic crank-pin deflection along body `y`, m (`flexible` + `crank_bending`, floating bearings) |
+//! | `B2` | `b_2` | crankshaft bending mode 2 (normal to the throw plane, 516.0 Hz free-free): elastic crank-pin deflection along body `x`, m (as `B1`) |
 //!
 //! Flexible torsion (`flexible`, issue 8, first step): the crankshaft's first
 //! torsional mode between the throw and the flywheel as one modal coordinate
@@ -25,7 +27,67 @@
 //! load torque on the flywheel (at the flywheel speed). Rigid (`flexible = false`):
 //! `eta` is locked at 0 and the equations are the rigid ones, bit for bit.
 //!
-//! Crank body (crankshaft + flywheel, rigid) orientation `R = Ry(beta) Rx(alpha) Rz(theta)`,
+//! Flexible bending (`flexible` and `crank_bending`, issue 8): the crankshaft's first two
+//! free-free bending modes ([`CRANK_BENDING_MODES`], from `flexbody::e6`'s tuned beam
+//! model: 420.5 Hz in the throw plane, 516.0 Hz normal to it; thesis Table 6.3 FE 415,
+//! 513 Hz) as coordinates `b_1`, `b_2`, floating frame of reference with small
+//! deformation. The crank body frame is the crankshaft's **mean-axis (Tisserand) frame**:
+//! the free-free modes are mass-orthogonal to the rigid-body modes, so the crankshaft's
+//! linear and angular momentum of deformation vanish (`S_t = S_r = 0` to round-off for
+//! the FE mass matrix) and the rigid-elastic inertia coupling drops out. The modes act on
+//! the rest of the model only through
+//! - the deflected interface points, `O + R (rho_0 + sum_i u_i b_i)` with the
+//!   translations `u_i` per unit coordinate of the front journal, the crank pin and the
+//!   flywheel-end journal (body frame, all three components): the pin feeds the exact
+//!   rod/piston loop closure, the journals the bearing outputs `mb*_x/y/vx/vy`, so the
+//!   gas, inertia and bearing forces load the modes through the same Jet gradients
+//!   (virtual work), with no further terms;
+//! - modal mass `m_i` (the coordinates are scaled to 1 m of pin deflection along the
+//!   mode's main direction, `m_i = 1 / phi_pin^2` of the mass-normalised mode: 47.63 kg,
+//!   24.58 kg), stiffness `m_i (2 pi f_i)^2` and damping `2 zeta m_i 2 pi f_i`
+//!   (`bending_damping_ratio`, 1 %), also in Newton's `k`, `c` matrices;
+//! - the Coriolis (gyroscopic) coupling of the two modes in the spinning body frame,
+//!   `Q_1 = -w3 g b_2'`, `Q_2 = +w3 g b_1'` ([`BENDING_GYROSCOPIC`], the skew part of
+//!   flexbody's invariant `G_z`): first order in `b`, power-free, it splits the modes
+//!   at 1800 rpm from 420.5 / 516.0 Hz to 415.7 / 521.9 Hz in the body frame. Its
+//!   reaction on the rotation equation (`d/dt (b^T G_z^T b')`) is second order in `b`
+//!   and dropped.
+//!
+//! Uniform gravity does no work on the modes (`S_t = 0`). Frame conventions: the crank
+//! body frame at `theta = 0` is flexbody's crankshaft part frame (`z` along the axis
+//! towards the flywheel, the pin at `+y`); mode 1 positive moves the pin outwards along
+//! the throw, mode 2 along `+x`.
+//!
+//! Neglected (first-order floating frame; the kinetic energy is that of the map above
+//! plus the power-free Coriolis force, so the model stays exactly conservative):
+//! - the centrifugal softening of the modes, the force `+w3^2 H_zz b` (`H_zz =
+//!   (E_z Phi)^T M (E_z Phi)`, order `(Omega / omega)^2` = 0.5 % of the modal
+//!   stiffness): with it the rotating-frame modes at 1800 rpm would be 414.9 / 521.2 Hz
+//!   instead of 415.7 / 521.9 Hz (-0.2 %, -0.1 %; rotating-frame eigenproblem with
+//!   flexbody's invariants, `tests/bending_modes.rs`),
+//!   the angular-acceleration term `w3' G_z b` and the Coriolis terms of the tilt rates
+//!   `w1`, `w2`;
+//! - the first-order change of the crankshaft's inertia tensor with `b` and the
+//!   centrifugal loading of the modes by the crankshaft's own mass (a deflection that
+//!   is constant in the body frame at constant speed);
+//! - the modes' nodal rotations (the journals are point contacts in X/Y; the small
+//!   twist of the journals in mode 2 does no work against the bearing torques here).
+//!
+//! These are of the order `(Omega / omega)^2` (0.005 at 1800 rpm) or second order in
+//! `b`; the remaining ModalBody invariants of flexbody (`H_ab`, `N_a`) would add them.
+//!
+//! The flywheel rides on the body frame, not on the crankshaft's elastic flywheel seat
+//! (a modelling decision; the issue asks for the tuned 421/516 Hz shaft modes). The
+//! consequence: the flywheel nodding on the overhang is not represented. In the full
+//! beam model of shaft plus flywheel (free-free) the lowest bending pair is that
+//! nodding, 217 and 230 Hz, and the shaft modes move to 545 and 551 Hz; a Ritz model
+//! on the two free-free shaft modes with the flywheel on the seat would give 248 and
+//! 282 Hz for the nodding (+14 %, +23 %) and lose the shaft modes, so it was not
+//! taken. Representing both needs more modes or constraint modes at the seat
+//! (Craig-Bampton, flexbody::cms). With `ideal_bearings` the bending modes are locked
+//! ([`Params::bending_active`]).
+//!
+//! Crank body (crankshaft + flywheel; rigid but for the modes above) orientation `R = Ry(beta) Rx(alpha) Rz(theta)`,
 //! position of a body point `rho`: `O + R rho`, `O = (X0, Y0, 0)`. Body-frame
 //! angular velocity (exact): `w = (a' cos th + b' cos a sin th, -a' sin th + b' cos a cos th, th' - b' sin a)`.
 //! Journal centres are the body points `(0, 0, z_mb1)` and `(0, 0, z_mb2)`;
@@ -117,7 +179,9 @@ pub struct BendingMode {
 /// (516.0 Hz; thesis 513 Hz). Signs: mode 1 positive moves the pin along `+y`
 /// (outwards along the throw), mode 2 along `+x`. Components below 1e-13 of the
 /// pin deflection (round-off of the symmetric beam model) are set to 0. Recomputed
-/// from flexbody and compared by `tests/bending_modes.rs`.
+/// from flexbody and compared by `tests/bending_modes.rs`. They belong to the E6
+/// geometry (crank radius 55.5625 mm, journals at -/+70 mm, flywheel seat at 180 mm):
+/// they do not follow changes of `crank_radius`, `mb*_z` or `flywheel_z`.
 pub const CRANK_BENDING_MODES: [BendingMode; 2] = [
     BendingMode {
         frequency_hz: 420.5010804371,
@@ -148,6 +212,15 @@ pub const TORSION_STIFFNESS_DEFAULT: f64 = {
     let (ic, iflw) = (0.030071, 2.454628);
     w * w * ic * iflw / (ic + iflw)
 };
+
+/// Gyroscopic coupling of the two bending modes by the crankshaft's spin, kg: the skew
+/// part of flexbody's `G_z = Phi^T M E_z Phi` (`flexbody::modal`; mass-normalised modes,
+/// consistent FE mass) in the pin-deflection scaling,
+/// `g = (G_z[0][1] - G_z[1][0]) / (phi_pin_1 phi_pin_2)` with the signed pin components
+/// `phi_pin_1 = -0.144892` (y), `phi_pin_2 = 0.201691` (x) of the mass-normalised modes.
+/// The modal forces are `Q_1 = -w3 g b_2'`, `Q_2 = +w3 g b_1'` (power-free). Recomputed
+/// by `tests/bending_modes.rs`.
+pub const BENDING_GYROSCOPIC: f64 = 53.23022104984;
 
 /// Model parameters (SI units). Defaults: [`Params::e6`].
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -780,6 +853,15 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
                 out.k[B1 + i][B1 + i] += kb;
                 out.c[B1 + i][B1 + i] += cb;
             }
+        }
+        // Coriolis coupling of the modes in the spinning body frame (first order in b;
+        // its counterpart in the rotation equation is second order and dropped)
+        let g = BENDING_GYROSCOPIC * kin.crank_w[2].w;
+        out.q[B1] -= g * kin.bending[1].d;
+        out.q[B2] += g * kin.bending[0].d;
+        if jac {
+            out.c[B1][B2] += g;
+            out.c[B2][B1] -= g;
         }
     }
     // planar rotations of conrod and piston

@@ -647,7 +647,7 @@ fn flexible_mass_matrix_is_the_kinetic_energy_of_the_deflected_map() {
 #[test]
 fn flexible_bending_on_floating_springs_conserves_its_elastic_energy() {
     // at rest, gravity off, floating undamped supports and guides: all the energy starts in
-    // the bending modes, E = sum k_i b_i^2 / 2 exactly (modal stiffness of
+    // the bending modes, E = sum k_i b_i^2 / 2 (modal stiffness of
     // CRANK_BENDING_MODES); it is exchanged with the frame, the rod and the piston
     let mut p = Params::e6();
     p.support_stiffness = 1e9;
@@ -660,9 +660,16 @@ fn flexible_bending_on_floating_springs_conserves_its_elastic_energy() {
     let mut ct = CrankTrain::new(p.clone(), tol(1e-9)).unwrap();
     ct.q[B1] = 2e-5;
     ct.q[B2] = -1e-5;
-    let e0 = 0.5 * (p.bending_stiffness_damping(0).0 * 4e-10 + p.bending_stiffness_damping(1).0 * 1e-10);
+    // plus the support springs, stretched by the journal deflections of the modes (theta = 0:
+    // body frame = global frame)
+    let m = &CRANK_BENDING_MODES;
+    let mut e0 = 0.5 * (p.bending_stiffness_damping(0).0 * 4e-10 + p.bending_stiffness_damping(1).0 * 1e-10);
+    for j in [|m: &BendingMode| m.main_front, |m: &BendingMode| m.main_rear] {
+        let (x, y) = (2e-5 * j(&m[0])[0] - 1e-5 * j(&m[1])[0], 2e-5 * j(&m[0])[1] - 1e-5 * j(&m[1])[1]);
+        e0 += 0.5 * p.support_stiffness * (x * x + y * y);
+    }
     let o = out(&ct);
-    assert!((o.kinetic_energy + o.potential_energy - e0).abs() < 1e-12 * e0);
+    assert!((o.kinetic_energy + o.potential_energy - e0).abs() < 1e-12 * e0, "{} vs {e0}", o.kinetic_energy + o.potential_energy);
     let mut max_dev = 0.0f64;
     let mut moved = 0.0f64;
     for _ in 0..4000 {
