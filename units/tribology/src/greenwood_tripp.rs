@@ -82,7 +82,10 @@ pub fn f_n_quadrature(n: f64, lambda: f64) -> f64 {
 
 /// `F_2(lambda)`, exact closed form with erfc.
 pub fn f_2(lambda: f64) -> f64 {
-    if lambda.abs() > 13.0 {
+    if lambda < -13.0 {
+        return f_n_deep_interference(2.0, lambda);
+    }
+    if lambda > 13.0 {
         return f_n_quadrature(2.0, lambda);
     }
     ((1.0 + lambda * lambda) * normal_q(lambda) - lambda * normal_pdf(lambda)).max(0.0)
@@ -90,7 +93,10 @@ pub fn f_2(lambda: f64) -> f64 {
 
 /// `F_1(lambda) = phi(lambda) - lambda Q(lambda)`, exact.
 pub fn f_1(lambda: f64) -> f64 {
-    if lambda.abs() > 13.0 {
+    if lambda < -13.0 {
+        return f_n_deep_interference(1.0, lambda);
+    }
+    if lambda > 13.0 {
         return f_n_quadrature(1.0, lambda);
     }
     (normal_pdf(lambda) - lambda * normal_q(lambda)).max(0.0)
@@ -177,11 +183,39 @@ fn table_3_2() -> &'static Table {
     T.get_or_init(|| Table::build(1.5))
 }
 
+/// `F_n(lambda)` in deep interference (`lambda < -10`), by the moment expansion
+/// of `E[(s - lambda)^n]`, `s ~ N(0, 1)`:
+/// `F_n = sum_k C(n, 2k) (2k - 1)!! |lambda|^(n - 2k)` (binomial series of
+/// `|lambda|^n (1 + s/|lambda|)^n` with the Gaussian moments `E[s^2k] = (2k-1)!!`).
+/// The part of the Gaussian with `s < lambda`, where `(s - lambda)^n` would be
+/// cut, weighs below `exp(-50)`; the series is asymptotic, but its terms fall
+/// by about `n^2 / lambda^2` each up to `k ~ lambda^2 / 2` (50 at `lambda = -10`),
+/// so summing until a term is below `1e-17` of the sum is exact to round-off.
+/// A closed form instead of the 192-point quadrature: the ring and the
+/// bearings beyond eccentricity 1 live there (tested against the quadrature).
+pub fn f_n_deep_interference(n: f64, lambda: f64) -> f64 {
+    let a = -lambda;
+    let inv2 = 1.0 / (a * a);
+    let (mut sum, mut term) = (1.0, 1.0);
+    for k in 1..40 {
+        let kf = k as f64;
+        // C(n, 2k) (2k-1)!! / C(n, 2k-2) (2k-3)!! = (n-2k+2)(n-2k+1) / (2k (2k-1)) (2k-1)
+        term *= (n - 2.0 * kf + 2.0) * (n - 2.0 * kf + 1.0) / (2.0 * kf) * inv2;
+        sum += term;
+        if term.abs() < 1e-17 * sum.abs() {
+            break;
+        }
+    }
+    a.powf(n) * sum
+}
+
 /// `F_5/2(lambda)` (exact function: spline with exact nodes and slopes inside
-/// [-10, 13], quadrature outside).
+/// [-10, 13], the deep-interference expansion below, quadrature above).
 pub fn f_5_2(lambda: f64) -> f64 {
     if (TABLE_LO..TABLE_HI).contains(&lambda) {
         table_5_2().eval(lambda).0
+    } else if lambda < TABLE_LO {
+        f_n_deep_interference(2.5, lambda)
     } else {
         f_n_quadrature(2.5, lambda)
     }
@@ -191,6 +225,8 @@ pub fn f_5_2(lambda: f64) -> f64 {
 pub fn f_3_2(lambda: f64) -> f64 {
     if (TABLE_LO..TABLE_HI).contains(&lambda) {
         table_3_2().eval(lambda).0
+    } else if lambda < TABLE_LO {
+        f_n_deep_interference(1.5, lambda)
     } else {
         f_n_quadrature(1.5, lambda)
     }
@@ -413,6 +449,23 @@ mod tests {
             sum += if i % 2 == 1 { 4.0 } else { 2.0 } * g(s);
         }
         sum * h / 3.0 / (2.0 * std::f64::consts::PI).sqrt()
+    }
+
+    #[test]
+    fn deep_interference_expansion_matches_the_quadrature() {
+        // Reference: f_n_quadrature's Gauss integral in s over [-9.5, 9.5] (an
+        // independent method); the expansion is exact up to round-off there.
+        for n in [1.0, 1.5, 2.0, 2.5] {
+            for l in [-10.0, -10.5, -12.0, -15.0, -20.0, -40.0, -100.0] {
+                let (e, q) = (f_n_deep_interference(n, l), f_n_quadrature(n, l - 1e-12));
+                assert!((e - q).abs() <= 1e-12 * q, "n {n}, lambda {l}: {e} vs {q}");
+            }
+        }
+        // Integer n: the series terminates (F_2 = lambda^2 + 1 exactly for s ~ N(0,1)).
+        assert!((f_n_deep_interference(2.0, -20.0) - 401.0).abs() < 1e-12);
+        // Continuous with the table at its lower end.
+        let (below, above) = (f_5_2(-10.0 - 1e-12), f_5_2(-10.0));
+        assert!((below - above).abs() <= 1e-9 * above, "{below} vs {above}");
     }
 
     #[test]
