@@ -206,7 +206,9 @@ pub fn f_n_deep_interference(n: f64, lambda: f64) -> f64 {
             break;
         }
     }
-    a.powf(n) * sum
+    // |lambda|^n: half-integer orders (the Greenwood-Tripp 3/2, 5/2) without powf.
+    let an = if (2.0 * n).fract() == 0.0 && n.fract() != 0.0 && n > 0.0 { a.powi(n.floor() as i32) * a.sqrt() } else { a.powf(n) };
+    an * sum
 }
 
 /// `F_5/2(lambda)` (exact function: spline with exact nodes and slopes inside
