@@ -306,6 +306,37 @@ fn settle_cycles_are_not_recorded_and_stop_overrides_time() {
     expect(&["run", &s, "--stop=0"], 2, "--stop");
 }
 
+#[test]
+fn adaptive_settling_that_never_settles_warns_and_bad_signals_are_bad_input() {
+    // y = t grows by 4 pi every cycle: two cycles never agree, so settling ends
+    // after max_settle_cycles = 3 with a warning, and recording starts at 3 * 4 pi.
+    let d = tempfile::tempdir().unwrap();
+    let adaptive = |signals: &str| {
+        faulty_scenario("", "step = 0.01", 1.0).replace(
+            "stop_time = 1",
+            &format!("cycles = 1\nsettle_cycles = 1\ncycle_variable = \"f.y\"\nsettle_tolerance = 1e-3\nmax_settle_cycles = 3\nsettle_signals = [{signals}]"),
+        )
+    };
+    let s = write(d.path(), "s.toml", &adaptive("\"f.y\""));
+    let out = d.path().join("out");
+    let (c, _, err) = cli(&["run", &s, "--out", out.to_str().unwrap()]);
+    assert_eq!(c, 0, "{err}");
+    let sum = summary(&out);
+    assert_eq!(sum["settling"]["converged"], false, "{sum}");
+    assert_eq!(sum["settling"]["cycles"], 3, "{sum}");
+    assert_eq!(sum["settling"]["signal"], "f.y", "{sum}");
+    assert!(sum["warnings"].to_string().contains("not periodic after 3 settling cycles"), "{}", sum["warnings"]);
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let first: f64 = csv.lines().nth(1).unwrap().split(',').next().unwrap().parse().unwrap();
+    let pi4 = 4.0 * std::f64::consts::PI;
+    assert!((3.0 * pi4..3.0 * pi4 + 0.011).contains(&first), "first recorded time {first}");
+    // A signal that is not there: bad input, exit 2, naming the unit or variable.
+    let s = write(d.path(), "s.toml", &adaptive("\"g.y\""));
+    expect(&["check", &s], 2, "settle_signals: no unit `g`");
+    let s = write(d.path(), "s.toml", &adaptive("\"f.nope\""));
+    expect(&["check", &s], 2, "settle_signals: unit `f` has no Real variable `nope`");
+}
+
 fn loop_scenario(g1: f64, g2: f64) -> String {
     let f = fmu("test_faulty");
     format!(
