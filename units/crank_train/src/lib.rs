@@ -10,7 +10,7 @@
 //!
 //! ## Formulation
 //! Minimal coordinates `q = [theta, X0, Y0, alpha, beta, x_p, gamma]` (plus
-//! `eta, b_1, b_2` when `flexible`, locked otherwise) with a
+//! `eta, b_1, b_2, c` when `flexible`, locked otherwise) with a
 //! Lagrangian (projected Newton-Euler) model and no constraint equations:
 //! see [`physics::model`] for the map and the equations, [`physics`] for why,
 //! and [`physics::integrator`] for the implicit TR-BDF2 integration with
@@ -46,6 +46,26 @@
 //! `ideal_bearings` the bending modes are locked (the bearings hold the body
 //! frame, not the deflecting journals); `crank_bending = false` keeps the
 //! torsion-only flexible model.
+//!
+//! ## Flexible connecting rod (issue 8)
+//! With `flexible = true` and `conrod_bending = true` (default) the connecting
+//! rod gets one modal coordinate (`RB` of [`physics::model`]): its first
+//! free-free bending mode **in the swing plane** from flexbody's tuned E6 rod
+//! beam model, 1086.7 Hz (the tuned first rod mode, 577.2 Hz against the
+//! thesis's 569 Hz FE, bends out of the swing plane, along the pin axis, and
+//! is not loaded by the planar forces to first order, so it is not modelled),
+//! in the rod's mean-axis frame, modal damping `conrod_damping_ratio` (1 %).
+//! The mode deflects the big-end and small-end centres relative to the rod's
+//! frame; the exact loop closure places that frame so that the deflected end
+//! centres sit on the crank pin and the piston pin, so the pin forces (gas,
+//! piston and rod inertia) load the mode by virtual work. Output
+//! `conrod_deflection`: elastic mid-span deflection relative to the chord of
+//! the end centres (m); `conrod_angle` is the angle of the rod's mean-axis
+//! frame. Neglected terms (swing centrifugal softening, 4e-5 relative at
+//! 1800 rpm): see [`physics::model`]. Like the crankshaft modes it needs
+//! floating bearings (with `ideal_bearings`, `flexible = true` stays the
+//! torsion-only model); `conrod_bending = false` gives the previous flexible
+//! model, bit for bit.
 //!
 //! ## Inputs and signs
 //! - `f_gas` (N): gas force, positive pushing the piston along -Y (at the pin, on the piston axis).
@@ -195,6 +215,7 @@ declare_variables! {
     FLYWHEEL_TWIST = real("flywheel_twist").output().no_feedthrough().unit("rad").describe("Flywheel twist against the crank throw (flexible torsion; 0 when rigid)");
     CRANK_BENDING_1 = real("crank_bending_1").output().no_feedthrough().unit("m").describe("Crankshaft bending mode 1 (in the throw plane, 420.5 Hz free-free): elastic crank-pin deflection along the throw (body y); 0 when rigid");
     CRANK_BENDING_2 = real("crank_bending_2").output().no_feedthrough().unit("m").describe("Crankshaft bending mode 2 (normal to the throw plane, 516.0 Hz free-free): elastic crank-pin deflection along body x; 0 when rigid");
+    CONROD_DEFLECTION = real("conrod_deflection").output().no_feedthrough().unit("m").describe("Connecting-rod bending mode in the swing plane (1086.7 Hz free-free): elastic mid-span deflection relative to the chord of the end centres, along the rod's transverse axis (+X at TDC); 0 when rigid");
     INTERNAL_STEPS = real("internal_steps").output().no_feedthrough().describe("Internal integrator steps in the last macro step");
     // outputs that need the accelerations (direct feedthrough)
     PISTON_A = real("piston_a").output().depends_on(&FORCE_INPUTS).unit("m/s2").describe("Piston axial acceleration");
@@ -258,6 +279,8 @@ declare_variables! {
     TORSION_DAMPING_RATIO = real("torsion_damping_ratio").parameter().start(0.01).describe("Modal damping ratio of the torsional mode");
     CRANK_BENDING = boolean("crank_bending").parameter().start_bool(true).describe("With flexible = true: also the crankshaft's first two free-free bending modes (needs floating bearings; locked with ideal_bearings)");
     BENDING_DAMPING_RATIO = real("bending_damping_ratio").parameter().start(0.01).describe("Modal damping ratio of the crankshaft bending modes");
+    CONROD_BENDING = boolean("conrod_bending").parameter().start_bool(true).describe("With flexible = true: also the connecting rod's first free-free bending mode in the swing plane (1086.7 Hz; needs floating bearings, locked with ideal_bearings)");
+    CONROD_DAMPING_RATIO = real("conrod_damping_ratio").parameter().start(0.01).describe("Modal damping ratio of the connecting-rod bending mode");
     RTOL = real("rtol").parameter().start(1e-6).describe("Relative tolerance of the internal integration");
     ATOL_POSITION = real("atol_position").parameter().start(1e-10).unit("m").describe("Absolute tolerance on coordinates (m or rad)");
     ATOL_VELOCITY = real("atol_velocity").parameter().start(1e-6).unit("m/s").describe("Absolute tolerance on velocities (m/s or rad/s)");
@@ -345,6 +368,8 @@ pub fn params_from_store(s: &Store, ctx: &Ctx) -> Result<Params, UnitError> {
         torsion_damping_ratio: s.real(TORSION_DAMPING_RATIO),
         crank_bending: s.boolean(CRANK_BENDING),
         bending_damping_ratio: s.real(BENDING_DAMPING_RATIO),
+        conrod_bending: s.boolean(CONROD_BENDING),
+        conrod_damping_ratio: s.real(CONROD_DAMPING_RATIO),
     })
 }
 
@@ -403,6 +428,7 @@ fn write_outputs(o: &Outputs, stats_steps: u32, piston_mass: f64, store: &mut St
         (FLYWHEEL_TWIST, o.flywheel_twist),
         (CRANK_BENDING_1, o.crank_bending[0]),
         (CRANK_BENDING_2, o.crank_bending[1]),
+        (CONROD_DEFLECTION, o.conrod_bending),
         (CRANK_TILT_X, o.crank_tilt[0]),
         (CRANK_TILT_Y, o.crank_tilt[1]),
         (KINETIC_ENERGY, o.kinetic_energy),
@@ -902,6 +928,56 @@ mod tests {
         .err()
         .unwrap();
         assert!(e.to_string().contains("bending_damping_ratio"), "{e}");
+    }
+
+    #[test]
+    fn conrod_bending_variables_are_declared_and_report_the_rod_mode() {
+        // issue 8: the rod's swing-plane mode; output from the state, two new parameters
+        let spec = CrankTrainUnit::spec();
+        let v = spec.find("conrod_deflection").expect("conrod_deflection missing");
+        assert_eq!(v.causality, fmu_export::Causality::Output);
+        assert_eq!(v.depends_on, Some(vec![]), "conrod_deflection must come from the state");
+        let store = Store::from_spec(&spec);
+        assert!(store.boolean(CONROD_BENDING));
+        assert_eq!(store.real(CONROD_DAMPING_RATIO), 0.01);
+        let p = params_from_store(&store, &Ctx::new("t")).unwrap();
+        assert!(p.conrod_bending && p.conrod_damping_ratio == 0.01);
+        // a running floating engine (1800 rpm, film-like springs, gas force): the rigid
+        // default reports 0; the flexible one reports its rod coordinate, which the rod's
+        // whipping moves; with conrod_bending = false it stays 0
+        let setup = |flexible: bool, rod: bool| {
+            move |s: &mut Store| {
+                s.set_real(SUPPORT_STIFFNESS, 2e9);
+                s.set_real(SUPPORT_DAMPING, 1.2e7);
+                s.set_real(GUIDE_STIFFNESS, 1e7);
+                s.set_real(GUIDE_DAMPING, 2e4);
+                s.set_boolean(FLEXIBLE, flexible);
+                s.set_boolean(CONROD_BENDING, rod);
+            }
+        };
+        for (flexible, rod) in [(false, true), (true, false), (true, true)] {
+            let mut h = Harness::<CrankTrainUnit>::new(setup(flexible, rod)).unwrap();
+            h.store.set_real(F_GAS, 8e3);
+            let mut max = 0.0f64;
+            for _ in 0..100 {
+                h.step(0.1f64.to_radians() / 188.5).unwrap();
+                let c = h.store.real(CONROD_DEFLECTION);
+                assert_eq!(c, h.unit.sim.q[physics::model::RB]);
+                max = max.max(c.abs());
+            }
+            if flexible && rod {
+                assert!(max > 1e-8 && max < 1e-4, "rod deflection {max:e} m");
+            } else {
+                assert_eq!(max, 0.0);
+            }
+        }
+        let e = Harness::<CrankTrainUnit>::new(|s| {
+            s.set_boolean(FLEXIBLE, true);
+            s.set_real(CONROD_DAMPING_RATIO, -0.1);
+        })
+        .err()
+        .unwrap();
+        assert!(e.to_string().contains("conrod_damping_ratio"), "{e}");
     }
 
     #[test]

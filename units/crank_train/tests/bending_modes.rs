@@ -77,6 +77,8 @@ fn crank_only() -> Params {
     p.gravity = 0.0;
     p.speed_initial = 0.0;
     p.flexible = true;
+    // the crankshaft's modes alone: the rod's own bending mode (tests/conrod_bending.rs) off
+    p.conrod_bending = false;
     p
 }
 

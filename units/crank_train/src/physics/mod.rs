@@ -7,21 +7,24 @@
 //! position from the crank-pin position and the lateral pin position), so a
 //! minimal-coordinate Lagrangian formulation has no constraint equations, no
 //! drift and no stabilisation to tune, and it is the smallest system to
-//! solve (seven rigid-body coordinates, plus the flywheel twist and two
-//! crankshaft bending modes when `flexible`). Body contributions are projected onto
+//! solve (seven rigid-body coordinates, plus the flywheel twist, two
+//! crankshaft bending modes and one connecting-rod bending mode when `flexible`). Body contributions are projected onto
 //! the coordinates through Jacobians computed by forward jets ([`jet`]), so
 //! the equations are exactly consistent with the kinetic energy.
 //!
 //! Modal bodies (issue 8): the jets carry gradients of fixed length
-//! [`jet::N`] = 10 (seven rigid coordinates, the flywheel twist [`model::ET`] and
-//! the crankshaft bending modes [`model::B1`], [`model::B2`], locked when rigid:
+//! [`jet::N`] = 11 (seven rigid coordinates, the flywheel twist [`model::ET`],
+//! the crankshaft bending modes [`model::B1`], [`model::B2`] and the connecting-rod
+//! bending mode [`model::RB`], locked when rigid:
 //! the extra zero gradient entries leave rigid runs bit-identical). The bending
 //! modes map the interface points as `O + R (rho_0 + Phi b)` with the same jet
 //! arithmetic (the Jacobian columns `R Phi` and their convective terms come out of
 //! the chain rule) and add `K_modal b + C_modal b'` to the generalised forces and
 //! to Newton's `k`, `c` matrices exactly as the linear force elements do; see
-//! [`model`] for the mean-axis frame and the neglected terms. A further modal
-//! body (conrod, flywheel) would follow the same pattern (raise `N`). The
+//! [`model`] for the mean-axis frame and the neglected terms. The connecting rod's
+//! mode enters the loop closure instead: the rod's mean-axis frame is placed so that
+//! its deflected end centres sit on the crank pin and the piston pin (see [`model`]).
+//! A further modal body (flywheel) would follow the same pattern (raise `N`). The
 //! integrator is independent of `N` up to the stack-array size.
 //!
 //! Sources: thesis ch. 3 and 5 (bodies, joints, the ADAMS rigid model of

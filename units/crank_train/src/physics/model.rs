@@ -2,7 +2,7 @@
 //! generalised coordinates to the bodies, and the projected equations of
 //! motion `M(q) q'' + h(q, q') = Q(t, q, q')`.
 //!
-//! Generalised coordinates `q` (indices [`TH`] .. [`B2`], `N` = 10):
+//! Generalised coordinates `q` (indices [`TH`] .. [`RB`], `N` = 11):
 //!
 //! | index | coordinate | meaning |
 //! |---|---|---|
@@ -14,6 +14,7 @@
 //! | `ET` | `eta` | flywheel twist against the crank throw about the body axis, rad (`flexible` only) |
 //! | `B1` | `b_1` | crankshaft bending mode 1 (in the throw plane, 420.5 Hz free-free): elastic crank-pin deflection along body `y`, m (`flexible` + `crank_bending`, floating bearings) |
 //! | `B2` | `b_2` | crankshaft bending mode 2 (normal to the throw plane, 516.0 Hz free-free): elastic crank-pin deflection along body `x`, m (as `B1`) |
+//! | `RB` | `c` | connecting-rod bending mode in the swing plane (1086.7 Hz free-free): elastic mid-span deflection relative to the chord of the end centres, along the rod's transverse axis, m (`flexible` + `conrod_bending`, floating bearings) |
 //!
 //! Flexible torsion (`flexible`, issue 8, first step): the crankshaft's first
 //! torsional mode between the throw and the flywheel as one modal coordinate
@@ -87,6 +88,67 @@
 //! (Craig-Bampton, flexbody::cms). With `ideal_bearings` the bending modes are locked
 //! ([`Params::bending_active`]).
 //!
+//! Flexible connecting rod (`flexible` and `conrod_bending` on floating bearings, as the
+//! crankshaft modes: with `ideal_bearings` the flexible model is the torsion-only one,
+//! [`Params::conrod_bending_active`]; issue 8): one modal
+//! coordinate `c` for the rod's first free-free bending mode **in the swing plane**
+//! ([`CONROD_BENDING_MODE`], `flexbody::e6::conrod`'s tuned beam model: 1086.7 Hz, its
+//! second elastic mode; thesis Table 6.3 lists 740 Hz FE for the second rod mode, so
+//! the beam model is stiff there: +47 %). The tuned first rod mode, 577.2 Hz (thesis
+//! FE 569 Hz, hammer 636 Hz), bends **out of** the swing plane (deflection along the
+//! pin axis Z): the planar loads (gas, inertia, pin forces, all in the X-Y plane) do
+//! no work on it to first order, so it is not modelled. Mean-axis (Tisserand) frame of
+//! the rod as for the crankshaft: the free-free mode is mass-orthogonal to the rod's
+//! rigid-body modes (`R^T M phi` = 2e-13 of the FE mass), so the rod's linear and
+//! angular momentum of deformation vanish and its centre of mass and rotational
+//! inertia are those of the rigid rod (`conrod_mass`, `conrod_com_from_big_end`,
+//! `conrod_inertia`) in the mean-axis frame. Rod frame: `y` from the undeformed
+//! big-end centre towards the small end, `x` transverse in the swing plane (rod
+//! angle `phi` about +Z, as for the rigid rod; flexbody's conrod part frame). The mode
+//! translates the big-end centre by `c u_B` and the small-end centre by `c u_P` in
+//! that frame (transverse only: the axial components are round-off, 1e-14). The loop
+//! closure with the deflected ends, exact:
+//! - the chord between the deflected end centres in the rod frame is
+//!   `d_r = (c (u_Px - u_Bx), L + c (u_Py - u_By))`, length `L_c = |d_r|`, angle
+//!   `psi = atan2(-d_rx, d_ry)` (foreshortening `L_c - L` is second order in `c`);
+//! - the pins: `P_x = -delta + x_p`, `P_y = B_y + sqrt(L_c^2 - (P_x - B_x)^2)`, the
+//!   chord's global angle `phi_c = atan2(-(P_x - B_x), P_y - B_y)`;
+//! - the rod's mean-axis frame angle `phi = phi_c - psi` (its inertia `conrod_inertia`
+//!   rotates with it) and centre of mass `B + R(phi) ((0, a) - c u_B)` with `a` =
+//!   `conrod_com_from_big_end` (the frame origin is placed so that the deflected big
+//!   end sits on the crank pin, and then the small end sits on the piston pin).
+//!
+//! So the rod's mode is loaded by virtual work of everything acting through the pins
+//! (the pin forces from gas, piston and crank, which balance the rod's rigid-body
+//! inertia: the rod's whipping in the swing plane bends it), with modal mass `m_c`
+//! (0.4970 kg for the mid-span-deflection scaling), stiffness `m_c (2 pi f_c)^2` and
+//! damping `2 zeta m_c 2 pi f_c` (`conrod_damping_ratio`, 1 %). A force along the chord
+//! (gas force at TDC) does no work on the transverse mode to first order. The crank-pin
+//! point `B` includes the crankshaft's bending deflections when those are active.
+//! Neglected (second order in `c` or of order `(phi' / omega_c)^2`):
+//! - the centrifugal softening of the rod mode by the swing, `-phi'^2 m_c c` relative to
+//!   `m_c omega_c^2 c`: `(phi'_max / omega_c)^2 = (43.4 / 6828)^2 = 4e-5` at 1800 rpm
+//!   (`phi'_max = omega r / L`);
+//! - the first-order centrifugal load `phi'^2 sum m rho . phi` (zero here: the beam
+//!   nodes lie on the rod axis and the mode has no axial component) and the Coriolis
+//!   term `phi' c c' sum m (phi x phi)` (zero exactly for one planar mode);
+//! - the change of the rod's inertia with `c` (second order) and the rotations of the
+//!   end nodes (the pins transmit no moment).
+//!
+//! Data consistency (a known gap): the mode comes from flexbody's rod, whose mass
+//! distribution has its centre of mass 105.5 mm from the big end and `I_zz` = 0.02336 kg m^2
+//! about it (flexbody reads Table 5.2's 0.045745 kg m^2 as about the big end); the crank
+//! train's defaults are `L / 3` = 80.4 mm and 0.045745 kg m^2 about the centre of mass.
+//! The mode constants do not follow these parameters (the mass orthogonality is that of
+//! flexbody's distribution); the tests set the FE values where they compare with flexbody.
+//!
+//! Checks (`tests/conrod_bending.rs`): pinned between a held crank pin and the guided
+//! piston the rod rings at 966.17 Hz, the Rayleigh quotient of the same one-mode basis
+//! from flexbody's FE matrices (966.17 Hz) and 0.06 % above the full FE model with those
+//! supports (965.61 Hz); at 1800 rpm the quasi-static whipping deflection (virtual work
+//! of the rigid rod's pin forces on the end deflections) peaks at 9.0 um mid-span and
+//! the crank train follows it within 0.6 % of the peak.
+//!
 //! Crank body (crankshaft + flywheel; rigid but for the modes above) orientation `R = Ry(beta) Rx(alpha) Rz(theta)`,
 //! position of a body point `rho`: `O + R rho`, `O = (X0, Y0, 0)`. Body-frame
 //! angular velocity (exact): `w = (a' cos th + b' cos a sin th, -a' sin th + b' cos a cos th, th' - b' sin a)`.
@@ -99,6 +161,8 @@
 //! exact kinematics: `P_x = -delta + x_p`, `P_y = B_y + sqrt(L^2 - (P_x - B_x)^2)`
 //! (no binomial truncation), so the formulation has no constraint equations
 //! and no drift. Conrod angle `phi = atan2(-(P_x - B_x), P_y - B_y)` (about +Z).
+//! With the rod's bending mode active, `L` becomes the deflected chord `L_c` and `phi`
+//! the angle of the rod's mean-axis frame (see "Flexible connecting rod" above).
 //!
 //! Piston: planar body with pin `P`, tilt `gamma`, centre of mass `com` above
 //! the pin on the piston axis; skirt edges at `a_top` above and `b_bot` below
@@ -149,6 +213,48 @@ pub const B1: usize = 8;
 /// Second crankshaft bending mode (normal to the throw plane), scaled to the
 /// crank-pin deflection along body `+x` in m ([`CRANK_BENDING_MODES`]`[1]`).
 pub const B2: usize = 9;
+
+/// Connecting-rod bending mode in the swing plane (coordinate [`RB`]): mid-span
+/// deflection relative to the chord of the end centres, per unit coordinate 1 m.
+/// Translations per unit coordinate in the rod frame (`x` transverse in the swing
+/// plane, `y` along the rod from the big end to the small end).
+pub const RB: usize = 10;
+
+/// One free-free elastic mode of the connecting rod in its mean-axis frame (rod
+/// frame: big-end centre at the origin, `y` towards the small end, `x` in the swing
+/// plane; flexbody's `e6::conrod` part frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConrodMode {
+    /// Free-free natural frequency, Hz.
+    pub frequency_hz: f64,
+    /// Modal mass for this scaling, kg.
+    pub modal_mass: f64,
+    /// In-plane deflection `(x, y)` of the big-end centre per unit coordinate.
+    pub big_end: [f64; 2],
+    /// In-plane deflection `(x, y)` of the small-end centre per unit coordinate.
+    pub small_end: [f64; 2],
+    /// Rod-frame `y` of the shank node whose deflection relative to the chord defines
+    /// the scaling (the node nearest mid-span), m.
+    pub scaling_node_y: f64,
+}
+
+/// The connecting rod's first free-free bending mode in the swing plane, from the tuned
+/// E6 beam model (`flexbody::e6::conrod(&ConrodDims::default())`, consistent mass,
+/// `Part::free_modes`, mode 8 = the second elastic mode after the six rigid-body modes;
+/// the first elastic mode, 577.2 Hz, bends out of the swing plane). Scaled so that the
+/// shank node at `y = 120.19 mm` (0.46 mm from mid-span) deflects by 1 m relative to the
+/// straight line through the deflected end centres, positive along rod `+x`; modal mass
+/// `1 / s^2` of the mass-normalised mode (`s` = 1.41854 its mid-span deflection relative
+/// to the chord). The axial components at the end centres (round-off, below 3e-14) are
+/// set to 0. Recomputed from flexbody by `tests/conrod_bending.rs`. The constants belong
+/// to the E6 rod (241.3 mm): they do not follow `conrod_length`.
+pub const CONROD_BENDING_MODE: ConrodMode = ConrodMode {
+    frequency_hz: 1086.7100973997,
+    modal_mass: 0.4969552568,
+    big_end: [-1.232493372330e-1, 0.0],
+    small_end: [-3.697409079126e-1, 0.0],
+    scaling_node_y: 0.12019375,
+};
 
 /// One free-free elastic mode of the crankshaft in its mean-axis (Tisserand) body
 /// frame, scaled so that the crank pin deflects by 1 m along the mode's dominant
@@ -279,6 +385,11 @@ pub struct Params {
     pub crank_bending: bool,
     /// Modal damping ratio of the bending modes (1 %).
     pub bending_damping_ratio: f64,
+    /// With `flexible`: also the connecting rod's bending mode in the swing plane
+    /// [`RB`] (see [`Params::conrod_bending_active`]).
+    pub conrod_bending: bool,
+    /// Modal damping ratio of the connecting-rod bending mode (1 %).
+    pub conrod_damping_ratio: f64,
 }
 
 impl Params {
@@ -322,6 +433,8 @@ impl Params {
             torsion_damping_ratio: 0.01,
             crank_bending: true,
             bending_damping_ratio: 0.01,
+            conrod_bending: true,
+            conrod_damping_ratio: 0.01,
         }
     }
 
@@ -333,6 +446,23 @@ impl Params {
     /// as constraints, which this minimal-coordinate model does not have.
     pub fn bending_active(&self) -> bool {
         self.flexible && self.crank_bending && !self.ideal_bearings
+    }
+
+    /// Whether the connecting-rod bending coordinate [`RB`] is free: `flexible`,
+    /// `conrod_bending` and floating bearings. The rod mode itself would be well posed on
+    /// ideal bearings (its ends are joint points of the exact loop closure); it follows
+    /// the crankshaft modes' rule so that `flexible` on `ideal_bearings` stays the
+    /// torsion-only model of issue 8's first step, bit for bit (`tests/rigid_snapshot.rs`).
+    pub fn conrod_bending_active(&self) -> bool {
+        self.flexible && self.conrod_bending && !self.ideal_bearings
+    }
+
+    /// Modal stiffness `m_c (2 pi f_c)^2` (N/m) and damping `2 zeta m_c 2 pi f_c` (N s/m)
+    /// of the connecting-rod mode in the mid-span scaling of [`CONROD_BENDING_MODE`].
+    pub fn conrod_stiffness_damping(&self) -> (f64, f64) {
+        let mode = &CONROD_BENDING_MODE;
+        let w = 2.0 * std::f64::consts::PI * mode.frequency_hz;
+        (mode.modal_mass * w * w, 2.0 * self.conrod_damping_ratio * mode.modal_mass * w)
     }
 
     /// Modal stiffness `m_i (2 pi f_i)^2` (N/m) and damping `2 zeta m_i 2 pi f_i`
@@ -369,6 +499,7 @@ impl Params {
         let bend = self.bending_active();
         f[B1] = bend;
         f[B2] = bend;
+        f[RB] = self.conrod_bending_active();
         f
     }
 
@@ -436,6 +567,7 @@ impl Params {
             pos("crankshaft_izz", self.crankshaft_inertia[2])?;
             pos("flywheel_izz", self.flywheel_inertia[2])?;
             nonneg("bending_damping_ratio", self.bending_damping_ratio)?;
+            nonneg("conrod_damping_ratio", self.conrod_damping_ratio)?;
             if self.flywheel_inertia[0] != self.flywheel_inertia[1] {
                 return Err(("flywheel_iyy", self.flywheel_inertia[1], "must equal flywheel_ixx with flexible = true (axisymmetric flywheel)"));
             }
@@ -579,6 +711,7 @@ pub struct Kinematics {
     pub e_top: Jet,
     pub e_bot: Jet,
     pub tilt: Jet,
+    /// Connecting-rod angle about +Z (of the rod's mean-axis frame when elastic).
     pub conrod_angle: Jet,
     pub flywheel: [Jet; 3],
     pub crankshaft_com: [Jet; 3],
@@ -590,6 +723,10 @@ pub struct Kinematics {
     pub twist: Jet,
     /// Bending coordinates [`B1`], [`B2`] (crank-pin deflections, m).
     pub bending: [Jet; 2],
+    /// Connecting-rod bending coordinate [`RB`] (mid-span deflection, m).
+    pub conrod_bending: Jet,
+    /// Length of the chord between the (deflected) rod end centres, `L_c` (`= L` rigid).
+    pub conrod_chord: f64,
 }
 
 /// The rotation matrix `R = Ry(b) Rx(a) Rz(th)` as jets, from the sines and cosines.
@@ -687,15 +824,39 @@ pub fn kinematics(p: &Params, q: &Vec7, v: &Vec7) -> Result<Kinematics, String> 
     let l = p.conrod_length;
     let px = c(XP) + Jet::c(-p.crank_offset);
     let dx = px - cp[0];
-    let s2 = Jet::c(l * l) - dx * dx;
-    if !(s2.v > 1e-6 * l * l) {
-        return Err(format!("the connecting rod cannot reach the pin (lateral distance {:.6e} m >= L)", dx.v));
-    }
-    let sy = s2.sqrt();
+    let rod_c = c(RB);
+    let (sy, rod_com, phi, chord) = if p.conrod_bending_active() {
+        // elastic rod in its mean-axis frame: the chord between the deflected end
+        // centres, d_r = (c du_x, L + c du_y) in the rod frame, closes the loop exactly
+        let m = &CONROD_BENDING_MODE;
+        let chord_x = rod_c.scale(m.small_end[0] - m.big_end[0]);
+        let chord_y = Jet::c(l) + rod_c.scale(m.small_end[1] - m.big_end[1]);
+        let lc2 = chord_x * chord_x + chord_y * chord_y;
+        let s2 = lc2 - dx * dx;
+        if !(s2.v > 1e-6 * lc2.v) {
+            return Err(format!("the connecting rod cannot reach the pin (lateral distance {:.6e} m >= L)", dx.v));
+        }
+        let sy = s2.sqrt();
+        // rod-frame angle = chord angle - chord angle in the rod frame
+        let psi = (-chord_x).atan2(chord_y);
+        let phi = (-dx).atan2(sy) - psi;
+        let (sp, cph) = (phi.sin(), phi.cos());
+        // centre of mass relative to the deflected big end, rod frame: (0, a) - c u_B
+        let ax = rod_c.scale(-m.big_end[0]);
+        let ay = Jet::c(p.conrod_com_from_big_end) - rod_c.scale(m.big_end[1]);
+        let com = [cp[0] + ax * cph - ay * sp, cp[1] + ax * sp + ay * cph];
+        (sy, com, phi, lc2.v.sqrt())
+    } else {
+        let s2 = Jet::c(l * l) - dx * dx;
+        if !(s2.v > 1e-6 * l * l) {
+            return Err(format!("the connecting rod cannot reach the pin (lateral distance {:.6e} m >= L)", dx.v));
+        }
+        let sy = s2.sqrt();
+        let k = p.conrod_com_from_big_end / l;
+        let rod_com = [cp[0] + dx.scale(k), cp[1] + sy.scale(k)];
+        (sy, rod_com, (-dx).atan2(sy), l)
+    };
     let py = cp[1] + sy;
-    let k = p.conrod_com_from_big_end / l;
-    let rod_com = [cp[0] + dx.scale(k), cp[1] + sy.scale(k)];
-    let phi = (-dx).atan2(sy);
     // piston
     let g = c(GP);
     let (sg, cg) = (g.sin(), g.cos());
@@ -718,6 +879,8 @@ pub fn kinematics(p: &Params, q: &Vec7, v: &Vec7) -> Result<Kinematics, String> 
         flywheel_w3,
         twist: c(ET),
         bending,
+        conrod_bending: rod_c,
+        conrod_chord: chord,
     })
 }
 
@@ -864,6 +1027,18 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
             out.c[B2][B1] -= g;
         }
     }
+    if p.conrod_bending_active() {
+        // connecting-rod bending mode in its mean-axis frame: modal mass, stiffness and
+        // damping; the coupling is through the loop closure (rod frame and centre of mass)
+        let b = &kin.conrod_bending;
+        let (kc, cc) = p.conrod_stiffness_damping();
+        add_outer(&mut out.m, CONROD_BENDING_MODE.modal_mass, &b.g, &b.g);
+        out.q[RB] -= kc * b.v + cc * b.d;
+        if jac {
+            out.k[RB][RB] += kc;
+            out.c[RB][RB] += cc;
+        }
+    }
     // planar rotations of conrod and piston
     for (inertia, a) in [(p.conrod_inertia, &kin.conrod_angle), (p.piston_inertia, &kin.tilt)] {
         add_outer(&mut out.m, inertia, &a.g, &a.g);
@@ -963,6 +1138,9 @@ pub fn potential_energy(p: &Params, kin: &Kinematics) -> f64 {
             u += 0.5 * p.bending_stiffness_damping(i).0 * kin.bending[i].v * kin.bending[i].v;
         }
     }
+    if p.conrod_bending_active() {
+        u += 0.5 * p.conrod_stiffness_damping().0 * kin.conrod_bending.v * kin.conrod_bending.v;
+    }
     u
 }
 
@@ -1030,9 +1208,16 @@ pub fn reactions(p: &Params, kin: &Kinematics, asm: &Assembled, loads: &Loads, a
     let pin_y = p.piston_mass * a_pc[1] - f_app_y;
     // rod: d x F_P = I phi'' + k m d x (a_c - g_vec), F_P = -pin force
     let d = [kin.pin[0].v - kin.crank_pin[0].v, kin.pin[1].v - kin.crank_pin[1].v];
-    let k = p.conrod_com_from_big_end / p.conrod_length;
     let rel = [a_rc[0], a_rc[1] + g];
-    let mz = p.conrod_inertia * phi_dd + k * p.conrod_mass * (d[0] * rel[1] - d[1] * rel[0]);
+    let mz = if p.conrod_bending_active() {
+        // elastic rod: Newton-Euler of its mean-axis frame (the momenta of deformation
+        // vanish), centre of mass at r_c from the crank pin, frame angle phi
+        let rc = [kin.conrod_com[0].v - kin.crank_pin[0].v, kin.conrod_com[1].v - kin.crank_pin[1].v];
+        p.conrod_inertia * phi_dd + p.conrod_mass * (rc[0] * rel[1] - rc[1] * rel[0])
+    } else {
+        let k = p.conrod_com_from_big_end / p.conrod_length;
+        p.conrod_inertia * phi_dd + k * p.conrod_mass * (d[0] * rel[1] - d[1] * rel[0])
+    };
     let fp_y = -pin_y;
     let fp_x = (d[0] * fp_y - mz) / d[1];
     let pin = [-fp_x, pin_y];

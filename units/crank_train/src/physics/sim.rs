@@ -50,13 +50,17 @@ pub struct Outputs {
     /// Crankshaft bending coordinates `[B1, B2]`: elastic crank-pin deflection along
     /// body `y` (throw) and body `x` in the two modes, m (0 unless bending is active).
     pub crank_bending: [f64; 2],
+    /// Connecting-rod bending coordinate [`RB`]: elastic mid-span deflection relative to
+    /// the chord of the end centres, in the swing plane, m (0 unless active).
+    pub conrod_bending: f64,
     pub crank_tilt: [f64; 2],
     pub conrod_angle: f64,
     pub kinetic_energy: f64,
     pub potential_energy: f64,
     pub load_torque: f64,
     pub reactions: Reactions,
-    /// Loop-closure residual `|P - B| - L` (exact kinematics: rounding only).
+    /// Loop-closure residual `|P - B| - L_c` (exact kinematics: rounding only; `L_c` the
+    /// chord of the deflected rod, `= L` unless the rod bends).
     pub closure_residual: f64,
 }
 
@@ -249,13 +253,14 @@ impl CrankTrain {
             flywheel_omega: kin.flywheel_w3.w,
             flywheel_twist: kin.twist.v,
             crank_bending: [kin.bending[0].v, kin.bending[1].v],
+            conrod_bending: kin.conrod_bending.v,
             crank_tilt: [self.q[AX], self.q[AY]],
             conrod_angle: kin.conrod_angle.v,
             kinetic_energy: kinetic_energy(&asm, &self.v),
             potential_energy: potential_energy(p, &kin),
             load_torque: asm.load_torque,
             reactions,
-            closure_residual: (d[0].hypot(d[1]) - p.conrod_length),
+            closure_residual: (d[0].hypot(d[1]) - kin.conrod_chord),
         })
     }
 }

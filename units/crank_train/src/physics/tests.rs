@@ -420,8 +420,8 @@ fn jet_convective_terms_agree_with_kinetic_energy_rate() {
     // Here simply: T computed from M equals the sum of body kinetic energies from
     // finite-difference velocities of the body points (independent of the Jacobians).
     let p = Params::e6();
-    let q = [0.7, 1e-5, -2e-5, 3e-4, -2e-4, 1e-5, 2e-3, 0.0, 0.0, 0.0];
-    let v = [180.0, 0.01, -0.02, 0.05, 0.03, 0.2, 1.5, 0.0, 0.0, 0.0];
+    let q = [0.7, 1e-5, -2e-5, 3e-4, -2e-4, 1e-5, 2e-3, 0.0, 0.0, 0.0, 0.0];
+    let v = [180.0, 0.01, -0.02, 0.05, 0.03, 0.2, 1.5, 0.0, 0.0, 0.0, 0.0];
     let kin = kinematics(&p, &q, &v).unwrap();
     let asm = assemble(&p, &kin, &v, &Loads::default(), &Linearisation::default());
     let t_m = kinetic_energy(&asm, &v);
@@ -513,14 +513,19 @@ fn flexible_free_undamped_run_conserves_energy() {
     p.flexible = true;
     p.torsion_damping_ratio = 0.0;
     p.bending_damping_ratio = 0.0;
+    p.conrod_damping_ratio = 0.0;
     let mut ct = CrankTrain::new(p.clone(), tol(1e-8)).unwrap();
     ct.q[ET] = 2e-4;
     ct.q[B1] = 5e-6;
     ct.q[B2] = -3e-6;
+    ct.q[RB] = 2e-5;
     let o = out(&ct);
     let e0 = o.kinetic_energy + o.potential_energy;
     let e_twist = 0.5 * p.torsion_stiffness * 2e-4 * 2e-4;
     let e_bend = 0.5 * (p.bending_stiffness_damping(0).0 * 25e-12 + p.bending_stiffness_damping(1).0 * 9e-12);
+    // (issue 8 conrod: the rod's swing-plane mode, 20 um mid-span, k_c c^2 / 2 = 4.6 mJ)
+    let e_rod = 0.5 * p.conrod_stiffness_damping().0 * 4e-10;
+    let mut late_rod = 0.0f64;
     let h = 0.1 * PI / 180.0 / p.speed_initial;
     let mut max_dev = 0.0f64;
     let mut late_twist = 0.0f64;
@@ -535,8 +540,12 @@ fn flexible_free_undamped_run_conserves_energy() {
             for k in 0..2 {
                 late_bend[k] = late_bend[k].max(o.crank_bending[k].abs());
             }
+            late_rod = late_rod.max(o.conrod_bending.abs());
         }
     }
+    assert!(max_dev < 1e-2 * e_rod, "energy deviation {max_dev} J vs rod bending energy {e_rod} J");
+    assert!(late_rod > 0.5 * 2e-5, "rod bending amplitude {late_rod:e}");
+    println!("flexible: rod bending energy {e_rod:e} J, late rod deflection {late_rod:e} m");
     // the integrator tolerance bounds the drift relative to E; the twist and bending
     // energies themselves (0.013 J, 0.005 J) must be kept far better than their own size
     assert!(max_dev < 1e-8 * e0 && max_dev < 1e-2 * e_twist && max_dev < 1e-2 * e_bend, "energy deviation {max_dev} J of {e0} J (twist {e_twist} J, bending {e_bend} J)");
@@ -589,12 +598,14 @@ fn flexible_mass_matrix_is_the_kinetic_energy_of_the_deflected_map() {
     // with the twist and the bending modes active, 1/2 v^T M v must equal the body
     // kinetic energies from finite-difference velocities of the (deflected) body points,
     // the crankshaft and flywheel rotations, and the modal energy 1/2 sum m_i b_i'^2
-    // (independent of the Jacobians; the rod and piston move with the elastic crank pin)
+    // (independent of the Jacobians; the rod and piston move with the elastic crank pin;
+    // the rod's centre of mass and mean-axis angle follow its own bending coordinate too,
+    // plus its modal energy 1/2 m_c c'^2)
     let mut p = Params::e6();
     p.flexible = true;
-    assert!(p.bending_active());
-    let q = [0.7, 1e-5, -2e-5, 3e-4, -2e-4, 1e-5, 2e-3, 1e-3, 2e-5, -1e-5];
-    let v = [180.0, 0.01, -0.02, 0.05, 0.03, 0.2, 1.5, 3.0, 0.05, -0.08];
+    assert!(p.bending_active() && p.conrod_bending_active());
+    let q = [0.7, 1e-5, -2e-5, 3e-4, -2e-4, 1e-5, 2e-3, 1e-3, 2e-5, -1e-5, 3e-5];
+    let v = [180.0, 0.01, -0.02, 0.05, 0.03, 0.2, 1.5, 3.0, 0.05, -0.08, 0.3];
     let kin = kinematics(&p, &q, &v).unwrap();
     let asm = assemble(&p, &kin, &v, &Loads::default(), &Linearisation::default());
     let t_m = kinetic_energy(&asm, &v);
@@ -632,7 +643,12 @@ fn flexible_mass_matrix_is_the_kinetic_energy_of_the_deflected_map() {
     for i in 0..2 {
         t += 0.5 * CRANK_BENDING_MODES[i].modal_mass * v[B1 + i].powi(2);
     }
+    t += 0.5 * CONROD_BENDING_MODE.modal_mass * v[RB].powi(2);
     assert!((t - t_m).abs() < 1e-8 * t_m, "{t} vs {t_m}");
+    // the rod's bending moves its centre of mass and frame angle (else the check above
+    // would not see the rod coupling): against the same state with the rod mode off
+    let stiff_rod = kinematics(&Params { conrod_bending: false, ..p.clone() }, &q, &v).unwrap();
+    assert!((kin.conrod_angle.v - stiff_rod.conrod_angle.v).abs() > 1e-5, "rod angle unchanged by the rod mode");
     // the pin really carries the deflection: body-frame pin = (b2, r + b1, ...) rotated
     let rigid = kinematics(&Params { crank_bending: false, ..p.clone() }, &q, &v).unwrap();
     let d = [kin.crank_pin[0].v - rigid.crank_pin[0].v, kin.crank_pin[1].v - rigid.crank_pin[1].v];
@@ -655,6 +671,8 @@ fn flexible_bending_on_floating_springs_conserves_its_elastic_energy() {
     p.flexible = true;
     p.torsion_damping_ratio = 0.0;
     p.bending_damping_ratio = 0.0;
+    // (the rod's bending mode is active too and takes part in the exchange: undamped)
+    p.conrod_damping_ratio = 0.0;
     p.gravity = 0.0;
     p.speed_initial = 0.0;
     let mut ct = CrankTrain::new(p.clone(), tol(1e-9)).unwrap();
