@@ -21,6 +21,8 @@
 //! 3. contact temperature `T_c = T_in + k_r dT`, `k_r = 0.5` (eq. 4.66);
 //! 4. `eta = Vogel(T_c)` (eq. 4.67); new `h_m` from the force balance.
 //!
+//! Passes after the second take the secant step through the last two passes
+//! (same fixed point, about 3 force balances instead of 5).
 //! Stop when `|h_new - h_old| <= tol * |h_new|` (parameter `tolerance`), or after
 //! `max_iterations`; not converging is reported (`converged = false`, and the
 //! unit logs a warning), never silent. The reported heat flows and Peclet
@@ -369,9 +371,29 @@ pub fn evaluate(p: &RingParams, i: &RingInputs, squeeze: Option<SqueezeHistory>)
     let mut converged = true;
     if p.thermal_loop {
         converged = false;
+        // The loop solves the fixed point T = g(T) = T_in + k_r dT(eta(T), h(T)).
+        // Plain passes T <- g(T) converge linearly; from the second pass on, the
+        // secant through the last two (T, g(T) - T) (same fixed point, same stopping
+        // test) needs about 3 force balances instead of 5. A secant step that would
+        // leave the physical side (below T_in) or is undefined falls back to g(T).
+        let mut prev: Option<(f64, f64)> = None;
         for _ in 0..p.max_iterations {
             let dt = temperature_rise(&p.oil, eta, i.u, effective_film(h, p.h_floor), b);
-            t_c = t_in + p.relaxation * dt;
+            let g = t_in + p.relaxation * dt;
+            let r = g - t_c;
+            let next = match prev {
+                Some((t0, r0)) if r != r0 => {
+                    let sec = t_c - r * (t_c - t0) / (r - r0);
+                    if sec.is_finite() && sec >= t_in {
+                        sec
+                    } else {
+                        g
+                    }
+                }
+                _ => g,
+            };
+            prev = Some((t_c, r));
+            t_c = next;
             eta = p.oil.vogel.viscosity(t_c);
             let (h_new, l) = solve_film(p, eta, i.u, f_net, squeeze);
             iterations += 1;
