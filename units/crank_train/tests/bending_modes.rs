@@ -6,6 +6,9 @@
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::{LoadPath, Params, AX, AY, B1, B2, BENDING_GYROSCOPIC, CRANK_BENDING_MODES, TH, X0, Y0};
 use crank_train::physics::sim::CrankTrain;
+use common::crossing_frequency;
+
+mod common;
 use flexbody::e6::{self, Part};
 use flexbody::eigen::Modes;
 use flexbody::fe::{rigid_modes, rigid_properties, MassKind};
@@ -84,18 +87,6 @@ fn crank_only() -> Params {
 
 fn tol() -> Tolerances {
     Tolerances { rtol: 1e-9, atol_q: 1e-15, atol_v: 1e-11, max_steps: 100_000 }
-}
-
-/// Upward zero crossings (linear interpolation) of a sampled signal -> mean frequency.
-fn crossing_frequency(t: &[f64], x: &[f64]) -> f64 {
-    let mut ups = Vec::new();
-    for k in 1..x.len() {
-        if x[k - 1] < 0.0 && x[k] >= 0.0 {
-            ups.push(t[k - 1] + (t[k] - t[k - 1]) * x[k - 1] / (x[k - 1] - x[k]));
-        }
-    }
-    assert!(ups.len() > 10, "{} crossings", ups.len());
-    (ups.len() - 1) as f64 / (ups[ups.len() - 1] - ups[0])
 }
 
 #[test]

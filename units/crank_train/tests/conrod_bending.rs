@@ -7,6 +7,9 @@
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::{LoadPath, Params, CONROD_BENDING_MODE, RB};
 use crank_train::physics::sim::CrankTrain;
+use common::crossing_frequency;
+
+mod common;
 use flexbody::e6::{self, classify, ModeKind, Part, FREE_FREE_RIGID_MODES};
 use flexbody::eigen::{generalized_eigen, select, Modes};
 use flexbody::fe::{rigid_modes, rigid_properties, MassKind};
@@ -127,18 +130,6 @@ fn ritz_vector() -> (DVector<f64>, DMatrix<f64>, DMatrix<f64>, Part) {
     (v, k, m, part)
 }
 
-/// Upward zero crossings (linear interpolation) of a sampled signal -> mean frequency.
-fn crossing_frequency(t: &[f64], x: &[f64]) -> f64 {
-    let mut ups = Vec::new();
-    for k in 1..x.len() {
-        if x[k - 1] < 0.0 && x[k] >= 0.0 {
-            ups.push(t[k - 1] + (t[k] - t[k - 1]) * x[k - 1] / (x[k - 1] - x[k]));
-        }
-    }
-    assert!(ups.len() > 10, "{} crossings", ups.len());
-    (ups.len() - 1) as f64 / (ups[ups.len() - 1] - ups[0])
-}
-
 #[test]
 fn pinned_rod_rings_at_the_fe_frequency_of_its_one_mode_basis_with_modal_damping() {
     // expected: the Rayleigh quotient w^2 = v^T K v / v^T M v of the Ritz vector above
@@ -199,19 +190,8 @@ fn flexible_run(conrod_bending: bool) -> ([u64; 10], [u64; 10], u32, CrankTrain)
     p.guide_damping = 2e4;
     p.flexible = true;
     p.conrod_bending = conrod_bending;
-    let tol = Tolerances { rtol: 1e-6, atol_q: 1e-10, atol_v: 1e-6, max_steps: 100_000 };
-    let mut ct = CrankTrain::new(p, tol).unwrap();
-    let mut path = LoadPath::held(&[12e3, 0.0, 6e3, -0.5, 0.0, 7e3, -0.5, 200.0, 50.0, 150.0, 40.0, 5.0, -20.0]);
-    path.derivatives[0] = [-3e6, 1e9, 0.0];
-    let h = 0.1f64.to_radians() / 188.5;
-    let mut evals = 0;
-    for _ in 0..300 {
-        ct.step(h, &path).unwrap();
-        evals += ct.integrator.stats.evaluations;
-    }
-    let q: [u64; 10] = std::array::from_fn(|k| ct.q[k].to_bits());
-    let v: [u64; 10] = std::array::from_fn(|k| ct.v[k].to_bits());
-    (q, v, evals, ct)
+    let (q, v, evals, ct) = common::snapshot_run(p);
+    (q[..10].try_into().unwrap(), v[..10].try_into().unwrap(), evals, ct)
 }
 
 #[test]

@@ -3,26 +3,15 @@
 //! the expected bits below were recorded with the previous code (N = 8
 //! coordinates, no bending), release and dev profiles alike, by this same run.
 
-use crank_train::physics::integrator::Tolerances;
-use crank_train::physics::model::{LoadPath, Params, B1, B2};
+use crank_train::physics::model::{Params, B1, B2};
 use crank_train::physics::sim::CrankTrain;
 
-/// 300 macro steps of 0.1 deg at 1800 rpm with E6-like held loads and a gas-force ramp;
-/// returns the bits of the first eight coordinates and velocities and the evaluation count.
+mod common;
+
+/// [`common::snapshot_run`], the first eight coordinates (the pre-bending model's).
 fn run(p: Params) -> ([u64; 8], [u64; 8], u32, CrankTrain) {
-    let tol = Tolerances { rtol: 1e-6, atol_q: 1e-10, atol_v: 1e-6, max_steps: 100_000 };
-    let mut ct = CrankTrain::new(p, tol).unwrap();
-    let mut path = LoadPath::held(&[12e3, 0.0, 6e3, -0.5, 0.0, 7e3, -0.5, 200.0, 50.0, 150.0, 40.0, 5.0, -20.0]);
-    path.derivatives[0] = [-3e6, 1e9, 0.0];
-    let h = 0.1f64.to_radians() / 188.5;
-    let mut evals = 0;
-    for _ in 0..300 {
-        ct.step(h, &path).unwrap();
-        evals += ct.integrator.stats.evaluations;
-    }
-    let q: [u64; 8] = std::array::from_fn(|k| ct.q[k].to_bits());
-    let v: [u64; 8] = std::array::from_fn(|k| ct.v[k].to_bits());
-    (q, v, evals, ct)
+    let (q, v, evals, ct) = common::snapshot_run(p);
+    (q[..8].try_into().unwrap(), v[..8].try_into().unwrap(), evals, ct)
 }
 
 #[test]

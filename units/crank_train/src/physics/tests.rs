@@ -413,25 +413,17 @@ fn state_copy_continues_bit_identically() {
     assert_eq!(a.piston_tilt.to_bits(), b.piston_tilt.to_bits());
 }
 
-#[test]
-fn jet_convective_terms_agree_with_kinetic_energy_rate() {
-    // d/dt (1/2 v^T M v) along a force-free motion equals v^T (M a) ... checked
-    // indirectly: with no forces, v . (Q - h) = v . M a and dT/dt = v . M a - 1/2 v^T M' v.
-    // Here simply: T computed from M equals the sum of body kinetic energies from
-    // finite-difference velocities of the body points (independent of the Jacobians).
-    let p = Params::e6();
-    let q = [0.7, 1e-5, -2e-5, 3e-4, -2e-4, 1e-5, 2e-3, 0.0, 0.0, 0.0, 0.0];
-    let v = [180.0, 0.01, -0.02, 0.05, 0.03, 0.2, 1.5, 0.0, 0.0, 0.0, 0.0];
-    let kin = kinematics(&p, &q, &v).unwrap();
-    let asm = assemble(&p, &kin, &v, &Loads::default(), &Linearisation::default());
-    let t_m = kinetic_energy(&asm, &v);
+/// Kinetic energy of the four bodies' translations and the rod's angular rate, from
+/// central differences of the body points along the motion `q + s v` (independent
+/// of the Jets' gradients): for the mass-matrix checks below.
+fn translational_energy_and_rod_rate_by_differences(p: &Params, q: &[f64; N], v: &[f64; N]) -> (f64, f64) {
     let h = 1e-7;
     let at = |s: f64| {
-        let mut qq = q;
+        let mut qq = *q;
         for i in 0..N {
             qq[i] += s * v[i];
         }
-        kinematics(&p, &qq, &v).unwrap()
+        kinematics(p, &qq, v).unwrap()
     };
     let (kp, km) = (at(h), at(-h));
     let vel = |f: &dyn Fn(&Kinematics) -> Jet| (f(&kp).v - f(&km).v) / (2.0 * h);
@@ -449,11 +441,27 @@ fn jet_convective_terms_agree_with_kinetic_energy_rate() {
             t += 0.5 * m * vi * vi;
         }
     }
+    (t, vel(&|k| k.conrod_angle))
+}
+
+#[test]
+fn jet_convective_terms_agree_with_kinetic_energy_rate() {
+    // d/dt (1/2 v^T M v) along a force-free motion equals v^T (M a) ... checked
+    // indirectly: with no forces, v . (Q - h) = v . M a and dT/dt = v . M a - 1/2 v^T M' v.
+    // Here simply: T computed from M equals the sum of body kinetic energies from
+    // finite-difference velocities of the body points (independent of the Jacobians).
+    let p = Params::e6();
+    let q = [0.7, 1e-5, -2e-5, 3e-4, -2e-4, 1e-5, 2e-3, 0.0, 0.0, 0.0, 0.0];
+    let v = [180.0, 0.01, -0.02, 0.05, 0.03, 0.2, 1.5, 0.0, 0.0, 0.0, 0.0];
+    let kin = kinematics(&p, &q, &v).unwrap();
+    let asm = assemble(&p, &kin, &v, &Loads::default(), &Linearisation::default());
+    let t_m = kinetic_energy(&asm, &v);
+    let (mut t, rod_rate) = translational_energy_and_rod_rate_by_differences(&p, &q, &v);
     let ib = [0, 1, 2].map(|i| p.crankshaft_inertia[i] + p.flywheel_inertia[i]);
     for i in 0..3 {
         t += 0.5 * ib[i] * kin.crank_w[i].w.powi(2);
     }
-    t += 0.5 * p.conrod_inertia * vel(&|k| k.conrod_angle).powi(2);
+    t += 0.5 * p.conrod_inertia * rod_rate.powi(2);
     t += 0.5 * p.piston_inertia * v[GP].powi(2);
     assert!((t - t_m).abs() < 1e-8 * t_m, "{t} vs {t_m}");
 }
@@ -609,36 +617,13 @@ fn flexible_mass_matrix_is_the_kinetic_energy_of_the_deflected_map() {
     let kin = kinematics(&p, &q, &v).unwrap();
     let asm = assemble(&p, &kin, &v, &Loads::default(), &Linearisation::default());
     let t_m = kinetic_energy(&asm, &v);
-    let h = 1e-7;
-    let at = |s: f64| {
-        let mut qq = q;
-        for i in 0..N {
-            qq[i] += s * v[i];
-        }
-        kinematics(&p, &qq, &v).unwrap()
-    };
-    let (kp, km) = (at(h), at(-h));
-    let vel = |f: &dyn Fn(&Kinematics) -> Jet| (f(&kp).v - f(&km).v) / (2.0 * h);
-    let mut t = 0.0;
-    type Com<'a> = &'a dyn Fn(&Kinematics) -> [Jet; 3];
-    let bodies: [(f64, Com); 4] = [
-        (p.crankshaft_mass, &|k| k.crankshaft_com),
-        (p.flywheel_mass, &|k| k.flywheel),
-        (p.conrod_mass, &|k| [k.conrod_com[0], k.conrod_com[1], Jet::c(0.0)]),
-        (p.piston_mass, &|k| [k.piston_com[0], k.piston_com[1], Jet::c(0.0)]),
-    ];
-    for (m, f) in bodies {
-        for i in 0..3 {
-            let vi = vel(&|k| f(k)[i]);
-            t += 0.5 * m * vi * vi;
-        }
-    }
+    let (mut t, rod_rate) = translational_energy_and_rod_rate_by_differences(&p, &q, &v);
     for i in 0..3 {
         t += 0.5 * p.crankshaft_inertia[i] * kin.crank_w[i].w.powi(2);
     }
     t += 0.5 * p.flywheel_inertia[0] * (kin.crank_w[0].w.powi(2) + kin.crank_w[1].w.powi(2));
     t += 0.5 * p.flywheel_inertia[2] * kin.flywheel_w3.w.powi(2);
-    t += 0.5 * p.conrod_inertia * vel(&|k| k.conrod_angle).powi(2);
+    t += 0.5 * p.conrod_inertia * rod_rate.powi(2);
     t += 0.5 * p.piston_inertia * v[GP].powi(2);
     for i in 0..2 {
         t += 0.5 * CRANK_BENDING_MODES[i].modal_mass * v[B1 + i].powi(2);
