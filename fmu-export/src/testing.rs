@@ -40,7 +40,7 @@ impl<U: Unit> Harness<U> {
             StepOutcome::CompletedOutputsPending => {
                 // As the FMI shell does when the outputs are next read.
                 self.time += h;
-                self.unit.compute_outputs(self.time, &mut self.store, &mut self.ctx)?;
+                self.refresh()?;
             }
             _ => {}
         }

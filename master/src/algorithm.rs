@@ -533,14 +533,7 @@ impl<'s> Master<'s> {
     /// Read every output, then set inputs and re-read feedthrough units in
     /// feedthrough order; iterate algebraic loops to a fixed point.
     pub fn propagate(&mut self, t: f64, tol: f64, max_iter: u32) -> Result<(), Failure> {
-        for (u, inst) in self.inst.iter_mut().enumerate() {
-            inst.time = t;
-            if self.read_after_inputs[u] {
-                continue;
-            }
-            inst.get_real(&self.sys.units[u].outputs, &mut self.out[u])
-                .map_err(Failure::Call)?;
-        }
+        self.read_outputs(t, false)?;
         self.propagate_inputs(t, tol, max_iter)
     }
 
@@ -601,9 +594,15 @@ impl<'s> Master<'s> {
         }
     }
 
-    fn read_all(&mut self, t: f64) -> Result<(), Failure> {
+    /// Read the outputs of every unit at `t`; unless `all`, skip the units that
+    /// [`Master::propagate_inputs`] reads right after setting their inputs
+    /// (`read_after_inputs`).
+    fn read_outputs(&mut self, t: f64, all: bool) -> Result<(), Failure> {
         for (u, inst) in self.inst.iter_mut().enumerate() {
             inst.time = t;
+            if !all && self.read_after_inputs[u] {
+                continue;
+            }
             inst.get_real(&self.sys.units[u].outputs, &mut self.out[u])
                 .map_err(Failure::Call)?;
         }
@@ -911,30 +910,35 @@ impl<'s> Master<'s> {
         Ok(discarded)
     }
 
+    /// `"src.output -> dst.input"` for input `j` of unit `u`.
+    fn connection_name(&self, u: usize, j: usize) -> String {
+        let p = &self.sys.units[u];
+        let i = &p.inputs[j];
+        let src = &self.sys.units[i.src_unit];
+        format!("{}.{} -> {}.{}", src.name, src.output_names[i.src_out], p.name, i.name)
+    }
+
+    /// Defect of input `j` of unit `u` after a step (the source's actual output
+    /// minus the prediction the unit used) and the same weighted by
+    /// `atol + rtol * max(|y|, |P|)`, signed.
+    fn defect(&self, u: usize, j: usize, c: &ErrorControl) -> (f64, f64) {
+        let i = &self.sys.units[u].inputs[j];
+        let s = &self.scratch[u];
+        let y = self.out[i.src_unit][i.src_out];
+        let pr = s.pred_end[j];
+        let d = y - pr;
+        (d, d / (s.atol[j] + c.rtol * y.abs().max(pr.abs())).max(f64::MIN_POSITIVE))
+    }
+
     /// The coupling variable with the largest weighted defect in the last step.
     fn worst_connection(&self, c: &ErrorControl) -> String {
         let mut worst = (0.0, String::new());
         for (u, p) in self.sys.units.iter().enumerate() {
-            let s = &self.scratch[u];
-            for (j, i) in p.inputs.iter().enumerate() {
-                let y = self.out[i.src_unit][i.src_out];
-                let pr = s.pred_end[j];
-                let e = ((y - pr)
-                    / (s.atol[j] + c.rtol * y.abs().max(pr.abs())).max(f64::MIN_POSITIVE))
-                .abs();
+            for j in 0..p.inputs.len() {
+                let (d, e) = self.defect(u, j, c);
+                let e = e.abs();
                 if e >= worst.0 {
-                    let src = &self.sys.units[i.src_unit];
-                    worst = (
-                        e,
-                        format!(
-                            "{}.{} -> {}.{} (defect {:e}, weighted {e:.3})",
-                            src.name,
-                            src.output_names[i.src_out],
-                            p.name,
-                            i.name,
-                            y - pr
-                        ),
-                    );
+                    worst = (e, format!("{} (defect {d:e}, weighted {e:.3})", self.connection_name(u, j)));
                 }
             }
         }
@@ -949,12 +953,8 @@ impl<'s> Master<'s> {
         let mut argmax = None;
         let mut count = 0usize;
         for (u, p) in self.sys.units.iter().enumerate() {
-            let s = &self.scratch[u];
-            for (j, i) in p.inputs.iter().enumerate() {
-                let y = self.out[i.src_unit][i.src_out];
-                let pr = s.pred_end[j];
-                let e =
-                    (y - pr) / (s.atol[j] + c.rtol * y.abs().max(pr.abs())).max(f64::MIN_POSITIVE);
+            for j in 0..p.inputs.len() {
+                let e = self.defect(u, j, c).1;
                 sum += e * e;
                 if e.abs() > max {
                     max = e.abs();
@@ -975,15 +975,10 @@ impl<'s> Master<'s> {
     fn limiting_summary(&self) -> Vec<(String, u64, u64)> {
         let mut v = Vec::new();
         for (u, p) in self.sys.units.iter().enumerate() {
-            for (j, i) in p.inputs.iter().enumerate() {
+            for j in 0..p.inputs.len() {
                 let [a, r] = self.scratch[u].limiting[j];
                 if a + r > 0 {
-                    let src = &self.sys.units[i.src_unit];
-                    let name = format!(
-                        "{}.{} -> {}.{}",
-                        src.name, src.output_names[i.src_out], p.name, i.name
-                    );
-                    v.push((name, a, r));
+                    v.push((self.connection_name(u, j), a, r));
                 }
             }
         }
@@ -1081,11 +1076,16 @@ impl<'s> Master<'s> {
             None => true,
         };
         let mut signal_values = vec![0.0; sys.settle_signals.len()];
-        if let (Some(s), Some((u, o))) = (settling.as_mut(), cycle_progress(sys)) {
-            for (v, &(su, so)) in signal_values.iter_mut().zip(&sys.settle_signals) {
-                *v = self.out[su][so];
+        // Feed the current point to the settling test; its verdict once settling ends.
+        let settle_point = |s: &mut crate::settling::Settling, out: &[Vec<f64>], values: &mut [f64]| {
+            let (u, o) = cycle_progress(sys)?;
+            for (v, &(su, so)) in values.iter_mut().zip(&sys.settle_signals) {
+                *v = out[su][so];
             }
-            s.point(self.out[u][o], &signal_values);
+            s.point(out[u][o], values)
+        };
+        if let Some(s) = settling.as_mut() {
+            settle_point(s, &self.out, &mut signal_values);
         }
         let mut recording = recording_at(&self.out, record_from);
         {
@@ -1288,7 +1288,7 @@ impl<'s> Master<'s> {
             }
             let propagated = if terminate.is_some() {
                 // A unit that asked to stop accepts no more inputs: only read the final outputs.
-                self.read_all(t_new)
+                self.read_outputs(t_new, true)
             } else if alg.kind == Kind::GaussSeidel {
                 // Every unit's outputs were read right after its fmi2DoStep.
                 for inst in &mut self.inst {
@@ -1430,11 +1430,8 @@ impl<'s> Master<'s> {
                 true
             };
             last_sample = sample;
-            if let (Some(s), Some((u, o))) = (settling.as_mut(), cycle_progress(sys)) {
-                for (v, &(su, so)) in signal_values.iter_mut().zip(&sys.settle_signals) {
-                    *v = self.out[su][so];
-                }
-                if let Some(r) = s.point(self.out[u][o], &signal_values) {
+            if let Some(s) = settling.as_mut() {
+                if let Some(r) = settle_point(s, &self.out, &mut signal_values) {
                     let cycles = cycle.map_or(0.0, |c| c.0);
                     record_from = r.end_angle;
                     angle_end = r.end_angle + cycles * FOUR_PI;

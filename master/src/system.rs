@@ -390,45 +390,35 @@ impl System {
                 p.power_loss = Some(read_index(p, vr, "power_loss"));
             }
         }
+        // A Real variable `inst.var` named in `[simulation]`, read as an output:
+        // (unit, output index), or the error `what: ...` for the scenario's line.
+        let line = scenario.lines.get("simulation").copied();
+        let sim_variable = |units: &mut Vec<UnitPlan>, what: &str, inst: &str, var: &str, hint: &str| {
+            let &ui = index.get(inst).ok_or_else(|| err(line, format!("{what}: no unit `{inst}`{hint}")))?;
+            let vr = units[ui]
+                .fmu
+                .md
+                .find(var)
+                .filter(|v| v.var_type == VarType::Real)
+                .ok_or_else(|| err(line, format!("{what}: unit `{inst}` has no Real variable `{var}`")))?
+                .vr;
+            Ok::<_, ScenarioError>((ui, read_index(&mut units[ui], vr, var)))
+        };
         let cycle_variable = match &scenario.stop {
-            Stop::Cycles {
-                variable: (inst, var),
-                ..
-            } => {
-                let line = scenario.lines.get("simulation").copied();
-                let &ui = index.get(inst.as_str()).ok_or_else(|| err(line, format!("cycle_variable: no unit `{inst}` (set `cycle_variable = \"unit.angle\"`)")))?;
-                let v = units[ui]
-                    .fmu
-                    .md
-                    .find(var)
-                    .filter(|v| v.var_type == VarType::Real)
-                    .ok_or_else(|| {
-                        err(
-                            line,
-                            format!("cycle_variable: unit `{inst}` has no Real variable `{var}`"),
-                        )
-                    })?;
-                let vr = v.vr;
-                Some((ui, read_index(&mut units[ui], vr, var)))
-            }
+            Stop::Cycles { variable: (inst, var), .. } => Some(sim_variable(
+                &mut units,
+                "cycle_variable",
+                inst,
+                var,
+                " (set `cycle_variable = \"unit.angle\"`)",
+            )?),
             Stop::Time(_) => None,
         };
         // Adaptive settling: the compared signals, as (unit, output index).
         let mut settle_signals = Vec::new();
         if let Stop::Cycles { adaptive: Some(a), .. } = &scenario.stop {
-            let line = scenario.lines.get("simulation").copied();
             for (inst, var) in &a.signals {
-                let &ui = index
-                    .get(inst.as_str())
-                    .ok_or_else(|| err(line, format!("settle_signals: no unit `{inst}`")))?;
-                let v = units[ui]
-                    .fmu
-                    .md
-                    .find(var)
-                    .filter(|v| v.var_type == VarType::Real)
-                    .ok_or_else(|| err(line, format!("settle_signals: unit `{inst}` has no Real variable `{var}`")))?;
-                let vr = v.vr;
-                settle_signals.push((ui, read_index(&mut units[ui], vr, var)));
+                settle_signals.push(sim_variable(&mut units, "settle_signals", inst, var, "")?);
             }
         }
         // The crank angle for failure reports: the cycle variable, else `crank.theta` if present.

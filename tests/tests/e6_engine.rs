@@ -74,7 +74,7 @@ fn one_cycle_of_the_e6_engine_is_finite_and_in_the_thesis_ranges() {
     // The piston stays inside its skirt clearance (40 um) give or take asperity contact.
     assert!(max_abs(&t, "crank.piston_e_top") < 45e-6 && max_abs(&t, "crank.piston_e_bot") < 45e-6);
     // Summary: status and the engine section the report merged in.
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = summary(&out);
     assert_eq!(s["status"], "completed");
     assert!(s["engine"].is_object(), "no engine section: {s}");
     assert!(out.join("report.md").exists() && out.join("plots/bearing_loads.png").exists());
@@ -97,7 +97,7 @@ fn a_unit_failing_mid_cycle_still_writes_results_and_says_where() {
     assert_eq!(code, 1, "{log}");
     let t = Table::read(&out.join("results.csv"));
     assert!(t.rows.len() >= 45, "results up to the failure are kept: {} rows", t.rows.len());
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let s = summary(&out);
     assert_eq!(s["status"], "failed");
     assert_eq!(s["failure"]["unit"], "fault");
     assert_eq!(s["failure"]["call"], "fmi2DoStep");
