@@ -211,27 +211,27 @@ pub fn f_n_deep_interference(n: f64, lambda: f64) -> f64 {
     an * sum
 }
 
+/// `F_n(lambda)` on the hot path: the spline `table` (of order `n`) inside
+/// [-10, 13], the deep-interference expansion below, quadrature above.
+fn f_n_fast(n: f64, table: fn() -> &'static Table, lambda: f64) -> f64 {
+    if (TABLE_LO..TABLE_HI).contains(&lambda) {
+        table().eval(lambda).0
+    } else if lambda < TABLE_LO {
+        f_n_deep_interference(n, lambda)
+    } else {
+        f_n_quadrature(n, lambda)
+    }
+}
+
 /// `F_5/2(lambda)` (exact function: spline with exact nodes and slopes inside
 /// [-10, 13], the deep-interference expansion below, quadrature above).
 pub fn f_5_2(lambda: f64) -> f64 {
-    if (TABLE_LO..TABLE_HI).contains(&lambda) {
-        table_5_2().eval(lambda).0
-    } else if lambda < TABLE_LO {
-        f_n_deep_interference(2.5, lambda)
-    } else {
-        f_n_quadrature(2.5, lambda)
-    }
+    f_n_fast(2.5, table_5_2, lambda)
 }
 
 /// `F_3/2(lambda)` (same method as [`f_5_2`]).
 pub fn f_3_2(lambda: f64) -> f64 {
-    if (TABLE_LO..TABLE_HI).contains(&lambda) {
-        table_3_2().eval(lambda).0
-    } else if lambda < TABLE_LO {
-        f_n_deep_interference(1.5, lambda)
-    } else {
-        f_n_quadrature(1.5, lambda)
-    }
+    f_n_fast(1.5, table_3_2, lambda)
 }
 
 /// Teodorescu et al. (2003) fit of `F_5/2` (thesis eq. 4.48); valid for lambda <= 1.5 only.
@@ -381,8 +381,10 @@ impl GreenwoodTripp {
     }
 
     /// `int_{-half_len}^{half_len} F(lambda(x)) dx` over a parabolic face
-    /// `h(x) = h_m + x^2/(2R)` (symmetric about the minimum film).
-    fn profile_integral<F: Fn(f64) -> f64>(&self, f: F, h_m: f64, radius: f64, half_len: f64) -> f64 {
+    /// `h(x) = h_m + x^2/(2R)` (symmetric about the minimum film), cut where
+    /// `lambda > PROFILE_LAMBDA_CUT`: 4 panels of 16 Gauss points graded towards
+    /// the minimum film.
+    pub fn profile_integral<F: Fn(f64) -> f64>(&self, f: F, h_m: f64, radius: f64, half_len: f64) -> f64 {
         let l_m = self.lambda(h_m);
         if l_m >= PROFILE_LAMBDA_CUT {
             return 0.0;

@@ -58,7 +58,6 @@ use super::{effective_film_slope, hydro_solution, SkirtInputs, SkirtParams};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use tribology::greenwood_tripp::{f_3_2, f_5_2, AsperityModel, GreenwoodTripp, StatFunctions, PROFILE_LAMBDA_CUT};
-use tribology::quadrature::gl16;
 use tribology::reynolds::{i2, i4, k_fun, LineContactSolution, S_LIMIT};
 
 /// What the hydrodynamic partials need from one line-contact solution
@@ -170,24 +169,11 @@ pub fn asperity_load_slope(gt: &GreenwoodTripp, model: AsperityModel, h_m: f64, 
             if !(l_m < PROFILE_LAMBDA_CUT) {
                 return 0.0;
             }
-            let rs = 2.0 * radius * gt.sigma;
-            let x_cut = (rs * (PROFILE_LAMBDA_CUT - l_m)).sqrt();
-            let x_end = x_cut.min(half_len);
-            // The rule of GreenwoodTripp::profile_integral: 4 graded panels of 16 points.
-            let (x, w) = gl16();
-            let edges = [0.0, 0.1, 0.25, 0.5, 1.0];
-            let mut sum = 0.0;
-            for p in 0..edges.len() - 1 {
-                let (lo, hi) = (edges[p] * x_end, edges[p + 1] * x_end);
-                let (mid, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-                for k in 0..x.len() {
-                    let xx = mid + half * x[k];
-                    sum += w[k] * half * f_5_2_slope(l_m + xx * xx / rs);
-                }
-            }
-            let mut slope = c * width * 2.0 * sum / gt.sigma;
+            let x_cut = (2.0 * radius * gt.sigma * (PROFILE_LAMBDA_CUT - l_m)).sqrt();
+            // The same rule as the load: d/dh under the integral (dlambda/dh = 1/sigma) ...
+            let mut slope = c * width * gt.profile_integral(f_5_2_slope, h_m, radius, half_len) / gt.sigma;
             if x_cut < half_len && x_cut > 0.0 {
-                // Moving cut: d x_end/dh = -R / x_end.
+                // ... plus the moving cut: d x_end/dh = -R / x_end.
                 slope += c * width * 2.0 * f_5_2(PROFILE_LAMBDA_CUT) * (-radius / x_cut);
             }
             slope
