@@ -460,17 +460,14 @@ impl Params {
     /// Modal stiffness `m_c (2 pi f_c)^2` (N/m) and damping `2 zeta m_c 2 pi f_c` (N s/m)
     /// of the connecting-rod mode in the mid-span scaling of [`CONROD_BENDING_MODE`].
     pub fn conrod_stiffness_damping(&self) -> (f64, f64) {
-        let mode = &CONROD_BENDING_MODE;
-        let w = 2.0 * std::f64::consts::PI * mode.frequency_hz;
-        (mode.modal_mass * w * w, 2.0 * self.conrod_damping_ratio * mode.modal_mass * w)
+        modal_stiffness_damping(CONROD_BENDING_MODE.modal_mass, CONROD_BENDING_MODE.frequency_hz, self.conrod_damping_ratio)
     }
 
     /// Modal stiffness `m_i (2 pi f_i)^2` (N/m) and damping `2 zeta m_i 2 pi f_i`
     /// (N s/m) of bending mode `i` in the pin-deflection scaling of [`CRANK_BENDING_MODES`].
     pub fn bending_stiffness_damping(&self, i: usize) -> (f64, f64) {
         let mode = &CRANK_BENDING_MODES[i];
-        let w = 2.0 * std::f64::consts::PI * mode.frequency_hz;
-        (mode.modal_mass * w * w, 2.0 * self.bending_damping_ratio * mode.modal_mass * w)
+        modal_stiffness_damping(mode.modal_mass, mode.frequency_hz, self.bending_damping_ratio)
     }
 
     /// Torsional damping `c = 2 zeta sqrt(k I_c I_f / (I_c + I_f))` (modal damping of
@@ -1008,14 +1005,7 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
         // crankshaft bending modes in the mean-axis frame: modal mass, stiffness and
         // damping; the coupling to the rest is through the interface points above
         for i in 0..2 {
-            let b = &kin.bending[i];
-            let (kb, cb) = p.bending_stiffness_damping(i);
-            add_outer(&mut out.m, CRANK_BENDING_MODES[i].modal_mass, &b.g, &b.g);
-            out.q[B1 + i] -= kb * b.v + cb * b.d;
-            if jac {
-                out.k[B1 + i][B1 + i] += kb;
-                out.c[B1 + i][B1 + i] += cb;
-            }
+            add_modal(&mut out, B1 + i, CRANK_BENDING_MODES[i].modal_mass, p.bending_stiffness_damping(i), &kin.bending[i], jac);
         }
         // Coriolis coupling of the modes in the spinning body frame (first order in b;
         // its counterpart in the rotation equation is second order and dropped)
@@ -1030,14 +1020,7 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
     if p.conrod_bending_active() {
         // connecting-rod bending mode in its mean-axis frame: modal mass, stiffness and
         // damping; the coupling is through the loop closure (rod frame and centre of mass)
-        let b = &kin.conrod_bending;
-        let (kc, cc) = p.conrod_stiffness_damping();
-        add_outer(&mut out.m, CONROD_BENDING_MODE.modal_mass, &b.g, &b.g);
-        out.q[RB] -= kc * b.v + cc * b.d;
-        if jac {
-            out.k[RB][RB] += kc;
-            out.c[RB][RB] += cc;
-        }
+        add_modal(&mut out, RB, CONROD_BENDING_MODE.modal_mass, p.conrod_stiffness_damping(), &kin.conrod_bending, jac);
     }
     // planar rotations of conrod and piston
     for (inertia, a) in [(p.conrod_inertia, &kin.conrod_angle), (p.piston_inertia, &kin.tilt)] {
@@ -1106,6 +1089,24 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
         }
     }
     out
+}
+
+/// Modal stiffness `m (2 pi f)^2` and damping `2 zeta m 2 pi f` of a mode of
+/// modal mass `m` and frequency `f` Hz.
+fn modal_stiffness_damping(modal_mass: f64, frequency_hz: f64, zeta: f64) -> (f64, f64) {
+    let w = 2.0 * std::f64::consts::PI * frequency_hz;
+    (modal_mass * w * w, 2.0 * zeta * modal_mass * w)
+}
+
+/// One modal coordinate `coord` (jet `b`): modal mass, spring-damper `(k, c)`,
+/// and with `jac` its Newton matrices.
+fn add_modal(out: &mut Assembled, coord: usize, modal_mass: f64, (k, c): (f64, f64), b: &Jet, jac: bool) {
+    add_outer(&mut out.m, modal_mass, &b.g, &b.g);
+    out.q[coord] -= k * b.v + c * b.d;
+    if jac {
+        out.k[coord][coord] += k;
+        out.c[coord][coord] += c;
+    }
 }
 
 /// Kinetic energy `1/2 v^T M v`.
