@@ -40,11 +40,11 @@ pub fn fmu(unit: &str) -> PathBuf {
 
 /// The Python interpreter with fmpy: `COSIM_PYTHON`, else `<workspace>/.venv/bin/python`.
 /// A test whose peer is missing fails, naming what is missing and how to get
-/// it: it never passes having run nothing. (`Option` so callers read as before.)
-pub fn python() -> Option<PathBuf> {
+/// it: it never passes having run nothing.
+pub fn python() -> PathBuf {
     let p = std::env::var_os("COSIM_PYTHON").map(PathBuf::from).unwrap_or_else(|| workspace().join(".venv/bin/python"));
     if p.exists() {
-        return Some(p);
+        return p;
     }
     panic!(
         "no Python with fmpy at {}: create it with `python3 -m venv .venv && .venv/bin/pip install -r tests/requirements.txt` \
@@ -103,7 +103,7 @@ pub fn write_input(path: &Path, columns: &[&str], rows: &[Vec<f64>]) {
 /// state round trip (and serialize/deserialize) continues bit-identically.
 /// `inputs` are constant input values `name=value` used while stepping.
 pub fn standard_fmpy_checks(unit: &str, step: f64, steps: usize, inputs: &[(&str, f64)]) {
-    let Some(py) = python() else { return };
+    let py = python();
     let fmu = fmu(unit);
     let fmu = fmu.to_str().expect("utf-8 path");
     let out = fmpy_tool(&py, &["validate", fmu]);
@@ -149,4 +149,43 @@ pub fn libpython(python: &Path) -> Option<PathBuf> {
         .ok()?;
     let p = PathBuf::from(String::from_utf8_lossy(&out.stdout).trim());
     p.exists().then_some(p)
+}
+
+/// The outputs a journal-bearing FMU is compared on, in this order.
+pub const BEARING_OUTPUTS: [&str; 7] = ["fx", "fy", "torque", "attitude_angle", "eccentricity_ratio", "film_load", "asperity_load"];
+
+/// fmpy simulates the journal-bearing FMU `unit` (default parameters) along a
+/// whirl orbit over one revolution at 1800 rpm inside the 30 um clearance
+/// (eccentricity ratio 0.1 .. 0.86, with its exact velocities and a speed
+/// ripple), and every row's [`BEARING_OUTPUTS`] must equal `rust` evaluated at
+/// that row's `[x, y, vx, vy, omega]` to 1e-9 relative (the FMU runs the same
+/// code; only the CSV round trip of the inputs separates them).
+pub fn fmpy_whirl_orbit_equals(unit: &str, rust: impl Fn([f64; 5]) -> [f64; 7]) {
+    let py = python();
+    let fmu = fmu(unit);
+    let dir = tempfile::tempdir().expect("temporary folder");
+    let (w, c) = (188.5, 30e-6);
+    let rows: Vec<Vec<f64>> = (0..=340)
+        .map(|k| {
+            let t = k as f64 * 1e-4;
+            let (s, co) = (w * t).sin_cos();
+            vec![t, c * (0.1 + 0.4 * co), c * (-0.5 + 0.2 * s), -0.4 * c * w * s, 0.2 * c * w * co, w + 20.0 * s]
+        })
+        .collect();
+    let inputs = ["x", "y", "vx", "vy", "omega"];
+    let input = dir.path().join("in.csv");
+    write_input(&input, &["time", "x", "y", "vx", "vy", "omega"], &rows);
+    let out = dir.path().join("out.csv");
+    let cols = [&inputs[..], &BEARING_OUTPUTS[..]].concat().join(",");
+    let fmu = fmu.to_str().expect("utf-8 path");
+    fmpy_tool(&py, &["simulate", fmu, "--stop", "0.034", "--step", "1e-4", "--input", input.to_str().unwrap(), "--out", out.to_str().unwrap(), "--output", &cols]);
+    let t = Table::read(&out);
+    assert!(t.rows.len() > 300, "fmpy wrote {} rows", t.rows.len());
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1e-9);
+    for k in 0..t.rows.len() {
+        let expected = rust(inputs.map(|name| t.col(name)[k]));
+        for (name, v) in BEARING_OUTPUTS.iter().zip(expected) {
+            assert!(close(t.col(name)[k], v), "{unit} row {k} {name}: fmpy {} vs rust {v}", t.col(name)[k]);
+        }
+    }
 }

@@ -37,7 +37,7 @@ fn build_python_fmu(py: &Path, dir: &Path) -> std::path::PathBuf {
 
 #[test]
 fn a_pythonfmu_unit_drives_our_combustion_unit() {
-    let Some(py) = python() else { return };
+    let py = python();
     let dir = tempfile::tempdir().unwrap();
     let ramp = build_python_fmu(&py, dir.path());
     let comb = fmu("combustion");
@@ -105,7 +105,7 @@ interval = 1e-4
 
 #[test]
 fn an_fmu_container_over_our_fmu_runs_in_cosim() {
-    let Some(py) = python() else { return };
+    let py = python();
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(fmu("combustion"), dir.path().join("combustion.fmu")).unwrap();
     std::fs::write(dir.path().join("c.json"), r#"{"name": "container.fmu", "fmu": ["combustion.fmu"], "step_size": 0.0001}"#).unwrap();

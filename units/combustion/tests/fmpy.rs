@@ -13,7 +13,7 @@ fn passes_fmpy_validation_state_roundtrip_and_two_instances() {
 
 #[test]
 fn fmpy_simulation_equals_the_rust_physics() {
-    let Some(py) = python() else { return };
+    let py = python();
     let fmu = fmu("combustion");
     let dir = tempfile::tempdir().unwrap();
     // A crank-angle ramp at 1800 rpm over one cycle (188.5 rad/s).
@@ -44,7 +44,7 @@ fn fmpy_simulation_equals_the_rust_physics() {
 
 #[test]
 fn a_bad_table_fails_initialization_in_fmpy_with_file_and_line() {
-    let Some(py) = python() else { return };
+    let py = python();
     let fmu = fmu("combustion");
     let dir = tempfile::tempdir().unwrap();
     let table = dir.path().join("bad.csv");

@@ -29,7 +29,7 @@ fn ideal_joints_pass_the_roundtrip_with_boolean_parameters() {
 
 #[test]
 fn fmpy_simulation_equals_the_rust_physics() {
-    let Some(py) = python() else { return };
+    let py = python();
     let fmu = fmu("crank_train");
     let dir = tempfile::tempdir().unwrap();
     let (h, steps, f_gas) = (1e-4, 200usize, 8e3);
@@ -101,7 +101,7 @@ fn flexible_bending_passes_the_fmpy_roundtrip() {
 fn an_impossible_rod_inertia_fails_instantiation_through_the_fmu() {
     // the audit's values (Table 5.2's 0.045745 kg m^2 about a centre of mass at L/3, above
     // m a b = 0.0260 kg m^2): the FMU refuses them before the first step, naming the parameter
-    let Some(py) = python() else { return };
+    let py = python();
     let fmu = fmu("crank_train");
     let script = e2e_tests::workspace().join("tests/fmpy_tool.py");
     let out = std::process::Command::new(&py)

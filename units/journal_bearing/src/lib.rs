@@ -119,34 +119,18 @@ impl Unit for JournalBearingUnit {
         let u0 = Self::inputs(store, 0.0);
         let du = fmu_export::seed_on_inputs(&INPUTS, knowns, seed)?;
         let jac = if du[5] == 0.0 { self.force_jacobian(&u0) } else { None };
-        if let Some(jac) = jac {
-            if unknowns.iter().all(|&vr| vr == FX || vr == FY) {
-                for (k, &vr) in unknowns.iter().enumerate() {
-                    let row = &jac[if vr == FX { 0 } else { 1 }];
-                    out[k] = (0..5).map(|i| row[i] * du[i]).sum();
+        if jac.is_none() || !unknowns.iter().all(|&vr| vr == FX || vr == FY) {
+            let t = tribology::journal::central_difference_step(&u0, self.params.clearance, &du, 1e-6);
+            tribology_fmi::journal::central_difference(&u0, &du, t, unknowns, out, |u| output_values(&self.eval(u)))?;
+        }
+        if let Some(j) = jac {
+            for (k, &vr) in unknowns.iter().enumerate() {
+                match vr {
+                    FX => out[k] = (0..5).map(|i| j[0][i] * du[i]).sum(),
+                    FY => out[k] = (0..5).map(|i| j[1][i] * du[i]).sum(),
+                    _ => {}
                 }
-                return Ok(());
             }
-        }
-        let t = tribology::journal::central_difference_step(&u0, self.params.clearance, &du, 1e-6);
-        let mut up = u0;
-        let mut um = u0;
-        for i in 0..6 {
-            up[i] += t * du[i];
-            um[i] -= t * du[i];
-        }
-        let (op, om) = (output_values(&self.eval(&up)), output_values(&self.eval(&um)));
-        for (k, &vr) in unknowns.iter().enumerate() {
-            let i = op
-                .iter()
-                .position(|(v, _)| *v == vr)
-                .ok_or_else(|| UnitError::Other(format!("directional derivative: value reference {} is not an output", vr.0)))?;
-            out[k] = match (jac, vr) {
-                (Some(j), FX) => (0..5).map(|i| j[0][i] * du[i]).sum(),
-                (Some(j), FY) => (0..5).map(|i| j[1][i] * du[i]).sum(),
-                _ if t > 0.0 => (op[i].1 - om[i].1) / (2.0 * t),
-                _ => 0.0,
-            };
         }
         Ok(())
     }

@@ -153,25 +153,12 @@ impl Unit for JournalBearingFdUnit {
         let u0 = Self::inputs(store, 0.0);
         let du = fmu_export::seed_on_inputs(&INPUTS, knowns, seed)?;
         let t = tribology::journal::central_difference_step(&u0, self.params.clearance, &du, 1e-4);
-        let mut up = u0;
-        let mut um = u0;
-        for i in 0..6 {
-            up[i] += t * du[i];
-            um[i] -= t * du[i];
-        }
         const TOL_DD: f64 = 1e-11;
         let mut base = self.field.clone();
         self.eval_with(&mut base, TOL_DD, &u0);
-        let (mut fp, mut fm) = (base.clone(), base);
-        let op = output_values(&self.eval_with(&mut fp, TOL_DD, &up).0);
-        let om = output_values(&self.eval_with(&mut fm, TOL_DD, &um).0);
-        for (k, &vr) in unknowns.iter().enumerate() {
-            let i = op
-                .iter()
-                .position(|(v, _)| *v == vr)
-                .ok_or_else(|| UnitError::Other(format!("directional derivative: value reference {} is not an output", vr.0)))?;
-            out[k] = if t > 0.0 { (op[i].1 - om[i].1) / (2.0 * t) } else { 0.0 };
-        }
-        Ok(())
+        tribology_fmi::journal::central_difference(&u0, &du, t, unknowns, out, |u| {
+            let mut field = base.clone();
+            output_values(&self.eval_with(&mut field, TOL_DD, u).0)
+        })
     }
 }

@@ -157,7 +157,7 @@ pub fn params_from_store(store: &Store) -> SkirtParams {
         ..SkirtParams::default()
     };
     ROUGHNESS.read(store, &mut p.gt);
-    p.set_materials(store.real(E_LINER), store.real(NU_LINER), store.real(E_PISTON), store.real(NU_PISTON));
+    p.gt.set_materials(store.real(E_LINER), store.real(NU_LINER), store.real(E_PISTON), store.real(NU_PISTON));
     let models = MODELS.read(store);
     (p.gt.functions, p.asperity_model, p.shear) = (models.functions, models.asperity, models.shear);
     p.liner = LINER.read(store);

@@ -51,7 +51,7 @@
 use e6_data::admissibility::{self, Inadmissible};
 use serde::{Deserialize, Serialize};
 use tribology::friction::{boundary_friction, shear_force_per_width, BoundaryFriction, ShearModel};
-use tribology::greenwood_tripp::{composite_modulus, AsperityModel, GreenwoodTripp, StatFunctions};
+use tribology::greenwood_tripp::{AsperityModel, GreenwoodTripp};
 use tribology::lubricant::{LinerTemperature, Vogel};
 use tribology::reynolds::{effective_film, effective_film_slope, LineContact, LineContactSolution};
 
@@ -105,16 +105,6 @@ impl Default for SkirtParams {
 }
 
 impl SkirtParams {
-    /// Composite modulus from the two materials.
-    pub fn set_materials(&mut self, e_liner: f64, nu_liner: f64, e_piston: f64, nu_piston: f64) {
-        self.gt.e_star = composite_modulus(e_liner, nu_liner, e_piston, nu_piston);
-    }
-
-    /// Use the thesis polynomial fits for F_5/2, F_2 (within lambda <= 1.5).
-    pub fn set_teodorescu(&mut self, on: bool) {
-        self.gt.functions = if on { StatFunctions::Teodorescu } else { StatFunctions::Exact };
-    }
-
     /// Check the parameters; the error names the first bad one.
     pub fn validate(&self) -> Result<(), Inadmissible> {
         let pos = [
@@ -122,28 +112,15 @@ impl SkirtParams {
             ("width", self.width),
             ("length", self.length),
             ("radius", self.radius),
-            ("sigma", self.gt.sigma),
-            ("stroke", self.liner.stroke),
-            ("zeta_beta_sigma", self.gt.zeta_beta_sigma),
-            ("sigma_over_beta", self.gt.sigma_over_beta),
-            ("tau0", self.boundary.tau0),
             ("h_floor", self.h_floor),
             ("u_reg", self.u_reg),
         ];
         admissibility::each(&pos, |v| v > 0.0 && v.is_finite(), "must be positive and finite")?;
-        if !(self.gt.e_star > 0.0 && self.gt.e_star.is_finite()) {
-            return Err(Inadmissible::new("e_liner", self.gt.e_star, "composite modulus must be positive (check E and nu of both materials)"));
-        }
-        if !(self.boundary.varsigma >= 0.0) {
-            return Err(Inadmissible::new("varsigma", self.boundary.varsigma, "must be >= 0"));
-        }
+        self.gt.validate("e_liner")?;
+        self.liner.validate(&self.vogel)?;
+        self.boundary.validate()?;
         if !(self.lambda_boundary >= 0.0) {
             return Err(Inadmissible::new("lambda_boundary", self.lambda_boundary, "must be >= 0"));
-        }
-        for (n, t) in [("t_liner_tdc", self.liner.t_tdc), ("t_liner_bdc", self.liner.t_bdc)] {
-            if !(t > self.vogel.c + 1.0 && t < 1000.0) {
-                return Err(Inadmissible::new(n, t, "must lie above the Vogel pole temperature vogel_c + 1 K and below 1000 K"));
-            }
         }
         Ok(())
     }

@@ -11,7 +11,7 @@ fn passes_fmpy_validation_state_roundtrip_and_two_instances() {
 
 #[test]
 fn fmpy_simulation_equals_the_rust_physics() {
-    let Some(py) = python() else { return };
+    let py = python();
     let fmu = fmu("piston_skirt");
     let dir = tempfile::tempdir().unwrap();
     // Piston motion over one revolution at 1800 rpm with a secondary motion inside the 40 um clearance.

@@ -172,7 +172,7 @@ pub fn params_from_store(store: &Store) -> Result<RingParams, UnitError> {
         ..RingParams::default()
     };
     ROUGHNESS.read(store, &mut p.gt);
-    p.set_materials(store.real(E_LINER), store.real(NU_LINER), store.real(E_RING), store.real(NU_RING));
+    p.gt.set_materials(store.real(E_LINER), store.real(NU_LINER), store.real(E_RING), store.real(NU_RING));
     let models = MODELS.read(store);
     (p.gt.functions, p.asperity_model, p.shear) = (models.functions, models.asperity, models.shear);
     p.liner = LINER.read(store);

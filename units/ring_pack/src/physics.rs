@@ -304,12 +304,6 @@ impl Default for RingParams {
 }
 
 impl RingParams {
-    pub fn set_materials(&mut self, e_liner: f64, nu_liner: f64, e_ring: f64, nu_ring: f64) {
-        self.gt.e_star = composite_modulus(e_liner, nu_liner, e_ring, nu_ring);
-    }
-    pub fn set_teodorescu(&mut self, on: bool) {
-        self.gt.functions = if on { StatFunctions::Teodorescu } else { StatFunctions::Exact };
-    }
     /// Circumference `2 pi r_ring` \[m\].
     pub fn circumference(&self) -> f64 {
         2.0 * PI * self.ring_radius
@@ -321,14 +315,9 @@ impl RingParams {
             ("face_radius", self.face_radius),
             ("height", self.height),
             ("ring_radius", self.ring_radius),
-            ("sigma", self.gt.sigma),
-            ("stroke", self.liner.stroke),
-            ("zeta_beta_sigma", self.gt.zeta_beta_sigma),
-            ("sigma_over_beta", self.gt.sigma_over_beta),
             ("oil_density", self.oil.density),
             ("oil_specific_heat", self.oil.specific_heat),
             ("oil_conductivity", self.oil.conductivity),
-            ("tau0", self.boundary.tau0),
             ("tolerance", self.tolerance),
             ("h_floor", self.h_floor),
             ("h_lift", self.h_lift),
@@ -338,9 +327,9 @@ impl RingParams {
         if !(self.tension >= 0.0 && self.tension.is_finite()) {
             return Err(Inadmissible::new("tension", self.tension, "must be >= 0 and finite"));
         }
-        if !(self.gt.e_star > 0.0 && self.gt.e_star.is_finite()) {
-            return Err(Inadmissible::new("e_liner", self.gt.e_star, "composite modulus must be positive (check E and nu of both materials)"));
-        }
+        self.gt.validate("e_liner")?;
+        self.liner.validate(&self.oil.vogel)?;
+        self.boundary.validate()?;
         if !(self.relaxation > 0.0 && self.relaxation <= 1.0) {
             return Err(Inadmissible::new("relaxation", self.relaxation, "must lie in (0, 1]"));
         }
@@ -368,16 +357,8 @@ impl RingParams {
         if !(self.p_crankcase >= 0.0) {
             return Err(Inadmissible::new("p_crankcase", self.p_crankcase, "must be >= 0"));
         }
-        if !(self.boundary.varsigma >= 0.0) {
-            return Err(Inadmissible::new("varsigma", self.boundary.varsigma, "must be >= 0"));
-        }
         if !(self.ring_position >= 0.0) {
             return Err(Inadmissible::new("ring_position", self.ring_position, "must be >= 0"));
-        }
-        for (n, t) in [("t_liner_tdc", self.liner.t_tdc), ("t_liner_bdc", self.liner.t_bdc)] {
-            if !(t > self.oil.vogel.c + 1.0 && t < 1000.0) {
-                return Err(Inadmissible::new(n, t, "must lie above the Vogel pole temperature vogel_c + 1 K and below 1000 K"));
-            }
         }
         Ok(())
     }

@@ -11,7 +11,7 @@ fn passes_fmpy_validation_state_roundtrip_and_two_instances() {
 
 #[test]
 fn fmpy_simulation_equals_the_rust_physics() {
-    let Some(py) = python() else { return };
+    let py = python();
     let fmu = fmu("ring_pack");
     let dir = tempfile::tempdir().unwrap();
     // Half a revolution of piston motion with a compression-like pressure rise.

@@ -17,6 +17,7 @@
 
 use crate::quadrature::gl16;
 use crate::reynolds::LineContactSolution;
+use e6_data::admissibility::Inadmissible;
 use std::f64::consts::PI;
 
 /// Shear law.
@@ -100,6 +101,19 @@ pub struct BoundaryFriction {
     pub varsigma: f64,
 }
 
+impl BoundaryFriction {
+    /// Check the data: `tau0` positive and finite, `varsigma` >= 0.
+    pub fn validate(&self) -> Result<(), Inadmissible> {
+        if !(self.tau0 > 0.0 && self.tau0.is_finite()) {
+            return Err(Inadmissible::new("tau0", self.tau0, "must be positive and finite"));
+        }
+        if !(self.varsigma >= 0.0) {
+            return Err(Inadmissible::new("varsigma", self.varsigma, "must be >= 0"));
+        }
+        Ok(())
+    }
+}
+
 impl Default for BoundaryFriction {
     fn default() -> Self {
         BoundaryFriction { tau0: 2e6, varsigma: 0.17 }
@@ -115,6 +129,14 @@ pub fn boundary_friction(b: &BoundaryFriction, a_a: f64, w_a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn boundary_friction_validate_refuses_zero_tau0_and_negative_varsigma() {
+        assert!(BoundaryFriction::default().validate().is_ok());
+        assert_eq!(BoundaryFriction { tau0: 0.0, ..Default::default() }.validate().unwrap_err().parameter, "tau0");
+        assert_eq!(BoundaryFriction { varsigma: -0.1, ..Default::default() }.validate().unwrap_err().parameter, "varsigma");
+        assert_eq!(BoundaryFriction { varsigma: f64::NAN, ..Default::default() }.validate().unwrap_err().parameter, "varsigma");
+    }
     use crate::reynolds::LineContact;
 
     /// Independent value: Simpson in x of theta(x) * tau(h(x)).

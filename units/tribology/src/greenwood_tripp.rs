@@ -38,6 +38,7 @@
 
 use crate::quadrature::{gl16, gl64, integrate, integrate_with};
 use crate::special::{normal_pdf, normal_q};
+use e6_data::admissibility::{self, Inadmissible};
 use std::sync::OnceLock;
 
 const INV_SQRT_2PI: f64 = 0.398_942_280_401_432_7;
@@ -305,6 +306,31 @@ pub fn composite_modulus(e1: f64, nu1: f64, e2: f64, nu2: f64) -> f64 {
 }
 
 impl GreenwoodTripp {
+    /// Check the surface data: `sigma`, `zeta_beta_sigma` and `sigma_over_beta`
+    /// positive and finite, and the composite modulus positive and finite
+    /// (refused under `modulus_parameter`, the parameter a user set it through).
+    pub fn validate(&self, modulus_parameter: &str) -> Result<(), Inadmissible> {
+        admissibility::each(
+            &[("sigma", self.sigma), ("zeta_beta_sigma", self.zeta_beta_sigma), ("sigma_over_beta", self.sigma_over_beta)],
+            |v| v > 0.0 && v.is_finite(),
+            "must be positive and finite",
+        )?;
+        if !(self.e_star > 0.0 && self.e_star.is_finite()) {
+            return Err(Inadmissible::new(modulus_parameter, self.e_star, "composite modulus must be positive (check E and nu of both materials)"));
+        }
+        Ok(())
+    }
+
+    /// Set the composite modulus from the two materials ([`composite_modulus`]).
+    pub fn set_materials(&mut self, e1: f64, nu1: f64, e2: f64, nu2: f64) {
+        self.e_star = composite_modulus(e1, nu1, e2, nu2);
+    }
+
+    /// Use the thesis polynomial fits for F_5/2, F_2 (within lambda <= 1.5), or the exact integrals.
+    pub fn set_teodorescu(&mut self, on: bool) {
+        self.functions = if on { StatFunctions::Teodorescu } else { StatFunctions::Exact };
+    }
+
     /// The E6 skirt data (thesis Table 5.9): sigma 2 um, zeta beta sigma 0.055,
     /// sigma/beta 1e-3, liner steel 200 GPa / 0.3, piston aluminium 70 GPa / 0.33.
     pub fn e6_skirt() -> Self {
@@ -439,6 +465,24 @@ impl GreenwoodTripp {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The E6 data pass; a NaN roughness, a zero slope parameter and an
+    /// impossible modulus (nu > 1 makes 1 - nu^2 < 0 on both sides) are
+    /// refused under their own names, the modulus under the caller's name.
+    #[test]
+    fn validate_names_the_bad_surface_parameter() {
+        assert!(GreenwoodTripp::e6_skirt().validate("e_liner").is_ok());
+        let mut gt = GreenwoodTripp::e6_skirt();
+        gt.sigma = f64::NAN;
+        assert_eq!(gt.validate("e_liner").unwrap_err().parameter, "sigma");
+        let mut gt = GreenwoodTripp::e6_skirt();
+        gt.sigma_over_beta = 0.0;
+        assert_eq!(gt.validate("e_liner").unwrap_err().parameter, "sigma_over_beta");
+        let mut gt = GreenwoodTripp::e6_skirt();
+        gt.set_materials(200e9, 1.5, 70e9, 1.5);
+        assert!(gt.e_star < 0.0);
+        assert_eq!(gt.validate("e_ring").unwrap_err().parameter, "e_ring");
+    }
 
     /// Independent reference: composite Simpson in the original variable s on
     /// [lambda, lambda + 40] with 200 000 intervals (no substitution, no Gauss rule).

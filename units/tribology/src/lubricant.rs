@@ -9,6 +9,8 @@
 //! above the Vogel pole (`T > c`); below the pole the temperature is clamped to
 //! `c + 1 K` (documented fallback; units validate their temperatures anyway).
 
+
+use e6_data::admissibility::Inadmissible;
 /// Vogel viscosity law `eta = 1e-3 exp(a + b / (T - c))` Pa s.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Vogel {
@@ -53,6 +55,20 @@ pub struct LinerTemperature {
 }
 
 impl LinerTemperature {
+    /// Check the profile: `stroke` positive and finite, both temperatures
+    /// above the pole of the oil's Vogel law (`vogel.c + 1 K`) and below 1000 K.
+    pub fn validate(&self, vogel: &Vogel) -> Result<(), Inadmissible> {
+        if !(self.stroke > 0.0 && self.stroke.is_finite()) {
+            return Err(Inadmissible::new("stroke", self.stroke, "must be positive and finite"));
+        }
+        for (n, t) in [("t_liner_tdc", self.t_tdc), ("t_liner_bdc", self.t_bdc)] {
+            if !(t > vogel.c + 1.0 && t < 1000.0) {
+                return Err(Inadmissible::new(n, t, "must lie above the Vogel pole temperature vogel_c + 1 K and below 1000 K"));
+            }
+        }
+        Ok(())
+    }
+
     /// Temperature \[K\] at distance `z` \[m\] below the TDC position, linear
     /// between `t_tdc` (z = 0) and `t_bdc` (z = stroke), constant beyond.
     pub fn at(&self, z: f64) -> f64 {
@@ -67,6 +83,18 @@ impl LinerTemperature {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The default Vogel pole is c = 203 K (thesis eq. 4.67): 204 K and more
+    /// is accepted, 203.5 K is refused, as are a zero stroke and 1000 K.
+    #[test]
+    fn liner_validate_refuses_temperatures_at_the_vogel_pole() {
+        let v = Vogel::default();
+        let ok = LinerTemperature { t_tdc: 204.5, t_bdc: 400.0, stroke: 0.1 };
+        assert!(ok.validate(&v).is_ok());
+        assert_eq!(LinerTemperature { t_tdc: 203.5, ..ok }.validate(&v).unwrap_err().parameter, "t_liner_tdc");
+        assert_eq!(LinerTemperature { t_bdc: 1000.0, ..ok }.validate(&v).unwrap_err().parameter, "t_liner_bdc");
+        assert_eq!(LinerTemperature { stroke: 0.0, ..ok }.validate(&v).unwrap_err().parameter, "stroke");
+    }
 
     #[test]
     fn vogel_matches_its_defining_equation_at_100_c() {

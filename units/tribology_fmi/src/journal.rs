@@ -4,7 +4,7 @@
 //! [`declare_journal_bearing_variables!`] with each unit's own parameters and
 //! outputs in between; [`read_params`] and [`output_values`] map them.
 
-use fmu_export::{Store, Vr};
+use fmu_export::{Store, UnitError, Vr};
 use tribology::journal::{JournalOutputs, JournalParams};
 
 /// Declares `pub fn variables` of a journal-bearing unit: the shared
@@ -119,4 +119,56 @@ pub fn output_values(v: &JournalVars, o: &JournalOutputs) -> [(Vr, f64); 12] {
         o.viscosity,
     ];
     std::array::from_fn(|i| (v.outputs[i], values[i]))
+}
+
+/// Directional derivative of the outputs `unknowns` along the input seed
+/// `du` by a central difference of step `t` about `u0` (step from
+/// [`tribology::journal::central_difference_step`]; zero for a zero seed, and
+/// then the derivatives are zero). `eval` maps an input vector to the outputs
+/// with their value references; an unknown that is not among them is an error
+/// naming its value reference.
+pub fn central_difference<const N: usize>(
+    u0: &[f64; 6],
+    du: &[f64; 6],
+    t: f64,
+    unknowns: &[Vr],
+    out: &mut [f64],
+    mut eval: impl FnMut(&[f64; 6]) -> [(Vr, f64); N],
+) -> Result<(), UnitError> {
+    let (mut up, mut um) = (*u0, *u0);
+    for i in 0..6 {
+        up[i] += t * du[i];
+        um[i] -= t * du[i];
+    }
+    let (op, om) = (eval(&up), eval(&um));
+    for (k, &vr) in unknowns.iter().enumerate() {
+        let i = op
+            .iter()
+            .position(|(v, _)| *v == vr)
+            .ok_or_else(|| UnitError::Other(format!("directional derivative: value reference {} is not an output", vr.0)))?;
+        out[k] = if t > 0.0 { (op[i].1 - om[i].1) / (2.0 * t) } else { 0.0 };
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A central difference is exact for a quadratic (its truncation error is
+    /// t^2/6 f''' = 0): d/ds [x^2 + 3 y] along du = (1, 2) at x = 2 is
+    /// 2 x + 6 = 10; an unknown that is not an output is an error naming it;
+    /// a zero step gives zero.
+    #[test]
+    fn central_difference_is_exact_for_a_quadratic_and_names_a_bad_unknown() {
+        let eval = |u: &[f64; 6]| [(Vr(1), u[0] * u[0] + 3.0 * u[1]), (Vr(2), u[4])];
+        let (u0, du) = ([2.0, 1.0, 0.0, 0.0, 5.0, 0.0], [1.0, 2.0, 0.0, 0.0, 0.0, 0.0]);
+        let mut out = [0.0; 2];
+        central_difference(&u0, &du, 0.25, &[Vr(1), Vr(2)], &mut out, eval).unwrap();
+        assert!((out[0] - 10.0).abs() < 1e-12 && out[1] == 0.0, "{out:?}");
+        let err = central_difference(&u0, &du, 0.25, &[Vr(7)], &mut out, eval).unwrap_err();
+        assert!(format!("{err:?}").contains("value reference 7"), "{err:?}");
+        central_difference(&u0, &du, 0.0, &[Vr(1)], &mut out, eval).unwrap();
+        assert_eq!(out[0], 0.0);
+    }
 }
