@@ -1,0 +1,119 @@
+//! `Execution::step` driven directly, one macro step at a time: what each call
+//! reports (accepted, rejected and why, stopped, failed), that a rejection
+//! leaves the run where it was, that the end repeats, and that
+//! `Execution::finish` counts what the steps reported.
+
+mod common;
+use common::*;
+use cosim::algorithm::{Execution, Failure, Master, Rejection, Status, StepOutcome, Stopped};
+
+fn master_for(sys: &cosim::system::System) -> Master<'_> {
+    Master::new(sys, cosim::run::scenario_mode(sys), false).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Fixed step 0.1 to 1.0: exactly ten accepted steps at t = 0.1 k (the grid
+/// is k h, not a running sum: the last lands on 1.0), then `Stopped(StopTime)`
+/// on every further call, and the outcome counts ten steps, none rejected.
+#[test]
+fn fixed_steps_are_accepted_on_the_grid_then_the_stop_repeats() {
+    let dir = tempfile::tempdir().unwrap();
+    let sys = system(dir.path(), &oscillator(1.0, "extrapolation = 1\nstep = 0.1", "", "", ""));
+    let mut m = master_for(&sys);
+    let mut exec = Execution::start(&mut m, &mut []);
+    for k in 1..=10 {
+        match exec.step(&mut []) {
+            StepOutcome::Accepted { time, step, error } => {
+                assert!((time - 0.1 * k as f64).abs() < 1e-12, "step {k} ends at {time}");
+                assert!((step - 0.1).abs() < 1e-12, "step {k} is {step}");
+                assert!(error.is_none(), "no tolerance set, yet an error estimate {error:?}");
+            }
+            other => panic!("step {k}: {other:?}"),
+        }
+    }
+    for _ in 0..2 {
+        assert!(matches!(exec.step(&mut []), StepOutcome::Stopped(Stopped::StopTime)));
+    }
+    let o = exec.finish(Status::Completed, &mut []);
+    assert_eq!((o.macro_steps, o.rejected_steps), (10, 0));
+    assert!((o.end_time - 1.0).abs() < 1e-12);
+}
+
+/// Error control at rtol 1e-8 from a far too large initial step (0.25 s for
+/// an oscillator of period 2 pi / sqrt 3 = 3.6 s). First-order extrapolation
+/// starts up: the first step takes the initial step untested (its estimate
+/// still reported), then the controller's smaller steps meet rejections by the
+/// error test (error above 1, a smaller retry), each leaving the run where it
+/// was; accepted steps advance time by their step with an error <= 1; the
+/// outcome's counters equal the reported accepts and rejects.
+#[test]
+fn a_rejected_step_stays_put_and_the_counts_match_the_outcome() {
+    let dir = tempfile::tempdir().unwrap();
+    let alg = "extrapolation = 1\nstep = 0.25\nmin_step = 1e-9\nmax_step = 0.5\nrtol = 1e-8\natol = 1e-10";
+    let sys = system(dir.path(), &oscillator(0.5, alg, "", "", ""));
+    let mut m = master_for(&sys);
+    let mut exec = Execution::start(&mut m, &mut []);
+    match exec.step(&mut []) {
+        StepOutcome::Accepted { time, step, error } => assert!(time == 0.25 && step == 0.25 && error.is_some(), "start-up step: {time} {step} {error:?}"),
+        other => panic!("start-up step: {other:?}"),
+    }
+    let (mut accepted, mut rejected, mut t_last) = (1u64, 0u64, 0.25);
+    loop {
+        match exec.step(&mut []) {
+            StepOutcome::Rejected { time, step, why } => {
+                assert_eq!(time, t_last, "a rejection moved the run");
+                match why {
+                    Rejection::ErrorTest { error, next } => assert!(error > 1.0 && next < step, "error {error}, next {next} after {step}"),
+                    other => panic!("unexpected rejection {other:?}"),
+                }
+                rejected += 1;
+            }
+            StepOutcome::Accepted { time, step, error } => {
+                assert!(time > t_last && (time - t_last - step).abs() < 1e-15, "from {t_last} by {step} to {time}");
+                assert!(error.is_some_and(|e| e <= 1.0), "accepted at {time} with error {error:?}");
+                t_last = time;
+                accepted += 1;
+            }
+            StepOutcome::Stopped(s) => {
+                assert_eq!(s, Stopped::StopTime);
+                break;
+            }
+            StepOutcome::Failed(f) => panic!("{f:?}"),
+        }
+        assert!(accepted + rejected < 100_000, "no end in sight");
+    }
+    assert!(rejected >= 1, "no step was rejected at rtol 1e-8");
+    assert!((t_last - 0.5).abs() < 1e-12, "ended at {t_last}");
+    let o = exec.finish(Status::Completed, &mut []);
+    assert_eq!((o.macro_steps, o.rejected_steps), (accepted, rejected));
+}
+
+/// A unit that returns fmi2Error at t = 0.05: the steps before are accepted,
+/// then `Failed` with the unit's call error, and that is what every further call returns.
+#[test]
+fn a_failing_unit_ends_the_steps_with_the_same_failure_each_call() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "[simulation]\nstop_time = 0.1\n\n[algorithm]\nstep = 0.01\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\nerror_time = 0.05\n",
+        fmu("test_faulty")
+    );
+    let sys = system(dir.path(), &text);
+    let mut m = master_for(&sys);
+    let mut exec = Execution::start(&mut m, &mut []);
+    let mut accepted = 0;
+    let failure = loop {
+        match exec.step(&mut []) {
+            StepOutcome::Accepted { .. } => accepted += 1,
+            StepOutcome::Failed(f) => break f,
+            other => panic!("{other:?}"),
+        }
+        assert!(accepted < 20, "never failed");
+    };
+    assert!((4..=6).contains(&accepted), "{accepted} steps before the failure at 0.05 with h = 0.01");
+    assert!(matches!(failure, Failure::Call(_)) && failure.to_string().contains("deliberate failure"), "{failure}");
+    match exec.step(&mut []) {
+        StepOutcome::Failed(again) => assert_eq!(format!("{again:?}"), format!("{failure:?}")),
+        other => panic!("after the failure: {other:?}"),
+    }
+    let o = exec.finish(Status::Failed(failure), &mut []);
+    assert_eq!(o.macro_steps, accepted);
+}
