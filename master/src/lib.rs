@@ -7,7 +7,8 @@
 //!   error estimate, step controller, rollback) and the execution loop; [`coupling`]: the interface-Jacobian method;
 //! - [`settling`]: when a cyclic run has reached its periodic steady state (adaptive settling);
 //! - [`observer`]: read-only views of the run: CSV results, summary, progress;
-//! - [`sweep`]: design studies, one `cosim run` per point.
+//! - [`sweep`]: design studies, one `cosim run` per point;
+//! - [`interrupt`]: SIGINT / SIGTERM as a request to end the run at the next communication point.
 //!
 //! Architecture invariant: the algorithm never writes files; observers never steer it.
 #![deny(unsafe_code)]
@@ -16,6 +17,7 @@ pub mod coupling;
 // The FFI boundary: the only module of the master with `unsafe` (each block with a `// SAFETY:` comment).
 #[allow(unsafe_code)]
 pub mod fmi;
+pub mod interrupt;
 pub mod observer;
 pub mod run;
 pub mod scenario;

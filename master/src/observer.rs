@@ -54,10 +54,12 @@ pub trait Observer {
 }
 
 /// Streams `results.csv`: `time`, then one column per recorded variable,
-/// written at the sampled points in 1 MiB blocks. The first I/O error is kept
-/// and reported by [`CsvWriter::close`].
+/// written at the sampled points in 1 MiB blocks, and flushed after a row at
+/// least once a second of wall time (a hard kill loses at most that). The
+/// first I/O error is kept and reported by [`CsvWriter::close`].
 pub struct CsvWriter {
     out: Option<std::io::BufWriter<std::fs::File>>,
+    last_flush: std::time::Instant,
     error: Option<std::io::Error>,
     line: String,
     pub rows: u64,
@@ -68,6 +70,7 @@ impl CsvWriter {
         let f = std::fs::File::create(path)?;
         Ok(CsvWriter {
             out: Some(std::io::BufWriter::with_capacity(1 << 20, f)),
+            last_flush: std::time::Instant::now(),
             error: None,
             line: String::new(),
             rows: 0,
@@ -92,6 +95,14 @@ impl CsvWriter {
         self.write(&line);
         self.line = line;
         self.rows += 1;
+        if self.last_flush.elapsed() >= std::time::Duration::from_secs(1) {
+            self.last_flush = std::time::Instant::now();
+            if let (Some(o), None) = (&mut self.out, &self.error) {
+                if let Err(e) = o.flush() {
+                    self.error = Some(e);
+                }
+            }
+        }
     }
     /// Flush and close; the first error seen, if any.
     pub fn close(&mut self) -> std::io::Result<()> {

@@ -3,7 +3,7 @@
 //! the output folder (also after a failure: what was computed is flushed and
 //! the summary says what failed, where and when).
 //!
-//! `summary.json` keys: `status` (`completed` | `terminated` | `failed`),
+//! `summary.json` keys: `status` (`completed` | `terminated` | `failed` | `interrupted`),
 //! `start_time`, `stop_time` (time reached), `macro_steps`, `rejected_steps`,
 //! `wall_time_s`, `forced_steps` (accepted at `min_step` despite the error test),
 //! `limiting_signals` (`[{signal, accepted, rejected}]`: how often each connection
@@ -13,7 +13,8 @@
 //! for units with that output), `error_estimate.{count, mean, max,
 //! accepted_max, min_step, max_step}`, `results.{file, rows, columns}`,
 //! `warnings`, and on failure `failure.{unit, call, time, message, log,
-//! cycle_angle_deg}`; `terminated_by.{unit, message}` when a unit asked to stop.
+//! cycle_angle_deg}`; `terminated_by.{unit, message}` when a unit asked to stop;
+//! `interrupted_by.{signal, time, crank_angle_deg}` when a signal ended the run.
 //!
 //! Architecture invariant: the only module of the library that writes files.
 
@@ -36,6 +37,8 @@ pub struct RunOptions {
     pub after_run: Option<AfterRun>,
     /// More observers (read-only).
     pub extra: Vec<Box<dyn Observer>>,
+    /// A signal here ends the run at the next communication point (status `interrupted`).
+    pub interrupt: Option<crate::interrupt::Interrupt>,
 }
 
 impl RunOptions {
@@ -47,6 +50,7 @@ impl RunOptions {
             mode: None,
             after_run: None,
             extra: Vec::new(),
+            interrupt: None,
         }
     }
 }
@@ -81,6 +85,7 @@ impl RunReport {
                 2
             }
             Status::Failed(_) => 1,
+            Status::Interrupted { signal } => crate::interrupt::exit_code(*signal),
             _ => 0,
         }
     }
@@ -131,6 +136,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
             (o, Vec::new(), Vec::new(), None)
         }
         Ok(mut m) => {
+            m.interrupt = opts.interrupt.clone();
             let outcome = {
                 let mut obs: Vec<&mut dyn Observer> = vec![&mut csv, &mut stats];
                 if opts.progress {
@@ -163,7 +169,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         instances.insert(p.name.clone(), Value::Object(e));
     }
     let mut summary = json!({
-        "status": match outcome.status { Status::Completed => "completed", Status::Terminated { .. } => "terminated", Status::Failed(_) => "failed" },
+        "status": match outcome.status { Status::Completed => "completed", Status::Terminated { .. } => "terminated", Status::Failed(_) => "failed", Status::Interrupted { .. } => "interrupted" },
         "start_time": outcome.start_time,
         "stop_time": outcome.end_time,
         "macro_steps": outcome.macro_steps,
@@ -197,6 +203,13 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         }
         Status::Terminated { unit, message } => {
             summary["terminated_by"] = json!({ "unit": unit, "message": message });
+        }
+        Status::Interrupted { signal } => {
+            let mut ij = json!({ "signal": crate::interrupt::name(*signal), "time": outcome.end_time });
+            if let Some(a) = angle {
+                ij["crank_angle_deg"] = json!(a.to_degrees());
+            }
+            summary["interrupted_by"] = ij;
         }
         Status::Completed => {}
     }

@@ -12,6 +12,8 @@
 //! Architecture invariant: this module only plans and launches runs; the
 //! co-simulation itself is always `cosim run`.
 
+use crate::interrupt::Interrupt;
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -70,12 +72,30 @@ pub struct PointResult {
     pub label: String,
     pub settings: Point,
     pub dir: PathBuf,
-    /// `cosim run`'s exit code (0 ok, 1 failed after start, 2 bad input; -1 killed or not started).
+    /// `cosim run`'s exit code (0 ok, 1 failed after start, 2 bad input,
+    /// 130 / 143 interrupted; -1 killed or not started).
     pub exit_code: i32,
+    /// `ok`, `failed`, `interrupted` (a signal ended it; its partial results
+    /// are in its folder) or `not run` (the sweep was interrupted before it started).
+    pub state: &'static str,
 }
 
-/// Run every point with `cosim` (the executable `exe`) on up to `jobs` parallel workers.
-pub fn run_points(exe: &Path, scenario: &Path, base: &[String], stop: Option<f64>, points: &[Point], out: &Path, jobs: usize) -> Vec<PointResult> {
+impl PointResult {
+    fn new(label: String, settings: Point, dir: PathBuf, exit_code: i32) -> PointResult {
+        let state = match exit_code {
+            0 => "ok",
+            130 | 143 => "interrupted",
+            _ => "failed",
+        };
+        PointResult { label, settings, dir, exit_code, state }
+    }
+}
+
+/// Run every point with `cosim` (the executable `exe`) on up to `jobs`
+/// parallel workers. After a signal on `interrupt` no point starts, and the
+/// running ones get the same signal (each ends at its next communication
+/// point and writes its summary); the points not started are `not run`.
+pub fn run_points(exe: &Path, scenario: &Path, base: &[String], stop: Option<f64>, points: &[Point], out: &Path, jobs: usize, interrupt: &Interrupt) -> Vec<PointResult> {
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<PointResult>>> = Mutex::new(vec![None; points.len()]);
     std::thread::scope(|s| {
@@ -85,16 +105,21 @@ pub fn run_points(exe: &Path, scenario: &Path, base: &[String], stop: Option<f64
                 let Some(point) = points.get(i) else { break };
                 let label = label(point);
                 let dir = out.join(&label);
-                let code = run_one(exe, scenario, base, stop, point, &dir);
-                eprintln!("sweep: {label}: {}", if code == 0 { "ok".to_string() } else { format!("exit code {code} (see {}/run.log)", dir.display()) });
-                results.lock().unwrap_or_else(|p| p.into_inner())[i] = Some(PointResult { label, settings: point.clone(), dir, exit_code: code });
+                let result = if interrupt.signal().is_some() {
+                    PointResult { state: "not run", ..PointResult::new(label, point.clone(), dir, -1) }
+                } else {
+                    let code = run_one(exe, scenario, base, stop, point, &dir, interrupt);
+                    eprintln!("sweep: {label}: {}", if code == 0 { "ok".to_string() } else { format!("exit code {code} (see {}/run.log)", dir.display()) });
+                    PointResult::new(label, point.clone(), dir, code)
+                };
+                results.lock().unwrap_or_else(|p| p.into_inner())[i] = Some(result);
             });
         }
     });
     results.into_inner().unwrap_or_else(|p| p.into_inner()).into_iter().flatten().collect()
 }
 
-fn run_one(exe: &Path, scenario: &Path, base: &[String], stop: Option<f64>, point: &Point, dir: &Path) -> i32 {
+fn run_one(exe: &Path, scenario: &Path, base: &[String], stop: Option<f64>, point: &Point, dir: &Path, interrupt: &Interrupt) -> i32 {
     if std::fs::create_dir_all(dir).is_err() {
         return -1;
     }
@@ -108,9 +133,24 @@ fn run_one(exe: &Path, scenario: &Path, base: &[String], stop: Option<f64>, poin
     if let Some(t) = stop {
         cmd.arg("--stop").arg(t.to_string());
     }
-    match cmd.stdout(log).stderr(log2).status() {
-        Ok(st) => st.code().unwrap_or(-1),
-        Err(_) => -1,
+    // Its own process group: a Ctrl-C at the terminal reaches the sweep only,
+    // which passes it on once (a second signal would end a run at once).
+    cmd.process_group(0);
+    let Ok(mut child) = cmd.stdout(log).stderr(log2).spawn() else { return -1 };
+    let mut forwarded = false;
+    loop {
+        match child.try_wait() {
+            Ok(Some(st)) => return st.code().unwrap_or(-1),
+            Ok(None) => {}
+            Err(_) => return -1,
+        }
+        if let (Some(sig), false) = (interrupt.signal(), forwarded) {
+            forwarded = true;
+            if let (Ok(sig), Ok(pid)) = (nix::sys::signal::Signal::try_from(sig), i32::try_from(child.id())) {
+                let _ = nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid), sig);
+            }
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
     }
 }
 

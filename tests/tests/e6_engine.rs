@@ -278,3 +278,35 @@ fn inadmissible_or_unphysical_parameters_are_refused_naming_them() {
         assert!(log.contains(&format!("`{name}`")), "{set}: {log}");
     }
 }
+
+/// A real SIGINT to a running E6 (the coupled scenario asked for 500
+/// cycles): exit 130 (contract), `summary.json` `interrupted` with the time
+/// and crank angle reached, and results.csv complete up to that time.
+#[test]
+fn sigint_to_a_running_engine_keeps_its_record() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scenario_file(dir.path(), "e6_1800rpm_coupled.toml", |t| t.replace("cycles = 2 ", "cycles = 500 "));
+    let out = dir.path().join("out");
+    let mut child = Command::new(cosim_bin()).arg("run").arg(&s).arg("--out").arg(&out).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let t0 = std::time::Instant::now();
+    // Rows reach the file at least once a second; wait for two.
+    while std::fs::read_to_string(out.join("results.csv")).map(|s| s.lines().count()).unwrap_or(0) < 3 {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before the signal");
+        assert!(t0.elapsed().as_secs() < 300, "no results after 300 s");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    assert!(Command::new("kill").arg("-INT").arg(child.id().to_string()).status().unwrap().success());
+    let code = child.wait().unwrap().code();
+    assert_eq!(code, Some(130));
+    let s = summary(&out);
+    assert_eq!(s["status"], "interrupted");
+    assert_eq!(s["interrupted_by"]["signal"], "SIGINT");
+    let t = s["stop_time"].as_f64().unwrap();
+    let angle = s["interrupted_by"]["crank_angle_deg"].as_f64().unwrap();
+    // From -360 deg at 1800 rpm = 10800 deg/s: the angle reached is -360 deg plus
+    // the time times that (the speed varies by a few % within a cycle).
+    assert!(((angle + 360.0) / (10800.0 * t) - 1.0).abs() < 0.05, "angle {angle} deg at t = {t} s");
+    let table = Table::read(&out.join("results.csv"));
+    assert_eq!(table.rows.len() as u64, s["results"]["rows"].as_u64().unwrap());
+    assert_eq!(*table.col("time").last().unwrap(), t);
+}

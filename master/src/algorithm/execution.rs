@@ -39,6 +39,10 @@ pub enum Status {
         message: String,
     },
     Failed(Failure),
+    /// A signal (SIGINT, SIGTERM) ended the run at a communication point.
+    Interrupted {
+        signal: i32,
+    },
 }
 
 /// The run's counters.
@@ -74,12 +78,15 @@ pub enum Stopped {
     TimeBeforeCycles { done: f64 },
     /// A unit asked to stop after the last accepted step.
     Terminated { unit: String, message: String },
+    /// A signal asked to end the run (see [`crate::interrupt`]).
+    Interrupted { signal: i32 },
 }
 
 impl From<Stopped> for Status {
     fn from(s: Stopped) -> Status {
         match s {
             Stopped::Terminated { unit, message } => Status::Terminated { unit, message },
+            Stopped::Interrupted { signal } => Status::Interrupted { signal },
             _ => Status::Completed,
         }
     }
@@ -332,6 +339,9 @@ impl<'a, 's> Execution<'a, 's> {
         }
         if let Some(s) = self.stop_reached() {
             return StepOutcome::Stopped(s);
+        }
+        if let Some(signal) = self.m.interrupt.as_ref().and_then(|i| i.signal()) {
+            return StepOutcome::Stopped(Stopped::Interrupted { signal });
         }
         let sys = self.m.sys;
         let alg = &sys.scenario.algorithm;

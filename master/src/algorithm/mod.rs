@@ -102,6 +102,8 @@ pub struct Master<'s> {
     cpl: Vec<crate::coupling::CouplingState>,
     /// How adaptive settling ended, and the name of the signal it reports.
     settled: Option<(crate::settling::SettleReport, String)>,
+    /// Asked before every macro step: a signal ends the run there.
+    pub interrupt: Option<crate::interrupt::Interrupt>,
 }
 
 impl<'s> Master<'s> {
@@ -166,6 +168,7 @@ impl<'s> Master<'s> {
             forced_steps: 0,
             cpl,
             settled: None,
+            interrupt: None,
         })
     }
 

@@ -153,6 +153,10 @@ fn main() -> ExitCode {
             opts.echo_log = verbose;
             opts.progress = true;
             opts.after_run = after_run();
+            match cosim::interrupt::Interrupt::install() {
+                Ok(i) => opts.interrupt = Some(i),
+                Err(e) => eprintln!("warning: no SIGINT/SIGTERM handler ({e}): a signal ends the run without its summary"),
+            }
             match cosim::run::run(&sys, opts) {
                 Ok(r) => {
                     let s = &r.summary;
@@ -162,6 +166,9 @@ fn main() -> ExitCode {
                         }
                         cosim::algorithm::Status::Terminated { unit, message } => {
                             eprintln!("stopped by `{unit}`: {message}")
+                        }
+                        cosim::algorithm::Status::Interrupted { signal } => {
+                            eprintln!("interrupted by {}: results up to t = {} s written", cosim::interrupt::name(*signal), s["stop_time"])
                         }
                         cosim::algorithm::Status::Completed => {}
                     }
@@ -297,7 +304,11 @@ fn sweep(scenario: &Path, vary: &[String], out: Option<PathBuf>, set: &[String],
     let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("cosim"));
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     eprintln!("sweep: {} points on {jobs} parallel runs into {}", points.len(), out.display());
-    let results = sweep::run_points(&exe, scenario, set, stop, &points, &out, jobs);
+    let interrupt = cosim::interrupt::Interrupt::install().unwrap_or_else(|e| {
+        eprintln!("warning: no SIGINT/SIGTERM handler ({e}): a signal ends the sweep without its sweep.json");
+        cosim::interrupt::Interrupt::default()
+    });
+    let results = sweep::run_points(&exe, scenario, set, stop, &points, &out, jobs, &interrupt);
     let runs: Vec<(String, PathBuf)> = results.iter().filter(|r| r.dir.join("results.csv").exists()).map(|r| (r.label.clone(), r.dir.clone())).collect();
     let mut comparison = serde_json::Value::Null;
     if !runs.is_empty() && runs.iter().all(|(_, d)| d.join("report.md").exists()) {
@@ -307,11 +318,16 @@ fn sweep(scenario: &Path, vary: &[String], out: Option<PathBuf>, set: &[String],
         }
     }
     let failed = results.iter().filter(|r| r.exit_code != 0).count();
-    let doc = serde_json::json!({ "scenario": scenario.display().to_string(), "points": results, "failed": failed, "comparison": comparison });
+    let interrupted = interrupt.signal().map(cosim::interrupt::name);
+    let doc = serde_json::json!({ "scenario": scenario.display().to_string(), "points": results, "failed": failed, "comparison": comparison, "interrupted_by": interrupted });
     if let Err(e) = std::fs::write(out.join("sweep.json"), serde_json::to_string_pretty(&doc).unwrap_or_default()) {
         eprintln!("error: {}: {e}", out.join("sweep.json").display());
         return ExitCode::from(2);
     }
     eprintln!("sweep: {} of {} points succeeded; {}", results.len() - failed, results.len(), out.join("sweep.json").display());
+    if let Some(sig) = interrupt.signal() {
+        eprintln!("sweep: interrupted by {}", cosim::interrupt::name(sig));
+        return ExitCode::from(cosim::interrupt::exit_code(sig) as u8);
+    }
     ExitCode::from(if failed == 0 { 0 } else { 1 })
 }

@@ -1,0 +1,89 @@
+//! SIGINT and SIGTERM as a request to end the run: [`Interrupt::install`]
+//! registers the handlers (the `cosim` binary does, once per process); the
+//! execution loop asks [`Interrupt::signal`] before every macro step and ends
+//! the run at that communication point, so results and summary are written
+//! as for any other end. A second signal ends the process at once with exit
+//! code 128 + signal (the contract's 130 / 143).
+//!
+//! Must never: act inside a unit call (an FMU is not re-entrant), or do more
+//! in a handler than set a flag (async-signal safety: signal-hook's flags).
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
+
+/// SIGINT, the terminal's Ctrl-C.
+pub const SIGINT: i32 = signal_hook::consts::SIGINT;
+/// SIGTERM, what `kill` and a cluster scheduler at its time limit send.
+pub const SIGTERM: i32 = signal_hook::consts::SIGTERM;
+
+/// A shared request to end the run: the number of the first signal received (0: none).
+#[derive(Clone, Debug, Default)]
+pub struct Interrupt {
+    signal: Arc<AtomicUsize>,
+}
+
+impl Interrupt {
+    /// The process's interrupt, its SIGINT and SIGTERM handlers registered on
+    /// the first call (later calls return the same). Err when the operating
+    /// system refuses a handler.
+    pub fn install() -> std::io::Result<Interrupt> {
+        static GLOBAL: OnceLock<Interrupt> = OnceLock::new();
+        if let Some(i) = GLOBAL.get() {
+            return Ok(i.clone());
+        }
+        let i = Interrupt::default();
+        let seen = Arc::new(std::sync::atomic::AtomicBool::new(false));
+        for sig in [SIGINT, SIGTERM] {
+            // Registered in this order, so the first signal only sets the flags
+            // and a second one (flag already set) exits at once.
+            signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&seen))?;
+            signal_hook::flag::register(sig, Arc::clone(&seen))?;
+            signal_hook::flag::register_usize(sig, Arc::clone(&i.signal), sig as usize)?;
+        }
+        Ok(GLOBAL.get_or_init(|| i).clone())
+    }
+
+    /// The signal that asked to end the run, if any.
+    pub fn signal(&self) -> Option<i32> {
+        match self.signal.load(Ordering::SeqCst) {
+            0 => None,
+            s => Some(s as i32),
+        }
+    }
+
+    /// Ask to end the run as if `signal` had arrived (the first request is kept).
+    pub fn raise(&self, signal: i32) {
+        let _ = self.signal.compare_exchange(0, signal as usize, Ordering::SeqCst, Ordering::SeqCst);
+    }
+}
+
+/// The exit code of a process ended by `signal`: 128 + signal (130 for SIGINT, 143 for SIGTERM).
+pub fn exit_code(signal: i32) -> i32 {
+    128 + signal
+}
+
+/// `SIGINT`, `SIGTERM`, or `signal N`.
+pub fn name(signal: i32) -> String {
+    match signal {
+        SIGINT => "SIGINT".into(),
+        SIGTERM => "SIGTERM".into(),
+        s => format!("signal {s}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_first_request_is_kept_and_codes_follow_the_shell_convention() {
+        let i = Interrupt::default();
+        assert_eq!(i.signal(), None);
+        i.raise(SIGTERM);
+        i.clone().raise(SIGINT);
+        assert_eq!(i.signal(), Some(SIGTERM));
+        // POSIX: SIGINT = 2, SIGTERM = 15 on Linux; a shell reports 128 + n.
+        assert_eq!((exit_code(SIGINT), exit_code(SIGTERM)), (130, 143));
+        assert_eq!(name(SIGTERM), "SIGTERM");
+    }
+}

@@ -1,0 +1,140 @@
+//! Real signals to running `cosim` processes (contract: SIGINT / SIGTERM end
+//! a run at the next communication point with results flushed and
+//! `summary.json` `status = "interrupted"`; exit 130 / 143; a sweep passes
+//! the signal to its runs and writes `sweep.json`).
+
+mod common;
+use common::*;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+/// The oscillator for 1e4 s at a 1e-5 s step: hours of work, so only a signal ends it.
+fn endless(dir: &Path) -> String {
+    let p = dir.join("endless.toml");
+    std::fs::write(&p, oscillator(1e4, "step = 1e-5", "", "", "interval = 1e-3")).unwrap();
+    p.display().to_string()
+}
+
+/// Wait until `file` exists and holds at least `lines` lines (the run is under way).
+fn wait_for_lines(file: &Path, lines: usize, child: &mut Child) {
+    let t0 = Instant::now();
+    loop {
+        let n = std::fs::read_to_string(file).map(|s| s.lines().count()).unwrap_or(0);
+        if n >= lines {
+            return;
+        }
+        if let Ok(Some(st)) = child.try_wait() {
+            panic!("{} never reached {lines} lines: the process ended first ({st})", file.display());
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "{} has {n} lines after 120 s", file.display());
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+fn kill(child: &Child, signal: &str) {
+    let st = Command::new("kill").arg(format!("-{signal}")).arg(child.id().to_string()).status().expect("run kill");
+    assert!(st.success(), "kill -{signal} failed");
+}
+
+/// Exit code of `child`, waiting at most 60 s.
+fn exit_code(child: &mut Child) -> i32 {
+    let t0 = Instant::now();
+    loop {
+        if let Some(st) = child.try_wait().unwrap() {
+            return st.code().unwrap_or(-1);
+        }
+        if t0.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("no exit 60 s after the signal");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written")).unwrap()
+}
+
+/// The run's record after a signal: the summary says `interrupted` by which
+/// signal and when; results.csv has exactly the rows the summary counts, each
+/// complete (as many fields as the header), the last at the time reached.
+fn assert_interrupted_record(out: &Path, signal: &str) {
+    let s = summary(out);
+    assert_eq!(s["status"], "interrupted", "{s}");
+    assert_eq!(s["interrupted_by"]["signal"], signal, "{s}");
+    let reached = s["stop_time"].as_f64().unwrap();
+    assert!(reached > 0.0 && reached < 1e4, "time reached {reached}");
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let fields = lines[0].split(',').count();
+    assert!(lines.iter().all(|l| l.split(',').count() == fields), "a cut row in results.csv");
+    assert_eq!((lines.len() - 1) as u64, s["results"]["rows"].as_u64().unwrap());
+    let last: f64 = lines.last().unwrap().split(',').next().unwrap().parse().unwrap();
+    assert_eq!(last, reached, "last row at {last}, summary at {reached}");
+}
+
+fn spawn_run(scenario: &str, out: &Path) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(["run", scenario, "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+#[test]
+fn sigint_and_sigterm_end_a_run_with_its_record_and_exit_130_or_143() {
+    let d = tempfile::tempdir().unwrap();
+    let s = endless(d.path());
+    for (signal, code) in [("INT", 130), ("TERM", 143)] {
+        let out = d.path().join(signal);
+        let mut child = spawn_run(&s, &out);
+        // Results are flushed at least once a second: rows appear before the end.
+        wait_for_lines(&out.join("results.csv"), 3, &mut child);
+        kill(&child, signal);
+        assert_eq!(exit_code(&mut child), code, "SIG{signal}");
+        assert_interrupted_record(&out, &format!("SIG{signal}"));
+    }
+}
+
+/// Two signals: the second ends the process at once, still with 130.
+#[test]
+fn a_second_sigint_ends_the_process_at_once() {
+    let d = tempfile::tempdir().unwrap();
+    let s = endless(d.path());
+    let out = d.path().join("out");
+    let mut child = spawn_run(&s, &out);
+    wait_for_lines(&out.join("results.csv"), 2, &mut child);
+    kill(&child, "INT");
+    kill(&child, "INT");
+    assert_eq!(exit_code(&mut child), 130);
+}
+
+/// A sweep of four endless points on two workers, SIGTERM once both runs
+/// have rows: exit 143, the two running points interrupted with their own
+/// record, the two others not run, and `sweep.json` says so.
+#[test]
+fn sigterm_to_a_sweep_interrupts_its_runs_and_writes_sweep_json() {
+    let d = tempfile::tempdir().unwrap();
+    let s = endless(d.path());
+    let out = d.path().join("sweep");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(["sweep", &s, "--vary", "m1.x0=1,2,3,4", "--jobs", "2", "--out", out.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    for x in ["1", "2"] {
+        wait_for_lines(&out.join(format!("m1.x0={x}")).join("results.csv"), 2, &mut child);
+    }
+    kill(&child, "TERM");
+    assert_eq!(exit_code(&mut child), 143);
+    let sweep: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
+    assert_eq!(sweep["interrupted_by"], "SIGTERM");
+    let states: Vec<&str> = sweep["points"].as_array().unwrap().iter().map(|p| p["state"].as_str().unwrap()).collect();
+    assert_eq!(states, ["interrupted", "interrupted", "not run", "not run"], "{sweep}");
+    for x in ["1", "2"] {
+        assert_interrupted_record(&out.join(format!("m1.x0={x}")), "SIGTERM");
+    }
+}
