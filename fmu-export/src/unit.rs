@@ -160,8 +160,8 @@ pub enum UnitError {
     /// A parameter value is refused (non-physical, out of range).
     #[error("parameter `{name}` = {value}: {reason}")]
     Parameter { name: String, value: String, reason: String },
-    /// An input file (table) is refused.
-    #[error("{file}:{line}: {reason}")]
+    /// An input file (table) is refused at `line` (1-based; 0: the file as a whole).
+    #[error("{file}{}: {reason}", if *line > 0 { format!(":{line}") } else { String::new() })]
     File { file: String, line: usize, reason: String },
     /// A computed value is not finite.
     #[error("`{name}` is not finite ({value}) at t = {time} s")]

@@ -63,31 +63,60 @@ pub struct RunReport {
 }
 
 impl RunReport {
-    /// Exit code per the contract: 0 success (completed or stopped by a unit), 1 failed
-    /// after it started, 2 bad input (instantiation or parameters refused).
+    /// Exit code per the contract (see [`exit_code`]).
     pub fn exit_code(&self) -> i32 {
-        match &self.outcome.status {
-            // An FMU that cannot be instantiated (e.g. GUID mismatch), or a unit
-            // refusing its parameters before initialization is complete, is bad input.
-            Status::Failed(crate::algorithm::Failure::Call(c))
-                if !self.outcome.initialized
-                    && matches!(
-                        c.call,
-                        "fmi2Instantiate"
-                            | "fmi2SetupExperiment"
-                            | "fmi2SetReal"
-                            | "fmi2SetInteger"
-                            | "fmi2SetBoolean"
-                            | "fmi2SetString"
-                            | "fmi2EnterInitializationMode"
-                    ) =>
-            {
-                2
-            }
-            Status::Failed(_) => 1,
-            Status::Interrupted { signal } => crate::interrupt::exit_code(*signal),
-            _ => 0,
+        exit_code(&self.outcome.status, self.outcome.initialized, self.outcome.macro_steps)
+    }
+}
+
+/// Exit code per the contract: 0 success (completed or stopped by a unit), 1
+/// failed after it started, 2 bad input (instantiation or parameters refused
+/// before initialization completed, a cycle variable that cannot count from
+/// its start), 128 + signal when a signal ended the run.
+pub fn exit_code(status: &Status, initialized: bool, macro_steps: u64) -> i32 {
+    use crate::algorithm::Failure;
+    match status {
+        // An FMU that cannot be instantiated (e.g. GUID mismatch), or a unit
+        // refusing its parameters before initialization is complete, is bad input.
+        Status::Failed(Failure::Call(c))
+            if !initialized
+                && matches!(
+                    c.call,
+                    "fmi2Instantiate" | "fmi2SetupExperiment" | "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" | "fmi2EnterInitializationMode"
+                ) =>
+        {
+            2
         }
+        Status::Failed(Failure::CycleVariable { .. }) if macro_steps == 0 => 2,
+        Status::Failed(_) => 1,
+        Status::Interrupted { signal } => crate::interrupt::exit_code(*signal),
+        _ => 0,
+    }
+}
+
+/// What `cosim check` adds to the static checks of [`System::build`]: every
+/// unit instantiated in a throwaway instance with the scenario's settings and
+/// initialized (where units validate their parameters and read their files,
+/// and the cycle variable's start is checked), then freed. Writes nothing.
+/// `Err`: the failure a run would report before its first step, with the
+/// run's exit code. Only what happens after the first step (a NaN, a unit
+/// failing mid-run, the error test) is left to the run.
+pub fn dry_run(sys: &System) -> Result<(), (crate::algorithm::Failure, i32)> {
+    let mut m = Master::new(sys, scenario_mode(sys), false).map_err(|f| {
+        let code = exit_code(&Status::Failed(f.clone()), false, 0);
+        (f, code)
+    })?;
+    let exec = crate::algorithm::Execution::start(&mut m, &mut []);
+    let failed = exec.failed_at_start().cloned();
+    drop(exec);
+    let initialized = m.initialized();
+    m.terminate_all();
+    match failed {
+        Some(f) => {
+            let code = exit_code(&Status::Failed(f.clone()), initialized, 0);
+            Err((f, code))
+        }
+        None => Ok(()),
     }
 }
 
@@ -99,9 +128,78 @@ pub fn scenario_mode(sys: &System) -> StepMode {
     }
 }
 
-/// Run `sys`, writing into `opts.out_dir`. `Err` only when the output folder cannot be written.
+/// The list of files a run wrote into its output folder (relative paths, one
+/// a line); the next run into the folder removes exactly these first.
+pub const MANIFEST: &str = "cosim-files.txt";
+
+/// What a run into a folder written by an earlier cosim (no manifest) removes:
+/// the files cosim writes there, never anything else.
+const OWN_FILES: [&str; 3] = ["results.csv", "summary.json", "report.md"];
+
+/// Remove what an earlier run left in `dir`: the files its manifest names
+/// (relative paths inside `dir` only), or without a manifest the files
+/// cosim writes (results, summary, report, and the PNG/SVG plots in `plots/`).
+/// Other files are never touched.
+fn clear_earlier_run(dir: &Path) -> std::io::Result<()> {
+    let listed: Vec<PathBuf> = match std::fs::read_to_string(dir.join(MANIFEST)) {
+        Ok(text) => text
+            .lines()
+            .map(PathBuf::from)
+            .filter(|p| p.components().all(|c| matches!(c, std::path::Component::Normal(_))))
+            .collect(),
+        Err(_) if dir.join("summary.json").exists() => {
+            let plots = std::fs::read_dir(dir.join("plots")).into_iter().flatten().flatten().map(|e| e.path());
+            let plots = plots.filter(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("png" | "svg")));
+            OWN_FILES.iter().map(PathBuf::from).chain(plots.filter_map(|p| p.strip_prefix(dir).ok().map(Path::to_path_buf))).collect()
+        }
+        Err(_) => Vec::new(),
+    };
+    for p in listed.iter().map(|p| dir.join(p)).chain([dir.join(MANIFEST)]) {
+        match std::fs::remove_file(&p) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(std::io::Error::new(e.kind(), format!("{}: {e}", p.display()))),
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// Every file below `dir` (relative path) with its modification time.
+fn files_below(dir: &Path) -> std::collections::BTreeMap<PathBuf, Option<std::time::SystemTime>> {
+    fn walk(root: &Path, dir: &Path, out: &mut std::collections::BTreeMap<PathBuf, Option<std::time::SystemTime>>) {
+        for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+            let p = e.path();
+            match e.metadata() {
+                Ok(m) if m.is_dir() => walk(root, &p, out),
+                Ok(m) => {
+                    if let Ok(rel) = p.strip_prefix(root) {
+                        out.insert(rel.to_path_buf(), m.modified().ok());
+                    }
+                }
+                Err(_) => {}
+            }
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+/// Write the manifest: every file below `dir` that is new or changed since `before` (what this run wrote).
+fn write_manifest(dir: &Path, before: &std::collections::BTreeMap<PathBuf, Option<std::time::SystemTime>>) -> std::io::Result<()> {
+    let files: Vec<String> = files_below(dir)
+        .into_iter()
+        .filter(|(p, t)| p.as_os_str() != MANIFEST && before.get(p) != Some(t))
+        .map(|(p, _)| p.display().to_string())
+        .collect();
+    std::fs::write(dir.join(MANIFEST), files.join("\n") + "\n")
+}
+
+/// Run `sys`, writing into `opts.out_dir` (what an earlier run left there is
+/// removed first, see [`MANIFEST`]). `Err` only when the output folder cannot be written.
 pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
     std::fs::create_dir_all(&opts.out_dir)?;
+    clear_earlier_run(&opts.out_dir)?;
+    let before = files_below(&opts.out_dir);
     std::fs::create_dir_all(opts.out_dir.join("plots"))?;
     for w in &sys.warnings {
         eprintln!("warning: {w}");
@@ -220,11 +318,13 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
     }
     let text = serde_json::to_string_pretty(&summary).unwrap_or_default();
     std::fs::write(opts.out_dir.join("summary.json"), text)?;
-    if let Some(hook) = &opts.after_run {
+    // A run that failed before its first row has nothing to plot or report.
+    if let (Some(hook), true) = (&opts.after_run, csv.rows > 0) {
         if let Err(e) = hook(&opts.out_dir, &summary) {
             eprintln!("warning: after-run hook: {e}");
         }
     }
+    write_manifest(&opts.out_dir, &before)?;
     csv_result?;
     Ok(RunReport {
         outcome,

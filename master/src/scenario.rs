@@ -313,7 +313,46 @@ pub fn split_name(s: &str) -> Option<(String, String)> {
     Some((a.to_string(), b.to_string()))
 }
 
+/// The smallest step that advances time by a resolvable amount at time
+/// scale `t`: 16 units in the last place (16 * 2.2e-16 = 3.6e-15 relative),
+/// so that steps, their differences and the extrapolation's divided
+/// differences keep at least a few significant bits.
+pub fn time_resolution(t: f64) -> f64 {
+    16.0 * f64::EPSILON * t.abs().max(1.0)
+}
+
 impl Scenario {
+    /// Checks of the algorithm settings against the run's time span and
+    /// units, made after `--set` / `--stop` are applied (by [`crate::system::System::build`]):
+    /// steps above the time's resolution at the largest time, the output
+    /// interval not below the smallest step, threads at most the units.
+    pub fn check_bounds(&self) -> Result<(), ScenarioError> {
+        let err = |key: &str, message: String| ScenarioError { file: self.file.clone(), line: self.lines.get(key).copied(), message };
+        let end = match &self.stop {
+            Stop::Time(t) => *t,
+            Stop::Cycles { max_time, .. } => max_time.unwrap_or(self.start_time),
+        };
+        let resolution = time_resolution(self.start_time.abs().max(end.abs()));
+        let a = &self.algorithm;
+        let smallest = if a.control.is_some() { a.min_step } else { a.step };
+        let key = if a.control.is_some() { "min_step" } else { "step" };
+        if smallest < resolution {
+            return Err(err(
+                "algorithm",
+                format!("{key} = {smallest:e} s is below the time resolution {resolution:.1e} s at t = {:e} s (16 ulp): such a step does not advance time", end.abs().max(self.start_time.abs()).max(1.0)),
+            ));
+        }
+        if let Some(i) = self.interval {
+            if i < smallest {
+                return Err(err("output", format!("interval = {i:e} s is below {key} = {smallest:e} s: every output point would force a step below the smallest allowed")));
+            }
+        }
+        if a.threads > self.units.len() {
+            return Err(err("algorithm", format!("threads = {} exceeds the {} units of the scenario (one unit per thread at most)", a.threads, self.units.len())));
+        }
+        Ok(())
+    }
+
     /// Read and parse a scenario file.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let src = std::fs::read_to_string(path).map_err(|e| ScenarioError {

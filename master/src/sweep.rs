@@ -33,15 +33,34 @@ pub fn parse_vary(arg: &str) -> Result<Vary, String> {
     if !target.contains('.') || target.starts_with('.') || target.ends_with('.') {
         return Err(format!("--vary `{arg}`: `{target}` is not UNIT.VAR"));
     }
-    let values: Vec<String> = values.split(',').map(|v| v.trim().to_string()).filter(|v| !v.is_empty()).collect();
-    if values.is_empty() {
+    let values: Vec<String> = values.split(',').map(|v| v.trim().to_string()).collect();
+    if values.iter().all(|v| v.is_empty()) {
         return Err(format!("--vary `{arg}`: no values"));
+    }
+    if let Some(k) = values.iter().position(|v| v.is_empty()) {
+        return Err(format!("--vary `{arg}`: value {} is empty (a stray comma?)", k + 1));
+    }
+    if let Some(v) = values.iter().enumerate().find_map(|(k, v)| values[..k].contains(v).then_some(v)) {
+        return Err(format!("--vary `{arg}`: the value `{v}` is given twice"));
     }
     Ok(Vary { target: target.to_string(), values })
 }
 
 /// A point of the sweep: the `UNIT.VAR=VALUE` settings it applies.
 pub type Point = Vec<String>;
+
+/// Parse every `--vary`; a variable varied twice is refused.
+pub fn parse_varies(args: &[String]) -> Result<Vec<Vary>, String> {
+    let mut out: Vec<Vary> = Vec::new();
+    for a in args {
+        let v = parse_vary(a)?;
+        if out.iter().any(|o| o.target == v.target) {
+            return Err(format!("--vary `{a}`: `{}` is already varied by an earlier --vary", v.target));
+        }
+        out.push(v);
+    }
+    Ok(out)
+}
 
 /// The cartesian product of the varied lists, first `--vary` slowest.
 pub fn points(varies: &[Vary]) -> Vec<Point> {
@@ -173,5 +192,9 @@ mod tests {
         assert!(parse_vary("crank.x").unwrap_err().contains("expected"));
         assert!(parse_vary("x=1,2").unwrap_err().contains("not UNIT.VAR"));
         assert!(parse_vary("crank.x=").unwrap_err().contains("no values"));
+        assert!(parse_vary("crank.x=1,2,").unwrap_err().contains("value 3 is empty"));
+        assert!(parse_vary("crank.x=1,1").unwrap_err().contains("given twice"));
+        let twice = ["crank.x=1".to_string(), "crank.x=2".to_string()];
+        assert!(parse_varies(&twice).unwrap_err().contains("already varied"));
     }
 }

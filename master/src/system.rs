@@ -165,6 +165,7 @@ fn resolve_file_value(scenario: &Path, value: &str) -> String {
 impl System {
     /// Open the FMUs and check the scenario against them.
     pub fn build(scenario: Scenario) -> Result<System, ScenarioError> {
+        scenario.check_bounds()?;
         let file = scenario.file.clone();
         let err = |line: Option<usize>, message: String| ScenarioError {
             file: file.clone(),
@@ -445,13 +446,15 @@ impl System {
             Ok::<_, ScenarioError>((ui, read_index(&mut units[ui], vr, var)))
         };
         let cycle_variable = match &scenario.stop {
-            Stop::Cycles { variable: (inst, var), .. } => Some(sim_variable(
-                &mut units,
-                "cycle_variable",
-                inst,
-                var,
-                " (set `cycle_variable = \"unit.angle\"`)",
-            )?),
+            Stop::Cycles { variable: (inst, var), .. } => {
+                let found = sim_variable(&mut units, "cycle_variable", inst, var, " (set `cycle_variable = \"unit.angle\"`)")?;
+                // An engine cycle is 4 pi of the variable: it must be an angle.
+                let declared = units[found.0].fmu.md.find(var).and_then(|v| v.unit.clone());
+                if let Some(u) = declared.filter(|u| u != "rad") {
+                    return Err(err(line, format!("cycle_variable `{inst}.{var}` has unit `{u}`, not an angle in `rad`: cycles count 4 pi of a crank angle")));
+                }
+                Some(found)
+            }
             Stop::Time(_) => None,
         };
         // Adaptive settling: the compared signals, as (unit, output index).

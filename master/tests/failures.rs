@@ -566,3 +566,95 @@ fn bad_fmus_exit_2_naming_the_fmu_and_the_cause() {
     // inspect names the problem too
     expect(&["inspect", &cases[0].0], 2, "FMI version 1.0");
 }
+
+/// Bad input that `cosim check` and `cosim run` must both refuse with exit 2
+/// and the same message: the algorithm's bounds (time resolution, output
+/// interval, threads), a cycle variable that is not an angle or cannot count
+/// cycles from its start value, and `--stop inf`.
+#[test]
+fn check_and_run_refuse_the_same_nonsense_settings() {
+    let d = tempfile::tempdir().unwrap();
+    let osc = |alg: &str, out: &str| oscillator(1.0, alg, "", "", out);
+    let faulty_cycles = |params: &str, var: &str| {
+        format!(
+            "[simulation]\ncycles = 1\nstop_time = 1.0\ncycle_variable = \"{var}\"\n\n[algorithm]\nstep = 0.01\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\n{params}\n",
+            fmu("test_faulty")
+        )
+    };
+    let cases: Vec<(&str, String, &[&str], &str)> = vec![
+        ("min_step", osc("step = 1e-3\nmin_step = 1e-20\nrtol = 1e-4", ""), &[], "below the time resolution"),
+        ("step", osc("step = 1e-300", ""), &[], "below the time resolution"),
+        ("interval", osc("step = 1e-3\nrtol = 1e-4", "interval = 1e-12"), &[], "interval = 1e-12 s is below min_step"),
+        ("threads", osc("step = 1e-3\nthreads = 1000000", ""), &[], "threads = 1000000 exceeds the 2 units"),
+        ("stop", osc("step = 1e-3", ""), &["--stop", "inf"], "must be a finite time"),
+        ("unit", oscillator(1.0, "step = 1e-3", "", "", "").replace("stop_time = 1", "cycles = 1\ncycle_variable = \"m1.x1\"\nstop_time = 1"), &[], "has unit `m`, not an angle"),
+        ("start", faulty_cycles("offset = 1e300", "f.z"), &[], "cannot be counted in floating point"),
+    ];
+    for (name, text, extra, needle) in cases {
+        let s = write(d.path(), &format!("{name}.toml"), &text);
+        let mut check_args = vec!["check", s.as_str()];
+        let mut run_args = vec!["run", s.as_str(), "--out"];
+        let out = d.path().join(format!("out_{name}"));
+        run_args.push(out.to_str().unwrap());
+        if extra.is_empty() {
+            expect(&check_args, 2, needle);
+        } else {
+            check_args.extend_from_slice(extra);
+        }
+        run_args.extend_from_slice(extra);
+        expect(&run_args, 2, needle);
+    }
+}
+
+/// A cycle variable that falls (test_faulty's y = integral of 1 + u with
+/// u = -2 falls at 1/s) ends the run saying so, exit 1, instead of cycles
+/// that never end.
+#[test]
+fn a_falling_cycle_variable_ends_the_run_saying_so() {
+    let d = tempfile::tempdir().unwrap();
+    let text = format!(
+        "[simulation]\ncycles = 1\ncycle_variable = \"f.y\"\n\n[algorithm]\nstep = 0.01\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\nu = -2.0\n",
+        fmu("test_faulty")
+    );
+    let s = write(d.path(), "s.toml", &text);
+    let out = d.path().join("out");
+    expect(&["run", &s, "--out", out.to_str().unwrap()], 1, "decreased from");
+    assert_eq!(summary(&out)["status"], "failed");
+}
+
+/// A run into a folder holds only its own files: a failed run after a
+/// successful one removes every file the earlier run listed in its manifest
+/// (here also a figure it made that the failed run does not make), and never
+/// touches a file of the user's.
+#[test]
+fn a_failed_run_into_an_old_folder_leaves_nothing_of_the_earlier_success() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out");
+    let ok = write(d.path(), "ok.toml", &oscillator(0.5, "step = 0.01", "", "", "interval = 0.01"));
+    expect(&["run", &ok, "--out", out.to_str().unwrap()], 0, "completed");
+    let manifest = std::fs::read_to_string(out.join("cosim-files.txt")).unwrap();
+    for f in ["results.csv", "summary.json", "plots/timeseries.png"] {
+        assert!(manifest.lines().any(|l| l == f), "{f} not in the manifest:\n{manifest}");
+    }
+    // An engine figure of the earlier run that the failing one will not redraw.
+    std::fs::write(out.join("plots/bearing_orbits.png"), "old").unwrap();
+    std::fs::write(out.join("cosim-files.txt"), manifest + "plots/bearing_orbits.png\n").unwrap();
+    std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let bad = write(d.path(), "bad.toml", &faulty_scenario("error_time = 0.0", "step = 0.01", 1.0));
+    expect(&["run", &bad, "--out", out.to_str().unwrap()], 1, "deliberate failure");
+    assert!(!out.join("plots/bearing_orbits.png").exists(), "a figure of the earlier run survived");
+    assert_eq!(summary(&out)["status"], "failed");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    let manifest = std::fs::read_to_string(out.join("cosim-files.txt")).unwrap();
+    assert!(!manifest.contains("notes.txt") && manifest.lines().any(|l| l == "summary.json"), "{manifest}");
+}
+
+/// `cosim sweep` refuses a variable varied twice, `--jobs 0` and a stray comma (exit 2).
+#[test]
+fn sweep_refuses_duplicate_variables_zero_jobs_and_stray_commas() {
+    let d = tempfile::tempdir().unwrap();
+    let s = write(d.path(), "s.toml", &oscillator(0.1, "step = 0.01", "", "", ""));
+    expect(&["sweep", &s, "--vary", "m1.k=1,2", "--vary", "m1.k=3"], 2, "already varied");
+    expect(&["sweep", &s, "--vary", "m1.k=1,2", "--jobs", "0"], 2, "--jobs 0");
+    expect(&["sweep", &s, "--vary", "m1.k=1,2,"], 2, "is empty (a stray comma?)");
+}

@@ -271,11 +271,19 @@ fn inadmissible_or_unphysical_parameters_are_refused_naming_them() {
         ("ring.sigma=0", "sigma"),
         ("ring.zeta_beta_sigma=-1", "zeta_beta_sigma"),
         ("ring.film_model=smooth", "film_model"),
+        ("bearing_rear.viscosity=-0.01", "viscosity"),
+        ("skirt.width=nan", "width"),
+        ("crank.load_table_file=no_such_load.csv", "no_such_load.csv"),
     ] {
         let out = dir.path().join(name);
         let (code, log) = run_args(&sc, &out, &["--set", set, "--stop", "1e-4"]);
         assert_eq!(code, 2, "{set}: {log}");
-        assert!(log.contains(&format!("`{name}`")), "{set}: {log}");
+        assert!(log.contains(&format!("`{name}`")) || log.contains(name), "{set}: {log}");
+        // `cosim check` refuses it too (it instantiates and initializes the units).
+        let o = Command::new(cosim_bin()).arg("check").arg(&sc).args(["--set", set]).output().unwrap();
+        let check_log = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "check {set}: {check_log}");
+        assert!(check_log.contains(name), "check {set}: {check_log}");
     }
 }
 

@@ -42,18 +42,19 @@ impl Master<'_> {
     }
 
     /// The coupling variable with the largest weighted defect in the last step.
-    pub(super) fn worst_connection(&self, c: &ErrorControl) -> String {
-        let mut worst = (0.0, String::new());
+    pub(super) fn worst_connection(&self, c: &ErrorControl) -> (String, String) {
+        let mut worst = (0.0, String::new(), String::new());
         for (u, p) in self.sys.units.iter().enumerate() {
             for j in 0..p.inputs.len() {
                 let (d, e) = self.defect(u, j, c);
                 let e = e.abs();
                 if e >= worst.0 {
-                    worst = (e, format!("{} (defect {d:e}, weighted {e:.3})", self.connection_name(u, j)));
+                    let source = self.sys.units[p.inputs[j].src_unit].name.clone();
+                    worst = (e, format!("{} (defect {d:e}, weighted {e:.3})", self.connection_name(u, j)), source);
                 }
             }
         }
-        worst.1
+        (worst.1, worst.2)
     }
 
     /// Weighted error of the coupling defect after a step, and the (unit, input)

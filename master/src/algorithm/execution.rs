@@ -153,6 +153,8 @@ pub struct Execution<'a, 's> {
     started: bool,
     /// What the next [`Execution::step`] returns without stepping.
     pending: Option<StepOutcome>,
+    /// The cycle variable at the last communication point (NaN before the first).
+    angle_last: f64,
 }
 
 /// Feed the current point to the settling test; its verdict once settling ends.
@@ -213,6 +215,7 @@ impl<'a, 's> Execution<'a, 's> {
             rejected: 0,
             started: false,
             pending: None,
+            angle_last: f64::NAN,
         };
         if let Err(f) = e.m.initialize() {
             e.pending = Some(StepOutcome::Failed(f));
@@ -220,6 +223,19 @@ impl<'a, 's> Execution<'a, 's> {
         }
         let out = &e.m.out;
         let angle0 = sys.cycle_variable.map(|(u, o)| out[u][o]);
+        if let (Some(a0), Some((c, s)), Stop::Cycles { variable, .. }) = (angle0, cycle, &sys.scenario.stop) {
+            // The cycles must be resolvable in floating point from the start angle.
+            let span = (s + c) * FOUR_PI;
+            if !(a0.is_finite() && ((a0 + span) - a0 - span).abs() <= 1e-6 * span) {
+                e.pending = Some(StepOutcome::Failed(Failure::CycleVariable {
+                    variable: format!("{}.{}", variable.0, variable.1),
+                    value: a0,
+                    time: t0,
+                    why: format!("starts at {a0:e} rad, where {span:.4} rad of cycles cannot be counted in floating point (set the start angle, e.g. theta_initial, near 0)"),
+                }));
+                return e;
+            }
+        }
         // Adaptive settling: the recorded span is known once settling has ended.
         let mut settling = match (&sys.scenario.stop, angle0) {
             (Stop::Cycles { adaptive: Some(a), settle, .. }, Some(a0)) => {
@@ -263,12 +279,36 @@ impl<'a, 's> Execution<'a, 's> {
         e
     }
 
+    /// The failure of initialization or of the start checks, if the run
+    /// cannot take its first step.
+    pub fn failed_at_start(&self) -> Option<&Failure> {
+        match &self.pending {
+            Some(StepOutcome::Failed(f)) if self.macro_steps == 0 => Some(f),
+            _ => None,
+        }
+    }
+
     /// The master being run.
     pub fn master(&self) -> &Master<'s> {
         self.m
     }
 
     /// Whether the run is over at the current point, and why.
+    /// The cycle variable must grow like a crank angle: a decrease (beyond
+    /// rounding) ends the run saying so, instead of cycles that never end.
+    fn cycle_variable_fault(&mut self) -> Option<Failure> {
+        let sys = self.m.sys;
+        let ((u, o), Stop::Cycles { variable, .. }) = (sys.cycle_variable?, &sys.scenario.stop) else { return None };
+        let (last, now) = (self.angle_last, self.m.out[u][o]);
+        self.angle_last = now;
+        (now < last - 1e-9 * last.abs().max(1.0)).then(|| Failure::CycleVariable {
+            variable: format!("{}.{}", variable.0, variable.1),
+            value: now,
+            time: self.m.time,
+            why: format!("decreased from {last} to {now} rad at t = {} s: cycles count a growing crank angle", self.m.time),
+        })
+    }
+
     fn stop_reached(&mut self) -> Option<Stopped> {
         let sys = self.m.sys;
         let t = self.m.time;
@@ -278,6 +318,11 @@ impl<'a, 's> Execution<'a, 's> {
         }
         if let Some((u, o)) = sys.cycle_variable {
             if self.m.out[u][o] >= self.angle_end {
+                if stop_time.is_finite() && t < stop_time {
+                    self.m.warnings.push(format!(
+                        "the requested cycles ended the run at t = {t} s, before the time bound {stop_time} s (`--stop` or max_time bounds a cycles run; it does not extend it)"
+                    ));
+                }
                 return Some(Stopped::Cycles);
             }
         }
@@ -336,6 +381,9 @@ impl<'a, 's> Execution<'a, 's> {
     fn attempt_step(&mut self, observers: &mut [&mut dyn Observer]) -> StepOutcome {
         if let Some(p) = self.pending.take() {
             return p;
+        }
+        if let Some(f) = self.cycle_variable_fault() {
+            return StepOutcome::Failed(f);
         }
         if let Some(s) = self.stop_reached() {
             return StepOutcome::Stopped(s);
@@ -420,7 +468,7 @@ impl<'a, 's> Execution<'a, 's> {
                 // step over it with the smallest step, and say so.
                 self.m.forced_steps += 1;
                 if self.m.forced_steps <= 20 {
-                    let worst = self.m.worst_connection(c);
+                    let (worst, _) = self.m.worst_connection(c);
                     self.m.warnings.push(format!(
                         "t = {t} s: error estimate {e:.3} > 1 at min_step {h} s (a discontinuity?): step accepted; largest: {worst}"
                     ));
@@ -445,12 +493,10 @@ impl<'a, 's> Execution<'a, 's> {
                 }
                 Verdict::GiveUp(g) => {
                     let failure = match g {
-                        GiveUp::AtMinStep => Failure::StepTooSmall {
-                            time: t,
-                            step: h,
-                            error: e,
-                            worst: self.m.worst_connection(c),
-                        },
+                        GiveUp::AtMinStep => {
+                            let (worst, unit) = self.m.worst_connection(c);
+                            Failure::StepTooSmall { time: t, step: h, error: e, worst, unit }
+                        }
                         GiveUp::TooManyRejections(rejections) => Failure::TooManyRejections { time: t, rejections },
                     };
                     self.rejected(observers, t, h, err);

@@ -57,11 +57,18 @@ impl History {
         }
         let (t0, y0) = (self.points[0].0, self.points[0].1[u][o]);
         let (t1, y1) = (self.points[1].0, self.points[1].1[u][o]);
+        if !(t0 > t1) {
+            // Two points at one time (a step below the time's resolution) define no slope.
+            return (0.0, 0.0);
+        }
         let f01 = (y0 - y1) / (t0 - t1);
         if p == 1 {
             return (f01, 0.0);
         }
         let (t2, y2) = (self.points[2].0, self.points[2].1[u][o]);
+        if !(t1 > t2) {
+            return (f01, 0.0);
+        }
         let f12 = (y1 - y2) / (t1 - t2);
         let f012 = (f01 - f12) / (t0 - t2);
         (f01 + f012 * (t0 - t1), f012)

@@ -31,7 +31,20 @@ pub enum Failure {
         step: f64,
         error: f64,
         worst: String,
+        /// The unit whose output has the largest weighted defect.
+        unit: String,
     },
+    #[error("the master computed a non-finite {what} {value} for input `{unit}.{input}` at t = {time} s (from `{source_name}`): a fault of the master, not of the units")]
+    MasterNonFinite {
+        unit: String,
+        input: String,
+        source_name: String,
+        what: &'static str,
+        value: f64,
+        time: f64,
+    },
+    #[error("cycle variable `{variable}` {why}")]
+    CycleVariable { variable: String, value: f64, time: f64, why: String },
     #[error("{rejections} consecutive rejected steps at t = {time} s")]
     TooManyRejections { time: f64, rejections: u32 },
     #[error("{unit}: fmi2DoStep discarded the step at t = {time} s and the step cannot be retried ({why})")]
@@ -60,9 +73,10 @@ impl Failure {
                 *time,
                 vec![],
             ),
-            Failure::LoopNotConverged { time, .. } => (None, None, *time, vec![]),
-            Failure::StepTooSmall { time, .. }
-            | Failure::TooManyRejections { time, .. }
+            Failure::LoopNotConverged { time, .. } | Failure::CycleVariable { time, .. } => (None, None, *time, vec![]),
+            Failure::StepTooSmall { time, unit, .. } => (Some(unit.clone()), None, *time, vec![]),
+            Failure::MasterNonFinite { time, .. } => (Some("master".into()), None, *time, vec![]),
+            Failure::TooManyRejections { time, .. }
             | Failure::MaxTime { time } => (None, None, *time, vec![]),
             Failure::CannotRetry { unit, time, why } => (
                 Some(unit.clone()),

@@ -226,6 +226,11 @@ impl<'s> Master<'s> {
         }
     }
 
+    /// Whether every unit has completed initialization.
+    pub fn initialized(&self) -> bool {
+        self.initialized
+    }
+
     /// Per-unit call statistics.
     pub fn call_stats(&mut self) -> Vec<(String, crate::fmi::instance::CallStats)> {
         self.inst

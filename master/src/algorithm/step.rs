@@ -85,6 +85,19 @@ impl Master<'_> {
             s.pred_end[j] = y0 + h * (c1 + h * c2);
             s.values[j] = y0;
         }
+        if let Some(j) = (0..p.inputs.len()).find(|&j| !(s.c1[j].is_finite() && s.c2[j].is_finite())) {
+            let (what, value) = if s.c1[j].is_finite() { ("curvature", s.c2[j]) } else { ("slope", s.c1[j]) };
+            let i = &p.inputs[j];
+            let src = &sys.units[i.src_unit];
+            return Err(Failure::MasterNonFinite {
+                unit: p.name.clone(),
+                input: i.name.clone(),
+                source_name: format!("{}.{}", src.name, src.output_names[i.src_out]),
+                what,
+                value,
+                time: self.time,
+            });
+        }
         if !(any_slope || any_curv) {
             return Ok(());
         }

@@ -67,11 +67,11 @@ fn load(scenario: &Path, set: &[String], stop: Option<f64>) -> Result<System, St
         s.apply_set(a).map_err(|e| e.to_string())?;
     }
     if let Some(t) = stop {
-        if !(t.is_finite() && t > s.start_time) {
-            return Err(format!(
-                "--stop {t}: must be a time after the start time {}",
-                s.start_time
-            ));
+        if !t.is_finite() {
+            return Err(format!("--stop {t}: must be a finite time in seconds"));
+        }
+        if t <= s.start_time {
+            return Err(format!("--stop {t}: must be a time after the start time {}", s.start_time));
         }
         s.stop = match s.stop {
             cosim::scenario::Stop::Cycles {
@@ -161,6 +161,7 @@ fn main() -> ExitCode {
                 Ok(r) => {
                     let s = &r.summary;
                     match &r.outcome.status {
+                        cosim::algorithm::Status::Failed(f) if r.exit_code() == 2 => eprintln!("error: {f}"),
                         cosim::algorithm::Status::Failed(f) => {
                             eprintln!("error: simulation failed: {f}")
                         }
@@ -206,6 +207,10 @@ fn main() -> ExitCode {
             Ok(sys) => {
                 for w in &sys.warnings {
                     eprintln!("warning: {w}");
+                }
+                if let Err((f, code)) = cosim::run::dry_run(&sys) {
+                    eprintln!("error: {f}");
+                    return ExitCode::from(code as u8);
                 }
                 let inputs: usize = sys.units.iter().map(|u| u.inputs.len()).sum();
                 println!(
@@ -279,7 +284,11 @@ fn main() -> ExitCode {
 /// run starts), then run them in parallel and compare.
 fn sweep(scenario: &Path, vary: &[String], out: Option<PathBuf>, set: &[String], stop: Option<f64>, jobs: Option<usize>) -> ExitCode {
     use cosim::sweep;
-    let varies = match vary.iter().map(|v| sweep::parse_vary(v)).collect::<Result<Vec<_>, _>>() {
+    if jobs == Some(0) {
+        eprintln!("error: --jobs 0: at least one parallel run is needed");
+        return ExitCode::from(2);
+    }
+    let varies = match sweep::parse_varies(vary) {
         Ok(v) => v,
         Err(e) => {
             eprintln!("error: {e}");

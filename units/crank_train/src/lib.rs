@@ -354,7 +354,8 @@ pub fn params_from_store(s: &Store, ctx: &Ctx) -> Result<Params, UnitError> {
         LoadTorque::Constant(s.real(LOAD_TORQUE))
     } else {
         let path = ctx.resolve_path(&file);
-        let shown = path.display().to_string();
+        // Where it was looked for: the absolute path.
+        let shown = std::path::absolute(&path).unwrap_or(path.clone()).display().to_string();
         let text = std::fs::read_to_string(&path)
             .map_err(|e| UnitError::File { file: shown.clone(), line: 0, reason: format!("cannot read the load table: {e}") })?;
         LoadTorque::Table(parse_table(&text).map_err(|(line, reason)| UnitError::File { file: shown, line, reason })?)

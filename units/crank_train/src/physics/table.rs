@@ -35,6 +35,14 @@ pub fn parse_table(text: &str) -> Result<Akima, (usize, String)> {
         let parsed: Result<Vec<f64>, _> = cols.iter().map(|c| c.parse::<f64>()).collect();
         match parsed {
             Ok(v) if v.len() >= 2 => {
+                if let Some(bad) = v[..2].iter().find(|a| !a.is_finite()) {
+                    return Err((ln + 1, format!("`{bad}` is not a finite number, in `{l}`")));
+                }
+                if let Some(&last) = x.last() {
+                    if !(v[0] > last) {
+                        return Err((ln + 1, format!("omega = {} does not increase (the previous row has {last})", v[0])));
+                    }
+                }
                 x.push(v[0]);
                 y.push(v[1]);
                 seen_data = true;
@@ -43,6 +51,7 @@ pub fn parse_table(text: &str) -> Result<Akima, (usize, String)> {
             _ => return Err((ln + 1, format!("expected two numbers `omega, torque`, found `{l}`"))),
         }
     }
+    // Line 0: the table as a whole (e.g. too few rows).
     Akima::new(x, y).map_err(|e| (0, e))
 }
 
@@ -78,6 +87,9 @@ mod tests {
         assert!((a.eval_with_derivative(200.0).0 - 40.0).abs() < 1e-12);
         let e = parse_table("100, 30\n200, x\n").unwrap_err();
         assert_eq!(e.0, 2);
-        assert!(parse_table("100, 30\n100, 31\n").is_err());
+        // A repeated omega and a NaN are refused at their own line (3 and 4 counting the header).
+        assert_eq!(parse_table("omega,torque\n100, 30\n100, 31\n").unwrap_err().0, 3);
+        let e = parse_table("omega,torque\n100, 30\n200, 31\n300, nan\n").unwrap_err();
+        assert!(e.0 == 4 && e.1.contains("not a finite number"), "{e:?}");
     }
 }
