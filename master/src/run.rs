@@ -15,7 +15,10 @@
 //! `warnings`, and on failure `failure.{unit, call, time, message, log,
 //! cycle_angle_deg}`; `terminated_by.{unit, message}` when a unit asked to stop.
 //!
-//! Architecture invariant: the only module of the library that writes files.
+//! Files the library writes: the output folder, `plots/` and `summary.json`
+//! (here), `results.csv` ([`crate::observer::CsvWriter`]), the sweep's run
+//! folders and `run.log` ([`crate::sweep`]) and the FMU extraction cache
+//! ([`crate::fmi::import`]). The algorithm writes none.
 
 use crate::algorithm::{Master, Outcome, Status, StepMode};
 use crate::observer::{CsvWriter, Observer, Progress, Stats};

@@ -61,7 +61,7 @@ pub struct RawScenario {
     pub connection: Vec<Spanned<RawConnection>>,
     #[serde(default)]
     pub output: Option<Spanned<RawOutput>>,
-    /// Interface-Jacobian couplings (issue 10, [`crate::coupling`]).
+    /// Interface-Jacobian couplings, one per `[[coupling]]` table ([`crate::coupling`]).
     #[serde(default)]
     pub coupling: Vec<Spanned<RawCoupling>>,
 }

@@ -1,4 +1,4 @@
-//! Interface-Jacobian coupling (issue 10, `cosim::coupling`) on the stiff
+//! Interface-Jacobian coupling (`cosim::coupling`) on the stiff
 //! two-mass oscillator: mass 1 (1 kg, spring k1 = 1 N/m to ground) is tied to
 //! mass 2 by the stiff spring-damper kc = 1e8 N/m, dc = 1e4 N s/m computed in
 //! the force unit `test_osc_mass2`, which provides df_c/dx1 = -kc, df_c/dv1 = -dc.

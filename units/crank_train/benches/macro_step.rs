@@ -32,7 +32,7 @@ fn bench(c: &mut Criterion) {
     c.bench_function("macro_step_0.1deg_floating_7dof", |b| {
         b.iter_batched(|| ct0.clone(), |mut ct| { ct.step(black_box(h), &path).unwrap(); ct }, criterion::BatchSize::SmallInput)
     });
-    // the same with the flexible crankshaft (twist + two bending modes: 10 coordinates, issue 8)
+    // the same with the flexible crankshaft (twist + two bending modes: 10 coordinates)
     let mut flexible = ct0.params.clone();
     flexible.flexible = true;
     let (ctf, pathf, _) = setup(flexible);

@@ -163,7 +163,7 @@ declare_variables! {
     SKIRT_F_BA = real("skirt_f_ba").input().start(0.0).unit("N").describe("Skirt normal force, bottom anti-thrust edge (pushes towards +X)");
     SKIRT_FRICTION = real("skirt_friction").input().start(0.0).unit("N").describe("Skirt friction on the piston along +Y");
     RING_FRICTION = real("ring_friction").input().start(0.0).unit("N").describe("Ring friction on the piston along +Y");
-    // interface-Jacobian linearisation inputs (issue 10): `<F>__d_<k>` is dF/dk,
+    // interface-Jacobian linearisation inputs: `<F>__d_<k>` is dF/dk,
     // the partial derivative of the incoming force input F with respect to this
     // unit's own outgoing kinematic output k, evaluated at the step start. Inside
     // the macro step [t0, t0 + h] the force is F_in(t) + sum_k dF/dk (k(t) - k(t0)),
@@ -774,9 +774,9 @@ mod tests {
         assert!((h.store.real(OMEGA) - expected).abs() < 1e-6, "{} vs {}", h.store.real(OMEGA), expected);
     }
 
-    // ---- interface-Jacobian linearisation (issue 10) ----
+    // ---- interface-Jacobian linearisation ----
 
-    /// Film-like support of the E6 main bearing linearised at eccentricity 0.6 (issue 10).
+    /// Film-like support of the E6 main bearing linearised at eccentricity 0.6.
     const K_FILM: f64 = 2e9;
     const C_FILM: f64 = 1.2e7;
 
@@ -902,7 +902,7 @@ mod tests {
 
     #[test]
     fn explicit_film_coupling_diverges_and_the_interface_jacobian_keeps_it_stable() {
-        // issue 10: a 2e9 N/m, 1.2e7 N s/m support passed as a held force input.
+        // A 2e9 N/m, 1.2e7 N s/m support passed as a held force input.
         // Explicit ZOH is unstable once h c / m_eff > 2 (m_eff ~ 50 kg per journal:
         // h > ~8 us); at 20 us it must diverge, while the exact interface Jacobian
         // (-k, -c) turns the coupling into the internal spring-damper and must
@@ -989,7 +989,7 @@ mod tests {
 
     #[test]
     fn bending_variables_are_declared_and_report_the_pin_deflection() {
-        // issue 8: the two bending outputs come from the state; two new parameters
+        // the two bending outputs come from the state; two parameters
         let spec = CrankTrainUnit::spec();
         for name in ["crank_bending_1", "crank_bending_2"] {
             let v = spec.find(name).unwrap_or_else(|| panic!("{name} missing"));
@@ -1048,7 +1048,7 @@ mod tests {
 
     #[test]
     fn conrod_bending_variables_are_declared_and_report_the_rod_mode() {
-        // issue 8: the rod's swing-plane mode; output from the state, two new parameters
+        // the rod's swing-plane mode; output from the state, two parameters
         let spec = CrankTrainUnit::spec();
         let v = spec.find("conrod_deflection").expect("conrod_deflection missing");
         assert_eq!(v.causality, fmu_export::Causality::Output);

@@ -1,4 +1,4 @@
-//! The crankshaft bending modes of the flexible crank train (issue 8) against
+//! The crankshaft bending modes of the flexible crank train against
 //! flexbody, the independent finite-element source: the mode constants, the
 //! free-free ringing, and the crank on stiff journal supports carrying the rod and
 //! piston against a Ritz eigen-analysis assembled here from flexbody's FE matrices.

@@ -1,4 +1,4 @@
-//! The connecting rod's swing-plane bending mode of the flexible crank train (issue 8)
+//! The connecting rod's swing-plane bending mode of the flexible crank train
 //! against flexbody, the independent finite-element source: the mode constants, the
 //! rod pinned between a fixed crank pin and the guided piston against an eigen-analysis
 //! assembled here from flexbody's FE matrices, and the bit-identity of the flexible model
@@ -195,11 +195,9 @@ fn flexible_run(conrod_bending: bool) -> ([u64; 10], [u64; 10], u32, CrankTrain)
 }
 
 #[test]
-fn flexible_run_without_the_rod_mode_is_bit_identical_to_the_previous_flexible_model() {
-    // expected bits: recorded with the code before the rod mode was added (N = 10, crank
-    // torsion + two bending modes, this run), release profile; re-recorded for issue 14
-    // (E6 defaults: conrod centre of mass and inertia, crankshaft centre of mass), when
-    // the rod-mode code was unchanged, so the pin still guards conrod_bending = false
+fn flexible_run_without_the_rod_mode_matches_its_pinned_bits() {
+    // expected bits of the flexible model with conrod_bending = false (N = 10, crank
+    // torsion + two bending modes), release profile, E6 defaults
     let (q, v, evals, ct) = flexible_run(false);
     let q_rec = [
         0x3fe0c66236fb67b7, 0x3eb4fb1fffc40395, 0x3eb2257384874c3d, 0xbe8fe74ebfb47882, 0x3eb16e86d3ebe00c, 0x3ef1562a6c89e182, 0xbf3482a97c3a9e37, 0xbf3f4e86244c6c93,

@@ -1,5 +1,5 @@
 //! The flexible crank train's torsional resonance against flexbody's prediction
-//! for the crankshaft - flywheel assembly (issue 8): torque input at the throw,
+//! for the crankshaft - flywheel assembly: torque input at the throw,
 //! speed output at the flywheel.
 
 use crank_train::physics::integrator::Tolerances;

@@ -15,7 +15,7 @@ const FLOATING: [(&str, f64); 4] = [("support_stiffness", 1e8), ("support_dampin
 #[test]
 fn passes_fmpy_validation_state_roundtrip_and_two_instances() {
     // 0.1 deg of crank at 1800 rpm per step; also one interface-Jacobian pair
-    // (issue 10) so the linearised path goes through the state round trip
+    // so the linearised path goes through the state round trip
     let mut sets: Vec<(&str, f64)> = FLOATING.to_vec();
     sets.extend([("f_gas", 8e3), ("skirt_f_tt", 30.0), ("mb1_fy", -200.0), ("mb1_fx__d_mb1_x", -5e7), ("mb1_fy__d_mb1_vy", -2e3)]);
     standard_fmpy_checks("crank_train", 0.1f64.to_radians() / 188.5, 40, &sets);
@@ -90,7 +90,7 @@ fn fmpy_simulation_equals_the_rust_physics() {
 
 #[test]
 fn flexible_bending_passes_the_fmpy_roundtrip() {
-    // issue 8: the flexible crank (twist and the two bending modes, floating on the test
+    // the flexible crank (twist and the two bending modes, floating on the test
     // springs) through fmpy's validation, state round trip and two instances
     let mut sets: Vec<(&str, f64)> = FLOATING.to_vec();
     sets.extend([("flexible", 1.0), ("f_gas", 8e3), ("mb1_fy", -200.0)]);

@@ -1,11 +1,6 @@
 //! Bit pins of the rigid model (and of the torsion-only flexible model on ideal
 //! bearings) with the E6 defaults, so that any change of their arithmetic shows.
-//! History: recorded first before the bending modes were added (issue 8: the bending
-//! code left these runs bit-identical); re-recorded for issue 14, where the E6
-//! defaults changed (conrod centre of mass 105.5 mm from the big end and its inertia
-//! about it, the parallel-axis transfer of Table 5.2's big-end value; the crankshaft's
-//! centre of mass 6.80 mm towards the counterweights and its inertias transferred to
-//! it). Release and dev profiles alike, by this same run.
+//! Release and dev profiles alike, by this same run.
 
 use crank_train::physics::model::{Params, B1, B2};
 use crank_train::physics::sim::CrankTrain;
@@ -21,7 +16,6 @@ fn run(p: Params) -> ([u64; 8], [u64; 8], u32, CrankTrain) {
 #[test]
 fn rigid_floating_run_is_bit_pinned() {
     // rigid default (flexible = false) floating on film-like springs, piston on guide springs
-    // (expected bits re-recorded for issue 14: conrod and crankshaft centre of mass and inertia)
     let mut p = Params::e6();
     p.support_stiffness = 2e9;
     p.support_damping = 1.2e7;
@@ -43,7 +37,7 @@ fn rigid_floating_run_is_bit_pinned() {
 #[test]
 fn torsion_only_flexible_run_on_ideal_bearings_is_bit_pinned() {
     // flexible = true on ideal bearings: the bending modes are locked (the bearings hold
-    // the frame), so the run is the torsion-only model (bits re-recorded for issue 14)
+    // the frame), so the run is the torsion-only model
     let mut p = Params::e6();
     p.ideal_bearings = true;
     p.flexible = true;

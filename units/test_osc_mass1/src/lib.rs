@@ -5,7 +5,7 @@
 //! Taylor polynomial of the value and derivatives the master sets.
 //! The other half is `test_osc_mass2`.
 //!
-//! Interface-Jacobian coupling (issue 10): the inputs `f_c__d_x1` and
+//! Interface-Jacobian coupling: the inputs `f_c__d_x1` and
 //! `f_c__d_v1` are `df_c/dx1` and `df_c/dv1` at the step start (set by the
 //! master for a `[[coupling]] force = <mass 2>, motion = <mass 1>`). When
 //! either is nonzero the force over the step is

@@ -7,7 +7,7 @@
 //! (Taylor coefficients from the master). Integrated with classical RK4 on
 //! `substeps` equal substeps per macro step (global error O((h/n)^4)).
 //!
-//! With interface-Jacobian coupling (issue 10; the master's `coupling`
+//! With interface-Jacobian coupling (the master's `coupling`
 //! module) the force over the step is linearised in the mass's own motion,
 //! `f_c(t) = f_c(t0 + tau) + jx (x - x(t0)) + jv (v - v(t0))` with
 //! `jx = df_c/dx1`, `jv = df_c/dv1`; the step is then solved exactly

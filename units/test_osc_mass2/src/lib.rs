@@ -5,7 +5,7 @@
 //! Provides directional derivatives of `f_c` (exact: `-kc`, `-dc`) for
 //! interface-Jacobian coupling, and interpolates inputs.
 //!
-//! Stiff variant (issue 10, the master's `tests/coupling.rs`): `kc = 1e8`,
+//! Stiff variant (the master's `tests/coupling.rs`): `kc = 1e8`,
 //! `dc = 1e4` set as parameters; the explicit RK4 of mass 2 then needs
 //! `h / substeps < 2.8 / |lambda|` with `lambda` the eigenvalues of
 //! `(k + kc)/m, (d + dc)/m` (raise `substeps` for a light mass 2). With a

@@ -24,7 +24,7 @@
 //! `M + h d C + (h d)^2 K`, where `K = d(M a - f)/dq` and `C = d(M a - f)/dv`
 //! are the approximate stiffness and damping the system reports (from its
 //! spring-damper force elements and linearised coupling forces). Stiff
-//! linearised interface forces (issue 10) therefore enter the implicit solve
+//! linearised interface forces therefore enter the implicit solve
 //! exactly as internal springs do.
 //!
 //! Error control: weighted RMS norm of the embedded difference over positions

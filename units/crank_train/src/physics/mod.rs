@@ -12,7 +12,7 @@
 //! the coordinates through Jacobians computed by forward jets ([`jet`]), so
 //! the equations are exactly consistent with the kinetic energy.
 //!
-//! Modal bodies (issue 8): the jets carry gradients of fixed length
+//! Modal bodies: the jets carry gradients of fixed length
 //! [`jet::N`] = 11 (seven rigid coordinates, the flywheel twist [`model::ET`],
 //! the crankshaft bending modes [`model::B1`], [`model::B2`] and the connecting-rod
 //! bending mode [`model::RB`], locked when rigid:

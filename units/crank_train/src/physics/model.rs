@@ -477,8 +477,8 @@ impl Params {
     /// Whether the connecting-rod bending coordinate [`RB`] is free: `flexible`,
     /// `conrod_bending` and floating bearings. The rod mode itself would be well posed on
     /// ideal bearings (its ends are joint points of the exact loop closure); it follows
-    /// the crankshaft modes' rule so that `flexible` on `ideal_bearings` stays the
-    /// torsion-only model of issue 8's first step, bit for bit (`tests/rigid_snapshot.rs`).
+    /// the crankshaft modes' rule so that `flexible` on `ideal_bearings` is the
+    /// torsion-only model (pinned by `tests/rigid_snapshot.rs`).
     pub fn conrod_bending_active(&self) -> bool {
         self.flexible && self.conrod_bending && !self.ideal_bearings
     }
@@ -757,7 +757,7 @@ impl Linear2 {
     }
 }
 
-/// Linearised coupling forces at the three interfaces (issue 10), all optional.
+/// Linearised coupling forces at the three interfaces, all optional.
 /// `mb[i]` acts on journal `i` (X, Y); `skirt` gives the net lateral forces
 /// at the top and bottom skirt edges against `(e_top, e_bot)`.
 #[derive(Copy, Clone, Debug, Default, Serialize, Deserialize, PartialEq)]

@@ -20,7 +20,7 @@ pub struct CrankTrain {
     pub v: Vec7,
     pub integrator: TrBdf2,
     pub tol: Tolerances,
-    /// Linearised coupling forces for the next macro step (issue 10 hook; empty by default).
+    /// Linearised coupling forces for the next macro step (interface-Jacobian coupling; empty by default).
     pub lin: Linearisation,
     /// Work done on the crank train since instantiation by each force group ([`W_GAS`] ..,
     /// [`WORK_NAMES`]), J: quadratures of the powers [`Assembled::power`] integrated with
@@ -142,7 +142,7 @@ impl MechSystem for Sys<'_> {
 }
 
 /// Interface Jacobians of the incoming forces with respect to the crank
-/// train's own outgoing kinematics (issue 10), as the master passes them.
+/// train's own outgoing kinematics, as the master passes them.
 ///
 /// - `mb[j][a][b]`: journal `j` (`mb1`, `mb2`), force axis `a` (`fx`, `fy`),
 ///   with respect to `b` in `[x, y, vx, vy]` of the same journal.

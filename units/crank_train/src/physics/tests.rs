@@ -363,7 +363,7 @@ fn free_piston_side_force_equals_applied_skirt_forces() {
 
 #[test]
 fn linearised_interface_reproduces_internal_springs() {
-    // issue 10 hook: F = F_ext + K (x - x_ref) + C (x' - v_ref) with K = -k I, C = -c I,
+    // linearised interface: F = F_ext + K (x - x_ref) + C (x' - v_ref) with K = -k I, C = -c I,
     // x_ref = v_ref = 0, F_ext = 0 is the same force law as the internal support springs
     let mut p = Params::e6();
     p.ideal_piston_guide = true;
@@ -522,7 +522,7 @@ fn flexible_free_undamped_run_conserves_energy() {
     // conservative with the twist and the crankshaft bending modes: E = T + V (V includes
     // k eta^2 / 2 and k_i b_i^2 / 2). Floating crank on springs at 1800 rpm with an initial
     // twist and initial bending; two revolutions (~48 torsional, ~28 bending periods).
-    // (issue 8 bending: the bending damping is zeroed and initial bending added here;
+    // (bending: the bending damping is zeroed and initial bending added here;
     // the bending modes are active on these floating supports)
     let mut p = Params::e6();
     p.support_stiffness = 5e7;
@@ -540,7 +540,7 @@ fn flexible_free_undamped_run_conserves_energy() {
     let e0 = o.kinetic_energy + o.potential_energy;
     let e_twist = 0.5 * p.torsion_stiffness * 2e-4 * 2e-4;
     let e_bend = 0.5 * (p.bending_stiffness_damping(0).0 * 25e-12 + p.bending_stiffness_damping(1).0 * 9e-12);
-    // (issue 8 conrod: the rod's swing-plane mode, 20 um mid-span, k_c c^2 / 2 = 4.6 mJ)
+    // (conrod: the rod's swing-plane mode, 20 um mid-span, k_c c^2 / 2 = 4.6 mJ)
     let e_rod = 0.5 * p.conrod_stiffness_damping().0 * 4e-10;
     let mut late_rod = 0.0f64;
     let h = 0.1 * PI / 180.0 / p.speed_initial;
