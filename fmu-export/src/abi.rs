@@ -43,9 +43,13 @@ pub use fmi_sys::fmi2::{
 
 /// What the export layer derives once per unit type: the spec, GUID and XML.
 pub struct Exported {
+    /// The unit's declaration ([`Unit::spec`](crate::Unit::spec)), with value references assigned.
     pub spec: ModelSpec,
+    /// The GUID: a hash of the model description, so that an FMU and a description of another build do not match.
     pub guid: String,
+    /// [`Exported::guid`] as a C string, compared with the `fmuGUID` argument of `fmi2Instantiate`.
     pub guid_c: CString,
+    /// The complete `modelDescription.xml`, returned by the `fmu_export_model_description` symbol the packer reads.
     pub xml: CString,
 }
 

@@ -30,6 +30,7 @@
 //! exist only in FMU libraries and any binary may link any unit libraries.
 
 #![deny(unsafe_code)]
+#![deny(missing_docs)]
 // The FFI boundaries: the C ABI of the export side, and the packer reading a built library's description.
 #[allow(unsafe_code)]
 pub mod abi;

@@ -20,18 +20,49 @@ use std::process::Command;
 /// A failure of the packer, with what it concerned.
 #[derive(Debug, thiserror::Error)]
 pub enum PackError {
+    /// A unit was asked for that `units/` does not hold.
     #[error("unknown unit `{name}`; known units: {known}")]
-    UnknownUnit { name: String, known: String },
+    UnknownUnit {
+        /// The name asked for.
+        name: String,
+        /// The units found, comma-separated.
+        known: String,
+    },
+    /// `cargo build` of the FMU crates ended with an error.
     #[error("building `{unit}` failed (cargo exit status {status}); the compiler output is above")]
-    BuildFailed { unit: String, status: String },
+    BuildFailed {
+        /// The units of that build, comma-separated.
+        unit: String,
+        /// Cargo's exit status.
+        status: String,
+    },
+    /// Cargo could not be started (the message of the operating system).
     #[error("cannot run cargo: {0}")]
     Cargo(String),
+    /// The output folder cannot be created or written.
     #[error("output directory `{dir}`: {reason}")]
-    OutputDir { dir: PathBuf, reason: String },
+    OutputDir {
+        /// The folder.
+        dir: PathBuf,
+        /// The I/O error.
+        reason: String,
+    },
+    /// A built library cannot be read or loaded, or gives no model description.
     #[error("`{unit}`: {reason}")]
-    Library { unit: String, reason: String },
+    Library {
+        /// The unit whose library it is.
+        unit: String,
+        /// What failed.
+        reason: String,
+    },
+    /// The `.fmu` archive cannot be written.
     #[error("writing `{file}`: {reason}")]
-    Write { file: PathBuf, reason: String },
+    Write {
+        /// The archive being written.
+        file: PathBuf,
+        /// The I/O or zip error.
+        reason: String,
+    },
 }
 
 /// The platform folder name under `binaries/` and the library file name pattern.
@@ -81,10 +112,13 @@ pub fn list_units(workspace: &Path) -> Vec<String> {
 
 /// Options of one packing run.
 pub struct PackOptions {
+    /// The workspace whose `units/` are built (usually [`default_workspace`]).
     pub workspace: PathBuf,
+    /// Where the `.fmu` files are written.
     pub out_dir: PathBuf,
     /// Cargo target directory (default: `<workspace>/target`, or `CARGO_TARGET_DIR`).
     pub target_dir: Option<PathBuf>,
+    /// Build with `--release` (the profile folder under the target directory follows).
     pub release: bool,
 }
 

@@ -26,9 +26,13 @@ pub use fmi_schema::fmi2::{Causality, VarType, Variability};
 /// The base type of a variable together with its start value (if any).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Start {
+    /// A `Real` (`f64`), with its start value if it has one.
     Real(Option<f64>),
+    /// An `Integer` (`i32`), with its start value if it has one.
     Integer(Option<i32>),
+    /// A `Boolean`, with its start value if it has one.
     Boolean(Option<bool>),
+    /// A `String`, with its start value if it has one.
     String(Option<String>),
 }
 
@@ -36,14 +40,23 @@ pub enum Start {
 /// [`string`] and the chained setters; defaults: a `local` continuous variable.
 #[derive(Clone, Debug)]
 pub struct VarSpec {
+    /// Variable name in `modelDescription.xml` (unique in the unit).
     pub name: String,
+    /// Value reference, the index of the variable in its type's vector of the [`Store`](crate::Store); set by [`declare_variables!`](crate::declare_variables).
     pub vr: Vr,
+    /// FMI causality: parameter, input, output or local.
     pub causality: Causality,
+    /// FMI variability; `Integer`, `Boolean` and `String` variables default to discrete.
     pub variability: Variability,
+    /// Base type and start value.
     pub start: Start,
+    /// Unit of measure (SI), written as a `unit` attribute and a `<UnitDefinitions>` entry.
     pub unit: Option<String>,
+    /// Text of the `description` attribute.
     pub description: String,
+    /// Smallest admissible value (`min` attribute, Real only).
     pub min: Option<f64>,
+    /// Largest admissible value (`max` attribute, Real only).
     pub max: Option<f64>,
     /// For outputs: the inputs the output depends on directly (`None` = all
     /// inputs, `Some(vec![])` = none, i.e. no direct feedthrough).
@@ -89,6 +102,7 @@ pub fn string(name: &str) -> VarSpec {
 }
 
 impl VarSpec {
+    /// The base type, from [`VarSpec::start`].
     pub fn var_type(&self) -> VarType {
         match self.start {
             Start::Real(_) => VarType::Real,
@@ -155,14 +169,17 @@ impl VarSpec {
         self.unit = Some(unit.to_string());
         self
     }
+    /// Text of the `description` attribute (what the variable means, with its sign convention).
     pub fn describe(mut self, text: &str) -> Self {
         self.description = text.to_string();
         self
     }
+    /// Smallest admissible value; a master should not set less.
     pub fn min(mut self, value: f64) -> Self {
         self.min = Some(value);
         self
     }
+    /// Largest admissible value; a master should not set more.
     pub fn max(mut self, value: f64) -> Self {
         self.max = Some(value);
         self
@@ -192,10 +209,15 @@ impl VarSpec {
 /// Co-simulation capabilities the unit declares (FMI 2.0 `<CoSimulation>` attributes).
 #[derive(Clone, Debug)]
 pub struct Capabilities {
+    /// `canHandleVariableCommunicationStepSize`: the unit accepts any step size.
     pub can_handle_variable_communication_step_size: bool,
+    /// `canGetAndSetFMUstate`: the unit can save and restore its state (needed for rollback).
     pub can_get_and_set_fmu_state: bool,
+    /// `canSerializeFMUstate`: saved states can be turned into bytes and back.
     pub can_serialize_fmu_state: bool,
+    /// `providesDirectionalDerivative`: `fmi2GetDirectionalDerivative` is implemented ([`Unit::directional_derivative`](crate::Unit::directional_derivative)).
     pub provides_directional_derivative: bool,
+    /// `canInterpolateInputs`: the unit uses input derivatives over a step ([`Store::input_at`](crate::Store::input_at)).
     pub can_interpolate_inputs: bool,
     /// Highest order of output derivatives `fmi2GetRealOutputDerivatives` returns (0 = none).
     pub max_output_derivative_order: u32,
@@ -217,8 +239,11 @@ impl Default for Capabilities {
 /// The default experiment written into `modelDescription.xml`.
 #[derive(Clone, Debug)]
 pub struct DefaultExperiment {
+    /// `startTime`, s.
     pub start_time: f64,
+    /// `stopTime`, s.
     pub stop_time: f64,
+    /// `stepSize`, s: the communication step the unit suggests.
     pub step_size: f64,
 }
 
@@ -229,10 +254,15 @@ pub struct ModelSpec {
     pub model_name: String,
     /// The shared-library name: the crate's lib name (`env!("CARGO_CRATE_NAME")`).
     pub model_identifier: String,
+    /// Text of the `description` attribute of `<fmiModelDescription>`.
     pub description: String,
+    /// `version` attribute of `<fmiModelDescription>` (the unit's version).
     pub version: String,
+    /// Co-simulation capabilities.
     pub capabilities: Capabilities,
+    /// `<DefaultExperiment>`, if the unit suggests one.
     pub default_experiment: Option<DefaultExperiment>,
+    /// All variables, in declaration order.
     pub variables: Vec<VarSpec>,
     /// Test units only: let NaN/inf outputs through instead of refusing them.
     pub allow_non_finite_outputs: bool,
@@ -383,6 +413,7 @@ macro_rules! declare_variables {
         }
         $(
             $(#[$meta])*
+            #[doc = concat!("\n\nValue reference(s) of the declaration `", stringify!($decl), "`.")]
             #[allow(dead_code)]
             pub const $name: $crate::__entry_type!($($group)?) = $crate::__entry_value!(__first_vr(__DeclaredVariable::$name as u32) $(, $group)?);
         )*

@@ -26,9 +26,13 @@ pub fn check_spec(spec: &ModelSpec) -> Result<String, String> {
 
 /// A unit with its store, stepped as the FMI shell would step it.
 pub struct Harness<U: Unit> {
+    /// The unit under test.
     pub unit: U,
+    /// Its variables, as the FMI shell would hold them.
     pub store: Store,
+    /// Its context (instance name, tolerance, logged messages).
     pub ctx: Ctx,
+    /// Simulation time reached, s.
     pub time: f64,
 }
 

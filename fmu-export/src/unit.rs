@@ -52,27 +52,35 @@ impl Store {
         [self.reals.len(), self.integers.len(), self.booleans.len(), self.strings.len(), self.input_derivatives.len()]
     }
 
+    /// Value of Real variable `vr`.
     pub fn real(&self, vr: Vr) -> f64 {
         self.reals[vr.index()]
     }
+    /// Set Real variable `vr` (an input or parameter the master set, or an output the unit computed).
     pub fn set_real(&mut self, vr: Vr, value: f64) {
         self.reals[vr.index()] = value;
     }
+    /// Value of Integer variable `vr`.
     pub fn integer(&self, vr: Vr) -> i32 {
         self.integers[vr.index()]
     }
+    /// Set Integer variable `vr`.
     pub fn set_integer(&mut self, vr: Vr, value: i32) {
         self.integers[vr.index()] = value;
     }
+    /// Value of Boolean variable `vr`.
     pub fn boolean(&self, vr: Vr) -> bool {
         self.booleans[vr.index()]
     }
+    /// Set Boolean variable `vr`.
     pub fn set_boolean(&mut self, vr: Vr, value: bool) {
         self.booleans[vr.index()] = value;
     }
+    /// Value of String variable `vr`.
     pub fn string(&self, vr: Vr) -> &str {
         &self.strings[vr.index()]
     }
+    /// Set String variable `vr`.
     pub fn set_string(&mut self, vr: Vr, value: &str) {
         self.strings[vr.index()] = value.to_string();
     }
@@ -81,6 +89,7 @@ impl Store {
     pub fn input_derivative(&self, vr: Vr, order: usize) -> f64 {
         self.input_derivatives[vr.index()][order - 1]
     }
+    /// Set the `order`-th time derivative (1 ..= 3) of input `vr` for the next step (`fmi2SetRealInputDerivatives`).
     pub fn set_input_derivative(&mut self, vr: Vr, order: usize, value: f64) {
         self.input_derivatives[vr.index()][order - 1] = value;
     }
@@ -105,8 +114,11 @@ impl Store {
 /// Severity of a message a unit logs.
 #[derive(Copy, Clone, Debug, PartialEq, Eq)]
 pub enum LogLevel {
+    /// Informative; forwarded with `fmi2OK`.
     Info,
+    /// Something is doubtful but the call succeeded; forwarded with `fmi2Warning`.
     Warning,
+    /// The call failed; forwarded with `fmi2Error`.
     Error,
 }
 
@@ -125,6 +137,7 @@ pub struct Ctx {
 }
 
 impl Ctx {
+    /// A context for instance `instance_name`, without resources, tolerance or messages, at time 0.
     pub fn new(instance_name: &str) -> Self {
         Ctx { instance_name: instance_name.to_string(), ..Default::default() }
     }
@@ -159,13 +172,34 @@ impl Ctx {
 pub enum UnitError {
     /// A parameter value is refused (non-physical, out of range).
     #[error("parameter `{name}` = {value}: {reason}")]
-    Parameter { name: String, value: String, reason: String },
+    Parameter {
+        /// The parameter's variable name.
+        name: String,
+        /// The value it was given, as text.
+        value: String,
+        /// Why it is refused (the admissible range or the violated condition).
+        reason: String,
+    },
     /// An input file (table) is refused.
     #[error("{file}:{line}: {reason}")]
-    File { file: String, line: usize, reason: String },
+    File {
+        /// The file as the parameter named it.
+        file: String,
+        /// Line of the offending row, 1-based (0: the file as a whole).
+        line: usize,
+        /// What is wrong there.
+        reason: String,
+    },
     /// A computed value is not finite.
     #[error("`{name}` is not finite ({value}) at t = {time} s")]
-    NonFinite { name: String, value: f64, time: f64 },
+    NonFinite {
+        /// The output or state that is not finite.
+        name: String,
+        /// Its value (NaN or an infinity).
+        value: f64,
+        /// Simulation time, s.
+        time: f64,
+    },
     /// The unit does not provide this function.
     #[error("{0} is not provided by this unit")]
     NotProvided(&'static str),

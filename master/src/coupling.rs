@@ -133,7 +133,9 @@ pub struct CoupledForce {
 /// One `<F_in>__d_<k>` input of the motion unit.
 #[derive(Clone, Debug)]
 pub struct Partial {
+    /// Its value reference in the motion unit.
     pub vr: u32,
+    /// Its name, `<F_in>__d_<k>`.
     pub name: String,
     /// Index into [`CouplingPlan::forces`].
     pub force: usize,
@@ -144,8 +146,9 @@ pub struct Partial {
 /// A validated `[[coupling]]`.
 #[derive(Clone, Debug)]
 pub struct CouplingPlan {
-    /// Unit indices.
+    /// Index of the force unit (providing the directional derivatives) in `System::units`.
     pub force_unit: usize,
+    /// Index of the motion unit (receiving the `__d_` inputs) in `System::units`.
     pub motion_unit: usize,
     /// Force unit outputs differentiated (value references).
     pub unknowns: Vec<u32>,
@@ -155,6 +158,7 @@ pub struct CouplingPlan {
     pub known_src: Vec<usize>,
     /// Coupled force connections that have at least one partial input.
     pub forces: Vec<CoupledForce>,
+    /// The motion unit's `<F_in>__d_<k>` inputs this coupling sets at every attempt.
     pub partials: Vec<Partial>,
     /// Scenario line, for messages.
     pub line: usize,

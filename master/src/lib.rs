@@ -11,6 +11,7 @@
 //!
 //! Architecture invariant: the algorithm never writes files; observers never steer it.
 #![deny(unsafe_code)]
+#![deny(missing_docs)]
 pub mod algorithm;
 pub mod coupling;
 // The FFI boundary: the only module of the master with `unsafe` (each block with a `// SAFETY:` comment).

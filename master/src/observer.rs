@@ -14,6 +14,7 @@ use std::path::Path;
 
 /// What observers see at a communication point.
 pub struct View<'a> {
+    /// Simulation time of the point, s.
     pub time: f64,
     /// Step that led here (0 at the initial point).
     pub step: f64,
@@ -39,17 +40,27 @@ impl View<'_> {
 /// A macro step and its outcome.
 #[derive(Clone, Copy, Debug)]
 pub struct StepEvent {
+    /// Start of the step, s.
     pub time: f64,
+    /// Step size, s.
     pub step: f64,
     /// Weighted error estimate (`None` with fixed steps and no estimate).
     pub error: Option<f64>,
+    /// Accepted (the run moved on), or rejected and rolled back.
     pub accepted: bool,
 }
 
+/// Something that watches a run; every method has an empty default. Called by the
+/// execution loop in this order: `start` once, then per attempt `step` (and, for an
+/// accepted step, `point` at its end), then `finish` once, also after a failure.
 pub trait Observer {
+    /// After initialization, with the names of the recorded columns and the initial point.
     fn start(&mut self, _column_names: &[String], _view: &View) {}
+    /// At every accepted communication point (after its `step`).
     fn point(&mut self, _view: &View) {}
+    /// After every step attempt, accepted or rejected.
     fn step(&mut self, _event: &StepEvent) {}
+    /// At the end of the run, with the last accepted point.
     fn finish(&mut self, _view: &View) {}
 }
 
@@ -60,10 +71,12 @@ pub struct CsvWriter {
     out: Option<std::io::BufWriter<std::fs::File>>,
     error: Option<std::io::Error>,
     line: String,
+    /// Data rows written so far (the header not counted).
     pub rows: u64,
 }
 
 impl CsvWriter {
+    /// Create (or truncate) the file at `path`; the header follows at [`Observer::start`].
     pub fn create(path: &Path) -> std::io::Result<CsvWriter> {
         let f = std::fs::File::create(path)?;
         Ok(CsvWriter {
@@ -138,13 +151,17 @@ impl Observer for CsvWriter {
 /// Error-estimate statistics over all attempted steps (`count`, `mean`, `max`).
 #[derive(Default, Debug, Clone, serde::Serialize)]
 pub struct ErrorStats {
+    /// Attempts with an error estimate.
     pub count: u64,
+    /// Mean weighted error estimate.
     pub mean: f64,
+    /// Largest weighted error estimate (rejected attempts included).
     pub max: f64,
     /// Largest error estimate of an accepted step (<= 1 under error control).
     pub accepted_max: f64,
-    /// Smallest and largest accepted macro step [s].
+    /// Smallest accepted macro step [s].
     pub min_step: f64,
+    /// Largest accepted macro step [s].
     pub max_step: f64,
 }
 
@@ -156,11 +173,13 @@ pub struct Stats {
     integral: Vec<f64>,
     last: Option<(f64, Vec<f64>)>,
     t_first: Option<f64>,
+    /// Error-estimate statistics so far.
     pub errors: ErrorStats,
     sum_error: f64,
 }
 
 impl Stats {
+    /// Statistics averaging the given `(unit index, output index, unit name)` power-loss outputs.
     pub fn new(power: Vec<(usize, usize, String)>) -> Stats {
         let n = power.len();
         Stats {
@@ -246,6 +265,7 @@ pub struct Progress {
 }
 
 impl Progress {
+    /// A bar when stderr is a terminal, else a no-op observer.
     pub fn new() -> Progress {
         use std::io::IsTerminal;
         let bar = std::io::stderr().is_terminal().then(|| {
@@ -292,11 +312,15 @@ impl Observer for Progress {
 /// Keeps every sampled row in memory (for tests and library users).
 #[derive(Default)]
 pub struct Recorder {
+    /// The recorded column names (the CSV header without `time`).
     pub names: Vec<String>,
+    /// Time of each recorded row, s.
     pub times: Vec<f64>,
+    /// Recorded values, one row per sampled point after settling, in column order.
     pub rows: Vec<Vec<f64>>,
     /// Every accepted macro step size, in order.
     pub steps: Vec<f64>,
+    /// Rejected attempts.
     pub rejected: u64,
 }
 

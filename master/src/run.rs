@@ -29,19 +29,25 @@ use std::path::{Path, PathBuf};
 /// Called after a run with the output folder (plots come from the report crate through this).
 pub type AfterRun = Box<dyn Fn(&Path, &Value) -> Result<(), String>>;
 
+/// How [`run`] runs a system: where it writes, what it shows, which hooks it calls.
 pub struct RunOptions {
+    /// The output folder (created with `plots/` if missing).
     pub out_dir: PathBuf,
     /// Echo every FMU log message to stderr (warnings and errors are always shown).
     pub echo_log: bool,
+    /// Draw a progress bar on stderr (only when it is a terminal).
     pub progress: bool,
     /// Replace the scenario's step mode (tests: prescribed steps).
     pub mode: Option<StepMode>,
+    /// Called once after `summary.json` is written (the binary plugs the report in here);
+    /// its error is printed to stderr as a warning and does not fail the run.
     pub after_run: Option<AfterRun>,
     /// More observers (read-only).
     pub extra: Vec<Box<dyn Observer>>,
 }
 
 impl RunOptions {
+    /// Write into `out_dir`, quietly, with the scenario's step mode and no hooks.
     pub fn new(out_dir: &Path) -> RunOptions {
         RunOptions {
             out_dir: out_dir.to_path_buf(),
@@ -56,8 +62,11 @@ impl RunOptions {
 
 /// What a run produced.
 pub struct RunReport {
+    /// How the run ended, with its counters.
     pub outcome: Outcome,
+    /// The content of `summary.json`.
     pub summary: Value,
+    /// The extra observers of [`RunOptions::extra`], given back to be read.
     pub extra: Vec<Box<dyn Observer>>,
 }
 

@@ -44,34 +44,37 @@ use toml::Spanned;
 #[derive(Debug, thiserror::Error, Clone)]
 #[error("{}{}: {message}", file.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
 pub struct ScenarioError {
+    /// The scenario file (or the FMU, or `--set`, whatever the message is about).
     pub file: PathBuf,
+    /// Line in that file, 1-based, when known.
     pub line: Option<usize>,
+    /// What is wrong and, where it helps, what would be right.
     pub message: String,
 }
 
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
-pub struct RawScenario {
-    pub simulation: Spanned<RawSimulation>,
+pub(crate) struct RawScenario {
+    pub(crate) simulation: Spanned<RawSimulation>,
     #[serde(default)]
-    pub algorithm: Option<Spanned<RawAlgorithm>>,
+    pub(crate) algorithm: Option<Spanned<RawAlgorithm>>,
     #[serde(default)]
-    pub unit: Vec<Spanned<RawUnit>>,
+    pub(crate) unit: Vec<Spanned<RawUnit>>,
     #[serde(default)]
-    pub connection: Vec<Spanned<RawConnection>>,
+    pub(crate) connection: Vec<Spanned<RawConnection>>,
     #[serde(default)]
-    pub output: Option<Spanned<RawOutput>>,
+    pub(crate) output: Option<Spanned<RawOutput>>,
     /// Interface-Jacobian couplings, one per `[[coupling]]` table ([`crate::coupling`]).
     #[serde(default)]
-    pub coupling: Vec<Spanned<RawCoupling>>,
+    pub(crate) coupling: Vec<Spanned<RawCoupling>>,
 }
 
 /// `[[coupling]] force = "instance", motion = "instance"`.
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
-pub struct RawCoupling {
-    pub force: String,
-    pub motion: String,
+pub(crate) struct RawCoupling {
+    pub(crate) force: String,
+    pub(crate) motion: String,
 }
 
 /// An interface-Jacobian coupling as declared (validated in [`crate::system`]).
@@ -81,99 +84,113 @@ pub struct CouplingDecl {
     pub force: String,
     /// Instance with the `<F_in>__d_<k>` linearisation inputs.
     pub motion: String,
+    /// Line of the `[[coupling]]` table, for messages.
     pub line: usize,
 }
 
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
-pub struct RawSimulation {
-    pub start_time: Option<f64>,
-    pub stop_time: Option<f64>,
-    pub cycles: Option<f64>,
-    pub settle_cycles: Option<f64>,
-    pub cycle_variable: Option<String>,
-    pub settle_tolerance: Option<f64>,
-    pub max_settle_cycles: Option<u32>,
-    pub settle_signals: Option<Vec<String>>,
+pub(crate) struct RawSimulation {
+    pub(crate) start_time: Option<f64>,
+    pub(crate) stop_time: Option<f64>,
+    pub(crate) cycles: Option<f64>,
+    pub(crate) settle_cycles: Option<f64>,
+    pub(crate) cycle_variable: Option<String>,
+    pub(crate) settle_tolerance: Option<f64>,
+    pub(crate) max_settle_cycles: Option<u32>,
+    pub(crate) settle_signals: Option<Vec<String>>,
     /// `["unit.kinetic_energy", "unit.cumulative_work"]`: adaptive settling also
     /// needs the kinetic energy to change by at most `settle_energy_tolerance`
     /// times the work of a cycle.
-    pub settle_energy: Option<Vec<String>>,
-    pub settle_energy_tolerance: Option<f64>,
+    pub(crate) settle_energy: Option<Vec<String>>,
+    pub(crate) settle_energy_tolerance: Option<f64>,
 }
 
 #[derive(Deserialize, Debug, Clone, Default)]
 #[serde(deny_unknown_fields)]
-pub struct RawAlgorithm {
-    pub kind: Option<String>,
-    pub extrapolation: Option<i64>,
-    pub step: Option<f64>,
-    pub min_step: Option<f64>,
-    pub max_step: Option<f64>,
-    pub rtol: Option<f64>,
-    pub atol: Option<f64>,
-    pub threads: Option<i64>,
-    pub norm: Option<String>,
-    pub safety: Option<f64>,
-    pub max_growth: Option<f64>,
-    pub max_shrink: Option<f64>,
-    pub init_tolerance: Option<f64>,
-    pub init_max_iterations: Option<i64>,
-    pub max_rejections: Option<i64>,
+pub(crate) struct RawAlgorithm {
+    pub(crate) kind: Option<String>,
+    pub(crate) extrapolation: Option<i64>,
+    pub(crate) step: Option<f64>,
+    pub(crate) min_step: Option<f64>,
+    pub(crate) max_step: Option<f64>,
+    pub(crate) rtol: Option<f64>,
+    pub(crate) atol: Option<f64>,
+    pub(crate) threads: Option<i64>,
+    pub(crate) norm: Option<String>,
+    pub(crate) safety: Option<f64>,
+    pub(crate) max_growth: Option<f64>,
+    pub(crate) max_shrink: Option<f64>,
+    pub(crate) init_tolerance: Option<f64>,
+    pub(crate) init_max_iterations: Option<i64>,
+    pub(crate) max_rejections: Option<i64>,
     /// `"accept"` (default) or `"fail"`: what to do when the error test fails at `min_step`.
-    pub on_min_step: Option<String>,
+    pub(crate) on_min_step: Option<String>,
     /// Absolute tolerances per coupling variable: `"pattern" = atol`, where the
     /// pattern (with `*` wildcards) matches the source output `instance.variable`.
     #[serde(default)]
-    pub atol_for: BTreeMap<String, f64>,
+    pub(crate) atol_for: BTreeMap<String, f64>,
 }
 
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
-pub struct RawUnit {
-    pub name: String,
-    pub fmu: String,
+pub(crate) struct RawUnit {
+    pub(crate) name: String,
+    pub(crate) fmu: String,
     #[serde(default)]
-    pub parameters: BTreeMap<String, Spanned<toml::Value>>,
+    pub(crate) parameters: BTreeMap<String, Spanned<toml::Value>>,
 }
 
 #[derive(Deserialize, Debug, Clone)]
 #[serde(deny_unknown_fields)]
-pub struct RawConnection {
-    pub from: String,
-    pub to: String,
+pub(crate) struct RawConnection {
+    pub(crate) from: String,
+    pub(crate) to: String,
 }
 
 #[derive(Deserialize, Debug, Clone, Default)]
 #[serde(deny_unknown_fields)]
-pub struct RawOutput {
-    pub record: Option<Vec<String>>,
-    pub interval: Option<f64>,
+pub(crate) struct RawOutput {
+    pub(crate) record: Option<Vec<String>>,
+    pub(crate) interval: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+/// The coupling scheme of a macro step (`[algorithm] kind`).
 pub enum Kind {
+    /// All units step from the same extrapolated inputs (`"jacobi"`, default; may use threads).
     Jacobi,
+    /// Units step one after the other, each using the outputs of those already stepped (`"gauss-seidel"`).
     GaussSeidel,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+/// How the weighted defects of the connections make one error estimate (`[algorithm] norm`).
 pub enum Norm {
+    /// Root mean square over the connections (`"rms"`, default).
     Rms,
+    /// Largest over the connections (`"max"`).
     Max,
 }
 
 /// Step-size control settings.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct ErrorControl {
+    /// Relative tolerance of the defect of each connection.
     pub rtol: f64,
+    /// Absolute tolerance (default `1e-3 * rtol`), in the unit of each connection.
     pub atol: f64,
     /// `(pattern, atol)` overrides, most specific first (the first match wins).
     pub atol_for: Vec<(String, f64)>,
+    /// How the connections' weighted defects are combined.
     pub norm: Norm,
+    /// Safety factor of the step-size law (default 0.9).
     pub safety: f64,
+    /// Largest factor by which a step may grow (default 2).
     pub max_growth: f64,
+    /// Smallest factor by which a rejected step shrinks (default 0.2).
     pub max_shrink: f64,
+    /// Consecutive rejections after which the run fails (default 30).
     pub max_rejections: u32,
     /// At `min_step`, accept a step whose error test fails (stepping over a
     /// discontinuity, with a warning) instead of failing the run.
@@ -183,15 +200,23 @@ pub struct ErrorControl {
 /// Validated algorithm settings.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct AlgorithmConfig {
+    /// Jacobi or Gauss-Seidel.
     pub kind: Kind,
+    /// Order of the input extrapolation polynomial: 0 (hold), 1 or 2.
     pub extrapolation: u8,
+    /// The fixed step, or the first step under error control, s.
     pub step: f64,
+    /// Smallest step the controller may take, s.
     pub min_step: f64,
+    /// Largest step the controller may take, s.
     pub max_step: f64,
     /// `None` = fixed step.
     pub control: Option<ErrorControl>,
+    /// Threads for Jacobi steps (1: serial; results are the same bit for bit).
     pub threads: usize,
+    /// Convergence tolerance of the fixed-point iteration of algebraic loops.
     pub init_tolerance: f64,
+    /// Iteration limit of that fixed point.
     pub init_max_iterations: u32,
 }
 
@@ -214,36 +239,52 @@ impl Default for AlgorithmConfig {
 /// A parameter or start value given in the scenario or with `--set`.
 #[derive(Clone, Debug)]
 pub struct Setting {
+    /// The variable name in the unit.
     pub variable: String,
+    /// The value as written; typed against the variable in [`crate::system`].
     pub value: toml::Value,
     /// Where it came from, for messages (`file:line` or `--set`).
     pub origin: String,
 }
 
 #[derive(Clone, Debug)]
+/// A `[[unit]]` table.
 pub struct UnitDecl {
+    /// Instance name, unique in the scenario.
     pub name: String,
+    /// The FMU, relative paths resolved against the scenario's folder.
     pub fmu: PathBuf,
+    /// Its `[unit.parameters]`, then the matching `--set` values.
     pub settings: Vec<Setting>,
+    /// Line of the table, for messages.
     pub line: usize,
 }
 
 #[derive(Clone, Debug)]
+/// A `[[connection]]`: an output feeding an input.
 pub struct ConnectionDecl {
+    /// The source output, `(instance, variable)`.
     pub from: (String, String),
+    /// The input it feeds, `(instance, variable)`.
     pub to: (String, String),
+    /// Line of the table, for messages.
     pub line: usize,
 }
 
 /// When the run ends.
 #[derive(Clone, Debug, serde::Serialize)]
 pub enum Stop {
+    /// At this simulation time, s (`stop_time` without `cycles`).
     Time(f64),
     /// Engine cycles of the angle variable `instance.variable`; `max_time` caps time.
     Cycles {
+        /// The angle output, `(instance, variable)`, rad (`cycle_variable`, default `crank.theta`).
         variable: (String, String),
+        /// Recorded cycles of `4 pi` each.
         cycles: f64,
+        /// Cycles run before recording (`settle_cycles`; the least number with adaptive settling).
         settle: f64,
+        /// Time bound, s (`stop_time` or `--stop`).
         max_time: Option<f64>,
         /// Adaptive settling (`settle_tolerance`), else `None`: `settle` cycles.
         adaptive: Option<AdaptiveSettling>,
@@ -263,7 +304,9 @@ impl Stop {
 /// Settle until the last two settling cycles agree (see the module docs).
 #[derive(Clone, Debug, serde::Serialize, PartialEq)]
 pub struct AdaptiveSettling {
+    /// Largest relative difference between two consecutive cycles that counts as settled.
     pub tolerance: f64,
+    /// Most settling cycles (`max_settle_cycles`, default 10).
     pub max_cycles: u32,
     /// `instance.variable` outputs compared between cycles.
     pub signals: Vec<(String, String)>,
@@ -275,22 +318,34 @@ pub struct AdaptiveSettling {
 /// the work done in a cycle (`settle_energy`, `settle_energy_tolerance`).
 #[derive(Clone, Debug, serde::Serialize, PartialEq)]
 pub struct EnergyCriterion {
+    /// The kinetic-energy output, `(instance, variable)`, J.
     pub kinetic: (String, String),
+    /// The cumulative-work output, `(instance, variable)`, J.
     pub work: (String, String),
+    /// Allowed change of kinetic energy per cycle, as a fraction of the cycle's work.
     pub tolerance: f64,
 }
 
 /// A parsed scenario, paths resolved.
 #[derive(Clone, Debug)]
 pub struct Scenario {
+    /// The scenario file.
     pub file: PathBuf,
+    /// Simulation start time, s (default 0).
     pub start_time: f64,
+    /// When the run ends.
     pub stop: Stop,
+    /// The `[algorithm]` settings, validated.
     pub algorithm: AlgorithmConfig,
+    /// The `[[unit]]` tables.
     pub units: Vec<UnitDecl>,
+    /// The `[[connection]]` tables.
     pub connections: Vec<ConnectionDecl>,
+    /// `[output] record`: `instance.variable` names or `*` patterns (`None`: every output).
     pub record: Option<Vec<String>>,
+    /// `[output] interval`, s (`None`: every macro step is recorded).
     pub interval: Option<f64>,
+    /// The `[[coupling]]` tables.
     pub couplings: Vec<CouplingDecl>,
     /// Line of each section, for messages.
     pub lines: BTreeMap<&'static str, usize>,

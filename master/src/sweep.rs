@@ -20,7 +20,9 @@ use std::sync::Mutex;
 /// One `--vary UNIT.VAR=v1,v2,...` argument.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Vary {
+    /// `UNIT.VAR`, the variable to vary.
     pub target: String,
+    /// Its values, as given (each passed on as `--set UNIT.VAR=value`).
     pub values: Vec<String>,
 }
 
@@ -67,8 +69,11 @@ pub fn label(point: &Point) -> String {
 /// The result of one point.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct PointResult {
+    /// The point's [`label`], also its folder name.
     pub label: String,
+    /// Its `UNIT.VAR=value` settings.
     pub settings: Point,
+    /// Its run folder, `OUT/<label>/`.
     pub dir: PathBuf,
     /// `cosim run`'s exit code (0 ok, 1 failed after start, 2 bad input; -1 killed or not started).
     pub exit_code: i32,

@@ -28,19 +28,26 @@ use std::sync::Arc;
 /// A typed value to set before initialization.
 #[derive(Clone, Debug)]
 pub enum Value {
+    /// For a `Real` variable (`fmi2SetReal`).
     Real(f64),
+    /// For an `Integer` or `Enumeration` variable.
     Integer(i32),
+    /// For a `Boolean` variable.
     Boolean(bool),
+    /// For a `String` variable.
     String(String),
 }
 
 /// An input of a unit fed by a connection.
 #[derive(Clone, Debug)]
 pub struct InputPlan {
+    /// Value reference of the input in its unit.
     pub vr: u32,
+    /// Its variable name.
     pub name: String,
     /// Source: unit index and index into that unit's `outputs`.
     pub src_unit: usize,
+    /// Index into the source unit's [`UnitPlan::outputs`].
     pub src_out: usize,
     /// Absolute tolerance of this connection's defect in the error estimate
     /// (`atol`, or the most specific `[algorithm.atol_for]` pattern matching the
@@ -55,16 +62,23 @@ pub struct InputPlan {
 /// What the algorithm does with one unit.
 #[derive(Clone, Debug)]
 pub struct UnitPlan {
+    /// Instance name (`[[unit]] name`).
     pub name: String,
+    /// The loaded FMU (shared by the instances of one FMU).
     pub fmu: Arc<Fmu>,
+    /// Parameter and start values set before initialization: value reference, variable name, value.
     pub settings: Vec<(u32, String, Value)>,
     /// Real variables read at each communication point.
     pub outputs: Vec<u32>,
+    /// Variable names of [`UnitPlan::outputs`].
     pub output_names: Vec<String>,
     /// For each of `outputs`: whether it depends directly on a connected input.
     pub output_feedthrough: Vec<bool>,
+    /// Its connected inputs.
     pub inputs: Vec<InputPlan>,
+    /// `canInterpolateInputs`: it gets input derivatives instead of midpoint values.
     pub can_interpolate: bool,
+    /// `canGetAndSetFMUstate`: its state can be saved for a rejected step (required by error control).
     pub can_roll_back: bool,
     /// Index into `outputs` of `power_loss`, when the unit has that output.
     pub power_loss: Option<usize>,
@@ -80,10 +94,13 @@ impl UnitPlan {
 /// A resolved scenario.
 #[derive(Clone, Debug)]
 pub struct System {
+    /// The scenario it was built from.
     pub scenario: Scenario,
+    /// One plan per `[[unit]]`, in scenario order (the unit index used everywhere).
     pub units: Vec<UnitPlan>,
     /// Recorded columns: (unit, index into outputs), with names `instance.variable`.
     pub columns: Vec<(usize, usize)>,
+    /// `instance.variable` of each column, the CSV header after `time`.
     pub column_names: Vec<String>,
     /// For `cycles`: (unit, output index) of the crank angle.
     pub cycle_variable: Option<(usize, usize)>,
@@ -94,6 +111,7 @@ pub struct System {
     /// Adaptive settling's energy criterion (`settle_energy`): the kinetic energy
     /// and the cumulative work as (unit, output index).
     pub settle_energy: Option<[(usize, usize); 2]>,
+    /// Warnings found while building (from the model descriptions and the checks), for stderr and `summary.json`.
     pub warnings: Vec<String>,
     /// Interface-Jacobian couplings (`[[coupling]]`), in scenario order.
     pub couplings: Vec<CouplingPlan>,
@@ -123,7 +141,9 @@ pub struct Ordering {
     pub gauss_seidel: Vec<usize>,
 }
 
-pub fn glob(pattern: &str, text: &str) -> bool {
+/// Whether `text` matches `pattern`, in which `*` matches any run of characters (the
+/// `[algorithm.atol_for]` and `record` patterns).
+pub(crate) fn glob(pattern: &str, text: &str) -> bool {
     // `*` matches any run of characters; everything else literally.
     let parts: Vec<&str> = pattern.split('*').collect();
     if parts.len() == 1 {

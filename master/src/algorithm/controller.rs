@@ -38,7 +38,9 @@ use crate::scenario::{AlgorithmConfig, ErrorControl};
 /// How step sizes are chosen.
 #[derive(Clone, Debug)]
 pub enum StepMode {
+    /// Constant step size, s, on a grid from the start time (no error estimate).
     Fixed(f64),
+    /// Adaptive steps by the error estimate and the PI controller, with these settings.
     Controlled(ErrorControl),
     /// Take exactly these steps (then continue with the last one); for
     /// reproducing a controlled run without rejections.
@@ -65,9 +67,15 @@ pub struct Proposal {
 pub enum Verdict {
     /// Accept. `forced`: the error test failed at `min_step` and the step is
     /// stepped over (`on_min_step = "accept"`).
-    Accept { forced: bool },
+    Accept {
+        /// The step is accepted although its error test failed (at `min_step`).
+        forced: bool,
+    },
     /// Reject; retry from the saved state with step `next`.
-    Retry { next: f64 },
+    Retry {
+        /// Step size of the retry, s.
+        next: f64,
+    },
     /// Reject; no retry is possible.
     GiveUp(GiveUp),
 }

@@ -32,24 +32,35 @@ const SETTLE_SAMPLES: usize = 360;
 /// How the run ended.
 #[derive(Clone, Debug, serde::Serialize)]
 pub enum Status {
+    /// The stop criterion was reached (stop time, or the requested cycles).
     Completed,
     /// A unit asked to stop (unit, message).
     Terminated {
+        /// The instance that asked.
         unit: String,
+        /// Its log messages at the request, joined by ` | `.
         message: String,
     },
+    /// The run failed after it started.
     Failed(Failure),
 }
 
 /// The run's counters.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct Outcome {
+    /// How the run ended.
     pub status: Status,
+    /// Simulation start time, s.
     pub start_time: f64,
+    /// Simulation time reached (the last accepted communication point), s.
     pub end_time: f64,
+    /// Accepted macro steps, settling cycles included.
     pub macro_steps: u64,
+    /// Rejected (rolled back) step attempts.
     pub rejected_steps: u64,
+    /// Wall-clock time of the run, s.
     pub wall_time_s: f64,
+    /// Warnings of the master (forced steps, time bound before cycles, ...), for `summary.json`.
     pub warnings: Vec<String>,
     /// Whether initialization completed (failures before are setup/parameter problems).
     pub initialized: bool,
@@ -71,9 +82,17 @@ pub enum Stopped {
     /// The requested cycles were completed.
     Cycles,
     /// The time bound (`stop_time`, `--stop`) came first, after `done` of the cycles.
-    TimeBeforeCycles { done: f64 },
+    TimeBeforeCycles {
+        /// Fraction of the requested cycles completed (0..1).
+        done: f64,
+    },
     /// A unit asked to stop after the last accepted step.
-    Terminated { unit: String, message: String },
+    Terminated {
+        /// The instance that asked.
+        unit: String,
+        /// Its log messages at the request, joined by ` | `.
+        message: String,
+    },
 }
 
 impl From<Stopped> for Status {
@@ -89,9 +108,21 @@ impl From<Stopped> for Status {
 #[derive(Clone, Debug, PartialEq)]
 pub enum Rejection {
     /// The error test failed; the retry uses step `next`.
-    ErrorTest { error: f64, next: f64 },
+    ErrorTest {
+        /// Weighted error estimate (above 1).
+        error: f64,
+        /// Step size of the retry, s.
+        next: f64,
+    },
     /// A unit discarded the step (`fmi2Discard`); the retry uses step `next`.
-    Discarded { unit: String, why: String, next: f64 },
+    Discarded {
+        /// The instance that discarded.
+        unit: String,
+        /// Its log messages for the step, joined by ` | `.
+        why: String,
+        /// Step size of the retry, s.
+        next: f64,
+    },
 }
 
 /// What one [`Execution::step`] did.
@@ -99,14 +130,20 @@ pub enum Rejection {
 pub enum StepOutcome {
     /// The step of `step` was accepted; the run is at `time`.
     Accepted {
+        /// Communication point reached, s.
         time: f64,
+        /// Size of the accepted step, s.
         step: f64,
+        /// Its weighted error estimate (`None` without one).
         error: Option<f64>,
     },
     /// The step of `step` from `time` was rejected and rolled back.
     Rejected {
+        /// Start of the step, where the run still is, s.
         time: f64,
+        /// Size of the rejected step, s.
         step: f64,
+        /// Why it was rejected.
         why: Rejection,
     },
     /// The run is over (no step was attempted); call [`Execution::finish`].

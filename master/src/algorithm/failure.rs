@@ -9,39 +9,71 @@ use crate::fmi::CallError;
 /// Why a run failed after it started.
 #[derive(Clone, Debug, thiserror::Error, serde::Serialize)]
 pub enum Failure {
+    /// An FMI call returned `fmi2Error` or `fmi2Fatal` (or could not be made), with the unit's log.
     #[error("{0}")]
     Call(CallError),
+    /// A unit returned a NaN or infinite output.
     #[error("{unit}: output `{variable}` is {value} at t = {time} s")]
     NonFinite {
+        /// The instance name.
         unit: String,
+        /// The output variable.
         variable: String,
+        /// The value it returned.
         value: f64,
+        /// Simulation time of the communication point, s.
         time: f64,
     },
+    /// The fixed-point iteration of an algebraic loop did not converge (`init_max_iterations`, `init_tolerance`).
     #[error("algebraic loop between {units} did not converge in {iterations} iterations at t = {time} s (largest change {residual:e})")]
     LoopNotConverged {
+        /// The units of the loop, comma-separated.
         units: String,
+        /// Iterations made.
         iterations: u32,
+        /// Largest change of a loop variable in the last iteration.
         residual: f64,
+        /// Simulation time, s.
         time: f64,
     },
+    /// With `on_min_step = "fail"`: the error test failed at `min_step`.
     #[error("error test failed with the smallest step {step} s at t = {time} s (error estimate {error:.3}; largest: {worst})")]
     StepTooSmall {
+        /// Start of the step, s.
         time: f64,
+        /// The step size tried, s (`min_step`).
         step: f64,
+        /// Weighted error estimate (1 = the tolerance).
         error: f64,
+        /// The connection with the largest weighted defect.
         worst: String,
     },
+    /// More consecutive rejections than `max_rejections`.
     #[error("{rejections} consecutive rejected steps at t = {time} s")]
-    TooManyRejections { time: f64, rejections: u32 },
+    TooManyRejections {
+        /// Where the run is stuck, s.
+        time: f64,
+        /// Consecutive rejections counted.
+        rejections: u32,
+    },
+    /// A unit discarded a step (`fmi2Discard`) and no retry is possible (no saved state, or already at `min_step`).
     #[error("{unit}: fmi2DoStep discarded the step at t = {time} s and the step cannot be retried ({why})")]
     CannotRetry {
+        /// The unit that discarded.
         unit: String,
+        /// Start of the step, s.
         time: f64,
+        /// Why the step cannot be retried.
         why: String,
     },
+    /// The time bound came before the requested cycles were complete. The execution loop
+    /// does not raise it: it ends such a run successfully with a warning
+    /// ([`Stopped::TimeBeforeCycles`](crate::algorithm::Stopped::TimeBeforeCycles)).
     #[error("reached max time {time} s before completing the requested cycles")]
-    MaxTime { time: f64 },
+    MaxTime {
+        /// The time reached, s.
+        time: f64,
+    },
 }
 
 impl Failure {

@@ -87,14 +87,14 @@ struct Scratch {
 /// A running co-simulation: the instances and the values the algorithm keeps
 /// between communication points.
 pub struct Master<'s> {
-    pub sys: &'s System,
-    pub inst: Vec<Instance>,
+    pub(crate) sys: &'s System,
+    pub(crate) inst: Vec<Instance>,
     out: Vec<Vec<f64>>,
     hist: History,
     scratch: Vec<Scratch>,
     mode: StepMode,
     save_states: bool,
-    pub time: f64,
+    pub(crate) time: f64,
     warnings: Vec<String>,
     initialized: bool,
     forced_steps: u64,

@@ -18,6 +18,8 @@ extern "C" {
         message: fmi2String,
         ...
     );
+    /// `calloc` for the FMU (`fmi2CallbackFunctions::allocateMemory`): `nobj` zeroed objects of `size` bytes.
     pub fn cosim_fmi2_calloc(nobj: usize, size: usize) -> *mut c_void;
+    /// `free` for the FMU (`fmi2CallbackFunctions::freeMemory`) of memory from `cosim_fmi2_calloc`.
     pub fn cosim_fmi2_free(obj: *mut c_void);
 }

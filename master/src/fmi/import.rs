@@ -15,31 +15,64 @@ use std::sync::Arc;
 /// Why an FMU cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ImportError {
+    /// Reading the archive or folder, or writing the extraction cache, failed.
     #[error("{fmu}: {source}")]
     Io {
+        /// The FMU as the scenario named it.
         fmu: PathBuf,
+        /// The I/O error.
         source: std::io::Error,
     },
     #[error("{fmu}: corrupt FMU archive: {reason}")]
-    CorruptArchive { fmu: PathBuf, reason: String },
-    #[error("{fmu}: no modelDescription.xml in the FMU")]
-    NoModelDescription { fmu: PathBuf },
-    #[error("{fmu}: {source}")]
-    ModelDescription { fmu: PathBuf, source: md::MdError },
-    #[error("{fmu}: no binary for this platform: expected {expected} (found: {found})")]
-    MissingBinary {
+    /// The file is not a readable zip archive.
+    CorruptArchive {
+        /// The FMU.
         fmu: PathBuf,
+        /// The zip reader's error.
+        reason: String,
+    },
+    #[error("{fmu}: no modelDescription.xml in the FMU")]
+    /// The archive or folder has no `modelDescription.xml` at its root.
+    NoModelDescription {
+        /// The FMU.
+        fmu: PathBuf,
+    },
+    #[error("{fmu}: {source}")]
+    /// `modelDescription.xml` is malformed or describes an FMU the master cannot run.
+    ModelDescription {
+        /// The FMU.
+        fmu: PathBuf,
+        /// What is wrong in the description.
+        source: md::MdError,
+    },
+    #[error("{fmu}: no binary for this platform: expected {expected} (found: {found})")]
+    /// No shared library for this platform under `binaries/`.
+    MissingBinary {
+        /// The FMU.
+        fmu: PathBuf,
+        /// The path looked for, `binaries/<platform>/<modelIdentifier>.<ext>`.
         expected: String,
+        /// What `binaries/` holds instead.
         found: String,
     },
     #[error("{fmu}: cannot load {binary}: {reason}")]
+    /// The shared library exists but cannot be loaded (wrong architecture, missing dependency).
     Load {
+        /// The FMU.
         fmu: PathBuf,
+        /// The library file.
         binary: PathBuf,
+        /// The loader's error.
         reason: String,
     },
     #[error("{fmu}: the binary does not export `{symbol}` (required by FMI 2.0 co-simulation)")]
-    MissingSymbol { fmu: PathBuf, symbol: String },
+    /// A function FMI 2.0 co-simulation requires is not exported.
+    MissingSymbol {
+        /// The FMU.
+        fmu: PathBuf,
+        /// The missing function, e.g. `fmi2DoStep`.
+        symbol: String,
+    },
 }
 
 /// The platform folder under `binaries/` for this build.
@@ -55,39 +88,71 @@ pub fn platform() -> (&'static str, &'static str) {
 
 /// Bound FMI 2.0 CS functions of one shared library.
 pub struct Fmi2Functions {
+    /// `fmi2GetTypesPlatform`.
     pub get_types_platform: ffi::GetTypesPlatform,
+    /// `fmi2GetVersion`.
     pub get_version: ffi::GetVersion,
+    /// `fmi2SetDebugLogging`.
     pub set_debug_logging: ffi::SetDebugLogging,
+    /// `fmi2Instantiate`.
     pub instantiate: ffi::Instantiate,
+    /// `fmi2FreeInstance`.
     pub free_instance: ffi::FreeInstance,
+    /// `fmi2SetupExperiment`.
     pub setup_experiment: ffi::SetupExperiment,
+    /// `fmi2EnterInitializationMode`.
     pub enter_initialization_mode: ffi::ComponentFn,
+    /// `fmi2ExitInitializationMode`.
     pub exit_initialization_mode: ffi::ComponentFn,
+    /// `fmi2Terminate`.
     pub terminate: ffi::ComponentFn,
+    /// `fmi2Reset`.
     pub reset: ffi::ComponentFn,
+    /// `fmi2GetReal`.
     pub get_real: ffi::GetReal,
+    /// `fmi2GetInteger`.
     pub get_integer: ffi::GetInteger,
+    /// `fmi2GetBoolean`.
     pub get_boolean: ffi::GetBoolean,
+    /// `fmi2GetString`.
     pub get_string: ffi::GetString,
+    /// `fmi2SetReal`.
     pub set_real: ffi::SetReal,
+    /// `fmi2SetInteger`.
     pub set_integer: ffi::SetInteger,
+    /// `fmi2SetBoolean`.
     pub set_boolean: ffi::SetBoolean,
+    /// `fmi2SetString`.
     pub set_string: ffi::SetString,
+    /// `fmi2DoStep`.
     pub do_step: ffi::DoStep,
+    /// `fmi2CancelStep`.
     pub cancel_step: ffi::ComponentFn,
+    /// `fmi2GetStatus`.
     pub get_status: ffi::GetStatus,
+    /// `fmi2GetRealStatus`.
     pub get_real_status: ffi::GetRealStatus,
+    /// `fmi2GetBooleanStatus`.
     pub get_boolean_status: ffi::GetBooleanStatus,
     // Capability-dependent functions (every FMI 2.0 binary exports them, but
     // only the declared capabilities are relied on).
+    /// `fmi2GetFMUstate` (`None` when the library does not export it; used only when the capability is declared).
     pub get_fmu_state: Option<ffi::GetFMUstate>,
+    /// `fmi2SetFMUstate` (`None` when the library does not export it; used only when the capability is declared).
     pub set_fmu_state: Option<ffi::SetFMUstate>,
+    /// `fmi2FreeFMUstate` (`None` when the library does not export it; used only when the capability is declared).
     pub free_fmu_state: Option<ffi::FreeFMUstate>,
+    /// `fmi2SerializedFMUstateSize` (`None` when the library does not export it; used only when the capability is declared).
     pub serialized_fmu_state_size: Option<ffi::SerializedFMUstateSize>,
+    /// `fmi2SerializeFMUstate` (`None` when the library does not export it; used only when the capability is declared).
     pub serialize_fmu_state: Option<ffi::SerializeFMUstate>,
+    /// `fmi2DeSerializeFMUstate` (`None` when the library does not export it; used only when the capability is declared).
     pub de_serialize_fmu_state: Option<ffi::DeSerializeFMUstate>,
+    /// `fmi2GetDirectionalDerivative` (`None` when the library does not export it; used only when the capability is declared).
     pub get_directional_derivative: Option<ffi::GetDirectionalDerivative>,
+    /// `fmi2SetRealInputDerivatives` (`None` when the library does not export it; used only when the capability is declared).
     pub set_real_input_derivatives: Option<ffi::RealDerivatives>,
+    /// `fmi2GetRealOutputDerivatives` (`None` when the library does not export it; used only when the capability is declared).
     pub get_real_output_derivatives: Option<ffi::GetRealOutputDerivatives>,
 }
 
@@ -98,8 +163,10 @@ pub struct Fmu {
     pub source: PathBuf,
     /// The unpacked folder.
     pub dir: PathBuf,
+    /// Its model description.
     pub md: ModelDescription,
-    pub fns: Fmi2Functions,
+    /// The bound functions of its library (used by [`super::Instance`]).
+    pub(crate) fns: Fmi2Functions,
     // Keep the library loaded as long as the function pointers are used.
     _lib: libloading::Library,
 }

@@ -40,9 +40,13 @@ pub enum FailStatus {
 #[derive(Clone, Debug, thiserror::Error, serde::Serialize)]
 #[error("{instance}: {call} returned {status:?} at t = {time} s{}", fmt_messages(.messages))]
 pub struct CallError {
+    /// The instance name.
     pub instance: String,
+    /// The FMI function, e.g. `"fmi2DoStep"`.
     pub call: &'static str,
+    /// What it returned (or why it could not be called).
     pub status: FailStatus,
+    /// Communication time of the call, s.
     pub time: f64,
     /// What the unit logged around the call (most recent last).
     pub messages: Vec<String>,
@@ -59,8 +63,11 @@ fn fmt_messages(m: &[String]) -> String {
 /// One message an FMU logged.
 #[derive(Clone, Debug, serde::Serialize)]
 pub struct LogMessage {
+    /// The FMI status the FMU logged with (`"OK"`, `"Warning"`, `"Error"`, ...).
     pub status: String,
+    /// The FMU's category string (free text, e.g. `logStatusError`).
     pub category: String,
+    /// The message text, formatted by the C logger.
     pub message: String,
 }
 
@@ -134,15 +141,20 @@ pub extern "C" fn cosim_log_message(
 /// Call counts and time per FMI function, for the summary.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct CallStats {
+    /// Calls per FMI function name.
     pub counts: std::collections::BTreeMap<&'static str, u64>,
     #[serde(skip)]
+    /// Time spent inside the FMU's functions.
     pub time: Duration,
+    /// [`CallStats::time`] in seconds, filled in at the end of a run for the summary.
     pub time_s: f64,
 }
 
 /// One instance of an FMU.
 pub struct Instance {
+    /// The instance name from the scenario (`[[unit]] name`).
     pub name: String,
+    /// The FMU it is an instance of.
     pub fmu: Arc<Fmu>,
     comp: ffi::fmi2Component,
     _callbacks: Box<ffi::fmi2CallbackFunctions>,
@@ -150,6 +162,7 @@ pub struct Instance {
     states: Vec<ffi::fmi2FMUstate>,
     /// The communication time of the last call, for error context.
     pub time: f64,
+    /// Call counts and time spent in the FMU.
     pub stats: CallStats,
     /// Whether initialization mode was left successfully (only then may the
     /// instance be terminated: FMI 2.0 state machine).
@@ -171,8 +184,11 @@ impl std::fmt::Debug for Instance {
 #[derive(Debug, thiserror::Error)]
 #[error("{fmu}: fmi2Instantiate of `{instance}` failed (returned NULL){}", fmt_messages(.messages))]
 pub struct InstantiateError {
+    /// The FMU, as the scenario named it.
     pub fmu: String,
+    /// The instance name.
     pub instance: String,
+    /// What the FMU logged before returning NULL.
     pub messages: Vec<String>,
 }
 
@@ -273,6 +289,7 @@ impl Instance {
         })
     }
 
+    /// `fmi2SetupExperiment`: the relative `tolerance` if the unit should use one, `start` and the optional `stop` time, s.
     pub fn setup_experiment(
         &mut self,
         tolerance: Option<f64>,
@@ -295,6 +312,7 @@ impl Instance {
         self.check("fmi2SetupExperiment", s, t)
     }
 
+    /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization_mode(&mut self) -> Result<(), CallError> {
         let t = Instant::now();
         // SAFETY: live component.
@@ -302,6 +320,7 @@ impl Instance {
         self.check("fmi2EnterInitializationMode", s, t)
     }
 
+    /// `fmi2ExitInitializationMode`; afterwards the instance counts as initialized.
     pub fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
         let t = Instant::now();
         // SAFETY: live component.
@@ -316,6 +335,7 @@ impl Instance {
         self.initialized
     }
 
+    /// `fmi2Terminate` (only after initialization, by the FMI 2.0 state machine).
     pub fn terminate(&mut self) -> Result<(), CallError> {
         let t = Instant::now();
         // SAFETY: live component.
@@ -323,6 +343,7 @@ impl Instance {
         self.check("fmi2Terminate", s, t)
     }
 
+    /// `fmi2GetReal` of `vrs` into `out` (same length).
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
         let t = Instant::now();
@@ -333,6 +354,7 @@ impl Instance {
         self.check("fmi2GetReal", s, t)
     }
 
+    /// `fmi2SetReal` of `vrs` to `values` (same length).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let t = Instant::now();
@@ -342,6 +364,7 @@ impl Instance {
         self.check("fmi2SetReal", s, t)
     }
 
+    /// `fmi2SetInteger` of `vrs` to `values` (same length).
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let t = Instant::now();
@@ -352,6 +375,7 @@ impl Instance {
         self.check("fmi2SetInteger", s, t)
     }
 
+    /// `fmi2SetBoolean` of `vrs` to `values` (same length).
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let v: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();
@@ -362,6 +386,7 @@ impl Instance {
         self.check("fmi2SetBoolean", s, t)
     }
 
+    /// `fmi2SetString` of `vrs` to `values` (same length; NUL characters removed).
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let owned: Vec<CString> = values

@@ -15,9 +15,13 @@ pub use fmi_schema::fmi2::{Causality, CoSimulation, VarType, Variability};
 /// A parsed start value.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub enum StartValue {
+    /// A `Real` start value.
     Real(f64),
+    /// An `Integer` (or `Enumeration`) start value.
     Integer(i32),
+    /// A `Boolean` start value.
     Boolean(bool),
+    /// A `String` start value.
     String(String),
 }
 
@@ -35,14 +39,21 @@ impl std::fmt::Display for StartValue {
 /// One `ScalarVariable`, as the master uses it.
 #[derive(Clone, Debug)]
 pub struct Variable {
+    /// Variable name.
     pub name: String,
+    /// Value reference.
     pub vr: u32,
+    /// FMI causality (parameter, input, output, ...).
     pub causality: Causality,
+    /// FMI variability (constant, fixed, tunable, discrete, continuous).
     pub variability: Variability,
+    /// Base type.
     pub var_type: VarType,
+    /// Start value, when the description gives one.
     pub start: Option<StartValue>,
     /// The variable's `unit`, else that of its declared type (Real only).
     pub unit: Option<String>,
+    /// Text of the `description` attribute (empty when absent).
     pub description: String,
     /// For outputs: indices (into `variables`) of the variables it depends on
     /// directly; `None` = unknown (assume all inputs).
@@ -50,27 +61,37 @@ pub struct Variable {
 }
 
 #[derive(Clone, Debug)]
+/// The parts of `modelDescription.xml` the master uses, read from [`fmi2::ModelDescription`].
 pub struct ModelDescription {
+    /// `fmiVersion` attribute (always 2.x: other versions are refused).
     pub fmi_version: String,
+    /// `modelName`.
     pub model_name: String,
+    /// `guid`, passed to `fmi2Instantiate`.
     pub guid: String,
+    /// `description` (empty when absent).
     pub description: String,
+    /// `generationTool` (empty when absent).
     pub generation_tool: String,
     /// The `<CoSimulation>` capabilities (present: checked by [`parse`]).
     pub co_simulation: CoSimulation,
+    /// All variables, in file order (value references need not be dense).
     pub variables: Vec<Variable>,
     /// Whether `<ModelStructure>` lists `<InitialUnknowns>` (required by the
     /// standard when there are calculated outputs; missing in some exporters).
     pub has_initial_unknowns: bool,
+    /// Warnings about the description (e.g. no `<InitialUnknowns>`), passed on to the `System`'s warnings.
     pub warnings: Vec<String>,
     /// The whole file as typed data.
     pub schema: fmi2::ModelDescription,
 }
 
 impl ModelDescription {
+    /// The variable named `name`.
     pub fn find(&self, name: &str) -> Option<&Variable> {
         self.variables.iter().find(|v| v.name == name)
     }
+    /// Index into [`ModelDescription::variables`] of the variable named `name`.
     pub fn index_of(&self, name: &str) -> Option<usize> {
         self.variables.iter().position(|v| v.name == name)
     }
@@ -80,10 +101,13 @@ impl ModelDescription {
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum MdError {
     #[error("FMI version {0} is not supported (this master imports FMI 2.0 co-simulation FMUs)")]
+    /// `fmiVersion` is not 2.x.
     Version(String),
     #[error("the FMU supports model exchange only (no <CoSimulation> element); this master needs co-simulation")]
+    /// No `<CoSimulation>` element.
     ModelExchangeOnly,
     #[error("invalid modelDescription.xml: {0}")]
+    /// The XML is malformed or breaks FMI 2.0 (with element, attribute and line).
     Xml(#[from] fmi_schema::Error),
 }
 

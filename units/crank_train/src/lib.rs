@@ -1,134 +1,48 @@
 //! # crank_train: piston - connecting rod - crankshaft - flywheel multi-body unit
 //!
-//! The motion-integrating unit of the E6 co-simulation (docs/model.md
-//! sections 1, 2, 4 and 8; thesis ch. 3 and 5). Degrees of freedom: crank
-//! rotation; the crankshaft-flywheel body floating on its two main bearings
-//! (journal centres `mb1` at `z = mb1_z`, `mb2` at `z = mb2_z` move in X/Y,
-//! the body tilts, so the overhung flywheel nods); the piston's secondary
-//! motion (lateral translation and tilt in the skirt clearance). The
-//! connecting rod closes the loop by exact kinematics.
+//! The motion-integrating unit of the E6 co-simulation: crank rotation, the
+//! crankshaft-flywheel body floating on its two main bearings (journal centres
+//! `mb1`, `mb2` move in X/Y, the body tilts), the piston's secondary motion
+//! (lateral translation and tilt in the skirt clearance), the rod closing the
+//! loop by exact kinematics; with `flexible`, the crankshaft's torsion and two
+//! bending modes and the rod's swing-plane mode. Model, equations and sources:
+//! docs/model.md section 4 (thesis ch. 3 and 5); the equations in code:
+//! [`physics::model`], the TR-BDF2 integration: [`physics::integrator`].
+//! Idealisations (`ideal_bearings`, `ideal_piston_guide`, `prescribed_speed`)
+//! lock coordinates and report their reactions (`mb*_rx/ry`,
+//! `piston_side_force`, `drive_torque`). Every default is an `e6_data`
+//! constant ([`physics::model::Params::e6`]); inadmissible inertia data is
+//! refused at instantiation, naming the parameter and the bound.
 //!
-//! ## Formulation
-//! Minimal coordinates `q = [theta, X0, Y0, alpha, beta, x_p, gamma]` (plus
-//! `eta, b_1, b_2, c` when `flexible`, locked otherwise) with a
-//! Lagrangian (projected Newton-Euler) model and no constraint equations:
-//! see [`physics::model`] for the map and the equations, [`physics`] for why,
-//! and [`physics::integrator`] for the implicit TR-BDF2 integration with
-//! error control over each macro step. Idealisations (`ideal_bearings`,
-//! `ideal_piston_guide`, `prescribed_speed`) lock coordinates; their reactions
-//! are reported (`mb*_rx/ry`, `piston_side_force`, `drive_torque`).
-//!
-//! ## Flexible torsion (issue 8, first step)
-//! `flexible = true` adds the crankshaft's first torsional mode between the
-//! throw and the flywheel (coordinate `ET` of [`physics::model`]): stiffness
-//! `torsion_stiffness` (default: the two-inertia equivalent of flexbody's
-//! crankshaft-flywheel assembly mode, 735.9 Hz), modal damping
-//! `torsion_damping_ratio` (1 %). The bearing torques act on the throw side,
-//! the load torque on the flywheel; `flywheel_omega` and `flywheel_twist`
-//! report the flywheel side. Default false: the rigid model, unchanged.
-//!
-//! ## Flexible bending (issue 8)
-//! With `flexible = true` and `crank_bending = true` (default) on floating
-//! bearings, the crankshaft's first two free-free bending modes of flexbody's
-//! tuned E6 beam model are added (coordinates `B1`, `B2` of [`physics::model`]):
-//! 420.5 Hz in the throw plane and 516.0 Hz normal to it (thesis Table 6.3 FE:
-//! 415, 513 Hz), mass-normalised modes in the crankshaft's mean-axis frame,
-//! modal damping `bending_damping_ratio` (1 %). They deflect the crank pin
-//! (hence the rod/piston loop) and the two journal centres (hence `mb*_x/y/vx/vy`);
-//! the outputs `crank_bending_1`, `crank_bending_2` are the elastic crank-pin
-//! deflections in the two modes (m, along the throw and normal to it, body
-//! frame). The spin couples the two modes (Coriolis, flexbody's `G_z`
-//! invariant: 415.7 / 521.9 Hz in the body frame at 1800 rpm); global-frame
-//! outputs (`piston_a`, `mb*_y`) see the body-frame vibration shifted by
-//! +- the crank speed. The neglected terms (centrifugal softening, -0.2 % /
-//! -0.1 % at 1800 rpm) and why the flywheel rides on the body frame (its
-//! nodding on the overhang is not modelled): see [`physics::model`]. With
-//! `ideal_bearings` the bending modes are locked (the bearings hold the body
-//! frame, not the deflecting journals); `crank_bending = false` keeps the
-//! torsion-only flexible model.
-//!
-//! ## Flexible connecting rod (issue 8)
-//! With `flexible = true` and `conrod_bending = true` (default) the connecting
-//! rod gets one modal coordinate (`RB` of [`physics::model`]): its first
-//! free-free bending mode **in the swing plane** from flexbody's tuned E6 rod
-//! beam model, 1086.7 Hz (the tuned first rod mode, 577.2 Hz against the
-//! thesis's 569 Hz FE, bends out of the swing plane, along the pin axis, and
-//! is not loaded by the planar forces to first order, so it is not modelled),
-//! in the rod's mean-axis frame, modal damping `conrod_damping_ratio` (1 %).
-//! The mode deflects the big-end and small-end centres relative to the rod's
-//! frame; the exact loop closure places that frame so that the deflected end
-//! centres sit on the crank pin and the piston pin, so the pin forces (gas,
-//! piston and rod inertia) load the mode by virtual work. Output
-//! `conrod_deflection`: elastic mid-span deflection relative to the chord of
-//! the end centres (m); `conrod_angle` is the angle of the rod's mean-axis
-//! frame. Neglected terms (swing centrifugal softening, 4e-5 relative at
-//! 1800 rpm): see [`physics::model`]. Like the crankshaft modes it needs
-//! floating bearings (with `ideal_bearings`, `flexible = true` stays the
-//! torsion-only model); `conrod_bending = false` gives the previous flexible
-//! model, bit for bit.
-//!
-//! ## E6 data
-//! Every default (start value) is an `e6_data` constant, as in [`physics::model::Params::e6`].
-//! The crankshaft's centre of mass sits 6.80 mm off the axis towards the counterweights
-//! (`crankshaft_com_y`), and `crankshaft_ixx/iyy/izz` are its principal moments about
-//! that point; the rod's centre of mass is 105.5 mm from the big end and `conrod_inertia`
-//! is about it. Inertia data no rigid body can have (triangle inequality, the rod bound
-//! `m a b`) is refused at instantiation, naming the parameter and the bound.
-//!
-//! ## Energy balance
-//! `work_gas`, `work_load`, `work_mb1`, `work_mb2`, `work_skirt`, `work_ring`,
-//! `work_damping` and `work_drive` (J, from the state) are the work each force group did
-//! on the crank train since instantiation, integrated over the internal steps with the
-//! integrator's own stages; `potential_energy` holds every conservative term, so
-//! `kinetic_energy + potential_energy - sum(work_*)` stays constant to the integrator
-//! tolerance. A loss is negative work. The accumulators are part of the unit state.
-//!
-//! ## Inputs and signs
+//! ## Inputs and signs (docs/model.md sections 1 and 8)
 //! - `f_gas` (N): gas force, positive pushing the piston along -Y (at the pin, on the piston axis).
 //! - `mb1_fx, mb1_fy, mb2_fx, mb2_fy` (N): forces on the journals, global X/Y.
 //! - `mb1_torque, mb2_torque` (N m): torques on the crankshaft about +Z; a
 //!   friction torque opposing positive omega is **negative** (as the
-//!   journal_bearing unit reports it: "friction torque about +Z on the journal").
+//!   journal_bearing unit reports it).
 //! - `skirt_f_tt, skirt_f_ta, skirt_f_bt, skirt_f_ba` (N): normal forces on
 //!   the piston at the top/bottom skirt edges, positive pushing the piston
 //!   away from that wall: `tt`, `bt` push towards -X, `ta`, `ba` towards +X.
 //! - `skirt_friction, ring_friction` (N): axial forces on the piston along +Y.
 //! - All inputs may be passed with derivatives (`canInterpolateInputs`): the
 //!   step follows the Taylor polynomial, as `Store::input_at`.
+//! - `<F>__d_<k>`: interface-Jacobian partials `dF/dk` of a force input with
+//!   respect to this unit's own kinematic output (docs/model.md section 4.6);
+//!   start 0, and all zero means no linearisation.
 //!
 //! The load torque (`load_torque` constant, or the Akima table
-//! `load_table_file` of `omega [rad/s], torque [N m]`) is the resisting
-//! torque: it acts on the crank as `-T(omega)` about +Z.
+//! `load_table_file` of `omega [rad/s], torque [N m]`) resists: it acts on the
+//! crank as `-T(omega)` about +Z.
 //!
 //! ## Outputs
-//! All kinematic outputs come from the state (`no_feedthrough`). `piston_s` is
-//! 0 at the geometric TDC (`theta = asin(delta/(L+r))` with an offset).
+//! Kinematic outputs come from the state (`no_feedthrough`). `piston_s` is 0
+//! at the geometric TDC (`theta = asin(delta/(L+r))` with an offset);
 //! `piston_e_top/bot` are the lateral displacements of the skirt edges from
 //! the cylinder axis, `mb*_x/y` the journal centres relative to the bushing
 //! centres. Outputs that need the accelerations (`piston_a`, pin forces,
-//! reactions) depend on the inputs directly.
-//!
-//! ## Interface-Jacobian linearisation inputs (issue 10)
-//! For a force input `F` and a kinematic output `k` of this unit, the input
-//! `<F>__d_<k>` is `dF/dk`, the partial derivative of the incoming force with
-//! respect to the crank train's own outgoing kinematic variable, evaluated at
-//! the step start (e.g. a bearing unit's directional derivatives). The set:
-//! `<j>_f<a>__d_<j>_<b>` for `j` in `mb1, mb2`, `a` in `x, y`, `b` in
-//! `x, y, vx, vy` (16), and `skirt_f_<f>__d_piston_<b>` for `f` in
-//! `tt, ta, bt, ba`, `b` in `e_top, e_bot, de_top, de_bot` (16). Start 0.
-//! Inside the macro step `[t0, t0 + h]` the incoming force is
-//! `F(t) = F_in(t) + sum_k dF/dk (k(t) - k(t0))`, `F_in` the input as passed
-//! (with its derivatives), `k(t0)` this unit's own output at the step start
-//! (stored when `do_step` begins). The partials also enter Newton's matrix
-//! (`K`, `C` of [`physics::model::Linear2`]), so a stiff film coupled this way is
-//! integrated implicitly: the explicit exchange of a 2e9 N/m film diverges
-//! above a few microseconds of macro step, the linearised one does not (tests).
-//! The skirt's four normal forces are combined into the net lateral forces at
-//! the two edges (see [`physics::sim::InterfacePartials::linearisation`]).
-//! An interface whose partials are all zero is not linearised: the step is
-//! bit-identical to a unit without these inputs. The partials never appear
-//! in the output dependencies: when the master sets fresh inputs, they are
-//! the forces at the current kinematics and the outputs use no correction.
+//! reactions) depend on the inputs directly. `work_*` (J) are the works of
+//! the force groups since instantiation and `kinetic_energy +
+//! potential_energy - sum(work_*)` stays constant (docs/model.md section 4.5).
 //!
 //! Architecture invariant: this file only maps FMI variables to
 //! [`physics`]; the whole state is the serialisable [`CrankTrainUnit`].

@@ -21,7 +21,7 @@
 //! arithmetic (the Jacobian columns `R Phi` and their convective terms come out of
 //! the chain rule) and add `K_modal b + C_modal b'` to the generalised forces and
 //! to Newton's `k`, `c` matrices exactly as the linear force elements do; see
-//! [`model`] for the mean-axis frame and the neglected terms. The connecting rod's
+//! docs/model.md sections 4.3-4.4 for the mean-axis frame and the neglected terms. The connecting rod's
 //! mode enters the loop closure instead: the rod's mean-axis frame is placed so that
 //! its deflected end centres sit on the crank pin and the piston pin (see [`model`]).
 //! A further modal body (flywheel) would follow the same pattern (raise `N`). The

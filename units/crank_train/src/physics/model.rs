@@ -1,6 +1,7 @@
 //! The crank-train multi-body model: parameters, the kinematic map from the
 //! generalised coordinates to the bodies, and the projected equations of
-//! motion `M(q) q'' + h(q, q') = Q(t, q, q')`.
+//! motion `M(q) q'' + h(q, q') = Q(t, q, q')` (TMT method; thesis ch. 3;
+//! docs/model.md section 4.1, the flexible coordinates in 4.2-4.4).
 //!
 //! Generalised coordinates `q` (indices [`TH`] .. [`RB`], `N` = 11):
 //!
@@ -16,195 +17,23 @@
 //! | `B2` | `b_2` | crankshaft bending mode 2 (normal to the throw plane, 516.0 Hz free-free): elastic crank-pin deflection along body `x`, m (as `B1`) |
 //! | `RB` | `c` | connecting-rod bending mode in the swing plane (1086.7 Hz free-free): elastic mid-span deflection relative to the chord of the end centres, along the rod's transverse axis, m (`flexible` + `conrod_bending`, floating bearings) |
 //!
-//! Flexible torsion (`flexible`, issue 8, first step): the crankshaft's first
-//! torsional mode between the throw and the flywheel as one modal coordinate
-//! `eta`. The crankshaft (throw side, inertia about the axis
-//! [`Params::crankshaft_axis_inertia`]) rotates with the
-//! crank body; the axisymmetric flywheel spins at `w3 + eta'` in the crank-body
-//! frame (transverse inertia unchanged by the twist, so `T` is exact for
-//! `I_xx = I_yy`), on a torsional spring `k_t eta` with modal damping
-//! `c_t = 2 zeta sqrt(k_t I_c I_f / (I_c + I_f))` (1 % default). `k_t` defaults to the
-//! two-inertia equivalent of the flexbody Craig-Bampton / full FE assembly mode
-//! ([`TORSION_STIFFNESS_DEFAULT`]). The bearing torques act on the crankshaft, the
-//! load torque on the flywheel (at the flywheel speed). Rigid (`flexible = false`):
-//! `eta` is locked at 0 and the equations are the rigid ones, bit for bit.
+//! Crank body `R = Ry(beta) Rx(alpha) Rz(theta)`, body point `rho` at `O + R rho`,
+//! `O = (X0, Y0, 0)`; journals at `(0, 0, z_mb1)`, `(0, 0, z_mb2)`. The rod closes the
+//! loop exactly, `P_x = -delta + x_p`, `P_y = B_y + sqrt(L^2 - (P_x - B_x)^2)`: no
+//! constraint equations, no drift.
 //!
-//! Flexible bending (`flexible` and `crank_bending`, issue 8): the crankshaft's first two
-//! free-free bending modes ([`CRANK_BENDING_MODES`], from `flexbody::e6`'s tuned beam
-//! model: 420.5 Hz in the throw plane, 516.0 Hz normal to it; thesis Table 6.3 FE 415,
-//! 513 Hz) as coordinates `b_1`, `b_2`, floating frame of reference with small
-//! deformation. The crank body frame is the crankshaft's **mean-axis (Tisserand) frame**:
-//! the free-free modes are mass-orthogonal to the rigid-body modes, so the crankshaft's
-//! linear and angular momentum of deformation vanish (`S_t = S_r = 0` to round-off for
-//! the FE mass matrix) and the rigid-elastic inertia coupling drops out. The modes act on
-//! the rest of the model only through
-//! - the deflected interface points, `O + R (rho_0 + sum_i u_i b_i)` with the
-//!   translations `u_i` per unit coordinate of the front journal, the crank pin and the
-//!   flywheel-end journal (body frame, all three components): the pin feeds the exact
-//!   rod/piston loop closure, the journals the bearing outputs `mb*_x/y/vx/vy`, so the
-//!   gas, inertia and bearing forces load the modes through the same Jet gradients
-//!   (virtual work), with no further terms;
-//! - modal mass `m_i` (the coordinates are scaled to 1 m of pin deflection along the
-//!   mode's main direction, `m_i = 1 / phi_pin^2` of the mass-normalised mode: 47.63 kg,
-//!   24.58 kg), stiffness `m_i (2 pi f_i)^2` and damping `2 zeta m_i 2 pi f_i`
-//!   (`bending_damping_ratio`, 1 %), also in Newton's `k`, `c` matrices;
-//! - the Coriolis (gyroscopic) coupling of the two modes in the spinning body frame,
-//!   `Q_1 = -w3 g b_2'`, `Q_2 = +w3 g b_1'` ([`BENDING_GYROSCOPIC`], the skew part of
-//!   flexbody's invariant `G_z`): first order in `b`, power-free, it splits the modes
-//!   at 1800 rpm from 420.5 / 516.0 Hz to 415.7 / 521.9 Hz in the body frame. Its
-//!   reaction on the rotation equation (`d/dt (b^T G_z^T b')`) is second order in `b`
-//!   and dropped.
-//!
-//! Uniform gravity does no work on the modes (`S_t = 0`). Frame conventions: the crank
-//! body frame at `theta = 0` is flexbody's crankshaft part frame (`z` along the axis
-//! towards the flywheel, the pin at `+y`); mode 1 positive moves the pin outwards along
-//! the throw, mode 2 along `+x`.
-//!
-//! Neglected (first-order floating frame; the kinetic energy is that of the map above
-//! plus the power-free Coriolis force, so the model stays exactly conservative):
-//! - the centrifugal softening of the modes, the force `+w3^2 H_zz b` (`H_zz =
-//!   (E_z Phi)^T M (E_z Phi)`, order `(Omega / omega)^2` = 0.5 % of the modal
-//!   stiffness): with it the rotating-frame modes at 1800 rpm would be 414.9 / 521.2 Hz
-//!   instead of 415.7 / 521.9 Hz (-0.2 %, -0.1 %; rotating-frame eigenproblem with
-//!   flexbody's invariants, `tests/bending_modes.rs`),
-//!   the angular-acceleration term `w3' G_z b` and the Coriolis terms of the tilt rates
-//!   `w1`, `w2`;
-//! - the first-order change of the crankshaft's inertia tensor with `b` and the
-//!   centrifugal loading of the modes by the crankshaft's own mass (a deflection that
-//!   is constant in the body frame at constant speed);
-//! - the modes' nodal rotations (the journals are point contacts in X/Y; the small
-//!   twist of the journals in mode 2 does no work against the bearing torques here).
-//!
-//! These are of the order `(Omega / omega)^2` (0.005 at 1800 rpm) or second order in
-//! `b`; the remaining ModalBody invariants of flexbody (`H_ab`, `N_a`) would add them.
-//!
-//! The flywheel rides on the body frame, not on the crankshaft's elastic flywheel seat
-//! (a modelling decision; the issue asks for the tuned 421/516 Hz shaft modes). The
-//! consequence: the flywheel nodding on the overhang is not represented. In the full
-//! beam model of shaft plus flywheel (free-free) the lowest bending pair is that
-//! nodding, 217 and 230 Hz, and the shaft modes move to 545 and 551 Hz; a Ritz model
-//! on the two free-free shaft modes with the flywheel on the seat would give 248 and
-//! 282 Hz for the nodding (+14 %, +23 %) and lose the shaft modes, so it was not
-//! taken. Representing both needs more modes or constraint modes at the seat
-//! (Craig-Bampton, flexbody::cms). With `ideal_bearings` the bending modes are locked
-//! ([`Params::bending_active`]).
-//!
-//! Flexible connecting rod (`flexible` and `conrod_bending` on floating bearings, as the
-//! crankshaft modes: with `ideal_bearings` the flexible model is the torsion-only one,
-//! [`Params::conrod_bending_active`]; issue 8): one modal
-//! coordinate `c` for the rod's first free-free bending mode **in the swing plane**
-//! ([`CONROD_BENDING_MODE`], `flexbody::e6::conrod`'s tuned beam model: 1086.7 Hz, its
-//! second elastic mode; thesis Table 6.3 lists 740 Hz FE for the second rod mode, so
-//! the beam model is stiff there: +47 %). The tuned first rod mode, 577.2 Hz (thesis
-//! FE 569 Hz, hammer 636 Hz), bends **out of** the swing plane (deflection along the
-//! pin axis Z): the planar loads (gas, inertia, pin forces, all in the X-Y plane) do
-//! no work on it to first order, so it is not modelled. Mean-axis (Tisserand) frame of
-//! the rod as for the crankshaft: the free-free mode is mass-orthogonal to the rod's
-//! rigid-body modes (`R^T M phi` = 2e-13 of the FE mass), so the rod's linear and
-//! angular momentum of deformation vanish and its centre of mass and rotational
-//! inertia are those of the rigid rod (`conrod_mass`, `conrod_com_from_big_end`,
-//! `conrod_inertia`) in the mean-axis frame. Rod frame: `y` from the undeformed
-//! big-end centre towards the small end, `x` transverse in the swing plane (rod
-//! angle `phi` about +Z, as for the rigid rod; flexbody's conrod part frame). The mode
-//! translates the big-end centre by `c u_B` and the small-end centre by `c u_P` in
-//! that frame (transverse only: the axial components are round-off, 1e-14). The loop
-//! closure with the deflected ends, exact:
-//! - the chord between the deflected end centres in the rod frame is
-//!   `d_r = (c (u_Px - u_Bx), L + c (u_Py - u_By))`, length `L_c = |d_r|`, angle
-//!   `psi = atan2(-d_rx, d_ry)` (foreshortening `L_c - L` is second order in `c`);
-//! - the pins: `P_x = -delta + x_p`, `P_y = B_y + sqrt(L_c^2 - (P_x - B_x)^2)`, the
-//!   chord's global angle `phi_c = atan2(-(P_x - B_x), P_y - B_y)`;
-//! - the rod's mean-axis frame angle `phi = phi_c - psi` (its inertia `conrod_inertia`
-//!   rotates with it) and centre of mass `B + R(phi) ((0, a) - c u_B)` with `a` =
-//!   `conrod_com_from_big_end` (the frame origin is placed so that the deflected big
-//!   end sits on the crank pin, and then the small end sits on the piston pin).
-//!
-//! So the rod's mode is loaded by virtual work of everything acting through the pins
-//! (the pin forces from gas, piston and crank, which balance the rod's rigid-body
-//! inertia: the rod's whipping in the swing plane bends it), with modal mass `m_c`
-//! (0.4970 kg for the mid-span-deflection scaling), stiffness `m_c (2 pi f_c)^2` and
-//! damping `2 zeta m_c 2 pi f_c` (`conrod_damping_ratio`, 1 %). A force along the chord
-//! (gas force at TDC) does no work on the transverse mode to first order. The crank-pin
-//! point `B` includes the crankshaft's bending deflections when those are active.
-//! Neglected (second order in `c` or of order `(phi' / omega_c)^2`):
-//! - the centrifugal softening of the rod mode by the swing, `-phi'^2 m_c c` relative to
-//!   `m_c omega_c^2 c`: `(phi'_max / omega_c)^2 = (43.4 / 6828)^2 = 4e-5` at 1800 rpm
-//!   (`phi'_max = omega r / L`);
-//! - the first-order centrifugal load `phi'^2 sum m rho . phi` (zero here: the beam
-//!   nodes lie on the rod axis and the mode has no axial component) and the Coriolis
-//!   term `phi' c c' sum m (phi x phi)` (zero exactly for one planar mode);
-//! - the change of the rod's inertia with `c` (second order) and the rotations of the
-//!   end nodes (the pins transmit no moment).
-//!
-//! Data consistency: the mode comes from flexbody's rod, whose mass distribution has its
-//! centre of mass 105.54 mm from the big end and Table 5.2's 0.045745 kg m^2 about the big
-//! end; the crank train's defaults are the same rod (`e6_data`: 105.5 mm, and 0.02337
-//! kg m^2 about the centre of mass, the parallel-axis transfer), checked by flexbody's
-//! tests. The mode constants do not follow `conrod_com_from_big_end` or `conrod_inertia`
-//! when these are changed (the mass orthogonality is that of flexbody's distribution).
-//!
-//! Checks (`tests/conrod_bending.rs`): pinned between a held crank pin and the guided
-//! piston the rod rings at 966.17 Hz, the Rayleigh quotient of the same one-mode basis
-//! from flexbody's FE matrices (966.17 Hz) and 0.06 % above the full FE model with those
-//! supports (965.61 Hz); at 1800 rpm the quasi-static whipping deflection (virtual work
-//! of the rigid rod's pin forces on the end deflections) peaks at 15.1 um mid-span and
-//! the crank train follows it within 0.6 % of the peak.
-//!
-//! Mass data ([`Params::e6`], all from `e6_data`): the crankshaft's centre of mass
-//! `crankshaft_com` is off the axis, 6.80 mm towards the counterweights (derived from
-//! flexbody's crankshaft model; the thesis gives none), so the crankshaft loads the
-//! bearings with its rotating unbalance `m |c| w^2` (3.6 kN at 1800 rpm); its
-//! `crankshaft_inertia` are the principal moments about that centre of mass (Table 5.2,
-//! read about the axis, transferred by the parallel axes). The rod's `conrod_inertia` is
-//! about its centre of mass, 105.5 mm from the big end. [`Params::validate`] refuses
-//! inertia data no rigid body can have (`e6_data::admissibility`).
-//!
-//! Energy balance: [`Assembled::power`] splits the power of the non-conservative forces
-//! into the groups [`W_GAS`] .. [`W_DRIVE`] ([`WORK_NAMES`]); the simulation integrates
-//! them as quadratures on the integrator's stages (`sim::CrankTrain::work`), and
-//! [`potential_energy`] holds every conservative term, so that `T + U - sum(W)` is
-//! constant to the integrator tolerance.
-//!
-//! Crank body (crankshaft + flywheel; rigid but for the modes above) orientation `R = Ry(beta) Rx(alpha) Rz(theta)`,
-//! position of a body point `rho`: `O + R rho`, `O = (X0, Y0, 0)`. Body-frame
-//! angular velocity (exact): `w = (a' cos th + b' cos a sin th, -a' sin th + b' cos a cos th, th' - b' sin a)`.
-//! Journal centres are the body points `(0, 0, z_mb1)` and `(0, 0, z_mb2)`;
-//! their X/Y are the `mb*_x/y` outputs (relative to the bushing centres on
-//! the nominal axis). The flywheel centre is at `(0, 0, flywheel_z)`.
-//!
-//! Connecting rod: a planar body from the crank pin `B` (the in-plane part of
-//! the body point `(0, r, 0)`) to the piston pin `P`. The loop is closed by
-//! exact kinematics: `P_x = -delta + x_p`, `P_y = B_y + sqrt(L^2 - (P_x - B_x)^2)`
-//! (no binomial truncation), so the formulation has no constraint equations
-//! and no drift. Conrod angle `phi = atan2(-(P_x - B_x), P_y - B_y)` (about +Z).
-//! With the rod's bending mode active, `L` becomes the deflected chord `L_c` and `phi`
-//! the angle of the rod's mean-axis frame (see "Flexible connecting rod" above).
-//!
-//! Piston: planar body with pin `P`, tilt `gamma`, centre of mass `com` above
-//! the pin on the piston axis; skirt edges at `a_top` above and `b_bot` below
-//! the pin: `e_top = x_p - a_top sin gamma`, `e_bot = x_p + b_bot sin gamma`.
-//!
-//! Equations of motion (projection / TMT method, equivalent to Lagrange's
-//! equations for the kinetic energy of this map): with body velocity
-//! Jacobians `J` and convective accelerations `J' q'` from [`crate::physics::jet`],
-//! `M = sum m J_v^T J_v + J_w^T I J_w` and
-//! `h = sum m J_v^T (J_v' q') + J_w^T (I (J_w' q') + w x I w)`.
-//! Forces enter by virtual work through the Jacobians of their points:
-//! - gas force `-f_gas` along Y and the axial frictions along Y at the pin (on
-//!   the piston axis: their small tilting moments `force x height x tilt` are neglected);
-//! - skirt forces at the edges: `f_tt`, `f_bt` push towards -X, `f_ta`, `f_ba` towards +X;
-//! - bearing forces `mb*_fx/fy` on the journal centres;
-//! - torques `mb*_torque` and the load `-T_load(omega)` about the body axis
-//!   (the torque on the journal about +Z: a friction torque opposing positive
-//!   omega is negative, docs/model.md section 1);
-//! - gravity along -Y when enabled;
-//! - linear spring-dampers (test mode `support_*`, `guide_*`) and linearised
-//!   coupling forces `F = F_ext + K (x - x_ref) + C (x' - v_ref)` (issue 10):
-//!   both go through [`Linear2`] and also feed Newton's iteration matrix.
-//!
-//! Idealisations lock coordinates (their rows become constraint reactions):
-//! `ideal_bearings` locks `X0, Y0, alpha, beta` at 0, `ideal_piston_guide`
-//! locks `x_p, gamma` at 0, `prescribed_speed` locks `theta = theta_0 + omega_0 t`.
+//! Signs of the forces (virtual work through the Jacobians of their points): gas
+//! force `-f_gas` along Y and the axial frictions along Y at the pin; skirt forces
+//! `f_tt`, `f_bt` push towards -X, `f_ta`, `f_ba` towards +X; `mb*_fx/fy` on the
+//! journal centres; `mb*_torque` and the load `-T_load(omega)` about the body axis (a
+//! friction torque opposing positive omega is negative, docs/model.md section 1);
+//! test springs and the linearised coupling forces `F = F_ext + K (x - x_ref) + C (x' -
+//! v_ref)` go through [`Linear2`] and into Newton's matrix. Idealisations lock
+//! coordinates (their rows become reactions): `ideal_bearings` `X0, Y0, alpha, beta`
+//! (and the bending modes), `ideal_piston_guide` `x_p, gamma`, `prescribed_speed`
+//! `theta = theta_0 + omega_0 t`. [`Params::validate`] refuses inertia data no rigid
+//! body can have. [`Assembled::power`] splits the power into the work groups
+//! [`WORK_NAMES`] (section 4.5).
 //!
 //! Architecture invariant: plain functions and data, SI units, no FMI types.
 
@@ -291,7 +120,7 @@ pub struct BendingMode {
     /// Deflection of the flywheel-end main-journal centre (`z = +70 mm`).
     pub main_rear: [f64; 3],
     /// Deflection of the flywheel seat (`z = +180 mm`): documented, not applied
-    /// (the flywheel rides on the body frame, see the module docs).
+    /// (the flywheel rides on the body frame, docs/model.md section 4.3).
     pub flywheel_seat: [f64; 3],
 }
 
@@ -399,7 +228,7 @@ pub struct Params {
     pub guide_damping: f64,
     pub load: LoadTorque,
     /// Flexible crankshaft torsion: the flywheel twists against the crank throw by
-    /// the coordinate [`ET`] on a torsional spring (see the module docs).
+    /// the coordinate [`ET`] on a torsional spring (docs/model.md section 4.2).
     pub flexible: bool,
     /// Torsional stiffness between the throw and the flywheel, N m/rad.
     pub torsion_stiffness: f64,
