@@ -20,8 +20,9 @@
 //! - [`xml`]: `modelDescription.xml` from a spec: the spec mapped onto the
 //!   `fmi-schema` types and written by its writer (no FFI, no XML syntax);
 //! - [`abi`]: the FMI 2.0 state machine and the checks on every C call, on the
-//!   C types of `fmi-sys` (shared with the master); the only module with
-//!   `unsafe`, each block with a `// SAFETY:` comment;
+//!   C types of `fmi-sys` (shared with the master); with [`pack`] (which loads
+//!   a built library) the only module with `unsafe`, each block with a
+//!   `// SAFETY:` comment;
 //! - [`export_fmu!`]: the `extern "C"` shims, one line each into [`abi`];
 //! - [`pack`]: building and zipping FMUs (used by the `fmu-export` binary).
 //!

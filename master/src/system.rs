@@ -78,7 +78,8 @@ pub struct UnitPlan {
     pub inputs: Vec<InputPlan>,
     /// `canInterpolateInputs`: it gets input derivatives instead of midpoint values.
     pub can_interpolate: bool,
-    /// `canGetAndSetFMUstate`: its state can be saved for a rejected step (required by error control).
+    /// `canGetAndSetFMUstate`: its state can be saved for a rejected step (if any unit lacks it,
+    /// error control is off and the run uses the fixed `step`).
     pub can_roll_back: bool,
     /// Index into `outputs` of `power_loss`, when the unit has that output.
     pub power_loss: Option<usize>,

@@ -1,50 +1,29 @@
-//! The master algorithm: initialization, macro stepping (Jacobi or
-//! Gauss-Seidel), input extrapolation, error-controlled step sizes with
-//! rollback, and forced communication points. Each idea has its module:
-//!
-//! - `extrapolation`: the input history and its polynomials;
-//! - `propagation`: reading outputs and setting inputs in feedthrough
-//!   order at a communication point, algebraic loops as a fixed point;
-//! - `step`: one attempt of a macro step (Jacobi, optionally on threads, or
-//!   Gauss-Seidel), with the input polynomials it passes;
-//! - `jacobian`: the interface-Jacobian hooks of `[[coupling]]`;
-//! - `error`: the error estimate from the coupling defects;
-//! - [`controller`]: the pure step controller (PI law, limits, forced points,
-//!   rejection decisions);
-//! - `rollback`: saving and restoring the units' states;
-//! - [`execution`]: the loop: stop criteria, settling, observers; its
-//!   [`Execution::step`] says what happened;
-//! - [`failure`]: why a run failed.
-//!
-//! The plan (unit order, loops, per-connection tolerances, coupled forces)
-//! is [`crate::system::System`]'s; this module only carries it out.
+//! The master algorithm: it carries out the plan of a [`crate::system::System`]
+//! (unit order, loops, per-connection tolerances, coupled forces), one idea per
+//! submodule (listed in master/ARCHITECTURE.md); [`Master`] holds the instances
+//! and the values kept between communication points, [`Execution`] the loop.
 //!
 //! # Call order (FMI 2.0 co-simulation)
 //! 1. per unit: `fmi2Instantiate`, `fmi2SetupExperiment`, the scenario's
 //!    settings (`fmi2Set*`), `fmi2EnterInitializationMode`;
-//! 2. [`Master::propagate`] in initialization mode: read all outputs (except,
-//!    without algebraic loops, those of units whose connected outputs all feed
-//!    through: they are read once, after their inputs are set), then in
-//!    the order of direct feedthrough set each unit's connected inputs and read
-//!    its outputs again; algebraic loops (cycles of feedthrough) are iterated as
-//!    a fixed point until no value changes by more than
-//!    `init_tolerance * (1 + |y|)`, or fail after `init_max_iterations`;
-//!    `fmi2ExitInitializationMode`; propagate once more;
-//! 3. each macro step `t -> t + h`: save every unit's state
-//!    (`fmi2GetFMUstate`, error control only); the interface-Jacobian hook;
-//!    set input polynomials; `fmi2DoStep` (Jacobi: all units on the values at
-//!    `t`, serially or on threads with identical results; Gauss-Seidel: units
-//!    in order, later units see earlier units' outputs at `t + h` as a linear
-//!    interpolant); propagate at `t + h`; estimate the error; accept or roll
-//!    back (`fmi2SetFMUstate`) and retry.
+//! 2. [`Master::propagate`]: outputs and inputs in the order of direct
+//!    feedthrough, algebraic loops as a fixed point until no value changes by
+//!    more than `init_tolerance * (1 + |y|)` (else a failure after
+//!    `init_max_iterations`); `fmi2ExitInitializationMode`; propagate again;
+//! 3. each macro step `t -> t + h`: save every state (`fmi2GetFMUstate`, error
+//!    control only); the interface-Jacobian hook; input polynomials;
+//!    `fmi2DoStep` (Jacobi: all units on the values at `t`, serially or on
+//!    threads with identical results; Gauss-Seidel: in order, later units see
+//!    earlier outputs at `t + h` as a linear interpolant); propagate at
+//!    `t + h`; estimate the error; accept, or roll back (`fmi2SetFMUstate`)
+//!    and retry.
 //!
-//! The first `p` steps, while the history is too short for order `p`, use the
-//! initial `step` without an error test (a zero-order start would otherwise
-//! be rejected down to tiny steps by any signal that starts at zero with a
-//! nonzero rate, e.g. a crank angle). If any unit cannot save its state,
-//! error control is switched off with a warning and the run uses the fixed
-//! step `step`. A unit asking to stop (`fmi2Discard` with `fmi2Terminated`)
-//! ends the run successfully after that step.
+//! The first `p` steps (history too short for order `p`) use the initial
+//! `step` without an error test (a zero-order start would be rejected down to
+//! tiny steps by any signal that starts at zero with a nonzero rate). If any unit cannot save its state, error
+//! control is off (with a warning) and the run uses the fixed `step`. A unit
+//! asking to stop (`fmi2Discard` with `fmi2Terminated`) ends the run
+//! successfully after that step.
 //!
 //! Architecture invariant: this module never writes files; observers get read-only views.
 

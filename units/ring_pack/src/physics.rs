@@ -1,104 +1,34 @@
 //! Physics of the top compression ring with its thermal loop (thesis sec.
-//! 5.5.7 and 4.5).
+//! 5.5.7 and 4.5; docs/model.md section 7, which explains the model choices
+//! and the thesis's options).
 //!
-//! Three model choices, each with the thesis's as an option (parameters
-//! `film_model`, `heat_source`, `back_pressure`):
-//!
-//! **Flank and back pressure** (`back_pressure = flank`, default). The ring
-//! sits on the lower or the upper groove flank by the axial force balance on
-//! it (+Y towards the head, piston frame, quasi-static: no axial ring
-//! dynamics, the ring is on one flank or the other at every instant):
-//! `N = (p_below - p_gas) A_ax - m a - m g + F_f`, `A_ax = 2 pi r_ring w`
-//! (`w` the radial wall width), `-m a` the inertia force of the ring in the
-//! frame of the piston (`a` the piston's axial acceleration, input), `F_f` the
-//! liner friction on the ring (= `friction`). `N <= 0`: lower flank, the
-//! chamber gas reaches the back of the ring through the upper clearance,
-//! `p_back = p_gas`; `N > 0`: upper flank, `p_back = p_below`. Single-ring
-//! model: the pressure below the ring (second land) is the parameter
-//! `p_below`, the crankcase pressure by default. Because `F_f` depends on the
-//! radial load and so on the flank, the choice is implicit: the flank the
-//! friction-free force points to is evaluated first and kept if its friction
-//! does not reverse `N`, else the other one if it is consistent; when neither
-//! is, the friction-free balance decides (the ring is in transit, which a
-//! quasi-static model cannot resolve). `back_pressure = piston_speed` is the
-//! thesis's rule (sec. 5.5.7): chamber pressure behind the ring iff `u >= 0`,
-//! which drops the radial load from about 1,760 N to the 65 N tension as the
-//! piston passes firing TDC, while the gas above the ring keeps it on the
-//! lower flank through the early power stroke.
-//!
-//! **Radial balance** `F_tension + (p_back - p_ref) B 2 pi r_ring = W_hydro + W_asp`
-//! (`p_ref = p_below`; `p_crankcase` with the thesis rule).
-//!
-//! - `film_model = average_flow` (default): mixed lubrication by the average
-//!   flow model ([`tribology::average_flow`]: Patir & Cheng 1978/1979 flow
-//!   and shear stress factors, the Gaussian mean gap and the Wu & Zheng 1989
-//!   contact factor) on the parabolic face of width `B` (fully flooded
-//!   leading edge, cavitation by `p >= 0` with the Reynolds exit), and the
-//!   Greenwood-Tripp asperity load integrated over the profile. The unknown
-//!   is the nominal separation `h_nominal` of the mean planes (negative in
-//!   interference); the film is the mean gap `h_min = sigma F_1(-h_nominal/sigma) > 0`.
-//!   Nothing has a floor: `p_max` is the pressure of the load the film
-//!   carries (zero at `u = 0`), the asperities carry the rest
-//!   (`p_asperity_max` their peak nominal pressure). The steady hydrodynamic
-//!   load is exactly `eta |u| W_1(h_nominal)` and `W_asp` a function of
-//!   `h_nominal` alone, so both are tabulated once per geometry
-//!   ([`tribology::average_flow::LogTable`], cached by the parameter bits).
-//! - `film_model = thesis`: the thesis's smooth film: `W_hydro = 2 pi r_ring W'`
-//!   with `W'` the 1-D Reynolds line-contact load of the parabolic face
-//!   (infinite fully flooded inlet, Reynolds exit, [`tribology::reynolds`]) at
-//!   the film floored by `h_floor` (a smooth-surface solution has no meaning
-//!   at films of the roughness scale: its load and peak pressure then follow
-//!   the floor). The root of `W(h) - F_net` on `[-20 sigma, h_lift]` by Brent's method.
-//!
-//! **Thermal loop** (thesis eqs 4.63, 4.66, 4.67), repeated until the film converges:
-//! 1. inlet temperature `T_in` = liner temperature at the ring, `z = s + ring_position`
-//!    below the crown's TDC position (linear TDC -> BDC profile, clamped);
-//! 2. temperature rise from the balance `q = (rho u c_p h / 4 + k B / (2 h)) dT`
-//!    (the cooling side of eq. 4.63: convection and conduction over the ring
-//!    height `B`, `h` the mean gap, or the floored film for the thesis model),
-//!    with the heat source `q` per unit circumference:
-//!    - `heat_source = friction_power` (default): the friction power
-//!      dissipated in the conjunction, `(viscous + boundary friction) |u|`,
-//!      so `q_generated = power_loss` (energy conservation);
-//!    - `heat_source = thesis_eq_4_63`: `eta u^2 B / h`, the Couette
-//!      dissipation of the *minimum* film over the *whole* height `B`, which
-//!      exceeds the shear integrated over the real profile by about
-//!      `B / (pi sqrt(2 R h))` (in the E6 cycle at -30 deg 427 W against 81 W
-//!      of friction power); kept to reproduce the thesis;
-//! 3. contact temperature `T_c = T_in + k_r dT`, `k_r = 0.5` (eq. 4.66);
-//! 4. `eta = Vogel(T_c)` (eq. 4.67); new film from the force balance.
-//!
-//! Passes after the second take the secant step through the last two passes
-//! (same fixed point). Stop when `|h_new - h_old| <= tol * |h_new|`
-//! (parameter `tolerance`), or after `max_iterations`; not converging is
-//! reported (`converged = false`, and the unit logs a warning), never silent.
-//! The reported heat flows and Peclet number use the final viscosity and film;
-//! `q_convection + q_conduction = q_generated`; `q_viscous` is the eq. 4.63
-//! value at the final state for comparison. Heat flows are for the whole ring.
-//! Peclet number `Pe = u h^2 / (2 alpha B)`, `alpha = k / (rho c_p)` (= q_conv / q_cond).
-//!
-//! **Squeeze** (option `squeeze`, default **off**): with it on, the film's
-//! squeeze velocity is `(h - h_prev) / dt` over the macro step (implicit Euler,
-//! the unit then has the previous film as state). Off by default because (a) the
-//! thesis ring model has no squeeze term, (b) off, the unit is a pure function of
-//! its inputs (direct feedthrough, no state, exact rollback, independent of the
-//! communication step size), and (c) the squeeze velocity of the ring is only
-//! known from the film history, i.e. from the macro step, which a co-simulation
-//! master chooses for its own reasons.
-//!
-//! **Friction** (thesis Fig. 5.21): viscous shear over the face (average
-//! flow: the Patir-Cheng mean Couette stress `eta u phi_f / h`; thesis: `eta u / h`;
-//! Eyring above tau0 point by point; the film fraction behind the exit) plus
-//! boundary friction `tau0 A_a + varsigma W_a` where `lambda = h_nominal / sigma <
-//! lambda_boundary`; direction of the boundary part regularised by
-//! `u / sqrt(u^2 + u_reg^2)`. `friction` is the axial force on the piston along +Y
-//! (opposes `u`); `power_loss = -friction * u`.
-//!
-//! **Limits** (documented finite values):
-//! - `u = 0` (dead centres): no hydrodynamic load without squeeze; the asperities
-//!   carry the net load (the Greenwood-Tripp root), no heating, zero friction.
-//! - net load `<= W(h_lift)` (including a negative net load): the ring lifts
-//!   off, `h_nominal = h_lift` (default 50 um), `lift_off = true`.
+//! - Flank (`back_pressure = flank`, default), quasi-static, +Y towards the head
+//!   in the piston frame: `N = (p_below - p_gas) A_ax - m a - m g + F_f`,
+//!   `A_ax = 2 pi r_ring w`; `N <= 0`: lower flank, `p_back = p_gas`; `N > 0`:
+//!   upper flank, `p_back = p_below`. `piston_speed`: the thesis's rule.
+//! - Radial balance `F_tension + (p_back - p_ref) B 2 pi r_ring = W_hydro + W_asp`
+//!   (`p_ref = p_below`; `p_crankcase` with the thesis rule), solved for the
+//!   nominal separation `h_nominal` of the mean planes: `film_model =
+//!   average_flow` ([`tribology::average_flow`], Patir and Cheng, with
+//!   Greenwood-Tripp; film `h_min = sigma F_1(-h_nominal/sigma) > 0`, no floor,
+//!   loads tabulated once per geometry) or `thesis` (smooth 1-D Reynolds film,
+//!   [`tribology::reynolds`], floored at `h_floor`; Brent's method).
+//! - Thermal loop (eqs 4.63, 4.66, 4.67) until `|h_new - h_old| <= tol |h_new|`:
+//!   `T_in` from the liner at `z = s + ring_position`; `q = (rho u c_p h / 4 +
+//!   k B / (2 h)) dT` with `q` the friction power (`heat_source =
+//!   friction_power`) or `eta u^2 B / h` (`thesis_eq_4_63`); `T_c = T_in + k_r dT`,
+//!   `k_r = 0.5`; `eta = Vogel(T_c)`. Secant steps after the second pass; not
+//!   converging is reported (`converged = false`, a warning), never silent.
+//!   `Pe = u h^2 / (2 alpha B)`, `alpha = k / (rho c_p)`; heat flows for the whole ring.
+//! - Squeeze (`squeeze`, default off: the unit is then a pure function of its
+//!   inputs): `(h - h_prev) / dt` over the macro step.
+//! - Friction (thesis Fig. 5.21): viscous shear (Eyring above `tau0`) plus
+//!   boundary friction `tau0 A_a + varsigma W_a` below `lambda_boundary`.
+//!   `friction` is the axial force on the piston along +Y (opposes `u`);
+//!   `power_loss = -friction * u`.
+//! - Limits: at `u = 0` the asperities carry the net load (no heating, zero
+//!   friction); a net load `<= W(h_lift)` lifts the ring off (`h_nominal =
+//!   h_lift`, `lift_off = true`).
 //!
 //! Must never: panic, loop without bound, or return non-finite outputs for finite inputs.
 
