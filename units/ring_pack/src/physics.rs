@@ -1084,7 +1084,7 @@ mod tests {
 
     #[test]
     fn results_do_not_depend_on_h_floor_or_the_output_sampling() {
-        // The issue: the old film and pressure followed h_floor (1 nm -> 757 MPa, 10 nm -> 216 MPa).
+        // A smooth film floored at h_floor follows the floor (1 nm -> 757 MPa, 10 nm -> 216 MPa).
         // The average flow model has no floor: h_floor 10x up or down changes no output bit,
         // at any crank angle (every 7 deg over the cycle, TDC included).
         let base = RingParams::default();

@@ -3,15 +3,10 @@
 //! (Wu & Zheng 1989), for the ring pack (and any 1-D parabolic conjunction
 //! whose film can close to asperity contact).
 //!
-//! **What it is for.** The smooth-film Reynolds solution ([`crate::reynolds`])
-//! has no meaning once the nominal separation `h` of the mean planes is of
-//! the order of the roughness `sigma`: the load it carries grows like `1/h`
-//! and diverges at `h = 0`, so a smooth model needs a numerical floor and
-//! its film pressure then follows the floor. Here the fluid flows through the
-//! *mean gap* `h_T(h) = E[max(h - delta, 0)] > 0` of the rough surfaces, which
-//! never closes, and the hydrodynamic load is whatever that film carries; the
-//! asperities ([`crate::greenwood_tripp`]) carry the rest. Nothing here has a
-//! floor or a regularisation.
+//! The fluid flows through the *mean gap* `h_T(h) = E[max(h - delta, 0)] > 0`
+//! of the rough surfaces, which never closes; the asperities
+//! ([`crate::greenwood_tripp`]) carry the rest of the load. No floor, no
+//! regularisation (why the smooth film needs one: docs/model.md section 7).
 //!
 //! **Equations** (all with `H = h / sigma`, `h` the nominal separation, which
 //! may be negative, `sigma` the composite RMS roughness; the moving surface
@@ -59,27 +54,19 @@
 //!   friction has no Poiseuille part either; `phi_fs` vanishes for equal roughness).
 //!
 //! **Boundary conditions and cavitation.** Flow coordinate `x` (lubricant
-//! entrained towards `+x`; for `u < 0` the face is mirrored), face
-//! `[x_in, x_out]`, parabolic profile `h = h_n + x^2 / (2R)`. Fully flooded
-//! inlet `p(x_in) = 0`; cavitation by the complementarity `p >= 0`,
-//! `q = u/2 (h_T + sigma phi_s)` where `p = 0` downstream. In 1-D with one
-//! converging-diverging gap the complementarity solution has one pressurised
-//! interval `[x_in, x_e]` with the Reynolds (Swift-Stieber) exit `p = dp/dx = 0`
-//! at `x_e`, or a full film to `p(x_out) = 0`; the solver finds it directly:
-//! the first integral gives `dp/dx = 12 eta (u/2 g - q(x)) / (sigma^3 K)`,
-//! `g = h_T + sigma phi_s`, `q(x) = q_e + hdot int_x^{x_e} phi_c`, so
-//! `p(x_e) = 0` is a scalar equation for `x_e` in cumulative integrals of the
-//! flow factors. The integrals are composite Simpson sums on
-//! [`AverageFlowContact::NODES`] nodes in `gamma = atan(xi / s)`
-//! (`xi = x / sqrt(2 R sigma)`, `s = sqrt(|H_n| + 1)`, the contact length
-//! scale) and the exit point is refined inside its cell with cubic Hermite
-//! interpolants of the cumulative integrals (their slopes are the integrands).
-//! This is hand-written rather than a general LCP solver (no crate dependency):
-//! the 1-D problem has this closed structure, one pass of flow-factor
-//! evaluations per solve and no iteration of an active set, which is what the
-//! ring's inner loops can afford. A separating squeeze strong enough to make
-//! the pressure negative at the inlet gives the zero-pressure (cavitated)
-//! solution (no film reformation, documented limit).
+//! entrained towards `+x`; for `u < 0` the face is mirrored), parabolic
+//! profile `h = h_n + x^2 / (2R)`, fully flooded inlet `p(x_in) = 0`,
+//! cavitation by the complementarity `p >= 0`. In 1-D this has one pressurised
+//! interval `[x_in, x_e]` with the Reynolds (Swift-Stieber) exit `p = dp/dx = 0`,
+//! or a full film to `p(x_out) = 0`, found directly: the first integral gives
+//! `dp/dx = 12 eta (u/2 g - q(x)) / (sigma^3 K)`, `g = h_T + sigma phi_s`,
+//! `q(x) = q_e + hdot int_x^{x_e} phi_c`, and `p(x_e) = 0` is a scalar equation
+//! in cumulative integrals (composite Simpson on [`AverageFlowContact::NODES`]
+//! nodes in `gamma = atan(xi / s)`, `xi = x / sqrt(2 R sigma)`,
+//! `s = sqrt(|H_n| + 1)`; the exit refined by cubic Hermite interpolation): one
+//! pass of flow-factor evaluations per solve, no active-set iteration. A
+//! separating squeeze that makes the inlet pressure negative gives the
+//! cavitated zero-pressure solution (no film reformation).
 //!
 //! Must never: return a negative mean gap, a negative load, or a non-finite
 //! value for finite input; panic; allocate (fixed-size stack arrays).
