@@ -43,7 +43,7 @@ pub use fmi_sys::fmi2::{
 
 /// What the export layer derives once per unit type: the spec, GUID and XML.
 pub struct Exported {
-    /// The unit's declaration ([`Unit::spec`](crate::Unit::spec)), with value references assigned.
+    /// The unit's declaration ([`Unit::spec`]), with value references assigned.
     pub spec: ModelSpec,
     /// The GUID: a hash of the model description, so that an FMU and a description of another build do not match.
     pub guid: String,

@@ -16,7 +16,7 @@
 //!
 //! Layers, each with one job:
 //! - [`spec`]: the declaration (plain data);
-//! - [`unit`]: the trait, store, context and errors a unit sees (no FFI);
+//! - [`unit`](mod@unit): the trait, store, context and errors a unit sees (no FFI);
 //! - [`xml`]: `modelDescription.xml` from a spec: the spec mapped onto the
 //!   `fmi-schema` types and written by its writer (no FFI, no XML syntax);
 //! - [`abi`]: the FMI 2.0 state machine and the checks on every C call, on the

@@ -159,9 +159,9 @@ pub struct ErrorStats {
     pub max: f64,
     /// Largest error estimate of an accepted step (<= 1 under error control).
     pub accepted_max: f64,
-    /// Smallest accepted macro step [s].
+    /// Smallest accepted macro step (s).
     pub min_step: f64,
-    /// Largest accepted macro step [s].
+    /// Largest accepted macro step (s).
     pub max_step: f64,
 }
 

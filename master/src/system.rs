@@ -105,7 +105,7 @@ pub struct System {
     pub column_names: Vec<String>,
     /// For `cycles`: (unit, output index) of the crank angle.
     pub cycle_variable: Option<(usize, usize)>,
-    /// The crank angle [rad] (cycle variable, or `crank.theta`), for `failure.cycle_angle_deg`.
+    /// The crank angle (rad) (cycle variable, or `crank.theta`), for `failure.cycle_angle_deg`.
     pub angle_variable: Option<(usize, usize)>,
     /// Adaptive settling (`settle_signals`): (unit, output index) per signal.
     pub settle_signals: Vec<(usize, usize)>,
@@ -121,7 +121,7 @@ pub struct System {
 }
 
 /// In which order the algorithm visits the units: derived from the
-/// connections and the declared direct feedthrough ([`Ordering::plan`]).
+/// connections and the declared direct feedthrough (`Ordering::plan`).
 #[derive(Clone, Debug)]
 pub struct Ordering {
     /// Units with connected inputs, in the order of direct feedthrough (a unit

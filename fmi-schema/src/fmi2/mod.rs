@@ -1,5 +1,5 @@
 //! FMI 2.0 `modelDescription.xml` (schema `fmi2ModelDescription.xsd` of the
-//! FMI 2.0.4 standard, section 2.2) as typed data, [`read`] and [`write`].
+//! FMI 2.0.4 standard, section 2.2) as typed data, [`read`] and [`write`](fn@write).
 //!
 //! The types keep what the file says: optional attributes are `Option`s
 //! (`None` = absent, so a file reads back as written), except where the
@@ -452,13 +452,13 @@ pub struct Category {
 /// `<DefaultExperiment>`.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct DefaultExperiment {
-    /// `startTime` [s].
+    /// `startTime` (s).
     pub start_time: Option<f64>,
-    /// `stopTime` [s].
+    /// `stopTime` (s).
     pub stop_time: Option<f64>,
     /// `tolerance` (relative).
     pub tolerance: Option<f64>,
-    /// `stepSize` [s].
+    /// `stepSize` (s).
     pub step_size: Option<f64>,
 }
 

@@ -50,7 +50,7 @@ pub enum StepMode {
 /// The next step to attempt from `t`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Proposal {
-    /// Step size [s].
+    /// Step size (s).
     pub h: f64,
     /// Where the step ends: the forced point when it lands there, the fixed
     /// grid point with fixed steps, else `t + h`.

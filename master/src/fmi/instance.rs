@@ -3,7 +3,7 @@
 //! [`Instance`] owns the component pointer, a boxed callback struct and a
 //! boxed log sink (so their addresses never move while the FMU holds them),
 //! and the FMU states it saved; `Drop` frees the states, then the instance.
-//! Every C status becomes a `Result` in one place, [`Instance::check`]:
+//! Every C status becomes a `Result` in one place, `Instance::check`:
 //! `fmi2OK`/`fmi2Warning` are `Ok`, `fmi2Discard`/`fmi2Error`/`fmi2Fatal`/`fmi2Pending`
 //! are [`CallError`] (carrying the unit, the call, the time and the unit's last
 //! log messages).
