@@ -16,12 +16,13 @@
 //!
 //! Layers, each with one job:
 //! - [`spec`]: the declaration (plain data);
-//! - [`unit`]: the trait, store, context and errors a unit sees (no FFI);
+//! - [`unit`](mod@unit): the trait, store, context and errors a unit sees (no FFI);
 //! - [`xml`]: `modelDescription.xml` from a spec: the spec mapped onto the
 //!   `fmi-schema` types and written by its writer (no FFI, no XML syntax);
 //! - [`abi`]: the FMI 2.0 state machine and the checks on every C call, on the
-//!   C types of `fmi-sys` (shared with the master); the only module with
-//!   `unsafe`, each block with a `// SAFETY:` comment;
+//!   C types of `fmi-sys` (shared with the master); with [`pack`] (which loads
+//!   a built library) the only module with `unsafe`, each block with a
+//!   `// SAFETY:` comment;
 //! - [`export_fmu!`]: the `extern "C"` shims, one line each into [`abi`];
 //! - [`pack`]: building and zipping FMUs (used by the `fmu-export` binary).
 //!
@@ -30,6 +31,7 @@
 //! exist only in FMU libraries and any binary may link any unit libraries.
 
 #![deny(unsafe_code)]
+#![deny(missing_docs)]
 // The FFI boundaries: the C ABI of the export side, and the packer reading a built library's description.
 #[allow(unsafe_code)]
 pub mod abi;

@@ -12,7 +12,7 @@
 //! the coordinates through Jacobians computed by forward jets ([`jet`]), so
 //! the equations are exactly consistent with the kinetic energy.
 //!
-//! Modal bodies (issue 8): the jets carry gradients of fixed length
+//! Modal bodies: the jets carry gradients of fixed length
 //! [`jet::N`] = 11 (seven rigid coordinates, the flywheel twist [`model::ET`],
 //! the crankshaft bending modes [`model::B1`], [`model::B2`] and the connecting-rod
 //! bending mode [`model::RB`], locked when rigid:
@@ -21,7 +21,7 @@
 //! arithmetic (the Jacobian columns `R Phi` and their convective terms come out of
 //! the chain rule) and add `K_modal b + C_modal b'` to the generalised forces and
 //! to Newton's `k`, `c` matrices exactly as the linear force elements do; see
-//! [`model`] for the mean-axis frame and the neglected terms. The connecting rod's
+//! docs/model.md sections 4.3-4.4 for the mean-axis frame and the neglected terms. The connecting rod's
 //! mode enters the loop closure instead: the rod's mean-axis frame is placed so that
 //! its deflected end centres sit on the crank pin and the piston pin (see [`model`]).
 //! A further modal body (flywheel) would follow the same pattern (raise `N`). The
