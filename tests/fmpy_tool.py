@@ -15,6 +15,7 @@ bit-identically, and two instances stepped interleaved with different inputs
 must not influence each other.
 """
 import argparse
+import os
 import sys
 
 import numpy as np
@@ -178,6 +179,58 @@ def cmd_roundtrip(args):
     return 0 if ok else 1
 
 
+def cmd_ssp_validate(args):
+    """Validate an SSP archive against the SSP 1.0 schemas in args.schemas (lxml),
+    then read it with fmpy's SSP reader (which validates with its own copy)."""
+    import zipfile
+    from lxml import etree
+    from fmpy.ssp.ssd import read_ssd
+    z = zipfile.ZipFile(args.ssp)
+    for name in z.namelist():
+        xsd = {".ssd": "SystemStructureDescription.xsd", ".ssv": "SystemStructureParameterValues.xsd"}.get(os.path.splitext(name)[1])
+        if xsd:
+            schema = etree.XMLSchema(file=os.path.join(args.schemas, xsd))
+            if not schema.validate(etree.fromstring(z.read(name))):
+                print("INVALID", name, [str(e) for e in schema.error_log])
+                return 1
+    ssd = read_ssd(args.ssp, validate=True)
+    for c in ssd.system.elements:
+        values = [(p.name, p.value) for b in c.parameterBindings for ps in b.parameterValues for p in ps.parameters]
+        print("component", c.name, c.source, values)
+    print("connections", len(ssd.system.connections))
+    print("VALID")
+    return 0
+
+
+def cmd_libcosim_ssp(args):
+    """Run an SSP archive in libcosim (libcosimpy) at a fixed step; write `time`
+    and the recorded `instance.variable` columns (Real) at every step."""
+    from libcosimpy.CosimExecution import CosimExecution
+    ex = CosimExecution.from_ssp_file(ssp_path=args.ssp, step_size=int(round(args.step * 1e9)))
+    index = {s.name.decode(): s.index for s in ex.slave_infos()}
+    cols = []
+    for rec in args.record:
+        inst, var = rec.split(".", 1)
+        vr = [v.reference for v in ex.slave_variables(index[inst]) if v.name.decode() == var][0]
+        cols.append((index[inst], vr))
+    from libcosimpy.CosimObserver import CosimObserver
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(observer=obs)
+    rows = []
+    for k in range(args.steps + 1):
+        if k > 0:
+            ex.step()
+        row = [k * args.step]
+        for (si, vr) in cols:
+            row.append(obs.last_real_values(slave_index=si, variable_references=[vr])[0])
+        rows.append(row)
+    with open(args.out, "w") as f:
+        f.write(",".join(["time"] + args.record) + "\n")
+        for r in rows:
+            f.write(",".join(repr(float(x)) for x in r) + "\n")
+    return 0
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -196,8 +249,17 @@ def main():
     r.add_argument("--step", type=float, required=True)
     r.add_argument("--steps", type=int, default=20)
     r.add_argument("--set", action="append")
+    sv = sub.add_parser("ssp-validate")
+    sv.add_argument("ssp")
+    sv.add_argument("--schemas", required=True)
+    lc = sub.add_parser("libcosim-ssp")
+    lc.add_argument("ssp")
+    lc.add_argument("--step", type=float, required=True)
+    lc.add_argument("--steps", type=int, required=True)
+    lc.add_argument("--out", required=True)
+    lc.add_argument("--record", action="append", required=True)
     args = p.parse_args()
-    return {"validate": cmd_validate, "simulate": cmd_simulate, "roundtrip": cmd_roundtrip}[args.cmd](args)
+    return {"validate": cmd_validate, "simulate": cmd_simulate, "roundtrip": cmd_roundtrip, "ssp-validate": cmd_ssp_validate, "libcosim-ssp": cmd_libcosim_ssp}[args.cmd](args)
 
 
 if __name__ == "__main__":

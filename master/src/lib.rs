@@ -8,6 +8,7 @@
 //! - [`settling`]: when a cyclic run has reached its periodic steady state (adaptive settling);
 //! - [`observer`]: read-only views of the run: CSV results, summary, progress;
 //! - [`sweep`]: design studies, one `cosim run` per point;
+//! - [`ssp`]: SSP 1.0 archives written from and read into scenarios;
 //! - [`interrupt`]: SIGINT / SIGTERM as a request to end the run at the next communication point.
 //!
 //! Architecture invariant: the algorithm never writes files; observers never steer it.
@@ -23,5 +24,6 @@ pub mod observer;
 pub mod run;
 pub mod scenario;
 pub mod settling;
+pub mod ssp;
 pub mod sweep;
 pub mod system;

@@ -31,15 +31,31 @@ enum Cmd {
         /// Echo every FMU log message (warnings and errors are always shown).
         #[arg(long)]
         verbose: bool,
+        /// For an SSP system: a TOML file with [simulation], [algorithm], [output], [[coupling]] (replaces the archive's own).
+        #[arg(long, value_name = "SIDECAR.toml")]
+        algorithm: Option<PathBuf>,
     },
-    /// Validate a scenario without running it.
+    /// Validate a scenario (or an SSP system) without running it.
     Check {
         scenario: PathBuf,
         #[arg(long = "set", value_name = "UNIT.VAR=VALUE")]
         set: Vec<String>,
+        /// For an SSP system: the sidecar of run settings, as for `run`.
+        #[arg(long, value_name = "SIDECAR.toml")]
+        algorithm: Option<PathBuf>,
     },
-    /// List an FMU's variables and capabilities.
+    /// List an FMU's variables and capabilities, or an SSP system's components and connections.
     Inspect { fmu: PathBuf },
+    /// Write a scenario as an SSP 1.0 archive (FMUs, connections, parameter values, default experiment).
+    ExportSsp {
+        scenario: PathBuf,
+        /// The archive to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Override a parameter or input start value: UNIT.VAR=VALUE (repeatable).
+        #[arg(long = "set", value_name = "UNIT.VAR=VALUE")]
+        set: Vec<String>,
+    },
     /// Design study: run the scenario at every combination of the varied values, in parallel.
     Sweep {
         scenario: PathBuf,
@@ -61,8 +77,23 @@ enum Cmd {
     },
 }
 
+/// A scenario file, or an SSP system (`.ssp`, `.ssd` or a folder) with its optional sidecar of run settings.
+fn read_scenario(scenario: &Path, sidecar: Option<&Path>) -> Result<Scenario, String> {
+    if cosim::ssp::is_ssp(scenario) {
+        return cosim::ssp::load(scenario, sidecar).map_err(|e| e.to_string());
+    }
+    if let Some(side) = sidecar {
+        return Err(format!("--algorithm {}: a sidecar of run settings goes with an SSP system, not a TOML scenario", side.display()));
+    }
+    Scenario::load(scenario).map_err(|e| e.to_string())
+}
+
 fn load(scenario: &Path, set: &[String], stop: Option<f64>) -> Result<System, String> {
-    let mut s = Scenario::load(scenario).map_err(|e| e.to_string())?;
+    load_with(scenario, None, set, stop)
+}
+
+fn load_with(scenario: &Path, sidecar: Option<&Path>, set: &[String], stop: Option<f64>) -> Result<System, String> {
+    let mut s = read_scenario(scenario, sidecar)?;
     for a in set {
         s.apply_set(a).map_err(|e| e.to_string())?;
     }
@@ -133,8 +164,9 @@ fn main() -> ExitCode {
             set,
             stop,
             verbose,
+            algorithm,
         } => {
-            let sys = match load(&scenario, &set, stop) {
+            let sys = match load_with(&scenario, algorithm.as_deref(), &set, stop) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -203,7 +235,46 @@ fn main() -> ExitCode {
             }
         }
         Cmd::Sweep { scenario, vary, out, set, stop, jobs } => sweep(&scenario, &vary, out, &set, stop, jobs),
-        Cmd::Check { scenario, set } => match load(&scenario, &set, None) {
+        Cmd::ExportSsp { scenario, out, set } => {
+            let written = Scenario::load(&scenario).map_err(|e| e.to_string()).and_then(|mut s| {
+                for a in &set {
+                    s.apply_set(a).map_err(|e| e.to_string())?;
+                }
+                // The same checks as `cosim check` before anything is written.
+                System::build(s.clone()).map_err(|e| e.to_string())?;
+                cosim::ssp::export(&s, &out)
+            });
+            match written {
+                Ok(()) => {
+                    println!("{}: SSP 1.0 archive of {}", out.display(), scenario.display());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            }
+        }
+        Cmd::Inspect { fmu } if cosim::ssp::is_ssp(&fmu) => match read_scenario(&fmu, None) {
+            Ok(s) => {
+                println!("{}: SSP system, {} components, {} connections", fmu.display(), s.units.len(), s.connections.len());
+                for u in &s.units {
+                    println!("component {} = {}", u.name, u.fmu.display());
+                    for p in &u.settings {
+                        println!("  {} = {}  ({})", p.variable, p.value, p.origin);
+                    }
+                }
+                for c in &s.connections {
+                    println!("connection {}.{} -> {}.{}", c.from.0, c.from.1, c.to.0, c.to.1);
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(2)
+            }
+        },
+        Cmd::Check { scenario, set, algorithm } => match load_with(&scenario, algorithm.as_deref(), &set, None) {
             Ok(sys) => {
                 for w in &sys.warnings {
                     eprintln!("warning: {w}");
