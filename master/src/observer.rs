@@ -273,10 +273,21 @@ impl Observer for Stats {
 pub struct Progress {
     bar: Option<indicatif::ProgressBar>,
     last: std::time::Instant,
+    started: std::time::Instant,
+    points: u64,
+    every: std::time::Duration,
+}
+
+/// Wall time between two progress lines when stderr is not a terminal (a
+/// pipe, a CI log): 10 s, or `COSIM_PROGRESS_SECONDS`.
+fn line_every() -> std::time::Duration {
+    let s = std::env::var("COSIM_PROGRESS_SECONDS").ok().and_then(|v| v.parse::<f64>().ok()).filter(|s| s.is_finite() && *s >= 0.0);
+    std::time::Duration::from_secs_f64(s.unwrap_or(10.0))
 }
 
 impl Progress {
-    /// A bar when stderr is a terminal, else a no-op observer.
+    /// A bar when stderr is a terminal, else a line every 10 s of wall time
+    /// (time, macro steps, share done and time left).
     pub fn new() -> Progress {
         use std::io::IsTerminal;
         let bar = std::io::stderr().is_terminal().then(|| {
@@ -291,6 +302,9 @@ impl Progress {
         Progress {
             bar,
             last: std::time::Instant::now(),
+            started: std::time::Instant::now(),
+            points: 0,
+            every: line_every(),
         }
     }
 }
@@ -303,6 +317,16 @@ impl Default for Progress {
 
 impl Observer for Progress {
     fn point(&mut self, view: &View) {
+        self.points += 1;
+        if self.bar.is_none() && self.last.elapsed() >= self.every {
+            self.last = std::time::Instant::now();
+            let mut line = format!("progress: t = {:.6} s, {} macro steps", view.time, self.points);
+            if let Some(p) = view.progress.filter(|p| *p > 0.0) {
+                let left = self.started.elapsed().as_secs_f64() * (1.0 - p.min(1.0)) / p;
+                line.push_str(&format!(", {:.0} % done, about {left:.0} s left", 100.0 * p));
+            }
+            eprintln!("{line}");
+        }
         if let Some(b) = &self.bar {
             if self.last.elapsed().as_millis() >= 100 {
                 self.last = std::time::Instant::now();

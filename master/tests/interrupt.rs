@@ -138,3 +138,23 @@ fn sigterm_to_a_sweep_interrupts_its_runs_and_writes_sweep_json() {
         assert_interrupted_record(&out.join(format!("m1.x0={x}")), "SIGTERM");
     }
 }
+
+/// On a pipe (no terminal) a run prints a progress line now and then: here
+/// every 0.2 s of wall time (COSIM_PROGRESS_SECONDS) during a run of about a
+/// second, with time, steps, share done and time left.
+#[test]
+fn a_run_on_a_pipe_prints_progress_lines() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("s.toml");
+    std::fs::write(&p, oscillator(3.0, "step = 1e-5", "", "", "interval = 1e-2")).unwrap();
+    let out = d.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .args(["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .env("COSIM_PROGRESS_SECONDS", "0.2")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("progress: t = ")).collect();
+    assert!(!lines.is_empty() && lines.iter().all(|l| l.contains("macro steps") && l.contains("% done, about")), "{err}");
+}
