@@ -18,10 +18,28 @@ pub fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ has a parent").to_path_buf()
 }
 
+/// The build directory: `CARGO_TARGET_DIR`, else `<workspace>/target`.
+fn target_dir() -> PathBuf {
+    std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| workspace().join("target"))
+}
+
 /// Where test FMUs go: `<target>/test-fmus`.
 pub fn fmu_dir() -> PathBuf {
-    let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| workspace().join("target"));
-    target.join("test-fmus")
+    target_dir().join("test-fmus")
+}
+
+/// Where the `cosim` runs of the tests extract FMU archives:
+/// `<target>/cosim-test-cache`, never the user's `~/.cache/cosim` (tests write
+/// only under the build directory and temporary folders).
+pub fn cache_dir() -> PathBuf {
+    target_dir().join("cosim-test-cache")
+}
+
+/// A `cosim` command (the binary of [`cosim_bin`]) extracting into [`cache_dir`].
+pub fn cosim() -> Command {
+    let mut c = Command::new(cosim_bin());
+    c.env("COSIM_CACHE_DIR", cache_dir());
+    c
 }
 
 /// Export `unit` (release build) once per test process and return the `.fmu` path.
@@ -127,7 +145,7 @@ pub fn cosim_bin() -> PathBuf {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
     BIN.get_or_init(|| {
         let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| workspace().join("target"));
+        let target = target_dir();
         let status = Command::new(cargo)
             .args(["build", "--release", "-p", "cosim", "--bin", "cosim", "--target-dir"])
             .arg(&target)

@@ -27,6 +27,10 @@ fn export() -> PathBuf {
     let units: Vec<String> = ["combustion", "crank_train", "journal_bearing", "piston_skirt", "ring_pack"].iter().map(|s| s.to_string()).collect();
     let opts = fmu_export::pack::PackOptions { workspace: workspace(), out_dir: out.clone(), target_dir: Some(target), release: true };
     fmu_export::pack::pack(&units, &opts).expect("export the E6 FMUs");
+    // extract the archives under the build directory, not into the user's ~/.cache/cosim
+    if std::env::var_os("COSIM_CACHE_DIR").is_none() {
+        std::env::set_var("COSIM_CACHE_DIR", out.join("cache"));
+    }
     out
 }
 

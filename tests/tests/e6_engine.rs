@@ -6,11 +6,10 @@
 //! a run that fails mid-cycle still writes results and says where, bad
 //! parameters are refused naming the parameter.
 
-use e2e_tests::{cosim_bin, fmu, fmu_dir, workspace, Table};
+use e2e_tests::{cosim, fmu, fmu_dir, workspace, Table};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-const UNITS: [&str; 6] = ["combustion", "crank_train", "journal_bearing", "piston_skirt", "ring_pack", "test_faulty"];
+const UNITS: [&str; 7] = ["combustion", "crank_train", "journal_bearing", "journal_bearing_fd", "piston_skirt", "ring_pack", "test_faulty"];
 
 /// The shipped scenario with FMU and table paths made absolute, `edit` applied.
 fn scenario(dir: &Path, edit: impl Fn(String) -> String) -> PathBuf {
@@ -48,7 +47,7 @@ fn run(scenario: &Path, out: &Path) -> (i32, String) {
 }
 
 fn run_args(scenario: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
-    let o = Command::new(cosim_bin()).arg("run").arg(scenario).arg("--out").arg(out).args(extra).output().unwrap();
+    let o = cosim().arg("run").arg(scenario).arg("--out").arg(out).args(extra).output().unwrap();
     (o.status.code().unwrap_or(-1), format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)))
 }
 
@@ -207,17 +206,99 @@ fn adaptive_settling_runs_until_two_cycles_agree_or_says_it_did_not() {
     }
 }
 
+/// A figure the README quotes from a run, against the run. `digit` is the
+/// value of the figure's last printed digit (10 for "5800 N", 0.1 for "35.0
+/// bar"). Tolerance: half that digit (the README's rounding) plus 1e-4 of the
+/// value, the run's own accuracy (the coupled and explicit scenarios give the
+/// same numbers to 0.01 %; at rtol 1e-4 the coupled run is within 6e-6 of the
+/// rtol 1e-5 one, README "Benchmarks"), which covers a different platform's
+/// round-off moving the step sequence. These are **regression pins** (the
+/// values were read off this run to write the README): a physics change that
+/// moves a figure beyond its printed rounding fails here and means a README
+/// update. The independent checks of the same run are the energy balance
+/// (conservation of energy), the hand checks (indicated work = torque x 4 pi,
+/// friction torque = losses / 4 pi, IMEP = work / swept volume) and the unit
+/// tests the inventory (docs/test-inventory.md) lists beside each figure.
+#[track_caller]
+fn pin(what: &str, value: f64, quoted: f64, digit: f64) {
+    let tol = 0.5 * digit + 1e-4 * quoted.abs();
+    assert!((value - quoted).abs() <= tol, "{what}: the run gives {value}, the README says {quoted} (tolerance {tol:e}); update the README if the physics changed");
+}
+
+/// A run of the shipped coupled scenario (adaptive settling, two recorded
+/// cycles, the last one analysed by the report) with `--set` overrides.
+struct Run {
+    _dir: tempfile::TempDir,
+    out: PathBuf,
+    summary: serde_json::Value,
+}
+
+fn coupled_run(file: &str, sets: &[&str]) -> Run {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario_file(dir.path(), file, |t| t);
+    let out = dir.path().join("out");
+    let mut args = Vec::new();
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    let (code, log) = run_args(&sc, &out, &args);
+    assert_eq!(code, 0, "{sets:?}: {log}");
+    let summary = summary(&out);
+    Run { _dir: dir, out, summary }
+}
+
+impl Run {
+    fn e(&self) -> &serde_json::Value {
+        &self.summary["engine"]
+    }
+    fn bearing(&self, i: usize, k: &str, sub: &str) -> f64 {
+        self.e()["bearings"][i][k][sub].as_f64().unwrap()
+    }
+    fn film(&self, column: &str) -> f64 {
+        self.e()["min_films"].as_array().unwrap().iter().find(|f| f["column"] == column).unwrap()["h_min_m"].as_f64().unwrap()
+    }
+    fn power(&self, instance: &str) -> (f64, f64) {
+        let p = self.e()["power_loss"].as_array().unwrap().iter().find(|p| p["instance"] == instance).unwrap().clone();
+        (p["mean_w"].as_f64().unwrap(), p["share"].as_f64().unwrap())
+    }
+    fn friction(&self, conjunction: &str) -> (f64, f64) {
+        let f = self.e()["friction_coefficients"].as_array().unwrap().iter().find(|f| f["conjunction"] == conjunction).unwrap().clone();
+        (f["min"].as_f64().unwrap(), f["max"].as_f64().unwrap())
+    }
+    /// The analysed (last recorded) cycle's rows of results.csv, with the cycle
+    /// angle in degrees (0 = firing TDC, -360..360).
+    fn last_cycle(&self) -> (Table, Vec<usize>, Vec<f64>) {
+        let t = Table::read(&self.out.join("results.csv"));
+        let w = &self.e()["window_time_s"];
+        let (t0, t1) = (w[0].as_f64().unwrap(), w[1].as_f64().unwrap());
+        let start = 0.5 * (t0 + t1); // two recorded cycles: the last is the second half
+        let time = t.col("time");
+        let rows: Vec<usize> = (0..time.len()).filter(|&k| time[k] >= start - 1e-9).collect();
+        let ca = t.col("combustion.cycle_angle");
+        let deg = rows.iter().map(|&k| (ca[k].to_degrees() + 360.0).rem_euclid(720.0) - 360.0).collect();
+        (t, rows, deg)
+    }
+}
+
+/// `column` in the last cycle at `angle` deg, linearly interpolated between samples.
+fn at_angle(t: &Table, rows: &[usize], deg: &[f64], column: &str, angle: f64) -> f64 {
+    let c = t.col(column);
+    for w in 0..rows.len() - 1 {
+        if deg[w] <= angle && angle <= deg[w + 1] {
+            let f = (angle - deg[w]) / (deg[w + 1] - deg[w]);
+            return c[rows[w]] + f * (c[rows[w + 1]] - c[rows[w]]);
+        }
+    }
+    panic!("{angle} deg not in the last cycle");
+}
+
 #[test]
 fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the_readme() {
-    // The README's E6 table comes from this run (scenarios/e6_1800rpm_coupled.toml as
-    // shipped: adaptive settling, two recorded cycles, the last one analysed).
-    let dir = tempfile::tempdir().unwrap();
-    let sc = scenario_file(dir.path(), "e6_1800rpm_coupled.toml", |t| t);
-    let out = dir.path().join("out");
-    let (code, log) = run(&sc, &out);
-    assert_eq!(code, 0, "{log}");
-    let s = summary(&out);
-    let e = &s["engine"];
+    // The README's E6 table, its energy balance and its settling figures come from
+    // this run (scenarios/e6_1800rpm_coupled.toml as shipped: adaptive settling, two
+    // recorded cycles, the last one analysed).
+    let r = coupled_run("e6_1800rpm_coupled.toml", &[]);
+    let (s, e) = (&r.summary, r.e());
     eprintln!("{}", serde_json::to_string_pretty(e).unwrap());
     // Energy balance of each recorded cycle: indicated work = conjunction losses +
     // dynamometer + dKE + dPE to 0.1 % (conservation of energy; the crank train
@@ -239,20 +320,201 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
     assert!((rpm - 1800.0).abs() < 0.5, "{rpm} rpm");
     let tf = e["energy"]["mean_friction_torque_nm"].as_f64().unwrap();
     assert!((tf - 2.10).abs() < 0.03, "friction torque {tf} N m");
-    // The README table (rounded values; 1 % where it quotes three figures).
-    let near = |v: f64, x: f64, rel: f64| (v - x).abs() <= rel * x.abs();
-    let b = |i: usize, k: &str| e["bearings"][i][k]["value"].as_f64().unwrap();
-    assert!(near(b(0, "peak_load_n"), 5800.0, 0.01), "front peak {}", b(0, "peak_load_n"));
-    assert!(near(b(1, "peak_load_n"), 8030.0, 0.01), "rear peak {}", b(1, "peak_load_n"));
-    let p = e["peak_gas_pressure_pa"]["value"].as_f64().unwrap();
-    assert!(near(p, 35e5, 0.005), "peak pressure {p}");
-    let side = e["skirt"]["peak_side_force_n"]["value"].as_f64().unwrap();
-    assert!(near(side, 1040.0, 0.01), "side force {side}");
-    let film = |c: &str| e["min_films"].as_array().unwrap().iter().find(|f| f["column"] == c).unwrap()["h_min_m"].as_f64().unwrap();
-    assert!(near(film("skirt.h_tt"), 4.16e-6, 0.01), "skirt film {}", film("skirt.h_tt"));
-    // The ring's mean gap is never negative (the average flow model), and small at firing TDC.
-    let ring = film("ring.h_min");
-    assert!(ring > 0.0 && ring < 0.3e-6, "ring mean gap {ring}");
+    // The same friction torque from the mean power losses (395 W / 188.5 rad/s):
+    // two independent reductions of the run (time means of the units' power
+    // outputs against the crank train's work integrals), equal to the 1e-2
+    // left by the power outputs' sampling at 1e-4 s and the 0.5 % speed swing.
+    let total = e["power_loss_total_w"].as_f64().unwrap();
+    let omega = rpm * std::f64::consts::PI / 30.0;
+    assert!((total / omega / tf - 1.0).abs() < 1e-2, "{total} W / {omega} rad/s vs {tf} N m");
+
+    // README "What the E6 run gives" table: regression pins (see `pin`).
+    let pg = &e["peak_gas_pressure_pa"];
+    pin("peak gas pressure [bar]", pg["value"].as_f64().unwrap() / 1e5, 35.0, 0.1);
+    pin("peak gas pressure angle [deg]", pg["angle_deg"].as_f64().unwrap(), 12.2, 0.1);
+    let ti = e["indicated_torque_nm"].as_f64().unwrap();
+    pin("indicated torque [N m]", ti, 37.1, 0.1);
+    pin("brake torque [N m]", e["brake_torque_nm"].as_f64().unwrap(), 35.0, 0.1);
+    pin("mean speed [rpm]", rpm, 1800.0, 0.1);
+    pin("friction torque [N m]", tf, 2.10, 0.01);
+    // IMEP = indicated work per cycle / swept volume (bore 76.2 mm, stroke 2 x 55.5625 mm,
+    // docs/model.md section 2)
+    let swept = std::f64::consts::PI / 4.0 * 0.0762f64.powi(2) * 2.0 * 0.0555625;
+    pin("IMEP [bar]", ti * 4.0 * std::f64::consts::PI / swept / 1e5, 9.2, 0.1);
+    pin("front bearing peak load [N]", r.bearing(0, "peak_load_n", "value"), 5800.0, 10.0);
+    pin("front bearing peak angle [deg]", r.bearing(0, "peak_load_n", "angle_deg"), 12.6, 0.1);
+    pin("rear bearing peak load [N]", r.bearing(1, "peak_load_n", "value"), 8040.0, 10.0);
+    pin("rear bearing peak angle [deg]", r.bearing(1, "peak_load_n", "angle_deg"), 13.3, 0.1);
+    for (i, lo, hi) in [(0, 0.31, 0.51), (1, 0.20, 0.50)] {
+        pin("eccentricity ratio min", r.bearing(i, "eccentricity_ratio", "min"), lo, 0.01);
+        pin("eccentricity ratio max", r.bearing(i, "eccentricity_ratio", "max"), hi, 0.01);
+    }
+    let side = &e["skirt"]["peak_side_force_n"];
+    let side_angle = side["angle_deg"].as_f64().unwrap();
+    pin("skirt peak side force [N]", side["value"].as_f64().unwrap(), 1040.0, 10.0);
+    pin("skirt peak side force angle [deg]", side_angle, 37.0, 1.0);
+    pin("skirt minimum film [um]", r.film("skirt.h_tt") * 1e6, 4.2, 0.1);
+    let (f_lo, f_hi) = r.friction("skirt");
+    pin("skirt friction coefficient min", f_lo, 0.0013, 0.0001);
+    pin("skirt friction coefficient max", f_hi, 0.016, 0.001);
+    pin("ring mean gap at firing TDC [um]", r.film("ring.h_min") * 1e6, 0.11, 0.01);
+    let rp = &e["ring"]["peak_pressure_pa"];
+    pin("ring peak film pressure [MPa]", rp["value"].as_f64().unwrap() / 1e6, 171.0, 1.0);
+    pin("ring peak film pressure angle [deg]", rp["angle_deg"].as_f64().unwrap(), 6.0, 1.0);
+    pin("ring friction power [W]", r.power("ring").0, 46.0, 1.0);
+    pin("total friction power [W]", total, 395.0, 1.0);
+    pin("bearings' share [%]", 100.0 * (r.power("bearing_front").1 + r.power("bearing_rear").1), 79.0, 1.0);
+    pin("skirt's share [%]", 100.0 * r.power("skirt").1, 9.0, 1.0);
+    pin("ring's share [%]", 100.0 * r.power("ring").1, 12.0, 1.0);
+    // the units' bearing friction power, "155-158 W"
+    pin("front bearing power [W]", r.power("bearing_front").0, 158.0, 1.0);
+    pin("rear bearing power [W]", r.power("bearing_rear").0, 155.0, 1.0);
+    let orders = e["crank_speed_orders"].as_array().unwrap();
+    for (order, amp) in [(0.5, 0.33), (1.0, 0.20), (1.5, 0.11)] {
+        let a = orders.iter().find(|o| o["order"].as_f64() == Some(order)).unwrap()["amplitude"].as_f64().unwrap();
+        pin(&format!("crank speed order {order} [rad/s]"), a, amp, 0.01);
+    }
+    // ... and the strongest orders are 0.5 and 1 (the thesis's statement).
+    let mut by_amp: Vec<(f64, f64)> = orders.iter().map(|o| (o["amplitude"].as_f64().unwrap(), o["order"].as_f64().unwrap())).collect();
+    by_amp.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap());
+    assert_eq!((by_amp[0].1, by_amp[1].1), (0.5, 1.0), "{by_amp:?}");
+    // figures in the table's comments, from the last cycle's time series
+    let (t, rows, deg) = r.last_cycle();
+    pin("gas force at the side-force peak [kN]", at_angle(&t, &rows, &deg, "combustion.f_gas", side_angle) / 1e3, 10.4, 0.1);
+    let burn = t.col("combustion.burn_fraction");
+    let crossing = |x: f64| {
+        let k = (0..rows.len() - 1).find(|&k| burn[rows[k]] < x && burn[rows[k + 1]] >= x).unwrap();
+        let f = (x - burn[rows[k]]) / (burn[rows[k + 1]] - burn[rows[k]]);
+        deg[k] + f * (deg[k + 1] - deg[k])
+    };
+    pin("10-90 % burn duration [deg]", crossing(0.9) - crossing(0.1), 83.0, 1.0);
+    // the ring's radial load (tension + gas behind it = film + asperities) at +30 deg
+    // and at the peak film pressure, and that load per metre of bore circumference
+    pin("ring radial load at +30 deg [kN]", at_angle(&t, &rows, &deg, "ring.f_net", 30.0) / 1e3, 2.0, 0.1);
+    let w_peak = at_angle(&t, &rows, &deg, "ring.f_net", rp["angle_deg"].as_f64().unwrap());
+    pin("ring load at the peak pressure [kN]", w_peak / 1e3, 2.4, 0.1);
+    // per metre of the ring's circumference (mean radius 37 mm, thesis Table 5.10), and
+    // the Hertz line contact of the rigid 10 mm crown on the liner (Johnson, Contact
+    // Mechanics, 1985, sec. 4.3: p0 = sqrt(w E* / (pi R)), half-width b = sqrt(4 w R / (pi E*));
+    // E* of two steel surfaces, 200 GPa and nu 0.3, e6_data::ring)
+    let w_line = w_peak / (2.0 * std::f64::consts::PI * 0.037);
+    pin("ring line load at the peak pressure [kN/m]", w_line / 1e3, 10.3, 0.1);
+    let e_star = 1.0 / (2.0 * (1.0 - 0.3f64.powi(2)) / 200e9);
+    pin("Hertz pressure of the crown [MPa]", (w_line * e_star / (std::f64::consts::PI * 0.01)).sqrt() / 1e6, 190.0, 10.0);
+    pin("Hertz band [um]", 2.0 * (4.0 * w_line * 0.01 / (std::f64::consts::PI * e_star)).sqrt() * 1e6, 70.0, 10.0);
+
+    // README "Energy balance of a cycle": the last cycle's terms
+    let last = &cycles[1];
+    pin("indicated work [J]", last["indicated_work_j"].as_f64().unwrap(), 466.33, 0.01);
+    let loss = |name: &str| last["losses"].as_array().unwrap().iter().find(|l| l["name"] == name).unwrap()["loss_j"].as_f64().unwrap();
+    for (name, j) in [("bearing_front", 10.55), ("bearing_rear", 10.34), ("ring", 3.09), ("skirt", 2.47)] {
+        pin(&format!("{name} loss [J]"), loss(name), j, 0.01);
+    }
+    pin("dynamometer [J]", last["dyno_work_j"].as_f64().unwrap(), 439.89, 0.01);
+    pin("change of kinetic energy [J]", last["kinetic_energy_change_j"].as_f64().unwrap(), -0.004, 0.001);
+    pin("residual [J]", last["residual_j"].as_f64().unwrap(), 0.004, 0.001);
+
+    // README "Scenario files": the coupled E6 settles in 3 cycles, the last two
+    // differing by 2.0e-3, the kinetic energy by 7e-6 of the gas work
+    let st = &s["settling"];
+    assert_eq!(st["converged"], true, "{st}");
+    assert_eq!(st["cycles"].as_u64(), Some(3), "{st}");
+    pin("settling difference", st["difference"].as_f64().unwrap(), 2.0e-3, 0.1e-3);
+    pin("settling kinetic energy change", st["kinetic_energy_change"].as_f64().unwrap(), 7e-6, 1e-6);
+}
+
+#[test]
+fn the_thesis_ring_model_run_gives_the_readme_column() {
+    // README table, last column: the same run with the thesis's ring model.
+    let r = coupled_run("e6_1800rpm_coupled.toml", &["ring.film_model=thesis", "ring.heat_source=thesis_eq_4_63", "ring.back_pressure=piston_speed"]);
+    pin("ring minimum film, thesis model [um]", r.film("ring.h_min") * 1e6, 0.16, 0.01);
+    pin("ring peak film pressure, thesis model [MPa]", r.e()["ring"]["peak_pressure_pa"]["value"].as_f64().unwrap() / 1e6, 858.0, 1.0);
+    pin("ring friction power, thesis model [W]", r.power("ring").0, 21.0, 1.0);
+    pin("bearings' share, thesis model [%]", 100.0 * (r.power("bearing_front").1 + r.power("bearing_rear").1), 85.0, 1.0);
+    // the piston-speed rule leaves the ring its tension alone (65 N) at +30 deg
+    let (t, rows, deg) = r.last_cycle();
+    pin("ring radial load at +30 deg, thesis rule [N]", at_angle(&t, &rows, &deg, "ring.f_net", 30.0), 65.0, 1.0);
+}
+
+#[test]
+fn the_flexible_crank_train_shares_the_load_as_the_readme_says() {
+    // README "Flexible bodies": coupled, settled, two recorded cycles, flexible = true.
+    let rigid = coupled_run("e6_1800rpm_coupled.toml", &[]);
+    let flex = coupled_run("e6_1800rpm_coupled.toml", &["crank.flexible=true"]);
+    pin("flexible front peak [N]", flex.bearing(0, "peak_load_n", "value"), 5905.0, 1.0);
+    pin("flexible rear peak [N]", flex.bearing(1, "peak_load_n", "value"), 7879.0, 1.0);
+    pin("rigid front peak [N]", rigid.bearing(0, "peak_load_n", "value"), 5797.0, 1.0);
+    pin("rigid rear peak [N]", rigid.bearing(1, "peak_load_n", "value"), 8036.0, 1.0);
+    assert_eq!(flex.summary["settling"]["cycles"].as_u64(), Some(5), "{}", flex.summary["settling"]);
+    // bearing and skirt films within 1 %
+    for c in ["bearing_front.h_min", "bearing_rear.h_min", "skirt.h_tt"] {
+        let (a, b) = (flex.film(c), rigid.film(c));
+        assert!((a / b - 1.0).abs() < 1e-2, "{c}: flexible {a} vs rigid {b}");
+    }
+}
+
+#[test]
+fn the_bearing_swap_gives_the_readme_figures() {
+    // README "Swap a unit": scenarios/e6_finite_bearing.toml (explicit coupling, settled,
+    // two recorded cycles) against the shipped short-bearing run. The finite-width
+    // bearing carries less than the short-bearing approximation at L/D = 0.67 (unit
+    // test journal_bearing_fd::tests::finite_width_carries_less_than_both_limits_at_the_e6_length),
+    // so the journals run more eccentric on thinner films under the same loads.
+    let short = coupled_run("e6_1800rpm_coupled.toml", &[]);
+    let fd = coupled_run("e6_finite_bearing.toml", &[]);
+    for (i, load) in [(0, 5790.0), (1, 8040.0)] {
+        pin("finite-bearing peak load [N]", fd.bearing(i, "peak_load_n", "value"), load, 10.0);
+    }
+    for (i, eps_fd, eps_short) in [(0, 0.56, 0.51), (1, 0.56, 0.50)] {
+        pin("finite-bearing eccentricity max", fd.bearing(i, "eccentricity_ratio", "max"), eps_fd, 0.01);
+        pin("short-bearing eccentricity max", short.bearing(i, "eccentricity_ratio", "max"), eps_short, 0.01);
+        assert!(fd.bearing(i, "eccentricity_ratio", "max") > short.bearing(i, "eccentricity_ratio", "max"));
+    }
+    for (c, h_fd, h_short) in [("bearing_front.h_min", 13.2, 14.8), ("bearing_rear.h_min", 13.2, 15.0)] {
+        pin("finite-bearing minimum film [um]", fd.film(c) * 1e6, h_fd, 0.1);
+        pin("short-bearing minimum film [um]", short.film(c) * 1e6, h_short, 0.1);
+    }
+    for (b, p_fd, p_short) in [("bearing_front", 161.0, 158.0), ("bearing_rear", 160.0, 155.0)] {
+        pin("finite-bearing friction power [W]", fd.power(b).0, p_fd, 1.0);
+        pin("short-bearing friction power [W]", short.power(b).0, p_short, 1.0);
+    }
+}
+
+#[test]
+fn the_design_studies_give_the_readme_tables() {
+    // README "Design studies": each point is the shipped coupled scenario with one
+    // --set (what `cosim sweep` runs per point).
+    let offsets = [(0.0, 1042.0, 4.15, 36.20), (0.001, 1008.0, 4.36, 36.04), (0.002, 974.0, 4.58, 35.89), (0.003, 940.0, 4.82, 35.77), (0.004, 907.0, 5.07, 35.66)];
+    let mut side = Vec::new();
+    let mut torque = Vec::new();
+    for (offset, f, h, w) in offsets {
+        let r = coupled_run("e6_1800rpm_coupled.toml", &[&format!("crank.crank_offset={offset}")]);
+        let fs = r.e()["skirt"]["peak_side_force_n"]["value"].as_f64().unwrap();
+        pin(&format!("offset {offset}: peak side force [N]"), fs, f, 1.0);
+        pin(&format!("offset {offset}: top thrust film [um]"), r.film("skirt.h_tt") * 1e6, h, 0.01);
+        pin(&format!("offset {offset}: skirt power [W]"), r.power("skirt").0, w, 0.01);
+        side.push(fs);
+        torque.push(r.e()["indicated_torque_nm"].as_f64().unwrap());
+    }
+    // "lowers the side force 13 % at 4 mm", "the indicated torque falls by 1 N m at 4 mm"
+    pin("side force reduction at 4 mm [%]", 100.0 * (1.0 - side[4] / side[0]), 13.0, 1.0);
+    pin("indicated torque fall at 4 mm [N m]", torque[0] - torque[4], 1.0, 0.1);
+    assert!(side.windows(2).all(|w| w[1] < w[0]), "{side:?}");
+    let mut ring = Vec::new();
+    for (height, power, rise, rise_thesis) in [(0.003, 46.5, 1.18, 6.63), (0.004, 55.5, 0.96, 6.67)] {
+        let h = format!("ring.height={height}");
+        let r = coupled_run("e6_1800rpm_coupled.toml", &[&h]);
+        let t = coupled_run("e6_1800rpm_coupled.toml", &[&h, "ring.heat_source=thesis_eq_4_63"]);
+        let dt = |r: &Run| r.e()["ring"]["max_temperature_rise_k"]["value"].as_f64().unwrap();
+        pin(&format!("ring {height}: friction power [W]"), r.power("ring").0, power, 0.1);
+        pin(&format!("ring {height}: temperature rise [K]"), dt(&r), rise, 0.01);
+        pin(&format!("ring {height}: temperature rise, thesis heat source [K]"), dt(&t), rise_thesis, 0.01);
+        ring.push((r.power("ring").0, dt(&r), dt(&t)));
+    }
+    // "the 4 mm ring dissipates 19 % more", "runs 0.2 K cooler", hotter with the thesis's source
+    pin("4 mm ring extra dissipation [%]", 100.0 * (ring[1].0 / ring[0].0 - 1.0), 19.0, 1.0);
+    pin("4 mm ring cooler by [K]", ring[0].1 - ring[1].1, 0.2, 0.1);
+    assert!(ring[1].2 > ring[0].2, "{ring:?}");
 }
 
 #[test]

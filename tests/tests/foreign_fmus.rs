@@ -2,7 +2,7 @@
 //! with pythonfmu (Python inside; no FMU state, no InitialUnknowns), and an
 //! FMU container made over our combustion FMU by fmu-manipulation-toolbox.
 
-use e2e_tests::{cosim_bin, fmu, libpython, python, Table};
+use e2e_tests::{cosim, fmpy_tool, fmu, libpython, python, write_input, Table};
 use std::path::Path;
 use std::process::Command;
 
@@ -75,7 +75,7 @@ interval = 1e-4
     )
     .unwrap();
     let out_dir = dir.path().join("out");
-    let mut cmd = Command::new(cosim_bin());
+    let mut cmd = cosim();
     cmd.arg("run").arg(&scenario).arg("--out").arg(&out_dir);
     if let Some(lib) = libpython(&py) {
         // The pythonfmu binary expects the Python runtime in the host process.
@@ -99,8 +99,26 @@ interval = 1e-4
     let time = t.col("time");
     for k in 1..time.len() {
         assert!((theta[k] - 188.49555921538757 * time[k]).abs() < 1e-9, "row {k}");
-        assert!(p[k] > 0.5e5 && p[k] < 40e5);
     }
+    // The pressure is the combustion model's at the angle it was given, a pure
+    // function of theta (combustion::Source::evaluate): the reference is the same
+    // FMU driven by fmpy (the independent FMI peer) with those angles as its input
+    // table (fmpy interpolates linearly, exact at the table's nodes), row for row
+    // by angle. Same binary, same input: equal to round-off (1e-12).
+    let input = dir.path().join("theta.csv");
+    write_input(&input, &["time", "theta"], &time.iter().zip(&theta).map(|(t, th)| vec![*t, *th]).collect::<Vec<_>>());
+    let reference = dir.path().join("reference.csv");
+    let stop = format!("{:?}", time[time.len() - 1]);
+    fmpy_tool(&py, &["simulate", comb.to_str().unwrap(), "--stop", &stop, "--step", "1e-4", "--input", input.to_str().unwrap(), "--out", reference.to_str().unwrap(), "--output", "theta,p_gas"]);
+    let r = Table::read(&reference);
+    let mut matched = 0;
+    for (th, pr) in r.col("theta").iter().zip(r.col("p_gas")) {
+        if let Some(k) = (0..theta.len()).find(|&k| (theta[k] - th).abs() <= 1e-12 * th.abs().max(1.0)) {
+            assert!((p[k] - pr).abs() <= 1e-12 * pr.abs(), "theta {th}: cosim {} vs fmpy {pr}", p[k]);
+            matched += 1;
+        }
+    }
+    assert!(matched >= 90, "only {matched} angles in common with the fmpy run");
 }
 
 #[test]
@@ -136,12 +154,27 @@ interval = 1e-4
     )
     .unwrap();
     let out_dir = dir.path().join("out");
-    let run = Command::new(cosim_bin()).arg("run").arg(&scenario).arg("--out").arg(&out_dir).output().unwrap();
+    let run = cosim().arg("run").arg(&scenario).arg("--out").arg(&out_dir).output().unwrap();
     let log = format!("{}{}", String::from_utf8_lossy(&run.stdout), String::from_utf8_lossy(&run.stderr));
     assert_eq!(run.status.code(), Some(0), "{log}");
     let t = Table::read(&out_dir.join("results.csv"));
     let p = t.col("box.p_gas");
-    // The container passes theta = 0.2 rad through to our unit: the pressure
-    // there is the combustion model's value (about 35 bar near 11 deg ATDC).
-    assert!(p.iter().skip(1).all(|&x| x > 30e5 && x < 40e5), "{:?}", &p[..3]);
+    // The container passes theta = 0.2 rad through to our unit: the pressure is the
+    // combustion model's at 0.2 rad (11.5 deg after firing TDC, near the 35 bar
+    // peak), a pure function of theta. Reference: our FMU alone, run by cosim with
+    // the same theta; the container adds no arithmetic, so equal to round-off.
+    let direct = dir.path().join("direct.toml");
+    let text = std::fs::read_to_string(&scenario).unwrap().replace("name = \"box\"\nfmu = \"container.fmu\"", "name = \"box\"\nfmu = \"combustion.fmu\"");
+    assert!(text.contains("fmu = \"combustion.fmu\""));
+    std::fs::write(&direct, text).unwrap();
+    let direct_out = dir.path().join("direct_out");
+    let run = cosim().arg("run").arg(&direct).arg("--out").arg(&direct_out).output().unwrap();
+    assert_eq!(run.status.code(), Some(0), "{}", String::from_utf8_lossy(&run.stderr));
+    let reference = Table::read(&direct_out.join("results.csv")).col("box.p_gas");
+    let p0 = reference[reference.len() - 1];
+    assert!(p0 > 30e5 && p0 < 40e5, "the combustion model near its peak: {p0} Pa");
+    assert_eq!(p.len(), reference.len());
+    for (k, (a, b)) in p.iter().zip(&reference).enumerate().skip(1) {
+        assert!((a - b).abs() <= 1e-12 * b.abs(), "row {k}: container {a} vs direct {b}");
+    }
 }

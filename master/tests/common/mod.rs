@@ -24,11 +24,25 @@ fn target_dir() -> PathBuf {
         .unwrap_or_else(|| workspace().join("target"))
 }
 
+/// Where the tests' FMU archives are extracted: `<target>/cosim-test-cache`,
+/// never the user's cache (`~/.cache/cosim`, the default of
+/// `cosim::fmi::import::cache_root`). Tests write only under the build
+/// directory and temporary folders.
+pub fn cache_dir() -> PathBuf {
+    target_dir().join("cosim-test-cache")
+}
+
 /// Folder holding test_osc_mass1.fmu, test_osc_mass2.fmu, test_faulty.fmu
-/// (exported with the `fmu-export` packer, once per test binary).
+/// (exported with the `fmu-export` packer, once per test binary). Also points
+/// this process's FMU cache (`COSIM_CACHE_DIR`, read by the library when it
+/// extracts an archive) at [`cache_dir`]: every test reaches its FMUs through
+/// here before it loads one.
 pub fn fmus() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
+        if std::env::var_os("COSIM_CACHE_DIR").is_none() {
+            std::env::set_var("COSIM_CACHE_DIR", cache_dir());
+        }
         let out = target_dir().join("cosim-test-fmus");
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let st = Command::new(cargo)
@@ -198,6 +212,7 @@ pub fn slope(h: &[f64], e: &[f64]) -> f64 {
 /// Run the `cosim` binary.
 pub fn cli(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .env("COSIM_CACHE_DIR", cache_dir())
         .args(args)
         .output()
         .expect("run cosim");

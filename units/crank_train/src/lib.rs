@@ -643,9 +643,22 @@ mod tests {
         h.store.set_real(F_GAS, 1e4);
         h.step(1e-3).unwrap();
         assert!((h.store.real(THETA) - w * 1e-3).abs() < 1e-12);
-        // the gas force pushes the piston, rod and crank down: the supports push the journals up
-        // (sum of Y reactions ~ f_gas + weights - inertia)
-        assert!(h.store.real(MB1_RY) + h.store.real(MB2_RY) > 5e3);
+        // the gas force pushes the piston, rod and crank down: the supports push the journals up.
+        // Statics of the gas load path: the same prescribed motion without the gas force
+        // has the same inertia and weight reactions, and the ideal guide reacts along X
+        // only, so the Y reactions differ by exactly the gas force (to round-off, 1e-9
+        // of it: reactions of order 1e4 N from sums of terms of the same order)
+        let mut h0 = Harness::<CrankTrainUnit>::new(|s| {
+            s.set_boolean(IDEAL_BEARINGS, true);
+            s.set_boolean(IDEAL_PISTON_GUIDE, true);
+            s.set_boolean(PRESCRIBED_SPEED, true);
+        })
+        .unwrap();
+        h0.step(1e-3).unwrap();
+        assert_eq!(h0.store.real(THETA), h.store.real(THETA));
+        let sum_y = |h: &Harness<CrankTrainUnit>| h.store.real(MB1_RY) + h.store.real(MB2_RY);
+        let gas_share = sum_y(&h) - sum_y(&h0);
+        assert!((gas_share - 1e4).abs() < 1e-9 * 1e4, "Y reactions carry {gas_share} N of the 1e4 N gas force");
     }
 
     #[test]
@@ -1103,8 +1116,17 @@ mod tests {
         r.store.set_real(MB1_TORQUE, 100.0);
         r.step(1e-4).unwrap();
         assert_eq!(r.store.real(FLYWHEEL_TWIST), 0.0);
-        // flexible: a 100 N m torque at the throw twists the shaft by about
-        // T I_f / (k (I_c + I_f)) ~ 1.5e-4 rad (two-inertia statics) plus ringing
+        // flexible: a 100 N m torque step at the throw, from rest at TDC. Two-inertia
+        // model (crank side I_c, flywheel I_f, shaft stiffness k, modal damping zeta of
+        // the reduced inertia): the twist is the step response of a damped oscillator,
+        // static value s = T I_f / (k (I_c + I_f)) (about 1.5e-4 rad),
+        // |twist(t)| = s (1 - e^(-zeta w t) (cos w_d t + zeta / sqrt(1 - zeta^2) sin w_d t)),
+        // w^2 = k (I_c + I_f) / (I_c I_f). I_c: the crankshaft about its axis plus the rod
+        // at TDC (the big end moves across the cylinder with the pin, the small end is at
+        // rest to first order: m_r (1 - a/L)^2 r^2 + I_r r^2 / L^2; the piston does not
+        // move to first order). The crank turns 1e-4 rad in the 2 ms, which changes I_c
+        // by O(1e-8); gravity has no moment at TDC. Tolerance 2e-3 of s: the unit's
+        // integrator tolerance (rtol 1e-6 of the state) and first-order terms.
         let mut f = Harness::<CrankTrainUnit>::new(|s| {
             s.set_boolean(IDEAL_BEARINGS, true);
             s.set_boolean(IDEAL_PISTON_GUIDE, true);
@@ -1112,13 +1134,25 @@ mod tests {
             s.set_real(SPEED_INITIAL, 0.0);
         })
         .unwrap();
-        f.store.set_real(MB1_TORQUE, 100.0);
+        let p = f.unit.sim.params.clone();
+        let rod = p.crank_radius.powi(2) * (p.conrod_mass * (1.0 - p.conrod_com_from_big_end / p.conrod_length).powi(2) + p.conrod_inertia / p.conrod_length.powi(2));
+        let (ic, iflw, k, zeta) = (p.crankshaft_axis_inertia() + rod, p.flywheel_inertia[2], p.torsion_stiffness, p.torsion_damping_ratio);
+        let torque = 100.0;
+        let s_static = torque * iflw / (k * (ic + iflw));
+        let wn = (k * (ic + iflw) / (ic * iflw)).sqrt();
+        let wd = wn * (1.0 - zeta * zeta).sqrt();
+        f.store.set_real(MB1_TORQUE, torque);
         let mut max_twist = 0.0f64;
-        for _ in 0..100 {
+        for i in 1..=100 {
             f.step(2e-5).unwrap();
-            max_twist = max_twist.max(f.store.real(FLYWHEEL_TWIST).abs());
+            let t = i as f64 * 2e-5;
+            let expected = s_static * (1.0 - (-zeta * wn * t).exp() * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin()));
+            let twist = f.store.real(FLYWHEEL_TWIST).abs();
+            assert!((twist - expected).abs() < 2e-3 * s_static, "t {t}: twist {twist:e} vs two-inertia {expected:e}");
+            max_twist = max_twist.max(twist);
         }
-        assert!(max_twist > 1e-4 && max_twist < 4e-4, "{max_twist:e}");
+        assert!((s_static / 1.5e-4 - 1.0).abs() < 0.05, "static twist {s_static:e}");
+        assert!(max_twist > 1.9 * s_static, "the step overshoots to about twice the static twist: {max_twist:e} of {s_static:e}");
         assert!(f.store.real(FLYWHEEL_OMEGA) != f.store.real(OMEGA));
         // a non-axisymmetric flywheel is refused with flexible torsion
         let e = Harness::<CrankTrainUnit>::new(|s| {

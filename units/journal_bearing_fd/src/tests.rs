@@ -167,34 +167,187 @@ fn long_bearing_limit() {
     assert!((phis[3] - phil).abs() < 0.5f64.to_radians(), "attitude {} vs {}", phis[3].to_degrees(), phil.to_degrees());
 }
 
-/// Raimondi, A. A. and Boyd, J. (1958), "A solution for the finite journal
-/// bearing and its application to analysis and design", ASLE Transactions 1,
-/// pp. 159-209, table of the full (360 deg) journal bearing, as reproduced in
-/// Shigley's Mechanical Engineering Design (ch. 12) and Khonsari & Booser,
-/// Applied Tribology (Table 8.1). **Caveat on provenance**: these numbers were
-/// written down from memory by an earlier helper; no copy of the published
-/// table could be found with the project's search tool (three searches of the
-/// stored pages, 2026-12-13), so they are not verified digit by digit. The only
-/// independent published data found are the chart readings of
-/// [`RAIMONDI_BOYD_CHART_READINGS`], which agree with this table where they overlap.
-/// Columns: L/D, eps, Sommerfeld number S = (R/c)^2 mu N / P, attitude phi [deg].
-const RAIMONDI_BOYD: [(f64, f64, f64, f64); 15] = [
-    (1.0, 0.2, 0.631, 74.02),
-    (1.0, 0.4, 0.264, 63.10),
-    (1.0, 0.6, 0.121, 50.58),
-    (1.0, 0.8, 0.0446, 36.24),
-    (1.0, 0.9, 0.0188, 26.45),
-    (0.5, 0.2, 2.03, 74.94),
-    (0.5, 0.4, 0.779, 61.45),
-    (0.5, 0.6, 0.319, 48.14),
-    (0.5, 0.8, 0.0923, 33.31),
-    (0.5, 0.9, 0.0313, 23.66),
-    (0.25, 0.2, 7.57, 75.18),
-    (0.25, 0.4, 2.83, 60.86),
-    (0.25, 0.6, 1.07, 46.72),
-    (0.25, 0.8, 0.261, 31.04),
-    (0.25, 0.9, 0.0736, 21.85),
+#[test]
+fn finite_width_carries_less_than_both_limits_at_the_e6_length() {
+    // README ("Swap a unit"): at the E6 bearing's L/D = 2/3 the finite-width film
+    // carries less than both limit approximations, each of which drops one of the
+    // two pressure-flow directions (a pressure flow that is dropped cannot relieve
+    // the pressure: the solution of the full problem is the smaller one). Limits in
+    // closed form: Ocvirk short bearing with Guembel cavitation (journal_bearing's
+    // closed form) and the long bearing, half-Sommerfeld (Hamrock et al. 2004 ch. 10,
+    // the README figure's curve: W_r = 12 eta U R^2 L eps^2 / (c^2 (2+eps^2)(1-eps^2)),
+    // W_t = 6 pi eta U R^2 L eps / (c^2 (2+eps^2) sqrt(1-eps^2))), and the long
+    // bearing with the Reynolds exit condition (1-D integration above) times L.
+    // The unit on its default grid is within 1 % of the converged load (test
+    // finite_bearing_matches_an_independent_converged_reynolds_solution), so it must
+    // stay below each limit by more than 1 %, for both films (periodic and fed).
+    let omega = 188.5;
+    for feed in [false, true] {
+        let mut p = film_only();
+        p.inlet_at_max_film = feed;
+        assert!((p.length / (2.0 * p.radius) - 2.0 / 3.0).abs() < 1e-12, "the E6 bearing is L/D = 2/3");
+        let (r, l, c, eta) = (p.radius, p.length, p.clearance, p.viscosity);
+        for k in 1..=19 {
+            let eps = 0.05 * k as f64;
+            let o = evaluate_cold(&p, 0.0, -eps * c, 0.0, 0.0, omega);
+            let w = o.fx.hypot(o.fy);
+            let (ws, _) = short_closed_form(&p, eps, omega);
+            let kl = eta * omega * r * r * r * l / (c * c * (2.0 + eps * eps));
+            let q = 1.0 - eps * eps;
+            let w_half = (12.0 * kl * eps * eps / q).hypot(6.0 * PI * kl * eps / q.sqrt());
+            let w_reynolds = long_bearing_reynolds(&p, eps, omega).0 * l;
+            for (name, limit) in [("short", ws), ("long half-Sommerfeld", w_half), ("long Reynolds", w_reynolds)] {
+                assert!(w * 1.01 < limit, "feed {feed} eps {eps}: finite {w} N vs {name} {limit} N");
+            }
+        }
+    }
+}
+
+/// Independent reference solution of the same Reynolds problem (issue 22: it
+/// replaces a Raimondi-Boyd table that had been written down from memory and
+/// could not be traced to a copy of the publication). The steady film with the
+/// Raimondi-Boyd boundary condition (`p = 0` along the line of maximum film,
+/// Reynolds / Swift-Stieber cavitation `P >= 0`, ambient at the edges),
+/// dimensionless as in the physics module docs with omega = 1:
+/// `d/dtheta(H^3 P_theta) + d/dzeta(H^3 P_zeta) = -6 eps sin theta`, `H = 1 + eps cos theta`.
+///
+/// Computed another way than the unit: vertex-centred central differences
+/// (`H^3` at a face as the mean of its two nodal values, the source sampled at
+/// the node; the unit uses exact face values and cell averages on finite
+/// volumes), the mid-plane symmetry by a mirrored ghost row, and projected SOR
+/// (Christopherson 1941) instead of the active-set solver. Returns the
+/// dimensionless load `|int int P (cos, sin) dtheta dzeta|` over the full
+/// length (`W = eta omega R^4 / c^2` times it) and the attitude angle
+/// `atan2(F_t, -F_r)` in the unit's convention. Both are second order in the
+/// grid spacing (central differences, trapezoidal quadrature of a field that
+/// is C1 at the Reynolds boundary).
+/// With `feed = false` the film is fully periodic (the unit's default, no feed
+/// line): node 0 is solved like the others.
+fn independent_reynolds(ld: f64, eps: f64, n: usize, m: usize, feed: bool) -> (f64, f64) {
+    let dt = 2.0 * PI / n as f64;
+    // rows j = 0 (mid-plane) .. m (edge, P = 0); zeta = z / R, half length L / 2R = ld
+    let dz = ld / m as f64;
+    let h3: Vec<f64> = (0..n).map(|i| (1.0 + eps * (i as f64 * dt).cos()).powi(3)).collect();
+    let f: Vec<f64> = (0..n).map(|i| -6.0 * eps * (i as f64 * dt).sin()).collect();
+    let mut p = vec![0.0; n * m];
+    let w_sor = 2.0 / (1.0 + (2.0 * PI / n as f64).min(PI / (2.0 * m as f64)));
+    for sweep in 0..400_000 {
+        let (mut change, mut pmax) = (0.0f64, 0.0f64);
+        // with a feed line, node i = 0 holds P = 0
+        for i in usize::from(feed)..n {
+            let (ie, iw) = ((i + 1) % n, (i + n - 1) % n);
+            let ae = 0.5 * (h3[i] + h3[ie]) / (dt * dt);
+            let aw = 0.5 * (h3[i] + h3[iw]) / (dt * dt);
+            let an = h3[i] / (dz * dz);
+            let ap = ae + aw + 2.0 * an;
+            for j in 0..m {
+                let pn = if j + 1 < m { p[i * m + j + 1] } else { 0.0 };
+                let ps = if j == 0 { p[i * m + 1] } else { p[i * m + j - 1] };
+                let gs = (ae * p[ie * m + j] + aw * p[iw * m + j] + an * (pn + ps) - f[i]) / ap;
+                let old = p[i * m + j];
+                let new = (old + w_sor * (gs - old)).max(0.0);
+                change = change.max((new - old).abs());
+                pmax = pmax.max(new);
+                p[i * m + j] = new;
+            }
+        }
+        if sweep > 10 && change < 1e-13 * pmax {
+            break;
+        }
+        assert!(sweep < 399_999, "reference PSOR did not converge: change {change:e} of {pmax:e}");
+    }
+    let (mut fr, mut ft) = (0.0, 0.0);
+    for i in 0..n {
+        let (st, ct) = (i as f64 * dt).sin_cos();
+        for j in 0..m {
+            // trapezoid over the half length, doubled: the mid-plane row counts once
+            let w = if j == 0 { 1.0 } else { 2.0 } * dt * dz;
+            fr += w * p[i * m + j] * ct;
+            ft += w * p[i * m + j] * st;
+        }
+    }
+    (fr.hypot(ft), ft.atan2(-fr))
+}
+
+/// Richardson extrapolation of second-order values on grids refined by 2
+/// (Roache 1998): the limit `f3 + (f3 - f2) / 3` and the error bar of the
+/// finest grid, `|f3 - f2| / 3`, which bounds the limit's own error (that is the
+/// next order). The observed order `log2((f1 - f2) / (f2 - f3))` is returned so
+/// that the caller can check the grids are in the asymptotic range.
+fn richardson(f: [f64; 3]) -> (f64, f64, f64) {
+    let order = ((f[0] - f[1]) / (f[1] - f[2])).abs().log2();
+    (f[2] + (f[2] - f[1]) / 3.0, (f[2] - f[1]).abs() / 3.0, order)
+}
+
+/// The design points of the old Raimondi-Boyd comparison: L/D 1, 1/2, 1/4 and
+/// eps 0.2 .. 0.9.
+const DESIGN_POINTS: [(f64, f64); 15] = [
+    (1.0, 0.2),
+    (1.0, 0.4),
+    (1.0, 0.6),
+    (1.0, 0.8),
+    (1.0, 0.9),
+    (0.5, 0.2),
+    (0.5, 0.4),
+    (0.5, 0.6),
+    (0.5, 0.8),
+    (0.5, 0.9),
+    (0.25, 0.2),
+    (0.25, 0.4),
+    (0.25, 0.6),
+    (0.25, 0.8),
+    (0.25, 0.9),
 ];
+
+#[test]
+fn finite_bearing_matches_an_independent_converged_reynolds_solution() {
+    // Reference: `independent_reynolds` on 96, 192, 384 nodes around (rows
+    // refined with them), Richardson-extrapolated. The unit (Raimondi-Boyd
+    // condition, `inlet_at_max_film`) on 72, 144, 288 nodes, extrapolated the same
+    // way. Two consistent second-order discretisations of one continuum
+    // problem have one limit: the two extrapolations must agree within the sum
+    // of their error bars (each bar bounds the error of its limit). The unit's
+    // default grid (72 around) must be within 1 % of the reference (the grid
+    // claim of the physics docs) and within its own Richardson error estimate
+    // plus the reference's bar, times 1.5 (the estimate is asymptotic: at
+    // eps = 0.9 the grids are not fully in the asymptotic range).
+    // The same for the default, fully periodic film (no feed line), against the
+    // reference solved without the feed line.
+    let omega = 100.0;
+    for (feed, (ld, eps)) in [true, false].into_iter().flat_map(|f| DESIGN_POINTS.map(|d| (f, d))) {
+        let base_m = ((ld * 96.0 / (2.0 * PI)).round() as usize).max(4);
+        let r = [1usize, 2, 4].map(|k| independent_reynolds(ld, eps, 96 * k, base_m * k, feed));
+        let (w_ref, w_bar, w_order) = richardson(r.map(|x| x.0));
+        let (a_ref, a_bar, _) = richardson(r.map(|x| x.1));
+        let base_nz = with_ld(ld, 72).n_z;
+        let u = [1usize, 2, 4].map(|k| {
+            let mut p = with_ld(ld, 72 * k);
+            p.n_z = base_nz * k;
+            p.inlet_at_max_film = feed;
+            let (w, att, _) = steady(&p, eps);
+            // dimensionless as the reference: W / (eta omega R^4 / c^2)
+            (w / (p.viscosity * omega * p.radius.powi(4) / (p.clearance * p.clearance)), att)
+        });
+        let (w_unit, w_unit_bar, u_order) = richardson(u.map(|x| x.0));
+        let (a_unit, a_unit_bar, _) = richardson(u.map(|x| x.1));
+        eprintln!(
+            "feed {feed} L/D {ld} eps {eps}: reference W {w_ref:.6} +- {w_bar:.1e} (order {w_order:.2}), phi {:.3} deg +- {:.1e}; unit limit W {w_unit:.6} +- {w_unit_bar:.1e} (order {u_order:.2}), phi {:.3} deg +- {:.1e}; default grid W {:.6} ({:+.3} %), phi {:.3} deg",
+            a_ref.to_degrees(),
+            a_bar.to_degrees(),
+            a_unit.to_degrees(),
+            a_unit_bar.to_degrees(),
+            u[0].0,
+            100.0 * (u[0].0 / w_ref - 1.0),
+            u[0].1.to_degrees()
+        );
+        assert!((w_unit - w_ref).abs() <= w_bar + w_unit_bar, "L/D {ld} eps {eps}: load limits {w_unit} vs {w_ref} (bars {w_unit_bar:e}, {w_bar:e})");
+        assert!((a_unit - a_ref).abs() <= a_bar + a_unit_bar, "L/D {ld} eps {eps}: attitude limits {a_unit} vs {a_ref}");
+        let err72 = (u[0].0 / w_ref - 1.0).abs();
+        assert!(err72 < 0.01, "L/D {ld} eps {eps}: default grid load error {err72}");
+        assert!((u[0].0 - w_ref).abs() <= 1.5 * ((u[0].0 - w_unit).abs() + w_bar), "L/D {ld} eps {eps}: default grid {} vs {w_ref}", u[0].0);
+        assert!((u[0].1 - a_ref).abs() <= 1.5 * ((u[0].1 - a_unit).abs() + a_bar), "L/D {ld} eps {eps}: default grid attitude {} vs {a_ref}", u[0].1);
+    }
+}
 
 /// Readings of the Raimondi-Boyd charts (two to three digits) for worked cases,
 /// from "Mechanical Engineering Design - Journal Bearings, validation",
@@ -226,29 +379,6 @@ fn raimondi_boyd_chart_readings() {
         let (_, att, _) = steady(&p, eps);
         assert!((eps - eps_read).abs() < 0.015, "L/D {ld} S {s}: eps {eps} vs {eps_read}");
         assert!((att.to_degrees() - phi).abs() < 1.5, "L/D {ld} S {s}: phi {} vs {phi}", att.to_degrees());
-    }
-}
-
-#[test]
-fn raimondi_boyd_design_data() {
-    // Raimondi and Boyd's boundary condition: film starting at the maximum
-    // film (p = 0 there) and the Reynolds condition at its end
-    // (`inlet_at_max_film`). Default grid (72 around, n_z scaled with L/D).
-    for (ld, eps, s, phi) in RAIMONDI_BOYD {
-        let mut p = with_ld(ld, 72);
-        p.inlet_at_max_film = true;
-        let (_, att, o) = steady(&p, eps);
-        assert!(rel(o.sommerfeld, s) < 0.03, "L/D {ld} eps {eps}: S {} vs {s}", o.sommerfeld);
-        assert!((att.to_degrees() - phi).abs() < 0.02 * phi, "L/D {ld} eps {eps}: phi {} vs {phi}", att.to_degrees());
-    }
-    // The default, fully periodic film (no feed line) carries within 3 % the
-    // same load; its film extends ahead of the maximum film, which turns the
-    // attitude up to about 4 deg more at low eccentricity.
-    for (ld, eps, s, phi) in RAIMONDI_BOYD {
-        let p = with_ld(ld, 72);
-        let (_, att, o) = steady(&p, eps);
-        assert!(rel(o.sommerfeld, s) < 0.03, "periodic L/D {ld} eps {eps}: S {} vs {s}", o.sommerfeld);
-        assert!((att.to_degrees() - phi).abs() < 5.0, "periodic L/D {ld} eps {eps}: phi {} vs {phi}", att.to_degrees());
     }
 }
 
@@ -368,7 +498,7 @@ fn poiseuille_torque_equals_direct_shear_quadrature() {
 }
 
 #[test]
-fn contact_near_and_beyond_eps_one_stays_finite() {
+fn contact_near_and_beyond_eps_one_is_finite_and_the_greenwood_tripp_load() {
     let p = FdParams::default();
     let c = p.clearance;
     let mut field = Field::default();
@@ -384,7 +514,46 @@ fn contact_near_and_beyond_eps_one_stays_finite() {
         }
         assert!(o.asperity_load >= last);
         last = o.asperity_load;
+        // and it is the Greenwood-Tripp load, evaluated here independently of
+        // tribology: nominal pressure p_a = (8 sqrt2 / 15) pi (zeta beta sigma)^2
+        // sqrt(sigma / beta) E* F_5/2(h / sigma) (Greenwood and Tripp 1970; thesis
+        // eq. 4.44), F_5/2 by its defining integral, the radial force
+        // R L int p_a(c (1 + eps cos theta)) cos theta dtheta by composite Simpson on
+        // 20,000 intervals (both quadratures converged far below 1e-9; the unit's
+        // 64-point Gauss-Legendre rule on the contact arc is exact to about 1e-12
+        // for this smooth integrand): equal to 1e-7.
+        let g = &p.roughness;
+        let k = 8.0 * 2f64.sqrt() / 15.0 * PI * g.zeta_beta_sigma.powi(2) * g.sigma_over_beta.sqrt() * g.e_star;
+        let n = 20_000;
+        let dt = 2.0 * PI / n as f64;
+        let mut fr = 0.0;
+        for i in 0..=n {
+            let t = i as f64 * dt;
+            let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+            fr += w * k * f_5_2_by_quadrature(c * (1.0 + eps * t.cos()) / g.sigma) * t.cos();
+        }
+        let expected = (p.radius * p.length * fr * dt / 3.0).abs();
+        assert!((o.asperity_load - expected).abs() <= 1e-7 * expected + 1e-9 * k * p.radius * p.length, "eps {eps}: unit {} vs Greenwood-Tripp {expected}", o.asperity_load);
     }
+}
+
+/// `F_5/2(lambda) = (2 pi)^-1/2 int_lambda^inf (s - lambda)^5/2 exp(-s^2 / 2) ds`
+/// (Greenwood and Tripp 1970, Gaussian asperity heights), with `s = lambda + u^2`:
+/// `(2 / sqrt(2 pi)) int_0^inf u^6 exp(-(lambda + u^2)^2 / 2) du`, composite Simpson
+/// on 4,000 intervals up to where the exponent is below e^-72.
+fn f_5_2_by_quadrature(lambda: f64) -> f64 {
+    if lambda > 12.0 {
+        return 0.0;
+    }
+    let u_max = (12.0 - lambda).sqrt();
+    let n = 4000;
+    let du = u_max / n as f64;
+    let f = |u: f64| u.powi(6) * (-(lambda + u * u).powi(2) / 2.0).exp();
+    let mut sum = f(0.0) + f(u_max);
+    for i in 1..n {
+        sum += if i % 2 == 1 { 4.0 } else { 2.0 } * f(i as f64 * du);
+    }
+    2.0 / (2.0 * PI).sqrt() * sum * du / 3.0
 }
 
 // ----- unit shell -----
