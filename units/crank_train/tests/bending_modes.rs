@@ -116,7 +116,10 @@ fn free_free_crank_rings_at_the_flexbody_frequencies_with_modal_damping() {
         let f = modes.frequency_hz(MODES[i].0);
         let fd = f * (1.0 - zeta * zeta).sqrt();
         let f_sim = crossing_frequency(&t, &b[i]);
-        assert!((f_sim / fd - 1.0).abs() < 2e-4, "mode {i}: crank train {f_sim} Hz vs flexbody {fd} Hz");
+        // 1e-6 (README: "free-free within 1e-6"): the agreement observed is 5e-7; the
+        // bound leaves a factor 2 for another platform's step sequence, and a modal mass
+        // or stiffness off by 2e-6 (a frequency off by 1e-6) fails
+        assert!((f_sim / fd - 1.0).abs() < 1e-6, "mode {i}: crank train {f_sim} Hz vs flexbody {fd} Hz");
         // envelope over 20 periods (window maxima one period wide, same phase)
         let pd = 1.0 / fd;
         let amp = |a: f64| t.iter().zip(&b[i]).filter(|(tt, _)| **tt >= a && **tt < a + pd).fold(0.0f64, |m, (_, x)| m.max(x.abs()));
@@ -247,7 +250,8 @@ fn supported_crank_with_rod_and_piston_matches_an_independent_ritz_eigen_analysi
     }
     for i in 0..2 {
         let f = crossing_frequency(&t, &b[i]);
-        assert!((f / expect_hz[i] - 1.0).abs() < 2e-4, "mode {i}: crank train {f} Hz vs Ritz {} Hz", expect_hz[i]);
+        // 1e-6, as free-free (observed 2-3e-7; README "on stiff journal springs ... within 1e-6")
+        assert!((f / expect_hz[i] - 1.0).abs() < 1e-6, "mode {i}: crank train {f} Hz vs Ritz {} Hz", expect_hz[i]);
         // single-mode motion: no beating, the amplitude stays 1e-5 m to the end
         let late = b[i][b[i].len() - 300..].iter().fold(0.0f64, |m, x| m.max(x.abs()));
         assert!((late / 1e-5 - 1.0).abs() < 2e-3, "mode {i}: late amplitude {late:e}");
@@ -298,7 +302,10 @@ fn gyroscopic_constant_is_flexbodys_invariant_and_the_neglected_centrifugal_term
     let (f_g, gz) = rotating_frame(omega, 0.0);
     let g = (gz[(0, 1)] - gz[(1, 0)]) / (s[0] * s[1]);
     assert!((g / BENDING_GYROSCOPIC - 1.0).abs() < 1e-9, "{g} vs {BENDING_GYROSCOPIC}");
-    // the modelled split at 1800 rpm (model.rs docs: 415.7 / 521.9 Hz) and the size of the
+    // the modelled split at 1800 rpm (model.rs docs and README: 415.7 / 521.9 Hz; a
+    // regression pin of this eigen-analysis's output at the printed rounding, the crank
+    // train's ringing at these frequencies is the independent check,
+    // spinning_free_free_crank_rings_at_the_rotating_frame_frequencies) and the size of the
     // neglected centrifugal softening (docs: -0.2 %, -0.1 %; below 0.3 %)
     let (f_gh, _) = rotating_frame(omega, 1.0);
     assert!((f_g[0] - 415.7).abs() < 0.05 && (f_g[1] - 521.9).abs() < 0.05, "{f_g:?}");
@@ -341,7 +348,8 @@ fn spinning_free_free_crank_rings_at_the_rotating_frame_frequencies() {
         }
         let f_sim = crossing_frequency(&t, &b1);
         let late = b1[b1.len() - 300..].iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        assert!((f_sim / f - 1.0).abs() < 2e-4, "mode {i}: crank train {f_sim} Hz vs rotating frame {f} Hz");
+        // 1e-6, as free-free (observed 2-4e-7)
+        assert!((f_sim / f - 1.0).abs() < 1e-6, "mode {i}: crank train {f_sim} Hz vs rotating frame {f} Hz");
         assert!((late / 1e-5 - 1.0).abs() < 3e-3, "mode {i}: late amplitude {late:e} (beating: wrong coupling)");
         eprintln!("spinning mode {}: crank train {f_sim:.4} Hz, rotating-frame eigen {f:.4} Hz, late amplitude {late:e} m", i + 1);
     }
@@ -372,7 +380,10 @@ fn flywheel_on_the_seat_numbers_behind_the_modelling_decision() {
     // model.rs docs: with the Table 5.2 flywheel (85.23 kg, Ixx 1.32959, Izz 2.454628 kg m^2)
     // on the seat node, the full beam model's lowest bending pair is the flywheel nodding
     // (217, 230 Hz) with the shaft modes at 545, 551 Hz; the two free-free shaft modes as a
-    // Ritz basis give 248, 282 Hz for the nodding (Rayleigh-Ritz: upper bounds)
+    // Ritz basis give 248, 282 Hz for the nodding (Rayleigh-Ritz: upper bounds). The
+    // numbers are regression pins of flexbody's output (0.5 %, the printed rounding of
+    // the README's 217/230 Hz); the property they illustrate, the Ritz values bound
+    // the full model's from above, is asserted independently of them below.
     let (part, modes) = crank();
     let mut with_fly = part.clone();
     let seat = node(&part, "flywheel");

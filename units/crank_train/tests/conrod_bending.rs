@@ -174,6 +174,12 @@ fn pinned_rod_rings_at_the_fe_frequency_of_its_one_mode_basis_with_modal_damping
     assert!((ratio / expected - 1.0).abs() < 5e-3, "decay {ratio} vs {expected}");
     // the support lowers the frequency from free-free (the rod frame must move with the mode)
     assert!(f_sim < 0.9 * CONROD_BENDING_MODE.frequency_hz);
+    // README ("Flexible bodies"): "it rings at 966.2 Hz, 0.06 % above the full FE model
+    // with the same supports". Regression pins at the printed rounding (0.05 Hz,
+    // 0.005 %); the independent checks are the two above (crank train against the FE
+    // Ritz frequency to 2e-4, Ritz above the full FE model: Rayleigh-Ritz bound).
+    assert!((f_sim - 966.2).abs() <= 0.05, "README: 966.2 Hz, the crank train rings at {f_sim} Hz");
+    assert!((100.0 * (f_sim / full - 1.0) - 0.06).abs() <= 0.005, "README: 0.06 % above the full FE model, {} %", 100.0 * (f_sim / full - 1.0));
     eprintln!(
         "pinned rod: crank train {f_sim:.4} Hz, FE Ritz {fd:.4} Hz (undamped {f_ritz:.4}), full pinned FE {full:.4} Hz, free-free {:.4} Hz, decay {ratio:.5} vs {expected:.5}",
         CONROD_BENDING_MODE.frequency_hz
@@ -287,6 +293,10 @@ fn rod_whipping_at_constant_speed_matches_the_quasi_static_virtual_work_of_the_p
         peak = peak.max(c_qs.abs());
     }
     assert!(peak > 1e-7, "the rod must bend: {peak:e} m");
+    // README: "at 1800 rpm it whips by about 15 um": regression pin of the quasi-static
+    // peak at the printed rounding (0.5 um); the crank train's agreement with it (below)
+    // is the independent check
+    assert!((peak - 15e-6).abs() <= 0.5e-6, "README: about 15 um, quasi-static peak {peak:e} m");
     assert!(worst < 0.02 * peak, "crank train vs quasi-static virtual work: {worst:e} m of {peak:e} m");
     eprintln!("rod whipping at {:.0} rpm: quasi-static peak {peak:e} m, worst difference {worst:e} m ({:.3} %)", w * 30.0 / PI, 100.0 * worst / peak);
 }

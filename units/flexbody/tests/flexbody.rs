@@ -596,3 +596,26 @@ fn import_example_set_reproduces_the_beam() {
     let bad = dir.join("bad_manifest.toml");
     assert!(mtx::import_manifest(&bad).is_err());
 }
+
+#[test]
+fn readme_mode_table_pin() {
+    // Regression pin of the README's flexbody table ("Flexible bodies", the output of
+    // `cargo run -p flexbody --example e6_modes`): the first free-free elastic modes
+    // of the tuned E6 parts, printed to 1 Hz, checked at half of it. The independent
+    // checks of these modes: e6_modes_within_five_percent (the thesis FE values),
+    // the beam element against Euler-Bernoulli closed forms (cantilever and
+    // free-free tests above), and the crank train's bending and rod modes against
+    // these FE models (units/crank_train/tests/bending_modes.rs, conrod_bending.rs).
+    let cases: [(&str, e6::Part, &[f64]); 3] = [
+        ("crankshaft", e6::crankshaft(&e6::CrankshaftDims::default()).unwrap(), &[421.0, 516.0, 886.0]),
+        ("connecting rod", e6::conrod(&e6::ConrodDims::default()).unwrap(), &[577.0]),
+        ("flywheel", e6::flywheel(&e6::FlywheelDims::default()).unwrap(), &[1322.0]),
+    ];
+    for (name, part, readme) in cases {
+        let modes = part.free_modes().unwrap();
+        for (i, f_readme) in readme.iter().enumerate() {
+            let f = modes.frequency_hz(e6::FREE_FREE_RIGID_MODES + i);
+            assert!((f - f_readme).abs() <= 0.5, "{name} mode {}: {f} Hz, README {f_readme} Hz", i + 1);
+        }
+    }
+}
