@@ -26,12 +26,8 @@ fn fixed_step_global_error_falls_at_order_p_plus_1() {
     for p in 0..=2u8 {
         let errs: Vec<f64> = hs.iter().map(|&h| fixed_error(p, h)).collect();
         let s = slope(&hs, &errs);
-        let expected = p as f64 + 1.0;
         eprintln!("extrapolation {p}: slope {s:.3}, errors {errs:?}");
-        assert!(
-            (s - expected).abs() < 0.35,
-            "order {p}: slope {s:.3}, expected {expected} (errors {errs:?})"
-        );
+        assert_converges_at_order(&hs, &errs, p as f64 + 1.0);
     }
 }
 
@@ -197,8 +193,8 @@ fn units_that_cannot_interpolate_get_the_midpoint_value_second_order() {
         })
         .collect();
     let s = slope(&hs, &errs);
-    eprintln!("midpoint inputs: slope {s:.3}");
-    assert!((s - 2.0).abs() < 0.35, "slope {s:.3} (errors {errs:?})");
+    eprintln!("midpoint inputs: slope {s:.3}, errors {errs:?}");
+    assert_converges_at_order(&hs, &errs, 2.0);
 }
 
 #[test]

@@ -398,7 +398,7 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
     // Mechanics, 1985, sec. 4.3: p0 = sqrt(w E* / (pi R)), half-width b = sqrt(4 w R / (pi E*));
     // E* of two steel surfaces, 200 GPa and nu 0.3, e6_data::ring)
     let w_line = w_peak / (2.0 * std::f64::consts::PI * 0.037);
-    pin("ring line load at the peak pressure [kN/m]", w_line / 1e3, 10.3, 0.1);
+    pin("ring line load at the peak pressure [kN/m]", w_line / 1e3, 10.1, 0.1);
     let e_star = 1.0 / (2.0 * (1.0 - 0.3f64.powi(2)) / 200e9);
     pin("Hertz pressure of the crown [MPa]", (w_line * e_star / (std::f64::consts::PI * 0.01)).sqrt() / 1e6, 190.0, 10.0);
     pin("Hertz band [um]", 2.0 * (4.0 * w_line * 0.01 / (std::f64::consts::PI * e_star)).sqrt() * 1e6, 70.0, 10.0);

@@ -209,6 +209,25 @@ pub fn slope(h: &[f64], e: &[f64]) -> f64 {
     sxy / sxx
 }
 
+/// Errors `errs` at steps `hs` halving each time must fall at order `q`. The
+/// local orders `s_k = log2(e_k / e_(k+1))` of an order-q method,
+/// `e = C h^q (1 + D h + ...)`, tend to `q` with a deviation `~ D h / (2 ln 2)`
+/// that halves with each halving; so their Richardson limit `2 s_n - s_(n-1)`
+/// (the O(h) term removed) must equal `q` within its own error estimate
+/// `|s_n - s_(n-1)|` (the size of the term removed), and the local orders must
+/// approach `q` monotonically. A method of another order, or errors outside the
+/// asymptotic range, fail: order 0.65 passes as first order under a +-0.35
+/// band, never here.
+pub fn assert_converges_at_order(hs: &[f64], errs: &[f64], q: f64) {
+    assert!(hs.len() >= 3 && hs.windows(2).all(|w| (w[0] / w[1] - 2.0).abs() < 1e-12), "steps must halve: {hs:?}");
+    let s: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+    let n = s.len() - 1;
+    let limit = 2.0 * s[n] - s[n - 1];
+    let estimate = (s[n] - s[n - 1]).abs();
+    assert!((limit - q).abs() <= estimate, "local orders {s:?} extrapolate to {limit} (+- {estimate:e}), expected order {q} (errors {errs:?})");
+    assert!(s.windows(2).all(|w| (w[1] - q).abs() <= (w[0] - q).abs()), "local orders {s:?} do not approach {q} (errors {errs:?})");
+}
+
 /// Run the `cosim` binary.
 pub fn cli(args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_cosim"))
