@@ -210,8 +210,8 @@ struct Bound {
 struct Flat {
     /// (flattened component name, FMU path relative to the root, its line in the SSD).
     components: Vec<(String, String, u32)>,
-    /// Connections between flattened ports, start -> end.
-    edges: Vec<(Port, Port)>,
+    /// Connections between flattened ports, start -> end, with the SSD line of the connection.
+    edges: Vec<(Port, Port, u32)>,
     parameters: Vec<Bound>,
 }
 
@@ -246,9 +246,9 @@ pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioErr
     walk_system(&doc, system, "", &root, &ssd_file, &mut flat)?;
 
     // Connections: trace every component input back through system connectors.
-    let sources: HashMap<&Port, &Port> = flat.edges.iter().map(|(a, b)| (b, a)).collect();
+    let sources: HashMap<&Port, &Port> = flat.edges.iter().map(|(a, b, _)| (b, a)).collect();
     let mut connections = Vec::new();
-    for (_, end) in &flat.edges {
+    for (_, end, _) in &flat.edges {
         let Port::Component(ec, ev) = end else { continue };
         let mut start = sources[end];
         let mut hops = 0;
@@ -266,11 +266,29 @@ pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioErr
         }
     }
 
+    // Every component connector a connection names exists, with the right causality.
+    let mut descriptions: HashMap<&str, crate::fmi::ModelDescription> = HashMap::new();
+    for (name, fmu, l) in &flat.components {
+        let (_, md) = crate::fmi::import::read_model_description(&root.join(fmu)).map_err(|e| at(*l, format!("component `{name}`: {e}")))?;
+        descriptions.insert(name.as_str(), md);
+    }
+    for (start, end, l) in &flat.edges {
+        for (port, want) in [(start, Causality::Output), (end, Causality::Input)] {
+            if let Port::Component(c, v) = port {
+                match descriptions[c.as_str()].find(v) {
+                    None => return Err(at(*l, format!("connection: component `{c}` has no connector `{v}` (its FMU has no such variable)"))),
+                    Some(var) if var.causality != want => {
+                        return Err(at(*l, format!("connection: `{c}.{v}` is a {:?} of its FMU, not an {want:?}", var.causality)))
+                    }
+                    Some(_) => {}
+                }
+            }
+        }
+    }
+
     // Units of measure where the SSP declares them: the FMU's own, no conversion.
     for p in flat.parameters.iter().filter(|p| p.measure.is_some()) {
-        let (_, fmu, _) = flat.components.iter().find(|c| c.0 == p.unit).expect("bound to a component");
-        let (_, md) = crate::fmi::import::read_model_description(&root.join(fmu)).map_err(|e| fail(e.to_string()))?;
-        let declared = md.find(&p.variable).and_then(|v| v.unit.clone());
+        let declared = descriptions[p.unit.as_str()].find(&p.variable).and_then(|v| v.unit.clone());
         if declared.is_some() && declared != p.measure {
             return Err(fail(format!(
                 "{}: `{}.{}` is given in `{}`, the FMU declares `{}` (unit conversion is not supported)",
@@ -438,10 +456,10 @@ fn walk_system(doc: &roxmltree::Document, system: roxmltree::Node, prefix: &str,
             };
             let start = port(c.attribute("startElement"), c.attribute("startConnector"))?;
             let end = port(c.attribute("endElement"), c.attribute("endConnector"))?;
-            if flat.edges.iter().any(|(_, e)| *e == end) {
+            if flat.edges.iter().any(|(_, e, _)| *e == end) {
                 return Err(at(c, format!("{end:?} is fed by two connections")));
             }
-            flat.edges.push((start, end));
+            flat.edges.push((start, end, line(c)));
         }
     }
     Ok(())

@@ -542,7 +542,7 @@ fn inadmissible_or_unphysical_parameters_are_refused_naming_them() {
         assert_eq!(code, 2, "{set}: {log}");
         assert!(log.contains(&format!("`{name}`")) || log.contains(name), "{set}: {log}");
         // `cosim check` refuses it too (it instantiates and initializes the units).
-        let o = Command::new(cosim_bin()).arg("check").arg(&sc).args(["--set", set]).output().unwrap();
+        let o = cosim().arg("check").arg(&sc).args(["--set", set]).output().unwrap();
         let check_log = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "check {set}: {check_log}");
         assert!(check_log.contains(name), "check {set}: {check_log}");
@@ -557,7 +557,7 @@ fn sigint_to_a_running_engine_keeps_its_record() {
     let dir = tempfile::tempdir().unwrap();
     let s = scenario_file(dir.path(), "e6_1800rpm_coupled.toml", |t| t.replace("cycles = 2 ", "cycles = 500 "));
     let out = dir.path().join("out");
-    let mut child = Command::new(cosim_bin()).arg("run").arg(&s).arg("--out").arg(&out).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
+    let mut child = cosim().arg("run").arg(&s).arg("--out").arg(&out).stdout(std::process::Stdio::null()).stderr(std::process::Stdio::null()).spawn().unwrap();
     let t0 = std::time::Instant::now();
     // Rows reach the file at least once a second; wait for two.
     while std::fs::read_to_string(out.join("results.csv")).map(|s| s.lines().count()).unwrap_or(0) < 3 {
@@ -565,7 +565,7 @@ fn sigint_to_a_running_engine_keeps_its_record() {
         assert!(t0.elapsed().as_secs() < 300, "no results after 300 s");
         std::thread::sleep(std::time::Duration::from_millis(50));
     }
-    assert!(Command::new("kill").arg("-INT").arg(child.id().to_string()).status().unwrap().success());
+    assert!(std::process::Command::new("kill").arg("-INT").arg(child.id().to_string()).status().unwrap().success());
     let code = child.wait().unwrap().code();
     assert_eq!(code, Some(130));
     let s = summary(&out);

@@ -4,12 +4,11 @@
 //! scenario it came from; a nested system flattens through its connectors;
 //! what SSP has and cosim does not support is refused by name.
 
-use e2e_tests::{cosim_bin, fmpy_tool, fmu, python, workspace, Table};
+use e2e_tests::{fmpy_tool, fmu, python, workspace, Table};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn cosim(args: &[&str]) -> (i32, String) {
-    let o = Command::new(cosim_bin()).args(args).output().unwrap();
+    let o = e2e_tests::cosim().args(args).output().unwrap();
     (o.status.code().unwrap_or(-1), format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)))
 }
 
@@ -153,7 +152,9 @@ fn a_nested_system_flattens_through_its_connectors() {
     assert_eq!(ta.col("m2.x2"), tb.col("sub_m2.x2"));
 }
 
-/// What cosim does not support is refused by name (exit 2), by `check` as by `run`.
+/// Malformed systems (broken XML, a connection to a connector the FMU does
+/// not have, a missing FMU) and what cosim does not support are refused by
+/// name (exit 2) with the file and line of the element, by `check` as by `run`.
 #[test]
 fn unsupported_ssp_features_are_refused_by_name() {
     let d = tempfile::tempdir().unwrap();
@@ -165,7 +166,9 @@ fn unsupported_ssp_features_are_refused_by_name() {
     let original = std::fs::read_to_string(unpacked.join("SystemStructure.ssd")).unwrap();
     let m1_ssv = std::fs::read_to_string(unpacked.join("resources/m1.ssv")).unwrap();
     let connection = r#"<ssd:Connection startElement="m1" startConnector="x1" endElement="m2" endConnector="x1"/>"#;
-    let cases: [(&str, String, Option<String>, &str); 6] = [
+    let cases: [(&str, String, Option<String>, &str); 8] = [
+        ("xml", original[..original.len() / 2].to_string(), None, "not well-formed XML"),
+        ("connector", original.replace(connection, &connection.replace(r#"endConnector="x1""#, r#"endConnector="nope""#)), None, "component `m2` has no connector `nope`"),
         ("transformation", original.replace(connection, r#"<ssd:Connection startElement="m1" startConnector="x1" endElement="m2" endConnector="x1"><ssc:LinearTransformation factor="2"/></ssd:Connection>"#), None, "connection transformations (`LinearTransformation`) are not supported"),
         ("dictionary", original.replace("  </ssd:System>", "    <ssd:SignalDictionaries><ssd:SignalDictionary name=\"d\"/></ssd:SignalDictionaries>\n  </ssd:System>"), None, "signal dictionaries are not supported"),
         ("mapping", original.replace(r#"<ssd:ParameterBinding source="resources/m1.ssv"/>"#, r#"<ssd:ParameterBinding source="resources/m1.ssv"><ssd:ParameterMapping source="m.ssm"/></ssd:ParameterBinding>"#), None, "parameter mappings are not supported"),
