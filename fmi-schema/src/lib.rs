@@ -8,6 +8,8 @@
 //! sibling `fmi3`), and the enumerations on which FMI 2.0 and 3.0 agree
 //! ([`Variability`], [`Initial`], [`VariableNamingConvention`]) at the crate
 //! root. [`fmi_version`] tells which module to use for a given file.
+//! [`uri`]: the `file:` URIs FMI passes (`fmuResourceLocation`), encoded and
+//! decoded in one place for both sides.
 //!
 //! ```
 //! use fmi_schema::fmi2::{self, Causality};
@@ -35,6 +37,7 @@
 mod common;
 mod error;
 pub mod fmi2;
+pub mod uri;
 mod xml;
 
 pub use common::{Initial, Variability, VariableNamingConvention};

@@ -350,27 +350,8 @@ unsafe fn c_str(s: *const c_char) -> Option<String> {
     }
 }
 
-/// `file:///a/b%20c` -> `/a/b c`; anything that is not a file URI -> None.
-pub fn file_uri_to_path(uri: &str) -> Option<PathBuf> {
-    let rest = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:"))?;
-    // file://localhost/path, file:///path, file:/path
-    let rest = rest.strip_prefix("localhost").unwrap_or(rest);
-    let bytes = rest.as_bytes();
-    let mut out = Vec::with_capacity(bytes.len());
-    let mut i = 0;
-    while i < bytes.len() {
-        if bytes[i] == b'%' && i + 2 < bytes.len() {
-            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).ok()?;
-            out.push(u8::from_str_radix(hex, 16).ok()?);
-            i += 3;
-        } else {
-            out.push(bytes[i]);
-            i += 1;
-        }
-    }
-    let s = String::from_utf8(out).ok()?;
-    Some(PathBuf::from(if s.starts_with('/') { s } else { format!("/{s}") }))
-}
+/// `file:///a/b%20c` -> `/a/b c` (the one decoder, shared with the importer: [`fmi_schema::uri`]).
+pub use fmi_schema::uri::file_uri_to_path;
 
 // ---------------------------------------------------------------------------
 // The FMI functions. Each `# Safety` is the FMI 2.0 calling convention: array

@@ -167,8 +167,11 @@ pub fn unpack(path: &Path) -> Result<PathBuf, ImportError> {
         return Ok(target);
     }
     std::fs::create_dir_all(&root).map_err(io)?;
-    // Extract into a private folder, then rename into place (another process may race us).
-    let tmp = root.join(format!(".{hex}.{}.tmp", std::process::id()));
+    // Extract into a private folder, then rename into place (another process, or
+    // another thread of this one, may race us: the name has both).
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let tmp = root.join(format!(".{hex}.{}.{k}.tmp", std::process::id()));
     let _ = std::fs::remove_dir_all(&tmp);
     let corrupt = |reason: String| ImportError::CorruptArchive {
         fmu: path.to_path_buf(),
@@ -231,11 +234,14 @@ impl Fmu {
         }))
     }
 
-    /// `file://` URI of the resources folder (passed to `fmi2Instantiate`).
+    /// The `file:///` URI of the resources folder, passed to `fmi2Instantiate`
+    /// as `fmuResourceLocation`: the absolute path, percent-encoded per RFC 3986
+    /// ([`fmi_schema::uri::path_to_file_uri`]; a cache folder named `cache%41 dir`
+    /// is `cache%2541%20dir`).
     pub fn resource_uri(&self) -> String {
-        let abs = self.dir.join("resources");
-        let abs = abs.canonicalize().unwrap_or(abs);
-        format!("file://{}", abs.display())
+        let dir = self.dir.join("resources");
+        let abs = dir.canonicalize().or_else(|_| std::path::absolute(&dir)).unwrap_or(dir);
+        fmi_schema::uri::path_to_file_uri(&abs)
     }
 
     /// A short name for messages: the file stem.
