@@ -6,8 +6,9 @@
 //!
 //! Layout: one module per standard version ([`fmi2`]; FMI 3.0 would be a
 //! sibling `fmi3`), and the enumerations on which FMI 2.0 and 3.0 agree
-//! ([`Variability`], [`Initial`], [`VariableNamingConvention`]) at the crate
-//! root. [`fmi_version`] tells which module to use for a given file.
+//! ([`Variability`], [`Initial`], [`VariableNamingConvention`]) and the
+//! attribute groups of the type elements ([`RealAttributes`],
+//! [`IntegerAttributes`]) at the crate root. [`fmi_version`] tells which module to use for a given file.
 //! [`uri`]: the `file:` URIs FMI passes (`fmuResourceLocation`), encoded and
 //! decoded in one place for both sides.
 //!
@@ -34,12 +35,14 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
+mod attributes;
 mod common;
 mod error;
 pub mod fmi2;
 pub mod uri;
 mod xml;
 
+pub use attributes::{IntegerAttributes, RealAttributes};
 pub use common::{Initial, Variability, VariableNamingConvention};
 pub use error::Error;
 

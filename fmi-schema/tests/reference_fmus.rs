@@ -134,9 +134,9 @@ fn bouncing_ball() {
     assert_eq!(real(&v[2]).derivative, Some(2));
     assert_eq!(real(&v[4]).derivative, Some(4));
     assert_eq!(real(&v[4]).declared_type.as_deref(), Some("Acceleration"));
-    assert_eq!((real(&v[6]).min, real(&v[6]).max), (Some(0.5), Some(1.0)));
+    assert_eq!((real(&v[6]).attributes.min, real(&v[6]).attributes.max), (Some(0.5), Some(1.0)));
     assert_eq!(real(&v[6]).declared_type, None);
-    assert_eq!(real(&v[3]).unit, None);
+    assert_eq!(real(&v[3]).attributes.unit, None);
     // units through the declared types
     assert_eq!(md.unit_of(&v[1]), Some("m"));
     assert_eq!(md.unit_of(&v[3]), Some("m/s"));
@@ -249,7 +249,7 @@ fn stair_has_an_integer_output_and_no_initial_unknowns() {
         ],
     );
     let VariableKind::Integer(i) = &md.model_variables[1].kind else { panic!() };
-    assert_eq!((i.min, i.max), (None, Some(10)));
+    assert_eq!((i.attributes.min, i.attributes.max), (None, Some(10)));
     assert_eq!(md.model_variables[1].description.as_deref(), Some("counts the seconds"));
     // `<Unknown index="2"/>`: no dependencies attribute at all
     assert_eq!(md.model_structure, ModelStructure { outputs: vec![unknown(2, None, None)], ..ModelStructure::default() });

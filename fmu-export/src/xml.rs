@@ -145,9 +145,7 @@ pub fn schema(spec: &ModelSpec, guid: &str) -> fmi2::ModelDescription {
 fn variable(v: &VarSpec) -> fmi2::ScalarVariable {
     let kind = match &v.start {
         Start::Real(start) => VariableKind::Real(fmi2::RealVariable {
-            unit: v.unit.clone(),
-            min: v.min,
-            max: v.max,
+            attributes: fmi2::RealAttributes { unit: v.unit.clone(), min: v.min, max: v.max, ..Default::default() },
             start: *start,
             ..fmi2::RealVariable::default()
         }),

@@ -14,7 +14,7 @@
 mod read;
 mod write;
 
-pub use crate::{Initial, Variability, VariableNamingConvention};
+pub use crate::{Initial, IntegerAttributes, RealAttributes, Variability, VariableNamingConvention};
 pub use read::read;
 pub use write::write;
 
@@ -222,7 +222,7 @@ impl ModelDescription {
     /// The unit of a Real variable: its own `unit`, else that of its declared type.
     pub fn unit_of<'a>(&'a self, v: &'a ScalarVariable) -> Option<&'a str> {
         let VariableKind::Real(r) = &v.kind else { return None };
-        r.unit.as_deref().or_else(|| {
+        r.attributes.unit.as_deref().or_else(|| {
             let t = self.simple_type(r.declared_type.as_deref()?)?;
             match &t.kind {
                 SimpleTypeKind::Real(rt) => rt.unit.as_deref(),
@@ -364,9 +364,9 @@ pub struct SimpleType {
 #[derive(Clone, Debug, PartialEq)]
 pub enum SimpleTypeKind {
     /// `<Real>`.
-    Real(RealType),
+    Real(RealAttributes),
     /// `<Integer>`.
-    Integer(IntegerType),
+    Integer(IntegerAttributes),
     /// `<Boolean/>`.
     Boolean,
     /// `<String/>`.
@@ -386,38 +386,6 @@ impl SimpleTypeKind {
             SimpleTypeKind::Enumeration(_) => VarType::Enumeration,
         }
     }
-}
-
-/// `<Real>` of a simple type.
-#[derive(Clone, Debug, PartialEq, Default)]
-pub struct RealType {
-    /// `quantity`.
-    pub quantity: Option<String>,
-    /// `unit`.
-    pub unit: Option<String>,
-    /// `displayUnit`.
-    pub display_unit: Option<String>,
-    /// `relativeQuantity`.
-    pub relative_quantity: Option<bool>,
-    /// `min`.
-    pub min: Option<f64>,
-    /// `max`.
-    pub max: Option<f64>,
-    /// `nominal`.
-    pub nominal: Option<f64>,
-    /// `unbounded`.
-    pub unbounded: Option<bool>,
-}
-
-/// `<Integer>` of a simple type.
-#[derive(Clone, Debug, PartialEq, Default)]
-pub struct IntegerType {
-    /// `quantity`.
-    pub quantity: Option<String>,
-    /// `min`.
-    pub min: Option<i32>,
-    /// `max`.
-    pub max: Option<i32>,
 }
 
 /// `<Enumeration>` of a simple type.
@@ -544,22 +512,8 @@ pub enum VariableKind {
 pub struct RealVariable {
     /// `declaredType`: a [`SimpleType`] name.
     pub declared_type: Option<String>,
-    /// `quantity`.
-    pub quantity: Option<String>,
-    /// `unit`.
-    pub unit: Option<String>,
-    /// `displayUnit`.
-    pub display_unit: Option<String>,
-    /// `relativeQuantity`.
-    pub relative_quantity: Option<bool>,
-    /// `min`.
-    pub min: Option<f64>,
-    /// `max`.
-    pub max: Option<f64>,
-    /// `nominal`.
-    pub nominal: Option<f64>,
-    /// `unbounded`.
-    pub unbounded: Option<bool>,
+    /// `quantity`, `unit`, `min`, `max`, ... (the group a `<Real>` simple type has too).
+    pub attributes: RealAttributes,
     /// `start`.
     pub start: Option<f64>,
     /// `derivative`: 1-based index of the variable this is the derivative of.
@@ -573,12 +527,8 @@ pub struct RealVariable {
 pub struct IntegerVariable {
     /// `declaredType`.
     pub declared_type: Option<String>,
-    /// `quantity`.
-    pub quantity: Option<String>,
-    /// `min`.
-    pub min: Option<i32>,
-    /// `max`.
-    pub max: Option<i32>,
+    /// `quantity`, `min`, `max`.
+    pub attributes: IntegerAttributes,
     /// `start`.
     pub start: Option<i32>,
 }
@@ -606,12 +556,8 @@ pub struct StringVariable {
 pub struct EnumerationVariable {
     /// `declaredType` (required): the enumeration [`SimpleType`].
     pub declared_type: String,
-    /// `quantity`.
-    pub quantity: Option<String>,
-    /// `min`.
-    pub min: Option<i32>,
-    /// `max`.
-    pub max: Option<i32>,
+    /// `quantity`, `min`, `max` (as on an `<Integer>`).
+    pub attributes: IntegerAttributes,
     /// `start`.
     pub start: Option<i32>,
 }

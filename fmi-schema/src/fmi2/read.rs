@@ -177,21 +177,8 @@ fn type_element<'a>(e: &'a Element, what: &str) -> Result<&'a Element, Error> {
 fn simple_type(e: &Element) -> Result<SimpleType, Error> {
     let t = type_element(e, "the simple type")?;
     let kind = match t.name.as_str() {
-        "Real" => SimpleTypeKind::Real(RealType {
-            quantity: t.string("quantity"),
-            unit: t.string("unit"),
-            display_unit: t.string("displayUnit"),
-            relative_quantity: t.scalar("relativeQuantity", &BOOL)?,
-            min: t.scalar("min", &DOUBLE)?,
-            max: t.scalar("max", &DOUBLE)?,
-            nominal: t.scalar("nominal", &DOUBLE)?,
-            unbounded: t.scalar("unbounded", &BOOL)?,
-        }),
-        "Integer" => SimpleTypeKind::Integer(IntegerType {
-            quantity: t.string("quantity"),
-            min: t.scalar("min", &INT)?,
-            max: t.scalar("max", &INT)?,
-        }),
+        "Real" => SimpleTypeKind::Real(RealAttributes::read(t)?),
+        "Integer" => SimpleTypeKind::Integer(IntegerAttributes::read(t)?),
         "Boolean" => SimpleTypeKind::Boolean,
         "String" => SimpleTypeKind::String,
         _ => SimpleTypeKind::Enumeration(EnumerationType {
@@ -218,23 +205,14 @@ fn scalar_variable(e: &Element) -> Result<ScalarVariable, Error> {
     let kind = match t.name.as_str() {
         "Real" => VariableKind::Real(RealVariable {
             declared_type: t.string("declaredType"),
-            quantity: t.string("quantity"),
-            unit: t.string("unit"),
-            display_unit: t.string("displayUnit"),
-            relative_quantity: t.scalar("relativeQuantity", &BOOL)?,
-            min: t.scalar("min", &DOUBLE)?,
-            max: t.scalar("max", &DOUBLE)?,
-            nominal: t.scalar("nominal", &DOUBLE)?,
-            unbounded: t.scalar("unbounded", &BOOL)?,
+            attributes: RealAttributes::read(t)?,
             start: t.scalar("start", &DOUBLE)?,
             derivative: t.scalar("derivative", &UINT)?,
             reinit: t.scalar("reinit", &BOOL)?,
         }),
         "Integer" => VariableKind::Integer(IntegerVariable {
             declared_type: t.string("declaredType"),
-            quantity: t.string("quantity"),
-            min: t.scalar("min", &INT)?,
-            max: t.scalar("max", &INT)?,
+            attributes: IntegerAttributes::read(t)?,
             start: t.scalar("start", &INT)?,
         }),
         "Boolean" => VariableKind::Boolean(BooleanVariable {
@@ -244,9 +222,7 @@ fn scalar_variable(e: &Element) -> Result<ScalarVariable, Error> {
         "String" => VariableKind::String(StringVariable { declared_type: t.string("declaredType"), start: t.string("start") }),
         _ => VariableKind::Enumeration(EnumerationVariable {
             declared_type: t.required("declaredType")?.to_string(),
-            quantity: t.string("quantity"),
-            min: t.scalar("min", &INT)?,
-            max: t.scalar("max", &INT)?,
+            attributes: IntegerAttributes::read(t)?,
             start: t.scalar("start", &INT)?,
         }),
     };

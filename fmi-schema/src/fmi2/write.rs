@@ -158,20 +158,8 @@ fn write_unit(w: &mut Writer, u: &Unit) {
 fn write_simple_type(w: &mut Writer, t: &SimpleType) {
     w.start(Tag::new("SimpleType").attr("name", &t.name).opt("description", t.description.as_deref()));
     match &t.kind {
-        SimpleTypeKind::Real(r) => w.empty(
-            Tag::new("Real")
-                .opt("quantity", r.quantity.as_deref())
-                .opt("unit", r.unit.as_deref())
-                .opt("displayUnit", r.display_unit.as_deref())
-                .show("relativeQuantity", r.relative_quantity)
-                .double("min", r.min)
-                .double("max", r.max)
-                .double("nominal", r.nominal)
-                .show("unbounded", r.unbounded),
-        ),
-        SimpleTypeKind::Integer(i) => {
-            w.empty(Tag::new("Integer").opt("quantity", i.quantity.as_deref()).show("min", i.min).show("max", i.max))
-        }
+        SimpleTypeKind::Real(r) => w.empty(r.write(Tag::new("Real"))),
+        SimpleTypeKind::Integer(i) => w.empty(i.write(Tag::new("Integer"))),
         SimpleTypeKind::Boolean => w.empty(Tag::new("Boolean")),
         SimpleTypeKind::String => w.empty(Tag::new("String")),
         SimpleTypeKind::Enumeration(e) => {
@@ -207,37 +195,24 @@ fn write_variable(w: &mut Writer, v: &ScalarVariable) {
             .show("canHandleMultipleSetPerTimeInstant", v.can_handle_multiple_set_per_time_instant),
     );
     let tag = match &v.kind {
-        VariableKind::Real(r) => Tag::new("Real")
-            .opt("declaredType", r.declared_type.as_deref())
-            .opt("quantity", r.quantity.as_deref())
-            .opt("unit", r.unit.as_deref())
-            .opt("displayUnit", r.display_unit.as_deref())
-            .show("relativeQuantity", r.relative_quantity)
-            .double("min", r.min)
-            .double("max", r.max)
-            .double("nominal", r.nominal)
-            .show("unbounded", r.unbounded)
+        VariableKind::Real(r) => r
+            .attributes
+            .write(Tag::new("Real").opt("declaredType", r.declared_type.as_deref()))
             .double("start", r.start)
             .show("derivative", r.derivative)
             .show("reinit", r.reinit),
-        VariableKind::Integer(i) => Tag::new("Integer")
-            .opt("declaredType", i.declared_type.as_deref())
-            .opt("quantity", i.quantity.as_deref())
-            .show("min", i.min)
-            .show("max", i.max)
-            .show("start", i.start),
+        VariableKind::Integer(i) => {
+            i.attributes.write(Tag::new("Integer").opt("declaredType", i.declared_type.as_deref())).show("start", i.start)
+        }
         VariableKind::Boolean(b) => {
             Tag::new("Boolean").opt("declaredType", b.declared_type.as_deref()).show("start", b.start)
         }
         VariableKind::String(s) => {
             Tag::new("String").opt("declaredType", s.declared_type.as_deref()).opt("start", s.start.as_deref())
         }
-        VariableKind::Enumeration(e) => Tag::new("Enumeration")
-            .attr("declaredType", &e.declared_type)
-            .opt("quantity", e.quantity.as_deref())
-            .show("min", e.min)
-            .show("max", e.max)
-            .show("start", e.start),
+        VariableKind::Enumeration(e) => {
+            e.attributes.write(Tag::new("Enumeration").attr("declaredType", &e.declared_type)).show("start", e.start)
+        }
     };
     w.empty(tag);
     w.end("ScalarVariable");
