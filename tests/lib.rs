@@ -63,26 +63,37 @@ pub fn fmpy_tool(python: &Path, args: &[&str]) -> String {
     stdout
 }
 
-/// A CSV written by `fmpy_tool.py simulate`: header and rows of numbers.
+/// A CSV written by `fmpy_tool.py simulate` or `cosim run` (`results.csv`):
+/// header and rows, fields per RFC 4180 (String columns quoted).
 pub struct Table {
     pub columns: Vec<String>,
+    /// Each field as a number (NaN for a String or an unreadable field).
     pub rows: Vec<Vec<f64>>,
+    /// Each field's text (unquoted).
+    pub text: Vec<Vec<String>>,
 }
 
 impl Table {
     pub fn read(path: &Path) -> Table {
         let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         let mut lines = text.lines();
-        let columns = lines.next().unwrap_or("").split(',').map(|s| s.trim().to_string()).collect();
-        let rows = lines
-            .filter(|l| !l.trim().is_empty())
-            .map(|l| l.split(',').map(|c| c.trim().parse::<f64>().unwrap_or(f64::NAN)).collect())
-            .collect();
-        Table { columns, rows }
+        let fields = |l: &str| engine_report::csv_fields(l).into_iter().map(|(f, _)| f).collect::<Vec<String>>();
+        let columns = fields(lines.next().unwrap_or("")).into_iter().map(|s| s.trim().to_string()).collect();
+        let text: Vec<Vec<String>> = lines.filter(|l| !l.trim().is_empty()).map(fields).collect();
+        let rows = text.iter().map(|r| r.iter().map(|c| c.trim().parse::<f64>().unwrap_or(f64::NAN)).collect()).collect();
+        Table { columns, rows, text }
+    }
+    fn index(&self, name: &str) -> usize {
+        self.columns.iter().position(|c| c == name).unwrap_or_else(|| panic!("no column `{name}` in {:?}", self.columns))
     }
     pub fn col(&self, name: &str) -> Vec<f64> {
-        let i = self.columns.iter().position(|c| c == name).unwrap_or_else(|| panic!("no column `{name}` in {:?}", self.columns));
+        let i = self.index(name);
         self.rows.iter().map(|r| r[i]).collect()
+    }
+    /// A column's fields as text (a String column's values).
+    pub fn text_col(&self, name: &str) -> Vec<String> {
+        let i = self.index(name);
+        self.text.iter().map(|r| r[i].clone()).collect()
     }
 }
 

@@ -17,10 +17,15 @@ pub struct View<'a> {
     pub time: f64,
     /// Step that led here (0 at the initial point).
     pub step: f64,
-    /// Current outputs of every unit (`System::units[i].outputs` order).
+    /// Current outputs of every unit (`System::units[i].outputs` order; Integers
+    /// and Enumerations as exact integers, Booleans 0/1, Strings 0 here).
     pub outputs: &'a [Vec<f64>],
+    /// The String outputs, by unit and output index (empty for units without any).
+    pub strings: &'a [Vec<String>],
     /// Recorded columns: (unit, output index).
     pub columns: &'a [(usize, usize)],
+    /// The type of each recorded column.
+    pub column_types: &'a [crate::fmi::VarType],
     /// Whether this point is on the output grid (or every point when there is no grid).
     pub sample: bool,
     /// Whether recording has started (after settling cycles).
@@ -30,9 +35,30 @@ pub struct View<'a> {
 }
 
 impl View<'_> {
-    /// The recorded values, in column order.
+    /// The recorded values, in column order (a String column is 0).
     pub fn recorded(&self) -> impl Iterator<Item = f64> + '_ {
         self.columns.iter().map(|&(u, o)| self.outputs[u][o])
+    }
+
+    /// The text of recorded column `k` if it is a String column.
+    pub fn text(&self, k: usize) -> Option<&str> {
+        let (u, o) = self.columns[k];
+        (self.column_types.get(k) == Some(&crate::fmi::VarType::String)).then(|| self.strings[u][o].as_str())
+    }
+}
+
+/// `s` as an RFC 4180 field: in double quotes, each `"` doubled.
+pub fn csv_quoted(s: &str) -> String {
+    format!("\"{}\"", s.replace('"', "\"\""))
+}
+
+/// A header name as an RFC 4180 field: as it is, unless it holds a comma, a
+/// double quote or a line break (then quoted).
+fn csv_name(s: &str) -> std::borrow::Cow<'_, str> {
+    if s.contains([',', '"', '\n', '\r']) {
+        csv_quoted(s).into()
+    } else {
+        s.into()
     }
 }
 
@@ -54,7 +80,9 @@ pub trait Observer {
 }
 
 /// Streams `results.csv`: `time`, then one column per recorded variable,
-/// written at the sampled points in 1 MiB blocks. The first I/O error is kept
+/// written at the sampled points in 1 MiB blocks. Reals in the shortest form
+/// that reads back to the same `f64`, Integers and Enumerations as integers,
+/// Booleans as 0/1, Strings quoted per RFC 4180 (`"a ""b"""`). The first I/O error is kept
 /// and reported by [`CsvWriter::close`].
 pub struct CsvWriter {
     out: Option<std::io::BufWriter<std::fs::File>>,
@@ -84,8 +112,16 @@ impl CsvWriter {
         use std::fmt::Write as _;
         self.line.clear();
         let _ = write!(self.line, "{}", view.time);
-        for x in view.recorded() {
-            let _ = write!(self.line, ",{x}");
+        for (k, x) in view.recorded().enumerate() {
+            // An integer-valued f64 prints without a fraction ("3", "-1", "0").
+            match view.text(k) {
+                None => {
+                    let _ = write!(self.line, ",{x}");
+                }
+                Some(s) => {
+                    let _ = write!(self.line, ",{}", csv_quoted(s));
+                }
+            }
         }
         self.line.push('\n');
         let line = std::mem::take(&mut self.line);
@@ -112,7 +148,7 @@ impl Observer for CsvWriter {
         let mut header = String::from("time");
         for n in names {
             header.push(',');
-            header.push_str(n);
+            header.push_str(&csv_name(n));
         }
         header.push('\n');
         self.write(&header);

@@ -6,9 +6,11 @@
 //! `cosim check` prints that plan ([`System::describe`]).
 //!
 //! Rules checked (each error names the file, line and variable): FMUs open and
-//! load; variables exist; connections go from an output to an input, both
-//! `Real`, with equal declared units; no input has two sources; settings name a
-//! parameter or input of a compatible type; unconnected inputs have a start
+//! load; variables exist; connections go from an output to an input of the
+//! same type (Reals with equal declared units, Enumerations of the same type,
+//! also Enumeration -> Integer: `connectable`); no input has two sources;
+//! settings name a parameter or input of a compatible type (an Enumeration
+//! also by item name); unconnected inputs have a start
 //! value; recorded patterns match something; each `[[coupling]]`
 //! names two declared units, the force unit provides directional derivatives,
 //! the two are connected both ways, and every `<F_in>__d_<k>` input of the
@@ -50,6 +52,53 @@ pub struct InputPlan {
     /// extrapolated force minus the part the motion unit's linearisation
     /// accounts for, instead of the plain extrapolation.
     pub hold: bool,
+    /// The input's type (what sets it: `fmi2SetReal`, `fmi2SetInteger` for
+    /// Integer and Enumeration, `fmi2SetBoolean`, `fmi2SetString`).
+    pub var_type: VarType,
+    /// A discrete signal (source or input not a continuous Real,
+    /// [`crate::fmi::Variable::is_discrete`]): held over a step, never
+    /// extrapolated, not in the error estimate.
+    pub discrete: bool,
+}
+
+/// Value references of one FMI type and the positions (in a unit's `outputs`
+/// or `inputs`) their values belong to.
+#[derive(Clone, Debug, Default)]
+pub struct Group {
+    pub vrs: Vec<u32>,
+    pub at: Vec<usize>,
+}
+
+/// A unit's outputs or inputs by the `fmi2Get*`/`fmi2Set*` function that
+/// reads or sets them (Enumerations with the Integers).
+#[derive(Clone, Debug, Default)]
+pub struct ByType {
+    pub real: Group,
+    pub integer: Group,
+    pub boolean: Group,
+    pub string: Group,
+}
+
+impl ByType {
+    fn new(types: impl Iterator<Item = (u32, VarType)>) -> ByType {
+        let mut g = ByType::default();
+        for (k, (vr, t)) in types.enumerate() {
+            let group = match t {
+                VarType::Real => &mut g.real,
+                VarType::Integer | VarType::Enumeration => &mut g.integer,
+                VarType::Boolean => &mut g.boolean,
+                VarType::String => &mut g.string,
+            };
+            group.vrs.push(vr);
+            group.at.push(k);
+        }
+        g
+    }
+
+    /// Whether every value is a Real (then one `fmi2GetReal`/`fmi2SetReal` of all, in order).
+    pub fn only_real(&self) -> bool {
+        self.integer.vrs.is_empty() && self.boolean.vrs.is_empty() && self.string.vrs.is_empty()
+    }
 }
 
 /// What the algorithm does with one unit.
@@ -58,9 +107,16 @@ pub struct UnitPlan {
     pub name: String,
     pub fmu: Arc<Fmu>,
     pub settings: Vec<(u32, String, Value)>,
-    /// Real variables read at each communication point.
+    /// Variables read at each communication point (every type; the values of
+    /// all but Strings are kept as `f64`: Integers and Enumerations exactly,
+    /// Booleans as 0/1).
     pub outputs: Vec<u32>,
     pub output_names: Vec<String>,
+    pub output_types: Vec<VarType>,
+    /// `outputs` by type, for the reads.
+    pub output_groups: ByType,
+    /// `inputs` by type, for the sets.
+    pub input_groups: ByType,
     /// For each of `outputs`: whether it depends directly on a connected input.
     pub output_feedthrough: Vec<bool>,
     pub inputs: Vec<InputPlan>,
@@ -85,6 +141,8 @@ pub struct System {
     /// Recorded columns: (unit, index into outputs), with names `instance.variable`.
     pub columns: Vec<(usize, usize)>,
     pub column_names: Vec<String>,
+    /// The type of each column (how `results.csv` writes it).
+    pub column_types: Vec<VarType>,
     /// For `cycles`: (unit, output index) of the crank angle.
     pub cycle_variable: Option<(usize, usize)>,
     /// The crank angle [rad] (cycle variable, or `crank.theta`), for `failure.cycle_angle_deg`.
@@ -225,6 +283,10 @@ impl System {
                     {
                         Value::Integer(*x as i32)
                     }
+                    (VarType::Enumeration, toml::Value::String(name)) => match v.items.iter().find(|(n, _)| n == name) {
+                        Some((_, x)) => Value::Integer(*x),
+                        None => return Err(bad(enum_value_error(&u.name, v, &format!("`{name}`")))),
+                    },
                     (VarType::Boolean, toml::Value::Boolean(b)) => Value::Boolean(*b),
                     (VarType::String, toml::Value::String(x)) => {
                         Value::String(resolve_file_value(&file, x))
@@ -249,6 +311,9 @@ impl System {
                 settings,
                 outputs: Vec::new(),
                 output_names: Vec::new(),
+                output_types: Vec::new(),
+                output_groups: ByType::default(),
+                input_groups: ByType::default(),
                 output_feedthrough: Vec::new(),
                 inputs: Vec::new(),
                 power_loss: None,
@@ -261,12 +326,15 @@ impl System {
             .map(|(i, u)| (u.name.as_str(), i))
             .collect();
 
-        fn read_index(p: &mut UnitPlan, vr: u32, name: &str) -> usize {
-            if let Some(i) = p.outputs.iter().position(|&v| v == vr) {
+        fn read_index(p: &mut UnitPlan, vr: u32, name: &str, ty: VarType) -> usize {
+            // A value reference may alias variables of different types (FMI 2.0.4
+            // section 2.2.7): the type is part of the key.
+            if let Some(i) = (0..p.outputs.len()).find(|&i| p.outputs[i] == vr && p.output_types[i] == ty) {
                 return i;
             }
             p.outputs.push(vr);
             p.output_names.push(name.to_string());
+            p.output_types.push(ty);
             p.outputs.len() - 1
         }
 
@@ -305,21 +373,7 @@ impl System {
                     ),
                 ));
             }
-            if fv.var_type != tv.var_type {
-                return Err(err(
-                    here,
-                    format!(
-                        "type mismatch: `{fname}` is {} but `{tname}` is {}",
-                        fv.var_type, tv.var_type
-                    ),
-                ));
-            }
-            if fv.var_type != VarType::Real {
-                return Err(err(
-                    here,
-                    format!("`{fname}` -> `{tname}`: only Real connections are supported"),
-                ));
-            }
+            connectable(&fv, &fname, &tv, &tname).map_err(|m| err(here, m))?;
             if let (Some(a), Some(b)) = (&fv.unit, &tv.unit) {
                 if a != b {
                     return Err(err(
@@ -331,7 +385,7 @@ impl System {
             if let Some(prev) = fed.insert((tu, tv.vr), c.line) {
                 return Err(err(here, format!("input `{tname}` already has a source (connection at line {prev}); an input takes one source")));
             }
-            let src_out = read_index(&mut units[fu], fv.vr, &c.from.1);
+            let src_out = read_index(&mut units[fu], fv.vr, &c.from.1, fv.var_type);
             units[tu].inputs.push(InputPlan {
                 vr: tv.vr,
                 name: c.to.1.clone(),
@@ -339,6 +393,8 @@ impl System {
                 src_out,
                 atol: 0.0,
                 hold: false,
+                var_type: tv.var_type,
+                discrete: fv.is_discrete() || tv.is_discrete(),
             });
         }
         // Unconnected inputs need a start value.
@@ -363,26 +419,28 @@ impl System {
         let mut columns = Vec::new();
         let mut column_names = Vec::new();
         let out_line = scenario.lines.get("output").copied();
-        let mut add_column = |units: &mut Vec<UnitPlan>, ui: usize, vr: u32, var: &str| {
-            let oi = read_index(&mut units[ui], vr, var);
+        let mut column_types = Vec::new();
+        let mut add_column = |units: &mut Vec<UnitPlan>, ui: usize, vr: u32, var: &str, ty: VarType| {
+            let oi = read_index(&mut units[ui], vr, var, ty);
             if !columns.contains(&(ui, oi)) {
                 columns.push((ui, oi));
                 column_names.push(format!("{}.{}", units[ui].name, var));
+                column_types.push(ty);
             }
         };
         match &scenario.record {
             None => {
                 for ui in 0..units.len() {
-                    let vars: Vec<(u32, String)> = units[ui]
+                    let vars: Vec<(u32, String, VarType)> = units[ui]
                         .fmu
                         .md
                         .variables
                         .iter()
-                        .filter(|v| v.causality == Causality::Output && v.var_type == VarType::Real)
-                        .map(|v| (v.vr, v.name.clone()))
+                        .filter(|v| v.causality == Causality::Output)
+                        .map(|v| (v.vr, v.name.clone(), v.var_type))
                         .collect();
-                    for (vr, name) in vars {
-                        add_column(&mut units, ui, vr, &name);
+                    for (vr, name, ty) in vars {
+                        add_column(&mut units, ui, vr, &name, ty);
                     }
                 }
             }
@@ -390,21 +448,20 @@ impl System {
                 for pat in patterns {
                     let mut hit = false;
                     for ui in 0..units.len() {
-                        let vars: Vec<(u32, String, Causality)> = units[ui]
+                        let vars: Vec<(u32, String, Causality, VarType)> = units[ui]
                             .fmu
                             .md
                             .variables
                             .iter()
-                            .filter(|v| v.var_type == VarType::Real)
-                            .map(|v| (v.vr, v.name.clone(), v.causality))
+                            .map(|v| (v.vr, v.name.clone(), v.causality, v.var_type))
                             .collect();
-                        for (vr, name, causality) in vars {
+                        for (vr, name, causality, ty) in vars {
                             let full = format!("{}.{}", units[ui].name, name);
-                            // Wildcards select outputs; an exact name may be any Real variable.
+                            // Wildcards select outputs; an exact name may be any variable.
                             if (pat.contains('*') && causality == Causality::Output && glob(pat, &full))
                                 || *pat == full
                             {
-                                add_column(&mut units, ui, vr, &name);
+                                add_column(&mut units, ui, vr, &name, ty);
                                 hit = true;
                             }
                         }
@@ -412,7 +469,7 @@ impl System {
                     if !hit {
                         return Err(err(
                             out_line,
-                            format!("record pattern `{pat}` matches no Real variable"),
+                            format!("record pattern `{pat}` matches no Real variable, nor one of another type (wildcards match outputs, an exact `instance.variable` any variable)"),
                         ));
                     }
                 }
@@ -427,7 +484,7 @@ impl System {
                 .filter(|v| v.causality == Causality::Output && v.var_type == VarType::Real)
             {
                 let vr = v.vr;
-                p.power_loss = Some(read_index(p, vr, "power_loss"));
+                p.power_loss = Some(read_index(p, vr, "power_loss", VarType::Real));
             }
         }
         // A Real variable `inst.var` named in `[simulation]`, read as an output:
@@ -442,7 +499,7 @@ impl System {
                 .filter(|v| v.var_type == VarType::Real)
                 .ok_or_else(|| err(line, format!("{what}: unit `{inst}` has no Real variable `{var}`")))?
                 .vr;
-            Ok::<_, ScenarioError>((ui, read_index(&mut units[ui], vr, var)))
+            Ok::<_, ScenarioError>((ui, read_index(&mut units[ui], vr, var, VarType::Real)))
         };
         let cycle_variable = match &scenario.stop {
             Stop::Cycles { variable: (inst, var), .. } => Some(sim_variable(
@@ -476,8 +533,12 @@ impl System {
                 .find("theta")
                 .filter(|v| v.var_type == VarType::Real && v.causality == Causality::Output)?;
             let vr = v.vr;
-            Some((ui, read_index(&mut units[ui], vr, "theta")))
+            Some((ui, read_index(&mut units[ui], vr, "theta", VarType::Real)))
         });
+        for p in units.iter_mut() {
+            p.output_groups = ByType::new(p.outputs.iter().copied().zip(p.output_types.iter().copied()));
+            p.input_groups = ByType::new(p.inputs.iter().map(|i| (i.vr, i.var_type)));
+        }
         // Feedthrough of each read output from connected inputs.
         for p in units.iter_mut() {
             let md = &p.fmu.md;
@@ -571,6 +632,7 @@ impl System {
             units,
             columns,
             column_names,
+            column_types,
             cycle_variable,
             angle_variable,
             settle_signals,
@@ -584,6 +646,52 @@ impl System {
     /// The value of a start attribute, for `inspect`.
     pub fn fmt_start(s: &Option<StartValue>) -> String {
         s.as_ref().map(|v| v.to_string()).unwrap_or_default()
+    }
+}
+
+/// "`unit.var` is an Enumeration of type `T`: VALUE is none of its items (a=1, b=2)".
+fn enum_value_error(unit: &str, v: &crate::fmi::Variable, value: &str) -> String {
+    let items: Vec<String> = v.items.iter().map(|(n, x)| format!("{n} = {x}")).collect();
+    format!(
+        "`{unit}.{}` is an Enumeration of type `{}`: {value} is none of its items ({}); give an item's name or value",
+        v.name,
+        v.declared_type.as_deref().unwrap_or("?"),
+        items.join(", ")
+    )
+}
+
+/// Whether output `from` (named `fname`) may feed input `to` (`tname`): the
+/// same type, and for an Enumeration the same enumeration type (name and
+/// items); an Enumeration output may also feed an Integer input (both are
+/// `fmi2Integer`, and every item is an integer), not the other way round (an
+/// Integer may be no item of the type). Reals must have equal declared units
+/// (checked by the caller). Errors name both variables and their types.
+fn connectable(from: &crate::fmi::Variable, fname: &str, to: &crate::fmi::Variable, tname: &str) -> Result<(), String> {
+    let enum_type = |v: &crate::fmi::Variable| {
+        let items: Vec<String> = v.items.iter().map(|(n, x)| format!("{n}={x}")).collect();
+        format!("Enumeration `{}` ({})", v.declared_type.as_deref().unwrap_or("?"), items.join(", "))
+    };
+    match (from.var_type, to.var_type) {
+        (VarType::Enumeration, VarType::Enumeration) => {
+            if from.declared_type == to.declared_type && from.items == to.items {
+                Ok(())
+            } else {
+                Err(format!(
+                    "enumeration type mismatch: `{fname}` is {} but `{tname}` is {}; an Enumeration connects to an Enumeration of the same type",
+                    enum_type(from),
+                    enum_type(to)
+                ))
+            }
+        }
+        (VarType::Enumeration, VarType::Integer) => Ok(()),
+        (VarType::Integer, VarType::Enumeration) => Err(format!(
+            "type mismatch: `{fname}` is Integer but `{tname}` is {}: an Integer may take values that are no item; connect an Enumeration of that type (an Enumeration output may feed an Integer input, not the reverse)",
+            enum_type(to)
+        )),
+        (a, b) if a == b => Ok(()),
+        (a, b) => Err(format!(
+            "type mismatch: `{fname}` is {a} but `{tname}` is {b}; a connection joins two variables of the same type (Real, Integer, Boolean, String, or Enumeration; also Enumeration -> Integer)"
+        )),
     }
 }
 
@@ -917,7 +1025,9 @@ impl System {
                 let stepped_before = alg.kind == crate::scenario::Kind::GaussSeidel
                     && o.gauss_seidel.iter().position(|&x| x == i.src_unit)
                         < o.gauss_seidel.iter().position(|&x| x == u);
-                let how = if i.hold && p_order == 0 {
+                let how = if i.discrete {
+                    "discrete: held over the step, not in the error estimate".to_string()
+                } else if i.hold && p_order == 0 {
                     "coupled force: zero-order hold + Jacobian".to_string()
                 } else if i.hold {
                     format!("coupled force: order {p_order} extrapolation minus the linearised part + Jacobian")
@@ -929,7 +1039,13 @@ impl System {
                     format!("extrapolation order {p_order}")
                 };
                 // Whether the input moves over the step (else the value at the step start).
-                let moving = if i.hold { p_order > 0 } else { stepped_before || p_order > 0 };
+                let moving = if i.discrete {
+                    false
+                } else if i.hold {
+                    p_order > 0
+                } else {
+                    stepped_before || p_order > 0
+                };
                 let pass = if !moving {
                     ""
                 } else if p.can_interpolate {
@@ -943,6 +1059,7 @@ impl System {
                     ""
                 };
                 let atol = match &alg.control {
+                    Some(_) if i.discrete => "no error test".to_string(),
                     Some(_) => format!("atol {:e}", i.atol),
                     None => "no error test".to_string(),
                 };

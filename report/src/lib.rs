@@ -42,6 +42,7 @@ mod signal;
 mod table;
 
 pub use overview::time_series_overview;
+pub use table::csv_fields;
 pub use compare::{compare_runs, key_metrics, ComparedRun, Comparison};
 pub use metrics::{
     AtAngle, BearingMetrics, EngineMetrics, FilmMinimum, FrictionRange, OrderAmplitude, PowerShare,

@@ -1,5 +1,7 @@
 //! Reading `results.csv` as the master writes it: a header `time,inst.var,...`
-//! then one row of numbers per sample.
+//! then one row of numbers per sample (String columns are RFC 4180 quoted
+//! fields, `"a ""b"", c"`: read as NaN, as they are no numbers; a String with
+//! a line break makes its row unreadable, and it is dropped).
 //!
 //! The reader is tolerant because it must also read the results of a failed run:
 //! a last line without its newline (the writer stopped mid-line) is dropped, a
@@ -23,6 +25,45 @@ pub struct Table {
     index: HashMap<String, usize>,
     /// What was repaired while reading (dropped rows, unparsable fields).
     pub warnings: Vec<String>,
+}
+
+/// The fields of one CSV line per RFC 4180, each with whether it was quoted
+/// (`a,"b ""c"", d"` -> `a`, `b "c", d`); an unterminated quote runs to the end.
+pub fn csv_fields(line: &str) -> Vec<(String, bool)> {
+    let mut fields = Vec::new();
+    let mut chars = line.chars().peekable();
+    loop {
+        let mut field = String::new();
+        let quoted = chars.peek() == Some(&'"');
+        if quoted {
+            chars.next();
+            while let Some(c) = chars.next() {
+                if c != '"' {
+                    field.push(c);
+                } else if chars.peek() == Some(&'"') {
+                    chars.next();
+                    field.push('"');
+                } else {
+                    break;
+                }
+            }
+        }
+        // Up to the next comma (after a quoted field, what follows its closing quote is dropped).
+        let mut more = false;
+        for c in chars.by_ref() {
+            if c == ',' {
+                more = true;
+                break;
+            }
+            if !quoted {
+                field.push(c);
+            }
+        }
+        fields.push((field, quoted));
+        if !more {
+            return fields;
+        }
+    }
 }
 
 impl Table {
@@ -49,10 +90,9 @@ impl Table {
                 None => return Err("empty file: no header line".into()),
             }
         };
-        let names: Vec<String> = header
-            .trim_end_matches('\r')
-            .split(',')
-            .map(|s| s.trim().trim_matches('"').to_string())
+        let names: Vec<String> = csv_fields(header.trim_end_matches('\r'))
+            .into_iter()
+            .map(|(s, _)| s.trim().to_string())
             .collect();
         if names.first().map(String::as_str) != Some("time") {
             return Err(format!(
@@ -76,17 +116,19 @@ impl Table {
                 warnings.push(format!("results.csv: last line {} is incomplete (no newline: the run stopped while writing it) and was dropped", no + 1));
                 break;
             }
-            let fields: Vec<&str> = line.split(',').collect();
+            let fields = csv_fields(line);
             if fields.len() != ncol {
                 bad_width += 1;
                 first_bad_line.get_or_insert(no + 1);
                 continue;
             }
             let mut row = Vec::with_capacity(ncol);
-            for f in &fields {
+            for (f, quoted) in &fields {
                 match f.trim().parse::<f64>() {
-                    Ok(v) => row.push(v),
-                    Err(_) => {
+                    Ok(v) if !quoted => row.push(v),
+                    // A quoted field is a String value: no number, and no repair either.
+                    _ if *quoted => row.push(f64::NAN),
+                    _ => {
                         bad_field += 1;
                         row.push(f64::NAN);
                     }
@@ -143,6 +185,18 @@ impl Table {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fields_are_split_per_rfc_4180() {
+        let f = csv_fields(r#"1,"a ""b"", c",,"",2.5"#);
+        let want: Vec<(String, bool)> = [("1", false), ("a \"b\", c", true), ("", false), ("", true), ("2.5", false)]
+            .iter()
+            .map(|&(s, q)| (s.to_string(), q))
+            .collect();
+        assert_eq!(f, want);
+        let t = Table::parse("time,u.s,u.x\n0,\"p, q\",1\n").unwrap();
+        assert!(t.columns[1][0].is_nan() && t.columns[2][0] == 1.0 && t.warnings.is_empty());
+    }
 
     // Expected values: the literal text of the CSV in each test.
     #[test]

@@ -12,7 +12,9 @@
 //! (`atol` per connection, [`crate::system::InputPlan::atol`]) and reduced to
 //! one number `err` with the RMS norm (default) or the max norm. The
 //! connection with the largest weighted defect is the one that limits the
-//! step (`limiting_signals` in the summary).
+//! step (`limiting_signals` in the summary). Discrete connections
+//! (`InputPlan::discrete`) are held, not extrapolated: a jump there is an
+//! event, not an error a smaller step would reduce, so they are left out.
 //!
 //! Architecture invariant: reads values only; never calls a unit and never
 //! decides on the step (the [`super::controller`] does).
@@ -45,7 +47,7 @@ impl Master<'_> {
     pub(super) fn worst_connection(&self, c: &ErrorControl) -> String {
         let mut worst = (0.0, String::new());
         for (u, p) in self.sys.units.iter().enumerate() {
-            for j in 0..p.inputs.len() {
+            for j in (0..p.inputs.len()).filter(|&j| !p.inputs[j].discrete) {
                 let (d, e) = self.defect(u, j, c);
                 let e = e.abs();
                 if e >= worst.0 {
@@ -64,7 +66,8 @@ impl Master<'_> {
         let mut argmax = None;
         let mut count = 0usize;
         for (u, p) in self.sys.units.iter().enumerate() {
-            for j in 0..p.inputs.len() {
+            // Discrete signals are held; their jumps are no coupling error.
+            for j in (0..p.inputs.len()).filter(|&j| !p.inputs[j].discrete) {
                 let e = self.defect(u, j, c).1;
                 sum += e * e;
                 if e.abs() > max {

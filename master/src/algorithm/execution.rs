@@ -238,7 +238,9 @@ impl<'a, 's> Execution<'a, 's> {
             time: t0,
             step: 0.0,
             outputs: out,
+            strings: &e.m.strings,
             columns: &sys.columns,
+            column_types: &sys.column_types,
             sample: true,
             recording,
             progress: Some(0.0),
@@ -469,6 +471,7 @@ impl<'a, 's> Execution<'a, 's> {
             inst.time = t_new;
         }
         self.m.hist.push(t_new, &self.m.out);
+        self.m.accept_strings();
         let sample = if sys.scenario.interval.is_some() {
             if on_grid {
                 self.next_out_k += 1;
@@ -521,7 +524,9 @@ impl<'a, 's> Execution<'a, 's> {
             time: t_new,
             step: h,
             outputs: out,
+            strings: &self.m.strings,
             columns: &sys.columns,
+            column_types: &sys.column_types,
             sample,
             recording: self.recording,
             progress,
@@ -551,7 +556,9 @@ impl<'a, 's> Execution<'a, 's> {
             time: m.time,
             step: 0.0,
             outputs: &m.out,
+            strings: &m.strings,
             columns: &m.sys.columns,
+            column_types: &m.sys.column_types,
             sample,
             recording: self.recording,
             progress: Some(1.0),

@@ -57,6 +57,7 @@ mod jacobian;
 mod propagation;
 mod rollback;
 mod step;
+mod values;
 
 pub use controller::{Controller, StepMode};
 pub use execution::{Execution, Outcome, Rejection, Status, StepOutcome, Stopped};
@@ -90,6 +91,11 @@ pub struct Master<'s> {
     pub sys: &'s System,
     pub inst: Vec<Instance>,
     out: Vec<Vec<f64>>,
+    /// String outputs, by output index (empty for units without any; [`values`]).
+    strings: Vec<Vec<String>>,
+    /// `strings` at the last accepted point.
+    accepted_strings: Vec<Vec<String>>,
+    typed: Vec<values::TypedScratch>,
     hist: History,
     scratch: Vec<Scratch>,
     mode: StepMode,
@@ -126,6 +132,14 @@ impl<'s> Master<'s> {
             .map(|p| vec![0.0; p.outputs.len()])
             .collect();
         let hist = History::new(&out);
+        let strings: Vec<Vec<String>> = sys
+            .units
+            .iter()
+            .map(|p| {
+                let n = if p.output_groups.string.vrs.is_empty() { 0 } else { p.outputs.len() };
+                vec![String::new(); n]
+            })
+            .collect();
         let scratch = sys
             .units
             .iter()
@@ -156,6 +170,9 @@ impl<'s> Master<'s> {
             sys,
             inst,
             out,
+            accepted_strings: strings.clone(),
+            strings,
+            typed: vec![values::TypedScratch::default(); sys.units.len()],
             hist,
             scratch,
             mode,
@@ -169,9 +186,14 @@ impl<'s> Master<'s> {
         })
     }
 
-    /// Current outputs of every unit.
+    /// Current outputs of every unit (Strings: see [`Master::strings`]).
     pub fn outputs(&self) -> &[Vec<f64>] {
         &self.out
+    }
+
+    /// Current String outputs of every unit, by output index (empty for a unit without any).
+    pub fn strings(&self) -> &[Vec<String>] {
+        &self.strings
     }
 
     /// Set the scenario's settings, initialize every unit, and resolve the initial values.
@@ -206,6 +228,7 @@ impl<'s> Master<'s> {
         self.propagate(t0, alg.init_tolerance, alg.init_max_iterations)?;
         self.check_finite(t0)?;
         self.hist.push(t0, &self.out);
+        self.accept_strings();
         self.time = t0;
         self.initialized = true;
         Ok(())

@@ -32,22 +32,14 @@ impl Master<'_> {
             let mut scale_ok = true;
             for &u in order {
                 let p = &sys.units[u];
-                let s = &mut self.scratch[u];
-                for (j, i) in p.inputs.iter().enumerate() {
-                    s.values[j] = self.out[i.src_unit][i.src_out];
-                }
-                self.inst[u]
-                    .set_real(&s.vrs, &s.values)
-                    .map_err(Failure::Call)?;
+                self.set_unit_inputs(u)?;
                 if p.has_feedthrough() {
                     if has_loops {
-                        s.old.copy_from_slice(&self.out[u]);
+                        self.scratch[u].old.copy_from_slice(&self.out[u]);
                     }
-                    self.inst[u]
-                        .get_real(&p.outputs, &mut self.out[u])
-                        .map_err(Failure::Call)?;
+                    self.read_unit(u)?;
                     if has_loops {
-                        for (a, b) in s.old.iter().zip(&self.out[u]) {
+                        for (a, b) in self.scratch[u].old.iter().zip(&self.out[u]) {
                             let d = (a - b).abs();
                             residual = residual.max(d);
                             if d > tol * (1.0 + b.abs()) || !d.is_finite() {
@@ -83,13 +75,12 @@ impl Master<'_> {
     /// (`read_after_inputs`).
     pub(super) fn read_outputs(&mut self, t: f64, all: bool) -> Result<(), Failure> {
         let sys = self.sys;
-        for (u, inst) in self.inst.iter_mut().enumerate() {
-            inst.time = t;
+        for u in 0..self.inst.len() {
+            self.inst[u].time = t;
             if !all && sys.ordering.read_after_inputs[u] {
                 continue;
             }
-            inst.get_real(&sys.units[u].outputs, &mut self.out[u])
-                .map_err(Failure::Call)?;
+            self.read_unit(u)?;
         }
         Ok(())
     }

@@ -68,7 +68,10 @@ impl Master<'_> {
         let mut any_curv = false;
         for (j, i) in p.inputs.iter().enumerate() {
             let y0 = self.hist.newest()[i.src_unit][i.src_out];
-            let (c1, c2) = if i.hold {
+            let (c1, c2) = if i.discrete {
+                // A discrete signal is held ([`super::values`]).
+                (0.0, 0.0)
+            } else if i.hold {
                 // Coupled force: extrapolated force minus the part the motion unit's
                 // linearisation accounts for (crate::coupling); order 0 = zero-order hold.
                 Self::coupled_force_poly(sys, &self.hist, &self.cpl, u, j, p_order)
@@ -93,6 +96,9 @@ impl Master<'_> {
             s.der_orders.clear();
             s.der_values.clear();
             for (j, &vr) in s.vrs.iter().enumerate() {
+                if p.inputs[j].discrete {
+                    continue;
+                }
                 s.der_vrs.push(vr);
                 s.der_orders.push(1);
                 s.der_values.push(s.c1[j]);
@@ -110,9 +116,7 @@ impl Master<'_> {
             for j in 0..s.values.len() {
                 s.values[j] += hm * (s.c1[j] + hm * s.c2[j]);
             }
-            self.inst[u]
-                .set_real(&s.vrs, &s.values)
-                .map_err(Failure::Call)
+            self.set_real_inputs(u)
         }
     }
 
@@ -197,9 +201,7 @@ impl Master<'_> {
                     if done.discarded.is_some() {
                         break;
                     }
-                    self.inst[u]
-                        .get_real(&sys.units[u].outputs, &mut self.out[u])
-                        .map_err(Failure::Call)?;
+                    self.read_unit(u)?;
                     stepped[u] = true;
                 }
             }

@@ -243,12 +243,12 @@ fn main() -> ExitCode {
                     println!("warning: {w}");
                 }
                 println!(
-                    "{:<28} {:<20} {:<11} {:<8} {:<8} {:<14} description",
+                    "{:<28} {:<20} {:<11} {:<11} {:<8} {:<14} description",
                     "name", "causality", "variability", "type", "unit", "start"
                 );
                 for v in &md.variables {
                     println!(
-                        "{:<28} {:<20} {:<11} {:<8} {:<8} {:<14} {}",
+                        "{:<28} {:<20} {:<11} {:<11} {:<8} {:<14} {}",
                         v.name,
                         v.causality,
                         v.variability,

@@ -333,6 +333,53 @@ impl Instance {
         self.check("fmi2GetReal", s, t)
     }
 
+    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), out.len());
+        let t = Instant::now();
+        // SAFETY: live component; both slices have `vrs.len()` elements.
+        let s = unsafe {
+            (self.fmu.fns.get_integer)(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        };
+        self.check("fmi2GetInteger", s, t)
+    }
+
+    /// `fmi2GetBoolean`; any nonzero `fmi2Boolean` is `true`.
+    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), out.len());
+        let mut raw: Vec<ffi::fmi2Boolean> = vec![ffi::FMI2_FALSE; vrs.len()];
+        let t = Instant::now();
+        // SAFETY: live component; `vrs` and `raw` have `vrs.len()` elements.
+        let s = unsafe {
+            (self.fmu.fns.get_boolean)(self.comp, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr())
+        };
+        for (o, r) in out.iter_mut().zip(&raw) {
+            *o = *r != ffi::FMI2_FALSE;
+        }
+        self.check("fmi2GetBoolean", s, t)
+    }
+
+    /// `fmi2GetString`, copied out at once (the FMU's strings are valid only
+    /// until its next call, FMI 2.0.4 section 2.1.7); a NULL string is empty.
+    pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), out.len());
+        let mut ptrs: Vec<ffi::fmi2String> = vec![std::ptr::null(); vrs.len()];
+        let t = Instant::now();
+        // SAFETY: live component; `vrs` and `ptrs` have `vrs.len()` elements.
+        let s = unsafe {
+            (self.fmu.fns.get_string)(self.comp, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr())
+        };
+        if s == ffi::FMI2_OK || s == ffi::FMI2_WARNING {
+            for (o, &p) in out.iter_mut().zip(&ptrs) {
+                o.clear();
+                if !p.is_null() {
+                    // SAFETY: the FMU returned NUL-terminated strings, valid until its next call.
+                    o.push_str(&unsafe { CStr::from_ptr(p) }.to_string_lossy());
+                }
+            }
+        }
+        self.check("fmi2GetString", s, t)
+    }
+
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let t = Instant::now();

@@ -43,10 +43,33 @@ pub struct Variable {
     pub start: Option<StartValue>,
     /// The variable's `unit`, else that of its declared type (Real only).
     pub unit: Option<String>,
+    /// `declaredType` (for an Enumeration: its type, whose items are `items`).
+    pub declared_type: Option<String>,
+    /// `min` and `max` of a Real, Integer or Enumeration variable: its own,
+    /// else those of its declared type.
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    /// An Enumeration's items (name, value), from its declared type.
+    pub items: Vec<(String, i32)>,
     pub description: String,
     /// For outputs: indices (into `variables`) of the variables it depends on
     /// directly; `None` = unknown (assume all inputs).
     pub dependencies: Option<Vec<usize>>,
+}
+
+impl Variable {
+    /// Whether the value changes only at events (FMI 2.0.4 section 2.2.7): every
+    /// Integer, Boolean, String and Enumeration, and a Real that is not
+    /// `continuous`. The master holds such a signal over a step; it never
+    /// extrapolates it nor counts it in the error estimate.
+    pub fn is_discrete(&self) -> bool {
+        self.var_type != VarType::Real || self.variability != Variability::Continuous
+    }
+
+    /// The name of an Enumeration's item with `value`.
+    pub fn item_name(&self, value: i32) -> Option<&str> {
+        self.items.iter().find(|(_, v)| *v == value).map(|(n, _)| n.as_str())
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -95,6 +118,40 @@ fn variable(md: &fmi2::ModelDescription, v: &fmi2::ScalarVariable) -> Variable {
         VariableKind::Boolean(b) => b.start.map(StartValue::Boolean),
         VariableKind::String(s) => s.start.clone().map(StartValue::String),
     };
+    let declared_type = match &v.kind {
+        VariableKind::Real(r) => r.declared_type.clone(),
+        VariableKind::Integer(i) => i.declared_type.clone(),
+        VariableKind::Enumeration(e) => Some(e.declared_type.clone()),
+        VariableKind::Boolean(b) => b.declared_type.clone(),
+        VariableKind::String(s) => s.declared_type.clone(),
+    };
+    let declared = declared_type.as_deref().and_then(|t| md.simple_type(t)).map(|t| &t.kind);
+    let int = |x: Option<i32>| x.map(f64::from);
+    // (own min, own max, the declared type's min, max)
+    let (min, max, type_min, type_max) = match (&v.kind, declared) {
+        (VariableKind::Real(r), t) => {
+            let t = match t {
+                Some(fmi2::SimpleTypeKind::Real(t)) => (t.min, t.max),
+                _ => (None, None),
+            };
+            (r.attributes.min, r.attributes.max, t.0, t.1)
+        }
+        (VariableKind::Integer(i), t) => {
+            let t = match t {
+                Some(fmi2::SimpleTypeKind::Integer(t)) => (int(t.min), int(t.max)),
+                _ => (None, None),
+            };
+            (int(i.attributes.min), int(i.attributes.max), t.0, t.1)
+        }
+        (VariableKind::Enumeration(e), _) => (int(e.attributes.min), int(e.attributes.max), None, None),
+        _ => (None, None, None, None),
+    };
+    let items = match declared {
+        Some(fmi2::SimpleTypeKind::Enumeration(e)) if v.var_type() == VarType::Enumeration => {
+            e.items.iter().map(|i| (i.name.clone(), i.value)).collect()
+        }
+        _ => Vec::new(),
+    };
     Variable {
         name: v.name.clone(),
         vr: v.value_reference,
@@ -103,6 +160,10 @@ fn variable(md: &fmi2::ModelDescription, v: &fmi2::ScalarVariable) -> Variable {
         var_type: v.var_type(),
         start,
         unit: md.unit_of(v).map(str::to_string),
+        declared_type,
+        min: min.or(type_min),
+        max: max.or(type_max),
+        items,
         description: v.description.clone().unwrap_or_default(),
         dependencies: None,
     }

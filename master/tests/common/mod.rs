@@ -24,7 +24,7 @@ fn target_dir() -> PathBuf {
         .unwrap_or_else(|| workspace().join("target"))
 }
 
-/// Folder holding test_osc_mass1.fmu, test_osc_mass2.fmu, test_faulty.fmu
+/// Folder holding test_osc_mass1.fmu, test_osc_mass2.fmu, test_faulty.fmu, test_types.fmu
 /// (exported with the `fmu-export` packer, once per test binary).
 pub fn fmus() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
@@ -43,6 +43,7 @@ pub fn fmus() -> &'static Path {
                 "test_osc_mass1",
                 "test_osc_mass2",
                 "test_faulty",
+                "test_types",
                 "--out",
             ])
             .arg(&out)
