@@ -265,8 +265,8 @@ impl System {
                 };
                 if !matches!(v.causality, Causality::Parameter | Causality::Input) {
                     return Err(bad(format!(
-                        "`{}.{}` is a {} and cannot be set (only parameters and inputs)",
-                        u.name, s.variable, v.causality
+                        "`{}.{}` is {} and cannot be set (only parameters and inputs)",
+                        u.name, s.variable, a_an(v.causality)
                     )));
                 }
                 if v.variability == Variability::Constant {
@@ -359,8 +359,8 @@ impl System {
                 return Err(err(
                     here,
                     format!(
-                        "`{fname}` is a {}, not an output; connections go from an output",
-                        fv.causality
+                        "`{fname}` is {}, not an output; connections go from an output",
+                        a_an(fv.causality)
                     ),
                 ));
             }
@@ -368,8 +368,8 @@ impl System {
                 return Err(err(
                     here,
                     format!(
-                        "`{tname}` is a {}, not an input; connections go to an input",
-                        tv.causality
+                        "`{tname}` is {}, not an input; connections go to an input",
+                        a_an(tv.causality)
                     ),
                 ));
             }
@@ -649,6 +649,13 @@ impl System {
     }
 }
 
+/// `word` with its indefinite article: "a parameter", "an output", "an Integer".
+fn a_an(word: impl std::fmt::Display) -> String {
+    let w = word.to_string();
+    let vowel = w.starts_with(|c: char| "aeiouAEIOU".contains(c));
+    format!("{} {w}", if vowel { "an" } else { "a" })
+}
+
 /// "`unit.var` is an Enumeration of type `T`: VALUE is none of its items (a=1, b=2)".
 fn enum_value_error(unit: &str, v: &crate::fmi::Variable, value: &str) -> String {
     let items: Vec<String> = v.items.iter().map(|(n, x)| format!("{n} = {x}")).collect();
@@ -765,8 +772,8 @@ fn resolve_coupling(
             };
             if v.causality != Causality::Input || v.var_type != VarType::Real {
                 return Err(format!(
-                    "[[coupling]] `{motion}.{name}` must be a Real input (dF/dk of `{motion}.{}` with respect to `{motion}.{k_name}`), but it is a {} {}",
-                    fin.name, v.var_type, v.causality
+                    "[[coupling]] `{motion}.{name}` must be a Real input (dF/dk of `{motion}.{}` with respect to `{motion}.{k_name}`), but it is {} {}",
+                    fin.name, a_an(v.var_type), v.causality
                 ));
             }
             if let Some(l) = fed.get(&(mu, v.vr)) {
@@ -1076,6 +1083,16 @@ impl System {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn articles_follow_the_word() {
+        use crate::fmi::md::Causality;
+        assert_eq!(super::a_an(Causality::Output), "an output");
+        assert_eq!(super::a_an(Causality::Input), "an input");
+        assert_eq!(super::a_an(Causality::Local), "a local");
+        assert_eq!(super::a_an(super::VarType::Integer), "an Integer");
+        assert_eq!(super::a_an(super::VarType::Real), "a Real");
+    }
+
     #[test]
     fn glob_matches_stars() {
         assert!(super::glob("crank.*", "crank.theta"));

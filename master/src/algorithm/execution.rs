@@ -374,9 +374,12 @@ impl<'a, 's> Execution<'a, 's> {
                 }
             };
         }
-        let propagated = if attempt.terminate.is_some() {
-            // A unit that asked to stop accepts no more inputs: only read the final outputs.
-            self.m.read_outputs(t_new, true)
+        let propagated = if let Some(stopped) = attempt.terminated_unit {
+            // A unit that asked to stop accepts no more inputs: read every final
+            // output, then pass them on to the other units.
+            self.m
+                .read_outputs(t_new, true)
+                .and_then(|()| self.m.propagate_inputs_except(t_new, alg.init_tolerance, alg.init_max_iterations, Some(stopped)))
         } else if alg.kind == Kind::GaussSeidel {
             // Every unit's outputs were read right after its fmi2DoStep.
             for inst in &mut self.m.inst {

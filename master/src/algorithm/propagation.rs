@@ -22,6 +22,11 @@ impl Master<'_> {
 
     /// [`Master::propagate`] without the initial read (outputs are already current).
     pub(super) fn propagate_inputs(&mut self, t: f64, tol: f64, max_iter: u32) -> Result<(), Failure> {
+        self.propagate_inputs_except(t, tol, max_iter, None)
+    }
+
+    /// [`Master::propagate_inputs`], leaving out unit `skip` (one that asked to stop).
+    pub(super) fn propagate_inputs_except(&mut self, t: f64, tol: f64, max_iter: u32, skip: Option<usize>) -> Result<(), Failure> {
         let sys = self.sys;
         let order = &sys.ordering.propagation;
         let has_loops = sys.ordering.has_loops;
@@ -31,6 +36,9 @@ impl Master<'_> {
             let mut residual: f64 = 0.0;
             let mut scale_ok = true;
             for &u in order {
+                if skip == Some(u) {
+                    continue;
+                }
                 let p = &sys.units[u];
                 self.set_unit_inputs(u)?;
                 if p.has_feedthrough() {

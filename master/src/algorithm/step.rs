@@ -27,6 +27,8 @@ pub(super) struct Attempt {
     pub discarded: Option<(usize, String)>,
     /// A unit that asked to stop (`fmi2Discard` with `fmi2Terminated`): name, messages.
     pub terminate: Option<(String, String)>,
+    /// Its index.
+    pub terminated_unit: Option<usize>,
 }
 
 impl Attempt {
@@ -37,6 +39,12 @@ impl Attempt {
             Err(e) if e.status == FailStatus::Discard => {
                 let why = e.messages.join(" | ");
                 if inst.terminated() {
+                    let why = if why.is_empty() {
+                        format!("fmi2DoStep from t = {} s returned fmi2Discard with fmi2Terminated (the unit logged no reason)", e.time)
+                    } else {
+                        why
+                    };
+                    self.terminated_unit.get_or_insert(u);
                     self.terminate.get_or_insert((inst.name.clone(), why));
                 } else if self.discarded.is_none() {
                     self.discarded = Some((u, why));
