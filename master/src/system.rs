@@ -298,6 +298,7 @@ impl System {
                         )))
                     }
                 };
+                admissible(&u.name, v, &value).map_err(bad)?;
                 settings.push((v.vr, s.variable.clone(), value));
             }
             units.push(UnitPlan {
@@ -647,6 +648,32 @@ impl System {
     pub fn fmt_start(s: &Option<StartValue>) -> String {
         s.as_ref().map(|v| v.to_string()).unwrap_or_default()
     }
+}
+
+/// Whether a setting's `value` of variable `v` (of unit `unit`) is one the
+/// model description admits: within the declared `min`/`max` (the variable's,
+/// else its declared type's) and, for an Enumeration, one of its items.
+fn admissible(unit: &str, v: &crate::fmi::Variable, value: &Value) -> Result<(), String> {
+    let x = match value {
+        Value::Real(x) => *x,
+        Value::Integer(i) => f64::from(*i),
+        Value::Boolean(_) | Value::String(_) => return Ok(()),
+    };
+    if v.var_type == VarType::Enumeration && !v.items.is_empty() && v.item_name(x as i32).is_none() {
+        return Err(enum_value_error(unit, v, &x.to_string()));
+    }
+    let below = v.min.is_some_and(|lo| x < lo);
+    let above = v.max.is_some_and(|hi| x > hi);
+    if below || above || x.is_nan() && (v.min.is_some() || v.max.is_some()) {
+        let bound = |b: Option<f64>, inf: &str| b.map(|b| b.to_string()).unwrap_or_else(|| inf.to_string());
+        return Err(format!(
+            "`{unit}.{}` = {x} is outside its declared range [{}, {}] (min/max in the model description)",
+            v.name,
+            bound(v.min, "-inf"),
+            bound(v.max, "inf")
+        ));
+    }
+    Ok(())
 }
 
 /// `word` with its indefinite article: "a parameter", "an output", "an Integer".

@@ -73,11 +73,26 @@ fn set_and_start_values_of_every_type() {
     // b's unconnected inputs keep their start values ("", 0).
     assert_eq!(rows[0], r#"0,2,-6,1,"plain!","!",1"#);
     // A value of the wrong type, an Integer out of range: exit 2 naming the variable.
-    for (set, needle) in [("a.n=1.5", "`a.n` is Integer but the value `1.5` is not"), ("a.b=3", "`a.b` is Boolean"), ("a.n=3000000000", "`a.n` is Integer")] {
+    for (set, needle) in [
+        ("a.n=1.5", "`a.n` is Integer but the value `1.5` is not"),
+        ("a.b=3", "`a.b` is Boolean"),
+        ("a.n=3000000000", "`a.n` is Integer"),
+        ("a.stair_period=20", "--set: `a.stair_period` = 20 is outside its declared range [0.001, 10]"),
+        ("a.stair_period=0", "--set: `a.stair_period` = 0 is outside its declared range [0.001, 10]"),
+    ] {
         let (code, _, err) = cli(&["check", &s, "--set", set]);
         assert_eq!(code, 2, "{set}: {err}");
         assert!(err.contains(needle), "{set}: {err}");
     }
+}
+
+#[test]
+fn a_parameter_outside_its_range_in_the_scenario_names_file_line_and_variable() {
+    let d = tempfile::tempdir().unwrap();
+    let s = write(d.path(), &two_units("step = 0.5", &[], "").replace("x = 1.5\n", "x = 1.5\nstair_period = 11.0\n"));
+    let (code, _, err) = cli(&["check", &s]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains(&format!("{s}:12: `a.stair_period` = 11 is outside its declared range [0.001, 10]")), "{err}");
 }
 
 #[test]

@@ -181,10 +181,22 @@ fn every_reference_fmu_through_a_feedthrough_equals_fmpy() {
     }
 }
 
-/// A connection of mismatched types between Reference FMUs is exit 2, naming both.
+/// A connection of mismatched types between Reference FMUs is exit 2, naming
+/// both; so is a parameter outside its min/max or an Enumeration value that is no item.
 #[test]
 fn mistyped_reference_fmu_connections_are_refused() {
     let dir = tempfile::tempdir().unwrap();
+    let ball = dir.path().join("ball.toml");
+    std::fs::write(&ball, header(1.0, 0.1) + &unit("u", "BouncingBall") + &unit("ft", "Feedthrough")).unwrap();
+    for (set, needle) in [
+        ("u.e=0.2", "--set: `u.e` = 0.2 is outside its declared range [0.5, 1]"),
+        ("ft.Enumeration_input=3", "--set: `ft.Enumeration_input` is an Enumeration of type `Option`: 3 is none of its items (Option 1 = 1, Option 2 = 2)"),
+    ] {
+        let run = Command::new(cosim_bin()).arg("check").arg(&ball).args(["--set", set]).output().unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{err}");
+        assert!(err.contains(needle), "{err}");
+    }
     for (from, to, needle) in [
         ("src.counter", "ft.Float64_continuous_input", "`src.counter` is Integer but `ft.Float64_continuous_input` is Real"),
         ("src.counter", "ft.Enumeration_input", "`src.counter` is Integer but `ft.Enumeration_input` is Enumeration `Option`"),

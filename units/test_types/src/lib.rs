@@ -15,7 +15,7 @@ use fmu_export::{boolean, declare_variables, integer, real, string, Ctx, ModelSp
 
 declare_variables! {
     pub fn variables;
-    STAIR_PERIOD = real("stair_period").parameter().start(0.25).unit("s").describe("period of `stair`");
+    STAIR_PERIOD = real("stair_period").parameter().start(0.25).unit("s").min(1e-3).max(10.0).describe("period of `stair` (min and max for the master's range checks)");
     X = real("x").input().start(0.0).describe("Real input");
     N = integer("n").input().start_int(0).describe("Integer input");
     B = boolean("b").input().start_bool(false).describe("Boolean input");
