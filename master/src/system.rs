@@ -6,9 +6,11 @@
 //! `cosim check` prints that plan ([`System::describe`]).
 //!
 //! Rules checked (each error names the file, line and variable): FMUs open and
-//! load; variables exist; connections go from an output to an input, both
-//! `Real`, with equal declared units; no input has two sources; settings name a
-//! parameter or input of a compatible type; unconnected inputs have a start
+//! load; variables exist; connections go from an output to an input of the
+//! same type (Reals with equal declared units, Enumerations of the same type,
+//! also Enumeration -> Integer: `connectable`); no input has two sources;
+//! settings name a parameter or input of a compatible type (an Enumeration
+//! also by item name); unconnected inputs have a start
 //! value; recorded patterns match something; each `[[coupling]]`
 //! names two declared units, the force unit provides directional derivatives,
 //! the two are connected both ways, and every `<F_in>__d_<k>` input of the
@@ -57,6 +59,59 @@ pub struct InputPlan {
     /// extrapolated force minus the part the motion unit's linearisation
     /// accounts for, instead of the plain extrapolation.
     pub hold: bool,
+    /// The input's type (what sets it: `fmi2SetReal`, `fmi2SetInteger` for
+    /// Integer and Enumeration, `fmi2SetBoolean`, `fmi2SetString`).
+    pub var_type: VarType,
+    /// A discrete signal (source or input not a continuous Real,
+    /// [`crate::fmi::Variable::is_discrete`]): held over a step, never
+    /// extrapolated, not in the error estimate.
+    pub discrete: bool,
+}
+
+/// Value references of one FMI type and the positions (in a unit's `outputs`
+/// or `inputs`) their values belong to.
+#[derive(Clone, Debug, Default)]
+pub struct Group {
+    /// The value references, in call order.
+    pub vrs: Vec<u32>,
+    /// For each, its position in the unit's `outputs` or `inputs`.
+    pub at: Vec<usize>,
+}
+
+/// A unit's outputs or inputs by the `fmi2Get*`/`fmi2Set*` function that
+/// reads or sets them (Enumerations with the Integers).
+#[derive(Clone, Debug, Default)]
+pub struct ByType {
+    /// Read or set with `fmi2GetReal` / `fmi2SetReal`.
+    pub real: Group,
+    /// `fmi2GetInteger` / `fmi2SetInteger` (Integers and Enumerations).
+    pub integer: Group,
+    /// `fmi2GetBoolean` / `fmi2SetBoolean`.
+    pub boolean: Group,
+    /// `fmi2GetString` / `fmi2SetString`.
+    pub string: Group,
+}
+
+impl ByType {
+    fn new(types: impl Iterator<Item = (u32, VarType)>) -> ByType {
+        let mut g = ByType::default();
+        for (k, (vr, t)) in types.enumerate() {
+            let group = match t {
+                VarType::Real => &mut g.real,
+                VarType::Integer | VarType::Enumeration => &mut g.integer,
+                VarType::Boolean => &mut g.boolean,
+                VarType::String => &mut g.string,
+            };
+            group.vrs.push(vr);
+            group.at.push(k);
+        }
+        g
+    }
+
+    /// Whether every value is a Real (then one `fmi2GetReal`/`fmi2SetReal` of all, in order).
+    pub fn only_real(&self) -> bool {
+        self.integer.vrs.is_empty() && self.boolean.vrs.is_empty() && self.string.vrs.is_empty()
+    }
 }
 
 /// What the algorithm does with one unit.
@@ -68,10 +123,18 @@ pub struct UnitPlan {
     pub fmu: Arc<Fmu>,
     /// Parameter and start values set before initialization: value reference, variable name, value.
     pub settings: Vec<(u32, String, Value)>,
-    /// Real variables read at each communication point.
+    /// Variables read at each communication point (every type; the values of
+    /// all but Strings are kept as `f64`: Integers and Enumerations exactly,
+    /// Booleans as 0/1).
     pub outputs: Vec<u32>,
     /// Variable names of [`UnitPlan::outputs`].
     pub output_names: Vec<String>,
+    /// FMI type of each of [`UnitPlan::outputs`].
+    pub output_types: Vec<VarType>,
+    /// `outputs` by type, for the reads.
+    pub output_groups: ByType,
+    /// `inputs` by type, for the sets.
+    pub input_groups: ByType,
     /// For each of `outputs`: whether it depends directly on a connected input.
     pub output_feedthrough: Vec<bool>,
     /// Its connected inputs.
@@ -103,6 +166,8 @@ pub struct System {
     pub columns: Vec<(usize, usize)>,
     /// `instance.variable` of each column, the CSV header after `time`.
     pub column_names: Vec<String>,
+    /// The type of each column (how `results.csv` writes it).
+    pub column_types: Vec<VarType>,
     /// For `cycles`: (unit, output index) of the crank angle.
     pub cycle_variable: Option<(usize, usize)>,
     /// The crank angle (rad) (cycle variable, or `crank.theta`), for `failure.cycle_angle_deg`.
@@ -229,8 +294,8 @@ impl System {
                 };
                 if !matches!(v.causality, Causality::Parameter | Causality::Input) {
                     return Err(bad(format!(
-                        "`{}.{}` is a {} and cannot be set (only parameters and inputs)",
-                        u.name, s.variable, v.causality
+                        "`{}.{}` is {} and cannot be set (only parameters and inputs)",
+                        u.name, s.variable, a_an(v.causality)
                     )));
                 }
                 if v.variability == Variability::Constant {
@@ -247,6 +312,10 @@ impl System {
                     {
                         Value::Integer(*x as i32)
                     }
+                    (VarType::Enumeration, toml::Value::String(name)) => match v.items.iter().find(|(n, _)| n == name) {
+                        Some((_, x)) => Value::Integer(*x),
+                        None => return Err(bad(enum_value_error(&u.name, v, &format!("`{name}`")))),
+                    },
                     (VarType::Boolean, toml::Value::Boolean(b)) => Value::Boolean(*b),
                     (VarType::String, toml::Value::String(x)) => {
                         Value::String(resolve_file_value(&file, x))
@@ -258,6 +327,7 @@ impl System {
                         )))
                     }
                 };
+                admissible(&u.name, v, &value).map_err(bad)?;
                 settings.push((v.vr, s.variable.clone(), value));
             }
             units.push(UnitPlan {
@@ -271,6 +341,9 @@ impl System {
                 settings,
                 outputs: Vec::new(),
                 output_names: Vec::new(),
+                output_types: Vec::new(),
+                output_groups: ByType::default(),
+                input_groups: ByType::default(),
                 output_feedthrough: Vec::new(),
                 inputs: Vec::new(),
                 power_loss: None,
@@ -283,12 +356,15 @@ impl System {
             .map(|(i, u)| (u.name.as_str(), i))
             .collect();
 
-        fn read_index(p: &mut UnitPlan, vr: u32, name: &str) -> usize {
-            if let Some(i) = p.outputs.iter().position(|&v| v == vr) {
+        fn read_index(p: &mut UnitPlan, vr: u32, name: &str, ty: VarType) -> usize {
+            // A value reference may alias variables of different types (FMI 2.0.4
+            // section 2.2.7): the type is part of the key.
+            if let Some(i) = (0..p.outputs.len()).find(|&i| p.outputs[i] == vr && p.output_types[i] == ty) {
                 return i;
             }
             p.outputs.push(vr);
             p.output_names.push(name.to_string());
+            p.output_types.push(ty);
             p.outputs.len() - 1
         }
 
@@ -313,8 +389,8 @@ impl System {
                 return Err(err(
                     here,
                     format!(
-                        "`{fname}` is a {}, not an output; connections go from an output",
-                        fv.causality
+                        "`{fname}` is {}, not an output; connections go from an output",
+                        a_an(fv.causality)
                     ),
                 ));
             }
@@ -322,26 +398,12 @@ impl System {
                 return Err(err(
                     here,
                     format!(
-                        "`{tname}` is a {}, not an input; connections go to an input",
-                        tv.causality
+                        "`{tname}` is {}, not an input; connections go to an input",
+                        a_an(tv.causality)
                     ),
                 ));
             }
-            if fv.var_type != tv.var_type {
-                return Err(err(
-                    here,
-                    format!(
-                        "type mismatch: `{fname}` is {} but `{tname}` is {}",
-                        fv.var_type, tv.var_type
-                    ),
-                ));
-            }
-            if fv.var_type != VarType::Real {
-                return Err(err(
-                    here,
-                    format!("`{fname}` -> `{tname}`: only Real connections are supported"),
-                ));
-            }
+            connectable(&fv, &fname, &tv, &tname).map_err(|m| err(here, m))?;
             if let (Some(a), Some(b)) = (&fv.unit, &tv.unit) {
                 if a != b {
                     return Err(err(
@@ -353,7 +415,7 @@ impl System {
             if let Some(prev) = fed.insert((tu, tv.vr), c.line) {
                 return Err(err(here, format!("input `{tname}` already has a source (connection at line {prev}); an input takes one source")));
             }
-            let src_out = read_index(&mut units[fu], fv.vr, &c.from.1);
+            let src_out = read_index(&mut units[fu], fv.vr, &c.from.1, fv.var_type);
             units[tu].inputs.push(InputPlan {
                 vr: tv.vr,
                 name: c.to.1.clone(),
@@ -361,6 +423,8 @@ impl System {
                 src_out,
                 atol: 0.0,
                 hold: false,
+                var_type: tv.var_type,
+                discrete: fv.is_discrete() || tv.is_discrete(),
             });
         }
         // Unconnected inputs need a start value.
@@ -385,26 +449,28 @@ impl System {
         let mut columns = Vec::new();
         let mut column_names = Vec::new();
         let out_line = scenario.lines.get("output").copied();
-        let mut add_column = |units: &mut Vec<UnitPlan>, ui: usize, vr: u32, var: &str| {
-            let oi = read_index(&mut units[ui], vr, var);
+        let mut column_types = Vec::new();
+        let mut add_column = |units: &mut Vec<UnitPlan>, ui: usize, vr: u32, var: &str, ty: VarType| {
+            let oi = read_index(&mut units[ui], vr, var, ty);
             if !columns.contains(&(ui, oi)) {
                 columns.push((ui, oi));
                 column_names.push(format!("{}.{}", units[ui].name, var));
+                column_types.push(ty);
             }
         };
         match &scenario.record {
             None => {
                 for ui in 0..units.len() {
-                    let vars: Vec<(u32, String)> = units[ui]
+                    let vars: Vec<(u32, String, VarType)> = units[ui]
                         .fmu
                         .md
                         .variables
                         .iter()
-                        .filter(|v| v.causality == Causality::Output && v.var_type == VarType::Real)
-                        .map(|v| (v.vr, v.name.clone()))
+                        .filter(|v| v.causality == Causality::Output)
+                        .map(|v| (v.vr, v.name.clone(), v.var_type))
                         .collect();
-                    for (vr, name) in vars {
-                        add_column(&mut units, ui, vr, &name);
+                    for (vr, name, ty) in vars {
+                        add_column(&mut units, ui, vr, &name, ty);
                     }
                 }
             }
@@ -412,21 +478,20 @@ impl System {
                 for pat in patterns {
                     let mut hit = false;
                     for ui in 0..units.len() {
-                        let vars: Vec<(u32, String, Causality)> = units[ui]
+                        let vars: Vec<(u32, String, Causality, VarType)> = units[ui]
                             .fmu
                             .md
                             .variables
                             .iter()
-                            .filter(|v| v.var_type == VarType::Real)
-                            .map(|v| (v.vr, v.name.clone(), v.causality))
+                            .map(|v| (v.vr, v.name.clone(), v.causality, v.var_type))
                             .collect();
-                        for (vr, name, causality) in vars {
+                        for (vr, name, causality, ty) in vars {
                             let full = format!("{}.{}", units[ui].name, name);
-                            // Wildcards select outputs; an exact name may be any Real variable.
+                            // Wildcards select outputs; an exact name may be any variable.
                             if (pat.contains('*') && causality == Causality::Output && glob(pat, &full))
                                 || *pat == full
                             {
-                                add_column(&mut units, ui, vr, &name);
+                                add_column(&mut units, ui, vr, &name, ty);
                                 hit = true;
                             }
                         }
@@ -434,7 +499,7 @@ impl System {
                     if !hit {
                         return Err(err(
                             out_line,
-                            format!("record pattern `{pat}` matches no Real variable"),
+                            format!("record pattern `{pat}` matches no Real variable, nor one of another type (wildcards match outputs, an exact `instance.variable` any variable)"),
                         ));
                     }
                 }
@@ -449,7 +514,7 @@ impl System {
                 .filter(|v| v.causality == Causality::Output && v.var_type == VarType::Real)
             {
                 let vr = v.vr;
-                p.power_loss = Some(read_index(p, vr, "power_loss"));
+                p.power_loss = Some(read_index(p, vr, "power_loss", VarType::Real));
             }
         }
         // A Real variable `inst.var` named in `[simulation]`, read as an output:
@@ -464,7 +529,7 @@ impl System {
                 .filter(|v| v.var_type == VarType::Real)
                 .ok_or_else(|| err(line, format!("{what}: unit `{inst}` has no Real variable `{var}`")))?
                 .vr;
-            Ok::<_, ScenarioError>((ui, read_index(&mut units[ui], vr, var)))
+            Ok::<_, ScenarioError>((ui, read_index(&mut units[ui], vr, var, VarType::Real)))
         };
         let cycle_variable = match &scenario.stop {
             Stop::Cycles { variable: (inst, var), .. } => {
@@ -500,8 +565,12 @@ impl System {
                 .find("theta")
                 .filter(|v| v.var_type == VarType::Real && v.causality == Causality::Output)?;
             let vr = v.vr;
-            Some((ui, read_index(&mut units[ui], vr, "theta")))
+            Some((ui, read_index(&mut units[ui], vr, "theta", VarType::Real)))
         });
+        for p in units.iter_mut() {
+            p.output_groups = ByType::new(p.outputs.iter().copied().zip(p.output_types.iter().copied()));
+            p.input_groups = ByType::new(p.inputs.iter().map(|i| (i.vr, i.var_type)));
+        }
         // Feedthrough of each read output from connected inputs.
         for p in units.iter_mut() {
             let md = &p.fmu.md;
@@ -595,6 +664,7 @@ impl System {
             units,
             columns,
             column_names,
+            column_types,
             cycle_variable,
             angle_variable,
             settle_signals,
@@ -608,6 +678,85 @@ impl System {
     /// The value of a start attribute, for `inspect`.
     pub fn fmt_start(s: &Option<StartValue>) -> String {
         s.as_ref().map(|v| v.to_string()).unwrap_or_default()
+    }
+}
+
+/// Whether a setting's `value` of variable `v` (of unit `unit`) is one the
+/// model description admits: within the declared `min`/`max` (the variable's,
+/// else its declared type's) and, for an Enumeration, one of its items.
+fn admissible(unit: &str, v: &crate::fmi::Variable, value: &Value) -> Result<(), String> {
+    let x = match value {
+        Value::Real(x) => *x,
+        Value::Integer(i) => f64::from(*i),
+        Value::Boolean(_) | Value::String(_) => return Ok(()),
+    };
+    if v.var_type == VarType::Enumeration && !v.items.is_empty() && v.item_name(x as i32).is_none() {
+        return Err(enum_value_error(unit, v, &x.to_string()));
+    }
+    let below = v.min.is_some_and(|lo| x < lo);
+    let above = v.max.is_some_and(|hi| x > hi);
+    if below || above || x.is_nan() && (v.min.is_some() || v.max.is_some()) {
+        let bound = |b: Option<f64>, inf: &str| b.map(|b| b.to_string()).unwrap_or_else(|| inf.to_string());
+        return Err(format!(
+            "`{unit}.{}` = {x} is outside its declared range [{}, {}] (min/max in the model description)",
+            v.name,
+            bound(v.min, "-inf"),
+            bound(v.max, "inf")
+        ));
+    }
+    Ok(())
+}
+
+/// `word` with its indefinite article: "a parameter", "an output", "an Integer".
+fn a_an(word: impl std::fmt::Display) -> String {
+    let w = word.to_string();
+    let vowel = w.starts_with(|c: char| "aeiouAEIOU".contains(c));
+    format!("{} {w}", if vowel { "an" } else { "a" })
+}
+
+/// "`unit.var` is an Enumeration of type `T`: VALUE is none of its items (a=1, b=2)".
+fn enum_value_error(unit: &str, v: &crate::fmi::Variable, value: &str) -> String {
+    let items: Vec<String> = v.items.iter().map(|(n, x)| format!("{n} = {x}")).collect();
+    format!(
+        "`{unit}.{}` is an Enumeration of type `{}`: {value} is none of its items ({}); give an item's name or value",
+        v.name,
+        v.declared_type.as_deref().unwrap_or("?"),
+        items.join(", ")
+    )
+}
+
+/// Whether output `from` (named `fname`) may feed input `to` (`tname`): the
+/// same type, and for an Enumeration the same enumeration type (name and
+/// items); an Enumeration output may also feed an Integer input (both are
+/// `fmi2Integer`, and every item is an integer), not the other way round (an
+/// Integer may be no item of the type). Reals must have equal declared units
+/// (checked by the caller). Errors name both variables and their types.
+fn connectable(from: &crate::fmi::Variable, fname: &str, to: &crate::fmi::Variable, tname: &str) -> Result<(), String> {
+    let enum_type = |v: &crate::fmi::Variable| {
+        let items: Vec<String> = v.items.iter().map(|(n, x)| format!("{n}={x}")).collect();
+        format!("Enumeration `{}` ({})", v.declared_type.as_deref().unwrap_or("?"), items.join(", "))
+    };
+    match (from.var_type, to.var_type) {
+        (VarType::Enumeration, VarType::Enumeration) => {
+            if from.declared_type == to.declared_type && from.items == to.items {
+                Ok(())
+            } else {
+                Err(format!(
+                    "enumeration type mismatch: `{fname}` is {} but `{tname}` is {}; an Enumeration connects to an Enumeration of the same type",
+                    enum_type(from),
+                    enum_type(to)
+                ))
+            }
+        }
+        (VarType::Enumeration, VarType::Integer) => Ok(()),
+        (VarType::Integer, VarType::Enumeration) => Err(format!(
+            "type mismatch: `{fname}` is Integer but `{tname}` is {}: an Integer may take values that are no item; connect an Enumeration of that type (an Enumeration output may feed an Integer input, not the reverse)",
+            enum_type(to)
+        )),
+        (a, b) if a == b => Ok(()),
+        (a, b) => Err(format!(
+            "type mismatch: `{fname}` is {a} but `{tname}` is {b}; a connection joins two variables of the same type (Real, Integer, Boolean, String, or Enumeration; also Enumeration -> Integer)"
+        )),
     }
 }
 
@@ -681,8 +830,8 @@ fn resolve_coupling(
             };
             if v.causality != Causality::Input || v.var_type != VarType::Real {
                 return Err(format!(
-                    "[[coupling]] `{motion}.{name}` must be a Real input (dF/dk of `{motion}.{}` with respect to `{motion}.{k_name}`), but it is a {} {}",
-                    fin.name, v.var_type, v.causality
+                    "[[coupling]] `{motion}.{name}` must be a Real input (dF/dk of `{motion}.{}` with respect to `{motion}.{k_name}`), but it is {} {}",
+                    fin.name, a_an(v.var_type), v.causality
                 ));
             }
             if let Some(l) = fed.get(&(mu, v.vr)) {
@@ -941,7 +1090,9 @@ impl System {
                 let stepped_before = alg.kind == crate::scenario::Kind::GaussSeidel
                     && o.gauss_seidel.iter().position(|&x| x == i.src_unit)
                         < o.gauss_seidel.iter().position(|&x| x == u);
-                let how = if i.hold && p_order == 0 {
+                let how = if i.discrete {
+                    "discrete: held over the step, not in the error estimate".to_string()
+                } else if i.hold && p_order == 0 {
                     "coupled force: zero-order hold + Jacobian".to_string()
                 } else if i.hold {
                     format!("coupled force: order {p_order} extrapolation minus the linearised part + Jacobian")
@@ -953,7 +1104,13 @@ impl System {
                     format!("extrapolation order {p_order}")
                 };
                 // Whether the input moves over the step (else the value at the step start).
-                let moving = if i.hold { p_order > 0 } else { stepped_before || p_order > 0 };
+                let moving = if i.discrete {
+                    false
+                } else if i.hold {
+                    p_order > 0
+                } else {
+                    stepped_before || p_order > 0
+                };
                 let pass = if !moving {
                     ""
                 } else if p.can_interpolate {
@@ -967,6 +1124,7 @@ impl System {
                     ""
                 };
                 let atol = match &alg.control {
+                    Some(_) if i.discrete => "no error test".to_string(),
                     Some(_) => format!("atol {:e}", i.atol),
                     None => "no error test".to_string(),
                 };
@@ -983,6 +1141,16 @@ impl System {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn articles_follow_the_word() {
+        use crate::fmi::md::Causality;
+        assert_eq!(super::a_an(Causality::Output), "an output");
+        assert_eq!(super::a_an(Causality::Input), "an input");
+        assert_eq!(super::a_an(Causality::Local), "a local");
+        assert_eq!(super::a_an(super::VarType::Integer), "an Integer");
+        assert_eq!(super::a_an(super::VarType::Real), "a Real");
+    }
+
     #[test]
     fn glob_matches_stars() {
         assert!(super::glob("crank.*", "crank.theta"));

@@ -302,7 +302,9 @@ impl<'a, 's> Execution<'a, 's> {
             time: t0,
             step: 0.0,
             outputs: out,
+            strings: &e.m.strings,
             columns: &sys.columns,
+            column_types: &sys.column_types,
             sample: true,
             recording,
             progress: Some(0.0),
@@ -471,9 +473,12 @@ impl<'a, 's> Execution<'a, 's> {
                 }
             };
         }
-        let propagated = if attempt.terminate.is_some() {
-            // A unit that asked to stop accepts no more inputs: only read the final outputs.
-            self.m.read_outputs(t_new, true)
+        let propagated = if let Some(stopped) = attempt.terminated_unit {
+            // A unit that asked to stop accepts no more inputs: read every final
+            // output, then pass them on to the other units.
+            self.m
+                .read_outputs(t_new, true)
+                .and_then(|()| self.m.propagate_inputs_except(t_new, alg.init_tolerance, alg.init_max_iterations, Some(stopped)))
         } else if alg.kind == Kind::GaussSeidel {
             // Every unit's outputs were read right after its fmi2DoStep.
             for inst in &mut self.m.inst {
@@ -566,6 +571,7 @@ impl<'a, 's> Execution<'a, 's> {
             inst.time = t_new;
         }
         self.m.hist.push(t_new, &self.m.out);
+        self.m.accept_strings();
         let sample = if sys.scenario.interval.is_some() {
             if on_grid {
                 self.next_out_k += 1;
@@ -618,7 +624,9 @@ impl<'a, 's> Execution<'a, 's> {
             time: t_new,
             step: h,
             outputs: out,
+            strings: &self.m.strings,
             columns: &sys.columns,
+            column_types: &sys.column_types,
             sample,
             recording: self.recording,
             progress,
@@ -648,7 +656,9 @@ impl<'a, 's> Execution<'a, 's> {
             time: m.time,
             step: 0.0,
             outputs: &m.out,
+            strings: &m.strings,
             columns: &m.sys.columns,
+            column_types: &m.sys.column_types,
             sample,
             recording: self.recording,
             progress: Some(1.0),

@@ -22,6 +22,11 @@ impl Master<'_> {
 
     /// [`Master::propagate`] without the initial read (outputs are already current).
     pub(super) fn propagate_inputs(&mut self, t: f64, tol: f64, max_iter: u32) -> Result<(), Failure> {
+        self.propagate_inputs_except(t, tol, max_iter, None)
+    }
+
+    /// [`Master::propagate_inputs`], leaving out unit `skip` (one that asked to stop).
+    pub(super) fn propagate_inputs_except(&mut self, t: f64, tol: f64, max_iter: u32, skip: Option<usize>) -> Result<(), Failure> {
         let sys = self.sys;
         let order = &sys.ordering.propagation;
         let has_loops = sys.ordering.has_loops;
@@ -31,23 +36,18 @@ impl Master<'_> {
             let mut residual: f64 = 0.0;
             let mut scale_ok = true;
             for &u in order {
-                let p = &sys.units[u];
-                let s = &mut self.scratch[u];
-                for (j, i) in p.inputs.iter().enumerate() {
-                    s.values[j] = self.out[i.src_unit][i.src_out];
+                if skip == Some(u) {
+                    continue;
                 }
-                self.inst[u]
-                    .set_real(&s.vrs, &s.values)
-                    .map_err(Failure::Call)?;
+                let p = &sys.units[u];
+                self.set_unit_inputs(u)?;
                 if p.has_feedthrough() {
                     if has_loops {
-                        s.old.copy_from_slice(&self.out[u]);
+                        self.scratch[u].old.copy_from_slice(&self.out[u]);
                     }
-                    self.inst[u]
-                        .get_real(&p.outputs, &mut self.out[u])
-                        .map_err(Failure::Call)?;
+                    self.read_unit(u)?;
                     if has_loops {
-                        for (a, b) in s.old.iter().zip(&self.out[u]) {
+                        for (a, b) in self.scratch[u].old.iter().zip(&self.out[u]) {
                             let d = (a - b).abs();
                             residual = residual.max(d);
                             if d > tol * (1.0 + b.abs()) || !d.is_finite() {
@@ -83,13 +83,12 @@ impl Master<'_> {
     /// (`read_after_inputs`).
     pub(super) fn read_outputs(&mut self, t: f64, all: bool) -> Result<(), Failure> {
         let sys = self.sys;
-        for (u, inst) in self.inst.iter_mut().enumerate() {
-            inst.time = t;
+        for u in 0..self.inst.len() {
+            self.inst[u].time = t;
             if !all && sys.ordering.read_after_inputs[u] {
                 continue;
             }
-            inst.get_real(&sys.units[u].outputs, &mut self.out[u])
-                .map_err(Failure::Call)?;
+            self.read_unit(u)?;
         }
         Ok(())
     }

@@ -27,6 +27,8 @@ pub(super) struct Attempt {
     pub discarded: Option<(usize, String)>,
     /// A unit that asked to stop (`fmi2Discard` with `fmi2Terminated`): name, messages.
     pub terminate: Option<(String, String)>,
+    /// Its index.
+    pub terminated_unit: Option<usize>,
 }
 
 impl Attempt {
@@ -37,6 +39,12 @@ impl Attempt {
             Err(e) if e.status == FailStatus::Discard => {
                 let why = e.messages.join(" | ");
                 if inst.terminated() {
+                    let why = if why.is_empty() {
+                        format!("fmi2DoStep from t = {} s returned fmi2Discard with fmi2Terminated (the unit logged no reason)", e.time)
+                    } else {
+                        why
+                    };
+                    self.terminated_unit.get_or_insert(u);
                     self.terminate.get_or_insert((inst.name.clone(), why));
                 } else if self.discarded.is_none() {
                     self.discarded = Some((u, why));
@@ -68,7 +76,10 @@ impl Master<'_> {
         let mut any_curv = false;
         for (j, i) in p.inputs.iter().enumerate() {
             let y0 = self.hist.newest()[i.src_unit][i.src_out];
-            let (c1, c2) = if i.hold {
+            let (c1, c2) = if i.discrete {
+                // A discrete signal is held ([`super::values`]).
+                (0.0, 0.0)
+            } else if i.hold {
                 // Coupled force: extrapolated force minus the part the motion unit's
                 // linearisation accounts for (crate::coupling); order 0 = zero-order hold.
                 Self::coupled_force_poly(sys, &self.hist, &self.cpl, u, j, p_order)
@@ -106,6 +117,9 @@ impl Master<'_> {
             s.der_orders.clear();
             s.der_values.clear();
             for (j, &vr) in s.vrs.iter().enumerate() {
+                if p.inputs[j].discrete {
+                    continue;
+                }
                 s.der_vrs.push(vr);
                 s.der_orders.push(1);
                 s.der_values.push(s.c1[j]);
@@ -123,9 +137,7 @@ impl Master<'_> {
             for j in 0..s.values.len() {
                 s.values[j] += hm * (s.c1[j] + hm * s.c2[j]);
             }
-            self.inst[u]
-                .set_real(&s.vrs, &s.values)
-                .map_err(Failure::Call)
+            self.set_real_inputs(u)
         }
     }
 
@@ -210,9 +222,7 @@ impl Master<'_> {
                     if done.discarded.is_some() {
                         break;
                     }
-                    self.inst[u]
-                        .get_real(&sys.units[u].outputs, &mut self.out[u])
-                        .map_err(Failure::Call)?;
+                    self.read_unit(u)?;
                     stepped[u] = true;
                 }
             }

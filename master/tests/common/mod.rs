@@ -32,7 +32,7 @@ pub fn cache_dir() -> PathBuf {
     target_dir().join("cosim-test-cache")
 }
 
-/// Folder holding test_osc_mass1.fmu, test_osc_mass2.fmu, test_faulty.fmu
+/// Folder holding test_osc_mass1.fmu, test_osc_mass2.fmu, test_faulty.fmu, test_types.fmu
 /// (exported with the `fmu-export` packer, once per test binary). Also points
 /// this process's FMU cache (`COSIM_CACHE_DIR`, read by the library when it
 /// extracts an archive) at [`cache_dir`]: every test reaches its FMUs through
@@ -57,6 +57,7 @@ pub fn fmus() -> &'static Path {
                 "test_osc_mass1",
                 "test_osc_mass2",
                 "test_faulty",
+                "test_types",
                 "--out",
             ])
             .arg(&out)
