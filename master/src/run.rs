@@ -132,6 +132,17 @@ pub fn dry_run(sys: &System) -> Result<(), (crate::algorithm::Failure, i32)> {
     }
 }
 
+/// The declared unit of measure of every recorded column (`""` where the FMU declares none).
+fn column_units(sys: &System) -> Vec<String> {
+    sys.columns
+        .iter()
+        .map(|&(u, o)| {
+            let p = &sys.units[u];
+            p.fmu.md.find(&p.output_names[o]).and_then(|v| v.unit.clone()).unwrap_or_default()
+        })
+        .collect()
+}
+
 /// The step mode the scenario asks for.
 pub fn scenario_mode(sys: &System) -> StepMode {
     match &sys.scenario.algorithm.control {
@@ -292,7 +303,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         "algorithm": sys.scenario.algorithm,
         "instances": instances,
         "error_estimate": stats.errors,
-        "results": { "file": "results.csv", "rows": csv.rows, "columns": sys.column_names },
+        "results": { "file": "results.csv", "rows": csv.rows, "columns": sys.column_names, "units": column_units(sys) },
         "warnings": outcome.warnings,
     });
     match &outcome.status {

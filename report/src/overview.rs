@@ -1,9 +1,11 @@
 //! Plots of any run, engine or not: every recorded variable against time,
 //! one panel each (at most [`MAX_PANELS`], in `results.csv` order), written
-//! to `plots/timeseries.png` and `.svg`.
+//! to `plots/timeseries.png` and `.svg`. Each axis is in its variable's unit
+//! (`summary.json` `results.units`) with an engineering prefix chosen so
+//! that its values lie in [1, 1000) (`p_gas [MPa]`, `h_min [um]`).
 //!
-//! Architecture invariant: reads `results.csv` only; a run with no finite
-//! samples gives an error string, never a panic.
+//! Architecture invariant: reads `results.csv` and `summary.json` only; a
+//! run with no finite samples gives an error string, never a panic.
 
 use crate::table::Table;
 use plotters::coord::Shift;
@@ -17,12 +19,19 @@ pub const MAX_PANELS: usize = 12;
 pub fn time_series_overview(run_dir: &Path) -> Result<Vec<PathBuf>, String> {
     let t = Table::read(&run_dir.join("results.csv")).map_err(|e| e.to_string())?;
     let time = t.columns.first().ok_or("no time column")?;
+    let units = column_units(run_dir);
     let panels: Vec<(String, Vec<(f64, f64)>)> = t
         .names
         .iter()
         .zip(&t.columns)
         .skip(1)
-        .map(|(n, c)| (n.clone(), time.iter().zip(c).filter(|(a, b)| a.is_finite() && b.is_finite()).map(|(a, b)| (*a, *b)).collect::<Vec<_>>()))
+        .enumerate()
+        .map(|(k, (n, c))| (n, c, units.get(k).map(String::as_str).unwrap_or("")))
+        .map(|(n, c, unit)| {
+            let pts: Vec<(f64, f64)> = time.iter().zip(c).filter(|(a, b)| a.is_finite() && b.is_finite()).map(|(a, b)| (*a, *b)).collect();
+            let (factor, label) = engineering(pts.iter().map(|p| p.1.abs()).fold(0.0, f64::max), unit);
+            (format!("{n} [{label}]"), pts.into_iter().map(|(a, b)| (a, b / factor)).collect::<Vec<_>>())
+        })
         .filter(|(_, pts)| pts.len() >= 2)
         .take(MAX_PANELS)
         .collect();
@@ -38,6 +47,30 @@ pub fn time_series_overview(run_dir: &Path) -> Result<Vec<PathBuf>, String> {
     draw(&BitMapBackend::new(&png, size).into_drawing_area(), &panels)?;
     draw(&SVGBackend::new(&svg, size).into_drawing_area(), &panels)?;
     Ok(vec![png, svg])
+}
+
+/// The units of the recorded columns from `summary.json` (empty when absent).
+fn column_units(run_dir: &Path) -> Vec<String> {
+    let Ok(text) = std::fs::read_to_string(run_dir.join("summary.json")) else { return Vec::new() };
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else { return Vec::new() };
+    v["results"]["units"].as_array().map(|a| a.iter().map(|u| u.as_str().unwrap_or("").to_string()).collect()).unwrap_or_default()
+}
+
+/// Engineering notation for values up to `max_abs` in `unit`: the divisor
+/// 10^(3k) that brings them into [1, 1000), and the axis label, the unit with
+/// its SI prefix (`MPa`, `um`) or, for units that take none (K, rad, deg) and
+/// for dimensionless values, `x1e-6 K` style.
+pub fn engineering(max_abs: f64, unit: &str) -> (f64, String) {
+    let k = if max_abs > 0.0 && max_abs.is_finite() { (max_abs.log10() / 3.0).floor().clamp(-5.0, 4.0) as i32 } else { 0 };
+    let factor = 10f64.powi(3 * k);
+    if k == 0 {
+        return (1.0, if unit.is_empty() { "-".into() } else { unit.into() });
+    }
+    const PREFIXES: [(i32, &str); 10] = [(-5, "f"), (-4, "p"), (-3, "n"), (-2, "u"), (-1, "m"), (0, ""), (1, "k"), (2, "M"), (3, "G"), (4, "T")];
+    let prefix = PREFIXES.iter().find(|(e, _)| *e == k).map(|p| p.1).unwrap_or("");
+    let takes_prefix = !unit.is_empty() && !matches!(unit, "K" | "degC" | "rad" | "deg" | "1" | "-" | "%") && !unit.starts_with('1');
+    let label = if takes_prefix { format!("{prefix}{unit}") } else { format!("x1e{} {}", 3 * k, if unit.is_empty() { "-" } else { unit }) };
+    (factor, label)
 }
 
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, panels: &[(String, Vec<(f64, f64)>)]) -> Result<(), String> {
@@ -77,6 +110,20 @@ mod tests {
         let files = time_series_overview(dir.path()).unwrap();
         assert_eq!(files.len(), 2);
         assert!(files.iter().all(|f| std::fs::metadata(f).unwrap().len() > 1000));
+    }
+
+    /// The prefix brings the largest value into [1, 1000): 3.47e6 Pa is
+    /// 3.47 MPa, a 15e-6 m film 15 um, 400 K stays K; a unit without prefixes
+    /// gets a power of ten.
+    #[test]
+    fn engineering_prefixes_bring_values_into_one_to_a_thousand() {
+        assert_eq!(engineering(3.47e6, "Pa"), (1e6, "MPa".to_string()));
+        let (f, l) = engineering(15e-6, "m");
+        assert!((f - 1e-6).abs() < 1e-21 && l == "um" && (15e-6 / f - 15.0).abs() < 1e-9);
+        assert_eq!(engineering(400.0, "K"), (1.0, "K".to_string()));
+        assert_eq!(engineering(2500.0, "rad"), (1e3, "x1e3 rad".to_string()));
+        assert_eq!(engineering(0.5, ""), (1e-3, "x1e-3 -".to_string()));
+        assert_eq!(engineering(0.0, "N"), (1.0, "N".to_string()));
     }
 
     #[test]
