@@ -67,6 +67,17 @@ pub(crate) struct RawScenario {
     /// Interface-Jacobian couplings, one per `[[coupling]]` table ([`crate::coupling`]).
     #[serde(default)]
     pub(crate) coupling: Vec<Spanned<RawCoupling>>,
+    /// `[sweep.slurm]`: options of a design study on Slurm (a run ignores it).
+    #[serde(default)]
+    pub(crate) sweep: Option<RawSweep>,
+}
+
+/// `[sweep]`: what `cosim sweep` reads from the scenario.
+#[derive(Deserialize, Debug, Clone, Default)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawSweep {
+    #[serde(default)]
+    pub(crate) slurm: crate::sweep::slurm::SlurmOptions,
 }
 
 /// `[[coupling]] force = "instance", motion = "instance"`.
@@ -347,6 +358,8 @@ pub struct Scenario {
     pub interval: Option<f64>,
     /// The `[[coupling]]` tables.
     pub couplings: Vec<CouplingDecl>,
+    /// `[sweep.slurm]`: `sbatch` options for `cosim sweep --backend slurm`.
+    pub sweep_slurm: crate::sweep::slurm::SlurmOptions,
     /// Line of each section, for messages.
     pub lines: BTreeMap<&'static str, usize>,
 }
@@ -774,6 +787,7 @@ impl Scenario {
             record,
             interval,
             couplings,
+            sweep_slurm: raw.sweep.map(|s| s.slurm).unwrap_or_default(),
             lines,
         })
     }

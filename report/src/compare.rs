@@ -43,6 +43,8 @@ pub struct Comparison {
     /// Files written (comparison.md, comparison.csv, plots).
     pub files: Vec<PathBuf>,
     pub warnings: Vec<String>,
+    /// The best point of a design study ([`compare_study`]), if one was picked.
+    pub best: Option<crate::study::BestPoint>,
 }
 
 /// The key metrics of a run as (name, unit, value) rows, in a fixed order.
@@ -168,7 +170,7 @@ pub fn key_metrics(m: &EngineMetrics) -> Vec<(String, String, Option<f64>)> {
     r
 }
 
-fn csv_field(s: &str) -> String {
+pub(crate) fn csv_field(s: &str) -> String {
     if s.contains(',') || s.contains('"') {
         format!("\"{}\"", s.replace('"', "\"\""))
     } else {
@@ -198,15 +200,30 @@ pub fn compare_runs(
     out_dir: &Path,
     opts: &ReportOptions,
 ) -> Result<Comparison, ReportError> {
+    compare_study(runs, out_dir, opts, None)
+}
+
+/// [`compare_runs`], and for a design study (the parameters' values of each
+/// run, in the order of `runs`) the design section of `comparison.md`:
+/// scatter plots, rank correlations (`correlations.csv`) and the best point
+/// (see the `study` module).
+pub fn compare_study(
+    runs: &[(String, PathBuf)],
+    out_dir: &Path,
+    opts: &ReportOptions,
+    design: Option<&crate::study::StudyDesign>,
+) -> Result<Comparison, ReportError> {
     std::fs::create_dir_all(out_dir).map_err(|source| ReportError::Io {
         path: out_dir.to_path_buf(),
         source,
     })?;
     let mut loaded: Vec<(String, Run, EngineMetrics)> = Vec::new();
+    let mut loaded_index: Vec<usize> = Vec::new();
     let mut compared = Vec::new();
-    for (label, dir) in runs {
+    for (k, (label, dir)) in runs.iter().enumerate() {
         match Run::load(dir, opts) {
             Ok(run) => {
+                loaded_index.push(k);
                 let m = metrics::compute(&run, opts);
                 compared.push(ComparedRun {
                     label: label.clone(),
@@ -455,6 +472,18 @@ pub fn compare_runs(
             );
         }
     }
+    let mut best = None;
+    if let Some(d) = design {
+        let labels: Vec<String> = loaded.iter().map(|(l, _, _)| l.clone()).collect();
+        let values: Vec<Vec<Option<f64>>> = loaded_index.iter().map(|&k| d.values.get(k).cloned().unwrap_or_default()).collect();
+        let responses: Vec<crate::study::Response> = rows
+            .iter()
+            .map(|(n, u)| crate::study::Response { name: n.clone(), unit: u.clone(), values: (0..loaded.len()).map(|k| value(k, n)).collect() })
+            .collect();
+        let (section, b) = crate::study::design_section(&labels, &values, d, &responses, out_dir, opts.plots, &display, &mut files, &mut warnings)?;
+        md.push_str(&section);
+        best = b;
+    }
     if !warnings.is_empty() {
         let _ = writeln!(md, "## Warnings\n");
         for w in &warnings {
@@ -468,5 +497,6 @@ pub fn compare_runs(
         runs: compared,
         files,
         warnings,
+        best,
     })
 }

@@ -7,7 +7,8 @@
 //! see [`merge_into_summary`]), `report.md` with tables and embedded plots, and
 //! the plots as PNG and SVG under `plots/`. [`compare_runs`] puts several runs
 //! side by side (the bearing swap, design sweeps): `comparison.md`,
-//! `comparison.csv` and overlay plots.
+//! `comparison.csv` and overlay plots; [`compare_study`] adds what a design
+//! study is read with (scatter plots, rank correlations, the best point).
 //!
 //! Crank angle: from `crank.theta` (unwrapped, rad, 0 = firing TDC), shown as
 //! the cycle angle -360..360 deg (suction -360..-180, compression -180..0,
@@ -39,10 +40,12 @@ mod overview;
 mod plot;
 mod run;
 mod signal;
+mod study;
 mod table;
 
 pub use overview::time_series_overview;
-pub use compare::{compare_runs, key_metrics, ComparedRun, Comparison};
+pub use compare::{compare_runs, compare_study, key_metrics, ComparedRun, Comparison};
+pub use study::{parse_best, spearman, BestPoint, Goal, StudyDesign};
 pub use metrics::{
     AtAngle, BearingMetrics, EngineMetrics, FilmMinimum, FrictionRange, OrderAmplitude, PowerShare,
     Range, RingMetrics, SkirtMetrics,

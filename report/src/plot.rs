@@ -87,6 +87,9 @@ pub enum Kind {
     Orders { max_order: f64, x_label: String },
     /// Bars: each line is one bar with a single point (_, value); value labels in %.
     Bars,
+    /// Scatter: each panel's points as dots against the same x quantity,
+    /// panels in a grid of up to three columns.
+    Scatter { x_label: String },
 }
 
 /// A figure: title, kind and panels (stacked, or side by side for orbits).
@@ -121,6 +124,10 @@ fn size(fig: &Figure) -> (u32, u32) {
         Kind::Orbit { .. } => (540 * n, 600),
         Kind::Orders { .. } => (1200, 80 + 330 * n),
         Kind::Bars => (900, 520),
+        Kind::Scatter { .. } => {
+            let cols = n.min(3);
+            (440 * cols, 60 + 330 * n.div_ceil(cols))
+        }
     }
 }
 
@@ -207,6 +214,59 @@ fn render<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Re
                 bar_panel(&body, p)?;
             }
         }
+        Kind::Scatter { x_label } => {
+            let cols = panels.len().clamp(1, 3);
+            let areas = body.split_evenly((panels.len().div_ceil(cols), cols));
+            for (a, p) in areas.iter().zip(&panels) {
+                scatter_panel(a, p, x_label)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// x range of a panel's points, padded by 5 % (a single x gets +-10 %).
+fn x_range(panel: &Panel) -> (f64, f64) {
+    let xs = panel.lines.iter().flat_map(|l| l.segments.iter().flatten().map(|p| p.0)).filter(|x| x.is_finite());
+    let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x), b.max(x)));
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= 1e-12 * (hi.abs() + lo.abs()).max(1e-300) {
+        let d = if hi == 0.0 { 1.0 } else { 0.1 * hi.abs() };
+        return (lo - d, hi + d);
+    }
+    let d = hi - lo;
+    (lo - 0.05 * d, hi + 0.05 * d)
+}
+
+fn scatter_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, panel: &Panel, x_label: &str) -> Result<(), String> {
+    let (x0, x1) = x_range(panel);
+    let (y0, y1) = y_range(panel, false);
+    let mut chart = ChartBuilder::on(area)
+        .margin(MARGIN)
+        .margin_right(MARGIN_RIGHT)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .y_desc(&panel.y_label)
+        .x_desc(x_label)
+        .x_labels(5)
+        .y_labels(6)
+        .light_line_style(RGBColor(242, 242, 242))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .draw()
+        .map_err(e)?;
+    for l in &panel.lines {
+        let c = color(l.color);
+        chart
+            .draw_series(l.segments.iter().flatten().filter(|p| p.0.is_finite() && p.1.is_finite()).map(|&p| Circle::new(p, 4, c.filled())))
+            .map_err(e)?;
     }
     Ok(())
 }

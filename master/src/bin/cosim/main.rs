@@ -1,6 +1,8 @@
 //! `cosim`: the command line over the library (commands, files and exit codes as README.md and master/ARCHITECTURE.md document them).
 //! Exit codes: 0 success, 1 the simulation failed after it started, 2 bad input.
 
+mod sweep;
+
 use clap::{Parser, Subcommand};
 use cosim::scenario::Scenario;
 use cosim::system::System;
@@ -40,28 +42,12 @@ enum Cmd {
     },
     /// List an FMU's variables and capabilities.
     Inspect { fmu: PathBuf },
-    /// Design study: run the scenario at every combination of the varied values, in parallel.
-    Sweep {
-        scenario: PathBuf,
-        /// A parameter and its values: UNIT.VAR=v1,v2,... (repeatable; the points are all combinations).
-        #[arg(long = "vary", value_name = "UNIT.VAR=v1,v2,...", required = true)]
-        vary: Vec<String>,
-        /// Output folder: one sub-folder per point, plus sweep.json and the comparison.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Settings applied to every point: UNIT.VAR=VALUE (repeatable).
-        #[arg(long = "set", value_name = "UNIT.VAR=VALUE")]
-        set: Vec<String>,
-        /// Override the stop time of every point [s].
-        #[arg(long)]
-        stop: Option<f64>,
-        /// Parallel runs (default: the number of cores).
-        #[arg(long)]
-        jobs: Option<usize>,
-    },
+    /// Design study: the scenario at every point of a design (lists or sampled ranges), run locally or on Slurm;
+    /// `cosim sweep status OUT` shows a study's progress, `--resume OUT` reruns what did not succeed.
+    Sweep(Box<sweep::SweepArgs>),
 }
 
-fn load(scenario: &Path, set: &[String], stop: Option<f64>) -> Result<System, String> {
+pub(crate) fn load(scenario: &Path, set: &[String], stop: Option<f64>) -> Result<System, String> {
     let mut s = Scenario::load(scenario).map_err(|e| e.to_string())?;
     for a in set {
         s.apply_set(a).map_err(|e| e.to_string())?;
@@ -202,7 +188,7 @@ fn main() -> ExitCode {
                 }
             }
         }
-        Cmd::Sweep { scenario, vary, out, set, stop, jobs } => sweep(&scenario, &vary, out, &set, stop, jobs),
+        Cmd::Sweep(a) => sweep::main(*a),
         Cmd::Check { scenario, set } => match load(&scenario, &set, None) {
             Ok(sys) => {
                 for w in &sys.warnings {
@@ -278,65 +264,4 @@ fn main() -> ExitCode {
             }
         },
     }
-}
-
-/// `cosim sweep`: check every point first (bad input is exit 2 before any
-/// run starts), then run them in parallel and compare.
-fn sweep(scenario: &Path, vary: &[String], out: Option<PathBuf>, set: &[String], stop: Option<f64>, jobs: Option<usize>) -> ExitCode {
-    use cosim::sweep;
-    if jobs == Some(0) {
-        eprintln!("error: --jobs 0: at least one parallel run is needed");
-        return ExitCode::from(2);
-    }
-    let varies = match sweep::parse_varies(vary) {
-        Ok(v) => v,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    let points = sweep::points(&varies);
-    for p in &points {
-        let all: Vec<String> = set.iter().chain(p).cloned().collect();
-        if let Err(e) = load(scenario, &all, stop) {
-            eprintln!("error: point {}: {e}", sweep::label(p));
-            return ExitCode::from(2);
-        }
-    }
-    let out = out.unwrap_or_else(|| {
-        PathBuf::from("results").join(format!("{}_sweep", scenario.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or("run".into())))
-    });
-    if let Err(e) = std::fs::create_dir_all(&out) {
-        eprintln!("error: {}: {e}", out.display());
-        return ExitCode::from(2);
-    }
-    let exe = std::env::current_exe().unwrap_or_else(|_| PathBuf::from("cosim"));
-    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    eprintln!("sweep: {} points on {jobs} parallel runs into {}", points.len(), out.display());
-    let interrupt = cosim::interrupt::Interrupt::install().unwrap_or_else(|e| {
-        eprintln!("warning: no SIGINT/SIGTERM handler ({e}): a signal ends the sweep without its sweep.json");
-        cosim::interrupt::Interrupt::default()
-    });
-    let results = sweep::run_points(&exe, scenario, set, stop, &points, &out, jobs, &interrupt);
-    let runs: Vec<(String, PathBuf)> = results.iter().filter(|r| r.dir.join("results.csv").exists()).map(|r| (r.label.clone(), r.dir.clone())).collect();
-    let mut comparison = serde_json::Value::Null;
-    if !runs.is_empty() && runs.iter().all(|(_, d)| d.join("report.md").exists()) {
-        match engine_report::compare_runs(&runs, &out, &engine_report::ReportOptions::default()) {
-            Ok(_) => comparison = serde_json::json!("comparison.md"),
-            Err(e) => eprintln!("warning: comparison: {e}"),
-        }
-    }
-    let failed = results.iter().filter(|r| r.exit_code != 0).count();
-    let interrupted = interrupt.signal().map(cosim::interrupt::name);
-    let doc = serde_json::json!({ "scenario": scenario.display().to_string(), "points": results, "failed": failed, "comparison": comparison, "interrupted_by": interrupted });
-    if let Err(e) = std::fs::write(out.join("sweep.json"), serde_json::to_string_pretty(&doc).unwrap_or_default()) {
-        eprintln!("error: {}: {e}", out.join("sweep.json").display());
-        return ExitCode::from(2);
-    }
-    eprintln!("sweep: {} of {} points succeeded; {}", results.len() - failed, results.len(), out.join("sweep.json").display());
-    if let Some(sig) = interrupt.signal() {
-        eprintln!("sweep: interrupted by {}", cosim::interrupt::name(sig));
-        return ExitCode::from(cosim::interrupt::exit_code(sig) as u8);
-    }
-    ExitCode::from(if failed == 0 { 0 } else { 1 })
 }
