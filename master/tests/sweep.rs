@@ -173,3 +173,38 @@ fn bad_designs_and_a_missing_or_refusing_sbatch_exit_2() {
     assert_eq!(c, 0);
     assert!(status.contains("2 points: 2 not run") && status.contains("refused"), "{status}");
 }
+
+/// The `[sweep.slurm]` table and the command line's options reach `sbatch`
+/// (the command line wins), `--jobs` caps the array, the aggregation job
+/// depends on the array with `afterany`; a run ignores the table, and a
+/// key it does not know is refused at its line.
+#[test]
+fn slurm_options_from_the_scenario_table_and_the_command_line_reach_sbatch() {
+    let d = tempfile::tempdir().unwrap();
+    let table = "\n[sweep.slurm]\npartition = \"short\"\ntime = \"00:30:00\"\ncpus_per_task = 1\nmem = \"2G\"\noptions = [\"--account=eng\"]\n";
+    let s = write(d.path(), "s.toml", &(oscillator(0.1, "step = 0.01", "", "", "") + table));
+    let fake = d.path().join("fake");
+    std::fs::create_dir_all(&fake).unwrap();
+    let log = d.path().join("args");
+    let sb = fake.join("sbatch");
+    std::fs::write(&sb, format!("#!/bin/sh\necho \"$@\" >> '{}'\necho 42\n", log.display())).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&sb, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let out = d.path().join("o");
+    let (c, _, err) = cli_path(&["sweep", &s, "--vary", "m1.k=1,2,3", "--backend", "slurm", "--time", "5", "--jobs", "2", "--sbatch-option=--qos=low", "--out", out.to_str().unwrap()], &fake);
+    assert_eq!(c, 0, "{err}");
+    let calls = std::fs::read_to_string(&log).unwrap();
+    let lines: Vec<&str> = calls.lines().collect();
+    assert_eq!(lines.len(), 2, "{calls}");
+    let o = out.display();
+    assert_eq!(lines[0], format!("--parsable --job-name=cosim-sweep --array=0-2%2 --output={o}/slurm/%A_%a.out --partition=short --time=5 --cpus-per-task=1 --mem=2G --account=eng --qos=low {o}/slurm/point.sh"));
+    assert_eq!(lines[1], format!("--parsable --job-name=cosim-sweep-aggregate --dependency=afterany:42 --output={o}/slurm/aggregate-%j.out --partition=short --time=5 --account=eng --qos=low {o}/slurm/aggregate.sh"));
+    let script = std::fs::read_to_string(out.join("slurm/point.sh")).unwrap();
+    assert!(script.contains("sweep point") && script.contains("\"$SLURM_ARRAY_TASK_ID\""), "{script}");
+    let (c, _, err) = cli(&["run", &s, "--out", d.path().join("run").to_str().unwrap()]);
+    assert_eq!(c, 0, "a run ignores [sweep.slurm]: {err}");
+    let bad = write(d.path(), "bad.toml", &(oscillator(0.1, "step = 0.01", "", "", "") + "\n[sweep.slurm]\nqueue = \"x\"\n"));
+    let (c, _, err) = cli(&["run", &bad]);
+    assert_eq!(c, 2);
+    assert!(err.contains("unknown field `queue`"), "{err}");
+}
