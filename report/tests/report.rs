@@ -775,3 +775,39 @@ fn energy_balance_closes_and_a_drifting_kinetic_energy_is_not_periodic() {
     assert!(m2.energy.cycles.is_empty());
     assert!(!m2.missing_columns.iter().any(|c| c.contains("work_")), "{:?}", m2.missing_columns);
 }
+
+/// A design study of three runs whose loads scale with a parameter: the
+/// peak front load rises with it (Spearman +1), the best point by the
+/// largest peak load is the last, and the scatter plot and correlations.csv
+/// are written; an unknown response is a warning listing the responses.
+#[test]
+fn design_study_section_correlations_best_point_and_scatter() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut runs = Vec::new();
+    for (k, scale) in [1.0, 1.1, 1.3].into_iter().enumerate() {
+        let dir = tmp.path().join(format!("p{k}"));
+        write_run(&dir, &[], scale);
+        runs.push((format!("x={scale}"), dir));
+    }
+    let out = tmp.path().join("study");
+    let design = engine_report::StudyDesign {
+        parameters: vec!["crank.x".into()],
+        values: vec![vec![Some(1.0)], vec![Some(1.1)], vec![Some(1.3)]],
+        best: Some("max:bearing_front peak load".into()),
+    };
+    let c = engine_report::compare_study(&runs, &out, &ReportOptions::default(), Some(&design)).unwrap();
+    let best = c.best.unwrap();
+    assert_eq!((best.label.as_str(), best.goal.as_str()), ("x=1.3", "max"));
+    assert!(close(best.value, 500.0 + 1.3 * 6000.0, 1e-9), "{}", best.value);
+    let csv = std::fs::read_to_string(out.join("correlations.csv")).unwrap();
+    assert!(csv.starts_with("response,unit,crank.x\n"), "{csv}");
+    let row = csv.lines().find(|l| l.starts_with("bearing_front peak load,")).unwrap();
+    assert_eq!(row, "bearing_front peak load,N,1e0");
+    let md = std::fs::read_to_string(out.join("comparison.md")).unwrap();
+    assert!(md.contains("## Design study") && md.contains("**x=1.3**") && md.contains("| bearing_front peak load | N | +1.00 |"), "{md}");
+    assert!(std::fs::read(out.join("plots/scatter_crank.x.png")).unwrap().len() > 10_000);
+    assert!(out.join("plots/scatter_crank.x.svg").exists());
+    let unknown = engine_report::StudyDesign { best: Some("min:nothing".into()), ..design };
+    let c = engine_report::compare_study(&runs, &out, &ReportOptions::default(), Some(&unknown)).unwrap();
+    assert!(c.best.is_none() && c.warnings.iter().any(|w| w.contains("no response `nothing`")), "{:?}", c.warnings);
+}
