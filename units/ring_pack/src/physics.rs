@@ -39,7 +39,7 @@ use tribology::friction::{boundary_friction, shear_force_per_width, BoundaryFric
 use tribology::greenwood_tripp::{composite_modulus, AsperityModel, GreenwoodTripp, StatFunctions};
 use tribology::lubricant::{LinerTemperature, Vogel};
 use tribology::reynolds::{effective_film, effective_film_slope, LineContact, LineContactSolution};
-use tribology::average_flow::{mean_gap_and_contact_factor, AverageFlowContact, AverageFlowSolution, LogTable, Roughness};
+use tribology::average_flow::{mean_gap_and_contact_factor, AverageFlowContact, AverageFlowSolution, LogTable, Roughness, SteadyTable};
 use tribology::roots::brent;
 
 /// Oil properties for the energy balance.
@@ -481,16 +481,18 @@ struct FilmState {
     a_asp: f64,
 }
 
-fn film_state(p: &RingParams, eta: f64, u: f64, h: f64, hdot: f64) -> FilmState {
-    match p.film_model {
-        FilmModel::Thesis => {
+fn film_state(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, h: f64, hdot: f64) -> FilmState {
+    match (p.film_model, tables) {
+        (FilmModel::AverageFlow, None) => film_state(p, Some(&ring_tables(p)), eta, u, h, hdot),
+        (FilmModel::Thesis, _) => {
             let (sol, w_h, w_a, a_a) = loads(p, eta, u, h, hdot);
             FilmState { thesis: Some(sol), af: None, w_hydro: w_h, w_asp: w_a, a_asp: a_a }
         }
-        FilmModel::AverageFlow => {
-            let sol = face_contact(p).solve(eta, u, h, hdot);
+        (FilmModel::AverageFlow, Some(t)) => {
+            let c = face_contact(p);
+            // Steady: the tabulated solution (SteadyTable: within 1e-5 of the solve, tested).
+            let sol = if hdot == 0.0 { t.steady.solution(&c, eta, u, h) } else { None }.unwrap_or_else(|| c.solve(eta, u, h, hdot));
             let lc = p.circumference();
-            let t = ring_tables(p);
             let hr = h / p.gt.sigma;
             let (w_a, a_a) = match (t.asperity.eval(hr), t.area.eval(hr)) {
                 (Some(w), Some(a)) => (w, a),
@@ -498,7 +500,7 @@ fn film_state(p: &RingParams, eta: f64, u: f64, h: f64, hdot: f64) -> FilmState 
             };
             // The steady load from the same table the force balance used (it balances
             // to the root tolerance; the direct solve agrees to 3e-6).
-            let w_h = match t.hydro.eval(hr) {
+            let w_h = match t.steady.load1(hr) {
                 Some(w1) if hdot == 0.0 => lc * eta * u.abs() * w1,
                 _ => lc * sol.load_per_width,
             };
@@ -517,17 +519,27 @@ fn film_state(p: &RingParams, eta: f64, u: f64, h: f64, hdot: f64) -> FilmState 
 /// contact, logarithmic for thick films) by Brent's method on `[h_a, h_lift]`.
 /// Nothing here has a floor: `u = 0` gives `h_a` exactly.
 pub fn solve_film_average_flow(p: &RingParams, eta: f64, u: f64, f_net: f64, squeeze: Option<SqueezeHistory>) -> (f64, bool) {
+    solve_film_average_flow_near(p, &ring_tables(p), eta, u, f_net, squeeze, None)
+}
+
+/// [`solve_film_average_flow`] with a start: `near = (h, eta)` of a solved
+/// balance with the same net load (the previous pass of the thermal loop).
+/// The root is then bracketed around `asinh(h / sigma)` (half-width from the
+/// viscosity change: in the hydrodynamic limit `h ~ eta`, so the root moves by
+/// at most `|ln(eta / eta_near)|` in `asinh(h / sigma)`; the bracket widens
+/// until it holds) and solved by Brent's method to the same tolerance: the
+/// same root (unique: the load falls strictly with `h`), fewer evaluations.
+fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u: f64, f_net: f64, squeeze: Option<SqueezeHistory>, near: Option<(f64, f64)>) -> (f64, bool) {
     let c = face_contact(p);
     let lc = p.circumference();
     let sigma = p.gt.sigma;
-    let tables = ring_tables(p);
     let hdot = |h: f64| squeeze.map_or(0.0, |s| (h - s.h_prev) / s.dt);
     let asp_direct = |h: f64| p.gt.load_profile_or_uniform(p.asperity_model, h, p.face_radius, 0.5 * p.height, lc);
     let asp = |h: f64| tables.asperity.eval(h / sigma).unwrap_or_else(|| asp_direct(h));
     let eta_u = eta * u.abs();
     let hydro = |h: f64| {
         if squeeze.is_none() {
-            if let Some(w1) = tables.hydro.eval(h / sigma) {
+            if let Some(w1) = tables.steady.load1(h / sigma) {
                 return lc * eta_u * w1;
             }
         }
@@ -537,6 +549,41 @@ pub fn solve_film_average_flow(p: &RingParams, eta: f64, u: f64, f_net: f64, squ
     let hi = p.h_lift;
     if !(f_net > total(hi)) {
         return (hi, true);
+    }
+    let resid = |y: f64| {
+        let w = total(sigma * y.sinh());
+        if w.is_finite() {
+            (w - f_net) / (w + f_net)
+        } else {
+            1.0
+        }
+    };
+    let y_hi = (hi / sigma).asinh();
+    let no_film = u == 0.0 && squeeze.is_none();
+    if let Some((h0, eta0)) = near.filter(|&(h0, eta0)| !no_film && h0.is_finite() && h0 < hi && eta0 > 0.0) {
+        let y0 = (h0 / sigma).asinh();
+        let r0 = resid(y0);
+        if r0 == 0.0 {
+            return (h0, false);
+        }
+        // r falls with y: the root lies above y0 iff r0 > 0.
+        let up = r0 > 0.0;
+        let mut d = 1.1 * (eta / eta0).ln().abs() + 1e-9;
+        for _ in 0..40 {
+            let y1 = if up { (y0 + d).min(y_hi) } else { y0 - d };
+            let r1 = resid(y1);
+            if (r1 > 0.0) != up || r1 == 0.0 {
+                let (a, b) = if up { (y0, y1) } else { (y1, y0) };
+                if let Ok(r) = brent(resid, a, b, 1e-11) {
+                    return (sigma * r.x.sinh(), false);
+                }
+                break;
+            }
+            if up && y1 >= y_hi {
+                break; // cannot happen: f_net > total(h_lift) was checked
+            }
+            d *= 4.0;
+        }
     }
     // Asperity-only root (the bracket starts inside the asperity table, -6 sigma
     // carries about 150 times the load at contact, and widens into interference).
@@ -555,19 +602,10 @@ pub fn solve_film_average_flow(p: &RingParams, eta: f64, u: f64, f_net: f64, squ
         Ok(r) => r.x,
         Err(_) => lo,
     };
-    let no_film = u == 0.0 && squeeze.is_none();
     if no_film {
         return (h_a, false);
     }
-    let resid = |y: f64| {
-        let w = total(sigma * y.sinh());
-        if w.is_finite() {
-            (w - f_net) / (w + f_net)
-        } else {
-            1.0
-        }
-    };
-    let (y_lo, y_hi) = ((h_a / sigma).asinh(), (hi / sigma).asinh());
+    let y_lo = (h_a / sigma).asinh();
     match brent(resid, y_lo, y_hi, 1e-11) {
         Ok(r) => (sigma * r.x.sinh(), false),
         Err(_) => (h_a, false), // resid(y_lo) >= 0 > resid(y_hi): cannot happen
@@ -576,8 +614,8 @@ pub fn solve_film_average_flow(p: &RingParams, eta: f64, u: f64, f_net: f64, squ
 
 /// Tables of one ring geometry (built once per distinct parameter set, a few ms).
 struct RingTables {
-    /// Steady hydrodynamic load per unit width and unit `eta |u|` against `H_n`.
-    hydro: LogTable,
+    /// Steady solution of the face against `H_n` (load per unit width and unit `eta |u|`, exit, peak pressure).
+    steady: SteadyTable,
     /// Asperity load of the whole ring \[N\] against `H_n` (below the profile cut).
     asperity: LogTable,
     /// Real contact area of the whole ring \[m^2\] against `H_n`.
@@ -614,11 +652,18 @@ fn ring_tables(p: &RingParams) -> std::sync::Arc<RingTables> {
     let c = face_contact(p);
     let lc = p.circumference();
     let sigma = p.gt.sigma;
-    let t = Arc::new(RingTables {
-        hydro: c.load_table(-8.0, 1.01 * p.h_lift / sigma + 1.0),
-        asperity: LogTable::new(|h| p.gt.load_profile_or_uniform(p.asperity_model, h * sigma, p.face_radius, 0.5 * p.height, lc), -40.0, 11.0, 0.004),
-        area: LogTable::new(|h| p.gt.load_and_area(p.asperity_model, h * sigma, p.face_radius, 0.5 * p.height, lc).1, -40.0, 11.0, 0.004),
-    });
+    // Load and area from one profile integration per node (`load_and_area` gives
+    // the load of `load_profile_or_uniform` exactly).
+    let [asperity, area] = LogTable::new_many(
+        |h| {
+            let (w, a) = p.gt.load_and_area(p.asperity_model, h * sigma, p.face_radius, 0.5 * p.height, lc);
+            [w, a]
+        },
+        -40.0,
+        11.0,
+        0.004,
+    );
+    let t = Arc::new(RingTables { steady: SteadyTable::new(c, -8.0, 1.01 * p.h_lift / sigma + 1.0), asperity, area });
     let mut g = cache.lock().unwrap_or_else(|e| e.into_inner());
     if g.len() >= 32 {
         g.remove(0);
@@ -648,7 +693,7 @@ fn heat_film(p: &RingParams, h: f64) -> f64 {
 }
 
 /// Temperature rise of one loop pass at film `h`, viscosity `eta`.
-fn loop_rise(p: &RingParams, eta: f64, u: f64, h: f64, hdot: f64) -> f64 {
+fn loop_rise(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, h: f64, hdot: f64) -> f64 {
     let hh = heat_film(p, h);
     match p.heat_source {
         HeatSource::ThesisEq463 => temperature_rise(&p.oil, eta, u, hh, p.height),
@@ -656,7 +701,7 @@ fn loop_rise(p: &RingParams, eta: f64, u: f64, h: f64, hdot: f64) -> f64 {
             if u == 0.0 {
                 return 0.0;
             }
-            let st = film_state(p, eta, u, h, hdot);
+            let st = film_state(p, tables, eta, u, h, hdot);
             let (visc, bound) = friction_parts(p, &st, h);
             let dir = u.abs() / (u * u + p.u_reg * p.u_reg).sqrt();
             let q = (visc + bound * dir) * u.abs() / p.circumference();
@@ -665,10 +710,10 @@ fn loop_rise(p: &RingParams, eta: f64, u: f64, h: f64, hdot: f64) -> f64 {
     }
 }
 
-fn solve_film_model(p: &RingParams, eta: f64, u: f64, f_net: f64, squeeze: Option<SqueezeHistory>) -> (f64, bool) {
-    match p.film_model {
-        FilmModel::Thesis => solve_film(p, eta, u, f_net, squeeze),
-        FilmModel::AverageFlow => solve_film_average_flow(p, eta, u, f_net, squeeze),
+fn solve_film_model(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, f_net: f64, squeeze: Option<SqueezeHistory>, near: Option<(f64, f64)>) -> (f64, bool) {
+    match (p.film_model, tables) {
+        (FilmModel::AverageFlow, Some(t)) => solve_film_average_flow_near(p, t, eta, u, f_net, squeeze, near),
+        _ => solve_film(p, eta, u, f_net, squeeze),
     }
 }
 
@@ -726,7 +771,13 @@ pub fn evaluate_with_load(p: &RingParams, i: &RingInputs, squeeze: Option<Squeez
     let b = p.height;
     let mut t_c = t_in;
     let mut eta = p.oil.vogel.viscosity(t_c);
-    let (mut h, mut lift) = solve_film_model(p, eta, i.u, f_net, squeeze);
+    // The film tables, fetched once per evaluation (average flow only).
+    let tables = match p.film_model {
+        FilmModel::AverageFlow => Some(ring_tables(p)),
+        FilmModel::Thesis => None,
+    };
+    let tables = tables.as_deref();
+    let (mut h, mut lift) = solve_film_model(p, tables, eta, i.u, f_net, squeeze, None);
     let hdot_of = |h: f64| squeeze.map_or(0.0, |s| (h - s.h_prev) / s.dt);
     let mut iterations = 1;
     let mut converged = true;
@@ -742,7 +793,7 @@ pub fn evaluate_with_load(p: &RingParams, i: &RingInputs, squeeze: Option<Squeez
             let dt = match (p.film_model, p.heat_source) {
                 // The thesis path exactly as before (bit-for-bit).
                 (FilmModel::Thesis, HeatSource::ThesisEq463) => temperature_rise(&p.oil, eta, i.u, effective_film(h, p.h_floor), b),
-                _ => loop_rise(p, eta, i.u, h, hdot_of(h)),
+                _ => loop_rise(p, tables, eta, i.u, h, hdot_of(h)),
             };
             let g = t_in + p.relaxation * dt;
             let r = g - t_c;
@@ -759,8 +810,10 @@ pub fn evaluate_with_load(p: &RingParams, i: &RingInputs, squeeze: Option<Squeez
             };
             prev = Some((t_c, r));
             t_c = next;
+            let eta_prev = eta;
             eta = p.oil.vogel.viscosity(t_c);
-            let (h_new, l) = solve_film_model(p, eta, i.u, f_net, squeeze);
+            let near = if lift { None } else { Some((h, eta_prev)) };
+            let (h_new, l) = solve_film_model(p, tables, eta, i.u, f_net, squeeze, near);
             iterations += 1;
             let dh = (h_new - h).abs();
             h = h_new;
@@ -772,7 +825,7 @@ pub fn evaluate_with_load(p: &RingParams, i: &RingInputs, squeeze: Option<Squeez
         }
     }
     let hdot = hdot_of(h);
-    let st = film_state(p, eta, i.u, h, hdot);
+    let st = film_state(p, tables, eta, i.u, h, hdot);
     let h_heat = heat_film(p, h);
     let lc = p.circumference();
     let ua = i.u.abs();

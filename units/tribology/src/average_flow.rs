@@ -333,6 +333,35 @@ pub struct AverageFlowSolution {
 
 const N: usize = AverageFlowContact::NODES;
 
+/// `tan(g0 + j dg)` for `j = 0, 1, ...` by the addition theorem
+/// `tan(a + dg) = (tan a + T) / (1 - T tan a)`, `T = tan(dg)`, one division
+/// per node instead of a `tan` (the nodes of both quadratures in `gamma`). The
+/// recurrence restarts from an exact `tan` every [`TanNodes::RESTART`] nodes,
+/// which bounds the accumulated rounding (tested: within 1e-13 relative of
+/// the direct `tan` on the quadrature grids, `tan_recurrence_is_the_direct_tan`).
+struct TanNodes {
+    g0: f64,
+    dg: f64,
+    t_dg: f64,
+    j: usize,
+    t: f64,
+}
+
+impl TanNodes {
+    const RESTART: usize = 16;
+
+    fn new(g0: f64, dg: f64) -> Self {
+        TanNodes { g0, dg, t_dg: dg.tan(), j: 0, t: 0.0 }
+    }
+
+    #[inline]
+    fn next_tan(&mut self) -> f64 {
+        self.t = if self.j % Self::RESTART == 0 { (self.g0 + self.dg * self.j as f64).tan() } else { (self.t + self.t_dg) / (1.0 - self.t_dg * self.t) };
+        self.j += 1;
+        self.t
+    }
+}
+
 impl AverageFlowContact {
     /// Simpson intervals of the quadrature in `gamma` (even).
     pub const NODES: usize = 64;
@@ -378,8 +407,9 @@ impl AverageFlowContact {
         let mut inv_k = [0.0; N + 1];
         let mut gg = [0.0; N + 1];
         let mut pc = [0.0; N + 1];
+        let mut nodes = TanNodes::new(g_in, dg);
         for j in 0..=N {
-            let t = (g_in + dg * j as f64).tan();
+            let t = nodes.next_tan();
             xi[j] = s * t;
             jac[j] = s * (1.0 + t * t);
             let f = self.roughness.factors(hr + xi[j] * xi[j]);
@@ -559,8 +589,9 @@ impl AverageFlowContact {
         let x_e = sol.x_exit; // in face coordinates (mirrored back)
         let tau_scale = eta * u / sigma;
         let mut sum = 0.0;
+        let mut nodes = TanNodes::new(g_in, dg);
         for j in 0..=N {
-            let t = (g_in + dg * j as f64).tan();
+            let t = nodes.next_tan();
             let xi = s * t;
             let hj = hr + xi * xi;
             let mut tau = tau_scale * couette_stress_factor(hj);
@@ -601,23 +632,42 @@ pub struct LogTable {
 impl LogTable {
     /// Tabulate `f` on `H in [h_lo, h_hi]` with grid step `dy` in `asinh(H)`.
     pub fn new(f: impl Fn(f64) -> f64, h_lo: f64, h_hi: f64, dy: f64) -> LogTable {
+        let [t] = Self::new_many(|h| [f(h)], h_lo, h_hi, dy);
+        t
+    }
+
+    /// `K` functions tabulated together from one evaluation per node (`f`
+    /// returns all `K` values at `H`), each exactly as [`LogTable::new`] would.
+    pub fn new_many<const K: usize>(f: impl Fn(f64) -> [f64; K], h_lo: f64, h_hi: f64, dy: f64) -> [LogTable; K] {
         let (y0, y1) = (h_lo.asinh(), h_hi.asinh());
         let n = ((y1 - y0) / dy).ceil().max(3.0) as usize;
         let dy = (y1 - y0) / n as f64;
         // One node beyond each end for the end slopes.
-        let ln_f = (0..=n + 2).map(|i| f((y0 + dy * (i as f64 - 1.0)).sinh()).ln()).collect();
-        LogTable { y0, dy, ln_f }
+        let vals: Vec<[f64; K]> = (0..=n + 2).map(|i| f((y0 + dy * (i as f64 - 1.0)).sinh())).collect();
+        std::array::from_fn(|k| LogTable { y0, dy, ln_f: vals.iter().map(|v| v[k].ln()).collect() })
     }
 
     /// `f(H)` by interpolation, `None` outside the table or where a node is not finite.
     #[inline]
     pub fn eval(&self, h_ratio: f64) -> Option<f64> {
+        let (i, t) = self.locate(h_ratio)?;
+        self.at(i, t)
+    }
+
+    /// Cell and fraction of `H` in the grid (`None` outside).
+    #[inline]
+    fn locate(&self, h_ratio: f64) -> Option<(usize, f64)> {
         let s = (h_ratio.asinh() - self.y0) / self.dy;
         if !(s >= 0.0) || !(s <= (self.ln_f.len() - 3) as f64) {
             return None;
         }
         let i = (s.floor() as usize).min(self.ln_f.len() - 4);
-        let t = s - i as f64;
+        Some((i, s - i as f64))
+    }
+
+    /// The spline in cell `i` at fraction `t` (from [`LogTable::locate`] of a table on the same grid).
+    #[inline]
+    fn at(&self, i: usize, t: f64) -> Option<f64> {
         let (ym, y0, y1, y2) = (self.ln_f[i], self.ln_f[i + 1], self.ln_f[i + 2], self.ln_f[i + 3]);
         let (m0, m1) = (0.5 * (y1 - ym), 0.5 * (y2 - y0));
         let t2 = t * t;
@@ -628,6 +678,82 @@ impl LogTable {
         } else {
             None
         }
+    }
+}
+
+/// The steady solution (no squeeze) of one symmetric crowned face, tabulated
+/// against `H_n`: without squeeze the exit condition `G1 - g_e G0 = 0` does not
+/// involve `eta` or `u`, so the exit point and its flux factor are functions
+/// of `H_n` alone, and the load and peak pressure are `eta |u|` times
+/// functions of `H_n` alone (mirrored for `u < 0`). Four [`LogTable`]s on one
+/// grid (step 0.004 in `asinh(H_n)`), built from one [`AverageFlowContact::solve`]
+/// per node; [`SteadyTable::solution`] returns `None` (the caller solves
+/// directly) outside the table, at rest, for a full film, or where any of the
+/// four is not positive. Error against the direct solve (tested,
+/// `steady_table_is_the_solver_off_its_nodes`, `H_n` from -6 to 120): load
+/// within 2e-6 relative, peak pressure within 1e-5, exit within 1e-7 of the
+/// face half-width, its flux factor within 1e-6, and the viscous friction
+/// computed with the tabulated exit within 1e-7 of that with the solved one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SteadyTable {
+    contact: AverageFlowContact,
+    load: LogTable,
+    p_max: LogTable,
+    x_exit: LogTable,
+    g_exit: LogTable,
+}
+
+impl SteadyTable {
+    /// Tabulate the steady solution of `contact` (symmetric: `x_lo = -x_hi`) on `H_n in [h_lo, h_hi]`.
+    pub fn new(contact: AverageFlowContact, h_lo: f64, h_hi: f64) -> SteadyTable {
+        let sigma = contact.roughness.sigma;
+        let [load, p_max, x_exit, g_exit] = LogTable::new_many(
+            |h| {
+                let s = contact.solve(1.0, 1.0, h * sigma, 0.0);
+                if s.full_film {
+                    [s.load_per_width, f64::NAN, f64::NAN, f64::NAN]
+                } else {
+                    [s.load_per_width, s.p_max, s.x_exit, s.g_exit]
+                }
+            },
+            h_lo,
+            h_hi,
+            0.004,
+        );
+        SteadyTable { contact, load, p_max, x_exit, g_exit }
+    }
+
+    /// The steady load per unit width and unit `eta |u|`, `W_1(H_n)` (as [`AverageFlowContact::load_table`]).
+    #[inline]
+    pub fn load1(&self, h_ratio: f64) -> Option<f64> {
+        self.load.eval(h_ratio)
+    }
+
+    /// The steady solution of `contact` at `(eta, u, h_n)` from the tables, or
+    /// `None` where the caller must call [`AverageFlowContact::solve`]: another
+    /// contact, an asymmetric face, `u = 0` or not finite, `eta <= 0`, outside the table.
+    pub fn solution(&self, contact: &AverageFlowContact, eta: f64, u: f64, h_n: f64) -> Option<AverageFlowSolution> {
+        if *contact != self.contact || contact.x_lo != -contact.x_hi || u == 0.0 || !u.is_finite() || !(eta > 0.0) || !h_n.is_finite() {
+            return None;
+        }
+        let sigma = contact.roughness.sigma;
+        let hr = h_n / sigma;
+        let (i, t) = self.load.locate(hr)?;
+        let (w1, p1, xe, ge) = (self.load.at(i, t)?, self.p_max.at(i, t)?, self.x_exit.at(i, t)?, self.g_exit.at(i, t)?);
+        let eu = eta * u.abs();
+        Some(AverageFlowSolution {
+            load_per_width: eu * w1,
+            p_max: eu * p1,
+            x_exit: if u < 0.0 { -xe } else { xe },
+            g_exit: ge,
+            full_film: false,
+            forward: !(u < 0.0),
+            h_nominal: h_n,
+            mean_gap: sigma * mean_gap_and_contact_factor(hr).0,
+            viscosity: eta,
+            speed: u.abs(),
+            squeeze_velocity: 0.0,
+        })
     }
 }
 
@@ -941,6 +1067,61 @@ mod tests {
         }
         let want = sum * dx / 3.0;
         assert!(((got - want) / want).abs() < 3e-3, "{got} vs {want}");
+    }
+
+    #[test]
+    fn steady_table_is_the_solver_off_its_nodes() {
+        // Every quantity of the tabulated steady solution against a direct solve at
+        // points between the nodes, both directions of sliding, from interference
+        // (-6) to thick films (120), for equal and unequal roughness; and the
+        // friction computed from each (Newtonian and Eyring) agrees too.
+        let mut worst = [0.0f64; 5];
+        for share in [0.5, 0.7] {
+            let c = AverageFlowContact { radius: 0.01, x_lo: -1.5e-3, x_hi: 1.5e-3, roughness: Roughness { sigma: 0.4e-6, moving_share: share } };
+            let t = SteadyTable::new(c, -8.0, 126.0);
+            for i in 0..400 {
+                let h = -5.99 + 125.9 * (i as f64 / 400.0).powi(2) + 1.3e-4;
+                for (eta, u) in [(0.007, -3.3), (0.012, 14.0), (0.004, 0.02)] {
+                    let want = c.solve(eta, u, h * 0.4e-6, 0.0);
+                    let Some(got) = t.solution(&c, eta, u, h * 0.4e-6) else {
+                        assert!(want.full_film || !(want.p_max > 0.0), "H {h}: no table value for {want:?}");
+                        continue;
+                    };
+                    let rel = |a: f64, b: f64| ((a - b) / b).abs();
+                    worst[0] = worst[0].max(rel(got.load_per_width, want.load_per_width));
+                    worst[1] = worst[1].max(rel(got.p_max, want.p_max));
+                    worst[2] = worst[2].max((got.x_exit - want.x_exit).abs() / c.x_hi);
+                    worst[3] = worst[3].max(rel(got.g_exit, want.g_exit));
+                    assert_eq!((got.forward, got.full_film, got.mean_gap, got.h_nominal), (want.forward, want.full_film, want.mean_gap, want.h_nominal));
+                    for (eyring, tau0) in [(false, 2e6), (true, 2e6), (true, 2e5)] {
+                        worst[4] = worst[4].max(rel(c.shear_force_per_width(&got, eyring, tau0), c.shear_force_per_width(&want, eyring, tau0)));
+                    }
+                }
+            }
+            assert!(t.solution(&c, 0.01, 1.0, -8.1 * 0.4e-6).is_none() && t.solution(&c, 0.01, 0.0, 0.0).is_none());
+            let other = AverageFlowContact { x_lo: -1e-3, ..c };
+            assert!(t.solution(&other, 0.01, 1.0, 0.0).is_none());
+        }
+        eprintln!("steady table worst: load {:.2e} p_max {:.2e} exit {:.2e} g_exit {:.2e} shear {:.2e}", worst[0], worst[1], worst[2], worst[3], worst[4]);
+        // Measured: 9.4e-7, 8.3e-6, 7.1e-9, 1.5e-7, 8.5e-9 (the bounds stated on SteadyTable).
+        assert!(worst[0] < 2e-6 && worst[1] < 1e-5 && worst[2] < 1e-7 && worst[3] < 1e-6 && worst[4] < 1e-7, "{worst:?}");
+    }
+
+    #[test]
+    fn tan_recurrence_is_the_direct_tan() {
+        // The quadrature nodes of both loops against the direct tan, over the
+        // grids of the E6 ring face from interference to thick films.
+        let c = AverageFlowContact { radius: 0.01, x_lo: -1.5e-3, x_hi: 1.5e-3, roughness: SMOOTH };
+        for h in [-6.0, -1.0, 0.0, 0.3, 2.0, 20.0, 120.0] {
+            let (_, ell, s) = c.scales(h * 0.4e-6);
+            let (g_in, g_out) = ((c.x_lo / ell / s).atan(), (c.x_hi / ell / s).atan());
+            let dg = (g_out - g_in) / N as f64;
+            let mut nodes = TanNodes::new(g_in, dg);
+            for j in 0..=N {
+                let (got, want) = (nodes.next_tan(), (g_in + dg * j as f64).tan());
+                assert!((got - want).abs() <= 1e-13 * want.abs().max(1.0), "H {h} node {j}: {got} vs {want}");
+            }
+        }
     }
 
     #[test]
