@@ -7,7 +7,11 @@ use std::hint::black_box;
 use std::time::Instant;
 
 fn main() {
+    if std::env::args().nth(1).is_some() { parts(); return; }
     let p = RingParams::default();
+    let t0 = Instant::now();
+    black_box(evaluate(&p, &synthetic_cycle_inputs(0.3), None));
+    println!("first call (builds the film tables of this parameter set): {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
     let cycle: Vec<RingInputs> = (0..7200).map(|k| synthetic_cycle_inputs((k as f64 * 0.1 - 360.0).to_radians())).collect();
     let iters: u32 = cycle.iter().map(|i| evaluate(&p, i, None).iterations).sum();
     let mut t: Vec<f64> = (0..7)
@@ -21,4 +25,19 @@ fn main() {
         .collect();
     t.sort_by(f64::total_cmp);
     println!("ring evaluation over the cycle: median {:.2} us per call, {:.2} force balances per call", t[3] * 1e6, iters as f64 / cycle.len() as f64);
+}
+
+#[allow(dead_code)]
+fn parts() {
+    use tribology::average_flow::{LogTable, SteadyTable};
+    let p = RingParams::default();
+    let c = ring_pack::physics::face_contact(&p);
+    let t0 = Instant::now();
+    black_box(SteadyTable::new(c, -8.0, 1.01 * p.h_lift / p.gt.sigma + 1.0));
+    let t1 = Instant::now();
+    let lc = p.circumference();
+    black_box(LogTable::new_many(|h| { let (w, a) = p.gt.load_and_area(p.asperity_model, h * p.gt.sigma, p.face_radius, 0.5 * p.height, lc); [w, a] }, -40.0, 11.0, 0.004));
+    let t2 = Instant::now();
+    black_box(LogTable::new_many(|h| { let (w, a) = p.gt.load_and_area(p.asperity_model, h * p.gt.sigma, p.face_radius, 0.5 * p.height, lc); [w, a] }, -40.0, 11.0, 0.004));
+    println!("steady {:?} asperity {:?} again {:?}", t1 - t0, t2 - t1, t2.elapsed());
 }

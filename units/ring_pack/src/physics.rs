@@ -39,7 +39,7 @@ use tribology::friction::{boundary_friction, shear_force_per_width, BoundaryFric
 use tribology::greenwood_tripp::{composite_modulus, AsperityModel, GreenwoodTripp, StatFunctions};
 use tribology::lubricant::{LinerTemperature, Vogel};
 use tribology::reynolds::{effective_film, effective_film_slope, LineContact, LineContactSolution};
-use tribology::average_flow::{mean_gap_and_contact_factor, AverageFlowContact, AverageFlowSolution, LogTable, Roughness, SteadyTable};
+use tribology::average_flow::{mean_gap, AverageFlowContact, AverageFlowSolution, LogTable, Roughness, SteadyTable};
 use tribology::roots::brent;
 
 /// Oil properties for the energy balance.
@@ -537,28 +537,43 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
     let asp_direct = |h: f64| p.gt.load_profile_or_uniform(p.asperity_model, h, p.face_radius, 0.5 * p.height, lc);
     let asp = |h: f64| tables.asperity.eval(h / sigma).unwrap_or_else(|| asp_direct(h));
     let eta_u = eta * u.abs();
-    let hydro = |h: f64| {
+    // The loads at `h = sigma sinh(y)` from the tables' own coordinate `y`.
+    let hydro_y = |y: f64| {
         if squeeze.is_none() {
-            if let Some(w1) = tables.steady.load1(h / sigma) {
+            if let Some(w1) = tables.steady.load1_asinh(y) {
                 return lc * eta_u * w1;
             }
         }
+        let h = sigma * y.sinh();
         lc * c.solve(eta, u, h, hdot(h)).load_per_width
     };
-    let total = |h: f64| hydro(h) + asp(h);
+    let asp_y = |y: f64| tables.asperity.eval_asinh(y).unwrap_or_else(|| asp_direct(sigma * y.sinh()));
+    // The asperity load falls with h; above 11 sigma it is below W_a(11 sigma)
+    // (~1e-27 N), and once that is below half an ulp of the hydrodynamic load,
+    // adding it cannot change the sum: skipped there (exact, no quadrature).
+    let w_a11 = asp(11.0 * sigma);
+    let y_11 = 11f64.asinh();
+    let total_y = |y: f64| {
+        let w_h = hydro_y(y);
+        if y >= y_11 && w_h * 5e-17 > w_a11 {
+            w_h
+        } else {
+            w_h + asp_y(y)
+        }
+    };
     let hi = p.h_lift;
-    if !(f_net > total(hi)) {
+    let y_hi = (hi / sigma).asinh();
+    if !(f_net > total_y(y_hi)) {
         return (hi, true);
     }
     let resid = |y: f64| {
-        let w = total(sigma * y.sinh());
+        let w = total_y(y);
         if w.is_finite() {
             (w - f_net) / (w + f_net)
         } else {
             1.0
         }
     };
-    let y_hi = (hi / sigma).asinh();
     let no_film = u == 0.0 && squeeze.is_none();
     if let Some((h0, eta0)) = near.filter(|&(h0, eta0)| !no_film && h0.is_finite() && h0 < hi && eta0 > 0.0) {
         let y0 = (h0 / sigma).asinh();
@@ -688,7 +703,7 @@ fn friction_parts(p: &RingParams, st: &FilmState, h: f64) -> (f64, f64) {
 fn heat_film(p: &RingParams, h: f64) -> f64 {
     match p.film_model {
         FilmModel::Thesis => effective_film(h, p.h_floor),
-        FilmModel::AverageFlow => p.gt.sigma * mean_gap_and_contact_factor(h / p.gt.sigma).0,
+        FilmModel::AverageFlow => p.gt.sigma * mean_gap(h / p.gt.sigma),
     }
 }
 
@@ -854,12 +869,12 @@ pub fn evaluate_with_load(p: &RingParams, i: &RingInputs, squeeze: Option<Squeez
         (_, Some(sol)) => sol.p_max,
         _ => 0.0,
     };
-    let mean_gap = p.gt.sigma * mean_gap_and_contact_factor(lambda).0;
+    let gap = p.gt.sigma * mean_gap(lambda);
     RingOutputs {
         friction,
         friction_viscous: -sgn * visc + 0.0, // + 0.0: no negative zero
         friction_boundary: -sgn * bound * dir + 0.0,
-        h_min: mean_gap,
+        h_min: gap,
         h_nominal: h,
         t_inlet: t_in,
         t_contact: t_c,

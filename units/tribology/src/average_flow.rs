@@ -175,6 +175,21 @@ pub fn mean_gap_and_contact_factor(h_ratio: f64) -> (f64, f64) {
     (hermite(&tb.ln_ht, &tb.dln_ht, i, t).exp(), hermite(&tb.ln_c, &tb.dln_c, i, t).exp())
 }
 
+/// The mean gap `h_T / sigma` of [`mean_gap_and_contact_factor`] without the contact factor.
+#[inline]
+pub fn mean_gap(h_ratio: f64) -> f64 {
+    if h_ratio >= T_HI {
+        return h_ratio;
+    }
+    if !(h_ratio >= T_LO) {
+        return mean_gap_exact(h_ratio);
+    }
+    let s = (h_ratio - T_LO) / T_STEP;
+    let tb = gap_table();
+    let i = (s.floor() as usize).min(tb.ln_ht.len() - 2);
+    hermite(&tb.ln_ht, &tb.dln_ht, i, s - i as f64).exp()
+}
+
 /// Contact factor `phi_c = d h_T / d h = Phi(H)` (exact; Wu & Zheng's quantity).
 pub fn contact_factor(h_ratio: f64) -> f64 {
     normal_q(-h_ratio)
@@ -280,6 +295,13 @@ impl Roughness {
             (c.ln_s0 + c.m_s * (ht.ln() - c.ln_ht0)).exp()
         };
         w * s
+    }
+
+    /// The Couette flux factor alone, `h_T / sigma + phi_s` (as [`Self::factors`]`.couette`).
+    #[inline]
+    pub fn couette(&self, h_ratio: f64) -> f64 {
+        let ht = mean_gap(h_ratio);
+        ht + self.phi_s(h_ratio, ht)
     }
 
     /// All flow factors at `H = h / sigma`.
@@ -388,7 +410,7 @@ impl AverageFlowContact {
         let mut sol = AverageFlowSolution { h_nominal: h_n, viscosity: eta, speed: u.abs(), squeeze_velocity: hdot, forward: !(u < 0.0), ..Default::default() };
         let (sigma, ell, s) = self.scales(h_n);
         let hr = h_n / sigma;
-        sol.mean_gap = sigma * mean_gap_and_contact_factor(hr).0;
+        sol.mean_gap = sigma * mean_gap(hr);
         let (x_in, x_out) = self.flow_ends(u);
         sol.x_exit = x_in;
         if !(eta > 0.0) || !u.is_finite() || !hdot.is_finite() || !h_n.is_finite() || !(x_out > x_in) {
@@ -596,12 +618,14 @@ impl AverageFlowContact {
             let hj = hr + xi * xi;
             let mut tau = tau_scale * couette_stress_factor(hj);
             if eyring && tau > tau0 {
-                tau = tau0 * (tau / tau0).asinh();
+                // asinh(r) for r > 1, where ln(r + sqrt(r^2 + 1)) has no cancellation.
+                let r = tau / tau0;
+                tau = tau0 * (r + (r * r + 1.0).sqrt()).ln();
             }
             let x = ell * xi;
             let behind = !sol.full_film && if sol.forward { x > x_e } else { x < x_e };
             let theta = if behind {
-                let g = self.roughness.factors(hj).couette;
+                let g = self.roughness.couette(hj);
                 (sol.g_exit / g).min(1.0)
             } else {
                 1.0
@@ -654,10 +678,23 @@ impl LogTable {
         self.at(i, t)
     }
 
+    /// `f` at `H = sinh(y)`, given the grid coordinate `y = asinh(H)` itself
+    /// (for solvers that iterate in `y`: no `asinh` per evaluation).
+    #[inline]
+    pub fn eval_asinh(&self, y: f64) -> Option<f64> {
+        let (i, t) = self.locate_asinh(y)?;
+        self.at(i, t)
+    }
+
     /// Cell and fraction of `H` in the grid (`None` outside).
     #[inline]
     fn locate(&self, h_ratio: f64) -> Option<(usize, f64)> {
-        let s = (h_ratio.asinh() - self.y0) / self.dy;
+        self.locate_asinh(h_ratio.asinh())
+    }
+
+    #[inline]
+    fn locate_asinh(&self, y: f64) -> Option<(usize, f64)> {
+        let s = (y - self.y0) / self.dy;
         if !(s >= 0.0) || !(s <= (self.ln_f.len() - 3) as f64) {
             return None;
         }
@@ -729,6 +766,12 @@ impl SteadyTable {
         self.load.eval(h_ratio)
     }
 
+    /// [`SteadyTable::load1`] at `H = sinh(y)` ([`LogTable::eval_asinh`]).
+    #[inline]
+    pub fn load1_asinh(&self, y: f64) -> Option<f64> {
+        self.load.eval_asinh(y)
+    }
+
     /// The steady solution of `contact` at `(eta, u, h_n)` from the tables, or
     /// `None` where the caller must call [`AverageFlowContact::solve`]: another
     /// contact, an asymmetric face, `u = 0` or not finite, `eta <= 0`, outside the table.
@@ -749,7 +792,7 @@ impl SteadyTable {
             full_film: false,
             forward: !(u < 0.0),
             h_nominal: h_n,
-            mean_gap: sigma * mean_gap_and_contact_factor(hr).0,
+            mean_gap: sigma * mean_gap(hr),
             viscosity: eta,
             speed: u.abs(),
             squeeze_velocity: 0.0,

@@ -60,13 +60,21 @@ pub fn f_n_quadrature(n: f64, lambda: f64) -> f64 {
     if lambda < DEEP_INTERFERENCE {
         return INV_SQRT_2PI * integrate(|s| (s - lambda).powf(n) * (-0.5 * s * s).exp(), -9.5, 9.5, 12);
     }
+    let mut sum = 0.0;
+    let scale = u_quadrature(lambda, |u, e| sum += e * u.powf(2.0 * n + 1.0));
+    INV_SQRT_2PI * sum * scale
+}
+
+/// The nodes of the `u` quadrature of [`f_n_quadrature`] (`lambda >= -10`):
+/// calls `node(u, weight * 2 exp(-(u^2 + lambda)^2 / 2) / scale)` and returns
+/// `scale` (`exp(-lambda^2 / 2)` for `lambda > 0`, else 1).
+fn u_quadrature(lambda: f64, mut node: impl FnMut(f64, f64)) -> f64 {
     // Upper limit in t = s - lambda where the Gaussian factor has dropped by e^-45.
     let t_max = if lambda < 0.0 { -lambda + 9.5 } else { -lambda + (lambda * lambda + 90.0).sqrt() };
     let u_max = t_max.sqrt();
     let (x, w) = gl16();
     let panels = 12;
     let h = u_max / panels as f64;
-    let mut sum = 0.0;
     for p in 0..panels {
         let mid = h * (p as f64 + 0.5);
         for k in 0..x.len() {
@@ -74,11 +82,34 @@ pub fn f_n_quadrature(n: f64, lambda: f64) -> f64 {
             let t = u * u;
             // exp(-(t + lambda)^2/2) = exp(-lambda^2/2) exp(-lambda t - t^2/2) for lambda > 0.
             let expo = if lambda > 0.0 { -(lambda * t + 0.5 * t * t) } else { -0.5 * (t + lambda) * (t + lambda) };
-            sum += w[k] * 0.5 * h * 2.0 * u.powf(2.0 * n + 1.0) * expo.exp();
+            node(u, w[k] * 0.5 * h * 2.0 * expo.exp());
         }
     }
-    let scale = if lambda > 0.0 { (-0.5 * lambda * lambda).exp() } else { 1.0 };
-    INV_SQRT_2PI * sum * scale
+    if lambda > 0.0 {
+        (-0.5 * lambda * lambda).exp()
+    } else {
+        1.0
+    }
+}
+
+/// `(F_n, F_(n-1))(lambda)` for `lambda >= -10` by one pass of the quadrature of
+/// [`f_n_quadrature`] (the same nodes and weights; the Gaussian factor shared,
+/// `u^(2n+1) = u^(2n-1) u^2`, integer powers by `powi`): what a table needs for
+/// its node values and node slopes, at half the cost (tested against two
+/// calls of [`f_n_quadrature`] to 1e-14 relative).
+pub fn f_n_pair_quadrature(n: f64, lambda: f64) -> (f64, f64) {
+    if lambda < DEEP_INTERFERENCE {
+        return (f_n_quadrature(n, lambda), f_n_quadrature(n - 1.0, lambda));
+    }
+    let m = 2.0 * n - 1.0;
+    let integral = m.fract() == 0.0 && (0.0..=64.0).contains(&m);
+    let (mut s_n, mut s_m) = (0.0, 0.0);
+    let scale = u_quadrature(lambda, |u, e| {
+        let e = e * if integral { u.powi(m as i32) } else { u.powf(m) };
+        s_m += e;
+        s_n += e * u * u;
+    });
+    (INV_SQRT_2PI * s_n * scale, INV_SQRT_2PI * s_m * scale)
 }
 
 /// `F_2(lambda)`, exact closed form with erfc.
@@ -120,14 +151,14 @@ const TABLE_HI: f64 = 13.0;
 const TABLE_STEP: f64 = 0.01;
 
 impl Table {
-    /// Table of `F_n` from the exact function `f` and `F_(n-1)` from `fm1`.
-    fn build_with(n: f64, f: impl Fn(f64) -> f64, fm1: impl Fn(f64) -> f64) -> Table {
+    /// Table of `F_n` from `f`, which returns the exact `(F_n, F_(n-1))`.
+    fn build_with(n: f64, f: impl Fn(f64) -> (f64, f64)) -> Table {
         let count = ((TABLE_HI - TABLE_LO) / TABLE_STEP).round() as usize + 1;
         let mut ln_f = Vec::with_capacity(count);
         let mut dln_f = Vec::with_capacity(count);
         for i in 0..count {
             let l = TABLE_LO + TABLE_STEP * i as f64;
-            let (fv, gv) = (f(l), fm1(l));
+            let (fv, gv) = f(l);
             ln_f.push(fv.ln());
             dln_f.push(-n * gv / fv);
         }
@@ -135,7 +166,7 @@ impl Table {
     }
 
     fn build(n: f64) -> Table {
-        Table::build_with(n, |l| f_n_quadrature(n, l), |l| f_n_quadrature(n - 1.0, l))
+        Table::build_with(n, |l| f_n_pair_quadrature(n, l))
     }
 
     /// Returns (F, dF/dlambda) by cubic Hermite interpolation of ln F.
@@ -165,7 +196,7 @@ fn table_5_2() -> &'static Table {
 
 fn table_2() -> &'static Table {
     static T: OnceLock<Table> = OnceLock::new();
-    T.get_or_init(|| Table::build_with(2.0, f_2, f_1))
+    T.get_or_init(|| Table::build_with(2.0, |l| (f_2(l), f_1(l))))
 }
 
 /// `F_2(lambda)` on the hot path: Hermite spline of `ln F_2` whose nodes are the
@@ -465,6 +496,18 @@ impl GreenwoodTripp {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn pair_quadrature_is_two_single_quadratures() {
+        for n in [2.5, 1.5, 2.0, 1.0] {
+            for i in 0..=230 {
+                let l = -10.0 + 0.1 * i as f64 + 0.003;
+                let (a, b) = f_n_pair_quadrature(n, l);
+                let (wa, wb) = (f_n_quadrature(n, l), f_n_quadrature(n - 1.0, l));
+                assert!(((a - wa) / wa).abs() < 1e-14 && ((b - wb) / wb).abs() < 1e-14, "n {n} lambda {l}: {a} {wa} {b} {wb}");
+            }
+        }
+    }
 
     /// The E6 data pass; a NaN roughness, a zero slope parameter and an
     /// impossible modulus (nu > 1 makes 1 - nu^2 < 0 on both sides) are
