@@ -93,7 +93,7 @@ impl Mode {
 }
 
 /// Everything an FMU state holds: the unit, its variables and the shell's own state.
-#[derive(Clone, Serialize, Deserialize)]
+#[derive(Serialize, Deserialize)]
 #[serde(bound = "U: Unit")]
 struct Snapshot<U: Unit> {
     mode: Mode,
@@ -103,6 +103,32 @@ struct Snapshot<U: Unit> {
     outputs_stale: bool,
     params_changed: bool,
     terminated_by_unit: bool,
+}
+
+impl<U: Unit> Clone for Snapshot<U> {
+    fn clone(&self) -> Self {
+        Snapshot {
+            mode: self.mode,
+            time: self.time,
+            store: self.store.clone(),
+            unit: self.unit.clone(),
+            outputs_stale: self.outputs_stale,
+            params_changed: self.params_changed,
+            terminated_by_unit: self.terminated_by_unit,
+        }
+    }
+
+    /// Field by field, so that a state overwritten every step (`fmi2GetFMUstate`
+    /// on an existing state) reuses its buffers instead of reallocating them.
+    fn clone_from(&mut self, src: &Self) {
+        self.mode = src.mode;
+        self.time = src.time;
+        self.store.clone_from(&src.store);
+        self.unit.clone_from(&src.unit);
+        self.outputs_stale = src.outputs_stale;
+        self.params_changed = src.params_changed;
+        self.terminated_by_unit = src.terminated_by_unit;
+    }
 }
 
 #[derive(Serialize, Deserialize)]
@@ -994,12 +1020,18 @@ pub unsafe fn fmi2_get_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_voi
         // SAFETY: per the FMI calling convention.
         let slot = unsafe { slice_mut(state, 1, "FMUstate") }?;
         let id = slot[0] as usize;
-        let id = if inst.states.contains_key(&id) { id } else { next_id() };
-        inst.states.insert(id, inst.now.clone());
+        match inst.states.get_mut(&id) {
+            Some(saved) => saved.clone_from(&inst.now),
+            None => {
+                let id_new = next_id();
+                inst.states.insert(id_new, inst.now.clone());
+                slot[0] = id_new as *mut c_void;
+            }
+        }
+        let id = slot[0] as usize;
         if inst.serialized_cache.as_ref().is_some_and(|(k, _)| *k == id) {
             inst.serialized_cache = None;
         }
-        slot[0] = id as *mut c_void;
         Ok(FMI2_OK)
     })
 }

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 /// Current values of all variables of one instance, indexed by value
 /// reference. Each typed vector has one slot per variable (slots of other
 /// types are unused), so access is a plain index.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Serialize, Deserialize, PartialEq)]
 pub struct Store {
     reals: Vec<f64>,
     integers: Vec<i32>,
@@ -24,6 +24,27 @@ pub struct Store {
 
 /// Highest input derivative order a unit can receive.
 pub const MAX_INPUT_DERIVATIVE_ORDER: usize = 3;
+
+impl Clone for Store {
+    fn clone(&self) -> Self {
+        Store {
+            reals: self.reals.clone(),
+            integers: self.integers.clone(),
+            booleans: self.booleans.clone(),
+            strings: self.strings.clone(),
+            input_derivatives: self.input_derivatives.clone(),
+        }
+    }
+
+    /// Reuses the buffers (FMU states are overwritten every step).
+    fn clone_from(&mut self, src: &Self) {
+        self.reals.clone_from(&src.reals);
+        self.integers.clone_from(&src.integers);
+        self.booleans.clone_from(&src.booleans);
+        self.strings.clone_from(&src.strings);
+        self.input_derivatives.clone_from(&src.input_derivatives);
+    }
+}
 
 impl Store {
     /// A store holding the declared start values (zero / false / empty where none).
