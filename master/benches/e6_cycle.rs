@@ -9,8 +9,13 @@
 //! each run: the largest deviation of the rear journal position `crank.mb2_y`
 //! from the rtol 1e-5 run on the 1e-4 s output grid, relative to its range.
 //!
+//! First, and alone with `-- shipped`: the shipped coupled scenario exactly
+//! as a user runs it (adaptive settling included), 5 runs: the median wall
+//! time per simulated engine cycle (`wall_time_s` over the simulated time in
+//! cycles of 66.7 ms) and each unit's median call time per macro step.
+//!
 //! Run: `cargo bench -p cosim --bench e6_cycle` (exports the FMUs into
-//! `target/bench-fmus` first).
+//! `target/bench-fmus` first; pin it, e.g. `taskset -c 1`, on a shared machine).
 
 use cosim::run::{run, RunOptions};
 use cosim::scenario::Scenario;
@@ -83,8 +88,49 @@ fn uncoupled(text: String, p: u8) -> String {
     text[..cut].replace("extrapolation = 2", &format!("extrapolation = {p}"))
 }
 
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The shipped coupled scenario as a user runs it (settling included), `n` runs.
+fn shipped(fmus: &Path, n: usize) {
+    let src = workspace().join("scenarios").join("e6_1800rpm_coupled.toml");
+    let text = std::fs::read_to_string(&src).unwrap().replace("\"../dist/", &format!("\"{}/", fmus.display()));
+    let path = workspace().join("scenarios").join(format!(".bench_shipped_{}.toml", std::process::id()));
+    std::fs::write(&path, text).unwrap();
+    let scenario = Scenario::load(&path);
+    let _ = std::fs::remove_file(&path);
+    let scenario = scenario.expect("the shipped scenario loads");
+    let cycle = 4.0 * std::f64::consts::PI / 188.49555921538757;
+    let (mut per_cycle, mut units, mut steps, mut cycles) = (Vec::new(), std::collections::BTreeMap::<String, Vec<f64>>::new(), 0.0, 0.0);
+    for _ in 0..n {
+        let dir = tempfile::tempdir().unwrap();
+        let sys = System::build(scenario.clone()).expect("build");
+        let report = run(&sys, RunOptions::new(dir.path())).expect("run");
+        let s = &report.summary;
+        assert_eq!(s["status"], "completed");
+        cycles = (s["stop_time"].as_f64().unwrap() - s["start_time"].as_f64().unwrap()) / cycle;
+        steps = s["macro_steps"].as_f64().unwrap() + s["rejected_steps"].as_f64().unwrap();
+        per_cycle.push(report.outcome.wall_time_s / cycles);
+        for (name, u) in s["instances"].as_object().unwrap() {
+            let calls = u["calls"]["fmi2DoStep"].as_f64().unwrap_or(1.0);
+            units.entry(name.clone()).or_default().push(u["call_time_s"].as_f64().unwrap() / calls * 1e6);
+        }
+    }
+    println!("shipped e6_1800rpm_coupled.toml: {cycles:.2} cycles simulated (settling included), {steps:.0} macro steps incl. rejected, median of {n} runs:");
+    println!("  wall time per engine cycle: {:.1} ms ({:.2} x real time)", median(per_cycle.clone()) * 1e3, median(per_cycle) / cycle);
+    for (name, v) in units {
+        println!("  {name}: {:.1} us per macro step", median(v));
+    }
+}
+
 fn main() {
     let fmus = export();
+    shipped(&fmus, 5);
+    if std::env::args().any(|a| a == "shipped") {
+        return;
+    }
     let mut runs = Vec::new();
     for file in ["e6_1800rpm.toml", "e6_1800rpm_coupled.toml"] {
         if !workspace().join("scenarios").join(file).exists() {
