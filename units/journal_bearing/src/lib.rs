@@ -41,6 +41,11 @@ tribology_fmi::declare_journal_bearing_variables! {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct JournalBearingUnit {
     pub params: BearingParams,
+    /// The force Jacobian at the inputs of the last directional derivative (bit
+    /// patterns of the six inputs): the master asks for one direction per call,
+    /// all at the same inputs. A cache of a pure function, not state (results never depend on it).
+    #[serde(skip)]
+    jacobian_cache: Option<([u64; 6], Option<[[f64; 5]; 2]>)>,
 }
 
 /// Read the parameters from the store (no checks).
@@ -91,7 +96,7 @@ impl Unit for JournalBearingUnit {
     fn new(store: &Store, _ctx: &mut Ctx) -> Result<Self, UnitError> {
         let params = params_from_store(store);
         params.validate().map_err(|e| UnitError::parameter(&e.parameter, e.value, &e.reason))?;
-        Ok(JournalBearingUnit { params })
+        Ok(JournalBearingUnit { params, jacobian_cache: None })
     }
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
@@ -118,7 +123,19 @@ impl Unit for JournalBearingUnit {
     ) -> Result<(), UnitError> {
         let u0 = Self::inputs(store, 0.0);
         let du = fmu_export::seed_on_inputs(&INPUTS, knowns, seed)?;
-        let jac = if du[5] == 0.0 { self.force_jacobian(&u0) } else { None };
+        let jac = if du[5] == 0.0 {
+            let key = u0.map(f64::to_bits);
+            match self.jacobian_cache {
+                Some((k, j)) if k == key => j,
+                _ => {
+                    let j = self.force_jacobian(&u0);
+                    self.jacobian_cache = Some((key, j));
+                    j
+                }
+            }
+        } else {
+            None
+        };
         if jac.is_none() || !unknowns.iter().all(|&vr| vr == FX || vr == FY) {
             let t = tribology::journal::central_difference_step(&u0, self.params.clearance, &du, 1e-6);
             tribology_fmi::journal::central_difference(&u0, &du, t, unknowns, out, |u| output_values(&self.eval(u)))?;
