@@ -11,7 +11,8 @@
 //!   nominal separation `h_nominal` of the mean planes: `film_model =
 //!   average_flow` ([`tribology::average_flow`], Patir and Cheng, with
 //!   Greenwood-Tripp; film `h_min = sigma F_1(-h_nominal/sigma) > 0`, no floor,
-//!   loads tabulated once per geometry) or `thesis` (smooth 1-D Reynolds film,
+//!   steady film solution and asperity loads tabulated once per geometry,
+//!   [`SteadyTable`]) or `thesis` (smooth 1-D Reynolds film,
 //!   [`tribology::reynolds`], floored at `h_floor`; Brent's method).
 //! - Thermal loop (eqs 4.63, 4.66, 4.67) until `|h_new - h_old| <= tol |h_new|`:
 //!   `T_in` from the liner at `z = s + ring_position`; `q = (rho u c_p h / 4 +
