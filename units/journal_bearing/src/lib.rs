@@ -45,8 +45,11 @@ pub struct JournalBearingUnit {
     /// patterns of the six inputs): the master asks for one direction per call,
     /// all at the same inputs. A cache of a pure function, not state (results never depend on it).
     #[serde(skip)]
-    jacobian_cache: Option<([u64; 6], Option<[[f64; 5]; 2]>)>,
+    jacobian_cache: Option<([u64; 6], Option<ForceJacobian>)>,
 }
+
+/// `d(fx, fy) / d(x, y, vx, vy, omega)` ([`physics::force_jacobian`]).
+type ForceJacobian = [[f64; 5]; 2];
 
 /// Read the parameters from the store (no checks).
 pub fn params_from_store(store: &Store) -> BearingParams {

@@ -378,7 +378,7 @@ impl TanNodes {
 
     #[inline]
     fn next_tan(&mut self) -> f64 {
-        self.t = if self.j % Self::RESTART == 0 { (self.g0 + self.dg * self.j as f64).tan() } else { (self.t + self.t_dg) / (1.0 - self.t_dg * self.t) };
+        self.t = if self.j.is_multiple_of(Self::RESTART) { (self.g0 + self.dg * self.j as f64).tan() } else { (self.t + self.t_dg) / (1.0 - self.t_dg * self.t) };
         self.j += 1;
         self.t
     }
