@@ -613,9 +613,11 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
         return (lo, false); // beyond anything the model can carry (documented fallback)
     }
     // F_5/2 is cut to zero above lambda = 12; W_a(11 sigma) ~ 1e-27 N (table range).
-    let top = if asp(11.0 * sigma) < f_net { 11.0 * sigma } else { 12.0 * sigma };
-    let h_a = match brent(|h| asp(h) - f_net, lo, top.min(hi), 1e-13 * sigma) {
-        Ok(r) => r.x,
+    // Solved in y = asinh(h / sigma) (the table's coordinate) to 1e-14 in y,
+    // i.e. to 1e-14 sigma cosh(y) in h (below 1e-12 sigma down to -60 sigma).
+    let top = if w_a11 < f_net { 11.0 * sigma } else { 12.0 * sigma };
+    let h_a = match brent(|y| asp_y(y) - f_net, (lo / sigma).asinh(), (top.min(hi) / sigma).asinh(), 1e-14) {
+        Ok(r) => sigma * r.x.sinh(),
         Err(_) => lo,
     };
     if no_film {

@@ -689,7 +689,11 @@ impl LogTable {
     /// Cell and fraction of `H` in the grid (`None` outside).
     #[inline]
     fn locate(&self, h_ratio: f64) -> Option<(usize, f64)> {
-        self.locate_asinh(h_ratio.asinh())
+        // asinh as ln(|H| + sqrt(H^2 + 1)): within a few 1e-16 of `f64::asinh`
+        // in absolute terms (what locating a cell needs), without log1p/hypot.
+        let a = h_ratio.abs();
+        let y = (a + (a * a + 1.0).sqrt()).ln();
+        self.locate_asinh(if h_ratio < 0.0 { -y } else { y })
     }
 
     #[inline]
