@@ -234,3 +234,42 @@ fn the_e6_engine_exports_and_runs_from_its_archive() {
     let (ra, rb) = (std::fs::read_to_string(a.join("results.csv")).unwrap(), std::fs::read_to_string(b.join("results.csv")).unwrap());
     assert!(ra.lines().count() > 2 && ra == rb, "results of the archive differ from the scenario's");
 }
+
+/// The E6 engine as an archive in libcosim, at a fixed 2 us step for 1 ms
+/// (500 steps, the explicit coupling libcosim has: the sidecar drops the
+/// interface-Jacobian coupling for cosim too). The two masters differ only in
+/// when a feedthrough output (the bearing and skirt forces) reaches its
+/// consumer: libcosim passes it one step later. That changes a force by at
+/// most its rate times h (the bearing force changes by about 0.2 N per 2 us
+/// step here), hence 1 N on the bearing force, and the crank speed and angle
+/// only through those forces integrated over 1 ms: 1e-6 relative and 1e-9 rad.
+/// libcosim does not resolve a relative file parameter against the archive,
+/// so the load table is given as an absolute path.
+#[test]
+fn the_e6_archive_runs_in_libcosim_as_in_cosim() {
+    let d = tempfile::tempdir().unwrap();
+    for u in ["combustion", "crank_train", "journal_bearing", "piston_skirt", "ring_pack"] {
+        fmu(u);
+    }
+    let text = std::fs::read_to_string(workspace().join("scenarios/e6_1800rpm_coupled.toml")).unwrap();
+    let toml = d.path().join("e6.toml");
+    std::fs::write(&toml, text.replace("\"../dist/", &format!("\"{}/", e2e_tests::fmu_dir().display()))).unwrap();
+    let table = workspace().join("scenarios/e6_dyno_load.csv");
+    let ssp = d.path().join("e6.ssp");
+    ok(&["export-ssp", toml.to_str().unwrap(), "--set", &format!("crank.load_table_file={}", table.display()), "--out", ssp.to_str().unwrap()]);
+    let side = d.path().join("side.toml");
+    std::fs::write(&side, "coupling = []\n[simulation]\nstop_time = 0.001\n[algorithm]\nstep = 2e-6\n[output]\nrecord = [\"crank.omega\", \"crank.theta\", \"bearing_front.fx\"]\n").unwrap();
+    let out = d.path().join("cosim");
+    ok(&["run", ssp.to_str().unwrap(), "--algorithm", side.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let lc = d.path().join("libcosim.csv");
+    fmpy_tool(&python(), &["libcosim-ssp", ssp.to_str().unwrap(), "--step", "2e-6", "--steps", "500", "--out", lc.to_str().unwrap(), "--record", "crank.omega", "--record", "crank.theta", "--record", "bearing_front.fx"]);
+    let (c, l) = (Table::read(&out.join("results.csv")), Table::read(&lc));
+    assert_eq!(c.rows.len(), 501);
+    assert_eq!(l.rows.len(), 501);
+    for k in 1..501 {
+        let w = c.col("crank.omega")[k];
+        assert!((l.col("crank.omega")[k] - w).abs() <= 1e-6 * w, "omega at step {k}");
+        assert!((l.col("crank.theta")[k] - c.col("crank.theta")[k]).abs() <= 1e-9, "theta at step {k}");
+        assert!((l.col("bearing_front.fx")[k] - c.col("bearing_front.fx")[k]).abs() <= 1.0, "bearing force at step {k}");
+    }
+}
