@@ -124,7 +124,7 @@ fn summary(out: &Path) -> serde_json::Value {
 
 #[test]
 fn interface_jacobian_coupling_gives_the_same_engine_in_ten_times_fewer_steps() {
-    // Issue 10: the shipped coupled scenario against the same scenario without its
+    // The shipped coupled scenario against the same scenario without its
     // [[coupling]] tables (explicit coupling, the same rtol and atol_for, at its best
     // extrapolation order 1), one cycle each. Step counts are deterministic.
     let dir = tempfile::tempdir().unwrap();

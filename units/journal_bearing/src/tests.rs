@@ -274,7 +274,7 @@ fn spec_is_valid_and_has_the_interface() {
 
 #[test]
 fn non_physical_parameters_are_refused() {
-    // Issue 4: zero or negative clearance, length or viscosity refused at initialization.
+    // Zero or negative clearance, length or viscosity refused at initialization.
     for (vr, v) in [(CLEARANCE, 0.0), (CLEARANCE, -1e-6), (LENGTH, 0.0), (VISCOSITY, -0.01), (RADIUS, 0.0), (CLEARANCE, 0.05), (SIGMA, 0.0)] {
         let mut s = store();
         s.set_real(vr, v);

@@ -203,9 +203,8 @@ fn finite_width_carries_less_than_both_limits_at_the_e6_length() {
     }
 }
 
-/// Independent reference solution of the same Reynolds problem (issue 22: it
-/// replaces a Raimondi-Boyd table that had been written down from memory and
-/// could not be traced to a copy of the publication). The steady film with the
+/// Independent reference solution of the same Reynolds problem, written
+/// separately from the unit's solver. The steady film with the
 /// Raimondi-Boyd boundary condition (`p = 0` along the line of maximum film,
 /// Reynolds / Swift-Stieber cavitation `P >= 0`, ambient at the edges),
 /// dimensionless as in the physics module docs with omega = 1:
