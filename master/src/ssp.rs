@@ -425,7 +425,7 @@ fn walk_system(doc: &roxmltree::Document, system: roxmltree::Node, prefix: &str,
         }
     }
     // Parameters bound on the system itself: `element.variable` below it.
-    let components: Vec<(String, String)> = flat.components.iter().map(|c| c.0.clone()).map(|u| (u.clone(), u)).collect();
+    let components: Vec<String> = flat.components.iter().map(|c| c.0.clone()).collect();
     read_bindings(
         doc,
         system,
@@ -434,7 +434,7 @@ fn walk_system(doc: &roxmltree::Document, system: roxmltree::Node, prefix: &str,
         |name| {
             let (element, var) = name.rsplit_once('.')?;
             let unit = flat_name(&element.replace('.', "_"));
-            components.iter().any(|c| c.0 == unit).then(|| (unit, var.to_string()))
+            components.contains(&unit).then(|| (unit, var.to_string()))
         },
         &mut flat.parameters,
     )?;
