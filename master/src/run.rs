@@ -251,6 +251,8 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
                 warnings: sys.warnings.clone(),
                 initialized: false,
                 forced_steps: 0,
+                jump_steps: 0,
+                jumps: Vec::new(),
                 limiting: Vec::new(),
                 settling: None,
             };
@@ -296,6 +298,8 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         "macro_steps": outcome.macro_steps,
         "rejected_steps": outcome.rejected_steps,
         "forced_steps": outcome.forced_steps,
+        "jump_steps": outcome.jump_steps,
+        "jumps": outcome.jumps.iter().map(|(n, c)| json!({"signal": n, "steps": c})).collect::<Vec<_>>(),
         "limiting_signals": outcome.limiting.iter().map(|(n, a, r)| json!({"signal": n, "accepted": a, "rejected": r})).collect::<Vec<_>>(),
         "settling": outcome.settling.as_ref().map(|(r, name)| json!({"cycles": r.cycles, "difference": r.difference, "signal": name, "converged": r.converged, "kinetic_energy_change": r.kinetic_energy_change})),
         "wall_time_s": outcome.wall_time_s,

@@ -25,7 +25,11 @@
 //!   `norm = "rms" | "max"`, `safety`, `max_growth`, `max_shrink`,
 //!   `init_tolerance`, `init_max_iterations`, `max_rejections`,
 //!   `on_min_step = "accept" | "fail"` (error test failing at `min_step`: step
-//!   over it with a warning, the default, or fail the run), and
+//!   over it with a warning, the default, or fail the run),
+//!   `on_jump = "restart" | "min_step"` (a defect that does not fall when the
+//!   step is halved is a jump: locate it to `jump_resolution`, default `step /
+//!   10`, accept the step that carries it and restart the extrapolation there,
+//!   the default; or step over it at `min_step`), and
 //!   `[algorithm.atol_for]` (`"bearing_*.fx" = 1e-2`: absolute tolerance of the
 //!   coupling variables whose source output matches; the most specific pattern, the
 //!   one with the most non-wildcard characters, wins).
@@ -137,6 +141,10 @@ pub(crate) struct RawAlgorithm {
     pub(crate) max_rejections: Option<i64>,
     /// `"accept"` (default) or `"fail"`: what to do when the error test fails at `min_step`.
     pub(crate) on_min_step: Option<String>,
+    /// `"restart"` (default) or `"min_step"`: what a detected jump of a coupling signal does.
+    pub(crate) on_jump: Option<String>,
+    /// How closely a jump is located in time with `on_jump = "restart"`, s (default `step / 10`).
+    pub(crate) jump_resolution: Option<f64>,
     /// Absolute tolerances per coupling variable: `"pattern" = atol`, where the
     /// pattern (with `*` wildcards) matches the source output `instance.variable`.
     #[serde(default)]
@@ -206,6 +214,23 @@ pub struct ErrorControl {
     /// At `min_step`, accept a step whose error test fails (stepping over a
     /// discontinuity, with a warning) instead of failing the run.
     pub accept_at_min_step: bool,
+    /// What a detected jump of a coupling signal does (`on_jump`).
+    pub on_jump: OnJump,
+    /// With [`OnJump::Restart`]: the step that carries a jump is at most this long, s.
+    pub jump_resolution: f64,
+}
+
+/// What the step controller does with a jump of a coupling signal: a defect
+/// that does not fall when the step is at least halved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OnJump {
+    /// Accept the step with the jump, restart the extrapolation history after
+    /// it and resume from the step before the rejections (the default).
+    Restart,
+    /// Go to `min_step` and step over the jump there (a forced step when the
+    /// error test still fails), keeping the history.
+    MinStep,
 }
 
 /// Validated algorithm settings.
@@ -668,8 +693,16 @@ impl Scenario {
                         ))
                     }
                 };
+                let on_jump = match a.on_jump.as_deref() {
+                    None | Some("restart") => OnJump::Restart,
+                    Some("min_step") => OnJump::MinStep,
+                    Some(o) => return Err(err(Some(line), format!("on_jump `{o}`: expected \"restart\" or \"min_step\""))),
+                };
+                let jump_resolution = positive(a.jump_resolution, "jump_resolution", line)?.unwrap_or(0.1 * algorithm.step);
                 algorithm.control = Some(ErrorControl {
                     accept_at_min_step,
+                    on_jump,
+                    jump_resolution,
                     rtol,
                     atol,
                     atol_for,
@@ -684,10 +717,12 @@ impl Scenario {
                 || a.safety.is_some()
                 || a.max_growth.is_some()
                 || a.max_shrink.is_some()
+                || a.on_jump.is_some()
+                || a.jump_resolution.is_some()
             {
                 return Err(err(
                     Some(line),
-                    "`atol`, `safety`, `max_growth`, `max_shrink` need `rtol` (error control)"
+                    "`atol`, `safety`, `max_growth`, `max_shrink`, `on_jump`, `jump_resolution` need `rtol` (error control)"
                         .into(),
                 ));
             }

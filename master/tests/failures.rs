@@ -167,9 +167,42 @@ fn jump_scenario(on_min_step: &str) -> String {
 }
 
 #[test]
+fn a_jump_is_located_and_accepted_and_the_extrapolation_restarts_there() {
+    // `a.y` (the integral of 1) jumps by 1 at 0.5 s; `b` integrates it. The
+    // default `on_jump = "restart"`: the jump is located to jump_resolution
+    // (step / 10 = 1 ms), no step is forced, the summary counts it on its connection.
+    let d = tempfile::tempdir().unwrap();
+    let s = write(d.path(), "s.toml", &jump_scenario("extrapolation = 1"));
+    let out = d.path().join("out");
+    let (c, _, err) = cli(&["run", &s, "--out", out.to_str().unwrap()]);
+    assert_eq!(c, 0, "{err}");
+    let sum = summary(&out);
+    assert_eq!(sum["status"], "completed");
+    assert_eq!(sum["forced_steps"], 0, "{sum}");
+    assert_eq!(sum["jump_steps"], 1, "{sum}");
+    assert_eq!(sum["jumps"][0]["signal"], "a.y -> b.u", "{sum}");
+    assert_eq!(sum["jumps"][0]["steps"], 1, "{sum}");
+    // The step that carried it is at most 1 ms long and ends after 0.5 s.
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    let (header, rows) = (text.lines().next().unwrap(), text.lines().skip(1).collect::<Vec<_>>());
+    let time = header.split(',').position(|c| c == "time").unwrap();
+    let ay = header.split(',').position(|c| c == "a.y").unwrap();
+    let col = |i: usize| -> Vec<f64> { rows.iter().map(|r| r.split(',').nth(i).unwrap().parse().unwrap()).collect() };
+    let (times, a) = (col(time), col(ay));
+    let k = (0..times.len()).position(|k| a[k] - times[k] > 0.5).unwrap();
+    assert!((times[k] - 0.5).abs() < 1e-12 && times[k] - times[k - 1] <= 1e-3 * (1.0 + 1e-9), "{} .. {}", times[k - 1], times[k]);
+    // b.y = integral of (1 + a.y) = t + t^2/2 (+ the jump's 1 after 0.5 s), to the
+    // coupling error of linear extrapolation at rtol 1e-3 and the located jump (1 ms).
+    let by = header.split(',').position(|c| c == "b.y").unwrap();
+    let last: f64 = rows.last().unwrap().split(',').nth(by).unwrap().parse().unwrap();
+    let exact = 1.0 + 0.5 + 0.5;
+    assert!((last - exact).abs() < 2e-3, "b.y(1) = {last}, exact {exact}");
+}
+
+#[test]
 fn a_jump_is_stepped_over_at_min_step_with_a_warning_or_fails_on_request() {
     let d = tempfile::tempdir().unwrap();
-    let s = write(d.path(), "s.toml", &jump_scenario(""));
+    let s = write(d.path(), "s.toml", &jump_scenario("on_jump = \"min_step\""));
     let out = d.path().join("out");
     let (c, _, err) = cli(&["run", &s, "--out", out.to_str().unwrap()]);
     assert_eq!(c, 0, "{err}");
@@ -187,7 +220,7 @@ fn a_jump_is_stepped_over_at_min_step_with_a_warning_or_fails_on_request() {
     let s = write(
         d.path(),
         "s2.toml",
-        &jump_scenario("on_min_step = \"fail\""),
+        &jump_scenario("on_jump = \"min_step\"\non_min_step = \"fail\""),
     );
     let out = d.path().join("out2");
     expect(

@@ -211,3 +211,59 @@ fn mistyped_reference_fmu_connections_are_refused() {
         assert!(err.contains(needle), "{err}");
     }
 }
+
+/// The times at which `ball.v` turns from falling to rising (the bounces), by result row.
+fn bounce_times(t: &Table) -> Vec<f64> {
+    let (time, v) = (t.col("time"), t.col("ball.v"));
+    (1..v.len()).filter(|&k| v[k - 1] <= 0.0 && v[k] > 0.0).map(|k| time[k]).collect()
+}
+
+/// BouncingBall's height through a Feedthrough under error control at rtol
+/// 1e-4. Its co-simulation advances in whole internal steps of 1 ms (the
+/// Reference FMUs' `FIXED_SOLVER_STEP`), so `h` is a staircase with a jump every
+/// millisecond besides the bounces: a defect no smaller step reduces. The jumps
+/// are located to `jump_resolution` (default step / 10 = 1 ms), accepted and the
+/// extrapolation restarted there: no step is forced at `min_step`, the bounce
+/// times are those of the FMU's own 1 ms resolution (the fixed 1 ms run) to
+/// 1e-3 s, in at most 3x the macro steps of the fixed-step run that gives them.
+/// (The reference count is that of the 1 ms run: a 2 ms step puts some bounces
+/// 1.0 ms late, at the limit; 5 ms and 10 ms miss it.) Stepping over the jumps at
+/// `min_step` instead (`on_jump = "min_step"`, the former behaviour) fails.
+#[test]
+fn bouncing_ball_jumps_under_error_control_are_located_and_accepted() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = awkward_cache(dir.path());
+    let connections = "\n[[connection]]\nfrom = \"ball.h\"\nto = \"ft.Float64_continuous_input\"\n\n[[connection]]\nfrom = \"ball.v\"\nto = \"ft.Float64_discrete_input\"\n";
+    let units = unit("ball", "BouncingBall") + &unit("ft", "Feedthrough") + connections;
+    let scenario = |algorithm: &str| format!("[simulation]\nstop_time = 3.0\n\n[algorithm]\n{algorithm}\n{units}");
+    let (reference, fixed) = run_cosim(dir.path(), "fixed", &scenario("step = 1e-3"), &cache);
+    let bounces = bounce_times(&reference);
+    assert_eq!(bounces.len(), 11, "{bounces:?}");
+    // The first bounce: h = 1 m falling at g = 9.81 m/s^2 reaches 0 after
+    // sqrt(2 / 9.81) = 0.4515 s, seen at the next millisecond of the FMU's
+    // explicit Euler (which lands a little later, 0.453 s).
+    assert!((bounces[0] - 0.4515).abs() < 2e-3, "{bounces:?}");
+    let fixed_steps = fixed["macro_steps"].as_u64().unwrap();
+    assert_eq!(fixed_steps, 3000);
+    let (ours, sum) = run_cosim(dir.path(), "controlled", &scenario("step = 0.01\nrtol = 1e-4\nextrapolation = 2"), &cache);
+    let log = &sum["log"];
+    let found = bounce_times(&ours);
+    assert_eq!(found.len(), bounces.len(), "{found:?} vs {bounces:?}");
+    for (a, b) in found.iter().zip(&bounces) {
+        assert!((a - b).abs() <= 1e-3, "bounce at {a} s, the FMU's at {b} s");
+    }
+    let steps = sum["macro_steps"].as_u64().unwrap();
+    eprintln!("controlled: {steps} macro steps, {} rejected, {} carried a jump; fixed 1 ms: {fixed_steps}", sum["rejected_steps"], sum["jump_steps"]);
+    assert!(steps <= 3 * fixed_steps, "{steps} macro steps vs {fixed_steps} fixed: {log}");
+    assert_eq!(sum["forced_steps"], 0, "{log}");
+    assert!(sum["jump_steps"].as_u64().unwrap() > 0);
+    assert_eq!(sum["jumps"][0]["signal"], "ball.h -> ft.Float64_continuous_input", "{}", sum["jumps"]);
+    // The former behaviour: every stair goes to min_step, and the run gives up.
+    let path = dir.path().join("min_step.toml");
+    std::fs::write(&path, scenario("step = 0.01\nrtol = 1e-4\nextrapolation = 2\non_jump = \"min_step\"")).unwrap();
+    let out = dir.path().join("min_step_out");
+    let run = Command::new(cosim_bin()).arg("run").arg(&path).arg("--out").arg(&out).env("COSIM_CACHE_DIR", &cache).output().unwrap();
+    assert_eq!(run.status.code(), Some(1), "{}", String::from_utf8_lossy(&run.stderr));
+    let old: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(old["forced_steps"].as_u64().unwrap() > 100, "{}", old["forced_steps"]);
+}

@@ -12,12 +12,21 @@
 //! `[min_step, max_step]`.
 //!
 //! # Jumps and `min_step`
-//! A jump in a coupling signal (e.g. friction changing sign) gives a defect
-//! that does not shrink with the step: when a retry with at most half the step
-//! does not halve the error, the controller goes to `min_step` directly. At
-//! `min_step` a failing error test accepts the step, marked `forced` (the
-//! caller warns and counts it), or gives up with `on_min_step = "fail"`. A
-//! unit's `fmi2Discard` halves the step.
+//! A jump in a coupling signal (a bounce, a stair step, friction changing
+//! sign) gives a defect that does not shrink with the step: an error of order
+//! `h^k` falls at least `2^k` times when the step is halved, a jump not at all.
+//! When a retry with at most half the step does not halve the error, the
+//! defect is a jump, and with `on_jump = "restart"` (the default) the retry is
+//! accepted as the step that carries the jump (marked `jump`: the caller
+//! counts it and restarts the extrapolation history after it, so no
+//! polynomial spans the jump) and the next step is the controller's step
+//! from before the rejections. A smaller step would not make the jump smaller;
+//! where it lies within the accepted step is resolved to that step's length.
+//! With `on_jump = "min_step"` the controller instead goes to `min_step`
+//! directly and steps over the jump there. At `min_step` a failing error test
+//! accepts the step, marked `forced` (the caller warns and counts it), or
+//! gives up with `on_min_step = "fail"`. A unit's `fmi2Discard` halves the
+//! step.
 //!
 //! # Forced points
 //! Steps are shortened to land exactly on a forced point (an output point, the
@@ -33,7 +42,7 @@
 //! Architecture invariant: pure; no FMU, no clock, no observer. It sees only
 //! times, steps and error estimates.
 
-use crate::scenario::{AlgorithmConfig, ErrorControl};
+use crate::scenario::{AlgorithmConfig, ErrorControl, OnJump};
 
 /// How step sizes are chosen.
 #[derive(Clone, Debug)]
@@ -66,10 +75,14 @@ pub struct Proposal {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Verdict {
     /// Accept. `forced`: the error test failed at `min_step` and the step is
-    /// stepped over (`on_min_step = "accept"`).
+    /// stepped over (`on_min_step = "accept"`); `jump`: the step carries a
+    /// jump of a coupling signal (`on_jump = "restart"`).
     Accept {
         /// The step is accepted although its error test failed (at `min_step`).
         forced: bool,
+        /// The step is accepted although its error test failed, because its
+        /// defect is a jump (it did not fall when the step was at least halved).
+        jump: bool,
     },
     /// Reject; retry from the saved state with step `next`.
     Retry {
@@ -108,10 +121,45 @@ pub struct Controller {
     last_rejected: bool,
     /// Step and error of the last rejection by the error test, since the last accepted step.
     last_reject: Option<(f64, f64)>,
+    /// `on_jump = "restart"`: end, step and error of the first rejected step
+    /// whose end the accepted steps have not yet passed (a jump it holds lies ahead).
+    suspect: Option<(f64, f64, f64)>,
+    /// `on_jump = "restart"`: a jump is being located within the interval
+    /// ending here, to this resolution (s).
+    locating: Option<(f64, f64)>,
+    /// The controller's step before the first of the current run of rejections.
+    before_rejections: f64,
     /// Consecutive rejections (error test or discard).
     consecutive: u32,
     /// Accepted steps (the index into prescribed steps).
     accepted: usize,
+}
+
+/// The scalar settings of [`ErrorControl`] the verdict needs (copied, so
+/// judging borrows nothing).
+#[derive(Clone, Copy)]
+struct Limits {
+    on_jump: OnJump,
+    accept_at_min_step: bool,
+    safety: f64,
+    max_growth: f64,
+    max_shrink: f64,
+    max_rejections: u32,
+    jump_resolution: f64,
+}
+
+impl Limits {
+    fn of(c: &ErrorControl) -> Limits {
+        Limits {
+            on_jump: c.on_jump,
+            accept_at_min_step: c.accept_at_min_step,
+            safety: c.safety,
+            max_growth: c.max_growth,
+            max_shrink: c.max_shrink,
+            max_rejections: c.max_rejections,
+            jump_resolution: c.jump_resolution,
+        }
+    }
 }
 
 /// `h` is at `min_step` (within rounding).
@@ -137,6 +185,9 @@ impl Controller {
             err_prev: 1.0,
             last_rejected: false,
             last_reject: None,
+            before_rejections: h,
+            suspect: None,
+            locating: None,
             consecutive: 0,
             accepted: 0,
         }
@@ -208,10 +259,10 @@ impl Controller {
     /// steps are ever rejected.
     pub fn judge(&mut self, p: &Proposal, error: Option<f64>, may_reject: bool) -> Verdict {
         let (c, e) = match (&self.mode, error) {
-            (StepMode::Controlled(c), Some(e)) => (c, e),
+            (StepMode::Controlled(c), Some(e)) => (Limits::of(c), e),
             _ => {
                 self.accept_untested();
-                return Verdict::Accept { forced: false };
+                return Verdict::Accept { forced: false, jump: false };
             }
         };
         let (k, h) = (self.k, p.h);
@@ -219,6 +270,15 @@ impl Controller {
         let step_over = at_min && c.accept_at_min_step;
         let forced = step_over && e > 1.0;
         if e > 1.0 && may_reject && !step_over {
+            // (Steps that pass while a jump is suspected or located do not renew it.)
+            if self.consecutive == 0 && self.suspect.is_none() && self.locating.is_none() {
+                self.before_rejections = self.h;
+            }
+            if c.on_jump == OnJump::Restart {
+                if let Some(v) = self.jump_rejected(p, e, c.jump_resolution) {
+                    return v;
+                }
+            }
             self.consecutive += 1;
             if at_min {
                 return Verdict::GiveUp(GiveUp::AtMinStep);
@@ -228,10 +288,10 @@ impl Controller {
             }
             let fac = (c.safety * e.powf(-1.0 / k)).max(c.max_shrink);
             self.h = (h * fac).max(self.min_step);
-            // The step shrank at least 2x but the error did not halve: not an
-            // error of order h^k but a jump; go to min_step directly.
+            // on_jump = "min_step": the step shrank at least 2x but the error did
+            // not halve: not an error of order h^k but a jump; go to min_step directly.
             if let Some((h0, e0)) = self.last_reject {
-                if c.accept_at_min_step && h <= 0.5 * h0 && e >= 0.5 * e0 {
+                if c.on_jump == OnJump::MinStep && c.accept_at_min_step && h <= 0.5 * h0 && e >= 0.5 * e0 {
                     self.h = self.min_step;
                 }
             }
@@ -257,7 +317,69 @@ impl Controller {
         self.h = (base * fac).clamp(self.min_step, self.max_step);
         self.err_prev = e_eff;
         self.accept_untested();
-        Verdict::Accept { forced }
+        if c.on_jump == OnJump::Restart {
+            self.jump_passed(p);
+        }
+        Verdict::Accept { forced, jump: false }
+    }
+
+    /// `on_jump = "restart"`, a rejected step `p` with error `e`: the verdict
+    /// when the defect is a jump (locate it further, or accept the step that
+    /// carries it), `None` for an ordinary rejection.
+    fn jump_rejected(&mut self, p: &Proposal, e: f64, resolution: f64) -> Option<Verdict> {
+        let h = p.h;
+        let inside = |end0: f64| p.end <= end0 + 4.0 * f64::EPSILON * end0.abs();
+        let located = match (self.locating, self.suspect) {
+            (Some((end0, _)), _) if inside(end0) => true,
+            // The step shrank at least 2x within the rejected one, but the error did not halve.
+            (_, Some((end0, h0, e0))) => inside(end0) && h <= 0.5 * h0 && e >= 0.5 * e0,
+            _ => false,
+        };
+        if !located {
+            // The reference is the first rejection of the interval, renewed
+            // when the error fell as an error of order h^k does.
+            match self.suspect {
+                Some((end0, h0, e0)) if inside(end0) && (h > 0.5 * h0 || e >= 0.5 * e0) => {}
+                _ => self.suspect = Some((p.end, h, e)),
+            }
+            return None;
+        }
+        let end0 = self.locating.map_or(p.end, |l| l.0);
+        let resolution = self.locating.map_or(resolution, |l| l.1).max(self.min_step);
+        if h <= resolution * (1.0 + 1e-9) || at_min_step(h, self.min_step) {
+            // Located: accept the step that carries it; resume from the step before the rejections.
+            self.h = self.before_rejections.clamp(self.min_step, self.max_step);
+            self.err_prev = 1.0;
+            self.accept_untested();
+            self.suspect = None;
+            self.locating = None;
+            return Some(Verdict::Accept { forced: false, jump: true });
+        }
+        // Bisect: the jump lies within this step.
+        self.locating = Some((p.end.min(end0), resolution));
+        self.consecutive += 1;
+        self.h = (0.5 * h).max(resolution);
+        self.last_rejected = true;
+        Some(Verdict::Retry { next: self.h })
+    }
+
+    /// `on_jump = "restart"`, an accepted step `p`: while a jump is being
+    /// located, the next step bisects what is left of the interval holding it;
+    /// a suspicion ends once the steps have passed the rejected step's end.
+    fn jump_passed(&mut self, p: &Proposal) {
+        if let Some((end0, resolution)) = self.locating {
+            let rest = end0 - p.end;
+            if rest > 0.5 * resolution {
+                self.h = (0.5 * rest).max(resolution).min(rest);
+                self.last_rejected = true;
+            } else {
+                self.locating = None;
+                self.h = self.before_rejections;
+            }
+        }
+        if self.suspect.is_some_and(|(end0, _, _)| p.end >= end0) {
+            self.suspect = None;
+        }
     }
 
     /// Whether a step can be retried at all: only controlled steps roll back.
@@ -269,6 +391,9 @@ impl Controller {
     /// [rolls back](Controller::rolls_back): the step to retry with (half of
     /// `h`), or why not.
     pub fn discarded(&mut self, h: f64) -> Result<f64, GiveUp> {
+        if self.consecutive == 0 {
+            self.before_rejections = self.h;
+        }
         self.consecutive += 1;
         let max_rejections = self.control().map_or(0, |c| c.max_rejections);
         if self.consecutive > max_rejections {
@@ -308,6 +433,8 @@ mod tests {
             max_shrink: 0.2,
             max_rejections: 30,
             accept_at_min_step,
+            on_jump: OnJump::MinStep,
+            jump_resolution: 1e-3,
         }
     }
 
@@ -335,7 +462,7 @@ mod tests {
         let p = c.propose(0.0, f64::INFINITY);
         assert_eq!((p.h, p.end, p.lands, p.shortened), (0.01, 0.01, false, false));
         // First step, err_prev = 1, k = 2: fac = 0.9 * 0.25^(-0.35) = 0.9 * 2^0.7 (about 1.46).
-        assert_eq!(c.judge(&p, Some(0.25), true), Verdict::Accept { forced: false });
+        assert_eq!(c.judge(&p, Some(0.25), true), Verdict::Accept { forced: false, jump: false });
         let h1 = 0.01 * 0.9 * 2f64.powf(0.7);
         assert!(close(c.step(), h1), "{} vs {h1}", c.step());
         // Second step, err = 0.5 after 0.25: fac = 0.9 * 0.5^(-0.35) * 0.25^(0.2)
@@ -385,7 +512,7 @@ mod tests {
         let mut a = alg();
         a.step = 1e-6; // = min_step
         for (accept, verdict) in [
-            (true, Verdict::Accept { forced: true }),
+            (true, Verdict::Accept { forced: true, jump: false }),
             (false, Verdict::GiveUp(GiveUp::AtMinStep)),
         ] {
             let mut c = Controller::new(StepMode::Controlled(control(accept)), &a, 0.0);
@@ -395,7 +522,7 @@ mod tests {
         // A passing test at min_step is a plain accept.
         let mut c = Controller::new(StepMode::Controlled(control(true)), &a, 0.0);
         let p = c.propose(0.0, f64::INFINITY);
-        assert_eq!(c.judge(&p, Some(0.5), true), Verdict::Accept { forced: false });
+        assert_eq!(c.judge(&p, Some(0.5), true), Verdict::Accept { forced: false, jump: false });
     }
 
     #[test]
@@ -416,12 +543,46 @@ mod tests {
     }
 
     #[test]
+    fn a_jump_is_located_by_bisection_and_accepted_with_on_jump_restart() {
+        let mut ec = control(true);
+        ec.on_jump = OnJump::Restart;
+        ec.jump_resolution = 1e-3;
+        let mut c = Controller::new(StepMode::Controlled(ec), &alg(), 0.0);
+        // err = 100 at 0.01 (PI shrink 0.2): retry 0.002.
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(100.0), true), Verdict::Retry { next: 0.2 * 0.01 });
+        // err 80 at 0.002 <= 0.01 / 2, within [0, 0.01]: not an error of order h^2
+        // (that would have fallen 25x) but a jump; 0.002 > jump_resolution: bisect.
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(80.0), true), Verdict::Retry { next: 0.001 });
+        // [0, 0.001] passes: the jump lies in (0.001, 0.002]; the next step bisects that.
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(p.h, 0.001);
+        assert_eq!(c.judge(&p, Some(0.1), true), Verdict::Accept { forced: false, jump: false });
+        let p = c.propose(0.001, f64::INFINITY);
+        assert!((p.h - 0.001).abs() < 1e-15, "{}", p.h);
+        // It fails with the jump at the resolution: accepted as the step that carries it,
+        // and the controller resumes from its step before the rejections.
+        assert_eq!(c.judge(&p, Some(80.0), true), Verdict::Accept { forced: false, jump: true });
+        assert_eq!(c.step(), 0.01);
+        // An error that falls as h^2 when the step is halved is no jump: plain PI shrink.
+        let mut ec = control(true);
+        ec.on_jump = OnJump::Restart;
+        let mut c = Controller::new(StepMode::Controlled(ec), &alg(), 0.0);
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(100.0), true);
+        let p = c.propose(0.0, f64::INFINITY);
+        // 100 * (0.2)^2 = 4: retry with 0.9 * 4^(-1/2) = 0.45 of 0.002.
+        assert_eq!(c.judge(&p, Some(4.0), true), Verdict::Retry { next: 0.45 * 0.002 });
+    }
+
+    #[test]
     fn a_step_that_must_be_kept_is_not_rejected() {
         // A unit asked to stop: the step is kept even with err > 1; the next
         // step shrinks by the PI law, 0.9 * 4^(-0.35) = 0.9 * 2^-0.7.
         let mut c = controlled(true);
         let p = c.propose(0.0, f64::INFINITY);
-        assert_eq!(c.judge(&p, Some(4.0), false), Verdict::Accept { forced: false });
+        assert_eq!(c.judge(&p, Some(4.0), false), Verdict::Accept { forced: false, jump: false });
         assert!(close(c.step(), 0.01 * 0.9 * 2f64.powf(-0.7)));
     }
 
@@ -496,14 +657,14 @@ mod tests {
         let p = f.propose(1.3000000000000003, f64::INFINITY);
         assert_eq!(p.end, 1.0 + 4.0 * 0.1);
         // Never rejected, whatever the error.
-        assert_eq!(f.judge(&p, Some(1e3), true), Verdict::Accept { forced: false });
+        assert_eq!(f.judge(&p, Some(1e3), true), Verdict::Accept { forced: false, jump: false });
         let mut c = Controller::new(StepMode::Prescribed(vec![0.1, 0.3, 0.2]), &alg(), 0.0);
         let mut t = 0.0;
         let mut steps = Vec::new();
         for _ in 0..4 {
             let p = c.propose(t, 0.6);
             steps.push((p.h, p.lands));
-            assert_eq!(c.judge(&p, Some(50.0), true), Verdict::Accept { forced: false });
+            assert_eq!(c.judge(&p, Some(50.0), true), Verdict::Accept { forced: false, jump: false });
             t = p.end;
         }
         // After the list, the last one again; 0.1 + 0.3 + 0.2 lands on the forced

@@ -86,6 +86,40 @@ impl Master<'_> {
         (e, argmax)
     }
 
+    /// After a step accepted as carrying a jump: restart the extrapolation
+    /// of every source output whose connection failed the test (weighted
+    /// defect above 1) at the jump, moving its older history points by the
+    /// defect, so that no polynomial spans the jump and the order is kept.
+    pub(super) fn restart_history_at_jump(&mut self, c: &ErrorControl) {
+        let mut moved: Vec<(usize, usize)> = Vec::new();
+        for (u, p) in self.sys.units.iter().enumerate() {
+            for (j, i) in p.inputs.iter().enumerate().filter(|(_, i)| !i.discrete) {
+                let (d, w) = self.defect(u, j, c);
+                let src = (i.src_unit, i.src_out);
+                if w.abs() > 1.0 && !moved.contains(&src) {
+                    moved.push(src);
+                    self.hist.shift_older(src.0, src.1, d);
+                }
+            }
+        }
+    }
+
+    /// The `jumps` of [`Outcome`]: per connection with at least one, how many
+    /// steps carried a jump of it, most first.
+    pub(super) fn jump_summary(&self) -> Vec<(String, u64)> {
+        let mut v = Vec::new();
+        for (u, p) in self.sys.units.iter().enumerate() {
+            for j in 0..p.inputs.len() {
+                let n = self.scratch[u].jumps[j];
+                if n > 0 {
+                    v.push((self.connection_name(u, j), n));
+                }
+            }
+        }
+        v.sort_by(|x, y| y.1.cmp(&x.1).then_with(|| x.0.cmp(&y.0)));
+        v
+    }
+
     /// The `limiting` statistics of [`Outcome`], most frequent first.
     pub(super) fn limiting_summary(&self) -> Vec<(String, u64, u64)> {
         let mut v = Vec::new();

@@ -71,6 +71,10 @@ pub struct Outcome {
     pub initialized: bool,
     /// Steps accepted at `min_step` although the error test failed (discontinuities).
     pub forced_steps: u64,
+    /// Steps accepted as carrying a jump of a coupling signal (`on_jump = "restart"`).
+    pub jump_steps: u64,
+    /// Per connection with jumps: `(name, steps that carried one)`, most first.
+    pub jumps: Vec<(String, u64)>,
     /// Which coupling signals limit the step: for every connection that had the
     /// largest weighted defect at least once, `(name, accepted, rejected)` step
     /// counts, most frequent first (empty without error control).
@@ -509,7 +513,14 @@ impl<'a, 's> Execution<'a, 's> {
         let tested = err.filter(|_| !startup);
         let verdict = self.controller.judge(&p, tested, attempt.terminate.is_none());
         if let (Some(c), Some(e)) = (self.controller.control(), tested) {
-            if verdict == (Verdict::Accept { forced: true }) {
+            if let Verdict::Accept { jump: true, .. } = verdict {
+                // A jump: no polynomial may span it (see `accept`); counted per connection.
+                if let Some((u, j)) = limiting {
+                    self.m.scratch[u].jumps[j] += 1;
+                }
+                self.m.jumps += 1;
+            }
+            if let Verdict::Accept { forced: true, .. } = verdict {
                 // A jump (e.g. friction changing sign) does not shrink with the step:
                 // step over it with the smallest step, and say so.
                 self.m.forced_steps += 1;
@@ -551,6 +562,9 @@ impl<'a, 's> Execution<'a, 's> {
             }
         }
         self.accept(observers, t, h, t_new, p.lands && grid_hit, err);
+        if let (Verdict::Accept { jump: true, .. }, Some(c)) = (verdict, self.controller.control()) {
+            self.m.restart_history_at_jump(c);
+        }
         if let Some((unit, message)) = attempt.terminate {
             self.pending = Some(StepOutcome::Stopped(Stopped::Terminated { unit, message }));
         }
@@ -676,6 +690,8 @@ impl<'a, 's> Execution<'a, 's> {
             warnings: m.warnings.clone(),
             initialized: m.initialized,
             forced_steps: m.forced_steps,
+            jump_steps: m.jumps,
+            jumps: m.jump_summary(),
             limiting: m.limiting_summary(),
             settling: m.settled.clone(),
         }

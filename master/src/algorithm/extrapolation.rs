@@ -48,6 +48,15 @@ impl History {
         self.len = (self.len + 1).min(self.points.len());
     }
 
+    /// Move the points before the newest of output `o` of unit `u` by `d`:
+    /// after a jump of `d` in the last step, the polynomial through them
+    /// keeps its derivatives and passes through the value after the jump.
+    pub(super) fn shift_older(&mut self, u: usize, o: usize, d: f64) {
+        for k in 1..self.len {
+            self.points[k].1[u][o] += d;
+        }
+    }
+
     /// Taylor coefficients `(c1, c2)` of `P(t0 + tau) = y0 + c1 tau + c2 tau^2` for
     /// output `o` of unit `u`, order at most `p`.
     pub(super) fn poly(&self, u: usize, o: usize, p: usize) -> (f64, f64) {

@@ -62,6 +62,8 @@ struct Scratch {
     old: Vec<f64>,
     /// Steps (accepted, rejected) in which this input had the largest weighted defect.
     limiting: Vec<[u64; 2]>,
+    /// Steps accepted as carrying a jump of this input (`on_jump = "restart"`).
+    jumps: Vec<u64>,
 }
 
 /// A running co-simulation: the instances and the values the algorithm keeps
@@ -83,6 +85,8 @@ pub struct Master<'s> {
     warnings: Vec<String>,
     initialized: bool,
     forced_steps: u64,
+    /// Steps accepted as carrying a jump of a coupling signal.
+    jumps: u64,
     /// Per `[[coupling]]`: Jacobian and buffers.
     cpl: Vec<crate::coupling::CouplingState>,
     /// How adaptive settling ended, and the name of the signal it reports.
@@ -137,6 +141,7 @@ impl<'s> Master<'s> {
                     der_values: Vec::with_capacity(2 * m),
                     old: vec![0.0; p.outputs.len()],
                     limiting: vec![[0; 2]; m],
+                    jumps: vec![0; m],
                 }
             })
             .collect();
@@ -162,6 +167,7 @@ impl<'s> Master<'s> {
             warnings: sys.warnings.clone(),
             initialized: false,
             forced_steps: 0,
+            jumps: 0,
             cpl,
             settled: None,
             interrupt: None,
