@@ -74,6 +74,8 @@ pub struct StepEvent {
     pub error: Option<f64>,
     /// Accepted (the run moved on), or rejected and rolled back.
     pub accepted: bool,
+    /// The accepted step carried a jump of a coupling signal (`on_jump = "restart"`).
+    pub jump: bool,
 }
 
 /// Something that watches a run; every method has an empty default. Called by the
@@ -391,6 +393,8 @@ pub struct Recorder {
     pub rows: Vec<Vec<f64>>,
     /// Every accepted macro step size, in order.
     pub steps: Vec<f64>,
+    /// Indices into `steps` of the steps that carried a jump.
+    pub jumps: Vec<usize>,
     /// Rejected attempts.
     pub rejected: u64,
 }
@@ -411,6 +415,9 @@ impl Observer for Recorder {
     }
     fn step(&mut self, e: &StepEvent) {
         if e.accepted {
+            if e.jump {
+                self.jumps.push(self.steps.len());
+            }
             self.steps.push(e.step);
         } else {
             self.rejected += 1;

@@ -207,7 +207,7 @@ fn rollback_with_coupling_is_bit_identical() {
     assert!(o.rejected_steps > 0, "the test needs rejections");
     let (o2, rec2) = run(
         &sys,
-        Some(cosim::algorithm::StepMode::Prescribed(rec.steps.clone())),
+        Some(cosim::algorithm::StepMode::Prescribed { steps: rec.steps.clone(), jumps: rec.jumps.clone() }),
     );
     assert_eq!((o2.rejected_steps, o.macro_steps), (0, o2.macro_steps));
     for (a, b) in rec.rows.iter().zip(&rec2.rows) {

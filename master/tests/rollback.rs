@@ -14,7 +14,7 @@ fn rejected_and_retried_steps_leave_no_trace() {
     assert!(o.rejected_steps > 0, "the test needs rejections");
     let (o2, rec2) = run(
         &sys,
-        Some(cosim::algorithm::StepMode::Prescribed(rec.steps.clone())),
+        Some(cosim::algorithm::StepMode::Prescribed { steps: rec.steps.clone(), jumps: rec.jumps.clone() }),
     );
     assert_eq!(o2.rejected_steps, 0);
     assert_eq!(o.macro_steps, o2.macro_steps);

@@ -52,8 +52,15 @@ pub enum StepMode {
     /// Adaptive steps by the error estimate and the PI controller, with these settings.
     Controlled(ErrorControl),
     /// Take exactly these steps (then continue with the last one); for
-    /// reproducing a controlled run without rejections.
-    Prescribed(Vec<f64>),
+    /// reproducing a controlled run without rejections. `jumps`: the indices
+    /// of the accepted steps that carried a jump (`on_jump = "restart"`), whose
+    /// extrapolation restart is replayed too.
+    Prescribed {
+        /// The accepted steps, s.
+        steps: Vec<f64>,
+        /// Indices into `steps` of the steps that carried a jump.
+        jumps: Vec<usize>,
+    },
 }
 
 /// The next step to attempt from `t`.
@@ -124,15 +131,23 @@ pub struct Controller {
     /// `on_jump = "restart"`: end, step and error of the first rejected step
     /// whose end the accepted steps have not yet passed (a jump it holds lies ahead).
     suspect: Option<(f64, f64, f64)>,
-    /// `on_jump = "restart"`: a jump is being located within the interval
-    /// ending here, to this resolution (s).
-    locating: Option<(f64, f64)>,
+    /// `on_jump = "restart"`: a jump being located.
+    locating: Option<Locate>,
     /// The controller's step before the first of the current run of rejections.
     before_rejections: f64,
     /// Consecutive rejections (error test or discard).
     consecutive: u32,
     /// Accepted steps (the index into prescribed steps).
     accepted: usize,
+}
+
+/// A jump being located by bisection (`on_jump = "restart"`).
+#[derive(Clone, Copy, Debug)]
+struct Locate {
+    /// End of the interval known to hold it, s.
+    end: f64,
+    /// The step that carries it is at most this long, s.
+    resolution: f64,
 }
 
 /// The scalar settings of [`ErrorControl`] the verdict needs (copied, so
@@ -173,7 +188,7 @@ impl Controller {
         let h = match &mode {
             StepMode::Fixed(h) => *h,
             StepMode::Controlled(_) => alg.step,
-            StepMode::Prescribed(v) => v.first().copied().unwrap_or(alg.step),
+            StepMode::Prescribed { steps, .. } => steps.first().copied().unwrap_or(alg.step),
         };
         Controller {
             mode,
@@ -209,14 +224,14 @@ impl Controller {
     /// The step to attempt from `t` with the next forced point at `forced`
     /// (`f64::INFINITY` for none).
     pub fn propose(&mut self, t: f64, forced: f64) -> Proposal {
-        if let StepMode::Prescribed(v) = &self.mode {
-            if let Some(&h) = v.get(self.accepted) {
+        if let StepMode::Prescribed { steps, .. } = &self.mode {
+            if let Some(&h) = steps.get(self.accepted) {
                 self.h = h;
             }
         }
         let mut h = self.h.min(self.max_step);
         let mut lands = false;
-        let prescribed = matches!(self.mode, StepMode::Prescribed(_));
+        let prescribed = matches!(self.mode, StepMode::Prescribed { .. });
         // Fixed steps end on the grid t0 + k h (no drift from summing h).
         let mut grid_target = None;
         if let StepMode::Fixed(hf) = self.mode {
@@ -260,6 +275,11 @@ impl Controller {
     pub fn judge(&mut self, p: &Proposal, error: Option<f64>, may_reject: bool) -> Verdict {
         let (c, e) = match (&self.mode, error) {
             (StepMode::Controlled(c), Some(e)) => (Limits::of(c), e),
+            (StepMode::Prescribed { jumps, .. }, _) => {
+                let jump = jumps.contains(&self.accepted);
+                self.accept_untested();
+                return Verdict::Accept { forced: false, jump };
+            }
             _ => {
                 self.accept_untested();
                 return Verdict::Accept { forced: false, jump: false };
@@ -326,39 +346,48 @@ impl Controller {
     /// `on_jump = "restart"`, a rejected step `p` with error `e`: the verdict
     /// when the defect is a jump (locate it further, or accept the step that
     /// carries it), `None` for an ordinary rejection.
+    ///
+    /// A jump shows as a defect that does not fall when the step is at least
+    /// halved within the rejected step, and is located by bisection: steps
+    /// that end before it pass, steps that hold it fail. It is accepted once
+    /// the failing step is at most `resolution` long. An error that is flat in the step for another
+    /// reason, such as a stiff transient much faster than the step, looks
+    /// the same and is taken for a jump too; `on_jump = "min_step"` steps
+    /// over such defects at `min_step` instead.
     fn jump_rejected(&mut self, p: &Proposal, e: f64, resolution: f64) -> Option<Verdict> {
         let h = p.h;
         let inside = |end0: f64| p.end <= end0 + 4.0 * f64::EPSILON * end0.abs();
-        let located = match (self.locating, self.suspect) {
-            (Some((end0, _)), _) if inside(end0) => true,
+        let reference = self.suspect.filter(|s| inside(s.0));
+        let located = match (self.locating, reference) {
+            (Some(l), _) if inside(l.end) => true,
             // The step shrank at least 2x within the rejected one, but the error did not halve.
-            (_, Some((end0, h0, e0))) => inside(end0) && h <= 0.5 * h0 && e >= 0.5 * e0,
+            (None, Some((_, h0, e0))) => h <= 0.5 * h0 && e >= 0.5 * e0,
             _ => false,
         };
         if !located {
+            self.locating = None;
             // The reference is the first rejection of the interval, renewed
             // when the error fell as an error of order h^k does.
-            match self.suspect {
-                Some((end0, h0, e0)) if inside(end0) && (h > 0.5 * h0 || e >= 0.5 * e0) => {}
+            match reference {
+                Some((_, h0, e0)) if h > 0.5 * h0 || e >= 0.5 * e0 => {}
                 _ => self.suspect = Some((p.end, h, e)),
             }
             return None;
         }
-        let end0 = self.locating.map_or(p.end, |l| l.0);
-        let resolution = self.locating.map_or(resolution, |l| l.1).max(self.min_step);
-        if h <= resolution * (1.0 + 1e-9) || at_min_step(h, self.min_step) {
+        let l = self.locating.unwrap_or(Locate { end: p.end, resolution: resolution.max(self.min_step) });
+        if h <= l.resolution * (1.0 + 1e-9) || at_min_step(h, self.min_step) {
+            self.locating = None;
+            self.suspect = None;
             // Located: accept the step that carries it; resume from the step before the rejections.
             self.h = self.before_rejections.clamp(self.min_step, self.max_step);
             self.err_prev = 1.0;
             self.accept_untested();
-            self.suspect = None;
-            self.locating = None;
             return Some(Verdict::Accept { forced: false, jump: true });
         }
         // Bisect: the jump lies within this step.
-        self.locating = Some((p.end.min(end0), resolution));
+        self.locating = Some(Locate { end: p.end.min(l.end), ..l });
         self.consecutive += 1;
-        self.h = (0.5 * h).max(resolution);
+        self.h = (0.5 * h).max(l.resolution);
         self.last_rejected = true;
         Some(Verdict::Retry { next: self.h })
     }
@@ -367,10 +396,10 @@ impl Controller {
     /// located, the next step bisects what is left of the interval holding it;
     /// a suspicion ends once the steps have passed the rejected step's end.
     fn jump_passed(&mut self, p: &Proposal) {
-        if let Some((end0, resolution)) = self.locating {
-            let rest = end0 - p.end;
-            if rest > 0.5 * resolution {
-                self.h = (0.5 * rest).max(resolution).min(rest);
+        if let Some(l) = self.locating {
+            let rest = l.end - p.end;
+            if rest > 0.5 * l.resolution {
+                self.h = (0.5 * rest).max(l.resolution).min(rest);
                 self.last_rejected = true;
             } else {
                 self.locating = None;
@@ -615,7 +644,7 @@ mod tests {
         assert_eq!(c.discarded(0.01), Err(GiveUp::TooManyRejections(31)));
         // Fixed and prescribed steps cannot roll back.
         assert!(!Controller::new(StepMode::Fixed(0.01), &alg(), 0.0).rolls_back());
-        assert!(!Controller::new(StepMode::Prescribed(vec![0.01]), &alg(), 0.0).rolls_back());
+        assert!(!Controller::new(StepMode::Prescribed { steps: vec![0.01], jumps: vec![] }, &alg(), 0.0).rolls_back());
     }
 
     #[test]
@@ -658,7 +687,7 @@ mod tests {
         assert_eq!(p.end, 1.0 + 4.0 * 0.1);
         // Never rejected, whatever the error.
         assert_eq!(f.judge(&p, Some(1e3), true), Verdict::Accept { forced: false, jump: false });
-        let mut c = Controller::new(StepMode::Prescribed(vec![0.1, 0.3, 0.2]), &alg(), 0.0);
+        let mut c = Controller::new(StepMode::Prescribed { steps: vec![0.1, 0.3, 0.2], jumps: vec![] }, &alg(), 0.0);
         let mut t = 0.0;
         let mut steps = Vec::new();
         for _ in 0..4 {

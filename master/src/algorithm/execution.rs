@@ -411,6 +411,7 @@ impl<'a, 's> Execution<'a, 's> {
                 step: h,
                 error,
                 accepted: false,
+                jump: false,
             });
         }
     }
@@ -561,8 +562,9 @@ impl<'a, 's> Execution<'a, 's> {
                 }
             }
         }
-        self.accept(observers, t, h, t_new, p.lands && grid_hit, err);
-        if let (Verdict::Accept { jump: true, .. }, Some(c)) = (verdict, self.controller.control()) {
+        let jump = matches!(verdict, Verdict::Accept { jump: true, .. });
+        self.accept(observers, t, h, t_new, p.lands && grid_hit, err, jump);
+        if let (Verdict::Accept { jump: true, .. }, Some(c)) = (verdict, self.estimate_with.as_ref()) {
             self.m.restart_history_at_jump(c);
         }
         if let Some((unit, message)) = attempt.terminate {
@@ -577,7 +579,8 @@ impl<'a, 's> Execution<'a, 's> {
 
     /// Move the run to the accepted point `t_new` (step `h` from `t`): history,
     /// output grid, settling, recording, observers.
-    fn accept(&mut self, observers: &mut [&mut dyn Observer], t: f64, h: f64, t_new: f64, on_grid: bool, err: Option<f64>) {
+    #[allow(clippy::too_many_arguments)]
+    fn accept(&mut self, observers: &mut [&mut dyn Observer], t: f64, h: f64, t_new: f64, on_grid: bool, err: Option<f64>, jump: bool) {
         let sys = self.m.sys;
         self.macro_steps += 1;
         self.m.time = t_new;
@@ -650,6 +653,7 @@ impl<'a, 's> Execution<'a, 's> {
             step: h,
             error: err,
             accepted: true,
+            jump,
         };
         for o in observers.iter_mut() {
             o.step(&ev);
