@@ -1,10 +1,11 @@
 //! The attribute groups a type element shares between a `<SimpleType>` and a
 //! variable, declared once with their reader and writer: `fmi2RealAttributes`
 //! and `fmi2IntegerAttributes` of `fmi2AttributeGroups.xsd` (FMI 2.0.4
-//! section 2.2.3). FMI 3.0 has the same groups (`fmi3RealAttributes` of its
-//! `Float32`/`Float64`, `fmi3IntegerAttributes` of its integer types; there
-//! `min`/`max` take the element's own value type), so an `fmi3` module would
-//! use these beside `fmi2`.
+//! section 2.2.3). FMI 3.0 has the same real group (`fmi3RealBaseAttributes`
+//! and `fmi3Float64Attributes` of its `Float32`/`Float64`), which
+//! [`crate::fmi3`] reads and writes with [`RealAttributes`]; its integer types
+//! take `min`/`max` in each type's own range, so they have their own
+//! `fmi3::IntegerAttributes` (one `i128` range for `Int8` .. `UInt64`).
 
 use crate::xml::{Element, Tag, BOOL, DOUBLE, INT};
 use crate::Error;

@@ -1,11 +1,13 @@
 //! # fmi-schema: the FMI model description as typed data
 //!
-//! `modelDescription.xml` read into Rust types ([`fmi2::read`]) and written
-//! back ([`fmi2::write`]), for the importer (`cosim`) and the exporter
-//! (`fmu-export`) alike, so both sides speak the same enums and structs.
+//! `modelDescription.xml` read into Rust types ([`fmi2::read`],
+//! [`fmi3::read`]) and written back ([`fmi2::write`], [`fmi3::write`]), for
+//! the importer (`cosim`) and the exporter (`fmu-export`) alike, so both
+//! sides speak the same enums and structs.
 //!
-//! Layout: one module per standard version ([`fmi2`]; FMI 3.0 would be a
-//! sibling `fmi3`), and the enumerations on which FMI 2.0 and 3.0 agree
+//! Layout: one module per standard version ([`fmi2`], [`fmi3`]; the FMI 3.0
+//! module reuses the FMI 2.0 unit, log-category and default-experiment
+//! elements, which the two versions share), and the enumerations on which FMI 2.0 and 3.0 agree
 //! ([`Variability`], [`Initial`], [`VariableNamingConvention`]) and the
 //! attribute groups of the type elements ([`RealAttributes`],
 //! [`IntegerAttributes`]) at the crate root. [`fmi_version`] tells which module to use for a given file.
@@ -39,6 +41,7 @@ mod attributes;
 mod common;
 mod error;
 pub mod fmi2;
+pub mod fmi3;
 pub mod uri;
 mod xml;
 

@@ -2,8 +2,8 @@
 //!
 //! The raw C types, constants and function-pointer typedefs of the FMI
 //! standard, shared by the importer (`cosim`, which loads and calls FMUs) and
-//! the exporter (`fmu-export`, which implements the functions). Only FMI 2.0
-//! ([`fmi2`]) for now; FMI 3.0 would be a sibling module `fmi3`.
+//! the exporter (`fmu-export`, which implements the functions): FMI 2.0
+//! ([`fmi2`]) and FMI 3.0 ([`fmi3`], the common and co-simulation functions).
 //!
 //! Architecture invariant: declarations only. No logic, no `unsafe` code (the
 //! `unsafe extern "C" fn` types are only named here; the calls, and their
@@ -13,3 +13,4 @@
 #![deny(missing_docs)]
 
 pub mod fmi2;
+pub mod fmi3;

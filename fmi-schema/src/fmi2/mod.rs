@@ -11,8 +11,8 @@
 //! Not kept: `<VendorAnnotations>`, `<Annotations>` and attributes or elements
 //! the standard does not define (vendors add many; they are skipped, not refused).
 
-mod read;
-mod write;
+pub(crate) mod read;
+pub(crate) mod write;
 
 pub use crate::{Initial, IntegerAttributes, RealAttributes, Variability, VariableNamingConvention};
 pub use read::read;

@@ -59,18 +59,10 @@ pub fn read(xml: &str) -> Result<ModelDescription, Error> {
         md.type_definitions = e.children_named("SimpleType").map(simple_type).collect::<Result<_, _>>()?;
     }
     if let Some(e) = root.child("LogCategories")? {
-        md.log_categories = e
-            .children_named("Category")
-            .map(|c| Ok(Category { name: c.required("name")?.to_string(), description: c.string("description") }))
-            .collect::<Result<_, Error>>()?;
+        md.log_categories = log_categories(e)?;
     }
     if let Some(e) = root.child("DefaultExperiment")? {
-        md.default_experiment = Some(DefaultExperiment {
-            start_time: e.scalar("startTime", &DOUBLE)?,
-            stop_time: e.scalar("stopTime", &DOUBLE)?,
-            tolerance: e.scalar("tolerance", &DOUBLE)?,
-            step_size: e.scalar("stepSize", &DOUBLE)?,
-        });
+        md.default_experiment = Some(default_experiment(e)?);
     }
     if let Some(e) = root.child("ModelVariables")? {
         md.model_variables = e.children_named("ScalarVariable").map(scalar_variable).collect::<Result<_, _>>()?;
@@ -90,6 +82,23 @@ pub fn read(xml: &str) -> Result<ModelDescription, Error> {
         };
     }
     Ok(md)
+}
+
+/// `<DefaultExperiment>` (the same element in FMI 3.0).
+pub(crate) fn default_experiment(e: &Element) -> Result<DefaultExperiment, Error> {
+    Ok(DefaultExperiment {
+        start_time: e.scalar("startTime", &DOUBLE)?,
+        stop_time: e.scalar("stopTime", &DOUBLE)?,
+        tolerance: e.scalar("tolerance", &DOUBLE)?,
+        step_size: e.scalar("stepSize", &DOUBLE)?,
+    })
+}
+
+/// The `<Category>`s of `<LogCategories>` (the same elements in FMI 3.0).
+pub(crate) fn log_categories(e: &Element) -> Result<Vec<Category>, Error> {
+    e.children_named("Category")
+        .map(|c| Ok(Category { name: c.required("name")?.to_string(), description: c.string("description") }))
+        .collect()
 }
 
 fn source_files(e: &Element) -> Result<Vec<String>, Error> {
@@ -130,7 +139,8 @@ fn model_exchange(e: &Element) -> Result<ModelExchange, Error> {
     })
 }
 
-fn unit(e: &Element) -> Result<Unit, Error> {
+/// A `<Unit>` of `<UnitDefinitions>` (the same element in FMI 3.0, whose `inverse` display units are not kept).
+pub(crate) fn unit(e: &Element) -> Result<Unit, Error> {
     let base_unit = match e.child("BaseUnit")? {
         None => None,
         Some(b) => {

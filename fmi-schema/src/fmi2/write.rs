@@ -51,13 +51,7 @@ pub fn write(md: &ModelDescription) -> String {
             .flag("providesDirectionalDerivative", cs.provides_directional_derivative);
         with_source_files(&mut w, "CoSimulation", tag, &cs.source_files);
     }
-    if !md.unit_definitions.is_empty() {
-        w.start(Tag::new("UnitDefinitions"));
-        for u in &md.unit_definitions {
-            write_unit(&mut w, u);
-        }
-        w.end("UnitDefinitions");
-    }
+    write_units(&mut w, &md.unit_definitions);
     if !md.type_definitions.is_empty() {
         w.start(Tag::new("TypeDefinitions"));
         for t in &md.type_definitions {
@@ -65,22 +59,7 @@ pub fn write(md: &ModelDescription) -> String {
         }
         w.end("TypeDefinitions");
     }
-    if !md.log_categories.is_empty() {
-        w.start(Tag::new("LogCategories"));
-        for c in &md.log_categories {
-            w.empty(Tag::new("Category").attr("name", &c.name).opt("description", c.description.as_deref()));
-        }
-        w.end("LogCategories");
-    }
-    if let Some(d) = &md.default_experiment {
-        w.empty(
-            Tag::new("DefaultExperiment")
-                .double("startTime", d.start_time)
-                .double("stopTime", d.stop_time)
-                .double("tolerance", d.tolerance)
-                .double("stepSize", d.step_size),
-        );
-    }
+    write_log_categories_and_experiment(&mut w, &md.log_categories, md.default_experiment.as_ref());
     w.start(Tag::new("ModelVariables"));
     for v in &md.model_variables {
         write_variable(&mut w, v);
@@ -114,6 +93,37 @@ pub fn write(md: &ModelDescription) -> String {
     w.finish()
 }
 
+/// `<UnitDefinitions>` when there are units (the same element in FMI 3.0).
+pub(crate) fn write_units(w: &mut Writer, units: &[Unit]) {
+    if !units.is_empty() {
+        w.start(Tag::new("UnitDefinitions"));
+        for u in units {
+            write_unit(w, u);
+        }
+        w.end("UnitDefinitions");
+    }
+}
+
+/// `<LogCategories>` and `<DefaultExperiment>`, each when present (the same elements in FMI 3.0).
+pub(crate) fn write_log_categories_and_experiment(w: &mut Writer, categories: &[Category], experiment: Option<&DefaultExperiment>) {
+    if !categories.is_empty() {
+        w.start(Tag::new("LogCategories"));
+        for c in categories {
+            w.empty(Tag::new("Category").attr("name", &c.name).opt("description", c.description.as_deref()));
+        }
+        w.end("LogCategories");
+    }
+    if let Some(d) = experiment {
+        w.empty(
+            Tag::new("DefaultExperiment")
+                .double("startTime", d.start_time)
+                .double("stopTime", d.stop_time)
+                .double("tolerance", d.tolerance)
+                .double("stepSize", d.step_size),
+        );
+    }
+}
+
 fn with_source_files(w: &mut Writer, name: &str, tag: Tag, files: &[String]) {
     if files.is_empty() {
         w.empty(tag);
@@ -128,7 +138,8 @@ fn with_source_files(w: &mut Writer, name: &str, tag: Tag, files: &[String]) {
     w.end(name);
 }
 
-fn write_unit(w: &mut Writer, u: &Unit) {
+/// A `<Unit>` (the same element in FMI 3.0).
+pub(crate) fn write_unit(w: &mut Writer, u: &Unit) {
     let tag = Tag::new("Unit").attr("name", &u.name);
     if u.base_unit.is_none() && u.display_units.is_empty() {
         w.empty(tag);

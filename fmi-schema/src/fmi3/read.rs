@@ -1,0 +1,273 @@
+//! Reading an FMI 3.0 model description from its XML text.
+
+use super::*;
+use crate::fmi2::read::{default_experiment, log_categories, unit};
+use crate::xml::{self, Element, Scalar, BOOL, DOUBLE, INT, UINT};
+use crate::Error;
+use std::collections::HashSet;
+
+const CAUSALITIES: &str = "structuralParameter, parameter, calculatedParameter, input, output, local, independent";
+const VARIABILITIES: &str = "constant, fixed, tunable, discrete, continuous";
+const INITIALS: &str = "exact, approx, calculated";
+const KINDS: &str = "dependent, constant, fixed, tunable, discrete";
+
+/// `xs:unsignedLong`.
+const ULONG: Scalar<u64> = Scalar { what: "an unsigned integer (xs:unsignedLong)", parse: |s| s.trim().parse().ok() };
+/// `xs:long`.
+const LONG: Scalar<i64> = Scalar { what: "an integer (xs:long)", parse: |s| s.trim().parse().ok() };
+
+/// Read an FMI 3.0 `modelDescription.xml`.
+///
+/// Refused, with an [`Error`] naming the line, element and attribute:
+/// malformed XML; another root element; an `fmiVersion` other than 3.x; a
+/// missing required attribute; a value that is not of its XML Schema type or
+/// not one of its enumeration values; an integer `start`, `min` or `max`
+/// outside its type's range (e.g. 300 for a `UInt8`); an enumeration without
+/// `declaredType`; a `declaredType` that names no type definition, or one of
+/// another type; two variables with the same value reference; not exactly
+/// one independent variable; `<ModelStructure>` value references that name no
+/// variable, or outputs that are not outputs; a `dependenciesKind` list whose
+/// length differs from `dependencies`.
+pub fn read(xml: &str) -> Result<ModelDescription, Error> {
+    let root = xml::parse(xml)?;
+    if root.name != "fmiModelDescription" {
+        return Err(Error::NotAModelDescription { found: root.name, line: root.line });
+    }
+    let version = root.attr("fmiVersion").unwrap_or("unknown");
+    if !version.starts_with("3.") {
+        return Err(Error::UnsupportedVersion { found: version.to_string(), expected: FMI_VERSION });
+    }
+    let mut md = ModelDescription {
+        fmi_version: version.to_string(),
+        model_name: root.required("modelName")?.to_string(),
+        instantiation_token: root.required("instantiationToken")?.to_string(),
+        description: root.string("description"),
+        author: root.string("author"),
+        version: root.string("version"),
+        copyright: root.string("copyright"),
+        license: root.string("license"),
+        generation_tool: root.string("generationTool"),
+        generation_date_and_time: root.string("generationDateAndTime"),
+        variable_naming_convention: root.enumeration(
+            "variableNamingConvention",
+            VariableNamingConvention::from_xml,
+            "flat, structured",
+        )?,
+        ..ModelDescription::default()
+    };
+    if let Some(e) = root.child("CoSimulation")? {
+        md.co_simulation = Some(co_simulation(e)?);
+    }
+    if let Some(e) = root.child("UnitDefinitions")? {
+        md.unit_definitions = e.children_named("Unit").map(unit).collect::<Result<_, _>>()?;
+    }
+    if let Some(e) = root.child("TypeDefinitions")? {
+        md.type_definitions = e.children.iter().map(type_definition).collect::<Result<_, _>>()?;
+    }
+    if let Some(e) = root.child("LogCategories")? {
+        md.log_categories = log_categories(e)?;
+    }
+    if let Some(e) = root.child("DefaultExperiment")? {
+        md.default_experiment = Some(default_experiment(e)?);
+    }
+    let vars = root.child("ModelVariables")?.ok_or_else(|| root.error("no <ModelVariables>"))?;
+    let mut seen = HashSet::new();
+    for e in &vars.children {
+        let v = variable(e, &md.type_definitions)?;
+        if !seen.insert(v.value_reference) {
+            let first = md.by_value_reference(v.value_reference).map_or("", |f| f.name.as_str());
+            return Err(e.error(format!("valueReference {} is also that of \"{first}\"", v.value_reference)));
+        }
+        md.model_variables.push(v);
+    }
+    let independent = md.model_variables.iter().filter(|v| v.causality == Causality::Independent).count();
+    if independent != 1 {
+        return Err(vars.error(format!("{independent} variables have causality=\"independent\"; FMI 3.0 requires exactly one")));
+    }
+    if let Some(e) = root.child("ModelStructure")? {
+        let list = |name: &str| -> Result<Vec<Unknown>, Error> { e.children_named(name).map(|u| unknown(u, &seen)).collect() };
+        md.model_structure = ModelStructure {
+            outputs: list("Output")?,
+            continuous_state_derivatives: list("ContinuousStateDerivative")?,
+            initial_unknowns: list("InitialUnknown")?,
+        };
+        for (u, el) in md.model_structure.outputs.iter().zip(e.children_named("Output")) {
+            let v = md.by_value_reference(u.value_reference).map(|v| (v.name.as_str(), v.causality));
+            if let Some((name, c)) = v.filter(|(_, c)| *c != Causality::Output) {
+                return Err(el.error(format!("valueReference {} is \"{name}\", a {c}, not an output", u.value_reference)));
+            }
+        }
+    }
+    Ok(md)
+}
+
+fn co_simulation(e: &Element) -> Result<CoSimulation, Error> {
+    Ok(CoSimulation {
+        model_identifier: e.required("modelIdentifier")?.to_string(),
+        needs_execution_tool: e.flag("needsExecutionTool")?,
+        can_be_instantiated_only_once_per_process: e.flag("canBeInstantiatedOnlyOncePerProcess")?,
+        can_get_and_set_fmu_state: e.flag("canGetAndSetFMUState")?,
+        can_serialize_fmu_state: e.flag("canSerializeFMUState")?,
+        provides_directional_derivatives: e.flag("providesDirectionalDerivatives")?,
+        provides_adjoint_derivatives: e.flag("providesAdjointDerivatives")?,
+        provides_per_element_dependencies: e.flag("providesPerElementDependencies")?,
+        can_handle_variable_communication_step_size: e.flag("canHandleVariableCommunicationStepSize")?,
+        fixed_internal_step_size: e.scalar("fixedInternalStepSize", &DOUBLE)?,
+        max_output_derivative_order: e.scalar("maxOutputDerivativeOrder", &UINT)?.unwrap_or(0),
+        recommended_intermediate_input_smoothness: e.scalar("recommendedIntermediateInputSmoothness", &INT)?.unwrap_or(0),
+        provides_intermediate_update: e.flag("providesIntermediateUpdate")?,
+        might_return_early_from_do_step: e.flag("mightReturnEarlyFromDoStep")?,
+        can_return_early_after_intermediate_update: e.flag("canReturnEarlyAfterIntermediateUpdate")?,
+        has_event_mode: e.flag("hasEventMode")?,
+        provides_evaluate_discrete_states: e.flag("providesEvaluateDiscreteStates")?,
+    })
+}
+
+/// An integer attribute of type `ty`, checked against the type's range.
+fn integer(e: &Element, name: &'static str, ty: VarType) -> Result<Option<i128>, Error> {
+    let Some(text) = e.attr(name) else { return Ok(None) };
+    let (lo, hi) = ty.integer_range().unwrap_or((i64::MIN.into(), i64::MAX.into()));
+    match text.trim().parse::<i128>() {
+        Ok(x) if (lo..=hi).contains(&x) => Ok(Some(x)),
+        _ => Err(e.invalid(name, text, format!("an integer of type {ty} ({lo}..={hi})"))),
+    }
+}
+
+/// A `start` list of integers of type `ty`.
+fn integer_start(e: &Element, ty: VarType) -> Result<Option<Vec<i128>>, Error> {
+    let (lo, hi) = ty.integer_range().unwrap_or((i64::MIN.into(), i64::MAX.into()));
+    e.list("start", |t| t.parse::<i128>().ok().filter(|x| (lo..=hi).contains(x)), &format!("integers of type {ty} ({lo}..={hi})"))
+}
+
+fn integer_attributes(e: &Element, ty: VarType) -> Result<IntegerAttributes, Error> {
+    Ok(IntegerAttributes { quantity: e.string("quantity"), min: integer(e, "min", ty)?, max: integer(e, "max", ty)? })
+}
+
+fn binary_attributes(e: &Element) -> Result<BinaryAttributes, Error> {
+    Ok(BinaryAttributes { mime_type: e.string("mimeType"), max_size: e.scalar("maxSize", &ULONG)? })
+}
+
+fn type_definition(e: &Element) -> Result<TypeDefinition, Error> {
+    let var_type = e
+        .name
+        .strip_suffix("Type")
+        .and_then(VarType::from_element)
+        .ok_or_else(|| e.error(format!("<{}> is not a type definition (Float64Type, Int32Type, ..., EnumerationType, ClockType)", e.name)))?;
+    let kind = match var_type {
+        VarType::Float32 | VarType::Float64 => TypeDefinitionKind::Float(RealAttributes::read(e)?),
+        VarType::Boolean | VarType::String | VarType::Clock => TypeDefinitionKind::Plain,
+        VarType::Binary => TypeDefinitionKind::Binary(binary_attributes(e)?),
+        VarType::Enumeration => TypeDefinitionKind::Enumeration(EnumerationType {
+            quantity: e.string("quantity"),
+            items: e
+                .children_named("Item")
+                .map(|i| {
+                    Ok(Item {
+                        name: i.required("name")?.to_string(),
+                        value: i.required_scalar("value", &LONG)?,
+                        description: i.string("description"),
+                    })
+                })
+                .collect::<Result<_, Error>>()?,
+        }),
+        _ => TypeDefinitionKind::Integer(integer_attributes(e, var_type)?),
+    };
+    Ok(TypeDefinition { name: e.required("name")?.to_string(), description: e.string("description"), var_type, kind })
+}
+
+/// The `value`s of the `<Start>` children of a `String` or `Binary` variable.
+fn start_children(e: &Element, hex: bool) -> Result<Vec<String>, Error> {
+    e.children_named("Start")
+        .map(|s| {
+            let v = s.attr("value").unwrap_or("");
+            if hex && (v.len() % 2 != 0 || !v.bytes().all(|b| b.is_ascii_hexdigit())) {
+                return Err(s.invalid("value", v, "hexadecimal bytes (xs:hexBinary)"));
+            }
+            Ok(v.to_string())
+        })
+        .collect()
+}
+
+fn variable(e: &Element, types: &[TypeDefinition]) -> Result<Variable, Error> {
+    let var_type = VarType::from_element(&e.name)
+        .ok_or_else(|| e.error(format!("<{}> is not a variable element (Float32, Float64, Int8, ..., Enumeration, Clock)", e.name)))?;
+    let name = e.required("name")?.to_string();
+    let value_reference = e.required_scalar("valueReference", &UINT)?;
+    let declared_type = e.string("declaredType");
+    if let Some(t) = &declared_type {
+        match types.iter().find(|d| &d.name == t) {
+            None => return Err(e.invalid("declaredType", t, "the name of a type definition")),
+            Some(d) if d.var_type != var_type => {
+                return Err(e.invalid("declaredType", t, format!("a {var_type} type definition (it is a {}Type)", d.var_type)));
+            }
+            Some(_) => {}
+        }
+    }
+    let kind = match var_type {
+        VarType::Float32 | VarType::Float64 => VariableKind::Float(FloatVariable {
+            attributes: RealAttributes::read(e)?,
+            start: e.list("start", DOUBLE.parse, "numbers (xs:double)")?,
+            derivative: e.scalar("derivative", &UINT)?,
+            reinit: e.scalar("reinit", &BOOL)?,
+        }),
+        VarType::Boolean => VariableKind::Boolean(e.list("start", BOOL.parse, "booleans (true, false, 1 or 0)")?),
+        VarType::String => VariableKind::String(start_children(e, false)?),
+        VarType::Binary => VariableKind::Binary(start_children(e, true)?, binary_attributes(e)?),
+        VarType::Clock => VariableKind::Clock,
+        VarType::Enumeration => {
+            if declared_type.is_none() {
+                return Err(Error::MissingAttribute { element: e.path.clone(), attribute: "declaredType", line: e.line });
+            }
+            VariableKind::Enumeration(IntegerVariable { attributes: integer_attributes(e, var_type)?, start: integer_start(e, var_type)? })
+        }
+        _ => VariableKind::Integer(IntegerVariable { attributes: integer_attributes(e, var_type)?, start: integer_start(e, var_type)? }),
+    };
+    let causality = e.enumeration("causality", Causality::from_xml, CAUSALITIES)?.unwrap_or_default();
+    let variability = match e.enumeration("variability", Variability::from_xml, VARIABILITIES)? {
+        Some(v) => v,
+        None if matches!(causality, Causality::Parameter | Causality::CalculatedParameter | Causality::StructuralParameter) => Variability::Fixed,
+        None if var_type.is_float() => Variability::Continuous,
+        None => Variability::Discrete,
+    };
+    let dimensions = e
+        .children_named("Dimension")
+        .map(|d| Ok(Dimension { start: d.scalar("start", &ULONG)?, value_reference: d.scalar("valueReference", &UINT)? }))
+        .collect::<Result<_, Error>>()?;
+    Ok(Variable {
+        name,
+        value_reference,
+        description: e.string("description"),
+        causality,
+        variability,
+        initial: e.enumeration("initial", Initial::from_xml, INITIALS)?,
+        can_handle_multiple_set_per_time_instant: e.scalar("canHandleMultipleSetPerTimeInstant", &BOOL)?,
+        intermediate_update: e.scalar("intermediateUpdate", &BOOL)?,
+        previous: e.scalar("previous", &UINT)?,
+        declared_type,
+        clocks: e.list("clocks", |t| t.parse::<u32>().ok(), "value references")?,
+        dimensions,
+        var_type,
+        kind,
+    })
+}
+
+/// An unknown of `<ModelStructure>`; `known` holds every value reference of the file.
+fn unknown(e: &Element, known: &HashSet<u32>) -> Result<Unknown, Error> {
+    let value_reference = e.required_scalar("valueReference", &UINT)?;
+    if !known.contains(&value_reference) {
+        return Err(e.invalid("valueReference", &value_reference.to_string(), "the value reference of a variable"));
+    }
+    let dependencies = e.list("dependencies", |t| t.parse::<u32>().ok(), "value references")?;
+    if let Some(bad) = dependencies.iter().flatten().find(|d| !known.contains(d)) {
+        return Err(e.invalid("dependencies", e.attr("dependencies").unwrap_or(""), format!("a list of value references of variables ({bad} is none)")));
+    }
+    let dependencies_kind = e.list("dependenciesKind", DependencyKind::from_xml, KINDS)?;
+    match (&dependencies, &dependencies_kind) {
+        (None, Some(_)) => return Err(e.error("dependenciesKind without dependencies")),
+        (Some(d), Some(k)) if d.len() != k.len() => {
+            return Err(e.error(format!("{} dependencies but {} dependenciesKind", d.len(), k.len())));
+        }
+        _ => {}
+    }
+    Ok(Unknown { value_reference, dependencies, dependencies_kind })
+}

@@ -1,0 +1,169 @@
+//! Writing an FMI 3.0 model description as XML text.
+
+use super::*;
+use crate::fmi2::write::{write_log_categories_and_experiment, write_units};
+use crate::xml::{fmt_bool, fmt_double, Tag, Writer};
+
+/// Space-separated items.
+fn join<T>(items: &[T], f: impl Fn(&T) -> String) -> String {
+    items.iter().map(f).collect::<Vec<_>>().join(" ")
+}
+
+/// The XML text of `md`: elements in the order of the schema, optional
+/// attributes only when present, each tag on its own line, reals in the
+/// shortest form that reads back to the same value. [`read`] of the result
+/// equals `md` (for a description [`read`] accepts).
+pub fn write(md: &ModelDescription) -> String {
+    let mut w = Writer::new();
+    w.start(
+        Tag::new("fmiModelDescription")
+            .attr("fmiVersion", &md.fmi_version)
+            .attr("modelName", &md.model_name)
+            .attr("instantiationToken", &md.instantiation_token)
+            .opt("description", md.description.as_deref())
+            .opt("author", md.author.as_deref())
+            .opt("version", md.version.as_deref())
+            .opt("copyright", md.copyright.as_deref())
+            .opt("license", md.license.as_deref())
+            .opt("generationTool", md.generation_tool.as_deref())
+            .opt("generationDateAndTime", md.generation_date_and_time.as_deref())
+            .opt("variableNamingConvention", md.variable_naming_convention.map(|v| v.as_str())),
+    );
+    if let Some(cs) = &md.co_simulation {
+        w.empty(
+            Tag::new("CoSimulation")
+                .attr("modelIdentifier", &cs.model_identifier)
+                .flag("needsExecutionTool", cs.needs_execution_tool)
+                .flag("canBeInstantiatedOnlyOncePerProcess", cs.can_be_instantiated_only_once_per_process)
+                .flag("canGetAndSetFMUState", cs.can_get_and_set_fmu_state)
+                .flag("canSerializeFMUState", cs.can_serialize_fmu_state)
+                .flag("providesDirectionalDerivatives", cs.provides_directional_derivatives)
+                .flag("providesAdjointDerivatives", cs.provides_adjoint_derivatives)
+                .flag("providesPerElementDependencies", cs.provides_per_element_dependencies)
+                .flag("canHandleVariableCommunicationStepSize", cs.can_handle_variable_communication_step_size)
+                .double("fixedInternalStepSize", cs.fixed_internal_step_size)
+                .attr("maxOutputDerivativeOrder", &cs.max_output_derivative_order.to_string())
+                .attr("recommendedIntermediateInputSmoothness", &cs.recommended_intermediate_input_smoothness.to_string())
+                .flag("providesIntermediateUpdate", cs.provides_intermediate_update)
+                .flag("mightReturnEarlyFromDoStep", cs.might_return_early_from_do_step)
+                .flag("canReturnEarlyAfterIntermediateUpdate", cs.can_return_early_after_intermediate_update)
+                .flag("hasEventMode", cs.has_event_mode)
+                .flag("providesEvaluateDiscreteStates", cs.provides_evaluate_discrete_states),
+        );
+    }
+    write_units(&mut w, &md.unit_definitions);
+    if !md.type_definitions.is_empty() {
+        w.start(Tag::new("TypeDefinitions"));
+        for t in &md.type_definitions {
+            write_type_definition(&mut w, t);
+        }
+        w.end("TypeDefinitions");
+    }
+    write_log_categories_and_experiment(&mut w, &md.log_categories, md.default_experiment.as_ref());
+    w.start(Tag::new("ModelVariables"));
+    for v in &md.model_variables {
+        write_variable(&mut w, v);
+    }
+    w.end("ModelVariables");
+    let s = &md.model_structure;
+    if s.outputs.is_empty() && s.continuous_state_derivatives.is_empty() && s.initial_unknowns.is_empty() {
+        w.empty(Tag::new("ModelStructure"));
+    } else {
+        w.start(Tag::new("ModelStructure"));
+        for (name, list) in [("Output", &s.outputs), ("ContinuousStateDerivative", &s.continuous_state_derivatives), ("InitialUnknown", &s.initial_unknowns)] {
+            for u in list {
+                let deps = u.dependencies.as_ref().map(|d| join(d, u32::to_string));
+                let kinds = u.dependencies_kind.as_ref().map(|k| join(k, |x| x.as_str().to_string()));
+                w.empty(
+                    Tag::new(name)
+                        .attr("valueReference", &u.value_reference.to_string())
+                        .opt("dependencies", deps.as_deref())
+                        .opt("dependenciesKind", kinds.as_deref()),
+                );
+            }
+        }
+        w.end("ModelStructure");
+    }
+    w.end("fmiModelDescription");
+    w.finish()
+}
+
+fn integer_attributes(tag: Tag, a: &IntegerAttributes) -> Tag {
+    tag.opt("quantity", a.quantity.as_deref()).show("min", a.min).show("max", a.max)
+}
+
+fn binary_attributes(tag: Tag, a: &BinaryAttributes) -> Tag {
+    tag.opt("mimeType", a.mime_type.as_deref()).show("maxSize", a.max_size)
+}
+
+fn write_type_definition(w: &mut Writer, t: &TypeDefinition) {
+    let element = format!("{}Type", t.var_type.as_str());
+    let tag = Tag::new(&element).attr("name", &t.name).opt("description", t.description.as_deref());
+    match &t.kind {
+        TypeDefinitionKind::Float(r) => w.empty(r.write(tag)),
+        TypeDefinitionKind::Integer(i) => w.empty(integer_attributes(tag, i)),
+        TypeDefinitionKind::Plain => w.empty(tag),
+        TypeDefinitionKind::Binary(b) => w.empty(binary_attributes(tag, b)),
+        TypeDefinitionKind::Enumeration(e) => {
+            let tag = tag.opt("quantity", e.quantity.as_deref());
+            if e.items.is_empty() {
+                w.empty(tag);
+                return;
+            }
+            w.start(tag);
+            for i in &e.items {
+                w.empty(Tag::new("Item").attr("name", &i.name).attr("value", &i.value.to_string()).opt("description", i.description.as_deref()));
+            }
+            w.end(&element);
+        }
+    }
+}
+
+fn write_variable(w: &mut Writer, v: &Variable) {
+    let element = v.var_type.as_str();
+    let mut tag = Tag::new(element)
+        .attr("name", &v.name)
+        .attr("valueReference", &v.value_reference.to_string())
+        .opt("description", v.description.as_deref())
+        .attr("causality", v.causality.as_str())
+        .attr("variability", v.variability.as_str())
+        .show("canHandleMultipleSetPerTimeInstant", v.can_handle_multiple_set_per_time_instant)
+        .opt("clocks", v.clocks.as_ref().map(|c| join(c, u32::to_string)).as_deref())
+        .opt("declaredType", v.declared_type.as_deref())
+        .show("intermediateUpdate", v.intermediate_update)
+        .show("previous", v.previous)
+        .opt("initial", v.initial.map(|i| i.as_str()));
+    let mut starts: &[String] = &[];
+    match &v.kind {
+        VariableKind::Float(f) => {
+            tag = f
+                .attributes
+                .write(tag)
+                .opt("start", f.start.as_ref().map(|s| join(s, |x| fmt_double(*x))).as_deref())
+                .show("derivative", f.derivative)
+                .show("reinit", f.reinit);
+        }
+        VariableKind::Integer(i) | VariableKind::Enumeration(i) => {
+            tag = integer_attributes(tag, &i.attributes).opt("start", i.start.as_ref().map(|s| join(s, i128::to_string)).as_deref());
+        }
+        VariableKind::Boolean(b) => tag = tag.opt("start", b.as_ref().map(|s| join(s, |x| fmt_bool(*x).to_string())).as_deref()),
+        VariableKind::String(s) => starts = s,
+        VariableKind::Binary(s, b) => {
+            tag = binary_attributes(tag, b);
+            starts = s;
+        }
+        VariableKind::Clock => {}
+    }
+    if v.dimensions.is_empty() && starts.is_empty() {
+        w.empty(tag);
+        return;
+    }
+    w.start(tag);
+    for d in &v.dimensions {
+        w.empty(Tag::new("Dimension").show("start", d.start).show("valueReference", d.value_reference));
+    }
+    for s in starts {
+        w.empty(Tag::new("Start").attr("value", s));
+    }
+    w.end(element);
+}
