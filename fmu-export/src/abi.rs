@@ -1,7 +1,18 @@
-//! The FMI 2.0 co-simulation C ABI, generic over a [`Unit`].
+//! The FMI 2.0 and FMI 3.0 co-simulation C ABIs, generic over a [`Unit`].
 //!
 //! [`crate::export_fmu!`] generates one `#[no_mangle] extern "C"` shim per
-//! FMI function, each a single call into the matching `fmi2_*` function here.
+//! FMI function, each a single call into the matching `fmi2_*` function here
+//! or `fmi3_*` function of [`fmi3`]. Both sets live in every FMU library (the
+//! standard's function names differ by their `fmi2`/`fmi3` prefix, and an FMI
+//! 3.0 FMU's functions carry no model-identifier prefix), so the FMI 2.0 and
+//! the FMI 3.0 archive of a unit hold the same binary. An instance answers
+//! only the functions of the version that instantiated it. The two versions
+//! share the state machine, the unit's state and its FMU states (they agree
+//! on the semantics of instantiation, initialization, stepping, getting and
+//! setting, FMU state and serialization); what differs is the C signatures,
+//! the logger callback, the independent variable `time` FMI 3.0 declares,
+//! and how `fmi3DoStep` reports termination.
+//!
 //! This module owns the FMI state machine and every check made on a call:
 //!
 //! - component and FMU-state pointers are opaque ids looked up in registries,
@@ -34,6 +45,8 @@ use std::sync::{Arc, Mutex, OnceLock, RwLock, TryLockError};
 
 /// The FMI 2.0 C types, declared once in `fmi-sys` (the master binds the same ones).
 pub use fmi_sys::fmi2 as sys;
+/// The FMI 3.0 C types, declared once in `fmi-sys`.
+pub use fmi_sys::fmi3 as sys3;
 pub use fmi_sys::fmi2::{
     fmi2CallbackFunctions, fmi2CallbackLogger, fmi2Status, FMI2_COSIMULATION, FMI2_DISCARD, FMI2_DO_STEP_STATUS, FMI2_ERROR,
     FMI2_FATAL, FMI2_LAST_SUCCESSFUL_TIME, FMI2_OK, FMI2_PENDING_STATUS, FMI2_TERMINATED, FMI2_WARNING, TYPES_PLATFORM,
@@ -50,6 +63,12 @@ pub struct Exported {
     pub guid_c: CString,
     /// The complete `modelDescription.xml`, returned by the `fmu_export_model_description` symbol the packer reads.
     pub xml: CString,
+    /// The FMI 3.0 `instantiationToken`, compared with that of `fmi3InstantiateCoSimulation`.
+    pub token3: String,
+    /// The FMI 3.0 `modelDescription.xml`, returned by the `fmuExportModelDescription3` symbol.
+    pub xml3: CString,
+    /// The value reference of the FMI 3.0 independent variable `time`.
+    pub time_vr: u32,
 }
 
 /// The exported description of unit type `U`, computed on first use.
@@ -61,9 +80,14 @@ pub fn exported<U: Unit>() -> &'static Exported {
         let spec = U::spec();
         let xml = crate::xml::model_description(&spec).unwrap_or_else(|e| format!("<!-- invalid unit declaration: {e} -->"));
         let guid = crate::xml::guid(&spec).unwrap_or_else(|e| format!("invalid: {e}"));
+        let xml3 = crate::xml::model_description_fmi3(&spec).unwrap_or_else(|e| format!("<!-- invalid unit declaration: {e} -->"));
+        let token3 = crate::xml::instantiation_token(&spec).unwrap_or_else(|e| format!("invalid: {e}"));
         Box::leak(Box::new(Exported {
             guid_c: CString::new(guid.clone()).unwrap_or_default(),
             xml: CString::new(xml.replace('\0', "")).unwrap_or_default(),
+            xml3: CString::new(xml3.replace('\0', "")).unwrap_or_default(),
+            token3,
+            time_vr: crate::xml::time_value_reference(&spec),
             spec,
             guid,
         }))
@@ -84,7 +108,7 @@ impl Mode {
         match self {
             Mode::Instantiated => "instantiated",
             Mode::Initialization => "initialization mode",
-            Mode::StepComplete => "slave initialized (stepping)",
+            Mode::StepComplete => "initialized (stepping)",
             Mode::Terminated => "terminated",
             Mode::Error => "error",
         }
@@ -137,11 +161,47 @@ struct SerializedState<U: Unit> {
     snapshot: Snapshot<U>,
 }
 
+/// Which version's functions an instance answers: that of the function that instantiated it.
+#[derive(Copy, Clone, Debug, PartialEq, Eq)]
+pub enum Api {
+    /// `fmi2Instantiate`.
+    Fmi2,
+    /// `fmi3InstantiateCoSimulation`.
+    Fmi3,
+}
+
+impl Api {
+    fn prefix(self) -> &'static str {
+        match self {
+            Api::Fmi2 => "fmi2",
+            Api::Fmi3 => "fmi3",
+        }
+    }
+}
+
+/// The master's logger: FMI 2.0's is printf-like with the instance name, FMI 3.0's takes plain text.
+#[derive(Copy, Clone)]
+enum Logger {
+    None,
+    Fmi2(fmi2CallbackLogger),
+    Fmi3(sys3::fmi3LogMessageCallback),
+}
+
+// The status codes of both versions are the same integers, so one set serves both.
+const _: () = assert!(
+    FMI2_OK == sys3::FMI3_OK
+        && FMI2_WARNING == sys3::FMI3_WARNING
+        && FMI2_DISCARD == sys3::FMI3_DISCARD
+        && FMI2_ERROR == sys3::FMI3_ERROR
+        && FMI2_FATAL == sys3::FMI3_FATAL
+);
+
 /// One FMU instance.
 struct Instance<U: Unit> {
     exported: &'static Exported,
+    api: Api,
     name: CString,
-    logger: Option<fmi2CallbackLogger>,
+    logger: Logger,
     /// `componentEnvironment` as an integer: only ever handed back to the logger.
     env: usize,
     logging_on: bool,
@@ -177,15 +237,25 @@ impl<U: Unit> Instance<U> {
         if status == FMI2_OK && !self.logging_on {
             return;
         }
-        let Some(logger) = self.logger else {
-            return;
-        };
-        // The logger formats like printf: escape '%' and drop NULs.
-        let text = CString::new(message.replace('\0', "").replace('%', "%%")).unwrap_or_default();
-        // SAFETY: `logger` is the master's fmi2CallbackLogger; all pointers are valid
-        // NUL-terminated strings for the duration of the call, and the format string
-        // contains no conversion specifiers, so no variadic arguments are read.
-        unsafe { logger(self.env as *mut c_void, self.name.as_ptr(), status, category.as_ptr(), text.as_ptr()) };
+        match self.logger {
+            Logger::None => {}
+            Logger::Fmi2(logger) => {
+                // The logger formats like printf: escape '%' and drop NULs.
+                let text = CString::new(message.replace('\0', "").replace('%', "%%")).unwrap_or_default();
+                // SAFETY: `logger` is the master's fmi2CallbackLogger; all pointers are valid
+                // NUL-terminated strings for the duration of the call, and the format string
+                // contains no conversion specifiers, so no variadic arguments are read.
+                unsafe { logger(self.env as *mut c_void, self.name.as_ptr(), status, category.as_ptr(), text.as_ptr()) };
+            }
+            Logger::Fmi3(logger) => {
+                // Plain text; the instance name leads the message, as FMI 3.0's callback has no argument for it.
+                let text = format!("{}: {message}", self.name.to_string_lossy());
+                let text = CString::new(text.replace('\0', "")).unwrap_or_default();
+                // SAFETY: `logger` is the master's fmi3LogMessageCallback (not variadic); both
+                // strings are valid and NUL-terminated for the duration of the call.
+                unsafe { logger(self.env as *mut c_void, status, category.as_ptr(), text.as_ptr()) };
+            }
+        }
     }
 
     /// Forward what the unit logged; `Warning` if it warned.
@@ -233,6 +303,18 @@ impl<U: Unit> Instance<U> {
             && matches!(self.now.mode, Mode::StepComplete | Mode::Terminated)
         {
             return Err(format!("parameter `{}` is fixed after initialization", v.name));
+        }
+        Ok(())
+    }
+
+    /// A Real value a master sets must be finite and inside the declared `[min, max]`.
+    fn check_real_value(&self, vr: Vr, x: f64) -> Result<(), String> {
+        let v = &self.spec().variables[vr.index()];
+        if !x.is_finite() {
+            return Err(format!("`{}` = {x} is not finite", v.name));
+        }
+        if v.min.is_some_and(|lo| x < lo) || v.max.is_some_and(|hi| x > hi) {
+            return Err(format!("`{}` = {x} is outside [{}, {}]", v.name, v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)));
         }
         Ok(())
     }
@@ -309,8 +391,8 @@ fn lookup<U: Unit>(c: *mut c_void) -> Option<Arc<Mutex<Instance<U>>>> {
     any.downcast::<Mutex<Instance<U>>>().ok()
 }
 
-/// Run `f` on the instance behind `c`: lookup, lock, catch panics, log errors.
-fn with_instance<U: Unit>(c: *mut c_void, func: &'static str, f: impl FnOnce(&mut Instance<U>) -> CallResult) -> fmi2Status {
+/// Run `f` on the instance behind `c`: lookup, lock, check the version, catch panics, log errors.
+fn with_instance<U: Unit>(c: *mut c_void, api: Api, func: &'static str, f: impl FnOnce(&mut Instance<U>) -> CallResult) -> fmi2Status {
     let Some(inst) = lookup::<U>(c) else {
         eprintln!("{func}: {c:p} is not a live instance of this FMU (never instantiated, or already freed)");
         return FMI2_ERROR;
@@ -323,6 +405,11 @@ fn with_instance<U: Unit>(c: *mut c_void, func: &'static str, f: impl FnOnce(&mu
             return FMI2_ERROR;
         }
     };
+    if guard.api != api {
+        let msg = format!("{func}: this instance was instantiated through FMI {} and answers only {}* functions", match guard.api { Api::Fmi2 => "2.0", Api::Fmi3 => "3.0" }, guard.api.prefix());
+        guard.log(FMI2_ERROR, c"logStatusError", &msg);
+        return FMI2_ERROR;
+    }
     let outcome = catch_unwind(AssertUnwindSafe(|| f(&mut guard)));
     match outcome {
         Ok(Ok(status)) => guard.flush_unit_messages(status),
@@ -382,6 +469,8 @@ unsafe fn c_str(s: *const c_char) -> Option<String> {
 /// `file:///a/b%20c` -> `/a/b c` (the one decoder, shared with the importer: [`fmi_schema::uri`]).
 pub use fmi_schema::uri::file_uri_to_path;
 
+pub mod fmi3;
+
 // ---------------------------------------------------------------------------
 // The FMI functions. Each `# Safety` is the FMI 2.0 calling convention: array
 // arguments valid for the given lengths, strings NUL-terminated.
@@ -403,44 +492,15 @@ pub unsafe fn fmi2_instantiate<U: Unit>(
         let exported = exported::<U>();
         // SAFETY: `functions` is null or points to the master's callback struct.
         let (logger, env) = match unsafe { functions.as_ref() } {
-            Some(f) => (f.logger, f.component_environment as usize),
-            None => (None, 0),
+            Some(f) => (f.logger.map_or(Logger::None, Logger::Fmi2), f.component_environment as usize),
+            None => (Logger::None, 0),
         };
         // SAFETY: strings per the FMI calling convention.
         let name = unsafe { c_str(instance_name) }.unwrap_or_default();
-        let mut inst = Instance::<U> {
-            exported,
-            name: CString::new(name.clone()).unwrap_or_default(),
-            logger,
-            env,
-            logging_on: logging_on != 0,
-            stop_time: None,
-            ctx: Ctx::new(&name),
-            now: Snapshot {
-                mode: Mode::Instantiated,
-                time: 0.0,
-                store: Store::from_spec(&exported.spec),
-                unit: None,
-                outputs_stale: true,
-                params_changed: true,
-                terminated_by_unit: false,
-            },
-            states: HashMap::new(),
-            serialized_cache: None,
-            strings_out: Vec::new(),
-        };
-        let fail = |inst: &Instance<U>, msg: String| {
-            inst.log(FMI2_ERROR, c"logStatusError", &format!("fmi2Instantiate: {msg}"));
-            if inst.logger.is_none() {
-                eprintln!("fmi2Instantiate ({}): {msg}", exported.spec.model_name);
-            }
-            std::ptr::null_mut::<c_void>()
-        };
-        if instance_name.is_null() || name.is_empty() {
-            return fail(&inst, "instanceName is null or empty".into());
-        }
-        if let Err(e) = exported.spec.validate() {
-            return fail(&inst, format!("the unit's declaration is invalid: {e}"));
+        let mut inst = Instance::<U>::new(Api::Fmi2, &name, logger, env, logging_on != 0);
+        let fail = |inst: &Instance<U>, msg: String| inst.refuse("fmi2Instantiate", &msg);
+        if let Err(msg) = inst.check_name_and_spec(instance_name.is_null()) {
+            return fail(&inst, msg);
         }
         if fmu_type != FMI2_COSIMULATION {
             return fail(&inst, format!("fmuType {fmu_type}: this FMU supports co-simulation (1) only"));
@@ -455,15 +515,110 @@ pub unsafe fn fmi2_instantiate<U: Unit>(
         if let Some(loc) = unsafe { c_str(resource_location) } {
             inst.ctx.resource_dir = file_uri_to_path(&loc);
         }
-        let id = next_id();
-        let arc: Arc<dyn Any + Send + Sync> = Arc::new(Mutex::new(inst));
-        instances().write().unwrap_or_else(|p| p.into_inner()).insert(id, arc);
-        id as *mut c_void
+        inst.register()
     }));
     result.unwrap_or_else(|p| {
         eprintln!("fmi2Instantiate panicked: {}", panic_message(&*p));
         std::ptr::null_mut()
     })
+}
+
+impl<U: Unit> Instance<U> {
+    /// A fresh instance in the instantiated state, with the declared start values.
+    fn new(api: Api, name: &str, logger: Logger, env: usize, logging_on: bool) -> Self {
+        let exported = exported::<U>();
+        Instance {
+            exported,
+            api,
+            name: CString::new(name.replace('\0', "")).unwrap_or_default(),
+            logger,
+            env,
+            logging_on,
+            stop_time: None,
+            ctx: Ctx::new(name),
+            now: Snapshot {
+                mode: Mode::Instantiated,
+                time: 0.0,
+                store: Store::from_spec(&exported.spec),
+                unit: None,
+                outputs_stale: true,
+                params_changed: true,
+                terminated_by_unit: false,
+            },
+            states: HashMap::new(),
+            serialized_cache: None,
+            strings_out: Vec::new(),
+        }
+    }
+
+    /// Log why instantiation fails (on stderr too without a logger); the null instance.
+    fn refuse(&self, func: &str, msg: &str) -> *mut c_void {
+        self.log(FMI2_ERROR, c"logStatusError", &format!("{func}: {msg}"));
+        if matches!(self.logger, Logger::None) {
+            eprintln!("{func} ({}): {msg}", self.spec().model_name);
+        }
+        std::ptr::null_mut()
+    }
+
+    /// The checks of instantiation both versions make: a name, and a valid declaration.
+    fn check_name_and_spec(&self, name_is_null: bool) -> Result<(), String> {
+        if name_is_null || self.name.as_bytes().is_empty() {
+            return Err("instanceName is null or empty".into());
+        }
+        self.spec().validate().map_err(|e| format!("the unit's declaration is invalid: {e}"))
+    }
+
+    /// Enter the instance into the registry; its id is the instance pointer.
+    fn register(self) -> *mut c_void {
+        let id = next_id();
+        let arc: Arc<dyn Any + Send + Sync> = Arc::new(Mutex::new(self));
+        instances().write().unwrap_or_else(|p| p.into_inner()).insert(id, arc);
+        id as *mut c_void
+    }
+
+    /// `fmi2SetupExperiment`, or the experiment part of `fmi3EnterInitializationMode`.
+    fn setup_experiment(&mut self, tolerance: Option<f64>, start_time: f64, stop_time: Option<f64>) -> Result<(), String> {
+        if !start_time.is_finite() {
+            return Err(format!("startTime {start_time} is not finite"));
+        }
+        if let Some(stop) = stop_time {
+            if !(stop >= start_time) {
+                return Err(format!("stopTime {stop} is before startTime {start_time}"));
+            }
+        }
+        self.ctx.tolerance = tolerance;
+        self.ctx.start_time = start_time;
+        self.now.time = start_time;
+        self.stop_time = stop_time;
+        Ok(())
+    }
+
+    /// Build the unit and enter initialization mode.
+    fn enter_initialization(&mut self) -> Result<(), String> {
+        self.rebuild().map_err(|e| e.to_string())?;
+        self.now.mode = Mode::Initialization;
+        Ok(())
+    }
+
+    /// Outputs current, then stepping.
+    fn exit_initialization(&mut self) -> Result<(), String> {
+        self.refresh_outputs().map_err(|e| e.to_string())?;
+        self.now.mode = Mode::StepComplete;
+        Ok(())
+    }
+
+    /// Back to the instantiated state with the declared start values (FMU states are kept).
+    fn reset(&mut self) {
+        self.now = Snapshot {
+            mode: Mode::Instantiated,
+            time: self.ctx.start_time,
+            store: Store::from_spec(self.spec()),
+            unit: None,
+            outputs_stale: true,
+            params_changed: true,
+            terminated_by_unit: false,
+        };
+    }
 }
 
 /// `fmi2FreeInstance`: frees the instance and all its FMU states. Unknown pointers are ignored.
@@ -477,7 +632,7 @@ pub fn fmi2_free_instance<U: Unit>(c: *mut c_void) {
 /// # Safety
 /// `categories` valid for `n` strings.
 pub unsafe fn fmi2_set_debug_logging<U: Unit>(c: *mut c_void, on: c_int, n: usize, categories: *const *const c_char) -> fmi2Status {
-    with_instance::<U>(c, "fmi2SetDebugLogging", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2SetDebugLogging", |inst| {
         // SAFETY: per the FMI calling convention.
         let cats = unsafe { slice(categories, n, "categories") }?;
         for &cat in cats {
@@ -500,45 +655,34 @@ pub fn fmi2_setup_experiment<U: Unit>(
     stop_time_defined: c_int,
     stop_time: f64,
 ) -> fmi2Status {
-    with_instance::<U>(c, "fmi2SetupExperiment", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2SetupExperiment", |inst| {
         inst.require_mode("fmi2SetupExperiment", &[Mode::Instantiated])?;
-        if !start_time.is_finite() {
-            return Err(format!("startTime {start_time} is not finite"));
-        }
-        if stop_time_defined != 0 && !(stop_time >= start_time) {
-            return Err(format!("stopTime {stop_time} is before startTime {start_time}"));
-        }
-        inst.ctx.tolerance = (tolerance_defined != 0).then_some(tolerance);
-        inst.ctx.start_time = start_time;
-        inst.now.time = start_time;
-        inst.stop_time = (stop_time_defined != 0).then_some(stop_time);
+        inst.setup_experiment((tolerance_defined != 0).then_some(tolerance), start_time, (stop_time_defined != 0).then_some(stop_time))?;
         Ok(FMI2_OK)
     })
 }
 
 /// `fmi2EnterInitializationMode`: builds the unit from its parameters.
 pub fn fmi2_enter_initialization_mode<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, "fmi2EnterInitializationMode", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2EnterInitializationMode", |inst| {
         inst.require_mode("fmi2EnterInitializationMode", &[Mode::Instantiated])?;
-        inst.rebuild().map_err(|e| e.to_string())?;
-        inst.now.mode = Mode::Initialization;
+        inst.enter_initialization()?;
         Ok(FMI2_OK)
     })
 }
 
 /// `fmi2ExitInitializationMode`.
 pub fn fmi2_exit_initialization_mode<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, "fmi2ExitInitializationMode", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2ExitInitializationMode", |inst| {
         inst.require_mode("fmi2ExitInitializationMode", &[Mode::Initialization])?;
-        inst.refresh_outputs().map_err(|e| e.to_string())?;
-        inst.now.mode = Mode::StepComplete;
+        inst.exit_initialization()?;
         Ok(FMI2_OK)
     })
 }
 
 /// `fmi2Terminate`.
 pub fn fmi2_terminate<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, "fmi2Terminate", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2Terminate", |inst| {
         inst.require_mode("fmi2Terminate", &[Mode::StepComplete, Mode::Error])?;
         inst.now.mode = Mode::Terminated;
         Ok(FMI2_OK)
@@ -547,16 +691,8 @@ pub fn fmi2_terminate<U: Unit>(c: *mut c_void) -> fmi2Status {
 
 /// `fmi2Reset`: back to the instantiated state with the declared start values (FMU states are kept).
 pub fn fmi2_reset<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, "fmi2Reset", |inst| {
-        inst.now = Snapshot {
-            mode: Mode::Instantiated,
-            time: inst.ctx.start_time,
-            store: Store::from_spec(inst.spec()),
-            unit: None,
-            outputs_stale: true,
-            params_changed: true,
-            terminated_by_unit: false,
-        };
+    with_instance::<U>(c, Api::Fmi2, "fmi2Reset", |inst| {
+        inst.reset();
         Ok(FMI2_OK)
     })
 }
@@ -569,7 +705,7 @@ const SET_MODES: &[Mode] = &[Mode::Instantiated, Mode::Initialization, Mode::Ste
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements.
 pub unsafe fn fmi2_get_real<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut f64) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetReal", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2GetReal", |inst| {
         inst.require_mode("fmi2GetReal", GET_MODES)?;
         // SAFETY: per the FMI calling convention.
         let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
@@ -589,7 +725,7 @@ pub unsafe fn fmi2_get_real<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usi
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements.
 pub unsafe fn fmi2_get_integer<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut c_int) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetInteger", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2GetInteger", |inst| {
         inst.require_mode("fmi2GetInteger", GET_MODES)?;
         // SAFETY: per the FMI calling convention.
         let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
@@ -609,7 +745,7 @@ pub unsafe fn fmi2_get_integer<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: 
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements.
 pub unsafe fn fmi2_get_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut c_int) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetBoolean", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2GetBoolean", |inst| {
         inst.require_mode("fmi2GetBoolean", GET_MODES)?;
         // SAFETY: per the FMI calling convention.
         let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
@@ -629,7 +765,7 @@ pub unsafe fn fmi2_get_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: 
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements.
 pub unsafe fn fmi2_get_string<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut *const c_char) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetString", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2GetString", |inst| {
         inst.require_mode("fmi2GetString", GET_MODES)?;
         // SAFETY: per the FMI calling convention.
         let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
@@ -650,7 +786,7 @@ pub unsafe fn fmi2_get_string<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: u
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements.
 pub unsafe fn fmi2_set_real<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const f64) -> fmi2Status {
-    with_instance::<U>(c, "fmi2SetReal", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2SetReal", |inst| {
         inst.require_mode("fmi2SetReal", SET_MODES)?;
         // SAFETY: per the FMI calling convention.
         let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
@@ -658,13 +794,7 @@ pub unsafe fn fmi2_set_real<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usi
         for (&r, &x) in vrs.iter().zip(vals) {
             let r = inst.check_var(r, VarType::Real)?;
             inst.check_settable(r)?;
-            let v = &inst.spec().variables[r.index()];
-            if !x.is_finite() {
-                return Err(format!("`{}` = {x} is not finite", v.name));
-            }
-            if v.min.is_some_and(|lo| x < lo) || v.max.is_some_and(|hi| x > hi) {
-                return Err(format!("`{}` = {x} is outside [{}, {}]", v.name, v.min.unwrap_or(f64::NEG_INFINITY), v.max.unwrap_or(f64::INFINITY)));
-            }
+            inst.check_real_value(r, x)?;
             checked.push((r, x));
         }
         for (r, x) in checked {
@@ -680,7 +810,7 @@ pub unsafe fn fmi2_set_real<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usi
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements.
 pub unsafe fn fmi2_set_integer<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const c_int) -> fmi2Status {
-    with_instance::<U>(c, "fmi2SetInteger", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2SetInteger", |inst| {
         inst.require_mode("fmi2SetInteger", SET_MODES)?;
         // SAFETY: per the FMI calling convention.
         let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
@@ -703,7 +833,7 @@ pub unsafe fn fmi2_set_integer<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: 
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements.
 pub unsafe fn fmi2_set_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const c_int) -> fmi2Status {
-    with_instance::<U>(c, "fmi2SetBoolean", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2SetBoolean", |inst| {
         inst.require_mode("fmi2SetBoolean", SET_MODES)?;
         // SAFETY: per the FMI calling convention.
         let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
@@ -726,7 +856,7 @@ pub unsafe fn fmi2_set_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: 
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements, each string NUL-terminated.
 pub unsafe fn fmi2_set_string<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const *const c_char) -> fmi2Status {
-    with_instance::<U>(c, "fmi2SetString", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2SetString", |inst| {
         inst.require_mode("fmi2SetString", SET_MODES)?;
         // SAFETY: per the FMI calling convention.
         let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
@@ -746,72 +876,92 @@ pub unsafe fn fmi2_set_string<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: u
     })
 }
 
-/// `fmi2DoStep`.
-pub fn fmi2_do_step<U: Unit>(c: *mut c_void, t: f64, h: f64, _no_set_prior: c_int) -> fmi2Status {
-    with_instance::<U>(c, "fmi2DoStep", |inst| {
-        inst.require_mode("fmi2DoStep", &[Mode::StepComplete])?;
-        if inst.now.terminated_by_unit {
+/// How a step ended, for the version-specific status: [`Stepped::Discarded`]
+/// leaves the time where it was, [`Stepped::Terminated`] advanced it and no
+/// further steps are allowed.
+enum Stepped {
+    Completed,
+    Discarded,
+    Terminated,
+}
+
+impl<U: Unit> Instance<U> {
+    /// One communication step from `t` (which must be the instance's time) by `h`.
+    fn step(&mut self, func: &str, t: f64, h: f64) -> Result<Stepped, String> {
+        self.require_mode(func, &[Mode::StepComplete])?;
+        if self.now.terminated_by_unit {
             return Err("the unit asked to terminate; no further steps".into());
         }
         if !(h > 0.0) || !h.is_finite() {
             return Err(format!("communicationStepSize {h} must be positive and finite"));
         }
         let tol = 1e-9 * t.abs().max(1.0);
-        if !t.is_finite() || (t - inst.now.time).abs() > tol {
-            return Err(format!("currentCommunicationPoint {t} does not match the unit's time {}", inst.now.time));
+        if !t.is_finite() || (t - self.now.time).abs() > tol {
+            return Err(format!("currentCommunicationPoint {t} does not match the unit's time {}", self.now.time));
         }
-        if let Some(stop) = inst.stop_time {
+        if let Some(stop) = self.stop_time {
             if t + h > stop + 1e-9 * stop.abs().max(1.0) {
                 return Err(format!("step to {} goes beyond the stop time {stop}", t + h));
             }
         }
         // Inputs set since the last step, or tunable parameters, may change outputs used as step start.
-        if inst.now.params_changed {
-            inst.refresh_outputs().map_err(|e| e.to_string())?;
+        if self.now.params_changed {
+            self.refresh_outputs().map_err(|e| e.to_string())?;
         }
-        let time = inst.now.time;
-        let Some(unit) = inst.now.unit.as_mut() else {
+        let time = self.now.time;
+        let Some(unit) = self.now.unit.as_mut() else {
             return Err("the unit was not built (initialization failed)".into());
         };
-        let result = unit.do_step(time, h, &mut inst.now.store, &mut inst.ctx);
-        inst.now.store.clear_input_derivatives();
+        let result = unit.do_step(time, h, &mut self.now.store, &mut self.ctx);
+        self.now.store.clear_input_derivatives();
         match result {
             Ok(StepOutcome::Completed) => {
-                inst.now.time = t + h;
-                inst.now.outputs_stale = false;
-                if let Err(e) = inst.check_outputs_finite() {
-                    inst.now.mode = Mode::Error;
+                self.now.time = t + h;
+                self.now.outputs_stale = false;
+                if let Err(e) = self.check_outputs_finite() {
+                    self.now.mode = Mode::Error;
                     return Err(e.to_string());
                 }
-                Ok(FMI2_OK)
+                Ok(Stepped::Completed)
             }
             Ok(StepOutcome::CompletedOutputsPending) => {
                 // Outputs are computed (and checked finite) when next read.
-                inst.now.time = t + h;
-                inst.now.outputs_stale = true;
-                Ok(FMI2_OK)
+                self.now.time = t + h;
+                self.now.outputs_stale = true;
+                Ok(Stepped::Completed)
             }
             Ok(StepOutcome::Discard(why)) => {
-                inst.log(FMI2_DISCARD, c"logStatusDiscard", &format!("fmi2DoStep from t = {t} with h = {h} discarded: {why}"));
-                Ok(FMI2_DISCARD)
+                self.log(FMI2_DISCARD, c"logStatusDiscard", &format!("{func} from t = {t} with h = {h} discarded: {why}"));
+                Ok(Stepped::Discarded)
             }
             Ok(StepOutcome::Terminate(why)) => {
-                inst.now.time = t + h;
-                inst.now.terminated_by_unit = true;
-                inst.log(FMI2_DISCARD, c"logStatusDiscard", &format!("the unit asks to terminate at t = {}: {why}", t + h));
-                Ok(FMI2_DISCARD)
+                self.now.time = t + h;
+                self.now.terminated_by_unit = true;
+                self.log(FMI2_DISCARD, c"logStatusDiscard", &format!("the unit asks to terminate at t = {}: {why}", t + h));
+                Ok(Stepped::Terminated)
             }
             Err(e) => {
-                inst.now.mode = Mode::Error;
+                self.now.mode = Mode::Error;
                 Err(format!("step from t = {t} with h = {h} failed: {e}"))
             }
         }
+    }
+}
+
+/// `fmi2DoStep`: a discarded step and a unit's request to terminate are `fmi2Discard`
+/// (the latter with `fmi2Terminated` true in `fmi2GetBooleanStatus`).
+pub fn fmi2_do_step<U: Unit>(c: *mut c_void, t: f64, h: f64, _no_set_prior: c_int) -> fmi2Status {
+    with_instance::<U>(c, Api::Fmi2, "fmi2DoStep", |inst| {
+        Ok(match inst.step("fmi2DoStep", t, h)? {
+            Stepped::Completed => FMI2_OK,
+            Stepped::Discarded | Stepped::Terminated => FMI2_DISCARD,
+        })
     })
 }
 
 /// `fmi2CancelStep`: steps are never asynchronous, so there is nothing to cancel.
 pub fn fmi2_cancel_step<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, "fmi2CancelStep", |_| Err("steps run synchronously; there is no pending step to cancel".into()))
+    with_instance::<U>(c, Api::Fmi2, "fmi2CancelStep", |_| Err("steps run synchronously; there is no pending step to cancel".into()))
 }
 
 /// `fmi2GetStatus`: no asynchronous steps, so only answered with an error.
@@ -819,7 +969,7 @@ pub fn fmi2_cancel_step<U: Unit>(c: *mut c_void) -> fmi2Status {
 /// # Safety
 /// `value` valid or null.
 pub unsafe fn fmi2_get_status<U: Unit>(c: *mut c_void, kind: c_int, _value: *mut fmi2Status) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetStatus", |_| Err(format!("status kind {kind} is not available: steps run synchronously")))
+    with_instance::<U>(c, Api::Fmi2, "fmi2GetStatus", |_| Err(format!("status kind {kind} is not available: steps run synchronously")))
 }
 
 /// `fmi2GetRealStatus`: `fmi2LastSuccessfulTime`.
@@ -827,7 +977,7 @@ pub unsafe fn fmi2_get_status<U: Unit>(c: *mut c_void, kind: c_int, _value: *mut
 /// # Safety
 /// `value` valid or null.
 pub unsafe fn fmi2_get_real_status<U: Unit>(c: *mut c_void, kind: c_int, value: *mut f64) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetRealStatus", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2GetRealStatus", |inst| {
         // SAFETY: per the FMI calling convention.
         let out = unsafe { slice_mut(value, 1, "value") }?;
         match kind {
@@ -842,7 +992,7 @@ pub unsafe fn fmi2_get_real_status<U: Unit>(c: *mut c_void, kind: c_int, value: 
 
 /// `fmi2GetIntegerStatus`: none available.
 pub fn fmi2_get_integer_status<U: Unit>(c: *mut c_void, kind: c_int) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetIntegerStatus", |_| Err(format!("status kind {kind} has no Integer value")))
+    with_instance::<U>(c, Api::Fmi2, "fmi2GetIntegerStatus", |_| Err(format!("status kind {kind} has no Integer value")))
 }
 
 /// `fmi2GetBooleanStatus`: `fmi2Terminated`.
@@ -850,7 +1000,7 @@ pub fn fmi2_get_integer_status<U: Unit>(c: *mut c_void, kind: c_int) -> fmi2Stat
 /// # Safety
 /// `value` valid or null.
 pub unsafe fn fmi2_get_boolean_status<U: Unit>(c: *mut c_void, kind: c_int, value: *mut c_int) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetBooleanStatus", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2GetBooleanStatus", |inst| {
         // SAFETY: per the FMI calling convention.
         let out = unsafe { slice_mut(value, 1, "value") }?;
         match kind {
@@ -865,7 +1015,7 @@ pub unsafe fn fmi2_get_boolean_status<U: Unit>(c: *mut c_void, kind: c_int, valu
 
 /// `fmi2GetStringStatus`: none available.
 pub fn fmi2_get_string_status<U: Unit>(c: *mut c_void, kind: c_int) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetStringStatus", |_| Err(format!("status kind {kind} has no String value")))
+    with_instance::<U>(c, Api::Fmi2, "fmi2GetStringStatus", |_| Err(format!("status kind {kind} has no String value")))
 }
 
 /// `fmi2SetRealInputDerivatives`.
@@ -879,7 +1029,7 @@ pub unsafe fn fmi2_set_real_input_derivatives<U: Unit>(
     order: *const c_int,
     value: *const f64,
 ) -> fmi2Status {
-    with_instance::<U>(c, "fmi2SetRealInputDerivatives", |inst| {
+    with_instance::<U>(c, Api::Fmi2, "fmi2SetRealInputDerivatives", |inst| {
         inst.require_mode("fmi2SetRealInputDerivatives", &[Mode::Initialization, Mode::StepComplete])?;
         if !inst.spec().capabilities.can_interpolate_inputs {
             return Err("this FMU does not declare canInterpolateInputs".into());
@@ -919,8 +1069,30 @@ pub unsafe fn fmi2_get_real_output_derivatives<U: Unit>(
     order: *const c_int,
     value: *mut f64,
 ) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetRealOutputDerivatives", |inst| {
-        inst.require_mode("fmi2GetRealOutputDerivatives", &[Mode::StepComplete, Mode::Terminated])?;
+    // SAFETY: the caller's contract, passed on.
+    unsafe { get_output_derivatives::<U>(c, vr, nvr, order, value, Ok(()), Api::Fmi2, "fmi2GetRealOutputDerivatives") }
+}
+
+/// `fmi2GetRealOutputDerivatives` and `fmi3GetOutputDerivatives`; `sizes` is
+/// the caller's verdict on the array sizes (FMI 3.0 passes them), `func` names
+/// the C function in messages.
+///
+/// # Safety
+/// As the C functions.
+#[allow(clippy::too_many_arguments)]
+unsafe fn get_output_derivatives<U: Unit>(
+    c: *mut c_void,
+    vr: *const c_uint,
+    nvr: usize,
+    order: *const c_int,
+    value: *mut f64,
+    sizes: Result<(), String>,
+    api: Api,
+    func: &'static str,
+) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
+        sizes?;
+        inst.require_mode(func, &[Mode::StepComplete, Mode::Terminated])?;
         let max = inst.spec().capabilities.max_output_derivative_order as c_int;
         // SAFETY: per the FMI calling convention.
         let (vrs, ords, out) = unsafe { (slice(vr, nvr, "vr")?, slice(order, nvr, "order")?, slice_mut(value, nvr, "value")?) };
@@ -953,18 +1125,42 @@ pub unsafe fn fmi2_get_directional_derivative<U: Unit>(
     dv_known: *const f64,
     dv_unknown: *mut f64,
 ) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetDirectionalDerivative", |inst| {
-        inst.require_mode("fmi2GetDirectionalDerivative", &[Mode::Initialization, Mode::StepComplete])?;
+    // SAFETY: the caller's contract, passed on.
+    unsafe { get_directional_derivative::<U>(c, unknown, n_unknown, known, n_known, dv_known, dv_unknown, Ok(()), Api::Fmi2, "fmi2GetDirectionalDerivative") }
+}
+
+/// `fmi2GetDirectionalDerivative` and `fmi3GetDirectionalDerivative`;
+/// `sizes` is the caller's verdict on the array sizes (FMI 3.0 passes them),
+/// `func` names the C function in messages.
+///
+/// # Safety
+/// As the C functions.
+#[allow(clippy::too_many_arguments)]
+unsafe fn get_directional_derivative<U: Unit>(
+    c: *mut c_void,
+    unknown: *const c_uint,
+    n_unknown: usize,
+    known: *const c_uint,
+    n_known: usize,
+    dv_known: *const f64,
+    dv_unknown: *mut f64,
+    sizes: Result<(), String>,
+    api: Api,
+    func: &'static str,
+) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
+        sizes?;
+        inst.require_mode(func, &[Mode::Initialization, Mode::StepComplete])?;
         if !inst.spec().capabilities.provides_directional_derivative {
             return Err("this FMU does not provide directional derivatives".into());
         }
         // SAFETY: per the FMI calling convention.
         let (unk, kn, seed, out) = unsafe {
             (
-                slice(unknown, n_unknown, "vUnknown_ref")?,
-                slice(known, n_known, "vKnown_ref")?,
-                slice(dv_known, n_known, "dvKnown")?,
-                slice_mut(dv_unknown, n_unknown, "dvUnknown")?,
+                slice(unknown, n_unknown, "unknowns")?,
+                slice(known, n_known, "knowns")?,
+                slice(dv_known, n_known, "seed")?,
+                slice_mut(dv_unknown, n_unknown, "sensitivity")?,
             )
         };
         let check = |r: c_uint, want: Causality| -> Result<Vr, String> {
@@ -978,7 +1174,7 @@ pub unsafe fn fmi2_get_directional_derivative<U: Unit>(
         let unk: Vec<Vr> = unk.iter().map(|&r| check(r, Causality::Output)).collect::<Result<_, _>>()?;
         let kn: Vec<Vr> = kn.iter().map(|&r| check(r, Causality::Input)).collect::<Result<_, _>>()?;
         if let Some(bad) = seed.iter().find(|x| !x.is_finite()) {
-            return Err(format!("dvKnown holds a non-finite value {bad}"));
+            return Err(format!("the seed holds a non-finite value {bad}"));
         }
         inst.refresh_outputs().map_err(|e| e.to_string())?;
         let time = inst.now.time;
@@ -993,7 +1189,16 @@ pub unsafe fn fmi2_get_directional_derivative<U: Unit>(
 /// # Safety
 /// `state` valid or null.
 pub unsafe fn fmi2_get_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, "fmi2GetFMUstate", |inst| {
+    // SAFETY: the caller's contract, passed on.
+    unsafe { get_fmu_state::<U>(c, state, Api::Fmi2, "fmi2GetFMUstate") }
+}
+
+/// `fmi2GetFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
+///
+/// # Safety
+/// As the C function.
+unsafe fn get_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
         if !inst.spec().capabilities.can_get_and_set_fmu_state {
             return Err("this FMU cannot get and set its state".into());
         }
@@ -1018,7 +1223,12 @@ pub unsafe fn fmi2_get_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_voi
 
 /// `fmi2SetFMUstate`.
 pub fn fmi2_set_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, "fmi2SetFMUstate", |inst| {
+    set_fmu_state::<U>(c, state, Api::Fmi2, "fmi2SetFMUstate")
+}
+
+/// `fmi2SetFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
+fn set_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
         let snap = inst.states.get(&(state as usize)).ok_or_else(|| format!("{state:p} is not an FMU state of this instance"))?;
         inst.now = snap.clone();
         Ok(FMI2_OK)
@@ -1030,7 +1240,16 @@ pub fn fmi2_set_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void) -> fmi2St
 /// # Safety
 /// `state` valid or null.
 pub unsafe fn fmi2_free_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, "fmi2FreeFMUstate", |inst| {
+    // SAFETY: the caller's contract, passed on.
+    unsafe { free_fmu_state::<U>(c, state, Api::Fmi2, "fmi2FreeFMUstate") }
+}
+
+/// `fmi2FreeFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
+///
+/// # Safety
+/// As the C function.
+unsafe fn free_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
         if state.is_null() {
             return Ok(FMI2_OK);
         }
@@ -1069,7 +1288,16 @@ impl<U: Unit> Instance<U> {
 /// # Safety
 /// `size` valid or null.
 pub unsafe fn fmi2_serialized_fmu_state_size<U: Unit>(c: *mut c_void, state: *mut c_void, size: *mut usize) -> fmi2Status {
-    with_instance::<U>(c, "fmi2SerializedFMUstateSize", |inst| {
+    // SAFETY: the caller's contract, passed on.
+    unsafe { serialized_fmu_state_size::<U>(c, state, size, Api::Fmi2, "fmi2SerializedFMUstateSize") }
+}
+
+/// `fmi2SerializedFMUstateSize` and its FMI 3.0 counterpart; `func` names the C function in messages.
+///
+/// # Safety
+/// As the C function.
+unsafe fn serialized_fmu_state_size<U: Unit>(c: *mut c_void, state: *mut c_void, size: *mut usize, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
         // SAFETY: per the FMI calling convention.
         let out = unsafe { slice_mut(size, 1, "size") }?;
         out[0] = inst.serialized(state as usize)?.len();
@@ -1082,7 +1310,16 @@ pub unsafe fn fmi2_serialized_fmu_state_size<U: Unit>(c: *mut c_void, state: *mu
 /// # Safety
 /// `bytes` valid for `size` bytes.
 pub unsafe fn fmi2_serialize_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, bytes: *mut c_char, size: usize) -> fmi2Status {
-    with_instance::<U>(c, "fmi2SerializeFMUstate", |inst| {
+    // SAFETY: the caller's contract, passed on.
+    unsafe { serialize_fmu_state::<U>(c, state, bytes, size, Api::Fmi2, "fmi2SerializeFMUstate") }
+}
+
+/// `fmi2SerializeFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
+///
+/// # Safety
+/// As the C function.
+unsafe fn serialize_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, bytes: *mut c_char, size: usize, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
         let data = inst.serialized(state as usize)?.to_vec();
         if size < data.len() {
             return Err(format!("buffer of {size} bytes is smaller than the state ({} bytes)", data.len()));
@@ -1099,7 +1336,16 @@ pub unsafe fn fmi2_serialize_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_vo
 /// # Safety
 /// `bytes` valid for `size` bytes; `state` valid.
 pub unsafe fn fmi2_deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const c_char, size: usize, state: *mut *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, "fmi2DeSerializeFMUstate", |inst| {
+    // SAFETY: the caller's contract, passed on.
+    unsafe { deserialize_fmu_state::<U>(c, bytes, size, state, Api::Fmi2, "fmi2DeSerializeFMUstate") }
+}
+
+/// `fmi2DeSerializeFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
+///
+/// # Safety
+/// As the C function.
+unsafe fn deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const c_char, size: usize, state: *mut *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
         if !inst.spec().capabilities.can_serialize_fmu_state {
             return Err("this FMU cannot serialize its state".into());
         }
@@ -1121,8 +1367,10 @@ pub unsafe fn fmi2_deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const 
     })
 }
 
-/// The `extern "C"` FMI 2.0 co-simulation functions of a unit type, and the
-/// extra symbol `fmuExportModelDescription` the packer reads the XML from.
+/// The `extern "C"` FMI 2.0 and FMI 3.0 co-simulation functions of a unit
+/// type (modules `__fmi2_exports` and `__fmi3_exports`), and the extra symbols
+/// `fmuExportModelDescription` and `fmuExportModelDescription3` the packer
+/// reads the two model descriptions from.
 /// Invoke once, in the unit's FMU crate (the `cdylib` nobody links):
 /// `fmu_export::export_fmu!(my_unit::MyUnit);`
 #[macro_export]
@@ -1331,6 +1579,386 @@ macro_rules! export_fmu {
                 let _: s::GetIntegerStatus = fmi2GetIntegerStatus;
                 let _: s::GetBooleanStatus = fmi2GetBooleanStatus;
                 let _: s::GetStringStatus = fmi2GetStringStatus;
+            };
+        }
+
+        #[doc(hidden)]
+        #[allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
+        pub mod __fmi3_exports {
+            use super::*;
+            use ::std::ffi::{c_char, c_void};
+            use $crate::abi as a;
+            use $crate::abi::fmi3 as f;
+            use $crate::abi::fmi3::Type3 as T;
+            use $crate::abi::sys3 as s;
+            type U = $ty;
+            type St = s::fmi3Status;
+            const NO_CLOCKS: &str = "this FMU has no clocks";
+            const NO_EVENT_MODE: &str = "this FMU has no event mode (hasEventMode=\"false\"); it is in step mode after fmi3ExitInitializationMode";
+
+            /// Not an FMI function: the FMI 3.0 modelDescription.xml of this unit, for the packer.
+            #[no_mangle]
+            pub extern "C" fn fmuExportModelDescription3() -> *const c_char {
+                a::exported::<U>().xml3.as_ptr()
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetVersion() -> *const c_char {
+                s::VERSION.as_ptr()
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetDebugLogging(c: *mut c_void, on: bool, n: usize, cats: *const *const c_char) -> St {
+                f::fmi3_set_debug_logging::<U>(c, on, n, cats)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
+                name: *const c_char,
+                token: *const c_char,
+                res: *const c_char,
+                visible: bool,
+                logging: bool,
+                event_mode_used: bool,
+                early_return_allowed: bool,
+                _required: *const u32,
+                _n_required: usize,
+                env: *mut c_void,
+                log: Option<s::fmi3LogMessageCallback>,
+                _intermediate_update: Option<s::fmi3IntermediateUpdateCallback>,
+            ) -> *mut c_void {
+                f::fmi3_instantiate_co_simulation::<U>(name, token, res, visible, logging, event_mode_used, early_return_allowed, env, log)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3InstantiateModelExchange(
+                name: *const c_char,
+                _token: *const c_char,
+                _res: *const c_char,
+                _visible: bool,
+                _logging: bool,
+                env: *mut c_void,
+                log: Option<s::fmi3LogMessageCallback>,
+            ) -> *mut c_void {
+                f::fmi3_instantiate_other::<U>(name, env, log, "fmi3InstantiateModelExchange")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3FreeInstance(c: *mut c_void) {
+                a::fmi2_free_instance::<U>(c)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3EnterInitializationMode(c: *mut c_void, td: bool, tol: f64, t0: f64, sd: bool, t1: f64) -> St {
+                f::fmi3_enter_initialization_mode::<U>(c, td, tol, t0, sd, t1)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3ExitInitializationMode(c: *mut c_void) -> St {
+                f::fmi3_exit_initialization_mode::<U>(c)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3EnterEventMode(c: *mut c_void) -> St {
+                f::fmi3_refused::<U>(c, "fmi3EnterEventMode", NO_EVENT_MODE)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3Terminate(c: *mut c_void) -> St {
+                f::fmi3_terminate::<U>(c)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3Reset(c: *mut c_void) -> St {
+                f::fmi3_reset::<U>(c)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetFloat32(c: *mut c_void, vr: *const u32, n: usize, v: *mut f32, nv: usize) -> St {
+                f::fmi3_get::<U, f32>(c, "fmi3GetFloat32", T::Float32, vr, n, v, nv, f::read_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetFloat64(c: *mut c_void, vr: *const u32, n: usize, v: *mut f64, nv: usize) -> St {
+                f::fmi3_get::<U, f64>(c, "fmi3GetFloat64", T::Float64, vr, n, v, nv, f::read_float64)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetInt8(c: *mut c_void, vr: *const u32, n: usize, v: *mut i8, nv: usize) -> St {
+                f::fmi3_get::<U, i8>(c, "fmi3GetInt8", T::Int8, vr, n, v, nv, f::read_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetUInt8(c: *mut c_void, vr: *const u32, n: usize, v: *mut u8, nv: usize) -> St {
+                f::fmi3_get::<U, u8>(c, "fmi3GetUInt8", T::UInt8, vr, n, v, nv, f::read_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetInt16(c: *mut c_void, vr: *const u32, n: usize, v: *mut i16, nv: usize) -> St {
+                f::fmi3_get::<U, i16>(c, "fmi3GetInt16", T::Int16, vr, n, v, nv, f::read_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetUInt16(c: *mut c_void, vr: *const u32, n: usize, v: *mut u16, nv: usize) -> St {
+                f::fmi3_get::<U, u16>(c, "fmi3GetUInt16", T::UInt16, vr, n, v, nv, f::read_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetInt32(c: *mut c_void, vr: *const u32, n: usize, v: *mut i32, nv: usize) -> St {
+                f::fmi3_get::<U, i32>(c, "fmi3GetInt32", T::Int32, vr, n, v, nv, f::read_int32)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetUInt32(c: *mut c_void, vr: *const u32, n: usize, v: *mut u32, nv: usize) -> St {
+                f::fmi3_get::<U, u32>(c, "fmi3GetUInt32", T::UInt32, vr, n, v, nv, f::read_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetInt64(c: *mut c_void, vr: *const u32, n: usize, v: *mut i64, nv: usize) -> St {
+                f::fmi3_get::<U, i64>(c, "fmi3GetInt64", T::Int64, vr, n, v, nv, f::read_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetUInt64(c: *mut c_void, vr: *const u32, n: usize, v: *mut u64, nv: usize) -> St {
+                f::fmi3_get::<U, u64>(c, "fmi3GetUInt64", T::UInt64, vr, n, v, nv, f::read_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetBoolean(c: *mut c_void, vr: *const u32, n: usize, v: *mut bool, nv: usize) -> St {
+                f::fmi3_get::<U, bool>(c, "fmi3GetBoolean", T::Boolean, vr, n, v, nv, f::read_boolean)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetString(c: *mut c_void, vr: *const u32, n: usize, v: *mut *const c_char, nv: usize) -> St {
+                f::fmi3_get_string::<U>(c, vr, n, v, nv)
+            }
+            // No Binary or Clock variables: every value reference is refused before any value array is touched.
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetBinary(c: *mut c_void, vr: *const u32, n: usize, _sizes: *mut usize, _v: *mut *const u8, nv: usize) -> St {
+                f::fmi3_get::<U, u8>(c, "fmi3GetBinary", T::Binary, vr, n, ::std::ptr::null_mut(), nv, f::read_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetClock(c: *mut c_void, vr: *const u32, n: usize, v: *mut bool) -> St {
+                f::fmi3_get::<U, bool>(c, "fmi3GetClock", T::Clock, vr, n, v, n, f::read_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetFloat32(c: *mut c_void, vr: *const u32, n: usize, v: *const f32, nv: usize) -> St {
+                f::fmi3_set::<U, f32>(c, "fmi3SetFloat32", T::Float32, vr, n, v, nv, f::value_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetFloat64(c: *mut c_void, vr: *const u32, n: usize, v: *const f64, nv: usize) -> St {
+                f::fmi3_set::<U, f64>(c, "fmi3SetFloat64", T::Float64, vr, n, v, nv, f::value_float64)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetInt8(c: *mut c_void, vr: *const u32, n: usize, v: *const i8, nv: usize) -> St {
+                f::fmi3_set::<U, i8>(c, "fmi3SetInt8", T::Int8, vr, n, v, nv, f::value_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetUInt8(c: *mut c_void, vr: *const u32, n: usize, v: *const u8, nv: usize) -> St {
+                f::fmi3_set::<U, u8>(c, "fmi3SetUInt8", T::UInt8, vr, n, v, nv, f::value_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetInt16(c: *mut c_void, vr: *const u32, n: usize, v: *const i16, nv: usize) -> St {
+                f::fmi3_set::<U, i16>(c, "fmi3SetInt16", T::Int16, vr, n, v, nv, f::value_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetUInt16(c: *mut c_void, vr: *const u32, n: usize, v: *const u16, nv: usize) -> St {
+                f::fmi3_set::<U, u16>(c, "fmi3SetUInt16", T::UInt16, vr, n, v, nv, f::value_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetInt32(c: *mut c_void, vr: *const u32, n: usize, v: *const i32, nv: usize) -> St {
+                f::fmi3_set::<U, i32>(c, "fmi3SetInt32", T::Int32, vr, n, v, nv, f::value_int32)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetUInt32(c: *mut c_void, vr: *const u32, n: usize, v: *const u32, nv: usize) -> St {
+                f::fmi3_set::<U, u32>(c, "fmi3SetUInt32", T::UInt32, vr, n, v, nv, f::value_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetInt64(c: *mut c_void, vr: *const u32, n: usize, v: *const i64, nv: usize) -> St {
+                f::fmi3_set::<U, i64>(c, "fmi3SetInt64", T::Int64, vr, n, v, nv, f::value_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetUInt64(c: *mut c_void, vr: *const u32, n: usize, v: *const u64, nv: usize) -> St {
+                f::fmi3_set::<U, u64>(c, "fmi3SetUInt64", T::UInt64, vr, n, v, nv, f::value_none)
+            }
+            // C `bool` arrays are read as bytes: a byte other than 0 or 1 must not become a Rust bool.
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetBoolean(c: *mut c_void, vr: *const u32, n: usize, v: *const bool, nv: usize) -> St {
+                f::fmi3_set::<U, u8>(c, "fmi3SetBoolean", T::Boolean, vr, n, v.cast::<u8>(), nv, f::value_boolean)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetString(c: *mut c_void, vr: *const u32, n: usize, v: *const *const c_char, nv: usize) -> St {
+                f::fmi3_set::<U, *const c_char>(c, "fmi3SetString", T::String, vr, n, v, nv, f::value_string)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetBinary(c: *mut c_void, vr: *const u32, n: usize, _sizes: *const usize, _v: *const *const u8, nv: usize) -> St {
+                f::fmi3_set::<U, u8>(c, "fmi3SetBinary", T::Binary, vr, n, ::std::ptr::null(), nv, f::value_none)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SetClock(c: *mut c_void, vr: *const u32, n: usize, v: *const bool) -> St {
+                f::fmi3_set::<U, u8>(c, "fmi3SetClock", T::Clock, vr, n, v.cast::<u8>(), n, f::value_none)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetNumberOfVariableDependencies(c: *mut c_void, _vr: u32, _n: *mut usize) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetNumberOfVariableDependencies", "this FMU does not provide per-element dependencies; see <ModelStructure>")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetVariableDependencies(c: *mut c_void, _vr: u32, _ed: *mut usize, _i: *mut u32, _ei: *mut usize, _k: *mut s::fmi3DependencyKind, _n: usize) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetVariableDependencies", "this FMU does not provide per-element dependencies; see <ModelStructure>")
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetFMUState(c: *mut c_void, st: *mut *mut c_void) -> St {
+                f::fmi3_get_fmu_state::<U>(c, st)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3SetFMUState(c: *mut c_void, st: *mut c_void) -> St {
+                f::fmi3_set_fmu_state::<U>(c, st)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3FreeFMUState(c: *mut c_void, st: *mut *mut c_void) -> St {
+                f::fmi3_free_fmu_state::<U>(c, st)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SerializedFMUStateSize(c: *mut c_void, st: *mut c_void, size: *mut usize) -> St {
+                f::fmi3_serialized_fmu_state_size::<U>(c, st, size)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3SerializeFMUState(c: *mut c_void, st: *mut c_void, b: *mut u8, size: usize) -> St {
+                f::fmi3_serialize_fmu_state::<U>(c, st, b, size)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3DeserializeFMUState(c: *mut c_void, b: *const u8, size: usize, st: *mut *mut c_void) -> St {
+                f::fmi3_deserialize_fmu_state::<U>(c, b, size, st)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
+                c: *mut c_void,
+                u: *const u32,
+                nu: usize,
+                k: *const u32,
+                nk: usize,
+                seed: *const f64,
+                ns: usize,
+                sens: *mut f64,
+                nsens: usize,
+            ) -> St {
+                f::fmi3_get_directional_derivative::<U>(c, u, nu, k, nk, seed, ns, sens, nsens)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetAdjointDerivative(
+                c: *mut c_void,
+                _u: *const u32,
+                _nu: usize,
+                _k: *const u32,
+                _nk: usize,
+                _seed: *const f64,
+                _ns: usize,
+                _sens: *mut f64,
+                _nsens: usize,
+            ) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetAdjointDerivative", "this FMU does not provide adjoint derivatives (providesAdjointDerivatives=\"false\")")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3EnterConfigurationMode(c: *mut c_void) -> St {
+                f::fmi3_refused::<U>(c, "fmi3EnterConfigurationMode", "this FMU has no structural parameters")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3ExitConfigurationMode(c: *mut c_void) -> St {
+                f::fmi3_refused::<U>(c, "fmi3ExitConfigurationMode", "this FMU has no structural parameters")
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetIntervalDecimal(c: *mut c_void, _vr: *const u32, _n: usize, _i: *mut f64, _q: *mut s::fmi3IntervalQualifier) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetIntervalDecimal", NO_CLOCKS)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetIntervalFraction(c: *mut c_void, _vr: *const u32, _n: usize, _c: *mut u64, _r: *mut u64, _q: *mut s::fmi3IntervalQualifier) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetIntervalFraction", NO_CLOCKS)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetShiftDecimal(c: *mut c_void, _vr: *const u32, _n: usize, _s: *mut f64) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetShiftDecimal", NO_CLOCKS)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetShiftFraction(c: *mut c_void, _vr: *const u32, _n: usize, _c: *mut u64, _r: *mut u64) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetShiftFraction", NO_CLOCKS)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3SetIntervalDecimal(c: *mut c_void, _vr: *const u32, _n: usize, _i: *const f64) -> St {
+                f::fmi3_refused::<U>(c, "fmi3SetIntervalDecimal", NO_CLOCKS)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3SetIntervalFraction(c: *mut c_void, _vr: *const u32, _n: usize, _c: *const u64, _r: *const u64) -> St {
+                f::fmi3_refused::<U>(c, "fmi3SetIntervalFraction", NO_CLOCKS)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3SetShiftDecimal(c: *mut c_void, _vr: *const u32, _n: usize, _s: *const f64) -> St {
+                f::fmi3_refused::<U>(c, "fmi3SetShiftDecimal", NO_CLOCKS)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3SetShiftFraction(c: *mut c_void, _vr: *const u32, _n: usize, _c: *const u64, _r: *const u64) -> St {
+                f::fmi3_refused::<U>(c, "fmi3SetShiftFraction", NO_CLOCKS)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3EvaluateDiscreteStates(c: *mut c_void) -> St {
+                f::fmi3_refused::<U>(c, "fmi3EvaluateDiscreteStates", NO_EVENT_MODE)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3UpdateDiscreteStates(c: *mut c_void, _a: *mut bool, _b: *mut bool, _c: *mut bool, _d: *mut bool, _e: *mut bool, _t: *mut f64) -> St {
+                f::fmi3_refused::<U>(c, "fmi3UpdateDiscreteStates", NO_EVENT_MODE)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3EnterStepMode(c: *mut c_void) -> St {
+                f::fmi3_refused::<U>(c, "fmi3EnterStepMode", NO_EVENT_MODE)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3GetOutputDerivatives(c: *mut c_void, vr: *const u32, n: usize, o: *const i32, v: *mut f64, nv: usize) -> St {
+                f::fmi3_get_output_derivatives::<U>(c, vr, n, o, v, nv)
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3DoStep(c: *mut c_void, t: f64, h: f64, no_prior: bool, ev: *mut bool, term: *mut bool, early: *mut bool, last: *mut f64) -> St {
+                f::fmi3_do_step::<U>(c, t, h, no_prior, ev, term, early, last)
+            }
+
+            // Each shim has the C signature the importer binds (fmi-sys typedefs).
+            const _: () = {
+                let _: s::GetVersion = fmi3GetVersion;
+                let _: s::SetDebugLogging = fmi3SetDebugLogging;
+                let _: s::InstantiateCoSimulation = fmi3InstantiateCoSimulation;
+                let _: s::InstantiateModelExchange = fmi3InstantiateModelExchange;
+                let _: s::FreeInstance = fmi3FreeInstance;
+                let _: s::EnterInitializationMode = fmi3EnterInitializationMode;
+                let _: s::InstanceFn = fmi3ExitInitializationMode;
+                let _: s::InstanceFn = fmi3EnterEventMode;
+                let _: s::InstanceFn = fmi3Terminate;
+                let _: s::InstanceFn = fmi3Reset;
+                let _: s::InstanceFn = fmi3EnterConfigurationMode;
+                let _: s::InstanceFn = fmi3ExitConfigurationMode;
+                let _: s::InstanceFn = fmi3EvaluateDiscreteStates;
+                let _: s::InstanceFn = fmi3EnterStepMode;
+                let _: s::Get<f32> = fmi3GetFloat32;
+                let _: s::Get<f64> = fmi3GetFloat64;
+                let _: s::Get<i8> = fmi3GetInt8;
+                let _: s::Get<u8> = fmi3GetUInt8;
+                let _: s::Get<i16> = fmi3GetInt16;
+                let _: s::Get<u16> = fmi3GetUInt16;
+                let _: s::Get<i32> = fmi3GetInt32;
+                let _: s::Get<u32> = fmi3GetUInt32;
+                let _: s::Get<i64> = fmi3GetInt64;
+                let _: s::Get<u64> = fmi3GetUInt64;
+                let _: s::Get<s::fmi3Boolean> = fmi3GetBoolean;
+                let _: s::Get<s::fmi3String> = fmi3GetString;
+                let _: s::GetBinary = fmi3GetBinary;
+                let _: s::GetClock = fmi3GetClock;
+                let _: s::Set<f32> = fmi3SetFloat32;
+                let _: s::Set<f64> = fmi3SetFloat64;
+                let _: s::Set<i8> = fmi3SetInt8;
+                let _: s::Set<u8> = fmi3SetUInt8;
+                let _: s::Set<i16> = fmi3SetInt16;
+                let _: s::Set<u16> = fmi3SetUInt16;
+                let _: s::Set<i32> = fmi3SetInt32;
+                let _: s::Set<u32> = fmi3SetUInt32;
+                let _: s::Set<i64> = fmi3SetInt64;
+                let _: s::Set<u64> = fmi3SetUInt64;
+                let _: s::Set<s::fmi3Boolean> = fmi3SetBoolean;
+                let _: s::Set<s::fmi3String> = fmi3SetString;
+                let _: s::SetBinary = fmi3SetBinary;
+                let _: s::SetClock = fmi3SetClock;
+                let _: s::GetNumberOfVariableDependencies = fmi3GetNumberOfVariableDependencies;
+                let _: s::GetVariableDependencies = fmi3GetVariableDependencies;
+                let _: s::GetFMUState = fmi3GetFMUState;
+                let _: s::SetFMUState = fmi3SetFMUState;
+                let _: s::FreeFMUState = fmi3FreeFMUState;
+                let _: s::SerializedFMUStateSize = fmi3SerializedFMUStateSize;
+                let _: s::SerializeFMUState = fmi3SerializeFMUState;
+                let _: s::DeserializeFMUState = fmi3DeserializeFMUState;
+                let _: s::GetDerivative = fmi3GetDirectionalDerivative;
+                let _: s::GetDerivative = fmi3GetAdjointDerivative;
+                let _: s::GetIntervalDecimal = fmi3GetIntervalDecimal;
+                let _: s::GetIntervalFraction = fmi3GetIntervalFraction;
+                let _: s::GetShiftFraction = fmi3GetShiftFraction;
+                let _: s::SetFraction = fmi3SetIntervalFraction;
+                let _: s::SetFraction = fmi3SetShiftFraction;
+                let _: s::UpdateDiscreteStates = fmi3UpdateDiscreteStates;
+                let _: s::GetOutputDerivatives = fmi3GetOutputDerivatives;
+                let _: s::DoStep = fmi3DoStep;
             };
         }
     };

@@ -4,11 +4,18 @@
 //! link) with its FMU crate `units/<name>/fmu/`: a `cdylib` named
 //! `<name>_fmu` whose only content is `export_fmu!`. Packing: `cargo build
 //! --release -p <name>_fmu`, load the built library, read its
-//! `modelDescription.xml` from the `fmuExportModelDescription` symbol (so the
-//! XML always matches the binary), and zip `modelDescription.xml` +
+//! `modelDescription.xml` from the `fmuExportModelDescription` symbol (FMI
+//! 2.0) or `fmuExportModelDescription3` (FMI 3.0), so the XML always matches
+//! the binary, and zip `modelDescription.xml` +
 //! `binaries/<platform>/<modelIdentifier>.<ext>` into `<out>/<name>.fmu`,
 //! written to a temporary file first and renamed, so no half-written `.fmu` is
 //! ever left behind.
+//!
+//! The FMI 2.0 and the FMI 3.0 archive of a unit hold the same library (it
+//! exports both function sets); they differ in the model description and the
+//! platform folder (`linux64` against `x86_64-linux`, FMI 3.0 section 2.5.1).
+//! Both are named `<name>.fmu`, so the two versions go to different `--out`
+//! folders.
 //!
 //! Architecture invariant: the only module that runs cargo or writes archives.
 
@@ -65,14 +72,59 @@ pub enum PackError {
     },
 }
 
-/// The platform folder name under `binaries/` and the library file name pattern.
+/// Which FMI version's model description and layout an archive gets.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Default)]
+pub enum FmiVersion {
+    /// FMI 2.0 (the default).
+    #[default]
+    Fmi2,
+    /// FMI 3.0.
+    Fmi3,
+}
+
+impl FmiVersion {
+    /// The version from the command line's `--fmi` value: `2`, `2.0`, `3` or `3.0`.
+    pub fn parse(s: &str) -> Result<FmiVersion, String> {
+        match s {
+            "2" | "2.0" => Ok(FmiVersion::Fmi2),
+            "3" | "3.0" => Ok(FmiVersion::Fmi3),
+            _ => Err(format!("`{s}` is not an FMI version this exporter writes (2 or 3)")),
+        }
+    }
+
+    /// The symbol of the unit library that returns this version's model description.
+    fn description_symbol(self) -> &'static [u8] {
+        match self {
+            FmiVersion::Fmi2 => b"fmuExportModelDescription\0",
+            FmiVersion::Fmi3 => b"fmuExportModelDescription3\0",
+        }
+    }
+
+    /// The platform folder name under `binaries/` (FMI 2.0: `linux64`; FMI 3.0: the platform tuple `x86_64-linux`).
+    pub fn platform_folder(self) -> &'static str {
+        let (fmi2, fmi3) = if cfg!(target_os = "windows") {
+            ("win64", "x86_64-windows")
+        } else if cfg!(target_os = "macos") {
+            ("darwin64", if cfg!(target_arch = "aarch64") { "aarch64-darwin" } else { "x86_64-darwin" })
+        } else {
+            ("linux64", if cfg!(target_arch = "aarch64") { "aarch64-linux" } else { "x86_64-linux" })
+        };
+        match self {
+            FmiVersion::Fmi2 => fmi2,
+            FmiVersion::Fmi3 => fmi3,
+        }
+    }
+}
+
+/// The FMI 2.0 platform folder name under `binaries/` and the library file name pattern.
 pub fn platform() -> (&'static str, &'static str, &'static str) {
+    let plat = FmiVersion::Fmi2.platform_folder();
     if cfg!(target_os = "windows") {
-        ("win64", "", "dll")
+        (plat, "", "dll")
     } else if cfg!(target_os = "macos") {
-        ("darwin64", "lib", "dylib")
+        (plat, "lib", "dylib")
     } else {
-        ("linux64", "lib", "so")
+        (plat, "lib", "so")
     }
 }
 
@@ -120,6 +172,8 @@ pub struct PackOptions {
     pub target_dir: Option<PathBuf>,
     /// Build with `--release` (the profile folder under the target directory follows).
     pub release: bool,
+    /// The FMI version of the archives.
+    pub fmi: FmiVersion,
 }
 
 impl PackOptions {
@@ -149,7 +203,7 @@ pub fn pack(units: &[String], opts: &PackOptions) -> Result<Vec<PathBuf>, PackEr
         .map(|u| {
             let (_, prefix, ext) = platform();
             let lib = lib_dir.join(format!("{prefix}{}.{ext}", fmu_package(u)));
-            write_fmu(u, &lib, &opts.out_dir)
+            write_fmu_version(u, &lib, &opts.out_dir, opts.fmi)
         })
         .collect()
 }
@@ -181,15 +235,22 @@ fn build(units: &[String], opts: &PackOptions) -> Result<(), PackError> {
     Ok(())
 }
 
-/// Read the model description embedded in a built unit library.
+/// Read the FMI 2.0 model description embedded in a built unit library.
 pub fn model_description_of(lib: &Path) -> Result<String, String> {
+    model_description_version(lib, FmiVersion::Fmi2)
+}
+
+/// Read the model description of version `fmi` embedded in a built unit library.
+pub fn model_description_version(lib: &Path, fmi: FmiVersion) -> Result<String, String> {
     // SAFETY: loading a unit library runs no code but Rust's own static
     // initialisers (units have no constructors); the library is one this
     // workspace just built.
     let library = unsafe { libloading::Library::new(lib) }.map_err(|e| format!("cannot load `{}`: {e}", lib.display()))?;
     // SAFETY: the symbol is generated by `export_fmu!` with exactly this signature.
-    let f: libloading::Symbol<unsafe extern "C" fn() -> *const c_char> = unsafe { library.get(b"fmuExportModelDescription\0") }
-        .map_err(|e| format!("`{}` has no fmuExportModelDescription (is `export_fmu!` invoked?): {e}", lib.display()))?;
+    let symbol = fmi.description_symbol();
+    let name = String::from_utf8_lossy(&symbol[..symbol.len() - 1]).into_owned();
+    let f: libloading::Symbol<unsafe extern "C" fn() -> *const c_char> = unsafe { library.get(symbol) }
+        .map_err(|e| format!("`{}` has no {name} (is `export_fmu!` invoked?): {e}", lib.display()))?;
     // SAFETY: the function returns a pointer to a static NUL-terminated string that lives as long as the library.
     let xml = unsafe { CStr::from_ptr(f()) }.to_string_lossy().into_owned();
     if xml.starts_with("<!-- invalid") {
@@ -204,13 +265,19 @@ fn model_identifier(xml: &str) -> Option<String> {
     Some(xml[at..at + end].to_string())
 }
 
-/// Zip one built library into `<out>/<unit>.fmu` (temporary file, then rename).
+/// Zip one built library into the FMI 2.0 `<out>/<unit>.fmu` (temporary file, then rename).
 pub fn write_fmu(unit: &str, lib: &Path, out_dir: &Path) -> Result<PathBuf, PackError> {
+    write_fmu_version(unit, lib, out_dir, FmiVersion::Fmi2)
+}
+
+/// Zip one built library into `<out>/<unit>.fmu` of version `fmi` (temporary file, then rename).
+pub fn write_fmu_version(unit: &str, lib: &Path, out_dir: &Path, fmi: FmiVersion) -> Result<PathBuf, PackError> {
     let err = |reason: String| PackError::Library { unit: unit.to_string(), reason };
-    let xml = model_description_of(lib).map_err(err)?;
+    let xml = model_description_version(lib, fmi).map_err(err)?;
     let id = model_identifier(&xml).ok_or_else(|| PackError::Library { unit: unit.into(), reason: "no modelIdentifier in the XML".into() })?;
     let binary = std::fs::read(lib).map_err(|e| PackError::Library { unit: unit.into(), reason: e.to_string() })?;
-    let (plat, _, ext) = platform();
+    let (_, _, ext) = platform();
+    let plat = fmi.platform_folder();
     let dest = out_dir.join(format!("{unit}.fmu"));
     let tmp = out_dir.join(format!(".{unit}.fmu.partial"));
     let write = || -> Result<(), String> {

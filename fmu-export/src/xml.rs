@@ -1,16 +1,27 @@
-//! `modelDescription.xml` (FMI 2.0, co-simulation) from a [`ModelSpec`]: a
-//! mapping of the declaration onto [`fmi_schema::fmi2`] types, written by
-//! [`fmi2::write`] (the one writer of model descriptions; the master reads
-//! them with the same crate).
+//! `modelDescription.xml` from a [`ModelSpec`], FMI 2.0 ([`model_description`])
+//! and FMI 3.0 ([`model_description_fmi3`]), both co-simulation: a mapping of
+//! the one declaration onto [`fmi_schema::fmi2`] or [`fmi_schema::fmi3`]
+//! types, written by that crate's writer (the one writer of model
+//! descriptions; the master reads them with the same crate).
 //!
-//! The GUID is a hash of the description itself, so it changes exactly when
-//! the interface changes and two builds of the same unit agree.
+//! The GUID (FMI 2.0) and the instantiation token (FMI 3.0) are a hash of the
+//! description itself, so they change exactly when the interface changes and
+//! two builds of the same unit agree.
+//!
+//! FMI 3.0 beside 2.0: `Real` is written `Float64`, `Integer` `Int32`;
+//! the description adds the independent variable `time` (FMI 3.0 requires
+//! exactly one) with the value reference after the unit's last
+//! ([`time_value_reference`]); `<ModelStructure>` names value references;
+//! `canInterpolateInputs` has no FMI 3.0 counterpart and is not written (the
+//! FMI 3.0 interface has no input derivatives); early return, intermediate
+//! update and event mode are declared not provided.
 //!
 //! Architecture invariant: pure function of the spec; no FFI, no I/O, no XML
 //! syntax here (that is fmi-schema's).
 
 use crate::spec::{Causality, ModelSpec, Start, VarSpec, Variability};
 use fmi_schema::fmi2::{self, DependencyKind, Initial, Unknown, VariableKind};
+use fmi_schema::fmi3;
 use sha2::{Digest, Sha256};
 
 /// SI base-unit exponents (kg, m, s, A, K, mol, cd, rad) of the units our
@@ -106,23 +117,8 @@ pub fn schema(spec: &ModelSpec, guid: &str) -> fmi2::ModelDescription {
         provides_directional_derivative: c.provides_directional_derivative,
         source_files: Vec::new(),
     };
-    // Unit definitions: every distinct unit used, in first-use order.
-    let mut unit_definitions: Vec<fmi2::Unit> = Vec::new();
-    for u in spec.variables.iter().filter_map(|v| v.unit.as_deref()) {
-        if !unit_definitions.iter().any(|d| d.name == u) {
-            unit_definitions.push(fmi2::Unit {
-                name: u.to_string(),
-                base_unit: base_unit(u).map(fmi2::BaseUnit::from_exponents),
-                display_units: Vec::new(),
-            });
-        }
-    }
-    let default_experiment = spec.default_experiment.as_ref().map(|d| fmi2::DefaultExperiment {
-        start_time: Some(d.start_time),
-        stop_time: Some(d.stop_time),
-        tolerance: None,
-        step_size: Some(d.step_size),
-    });
+    let unit_definitions = unit_definitions(spec);
+    let default_experiment = default_experiment(spec);
     let model_variables = spec.variables.iter().map(variable).collect();
     fmi2::ModelDescription {
         fmi_version: fmi2::FMI_VERSION.to_string(),
@@ -140,6 +136,26 @@ pub fn schema(spec: &ModelSpec, guid: &str) -> fmi2::ModelDescription {
         model_structure: structure(spec),
         ..fmi2::ModelDescription::default()
     }
+}
+
+/// Unit definitions (the same element in FMI 2.0 and 3.0): every distinct unit used, in first-use order.
+fn unit_definitions(spec: &ModelSpec) -> Vec<fmi2::Unit> {
+    let mut defs: Vec<fmi2::Unit> = Vec::new();
+    for u in spec.variables.iter().filter_map(|v| v.unit.as_deref()) {
+        if !defs.iter().any(|d| d.name == u) {
+            defs.push(fmi2::Unit { name: u.to_string(), base_unit: base_unit(u).map(fmi2::BaseUnit::from_exponents), display_units: Vec::new() });
+        }
+    }
+    defs
+}
+
+fn default_experiment(spec: &ModelSpec) -> Option<fmi2::DefaultExperiment> {
+    spec.default_experiment.as_ref().map(|d| fmi2::DefaultExperiment {
+        start_time: Some(d.start_time),
+        stop_time: Some(d.stop_time),
+        tolerance: None,
+        step_size: Some(d.step_size),
+    })
 }
 
 fn variable(v: &VarSpec) -> fmi2::ScalarVariable {
@@ -199,6 +215,132 @@ fn structure(spec: &ModelSpec) -> fmi2::ModelStructure {
             .collect()
     };
     fmi2::ModelStructure { outputs, derivatives: Vec::new(), initial_unknowns }
+}
+
+/// The value reference of the independent variable `time` of the FMI 3.0
+/// description: the one after the unit's last variable (`fmi3GetFloat64` of it
+/// returns the instance's time).
+pub fn time_value_reference(spec: &ModelSpec) -> u32 {
+    spec.variables.len() as u32
+}
+
+/// The FMI 3.0 declaration is the FMI 2.0 one plus `time`, which must not be taken.
+fn validate_fmi3(spec: &ModelSpec) -> Result<(), String> {
+    spec.validate()?;
+    if spec.find("time").is_some() {
+        return Err("a variable is named `time`, the name of the FMI 3.0 independent variable".into());
+    }
+    Ok(())
+}
+
+/// The FMI 3.0 XML text of `spec`, with its instantiation token.
+pub fn model_description_fmi3(spec: &ModelSpec) -> Result<String, String> {
+    let token = instantiation_token(spec)?;
+    Ok(fmi3::write(&schema_fmi3(spec, &token)))
+}
+
+/// The `instantiationToken` that [`model_description_fmi3`] writes for `spec`.
+pub fn instantiation_token(spec: &ModelSpec) -> Result<String, String> {
+    validate_fmi3(spec)?;
+    Ok(guid_of(&fmi3::write(&schema_fmi3(spec, "{TOKEN}"))))
+}
+
+/// The FMI 3.0 model description of a (valid) `spec` with `token`, as schema types.
+pub fn schema_fmi3(spec: &ModelSpec, token: &str) -> fmi3::ModelDescription {
+    let c = &spec.capabilities;
+    let co_simulation = fmi3::CoSimulation {
+        model_identifier: spec.model_identifier.clone(),
+        can_get_and_set_fmu_state: c.can_get_and_set_fmu_state,
+        can_serialize_fmu_state: c.can_serialize_fmu_state,
+        provides_directional_derivatives: c.provides_directional_derivative,
+        can_handle_variable_communication_step_size: c.can_handle_variable_communication_step_size,
+        max_output_derivative_order: c.max_output_derivative_order,
+        ..fmi3::CoSimulation::default()
+    };
+    let time = fmi3::Variable {
+        name: "time".into(),
+        value_reference: time_value_reference(spec),
+        description: Some("Simulation time".into()),
+        causality: fmi3::Causality::Independent,
+        variability: Variability::Continuous,
+        initial: None,
+        can_handle_multiple_set_per_time_instant: None,
+        intermediate_update: None,
+        previous: None,
+        declared_type: None,
+        clocks: None,
+        dimensions: Vec::new(),
+        var_type: fmi3::VarType::Float64,
+        kind: fmi3::VariableKind::Float(fmi3::FloatVariable { attributes: fmi2::RealAttributes { unit: Some("s".into()), ..Default::default() }, ..Default::default() }),
+    };
+    let mut unit_definitions = unit_definitions(spec);
+    if !unit_definitions.iter().any(|u| u.name == "s") {
+        unit_definitions.push(fmi2::Unit { name: "s".into(), base_unit: base_unit("s").map(fmi2::BaseUnit::from_exponents), display_units: Vec::new() });
+    }
+    let model_variables = std::iter::once(time).chain(spec.variables.iter().map(variable_fmi3)).collect();
+    // The FMI 2.0 structure, with value references for indices.
+    let vr_of = |index: &u32| spec.variables[*index as usize - 1].vr.0;
+    let unknown = |u: Unknown| fmi3::Unknown {
+        value_reference: vr_of(&u.index),
+        dependencies: u.dependencies.map(|d| d.iter().map(vr_of).collect()),
+        dependencies_kind: u.dependencies_kind,
+    };
+    let s = structure(spec);
+    fmi3::ModelDescription {
+        fmi_version: fmi3::FMI_VERSION.to_string(),
+        model_name: spec.model_name.clone(),
+        instantiation_token: token.to_string(),
+        description: Some(spec.description.clone()),
+        version: Some(spec.version.clone()),
+        generation_tool: Some(concat!("fmu-export ", env!("CARGO_PKG_VERSION")).to_string()),
+        variable_naming_convention: Some(fmi2::VariableNamingConvention::Flat),
+        co_simulation: Some(co_simulation),
+        unit_definitions,
+        default_experiment: default_experiment(spec),
+        model_variables,
+        model_structure: fmi3::ModelStructure {
+            outputs: s.outputs.into_iter().map(unknown).collect(),
+            continuous_state_derivatives: Vec::new(),
+            initial_unknowns: s.initial_unknowns.into_iter().map(unknown).collect(),
+        },
+        ..fmi3::ModelDescription::default()
+    }
+}
+
+/// A variable in FMI 3.0: `Real` as `Float64`, `Integer` as `Int32`.
+fn variable_fmi3(v: &VarSpec) -> fmi3::Variable {
+    let (var_type, kind) = match &v.start {
+        Start::Real(start) => (
+            fmi3::VarType::Float64,
+            fmi3::VariableKind::Float(fmi3::FloatVariable {
+                attributes: fmi2::RealAttributes { unit: v.unit.clone(), min: v.min, max: v.max, ..Default::default() },
+                start: start.map(|x| vec![x]),
+                ..Default::default()
+            }),
+        ),
+        Start::Integer(start) => (
+            fmi3::VarType::Int32,
+            fmi3::VariableKind::Integer(fmi3::IntegerVariable { start: start.map(|x| vec![x.into()]), ..Default::default() }),
+        ),
+        Start::Boolean(start) => (fmi3::VarType::Boolean, fmi3::VariableKind::Boolean(start.map(|b| vec![b]))),
+        Start::String(start) => (fmi3::VarType::String, fmi3::VariableKind::String(start.iter().cloned().collect())),
+    };
+    fmi3::Variable {
+        name: v.name.clone(),
+        value_reference: v.vr.0,
+        description: (!v.description.is_empty()).then(|| v.description.clone()),
+        causality: fmi3::Causality::from_fmi2(v.causality),
+        variability: v.variability,
+        initial: initial_attr(v),
+        can_handle_multiple_set_per_time_instant: None,
+        intermediate_update: None,
+        previous: None,
+        declared_type: None,
+        clocks: None,
+        dimensions: Vec::new(),
+        var_type,
+        kind,
+    }
 }
 
 #[cfg(test)]
@@ -297,5 +439,67 @@ mod tests {
         let mut s = spec();
         s.variables[3].depends_on = Some(vec!["k".into()]);
         assert!(model_description(&s).unwrap_err().contains("not an input"));
+    }
+
+    #[test]
+    fn the_fmi3_description_reads_back_as_written_with_time_and_value_references() {
+        let mut s = spec();
+        s.default_experiment = Some(crate::DefaultExperiment { start_time: 0.0, stop_time: 1e-3, step_size: 1e-7 });
+        s.capabilities.provides_directional_derivative = true;
+        let xml = model_description_fmi3(&s).unwrap();
+        let token = instantiation_token(&s).unwrap();
+        let read = fmi3::read(&xml).unwrap_or_else(|e| panic!("{e}\n{xml}"));
+        assert_eq!(read, schema_fmi3(&s, &token), "{xml}");
+        assert_eq!(fmi3::write(&read), xml);
+        assert_eq!(read.instantiation_token, token);
+        // The FMI 3.0 token is not the FMI 2.0 GUID (the descriptions differ), and both are stable.
+        assert_ne!(token, guid(&s).unwrap());
+        assert_eq!(token, instantiation_token(&s).unwrap());
+        // `time` is the independent variable, after the unit's value references.
+        let time = read.variable("time").unwrap();
+        assert_eq!((time.value_reference, time.causality, time.var_type), (5, fmi3::Causality::Independent, fmi3::VarType::Float64));
+        assert_eq!(time_value_reference(&s), 5);
+        for v in &s.variables {
+            let r = read.variable(&v.name).unwrap();
+            assert_eq!(r.value_reference, v.vr.0);
+            assert_eq!(Some(r.causality), Some(fmi3::Causality::from_fmi2(v.causality)));
+            assert_eq!(r.variability, v.variability);
+            assert_eq!(read.unit_of(r), v.unit.as_deref());
+        }
+        assert_eq!(read.variable("x").unwrap().var_type, fmi3::VarType::Float64);
+        assert_eq!(read.variable("file").unwrap().kind, fmi3::VariableKind::String(vec!["a<b>&\"c\"".into()]));
+        // f (vr 3) depends on x (vr 0); s (vr 4) on nothing; initially both on x, k and file.
+        let outs = &read.model_structure.outputs;
+        assert_eq!((outs[0].value_reference, outs[0].dependencies.as_deref()), (3, Some(&[0][..])));
+        assert_eq!((outs[1].value_reference, outs[1].dependencies.as_deref()), (4, Some(&[][..])));
+        assert_eq!(read.model_structure.initial_unknowns[0].dependencies.as_deref(), Some(&[0, 1, 2][..]));
+        let cs = read.co_simulation.as_ref().unwrap();
+        assert!(cs.provides_directional_derivatives && cs.can_get_and_set_fmu_state && cs.can_serialize_fmu_state);
+        assert!(!cs.might_return_early_from_do_step && !cs.can_return_early_after_intermediate_update && !cs.has_event_mode);
+        assert!(read.unit_definitions.iter().any(|u| u.name == "s"));
+    }
+
+    #[test]
+    fn every_type_maps_onto_its_fmi3_type() {
+        declare_variables! {
+            fn every_kind;
+            R = real("r").input().start(1.5);
+            N = crate::integer("n").parameter().start_int(-3);
+            ON = crate::boolean("on").input().start_bool(true);
+            NAME = string("name").parameter().start_str("");
+        }
+        let s = ModelSpec::new("kinds", "kinds", "", every_kind());
+        let read = fmi3::read(&model_description_fmi3(&s).unwrap()).unwrap();
+        let kinds: Vec<(&str, fmi3::VarType, fmi3::VariableKind)> = read.model_variables.iter().map(|v| (v.name.as_str(), v.var_type, v.kind.clone())).collect();
+        use fmi3::{VarType as T, VariableKind as K};
+        assert_eq!(kinds[2], ("n", T::Int32, K::Integer(fmi3::IntegerVariable { start: Some(vec![-3]), ..Default::default() })));
+        assert_eq!(kinds[3], ("on", T::Boolean, K::Boolean(Some(vec![true]))));
+        assert_eq!(kinds[4], ("name", T::String, K::String(vec![String::new()])));
+        assert_eq!(kinds[1].1, T::Float64);
+        // A unit variable named `time` cannot be exported as FMI 3.0 (but can as FMI 2.0).
+        let mut s = spec();
+        s.variables[3].name = "time".into();
+        assert!(model_description_fmi3(&s).unwrap_err().contains("`time`"));
+        assert!(model_description(&s).is_ok());
     }
 }

@@ -352,3 +352,206 @@ fn pending_outputs_are_computed_once_when_read_with_the_new_inputs() {
     }
     assert_eq!(counts, vec![2.0, 1.0], "evaluations per step (Completed, CompletedOutputsPending)");
 }
+
+// ---------------------------------------------------------------------------
+// FMI 3.0: the same unit through its fmi3* functions (the shims export_fmu!
+// generated above, called as the C importer would).
+
+use __fmi3_exports as f3;
+
+static LOG3: Mutex<Vec<String>> = Mutex::new(Vec::new());
+
+/// The FMI 3.0 logger (not variadic).
+unsafe extern "C" fn capture3(_env: *mut c_void, status: c_int, _cat: *const c_char, msg: *const c_char) {
+    // SAFETY: the FMU passes a NUL-terminated message.
+    let m = unsafe { CStr::from_ptr(msg) }.to_string_lossy().into_owned();
+    LOG3.lock().unwrap().push(format!("[{status}] {m}"));
+}
+
+fn logged3(needle: &str) -> bool {
+    LOG3.lock().unwrap().iter().any(|l| l.contains(needle))
+}
+
+fn instantiate3(name: &str, token: &str, event_mode: bool) -> *mut c_void {
+    let (n, t) = (CString::new(name).unwrap(), CString::new(token).unwrap());
+    // SAFETY: valid strings; no intermediate variables.
+    unsafe { f3::fmi3InstantiateCoSimulation(n.as_ptr(), t.as_ptr(), c"".as_ptr(), false, false, event_mode, false, std::ptr::null(), 0, std::ptr::null_mut(), Some(capture3), None) }
+}
+
+fn initialized3(name: &str) -> *mut c_void {
+    let c = instantiate3(name, &exported::<Lag>().token3, false);
+    assert!(!c.is_null());
+    assert_eq!(f3::fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), FMI2_OK);
+    assert_eq!(f3::fmi3ExitInitializationMode(c), FMI2_OK);
+    c
+}
+
+fn get3(c: *mut c_void, vr: u32) -> (c_int, f64) {
+    let mut v = f64::NAN;
+    // SAFETY: one element each.
+    let s = unsafe { f3::fmi3GetFloat64(c, &vr, 1, &mut v, 1) };
+    (s, v)
+}
+
+/// One fmi3DoStep; returns (status, terminateSimulation, lastSuccessfulTime).
+fn step3(c: *mut c_void, t: f64, h: f64) -> (c_int, bool, f64) {
+    let (mut ev, mut term, mut early, mut last) = (true, true, true, f64::NAN);
+    // SAFETY: valid out pointers.
+    let s = unsafe { f3::fmi3DoStep(c, t, h, false, &mut ev, &mut term, &mut early, &mut last) };
+    if s == FMI2_OK {
+        assert!(!ev && !early, "never event handling nor early return");
+    }
+    (s, term, last)
+}
+
+#[test]
+fn fmi3_instantiation_checks_token_name_and_event_mode() {
+    let token = exported::<Lag>().token3.clone();
+    assert_ne!(token, exported::<Lag>().guid, "the FMI 3.0 token is not the FMI 2.0 GUID");
+    assert!(instantiate3("bad-token", "{nope}", false).is_null());
+    assert!(logged3("instantiationToken `{nope}` does not match"));
+    // The FMI 2.0 GUID is not an FMI 3.0 token.
+    assert!(instantiate3("guid", &exported::<Lag>().guid, false).is_null());
+    assert!(instantiate3("", &token, false).is_null());
+    assert!(logged3("instanceName is null or empty"));
+    assert!(instantiate3("events", &token, true).is_null());
+    assert!(logged3("this FMU has no event mode"));
+    // SAFETY: a null name and token, as a misbehaving importer might pass.
+    let c = unsafe { f3::fmi3InstantiateCoSimulation(std::ptr::null(), std::ptr::null(), std::ptr::null(), false, false, false, false, std::ptr::null(), 0, std::ptr::null_mut(), None, None) };
+    assert!(c.is_null());
+    // SAFETY: as above.
+    let me = unsafe { f3::fmi3InstantiateModelExchange(c"me".as_ptr(), c"x".as_ptr(), std::ptr::null(), false, false, std::ptr::null_mut(), Some(capture3)) };
+    assert!(me.is_null());
+    assert!(logged3("co-simulation only"));
+    // SAFETY: static string.
+    assert_eq!(unsafe { CStr::from_ptr(f3::fmi3GetVersion()) }.to_str().unwrap(), "3.0");
+}
+
+#[test]
+fn fmi3_steps_equal_fmi2_bit_for_bit_and_time_reads_back() {
+    let c3 = initialized3("lag3");
+    let c2 = initialized("lag2");
+    let u = 2.5f64;
+    // SAFETY: one element each.
+    assert_eq!(unsafe { f3::fmi3SetFloat64(c3, &U.0, 1, &u, 1) }, FMI2_OK);
+    assert_eq!(set(c2, U.0, u), FMI2_OK);
+    let mut t = 0.0;
+    for _ in 0..20 {
+        let (s, term, last) = step3(c3, t, 0.05);
+        assert_eq!((s, term), (FMI2_OK, false));
+        assert_eq!(fmi2_do_step::<Lag>(c2, t, 0.05, 0), FMI2_OK);
+        t += 0.05;
+        assert_eq!(last, t);
+        for vr in [X.0, Y.0, EVALS.0] {
+            assert_eq!(get3(c3, vr).1.to_bits(), get(c2, vr).1.to_bits(), "vr {vr} at t = {t}");
+        }
+    }
+    let time_vr = exported::<Lag>().time_vr;
+    assert_eq!(get3(c3, time_vr), (FMI2_OK, t));
+    assert_eq!(f3::fmi3Terminate(c3), FMI2_OK);
+    f3::fmi3FreeInstance(c3);
+    fmi2_free_instance::<Lag>(c2);
+}
+
+#[test]
+fn fmi3_misuse_returns_error_with_a_message_and_leaves_the_instance_usable() {
+    let c = initialized3("misuse3");
+    let time_vr = exported::<Lag>().time_vr;
+    let (mut v, one) = ([0.0f64; 2], 1.0f64);
+    // SAFETY: each call passes what its comment says; the FMU must cope.
+    unsafe {
+        // Null arrays with elements.
+        assert_eq!(f3::fmi3GetFloat64(c, std::ptr::null(), 1, v.as_mut_ptr(), 1), FMI2_ERROR);
+        assert!(logged3("valueReferences is a null pointer with 1 elements"));
+        assert_eq!(f3::fmi3GetFloat64(c, &X.0, 1, std::ptr::null_mut(), 1), FMI2_ERROR);
+        // Array sizes that do not match (every variable is a scalar).
+        assert_eq!(f3::fmi3GetFloat64(c, &X.0, 1, v.as_mut_ptr(), 2), FMI2_ERROR);
+        assert!(logged3("nValues = 2 for 1 value references"));
+        assert_eq!(f3::fmi3SetFloat64(c, &U.0, 1, &one, 0), FMI2_ERROR);
+        // Unknown value reference; a type the variable is not.
+        assert_eq!(f3::fmi3GetFloat64(c, &999, 1, v.as_mut_ptr(), 1), FMI2_ERROR);
+        assert!(logged3("unknown value reference 999"));
+        let mut i = 0i32;
+        assert_eq!(f3::fmi3GetInt32(c, &X.0, 1, &mut i, 1), FMI2_ERROR);
+        assert!(logged3("is `x`, a Float64 variable, not Int32"));
+        let mut f = 0.0f32;
+        assert_eq!(f3::fmi3GetFloat32(c, &X.0, 1, &mut f, 1), FMI2_ERROR);
+        let mut b = false;
+        assert_eq!(f3::fmi3GetBoolean(c, &time_vr, 1, &mut b, 1), FMI2_ERROR);
+        assert!(logged3("is `time`, a Float64 variable, not Boolean"));
+        // Setting time, an output, a non-finite value.
+        assert_eq!(f3::fmi3SetFloat64(c, &time_vr, 1, &one, 1), FMI2_ERROR);
+        assert!(logged3("`time` is the independent variable and cannot be set"));
+        assert_eq!(f3::fmi3SetFloat64(c, &X.0, 1, &one, 1), FMI2_ERROR);
+        assert_eq!(f3::fmi3SetFloat64(c, &U.0, 1, &f64::NAN, 1), FMI2_ERROR);
+        // A null output pointer of fmi3DoStep: refused before stepping.
+        let (mut ev, mut early, mut last) = (false, false, 0.0);
+        assert_eq!(f3::fmi3DoStep(c, 0.0, 0.1, false, &mut ev, std::ptr::null_mut(), &mut early, &mut last), FMI2_ERROR);
+        assert!(logged3("terminateSimulation is a null pointer"));
+        // A step from the wrong time.
+        assert_eq!(step3(c, 1.0, 0.1).0, FMI2_ERROR);
+        // An FMI 2.0 function on an FMI 3.0 instance, and the other way round.
+        assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.1, 0), FMI2_ERROR);
+        assert!(logged3("fmi2DoStep: this instance was instantiated through FMI 3.0"));
+        let c2 = initialized("fmi2-instance");
+        assert_eq!(step3(c2, 0.0, 0.1).0, FMI2_ERROR);
+        fmi2_free_instance::<Lag>(c2);
+        // What the FMU does not have.
+        assert_eq!(f3::fmi3EnterEventMode(c), FMI2_ERROR);
+        assert_eq!(f3::fmi3EnterStepMode(c), FMI2_ERROR);
+        assert_eq!(f3::fmi3EnterConfigurationMode(c), FMI2_ERROR);
+        assert_eq!(f3::fmi3GetShiftDecimal(c, &X.0, 1, v.as_mut_ptr()), FMI2_ERROR);
+        assert!(logged3("this FMU has no clocks"));
+        let mut sens = 0.0;
+        assert_eq!(f3::fmi3GetDirectionalDerivative(c, &Y.0, 1, &U.0, 1, &one, 1, &mut sens, 1), FMI2_ERROR);
+        assert!(logged3("does not provide directional derivatives"));
+        assert_eq!(f3::fmi3GetDirectionalDerivative(c, &Y.0, 1, &U.0, 1, &one, 2, &mut sens, 1), FMI2_ERROR);
+        assert!(logged3("nSeed = 2 for 1 knowns"));
+        // A C bool array holding a byte other than 0 or 1 is read as a byte: no bool is made of it.
+        let byte = 2u8;
+        assert_eq!(f3::fmi3SetBoolean(c, &X.0, 1, (&byte as *const u8).cast::<bool>(), 1), FMI2_ERROR);
+        // A freed instance.
+        let gone = initialized3("gone");
+        f3::fmi3FreeInstance(gone);
+        assert_eq!(step3(gone, 0.0, 0.1).0, FMI2_ERROR);
+    }
+    // After all that, the instance still steps and reads.
+    assert_eq!(step3(c, 0.0, 0.1), (FMI2_OK, false, 0.1));
+    assert_eq!(get3(c, time_vr), (FMI2_OK, 0.1));
+    f3::fmi3FreeInstance(c);
+}
+
+#[test]
+fn fmi3_fmu_state_and_serialization_round_trip_exactly() {
+    let c = initialized3("states3");
+    assert_eq!(step3(c, 0.0, 0.1).0, FMI2_OK);
+    let mut s: *mut c_void = std::ptr::null_mut();
+    // SAFETY: valid pointers and buffer sizes throughout.
+    unsafe {
+        assert_eq!(f3::fmi3GetFMUState(c, &mut s), FMI2_OK);
+        assert_eq!(step3(c, 0.1, 0.1).0, FMI2_OK);
+        let first = get3(c, X.0).1;
+        assert_eq!(f3::fmi3SetFMUState(c, s), FMI2_OK);
+        assert_eq!(get3(c, exported::<Lag>().time_vr).1, 0.1);
+        assert_eq!(step3(c, 0.1, 0.1).0, FMI2_OK);
+        assert_eq!(get3(c, X.0).1.to_bits(), first.to_bits());
+        let mut size = 0usize;
+        assert_eq!(f3::fmi3SerializedFMUStateSize(c, s, &mut size), FMI2_OK);
+        let mut buf = vec![0u8; size];
+        assert_eq!(f3::fmi3SerializeFMUState(c, s, buf.as_mut_ptr(), size), FMI2_OK);
+        assert_eq!(f3::fmi3SerializeFMUState(c, s, buf.as_mut_ptr(), size - 1), FMI2_ERROR);
+        let mut s2: *mut c_void = std::ptr::null_mut();
+        assert_eq!(f3::fmi3DeserializeFMUState(c, buf.as_ptr(), size, &mut s2), FMI2_OK);
+        assert_eq!(f3::fmi3SetFMUState(c, s2), FMI2_OK);
+        assert_eq!(step3(c, 0.1, 0.1).0, FMI2_OK);
+        assert_eq!(get3(c, X.0).1.to_bits(), first.to_bits());
+        let junk = [7u8; 5];
+        let mut s3: *mut c_void = std::ptr::null_mut();
+        assert_eq!(f3::fmi3DeserializeFMUState(c, junk.as_ptr(), junk.len(), &mut s3), FMI2_ERROR);
+        assert!(s3.is_null());
+        assert_eq!(f3::fmi3FreeFMUState(c, &mut s), FMI2_OK);
+        assert_eq!(f3::fmi3FreeFMUState(c, &mut s2), FMI2_OK);
+        assert_eq!(f3::fmi3FreeFMUState(c, std::ptr::null_mut()), FMI2_OK);
+    }
+    f3::fmi3FreeInstance(c);
+}

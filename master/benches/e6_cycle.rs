@@ -30,7 +30,7 @@ fn export() -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| workspace().join("target"));
     let out = target.join("bench-fmus");
     let units: Vec<String> = ["combustion", "crank_train", "journal_bearing", "piston_skirt", "ring_pack"].iter().map(|s| s.to_string()).collect();
-    let opts = fmu_export::pack::PackOptions { workspace: workspace(), out_dir: out.clone(), target_dir: Some(target), release: true };
+    let opts = fmu_export::pack::PackOptions { workspace: workspace(), out_dir: out.clone(), target_dir: Some(target), release: true, fmi: fmu_export::pack::FmiVersion::Fmi2 };
     fmu_export::pack::pack(&units, &opts).expect("export the E6 FMUs");
     // extract the archives under the build directory, not into the user's ~/.cache/cosim
     if std::env::var_os("COSIM_CACHE_DIR").is_none() {
