@@ -4,6 +4,7 @@
     fmpy_tool.py validate FMU
     fmpy_tool.py simulate FMU --stop T --step H --out CSV [--input CSV] [--output a,b] [--start name=value]...
     fmpy_tool.py roundtrip FMU --step H --steps N [--set name=value]...
+    fmpy_tool.py compare FMU_A FMU_B --step H --steps N [--set name=value]...
 
 `validate` runs fmpy's own checks (model description schema and rules, then
 fmpy.validation.validate_fmu) and prints VALID or the problems (exit 1).
@@ -12,7 +13,13 @@ and writes every recorded column at full precision.
 `roundtrip` drives the FMU through fmpy's FMU2Slave: a get/set FMU state
 round trip and a serialize/deserialize round trip must continue
 bit-identically, and two instances stepped interleaved with different inputs
-must not influence each other.
+must not influence each other. FMI 2.0 and FMI 3.0 FMUs alike (FMU2Slave or
+FMU3Slave, by the model description's fmiVersion).
+`compare` simulates two FMUs of the same unit (e.g. its FMI 2.0 and FMI 3.0
+builds) with fmpy.simulate_fmu, the same start values and the same input
+signals (each Real input set with --set varies as value * (1 + 0.2 sin(2 pi t
+/ T)) over the run T = N H; other --set values are start values), and prints
+IDENTICAL when every output column is the same, floats bit for bit.
 """
 import argparse
 import os
@@ -23,6 +30,7 @@ import fmpy
 import fmpy.validation
 from fmpy import read_model_description, extract
 from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
 
 
 def parse_assignments(items):
@@ -84,19 +92,26 @@ def cmd_simulate(args):
 
 
 class Driver:
-    """One FMU2Slave instance with typed access by variable name."""
+    """One FMU2Slave or FMU3Slave instance with typed access by variable name."""
 
     def __init__(self, md, unzipdir, name, sets):
         self.md = md
+        self.fmi3 = md.fmiVersion.startswith("3")
         self.vars = {v.name: v for v in md.modelVariables}
-        self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-        self.fmu.instantiate()
-        self.fmu.setupExperiment(startTime=0.0)
-        self.set(sets, parameters=True)
-        self.fmu.enterInitializationMode()
+        if self.fmi3:
+            self.fmu = FMU3Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+            self.fmu.instantiate()
+            self.set(sets, parameters=True)
+            self.fmu.enterInitializationMode(startTime=0.0)
+        else:
+            self.fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+            self.fmu.instantiate()
+            self.fmu.setupExperiment(startTime=0.0)
+            self.set(sets, parameters=True)
+            self.fmu.enterInitializationMode()
         self.fmu.exitInitializationMode()
         self.set(sets, parameters=False)
-        self.outputs = [v for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
+        self.outputs = [v for v in md.modelVariables if v.causality == "output" and v.type in ("Real", "Float64")]
         self.t = 0.0
 
     def set(self, sets, parameters):
@@ -104,22 +119,43 @@ class Driver:
             v = self.vars[name]
             if (v.causality == "parameter") != parameters:
                 continue
+            vr = [v.valueReference]
             if v.type == "Real":
-                self.fmu.setReal([v.valueReference], [float(value)])
+                self.fmu.setReal(vr, [float(value)])
+            elif v.type == "Float64":
+                self.fmu.setFloat64(vr, [float(value)])
             elif v.type == "Boolean":
-                self.fmu.setBoolean([v.valueReference], [bool(value)])
+                self.fmu.setBoolean(vr, [bool(value)])
             elif v.type == "Integer":
-                self.fmu.setInteger([v.valueReference], [int(value)])
+                self.fmu.setInteger(vr, [int(value)])
+            elif v.type == "Int32":
+                self.fmu.setInt32(vr, [int(value)])
             else:
-                self.fmu.setString([v.valueReference], [str(value)])
+                self.fmu.setString(vr, [str(value)])
 
     def run(self, steps, h):
         rec = []
+        vrs = [v.valueReference for v in self.outputs]
         for _ in range(steps):
             self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
             self.t += h
-            rec.append(self.fmu.getReal([v.valueReference for v in self.outputs]))
+            rec.append(self.fmu.getFloat64(vrs) if self.fmi3 else self.fmu.getReal(vrs))
         return np.array(rec)
+
+    def get_state(self):
+        return self.fmu.getFMUState() if self.fmi3 else self.fmu.getFMUstate()
+
+    def set_state(self, state):
+        return self.fmu.setFMUState(state) if self.fmi3 else self.fmu.setFMUstate(state)
+
+    def free_state(self, state):
+        return self.fmu.freeFMUState(state) if self.fmi3 else self.fmu.freeFMUstate(state)
+
+    def serialize(self, state):
+        return self.fmu.serializeFMUState(state) if self.fmi3 else self.fmu.serializeFMUstate(state)
+
+    def deserialize(self, blob):
+        return self.fmu.deserializeFMUState(blob) if self.fmi3 else self.fmu.deSerializeFMUstate(blob)
 
 
 def same_bits(a, b):
@@ -135,25 +171,25 @@ def cmd_roundtrip(args):
     a = Driver(md, unzipdir, "a", sets)
     a.run(args.steps, args.step)
     t_saved = a.t
-    state = a.fmu.getFMUstate()
+    state = a.get_state()
     first = a.run(args.steps, args.step)
-    a.fmu.setFMUstate(state)
+    a.set_state(state)
     a.t = t_saved
     again = a.run(args.steps, args.step)
     if not same_bits(first, again):
         print("get/set FMU state: continuation differs, max diff", np.max(np.abs(first - again)))
         ok = False
     if md.coSimulation.canSerializeFMUstate:
-        blob = a.fmu.serializeFMUstate(state)
-        restored = a.fmu.deSerializeFMUstate(blob)
-        a.fmu.setFMUstate(restored)
+        blob = a.serialize(state)
+        restored = a.deserialize(blob)
+        a.set_state(restored)
         a.t = t_saved
         third = a.run(args.steps, args.step)
         if not same_bits(first, third):
             print("serialize/deserialize: continuation differs")
             ok = False
-        a.fmu.freeFMUstate(restored)
-    a.fmu.freeFMUstate(state)
+        a.free_state(restored)
+    a.free_state(state)
     if ok:
         print("ROUNDTRIP IDENTICAL over", args.steps, "steps")
 
@@ -177,6 +213,45 @@ def cmd_roundtrip(args):
         d.fmu.terminate()
         d.fmu.freeInstance()
     return 0 if ok else 1
+
+
+def simulate_with_signals(fmu, md, sets, step, steps):
+    """fmpy.simulate_fmu with the Real inputs of `sets` as sinusoidal signals and the rest as start values."""
+    variables = {v.name: v for v in md.modelVariables}
+    signals = {k: v for k, v in sets.items() if variables[k].causality == "input" and variables[k].type in ("Real", "Float64")}
+    starts = {k: v for k, v in sets.items() if k not in signals}
+    stop = steps * step
+    inputs = None
+    if signals:
+        t = np.linspace(0.0, stop, 4 * steps + 1)
+        inputs = np.array(
+            [tuple([tk] + [v * (1.0 + 0.2 * np.sin(2.0 * np.pi * tk / stop)) for v in signals.values()]) for tk in t],
+            dtype=[("time", np.float64)] + [(k, np.float64) for k in signals],
+        )
+    return fmpy.simulate_fmu(fmu, fmi_type="CoSimulation", stop_time=stop, output_interval=step, input=inputs, start_values=starts)
+
+
+def cmd_compare(args):
+    sets = parse_assignments(args.set)
+    ra = simulate_with_signals(args.fmu_a, read_model_description(args.fmu_a), sets, args.step, args.steps)
+    rb = simulate_with_signals(args.fmu_b, read_model_description(args.fmu_b), sets, args.step, args.steps)
+    if ra.dtype.names != rb.dtype.names or len(ra) != len(rb):
+        print("different recordings:", ra.dtype.names, len(ra), "against", rb.dtype.names, len(rb))
+        return 1
+    ok = True
+    for name in ra.dtype.names:
+        a, b = ra[name], rb[name]
+        if a.dtype.kind == "f":
+            same = np.array_equal(a.astype(np.float64).view(np.uint64), b.astype(np.float64).view(np.uint64))
+        else:
+            same = list(a) == list(b)
+        if not same:
+            print("column", name, "differs; first values", a[:3], b[:3])
+            ok = False
+    if not ok:
+        return 1
+    print("IDENTICAL", len(ra), "rows", len(ra.dtype.names), "columns:", ",".join(ra.dtype.names))
+    return 0
 
 
 def cmd_ssp_validate(args):
@@ -249,6 +324,12 @@ def main():
     r.add_argument("--step", type=float, required=True)
     r.add_argument("--steps", type=int, default=20)
     r.add_argument("--set", action="append")
+    c = sub.add_parser("compare")
+    c.add_argument("fmu_a")
+    c.add_argument("fmu_b")
+    c.add_argument("--step", type=float, required=True)
+    c.add_argument("--steps", type=int, required=True)
+    c.add_argument("--set", action="append")
     sv = sub.add_parser("ssp-validate")
     sv.add_argument("ssp")
     sv.add_argument("--schemas", required=True)
@@ -259,7 +340,7 @@ def main():
     lc.add_argument("--out", required=True)
     lc.add_argument("--record", action="append", required=True)
     args = p.parse_args()
-    return {"validate": cmd_validate, "simulate": cmd_simulate, "roundtrip": cmd_roundtrip, "ssp-validate": cmd_ssp_validate, "libcosim-ssp": cmd_libcosim_ssp}[args.cmd](args)
+    return {"validate": cmd_validate, "simulate": cmd_simulate, "roundtrip": cmd_roundtrip, "compare": cmd_compare, "ssp-validate": cmd_ssp_validate, "libcosim-ssp": cmd_libcosim_ssp}[args.cmd](args)
 
 
 if __name__ == "__main__":

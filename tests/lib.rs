@@ -28,6 +28,11 @@ pub fn fmu_dir() -> PathBuf {
     target_dir().join("test-fmus")
 }
 
+/// Where the FMI 3.0 test FMUs go: `<target>/test-fmus-fmi3` (the same file names as the FMI 2.0 ones).
+pub fn fmu3_dir() -> PathBuf {
+    target_dir().join("test-fmus-fmi3")
+}
+
 /// Where the `cosim` runs of the tests extract FMU archives:
 /// `<target>/cosim-test-cache`, never the user's `~/.cache/cosim` (tests write
 /// only under the build directory and temporary folders).
@@ -44,15 +49,29 @@ pub fn cosim() -> Command {
 
 /// Export `unit` (release build) once per test process and return the `.fmu` path.
 pub fn fmu(unit: &str) -> PathBuf {
-    static DONE: OnceLock<Mutex<HashMap<String, PathBuf>>> = OnceLock::new();
+    fmu_version(unit, fmu_export::pack::FmiVersion::Fmi2)
+}
+
+/// Export `unit` as an FMI 3.0 FMU (release build, into [`fmu3_dir`]) once per test process.
+pub fn fmu3(unit: &str) -> PathBuf {
+    fmu_version(unit, fmu_export::pack::FmiVersion::Fmi3)
+}
+
+fn fmu_version(unit: &str, fmi: fmu_export::pack::FmiVersion) -> PathBuf {
+    static DONE: OnceLock<Mutex<HashMap<(String, fmu_export::pack::FmiVersion), PathBuf>>> = OnceLock::new();
     let done = DONE.get_or_init(|| Mutex::new(HashMap::new()));
     let mut done = done.lock().unwrap_or_else(|p| p.into_inner());
-    if let Some(p) = done.get(unit) {
+    let key = (unit.to_string(), fmi);
+    if let Some(p) = done.get(&key) {
         return p.clone();
     }
-    let opts = fmu_export::pack::PackOptions { workspace: workspace(), out_dir: fmu_dir(), target_dir: None, release: true };
-    let files = fmu_export::pack::pack(&[unit.to_string()], &opts).unwrap_or_else(|e| panic!("exporting `{unit}` failed: {e}"));
-    done.insert(unit.to_string(), files[0].clone());
+    let out_dir = match fmi {
+        fmu_export::pack::FmiVersion::Fmi2 => fmu_dir(),
+        fmu_export::pack::FmiVersion::Fmi3 => fmu3_dir(),
+    };
+    let opts = fmu_export::pack::PackOptions { workspace: workspace(), out_dir, target_dir: None, release: true, fmi };
+    let files = fmu_export::pack::pack(&[unit.to_string()], &opts).unwrap_or_else(|e| panic!("exporting `{unit}` ({fmi:?}) failed: {e}"));
+    done.insert(key, files[0].clone());
     files[0].clone()
 }
 
@@ -132,8 +151,32 @@ pub fn write_input(path: &Path, columns: &[&str], rows: &[Vec<f64>]) {
 /// state round trip (and serialize/deserialize) continues bit-identically.
 /// `inputs` are constant input values `name=value` used while stepping.
 pub fn standard_fmpy_checks(unit: &str, step: f64, steps: usize, inputs: &[(&str, f64)]) {
+    fmpy_checks_of(&fmu(unit), step, steps, inputs);
+}
+
+/// [`standard_fmpy_checks`] of the unit's FMI 3.0 FMU, and fmpy's simulation
+/// of it equal to that of the FMI 2.0 FMU: the same calls (start values, the
+/// Real inputs of `inputs` as sinusoids around their values, steps, outputs)
+/// through `fmi3*` instead of `fmi2*`, so every recorded output must be the
+/// same bit for bit.
+pub fn fmi3_fmpy_checks(unit: &str, step: f64, steps: usize, inputs: &[(&str, f64)]) {
+    let fmu3 = fmu3(unit);
+    fmpy_checks_of(&fmu3, step, steps, inputs);
     let py = python();
-    let fmu = fmu(unit);
+    let fmu2 = fmu(unit);
+    let mut args: Vec<String> = vec!["compare".into(), fmu2.display().to_string(), fmu3.display().to_string()];
+    args.extend(["--step".into(), format!("{step:?}"), "--steps".into(), format!("{steps}")]);
+    for (n, v) in inputs {
+        args.push("--set".into());
+        args.push(format!("{n}={v:?}"));
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let out = fmpy_tool(&py, &refs);
+    assert!(out.contains("IDENTICAL"), "{out}");
+}
+
+fn fmpy_checks_of(fmu: &Path, step: f64, steps: usize, inputs: &[(&str, f64)]) {
+    let py = python();
     let fmu = fmu.to_str().expect("utf-8 path");
     let out = fmpy_tool(&py, &["validate", fmu]);
     assert!(out.contains("VALID"), "{out}");

@@ -1594,6 +1594,7 @@ macro_rules! export_fmu {
             type U = $ty;
             type St = s::fmi3Status;
             const NO_CLOCKS: &str = "this FMU has no clocks";
+            const CS_ONLY: &str = "this FMU supports co-simulation only";
             const NO_EVENT_MODE: &str = "this FMU has no event mode (hasEventMode=\"false\"); it is in step mode after fmi3ExitInitializationMode";
 
             /// Not an FMI function: the FMI 3.0 modelDescription.xml of this unit, for the packer.
@@ -1637,6 +1638,67 @@ macro_rules! export_fmu {
                 log: Option<s::fmi3LogMessageCallback>,
             ) -> *mut c_void {
                 f::fmi3_instantiate_other::<U>(name, env, log, "fmi3InstantiateModelExchange")
+            }
+            #[no_mangle]
+            pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
+                name: *const c_char,
+                _token: *const c_char,
+                _res: *const c_char,
+                _visible: bool,
+                _logging: bool,
+                env: *mut c_void,
+                log: Option<s::fmi3LogMessageCallback>,
+                _clock_update: *const c_void,
+                _lock_preemption: *const c_void,
+                _unlock_preemption: *const c_void,
+            ) -> *mut c_void {
+                f::fmi3_instantiate_other::<U>(name, env, log, "fmi3InstantiateScheduledExecution")
+            }
+            // Model-exchange and scheduled-execution functions: present because importers bind
+            // every FMI 3.0 symbol, refused because no instance of those interfaces exists.
+            #[no_mangle]
+            pub extern "C" fn fmi3EnterContinuousTimeMode(c: *mut c_void) -> St {
+                f::fmi3_refused::<U>(c, "fmi3EnterContinuousTimeMode", CS_ONLY)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3CompletedIntegratorStep(c: *mut c_void, _no_prior: bool, _enter_event_mode: *mut bool, _terminate: *mut bool) -> St {
+                f::fmi3_refused::<U>(c, "fmi3CompletedIntegratorStep", CS_ONLY)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3SetTime(c: *mut c_void, _t: f64) -> St {
+                f::fmi3_refused::<U>(c, "fmi3SetTime", CS_ONLY)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3SetContinuousStates(c: *mut c_void, _x: *const f64, _n: usize) -> St {
+                f::fmi3_refused::<U>(c, "fmi3SetContinuousStates", CS_ONLY)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetContinuousStateDerivatives(c: *mut c_void, _dx: *mut f64, _n: usize) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetContinuousStateDerivatives", CS_ONLY)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetEventIndicators(c: *mut c_void, _z: *mut f64, _n: usize) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetEventIndicators", CS_ONLY)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetContinuousStates(c: *mut c_void, _x: *mut f64, _n: usize) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetContinuousStates", CS_ONLY)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetNominalsOfContinuousStates(c: *mut c_void, _x: *mut f64, _n: usize) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetNominalsOfContinuousStates", CS_ONLY)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetNumberOfEventIndicators(c: *mut c_void, _n: *mut usize) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetNumberOfEventIndicators", CS_ONLY)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3GetNumberOfContinuousStates(c: *mut c_void, _n: *mut usize) -> St {
+                f::fmi3_refused::<U>(c, "fmi3GetNumberOfContinuousStates", CS_ONLY)
+            }
+            #[no_mangle]
+            pub extern "C" fn fmi3ActivateModelPartition(c: *mut c_void, _clock: u32, _t: f64) -> St {
+                f::fmi3_refused::<U>(c, "fmi3ActivateModelPartition", CS_ONLY)
             }
             #[no_mangle]
             pub extern "C" fn fmi3FreeInstance(c: *mut c_void) {
