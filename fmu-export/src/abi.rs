@@ -3,9 +3,9 @@
 //! [`crate::export_fmu!`] generates one `#[no_mangle] extern "C"` shim per
 //! FMI function, each a single call into the matching `fmi2_*` function here
 //! or `fmi3_*` function of [`fmi3`]. Both sets live in every FMU library (the
-//! standard's function names differ by their `fmi2`/`fmi3` prefix, and an FMI
-//! 3.0 FMU's functions carry no model-identifier prefix), so the FMI 2.0 and
-//! the FMI 3.0 archive of a unit hold the same binary. An instance answers
+//! standard's function names differ by their `fmi2`/`fmi3` prefix, so they
+//! coexist), and the FMI 2.0 and the FMI 3.0 archive of a unit hold the same
+//! binary. An instance answers
 //! only the functions of the version that instantiated it. The two versions
 //! share the state machine, the unit's state and its FMU states (they agree
 //! on the semantics of instantiation, initialization, stepping, getting and
