@@ -251,6 +251,25 @@ def cmd_compare(args):
     if not ok:
         return 1
     print("IDENTICAL", len(ra), "rows", len(ra.dtype.names), "columns:", ",".join(ra.dtype.names))
+    # Directional derivatives, where FMU_A (read as FMI 2.0 or 3.0) declares them: the
+    # Jacobian of the Real outputs (or those of --jacobian) by the Real inputs after N
+    # steps, column by column.
+    md_a, md_b = read_model_description(args.fmu_a), read_model_description(args.fmu_b)
+    if md_a.coSimulation.providesDirectionalDerivative:
+        jac = []
+        for md, fmu in ((md_a, args.fmu_a), (md_b, args.fmu_b)):
+            d = Driver(md, extract(fmu), "jacobian", sets)
+            d.run(args.steps, args.step)
+            outs = [v.valueReference for v in d.outputs if not args.jacobian or v.name in args.jacobian.split(",")]
+            ins = [v.valueReference for v in md.modelVariables if v.causality == "input" and v.type in ("Real", "Float64")]
+            cols = [d.fmu.getDirectionalDerivative(outs, [k], [1.0]) for k in ins]
+            jac.append(np.array(cols, dtype=np.float64))
+            d.fmu.terminate()
+            d.fmu.freeInstance()
+        if jac[0].shape != jac[1].shape or not same_bits(jac[0], jac[1]):
+            print("directional derivatives differ:", jac[0], jac[1])
+            return 1
+        print("DIRECTIONAL DERIVATIVES IDENTICAL", jac[0].shape, "nonzero", int(np.count_nonzero(jac[0])))
     return 0
 
 
@@ -330,6 +349,7 @@ def main():
     c.add_argument("--step", type=float, required=True)
     c.add_argument("--steps", type=int, required=True)
     c.add_argument("--set", action="append")
+    c.add_argument("--jacobian", help="the outputs to differentiate, comma-separated (default: every Real output)")
     sv = sub.add_parser("ssp-validate")
     sv.add_argument("ssp")
     sv.add_argument("--schemas", required=True)

@@ -158,8 +158,16 @@ pub fn standard_fmpy_checks(unit: &str, step: f64, steps: usize, inputs: &[(&str
 /// of it equal to that of the FMI 2.0 FMU: the same calls (start values, the
 /// Real inputs of `inputs` as sinusoids around their values, steps, outputs)
 /// through `fmi3*` instead of `fmi2*`, so every recorded output must be the
-/// same bit for bit.
-pub fn fmi3_fmpy_checks(unit: &str, step: f64, steps: usize, inputs: &[(&str, f64)]) {
+/// same bit for bit; where the unit provides directional derivatives, the
+/// Jacobian of its Real outputs by its Real inputs after the steps must be
+/// the same bit for bit too. Returns what the comparison printed.
+pub fn fmi3_fmpy_checks(unit: &str, step: f64, steps: usize, inputs: &[(&str, f64)]) -> String {
+    fmi3_fmpy_checks_differentiating(unit, step, steps, inputs, &[])
+}
+
+/// [`fmi3_fmpy_checks`] with the Jacobian compared on the outputs `jacobian`
+/// only (a unit may differentiate some outputs only); empty: every Real output.
+pub fn fmi3_fmpy_checks_differentiating(unit: &str, step: f64, steps: usize, inputs: &[(&str, f64)], jacobian: &[&str]) -> String {
     let fmu3 = fmu3(unit);
     fmpy_checks_of(&fmu3, step, steps, inputs);
     let py = python();
@@ -170,9 +178,13 @@ pub fn fmi3_fmpy_checks(unit: &str, step: f64, steps: usize, inputs: &[(&str, f6
         args.push("--set".into());
         args.push(format!("{n}={v:?}"));
     }
+    if !jacobian.is_empty() {
+        args.extend(["--jacobian".into(), jacobian.join(",")]);
+    }
     let refs: Vec<&str> = args.iter().map(String::as_str).collect();
     let out = fmpy_tool(&py, &refs);
     assert!(out.contains("IDENTICAL"), "{out}");
+    out
 }
 
 fn fmpy_checks_of(fmu: &Path, step: f64, steps: usize, inputs: &[(&str, f64)]) {

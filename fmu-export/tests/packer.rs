@@ -60,3 +60,35 @@ fn list_names_the_units() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).lines().any(|l| l == "combustion"));
 }
+
+#[test]
+fn an_unknown_fmi_version_is_exit_2() {
+    let out = fmu_export().args(["combustion", "--fmi", "4"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("`4` is not an FMI version this exporter writes (2 or 3)"));
+}
+
+/// `--fmi 3` packs the same library as `--fmi 2`, with the FMI 3.0 description
+/// and the FMI 3.0 platform folder; both archives are `<unit>.fmu`.
+#[test]
+fn fmi3_archives_hold_the_same_library_under_the_fmi3_platform_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut entries = Vec::new();
+    for (fmi, sub) in [("2", "v2"), ("3", "v3")] {
+        let out = fmu_export().args(["test_osc_mass1", "--fmi", fmi, "--out"]).arg(dir.path().join(sub)).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let file = std::fs::File::open(dir.path().join(sub).join("test_osc_mass1.fmu")).unwrap();
+        let mut zip = zip::ZipArchive::new(file).unwrap();
+        let mut read = |name: &str| {
+            let mut bytes = Vec::new();
+            std::io::Read::read_to_end(&mut zip.by_name(name).unwrap_or_else(|e| panic!("{name}: {e}")), &mut bytes).unwrap();
+            bytes
+        };
+        let xml = String::from_utf8(read("modelDescription.xml")).unwrap();
+        let lib = read(if fmi == "2" { "binaries/linux64/test_osc_mass1.so" } else { "binaries/x86_64-linux/test_osc_mass1.so" });
+        entries.push((xml, lib));
+    }
+    assert!(entries[0].0.contains(r#"fmiVersion="2.0""#) && entries[1].0.contains(r#"fmiVersion="3.0""#));
+    assert!(fmi_schema::fmi3::read(&entries[1].0).is_ok());
+    assert!(entries[0].1 == entries[1].1, "the two archives hold different libraries");
+}

@@ -3,10 +3,12 @@
 //! serialize/deserialize FMU-state round trip continue bit-identically, two
 //! instances are independent, and fmpy's simulation of it equals that of the
 //! unit's FMI 2.0 FMU bit for bit (the same library, the same calls through
-//! `fmi3*` instead of `fmi2*`; the Real inputs vary over the run). The inputs
-//! and parameters are those of each unit's own FMI 2.0 fmpy test.
+//! `fmi3*` instead of `fmi2*`; the Real inputs vary over the run), and so do
+//! the directional derivatives of the units that provide them (bearings,
+//! skirt, `test_osc_mass2`). The inputs and parameters are those of each
+//! unit's own FMI 2.0 fmpy test.
 
-use e2e_tests::fmi3_fmpy_checks;
+use e2e_tests::{fmi3_fmpy_checks, fmi3_fmpy_checks_differentiating, BEARING_OUTPUTS};
 
 #[test]
 fn combustion() {
@@ -31,17 +33,21 @@ fn crank_train() {
 
 #[test]
 fn journal_bearing() {
-    fmi3_fmpy_checks("journal_bearing", 1e-4, 20, &[("x", 6e-6), ("y", -12e-6), ("vx", 1e-3), ("vy", -2e-3), ("omega", 188.5)]);
+    let out = fmi3_fmpy_checks("journal_bearing", 1e-4, 20, &[("x", 6e-6), ("y", -12e-6), ("vx", 1e-3), ("vy", -2e-3), ("omega", 188.5)]);
+    assert!(out.contains("DIRECTIONAL DERIVATIVES IDENTICAL"), "{out}");
 }
 
 #[test]
 fn journal_bearing_fd() {
-    fmi3_fmpy_checks("journal_bearing_fd", 1e-4, 20, &[("x", 6e-6), ("y", -12e-6), ("vx", 1e-3), ("vy", -2e-3), ("omega", 188.5)]);
+    // The finite-width unit differentiates the journal outputs, not its solver diagnostics.
+    let out = fmi3_fmpy_checks_differentiating("journal_bearing_fd", 1e-4, 20, &[("x", 6e-6), ("y", -12e-6), ("vx", 1e-3), ("vy", -2e-3), ("omega", 188.5)], &BEARING_OUTPUTS);
+    assert!(out.contains("DIRECTIONAL DERIVATIVES IDENTICAL"), "{out}");
 }
 
 #[test]
 fn piston_skirt() {
-    fmi3_fmpy_checks("piston_skirt", 1e-4, 20, &[("e_top", 5e-6), ("e_bot", -3e-6), ("u", 8.0), ("s", 0.05)]);
+    let out = fmi3_fmpy_checks("piston_skirt", 1e-4, 20, &[("e_top", 5e-6), ("e_bot", -3e-6), ("u", 8.0), ("s", 0.05)]);
+    assert!(out.contains("DIRECTIONAL DERIVATIVES IDENTICAL"), "{out}");
 }
 
 #[test]
@@ -56,7 +62,8 @@ fn test_osc_mass1() {
 
 #[test]
 fn test_osc_mass2() {
-    fmi3_fmpy_checks("test_osc_mass2", 1e-2, 30, &[("x0", -0.2), ("x1", 0.3), ("v1", 0.1)]);
+    let out = fmi3_fmpy_checks("test_osc_mass2", 1e-2, 30, &[("x0", -0.2), ("x1", 0.3), ("v1", 0.1)]);
+    assert!(out.contains("DIRECTIONAL DERIVATIVES IDENTICAL"), "{out}");
 }
 
 #[test]
