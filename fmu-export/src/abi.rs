@@ -1911,7 +1911,7 @@ macro_rules! export_fmu {
                 f::fmi3_refused::<U>(c, "fmi3GetIntervalDecimal", NO_CLOCKS)
             }
             #[no_mangle]
-            pub extern "C" fn fmi3GetIntervalFraction(c: *mut c_void, _vr: *const u32, _n: usize, _c: *mut u64, _r: *mut u64, _q: *mut s::fmi3IntervalQualifier) -> St {
+            pub extern "C" fn fmi3GetIntervalFraction(c: *mut c_void, _vr: *const u32, _n: usize, _counters: *mut u64, _r: *mut u64, _q: *mut s::fmi3IntervalQualifier) -> St {
                 f::fmi3_refused::<U>(c, "fmi3GetIntervalFraction", NO_CLOCKS)
             }
             #[no_mangle]
@@ -1919,7 +1919,7 @@ macro_rules! export_fmu {
                 f::fmi3_refused::<U>(c, "fmi3GetShiftDecimal", NO_CLOCKS)
             }
             #[no_mangle]
-            pub extern "C" fn fmi3GetShiftFraction(c: *mut c_void, _vr: *const u32, _n: usize, _c: *mut u64, _r: *mut u64) -> St {
+            pub extern "C" fn fmi3GetShiftFraction(c: *mut c_void, _vr: *const u32, _n: usize, _counters: *mut u64, _r: *mut u64) -> St {
                 f::fmi3_refused::<U>(c, "fmi3GetShiftFraction", NO_CLOCKS)
             }
             #[no_mangle]
@@ -1927,7 +1927,7 @@ macro_rules! export_fmu {
                 f::fmi3_refused::<U>(c, "fmi3SetIntervalDecimal", NO_CLOCKS)
             }
             #[no_mangle]
-            pub extern "C" fn fmi3SetIntervalFraction(c: *mut c_void, _vr: *const u32, _n: usize, _c: *const u64, _r: *const u64) -> St {
+            pub extern "C" fn fmi3SetIntervalFraction(c: *mut c_void, _vr: *const u32, _n: usize, _counters: *const u64, _r: *const u64) -> St {
                 f::fmi3_refused::<U>(c, "fmi3SetIntervalFraction", NO_CLOCKS)
             }
             #[no_mangle]
@@ -1935,7 +1935,7 @@ macro_rules! export_fmu {
                 f::fmi3_refused::<U>(c, "fmi3SetShiftDecimal", NO_CLOCKS)
             }
             #[no_mangle]
-            pub extern "C" fn fmi3SetShiftFraction(c: *mut c_void, _vr: *const u32, _n: usize, _c: *const u64, _r: *const u64) -> St {
+            pub extern "C" fn fmi3SetShiftFraction(c: *mut c_void, _vr: *const u32, _n: usize, _counters: *const u64, _r: *const u64) -> St {
                 f::fmi3_refused::<U>(c, "fmi3SetShiftFraction", NO_CLOCKS)
             }
             #[no_mangle]
@@ -1943,7 +1943,7 @@ macro_rules! export_fmu {
                 f::fmi3_refused::<U>(c, "fmi3EvaluateDiscreteStates", NO_EVENT_MODE)
             }
             #[no_mangle]
-            pub extern "C" fn fmi3UpdateDiscreteStates(c: *mut c_void, _a: *mut bool, _b: *mut bool, _c: *mut bool, _d: *mut bool, _e: *mut bool, _t: *mut f64) -> St {
+            pub extern "C" fn fmi3UpdateDiscreteStates(c: *mut c_void, _need_update: *mut bool, _terminate: *mut bool, _nominals_changed: *mut bool, _values_changed: *mut bool, _next_defined: *mut bool, _next: *mut f64) -> St {
                 f::fmi3_refused::<U>(c, "fmi3UpdateDiscreteStates", NO_EVENT_MODE)
             }
             #[no_mangle]

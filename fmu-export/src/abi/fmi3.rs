@@ -202,6 +202,7 @@ pub enum Value {
 
 /// `fmi3Set<Type>`: `value` checks and converts each element (with the
 /// variable it goes to); nothing is written unless every element is accepted.
+/// `value` is `unsafe` for the string converter, which reads the caller's pointer.
 ///
 /// # Safety
 /// `vr` valid for `n_vr` elements, `values` for `n_values`.
@@ -214,7 +215,7 @@ pub unsafe fn fmi3_set<U: Unit, T: Copy>(
     n_vr: usize,
     values: *const T,
     n_values: usize,
-    value: fn(&VarSpec, T) -> Result<Value, String>,
+    value: unsafe fn(&VarSpec, T) -> Result<Value, String>,
 ) -> fmi2Status {
     with_instance::<U>(c, Api::Fmi3, func, |inst| {
         inst.require_mode(func, SET_MODES)?;
@@ -224,7 +225,9 @@ pub unsafe fn fmi3_set<U: Unit, T: Copy>(
         let mut checked = Vec::with_capacity(n_vr);
         for (&r, &x) in vrs.iter().zip(vals) {
             let r = inst.check3_settable(r, want)?;
-            let v = value(&inst.spec().variables[r.index()], x)?;
+            // SAFETY: `x` is an element of the caller's array; a pointer element (a string)
+            // is null or NUL-terminated by the FMI calling convention.
+            let v = unsafe { value(&inst.spec().variables[r.index()], x) }?;
             if let Value::Real(x) = v {
                 inst.check_real_value(r, x)?;
             }
@@ -259,7 +262,10 @@ pub fn value_boolean(_: &VarSpec, x: u8) -> Result<Value, String> {
 }
 
 /// A String value from the caller's pointer.
-pub fn value_string(v: &VarSpec, x: *const c_char) -> Result<Value, String> {
+///
+/// # Safety
+/// `x` null or a NUL-terminated string.
+pub unsafe fn value_string(v: &VarSpec, x: *const c_char) -> Result<Value, String> {
     // SAFETY: per the FMI calling convention, a non-null element is a NUL-terminated string.
     let s = unsafe { c_str(x) }.ok_or_else(|| format!("value for `{}` is a null pointer", v.name))?;
     Ok(Value::String(s))
