@@ -330,10 +330,16 @@ pub unsafe fn fmi3_instantiate_co_simulation<U: Unit>(
 /// # Safety
 /// `instance_name` null or NUL-terminated.
 pub unsafe fn fmi3_instantiate_other<U: Unit>(instance_name: *const c_char, env: *mut c_void, logger: Option<sys3::fmi3LogMessageCallback>, func: &str) -> *mut c_void {
-    // SAFETY: per the FMI calling convention.
-    let name = unsafe { c_str(instance_name) }.unwrap_or_default();
-    let inst = Instance::<U>::new(Api::Fmi3, &name, logger.map_or(Logger::None, Logger::Fmi3), env as usize, true);
-    inst.refuse(func, "this FMU supports co-simulation only (fmi3InstantiateCoSimulation)")
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: per the FMI calling convention.
+        let name = unsafe { c_str(instance_name) }.unwrap_or_default();
+        let inst = Instance::<U>::new(Api::Fmi3, &name, logger.map_or(Logger::None, Logger::Fmi3), env as usize, true);
+        inst.refuse(func, "this FMU supports co-simulation only (fmi3InstantiateCoSimulation)")
+    }));
+    result.unwrap_or_else(|p| {
+        eprintln!("{func} panicked: {}", panic_message(&*p));
+        std::ptr::null_mut()
+    })
 }
 
 /// `fmi3SetDebugLogging`.
