@@ -13,7 +13,9 @@
 //! for units with that output), `error_estimate.{count, mean, max,
 //! accepted_max, min_step, max_step}`, `results.{file, rows, columns}`,
 //! `warnings`, and on failure `failure.{unit, call, time, message, log,
-//! cycle_angle_deg}`; `terminated_by.{unit, message}` when a unit asked to stop;
+//! cycle_angle_deg}` (an isolated unit whose host died: `failure.crash.{signal,
+//! signal_number, exit_code, description}`; killed after its `timeout_s`:
+//! `failure.timeout.{timeout_s, call}`; `instances.NAME.isolated = true`); `terminated_by.{unit, message}` when a unit asked to stop;
 //! `interrupted_by.{signal, time, crank_angle_deg}` when a signal ended the run.
 //!
 //! Files the library writes: the output folder, `plots/` and `summary.json`
@@ -88,6 +90,8 @@ impl RunReport {
 pub fn exit_code(status: &Status, initialized: bool, macro_steps: u64) -> i32 {
     use crate::algorithm::Failure;
     match status {
+        // An isolated unit whose host process crashed or hung is a failure of the unit, never bad input.
+        Status::Failed(Failure::Call(c)) if c.status.host_lost() => 1,
         // An FMU that cannot be instantiated (e.g. GUID mismatch), or a unit
         // refusing its parameters before initialization is complete, is bad input.
         Status::Failed(Failure::Call(c))
@@ -287,6 +291,9 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
             e.insert("call_time_s".into(), json!(c.time_s));
         }
         e.insert("fmu".into(), json!(p.fmu.source.display().to_string()));
+        if p.isolate {
+            e.insert("isolated".into(), json!(true));
+        }
         instances.insert(p.name.clone(), Value::Object(e));
     }
     let mut summary = json!({
@@ -315,6 +322,22 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
                 }
             }
             let mut fj = json!({ "unit": unit, "call": call, "time": time, "message": f.to_string(), "log": log });
+            if let crate::algorithm::Failure::Call(c) = f {
+                // An isolated unit's host process: how it ended.
+                match c.status {
+                    crate::fmi::FailStatus::Crashed(e) => {
+                        fj["crash"] = match e {
+                            crate::fmi::HostExit::Signal(n) => json!({ "signal": nix::sys::signal::Signal::try_from(n).map(|s| s.as_str()).unwrap_or("unknown"), "signal_number": n, "description": e.to_string() }),
+                            crate::fmi::HostExit::Code(c) => json!({ "exit_code": c, "description": e.to_string() }),
+                            crate::fmi::HostExit::Broken => json!({ "description": e.to_string() }),
+                        }
+                    }
+                    crate::fmi::FailStatus::TimedOut { timeout_ms } => {
+                        fj["timeout"] = json!({ "timeout_s": timeout_ms as f64 / 1000.0, "call": c.call });
+                    }
+                    _ => {}
+                }
+            }
             if let Some(a) = angle {
                 // Crank angle in the cycle, -360..360 degrees, as the report plots it.
                 let deg = a.to_degrees().rem_euclid(720.0);

@@ -32,6 +32,12 @@
 //! - `[unit.parameters]` may also give start values of inputs.
 //! - `[[coupling]] force = "instance", motion = "instance"`: interface-Jacobian
 //!   coupling between a force unit and a motion unit (see [`crate::coupling`]).
+//! - `[[unit]] isolate = true`: the FMU runs in its own `cosim-host` process
+//!   ([`crate::fmi::remote`]): a segfault, abort or `exit()` in its code fails
+//!   the run (exit 1, results so far written) instead of killing the master;
+//!   `timeout_s = X` (seconds, per call) also ends a hung call that way, and
+//!   implies `isolate = true` (`isolate = false` with `timeout_s` is an error).
+//!   `cosim run|check --isolate-all` isolates every unit.
 //!
 //! Architecture invariant: no FMU is touched here.
 
@@ -148,6 +154,10 @@ pub(crate) struct RawAlgorithm {
 pub(crate) struct RawUnit {
     pub(crate) name: String,
     pub(crate) fmu: String,
+    #[serde(default)]
+    pub(crate) isolate: Option<bool>,
+    #[serde(default)]
+    pub(crate) timeout_s: Option<f64>,
     #[serde(default)]
     pub(crate) parameters: BTreeMap<String, Spanned<toml::Value>>,
 }
@@ -269,6 +279,11 @@ pub struct UnitDecl {
     pub settings: Vec<Setting>,
     /// Line of the table, for messages.
     pub line: usize,
+    /// `isolate = true` (or `timeout_s`, or `--isolate-all`): the FMU runs in its own
+    /// `cosim-host` process, so a crash or a hang in its code fails the run cleanly.
+    pub isolate: bool,
+    /// `timeout_s`: the longest any one call on the isolated unit may take, s.
+    pub timeout_s: Option<f64>,
 }
 
 #[derive(Clone, Debug)]
@@ -728,11 +743,21 @@ impl Scenario {
                     }
                 })
                 .collect();
+            if let Some(t) = u.timeout_s {
+                if !(t.is_finite() && t > 0.0 && t <= 1e6) {
+                    return Err(err(Some(line), format!("unit `{}`: timeout_s = {t} must be a positive number of seconds (at most 1e6)", u.name)));
+                }
+                if u.isolate == Some(false) {
+                    return Err(err(Some(line), format!("unit `{}`: timeout_s needs the unit isolated (a hung call can only be abandoned in a child process): remove `isolate = false`", u.name)));
+                }
+            }
             units.push(UnitDecl {
                 name: u.name,
                 fmu: base.join(&u.fmu),
                 settings,
                 line,
+                isolate: u.isolate.unwrap_or(false) || u.timeout_s.is_some(),
+                timeout_s: u.timeout_s,
             });
         }
         if units.is_empty() {
@@ -790,6 +815,13 @@ impl Scenario {
             sweep_slurm: raw.sweep.map(|s| s.slurm).unwrap_or_default(),
             lines,
         })
+    }
+
+    /// Isolate every unit (`--isolate-all`): each FMU in its own host process.
+    pub fn isolate_all(&mut self) {
+        for u in &mut self.units {
+            u.isolate = true;
+        }
     }
 
     /// Apply `--set UNIT.VAR=VALUE` (value parsed as TOML: `1e-3`, `true`, `"text"`;

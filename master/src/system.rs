@@ -146,6 +146,10 @@ pub struct UnitPlan {
     pub can_roll_back: bool,
     /// Index into `outputs` of `power_loss`, when the unit has that output.
     pub power_loss: Option<usize>,
+    /// Hosted in a `cosim-host` child process (`isolate`, `timeout_s`, `--isolate-all`).
+    pub isolate: bool,
+    /// The longest one call on the isolated unit may take, s (`timeout_s`).
+    pub timeout_s: Option<f64>,
 }
 
 impl UnitPlan {
@@ -332,6 +336,8 @@ impl System {
             }
             units.push(UnitPlan {
                 name: u.name.clone(),
+                isolate: u.isolate,
+                timeout_s: u.timeout_s,
                 can_interpolate: fmu.md.co_simulation.can_interpolate_inputs
                     && fmu.fns.set_real_input_derivatives.is_some(),
                 can_roll_back: fmu.md.co_simulation.can_get_and_set_fmu_state
@@ -1081,6 +1087,18 @@ impl System {
                 name(c.motion_unit),
                 partials.join(", ")
             );
+        }
+        let isolated: Vec<String> = self
+            .units
+            .iter()
+            .filter(|p| p.isolate)
+            .map(|p| match p.timeout_s {
+                Some(t) => format!("{} (timeout {t} s per call)", p.name),
+                None => p.name.clone(),
+            })
+            .collect();
+        if !isolated.is_empty() {
+            let _ = writeln!(s, "isolated (own host process): {}", isolated.join(", "));
         }
         let _ = writeln!(s, "connections:");
         let p_order = alg.extrapolation;

@@ -96,7 +96,7 @@ impl<'s> Master<'s> {
     pub fn new(sys: &'s System, mode: StepMode, echo_log: bool) -> Result<Master<'s>, Failure> {
         let mut inst = Vec::new();
         for p in &sys.units {
-            let i = Instance::new(p.fmu.clone(), &p.name, echo_log).map_err(|e| {
+            let i = Instance::for_unit(p, echo_log).map_err(|e| {
                 Failure::Call(CallError {
                     instance: p.name.clone(),
                     call: "fmi2Instantiate",

@@ -8,19 +8,29 @@
 //! are [`CallError`] (carrying the unit, the call, the time and the unit's last
 //! log messages).
 //!
+//! Two backends behind the one type the algorithm sees: in-process (the FMU's
+//! library called directly) and remote (an isolated unit, `isolate = true`:
+//! the same calls made in a `cosim-host` child process, [`super::remote`]),
+//! chosen per unit by [`Instance::for_unit`]. A remote call whose host dies or
+//! hangs past `timeout_s` fails with [`FailStatus::Crashed`] or
+//! [`FailStatus::TimedOut`] like any failed call.
+//!
 //! Architecture invariant: `unsafe` only in this module's FFI calls, each with
 //! a `// SAFETY:` comment; no call is made in a state the FMI 2.0 state machine forbids
 //! (the algorithm drives the order; see `crate::algorithm`).
 
 use super::ffi;
 use super::import::Fmu;
+use super::protocol::{Payload, Request};
+use super::remote::Remote;
+use std::borrow::Cow;
 use std::ffi::{CStr, CString};
 use std::os::raw::{c_char, c_int, c_void};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// The FMI status of a failed call. Doc texts quote FMI 2.0.4, section 2.1.3.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum FailStatus {
     /// "For `fmi2DoStep`: the slave computed successfully only a subinterval
     /// of the communication step" (or could not compute at all); retry smaller.
@@ -34,11 +44,48 @@ pub enum FailStatus {
     Pending,
     /// A status code outside the standard.
     Unknown(i32),
+    /// An isolated unit's host process died during the call (not an FMI status).
+    Crashed(HostExit),
+    /// An isolated unit's call did not return within its `timeout_s`; the host was killed.
+    TimedOut {
+        /// The unit's `timeout_s`, in milliseconds.
+        timeout_ms: u64,
+    },
+}
+
+impl FailStatus {
+    /// Whether the unit's host process is gone (crashed, or killed after a timeout).
+    pub fn host_lost(&self) -> bool {
+        matches!(self, FailStatus::Crashed(_) | FailStatus::TimedOut { .. })
+    }
+}
+
+/// How an isolated unit's host process ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum HostExit {
+    /// Killed by this signal (SIGSEGV from a segfault, SIGABRT from `abort()`, ...).
+    Signal(i32),
+    /// Exited with this code (an `exit()` in the FMU's code).
+    Code(i32),
+    /// It broke the protocol (an undecodable reply) and was killed, or its end is unknown.
+    Broken,
+}
+
+impl std::fmt::Display for HostExit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            HostExit::Signal(s) => match nix::sys::signal::Signal::try_from(s) {
+                Ok(sig) => write!(f, "killed by {} (signal {s})", sig.as_str()),
+                Err(_) => write!(f, "killed by signal {s}"),
+            },
+            HostExit::Code(c) => write!(f, "exited with code {c}"),
+            HostExit::Broken => write!(f, "its host process sent no valid reply (killed)"),
+        }
+    }
 }
 
 /// A failed FMI call.
-#[derive(Clone, Debug, thiserror::Error, serde::Serialize)]
-#[error("{instance}: {call} returned {status:?} at t = {time} s{}", fmt_messages(.messages))]
+#[derive(Clone, Debug, serde::Serialize)]
 pub struct CallError {
     /// The instance name.
     pub instance: String,
@@ -52,6 +99,23 @@ pub struct CallError {
     pub messages: Vec<String>,
 }
 
+impl std::fmt::Display for CallError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (i, c, t, m) = (&self.instance, self.call, self.time, fmt_messages(&self.messages));
+        match self.status {
+            FailStatus::Crashed(e) => write!(f, "unit `{i}` crashed: {e} during {c} at t = {t} s{m}"),
+            FailStatus::TimedOut { timeout_ms } => write!(
+                f,
+                "unit `{i}` hung: {c} did not return within timeout_s = {} s at t = {t} s (its host process was killed){m}",
+                timeout_ms as f64 / 1000.0
+            ),
+            s => write!(f, "{i}: {c} returned {s:?} at t = {t} s{m}"),
+        }
+    }
+}
+
+impl std::error::Error for CallError {}
+
 fn fmt_messages(m: &[String]) -> String {
     if m.is_empty() {
         String::new()
@@ -61,7 +125,7 @@ fn fmt_messages(m: &[String]) -> String {
 }
 
 /// One message an FMU logged.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct LogMessage {
     /// The FMI status the FMU logged with (`"OK"`, `"Warning"`, `"Error"`, ...).
     pub status: String,
@@ -156,23 +220,37 @@ pub struct Instance {
     pub name: String,
     /// The FMU it is an instance of.
     pub fmu: Arc<Fmu>,
-    comp: ffi::fmi2Component,
-    _callbacks: Box<ffi::fmi2CallbackFunctions>,
-    sink: Box<LogSink>,
-    states: Vec<ffi::fmi2FMUstate>,
+    backend: Backend,
     /// The communication time of the last call, for error context.
     pub time: f64,
-    /// Call counts and time spent in the FMU.
+    /// Call counts and time spent in the FMU (for an isolated unit: the round
+    /// trip to its host, the pipes included).
     pub stats: CallStats,
     /// Whether initialization mode was left successfully (only then may the
     /// instance be terminated: FMI 2.0 state machine).
     initialized: bool,
 }
 
+/// Where the FMU's code runs.
+enum Backend {
+    /// In this process.
+    Local(Local),
+    /// In a `cosim-host` child process.
+    Remote(Box<Remote>),
+}
+
+/// An instance in this process: the component pointer and what it points to.
+struct Local {
+    comp: ffi::fmi2Component,
+    _callbacks: Box<ffi::fmi2CallbackFunctions>,
+    sink: Box<LogSink>,
+    states: Vec<ffi::fmi2FMUstate>,
+}
+
 // SAFETY: FMI 2.0 allows an instance to be called from any thread as long as
 // calls to one instance are not concurrent; `Instance` methods take `&mut self`,
 // so that is guaranteed by the borrow checker.
-unsafe impl Send for Instance {}
+unsafe impl Send for Local {}
 
 impl std::fmt::Debug for Instance {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -182,18 +260,69 @@ impl std::fmt::Debug for Instance {
 
 /// Why `fmi2Instantiate` failed.
 #[derive(Debug, thiserror::Error)]
-#[error("{fmu}: fmi2Instantiate of `{instance}` failed (returned NULL){}", fmt_messages(.messages))]
+#[error("{fmu}: fmi2Instantiate of `{instance}` failed{}", fmt_messages(.messages))]
 pub struct InstantiateError {
     /// The FMU, as the scenario named it.
     pub fmu: String,
     /// The instance name.
     pub instance: String,
-    /// What the FMU logged before returning NULL.
+    /// What the FMU logged before returning NULL (or why its host process could not instantiate it).
     pub messages: Vec<String>,
 }
 
+/// The result of a remote call, or the local status to check.
+macro_rules! remote_or_local {
+    ($self:ident, $call:expr, $req:expr, |$l:ident| $local:expr) => {
+        match &mut $self.backend {
+            Backend::Remote(r) => Err(r.call(&$req, $call, &$self.name, $self.time, &mut $self.stats)),
+            Backend::Local($l) => Ok($local),
+        }
+    };
+}
+
 impl Instance {
-    /// `fmi2Instantiate` a co-simulation slave named `name`.
+    /// Instantiate the unit `p` plans: in a host process when it is isolated
+    /// (`isolate = true`, `--isolate-all`, `timeout_s`), else in this process.
+    pub fn for_unit(p: &crate::system::UnitPlan, echo_log: bool) -> Result<Instance, InstantiateError> {
+        if p.isolate {
+            Instance::isolated(p.fmu.clone(), &p.name, echo_log, p.timeout_s.and_then(|t| Duration::try_from_secs_f64(t).ok()))
+        } else {
+            Instance::new(p.fmu.clone(), &p.name, echo_log)
+        }
+    }
+
+    /// `fmi2Instantiate` in a `cosim-host` child process; every call then
+    /// fails cleanly if the host dies, or takes longer than `timeout`.
+    pub fn isolated(fmu: Arc<Fmu>, name: &str, echo_log: bool, timeout: Option<Duration>) -> Result<Instance, InstantiateError> {
+        let remote = Remote::spawn(&fmu.dir, name, echo_log, timeout).map_err(|messages| InstantiateError {
+            fmu: fmu.source.display().to_string(),
+            instance: name.into(),
+            messages,
+        })?;
+        Ok(Instance {
+            name: name.into(),
+            fmu,
+            backend: Backend::Remote(Box::new(remote)),
+            time: 0.0,
+            stats: CallStats::default(),
+            initialized: false,
+        })
+    }
+
+    /// Whether this instance runs in a host process.
+    pub fn is_isolated(&self) -> bool {
+        matches!(self.backend, Backend::Remote(_))
+    }
+
+    /// The host process id of an isolated instance.
+    pub fn host_pid(&self) -> Option<u32> {
+        match &self.backend {
+            Backend::Remote(r) => Some(r.pid()),
+            Backend::Local(_) => None,
+        }
+    }
+
+    /// `fmi2Instantiate` a co-simulation slave named `name` in this process.
     pub fn new(fmu: Arc<Fmu>, name: &str, echo_log: bool) -> Result<Instance, InstantiateError> {
         let fail = |messages| InstantiateError {
             fmu: fmu.source.display().to_string(),
@@ -233,20 +362,23 @@ impl Instance {
             )
         };
         if comp.is_null() {
-            let msgs = sink
+            let mut msgs: Vec<String> = sink
                 .recent
                 .lock()
                 .map(|m| m.iter().map(|m| m.message.clone()).collect())
                 .unwrap_or_default();
+            msgs.insert(0, "it returned NULL".into());
             return Err(fail(msgs));
         }
         Ok(Instance {
             name: name.into(),
             fmu,
-            comp,
-            _callbacks: callbacks,
-            sink,
-            states: Vec::new(),
+            backend: Backend::Local(Local {
+                comp,
+                _callbacks: callbacks,
+                sink,
+                states: Vec::new(),
+            }),
             time: 0.0,
             stats: CallStats::default(),
             initialized: false,
@@ -255,11 +387,15 @@ impl Instance {
 
     /// Take the messages logged since the last call of this function.
     pub fn take_recent(&self) -> Vec<LogMessage> {
-        self.sink
-            .recent
-            .lock()
-            .map(|mut m| std::mem::take(&mut *m))
-            .unwrap_or_default()
+        match &self.backend {
+            Backend::Local(l) => l
+                .sink
+                .recent
+                .lock()
+                .map(|mut m| std::mem::take(&mut *m))
+                .unwrap_or_default(),
+            Backend::Remote(r) => r.take_recent(),
+        }
     }
 
     /// The one place where an `fmi2Status` becomes a `Result`.
@@ -289,6 +425,26 @@ impl Instance {
         })
     }
 
+    /// The component pointer of an in-process instance (null for a remote
+    /// one; callers return on [`Backend::Remote`] before they ask).
+    fn local_comp(&self) -> ffi::fmi2Component {
+        match &self.backend {
+            Backend::Local(l) => l.comp,
+            Backend::Remote(_) => std::ptr::null_mut(),
+        }
+    }
+
+    /// A remote call's payload, checked to be of the kind asked for.
+    fn unexpected(&self, call: &'static str) -> CallError {
+        CallError {
+            instance: self.name.clone(),
+            call,
+            status: FailStatus::Crashed(HostExit::Broken),
+            time: self.time,
+            messages: vec!["the host process answered with the wrong kind of reply".into()],
+        }
+    }
+
     /// `fmi2SetupExperiment`: the relative `tolerance` if the unit should use one, `start` and the optional `stop` time, s.
     pub fn setup_experiment(
         &mut self,
@@ -298,34 +454,47 @@ impl Instance {
     ) -> Result<(), CallError> {
         let t = Instant::now();
         self.time = start;
-        // SAFETY: `comp` is a live component of this library (owned by self).
-        let s = unsafe {
-            (self.fmu.fns.setup_experiment)(
-                self.comp,
-                tolerance.is_some() as c_int,
-                tolerance.unwrap_or(0.0),
-                start,
-                stop.is_some() as c_int,
-                stop.unwrap_or(0.0),
-            )
-        };
-        self.check("fmi2SetupExperiment", s, t)
+        let call = "fmi2SetupExperiment";
+        let s = remote_or_local!(self, call, Request::SetupExperiment { tolerance, start, stop }, |l| {
+            // SAFETY: `comp` is a live component of this library (owned by self).
+            unsafe {
+                (self.fmu.fns.setup_experiment)(
+                    l.comp,
+                    tolerance.is_some() as c_int,
+                    tolerance.unwrap_or(0.0),
+                    start,
+                    stop.is_some() as c_int,
+                    stop.unwrap_or(0.0),
+                )
+            }
+        });
+        match s {
+            Ok(s) => self.check(call, s, t),
+            Err(r) => r.map(drop),
+        }
+    }
+
+    /// A call without arguments (`fmi2EnterInitializationMode`, `fmi2ExitInitializationMode`, `fmi2Terminate`).
+    fn plain(&mut self, call: &'static str, req: Request, f: ffi::ComponentFn) -> Result<(), CallError> {
+        let t = Instant::now();
+        // SAFETY: live component.
+        let s = remote_or_local!(self, call, req, |l| unsafe { f(l.comp) });
+        match s {
+            Ok(s) => self.check(call, s, t),
+            Err(r) => r.map(drop),
+        }
     }
 
     /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization_mode(&mut self) -> Result<(), CallError> {
-        let t = Instant::now();
-        // SAFETY: live component.
-        let s = unsafe { (self.fmu.fns.enter_initialization_mode)(self.comp) };
-        self.check("fmi2EnterInitializationMode", s, t)
+        let f = self.fmu.fns.enter_initialization_mode;
+        self.plain("fmi2EnterInitializationMode", Request::EnterInitializationMode, f)
     }
 
     /// `fmi2ExitInitializationMode`; afterwards the instance counts as initialized.
     pub fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
-        let t = Instant::now();
-        // SAFETY: live component.
-        let s = unsafe { (self.fmu.fns.exit_initialization_mode)(self.comp) };
-        self.check("fmi2ExitInitializationMode", s, t)?;
+        let f = self.fmu.fns.exit_initialization_mode;
+        self.plain("fmi2ExitInitializationMode", Request::ExitInitializationMode, f)?;
         self.initialized = true;
         Ok(())
     }
@@ -337,59 +506,99 @@ impl Instance {
 
     /// `fmi2Terminate` (only after initialization, by the FMI 2.0 state machine).
     pub fn terminate(&mut self) -> Result<(), CallError> {
-        let t = Instant::now();
-        // SAFETY: live component.
-        let s = unsafe { (self.fmu.fns.terminate)(self.comp) };
-        self.check("fmi2Terminate", s, t)
+        let f = self.fmu.fns.terminate;
+        self.plain("fmi2Terminate", Request::Terminate, f)
     }
 
     /// `fmi2GetReal` of `vrs` into `out` (same length).
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
         let t = Instant::now();
+        let call = "fmi2GetReal";
         // SAFETY: live component; both slices have `vrs.len()` elements.
-        let s = unsafe {
-            (self.fmu.fns.get_real)(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-        };
-        self.check("fmi2GetReal", s, t)
+        let s = remote_or_local!(self, call, Request::GetReal(Cow::Borrowed(vrs)), |l| unsafe {
+            (self.fmu.fns.get_real)(l.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        });
+        match s {
+            Ok(s) => self.check(call, s, t),
+            Err(r) => match r? {
+                Payload::Reals(v) if v.len() == out.len() => {
+                    out.copy_from_slice(&v);
+                    Ok(())
+                }
+                _ => Err(self.unexpected(call)),
+            },
+        }
     }
 
     /// `fmi2GetInteger` of `vrs` into `out` (same length).
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
         let t = Instant::now();
+        let call = "fmi2GetInteger";
         // SAFETY: live component; both slices have `vrs.len()` elements.
-        let s = unsafe {
-            (self.fmu.fns.get_integer)(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
-        };
-        self.check("fmi2GetInteger", s, t)
+        let s = remote_or_local!(self, call, Request::GetInteger(Cow::Borrowed(vrs)), |l| unsafe {
+            (self.fmu.fns.get_integer)(l.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+        });
+        match s {
+            Ok(s) => self.check(call, s, t),
+            Err(r) => match r? {
+                Payload::Integers(v) if v.len() == out.len() => {
+                    out.copy_from_slice(&v);
+                    Ok(())
+                }
+                _ => Err(self.unexpected(call)),
+            },
+        }
     }
 
     /// `fmi2GetBoolean`; any nonzero `fmi2Boolean` is `true`.
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
+        let call = "fmi2GetBoolean";
+        if let Backend::Remote(r) = &mut self.backend {
+            let p = r.call(&Request::GetBoolean(Cow::Borrowed(vrs)), call, &self.name, self.time, &mut self.stats)?;
+            return match p {
+                Payload::Booleans(v) if v.len() == out.len() => {
+                    out.copy_from_slice(&v);
+                    Ok(())
+                }
+                _ => Err(self.unexpected(call)),
+            };
+        }
+        let comp = self.local_comp();
         let mut raw: Vec<ffi::fmi2Boolean> = vec![ffi::FMI2_FALSE; vrs.len()];
         let t = Instant::now();
         // SAFETY: live component; `vrs` and `raw` have `vrs.len()` elements.
-        let s = unsafe {
-            (self.fmu.fns.get_boolean)(self.comp, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr())
-        };
+        let s = unsafe { (self.fmu.fns.get_boolean)(comp, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) };
         for (o, r) in out.iter_mut().zip(&raw) {
             *o = *r != ffi::FMI2_FALSE;
         }
-        self.check("fmi2GetBoolean", s, t)
+        self.check(call, s, t)
     }
 
     /// `fmi2GetString`, copied out at once (the FMU's strings are valid only
     /// until its next call, FMI 2.0.4 section 2.1.7); a NULL string is empty.
     pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
+        let call = "fmi2GetString";
+        if let Backend::Remote(r) = &mut self.backend {
+            let p = r.call(&Request::GetString(Cow::Borrowed(vrs)), call, &self.name, self.time, &mut self.stats)?;
+            return match p {
+                Payload::Strings(v) if v.len() == out.len() => {
+                    for (o, s) in out.iter_mut().zip(v) {
+                        *o = s;
+                    }
+                    Ok(())
+                }
+                _ => Err(self.unexpected(call)),
+            };
+        }
+        let comp = self.local_comp();
         let mut ptrs: Vec<ffi::fmi2String> = vec![std::ptr::null(); vrs.len()];
         let t = Instant::now();
         // SAFETY: live component; `vrs` and `ptrs` have `vrs.len()` elements.
-        let s = unsafe {
-            (self.fmu.fns.get_string)(self.comp, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr())
-        };
+        let s = unsafe { (self.fmu.fns.get_string)(comp, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr()) };
         if s == ffi::FMI2_OK || s == ffi::FMI2_WARNING {
             for (o, &p) in out.iter_mut().zip(&ptrs) {
                 o.clear();
@@ -399,54 +608,76 @@ impl Instance {
                 }
             }
         }
-        self.check("fmi2GetString", s, t)
+        self.check(call, s, t)
     }
 
     /// `fmi2SetReal` of `vrs` to `values` (same length).
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let t = Instant::now();
+        let call = "fmi2SetReal";
+        let req = Request::SetReal(Cow::Borrowed(vrs), Cow::Borrowed(values));
         // SAFETY: live component; both slices have `vrs.len()` elements.
-        let s =
-            unsafe { (self.fmu.fns.set_real)(self.comp, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.check("fmi2SetReal", s, t)
+        let s = remote_or_local!(self, call, req, |l| unsafe {
+            (self.fmu.fns.set_real)(l.comp, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        });
+        match s {
+            Ok(s) => self.check(call, s, t),
+            Err(r) => r.map(drop),
+        }
     }
 
     /// `fmi2SetInteger` of `vrs` to `values` (same length).
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let t = Instant::now();
+        let call = "fmi2SetInteger";
+        let req = Request::SetInteger(Cow::Borrowed(vrs), Cow::Borrowed(values));
         // SAFETY: live component; both slices have `vrs.len()` elements.
-        let s = unsafe {
-            (self.fmu.fns.set_integer)(self.comp, vrs.as_ptr(), vrs.len(), values.as_ptr())
-        };
-        self.check("fmi2SetInteger", s, t)
+        let s = remote_or_local!(self, call, req, |l| unsafe {
+            (self.fmu.fns.set_integer)(l.comp, vrs.as_ptr(), vrs.len(), values.as_ptr())
+        });
+        match s {
+            Ok(s) => self.check(call, s, t),
+            Err(r) => r.map(drop),
+        }
     }
 
     /// `fmi2SetBoolean` of `vrs` to `values` (same length).
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
+        let call = "fmi2SetBoolean";
+        let req = Request::SetBoolean(Cow::Borrowed(vrs), Cow::Borrowed(values));
         let v: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();
         let t = Instant::now();
         // SAFETY: live component; both slices have `vrs.len()` elements.
-        let s =
-            unsafe { (self.fmu.fns.set_boolean)(self.comp, vrs.as_ptr(), vrs.len(), v.as_ptr()) };
-        self.check("fmi2SetBoolean", s, t)
+        let s = remote_or_local!(self, call, req, |l| unsafe {
+            (self.fmu.fns.set_boolean)(l.comp, vrs.as_ptr(), vrs.len(), v.as_ptr())
+        });
+        match s {
+            Ok(s) => self.check(call, s, t),
+            Err(r) => r.map(drop),
+        }
     }
 
     /// `fmi2SetString` of `vrs` to `values` (same length; NUL characters removed).
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
+        let call = "fmi2SetString";
+        if let Backend::Remote(r) = &mut self.backend {
+            let req = Request::SetString(Cow::Borrowed(vrs), values.iter().map(|s| Cow::Borrowed(*s)).collect());
+            return r.call(&req, call, &self.name, self.time, &mut self.stats).map(drop);
+        }
         let owned: Vec<CString> = values
             .iter()
             .map(|s| CString::new(s.replace('\0', "")).unwrap_or_default())
             .collect();
         let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        let comp = self.local_comp();
         let t = Instant::now();
         // SAFETY: live component; the C strings outlive the call (FMI copies them).
-        let s =
-            unsafe { (self.fmu.fns.set_string)(self.comp, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
-        self.check("fmi2SetString", s, t)
+        let s = unsafe { (self.fmu.fns.set_string)(comp, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
+        self.check(call, s, t)
     }
 
     /// `fmi2SetRealInputDerivatives` for derivative `order` of each input.
@@ -457,21 +688,20 @@ impl Instance {
         values: &[f64],
     ) -> Result<(), CallError> {
         assert!(vrs.len() == orders.len() && vrs.len() == values.len());
+        let call = "fmi2SetRealInputDerivatives";
         let Some(f) = self.fmu.fns.set_real_input_derivatives else {
-            return Err(self.not_provided("fmi2SetRealInputDerivatives"));
+            return Err(self.not_provided(call));
         };
         let t = Instant::now();
+        let req = Request::SetRealInputDerivatives(Cow::Borrowed(vrs), Cow::Borrowed(orders), Cow::Borrowed(values));
         // SAFETY: live component; all slices have `vrs.len()` elements.
-        let s = unsafe {
-            f(
-                self.comp,
-                vrs.as_ptr(),
-                vrs.len(),
-                orders.as_ptr(),
-                values.as_ptr(),
-            )
-        };
-        self.check("fmi2SetRealInputDerivatives", s, t)
+        let s = remote_or_local!(self, call, req, |l| unsafe {
+            f(l.comp, vrs.as_ptr(), vrs.len(), orders.as_ptr(), values.as_ptr())
+        });
+        match s {
+            Ok(s) => self.check(call, s, t),
+            Err(r) => r.map(drop),
+        }
     }
 
     /// `fmi2GetDirectionalDerivative`: `out = J[unknowns, knowns] * seed`.
@@ -483,14 +713,16 @@ impl Instance {
         out: &mut [f64],
     ) -> Result<(), CallError> {
         assert!(seed.len() == knowns.len() && out.len() == unknowns.len());
+        let call = "fmi2GetDirectionalDerivative";
         let Some(f) = self.fmu.fns.get_directional_derivative else {
-            return Err(self.not_provided("fmi2GetDirectionalDerivative"));
+            return Err(self.not_provided(call));
         };
         let t = Instant::now();
+        let req = Request::DirectionalDerivative(Cow::Borrowed(unknowns), Cow::Borrowed(knowns), Cow::Borrowed(seed));
         // SAFETY: live component; slice lengths as passed.
-        let s = unsafe {
+        let s = remote_or_local!(self, call, req, |l| unsafe {
             f(
-                self.comp,
+                l.comp,
                 unknowns.as_ptr(),
                 unknowns.len(),
                 knowns.as_ptr(),
@@ -498,8 +730,17 @@ impl Instance {
                 seed.as_ptr(),
                 out.as_mut_ptr(),
             )
-        };
-        self.check("fmi2GetDirectionalDerivative", s, t)
+        });
+        match s {
+            Ok(s) => self.check(call, s, t),
+            Err(r) => match r? {
+                Payload::Reals(v) if v.len() == out.len() => {
+                    out.copy_from_slice(&v);
+                    Ok(())
+                }
+                _ => Err(self.unexpected(call)),
+            },
+        }
     }
 
     fn not_provided(&self, call: &'static str) -> CallError {
@@ -516,18 +757,31 @@ impl Instance {
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), CallError> {
         self.time = t;
         let start = Instant::now();
+        let call = "fmi2DoStep";
         // SAFETY: live component.
-        let s = unsafe { (self.fmu.fns.do_step)(self.comp, t, h, ffi::FMI2_FALSE) };
-        self.check("fmi2DoStep", s, start)
+        let s = remote_or_local!(self, call, Request::DoStep { t, h }, |l| unsafe {
+            (self.fmu.fns.do_step)(l.comp, t, h, ffi::FMI2_FALSE)
+        });
+        match s {
+            Ok(s) => self.check(call, s, start),
+            Err(r) => r.map(drop),
+        }
     }
 
     /// After a discarded step: did the slave ask to terminate (`fmi2Terminated`)?
     pub fn terminated(&mut self) -> bool {
-        let mut b: ffi::fmi2Boolean = ffi::FMI2_FALSE;
-        // SAFETY: live component; `b` is a valid out-pointer.
-        let s =
-            unsafe { (self.fmu.fns.get_boolean_status)(self.comp, ffi::FMI2_TERMINATED, &mut b) };
-        s == ffi::FMI2_OK && b == ffi::FMI2_TRUE
+        match &mut self.backend {
+            Backend::Remote(r) => matches!(
+                r.call(&Request::Terminated, "fmi2GetBooleanStatus", &self.name, self.time, &mut self.stats),
+                Ok(Payload::Flag(true))
+            ),
+            Backend::Local(l) => {
+                let mut b: ffi::fmi2Boolean = ffi::FMI2_FALSE;
+                // SAFETY: live component; `b` is a valid out-pointer.
+                let s = unsafe { (self.fmu.fns.get_boolean_status)(l.comp, ffi::FMI2_TERMINATED, &mut b) };
+                s == ffi::FMI2_OK && b == ffi::FMI2_TRUE
+            }
+        }
     }
 
     /// Whether this instance can save and restore its state.
@@ -537,54 +791,73 @@ impl Instance {
             && self.fmu.fns.set_fmu_state.is_some()
     }
 
-    /// Save the current state into `slot` (reusing the slot's FMU state).
+    /// Save the current state into `slot` (reusing the slot's FMU state; an
+    /// isolated unit's states stay in its host).
     pub fn save_state(&mut self, slot: usize) -> Result<(), CallError> {
+        let call = "fmi2GetFMUstate";
         let Some(f) = self.fmu.fns.get_fmu_state else {
-            return Err(self.not_provided("fmi2GetFMUstate"));
+            return Err(self.not_provided(call));
         };
-        while self.states.len() <= slot {
-            self.states.push(std::ptr::null_mut());
-        }
         let t = Instant::now();
-        // SAFETY: live component; the slot holds NULL or a state this component gave us
-        // (FMI 2.0 sec. 2.1.8: a non-NULL pointer is updated in place).
-        let s = unsafe { f(self.comp, &mut self.states[slot]) };
-        self.check("fmi2GetFMUstate", s, t)
+        let s = match &mut self.backend {
+            Backend::Remote(r) => {
+                let slot = u32::try_from(slot).unwrap_or(u32::MAX);
+                return r.call(&Request::SaveState(slot), call, &self.name, self.time, &mut self.stats).map(drop);
+            }
+            Backend::Local(l) => {
+                while l.states.len() <= slot {
+                    l.states.push(std::ptr::null_mut());
+                }
+                // SAFETY: live component; the slot holds NULL or a state this component gave us
+                // (FMI 2.0 sec. 2.1.8: a non-NULL pointer is updated in place).
+                unsafe { f(l.comp, &mut l.states[slot]) }
+            }
+        };
+        self.check(call, s, t)
     }
 
     /// Restore the state saved in `slot`.
     pub fn restore_state(&mut self, slot: usize) -> Result<(), CallError> {
+        let call = "fmi2SetFMUstate";
         let Some(f) = self.fmu.fns.set_fmu_state else {
-            return Err(self.not_provided("fmi2SetFMUstate"));
+            return Err(self.not_provided(call));
         };
-        let state = self
-            .states
-            .get(slot)
-            .copied()
-            .unwrap_or(std::ptr::null_mut());
-        if state.is_null() {
-            return Err(self.not_provided("fmi2SetFMUstate (no state saved)"));
-        }
         let t = Instant::now();
-        // SAFETY: live component; `state` was created by fmi2GetFMUstate of this component.
-        let s = unsafe { f(self.comp, state) };
-        self.check("fmi2SetFMUstate", s, t)
+        let s = match &mut self.backend {
+            Backend::Remote(r) => {
+                let slot = u32::try_from(slot).unwrap_or(u32::MAX);
+                return r.call(&Request::RestoreState(slot), call, &self.name, self.time, &mut self.stats).map(drop);
+            }
+            Backend::Local(l) => {
+                let state = l.states.get(slot).copied().unwrap_or(std::ptr::null_mut());
+                if state.is_null() {
+                    return Err(self.not_provided("fmi2SetFMUstate (no state saved)"));
+                }
+                // SAFETY: live component; `state` was created by fmi2GetFMUstate of this component.
+                unsafe { f(l.comp, state) }
+            }
+        };
+        self.check(call, s, t)
     }
 }
 
 impl Drop for Instance {
     fn drop(&mut self) {
+        // A remote instance is freed by its host when its pipe closes (`Remote`'s `Drop`).
+        let Backend::Local(l) = &mut self.backend else {
+            return;
+        };
         if let Some(free) = self.fmu.fns.free_fmu_state {
-            for st in &mut self.states {
+            for st in &mut l.states {
                 if !st.is_null() {
                     // SAFETY: the state belongs to this live component and is freed once.
-                    unsafe { free(self.comp, st) };
+                    unsafe { free(l.comp, st) };
                     *st = std::ptr::null_mut();
                 }
             }
         }
         // SAFETY: `comp` came from fmi2Instantiate and is freed exactly once; the
         // callbacks and the sink are dropped after this call (fields drop after `drop`).
-        unsafe { (self.fmu.fns.free_instance)(self.comp) };
+        unsafe { (self.fmu.fns.free_instance)(l.comp) };
     }
 }

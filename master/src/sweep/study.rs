@@ -87,6 +87,9 @@ pub struct Study {
     pub set: Vec<String>,
     /// `--stop`, if given.
     pub stop: Option<f64>,
+    /// `--isolate-all`: every point runs every unit in its own host process.
+    #[serde(default)]
+    pub isolate_all: bool,
     /// The design.
     pub design: DesignSpec,
     /// The response the comparison picks the best point by (`min:NAME` / `max:NAME`).
@@ -142,6 +145,9 @@ impl Study {
         if let Some(t) = self.stop {
             a.push("--stop".into());
             a.push(t.to_string().into());
+        }
+        if self.isolate_all {
+            a.push("--isolate-all".into());
         }
         a
     }
@@ -270,6 +276,7 @@ mod tests {
             out: out.to_path_buf(),
             set: vec!["m1.c=1".into()],
             stop: Some(2.0),
+            isolate_all: false,
             design: DesignSpec { vary: vec!["m1.k=1,2".into()], samples: None, sampling: Sampling::Lhs, seed: 0, parameters: vec!["m1.k".into()] },
             best: None,
             backend: Backend::Local,

@@ -10,13 +10,19 @@
 //! - `jump_time`, `jump`: output `y` jumps by `jump` when a step passes `jump_time`
 //!   (a discontinuity for the error control);
 //! - `gain`, `offset`: the direct-feedthrough output `z = gain * u + offset`, for
-//!   algebraic-loop tests (two instances in a loop converge when |gain1 gain2| < 1).
+//!   algebraic-loop tests (two instances in a loop converge when |gain1 gain2| < 1);
+//! - `crash_time` with `crash_kind`: the `fmi2DoStep` that would pass this time
+//!   brings the process down, as foreign code can, for the isolation tests:
+//!   `"segfault"` (a real invalid memory access: SIGSEGV), `"abort"` (SIGABRT),
+//!   `"exit"` (`exit(3)`), `"hang"` (never returns); `"leak"` instead allocates
+//!   and never frees [`LEAK_BYTES`] (touched, so resident) in every step from then on.
 //!
 //! Output `y` is the integral of `1 + u` (no feedthrough), so results are checkable.
 //! Never panics.
 
-#![forbid(unsafe_code)]
-use fmu_export::{declare_variables, real, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError};
+// `unsafe` only for the deliberate segfault of `crash_kind = "segfault"`.
+#![deny(unsafe_code)]
+use fmu_export::{declare_variables, real, string, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError};
 
 declare_variables! {
     pub fn variables;
@@ -27,6 +33,8 @@ declare_variables! {
     TERMINATE_TIME = real("terminate_time").parameter().start(-1.0).unit("s").describe("ask to stop at this time");
     JUMP_TIME = real("jump_time").parameter().start(-1.0).unit("s").describe("y jumps by `jump` at this time");
     JUMP = real("jump").parameter().start(0.0).describe("size of the jump of y");
+    CRASH_TIME = real("crash_time").parameter().start(-1.0).unit("s").describe("crash (crash_kind) when passing this time");
+    CRASH_KIND = string("crash_kind").parameter().start_str("segfault").describe("segfault | abort | exit | hang | leak");
     GAIN = real("gain").parameter().start(0.0).describe("z = gain * u + offset");
     OFFSET = real("offset").parameter().start(0.0).describe("z = gain * u + offset");
     U = real("u").input().start(0.0).describe("input");
@@ -43,10 +51,70 @@ pub struct Faulty {
     terminate_time: f64,
     jump_time: f64,
     jump: f64,
+    crash_time: f64,
+    crash_kind: Crash,
     gain: f64,
     offset: f64,
     y: f64,
     nan: bool,
+}
+
+/// Bytes leaked per step by `crash_kind = "leak"` (1 MiB).
+pub const LEAK_BYTES: usize = 1 << 20;
+
+/// What `crash_time` does.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum Crash {
+    /// An invalid memory access (SIGSEGV).
+    Segfault,
+    /// `abort()` (SIGABRT).
+    Abort,
+    /// `exit(3)`.
+    Exit,
+    /// Never return from `fmi2DoStep`.
+    Hang,
+    /// Leak [`LEAK_BYTES`] per step.
+    Leak,
+}
+
+impl Crash {
+    fn parse(s: &str) -> Option<Crash> {
+        Some(match s {
+            "segfault" => Crash::Segfault,
+            "abort" => Crash::Abort,
+            "exit" => Crash::Exit,
+            "hang" => Crash::Hang,
+            "leak" => Crash::Leak,
+            _ => return None,
+        })
+    }
+}
+
+/// Do what `kind` says, now.
+fn crash(kind: Crash) {
+    match kind {
+        Crash::Segfault => {
+            // A non-null, aligned address in the never-mapped first page.
+            let p = 16usize as *mut u32;
+            // SAFETY: deliberately unsound: this write is the segfault the isolation
+            // tests need (a real invalid access, not a raised signal). Only reached
+            // with `crash_kind = "segfault"` past `crash_time`.
+            #[allow(unsafe_code)]
+            unsafe {
+                std::ptr::write_volatile(p, 1)
+            };
+        }
+        Crash::Abort => std::process::abort(),
+        Crash::Exit => std::process::exit(3),
+        Crash::Hang => loop {
+            std::thread::sleep(std::time::Duration::from_secs(1));
+        },
+        Crash::Leak => {
+            // Written, so that the pages are resident; never freed.
+            let v = vec![1u8; LEAK_BYTES];
+            std::hint::black_box(v.leak());
+        }
+    }
 }
 
 fn armed(t: f64) -> bool {
@@ -74,6 +142,12 @@ impl Unit for Faulty {
             terminate_time: store.real(TERMINATE_TIME),
             jump_time: store.real(JUMP_TIME),
             jump: store.real(JUMP),
+            crash_time: store.real(CRASH_TIME),
+            crash_kind: Crash::parse(store.string(CRASH_KIND)).ok_or_else(|| UnitError::Parameter {
+                name: "crash_kind".into(),
+                value: store.string(CRASH_KIND).into(),
+                reason: "must be segfault, abort, exit, hang or leak".into(),
+            })?,
             gain: store.real(GAIN),
             offset: store.real(OFFSET),
             y: 0.0,
@@ -102,6 +176,9 @@ impl Unit for Faulty {
         let end = time + h;
         // A small tolerance so that a step ending exactly on the time counts as reaching it.
         let reaches = |t: f64| armed(t) && end >= t - 1e-12 * t.abs().max(1.0);
+        if armed(self.crash_time) && end > self.crash_time {
+            crash(self.crash_kind);
+        }
         if armed(self.error_time) && end > self.error_time {
             return Err(UnitError::Other(format!(
                 "deliberate failure: error_time = {} s reached",
@@ -140,6 +217,18 @@ mod tests {
     #[test]
     fn spec_is_valid() {
         fmu_export::testing::check_spec(&Faulty::spec()).unwrap();
+    }
+
+    #[test]
+    fn a_leak_past_crash_time_steps_on_and_a_bad_kind_is_refused() {
+        let mut h = Harness::<Faulty>::new(|s| {
+            s.set_real(CRASH_TIME, 0.05);
+            s.set_string(CRASH_KIND, "leak");
+        })
+        .unwrap();
+        assert_eq!(h.step(0.1).unwrap(), StepOutcome::Completed);
+        assert_eq!(h.store.real(Y), 0.1);
+        assert!(Harness::<Faulty>::new(|s| s.set_string(CRASH_KIND, "melt")).is_err());
     }
 
     #[test]

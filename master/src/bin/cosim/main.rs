@@ -36,6 +36,9 @@ enum Cmd {
         /// For an SSP system: a TOML file with [simulation], [algorithm], [output], [[coupling]] (replaces the archive's own).
         #[arg(long, value_name = "SIDECAR.toml")]
         algorithm: Option<PathBuf>,
+        /// Run every unit in its own host process (as `isolate = true` on each [[unit]]).
+        #[arg(long)]
+        isolate_all: bool,
     },
     /// Validate a scenario (or an SSP system) without running it.
     Check {
@@ -45,6 +48,9 @@ enum Cmd {
         /// For an SSP system: the sidecar of run settings, as for `run`.
         #[arg(long, value_name = "SIDECAR.toml")]
         algorithm: Option<PathBuf>,
+        /// Instantiate every unit in its own host process, as `run --isolate-all` would.
+        #[arg(long)]
+        isolate_all: bool,
     },
     /// List an FMU's variables and capabilities, or an SSP system's components and connections.
     Inspect { fmu: PathBuf },
@@ -74,12 +80,15 @@ fn read_scenario(scenario: &Path, sidecar: Option<&Path>) -> Result<Scenario, St
     Scenario::load(scenario).map_err(|e| e.to_string())
 }
 
-pub(crate) fn load(scenario: &Path, set: &[String], stop: Option<f64>) -> Result<System, String> {
-    load_with(scenario, None, set, stop)
+pub(crate) fn load(scenario: &Path, set: &[String], stop: Option<f64>, isolate_all: bool) -> Result<System, String> {
+    load_with(scenario, None, set, stop, isolate_all)
 }
 
-fn load_with(scenario: &Path, sidecar: Option<&Path>, set: &[String], stop: Option<f64>) -> Result<System, String> {
+fn load_with(scenario: &Path, sidecar: Option<&Path>, set: &[String], stop: Option<f64>, isolate_all: bool) -> Result<System, String> {
     let mut s = read_scenario(scenario, sidecar)?;
+    if isolate_all {
+        s.isolate_all();
+    }
     for a in set {
         s.apply_set(a).map_err(|e| e.to_string())?;
     }
@@ -151,8 +160,9 @@ fn main() -> ExitCode {
             stop,
             verbose,
             algorithm,
+            isolate_all,
         } => {
-            let sys = match load_with(&scenario, algorithm.as_deref(), &set, stop) {
+            let sys = match load_with(&scenario, algorithm.as_deref(), &set, stop, isolate_all) {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("error: {e}");
@@ -260,7 +270,7 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         },
-        Cmd::Check { scenario, set, algorithm } => match load_with(&scenario, algorithm.as_deref(), &set, None) {
+        Cmd::Check { scenario, set, algorithm, isolate_all } => match load_with(&scenario, algorithm.as_deref(), &set, None, isolate_all) {
             Ok(sys) => {
                 for w in &sys.warnings {
                     eprintln!("warning: {w}");

@@ -28,6 +28,9 @@ pub struct SweepArgs {
     /// Override the stop time of every point [s].
     #[arg(long)]
     stop: Option<f64>,
+    /// Run every unit of every point in its own host process (passed to each point's `cosim run`).
+    #[arg(long)]
+    isolate_all: bool,
     /// Parallel runs (local: default the number of cores; slurm: at most this many tasks at once).
     #[arg(long)]
     jobs: Option<usize>,
@@ -116,8 +119,8 @@ pub fn main(a: SweepArgs) -> ExitCode {
         options: a.sbatch_option.clone(),
     };
     if let Some(out) = &a.resume {
-        if a.scenario.is_some() || !a.vary.is_empty() || a.samples.is_some() || !a.set.is_empty() || a.stop.is_some() {
-            return bad("--resume OUT takes the scenario, settings and design of the study in OUT: give no scenario, --vary, --samples, --set or --stop");
+        if a.scenario.is_some() || !a.vary.is_empty() || a.samples.is_some() || !a.set.is_empty() || a.stop.is_some() || a.isolate_all {
+            return bad("--resume OUT takes the scenario, settings and design of the study in OUT: give no scenario, --vary, --samples, --set, --stop or --isolate-all");
         }
         return resume(out, backend, &cli_slurm, &a);
     }
@@ -143,7 +146,7 @@ pub fn main(a: SweepArgs) -> ExitCode {
     let mut table = SlurmOptions::default();
     for (k, p) in settings.iter().enumerate() {
         let all: Vec<String> = a.set.iter().chain(p).cloned().collect();
-        match super::load(scenario, &all, a.stop) {
+        match super::load(scenario, &all, a.stop, a.isolate_all) {
             Ok(sys) if k == 0 => table = sys.scenario.sweep_slurm.clone(),
             Ok(_) => {}
             Err(e) => return bad(format!("point {}: {e}", sw::label(k, p))),
@@ -178,6 +181,7 @@ pub fn main(a: SweepArgs) -> ExitCode {
         out: study::absolute(&out),
         set: a.set.clone(),
         stop: a.stop,
+        isolate_all: a.isolate_all,
         design: DesignSpec { vary: a.vary.clone(), samples: a.samples, sampling, seed: a.seed, parameters },
         best: a.best.clone(),
         backend,

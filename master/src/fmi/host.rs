@@ -1,0 +1,195 @@
+//! The child's side of an isolated unit: the loop `cosim-host` runs. It
+//! loads one FMU, instantiates it in its own process with the in-process
+//! [`Instance`] (so every call, every check and every FMU state is exactly
+//! what an in-process unit would do), and answers the master's requests
+//! ([`super::protocol`]) over stdin and stdout until stdin ends.
+//!
+//! What keeps it honest and short-lived:
+//! - the protocol's stdout is a private copy of fd 1, and fd 1 itself is
+//!   pointed at stderr before the FMU is loaded, so whatever the FMU prints
+//!   lands on the master's stderr and never in a reply;
+//! - it asks for SIGKILL when its parent dies (`PR_SET_PDEATHSIG`) and checks
+//!   that the parent is still the master that started it; end of file on stdin
+//!   frees the instance and exits;
+//! - SIGINT and SIGTERM are caught and ignored: a Ctrl-C in the terminal (sent
+//!   to the whole process group) or a scheduler's SIGTERM is the master's to
+//!   handle; the master then ends the run and closes the pipe.
+//!
+//! Architecture invariant: no `unsafe` here; never panics on a request (a
+//! malformed or out-of-range request gets a failed reply); writes nothing but
+//! replies to the protocol pipe.
+
+#![deny(unsafe_code)]
+
+use super::instance::{CallError, FailStatus, Instance};
+use super::protocol::{self, Failed, FrameError, Payload, Reply, Request};
+use super::Fmu;
+use std::io::Write;
+use std::os::fd::AsFd;
+use std::process::ExitCode;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// The most FMU-state slots a host keeps (the master uses two or three).
+const MAX_SLOTS: u32 = 1024;
+
+/// `cosim-host --parent PID`: serve one isolated unit for the master `PID`.
+pub fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let parent = match args.as_slice() {
+        [flag, pid] if flag == "--parent" => pid.parse::<i32>().ok(),
+        _ => None,
+    };
+    let Some(parent) = parent else {
+        eprintln!("cosim-host: hosts one isolated FMU for `cosim` (`isolate = true`); cosim starts it as `cosim-host --parent PID`, with the requests on stdin");
+        return ExitCode::from(2);
+    };
+    #[cfg(target_os = "linux")]
+    {
+        if let Err(e) = nix::sys::prctl::set_pdeathsig(nix::sys::signal::Signal::SIGKILL) {
+            eprintln!("cosim-host: PR_SET_PDEATHSIG: {e} (the host ends when its pipe closes)");
+        }
+    }
+    if nix::unistd::getppid().as_raw() != parent {
+        // The master died before the death signal was armed.
+        return ExitCode::from(1);
+    }
+    let ignored = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        let _ = signal_hook::flag::register(sig, ignored.clone());
+    }
+    let out = match std::io::stdout().as_fd().try_clone_to_owned() {
+        Ok(fd) => std::fs::File::from(fd),
+        Err(e) => {
+            eprintln!("cosim-host: cannot duplicate stdout: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    if let Err(e) = nix::unistd::dup2_stdout(std::io::stderr()) {
+        eprintln!("cosim-host: cannot point stdout at stderr: {e}");
+        return ExitCode::from(1);
+    }
+    serve(&mut std::io::stdin().lock(), &mut std::io::BufWriter::new(out))
+}
+
+/// Answer requests from `input` on `output` until `input` ends.
+pub fn serve(input: &mut impl std::io::Read, output: &mut impl Write) -> ExitCode {
+    let mut buf = Vec::new();
+    let mut out_buf = Vec::new();
+    let mut inst: Option<Instance> = None;
+    loop {
+        match protocol::read_frame(input, &mut buf) {
+            Ok(()) => {}
+            Err(FrameError::Closed) => return ExitCode::SUCCESS,
+            Err(FrameError::Broken(e)) => {
+                eprintln!("cosim-host: {e}");
+                return ExitCode::from(3);
+            }
+        }
+        let reply = match protocol::decode::<Request>(&buf) {
+            Err(e) => {
+                eprintln!("cosim-host: {e}");
+                return ExitCode::from(3);
+            }
+            Ok(Request::Instantiate { dir, name, echo_log }) => {
+                let result = match (&inst, Fmu::load(&dir)) {
+                    (Some(_), _) => Err(failed("the host has an instance already")),
+                    (None, Err(e)) => Err(failed(&e.to_string())),
+                    (None, Ok(fmu)) => match Instance::new(fmu, &name, echo_log) {
+                        Ok(i) => {
+                            inst = Some(i);
+                            Ok(Payload::Done)
+                        }
+                        Err(e) => Err(Failed { status: FailStatus::Error, messages: e.messages }),
+                    },
+                };
+                let logs = inst.as_ref().map(|i| i.take_recent()).unwrap_or_default();
+                Reply { result, logs }
+            }
+            Ok(req) => match inst.as_mut() {
+                None => Reply { result: Err(failed("no instance: the first request must be Instantiate")), logs: vec![] },
+                Some(i) => {
+                    let result = call(i, req);
+                    Reply { result, logs: i.take_recent() }
+                }
+            },
+        };
+        if protocol::write(output, &reply, &mut out_buf).is_err() {
+            // The master is gone.
+            return ExitCode::from(1);
+        }
+    }
+}
+
+fn failed(why: &str) -> Failed {
+    Failed { status: FailStatus::Error, messages: vec![why.into()] }
+}
+
+fn same_len(a: usize, b: usize) -> Result<(), Failed> {
+    if a == b {
+        Ok(())
+    } else {
+        Err(failed(&format!("malformed request: {a} value references, {b} values")))
+    }
+}
+
+/// Make one call on the hosted instance.
+fn call(i: &mut Instance, req: Request) -> Result<Payload, Failed> {
+    let e = |e: CallError| Failed { status: e.status, messages: e.messages };
+    let done = |r: Result<(), CallError>| r.map(|_| Payload::Done).map_err(e);
+    match req {
+        Request::Instantiate { .. } => Err(failed("the host has an instance already")),
+        Request::SetupExperiment { tolerance, start, stop } => done(i.setup_experiment(tolerance, start, stop)),
+        Request::EnterInitializationMode => done(i.enter_initialization_mode()),
+        Request::ExitInitializationMode => done(i.exit_initialization_mode()),
+        Request::Terminate => done(i.terminate()),
+        Request::GetReal(vrs) => {
+            let mut out = vec![0.0; vrs.len()];
+            i.get_real(&vrs, &mut out).map(|_| Payload::Reals(out)).map_err(e)
+        }
+        Request::GetInteger(vrs) => {
+            let mut out = vec![0; vrs.len()];
+            i.get_integer(&vrs, &mut out).map(|_| Payload::Integers(out)).map_err(e)
+        }
+        Request::GetBoolean(vrs) => {
+            let mut out = vec![false; vrs.len()];
+            i.get_boolean(&vrs, &mut out).map(|_| Payload::Booleans(out)).map_err(e)
+        }
+        Request::GetString(vrs) => {
+            let mut out = vec![String::new(); vrs.len()];
+            i.get_string(&vrs, &mut out).map(|_| Payload::Strings(out)).map_err(e)
+        }
+        Request::SetReal(vrs, v) => {
+            same_len(vrs.len(), v.len())?;
+            done(i.set_real(&vrs, &v))
+        }
+        Request::SetInteger(vrs, v) => {
+            same_len(vrs.len(), v.len())?;
+            done(i.set_integer(&vrs, &v))
+        }
+        Request::SetBoolean(vrs, v) => {
+            same_len(vrs.len(), v.len())?;
+            done(i.set_boolean(&vrs, &v))
+        }
+        Request::SetString(vrs, v) => {
+            same_len(vrs.len(), v.len())?;
+            let v: Vec<&str> = v.iter().map(|s| s.as_ref()).collect();
+            done(i.set_string(&vrs, &v))
+        }
+        Request::SetRealInputDerivatives(vrs, orders, v) => {
+            same_len(vrs.len(), orders.len())?;
+            same_len(vrs.len(), v.len())?;
+            done(i.set_real_input_derivatives(&vrs, &orders, &v))
+        }
+        Request::DirectionalDerivative(unknowns, knowns, seed) => {
+            same_len(knowns.len(), seed.len())?;
+            let mut out = vec![0.0; unknowns.len()];
+            i.directional_derivative(&unknowns, &knowns, &seed, &mut out).map(|_| Payload::Reals(out)).map_err(e)
+        }
+        Request::DoStep { t, h } => done(i.do_step(t, h)),
+        Request::Terminated => Ok(Payload::Flag(i.terminated())),
+        Request::SaveState(slot) if slot < MAX_SLOTS => done(i.save_state(slot as usize)),
+        Request::RestoreState(slot) if slot < MAX_SLOTS => done(i.restore_state(slot as usize)),
+        Request::SaveState(slot) | Request::RestoreState(slot) => Err(failed(&format!("state slot {slot} out of range (at most {MAX_SLOTS})"))),
+    }
+}

@@ -1,0 +1,229 @@
+//! The messages between the master and `cosim-host`, the child process that
+//! hosts an isolated unit ([`super::remote`] is the master's side,
+//! [`super::host`] the child's), and their framing on the pipes.
+//!
+//! One [`Request`] per FMI call the master makes on an instance, answered by
+//! one [`Reply`] (the call's result and what the unit logged during it). A
+//! frame is a 4-byte little-endian length, then that many bytes of the
+//! message in `postcard` (the serde codec the FMU states already use; `f64`
+//! travels as its 8 bytes, so values cross bit for bit).
+//!
+//! Architecture invariant: plain data and framing; nothing here calls an FMU,
+//! spawns a process or decides anything about a run.
+
+#![deny(unsafe_code)]
+
+use super::instance::{FailStatus, LogMessage};
+use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
+use std::io::{Read, Write};
+use std::path::PathBuf;
+
+/// The largest frame either side accepts (a larger length is a broken peer).
+pub const MAX_FRAME: usize = 1 << 30;
+
+/// One call on the hosted instance. Borrowed slices on the master's side
+/// (nothing copied before encoding), owned on the host's.
+#[derive(Debug, Serialize, Deserialize)]
+pub enum Request<'a> {
+    /// The first message: load the FMU from its unpacked folder and `fmi2Instantiate` it.
+    Instantiate {
+        /// The unpacked FMU folder.
+        dir: PathBuf,
+        /// The instance name.
+        name: String,
+        /// Echo every log message to stderr (the host shares the master's stderr).
+        echo_log: bool,
+    },
+    /// `fmi2SetupExperiment`.
+    SetupExperiment {
+        /// Relative tolerance, if any.
+        tolerance: Option<f64>,
+        /// Start time, s.
+        start: f64,
+        /// Stop time, s, if any.
+        stop: Option<f64>,
+    },
+    /// `fmi2EnterInitializationMode`.
+    EnterInitializationMode,
+    /// `fmi2ExitInitializationMode`.
+    ExitInitializationMode,
+    /// `fmi2Terminate`.
+    Terminate,
+    /// `fmi2GetReal` of these value references.
+    GetReal(Cow<'a, [u32]>),
+    /// `fmi2GetInteger`.
+    GetInteger(Cow<'a, [u32]>),
+    /// `fmi2GetBoolean`.
+    GetBoolean(Cow<'a, [u32]>),
+    /// `fmi2GetString`.
+    GetString(Cow<'a, [u32]>),
+    /// `fmi2SetReal`.
+    SetReal(Cow<'a, [u32]>, Cow<'a, [f64]>),
+    /// `fmi2SetInteger`.
+    SetInteger(Cow<'a, [u32]>, Cow<'a, [i32]>),
+    /// `fmi2SetBoolean`.
+    SetBoolean(Cow<'a, [u32]>, Cow<'a, [bool]>),
+    /// `fmi2SetString`.
+    SetString(Cow<'a, [u32]>, Vec<Cow<'a, str>>),
+    /// `fmi2SetRealInputDerivatives`: value references, orders, values.
+    SetRealInputDerivatives(Cow<'a, [u32]>, Cow<'a, [i32]>, Cow<'a, [f64]>),
+    /// `fmi2GetDirectionalDerivative`: unknowns, knowns, seed.
+    DirectionalDerivative(Cow<'a, [u32]>, Cow<'a, [u32]>, Cow<'a, [f64]>),
+    /// `fmi2DoStep(t, h)`.
+    DoStep {
+        /// Communication point, s.
+        t: f64,
+        /// Step, s.
+        h: f64,
+    },
+    /// `fmi2GetBooleanStatus(fmi2Terminated)`.
+    Terminated,
+    /// `fmi2GetFMUstate` into this slot (the state stays in the host).
+    SaveState(u32),
+    /// `fmi2SetFMUstate` from this slot.
+    RestoreState(u32),
+}
+
+/// What a call returned.
+#[derive(Debug, Serialize, Deserialize)]
+pub enum Payload {
+    /// Nothing but success.
+    Done,
+    /// `fmi2GetReal` values.
+    Reals(Vec<f64>),
+    /// `fmi2GetInteger` values.
+    Integers(Vec<i32>),
+    /// `fmi2GetBoolean` values.
+    Booleans(Vec<bool>),
+    /// `fmi2GetString` values.
+    Strings(Vec<String>),
+    /// A yes/no answer (`Terminated`).
+    Flag(bool),
+}
+
+/// A call that failed in the host: the status and the unit's messages.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct Failed {
+    /// As [`super::CallError::status`].
+    pub status: FailStatus,
+    /// As [`super::CallError::messages`].
+    pub messages: Vec<String>,
+}
+
+/// The answer to one [`Request`].
+#[derive(Debug, Serialize, Deserialize)]
+pub struct Reply {
+    /// The call's result.
+    pub result: Result<Payload, Failed>,
+    /// What the unit logged during the call (not already in a [`Failed`]).
+    pub logs: Vec<LogMessage>,
+}
+
+/// Why a frame could not be read.
+#[derive(Debug)]
+pub enum FrameError {
+    /// The peer closed the pipe (before the first byte of a frame, or inside one).
+    Closed,
+    /// Reading failed, or the bytes are no message of ours.
+    Broken(String),
+}
+
+impl std::fmt::Display for FrameError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FrameError::Closed => write!(f, "the pipe closed"),
+            FrameError::Broken(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+/// Encode `msg` as one frame into `buf` (cleared first).
+pub fn encode<T: Serialize>(msg: &T, buf: &mut Vec<u8>) -> Result<(), String> {
+    buf.clear();
+    buf.extend_from_slice(&[0; 4]);
+    let mut out = postcard::to_extend(msg, std::mem::take(buf)).map_err(|e| e.to_string())?;
+    let n = out.len() - 4;
+    if n > MAX_FRAME {
+        return Err(format!("message of {n} bytes exceeds the {MAX_FRAME}-byte frame limit"));
+    }
+    out[..4].copy_from_slice(&(n as u32).to_le_bytes());
+    *buf = out;
+    Ok(())
+}
+
+/// Write one frame of `msg` (encoded in `buf`).
+pub fn write<T: Serialize>(w: &mut impl Write, msg: &T, buf: &mut Vec<u8>) -> Result<(), String> {
+    encode(msg, buf)?;
+    w.write_all(buf).and_then(|_| w.flush()).map_err(|e| e.to_string())
+}
+
+/// The length in a frame header, checked against [`MAX_FRAME`].
+pub fn frame_len(header: [u8; 4]) -> Result<usize, FrameError> {
+    let n = u32::from_le_bytes(header) as usize;
+    if n > MAX_FRAME {
+        return Err(FrameError::Broken(format!("frame of {n} bytes exceeds the limit")));
+    }
+    Ok(n)
+}
+
+/// Read one frame's bytes into `buf` from a blocking reader.
+pub fn read_frame(r: &mut impl Read, buf: &mut Vec<u8>) -> Result<(), FrameError> {
+    let mut header = [0u8; 4];
+    read_exact(r, &mut header)?;
+    let n = frame_len(header)?;
+    buf.clear();
+    buf.resize(n, 0);
+    read_exact(r, buf)
+}
+
+fn read_exact(r: &mut impl Read, buf: &mut [u8]) -> Result<(), FrameError> {
+    r.read_exact(buf).map_err(|e| match e.kind() {
+        std::io::ErrorKind::UnexpectedEof => FrameError::Closed,
+        _ => FrameError::Broken(e.to_string()),
+    })
+}
+
+/// Decode a frame's bytes.
+pub fn decode<'a, T: Deserialize<'a>>(bytes: &'a [u8]) -> Result<T, FrameError> {
+    postcard::from_bytes(bytes).map_err(|e| FrameError::Broken(format!("undecodable message: {e}")))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn requests_and_replies_round_trip_bit_for_bit() {
+        let vrs = [1u32, 7, 3];
+        let values = [f64::NAN, -0.0, 1.0 / 3.0];
+        let mut buf = Vec::new();
+        encode(&Request::SetReal(Cow::Borrowed(&vrs), Cow::Borrowed(&values)), &mut buf).unwrap();
+        let n = frame_len(buf[..4].try_into().unwrap()).unwrap();
+        assert_eq!(n, buf.len() - 4);
+        match decode::<Request>(&buf[4..]).unwrap() {
+            Request::SetReal(v, x) => {
+                assert_eq!(&*v, &vrs);
+                for (a, b) in x.iter().zip(&values) {
+                    assert_eq!(a.to_bits(), b.to_bits());
+                }
+            }
+            other => panic!("{other:?}"),
+        }
+        let reply = Reply { result: Err(Failed { status: FailStatus::Discard, messages: vec!["m".into()] }), logs: vec![] };
+        encode(&reply, &mut buf).unwrap();
+        let back: Reply = decode(&buf[4..]).unwrap();
+        assert!(matches!(back.result, Err(Failed { status: FailStatus::Discard, .. })));
+    }
+
+    #[test]
+    fn a_cut_or_oversized_frame_is_an_error_not_a_panic() {
+        let mut buf = Vec::new();
+        encode(&Request::DoStep { t: 0.5, h: 0.1 }, &mut buf).unwrap();
+        let mut cut = &buf[..buf.len() - 1];
+        assert!(matches!(read_frame(&mut cut, &mut Vec::new()), Err(FrameError::Closed)));
+        let mut huge: &[u8] = &[0xff, 0xff, 0xff, 0xff];
+        assert!(matches!(read_frame(&mut huge, &mut Vec::new()), Err(FrameError::Broken(_))));
+        assert!(decode::<Reply>(&[0xff, 0xff, 0xff]).is_err());
+    }
+}
