@@ -777,8 +777,11 @@ impl Instance {
             ),
             Backend::Local(l) => {
                 let mut b: ffi::fmi2Boolean = ffi::FMI2_FALSE;
+                let t = Instant::now();
                 // SAFETY: live component; `b` is a valid out-pointer.
                 let s = unsafe { (self.fmu.fns.get_boolean_status)(l.comp, ffi::FMI2_TERMINATED, &mut b) };
+                self.stats.time += t.elapsed();
+                *self.stats.counts.entry("fmi2GetBooleanStatus").or_insert(0) += 1;
                 s == ffi::FMI2_OK && b == ffi::FMI2_TRUE
             }
         }
