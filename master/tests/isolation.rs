@@ -8,7 +8,7 @@
 
 mod common;
 use common::*;
-use cosim::algorithm::{Master, Outcome, StepMode};
+use cosim::algorithm::{Master, Outcome};
 use cosim::fmi::{FailStatus, HostExit, Instance};
 use cosim::observer::Recorder;
 use cosim::scenario::Scenario;
@@ -462,4 +462,37 @@ fn sweep_passes_isolate_all_to_its_points() {
         assert_eq!(sum["status"], "completed", "{sum}");
         assert_eq!(sum["instances"]["f"]["isolated"], true, "{label}");
     }
+}
+
+#[test]
+fn a_failed_deferred_set_is_reported_under_its_own_name_at_the_next_call() {
+    // fmi2Set* calls are sent without waiting for their reply; a failure is
+    // reported by the next waited-for call, under the set's own name, time and
+    // messages, exactly as the in-process call reports it at once.
+    let d = tempfile::tempdir().unwrap();
+    let sys = build(d.path(), &faulty("", "isolate = true", 1.0), false);
+    let start = |i: &mut Instance| {
+        i.setup_experiment(None, 0.0, None).unwrap();
+        i.enter_initialization_mode().unwrap();
+        i.exit_initialization_mode().unwrap();
+        i.do_step(0.0, 0.25).unwrap();
+    };
+    let mut local = Instance::new(sys.units[0].fmu.clone(), "f", false).unwrap();
+    start(&mut local);
+    let expected = local.set_real(&[99_999], &[1.0]).unwrap_err();
+    let mut remote = Instance::for_unit(&sys.units[0], false).unwrap();
+    assert!(remote.is_isolated());
+    start(&mut remote);
+    assert!(remote.set_real(&[99_999], &[1.0]).is_ok(), "a set is not waited for");
+    let got = remote.do_step(0.25, 0.25).unwrap_err();
+    assert_eq!((got.call, got.status, got.time), (expected.call, expected.status, expected.time));
+    assert_eq!(got.call, "fmi2SetReal");
+    assert_eq!(got.messages, expected.messages);
+    assert!(!got.messages.is_empty());
+    // The host goes on answering afterwards (the unit's own state machine decides what it allows).
+    let mut y = [0.0];
+    let vr = sys.units[0].fmu.md.variables.iter().find(|v| v.name == "y").unwrap().vr;
+    let mut y_local = [0.0];
+    assert_eq!(remote.get_real(&[vr], &mut y).is_ok(), local.get_real(&[vr], &mut y_local).is_ok());
+    assert_eq!(y[0].to_bits(), y_local[0].to_bits());
 }

@@ -77,6 +77,8 @@ pub fn serve(input: &mut impl std::io::Read, output: &mut impl Write) -> ExitCod
     let mut buf = Vec::new();
     let mut out_buf = Vec::new();
     let mut inst: Option<Instance> = None;
+    // After a failed deferred request ([`Request::deferred`]): skip requests until the next waited-for one.
+    let mut skipping = false;
     loop {
         match protocol::read_frame(input, &mut buf) {
             Ok(()) => {}
@@ -106,10 +108,17 @@ pub fn serve(input: &mut impl std::io::Read, output: &mut impl Write) -> ExitCod
                 let logs = inst.as_ref().map(|i| i.take_recent()).unwrap_or_default();
                 Reply { result, logs }
             }
+            Ok(req) if skipping => {
+                // A deferred call failed: make no call until the master has heard of it.
+                skipping = req.deferred();
+                Reply { result: Err(failed("not made: an earlier call failed")), logs: vec![] }
+            }
             Ok(req) => match inst.as_mut() {
                 None => Reply { result: Err(failed("no instance: the first request must be Instantiate")), logs: vec![] },
                 Some(i) => {
+                    let deferred = req.deferred();
                     let result = call(i, req);
+                    skipping = deferred && result.is_err();
                     Reply { result, logs: i.take_recent() }
                 }
             },

@@ -85,6 +85,25 @@ pub enum Request<'a> {
     RestoreState(u32),
 }
 
+impl Request<'_> {
+    /// Whether the master sends this request without waiting for its reply:
+    /// the `fmi2Set*` calls, whose replies carry nothing but success. Their
+    /// replies are read, in order, before the reply of the next request that
+    /// is waited for; a failed one is reported then, under its own call name
+    /// and time, and the host makes no further call until that next waited-for
+    /// request (so the FMU sees exactly the calls it would see in-process).
+    pub fn deferred(&self) -> bool {
+        matches!(
+            self,
+            Request::SetReal(..)
+                | Request::SetInteger(..)
+                | Request::SetBoolean(..)
+                | Request::SetString(..)
+                | Request::SetRealInputDerivatives(..)
+        )
+    }
+}
+
 /// What a call returned.
 #[derive(Debug, Serialize, Deserialize)]
 pub enum Payload {

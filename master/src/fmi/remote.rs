@@ -1,8 +1,10 @@
 //! The master's side of an isolated unit (`isolate = true`, `--isolate-all`):
 //! the FMU runs in a child process, `cosim-host` ([`super::host`]), and every
 //! call on the [`super::Instance`] becomes one request and one reply over the
-//! child's stdin and stdout ([`super::protocol`]). FMU states stay in the
-//! host, one per slot, so rollback works as in-process.
+//! child's stdin and stdout ([`super::protocol`]); the `fmi2Set*` calls are
+//! sent without waiting ([`Request::deferred`]) and answered with the next
+//! call that is waited for. FMU states stay in the host, one per slot, so
+//! rollback works as in-process.
 //!
 //! When the host dies during a call (a segfault, an abort, `exit()` in the
 //! FMU's code) the call returns a [`CallError`] with
@@ -49,6 +51,17 @@ pub struct Remote {
     /// Log messages forwarded from the host since the last `take_recent`.
     recent: Mutex<Vec<LogMessage>>,
     buf: Vec<u8>,
+    /// Deferred requests sent but not yet answered: their call and time.
+    pending: std::collections::VecDeque<(&'static str, f64)>,
+}
+
+/// A failed call, before it becomes a [`CallError`] (a deferred call's failure
+/// carries that call's name and time).
+struct Fail {
+    call: &'static str,
+    time: f64,
+    status: FailStatus,
+    messages: Vec<String>,
 }
 
 /// Where the host executable is: `$COSIM_HOST`, else `cosim-host` beside the
@@ -101,6 +114,7 @@ impl Remote {
             dead: None,
             recent: Mutex::new(Vec::new()),
             buf: Vec::new(),
+            pending: Default::default(),
         };
         let req = Request::Instantiate { dir: dir.to_path_buf(), name: name.into(), echo_log };
         match r.exchange(&req) {
@@ -118,7 +132,9 @@ impl Remote {
         self.child.id()
     }
 
-    /// Make `call` in the host. Counts the call and its round-trip time in `stats`.
+    /// Make `call` in the host. Counts the call and its time in `stats` (the
+    /// round trip; for a deferred `fmi2Set*`, [`Request::deferred`], the write:
+    /// its reply is read with the next waited-for call's, which reports its failure).
     pub fn call(
         &mut self,
         req: &Request,
@@ -128,17 +144,48 @@ impl Remote {
         stats: &mut CallStats,
     ) -> Result<Payload, CallError> {
         let started = Instant::now();
-        let r = self.exchange(req);
+        let r = self.round_trip(req, call, time);
         stats.time += started.elapsed();
         *stats.counts.entry(call).or_insert(0) += 1;
-        let fail = |status, messages| CallError { instance: instance.into(), call, status, time, messages };
-        match r {
+        r.map_err(|f| CallError { instance: instance.into(), call: f.call, status: f.status, time: f.time, messages: f.messages })
+    }
+
+    fn round_trip(&mut self, req: &Request, call: &'static str, time: f64) -> Result<Payload, Fail> {
+        let lost = |me: &Self, call, time, status| Fail { call, time, status, messages: me.take_recent().into_iter().map(|m| m.message).collect() };
+        if let Some(s) = self.dead {
+            return Err(Fail { call, time, status: s, messages: vec![] });
+        }
+        if self.send(req).is_err() {
+            // The host closed its stdin: it is exiting or gone (blame the oldest unanswered call).
+            let (c, t) = self.pending.front().copied().unwrap_or((call, time));
+            self.pending.clear();
+            let s = self.reap();
+            return Err(lost(self, c, t, s));
+        }
+        if req.deferred() {
+            self.pending.push_back((call, time));
+            return Ok(Payload::Done);
+        }
+        let mut first: Option<Fail> = None;
+        while let Some((c, t)) = self.pending.pop_front() {
+            match self.receive() {
+                Ok(Reply { result: Ok(_), logs }) => self.push_logs(logs),
+                Ok(Reply { result: Err(f), .. }) => {
+                    first.get_or_insert(Fail { call: c, time: t, status: f.status, messages: f.messages });
+                }
+                Err(s) => {
+                    self.pending.clear();
+                    return Err(lost(self, c, t, s));
+                }
+            }
+        }
+        match self.receive() {
             Ok(Reply { result: Ok(p), logs }) => {
                 self.push_logs(logs);
-                Ok(p)
+                first.map_or(Ok(p), Err)
             }
-            Ok(Reply { result: Err(f), .. }) => Err(fail(f.status, f.messages)),
-            Err(status) => Err(fail(status, self.take_recent().into_iter().map(|m| m.message).collect())),
+            Ok(Reply { result: Err(f), .. }) => Err(first.unwrap_or(Fail { call, time, status: f.status, messages: f.messages })),
+            Err(s) => Err(lost(self, call, time, s)),
         }
     }
 
@@ -160,19 +207,25 @@ impl Remote {
         }
     }
 
-    /// One request and its reply; `Err`: the host is gone (or was killed), and why.
+    /// One request and its reply (the first request, `Instantiate`, nothing pending).
     fn exchange(&mut self, req: &Request) -> Result<Reply, FailStatus> {
-        if let Some(s) = self.dead {
-            return Err(s);
-        }
-        let written = match self.to.as_mut() {
-            Some(to) => protocol::write(to, req, &mut self.buf),
-            None => Err("pipe closed".into()),
-        };
-        if written.is_err() {
-            // The host closed its stdin: it is exiting or gone.
+        if self.send(req).is_err() {
             return Err(self.reap());
         }
+        self.receive()
+    }
+
+    /// Write one request.
+    fn send(&mut self, req: &Request) -> Result<(), String> {
+        match self.to.as_mut() {
+            Some(to) => protocol::write(to, req, &mut self.buf),
+            None => Err("pipe closed".into()),
+        }
+    }
+
+    /// Read one reply, waiting at most `timeout` for it; `Err`: the host is
+    /// gone (or was killed), and why.
+    fn receive(&mut self) -> Result<Reply, FailStatus> {
         let deadline = self.timeout.map(|t| Instant::now() + t);
         let mut header = [0u8; 4];
         let got = self.read_exact(&mut header, deadline).and_then(|_| {
