@@ -201,8 +201,11 @@ fn build(dir: &Path, text: &str, isolate: bool) -> System {
     System::build(s).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// Each unit's calls per FMI function.
+type Calls = Vec<(String, std::collections::BTreeMap<&'static str, u64>)>;
+
 /// Run, giving the outcome, the recorded values and each unit's call counts.
-fn run_counted(sys: &System) -> (Outcome, Recorder, Vec<(String, std::collections::BTreeMap<&'static str, u64>)>) {
+fn run_counted(sys: &System) -> (Outcome, Recorder, Calls) {
     let mode = cosim::run::scenario_mode(sys);
     let mut m = Master::new(sys, mode, false).unwrap_or_else(|e| panic!("{e}"));
     let mut rec = Recorder::default();
@@ -214,7 +217,7 @@ fn run_counted(sys: &System) -> (Outcome, Recorder, Vec<(String, std::collection
 
 /// In-process and isolated runs of `text` give the same steps, rejections,
 /// calls and values, bit for bit; returns the in-process outcome and calls.
-fn assert_isolated_identical(text: &str) -> (Outcome, Vec<(String, std::collections::BTreeMap<&'static str, u64>)>) {
+fn assert_isolated_identical(text: &str) -> (Outcome, Calls) {
     let d = tempfile::tempdir().unwrap();
     let (o1, r1, c1) = run_counted(&build(d.path(), text, false));
     let (o2, r2, c2) = run_counted(&build(d.path(), text, true));
