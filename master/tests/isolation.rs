@@ -499,3 +499,34 @@ fn a_failed_deferred_set_is_reported_under_its_own_name_at_the_next_call() {
     assert_eq!(remote.get_real(&[vr], &mut y).is_ok(), local.get_real(&[vr], &mut y_local).is_ok());
     assert_eq!(y[0].to_bits(), y_local[0].to_bits());
 }
+
+#[test]
+fn ctrl_c_to_the_whole_process_group_interrupts_an_isolated_run_cleanly() {
+    // A terminal's Ctrl-C reaches every process of the foreground group: the
+    // hosts ignore it, the master ends the run at the next communication point.
+    use std::os::unix::process::CommandExt;
+    let d = tempfile::tempdir().unwrap();
+    let s = d.path().join("osc.toml");
+    std::fs::write(&s, oscillator(1e6, "step = 0.001", "", "", "interval = 1.0")).unwrap();
+    let out = d.path().join("out");
+    let mut master = std::process::Command::new(env!("CARGO_BIN_EXE_cosim"))
+        .env("COSIM_CACHE_DIR", cache_dir())
+        .args(["run", s.to_str().unwrap(), "--isolate-all", "--out", out.to_str().unwrap()])
+        .stderr(std::process::Stdio::null())
+        .process_group(0)
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while children(master.id()).len() < 2 || !out.join("results.csv").exists() {
+        assert!(Instant::now() < deadline, "the hosts did not start");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let group = nix::unistd::Pid::from_raw(-(master.id() as i32));
+    nix::sys::signal::kill(group, nix::sys::signal::Signal::SIGINT).unwrap();
+    let st = master.wait().unwrap();
+    assert_eq!(st.code(), Some(130), "{st:?}");
+    let sum = summary(&out);
+    assert_eq!(sum["status"], "interrupted", "{sum}");
+    assert_eq!(sum["interrupted_by"]["signal"], "SIGINT");
+}
