@@ -320,14 +320,279 @@ fn slurm_refuses_an_unknown_partition_with_its_message() -> Result<(), Failed> {
     Ok(())
 }
 
+/// A 2-point study of the test oscillator that runs until something ends it
+/// (`--stop 1e5`: 10^7 steps), held at submission. Task 0 is cancelled while
+/// pending: it leaves the queue without having started; task 1 is released and, once
+/// running, killed by SIGKILL (what a node failure does to it: no summary, no exit
+/// code). `status` says `failed` with "left the Slurm queue without a result" for
+/// both (never started / killed), the aggregation job still runs and writes the same
+/// into sweep.json, and `--resume` would rerun both.
+fn slurm_tasks_that_left_the_queue_without_a_result_are_failed() -> Result<(), Failed> {
+    let c = cluster()?;
+    let d = tempfile::tempdir()?;
+    let s = scenario(d.path());
+    let out = d.path().join("study");
+    let o = out.to_str().unwrap();
+    let (code, _, err) = cosim(c, &["sweep", &s, "--vary", "m1.k=1,2", "--stop", "1e5", "--out", o, "--backend", "slurm", "--time", "10", "--sbatch-option=--hold"]);
+    check(code == 0, || format!("submission: {err}"))?;
+    let study = json(&out.join("study.json"));
+    let (array, agg) = (study["submissions"][0]["array_job"].as_str().unwrap().to_string(), study["submissions"][0]["aggregate_job"].as_str().unwrap().to_string());
+    c.slurm("scancel", &[&format!("{array}_0")]);
+    let t0 = Instant::now();
+    loop {
+        let (_, status, _) = cosim(c, &["sweep", "status", o]);
+        if status.contains("2 points: 1 pending, 1 failed") {
+            let line = status.lines().find(|l| l.starts_with("failed")).unwrap_or_default();
+            check(line.contains("m1.k=1") && line.contains("left the Slurm queue without a result: it never started"), || format!("cancelled while pending: {status}"))?;
+            break;
+        }
+        check(t0.elapsed() < Duration::from_secs(60), || format!("the cancelled task is not shown as failed: {status}"))?;
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    c.slurm("scontrol", &["release", &array]);
+    let point1 = out.join("m1.k=2");
+    let t0 = Instant::now();
+    while !(c.slurm("squeue", &["-h", "-j", &format!("{array}_1"), "-o", "%T"]).trim() == "RUNNING" && point1.join("results.csv").exists()) {
+        check(t0.elapsed() < Duration::from_secs(120), || format!("task 1 does not run\n{}", c.logs()))?;
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let (_, status, _) = cosim(c, &["sweep", "status", o]);
+    check(status.contains("2 points: 1 running, 1 failed"), || format!("task 1 running: {status}"))?;
+    // SIGKILL to every process of the task (the batch step included).
+    c.slurm("scancel", &["--signal=KILL", &format!("{array}_1")]);
+    c.slurm("scontrol", &["release", &agg]);
+    let t0 = Instant::now();
+    while !c.slurm("squeue", &["-h", "-j", &format!("{array},{agg}")]).trim().is_empty() {
+        check(t0.elapsed() < Duration::from_secs(120), || format!("the study did not end\n{}", c.logs()))?;
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    check(!point1.join("summary.json").exists() && !point1.join("exit_code").exists(), || "the killed task wrote a result".into())?;
+    let (_, status, _) = cosim(c, &["sweep", "status", o]);
+    check(status.contains("2 points: 2 failed"), || format!("after the kill: {status}"))?;
+    let killed = status.lines().find(|l| l.contains("m1.k=2")).unwrap_or_default();
+    check(killed.contains("left the Slurm queue without a result: the run was killed"), || format!("killed task: {status}"))?;
+    let sweep = json(&out.join("sweep.json"));
+    check(sweep["aggregated_by_slurm_job"] == agg.as_str() && sweep["failed"] == 2, || format!("{sweep}"))?;
+    for p in sweep["points"].as_array().unwrap() {
+        check(p["state"] == "failed" && p["error"].as_str().is_some_and(|e| e.starts_with("left the Slurm queue without a result")), || format!("sweep.json: {p}"))?;
+    }
+    Ok(())
+}
+
+/// The E6 units of the shipped coupled scenario, exported once per test
+/// process into `<target>/cosim-test-e6-fmus`.
+fn e6_fmus() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| export("cosim-test-e6-fmus", &["combustion", "crank_train", "journal_bearing", "piston_skirt", "ring_pack"]))
+}
+
+/// `scenarios/e6_1800rpm_coupled.toml` as shipped (adaptive settling, two
+/// recorded cycles), its FMUs and load table pointed at absolute paths.
+fn e6_scenario(dir: &Path) -> String {
+    let shipped = workspace().join("scenarios");
+    let text = std::fs::read_to_string(shipped.join("e6_1800rpm_coupled.toml")).unwrap();
+    let fmus = text.matches("\"../dist/").count();
+    assert!(fmus == 6 && text.contains("\"e6_dyno_load.csv\""), "the shipped scenario changed: {fmus} FMUs from ../dist/");
+    let text = text.replace("\"../dist/", &format!("\"{}/", e6_fmus().display())).replace("\"e6_dyno_load.csv\"", &format!("\"{}\"", shipped.join("e6_dyno_load.csv").display()));
+    let p = dir.join("e6_1800rpm_coupled.toml");
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+/// `cosim sweep SCENARIO VARY... --out OUT` on this machine, or with `slurm`
+/// on the cluster (`--wait`); Err with its output unless it exits 0.
+fn e6_sweep(c: &Cluster, scenario: &str, vary: &[&str], out: &Path, slurm: bool) -> Result<String, Failed> {
+    let mut args = vec!["sweep", scenario, "--out", out.to_str().unwrap()];
+    args.extend(vary);
+    if slurm {
+        args.extend(["--backend", "slurm", "--time", "30", "--cpus-per-task", "1", "--wait"]);
+    }
+    let t0 = Instant::now();
+    let (code, _, err) = cosim(c, &args);
+    eprintln!("{} {vary:?}: {:.0} s", if slurm { "slurm" } else { "local" }, t0.elapsed().as_secs_f64());
+    check(code == 0, || format!("sweep {vary:?} (slurm: {slurm}) exit {code}: {err}\n{}", if slurm { c.logs() } else { String::new() }))?;
+    Ok(err)
+}
+
+/// `comparison.csv`: the run labels and each metric's values by name.
+fn comparison(path: &Path) -> (Vec<String>, Vec<(String, Vec<Option<f64>>)>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    // Labels hold commas (`a=1,b=2`), quoted by RFC 4180.
+    let fields = |l: &str| -> Vec<String> {
+        let (mut out, mut cur, mut quoted) = (Vec::new(), String::new(), false);
+        let mut chars = l.chars().peekable();
+        while let Some(ch) = chars.next() {
+            match (ch, quoted) {
+                ('"', true) if chars.peek() == Some(&'"') => {
+                    cur.push('"');
+                    chars.next();
+                }
+                ('"', _) => quoted = !quoted,
+                (',', false) => out.push(std::mem::take(&mut cur)),
+                _ => cur.push(ch),
+            }
+        }
+        out.push(cur);
+        out
+    };
+    let labels = fields(lines.next().unwrap_or_default()).split_off(2);
+    let rows = lines.map(fields).map(|f| (f[0].clone(), f[2..].iter().map(|v| v.parse().ok()).collect())).collect();
+    (labels, rows)
+}
+
+fn metric<'a>(rows: &'a [(String, Vec<Option<f64>>)], name: &str) -> Result<&'a [Option<f64>], Failed> {
+    rows.iter().find(|r| r.0 == name).map(|r| r.1.as_slice()).ok_or_else(|| format!("no metric `{name}` in comparison.csv: {:?}", rows.iter().map(|r| &r.0).collect::<Vec<_>>()).into())
+}
+
+/// Every point of two studies of the same design: the same labels, states,
+/// results.csv bytes and `engine` section of summary.json; and the same
+/// comparison.csv and correlations.csv bytes. Returns the number of points.
+fn same_numbers(local: &Path, remote: &Path) -> Result<usize, Failed> {
+    let (a, b) = (json(&local.join("sweep.json")), json(&remote.join("sweep.json")));
+    check(a["backend"] == "local" && b["backend"] == "slurm", || format!("{a}\n{b}"))?;
+    let (pa, pb) = (points(&a), points(&b));
+    check(!pa.is_empty() && pa.iter().all(|p| p.1 == 0 && p.2 == "ok" && !p.3.is_empty()), || format!("local points: {a}"))?;
+    check(pa == pb, || format!("results.csv differs between the backends:\n{a}\n{b}"))?;
+    for p in &pa {
+        let (sa, sb) = (json(&local.join(&p.0).join("summary.json")), json(&remote.join(&p.0).join("summary.json")));
+        check(sa["engine"].is_object() && sa["engine"] == sb["engine"], || format!("{}: the engine metrics differ:\n{}\n{}", p.0, sa["engine"], sb["engine"]))?;
+    }
+    for f in ["comparison.csv", "correlations.csv"] {
+        let (x, y) = (std::fs::read(local.join(f)), std::fs::read(remote.join(f)));
+        check(x.is_ok() && x.ok() == y.ok(), || format!("{f} differs between the backends (or is missing)"))?;
+    }
+    Ok(pa.len())
+}
+
+/// `value` is the README's printed `quoted` at its rounding (half of `digit`, plus 1e-4 relative).
+fn pin(what: &str, value: Option<f64>, quoted: f64, digit: f64) -> Result<(), Failed> {
+    let tol = 0.5 * digit + 1e-4 * quoted.abs();
+    check(value.is_some_and(|v| (v - quoted).abs() <= tol), || format!("{what}: the study gives {value:?}, the README says {quoted} (tolerance {tol:e})"))
+}
+
+/// The README's two shipped studies (crank offset, 5 points; ring height, 2
+/// points) on the shipped coupled scenario, full points (settled, two recorded
+/// cycles), run by both backends: every point's results.csv and engine metrics
+/// bit-identical, the same comparison.csv; and the Slurm study's comparison.csv
+/// gives the README's tables (pins at the printed rounding; the same figures
+/// `tests/tests/e6_engine.rs::the_design_studies_give_the_readme_tables` pins from
+/// single runs).
+fn slurm_e6_runs_the_shipped_studies_with_the_local_numbers() -> Result<(), Failed> {
+    let c = cluster()?;
+    let d = tempfile::tempdir()?;
+    let sc = e6_scenario(d.path());
+    for (name, vary) in [("offset", "crank.crank_offset=0,0.001,0.002,0.003,0.004"), ("ring_height", "ring.height=0.003,0.004")] {
+        let (local, remote) = (d.path().join(format!("local_{name}")), d.path().join(format!("slurm_{name}")));
+        e6_sweep(c, &sc, &["--vary", vary], &local, false)?;
+        let err = e6_sweep(c, &sc, &["--vary", vary], &remote, true)?;
+        let n = same_numbers(&local, &remote)?;
+        check(err.contains(&format!("{n} points: {n} done")), || format!("no progress to the end: {err}"))?;
+        let (_, rows) = comparison(&remote.join("comparison.csv"));
+        if name == "offset" {
+            for (k, (f, w)) in [(1042.0, 36.20), (1008.0, 36.04), (974.0, 35.89), (940.0, 35.77), (907.0, 35.66)].into_iter().enumerate() {
+                pin(&format!("offset {k} mm: skirt peak side force [N]"), metric(&rows, "skirt peak side force")?[k], f, 1.0)?;
+                pin(&format!("offset {k} mm: skirt friction power loss [W]"), metric(&rows, "skirt mean power loss")?[k], w, 0.01)?;
+            }
+        } else {
+            for (k, (w, dt)) in [(46.5, 1.18), (55.5, 0.96)].into_iter().enumerate() {
+                pin(&format!("ring height {}: ring friction power loss [W]", 3 + k), metric(&rows, "ring mean power loss")?[k], w, 0.1)?;
+                pin(&format!("ring height {}: largest temperature rise [K]", 3 + k), metric(&rows, "ring max temperature rise")?[k], dt, 0.01)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Spearman's rho with average ranks for ties, written here apart from
+/// engine-report's (the expected values of correlations.csv).
+fn rank_correlation(x: &[f64], y: &[f64]) -> f64 {
+    let ranks = |v: &[f64]| -> Vec<f64> {
+        v.iter().map(|a| {
+            let below = v.iter().filter(|b| *b < a).count() as f64;
+            let equal = v.iter().filter(|b| *b == a).count() as f64;
+            below + (equal + 1.0) / 2.0
+        }).collect()
+    };
+    let (rx, ry) = (ranks(x), ranks(y));
+    let n = x.len() as f64;
+    let m = (n + 1.0) / 2.0;
+    let cov: f64 = rx.iter().zip(&ry).map(|(a, b)| (a - m) * (b - m)).sum();
+    let var = |r: &[f64]| r.iter().map(|a| (a - m).powi(2)).sum::<f64>();
+    cov / (var(&rx) * var(&ry)).sqrt()
+}
+
+/// The README's 32-point Latin hypercube over the crank offset (0-4 mm) and
+/// the ring height (3-4 mm), seed 1, full points, on the cluster: 32 points
+/// done; one value in each of the 32 equal strata of each range; comparison.md
+/// with its design section, the best point by the smallest total friction power
+/// loss (the smallest of comparison.csv's row, found here), correlations.csv
+/// equal to rank correlations computed here from comparison.csv and the
+/// study's settings, the directions the README's one-factor studies show (side
+/// force and skirt loss fall with the offset, the ring loss rises with its
+/// height), and the scatter and overlay plots written.
+fn slurm_e6_runs_a_32_point_lhs_study_with_its_comparison_and_plots() -> Result<(), Failed> {
+    let c = cluster()?;
+    let d = tempfile::tempdir()?;
+    let sc = e6_scenario(d.path());
+    let out = d.path().join("lhs");
+    let design = ["--vary", "crank.crank_offset=0:0.004", "--vary", "ring.height=0.003:0.004", "--samples", "32", "--design", "lhs", "--seed", "1"];
+    let err = e6_sweep(c, &sc, &design, &out, true)?;
+    check(err.contains("32 points: 32 done"), || format!("no progress to the end: {err}"))?;
+    let sweep = json(&out.join("sweep.json"));
+    let study = json(&out.join("study.json"));
+    check(sweep["failed"] == 0 && sweep["aggregated_by_slurm_job"] == study["submissions"][0]["aggregate_job"], || format!("{sweep}"))?;
+    // The design: one value per stratum of each range.
+    let value = |p: &serde_json::Value, t: &str| -> f64 { p["settings"].as_array().unwrap().iter().find_map(|s| s.as_str()?.strip_prefix(t)?.strip_prefix('=')?.parse().ok()).unwrap() };
+    let pts = study["points"].as_array().unwrap();
+    let (offset, height): (Vec<f64>, Vec<f64>) = pts.iter().map(|p| (value(p, "crank.crank_offset"), value(p, "ring.height"))).unzip();
+    for (x, lo, hi) in [(&offset, 0.0, 0.004), (&height, 0.003, 0.004)] {
+        let mut strata: Vec<usize> = x.iter().map(|v| (((v - lo) / (hi - lo)) * 32.0).floor() as usize).collect();
+        strata.sort_unstable();
+        check(strata == (0..32).collect::<Vec<_>>(), || format!("not a Latin hypercube: {x:?}"))?;
+    }
+    let (labels, rows) = comparison(&out.join("comparison.csv"));
+    let names: Vec<&str> = pts.iter().map(|p| p["label"].as_str().unwrap()).collect();
+    check(labels == names, || format!("comparison.csv columns {labels:?}, points {names:?}"))?;
+    let md = std::fs::read_to_string(out.join("comparison.md"))?;
+    check(md.contains("## Design study") && md.contains("32 points with results over `crank.crank_offset`, `ring.height`."), || md.clone())?;
+    let total = metric(&rows, "total friction power loss")?;
+    let best = (0..32).min_by(|&a, &b| total[a].unwrap_or(f64::NAN).total_cmp(&total[b].unwrap_or(f64::NAN))).unwrap();
+    check(md.contains(&format!("Best point by the smallest total friction power loss: **{}**", labels[best])), || format!("best point is {} ({:?} W): {md}", labels[best], total[best]))?;
+    // correlations.csv against rho computed here.
+    let (_, corr) = comparison(&out.join("correlations.csv"));
+    let rho = |name: &str| -> Result<(f64, f64), Failed> {
+        let y: Vec<f64> = metric(&rows, name)?.iter().map(|v| v.unwrap_or(f64::NAN)).collect();
+        let here = (rank_correlation(&offset, &y), rank_correlation(&height, &y));
+        let file = metric(&corr, name)?;
+        check(file.len() == 2 && file[0].is_some_and(|r| (r - here.0).abs() < 1e-12) && file[1].is_some_and(|r| (r - here.1).abs() < 1e-12), || format!("{name}: correlations.csv {file:?}, computed here {here:?}"))?;
+        eprintln!("rank correlation of {name}: offset {:+.3}, ring height {:+.3}", here.0, here.1);
+        Ok(here)
+    };
+    let side = rho("skirt peak side force")?;
+    let skirt = rho("skirt mean power loss")?;
+    let ring = rho("ring mean power loss")?;
+    rho("total friction power loss")?;
+    check(side.0 < -0.9 && skirt.0 < -0.5 && ring.1 > 0.9, || format!("directions: side force {side:?}, skirt loss {skirt:?}, ring loss {ring:?}"))?;
+    for stem in ["scatter_crank.crank_offset", "scatter_ring.height", "compare_skirt", "compare_ring", "compare_bearing_loads"] {
+        let png = std::fs::read(out.join("plots").join(format!("{stem}.png"))).unwrap_or_default();
+        check(png.starts_with(b"\x89PNG") && out.join("plots").join(format!("{stem}.svg")).exists(), || format!("plot {stem} missing"))?;
+        check(md.contains(&format!("plots/{stem}.png")), || format!("comparison.md does not show {stem}"))?;
+    }
+    Ok(())
+}
+
 fn main() {
     let args = Arguments::from_args();
     let missing: Vec<&str> = PROGRAMS.into_iter().filter(|p| program(p).is_none()).collect();
     let required = std::env::var("COSIM_REQUIRE_SLURM").is_ok_and(|v| v == "1");
-    let tests: [(&str, fn() -> Result<(), Failed>); 3] = [
+    let tests: [(&str, fn() -> Result<(), Failed>); 6] = [
         ("slurm_study_matches_the_local_backend_bit_for_bit", slurm_study_matches_the_local_backend_bit_for_bit),
         ("slurm_resume_reruns_only_deleted_points_and_status_follows", slurm_resume_reruns_only_deleted_points_and_status_follows),
         ("slurm_refuses_an_unknown_partition_with_its_message", slurm_refuses_an_unknown_partition_with_its_message),
+        ("slurm_tasks_that_left_the_queue_without_a_result_are_failed", slurm_tasks_that_left_the_queue_without_a_result_are_failed),
+        ("slurm_e6_runs_the_shipped_studies_with_the_local_numbers", slurm_e6_runs_the_shipped_studies_with_the_local_numbers),
+        ("slurm_e6_runs_a_32_point_lhs_study_with_its_comparison_and_plots", slurm_e6_runs_a_32_point_lhs_study_with_its_comparison_and_plots),
     ];
     let no_slurm = !missing.is_empty();
     if no_slurm {
@@ -343,6 +608,9 @@ fn main() {
     if !no_slurm && !listing && any_to_run {
         // Build the FMUs before the cluster runs anything (the first test would race for them).
         let _ = fmus();
+        if tests.iter().any(|(n, _)| n.starts_with("slurm_e6_") && !filtered_out(n)) {
+            let _ = e6_fmus();
+        }
         let _ = CLUSTER.set(Cluster::start());
     }
     let trials = tests

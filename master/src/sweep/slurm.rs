@@ -236,7 +236,9 @@ pub fn queue(study: &Study) -> Result<Queue, String> {
 
 /// A point's state for `cosim sweep status`: `done`, `running`, `pending`,
 /// `failed`, `interrupted` or `not run`. `queue` is what the scheduler says
-/// (Slurm), `local_running` whether the local sweep that runs the study is alive.
+/// (Slurm; `None` when it could not be asked), `local_running` whether the
+/// local sweep that runs the study is alive. A submitted task that is not in
+/// the queue and left no result is `failed` ([`Study::result_off_queue`]).
 pub fn point_status(study: &Study, p: &PointSpec, queue: Option<&Queue>, local_running: bool) -> String {
     if study.succeeded(p) {
         return "done".into();
@@ -252,7 +254,9 @@ pub fn point_status(study: &Study, p: &PointSpec, queue: Option<&Queue>, local_r
     if local_running && !exited {
         return if dir.join("run.log").exists() { "running".into() } else { "pending".into() };
     }
-    match study.result(p).state.as_str() {
+    // The scheduler answered and does not list the task: it has left the queue.
+    let r = if queue.is_some() { study.result_off_queue(p) } else { study.result(p) };
+    match r.state.as_str() {
         "ok" => "done".into(),
         s => s.into(),
     }

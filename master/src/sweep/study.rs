@@ -19,6 +19,8 @@ pub const MANIFEST: &str = "study.json";
 pub const EXIT_CODE: &str = "exit_code";
 /// The aggregated result in the study folder.
 pub const SWEEP_JSON: &str = "sweep.json";
+/// The failure of a Slurm task that ended without a `summary.json` or an exit code.
+pub const LEFT_QUEUE: &str = "left the Slurm queue without a result";
 
 /// Where the points run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -187,6 +189,32 @@ impl Study {
             _ => (-1, "not run".to_string(), None),
         };
         PointResult { label: p.label.clone(), settings: p.settings.clone(), dir, exit_code, state, error, attempts: p.attempts.clone() }
+    }
+
+    /// Whether the point's latest Slurm submission was accepted (it went into the queue).
+    pub fn submitted(&self, index: usize) -> bool {
+        self.submissions.iter().rev().find(|s| s.indices.contains(&index)).is_some_and(|s| s.state == "submitted")
+    }
+
+    /// [`Study::result`] of a point the scheduler no longer lists (its array
+    /// has ended, or `squeue` does not show its task): submitted, and no
+    /// `summary.json` and no exit code in its folder, it left the queue
+    /// without a result: `failed`, with what its folder tells ([`LEFT_QUEUE`]).
+    /// A point whose folder is gone (deleted to be rerun) stays `not run`.
+    pub fn result_off_queue(&self, p: &PointSpec) -> PointResult {
+        let mut r = self.result(p);
+        let dir = self.dir(p);
+        let nothing = !dir.join(EXIT_CODE).exists() && !dir.join("summary.json").exists();
+        if self.backend != Backend::Slurm || !self.submitted(p.index) || !nothing || !dir.join("point.json").exists() {
+            return r;
+        }
+        r.state = "failed".into();
+        r.error = Some(if dir.join("run.log").exists() {
+            format!("{LEFT_QUEUE}: the run was killed (time limit past the grace period, node failure, or scancel)")
+        } else {
+            format!("{LEFT_QUEUE}: it never started (cancelled, or its node failed)")
+        });
+        r
     }
 
     /// Whether the point has a successful `summary.json` (completed or

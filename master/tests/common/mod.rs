@@ -39,33 +39,28 @@ pub fn cache_dir() -> PathBuf {
 /// here before it loads one.
 pub fn fmus() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        if std::env::var_os("COSIM_CACHE_DIR").is_none() {
-            std::env::set_var("COSIM_CACHE_DIR", cache_dir());
-        }
-        let out = target_dir().join("cosim-test-fmus");
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let st = Command::new(cargo)
-            .current_dir(workspace())
-            .args([
-                "run",
-                "-q",
-                "-p",
-                "fmu-export",
-                "--release",
-                "--",
-                "test_osc_mass1",
-                "test_osc_mass2",
-                "test_faulty",
-                "test_types",
-                "--out",
-            ])
-            .arg(&out)
-            .status()
-            .expect("run the fmu-export packer");
-        assert!(st.success(), "fmu-export failed");
-        out
-    })
+    DIR.get_or_init(|| export("cosim-test-fmus", &["test_osc_mass1", "test_osc_mass2", "test_faulty", "test_types"]))
+}
+
+/// Export `units` with the `fmu-export` packer (release build) into
+/// `<target>/<folder>` and return the folder; also points this process's FMU
+/// cache at [`cache_dir`] (see [`fmus`]).
+pub fn export(folder: &str, units: &[&str]) -> PathBuf {
+    if std::env::var_os("COSIM_CACHE_DIR").is_none() {
+        std::env::set_var("COSIM_CACHE_DIR", cache_dir());
+    }
+    let out = target_dir().join(folder);
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let st = Command::new(cargo)
+        .current_dir(workspace())
+        .args(["run", "-q", "-p", "fmu-export", "--release", "--"])
+        .args(units)
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .expect("run the fmu-export packer");
+    assert!(st.success(), "fmu-export {units:?} failed");
+    out
 }
 
 pub fn fmu(name: &str) -> String {

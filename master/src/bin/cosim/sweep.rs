@@ -268,7 +268,9 @@ fn run_local(mut s: Study, indices: &[usize], jobs: Option<usize>) -> ExitCode {
 /// `sweep.json` and, when every point with results is an engine run, the
 /// comparison with the design's parameters. Returns the points not ok.
 fn aggregate(s: &Study, interrupted: Option<String>) -> Result<usize, String> {
-    let results = s.results();
+    // On Slurm the aggregation runs after the whole array (afterany): a point
+    // with no result has left the queue without one.
+    let results: Vec<sw::PointResult> = s.points.iter().map(|p| if s.backend == Backend::Slurm { s.result_off_queue(p) } else { s.result(p) }).collect();
     let with_results: Vec<(&PointSpec, &sw::PointResult)> = s.points.iter().zip(&results).filter(|(_, r)| r.dir.join("results.csv").exists()).collect();
     let mut comparison = serde_json::Value::Null;
     if !with_results.is_empty() && with_results.iter().all(|(_, r)| r.dir.join("report.md").exists()) {
@@ -352,8 +354,17 @@ fn status(out: &Path) -> ExitCode {
         let st = slurm::point_status(&s, p, queue.as_ref(), local);
         let detail = match st.as_str() {
             "failed" | "interrupted" => {
-                let r = s.result(p);
-                format!(" (exit code {}{}; {})", r.exit_code, r.error.map(|e| format!(": {e}")).unwrap_or_default(), s.dir(p).join("run.log").display())
+                let r = if queue.is_some() { s.result_off_queue(p) } else { s.result(p) };
+                let log = s.dir(p).join("run.log");
+                let code = (r.exit_code >= 0).then(|| format!("exit code {}", r.exit_code));
+                let mut parts: Vec<String> = match (code, r.error) {
+                    (Some(c), Some(e)) => vec![format!("{c}: {e}")],
+                    (c, e) => c.into_iter().chain(e).collect(),
+                };
+                if log.exists() {
+                    parts.push(log.display().to_string());
+                }
+                format!(" ({})", parts.join("; "))
             }
             _ => String::new(),
         };
