@@ -323,8 +323,8 @@ fn slurm_refuses_an_unknown_partition_with_its_message() -> Result<(), Failed> {
 /// A 2-point study of the test oscillator that runs until something ends it
 /// (`--stop 1e5`: 10^7 steps), held at submission. Task 0 is cancelled while
 /// pending: it leaves the queue without having started; task 1 is released and, once
-/// running, killed by SIGKILL (what a node failure does to it: no summary, no exit
-/// code). `status` says `failed` with "left the Slurm queue without a result" for
+/// running, its processes (`scontrol listpids`) get SIGKILL (what a node failure does
+/// to it: no summary, no exit code). `status` says `failed` with "left the Slurm queue without a result" for
 /// both (never started / killed), the aggregation job still runs and writes the same
 /// into sweep.json, and `--resume` would rerun both.
 fn slurm_tasks_that_left_the_queue_without_a_result_are_failed() -> Result<(), Failed> {
@@ -358,15 +358,25 @@ fn slurm_tasks_that_left_the_queue_without_a_result_are_failed() -> Result<(), F
     }
     let (_, status, _) = cosim(c, &["sweep", "status", o]);
     check(status.contains("2 points: 1 running, 1 failed"), || format!("task 1 running: {status}"))?;
-    // SIGKILL to every process of the task (the batch step included).
-    c.slurm("scancel", &["--signal=KILL", &format!("{array}_1")]);
+    // What a node failure does to the task: SIGKILL to each of its processes
+    // (`scancel --signal=KILL` would cancel the job, SIGTERM first).
+    let job = c.slurm("squeue", &["-h", "-j", &format!("{array}_1"), "-o", "%A"]).trim().to_string();
+    let listing = c.slurm("scontrol", &["listpids", &job]);
+    let pids: Vec<i32> = listing.lines().filter_map(|l| l.split_whitespace().next()?.parse().ok()).collect();
+    check(!pids.is_empty(), || format!("no processes of job {job}: {listing}"))?;
+    for pid in pids {
+        let _ = nix::sys::signal::kill(nix::unistd::Pid::from_raw(pid), nix::sys::signal::Signal::SIGKILL);
+    }
     c.slurm("scontrol", &["release", &agg]);
     let t0 = Instant::now();
     while !c.slurm("squeue", &["-h", "-j", &format!("{array},{agg}")]).trim().is_empty() {
         check(t0.elapsed() < Duration::from_secs(120), || format!("the study did not end\n{}", c.logs()))?;
         std::thread::sleep(Duration::from_millis(300));
     }
-    check(!point1.join("summary.json").exists() && !point1.join("exit_code").exists(), || "the killed task wrote a result".into())?;
+    check(!point1.join("summary.json").exists() && !point1.join("exit_code").exists(), || {
+        let read = |f: &str| std::fs::read_to_string(point1.join(f)).unwrap_or_default();
+        format!("the killed task wrote a result: exit code {:?}, summary {}, run.log {}", read("exit_code"), read("summary.json"), read("run.log"))
+    })?;
     let (_, status, _) = cosim(c, &["sweep", "status", o]);
     check(status.contains("2 points: 2 failed"), || format!("after the kill: {status}"))?;
     let killed = status.lines().find(|l| l.contains("m1.k=2")).unwrap_or_default();
@@ -530,7 +540,9 @@ fn rank_correlation(x: &[f64], y: &[f64]) -> f64 {
 /// equal to rank correlations computed here from comparison.csv and the
 /// study's settings, the directions the README's one-factor studies show (side
 /// force and skirt loss fall with the offset, the ring loss rises with its
-/// height), and the scatter and overlay plots written.
+/// height), and the scatter and overlay plots written. Three of the points are
+/// run on this machine too, bit-identical. `COSIM_SLURM_KEEP_STUDY=DIR` keeps a
+/// copy of the study in DIR (the README's figure is from one).
 fn slurm_e6_runs_a_32_point_lhs_study_with_its_comparison_and_plots() -> Result<(), Failed> {
     let c = cluster()?;
     let d = tempfile::tempdir()?;
@@ -547,7 +559,8 @@ fn slurm_e6_runs_a_32_point_lhs_study_with_its_comparison_and_plots() -> Result<
     let pts = study["points"].as_array().unwrap();
     let (offset, height): (Vec<f64>, Vec<f64>) = pts.iter().map(|p| (value(p, "crank.crank_offset"), value(p, "ring.height"))).unzip();
     for (x, lo, hi) in [(&offset, 0.0, 0.004), (&height, 0.003, 0.004)] {
-        let mut strata: Vec<usize> = x.iter().map(|v| (((v - lo) / (hi - lo)) * 32.0).floor() as usize).collect();
+        // 1e-9: a value on a stratum's lower edge (0.00375 = 3 mm + 24/32 mm) is in it, whatever the division rounds to.
+        let mut strata: Vec<usize> = x.iter().map(|v| (((v - lo) / (hi - lo)) * 32.0 + 1e-9).floor() as usize).collect();
         strata.sort_unstable();
         check(strata == (0..32).collect::<Vec<_>>(), || format!("not a Latin hypercube: {x:?}"))?;
     }
@@ -574,6 +587,30 @@ fn slurm_e6_runs_a_32_point_lhs_study_with_its_comparison_and_plots() -> Result<
     let ring = rho("ring mean power loss")?;
     rho("total friction power loss")?;
     check(side.0 < -0.9 && skirt.0 < -0.5 && ring.1 > 0.9, || format!("directions: side force {side:?}, skirt loss {skirt:?}, ring loss {ring:?}"))?;
+    // Bit-identical to this machine's runs: a subset (the best point, the first and
+    // the last), each run here with `cosim run` and its settings (the shipped
+    // studies compare every point).
+    let mut subset = vec![0, best, 31];
+    subset.dedup();
+    for k in subset {
+        let local = d.path().join(format!("local_{k}"));
+        let mut args = vec!["run".to_string(), sc.clone(), "--out".into(), local.display().to_string()];
+        for set in pts[k]["settings"].as_array().unwrap() {
+            args.extend(["--set".to_string(), set.as_str().unwrap().to_string()]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (code, _, err) = cosim(c, &args);
+        check(code == 0, || format!("local run of point {k}: {err}"))?;
+        let remote = out.join(&labels[k]);
+        let same = std::fs::read(local.join("results.csv"))? == std::fs::read(remote.join("results.csv"))?;
+        let (a, b) = (json(&local.join("summary.json")), json(&remote.join("summary.json")));
+        check(same && a["engine"].is_object() && a["engine"] == b["engine"], || format!("point {k} ({}) differs from its run on this machine", labels[k]))?;
+    }
+    if let Some(keep) = std::env::var_os("COSIM_SLURM_KEEP_STUDY") {
+        // The README's figure and table come from this study: keep a copy.
+        let st = Command::new("cp").arg("-r").arg(&out).arg(&keep).status()?;
+        check(st.success(), || format!("cp -r {} {keep:?}", out.display()))?;
+    }
     for stem in ["scatter_crank.crank_offset", "scatter_ring.height", "compare_skirt", "compare_ring", "compare_bearing_loads"] {
         let png = std::fs::read(out.join("plots").join(format!("{stem}.png"))).unwrap_or_default();
         check(png.starts_with(b"\x89PNG") && out.join("plots").join(format!("{stem}.svg")).exists(), || format!("plot {stem} missing"))?;
