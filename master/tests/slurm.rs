@@ -587,6 +587,20 @@ fn slurm_e6_runs_a_32_point_lhs_study_with_its_comparison_and_plots() -> Result<
     let ring = rho("ring mean power loss")?;
     rho("total friction power loss")?;
     check(side.0 < -0.9 && skirt.0 < -0.5 && ring.1 > 0.9, || format!("directions: side force {side:?}, skirt loss {skirt:?}, ring loss {ring:?}"))?;
+    // Hand estimate of the side force's slope: N = F tan(phi) with sin(phi) = (r sin(theta) - offset) / l
+    // (e6_data: r = 55.5625 mm, l = 241.3 mm), so dN/d(offset) = -F / (l cos^3 phi), with the axial
+    // force F = N / tan(phi) of the point with the smallest offset at its peak angle. Measured: -31.0
+    // N/mm expected, -33.7 N/mm by least squares (the peak moves later with the offset, +0.7 deg/mm).
+    let (force, angle) = (metric(&rows, "skirt peak side force")?, metric(&rows, "skirt peak side force angle")?);
+    let k = (0..32).min_by(|&a, &b| offset[a].total_cmp(&offset[b])).unwrap();
+    let (r, l) = (0.111125 / 2.0, 0.2413);
+    let phi = ((r * angle[k].unwrap_or(f64::NAN).to_radians().sin() - offset[k]) / l).asin();
+    let expected = -force[k].unwrap_or(f64::NAN) / phi.tan() / (l * phi.cos().powi(3));
+    let y: Vec<f64> = force.iter().map(|v| v.unwrap_or(f64::NAN)).collect();
+    let (mx, my) = (offset.iter().sum::<f64>() / 32.0, y.iter().sum::<f64>() / 32.0);
+    let slope = offset.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum::<f64>() / offset.iter().map(|a| (a - mx).powi(2)).sum::<f64>();
+    eprintln!("side force against the offset: {:.1} N/mm, hand estimate {:.1} N/mm", slope * 1e-3, expected * 1e-3);
+    check((slope / expected - 1.0).abs() < 0.15, || format!("side force slope {slope} N/m, the kinematic estimate {expected} N/m"))?;
     // Bit-identical to this machine's runs: a subset (the best point, the first and
     // the last), each run here with `cosim run` and its settings (the shipped
     // studies compare every point).
