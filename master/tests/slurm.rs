@@ -325,8 +325,8 @@ fn slurm_refuses_an_unknown_partition_with_its_message() -> Result<(), Failed> {
 /// pending: it leaves the queue without having started; task 1 is released and, once
 /// running, its processes (`scontrol listpids`) get SIGKILL (what a node failure does
 /// to it: no summary, no exit code). `status` says `failed` with "left the Slurm queue without a result" for
-/// both (never started / killed), the aggregation job still runs and writes the same
-/// into sweep.json, and `--resume` would rerun both.
+/// both (never started / killed), and the aggregation job still runs and writes the
+/// same into sweep.json. (Before, the cancelled task showed as `not run`.)
 fn slurm_tasks_that_left_the_queue_without_a_result_are_failed() -> Result<(), Failed> {
     let c = cluster()?;
     let d = tempfile::tempdir()?;

@@ -336,4 +336,32 @@ mod tests {
         assert!(s.succeeded(&s.points[0]));
         assert_eq!(s.result(&s.points[0]).attempts.len(), 1);
     }
+
+    #[test]
+    fn a_submitted_point_without_a_result_off_the_queue_is_failed() {
+        let d = tempfile::tempdir().unwrap();
+        let mut s = study(d.path());
+        s.backend = Backend::Slurm;
+        s.write_points().unwrap();
+        let p = s.points[0].clone();
+        let sub = |state: &str| Submission { indices: vec![0], array_job: Some("7".into()), aggregate_job: Some("8".into()), state: state.into(), message: None };
+        // Refused: it never reached the queue.
+        s.submissions.push(sub("refused"));
+        assert_eq!(s.result_off_queue(&p).state, "not run");
+        s.submissions.push(sub("submitted"));
+        let r = s.result_off_queue(&p);
+        assert_eq!((r.state.as_str(), r.exit_code), ("failed", -1));
+        assert!(r.error.unwrap().ends_with("it never started (cancelled, or its node failed)"));
+        std::fs::write(s.dir(&p).join("run.log"), "").unwrap();
+        assert!(s.result_off_queue(&p).error.unwrap().contains("the run was killed"));
+        std::fs::write(s.dir(&p).join(EXIT_CODE), "143\n").unwrap();
+        assert_eq!(s.result_off_queue(&p).state, "interrupted");
+        // A folder deleted to be rerun, or the local backend: as the folder says.
+        std::fs::remove_dir_all(s.dir(&p)).unwrap();
+        assert_eq!(s.result_off_queue(&p).state, "not run");
+        s.backend = Backend::Local;
+        std::fs::create_dir_all(s.dir(&p)).unwrap();
+        std::fs::write(s.dir(&p).join("point.json"), "{}").unwrap();
+        assert_eq!(s.result_off_queue(&p).state, "not run");
+    }
 }
