@@ -582,6 +582,8 @@ fn slurm_e6_runs_a_32_point_lhs_study_with_its_comparison_and_plots() -> Result<
         eprintln!("rank correlation of {name}: offset {:+.3}, ring height {:+.3}", here.0, here.1);
         Ok(here)
     };
+    let own = format!("The parameters' own rank correlation in this design: `crank.crank_offset` with `ring.height` {:+.2}.", rank_correlation(&offset, &height));
+    check(md.contains(&own), || format!("comparison.md lacks `{own}`"))?;
     let side = rho("skirt peak side force")?;
     let skirt = rho("skirt mean power loss")?;
     let ring = rho("ring mean power loss")?;

@@ -175,6 +175,18 @@ pub(crate) fn design_section(
         csv.push('\n');
         let _ = writeln!(md, "{line}");
     }
+    // A sampled design is not orthogonal: a response that depends on one
+    // parameter alone correlates with another as much as the two parameters do.
+    let mut pairs = Vec::new();
+    for a in 0..design.parameters.len() {
+        for b in a + 1..design.parameters.len() {
+            let rho = spearman(&param(a), &param(b));
+            pairs.push(format!("`{}` with `{}` {}", design.parameters[a], design.parameters[b], rho.map_or("-".into(), |x| format!("{x:+.2}"))));
+        }
+    }
+    if !pairs.is_empty() {
+        let _ = writeln!(md, "\nThe parameters' own rank correlation in this design: {}. A response driven by one parameter of a pair alone shows about that much correlation with the other.", pairs.join(", "));
+    }
     let csv_path = out_dir.join("correlations.csv");
     crate::write(&csv_path, &csv)?;
     files.push(csv_path);
