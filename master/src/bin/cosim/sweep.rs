@@ -343,7 +343,7 @@ fn status(out: &Path) -> ExitCode {
     let queue = match queue_of(&s) {
         Ok(q) => q,
         Err(e) => {
-            eprintln!("warning: {e}: the scheduler's view is missing (pending and running points show as not run)");
+            eprintln!("warning: {e}: the scheduler's view is missing (pending points show as not run, running ones as failed)");
             None
         }
     };
