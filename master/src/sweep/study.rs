@@ -19,6 +19,8 @@ pub const MANIFEST: &str = "study.json";
 pub const EXIT_CODE: &str = "exit_code";
 /// The aggregated result in the study folder.
 pub const SWEEP_JSON: &str = "sweep.json";
+/// The failure of a Slurm task that ended without a `summary.json` or an exit code.
+pub const LEFT_QUEUE: &str = "left the Slurm queue without a result";
 
 /// Where the points run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -195,6 +197,32 @@ impl Study {
         PointResult { label: p.label.clone(), settings: p.settings.clone(), dir, exit_code, state, error, attempts: p.attempts.clone() }
     }
 
+    /// Whether the point's latest Slurm submission was accepted (it went into the queue).
+    pub fn submitted(&self, index: usize) -> bool {
+        self.submissions.iter().rev().find(|s| s.indices.contains(&index)).is_some_and(|s| s.state == "submitted")
+    }
+
+    /// [`Study::result`] of a point the scheduler no longer lists (its array
+    /// has ended, or `squeue` does not show its task): submitted, and no
+    /// `summary.json` and no exit code in its folder, it left the queue
+    /// without a result: `failed`, with what its folder tells ([`LEFT_QUEUE`]).
+    /// A point whose folder is gone (deleted to be rerun) stays `not run`.
+    pub fn result_off_queue(&self, p: &PointSpec) -> PointResult {
+        let mut r = self.result(p);
+        let dir = self.dir(p);
+        let nothing = !dir.join(EXIT_CODE).exists() && !dir.join("summary.json").exists();
+        if self.backend != Backend::Slurm || !self.submitted(p.index) || !nothing || !dir.join("point.json").exists() {
+            return r;
+        }
+        r.state = "failed".into();
+        r.error = Some(if dir.join("run.log").exists() {
+            format!("{LEFT_QUEUE}: the run was killed (time limit past the grace period, node failure, or scancel)")
+        } else {
+            format!("{LEFT_QUEUE}: it never started (cancelled, or its node failed)")
+        });
+        r
+    }
+
     /// Whether the point has a successful `summary.json` (completed or
     /// stopped by a unit) and no failing exit code.
     pub fn succeeded(&self, p: &PointSpec) -> bool {
@@ -314,5 +342,33 @@ mod tests {
         std::fs::write(dir.join(EXIT_CODE), "0\n").unwrap();
         assert!(s.succeeded(&s.points[0]));
         assert_eq!(s.result(&s.points[0]).attempts.len(), 1);
+    }
+
+    #[test]
+    fn a_submitted_point_without_a_result_off_the_queue_is_failed() {
+        let d = tempfile::tempdir().unwrap();
+        let mut s = study(d.path());
+        s.backend = Backend::Slurm;
+        s.write_points().unwrap();
+        let p = s.points[0].clone();
+        let sub = |state: &str| Submission { indices: vec![0], array_job: Some("7".into()), aggregate_job: Some("8".into()), state: state.into(), message: None };
+        // Refused: it never reached the queue.
+        s.submissions.push(sub("refused"));
+        assert_eq!(s.result_off_queue(&p).state, "not run");
+        s.submissions.push(sub("submitted"));
+        let r = s.result_off_queue(&p);
+        assert_eq!((r.state.as_str(), r.exit_code), ("failed", -1));
+        assert!(r.error.unwrap().ends_with("it never started (cancelled, or its node failed)"));
+        std::fs::write(s.dir(&p).join("run.log"), "").unwrap();
+        assert!(s.result_off_queue(&p).error.unwrap().contains("the run was killed"));
+        std::fs::write(s.dir(&p).join(EXIT_CODE), "143\n").unwrap();
+        assert_eq!(s.result_off_queue(&p).state, "interrupted");
+        // A folder deleted to be rerun, or the local backend: as the folder says.
+        std::fs::remove_dir_all(s.dir(&p)).unwrap();
+        assert_eq!(s.result_off_queue(&p).state, "not run");
+        s.backend = Backend::Local;
+        std::fs::create_dir_all(s.dir(&p)).unwrap();
+        std::fs::write(s.dir(&p).join("point.json"), "{}").unwrap();
+        assert_eq!(s.result_off_queue(&p).state, "not run");
     }
 }
