@@ -16,8 +16,12 @@
 //! (`InputPlan::discrete`) are held, not extrapolated: a jump there is an
 //! event, not an error a smaller step would reduce, so they are left out.
 //!
-//! Architecture invariant: reads values only; never calls a unit and never
-//! decides on the step (the [`super::controller`] does).
+//! After a step accepted as carrying a jump, the history of the jumping
+//! outputs is restarted at the jump ([`Master::restart_history_at_jump`]).
+//!
+//! Architecture invariant: reads values and writes nothing but the history
+//! at a jump; never calls a unit and never decides on the step (the
+//! [`super::controller`] does).
 
 use super::Master;
 use crate::scenario::{ErrorControl, Norm};
