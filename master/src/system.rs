@@ -338,11 +338,8 @@ impl System {
                 name: u.name.clone(),
                 isolate: u.isolate,
                 timeout_s: u.timeout_s,
-                can_interpolate: fmu.md.co_simulation.can_interpolate_inputs
-                    && fmu.fns.set_real_input_derivatives.is_some(),
-                can_roll_back: fmu.md.co_simulation.can_get_and_set_fmu_state
-                    && fmu.fns.get_fmu_state.is_some()
-                    && fmu.fns.set_fmu_state.is_some(),
+                can_interpolate: fmu.can_interpolate_inputs(),
+                can_roll_back: fmu.can_roll_back(),
                 fmu,
                 settings,
                 outputs: Vec::new(),
@@ -790,8 +787,7 @@ fn resolve_coupling(
         ));
     }
     let (fp, mp) = (&units[fu], &units[mu]);
-    if !fp.fmu.md.co_simulation.provides_directional_derivative
-        || fp.fmu.fns.get_directional_derivative.is_none()
+    if !fp.fmu.provides_directional_derivative()
     {
         return Err(format!(
             "[[coupling]] force unit `{force}` ({}) does not provide directional derivatives (providesDirectionalDerivative)",

@@ -1,13 +1,16 @@
 //! Opening an FMU: a `.fmu` archive (extracted once into a cache keyed by the
 //! SHA-256 of the archive) or an unpacked folder; parsing its model
 //! description; loading `binaries/<platform>/<modelIdentifier>.<ext>` and
-//! binding every FMI 2.0 co-simulation function.
+//! binding every FMI 2.0 co-simulation function, or for an FMI 3.0 FMU
+//! (`binaries/x86_64-linux/`) the FMI 3.0 co-simulation functions this
+//! master calls ([`Fmi3Functions`]).
 //!
 //! Architecture invariant: every failure names the FMU and the cause
 //! ([`ImportError`]); `unsafe` only where the library is loaded and symbols are bound.
 
 use super::ffi;
 use super::md::{self, ModelDescription};
+use fmi_sys::fmi3;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -65,8 +68,8 @@ pub enum ImportError {
         /// The loader's error.
         reason: String,
     },
-    #[error("{fmu}: the binary does not export `{symbol}` (required by FMI 2.0 co-simulation)")]
-    /// A function FMI 2.0 co-simulation requires is not exported.
+    #[error("{fmu}: the binary does not export `{symbol}` (required by FMI co-simulation)")]
+    /// A function FMI 2.0 or 3.0 co-simulation requires is not exported.
     MissingSymbol {
         /// The FMU.
         fmu: PathBuf,
@@ -84,6 +87,98 @@ pub fn platform() -> (&'static str, &'static str) {
     } else {
         ("linux64", "so")
     }
+}
+
+/// The platform folder under `binaries/` for FMI 3.0 (`<arch>-<os>`).
+pub fn platform3() -> (&'static str, &'static str) {
+    if cfg!(target_os = "windows") {
+        ("x86_64-windows", "dll")
+    } else if cfg!(target_os = "macos") {
+        if cfg!(target_arch = "aarch64") {
+            ("aarch64-darwin", "dylib")
+        } else {
+            ("x86_64-darwin", "dylib")
+        }
+    } else if cfg!(target_arch = "aarch64") {
+        ("aarch64-linux", "so")
+    } else {
+        ("x86_64-linux", "so")
+    }
+}
+
+/// The bound functions of an FMU's library, by FMI version.
+pub enum Functions {
+    /// An FMI 2.0 library.
+    Fmi2(Box<Fmi2Functions>),
+    /// An FMI 3.0 library.
+    Fmi3(Box<Fmi3Functions>),
+}
+
+/// Bound FMI 3.0 co-simulation functions of one shared library (those this
+/// master calls; the capability-dependent ones `None` when not declared).
+#[derive(Clone, Copy)]
+pub struct Fmi3Functions {
+    /// `fmi3InstantiateCoSimulation`.
+    pub instantiate: fmi3::InstantiateCoSimulation,
+    /// `fmi3FreeInstance`.
+    pub free_instance: fmi3::FreeInstance,
+    /// `fmi3EnterInitializationMode`.
+    pub enter_initialization_mode: fmi3::EnterInitializationMode,
+    /// `fmi3ExitInitializationMode`.
+    pub exit_initialization_mode: fmi3::InstanceFn,
+    /// `fmi3Terminate`.
+    pub terminate: fmi3::InstanceFn,
+    /// `fmi3GetFloat64`.
+    pub get_float64: fmi3::Get<f64>,
+    /// `fmi3SetFloat64`.
+    pub set_float64: fmi3::Set<f64>,
+    /// `fmi3GetFloat32`.
+    pub get_float32: fmi3::Get<f32>,
+    /// `fmi3SetFloat32`.
+    pub set_float32: fmi3::Set<f32>,
+    /// `fmi3GetInt8`.
+    pub get_int8: fmi3::Get<i8>,
+    /// `fmi3SetInt8`.
+    pub set_int8: fmi3::Set<i8>,
+    /// `fmi3GetUInt8`.
+    pub get_uint8: fmi3::Get<u8>,
+    /// `fmi3SetUInt8`.
+    pub set_uint8: fmi3::Set<u8>,
+    /// `fmi3GetInt16`.
+    pub get_int16: fmi3::Get<i16>,
+    /// `fmi3SetInt16`.
+    pub set_int16: fmi3::Set<i16>,
+    /// `fmi3GetUInt16`.
+    pub get_uint16: fmi3::Get<u16>,
+    /// `fmi3SetUInt16`.
+    pub set_uint16: fmi3::Set<u16>,
+    /// `fmi3GetInt32`.
+    pub get_int32: fmi3::Get<i32>,
+    /// `fmi3SetInt32`.
+    pub set_int32: fmi3::Set<i32>,
+    /// `fmi3GetInt64` (Enumerations).
+    pub get_int64: fmi3::Get<i64>,
+    /// `fmi3SetInt64` (Enumerations).
+    pub set_int64: fmi3::Set<i64>,
+    /// `fmi3GetBoolean`, bound with `u8` values (C `bool` is one byte): the
+    /// master reads the bytes and never trusts an FMU to write only 0 or 1.
+    pub get_boolean: fmi3::Get<u8>,
+    /// `fmi3SetBoolean`.
+    pub set_boolean: fmi3::Set<bool>,
+    /// `fmi3GetString`.
+    pub get_string: fmi3::Get<fmi3::fmi3String>,
+    /// `fmi3SetString`.
+    pub set_string: fmi3::Set<fmi3::fmi3String>,
+    /// `fmi3DoStep`.
+    pub do_step: fmi3::DoStep,
+    /// `fmi3GetFMUState` (when `canGetAndSetFMUState`).
+    pub get_fmu_state: Option<fmi3::GetFMUState>,
+    /// `fmi3SetFMUState` (when `canGetAndSetFMUState`).
+    pub set_fmu_state: Option<fmi3::SetFMUState>,
+    /// `fmi3FreeFMUState` (when `canGetAndSetFMUState`).
+    pub free_fmu_state: Option<fmi3::FreeFMUState>,
+    /// `fmi3GetDirectionalDerivative` (when `providesDirectionalDerivatives`).
+    pub get_directional_derivative: Option<fmi3::GetDerivative>,
 }
 
 /// Bound FMI 2.0 CS functions of one shared library.
@@ -166,7 +261,7 @@ pub struct Fmu {
     /// Its model description.
     pub md: ModelDescription,
     /// The bound functions of its library (used by [`super::Instance`]).
-    pub(crate) fns: Fmi2Functions,
+    pub(crate) fns: Functions,
     // Keep the library loaded as long as the function pointers are used.
     _lib: libloading::Library,
 }
@@ -268,7 +363,7 @@ impl Fmu {
     /// Open, parse and load an FMU.
     pub fn load(path: &Path) -> Result<Arc<Fmu>, ImportError> {
         let (dir, md) = read_model_description(path)?;
-        let (plat, ext) = platform();
+        let (plat, ext) = if md.is_fmi3() { platform3() } else { platform() };
         let id = &md.co_simulation.model_identifier;
         let binary = dir.join("binaries").join(plat).join(format!("{id}.{ext}"));
         if !binary.is_file() {
@@ -291,7 +386,11 @@ impl Fmu {
             binary: abs.clone(),
             reason: e.to_string(),
         })?;
-        let fns = bind(&lib, path, &md)?;
+        let fns = if md.is_fmi3() {
+            Functions::Fmi3(Box::new(bind3(&lib, path, &md)?))
+        } else {
+            Functions::Fmi2(Box::new(bind(&lib, path, &md)?))
+        };
         Ok(Arc::new(Fmu {
             source: path.to_path_buf(),
             dir,
@@ -299,6 +398,60 @@ impl Fmu {
             fns,
             _lib: lib,
         }))
+    }
+
+    /// The FMI 2.0 functions (`None` for an FMI 3.0 FMU).
+    pub(crate) fn fns2(&self) -> Option<&Fmi2Functions> {
+        match &self.fns {
+            Functions::Fmi2(f) => Some(f),
+            Functions::Fmi3(_) => None,
+        }
+    }
+
+    /// The FMI 3.0 functions (`None` for an FMI 2.0 FMU).
+    pub(crate) fn fns3(&self) -> Option<&Fmi3Functions> {
+        match &self.fns {
+            Functions::Fmi3(f) => Some(f),
+            Functions::Fmi2(_) => None,
+        }
+    }
+
+    /// Whether the master may pass input derivatives (`canInterpolateInputs`
+    /// and the function exported; never for FMI 3.0, which has no counterpart).
+    pub fn can_interpolate_inputs(&self) -> bool {
+        self.md.co_simulation.can_interpolate_inputs
+            && self.fns2().is_some_and(|f| f.set_real_input_derivatives.is_some())
+    }
+
+    /// Whether the FMU can save and restore its state (declared and exported).
+    pub fn can_roll_back(&self) -> bool {
+        self.md.co_simulation.can_get_and_set_fmu_state
+            && match &self.fns {
+                Functions::Fmi2(f) => f.get_fmu_state.is_some() && f.set_fmu_state.is_some(),
+                Functions::Fmi3(f) => f.get_fmu_state.is_some() && f.set_fmu_state.is_some(),
+            }
+    }
+
+    /// Whether the FMU provides directional derivatives (declared and exported).
+    pub fn provides_directional_derivative(&self) -> bool {
+        self.md.co_simulation.provides_directional_derivative
+            && match &self.fns {
+                Functions::Fmi2(f) => f.get_directional_derivative.is_some(),
+                Functions::Fmi3(f) => f.get_directional_derivative.is_some(),
+            }
+    }
+
+    /// The absolute path of the resources folder with a trailing separator,
+    /// passed to `fmi3InstantiateCoSimulation` as `resourcePath` (FMI 3.0: a
+    /// path, not a URI).
+    pub fn resource_path(&self) -> String {
+        let dir = self.dir.join("resources");
+        let abs = dir.canonicalize().or_else(|_| std::path::absolute(&dir)).unwrap_or(dir);
+        let mut s = abs.to_string_lossy().into_owned();
+        if !s.ends_with(std::path::MAIN_SEPARATOR) {
+            s.push(std::path::MAIN_SEPARATOR);
+        }
+        s
     }
 
     /// The `file:///` URI of the resources folder, passed to `fmi2Instantiate`
@@ -448,6 +601,78 @@ fn bind(
             "fmi2GetRealOutputDerivatives",
             ffi::GetRealOutputDerivatives,
             cs.max_output_derivative_order > 0
+        ),
+    })
+}
+
+fn bind3(lib: &libloading::Library, fmu: &Path, md: &ModelDescription) -> Result<Fmi3Functions, ImportError> {
+    macro_rules! sym {
+        ($name:literal, $ty:ty, $needed:expr) => {{
+            // SAFETY: the symbol is declared by the FMI 3.0 standard with exactly
+            // this C signature (fmi3FunctionTypes.h, mirrored in fmi-sys); the
+            // pointer is copied out and used only while `lib` (owned by the same
+            // `Fmu`) stays loaded.
+            let sym: Result<libloading::Symbol<$ty>, _> = unsafe { lib.get(concat!($name, "\0").as_bytes()) };
+            match sym {
+                Ok(s) => Some(*s),
+                Err(_) if $needed => {
+                    return Err(ImportError::MissingSymbol {
+                        fmu: fmu.to_path_buf(),
+                        symbol: $name.to_string(),
+                    })
+                }
+                Err(_) => None,
+            }
+        }};
+    }
+    macro_rules! req {
+        ($name:literal, $ty:ty) => {{
+            match sym!($name, $ty, true) {
+                Some(f) => f,
+                None => {
+                    return Err(ImportError::MissingSymbol {
+                        fmu: fmu.to_path_buf(),
+                        symbol: $name.to_string(),
+                    })
+                }
+            }
+        }};
+    }
+    let cs = &md.co_simulation;
+    Ok(Fmi3Functions {
+        instantiate: req!("fmi3InstantiateCoSimulation", fmi3::InstantiateCoSimulation),
+        free_instance: req!("fmi3FreeInstance", fmi3::FreeInstance),
+        enter_initialization_mode: req!("fmi3EnterInitializationMode", fmi3::EnterInitializationMode),
+        exit_initialization_mode: req!("fmi3ExitInitializationMode", fmi3::InstanceFn),
+        terminate: req!("fmi3Terminate", fmi3::InstanceFn),
+        get_float64: req!("fmi3GetFloat64", fmi3::Get<f64>),
+        set_float64: req!("fmi3SetFloat64", fmi3::Set<f64>),
+        get_float32: req!("fmi3GetFloat32", fmi3::Get<f32>),
+        set_float32: req!("fmi3SetFloat32", fmi3::Set<f32>),
+        get_int8: req!("fmi3GetInt8", fmi3::Get<i8>),
+        set_int8: req!("fmi3SetInt8", fmi3::Set<i8>),
+        get_uint8: req!("fmi3GetUInt8", fmi3::Get<u8>),
+        set_uint8: req!("fmi3SetUInt8", fmi3::Set<u8>),
+        get_int16: req!("fmi3GetInt16", fmi3::Get<i16>),
+        set_int16: req!("fmi3SetInt16", fmi3::Set<i16>),
+        get_uint16: req!("fmi3GetUInt16", fmi3::Get<u16>),
+        set_uint16: req!("fmi3SetUInt16", fmi3::Set<u16>),
+        get_int32: req!("fmi3GetInt32", fmi3::Get<i32>),
+        set_int32: req!("fmi3SetInt32", fmi3::Set<i32>),
+        get_int64: req!("fmi3GetInt64", fmi3::Get<i64>),
+        set_int64: req!("fmi3SetInt64", fmi3::Set<i64>),
+        get_boolean: req!("fmi3GetBoolean", fmi3::Get<u8>),
+        set_boolean: req!("fmi3SetBoolean", fmi3::Set<bool>),
+        get_string: req!("fmi3GetString", fmi3::Get<fmi3::fmi3String>),
+        set_string: req!("fmi3SetString", fmi3::Set<fmi3::fmi3String>),
+        do_step: req!("fmi3DoStep", fmi3::DoStep),
+        get_fmu_state: sym!("fmi3GetFMUState", fmi3::GetFMUState, cs.can_get_and_set_fmu_state),
+        set_fmu_state: sym!("fmi3SetFMUState", fmi3::SetFMUState, cs.can_get_and_set_fmu_state),
+        free_fmu_state: sym!("fmi3FreeFMUState", fmi3::FreeFMUState, cs.can_get_and_set_fmu_state),
+        get_directional_derivative: sym!(
+            "fmi3GetDirectionalDerivative",
+            fmi3::GetDerivative,
+            cs.provides_directional_derivative
         ),
     })
 }

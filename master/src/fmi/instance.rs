@@ -21,6 +21,7 @@
 
 use super::ffi;
 use super::import::Fmu;
+use super::local3::Local3;
 use super::protocol::{Payload, Request};
 use super::remote::Remote;
 use std::borrow::Cow;
@@ -142,7 +143,7 @@ pub struct LogSink {
     /// Echo to stderr (the master's log).
     echo: bool,
     /// Messages since the last [`Instance::take_recent`].
-    recent: Mutex<Vec<LogMessage>>,
+    pub(super) recent: Mutex<Vec<LogMessage>>,
 }
 
 fn status_name(s: c_int) -> &'static str {
@@ -235,6 +236,8 @@ pub struct Instance {
 enum Backend {
     /// In this process.
     Local(Local),
+    /// An FMI 3.0 instance in this process.
+    Local3(Box<Local3>),
     /// In a `cosim-host` child process.
     Remote(Box<Remote>),
 }
@@ -276,6 +279,8 @@ macro_rules! remote_or_local {
         match &mut $self.backend {
             Backend::Remote(r) => Err(r.call(&$req, $call, &$self.name, $self.time, &mut $self.stats)),
             Backend::Local($l) => Ok($local),
+            // Each method serves an FMI 3.0 instance before it gets here.
+            Backend::Local3(_) => Ok(ffi::FMI2_ERROR),
         }
     };
 }
@@ -294,6 +299,13 @@ impl Instance {
     /// `fmi2Instantiate` in a `cosim-host` child process; every call then
     /// fails cleanly if the host dies, or takes longer than `timeout`.
     pub fn isolated(fmu: Arc<Fmu>, name: &str, echo_log: bool, timeout: Option<Duration>) -> Result<Instance, InstantiateError> {
+        if fmu.md.is_fmi3() {
+            return Err(InstantiateError {
+                fmu: fmu.source.display().to_string(),
+                instance: name.into(),
+                messages: vec!["isolated FMI 3.0 units (isolate = true, timeout_s, --isolate-all) are not supported yet; run it in-process".into()],
+            });
+        }
         let remote = Remote::spawn(&fmu.dir, name, echo_log, timeout).map_err(|messages| InstantiateError {
             fmu: fmu.source.display().to_string(),
             instance: name.into(),
@@ -318,7 +330,7 @@ impl Instance {
     pub fn host_pid(&self) -> Option<u32> {
         match &self.backend {
             Backend::Remote(r) => Some(r.pid()),
-            Backend::Local(_) => None,
+            Backend::Local(_) | Backend::Local3(_) => None,
         }
     }
 
@@ -334,6 +346,20 @@ impl Instance {
             echo: echo_log,
             recent: Mutex::new(Vec::new()),
         });
+        if fmu.md.is_fmi3() {
+            let l = Local3::instantiate(&fmu, name, sink).map_err(fail)?;
+            return Ok(Instance {
+                name: name.into(),
+                fmu,
+                backend: Backend::Local3(Box::new(l)),
+                time: 0.0,
+                stats: CallStats::default(),
+                initialized: false,
+            });
+        }
+        let Some(fns) = fmu.fns2() else {
+            return Err(fail(vec!["no FMI 2.0 functions bound".into()]));
+        };
         let callbacks = Box::new(ffi::fmi2CallbackFunctions {
             logger: Some(ffi::cosim_fmi2_logger),
             allocate_memory: Some(ffi::cosim_fmi2_calloc),
@@ -351,7 +377,7 @@ impl Instance {
         // struct is boxed and owned by the returned Instance, so it stays valid for
         // the whole life of the component, as FMI 2.0 sec. 2.1.5 requires.
         let comp = unsafe {
-            (fmu.fns.instantiate)(
+            (fns.instantiate)(
                 cname.as_ptr(),
                 ffi::FMI2_COSIMULATION,
                 guid.as_ptr(),
@@ -394,11 +420,32 @@ impl Instance {
                 .lock()
                 .map(|mut m| std::mem::take(&mut *m))
                 .unwrap_or_default(),
+            Backend::Local3(l) => l
+                .sink
+                .recent
+                .lock()
+                .map(|mut m| std::mem::take(&mut *m))
+                .unwrap_or_default(),
             Backend::Remote(r) => r.take_recent(),
         }
     }
 
-    /// The one place where an `fmi2Status` becomes a `Result`.
+    /// The FMI 2.0 functions of an FMI 2.0 FMU (an error for an FMI 3.0 one,
+    /// whose calls each method makes before it asks for these).
+    fn f2(&self, call: &'static str) -> Result<&super::import::Fmi2Functions, CallError> {
+        self.fmu.fns2().ok_or_else(|| self.not_provided(call))
+    }
+
+    /// The in-process FMI 3.0 instance, if this is one.
+    fn l3(&mut self) -> Option<&mut Local3> {
+        match &mut self.backend {
+            Backend::Local3(l) => Some(l),
+            _ => None,
+        }
+    }
+
+    /// The one place where an `fmi2Status` (or `fmi3Status`: the same codes
+    /// for OK, Warning, Discard, Error and Fatal) becomes a `Result`.
     fn check(
         &mut self,
         call: &'static str,
@@ -430,7 +477,7 @@ impl Instance {
     fn local_comp(&self) -> ffi::fmi2Component {
         match &self.backend {
             Backend::Local(l) => l.comp,
-            Backend::Remote(_) => std::ptr::null_mut(),
+            Backend::Remote(_) | Backend::Local3(_) => std::ptr::null_mut(),
         }
     }
 
@@ -454,11 +501,17 @@ impl Instance {
     ) -> Result<(), CallError> {
         let t = Instant::now();
         self.time = start;
+        if let Some(l) = self.l3() {
+            // FMI 3.0 passes these to fmi3EnterInitializationMode.
+            l.experiment = (tolerance, start, stop);
+            return Ok(());
+        }
         let call = "fmi2SetupExperiment";
+        let setup = self.f2(call)?.setup_experiment;
         let s = remote_or_local!(self, call, Request::SetupExperiment { tolerance, start, stop }, |l| {
             // SAFETY: `comp` is a live component of this library (owned by self).
             unsafe {
-                (self.fmu.fns.setup_experiment)(
+                (setup)(
                     l.comp,
                     tolerance.is_some() as c_int,
                     tolerance.unwrap_or(0.0),
@@ -487,13 +540,25 @@ impl Instance {
 
     /// `fmi2EnterInitializationMode`.
     pub fn enter_initialization_mode(&mut self) -> Result<(), CallError> {
-        let f = self.fmu.fns.enter_initialization_mode;
+        if let Some(l) = self.l3() {
+            let t = Instant::now();
+            let s = l.enter_initialization_mode();
+            return self.check("fmi3EnterInitializationMode", s, t);
+        }
+        let f = self.f2("fmi2EnterInitializationMode")?.enter_initialization_mode;
         self.plain("fmi2EnterInitializationMode", Request::EnterInitializationMode, f)
     }
 
     /// `fmi2ExitInitializationMode`; afterwards the instance counts as initialized.
     pub fn exit_initialization_mode(&mut self) -> Result<(), CallError> {
-        let f = self.fmu.fns.exit_initialization_mode;
+        if let Some(l) = self.l3() {
+            let t = Instant::now();
+            let s = l.exit_initialization_mode();
+            self.check("fmi3ExitInitializationMode", s, t)?;
+            self.initialized = true;
+            return Ok(());
+        }
+        let f = self.f2("fmi2ExitInitializationMode")?.exit_initialization_mode;
         self.plain("fmi2ExitInitializationMode", Request::ExitInitializationMode, f)?;
         self.initialized = true;
         Ok(())
@@ -506,7 +571,12 @@ impl Instance {
 
     /// `fmi2Terminate` (only after initialization, by the FMI 2.0 state machine).
     pub fn terminate(&mut self) -> Result<(), CallError> {
-        let f = self.fmu.fns.terminate;
+        if let Some(l) = self.l3() {
+            let t = Instant::now();
+            let s = l.terminate();
+            return self.check("fmi3Terminate", s, t);
+        }
+        let f = self.f2("fmi2Terminate")?.terminate;
         self.plain("fmi2Terminate", Request::Terminate, f)
     }
 
@@ -514,10 +584,15 @@ impl Instance {
     pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
         let t = Instant::now();
+        if let Some(l) = self.l3() {
+            let s = l.get_real(vrs, out);
+            return self.check("fmi3GetFloat64", s, t);
+        }
         let call = "fmi2GetReal";
+        let f = self.f2(call)?.get_real;
         // SAFETY: live component; both slices have `vrs.len()` elements.
         let s = remote_or_local!(self, call, Request::GetReal(Cow::Borrowed(vrs)), |l| unsafe {
-            (self.fmu.fns.get_real)(l.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+            f(l.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
         });
         match s {
             Ok(s) => self.check(call, s, t),
@@ -535,10 +610,15 @@ impl Instance {
     pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
         let t = Instant::now();
+        if let Some(l) = self.l3() {
+            let s = l.get_integer(vrs, out);
+            return self.check("fmi3GetInt32", s, t);
+        }
         let call = "fmi2GetInteger";
+        let f = self.f2(call)?.get_integer;
         // SAFETY: live component; both slices have `vrs.len()` elements.
         let s = remote_or_local!(self, call, Request::GetInteger(Cow::Borrowed(vrs)), |l| unsafe {
-            (self.fmu.fns.get_integer)(l.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
+            f(l.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr())
         });
         match s {
             Ok(s) => self.check(call, s, t),
@@ -556,6 +636,12 @@ impl Instance {
     pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
         let call = "fmi2GetBoolean";
+        if let Some(l) = self.l3() {
+            let t = Instant::now();
+            let s = l.get_boolean(vrs, out);
+            return self.check("fmi3GetBoolean", s, t);
+        }
+        let f = self.f2(call)?.get_boolean;
         if let Backend::Remote(r) = &mut self.backend {
             let p = r.call(&Request::GetBoolean(Cow::Borrowed(vrs)), call, &self.name, self.time, &mut self.stats)?;
             return match p {
@@ -570,7 +656,7 @@ impl Instance {
         let mut raw: Vec<ffi::fmi2Boolean> = vec![ffi::FMI2_FALSE; vrs.len()];
         let t = Instant::now();
         // SAFETY: live component; `vrs` and `raw` have `vrs.len()` elements.
-        let s = unsafe { (self.fmu.fns.get_boolean)(comp, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) };
+        let s = unsafe { f(comp, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) };
         for (o, r) in out.iter_mut().zip(&raw) {
             *o = *r != ffi::FMI2_FALSE;
         }
@@ -582,6 +668,12 @@ impl Instance {
     pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
         let call = "fmi2GetString";
+        if let Some(l) = self.l3() {
+            let t = Instant::now();
+            let s = l.get_string(vrs, out);
+            return self.check("fmi3GetString", s, t);
+        }
+        let f = self.f2(call)?.get_string;
         if let Backend::Remote(r) = &mut self.backend {
             let p = r.call(&Request::GetString(Cow::Borrowed(vrs)), call, &self.name, self.time, &mut self.stats)?;
             return match p {
@@ -598,7 +690,7 @@ impl Instance {
         let mut ptrs: Vec<ffi::fmi2String> = vec![std::ptr::null(); vrs.len()];
         let t = Instant::now();
         // SAFETY: live component; `vrs` and `ptrs` have `vrs.len()` elements.
-        let s = unsafe { (self.fmu.fns.get_string)(comp, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr()) };
+        let s = unsafe { f(comp, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr()) };
         if s == ffi::FMI2_OK || s == ffi::FMI2_WARNING {
             for (o, &p) in out.iter_mut().zip(&ptrs) {
                 o.clear();
@@ -615,11 +707,16 @@ impl Instance {
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let t = Instant::now();
+        if let Some(l) = self.l3() {
+            let s = l.set_real(vrs, values);
+            return self.check("fmi3SetFloat64", s, t);
+        }
         let call = "fmi2SetReal";
+        let f = self.f2(call)?.set_real;
         let req = Request::SetReal(Cow::Borrowed(vrs), Cow::Borrowed(values));
         // SAFETY: live component; both slices have `vrs.len()` elements.
         let s = remote_or_local!(self, call, req, |l| unsafe {
-            (self.fmu.fns.set_real)(l.comp, vrs.as_ptr(), vrs.len(), values.as_ptr())
+            f(l.comp, vrs.as_ptr(), vrs.len(), values.as_ptr())
         });
         match s {
             Ok(s) => self.check(call, s, t),
@@ -631,11 +728,16 @@ impl Instance {
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let t = Instant::now();
+        if let Some(l) = self.l3() {
+            let s = l.set_integer(vrs, values);
+            return self.check("fmi3SetInt32", s, t);
+        }
         let call = "fmi2SetInteger";
+        let f = self.f2(call)?.set_integer;
         let req = Request::SetInteger(Cow::Borrowed(vrs), Cow::Borrowed(values));
         // SAFETY: live component; both slices have `vrs.len()` elements.
         let s = remote_or_local!(self, call, req, |l| unsafe {
-            (self.fmu.fns.set_integer)(l.comp, vrs.as_ptr(), vrs.len(), values.as_ptr())
+            f(l.comp, vrs.as_ptr(), vrs.len(), values.as_ptr())
         });
         match s {
             Ok(s) => self.check(call, s, t),
@@ -647,12 +749,18 @@ impl Instance {
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let call = "fmi2SetBoolean";
+        if let Some(l) = self.l3() {
+            let t = Instant::now();
+            let s = l.set_boolean(vrs, values);
+            return self.check("fmi3SetBoolean", s, t);
+        }
+        let f = self.f2(call)?.set_boolean;
         let req = Request::SetBoolean(Cow::Borrowed(vrs), Cow::Borrowed(values));
         let v: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();
         let t = Instant::now();
         // SAFETY: live component; both slices have `vrs.len()` elements.
         let s = remote_or_local!(self, call, req, |l| unsafe {
-            (self.fmu.fns.set_boolean)(l.comp, vrs.as_ptr(), vrs.len(), v.as_ptr())
+            f(l.comp, vrs.as_ptr(), vrs.len(), v.as_ptr())
         });
         match s {
             Ok(s) => self.check(call, s, t),
@@ -664,6 +772,12 @@ impl Instance {
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let call = "fmi2SetString";
+        if let Some(l) = self.l3() {
+            let t = Instant::now();
+            let s = l.set_string(vrs, values);
+            return self.check("fmi3SetString", s, t);
+        }
+        let f = self.f2(call)?.set_string;
         if let Backend::Remote(r) = &mut self.backend {
             let req = Request::SetString(Cow::Borrowed(vrs), values.iter().map(|s| Cow::Borrowed(*s)).collect());
             return r.call(&req, call, &self.name, self.time, &mut self.stats).map(drop);
@@ -676,7 +790,7 @@ impl Instance {
         let comp = self.local_comp();
         let t = Instant::now();
         // SAFETY: live component; the C strings outlive the call (FMI copies them).
-        let s = unsafe { (self.fmu.fns.set_string)(comp, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
+        let s = unsafe { f(comp, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
         self.check(call, s, t)
     }
 
@@ -689,7 +803,7 @@ impl Instance {
     ) -> Result<(), CallError> {
         assert!(vrs.len() == orders.len() && vrs.len() == values.len());
         let call = "fmi2SetRealInputDerivatives";
-        let Some(f) = self.fmu.fns.set_real_input_derivatives else {
+        let Some(f) = self.f2(call)?.set_real_input_derivatives else {
             return Err(self.not_provided(call));
         };
         let t = Instant::now();
@@ -714,7 +828,12 @@ impl Instance {
     ) -> Result<(), CallError> {
         assert!(seed.len() == knowns.len() && out.len() == unknowns.len());
         let call = "fmi2GetDirectionalDerivative";
-        let Some(f) = self.fmu.fns.get_directional_derivative else {
+        if let Some(l) = self.l3() {
+            let t = Instant::now();
+            let s = l.directional_derivative(unknowns, knowns, seed, out);
+            return self.check("fmi3GetDirectionalDerivative", s, t);
+        }
+        let Some(f) = self.f2(call)?.get_directional_derivative else {
             return Err(self.not_provided(call));
         };
         let t = Instant::now();
@@ -757,10 +876,15 @@ impl Instance {
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), CallError> {
         self.time = t;
         let start = Instant::now();
+        if let Some(l) = self.l3() {
+            let s = l.do_step(t, h);
+            return self.check("fmi3DoStep", s, start);
+        }
         let call = "fmi2DoStep";
+        let f = self.f2(call)?.do_step;
         // SAFETY: live component.
         let s = remote_or_local!(self, call, Request::DoStep { t, h }, |l| unsafe {
-            (self.fmu.fns.do_step)(l.comp, t, h, ffi::FMI2_FALSE)
+            f(l.comp, t, h, ffi::FMI2_FALSE)
         });
         match s {
             Ok(s) => self.check(call, s, start),
@@ -775,11 +899,15 @@ impl Instance {
                 r.call(&Request::Terminated, "fmi2GetBooleanStatus", &self.name, self.time, &mut self.stats),
                 Ok(Payload::Flag(true))
             ),
+            Backend::Local3(l) => l.terminate_requested(),
             Backend::Local(l) => {
+                let Some(get_boolean_status) = self.fmu.fns2().map(|f| f.get_boolean_status) else {
+                    return false;
+                };
                 let mut b: ffi::fmi2Boolean = ffi::FMI2_FALSE;
                 let t = Instant::now();
                 // SAFETY: live component; `b` is a valid out-pointer.
-                let s = unsafe { (self.fmu.fns.get_boolean_status)(l.comp, ffi::FMI2_TERMINATED, &mut b) };
+                let s = unsafe { get_boolean_status(l.comp, ffi::FMI2_TERMINATED, &mut b) };
                 self.stats.time += t.elapsed();
                 *self.stats.counts.entry("fmi2GetBooleanStatus").or_insert(0) += 1;
                 s == ffi::FMI2_OK && b == ffi::FMI2_TRUE
@@ -789,16 +917,19 @@ impl Instance {
 
     /// Whether this instance can save and restore its state.
     pub fn can_roll_back(&self) -> bool {
-        self.fmu.md.co_simulation.can_get_and_set_fmu_state
-            && self.fmu.fns.get_fmu_state.is_some()
-            && self.fmu.fns.set_fmu_state.is_some()
+        self.fmu.can_roll_back()
     }
 
     /// Save the current state into `slot` (reusing the slot's FMU state; an
     /// isolated unit's states stay in its host).
     pub fn save_state(&mut self, slot: usize) -> Result<(), CallError> {
         let call = "fmi2GetFMUstate";
-        let Some(f) = self.fmu.fns.get_fmu_state else {
+        if let Some(l) = self.l3() {
+            let t = Instant::now();
+            let s = l.save_state(slot);
+            return self.check("fmi3GetFMUState", s, t);
+        }
+        let Some(f) = self.f2(call)?.get_fmu_state else {
             return Err(self.not_provided(call));
         };
         let t = Instant::now();
@@ -807,6 +938,7 @@ impl Instance {
                 let slot = u32::try_from(slot).unwrap_or(u32::MAX);
                 return r.call(&Request::SaveState(slot), call, &self.name, self.time, &mut self.stats).map(drop);
             }
+            Backend::Local3(_) => ffi::FMI2_ERROR,
             Backend::Local(l) => {
                 while l.states.len() <= slot {
                     l.states.push(std::ptr::null_mut());
@@ -822,7 +954,12 @@ impl Instance {
     /// Restore the state saved in `slot`.
     pub fn restore_state(&mut self, slot: usize) -> Result<(), CallError> {
         let call = "fmi2SetFMUstate";
-        let Some(f) = self.fmu.fns.set_fmu_state else {
+        if let Some(l) = self.l3() {
+            let t = Instant::now();
+            let s = l.restore_state(slot);
+            return self.check("fmi3SetFMUState", s, t);
+        }
+        let Some(f) = self.f2(call)?.set_fmu_state else {
             return Err(self.not_provided(call));
         };
         let t = Instant::now();
@@ -831,6 +968,7 @@ impl Instance {
                 let slot = u32::try_from(slot).unwrap_or(u32::MAX);
                 return r.call(&Request::RestoreState(slot), call, &self.name, self.time, &mut self.stats).map(drop);
             }
+            Backend::Local3(_) => ffi::FMI2_ERROR,
             Backend::Local(l) => {
                 let state = l.states.get(slot).copied().unwrap_or(std::ptr::null_mut());
                 if state.is_null() {
@@ -847,10 +985,14 @@ impl Instance {
 impl Drop for Instance {
     fn drop(&mut self) {
         // A remote instance is freed by its host when its pipe closes (`Remote`'s `Drop`).
+        // An FMI 3.0 instance frees its states and itself (`Local3`'s `Drop`).
         let Backend::Local(l) = &mut self.backend else {
             return;
         };
-        if let Some(free) = self.fmu.fns.free_fmu_state {
+        let Some(fns) = self.fmu.fns2() else {
+            return;
+        };
+        if let Some(free) = fns.free_fmu_state {
             for st in &mut l.states {
                 if !st.is_null() {
                     // SAFETY: the state belongs to this live component and is freed once.
@@ -861,6 +1003,6 @@ impl Drop for Instance {
         }
         // SAFETY: `comp` came from fmi2Instantiate and is freed exactly once; the
         // callbacks and the sink are dropped after this call (fields drop after `drop`).
-        unsafe { (self.fmu.fns.free_instance)(l.comp) };
+        unsafe { (fns.free_instance)(l.comp) };
     }
 }

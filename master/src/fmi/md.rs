@@ -1,8 +1,18 @@
 //! The master's view of a `modelDescription.xml`: read with
-//! [`fmi_schema::fmi2`] (the one model-description code, shared with the
-//! export side), checked for what the master needs (FMI 2.0, co-simulation),
-//! and flattened into [`Variable`]s with their unit (own or declared type),
-//! typed start value and direct output dependencies.
+//! [`fmi_schema::fmi2`] or [`fmi_schema::fmi3`] (the one model-description
+//! code, shared with the export side), checked for what the master needs
+//! (FMI 2.0 or 3.0, co-simulation), and flattened into [`Variable`]s with
+//! their unit (own or declared type), typed start value and direct output
+//! dependencies.
+//!
+//! FMI 3.0 is mapped onto the same view: `Float64` and `Float32` are `Real`,
+//! `Int8`..`UInt16` and `Int32` are `Integer`, an `Enumeration` (an `Int64`
+//! in FMI 3.0) is an `Enumeration` whose items fit an `i32`; each variable
+//! keeps its FMI 3.0 type ([`Variable::fmi3_type`]) for the typed
+//! `fmi3Get`/`fmi3Set` calls. Refused at load, naming the variable: arrays
+//! (`<Dimension>`), structural parameters, clocks. Left out of the view with
+//! a warning (so they cannot be connected, set or recorded): `UInt32`,
+//! `Int64`, `UInt64` and `Binary` variables.
 //!
 //! Architecture invariant: no `unsafe`, no I/O besides the string it is given,
 //! no XML here (that is fmi-schema's). Unknown elements and attributes are
@@ -10,6 +20,7 @@
 //! message naming the cause.
 
 use fmi_schema::fmi2::{self, VariableKind};
+use fmi_schema::fmi3;
 pub use fmi_schema::fmi2::{Causality, CoSimulation, VarType, Variability};
 
 /// A parsed start value.
@@ -67,6 +78,9 @@ pub struct Variable {
     /// For outputs: indices (into `variables`) of the variables it depends on
     /// directly; `None` = unknown (assume all inputs).
     pub dependencies: Option<Vec<usize>>,
+    /// The variable's FMI 3.0 type (which `fmi3Get`/`fmi3Set` function serves
+    /// it); `None` for an FMI 2.0 FMU.
+    pub fmi3_type: Option<fmi3::VarType>,
 }
 
 impl Variable {
@@ -107,10 +121,23 @@ pub struct ModelDescription {
     /// Warnings about the description (e.g. no `<InitialUnknowns>`), passed on to the `System`'s warnings.
     pub warnings: Vec<String>,
     /// The whole file as typed data.
-    pub schema: fmi2::ModelDescription,
+    pub schema: Schema,
+}
+
+/// The whole model description as `fmi-schema` read it, by FMI version.
+#[derive(Clone, Debug)]
+pub enum Schema {
+    /// An FMI 2.0 description.
+    Fmi2(Box<fmi2::ModelDescription>),
+    /// An FMI 3.0 description.
+    Fmi3(Box<fmi3::ModelDescription>),
 }
 
 impl ModelDescription {
+    /// Whether this is an FMI 3.0 FMU.
+    pub fn is_fmi3(&self) -> bool {
+        matches!(self.schema, Schema::Fmi3(_))
+    }
     /// The variable named `name`.
     pub fn find(&self, name: &str) -> Option<&Variable> {
         self.variables.iter().find(|v| v.name == name)
@@ -124,9 +151,12 @@ impl ModelDescription {
 /// Why a model description is refused.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum MdError {
-    #[error("FMI version {0} is not supported (this master imports FMI 2.0 co-simulation FMUs)")]
-    /// `fmiVersion` is not 2.x.
+    #[error("FMI version {0} is not supported (this master imports FMI 2.0 and 3.0 co-simulation FMUs)")]
+    /// `fmiVersion` is neither 2.x nor 3.x.
     Version(String),
+    #[error("{0}")]
+    /// An FMI 3.0 feature this master does not import (arrays, clocks, structural parameters), named.
+    Unsupported(String),
     #[error("the FMU supports model exchange only (no <CoSimulation> element); this master needs co-simulation")]
     /// No `<CoSimulation>` element.
     ModelExchangeOnly,
@@ -191,12 +221,176 @@ fn variable(md: &fmi2::ModelDescription, v: &fmi2::ScalarVariable) -> Variable {
         items,
         description: v.description.clone().unwrap_or_default(),
         dependencies: None,
+        fmi3_type: None,
     }
+}
+
+/// An FMI 3.0 integer start value or bound as an `i32`, if it fits.
+fn to_i32(x: i128) -> Option<i32> {
+    i32::try_from(x).ok()
+}
+
+/// The master's view of one FMI 3.0 variable: `Ok(None)` = left out (a type
+/// this master does not import), with the reason in `warnings`.
+fn variable3(
+    md: &fmi3::ModelDescription,
+    v: &fmi3::Variable,
+    warnings: &mut Vec<String>,
+) -> Result<Option<Variable>, MdError> {
+    use fmi3::VarType as T;
+    let name = &v.name;
+    if !v.dimensions.is_empty() {
+        return Err(MdError::Unsupported(format!(
+            "variable `{name}` is an array ({} dimension(s)); this master imports FMI 3.0 scalar variables only",
+            v.dimensions.len()
+        )));
+    }
+    if v.var_type == T::Clock || v.clocks.is_some() {
+        return Err(MdError::Unsupported(format!(
+            "variable `{name}` is or depends on a clock; FMI 3.0 clocks (and the event mode they need) are not supported"
+        )));
+    }
+    let Some(causality) = v.causality.to_fmi2() else {
+        return Err(MdError::Unsupported(format!(
+            "variable `{name}` has causality \"{}\"; FMI 3.0 structural parameters are not supported",
+            v.causality
+        )));
+    };
+    let declared = v.declared_type.as_deref().and_then(|t| md.type_definition(t)).map(|t| &t.kind);
+    let int_bounds = |a: &fmi3::IntegerAttributes| -> (Option<f64>, Option<f64>) {
+        (a.min.map(|x| x as f64), a.max.map(|x| x as f64))
+    };
+    let int_start = |i: &fmi3::IntegerVariable| -> Result<Option<i32>, MdError> {
+        match i.start.as_deref() {
+            None | Some([]) => Ok(None),
+            Some([x]) => to_i32(*x).map(Some).ok_or_else(|| {
+                MdError::Unsupported(format!("variable `{name}`: start value {x} does not fit a 32-bit integer"))
+            }),
+            Some(_) => Err(MdError::Unsupported(format!("variable `{name}`: a scalar with several start values"))),
+        }
+    };
+    let (var_type, start, min, max, items) = match (&v.kind, v.var_type) {
+        (fmi3::VariableKind::Float(f), T::Float64 | T::Float32) => {
+            let (tmin, tmax) = match declared {
+                Some(fmi3::TypeDefinitionKind::Float(t)) => (t.min, t.max),
+                _ => (None, None),
+            };
+            let start = f.start.as_ref().and_then(|s| s.first().copied()).map(StartValue::Real);
+            (VarType::Real, start, f.attributes.min.or(tmin), f.attributes.max.or(tmax), Vec::new())
+        }
+        (fmi3::VariableKind::Integer(i), T::Int8 | T::UInt8 | T::Int16 | T::UInt16 | T::Int32) => {
+            let (tmin, tmax) = match declared {
+                Some(fmi3::TypeDefinitionKind::Integer(t)) => int_bounds(t),
+                _ => (None, None),
+            };
+            let (min, max) = int_bounds(&i.attributes);
+            (VarType::Integer, int_start(i)?.map(StartValue::Integer), min.or(tmin), max.or(tmax), Vec::new())
+        }
+        (fmi3::VariableKind::Enumeration(e), T::Enumeration) => {
+            let mut items = Vec::new();
+            if let Some(fmi3::TypeDefinitionKind::Enumeration(t)) = declared {
+                for it in &t.items {
+                    let value = i32::try_from(it.value).map_err(|_| {
+                        MdError::Unsupported(format!(
+                            "variable `{name}`: enumeration item `{}` = {} does not fit a 32-bit integer",
+                            it.name, it.value
+                        ))
+                    })?;
+                    items.push((it.name.clone(), value));
+                }
+            }
+            let (min, max) = int_bounds(&e.attributes);
+            (VarType::Enumeration, int_start(e)?.map(StartValue::Integer), min, max, items)
+        }
+        (fmi3::VariableKind::Boolean(b), T::Boolean) => {
+            let start = b.as_ref().and_then(|s| s.first().copied()).map(StartValue::Boolean);
+            (VarType::Boolean, start, None, None, Vec::new())
+        }
+        (fmi3::VariableKind::String(s), T::String) => {
+            (VarType::String, s.first().cloned().map(StartValue::String), None, None, Vec::new())
+        }
+        (_, t) => {
+            warnings.push(format!(
+                "variable `{name}` ({t:?}) is left out: this master's FMI 3.0 import supports Float64, Float32, Int8..Int32 (not UInt32, Int64, UInt64), Boolean, String and Enumeration variables"
+            ));
+            return Ok(None);
+        }
+    };
+    Ok(Some(Variable {
+        name: name.clone(),
+        vr: v.value_reference,
+        causality,
+        variability: v.variability,
+        var_type,
+        start,
+        unit: md.unit_of(v).map(str::to_string),
+        declared_type: v.declared_type.clone(),
+        min,
+        max,
+        items,
+        description: v.description.clone().unwrap_or_default(),
+        dependencies: None,
+        fmi3_type: Some(v.var_type),
+    }))
+}
+
+/// Parse and check an FMI 3.0 description (see the module docs for the mapping).
+fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
+    let schema = fmi3::read(xml)?;
+    let cs = schema.co_simulation.clone().ok_or(MdError::ModelExchangeOnly)?;
+    let mut warnings = Vec::new();
+    let mut variables = Vec::new();
+    for v in &schema.model_variables {
+        if let Some(var) = variable3(&schema, v, &mut warnings)? {
+            variables.push(var);
+        }
+    }
+    let index: std::collections::HashMap<u32, usize> =
+        variables.iter().enumerate().map(|(i, v)| (v.vr, i)).collect();
+    for u in &schema.model_structure.outputs {
+        if let Some(&i) = index.get(&u.value_reference) {
+            // A dependency on a variable left out is dropped: it is never set.
+            variables[i].dependencies =
+                u.dependencies.as_ref().map(|d| d.iter().filter_map(|vr| index.get(vr).copied()).collect());
+        }
+    }
+    let has_initial_unknowns = !schema.model_structure.initial_unknowns.is_empty();
+    let co_simulation = CoSimulation {
+        model_identifier: cs.model_identifier.clone(),
+        needs_execution_tool: cs.needs_execution_tool,
+        can_handle_variable_communication_step_size: cs.can_handle_variable_communication_step_size,
+        // No FMI 3.0 counterpart: inputs are held over a step.
+        can_interpolate_inputs: false,
+        // fmi3GetOutputDerivatives is not used by this import yet.
+        max_output_derivative_order: 0,
+        can_run_asynchronuously: false,
+        can_be_instantiated_only_once_per_process: cs.can_be_instantiated_only_once_per_process,
+        can_not_use_memory_management_functions: true,
+        can_get_and_set_fmu_state: cs.can_get_and_set_fmu_state,
+        can_serialize_fmu_state: cs.can_serialize_fmu_state,
+        provides_directional_derivative: cs.provides_directional_derivatives,
+        source_files: Vec::new(),
+    };
+    Ok(ModelDescription {
+        fmi_version,
+        model_name: schema.model_name.clone(),
+        guid: schema.instantiation_token.clone(),
+        description: schema.description.clone().unwrap_or_default(),
+        generation_tool: schema.generation_tool.clone().unwrap_or_default(),
+        co_simulation,
+        variables,
+        has_initial_unknowns,
+        warnings,
+        schema: Schema::Fmi3(Box::new(schema)),
+    })
 }
 
 /// Parse and check a model description.
 pub fn parse(xml: &str) -> Result<ModelDescription, MdError> {
     let fmi_version = fmi_schema::fmi_version(xml)?.unwrap_or_else(|| "unknown".into());
+    if fmi_version.starts_with("3.") {
+        return parse3(xml, fmi_version);
+    }
     if !fmi_version.starts_with("2.") {
         return Err(MdError::Version(fmi_version));
     }
@@ -223,7 +417,7 @@ pub fn parse(xml: &str) -> Result<ModelDescription, MdError> {
         variables,
         has_initial_unknowns,
         warnings,
-        schema,
+        schema: Schema::Fmi2(Box::new(schema)),
     })
 }
 

@@ -1,0 +1,485 @@
+//! The in-process FMI 3.0 backend of [`super::Instance`]: one FMI 3.0
+//! co-simulation instance and every `fmi3*` call the master makes on it,
+//! shaped like the FMI 2.0 calls the algorithm already makes (Reals as `f64`,
+//! Integers and Enumerations as `i32`, Booleans, Strings), so the algorithm
+//! does not know which version a unit is.
+//!
+//! Each variable's FMI 3.0 type ([`super::md::Variable::fmi3_type`]) picks the
+//! typed function (`fmi3GetFloat64`, `fmi3GetFloat32`, `fmi3GetInt8`, ...,
+//! `fmi3GetInt64` for an Enumeration); a batch of one type is one call, a
+//! mixed batch one call per type. The instance is created with
+//! `eventModeUsed = false` and `earlyReturnAllowed = false` and no
+//! intermediate-update callback: an FMU that still reports an early return
+//! fails the step with a message; `eventHandlingNeeded` is ignored, as the
+//! standard says for `eventModeUsed = false`; `terminateSimulation` is the
+//! unit's stop request (noted here, answered by [`Local3::terminate_requested`]).
+//!
+//! Architecture invariant: `unsafe` only in the FFI calls, each with a
+//! `// SAFETY:` comment; returns statuses, never panics on what an FMU
+//! returns; makes no call the FMI 3.0 state machine forbids on its own (the
+//! algorithm drives the order).
+
+use super::import::{Fmi3Functions, Fmu};
+use super::instance::{cosim_log_message, LogMessage, LogSink};
+use fmi_schema::fmi3::VarType;
+use fmi_sys::fmi3::{self, fmi3Instance, fmi3Status, FMI3_ERROR, FMI3_OK};
+use std::collections::HashMap;
+use std::ffi::{CStr, CString};
+use std::os::raw::{c_char, c_void};
+
+/// The FMI 3.0 log callback (not variadic, unlike FMI 2.0's): hands the
+/// message to the instance's [`LogSink`] like the FMI 2.0 logger does.
+extern "C" fn cosim_fmi3_log(env: *mut c_void, status: fmi3Status, category: *const c_char, message: *const c_char) {
+    // The FMI 3.0 status codes OK..Fatal are FMI 2.0's (0..4); `env` is the sink.
+    cosim_log_message(env, std::ptr::null(), status, category, message);
+}
+
+/// One FMI 3.0 instance in this process.
+pub(super) struct Local3 {
+    inst: fmi3Instance,
+    fns: Fmi3Functions,
+    pub(super) sink: Box<LogSink>,
+    states: Vec<fmi3::fmi3FMUState>,
+    /// The value reference's FMI 3.0 type, for every variable in the master's view.
+    types: HashMap<u32, VarType>,
+    /// The last `fmi3DoStep` set `terminateSimulation`.
+    terminate: bool,
+    /// Tolerance, start and stop time for `fmi3EnterInitializationMode` (FMI 3.0
+    /// has no `fmi2SetupExperiment`: [`super::Instance::setup_experiment`] keeps them here).
+    pub(super) experiment: (Option<f64>, f64, Option<f64>),
+}
+
+// SAFETY: FMI 3.0 allows an instance to be called from any thread as long as
+// calls to one instance are not concurrent; `Instance` methods take `&mut self`.
+unsafe impl Send for Local3 {}
+
+/// The worse of two statuses (FMI 3.0 orders them OK < Warning < Discard < Error < Fatal).
+fn worst(a: fmi3Status, b: fmi3Status) -> fmi3Status {
+    a.max(b)
+}
+
+impl Local3 {
+    /// `fmi3InstantiateCoSimulation`; on failure, what the FMU logged.
+    pub(super) fn instantiate(fmu: &Fmu, name: &str, sink: Box<LogSink>) -> Result<Local3, Vec<String>> {
+        let Some(fns) = fmu.fns3().copied() else {
+            return Err(vec!["not an FMI 3.0 FMU".into()]);
+        };
+        let cname = CString::new(name).map_err(|_| vec!["instance name contains NUL".to_string()])?;
+        let token = CString::new(fmu.md.guid.as_str()).map_err(|_| vec!["instantiationToken contains NUL".to_string()])?;
+        let res = CString::new(fmu.resource_path()).map_err(|_| vec!["path contains NUL".to_string()])?;
+        // SAFETY: all strings are NUL-terminated and outlive the call; the
+        // environment pointer is the boxed sink, owned by the returned Local3 and
+        // so alive until after fmi3FreeInstance (FMI 3.0 sec. 2.3.1); no
+        // intermediate variables (null, 0), no intermediate-update callback.
+        let inst = unsafe {
+            (fns.instantiate)(
+                cname.as_ptr(),
+                token.as_ptr(),
+                res.as_ptr(),
+                false,
+                true,
+                false,
+                false,
+                std::ptr::null(),
+                0,
+                &*sink as *const LogSink as *mut c_void,
+                Some(cosim_fmi3_log),
+                None,
+            )
+        };
+        if inst.is_null() {
+            let mut msgs: Vec<String> =
+                sink.recent.lock().map(|m| m.iter().map(|m| m.message.clone()).collect()).unwrap_or_default();
+            msgs.insert(0, "fmi3InstantiateCoSimulation returned NULL".into());
+            return Err(msgs);
+        }
+        let types = fmu.md.variables.iter().filter_map(|v| Some((v.vr, v.fmi3_type?))).collect();
+        Ok(Local3 {
+            inst,
+            fns,
+            sink,
+            states: Vec::new(),
+            types,
+            terminate: false,
+            experiment: (None, 0.0, None),
+        })
+    }
+
+    /// Note a message of the master's own in the sink (read by the failed call's error).
+    fn note(&self, message: String) {
+        if let Ok(mut r) = self.sink.recent.lock() {
+            r.push(LogMessage {
+                status: "Error".into(),
+                category: "cosim".into(),
+                message,
+            });
+        }
+    }
+
+    /// The FMI 3.0 type of `vr`, or an error status with a message.
+    fn type_of(&self, vr: u32) -> Result<VarType, fmi3Status> {
+        self.types.get(&vr).copied().ok_or_else(|| {
+            self.note(format!("value reference {vr} is no variable this master imports"));
+            FMI3_ERROR
+        })
+    }
+
+    /// The indices of `vrs` grouped by FMI 3.0 type, in first-seen order.
+    fn groups(&self, vrs: &[u32]) -> Result<Vec<(VarType, Vec<usize>)>, fmi3Status> {
+        let mut g: Vec<(VarType, Vec<usize>)> = Vec::new();
+        for (i, &vr) in vrs.iter().enumerate() {
+            let t = self.type_of(vr)?;
+            match g.iter_mut().find(|(u, _)| *u == t) {
+                Some((_, v)) => v.push(i),
+                None => g.push((t, vec![i])),
+            }
+        }
+        Ok(g)
+    }
+
+    /// `fmi3Get<T>` of the variables `idx` of `vrs`, converted into `out[idx]`.
+    fn get_typed<T: Copy + Default, U>(
+        &self,
+        f: fmi3::Get<T>,
+        vrs: &[u32],
+        idx: &[usize],
+        out: &mut [U],
+        conv: impl Fn(T) -> Option<U>,
+    ) -> fmi3Status {
+        let sub: Vec<u32> = idx.iter().map(|&i| vrs[i]).collect();
+        let mut vals = vec![T::default(); sub.len()];
+        // SAFETY: live instance; `sub` and `vals` have `sub.len()` elements and
+        // every variable is a scalar (arrays are refused at load), so nValues = nValueReferences.
+        let s = unsafe { f(self.inst, sub.as_ptr(), sub.len(), vals.as_mut_ptr(), vals.len()) };
+        if s > fmi3::FMI3_WARNING {
+            return s;
+        }
+        for (&i, v) in idx.iter().zip(vals) {
+            match conv(v) {
+                Some(u) => out[i] = u,
+                None => {
+                    self.note(format!("value of value reference {} does not fit the master's 32-bit integer", vrs[i]));
+                    return FMI3_ERROR;
+                }
+            }
+        }
+        s
+    }
+
+    /// `fmi3Set<T>` of the variables `idx` of `vrs` to `values[idx]`, converted.
+    fn set_typed<T: Copy, U: Copy>(
+        &self,
+        f: fmi3::Set<T>,
+        vrs: &[u32],
+        idx: &[usize],
+        values: &[U],
+        conv: impl Fn(U) -> Option<T>,
+    ) -> fmi3Status {
+        let sub: Vec<u32> = idx.iter().map(|&i| vrs[i]).collect();
+        let mut vals = Vec::with_capacity(sub.len());
+        for &i in idx {
+            match conv(values[i]) {
+                Some(v) => vals.push(v),
+                None => {
+                    self.note(format!("value for value reference {} is out of the variable type's range", vrs[i]));
+                    return FMI3_ERROR;
+                }
+            }
+        }
+        // SAFETY: live instance; `sub` and `vals` have `sub.len()` elements, scalars only.
+        unsafe { f(self.inst, sub.as_ptr(), sub.len(), vals.as_ptr(), vals.len()) }
+    }
+
+    /// `fmi3EnterInitializationMode` with the tolerance, start and stop time of [`Local3::experiment`].
+    pub(super) fn enter_initialization_mode(&mut self) -> fmi3Status {
+        let (tolerance, start, stop) = self.experiment;
+        // SAFETY: live instance; plain values.
+        unsafe {
+            (self.fns.enter_initialization_mode)(
+                self.inst,
+                tolerance.is_some(),
+                tolerance.unwrap_or(0.0),
+                start,
+                stop.is_some(),
+                stop.unwrap_or(0.0),
+            )
+        }
+    }
+
+    /// `fmi3ExitInitializationMode`.
+    pub(super) fn exit_initialization_mode(&mut self) -> fmi3Status {
+        // SAFETY: live instance.
+        unsafe { (self.fns.exit_initialization_mode)(self.inst) }
+    }
+
+    /// `fmi3Terminate`.
+    pub(super) fn terminate(&mut self) -> fmi3Status {
+        // SAFETY: live instance.
+        unsafe { (self.fns.terminate)(self.inst) }
+    }
+
+    /// Reals: `fmi3GetFloat64` / `fmi3GetFloat32`.
+    pub(super) fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi3Status {
+        let f = self.fns;
+        let groups = match self.groups(vrs) {
+            Ok(g) => g,
+            Err(s) => return s,
+        };
+        let mut s = FMI3_OK;
+        for (t, idx) in groups {
+            s = worst(
+                s,
+                match t {
+                    VarType::Float64 => self.get_typed(f.get_float64, vrs, &idx, out, Some),
+                    VarType::Float32 => self.get_typed(f.get_float32, vrs, &idx, out, |x| Some(f64::from(x))),
+                    _ => self.wrong_type(vrs[idx[0]], t, "Real"),
+                },
+            );
+            if s > fmi3::FMI3_WARNING {
+                return s;
+            }
+        }
+        s
+    }
+
+    fn wrong_type(&self, vr: u32, t: VarType, asked: &str) -> fmi3Status {
+        self.note(format!("value reference {vr} is {t:?}, not accessed as {asked}"));
+        FMI3_ERROR
+    }
+
+    /// Integers and Enumerations: `fmi3GetInt8` .. `fmi3GetInt32`, `fmi3GetInt64` (Enumerations).
+    pub(super) fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi3Status {
+        let f = self.fns;
+        let groups = match self.groups(vrs) {
+            Ok(g) => g,
+            Err(s) => return s,
+        };
+        let mut s = FMI3_OK;
+        for (t, idx) in groups {
+            s = worst(
+                s,
+                match t {
+                    VarType::Int32 => self.get_typed(f.get_int32, vrs, &idx, out, Some),
+                    VarType::Int8 => self.get_typed(f.get_int8, vrs, &idx, out, |x| Some(i32::from(x))),
+                    VarType::UInt8 => self.get_typed(f.get_uint8, vrs, &idx, out, |x| Some(i32::from(x))),
+                    VarType::Int16 => self.get_typed(f.get_int16, vrs, &idx, out, |x| Some(i32::from(x))),
+                    VarType::UInt16 => self.get_typed(f.get_uint16, vrs, &idx, out, |x| Some(i32::from(x))),
+                    VarType::Enumeration => self.get_typed(f.get_int64, vrs, &idx, out, |x| i32::try_from(x).ok()),
+                    _ => self.wrong_type(vrs[idx[0]], t, "Integer"),
+                },
+            );
+            if s > fmi3::FMI3_WARNING {
+                return s;
+            }
+        }
+        s
+    }
+
+    /// `fmi3GetBoolean` (read as bytes: nonzero is `true`).
+    pub(super) fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> fmi3Status {
+        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::Boolean)) {
+            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "Boolean");
+        }
+        let idx: Vec<usize> = (0..vrs.len()).collect();
+        self.get_typed(self.fns.get_boolean, vrs, &idx, out, |b: u8| Some(b != 0))
+    }
+
+    /// `fmi3GetString`, copied out at once (valid only until the FMU's next call); NULL is empty.
+    pub(super) fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> fmi3Status {
+        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::String)) {
+            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "String");
+        }
+        let mut ptrs: Vec<fmi3::fmi3String> = vec![std::ptr::null(); vrs.len()];
+        // SAFETY: live instance; `vrs` and `ptrs` have `vrs.len()` elements (scalars).
+        let s = unsafe { (self.fns.get_string)(self.inst, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr(), ptrs.len()) };
+        if s <= fmi3::FMI3_WARNING {
+            for (o, &p) in out.iter_mut().zip(&ptrs) {
+                o.clear();
+                if !p.is_null() {
+                    // SAFETY: the FMU returned NUL-terminated strings, valid until its next call.
+                    o.push_str(&unsafe { CStr::from_ptr(p) }.to_string_lossy());
+                }
+            }
+        }
+        s
+    }
+
+    /// Reals: `fmi3SetFloat64` / `fmi3SetFloat32`.
+    pub(super) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi3Status {
+        let f = self.fns;
+        let groups = match self.groups(vrs) {
+            Ok(g) => g,
+            Err(s) => return s,
+        };
+        let mut s = FMI3_OK;
+        for (t, idx) in groups {
+            s = worst(
+                s,
+                match t {
+                    VarType::Float64 => self.set_typed(f.set_float64, vrs, &idx, values, Some),
+                    VarType::Float32 => self.set_typed(f.set_float32, vrs, &idx, values, |x| Some(x as f32)),
+                    _ => self.wrong_type(vrs[idx[0]], t, "Real"),
+                },
+            );
+            if s > fmi3::FMI3_WARNING {
+                return s;
+            }
+        }
+        s
+    }
+
+    /// Integers and Enumerations, range-checked into the variable's type.
+    pub(super) fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi3Status {
+        let f = self.fns;
+        let groups = match self.groups(vrs) {
+            Ok(g) => g,
+            Err(s) => return s,
+        };
+        let mut s = FMI3_OK;
+        for (t, idx) in groups {
+            s = worst(
+                s,
+                match t {
+                    VarType::Int32 => self.set_typed(f.set_int32, vrs, &idx, values, Some),
+                    VarType::Int8 => self.set_typed(f.set_int8, vrs, &idx, values, |x| i8::try_from(x).ok()),
+                    VarType::UInt8 => self.set_typed(f.set_uint8, vrs, &idx, values, |x| u8::try_from(x).ok()),
+                    VarType::Int16 => self.set_typed(f.set_int16, vrs, &idx, values, |x| i16::try_from(x).ok()),
+                    VarType::UInt16 => self.set_typed(f.set_uint16, vrs, &idx, values, |x| u16::try_from(x).ok()),
+                    VarType::Enumeration => self.set_typed(f.set_int64, vrs, &idx, values, |x| Some(i64::from(x))),
+                    _ => self.wrong_type(vrs[idx[0]], t, "Integer"),
+                },
+            );
+            if s > fmi3::FMI3_WARNING {
+                return s;
+            }
+        }
+        s
+    }
+
+    /// `fmi3SetBoolean`.
+    pub(super) fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> fmi3Status {
+        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::Boolean)) {
+            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "Boolean");
+        }
+        let idx: Vec<usize> = (0..vrs.len()).collect();
+        self.set_typed(self.fns.set_boolean, vrs, &idx, values, Some)
+    }
+
+    /// `fmi3SetString` (NUL characters removed).
+    pub(super) fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> fmi3Status {
+        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::String)) {
+            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "String");
+        }
+        let owned: Vec<CString> = values.iter().map(|s| CString::new(s.replace('\0', "")).unwrap_or_default()).collect();
+        let ptrs: Vec<fmi3::fmi3String> = owned.iter().map(|c| c.as_ptr()).collect();
+        // SAFETY: live instance; the C strings outlive the call (the FMU copies them).
+        unsafe { (self.fns.set_string)(self.inst, vrs.as_ptr(), vrs.len(), ptrs.as_ptr(), ptrs.len()) }
+    }
+
+    /// `fmi3GetDirectionalDerivative`: `out = J[unknowns, knowns] * seed`.
+    pub(super) fn directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> fmi3Status {
+        let Some(f) = self.fns.get_directional_derivative else {
+            self.note("fmi3GetDirectionalDerivative is not exported".into());
+            return FMI3_ERROR;
+        };
+        // SAFETY: live instance; slice lengths as passed (scalars: nSeed = nKnowns, nSensitivity = nUnknowns).
+        unsafe {
+            f(
+                self.inst,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                seed.as_ptr(),
+                seed.len(),
+                out.as_mut_ptr(),
+                out.len(),
+            )
+        }
+    }
+
+    /// `fmi3DoStep(t, h, noSetFMUStatePriorToCurrentPoint = false)`. A set
+    /// `terminateSimulation` is noted for [`Local3::terminate_requested`] and
+    /// the step returns `fmi3Discard`, as an FMI 2.0 unit's stop request does;
+    /// an early return (never allowed by this master) is an error.
+    pub(super) fn do_step(&mut self, t: f64, h: f64) -> fmi3Status {
+        // The C `bool` out-arguments are read back as bytes (nonzero = true), so
+        // an FMU that writes another value than 0 or 1 cannot make an invalid `bool`.
+        let (mut event, mut terminate, mut early) = (0u8, 0u8, 0u8);
+        let mut last = t;
+        let b = |x: &mut u8| x as *mut u8 as *mut bool;
+        // SAFETY: live instance; the out-pointers point to valid one-byte locals
+        // (C `bool` is one byte) and an f64.
+        let s = unsafe {
+            (self.fns.do_step)(self.inst, t, h, false, b(&mut event), b(&mut terminate), b(&mut early), &mut last)
+        };
+        let _ = event; // ignored with eventModeUsed = false (FMI 3.0 sec. 4.2.4)
+        let (terminate, early) = (terminate != 0, early != 0);
+        self.terminate = false;
+        if s > fmi3::FMI3_WARNING {
+            return s;
+        }
+        if terminate {
+            self.terminate = true;
+            self.note(format!("fmi3DoStep from t = {t} s returned terminateSimulation = true"));
+            return fmi3::FMI3_DISCARD;
+        }
+        if early {
+            self.note(format!(
+                "fmi3DoStep from t = {t} s returned early at t = {last} s although the master instantiated it with earlyReturnAllowed = false"
+            ));
+            return FMI3_ERROR;
+        }
+        s
+    }
+
+    /// Whether the last `fmi3DoStep` asked to end the simulation.
+    pub(super) fn terminate_requested(&self) -> bool {
+        self.terminate
+    }
+
+    /// `fmi3GetFMUState` into `slot` (a non-NULL state is updated in place).
+    pub(super) fn save_state(&mut self, slot: usize) -> fmi3Status {
+        let Some(f) = self.fns.get_fmu_state else {
+            self.note("fmi3GetFMUState is not exported".into());
+            return FMI3_ERROR;
+        };
+        while self.states.len() <= slot {
+            self.states.push(std::ptr::null_mut());
+        }
+        // SAFETY: live instance; the slot holds NULL or a state this instance gave us.
+        unsafe { f(self.inst, &mut self.states[slot]) }
+    }
+
+    /// `fmi3SetFMUState` of the state in `slot`.
+    pub(super) fn restore_state(&mut self, slot: usize) -> fmi3Status {
+        let Some(f) = self.fns.set_fmu_state else {
+            self.note("fmi3SetFMUState is not exported".into());
+            return FMI3_ERROR;
+        };
+        let state = self.states.get(slot).copied().unwrap_or(std::ptr::null_mut());
+        if state.is_null() {
+            self.note(format!("no FMU state saved in slot {slot}"));
+            return FMI3_ERROR;
+        }
+        // SAFETY: live instance; `state` was created by fmi3GetFMUState of this instance.
+        unsafe { f(self.inst, state) }
+    }
+}
+
+impl Drop for Local3 {
+    fn drop(&mut self) {
+        if let Some(free) = self.fns.free_fmu_state {
+            for st in &mut self.states {
+                if !st.is_null() {
+                    // SAFETY: the state belongs to this live instance and is freed once.
+                    unsafe { free(self.inst, st) };
+                    *st = std::ptr::null_mut();
+                }
+            }
+        }
+        // SAFETY: `inst` came from fmi3InstantiateCoSimulation and is freed exactly
+        // once; the sink is dropped after this (fields drop after `drop`).
+        unsafe { (self.fns.free_instance)(self.inst) };
+    }
+}
