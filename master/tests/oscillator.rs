@@ -147,25 +147,6 @@ fn jacobi_on_threads_is_bit_identical_to_serial() {
     }
 }
 
-/// An unpacked copy of an exported FMU with `canInterpolateInputs="false"`.
-fn non_interpolating(d: &std::path::Path, name: &str) -> String {
-    let dir = d.join(name);
-    let file = std::fs::File::open(fmus().join(format!("{name}.fmu"))).unwrap();
-    zip::ZipArchive::new(file).unwrap().extract(&dir).unwrap();
-    let p = dir.join("modelDescription.xml");
-    let x = std::fs::read_to_string(&p).unwrap();
-    assert!(x.contains("canInterpolateInputs=\"true\""));
-    std::fs::write(
-        &p,
-        x.replace(
-            "canInterpolateInputs=\"true\"",
-            "canInterpolateInputs=\"false\"",
-        ),
-    )
-    .unwrap();
-    dir.display().to_string()
-}
-
 #[test]
 fn units_that_cannot_interpolate_get_the_midpoint_value_second_order() {
     // A constant input equal to the extrapolation at t + h/2 is the midpoint rule:

@@ -487,15 +487,20 @@ mod tests {
     }
 
     #[test]
-    fn refuses_fmi1_fmi3_and_model_exchange_only() {
+    fn refuses_fmi1_fmi4_and_model_exchange_only() {
         assert_eq!(
             parse(&MD.replace("fmiVersion=\"2.0\"", "fmiVersion=\"1.0\"")).unwrap_err(),
             MdError::Version("1.0".into())
         );
         assert_eq!(
-            parse(&MD.replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"")).unwrap_err(),
-            MdError::Version("3.0".into())
+            parse(&MD.replace("fmiVersion=\"2.0\"", "fmiVersion=\"4.0\"")).unwrap_err(),
+            MdError::Version("4.0".into())
         );
+        // FMI 3.0 is read by the FMI 3.0 reader (this FMI 2.0 text is not FMI 3.0).
+        assert!(matches!(
+            parse(&MD.replace("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"")).unwrap_err(),
+            MdError::Xml(_)
+        ));
         let me = MD.replace("<CoSimulation modelIdentifier=\"m\" canGetAndSetFMUstate=\"true\" canInterpolateInputs=\"true\"/>", "<ModelExchange modelIdentifier=\"m\"/>");
         assert_eq!(parse(&me).unwrap_err(), MdError::ModelExchangeOnly);
         assert!(matches!(

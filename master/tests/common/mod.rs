@@ -68,6 +68,45 @@ pub fn fmus() -> &'static Path {
     })
 }
 
+/// Folder holding the FMI 3.0 builds of test_osc_mass1, test_osc_mass2 and
+/// test_types (`fmu-export --fmi 3`, once per test binary; the same file names
+/// as the FMI 2.0 ones, so a folder of their own).
+pub fn fmus3() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        fmus();
+        let out = target_dir().join("cosim-test-fmus-fmi3");
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let st = Command::new(cargo)
+            .current_dir(workspace())
+            .args(["run", "-q", "-p", "fmu-export", "--release", "--", "--fmi", "3"])
+            .args(["test_osc_mass1", "test_osc_mass2", "test_types", "--out"])
+            .arg(&out)
+            .status()
+            .expect("run the fmu-export packer");
+        assert!(st.success(), "fmu-export --fmi 3 failed");
+        out
+    })
+}
+
+/// The FMI 3.0 build of a test unit (see [`fmus3`]).
+pub fn fmu3(name: &str) -> String {
+    fmus3().join(format!("{name}.fmu")).display().to_string()
+}
+
+/// An unpacked copy (in `d`) of an exported FMI 2.0 test FMU with
+/// `canInterpolateInputs="false"`: inputs held over a step, as FMI 3.0 has them.
+pub fn non_interpolating(d: &Path, name: &str) -> String {
+    let dir = d.join(name);
+    let file = std::fs::File::open(fmus().join(format!("{name}.fmu"))).unwrap();
+    zip::ZipArchive::new(file).unwrap().extract(&dir).unwrap();
+    let p = dir.join("modelDescription.xml");
+    let x = std::fs::read_to_string(&p).unwrap();
+    assert!(x.contains("canInterpolateInputs=\"true\""));
+    std::fs::write(&p, x.replace("canInterpolateInputs=\"true\"", "canInterpolateInputs=\"false\"")).unwrap();
+    dir.display().to_string()
+}
+
 pub fn fmu(name: &str) -> String {
     fmus().join(format!("{name}.fmu")).display().to_string()
 }

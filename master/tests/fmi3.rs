@@ -1,0 +1,186 @@
+//! FMI 3.0 import: our test units exported as FMI 3.0 (`fmu-export --fmi 3`)
+//! run in `cosim` bit-identically to their FMI 2.0 builds, alone and mixed
+//! with FMI 2.0 units, under fixed step, error control with rollback and
+//! `[[coupling]]`; what the import refuses is refused by name.
+//!
+//! The FMI 2.0 builds declare `canInterpolateInputs`, which FMI 3.0 has no
+//! counterpart for: the baseline is the FMI 2.0 build with it switched off
+//! (inputs held over a step, as the FMI 3.0 unit holds them).
+
+mod common;
+use common::*;
+use cosim::observer::Recorder;
+use std::path::Path;
+
+/// Every recorded value bit for bit, and the times.
+fn assert_same_bits(what: &str, a: &Recorder, b: &Recorder) {
+    assert_eq!(a.times.len(), b.times.len(), "{what}: {} rows against {}", a.times.len(), b.times.len());
+    for ((ta, ra), (tb, rb)) in a.times.iter().zip(&a.rows).zip(b.times.iter().zip(&b.rows)) {
+        assert_eq!(ta.to_bits(), tb.to_bits(), "{what}: time {ta} against {tb}");
+        for (x, y) in ra.iter().zip(rb) {
+            assert_eq!(x.to_bits(), y.to_bits(), "{what}: t = {ta}: {x} against {y}");
+        }
+    }
+}
+
+/// The oscillator scenario with m1 and m2 from the given FMUs.
+fn osc(alg: &str, m1: &str, m2: &str, stop: f64) -> String {
+    oscillator(stop, alg, "", "", "")
+        .replace(&fmu("test_osc_mass1"), m1)
+        .replace(&fmu("test_osc_mass2"), m2)
+}
+
+/// (FMI 2.0 without interpolation, FMI 3.0) paths of both oscillator units.
+fn builds(d: &Path) -> ([String; 2], [String; 2]) {
+    (
+        [non_interpolating(d, "test_osc_mass1"), non_interpolating(d, "test_osc_mass2")],
+        [fmu3("test_osc_mass1"), fmu3("test_osc_mass2")],
+    )
+}
+
+#[test]
+fn fmi3_oscillator_equals_fmi2_bit_for_bit_under_fixed_step_jacobi_and_gauss_seidel() {
+    let d = tempfile::tempdir().unwrap();
+    let ([a1, a2], [b1, b2]) = builds(d.path());
+    for alg in ["extrapolation = 2\nstep = 0.01", "kind = \"gauss-seidel\"\nextrapolation = 1\nstep = 0.02"] {
+        let sys2 = system(d.path(), &osc(alg, &a1, &a2, 3.0));
+        let sys3 = system(d.path(), &osc(alg, &b1, &b2, 3.0));
+        assert!(sys3.units.iter().all(|u| u.fmu.md.is_fmi3() && !u.can_interpolate));
+        let (o2, r2) = run(&sys2, None);
+        let (o3, r3) = run(&sys3, None);
+        assert_eq!(o2.macro_steps, o3.macro_steps);
+        assert!(r3.times.len() > 100);
+        assert_same_bits(alg, &r2, &r3);
+        // Mixed: m1 FMI 2.0, m2 FMI 3.0 (and the other way round), the same bits.
+        let (_, rm) = run(&system(d.path(), &osc(alg, &a1, &b2, 3.0)), None);
+        assert_same_bits("mixed 2.0/3.0", &r2, &rm);
+        let (_, rm) = run(&system(d.path(), &osc(alg, &b1, &a2, 3.0)), None);
+        assert_same_bits("mixed 3.0/2.0", &r2, &rm);
+    }
+    // And the FMI 3.0 run is a real one: it follows the exact solution.
+    let (_, r3) = run(&system(d.path(), &osc("extrapolation = 2\nstep = 0.001", &b1, &b2, 3.0)), None);
+    assert!(max_error(&r3, exact) < 1e-4, "{}", max_error(&r3, exact));
+}
+
+#[test]
+fn fmi3_oscillator_under_error_control_with_rollback_equals_fmi2() {
+    let d = tempfile::tempdir().unwrap();
+    let ([a1, a2], [b1, b2]) = builds(d.path());
+    let alg = "extrapolation = 2\nstep = 0.5\nrtol = 1e-5\natol = 1e-7";
+    let sys3 = system(d.path(), &osc(alg, &b1, &b2, 3.0));
+    assert!(sys3.units.iter().all(|u| u.can_roll_back));
+    let (o2, r2) = run(&system(d.path(), &osc(alg, &a1, &a2, 3.0)), None);
+    let (o3, r3) = run(&sys3, None);
+    assert!(o3.rejected_steps > 0, "the test needs rejections");
+    assert_eq!((o2.macro_steps, o2.rejected_steps), (o3.macro_steps, o3.rejected_steps));
+    assert_same_bits("error control", &r2, &r3);
+    // The rejected steps left no trace: the accepted steps alone give the same bits.
+    let (o, rp) = run(&sys3, Some(cosim::algorithm::StepMode::Prescribed { steps: r3.steps.clone(), jumps: r3.jumps.clone() }));
+    assert_eq!(o.rejected_steps, 0);
+    assert_same_bits("prescribed", &r3, &rp);
+}
+
+#[test]
+fn fmi3_directional_derivatives_serve_coupling_bit_for_bit_as_fmi2() {
+    let d = tempfile::tempdir().unwrap();
+    let ([a1, a2], [b1, b2]) = builds(d.path());
+    // The stiff coupled oscillator of tests/coupling.rs, m2 the force unit.
+    let stiff = |m1: &str, m2: &str| {
+        format!(
+            "{}\n[[coupling]]\nforce = \"m2\"\nmotion = \"m1\"\n",
+            oscillator(0.5, "extrapolation = 1\nstep = 0.2\nrtol = 1e-3\n[algorithm.atol_for]\n\"m2.f_c\" = 1e4", "k = 1.0", "m = 1e10\nk = 1e10\nkc = 1e8\ndc = 1e4", "")
+                .replace("x0 = 0.0\n", "x0 = 0.01\n")
+                .replace("x0 = 1.0\n", "x0 = 0.01\n")
+                .replace(&fmu("test_osc_mass1"), m1)
+                .replace(&fmu("test_osc_mass2"), m2)
+        )
+    };
+    let sys2 = system(d.path(), &stiff(&a1, &a2));
+    let sys3 = system(d.path(), &stiff(&b1, &b2));
+    assert_eq!(sys3.couplings.len(), 1);
+    let (o2, r2) = run(&sys2, None);
+    let mut m = cosim::algorithm::Master::new(&sys3, cosim::run::scenario_mode(&sys3), false).unwrap();
+    let mut r3 = Recorder::default();
+    let o3 = m.run(&mut [&mut r3]);
+    assert!(o3.rejected_steps > 0, "the test needs rejections");
+    assert_eq!((o2.macro_steps, o2.rejected_steps), (o3.macro_steps, o3.rejected_steps));
+    assert_same_bits("coupling", &r2, &r3);
+    let stats = m.call_stats();
+    let dd = stats[1].1.counts.get("fmi3GetDirectionalDerivative").copied().unwrap_or(0);
+    assert!(dd >= 2 * o3.macro_steps, "{dd} directional derivatives for {} steps", o3.macro_steps);
+    assert!(stats[0].1.counts.contains_key("fmi3DoStep") && stats[1].1.counts.contains_key("fmi3GetFMUState"));
+}
+
+/// Two `test_types` units a -> b, every type connected: FMI 3.0, FMI 2.0 and
+/// mixed give the same `results.csv`, text for text.
+#[test]
+fn fmi3_variables_of_every_type_equal_fmi2_in_results_csv() {
+    let d = tempfile::tempdir().unwrap();
+    let scenario = |fa: &str, fb: &str| {
+        let mut s = format!(
+            "[simulation]\nstop_time = 1.0\n\n[algorithm]\nstep = 0.25\n\n[[unit]]\nname = \"a\"\nfmu = \"{fa}\"\n[unit.parameters]\nx = 1.5\nn = 4\nb = true\ns = 'say \"hi\", ok'\n\n[[unit]]\nname = \"b\"\nfmu = \"{fb}\"\n"
+        );
+        for (from, to) in [("a.y", "b.x"), ("a.n_out", "b.n"), ("a.not_b", "b.b"), ("a.text", "b.s")] {
+            s.push_str(&format!("\n[[connection]]\nfrom = \"{from}\"\nto = \"{to}\"\n"));
+        }
+        s + "\n[output]\nrecord = [\"a.*\", \"b.*\"]\n"
+    };
+    let (f2, f3) = (fmu("test_types"), fmu3("test_types"));
+    let mut results = Vec::new();
+    for (k, (fa, fb)) in [(&f2, &f2), (&f3, &f3), (&f2, &f3), (&f3, &f2)].into_iter().enumerate() {
+        let p = d.path().join(format!("types{k}.toml"));
+        std::fs::write(&p, scenario(fa, fb)).unwrap();
+        let out = d.path().join(format!("out{k}"));
+        let (code, _, err) = cli(&["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        results.push(std::fs::read_to_string(out.join("results.csv")).unwrap());
+    }
+    assert!(results[0].lines().nth(1).unwrap().contains(r#""say ""hi"", ok!""#), "{}", results[0]);
+    for r in &results[1..] {
+        assert_eq!(r, &results[0]);
+    }
+}
+
+#[test]
+fn isolated_fmi3_units_are_refused_by_name() {
+    let d = tempfile::tempdir().unwrap();
+    let text = osc("step = 0.1", &fmu3("test_osc_mass1"), &fmu3("test_osc_mass2"), 0.5)
+        .replace("name = \"m2\"\n", "name = \"m2\"\nisolate = true\n");
+    let p = d.path().join("iso.toml");
+    std::fs::write(&p, text).unwrap();
+    let out = d.path().join("out");
+    let (code, _, err) = cli(&["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("isolated FMI 3.0 units") && err.contains("m2"), "{err}");
+}
+
+#[test]
+fn fmi3_arrays_clocks_and_unknown_versions_are_refused_naming_the_cause() {
+    use cosim::fmi::md::{parse, MdError};
+    // The Reference FMUs' FMI 3.0 descriptions (fmi-schema/tests/data/fmi3, BSD-2-Clause).
+    let data = workspace().join("fmi-schema/tests/data/fmi3");
+    let read = |f: &str| std::fs::read_to_string(data.join(f)).unwrap();
+    let err = parse(&read("StateSpace.xml")).unwrap_err().to_string();
+    assert!(err.contains("structural parameters") || err.contains("is an array"), "{err}");
+    assert!(err.contains('`'), "names the variable: {err}");
+    // An array that is not a structural parameter's: named as an array.
+    let ss = read("StateSpace.xml").replace("causality=\"structuralParameter\"", "causality=\"parameter\"");
+    let err = parse(&ss).unwrap_err().to_string();
+    assert!(err.contains("is an array") && err.contains("scalar variables only"), "{err}");
+    // Feedthrough: the types the import leaves out are named in warnings, the rest are there.
+    let ft = parse(&read("Feedthrough.xml")).unwrap();
+    for v in ["UInt32_input", "Int64_output", "UInt64_input", "Binary_output"] {
+        assert!(ft.find(v).is_none());
+        assert!(ft.warnings.iter().any(|w| w.contains(&format!("`{v}`"))), "{:?}", ft.warnings);
+    }
+    for v in ["Float32_continuous_input", "Int8_output", "UInt16_input", "Int32_output", "Boolean_input", "String_output", "Enumeration_input"] {
+        assert!(ft.find(v).is_some(), "{v}");
+    }
+    assert_eq!(ft.find("Float32_continuous_input").unwrap().var_type, cosim::fmi::VarType::Real);
+    // A clock is refused.
+    let clocked = read("Dahlquist.xml").replace("<Float64 name=\"k\"", "<Clock name=\"tick\" valueReference=\"99\" causality=\"input\" variability=\"discrete\" intervalVariability=\"triggered\"/>\n    <Float64 name=\"k\"");
+    assert!(clocked.contains("tick"), "the edit must apply");
+    let err = parse(&clocked).unwrap_err().to_string();
+    assert!(err.contains("`tick`") && err.contains("clocks"), "{err}");
+    assert_eq!(parse(&read("Dahlquist.xml").replace("fmiVersion=\"3.0\"", "fmiVersion=\"4.0\"")).unwrap_err(), MdError::Version("4.0".into()));
+}
