@@ -283,8 +283,13 @@ fn variable3(
                 Some(fmi3::TypeDefinitionKind::Integer(t)) => int_bounds(t),
                 _ => (None, None),
             };
+            // Undeclared bounds are the C type's range (an Int8 holds -128..127).
+            let (rmin, rmax) = match v.var_type.integer_range().filter(|_| v.var_type != T::Int32) {
+                Some((lo, hi)) => (Some(lo as f64), Some(hi as f64)),
+                None => (None, None),
+            };
             let (min, max) = int_bounds(&i.attributes);
-            (VarType::Integer, int_start(i)?.map(StartValue::Integer), min.or(tmin), max.or(tmax), Vec::new())
+            (VarType::Integer, int_start(i)?.map(StartValue::Integer), min.or(tmin).or(rmin), max.or(tmax).or(rmax), Vec::new())
         }
         (fmi3::VariableKind::Enumeration(e), T::Enumeration) => {
             let mut items = Vec::new();
