@@ -4,9 +4,11 @@
 //! where the README's table says (the thesis's ranges, or the documented
 //! departures). Shortened to one unsettled cycle: finite outputs everywhere,
 //! a run that fails mid-cycle still writes results and says where, bad
-//! parameters are refused naming the parameter.
+//! parameters are refused naming the parameter. The coupled engine with its
+//! film units (bearings, skirt, ring) as FMI 3.0 FMUs gives the FMI 2.0 run's
+//! results bit for bit.
 
-use e2e_tests::{cosim, fmu, fmu_dir, workspace, Table};
+use e2e_tests::{cosim, fmu, fmu3, fmu_dir, workspace, Table};
 use std::path::{Path, PathBuf};
 
 const UNITS: [&str; 7] = ["combustion", "crank_train", "journal_bearing", "journal_bearing_fd", "piston_skirt", "ring_pack", "test_faulty"];
@@ -579,4 +581,40 @@ fn sigint_to_a_running_engine_keeps_its_record() {
     let table = Table::read(&out.join("results.csv"));
     assert_eq!(table.rows.len() as u64, s["results"]["rows"].as_u64().unwrap());
     assert_eq!(*table.col("time").last().unwrap(), t);
+}
+
+/// One unsettled cycle of the coupled engine with the bearings, the skirt and
+/// the ring swapped to their FMI 3.0 builds (none of them interpolates inputs,
+/// so nothing differs but the FMI version): `results.csv` byte for byte the
+/// FMI 2.0 run's, the same steps, and the couplings' directional derivatives
+/// through `fmi3GetDirectionalDerivative`.
+#[test]
+fn the_coupled_engine_with_fmi3_film_units_equals_the_fmi2_run_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmi2 = scenario_file(dir.path(), "e6_1800rpm_coupled.toml", short);
+    let d3 = dir.path().join("fmi3");
+    std::fs::create_dir_all(&d3).unwrap();
+    let swapped = ["journal_bearing", "piston_skirt", "ring_pack"];
+    let fmi3 = scenario_file(&d3, "e6_1800rpm_coupled.toml", |t| {
+        let mut t = short(t);
+        for u in swapped {
+            let (from, to) = (fmu_dir().join(format!("{u}.fmu")), fmu3(u));
+            assert!(t.contains(&from.display().to_string()), "{u} is in the scenario");
+            t = t.replace(&from.display().to_string(), &to.display().to_string());
+        }
+        t
+    });
+    let (o2, o3) = (dir.path().join("out2"), dir.path().join("out3"));
+    let (code, log) = run(&fmi2, &o2);
+    assert_eq!(code, 0, "{log}");
+    let (code, log) = run(&fmi3, &o3);
+    assert_eq!(code, 0, "{log}");
+    let (s2, s3) = (summary(&o2), summary(&o3));
+    assert_eq!((&s2["macro_steps"], &s2["rejected_steps"]), (&s3["macro_steps"], &s3["rejected_steps"]));
+    let (r2, r3) = (std::fs::read_to_string(o2.join("results.csv")).unwrap(), std::fs::read_to_string(o3.join("results.csv")).unwrap());
+    assert!(r2.lines().count() > 100);
+    assert!(r2 == r3, "results.csv differs between the FMI 2.0 and the FMI 3.0 film units");
+    let calls = &s3["instances"]["bearing_front"]["calls"];
+    assert!(calls["fmi3GetDirectionalDerivative"].as_u64().unwrap_or(0) > 0, "{calls}");
+    assert!(calls["fmi3DoStep"].as_u64().unwrap_or(0) > 0 && calls.get("fmi2DoStep").is_none(), "{calls}");
 }
