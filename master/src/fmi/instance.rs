@@ -8,8 +8,9 @@
 //! are [`CallError`] (carrying the unit, the call, the time and the unit's last
 //! log messages).
 //!
-//! Two backends behind the one type the algorithm sees: in-process (the FMU's
-//! library called directly) and remote (an isolated unit, `isolate = true`:
+//! Backends behind the one type the algorithm sees: in-process (the FMU's
+//! library called directly; an FMI 3.0 FMU through [`super::local3`], with the
+//! same methods and `fmi3*` names in the call counts) and remote (an isolated unit, `isolate = true`:
 //! the same calls made in a `cosim-host` child process, [`super::remote`]),
 //! chosen per unit by [`Instance::for_unit`]. A remote call whose host dies or
 //! hangs past `timeout_s` fails with [`FailStatus::Crashed`] or

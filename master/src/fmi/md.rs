@@ -101,17 +101,18 @@ impl Variable {
 #[derive(Clone, Debug)]
 /// The parts of `modelDescription.xml` the master uses, read from [`fmi2::ModelDescription`].
 pub struct ModelDescription {
-    /// `fmiVersion` attribute (always 2.x: other versions are refused).
+    /// `fmiVersion` attribute (2.x or 3.x: other versions are refused).
     pub fmi_version: String,
     /// `modelName`.
     pub model_name: String,
-    /// `guid`, passed to `fmi2Instantiate`.
+    /// `guid` (FMI 3.0: `instantiationToken`), passed to `fmi2Instantiate` / `fmi3InstantiateCoSimulation`.
     pub guid: String,
     /// `description` (empty when absent).
     pub description: String,
     /// `generationTool` (empty when absent).
     pub generation_tool: String,
-    /// The `<CoSimulation>` capabilities (present: checked by [`parse`]).
+    /// The `<CoSimulation>` capabilities (present: checked by [`parse`]; for FMI 3.0
+    /// the FMI 3.0 flags mapped onto FMI 2.0's, `canInterpolateInputs` false).
     pub co_simulation: CoSimulation,
     /// All variables, in file order (value references need not be dense).
     pub variables: Vec<Variable>,
