@@ -560,7 +560,8 @@ fn bad_fmus_exit_2_naming_the_fmu_and_the_cause() {
     std::fs::write(&corrupt, b"PK\x03\x04 this is not a zip archive").unwrap();
     let cases: Vec<(String, &str)> = vec![
         (fmi1, "FMI version 1.0 is not supported"),
-        (fmi3, "FMI version 3.0 is not supported"),
+        // An FMI 2.0 description marked 3.0 is a bad FMI 3.0 description, named.
+        (fmi3, "invalid modelDescription.xml: line 2, fmiModelDescription: the required attribute `instantiationToken` is missing"),
         (me, "model exchange only"),
         (nobin, "no binary for this platform"),
         (nosym, "does not export `fmi2"),
