@@ -131,23 +131,15 @@ pub struct Controller {
     /// `on_jump = "restart"`: end, step and error of the first rejected step
     /// whose end the accepted steps have not yet passed (a jump it holds lies ahead).
     suspect: Option<(f64, f64, f64)>,
-    /// `on_jump = "restart"`: a jump being located.
-    locating: Option<Locate>,
+    /// `on_jump = "restart"`: a jump is being located by bisection; the end
+    /// of the interval known to hold it, s.
+    locating: Option<f64>,
     /// The controller's step before the first of the current run of rejections.
     before_rejections: f64,
     /// Consecutive rejections (error test or discard).
     consecutive: u32,
     /// Accepted steps (the index into prescribed steps).
     accepted: usize,
-}
-
-/// A jump being located by bisection (`on_jump = "restart"`).
-#[derive(Clone, Copy, Debug)]
-struct Locate {
-    /// End of the interval known to hold it, s.
-    end: f64,
-    /// The step that carries it is at most this long, s.
-    resolution: f64,
 }
 
 /// The scalar settings of [`ErrorControl`] the verdict needs (copied, so
@@ -338,7 +330,7 @@ impl Controller {
         self.err_prev = e_eff;
         self.accept_untested();
         if c.on_jump == OnJump::Restart {
-            self.jump_passed(p);
+            self.jump_passed(p, c.jump_resolution);
         }
         Verdict::Accept { forced, jump: false }
     }
@@ -350,16 +342,16 @@ impl Controller {
     /// A jump shows as a defect that does not fall when the step is at least
     /// halved within the rejected step, and is located by bisection: steps
     /// that end before it pass, steps that hold it fail. It is accepted once
-    /// the failing step is at most `resolution` long. An error that is flat in the step for another
-    /// reason, such as a stiff transient much faster than the step, looks
-    /// the same and is taken for a jump too; `on_jump = "min_step"` steps
-    /// over such defects at `min_step` instead.
+    /// the failing step is at most `resolution` long. An error that is flat
+    /// in the step for another reason, such as a stiff transient much faster
+    /// than the step, looks the same and is taken for a jump too;
+    /// `on_jump = "min_step"` steps over such defects at `min_step` instead.
     fn jump_rejected(&mut self, p: &Proposal, e: f64, resolution: f64) -> Option<Verdict> {
         let h = p.h;
         let inside = |end0: f64| p.end <= end0 + 4.0 * f64::EPSILON * end0.abs();
         let reference = self.suspect.filter(|s| inside(s.0));
         let located = match (self.locating, reference) {
-            (Some(l), _) if inside(l.end) => true,
+            (Some(end), _) if inside(end) => true,
             // The step shrank at least 2x within the rejected one, but the error did not halve.
             (None, Some((_, h0, e0))) => h <= 0.5 * h0 && e >= 0.5 * e0,
             _ => false,
@@ -374,8 +366,8 @@ impl Controller {
             }
             return None;
         }
-        let l = self.locating.unwrap_or(Locate { end: p.end, resolution: resolution.max(self.min_step) });
-        if h <= l.resolution * (1.0 + 1e-9) || at_min_step(h, self.min_step) {
+        let resolution = resolution.max(self.min_step);
+        if h <= resolution * (1.0 + 1e-9) || at_min_step(h, self.min_step) {
             self.locating = None;
             self.suspect = None;
             // Located: accept the step that carries it; resume from the step before the rejections.
@@ -385,9 +377,9 @@ impl Controller {
             return Some(Verdict::Accept { forced: false, jump: true });
         }
         // Bisect: the jump lies within this step.
-        self.locating = Some(Locate { end: p.end.min(l.end), ..l });
+        self.locating = Some(self.locating.map_or(p.end, |end| end.min(p.end)));
         self.consecutive += 1;
-        self.h = (0.5 * h).max(l.resolution);
+        self.h = (0.5 * h).max(resolution);
         self.last_rejected = true;
         Some(Verdict::Retry { next: self.h })
     }
@@ -395,11 +387,12 @@ impl Controller {
     /// `on_jump = "restart"`, an accepted step `p`: while a jump is being
     /// located, the next step bisects what is left of the interval holding it;
     /// a suspicion ends once the steps have passed the rejected step's end.
-    fn jump_passed(&mut self, p: &Proposal) {
-        if let Some(l) = self.locating {
-            let rest = l.end - p.end;
-            if rest > 0.5 * l.resolution {
-                self.h = (0.5 * rest).max(l.resolution).min(rest);
+    fn jump_passed(&mut self, p: &Proposal, resolution: f64) {
+        if let Some(end) = self.locating {
+            let resolution = resolution.max(self.min_step);
+            let rest = end - p.end;
+            if rest > 0.5 * resolution {
+                self.h = (0.5 * rest).max(resolution).min(rest);
                 self.last_rejected = true;
             } else {
                 self.locating = None;
