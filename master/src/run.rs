@@ -9,7 +9,7 @@
 //! `limiting_signals` (`[{signal, accepted, rejected}]`: how often each connection
 //! had the largest weighted defect, i.e. set the step size; most frequent first),
 //! `settling` (adaptive settling only: `{cycles, difference, signal, converged}`), `scenario`, `algorithm`, `instances.NAME.{power_loss,
-//! calls, call_time_s}` (`power_loss`: time mean over the recorded span, only
+//! calls, call_time_s, call_time_by_function_s}` (`power_loss`: time mean over the recorded span, only
 //! for units with that output), `error_estimate.{count, mean, max,
 //! accepted_max, min_step, max_step}`, `results.{file, rows, columns}`,
 //! `warnings`, and on failure `failure.{unit, call, time, message, log,
@@ -289,8 +289,9 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
             e.insert("power_loss".into(), json!(v));
         }
         if let Some((_, c)) = calls.iter().find(|(n, _)| *n == p.name) {
-            e.insert("calls".into(), json!(c.counts));
-            e.insert("call_time_s".into(), json!(c.time_s));
+            e.insert("calls".into(), json!(c.counts()));
+            e.insert("call_time_s".into(), json!(c.time.as_secs_f64()));
+            e.insert("call_time_by_function_s".into(), json!(c.times_s()));
         }
         e.insert("fmu".into(), json!(p.fmu.source.display().to_string()));
         if p.isolate {

@@ -44,7 +44,7 @@ fn restoring_a_saved_state_repeats_the_steps_bit_for_bit_across_a_bounce() {
             b.get_real(&vrs, &mut hv).unwrap();
             assert_eq!(hv.map(f64::to_bits), first[k].map(f64::to_bits), "{method:?} step {k}: {hv:?} against {:?}", first[k]);
         }
-        let events = b.stats.counts.get("fmi2EnterEventMode").copied();
+        let events = b.stats.count("fmi2EnterEventMode");
         assert_eq!(events, Some(2), "{method:?}: one bounce, taken twice");
         b.terminate().unwrap();
     }

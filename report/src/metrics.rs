@@ -216,20 +216,24 @@ fn placed(run: &Run, y: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// The largest value over the window and its cycle angle, refined to the vertex of
+/// the parabola through the largest sample and its neighbours in crank angle
+/// ([`signal::vertex`]), so that the figure does not depend on the output interval
+/// to first order.
 fn peak(run: &Run, y: &[f64]) -> Option<AtAngle> {
-    let (_, (i, v)) = signal::min_max(&placed(run, y))?;
-    Some(AtAngle {
-        value: v,
-        angle_deg: run.cycle_angle(i),
-    })
+    let (_, (i, _)) = signal::min_max(&placed(run, y))?;
+    Some(at_vertex(run, y, i))
 }
 
+/// The smallest value, refined as [`peak`].
 fn lowest(run: &Run, y: &[f64]) -> Option<AtAngle> {
-    let ((i, v), _) = signal::min_max(&placed(run, y))?;
-    Some(AtAngle {
-        value: v,
-        angle_deg: run.cycle_angle(i),
-    })
+    let ((i, _), _) = signal::min_max(&placed(run, y))?;
+    Some(at_vertex(run, y, i))
+}
+
+fn at_vertex(run: &Run, y: &[f64], i: usize) -> AtAngle {
+    let (phi, value) = signal::vertex(run.phi(), y, i);
+    AtAngle { value, angle_deg: signal::cycle_of(phi).1 }
 }
 
 fn range(y: &[f64]) -> Option<Range> {

@@ -151,6 +151,40 @@ pub fn min_max(x: &[f64]) -> Option<((usize, f64), (usize, f64))> {
     Some((lo?, hi?))
 }
 
+/// The extremum of the parabola through the sample `i` and its two neighbours
+/// (abscissa `x`, e.g. the crank angle; values `y`): `(x, y)` of the vertex, so
+/// that a peak between two output points is not cut by the sampling (for a
+/// smooth peak the sampled value is off by `O(dx^2)`, the vertex by `O(dx^3)`).
+/// Falls back to the sample itself at the ends of the data, next to non-finite
+/// values, where the abscissa does not advance, or when the sample is not an
+/// extremum of the three (then there is no vertex between its neighbours). The
+/// vertex always lies between the neighbours.
+pub fn vertex(x: &[f64], y: &[f64], i: usize) -> (f64, f64) {
+    let sample = (x[i], y[i]);
+    if i == 0 || i + 1 >= x.len().min(y.len()) {
+        return sample;
+    }
+    let (x0, x1, x2) = (x[i - 1], x[i], x[i + 1]);
+    let (y0, y1, y2) = (y[i - 1], y[i], y[i + 1]);
+    if ![x0, x1, x2, y0, y1, y2].iter().all(|v| v.is_finite()) || !(x0 < x1 && x1 < x2) {
+        return sample;
+    }
+    let is_max = y1 >= y0 && y1 >= y2;
+    let is_min = y1 <= y0 && y1 <= y2;
+    if !(is_max || is_min) {
+        return sample;
+    }
+    // Newton form: y = y1 + b (t - x1) + c (t - x1)^2 through the three points
+    let (s0, s2) = ((y1 - y0) / (x1 - x0), (y2 - y1) / (x2 - x1));
+    let c = (s2 - s0) / (x2 - x0);
+    if c == 0.0 || !c.is_finite() {
+        return sample;
+    }
+    let b = s0 + c * (x1 - x0);
+    let dt = (-b / (2.0 * c)).clamp(x0 - x1, x2 - x1);
+    (x1 + dt, y1 + b * dt + c * dt * dt)
+}
+
 /// Mean of `y` weighted by the abscissa `x` (trapezoid rule, `integral y dx / span`),
 /// skipping intervals with a non-finite end. Falls back to the plain mean of the
 /// finite values when the abscissa does not advance.
@@ -284,6 +318,40 @@ pub fn order_spectrum(phi: &[f64], y: &[f64], phi0: f64, phi1: f64, n: usize) ->
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_vertex_recovers_a_peak_between_samples() {
+        // A parabola is recovered exactly (its own vertex, closed form x = 0.37, y = 2).
+        let x: Vec<f64> = (0..5).map(|k| k as f64 * 0.5).collect();
+        let y: Vec<f64> = x.iter().map(|t| 2.0 - 3.0 * (t - 0.37f64).powi(2)).collect();
+        let (xv, yv) = vertex(&x, &y, 1);
+        assert!((xv - 0.37).abs() < 1e-12 && (yv - 2.0).abs() < 1e-12, "{xv} {yv}");
+        // A cosine peak at 12.2 deg sampled every 1.44 deg (an E6 pressure peak at
+        // 2e-4 s and 1800 rpm): the sample is off by up to 1 - cos(0.72 deg) of the
+        // peak, the vertex (measured) by less than a hundredth of that; the minimum alike.
+        let x: Vec<f64> = (0..40).map(|k| k as f64 * 1.44).collect();
+        let w = 0.05; // rad per deg: a peak some 60 deg wide
+        let y: Vec<f64> = x.iter().map(|t| (w * (t - 12.2)).cos()).collect();
+        let i = (0..40).max_by(|&a, &b| y[a].partial_cmp(&y[b]).unwrap()).unwrap();
+        let (xv, yv) = vertex(&x, &y, i);
+        let miss = 1.0 - y[i];
+        assert!(miss > 1e-4, "the sample misses the peak by {miss}");
+        assert!((yv - 1.0).abs() < miss / 100.0 && (xv - 12.2).abs() < 1e-3, "{xv} {yv}");
+        let neg: Vec<f64> = y.iter().map(|v| -v).collect();
+        let (xm, ym) = vertex(&x, &neg, i);
+        assert!((ym + 1.0).abs() < miss / 100.0 && (xm - 12.2).abs() < 1e-3, "{xm} {ym}");
+        // no vertex: at the ends, next to NaN, on a slope, or without advancing abscissa
+        assert_eq!(vertex(&x, &y, 0), (x[0], y[0]));
+        assert_eq!(vertex(&x, &y, 20), (x[20], y[20]));
+        let mut holed = y.clone();
+        holed[i + 1] = f64::NAN;
+        assert_eq!(vertex(&x, &holed, i), (x[i], y[i]));
+        assert_eq!(vertex(&[0.0, 0.0, 1.0], &[0.0, 1.0, 0.0], 1), (0.0, 1.0));
+        // a kink (|t| sampled off-centre) stays between the neighbours' abscissae and
+        // within the largest value of the parabola's span
+        let (xk, yk) = vertex(&[-1.0, 0.3, 1.3], &[-1.0, -0.3, -1.3], 1);
+        assert!((-1.0..=1.3).contains(&xk) && yk >= -0.3 && yk < 0.0, "{xk} {yk}");
+    }
+
     use super::*;
 
     // Expected: the cycle definition of docs/model.md sec. 1 (-360 starts suction).

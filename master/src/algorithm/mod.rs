@@ -240,13 +240,10 @@ impl<'s> Master<'s> {
     }
 
     /// Per-unit call statistics.
-    pub fn call_stats(&mut self) -> Vec<(String, crate::fmi::instance::CallStats)> {
+    pub fn call_stats(&self) -> Vec<(String, crate::fmi::instance::CallStats)> {
         self.inst
-            .iter_mut()
-            .map(|i| {
-                i.stats.time_s = i.stats.time.as_secs_f64();
-                (i.name.clone(), i.stats.clone())
-            })
+            .iter()
+            .map(|i| (i.name.clone(), i.stats.clone()))
             .collect()
     }
 

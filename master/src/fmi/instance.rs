@@ -218,15 +218,49 @@ pub extern "C" fn cosim_log_message(
 }
 
 /// Call counts and time per FMI function, for the summary.
-#[derive(Clone, Debug, Default, serde::Serialize)]
+#[derive(Clone, Debug, Default)]
 pub struct CallStats {
-    /// Calls per FMI function name.
-    pub counts: std::collections::BTreeMap<&'static str, u64>,
-    #[serde(skip)]
-    /// Time spent inside the FMU's functions.
+    /// One row per FMI function, in the order of their first call. A short list
+    /// scanned by pointer (the names are literals) beats a map keyed by string:
+    /// this is on the path of every FMU call.
+    per_function: Vec<FunctionStats>,
+    /// Time spent inside the FMU's functions, all of them.
     pub time: Duration,
-    /// [`CallStats::time`] in seconds, filled in at the end of a run for the summary.
-    pub time_s: f64,
+}
+
+#[derive(Clone, Debug)]
+struct FunctionStats {
+    name: &'static str,
+    calls: u64,
+    time: Duration,
+}
+
+impl CallStats {
+    /// Count one call of `call` that took `elapsed`.
+    pub fn record(&mut self, call: &'static str, elapsed: Duration) {
+        self.time += elapsed;
+        let row = match self.per_function.iter().position(|f| std::ptr::eq(f.name, call) || f.name == call) {
+            Some(k) => &mut self.per_function[k],
+            None => {
+                self.per_function.push(FunctionStats { name: call, calls: 0, time: Duration::ZERO });
+                self.per_function.last_mut().expect("just pushed")
+            }
+        };
+        row.calls += 1;
+        row.time += elapsed;
+    }
+    /// How often `call` was made (`None`: never).
+    pub fn count(&self, call: &str) -> Option<u64> {
+        self.per_function.iter().find(|f| f.name == call).map(|f| f.calls)
+    }
+    /// Calls per FMI function name.
+    pub fn counts(&self) -> std::collections::BTreeMap<&'static str, u64> {
+        self.per_function.iter().map(|f| (f.name, f.calls)).collect()
+    }
+    /// Time per FMI function name, in seconds.
+    pub fn times_s(&self) -> std::collections::BTreeMap<&'static str, f64> {
+        self.per_function.iter().map(|f| (f.name, f.time.as_secs_f64())).collect()
+    }
 }
 
 /// One instance of an FMU.
@@ -488,8 +522,7 @@ impl Instance {
         status: ffi::fmi2Status,
         started: Instant,
     ) -> Result<(), CallError> {
-        self.stats.time += started.elapsed();
-        *self.stats.counts.entry(call).or_insert(0) += 1;
+        self.stats.record(call, started.elapsed());
         let Some(fail) = FailStatus::of(status) else {
             return Ok(());
         };
@@ -960,8 +993,7 @@ impl Instance {
                 let t = Instant::now();
                 // SAFETY: live component; `b` is a valid out-pointer.
                 let s = unsafe { get_boolean_status(l.comp, ffi::FMI2_TERMINATED, &mut b) };
-                self.stats.time += t.elapsed();
-                *self.stats.counts.entry("fmi2GetBooleanStatus").or_insert(0) += 1;
+                self.stats.record("fmi2GetBooleanStatus", t.elapsed());
                 s == ffi::FMI2_OK && b == ffi::FMI2_TRUE
             }
         }

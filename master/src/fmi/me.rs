@@ -97,8 +97,7 @@ impl Ctx<'_> {
     fn call(&mut self, call: &'static str, t: f64, f: impl FnOnce() -> ffi::fmi2Status) -> Result<(), CallError> {
         let start = Instant::now();
         let s = f();
-        self.stats.time += start.elapsed();
-        *self.stats.counts.entry(call).or_insert(0) += 1;
+        self.stats.record(call, start.elapsed());
         match FailStatus::of(s) {
             None => Ok(()),
             Some(status) => Err(self.error(call, status, t, None)),

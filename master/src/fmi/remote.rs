@@ -145,8 +145,7 @@ impl Remote {
     ) -> Result<Payload, CallError> {
         let started = Instant::now();
         let r = self.round_trip(req, call, time);
-        stats.time += started.elapsed();
-        *stats.counts.entry(call).or_insert(0) += 1;
+        stats.record(call, started.elapsed());
         r.map_err(|f| CallError { instance: instance.into(), call: f.call, status: f.status, time: f.time, messages: f.messages })
     }
 

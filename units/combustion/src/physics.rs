@@ -39,6 +39,7 @@
 use crate::akima::Akima;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 /// Degrees in one 4-stroke cycle.
 pub const CYCLE_DEG: f64 = 720.0;
@@ -139,13 +140,18 @@ pub struct ModelParams {
 const GRID_DEG: f64 = 0.1;
 
 /// The single-zone model, with its closed-cycle pressure precomputed.
+///
+/// The tables never change after [`SingleZone::new`]; they are shared (`Arc`), so
+/// that the copy of the unit an FMU state save makes at every macro step copies a
+/// pointer, not the tables (measured in the E6 coupled run: the copy was a fifth
+/// of the combustion unit's time).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct SingleZone {
     pub params: ModelParams,
     /// Pressure at the grid nodes from -180 to +180 deg.
-    p: Vec<f64>,
+    p: Arc<[f64]>,
     /// dp/dphi [Pa/rad] at the nodes (the ODE right-hand side).
-    dp: Vec<f64>,
+    dp: Arc<[f64]>,
 }
 
 impl SingleZone {
@@ -170,7 +176,7 @@ impl SingleZone {
             pk += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
             phi = -PI + (k + 1) as f64 * h;
         }
-        SingleZone { params, p, dp }
+        SingleZone { params, p: p.into(), dp: dp.into() }
     }
 
     /// Closed-cycle pressure (IVC at -pi to EVO at +pi) by cubic Hermite.

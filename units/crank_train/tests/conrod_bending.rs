@@ -203,19 +203,22 @@ fn flexible_run(conrod_bending: bool) -> ([u64; 10], [u64; 10], u32, CrankTrain)
 #[test]
 fn flexible_run_without_the_rod_mode_matches_its_pinned_bits() {
     // expected bits of the flexible model with conrod_bending = false (N = 10, crank
-    // torsion + two bending modes), release profile, E6 defaults
+    // torsion + two bending modes), release profile, E6 defaults. Re-pinned when each macro
+    // step began with the step size suggested after the previous one's first internal
+    // step instead of its last (integrator.rs): 2081 -> 1667 evaluations, fewer rejected
+    // first attempts; the state moved within the integrator's tolerance.
     let (q, v, evals, ct) = flexible_run(false);
     let q_rec = [
-        0x3fe0c66236fb67b7, 0x3eb4fb1fffc40395, 0x3eb2257384874c3d, 0xbe8fe74ebfb47882, 0x3eb16e86d3ebe00c, 0x3ef1562a6c89e182, 0xbf3482a97c3a9e37, 0xbf3f4e86244c6c93,
-        0xbec97ff2a570587d, 0xbef25c332f69f04a,
+        0x3fe0c66236d3f1db, 0x3eb4fb21f02ff9a7, 0x3eb22576cd0ef4e3, 0xbe8fe7bc1f412945, 0x3eb16e8245c39d3f, 0x3ef1562a7714d7c2, 0xbf3482a9844046b1, 0xbf3f4e84e5033343,
+        0xbec980022b4845af, 0xbef25c358e8d5bb7,
     ];
     let v_rec = [
-        0x406798e61d12dc2d, 0x3f5798830244f8de, 0x3f65fbb678d39420, 0xbf83e9fe3e1567af, 0xbf63180420a6c740, 0x3f8db518c208d7f8, 0xbfcb4c85d2c59c2b, 0xbfbd0268c51779ac,
-        0xbf96a93138f3844c, 0xbf9df5f43cbd282d,
+        0x406798e61c0515cb, 0x3f5798851a9eed09, 0x3f65fbbb00215b65, 0xbf83ea031e78bc70, 0xbf63180b94f42014, 0x3f8db5176c99d488, 0xbfcb4c865d5c66f7, 0xbfbd02603303f0d8,
+        0xbf96a935f4f61a79, 0xbf9df5f7d6459bc3,
     ];
     assert_eq!(q, q_rec);
     assert_eq!(v, v_rec);
-    assert_eq!(evals, 2081);
+    assert_eq!(evals, 1667);
     assert_eq!((ct.q[RB], ct.v[RB]), (0.0, 0.0));
     // and with the rod mode on, the same run bends the rod (its whipping in the swing
     // plane loads the mode through the pins) by micrometres, far below the crank throw

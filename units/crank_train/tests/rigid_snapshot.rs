@@ -15,7 +15,9 @@ fn run(p: Params) -> ([u64; 8], [u64; 8], u32, CrankTrain) {
 
 #[test]
 fn rigid_floating_run_is_bit_pinned() {
-    // rigid default (flexible = false) floating on film-like springs, piston on guide springs
+    // rigid default (flexible = false) floating on film-like springs, piston on guide springs.
+    // Re-pinned when each macro step began with the step size suggested after the previous
+    // one's first internal step (integrator.rs): 2009 -> 1608 evaluations.
     let mut p = Params::e6();
     p.support_stiffness = 2e9;
     p.support_damping = 1.2e7;
@@ -23,14 +25,14 @@ fn rigid_floating_run_is_bit_pinned() {
     p.guide_damping = 2e4;
     let (q, v, evals, ct) = run(p);
     let q_rec = [
-        0x3fe0c284dd054650, 0xbe4e920246ef4b48, 0x3e84b4c6328952bb, 0x3eb96aaa89dc2975, 0x3e391e934999e8df, 0x3ef176fd82a6b60b, 0xbf349dc83332a43a, 0x0000000000000000,
+        0x3fe0c284dd059b95, 0xbe4e920274317b1b, 0x3e84b4c644edc5c7, 0x3eb96aaa9063024a, 0x3e391ef6b1d0c592, 0x3ef176fd91e2641e, 0xbf349dc83f7ae0b8, 0x0000000000000000,
     ];
     let v_rec = [
-        0x4067955ba0300982, 0xbee6724ccd6d9922, 0x3f00eb80340b5dad, 0x3f3c67b04d18e688, 0x3eb4bb31fbf56904, 0x3f8e5a2d5229ee03, 0xbfcbe0d851973d39, 0x0000000000000000,
+        0x4067955ba032931c, 0xbee6723975fb3144, 0x3f00eba65f8e36b8, 0x3f3c67c0f2ec04ab, 0x3eb4b9361372463a, 0x3f8e5a2c67bef171, 0xbfcbe0d88ce252f5, 0x0000000000000000,
     ];
     assert_eq!(q, q_rec);
     assert_eq!(v, v_rec);
-    assert_eq!(evals, 2009);
+    assert_eq!(evals, 1608);
     assert_eq!((ct.q[B1], ct.q[B2], ct.v[B1], ct.v[B2]), (0.0, 0.0, 0.0, 0.0));
 }
 

@@ -30,8 +30,10 @@
 //! Error control: weighted RMS norm of the embedded difference over positions
 //! and velocities with weights `atol + rtol |y|`, step factor
 //! `0.9 err^(-1/3)` limited to `[0.2, 4]`; the last internal step lands
-//! exactly on the macro step end. All integrator state (the next internal
-//! step size and counters) is plain serialisable data, so an FMU state
+//! exactly on the macro step end, and the next macro step starts with the size
+//! suggested after this one's first internal step (where a restarted input
+//! polynomial puts the largest error). All integrator state (that step
+//! size and counters) is plain serialisable data, so an FMU state
 //! restore continues bit-identically.
 //!
 //! Architecture invariant: no knowledge of crank trains here; never panics on
@@ -127,7 +129,7 @@ pub struct Stats {
     pub newton_iterations: u32,
 }
 
-/// The integrator's persistent state: the next internal step size to try.
+/// The integrator's persistent state: the internal step size to try first in the next macro step.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct TrBdf2 {
     pub h_next: f64,
@@ -170,6 +172,13 @@ impl TrBdf2 {
         let mut tau = 0.0;
         let mut h = if self.h_next > 0.0 && self.h_next.is_finite() { self.h_next.min(big_h) } else { big_h };
         let h_min = 1e-14 * big_h.max(1e-6);
+        // The next macro step starts with the size the controller suggested after this
+        // one's *first* internal step, not after its last: the inputs' polynomials and
+        // the interface linearisation restart at every macro step, so the first internal
+        // step carries the largest error (the E6 coupled run, measured: carrying the last
+        // step's suggestion over rejected the first attempt of nearly every macro step,
+        // 1.2 rejections per macro step, with the carried size growing meanwhile).
+        let mut first_suggestion = h;
         loop {
             let remaining = big_h - tau;
             let last = h >= remaining * (1.0 - 1e-3);
@@ -188,8 +197,11 @@ impl TrBdf2 {
                     // a last step cut short to land on the macro step end keeps the longer suggestion
                     let h_new = h_try * fac;
                     h = if last && h_try < h { h_new.max(h) } else { h_new };
+                    if self.stats.steps == 1 {
+                        first_suggestion = h;
+                    }
                     if last {
-                        self.h_next = h;
+                        self.h_next = first_suggestion;
                         return Ok(());
                     }
                     tau += h_try;
