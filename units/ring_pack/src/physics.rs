@@ -645,9 +645,10 @@ struct RingTables {
 /// a cache, not state; any parameter set gives the same numbers as a fresh build).
 fn ring_tables(p: &RingParams) -> std::sync::Arc<RingTables> {
     use std::sync::{Arc, Mutex, OnceLock};
-    type Cache = Mutex<Vec<(Vec<u64>, Arc<RingTables>)>>;
+    // The key is a fixed array (no allocation per lookup: this runs every evaluation).
+    type Cache = Mutex<Vec<([u64; 11], Arc<RingTables>)>>;
     static CACHE: OnceLock<Cache> = OnceLock::new();
-    let key: Vec<u64> = [
+    let key: [u64; 11] = [
         p.face_radius,
         p.height,
         p.ring_radius,
@@ -660,9 +661,7 @@ fn ring_tables(p: &RingParams) -> std::sync::Arc<RingTables> {
         (p.asperity_model == AsperityModel::Uniform) as u8 as f64,
         (p.gt.functions == StatFunctions::Teodorescu) as u8 as f64,
     ]
-    .iter()
-    .map(|v| v.to_bits())
-    .collect();
+    .map(f64::to_bits);
     let cache = CACHE.get_or_init(|| Mutex::new(Vec::new()));
     if let Some((_, t)) = cache.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|(k, _)| *k == key) {
         return t.clone();
@@ -691,15 +690,52 @@ fn ring_tables(p: &RingParams) -> std::sync::Arc<RingTables> {
 }
 
 /// Viscous and boundary friction magnitudes \[N\] of a film state.
-fn friction_parts(p: &RingParams, st: &FilmState, h: f64) -> (f64, f64) {
+fn friction_parts(p: &RingParams, tables: Option<&RingTables>, st: &FilmState, h: f64) -> (f64, f64) {
     let lc = p.circumference();
     let visc = match (st.thesis, st.af) {
         (Some(sol), _) => lc * shear_force_per_width(p.shear, &sol, 0.5 * p.height, p.boundary.tau0),
-        (_, Some(sol)) => lc * face_contact(p).shear_force_per_width(&sol, p.shear == ShearModel::EyringSwitch, p.boundary.tau0),
+        (_, Some(sol)) => {
+            let c = face_contact(p);
+            let eyring = p.shear == ShearModel::EyringSwitch;
+            // Steady: the tabulated Newtonian friction (defined exactly where the
+            // steady solution of film_state came from the table; it declines where
+            // the Eyring switch could act). Else the integral over the solution.
+            let tab = match tables {
+                Some(t) if sol.squeeze_velocity == 0.0 => t.steady.shear_force_per_width(&c, sol.viscosity, sol.speed, sol.h_nominal, eyring, p.boundary.tau0),
+                _ => None,
+            };
+            lc * tab.unwrap_or_else(|| c.shear_force_per_width(&sol, eyring, p.boundary.tau0))
+        }
         _ => 0.0,
     };
     let bound = if p.gt.lambda(h) < p.lambda_boundary { boundary_friction(&p.boundary, st.a_asp, st.w_asp) } else { 0.0 };
     (visc, bound)
+}
+
+/// Viscous and boundary friction magnitudes \[N\] at film `h`, viscosity `eta`
+/// (what a thermal-loop pass needs): as [`friction_parts`] of [`film_state`], but
+/// from the tables alone where they apply (the steady friction table, the
+/// asperity tables only below `lambda_boundary`), without the rest of the film state.
+fn friction_at(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, h: f64, hdot: f64) -> (f64, f64) {
+    if let (FilmModel::AverageFlow, Some(t), true) = (p.film_model, tables, hdot == 0.0) {
+        let c = face_contact(p);
+        if let Some(v) = t.steady.shear_force_per_width(&c, eta, u, h, p.shear == ShearModel::EyringSwitch, p.boundary.tau0) {
+            let lc = p.circumference();
+            let bound = if p.gt.lambda(h) < p.lambda_boundary {
+                let hr = h / p.gt.sigma;
+                let (w_a, a_a) = match (t.asperity.eval(hr), t.area.eval(hr)) {
+                    (Some(w), Some(a)) => (w, a),
+                    _ => p.gt.load_and_area(p.asperity_model, h, p.face_radius, 0.5 * p.height, lc),
+                };
+                boundary_friction(&p.boundary, a_a, w_a)
+            } else {
+                0.0
+            };
+            return (lc * v, bound);
+        }
+    }
+    let st = film_state(p, tables, eta, u, h, hdot);
+    friction_parts(p, tables, &st, h)
 }
 
 /// Film thickness of the heat balance: the thesis's floored film, or the mean gap.
@@ -719,8 +755,7 @@ fn loop_rise(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, h: f
             if u == 0.0 {
                 return 0.0;
             }
-            let st = film_state(p, tables, eta, u, h, hdot);
-            let (visc, bound) = friction_parts(p, &st, h);
+            let (visc, bound) = friction_at(p, tables, eta, u, h, hdot);
             let dir = u.abs() / (u * u + p.u_reg * p.u_reg).sqrt();
             let q = (visc + bound * dir) * u.abs() / p.circumference();
             temperature_rise_for_heat(&p.oil, q, u, hh, p.height)
@@ -848,7 +883,7 @@ pub fn evaluate_with_load(p: &RingParams, i: &RingInputs, squeeze: Option<Squeez
     let lc = p.circumference();
     let ua = i.u.abs();
     let lambda = p.gt.lambda(h);
-    let (visc, bound) = friction_parts(p, &st, h);
+    let (visc, bound) = friction_parts(p, tables, &st, h);
     let dir = ua / (i.u * i.u + p.u_reg * p.u_reg).sqrt();
     let sgn = if i.u > 0.0 {
         1.0
@@ -1137,9 +1172,10 @@ mod tests {
     #[test]
     fn tabulated_film_state_is_the_direct_solve_over_the_cycle() {
         // The steady film state of every evaluation comes from the SteadyTable
-        // (exit, peak pressure, load); recomputed by a direct average-flow solve at
-        // the evaluated film and viscosity, the viscous friction agrees to 1e-6 and
-        // the peak film pressure to 5e-4 (the table's stated bounds), over a cycle.
+        // (exit, peak pressure, load, and the Newtonian friction); recomputed by a
+        // direct average-flow solve at the evaluated film and viscosity and the
+        // friction integral over it, the viscous friction agrees to 1e-6 and the
+        // peak film pressure to 5e-4 (the table's stated bounds), over a cycle.
         let p = RingParams::default();
         let c = face_contact(&p);
         let mut n = 0;
@@ -1156,6 +1192,33 @@ mod tests {
             n += 1;
         }
         assert!(n > 700, "{n}");
+    }
+
+    #[test]
+    fn friction_table_gives_way_to_the_eyring_integral_where_the_switch_acts() {
+        // The tabulated steady friction is Newtonian. With tau0 = 2e4 Pa (a hundredth of
+        // the E6 value) the Couette stress exceeds tau0 near the minimum over much of the
+        // cycle: the viscous friction must then be the Eyring integral over the solved
+        // film (to the table's 1e-6 of the solution), visibly below the Newtonian one.
+        let mut p = RingParams::default();
+        p.boundary.tau0 = 2e4;
+        let c = face_contact(&p);
+        let lc = p.circumference();
+        let mut switched = 0;
+        for k in (0..720).step_by(5) {
+            let i = synthetic_cycle_inputs((k as f64 - 360.0).to_radians());
+            let o = evaluate(&p, &i, None);
+            if i.u == 0.0 || o.lift_off {
+                continue;
+            }
+            let sol = c.solve(o.viscosity, i.u, o.h_nominal, 0.0);
+            let (eyring, newton) = (lc * c.shear_force_per_width(&sol, true, 2e4), lc * c.shear_force_per_width(&sol, false, 2e4));
+            assert!((o.friction_viscous.abs() - eyring).abs() <= 1e-6 * eyring, "{} deg: {} vs Eyring {eyring}", k - 360, o.friction_viscous);
+            if eyring < 0.99 * newton {
+                switched += 1;
+            }
+        }
+        assert!(switched > 40, "{switched}"); // 55 of the 144 points (measured)
     }
 
     #[test]

@@ -230,6 +230,20 @@ pub fn couette_stress_factor(h_ratio: f64) -> f64 {
     couette_bracket(z) / 3.0
 }
 
+/// Upper bound of [`couette_stress_factor`] over `[H, inf)`: the factor rises from 0
+/// at `H = -3` to its peak 1.820876 at `H = 0.38426` and falls from there on (both
+/// tested by a dense scan), so the bound is the factor itself from `H = 0.5` on and
+/// the peak, rounded up to 1.8209, below. A face whose minimum is at `H_n` has every
+/// node at `H >= H_n`: where `(eta u / sigma)` times this bound is at most `tau0`, the
+/// Eyring switch of [`AverageFlowContact::shear_force_per_width`] cannot act.
+pub fn couette_stress_bound(h_ratio: f64) -> f64 {
+    if h_ratio >= 0.5 {
+        couette_stress_factor(h_ratio)
+    } else {
+        1.8209
+    }
+}
+
 /// Rough surface pair: composite roughness and the variance share of the moving surface.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Roughness {
@@ -737,6 +751,15 @@ impl LogTable {
 /// within 1e-7 of that with the solved one; the peak pressure within 5e-4
 /// (measured 2.2e-4: the solve's peak is its largest node refined by a
 /// parabola, which is not smooth in `H_n` to better than that).
+///
+/// A fifth table holds the Newtonian Couette friction of the steady solution,
+/// which is `eta |u|` times a function of `H_n` alone for the same reason
+/// ([`SteadyTable::shear_force_per_width`]: the 65-node friction integral of
+/// every thermal-loop pass becomes one interpolation): within 2e-6 of the
+/// integral over the solved film (measured 1.1e-6, largest near `H_n = 5`; the
+/// load table's bound), tested, where the integral over the tabulated exit
+/// is within 1e-7. The table is Newtonian: where the Eyring switch could act it
+/// declines and the caller integrates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SteadyTable {
     contact: AverageFlowContact,
@@ -744,26 +767,54 @@ pub struct SteadyTable {
     p_max: LogTable,
     x_exit: LogTable,
     g_exit: LogTable,
+    /// Newtonian friction per unit width and unit `eta |u|`; not finite at a node
+    /// exactly where one of the four above is not, so that it is defined exactly
+    /// where [`SteadyTable::solution`] is.
+    shear: LogTable,
 }
 
 impl SteadyTable {
     /// Tabulate the steady solution of `contact` (symmetric: `x_lo = -x_hi`) on `H_n in [h_lo, h_hi]`.
     pub fn new(contact: AverageFlowContact, h_lo: f64, h_hi: f64) -> SteadyTable {
         let sigma = contact.roughness.sigma;
-        let [load, p_max, x_exit, g_exit] = LogTable::new_many(
+        let [load, p_max, x_exit, g_exit, shear] = LogTable::new_many(
             |h| {
                 let s = contact.solve(1.0, 1.0, h * sigma, 0.0);
                 if s.full_film {
-                    [s.load_per_width, f64::NAN, f64::NAN, f64::NAN]
-                } else {
-                    [s.load_per_width, s.p_max, s.x_exit, s.g_exit]
+                    return [s.load_per_width, f64::NAN, f64::NAN, f64::NAN, f64::NAN];
                 }
+                let v = [s.load_per_width, s.p_max, s.x_exit, s.g_exit];
+                // ln of a value that is not positive and finite is not finite (the table's `None`).
+                let all = v.iter().all(|x| *x > 0.0 && x.is_finite());
+                let shear = if all { contact.shear_force_per_width(&s, false, 0.0) } else { f64::NAN };
+                [v[0], v[1], v[2], v[3], shear]
             },
             h_lo,
             h_hi,
             0.004,
         );
-        SteadyTable { contact, load, p_max, x_exit, g_exit }
+        SteadyTable { contact, load, p_max, x_exit, g_exit, shear }
+    }
+
+    /// Viscous (Couette) friction per unit width \[N/m\] of the steady solution at
+    /// `(eta, u, h_n)`, as [`AverageFlowContact::shear_force_per_width`] of
+    /// [`SteadyTable::solution`] gives it, from the table: Newtonian, `eta |u|` times
+    /// the tabulated function of `H_n`. `Some` only where [`SteadyTable::solution`] is
+    /// `Some` and, with `eyring`, where no point of the face can exceed `tau0`
+    /// ([`couette_stress_bound`]; the caller then integrates, with the switch, over
+    /// the solution).
+    #[inline]
+    pub fn shear_force_per_width(&self, contact: &AverageFlowContact, eta: f64, u: f64, h_n: f64, eyring: bool, tau0: f64) -> Option<f64> {
+        if *contact != self.contact || contact.x_lo != -contact.x_hi || u == 0.0 || !u.is_finite() || !(eta > 0.0) || !h_n.is_finite() {
+            return None;
+        }
+        let sigma = contact.roughness.sigma;
+        let hr = h_n / sigma;
+        let eu = eta * u.abs();
+        if eyring && !(eu / sigma * couette_stress_bound(hr) <= tau0) {
+            return None;
+        }
+        Some(eu * self.shear.eval(hr)?)
     }
 
     /// The steady load per unit width and unit `eta |u|`, `W_1(H_n)` (as [`AverageFlowContact::load_table`]).
@@ -891,6 +942,32 @@ mod tests {
         }
         // The Couette stress factor vanishes continuously at H = -3 (no fluid left).
         assert!(couette_stress_factor(-3.0 + 1e-9) < 1e-6 && couette_stress_factor(-3.0) == 0.0);
+    }
+
+    #[test]
+    fn couette_stress_bound_bounds_the_factor_above_any_film() {
+        // Dense scan: the factor peaks (1.8208761 at H = 0.38426) below 1.8209 and falls
+        // monotonically from H = 0.5 through both branch switches (H = 3, 60) to H = 200;
+        // so couette_stress_bound(H) >= couette_stress_factor(H') for all H' >= H.
+        let mut peak = (0.0f64, 0.0);
+        for i in 0..=350_000 {
+            let h = -3.0 + 1e-5 * i as f64;
+            let v = couette_stress_factor(h);
+            if v > peak.0 {
+                peak = (v, h);
+            }
+            assert!(v <= couette_stress_bound(h) && v <= 1.8209, "H {h}");
+        }
+        assert!(peak.0 > 1.82087 && (peak.1 - 0.38426).abs() < 1e-4, "{peak:?}");
+        let mut prev = couette_stress_factor(0.5);
+        for i in 1..=2_000_000 {
+            let h = 0.5 + 1e-4 * i as f64;
+            let v = couette_stress_factor(h);
+            assert!(v <= prev, "not falling at H {h}");
+            assert_eq!(couette_stress_bound(h), v);
+            prev = v;
+        }
+        assert_eq!(couette_stress_bound(-10.0), 1.8209);
     }
 
     #[test]
@@ -1124,7 +1201,8 @@ mod tests {
         // points between the nodes, both directions of sliding, from interference
         // (-6) to thick films (120), for equal and unequal roughness; and the
         // friction computed from each (Newtonian and Eyring) agrees too.
-        let mut worst = [0.0f64; 5];
+        let mut worst = [0.0f64; 6];
+        let mut declined = 0;
         for share in [0.5, 0.7] {
             let c = AverageFlowContact { radius: 0.01, x_lo: -1.5e-3, x_hi: 1.5e-3, roughness: Roughness { sigma: 0.4e-6, moving_share: share } };
             let t = SteadyTable::new(c, -8.0, 126.0);
@@ -1142,8 +1220,21 @@ mod tests {
                     worst[2] = worst[2].max((got.x_exit - want.x_exit).abs() / c.x_hi);
                     worst[3] = worst[3].max(rel(got.g_exit, want.g_exit));
                     assert_eq!((got.forward, got.full_film, got.mean_gap, got.h_nominal), (want.forward, want.full_film, want.mean_gap, want.h_nominal));
-                    for (eyring, tau0) in [(false, 2e6), (true, 2e6), (true, 2e5)] {
-                        worst[4] = worst[4].max(rel(c.shear_force_per_width(&got, eyring, tau0), c.shear_force_per_width(&want, eyring, tau0)));
+                    for (eyring, tau0) in [(false, 2e6), (true, 2e6), (true, 2e5), (true, 2e4)] {
+                        let direct = c.shear_force_per_width(&want, eyring, tau0);
+                        worst[4] = worst[4].max(rel(c.shear_force_per_width(&got, eyring, tau0), direct));
+                        // The friction table: Newtonian, so it must decline wherever the
+                        // switch acts (the direct Eyring integral differs from the Newtonian).
+                        match t.shear_force_per_width(&c, eta, u, h * 0.4e-6, eyring, tau0) {
+                            Some(v) => {
+                                worst[5] = worst[5].max(rel(v, direct));
+                                assert_eq!(direct, c.shear_force_per_width(&want, false, tau0), "H {h}: table used where the Eyring switch acts");
+                            }
+                            None => {
+                                assert!(eyring, "H {h}: no Newtonian friction from the table where the solution is tabulated");
+                                declined += 1;
+                            }
+                        }
                     }
                 }
             }
@@ -1151,9 +1242,11 @@ mod tests {
             let other = AverageFlowContact { x_lo: -1e-3, ..c };
             assert!(t.solution(&other, 0.01, 1.0, 0.0).is_none());
         }
-        eprintln!("steady table worst: load {:.2e} p_max {:.2e} exit {:.2e} g_exit {:.2e} shear {:.2e}", worst[0], worst[1], worst[2], worst[3], worst[4]);
+        eprintln!("steady table worst: load {:.2e} p_max {:.2e} exit {:.2e} g_exit {:.2e} shear {:.2e} shear table {:.2e} ({declined} declined)", worst[0], worst[1], worst[2], worst[3], worst[4], worst[5]);
         // The bounds stated on SteadyTable (measured values printed above).
-        assert!(worst[0] < 2e-6 && worst[1] < 5e-4 && worst[2] < 1e-7 && worst[3] < 1e-6 && worst[4] < 1e-7, "{worst:?}");
+        assert!(worst[0] < 2e-6 && worst[1] < 5e-4 && worst[2] < 1e-7 && worst[3] < 1e-6 && worst[4] < 1e-7 && worst[5] < 2e-6, "{worst:?}");
+        // tau0 = 2e4 Pa is below the Couette stress of both cases near contact: the table declined there.
+        assert!(declined > 100, "{declined}");
     }
 
     #[test]
