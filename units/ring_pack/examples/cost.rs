@@ -2,7 +2,8 @@
 //! steps, default options), median of 7 passes, with the mean number of
 //! force-balance solves. `cargo run --release -p ring_pack --example cost`
 //! (pin it, e.g. `taskset -c 1`, on a shared machine); `-- tables` times the
-//! one-time table builds instead.
+//! one-time table builds instead (in full; a run fills only the chunks it
+//! reaches).
 //!
 //! `-- replay RESULTS_CSV [DUMP]`: the same on the inputs an E6 run recorded
 //! (`crank.piston_v, crank.piston_s, combustion.p_gas,
@@ -78,15 +79,16 @@ fn tables() {
     let p = RingParams::default();
     let c = ring_pack::physics::face_contact(&p);
     let t0 = Instant::now();
-    black_box(SteadyTable::new(c, -8.0, 1.01 * p.h_lift / p.gt.sigma + 1.0));
+    SteadyTable::new(c, -8.0, 1.01 * p.h_lift / p.gt.sigma + 1.0).fill();
     let t1 = Instant::now();
     let lc = p.circumference();
     let asperity = || {
-        let f = |h: f64| {
-            let (w, a) = p.gt.load_and_area(p.asperity_model, h * p.gt.sigma, p.face_radius, 0.5 * p.height, lc);
+        let (gt, model, radius, half, sigma) = (p.gt, p.asperity_model, p.face_radius, 0.5 * p.height, p.gt.sigma);
+        let f = move |h: f64| {
+            let (w, a) = gt.load_and_area(model, h * sigma, radius, half, lc);
             [w, a]
         };
-        black_box(LogTable::new_many(f, -40.0, 11.0, 0.004))
+        LogTable::new_many(f, -40.0, 11.0, 0.004)[0].fill();
     };
     asperity();
     let t2 = Instant::now();

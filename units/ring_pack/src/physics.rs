@@ -630,7 +630,7 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
     }
 }
 
-/// Tables of one ring geometry (built once per distinct parameter set, a few ms).
+/// Tables of one ring geometry (made once per distinct parameter set, filled as used).
 struct RingTables {
     /// Steady solution of the face against `H_n` (load per unit width and unit `eta |u|`, exit, peak pressure).
     steady: SteadyTable,
@@ -669,11 +669,13 @@ fn ring_tables(p: &RingParams) -> std::sync::Arc<RingTables> {
     let c = face_contact(p);
     let lc = p.circumference();
     let sigma = p.gt.sigma;
+    let (gt, model, radius, half) = (p.gt, p.asperity_model, p.face_radius, 0.5 * p.height);
     // Load and area from one profile integration per node (`load_and_area` gives
-    // the load of `load_profile_or_uniform` exactly).
+    // the load of `load_profile_or_uniform` exactly). The tables fill their nodes
+    // as the evaluations reach them (LogTable: the same bits as a full build).
     let [asperity, area] = LogTable::new_many(
-        |h| {
-            let (w, a) = p.gt.load_and_area(p.asperity_model, h * sigma, p.face_radius, 0.5 * p.height, lc);
+        move |h| {
+            let (w, a) = gt.load_and_area(model, h * sigma, radius, half, lc);
             [w, a]
         },
         -40.0,

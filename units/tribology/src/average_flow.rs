@@ -654,35 +654,99 @@ impl AverageFlowContact {
 /// A positive function of the film parameter tabulated as `ln f` on a uniform
 /// grid in `y = asinh(H)` (linear near contact, logarithmic for thick films)
 /// and interpolated by cubic Hermite splines with central-difference slopes
-/// (Catmull-Rom, third order). Built once per contact (a few ms) for the
+/// (Catmull-Rom, third order). Built once per contact for the
 /// inner loops of the units: the steady hydrodynamic load of an
 /// [`AverageFlowContact`] is exactly `eta |u| W_1(H_n)` (linear in both when
 /// there is no squeeze), so one table of `W_1` replaces every solve of a
 /// force balance. Outside its range, or where the function is not positive
 /// and finite, [`LogTable::eval`] returns `None` and the caller computes directly.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// The nodes are computed in chunks of [`LogTable::CHUNK`] at the first
+/// interpolation that needs them (a run visits part of the range: the E6
+/// ring about half of it), each node exactly as a full build computes it, so
+/// a lazily filled table interpolates bit for bit as a full one
+/// (`lazy_table_is_the_full_build_bit_for_bit`). Tables cloned or made by one
+/// [`LogTable::new_many`] share their nodes.
+#[derive(Clone)]
 pub struct LogTable {
+    nodes: std::sync::Arc<LazyNodes>,
+    /// Which of the functions evaluated together this table is.
+    k: usize,
+}
+
+/// The nodes of [`LogTable::new_many`]: `len` nodes of `kinds` values each, `ln` taken, by chunk.
+struct LazyNodes {
     y0: f64,
     dy: f64,
-    ln_f: Vec<f64>,
+    len: usize,
+    kinds: usize,
+    /// `f(H, out)` writes the `kinds` values at `H` into `out`.
+    f: Box<dyn Fn(f64, &mut [f64]) + Send + Sync>,
+    chunks: Box<[OnceLock<Box<[f64]>>]>,
+}
+
+impl LazyNodes {
+    /// `ln` of value `k` at node `j` (computing its chunk if it is the first use).
+    #[inline]
+    fn ln(&self, j: usize, k: usize) -> f64 {
+        let c = j / LogTable::CHUNK;
+        let chunk = self.chunks[c].get_or_init(|| {
+            let lo = c * LogTable::CHUNK;
+            let hi = (lo + LogTable::CHUNK).min(self.len);
+            let mut v = vec![0.0; (hi - lo) * self.kinds];
+            for (node, out) in (lo..hi).zip(v.chunks_mut(self.kinds)) {
+                // One node beyond each end of the range (node 0 and len - 1) for the end slopes.
+                (self.f)((self.y0 + self.dy * (node as f64 - 1.0)).sinh(), out);
+                for x in out.iter_mut() {
+                    *x = x.ln();
+                }
+            }
+            v.into_boxed_slice()
+        });
+        chunk[(j - c * LogTable::CHUNK) * self.kinds + k]
+    }
+}
+
+impl std::fmt::Debug for LogTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let filled = self.nodes.chunks.iter().filter(|c| c.get().is_some()).count();
+        write!(f, "LogTable {{ y0: {}, dy: {}, nodes: {}, function {} of {}, chunks filled: {filled} of {} }}", self.nodes.y0, self.nodes.dy, self.nodes.len, self.k, self.nodes.kinds, self.nodes.chunks.len())
+    }
 }
 
 impl LogTable {
+    /// Nodes per lazily computed chunk.
+    pub const CHUNK: usize = 32;
+
     /// Tabulate `f` on `H in [h_lo, h_hi]` with grid step `dy` in `asinh(H)`.
-    pub fn new(f: impl Fn(f64) -> f64, h_lo: f64, h_hi: f64, dy: f64) -> LogTable {
-        let [t] = Self::new_many(|h| [f(h)], h_lo, h_hi, dy);
+    pub fn new(f: impl Fn(f64) -> f64 + Send + Sync + 'static, h_lo: f64, h_hi: f64, dy: f64) -> LogTable {
+        let [t] = Self::new_many(move |h| [f(h)], h_lo, h_hi, dy);
         t
     }
 
     /// `K` functions tabulated together from one evaluation per node (`f`
     /// returns all `K` values at `H`), each exactly as [`LogTable::new`] would.
-    pub fn new_many<const K: usize>(f: impl Fn(f64) -> [f64; K], h_lo: f64, h_hi: f64, dy: f64) -> [LogTable; K] {
+    pub fn new_many<const K: usize>(f: impl Fn(f64) -> [f64; K] + Send + Sync + 'static, h_lo: f64, h_hi: f64, dy: f64) -> [LogTable; K] {
         let (y0, y1) = (h_lo.asinh(), h_hi.asinh());
         let n = ((y1 - y0) / dy).ceil().max(3.0) as usize;
         let dy = (y1 - y0) / n as f64;
-        // One node beyond each end for the end slopes.
-        let vals: Vec<[f64; K]> = (0..=n + 2).map(|i| f((y0 + dy * (i as f64 - 1.0)).sinh())).collect();
-        std::array::from_fn(|k| LogTable { y0, dy, ln_f: vals.iter().map(|v| v[k].ln()).collect() })
+        let len = n + 3;
+        let nodes = std::sync::Arc::new(LazyNodes {
+            y0,
+            dy,
+            len,
+            kinds: K,
+            f: Box::new(move |h, out| out.copy_from_slice(&f(h))),
+            chunks: (0..len.div_ceil(Self::CHUNK)).map(|_| OnceLock::new()).collect(),
+        });
+        std::array::from_fn(|k| LogTable { nodes: nodes.clone(), k })
+    }
+
+    /// Compute every node now (what a full build costs; for timing).
+    pub fn fill(&self) {
+        for c in 0..self.nodes.chunks.len() {
+            self.nodes.ln(c * Self::CHUNK, 0);
+        }
     }
 
     /// `f(H)` by interpolation, `None` outside the table or where a node is not finite.
@@ -712,18 +776,20 @@ impl LogTable {
 
     #[inline]
     fn locate_asinh(&self, y: f64) -> Option<(usize, f64)> {
-        let s = (y - self.y0) / self.dy;
-        if !(s >= 0.0) || !(s <= (self.ln_f.len() - 3) as f64) {
+        let len = self.nodes.len;
+        let s = (y - self.nodes.y0) / self.nodes.dy;
+        if !(s >= 0.0) || !(s <= (len - 3) as f64) {
             return None;
         }
-        let i = (s.floor() as usize).min(self.ln_f.len() - 4);
+        let i = (s.floor() as usize).min(len - 4);
         Some((i, s - i as f64))
     }
 
     /// The spline in cell `i` at fraction `t` (from [`LogTable::locate`] of a table on the same grid).
     #[inline]
     fn at(&self, i: usize, t: f64) -> Option<f64> {
-        let (ym, y0, y1, y2) = (self.ln_f[i], self.ln_f[i + 1], self.ln_f[i + 2], self.ln_f[i + 3]);
+        let ln = |j: usize| self.nodes.ln(j, self.k);
+        let (ym, y0, y1, y2) = (ln(i), ln(i + 1), ln(i + 2), ln(i + 3));
         let (m0, m1) = (0.5 * (y1 - ym), 0.5 * (y2 - y0));
         let t2 = t * t;
         let t3 = t2 * t;
@@ -760,7 +826,7 @@ impl LogTable {
 /// load table's bound), tested, where the integral over the tabulated exit
 /// is within 1e-7. The table is Newtonian: where the Eyring switch could act it
 /// declines and the caller integrates.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct SteadyTable {
     contact: AverageFlowContact,
     load: LogTable,
@@ -778,7 +844,7 @@ impl SteadyTable {
     pub fn new(contact: AverageFlowContact, h_lo: f64, h_hi: f64) -> SteadyTable {
         let sigma = contact.roughness.sigma;
         let [load, p_max, x_exit, g_exit, shear] = LogTable::new_many(
-            |h| {
+            move |h| {
                 let s = contact.solve(1.0, 1.0, h * sigma, 0.0);
                 if s.full_film {
                     return [s.load_per_width, f64::NAN, f64::NAN, f64::NAN, f64::NAN];
@@ -794,6 +860,11 @@ impl SteadyTable {
             0.004,
         );
         SteadyTable { contact, load, p_max, x_exit, g_exit, shear }
+    }
+
+    /// Compute every node now (what a full build costs; for timing).
+    pub fn fill(&self) {
+        self.load.fill();
     }
 
     /// Viscous (Couette) friction per unit width \[N/m\] of the steady solution at
@@ -862,8 +933,8 @@ impl AverageFlowContact {
     /// `eta |u|`, `W_1(H_n) = W'(eta = 1, u = 1, h_n = H_n sigma)`, on
     /// `H_n in [h_lo, h_hi]` (tested against [`Self::solve`] to 3e-6, the smoothness of the solve in `h_n` with 64 nodes).
     pub fn load_table(&self, h_lo: f64, h_hi: f64) -> LogTable {
-        let sigma = self.roughness.sigma;
-        LogTable::new(|h| self.solve(1.0, 1.0, h * sigma, 0.0).load_per_width, h_lo, h_hi, 0.004)
+        let (c, sigma) = (*self, self.roughness.sigma);
+        LogTable::new(move |h| c.solve(1.0, 1.0, h * sigma, 0.0).load_per_width, h_lo, h_hi, 0.004)
     }
 }
 
@@ -1247,6 +1318,27 @@ mod tests {
         assert!(worst[0] < 2e-6 && worst[1] < 5e-4 && worst[2] < 1e-7 && worst[3] < 1e-6 && worst[4] < 1e-7 && worst[5] < 2e-6, "{worst:?}");
         // tau0 = 2e4 Pa is below the Couette stress of both cases near contact: the table declined there.
         assert!(declined > 100, "{declined}");
+    }
+
+    #[test]
+    fn lazy_table_is_the_full_build_bit_for_bit() {
+        // The same table filled at once and filled chunk by chunk as points are asked
+        // for, in a scattered order (both directions, across chunk boundaries), give
+        // the same bits everywhere; a node is the function itself (t = 0).
+        let f = |h: f64| 1.0 / (1.0 + h * h) + (-h).exp() * 1e-3;
+        let (full, lazy) = (LogTable::new(f, -8.0, 120.0, 0.004), LogTable::new(f, -8.0, 120.0, 0.004));
+        full.fill();
+        let pts: Vec<f64> = (0..4000).map(|i| -7.99 + 127.9 * (((i * 7919) % 4000) as f64 / 4000.0).powi(2)).collect();
+        for &h in &pts {
+            assert_eq!(full.eval(h).map(f64::to_bits), lazy.eval(h).map(f64::to_bits), "H {h}");
+        }
+        let (y0, dy) = (full.nodes.y0, full.nodes.dy);
+        for j in [1usize, 31, 32, 33, 500, 1000] {
+            let y = y0 + dy * (j as f64 - 1.0);
+            let want = f(y.sinh());
+            assert!((full.eval_asinh(y).unwrap() - want).abs() <= 1e-14 * want, "node {j}");
+        }
+        assert!(full.eval(-8.1).is_none() && lazy.eval(121.0).is_none() && lazy.eval(f64::NAN).is_none());
     }
 
     #[test]
