@@ -108,6 +108,46 @@ pub fn k_fun(phi: f64) -> f64 {
     x_minus_sin(4.0 * phi) / 32.0 - phi.cos() * phi.sin().powi(3) / 4.0
 }
 
+/// `sin`, `cos`, `I2`, `I4` and `K` at one angle `phi` (see [`phi_trig`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhiTrig {
+    pub sin: f64,
+    pub cos: f64,
+    pub i2: f64,
+    pub i4: f64,
+    pub k: f64,
+}
+
+/// [`i2`], [`i4`], [`k_fun`] (and `sin`, `cos`) of `phi` from one `sin_cos`:
+/// `sin 2phi = 2 sin cos`, `cos 2phi = (cos - sin)(cos + sin)`, `sin 4phi =
+/// 2 sin 2phi cos 2phi` instead of three more sines (the same closed forms and
+/// the same series where they cancel; equal to the separate functions to a
+/// few ulps of their largest term, tested). The hot path of [`LineContact::solve`]
+/// and of the load partials the skirt's Jacobian needs.
+pub fn phi_trig(phi: f64) -> PhiTrig {
+    let (sn, cs) = phi.sin_cos();
+    let s2 = 2.0 * sn * cs;
+    let c2 = (cs - sn) * (cs + sn);
+    let s4 = 2.0 * s2 * c2;
+    // x - sin x by its series below 1 (x_minus_sin's own switch), else by the identity's sine.
+    let x_minus = |x: f64, sin_x: f64| if x.abs() < 1.0 { x_minus_sin(x) } else { x - sin_x };
+    let i4v = if phi < 0.5 { i4(phi) } else { 3.0 * phi / 8.0 - s2 / 4.0 + s4 / 32.0 };
+    PhiTrig { sin: sn, cos: cs, i2: x_minus(2.0 * phi, s2) / 4.0, i4: i4v, k: x_minus(4.0 * phi, s4) / 32.0 - cs * sn * sn * sn / 4.0 }
+}
+
+/// `N(phi, S) = phi^5 g(phi)` (the rupture function of the module docs before
+/// the scaling) and `dN/dphi = 2 sin cos I2 - S (sin^5 cos / 2 - cos(2 phi) I4)`
+/// (the `sin^4` terms of `d(sin^2 I2)` and `dI4` cancel).
+fn rupture_n(phi: f64, s: f64) -> (f64, f64) {
+    let t = phi_trig(phi);
+    let (sn, cs) = (t.sin, t.cos);
+    let sn2 = sn * sn;
+    let sn4 = sn2 * sn2;
+    let n = sn2 * t.i2 - t.i4 - s * (sn4 * sn2 / 4.0 - sn * cs * t.i4);
+    let dn = 2.0 * sn * cs * t.i2 - s * (0.5 * sn4 * sn * cs - (cs - sn) * (cs + sn) * t.i4);
+    (n, dn)
+}
+
 /// Rupture function `g(phi)` of the module docs (scaled by `phi^-5`).
 fn rupture_fn(phi: f64, s: f64) -> f64 {
     let (sn, cs) = phi.sin_cos();
@@ -115,11 +155,116 @@ fn rupture_fn(phi: f64, s: f64) -> f64 {
     (sn * sn * i2(phi) - i4v - s * (sn.powi(6) / 4.0 - sn * cs * i4v)) / phi.powi(5)
 }
 
+/// The rupture angle by Brent's method on the guaranteed bracket (module docs),
+/// to 1e-14 rad: the reference method, used to build [`RuptureTable`] and
+/// wherever its Newton step is refused.
+pub fn rupture_angle_brent(s: f64) -> f64 {
+    rupture_brent(s).0
+}
+
+/// The rupture angle `phi_e(S)` as a function of the squeeze number alone
+/// (`|S| < S_LIMIT`): a cubic Hermite table in `t = asinh(S)` (step 0.02 on
+/// `[-24, 24]`, node values by [`rupture_angle_brent`], node slopes exact by the
+/// implicit function theorem `dphi_e/dS = -N_S / N_phi`) gives a start within
+/// about 1e-9 of the root; one Newton step on `N(phi, S)` from there squares
+/// that error (to round-off). A pure function of `S`, whatever was solved before.
+struct RuptureTable {
+    t0: f64,
+    dt: f64,
+    phi: Vec<f64>,
+    /// `dphi_e/dt` at the nodes.
+    slope: Vec<f64>,
+}
+
+const RUPTURE_T_MAX: f64 = 24.0;
+const RUPTURE_DT: f64 = 0.02;
+
+impl RuptureTable {
+    fn build() -> RuptureTable {
+        let n = (2.0 * RUPTURE_T_MAX / RUPTURE_DT).round() as usize;
+        let (mut phi, mut slope) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
+        for k in 0..=n {
+            let t = -RUPTURE_T_MAX + RUPTURE_DT * k as f64;
+            let s = t.sinh();
+            let p = rupture_angle_brent(s);
+            // dN/dS = -(sin^6/4 - sin cos I4); dS/dt = cosh t.
+            let tr = phi_trig(p);
+            let n_s = -(tr.sin.powi(6) / 4.0 - tr.sin * tr.cos * tr.i4);
+            let (_, n_phi) = rupture_n(p, s);
+            phi.push(p);
+            slope.push(if n_phi != 0.0 { -n_s / n_phi * t.cosh() } else { 0.0 });
+        }
+        RuptureTable { t0: -RUPTURE_T_MAX, dt: RUPTURE_DT, phi, slope }
+    }
+
+    /// The table's start value at `S` (`None` outside the table).
+    fn guess(&self, s: f64) -> Option<f64> {
+        // asinh as ln(|S| + sqrt(S^2 + 1)): locating the cell needs no more accuracy.
+        let a = s.abs();
+        let y = (a + (a * a + 1.0).sqrt()).ln();
+        let t = if s < 0.0 { -y } else { y };
+        let x = (t - self.t0) / self.dt;
+        if !(x >= 0.0 && x < (self.phi.len() - 1) as f64) {
+            return None;
+        }
+        let i = x as usize; // x >= 0: truncation is floor
+        let u = x - i as f64;
+        let (y0, y1) = (self.phi[i], self.phi[i + 1]);
+        let (m0, m1) = (self.slope[i] * self.dt, self.slope[i + 1] * self.dt);
+        let u2 = u * u;
+        let u3 = u2 * u;
+        Some((2.0 * u3 - 3.0 * u2 + 1.0) * y0 + (u3 - 2.0 * u2 + u) * m0 + (-2.0 * u3 + 3.0 * u2) * y1 + (u3 - u2) * m1)
+    }
+}
+
+fn rupture_table() -> &'static RuptureTable {
+    static T: std::sync::OnceLock<RuptureTable> = std::sync::OnceLock::new();
+    T.get_or_init(RuptureTable::build)
+}
+
+/// The rupture angle `phi_e(S)` for `|S| < S_LIMIT`: the tabulated start and one
+/// Newton step ([`RuptureTable`]); [`rupture_angle_brent`] if the step is not
+/// tiny (more than 1e-7 of the angle: never seen, a safety net) or leaves `(0, pi)`.
+/// Agrees with the Brent solve to its 1e-14 tolerance (tested over `S` from
+/// -1e10 to 1e10 between the nodes).
+pub fn rupture_angle(s: f64) -> f64 {
+    rupture_solve(s).0
+}
+
+/// [`rupture_angle`] and its iteration count (1: the Newton step; else Brent's).
+fn rupture_solve(s: f64) -> (f64, u32) {
+    if let Some(p0) = rupture_table().guess(s) {
+        let (n, dn) = rupture_n(p0, s);
+        let step = n / dn;
+        let p1 = p0 - step;
+        if step.abs() <= 1e-7 * p0 && p1 > 0.0 && p1 < PI {
+            return (p1, 1);
+        }
+    }
+    rupture_brent(s)
+}
+
+/// [`rupture_angle_brent`] and its iteration count.
+fn rupture_brent(s: f64) -> (f64, u32) {
+    let phi_lo = (0.1 / s.abs().max(1.0)).min(1e-3);
+    match brent(|phi| rupture_fn(phi, s), phi_lo, PI, 1e-14) {
+        Ok(r) => (r.x, r.iterations),
+        // Cannot happen (g > 0 at phi_lo, g < 0 at pi by construction); documented fallback: Martin.
+        Err(_) => (PI / 2.0 + 0.4751_f64.atan(), 0),
+    }
+}
+
 /// Dimensionless pressure `P(phi; phi_e)` (module docs).
 fn pressure_dimless(phi: f64, phi_e: f64, s: f64) -> f64 {
     let (se, ce) = phi_e.sin_cos();
     let i4v = i4(phi);
     i2(phi) - i4v / (se * se) + s * (-phi.sin().powi(4) / 4.0 + ce / se * i4v)
+}
+
+/// [`pressure_dimless`] from the trigonometry of `phi` and `sin`, `cos` of `phi_e`.
+fn pressure_dimless_trig(t: &PhiTrig, se: f64, ce: f64, s: f64) -> f64 {
+    let sn2 = t.sin * t.sin;
+    t.i2 - t.i4 / (se * se) + s * (-sn2 * sn2 / 4.0 + ce / se * t.i4)
 }
 
 /// Beyond this `|S|` the squeeze dominates completely (rupture at the inlet for
@@ -228,7 +373,9 @@ impl LineContact {
         sol.h_rupture = h_m;
         let s = if uu > 0.0 { 2.0 * dh_dt / uu * (2.0 * r / h_m).sqrt() } else { f64::INFINITY * dh_dt.signum() };
         sol.squeeze_number = if uu > 0.0 { s } else if dh_dt == 0.0 { 0.0 } else { s };
-        let squeeze_full = -12.0 * eta * dh_dt * (2.0 * r).powf(1.5) * h_m.powf(-1.5);
+        // (2R/h_m)^(3/2) as q sqrt(q): the sqrt the squeeze number takes, no powf.
+        let q = 2.0 * r / h_m;
+        let squeeze_full = -12.0 * eta * dh_dt * (q * q.sqrt());
         if uu == 0.0 || s <= -S_LIMIT || s >= S_LIMIT || s.is_nan() {
             if dh_dt < 0.0 && !(s >= S_LIMIT) {
                 // Full-film pure approach: W' = -12 eta hdot (2R)^1.5 h^-1.5 pi/8, p_max = -6 eta hdot R / h^2.
@@ -244,30 +391,20 @@ impl LineContact {
             }
             return sol;
         }
-        let rupture = |s: f64| {
-            let phi_lo = (0.1 / s.abs().max(1.0)).min(1e-3);
-            match brent(|phi| rupture_fn(phi, s), phi_lo, PI, 1e-14) {
-                Ok(r) => (r.x, r.iterations),
-                // Cannot happen (g > 0 at phi_lo, g < 0 at pi by construction); documented fallback: Martin.
-                Err(_) => (PI / 2.0 + 0.4751_f64.atan(), 0),
-            }
-        };
-        // Pure sliding (S = 0, every call of a unit without squeeze): the rupture
-        // angle is a constant; solve it once (the same Brent solve, so the same bits).
-        static PURE_SLIDING: std::sync::OnceLock<(f64, u32)> = std::sync::OnceLock::new();
-        let (phi_e, iters) = if s == 0.0 { *PURE_SLIDING.get_or_init(|| rupture(0.0)) } else { rupture(s) };
+        let (phi_e, iters) = rupture_solve(s);
         sol.phi_e = phi_e;
         sol.iterations = iters;
-        let (se, ce) = phi_e.sin_cos();
-        let w = 3.0 * eta * uu * r * se * se / h_m + squeeze_full * k_fun(phi_e);
+        let te = phi_trig(phi_e);
+        let (se, ce) = (te.sin, te.cos);
+        let w = 3.0 * eta * uu * r * se * se / h_m + squeeze_full * te.k;
         sol.load_per_width = w.max(0.0);
         sol.x_rupture = (-a * ce / se).clamp(-1e6 * a, 1e6 * a);
         sol.h_rupture = h_m / (se * se).max(1e-12);
         // Peak pressure: tan(gamma_m) = cot(phi_e) - S.
         let phi_m = ((ce / se) - s).atan() + PI / 2.0;
-        let phi_m = phi_m.min(phi_e);
         let scale = 6.0 * eta * uu * a / (h_m * h_m);
-        sol.p_max = (scale * pressure_dimless(phi_m, phi_e, s)).max(0.0);
+        let p_dimless = if phi_m < phi_e { pressure_dimless_trig(&phi_trig(phi_m), se, ce, s) } else { pressure_dimless_trig(&te, se, ce, s) };
+        sol.p_max = (scale * p_dimless).max(0.0);
         sol
     }
 
@@ -420,6 +557,82 @@ mod tests {
                     let pn = pressure_numerical(R, ETA, u, h, v, n.x_rupture, x);
                     assert!((pa - pn).abs() < 1e-6 * a.p_max, "p({xf}): {pa} vs {pn}");
                 }
+            }
+        }
+    }
+
+    /// The reference root of the accuracy tests: Brent on the same bracket
+    /// converged to round-off (`xtol = 0`: the bracket closes to a few ulps).
+    fn rupture_tight(s: f64) -> f64 {
+        let phi_lo = (0.1 / s.abs().max(1.0)).min(1e-3);
+        brent(|phi| rupture_fn(phi, s), phi_lo, PI, 0.0).unwrap().x
+    }
+
+    #[test]
+    fn tabulated_rupture_angle_with_one_newton_step_is_the_root() {
+        // Reference: Brent converged to round-off on g, at squeeze numbers between
+        // the table nodes from -1e10 to 1e10 (both signs, every decade) and at 0.
+        let table = rupture_table();
+        let mut worst_guess: f64 = 0.0;
+        let mut worst: f64 = 0.0;
+        let mut check = |s: f64| {
+            let want = rupture_tight(s);
+            let (got, iters) = rupture_solve(s);
+            assert_eq!(iters, 1, "S = {s}: the Newton step was refused");
+            let guess = table.guess(s).unwrap();
+            worst_guess = worst_guess.max(((guess - want) / want).abs());
+            let err = ((got - want) / want).abs();
+            worst = worst.max(err);
+            assert!(err <= 1e-14, "S = {s}: {got} vs {want} ({err:e})");
+            // And the production Brent (absolute tolerance 1e-14) agrees to that tolerance.
+            assert!((got - rupture_angle_brent(s)).abs() <= 1e-14, "S = {s}");
+        };
+        check(0.0);
+        for e in -12..=10 {
+            for m in [1.0, 1.37, 2.0, 3.3, 5.1, 7.77] {
+                let s = m * 10f64.powi(e);
+                if s < S_LIMIT {
+                    check(s);
+                    check(-s);
+                }
+            }
+        }
+        for k in 0..2000 {
+            // Dense in the middle of the table, off the nodes.
+            let t = -12.0 + 24.0 * (k as f64 + 0.377) / 2000.0;
+            check(t.sinh());
+        }
+        eprintln!("rupture angle: table start within {worst_guess:e}, after the Newton step {worst:e} (relative)");
+        assert!(worst_guess < 1e-8, "{worst_guess:e}");
+    }
+
+    #[test]
+    fn one_sin_cos_trigonometry_is_the_separate_functions() {
+        // Reference: i2, i4, k_fun (sin of 2 phi and 4 phi, series where they cancel) and sin_cos.
+        for k in 0..=4000 {
+            let phi = 1e-6 + (PI - 2e-6) * k as f64 / 4000.0;
+            let t = phi_trig(phi);
+            let (sn, cs) = phi.sin_cos();
+            assert_eq!((t.sin, t.cos), (sn, cs));
+            // The closed forms subtract terms of size phi (3 phi / 8, 2 phi): a few ulps of those.
+            let tol = 8.0 * f64::EPSILON * phi;
+            assert!((t.i2 - i2(phi)).abs() <= tol, "I2({phi}): {} vs {}", t.i2, i2(phi));
+            assert!((t.i4 - i4(phi)).abs() <= tol, "I4({phi}): {} vs {}", t.i4, i4(phi));
+            assert!((t.k - k_fun(phi)).abs() <= tol, "K({phi}): {} vs {}", t.k, k_fun(phi));
+        }
+    }
+
+    #[test]
+    fn rupture_slope_is_the_derivative_of_n() {
+        // Reference: central differences of N = phi^5 g(phi) (rupture_fn) in phi.
+        for &s in &[-50.0, -1.0, 0.0, 0.7, 20.0] {
+            for &phi in &[0.3, 1.0, 2.0, 2.9] {
+                let n = |p: f64| p.powi(5) * rupture_fn(p, s);
+                let d = 1e-5;
+                let want = (n(phi + d) - n(phi - d)) / (2.0 * d);
+                let (v, dv) = rupture_n(phi, s);
+                assert!((v - n(phi)).abs() <= 1e-14 * (1.0 + s.abs()), "N({phi}, {s})");
+                assert!((dv - want).abs() <= 1e-8 * (1.0 + s.abs()), "N'({phi}, {s}): {dv} vs {want}");
             }
         }
     }

@@ -58,7 +58,7 @@ use super::{effective_film_slope, hydro_solution, SkirtInputs, SkirtParams};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use tribology::greenwood_tripp::{f_3_2, f_5_2, AsperityModel, GreenwoodTripp, StatFunctions, PROFILE_LAMBDA_CUT};
-use tribology::reynolds::{i2, i4, k_fun, LineContactSolution, S_LIMIT};
+use tribology::reynolds::{phi_trig, LineContactSolution, S_LIMIT};
 
 /// What the hydrodynamic partials need from one line-contact solution
 /// (a serializable copy of the relevant [`LineContactSolution`] fields).
@@ -115,24 +115,29 @@ pub fn load_partials(radius: f64, st: &HydroState) -> LoadPartials {
         return LoadPartials::default();
     }
     let w = st.load_per_width;
-    let q0 = -12.0 * eta * (2.0 * r).powf(1.5) * h.powf(-1.5);
+    // (2R/h)^(3/2) as q sqrt(q), as the solve computes it.
+    let ratio = 2.0 * r / h;
+    let root = ratio.sqrt();
+    let q0 = -12.0 * eta * (ratio * root);
     if uu == 0.0 || !(st.squeeze_number.abs() < S_LIMIT) {
         // Full-film pure approach: W' = q0 hdot pi/8.
         return LoadPartials { d_h_m: -1.5 * w / h, d_squeeze_velocity: q0 * PI / 8.0, d_speed: 0.0, d_viscosity: w / eta };
     }
     let (s, phi) = (st.squeeze_number, st.phi_e);
-    let (sn, cs) = phi.sin_cos();
+    let t = phi_trig(phi);
+    let (sn, cs) = (t.sin, t.cos);
     let a = 3.0 * eta * uu * r * sn * sn / h;
     let q = q0 * v;
-    let k = k_fun(phi);
-    let i4v = i4(phi);
-    let n_s = -(sn.powi(6) / 4.0 - sn * cs * i4v);
-    let n_phi = 2.0 * sn * cs * i2(phi) - s * (0.5 * sn.powi(5) * cs - (2.0 * phi).cos() * i4v);
+    let k = t.k;
+    let sn2 = sn * sn;
+    let sn4 = sn2 * sn2;
+    let n_s = -(sn4 * sn2 / 4.0 - sn * cs * t.i4);
+    let n_phi = 2.0 * sn * cs * t.i2 - s * (0.5 * sn4 * sn * cs - (cs - sn) * (cs + sn) * t.i4);
     let dphi_ds = if n_phi != 0.0 { -n_s / n_phi } else { 0.0 };
     let dw_ds = (6.0 * eta * uu * r * sn * cs / h + q * sn * sn / 4.0) * dphi_ds;
     LoadPartials {
         d_h_m: -a / h - 1.5 * q * k / h - dw_ds * s / (2.0 * h),
-        d_squeeze_velocity: q0 * k + dw_ds * 2.0 * (2.0 * r / h).sqrt() / uu,
+        d_squeeze_velocity: q0 * k + dw_ds * 2.0 * root / uu,
         d_speed: a / uu - dw_ds * s / uu,
         d_viscosity: w / eta,
     }
