@@ -15,12 +15,29 @@
 //! power_loss, sommerfeld, asperity_load, film_load, viscosity_used`.
 //! `fx, fy` are the forces on the journal; `torque` opposes `omega`.
 //!
-//! Directional derivatives (film stiffness and damping) by central finite
-//! differences of the physics along the seed, with a step of 1e-4 of the
-//! natural scale of each input (clearance for positions, `c max(|omega|, 1/s)`
-//! and the speed itself for velocities), each side solved from a copy of the
-//! field (the kept field is not touched); exactly with the active-set solver,
-//! to a relative tolerance of 1e-11 with PSOR.
+//! The outputs are algebraic in the inputs, so `do_step` solves nothing and
+//! returns `StepOutcome::CompletedOutputsPending`: the film is solved once per
+//! step, when the outputs are read with the inputs at the step end (which is
+//! where the master's interface coupling asks for the directional derivatives
+//! next).
+//!
+//! Directional derivatives (film stiffness and damping, asked by the master's
+//! `[[coupling]]` one direction per call, all at the same inputs):
+//!
+//! - `fx, fy` along seeds without `oil_temperature`: `J . seed` with the
+//!   Jacobian of [`physics::force_jacobian`] (the cavitated set of the solution
+//!   frozen: three back-substitutions with the factor of the solve at these
+//!   inputs, no new solve), computed once per input point and cached (bit
+//!   patterns of the six inputs; a cache of a function of the inputs, not
+//!   state: not serialised). The solve at the inputs updates the kept field
+//!   (the warm start), which with the active-set solver does not change any result.
+//! - Anything else (other outputs, the temperature, PSOR, the concentric or
+//!   motionless journal where the Jacobian is undefined): central finite
+//!   differences of the physics along the seed, with a step of 1e-4 of the
+//!   natural scale of each input (clearance for positions, `c max(|omega|, 1/s)`
+//!   and the speed itself for velocities), each side solved from a copy of the
+//!   field (the kept field is not touched); exactly with the active-set solver,
+//!   to a relative tolerance of 1e-11 with PSOR.
 //!
 //! Architecture invariant: no physics here, and no `unsafe`.
 
@@ -30,7 +47,7 @@ pub mod physics;
 mod tests;
 
 use fmu_export::{boolean, integer, real, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, Vr};
-use physics::{BearingOutputs, FdParams, Field};
+use physics::{BearingOutputs, FdParams, Field, ForceJacobian};
 use serde::{Deserialize, Serialize};
 
 tribology_fmi::declare_journal_bearing_variables! {
@@ -54,6 +71,11 @@ tribology_fmi::declare_journal_bearing_variables! {
 pub struct JournalBearingFdUnit {
     pub params: FdParams,
     pub field: Field,
+    /// The force Jacobian at the inputs of the last directional derivative (bit
+    /// patterns of the six inputs): the master asks for one direction per call,
+    /// all at the same inputs. A cache of a function of the inputs, not state.
+    #[serde(skip)]
+    jacobian_cache: Option<([u64; 6], Option<ForceJacobian>)>,
 }
 
 /// Read the parameters from the store (no checks).
@@ -107,6 +129,13 @@ impl JournalBearingFdUnit {
         write_outputs(store, &o, stats.sweeps);
     }
 
+    /// [`physics::force_jacobian`] at `u` (viscosity at its oil temperature) with
+    /// the kept field, which then holds the solution at `u`.
+    pub fn force_jacobian(&mut self, u: &[f64; 6]) -> Option<ForceJacobian> {
+        let p = FdParams { journal: self.params.at_oil_temperature(u[5]), ..self.params.clone() };
+        physics::force_jacobian(&p, &mut self.field, u[0], u[1], u[2], u[3], u[4])
+    }
+
     fn inputs(store: &Store, dt: f64) -> [f64; 6] {
         INPUTS.map(|vr| store.input_at(vr, dt))
     }
@@ -127,7 +156,7 @@ impl Unit for JournalBearingFdUnit {
     fn new(store: &Store, _ctx: &mut Ctx) -> Result<Self, UnitError> {
         let params = params_from_store(store)?;
         params.validate().map_err(|e| UnitError::parameter(&e.parameter, e.value, &e.reason))?;
-        Ok(JournalBearingFdUnit { params, field: Field::default() })
+        Ok(JournalBearingFdUnit { params, field: Field::default(), jacobian_cache: None })
     }
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, ctx: &mut Ctx) -> Result<(), UnitError> {
@@ -135,9 +164,9 @@ impl Unit for JournalBearingFdUnit {
         Ok(())
     }
 
-    fn do_step(&mut self, _time: f64, h: f64, store: &mut Store, ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
-        self.eval_into(&Self::inputs(store, h), store, ctx);
-        Ok(StepOutcome::Completed)
+    /// Nothing to advance: the outputs are solved when read, at the inputs then.
+    fn do_step(&mut self, _time: f64, _h: f64, _store: &mut Store, _ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
+        Ok(StepOutcome::CompletedOutputsPending)
     }
 
     fn directional_derivative(
@@ -152,13 +181,38 @@ impl Unit for JournalBearingFdUnit {
     ) -> Result<(), UnitError> {
         let u0 = Self::inputs(store, 0.0);
         let du = fmu_export::seed_on_inputs(&INPUTS, knowns, seed)?;
-        let t = tribology::journal::central_difference_step(&u0, self.params.clearance, &du, 1e-4);
-        const TOL_DD: f64 = 1e-11;
-        let mut base = self.field.clone();
-        self.eval_with(&mut base, TOL_DD, &u0);
-        tribology_fmi::journal::central_difference(&u0, &du, t, unknowns, out, |u| {
-            let mut field = base.clone();
-            output_values(&self.eval_with(&mut field, TOL_DD, u).0)
-        })
+        let jac = if du[5] == 0.0 {
+            let key = u0.map(f64::to_bits);
+            match self.jacobian_cache {
+                Some((k, j)) if k == key => j,
+                _ => {
+                    let j = self.force_jacobian(&u0);
+                    self.jacobian_cache = Some((key, j));
+                    j
+                }
+            }
+        } else {
+            None
+        };
+        if jac.is_none() || !unknowns.iter().all(|&vr| vr == FX || vr == FY) {
+            let t = tribology::journal::central_difference_step(&u0, self.params.clearance, &du, 1e-4);
+            const TOL_DD: f64 = 1e-11;
+            let mut base = self.field.clone();
+            self.eval_with(&mut base, TOL_DD, &u0);
+            tribology_fmi::journal::central_difference(&u0, &du, t, unknowns, out, |u| {
+                let mut field = base.clone();
+                output_values(&self.eval_with(&mut field, TOL_DD, u).0)
+            })?;
+        }
+        if let Some(j) = jac {
+            for (k, &vr) in unknowns.iter().enumerate() {
+                match vr {
+                    FX => out[k] = (0..5).map(|i| j[0][i] * du[i]).sum(),
+                    FY => out[k] = (0..5).map(|i| j[1][i] * du[i]).sum(),
+                    _ => {}
+                }
+            }
+        }
+        Ok(())
     }
 }

@@ -169,12 +169,28 @@ impl FdParams {
 pub use tribology::journal::oil_viscosity as vogel_viscosity;
 
 /// The normalised pressure field kept between calls (warm start).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct Field {
     /// `P / hypot(A, B)` at node (i, j), index `i * rows + j`; empty = cold.
     pub p: Vec<f64>,
     /// `(eps, a, b)` the field was solved for: the same problem again is not re-solved.
     pub key: Option<[f64; 3]>,
+    /// The cavitated (active) set of the active-set solution for `key`, index as `p`
+    /// (empty after PSOR): with it the factorisation is rebuilt bit for bit after a
+    /// state restore, which does not carry [`Field::factor`].
+    #[serde(default)]
+    pub cavitated: Vec<bool>,
+    /// The banded Cholesky factor of the free-node matrix of the solution for
+    /// `key` (a cache for the linearisation, [`force_jacobian`]; never serialised).
+    #[serde(skip)]
+    factor: Option<Band>,
+}
+
+/// Fields are equal when their solutions are (the kept factor is a cache).
+impl PartialEq for Field {
+    fn eq(&self, other: &Field) -> bool {
+        self.p == other.p && self.key == other.key && self.cavitated == other.cavitated
+    }
 }
 
 /// How a solve went.
@@ -222,10 +238,30 @@ fn coefficients(params: &FdParams, eps: f64, a: f64, b: f64) -> Coeffs {
         k.ae[i] = h(tp).powi(3) / (dt * dt);
         k.aw[i] = h(tm).powi(3) / (dt * dt);
         k.az[i] = h(t).powi(3) / (dz * dz);
-        // Exact cell averages of sin and cos.
-        let s_avg = (tm.cos() - tp.cos()) / dt;
-        let c_avg = (tp.sin() - tm.sin()) / dt;
+        let (s_avg, c_avg) = cell_averages(t, dt);
         k.src[i] = 6.0 * (a * s_avg - b * c_avg);
+    }
+    k
+}
+
+/// Exact averages of `sin` and `cos` over the cell `[t - dt/2, t + dt/2]`.
+fn cell_averages(t: f64, dt: f64) -> (f64, f64) {
+    let (tm, tp) = (t - 0.5 * dt, t + 0.5 * dt);
+    ((tm.cos() - tp.cos()) / dt, (tp.sin() - tm.sin()) / dt)
+}
+
+/// `d/d eps` of the conductances of [`coefficients`] (`d H^3 = 3 H^2 cos theta`), source zero.
+fn coefficients_deps(params: &FdParams, eps: f64) -> Coeffs {
+    let nt = params.n_theta;
+    let dt = 2.0 * PI / nt as f64;
+    let dz = params.length / params.radius / params.n_z as f64;
+    let dh3 = |x: f64| 3.0 * (1.0 + eps * x.cos()).powi(2) * x.cos();
+    let mut k = Coeffs { ae: vec![0.0; nt], aw: vec![0.0; nt], az: vec![0.0; nt], src: vec![0.0; nt] };
+    for i in 0..nt {
+        let t = i as f64 * dt;
+        k.ae[i] = dh3(t + 0.5 * dt) / (dt * dt);
+        k.aw[i] = dh3(t - 0.5 * dt) / (dt * dt);
+        k.az[i] = dh3(t) / (dz * dz);
     }
     k
 }
@@ -261,7 +297,9 @@ pub fn solve_field(params: &FdParams, eps: f64, a: f64, b: f64, field: &mut Fiel
             return stats;
         }
     }
-    // PSOR results depend on the tolerance: never cached.
+    // PSOR results depend on the tolerance: never cached, and not linearised.
+    field.cavitated.clear();
+    field.factor = None;
     psor(params, &k, field, tolerance)
 }
 
@@ -277,6 +315,7 @@ fn interleave(nt: usize) -> Vec<usize> {
 }
 
 /// Symmetric banded matrix (lower band) with its Cholesky factorisation in place.
+#[derive(Clone, Debug, Default)]
 struct Band {
     n: usize,
     bw: usize,
@@ -284,8 +323,12 @@ struct Band {
 }
 
 impl Band {
-    fn new(n: usize, bw: usize) -> Self {
-        Band { n, bw, a: vec![0.0; n * (bw + 1)] }
+    /// Zero `n x n` with bandwidth `bw`, reusing the allocation.
+    fn reset(&mut self, n: usize, bw: usize) {
+        self.n = n;
+        self.bw = bw;
+        self.a.clear();
+        self.a.resize(n * (bw + 1), 0.0);
     }
     #[inline]
     fn at(&self, i: usize, j: usize) -> usize {
@@ -358,16 +401,109 @@ impl Band {
     }
 }
 
-/// Primal-dual active-set solve (see [`solve_field`]); `sweeps` counts the linear solves.
+/// The unknowns' order in the banded matrix: columns interleaved
+/// ([`interleave`]), then theta-major (bandwidth `2 rows`) or row-major
+/// (bandwidth `n_theta`), whichever band is narrower.
+struct Ordering {
+    pos: Vec<usize>,
+    m: usize,
+    nt: usize,
+    theta_major: bool,
+    bw: usize,
+}
+
+impl Ordering {
+    fn new(params: &FdParams) -> Self {
+        let (nt, m) = (params.n_theta, params.rows());
+        let theta_major = 2 * m <= nt;
+        Ordering { pos: interleave(nt), m, nt, theta_major, bw: if theta_major { 2 * m } else { nt } }
+    }
+    /// Band index of node (i, j).
+    #[inline]
+    fn idx(&self, i: usize, j: usize) -> usize {
+        if self.theta_major {
+            self.pos[i] * self.m + j
+        } else {
+            j * self.nt + self.pos[i]
+        }
+    }
+    /// Band offset of the axial neighbour (i, j + 1) from (i, j).
+    fn axial(&self) -> usize {
+        if self.theta_major {
+            1
+        } else {
+            self.nt
+        }
+    }
+}
+
+/// The matrix of the free nodes (cavitated nodes: identity rows, decoupled)
+/// into `band` (zeroed first) and its right-hand side into `rhs`, band order.
+/// Row j = 0 is a half control volume (symmetry plane), scaled by 1/2.
+fn assemble_free(k: &Coeffs, cav: &[bool], ord: &Ordering, band: &mut Band, rhs: &mut [f64]) {
+    let (nt, m) = (ord.nt, ord.m);
+    band.reset(nt * m, ord.bw);
+    rhs.fill(0.0);
+    for i in 0..nt {
+        let ie = (i + 1) % nt;
+        for j in 0..m {
+            let q = i * m + j;
+            let r = ord.idx(i, j);
+            let wj = if j == 0 { 0.5 } else { 1.0 };
+            if cav[q] {
+                band.add(r, r, 1.0);
+                continue;
+            }
+            band.add(r, r, wj * (k.ae[i] + k.aw[i] + 2.0 * k.az[i]));
+            rhs[r] = wj * k.src[i];
+            // east face (the west face is the east face of the neighbour)
+            let qe = ie * m + j;
+            if !cav[qe] {
+                band.add(r, ord.idx(ie, j), -wj * k.ae[i]);
+            }
+            // axial face to j + 1 (edge j + 1 = m is p = 0)
+            if j + 1 < m && !cav[q + 1] {
+                band.add(r, r + ord.axial(), -k.az[i]);
+            }
+        }
+    }
+}
+
+/// `y = K x` over the free nodes with the conductances of `k` (the matrix
+/// [`assemble_free`] builds, source ignored; `y = 0` at cavitated nodes), node
+/// order `i * rows + j`. With the eps-derivatives of the conductances it is
+/// `(dK / d eps) x`.
+fn apply_free(k: &Coeffs, cav: &[bool], nt: usize, m: usize, x: &[f64], y: &mut [f64]) {
+    for i in 0..nt {
+        let (ie, iw) = ((i + 1) % nt, (i + nt - 1) % nt);
+        for j in 0..m {
+            let q = i * m + j;
+            if cav[q] {
+                y[q] = 0.0;
+                continue;
+            }
+            let wj = if j == 0 { 0.5 } else { 1.0 };
+            let free = |q: usize| if cav[q] { 0.0 } else { x[q] };
+            let mut s = wj * ((k.ae[i] + k.aw[i] + 2.0 * k.az[i]) * x[q] - k.ae[i] * free(ie * m + j) - k.ae[iw] * free(iw * m + j));
+            if j + 1 < m {
+                s -= k.az[i] * free(q + 1);
+            }
+            if j > 0 {
+                s -= k.az[i] * free(q - 1);
+            }
+            y[q] = s;
+        }
+    }
+}
+
+/// Primal-dual active-set solve (see [`solve_field`]); `sweeps` counts the linear
+/// solves. On success the field keeps the solution, its cavitated set and the
+/// factor of its free-node matrix.
 fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
     let nt = params.n_theta;
     let m = params.rows();
     let n = nt * m;
-    let pos = interleave(nt);
-    // Ordering with the smaller bandwidth: column-major (2m) or row-major (nt).
-    let theta_major = 2 * m <= nt;
-    let bw = if theta_major { 2 * m } else { nt };
-    let idx = |i: usize, j: usize| if theta_major { pos[i] * m + j } else { j * nt + pos[i] };
+    let ord = Ordering::new(params);
     let fixed = |i: usize| params.inlet_at_max_film && i == 0;
     // Warm start: the cavitated set of the last field; a cold (all-zero) field
     // starts from the Guembel set (cavitated where the source is negative).
@@ -382,41 +518,18 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
     }
     let mut stats = SolveStats::default();
     let mut x = vec![0.0; n];
+    let mut band = field.factor.take().unwrap_or_default();
+    let mut rhs = vec![0.0; n];
     for it in 1..=50 {
         stats.sweeps = it;
-        // Assemble: row j = 0 is a half control volume (symmetry plane), scaled by 1/2.
-        let mut band = Band::new(n, bw);
-        let mut rhs = vec![0.0; n];
-        for i in 0..nt {
-            let ie = (i + 1) % nt;
-            for j in 0..m {
-                let q = i * m + j;
-                let r = idx(i, j);
-                let wj = if j == 0 { 0.5 } else { 1.0 };
-                if cav[q] {
-                    band.add(r, r, 1.0);
-                    continue;
-                }
-                band.add(r, r, wj * (k.ae[i] + k.aw[i] + 2.0 * k.az[i]));
-                rhs[r] = wj * k.src[i];
-                // east face (the west face is the east face of the neighbour)
-                let qe = ie * m + j;
-                if !cav[qe] {
-                    band.add(r, idx(ie, j), -wj * k.ae[i]);
-                }
-                // axial face to j + 1 (edge j + 1 = m is p = 0)
-                if j + 1 < m && !cav[q + 1] {
-                    band.add(r, r + if theta_major { 1 } else { nt }, -k.az[i]);
-                }
-            }
-        }
+        assemble_free(k, &cav, &ord, &mut band, &mut rhs);
         if !band.factor() {
             return SolveStats { sweeps: it, converged: false };
         }
         band.solve(&mut rhs);
         for i in 0..nt {
             for j in 0..m {
-                x[i * m + j] = rhs[idx(i, j)];
+                x[i * m + j] = rhs[ord.idx(i, j)];
             }
         }
         // Complementarity check and update of the active set.
@@ -449,6 +562,8 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
             for (p, &v) in field.p.iter_mut().zip(&x) {
                 *p = v.max(0.0);
             }
+            field.cavitated = cav;
+            field.factor = Some(band);
             stats.converged = true;
             return stats;
         }
@@ -549,6 +664,145 @@ pub fn evaluate_with(params: &FdParams, field: &mut Field, tolerance: f64, x: f6
     let torque = petroff_torque(params, omega, k.eps_f) + -0.5 * k.eps_f * params.clearance * ft_film;
     let journal = assemble(params, &k, omega, (fr_film, ft_film), torque);
     (BearingOutputs { journal, p_max }, stats)
+}
+
+/// `d(fx, fy) / d(x, y, vx, vy, omega)`, rows `fx`, `fy` [N/m, N s/m, N s].
+pub type ForceJacobian = [[f64; 5]; 2];
+
+/// Eccentricity step of the central difference of the asperity force in
+/// [`force_jacobian`], in units of `sigma / c` (the scale on which it varies),
+/// as in `journal_bearing`.
+pub const ASPERITY_FD_STEP: f64 = 1e-5;
+
+/// Sensitivities of the film force `(F_r, F_t)` [N] of the active-set solution kept
+/// in `field` for `key = (eps, a, b)` (`a, b` the kinematic factors over `s`) to
+/// the unnormalised kinematic factors `A, B` [1/s] and to `eps`, with the
+/// cavitated set frozen: `([dF_r/dA, dF_r/dB, dF_r/deps], [dF_t/dA, ...])`.
+///
+/// With the set frozen the discrete problem on the free nodes is linear,
+/// `K(eps) P = A S_a + B S_b` (`S_a, S_b` the source per unit `A`, `B`), so
+/// `dP/dA = K^-1 S_a`, `dP/dB = K^-1 S_b` and `dP/deps = -K^-1 (dK/deps) P`:
+/// three back-substitutions with the factor of the solve (rebuilt from the kept
+/// set if a state restore dropped it). The loads are the trapezoidal sums of
+/// [`field_forces`] over them. `None` if the field holds no active-set solution for `key`.
+fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) -> Option<([f64; 3], [f64; 3])> {
+    let (nt, m) = (params.n_theta, params.rows());
+    let n = nt * m;
+    if field.key != Some(key) || field.cavitated.len() != n || field.p.len() != n {
+        return None;
+    }
+    let [eps, a, b] = key;
+    let ord = Ordering::new(params);
+    if field.factor.is_none() {
+        let (mut band, mut rhs) = (Band::default(), vec![0.0; n]);
+        assemble_free(&coefficients(params, eps, a, b), &field.cavitated, &ord, &mut band, &mut rhs);
+        if !band.factor() {
+            return None;
+        }
+        field.factor = Some(band);
+    }
+    let (band, cav) = (field.factor.as_ref()?, &field.cavitated);
+    let dt = 2.0 * PI / nt as f64;
+    let dz = params.length / params.radius / params.n_z as f64;
+    let mut dkp = vec![0.0; n];
+    apply_free(&coefficients_deps(params, eps), cav, nt, m, &field.p, &mut dkp);
+    // Right-hand sides in band order: S_a, S_b (as assemble_free scales the source), -(dK/deps) P.
+    let mut rhs = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    for i in 0..nt {
+        let (s_avg, c_avg) = cell_averages(i as f64 * dt, dt);
+        for j in 0..m {
+            let q = i * m + j;
+            if cav[q] {
+                continue;
+            }
+            let (r, wj) = (ord.idx(i, j), if j == 0 { 0.5 } else { 1.0 });
+            rhs[0][r] = wj * 6.0 * s_avg;
+            rhs[1][r] = -wj * 6.0 * c_avg;
+            rhs[2][r] = -dkp[q];
+        }
+    }
+    for v in &mut rhs {
+        band.solve(v);
+    }
+    let mut d = ([0.0; 3], [0.0; 3]);
+    for i in 0..nt {
+        let (st, ct) = (i as f64 * dt).sin_cos();
+        for j in 0..m {
+            let (r, wj) = (ord.idx(i, j), if j == 0 { 0.5 } else { 1.0 });
+            for (c, v) in rhs.iter().enumerate() {
+                d.0[c] += wj * v[r] * ct;
+                d.1[c] += wj * v[r] * st;
+            }
+        }
+    }
+    // The scale of field_forces: F = kf s sum(P), and s P = A P_a + B P_b.
+    let (r, c) = (params.radius, params.clearance);
+    let kf = 2.0 * params.viscosity * r.powi(4) / (c * c) * dt * dz;
+    let scale = [kf, kf, kf * s];
+    for c in 0..3 {
+        d.0[c] *= scale[c];
+        d.1[c] *= scale[c];
+    }
+    Some(d)
+}
+
+/// Jacobian of the force on the journal `(fx, fy)` with respect to
+/// `(x, y, vx, vy, omega)` at the state, with the cavitated set of the solution
+/// frozen (exact for the discrete problem wherever no node changes set: the
+/// one-sided derivatives differ only by the contribution of the nodes at the
+/// cavitation boundary, whose pressure is near zero), viscosity
+/// `params.viscosity`. Solves the state first if `field` does not hold it
+/// (warm-started, updating `field`).
+///
+/// Film part: [`film_partials`] chained with the polar frame as in
+/// `journal_bearing::physics::force_jacobian`: `d eps = (cos psi dx + sin psi dy) / c`
+/// (zero at and beyond `EPS_FILM_MAX`, where the film is frozen), `d psi =
+/// (-sin psi dx + cos psi dy) / e`, `dA = omega d eps_f + B d psi + (2/c)(sin
+/// psi dvx - cos psi dvy) + eps_f d omega`, `dB = -(A - omega eps_f) d psi +
+/// (2/c)(cos psi dvx + sin psi dvy)`, rotated to X/Y with `d fx = dF_r cos psi
+/// - dF_t sin psi - fy d psi`, `d fy = dF_r sin psi + dF_t cos psi + fx d psi`.
+/// Asperity part: central difference in `eps` (step [`ASPERITY_FD_STEP`] `sigma / c`).
+///
+/// `None` where the polar frame is undefined (`e = 0`), without motion or
+/// rotation (`A = B = 0`: the film is not differentiable there), with PSOR,
+/// or if the solve did not converge: callers fall back to finite differences.
+#[allow(clippy::too_many_arguments)]
+pub fn force_jacobian(params: &FdParams, field: &mut Field, x: f64, y: f64, vx: f64, vy: f64, omega: f64) -> Option<ForceJacobian> {
+    let c = params.clearance;
+    let JournalKinematics { e, eps, sp, cp, eps_f, a, b, .. } = JournalKinematics::new(c, x, y, vx, vy, omega);
+    let s = a.hypot(b);
+    if params.use_psor || e.is_nan() || e <= 0.0 || s.is_nan() || s <= 0.0 {
+        return None;
+    }
+    let key = [eps_f, a / s, b / s];
+    if !solve_field(params, key[0], key[1], key[2], field, params.tolerance).converged {
+        return None;
+    }
+    let (dfr, dft) = film_partials(params, key, s, field)?;
+    let (fr_film, ft_film, _) = field_forces(params, params.viscosity, s, field);
+    let fr_asp = params.asperity_force(eps).0;
+    let d = ASPERITY_FD_STEP * params.roughness.sigma / c;
+    let (e_hi, e_lo) = (eps + d, (eps - d).max(0.0));
+    let dfr_asp = if fr_asp != 0.0 || params.asperity_force(e_hi).0 != 0.0 { (params.asperity_force(e_hi).0 - params.asperity_force(e_lo).0) / (e_hi - e_lo) } else { 0.0 };
+    let (fr, ft) = (fr_film + fr_asp, ft_film);
+    let (fx, fy) = (fr * cp - ft * sp, fr * sp + ft * cp);
+    let free = if eps < EPS_FILM_MAX { 1.0 } else { 0.0 };
+    // Per input x, y, vx, vy, omega: d eps, d psi, and the direct parts of dA, dB.
+    let deps = [cp / c, sp / c, 0.0, 0.0, 0.0];
+    let dpsi = [-sp / e, cp / e, 0.0, 0.0, 0.0];
+    let da_direct = [0.0, 0.0, 2.0 * sp / c, -2.0 * cp / c, eps_f];
+    let db_direct = [0.0, 0.0, 2.0 * cp / c, 2.0 * sp / c, 0.0];
+    let mut jac = [[0.0; 5]; 2];
+    for i in 0..5 {
+        let de_f = free * deps[i];
+        let da = omega * de_f + b * dpsi[i] + da_direct[i];
+        let db = -(a - omega * eps_f) * dpsi[i] + db_direct[i];
+        let d_fr = dfr[0] * da + dfr[1] * db + dfr[2] * de_f + dfr_asp * deps[i];
+        let d_ft = dft[0] * da + dft[1] * db + dft[2] * de_f;
+        jac[0][i] = d_fr * cp - d_ft * sp - fy * dpsi[i];
+        jac[1][i] = d_fr * sp + d_ft * cp + fx * dpsi[i];
+    }
+    Some(jac)
 }
 
 /// [`evaluate_with`] at the parameter tolerance.

@@ -675,3 +675,80 @@ fn directional_derivatives_match_central_differences() {
         assert!((out[0] - ref_fx).abs() < 1e-3 * scale && (out[1] - ref_fy).abs() < 1e-3 * scale, "{out:?} vs ({ref_fx}, {ref_fy})");
     }
 }
+
+/// Central difference of `(fx, fy)` of cold solves along input `i` of
+/// `[x, y, vx, vy, omega]` with step `h`.
+fn full_solve_difference(p: &FdParams, u0: [f64; 5], i: usize, h: f64) -> (f64, f64) {
+    let (mut up, mut um) = (u0, u0);
+    up[i] += h;
+    um[i] -= h;
+    let op = evaluate_cold(p, up[0], up[1], up[2], up[3], up[4]);
+    let om = evaluate_cold(p, um[0], um[1], um[2], um[3], um[4]);
+    ((op.fx - om.fx) / (2.0 * h), (op.fy - om.fy) / (2.0 * h))
+}
+
+#[test]
+fn frozen_set_jacobian_matches_central_differences_of_the_full_solve() {
+    // The reference: central differences of the full complementarity solve
+    // (cold, every side its own active-set iteration), step 1e-5 of each
+    // input's scale (c for positions, c omega for velocities, omega): small
+    // enough that no node changes its cavitation set, so the difference is
+    // the derivative of the same linear problem to O(h^2) + round-off (about
+    // 1e-10 measured). E6-like states over eps 0.2 - 0.95, one without rotation.
+    let p = FdParams::default();
+    let c = p.clearance;
+    let scale = [c, c, c * 188.5, c * 188.5, 188.5];
+    let states = [
+        [6e-6, -14e-6, 2e-3, -1e-3, 188.5],
+        [0.1 * c, -0.3 * c, 0.5e-3, 1e-3, 188.5],
+        [0.5 * c, -0.7 * c, -1e-3, 2e-3, 188.5],
+        [0.0, -0.95 * c, 0.0, 0.0, 188.5],
+        [0.3 * c, 0.2 * c, 0.0, -3e-3, 0.0],
+    ];
+    let mut large_step_worst: f64 = 0.0;
+    for u0 in states {
+        let j = physics::force_jacobian(&p, &mut Field::default(), u0[0], u0[1], u0[2], u0[3], u0[4]).expect("defined off the centre and in motion");
+        // Column size in force per input scale, to compare columns of different units.
+        let norm = (0..5).map(|k| j[0][k].hypot(j[1][k]) * scale[k]).fold(0.0, f64::max);
+        for i in 0..5 {
+            let (dfx, dfy) = full_solve_difference(&p, u0, i, 1e-5 * scale[i]);
+            let err = (dfx - j[0][i]).hypot(dfy - j[1][i]) * scale[i] / norm;
+            assert!(err < 1e-8, "state {u0:?}, input {i}: J ({}, {}) vs differences ({dfx}, {dfy}): {err:e}", j[0][i], j[1][i]);
+            let (dfx, dfy) = full_solve_difference(&p, u0, i, 1e-3 * scale[i]);
+            large_step_worst = large_step_worst.max((dfx - j[0][i]).hypot(dfy - j[1][i]) * scale[i] / norm);
+        }
+    }
+    // Steps of 1e-3 of the scale move nodes across the cavitation boundary:
+    // there the secant of the full solve and the frozen-set derivative part
+    // (5.5e-3 of the column size measured, at eps 0.3), never by much.
+    assert!(large_step_worst > 1e-4 && large_step_worst < 2e-2, "{large_step_worst:e}");
+}
+
+#[test]
+fn jacobian_after_a_state_restore_is_bit_identical() {
+    // The factor is not serialised: after a restore it is rebuilt from the
+    // kept cavitated set, so the directional derivatives repeat bit for bit.
+    let mut s = store();
+    let mut ctx = Ctx::new("t");
+    for (vr, v) in [(X, 6e-6), (Y, -14e-6), (VX, 2e-3), (VY, -1e-3), (OMEGA, 188.5)] {
+        s.set_real(vr, v);
+    }
+    let mut u = JournalBearingFdUnit::new(&s, &mut ctx).unwrap();
+    u.compute_outputs(0.0, &mut s, &mut ctx).unwrap();
+    let saved = postcard::to_allocvec(&u).unwrap();
+    let columns = |u: &mut JournalBearingFdUnit, s: &mut Store, ctx: &mut Ctx| {
+        [X, Y, VX, VY].map(|k| {
+            let mut out = [0.0; 2];
+            u.directional_derivative(0.0, s, &[FX, FY], &[k], &[1.0], &mut out, ctx).unwrap();
+            out
+        })
+    };
+    let first = columns(&mut u, &mut s, &mut ctx);
+    let mut back: JournalBearingFdUnit = postcard::from_bytes(&saved).unwrap();
+    assert_eq!(first, columns(&mut back, &mut s, &mut ctx));
+    // and they are the physics' Jacobian
+    let j = physics::force_jacobian(&FdParams::default(), &mut Field::default(), 6e-6, -14e-6, 2e-3, -1e-3, 188.5).unwrap();
+    for k in 0..4 {
+        assert_eq!(first[k], [j[0][k], j[1][k]]);
+    }
+}
