@@ -183,7 +183,7 @@ pub struct Field {
     /// The banded Cholesky factor of the free-node matrix of the solution for
     /// `key` (a cache for the linearisation, [`force_jacobian`]; never serialised).
     #[serde(skip)]
-    factor: Option<Band>,
+    factor: Option<Factor>,
 }
 
 /// Fields are equal when their solutions are (the kept factor is a cache).
@@ -401,69 +401,115 @@ impl Band {
     }
 }
 
-/// The unknowns' order in the banded matrix: columns interleaved
-/// ([`interleave`]), then theta-major (bandwidth `2 rows`) or row-major
-/// (bandwidth `n_theta`), whichever band is narrower.
+/// NONE in [`Ordering::map`]: a cavitated node, not an unknown.
+const NONE: usize = usize::MAX;
+
+/// The free nodes' order in the banded matrix (cavitated nodes are `p = 0`,
+/// not unknowns). A column that is cavitated over the whole length breaks the
+/// periodic ring: the columns are then numbered from the next one round to it,
+/// rows inside a column (bandwidth at most `rows`); otherwise interleaved
+/// ([`interleave`]) theta-major or row-major, the narrower (bandwidth at most
+/// `2 rows` or `n_theta`). The bandwidth is the largest index distance of two
+/// coupled free nodes.
+#[derive(Clone, Debug, Default)]
 struct Ordering {
-    pos: Vec<usize>,
-    m: usize,
-    nt: usize,
-    theta_major: bool,
+    /// Band index of node `i * rows + j`, or [`NONE`].
+    map: Vec<usize>,
+    /// Number of free nodes.
+    n: usize,
     bw: usize,
 }
 
 impl Ordering {
-    fn new(params: &FdParams) -> Self {
+    fn for_set(params: &FdParams, cav: &[bool]) -> Self {
         let (nt, m) = (params.n_theta, params.rows());
-        let theta_major = 2 * m <= nt;
-        Ordering { pos: interleave(nt), m, nt, theta_major, bw: if theta_major { 2 * m } else { nt } }
-    }
-    /// Band index of node (i, j).
-    #[inline]
-    fn idx(&self, i: usize, j: usize) -> usize {
-        if self.theta_major {
-            self.pos[i] * self.m + j
+        let mut map = vec![NONE; nt * m];
+        let mut n = 0;
+        let mut number = |q: usize, map: &mut [usize]| {
+            if !cav[q] {
+                map[q] = n;
+                n += 1;
+            }
+        };
+        if let Some(i0) = (0..nt).find(|&i| cav[i * m..(i + 1) * m].iter().all(|&c| c)) {
+            for step in 1..=nt {
+                let i = (i0 + step) % nt;
+                for j in 0..m {
+                    number(i * m + j, &mut map);
+                }
+            }
         } else {
-            j * self.nt + self.pos[i]
+            let pos = interleave(nt);
+            let mut cols = vec![0; nt];
+            for (i, &p) in pos.iter().enumerate() {
+                cols[p] = i;
+            }
+            if 2 * m <= nt {
+                for &i in &cols {
+                    for j in 0..m {
+                        number(i * m + j, &mut map);
+                    }
+                }
+            } else {
+                for j in 0..m {
+                    for &i in &cols {
+                        number(i * m + j, &mut map);
+                    }
+                }
+            }
         }
-    }
-    /// Band offset of the axial neighbour (i, j + 1) from (i, j).
-    fn axial(&self) -> usize {
-        if self.theta_major {
-            1
-        } else {
-            self.nt
+        let mut bw = 0;
+        for i in 0..nt {
+            let ie = (i + 1) % nt;
+            for j in 0..m {
+                let r = map[i * m + j];
+                if r == NONE {
+                    continue;
+                }
+                for nb in [map[ie * m + j], if j + 1 < m { map[i * m + j + 1] } else { NONE }] {
+                    if nb != NONE {
+                        bw = bw.max(r.abs_diff(nb));
+                    }
+                }
+            }
         }
+        Ordering { map, n, bw }
     }
 }
 
-/// The matrix of the free nodes (cavitated nodes: identity rows, decoupled)
-/// into `band` (zeroed first) and its right-hand side into `rhs`, band order.
-/// Row j = 0 is a half control volume (symmetry plane), scaled by 1/2.
-fn assemble_free(k: &Coeffs, cav: &[bool], ord: &Ordering, band: &mut Band, rhs: &mut [f64]) {
-    let (nt, m) = (ord.nt, ord.m);
-    band.reset(nt * m, ord.bw);
-    rhs.fill(0.0);
+/// A factorised free-node matrix with its ordering.
+#[derive(Clone, Debug, Default)]
+struct Factor {
+    band: Band,
+    ord: Ordering,
+}
+
+/// The matrix of the free nodes of `ord` into `band` (zeroed first) and its
+/// right-hand side into `rhs`, band order. Row j = 0 is a half control volume
+/// (symmetry plane), scaled by 1/2.
+fn assemble_free(k: &Coeffs, nt: usize, m: usize, ord: &Ordering, band: &mut Band, rhs: &mut Vec<f64>) {
+    band.reset(ord.n, ord.bw);
+    rhs.clear();
+    rhs.resize(ord.n, 0.0);
     for i in 0..nt {
         let ie = (i + 1) % nt;
         for j in 0..m {
             let q = i * m + j;
-            let r = ord.idx(i, j);
-            let wj = if j == 0 { 0.5 } else { 1.0 };
-            if cav[q] {
-                band.add(r, r, 1.0);
+            let r = ord.map[q];
+            if r == NONE {
                 continue;
             }
+            let wj = if j == 0 { 0.5 } else { 1.0 };
             band.add(r, r, wj * (k.ae[i] + k.aw[i] + 2.0 * k.az[i]));
             rhs[r] = wj * k.src[i];
             // east face (the west face is the east face of the neighbour)
-            let qe = ie * m + j;
-            if !cav[qe] {
-                band.add(r, ord.idx(ie, j), -wj * k.ae[i]);
+            let re = ord.map[ie * m + j];
+            if re != NONE {
+                band.add(r, re, -wj * k.ae[i]);
             }
             // axial face to j + 1 (edge j + 1 = m is p = 0)
-            if j + 1 < m && !cav[q + 1] {
-                band.add(r, r + ord.axial(), -k.az[i]);
+            if j + 1 < m && ord.map[q + 1] != NONE {
+                band.add(r, ord.map[q + 1], -k.az[i]);
             }
         }
     }
@@ -503,7 +549,6 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
     let nt = params.n_theta;
     let m = params.rows();
     let n = nt * m;
-    let ord = Ordering::new(params);
     let fixed = |i: usize| params.inlet_at_max_film && i == 0;
     // Warm start: the cavitated set of the last field; a cold (all-zero) field
     // starts from the Guembel set (cavitated where the source is negative).
@@ -518,19 +563,18 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
     }
     let mut stats = SolveStats::default();
     let mut x = vec![0.0; n];
-    let mut band = field.factor.take().unwrap_or_default();
-    let mut rhs = vec![0.0; n];
+    let Factor { mut band, .. } = field.factor.take().unwrap_or_default();
+    let mut rhs = Vec::new();
     for it in 1..=50 {
         stats.sweeps = it;
-        assemble_free(k, &cav, &ord, &mut band, &mut rhs);
+        let ord = Ordering::for_set(params, &cav);
+        assemble_free(k, nt, m, &ord, &mut band, &mut rhs);
         if !band.factor() {
             return SolveStats { sweeps: it, converged: false };
         }
         band.solve(&mut rhs);
-        for i in 0..nt {
-            for j in 0..m {
-                x[i * m + j] = rhs[ord.idx(i, j)];
-            }
+        for (xq, &r) in x.iter_mut().zip(&ord.map) {
+            *xq = if r == NONE { 0.0 } else { rhs[r] };
         }
         // Complementarity check and update of the active set.
         let pmax = x.iter().fold(0.0_f64, |a, &b| a.max(b.abs())).max(1e-300);
@@ -563,7 +607,7 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
                 *p = v.max(0.0);
             }
             field.cavitated = cav;
-            field.factor = Some(band);
+            field.factor = Some(Factor { band, ord });
             stats.converged = true;
             return stats;
         }
@@ -692,30 +736,30 @@ fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) ->
         return None;
     }
     let [eps, a, b] = key;
-    let ord = Ordering::new(params);
     if field.factor.is_none() {
-        let (mut band, mut rhs) = (Band::default(), vec![0.0; n]);
-        assemble_free(&coefficients(params, eps, a, b), &field.cavitated, &ord, &mut band, &mut rhs);
+        let (mut band, mut rhs, ord) = (Band::default(), Vec::new(), Ordering::for_set(params, &field.cavitated));
+        assemble_free(&coefficients(params, eps, a, b), nt, m, &ord, &mut band, &mut rhs);
         if !band.factor() {
             return None;
         }
-        field.factor = Some(band);
+        field.factor = Some(Factor { band, ord });
     }
-    let (band, cav) = (field.factor.as_ref()?, &field.cavitated);
+    let (Factor { band, ord }, cav) = (field.factor.as_ref()?, &field.cavitated);
     let dt = 2.0 * PI / nt as f64;
     let dz = params.length / params.radius / params.n_z as f64;
     let mut dkp = vec![0.0; n];
     apply_free(&coefficients_deps(params, eps), cav, nt, m, &field.p, &mut dkp);
     // Right-hand sides in band order: S_a, S_b (as assemble_free scales the source), -(dK/deps) P.
-    let mut rhs = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+    let mut rhs = [vec![0.0; ord.n], vec![0.0; ord.n], vec![0.0; ord.n]];
     for i in 0..nt {
         let (s_avg, c_avg) = cell_averages(i as f64 * dt, dt);
         for j in 0..m {
             let q = i * m + j;
-            if cav[q] {
+            let r = ord.map[q];
+            if r == NONE {
                 continue;
             }
-            let (r, wj) = (ord.idx(i, j), if j == 0 { 0.5 } else { 1.0 });
+            let wj = if j == 0 { 0.5 } else { 1.0 };
             rhs[0][r] = wj * 6.0 * s_avg;
             rhs[1][r] = -wj * 6.0 * c_avg;
             rhs[2][r] = -dkp[q];
@@ -728,7 +772,11 @@ fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) ->
     for i in 0..nt {
         let (st, ct) = (i as f64 * dt).sin_cos();
         for j in 0..m {
-            let (r, wj) = (ord.idx(i, j), if j == 0 { 0.5 } else { 1.0 });
+            let r = ord.map[i * m + j];
+            if r == NONE {
+                continue;
+            }
+            let wj = if j == 0 { 0.5 } else { 1.0 };
             for (c, v) in rhs.iter().enumerate() {
                 d.0[c] += wj * v[r] * ct;
                 d.1[c] += wj * v[r] * st;
