@@ -808,3 +808,42 @@ fn the_big_end_and_the_three_ring_pack_run_together() {
         assert!((sum - total[k]).abs() <= 1e-9 * total[k].abs().max(1.0), "row {k}: rings {sum} W, pack {} W", total[k]);
     }
 }
+
+#[test]
+fn the_coupled_finite_width_bearings_give_the_explicit_engine() {
+    // scenarios/e6_1800rpm_coupled_fd.toml (interface-Jacobian coupling, the
+    // finite-width unit's frozen-cavitation-set Jacobian) against the explicit
+    // finite-bearing scenario e6_finite_bearing.toml, one unsettled cycle each
+    // from the same start: the criteria of the short-bearing comparison above
+    // (peak bearing loads and eccentricities within 0.5 %, minimum films within 1 %).
+    let dir = tempfile::tempdir().unwrap();
+    let coupled = scenario_file(dir.path(), "e6_1800rpm_coupled_fd.toml", short);
+    let explicit = scenario_file(dir.path(), "e6_finite_bearing.toml", short);
+    let (out_c, out_e) = (dir.path().join("out_c"), dir.path().join("out_e"));
+    let (code, log) = run(&coupled, &out_c);
+    assert_eq!(code, 0, "{log}");
+    let (code, log) = run(&explicit, &out_e);
+    assert_eq!(code, 0, "{log}");
+    let (sc, se) = (summary(&out_c), summary(&out_e));
+    let steps = |s: &serde_json::Value| s["macro_steps"].as_f64().unwrap();
+    eprintln!("macro steps: explicit {}, coupled {}", steps(&se), steps(&sc));
+    assert!(steps(&sc) * 10.0 < steps(&se), "explicit {} vs coupled {} macro steps", steps(&se), steps(&sc));
+    let (ec, ee) = (&sc["engine"], &se["engine"]);
+    for b in 0..2 {
+        let (bc, be) = (&ec["bearings"][b], &ee["bearings"][b]);
+        let rel = |k: &str, sub: &str| {
+            let (c, e) = (bc[k][sub].as_f64().unwrap(), be[k][sub].as_f64().unwrap());
+            (c - e).abs() / e.abs()
+        };
+        eprintln!("{}: peak load {:.2e}, eps max {:.2e}", be["instance"], rel("peak_load_n", "value"), rel("eccentricity_ratio", "max"));
+        assert!(rel("peak_load_n", "value") < 5e-3, "{}: peak load {} vs {}", be["instance"], bc["peak_load_n"], be["peak_load_n"]);
+        assert!(rel("eccentricity_ratio", "max") < 5e-3, "{}: eps {} vs {}", be["instance"], bc["eccentricity_ratio"], be["eccentricity_ratio"]);
+    }
+    let (tc, te) = (Table::read(&out_c.join("results.csv")), Table::read(&out_e.join("results.csv")));
+    for c in ["bearing_front.h_min", "bearing_rear.h_min", "skirt.h_min"] {
+        let min = |t: &Table| t.col(c).iter().cloned().fold(f64::INFINITY, f64::min);
+        let (a, b) = (min(&tc), min(&te));
+        eprintln!("{c}: {:.2e}", (a - b).abs() / b);
+        assert!((a - b).abs() < 1e-2 * b, "{c}: smallest film {a} coupled vs {b} explicit");
+    }
+}
