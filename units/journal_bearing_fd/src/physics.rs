@@ -340,7 +340,9 @@ impl Band {
         let k = self.at(i, j);
         self.a[k] += v;
     }
-    /// In-place Cholesky `A = L L^T`; false if not positive definite.
+    /// In-place Cholesky `A = L L^T`, the diagonal of `L` stored as its
+    /// reciprocal (the solves multiply; divisions dominated the small band); false
+    /// if not positive definite.
     /// Row `i` holds columns `i - bw ..= i` contiguously, so the inner products are slice dots.
     fn factor(&mut self) -> bool {
         let (n, bw) = (self.n, self.bw);
@@ -362,7 +364,7 @@ impl Band {
                 for (x, y) in ri.iter().zip(rj) {
                     s -= x * y;
                 }
-                row_i[pij] = s / row_j[bw];
+                row_i[pij] = s * row_j[bw];
             }
             let mut d = row_i[bw];
             for x in &row_i[i0 + bw - i..bw] {
@@ -372,7 +374,7 @@ impl Band {
             if d.is_nan() || d <= 0.0 {
                 return false;
             }
-            row_i[bw] = d.sqrt();
+            row_i[bw] = 1.0 / d.sqrt();
         }
         true
     }
@@ -386,10 +388,10 @@ impl Band {
             for (l, xk) in row[i0 + bw - i..bw].iter().zip(&x[i0..i]) {
                 s -= l * xk;
             }
-            x[i] = s / row[bw];
+            x[i] = s * row[bw];
         }
         for i in (0..n).rev() {
-            let xi = x[i] / self.a[i * w + bw];
+            let xi = x[i] * self.a[i * w + bw];
             x[i] = xi;
             // subtract column i of L^T from the rows above: x[k] -= L[i][k] x[i]
             let i0 = i.saturating_sub(bw);
