@@ -142,7 +142,7 @@ fn main() {
         }
         for rtol in ["1e-3", "1e-4", "1e-5"] {
             let label = format!("{file} rtol {rtol}");
-            let edit = move |t: String| t.replace("rtol = 1e-4", &format!("rtol = {rtol}"));
+            let edit = move |t: String| t.replacen("rtol = 1e-4", &format!("rtol = {rtol}"), 1);
             if let Some(r) = one_cycle(file, &fmus, &label, &edit) {
                 runs.push(r);
             }
@@ -150,7 +150,7 @@ fn main() {
                 // The fair baseline: explicit coupling at the same rtol and atol_for.
                 for p in [1u8, 2] {
                     let label = format!("{file} without [[coupling]], extrapolation {p}, rtol {rtol}");
-                    let edit = move |t: String| uncoupled(t.replace("rtol = 1e-4", &format!("rtol = {rtol}")), p);
+                    let edit = move |t: String| uncoupled(t.replacen("rtol = 1e-4", &format!("rtol = {rtol}"), 1), p);
                     if let Some(r) = one_cycle(file, &fmus, &label, &edit) {
                         runs.push(r);
                     }

@@ -500,12 +500,12 @@ fn slurm_e6_runs_the_shipped_studies_with_the_local_numbers() -> Result<(), Fail
         check(err.contains(&format!("{n} points: {n} done")), || format!("no progress to the end: {err}"))?;
         let (_, rows) = comparison(&remote.join("comparison.csv"));
         if name == "offset" {
-            for (k, (f, w)) in [(1042.0, 36.20), (1008.0, 36.04), (974.0, 35.89), (940.0, 35.77), (907.0, 35.66)].into_iter().enumerate() {
+            for (k, (f, w)) in [(1042.0, 36.17), (1008.0, 36.02), (973.0, 35.88), (939.0, 35.76), (906.0, 35.66)].into_iter().enumerate() {
                 pin(&format!("offset {k} mm: skirt peak side force [N]"), metric(&rows, "skirt peak side force")?[k], f, 1.0)?;
                 pin(&format!("offset {k} mm: skirt friction power loss [W]"), metric(&rows, "skirt mean power loss")?[k], w, 0.01)?;
             }
         } else {
-            for (k, (w, dt)) in [(46.5, 1.18), (55.5, 0.96)].into_iter().enumerate() {
+            for (k, (w, dt)) in [(46.4, 1.18), (55.5, 0.96)].into_iter().enumerate() {
                 pin(&format!("ring height {}: ring friction power loss [W]", 3 + k), metric(&rows, "ring mean power loss")?[k], w, 0.1)?;
                 pin(&format!("ring height {}: largest temperature rise [K]", 3 + k), metric(&rows, "ring max temperature rise")?[k], dt, 0.01)?;
             }

@@ -17,6 +17,7 @@
 //! (no balance then).
 
 use crate::run::Run;
+use crate::signal;
 use crate::ReportOptions;
 use serde::{Deserialize, Serialize};
 
@@ -77,28 +78,6 @@ pub struct EnergyBalance {
     pub mean_friction_torque_nm: Option<f64>,
 }
 
-/// Value of `y` at unwrapped crank angle `target` [deg]: linear interpolation
-/// between the bracketing samples, or linear extrapolation from the two nearest
-/// when the target lies just outside the samples (the window's ends may).
-fn at_angle(phi: &[f64], y: &[f64], target: f64) -> Option<f64> {
-    let n = phi.len().min(y.len());
-    if n < 2 {
-        return None;
-    }
-    let k = match phi[..n].windows(2).position(|w| w[0] <= target && target <= w[1]) {
-        Some(k) => k,
-        None if target < phi[0] => 0,
-        None if target > phi[n - 1] => n - 2,
-        None => return None,
-    };
-    let (a, b) = (phi[k], phi[k + 1]);
-    if !(b > a) {
-        return None;
-    }
-    let v = y[k] + (target - a) / (b - a) * (y[k + 1] - y[k]);
-    v.is_finite().then_some(v)
-}
-
 /// The energy balance of the analysed cycles of `run`.
 pub fn balance(run: &Run, opts: &ReportOptions) -> EnergyBalance {
     let c = &opts.crank;
@@ -141,7 +120,7 @@ pub fn balance(run: &Run, opts: &ReportOptions) -> EnergyBalance {
     for k in 0..run.window.whole_cycles {
         let a = run.window.phi_start + 720.0 * k as f64;
         let b = a + 720.0;
-        let d = |y: &[f64]| Some(at_angle(phi, y, b)? - at_angle(phi, y, a)?);
+        let d = |y: &[f64]| Some(signal::at_angle(phi, y, b)? - signal::at_angle(phi, y, a)?);
         let (Some(w_gas), Some(dke)) = (d(gas), d(ke)) else { continue };
         let dpe = pe.and_then(d).unwrap_or(0.0);
         let w_load = load.and_then(d).unwrap_or(0.0);
@@ -166,20 +145,4 @@ pub fn balance(run: &Run, opts: &ReportOptions) -> EnergyBalance {
     let mean_friction_torque_nm = (!cycles.is_empty())
         .then(|| cycles.iter().map(CycleEnergy::total_loss_j).sum::<f64>() / (cycles.len() as f64 * 4.0 * std::f64::consts::PI));
     EnergyBalance { cycles, mean_friction_torque_nm }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::at_angle;
-
-    #[test]
-    fn interpolation_is_exact_for_linear_data_inside_and_just_outside() {
-        // y = 3 phi + 1 is reproduced exactly by linear inter- and extrapolation.
-        let phi = [0.0, 1.0, 2.5, 4.0];
-        let y: Vec<f64> = phi.iter().map(|p| 3.0 * p + 1.0).collect();
-        for t in [0.0, 0.3, 2.5, 3.9, 4.0, -0.2, 4.3] {
-            assert!((at_angle(&phi, &y, t).unwrap() - (3.0 * t + 1.0)).abs() < 1e-12, "{t}");
-        }
-        assert!(at_angle(&phi[..1], &y[..1], 0.0).is_none());
-    }
 }

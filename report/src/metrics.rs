@@ -243,7 +243,7 @@ fn range(y: &[f64]) -> Option<Range> {
 
 fn abs_mean(run: &Run, y: &[f64]) -> Option<f64> {
     let a: Vec<f64> = y.iter().map(|v| v.abs()).collect();
-    signal::weighted_mean(run.time(), &a)
+    run.window_mean(&a)
 }
 
 /// Friction coefficient range of a sliding conjunction: the unit's
@@ -358,7 +358,7 @@ pub fn compute(run: &Run, opts: &ReportOptions) -> EngineMetrics {
     // Crank speed.
     let omega = col(c, "omega");
     let mean_omega = match omega {
-        Some(w) => signal::weighted_mean(time, w),
+        Some(w) => run.window_mean(w),
         None => {
             let (p0, p1) = (
                 phi.first().copied().unwrap_or(0.0),
@@ -409,7 +409,20 @@ pub fn compute(run: &Run, opts: &ReportOptions) -> EngineMetrics {
     let f_gas = col(gas, "f_gas");
     let dtheta =
         (phi.last().copied().unwrap_or(0.0) - phi.first().copied().unwrap_or(0.0)).to_radians();
-    let indicated_torque_nm = f_gas.and_then(|f| {
+    // From the crank train's cumulative gas work where it has one (exact: integrated
+    // with its own steps); else the integral of the gas force's power over the
+    // samples, whose trapezoid rule is off by O(dt^2) (at the E6's 2e-4 s output,
+    // 1.4e-3 against the work output, measured).
+    // Over the window's exact span (its whole cycles), the work interpolated at its ends.
+    let work_gas = run.has(&format!("{c}.work_gas")).then(|| col(c, "work_gas")).flatten();
+    let (a, b) = (run.window.phi_start, run.window.phi_end);
+    let indicated_torque_nm = match work_gas {
+        Some(w) if b > a && run.window.whole_cycles > 0 => {
+            signal::at_angle(phi, w, a).zip(signal::at_angle(phi, w, b)).map(|(wa, wb)| (wb - wa) / (b - a).to_radians())
+        }
+        _ => None,
+    }
+    .or_else(|| f_gas.and_then(|f| {
         if dtheta <= 0.0 {
             return None;
         }
@@ -429,14 +442,15 @@ pub fn compute(run: &Run, opts: &ReportOptions) -> EngineMetrics {
             }
             Some(w / dtheta)
         }
-    });
+    }));
     // The crank-train unit reports the applied load as `load_torque_applied`; `load_torque`
     // is accepted too (a recorded constant parameter).
     let brake_torque_nm = ["load_torque_applied", "load_torque"]
         .iter()
         .find(|v| run.has(&format!("{c}.{v}")))
         .and_then(|v| col(c, v))
-        .and_then(|t| signal::weighted_mean(phi, t));
+        // the crank-angle mean over the window's exact span: the dynamometer's work / angle
+        .and_then(|t| signal::mean_between(phi, t, run.window.phi_start, run.window.phi_end));
     if brake_torque_nm.is_none() && !run.has(&format!("{c}.load_torque_applied")) {
         run.note_missing(format!(
             "{c}.load_torque_applied (or {c}.load_torque): no brake torque"
@@ -500,7 +514,7 @@ pub fn compute(run: &Run, opts: &ReportOptions) -> EngineMetrics {
         bearings.push(BearingMetrics {
             instance: inst.clone(),
             peak_load_n: load.as_deref().and_then(|l| peak(run, l)),
-            mean_load_n: load.as_deref().and_then(|l| signal::weighted_mean(time, l)),
+            mean_load_n: load.as_deref().and_then(|l| run.window_mean(l)),
             eccentricity_ratio: eps.and_then(range),
             sommerfeld: col(inst, "sommerfeld").and_then(range),
             friction_coefficient: col(inst, "friction_coefficient").and_then(range),
@@ -597,7 +611,7 @@ pub fn compute(run: &Run, opts: &ReportOptions) -> EngineMetrics {
         .filter_map(|inst| {
             let p = run.get(&format!("{inst}.power_loss"))?;
             Some(PowerShare {
-                mean_w: signal::weighted_mean(time, p)?,
+                mean_w: run.window_mean(p)?,
                 instance: inst,
                 share: None,
             })

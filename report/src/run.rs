@@ -113,9 +113,18 @@ impl Run {
         &self.table.columns[0][self.window.rows.clone()]
     }
 
-    /// Cycle angle (-360..360 deg) of a window sample.
-    pub fn cycle_angle(&self, i: usize) -> f64 {
-        signal::cycle_of(self.phi()[i]).1
+    /// Time mean of window values `y` over exactly the window's angle span
+    /// (its whole cycles; [`signal::mean_between`] in time, the ends placed by
+    /// interpolating time in the crank angle); over the samples alone
+    /// ([`signal::weighted_mean`]) for a partial window.
+    pub fn window_mean(&self, y: &[f64]) -> Option<f64> {
+        let (t, phi) = (self.time(), self.phi());
+        if self.window.whole_cycles == 0 {
+            return signal::weighted_mean(t, y);
+        }
+        let ta = signal::at_angle(phi, t, self.window.phi_start)?;
+        let tb = signal::at_angle(phi, t, self.window.phi_end)?;
+        signal::mean_between(t, y, ta, tb)
     }
 
     /// The columns asked for and not found so far, sorted.

@@ -155,13 +155,21 @@ pub fn min_max(x: &[f64]) -> Option<((usize, f64), (usize, f64))> {
 /// (abscissa `x`, e.g. the crank angle; values `y`): `(x, y)` of the vertex, so
 /// that a peak between two output points is not cut by the sampling (for a
 /// smooth peak the sampled value is off by `O(dx^2)`, the vertex by `O(dx^3)`).
-/// Falls back to the sample itself at the ends of the data, next to non-finite
-/// values, where the abscissa does not advance, or when the sample is not an
-/// extremum of the three (then there is no vertex between its neighbours). The
-/// vertex always lies between the neighbours.
+/// Falls back to the sample itself within two samples of the ends of the data,
+/// next to non-finite values, where the abscissa does not advance, when the
+/// sample is not an extremum of the three (then there is no vertex between its
+/// neighbours), and where the signal is not smooth there: the curvature of the
+/// three points must agree within a factor of [`VERTEX_CURVATURE_RATIO`] with
+/// that of the three points on either side (a film that jumps at a reversal,
+/// as the thesis ring model's does at the dead centres, would otherwise give a
+/// parabola far below its lowest sample). The vertex always lies between the
+/// neighbours.
 pub fn vertex(x: &[f64], y: &[f64], i: usize) -> (f64, f64) {
     let sample = (x[i], y[i]);
-    if i == 0 || i + 1 >= x.len().min(y.len()) {
+    if i < 2 || i + 2 >= x.len().min(y.len()) {
+        return sample;
+    }
+    if ![x[i - 2], x[i + 2], y[i - 2], y[i + 2]].iter().all(|v| v.is_finite()) {
         return sample;
     }
     let (x0, x1, x2) = (x[i - 1], x[i], x[i + 1]);
@@ -180,9 +188,72 @@ pub fn vertex(x: &[f64], y: &[f64], i: usize) -> (f64, f64) {
     if c == 0.0 || !c.is_finite() {
         return sample;
     }
+    // the curvature (second divided difference) of the stencils beside this one
+    let curvature = |k: usize| ((y[k + 1] - y[k]) / (x[k + 1] - x[k]) - (y[k] - y[k - 1]) / (x[k] - x[k - 1])) / (x[k + 1] - x[k - 1]);
+    let smooth = |ck: f64| ck.is_finite() && ck * c > 0.0 && (ck / c) <= VERTEX_CURVATURE_RATIO && (c / ck) <= VERTEX_CURVATURE_RATIO;
+    if !(x[i - 2] < x0 && x2 < x[i + 2]) || !smooth(curvature(i - 1)) || !smooth(curvature(i + 1)) {
+        return sample;
+    }
     let b = s0 + c * (x1 - x0);
     let dt = (-b / (2.0 * c)).clamp(x0 - x1, x2 - x1);
     (x1 + dt, y1 + b * dt + c * dt * dt)
+}
+
+/// How far the curvature beside an extremum may differ from the curvature at it
+/// for [`vertex`] to refine it. A smooth extremum sampled finely enough to be
+/// resolved at all has nearly the same curvature over five samples (a cosine
+/// peak 60 deg wide sampled every 2.16 deg: within 3 %); a jump or a kink
+/// differs by orders of magnitude (the thesis ring's film at TDC: 450x).
+pub const VERTEX_CURVATURE_RATIO: f64 = 4.0;
+
+/// Value of `y` at unwrapped crank angle `target` [deg]: linear interpolation
+/// between the bracketing samples, or linear extrapolation from the two nearest
+/// when the target lies just outside the samples (the window's ends may).
+pub fn at_angle(phi: &[f64], y: &[f64], target: f64) -> Option<f64> {
+    let n = phi.len().min(y.len());
+    if n < 2 {
+        return None;
+    }
+    let k = match phi[..n].windows(2).position(|w| w[0] <= target && target <= w[1]) {
+        Some(k) => k,
+        None if target < phi[0] => 0,
+        None if target > phi[n - 1] => n - 2,
+        None => return None,
+    };
+    let (a, b) = (phi[k], phi[k + 1]);
+    if !(b > a) {
+        return None;
+    }
+    let v = y[k] + (target - a) / (b - a) * (y[k + 1] - y[k]);
+    v.is_finite().then_some(v)
+}
+
+/// Mean of the piecewise-linear `y(x)` over exactly `[a, b]` (`x` increasing),
+/// the ends interpolated, or extrapolated from the two nearest samples when
+/// they lie just outside (as [`at_angle`]); intervals with a non-finite end
+/// are skipped. A window of whole cycles whose first sample lies a sample
+/// after its start is then still averaged over whole cycles: the mean of the
+/// samples alone weights the rest of the cycle by the missing slice (1e-3 of
+/// the E6 friction powers at a 2.16 deg output step, measured). `None` when
+/// `b <= a` or no interval is finite.
+pub fn mean_between(x: &[f64], y: &[f64], a: f64, b: f64) -> Option<f64> {
+    let n = x.len().min(y.len());
+    if !(b > a) || n < 2 {
+        return None;
+    }
+    let (ya, yb) = (at_angle(&x[..n], &y[..n], a)?, at_angle(&x[..n], &y[..n], b)?);
+    let mut pts = vec![(a, ya)];
+    pts.extend((0..n).filter(|&k| x[k] > a && x[k] < b).map(|k| (x[k], y[k])));
+    pts.push((b, yb));
+    let (mut area, mut span) = (0.0, 0.0);
+    for w in pts.windows(2) {
+        let dx = w[1].0 - w[0].0;
+        if dx > 0.0 && w[0].1.is_finite() && w[1].1.is_finite() {
+            area += 0.5 * (w[0].1 + w[1].1) * dx;
+            span += dx;
+        }
+    }
+    (span > 0.0).then(|| area / span)
 }
 
 /// Mean of `y` weighted by the abscissa `x` (trapezoid rule, `integral y dx / span`),
@@ -319,16 +390,49 @@ pub fn order_spectrum(phi: &[f64], y: &[f64], phi0: f64, phi1: f64, n: usize) ->
 #[cfg(test)]
 mod tests {
     #[test]
+    fn interpolation_is_exact_for_linear_data_inside_and_just_outside() {
+        // y = 3 phi + 1 is reproduced exactly by linear inter- and extrapolation.
+        let phi = [0.0, 1.0, 2.5, 4.0];
+        let y: Vec<f64> = phi.iter().map(|p| 3.0 * p + 1.0).collect();
+        for t in [0.0, 0.3, 2.5, 3.9, 4.0, -0.2, 4.3] {
+            assert!((at_angle(&phi, &y, t).unwrap() - (3.0 * t + 1.0)).abs() < 1e-12, "{t}");
+        }
+        assert!(at_angle(&phi[..1], &y[..1], 0.0).is_none());
+    }
+
+    #[test]
+    fn the_mean_between_two_angles_covers_exactly_them() {
+        // Expected: the mean of a linear y = 3 x + 1 over [a, b] is its value at (a + b) / 2,
+        // also when the samples start after a and end before b (extrapolated ends).
+        let x: Vec<f64> = (0..10).map(|k| 0.35 + k as f64).collect();
+        let y: Vec<f64> = x.iter().map(|t| 3.0 * t + 1.0).collect();
+        for (a, b) in [(0.0, 9.5), (1.2, 4.0), (0.35, 9.35)] {
+            let m = mean_between(&x, &y, a, b).unwrap();
+            assert!((m - (1.5 * (a + b) + 1.0)).abs() < 1e-12, "{a} {b}: {m}");
+        }
+        // A cosine over one whole period sampled from a third of a step after its start:
+        // the mean over the period is 0 to the trapezoid's O(h^2), the samples' own mean is not.
+        let h = 2.16;
+        let x: Vec<f64> = (0..334).map(|k| h / 3.0 + h * k as f64).collect();
+        let y: Vec<f64> = x.iter().map(|t| 1.0 + (t / 720.0 * std::f64::consts::TAU).cos()).collect();
+        let exact = mean_between(&x, &y, 0.0, 720.0).unwrap();
+        let samples = weighted_mean(&x[..333], &y[..333]).unwrap();
+        assert!((exact - 1.0).abs() < 1e-4, "{exact}");
+        assert!((samples - 1.0).abs() > 1e-3, "{samples}");
+        assert!(mean_between(&x, &y, 5.0, 5.0).is_none());
+    }
+
+    #[test]
     fn the_vertex_recovers_a_peak_between_samples() {
         // A parabola is recovered exactly (its own vertex, closed form x = 0.37, y = 2).
-        let x: Vec<f64> = (0..5).map(|k| k as f64 * 0.5).collect();
+        let x: Vec<f64> = (0..7).map(|k| k as f64 * 0.5 - 1.0).collect();
         let y: Vec<f64> = x.iter().map(|t| 2.0 - 3.0 * (t - 0.37f64).powi(2)).collect();
-        let (xv, yv) = vertex(&x, &y, 1);
+        let (xv, yv) = vertex(&x, &y, 3);
         assert!((xv - 0.37).abs() < 1e-12 && (yv - 2.0).abs() < 1e-12, "{xv} {yv}");
-        // A cosine peak at 12.2 deg sampled every 1.44 deg (an E6 pressure peak at
-        // 2e-4 s and 1800 rpm): the sample is off by up to 1 - cos(0.72 deg) of the
+        // A cosine peak at 12.2 deg sampled every 2.16 deg (an E6 pressure peak at
+        // 2e-4 s and 1800 rpm): the sample is off by up to 1 - cos(w 1.08 deg) of the
         // peak, the vertex (measured) by less than a hundredth of that; the minimum alike.
-        let x: Vec<f64> = (0..40).map(|k| k as f64 * 1.44).collect();
+        let x: Vec<f64> = (0..40).map(|k| k as f64 * 2.16).collect();
         let w = 0.05; // rad per deg: a peak some 60 deg wide
         let y: Vec<f64> = x.iter().map(|t| (w * (t - 12.2)).cos()).collect();
         let i = (0..40).max_by(|&a, &b| y[a].partial_cmp(&y[b]).unwrap()).unwrap();
@@ -346,10 +450,16 @@ mod tests {
         holed[i + 1] = f64::NAN;
         assert_eq!(vertex(&x, &holed, i), (x[i], y[i]));
         assert_eq!(vertex(&[0.0, 0.0, 1.0], &[0.0, 1.0, 0.0], 1), (0.0, 1.0));
-        // a kink (|t| sampled off-centre) stays between the neighbours' abscissae and
-        // within the largest value of the parabola's span
-        let (xk, yk) = vertex(&[-1.0, 0.3, 1.3], &[-1.0, -0.3, -1.3], 1);
-        assert!((-1.0..=1.3).contains(&xk) && yk >= -0.3 && yk < 0.0, "{xk} {yk}");
+        // within two samples of an end there is no stencil beside the extremum
+        assert_eq!(vertex(&x, &y, 1), (x[1], y[1]));
+        // a kink (-|t| sampled off-centre): the curvature beside it is zero, no vertex
+        let (xs, ys) = ([-2.7, -1.7, -0.7, 0.3, 1.3, 2.3, 3.3], [-2.7, -1.7, -0.7, -0.3, -1.3, -2.3, -3.3]);
+        assert_eq!(vertex(&xs, &ys, 3), (0.3, -0.3));
+        // the thesis ring's smallest film at firing TDC (an E6 run's samples every
+        // 2.15 deg, um): the film jumps at the reversal; the minimum is the sample
+        let xs = [2873.215, 2875.370, 2877.524, 2879.678, 2881.833, 2883.987, 2886.142];
+        let ys = [0.17871, 0.17154, 0.16549, 0.16015, 0.47659, 0.60289, 0.77042];
+        assert_eq!(vertex(&xs, &ys, 3), (2879.678, 0.16015));
     }
 
     use super::*;

@@ -767,6 +767,8 @@ fn energy_balance_closes_and_a_drifting_kinetic_energy_is_not_periodic() {
         assert!(close(skirt.loss_j, 5.0, 1e-9));
     }
     assert!(close(m.energy.mean_friction_torque_nm.unwrap(), 25.0 / (4.0 * PI), 1e-9));
+    // The indicated torque from the cumulative gas work: 500 J per 4 pi (the swing cancels over whole cycles).
+    assert!(close(m.indicated_torque_nm.unwrap(), 500.0 / (4.0 * PI), 1e-9), "{:?}", m.indicated_torque_nm);
     assert!(m.warnings.iter().any(|w| w.contains("not periodic") && w.contains("1.000 %")), "{:?}", m.warnings);
     // No work columns were asked for and "missing" for a run that has none.
     let dir2 = tmp.path().join("plain");

@@ -201,9 +201,9 @@ fn adaptive_settling_runs_until_two_cycles_agree_or_says_it_did_not() {
             let warned = s["warnings"].as_array().unwrap().iter().any(|w| w.as_str().unwrap_or("").contains("not periodic after 2 settling cycles"));
             assert!(warned, "{}", s["warnings"]);
         }
-        // One recorded cycle after settling: about 667 rows at 1e-4 s.
+        // One recorded cycle after settling: about 334 rows at 2e-4 s.
         let t = Table::read(&out.join("results.csv"));
-        assert!((600..750).contains(&t.rows.len()), "{} rows", t.rows.len());
+        assert!((300..375).contains(&t.rows.len()), "{} rows", t.rows.len());
         let theta = t.col("crank.theta");
         let span = theta.last().unwrap() - theta[0];
         assert!((span - 4.0 * std::f64::consts::PI).abs() < 0.05, "recorded span {span} rad");
@@ -327,7 +327,7 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
     // The same friction torque from the mean power losses (395 W / 188.5 rad/s):
     // two independent reductions of the run (time means of the units' power
     // outputs against the crank train's work integrals), equal to the 1e-2
-    // left by the power outputs' sampling at 1e-4 s and the 0.5 % speed swing.
+    // left by the power outputs' sampling at 2e-4 s and the 0.5 % speed swing.
     let total = e["power_loss_total_w"].as_f64().unwrap();
     let omega = rpm * std::f64::consts::PI / 30.0;
     assert!((total / omega / tf - 1.0).abs() < 1e-2, "{total} W / {omega} rad/s vs {tf} N m");
@@ -335,7 +335,7 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
     // README "What the E6 run gives" table: regression pins (see `pin`).
     let pg = &e["peak_gas_pressure_pa"];
     pin("peak gas pressure [bar]", pg["value"].as_f64().unwrap() / 1e5, 35.0, 0.1);
-    pin("peak gas pressure angle [deg]", pg["angle_deg"].as_f64().unwrap(), 12.2, 0.1);
+    pin("peak gas pressure angle [deg]", pg["angle_deg"].as_f64().unwrap(), 12.0, 0.1);
     let ti = e["indicated_torque_nm"].as_f64().unwrap();
     pin("indicated torque [N m]", ti, 37.1, 0.1);
     pin("brake torque [N m]", e["brake_torque_nm"].as_f64().unwrap(), 35.0, 0.1);
@@ -346,9 +346,9 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
     let swept = std::f64::consts::PI / 4.0 * 0.0762f64.powi(2) * 2.0 * 0.0555625;
     pin("IMEP [bar]", ti * 4.0 * std::f64::consts::PI / swept / 1e5, 9.2, 0.1);
     pin("front bearing peak load [N]", r.bearing(0, "peak_load_n", "value"), 5800.0, 10.0);
-    pin("front bearing peak angle [deg]", r.bearing(0, "peak_load_n", "angle_deg"), 12.6, 0.1);
+    pin("front bearing peak angle [deg]", r.bearing(0, "peak_load_n", "angle_deg"), 12.5, 0.1);
     pin("rear bearing peak load [N]", r.bearing(1, "peak_load_n", "value"), 8040.0, 10.0);
-    pin("rear bearing peak angle [deg]", r.bearing(1, "peak_load_n", "angle_deg"), 13.3, 0.1);
+    pin("rear bearing peak angle [deg]", r.bearing(1, "peak_load_n", "angle_deg"), 13.1, 0.1);
     for (i, lo, hi) in [(0, 0.31, 0.51), (1, 0.20, 0.50)] {
         pin("eccentricity ratio min", r.bearing(i, "eccentricity_ratio", "min"), lo, 0.01);
         pin("eccentricity ratio max", r.bearing(i, "eccentricity_ratio", "max"), hi, 0.01);
@@ -356,7 +356,7 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
     let side = &e["skirt"]["peak_side_force_n"];
     let side_angle = side["angle_deg"].as_f64().unwrap();
     pin("skirt peak side force [N]", side["value"].as_f64().unwrap(), 1040.0, 10.0);
-    pin("skirt peak side force angle [deg]", side_angle, 37.0, 1.0);
+    pin("skirt peak side force angle [deg]", side_angle, 37.5, 0.1);
     pin("skirt minimum film [um]", r.film("skirt.h_tt") * 1e6, 4.2, 0.1);
     let (f_lo, f_hi) = r.friction("skirt");
     pin("skirt friction coefficient min", f_lo, 0.0013, 0.0001);
@@ -402,29 +402,29 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
     // Mechanics, 1985, sec. 4.3: p0 = sqrt(w E* / (pi R)), half-width b = sqrt(4 w R / (pi E*));
     // E* of two steel surfaces, 200 GPa and nu 0.3, e6_data::ring)
     let w_line = w_peak / (2.0 * std::f64::consts::PI * 0.037);
-    pin("ring line load at the peak pressure [kN/m]", w_line / 1e3, 10.1, 0.1);
+    pin("ring line load at the peak pressure [kN/m]", w_line / 1e3, 10.2, 0.1);
     let e_star = 1.0 / (2.0 * (1.0 - 0.3f64.powi(2)) / 200e9);
     pin("Hertz pressure of the crown [MPa]", (w_line * e_star / (std::f64::consts::PI * 0.01)).sqrt() / 1e6, 190.0, 10.0);
     pin("Hertz band [um]", 2.0 * (4.0 * w_line * 0.01 / (std::f64::consts::PI * e_star)).sqrt() * 1e6, 70.0, 10.0);
 
     // README "Energy balance of a cycle": the last cycle's terms
     let last = &cycles[1];
-    pin("indicated work [J]", last["indicated_work_j"].as_f64().unwrap(), 466.33, 0.01);
+    pin("indicated work [J]", last["indicated_work_j"].as_f64().unwrap(), 466.36, 0.01);
     let loss = |name: &str| last["losses"].as_array().unwrap().iter().find(|l| l["name"] == name).unwrap()["loss_j"].as_f64().unwrap();
     for (name, j) in [("bearing_front", 10.55), ("bearing_rear", 10.34), ("ring", 3.09), ("skirt", 2.47)] {
         pin(&format!("{name} loss [J]"), loss(name), j, 0.01);
     }
     pin("dynamometer [J]", last["dyno_work_j"].as_f64().unwrap(), 439.89, 0.01);
-    pin("change of kinetic energy [J]", last["kinetic_energy_change_j"].as_f64().unwrap(), -0.004, 0.001);
-    pin("residual [J]", last["residual_j"].as_f64().unwrap(), 0.004, 0.001);
+    pin("change of kinetic energy [J]", last["kinetic_energy_change_j"].as_f64().unwrap(), -0.005, 0.001);
+    pin("residual [J]", last["residual_j"].as_f64().unwrap(), -0.001, 0.001);
 
     // README "Scenario files": the coupled E6 settles in 3 cycles, the last two
-    // differing by 2.0e-3, the kinetic energy by 7e-6 of the gas work
+    // differing by 1.9e-3, the kinetic energy by 1.4e-5 of the gas work
     let st = &s["settling"];
     assert_eq!(st["converged"], true, "{st}");
     assert_eq!(st["cycles"].as_u64(), Some(3), "{st}");
-    pin("settling difference", st["difference"].as_f64().unwrap(), 2.0e-3, 0.1e-3);
-    pin("settling kinetic energy change", st["kinetic_energy_change"].as_f64().unwrap(), 7e-6, 1e-6);
+    pin("settling difference", st["difference"].as_f64().unwrap(), 1.9e-3, 0.1e-3);
+    pin("settling kinetic energy change", st["kinetic_energy_change"].as_f64().unwrap(), 1.4e-5, 0.1e-5);
 }
 
 #[test]
@@ -432,7 +432,7 @@ fn the_thesis_ring_model_run_gives_the_readme_column() {
     // README table, last column: the same run with the thesis's ring model.
     let r = coupled_run("e6_1800rpm_coupled.toml", &["ring.film_model=thesis", "ring.heat_source=thesis_eq_4_63", "ring.back_pressure=piston_speed"]);
     pin("ring minimum film, thesis model [um]", r.film("ring.h_min") * 1e6, 0.16, 0.01);
-    pin("ring peak film pressure, thesis model [MPa]", r.e()["ring"]["peak_pressure_pa"]["value"].as_f64().unwrap() / 1e6, 858.0, 1.0);
+    pin("ring peak film pressure, thesis model [MPa]", r.e()["ring"]["peak_pressure_pa"]["value"].as_f64().unwrap() / 1e6, 859.0, 1.0);
     pin("ring friction power, thesis model [W]", r.power("ring").0, 21.0, 1.0);
     pin("bearings' share, thesis model [%]", 100.0 * (r.power("bearing_front").1 + r.power("bearing_rear").1), 85.0, 1.0);
     // the piston-speed rule leaves the ring its tension alone (65 N) at +30 deg
@@ -446,7 +446,7 @@ fn the_flexible_crank_train_shares_the_load_as_the_readme_says() {
     let rigid = coupled_run("e6_1800rpm_coupled.toml", &[]);
     let flex = coupled_run("e6_1800rpm_coupled.toml", &["crank.flexible=true"]);
     pin("flexible front peak [N]", flex.bearing(0, "peak_load_n", "value"), 5905.0, 1.0);
-    pin("flexible rear peak [N]", flex.bearing(1, "peak_load_n", "value"), 7879.0, 1.0);
+    pin("flexible rear peak [N]", flex.bearing(1, "peak_load_n", "value"), 7876.0, 1.0);
     pin("rigid front peak [N]", rigid.bearing(0, "peak_load_n", "value"), 5797.0, 1.0);
     pin("rigid rear peak [N]", rigid.bearing(1, "peak_load_n", "value"), 8036.0, 1.0);
     assert_eq!(flex.summary["settling"]["cycles"].as_u64(), Some(5), "{}", flex.summary["settling"]);
@@ -503,7 +503,7 @@ fn the_big_end_run_carries_the_rod_force_and_gives_the_readme_table() {
     // hand estimates (README): at the gas-exchange TDC the load is pure inertia, the
     // reciprocating mass (piston + rod share a/L) r w^2 (1 + lambda) plus the rod's rotating
     // share r w^2: 5461 N at 188.5 rad/s (a two-mass rod: within 2 %); at firing the peak
-    // gas force less that inertia, 14.62 - 5.46 = 9.16 kN (the peak, 13.5 deg ATDC, where
+    // gas force less that inertia, 14.62 - 5.46 = 9.16 kN (the peak, 13.8 deg ATDC, where
     // the inertia is smaller: within 5 %)
     let load = |a: f64| at_angle(&t, &rows, &deg, "bearing_big_end.fx", a).hypot(at_angle(&t, &rows, &deg, "bearing_big_end.fy", a));
     assert!((load(358.0) / 5461.0 - 1.0).abs() < 0.02, "gas-exchange TDC load {}", load(358.0));
@@ -511,14 +511,14 @@ fn the_big_end_run_carries_the_rod_force_and_gives_the_readme_table() {
     assert!((peak / 9160.0 - 1.0).abs() < 0.05, "peak big-end load {peak}");
     // the README's figures
     pin("big-end peak load [N]", peak, 9387.0, 1.0);
-    pin("big-end peak load angle [deg]", r.bearing(2, "peak_load_n", "angle_deg"), 13.5, 0.1);
+    pin("big-end peak load angle [deg]", r.bearing(2, "peak_load_n", "angle_deg"), 13.8, 0.1);
     pin("big-end eccentricity min", r.bearing(2, "eccentricity_ratio", "min"), 0.508, 0.001);
     pin("big-end eccentricity max", r.bearing(2, "eccentricity_ratio", "max"), 0.863, 0.001);
     pin("big-end minimum film [um]", r.film("bearing_big_end.h_min") * 1e6, 4.12, 0.01);
     let (p_be, share_be) = r.power("bearing_big_end");
     pin("big-end friction power [W]", p_be, 73.9, 0.1);
     pin("big-end share [%]", share_be * 100.0, 15.8, 0.1);
-    for (b, p, share) in [("bearing_front", 157.7, 33.6), ("bearing_rear", 154.6, 33.0), ("skirt", 36.2, 7.7), ("ring", 46.5, 9.9)] {
+    for (b, p, share) in [("bearing_front", 157.7, 33.6), ("bearing_rear", 154.6, 33.0), ("skirt", 36.2, 7.7), ("ring", 46.4, 9.9)] {
         pin(&format!("{b} power [W]"), r.power(b).0, p, 0.1);
         pin(&format!("{b} share [%]"), r.power(b).1 * 100.0, share, 0.1);
     }
@@ -534,7 +534,7 @@ fn the_big_end_run_carries_the_rod_force_and_gives_the_readme_table() {
 fn the_design_studies_give_the_readme_tables() {
     // README "Design studies": each point is the shipped coupled scenario with one
     // --set (what `cosim sweep` runs per point).
-    let offsets = [(0.0, 1042.0, 4.15, 36.20), (0.001, 1008.0, 4.36, 36.04), (0.002, 974.0, 4.58, 35.89), (0.003, 940.0, 4.82, 35.77), (0.004, 907.0, 5.07, 35.66)];
+    let offsets = [(0.0, 1042.0, 4.15, 36.17), (0.001, 1008.0, 4.36, 36.02), (0.002, 973.0, 4.58, 35.88), (0.003, 939.0, 4.82, 35.76), (0.004, 906.0, 5.07, 35.66)];
     let mut side = Vec::new();
     let mut torque = Vec::new();
     for (offset, f, h, w) in offsets {
@@ -551,7 +551,7 @@ fn the_design_studies_give_the_readme_tables() {
     pin("indicated torque fall at 4 mm [N m]", torque[0] - torque[4], 1.0, 0.1);
     assert!(side.windows(2).all(|w| w[1] < w[0]), "{side:?}");
     let mut ring = Vec::new();
-    for (height, power, rise, rise_thesis) in [(0.003, 46.5, 1.18, 6.63), (0.004, 55.5, 0.96, 6.67)] {
+    for (height, power, rise, rise_thesis) in [(0.003, 46.4, 1.18, 6.63), (0.004, 55.5, 0.96, 6.67)] {
         let h = format!("ring.height={height}");
         let r = coupled_run("e6_1800rpm_coupled.toml", &[&h]);
         let t = coupled_run("e6_1800rpm_coupled.toml", &[&h, "ring.heat_source=thesis_eq_4_63"]);
@@ -714,7 +714,7 @@ fn fmi2_and_fmi3_scenarios(dir: &Path, edit: impl Fn(String) -> String) -> (Path
 fn the_coupled_engine_with_every_unit_fmi3_equals_the_fmi2_run() {
     let dir = tempfile::tempdir().unwrap();
     let fixed = |t: String| -> String {
-        let t = short(t).replace("rtol = 1e-4", "").replace("atol = 1e-9", "").replace("on_jump = \"min_step\"", "");
+        let t = short(t).replacen("rtol = 1e-4", "", 1).replace("atol = 1e-9", "").replace("on_jump = \"min_step\"", "");
         let t: Vec<&str> = t.lines().filter(|l| !["min_step", "max_step", "cycles", "settle_cycles"].iter().any(|k| l.starts_with(k))).collect();
         let t = t.join("\n").replacen("[simulation]\n", "[simulation]\nstop_time = 0.002\n", 1);
         // atol_for needs error control: dropped with it.
@@ -730,7 +730,7 @@ fn the_coupled_engine_with_every_unit_fmi3_equals_the_fmi2_run() {
     }
     let (a, b) = (Table::read(&o2.join("results.csv")), Table::read(&o3.join("results.csv")));
     assert_eq!(a.columns, b.columns);
-    assert_eq!(a.rows.len(), 21);
+    assert_eq!(a.rows.len(), 11); // 0..2 ms on the scenario's 2e-4 s output grid
     for (ra, rb) in a.rows.iter().zip(&b.rows) {
         for ((c, x), y) in a.columns.iter().zip(ra).zip(rb) {
             assert!((x - y).abs() <= 1e-12 * x.abs().max(y.abs()) + 1e-300, "{c}: {x} (FMI 2.0) vs {y} (FMI 3.0)");
