@@ -9,10 +9,15 @@
 //! each run: the largest deviation of the rear journal position `crank.mb2_y`
 //! from the rtol 1e-5 run on the 1e-4 s output grid, relative to its range.
 //!
-//! First, and alone with `-- shipped`: the shipped coupled scenario exactly
-//! as a user runs it (adaptive settling included), 5 runs: the median wall
-//! time per simulated engine cycle (`wall_time_s` over the simulated time in
-//! cycles of 66.7 ms) and each unit's median call time per macro step.
+//! First, and alone with `-- shipped`: the shipped coupled scenario and its
+//! finite-width bearing swap (`e6_1800rpm_coupled_fd.toml`) exactly as a user
+//! runs them (adaptive settling included), 5 runs each, alternating: the
+//! median wall time per simulated engine cycle (`wall_time_s` over the
+//! simulated time in cycles of 66.7 ms), each unit's median call time per FMI
+//! function per macro step attempt and the master's (wall time minus the
+//! units'); then the coupled answers against the explicit scenario at rtol
+//! 1e-5 (peak bearing loads, eccentricities, smallest films) and the
+//! finite-width bearing's 72 x 16 grid against 144 x 32.
 //!
 //! Run: `cargo bench -p cosim --bench e6_cycle` (exports the FMUs into
 //! `target/bench-fmus` first; pin it, e.g. `taskset -c 1`, on a shared machine).
@@ -29,7 +34,7 @@ fn workspace() -> PathBuf {
 fn export() -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| workspace().join("target"));
     let out = target.join("bench-fmus");
-    let units: Vec<String> = ["combustion", "crank_train", "journal_bearing", "piston_skirt", "ring_pack"].iter().map(|s| s.to_string()).collect();
+    let units: Vec<String> = ["combustion", "crank_train", "journal_bearing", "journal_bearing_fd", "piston_skirt", "ring_pack"].iter().map(|s| s.to_string()).collect();
     let opts = fmu_export::pack::PackOptions { workspace: workspace(), out_dir: out.clone(), target_dir: Some(target), release: true, fmi: fmu_export::pack::FmiVersion::Fmi2 };
     fmu_export::pack::pack(&units, &opts).expect("export the E6 FMUs");
     // extract the archives under the build directory, not into the user's ~/.cache/cosim
@@ -44,6 +49,8 @@ struct Run {
     steps: f64,
     rejected: f64,
     wall: f64,
+    /// Output times and `crank.mb2_y` at them.
+    t: Vec<f64>,
     mb2_y: Vec<f64>,
 }
 
@@ -65,7 +72,13 @@ fn one_cycle(file: &str, fmus: &Path, label: &str, edit: &dyn Fn(String) -> Stri
     std::fs::write(&path, edit(text)).unwrap();
     let scenario = Scenario::load(&path);
     let _ = std::fs::remove_file(&path);
-    let sys = System::build(scenario.ok()?).ok()?;
+    let sys = match scenario.map_err(|e| e.to_string()).and_then(|s| System::build(s).map_err(|e| e.to_string())) {
+        Ok(sys) => sys,
+        Err(e) => {
+            eprintln!("{label}: not run: {e}");
+            return None;
+        }
+    };
     let report = run(&sys, RunOptions::new(dir.path())).ok()?;
     let s = &report.summary;
     if s["status"] != "completed" {
@@ -75,12 +88,18 @@ fn one_cycle(file: &str, fmus: &Path, label: &str, edit: &dyn Fn(String) -> Stri
     let csv = std::fs::read_to_string(dir.path().join("results.csv")).unwrap();
     let mut lines = csv.lines();
     let col = lines.next().unwrap().split(',').position(|c| c == "crank.mb2_y").unwrap();
-    let mb2_y = lines.map(|l| l.split(',').nth(col).unwrap().parse().unwrap()).collect();
+    let (mut t, mut mb2_y) = (Vec::new(), Vec::new());
+    for l in lines {
+        let mut f = l.split(',');
+        t.push(f.next().unwrap().parse().unwrap());
+        mb2_y.push(f.nth(col - 1).unwrap().parse().unwrap());
+    }
     Some(Run {
         label: label.to_string(),
         steps: s["macro_steps"].as_f64().unwrap_or(0.0),
         rejected: s["rejected_steps"].as_f64().unwrap_or(0.0),
         wall: report.outcome.wall_time_s,
+        t,
         mb2_y,
     })
 }
@@ -97,35 +116,146 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// The shipped coupled scenario as a user runs it (settling included), `n` runs.
-fn shipped(fmus: &Path, n: usize) {
-    let src = workspace().join("scenarios").join("e6_1800rpm_coupled.toml");
-    let text = std::fs::read_to_string(&src).unwrap().replace("\"../dist/", &format!("\"{}/", fmus.display()));
+/// One run of a shipped scenario as a user runs it (settling included), its FMU
+/// paths pointed at `fmus`, its text edited by `edit`, `sets` applied as
+/// `cosim run --set` would.
+fn shipped_run(file: &str, fmus: &Path, edit: &dyn Fn(String) -> String, sets: &[(&str, &str)]) -> serde_json::Value {
+    let src = workspace().join("scenarios").join(file);
+    let text = edit(std::fs::read_to_string(&src).unwrap().replace("\"../dist/", &format!("\"{}/", fmus.display())));
     let path = workspace().join("scenarios").join(format!(".bench_shipped_{}.toml", std::process::id()));
     std::fs::write(&path, text).unwrap();
     let scenario = Scenario::load(&path);
     let _ = std::fs::remove_file(&path);
-    let scenario = scenario.expect("the shipped scenario loads");
-    let cycle = 4.0 * std::f64::consts::PI / 188.49555921538757;
-    let (mut per_cycle, mut units, mut steps, mut cycles) = (Vec::new(), std::collections::BTreeMap::<String, Vec<f64>>::new(), 0.0, 0.0);
-    for _ in 0..n {
-        let dir = tempfile::tempdir().unwrap();
-        let sys = System::build(scenario.clone()).expect("build");
-        let report = run(&sys, RunOptions::new(dir.path())).expect("run");
-        let s = &report.summary;
-        assert_eq!(s["status"], "completed");
-        cycles = (s["stop_time"].as_f64().unwrap() - s["start_time"].as_f64().unwrap()) / cycle;
-        steps = s["macro_steps"].as_f64().unwrap() + s["rejected_steps"].as_f64().unwrap();
-        per_cycle.push(report.outcome.wall_time_s / cycles);
-        for (name, u) in s["instances"].as_object().unwrap() {
-            let calls = u["calls"]["fmi2DoStep"].as_f64().unwrap_or(1.0);
-            units.entry(name.clone()).or_default().push(u["call_time_s"].as_f64().unwrap() / calls * 1e6);
-        }
+    let mut scenario = scenario.expect("the shipped scenario loads");
+    for (k, v) in sets {
+        scenario.apply_set(&format!("{k}={v}")).expect("a valid --set");
     }
-    println!("shipped e6_1800rpm_coupled.toml: {cycles:.2} cycles simulated (settling included), {steps:.0} macro steps incl. rejected, median of {n} runs:");
-    println!("  wall time per engine cycle: {:.1} ms ({:.2} x real time)", median(per_cycle.clone()) * 1e3, median(per_cycle) / cycle);
-    for (name, v) in units {
-        println!("  {name}: {:.1} us per macro step", median(v));
+    let dir = tempfile::tempdir().unwrap();
+    let sys = System::build(scenario).expect("build");
+    let report = run(&sys, RunOptions::new(dir.path())).expect("run");
+    assert_eq!(report.summary["status"], "completed", "{file}");
+    // the engine figures `cosim run` adds to summary.json (after the run: not in its wall time)
+    let opts = engine_report::ReportOptions { plots: false, ..engine_report::ReportOptions::default() };
+    let metrics = engine_report::engine_report(dir.path(), &opts).expect("engine report");
+    let mut summary = report.summary;
+    summary["engine"] = serde_json::to_value(&metrics).unwrap();
+    summary
+}
+
+/// Engine cycles a run simulated (settling included; 1800 rpm cycles of 66.7 ms).
+fn cycles_of(s: &serde_json::Value) -> f64 {
+    let cycle = 4.0 * std::f64::consts::PI / 188.49555921538757;
+    (s["stop_time"].as_f64().unwrap() - s["start_time"].as_f64().unwrap()) / cycle
+}
+
+/// The worst relative deviation of `run`'s engine figures from `reference`'s:
+/// peak bearing loads, largest eccentricity ratios, and smallest films (of the
+/// conjunctions whose name starts with `films_of`).
+fn deviations(run: &serde_json::Value, reference: &serde_json::Value, films_of: &str) -> [(f64, String); 3] {
+    let (e, r) = (&run["engine"], &reference["engine"]);
+    let rel = |a: &serde_json::Value, b: &serde_json::Value| match (a.as_f64(), b.as_f64()) {
+        (Some(a), Some(b)) => (a / b - 1.0).abs(),
+        _ => f64::NAN,
+    };
+    let find = |list: &serde_json::Value, key: &str, name: &serde_json::Value| list.as_array().unwrap().iter().find(|x| x[key] == *name).cloned().unwrap_or_default();
+    let mut worst = [(0.0, String::new()), (0.0, String::new()), (0.0, String::new())];
+    let mut keep = |k: usize, d: f64, what: String| {
+        if d >= worst[k].0 || d.is_nan() {
+            worst[k] = (d, what);
+        }
+    };
+    for b in e["bearings"].as_array().unwrap() {
+        let rb = find(&r["bearings"], "instance", &b["instance"]);
+        keep(0, rel(&b["peak_load_n"]["value"], &rb["peak_load_n"]["value"]), b["instance"].to_string());
+        keep(1, rel(&b["eccentricity_ratio"]["max"], &rb["eccentricity_ratio"]["max"]), b["instance"].to_string());
+    }
+    for m in e["min_films"].as_array().unwrap().iter().filter(|m| m["conjunction"].as_str().unwrap_or("").starts_with(films_of)) {
+        let rm = find(&r["min_films"], "column", &m["column"]);
+        keep(2, rel(&m["h_min_m"], &rm["h_min_m"]), m["conjunction"].to_string());
+    }
+    worst
+}
+
+/// Median wall time per cycle of `runs` (summaries) and each unit's median call
+/// time per FMI function per macro step attempt, with the master's share (wall
+/// time minus the units'), as the README's table prints them.
+fn per_step_table(label: &str, runs: &[serde_json::Value]) -> f64 {
+    let s0 = &runs[0];
+    let attempts = s0["macro_steps"].as_f64().unwrap() + s0["rejected_steps"].as_f64().unwrap();
+    let per_cycle = median(runs.iter().map(|s| s["wall_time_s"].as_f64().unwrap() / cycles_of(s)).collect());
+    println!(
+        "{label}: {:.2} cycles simulated (settling included), {} macro steps + {} rejected ({:.0} attempts per cycle), median of {} runs:",
+        cycles_of(s0),
+        s0["macro_steps"],
+        s0["rejected_steps"],
+        attempts / cycles_of(s0),
+        runs.len()
+    );
+    println!("  wall time per engine cycle: {:.1} ms ({:.2} x real time)", per_cycle * 1e3, per_cycle / (4.0 * std::f64::consts::PI / 188.49555921538757));
+    println!("  | per macro step attempt [us] | total | fmi2DoStep | fmi2GetReal | fmi2GetDirectionalDerivative | state save/restore | other |");
+    println!("  |---|---|---|---|---|---|---|");
+    let names: Vec<String> = s0["instances"].as_object().unwrap().keys().cloned().collect();
+    let mut units_total = Vec::new();
+    for s in runs {
+        units_total.push(s["instances"].as_object().unwrap().values().map(|u| u["call_time_s"].as_f64().unwrap()).sum::<f64>());
+    }
+    for name in &names {
+        let f = |pick: &dyn Fn(&str) -> bool| {
+            median(
+                runs.iter()
+                    .map(|s| {
+                        let by = s["instances"][name]["call_time_by_function_s"].as_object().unwrap();
+                        by.iter().filter(|(k, _)| pick(k)).map(|(_, v)| v.as_f64().unwrap()).sum::<f64>().max(0.0) / attempts * 1e6 + 0.0
+                    })
+                    .collect(),
+            )
+        };
+        let state = |k: &str| k.ends_with("FMUstate");
+        let named = ["fmi2DoStep", "fmi2GetReal", "fmi2GetDirectionalDerivative"];
+        println!(
+            "  | {name} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} | {:.1} |",
+            f(&|_| true),
+            f(&|k| k == "fmi2DoStep"),
+            f(&|k| k == "fmi2GetReal"),
+            f(&|k| k == "fmi2GetDirectionalDerivative"),
+            f(&state),
+            f(&|k| !state(k) && !named.contains(&k))
+        );
+    }
+    let units = median(units_total.iter().map(|u| u / attempts * 1e6).collect());
+    let wall = median(runs.iter().map(|s| s["wall_time_s"].as_f64().unwrap() / attempts * 1e6).collect());
+    println!("  | all units | {units:.1} | | | | | |");
+    println!("  | master (wall time minus the units) | {:.1} | | | | | |", wall - units);
+    println!("  | **wall time** | {wall:.1} | | | | | |");
+    per_cycle
+}
+
+/// The shipped coupled scenario and its finite-width bearing swap as a user
+/// runs them (settling included), `n` runs each, alternating; their answers
+/// against the explicit scenario at rtol 1e-5 and the finite-width bearing's
+/// against a grid twice as fine each way.
+fn shipped(fmus: &Path, n: usize) {
+    let (mut short, mut fd) = (Vec::new(), Vec::new());
+    for _ in 0..n {
+        short.push(shipped_run("e6_1800rpm_coupled.toml", fmus, &|t| t, &[]));
+        fd.push(shipped_run("e6_1800rpm_coupled_fd.toml", fmus, &|t| t, &[]));
+    }
+    let a = per_step_table("shipped e6_1800rpm_coupled.toml", &short);
+    let b = per_step_table("shipped e6_1800rpm_coupled_fd.toml (finite-width main bearings)", &fd);
+    println!("finite-width swap / short bearings, wall time per cycle: {:.2}x", b / a);
+    let reference = shipped_run("e6_1800rpm.toml", fmus, &|t| t.replacen("rtol = 1e-4", "rtol = 1e-5", 1), &[]);
+    let what = ["peak bearing load", "largest eccentricity ratio", "smallest film"];
+    for (k, (d, at)) in deviations(&short[0], &reference, "").iter().enumerate() {
+        println!("coupled vs explicit rtol 1e-5: {} within {d:.1e} (worst: {at})", what[k]);
+    }
+    let fine = shipped_run(
+        "e6_1800rpm_coupled_fd.toml",
+        fmus,
+        &|t| t,
+        &[("bearing_front.n_theta", "144"), ("bearing_front.n_z", "32"), ("bearing_rear.n_theta", "144"), ("bearing_rear.n_z", "32")],
+    );
+    for (k, (d, at)) in deviations(&fd[0], &fine, "bearing").iter().enumerate() {
+        println!("finite-width 72 x 16 vs 144 x 32 grid: {} within {d:.1e} (worst: {at}; films of the bearings only)", what[k]);
     }
 }
 
@@ -157,12 +287,14 @@ fn main() {
                 }
             }
         }
-        for h in ["2e-6", "1e-6"] {
+        // Fixed steps of the explicit scenario (the unit cost a user of another master sees).
+        for h in ["2e-6", "1e-6"].into_iter().filter(|_| file == "e6_1800rpm.toml") {
             let label = format!("{file} fixed {h} s");
             // Fixed step: no rtol line (absent = fixed step, contract).
             let edit = move |t: String| {
                 t.lines()
-                    .filter(|l| !l.starts_with("rtol") && !l.starts_with("atol"))
+                    // and the keys that only error control takes (the scenario refuses them without rtol)
+                    .filter(|l| !["rtol", "atol", "on_jump", "safety", "max_growth", "max_shrink", "jump_resolution"].iter().any(|k| l.starts_with(k)))
                     .map(|l| if l.starts_with("step =") { format!("step = {h}") } else { l.to_string() })
                     .collect::<Vec<_>>()
                     .join("\n")
@@ -172,13 +304,18 @@ fn main() {
             }
         }
     }
-    let reference = runs.iter().find(|r| r.label == "e6_1800rpm.toml rtol 1e-5").map(|r| r.mb2_y.clone()).unwrap_or_default();
+    let (ref_t, reference) = runs.iter().find(|r| r.label == "e6_1800rpm.toml rtol 1e-5").map(|r| (r.t.clone(), r.mb2_y.clone())).unwrap_or_default();
     let range = reference.iter().cloned().fold(f64::MIN, f64::max) - reference.iter().cloned().fold(f64::MAX, f64::min);
+    // the reference at time t, linear between its output points (the runs' grids differ)
+    let at = |t: f64| -> Option<f64> {
+        let k = ref_t.windows(2).position(|w| w[0] <= t && t <= w[1])?;
+        let (t0, t1) = (ref_t[k], ref_t[k + 1]);
+        Some(reference[k] + if t1 > t0 { (t - t0) / (t1 - t0) * (reference[k + 1] - reference[k]) } else { 0.0 })
+    };
     println!("| run | macro steps per cycle | rejected | wall time per cycle [s] | x real time | max dev. of mb2_y / range |");
     println!("|---|---|---|---|---|---|");
     for r in &runs {
-        let n = r.mb2_y.len().min(reference.len());
-        let dev = (0..n).map(|k| (r.mb2_y[k] - reference[k]).abs()).fold(0.0, f64::max) / range.max(1e-300);
+        let dev = r.t.iter().zip(&r.mb2_y).filter_map(|(&t, &y)| Some((y - at(t)?).abs())).fold(0.0, f64::max) / range.max(1e-300);
         println!("| {} | {:.0} | {:.0} | {:.3} | {:.2} | {:.2e} |", r.label, r.steps, r.rejected, r.wall, r.wall / (4.0 * std::f64::consts::PI / 188.49555921538757), dev);
     }
 }
