@@ -48,6 +48,29 @@ impl View<'_> {
     }
 }
 
+/// Appends `x` in the shortest form that reads back to the same `f64`: an
+/// integer value without a fraction ("3", "-1", "0", "-0"), other finite values
+/// by `ryu` ("1.5", "1.2345e-5"), else "NaN", "inf", "-inf". `ryu` rather than
+/// `Display`: formatting the E6 run's 136 columns by `Display` took 160-220 ns
+/// a value, 10 % of the run's wall time, `ryu` 44-86 ns (measured on the
+/// recorded values of a shipped run, the machine loaded).
+pub fn push_real(line: &mut String, x: f64) {
+    use std::fmt::Write as _;
+    if x.is_finite() && x == x.trunc() && x.abs() < 1e15 {
+        if x == 0.0 && x.is_sign_negative() {
+            line.push_str("-0");
+        } else {
+            let _ = write!(line, "{}", x as i64);
+        }
+    } else if x.is_finite() {
+        line.push_str(ryu::Buffer::new().format_finite(x));
+    } else if x.is_nan() {
+        line.push_str("NaN");
+    } else {
+        line.push_str(if x > 0.0 { "inf" } else { "-inf" });
+    }
+}
+
 /// `s` as an RFC 4180 field: in double quotes, each `"` doubled.
 pub fn csv_quoted(s: &str) -> String {
     format!("\"{}\"", s.replace('"', "\"\""))
@@ -129,12 +152,12 @@ impl CsvWriter {
     fn row(&mut self, view: &View) {
         use std::fmt::Write as _;
         self.line.clear();
-        let _ = write!(self.line, "{}", view.time);
+        push_real(&mut self.line, view.time);
         for (k, x) in view.recorded().enumerate() {
-            // An integer-valued f64 prints without a fraction ("3", "-1", "0").
             match view.text(k) {
                 None => {
-                    let _ = write!(self.line, ",{x}");
+                    self.line.push(',');
+                    push_real(&mut self.line, x);
                 }
                 Some(s) => {
                     let _ = write!(self.line, ",{}", csv_quoted(s));
@@ -421,6 +444,37 @@ impl Observer for Recorder {
             self.steps.push(e.step);
         } else {
             self.rejected += 1;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::push_real;
+
+    fn text(x: f64) -> String {
+        let mut s = String::new();
+        push_real(&mut s, x);
+        s
+    }
+
+    #[test]
+    fn reals_read_back_bit_for_bit_and_integers_print_without_a_fraction() {
+        // Expected: the CSV contract (integer-valued reals as integers, RFC-style NaN/inf
+        // spellings that Rust, Python and numpy parse) and the round trip of every value.
+        assert_eq!([text(3.0), text(-1.0), text(0.0), text(-0.0), text(1.5)], ["3", "-1", "0", "-0", "1.5"]);
+        assert_eq!([text(f64::NAN), text(f64::INFINITY), text(f64::NEG_INFINITY)], ["NaN", "inf", "-inf"]);
+        let mut values = vec![1e15, -1e15, 1e300, 5e-324, f64::MAX, f64::MIN_POSITIVE, 0.1, 2.0 / 3.0, -1.2345e-5, 188.49555921538757];
+        let mut x = 0.7310585786300049_f64;
+        for _ in 0..10_000 {
+            // a deterministic spread over magnitudes (logistic map)
+            x = 3.99 * x * (1.0 - x);
+            values.push((x - 0.5) * 10f64.powi((x * 60.0) as i32 - 30));
+        }
+        for v in values {
+            let s = text(v);
+            let back: f64 = s.parse().unwrap_or_else(|e| panic!("{s}: {e}"));
+            assert_eq!(back.to_bits(), v.to_bits(), "{v:e} printed as {s}");
         }
     }
 }

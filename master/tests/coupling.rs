@@ -234,7 +234,7 @@ fn without_coupling_the_directional_derivatives_are_never_called() {
     let stats = m.call_stats();
     assert!(stats
         .iter()
-        .all(|(_, s)| !s.counts.contains_key("fmi2GetDirectionalDerivative")));
+        .all(|(_, s)| s.count("fmi2GetDirectionalDerivative").is_none()));
     // With the coupling: one call per known (x1, v1) and step on m2, one extra SetReal on m1.
     let sys = system(
         dir.path(),
@@ -244,7 +244,7 @@ fn without_coupling_the_directional_derivatives_are_never_called() {
         cosim::algorithm::Master::new(&sys, cosim::run::scenario_mode(&sys), false).unwrap();
     let o = m.run(&mut []);
     let stats = m.call_stats();
-    let count = |u: usize, f: &str| stats[u].1.counts.get(f).copied().unwrap_or(0);
+    let count = |u: usize, f: &str| stats[u].1.count(f).unwrap_or(0);
     assert_eq!(count(1, "fmi2GetDirectionalDerivative"), 2 * o.macro_steps);
     assert_eq!(count(0, "fmi2GetDirectionalDerivative"), 0);
 }

@@ -125,9 +125,9 @@ fn fmi3_directional_derivatives_serve_coupling_as_fmi2() {
     assert_eq!((o2.macro_steps, o2.rejected_steps), (o3.macro_steps, o3.rejected_steps));
     assert_close("coupling", &r2, &r3, ROUNDING_CONTROLLED);
     let stats = m.call_stats();
-    let dd = stats[1].1.counts.get("fmi3GetDirectionalDerivative").copied().unwrap_or(0);
+    let dd = stats[1].1.count("fmi3GetDirectionalDerivative").unwrap_or(0);
     assert!(dd >= 2 * o3.macro_steps, "{dd} directional derivatives for {} steps", o3.macro_steps);
-    assert!(stats[0].1.counts.contains_key("fmi3DoStep") && stats[1].1.counts.contains_key("fmi3GetFMUState"));
+    assert!(stats[0].1.count("fmi3DoStep").is_some() && stats[1].1.count("fmi3GetFMUState").is_some());
 }
 
 /// Two `test_types` units a -> b, every type connected: FMI 3.0, FMI 2.0 and

@@ -211,7 +211,7 @@ fn run_counted(sys: &System) -> (Outcome, Recorder, Calls) {
     let mut rec = Recorder::default();
     let o = m.run(&mut [&mut rec]);
     m.terminate_all();
-    let calls = m.call_stats().into_iter().map(|(n, s)| (n, s.counts)).collect();
+    let calls = m.call_stats().into_iter().map(|(n, s)| (n, s.counts())).collect();
     (o, rec, calls)
 }
 

@@ -229,7 +229,7 @@ fn call_counts_snapshot_for_ten_fixed_jacobi_steps() {
     let o = m.run(&mut []);
     assert_eq!(o.macro_steps, 10);
     let stats = m.call_stats();
-    let count = |u: usize, f: &str| stats[u].1.counts.get(f).copied().unwrap_or(0);
+    let count = |u: usize, f: &str| stats[u].1.count(f).unwrap_or(0);
     let expect = [
         ("fmi2SetupExperiment", 1, 1),
         ("fmi2EnterInitializationMode", 1, 1),

@@ -213,10 +213,10 @@ fn adaptive_settling_runs_until_two_cycles_agree_or_says_it_did_not() {
 /// A figure the README quotes from a run, against the run. `digit` is the
 /// value of the figure's last printed digit (10 for "5800 N", 0.1 for "35.0
 /// bar"). Tolerance: half that digit (the README's rounding) plus 1e-4 of the
-/// value, the run's own accuracy (the coupled and explicit scenarios give the
-/// same numbers to 0.01 %; at rtol 1e-4 the coupled run is within 6e-6 of the
-/// rtol 1e-5 one, README "Benchmarks"), which covers a different platform's
-/// round-off moving the step sequence. These are **regression pins** (the
+/// value, which covers a different platform's round-off moving the step
+/// sequence (the run's own accuracy is coarser, and not what a pin checks: the
+/// shipped coupled run is within 6e-4 of the explicit rtol 1e-5 run, README
+/// "Benchmarks"). These are **regression pins** (the
 /// values were read off this run to write the README): a physics change that
 /// moves a figure beyond its printed rounding fails here and means a README
 /// update. The independent checks of the same run are the energy balance
