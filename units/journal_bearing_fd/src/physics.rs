@@ -315,6 +315,14 @@ fn interleave(nt: usize) -> Vec<usize> {
 }
 
 /// Symmetric banded matrix (lower band) with its Cholesky factorisation in place.
+///
+/// Stored by columns: column `j` holds rows `j ..= j + bw` contiguously (entries
+/// past `n` are padding), so the factorisation is right-looking (each finished
+/// column updates the trailing band by contiguous, independent multiply-subtracts)
+/// and the forward solve is a sequence of contiguous updates. Each entry receives
+/// exactly the operations of the row-oriented (dot product) Cholesky in the same
+/// order (`a_ij - l_i0 l_j0 - l_i1 l_j1 - ...`, `k` increasing), so the factor and
+/// the solutions are bit for bit those of the row-oriented code (tested against it).
 #[derive(Clone, Debug, Default)]
 struct Band {
     n: usize,
@@ -323,17 +331,19 @@ struct Band {
 }
 
 impl Band {
-    /// Zero `n x n` with bandwidth `bw`, reusing the allocation.
+    /// Zero `n x n` with bandwidth `bw` (rounded up to 8 or 16, the widths with
+    /// fixed-size kernels: the extra band entries are zero and stay exactly zero,
+    /// so they change no result), reusing the allocation.
     fn reset(&mut self, n: usize, bw: usize) {
         self.n = n;
-        self.bw = bw;
+        self.bw = if bw <= 8 { 8 } else if bw <= 16 { 16 } else { bw };
         self.a.clear();
-        self.a.resize(n * (bw + 1), 0.0);
+        self.a.resize(n * (self.bw + 1), 0.0);
     }
     #[inline]
     fn at(&self, i: usize, j: usize) -> usize {
-        // row i, column j in [i - bw, i]
-        i * (self.bw + 1) + j + self.bw - i
+        // row i in [j, j + bw] of column j
+        j * (self.bw + 1) + i - j
     }
     fn add(&mut self, i: usize, j: usize, v: f64) {
         let (i, j) = if i >= j { (i, j) } else { (j, i) };
@@ -343,64 +353,156 @@ impl Band {
     /// In-place Cholesky `A = L L^T`, the diagonal of `L` stored as its
     /// reciprocal (the solves multiply; divisions dominated the small band); false
     /// if not positive definite.
-    /// Row `i` holds columns `i - bw ..= i` contiguously, so the inner products are slice dots.
     fn factor(&mut self) -> bool {
-        let (n, bw) = (self.n, self.bw);
-        let w = bw + 1;
-        for i in 0..n {
-            let i0 = i.saturating_sub(bw);
-            let (done, rest) = self.a.split_at_mut(i * w);
-            let row_i = &mut rest[..w];
-            // off-diagonal entries L[i][j], j = i0 .. i-1
-            for j in i0..i {
-                let row_j = &done[j * w..(j + 1) * w];
-                // common columns k in i0 .. j-1
-                // column k sits at row_i[k + bw - i] and row_j[k + bw - j]
-                let (ki, kj) = (i0 + bw - i, i0 + bw - j);
-                let len = j - i0;
-                let pij = j + bw - i;
-                let mut s = row_i[pij];
-                let (ri, rj) = (&row_i[ki..ki + len], &row_j[kj..kj + len]);
-                for (x, y) in ri.iter().zip(rj) {
-                    s -= x * y;
-                }
-                row_i[pij] = s * row_j[bw];
-            }
-            let mut d = row_i[bw];
-            for x in &row_i[i0 + bw - i..bw] {
-                d -= x * x;
-            }
-            // also catches NaN
-            if d.is_nan() || d <= 0.0 {
-                return false;
-            }
-            row_i[bw] = 1.0 / d.sqrt();
+        match self.bw {
+            8 => factor_w::<9>(&mut self.a, self.n),
+            16 => factor_w::<17>(&mut self.a, self.n),
+            bw => (0..self.n).all(|k| factor_column(&mut self.a, bw + 1, k, bw.min(self.n - 1 - k))),
         }
-        true
     }
     fn solve(&self, x: &mut [f64]) {
-        let (n, bw) = (self.n, self.bw);
-        let w = bw + 1;
-        for i in 0..n {
-            let i0 = i.saturating_sub(bw);
-            let row = &self.a[i * w..(i + 1) * w];
-            let mut s = x[i];
-            for (l, xk) in row[i0 + bw - i..bw].iter().zip(&x[i0..i]) {
-                s -= l * xk;
-            }
-            x[i] = s * row[bw];
-        }
-        for i in (0..n).rev() {
-            let xi = x[i] * self.a[i * w + bw];
-            x[i] = xi;
-            // subtract column i of L^T from the rows above: x[k] -= L[i][k] x[i]
-            let i0 = i.saturating_sub(bw);
-            let row = &self.a[i * w..(i + 1) * w];
-            for (xk, l) in x[i0..i].iter_mut().zip(&row[i0 + bw - i..bw]) {
-                *xk -= l * xi;
+        match self.bw {
+            8 => solve_w::<9>(&self.a, x, self.n),
+            16 => solve_w::<17>(&self.a, x, self.n),
+            bw => {
+                let w = bw + 1;
+                for k in 0..self.n {
+                    forward_column(&self.a, w, x, k, bw.min(self.n - 1 - k));
+                }
+                for k in (0..self.n).rev() {
+                    backward_column(&self.a, w, x, k, bw.min(self.n - 1 - k));
+                }
             }
         }
     }
+}
+
+/// [`Band::factor`] for band storage width `W` (bandwidth `W - 1`): the full
+/// columns with the constant length (unrolled), the last ones generic.
+fn factor_w<const W: usize>(a: &mut [f64], n: usize) -> bool {
+    for k in 0..n {
+        let ok = if k + W <= n { factor_column_full::<W>(a, k) } else { factor_column(a, W, k, n - 1 - k) };
+        if !ok {
+            return false;
+        }
+    }
+    true
+}
+
+/// [`Band::solve`] for band storage width `W`, as [`factor_w`].
+fn solve_w<const W: usize>(a: &[f64], x: &mut [f64], n: usize) {
+    for k in 0..n {
+        if k + W <= n {
+            forward_column_full::<W>(a, x, k)
+        } else {
+            forward_column(a, W, x, k, n - 1 - k)
+        }
+    }
+    for k in (0..n).rev() {
+        if k + W <= n {
+            backward_column_full::<W>(a, x, k)
+        } else {
+            backward_column(a, W, x, k, n - 1 - k)
+        }
+    }
+}
+
+/// [`factor_column`] with the full length `W - 1` (columns `k .. k + W` exist), on
+/// fixed-size arrays (no bounds checks, unrolled).
+#[inline(always)]
+fn factor_column_full<const W: usize>(a: &mut [f64], k: usize) -> bool {
+    let (colk, rest) = a[k * W..(k + W) * W].split_at_mut(W);
+    let colk: &mut [f64; W] = colk.try_into().expect("W entries");
+    let d = colk[0];
+    // also catches NaN
+    if d.is_nan() || d <= 0.0 {
+        return false;
+    }
+    let r = 1.0 / d.sqrt();
+    colk[0] = r;
+    for x in &mut colk[1..] {
+        *x *= r;
+    }
+    for (jj, cj) in rest.chunks_exact_mut(W).enumerate() {
+        let jj = jj + 1;
+        let ljk = colk[jj];
+        for t in 0..W - jj {
+            cj[t] -= colk[jj + t] * ljk;
+        }
+    }
+    true
+}
+
+/// [`forward_column`] with the full length `W - 1`.
+#[inline(always)]
+fn forward_column_full<const W: usize>(a: &[f64], x: &mut [f64], k: usize) {
+    let col: &[f64; W] = a[k * W..(k + 1) * W].try_into().expect("W entries");
+    let xs: &mut [f64; W] = (&mut x[k..k + W]).try_into().expect("W entries");
+    let xk = xs[0] * col[0];
+    xs[0] = xk;
+    for t in 1..W {
+        xs[t] -= col[t] * xk;
+    }
+}
+
+/// [`backward_column`] with the full length `W - 1`.
+#[inline(always)]
+fn backward_column_full<const W: usize>(a: &[f64], x: &mut [f64], k: usize) {
+    let col: &[f64; W] = a[k * W..(k + 1) * W].try_into().expect("W entries");
+    let xs: &mut [f64; W] = (&mut x[k..k + W]).try_into().expect("W entries");
+    let mut s = xs[0];
+    for t in (1..W).rev() {
+        s -= col[t] * xs[t];
+    }
+    xs[0] = s * col[0];
+}
+
+/// Column `k` of the right-looking Cholesky (storage width `w`, rows `k + 1 ..= k + len`
+/// below the diagonal): scale it by the reciprocal root of its pivot, then
+/// `a_ij -= l_ik l_jk` for `k < j <= i <= k + len`. False if the pivot is not positive.
+#[inline(always)]
+fn factor_column(a: &mut [f64], w: usize, k: usize, len: usize) -> bool {
+    let (colk, rest) = a[k * w..].split_at_mut(w);
+    let d = colk[0];
+    // also catches NaN
+    if d.is_nan() || d <= 0.0 {
+        return false;
+    }
+    let r = 1.0 / d.sqrt();
+    colk[0] = r;
+    for x in &mut colk[1..=len] {
+        *x *= r;
+    }
+    for jj in 1..=len {
+        let ljk = colk[jj];
+        let cj = &mut rest[(jj - 1) * w..(jj - 1) * w + (len - jj + 1)];
+        for (x, &lik) in cj.iter_mut().zip(&colk[jj..=len]) {
+            *x -= lik * ljk;
+        }
+    }
+    true
+}
+
+/// Step `k` of `L y = b` by columns: `y_k = x_k / l_kk`, then `x_i -= l_ik y_k` below.
+#[inline(always)]
+fn forward_column(a: &[f64], w: usize, x: &mut [f64], k: usize, len: usize) {
+    let col = &a[k * w..k * w + len + 1];
+    let xk = x[k] * col[0];
+    x[k] = xk;
+    for (xi, &l) in x[k + 1..=k + len].iter_mut().zip(&col[1..]) {
+        *xi -= l * xk;
+    }
+}
+
+/// Step `k` of `L^T x = y`: `x_k = (y_k - sum_i l_ik x_i) / l_kk`, `i` decreasing.
+#[inline(always)]
+fn backward_column(a: &[f64], w: usize, x: &mut [f64], k: usize, len: usize) {
+    let col = &a[k * w..k * w + len + 1];
+    let mut s = x[k];
+    for (xi, &l) in x[k + 1..=k + len].iter().zip(&col[1..]).rev() {
+        s -= l * xi;
+    }
+    x[k] = s * col[0];
 }
 
 /// NONE in [`Ordering::map`]: a cavitated node, not an unknown.
@@ -863,4 +965,159 @@ pub fn evaluate(params: &FdParams, field: &mut Field, x: f64, y: f64, vx: f64, v
 /// A cold-start evaluation (fresh zero field): the pure function of the state.
 pub fn evaluate_cold(params: &FdParams, x: f64, y: f64, vx: f64, vy: f64, omega: f64) -> BearingOutputs {
     evaluate(params, &mut Field::default(), x, y, vx, vy, omega).0
+}
+
+#[cfg(test)]
+mod band_tests {
+    use super::Band;
+
+    /// The row-oriented (dot product) banded Cholesky this crate used before
+    /// the column-oriented [`Band`]: the reference it must match bit for bit.
+    #[derive(Clone, Debug, Default)]
+    struct RowBand {
+        n: usize,
+        bw: usize,
+        a: Vec<f64>,
+    }
+
+    impl RowBand {
+        /// Zero `n x n` with bandwidth `bw`, reusing the allocation.
+        fn reset(&mut self, n: usize, bw: usize) {
+            self.n = n;
+            self.bw = bw;
+            self.a.clear();
+            self.a.resize(n * (bw + 1), 0.0);
+        }
+        #[inline]
+        fn at(&self, i: usize, j: usize) -> usize {
+            // row i, column j in [i - bw, i]
+            i * (self.bw + 1) + j + self.bw - i
+        }
+        fn add(&mut self, i: usize, j: usize, v: f64) {
+            let (i, j) = if i >= j { (i, j) } else { (j, i) };
+            let k = self.at(i, j);
+            self.a[k] += v;
+        }
+        /// In-place Cholesky `A = L L^T`, the diagonal of `L` stored as its
+        /// reciprocal (the solves multiply; divisions dominated the small band); false
+        /// if not positive definite.
+        /// Row `i` holds columns `i - bw ..= i` contiguously, so the inner products are slice dots.
+        fn factor(&mut self) -> bool {
+            let (n, bw) = (self.n, self.bw);
+            let w = bw + 1;
+            for i in 0..n {
+                let i0 = i.saturating_sub(bw);
+                let (done, rest) = self.a.split_at_mut(i * w);
+                let row_i = &mut rest[..w];
+                // off-diagonal entries L[i][j], j = i0 .. i-1
+                for j in i0..i {
+                    let row_j = &done[j * w..(j + 1) * w];
+                    // common columns k in i0 .. j-1
+                    // column k sits at row_i[k + bw - i] and row_j[k + bw - j]
+                    let (ki, kj) = (i0 + bw - i, i0 + bw - j);
+                    let len = j - i0;
+                    let pij = j + bw - i;
+                    let mut s = row_i[pij];
+                    let (ri, rj) = (&row_i[ki..ki + len], &row_j[kj..kj + len]);
+                    for (x, y) in ri.iter().zip(rj) {
+                        s -= x * y;
+                    }
+                    row_i[pij] = s * row_j[bw];
+                }
+                let mut d = row_i[bw];
+                for x in &row_i[i0 + bw - i..bw] {
+                    d -= x * x;
+                }
+                // also catches NaN
+                if d.is_nan() || d <= 0.0 {
+                    return false;
+                }
+                row_i[bw] = 1.0 / d.sqrt();
+            }
+            true
+        }
+        fn solve(&self, x: &mut [f64]) {
+            let (n, bw) = (self.n, self.bw);
+            let w = bw + 1;
+            for i in 0..n {
+                let i0 = i.saturating_sub(bw);
+                let row = &self.a[i * w..(i + 1) * w];
+                let mut s = x[i];
+                for (l, xk) in row[i0 + bw - i..bw].iter().zip(&x[i0..i]) {
+                    s -= l * xk;
+                }
+                x[i] = s * row[bw];
+            }
+            for i in (0..n).rev() {
+                let xi = x[i] * self.a[i * w + bw];
+                x[i] = xi;
+                // subtract column i of L^T from the rows above: x[k] -= L[i][k] x[i]
+                let i0 = i.saturating_sub(bw);
+                let row = &self.a[i * w..(i + 1) * w];
+                for (xk, l) in x[i0..i].iter_mut().zip(&row[i0 + bw - i..bw]) {
+                    *xk -= l * xi;
+                }
+            }
+        }
+    }
+
+
+    /// A random symmetric positive definite band matrix (diagonally dominant,
+    /// a fraction of the band entries zero as the free-node matrices have).
+    fn fill(n: usize, bw: usize, seed: u64) -> Vec<(usize, usize, f64)> {
+        let mut state = seed;
+        let mut rnd = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut e = Vec::new();
+        for i in 0..n {
+            e.push((i, i, 2.0 * bw as f64 + 1.0 + rnd()));
+            for j in i.saturating_sub(bw)..i {
+                let v = rnd();
+                if v > 0.3 {
+                    e.push((i, j, -(v - 0.3)));
+                }
+            }
+        }
+        e
+    }
+
+    #[test]
+    fn column_cholesky_is_bit_identical_to_the_row_oriented_one() {
+        for (n, bw) in [(1, 8), (5, 8), (9, 8), (40, 3), (350, 8), (30, 16), (17, 16), (200, 16), (120, 20)] {
+            let entries = fill(n, bw, (n * 31 + bw) as u64);
+            let (mut col, mut row) = (Band::default(), RowBand::default());
+            col.reset(n, bw);
+            row.reset(n, bw);
+            for &(i, j, v) in &entries {
+                col.add(i, j, v);
+                row.add(i, j, v);
+            }
+            assert!(col.factor() && row.factor());
+            for i in 0..n {
+                for j in i.saturating_sub(bw)..=i {
+                    assert_eq!(col.a[col.at(i, j)].to_bits(), row.a[row.at(i, j)].to_bits(), "n {n} bw {bw} L[{i}][{j}]");
+                }
+            }
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin() + 0.1).collect();
+            let (mut xc, mut xr) = (b.clone(), b.clone());
+            col.solve(&mut xc);
+            row.solve(&mut xr);
+            assert_eq!(xc.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), xr.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), "n {n} bw {bw}");
+            // and it solves: A x = b
+            for i in 0..n {
+                let ax: f64 = entries.iter().map(|&(r, c, v)| if r == i { v * xc[c] } else if c == i && r != c { v * xc[r] } else { 0.0 }).sum();
+                assert!((ax - b[i]).abs() < 1e-12 * (1.0 + b[i].abs()), "n {n} bw {bw} row {i}: {ax} vs {}", b[i]);
+            }
+        }
+        // not positive definite: refused
+        let mut col = Band::default();
+        col.reset(3, 1);
+        col.add(0, 0, 1.0);
+        col.add(1, 0, 2.0);
+        col.add(1, 1, 1.0);
+        col.add(2, 2, 1.0);
+        assert!(!col.factor());
+    }
 }
