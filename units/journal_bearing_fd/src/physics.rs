@@ -184,6 +184,58 @@ pub struct Field {
     /// `key` (a cache for the linearisation, [`force_jacobian`]; never serialised).
     #[serde(skip)]
     factor: Option<Factor>,
+    /// The grid's trigonometry (a function of `n_theta` only, computed once; never serialised).
+    #[serde(skip)]
+    grid: Option<std::sync::Arc<Grid>>,
+}
+
+impl Field {
+    /// The [`Grid`] for `nt` columns, computed on first use.
+    fn grid(&mut self, nt: usize) -> std::sync::Arc<Grid> {
+        if self.grid.as_ref().is_some_and(|g| g.cos_t.len() != nt) {
+            self.grid = None;
+        }
+        self.grid.get_or_insert_with(|| std::sync::Arc::new(Grid::new(nt))).clone()
+    }
+}
+
+/// The trigonometric values of the grid that the coefficients, sources and
+/// load sums use, per column `i` (`t = i dt`, `dt = 2 pi / n_theta`), each
+/// computed by the same expression as where it is used, so tabulating them
+/// changes no result.
+#[derive(Clone, Debug, Default)]
+struct Grid {
+    /// `cos t`, `cos(t - dt/2)`, `cos(t + dt/2)`: the film at the node and faces.
+    cos_t: Vec<f64>,
+    cos_tm: Vec<f64>,
+    cos_tp: Vec<f64>,
+    /// [`cell_averages`] of `sin` and `cos` over the cell.
+    s_avg: Vec<f64>,
+    c_avg: Vec<f64>,
+    /// `(sin t, cos t)` as `sin_cos` gives them (the load sums).
+    sin_f: Vec<f64>,
+    cos_f: Vec<f64>,
+}
+
+impl Grid {
+    fn new(nt: usize) -> Grid {
+        let dt = 2.0 * PI / nt as f64;
+        let mut g = Grid::default();
+        for i in 0..nt {
+            let t = i as f64 * dt;
+            let (tm, tp) = (t - 0.5 * dt, t + 0.5 * dt);
+            g.cos_t.push(t.cos());
+            g.cos_tm.push(tm.cos());
+            g.cos_tp.push(tp.cos());
+            let (s_avg, c_avg) = cell_averages(t, dt);
+            g.s_avg.push(s_avg);
+            g.c_avg.push(c_avg);
+            let (st, ct) = t.sin_cos();
+            g.sin_f.push(st);
+            g.cos_f.push(ct);
+        }
+        g
+    }
 }
 
 /// Fields are equal when their solutions are (the kept factor is a cache).
@@ -226,20 +278,18 @@ struct Coeffs {
     src: Vec<f64>,
 }
 
-fn coefficients(params: &FdParams, eps: f64, a: f64, b: f64) -> Coeffs {
+fn coefficients(params: &FdParams, g: &Grid, eps: f64, a: f64, b: f64) -> Coeffs {
     let nt = params.n_theta;
     let dt = 2.0 * PI / nt as f64;
     let dz = params.length / params.radius / params.n_z as f64;
     let mut k = Coeffs { ae: vec![0.0; nt], aw: vec![0.0; nt], az: vec![0.0; nt], src: vec![0.0; nt] };
+    // h of the cosine at the node or face
+    let h = |c: f64| 1.0 + eps * c;
     for i in 0..nt {
-        let t = i as f64 * dt;
-        let (tm, tp) = (t - 0.5 * dt, t + 0.5 * dt);
-        let h = |x: f64| 1.0 + eps * x.cos();
-        k.ae[i] = h(tp).powi(3) / (dt * dt);
-        k.aw[i] = h(tm).powi(3) / (dt * dt);
-        k.az[i] = h(t).powi(3) / (dz * dz);
-        let (s_avg, c_avg) = cell_averages(t, dt);
-        k.src[i] = 6.0 * (a * s_avg - b * c_avg);
+        k.ae[i] = h(g.cos_tp[i]).powi(3) / (dt * dt);
+        k.aw[i] = h(g.cos_tm[i]).powi(3) / (dt * dt);
+        k.az[i] = h(g.cos_t[i]).powi(3) / (dz * dz);
+        k.src[i] = 6.0 * (a * g.s_avg[i] - b * g.c_avg[i]);
     }
     k
 }
@@ -251,17 +301,17 @@ fn cell_averages(t: f64, dt: f64) -> (f64, f64) {
 }
 
 /// `d/d eps` of the conductances of [`coefficients`] (`d H^3 = 3 H^2 cos theta`), source zero.
-fn coefficients_deps(params: &FdParams, eps: f64) -> Coeffs {
+fn coefficients_deps(params: &FdParams, g: &Grid, eps: f64) -> Coeffs {
     let nt = params.n_theta;
     let dt = 2.0 * PI / nt as f64;
     let dz = params.length / params.radius / params.n_z as f64;
-    let dh3 = |x: f64| 3.0 * (1.0 + eps * x.cos()).powi(2) * x.cos();
+    // of the cosine at the node or face
+    let dh3 = |c: f64| 3.0 * (1.0 + eps * c).powi(2) * c;
     let mut k = Coeffs { ae: vec![0.0; nt], aw: vec![0.0; nt], az: vec![0.0; nt], src: vec![0.0; nt] };
     for i in 0..nt {
-        let t = i as f64 * dt;
-        k.ae[i] = dh3(t + 0.5 * dt) / (dt * dt);
-        k.aw[i] = dh3(t - 0.5 * dt) / (dt * dt);
-        k.az[i] = dh3(t) / (dz * dz);
+        k.ae[i] = dh3(g.cos_tp[i]) / (dt * dt);
+        k.aw[i] = dh3(g.cos_tm[i]) / (dt * dt);
+        k.az[i] = dh3(g.cos_t[i]) / (dz * dz);
     }
     k
 }
@@ -289,7 +339,7 @@ pub fn solve_field(params: &FdParams, eps: f64, a: f64, b: f64, field: &mut Fiel
         return SolveStats { sweeps: 0, converged: true };
     }
     field.key = None;
-    let k = coefficients(params, eps, a, b);
+    let k = coefficients(params, &field.grid(nt), eps, a, b);
     if !params.use_psor {
         let stats = active_set(params, &k, field);
         if stats.converged {
@@ -776,8 +826,16 @@ pub fn field_forces(params: &FdParams, eta: f64, s: f64, field: &Field) -> (f64,
     let dt = 2.0 * PI / nt as f64;
     let dz = params.length / params.radius / params.n_z as f64;
     let (mut sc, mut ss, mut pm): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    let local;
+    let g = match field.grid.as_deref() {
+        Some(g) if g.cos_t.len() == nt => g,
+        _ => {
+            local = Grid::new(nt);
+            &local
+        }
+    };
     for i in 0..nt {
-        let (st, ct) = (i as f64 * dt).sin_cos();
+        let (st, ct) = (g.sin_f[i], g.cos_f[i]);
         let mut col = 0.0;
         for j in 0..m {
             let v = field.p[i * m + j];
@@ -840,9 +898,10 @@ fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) ->
         return None;
     }
     let [eps, a, b] = key;
+    let g = field.grid(nt);
     if field.factor.is_none() {
         let (mut band, mut rhs, ord) = (Band::default(), Vec::new(), Ordering::for_set(params, &field.cavitated));
-        assemble_free(&coefficients(params, eps, a, b), nt, m, &ord, &mut band, &mut rhs);
+        assemble_free(&coefficients(params, &g, eps, a, b), nt, m, &ord, &mut band, &mut rhs);
         if !band.factor() {
             return None;
         }
@@ -852,11 +911,11 @@ fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) ->
     let dt = 2.0 * PI / nt as f64;
     let dz = params.length / params.radius / params.n_z as f64;
     let mut dkp = vec![0.0; n];
-    apply_free(&coefficients_deps(params, eps), cav, nt, m, &field.p, &mut dkp);
+    apply_free(&coefficients_deps(params, &g, eps), cav, nt, m, &field.p, &mut dkp);
     // Right-hand sides in band order: S_a, S_b (as assemble_free scales the source), -(dK/deps) P.
     let mut rhs = [vec![0.0; ord.n], vec![0.0; ord.n], vec![0.0; ord.n]];
     for i in 0..nt {
-        let (s_avg, c_avg) = cell_averages(i as f64 * dt, dt);
+        let (s_avg, c_avg) = (g.s_avg[i], g.c_avg[i]);
         for j in 0..m {
             let q = i * m + j;
             let r = ord.map[q];
@@ -874,7 +933,7 @@ fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) ->
     }
     let mut d = ([0.0; 3], [0.0; 3]);
     for i in 0..nt {
-        let (st, ct) = (i as f64 * dt).sin_cos();
+        let (st, ct) = (g.sin_f[i], g.cos_f[i]);
         for j in 0..m {
             let r = ord.map[i * m + j];
             if r == NONE {
@@ -1119,5 +1178,33 @@ mod band_tests {
         col.add(1, 1, 1.0);
         col.add(2, 2, 1.0);
         assert!(!col.factor());
+    }
+}
+
+#[cfg(test)]
+mod grid_tests {
+    use super::*;
+
+    /// The tabulated trigonometry is the direct evaluation bit for bit, and the
+    /// cell averages are those of sin and cos (closed form: `sin(dt/2) / (dt/2)` times the node value).
+    #[test]
+    fn grid_tables_are_the_direct_values() {
+        for nt in [8, 72, 144] {
+            let g = Grid::new(nt);
+            let dt = 2.0 * PI / nt as f64;
+            let sinc = (0.5 * dt).sin() / (0.5 * dt);
+            for i in 0..nt {
+                let t = i as f64 * dt;
+                assert_eq!(g.cos_t[i].to_bits(), t.cos().to_bits());
+                assert_eq!(g.cos_tm[i].to_bits(), (t - 0.5 * dt).cos().to_bits());
+                assert_eq!(g.cos_tp[i].to_bits(), (t + 0.5 * dt).cos().to_bits());
+                assert_eq!((g.sin_f[i].to_bits(), g.cos_f[i].to_bits()), (t.sin().to_bits(), t.cos().to_bits()));
+                assert!((g.s_avg[i] - sinc * t.sin()).abs() < 1e-13 && (g.c_avg[i] - sinc * t.cos()).abs() < 1e-13);
+            }
+        }
+        // the field's cached grid follows the column count
+        let mut f = Field::default();
+        assert_eq!(f.grid(72).cos_t.len(), 72);
+        assert_eq!(f.grid(16).cos_t.len(), 16);
     }
 }
