@@ -180,6 +180,15 @@ pub struct Field {
     /// state restore, which does not carry [`Field::factor`].
     #[serde(default)]
     pub cavitated: Vec<bool>,
+    /// The signed solutions of the last two active-set solves, index as `p`
+    /// (`[last, the one before]`; empty after PSOR or before two solves): the
+    /// pressure at free nodes, the Reynolds residual over the diagonal (`<= 0`)
+    /// at cavitated ones. Their linear extrapolation predicts the cavitated set
+    /// of the next solve (its warm start; the solution does not depend on it).
+    /// Single precision: only their signs matter. Serialised, so a rollback
+    /// repeats the same iterations.
+    #[serde(default)]
+    pub signed: [Vec<f32>; 2],
     /// The banded Cholesky factor of the free-node matrix of the solution for
     /// `key` (a cache for the linearisation, [`force_jacobian`]; never serialised).
     #[serde(skip)]
@@ -350,6 +359,7 @@ pub fn solve_field(params: &FdParams, eps: f64, a: f64, b: f64, field: &mut Fiel
     // PSOR results depend on the tolerance: never cached, and not linearised.
     field.cavitated.clear();
     field.factor = None;
+    field.signed = Default::default();
     psor(params, &k, field, tolerance)
 }
 
@@ -704,10 +714,25 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
     let m = params.rows();
     let n = nt * m;
     let fixed = |i: usize| params.inlet_at_max_film && i == 0;
-    // Warm start: the cavitated set of the last field; a cold (all-zero) field
-    // starts from the Guembel set (cavitated where the source is negative).
+    // Warm start: the cavitated set predicted by the linear extrapolation of the
+    // last two signed solutions, else the cavitated set of the last field; a
+    // cold (all-zero) field starts from the Guembel set (cavitated where the
+    // source is negative).
     let cold = field.p.iter().all(|&v| v == 0.0);
-    let mut cav: Vec<bool> = (0..n).map(|q| if cold { k.src[q / m] < 0.0 } else { field.p[q] <= 0.0 }).collect();
+    let [last, before] = &field.signed;
+    let predict = last.len() == n && before.len() == n;
+    let mut cav: Vec<bool> = (0..n)
+        .map(|q| {
+            if cold {
+                k.src[q / m] < 0.0
+            } else if predict {
+                2.0 * last[q] - before[q] <= 0.0
+            } else {
+                field.p[q] <= 0.0
+            }
+        })
+        .collect();
+    let mut signed = vec![0.0_f32; n];
     for i in 0..nt {
         if fixed(i) {
             for j in 0..m {
@@ -745,14 +770,19 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
                     let pn = if j + 1 < m { x[q + 1] } else { 0.0 };
                     let ps = if j == 0 { pn } else { x[q - 1] };
                     let gs = k.ae[i] * x[ie * m + j] + k.aw[i] * x[iw * m + j] + k.az[i] * (pn + ps) + k.src[i];
-                    let scale = (k.ae[i] + k.aw[i] + 2.0 * k.az[i]) * pmax;
+                    let diag = k.ae[i] + k.aw[i] + 2.0 * k.az[i];
+                    signed[q] = (gs / diag) as f32;
+                    let scale = diag * pmax;
                     if gs > 1e-12 * scale {
                         cav[q] = false;
                         changed = true;
                     }
-                } else if x[q] < -1e-12 * pmax {
-                    cav[q] = true;
-                    changed = true;
+                } else {
+                    signed[q] = x[q] as f32;
+                    if x[q] < -1e-12 * pmax {
+                        cav[q] = true;
+                        changed = true;
+                    }
                 }
             }
         }
@@ -762,6 +792,9 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
             }
             field.cavitated = cav;
             field.factor = Some(Factor { band, ord });
+            let [last, before] = &mut field.signed;
+            std::mem::swap(last, before);
+            *last = signed;
             stats.converged = true;
             return stats;
         }

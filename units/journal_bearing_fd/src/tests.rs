@@ -420,6 +420,44 @@ fn warm_start_gives_the_same_answer_in_fewer_sweeps() {
 }
 
 #[test]
+fn predicted_active_set_gives_the_cold_answer_in_fewer_solves() {
+    // The active-set warm start extrapolates the last two signed solutions:
+    // along an engine-like orbit (steps of 1e-5 s) every solve is bit for bit
+    // the cold solve (the discrete complementarity solution is unique), and it
+    // takes fewer linear solves than warm-starting from the last cavitated set
+    // alone (the prediction dropped before every solve).
+    let p = FdParams::default();
+    let c = p.clearance;
+    let w = 2.0 * std::f64::consts::PI * 30.0;
+    let state = |k: usize| {
+        let t = k as f64 * 1e-5;
+        let (e, e_dot) = (c * (0.35 + 0.25 * (w * t).sin()), c * 0.25 * w * (w * t).cos());
+        let psi = -std::f64::consts::FRAC_PI_2 + 0.8 * (0.5 * w * t).sin();
+        let psi_dot = 0.4 * w * (0.5 * w * t).cos();
+        let (sp, cp) = psi.sin_cos();
+        (e * cp, e * sp, e_dot * cp - e * psi_dot * sp, e_dot * sp + e * psi_dot * cp)
+    };
+    let (mut predicted, mut last_set) = (Field::default(), Field::default());
+    let (mut n_pred, mut n_last) = (0, 0);
+    for k in 0..300 {
+        let (x, y, vx, vy) = state(k);
+        let (o, sp) = evaluate(&p, &mut predicted, x, y, vx, vy, 188.5);
+        last_set.signed = Default::default();
+        let (o_last, sl) = evaluate(&p, &mut last_set, x, y, vx, vy, 188.5);
+        let cold = evaluate_cold(&p, x, y, vx, vy, 188.5);
+        assert!(sp.converged && sl.converged);
+        assert_eq!((o.fx.to_bits(), o.fy.to_bits(), o.torque.to_bits()), (cold.fx.to_bits(), cold.fy.to_bits(), cold.torque.to_bits()), "step {k}");
+        assert_eq!((o_last.fx.to_bits(), o_last.fy.to_bits()), (cold.fx.to_bits(), cold.fy.to_bits()), "step {k}");
+        if k > 0 {
+            n_pred += sp.sweeps;
+            n_last += sl.sweeps;
+        }
+    }
+    // (measured: 299 solves for 299 steps, one each, against 324)
+    assert!(n_pred < n_last && n_pred <= 305, "predicted {n_pred} vs last set {n_last} solves");
+}
+
+#[test]
 fn active_set_and_psor_agree() {
     // Two independent solvers of the same discrete complementarity problem:
     // the active-set direct solution and PSOR to a tight tolerance.
