@@ -421,16 +421,26 @@ impl Band {
         }
     }
     fn solve(&self, x: &mut [f64]) {
+        self.solve_many(&mut [x]);
+    }
+    /// [`Band::solve`] for several right-hand sides at once, column by column
+    /// (the back-substitution's sequential sums of the vectors overlap); each
+    /// vector gets exactly the operations of its own solve.
+    fn solve_many(&self, xs: &mut [&mut [f64]]) {
         match self.bw {
-            8 => solve_w::<9>(&self.a, x, self.n),
-            16 => solve_w::<17>(&self.a, x, self.n),
+            8 => solve_w::<9>(&self.a, xs, self.n),
+            16 => solve_w::<17>(&self.a, xs, self.n),
             bw => {
                 let w = bw + 1;
                 for k in 0..self.n {
-                    forward_column(&self.a, w, x, k, bw.min(self.n - 1 - k));
+                    for x in xs.iter_mut() {
+                        forward_column(&self.a, w, x, k, bw.min(self.n - 1 - k));
+                    }
                 }
                 for k in (0..self.n).rev() {
-                    backward_column(&self.a, w, x, k, bw.min(self.n - 1 - k));
+                    for x in xs.iter_mut() {
+                        backward_column(&self.a, w, x, k, bw.min(self.n - 1 - k));
+                    }
                 }
             }
         }
@@ -450,19 +460,23 @@ fn factor_w<const W: usize>(a: &mut [f64], n: usize) -> bool {
 }
 
 /// [`Band::solve`] for band storage width `W`, as [`factor_w`].
-fn solve_w<const W: usize>(a: &[f64], x: &mut [f64], n: usize) {
+fn solve_w<const W: usize>(a: &[f64], xs: &mut [&mut [f64]], n: usize) {
     for k in 0..n {
-        if k + W <= n {
-            forward_column_full::<W>(a, x, k)
-        } else {
-            forward_column(a, W, x, k, n - 1 - k)
+        for x in xs.iter_mut() {
+            if k + W <= n {
+                forward_column_full::<W>(a, x, k)
+            } else {
+                forward_column(a, W, x, k, n - 1 - k)
+            }
         }
     }
     for k in (0..n).rev() {
-        if k + W <= n {
-            backward_column_full::<W>(a, x, k)
-        } else {
-            backward_column(a, W, x, k, n - 1 - k)
+        for x in xs.iter_mut() {
+            if k + W <= n {
+                backward_column_full::<W>(a, x, k)
+            } else {
+                backward_column(a, W, x, k, n - 1 - k)
+            }
         }
     }
 }
@@ -961,8 +975,9 @@ fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) ->
             rhs[2][r] = -dkp[q];
         }
     }
-    for v in &mut rhs {
-        band.solve(v);
+    {
+        let [r0, r1, r2] = &mut rhs;
+        band.solve_many(&mut [r0, r1, r2]);
     }
     let mut d = ([0.0; 3], [0.0; 3]);
     for i in 0..nt {
@@ -1196,6 +1211,12 @@ mod band_tests {
             let (mut xc, mut xr) = (b.clone(), b.clone());
             col.solve(&mut xc);
             row.solve(&mut xr);
+            // several right-hand sides at once: each as solved alone
+            let (mut m0, mut m1) = (b.clone(), b.iter().map(|v| 1.0 - v).collect::<Vec<_>>());
+            let mut s1 = m1.clone();
+            col.solve(&mut s1);
+            col.solve_many(&mut [&mut m0, &mut m1]);
+            assert!(m0.iter().zip(&xc).chain(m1.iter().zip(&s1)).all(|(u, v)| u.to_bits() == v.to_bits()), "n {n} bw {bw}");
             assert_eq!(xc.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), xr.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), "n {n} bw {bw}");
             // and it solves: A x = b
             for i in 0..n {
