@@ -756,11 +756,13 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
     }
     let mut stats = SolveStats::default();
     let mut x = vec![0.0; n];
-    let Factor { mut band, .. } = field.factor.take().unwrap_or_default();
+    let Factor { mut band, ord: mut kept } = field.factor.take().unwrap_or_default();
     let mut rhs = Vec::new();
     for it in 1..=50 {
         stats.sweeps = it;
-        let ord = Ordering::for_set(params, &cav);
+        // The kept factor's ordering is that of the last solution's set: reused
+        // when the warm start predicts that set again.
+        let ord = if it == 1 && kept.map.len() == n && cav == field.cavitated { std::mem::take(&mut kept) } else { Ordering::for_set(params, &cav) };
         assemble_free(k, nt, m, &ord, &mut band, &mut rhs);
         if !band.factor() {
             return SolveStats { sweeps: it, converged: false };
