@@ -42,8 +42,9 @@
 //! averages of `sin` and `cos`. Default grid 72 x 16 (E6, L/D = 2/3): load
 //! within 1 % of the grid-converged value up to eps = 0.9 (Richardson estimate
 //! in the tests), about 0.2-0.35 ms per warm evaluation. The field is solved
-//! normalised by `s = hypot(A, B)` and kept between calls (warm start: its
-//! cavitated set starts the active-set iteration, usually one solve); the
+//! normalised by `s = hypot(A, B)` and kept between calls (warm start: the
+//! cavitated set extrapolated from its last two solutions starts the
+//! active-set iteration, usually one or two solves); the
 //! field lives in the unit, which is serialised with the FMU state, so a
 //! rollback restarts from the same field.
 //!
@@ -332,7 +333,9 @@ fn coefficients_deps(params: &FdParams, g: &Grid, eps: f64) -> Coeffs {
 /// Default: the primal-dual active-set method (Hintermueller, Ito and Kunisch
 /// 2003; for this M-matrix it terminates in finitely many steps) with an exact
 /// banded Cholesky solve of the free nodes per step - the warm start is the
-/// cavitated set of the last field, so an unchanged set costs one solve. The
+/// cavitated set extrapolated from the field's last two solutions
+/// ([`Field::signed`]; the last set before two solves), so a correctly
+/// predicted set costs one solve. The
 /// result is the exact discrete complementarity solution, independent of the
 /// warm start; it is cached (the same `(eps, a, b)` again returns at once).
 /// With `use_psor` (or if the active set does not settle in 50 steps)
