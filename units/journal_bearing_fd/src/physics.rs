@@ -1224,9 +1224,9 @@ mod band_tests {
             assert!(m0.iter().zip(&xc).chain(m1.iter().zip(&s1)).all(|(u, v)| u.to_bits() == v.to_bits()), "n {n} bw {bw}");
             assert_eq!(xc.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), xr.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), "n {n} bw {bw}");
             // and it solves: A x = b
-            for i in 0..n {
+            for (i, &bi) in b.iter().enumerate() {
                 let ax: f64 = entries.iter().map(|&(r, c, v)| if r == i { v * xc[c] } else if c == i && r != c { v * xc[r] } else { 0.0 }).sum();
-                assert!((ax - b[i]).abs() < 1e-12 * (1.0 + b[i].abs()), "n {n} bw {bw} row {i}: {ax} vs {}", b[i]);
+                assert!((ax - bi).abs() < 1e-12 * (1.0 + bi.abs()), "n {n} bw {bw} row {i}: {ax} vs {bi}");
             }
         }
         // not positive definite: refused
