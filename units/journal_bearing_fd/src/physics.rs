@@ -42,8 +42,9 @@
 //! averages of `sin` and `cos`. Default grid 72 x 16 (E6, L/D = 2/3): load
 //! within 1 % of the grid-converged value up to eps = 0.9 (Richardson estimate
 //! in the tests), about 0.2-0.35 ms per warm evaluation. The field is solved
-//! normalised by `s = hypot(A, B)` and kept between calls (warm start: its
-//! cavitated set starts the active-set iteration, usually one solve); the
+//! normalised by `s = hypot(A, B)` and kept between calls (warm start: the
+//! cavitated set extrapolated from its last two solutions starts the
+//! active-set iteration, usually one or two solves); the
 //! field lives in the unit, which is serialised with the FMU state, so a
 //! rollback restarts from the same field.
 //!
@@ -180,10 +181,71 @@ pub struct Field {
     /// state restore, which does not carry [`Field::factor`].
     #[serde(default)]
     pub cavitated: Vec<bool>,
+    /// The signed solutions of the last two active-set solves, index as `p`
+    /// (`[last, the one before]`; empty after PSOR or before two solves): the
+    /// pressure at free nodes, the Reynolds residual over the diagonal (`<= 0`)
+    /// at cavitated ones. Their linear extrapolation predicts the cavitated set
+    /// of the next solve (its warm start; the solution does not depend on it).
+    /// Single precision: only their signs matter. Serialised, so a rollback
+    /// repeats the same iterations.
+    #[serde(default)]
+    pub signed: [Vec<f32>; 2],
     /// The banded Cholesky factor of the free-node matrix of the solution for
     /// `key` (a cache for the linearisation, [`force_jacobian`]; never serialised).
     #[serde(skip)]
     factor: Option<Factor>,
+    /// The grid's trigonometry (a function of `n_theta` only, computed once; never serialised).
+    #[serde(skip)]
+    grid: Option<std::sync::Arc<Grid>>,
+}
+
+impl Field {
+    /// The [`Grid`] for `nt` columns, computed on first use.
+    fn grid(&mut self, nt: usize) -> std::sync::Arc<Grid> {
+        if self.grid.as_ref().is_some_and(|g| g.cos_t.len() != nt) {
+            self.grid = None;
+        }
+        self.grid.get_or_insert_with(|| std::sync::Arc::new(Grid::new(nt))).clone()
+    }
+}
+
+/// The trigonometric values of the grid that the coefficients, sources and
+/// load sums use, per column `i` (`t = i dt`, `dt = 2 pi / n_theta`), each
+/// computed by the same expression as where it is used, so tabulating them
+/// changes no result.
+#[derive(Clone, Debug, Default)]
+struct Grid {
+    /// `cos t`, `cos(t - dt/2)`, `cos(t + dt/2)`: the film at the node and faces.
+    cos_t: Vec<f64>,
+    cos_tm: Vec<f64>,
+    cos_tp: Vec<f64>,
+    /// [`cell_averages`] of `sin` and `cos` over the cell.
+    s_avg: Vec<f64>,
+    c_avg: Vec<f64>,
+    /// `(sin t, cos t)` as `sin_cos` gives them (the load sums).
+    sin_f: Vec<f64>,
+    cos_f: Vec<f64>,
+}
+
+impl Grid {
+    fn new(nt: usize) -> Grid {
+        let dt = 2.0 * PI / nt as f64;
+        let mut g = Grid::default();
+        for i in 0..nt {
+            let t = i as f64 * dt;
+            let (tm, tp) = (t - 0.5 * dt, t + 0.5 * dt);
+            g.cos_t.push(t.cos());
+            g.cos_tm.push(tm.cos());
+            g.cos_tp.push(tp.cos());
+            let (s_avg, c_avg) = cell_averages(t, dt);
+            g.s_avg.push(s_avg);
+            g.c_avg.push(c_avg);
+            let (st, ct) = t.sin_cos();
+            g.sin_f.push(st);
+            g.cos_f.push(ct);
+        }
+        g
+    }
 }
 
 /// Fields are equal when their solutions are (the kept factor is a cache).
@@ -226,20 +288,18 @@ struct Coeffs {
     src: Vec<f64>,
 }
 
-fn coefficients(params: &FdParams, eps: f64, a: f64, b: f64) -> Coeffs {
+fn coefficients(params: &FdParams, g: &Grid, eps: f64, a: f64, b: f64) -> Coeffs {
     let nt = params.n_theta;
     let dt = 2.0 * PI / nt as f64;
     let dz = params.length / params.radius / params.n_z as f64;
     let mut k = Coeffs { ae: vec![0.0; nt], aw: vec![0.0; nt], az: vec![0.0; nt], src: vec![0.0; nt] };
+    // h of the cosine at the node or face
+    let h = |c: f64| 1.0 + eps * c;
     for i in 0..nt {
-        let t = i as f64 * dt;
-        let (tm, tp) = (t - 0.5 * dt, t + 0.5 * dt);
-        let h = |x: f64| 1.0 + eps * x.cos();
-        k.ae[i] = h(tp).powi(3) / (dt * dt);
-        k.aw[i] = h(tm).powi(3) / (dt * dt);
-        k.az[i] = h(t).powi(3) / (dz * dz);
-        let (s_avg, c_avg) = cell_averages(t, dt);
-        k.src[i] = 6.0 * (a * s_avg - b * c_avg);
+        k.ae[i] = h(g.cos_tp[i]).powi(3) / (dt * dt);
+        k.aw[i] = h(g.cos_tm[i]).powi(3) / (dt * dt);
+        k.az[i] = h(g.cos_t[i]).powi(3) / (dz * dz);
+        k.src[i] = 6.0 * (a * g.s_avg[i] - b * g.c_avg[i]);
     }
     k
 }
@@ -251,17 +311,17 @@ fn cell_averages(t: f64, dt: f64) -> (f64, f64) {
 }
 
 /// `d/d eps` of the conductances of [`coefficients`] (`d H^3 = 3 H^2 cos theta`), source zero.
-fn coefficients_deps(params: &FdParams, eps: f64) -> Coeffs {
+fn coefficients_deps(params: &FdParams, g: &Grid, eps: f64) -> Coeffs {
     let nt = params.n_theta;
     let dt = 2.0 * PI / nt as f64;
     let dz = params.length / params.radius / params.n_z as f64;
-    let dh3 = |x: f64| 3.0 * (1.0 + eps * x.cos()).powi(2) * x.cos();
+    // of the cosine at the node or face
+    let dh3 = |c: f64| 3.0 * (1.0 + eps * c).powi(2) * c;
     let mut k = Coeffs { ae: vec![0.0; nt], aw: vec![0.0; nt], az: vec![0.0; nt], src: vec![0.0; nt] };
     for i in 0..nt {
-        let t = i as f64 * dt;
-        k.ae[i] = dh3(t + 0.5 * dt) / (dt * dt);
-        k.aw[i] = dh3(t - 0.5 * dt) / (dt * dt);
-        k.az[i] = dh3(t) / (dz * dz);
+        k.ae[i] = dh3(g.cos_tp[i]) / (dt * dt);
+        k.aw[i] = dh3(g.cos_tm[i]) / (dt * dt);
+        k.az[i] = dh3(g.cos_t[i]) / (dz * dz);
     }
     k
 }
@@ -273,7 +333,9 @@ fn coefficients_deps(params: &FdParams, eps: f64) -> Coeffs {
 /// Default: the primal-dual active-set method (Hintermueller, Ito and Kunisch
 /// 2003; for this M-matrix it terminates in finitely many steps) with an exact
 /// banded Cholesky solve of the free nodes per step - the warm start is the
-/// cavitated set of the last field, so an unchanged set costs one solve. The
+/// cavitated set extrapolated from the field's last two solutions
+/// ([`Field::signed`]; the last set before two solves), so a correctly
+/// predicted set costs one solve. The
 /// result is the exact discrete complementarity solution, independent of the
 /// warm start; it is cached (the same `(eps, a, b)` again returns at once).
 /// With `use_psor` (or if the active set does not settle in 50 steps)
@@ -289,7 +351,7 @@ pub fn solve_field(params: &FdParams, eps: f64, a: f64, b: f64, field: &mut Fiel
         return SolveStats { sweeps: 0, converged: true };
     }
     field.key = None;
-    let k = coefficients(params, eps, a, b);
+    let k = coefficients(params, &field.grid(nt), eps, a, b);
     if !params.use_psor {
         let stats = active_set(params, &k, field);
         if stats.converged {
@@ -300,6 +362,7 @@ pub fn solve_field(params: &FdParams, eps: f64, a: f64, b: f64, field: &mut Fiel
     // PSOR results depend on the tolerance: never cached, and not linearised.
     field.cavitated.clear();
     field.factor = None;
+    field.signed = Default::default();
     psor(params, &k, field, tolerance)
 }
 
@@ -315,6 +378,14 @@ fn interleave(nt: usize) -> Vec<usize> {
 }
 
 /// Symmetric banded matrix (lower band) with its Cholesky factorisation in place.
+///
+/// Stored by columns: column `j` holds rows `j ..= j + bw` contiguously (entries
+/// past `n` are padding), so the factorisation is right-looking (each finished
+/// column updates the trailing band by contiguous, independent multiply-subtracts)
+/// and the forward solve is a sequence of contiguous updates. Each entry receives
+/// exactly the operations of the row-oriented (dot product) Cholesky in the same
+/// order (`a_ij - l_i0 l_j0 - l_i1 l_j1 - ...`, `k` increasing), so the factor and
+/// the solutions are bit for bit those of the row-oriented code (tested against it).
 #[derive(Clone, Debug, Default)]
 struct Band {
     n: usize,
@@ -323,17 +394,19 @@ struct Band {
 }
 
 impl Band {
-    /// Zero `n x n` with bandwidth `bw`, reusing the allocation.
+    /// Zero `n x n` with bandwidth `bw` (rounded up to 8 or 16, the widths with
+    /// fixed-size kernels: the extra band entries are zero and stay exactly zero,
+    /// so they change no result), reusing the allocation.
     fn reset(&mut self, n: usize, bw: usize) {
         self.n = n;
-        self.bw = bw;
+        self.bw = if bw <= 8 { 8 } else if bw <= 16 { 16 } else { bw };
         self.a.clear();
-        self.a.resize(n * (bw + 1), 0.0);
+        self.a.resize(n * (self.bw + 1), 0.0);
     }
     #[inline]
     fn at(&self, i: usize, j: usize) -> usize {
-        // row i, column j in [i - bw, i]
-        i * (self.bw + 1) + j + self.bw - i
+        // row i in [j, j + bw] of column j
+        j * (self.bw + 1) + i - j
     }
     fn add(&mut self, i: usize, j: usize, v: f64) {
         let (i, j) = if i >= j { (i, j) } else { (j, i) };
@@ -343,64 +416,170 @@ impl Band {
     /// In-place Cholesky `A = L L^T`, the diagonal of `L` stored as its
     /// reciprocal (the solves multiply; divisions dominated the small band); false
     /// if not positive definite.
-    /// Row `i` holds columns `i - bw ..= i` contiguously, so the inner products are slice dots.
     fn factor(&mut self) -> bool {
-        let (n, bw) = (self.n, self.bw);
-        let w = bw + 1;
-        for i in 0..n {
-            let i0 = i.saturating_sub(bw);
-            let (done, rest) = self.a.split_at_mut(i * w);
-            let row_i = &mut rest[..w];
-            // off-diagonal entries L[i][j], j = i0 .. i-1
-            for j in i0..i {
-                let row_j = &done[j * w..(j + 1) * w];
-                // common columns k in i0 .. j-1
-                // column k sits at row_i[k + bw - i] and row_j[k + bw - j]
-                let (ki, kj) = (i0 + bw - i, i0 + bw - j);
-                let len = j - i0;
-                let pij = j + bw - i;
-                let mut s = row_i[pij];
-                let (ri, rj) = (&row_i[ki..ki + len], &row_j[kj..kj + len]);
-                for (x, y) in ri.iter().zip(rj) {
-                    s -= x * y;
-                }
-                row_i[pij] = s * row_j[bw];
-            }
-            let mut d = row_i[bw];
-            for x in &row_i[i0 + bw - i..bw] {
-                d -= x * x;
-            }
-            // also catches NaN
-            if d.is_nan() || d <= 0.0 {
-                return false;
-            }
-            row_i[bw] = 1.0 / d.sqrt();
+        match self.bw {
+            8 => factor_w::<9>(&mut self.a, self.n),
+            16 => factor_w::<17>(&mut self.a, self.n),
+            bw => (0..self.n).all(|k| factor_column(&mut self.a, bw + 1, k, bw.min(self.n - 1 - k))),
         }
-        true
     }
     fn solve(&self, x: &mut [f64]) {
-        let (n, bw) = (self.n, self.bw);
-        let w = bw + 1;
-        for i in 0..n {
-            let i0 = i.saturating_sub(bw);
-            let row = &self.a[i * w..(i + 1) * w];
-            let mut s = x[i];
-            for (l, xk) in row[i0 + bw - i..bw].iter().zip(&x[i0..i]) {
-                s -= l * xk;
-            }
-            x[i] = s * row[bw];
-        }
-        for i in (0..n).rev() {
-            let xi = x[i] * self.a[i * w + bw];
-            x[i] = xi;
-            // subtract column i of L^T from the rows above: x[k] -= L[i][k] x[i]
-            let i0 = i.saturating_sub(bw);
-            let row = &self.a[i * w..(i + 1) * w];
-            for (xk, l) in x[i0..i].iter_mut().zip(&row[i0 + bw - i..bw]) {
-                *xk -= l * xi;
+        self.solve_many(&mut [x]);
+    }
+    /// [`Band::solve`] for several right-hand sides at once, column by column
+    /// (the back-substitution's sequential sums of the vectors overlap); each
+    /// vector gets exactly the operations of its own solve.
+    fn solve_many(&self, xs: &mut [&mut [f64]]) {
+        match self.bw {
+            8 => solve_w::<9>(&self.a, xs, self.n),
+            16 => solve_w::<17>(&self.a, xs, self.n),
+            bw => {
+                let w = bw + 1;
+                for k in 0..self.n {
+                    for x in xs.iter_mut() {
+                        forward_column(&self.a, w, x, k, bw.min(self.n - 1 - k));
+                    }
+                }
+                for k in (0..self.n).rev() {
+                    for x in xs.iter_mut() {
+                        backward_column(&self.a, w, x, k, bw.min(self.n - 1 - k));
+                    }
+                }
             }
         }
     }
+}
+
+/// [`Band::factor`] for band storage width `W` (bandwidth `W - 1`): the full
+/// columns with the constant length (unrolled), the last ones generic.
+fn factor_w<const W: usize>(a: &mut [f64], n: usize) -> bool {
+    for k in 0..n {
+        let ok = if k + W <= n { factor_column_full::<W>(a, k) } else { factor_column(a, W, k, n - 1 - k) };
+        if !ok {
+            return false;
+        }
+    }
+    true
+}
+
+/// [`Band::solve`] for band storage width `W`, as [`factor_w`].
+fn solve_w<const W: usize>(a: &[f64], xs: &mut [&mut [f64]], n: usize) {
+    for k in 0..n {
+        for x in xs.iter_mut() {
+            if k + W <= n {
+                forward_column_full::<W>(a, x, k)
+            } else {
+                forward_column(a, W, x, k, n - 1 - k)
+            }
+        }
+    }
+    for k in (0..n).rev() {
+        for x in xs.iter_mut() {
+            if k + W <= n {
+                backward_column_full::<W>(a, x, k)
+            } else {
+                backward_column(a, W, x, k, n - 1 - k)
+            }
+        }
+    }
+}
+
+/// [`factor_column`] with the full length `W - 1` (columns `k .. k + W` exist), on
+/// fixed-size arrays (no bounds checks, unrolled).
+#[inline(always)]
+fn factor_column_full<const W: usize>(a: &mut [f64], k: usize) -> bool {
+    let (colk, rest) = a[k * W..(k + W) * W].split_at_mut(W);
+    let colk: &mut [f64; W] = colk.try_into().expect("W entries");
+    let d = colk[0];
+    // also catches NaN
+    if d.is_nan() || d <= 0.0 {
+        return false;
+    }
+    let r = 1.0 / d.sqrt();
+    colk[0] = r;
+    for x in &mut colk[1..] {
+        *x *= r;
+    }
+    for (jj, cj) in rest.chunks_exact_mut(W).enumerate() {
+        let jj = jj + 1;
+        let ljk = colk[jj];
+        for t in 0..W - jj {
+            cj[t] -= colk[jj + t] * ljk;
+        }
+    }
+    true
+}
+
+/// [`forward_column`] with the full length `W - 1`.
+#[inline(always)]
+fn forward_column_full<const W: usize>(a: &[f64], x: &mut [f64], k: usize) {
+    let col: &[f64; W] = a[k * W..(k + 1) * W].try_into().expect("W entries");
+    let xs: &mut [f64; W] = (&mut x[k..k + W]).try_into().expect("W entries");
+    let xk = xs[0] * col[0];
+    xs[0] = xk;
+    for t in 1..W {
+        xs[t] -= col[t] * xk;
+    }
+}
+
+/// [`backward_column`] with the full length `W - 1`.
+#[inline(always)]
+fn backward_column_full<const W: usize>(a: &[f64], x: &mut [f64], k: usize) {
+    let col: &[f64; W] = a[k * W..(k + 1) * W].try_into().expect("W entries");
+    let xs: &mut [f64; W] = (&mut x[k..k + W]).try_into().expect("W entries");
+    let mut s = xs[0];
+    for t in (1..W).rev() {
+        s -= col[t] * xs[t];
+    }
+    xs[0] = s * col[0];
+}
+
+/// Column `k` of the right-looking Cholesky (storage width `w`, rows `k + 1 ..= k + len`
+/// below the diagonal): scale it by the reciprocal root of its pivot, then
+/// `a_ij -= l_ik l_jk` for `k < j <= i <= k + len`. False if the pivot is not positive.
+#[inline(always)]
+fn factor_column(a: &mut [f64], w: usize, k: usize, len: usize) -> bool {
+    let (colk, rest) = a[k * w..].split_at_mut(w);
+    let d = colk[0];
+    // also catches NaN
+    if d.is_nan() || d <= 0.0 {
+        return false;
+    }
+    let r = 1.0 / d.sqrt();
+    colk[0] = r;
+    for x in &mut colk[1..=len] {
+        *x *= r;
+    }
+    for jj in 1..=len {
+        let ljk = colk[jj];
+        let cj = &mut rest[(jj - 1) * w..(jj - 1) * w + (len - jj + 1)];
+        for (x, &lik) in cj.iter_mut().zip(&colk[jj..=len]) {
+            *x -= lik * ljk;
+        }
+    }
+    true
+}
+
+/// Step `k` of `L y = b` by columns: `y_k = x_k / l_kk`, then `x_i -= l_ik y_k` below.
+#[inline(always)]
+fn forward_column(a: &[f64], w: usize, x: &mut [f64], k: usize, len: usize) {
+    let col = &a[k * w..k * w + len + 1];
+    let xk = x[k] * col[0];
+    x[k] = xk;
+    for (xi, &l) in x[k + 1..=k + len].iter_mut().zip(&col[1..]) {
+        *xi -= l * xk;
+    }
+}
+
+/// Step `k` of `L^T x = y`: `x_k = (y_k - sum_i l_ik x_i) / l_kk`, `i` decreasing.
+#[inline(always)]
+fn backward_column(a: &[f64], w: usize, x: &mut [f64], k: usize, len: usize) {
+    let col = &a[k * w..k * w + len + 1];
+    let mut s = x[k];
+    for (xi, &l) in x[k + 1..=k + len].iter().zip(&col[1..]).rev() {
+        s -= l * xi;
+    }
+    x[k] = s * col[0];
 }
 
 /// NONE in [`Ordering::map`]: a cavitated node, not an unknown.
@@ -552,10 +731,25 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
     let m = params.rows();
     let n = nt * m;
     let fixed = |i: usize| params.inlet_at_max_film && i == 0;
-    // Warm start: the cavitated set of the last field; a cold (all-zero) field
-    // starts from the Guembel set (cavitated where the source is negative).
+    // Warm start: the cavitated set predicted by the linear extrapolation of the
+    // last two signed solutions, else the cavitated set of the last field; a
+    // cold (all-zero) field starts from the Guembel set (cavitated where the
+    // source is negative).
     let cold = field.p.iter().all(|&v| v == 0.0);
-    let mut cav: Vec<bool> = (0..n).map(|q| if cold { k.src[q / m] < 0.0 } else { field.p[q] <= 0.0 }).collect();
+    let [last, before] = &field.signed;
+    let predict = last.len() == n && before.len() == n;
+    let mut cav: Vec<bool> = (0..n)
+        .map(|q| {
+            if cold {
+                k.src[q / m] < 0.0
+            } else if predict {
+                2.0 * last[q] - before[q] <= 0.0
+            } else {
+                field.p[q] <= 0.0
+            }
+        })
+        .collect();
+    let mut signed = vec![0.0_f32; n];
     for i in 0..nt {
         if fixed(i) {
             for j in 0..m {
@@ -565,11 +759,13 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
     }
     let mut stats = SolveStats::default();
     let mut x = vec![0.0; n];
-    let Factor { mut band, .. } = field.factor.take().unwrap_or_default();
+    let Factor { mut band, ord: mut kept } = field.factor.take().unwrap_or_default();
     let mut rhs = Vec::new();
     for it in 1..=50 {
         stats.sweeps = it;
-        let ord = Ordering::for_set(params, &cav);
+        // The kept factor's ordering is that of the last solution's set: reused
+        // when the warm start predicts that set again.
+        let ord = if it == 1 && kept.map.len() == n && cav == field.cavitated { std::mem::take(&mut kept) } else { Ordering::for_set(params, &cav) };
         assemble_free(k, nt, m, &ord, &mut band, &mut rhs);
         if !band.factor() {
             return SolveStats { sweeps: it, converged: false };
@@ -593,14 +789,19 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
                     let pn = if j + 1 < m { x[q + 1] } else { 0.0 };
                     let ps = if j == 0 { pn } else { x[q - 1] };
                     let gs = k.ae[i] * x[ie * m + j] + k.aw[i] * x[iw * m + j] + k.az[i] * (pn + ps) + k.src[i];
-                    let scale = (k.ae[i] + k.aw[i] + 2.0 * k.az[i]) * pmax;
+                    let diag = k.ae[i] + k.aw[i] + 2.0 * k.az[i];
+                    signed[q] = (gs / diag) as f32;
+                    let scale = diag * pmax;
                     if gs > 1e-12 * scale {
                         cav[q] = false;
                         changed = true;
                     }
-                } else if x[q] < -1e-12 * pmax {
-                    cav[q] = true;
-                    changed = true;
+                } else {
+                    signed[q] = x[q] as f32;
+                    if x[q] < -1e-12 * pmax {
+                        cav[q] = true;
+                        changed = true;
+                    }
                 }
             }
         }
@@ -610,6 +811,9 @@ fn active_set(params: &FdParams, k: &Coeffs, field: &mut Field) -> SolveStats {
             }
             field.cavitated = cav;
             field.factor = Some(Factor { band, ord });
+            let [last, before] = &mut field.signed;
+            std::mem::swap(last, before);
+            *last = signed;
             stats.converged = true;
             return stats;
         }
@@ -674,8 +878,16 @@ pub fn field_forces(params: &FdParams, eta: f64, s: f64, field: &Field) -> (f64,
     let dt = 2.0 * PI / nt as f64;
     let dz = params.length / params.radius / params.n_z as f64;
     let (mut sc, mut ss, mut pm): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    let local;
+    let g = match field.grid.as_deref() {
+        Some(g) if g.cos_t.len() == nt => g,
+        _ => {
+            local = Grid::new(nt);
+            &local
+        }
+    };
     for i in 0..nt {
-        let (st, ct) = (i as f64 * dt).sin_cos();
+        let (st, ct) = (g.sin_f[i], g.cos_f[i]);
         let mut col = 0.0;
         for j in 0..m {
             let v = field.p[i * m + j];
@@ -738,9 +950,10 @@ fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) ->
         return None;
     }
     let [eps, a, b] = key;
+    let g = field.grid(nt);
     if field.factor.is_none() {
         let (mut band, mut rhs, ord) = (Band::default(), Vec::new(), Ordering::for_set(params, &field.cavitated));
-        assemble_free(&coefficients(params, eps, a, b), nt, m, &ord, &mut band, &mut rhs);
+        assemble_free(&coefficients(params, &g, eps, a, b), nt, m, &ord, &mut band, &mut rhs);
         if !band.factor() {
             return None;
         }
@@ -750,11 +963,11 @@ fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) ->
     let dt = 2.0 * PI / nt as f64;
     let dz = params.length / params.radius / params.n_z as f64;
     let mut dkp = vec![0.0; n];
-    apply_free(&coefficients_deps(params, eps), cav, nt, m, &field.p, &mut dkp);
+    apply_free(&coefficients_deps(params, &g, eps), cav, nt, m, &field.p, &mut dkp);
     // Right-hand sides in band order: S_a, S_b (as assemble_free scales the source), -(dK/deps) P.
     let mut rhs = [vec![0.0; ord.n], vec![0.0; ord.n], vec![0.0; ord.n]];
     for i in 0..nt {
-        let (s_avg, c_avg) = cell_averages(i as f64 * dt, dt);
+        let (s_avg, c_avg) = (g.s_avg[i], g.c_avg[i]);
         for j in 0..m {
             let q = i * m + j;
             let r = ord.map[q];
@@ -767,12 +980,13 @@ fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) ->
             rhs[2][r] = -dkp[q];
         }
     }
-    for v in &mut rhs {
-        band.solve(v);
+    {
+        let [r0, r1, r2] = &mut rhs;
+        band.solve_many(&mut [r0, r1, r2]);
     }
     let mut d = ([0.0; 3], [0.0; 3]);
     for i in 0..nt {
-        let (st, ct) = (i as f64 * dt).sin_cos();
+        let (st, ct) = (g.sin_f[i], g.cos_f[i]);
         for j in 0..m {
             let r = ord.map[i * m + j];
             if r == NONE {
@@ -863,4 +1077,193 @@ pub fn evaluate(params: &FdParams, field: &mut Field, x: f64, y: f64, vx: f64, v
 /// A cold-start evaluation (fresh zero field): the pure function of the state.
 pub fn evaluate_cold(params: &FdParams, x: f64, y: f64, vx: f64, vy: f64, omega: f64) -> BearingOutputs {
     evaluate(params, &mut Field::default(), x, y, vx, vy, omega).0
+}
+
+#[cfg(test)]
+mod band_tests {
+    use super::Band;
+
+    /// The row-oriented (dot product) banded Cholesky this crate used before
+    /// the column-oriented [`Band`]: the reference it must match bit for bit.
+    #[derive(Clone, Debug, Default)]
+    struct RowBand {
+        n: usize,
+        bw: usize,
+        a: Vec<f64>,
+    }
+
+    impl RowBand {
+        /// Zero `n x n` with bandwidth `bw`, reusing the allocation.
+        fn reset(&mut self, n: usize, bw: usize) {
+            self.n = n;
+            self.bw = bw;
+            self.a.clear();
+            self.a.resize(n * (bw + 1), 0.0);
+        }
+        #[inline]
+        fn at(&self, i: usize, j: usize) -> usize {
+            // row i, column j in [i - bw, i]
+            i * (self.bw + 1) + j + self.bw - i
+        }
+        fn add(&mut self, i: usize, j: usize, v: f64) {
+            let (i, j) = if i >= j { (i, j) } else { (j, i) };
+            let k = self.at(i, j);
+            self.a[k] += v;
+        }
+        /// In-place Cholesky `A = L L^T`, the diagonal of `L` stored as its
+        /// reciprocal (the solves multiply; divisions dominated the small band); false
+        /// if not positive definite.
+        /// Row `i` holds columns `i - bw ..= i` contiguously, so the inner products are slice dots.
+        fn factor(&mut self) -> bool {
+            let (n, bw) = (self.n, self.bw);
+            let w = bw + 1;
+            for i in 0..n {
+                let i0 = i.saturating_sub(bw);
+                let (done, rest) = self.a.split_at_mut(i * w);
+                let row_i = &mut rest[..w];
+                // off-diagonal entries L[i][j], j = i0 .. i-1
+                for j in i0..i {
+                    let row_j = &done[j * w..(j + 1) * w];
+                    // common columns k in i0 .. j-1
+                    // column k sits at row_i[k + bw - i] and row_j[k + bw - j]
+                    let (ki, kj) = (i0 + bw - i, i0 + bw - j);
+                    let len = j - i0;
+                    let pij = j + bw - i;
+                    let mut s = row_i[pij];
+                    let (ri, rj) = (&row_i[ki..ki + len], &row_j[kj..kj + len]);
+                    for (x, y) in ri.iter().zip(rj) {
+                        s -= x * y;
+                    }
+                    row_i[pij] = s * row_j[bw];
+                }
+                let mut d = row_i[bw];
+                for x in &row_i[i0 + bw - i..bw] {
+                    d -= x * x;
+                }
+                // also catches NaN
+                if d.is_nan() || d <= 0.0 {
+                    return false;
+                }
+                row_i[bw] = 1.0 / d.sqrt();
+            }
+            true
+        }
+        fn solve(&self, x: &mut [f64]) {
+            let (n, bw) = (self.n, self.bw);
+            let w = bw + 1;
+            for i in 0..n {
+                let i0 = i.saturating_sub(bw);
+                let row = &self.a[i * w..(i + 1) * w];
+                let mut s = x[i];
+                for (l, xk) in row[i0 + bw - i..bw].iter().zip(&x[i0..i]) {
+                    s -= l * xk;
+                }
+                x[i] = s * row[bw];
+            }
+            for i in (0..n).rev() {
+                let xi = x[i] * self.a[i * w + bw];
+                x[i] = xi;
+                // subtract column i of L^T from the rows above: x[k] -= L[i][k] x[i]
+                let i0 = i.saturating_sub(bw);
+                let row = &self.a[i * w..(i + 1) * w];
+                for (xk, l) in x[i0..i].iter_mut().zip(&row[i0 + bw - i..bw]) {
+                    *xk -= l * xi;
+                }
+            }
+        }
+    }
+
+
+    /// A random symmetric positive definite band matrix (diagonally dominant,
+    /// a fraction of the band entries zero as the free-node matrices have).
+    fn fill(n: usize, bw: usize, seed: u64) -> Vec<(usize, usize, f64)> {
+        let mut state = seed;
+        let mut rnd = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut e = Vec::new();
+        for i in 0..n {
+            e.push((i, i, 2.0 * bw as f64 + 1.0 + rnd()));
+            for j in i.saturating_sub(bw)..i {
+                let v = rnd();
+                if v > 0.3 {
+                    e.push((i, j, -(v - 0.3)));
+                }
+            }
+        }
+        e
+    }
+
+    #[test]
+    fn column_cholesky_is_bit_identical_to_the_row_oriented_one() {
+        for (n, bw) in [(1, 8), (5, 8), (9, 8), (40, 3), (350, 8), (30, 16), (17, 16), (200, 16), (120, 20)] {
+            let entries = fill(n, bw, (n * 31 + bw) as u64);
+            let (mut col, mut row) = (Band::default(), RowBand::default());
+            col.reset(n, bw);
+            row.reset(n, bw);
+            for &(i, j, v) in &entries {
+                col.add(i, j, v);
+                row.add(i, j, v);
+            }
+            assert!(col.factor() && row.factor());
+            for i in 0..n {
+                for j in i.saturating_sub(bw)..=i {
+                    assert_eq!(col.a[col.at(i, j)].to_bits(), row.a[row.at(i, j)].to_bits(), "n {n} bw {bw} L[{i}][{j}]");
+                }
+            }
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin() + 0.1).collect();
+            let (mut xc, mut xr) = (b.clone(), b.clone());
+            col.solve(&mut xc);
+            row.solve(&mut xr);
+            // several right-hand sides at once: each as solved alone
+            let (mut m0, mut m1) = (b.clone(), b.iter().map(|v| 1.0 - v).collect::<Vec<_>>());
+            let mut s1 = m1.clone();
+            col.solve(&mut s1);
+            col.solve_many(&mut [&mut m0, &mut m1]);
+            assert!(m0.iter().zip(&xc).chain(m1.iter().zip(&s1)).all(|(u, v)| u.to_bits() == v.to_bits()), "n {n} bw {bw}");
+            assert_eq!(xc.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), xr.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), "n {n} bw {bw}");
+            // and it solves: A x = b
+            for (i, &bi) in b.iter().enumerate() {
+                let ax: f64 = entries.iter().map(|&(r, c, v)| if r == i { v * xc[c] } else if c == i && r != c { v * xc[r] } else { 0.0 }).sum();
+                assert!((ax - bi).abs() < 1e-12 * (1.0 + bi.abs()), "n {n} bw {bw} row {i}: {ax} vs {bi}");
+            }
+        }
+        // not positive definite: refused
+        let mut col = Band::default();
+        col.reset(3, 1);
+        col.add(0, 0, 1.0);
+        col.add(1, 0, 2.0);
+        col.add(1, 1, 1.0);
+        col.add(2, 2, 1.0);
+        assert!(!col.factor());
+    }
+}
+
+#[cfg(test)]
+mod grid_tests {
+    use super::*;
+
+    /// The tabulated trigonometry is the direct evaluation bit for bit, and the
+    /// cell averages are those of sin and cos (closed form: `sin(dt/2) / (dt/2)` times the node value).
+    #[test]
+    fn grid_tables_are_the_direct_values() {
+        for nt in [8, 72, 144] {
+            let g = Grid::new(nt);
+            let dt = 2.0 * PI / nt as f64;
+            let sinc = (0.5 * dt).sin() / (0.5 * dt);
+            for i in 0..nt {
+                let t = i as f64 * dt;
+                assert_eq!(g.cos_t[i].to_bits(), t.cos().to_bits());
+                assert_eq!(g.cos_tm[i].to_bits(), (t - 0.5 * dt).cos().to_bits());
+                assert_eq!(g.cos_tp[i].to_bits(), (t + 0.5 * dt).cos().to_bits());
+                assert_eq!((g.sin_f[i].to_bits(), g.cos_f[i].to_bits()), (t.sin().to_bits(), t.cos().to_bits()));
+                assert!((g.s_avg[i] - sinc * t.sin()).abs() < 1e-13 && (g.c_avg[i] - sinc * t.cos()).abs() < 1e-13);
+            }
+        }
+        // the field's cached grid follows the column count
+        let mut f = Field::default();
+        assert_eq!(f.grid(72).cos_t.len(), 72);
+        assert_eq!(f.grid(16).cos_t.len(), 16);
+    }
 }
