@@ -298,6 +298,34 @@ pub fn partials_from_store(store: &Store) -> InterfacePartials {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CrankTrainUnit {
     pub sim: CrankTrain,
+    /// The kinematics at the state `(q, v)` they were computed at (a cache: the outputs
+    /// after a step, the outputs after the master sets new inputs, and the linearisation
+    /// at the next step start all need them at the same state). Not part of the state.
+    #[serde(skip)]
+    kin: Option<Box<KinematicsAt>>,
+}
+
+/// [`physics::model::Kinematics`] with the state they belong to.
+#[derive(Clone, Debug)]
+struct KinematicsAt {
+    q: physics::linalg::Vec7,
+    v: physics::linalg::Vec7,
+    kin: physics::model::Kinematics,
+}
+
+impl CrankTrainUnit {
+    /// The kinematics at the current state, from the cache when it holds this state
+    /// (to the bit), else computed (and cached).
+    fn kinematics(&mut self) -> Result<&physics::model::Kinematics, UnitError> {
+        let (q, v) = (self.sim.q, self.sim.v);
+        let bits = |x: &physics::linalg::Vec7| x.map(f64::to_bits);
+        let hit = self.kin.as_ref().is_some_and(|c| bits(&c.q) == bits(&q) && bits(&c.v) == bits(&v));
+        if !hit {
+            let kin = physics::model::kinematics(&self.sim.params, &q, &v).map_err(UnitError::Other)?;
+            self.kin = Some(Box::new(KinematicsAt { q, v, kin }));
+        }
+        Ok(&self.kin.as_ref().expect("cached above").kin)
+    }
 }
 
 /// Parameters from the store (no validation; see [`Params::validate`]).
@@ -459,9 +487,12 @@ fn write_outputs(o: &Outputs, stats_steps: u32, p: &physics::model::Params, stor
 }
 
 impl CrankTrainUnit {
-    fn refresh(&self, store: &mut Store) -> Result<(), UnitError> {
+    fn refresh(&mut self, store: &mut Store) -> Result<(), UnitError> {
         // fresh inputs are the forces at the current kinematics: no linearised correction
-        let o = self.sim.outputs_with(&loads_now(store), &Linearisation::default()).map_err(UnitError::Other)?;
+        let loads = loads_now(store);
+        self.kinematics()?;
+        let kin = &self.kin.as_ref().expect("cached above").kin;
+        let o = self.sim.outputs_from(kin, &loads, &Linearisation::default()).map_err(UnitError::Other)?;
         write_outputs(&o, self.sim.integrator.stats.steps, &self.sim.params, store);
         Ok(())
     }
@@ -485,7 +516,7 @@ impl Unit for CrankTrainUnit {
         params.validate().map_err(|e| UnitError::parameter(&e.parameter, e.value, &e.reason))?;
         let tol = tolerances(store)?;
         let sim = CrankTrain::new(params, tol).map_err(UnitError::Other)?;
-        Ok(CrankTrainUnit { sim })
+        Ok(CrankTrainUnit { sim, kin: None })
     }
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
@@ -495,7 +526,10 @@ impl Unit for CrankTrainUnit {
     fn do_step(&mut self, time: f64, h: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
         let path = load_path(store);
         // linearisation about the step-start kinematics (None where all partials are 0)
-        self.sim.set_linearisation(&partials_from_store(store)).map_err(UnitError::Other)?;
+        let partials = partials_from_store(store);
+        self.kinematics()?;
+        let kin = &self.kin.as_ref().expect("cached above").kin;
+        self.sim.set_linearisation_from(kin, &partials);
         // a failed step leaves q, v and the step-size history unchanged (only the
         // diagnostic counters moved): the master may retry a smaller step
         if let Err(e) = self.sim.step(h, &path) {
@@ -506,7 +540,9 @@ impl Unit for CrankTrainUnit {
             return Err(UnitError::Other(format!("crank_train: at t = {:e} s: {why}", time + h)));
         }
         // outputs at the step end, with the inputs at the step end (Taylor polynomial)
-        let o = self.sim.outputs(&path.at(h)).map_err(UnitError::Other)?;
+        self.kinematics()?;
+        let kin = &self.kin.as_ref().expect("cached above").kin;
+        let o = self.sim.outputs_from(kin, &path.at(h), &self.sim.lin).map_err(UnitError::Other)?;
         write_outputs(&o, self.sim.integrator.stats.steps, &self.sim.params, store);
         Ok(StepOutcome::Completed)
     }

@@ -355,6 +355,14 @@ impl Params {
         2.0 * self.torsion_damping_ratio * (self.torsion_stiffness * ic * iflw / (ic + iflw)).sqrt()
     }
 
+    /// Length of the leading block of coordinates the equations are needed on: the
+    /// seven rigid-body coordinates (their locked rows give the reactions) and every
+    /// free coordinate. The coordinates beyond it are locked at rest.
+    pub fn active_len(&self) -> usize {
+        let free = self.free();
+        (0..N).rev().find(|&i| free[i]).map_or(0, |i| i + 1).max(7)
+    }
+
     /// Which coordinates are free (not locked by an idealisation).
     pub fn free(&self) -> [bool; N] {
         let mut f = [true; N];
@@ -871,34 +879,36 @@ pub struct Assembled {
     pub power: [f64; N_WORK],
 }
 
-fn add_outer(m: &mut Mat, s: f64, a: &[f64; N], b: &[f64; N]) {
-    for i in 0..N {
+/// `m += s a b^T` on the leading `H x H` block (the entries beyond it are left alone).
+fn add_outer<const H: usize>(m: &mut Mat, s: f64, a: &[f64; N], b: &[f64; N]) {
+    for i in 0..H {
         if a[i] == 0.0 {
             continue;
         }
-        for j in 0..N {
+        for j in 0..H {
             m[i][j] += s * a[i] * b[j];
         }
     }
 }
-fn add_vec(x: &mut Vec7, s: f64, a: &[f64; N]) {
-    for i in 0..N {
+/// `x += s a` on the leading `H` entries.
+fn add_vec<const H: usize>(x: &mut Vec7, s: f64, a: &[f64; N]) {
+    for i in 0..H {
         x[i] += s * a[i];
     }
 }
 
 /// Apply a linear element to two jets: adds its force to `q` and its
 /// stiffness and damping to the Newton matrices; returns the force.
-fn apply_linear(e: &Linear2, x: [&Jet; 2], out: &mut Assembled, jac: bool) -> [f64; 2] {
+fn apply_linear<const H: usize>(e: &Linear2, x: [&Jet; 2], out: &mut Assembled, jac: bool) -> [f64; 2] {
     let f = e.force(x);
     for a in 0..2 {
-        add_vec(&mut out.q, f[a], &x[a].g);
+        add_vec::<H>(&mut out.q, f[a], &x[a].g);
         if !jac {
             continue;
         }
         for b in 0..2 {
-            add_outer(&mut out.k, -e.k[a][b], &x[a].g, &x[b].g);
-            add_outer(&mut out.c, -e.c[a][b], &x[a].g, &x[b].g);
+            add_outer::<H>(&mut out.k, -e.k[a][b], &x[a].g, &x[b].g);
+            add_outer::<H>(&mut out.c, -e.c[a][b], &x[a].g, &x[b].g);
         }
     }
     f
@@ -911,6 +921,25 @@ pub fn assemble(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin: &Lin
 
 /// [`assemble`], with the Newton matrices `k`, `c` only when `jac` (else zero).
 pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin: &Linearisation, jac: bool) -> Assembled {
+    assemble_block::<N>(p, kin, v, loads, lin, jac)
+}
+
+/// [`assemble_with`] on the leading [`Params::active_len`] coordinates only: the rows
+/// and columns of `M`, `k`, `c` and the entries of `h`, `Q` beyond them are left 0.
+/// Those coordinates are all locked (at rest), and every entry inside the block is
+/// computed by the same operations in the same order as the full assembly, so it is
+/// bit-identical to it (the rigid E6 model on floating bearings: 7 of the 13
+/// coordinates, a quarter of the outer-product work).
+pub fn assemble_active(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin: &Linearisation, jac: bool) -> Assembled {
+    match p.active_len() {
+        0..=7 => assemble_block::<7>(p, kin, v, loads, lin, jac),
+        8..=11 => assemble_block::<11>(p, kin, v, loads, lin, jac),
+        _ => assemble_block::<N>(p, kin, v, loads, lin, jac),
+    }
+}
+
+/// The assembly on the leading `H` coordinates (`H >= p.active_len()`).
+fn assemble_block<const H: usize>(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin: &Linearisation, jac: bool) -> Assembled {
     let mut out = Assembled {
         m: [[0.0; N]; N],
         h: [0.0; N],
@@ -927,10 +956,10 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
     let g = p.gravity;
     let trans = |m: f64, comps: &[Jet], out: &mut Assembled| {
         for (i, c) in comps.iter().enumerate() {
-            add_outer(&mut out.m, m, &c.g, &c.g);
-            add_vec(&mut out.h, m * c.dd, &c.g);
+            add_outer::<H>(&mut out.m, m, &c.g, &c.g);
+            add_vec::<H>(&mut out.h, m * c.dd, &c.g);
             if i == 1 {
-                add_vec(&mut out.q, -m * g, &c.g);
+                add_vec::<H>(&mut out.q, -m * g, &c.g);
             }
         }
     };
@@ -946,8 +975,8 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
         let gyro = [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]];
         for i in 0..3 {
             let r = &kin.crank_w[i];
-            add_outer(&mut out.m, ib[i], &r.g, &r.g);
-            add_vec(&mut out.h, ib[i] * r.bias + gyro[i], &r.g);
+            add_outer::<H>(&mut out.m, ib[i], &r.g, &r.g);
+            add_vec::<H>(&mut out.h, ib[i] * r.bias + gyro[i], &r.g);
         }
     } else {
         // crankshaft with the crank-body rates; the axisymmetric flywheel spins at
@@ -961,8 +990,8 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
             let gyro = [omega[1] * iw[2] - omega[2] * iw[1], omega[2] * iw[0] - omega[0] * iw[2], omega[0] * iw[1] - omega[1] * iw[0]];
             for i in 0..3 {
                 let r = &rates[i];
-                add_outer(&mut out.m, inertia[i], &r.g, &r.g);
-                add_vec(&mut out.h, inertia[i] * r.bias + gyro[i], &r.g);
+                add_outer::<H>(&mut out.m, inertia[i], &r.g, &r.g);
+                add_vec::<H>(&mut out.h, inertia[i] * r.bias + gyro[i], &r.g);
             }
         }
         // torsional spring-damper between throw and flywheel
@@ -978,7 +1007,7 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
         // crankshaft bending modes in the mean-axis frame: modal mass, stiffness and
         // damping; the coupling to the rest is through the interface points above
         for i in 0..2 {
-            add_modal(&mut out, B1 + i, CRANK_BENDING_MODES[i].modal_mass, p.bending_stiffness_damping(i), &kin.bending[i], jac);
+            add_modal::<H>(&mut out, B1 + i, CRANK_BENDING_MODES[i].modal_mass, p.bending_stiffness_damping(i), &kin.bending[i], jac);
         }
         // Coriolis coupling of the modes in the spinning body frame (first order in b;
         // its counterpart in the rotation equation is second order and dropped)
@@ -993,35 +1022,35 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
     if p.conrod_bending_active() {
         // connecting-rod bending mode in its mean-axis frame: modal mass, stiffness and
         // damping; the coupling is through the loop closure (rod frame and centre of mass)
-        add_modal(&mut out, RB, CONROD_BENDING_MODE.modal_mass, p.conrod_stiffness_damping(), &kin.conrod_bending, jac);
+        add_modal::<H>(&mut out, RB, CONROD_BENDING_MODE.modal_mass, p.conrod_stiffness_damping(), &kin.conrod_bending, jac);
     }
     // planar rotations of conrod and piston
     for (inertia, a) in [(p.conrod_inertia, &kin.conrod_angle), (p.piston_inertia, &kin.tilt)] {
-        add_outer(&mut out.m, inertia, &a.g, &a.g);
-        add_vec(&mut out.h, inertia * a.dd, &a.g);
+        add_outer::<H>(&mut out.m, inertia, &a.g, &a.g);
+        add_vec::<H>(&mut out.h, inertia * a.dd, &a.g);
     }
     // piston axial forces at the pin
     let fy = -loads.f_gas + loads.skirt_friction + loads.ring_friction;
-    add_vec(&mut out.q, fy, &kin.pin[1].g);
+    add_vec::<H>(&mut out.q, fy, &kin.pin[1].g);
     let pin_v = kin.pin[1].d;
     out.power[W_GAS] = -loads.f_gas * pin_v;
     out.power[W_RING] = loads.ring_friction * pin_v;
     out.power[W_SKIRT] = loads.skirt_friction * pin_v;
     // skirt normal forces at the edges (+X pushes towards the major thrust side)
     let mut lat = [loads.skirt_f_ta - loads.skirt_f_tt, loads.skirt_f_ba - loads.skirt_f_bt];
-    add_vec(&mut out.q, lat[0], &kin.e_top.g);
-    add_vec(&mut out.q, lat[1], &kin.e_bot.g);
+    add_vec::<H>(&mut out.q, lat[0], &kin.e_top.g);
+    add_vec::<H>(&mut out.q, lat[1], &kin.e_bot.g);
     out.power[W_SKIRT] += lat[0] * kin.e_top.d + lat[1] * kin.e_bot.d;
     let edges = [&kin.e_top, &kin.e_bot];
     if p.guide_stiffness > 0.0 || p.guide_damping > 0.0 {
-        let f = apply_linear(&Linear2::spring(p.guide_stiffness, p.guide_damping), edges, &mut out, jac);
+        let f = apply_linear::<H>(&Linear2::spring(p.guide_stiffness, p.guide_damping), edges, &mut out, jac);
         lat[0] += f[0];
         lat[1] += f[1];
         // the spring part is potential energy; the damper dissipates
         out.power[W_DAMPING] -= p.guide_damping * (kin.e_top.d * kin.e_top.d + kin.e_bot.d * kin.e_bot.d);
     }
     if let Some(e) = &lin.skirt {
-        let f = apply_linear(e, edges, &mut out, jac);
+        let f = apply_linear::<H>(e, edges, &mut out, jac);
         lat[0] += f[0];
         lat[1] += f[1];
         out.power[W_SKIRT] += f[0] * kin.e_top.d + f[1] * kin.e_bot.d;
@@ -1031,17 +1060,17 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
     let fin = [[loads.mb1_fx, loads.mb1_fy], [loads.mb2_fx, loads.mb2_fy]];
     for b in 0..2 {
         let jx = [&kin.journal[b][0], &kin.journal[b][1]];
-        add_vec(&mut out.q, fin[b][0], &jx[0].g);
-        add_vec(&mut out.q, fin[b][1], &jx[1].g);
+        add_vec::<H>(&mut out.q, fin[b][0], &jx[0].g);
+        add_vec::<H>(&mut out.q, fin[b][1], &jx[1].g);
         out.power[W_MB1 + b] += fin[b][0] * jx[0].d + fin[b][1] * jx[1].d;
         if p.support_stiffness > 0.0 || p.support_damping > 0.0 {
-            let f = apply_linear(&Linear2::spring(p.support_stiffness, p.support_damping), jx, &mut out, jac);
+            let f = apply_linear::<H>(&Linear2::spring(p.support_stiffness, p.support_damping), jx, &mut out, jac);
             out.journal_linear[b][0] += f[0];
             out.journal_linear[b][1] += f[1];
             out.power[W_DAMPING] -= p.support_damping * (jx[0].d * jx[0].d + jx[1].d * jx[1].d);
         }
         if let Some(e) = &lin.mb[b] {
-            let f = apply_linear(e, jx, &mut out, jac);
+            let f = apply_linear::<H>(e, jx, &mut out, jac);
             out.journal_linear[b][0] += f[0];
             out.journal_linear[b][1] += f[1];
             out.power[W_MB1 + b] += f[0] * jx[0].d + f[1] * jx[1].d;
@@ -1053,16 +1082,16 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
     if !p.ideal_big_end {
         let e = [&kin.big_end[0], &kin.big_end[1]];
         let mut f = [loads.be_fx, loads.be_fy];
-        add_vec(&mut out.q, f[0], &e[0].g);
-        add_vec(&mut out.q, f[1], &e[1].g);
+        add_vec::<H>(&mut out.q, f[0], &e[0].g);
+        add_vec::<H>(&mut out.q, f[1], &e[1].g);
         if let Some(lb) = &lin.be {
-            let fl = apply_linear(lb, e, &mut out, jac);
+            let fl = apply_linear::<H>(lb, e, &mut out, jac);
             f[0] += fl[0];
             f[1] += fl[1];
         }
         out.big_end_force = f;
         let rel = &kin.big_end_omega;
-        add_vec(&mut out.q, loads.be_torque, &rel.g);
+        add_vec::<H>(&mut out.q, loads.be_torque, &rel.g);
         out.power[W_BE] = f[0] * e[0].d + f[1] * e[1].d + loads.be_torque * rel.w;
     }
     // torques about the body axis
@@ -1072,26 +1101,26 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
     if !p.flexible {
         let (tl, dtl) = p.load.eval(v[TH]);
         out.load_torque = tl;
-        add_vec(&mut out.q, loads.mb1_torque + loads.mb2_torque - tl, &axis.g);
+        add_vec::<H>(&mut out.q, loads.mb1_torque + loads.mb2_torque - tl, &axis.g);
         out.power[W_LOAD] = -tl * axis.w;
         if jac {
             let mut e_th = [0.0; N];
             e_th[TH] = 1.0;
-            add_outer(&mut out.c, dtl, &axis.g, &e_th);
+            add_outer::<H>(&mut out.c, dtl, &axis.g, &e_th);
         }
     } else {
         // bearing torques on the crankshaft, the load (dynamometer) on the flywheel,
         // as a function of the flywheel speed theta' + twist'
         let (tl, dtl) = p.load.eval(v[TH] + v[ET]);
         out.load_torque = tl;
-        add_vec(&mut out.q, loads.mb1_torque + loads.mb2_torque, &axis.g);
-        add_vec(&mut out.q, -tl, &kin.flywheel_w3.g);
+        add_vec::<H>(&mut out.q, loads.mb1_torque + loads.mb2_torque, &axis.g);
+        add_vec::<H>(&mut out.q, -tl, &kin.flywheel_w3.g);
         out.power[W_LOAD] = -tl * kin.flywheel_w3.w;
         if jac {
             let mut e_w = [0.0; N];
             e_w[TH] = 1.0;
             e_w[ET] = 1.0;
-            add_outer(&mut out.c, dtl, &kin.flywheel_w3.g, &e_w);
+            add_outer::<H>(&mut out.c, dtl, &kin.flywheel_w3.g, &e_w);
         }
     }
     out
@@ -1106,8 +1135,8 @@ fn modal_stiffness_damping(modal_mass: f64, frequency_hz: f64, zeta: f64) -> (f6
 
 /// One modal coordinate `coord` (jet `b`): modal mass, spring-damper `(k, c)`,
 /// and with `jac` its Newton matrices.
-fn add_modal(out: &mut Assembled, coord: usize, modal_mass: f64, (k, c): (f64, f64), b: &Jet, jac: bool) {
-    add_outer(&mut out.m, modal_mass, &b.g, &b.g);
+fn add_modal<const H: usize>(out: &mut Assembled, coord: usize, modal_mass: f64, (k, c): (f64, f64), b: &Jet, jac: bool) {
+    add_outer::<H>(&mut out.m, modal_mass, &b.g, &b.g);
     out.q[coord] -= k * b.v + c * b.d;
     out.power[W_DAMPING] -= c * b.d * b.d;
     if jac {
@@ -1157,8 +1186,15 @@ pub fn potential_energy(p: &Params, kin: &Kinematics) -> f64 {
 /// the prescriptions are constant speed or rest) and the reactions
 /// `r = M a + h - Q` (zero on free rows, constraint forces on locked rows).
 pub fn solve_accelerations(free: &[bool; N], a: &Assembled) -> Result<(Vec7, Vec7), String> {
-    let idx: Vec<usize> = (0..N).filter(|&i| free[i]).collect();
-    let n = idx.len();
+    let mut idx_buf = [0usize; N];
+    let mut n = 0;
+    for i in 0..N {
+        if free[i] {
+            idx_buf[n] = i;
+            n += 1;
+        }
+    }
+    let idx = &idx_buf[..n];
     let mut acc = [0.0; N];
     if n > 0 {
         let mut m = [[0.0; N]; N];

@@ -120,7 +120,7 @@ impl MechSystem for Sys<'_> {
     fn eval(&mut self, tau: f64, qf: &Vec7, vf: &Vec7, jacobian: bool, out: &mut Eval) -> Result<(), String> {
         let (q, v) = self.full(tau, qf, vf);
         let kin = kinematics(self.p, &q, &v)?;
-        let a = assemble_with(self.p, &kin, &v, &self.path.at(tau), self.lin, jacobian);
+        let a = assemble_active(self.p, &kin, &v, &self.path.at(tau), self.lin, jacobian);
         self.power_last = a.power;
         if self.p.prescribed_speed {
             // the speed control's torque is the reaction on the locked theta row
@@ -211,12 +211,18 @@ impl CrankTrain {
     /// incoming forces become `F_in(t) + dF/dk (k(t) - k(t0))`.
     pub fn set_linearisation(&mut self, partials: &InterfacePartials) -> Result<(), String> {
         let kin = kinematics(&self.params, &self.q, &self.v)?;
+        self.set_linearisation_from(&kin, partials);
+        Ok(())
+    }
+
+    /// [`CrankTrain::set_linearisation`] with the kinematics at the current state
+    /// already computed (`kin` must be `kinematics(&self.params, &self.q, &self.v)`).
+    pub fn set_linearisation_from(&mut self, kin: &Kinematics, partials: &InterfacePartials) {
         let journal = kin.journal.map(|j| [j[0].v, j[1].v]);
         let journal_v = kin.journal.map(|j| [j[0].d, j[1].d]);
         let big_end = kin.big_end.map(|e| e.v);
         let big_end_v = kin.big_end.map(|e| e.d);
         self.lin = partials.linearisation(journal, journal_v, [kin.e_top.v, kin.e_bot.v], [kin.e_top.d, kin.e_bot.d], big_end, big_end_v);
-        Ok(())
     }
 
     /// Initial state: `theta_initial`, `speed_initial`, everything else centred and at rest.
@@ -319,11 +325,18 @@ impl CrankTrain {
     /// the inputs are the forces at the current kinematics, as after the
     /// master has set fresh inputs).
     pub fn outputs_with(&self, loads: &Loads, lin: &Linearisation) -> Result<Outputs, String> {
+        let kin = kinematics(&self.params, &self.q, &self.v)?;
+        self.outputs_from(&kin, loads, lin)
+    }
+
+    /// [`CrankTrain::outputs_with`] with the kinematics at the current state already
+    /// computed (`kin` must be `kinematics(&self.params, &self.q, &self.v)`).
+    pub fn outputs_from(&self, kin: &Kinematics, loads: &Loads, lin: &Linearisation) -> Result<Outputs, String> {
         let p = &self.params;
-        let kin = kinematics(p, &self.q, &self.v)?;
-        let asm = assemble(p, &kin, &self.v, loads, lin);
+        // the Newton matrices are not needed here, nor the rows of the coordinates locked at rest
+        let asm = assemble_active(p, kin, &self.v, loads, lin, false);
         let (acc, res) = solve_accelerations(&p.free(), &asm)?;
-        let reactions = reactions(p, &kin, &asm, loads, &acc, &res);
+        let reactions = reactions(p, kin, &asm, loads, &acc, &res);
         let d = [kin.pin[0].v - kin.big_end_eye[0].v, kin.pin[1].v - kin.big_end_eye[1].v];
         Ok(Outputs {
             theta: self.q[TH],
@@ -352,7 +365,7 @@ impl CrankTrain {
             crank_tilt: [self.q[AX], self.q[AY]],
             conrod_angle: kin.conrod_angle.v,
             kinetic_energy: kinetic_energy(&asm, &self.v),
-            potential_energy: potential_energy(p, &kin),
+            potential_energy: potential_energy(p, kin),
             load_torque: asm.load_torque,
             work: self.work,
             reactions,

@@ -5,6 +5,7 @@
 
 use super::integrator::Tolerances;
 use super::jet::{Jet, N};
+use super::linalg::Vec7;
 use super::model::*;
 use super::sim::{CrankTrain, Outputs};
 use std::f64::consts::PI;
@@ -862,4 +863,79 @@ fn fully_prescribed_motion_balances_gas_drive_and_load_work() {
     assert!(residual.abs() < 1e-9 * w[W_DRIVE].abs(), "residual {residual:e} J, work {w:?}");
     assert!((o.kinetic_energy + o.potential_energy - e0).abs() < 1e-6, "periodic");
     eprintln!("prescribed cycle: work {w:?} J, residual {residual:e} J");
+}
+
+/// Every configuration the active block covers differently: rigid floating (7), flexible
+/// (11), floating big end (13), idealised and prescribed (7).
+fn block_configurations() -> Vec<Params> {
+    let mut rigid = Params::e6();
+    rigid.support_stiffness = 2e9;
+    rigid.support_damping = 1.2e7;
+    rigid.guide_stiffness = 1e7;
+    rigid.guide_damping = 2e4;
+    let mut flexible = rigid.clone();
+    flexible.flexible = true;
+    let mut big_end = rigid.clone();
+    big_end.ideal_big_end = false;
+    let mut flex_big_end = flexible.clone();
+    flex_big_end.ideal_big_end = false;
+    vec![rigid, flexible, big_end, flex_big_end, ideal(false), ideal(true)]
+}
+
+/// A state off every symmetry, with the locked coordinates at rest.
+fn off_state(p: &Params) -> (Vec7, Vec7) {
+    let free = p.free();
+    let q0 = [0.7, 3e-6, -4e-6, 2e-5, -3e-5, 2e-5, 1e-3, 1e-4, 2e-6, -1e-6, 3e-6, 4e-6, -5e-6];
+    let v0 = [188.0, 1e-3, -2e-3, 3e-3, -1e-3, 2e-2, 0.5, 2.0, 1e-3, 2e-3, -1e-3, 2e-3, 1e-3];
+    let mut q = [0.0; N];
+    let mut v = [0.0; N];
+    for i in 0..N {
+        if free[i] {
+            q[i] = q0[i];
+            v[i] = v0[i];
+        }
+    }
+    q[TH] = q0[TH];
+    v[TH] = v0[TH];
+    (q, v)
+}
+
+#[test]
+fn active_block_assembly_is_bit_identical_to_the_full_one() {
+    // independent value: the full 13 x 13 assembly (the old code path); inside the
+    // active block every entry must agree to the bit, outside it the block is 0
+    let loads = Loads::from_array(&[12e3, 100.0, 6e3, -0.5, -50.0, 7e3, -0.4, 200.0, 50.0, 150.0, 40.0, 5.0, -20.0, 30.0, -40.0, 0.2]);
+    let lk = Linear2 { k: [[-2e8, 1e7], [3e6, -1e8]], c: [[-1e5, 2e3], [1e3, -2e5]], x_ref: [1e-6, -2e-6], v_ref: [1e-3, 0.0] };
+    let lin = Linearisation { mb: [Some(lk), Some(lk)], skirt: Some(lk), be: Some(lk) };
+    for p in block_configurations() {
+        let h = p.active_len();
+        assert!(h >= 7 && (0..N).all(|i| i < h || !p.free()[i]));
+        let (q, v) = off_state(&p);
+        let kin = kinematics(&p, &q, &v).unwrap();
+        for jac in [false, true] {
+            let full = assemble_with(&p, &kin, &v, &loads, &lin, jac);
+            let blk = assemble_active(&p, &kin, &v, &loads, &lin, jac);
+            for i in 0..N {
+                let inside = i < h;
+                let same = |a: f64, b: f64| if inside { a.to_bits() == b.to_bits() } else { b == 0.0 };
+                assert!(same(full.h[i], blk.h[i]) && same(full.q[i], blk.q[i]), "active {h}, row {i}");
+                for j in 0..N {
+                    let same = |a: f64, b: f64| if inside && j < h { a.to_bits() == b.to_bits() } else { b == 0.0 };
+                    assert!(same(full.m[i][j], blk.m[i][j]), "active {h}, m[{i}][{j}]");
+                    assert!(same(full.k[i][j], blk.k[i][j]) && same(full.c[i][j], blk.c[i][j]), "active {h}, k/c[{i}][{j}]");
+                }
+            }
+            assert_eq!(full.power.map(f64::to_bits), blk.power.map(f64::to_bits));
+            assert_eq!((full.journal_linear, full.skirt_lateral, full.big_end_force, full.load_torque), (blk.journal_linear, blk.skirt_lateral, blk.big_end_force, blk.load_torque));
+            // and the accelerations and reactions from it (what the outputs use)
+            let free = p.free();
+            let (a_full, r_full) = solve_accelerations(&free, &full).unwrap();
+            let (a_blk, r_blk) = solve_accelerations(&free, &blk).unwrap();
+            assert_eq!(a_full.map(f64::to_bits), a_blk.map(f64::to_bits));
+            for i in 0..7 {
+                assert_eq!(r_full[i], r_blk[i], "reaction row {i}");
+            }
+            assert_eq!(kinetic_energy(&full, &v).to_bits(), kinetic_energy(&blk, &v).to_bits());
+        }
+    }
 }
