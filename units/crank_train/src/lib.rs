@@ -303,6 +303,20 @@ pub struct CrankTrainUnit {
     /// at the next step start all need them at the same state). Not part of the state.
     #[serde(skip)]
     kin: Option<Box<KinematicsAt>>,
+    /// The evaluation at the state `(q, v)` and the inputs the outputs were last
+    /// recomputed with after the master set them (a cache: the next step starts there
+    /// when its inputs at the start are these, to the bit). Not part of the state.
+    #[serde(skip)]
+    start: Option<Box<StartAt>>,
+}
+
+/// [`physics::sim::StartEval`] with the state and inputs it belongs to.
+#[derive(Clone, Debug)]
+struct StartAt {
+    q: physics::linalg::Vec7,
+    v: physics::linalg::Vec7,
+    loads: [f64; N_LOADS],
+    start: physics::sim::StartEval,
 }
 
 /// [`physics::model::Kinematics`] with the state they belong to.
@@ -489,10 +503,11 @@ fn write_outputs(o: &Outputs, stats_steps: u32, p: &physics::model::Params, stor
 impl CrankTrainUnit {
     fn refresh(&mut self, store: &mut Store) -> Result<(), UnitError> {
         // fresh inputs are the forces at the current kinematics: no linearised correction
-        let loads = loads_now(store);
+        let inputs = INPUTS.map(|vr| store.real(vr));
         self.kinematics()?;
         let kin = &self.kin.as_ref().expect("cached above").kin;
-        let o = self.sim.outputs_from(kin, &loads, &Linearisation::default()).map_err(UnitError::Other)?;
+        let (o, start) = self.sim.outputs_and_start(kin, &Loads::from_array(&inputs), &Linearisation::default()).map_err(UnitError::Other)?;
+        self.start = Some(Box::new(StartAt { q: self.sim.q, v: self.sim.v, loads: inputs, start }));
         write_outputs(&o, self.sim.integrator.stats.steps, &self.sim.params, store);
         Ok(())
     }
@@ -516,7 +531,7 @@ impl Unit for CrankTrainUnit {
         params.validate().map_err(|e| UnitError::parameter(&e.parameter, e.value, &e.reason))?;
         let tol = tolerances(store)?;
         let sim = CrankTrain::new(params, tol).map_err(UnitError::Other)?;
-        Ok(CrankTrainUnit { sim, kin: None })
+        Ok(CrankTrainUnit { sim, kin: None, start: None })
     }
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
@@ -532,7 +547,16 @@ impl Unit for CrankTrainUnit {
         self.sim.set_linearisation_from(kin, &partials);
         // a failed step leaves q, v and the step-size history unchanged (only the
         // diagnostic counters moved): the master may retry a smaller step
-        if let Err(e) = self.sim.step(h, &path) {
+        // the evaluation the outputs were recomputed with after the master set these
+        // inputs is the step's first (same state, same inputs, and the linearisation's
+        // forces exactly 0 at the state it is taken about when its partials are finite)
+        let same = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        let finite = partials.mb.iter().flatten().flatten().chain(partials.skirt.iter().flatten()).chain(partials.be.iter().flatten()).all(|x| x.is_finite());
+        let start = self.start.as_ref().filter(|c| {
+            finite && same(&c.q, &self.sim.q) && same(&c.v, &self.sim.v) && same(&c.loads, &path.array_at(0.0))
+        });
+        let start = start.map(|c| c.start.clone());
+        if let Err(e) = self.sim.step_from(h, &path, start.as_ref()) {
             return Ok(StepOutcome::Discard(format!("crank_train: step {h:e} s at t = {time:e} s: {e}")));
         }
         // a floating big end without a bearing that holds it: a bad set-up, not a step to retry

@@ -161,13 +161,24 @@ impl TrBdf2 {
 
     /// Advance `(q, v)` from `tau = 0` to `tau = big_h`.
     pub fn advance<S: MechSystem>(&mut self, sys: &mut S, q: &mut Vec7, v: &mut Vec7, big_h: f64, tol: &Tolerances) -> Result<(), StepError> {
+        self.advance_from(sys, q, v, None, big_h, tol)
+    }
+
+    /// [`TrBdf2::advance`], with the acceleration `M^-1 f` at `tau = 0` and `(q, v)`
+    /// already known (`a0`, from an evaluation the caller did at the same state and
+    /// inputs; the system's last evaluation must then be that one, for
+    /// [`MechSystem::stage_done`]); `None` evaluates it.
+    pub fn advance_from<S: MechSystem>(&mut self, sys: &mut S, q: &mut Vec7, v: &mut Vec7, a0: Option<&Vec7>, big_h: f64, tol: &Tolerances) -> Result<(), StepError> {
         self.stats = Stats::default();
         let n = sys.n();
         if n == 0 || big_h <= 0.0 {
             return Ok(());
         }
         let mut ev = Eval::default();
-        let mut a = self.accel(sys, 0.0, q, v, &mut ev)?;
+        let mut a = match a0 {
+            Some(a0) => *a0,
+            None => self.accel(sys, 0.0, q, v, &mut ev)?,
+        };
         sys.stage_done(0);
         let mut tau = 0.0;
         let mut h = if self.h_next > 0.0 && self.h_next.is_finite() { self.h_next.min(big_h) } else { big_h };

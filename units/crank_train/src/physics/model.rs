@@ -598,12 +598,16 @@ impl LoadPath {
     }
     /// The inputs `tau` after the step start.
     pub fn at(&self, tau: f64) -> Loads {
+        Loads::from_array(&self.array_at(tau))
+    }
+    /// [`LoadPath::at`] as the input array (in [`Loads::from_array`] order).
+    pub fn array_at(&self, tau: f64) -> [f64; N_LOADS] {
         let mut a = [0.0; N_LOADS];
         for i in 0..N_LOADS {
             let d = &self.derivatives[i];
             a[i] = self.value[i] + tau * (d[0] + tau / 2.0 * (d[1] + tau / 3.0 * d[2]));
         }
-        Loads::from_array(&a)
+        a
     }
 }
 

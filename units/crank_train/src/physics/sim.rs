@@ -83,6 +83,14 @@ pub struct Outputs {
     pub closure_residual: f64,
 }
 
+/// The evaluation a step starts with: the accelerations of all coordinates (`M^-1 f`
+/// on the free ones, 0 on the locked ones) and the powers of the work groups.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StartEval {
+    pub acc: Vec7,
+    pub power: [f64; N_WORK],
+}
+
 struct Sys<'a> {
     p: &'a Params,
     idx: [usize; N],
@@ -244,6 +252,15 @@ impl CrankTrain {
 
     /// Advance by `big_h` with the inputs following `path`.
     pub fn step(&mut self, big_h: f64, path: &LoadPath) -> Result<(), StepError> {
+        self.step_from(big_h, path, None)
+    }
+
+    /// [`CrankTrain::step`], with the evaluation at the step start already done: `start`
+    /// from [`CrankTrain::outputs_and_start`] at the current state with the inputs
+    /// `path.at(0.0)`, and the linearisation [`CrankTrain::lin`] set about the current
+    /// state (its forces are then exactly 0 at the start, as without it). The step is
+    /// the same as without `start`, one evaluation and one factorisation fewer.
+    pub fn step_from(&mut self, big_h: f64, path: &LoadPath, start: Option<&StartEval>) -> Result<(), StepError> {
         let free = self.params.free();
         let mut idx = [0usize; N];
         let mut n = 0;
@@ -271,7 +288,16 @@ impl CrankTrain {
             power_stage: [[0.0; N_WORK]; 3],
             work: self.work,
         };
-        self.integrator.advance(&mut sys, &mut qf, &mut vf, big_h, &self.tol)?;
+        let a0 = start.map(|st| {
+            // the start evaluation's integrand of the work quadratures (stage 0)
+            sys.power_last = st.power;
+            let mut a0 = [0.0; N];
+            for r in 0..n {
+                a0[r] = st.acc[idx[r]];
+            }
+            a0
+        });
+        self.integrator.advance_from(&mut sys, &mut qf, &mut vf, a0.as_ref(), big_h, &self.tol)?;
         if n == 0 && big_h > 0.0 {
             // every coordinate prescribed (the integrator has nothing to do): the work of
             // the prescribed motion by 3-point Gauss-Legendre quadrature (exact for
@@ -332,13 +358,25 @@ impl CrankTrain {
     /// [`CrankTrain::outputs_with`] with the kinematics at the current state already
     /// computed (`kin` must be `kinematics(&self.params, &self.q, &self.v)`).
     pub fn outputs_from(&self, kin: &Kinematics, loads: &Loads, lin: &Linearisation) -> Result<Outputs, String> {
+        Ok(self.outputs_and_start(kin, loads, lin)?.0)
+    }
+
+    /// [`CrankTrain::outputs_from`], and the evaluation a step from the current state
+    /// with these inputs starts with (see [`CrankTrain::step_from`]).
+    pub fn outputs_and_start(&self, kin: &Kinematics, loads: &Loads, lin: &Linearisation) -> Result<(Outputs, StartEval), String> {
         let p = &self.params;
         // the Newton matrices are not needed here, nor the rows of the coordinates locked at rest
         let asm = assemble_active(p, kin, &self.v, loads, lin, false);
         let (acc, res) = solve_accelerations(&p.free(), &asm)?;
+        let mut power = asm.power;
+        if p.prescribed_speed {
+            // as in the system evaluation: the speed control's torque is the reaction on theta
+            power[W_DRIVE] = res[TH] * self.v[TH];
+        }
+        let start = StartEval { acc, power };
         let reactions = reactions(p, kin, &asm, loads, &acc, &res);
         let d = [kin.pin[0].v - kin.big_end_eye[0].v, kin.pin[1].v - kin.big_end_eye[1].v];
-        Ok(Outputs {
+        let o = Outputs {
             theta: self.q[TH],
             omega: self.v[TH],
             piston_y: kin.pin[1].v,
@@ -370,6 +408,7 @@ impl CrankTrain {
             work: self.work,
             reactions,
             closure_residual: (d[0].hypot(d[1]) - kin.conrod_chord),
-        })
+        };
+        Ok((o, start))
     }
 }

@@ -939,3 +939,43 @@ fn active_block_assembly_is_bit_identical_to_the_full_one() {
         }
     }
 }
+
+#[test]
+fn a_step_from_the_outputs_start_evaluation_is_bit_identical_to_a_plain_step() {
+    // independent value: the plain step (the old code path), which evaluates the start itself
+    use super::sim::InterfacePartials;
+    let arr = [12e3, 100.0, 6e3, -0.5, -50.0, 7e3, -0.4, 200.0, 50.0, 150.0, 40.0, 5.0, -20.0, 30.0, -40.0, 0.2];
+    let mut path = LoadPath::held(&arr);
+    path.derivatives[0] = [3e6, -2e9, 1e12];
+    path.derivatives[2] = [-1e6, 4e8, 0.0];
+    let mut partials = InterfacePartials::default();
+    partials.mb[0] = [[-2e8, 1e7, -1e5, 0.0], [3e6, -1e8, 0.0, -2e5]];
+    partials.mb[1] = partials.mb[0];
+    partials.skirt[1] = [-1e7, 0.0, -1e3, 0.0];
+    partials.be = [[-3e8, 0.0, -1e5, 0.0], [0.0, -3e8, 0.0, -1e5]];
+    let mut prescribed = ideal(true);
+    prescribed.ideal_piston_guide = false;
+    prescribed.guide_stiffness = 1e6;
+    for p in block_configurations().into_iter().chain([prescribed]) {
+        let h = 0.1 * PI / 180.0 / p.speed_initial;
+        let mut plain = CrankTrain::new(p.clone(), tol(1e-6)).unwrap();
+        for _ in 0..5 {
+            plain.step(h, &LoadPath::held(&arr)).unwrap();
+        }
+        plain.set_linearisation(&partials).unwrap();
+        let mut reused = plain.clone();
+        plain.step(h, &path).unwrap();
+        let kin = kinematics(&reused.params, &reused.q, &reused.v).unwrap();
+        let (_, start) = reused.outputs_and_start(&kin, &path.at(0.0), &Linearisation::default()).unwrap();
+        reused.step_from(h, &path, Some(&start)).unwrap();
+        let bits = |x: &[f64]| x.iter().map(|y| y.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&plain.q), bits(&reused.q), "{:?}", p.free());
+        assert_eq!(bits(&plain.v), bits(&reused.v));
+        assert_eq!(bits(&plain.work), bits(&reused.work));
+        assert_eq!(plain.integrator.h_next.to_bits(), reused.integrator.h_next.to_bits());
+        assert_eq!(plain.integrator.stats.steps, reused.integrator.stats.steps);
+        // one evaluation fewer (none at all when every coordinate is prescribed)
+        let saved = u32::from(p.free().iter().any(|&f| f));
+        assert_eq!(plain.integrator.stats.evaluations, reused.integrator.stats.evaluations + saved);
+    }
+}
