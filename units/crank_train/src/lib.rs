@@ -295,7 +295,7 @@ pub fn partials_from_store(store: &Store) -> InterfacePartials {
 }
 
 /// The crank-train unit: its whole state (rollback copies exactly this).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct CrankTrainUnit {
     pub sim: CrankTrain,
     /// The kinematics at the state `(q, v)` they were computed at (a cache: the outputs
@@ -325,6 +325,28 @@ struct KinematicsAt {
     q: physics::linalg::Vec7,
     v: physics::linalg::Vec7,
     kin: physics::model::Kinematics,
+}
+
+/// A copy is the state without the caches; copying into an instance (`clone_from`: the
+/// FMU state saved every step, and restored) reuses its buffers (the load table) and
+/// keeps its own caches, which hold the state they belong to.
+impl Clone for CrankTrainUnit {
+    fn clone(&self) -> Self {
+        CrankTrainUnit { sim: self.sim.clone(), kin: None, start: None }
+    }
+    fn clone_from(&mut self, src: &Self) {
+        let CrankTrain { params, q, v, integrator, tol, lin, work } = &src.sim;
+        let d = &mut self.sim;
+        if d.params != *params {
+            d.params.clone_from(params);
+        }
+        d.q = *q;
+        d.v = *v;
+        d.integrator.clone_from(integrator);
+        d.tol.clone_from(tol);
+        d.lin = *lin;
+        d.work = *work;
+    }
 }
 
 impl CrankTrainUnit {
@@ -656,6 +678,53 @@ mod tests {
                 assert_eq!(h.store.real(*vr).to_bits(), bits[1 + k], "step {i} {}", physics::model::WORK_NAMES[k]);
             }
         }
+    }
+
+    #[test]
+    fn clone_from_a_saved_state_continues_as_a_fresh_copy() {
+        // independent value: a run restored from a fresh `clone` (the derived copy of the
+        // whole state); restoring by `clone_from` into the live instance, which keeps its
+        // own caches and load-table buffers, must continue bit for bit the same
+        let mut h = Harness::<CrankTrainUnit>::new(|s| {
+            s.set_real(SUPPORT_STIFFNESS, 1e8);
+            s.set_real(GUIDE_STIFFNESS, 1e6);
+        })
+        .unwrap();
+        h.store.set_real(F_GAS, 8e3);
+        let dt = 0.1f64.to_radians() / 188.5;
+        for _ in 0..20 {
+            h.step(dt).unwrap();
+        }
+        let (saved, store, t) = (h.unit.clone(), h.store.clone(), h.time);
+        assert!(saved.kin.is_none() && saved.start.is_none());
+        let run = |h: &mut Harness<CrankTrainUnit>| {
+            let mut out = Vec::new();
+            for i in 0..20 {
+                h.store.set_real(F_GAS, 8e3 + 10.0 * i as f64);
+                h.refresh().unwrap();
+                h.step(dt).unwrap();
+                out.push([MB1_X, MB2_Y, PISTON_A, WORK_GAS].map(|vr| h.store.real(vr).to_bits()));
+            }
+            out
+        };
+        let first = run(&mut h);
+        assert!(h.unit.kin.is_some() && h.unit.start.is_some());
+        // restore by clone_from (the live instance's caches stay: they are keyed by the state)
+        h.unit.clone_from(&saved);
+        h.store = store.clone();
+        h.time = t;
+        assert_eq!(h.unit.sim, saved.sim);
+        assert_eq!(run(&mut h), first);
+        // and from a plain copy
+        h.unit = saved.clone();
+        h.store = store;
+        h.time = t;
+        assert_eq!(run(&mut h), first);
+        // clone_from also copies different parameters
+        let mut other = saved.clone();
+        other.sim.params.crank_radius *= 1.01;
+        h.unit.clone_from(&other);
+        assert_eq!(h.unit.sim, other.sim);
     }
 
     #[test]
