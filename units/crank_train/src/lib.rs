@@ -358,7 +358,10 @@ impl CrankTrainUnit {
         let hit = self.kin.as_ref().is_some_and(|c| bits(&c.q) == bits(&q) && bits(&c.v) == bits(&v));
         if !hit {
             let kin = physics::model::kinematics(&self.sim.params, &q, &v).map_err(UnitError::Other)?;
-            self.kin = Some(Box::new(KinematicsAt { q, v, kin }));
+            match &mut self.kin {
+                Some(c) => **c = KinematicsAt { q, v, kin },
+                None => self.kin = Some(Box::new(KinematicsAt { q, v, kin })),
+            }
         }
         Ok(&self.kin.as_ref().expect("cached above").kin)
     }
@@ -529,7 +532,11 @@ impl CrankTrainUnit {
         self.kinematics()?;
         let kin = &self.kin.as_ref().expect("cached above").kin;
         let (o, start) = self.sim.outputs_and_start(kin, &Loads::from_array(&inputs), &Linearisation::default()).map_err(UnitError::Other)?;
-        self.start = Some(Box::new(StartAt { q: self.sim.q, v: self.sim.v, loads: inputs, start }));
+        let at = StartAt { q: self.sim.q, v: self.sim.v, loads: inputs, start };
+        match &mut self.start {
+            Some(c) => **c = at,
+            None => self.start = Some(Box::new(at)),
+        }
         write_outputs(&o, self.sim.integrator.stats.steps, &self.sim.params, store);
         Ok(())
     }

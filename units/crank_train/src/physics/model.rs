@@ -933,10 +933,12 @@ pub fn assemble_with(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin:
 /// Those coordinates are all locked (at rest), and every entry inside the block is
 /// computed by the same operations in the same order as the full assembly, so it is
 /// bit-identical to it (the rigid E6 model on floating bearings: 7 of the 13
-/// coordinates, a quarter of the outer-product work).
+/// coordinates, in a block of 8: a third of the outer-product work).
 pub fn assemble_active(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, lin: &Linearisation, jac: bool) -> Assembled {
     match p.active_len() {
-        0..=7 => assemble_block::<7>(p, kin, v, loads, lin, jac),
+        // 8 rather than 7: the row loops then run in whole pairs (the eighth coordinate,
+        // the flywheel twist, is locked at rest in the rigid model: its entries are 0)
+        0..=8 => assemble_block::<8>(p, kin, v, loads, lin, jac),
         8..=11 => assemble_block::<11>(p, kin, v, loads, lin, jac),
         _ => assemble_block::<N>(p, kin, v, loads, lin, jac),
     }
