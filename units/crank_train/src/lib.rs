@@ -295,9 +295,76 @@ pub fn partials_from_store(store: &Store) -> InterfacePartials {
 }
 
 /// The crank-train unit: its whole state (rollback copies exactly this).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct CrankTrainUnit {
     pub sim: CrankTrain,
+    /// The kinematics at the state `(q, v)` they were computed at (a cache: the outputs
+    /// after a step, the outputs after the master sets new inputs, and the linearisation
+    /// at the next step start all need them at the same state). Not part of the state.
+    #[serde(skip)]
+    kin: Option<Box<KinematicsAt>>,
+    /// The evaluation at the state `(q, v)` and the inputs the outputs were last
+    /// recomputed with after the master set them (a cache: the next step starts there
+    /// when its inputs at the start are these, to the bit). Not part of the state.
+    #[serde(skip)]
+    start: Option<Box<StartAt>>,
+}
+
+/// [`physics::sim::StartEval`] with the state and inputs it belongs to.
+#[derive(Clone, Debug)]
+struct StartAt {
+    q: physics::linalg::Vec7,
+    v: physics::linalg::Vec7,
+    loads: [f64; N_LOADS],
+    start: physics::sim::StartEval,
+}
+
+/// [`physics::model::Kinematics`] with the state they belong to.
+#[derive(Clone, Debug)]
+struct KinematicsAt {
+    q: physics::linalg::Vec7,
+    v: physics::linalg::Vec7,
+    kin: physics::model::Kinematics,
+}
+
+/// A copy is the state without the caches; copying into an instance (`clone_from`: the
+/// FMU state saved every step, and restored) reuses its buffers (the load table) and
+/// keeps its own caches, which hold the state they belong to.
+impl Clone for CrankTrainUnit {
+    fn clone(&self) -> Self {
+        CrankTrainUnit { sim: self.sim.clone(), kin: None, start: None }
+    }
+    fn clone_from(&mut self, src: &Self) {
+        let CrankTrain { params, q, v, integrator, tol, lin, work } = &src.sim;
+        let d = &mut self.sim;
+        if d.params != *params {
+            d.params.clone_from(params);
+        }
+        d.q = *q;
+        d.v = *v;
+        d.integrator.clone_from(integrator);
+        d.tol.clone_from(tol);
+        d.lin = *lin;
+        d.work = *work;
+    }
+}
+
+impl CrankTrainUnit {
+    /// The kinematics at the current state, from the cache when it holds this state
+    /// (to the bit), else computed (and cached).
+    fn kinematics(&mut self) -> Result<&physics::model::Kinematics, UnitError> {
+        let (q, v) = (self.sim.q, self.sim.v);
+        let bits = |x: &physics::linalg::Vec7| x.map(f64::to_bits);
+        let hit = self.kin.as_ref().is_some_and(|c| bits(&c.q) == bits(&q) && bits(&c.v) == bits(&v));
+        if !hit {
+            let kin = physics::model::kinematics(&self.sim.params, &q, &v).map_err(UnitError::Other)?;
+            match &mut self.kin {
+                Some(c) => **c = KinematicsAt { q, v, kin },
+                None => self.kin = Some(Box::new(KinematicsAt { q, v, kin })),
+            }
+        }
+        Ok(&self.kin.as_ref().expect("cached above").kin)
+    }
 }
 
 /// Parameters from the store (no validation; see [`Params::validate`]).
@@ -459,9 +526,17 @@ fn write_outputs(o: &Outputs, stats_steps: u32, p: &physics::model::Params, stor
 }
 
 impl CrankTrainUnit {
-    fn refresh(&self, store: &mut Store) -> Result<(), UnitError> {
+    fn refresh(&mut self, store: &mut Store) -> Result<(), UnitError> {
         // fresh inputs are the forces at the current kinematics: no linearised correction
-        let o = self.sim.outputs_with(&loads_now(store), &Linearisation::default()).map_err(UnitError::Other)?;
+        let inputs = INPUTS.map(|vr| store.real(vr));
+        self.kinematics()?;
+        let kin = &self.kin.as_ref().expect("cached above").kin;
+        let (o, start) = self.sim.outputs_and_start(kin, &Loads::from_array(&inputs), &Linearisation::default()).map_err(UnitError::Other)?;
+        let at = StartAt { q: self.sim.q, v: self.sim.v, loads: inputs, start };
+        match &mut self.start {
+            Some(c) => **c = at,
+            None => self.start = Some(Box::new(at)),
+        }
         write_outputs(&o, self.sim.integrator.stats.steps, &self.sim.params, store);
         Ok(())
     }
@@ -485,7 +560,7 @@ impl Unit for CrankTrainUnit {
         params.validate().map_err(|e| UnitError::parameter(&e.parameter, e.value, &e.reason))?;
         let tol = tolerances(store)?;
         let sim = CrankTrain::new(params, tol).map_err(UnitError::Other)?;
-        Ok(CrankTrainUnit { sim })
+        Ok(CrankTrainUnit { sim, kin: None, start: None })
     }
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
@@ -495,10 +570,22 @@ impl Unit for CrankTrainUnit {
     fn do_step(&mut self, time: f64, h: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
         let path = load_path(store);
         // linearisation about the step-start kinematics (None where all partials are 0)
-        self.sim.set_linearisation(&partials_from_store(store)).map_err(UnitError::Other)?;
+        let partials = partials_from_store(store);
+        self.kinematics()?;
+        let kin = &self.kin.as_ref().expect("cached above").kin;
+        self.sim.set_linearisation_from(kin, &partials);
         // a failed step leaves q, v and the step-size history unchanged (only the
         // diagnostic counters moved): the master may retry a smaller step
-        if let Err(e) = self.sim.step(h, &path) {
+        // the evaluation the outputs were recomputed with after the master set these
+        // inputs is the step's first (same state, same inputs, and the linearisation's
+        // forces exactly 0 at the state it is taken about when its partials are finite)
+        let same = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        let finite = partials.mb.iter().flatten().flatten().chain(partials.skirt.iter().flatten()).chain(partials.be.iter().flatten()).all(|x| x.is_finite());
+        let start = self.start.as_ref().filter(|c| {
+            finite && same(&c.q, &self.sim.q) && same(&c.v, &self.sim.v) && same(&c.loads, &path.array_at(0.0))
+        });
+        let start = start.map(|c| c.start.clone());
+        if let Err(e) = self.sim.step_from(h, &path, start.as_ref()) {
             return Ok(StepOutcome::Discard(format!("crank_train: step {h:e} s at t = {time:e} s: {e}")));
         }
         // a floating big end without a bearing that holds it: a bad set-up, not a step to retry
@@ -506,7 +593,9 @@ impl Unit for CrankTrainUnit {
             return Err(UnitError::Other(format!("crank_train: at t = {:e} s: {why}", time + h)));
         }
         // outputs at the step end, with the inputs at the step end (Taylor polynomial)
-        let o = self.sim.outputs(&path.at(h)).map_err(UnitError::Other)?;
+        self.kinematics()?;
+        let kin = &self.kin.as_ref().expect("cached above").kin;
+        let o = self.sim.outputs_from(kin, &path.at(h), &self.sim.lin).map_err(UnitError::Other)?;
         write_outputs(&o, self.sim.integrator.stats.steps, &self.sim.params, store);
         Ok(StepOutcome::Completed)
     }
@@ -596,6 +685,53 @@ mod tests {
                 assert_eq!(h.store.real(*vr).to_bits(), bits[1 + k], "step {i} {}", physics::model::WORK_NAMES[k]);
             }
         }
+    }
+
+    #[test]
+    fn clone_from_a_saved_state_continues_as_a_fresh_copy() {
+        // independent value: a run restored from a fresh `clone` (the derived copy of the
+        // whole state); restoring by `clone_from` into the live instance, which keeps its
+        // own caches and load-table buffers, must continue bit for bit the same
+        let mut h = Harness::<CrankTrainUnit>::new(|s| {
+            s.set_real(SUPPORT_STIFFNESS, 1e8);
+            s.set_real(GUIDE_STIFFNESS, 1e6);
+        })
+        .unwrap();
+        h.store.set_real(F_GAS, 8e3);
+        let dt = 0.1f64.to_radians() / 188.5;
+        for _ in 0..20 {
+            h.step(dt).unwrap();
+        }
+        let (saved, store, t) = (h.unit.clone(), h.store.clone(), h.time);
+        assert!(saved.kin.is_none() && saved.start.is_none());
+        let run = |h: &mut Harness<CrankTrainUnit>| {
+            let mut out = Vec::new();
+            for i in 0..20 {
+                h.store.set_real(F_GAS, 8e3 + 10.0 * i as f64);
+                h.refresh().unwrap();
+                h.step(dt).unwrap();
+                out.push([MB1_X, MB2_Y, PISTON_A, WORK_GAS].map(|vr| h.store.real(vr).to_bits()));
+            }
+            out
+        };
+        let first = run(&mut h);
+        assert!(h.unit.kin.is_some() && h.unit.start.is_some());
+        // restore by clone_from (the live instance's caches stay: they are keyed by the state)
+        h.unit.clone_from(&saved);
+        h.store = store.clone();
+        h.time = t;
+        assert_eq!(h.unit.sim, saved.sim);
+        assert_eq!(run(&mut h), first);
+        // and from a plain copy
+        h.unit = saved.clone();
+        h.store = store;
+        h.time = t;
+        assert_eq!(run(&mut h), first);
+        // clone_from also copies different parameters
+        let mut other = saved.clone();
+        other.sim.params.crank_radius *= 1.01;
+        h.unit.clone_from(&other);
+        assert_eq!(h.unit.sim, other.sim);
     }
 
     #[test]

@@ -83,6 +83,14 @@ pub struct Outputs {
     pub closure_residual: f64,
 }
 
+/// The evaluation a step starts with: the accelerations of all coordinates (`M^-1 f`
+/// on the free ones, 0 on the locked ones) and the powers of the work groups.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StartEval {
+    pub acc: Vec7,
+    pub power: [f64; N_WORK],
+}
+
 struct Sys<'a> {
     p: &'a Params,
     idx: [usize; N],
@@ -120,7 +128,7 @@ impl MechSystem for Sys<'_> {
     fn eval(&mut self, tau: f64, qf: &Vec7, vf: &Vec7, jacobian: bool, out: &mut Eval) -> Result<(), String> {
         let (q, v) = self.full(tau, qf, vf);
         let kin = kinematics(self.p, &q, &v)?;
-        let a = assemble_with(self.p, &kin, &v, &self.path.at(tau), self.lin, jacobian);
+        let a = assemble_active(self.p, &kin, &v, &self.path.at(tau), self.lin, jacobian);
         self.power_last = a.power;
         if self.p.prescribed_speed {
             // the speed control's torque is the reaction on the locked theta row
@@ -211,12 +219,18 @@ impl CrankTrain {
     /// incoming forces become `F_in(t) + dF/dk (k(t) - k(t0))`.
     pub fn set_linearisation(&mut self, partials: &InterfacePartials) -> Result<(), String> {
         let kin = kinematics(&self.params, &self.q, &self.v)?;
+        self.set_linearisation_from(&kin, partials);
+        Ok(())
+    }
+
+    /// [`CrankTrain::set_linearisation`] with the kinematics at the current state
+    /// already computed (`kin` must be `kinematics(&self.params, &self.q, &self.v)`).
+    pub fn set_linearisation_from(&mut self, kin: &Kinematics, partials: &InterfacePartials) {
         let journal = kin.journal.map(|j| [j[0].v, j[1].v]);
         let journal_v = kin.journal.map(|j| [j[0].d, j[1].d]);
         let big_end = kin.big_end.map(|e| e.v);
         let big_end_v = kin.big_end.map(|e| e.d);
         self.lin = partials.linearisation(journal, journal_v, [kin.e_top.v, kin.e_bot.v], [kin.e_top.d, kin.e_bot.d], big_end, big_end_v);
-        Ok(())
     }
 
     /// Initial state: `theta_initial`, `speed_initial`, everything else centred and at rest.
@@ -238,6 +252,15 @@ impl CrankTrain {
 
     /// Advance by `big_h` with the inputs following `path`.
     pub fn step(&mut self, big_h: f64, path: &LoadPath) -> Result<(), StepError> {
+        self.step_from(big_h, path, None)
+    }
+
+    /// [`CrankTrain::step`], with the evaluation at the step start already done: `start`
+    /// from [`CrankTrain::outputs_and_start`] at the current state with the inputs
+    /// `path.at(0.0)`, and the linearisation [`CrankTrain::lin`] set about the current
+    /// state (its forces are then exactly 0 at the start, as without it). The step is
+    /// the same as without `start`, one evaluation and one factorisation fewer.
+    pub fn step_from(&mut self, big_h: f64, path: &LoadPath, start: Option<&StartEval>) -> Result<(), StepError> {
         let free = self.params.free();
         let mut idx = [0usize; N];
         let mut n = 0;
@@ -265,7 +288,16 @@ impl CrankTrain {
             power_stage: [[0.0; N_WORK]; 3],
             work: self.work,
         };
-        self.integrator.advance(&mut sys, &mut qf, &mut vf, big_h, &self.tol)?;
+        let a0 = start.map(|st| {
+            // the start evaluation's integrand of the work quadratures (stage 0)
+            sys.power_last = st.power;
+            let mut a0 = [0.0; N];
+            for r in 0..n {
+                a0[r] = st.acc[idx[r]];
+            }
+            a0
+        });
+        self.integrator.advance_from(&mut sys, &mut qf, &mut vf, a0.as_ref(), big_h, &self.tol)?;
         if n == 0 && big_h > 0.0 {
             // every coordinate prescribed (the integrator has nothing to do): the work of
             // the prescribed motion by 3-point Gauss-Legendre quadrature (exact for
@@ -319,13 +351,32 @@ impl CrankTrain {
     /// the inputs are the forces at the current kinematics, as after the
     /// master has set fresh inputs).
     pub fn outputs_with(&self, loads: &Loads, lin: &Linearisation) -> Result<Outputs, String> {
+        let kin = kinematics(&self.params, &self.q, &self.v)?;
+        self.outputs_from(&kin, loads, lin)
+    }
+
+    /// [`CrankTrain::outputs_with`] with the kinematics at the current state already
+    /// computed (`kin` must be `kinematics(&self.params, &self.q, &self.v)`).
+    pub fn outputs_from(&self, kin: &Kinematics, loads: &Loads, lin: &Linearisation) -> Result<Outputs, String> {
+        Ok(self.outputs_and_start(kin, loads, lin)?.0)
+    }
+
+    /// [`CrankTrain::outputs_from`], and the evaluation a step from the current state
+    /// with these inputs starts with (see [`CrankTrain::step_from`]).
+    pub fn outputs_and_start(&self, kin: &Kinematics, loads: &Loads, lin: &Linearisation) -> Result<(Outputs, StartEval), String> {
         let p = &self.params;
-        let kin = kinematics(p, &self.q, &self.v)?;
-        let asm = assemble(p, &kin, &self.v, loads, lin);
+        // the Newton matrices are not needed here, nor the rows of the coordinates locked at rest
+        let asm = assemble_active(p, kin, &self.v, loads, lin, false);
         let (acc, res) = solve_accelerations(&p.free(), &asm)?;
-        let reactions = reactions(p, &kin, &asm, loads, &acc, &res);
+        let mut power = asm.power;
+        if p.prescribed_speed {
+            // as in the system evaluation: the speed control's torque is the reaction on theta
+            power[W_DRIVE] = res[TH] * self.v[TH];
+        }
+        let start = StartEval { acc, power };
+        let reactions = reactions(p, kin, &asm, loads, &acc, &res);
         let d = [kin.pin[0].v - kin.big_end_eye[0].v, kin.pin[1].v - kin.big_end_eye[1].v];
-        Ok(Outputs {
+        let o = Outputs {
             theta: self.q[TH],
             omega: self.v[TH],
             piston_y: kin.pin[1].v,
@@ -352,11 +403,12 @@ impl CrankTrain {
             crank_tilt: [self.q[AX], self.q[AY]],
             conrod_angle: kin.conrod_angle.v,
             kinetic_energy: kinetic_energy(&asm, &self.v),
-            potential_energy: potential_energy(p, &kin),
+            potential_energy: potential_energy(p, kin),
             load_torque: asm.load_torque,
             work: self.work,
             reactions,
             closure_residual: (d[0].hypot(d[1]) - kin.conrod_chord),
-        })
+        };
+        Ok((o, start))
     }
 }
