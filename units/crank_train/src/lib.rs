@@ -336,6 +336,11 @@ impl Clone for CrankTrainUnit {
     }
     fn clone_from(&mut self, src: &Self) {
         let CrankTrain { params, q, v, integrator, tol, lin, work } = &src.sim;
+        if self.sim.params != *params {
+            // the caches hold kinematics and evaluations of the old parameters
+            self.kin = None;
+            self.start = None;
+        }
         let d = &mut self.sim;
         if d.params != *params {
             d.params.clone_from(params);
