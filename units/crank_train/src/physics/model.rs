@@ -939,7 +939,7 @@ pub fn assemble_active(p: &Params, kin: &Kinematics, v: &Vec7, loads: &Loads, li
         // 8 rather than 7: the row loops then run in whole pairs (the eighth coordinate,
         // the flywheel twist, is locked at rest in the rigid model: its entries are 0)
         0..=8 => assemble_block::<8>(p, kin, v, loads, lin, jac),
-        8..=11 => assemble_block::<11>(p, kin, v, loads, lin, jac),
+        9..=11 => assemble_block::<11>(p, kin, v, loads, lin, jac),
         _ => assemble_block::<N>(p, kin, v, loads, lin, jac),
     }
 }
