@@ -174,64 +174,31 @@ pub fn short_bearing_film_partials(k: f64, eps: f64, a: f64, b: f64) -> ([f64; 3
     )
 }
 
-/// Eccentricity step of the central difference of the asperity force in
-/// [`force_jacobian`], in units of `sigma / c` (the scale on which it varies):
-/// truncation about 1e-10 and round-off about 1e-11 relative.
-pub const ASPERITY_FD_STEP: f64 = 1e-5;
+pub use tribology::journal::ASPERITY_FD_STEP;
 
 /// Exact Jacobian of the force on the journal `(fx, fy)` with respect to
 /// `(x, y, vx, vy, omega)` (rows fx, fy), viscosity `params.viscosity`.
 ///
-/// Film part: [`short_bearing_film_partials`] chained with the polar frame,
-/// `d eps = (cos psi dx + sin psi dy) / c` (zero at and beyond the clamp
-/// `EPS_FILM_MAX`, where the film is frozen), `d psi = (-sin psi dx + cos psi dy) / e`,
-/// `da = omega d eps_f + b d psi + (2/c)(sin psi dvx - cos psi dvy) + eps_f d omega`,
-/// `db = -(a - omega eps_f) d psi + (2/c)(cos psi dvx + sin psi dvy)`, and the rotation
-/// to X/Y, `d fx = dF_r cos psi - dF_t sin psi - fy d psi`, `d fy = dF_r sin psi + dF_t cos psi + fx d psi`.
-/// Asperity part: central difference in `eps` of [`BearingParams::asperity_force`] (step
-/// [`ASPERITY_FD_STEP`] `sigma / c`).
+/// Film part: [`short_bearing_film_partials`], chained with the polar frame and
+/// with the asperity part added by [`JournalKinematics::force_jacobian`].
 ///
 /// `None` where the force is not differentiable or the polar frame is
 /// undefined: at the bushing centre (`e = 0`) and for `(a, b) = (0, 0)` (no
 /// rotation and no motion); callers then fall back to finite differences.
 pub fn force_jacobian(params: &BearingParams, x: f64, y: f64, vx: f64, vy: f64, omega: f64) -> Option<[[f64; 5]; 2]> {
     let (r, l, c, eta) = (params.radius, params.length, params.clearance, params.viscosity);
-    let JournalKinematics { e, eps, sp, cp, eps_f, a, b, .. } = JournalKinematics::new(c, x, y, vx, vy, omega);
+    let kin = JournalKinematics::new(c, x, y, vx, vy, omega);
+    let JournalKinematics { e, eps_f, a, b, .. } = kin;
     if e.is_nan() || e <= 0.0 {
         return None;
     }
-    let free = if eps < EPS_FILM_MAX { 1.0 } else { 0.0 };
     if a == 0.0 && b == 0.0 {
         return None;
     }
     let k = eta * r * l.powi(3) / (2.0 * c * c);
     let (fr_film, ft_film) = short_bearing_film_force(k, eps_f, a, b);
     let (dfr, dft) = short_bearing_film_partials(k, eps_f, a, b);
-    let (fr_asp, _) = params.asperity_force(eps);
-    let d = ASPERITY_FD_STEP * params.roughness.sigma / c;
-    let dfr_asp = if fr_asp != 0.0 || params.asperity_force(eps + d).0 != 0.0 {
-        (params.asperity_force(eps + d).0 - params.asperity_force((eps - d).max(0.0)).0) / (eps + d - (eps - d).max(0.0))
-    } else {
-        0.0
-    };
-    let (fr, ft) = (fr_film + fr_asp, ft_film);
-    let (fx, fy) = (fr * cp - ft * sp, fr * sp + ft * cp);
-    // Per input: (d eps, d psi, da, db).
-    let deps = [cp / c, sp / c, 0.0, 0.0, 0.0];
-    let dpsi = [-sp / e, cp / e, 0.0, 0.0, 0.0];
-    let da_v = [0.0, 0.0, 2.0 * sp / c, -2.0 * cp / c, eps_f];
-    let db_v = [0.0, 0.0, 2.0 * cp / c, 2.0 * sp / c, 0.0];
-    let mut jac = [[0.0; 5]; 2];
-    for i in 0..5 {
-        let de_f = free * deps[i];
-        let da = omega * de_f + b * dpsi[i] + da_v[i];
-        let db = -(a - omega * eps_f) * dpsi[i] + db_v[i];
-        let d_fr = dfr[0] * da + dfr[1] * db + dfr[2] * de_f + dfr_asp * deps[i];
-        let d_ft = dft[0] * da + dft[1] * db + dft[2] * de_f;
-        jac[0][i] = d_fr * cp - d_ft * sp - fy * dpsi[i];
-        jac[1][i] = d_fr * sp + d_ft * cp + fx * dpsi[i];
-    }
-    Some(jac)
+    Some(kin.force_jacobian(params, omega, (fr_film, ft_film), dfr, dft))
 }
 
 /// The bearing outputs for journal position `(x, y)` [m], velocity `(vx, vy)`

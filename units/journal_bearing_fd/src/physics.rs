@@ -927,10 +927,7 @@ pub fn evaluate_with(params: &FdParams, field: &mut Field, tolerance: f64, x: f6
 /// `d(fx, fy) / d(x, y, vx, vy, omega)`, rows `fx`, `fy` [N/m, N s/m, N s].
 pub type ForceJacobian = [[f64; 5]; 2];
 
-/// Eccentricity step of the central difference of the asperity force in
-/// [`force_jacobian`], in units of `sigma / c` (the scale on which it varies),
-/// as in `journal_bearing`.
-pub const ASPERITY_FD_STEP: f64 = 1e-5;
+pub use tribology::journal::ASPERITY_FD_STEP;
 
 /// Sensitivities of the film force `(F_r, F_t)` [N] of the active-set solution kept
 /// in `field` for `key = (eps, a, b)` (`a, b` the kinematic factors over `s`) to
@@ -1018,14 +1015,9 @@ fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) ->
 /// `params.viscosity`. Solves the state first if `field` does not hold it
 /// (warm-started, updating `field`).
 ///
-/// Film part: [`film_partials`] chained with the polar frame as in
-/// `journal_bearing::physics::force_jacobian`: `d eps = (cos psi dx + sin psi dy) / c`
-/// (zero at and beyond `EPS_FILM_MAX`, where the film is frozen), `d psi =
-/// (-sin psi dx + cos psi dy) / e`, `dA = omega d eps_f + B d psi + (2/c)(sin
-/// psi dvx - cos psi dvy) + eps_f d omega`, `dB = -(A - omega eps_f) d psi +
-/// (2/c)(cos psi dvx + sin psi dvy)`, rotated to X/Y with `d fx = dF_r cos psi
-/// - dF_t sin psi - fy d psi`, `d fy = dF_r sin psi + dF_t cos psi + fx d psi`.
-/// Asperity part: central difference in `eps` (step [`ASPERITY_FD_STEP`] `sigma / c`).
+/// Film part: [`film_partials`], chained with the polar frame and with the
+/// asperity part added by [`JournalKinematics::force_jacobian`] (as the short
+/// bearing's `journal_bearing::physics::force_jacobian`).
 ///
 /// `None` where the polar frame is undefined (`e = 0`), without motion or
 /// rotation (`A = B = 0`: the film is not differentiable there), with PSOR,
@@ -1033,7 +1025,8 @@ fn film_partials(params: &FdParams, key: [f64; 3], s: f64, field: &mut Field) ->
 #[allow(clippy::too_many_arguments)]
 pub fn force_jacobian(params: &FdParams, field: &mut Field, x: f64, y: f64, vx: f64, vy: f64, omega: f64) -> Option<ForceJacobian> {
     let c = params.clearance;
-    let JournalKinematics { e, eps, sp, cp, eps_f, a, b, .. } = JournalKinematics::new(c, x, y, vx, vy, omega);
+    let kin = JournalKinematics::new(c, x, y, vx, vy, omega);
+    let JournalKinematics { e, eps_f, a, b, .. } = kin;
     let s = a.hypot(b);
     if params.use_psor || e.is_nan() || e <= 0.0 || s.is_nan() || s <= 0.0 {
         return None;
@@ -1044,29 +1037,7 @@ pub fn force_jacobian(params: &FdParams, field: &mut Field, x: f64, y: f64, vx: 
     }
     let (dfr, dft) = film_partials(params, key, s, field)?;
     let (fr_film, ft_film, _) = field_forces(params, params.viscosity, s, field);
-    let fr_asp = params.asperity_force(eps).0;
-    let d = ASPERITY_FD_STEP * params.roughness.sigma / c;
-    let (e_hi, e_lo) = (eps + d, (eps - d).max(0.0));
-    let dfr_asp = if fr_asp != 0.0 || params.asperity_force(e_hi).0 != 0.0 { (params.asperity_force(e_hi).0 - params.asperity_force(e_lo).0) / (e_hi - e_lo) } else { 0.0 };
-    let (fr, ft) = (fr_film + fr_asp, ft_film);
-    let (fx, fy) = (fr * cp - ft * sp, fr * sp + ft * cp);
-    let free = if eps < EPS_FILM_MAX { 1.0 } else { 0.0 };
-    // Per input x, y, vx, vy, omega: d eps, d psi, and the direct parts of dA, dB.
-    let deps = [cp / c, sp / c, 0.0, 0.0, 0.0];
-    let dpsi = [-sp / e, cp / e, 0.0, 0.0, 0.0];
-    let da_direct = [0.0, 0.0, 2.0 * sp / c, -2.0 * cp / c, eps_f];
-    let db_direct = [0.0, 0.0, 2.0 * cp / c, 2.0 * sp / c, 0.0];
-    let mut jac = [[0.0; 5]; 2];
-    for i in 0..5 {
-        let de_f = free * deps[i];
-        let da = omega * de_f + b * dpsi[i] + da_direct[i];
-        let db = -(a - omega * eps_f) * dpsi[i] + db_direct[i];
-        let d_fr = dfr[0] * da + dfr[1] * db + dfr[2] * de_f + dfr_asp * deps[i];
-        let d_ft = dft[0] * da + dft[1] * db + dft[2] * de_f;
-        jac[0][i] = d_fr * cp - d_ft * sp - fy * dpsi[i];
-        jac[1][i] = d_fr * sp + d_ft * cp + fx * dpsi[i];
-    }
-    Some(jac)
+    Some(kin.force_jacobian(params, omega, (fr_film, ft_film), dfr, dft))
 }
 
 /// [`evaluate_with`] at the parameter tolerance.

@@ -136,7 +136,55 @@ impl JournalKinematics {
     pub fn eps_dot(&self) -> f64 {
         0.5 * self.b
     }
+
+    /// Jacobian of the force on the journal `(fx, fy)` with respect to
+    /// `(x, y, vx, vy, omega)` (rows fx, fy) from the film force `(F_r, F_t)` and
+    /// its partials `dfr`, `dft` in `(a, b, eps_f)`, the state's kinematics and
+    /// journal speed `omega`: the film part chained with the polar frame,
+    /// `d eps = (cos psi dx + sin psi dy) / c` (zero at and beyond `EPS_FILM_MAX`,
+    /// where the film is frozen), `d psi = (-sin psi dx + cos psi dy) / e`,
+    /// `da = omega d eps_f + b d psi + (2/c)(sin psi dvx - cos psi dvy) + eps_f d omega`,
+    /// `db = -(a - omega eps_f) d psi + (2/c)(cos psi dvx + sin psi dvy)`, and the
+    /// rotation to X/Y, `d fx = dF_r cos psi - dF_t sin psi - fy d psi`,
+    /// `d fy = dF_r sin psi + dF_t cos psi + fx d psi`; the asperity part by a
+    /// central difference in `eps` of [`JournalParams::asperity_force`] (step
+    /// [`ASPERITY_FD_STEP`] `sigma / c`). The caller ensures `e > 0` (the polar
+    /// frame is defined). Shared by the short and the finite-width bearing, which
+    /// differ only in the film partials.
+    pub fn force_jacobian(&self, params: &JournalParams, omega: f64, film_force: (f64, f64), dfr: [f64; 3], dft: [f64; 3]) -> [[f64; 5]; 2] {
+        let JournalKinematics { e, eps, sp, cp, eps_f, a, b, .. } = *self;
+        let c = params.clearance;
+        let (fr_film, ft_film) = film_force;
+        let fr_asp = params.asperity_force(eps).0;
+        let d = ASPERITY_FD_STEP * params.roughness.sigma / c;
+        let (e_hi, e_lo) = (eps + d, (eps - d).max(0.0));
+        let dfr_asp = if fr_asp != 0.0 || params.asperity_force(e_hi).0 != 0.0 { (params.asperity_force(e_hi).0 - params.asperity_force(e_lo).0) / (e_hi - e_lo) } else { 0.0 };
+        let (fr, ft) = (fr_film + fr_asp, ft_film);
+        let (fx, fy) = (fr * cp - ft * sp, fr * sp + ft * cp);
+        let free = if eps < EPS_FILM_MAX { 1.0 } else { 0.0 };
+        // Per input x, y, vx, vy, omega: d eps, d psi, and the direct parts of da, db.
+        let deps = [cp / c, sp / c, 0.0, 0.0, 0.0];
+        let dpsi = [-sp / e, cp / e, 0.0, 0.0, 0.0];
+        let da_direct = [0.0, 0.0, 2.0 * sp / c, -2.0 * cp / c, eps_f];
+        let db_direct = [0.0, 0.0, 2.0 * cp / c, 2.0 * sp / c, 0.0];
+        let mut jac = [[0.0; 5]; 2];
+        for i in 0..5 {
+            let de_f = free * deps[i];
+            let da = omega * de_f + b * dpsi[i] + da_direct[i];
+            let db = -(a - omega * eps_f) * dpsi[i] + db_direct[i];
+            let d_fr = dfr[0] * da + dfr[1] * db + dfr[2] * de_f + dfr_asp * deps[i];
+            let d_ft = dft[0] * da + dft[1] * db + dft[2] * de_f;
+            jac[0][i] = d_fr * cp - d_ft * sp - fy * dpsi[i];
+            jac[1][i] = d_fr * sp + d_ft * cp + fx * dpsi[i];
+        }
+        jac
+    }
 }
+
+/// Eccentricity step of the central difference of the asperity force in
+/// [`JournalKinematics::force_jacobian`], in units of `sigma / c` (the scale on
+/// which it varies): truncation about 1e-10 and round-off about 1e-11 relative.
+pub const ASPERITY_FD_STEP: f64 = 1e-5;
 
 /// Everything a journal bearing reports for one state.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
