@@ -31,6 +31,7 @@ mod tests;
 use fmu_export::{Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, Vr};
 use physics::{BearingOutputs, BearingParams};
 use serde::{Deserialize, Serialize};
+use tribology_fmi::journal::ForceJacobianCache;
 
 tribology_fmi::declare_journal_bearing_variables! {
     parameters {}
@@ -41,15 +42,11 @@ tribology_fmi::declare_journal_bearing_variables! {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct JournalBearingUnit {
     pub params: BearingParams,
-    /// The force Jacobian at the inputs of the last directional derivative (bit
-    /// patterns of the six inputs): the master asks for one direction per call,
-    /// all at the same inputs. A cache of a pure function, not state (results never depend on it).
+    /// The force Jacobian at the inputs of the last directional derivative. A cache
+    /// of a pure function, not state (results never depend on it).
     #[serde(skip)]
-    jacobian_cache: Option<([u64; 6], Option<ForceJacobian>)>,
+    jacobian_cache: ForceJacobianCache,
 }
-
-/// `d(fx, fy) / d(x, y, vx, vy, omega)` ([`physics::force_jacobian`]).
-type ForceJacobian = [[f64; 5]; 2];
 
 /// Read the parameters from the store (no checks).
 pub fn params_from_store(store: &Store) -> BearingParams {
@@ -126,31 +123,14 @@ impl Unit for JournalBearingUnit {
     ) -> Result<(), UnitError> {
         let u0 = Self::inputs(store, 0.0);
         let du = fmu_export::seed_on_inputs(&INPUTS, knowns, seed)?;
-        let jac = if du[5] == 0.0 {
-            let key = u0.map(f64::to_bits);
-            match self.jacobian_cache {
-                Some((k, j)) if k == key => j,
-                _ => {
-                    let j = self.force_jacobian(&u0);
-                    self.jacobian_cache = Some((key, j));
-                    j
-                }
-            }
-        } else {
-            None
-        };
-        if jac.is_none() || !unknowns.iter().all(|&vr| vr == FX || vr == FY) {
+        let (jac, cache) = tribology_fmi::journal::cached_force_jacobian(self.jacobian_cache, &u0, &du, || self.force_jacobian(&u0));
+        self.jacobian_cache = cache;
+        if tribology_fmi::journal::needs_finite_difference(jac.as_ref(), unknowns, [FX, FY]) {
             let t = tribology::journal::central_difference_step(&u0, self.params.clearance, &du, 1e-6);
             tribology_fmi::journal::central_difference(&u0, &du, t, unknowns, out, |u| output_values(&self.eval(u)))?;
         }
-        if let Some(j) = jac {
-            for (k, &vr) in unknowns.iter().enumerate() {
-                match vr {
-                    FX => out[k] = (0..5).map(|i| j[0][i] * du[i]).sum(),
-                    FY => out[k] = (0..5).map(|i| j[1][i] * du[i]).sum(),
-                    _ => {}
-                }
-            }
+        if let Some(j) = &jac {
+            tribology_fmi::journal::apply_force_jacobian(j, &du, unknowns, [FX, FY], out);
         }
         Ok(())
     }

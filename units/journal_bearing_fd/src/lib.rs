@@ -49,6 +49,7 @@ mod tests;
 use fmu_export::{boolean, integer, real, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, Vr};
 use physics::{BearingOutputs, FdParams, Field, ForceJacobian};
 use serde::{Deserialize, Serialize};
+use tribology_fmi::journal::ForceJacobianCache;
 
 tribology_fmi::declare_journal_bearing_variables! {
     parameters {
@@ -71,11 +72,10 @@ tribology_fmi::declare_journal_bearing_variables! {
 pub struct JournalBearingFdUnit {
     pub params: FdParams,
     pub field: Field,
-    /// The force Jacobian at the inputs of the last directional derivative (bit
-    /// patterns of the six inputs): the master asks for one direction per call,
-    /// all at the same inputs. A cache of a function of the inputs, not state.
+    /// The force Jacobian at the inputs of the last directional derivative. A cache
+    /// of a function of the inputs, not state.
     #[serde(skip)]
-    jacobian_cache: Option<([u64; 6], Option<ForceJacobian>)>,
+    jacobian_cache: ForceJacobianCache,
 }
 
 /// Read the parameters from the store (no checks).
@@ -181,20 +181,9 @@ impl Unit for JournalBearingFdUnit {
     ) -> Result<(), UnitError> {
         let u0 = Self::inputs(store, 0.0);
         let du = fmu_export::seed_on_inputs(&INPUTS, knowns, seed)?;
-        let jac = if du[5] == 0.0 {
-            let key = u0.map(f64::to_bits);
-            match self.jacobian_cache {
-                Some((k, j)) if k == key => j,
-                _ => {
-                    let j = self.force_jacobian(&u0);
-                    self.jacobian_cache = Some((key, j));
-                    j
-                }
-            }
-        } else {
-            None
-        };
-        if jac.is_none() || !unknowns.iter().all(|&vr| vr == FX || vr == FY) {
+        let (jac, cache) = tribology_fmi::journal::cached_force_jacobian(self.jacobian_cache, &u0, &du, || self.force_jacobian(&u0));
+        self.jacobian_cache = cache;
+        if tribology_fmi::journal::needs_finite_difference(jac.as_ref(), unknowns, [FX, FY]) {
             let t = tribology::journal::central_difference_step(&u0, self.params.clearance, &du, 1e-4);
             const TOL_DD: f64 = 1e-11;
             let mut base = self.field.clone();
@@ -204,14 +193,8 @@ impl Unit for JournalBearingFdUnit {
                 output_values(&self.eval_with(&mut field, TOL_DD, u).0)
             })?;
         }
-        if let Some(j) = jac {
-            for (k, &vr) in unknowns.iter().enumerate() {
-                match vr {
-                    FX => out[k] = (0..5).map(|i| j[0][i] * du[i]).sum(),
-                    FY => out[k] = (0..5).map(|i| j[1][i] * du[i]).sum(),
-                    _ => {}
-                }
-            }
+        if let Some(j) = &jac {
+            tribology_fmi::journal::apply_force_jacobian(j, &du, unknowns, [FX, FY], out);
         }
         Ok(())
     }

@@ -151,9 +151,80 @@ pub fn central_difference<const N: usize>(
     Ok(())
 }
 
+/// `d(fx, fy) / d(x, y, vx, vy, omega)` of a journal bearing, rows `fx`, `fy`.
+pub type ForceJacobian = [[f64; 5]; 2];
+
+/// The force Jacobian at the inputs of the last directional derivative (bit
+/// patterns of the six inputs), `None` when never asked: the master asks for one
+/// direction per call, all at the same inputs. A cache of a function of the
+/// inputs, not state.
+pub type ForceJacobianCache = Option<([u64; 6], Option<ForceJacobian>)>;
+
+/// The force Jacobian for a directional derivative along the input seed `du`
+/// at `u0`, and the cache to keep: from `cache` when it holds `u0` (to the
+/// bit), else `compute()` (the unit's Jacobian, `None` where it is undefined).
+/// `None` for a seed along the oil temperature (`du[5] != 0`), which the
+/// Jacobian does not cover.
+pub fn cached_force_jacobian(cache: ForceJacobianCache, u0: &[f64; 6], du: &[f64; 6], compute: impl FnOnce() -> Option<ForceJacobian>) -> (Option<ForceJacobian>, ForceJacobianCache) {
+    if du[5] != 0.0 {
+        return (None, cache);
+    }
+    let key = u0.map(f64::to_bits);
+    match cache {
+        Some((k, j)) if k == key => (j, cache),
+        _ => {
+            let j = compute();
+            (j, Some((key, j)))
+        }
+    }
+}
+
+/// Whether the directional derivative of `unknowns` needs finite differences:
+/// without a Jacobian, or for an unknown other than the forces `fx`, `fy`.
+pub fn needs_finite_difference(jac: Option<&ForceJacobian>, unknowns: &[Vr], [fx, fy]: [Vr; 2]) -> bool {
+    jac.is_none() || !unknowns.iter().all(|&vr| vr == fx || vr == fy)
+}
+
+/// `J . du` into the entries of `out` whose unknown is `fx` or `fy` (the others
+/// are left as they are).
+pub fn apply_force_jacobian(j: &ForceJacobian, du: &[f64; 6], unknowns: &[Vr], [fx, fy]: [Vr; 2], out: &mut [f64]) {
+    for (k, &vr) in unknowns.iter().enumerate() {
+        if vr == fx {
+            out[k] = (0..5).map(|i| j[0][i] * du[i]).sum();
+        } else if vr == fy {
+            out[k] = (0..5).map(|i| j[1][i] * du[i]).sum();
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The cache serves the same inputs without computing, recomputes for others,
+    /// and a temperature seed gets no Jacobian; `J . du` goes to the force
+    /// unknowns only (expected: the matrix-vector product by hand).
+    #[test]
+    fn the_force_jacobian_is_cached_per_input_point_and_applied_to_the_forces() {
+        let j: ForceJacobian = [[1.0, 2.0, 3.0, 4.0, 5.0], [-1.0, 0.5, 0.0, 0.0, 2.0]];
+        let (u0, du) = ([1e-6, 2e-6, 0.0, 0.0, 188.0, 350.0], [1.0, 0.0, 0.0, 0.0, 2.0, 0.0]);
+        let (got, cache) = cached_force_jacobian(None, &u0, &du, || Some(j));
+        assert_eq!((got, cache), (Some(j), Some((u0.map(f64::to_bits), Some(j)))));
+        let (again, _) = cached_force_jacobian(cache, &u0, &du, || panic!("served from the cache"));
+        assert_eq!(again, Some(j));
+        let other = [1e-6, 2e-6, 0.0, 0.0, 189.0, 350.0];
+        let (none, kept) = cached_force_jacobian(cache, &other, &du, || None);
+        assert_eq!((none, kept), (None, Some((other.map(f64::to_bits), None))));
+        let (temp, same) = cached_force_jacobian(cache, &u0, &[0.0, 0.0, 0.0, 0.0, 0.0, 1.0], || panic!("not for a temperature seed"));
+        assert_eq!((temp, same), (None, cache));
+        let (fx, fy, other_vr) = (Vr(1), Vr(2), Vr(9));
+        assert!(!needs_finite_difference(Some(&j), &[fx, fy], [fx, fy]));
+        assert!(needs_finite_difference(Some(&j), &[fx, other_vr], [fx, fy]));
+        assert!(needs_finite_difference(None, &[fx], [fx, fy]));
+        let mut out = [7.0; 3];
+        apply_force_jacobian(&j, &du, &[fy, other_vr, fx], [fx, fy], &mut out);
+        assert_eq!(out, [-1.0 + 4.0, 7.0, 1.0 + 10.0]);
+    }
 
     /// A central difference is exact for a quadratic (its truncation error is
     /// t^2/6 f''' = 0): d/ds [x^2 + 3 y] along du = (1, 2) at x = 2 is
