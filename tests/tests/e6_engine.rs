@@ -151,6 +151,14 @@ fn interface_jacobian_coupling_gives_the_same_engine_in_ten_times_fewer_steps() 
     eprintln!("macro steps: explicit {}, coupled {}, ratio {ratio:.2}", steps(&se), steps(&sc));
     assert!(ratio >= 10.0, "explicit {} vs coupled {} macro steps: {ratio:.2}x", steps(&se), steps(&sc));
     // The same engine: bearing peaks and eccentricities, and the minimum films.
+    assert_same_engine(&out_c, &out_e);
+}
+
+/// The coupled run in `out_c` gives the engine of the explicit run in `out_e`:
+/// peak bearing loads and eccentricities within 0.5 %, the smallest bearing and
+/// skirt films within 1 %.
+fn assert_same_engine(out_c: &Path, out_e: &Path) {
+    let (sc, se) = (summary(out_c), summary(out_e));
     let (ec, ee) = (&sc["engine"], &se["engine"]);
     for b in 0..2 {
         let (bc, be) = (&ec["bearings"][b], &ee["bearings"][b]);
@@ -158,6 +166,7 @@ fn interface_jacobian_coupling_gives_the_same_engine_in_ten_times_fewer_steps() 
             let (c, e) = (bc[k][sub].as_f64().unwrap(), be[k][sub].as_f64().unwrap());
             (c - e).abs() / e.abs()
         };
+        eprintln!("{}: peak load {:.2e}, eps max {:.2e}", be["instance"], rel("peak_load_n", "value"), rel("eccentricity_ratio", "max"));
         assert!(rel("peak_load_n", "value") < 5e-3, "{}: peak load {} vs {}", be["instance"], bc["peak_load_n"], be["peak_load_n"]);
         assert!(rel("eccentricity_ratio", "max") < 5e-3, "{}: eps {} vs {}", be["instance"], bc["eccentricity_ratio"], be["eccentricity_ratio"]);
     }
@@ -165,6 +174,7 @@ fn interface_jacobian_coupling_gives_the_same_engine_in_ten_times_fewer_steps() 
     for c in ["bearing_front.h_min", "bearing_rear.h_min", "skirt.h_min"] {
         let min = |t: &Table| t.col(c).iter().cloned().fold(f64::INFINITY, f64::min);
         let (a, b) = (min(&tc), min(&te));
+        eprintln!("{c}: {:.2e}", (a - b).abs() / b);
         assert!((a - b).abs() < 1e-2 * b, "{c}: smallest film {a} coupled vs {b} explicit");
     }
 }
@@ -828,22 +838,5 @@ fn the_coupled_finite_width_bearings_give_the_explicit_engine() {
     let steps = |s: &serde_json::Value| s["macro_steps"].as_f64().unwrap();
     eprintln!("macro steps: explicit {}, coupled {}", steps(&se), steps(&sc));
     assert!(steps(&sc) * 10.0 < steps(&se), "explicit {} vs coupled {} macro steps", steps(&se), steps(&sc));
-    let (ec, ee) = (&sc["engine"], &se["engine"]);
-    for b in 0..2 {
-        let (bc, be) = (&ec["bearings"][b], &ee["bearings"][b]);
-        let rel = |k: &str, sub: &str| {
-            let (c, e) = (bc[k][sub].as_f64().unwrap(), be[k][sub].as_f64().unwrap());
-            (c - e).abs() / e.abs()
-        };
-        eprintln!("{}: peak load {:.2e}, eps max {:.2e}", be["instance"], rel("peak_load_n", "value"), rel("eccentricity_ratio", "max"));
-        assert!(rel("peak_load_n", "value") < 5e-3, "{}: peak load {} vs {}", be["instance"], bc["peak_load_n"], be["peak_load_n"]);
-        assert!(rel("eccentricity_ratio", "max") < 5e-3, "{}: eps {} vs {}", be["instance"], bc["eccentricity_ratio"], be["eccentricity_ratio"]);
-    }
-    let (tc, te) = (Table::read(&out_c.join("results.csv")), Table::read(&out_e.join("results.csv")));
-    for c in ["bearing_front.h_min", "bearing_rear.h_min", "skirt.h_min"] {
-        let min = |t: &Table| t.col(c).iter().cloned().fold(f64::INFINITY, f64::min);
-        let (a, b) = (min(&tc), min(&te));
-        eprintln!("{c}: {:.2e}", (a - b).abs() / b);
-        assert!((a - b).abs() < 1e-2 * b, "{c}: smallest film {a} coupled vs {b} explicit");
-    }
+    assert_same_engine(&out_c, &out_e);
 }
