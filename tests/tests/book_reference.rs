@@ -200,7 +200,9 @@ fn the_cli_page_holds_every_command_and_flag_the_binaries_declare() {
         let text = help(bin, &args);
         let title = std::iter::once(*name).chain(args.iter().copied()).collect::<Vec<_>>().join(" ");
         let heading = format!("## `{title}`");
-        want.push_str(&format!("{heading}\n\n```text\n{}\n```\n\n", text.trim_end()));
+        // Trailing blanks of clap's columns cut, so an editor that strips them changes nothing.
+        let lines: Vec<&str> = text.trim_end().lines().map(str::trim_end).collect();
+        want.push_str(&format!("{heading}\n\n```text\n{}\n```\n\n", lines.join("\n")));
         declared.push((heading, flags(&text)));
     }
     let cli = page("reference/cli.md");
