@@ -146,12 +146,12 @@ fn run_outputs(script: &str) -> Vec<String> {
     let mut out = Vec::new();
     for cmd in script.split("&&").flat_map(|c| c.split('\n')) {
         let words: Vec<&str> = cmd.split_whitespace().collect();
-        if let Some(r) = words.iter().position(|w| *w == "run") {
-            if words.get(r.saturating_sub(1)).is_some_and(|w| *w == "--" || *w == "cosim") {
-                if let Some(o) = words[r..].iter().position(|w| *w == "--out") {
-                    if let Some(d) = words.get(r + o + 1) {
-                        out.push(d.to_string());
-                    }
+        // `cargo run ... -- run SCENARIO` or `cosim run SCENARIO`: the `run` after `--` or `cosim`.
+        let run = (1..words.len()).find(|&r| words[r] == "run" && (words[r - 1] == "--" || words[r - 1] == "cosim"));
+        if let Some(r) = run {
+            if let Some(o) = words[r..].iter().position(|w| *w == "--out") {
+                if let Some(d) = words.get(r + o + 1) {
+                    out.push(d.to_string());
                 }
             }
         }
@@ -239,7 +239,10 @@ fn every_shell_block_of_the_book_has_a_marker_and_the_marked_ones_run() {
     copy_dir(&workspace().join("scenarios"), &dir.path().join("scenarios"));
     let venv = dir.path().join(".venv/bin");
     std::fs::create_dir_all(&venv).expect("mkdir .venv/bin");
-    std::os::unix::fs::symlink(python(), venv.join("python")).expect("symlink python");
+    // A wrapper, not a symlink: a venv's python finds its packages from the path it was started by.
+    let py = venv.join("python");
+    std::fs::write(&py, format!("#!/bin/sh\nexec '{}' \"$@\"\n", python().display())).expect("write .venv/bin/python");
+    std::fs::set_permissions(&py, std::os::unix::fs::PermissionsExt::from_mode(0o755)).expect("chmod");
     for b in runnable {
         run_block(dir.path(), b);
     }
