@@ -184,7 +184,8 @@ fn summary_keys_documented(summary: &serde_json::Value) -> Vec<String> {
     missing
 }
 
-fn run_block(dir: &Path, b: &Block) {
+/// Run one block; returns what it printed (stdout, then stderr).
+fn run_block(dir: &Path, b: &Block) -> String {
     let script = format!("{PRELUDE}\n{}\n", b.script);
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let started = std::time::Instant::now();
@@ -220,6 +221,7 @@ fn run_block(dir: &Path, b: &Block) {
             assert!(missing.is_empty(), "{what}: book/src/reference/outputs.md does not name these summary.json keys: {missing:?}");
         }
     }
+    format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr))
 }
 
 #[test]
@@ -244,7 +246,13 @@ fn every_shell_block_of_the_book_has_a_marker_and_the_marked_ones_run() {
     std::fs::write(&py, format!("#!/bin/sh\nexec '{}' \"$@\"\n", python().display())).expect("write .venv/bin/python");
     std::fs::set_permissions(&py, std::os::unix::fs::PermissionsExt::from_mode(0o755)).expect("chmod");
     for b in runnable {
-        run_block(dir.path(), b);
+        let printed = run_block(dir.path(), b);
+        // The README and the tutorial show the two lines the first run ends with.
+        if b.mode == Mode::Run && b.script.lines().any(|l| l.trim_end().ends_with("run scenarios/e6_1800rpm_coupled.toml --out out/e6")) {
+            for shown in ["completed: t = ", " macro steps (", "; results in out/e6", "\nstep limited by: "] {
+                assert!(printed.contains(shown), "{}:{}: the first run did not print `{shown}`:\n{printed}", b.page, b.line);
+            }
+        }
     }
     // The tutorial says what the first run writes: check it is there.
     let e6 = dir.path().join("out/e6");
