@@ -238,6 +238,12 @@ def cmd_roundtrip(args):
             print("serialize/deserialize: continuation differs")
             ok = False
         a.free_state(restored)
+        if ok:
+            print("SERIALIZE IDENTICAL")
+    else:
+        # Said, never skipped in silence: a caller that needs the serialized
+        # round trip looks for SERIALIZE IDENTICAL.
+        print("SERIALIZE NOT TESTED: the FMU does not declare canSerializeFMUstate")
     a.free_state(state)
     if ok:
         print("ROUNDTRIP IDENTICAL over", args.steps, "steps")

@@ -203,7 +203,8 @@ fn fmpy_checks_of(fmu: &Path, step: f64, steps: usize, inputs: &[(&str, f64)]) {
     }
     let refs: Vec<&str> = args.iter().map(String::as_str).collect();
     let out = fmpy_tool(&py, &refs);
-    assert!(out.contains("ROUNDTRIP IDENTICAL") && out.contains("INSTANCES INDEPENDENT"), "{out}");
+    // Our units declare canSerializeFMUstate, so the serialized round trip must have run too.
+    assert!(out.contains("ROUNDTRIP IDENTICAL") && out.contains("SERIALIZE IDENTICAL") && out.contains("INSTANCES INDEPENDENT"), "{out}");
 }
 
 /// The `cosim` binary, built in release mode once per test process.

@@ -627,14 +627,16 @@ fn check_and_run_refuse_the_same_nonsense_settings() {
     ];
     for (name, text, extra, needle) in cases {
         let s = write(d.path(), &format!("{name}.toml"), &text);
-        let mut check_args = vec!["check", s.as_str()];
         let mut run_args = vec!["run", s.as_str(), "--out"];
         let out = d.path().join(format!("out_{name}"));
         run_args.push(out.to_str().unwrap());
         if extra.is_empty() {
-            expect(&check_args, 2, needle);
+            expect(&["check", s.as_str()], 2, needle);
         } else {
-            check_args.extend_from_slice(extra);
+            // `--stop` is a flag of `run` only (`cosim check` has none): the
+            // scenario itself is sound, so check accepts it and run refuses the flag.
+            let (code, _, err) = cli(&["check", s.as_str()]);
+            assert_eq!(code, 0, "{name}: the scenario without `{extra:?}` is sound: {err}");
         }
         run_args.extend_from_slice(extra);
         expect(&run_args, 2, needle);

@@ -98,17 +98,37 @@ fn sigint_and_sigterm_end_a_run_with_its_record_and_exit_130_or_143() {
     }
 }
 
-/// Two signals: the second ends the process at once, still with 130.
+/// Two signals: the second ends the process at once, still with 130. The
+/// run is stuck inside a unit call (`test_faulty` hangs in `fmi2DoStep` past
+/// t = 0.5 s), so the execution loop never sees the first signal: it must
+/// leave the process running, and only the second may end it. Without the
+/// second-signal path the process never exits and `exit_code` fails after
+/// 60 s (seen: with `register_conditional_shutdown` removed this test fails).
 #[test]
 fn a_second_sigint_ends_the_process_at_once() {
     let d = tempfile::tempdir().unwrap();
-    let s = endless(d.path());
+    let s = d.path().join("hang.toml");
+    std::fs::write(
+        &s,
+        format!(
+            "[simulation]\nstop_time = 1.0\n\n[algorithm]\nstep = 0.0625\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\ncrash_time = 0.5\ncrash_kind = \"hang\"\n\n[output]\ninterval = 0.0625\n",
+            fmu("test_faulty")
+        ),
+    )
+    .unwrap();
     let out = d.path().join("out");
-    let mut child = spawn_run(&s, &out);
-    wait_for_lines(&out.join("results.csv"), 2, &mut child);
+    let mut child = spawn_run(s.to_str().unwrap(), &out);
+    // The hang comes after the first eight steps, which take milliseconds;
+    // results.csv exists (its header) once the run has started.
+    wait_for_lines(&out.join("results.csv"), 1, &mut child);
+    std::thread::sleep(Duration::from_millis(500));
     kill(&child, "INT");
+    // One signal only sets the flag, which a run stuck in a unit call never reads.
+    std::thread::sleep(Duration::from_millis(1000));
+    assert!(child.try_wait().unwrap().is_none(), "one SIGINT must not end a run stuck in a unit call at once");
     kill(&child, "INT");
     assert_eq!(exit_code(&mut child), 130);
+    assert!(!out.join("summary.json").exists(), "the second signal exits at once, without writing the summary");
 }
 
 /// A sweep of four endless points on two workers, SIGTERM once both runs
