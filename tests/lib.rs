@@ -308,3 +308,26 @@ pub mod reference {
         }
     }
 }
+
+/// The FMU folder of the C fixture `tests/tests/data/<name>` (`<name>.c` and
+/// `modelDescription.xml`), compiled with `$CC` (else `cc`) into `dir/<name>`.
+pub fn c_fmu(dir: &Path, name: &str) -> PathBuf {
+    let data = workspace().join("tests/tests/data");
+    let src = data.join(name);
+    let fmu = dir.join(name);
+    let bin = fmu.join("binaries/linux64");
+    std::fs::create_dir_all(&bin).unwrap();
+    std::fs::copy(src.join("modelDescription.xml"), fmu.join("modelDescription.xml")).unwrap();
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let out = Command::new(&cc)
+        .args(["-shared", "-fPIC", "-O1", "-I"])
+        .arg(&data)
+        .arg("-o")
+        .arg(bin.join(format!("{name}.so")))
+        .arg(src.join(format!("{name}.c")))
+        .arg("-lm")
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run the C compiler `{cc}`: {e}"));
+    assert!(out.status.success(), "{cc} failed: {}", String::from_utf8_lossy(&out.stderr));
+    fmu
+}

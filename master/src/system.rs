@@ -473,7 +473,9 @@ impl System {
                 }
             }
         }
-        let mut fed: HashMap<(usize, u32), usize> = HashMap::new();
+        // Keyed by (unit, value reference, type): FMI 2.0 numbers each base
+        // type on its own, so an Integer and a Real input may share a number.
+        let mut fed: HashMap<(usize, u32, VarType), usize> = HashMap::new();
         for c in &connections {
             let here = Some(c.line);
             let find = |(inst, var): &(String, String)| -> Result<(usize, crate::fmi::Variable), ScenarioError> {
@@ -516,7 +518,7 @@ impl System {
                     ));
                 }
             }
-            if let Some(prev) = fed.insert((tu, tv.vr), c.line) {
+            if let Some(prev) = fed.insert((tu, tv.vr, tv.var_type), c.line) {
                 return Err(err(here, format!("input `{tname}` already has a source (connection at line {prev}); an input takes one source")));
             }
             let src_out = read_index(&mut units[fu], fv.vr, &c.from.1, fv.var_type);
@@ -534,8 +536,8 @@ impl System {
         // Unconnected inputs need a start value.
         for (ui, p) in units.iter().enumerate() {
             for v in p.fmu.md.variables.iter().filter(|v| v.causality == Causality::Input) {
-                let connected = fed.contains_key(&(ui, v.vr));
-                let set = p.settings.iter().any(|(vr, _, _)| *vr == v.vr);
+                let connected = fed.contains_key(&(ui, v.vr, v.var_type));
+                let set = p.settings.iter().any(|(_, name, _)| *name == v.name);
                 if !connected && !set && v.start.is_none() {
                     return Err(err(
                         Some(scenario.units[ui].line),
@@ -681,13 +683,14 @@ impl System {
             let inputs: Vec<usize> = p
                 .inputs
                 .iter()
-                .filter_map(|i| md.variables.iter().position(|v| v.vr == i.vr))
+                .filter_map(|i| md.variables.iter().position(|v| v.vr == i.vr && v.var_type == i.var_type))
                 .collect();
             p.output_feedthrough = p
                 .outputs
                 .iter()
-                .map(|&vr| {
-                    let Some(v) = md.variables.iter().find(|v| v.vr == vr) else {
+                .zip(&p.output_types)
+                .map(|(&vr, &ty)| {
+                    let Some(v) = md.variables.iter().find(|v| v.vr == vr && v.var_type == ty) else {
                         return false;
                     };
                     if v.causality != Causality::Output {
@@ -872,7 +875,7 @@ fn connectable(from: &crate::fmi::Variable, fname: &str, to: &crate::fmi::Variab
 }
 
 /// Check one `[[coupling]]` against the resolved units and connections and plan it.
-/// `fed` maps (unit, input vr) to the line of the connection feeding it. Errors are
+/// `fed` maps (unit, input vr, type) to the line of the connection feeding it. Errors are
 /// messages for the coupling's line.
 fn resolve_coupling(
     force: &str,
@@ -880,7 +883,7 @@ fn resolve_coupling(
     line: usize,
     units: &[UnitPlan],
     index: &HashMap<&str, usize>,
-    fed: &HashMap<(usize, u32), usize>,
+    fed: &HashMap<(usize, u32, VarType), usize>,
 ) -> Result<CouplingPlan, String> {
     let find = |role: &str, name: &str| {
         index.get(name).copied().ok_or_else(|| {
@@ -952,12 +955,12 @@ fn resolve_coupling(
                     fin.name, a_an(v.var_type), v.causality
                 ));
             }
-            if let Some(l) = fed.get(&(mu, v.vr)) {
+            if let Some(l) = fed.get(&(mu, v.vr, v.var_type)) {
                 return Err(format!(
                     "[[coupling]] `{motion}.{name}` is set by the coupling and must not be connected (connection at line {l})"
                 ));
             }
-            if mp.settings.iter().any(|(vr, _, _)| *vr == v.vr) {
+            if mp.settings.iter().any(|(_, set, _)| *set == v.name) {
                 return Err(format!(
                     "[[coupling]] `{motion}.{name}` is set by the coupling at every step; remove it from [unit.parameters]"
                 ));

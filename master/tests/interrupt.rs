@@ -118,10 +118,16 @@ fn a_second_sigint_ends_the_process_at_once() {
     .unwrap();
     let out = d.path().join("out");
     let mut child = spawn_run(s.to_str().unwrap(), &out);
-    // The hang comes after the first eight steps, which take milliseconds;
-    // results.csv exists (its header) once the run has started.
-    wait_for_lines(&out.join("results.csv"), 1, &mut child);
-    std::thread::sleep(Duration::from_millis(500));
+    // results.csv is created when the run starts (its rows stay in the buffer:
+    // the hang comes before the first timed flush); the hang comes after the
+    // first eight steps, which take microseconds, so a second later the run is in it.
+    let t0 = Instant::now();
+    while !out.join("results.csv").exists() {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before it started");
+        assert!(t0.elapsed() < Duration::from_secs(120), "no results.csv after 120 s");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(1000));
     kill(&child, "INT");
     // One signal only sets the flag, which a run stuck in a unit call never reads.
     std::thread::sleep(Duration::from_millis(1000));
