@@ -90,12 +90,36 @@ fn sigint_and_sigterm_end_a_run_with_its_record_and_exit_130_or_143() {
     for (signal, code) in [("INT", 130), ("TERM", 143)] {
         let out = d.path().join(signal);
         let mut child = spawn_run(&s, &out);
-        // Results are flushed at least once a second: rows appear before the end.
         wait_for_lines(&out.join("results.csv"), 3, &mut child);
         kill(&child, signal);
         assert_eq!(exit_code(&mut child), code, "SIG{signal}");
         assert_interrupted_record(&out, &format!("SIG{signal}"));
     }
+}
+
+/// Results are flushed at least once a second, not only when the 1 MiB
+/// buffer fills: a slow run (`test_faulty` sleeps 0.25 s per step, about 60
+/// bytes a row, so the buffer would fill after hours) shows its rows while it
+/// runs. Without the timed flush no row appears before the end (400 s away),
+/// and `wait_for_lines` fails after 120 s (seen with the flush deleted).
+#[test]
+fn a_slow_run_shows_its_rows_while_it_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let s = d.path().join("slow.toml");
+    std::fs::write(
+        &s,
+        format!(
+            "[simulation]\nstop_time = 100.0\n\n[algorithm]\nstep = 0.0625\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\nstep_delay = 0.25\n\n[output]\ninterval = 0.0625\n",
+            fmu("test_faulty")
+        ),
+    )
+    .unwrap();
+    let out = d.path().join("out");
+    let mut child = spawn_run(s.to_str().unwrap(), &out);
+    wait_for_lines(&out.join("results.csv"), 3, &mut child);
+    assert!(child.try_wait().unwrap().is_none(), "the run is still going");
+    kill(&child, "TERM");
+    assert_eq!(exit_code(&mut child), 143);
 }
 
 /// Two signals: the second ends the process at once, still with 130. The

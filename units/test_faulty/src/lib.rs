@@ -17,6 +17,9 @@
 //!   `"exit"` (`exit(3)`), `"hang"` (never returns); `"leak"` instead allocates
 //!   and never frees [`LEAK_BYTES`] (touched, so resident) in every step from then on.
 //!
+//! - `step_delay`: every `fmi2DoStep` first sleeps this long (a slow unit, for
+//!   the tests of what a long run shows while it runs).
+//!
 //! Output `y` is the integral of `1 + u` (no feedthrough), so results are checkable.
 //! Never panics.
 
@@ -35,6 +38,7 @@ declare_variables! {
     JUMP = real("jump").parameter().start(0.0).describe("size of the jump of y");
     CRASH_TIME = real("crash_time").parameter().start(-1.0).unit("s").describe("crash (crash_kind) when passing this time");
     CRASH_KIND = string("crash_kind").parameter().start_str("segfault").describe("segfault | abort | exit | hang | leak");
+    STEP_DELAY = real("step_delay").parameter().start(0.0).unit("s").describe("sleep this long in every fmi2DoStep (a slow unit)");
     GAIN = real("gain").parameter().start(0.0).describe("z = gain * u + offset");
     OFFSET = real("offset").parameter().start(0.0).describe("z = gain * u + offset");
     U = real("u").input().start(0.0).describe("input");
@@ -53,6 +57,7 @@ pub struct Faulty {
     jump: f64,
     crash_time: f64,
     crash_kind: Crash,
+    step_delay: f64,
     gain: f64,
     offset: f64,
     y: f64,
@@ -148,6 +153,7 @@ impl Unit for Faulty {
                 value: store.string(CRASH_KIND).into(),
                 reason: "must be segfault, abort, exit, hang or leak".into(),
             })?,
+            step_delay: store.real(STEP_DELAY),
             gain: store.real(GAIN),
             offset: store.real(OFFSET),
             y: 0.0,
@@ -173,6 +179,9 @@ impl Unit for Faulty {
         store: &mut Store,
         ctx: &mut Ctx,
     ) -> Result<StepOutcome, UnitError> {
+        if self.step_delay > 0.0 {
+            std::thread::sleep(std::time::Duration::from_secs_f64(self.step_delay.min(60.0)));
+        }
         let end = time + h;
         // A small tolerance so that a step ending exactly on the time counts as reaching it.
         let reaches = |t: f64| armed(t) && end >= t - 1e-12 * t.abs().max(1.0);
