@@ -66,6 +66,10 @@ pub struct InputPlan {
     /// [`crate::fmi::Variable::is_discrete`]): held over a step, never
     /// extrapolated, not in the error estimate.
     pub discrete: bool,
+    /// The unit takes this input's derivatives over a step (FMI 2.0
+    /// `canInterpolateInputs`, a model-exchange unit's wrapper, an FMI 3.0 input
+    /// declared `intermediateUpdate`); else it gets the midpoint value.
+    pub interpolated: bool,
 }
 
 /// Value references of one FMI type and the positions (in a unit's `outputs`
@@ -522,6 +526,7 @@ impl System {
                 return Err(err(here, format!("input `{tname}` already has a source (connection at line {prev}); an input takes one source")));
             }
             let src_out = read_index(&mut units[fu], fv.vr, &c.from.1, fv.var_type);
+            let interpolated = units[tu].model_exchange.is_some() || units[tu].fmu.interpolates_input(tv.vr);
             units[tu].inputs.push(InputPlan {
                 vr: tv.vr,
                 name: c.to.1.clone(),
@@ -531,6 +536,7 @@ impl System {
                 hold: false,
                 var_type: tv.var_type,
                 discrete: fv.is_discrete() || tv.is_discrete(),
+                interpolated,
             });
         }
         // Unconnected inputs need a start value.
@@ -1246,7 +1252,7 @@ impl System {
                 };
                 let pass = if !moving {
                     ""
-                } else if p.can_interpolate {
+                } else if i.interpolated {
                     ", as input derivatives"
                 } else {
                     ", midpoint value"

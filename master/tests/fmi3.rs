@@ -209,3 +209,52 @@ fn fmi3_bad_arrays_clocks_and_unknown_versions_are_refused_naming_the_cause() {
     assert!(err.contains("`tick`") && err.contains("clocks"), "{err}");
     assert_eq!(parse(&read("Dahlquist.xml").replace("fmiVersion=\"3.0\"", "fmiVersion=\"4.0\"")).unwrap_err(), MdError::Version("4.0".into()));
 }
+
+/// Mass 2's FMI 3.0 build unpacked into `d/<label>` with `intermediateUpdate`
+/// taken off the inputs `names`.
+fn without_intermediate_update(d: &Path, label: &str, names: &[&str]) -> String {
+    let dir = d.join(label);
+    let file = std::fs::File::open(fmu3("test_osc_mass2")).unwrap();
+    zip::ZipArchive::new(file).unwrap().extract(&dir).unwrap();
+    let p = dir.join("modelDescription.xml");
+    let mut x = std::fs::read_to_string(&p).unwrap();
+    for name in names {
+        let s = x.find(&format!("name=\"{name}\"")).unwrap_or_else(|| panic!("mass 2 has input {name}"));
+        let start = x[..s].rfind('<').unwrap();
+        let len = x[start..].find('>').unwrap();
+        let tag = x[start..start + len].to_string();
+        assert!(tag.contains("intermediateUpdate=\"true\""), "{tag}");
+        x = format!("{}{}{}", &x[..start], tag.replace(" intermediateUpdate=\"true\"", ""), &x[start + len..]);
+    }
+    std::fs::write(&p, x).unwrap();
+    dir.display().to_string()
+}
+
+/// An FMI 3.0 FMU may take some of its continuous inputs by intermediate update
+/// and not others (`intermediateUpdate` is per variable): those without get the
+/// midpoint value, as an FMI 2.0 unit that cannot interpolate. Mass 2's FMI 3.0
+/// build with `intermediateUpdate` taken off one input: the oscillator has no
+/// coupling damping (dc = 0), so `v1` does not enter mass 2's dynamics and
+/// - without it on `v1`, the run equals the fully interpolated one bit for bit
+///   (before the fix its first step failed in the FMU's intermediate update: seen);
+/// - without it on `x1`, the run equals the all-midpoint one bit for bit.
+///
+/// The closed form tells the two apart: interpolated inputs are the more accurate.
+#[test]
+fn an_fmi3_input_without_intermediate_update_gets_the_midpoint_value() {
+    let d = tempfile::tempdir().unwrap();
+    let alg = "extrapolation = 2\nstep = 0.01";
+    let m1 = fmu3("test_osc_mass1");
+    let go = |m2: &str| {
+        let (outcome, rec) = run(&system(d.path(), &osc(alg, &m1, m2, 3.0)), None);
+        assert!(matches!(outcome.status, cosim::algorithm::Status::Completed), "{:?}", outcome.status);
+        rec
+    };
+    let interpolated = go(&fmu3("test_osc_mass2"));
+    let midpoint = go(&without_intermediate_update(d.path(), "midpoint", &["x1", "v1"]));
+    assert_same_bits("v1 without intermediate update", &go(&without_intermediate_update(d.path(), "no_v1", &["v1"])), &interpolated);
+    assert_same_bits("x1 without intermediate update", &go(&without_intermediate_update(d.path(), "no_x1", &["x1"])), &midpoint);
+    let (e_i, e_m) = (max_error(&interpolated, exact), max_error(&midpoint, exact));
+    // Measured against common::exact: interpolated 1.32e-6, midpoint 5.36e-6.
+    assert!(e_i < 4.0e-6 && e_m < 1.6e-5 && e_i < 0.5 * e_m, "interpolated {e_i:e}, midpoint {e_m:e}");
+}

@@ -112,12 +112,15 @@ impl Master<'_> {
         if !(any_slope || any_curv) {
             return Ok(());
         }
+        // Inputs the unit interpolates get their derivatives; the others (every
+        // input of a unit that cannot interpolate, and an FMI 3.0 input not
+        // declared `intermediateUpdate`) the value at the step's midpoint.
         if p.can_interpolate {
             s.der_vrs.clear();
             s.der_orders.clear();
             s.der_values.clear();
             for (j, &vr) in s.vrs.iter().enumerate() {
-                if p.inputs[j].discrete {
+                if p.inputs[j].discrete || !p.inputs[j].interpolated {
                     continue;
                 }
                 s.der_vrs.push(vr);
@@ -129,16 +132,25 @@ impl Master<'_> {
                     s.der_values.push(2.0 * s.c2[j]);
                 }
             }
-            self.inst[u]
-                .set_real_input_derivatives(&s.der_vrs, &s.der_orders, &s.der_values)
-                .map_err(Failure::Call)
-        } else {
-            let hm = 0.5 * h;
-            for j in 0..s.values.len() {
-                s.values[j] += hm * (s.c1[j] + hm * s.c2[j]);
+            if !s.der_vrs.is_empty() {
+                self.inst[u]
+                    .set_real_input_derivatives(&s.der_vrs, &s.der_orders, &s.der_values)
+                    .map_err(Failure::Call)?;
             }
-            self.set_real_inputs(u)
         }
+        let s = &mut self.scratch[u];
+        let hm = 0.5 * h;
+        let mut midpoint = false;
+        for (j, i) in p.inputs.iter().enumerate() {
+            if !i.interpolated && (s.c1[j] != 0.0 || s.c2[j] != 0.0) {
+                s.values[j] += hm * (s.c1[j] + hm * s.c2[j]);
+                midpoint = true;
+            }
+        }
+        if midpoint {
+            self.set_real_inputs(u)?;
+        }
+        Ok(())
     }
 
     /// One attempt of a macro step `t -> t + h` by every unit. `Err`: a unit

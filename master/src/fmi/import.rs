@@ -457,6 +457,39 @@ impl Fmu {
             }
     }
 
+    /// Whether the master may pass the derivatives of input `vr` over a step
+    /// ([`Fmu::can_interpolate_inputs`]; for FMI 3.0 only an input that
+    /// [`Fmu::interpolated_inputs`] lists).
+    pub fn interpolates_input(&self, vr: u32) -> bool {
+        self.can_interpolate_inputs()
+            && match &self.md.schema {
+                super::md::Schema::Fmi3(_) => self.interpolated_inputs().contains(&vr),
+                _ => true,
+            }
+    }
+
+    /// FMI 3.0: the inputs the FMU asks for by intermediate update: continuous
+    /// scalar Float64 inputs declared `intermediateUpdate="true"` of an FMU that
+    /// `providesIntermediateUpdate`. Empty for FMI 2.0.
+    pub fn interpolated_inputs(&self) -> Vec<u32> {
+        let super::md::Schema::Fmi3(schema) = &self.md.schema else { return Vec::new() };
+        if !self.md.co_simulation.can_interpolate_inputs {
+            return Vec::new();
+        }
+        schema
+            .model_variables
+            .iter()
+            .filter(|v| {
+                v.causality == fmi_schema::fmi3::Causality::Input
+                    && v.var_type == fmi_schema::fmi3::VarType::Float64
+                    && v.variability == super::md::Variability::Continuous
+                    && v.dimensions.is_empty()
+                    && v.intermediate_update == Some(true)
+            })
+            .map(|v| v.value_reference)
+            .collect()
+    }
+
     /// Whether the FMU can save and restore its state (declared and exported).
     pub fn can_roll_back(&self) -> bool {
         self.md.co_simulation.can_get_and_set_fmu_state

@@ -165,27 +165,6 @@ pub(super) struct Local3 {
 // calls to one instance are not concurrent; `Instance` methods take `&mut self`.
 unsafe impl Send for Local3 {}
 
-/// The value references of the interpolated inputs of an FMI 3.0 FMU (see
-/// [`Interpolation`]); none unless its description says `providesIntermediateUpdate`.
-fn interpolated_inputs(fmu: &Fmu) -> Vec<u32> {
-    let super::md::Schema::Fmi3(schema) = &fmu.md.schema else { return Vec::new() };
-    if !fmu.md.co_simulation.can_interpolate_inputs {
-        return Vec::new();
-    }
-    schema
-        .model_variables
-        .iter()
-        .filter(|v| {
-            v.causality == fmi_schema::fmi3::Causality::Input
-                && v.var_type == VarType::Float64
-                && v.variability == super::md::Variability::Continuous
-                && v.dimensions.is_empty()
-                && v.intermediate_update == Some(true)
-        })
-        .map(|v| v.value_reference)
-        .collect()
-}
-
 /// The worse of two statuses (FMI 3.0 orders them OK < Warning < Discard < Error < Fatal).
 fn worst(a: fmi3Status, b: fmi3Status) -> fmi3Status {
     a.max(b)
@@ -200,7 +179,7 @@ impl Local3 {
         let cname = CString::new(name).map_err(|_| vec!["instance name contains NUL".to_string()])?;
         let token = CString::new(fmu.md.guid.as_str()).map_err(|_| vec!["instantiationToken contains NUL".to_string()])?;
         let res = CString::new(fmu.resource_path()).map_err(|_| vec!["path contains NUL".to_string()])?;
-        let vrs = interpolated_inputs(fmu);
+        let vrs = fmu.interpolated_inputs();
         let interpolates = !vrs.is_empty();
         let env = Box::new(Env3 {
             sink,
