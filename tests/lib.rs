@@ -203,7 +203,8 @@ fn fmpy_checks_of(fmu: &Path, step: f64, steps: usize, inputs: &[(&str, f64)]) {
     }
     let refs: Vec<&str> = args.iter().map(String::as_str).collect();
     let out = fmpy_tool(&py, &refs);
-    assert!(out.contains("ROUNDTRIP IDENTICAL") && out.contains("INSTANCES INDEPENDENT"), "{out}");
+    // Our units declare canSerializeFMUstate, so the serialized round trip must have run too.
+    assert!(out.contains("ROUNDTRIP IDENTICAL") && out.contains("SERIALIZE IDENTICAL") && out.contains("INSTANCES INDEPENDENT"), "{out}");
 }
 
 /// The `cosim` binary, built in release mode once per test process.
@@ -306,4 +307,27 @@ pub mod reference {
             assert!(p.to_bits() == q.to_bits(), "{model}: {ours} = {p:e} but fmpy's {theirs} = {q:e} in row {k} (t = {})", a.col("time")[k]);
         }
     }
+}
+
+/// The FMU folder of the C fixture `tests/tests/data/<name>` (`<name>.c` and
+/// `modelDescription.xml`), compiled with `$CC` (else `cc`) into `dir/<name>`.
+pub fn c_fmu(dir: &Path, name: &str) -> PathBuf {
+    let data = workspace().join("tests/tests/data");
+    let src = data.join(name);
+    let fmu = dir.join(name);
+    let bin = fmu.join("binaries/linux64");
+    std::fs::create_dir_all(&bin).unwrap();
+    std::fs::copy(src.join("modelDescription.xml"), fmu.join("modelDescription.xml")).unwrap();
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let out = Command::new(&cc)
+        .args(["-shared", "-fPIC", "-O1", "-I"])
+        .arg(&data)
+        .arg("-o")
+        .arg(bin.join(format!("{name}.so")))
+        .arg(src.join(format!("{name}.c")))
+        .arg("-lm")
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run the C compiler `{cc}`: {e}"));
+    assert!(out.status.success(), "{cc} failed: {}", String::from_utf8_lossy(&out.stderr));
+    fmu
 }

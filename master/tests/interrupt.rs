@@ -90,7 +90,6 @@ fn sigint_and_sigterm_end_a_run_with_its_record_and_exit_130_or_143() {
     for (signal, code) in [("INT", 130), ("TERM", 143)] {
         let out = d.path().join(signal);
         let mut child = spawn_run(&s, &out);
-        // Results are flushed at least once a second: rows appear before the end.
         wait_for_lines(&out.join("results.csv"), 3, &mut child);
         kill(&child, signal);
         assert_eq!(exit_code(&mut child), code, "SIG{signal}");
@@ -98,17 +97,68 @@ fn sigint_and_sigterm_end_a_run_with_its_record_and_exit_130_or_143() {
     }
 }
 
-/// Two signals: the second ends the process at once, still with 130.
+/// Results are flushed at least once a second, not only when the 1 MiB
+/// buffer fills: a slow run (`test_faulty` sleeps 0.25 s per step, about 60
+/// bytes a row, so the buffer would fill after hours) shows its rows while it
+/// runs. Without the timed flush no row appears before the end (400 s away),
+/// and `wait_for_lines` fails after 120 s (seen with the flush deleted).
+#[test]
+fn a_slow_run_shows_its_rows_while_it_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let s = d.path().join("slow.toml");
+    std::fs::write(
+        &s,
+        format!(
+            "[simulation]\nstop_time = 100.0\n\n[algorithm]\nstep = 0.0625\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\nstep_delay = 0.25\n\n[output]\ninterval = 0.0625\n",
+            fmu("test_faulty")
+        ),
+    )
+    .unwrap();
+    let out = d.path().join("out");
+    let mut child = spawn_run(s.to_str().unwrap(), &out);
+    wait_for_lines(&out.join("results.csv"), 3, &mut child);
+    assert!(child.try_wait().unwrap().is_none(), "the run is still going");
+    kill(&child, "TERM");
+    assert_eq!(exit_code(&mut child), 143);
+}
+
+/// Two signals: the second ends the process at once, still with 130. The
+/// run is stuck inside a unit call (`test_faulty` hangs in `fmi2DoStep` past
+/// t = 0.5 s), so the execution loop never sees the first signal: it must
+/// leave the process running, and only the second may end it. Without the
+/// second-signal path the process never exits and `exit_code` fails after
+/// 60 s (seen: with `register_conditional_shutdown` removed this test fails).
 #[test]
 fn a_second_sigint_ends_the_process_at_once() {
     let d = tempfile::tempdir().unwrap();
-    let s = endless(d.path());
+    let s = d.path().join("hang.toml");
+    std::fs::write(
+        &s,
+        format!(
+            "[simulation]\nstop_time = 1.0\n\n[algorithm]\nstep = 0.0625\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\ncrash_time = 0.5\ncrash_kind = \"hang\"\n\n[output]\ninterval = 0.0625\n",
+            fmu("test_faulty")
+        ),
+    )
+    .unwrap();
     let out = d.path().join("out");
-    let mut child = spawn_run(&s, &out);
-    wait_for_lines(&out.join("results.csv"), 2, &mut child);
+    let mut child = spawn_run(s.to_str().unwrap(), &out);
+    // results.csv is created when the run starts (its rows stay in the buffer:
+    // the hang comes before the first timed flush); the hang comes after the
+    // first eight steps, which take microseconds, so a second later the run is in it.
+    let t0 = Instant::now();
+    while !out.join("results.csv").exists() {
+        assert!(child.try_wait().unwrap().is_none(), "the run ended before it started");
+        assert!(t0.elapsed() < Duration::from_secs(120), "no results.csv after 120 s");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    std::thread::sleep(Duration::from_millis(1000));
     kill(&child, "INT");
+    // One signal only sets the flag, which a run stuck in a unit call never reads.
+    std::thread::sleep(Duration::from_millis(1000));
+    assert!(child.try_wait().unwrap().is_none(), "one SIGINT must not end a run stuck in a unit call at once");
     kill(&child, "INT");
     assert_eq!(exit_code(&mut child), 130);
+    assert!(!out.join("summary.json").exists(), "the second signal exits at once, without writing the summary");
 }
 
 /// A sweep of four endless points on two workers, SIGTERM once both runs
