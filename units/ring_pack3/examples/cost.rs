@@ -1,6 +1,7 @@
 //! Wall time of the three-ring pack over the synthetic E6 cycle (0.1 deg
 //! steps): one pack evaluation (three rings and the flows) per call, and one
-//! gas step of 0.1 deg (9.3 us, one backward Euler sub-step), median of 5
+//! gas step of 0.1 deg (one backward Euler sub-step with its pack evaluation
+//! that decides the flanks), median of 5
 //! passes, beside the single ring's evaluation.
 //! `cargo run --release -p ring_pack3 --example cost` (pin it, e.g.
 //! `taskset -c 1`, on a shared machine).
@@ -27,13 +28,11 @@ fn main() {
         let (mut e, mut g) = (0.0, 0.0);
         for w in cycle.windows(2) {
             let t0 = Instant::now();
-            let o = black_box(evaluate(&p, &st, &w[0]));
+            black_box(evaluate(&p, &st, &w[0]));
             e += t0.elapsed().as_secs_f64();
-            for (f, r) in st.lower_flank.iter_mut().zip(&o.rings) {
-                *f = r.on_lower_flank;
-            }
+            let (a, b) = (w[0], w[1]);
             let t0 = Instant::now();
-            black_box(advance(&p, &mut st, w[0].p_gas, w[1].p_gas, dt));
+            black_box(advance(&p, &mut st, &|t| RingInputs { p_gas: a.p_gas + (b.p_gas - a.p_gas) * t / dt, ..a }, dt));
             g += t0.elapsed().as_secs_f64();
         }
         t_eval.push(e / (cycle.len() - 1) as f64);

@@ -272,12 +272,17 @@ impl RingPack3Unit {
 
 impl Unit for RingPack3Unit {
     fn spec() -> ModelSpec {
-        ModelSpec::new(
+        let mut spec = ModelSpec::new(
             "ring_pack3",
             env!("CARGO_CRATE_NAME"),
             "Three-ring pack (top, second, twin-land oil control ring; each the ring_pack physics) with the land and groove gas: isentropic orifice flow through the gaps and flanks, inter-ring pressures, blow-by",
             variables(),
-        )
+        );
+        // The rings are evaluated at every gas sub-step inside a step: with the
+        // input derivatives they see the kinematics and the cylinder pressure of
+        // that instant, not those of the step start.
+        spec.capabilities.can_interpolate_inputs = true;
+        spec
     }
 
     fn new(store: &Store, _ctx: &mut Ctx) -> Result<Self, UnitError> {
@@ -288,12 +293,9 @@ impl Unit for RingPack3Unit {
     }
 
     fn compute_outputs(&mut self, time: f64, store: &mut Store, ctx: &mut Ctx) -> Result<(), UnitError> {
+        // A function of the gas state and the inputs (the flanks are decided
+        // again at every gas sub-step of `do_step`): repeated evaluations agree.
         let o = pack::evaluate(&self.params, &self.state, &Self::inputs(store));
-        // The flanks at the current time and inputs hold over the next gas step
-        // (a function of the state and the inputs: repeated evaluations agree).
-        for (f, r) in self.state.lower_flank.iter_mut().zip(&o.rings) {
-            *f = r.on_lower_flank;
-        }
         self.write(store, &o);
         if let Some((k, r)) = o.rings.iter().enumerate().find(|(_, r)| !r.land.converged) {
             ctx.warn(format!("ring_pack3: {} ring's thermal loop not converged at t = {time} s (h_min = {} m); outputs are those of the last pass", pack::RING_NAMES[k], r.land.h_min));
@@ -302,9 +304,9 @@ impl Unit for RingPack3Unit {
     }
 
     fn do_step(&mut self, _time: f64, h: f64, store: &mut Store, ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
-        let (p0, p1) = (store.input_at(P_GAS, 0.0), store.input_at(P_GAS, h));
         let before = self.state.unconverged;
-        pack::advance(&self.params, &mut self.state, p0, p1.max(0.0), h);
+        let inputs_at = |t: f64| RingInputs { u: store.input_at(U, t), s: store.input_at(S, t), p_gas: store.input_at(P_GAS, t).max(0.0), a: store.input_at(A, t) };
+        pack::advance(&self.params, &mut self.state, &inputs_at, h);
         if self.state.unconverged > before {
             ctx.warn(format!("ring_pack3: {} gas sub-steps fell back to an explicit step (Newton did not converge)", self.state.unconverged - before));
         }

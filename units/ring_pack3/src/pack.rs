@@ -25,9 +25,19 @@
 //!   m g + F_friction` (`N <= 0`: lower flank). With the groove pressure given
 //!   the radial load, and so the friction, does not depend on the flank: one
 //!   evaluation per ring decides it.
-//! - The flanks found at the last evaluation hold over the next gas step (the
-//!   gas step is at most a macro step; a flank change inside it takes effect at
-//!   the next step).
+//! - Flank switches are located to the gas sub-step: [`advance`] evaluates the
+//!   rings at the start of every backward Euler sub-step (at most
+//!   `max_substep`, 1e-5 s = 0.11 deg at 1800 rpm) with the inputs of that
+//!   instant, and the flanks found hold over that sub-step only, whatever the
+//!   macro step. Near its force balance a ring's flank chatters (seated on the
+//!   lower flank its groove fills from the land above, which moves `N` up, and
+//!   on the upper flank it empties below): the time it spends on each flank,
+//!   and with it the groove pressure behind the ring and the ring's friction,
+//!   is the sliding-mode (Filippov) average the sub-steps converge to at first
+//!   order (measured on the synthetic cycle, second ring: 15.73 W at 0.1 deg,
+//!   15.71 W at 0.05 deg). Deciding the flank once per macro step and holding
+//!   it over the step (the earlier rule) made that share, and the split of the
+//!   friction between the rings, follow the master's step sizes (issue #34).
 //!
 //! Must never: panic, or return non-finite outputs for finite inputs.
 
@@ -138,7 +148,7 @@ const CRANKCASE: usize = 1;
 pub struct PackState {
     /// Pressures \[Pa\]: second land, third land, grooves of the top, second and oil ring.
     pub p: [f64; 5],
-    /// Each ring on its lower flank (from the last evaluation; holds over the next gas step).
+    /// Each ring on its lower flank (decided at the start of the last gas sub-step, see [`advance`]).
     pub lower_flank: [bool; 3],
     /// Gas mass that entered the pack from the cylinder since the start (net) \[kg\].
     pub mass_in: f64,
@@ -311,19 +321,44 @@ pub fn evaluate(params: &PackParams, state: &PackState, i: &RingInputs) -> PackO
     o
 }
 
-/// Advance the gas over `h` with the cylinder pressure moving linearly from
-/// `p_cyl_start` to `p_cyl_end` and the flanks of `state.lower_flank`.
-pub fn advance(params: &PackParams, state: &mut PackState, p_cyl_start: f64, p_cyl_end: f64, h: f64) -> StepReport {
-    let (net, idx) = params.network(&state.lower_flank);
-    let rep = net.advance(&mut state.p, &[p_cyl_start, params.p_crankcase], &[p_cyl_end, params.p_crankcase], h, params.max_substep);
-    let m = &rep.moved;
-    state.mass_in += m[idx.gap[0]] + m[idx.upper_flank[0]];
-    let out = m[idx.gap[2]] + m[idx.lower_flank[2]] + m[idx.drain];
-    state.mass_blowby += out;
-    if h > 0.0 {
-        state.last_step_blowby = out / h;
+/// Advance the gas over `h`, the inputs at `t` after the step start being
+/// `inputs_at(t)`: sub-steps of at most `max_substep`, at the start of each the
+/// rings evaluated at the inputs of that instant and their flanks decided
+/// (`state.lower_flank`), which hold over that sub-step; the cylinder pressure
+/// moves linearly over a sub-step between its values at the ends.
+pub fn advance(params: &PackParams, state: &mut PackState, inputs_at: &dyn Fn(f64) -> RingInputs, h: f64) -> StepReport {
+    let mut rep = StepReport::default();
+    if !(h > 0.0) {
+        return rep;
     }
-    state.unconverged += rep.unconverged;
+    let n_sub = (h / params.max_substep).ceil().clamp(1.0, 1e6) as usize;
+    let mut out = 0.0;
+    let mut i0 = inputs_at(0.0);
+    for k in 0..n_sub {
+        let (t0, t1) = (h * k as f64 / n_sub as f64, h * (k + 1) as f64 / n_sub as f64);
+        let i1 = inputs_at(t1);
+        let o = evaluate(params, state, &i0);
+        for (f, r) in state.lower_flank.iter_mut().zip(&o.rings) {
+            *f = r.on_lower_flank;
+        }
+        let (net, idx) = params.network(&state.lower_flank);
+        let dt = t1 - t0;
+        let sub = net.advance(&mut state.p, &[i0.p_gas.max(0.0), params.p_crankcase], &[i1.p_gas.max(0.0), params.p_crankcase], dt, dt);
+        let m = &sub.moved;
+        state.mass_in += m[idx.gap[0]] + m[idx.upper_flank[0]];
+        let o_k = m[idx.gap[2]] + m[idx.lower_flank[2]] + m[idx.drain];
+        state.mass_blowby += o_k;
+        out += o_k;
+        state.unconverged += sub.unconverged;
+        rep.moved.resize(m.len(), 0.0);
+        for (a, b) in rep.moved.iter_mut().zip(m) {
+            *a += b;
+        }
+        rep.substeps += sub.substeps;
+        rep.unconverged += sub.unconverged;
+        i0 = i1;
+    }
+    state.last_step_blowby = out / h;
     rep
 }
 
@@ -349,7 +384,7 @@ mod tests {
         p
     }
 
-    /// Run one synthetic E6 cycle (1800 rpm, 720 steps of 1 deg): evaluate (flanks), then advance the gas.
+    /// Run one synthetic E6 cycle (1800 rpm, 720 steps of 1 deg): evaluate, then advance the gas.
     fn cycle(p: &PackParams, state: &mut PackState, mut each: impl FnMut(f64, &PackOutputs)) {
         let omega = 1800.0 * 2.0 * PI / 60.0;
         let dth = 1f64.to_radians();
@@ -358,12 +393,8 @@ mod tests {
             let th = (k as f64 - 360.0).to_radians();
             let i = synthetic_cycle_inputs(th);
             let o = evaluate(p, state, &i);
-            for (f, r) in state.lower_flank.iter_mut().zip(&o.rings) {
-                *f = r.on_lower_flank;
-            }
             each(th, &o);
-            let p_end = synthetic_cycle_inputs(th + dth).p_gas;
-            advance(p, state, i.p_gas, p_end, dt);
+            advance(p, state, &|t| synthetic_cycle_inputs(th + omega * t), dt);
         }
     }
 

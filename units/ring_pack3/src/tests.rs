@@ -59,11 +59,7 @@ fn steps_move_gas_conserve_mass_and_the_outputs_are_the_physics() {
     // The same sequence through the physics directly.
     let i = RingInputs { u: -9.0, s: 0.01, p_gas: 30e5, a: 0.0 };
     for _ in 0..20 {
-        let o = pack::evaluate(&h.unit.params, &state, &i);
-        for (f, r) in state.lower_flank.iter_mut().zip(&o.rings) {
-            *f = r.on_lower_flank;
-        }
-        pack::advance(&h.unit.params, &mut state, 30e5, 30e5, 1e-4);
+        pack::advance(&h.unit.params, &mut state, &|_| i, 1e-4);
     }
     assert_eq!(h.unit.state.p, state.p);
     let o = pack::evaluate(&h.unit.params, &state, &i);
