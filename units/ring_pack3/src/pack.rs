@@ -398,6 +398,56 @@ mod tests {
         }
     }
 
+    /// Mean friction power of each ring \[W\] over the third of three synthetic
+    /// cycles, the gas advanced in macro steps of `macro_deg`, the rings sampled
+    /// every 4 deg (the same points for every macro step) and the power taken
+    /// by the test as friction force x sliding speed, `-F u`.
+    fn ring_powers(p: &PackParams, macro_deg: f64) -> [f64; 3] {
+        let omega = 1800.0 * 2.0 * PI / 60.0;
+        let every = (4.0 / macro_deg).round() as usize;
+        let n = (720.0 / macro_deg).round() as usize;
+        let dt = macro_deg.to_radians() / omega;
+        let mut st = PackState::initial(p);
+        let mut w = [0.0; 3];
+        for cycle in 0..3 {
+            for k in 0..n {
+                let th = (k as f64 * macro_deg - 360.0).to_radians();
+                if cycle == 2 && k % every == 0 {
+                    let i = synthetic_cycle_inputs(th);
+                    let o = evaluate(p, &st, &i);
+                    for (w, r) in w.iter_mut().zip(&o.rings) {
+                        *w += -r.friction * i.u / 180.0;
+                    }
+                }
+                advance(p, &mut st, &|t| synthetic_cycle_inputs(th + omega * t), dt);
+            }
+        }
+        w
+    }
+
+    #[test]
+    fn the_split_of_the_friction_between_the_rings_does_not_follow_the_macro_step() {
+        // Issue #34: the second and oil rings change flank about every degree near
+        // their force balance. Decided once per macro step and held over it, the
+        // flank followed the master's steps (the old rule, measured with this test:
+        // top ring 32.5 W with 4 deg steps, 35.7 W with 0.25 deg). Decided at every gas
+        // sub-step, the powers with macro steps of 4 deg (the E6 scenarios' max_step,
+        // 4e-4 s) and of 0.25 deg agree to 0.12 % (measured: second ring 15.726 /
+        // 15.707 W, top 35.805 / 35.807 W, oil 44.420 / 44.422 W). The reference
+        // is the limit the sub-steps converge to, checked at half the sub-step.
+        let p = PackParams::default();
+        let (coarse, fine) = (ring_powers(&p, 4.0), ring_powers(&p, 0.25));
+        let half = ring_powers(&PackParams { max_substep: 0.5 * p.max_substep, ..p.clone() }, 0.25);
+        for k in 0..3 {
+            let rel = (coarse[k] - fine[k]).abs() / fine[k];
+            assert!(rel < 3.5e-3, "{} ring: {} W with 4 deg macro steps, {} W with 0.25 deg ({rel:.2e})", RING_NAMES[k], coarse[k], fine[k]);
+            // Sub-step 1e-5 s against 5e-6 s: first order, measured 0.18 % (second ring).
+            let rel = (half[k] - fine[k]).abs() / half[k];
+            assert!(rel < 5e-3, "{} ring: {} W at sub-step {} s, {} W at half of it ({rel:.2e})", RING_NAMES[k], fine[k], p.max_substep, half[k]);
+        }
+        eprintln!("ring powers: 4 deg {coarse:?}, 0.25 deg {fine:?}, half sub-step {half:?}");
+    }
+
     #[test]
     fn the_e6_pack_is_admissible_and_bad_data_is_named() {
         PackParams::default().validate().unwrap();
