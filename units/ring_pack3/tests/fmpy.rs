@@ -18,7 +18,7 @@ fn fmpy_simulation_fills_the_lands_and_conserves_mass() {
     let fmu = fmu("ring_pack3");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out.csv");
-    let cols = "p_land2,p_land3,mass_in,mass_blowby,gas_mass,friction,top_friction,second_friction,oil_friction,blowby";
+    let cols = "p_land2,p_land3,mass_in,mass_blowby,gas_mass,friction,top_friction,second_friction,oil_friction,top_power_loss,second_power_loss,oil_power_loss,blowby";
     fmpy_tool(
         &py,
         &["simulate", fmu.to_str().unwrap(), "--stop", "0.005", "--step", "1e-4", "--out", out.to_str().unwrap(), "--output", cols, "--start", "p_gas=3e6", "--start", "u=-6.0", "--start", "s=0.03"],
@@ -31,7 +31,11 @@ fn fmpy_simulation_fills_the_lands_and_conserves_mass() {
     let m0 = t.col("gas_mass")[0];
     let (m_in, m_out, m) = (t.col("mass_in")[last], t.col("mass_blowby")[last], t.col("gas_mass")[last]);
     assert!(m_in > 0.0 && ((m_in - m_out - (m - m0)) / m_in).abs() < 1e-8, "in {m_in} out {m_out} held {}", m - m0);
-    let sum = t.col("top_friction")[last] + t.col("second_friction")[last] + t.col("oil_friction")[last];
-    assert!((t.col("friction")[last] - sum).abs() <= 1e-12 * sum.abs());
-    assert!(t.col("friction")[last] > 0.0, "moving down: friction on the piston points up");
+    // Each ring's friction power is its friction force times the sliding speed,
+    // u = -6 m/s as set above (the oil ring's two lands in both).
+    for r in ["top", "second", "oil"] {
+        let (f, p) = (t.col(&format!("{r}_friction"))[last], t.col(&format!("{r}_power_loss"))[last]);
+        assert!(f > 0.0, "{r}: moving down, friction on the piston points up: {f} N");
+        assert!((p - f * 6.0).abs() <= 1e-12 * p, "{r}: power {p} W, friction x speed {} W", f * 6.0);
+    }
 }
