@@ -22,11 +22,13 @@
 //! prefix are the top ring's (the columns the report reads from `ring_pack`).
 //!
 //! State: the five gas pressures (second and third land, three grooves), the
-//! flanks found at the last evaluation, the integrated masses; saved and
+//! flanks found at the last gas sub-step, the integrated masses; saved and
 //! restored with the FMU state (the unit is serialized whole). `do_step`
-//! advances the gas from `time` to `time + h` with the cylinder pressure from
-//! `p_gas` and its derivatives when the master provides them (else held
-//! constant), and leaves the outputs to be evaluated when read
+//! advances the gas from `time` to `time + h` in sub-steps of at most
+//! `max_substep`, deciding the rings' flanks at the start of each (see
+//! [`pack::advance`]), with the inputs (`u, s, p_gas, a`) from their
+//! derivatives when the master provides them (`canInterpolateInputs`; else
+//! held constant), and leaves the outputs to be evaluated when read
 //! (`StepOutcome::CompletedOutputsPending`, as `ring_pack`): the rings are
 //! algebraic in the inputs and the gas state.
 //!
