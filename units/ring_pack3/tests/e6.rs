@@ -99,9 +99,9 @@ fn e6_with_the_three_ring_pack() {
     // crank train's piston speed, integrated here over the cycle): they agree to the
     // last digit (measured, below 1e-15); a wrong land count or a power taken at
     // another speed than the friction's would show here.
-    for k in 0..3 {
+    for (k, ring) in RINGS.iter().enumerate() {
         let (p, fv) = (base.power[k], base.force_times_speed[k]);
-        assert!((p - fv).abs() < 1e-9 * fv, "{} ring: power_loss {p} W, friction x speed {fv} W", RINGS[k]);
+        assert!((p - fv).abs() < 1e-9 * fv, "{ring} ring: power_loss {p} W, friction x speed {fv} W");
     }
     // Per-ring powers as in the README (the shipped run, two settled cycles: 44.42 /
     // 16.41 / 44.56 W); this one-cycle run is within 0.09 % of them (measured: 44.46 /
@@ -125,9 +125,9 @@ fn e6_with_the_three_ring_pack() {
         l.to_string()
     });
     for other in [&rtol, &atol] {
-        for k in 0..3 {
+        for (k, ring) in RINGS.iter().enumerate() {
             let rel = (other.power[k] - base.power[k]).abs() / base.power[k];
-            assert!(rel < 1e-3, "{} ring: {} W in {}, {} W shipped ({rel:.2e})", RINGS[k], other.power[k], other.out.display(), base.power[k]);
+            assert!(rel < 1e-3, "{ring} ring: {} W in {}, {} W shipped ({rel:.2e})", other.power[k], other.out.display(), base.power[k]);
         }
     }
     eprintln!(
