@@ -34,8 +34,8 @@
 //!   on the upper flank it empties below): the time it spends on each flank,
 //!   and with it the groove pressure behind the ring and the ring's friction,
 //!   is the sliding-mode (Filippov) average the sub-steps converge to at first
-//!   order (measured on the synthetic cycle, second ring: 15.73 W at 0.1 deg,
-//!   15.71 W at 0.05 deg). Deciding the flank once per macro step and holding
+//!   order (measured on the synthetic cycle, second ring: 15.71 W with
+//!   sub-steps of 1e-5 s, 15.68 W with 5e-6 s). Deciding the flank once per macro step and holding
 //!   it over the step (the earlier rule) made that share, and the split of the
 //!   friction between the rings, follow the master's step sizes (issue #34).
 //!
