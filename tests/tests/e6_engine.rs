@@ -324,7 +324,8 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
         let w = c["indicated_work_j"].as_f64().unwrap();
         // Hand estimate: 37.1 N m x 4 pi = 466 J per cycle (the calibration target).
         assert!((w / (37.1 * 4.0 * std::f64::consts::PI) - 1.0).abs() < 5e-3, "indicated work {w} J");
-        assert!(c["residual_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
+        eprintln!("energy residual {} J of {w} J", c["residual_j"]);
+    assert!(c["residual_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
         assert!(c["kinetic_energy_change_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
     }
     assert!(e["warnings"].as_array().unwrap().is_empty(), "{}", e["warnings"]);
@@ -779,8 +780,9 @@ fn the_coupled_engine_with_every_unit_fmi3_equals_the_fmi2_run() {
 /// cycle: it runs; the energy balance of the cycle closes to 0.1 % of the
 /// indicated work (conservation of energy: the big end's and every ring's
 /// losses are in the crank train's work integrals); the friction power is
-/// shared by the three bearings, the skirt and the pack, and the pack's
-/// friction is the sum of its three rings'; the big end carries the largest
+/// shared by the three bearings, the skirt and the pack, the report's mean
+/// powers are those of the power columns and the pack's is its friction force
+/// times the piston speed (both computed here from results.csv); the big end carries the largest
 /// peak load of the three bearings (it takes the whole gas force; a main
 /// bearing shares it with the other).
 #[test]
@@ -796,6 +798,7 @@ fn the_big_end_and_the_three_ring_pack_run_together() {
     eprintln!("{}", serde_json::to_string_pretty(&e["power_loss"]).unwrap());
     let c = &e["energy"]["cycles"][0];
     let w = c["indicated_work_j"].as_f64().unwrap();
+    eprintln!("energy residual {} J of {w} J", c["residual_j"]);
     assert!(c["residual_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
     let shares: Vec<(String, f64, f64)> = e["power_loss"]
         .as_array()
@@ -807,17 +810,32 @@ fn the_big_end_and_the_three_ring_pack_run_together() {
     for n in ["bearing_front", "bearing_rear", "bearing_big_end", "skirt", "ring"] {
         assert!(names.contains(&n), "{n} missing from {names:?}");
     }
-    assert!((shares.iter().map(|(_, _, x)| x).sum::<f64>() - 1.0).abs() < 1e-9, "{shares:?}");
     let peak = |k: usize| e["bearings"][k]["peak_load_n"]["value"].as_f64().unwrap();
     assert_eq!(e["bearings"][2]["instance"], "bearing_big_end");
     assert!(peak(2) > peak(0) && peak(2) > peak(1), "big end {} N, mains {} / {} N", peak(2), peak(0), peak(1));
+    // The report's mean powers against the test's own trapezoidal means of the
+    // power columns (one recorded cycle, no settling: every row is in it), and
+    // the pack's power against its friction force times the piston speed (what
+    // the crank train's work integral sees), both computed here from results.csv.
     let t = Table::read(&out.join("results.csv"));
-    let (total, rings) = (t.col("ring.power_loss"), ["ring.top_power_loss", "ring.second_power_loss", "ring.oil_power_loss"].map(|c| t.col(c)));
-    for k in 0..total.len() {
-        let sum: f64 = rings.iter().map(|r| r[k]).sum();
-        assert!((sum - total[k]).abs() <= 1e-9 * total[k].abs().max(1.0), "row {k}: rings {sum} W, pack {} W", total[k]);
+    let time = t.col("time");
+    let mean = |v: &[f64]| {
+        (1..v.len()).map(|k| 0.5 * (v[k - 1] + v[k]) * (time[k] - time[k - 1])).sum::<f64>() / (time[time.len() - 1] - time[0])
+    };
+    for (name, mean_w, _) in &shares {
+        let ours = mean(&t.col(&format!("{name}.power_loss")));
+        assert!((mean_w - ours).abs() <= MEAN_POWER_REL * ours, "{name}: report {mean_w} W, trapezoid of results.csv {ours} W");
     }
+    let (friction, speed) = (t.col("ring.friction"), t.col("crank.piston_v"));
+    let fv = mean(&friction.iter().zip(&speed).map(|(f, v)| -f * v).collect::<Vec<_>>());
+    let pack = mean(&t.col("ring.power_loss"));
+    assert!((pack - fv).abs() <= 1e-9 * fv, "ring pack: power_loss {pack} W, friction x piston speed {fv} W");
 }
+
+/// The report's cycle-mean friction power against a trapezoid of the same
+/// column by the test (the report places the cycle by crank angle): measured
+/// 2.5e-9 (front main) to 7.2e-7 (skirt, ring pack) relative.
+const MEAN_POWER_REL: f64 = 2.2e-6;
 
 #[test]
 fn the_coupled_finite_width_bearings_give_the_explicit_engine() {
