@@ -118,7 +118,11 @@ pub struct Controller {
     t0: f64,
     min_step: f64,
     max_step: f64,
-    /// Order of the error estimate: extrapolation order + 1.
+    /// Order of the error estimate of the configured extrapolation: its order + 1.
+    k_full: f64,
+    /// Order of the error estimate of the attempt being judged: the order the
+    /// extrapolation actually ran at + 1 (lower than `k_full` at the start,
+    /// while the history is short; see [`Controller::use_order`]).
     k: f64,
     /// The controller's own step (before any shortening for a forced point).
     h: f64,
@@ -187,6 +191,7 @@ impl Controller {
             t0,
             min_step: alg.min_step,
             max_step: alg.max_step,
+            k_full: alg.extrapolation as f64 + 1.0,
             k: alg.extrapolation as f64 + 1.0,
             h,
             err_prev: 1.0,
@@ -213,6 +218,16 @@ impl Controller {
         self.h
     }
 
+    /// The extrapolation order the attempt about to be judged ran at (at most
+    /// the configured one): the error estimate of an order-`q` extrapolation
+    /// is of order `h^(q+1)`, and the PI law and the jump test use that order.
+    /// At the start the history holds fewer than `p + 1` points and the
+    /// extrapolation runs at order 0, then 1, ...: the first steps are tested
+    /// like any other, at the order they actually have.
+    pub fn use_order(&mut self, q: usize) {
+        self.k = (q as f64 + 1.0).min(self.k_full);
+    }
+
     /// The step to attempt from `t` with the next forced point at `forced`
     /// (`f64::INFINITY` for none).
     pub fn propose(&mut self, t: f64, forced: f64) -> Proposal {
@@ -233,8 +248,12 @@ impl Controller {
             grid_target = Some(target);
         }
         let mut shortened = false;
+        // A retry is never longer than the step the rejection asked for: stretching
+        // it onto a forced point could undo the shrink (a retry of 0.001 s stretched
+        // back to the 0.00101 s just rejected, forever).
+        let stretch = if self.consecutive > 0 { 1.0 } else { 1.01 };
         if forced.is_finite() && !prescribed {
-            if t + h * 1.01 >= forced {
+            if t + h * stretch >= forced {
                 h = forced - t;
                 lands = true;
                 shortened = true;
@@ -287,7 +306,7 @@ impl Controller {
                 self.before_rejections = self.h;
             }
             if c.on_jump == OnJump::Restart {
-                if let Some(v) = self.jump_rejected(p, e, c.jump_resolution) {
+                if let Some(v) = self.jump_rejected(p, e, c.jump_resolution, c.max_rejections) {
                     return v;
                 }
             }
@@ -346,7 +365,7 @@ impl Controller {
     /// in the step for another reason, such as a stiff transient much faster
     /// than the step, looks the same and is taken for a jump too;
     /// `on_jump = "min_step"` steps over such defects at `min_step` instead.
-    fn jump_rejected(&mut self, p: &Proposal, e: f64, resolution: f64) -> Option<Verdict> {
+    fn jump_rejected(&mut self, p: &Proposal, e: f64, resolution: f64, max_rejections: u32) -> Option<Verdict> {
         let h = p.h;
         let inside = |end0: f64| p.end <= end0 + 4.0 * f64::EPSILON * end0.abs();
         let reference = self.suspect.filter(|s| inside(s.0));
@@ -376,9 +395,12 @@ impl Controller {
             self.accept_untested();
             return Some(Verdict::Accept { forced: false, jump: true });
         }
-        // Bisect: the jump lies within this step.
+        // Bisect: the jump lies within this step. Bisections count as rejections.
         self.locating = Some(self.locating.map_or(p.end, |end| end.min(p.end)));
         self.consecutive += 1;
+        if self.consecutive > max_rejections {
+            return Some(Verdict::GiveUp(GiveUp::TooManyRejections(self.consecutive)));
+        }
         self.h = (0.5 * h).max(resolution);
         self.last_rejected = true;
         Some(Verdict::Retry { next: self.h })

@@ -469,9 +469,12 @@ impl<'a, 's> Execution<'a, 's> {
                     step: h,
                     why: Rejection::Discarded { unit, why, next },
                 },
-                Err(GiveUp::TooManyRejections(rejections)) => {
-                    StepOutcome::Failed(Failure::TooManyRejections { time: t, rejections })
-                }
+                Err(GiveUp::TooManyRejections(rejections)) => StepOutcome::Failed(Failure::TooManyRejections {
+                    time: t,
+                    rejections,
+                    step: h,
+                    worst: format!("discarded by `{unit}`: {why}"),
+                }),
                 Err(GiveUp::AtMinStep) => {
                     let why = format!("{why}; already at min_step");
                     StepOutcome::Failed(Failure::CannotRetry { unit, time: t, why })
@@ -508,10 +511,10 @@ impl<'a, 's> Execution<'a, 's> {
             None => (None, None),
         };
         // Start-up: until the history holds p + 1 points the extrapolation runs at a
-        // lower order than configured; these first p steps take the initial step
-        // without an error test (their estimate is still reported).
-        let startup = self.m.hist.len < alg.extrapolation as usize + 1;
-        let tested = err.filter(|_| !startup);
+        // lower order than configured (`History::poly`); these steps are tested at
+        // the order they ran at, like any other.
+        self.controller.use_order((alg.extrapolation as usize).min(self.m.hist.len.saturating_sub(1)));
+        let tested = err;
         let verdict = self.controller.judge(&p, tested, attempt.terminate.is_none());
         if let (Some(c), Some(e)) = (self.controller.control(), tested) {
             if let Verdict::Accept { jump: true, .. } = verdict {
@@ -555,7 +558,12 @@ impl<'a, 's> Execution<'a, 's> {
                             let (worst, unit) = self.m.worst_connection(c);
                             Failure::StepTooSmall { time: t, step: h, error: e, worst, unit }
                         }
-                        GiveUp::TooManyRejections(rejections) => Failure::TooManyRejections { time: t, rejections },
+                        GiveUp::TooManyRejections(rejections) => Failure::TooManyRejections {
+                            time: t,
+                            rejections,
+                            step: h,
+                            worst: format!("largest: {}", self.m.worst_connection(c).0),
+                        },
                     };
                     self.rejected(observers, t, h, err);
                     return StepOutcome::Failed(failure);

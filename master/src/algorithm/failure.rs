@@ -79,12 +79,16 @@ pub enum Failure {
         why: String,
     },
     /// More consecutive rejections than `max_rejections`.
-    #[error("{rejections} consecutive rejected steps at t = {time} s")]
+    #[error("{rejections} consecutive rejected steps at t = {time} s (max_rejections), the last of {step} s; {worst}")]
     TooManyRejections {
         /// Where the run is stuck, s.
         time: f64,
         /// Consecutive rejections counted.
         rejections: u32,
+        /// The last step tried, s.
+        step: f64,
+        /// Why it was rejected: the connection with the largest weighted defect, or the unit that discarded it.
+        worst: String,
     },
     /// A unit discarded a step (`fmi2Discard`) and no retry is possible (no saved state, or already at `min_step`).
     #[error("{unit}: fmi2DoStep discarded the step at t = {time} s and the step cannot be retried ({why})")]
