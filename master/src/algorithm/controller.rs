@@ -28,6 +28,27 @@
 //! gives up with `on_min_step = "fail"`. A unit's `fmi2Discard` halves the
 //! step.
 //!
+//! # The start
+//! Until the history holds `p + 1` points the extrapolation runs at a lower
+//! order (order 0 from one point, 1 from two), and so does its error estimate
+//! (`h^(q+1)` for order `q`, [`Controller::use_order`]). The first steps are
+//! tested at that order like any other: a `step` far too large is rejected and
+//! shrunk by the PI law, and the order rises as the history fills. (Before,
+//! the first `p` steps were accepted untested, whatever their error.)
+//!
+//! # Progress
+//! Every attempt either is accepted (time moves on by at least `min_step`) or
+//! is retried with a strictly shorter step: a PI rejection shrinks by at
+//! least `safety` (0.9), a bisection halves, a discard halves, and a retry is
+//! never stretched onto a forced point beyond the step asked for. At most
+//! `max_rejections` consecutive rejections (error test, bisections of a jump,
+//! discards) are made at one point; then the run fails
+//! ([`GiveUp::TooManyRejections`], exit 1, naming the time, the last step and
+//! the connection with the largest defect). At `min_step` a failing test is
+//! accepted as forced (counted and warned) or fails (`on_min_step = "fail"`).
+//! So no error sequence makes the controller loop (unit test
+//! `no_error_sequence_makes_the_controller_loop`).
+//!
 //! # Forced points
 //! Steps are shortened to land exactly on a forced point (an output point, the
 //! stop time); a step within 1 % of it is stretched onto it, and a step that
@@ -251,7 +272,8 @@ impl Controller {
         // A retry is never longer than the step the rejection asked for: stretching
         // it onto a forced point could undo the shrink (a retry of 0.001 s stretched
         // back to the 0.00101 s just rejected, forever).
-        let stretch = if self.consecutive > 0 { 1.0 } else { 1.01 };
+        // (Within rounding, 1e-12 as in `at_min_step`, it still lands: no sliver of an ulp.)
+        let stretch = if self.consecutive > 0 { 1.0 + 1e-12 } else { 1.01 };
         if forced.is_finite() && !prescribed {
             if t + h * stretch >= forced {
                 h = forced - t;
@@ -280,7 +302,7 @@ impl Controller {
     }
 
     /// Judge the attempted step `p` by its weighted error `error` (`None`:
-    /// not tested, e.g. during start-up). `may_reject` is false when the step
+    /// no estimate, e.g. fixed steps without a tolerance). `may_reject` is false when the step
     /// must be kept anyway (a unit asked to stop after it). Only controlled
     /// steps are ever rejected.
     pub fn judge(&mut self, p: &Proposal, error: Option<f64>, may_reject: bool) -> Verdict {
@@ -715,4 +737,106 @@ mod tests {
         // point 0.6 (within rounding) without being shortened.
         assert_eq!(steps, vec![(0.1, false), (0.3, false), (0.2, true), (0.2, false)]);
     }
+
+    /// An adversary for the controller: the error of an attempt `(t, end]` of length `h`.
+    #[derive(Clone, Copy, Debug)]
+    enum Adversary {
+        /// A staircase with tread `tread` whose edges lie at `phase + n tread`:
+        /// 100 when the step holds an edge, else 0 (the held output a zero slope
+        /// predicts exactly), like the Reference VanDerPol's fixed internal steps.
+        Staircase { tread: f64, phase: f64 },
+        /// Always above the tolerance by this factor, whatever the step.
+        Flat(f64),
+        /// Rises as the step falls (`0.1 / h`).
+        Inverse,
+        /// Log-uniform between 1e-3 and 1e4, from a seed (xorshift).
+        Random(u64),
+    }
+
+    fn error(a: &mut Adversary, t: f64, end: f64) -> f64 {
+        match a {
+            Adversary::Staircase { tread, phase } => {
+                let n = ((t - *phase) / *tread).floor() + 1.0;
+                if *phase + n * *tread <= end {
+                    100.0
+                } else {
+                    0.0
+                }
+            }
+            Adversary::Flat(e) => *e,
+            Adversary::Inverse => 0.1 / (end - t),
+            Adversary::Random(x) => {
+                *x ^= *x << 13;
+                *x ^= *x >> 7;
+                *x ^= *x << 17;
+                10f64.powf(-3.0 + 7.0 * (*x >> 11) as f64 / (1u64 << 53) as f64)
+            }
+        }
+    }
+
+    #[test]
+    fn no_error_sequence_makes_the_controller_loop() {
+        // What must hold for any errors (the issue: the Reference VanDerPol, a
+        // staircase of 0.01 s treads whose edges a step reaches 1e-5 s early,
+        // with output points every 0.01 s, looped at t = 6.78899 s: the bisection's
+        // retry of 0.001 s was stretched onto the output point 0.00101 s away,
+        // the step just rejected, forever, and bisections were not counted):
+        // (1) a retry is strictly shorter than the attempt it replaces, (2) at most
+        // max_rejections consecutive rejections, then an accept or a give-up,
+        // (3) an accepted step moves time forward.
+        let max_rejections = 30;
+        let mut cases = 0;
+        for on_jump in [OnJump::Restart, OnJump::MinStep] {
+            for accept in [true, false] {
+                for interval in [None, Some(0.01), Some(0.0101), Some(0.1)] {
+                    let mut adversaries = vec![
+                        Adversary::Staircase { tread: 0.01, phase: -1e-5 },
+                        Adversary::Flat(1.0001),
+                        Adversary::Flat(1e6),
+                        Adversary::Inverse,
+                    ];
+                    for k in 0..16u64 {
+                        adversaries.push(Adversary::Staircase { tread: 0.01, phase: -1e-5 * (k as f64 * 37.0) });
+                        adversaries.push(Adversary::Random(0x9E37_79B9_7F4A_7C15 ^ (k * 0x1234_5678 + 1)));
+                    }
+                    for mut a in adversaries {
+                        let mut ec = control(accept);
+                        ec.on_jump = on_jump;
+                        ec.max_rejections = max_rejections;
+                        ec.jump_resolution = 1e-3;
+                        let mut c = Controller::new(StepMode::Controlled(ec), &alg(), 0.0);
+                        let (mut t, mut k_out, mut run, mut last) = (0.0, 1u64, 0u32, f64::INFINITY);
+                        let mut attempts = 0u64;
+                        while t < 0.2 {
+                            let forced = interval.map_or(0.2, |iv| (k_out as f64 * iv).min(0.2));
+                            let p = c.propose(t, forced);
+                            assert!(p.end > t && p.h > 0.0, "{a:?}: no progress from t = {t}: {p:?}");
+                            assert!(p.h < last, "{a:?}, interval {interval:?}: retry {} not shorter than the rejected {last} at t = {t}", p.h);
+                            attempts += 1;
+                            let e = error(&mut a, t, p.end);
+                            match c.judge(&p, Some(e), true) {
+                                Verdict::Accept { .. } => {
+                                    t = p.end;
+                                    if interval.is_some_and(|iv| t >= k_out as f64 * iv * (1.0 - 1e-12)) {
+                                        k_out += 1;
+                                    }
+                                    (run, last) = (0, f64::INFINITY);
+                                }
+                                Verdict::Retry { next } => {
+                                    run += 1;
+                                    assert!(run <= max_rejections, "{a:?}, interval {interval:?}: {run} consecutive rejections at t = {t} (retry {next})");
+                                    last = p.h;
+                                }
+                                Verdict::GiveUp(_) => break,
+                            }
+                            assert!(attempts < 1_000_000, "{a:?}: {attempts} attempts, still at t = {t}");
+                        }
+                        cases += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(cases, 2 * 2 * 4 * 36);
+    }
+
 }

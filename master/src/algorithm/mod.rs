@@ -18,9 +18,9 @@
 //!    `t + h`; estimate the error; accept, or roll back (`fmi2SetFMUstate`)
 //!    and retry.
 //!
-//! The first `p` steps (history too short for order `p`) use the initial
-//! `step` without an error test (a zero-order start would be rejected down to
-//! tiny steps by any signal that starts at zero with a nonzero rate). If any unit cannot save its state, error
+//! The first `p` steps (history too short for order `p`) extrapolate at the
+//! order the history allows and are error-tested at that order
+//! ([`controller`], "The start"). If any unit cannot save its state, error
 //! control is off (with a warning) and the run uses the fixed `step`. A unit
 //! asking to stop (`fmi2Discard` with `fmi2Terminated`) ends the run
 //! successfully after that step.
