@@ -212,7 +212,10 @@ fn a_step_a_thousand_times_too_large_is_rejected_at_the_start_and_the_run_stays_
     assert!(attempts[first_accept].1 < 0.1, "first accepted step {}", attempts[first_accept].1);
     assert!(o_big.rejected_steps >= first_accept as u64);
     // Against the closed form, the too-large start ends as accurate as the sound one
-    // (measured: e_big / e_good = RATIO); before the fix its error was ERR_BROKEN.
+    // (measured: 4.0227e-4 from both starts, ratio 1.000003; 18 rejections, 5 of
+    // them at the start, 1 -> 0.2 -> ... -> 3.2e-4 s). With the first step accepted
+    // untested (the code before) the 1 s start ended with an error of 0.29, 720x.
+    assert!(e_big < 1e-3, "start 1 s: error {e_big:e}");
     assert!(e_big <= 3.0 * e_good.max(1e-12), "start 1 s: error {e_big:e}, start 1e-3 s: {e_good:e}");
     // summary.json counts the start's rejections like any other.
     let path = dir.path().join("big.toml");

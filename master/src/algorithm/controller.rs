@@ -33,7 +33,10 @@
 //! order (order 0 from one point, 1 from two), and so does its error estimate
 //! (`h^(q+1)` for order `q`, [`Controller::use_order`]). The first steps are
 //! tested at that order like any other: a `step` far too large is rejected and
-//! shrunk by the PI law, and the order rises as the history fills. (Before,
+//! shrunk by the PI law, and the order rises as the history fills. At the
+//! start no rejection is taken for a jump: at order 0 a signal that starts at
+//! zero has the relative error `1 / rtol` whatever the step until `atol`
+//! dominates, which is flat in the step like a jump. (Before,
 //! the first `p` steps were accepted untested, whatever their error.)
 //!
 //! # Progress
@@ -327,7 +330,11 @@ impl Controller {
             if self.consecutive == 0 && self.suspect.is_none() && self.locating.is_none() {
                 self.before_rejections = self.h;
             }
-            if c.on_jump == OnJump::Restart {
+            // At the start (order below the configured one) a flat error is no
+            // jump: a signal starting at zero has the relative error 1 / rtol at
+            // order 0 whatever the step, until atol dominates; shrink by the PI law.
+            let start = self.k < self.k_full;
+            if c.on_jump == OnJump::Restart && !start {
                 if let Some(v) = self.jump_rejected(p, e, c.jump_resolution, c.max_rejections) {
                     return v;
                 }
@@ -344,7 +351,7 @@ impl Controller {
             // on_jump = "min_step": the step shrank at least 2x but the error did
             // not halve: not an error of order h^k but a jump; go to min_step directly.
             if let Some((h0, e0)) = self.last_reject {
-                if c.on_jump == OnJump::MinStep && c.accept_at_min_step && h <= 0.5 * h0 && e >= 0.5 * e0 {
+                if c.on_jump == OnJump::MinStep && c.accept_at_min_step && !start && h <= 0.5 * h0 && e >= 0.5 * e0 {
                     self.h = self.min_step;
                 }
             }
@@ -736,6 +743,32 @@ mod tests {
         // After the list, the last one again; 0.1 + 0.3 + 0.2 lands on the forced
         // point 0.6 (within rounding) without being shortened.
         assert_eq!(steps, vec![(0.1, false), (0.3, false), (0.2, true), (0.2, false)]);
+    }
+
+    #[test]
+    fn the_bisections_of_a_jump_count_against_max_rejections() {
+        // A jump just after t = 0 located to jump_resolution 1e-12 from a 1 s step
+        // takes 1 PI rejection (to 0.2 s) and log2(0.2 / 1e-12) = 38 bisections:
+        // more than max_rejections = 30, which bounds them (the run fails naming
+        // time, step and connection) instead of bisecting on.
+        let mut ec = control(true);
+        ec.on_jump = OnJump::Restart;
+        ec.jump_resolution = 1e-12;
+        let mut a = alg();
+        a.step = 1.0;
+        a.min_step = 1e-15;
+        let mut c = Controller::new(StepMode::Controlled(ec), &a, 0.0);
+        let mut verdicts = Vec::new();
+        for _ in 0..100 {
+            let p = c.propose(0.0, f64::INFINITY);
+            let v = c.judge(&p, Some(100.0), true);
+            verdicts.push(v);
+            if !matches!(v, Verdict::Retry { .. }) {
+                break;
+            }
+        }
+        assert_eq!(verdicts.len(), 31, "{verdicts:?}");
+        assert_eq!(verdicts[30], Verdict::GiveUp(GiveUp::TooManyRejections(31)));
     }
 
     /// An adversary for the controller: the error of an attempt `(t, end]` of length `h`.
