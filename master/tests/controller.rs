@@ -120,7 +120,7 @@ fn a_staircase_output_under_error_control_ends_and_matches_the_fixed_step_run_an
     // retry of 0.001 s was stretched onto the output point 0.00101 s away, the
     // step just rejected, and the retries were not counted (2,000,000 rejections
     // in 10 s). The guard is a hang detector, not a speed claim: the run takes
-    // 0.06 s (measured), the fixed-step run 0.03 s.
+    // 0.07 s (measured), the fixed-step run 0.03 s.
     let guard = Duration::from_secs(120);
     let (names, rows, sum) = run_guarded(dir.path(), "controlled", &vanderpol("rtol = 1e-4"), guard);
     let (fnames, frows, fsum) = run_guarded(dir.path(), "fixed", &vanderpol(""), guard);
