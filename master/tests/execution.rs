@@ -40,11 +40,12 @@ fn fixed_steps_are_accepted_on_the_grid_then_the_stop_repeats() {
 
 /// Error control at rtol 1e-8 from a far too large initial step (0.25 s for
 /// an oscillator of period 2 pi / sqrt 3 = 3.6 s). First-order extrapolation
-/// starts up: the first step takes the initial step untested (its estimate
-/// still reported), then the controller's smaller steps meet rejections by the
-/// error test (error above 1, a smaller retry), each leaving the run where it
-/// was; accepted steps advance time by their step with an error <= 1; the
-/// outcome's counters equal the reported accepts and rejects.
+/// starts at order 0 (one point) and its first step is tested at that order:
+/// the initial step is rejected (error estimate 5.7e7, which the former
+/// untested start accepted) and retried smaller; rejections by the error test
+/// (error above 1, a smaller retry) each leave the run where it was; accepted
+/// steps advance time by their step with an error <= 1; the outcome's
+/// counters equal the reported accepts and rejects.
 #[test]
 fn a_rejected_step_stays_put_and_the_counts_match_the_outcome() {
     let dir = tempfile::tempdir().unwrap();
@@ -53,10 +54,12 @@ fn a_rejected_step_stays_put_and_the_counts_match_the_outcome() {
     let mut m = master_for(&sys);
     let mut exec = Execution::start(&mut m, &mut []);
     match exec.step(&mut []) {
-        StepOutcome::Accepted { time, step, error } => assert!(time == 0.25 && step == 0.25 && error.is_some(), "start-up step: {time} {step} {error:?}"),
+        StepOutcome::Rejected { time, step, why: Rejection::ErrorTest { error, next } } => {
+            assert!(time == 0.0 && step == 0.25 && error > 1e6 && next < step, "start-up step: {time} {step} {error} {next}")
+        }
         other => panic!("start-up step: {other:?}"),
     }
-    let (mut accepted, mut rejected, mut t_last) = (1u64, 0u64, 0.25);
+    let (mut accepted, mut rejected, mut t_last) = (0u64, 1u64, 0.0);
     loop {
         match exec.step(&mut []) {
             StepOutcome::Rejected { time, step, why } => {
