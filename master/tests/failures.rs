@@ -190,7 +190,8 @@ fn a_jump_is_located_and_accepted_and_the_extrapolation_restarts_there() {
     let col = |i: usize| -> Vec<f64> { rows.iter().map(|r| r.split(',').nth(i).unwrap().parse().unwrap()).collect() };
     let (times, a) = (col(time), col(ay));
     let k = (0..times.len()).position(|k| a[k] - times[k] > 0.5).unwrap();
-    assert!((times[k] - 0.5).abs() < 1e-12 && times[k] - times[k - 1] <= 1e-3 * (1.0 + 1e-9), "{} .. {}", times[k - 1], times[k]);
+    // (It used to end on 0.5 s exactly: the untested start kept the steps on the 0.01 s grid.)
+    assert!(times[k - 1] < 0.5 && times[k] >= 0.5 && times[k] - times[k - 1] <= 1e-3 * (1.0 + 1e-9), "{} .. {}", times[k - 1], times[k]);
     // b.y = integral of (1 + a.y) = t + t^2/2 (+ the jump's 1 after 0.5 s), to the
     // coupling error of linear extrapolation at rtol 1e-3 and the located jump (1 ms).
     let by = header.split(',').position(|c| c == "b.y").unwrap();

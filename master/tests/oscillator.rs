@@ -268,8 +268,8 @@ fn an_output_interval_does_not_cap_the_step_below_it() {
 #[test]
 fn limiting_signals_count_every_error_test() {
     // Every error test (accepted or rejected) has one connection with the largest
-    // weighted defect: the counts add up to the tested steps (all but the first
-    // `extrapolation` start-up steps) and to the rejected steps.
+    // weighted defect: the counts add up to the tested steps (all of them, the
+    // start-up steps included) and to the rejected steps.
     let dir = tempfile::tempdir().unwrap();
     let alg = "extrapolation = 1\nstep = 1e-3\nrtol = 1e-4\natol = 1e-6";
     let sys = system(dir.path(), &oscillator(5.0, alg, "", "", "interval = 0.1"));
@@ -277,7 +277,7 @@ fn limiting_signals_count_every_error_test() {
     assert!(matches!(o.status, cosim::algorithm::Status::Completed), "{:?}", o.status);
     let accepted: u64 = o.limiting.iter().map(|l| l.1).sum();
     let rejected: u64 = o.limiting.iter().map(|l| l.2).sum();
-    assert_eq!(accepted, o.macro_steps - 1, "{:?}", o.limiting);
+    assert_eq!(accepted, o.macro_steps, "{:?}", o.limiting);
     assert_eq!(rejected, o.rejected_steps, "{:?}", o.limiting);
     let names: Vec<&str> = o.limiting.iter().map(|l| l.0.as_str()).collect();
     for n in &names {
