@@ -28,6 +28,30 @@
 //! gives up with `on_min_step = "fail"`. A unit's `fmi2Discard` halves the
 //! step.
 //!
+//! # The start
+//! Until the history holds `p + 1` points the extrapolation runs at a lower
+//! order (order 0 from one point, 1 from two), and so does its error estimate
+//! (`h^(q+1)` for order `q`, [`Controller::use_order`]). The first steps are
+//! tested at that order like any other: a `step` far too large is rejected and
+//! shrunk by the PI law, and the order rises as the history fills. At the
+//! start no rejection is taken for a jump: at order 0 a signal that starts at
+//! zero has the relative error `1 / rtol` whatever the step until `atol`
+//! dominates, which is flat in the step like a jump. (Before,
+//! the first `p` steps were accepted untested, whatever their error.)
+//!
+//! # Progress
+//! Every attempt either is accepted (time moves on by at least `min_step`) or
+//! is retried with a strictly shorter step: a PI rejection shrinks by at
+//! least `safety` (0.9), a bisection halves, a discard halves, and a retry is
+//! never stretched onto a forced point beyond the step asked for. At most
+//! `max_rejections` consecutive rejections (error test, bisections of a jump,
+//! discards) are made at one point; then the run fails
+//! ([`GiveUp::TooManyRejections`], exit 1, naming the time, the last step and
+//! the connection with the largest defect). At `min_step` a failing test is
+//! accepted as forced (counted and warned) or fails (`on_min_step = "fail"`).
+//! So no error sequence makes the controller loop (unit test
+//! `no_error_sequence_makes_the_controller_loop`).
+//!
 //! # Forced points
 //! Steps are shortened to land exactly on a forced point (an output point, the
 //! stop time); a step within 1 % of it is stretched onto it, and a step that
@@ -118,7 +142,11 @@ pub struct Controller {
     t0: f64,
     min_step: f64,
     max_step: f64,
-    /// Order of the error estimate: extrapolation order + 1.
+    /// Order of the error estimate of the configured extrapolation: its order + 1.
+    k_full: f64,
+    /// Order of the error estimate of the attempt being judged: the order the
+    /// extrapolation actually ran at + 1 (lower than `k_full` at the start,
+    /// while the history is short; see [`Controller::use_order`]).
     k: f64,
     /// The controller's own step (before any shortening for a forced point).
     h: f64,
@@ -187,6 +215,7 @@ impl Controller {
             t0,
             min_step: alg.min_step,
             max_step: alg.max_step,
+            k_full: alg.extrapolation as f64 + 1.0,
             k: alg.extrapolation as f64 + 1.0,
             h,
             err_prev: 1.0,
@@ -213,6 +242,16 @@ impl Controller {
         self.h
     }
 
+    /// The extrapolation order the attempt about to be judged ran at (at most
+    /// the configured one): the error estimate of an order-`q` extrapolation
+    /// is of order `h^(q+1)`, and the PI law and the jump test use that order.
+    /// At the start the history holds fewer than `p + 1` points and the
+    /// extrapolation runs at order 0, then 1, ...: the first steps are tested
+    /// like any other, at the order they actually have.
+    pub fn use_order(&mut self, q: usize) {
+        self.k = (q as f64 + 1.0).min(self.k_full);
+    }
+
     /// The step to attempt from `t` with the next forced point at `forced`
     /// (`f64::INFINITY` for none).
     pub fn propose(&mut self, t: f64, forced: f64) -> Proposal {
@@ -233,8 +272,13 @@ impl Controller {
             grid_target = Some(target);
         }
         let mut shortened = false;
+        // A retry is never longer than the step the rejection asked for: stretching
+        // it onto a forced point could undo the shrink (a retry of 0.001 s stretched
+        // back to the 0.00101 s just rejected, forever).
+        // (Within rounding, 1e-12 as in `at_min_step`, it still lands: no sliver of an ulp.)
+        let stretch = if self.consecutive > 0 { 1.0 + 1e-12 } else { 1.01 };
         if forced.is_finite() && !prescribed {
-            if t + h * 1.01 >= forced {
+            if t + h * stretch >= forced {
                 h = forced - t;
                 lands = true;
                 shortened = true;
@@ -261,7 +305,7 @@ impl Controller {
     }
 
     /// Judge the attempted step `p` by its weighted error `error` (`None`:
-    /// not tested, e.g. during start-up). `may_reject` is false when the step
+    /// no estimate, e.g. fixed steps without a tolerance). `may_reject` is false when the step
     /// must be kept anyway (a unit asked to stop after it). Only controlled
     /// steps are ever rejected.
     pub fn judge(&mut self, p: &Proposal, error: Option<f64>, may_reject: bool) -> Verdict {
@@ -286,8 +330,12 @@ impl Controller {
             if self.consecutive == 0 && self.suspect.is_none() && self.locating.is_none() {
                 self.before_rejections = self.h;
             }
-            if c.on_jump == OnJump::Restart {
-                if let Some(v) = self.jump_rejected(p, e, c.jump_resolution) {
+            // At the start (order below the configured one) a flat error is no
+            // jump: a signal starting at zero has the relative error 1 / rtol at
+            // order 0 whatever the step, until atol dominates; shrink by the PI law.
+            let start = self.k < self.k_full;
+            if c.on_jump == OnJump::Restart && !start {
+                if let Some(v) = self.jump_rejected(p, e, c.jump_resolution, c.max_rejections) {
                     return v;
                 }
             }
@@ -303,7 +351,7 @@ impl Controller {
             // on_jump = "min_step": the step shrank at least 2x but the error did
             // not halve: not an error of order h^k but a jump; go to min_step directly.
             if let Some((h0, e0)) = self.last_reject {
-                if c.on_jump == OnJump::MinStep && c.accept_at_min_step && h <= 0.5 * h0 && e >= 0.5 * e0 {
+                if c.on_jump == OnJump::MinStep && c.accept_at_min_step && !start && h <= 0.5 * h0 && e >= 0.5 * e0 {
                     self.h = self.min_step;
                 }
             }
@@ -346,7 +394,7 @@ impl Controller {
     /// in the step for another reason, such as a stiff transient much faster
     /// than the step, looks the same and is taken for a jump too;
     /// `on_jump = "min_step"` steps over such defects at `min_step` instead.
-    fn jump_rejected(&mut self, p: &Proposal, e: f64, resolution: f64) -> Option<Verdict> {
+    fn jump_rejected(&mut self, p: &Proposal, e: f64, resolution: f64, max_rejections: u32) -> Option<Verdict> {
         let h = p.h;
         let inside = |end0: f64| p.end <= end0 + 4.0 * f64::EPSILON * end0.abs();
         let reference = self.suspect.filter(|s| inside(s.0));
@@ -376,9 +424,12 @@ impl Controller {
             self.accept_untested();
             return Some(Verdict::Accept { forced: false, jump: true });
         }
-        // Bisect: the jump lies within this step.
+        // Bisect: the jump lies within this step. Bisections count as rejections.
         self.locating = Some(self.locating.map_or(p.end, |end| end.min(p.end)));
         self.consecutive += 1;
+        if self.consecutive > max_rejections {
+            return Some(Verdict::GiveUp(GiveUp::TooManyRejections(self.consecutive)));
+        }
         self.h = (0.5 * h).max(resolution);
         self.last_rejected = true;
         Some(Verdict::Retry { next: self.h })
@@ -693,4 +744,132 @@ mod tests {
         // point 0.6 (within rounding) without being shortened.
         assert_eq!(steps, vec![(0.1, false), (0.3, false), (0.2, true), (0.2, false)]);
     }
+
+    #[test]
+    fn the_bisections_of_a_jump_count_against_max_rejections() {
+        // A jump just after t = 0 located to jump_resolution 1e-12 from a 1 s step
+        // takes 1 PI rejection (to 0.2 s) and log2(0.2 / 1e-12) = 38 bisections:
+        // more than max_rejections = 30, which bounds them (the run fails naming
+        // time, step and connection) instead of bisecting on.
+        let mut ec = control(true);
+        ec.on_jump = OnJump::Restart;
+        ec.jump_resolution = 1e-12;
+        let mut a = alg();
+        a.step = 1.0;
+        a.min_step = 1e-15;
+        let mut c = Controller::new(StepMode::Controlled(ec), &a, 0.0);
+        let mut verdicts = Vec::new();
+        for _ in 0..100 {
+            let p = c.propose(0.0, f64::INFINITY);
+            let v = c.judge(&p, Some(100.0), true);
+            verdicts.push(v);
+            if !matches!(v, Verdict::Retry { .. }) {
+                break;
+            }
+        }
+        assert_eq!(verdicts.len(), 31, "{verdicts:?}");
+        assert_eq!(verdicts[30], Verdict::GiveUp(GiveUp::TooManyRejections(31)));
+    }
+
+    /// An adversary for the controller: the error of an attempt `(t, end]` of length `h`.
+    #[derive(Clone, Copy, Debug)]
+    enum Adversary {
+        /// A staircase with tread `tread` whose edges lie at `phase + n tread`:
+        /// 100 when the step holds an edge, else 0 (the held output a zero slope
+        /// predicts exactly), like the Reference VanDerPol's fixed internal steps.
+        Staircase { tread: f64, phase: f64 },
+        /// Always above the tolerance by this factor, whatever the step.
+        Flat(f64),
+        /// Rises as the step falls (`0.1 / h`).
+        Inverse,
+        /// Log-uniform between 1e-3 and 1e4, from a seed (xorshift).
+        Random(u64),
+    }
+
+    fn error(a: &mut Adversary, t: f64, end: f64) -> f64 {
+        match a {
+            Adversary::Staircase { tread, phase } => {
+                let n = ((t - *phase) / *tread).floor() + 1.0;
+                if *phase + n * *tread <= end {
+                    100.0
+                } else {
+                    0.0
+                }
+            }
+            Adversary::Flat(e) => *e,
+            Adversary::Inverse => 0.1 / (end - t),
+            Adversary::Random(x) => {
+                *x ^= *x << 13;
+                *x ^= *x >> 7;
+                *x ^= *x << 17;
+                10f64.powf(-3.0 + 7.0 * (*x >> 11) as f64 / (1u64 << 53) as f64)
+            }
+        }
+    }
+
+    #[test]
+    fn no_error_sequence_makes_the_controller_loop() {
+        // What must hold for any errors (the issue: the Reference VanDerPol, a
+        // staircase of 0.01 s treads whose edges a step reaches 1e-5 s early,
+        // with output points every 0.01 s, looped at t = 6.78899 s: the bisection's
+        // retry of 0.001 s was stretched onto the output point 0.00101 s away,
+        // the step just rejected, forever, and bisections were not counted):
+        // (1) a retry is strictly shorter than the attempt it replaces, (2) at most
+        // max_rejections consecutive rejections, then an accept or a give-up,
+        // (3) an accepted step moves time forward.
+        let max_rejections = 30;
+        let mut cases = 0;
+        for on_jump in [OnJump::Restart, OnJump::MinStep] {
+            for accept in [true, false] {
+                for interval in [None, Some(0.01), Some(0.0101), Some(0.1)] {
+                    let mut adversaries = vec![
+                        Adversary::Staircase { tread: 0.01, phase: -1e-5 },
+                        Adversary::Flat(1.0001),
+                        Adversary::Flat(1e6),
+                        Adversary::Inverse,
+                    ];
+                    for k in 0..16u64 {
+                        adversaries.push(Adversary::Staircase { tread: 0.01, phase: -1e-5 * (k as f64 * 37.0) });
+                        adversaries.push(Adversary::Random(0x9E37_79B9_7F4A_7C15 ^ (k * 0x1234_5678 + 1)));
+                    }
+                    for mut a in adversaries {
+                        let mut ec = control(accept);
+                        ec.on_jump = on_jump;
+                        ec.max_rejections = max_rejections;
+                        ec.jump_resolution = 1e-3;
+                        let mut c = Controller::new(StepMode::Controlled(ec), &alg(), 0.0);
+                        let (mut t, mut k_out, mut run, mut last) = (0.0, 1u64, 0u32, f64::INFINITY);
+                        let mut attempts = 0u64;
+                        while t < 0.2 {
+                            let forced = interval.map_or(0.2, |iv| (k_out as f64 * iv).min(0.2));
+                            let p = c.propose(t, forced);
+                            assert!(p.end > t && p.h > 0.0, "{a:?}: no progress from t = {t}: {p:?}");
+                            assert!(p.h < last, "{a:?}, interval {interval:?}: retry {} not shorter than the rejected {last} at t = {t}", p.h);
+                            attempts += 1;
+                            let e = error(&mut a, t, p.end);
+                            match c.judge(&p, Some(e), true) {
+                                Verdict::Accept { .. } => {
+                                    t = p.end;
+                                    if interval.is_some_and(|iv| t >= k_out as f64 * iv * (1.0 - 1e-12)) {
+                                        k_out += 1;
+                                    }
+                                    (run, last) = (0, f64::INFINITY);
+                                }
+                                Verdict::Retry { next } => {
+                                    run += 1;
+                                    assert!(run <= max_rejections, "{a:?}, interval {interval:?}: {run} consecutive rejections at t = {t} (retry {next})");
+                                    last = p.h;
+                                }
+                                Verdict::GiveUp(_) => break,
+                            }
+                            assert!(attempts < 1_000_000, "{a:?}: {attempts} attempts, still at t = {t}");
+                        }
+                        cases += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(cases, 2 * 2 * 4 * 36);
+    }
+
 }
