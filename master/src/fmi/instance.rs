@@ -420,7 +420,8 @@ impl Instance {
             (None, _) => None,
             (Some(settings), Some(info)) => {
                 let dd = info.caps.provides_directional_derivative;
-                match MeUnit::new(fns, info, settings, dd) {
+                let inputs = fmu.md.variables.iter().filter(|v| v.causality == super::md::Causality::Input && v.var_type == super::md::VarType::Real).map(|v| v.vr).collect();
+                match MeUnit::new(fns, info, settings, dd, inputs) {
                     Some(w) => Some(Box::new(w)),
                     None => return Err(fail(vec!["the model-exchange functions are not bound".into()])),
                 }

@@ -22,10 +22,21 @@
 //! Inputs are continuous over the macro step: the unit declares
 //! `canInterpolateInputs`, and the derivatives the master sends
 //! (`fmi2SetRealInputDerivatives`) are kept here and give the inputs'
-//! polynomial, set at every evaluation of the model. The solver restarts at every
-//! communication point, so a saved state is the FMU's state plus this
-//! wrapper's [`Snapshot`] (states, indicator values, pending time event, stop
-//! request, next step size): a rollback is exact.
+//! polynomial, set at every evaluation of the model.
+//!
+//! The `bdf` solver is kept from one communication point to the next
+//! ([`me::History`]: differences, order, step, Jacobian, LU) and restarts only
+//! at events and where an input changed: a unit without inputs is integrated as
+//! CVODE in fmpy does it (`CV_NORMAL`: steps past the communication point, the
+//! states there from the dense output; without this the BDF restarted at order 1
+//! at every point, at 10 to 600 times its tolerance and up to 25 times CVODE's
+//! right-hand sides, `docs/notes/me.md`); a unit with inputs lands on each
+//! communication point (the inputs there are the master's next values) and goes
+//! on with its history when all its inputs have the values they had at the end of
+//! the step before. A saved state is the FMU's state plus this wrapper's
+//! [`Snapshot`] (states, indicator values, pending time event, stop request,
+//! next step size, the solver's history, the inputs' last values): a rollback is
+//! exact, bit for bit.
 //!
 //! Architecture invariant: `unsafe` only in the FFI calls, each with a
 //! `// SAFETY:` comment; every failed call is a [`CallError`] naming the unit
@@ -64,6 +75,10 @@ struct Snapshot {
     next_time_event: Option<f64>,
     terminated: bool,
     h_hint: f64,
+    /// The `bdf` solver kept across communication points.
+    history: me::History,
+    /// The inputs' values at the end of the last step (the history holds with them).
+    u_end: Vec<f64>,
 }
 
 /// The wrapper of one model-exchange instance.
@@ -75,6 +90,8 @@ pub(super) struct MeUnit {
     directional: Option<ffi::GetDirectionalDerivative>,
     set_real: ffi::SetReal,
     get_real: ffi::GetReal,
+    /// Value references of the FMU's Real inputs.
+    inputs: Vec<u32>,
     /// States, indicator values, nominals, pending time event, stop request, next step.
     now: Snapshot,
     /// This step's input polynomials: value reference, derivatives of order 1 and 2.
@@ -118,7 +135,8 @@ impl Ctx<'_> {
 
 impl MeUnit {
     /// The wrapper of a fresh instance of an FMU with these functions.
-    pub(super) fn new(fns: &Fmi2Functions, info: &ModelExchangeInfo, settings: MeSettings, provides_dd: bool) -> Option<MeUnit> {
+    /// `inputs`: the value references of its Real inputs.
+    pub(super) fn new(fns: &Fmi2Functions, info: &ModelExchangeInfo, settings: MeSettings, provides_dd: bool, inputs: Vec<u32>) -> Option<MeUnit> {
         let me = fns.me?;
         let n = info.states.len();
         Some(MeUnit {
@@ -128,6 +146,7 @@ impl MeUnit {
             directional: if provides_dd { fns.get_directional_derivative } else { None },
             set_real: fns.set_real,
             get_real: fns.get_real,
+            inputs,
             now: Snapshot {
                 x: vec![0.0; n],
                 z: vec![0.0; info.event_indicators],
@@ -135,6 +154,8 @@ impl MeUnit {
                 next_time_event: None,
                 terminated: false,
                 h_hint: 0.0,
+                history: me::History::default(),
+                u_end: Vec::new(),
             },
             derivatives: Vec::new(),
             saved: Vec::new(),
@@ -170,6 +191,7 @@ impl MeUnit {
     /// event iteration, `fmi2EnterContinuousTimeMode`, and the states, nominals,
     /// indicators and next time event there.
     pub(super) fn initialize(&mut self, ctx: &mut Ctx, t: f64) -> Result<(), CallError> {
+        self.now.history.clear();
         self.event_iteration(ctx, t)?;
         self.continuous(ctx, t, true)
     }
@@ -248,6 +270,11 @@ impl MeUnit {
             ctx.call("fmi2GetReal", t, || unsafe { g(comp, vrs.as_ptr(), vrs.len(), u0.as_mut_ptr()) })?;
         }
         let inputs = Inputs { t0: t, vrs, u0, d: self.derivatives.clone() };
+        // The history holds only while the inputs go on continuously (no jump at t).
+        let u_now = self.read_inputs(ctx, t)?;
+        if u_now != self.now.u_end {
+            self.now.history.clear();
+        }
         let mut tc = t;
         let mut events_here = 0;
         let res = me::time_resolution(t_end);
@@ -261,12 +288,16 @@ impl MeUnit {
             // Nominals as of now (an event may have changed them).
             let tol = Tolerances { rtol: self.settings.rtol, atol: self.settings.atol, nominals: self.now.nominals.clone() };
             let (mut hh, mut st, method) = (self.now.h_hint, self.stats, self.settings.method);
+            // Past the point only when nothing happens there: no time event, no inputs.
+            let free = !time_event && self.inputs.is_empty();
+            let mut history = std::mem::take(&mut self.now.history);
             let (r, terminate) = {
                 let mut ode = FmuOde { unit: self, ctx, inputs: &inputs, terminate: false };
                 let tol_t = EVENT_TOLERANCE * stop_at.abs().max(1.0);
-                let r = me::integrate(&mut ode, method, &tol, tc, stop_at, &mut x, &z0, tol_t, &mut hh, &mut st);
+                let r = me::integrate(&mut ode, method, &tol, tc, stop_at, &mut x, &z0, tol_t, &mut hh, &mut st, &mut history, free);
                 (r, ode.terminate)
             };
+            self.now.history = history;
             self.now.h_hint = hh;
             self.stats = st;
             let (tr, stop) = r.map_err(|e| self.solve_error(ctx, e))?;
@@ -295,6 +326,7 @@ impl MeUnit {
                 break;
             }
             if event {
+                self.now.history.clear();
                 let (f, comp) = (self.fns.enter_event_mode, ctx.comp);
                 // SAFETY: live component in continuous-time mode.
                 ctx.call("fmi2EnterEventMode", tc, || unsafe { f(comp) })?;
@@ -309,6 +341,7 @@ impl MeUnit {
             }
         }
         self.derivatives.clear();
+        self.now.u_end = self.read_inputs(ctx, tc)?;
         if self.now.terminated {
             return Err(ctx.error(
                 "fmi2NewDiscreteStates",
@@ -318,6 +351,17 @@ impl MeUnit {
             ));
         }
         Ok(())
+    }
+
+    /// The FMU's Real inputs now (`fmi2GetReal`; none without inputs).
+    fn read_inputs(&mut self, ctx: &mut Ctx, t: f64) -> Result<Vec<f64>, CallError> {
+        let mut u = vec![0.0; self.inputs.len()];
+        if !u.is_empty() {
+            let (g, comp, vrs) = (self.get_real, ctx.comp, &self.inputs);
+            // SAFETY: live component; `vrs` and `u` have the same length.
+            ctx.call("fmi2GetReal", t, || unsafe { g(comp, vrs.as_ptr(), vrs.len(), u.as_mut_ptr()) })?;
+        }
+        Ok(u)
     }
 
     /// Set time, inputs and states of the FMU to the point `t` (states `self.now.x`).

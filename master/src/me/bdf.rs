@@ -1,110 +1,190 @@
-//! Variable-order (1..5), variable-step BDF (`solver = "bdf"`) in
-//! variable-coefficient form: the new point `y` at `t + h` is the value whose
-//! interpolation polynomial through `y` and the last `k` accepted points has
-//! the slope `f(t + h, y)` there (Hairer, Wanner, *Solving ODEs II*, 2nd ed.,
-//! section III.5, "variable step size BDF"). Newton's method on that equation
-//! with the iteration matrix `c0 I - J` (`c0` the slope weight of `y`),
-//! factorized by nalgebra's LU; `J` is the model's (directional derivatives)
-//! or finite differences, kept over steps and refreshed when Newton converges
-//! slowly or fails, or after 20 steps. Error estimate from the difference
-//! between corrector and predictor (the polynomial through the last `k + 1`
-//! points extrapolated), order chosen among `k - 1`, `k`, `k + 1` by the step
-//! each would allow (the strategy of Shampine and Reichelt's ode15s and of
-//! CVODE, Hindmarsh et al. 2005). Dense output: the corrector's polynomial.
+//! Variable-order (1..5), quasi-constant-step BDF (`solver = "bdf"`, the
+//! default), the method of CVODE (Hindmarsh et al., *SUNDIALS*, ACM TOMS 31,
+//! 2005; the CVODE user guide's "Mathematical considerations") in the
+//! backward-difference form of Shampine and Reichelt's ode15s and SciPy's `BDF`
+//! (Shampine, Reichelt, *The MATLAB ODE Suite*, SIAM J. Sci. Comput. 18, 1997):
+//! the history is the array `D` of the backward differences of the
+//! interpolation polynomial through the last `order + 1` points at the
+//! constant spacing `h`; a step-size change re-represents that polynomial at the
+//! new spacing (`change_d`), and the polynomial is the dense output.
+//!
+//! CVODE's choices, kept here because they are what makes its cost and
+//! accuracy (`docs/notes/me.md` has the measurements against fmpy's CVODE):
+//! - the local error test `||e||_wrms <= 1` with the BDF error constant
+//!   `1/(q+1)` times the corrector-minus-predictor difference, and the step
+//!   and order chosen with CVODE's bias factors (6 at orders `q` and `q - 1`,
+//!   10 at `q + 1`, i.e. aiming at a sixth of the tolerance), no change unless the step
+//!   grows by 1.5, at most tenfold;
+//! - a new step size or order only after `q + 1` steps at the current one
+//!   (CVODE's `qwait`), so `D` is rescaled rarely;
+//! - Newton with CVODE's convergence test (the estimated iteration error times the
+//!   error constant below 0.1, with the convergence rate kept across steps, so a
+//!   step usually costs one right-hand side), at most 3 iterations, divergence when
+//!   a correction doubles; the iteration matrix `I - c J` re-factorized when `c`
+//!   moved by 30 % or after 20 steps (with the correction scaled by
+//!   `2 / (1 + c / c_lu)` in between, as CVODE does), the Jacobian (the model's
+//!   directional derivatives or forward differences) re-evaluated after 50 steps or
+//!   when Newton fails with an old one.
+//!
+//! The solver is a value ([`Bdf`], `Clone`): the wrapper keeps it across
+//! communication points (the history, order, step, Jacobian and its LU, the
+//! convergence rate) and saves it with the FMU state, so a rollback restores it
+//! bit for bit. Hand-written rather than SUNDIALS' CVODE through FFI or diffsol:
+//! neither lets its whole state be copied and restored (CVODE's memory block is
+//! private, `cvode_impl.h`; diffsol's BDF state is not its whole solver), which
+//! an exact rollback needs; and every model call here is a `&mut` FMU call that
+//! may fail with an FMI status.
 //!
 //! Architecture invariant: pure; every model call goes through [`Ode`].
 
-use super::{finite, restart, time_resolution, Start, wrms, Ode, SolveError, Stats, Stepper, Tolerances};
+use super::{finite, restart, time_resolution, wrms, Ode, SolveError, Start, Stats, Stepper, Tolerances};
 use nalgebra::{DMatrix, DVector};
 
-const MAX_ORDER: usize = 5;
-/// Steps a Jacobian is kept at most.
-const JAC_AGE: usize = 20;
+pub(crate) const MAX_ORDER: usize = 5;
+/// Newton iterations per attempt (CVODE's `NLS_MAXCOR`).
+const NEWTON_MAXITER: usize = 3;
+/// Steps an LU of the iteration matrix is kept at most (CVODE's `MSBP`).
+const LU_AGE: usize = 20;
+/// Steps a Jacobian is kept at most (CVODE's `MSBJ`).
+const JAC_AGE: usize = 50;
+/// Relative change of `c = h / alpha_q` that re-factorizes (CVODE's `DGMAX`).
+const DC_MAX: f64 = 0.3;
+/// Newton's error target relative to the local error test (CVODE's `nlscoef`).
+const NEWTON_COEF: f64 = 0.1;
+/// Error-estimate bias at orders q and q - 1 (CVODE's `BIAS2`, `BIAS1`) and q + 1 (`BIAS3`).
+const BIAS: f64 = 6.0;
+const BIAS_UP: f64 = 10.0;
+/// A step grows only by at least this (CVODE's `THRESH`), at most by `MAX_FACTOR` (`ETAMX3`).
+const THRESH: f64 = 1.5;
+const MAX_FACTOR: f64 = 10.0;
 
-/// The solver over one span.
-pub(crate) struct Bdf {
-    /// Accepted points, newest first (at most `MAX_ORDER + 2`).
-    ts: Vec<f64>,
-    ys: Vec<Vec<f64>>,
-    /// `f` at the newest point (for the first step's predictor).
-    f0: Vec<f64>,
+/// `gamma_k = sum_{j<=k} 1/j`; the BDF of order k is `sum_{j<=k} D^j y_{n+1} / j = h f`.
+fn gamma(k: usize) -> f64 {
+    (1..=k).map(|j| 1.0 / j as f64).sum()
+}
+
+/// The BDF's error constant at order `k`: the local error is `D^{k+1} y / (k + 1)`.
+fn error_const(k: usize) -> f64 {
+    1.0 / (k as f64 + 1.0)
+}
+
+/// `R(order, factor)` of SciPy's `BDF` (Shampine, Reichelt 1997, section 2.3):
+/// the matrix taking the differences at spacing `h` to those at `factor * h`.
+fn r_matrix(order: usize, factor: f64) -> DMatrix<f64> {
+    let mut m = DMatrix::<f64>::zeros(order + 1, order + 1);
+    for j in 0..=order {
+        m[(0, j)] = 1.0;
+    }
+    for i in 1..=order {
+        for j in 1..=order {
+            m[(i, j)] = (i as f64 - 1.0 - factor * j as f64) / i as f64;
+        }
+    }
+    // Cumulative product down the columns.
+    for i in 1..=order {
+        for j in 0..=order {
+            m[(i, j)] *= m[(i - 1, j)];
+        }
+    }
+    m
+}
+
+/// Re-represent the differences `d[..=order]` (spacing `h`) at spacing `factor * h`:
+/// the same polynomial through the same points.
+fn change_d(d: &mut [Vec<f64>], order: usize, factor: f64) {
+    let ru = r_matrix(order, factor) * r_matrix(order, 1.0);
+    let n = d[0].len();
+    let mut new = vec![vec![0.0; n]; order + 1];
+    for (j, row) in new.iter_mut().enumerate() {
+        for (i, di) in d.iter().enumerate().take(order + 1) {
+            let a = ru[(i, j)];
+            for (r, v) in row.iter_mut().zip(di) {
+                *r += a * v;
+            }
+        }
+    }
+    for (j, row) in new.into_iter().enumerate() {
+        d[j] = row;
+    }
+}
+
+/// The polynomial of differences `d[..=order]` at spacing `h`, newest point `t`, evaluated at `s`.
+fn interpolate(t: f64, h: f64, order: usize, d: &[Vec<f64>], s: f64, out: &mut [f64]) {
+    out.copy_from_slice(&d[0]);
+    let mut p = 1.0;
+    for j in 0..order {
+        p *= (s - (t - h * j as f64)) / (h * (1.0 + j as f64));
+        for (o, v) in out.iter_mut().zip(&d[j + 1]) {
+            *o += p * v;
+        }
+    }
+}
+
+/// The solver: its point, history and Newton data. Kept across spans by the wrapper.
+#[derive(Clone, Debug)]
+pub struct Bdf {
+    t: f64,
+    /// Start of the last accepted step (the dense output covers `t_old..=t`).
+    t_old: f64,
+    /// Backward differences (`MAX_ORDER + 3` rows): `d[0] = y_n`, `d[1] ~ h y'`, ...
+    d: Vec<Vec<f64>>,
     order: usize,
     h: f64,
+    /// Steps at the current step size and order.
+    n_equal: usize,
     tol: Tolerances,
     jac: Option<DMatrix<f64>>,
+    /// Whether the Jacobian was evaluated at this step (a Newton failure then cuts the step).
+    jac_current: bool,
     jac_age: usize,
-    /// Corrector minus predictor of the last accepted step (for the order-raise estimate).
-    last_delta: Option<Vec<f64>>,
-    /// Accepted steps since the order last changed.
-    steps_at_order: usize,
-    /// The dense output of the last step: the points of its polynomial.
-    dense_ts: Vec<f64>,
-    dense_ys: Vec<Vec<f64>>,
+    /// The LU of `I - c J` and its `c`, steps since it was made.
+    lu: Option<(nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>, f64)>,
+    lu_age: usize,
+    /// Newton's convergence-rate estimate (CVODE's `crate`).
+    rate: f64,
+    /// The last accepted step's polynomial: newest point, spacing, order, differences.
+    dense: (f64, f64, usize, Vec<Vec<f64>>),
+    /// Failed attempts at this step.
     failures: usize,
 }
 
-/// The value at `t` of the polynomial through `(ts[i], ys[i])` (Lagrange form).
-fn interpolate(ts: &[f64], ys: &[Vec<f64>], t: f64, out: &mut [f64]) {
-    out.iter_mut().for_each(|o| *o = 0.0);
-    for j in 0..ts.len() {
-        let mut l = 1.0;
-        for m in 0..ts.len() {
-            if m != j {
-                l *= (t - ts[m]) / (ts[j] - ts[m]);
-            }
-        }
-        for (o, y) in out.iter_mut().zip(&ys[j]) {
-            *o += l * y;
-        }
-    }
-}
-
-/// Slope weights at `t_new` of the polynomial through `t_new` and `past` (newest
-/// first): `p'(t_new) = c[0] y_new + sum c[j] past_j`.
-fn slope_weights(t_new: f64, past: &[f64]) -> Vec<f64> {
-    let mut nodes = vec![t_new];
-    nodes.extend_from_slice(past);
-    let mut c = vec![0.0; nodes.len()];
-    // c0 = sum 1 / (t_new - t_m); c_j = prod_{m != j, m != 0} (t_new - t_m) / prod_{m != j} (t_j - t_m).
-    c[0] = past.iter().map(|tm| 1.0 / (t_new - tm)).sum();
-    for j in 1..nodes.len() {
-        let mut num = 1.0;
-        let mut den = 1.0;
-        for m in 0..nodes.len() {
-            if m == j {
-                continue;
-            }
-            den *= nodes[j] - nodes[m];
-            if m != 0 {
-                num *= t_new - nodes[m];
-            }
-        }
-        c[j] = num / den;
-    }
-    c
-}
-
 impl Bdf {
-    /// Start at `(t, x)` at order 1, with the step `hint` when positive.
+    /// Start at `(t, x)` at order 1; the first step by [`super::initial_step`] unless `hint > 0`.
     pub(crate) fn start<O: Ode>(ode: &mut O, s: &Start, stats: &mut Stats) -> Result<Bdf, SolveError<O::Error>> {
-        // Order 1 after a restart: the hint is the last step of a higher order, so start smaller.
-        let (f0, h) = restart(ode, &Start { hint: 0.25 * s.hint, ..*s }, 1, stats)?;
-        let (t, x, tol) = (s.t, s.x, s.tol);
+        let (f0, h) = restart(ode, s, 1, stats)?;
+        let n = s.x.len();
+        let mut d = vec![vec![0.0; n]; MAX_ORDER + 3];
+        d[0] = s.x.to_vec();
+        d[1] = f0.iter().map(|f| h * f).collect();
+        let dense = (s.t, h, 1, d[..2].to_vec());
         Ok(Bdf {
-            ts: vec![t],
-            ys: vec![x.to_vec()],
-            f0,
+            t: s.t,
+            t_old: s.t,
+            d,
             order: 1,
             h,
-            tol: tol.clone(),
+            n_equal: 0,
+            tol: s.tol.clone(),
             jac: None,
+            jac_current: false,
             jac_age: 0,
-            last_delta: None,
-            steps_at_order: 0,
-            dense_ts: vec![t],
-            dense_ys: vec![x.to_vec()],
+            lu: None,
+            lu_age: 0,
+            rate: 1.0,
+            dense,
             failures: 0,
         })
+    }
+
+    /// Whether this solver can go on from `t` with the tolerances `tol`: `t` is
+    /// inside its last step, and the tolerances are the ones it was started with.
+    pub(crate) fn continues_at(&self, t: f64, tol: &Tolerances) -> bool {
+        self.t_old <= t && t <= self.t && tol.rtol == self.tol.rtol && tol.atol == self.tol.atol && tol.nominals == self.tol.nominals
+    }
+
+    /// The current order (for tests and the module docs' measurements).
+    pub fn order(&self) -> usize {
+        self.order
     }
 
     fn jacobian<O: Ode>(&mut self, ode: &mut O, t: f64, y: &[f64], stats: &mut Stats) -> Result<(), SolveError<O::Error>> {
@@ -136,202 +216,213 @@ impl Bdf {
             return Err(SolveError::NonFinite { t, state: i / n });
         }
         self.jac = Some(DMatrix::from_column_slice(n, n, &j));
+        self.jac_current = true;
         self.jac_age = 0;
+        self.lu = None;
         Ok(())
     }
 
-    /// The predictor of order `q` at `t` (the polynomial through the newest `q + 1`
-    /// points), or `None` without enough points.
-    fn predict(&self, q: usize, t: f64, out: &mut [f64]) -> bool {
-        if self.ts.len() < q + 1 {
-            return false;
-        }
-        interpolate(&self.ts[..=q], &self.ys[..=q], t, out);
-        true
+    /// Change the step to `factor * h` (the history re-represented at the new spacing).
+    fn rescale(&mut self, factor: f64) {
+        change_d(&mut self.d, self.order, factor);
+        self.h *= factor;
+        self.n_equal = 0;
     }
 
-    /// The factor turning `|corrector - predictor of order q|` into the local
-    /// error estimate of order `q` at `t_new` (1/(q+2) at constant steps).
-    fn error_factor(&self, q: usize, t_new: f64) -> f64 {
-        let h = t_new - self.ts[0];
-        // Leading error terms: corrector L = h prod_{i<q} (t_new - t_i), predictor P = prod_{i<=q} (t_new - t_i).
-        let l: f64 = h * self.ts[..q].iter().map(|ti| t_new - ti).product::<f64>();
-        let p: f64 = self.ts[..=q].iter().map(|ti| t_new - ti).product();
-        l / (l + p)
+    /// A failed attempt: `StepTooSmall` once the step falls below the time resolution.
+    fn fail<E>(&mut self, factor: f64, stats: &mut Stats) -> Result<bool, SolveError<E>> {
+        stats.rejected += 1;
+        self.failures += 1;
+        if self.failures >= 3 && self.order > 1 {
+            // CVODE after repeated failures: order 1 (the first difference kept).
+            self.order = 1;
+        }
+        self.rescale(factor);
+        if self.h < time_resolution(self.t) {
+            return Err(SolveError::StepTooSmall { t: self.t, h: self.h });
+        }
+        Ok(false)
     }
 }
 
 impl Stepper for Bdf {
-    fn step<O: Ode>(&mut self, ode: &mut O, t_end: f64, stats: &mut Stats) -> Result<bool, SolveError<O::Error>> {
-        let n = self.ys[0].len();
-        let t = self.ts[0];
-        let rest = t_end - t;
-        let mut h = self.h.min(rest);
-        if rest - h < 0.01 * h {
-            h = rest;
+    fn step<O: Ode>(&mut self, ode: &mut O, stop: Option<f64>, stats: &mut Stats) -> Result<bool, SolveError<O::Error>> {
+        let n = self.d[0].len();
+        let t = self.t;
+        let mut t_new = t + self.h;
+        if let Some(ts) = stop {
+            // Land on the stop point (CVODE's tstop), not a sliver before it.
+            let rest = ts - t;
+            if self.h >= rest || rest < 1.1 * self.h {
+                self.rescale(rest / self.h);
+                t_new = ts;
+            }
         }
-        let t_new = if h == rest { t_end } else { t + h };
-        let k = self.order.min(self.ts.len());
-        // Predictor: the polynomial through k + 1 points, or explicit Euler at the first step.
+        let h = self.h;
+        let q = self.order;
         let mut pred = vec![0.0; n];
-        let euler = !self.predict(k, t_new, &mut pred);
-        if euler {
-            for i in 0..n {
-                pred[i] = self.ys[0][i] + h * self.f0[i];
+        for dj in &self.d[..=q] {
+            for (p, v) in pred.iter_mut().zip(dj) {
+                *p += v;
             }
         }
-        let c = slope_weights(t_new, &self.ts[..k]);
-        let mut r = vec![0.0; n];
-        for j in 1..=k {
-            for i in 0..n {
-                r[i] += c[j] * self.ys[j - 1][i];
+        let alpha = gamma(q);
+        let mut psi = vec![0.0; n];
+        for j in 1..=q {
+            let g = gamma(j) / alpha;
+            for (p, v) in psi.iter_mut().zip(&self.d[j]) {
+                *p += g * v;
             }
         }
+        let c = h / alpha;
+        let mut w = vec![0.0; n];
+        self.tol.weights(&pred, &pred, &mut w);
         if self.jac.is_none() || self.jac_age >= JAC_AGE {
             self.jacobian(ode, t_new, &pred, stats)?;
         }
-        let mut w = vec![0.0; n];
-        self.tol.weights(&self.ys[0], &pred, &mut w);
-        let mut fresh = self.jac_age == 0;
-        let (y, converged) = loop {
-            let jac = self.jac.as_ref().expect("computed above");
-            let m = DMatrix::<f64>::identity(n, n) * c[0] - jac;
-            let lu = m.lu();
+        let ec = error_const(q);
+        // Newton on y = pred + corr: corr = c f(y) - psi, with I - c_lu J.
+        let (y, corr) = loop {
+            let refactor = match &self.lu {
+                None => true,
+                Some((_, c_lu)) => (c / c_lu - 1.0).abs() > DC_MAX || self.lu_age >= LU_AGE,
+            };
+            if refactor {
+                let jac = self.jac.as_ref().expect("evaluated above");
+                self.lu = Some(((DMatrix::<f64>::identity(n, n) - jac * c).lu(), c));
+                self.lu_age = 0;
+                self.rate = 1.0;
+            }
+            let (lu, c_lu) = self.lu.as_ref().expect("factorized above");
+            let scale = if *c_lu == c { 1.0 } else { 2.0 / (1.0 + c / c_lu) };
             let mut y = pred.clone();
+            let mut corr = vec![0.0; n];
             let mut f = vec![0.0; n];
-            let mut prev = f64::INFINITY;
-            let mut ok = false;
-            for it in 0..4 {
+            let mut prev = 0.0;
+            let mut converged = false;
+            for it in 0..NEWTON_MAXITER {
                 ode.rhs(t_new, &y, &mut f)?;
                 stats.rhs += 1;
                 if f.iter().any(|v| !v.is_finite()) {
                     break;
                 }
-                let g = DVector::from_iterator(n, (0..n).map(|i| f[i] - c[0] * y[i] - r[i]));
-                let Some(d) = lu.solve(&g) else { break };
-                for i in 0..n {
-                    y[i] += d[i];
-                }
-                let dn = wrms(d.as_slice(), &w);
-                let rate = if it > 0 { dn / prev } else { 0.0 };
-                if !dn.is_finite() || rate > 0.9 {
+                let g = DVector::from_iterator(n, (0..n).map(|i| c * f[i] - psi[i] - corr[i]));
+                let Some(dy) = lu.solve(&g) else { break };
+                let dn = scale * wrms(dy.as_slice(), &w);
+                if !dn.is_finite() {
                     break;
                 }
-                if dn * (if it > 0 { rate / (1.0 - rate) } else { 1.0 }) < 0.03 || dn < 1e-10 {
-                    ok = true;
+                for i in 0..n {
+                    y[i] += scale * dy[i];
+                    corr[i] += scale * dy[i];
+                }
+                if it > 0 {
+                    if dn > 2.0 * prev {
+                        break;
+                    }
+                    self.rate = (0.3 * self.rate).max(dn / prev);
+                }
+                if dn * self.rate.min(1.0) * ec / NEWTON_COEF <= 1.0 || dn == 0.0 {
+                    converged = true;
                     break;
                 }
                 prev = dn;
             }
-            if ok || fresh {
-                break (y, ok);
+            if converged {
+                break (y, corr);
             }
-            // Slow or failed Newton with an old Jacobian: refresh it and retry.
-            self.jacobian(ode, t_new, &pred, stats)?;
-            fresh = true;
-        };
-        if !converged {
-            stats.rejected += 1;
-            self.failures += 1;
-            self.h = 0.25 * h;
-            if self.failures > 2 {
-                self.order = 1;
+            if !self.jac_current {
+                // An old Jacobian or LU: refresh both and retry the same step.
+                self.jacobian(ode, t_new, &pred, stats)?;
+                continue;
             }
-            if self.h < time_resolution(t) {
-                let mut f = vec![0.0; n];
-                ode.rhs(t_new, &y, &mut f)?;
-                stats.rhs += 1;
+            // Newton failed with a fresh Jacobian: a quarter of the step (CVODE's ETACF).
+            self.lu = None;
+            if self.h * 0.25 < time_resolution(t) {
                 finite(t_new, &f)?;
-                finite(t_new, &y)?;
-                return Err(SolveError::StepTooSmall { t, h: self.h });
             }
-            return Ok(false);
-        }
-        // Error estimate of order k.
-        self.tol.weights(&self.ys[0], &y, &mut w);
-        let delta: Vec<f64> = (0..n).map(|i| y[i] - pred[i]).collect();
-        let fac_k = if euler { 0.5 } else { self.error_factor(k, t_new) };
-        let err = fac_k * wrms(&delta, &w);
-        // NaN too: a non-finite estimate rejects the step.
+            return self.fail(0.25, stats);
+        };
+        // Local error test.
+        self.tol.weights(&y, &y, &mut w);
+        let err = ec * wrms(&corr, &w);
         if err.is_nan() || err > 1.0 {
-            stats.rejected += 1;
-            self.failures += 1;
-            let f = if err.is_finite() { (0.9 * err.powf(-1.0 / (k as f64 + 1.0))).clamp(0.1, 0.9) } else { 0.25 };
-            self.h = h * f;
-            if self.failures > 2 {
-                self.order = 1;
-            }
-            if self.h < time_resolution(t) {
+            let factor = if err.is_finite() { (1.0 / ((BIAS * err).powf(1.0 / (q as f64 + 1.0)) + 1e-6)).clamp(0.1, 0.9) } else { 0.25 };
+            // Repeated failures: at most a fifth (CVODE's ETAMXF).
+            let factor = if self.failures >= 2 { factor.min(0.2) } else { factor };
+            if self.h * factor < time_resolution(t) {
                 finite(t_new, &y)?;
-                return Err(SolveError::StepTooSmall { t, h: self.h });
             }
-            return Ok(false);
+            return self.fail(factor, stats);
         }
-        // Accepted. The order for the next step: the one allowing the largest step.
-        let mut best = (k, (1.0 / (1.2 * err).max(1e-10)).powf(1.0 / (k as f64 + 1.0)));
-        if k > 1 {
-            let mut p = vec![0.0; n];
-            if self.predict(k - 1, t_new, &mut p) {
-                let d: Vec<f64> = (0..n).map(|i| y[i] - p[i]).collect();
-                let e = self.error_factor(k - 1, t_new) * wrms(&d, &w);
-                let eta = (1.0 / (1.3 * e).max(1e-10)).powf(1.0 / k as f64);
-                if eta > best.1 {
-                    best = (k - 1, eta);
-                }
+        // Accepted: update the differences (D^{q+1} y_{n+1} = corr; SciPy's `BDF`).
+        self.d[q + 2] = (0..n).map(|i| corr[i] - self.d[q + 1][i]).collect();
+        self.d[q + 1] = corr;
+        for i in (0..=q).rev() {
+            let (a, b) = self.d.split_at_mut(i + 1);
+            for (u, v) in a[i].iter_mut().zip(&b[0]) {
+                *u += v;
             }
         }
-        if k < MAX_ORDER && self.steps_at_order > k && self.ts.len() > k {
-            if let Some(prev) = &self.last_delta {
-                let d: Vec<f64> = (0..n).map(|i| delta[i] - prev[i]).collect();
-                let e = wrms(&d, &w) / (k as f64 + 3.0);
-                let eta = (1.0 / (1.4 * e).max(1e-10)).powf(1.0 / (k as f64 + 2.0));
-                if eta > best.1 {
-                    best = (k + 1, eta);
-                }
-            }
-        }
-        // The dense output: the corrector's polynomial through y and the k points before it.
-        self.dense_ts.clear();
-        self.dense_ys.clear();
-        self.dense_ts.push(t_new);
-        self.dense_ys.push(y.clone());
-        for j in 0..k {
-            self.dense_ts.push(self.ts[j]);
-            self.dense_ys.push(self.ys[j].clone());
-        }
-        self.ts.insert(0, t_new);
-        self.ys.insert(0, y);
-        self.ts.truncate(MAX_ORDER + 2);
-        self.ys.truncate(MAX_ORDER + 2);
-        self.jac_age += 1;
+        self.t_old = t;
+        self.t = t_new;
+        self.n_equal += 1;
         self.failures = 0;
+        self.jac_current = false;
+        self.jac_age += 1;
+        self.lu_age += 1;
         stats.steps += 1;
-        if best.0 != k {
-            self.steps_at_order = 0;
-            self.last_delta = None;
-        } else {
-            self.steps_at_order += 1;
-            self.last_delta = Some(delta);
+        self.dense = (t_new, h, q, self.d[..=q].to_vec());
+        if self.n_equal < q + 1 {
+            return Ok(true);
         }
-        self.order = best.0;
-        // Variable-coefficient BDF of higher orders is stable for moderate step ratios.
-        let eta = best.1.clamp(0.2, 2.0);
-        let eta = if (1.0..1.2).contains(&eta) { 1.0 } else { eta };
-        // Keep the controller's step, not the one cut short by the span's end.
-        self.h = if h == rest && self.h > h { self.h } else { h * eta };
+        // Order and step for the next steps: the largest step of q - 1, q, q + 1.
+        let eta = |e: f64, bias: f64, p: usize| 1.0 / ((bias * e).powf(1.0 / p as f64) + 1e-6);
+        let mut best = (q, eta(err, BIAS, q + 1));
+        if q > 1 {
+            let e = error_const(q - 1) * wrms(&self.d[q], &w);
+            let v = eta(e, BIAS, q);
+            if v > best.1 {
+                best = (q - 1, v);
+            }
+        }
+        if q < MAX_ORDER {
+            let e = error_const(q + 1) * wrms(&self.d[q + 2], &w);
+            let v = eta(e, BIAS_UP, q + 2);
+            if v > best.1 {
+                best = (q + 1, v);
+            }
+        }
+        let (new_q, factor) = best;
+        if factor < THRESH && new_q == q {
+            // Keep step and order (CVODE's THRESH): no rescaling.
+            self.n_equal = 0;
+            return Ok(true);
+        }
+        self.order = new_q;
+        self.rescale(factor.min(MAX_FACTOR));
         Ok(true)
     }
 
     fn t(&self) -> f64 {
-        self.ts[0]
+        self.t
+    }
+
+    fn t_old(&self) -> f64 {
+        self.t_old
     }
 
     fn x(&self) -> &[f64] {
-        &self.ys[0]
+        &self.d[0]
     }
 
-    fn dense(&self, t: f64, out: &mut [f64]) {
-        interpolate(&self.dense_ts, &self.dense_ys, t, out);
+    fn dense(&self, s: f64, out: &mut [f64]) {
+        if s == self.t {
+            out.copy_from_slice(&self.d[0]);
+            return;
+        }
+        let (t, h, q, d) = &self.dense;
+        interpolate(*t, *h, *q, d, s, out);
     }
 
     fn h(&self) -> f64 {
@@ -344,36 +435,36 @@ mod tests {
     use super::*;
 
     #[test]
-    fn slope_weights_are_those_of_bdf2_at_constant_steps() {
-        // BDF2: (3/2 y_{n+1} - 2 y_n + 1/2 y_{n-1}) / h = f (Hairer-Wanner II, III.1).
-        let h = 0.1;
-        let c = slope_weights(2.0 * h, &[h, 0.0]);
-        for (a, b) in c.iter().zip([1.5 / h, -2.0 / h, 0.5 / h]) {
-            assert!((a - b).abs() < 1e-9, "{c:?}");
+    fn change_d_keeps_the_interpolation_polynomial() {
+        // p(s) = 1 + 2 s - s^2 + 0.5 s^3 through points at spacing 0.1 ending at t = 1;
+        // its backward differences there, rescaled to spacing 0.037, give the same p.
+        let p = |s: f64| 1.0 + 2.0 * s - s * s + 0.5 * s * s * s;
+        let (t, h, q) = (1.0, 0.1, 3);
+        let vals: Vec<f64> = (0..=q).map(|j| p(t - h * j as f64)).collect();
+        // Backward differences: D^0 = p(t), D^j = D^{j-1}(t) - D^{j-1}(t - h).
+        let mut d = vec![vec![0.0]; MAX_ORDER + 3];
+        let mut row = vals.clone();
+        for j in 0..=q {
+            d[j] = vec![row[0]];
+            row = row.windows(2).map(|w| w[0] - w[1]).collect();
+        }
+        let mut out = [0.0];
+        for s in [0.95, 0.9, 0.8, 1.05] {
+            interpolate(t, h, q, &d, s, &mut out);
+            assert!((out[0] - p(s)).abs() < 1e-12, "s = {s}: {} vs {}", out[0], p(s));
+        }
+        change_d(&mut d, q, 0.37);
+        for s in [0.95, 0.9, 0.8, 1.05] {
+            interpolate(t, 0.037, q, &d, s, &mut out);
+            assert!((out[0] - p(s)).abs() < 1e-12, "rescaled, s = {s}: {} vs {}", out[0], p(s));
         }
     }
 
     #[test]
-    fn the_error_factor_is_one_over_q_plus_two_at_constant_steps() {
-        // Corrector error h^{q+1} y^{(q+1)} / (q+1), predictor error -h^{q+1} y^{(q+1)}:
-        // the local error is 1/(q+2) of their difference.
-        let s = Bdf {
-            ts: vec![0.5, 0.4, 0.3, 0.2, 0.1, 0.0],
-            ys: vec![vec![0.0]; 6],
-            f0: vec![0.0],
-            order: 3,
-            h: 0.1,
-            tol: Tolerances { rtol: 1e-6, atol: 1e-6, nominals: vec![1.0] },
-            jac: None,
-            jac_age: 0,
-            last_delta: None,
-            steps_at_order: 0,
-            dense_ts: vec![],
-            dense_ys: vec![],
-            failures: 0,
-        };
-        for q in 1..=4 {
-            assert!((s.error_factor(q, 0.6) - 1.0 / (q as f64 + 2.0)).abs() < 1e-12, "q = {q}");
-        }
+    fn gamma_gives_the_textbook_bdf2() {
+        // BDF2 (Hairer-Wanner II, III.1): 3/2 y_{n+1} - 2 y_n + 1/2 y_{n-1} = h f, i.e.
+        // D y + D^2 y / 2 = h f: gamma_2 = 3/2, error constant 1/3.
+        assert_eq!(gamma(2), 1.5);
+        assert_eq!(error_const(2), 1.0 / 3.0);
     }
 }

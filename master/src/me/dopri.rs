@@ -83,8 +83,9 @@ impl Dopri {
 }
 
 impl Stepper for Dopri {
-    fn step<O: Ode>(&mut self, ode: &mut O, t_end: f64, stats: &mut Stats) -> Result<bool, SolveError<O::Error>> {
+    fn step<O: Ode>(&mut self, ode: &mut O, stop: Option<f64>, stats: &mut Stats) -> Result<bool, SolveError<O::Error>> {
         let n = self.x.len();
+        let t_end = stop.unwrap_or(f64::INFINITY);
         let rest = t_end - self.t;
         let mut h = self.h.min(rest);
         if rest - h < 0.01 * h {
@@ -166,12 +167,16 @@ impl Stepper for Dopri {
         self.t
     }
 
+    fn t_old(&self) -> f64 {
+        self.told
+    }
+
     fn x(&self) -> &[f64] {
         &self.x
     }
 
     fn dense(&self, t: f64, out: &mut [f64]) {
-        if self.hold == 0.0 {
+        if self.hold == 0.0 || t == self.t {
             out.copy_from_slice(&self.x);
             return;
         }
@@ -203,7 +208,7 @@ mod tests {
             let mut ode = Decay { k: 1.0, level: 0.0, rhs_calls: 0 };
             let mut st = Stats::default();
             let mut s = Dopri::start(&mut ode, &Start { t: 0.0, x: &[1.0], tol: &tol, hint: h, span: h }, &mut st).unwrap();
-            assert!(s.step(&mut ode, h, &mut st).unwrap());
+            assert!(s.step(&mut ode, Some(h), &mut st).unwrap());
             let mut mid = [0.0];
             s.dense(0.5 * h, &mut mid);
             ((s.x()[0] - (-h).exp()).abs(), (mid[0] - (-0.5 * h).exp()).abs())

@@ -164,19 +164,40 @@ pub enum Stop {
     },
 }
 
-/// One solver's state over a span: step and dense output.
+/// One solver's state: step and dense output.
 pub(crate) trait Stepper {
-    /// Try a step from the current point; `Ok(true)` accepted (the current
-    /// point moved to its end), `Ok(false)` rejected (a smaller step is set).
-    fn step<O: Ode>(&mut self, ode: &mut O, t_end: f64, stats: &mut Stats) -> Result<bool, SolveError<O::Error>>;
+    /// Try a step from the current point, not past `stop` when given; `Ok(true)`
+    /// accepted (the current point moved to its end), `Ok(false)` rejected (a
+    /// smaller step is set).
+    fn step<O: Ode>(&mut self, ode: &mut O, stop: Option<f64>, stats: &mut Stats) -> Result<bool, SolveError<O::Error>>;
     /// Current point.
     fn t(&self) -> f64;
+    /// Start of the last accepted step (the current point before it).
+    fn t_old(&self) -> f64;
     /// Current state.
     fn x(&self) -> &[f64];
     /// The dense output of the last accepted step at `t` (between its ends).
     fn dense(&self, t: f64, out: &mut [f64]);
     /// The next step size the solver will try.
     fn h(&self) -> f64;
+}
+
+/// The `bdf` solver kept from one span to the next (its history, order, step,
+/// Jacobian and LU), or none (the next span restarts it at order 1). Part of a
+/// model-exchange unit's saved state.
+#[derive(Clone, Debug, Default)]
+pub struct History(Option<bdf::Bdf>);
+
+impl History {
+    /// Forget the solver: the next span restarts (after an event, or when the states changed).
+    pub fn clear(&mut self) {
+        self.0 = None;
+    }
+
+    /// The kept solver's order (none after a restart).
+    pub fn order(&self) -> Option<usize> {
+        self.0.as_ref().map(|b| b.order())
+    }
 }
 
 /// The time resolution at `t`: steps and event locations finer than this are not resolved.
@@ -221,7 +242,15 @@ fn initial_step<O: Ode>(
 /// `method`, stopping early at the first state event (indicators `z0` at `t0`
 /// changed sign; located by bisection on the dense output to
 /// `event_tol`) or step event. `h_hint` is the first step to try (0: choose;
-/// updated with the solver's next step). Returns where it stopped and its time.
+/// updated with the solver's next step; `rk45` only). Returns where it stopped and its time.
+///
+/// `bdf` goes on from `history` when that solver's last step covers `t0` (and
+/// `x` is its value there), else it restarts at order 1; it leaves its solver in
+/// `history` when it reached `t1`, and clears it at an event. With `free` it
+/// steps past `t1` and the state at `t1` is its dense output (CVODE's
+/// `CV_NORMAL`, as fmpy runs it), else it lands on `t1` (CVODE's stop time: for
+/// time events and inputs that change at `t1`). `rk45` restarts at every call and
+/// always lands on `t1`.
 #[allow(clippy::too_many_arguments)]
 pub fn integrate<O: Ode>(
     ode: &mut O,
@@ -234,6 +263,8 @@ pub fn integrate<O: Ode>(
     event_tol: f64,
     h_hint: &mut f64,
     stats: &mut Stats,
+    history: &mut History,
+    free: bool,
 ) -> Result<(f64, Stop), SolveError<O::Error>> {
     if t1 <= t0 {
         return Ok((t0, Stop::Reached));
@@ -242,15 +273,26 @@ pub fn integrate<O: Ode>(
     // and step events with the explicit method (its error norm is zero).
     let method = if x.is_empty() { Method::Rk45 } else { method };
     let x0 = x.to_vec();
-    let start = Start { t: t0, x: &x0, tol, hint: *h_hint, span: t1 - t0 };
     match method {
         Method::Rk45 => {
+            history.clear();
+            let start = Start { t: t0, x: &x0, tol, hint: *h_hint, span: t1 - t0 };
             let mut s = dopri::Dopri::start(ode, &start, stats)?;
-            run(ode, &mut s, t1, x, z0, event_tol, h_hint, stats)
+            let r = run(ode, &mut s, t0, t1, false, x, z0, event_tol, stats);
+            *h_hint = s.h();
+            r
         }
         Method::Bdf => {
-            let mut s = bdf::Bdf::start(ode, &start, stats)?;
-            run(ode, &mut s, t1, x, z0, event_tol, h_hint, stats)
+            let mut s = match history.0.take() {
+                Some(b) if b.continues_at(t0, tol) => b,
+                _ => bdf::Bdf::start(ode, &Start { t: t0, x: &x0, tol, hint: 0.0, span: t1 - t0 }, stats)?,
+            };
+            let r = run(ode, &mut s, t0, t1, free, x, z0, event_tol, stats)?;
+            *h_hint = s.h();
+            if matches!(r.1, Stop::Reached) {
+                history.0 = Some(s);
+            }
+            Ok(r)
         }
     }
 }
@@ -261,24 +303,27 @@ pub fn positive(z: f64) -> bool {
     z > 0.0
 }
 
+/// Step `s` from `t0` to `t1` (see [`integrate`]); a step in hand that already
+/// reaches past `t0` (kept from the span before) is checked for events first.
 #[allow(clippy::too_many_arguments)]
 fn run<O: Ode, S: Stepper>(
     ode: &mut O,
     s: &mut S,
+    t0: f64,
     t1: f64,
+    free: bool,
     x: &mut [f64],
     z0: &[f64],
     event_tol: f64,
-    h_hint: &mut f64,
     stats: &mut Stats,
 ) -> Result<(f64, Stop), SolveError<O::Error>> {
     let nz = z0.len();
     let mut z = vec![0.0; nz];
-    let mut xa = vec![0.0; x.len()];
+    let stop = if free { None } else { Some(t1) };
+    // The step in hand ends past t0: its completed_step was called in the span before.
+    let mut in_hand = s.t() > t0;
     loop {
-        let ta = s.t();
-        xa.copy_from_slice(s.x());
-        if !s.step(ode, t1, stats)? {
+        if !in_hand && !s.step(ode, stop, stats)? {
             continue;
         }
         let tb = s.t();
@@ -287,7 +332,7 @@ fn run<O: Ode, S: Stepper>(
             let changed = |z: &[f64]| (0..nz).find(|&j| positive(z[j]) != positive(z0[j]));
             if changed(&z).is_some() {
                 // Bisection on the dense output: `lo` before every crossing, `hi` after one.
-                let (mut lo, mut hi) = (ta, tb);
+                let (mut lo, mut hi) = (s.t_old().max(t0), tb);
                 let mut xm = vec![0.0; x.len()];
                 let mut first = changed(&z).unwrap_or(0);
                 while hi - lo > event_tol.max(time_resolution(hi)) {
@@ -302,24 +347,30 @@ fn run<O: Ode, S: Stepper>(
                         None => lo = tm,
                     }
                 }
+                if hi > t1 {
+                    // The crossing is after this span (a step past t1): the next span finds it.
+                    s.dense(t1, x);
+                    return Ok((t1, Stop::Reached));
+                }
                 if hi < tb {
                     s.dense(hi, x);
                 } else {
                     x.copy_from_slice(s.x());
                 }
                 stats.state_events += 1;
-                *h_hint = s.h();
                 return Ok((hi, Stop::StateEvent { t: hi, indicator: first }));
             }
         }
-        x.copy_from_slice(s.x());
-        if ode.completed_step(tb, x)? {
-            *h_hint = s.h();
-            return Ok((tb, Stop::StepEvent { t: tb }));
+        if !in_hand && ode.completed_step(tb, s.x())? {
+            // A step event past t1 is taken at t1 (early, which an event allows).
+            let te = tb.min(t1);
+            s.dense(te, x);
+            return Ok((te, Stop::StepEvent { t: te }));
         }
+        in_hand = false;
         if tb >= t1 {
-            *h_hint = s.h();
-            return Ok((tb, Stop::Reached));
+            s.dense(t1, x);
+            return Ok((t1, Stop::Reached));
         }
     }
 }
@@ -435,7 +486,7 @@ mod tests {
                 let mut ode = Decay { k: 1.0, level: -1.0, rhs_calls: 0 };
                 let mut x = [1.0];
                 let (mut h, mut st) = (0.0, Stats::default());
-                let (t, stop) = integrate(&mut ode, m, &tol(rtol, rtol * 1e-3, 1), 0.0, 5.0, &mut x, &[], 0.0, &mut h, &mut st).unwrap();
+                let (t, stop) = integrate(&mut ode, m, &tol(rtol, rtol * 1e-3, 1), 0.0, 5.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), false).unwrap();
                 assert_eq!((t, stop), (5.0, Stop::Reached));
                 let exact = (-5.0f64).exp();
                 let rel = (x[0] - exact).abs() / exact;
@@ -458,7 +509,7 @@ mod tests {
             let mut ode = Fall { g: -9.81 };
             let mut x = [1.0, 0.0];
             let (mut h, mut st) = (0.0, Stats::default());
-            let (t, stop) = integrate(&mut ode, m, &tol(1e-10, 1e-12, 2), 0.0, 1.0, &mut x, &[1.0], 1e-12, &mut h, &mut st).unwrap();
+            let (t, stop) = integrate(&mut ode, m, &tol(1e-10, 1e-12, 2), 0.0, 1.0, &mut x, &[1.0], 1e-12, &mut h, &mut st, &mut History::default(), false).unwrap();
             assert!(matches!(stop, Stop::StateEvent { indicator: 0, .. }), "{m:?}: {stop:?}");
             assert!(t >= exact - 1e-9 && (t - exact).abs() < 1e-8, "{m:?}: event at {t}, exact {exact}");
             assert!(x[0] <= 0.0 && x[0].abs() < 1e-7, "{m:?}: h = {} at the event", x[0]);
@@ -475,7 +526,7 @@ mod tests {
             let mut ode = VanDerPol { mu: 1000.0, rhs_calls: 0 };
             let mut x = [2.0, 0.0];
             let (mut h, mut st) = (0.0, Stats::default());
-            integrate(&mut ode, m, &tol(1e-6, 1e-6, 2), 0.0, 500.0, &mut x, &[], 0.0, &mut h, &mut st).unwrap();
+            integrate(&mut ode, m, &tol(1e-6, 1e-6, 2), 0.0, 500.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), false).unwrap();
             (x, st)
         };
         let (xb, sb) = run(Method::Bdf);
@@ -499,7 +550,7 @@ mod tests {
         for m in [Method::Rk45, Method::Bdf] {
             let mut x = [0.0, 0.0];
             let (mut h, mut st) = (0.0, Stats::default());
-            let e = integrate(&mut Bad, m, &tol(1e-6, 1e-6, 2), 0.0, 1.0, &mut x, &[], 0.0, &mut h, &mut st).unwrap_err();
+            let e = integrate(&mut Bad, m, &tol(1e-6, 1e-6, 2), 0.0, 1.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), false).unwrap_err();
             assert!(matches!(e, SolveError::NonFinite { state: 1, t } if t > 0.5 && t <= 1.0), "{m:?}: {e:?}");
         }
     }
