@@ -49,3 +49,51 @@ fn restoring_a_saved_state_repeats_the_steps_bit_for_bit_across_a_bounce() {
         b.terminate().unwrap();
     }
 }
+
+/// The `bdf` solver's history (differences, order, step, Jacobian, LU) goes on
+/// from one communication point to the next and is part of the saved state:
+/// VanDerPol (mu = 1, the Reference FMU) over 40 steps of 0.1 s straight, and
+/// again with a detour (save at t = 1 s, five steps of other sizes, restore)
+/// gives the same states, bit for bit, at every point after the restore. A
+/// restore that restarted the solver, or kept the detour's history, would not.
+#[test]
+fn a_rollback_restores_the_bdf_history_bit_for_bit() {
+    std::env::set_var("COSIM_CACHE_DIR", std::env::temp_dir().join("cosim-me-rollback-cache"));
+    let dir = std::env::var_os("COSIM_REFERENCE_FMUS").map(PathBuf::from).expect("COSIM_REFERENCE_FMUS is not set (`.ci/run` sets it)");
+    let fmu = Fmu::load(&dir.join("VanDerPol.fmu")).unwrap();
+    let vrs = [fmu.md.find("x0").unwrap().vr, fmu.md.find("x1").unwrap().vr];
+    let start = || {
+        let me = MeSettings { method: Method::Bdf, rtol: 1e-6, atol: 1e-8 };
+        let mut u = Instance::new_local(fmu.clone(), "vdp", false, Some(me)).unwrap();
+        u.setup_experiment(None, 0.0, Some(4.0)).unwrap();
+        u.enter_initialization_mode().unwrap();
+        u.exit_initialization_mode().unwrap();
+        u
+    };
+    let h = 0.1;
+    let states = |u: &mut Instance, from: usize, to: usize| -> Vec<[u64; 2]> {
+        let mut out = Vec::new();
+        for k in from..to {
+            u.do_step(k as f64 * h, h).unwrap();
+            let mut x = [0.0; 2];
+            u.get_real(&vrs, &mut x).unwrap();
+            out.push(x.map(f64::to_bits));
+        }
+        out
+    };
+    let mut a = start();
+    let straight = states(&mut a, 0, 40);
+    let mut b = start();
+    assert_eq!(states(&mut b, 0, 10), straight[..10]);
+    b.save_state(0).unwrap();
+    let mut t = 1.0;
+    for dt in [0.07, 0.13, 0.05, 0.21, 0.3] {
+        b.do_step(t, dt).unwrap();
+        t += dt;
+    }
+    b.restore_state(0).unwrap();
+    let again = states(&mut b, 10, 40);
+    for (k, (x, y)) in again.iter().zip(&straight[10..]).enumerate() {
+        assert_eq!(x, y, "t = {} s: after the rollback {:?}, straight {:?}", (k + 11) as f64 * h, x.map(f64::from_bits), y.map(f64::from_bits));
+    }
+}
