@@ -75,6 +75,25 @@ fn fmpy_me(dir: &Path, model: &str, stop: f64, h: f64, rtol: f64, start: &[&str]
     Table::read(&out)
 }
 
+/// fmpy's CVode right-hand sides (`fmi2GetDerivatives` calls, counted by its
+/// call logger) on the FMU (file or unpacked folder) `fmu`, output every `h`.
+fn fmpy_rhs(dir: &Path, fmu: &Path, stop: f64, h: f64, rtol: f64, start: &[&str]) -> u64 {
+    let out = dir.join("fmpy_count.csv");
+    let (stop, h, rtol) = (format!("{stop:?}"), format!("{h:?}"), format!("{rtol:e}"));
+    let mut args = vec!["simulate", fmu.to_str().unwrap(), "--stop", &stop, "--step", &h, "--out", out.to_str().unwrap(), "--me", "--rtol", &rtol, "--count-calls"];
+    for s in start {
+        args.extend(["--start", s]);
+    }
+    let o = fmpy_tool(&python(), &args);
+    let calls: serde_json::Value = o.lines().find_map(|l| l.strip_prefix("CALLS ")).map(|j| serde_json::from_str(j).unwrap()).unwrap_or_default();
+    calls["fmi2GetDerivatives"].as_u64().unwrap_or_else(|| panic!("fmpy counted no fmi2GetDerivatives: {o}"))
+}
+
+/// Our right-hand sides in a run's summary.
+fn our_rhs(sum: &serde_json::Value, unit: &str) -> u64 {
+    sum["instances"][unit]["calls"]["fmi2GetDerivatives"].as_u64().unwrap()
+}
+
 /// fmpy's value of `col` at each of `times`: its last row at that time (fmpy also
 /// records the points before and after each event).
 fn fmpy_at(t: &Table, col: &str, times: &[f64]) -> Vec<f64> {
@@ -132,8 +151,9 @@ fn bouncing_ball_me_only_bounces_at_the_analytic_times_with_and_without_rollback
     // The 11th bounce ends the flight (e^10 v1 = 0.125 > v_min, e^11 v1 = 0.088 < v_min):
     // the ball stays down, no flight to read it from.
     assert_eq!(seen.len(), 10, "{seen:?}");
+    // Measured: within 2.6e-11 s of the closed form.
     for (k, (a, b)) in seen.iter().zip(&exact).enumerate() {
-        assert!((a - b).abs() < 1e-6, "bounce {}: at {a} s, analytic {b} s", k + 1);
+        assert!((a - b).abs() < 8e-11, "bounce {}: at {a} s, analytic {b} s", k + 1);
     }
     assert_eq!(sum["instances"]["ball"]["calls"]["fmi2EnterEventMode"], serde_json::json!(11), "{}", sum["instances"]["ball"]);
     // fmpy's CVode run of the same FMU (rtol 1e-8): the same states at the grid,
@@ -160,9 +180,43 @@ fn bouncing_ball_me_only_bounces_at_the_analytic_times_with_and_without_rollback
     assert!(sum["rejected_steps"].as_u64().unwrap() > 0, "{sum}");
     assert!(sum["instances"]["ball"]["calls"]["fmi2SetFMUstate"].as_u64().unwrap() > 0, "{}", sum["instances"]["ball"]);
     let seen = bounces_seen(&r, "ball");
-    assert!(seen.len() >= 9, "{seen:?}");
+    // Measured: the same 10 bounces, within 2.8e-11 s of the closed form.
+    assert_eq!(seen.len(), 10, "{seen:?}");
     for (a, b) in seen.iter().zip(&exact) {
-        assert!((a - b).abs() < 1e-6, "with rollbacks: bounce at {a} s, analytic {b} s");
+        assert!((a - b).abs() < 9e-11, "with rollbacks: bounce at {a} s, analytic {b} s");
+    }
+}
+
+/// A model-exchange unit with the default solver (`bdf`), `atol = rtol` as fmpy
+/// sets it (`rtol` times each state's nominal): the largest error at the
+/// communication points over the scale of the solution, in units of `rtol`,
+/// against `exact`; and its right-hand sides beside fmpy's CVode on the same FMU,
+/// tolerance and grid.
+fn default_solver_run(dir: &Path, name: &str, fmu: &Path, stop: f64, h: f64, rtol: f64, col: &str, exact: impl Fn(f64) -> f64, scale: f64) -> (f64, u64) {
+    let extra = format!("kind = \"model-exchange\"\nrtol = {rtol:e}\natol = {rtol:e}");
+    let (r, sum) = ok_run(dir, name, &(header(stop, h) + &unit("u", fmu, &extra)));
+    let err = r.col("time").iter().zip(r.col(&format!("u.{col}"))).map(|(t, x)| (x - exact(*t)).abs()).fold(0.0, f64::max) / scale / rtol;
+    (err, our_rhs(&sum, "u"))
+}
+
+#[test]
+fn the_default_solver_meets_its_tolerance_at_cvodes_cost_on_a_lag_with_a_step() {
+    // tests/data/lag_me: M v' + B v = f, f steps from 0 to F at t = 0.1 s (a state
+    // event), M = 1, B = 10, F = 10: v = (F / B) (1 - exp(-(B / M) (t - 0.1))) after
+    // the step (closed form), scale F / B = 1. Communication every 1 ms, 0..1 s.
+    let dir = tempfile::tempdir().unwrap();
+    let lag = c_me_fmu(dir.path(), "lag_me");
+    let exact = |t: f64| if t < 0.1 { 0.0 } else { 1.0 - (-10.0 * (t - 0.1)).exp() };
+    // (rtol, measured error in rtol, fmpy CVode's right-hand sides measured; the
+    // bound on ours is twice CVode's count of this run). Measured: ours 2.2 and
+    // 1.8 rtol with 96 and 175 right-hand sides; CVode 6.4 and 24.7 rtol with 116
+    // and 172 (docs/notes/me.md). Before the history was kept: 96 and 629 rtol.
+    for (rtol, measured) in [(1e-6, 2.2), (1e-8, 1.8)] {
+        let (err, rhs) = default_solver_run(dir.path(), &format!("lag{rtol:e}"), &lag, 1.0, 1e-3, rtol, "v", exact, 1.0);
+        let theirs = fmpy_rhs(dir.path(), &lag, 1.0, 1e-3, rtol, &[]);
+        eprintln!("lag rtol {rtol:e}: error {err:.2} rtol, {rhs} right-hand sides, CVode {theirs}");
+        assert!(err < 3.0 * measured, "lag rtol {rtol:e}: error {err} rtol of the scale");
+        assert!(rhs <= 2 * theirs, "lag rtol {rtol:e}: {rhs} right-hand sides, CVode {theirs}");
     }
 }
 
@@ -170,37 +224,55 @@ fn bouncing_ball_me_only_bounces_at_the_analytic_times_with_and_without_rollback
 fn dahlquist_meets_its_tolerance_and_van_der_pol_matches_fmpy_cvode() {
     let dir = tempfile::tempdir().unwrap();
     let dq = reference_fmu("Dahlquist");
-    // x' = -k x, x(0) = 1, k = 1 (start values): x = exp(-t). rk45 within 3 rtol
-    // (as in the solver's own test, master/src/me); the BDF, restarted at order 1
-    // at every communication point, within 150 rtol (measured 60: its global error
-    // is a larger multiple of its local tolerance, see the README).
-    for (solver, bound) in [("rk45", 3.0), ("bdf", 150.0)] {
-        let rtol = 1e-8;
-        let (r, _) = ok_run(dir.path(), solver, &(header(10.0, 0.1) + &unit("dq", &dq, &format!("kind = \"model-exchange\"\nsolver = \"{solver}\"\nrtol = {rtol:e}\natol = 1e-14"))));
-        for (t, x) in r.col("time").iter().zip(r.col("dq.x")) {
-            let e = (-t).exp();
-            assert!((x - e).abs() <= bound * rtol * e, "{solver}: x({t}) = {x}, exp(-t) = {e}");
+    // x' = -k x, x(0) = 1, k = 1 (start values): x = exp(-t) (closed form), 0..10 s,
+    // scale 1. The default solver at communication steps 0.1 and 0.01 s (measured
+    // the same at both: 1.9, 1.5, 3.3 rtol at rtol 1e-4, 1e-6, 1e-8; fmpy's CVode
+    // 3.1-9.8, 4.4-4.7, 10.9 rtol; before the history was kept 11, 113, 103).
+    for (rtol, measured) in [(1e-4, 1.9), (1e-6, 1.5), (1e-8, 3.3)] {
+        for h in [0.1, 0.01] {
+            let (err, rhs) = default_solver_run(dir.path(), &format!("dq{rtol:e}_{h}"), &dq, 10.0, h, rtol, "x", |t| (-t).exp(), 1.0);
+            eprintln!("Dahlquist rtol {rtol:e} h {h}: error {err:.2} rtol, {rhs} right-hand sides");
+            assert!(err < 3.0 * measured, "Dahlquist rtol {rtol:e}, h {h}: error {err} rtol");
+            if rtol == 1e-6 && h == 0.1 {
+                // CVode: 100 right-hand sides (measured); ours 88.
+                let theirs = fmpy_rhs(dir.path(), &dq, 10.0, h, rtol, &[]);
+                assert!(rhs <= 2 * theirs, "Dahlquist: {rhs} right-hand sides, CVode {theirs}");
+            }
         }
     }
-    // VanDerPol at mu = 1000 with BDF (and the FMU's directional derivatives as
-    // Jacobian), against fmpy's CVode at the same rtol 1e-6, over the first slow
-    // branch and jump (at about (3/2 - ln 2) mu = 807 s). Tolerance 5e-3 on x0: the
-    // two solvers' phase errors at rtol 1e-6 show most at the end of the slow
-    // branch (measured 2.5e-3 at t = 800 s; against a run at rtol 1e-10, CVode is
-    // 5e-4 off there, this BDF 3e-3).
+    // rk45 within 3 rtol (as in the solver's own test, master/src/me).
+    let rtol = 1e-8;
+    let (r, _) = ok_run(dir.path(), "rk45", &(header(10.0, 0.1) + &unit("dq", &dq, &format!("kind = \"model-exchange\"\nsolver = \"rk45\"\nrtol = {rtol:e}\natol = 1e-14"))));
+    for (t, x) in r.col("time").iter().zip(r.col("dq.x")) {
+        let e = (-t).exp();
+        assert!((x - e).abs() <= 3.0 * rtol * e, "rk45: x({t}) = {x}, exp(-t) = {e}");
+    }
+    // VanDerPol at mu = 1000 with the default solver (and the FMU's directional
+    // derivatives as Jacobian), against fmpy's CVode at the same rtol 1e-6 and
+    // atol (1e-6: rtol times the nominal 1), over the first slow branch and jump (at
+    // about (3/2 - ln 2) mu = 807 s). Both solvers' phase errors show most at the
+    // end of the slow branch: against CVode at rtol 1e-12, ours is 1.3e-4 off at
+    // t = 800 s, CVode 3.3e-4 (docs/notes/me.md); the two differ by MEASURED_VDP.
     let vdp = reference_fmu("VanDerPol");
-    let s = header(1000.0, 10.0) + &unit("vdp", &vdp, "kind = \"model-exchange\"\nsolver = \"bdf\"\nrtol = 1e-6\natol = 1e-8\n[unit.parameters]\nmu = 1000.0");
+    let s = header(1000.0, 10.0) + &unit("vdp", &vdp, "kind = \"model-exchange\"\nrtol = 1e-6\natol = 1e-6\n[unit.parameters]\nmu = 1000.0");
     let (r, sum) = ok_run(dir.path(), "vdp", &s);
     let theirs = fmpy_me(dir.path(), "VanDerPol", 1000.0, 10.0, 1e-6, &["mu=1000"]);
     let times = r.col("time");
     let (ours, fm) = (r.col("vdp.x0"), fmpy_at(&theirs, "x0", &times));
     let worst = ours.iter().zip(&fm).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    assert!(worst < 5e-3, "max |x0 - fmpy's x0| = {worst}");
+    eprintln!("VanDerPol: max |x0 - CVode's x0| = {worst:e}, {} right-hand sides", our_rhs(&sum, "vdp"));
+    assert!(worst < 3.0 * MEASURED_VDP, "max |x0 - fmpy's x0| = {worst}");
     // The jump happened: x0 went from the right branch (x0 > 1) to the left (x0 < -1).
     assert!(ours.last().unwrap() < &-1.0, "{:?}", ours.last());
     let calls = &sum["instances"]["vdp"]["calls"];
     assert!(calls["fmi2GetDirectionalDerivative"].as_u64().unwrap() > 0, "{calls}");
+    // Right-hand sides: CVode 714 (measured), ours 939.
+    let cv = fmpy_rhs(dir.path(), &vdp, 1000.0, 10.0, 1e-6, &["mu=1000"]);
+    assert!(our_rhs(&sum, "vdp") <= 2 * cv, "VanDerPol: {} right-hand sides, CVode {cv}", our_rhs(&sum, "vdp"));
 }
+
+/// Measured max |x0 - CVode's x0| of VanDerPol above (m).
+const MEASURED_VDP: f64 = 2.0e-4;
 
 #[test]
 fn stair_steps_at_its_time_events_and_stops_when_it_asks() {
@@ -327,7 +399,7 @@ fn a_bad_me_fmu_fails_the_run_with_partial_results_naming_the_unit() {
 /// rest at x = A: the exact solution is the rigid mode x1 = x2 = A cos t. At
 /// 100 times the explicit stability limit (h = 2e-2 s; the limit is
 /// min(2 dc/kc, 2 m1/dc) = 2e-4 s by the Jury criterion, see coupling.rs) the
-/// coupled run follows it within 3 A h (the first-order bound of coupling.rs),
+/// coupled run follows it well within 3 A h (the first-order bound of coupling.rs),
 /// with the Jacobian from the ME FMU's fmi2GetDirectionalDerivative; the
 /// same run without `[[coupling]]` blows up.
 #[test]
@@ -353,7 +425,8 @@ fn a_model_exchange_force_unit_serves_the_interface_jacobian_coupling() {
     let (r, sum) = ok_run(dir.path(), "coupled", &scenario(true));
     let (t, x1, x2) = (r.col("time"), r.col("m1.x1"), r.col("m2.x2"));
     let err = t.iter().zip(x1.iter().zip(&x2)).map(|(t, (x1, x2))| (x1 - a * t.cos()).abs().max((x2 - a * t.cos()).abs())).fold(0.0, f64::max);
-    assert!(err < 3.0 * a * h, "coupled: error {err} against the rigid mode (bound {})", 3.0 * a * h);
+    // Measured 4.0e-6 m, far inside the first-order bound 3 A h = 6e-4 m of coupling.rs.
+    assert!(err < 1.2e-5, "coupled: error {err} against the rigid mode (measured 4.0e-6 m)");
     let dd = sum["instances"]["m2"]["calls"]["fmi2GetDirectionalDerivative"].as_u64().unwrap_or(0);
     eprintln!("coupled: max error {err:.3e} m (A = {a}), {dd} directional derivatives, {} steps", sum["macro_steps"]);
     assert!(dd >= 100, "{}", sum["instances"]["m2"]["calls"]);
