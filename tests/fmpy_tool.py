@@ -101,6 +101,12 @@ def cmd_simulate(args):
     output = args.output.split(",") if args.output else None
     # --me: fmpy's model-exchange run with CVode (SUNDIALS) to --rtol.
     extra = dict(solver="CVode", relative_tolerance=args.rtol) if args.me else {}
+    if args.max_steps:
+        # --max-steps: CVode's steps per output interval (fmpy's default 500 is too few
+        # for a tight reference run across a stiff jump).
+        from fmpy import sundials
+        d = sundials.CVodeSolver.__init__.__defaults__
+        sundials.CVodeSolver.__init__.__defaults__ = d[:-1] + (args.max_steps,)
     # --count-calls: count the FMI calls by name (a logger on every call: slower, so the
     # wall time printed is then not the one to compare).
     calls = {}
@@ -390,6 +396,7 @@ def main():
     s.add_argument("--me", action="store_true")
     s.add_argument("--rtol", type=float, default=1e-6)
     s.add_argument("--count-calls", action="store_true")
+    s.add_argument("--max-steps", type=int)
     r = sub.add_parser("roundtrip")
     r.add_argument("fmu")
     r.add_argument("--step", type=float, required=True)

@@ -10,18 +10,19 @@
 //! the FMI event handling (event mode, event iteration, time events) around
 //! the calls of [`integrate`].
 //!
-//! Why hand-written and not diffsol (the crate the team prefers for stiff
-//! ODEs): the wrapper restarts the solver at every communication point and at
-//! every event with states the FMU changed, evaluates event indicators on the
-//! solver's dense output between steps, calls `fmi2CompletedIntegratorStep`
-//! after every accepted step and must be able to stop there, and every
+//! Why hand-written and not diffsol or SUNDIALS' CVODE (through FFI): the
+//! `bdf` solver's whole state is kept across communication points and saved
+//! with the FMU state for an exact rollback ([`History`], a `Clone` value),
+//! which neither lets a caller copy and restore; event indicators are evaluated
+//! on the solver's dense output between steps, `fmi2CompletedIntegratorStep` is
+//! called after every accepted step and must be able to stop there, and every
 //! right-hand side is a `&mut` FMU call that may fail with an FMI status. The
-//! two methods needed are short (a Dormand-Prince step with its dense output,
-//! and a variable-coefficient BDF with a dense Newton solve by nalgebra's LU),
-//! while diffsol's closure-based problem builder would need the FMU behind a
-//! `RefCell` in every closure, its error type for the FMU's failures, and a
-//! new crate build on the CI's two cores. This is a choice to revisit if a
-//! unit needs sparse Jacobians or very many states.
+//! two methods are short (a Dormand-Prince step with its dense output; CVODE's
+//! BDF in backward-difference form with a dense Newton solve by nalgebra's LU),
+//! and measured beside fmpy's CVODE on the same FMUs they meet its accuracy at
+//! its cost (`docs/notes/me.md`, `cargo bench -p e2e-tests --bench
+//! me_vs_fmpy`). A choice to revisit if a unit needs sparse Jacobians or very
+//! many states.
 //!
 //! Architecture invariant: pure; no FMU call, no I/O; every failure is a
 //! [`SolveError`] naming the time (never a panic on what the model returns).
