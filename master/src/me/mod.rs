@@ -483,7 +483,8 @@ mod tests {
     fn both_methods_meet_the_tolerance_on_dahlquist() {
         // x(t) = exp(-k t) (closed form).
         for m in [Method::Rk45, Method::Bdf] {
-            for rtol in [1e-4, 1e-6, 1e-8] {
+            // (rtol, the BDF's measured relative error at t = 5 s in rtol).
+            for (rtol, bdf_measured) in [(1e-4, 3.0), (1e-6, 20.7), (1e-8, 5.4)] {
                 let mut ode = Decay { k: 1.0, level: -1.0, rhs_calls: 0 };
                 let mut x = [1.0];
                 let (mut h, mut st) = (0.0, Stats::default());
@@ -492,14 +493,60 @@ mod tests {
                 let exact = (-5.0f64).exp();
                 let rel = (x[0] - exact).abs() / exact;
                 // Dormand-Prince with local extrapolation keeps the global error near
-                // rtol here; a BDF's is a larger multiple of its local tolerance (measured
-                // 1-40 at these tolerances: its local errors add up over five time constants,
-                // and its error estimate is the leading term of the predictor-corrector
-                // difference, not a bound; a known weakness, see the README).
-                let bound = if m == Method::Rk45 { 3.0 } else { 60.0 } * rtol;
+                // rtol here (measured 1.7, 1.4, 1.2); the BDF's relative error at
+                // atol = 1e-3 rtol, after its local errors relative to |x| added up over
+                // five time constants, is a few to 20 rtol (the error relative to the
+                // solution's scale 1 is 0.02-0.14 rtol).
+                let bound = if m == Method::Rk45 { 3.0 } else { 3.0 * bdf_measured } * rtol;
                 assert!(rel < bound, "{m:?} rtol {rtol}: relative error {rel:e} after {} steps", st.steps);
             }
         }
+    }
+
+    #[test]
+    fn bdf_history_goes_on_across_spans_and_finds_an_event_past_a_span() {
+        // x' = -x from 1 (x = exp(-t), closed form) over spans of 0.1 s with the
+        // history kept and stepping past each span's end (free): the same steps as one
+        // span 0..1 s, so the state at 1 s is the same, bit for bit, and the error at
+        // every span end is within the tolerance (measured 0.61 rtol);
+        // the indicator x - 1/2 crosses at t = ln 2 (closed form), inside a step that
+        // may reach past 0.6 s: found in the span 0.6..0.7 s to the location tolerance.
+        let rtol = 1e-6;
+        let t = tol(rtol, rtol, 1);
+        let mut one = Decay { k: 1.0, level: -1.0, rhs_calls: 0 };
+        let (mut x1, mut h, mut st, mut hist) = ([1.0], 0.0, Stats::default(), History::default());
+        integrate(&mut one, Method::Bdf, &t, 0.0, 1.0, &mut x1, &[], 0.0, &mut h, &mut st, &mut hist, true).unwrap();
+        let mut spans = Decay { k: 1.0, level: -1.0, rhs_calls: 0 };
+        let (mut x, mut hist, mut st2) = ([1.0], History::default(), Stats::default());
+        let mut worst = 0.0f64;
+        for k in 0..10 {
+            let (t0, t1) = (k as f64 * 0.1, (k + 1) as f64 * 0.1);
+            let (tr, stop) = integrate(&mut spans, Method::Bdf, &t, t0, t1, &mut x, &[], 0.0, &mut h, &mut st2, &mut hist, true).unwrap();
+            assert_eq!((tr, stop), (t1, Stop::Reached));
+            worst = worst.max((x[0] - (-t1).exp()).abs() / rtol);
+        }
+        assert!(hist.order().is_some_and(|q| q > 1), "the history was kept: {:?}", hist.order());
+        assert_eq!(x[0].to_bits(), x1[0].to_bits(), "spans {} against one span {}", x[0], x1[0]);
+        assert_eq!(spans.rhs_calls, one.rhs_calls);
+        assert!(worst < 1.8, "worst error {worst} rtol");
+        // The event.
+        let mut ev = Decay { k: 1.0, level: 0.5, rhs_calls: 0 };
+        let (mut x, mut hist, z0) = ([1.0], History::default(), [0.5]);
+        let mut found = None;
+        for k in 0..10 {
+            let (t0, t1) = (k as f64 * 0.1, (k + 1) as f64 * 0.1);
+            let (tr, stop) = integrate(&mut ev, Method::Bdf, &t, t0, t1, &mut x, &z0, 1e-12, &mut h, &mut st2, &mut hist, true).unwrap();
+            if let Stop::StateEvent { t: te, .. } = stop {
+                found = Some((k, te, x[0]));
+                break;
+            }
+            assert_eq!(tr, t1);
+        }
+        let (k, te, xe) = found.expect("the crossing was found");
+        assert_eq!(k, 6, "in the span 0.6..0.7 s");
+        assert!(te >= 2f64.ln() - 1e-5 && (te - 2f64.ln()).abs() < 1e-5, "event at {te}, exact ln 2");
+        assert!(xe <= 0.5, "x = {xe} at the event");
+        assert!(hist.order().is_none(), "the history is dropped at an event");
     }
 
     #[test]
