@@ -6,7 +6,7 @@
 //! without process start; fmpy: around `simulate_fmu`, which includes its
 //! extraction and loading of the FMU), right-hand-side evaluations
 //! (`fmi2GetDerivatives` calls: `cosim`'s call counts; fmpy's counted by a call
-//! logger in a separate run) and the global error: the largest error at the
+//! logger in a separate run; CVode allowed 10^6 steps per output interval) and the global error: the largest error at the
 //! output points over the solution's scale, in units of `rtol`, against the
 //! closed form (the lag `tests/tests/data/lag_me`, Dahlquist) or against fmpy's
 //! CVode at rtol 1e-12 (VanDerPol).
@@ -92,6 +92,9 @@ fn fmpy_run(py: &Path, fmu: &Path, c: &Case, rtol: f64, out: &Path, extra: &[&st
     for s in &starts {
         args.extend(["--start", s.as_str()]);
     }
+    // CVode's steps per output interval raised from fmpy's 500 (too few for VanDerPol's
+    // jump at rtol 1e-8 and for the reference runs); where 500 suffice nothing changes.
+    args.extend(["--max-steps", "1000000"]);
     args.extend(extra);
     let o = fmpy_tool(py, &args);
     let w: f64 = o.split(" in ").nth(1).and_then(|s| s.split_whitespace().next()).and_then(|s| s.parse().ok()).unwrap_or(f64::NAN);
@@ -144,7 +147,7 @@ fn main() {
         let (e_ours, e_theirs) = match c.exact {
             Exact::Closed(f) => (error(&ours, &format!("u.{}", c.col), &f, c), error(&theirs, c.col, &f, c)),
             Exact::Cvode => {
-                let (r, _, _) = fmpy_run(&py, &fmu, c, 1e-12, &tmp.path().join("ref.csv"), &["--max-steps", "1000000"]);
+                let (r, _, _) = fmpy_run(&py, &fmu, c, 1e-12, &tmp.path().join("ref.csv"), &[]);
                 let (rt, rx) = (r.col("time"), r.col(c.col));
                 let at = |t: f64| rt.iter().rposition(|&y| (y - t).abs() < 1e-9).map(|i| rx[i]).unwrap_or(f64::NAN);
                 (error(&ours, &format!("u.{}", c.col), &at, c), error(&theirs, c.col, &at, c))

@@ -444,8 +444,8 @@ mod tests {
         // Backward differences: D^0 = p(t), D^j = D^{j-1}(t) - D^{j-1}(t - h).
         let mut d = vec![vec![0.0]; MAX_ORDER + 3];
         let mut row = vals.clone();
-        for j in 0..=q {
-            d[j] = vec![row[0]];
+        for dj in d.iter_mut().take(q + 1) {
+            *dj = vec![row[0]];
             row = row.windows(2).map(|w| w[0] - w[1]).collect();
         }
         let mut out = [0.0];
