@@ -210,7 +210,8 @@ fn the_default_solver_meets_its_tolerance_at_cvodes_cost_on_a_lag_with_a_step() 
     // (rtol, measured error in rtol, fmpy CVode's right-hand sides measured; the
     // bound on ours is twice CVode's count of this run). Measured: ours 2.2 and
     // 1.8 rtol with 96 and 175 right-hand sides; CVode 6.4 and 24.7 rtol with 116
-    // and 172 (docs/notes/me.md). Before the history was kept: 96 and 629 rtol.
+    // and 172 (docs/notes/me.md). Before the history was kept (issue #35, an
+    // OpenModelica FMU of the same lag): 96 and 629 rtol.
     for (rtol, measured) in [(1e-6, 2.2), (1e-8, 1.8)] {
         let (err, rhs) = default_solver_run(dir.path(), &format!("lag{rtol:e}"), &lag, 1.0, 1e-3, rtol, "v", exact, 1.0);
         let theirs = fmpy_rhs(dir.path(), &lag, 1.0, 1e-3, rtol, &[]);
@@ -227,7 +228,7 @@ fn dahlquist_meets_its_tolerance_and_van_der_pol_matches_fmpy_cvode() {
     // x' = -k x, x(0) = 1, k = 1 (start values): x = exp(-t) (closed form), 0..10 s,
     // scale 1. The default solver at communication steps 0.1 and 0.01 s (measured
     // the same at both: 1.9, 1.5, 3.3 rtol at rtol 1e-4, 1e-6, 1e-8; fmpy's CVode
-    // 3.1-9.8, 4.4-4.7, 10.9 rtol; before the history was kept 11, 113, 103).
+    // 3.1-9.8, 4.4-4.7, 10.9 rtol; before the history was kept, issue #35: 11, 113, 103).
     for (rtol, measured) in [(1e-4, 1.9), (1e-6, 1.5), (1e-8, 3.3)] {
         for h in [0.1, 0.01] {
             let (err, rhs) = default_solver_run(dir.path(), &format!("dq{rtol:e}_{h}"), &dq, 10.0, h, rtol, "x", |t| (-t).exp(), 1.0);
