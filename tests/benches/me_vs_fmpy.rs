@@ -51,6 +51,7 @@ fn decay(t: f64) -> f64 {
     (-t).exp()
 }
 
+#[allow(clippy::too_many_arguments)]
 const fn case(model: &'static str, solver: &'static str, stop: f64, step: f64, rtol: f64, col: &'static str, exact: Exact, scale: f64) -> Case {
     Case { model, solver, stop, step, rtol, params: &[], col, exact, scale }
 }

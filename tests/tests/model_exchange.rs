@@ -192,6 +192,7 @@ fn bouncing_ball_me_only_bounces_at_the_analytic_times_with_and_without_rollback
 /// communication points over the scale of the solution, in units of `rtol`,
 /// against `exact`; and its right-hand sides beside fmpy's CVode on the same FMU,
 /// tolerance and grid.
+#[allow(clippy::too_many_arguments)]
 fn default_solver_run(dir: &Path, name: &str, fmu: &Path, stop: f64, h: f64, rtol: f64, col: &str, exact: impl Fn(f64) -> f64, scale: f64) -> (f64, u64) {
     let extra = format!("kind = \"model-exchange\"\nrtol = {rtol:e}\natol = {rtol:e}");
     let (r, sum) = ok_run(dir, name, &(header(stop, h) + &unit("u", fmu, &extra)));
