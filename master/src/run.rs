@@ -8,7 +8,11 @@
 //! `wall_time_s`, `forced_steps` (accepted at `min_step` despite the error test),
 //! `limiting_signals` (`[{signal, accepted, rejected}]`: how often each connection
 //! had the largest weighted defect, i.e. set the step size; most frequent first),
-//! `settling` (adaptive settling only: `{cycles, difference, signal, converged}`), `scenario`, `algorithm`, `instances.NAME.{power_loss,
+//! `settling` (adaptive settling only: `{cycles, difference, signal, converged}`),
+//! `recording.{began, time, settling_time_s, settling_cycles}` (whether recording
+//! began, at which time; with settling cycles, how long settling took in seconds
+//! and cycles, or how far it got when the run stopped before recording began,
+//! which also warns), `scenario`, `algorithm`, `instances.NAME.{power_loss,
 //! calls, call_time_s, call_time_by_function_s}` (`power_loss`: time mean over the recorded span, only
 //! for units with that output), `error_estimate.{count, mean, max,
 //! accepted_max, min_step, max_step}`, `results.{file, rows, columns}`,
@@ -28,6 +32,83 @@ use crate::observer::{CsvWriter, Observer, Progress, Stats};
 use crate::system::System;
 use serde_json::{json, Map, Value};
 use std::path::{Path, PathBuf};
+
+/// When recording began: the first point with [`crate::observer::View::recording`],
+/// and the cycle angle there and at the end (for a run that settles first).
+struct RecordingStart {
+    /// The cycle variable, `(unit, output)`, when the run counts cycles.
+    angle: Option<(usize, usize)>,
+    /// The cycle angle at the initial point, rad.
+    angle0: f64,
+    /// The first recording point: (time, cycle angle).
+    began: Option<(f64, f64)>,
+    /// The last point: (time, cycle angle).
+    last: (f64, f64),
+}
+
+impl RecordingStart {
+    fn angle_of(&self, view: &crate::observer::View) -> f64 {
+        self.angle.map_or(f64::NAN, |(u, o)| view.outputs[u][o])
+    }
+}
+
+impl Observer for RecordingStart {
+    fn start(&mut self, _column_names: &[String], view: &crate::observer::View) {
+        self.angle0 = self.angle_of(view);
+        self.last = (view.time, self.angle0);
+        if view.recording {
+            self.began = Some(self.last);
+        }
+    }
+    fn point(&mut self, view: &crate::observer::View) {
+        self.last = (view.time, self.angle_of(view));
+        if view.recording && self.began.is_none() {
+            self.began = Some(self.last);
+        }
+    }
+}
+
+/// The summary's `recording` entry, and the warning of a run that stopped
+/// (successfully: completed or stopped by a unit or a signal) before recording
+/// began, i.e. inside its settling cycles, so that `results.csv` has no rows.
+fn recording_summary(sys: &System, rec: &RecordingStart, t0: f64, status: &Status) -> (Value, Option<String>) {
+    use crate::scenario::Stop;
+    let four_pi = 4.0 * std::f64::consts::PI;
+    let cycles = |a: f64| ((a - rec.angle0) / four_pi).max(0.0);
+    let settle = match &sys.scenario.stop {
+        Stop::Cycles { settle, adaptive, .. } if *settle > 0.0 || adaptive.is_some() => Some((*settle, adaptive.as_ref().map(|a| a.max_cycles))),
+        _ => None,
+    };
+    match rec.began {
+        Some((t, a)) => {
+            let mut v = json!({ "began": true, "time": t });
+            if settle.is_some() && rec.angle.is_some() {
+                v["settling_time_s"] = json!(t - t0);
+                v["settling_cycles"] = json!(cycles(a));
+            }
+            (v, None)
+        }
+        None => {
+            let (t, a) = rec.last;
+            let mut v = json!({ "began": false, "settling_time_s": t - t0 });
+            let ended_ok = !matches!(status, Status::Failed(_));
+            let Some((settle, max)) = settle.filter(|_| ended_ok && rec.angle.is_some()) else {
+                return (v, None);
+            };
+            let done = cycles(a);
+            v["settling_cycles"] = json!(done);
+            let need = match max {
+                Some(max) => format!("adaptive settling runs at least {} and at most {max} cycles (settle_cycles, max_settle_cycles) until two consecutive cycles agree", settle.ceil().max(2.0)),
+                None => format!("settle_cycles = {settle}"),
+            };
+            let w = format!(
+                "the run stopped at t = {t} s before recording began: it was still settling ({done:.3} settling cycles in {:.6} s; {need}), so results.csv has no rows; give a later stop (stop_time, --stop) or fewer settling cycles",
+                t - t0
+            );
+            (v, Some(w))
+        }
+    }
+}
 
 /// Called after a run with the output folder (plots come from the report crate through this).
 pub type AfterRun = Box<dyn Fn(&Path, &Value) -> Result<(), String>>;
@@ -241,6 +322,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         .collect();
     let mut stats = Stats::new(power);
     let mut progress = Progress::new();
+    let mut recording = RecordingStart { angle: sys.cycle_variable, angle0: f64::NAN, began: None, last: (sys.scenario.start_time, f64::NAN) };
     let mode = opts.mode.take().unwrap_or_else(|| scenario_mode(sys));
     let mut extra = std::mem::take(&mut opts.extra);
     let (outcome, calls, logs, angle) = match Master::new(sys, mode, opts.echo_log) {
@@ -265,7 +347,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         Ok(mut m) => {
             m.interrupt = opts.interrupt.clone();
             let outcome = {
-                let mut obs: Vec<&mut dyn Observer> = vec![&mut csv, &mut stats];
+                let mut obs: Vec<&mut dyn Observer> = vec![&mut csv, &mut stats, &mut recording];
                 if opts.progress {
                     obs.push(&mut progress);
                 }
@@ -281,6 +363,12 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         }
     };
     let csv_result = csv.close();
+    let mut outcome = outcome;
+    let (recording, stopped_settling) = recording_summary(sys, &recording, outcome.start_time, &outcome.status);
+    if let Some(w) = stopped_settling.filter(|_| outcome.initialized) {
+        eprintln!("warning: {w}");
+        outcome.warnings.push(w);
+    }
     let mut instances = Map::new();
     let means = stats.power_loss_means();
     for p in &sys.units {
@@ -318,6 +406,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         "algorithm": sys.scenario.algorithm,
         "instances": instances,
         "error_estimate": stats.errors,
+        "recording": recording,
         "results": { "file": "results.csv", "rows": csv.rows, "columns": sys.column_names, "units": column_units(sys) },
         "warnings": outcome.warnings,
     });

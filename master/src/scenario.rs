@@ -42,6 +42,11 @@
 //!   `timeout_s = X` (seconds, per call) also ends a hung call that way, and
 //!   implies `isolate = true` (`isolate = false` with `timeout_s` is an error).
 //!   `cosim run|check --isolate-all` isolates every unit.
+//! - `[[unit]] stop_time_defined = false`: the unit is set up without a stop
+//!   time (`fmi2SetupExperiment` with `stopTimeDefined = fmi2False`, FMI 3.0
+//!   `fmi3EnterInitializationMode` with `stopTimeDefined = false`), for FMUs
+//!   that integrate to an announced stop time on their first `fmi2DoStep`
+//!   (OpenModelica 1.13's co-simulation FMUs do; fmpy announces none).
 //! - `[[unit]] kind = "model-exchange" | "co-simulation"`: which interface of an
 //!   FMU with both the unit uses (default co-simulation; an FMU with model
 //!   exchange only needs no `kind`). A model-exchange unit is integrated by the
@@ -173,6 +178,8 @@ pub(crate) struct RawUnit {
     pub(crate) isolate: Option<bool>,
     #[serde(default)]
     pub(crate) timeout_s: Option<f64>,
+    #[serde(default)]
+    pub(crate) stop_time_defined: Option<bool>,
     #[serde(default)]
     pub(crate) kind: Option<String>,
     #[serde(default)]
@@ -324,6 +331,11 @@ pub struct UnitDecl {
     pub isolate: bool,
     /// `timeout_s`: the longest any one call on the isolated unit may take, s.
     pub timeout_s: Option<f64>,
+    /// `stop_time_defined` (default true): whether the unit is told the stop
+    /// time (`fmi2SetupExperiment` / `fmi3EnterInitializationMode`). `false`
+    /// for FMUs that integrate to an announced stop time on their first step
+    /// (OpenModelica 1.13's co-simulation FMUs).
+    pub stop_time_defined: bool,
     /// `kind`: the FMU interface asked for (`None`: co-simulation when the FMU has it).
     pub kind: Option<FmuKind>,
     /// `solver`, `rtol`, `atol` of a model-exchange unit, as written.
@@ -847,6 +859,7 @@ impl Scenario {
                 line,
                 isolate: u.isolate.unwrap_or(false) || u.timeout_s.is_some(),
                 timeout_s: u.timeout_s,
+                stop_time_defined: u.stop_time_defined.unwrap_or(true),
                 kind,
                 solver,
                 rtol: u.rtol,

@@ -21,6 +21,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
+use zip::write::SimpleFileOptions;
 
 const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
@@ -29,6 +30,10 @@ const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValue
 /// and `[[coupling]]` tables as TOML text.
 pub const ANNOTATION_TYPE: &str = "org.cosim.scenario";
 const NS_COSIM: &str = "urn:cosim:ssp:scenario:1";
+/// Our annotation on a component: the `[[unit]]` options SSP has no element
+/// for (`stop_time_defined = false`), as attributes of `cosim:Unit`.
+pub const UNIT_ANNOTATION_TYPE: &str = "org.cosim.unit";
+const NS_COSIM_UNIT: &str = "urn:cosim:ssp:unit:1";
 /// The only component type we run.
 const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
 
@@ -42,8 +47,13 @@ fn xml_escape(s: &str) -> String {
 }
 
 /// Write `scenario` (its file `source` for the algorithm tables) as an SSP
-/// 1.0 archive at `out`. String parameters naming a file relative to the
-/// scenario are packed under `resources/files/` and point there.
+/// 1.0 archive at `out`. A String parameter naming a file relative to the
+/// scenario is bound to the file's bare name, and the file is packed into the
+/// `resources/` folder of the unit's FMU (a copy of the FMU with it added), so
+/// a unit that resolves relative files against its resources (ours do, see
+/// fmu-export's `Ctx::resolve_path`) finds it wherever the archive is run.
+/// `stop_time_defined = false` goes into a component annotation
+/// ([`UNIT_ANNOTATION_TYPE`]).
 pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
     let src = std::fs::read_to_string(&scenario.file).map_err(|e| format!("{}: {e}", scenario.file.display()))?;
     let table: toml::Table = toml::from_str(&src).map_err(|e| format!("{}: {e}", scenario.file.display()))?;
@@ -56,18 +66,21 @@ pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
     let settings_toml = toml::to_string(&settings).map_err(|e| e.to_string())?;
     let base = scenario.file.parent().unwrap_or(Path::new(".")).to_path_buf();
 
-    // Resources: each distinct FMU once, each referenced data file once.
-    let mut files: BTreeMap<String, PathBuf> = BTreeMap::new();
-    let mut fmu_entry: HashMap<PathBuf, String> = HashMap::new();
-    let add_file = |files: &mut BTreeMap<String, PathBuf>, dir: &str, path: &Path| -> String {
-        let stem = path.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "file".into());
-        let mut name = format!("resources/{dir}{stem}");
+    // Resources: each distinct FMU once. A data file a String parameter names
+    // (relative to the scenario) goes into the `resources/` folder of the FMU
+    // that reads it, which finds it there through `fmuResourceLocation`
+    // wherever the archive is run (the parameter is bound to the bare name);
+    // an FMU with such files is packed as a copy with them added.
+    let mut files: BTreeMap<String, Packed> = BTreeMap::new();
+    let add_file = |files: &mut BTreeMap<String, Packed>, packed: Packed| -> String {
+        let stem = packed.fmu.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "file".into());
+        let mut name = format!("resources/{stem}");
         let mut k = 1;
-        while files.get(&name).is_some_and(|p| p != path) {
+        while files.get(&name).is_some_and(|p| *p != packed) {
             k += 1;
-            name = format!("resources/{dir}{k}_{stem}");
+            name = format!("resources/{k}_{stem}");
         }
-        files.insert(name.clone(), path.to_path_buf());
+        files.insert(name.clone(), packed);
         name
     };
 
@@ -86,15 +99,35 @@ pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
             ));
         }
         let (_, md) = crate::fmi::import::read_model_description(&u.fmu).map_err(|e| e.to_string())?;
-        let key = u.fmu.canonicalize().unwrap_or(u.fmu.clone());
-        let entry = match fmu_entry.get(&key) {
-            Some(e) => e.clone(),
-            None => {
-                let e = add_file(&mut files, "", &u.fmu);
-                fmu_entry.insert(key, e.clone());
-                e
+        // The data files this unit's String parameters name, with their names in the FMU's resources/.
+        let mut data: Vec<(String, PathBuf)> = Vec::new();
+        let mut bound: HashMap<usize, String> = HashMap::new();
+        for (k, st) in u.settings.iter().enumerate() {
+            let toml::Value::String(text) = &st.value else { continue };
+            let p = base.join(text);
+            if text.is_empty() || !Path::new(text).is_relative() || !p.is_file() {
+                continue;
             }
-        };
+            let p = p.canonicalize().unwrap_or(p);
+            let name = match data.iter().find(|(_, q)| *q == p) {
+                Some((n, _)) => n.clone(),
+                None => {
+                    let taken = fmu_entries(&u.fmu)?;
+                    let stem = p.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "file".into());
+                    let mut name = stem.clone();
+                    let mut j = 1;
+                    while taken.contains(&format!("resources/{name}")) || data.iter().any(|(n, _)| *n == name) {
+                        j += 1;
+                        name = format!("{j}_{stem}");
+                    }
+                    data.push((name.clone(), p));
+                    name
+                }
+            };
+            bound.insert(k, name);
+        }
+        let fmu_path = u.fmu.canonicalize().unwrap_or(u.fmu.clone());
+        let entry = add_file(&mut files, Packed { fmu: fmu_path, data });
         let _ = writeln!(ssd, r#"      <ssd:Component name="{}" type="{FMU_TYPE}" source="{}">"#, xml_escape(&u.name), xml_escape(&entry));
         let ports: Vec<_> = md.variables.iter().filter(|v| matches!(v.causality, Causality::Input | Causality::Output)).collect();
         if !ports.is_empty() {
@@ -110,7 +143,7 @@ pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
             let _ = writeln!(ssv, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
             let _ = writeln!(ssv, r#"<ssv:ParameterSet xmlns:ssv="{NS_SSV}" xmlns:ssc="{NS_SSC}" version="1.0" name="{}">"#, xml_escape(&u.name));
             let _ = writeln!(ssv, "  <ssv:Parameters>");
-            for s in &u.settings {
+            for (k, s) in u.settings.iter().enumerate() {
                 let v = md.find(&s.variable).ok_or_else(|| format!("{}: unit `{}` has no variable `{}`", s.origin, u.name, s.variable))?;
                 let value = match (&s.value, v.var_type) {
                     (toml::Value::Float(x), VarType::Real) => format!(r#"<ssv:Real value="{x:?}"/>"#),
@@ -118,9 +151,8 @@ pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
                     (toml::Value::Integer(x), VarType::Integer | VarType::Enumeration) => format!(r#"<ssv:Integer value="{x}"/>"#),
                     (toml::Value::Boolean(b), VarType::Boolean) => format!(r#"<ssv:Boolean value="{b}"/>"#),
                     (toml::Value::String(text), VarType::String) => {
-                        let p = base.join(text);
-                        let text = if !text.is_empty() && Path::new(text).is_relative() && p.is_file() { add_file(&mut files, "files/", &p) } else { text.clone() };
-                        format!(r#"<ssv:String value="{}"/>"#, xml_escape(&text))
+                        let text = bound.get(&k).unwrap_or(text);
+                        format!(r#"<ssv:String value="{}"/>"#, xml_escape(text))
                     }
                     (value, t) => return Err(format!("{}: `{}.{}` = {value} does not fit its type {t:?}", s.origin, u.name, s.variable)),
                 };
@@ -131,6 +163,13 @@ pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
             let entry = format!("resources/{}.ssv", u.name);
             let _ = writeln!(ssd, r#"        <ssd:ParameterBindings><ssd:ParameterBinding source="{}"/></ssd:ParameterBindings>"#, xml_escape(&entry));
             ssv_files.push((entry, ssv));
+        }
+        if !u.stop_time_defined {
+            // Our unit options, in our own namespace (SSP 1.0 has no element for them).
+            let _ = writeln!(
+                ssd,
+                r#"        <ssd:Annotations><ssc:Annotation type="{UNIT_ANNOTATION_TYPE}"><cosim:Unit xmlns:cosim="{NS_COSIM_UNIT}" stop_time_defined="false"/></ssc:Annotation></ssd:Annotations>"#
+            );
         }
         let _ = writeln!(ssd, "      </ssd:Component>");
     }
@@ -166,21 +205,56 @@ pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
         }
         let tmp = out.with_extension("ssp.partial");
         let mut zip = zip::ZipWriter::new(std::fs::File::create(&tmp)?);
-        let opts = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+        let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
         zip.start_file("SystemStructure.ssd", opts)?;
         zip.write_all(ssd.as_bytes())?;
         for (entry, text) in &ssv_files {
             zip.start_file(entry.as_str(), opts)?;
             zip.write_all(text.as_bytes())?;
         }
-        for (entry, path) in &files {
+        for (entry, packed) in &files {
             zip.start_file(entry.as_str(), opts)?;
-            zip.write_all(&std::fs::read(path)?)?;
+            if packed.data.is_empty() {
+                zip.write_all(&std::fs::read(&packed.fmu)?)?;
+            } else {
+                zip.write_all(&fmu_with_resources(&packed.fmu, &packed.data)?)?;
+            }
         }
         zip.finish()?;
         std::fs::rename(&tmp, out)
     };
     write().map_err(|e| format!("{}: {e}", out.display()))
+}
+
+/// What [`export`] packs under an archive entry: an FMU, with the data files
+/// `(name, file)` added to its `resources/`.
+#[derive(Clone, Debug, PartialEq)]
+struct Packed {
+    fmu: PathBuf,
+    data: Vec<(String, PathBuf)>,
+}
+
+/// The entry names of the FMU archive `fmu`.
+fn fmu_entries(fmu: &Path) -> Result<Vec<String>, String> {
+    let f = std::fs::File::open(fmu).map_err(|e| format!("{}: {e}", fmu.display()))?;
+    let z = zip::ZipArchive::new(f).map_err(|e| format!("{}: a unit with a file parameter must be an .fmu archive to be exported: {e}", fmu.display()))?;
+    z.file_names().map(|n| n.map(|n| n.into_owned()).map_err(|e| format!("{}: {e}", fmu.display()))).collect()
+}
+
+/// The FMU archive `fmu` with each `(name, file)` of `data` added as `resources/<name>`
+/// (the FMU's own entries copied unchanged).
+fn fmu_with_resources(fmu: &Path, data: &[(String, PathBuf)]) -> std::io::Result<Vec<u8>> {
+    let mut z = zip::ZipArchive::new(std::fs::File::open(fmu)?)?;
+    let mut out = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    for i in 0..z.len() {
+        out.raw_copy_file(z.by_index_raw(i)?)?;
+    }
+    let opts = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
+    for (name, file) in data {
+        out.start_file(format!("resources/{name}"), opts)?;
+        out.write_all(&std::fs::read(file)?)?;
+    }
+    Ok(out.finish()?.into_inner())
 }
 
 fn type_element(t: VarType) -> &'static str {
@@ -214,8 +288,9 @@ struct Bound {
 /// What [`load`] collects from the system tree.
 #[derive(Default)]
 struct Flat {
-    /// (flattened component name, FMU path relative to the root, its line in the SSD).
-    components: Vec<(String, String, u32)>,
+    /// (flattened component name, FMU path relative to the root, its line in
+    /// the SSD, its `[[unit]]` option lines from our annotation).
+    components: Vec<(String, String, u32, String)>,
     /// Connections between flattened ports, start -> end, with the SSD line of the connection.
     edges: Vec<(Port, Port, u32)>,
     parameters: Vec<Bound>,
@@ -227,6 +302,7 @@ struct Flat {
 /// replace the archive's own (our annotation) and its default experiment.
 pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioError> {
     let fail = |message: String| ScenarioError { file: path.to_path_buf(), line: None, message };
+    let archive = !path.is_dir() && path.extension().and_then(|e| e.to_str()) != Some("ssd");
     let (root, ssd_file) = if path.is_dir() {
         (path.to_path_buf(), path.join("SystemStructure.ssd"))
     } else if path.extension().and_then(|e| e.to_str()) == Some("ssd") {
@@ -235,8 +311,12 @@ pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioErr
         let dir = crate::fmi::import::unpack(path).map_err(|e| fail(format!("not a readable SSP archive: {e}")))?;
         (dir.clone(), dir.join("SystemStructure.ssd"))
     };
-    let text = std::fs::read_to_string(&ssd_file).map_err(|e| fail(format!("{}: {e}", ssd_file.display())))?;
-    let at = |line: u32, message: String| ScenarioError { file: ssd_file.clone(), line: Some(line as usize), message };
+    // Where messages point: for an archive, the archive and the entry
+    // (`system.ssp: SystemStructure.ssd:46`), never the extraction cache.
+    let entry_prefix = if archive { format!("{}: ", path.display()) } else { String::new() };
+    let ssd_label = if archive { PathBuf::from(format!("{entry_prefix}SystemStructure.ssd")) } else { ssd_file.clone() };
+    let text = std::fs::read_to_string(&ssd_file).map_err(|e| fail(format!("{}: {e}", ssd_label.display())))?;
+    let at = |line: u32, message: String| ScenarioError { file: ssd_label.clone(), line: Some(line as usize), message };
     let doc = roxmltree::Document::parse(&text).map_err(|e| at(e.pos().row, format!("not well-formed XML: {e}")))?;
     let top = doc.root_element();
     let line = |n: roxmltree::Node| doc.text_pos_at(n.range().start).row;
@@ -249,12 +329,12 @@ pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioErr
     }
     let system = child(top, "System").ok_or_else(|| at(line(top), "no ssd:System".into()))?;
     let mut flat = Flat::default();
-    walk_system(&doc, system, "", &root, &ssd_file, &mut flat)?;
+    walk_system(&doc, system, "", &root, &ssd_label, &entry_prefix, &mut flat)?;
 
     // Connections: trace every component input back through system connectors.
     let sources: HashMap<&Port, &Port> = flat.edges.iter().map(|(a, b, _)| (b, a)).collect();
     let mut connections = Vec::new();
-    for (_, end, _) in &flat.edges {
+    for (_, end, l) in &flat.edges {
         let Port::Component(ec, ev) = end else { continue };
         let mut start = sources[end];
         let mut hops = 0;
@@ -268,14 +348,14 @@ pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioErr
             }
         }
         if let Port::Component(sc, sv) = start {
-            connections.push(((sc.clone(), sv.clone()), (ec.clone(), ev.clone())));
+            connections.push(((sc.clone(), sv.clone()), (ec.clone(), ev.clone()), *l));
         }
     }
 
     // Every component connector a connection names exists, with the right causality.
     let mut descriptions: HashMap<&str, crate::fmi::ModelDescription> = HashMap::new();
-    for (name, fmu, l) in &flat.components {
-        let (_, md) = crate::fmi::import::read_model_description(&root.join(fmu)).map_err(|e| at(*l, format!("component `{name}`: {e}")))?;
+    for (name, fmu, l, _) in &flat.components {
+        let (_, md) = crate::fmi::import::read_model_description(&root.join(fmu)).map_err(|e| at(*l, format!("component `{name}`: {}", e.to_string().replace(&format!("{}/", root.display()), ""))))?;
         descriptions.insert(name.as_str(), md);
     }
     for (start, end, l) in &flat.edges {
@@ -347,18 +427,14 @@ pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioErr
         if !sim.contains_key("stop_time") && !sim.contains_key("cycles") {
             return Err(fail("no stop time: the SSD has no DefaultExperiment stopTime and no sidecar gives [simulation] stop_time".into()));
         }
-        if !settings.contains_key("algorithm") {
-            let span = stop.unwrap_or(1.0) - start.unwrap_or(0.0);
-            let mut alg = toml::Table::new();
-            alg.insert("step".into(), toml::Value::Float(span / 1000.0));
-            settings.insert("algorithm".into(), toml::Value::Table(alg));
-        }
+        // No [algorithm]: the scenario defaults apply, as for a TOML scenario
+        // without one (fixed step 1e-3 s, every step recorded).
     }
 
     // The scenario: the settings, then the units and connections in TOML.
     let mut scenario_text = toml::to_string(&settings).map_err(|e| fail(e.to_string()))?;
-    for (name, fmu, l) in &flat.components {
-        let _ = writeln!(scenario_text, "\n# {}:{l}\n[[unit]]\nname = {}\nfmu = {}", ssd_file.display(), toml::Value::String(name.clone()), toml::Value::String(fmu.clone()));
+    for (name, fmu, l, options) in &flat.components {
+        let _ = writeln!(scenario_text, "\n# {}:{l}\n[[unit]]  # {}:{l}\nname = {}\nfmu = {}\n{options}", ssd_label.display(), ssd_label.display(), toml::Value::String(name.clone()), toml::Value::String(fmu.clone()));
         let params: Vec<_> = flat.parameters.iter().filter(|p| &p.unit == name).collect();
         if !params.is_empty() {
             let _ = writeln!(scenario_text, "[unit.parameters]");
@@ -367,17 +443,78 @@ pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioErr
             }
         }
     }
-    for ((sc, sv), (ec, ev)) in &connections {
-        let _ = writeln!(scenario_text, "\n[[connection]]\nfrom = {}\nto = {}", toml::Value::String(format!("{sc}.{sv}")), toml::Value::String(format!("{ec}.{ev}")));
+    for ((sc, sv), (ec, ev), l) in &connections {
+        let _ = writeln!(scenario_text, "\n[[connection]]  # {}:{l}\nfrom = {}\nto = {}", ssd_label.display(), toml::Value::String(format!("{sc}.{sv}")), toml::Value::String(format!("{ec}.{ev}")));
     }
     let digest = sha2::Digest::finalize(<sha2::Sha256 as sha2::Digest>::new_with_prefix(scenario_text.as_bytes()));
     let hex: String = digest.iter().take(8).map(|b| format!("{b:02x}")).collect();
     let generated = root.join(format!(".cosim-scenario-{hex}.toml"));
     std::fs::write(&generated, &scenario_text).map_err(|e| fail(format!("{}: {e}", generated.display())))?;
-    Scenario::load(&generated).map_err(|mut e| {
-        e.message = format!("{} (scenario generated from {}): {}", e.message, path.display(), generated.display());
-        e
+    Scenario::load(&generated).map_err(|e| {
+        let at = format!("{}{}", e.file.display(), e.line.map(|l| format!(":{l}")).unwrap_or_default());
+        let origin = relabel_generated(&generated, path, &at);
+        if origin != at || e.file != generated {
+            ScenarioError { file: PathBuf::from(origin), line: None, message: e.message }
+        } else {
+            ScenarioError { file: path.to_path_buf(), line: None, message: format!("{} (in the scenario generated from its settings: {at})", e.message) }
+        }
     })
+}
+
+/// The `[[unit]]` option lines of a component from our annotation
+/// ([`UNIT_ANNOTATION_TYPE`]; other annotations are other tools' and ignored).
+fn unit_options(component: roxmltree::Node) -> Result<String, String> {
+    let mut options = String::new();
+    let ours = component
+        .children()
+        .filter(|n| n.has_tag_name((NS_SSD, "Annotations")))
+        .flat_map(|a| a.children())
+        .filter(|n| n.has_tag_name((NS_SSC, "Annotation")) && n.attribute("type") == Some(UNIT_ANNOTATION_TYPE))
+        .flat_map(|a| a.children())
+        .filter(|n| n.has_tag_name((NS_COSIM_UNIT, "Unit")));
+    for unit in ours {
+        for a in unit.attributes() {
+            match (a.name(), a.value()) {
+                ("stop_time_defined", v @ ("true" | "false")) => {
+                    let _ = writeln!(options, "stop_time_defined = {v}");
+                }
+                (k, v) => return Err(format!("annotation {UNIT_ANNOTATION_TYPE}: unknown option {k} = \"{v}\" (known: stop_time_defined = \"true\" | \"false\")")),
+            }
+        }
+    }
+    Ok(options)
+}
+
+/// A message about `scenario`, which [`load`] generated from the SSP system
+/// at `path`, pointing at what the user gave instead: `<generated file>:<line>`
+/// becomes the origin noted on that line (the SSD element or `.ssv`
+/// parameter, `system.ssp: SystemStructure.ssd:46`), and for an archive its
+/// extraction folder becomes `system.ssp: ` (an entry of the archive).
+pub fn relabel(scenario: &Scenario, path: &Path, message: &str) -> String {
+    relabel_generated(&scenario.file, path, message)
+}
+
+/// [`relabel`] by the generated file's path.
+fn relabel_generated(file: &Path, path: &Path, message: &str) -> String {
+    let generated = file.display().to_string();
+    let mut message = message.to_string();
+    if let Some(at) = message.find(&format!("{generated}:")) {
+        let rest = &message[at + generated.len() + 1..];
+        let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
+        let origin = digits.parse::<usize>().ok().and_then(|n| {
+            let text = std::fs::read_to_string(file).ok()?;
+            let line = text.lines().nth(n.checked_sub(1)?)?.to_string();
+            line.rsplit_once("  # ").map(|(_, o)| o.to_string())
+        });
+        if let Some(origin) = origin {
+            message.replace_range(at..at + generated.len() + 1 + digits.len(), &origin);
+        }
+    }
+    let archive = !path.is_dir() && path.extension().and_then(|e| e.to_str()) != Some("ssd");
+    match file.parent().filter(|_| archive) {
+        Some(root) => message.replace(&format!("{}/", root.display()), &format!("{}: ", path.display())),
+        None => message,
+    }
 }
 
 fn child<'a, 'i>(n: roxmltree::Node<'a, 'i>, name: &str) -> Option<roxmltree::Node<'a, 'i>> {
@@ -386,7 +523,9 @@ fn child<'a, 'i>(n: roxmltree::Node<'a, 'i>, name: &str) -> Option<roxmltree::No
 
 /// Collect the components, connections and parameters of `system` (path
 /// `prefix`, empty for the root) and of the systems inside it.
-fn walk_system(doc: &roxmltree::Document, system: roxmltree::Node, prefix: &str, root: &Path, ssd_file: &Path, flat: &mut Flat) -> Result<(), ScenarioError> {
+/// `ssd_file`: the SSD as messages name it; `entry_prefix`: what names the
+/// archive before an entry in messages (`system.ssp: `, empty outside an archive).
+fn walk_system(doc: &roxmltree::Document, system: roxmltree::Node, prefix: &str, root: &Path, ssd_file: &Path, entry_prefix: &str, flat: &mut Flat) -> Result<(), ScenarioError> {
     let line = |n: roxmltree::Node| doc.text_pos_at(n.range().start).row;
     let at = |n: roxmltree::Node, message: String| ScenarioError { file: ssd_file.to_path_buf(), line: Some(line(n) as usize), message };
     let sys_name = system.attribute("name").unwrap_or("");
@@ -412,18 +551,20 @@ fn walk_system(doc: &roxmltree::Document, system: roxmltree::Node, prefix: &str,
                     let source = e.attribute("source").ok_or_else(|| at(e, format!("component `{name}` has no source")))?;
                     let fmu = root.join(source);
                     if !fmu.exists() {
-                        return Err(at(e, format!("component `{name}`: source `{source}` not found (looked for {})", fmu.display())));
+                        let looked = if entry_prefix.is_empty() { format!(" (looked for {})", fmu.display()) } else { " in the archive".to_string() };
+                        return Err(at(e, format!("component `{name}`: source `{source}` not found{looked}")));
                     }
                     let unit = flat_name(name);
                     if flat.components.iter().any(|c| c.0 == unit) {
                         return Err(at(e, format!("component `{name}` flattens to `{unit}`, which another component already has")));
                     }
-                    flat.components.push((unit.clone(), source.to_string(), line(e)));
-                    read_bindings(doc, e, root, ssd_file, |var| Some((unit.clone(), var.to_string())), &mut flat.parameters)?;
+                    let options = unit_options(e).map_err(|m| at(e, format!("component `{name}`: {m}")))?;
+                    flat.components.push((unit.clone(), source.to_string(), line(e), options));
+                    read_bindings(doc, e, root, ssd_file, entry_prefix, |var| Some((unit.clone(), var.to_string())), &mut flat.parameters)?;
                     kinds.insert(name, true);
                 }
                 "System" => {
-                    walk_system(doc, e, &sub_path(name), root, ssd_file, flat)?;
+                    walk_system(doc, e, &sub_path(name), root, ssd_file, entry_prefix, flat)?;
                     kinds.insert(name, false);
                 }
                 other => return Err(at(e, format!("`{other}` elements (`{name}`) are not supported"))),
@@ -437,6 +578,7 @@ fn walk_system(doc: &roxmltree::Document, system: roxmltree::Node, prefix: &str,
         system,
         root,
         ssd_file,
+        entry_prefix,
         |name| {
             let (element, var) = name.rsplit_once('.')?;
             let unit = flat_name(&element.replace('.', "_"));
@@ -478,6 +620,7 @@ fn read_bindings(
     element: roxmltree::Node,
     root: &Path,
     ssd_file: &Path,
+    entry_prefix: &str,
     target: impl Fn(&str) -> Option<(String, String)>,
     out: &mut Vec<Bound>,
 ) -> Result<(), ScenarioError> {
@@ -498,8 +641,8 @@ fn read_bindings(
         let mut sets: Vec<(String, String)> = Vec::new(); // (file label, xml text)
         if let Some(src) = b.attribute("source") {
             let file = root.join(src);
-            let text = std::fs::read_to_string(&file).map_err(|e| at(b, format!("parameter values `{src}`: {e} (looked for {})", file.display())))?;
-            sets.push((src.to_string(), text));
+            let text = std::fs::read_to_string(&file).map_err(|e| at(b, format!("parameter values `{src}`: {e}")))?;
+            sets.push((format!("{entry_prefix}{src}"), text));
         }
         let inline: Vec<_> = child(b, "ParameterValues").into_iter().flat_map(|v| v.children()).filter(|n| n.has_tag_name((NS_SSV, "ParameterSet"))).collect();
         for set in inline {

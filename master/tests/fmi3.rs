@@ -12,7 +12,6 @@
 mod common;
 use common::*;
 use cosim::observer::Recorder;
-use std::path::Path;
 
 /// Every recorded value bit for bit, and the times.
 fn assert_same_bits(what: &str, a: &Recorder, b: &Recorder) {

@@ -206,8 +206,9 @@ fn copy_dir(from: &Path, to: &Path) {
 }
 
 /// The shipped E6 coupled scenario as an archive: schema-valid, its load
-/// table packed under resources/files/, and a short run of the archive
-/// bit-identical to the same run of the scenario.
+/// table packed into the crank train FMU's resources/ (bound by its bare
+/// name), and a short run of the archive bit-identical to the same run of the
+/// scenario.
 #[test]
 fn the_e6_engine_exports_and_runs_from_its_archive() {
     let d = tempfile::tempdir().unwrap();
@@ -227,7 +228,14 @@ fn the_e6_engine_exports_and_runs_from_its_archive() {
     let ssp = d.path().join("e6.ssp");
     export(&toml, &ssp);
     let report = fmpy_tool(&python(), &["ssp-validate", ssp.to_str().unwrap(), "--schemas", &schemas()]);
-    assert!(report.contains("VALID") && report.contains("resources/files/e6_dyno_load.csv"), "{report}");
+    assert!(report.contains("VALID") && report.contains("('load_table_file', 'e6_dyno_load.csv')"), "{report}");
+    let mut z = zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap();
+    let mut crank = Vec::new();
+    std::io::Read::read_to_end(&mut z.by_name("resources/crank_train.fmu").unwrap(), &mut crank).unwrap();
+    let mut crank = zip::ZipArchive::new(std::io::Cursor::new(crank)).unwrap();
+    let mut table = String::new();
+    std::io::Read::read_to_string(&mut crank.by_name("resources/e6_dyno_load.csv").unwrap(), &mut table).unwrap();
+    assert_eq!(table, std::fs::read_to_string(workspace().join("scenarios/e6_dyno_load.csv")).unwrap());
     let (a, b) = (d.path().join("toml"), d.path().join("ssp"));
     ok(&["run", toml.to_str().unwrap(), "--stop", "0.004", "--out", a.to_str().unwrap()]);
     ok(&["run", ssp.to_str().unwrap(), "--stop", "0.004", "--out", b.to_str().unwrap()]);
@@ -243,8 +251,10 @@ fn the_e6_engine_exports_and_runs_from_its_archive() {
 /// most its rate times h (the bearing force changes by about 0.2 N per 2 us
 /// step here), hence 1 N on the bearing force, and the crank speed and angle
 /// only through those forces integrated over 1 ms: 1e-6 relative and 1e-9 rad.
-/// libcosim does not resolve a relative file parameter against the archive,
-/// so the load table is given as an absolute path.
+/// The archive is exported as is (the load table a relative file parameter,
+/// packed into the crank train FMU's resources/) and libcosim runs it from an
+/// unrelated working directory: the unit finds the table through its
+/// fmuResourceLocation.
 #[test]
 fn the_e6_archive_runs_in_libcosim_as_in_cosim() {
     let d = tempfile::tempdir().unwrap();
@@ -254,15 +264,22 @@ fn the_e6_archive_runs_in_libcosim_as_in_cosim() {
     let text = std::fs::read_to_string(workspace().join("scenarios/e6_1800rpm_coupled.toml")).unwrap();
     let toml = d.path().join("e6.toml");
     std::fs::write(&toml, text.replace("\"../dist/", &format!("\"{}/", e2e_tests::fmu_dir().display()))).unwrap();
-    let table = workspace().join("scenarios/e6_dyno_load.csv");
+    std::fs::copy(workspace().join("scenarios/e6_dyno_load.csv"), d.path().join("e6_dyno_load.csv")).unwrap();
     let ssp = d.path().join("e6.ssp");
-    ok(&["export-ssp", toml.to_str().unwrap(), "--set", &format!("crank.load_table_file={}", table.display()), "--out", ssp.to_str().unwrap()]);
+    export(&toml, &ssp);
     let side = d.path().join("side.toml");
     std::fs::write(&side, "coupling = []\n[simulation]\nstop_time = 0.001\n[algorithm]\nstep = 2e-6\n[output]\nrecord = [\"crank.omega\", \"crank.theta\", \"bearing_front.fx\"]\n").unwrap();
     let out = d.path().join("cosim");
     ok(&["run", ssp.to_str().unwrap(), "--algorithm", side.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let lc = d.path().join("libcosim.csv");
-    fmpy_tool(&python(), &["libcosim-ssp", ssp.to_str().unwrap(), "--step", "2e-6", "--steps", "500", "--out", lc.to_str().unwrap(), "--record", "crank.omega", "--record", "crank.theta", "--record", "bearing_front.fx"]);
+    let elsewhere = tempfile::tempdir().unwrap();
+    let o = std::process::Command::new(python())
+        .current_dir(elsewhere.path())
+        .arg(workspace().join("tests/fmpy_tool.py"))
+        .args(["libcosim-ssp", ssp.to_str().unwrap(), "--step", "2e-6", "--steps", "500", "--out", lc.to_str().unwrap(), "--record", "crank.omega", "--record", "crank.theta", "--record", "bearing_front.fx"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "libcosim in {}: {}{}", elsewhere.path().display(), String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     let (c, l) = (Table::read(&out.join("results.csv")), Table::read(&lc));
     assert_eq!(c.rows.len(), 501);
     assert_eq!(l.rows.len(), 501);
@@ -272,4 +289,85 @@ fn the_e6_archive_runs_in_libcosim_as_in_cosim() {
         assert!((l.col("crank.theta")[k] - c.col("crank.theta")[k]).abs() <= 1e-9, "theta at step {k}");
         assert!((l.col("bearing_front.fx")[k] - c.col("bearing_front.fx")[k]).abs() <= 1.0, "bearing force at step {k}");
     }
+}
+
+/// An error inside an archive names the archive and the entry
+/// (`bad.ssp: SystemStructure.ssd:LINE`, `bad.ssp: resources/m1.ssv:LINE`),
+/// never the extraction cache it was unpacked into.
+#[test]
+fn errors_inside_an_archive_name_the_archive_and_the_entry() {
+    let d = tempfile::tempdir().unwrap();
+    let ssp = d.path().join("osc.ssp");
+    export(&oscillator(d.path(), 0.01), &ssp);
+    let cache = d.path().join("cache");
+    let connection = r#"<ssd:Connection startElement="m1" startConnector="x1" endElement="m2" endConnector="x1"/>"#;
+    let cases: [(&str, &str, String, String, &str); 3] = [
+        ("connector", "SystemStructure.ssd", connection.into(), connection.replace(r#"endConnector="x1""#, r#"endConnector="nope""#), "bad_connector.ssp: SystemStructure.ssd:"),
+        ("ssv", "resources/m1.ssv", r#"<ssv:Real value="1.0"/>"#.into(), r#"<ssv:Real value="oops"/>"#.into(), "bad_ssv.ssp: resources/m1.ssv:"),
+        ("variable", "resources/m1.ssv", r#"name="x0""#.into(), r#"name="nope""#.into(), "bad_variable.ssp: resources/m1.ssv:"),
+    ];
+    for (name, entry, from, to, needle) in cases {
+        let bad = d.path().join(format!("bad_{name}.ssp"));
+        rewrite_entry(&ssp, &bad, entry, &from, &to);
+        for cmd in ["check", "run"] {
+            let out = d.path().join(format!("out_{name}"));
+            let o = e2e_tests::cosim().env("COSIM_CACHE_DIR", &cache).current_dir(d.path()).args([cmd, bad.file_name().unwrap().to_str().unwrap(), "--out", out.to_str().unwrap()].iter().take(if cmd == "check" { 2 } else { 4 })).output().unwrap();
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{cmd} {name}: {err}");
+            assert!(err.contains(needle), "{cmd} {name} lacks `{needle}`: {err}");
+            assert!(!err.contains(cache.to_str().unwrap()), "{cmd} {name} names the extraction cache: {err}");
+        }
+    }
+}
+
+/// `archive` with `from` replaced by `to` in its entry `entry`, written to `out`.
+fn rewrite_entry(archive: &Path, out: &Path, entry: &str, from: &str, to: &str) {
+    let mut z = zip::ZipArchive::new(std::fs::File::open(archive).unwrap()).unwrap();
+    let mut w = zip::ZipWriter::new(std::fs::File::create(out).unwrap());
+    for i in 0..z.len() {
+        let mut f = z.by_index(i).unwrap();
+        let name = f.name().to_string();
+        let mut bytes = Vec::new();
+        std::io::Read::read_to_end(&mut f, &mut bytes).unwrap();
+        if name == entry {
+            let text = String::from_utf8(bytes).unwrap();
+            assert!(text.contains(from), "{entry} lacks {from}");
+            bytes = text.replace(from, to).into_bytes();
+        }
+        w.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
+        std::io::Write::write_all(&mut w, &bytes).unwrap();
+    }
+    w.finish().unwrap();
+}
+
+/// The same system without `[algorithm]` runs with the same defaults from its
+/// TOML, from its exported archive and from a plain SSD with only a
+/// DefaultExperiment (no annotation of ours): the fixed step 1e-3 s of the
+/// scenario defaults (README, docs/notes/fail.md), every step recorded, so 5 s
+/// give 5 / 1e-3 + 1 = 5,001 rows, bit-identical.
+#[test]
+fn toml_and_ssp_defaults_agree() {
+    let d = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(oscillator(d.path(), 0.01)).unwrap().replace("stop_time = 1.0\n\n[algorithm]\nstep = 0.01\n", "stop_time = 5.0\n");
+    assert!(!text.contains("[algorithm]"), "{text}");
+    let toml = d.path().join("plain.toml");
+    std::fs::write(&toml, &text).unwrap();
+    let ssp = d.path().join("plain.ssp");
+    export(&toml, &ssp);
+    let bare = d.path().join("bare");
+    let mut z = zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap();
+    z.extract(&bare).unwrap();
+    let ssd = std::fs::read_to_string(bare.join("SystemStructure.ssd")).unwrap();
+    let (head, tail) = ssd.split_once("  <ssd:Annotations>").unwrap();
+    let tail = tail.split_once("  </ssd:Annotations>\n").unwrap().1;
+    std::fs::write(bare.join("SystemStructure.ssd"), format!("{head}{tail}")).unwrap();
+    let mut results = Vec::new();
+    for (name, input) in [("toml", toml.clone()), ("ssp", ssp.clone()), ("bare", bare.clone())] {
+        let out = d.path().join(format!("out_{name}"));
+        ok(&["run", input.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 1 + 5001, "{name}");
+        results.push(csv);
+    }
+    assert!(results[0] == results[1] && results[1] == results[2], "the runs differ");
 }

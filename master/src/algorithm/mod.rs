@@ -195,7 +195,9 @@ impl<'s> Master<'s> {
         let tol = sys.scenario.algorithm.control.as_ref().map(|c| c.rtol);
         for (i, p) in sys.units.iter().enumerate() {
             let inst = &mut self.inst[i];
-            inst.setup_experiment(tol, t0, stop)
+            // `stop_time_defined = false`: the unit is not told the stop time.
+            let unit_stop = if sys.scenario.units[i].stop_time_defined { stop } else { None };
+            inst.setup_experiment(tol, t0, unit_stop)
                 .map_err(Failure::Call)?;
             for (vr, _name, v) in &p.settings {
                 match v {

@@ -60,7 +60,9 @@ pub enum ImportError {
         found: String,
     },
     #[error("{fmu}: cannot load {binary}: {reason}")]
-    /// The shared library exists but cannot be loaded (wrong architecture, missing dependency).
+    /// The shared library exists but cannot be loaded (wrong architecture,
+    /// missing dependency): `reason` is the loader's message (`dlerror`), and
+    /// for a missing dependency its name and the `ldd` hint.
     Load {
         /// The FMU.
         fmu: PathBuf,
@@ -413,7 +415,7 @@ impl Fmu {
         let lib = unsafe { libloading::Library::new(&abs) }.map_err(|e| ImportError::Load {
             fmu: path.to_path_buf(),
             binary: abs.clone(),
-            reason: e.to_string(),
+            reason: load_reason(&e, &abs),
         })?;
         let fns = if md.is_fmi3() {
             Functions::Fmi3(Box::new(bind3(&lib, path, &md)?))
@@ -519,6 +521,35 @@ impl Fmu {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_default()
     }
+}
+
+/// Why a library did not load, in the loader's own words (`dlerror`, which
+/// libloading keeps as the error's source; its own text is only "dlopen
+/// failed"), and for a dependency the loader cannot find, its name and how to
+/// see what else is missing (`ldd`).
+fn load_reason(e: &libloading::Error, binary: &Path) -> String {
+    let mut reason = e.to_string();
+    let mut source = std::error::Error::source(e);
+    while let Some(s) = source {
+        reason = s.to_string();
+        source = s.source();
+    }
+    match missing_dependency(&reason, binary) {
+        Some(dep) => format!(
+            "{reason} (it needs the shared library `{dep}`, which is not installed or not on the loader's search path: `ldd {}` lists what it needs and what is missing; install the package that provides `{dep}` or add its folder to LD_LIBRARY_PATH)",
+            binary.display()
+        ),
+        None => reason,
+    }
+}
+
+/// The dependency named in a loader message `<name>: cannot open shared
+/// object file: ...` (glibc), when `<name>` is not the FMU's library itself.
+fn missing_dependency(reason: &str, binary: &Path) -> Option<String> {
+    let (name, _) = reason.split_once(": cannot open shared object file")?;
+    let name = name.trim();
+    let is_binary = Path::new(name) == binary || binary.file_name().is_some_and(|f| Path::new(name) == Path::new(f));
+    (!name.is_empty() && !is_binary).then(|| name.to_string())
 }
 
 fn walk_binaries(dir: &Path) -> Vec<String> {

@@ -8,7 +8,7 @@
 //! can be compared for identical results:
 //!
 //!     cargo run --release -p cosim -- run scenarios/e6_1800rpm_coupled.toml --out out/e6
-//!     taskset -c 1 cargo run --release -p piston_skirt --example cost -- out/e6/results.csv
+//!     taskset -c 1 cargo run --release -p piston_skirt --example skirt_cost -- out/e6/results.csv
 //!
 //! (`-- out/e6/results.csv 7 values.bin` also writes every value read, to compare
 //! two builds value by value.)

@@ -2,7 +2,7 @@
 //! steps): one pack evaluation (three rings and the flows) per call, and one
 //! gas step of 0.1 deg (9.3 us, one backward Euler sub-step), median of 5
 //! passes, beside the single ring's evaluation.
-//! `cargo run --release -p ring_pack3 --example cost` (pin it, e.g.
+//! `cargo run --release -p ring_pack3 --example pack3_cost` (pin it, e.g.
 //! `taskset -c 1`, on a shared machine).
 use ring_pack::physics::{evaluate as evaluate_single, synthetic_cycle_inputs, RingInputs, RingParams};
 use ring_pack3::pack::{advance, evaluate, PackParams, PackState};

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "cosim", version, about = "FMI 2.0 co-simulation master")]
+#[command(name = "cosim", version, about = "Co-simulation master for FMI 2.0 and 3.0 FMUs (co-simulation and model exchange)")]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -116,7 +116,12 @@ fn load_with(scenario: &Path, sidecar: Option<&Path>, set: &[String], stop: Opti
             cosim::scenario::Stop::Time(_) => cosim::scenario::Stop::Time(t),
         };
     }
-    System::build(s).map_err(|e| e.to_string())
+    let ssp = cosim::ssp::is_ssp(scenario).then(|| s.clone());
+    System::build(s).map_err(|e| match &ssp {
+        // Errors about the scenario generated from an SSP name the archive and its entries.
+        Some(generated) => cosim::ssp::relabel(generated, scenario, &e.to_string()),
+        None => e.to_string(),
+    })
 }
 
 /// After a run: every run gets `plots/timeseries.png|svg` (each recorded
