@@ -138,7 +138,7 @@ fn stop_time_defined_false_sets_up_a_unit_without_a_stop_time() {
     for (name, extra) in [("untold", "stop_time_defined = false"), ("untold_isolated", "stop_time_defined = false\nisolate = true")] {
         let rows = run(name, extra);
         assert_eq!(rows.len(), 11, "{name}: {rows:?}");
-        // Measured: 1.1e-16 (rounding of ten products with exp(-0.1)).
+        // Measured: 2.2e-16 (rounding of ten products with exp(-0.1)).
         let e = max_dev(&rows);
         eprintln!("{name}: max |x - exp(-t)| = {e:e}");
         assert!(e < 4e-16, "{name}: max |x - exp(-t)| = {e:e}: {rows:?}");

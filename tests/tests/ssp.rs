@@ -326,7 +326,7 @@ fn rewrite_entry(archive: &Path, out: &Path, entry: &str, from: &str, to: &str) 
     let mut w = zip::ZipWriter::new(std::fs::File::create(out).unwrap());
     for i in 0..z.len() {
         let mut f = z.by_index(i).unwrap();
-        let name = f.name().to_string();
+        let name = f.name().unwrap().into_owned();
         let mut bytes = Vec::new();
         std::io::Read::read_to_end(&mut f, &mut bytes).unwrap();
         if name == entry {
@@ -344,7 +344,8 @@ fn rewrite_entry(archive: &Path, out: &Path, entry: &str, from: &str, to: &str) 
 /// TOML, from its exported archive and from a plain SSD with only a
 /// DefaultExperiment (no annotation of ours): the fixed step 1e-3 s of the
 /// scenario defaults (README, docs/notes/fail.md), every step recorded, so 5 s
-/// give 5 / 1e-3 + 1 = 5,001 rows, bit-identical.
+/// give 5 / 1e-3 + 1 = 5,001 rows, bit-identical. (Before, the SSP runs took
+/// 1/1000 of the experiment's span: 1,001 rows.)
 #[test]
 fn toml_and_ssp_defaults_agree() {
     let d = tempfile::tempdir().unwrap();
@@ -365,9 +366,10 @@ fn toml_and_ssp_defaults_agree() {
     for (name, input) in [("toml", toml.clone()), ("ssp", ssp.clone()), ("bare", bare.clone())] {
         let out = d.path().join(format!("out_{name}"));
         ok(&["run", input.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-        let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
-        assert_eq!(csv.lines().count(), 1 + 5001, "{name}");
-        results.push(csv);
+        let t = Table::read(&out.join("results.csv"));
+        assert_eq!(t.rows.len(), 5001, "{name}");
+        results.push((t.col("time"), t.col("m1.x1"), t.col("m2.x2")));
     }
+    // The bare SSD has no [output] either, so it records every output; the shared columns agree.
     assert!(results[0] == results[1] && results[1] == results[2], "the runs differ");
 }
