@@ -2,7 +2,8 @@
 //! the loader's reason and a missing dependency; an FMU that integrates to an
 //! announced stop time on its first step (as OpenModelica 1.13's do) runs
 //! right with `stop_time_defined = false`; a run that stops inside its
-//! settling cycles warns and says so in `summary.json`.
+//! settling cycles warns and says so in `summary.json`; `cosim --help` names
+//! what the master imports.
 //!
 //! The C fixture `tests/data/stop_time_fmu` is compiled here with `cc`.
 
@@ -213,4 +214,14 @@ fn a_run_stopped_inside_its_settling_warns_that_nothing_was_recorded() {
         let t = rec["settling_time_s"].as_f64().unwrap();
         assert!((cycles * pi4..cycles * pi4 + 0.011).contains(&t), "{name}: {rec}");
     }
+}
+
+/// `cosim --help` says what the master imports: FMI 2.0 and 3.0,
+/// co-simulation and model exchange (it said "FMI 2.0 co-simulation master").
+#[test]
+fn help_names_both_fmi_versions_and_both_interfaces() {
+    let (code, out, err) = cli(&["--help"]);
+    assert_eq!(code, 0, "{err}");
+    let first = out.lines().next().unwrap_or_default();
+    assert!(first.contains("FMI 2.0 and 3.0") && first.contains("co-simulation and model exchange"), "{out}");
 }
