@@ -3,7 +3,7 @@
 //! gas step of 0.1 deg (one backward Euler sub-step with its pack evaluation
 //! that decides the flanks), median of 5
 //! passes, beside the single ring's evaluation.
-//! `cargo run --release -p ring_pack3 --example cost` (pin it, e.g.
+//! `cargo run --release -p ring_pack3 --example pack3_cost` (pin it, e.g.
 //! `taskset -c 1`, on a shared machine).
 use ring_pack::physics::{evaluate as evaluate_single, synthetic_cycle_inputs, RingInputs, RingParams};
 use ring_pack3::pack::{advance, evaluate, PackParams, PackState};
