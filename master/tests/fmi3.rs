@@ -211,7 +211,7 @@ fn fmi3_bad_arrays_clocks_and_unknown_versions_are_refused_naming_the_cause() {
 
 /// Mass 2's FMI 3.0 build unpacked into `d/<label>` with `intermediateUpdate`
 /// taken off the inputs `names`.
-fn without_intermediate_update(d: &Path, label: &str, names: &[&str]) -> String {
+fn without_intermediate_update(d: &std::path::Path, label: &str, names: &[&str]) -> String {
     let dir = d.join(label);
     let file = std::fs::File::open(fmu3("test_osc_mass2")).unwrap();
     zip::ZipArchive::new(file).unwrap().extract(&dir).unwrap();
