@@ -12,7 +12,7 @@
 //! CVode at rtol 1e-12 (VanDerPol).
 //!
 //! `cargo bench -p e2e-tests --bench me_vs_fmpy` with `COSIM_REFERENCE_FMUS` and
-//! `COSIM_PYTHON` set as for the tests; `docs/notes/me.md` has its output.
+//! `COSIM_PYTHON` set as for the tests; `book/src/explanation/model-exchange-solver.md` has its output.
 
 use e2e_tests::{cosim_bin, fmpy_tool, python, Table};
 use std::path::{Path, PathBuf};

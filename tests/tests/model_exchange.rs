@@ -211,7 +211,7 @@ fn the_default_solver_meets_its_tolerance_at_cvodes_cost_on_a_lag_with_a_step() 
     // (rtol, measured error in rtol, fmpy CVode's right-hand sides measured; the
     // bound on ours is twice CVode's count of this run). Measured: ours 2.2 and
     // 1.8 rtol with 96 and 175 right-hand sides; CVode 6.4 and 24.7 rtol with 116
-    // and 172 (docs/notes/me.md). Before the history was kept (issue #35, an
+    // and 172 (book/src/explanation/model-exchange-solver.md). Before the history was kept (issue #35, an
     // OpenModelica FMU of the same lag): 96 and 629 rtol.
     for (rtol, measured) in [(1e-6, 2.2), (1e-8, 1.8)] {
         let (err, rhs) = default_solver_run(dir.path(), &format!("lag{rtol:e}"), &lag, 1.0, 1e-3, rtol, "v", exact, 1.0);
@@ -254,7 +254,7 @@ fn dahlquist_meets_its_tolerance_and_van_der_pol_matches_fmpy_cvode() {
     // atol (1e-6: rtol times the nominal 1), over the first slow branch and jump (at
     // about (3/2 - ln 2) mu = 807 s). Both solvers' phase errors show most at the
     // end of the slow branch: against CVode at rtol 1e-12, ours is 1.3e-4 off at
-    // t = 800 s, CVode 3.3e-4 (docs/notes/me.md); the two differ by MEASURED_VDP.
+    // t = 800 s, CVode 3.3e-4 (book/src/explanation/model-exchange-solver.md); the two differ by MEASURED_VDP.
     let vdp = reference_fmu("VanDerPol");
     let s = header(1000.0, 10.0) + &unit("vdp", &vdp, "kind = \"model-exchange\"\nrtol = 1e-6\natol = 1e-6\n[unit.parameters]\nmu = 1000.0");
     let (r, sum) = ok_run(dir.path(), "vdp", &s);

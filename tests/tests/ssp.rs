@@ -343,7 +343,7 @@ fn rewrite_entry(archive: &Path, out: &Path, entry: &str, from: &str, to: &str) 
 /// The same system without `[algorithm]` runs with the same defaults from its
 /// TOML, from its exported archive and from a plain SSD with only a
 /// DefaultExperiment (no annotation of ours): the fixed step 1e-3 s of the
-/// scenario defaults (README, docs/notes/fail.md), every step recorded, so 5 s
+/// scenario defaults (book/src/how-to/ssp.md), every step recorded, so 5 s
 /// give 5 / 1e-3 + 1 = 5,001 rows, bit-identical. (Before, the SSP runs took
 /// 1/1000 of the experiment's span: 1,001 rows.)
 #[test]

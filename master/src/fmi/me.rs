@@ -30,7 +30,7 @@
 //! CVODE in fmpy does it (`CV_NORMAL`: steps past the communication point, the
 //! states there from the dense output; without this the BDF restarted at order 1
 //! at every point, at 10 to 600 times its tolerance and up to 25 times CVODE's
-//! right-hand sides, `docs/notes/me.md`); a unit with inputs lands on each
+//! right-hand sides, `book/src/explanation/model-exchange-solver.md`); a unit with inputs lands on each
 //! communication point (the inputs there are the master's next values) and goes
 //! on with its history when all its inputs have the values they had at the end of
 //! the step before. A saved state is the FMU's state plus this wrapper's

@@ -9,7 +9,7 @@
 //! new spacing (`change_d`), and the polynomial is the dense output.
 //!
 //! CVODE's choices, kept here because they are what makes its cost and
-//! accuracy (`docs/notes/me.md` has the measurements against fmpy's CVODE):
+//! accuracy (`book/src/explanation/model-exchange-solver.md` has the measurements against fmpy's CVODE):
 //! - the local error test `||e||_wrms <= 1` with the BDF error constant
 //!   `1/(q+1)` times the corrector-minus-predictor difference, and the step
 //!   and order chosen with CVODE's bias factors (6 at orders `q` and `q - 1`,

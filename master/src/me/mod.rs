@@ -20,7 +20,7 @@
 //! two methods are short (a Dormand-Prince step with its dense output; CVODE's
 //! BDF in backward-difference form with a dense Newton solve by nalgebra's LU),
 //! and measured beside fmpy's CVODE on the same FMUs they meet its accuracy at
-//! its cost (`docs/notes/me.md`, `cargo bench -p e2e-tests --bench
+//! its cost (`book/src/explanation/model-exchange-solver.md`, `cargo bench -p e2e-tests --bench
 //! me_vs_fmpy`). A choice to revisit if a unit needs sparse Jacobians or very
 //! many states.
 //!
