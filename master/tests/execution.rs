@@ -44,8 +44,9 @@ fn fixed_steps_are_accepted_on_the_grid_then_the_stop_repeats() {
 /// the initial step is rejected (error estimate 5.7e7, which the former
 /// untested start accepted) and retried smaller; rejections by the error test
 /// (error above 1, a smaller retry) each leave the run where it was; accepted
-/// steps advance time by their step with an error <= 1; the outcome's
-/// counters equal the reported accepts and rejects.
+/// steps advance time by their step with an error <= 1, but for the start's
+/// order-0 step, forced at `min_step`; the outcome's counters equal the
+/// reported accepts, rejects and forced steps.
 #[test]
 fn a_rejected_step_stays_put_and_the_counts_match_the_outcome() {
     let dir = tempfile::tempdir().unwrap();
@@ -59,7 +60,7 @@ fn a_rejected_step_stays_put_and_the_counts_match_the_outcome() {
         }
         other => panic!("start-up step: {other:?}"),
     }
-    let (mut accepted, mut rejected, mut t_last) = (0u64, 1u64, 0.0);
+    let (mut accepted, mut rejected, mut forced, mut t_last) = (0u64, 1u64, 0u64, 0.0);
     loop {
         match exec.step(&mut []) {
             StepOutcome::Rejected { time, step, why } => {
@@ -72,7 +73,14 @@ fn a_rejected_step_stays_put_and_the_counts_match_the_outcome() {
             }
             StepOutcome::Accepted { time, step, error } => {
                 assert!(time > t_last && (time - t_last - step).abs() < 1e-15, "from {t_last} by {step} to {time}");
-                assert!(error.is_some_and(|e| e <= 1.0), "accepted at {time} with error {error:?}");
+                // At the start (order 0, one point) the defect of v1, which starts at 0,
+                // is h |v1'| against atol = 1e-10: below min_step = 1e-9 (measured: one
+                // step forced at min_step with error 11.5, then order 1 and errors <= 1).
+                let e = error.expect("a controlled step has an error estimate");
+                if e > 1.0 {
+                    assert_eq!(step, 1e-9, "accepted at {time} with error {e} above min_step");
+                    forced += 1;
+                }
                 t_last = time;
                 accepted += 1;
             }
@@ -87,7 +95,8 @@ fn a_rejected_step_stays_put_and_the_counts_match_the_outcome() {
     assert!(rejected >= 1, "no step was rejected at rtol 1e-8");
     assert!((t_last - 0.5).abs() < 1e-12, "ended at {t_last}");
     let o = exec.finish(Status::Completed, &mut []);
-    assert_eq!((o.macro_steps, o.rejected_steps), (accepted, rejected));
+    assert_eq!((o.macro_steps, o.rejected_steps, o.forced_steps), (accepted, rejected, forced));
+    assert!(forced <= 1, "{forced} forced steps");
 }
 
 /// A unit that returns fmi2Error at t = 0.05: the steps before are accepted,
