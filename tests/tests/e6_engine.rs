@@ -719,8 +719,9 @@ fn fmi2_and_fmi3_scenarios(dir: &Path, edit: impl Fn(String) -> String) -> (Path
 /// polynomial of degree 2). Under error control (one unsettled cycle, the
 /// shipped tolerance rtol 1e-4, rejections rolled back) the same steps are
 /// taken and rejected, and the answers agree to rounding carried through the
-/// cycle: peak bearing loads and eccentricities to 1e-9, minimum films and
-/// friction power to 1e-7 (measured: 1e-13, 1e-13, below 1e-8).
+/// cycle: measured relative differences, peak bearing loads 6.8e-16,
+/// eccentricities 2.6e-16, minimum films 2.6e-13, friction power 5.9e-16; the
+/// bounds are 3x those.
 #[test]
 fn the_coupled_engine_with_every_unit_fmi3_equals_the_fmi2_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -765,14 +766,14 @@ fn the_coupled_engine_with_every_unit_fmi3_equals_the_fmi2_run() {
     };
     for k in 0..2 {
         let (b2, b3) = (&e2["bearings"][k], &e3["bearings"][k]);
-        close("peak bearing load", b2["peak_load_n"]["value"].as_f64().unwrap(), b3["peak_load_n"]["value"].as_f64().unwrap(), 1e-9);
-        close("eccentricity", b2["eccentricity_ratio"]["max"].as_f64().unwrap(), b3["eccentricity_ratio"]["max"].as_f64().unwrap(), 1e-9);
+        close("peak bearing load", b2["peak_load_n"]["value"].as_f64().unwrap(), b3["peak_load_n"]["value"].as_f64().unwrap(), 2e-15);
+        close("eccentricity", b2["eccentricity_ratio"]["max"].as_f64().unwrap(), b3["eccentricity_ratio"]["max"].as_f64().unwrap(), 8e-16);
     }
     let films = |e: &serde_json::Value| -> Vec<f64> { e["min_films"].as_array().unwrap().iter().map(|f| f["h_min_m"].as_f64().unwrap()).collect() };
     for (x, y) in films(e2).iter().zip(films(e3)) {
-        close("minimum film", *x, y, 1e-7);
+        close("minimum film", *x, y, 8e-13);
     }
-    close("friction power", e2["power_loss_total_w"].as_f64().unwrap(), e3["power_loss_total_w"].as_f64().unwrap(), 1e-7);
+    close("friction power", e2["power_loss_total_w"].as_f64().unwrap(), e3["power_loss_total_w"].as_f64().unwrap(), 2e-15);
 }
 
 /// The E6 with both parts beyond the thesis (`scenarios/e6_1800rpm_big_end_ring_pack.toml`:
