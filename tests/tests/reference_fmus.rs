@@ -197,9 +197,9 @@ fn mistyped_reference_fmu_connections_are_refused() {
     }
 }
 
-/// The times at which `ball.v` turns from falling to rising (the bounces), by result row.
-fn bounce_times(t: &Table) -> Vec<f64> {
-    let (time, v) = (t.col("time"), t.col("ball.v"));
+/// The times at which the column `v` turns from falling to rising (the bounces), by result row.
+fn bounce_times_of(t: &Table, v: &str) -> Vec<f64> {
+    let (time, v) = (t.col("time"), t.col(v));
     (1..v.len()).filter(|&k| v[k - 1] <= 0.0 && v[k] > 0.0).map(|k| time[k]).collect()
 }
 
@@ -209,7 +209,7 @@ fn bounce_times(t: &Table) -> Vec<f64> {
 /// millisecond besides the bounces: a defect no smaller step reduces. The jumps
 /// are located to `jump_resolution` (default step / 10 = 1 ms), accepted and the
 /// extrapolation restarted there: no step is forced at `min_step`, the bounce
-/// times are those of the FMU's own 1 ms resolution (the fixed 1 ms run) to
+/// times are those of the FMU's own 1 ms resolution (fmpy's run at a fixed 1 ms step) to
 /// 1e-3 s, in at most 3x the macro steps of the fixed-step run that gives them.
 /// (The reference count is that of the 1 ms run: a 2 ms step puts some bounces
 /// 1.0 ms late, at the limit; 5 ms and 10 ms miss it.) Stepping over the jumps at
@@ -221,9 +221,13 @@ fn bouncing_ball_jumps_under_error_control_are_located_and_accepted() {
     let connections = "\n[[connection]]\nfrom = \"ball.h\"\nto = \"ft.Float64_continuous_input\"\n\n[[connection]]\nfrom = \"ball.v\"\nto = \"ft.Float64_discrete_input\"\n";
     let units = unit("ball", "BouncingBall") + &unit("ft", "Feedthrough") + connections;
     let scenario = |algorithm: &str| format!("[simulation]\nstop_time = 3.0\n\n[algorithm]\n{algorithm}\n{units}");
-    let (reference, fixed) = run_cosim(dir.path(), "fixed", &scenario("step = 1e-3"), &cache);
-    let bounces = bounce_times(&reference);
+    // The reference: fmpy's run of BouncingBall alone at a fixed 1 ms step (an
+    // independent importer; the FMU's own 1 ms internal step). Our fixed 1 ms run
+    // gives the cost to compare with.
+    let py = python();
+    let bounces = bounce_times_of(&run_fmpy(&py, dir.path(), "BouncingBall", 3.0, 1e-3), "v");
     assert_eq!(bounces.len(), 11, "{bounces:?}");
+    let (_, fixed) = run_cosim(dir.path(), "fixed", &scenario("step = 1e-3"), &cache);
     // The first bounce: h = 1 m falling at g = 9.81 m/s^2 reaches 0 after
     // sqrt(2 / 9.81) = 0.4515 s, seen at the next millisecond of the FMU's
     // explicit Euler (which lands a little later, 0.453 s).
@@ -232,7 +236,7 @@ fn bouncing_ball_jumps_under_error_control_are_located_and_accepted() {
     assert_eq!(fixed_steps, 3000);
     let (ours, sum) = run_cosim(dir.path(), "controlled", &scenario("step = 0.01\nrtol = 1e-4\nextrapolation = 2"), &cache);
     let log = &sum["log"];
-    let found = bounce_times(&ours);
+    let found = bounce_times_of(&ours, "ball.v");
     assert_eq!(found.len(), bounces.len(), "{found:?} vs {bounces:?}");
     for (a, b) in found.iter().zip(&bounces) {
         assert!((a - b).abs() <= 1e-3, "bounce at {a} s, the FMU's at {b} s");

@@ -148,6 +148,20 @@ fn after_run() -> Option<cosim::run::AfterRun> {
     }))
 }
 
+/// Print `text` to stdout; a reader that closed the pipe early (`| head`) is
+/// no failure, any other write error is exit 1.
+fn print_to_stdout(text: &str) -> ExitCode {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: cannot write to stdout: {e}");
+            ExitCode::from(1)
+        }
+    }
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -302,8 +316,12 @@ fn main() -> ExitCode {
         },
         Cmd::Inspect { fmu } => match cosim::fmi::import::read_model_description(&fmu) {
             Ok((_dir, md)) => {
+                // Written at once at the end: `cosim inspect X | head` closes the pipe early,
+                // which is no error of the inspection.
+                use std::fmt::Write as _;
+                let mut text = String::new();
                 let cs = &md.co_simulation;
-                println!(
+                let _ = writeln!(text, 
                     "{} ({}), FMI {}, GUID {}",
                     md.model_name,
                     fmu.display(),
@@ -311,10 +329,10 @@ fn main() -> ExitCode {
                     md.guid
                 );
                 if !md.description.is_empty() {
-                    println!("{}", md.description);
+                    let _ = writeln!(text, "{}", md.description);
                 }
                 if md.has_co_simulation {
-                    println!(
+                    let _ = writeln!(text, 
                         "co-simulation: modelIdentifier={} canHandleVariableCommunicationStepSize={} canGetAndSetFMUstate={} canSerializeFMUstate={} providesDirectionalDerivative={} canInterpolateInputs={} maxOutputDerivativeOrder={}",
                         cs.model_identifier,
                         cs.can_handle_variable_communication_step_size,
@@ -326,7 +344,7 @@ fn main() -> ExitCode {
                     );
                 }
                 if let Some(me) = &md.model_exchange {
-                    println!(
+                    let _ = writeln!(text, 
                         "model exchange{}: modelIdentifier={} states={} eventIndicators={} canGetAndSetFMUstate={} providesDirectionalDerivative={} completedIntegratorStepNotNeeded={}",
                         if md.has_co_simulation { " (kind = \"model-exchange\")" } else { " only (the master integrates it)" },
                         me.caps.model_identifier,
@@ -338,14 +356,14 @@ fn main() -> ExitCode {
                     );
                 }
                 for w in &md.warnings {
-                    println!("warning: {w}");
+                    let _ = writeln!(text, "warning: {w}");
                 }
-                println!(
+                let _ = writeln!(text, 
                     "{:<28} {:<20} {:<11} {:<11} {:<8} {:<14} description",
                     "name", "causality", "variability", "type", "unit", "start"
                 );
                 for v in &md.variables {
-                    println!(
+                    let _ = writeln!(text, 
                         "{:<28} {:<20} {:<11} {:<11} {:<8} {:<14} {}",
                         v.name,
                         v.causality,
@@ -356,7 +374,7 @@ fn main() -> ExitCode {
                         v.description
                     );
                 }
-                ExitCode::SUCCESS
+                print_to_stdout(&text)
             }
             Err(e) => {
                 eprintln!("error: {e}");
