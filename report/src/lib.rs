@@ -5,7 +5,9 @@
 //! column per recorded variable named `instance.variable`; `summary.json`).
 //! Output: [`EngineMetrics`] (to be merged into summary.json under `"engine"`,
 //! see [`merge_into_summary`]), `report.md` with tables and embedded plots, and
-//! the plots as PNG and SVG under `plots/`. [`compare_runs`] puts several runs
+//! the plots as PNG and SVG under `plots/`, and `report.html` (the same tables
+//! and figures as interactive plots, plus a time-series view of any column;
+//! [`html_report`] writes it for a run that is not an engine run). [`compare_runs`] puts several runs
 //! side by side (the bearing swap, design sweeps): `comparison.md`,
 //! `comparison.csv` and overlay plots; [`compare_study`] adds what a design
 //! study is read with (scatter plots, rank correlations, the best point).
@@ -24,9 +26,10 @@
 //! Code map: `table` (CSV reading), `signal` (cycle window, statistics,
 //! spectra), `run` (a loaded run), `metrics` (the numbers), `figures` (which
 //! plots, from which columns), `plot` (drawing), `markdown` (report.md),
+//! `html` (report.html),
 //! `compare` (several runs).
 //!
-//! Architecture invariant: reads results and writes only report.md, plots/,
+//! Architecture invariant: reads results and writes only report.md, report.html, plots/,
 //! comparison files and (on request) the `engine` key of summary.json; never
 //! panics on any input data.
 
@@ -34,6 +37,7 @@
 mod compare;
 mod energy;
 mod figures;
+mod html;
 mod markdown;
 mod metrics;
 mod overview;
@@ -67,7 +71,7 @@ pub struct BearingNames {
 pub struct ReportOptions {
     /// Complete cycles analysed, counted back from the last one recorded (default 2).
     pub cycles: usize,
-    /// Draw plots (PNG and SVG). Off: metrics and report.md only.
+    /// Draw plots (PNG and SVG, and report.html). Off: metrics and report.md only.
     pub plots: bool,
     /// Instance names (defaults: the E6 scenario's).
     pub crank: String,
@@ -151,7 +155,8 @@ fn write(path: &Path, text: &str) -> Result<(), ReportError> {
 }
 
 /// Analyses `run_dir/results.csv`, writes `run_dir/report.md` and (with
-/// `opts.plots`) `run_dir/plots/*.png|svg`, and returns the metrics.
+/// `opts.plots`) `run_dir/plots/*.png|svg` and `run_dir/report.html`, and
+/// returns the metrics.
 pub fn engine_report(run_dir: &Path, opts: &ReportOptions) -> Result<EngineMetrics, ReportError> {
     let run = run::Run::load(run_dir, opts)?;
     let with_big_end = with_big_end_if_present(&run, opts);
@@ -184,7 +189,21 @@ pub fn engine_report(run_dir: &Path, opts: &ReportOptions) -> Result<EngineMetri
         .unwrap_or_else(|| run_dir.display().to_string());
     let text = markdown::report(&title, &run, &m, &planned, &drawn);
     write(&run_dir.join("report.md"), &text)?;
+    // The page shows the figures report.md shows, from the same data.
+    if opts.plots {
+        let figures: Vec<&plot::Figure> = planned.iter().map(|p| &p.figure).collect();
+        if let Err(msg) = html::write_report(run_dir, Some((&text, &figures))) {
+            m.warnings.push(format!("report.html: {msg}"));
+        }
+    }
     Ok(m)
+}
+
+/// Writes `run_dir/report.html` for a run that is not an engine run: the
+/// time-series view of every recorded variable (an engine run gets its page
+/// from [`engine_report`]). Returns the path written.
+pub fn html_report(run_dir: &Path) -> Result<PathBuf, String> {
+    html::write_report(run_dir, None)
 }
 
 /// Inserts `metrics` into `run_dir/summary.json` under `"engine"` (creates the

@@ -50,7 +50,7 @@ pub fn time_series_overview(run_dir: &Path) -> Result<Vec<PathBuf>, String> {
 }
 
 /// The units of the recorded columns from `summary.json` (empty when absent).
-fn column_units(run_dir: &Path) -> Vec<String> {
+pub(crate) fn column_units(run_dir: &Path) -> Vec<String> {
     let Ok(text) = std::fs::read_to_string(run_dir.join("summary.json")) else { return Vec::new() };
     let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else { return Vec::new() };
     v["results"]["units"].as_array().map(|a| a.iter().map(|u| u.as_str().unwrap_or("").to_string()).collect()).unwrap_or_default()

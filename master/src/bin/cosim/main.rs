@@ -120,9 +120,11 @@ fn load_with(scenario: &Path, sidecar: Option<&Path>, set: &[String], stop: Opti
 }
 
 /// After a run: every run gets `plots/timeseries.png|svg` (each recorded
-/// variable against time); an engine run (one that records `crank.theta`)
-/// also gets the tribologist's report (`report.md`, the engine figures in
-/// `plots/`, and the `engine` section of `summary.json`) from `engine-report`.
+/// variable against time) and `report.html` (its time-series view); an engine
+/// run (one that records `crank.theta`) also gets the tribologist's report
+/// (`report.md`, the engine figures in `plots/`, the `engine` section of
+/// `summary.json`, and `report.html` with the report's tables and figures) from
+/// `engine-report`.
 fn after_run() -> Option<cosim::run::AfterRun> {
     Some(Box::new(|dir: &std::path::Path, _summary: &serde_json::Value| {
         use std::io::BufRead;
@@ -134,7 +136,8 @@ fn after_run() -> Option<cosim::run::AfterRun> {
         // A run that failed before its first samples has nothing to plot: say so, go on.
         let overview = engine_report::time_series_overview(dir).map(|_| ()).map_err(|e| format!("time-series plots: {e}"));
         if !header.split(',').any(|c| c.trim() == "crank.theta") {
-            return overview;
+            let html = engine_report::html_report(dir).map(|_| ()).map_err(|e| format!("report.html: {e}"));
+            return overview.and(html);
         }
         let opts = engine_report::ReportOptions::default();
         let metrics = engine_report::engine_report(dir, &opts).map_err(|e| format!("engine report: {e}"))?;
