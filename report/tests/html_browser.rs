@@ -14,18 +14,21 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn chromium() -> PathBuf {
+    const HOW: &str = "install it (`apt-get install -y chromium`) or set COSIM_CHROMIUM to a Chromium or Chrome binary";
     if let Some(p) = std::env::var_os("COSIM_CHROMIUM") {
-        return PathBuf::from(p);
+        let p = PathBuf::from(p);
+        assert!(p.is_file(), "COSIM_CHROMIUM={} is not a file: {HOW}", p.display());
+        return p;
     }
-    for name in ["chromium", "chromium-browser", "google-chrome"] {
-        if let Ok(out) = Command::new("sh").arg("-c").arg(format!("command -v {name}")).output() {
-            let p = String::from_utf8_lossy(&out.stdout).trim().to_string();
-            if out.status.success() && !p.is_empty() {
-                return PathBuf::from(p);
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    for dir in std::env::split_paths(&path) {
+        for name in ["chromium", "chromium-browser", "google-chrome"] {
+            if dir.join(name).is_file() {
+                return dir.join(name);
             }
         }
     }
-    panic!("headless Chromium is needed for the report.html tests and was not found: install it (`apt-get install -y chromium`) or set COSIM_CHROMIUM to a Chromium or Chrome binary");
+    panic!("headless Chromium is needed for the report.html tests and was not found on PATH: {HOW}");
 }
 
 fn chromium_args(profile: &Path) -> Vec<String> {
@@ -60,23 +63,23 @@ fn dump_dom(page: &Path) -> (String, String) {
     (String::from_utf8_lossy(&out.stdout).into_owned(), String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
-/// Pixels of the screenshot of `url` (1200 x 2000) within 40 (per channel) of
+/// Pixels of the screenshot of `url` (1200 x `height`) within 40 (per channel) of
 /// the palette's first colour (31, 119, 180), the first line of every plot;
 /// text, tables and the shading are grey or black.
-fn line_pixels(url: &str) -> usize {
+fn line_pixels(url: &str, height: u32) -> usize {
     let profile = tempfile::tempdir().unwrap();
     let shot = profile.path().join("shot.png");
     let out = Command::new(chromium())
         .args(chromium_args(profile.path()))
         .arg(format!("--screenshot={}", shot.display()))
-        .arg("--window-size=1200,2000")
+        .arg(format!("--window-size=1200,{height}"))
         .arg(url)
         .output()
         .expect("start chromium");
     assert!(out.status.success() && shot.exists(), "chromium --screenshot failed: {}", String::from_utf8_lossy(&out.stderr));
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&shot).unwrap()));
     let mut reader = decoder.read_info().unwrap();
-    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let mut buf = vec![0; reader.output_buffer_size()];
     let info = reader.next_frame(&mut buf).unwrap();
     let channels = info.color_type.samples();
     assert!(channels >= 3, "screenshot is not RGB: {:?}", info.color_type);
@@ -97,28 +100,26 @@ fn console_errors(log: &str) -> Vec<&str> {
 }
 
 /// An engine run: 1800 rpm, every 1 deg from -360 to 1080 deg (two cycles), gas
-/// pressure, gas force, crank speed, a front bearing orbit and load, and power
-/// losses (the friction power bar chart).
+/// pressure, gas force, crank speed, a front bearing orbit and load (no power
+/// losses: the bar chart's first bar has the colour the screenshot counts).
 fn write_engine_run(dir: &Path) {
     std::fs::create_dir_all(dir).unwrap();
     let w0 = 60.0 * PI;
-    let mut csv = String::from("time,crank.theta,crank.omega,combustion.p_gas,combustion.f_gas,crank.mb1_x,crank.mb1_y,bearing_front.fx,bearing_front.fy,bearing_front.power_loss,skirt.power_loss\n");
+    let mut csv = String::from("time,crank.theta,crank.omega,combustion.p_gas,combustion.f_gas,crank.mb1_x,crank.mb1_y,bearing_front.fx,bearing_front.fy\n");
     for k in 0..=1440 {
         let phi = (k as f64 - 360.0).to_radians();
         let t = (phi + 2.0 * PI) / w0;
         let bump = (-(phi.to_degrees().rem_euclid(720.0) - 370.0).powi(2) / 400.0).exp();
         let _ = writeln!(
             csv,
-            "{t},{phi},{},{},{},{},{},{},{},{},{}",
+            "{t},{phi},{},{},{},{},{},{},{}",
             w0 + 2.0 * (phi / 2.0).cos(),
             1e5 + 5e6 * bump,
             4e4 * bump,
             10e-6 * phi.cos(),
             10e-6 * phi.sin(),
             300.0 * phi.cos(),
-            -500.0 - 6000.0 * bump,
-            50.0 + 20.0 * phi.cos(),
-            30.0
+            -500.0 - 6000.0 * bump
         );
     }
     std::fs::write(dir.join("results.csv"), csv).unwrap();
@@ -144,17 +145,16 @@ fn engine_run_page_draws_every_plot_without_errors() {
     assert_eq!(attr(&dom, "data-report-error"), None, "script error; console:\n{log}");
     assert!(console_errors(&log).is_empty(), "console output:\n{}", console_errors(&log).join("\n"));
     // Plots: one per non-empty panel of the figures except bar charts (tables),
-    // plus the four preselected time series. Gas (2 panels), bearing loads (1),
-    // orbit (1), crank speed orders (1) here: counted from the data in the page.
+    // plus the four preselected time series; each is a uPlot canvas.
     let drawn: usize = attr(&dom, "data-plots-drawn").unwrap_or_else(|| panic!("plots not drawn; console:\n{log}")).parse().unwrap();
     let canvases = dom.matches("<canvas").count();
     assert_eq!(drawn, canvases, "every plot drawn once");
     assert!(drawn >= 4 + 4, "{drawn} plots");
-    // The gas figure's panels, in view at its anchor, show their lines: measured
-    // about 5,000 line pixels; an empty page or plots without lines have none.
-    let url = format!("file://{}#fig-gas", page.display());
-    let px = line_pixels(&url);
-    assert!(px > 1500, "{px} line pixels in the screenshot of {url}");
+    // The top 6000 px (tables, then the figures) show the plots' lines: measured
+    // 6,194 line pixels; an empty page or plots without lines have none.
+    let url = format!("file://{}", page.display());
+    let px = line_pixels(&url, 6000);
+    assert!(px > 2000, "{px} line pixels in the screenshot of {url}");
 }
 
 #[test]
@@ -179,6 +179,7 @@ fn any_run_gets_a_page_with_its_time_series() {
     // Three columns, all preselected: three plots.
     assert_eq!(attr(&dom, "data-plots-drawn").as_deref(), Some("3"), "console:\n{log}");
     assert_eq!(dom.matches("<option").count(), 3);
-    let px = line_pixels(&format!("file://{}", page.display()));
-    assert!(px > 1500, "{px} line pixels");
+    let px = line_pixels(&format!("file://{}", page.display()), 2000);
+    // Measured 5,240 line pixels (three panels).
+    assert!(px > 1700, "{px} line pixels");
 }
