@@ -670,7 +670,7 @@ fn a_failed_run_into_an_old_folder_leaves_nothing_of_the_earlier_success() {
     let ok = write(d.path(), "ok.toml", &oscillator(0.5, "step = 0.01", "", "", "interval = 0.01"));
     expect(&["run", &ok, "--out", out.to_str().unwrap()], 0, "completed");
     let manifest = std::fs::read_to_string(out.join("cosim-files.txt")).unwrap();
-    for f in ["results.csv", "summary.json", "plots/timeseries.png"] {
+    for f in ["results.csv", "summary.json", "plots/timeseries.png", "report.html"] {
         assert!(manifest.lines().any(|l| l == f), "{f} not in the manifest:\n{manifest}");
     }
     // An engine figure of the earlier run that the failing one will not redraw.
