@@ -206,7 +206,7 @@ fn the_default_solver_meets_its_tolerance_at_cvodes_cost_on_a_lag_with_a_step() 
     // event), M = 1, B = 10, F = 10: v = (F / B) (1 - exp(-(B / M) (t - 0.1))) after
     // the step (closed form), scale F / B = 1. Communication every 1 ms, 0..1 s.
     let dir = tempfile::tempdir().unwrap();
-    let lag = c_me_fmu(dir.path(), "lag_me");
+    let lag = e2e_tests::c_fmu(dir.path(), "lag_me");
     let exact = |t: f64| if t < 0.1 { 0.0 } else { 1.0 - (-10.0 * (t - 0.1)).exp() };
     // (rtol, measured error in rtol, fmpy CVode's right-hand sides measured; the
     // bound on ours is twice CVode's count of this run). Measured: ours 2.2 and
@@ -342,32 +342,9 @@ fn bad_me_settings_are_exit_2_with_file_and_line() {
     assert!(err.contains("kind, solver, rtol and atol have no SSP 1.0 element"), "{err}");
 }
 
-/// The model-exchange FMU of `tests/data/<name>` (`<name>.c` and its
-/// `modelDescription.xml`; C, compiled here with `cc`) as an unpacked folder.
-fn c_me_fmu(dir: &Path, name: &str) -> PathBuf {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
-    let src = data.join(name);
-    let fmu = dir.join(name);
-    let bin = fmu.join("binaries/linux64");
-    std::fs::create_dir_all(&bin).unwrap();
-    std::fs::copy(src.join("modelDescription.xml"), fmu.join("modelDescription.xml")).unwrap();
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let out = Command::new(&cc)
-        .args(["-shared", "-fPIC", "-O1", "-I"])
-        .arg(&data)
-        .arg("-o")
-        .arg(bin.join(format!("{name}.so")))
-        .arg(src.join(format!("{name}.c")))
-        .arg("-lm")
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run the C compiler `{cc}`: {e}"));
-    assert!(out.status.success(), "{cc} failed: {}", String::from_utf8_lossy(&out.stderr));
-    fmu
-}
-
 /// The failing model-exchange FMU of `tests/data/bad_me`.
 fn bad_me_fmu(dir: &Path) -> PathBuf {
-    c_me_fmu(dir, "bad_me")
+    e2e_tests::c_fmu(dir, "bad_me")
 }
 
 #[test]
@@ -408,7 +385,7 @@ fn a_bad_me_fmu_fails_the_run_with_partial_results_naming_the_unit() {
 fn a_model_exchange_force_unit_serves_the_interface_jacobian_coupling() {
     let dir = tempfile::tempdir().unwrap();
     // tests/data/osc_me: mass 2 of the oscillator as a model-exchange FMU with exact directional derivatives.
-    let me = c_me_fmu(dir.path(), "osc_me");
+    let me = e2e_tests::c_fmu(dir.path(), "osc_me");
     let a = 0.01;
     let h = 2e-2;
     let scenario = |coupled: bool| {
