@@ -18,7 +18,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Run a scenario; writes DIR/results.csv, DIR/summary.json and DIR/plots/.
+    /// Run a scenario (TOML, SSP archive or .ssd); writes DIR/results.csv, DIR/summary.json, DIR/report.html and DIR/plots/ (an engine run also DIR/report.md).
     Run {
         scenario: PathBuf,
         /// Output folder (default: results/<scenario name>).
