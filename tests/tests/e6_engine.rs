@@ -324,7 +324,6 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
         let w = c["indicated_work_j"].as_f64().unwrap();
         // Hand estimate: 37.1 N m x 4 pi = 466 J per cycle (the calibration target).
         assert!((w / (37.1 * 4.0 * std::f64::consts::PI) - 1.0).abs() < 5e-3, "indicated work {w} J");
-        eprintln!("energy residual {} J of {w} J", c["residual_j"]);
     assert!(c["residual_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
         assert!(c["kinetic_energy_change_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
     }
@@ -799,7 +798,6 @@ fn the_big_end_and_the_three_ring_pack_run_together() {
     eprintln!("{}", serde_json::to_string_pretty(&e["power_loss"]).unwrap());
     let c = &e["energy"]["cycles"][0];
     let w = c["indicated_work_j"].as_f64().unwrap();
-    eprintln!("energy residual {} J of {w} J", c["residual_j"]);
     assert!(c["residual_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
     let shares: Vec<(String, f64, f64)> = e["power_loss"]
         .as_array()
