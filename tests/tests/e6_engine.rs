@@ -324,7 +324,7 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
         let w = c["indicated_work_j"].as_f64().unwrap();
         // Hand estimate: 37.1 N m x 4 pi = 466 J per cycle (the calibration target).
         assert!((w / (37.1 * 4.0 * std::f64::consts::PI) - 1.0).abs() < 5e-3, "indicated work {w} J");
-    assert!(c["residual_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
+        assert!(c["residual_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
         assert!(c["kinetic_energy_change_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
     }
     assert!(e["warnings"].as_array().unwrap().is_empty(), "{}", e["warnings"]);
