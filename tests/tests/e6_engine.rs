@@ -75,13 +75,15 @@ fn one_cycle_of_the_e6_engine_is_finite_and_in_the_thesis_ranges() {
     // Gas force: about 15 kN peak near TDC of the power stroke (docs/model.md section 2).
     let f_gas = max_abs(&t, "combustion.f_gas");
     assert!((12e3..18e3).contains(&f_gas), "peak gas force {f_gas}");
-    // Main bearings: the thesis reports peaks of about 6000 N (front) and 7500 N
-    // (flywheel end), eccentricity ratio 0.09-0.6; accept the same order of magnitude.
-    for b in ["bearing_front", "bearing_rear"] {
+    // Main bearings against the thesis (ch. 7): peaks of about 6000 N (front) and
+    // 7500 N (flywheel end), eccentricity ratios within 0.09-0.6. Measured on this
+    // one unsettled cycle: 5822 N (-3.0 %) and 7997 N (+6.6 %), eccentricities
+    // 0.43 and 0.50; the bounds are 3x those deviations.
+    for (b, thesis, rel) in [("bearing_front", 6000.0, 0.09), ("bearing_rear", 7500.0, 0.2)] {
         let peak = t.col(&format!("{b}.fx")).iter().zip(t.col(&format!("{b}.fy"))).map(|(x, y)| x.hypot(y)).fold(0.0, f64::max);
-        assert!((2e3..2e4).contains(&peak), "{b} peak load {peak}");
+        assert!((peak / thesis - 1.0).abs() < rel, "{b} peak load {peak} N, thesis about {thesis} N");
         let eps = t.col(&format!("{b}.eccentricity_ratio")).iter().cloned().fold(0.0, f64::max);
-        assert!(eps > 0.05 && eps < 0.95, "{b} max eccentricity ratio {eps}");
+        assert!(eps > 0.09 && eps < 0.6, "{b} max eccentricity ratio {eps}, thesis 0.09-0.6");
     }
     // The crank speed stays near 1800 rpm (the dynamometer holds it).
     for w in t.col("crank.omega") {
