@@ -504,19 +504,13 @@ fn the_big_end_run_carries_the_rod_force_and_gives_the_readme_table() {
     let r = coupled_run("e6_1800rpm_big_end.toml", &[]);
     assert_eq!(r.e()["bearings"][2]["instance"], "bearing_big_end", "{}", r.e()["bearings"]);
     let (t, rows, deg) = r.last_cycle();
-    // the bearing's load is the rod force at the crank pin (the crank train's recovered
-    // force, in the rod frame) at three crank angles: firing, mid-stroke, exhaust
-    for a in [13.5, 90.0, 280.0] {
-        for (be, rod) in [("bearing_big_end.fx", "crank.crankpin_fx_rod"), ("bearing_big_end.fy", "crank.crankpin_fy_rod")] {
-            let (f, g) = (at_angle(&t, &rows, &deg, be, a), at_angle(&t, &rows, &deg, rod, a));
-            assert!((f - g).abs() < 1e-6 * 1e4, "{a} deg: {be} {f} vs {rod} {g}");
-        }
-    }
     // hand estimates (README): at the gas-exchange TDC the load is pure inertia, the
     // reciprocating mass (piston + rod share a/L) r w^2 (1 + lambda) plus the rod's rotating
     // share r w^2: 5461 N at 188.5 rad/s (a two-mass rod: within 2 %); at firing the peak
     // gas force less that inertia, 14.62 - 5.46 = 9.16 kN (the peak, 13.8 deg ATDC, where
-    // the inertia is smaller: within 5 %)
+    // the inertia is smaller: within 5 %). Measured: -1.1 % and +2.5 %. (The bearing's
+    // load equal to the crank train's recovered rod force is no check: the same solve
+    // gives both.)
     let load = |a: f64| at_angle(&t, &rows, &deg, "bearing_big_end.fx", a).hypot(at_angle(&t, &rows, &deg, "bearing_big_end.fy", a));
     assert!((load(358.0) / 5461.0 - 1.0).abs() < 0.02, "gas-exchange TDC load {}", load(358.0));
     let peak = r.bearing(2, "peak_load_n", "value");
