@@ -317,7 +317,7 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
     let (s, e) = (&r.summary, r.e());
     eprintln!("{}", serde_json::to_string_pretty(e).unwrap());
     // Energy balance of each recorded cycle: indicated work = conjunction losses +
-    // dynamometer + dKE + dPE to 0.1 % (conservation of energy; the crank train
+    // dynamometer + dKE + dPE to 5.7e-6 (conservation of energy; the crank train
     // integrates every input's power on its own steps), and periodic: |dKE| below
     // 0.1 % of the indicated work.
     let cycles = e["energy"]["cycles"].as_array().unwrap();
@@ -326,7 +326,9 @@ fn the_shipped_coupled_run_is_periodic_closes_its_energy_balance_and_matches_the
         let w = c["indicated_work_j"].as_f64().unwrap();
         // Hand estimate: 37.1 N m x 4 pi = 466 J per cycle (the calibration target).
         assert!((w / (37.1 * 4.0 * std::f64::consts::PI) - 1.0).abs() < 5e-3, "indicated work {w} J");
-        assert!(c["residual_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
+        // Energy residual of each recorded cycle: measured 6.5e-4 and 8.8e-4 J of 466.4 J
+        // (1.9e-6 of the indicated work); bound 3x that.
+        assert!(c["residual_j"].as_f64().unwrap().abs() < 5.7e-6 * w, "{c}");
         assert!(c["kinetic_energy_change_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
     }
     assert!(e["warnings"].as_array().unwrap().is_empty(), "{}", e["warnings"]);
@@ -773,7 +775,7 @@ fn the_coupled_engine_with_every_unit_fmi3_equals_the_fmi2_run() {
 
 /// The E6 with both parts beyond the thesis (`scenarios/e6_1800rpm_big_end_ring_pack.toml`:
 /// the floating big end on its bearing and the three-ring pack), one unsettled
-/// cycle: it runs; the energy balance of the cycle closes to 0.1 % of the
+/// cycle: it runs; the energy balance of the cycle closes to 3.2e-6 of the
 /// indicated work (conservation of energy: the big end's and every ring's
 /// losses are in the crank train's work integrals); the friction power is
 /// shared by the three bearings, the skirt and the pack, the report's mean
@@ -794,7 +796,8 @@ fn the_big_end_and_the_three_ring_pack_run_together() {
     eprintln!("{}", serde_json::to_string_pretty(&e["power_loss"]).unwrap());
     let c = &e["energy"]["cycles"][0];
     let w = c["indicated_work_j"].as_f64().unwrap();
-    assert!(c["residual_j"].as_f64().unwrap().abs() < 1e-3 * w, "{c}");
+    // Measured: 5.0e-4 J of 466.6 J (1.07e-6 of the indicated work); bound 3x that.
+    assert!(c["residual_j"].as_f64().unwrap().abs() < 3.2e-6 * w, "{c}");
     let shares: Vec<(String, f64, f64)> = e["power_loss"]
         .as_array()
         .unwrap()
