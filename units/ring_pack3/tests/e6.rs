@@ -80,7 +80,8 @@ fn e6_with_the_three_ring_pack() {
     let delta = |c: &str| t.col(c)[b] - t.col(c)[a];
     // Mass balance of the recorded cycle (the unit's integrated masses).
     let (m_in, m_out, held) = (delta("ring.mass_in"), delta("ring.mass_blowby"), delta("ring.gas_mass"));
-    assert!(m_in > 0.0 && ((m_in - m_out - held) / m_in).abs() < 1e-6, "in {m_in} out {m_out} held {held}");
+    // Measured: 5.7e-9 of the gas in (the implicit gas step's tolerance); bound 3x that.
+    assert!(m_in > 0.0 && ((m_in - m_out - held) / m_in).abs() < 1.7e-8, "in {m_in} out {m_out} held {held}");
     // Blow-by against the hand estimate: Cd A psi* / sqrt(R T) x mean((p_gas - p_cc)+)
     // = 0.7 x 1e-7 x 0.684731 / 338.851 x ~4.5e5 Pa ~ 6.4e-5 kg/s (README).
     let flux = 0.7 * 1e-7 * 0.684_731 / (287.05f64 * 400.0).sqrt();
