@@ -222,6 +222,24 @@ fn the_default_solver_meets_its_tolerance_at_cvodes_cost_on_a_lag_with_a_step() 
     }
 }
 
+/// The solver steps past communication points (CVODE's CV_NORMAL), but never
+/// past the stop time the FMU was told: the lag with `strict_stop` refuses
+/// `fmi2SetTime` after it, as FMI 2.0.4 allows. Before the bound the run failed
+/// there (seen); fmpy's CVode fails on the same FMU.
+#[test]
+fn the_solver_never_evaluates_an_fmu_after_its_announced_stop_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let lag = e2e_tests::c_fmu(dir.path(), "lag_me");
+    for (stop, h) in [(1.0, 1e-3), (0.95, 0.1)] {
+        let extra = "kind = \"model-exchange\"\nrtol = 1e-8\natol = 1e-8\n[unit.parameters]\nstrict_stop = true";
+        let (r, _) = ok_run(dir.path(), &format!("strict{stop}"), &(header(stop, h) + &unit("u", &lag, extra)));
+        let (t, v) = (r.col("time"), r.col("u.v"));
+        let exact = 1.0 - (-10.0 * (stop - 0.1)).exp();
+        // Measured: within 2 rtol of the closed form at the stop time.
+        assert!((t[t.len() - 1] - stop).abs() < 1e-12 && (v[v.len() - 1] - exact).abs() < 6e-8, "t = {}, v = {} (closed form {exact})", t[t.len() - 1], v[v.len() - 1]);
+    }
+}
+
 #[test]
 fn dahlquist_meets_its_tolerance_and_van_der_pol_matches_fmpy_cvode() {
     let dir = tempfile::tempdir().unwrap();

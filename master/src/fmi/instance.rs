@@ -571,6 +571,9 @@ impl Instance {
             l.experiment = (tolerance, start, stop);
             return Ok(());
         }
+        if let Some((w, _)) = self.me_parts() {
+            w.stop_time = stop;
+        }
         let call = "fmi2SetupExperiment";
         let setup = self.f2(call)?.setup_experiment;
         let s = remote_or_local!(self, call, Request::SetupExperiment { tolerance, start, stop }, |l| {

@@ -99,6 +99,9 @@ pub(super) struct MeUnit {
     saved: Vec<Option<Snapshot>>,
     /// The solver's counters over the run.
     pub(super) stats: Stats,
+    /// The stop time the FMU was told (`fmi2SetupExperiment`): the solver never
+    /// evaluates it after that time.
+    pub(super) stop_time: Option<f64>,
 }
 
 /// What the calls need of the owning instance.
@@ -160,6 +163,7 @@ impl MeUnit {
             derivatives: Vec::new(),
             saved: Vec::new(),
             stats: Stats::default(),
+            stop_time: None,
         })
     }
 
@@ -288,13 +292,14 @@ impl MeUnit {
             // Nominals as of now (an event may have changed them).
             let tol = Tolerances { rtol: self.settings.rtol, atol: self.settings.atol, nominals: self.now.nominals.clone() };
             let (mut hh, mut st, method) = (self.now.h_hint, self.stats, self.settings.method);
-            // Past the point only when nothing happens there: no time event, no inputs.
-            let free = !time_event && self.inputs.is_empty();
+            // Past the point only when nothing happens there (no time event, no
+            // inputs), and never past the stop time the FMU was told.
+            let past = (!time_event && self.inputs.is_empty()).then_some(self.stop_time.unwrap_or(f64::INFINITY));
             let mut history = std::mem::take(&mut self.now.history);
             let (r, terminate) = {
                 let mut ode = FmuOde { unit: self, ctx, inputs: &inputs, terminate: false };
                 let tol_t = EVENT_TOLERANCE * stop_at.abs().max(1.0);
-                let r = me::integrate(&mut ode, method, &tol, tc, stop_at, &mut x, &z0, tol_t, &mut hh, &mut st, &mut history, free);
+                let r = me::integrate(&mut ode, method, &tol, tc, stop_at, &mut x, &z0, tol_t, &mut hh, &mut st, &mut history, past);
                 (r, ode.terminate)
             };
             self.now.history = history;

@@ -247,10 +247,12 @@ fn initial_step<O: Ode>(
 ///
 /// `bdf` goes on from `history` when that solver's last step covers `t0` (and
 /// `x` is its value there), else it restarts at order 1; it leaves its solver in
-/// `history` when it reached `t1`, and clears it at an event. With `free` it
-/// steps past `t1` and the state at `t1` is its dense output (CVODE's
-/// `CV_NORMAL`, as fmpy runs it), else it lands on `t1` (CVODE's stop time: for
-/// time events and inputs that change at `t1`). `rk45` restarts at every call and
+/// `history` when it reached `t1`, and clears it at an event. With `past =
+/// Some(limit)` it may step past `t1`, never past `limit` (`f64::INFINITY`: no
+/// limit), and the state at `t1` is its dense output (CVODE's `CV_NORMAL`, as
+/// fmpy runs it; `limit` is CVODE's stop time: an FMU told the run's stop time
+/// is never evaluated after it); with `None` it lands on `t1` (for time events
+/// and inputs that change at `t1`). `rk45` restarts at every call and
 /// always lands on `t1`.
 #[allow(clippy::too_many_arguments)]
 pub fn integrate<O: Ode>(
@@ -265,7 +267,7 @@ pub fn integrate<O: Ode>(
     h_hint: &mut f64,
     stats: &mut Stats,
     history: &mut History,
-    free: bool,
+    past: Option<f64>,
 ) -> Result<(f64, Stop), SolveError<O::Error>> {
     if t1 <= t0 {
         return Ok((t0, Stop::Reached));
@@ -279,7 +281,7 @@ pub fn integrate<O: Ode>(
             history.clear();
             let start = Start { t: t0, x: &x0, tol, hint: *h_hint, span: t1 - t0 };
             let mut s = dopri::Dopri::start(ode, &start, stats)?;
-            let r = run(ode, &mut s, t0, t1, false, x, z0, event_tol, stats);
+            let r = run(ode, &mut s, t0, t1, None, x, z0, event_tol, stats);
             *h_hint = s.h();
             r
         }
@@ -288,7 +290,7 @@ pub fn integrate<O: Ode>(
                 Some(b) if b.continues_at(t0, tol) => b,
                 _ => bdf::Bdf::start(ode, &Start { t: t0, x: &x0, tol, hint: 0.0, span: t1 - t0 }, stats)?,
             };
-            let r = run(ode, &mut s, t0, t1, free, x, z0, event_tol, stats)?;
+            let r = run(ode, &mut s, t0, t1, past, x, z0, event_tol, stats)?;
             *h_hint = s.h();
             if matches!(r.1, Stop::Reached) {
                 history.0 = Some(s);
@@ -312,7 +314,7 @@ fn run<O: Ode, S: Stepper>(
     s: &mut S,
     t0: f64,
     t1: f64,
-    free: bool,
+    past: Option<f64>,
     x: &mut [f64],
     z0: &[f64],
     event_tol: f64,
@@ -320,7 +322,11 @@ fn run<O: Ode, S: Stepper>(
 ) -> Result<(f64, Stop), SolveError<O::Error>> {
     let nz = z0.len();
     let mut z = vec![0.0; nz];
-    let stop = if free { None } else { Some(t1) };
+    let stop = match past {
+        None => Some(t1),
+        Some(limit) if limit.is_finite() => Some(limit.max(t1)),
+        Some(_) => None,
+    };
     // The step in hand ends past t0: its completed_step was called in the span before.
     let mut in_hand = s.t() > t0;
     loop {
@@ -488,7 +494,7 @@ mod tests {
                 let mut ode = Decay { k: 1.0, level: -1.0, rhs_calls: 0 };
                 let mut x = [1.0];
                 let (mut h, mut st) = (0.0, Stats::default());
-                let (t, stop) = integrate(&mut ode, m, &tol(rtol, rtol * 1e-3, 1), 0.0, 5.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), false).unwrap();
+                let (t, stop) = integrate(&mut ode, m, &tol(rtol, rtol * 1e-3, 1), 0.0, 5.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), None).unwrap();
                 assert_eq!((t, stop), (5.0, Stop::Reached));
                 let exact = (-5.0f64).exp();
                 let rel = (x[0] - exact).abs() / exact;
@@ -515,13 +521,13 @@ mod tests {
         let t = tol(rtol, rtol, 1);
         let mut one = Decay { k: 1.0, level: -1.0, rhs_calls: 0 };
         let (mut x1, mut h, mut st, mut hist) = ([1.0], 0.0, Stats::default(), History::default());
-        integrate(&mut one, Method::Bdf, &t, 0.0, 1.0, &mut x1, &[], 0.0, &mut h, &mut st, &mut hist, true).unwrap();
+        integrate(&mut one, Method::Bdf, &t, 0.0, 1.0, &mut x1, &[], 0.0, &mut h, &mut st, &mut hist, Some(f64::INFINITY)).unwrap();
         let mut spans = Decay { k: 1.0, level: -1.0, rhs_calls: 0 };
         let (mut x, mut hist, mut st2) = ([1.0], History::default(), Stats::default());
         let mut worst = 0.0f64;
         for k in 0..10 {
             let (t0, t1) = (k as f64 * 0.1, (k + 1) as f64 * 0.1);
-            let (tr, stop) = integrate(&mut spans, Method::Bdf, &t, t0, t1, &mut x, &[], 0.0, &mut h, &mut st2, &mut hist, true).unwrap();
+            let (tr, stop) = integrate(&mut spans, Method::Bdf, &t, t0, t1, &mut x, &[], 0.0, &mut h, &mut st2, &mut hist, Some(f64::INFINITY)).unwrap();
             assert_eq!((tr, stop), (t1, Stop::Reached));
             worst = worst.max((x[0] - (-t1).exp()).abs() / rtol);
         }
@@ -535,7 +541,7 @@ mod tests {
         let mut found = None;
         for k in 0..10 {
             let (t0, t1) = (k as f64 * 0.1, (k + 1) as f64 * 0.1);
-            let (tr, stop) = integrate(&mut ev, Method::Bdf, &t, t0, t1, &mut x, &z0, 1e-12, &mut h, &mut st2, &mut hist, true).unwrap();
+            let (tr, stop) = integrate(&mut ev, Method::Bdf, &t, t0, t1, &mut x, &z0, 1e-12, &mut h, &mut st2, &mut hist, Some(f64::INFINITY)).unwrap();
             if let Stop::StateEvent { t: te, .. } = stop {
                 found = Some((k, te, x[0]));
                 break;
@@ -557,7 +563,7 @@ mod tests {
             let mut ode = Fall { g: -9.81 };
             let mut x = [1.0, 0.0];
             let (mut h, mut st) = (0.0, Stats::default());
-            let (t, stop) = integrate(&mut ode, m, &tol(1e-10, 1e-12, 2), 0.0, 1.0, &mut x, &[1.0], 1e-12, &mut h, &mut st, &mut History::default(), false).unwrap();
+            let (t, stop) = integrate(&mut ode, m, &tol(1e-10, 1e-12, 2), 0.0, 1.0, &mut x, &[1.0], 1e-12, &mut h, &mut st, &mut History::default(), None).unwrap();
             assert!(matches!(stop, Stop::StateEvent { indicator: 0, .. }), "{m:?}: {stop:?}");
             assert!(t >= exact - 1e-9 && (t - exact).abs() < 1e-8, "{m:?}: event at {t}, exact {exact}");
             assert!(x[0] <= 0.0 && x[0].abs() < 1e-7, "{m:?}: h = {} at the event", x[0]);
@@ -574,7 +580,7 @@ mod tests {
             let mut ode = VanDerPol { mu: 1000.0, rhs_calls: 0 };
             let mut x = [2.0, 0.0];
             let (mut h, mut st) = (0.0, Stats::default());
-            integrate(&mut ode, m, &tol(1e-6, 1e-6, 2), 0.0, 500.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), false).unwrap();
+            integrate(&mut ode, m, &tol(1e-6, 1e-6, 2), 0.0, 500.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), None).unwrap();
             (x, st)
         };
         let (xb, sb) = run(Method::Bdf);
@@ -598,7 +604,7 @@ mod tests {
         for m in [Method::Rk45, Method::Bdf] {
             let mut x = [0.0, 0.0];
             let (mut h, mut st) = (0.0, Stats::default());
-            let e = integrate(&mut Bad, m, &tol(1e-6, 1e-6, 2), 0.0, 1.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), false).unwrap_err();
+            let e = integrate(&mut Bad, m, &tol(1e-6, 1e-6, 2), 0.0, 1.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), None).unwrap_err();
             assert!(matches!(e, SolveError::NonFinite { state: 1, t } if t > 0.5 && t <= 1.0), "{m:?}: {e:?}");
         }
     }

@@ -4,6 +4,10 @@
  * exports `if time >= t_step then F else 0`). No directional derivatives (the
  * master differentiates). Closed form: v = 0 before t_step, then
  * v = (F / B) (1 - exp(-(B / M) (t - t_step))).
+ * With the Boolean parameter strict_stop (Boolean value reference 0) it is
+ * strict about the stop time, as FMI 2.0.4 allows (section 2.1.6): told one by
+ * fmi2SetupExperiment, it refuses fmi2SetTime after it (an importer whose solver
+ * evaluates past the stop time fails on it; fmpy's CVode does).
  * tests/tests/model_exchange.rs compiles it with cc; types in ../fmi2_me_types.h. */
 #include <stdlib.h>
 #include <string.h>
@@ -12,7 +16,7 @@
 
 /* Value references: 0 M, 1 B, 2 F, 3 t_step, 4 v, 5 der(v), 6 f. */
 enum { N_VR = 7 };
-typedef struct { double t; double v[N_VR]; } Model;
+typedef struct { double t; double v[N_VR]; int stop_defined, strict; double stop; } Model;
 #define M ((Model *)c)
 #define V (M->v)
 
@@ -30,7 +34,12 @@ fmi2Component fmi2Instantiate(fmi2String name, int type, fmi2String guid, fmi2St
     return m;
 }
 void fmi2FreeInstance(fmi2Component c) { free(c); }
-fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real t0, fmi2Boolean sd, fmi2Real t1) { M->t = t0; return 0; }
+fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean td, fmi2Real tol, fmi2Real t0, fmi2Boolean sd, fmi2Real t1) {
+    M->t = t0;
+    M->stop_defined = sd;
+    M->stop = t1;
+    return 0;
+}
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) { return 0; }
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     V[6] = M->t >= V[3] ? V[2] : 0.0;
@@ -55,10 +64,22 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     return 0;
 }
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]) { return n ? 3 : 0; }
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) { return n ? 3 : 0; }
+fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]) {
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 0) return 3;
+        v[i] = M->strict;
+    }
+    return 0;
+}
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]) { return n ? 3 : 0; }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]) { return n ? 3 : 0; }
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]) { return n ? 3 : 0; }
+fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]) {
+    for (size_t i = 0; i < n; i++) {
+        if (vr[i] != 0) return 3; /* strict_stop, the one Boolean */
+        M->strict = v[i] != 0;
+    }
+    return 0;
+}
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]) { return n ? 3 : 0; }
 fmi2Status fmi2EnterEventMode(fmi2Component c) { return 0; }
 fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *e) {
@@ -72,7 +93,11 @@ fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSet, fmi2B
     *term = 0;
     return 0;
 }
-fmi2Status fmi2SetTime(fmi2Component c, fmi2Real t) { M->t = t; return 0; }
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real t) {
+    if (M->strict && M->stop_defined && t > M->stop + 1e-12 * (M->stop > 1 ? M->stop : 1)) return 3; /* past the stop time */
+    M->t = t;
+    return 0;
+}
 fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t n) {
     if (n != 1) return 3;
     V[4] = x[0];

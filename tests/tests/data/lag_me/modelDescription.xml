@@ -11,6 +11,7 @@
     <ScalarVariable name="v" valueReference="4" causality="output" variability="continuous" initial="exact"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="der(v)" valueReference="5" causality="local" variability="continuous"><Real derivative="5"/></ScalarVariable>
     <ScalarVariable name="f" valueReference="6" causality="local" variability="discrete"><Real/></ScalarVariable>
+    <ScalarVariable name="strict_stop" valueReference="0" causality="parameter" variability="fixed" description="refuse fmi2SetTime after an announced stop time"><Boolean start="false"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
