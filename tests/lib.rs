@@ -210,19 +210,21 @@ fn fmpy_checks_of(fmu: &Path, step: f64, steps: usize, inputs: &[(&str, f64)]) {
 /// The `cosim` binary, built in release mode once per test process.
 pub fn cosim_bin() -> PathBuf {
     static BIN: OnceLock<PathBuf> = OnceLock::new();
-    BIN.get_or_init(|| {
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let target = target_dir();
-        let status = Command::new(cargo)
-            .args(["build", "--release", "-p", "cosim", "--bin", "cosim", "--target-dir"])
-            .arg(&target)
-            .current_dir(workspace())
-            .status()
-            .expect("run cargo");
-        assert!(status.success(), "building cosim failed");
-        target.join("release/cosim")
-    })
-    .clone()
+    BIN.get_or_init(|| release_bin("cosim", "cosim")).clone()
+}
+
+/// Binary `bin` of workspace package `package`, built in release mode into the target folder.
+pub fn release_bin(package: &str, bin: &str) -> PathBuf {
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let target = target_dir();
+    let status = Command::new(cargo)
+        .args(["build", "--release", "-p", package, "--bin", bin, "--target-dir"])
+        .arg(&target)
+        .current_dir(workspace())
+        .status()
+        .expect("run cargo");
+    assert!(status.success(), "building {bin} failed");
+    target.join("release").join(bin)
 }
 
 /// The shared library of the Python interpreter `python` (for LD_PRELOAD of

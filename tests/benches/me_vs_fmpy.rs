@@ -73,18 +73,6 @@ const CASES: [Case; 12] = [
     Case { params: VDP, ..case("VanDerPol", "bdf", 1000.0, 1.0, 1e-6, "x0", Exact::Cvode, 2.0) },
 ];
 
-/// The lag of `tests/tests/data/lag_me`, compiled with `cc` into an unpacked FMU in `dir`.
-fn lag_fmu(dir: &Path) -> PathBuf {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
-    let fmu = dir.join("lag_me");
-    let bin = fmu.join("binaries/linux64");
-    std::fs::create_dir_all(&bin).unwrap();
-    std::fs::copy(data.join("lag_me/modelDescription.xml"), fmu.join("modelDescription.xml")).unwrap();
-    let st = Command::new("cc").args(["-shared", "-fPIC", "-O1", "-I"]).arg(&data).arg("-o").arg(bin.join("lag_me.so")).arg(data.join("lag_me/lag_me.c")).arg("-lm").status().unwrap();
-    assert!(st.success(), "cc failed on lag_me.c");
-    fmu
-}
-
 /// fmpy's CVode run; returns the table and the wall time printed by the tool.
 fn fmpy_run(py: &Path, fmu: &Path, c: &Case, rtol: f64, out: &Path, extra: &[&str]) -> (Table, f64, String) {
     let (stop, step, rtol) = (format!("{:?}", c.stop), format!("{:?}", c.step), format!("{rtol:e}"));
@@ -111,7 +99,7 @@ fn main() {
     let dir = std::env::var_os("COSIM_REFERENCE_FMUS").map(PathBuf::from).expect("COSIM_REFERENCE_FMUS is not set (see tests/tests/model_exchange.rs)");
     let py = python();
     let tmp = tempfile::tempdir().unwrap();
-    let lag = lag_fmu(tmp.path());
+    let lag = e2e_tests::c_fmu(tmp.path(), "lag_me");
     println!("| FMU | grid s | rtol | cosim solver | cosim wall s | cosim RHS | cosim error (rtol) | CVode wall s | CVode RHS | CVode error (rtol) |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     for c in &CASES {

@@ -103,19 +103,6 @@ fn section<'a>(text: &'a str, heading: &str) -> &'a str {
 
 // ---------------------------------------------------------------- the CLI
 
-fn fmu_export_bin() -> PathBuf {
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| workspace().join("target"));
-    let status = Command::new(cargo)
-        .args(["build", "--release", "-p", "fmu-export", "--bin", "fmu-export", "--target-dir"])
-        .arg(&target)
-        .current_dir(workspace())
-        .status()
-        .expect("run cargo");
-    assert!(status.success(), "building fmu-export failed");
-    target.join("release/fmu-export")
-}
-
 fn help(bin: &Path, args: &[&str]) -> String {
     let out = Command::new(bin).args(args).arg("--help").output().expect("run --help");
     assert!(out.status.success(), "{} {args:?} --help: {}", bin.display(), String::from_utf8_lossy(&out.stderr));
@@ -175,7 +162,7 @@ fn flags(help: &str) -> Vec<String> {
 #[test]
 fn the_cli_page_holds_every_command_and_flag_the_binaries_declare() {
     let cosim_bin = e2e_tests::cosim_bin();
-    let fmu_export = fmu_export_bin();
+    let fmu_export = e2e_tests::release_bin("fmu-export", "fmu-export");
     // Every command path, found from the top-level help down.
     let mut commands: Vec<(PathBuf, &str, Vec<String>)> = Vec::new();
     let mut queue: Vec<Vec<String>> = vec![vec![]];
