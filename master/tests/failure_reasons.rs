@@ -56,16 +56,6 @@ fn zip_folder(folder: &Path, out: &Path) {
     z.finish().unwrap();
 }
 
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
-}
-
-fn summary(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
 /// The FMU's library needs `libcosim_test_dependency.so` (linked with an
 /// rpath to its folder): with it there `cosim check` passes; once it is
 /// removed, `check` and `run` are exit 2 with the loader's message (glibc's

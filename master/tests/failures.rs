@@ -13,16 +13,6 @@ fn faulty_scenario(params: &str, algorithm: &str, stop: f64) -> String {
     )
 }
 
-fn write(dir: &Path, name: &str, text: &str) -> String {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p.display().to_string()
-}
-
-fn summary(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
 fn csv_last_time(dir: &Path) -> (usize, f64) {
     let text = std::fs::read_to_string(dir.join("results.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();

@@ -52,10 +52,6 @@ fn exit_code(child: &mut Child) -> i32 {
     }
 }
 
-fn summary(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written")).unwrap()
-}
-
 /// The run's record after a signal: the summary says `interrupted` by which
 /// signal and when; results.csv has exactly the rows the summary counts, each
 /// complete (as many fields as the header), the last at the time reached.

@@ -31,10 +31,6 @@ fn write(dir: &Path, text: &str) -> String {
     p.display().to_string()
 }
 
-fn summary(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
 /// Times of the rows of `results.csv`, a repeated row dropped (a failed run
 /// writes its last communication point again when it finishes, in-process too).
 fn csv_times(dir: &Path) -> Vec<f64> {

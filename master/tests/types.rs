@@ -38,10 +38,6 @@ fn csv(dir: &Path) -> (String, Vec<String>) {
     (lines.next().unwrap(), lines.collect())
 }
 
-fn summary(dir: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
 #[test]
 fn connections_of_every_type_carry_their_values_into_results_csv() {
     let d = tempfile::tempdir().unwrap();
