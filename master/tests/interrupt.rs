@@ -16,6 +16,15 @@ fn endless(dir: &Path) -> String {
     p.display().to_string()
 }
 
+/// `test_faulty` alone to `stop` s in steps of 0.0625 s with `parameters`, written into `dir`.
+fn faulty(dir: &Path, stop: f64, parameters: &str) -> String {
+    let text = format!(
+        "[simulation]\nstop_time = {stop:?}\n\n[algorithm]\nstep = 0.0625\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\n{parameters}\n\n[output]\ninterval = 0.0625\n",
+        fmu("test_faulty")
+    );
+    write(dir, "faulty.toml", &text)
+}
+
 /// Wait until `file` exists and holds at least `lines` lines (the run is under way).
 fn wait_for_lines(file: &Path, lines: usize, child: &mut Child) {
     let t0 = Instant::now();
@@ -101,17 +110,9 @@ fn sigint_and_sigterm_end_a_run_with_its_record_and_exit_130_or_143() {
 #[test]
 fn a_slow_run_shows_its_rows_while_it_runs() {
     let d = tempfile::tempdir().unwrap();
-    let s = d.path().join("slow.toml");
-    std::fs::write(
-        &s,
-        format!(
-            "[simulation]\nstop_time = 100.0\n\n[algorithm]\nstep = 0.0625\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\nstep_delay = 0.25\n\n[output]\ninterval = 0.0625\n",
-            fmu("test_faulty")
-        ),
-    )
-    .unwrap();
+    let s = faulty(d.path(), 100.0, "step_delay = 0.25");
     let out = d.path().join("out");
-    let mut child = spawn_run(s.to_str().unwrap(), &out);
+    let mut child = spawn_run(&s, &out);
     wait_for_lines(&out.join("results.csv"), 3, &mut child);
     assert!(child.try_wait().unwrap().is_none(), "the run is still going");
     kill(&child, "TERM");
@@ -127,17 +128,9 @@ fn a_slow_run_shows_its_rows_while_it_runs() {
 #[test]
 fn a_second_sigint_ends_the_process_at_once() {
     let d = tempfile::tempdir().unwrap();
-    let s = d.path().join("hang.toml");
-    std::fs::write(
-        &s,
-        format!(
-            "[simulation]\nstop_time = 1.0\n\n[algorithm]\nstep = 0.0625\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\ncrash_time = 0.5\ncrash_kind = \"hang\"\n\n[output]\ninterval = 0.0625\n",
-            fmu("test_faulty")
-        ),
-    )
-    .unwrap();
+    let s = faulty(d.path(), 1.0, "crash_time = 0.5\ncrash_kind = \"hang\"");
     let out = d.path().join("out");
-    let mut child = spawn_run(s.to_str().unwrap(), &out);
+    let mut child = spawn_run(&s, &out);
     // results.csv is created when the run starts (its rows stay in the buffer:
     // the hang comes before the first timed flush); the hang comes after the
     // first eight steps, which take microseconds, so a second later the run is in it.
