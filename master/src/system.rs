@@ -123,7 +123,7 @@ impl ByType {
 pub struct UnitPlan {
     /// Instance name (`[[unit]] name`).
     pub name: String,
-    /// The loaded FMU (shared by the instances of one FMU).
+    /// The opened FMU (shared by the instances of one FMU; loaded in this process unless the unit is isolated).
     pub fmu: Arc<Fmu>,
     /// Parameter and start values set before initialization: value reference, variable name, value.
     pub settings: Vec<(u32, String, Value)>,
@@ -307,12 +307,6 @@ fn model_exchange_settings(u: &crate::scenario::UnitDecl, fmu: &Fmu) -> Result<O
             ));
         }
     }
-    if u.isolate {
-        return Err(format!(
-            "unit `{}`: a model-exchange unit cannot be isolated yet (isolate, timeout_s, --isolate-all): the host protocol carries co-simulation calls only",
-            u.name
-        ));
-    }
     Ok(Some(crate::fmi::me::MeSettings {
         method: u.solver.unwrap_or(crate::me::Method::Bdf),
         rtol: u.rtol.unwrap_or(1e-6),
@@ -331,17 +325,21 @@ impl System {
             message,
         };
         let mut warnings = Vec::new();
-        let mut loaded: HashMap<PathBuf, Arc<Fmu>> = HashMap::new();
+        // An isolated unit's FMU is only opened (its description read): its
+        // library is loaded in the unit's host process, never in this one.
+        let mut loaded: HashMap<(PathBuf, bool), Arc<Fmu>> = HashMap::new();
         let mut units: Vec<UnitPlan> = Vec::new();
         for u in &scenario.units {
-            let key = u.fmu.canonicalize().unwrap_or(u.fmu.clone());
+            let key = (u.fmu.canonicalize().unwrap_or(u.fmu.clone()), u.isolate);
             let fmu = match loaded.get(&key) {
                 Some(f) => f.clone(),
                 None => {
-                    let f = Fmu::load(&u.fmu)
+                    let f = if u.isolate { Fmu::open(&u.fmu) } else { Fmu::load(&u.fmu) }
                         .map_err(|e| err(Some(u.line), format!("unit `{}`: {e}", u.name)))?;
-                    for w in &f.md.warnings {
-                        warnings.push(format!("{}: {w}", u.fmu.display()));
+                    if !loaded.keys().any(|(p, _)| *p == key.0) {
+                        for w in &f.md.warnings {
+                            warnings.push(format!("{}: {w}", u.fmu.display()));
+                        }
                     }
                     loaded.insert(key, f.clone());
                     f

@@ -1,8 +1,10 @@
 //! The child's side of an isolated unit: the loop `cosim-host` runs. It
-//! loads one FMU, instantiates it in its own process with the in-process
-//! [`Instance`] (so every call, every check and every FMU state is exactly
-//! what an in-process unit would do), and answers the master's requests
-//! ([`super::protocol`]) over stdin and stdout until stdin ends.
+//! loads one FMU, instantiates it in its own process as the in-process
+//! [`Unit`] of its kind (FMI 2.0 or 3.0 co-simulation, FMI 2.0 model exchange
+//! with the master's integrator; so every call, every check and every FMU
+//! state is exactly what an in-process unit would do), and answers the
+//! master's requests ([`super::protocol`]) over stdin and stdout until stdin
+//! ends. It serves any [`Unit`]: nothing here knows the kind.
 //!
 //! What keeps it honest and short-lived:
 //! - the protocol's stdout is a private copy of fd 1, and fd 1 itself is
@@ -21,8 +23,10 @@
 
 #![deny(unsafe_code)]
 
-use super::instance::{CallError, FailStatus, Instance};
-use super::protocol::{self, Failed, FrameError, Payload, Reply, Request};
+use super::instance::{local_unit, CallError, CallStats, FailStatus};
+use super::me::MeSettings;
+use super::protocol::{self, Failed, FrameError, MeSpec, Payload, Reply, Request};
+use super::unit::{Site, Unit};
 use super::Fmu;
 use std::io::Write;
 use std::os::fd::AsFd;
@@ -72,11 +76,38 @@ pub fn main() -> ExitCode {
     serve(&mut std::io::stdin().lock(), &mut std::io::BufWriter::new(out))
 }
 
+/// The hosted unit and the context of its calls.
+struct Hosted {
+    name: String,
+    time: f64,
+    stats: CallStats,
+    unit: Box<dyn Unit>,
+}
+
+/// Load the FMU in `dir` and instantiate it as the master asked.
+fn instantiate(dir: &std::path::Path, name: &str, echo_log: bool, me: Option<MeSpec>) -> Result<Hosted, Failed> {
+    let fmu = Fmu::load(dir).map_err(|e| failed(&e.to_string()))?;
+    let me = match me {
+        None => None,
+        Some(m) => Some(MeSettings {
+            method: match m.method.as_str() {
+                "bdf" => crate::me::Method::Bdf,
+                "rk45" => crate::me::Method::Rk45,
+                other => return Err(failed(&format!("unknown solver `{other}`"))),
+            },
+            rtol: m.rtol,
+            atol: m.atol,
+        }),
+    };
+    let unit = local_unit(fmu, name, echo_log, me).map_err(|messages| Failed { status: FailStatus::Error, messages })?;
+    Ok(Hosted { name: name.into(), time: 0.0, stats: CallStats::default(), unit })
+}
+
 /// Answer requests from `input` on `output` until `input` ends.
 pub fn serve(input: &mut impl std::io::Read, output: &mut impl Write) -> ExitCode {
     let mut buf = Vec::new();
     let mut out_buf = Vec::new();
-    let mut inst: Option<Instance> = None;
+    let mut inst: Option<Hosted> = None;
     // After a failed deferred request ([`Request::deferred`]): skip requests until the next waited-for one.
     let mut skipping = false;
     loop {
@@ -93,19 +124,15 @@ pub fn serve(input: &mut impl std::io::Read, output: &mut impl Write) -> ExitCod
                 eprintln!("cosim-host: {e}");
                 return ExitCode::from(3);
             }
-            Ok(Request::Instantiate { dir, name, echo_log }) => {
-                let result = match (&inst, Fmu::load(&dir)) {
-                    (Some(_), _) => Err(failed("the host has an instance already")),
-                    (None, Err(e)) => Err(failed(&e.to_string())),
-                    (None, Ok(fmu)) => match Instance::new(fmu, &name, echo_log) {
-                        Ok(i) => {
-                            inst = Some(i);
-                            Ok(Payload::Done)
-                        }
-                        Err(e) => Err(Failed { status: FailStatus::Error, messages: e.messages }),
-                    },
+            Ok(Request::Instantiate { dir, name, echo_log, model_exchange }) => {
+                let result = match &inst {
+                    Some(_) => Err(failed("the host has an instance already")),
+                    None => instantiate(&dir, &name, echo_log, model_exchange).map(|h| {
+                        inst = Some(h);
+                        Payload::Done
+                    }),
                 };
-                let logs = inst.as_ref().map(|i| i.take_recent()).unwrap_or_default();
+                let logs = inst.as_ref().map(|i| i.unit.take_recent()).unwrap_or_default();
                 Reply { result, logs }
             }
             Ok(req) if skipping => {
@@ -119,7 +146,7 @@ pub fn serve(input: &mut impl std::io::Read, output: &mut impl Write) -> ExitCod
                     let deferred = req.deferred();
                     let result = call(i, req);
                     skipping = deferred && result.is_err();
-                    Reply { result, logs: i.take_recent() }
+                    Reply { result, logs: i.unit.take_recent() }
                 }
             },
         };
@@ -142,63 +169,71 @@ fn same_len(a: usize, b: usize) -> Result<(), Failed> {
     }
 }
 
-/// Make one call on the hosted instance.
-fn call(i: &mut Instance, req: Request) -> Result<Payload, Failed> {
+/// Make one call on the hosted unit (the communication time kept as an
+/// in-process `Instance` keeps it: the start time, then each step's start).
+fn call(h: &mut Hosted, req: Request) -> Result<Payload, Failed> {
     let e = |e: CallError| Failed { status: e.status, messages: e.messages };
     let done = |r: Result<(), CallError>| r.map(|_| Payload::Done).map_err(e);
+    match &req {
+        Request::SetupExperiment { start, .. } => h.time = *start,
+        Request::DoStep { t, .. } => h.time = *t,
+        _ => {}
+    }
+    let s = &mut Site { name: &h.name, time: h.time, stats: &mut h.stats };
+    let i = &mut h.unit;
     match req {
         Request::Instantiate { .. } => Err(failed("the host has an instance already")),
-        Request::SetupExperiment { tolerance, start, stop } => done(i.setup_experiment(tolerance, start, stop)),
-        Request::EnterInitializationMode => done(i.enter_initialization_mode()),
-        Request::ExitInitializationMode => done(i.exit_initialization_mode()),
-        Request::Terminate => done(i.terminate()),
+        Request::SetupExperiment { tolerance, start, stop } => done(i.setup_experiment(s, tolerance, start, stop)),
+        Request::EnterInitializationMode => done(i.enter_initialization_mode(s)),
+        Request::ExitInitializationMode => done(i.exit_initialization_mode(s)),
+        Request::Terminate => done(i.terminate(s)),
         Request::GetReal(vrs) => {
             let mut out = vec![0.0; vrs.len()];
-            i.get_real(&vrs, &mut out).map(|_| Payload::Reals(out)).map_err(e)
+            i.get_real(s, &vrs, &mut out).map(|_| Payload::Reals(out)).map_err(e)
         }
         Request::GetInteger(vrs) => {
             let mut out = vec![0; vrs.len()];
-            i.get_integer(&vrs, &mut out).map(|_| Payload::Integers(out)).map_err(e)
+            i.get_integer(s, &vrs, &mut out).map(|_| Payload::Integers(out)).map_err(e)
         }
         Request::GetBoolean(vrs) => {
             let mut out = vec![false; vrs.len()];
-            i.get_boolean(&vrs, &mut out).map(|_| Payload::Booleans(out)).map_err(e)
+            i.get_boolean(s, &vrs, &mut out).map(|_| Payload::Booleans(out)).map_err(e)
         }
         Request::GetString(vrs) => {
             let mut out = vec![String::new(); vrs.len()];
-            i.get_string(&vrs, &mut out).map(|_| Payload::Strings(out)).map_err(e)
+            i.get_string(s, &vrs, &mut out).map(|_| Payload::Strings(out)).map_err(e)
         }
         Request::SetReal(vrs, v) => {
             same_len(vrs.len(), v.len())?;
-            done(i.set_real(&vrs, &v))
+            done(i.set_real(s, &vrs, &v))
         }
         Request::SetInteger(vrs, v) => {
             same_len(vrs.len(), v.len())?;
-            done(i.set_integer(&vrs, &v))
+            done(i.set_integer(s, &vrs, &v))
         }
         Request::SetBoolean(vrs, v) => {
             same_len(vrs.len(), v.len())?;
-            done(i.set_boolean(&vrs, &v))
+            done(i.set_boolean(s, &vrs, &v))
         }
         Request::SetString(vrs, v) => {
             same_len(vrs.len(), v.len())?;
-            let v: Vec<&str> = v.iter().map(|s| s.as_ref()).collect();
-            done(i.set_string(&vrs, &v))
+            let v: Vec<&str> = v.iter().map(|x| x.as_ref()).collect();
+            done(i.set_string(s, &vrs, &v))
         }
         Request::SetRealInputDerivatives(vrs, orders, v) => {
             same_len(vrs.len(), orders.len())?;
             same_len(vrs.len(), v.len())?;
-            done(i.set_real_input_derivatives(&vrs, &orders, &v))
+            done(i.set_real_input_derivatives(s, &vrs, &orders, &v))
         }
         Request::DirectionalDerivative(unknowns, knowns, seed) => {
             same_len(knowns.len(), seed.len())?;
             let mut out = vec![0.0; unknowns.len()];
-            i.directional_derivative(&unknowns, &knowns, &seed, &mut out).map(|_| Payload::Reals(out)).map_err(e)
+            i.directional_derivative(s, &unknowns, &knowns, &seed, &mut out).map(|_| Payload::Reals(out)).map_err(e)
         }
-        Request::DoStep { t, h } => done(i.do_step(t, h)),
-        Request::Terminated => Ok(Payload::Flag(i.terminated())),
-        Request::SaveState(slot) if slot < MAX_SLOTS => done(i.save_state(slot as usize)),
-        Request::RestoreState(slot) if slot < MAX_SLOTS => done(i.restore_state(slot as usize)),
+        Request::DoStep { t, h: step } => done(i.do_step(s, t, step)),
+        Request::Terminated => Ok(Payload::Flag(i.terminated(s))),
+        Request::SaveState(slot) if slot < MAX_SLOTS => done(i.save_state(s, slot as usize)),
+        Request::RestoreState(slot) if slot < MAX_SLOTS => done(i.restore_state(s, slot as usize)),
         Request::SaveState(slot) | Request::RestoreState(slot) => Err(failed(&format!("state slot {slot} out of range (at most {MAX_SLOTS})"))),
     }
 }

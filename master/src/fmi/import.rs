@@ -185,6 +185,7 @@ pub struct Fmi3Functions {
 }
 
 /// Bound FMI 2.0 CS functions of one shared library.
+#[derive(Clone, Copy)]
 pub struct Fmi2Functions {
     /// `fmi2GetTypesPlatform`.
     pub get_types_platform: ffi::GetTypesPlatform,
@@ -282,8 +283,10 @@ pub struct Fmi2MeFunctions {
     pub get_nominals_of_continuous_states: ffi::GetRealVector,
 }
 
-/// A loaded FMU: its folder, description and bound library. Shared (`Arc`)
-/// by all instances of the FMU.
+/// An opened FMU: its folder, description and, when loaded in this process,
+/// its bound library ([`Fmu::load`]; an isolated unit's FMU is only opened,
+/// [`Fmu::open`], and its library loaded in the host). Shared (`Arc`) by all
+/// instances of the FMU.
 pub struct Fmu {
     /// The path the user gave (archive or folder), for messages.
     pub source: PathBuf,
@@ -291,10 +294,10 @@ pub struct Fmu {
     pub dir: PathBuf,
     /// Its model description.
     pub md: ModelDescription,
-    /// The bound functions of its library (used by [`super::Instance`]).
-    pub(crate) fns: Functions,
-    // Keep the library loaded as long as the function pointers are used.
-    _lib: libloading::Library,
+    /// The bound functions of its library (used by the in-process units), and
+    /// the library, kept loaded as long as the function pointers are used.
+    /// `None`: not loaded in this process.
+    loaded: Option<(Functions, libloading::Library)>,
 }
 
 impl std::fmt::Debug for Fmu {
@@ -390,25 +393,42 @@ pub fn unpack(path: &Path) -> Result<PathBuf, ImportError> {
     Ok(target)
 }
 
+/// The FMU's library for this platform (an error naming what is there when it is missing).
+fn binary_of(path: &Path, dir: &Path, md: &ModelDescription) -> Result<PathBuf, ImportError> {
+    let (plat, ext) = if md.is_fmi3() { platform3() } else { platform() };
+    let id = &md.co_simulation.model_identifier;
+    let binary = dir.join("binaries").join(plat).join(format!("{id}.{ext}"));
+    if !binary.is_file() {
+        let found: Vec<String> = walk_binaries(&dir.join("binaries"));
+        return Err(ImportError::MissingBinary {
+            fmu: path.to_path_buf(),
+            expected: format!("binaries/{plat}/{id}.{ext}"),
+            found: if found.is_empty() { "no binaries".into() } else { found.join(", ") },
+        });
+    }
+    Ok(binary)
+}
+
 impl Fmu {
+    /// Open and parse an FMU without loading its library (which must be there
+    /// for this platform): what the master needs of an isolated unit, whose
+    /// library only its host loads. Capabilities are then those declared (the
+    /// host refuses a library that lacks a function its description declares).
+    pub fn open(path: &Path) -> Result<Arc<Fmu>, ImportError> {
+        let (dir, md) = read_model_description(path)?;
+        binary_of(path, &dir, &md)?;
+        Ok(Arc::new(Fmu { source: path.to_path_buf(), dir, md, loaded: None }))
+    }
+
+    /// Whether its library is loaded in this process ([`Fmu::load`]).
+    pub fn is_loaded(&self) -> bool {
+        self.loaded.is_some()
+    }
+
     /// Open, parse and load an FMU.
     pub fn load(path: &Path) -> Result<Arc<Fmu>, ImportError> {
         let (dir, md) = read_model_description(path)?;
-        let (plat, ext) = if md.is_fmi3() { platform3() } else { platform() };
-        let id = &md.co_simulation.model_identifier;
-        let binary = dir.join("binaries").join(plat).join(format!("{id}.{ext}"));
-        if !binary.is_file() {
-            let found: Vec<String> = walk_binaries(&dir.join("binaries"));
-            return Err(ImportError::MissingBinary {
-                fmu: path.to_path_buf(),
-                expected: format!("binaries/{plat}/{id}.{ext}"),
-                found: if found.is_empty() {
-                    "no binaries".into()
-                } else {
-                    found.join(", ")
-                },
-            });
-        }
+        let binary = binary_of(path, &dir, &md)?;
         let abs = binary.canonicalize().unwrap_or(binary.clone());
         // SAFETY: loading a shared library runs its initializers. An FMU binary
         // is code the user chose to run; there is no way to check it first.
@@ -426,24 +446,23 @@ impl Fmu {
             source: path.to_path_buf(),
             dir,
             md,
-            fns,
-            _lib: lib,
+            loaded: Some((fns, lib)),
         }))
     }
 
-    /// The FMI 2.0 functions (`None` for an FMI 3.0 FMU).
+    /// The FMI 2.0 functions (`None` for an FMI 3.0 FMU, or one not loaded here).
     pub(crate) fn fns2(&self) -> Option<&Fmi2Functions> {
-        match &self.fns {
-            Functions::Fmi2(f) => Some(f),
-            Functions::Fmi3(_) => None,
+        match &self.loaded {
+            Some((Functions::Fmi2(f), _)) => Some(f),
+            _ => None,
         }
     }
 
-    /// The FMI 3.0 functions (`None` for an FMI 2.0 FMU).
+    /// The FMI 3.0 functions (`None` for an FMI 2.0 FMU, or one not loaded here).
     pub(crate) fn fns3(&self) -> Option<&Fmi3Functions> {
-        match &self.fns {
-            Functions::Fmi3(f) => Some(f),
-            Functions::Fmi2(_) => None,
+        match &self.loaded {
+            Some((Functions::Fmi3(f), _)) => Some(f),
+            _ => None,
         }
     }
 
@@ -452,10 +471,12 @@ impl Fmu {
     /// declared `intermediateUpdate`, answered from the derivatives by `local3`).
     pub fn can_interpolate_inputs(&self) -> bool {
         self.md.co_simulation.can_interpolate_inputs
-            && match &self.fns {
-                Functions::Fmi2(f) => f.set_real_input_derivatives.is_some(),
+            && match &self.loaded {
+                Some((Functions::Fmi2(f), _)) => f.set_real_input_derivatives.is_some(),
                 // FMI 3.0: by intermediate update (fmi/local3.rs), declared in the description.
-                Functions::Fmi3(_) => true,
+                Some((Functions::Fmi3(_), _)) => true,
+                // Not loaded here: as declared (the host's binding requires the function).
+                None => true,
             }
     }
 
@@ -495,9 +516,10 @@ impl Fmu {
     /// Whether the FMU can save and restore its state (declared and exported).
     pub fn can_roll_back(&self) -> bool {
         self.md.co_simulation.can_get_and_set_fmu_state
-            && match &self.fns {
-                Functions::Fmi2(f) => f.get_fmu_state.is_some() && f.set_fmu_state.is_some(),
-                Functions::Fmi3(f) => f.get_fmu_state.is_some() && f.set_fmu_state.is_some(),
+            && match &self.loaded {
+                Some((Functions::Fmi2(f), _)) => f.get_fmu_state.is_some() && f.set_fmu_state.is_some(),
+                Some((Functions::Fmi3(f), _)) => f.get_fmu_state.is_some() && f.set_fmu_state.is_some(),
+                None => true,
             }
     }
 
@@ -505,22 +527,23 @@ impl Fmu {
     /// `<ModelExchange>` and exported).
     pub fn me_can_roll_back(&self) -> bool {
         self.md.model_exchange.as_ref().is_some_and(|m| m.caps.can_get_and_set_fmu_state)
-            && self.fns2().is_some_and(|f| f.get_fmu_state.is_some() && f.set_fmu_state.is_some())
+            && (!self.is_loaded() || self.fns2().is_some_and(|f| f.get_fmu_state.is_some() && f.set_fmu_state.is_some()))
     }
 
     /// Whether its model-exchange interface provides directional derivatives
     /// (declared in `<ModelExchange>` and exported).
     pub fn me_provides_directional_derivative(&self) -> bool {
         self.md.model_exchange.as_ref().is_some_and(|m| m.caps.provides_directional_derivative)
-            && self.fns2().is_some_and(|f| f.get_directional_derivative.is_some())
+            && (!self.is_loaded() || self.fns2().is_some_and(|f| f.get_directional_derivative.is_some()))
     }
 
     /// Whether the FMU provides directional derivatives (declared and exported).
     pub fn provides_directional_derivative(&self) -> bool {
         self.md.co_simulation.provides_directional_derivative
-            && match &self.fns {
-                Functions::Fmi2(f) => f.get_directional_derivative.is_some(),
-                Functions::Fmi3(f) => f.get_directional_derivative.is_some(),
+            && match &self.loaded {
+                Some((Functions::Fmi2(f), _)) => f.get_directional_derivative.is_some(),
+                Some((Functions::Fmi3(f), _)) => f.get_directional_derivative.is_some(),
+                None => true,
             }
     }
 

@@ -1,8 +1,9 @@
-//! The in-process FMI 3.0 backend of [`super::Instance`]: one FMI 3.0
+//! The in-process FMI 3.0 co-simulation backend of a [`Unit`]: one FMI 3.0
 //! co-simulation instance and every `fmi3*` call the master makes on it,
 //! shaped like the FMI 2.0 calls the algorithm already makes (Reals as `f64`,
 //! Integers and Enumerations as `i32`, Booleans, Strings), so the algorithm
-//! does not know which version a unit is.
+//! does not know which version a unit is (the `fmi3*` names in the call counts
+//! tell). The same backend runs in a `cosim-host` for an isolated unit.
 //!
 //! Each variable's FMI 3.0 type ([`super::md::Variable::fmi3_type`]) picks the
 //! typed function (`fmi3GetFloat64`, `fmi3GetFloat32`, `fmi3GetInt8`, ...,
@@ -28,8 +29,11 @@
 //! algorithm drives the order).
 
 use super::import::{Fmi3Functions, Fmu};
+use super::instance::{checked, cosim_log_message, CallError, LogMessage, LogSink};
 use super::md::{ArrayElement, StartValue};
-use super::instance::{cosim_log_message, LogMessage, LogSink};
+use super::unit::{Site, Unit};
+use std::sync::Arc;
+use std::time::Instant;
 use fmi_schema::fmi3::VarType;
 use fmi_sys::fmi3::{self, fmi3Instance, fmi3Status, FMI3_ERROR, FMI3_OK};
 use std::collections::HashMap;
@@ -157,8 +161,10 @@ pub(super) struct Local3 {
     /// The last `fmi3DoStep` set `terminateSimulation`.
     terminate: bool,
     /// Tolerance, start and stop time for `fmi3EnterInitializationMode` (FMI 3.0
-    /// has no `fmi2SetupExperiment`: [`super::Instance::setup_experiment`] keeps them here).
-    pub(super) experiment: (Option<f64>, f64, Option<f64>),
+    /// has no `fmi2SetupExperiment`: [`Unit::setup_experiment`] keeps them here).
+    experiment: (Option<f64>, f64, Option<f64>),
+    /// The FMU (its library stays loaded while the instance lives).
+    fmu: Arc<Fmu>,
 }
 
 // SAFETY: FMI 3.0 allows an instance to be called from any thread as long as
@@ -172,7 +178,7 @@ fn worst(a: fmi3Status, b: fmi3Status) -> fmi3Status {
 
 impl Local3 {
     /// `fmi3InstantiateCoSimulation`; on failure, what the FMU logged.
-    pub(super) fn instantiate(fmu: &Fmu, name: &str, sink: LogSink) -> Result<Local3, Vec<String>> {
+    pub(super) fn instantiate(fmu: &Arc<Fmu>, name: &str, sink: LogSink) -> Result<Local3, Vec<String>> {
         let Some(fns) = fmu.fns3().copied() else {
             return Err(vec!["not an FMI 3.0 FMU".into()]);
         };
@@ -264,6 +270,7 @@ impl Local3 {
             set_arrays,
             terminate: false,
             experiment: (None, 0.0, None),
+            fmu: fmu.clone(),
         })
     }
 
@@ -407,7 +414,7 @@ impl Local3 {
     }
 
     /// `fmi3EnterInitializationMode` with the tolerance, start and stop time of [`Local3::experiment`].
-    pub(super) fn enter_initialization_mode(&mut self) -> fmi3Status {
+    fn c_enter_initialization_mode(&mut self) -> fmi3Status {
         let (tolerance, start, stop) = self.experiment;
         // SAFETY: live instance; plain values.
         unsafe {
@@ -423,19 +430,19 @@ impl Local3 {
     }
 
     /// `fmi3ExitInitializationMode`.
-    pub(super) fn exit_initialization_mode(&mut self) -> fmi3Status {
+    fn c_exit_initialization_mode(&mut self) -> fmi3Status {
         // SAFETY: live instance.
         unsafe { (self.fns.exit_initialization_mode)(self.inst) }
     }
 
     /// `fmi3Terminate`.
-    pub(super) fn terminate(&mut self) -> fmi3Status {
+    fn c_terminate(&mut self) -> fmi3Status {
         // SAFETY: live instance.
         unsafe { (self.fns.terminate)(self.inst) }
     }
 
     /// Reals: `fmi3GetFloat64` / `fmi3GetFloat32`.
-    pub(super) fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi3Status {
+    fn c_get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi3Status {
         let f = self.fns;
         let groups = match self.groups(vrs) {
             Ok(g) => g,
@@ -464,7 +471,7 @@ impl Local3 {
     }
 
     /// Integers and Enumerations: `fmi3GetInt8` .. `fmi3GetInt32`, `fmi3GetInt64` (Enumerations).
-    pub(super) fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi3Status {
+    fn c_get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi3Status {
         let f = self.fns;
         let groups = match self.groups(vrs) {
             Ok(g) => g,
@@ -492,7 +499,7 @@ impl Local3 {
     }
 
     /// `fmi3GetBoolean` (read as bytes: nonzero is `true`).
-    pub(super) fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> fmi3Status {
+    fn c_get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> fmi3Status {
         if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::Boolean)) {
             return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "Boolean");
         }
@@ -501,7 +508,7 @@ impl Local3 {
     }
 
     /// `fmi3GetString`, copied out at once (valid only until the FMU's next call); NULL is empty.
-    pub(super) fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> fmi3Status {
+    fn c_get_string(&mut self, vrs: &[u32], out: &mut [String]) -> fmi3Status {
         if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::String)) {
             return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "String");
         }
@@ -536,7 +543,7 @@ impl Local3 {
     /// The derivatives of the interpolated inputs for the next step (the
     /// meaning of `fmi2SetRealInputDerivatives`: order 1..=3 of each input);
     /// an input that is not interpolated is refused.
-    pub(super) fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> fmi3Status {
+    fn c_set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> fmi3Status {
         let Ok(mut ip) = self.env.interpolation.lock() else { return FMI3_ERROR };
         for ((vr, &k), &x) in vrs.iter().zip(orders).zip(values) {
             let (Some(&i), 1..=3) = (ip.index.get(vr), k) else {
@@ -552,7 +559,7 @@ impl Local3 {
     }
 
     /// Reals: `fmi3SetFloat64` / `fmi3SetFloat32`.
-    pub(super) fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi3Status {
+    fn c_set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi3Status {
         self.note_interpolated_values(vrs, values);
         let f = self.fns;
         let groups = match self.groups(vrs) {
@@ -577,7 +584,7 @@ impl Local3 {
     }
 
     /// Integers and Enumerations, range-checked into the variable's type.
-    pub(super) fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi3Status {
+    fn c_set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi3Status {
         let f = self.fns;
         let groups = match self.groups(vrs) {
             Ok(g) => g,
@@ -605,7 +612,7 @@ impl Local3 {
     }
 
     /// `fmi3SetBoolean`.
-    pub(super) fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> fmi3Status {
+    fn c_set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> fmi3Status {
         if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::Boolean)) {
             return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "Boolean");
         }
@@ -614,7 +621,7 @@ impl Local3 {
     }
 
     /// `fmi3SetString` (NUL characters removed).
-    pub(super) fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> fmi3Status {
+    fn c_set_string(&mut self, vrs: &[u32], values: &[&str]) -> fmi3Status {
         if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::String)) {
             return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "String");
         }
@@ -625,7 +632,7 @@ impl Local3 {
     }
 
     /// `fmi3GetDirectionalDerivative`: `out = J[unknowns, knowns] * seed`.
-    pub(super) fn directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> fmi3Status {
+    fn c_directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> fmi3Status {
         if let Some(vr) = unknowns.iter().chain(knowns).find(|vr| self.elements.contains_key(vr)) {
             self.note(format!("value reference {vr} is an array element: directional derivatives of arrays are not supported"));
             return FMI3_ERROR;
@@ -654,7 +661,7 @@ impl Local3 {
     /// `terminateSimulation` is noted for [`Local3::terminate_requested`] and
     /// the step returns `fmi3Discard`, as an FMI 2.0 unit's stop request does;
     /// an early return (never allowed by this master) is an error.
-    pub(super) fn do_step(&mut self, t: f64, h: f64) -> fmi3Status {
+    fn c_do_step(&mut self, t: f64, h: f64) -> fmi3Status {
         // The C `bool` out-arguments are read back as bytes (nonzero = true), so
         // an FMU that writes another value than 0 or 1 cannot make an invalid `bool`.
         let (mut event, mut terminate, mut early) = (0u8, 0u8, 0u8);
@@ -697,12 +704,12 @@ impl Local3 {
     }
 
     /// Whether the last `fmi3DoStep` asked to end the simulation.
-    pub(super) fn terminate_requested(&self) -> bool {
+    fn terminate_requested(&self) -> bool {
         self.terminate
     }
 
     /// `fmi3GetFMUState` into `slot` (a non-NULL state is updated in place).
-    pub(super) fn save_state(&mut self, slot: usize) -> fmi3Status {
+    fn c_save_state(&mut self, slot: usize) -> fmi3Status {
         let Some(f) = self.fns.get_fmu_state else {
             self.note("fmi3GetFMUState is not exported".into());
             return FMI3_ERROR;
@@ -723,7 +730,7 @@ impl Local3 {
     }
 
     /// `fmi3SetFMUState` of the state in `slot`.
-    pub(super) fn restore_state(&mut self, slot: usize) -> fmi3Status {
+    fn c_restore_state(&mut self, slot: usize) -> fmi3Status {
         let Some(f) = self.fns.set_fmu_state else {
             self.note("fmi3SetFMUState is not exported".into());
             return FMI3_ERROR;
@@ -776,17 +783,122 @@ impl AsF64 for bool {
 
 impl Drop for Local3 {
     fn drop(&mut self) {
-        if let Some(free) = self.fns.free_fmu_state {
-            for st in &mut self.states {
-                if !st.is_null() {
-                    // SAFETY: the state belongs to this live instance and is freed once.
-                    unsafe { free(self.inst, st) };
-                    *st = std::ptr::null_mut();
-                }
-            }
-        }
+        self.free_states();
         // SAFETY: `inst` came from fmi3InstantiateCoSimulation and is freed exactly
         // once; the sink is dropped after this (fields drop after `drop`).
         unsafe { (self.fns.free_instance)(self.inst) };
+    }
+}
+
+/// The FMI 3.0 calls as the one unit interface: each status checked under its
+/// `fmi3*` name ([`checked`]).
+impl Unit for Local3 {
+    fn setup_experiment(&mut self, _s: &mut Site, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), CallError> {
+        // FMI 3.0 passes these to fmi3EnterInitializationMode.
+        self.experiment = (tolerance, start, stop);
+        Ok(())
+    }
+    fn enter_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_enter_initialization_mode();
+        checked(s, "fmi3EnterInitializationMode", st, t, &self.env.sink)
+    }
+    fn exit_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_exit_initialization_mode();
+        checked(s, "fmi3ExitInitializationMode", st, t, &self.env.sink)
+    }
+    fn terminate(&mut self, s: &mut Site) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_terminate();
+        checked(s, "fmi3Terminate", st, t, &self.env.sink)
+    }
+    fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_get_real(vrs, out);
+        checked(s, "fmi3GetFloat64", st, t, &self.env.sink)
+    }
+    fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_get_integer(vrs, out);
+        checked(s, "fmi3GetInt32", st, t, &self.env.sink)
+    }
+    fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_get_boolean(vrs, out);
+        checked(s, "fmi3GetBoolean", st, t, &self.env.sink)
+    }
+    fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_get_string(vrs, out);
+        checked(s, "fmi3GetString", st, t, &self.env.sink)
+    }
+    fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_set_real(vrs, values);
+        checked(s, "fmi3SetFloat64", st, t, &self.env.sink)
+    }
+    fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_set_integer(vrs, values);
+        checked(s, "fmi3SetInt32", st, t, &self.env.sink)
+    }
+    fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_set_boolean(vrs, values);
+        checked(s, "fmi3SetBoolean", st, t, &self.env.sink)
+    }
+    fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_set_string(vrs, values);
+        checked(s, "fmi3SetString", st, t, &self.env.sink)
+    }
+    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
+        // FMI 3.0 has no such call: the derivatives are kept for the intermediate
+        // updates of the next step (counted as `fmi3IntermediateUpdate`).
+        let t = Instant::now();
+        let st = self.c_set_real_input_derivatives(vrs, orders, values);
+        checked(s, "fmi3IntermediateUpdate", st, t, &self.env.sink)
+    }
+    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_directional_derivative(unknowns, knowns, seed, out);
+        checked(s, "fmi3GetDirectionalDerivative", st, t, &self.env.sink)
+    }
+    fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
+        let start = Instant::now();
+        let st = self.c_do_step(t, h);
+        checked(s, "fmi3DoStep", st, start, &self.env.sink)
+    }
+    fn terminated(&mut self, _s: &mut Site) -> bool {
+        self.terminate_requested()
+    }
+    fn save_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_save_state(slot);
+        checked(s, "fmi3GetFMUState", st, t, &self.env.sink)
+    }
+    fn restore_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = self.c_restore_state(slot);
+        checked(s, "fmi3SetFMUState", st, t, &self.env.sink)
+    }
+    fn free_states(&mut self) {
+        let Some(free) = self.fns.free_fmu_state else {
+            return;
+        };
+        for st in &mut self.states {
+            if !st.is_null() {
+                // SAFETY: the state belongs to this live instance and is freed once.
+                unsafe { free(self.inst, st) };
+                *st = std::ptr::null_mut();
+            }
+        }
+    }
+    fn can_roll_back(&self) -> bool {
+        self.fmu.can_roll_back()
+    }
+    fn take_recent(&self) -> Vec<LogMessage> {
+        self.env.sink.take_recent()
     }
 }

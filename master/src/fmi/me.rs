@@ -1,6 +1,8 @@
 //! The FMI 2.0 model-exchange side of a wrapped unit: an in-process FMI 2.0
-//! instance created as `fmi2ModelExchange`, which [`super::Instance`] serves
-//! with the same calls as a co-simulation unit. Its `do_step(t, h)`
+//! instance created as `fmi2ModelExchange` ([`super::local2::Local2`]) under
+//! the adapter [`MeAdapter`], which serves the one unit interface
+//! ([`super::unit::Unit`]) with the same calls as a co-simulation unit (so it
+//! runs in a `cosim-host` as well when isolated). Its `do_step(t, h)`
 //! integrates the FMU's continuous states from `t` to `t + h` with the unit's
 //! solver ([`crate::me`]) and handles the FMI 2.0 events on the way
 //! (FMI 2.0.4 section 3.2.3):
@@ -43,9 +45,12 @@
 //! and the call; never panics on what an FMU returns.
 
 use super::ffi;
-use super::import::{Fmi2Functions, Fmi2MeFunctions};
-use super::instance::{CallError, CallStats, FailStatus, LogSink};
+use super::import::{Fmi2Functions, Fmi2MeFunctions, Fmu};
+use super::instance::{not_provided, CallError, CallStats, FailStatus, LogMessage, LogSink};
+use super::local2::Local2;
 use super::md::ModelExchangeInfo;
+use super::unit::{Site, Unit};
+use std::sync::Arc;
 use crate::me::{self, Method, Ode, SolveError, Stats, Stop, Tolerances};
 use std::time::Instant;
 
@@ -411,6 +416,11 @@ impl MeUnit {
         self.saved[slot] = Some(self.now.clone());
     }
 
+    /// Whether the wrapper's part of a state is saved in `slot`.
+    fn has_saved(&self, slot: usize) -> bool {
+        matches!(self.saved.get(slot), Some(Some(_)))
+    }
+
     /// Restore the wrapper's part of the state saved in `slot`; false if none was saved.
     pub(super) fn restore(&mut self, slot: usize) -> bool {
         let Some(Some(s)) = self.saved.get(slot) else {
@@ -419,6 +429,122 @@ impl MeUnit {
         self.now.clone_from(s);
         self.derivatives.clear();
         true
+    }
+}
+
+/// A model-exchange unit: the FMU's FMI 2.0 instance (created as
+/// `fmi2ModelExchange`) and the wrapper that integrates it, as one [`Unit`].
+/// Values are got and set on the FMU directly; a step is the wrapper's
+/// integration; a saved state is the FMU's plus the wrapper's [`Snapshot`],
+/// each taken or put back only after the FMU's own call succeeded.
+pub(super) struct MeAdapter {
+    fmu: Local2,
+    wrapper: MeUnit,
+}
+
+impl MeUnit {
+    /// `fmi2Instantiate` of `fmu` as `fmi2ModelExchange`, and its wrapper with `settings`.
+    pub(super) fn instantiate(fmu: Arc<Fmu>, name: &str, sink: LogSink, settings: MeSettings) -> Result<MeAdapter, Vec<String>> {
+        let (Some(fns), Some(info)) = (fmu.fns2(), &fmu.md.model_exchange) else {
+            return Err(vec!["the FMU has no <ModelExchange> interface".into()]);
+        };
+        let dd = info.caps.provides_directional_derivative;
+        let inputs = fmu.md.variables.iter().filter(|v| v.causality == super::md::Causality::Input && v.var_type == super::md::VarType::Real).map(|v| v.vr).collect();
+        let Some(wrapper) = MeUnit::new(fns, info, settings, dd, inputs) else {
+            return Err(vec!["the model-exchange functions are not bound".into()]);
+        };
+        let fmu = Local2::instantiate(fmu, name, sink, ffi::FMI2_MODEL_EXCHANGE)?;
+        Ok(MeAdapter { fmu, wrapper })
+    }
+}
+
+impl MeAdapter {
+    /// The wrapper and what its calls need.
+    fn parts<'a>(&'a mut self, s: &'a mut Site) -> (&'a mut MeUnit, Ctx<'a>) {
+        (&mut self.wrapper, Ctx { comp: self.fmu.comp, sink: &self.fmu.sink, stats: s.stats, name: s.name })
+    }
+}
+
+impl Unit for MeAdapter {
+    fn setup_experiment(&mut self, s: &mut Site, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), CallError> {
+        self.wrapper.stop_time = stop;
+        self.fmu.setup_experiment(s, tolerance, start, stop)
+    }
+    fn enter_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
+        self.fmu.enter_initialization_mode(s)
+    }
+    fn exit_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
+        self.fmu.exit_initialization_mode(s)?;
+        let t = s.time;
+        let (w, mut ctx) = self.parts(s);
+        w.initialize(&mut ctx, t)
+    }
+    fn terminate(&mut self, s: &mut Site) -> Result<(), CallError> {
+        self.fmu.terminate(s)
+    }
+    fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
+        self.fmu.get_real(s, vrs, out)
+    }
+    fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+        self.fmu.get_integer(s, vrs, out)
+    }
+    fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+        self.fmu.get_boolean(s, vrs, out)
+    }
+    fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
+        self.fmu.get_string(s, vrs, out)
+    }
+    fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+        self.fmu.set_real(s, vrs, values)
+    }
+    fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+        self.fmu.set_integer(s, vrs, values)
+    }
+    fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+        self.fmu.set_boolean(s, vrs, values)
+    }
+    fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
+        self.fmu.set_string(s, vrs, values)
+    }
+    fn set_real_input_derivatives(&mut self, _s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
+        self.wrapper.set_input_derivatives(vrs, orders, values);
+        Ok(())
+    }
+    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
+        self.fmu.directional_derivative(s, unknowns, knowns, seed, out)
+    }
+    fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
+        let (w, mut ctx) = self.parts(s);
+        w.do_step(&mut ctx, t, h)
+    }
+    fn terminated(&mut self, _s: &mut Site) -> bool {
+        self.wrapper.terminated()
+    }
+    fn save_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
+        self.fmu.save_state(s, slot)?;
+        self.wrapper.save(slot);
+        Ok(())
+    }
+    fn restore_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
+        if !self.wrapper.has_saved(slot) {
+            return Err(not_provided(s, "fmi2SetFMUstate (no state saved)", self.fmu.fmu()));
+        }
+        // The wrapper's snapshot only once the FMU is back at that state too.
+        self.fmu.set_state(s, slot)?;
+        self.wrapper.restore(slot);
+        Ok(())
+    }
+    fn free_states(&mut self) {
+        self.fmu.free_states();
+    }
+    fn can_roll_back(&self) -> bool {
+        self.fmu.me_can_roll_back()
+    }
+    fn take_recent(&self) -> Vec<LogMessage> {
+        self.fmu.take_recent()
+    }
+    fn me_stats(&self) -> Option<Stats> {
+        Some(self.wrapper.stats)
     }
 }
 

@@ -26,7 +26,8 @@ pub const MAX_FRAME: usize = 1 << 30;
 /// (nothing copied before encoding), owned on the host's.
 #[derive(Debug, Serialize, Deserialize)]
 pub enum Request<'a> {
-    /// The first message: load the FMU from its unpacked folder and `fmi2Instantiate` it.
+    /// The first message: load the FMU from its unpacked folder and instantiate it
+    /// (FMI 2.0 or 3.0 co-simulation, or FMI 2.0 model exchange).
     Instantiate {
         /// The unpacked FMU folder.
         dir: PathBuf,
@@ -34,6 +35,8 @@ pub enum Request<'a> {
         name: String,
         /// Echo every log message to stderr (the host shares the master's stderr).
         echo_log: bool,
+        /// A model-exchange unit's solver settings (`None`: co-simulation).
+        model_exchange: Option<MeSpec>,
     },
     /// `fmi2SetupExperiment`.
     SetupExperiment {
@@ -102,6 +105,18 @@ impl Request<'_> {
                 | Request::SetRealInputDerivatives(..)
         )
     }
+}
+
+/// A model-exchange unit's solver and tolerances (`crate::fmi::me::MeSettings`),
+/// the solver by its scenario name.
+#[derive(Debug, Serialize, Deserialize)]
+pub struct MeSpec {
+    /// `"bdf"` or `"rk45"`.
+    pub method: String,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
 }
 
 /// What a call returned.

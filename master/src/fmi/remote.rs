@@ -1,16 +1,25 @@
 //! The master's side of an isolated unit (`isolate = true`, `--isolate-all`):
-//! the FMU runs in a child process, `cosim-host` ([`super::host`]), and every
-//! call on the [`super::Instance`] becomes one request and one reply over the
-//! child's stdin and stdout ([`super::protocol`]); the `fmi2Set*` calls are
-//! sent without waiting ([`Request::deferred`]) and answered with the next
-//! call that is waited for. FMU states stay in the host, one per slot, so
-//! rollback works as in-process.
+//! [`Remote`] is the [`Unit`] whose FMU runs in a child process, `cosim-host`
+//! ([`super::host`]), which serves the same unit as in-process (FMI 2.0 or
+//! 3.0 co-simulation, or FMI 2.0 model exchange integrated there). Every call
+//! becomes one request and one reply over the child's stdin and stdout
+//! ([`super::protocol`]); the `fmi2Set*` calls are sent without waiting
+//! ([`Request::deferred`]) and answered with the next call that is waited
+//! for. FMU states stay in the host, one per slot, so rollback works as
+//! in-process. The master reads only the FMU's description; its library is
+//! loaded in the host alone (a library that aborts while loading kills the
+//! host, not the master). The call counts are those of the requests, under
+//! the names the in-process unit of the same kind counts (a model-exchange
+//! step is one `modelExchangeStep`: its FMU calls are made in the host).
 //!
 //! When the host dies during a call (a segfault, an abort, `exit()` in the
 //! FMU's code) the call returns a [`CallError`] with
 //! [`FailStatus::Crashed`] (how it ended: the signal or the exit code); when a
 //! call takes longer than the unit's `timeout_s`, the host is killed and the
-//! call returns [`FailStatus::TimedOut`]. Every later call on the instance
+//! call returns [`FailStatus::TimedOut`]: one deadline per call, for its
+//! write (the pipe is non-blocking then, so a host that stops reading cannot
+//! block the master), the replies of the deferred calls still pending and its
+//! own reply. Every later call on the instance
 //! fails at once with the same status, so the run ends as after any failed
 //! call: partial results flushed, `summary.json` naming the unit and the cause.
 //!
@@ -27,9 +36,14 @@
 
 #![deny(unsafe_code)]
 
-use super::instance::{CallError, CallStats, FailStatus, HostExit, LogMessage};
+use super::import::Fmu;
+use super::instance::{CallError, FailStatus, HostExit, LogMessage};
+use super::me::MeSettings;
 use super::protocol::{self, FrameError, Payload, Reply, Request};
-use std::io::{BufReader, Read};
+use super::unit::{Site, Unit};
+use nix::poll::PollFlags;
+use std::borrow::Cow;
+use std::io::{BufReader, Read, Write};
 use std::os::fd::AsFd;
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, ChildStdout, Command, Stdio};
@@ -53,6 +67,10 @@ pub struct Remote {
     buf: Vec<u8>,
     /// Deferred requests sent but not yet answered: their call and time.
     pending: std::collections::VecDeque<(&'static str, f64)>,
+    /// The call names of the unit's kind.
+    names: &'static Names,
+    /// Declared in the description (the host refuses an FMU that does not export what it declares).
+    can_roll_back: bool,
 }
 
 /// A failed call, before it becomes a [`CallError`] (a deferred call's failure
@@ -88,10 +106,70 @@ pub fn host_executable() -> Result<PathBuf, String> {
     })
 }
 
+/// The call names an in-process unit of the same kind counts for each request,
+/// so that an isolated unit's call counts read like an in-process one's; a
+/// name marked `false` is not counted (the in-process unit makes no FMU call
+/// for it: FMI 3.0 keeps the experiment for `fmi3EnterInitializationMode`,
+/// the model-exchange wrapper keeps the input derivatives).
+struct Names {
+    setup: (&'static str, bool),
+    enter: &'static str,
+    exit: &'static str,
+    terminate: &'static str,
+    get: [&'static str; 4],
+    set: [&'static str; 4],
+    input_derivatives: (&'static str, bool),
+    directional: &'static str,
+    step: &'static str,
+    terminated: (&'static str, bool),
+    save: &'static str,
+    restore: &'static str,
+}
+
+const FMI2: Names = Names {
+    setup: ("fmi2SetupExperiment", true),
+    enter: "fmi2EnterInitializationMode",
+    exit: "fmi2ExitInitializationMode",
+    terminate: "fmi2Terminate",
+    get: ["fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString"],
+    set: ["fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString"],
+    input_derivatives: ("fmi2SetRealInputDerivatives", true),
+    directional: "fmi2GetDirectionalDerivative",
+    step: "fmi2DoStep",
+    terminated: ("fmi2GetBooleanStatus", true),
+    save: "fmi2GetFMUstate",
+    restore: "fmi2SetFMUstate",
+};
+
+const FMI2_ME: Names = Names {
+    input_derivatives: ("fmi2SetRealInputDerivatives", false),
+    // One step of the master's integrator, in the host (its FMU calls are counted there).
+    step: "modelExchangeStep",
+    terminated: ("fmi2GetBooleanStatus", false),
+    ..FMI2
+};
+
+const FMI3: Names = Names {
+    setup: ("fmi3EnterInitializationMode", false),
+    enter: "fmi3EnterInitializationMode",
+    exit: "fmi3ExitInitializationMode",
+    terminate: "fmi3Terminate",
+    get: ["fmi3GetFloat64", "fmi3GetInt32", "fmi3GetBoolean", "fmi3GetString"],
+    set: ["fmi3SetFloat64", "fmi3SetInt32", "fmi3SetBoolean", "fmi3SetString"],
+    input_derivatives: ("fmi3IntermediateUpdate", true),
+    directional: "fmi3GetDirectionalDerivative",
+    step: "fmi3DoStep",
+    terminated: ("fmi3DoStep", false),
+    save: "fmi3GetFMUState",
+    restore: "fmi3SetFMUState",
+};
+
 impl Remote {
-    /// Start a host, load the FMU in it from its unpacked folder `dir` and
-    /// instantiate it. `Err`: what the instantiation error should say.
-    pub fn spawn(dir: &std::path::Path, name: &str, echo_log: bool, timeout: Option<Duration>) -> Result<Remote, Vec<String>> {
+    /// Start a host, load the FMU in it from its unpacked folder and
+    /// instantiate it (with `me`, as a model-exchange unit integrated in the
+    /// host). Only the FMU's description is read here. `Err`: what the
+    /// instantiation error should say.
+    pub fn spawn(fmu: &Fmu, name: &str, echo_log: bool, timeout: Option<Duration>, me: Option<MeSettings>) -> Result<Remote, Vec<String>> {
         let exe = host_executable().map_err(|e| vec![e])?;
         let mut child = Command::new(&exe)
             .arg("--parent")
@@ -106,6 +184,19 @@ impl Remote {
             let _ = child.wait();
             return Err(vec!["the host process has no pipes".into()]);
         };
+        if timeout.is_some() {
+            // Writes wait for the pipe by `poll` with the call's deadline.
+            if let Err(e) = set_nonblocking(&to) {
+                let _ = child.kill();
+                let _ = child.wait();
+                return Err(vec![format!("cannot make the pipe to the host non-blocking: {e}")]);
+            }
+        }
+        let (names, can_roll_back) = match (&me, fmu.md.is_fmi3()) {
+            (Some(_), _) => (&FMI2_ME, fmu.me_can_roll_back()),
+            (None, true) => (&FMI3, fmu.can_roll_back()),
+            (None, false) => (&FMI2, fmu.can_roll_back()),
+        };
         let mut r = Remote {
             child,
             to: Some(to),
@@ -115,9 +206,13 @@ impl Remote {
             recent: Mutex::new(Vec::new()),
             buf: Vec::new(),
             pending: Default::default(),
+            names,
+            can_roll_back,
         };
-        let req = Request::Instantiate { dir: dir.to_path_buf(), name: name.into(), echo_log };
-        match r.exchange(&req) {
+        let model_exchange = me.map(|m| protocol::MeSpec { method: m.method.name().into(), rtol: m.rtol, atol: m.atol });
+        let req = Request::Instantiate { dir: fmu.dir.clone(), name: name.into(), echo_log, model_exchange };
+        let deadline = r.deadline();
+        match r.exchange(&req, deadline) {
             Ok(Reply { result: Ok(_), logs }) => {
                 r.push_logs(logs);
                 Ok(r)
@@ -132,33 +227,51 @@ impl Remote {
         self.child.id()
     }
 
-    /// Make `call` in the host. Counts the call and its time in `stats` (the
-    /// round trip; for a deferred `fmi2Set*`, [`Request::deferred`], the write:
-    /// its reply is read with the next waited-for call's, which reports its failure).
-    pub fn call(
-        &mut self,
-        req: &Request,
-        call: &'static str,
-        instance: &str,
-        time: f64,
-        stats: &mut CallStats,
-    ) -> Result<Payload, CallError> {
-        let started = Instant::now();
-        let r = self.round_trip(req, call, time);
-        stats.record(call, started.elapsed());
-        r.map_err(|f| CallError { instance: instance.into(), call: f.call, status: f.status, time: f.time, messages: f.messages })
+    /// When a call started now must be done (`None`: no `timeout_s`).
+    fn deadline(&self) -> Option<Instant> {
+        self.timeout.map(|t| Instant::now() + t)
     }
 
-    fn round_trip(&mut self, req: &Request, call: &'static str, time: f64) -> Result<Payload, Fail> {
+    /// Make `call` in the host. Counts the call and its time in `s` (the
+    /// round trip; for a deferred `fmi2Set*`, [`Request::deferred`], the write:
+    /// its reply is read with the next waited-for call's, which reports its
+    /// failure) unless `counted` is false. The whole call, the write, the
+    /// replies still pending and its own reply, must be done within `timeout_s`.
+    fn call(&mut self, s: &mut Site, req: &Request, (call, counted): (&'static str, bool)) -> Result<Payload, CallError> {
+        let started = Instant::now();
+        let r = self.round_trip(req, call, s.time, self.timeout.map(|t| started + t));
+        if counted {
+            s.stats.record(call, started.elapsed());
+        }
+        r.map_err(|f| CallError { instance: s.name.into(), call: f.call, status: f.status, time: f.time, messages: f.messages })
+    }
+
+    /// A waited-for call whose reply carries nothing.
+    fn done(&mut self, s: &mut Site, req: &Request, call: &'static str) -> Result<(), CallError> {
+        self.call(s, req, (call, true)).map(drop)
+    }
+
+    /// A remote call's payload was of another kind than asked for.
+    fn unexpected(s: &Site, call: &'static str) -> CallError {
+        CallError {
+            instance: s.name.into(),
+            call,
+            status: FailStatus::Crashed(HostExit::Broken),
+            time: s.time,
+            messages: vec!["the host process answered with the wrong kind of reply".into()],
+        }
+    }
+
+    fn round_trip(&mut self, req: &Request, call: &'static str, time: f64, deadline: Option<Instant>) -> Result<Payload, Fail> {
         let lost = |me: &Self, call, time, status| Fail { call, time, status, messages: me.take_recent().into_iter().map(|m| m.message).collect() };
         if let Some(s) = self.dead {
             return Err(Fail { call, time, status: s, messages: vec![] });
         }
-        if self.send(req).is_err() {
-            // The host closed its stdin: it is exiting or gone (blame the oldest unanswered call).
+        if let Err(s) = self.send(req, deadline) {
+            // The host closed its stdin (it is exiting or gone), or stopped reading
+            // past the deadline: blame the oldest unanswered call.
             let (c, t) = self.pending.front().copied().unwrap_or((call, time));
             self.pending.clear();
-            let s = self.reap();
             return Err(lost(self, c, t, s));
         }
         if req.deferred() {
@@ -167,7 +280,7 @@ impl Remote {
         }
         let mut first: Option<Fail> = None;
         while let Some((c, t)) = self.pending.pop_front() {
-            match self.receive() {
+            match self.receive(deadline) {
                 Ok(Reply { result: Ok(_), logs }) => self.push_logs(logs),
                 Ok(Reply { result: Err(f), .. }) => {
                     first.get_or_insert(Fail { call: c, time: t, status: f.status, messages: f.messages });
@@ -178,7 +291,7 @@ impl Remote {
                 }
             }
         }
-        match self.receive() {
+        match self.receive(deadline) {
             Ok(Reply { result: Ok(p), logs }) => {
                 self.push_logs(logs);
                 first.map_or(Ok(p), Err)
@@ -207,25 +320,49 @@ impl Remote {
     }
 
     /// One request and its reply (the first request, `Instantiate`, nothing pending).
-    fn exchange(&mut self, req: &Request) -> Result<Reply, FailStatus> {
-        if self.send(req).is_err() {
+    fn exchange(&mut self, req: &Request, deadline: Option<Instant>) -> Result<Reply, FailStatus> {
+        self.send(req, deadline)?;
+        self.receive(deadline)
+    }
+
+    /// Write one request, by `deadline` (the pipe is non-blocking then);
+    /// `Err`: the host is gone, or was killed for not reading in time.
+    fn send(&mut self, req: &Request, deadline: Option<Instant>) -> Result<(), FailStatus> {
+        let Some(to) = self.to.as_mut() else {
             return Err(self.reap());
+        };
+        if protocol::encode(req, &mut self.buf).is_err() {
+            return Err(self.kill(FailStatus::Crashed(HostExit::Broken)));
         }
-        self.receive()
+        let mut off = 0;
+        let written = loop {
+            if off == self.buf.len() {
+                break Ok(());
+            }
+            match to.write(&self.buf[off..]) {
+                Ok(0) => break Err(ReadFail::Frame(FrameError::Closed)),
+                Ok(n) => off += n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => match deadline {
+                    Some(d) => {
+                        if let Err(f) = wait_ready(to, PollFlags::POLLOUT, d) {
+                            break Err(f);
+                        }
+                    }
+                    None => break Err(ReadFail::Frame(FrameError::Broken(e.to_string()))),
+                },
+                Err(_) => break Err(ReadFail::Frame(FrameError::Closed)),
+            }
+        };
+        match written {
+            Ok(()) => Ok(()),
+            Err(ReadFail::TimedOut) => Err(self.timed_out()),
+            Err(_) => Err(self.reap()),
+        }
     }
 
-    /// Write one request.
-    fn send(&mut self, req: &Request) -> Result<(), String> {
-        match self.to.as_mut() {
-            Some(to) => protocol::write(to, req, &mut self.buf),
-            None => Err("pipe closed".into()),
-        }
-    }
-
-    /// Read one reply, waiting at most `timeout` for it; `Err`: the host is
-    /// gone (or was killed), and why.
-    fn receive(&mut self) -> Result<Reply, FailStatus> {
-        let deadline = self.timeout.map(|t| Instant::now() + t);
+    /// Read one reply, by `deadline`; `Err`: the host is gone (or was killed), and why.
+    fn receive(&mut self, deadline: Option<Instant>) -> Result<Reply, FailStatus> {
         let mut header = [0u8; 4];
         let got = self.read_exact(&mut header, deadline).and_then(|_| {
             let n = protocol::frame_len(header).map_err(ReadFail::Frame)?;
@@ -243,11 +380,14 @@ impl Remote {
             },
             Err(ReadFail::Frame(FrameError::Closed)) => Err(self.reap()),
             Err(ReadFail::Frame(FrameError::Broken(_))) => Err(self.kill(FailStatus::Crashed(HostExit::Broken))),
-            Err(ReadFail::TimedOut) => {
-                let ms = self.timeout.map(|t| t.as_millis() as u64).unwrap_or(0);
-                Err(self.kill(FailStatus::TimedOut { timeout_ms: ms }))
-            }
+            Err(ReadFail::TimedOut) => Err(self.timed_out()),
         }
+    }
+
+    /// The call's deadline passed: kill the host.
+    fn timed_out(&mut self) -> FailStatus {
+        let ms = self.timeout.map(|t| t.as_millis() as u64).unwrap_or(0);
+        self.kill(FailStatus::TimedOut { timeout_ms: ms })
     }
 
     /// Fill `buf` from the host's stdout, waiting at most until `deadline`.
@@ -256,7 +396,7 @@ impl Remote {
         while got < buf.len() {
             if let Some(d) = deadline {
                 if self.from.buffer().is_empty() {
-                    wait_readable(self.from.get_ref(), d)?;
+                    wait_ready(self.from.get_ref(), PollFlags::POLLIN, d)?;
                 }
             }
             match self.from.read(&mut buf[got..]) {
@@ -272,6 +412,9 @@ impl Remote {
     /// The host closed its pipe: wait for it to end (killing it after
     /// [`REAP_GRACE`]) and say how it ended.
     fn reap(&mut self) -> FailStatus {
+        if let Some(s) = self.dead {
+            return s;
+        }
         let limit = Instant::now() + REAP_GRACE;
         let exit = loop {
             match self.child.try_wait() {
@@ -300,6 +443,107 @@ impl Remote {
     }
 }
 
+/// A unit in its host: every call one request (the sets deferred), its
+/// payload checked to be of the kind asked for.
+impl Unit for Remote {
+    fn setup_experiment(&mut self, s: &mut Site, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), CallError> {
+        self.call(s, &Request::SetupExperiment { tolerance, start, stop }, self.names.setup).map(drop)
+    }
+    fn enter_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
+        self.done(s, &Request::EnterInitializationMode, self.names.enter)
+    }
+    fn exit_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
+        self.done(s, &Request::ExitInitializationMode, self.names.exit)
+    }
+    fn terminate(&mut self, s: &mut Site) -> Result<(), CallError> {
+        self.done(s, &Request::Terminate, self.names.terminate)
+    }
+    fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
+        let call = self.names.get[0];
+        match self.call(s, &Request::GetReal(Cow::Borrowed(vrs)), (call, true))? {
+            Payload::Reals(v) if v.len() == out.len() => Ok(out.copy_from_slice(&v)),
+            _ => Err(Remote::unexpected(s, call)),
+        }
+    }
+    fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+        let call = self.names.get[1];
+        match self.call(s, &Request::GetInteger(Cow::Borrowed(vrs)), (call, true))? {
+            Payload::Integers(v) if v.len() == out.len() => Ok(out.copy_from_slice(&v)),
+            _ => Err(Remote::unexpected(s, call)),
+        }
+    }
+    fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+        let call = self.names.get[2];
+        match self.call(s, &Request::GetBoolean(Cow::Borrowed(vrs)), (call, true))? {
+            Payload::Booleans(v) if v.len() == out.len() => Ok(out.copy_from_slice(&v)),
+            _ => Err(Remote::unexpected(s, call)),
+        }
+    }
+    fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
+        let call = self.names.get[3];
+        match self.call(s, &Request::GetString(Cow::Borrowed(vrs)), (call, true))? {
+            Payload::Strings(v) if v.len() == out.len() => {
+                for (o, x) in out.iter_mut().zip(v) {
+                    *o = x;
+                }
+                Ok(())
+            }
+            _ => Err(Remote::unexpected(s, call)),
+        }
+    }
+    fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+        self.done(s, &Request::SetReal(Cow::Borrowed(vrs), Cow::Borrowed(values)), self.names.set[0])
+    }
+    fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+        self.done(s, &Request::SetInteger(Cow::Borrowed(vrs), Cow::Borrowed(values)), self.names.set[1])
+    }
+    fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+        self.done(s, &Request::SetBoolean(Cow::Borrowed(vrs), Cow::Borrowed(values)), self.names.set[2])
+    }
+    fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
+        let req = Request::SetString(Cow::Borrowed(vrs), values.iter().map(|v| Cow::Borrowed(*v)).collect());
+        self.done(s, &req, self.names.set[3])
+    }
+    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
+        let req = Request::SetRealInputDerivatives(Cow::Borrowed(vrs), Cow::Borrowed(orders), Cow::Borrowed(values));
+        self.call(s, &req, self.names.input_derivatives).map(drop)
+    }
+    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
+        let call = self.names.directional;
+        let req = Request::DirectionalDerivative(Cow::Borrowed(unknowns), Cow::Borrowed(knowns), Cow::Borrowed(seed));
+        match self.call(s, &req, (call, true))? {
+            Payload::Reals(v) if v.len() == out.len() => Ok(out.copy_from_slice(&v)),
+            _ => Err(Remote::unexpected(s, call)),
+        }
+    }
+    fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
+        self.done(s, &Request::DoStep { t, h }, self.names.step)
+    }
+    fn terminated(&mut self, s: &mut Site) -> bool {
+        matches!(self.call(s, &Request::Terminated, self.names.terminated), Ok(Payload::Flag(true)))
+    }
+    fn save_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
+        let slot = u32::try_from(slot).unwrap_or(u32::MAX);
+        self.done(s, &Request::SaveState(slot), self.names.save)
+    }
+    fn restore_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
+        let slot = u32::try_from(slot).unwrap_or(u32::MAX);
+        self.done(s, &Request::RestoreState(slot), self.names.restore)
+    }
+    fn free_states(&mut self) {
+        // The host frees them with the instance when its pipe closes.
+    }
+    fn can_roll_back(&self) -> bool {
+        self.can_roll_back
+    }
+    fn take_recent(&self) -> Vec<LogMessage> {
+        Remote::take_recent(self)
+    }
+    fn host_pid(&self) -> Option<u32> {
+        Some(self.pid())
+    }
+}
+
 impl Drop for Remote {
     fn drop(&mut self) {
         if self.dead.is_some() {
@@ -325,8 +569,16 @@ enum ReadFail {
     TimedOut,
 }
 
-fn wait_readable(fd: &impl AsFd, deadline: Instant) -> Result<(), ReadFail> {
-    use nix::poll::{poll, PollFd, PollFlags, PollTimeout};
+/// Make the write end of the pipe non-blocking (its writes then wait by [`wait_ready`]).
+fn set_nonblocking(fd: &impl AsFd) -> nix::Result<()> {
+    use nix::fcntl::{fcntl, FcntlArg, OFlag};
+    let flags = OFlag::from_bits_truncate(fcntl(fd, FcntlArg::F_GETFL)?);
+    fcntl(fd, FcntlArg::F_SETFL(flags | OFlag::O_NONBLOCK)).map(drop)
+}
+
+/// Wait until `fd` is ready for `what` (reading or writing), at most until `deadline`.
+fn wait_ready(fd: &impl AsFd, what: PollFlags, deadline: Instant) -> Result<(), ReadFail> {
+    use nix::poll::{poll, PollFd, PollTimeout};
     loop {
         let left = deadline.saturating_duration_since(Instant::now());
         if left.is_zero() {
@@ -335,10 +587,10 @@ fn wait_readable(fd: &impl AsFd, deadline: Instant) -> Result<(), ReadFail> {
         // Round up, so that a wait never ends before the deadline.
         let ms = left.as_millis().saturating_add(1);
         let t = PollTimeout::try_from(ms.min(i32::MAX as u128)).unwrap_or(PollTimeout::MAX);
-        let mut fds = [PollFd::new(fd.as_fd(), PollFlags::POLLIN)];
+        let mut fds = [PollFd::new(fd.as_fd(), what)];
         match poll(&mut fds, t) {
             Ok(0) => continue,
-            // Readable, or hung up (the read then sees the end of file).
+            // Ready, or hung up (the read or write then sees the end).
             Ok(_) => return Ok(()),
             Err(nix::errno::Errno::EINTR) => continue,
             Err(e) => return Err(ReadFail::Frame(FrameError::Broken(e.to_string()))),

@@ -1,0 +1,315 @@
+//! The in-process FMI 2.0 backend of a [`Unit`]: one FMI 2.0 instance of an
+//! FMU's library loaded in this process, and every `fmi2*` call the master
+//! makes on it. Created as `fmi2CoSimulation` it is a co-simulation unit; created
+//! as `fmi2ModelExchange` it is the FMU under the model-exchange adapter
+//! ([`super::me::MeUnit`]), which uses its component and its typed get/set.
+//!
+//! It owns the component pointer, a boxed callback struct and a boxed log sink
+//! (so their addresses never move while the FMU holds them) and the FMU states
+//! it saved; `Drop` frees the states, then the instance. Every status becomes a
+//! `Result` through [`super::instance::checked`].
+//!
+//! Architecture invariant: `unsafe` only in the FFI calls, each with a
+//! `// SAFETY:` comment; never panics on what an FMU returns.
+
+use super::ffi;
+use super::import::{Fmi2Functions, Fmu};
+use super::instance::{checked, not_provided, CallError, LogMessage, LogSink};
+use super::unit::{Site, Unit};
+use std::ffi::{CStr, CString};
+use std::os::raw::{c_char, c_int, c_void};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// One FMI 2.0 instance in this process.
+pub(super) struct Local2 {
+    pub(super) comp: ffi::fmi2Component,
+    pub(super) fns: Fmi2Functions,
+    _callbacks: Box<ffi::fmi2CallbackFunctions>,
+    pub(super) sink: Box<LogSink>,
+    states: Vec<ffi::fmi2FMUstate>,
+    /// The FMU (its library stays loaded while the instance lives).
+    fmu: Arc<Fmu>,
+}
+
+// SAFETY: FMI 2.0 allows an instance to be called from any thread as long as
+// calls to one instance are not concurrent; every call takes `&mut self`.
+unsafe impl Send for Local2 {}
+
+impl Local2 {
+    /// `fmi2Instantiate` as `fmu_type` (`fmi2CoSimulation` or `fmi2ModelExchange`);
+    /// on failure, what the FMU logged.
+    pub(super) fn instantiate(fmu: Arc<Fmu>, name: &str, sink: LogSink, fmu_type: ffi::fmi2Type) -> Result<Local2, Vec<String>> {
+        let Some(fns) = fmu.fns2().copied() else {
+            return Err(vec!["no FMI 2.0 functions bound".into()]);
+        };
+        let sink = Box::new(sink);
+        let callbacks = Box::new(ffi::fmi2CallbackFunctions {
+            logger: Some(ffi::cosim_fmi2_logger),
+            allocate_memory: Some(ffi::cosim_fmi2_calloc),
+            free_memory: Some(ffi::cosim_fmi2_free),
+            step_finished: None,
+            component_environment: &*sink as *const LogSink as *mut c_void,
+        });
+        let cname = CString::new(name).map_err(|_| vec!["instance name contains NUL".to_string()])?;
+        let guid = CString::new(fmu.md.guid.as_str()).map_err(|_| vec!["GUID contains NUL".to_string()])?;
+        let uri = CString::new(fmu.resource_uri()).map_err(|_| vec!["path contains NUL".to_string()])?;
+        // SAFETY: all strings are NUL-terminated and outlive the call; the callback
+        // struct is boxed and owned by the returned Local2, so it stays valid for
+        // the whole life of the component, as FMI 2.0 sec. 2.1.5 requires.
+        let comp = unsafe {
+            (fns.instantiate)(cname.as_ptr(), fmu_type, guid.as_ptr(), uri.as_ptr(), &*callbacks, ffi::FMI2_FALSE, ffi::FMI2_TRUE)
+        };
+        if comp.is_null() {
+            let mut msgs: Vec<String> = sink.recent.lock().map(|m| m.iter().map(|m| m.message.clone()).collect()).unwrap_or_default();
+            msgs.insert(0, "it returned NULL".into());
+            return Err(msgs);
+        }
+        Ok(Local2 { comp, fns, _callbacks: callbacks, sink, states: Vec::new(), fmu })
+    }
+
+    fn check(&self, s: &mut Site, call: &'static str, status: ffi::fmi2Status, started: Instant) -> Result<(), CallError> {
+        checked(s, call, status, started, &self.sink)
+    }
+
+    /// A call without arguments (`fmi2EnterInitializationMode`, `fmi2ExitInitializationMode`, `fmi2Terminate`).
+    fn plain(&mut self, s: &mut Site, call: &'static str, f: ffi::ComponentFn) -> Result<(), CallError> {
+        let t = Instant::now();
+        // SAFETY: live component.
+        let st = unsafe { f(self.comp) };
+        self.check(s, call, st, t)
+    }
+
+    /// The FMU this is an instance of.
+    pub(super) fn fmu(&self) -> &Fmu {
+        &self.fmu
+    }
+
+    /// Whether a model-exchange instance can save and restore its state.
+    pub(super) fn me_can_roll_back(&self) -> bool {
+        self.fmu.me_can_roll_back()
+    }
+
+    /// `fmi2SetFMUstate` of the state in `slot`; `Err` without a state there.
+    pub(super) fn set_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
+        let call = "fmi2SetFMUstate";
+        let Some(f) = self.fns.set_fmu_state else {
+            return Err(not_provided(s, call, &self.fmu));
+        };
+        let state = self.states.get(slot).copied().unwrap_or(std::ptr::null_mut());
+        if state.is_null() {
+            return Err(not_provided(s, "fmi2SetFMUstate (no state saved)", &self.fmu));
+        }
+        let t = Instant::now();
+        // SAFETY: live component; `state` was created by fmi2GetFMUstate of this component.
+        let st = unsafe { f(self.comp, state) };
+        self.check(s, call, st, t)
+    }
+}
+
+impl Unit for Local2 {
+    fn setup_experiment(&mut self, s: &mut Site, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), CallError> {
+        let t = Instant::now();
+        // SAFETY: live component; plain values.
+        let st = unsafe {
+            (self.fns.setup_experiment)(
+                self.comp,
+                tolerance.is_some() as c_int,
+                tolerance.unwrap_or(0.0),
+                start,
+                stop.is_some() as c_int,
+                stop.unwrap_or(0.0),
+            )
+        };
+        self.check(s, "fmi2SetupExperiment", st, t)
+    }
+
+    fn enter_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
+        self.plain(s, "fmi2EnterInitializationMode", self.fns.enter_initialization_mode)
+    }
+
+    fn exit_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
+        self.plain(s, "fmi2ExitInitializationMode", self.fns.exit_initialization_mode)
+    }
+
+    fn terminate(&mut self, s: &mut Site) -> Result<(), CallError> {
+        self.plain(s, "fmi2Terminate", self.fns.terminate)
+    }
+
+    fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), out.len());
+        let t = Instant::now();
+        // SAFETY: live component; both slices have `vrs.len()` elements.
+        let st = unsafe { (self.fns.get_real)(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        self.check(s, "fmi2GetReal", st, t)
+    }
+
+    fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), out.len());
+        let t = Instant::now();
+        // SAFETY: live component; both slices have `vrs.len()` elements.
+        let st = unsafe { (self.fns.get_integer)(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        self.check(s, "fmi2GetInteger", st, t)
+    }
+
+    fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), out.len());
+        let mut raw: Vec<ffi::fmi2Boolean> = vec![ffi::FMI2_FALSE; vrs.len()];
+        let t = Instant::now();
+        // SAFETY: live component; `vrs` and `raw` have `vrs.len()` elements.
+        let st = unsafe { (self.fns.get_boolean)(self.comp, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) };
+        for (o, r) in out.iter_mut().zip(&raw) {
+            *o = *r != ffi::FMI2_FALSE;
+        }
+        self.check(s, "fmi2GetBoolean", st, t)
+    }
+
+    fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), out.len());
+        let mut ptrs: Vec<ffi::fmi2String> = vec![std::ptr::null(); vrs.len()];
+        let t = Instant::now();
+        // SAFETY: live component; `vrs` and `ptrs` have `vrs.len()` elements.
+        let st = unsafe { (self.fns.get_string)(self.comp, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr()) };
+        if st == ffi::FMI2_OK || st == ffi::FMI2_WARNING {
+            for (o, &p) in out.iter_mut().zip(&ptrs) {
+                o.clear();
+                if !p.is_null() {
+                    // SAFETY: the FMU returned NUL-terminated strings, valid until its next call.
+                    o.push_str(&unsafe { CStr::from_ptr(p) }.to_string_lossy());
+                }
+            }
+        }
+        self.check(s, "fmi2GetString", st, t)
+    }
+
+    fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len());
+        let t = Instant::now();
+        // SAFETY: live component; both slices have `vrs.len()` elements.
+        let st = unsafe { (self.fns.set_real)(self.comp, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check(s, "fmi2SetReal", st, t)
+    }
+
+    fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len());
+        let t = Instant::now();
+        // SAFETY: live component; both slices have `vrs.len()` elements.
+        let st = unsafe { (self.fns.set_integer)(self.comp, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        self.check(s, "fmi2SetInteger", st, t)
+    }
+
+    fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len());
+        let v: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();
+        let t = Instant::now();
+        // SAFETY: live component; both slices have `vrs.len()` elements.
+        let st = unsafe { (self.fns.set_boolean)(self.comp, vrs.as_ptr(), vrs.len(), v.as_ptr()) };
+        self.check(s, "fmi2SetBoolean", st, t)
+    }
+
+    fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len());
+        let owned: Vec<CString> = values.iter().map(|s| CString::new(s.replace('\0', "")).unwrap_or_default()).collect();
+        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        let t = Instant::now();
+        // SAFETY: live component; the C strings outlive the call (FMI copies them).
+        let st = unsafe { (self.fns.set_string)(self.comp, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
+        self.check(s, "fmi2SetString", st, t)
+    }
+
+    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
+        assert!(vrs.len() == orders.len() && vrs.len() == values.len());
+        let call = "fmi2SetRealInputDerivatives";
+        let Some(f) = self.fns.set_real_input_derivatives else {
+            return Err(not_provided(s, call, &self.fmu));
+        };
+        let t = Instant::now();
+        // SAFETY: live component; all slices have `vrs.len()` elements.
+        let st = unsafe { f(self.comp, vrs.as_ptr(), vrs.len(), orders.as_ptr(), values.as_ptr()) };
+        self.check(s, call, st, t)
+    }
+
+    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
+        assert!(seed.len() == knowns.len() && out.len() == unknowns.len());
+        let call = "fmi2GetDirectionalDerivative";
+        let Some(f) = self.fns.get_directional_derivative else {
+            return Err(not_provided(s, call, &self.fmu));
+        };
+        let t = Instant::now();
+        // SAFETY: live component; slice lengths as passed.
+        let st = unsafe { f(self.comp, unknowns.as_ptr(), unknowns.len(), knowns.as_ptr(), knowns.len(), seed.as_ptr(), out.as_mut_ptr()) };
+        self.check(s, call, st, t)
+    }
+
+    fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
+        let call = "fmi2DoStep";
+        let Some(f) = self.fns.do_step else {
+            return Err(not_provided(s, call, &self.fmu));
+        };
+        let start = Instant::now();
+        // SAFETY: live component.
+        let st = unsafe { f(self.comp, t, h, ffi::FMI2_FALSE) };
+        self.check(s, call, st, start)
+    }
+
+    fn terminated(&mut self, s: &mut Site) -> bool {
+        let Some(get_boolean_status) = self.fns.get_boolean_status else {
+            return false;
+        };
+        let mut b: ffi::fmi2Boolean = ffi::FMI2_FALSE;
+        let t = Instant::now();
+        // SAFETY: live component; `b` is a valid out-pointer.
+        let st = unsafe { get_boolean_status(self.comp, ffi::FMI2_TERMINATED, &mut b) };
+        s.stats.record("fmi2GetBooleanStatus", t.elapsed());
+        st == ffi::FMI2_OK && b == ffi::FMI2_TRUE
+    }
+
+    fn save_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
+        let call = "fmi2GetFMUstate";
+        let Some(f) = self.fns.get_fmu_state else {
+            return Err(not_provided(s, call, &self.fmu));
+        };
+        while self.states.len() <= slot {
+            self.states.push(std::ptr::null_mut());
+        }
+        let t = Instant::now();
+        // SAFETY: live component; the slot holds NULL or a state this component gave us
+        // (FMI 2.0 sec. 2.1.8: a non-NULL pointer is updated in place).
+        let st = unsafe { f(self.comp, &mut self.states[slot]) };
+        self.check(s, call, st, t)
+    }
+
+    fn restore_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
+        self.set_state(s, slot)
+    }
+
+    fn free_states(&mut self) {
+        let Some(free) = self.fns.free_fmu_state else {
+            return;
+        };
+        for st in &mut self.states {
+            if !st.is_null() {
+                // SAFETY: the state belongs to this live component and is freed once.
+                unsafe { free(self.comp, st) };
+                *st = std::ptr::null_mut();
+            }
+        }
+    }
+
+    fn can_roll_back(&self) -> bool {
+        self.fmu.can_roll_back()
+    }
+
+    fn take_recent(&self) -> Vec<LogMessage> {
+        self.sink.take_recent()
+    }
+}
+
+impl Drop for Local2 {
+    fn drop(&mut self) {
+        self.free_states();
+        // SAFETY: `comp` came from fmi2Instantiate and is freed exactly once; the
+        // callbacks and the sink are dropped after this call (fields drop after `drop`).
+        unsafe { (self.fns.free_instance)(self.comp) };
+    }
+}

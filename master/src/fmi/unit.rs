@@ -1,0 +1,100 @@
+//! The one interface of a unit, whatever runs it: [`Unit`], an object-safe
+//! trait in the spirit of libcosim's `slave` and proxy-fmu's `proxy_slave`.
+//! Every backend implements it: FMI 2.0 co-simulation in this process
+//! ([`super::local2::Local2`]), FMI 3.0 co-simulation in this process
+//! ([`super::local3::Local3`]), an FMI 2.0 model-exchange FMU integrated by
+//! this master ([`super::me::MeUnit`] over a `Local2` created as
+//! `fmi2ModelExchange`), and an isolated unit of any of these kinds in a
+//! `cosim-host` child process ([`super::remote::Remote`], whose host serves
+//! whichever `Unit` it instantiated). [`super::Instance`] owns one
+//! `Box<dyn Unit>` and the context of its calls ([`Site`]); the algorithm
+//! talks only to the `Instance`.
+//!
+//! The calls are those of FMI 2.0 co-simulation, typed as the master keeps
+//! values (Reals `f64`, Integers and Enumerations `i32`, Booleans, Strings);
+//! a backend of another interface maps them onto its own (FMI 3.0: typed
+//! `fmi3Get/Set*`, the experiment passed to `fmi3EnterInitializationMode`,
+//! input derivatives answered by intermediate update; model exchange: an
+//! integration over the step).
+//!
+//! Architecture invariant: declarations only; no FMU call and no `unsafe` here.
+
+#![deny(unsafe_code)]
+
+use super::instance::{CallError, CallStats, LogMessage};
+
+/// What each call needs of the [`super::Instance`] that owns the unit: its
+/// name and the communication time (for errors), and the call counts and
+/// times the call adds to (the names it records are the FMI functions it made;
+/// an isolated unit's are the requests and their round trips).
+pub struct Site<'a> {
+    /// The instance name from the scenario.
+    pub name: &'a str,
+    /// The communication time of the call, s.
+    pub time: f64,
+    /// Where the call is counted.
+    pub stats: &'a mut CallStats,
+}
+
+/// One unit, in this process or in a host process. Calls come in the order of
+/// the FMI 2.0 co-simulation state machine (the algorithm drives it); every
+/// failed call is a [`CallError`] naming the unit, the call and the time.
+pub trait Unit: Send {
+    /// `fmi2SetupExperiment`: the relative `tolerance` if the unit should use
+    /// one, the `start` and optional `stop` time, s.
+    fn setup_experiment(&mut self, s: &mut Site, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), CallError>;
+    /// `fmi2EnterInitializationMode`.
+    fn enter_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError>;
+    /// `fmi2ExitInitializationMode` (for model exchange also the initial event
+    /// iteration and continuous-time mode).
+    fn exit_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError>;
+    /// `fmi2Terminate`.
+    fn terminate(&mut self, s: &mut Site) -> Result<(), CallError>;
+
+    /// `fmi2GetReal` of `vrs` into `out` (same length).
+    fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError>;
+    /// `fmi2GetInteger` (Integers and Enumerations).
+    fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError>;
+    /// `fmi2GetBoolean`.
+    fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError>;
+    /// `fmi2GetString`, copied out at once; a NULL string is empty.
+    fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError>;
+    /// `fmi2SetReal` of `vrs` to `values` (same length).
+    fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError>;
+    /// `fmi2SetInteger`.
+    fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError>;
+    /// `fmi2SetBoolean`.
+    fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError>;
+    /// `fmi2SetString` (NUL characters removed).
+    fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError>;
+
+    /// `fmi2SetRealInputDerivatives`: derivative `orders[i]` of input `vrs[i]` for the next step.
+    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError>;
+    /// `fmi2GetDirectionalDerivative`: `out = J[unknowns, knowns] * seed`.
+    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError>;
+
+    /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = false)`.
+    fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError>;
+    /// After a discarded step: did the unit ask to end the simulation (`fmi2Terminated`)?
+    fn terminated(&mut self, s: &mut Site) -> bool;
+
+    /// Save the state into `slot` (`fmi2GetFMUstate`; a slot's state is reused).
+    fn save_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError>;
+    /// Restore the state saved in `slot` (`fmi2SetFMUstate`).
+    fn restore_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError>;
+    /// Free the states saved so far (`fmi2FreeFMUstate`); also done when the unit is dropped.
+    fn free_states(&mut self);
+
+    /// Whether it can save and restore its state (declared and, in this process, exported).
+    fn can_roll_back(&self) -> bool;
+    /// The messages it logged since the last call of this function.
+    fn take_recent(&self) -> Vec<LogMessage>;
+    /// The integrator's counters of a model-exchange unit in this process.
+    fn me_stats(&self) -> Option<crate::me::Stats> {
+        None
+    }
+    /// The host process id of an isolated unit.
+    fn host_pid(&self) -> Option<u32> {
+        None
+    }
+}
