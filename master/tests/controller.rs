@@ -15,12 +15,7 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 fn reference_fmu(name: &str) -> PathBuf {
-    let dir = std::env::var_os("COSIM_REFERENCE_FMUS").map(PathBuf::from).expect(
-        "COSIM_REFERENCE_FMUS is not set: it names the folder of the Reference FMUs built for FMI 2.0 (`.ci/run` sets it)",
-    );
-    let f = dir.join(format!("{name}.fmu"));
-    assert!(f.is_file(), "COSIM_REFERENCE_FMUS={}: no {name}.fmu there", dir.display());
-    f
+    reference_fmu_in("COSIM_REFERENCE_FMUS", name)
 }
 
 /// A `[[unit]]`-and-connections scenario of VanDerPol -> Feedthrough (issue #31).

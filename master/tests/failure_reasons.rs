@@ -10,31 +10,11 @@
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-/// Compile C `sources` into the shared library `out` with `args` (before the sources).
-fn cc(out: &Path, sources: &[PathBuf], args: &[&str]) {
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let o = Command::new(&cc)
-        .args(["-shared", "-fPIC", "-O1", "-o"])
-        .arg(out)
-        .args(sources)
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot run the C compiler `{cc}`: {e}"));
-    assert!(o.status.success(), "{cc} failed: {}", String::from_utf8_lossy(&o.stderr));
-}
 
 /// The fixture `tests/data/stop_time_fmu` as an unpacked FMU folder `dir/name`,
 /// its library built with the extra compiler `args`.
 fn stop_time_fmu(dir: &Path, name: &str, args: &[&str]) -> PathBuf {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/stop_time_fmu");
-    let fmu = dir.join(name);
-    let bin = fmu.join("binaries/linux64");
-    std::fs::create_dir_all(&bin).unwrap();
-    std::fs::copy(src.join("modelDescription.xml"), fmu.join("modelDescription.xml")).unwrap();
-    cc(&bin.join("stop_time_fmu.so"), &[src.join("stop_time_fmu.c")], &[args, &["-lm"]].concat());
-    fmu
+    c_fmu(dir, "stop_time_fmu", name, args)
 }
 
 /// Zip the unpacked FMU `folder` into the archive `out`.

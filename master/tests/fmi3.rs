@@ -160,19 +160,6 @@ fn fmi3_variables_of_every_type_equal_fmi2_in_results_csv() {
 }
 
 #[test]
-fn isolated_fmi3_units_are_refused_by_name() {
-    let d = tempfile::tempdir().unwrap();
-    let text = osc("step = 0.1", &fmu3("test_osc_mass1"), &fmu3("test_osc_mass2"), 0.5)
-        .replace("name = \"m2\"\n", "name = \"m2\"\nisolate = true\n");
-    let p = d.path().join("iso.toml");
-    std::fs::write(&p, text).unwrap();
-    let out = d.path().join("out");
-    let (code, _, err) = cli(&["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
-    assert_eq!(code, 2, "{err}");
-    assert!(err.contains("isolated FMI 3.0 units") && err.contains("m2"), "{err}");
-}
-
-#[test]
 fn fmi3_bad_arrays_clocks_and_unknown_versions_are_refused_naming_the_cause() {
     use cosim::fmi::md::{parse, MdError};
     // The Reference FMUs' FMI 3.0 descriptions (fmi-schema/tests/data/fmi3, BSD-2-Clause).

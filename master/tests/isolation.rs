@@ -1,10 +1,17 @@
 //! Isolated units (`isolate = true`, `timeout_s`, `--isolate-all`): the FMU
 //! runs in a `cosim-host` child process. A segfault, an abort, an `exit()` or
 //! a hang there ends the run with exit 1, the results so far and a summary
-//! naming the unit and the signal; isolated runs are bit-identical to
+//! naming the unit and the signal, for FMI 2.0 and 3.0 co-simulation units
+//! and model-exchange units alike; isolated runs are bit-identical to
 //! in-process ones (fixed step, error control with rollback, Gauss-Seidel,
-//! threads, interface-Jacobian coupling); a leak stays in the host; the host
-//! dies with the master.
+//! threads, interface-Jacobian coupling; FMI 3.0 and model exchange too); a
+//! leak stays in the host; the host dies with the master; the master never
+//! loads an isolated unit's library (one whose constructor aborts fails the
+//! run cleanly); a host that stops reading cannot block the master past
+//! `timeout_s`.
+//!
+//! The C fixture `tests/data/faulty_me` (a model-exchange FMU failing on
+//! purpose) is compiled here with `cc`.
 
 mod common;
 use common::*;
@@ -19,10 +26,19 @@ use std::time::{Duration, Instant};
 /// One test_faulty unit `f` stepping by 1/16 s (every time exact in binary),
 /// with `unit` lines in its `[[unit]]` table and `params` in its parameters.
 fn faulty(params: &str, unit: &str, stop: f64) -> String {
+    faulty_in(&fmu("test_faulty"), params, unit, stop)
+}
+
+/// As [`faulty`], with the FMU `path` (test_faulty as FMI 2.0 or 3.0, faulty_me).
+fn faulty_in(path: &str, params: &str, unit: &str, stop: f64) -> String {
     format!(
-        "[simulation]\nstop_time = {stop}\n\n[algorithm]\nstep = 0.0625\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n{unit}\n[unit.parameters]\n{params}\n\n[output]\ninterval = 0.0625\n",
-        fmu("test_faulty")
+        "[simulation]\nstop_time = {stop}\n\n[algorithm]\nstep = 0.0625\n\n[[unit]]\nname = \"f\"\nfmu = \"{path}\"\n{unit}\n[unit.parameters]\n{params}\n\n[output]\ninterval = 0.0625\n"
     )
+}
+
+/// test_faulty as FMI 2.0 and as FMI 3.0, each with the name of its step call.
+fn faulty_versions() -> [(String, &'static str); 2] {
+    [(fmu("test_faulty"), "fmi2DoStep"), (fmu3("test_faulty"), "fmi3DoStep")]
 }
 
 fn write(dir: &Path, text: &str) -> String {
@@ -52,33 +68,65 @@ fn segfault_abort_and_exit_in_an_isolated_unit_end_the_run_with_exit_1_and_a_sum
         ("abort", "killed by SIGABRT (signal 6)"),
         ("exit", "exited with code 3"),
     ];
-    for (kind, how) in cases {
-        let d = tempfile::tempdir().unwrap();
-        let s = write(d.path(), &faulty(&format!("crash_time = 0.5\ncrash_kind = \"{kind}\""), "isolate = true", 1.0));
-        let out = d.path().join("out");
+    for (path, step_call) in faulty_versions() {
+        for (kind, how) in cases {
+            let d = tempfile::tempdir().unwrap();
+            let s = write(d.path(), &faulty_in(&path, &format!("crash_time = 0.5\ncrash_kind = \"{kind}\""), "isolate = true", 1.0));
+            let out = d.path().join("out");
+            let (code, err) = run_cli(&["run", &s, "--out", out.to_str().unwrap()]);
+            let expected = format!("unit `f` crashed: {how} during {step_call} at t = 0.5 s");
+            assert_eq!(code, 1, "{kind}: {err}");
+            assert!(err.contains(&expected), "{kind}: stderr lacks `{expected}`: {err}");
+            let sum = summary(&out);
+            assert_eq!(sum["status"], "failed", "{kind}: {sum}");
+            assert_eq!(sum["failure"]["unit"], "f");
+            assert_eq!(sum["failure"]["call"], step_call);
+            assert_eq!(sum["failure"]["time"], 0.5);
+            assert!(sum["failure"]["message"].as_str().unwrap().contains(&expected), "{sum}");
+            assert_eq!(sum["failure"]["crash"]["description"], how);
+            match kind {
+                "segfault" => {
+                    assert_eq!(sum["failure"]["crash"]["signal"], "SIGSEGV");
+                    assert_eq!(sum["failure"]["crash"]["signal_number"], 11);
+                }
+                "abort" => assert_eq!(sum["failure"]["crash"]["signal"], "SIGABRT"),
+                _ => assert_eq!(sum["failure"]["crash"]["exit_code"], 3),
+            }
+            assert_eq!(sum["instances"]["f"]["isolated"], true);
+            // Everything up to the crash is in results.csv: t = 0, 1/16, ..., 0.5.
+            let times = csv_times(&out);
+            assert_eq!(times, (0..=8).map(|k| k as f64 * 0.0625).collect::<Vec<_>>(), "{kind} {step_call}");
+        }
+    }
+}
+
+/// The fixture `tests/data/faulty_me` built into `dir/name` with the compiler `args`.
+fn faulty_me(dir: &Path, name: &str, args: &[&str]) -> String {
+    c_fmu(dir, "faulty_me", name, args).display().to_string()
+}
+
+#[test]
+fn a_crash_or_hang_of_an_isolated_model_exchange_unit_ends_the_run_with_exit_1_and_a_summary() {
+    // faulty_me crashes in fmi2GetDerivatives from crash_time = 0.5 s on: the
+    // master's integrator (in the host) first evaluates there in the step
+    // from 0.4375 s (it lands on every communication point: the unit has an input).
+    let d = tempfile::tempdir().unwrap();
+    let me = faulty_me(d.path(), "faulty_me", &[]);
+    for (kind, unit, how) in [
+        (1, "timeout_s = 60", "crashed: killed by SIGSEGV (signal 11)"),
+        (2, "timeout_s = 60", "crashed: killed by SIGABRT (signal 6)"),
+        (3, "timeout_s = 1", "hung: modelExchangeStep did not return within timeout_s = 1 s"),
+    ] {
+        let s = write(d.path(), &faulty_in(&me, &format!("crash_time = 0.5\ncrash_kind = {kind}"), unit, 1.0));
+        let out = d.path().join(format!("out{kind}"));
         let (code, err) = run_cli(&["run", &s, "--out", out.to_str().unwrap()]);
-        let expected = format!("unit `f` crashed: {how} during fmi2DoStep at t = 0.5 s");
         assert_eq!(code, 1, "{kind}: {err}");
+        let expected = format!("unit `f` {how}");
         assert!(err.contains(&expected), "{kind}: stderr lacks `{expected}`: {err}");
         let sum = summary(&out);
-        assert_eq!(sum["status"], "failed", "{kind}: {sum}");
-        assert_eq!(sum["failure"]["unit"], "f");
-        assert_eq!(sum["failure"]["call"], "fmi2DoStep");
-        assert_eq!(sum["failure"]["time"], 0.5);
-        assert!(sum["failure"]["message"].as_str().unwrap().contains(&expected), "{sum}");
-        assert_eq!(sum["failure"]["crash"]["description"], how);
-        match kind {
-            "segfault" => {
-                assert_eq!(sum["failure"]["crash"]["signal"], "SIGSEGV");
-                assert_eq!(sum["failure"]["crash"]["signal_number"], 11);
-            }
-            "abort" => assert_eq!(sum["failure"]["crash"]["signal"], "SIGABRT"),
-            _ => assert_eq!(sum["failure"]["crash"]["exit_code"], 3),
-        }
-        assert_eq!(sum["instances"]["f"]["isolated"], true);
-        // Everything up to the crash is in results.csv: t = 0, 1/16, ..., 0.5.
-        let times = csv_times(&out);
-        assert_eq!(times, (0..=8).map(|k| k as f64 * 0.0625).collect::<Vec<_>>(), "{kind}");
+        assert_eq!(sum["status"], "failed", "{sum}");
+        assert_eq!((&sum["failure"]["unit"], &sum["failure"]["call"], &sum["failure"]["time"]), (&"f".into(), &"modelExchangeStep".into(), &0.4375.into()), "{sum}");
+        assert_eq!(csv_times(&out), (0..=7).map(|k| k as f64 * 0.0625).collect::<Vec<_>>(), "{kind}");
     }
 }
 
@@ -100,23 +148,25 @@ fn without_isolation_the_same_segfault_kills_the_master() {
 
 #[test]
 fn a_hang_with_timeout_s_is_killed_and_fails_the_run_cleanly() {
-    let d = tempfile::tempdir().unwrap();
-    // timeout_s implies isolate = true.
-    let s = write(d.path(), &faulty("crash_time = 0.5\ncrash_kind = \"hang\"", "timeout_s = 1", 1.0));
-    let out = d.path().join("out");
-    let started = Instant::now();
-    let (code, err) = run_cli(&["run", &s, "--out", out.to_str().unwrap()]);
-    let took = started.elapsed();
-    let expected = "unit `f` hung: fmi2DoStep did not return within timeout_s = 1 s at t = 0.5 s (its host process was killed)";
-    assert_eq!(code, 1, "{err}");
-    assert!(err.contains(expected), "stderr lacks `{expected}`: {err}");
-    assert!(took >= Duration::from_secs(1) && took < Duration::from_secs(30), "{took:?}");
-    let sum = summary(&out);
-    assert_eq!(sum["status"], "failed");
-    assert_eq!(sum["failure"]["unit"], "f");
-    assert_eq!(sum["failure"]["call"], "fmi2DoStep");
-    assert_eq!(sum["failure"]["timeout"]["timeout_s"], 1.0);
-    assert_eq!(csv_times(&out).len(), 9);
+    for (path, step_call) in faulty_versions() {
+        let d = tempfile::tempdir().unwrap();
+        // timeout_s implies isolate = true.
+        let s = write(d.path(), &faulty_in(&path, "crash_time = 0.5\ncrash_kind = \"hang\"", "timeout_s = 1", 1.0));
+        let out = d.path().join("out");
+        let started = Instant::now();
+        let (code, err) = run_cli(&["run", &s, "--out", out.to_str().unwrap()]);
+        let took = started.elapsed();
+        let expected = format!("unit `f` hung: {step_call} did not return within timeout_s = 1 s at t = 0.5 s (its host process was killed)");
+        assert_eq!(code, 1, "{err}");
+        assert!(err.contains(&expected), "stderr lacks `{expected}`: {err}");
+        assert!(took >= Duration::from_secs(1) && took < Duration::from_secs(30), "{took:?}");
+        let sum = summary(&out);
+        assert_eq!(sum["status"], "failed");
+        assert_eq!(sum["failure"]["unit"], "f");
+        assert_eq!(sum["failure"]["call"], step_call);
+        assert_eq!(sum["failure"]["timeout"]["timeout_s"], 1.0);
+        assert_eq!(csv_times(&out).len(), 9);
+    }
 }
 
 #[test]
@@ -214,25 +264,172 @@ fn run_counted(sys: &System) -> (Outcome, Recorder, Calls) {
 /// In-process and isolated runs of `text` give the same steps, rejections,
 /// calls and values, bit for bit; returns the in-process outcome and calls.
 fn assert_isolated_identical(text: &str) -> (Outcome, Calls) {
+    assert_isolated_identical_but_calls_of(text, &[])
+}
+
+/// As [`assert_isolated_identical`], without comparing the call counts of the
+/// units `me` (model-exchange units: isolated, a step is one request, its FMU
+/// calls are made in the host).
+fn assert_isolated_identical_but_calls_of(text: &str, me: &[&str]) -> (Outcome, Calls) {
     let d = tempfile::tempdir().unwrap();
     let (o1, r1, c1) = run_counted(&build(d.path(), text, false));
     let (o2, r2, c2) = run_counted(&build(d.path(), text, true));
     assert!(matches!(o1.status, cosim::algorithm::Status::Completed), "{:?}", o1.status);
     assert!(matches!(o2.status, cosim::algorithm::Status::Completed), "{:?}", o2.status);
     assert_eq!((o1.macro_steps, o1.rejected_steps), (o2.macro_steps, o2.rejected_steps));
-    assert_eq!(c1, c2, "call counts");
+    let cs = |c: &Calls| c.iter().filter(|(n, _)| !me.contains(&n.as_str())).cloned().collect::<Calls>();
+    assert_eq!(cs(&c1), cs(&c2), "call counts");
     assert_eq!(r1.steps.len(), r2.steps.len());
     for (a, b) in r1.steps.iter().zip(&r2.steps) {
         assert_eq!(a.to_bits(), b.to_bits());
     }
     assert_eq!(r1.times.len(), r2.times.len());
+    assert!(!r1.rows.is_empty() && !r1.rows[0].is_empty(), "the test needs recorded values");
     for ((ta, a), (tb, b)) in r1.times.iter().zip(&r1.rows).zip(r2.times.iter().zip(&r2.rows)) {
         assert_eq!(ta.to_bits(), tb.to_bits());
+        assert_eq!(a.len(), b.len());
         for (x, y) in a.iter().zip(b) {
             assert_eq!(x.to_bits(), y.to_bits(), "t = {ta}: {x} vs {y}");
         }
     }
     (o1, c1)
+}
+
+/// The oscillator scenario with the FMI 3.0 builds of its units.
+fn oscillator3(stop: f64, algorithm: &str) -> String {
+    oscillator(stop, algorithm, "", "", "")
+        .replace(&fmu("test_osc_mass1"), &fmu3("test_osc_mass1"))
+        .replace(&fmu("test_osc_mass2"), &fmu3("test_osc_mass2"))
+}
+
+#[test]
+fn isolated_fmi3_units_are_bit_identical_with_rollback_and_reference_fmus() {
+    // Jacobi and Gauss-Seidel at a fixed step, and error control with rollback.
+    assert_isolated_identical(&oscillator3(2.0, "step = 0.01\nextrapolation = 1"));
+    assert_isolated_identical(&oscillator3(2.0, "kind = \"gauss-seidel\"\nstep = 0.01\nextrapolation = 2"));
+    let (o, calls) = assert_isolated_identical(&oscillator3(3.0, "extrapolation = 2\nstep = 0.5\nrtol = 1e-5\natol = 1e-7"));
+    assert!(o.rejected_steps > 0, "the test needs rejections");
+    assert!(calls.iter().all(|(_, c)| c.get("fmi3SetFMUState").copied().unwrap_or(0) > 0), "{calls:?}");
+    // The FMI 3.0 Reference FMUs VanDerPol and BouncingBall (its bounces inside
+    // the FMU's own steps), every output recorded.
+    for model in ["VanDerPol", "BouncingBall"] {
+        let f = reference_fmu_in("COSIM_REFERENCE_FMUS3", model);
+        let text = format!("[simulation]\nstop_time = 3.0\n[algorithm]\nstep = 0.01\n[[unit]]\nname = \"r\"\nfmu = \"{}\"\n", f.display());
+        assert_isolated_identical(&text);
+    }
+}
+
+#[test]
+fn isolated_model_exchange_units_are_bit_identical_with_rollback() {
+    // The Reference VanDerPol (FMI 2.0) through its <ModelExchange> interface, integrated
+    // by the master's BDF solver (in the host when isolated), fixed step.
+    let vdp = reference_fmu_in("COSIM_REFERENCE_FMUS", "VanDerPol");
+    let text = format!(
+        "[simulation]\nstop_time = 5.0\n[algorithm]\nstep = 0.05\n[[unit]]\nname = \"vdp\"\nfmu = \"{}\"\nkind = \"model-exchange\"\nrtol = 1e-8\n",
+        vdp.display()
+    );
+    assert_isolated_identical_but_calls_of(&text, &["vdp"]);
+    // faulty_me (x' = -x + u) driven by the oscillator's m1.x1 under error control:
+    // rejections roll the model-exchange unit back too.
+    let d = tempfile::tempdir().unwrap();
+    let me = faulty_me(d.path(), "faulty_me", &[]);
+    let text = oscillator(3.0, "extrapolation = 2\nstep = 0.5\nrtol = 1e-5\natol = 1e-7", "", "", "")
+        .replace("[output]\nrecord = [\"m1.x1\", \"m2.x2\"]", &format!("[[unit]]\nname = \"me\"\nfmu = \"{me}\"\n\n[[connection]]\nfrom = \"m1.x1\"\nto = \"me.u\"\n\n[output]\nrecord = [\"m1.x1\", \"m2.x2\", \"me.x\"]"));
+    let (o, calls) = assert_isolated_identical_but_calls_of(&text, &["me"]);
+    assert!(o.rejected_steps > 0, "the test needs rejections");
+    let me_calls = &calls.iter().find(|(n, _)| n == "me").unwrap().1;
+    assert!(me_calls.get("fmi2SetFMUstate").copied().unwrap_or(0) > 0, "{me_calls:?}");
+}
+
+#[test]
+fn an_isolated_fmu_whose_library_aborts_when_loaded_fails_cleanly_and_in_process_kills_the_master() {
+    // faulty_me built with a library constructor that calls abort(): the master
+    // only reads an isolated unit's description, so the host dies, not the master.
+    let d = tempfile::tempdir().unwrap();
+    let me = faulty_me(d.path(), "aborts_on_load", &["-DABORT_IN_CONSTRUCTOR"]);
+    let s = write(d.path(), &faulty_in(&me, "", "isolate = true", 1.0));
+    let out = d.path().join("out");
+    let (code, err) = run_cli(&["run", &s, "--out", out.to_str().unwrap()]);
+    // An FMU that cannot be instantiated is bad input (exit 2), with a summary.
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("in its host process: killed by SIGABRT (signal 6)"), "{err}");
+    let sum = summary(&out);
+    assert_eq!(sum["status"], "failed", "{sum}");
+    assert_eq!(sum["failure"]["unit"], "f");
+    assert_eq!(sum["failure"]["call"], "fmi2Instantiate");
+    let (code, _, err) = cli(&["check", &s]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("killed by SIGABRT"), "{err}");
+    // In-process the library is loaded by the master itself, and the abort is the
+    // master's (SIGABRT, no summary): what isolation is for.
+    let s = write(d.path(), &faulty_in(&me, "", "", 1.0));
+    let out = d.path().join("out_in_process");
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_cosim")).args(["run", &s, "--out", out.to_str().unwrap()]).output().unwrap();
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(st.status.signal(), Some(6), "{:?}", st.status);
+    assert!(!out.join("summary.json").exists());
+}
+
+#[test]
+fn a_host_that_stops_reading_cannot_block_the_master_past_timeout_s() {
+    // faulty_me never returns from a set of more than 100 Reals. The first such
+    // set (deferred: not waited for) leaves the host stuck in the unit; the
+    // second, of 200,000 values (about 2 MB, far more than a pipe's 64 KiB),
+    // cannot be written: the write must give up at timeout_s = 1 s and kill the host.
+    let d = tempfile::tempdir().unwrap();
+    let me = faulty_me(d.path(), "faulty_me", &[]);
+    let sys = build(d.path(), &faulty_in(&me, "", "timeout_s = 1", 1.0), false);
+    let p = sys.units[0].clone();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut i = Instance::for_unit(&p, false).unwrap();
+        i.setup_experiment(None, 0.0, None).unwrap();
+        i.enter_initialization_mode().unwrap();
+        i.exit_initialization_mode().unwrap();
+        let started = Instant::now();
+        let small = vec![2u32; 200];
+        assert!(i.set_real(&small, &vec![0.0; 200]).is_ok(), "a set is not waited for");
+        let big = vec![2u32; 200_000];
+        let r = i.set_real(&big, &vec![0.0; 200_000]);
+        let _ = tx.send((r.map_err(|e| (e.call, e.status)), started.elapsed()));
+    });
+    // Without a bound on the write the thread blocks for ever: give it 20 times timeout_s.
+    let (r, took) = rx.recv_timeout(Duration::from_secs(20)).expect("the master blocked writing to a host that does not read");
+    assert_eq!(r, Err(("fmi2SetReal", FailStatus::TimedOut { timeout_ms: 1000 })));
+    // Measured 1.002 s (the deadline); bound 3 s.
+    assert!(took >= Duration::from_secs(1) && took < Duration::from_secs(3), "{took:?}");
+}
+
+#[test]
+fn a_model_exchange_unit_whose_fmi2_set_fmu_state_fails_keeps_its_integrator_where_it_was() {
+    // faulty_me, x' = -x: x(t) = exp(-t). The state is saved at t = 0, the
+    // unit steps to 0.5 s, and fmi2SetFMUstate fails (fail_restore = 1): the
+    // FMU stays at 0.5 s, and so must the wrapper's integrator (its snapshot of
+    // t = 0 is put back only after fmi2SetFMUstate succeeded). The next step
+    // then ends at x(1) = exp(-1) (closed form), not at x(0.5) = exp(-0.5) as
+    // it would from the snapshot of t = 0. In-process and isolated alike.
+    let d = tempfile::tempdir().unwrap();
+    let me = faulty_me(d.path(), "faulty_me", &[]);
+    for isolate in [false, true] {
+        let sys = build(d.path(), &faulty_in(&me, "", "", 1.0), isolate);
+        let mut i = Instance::for_unit(&sys.units[0], false).unwrap();
+        assert_eq!(i.is_isolated(), isolate);
+        i.setup_experiment(None, 0.0, None).unwrap();
+        i.enter_initialization_mode().unwrap();
+        i.exit_initialization_mode().unwrap();
+        i.save_state(0).unwrap();
+        i.do_step(0.0, 0.5).unwrap();
+        i.set_integer(&[1], &[1]).unwrap();
+        let e = i.restore_state(0).unwrap_err();
+        assert_eq!((e.call, e.status), ("fmi2SetFMUstate", FailStatus::Error));
+        i.set_integer(&[1], &[0]).unwrap();
+        i.do_step(0.5, 0.5).unwrap();
+        let mut x = [0.0];
+        i.get_real(&[0], &mut x).unwrap();
+        // BDF at the default rtol = 1e-6, atol = 1e-8: measured error 3.7e-7; bound 1e-6
+        // (from the snapshot of t = 0 it would be exp(-0.5) - exp(-1) = 0.24).
+        assert!((x[0] - (-1.0f64).exp()).abs() < 1e-6, "isolate = {isolate}: x(1) = {} (exp(-1) = {})", x[0], (-1.0f64).exp());
+    }
 }
 
 #[test]

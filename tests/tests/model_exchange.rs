@@ -345,7 +345,6 @@ fn bad_me_settings_are_exit_2_with_file_and_line() {
         ("kind = \"modelexchange\"", "kind = \"modelexchange\" is not"),
         ("kind = \"model-exchange\"\nrtol = 0.0", "rtol = 0 must be a number in (0, 1)"),
         ("solver = \"bdf\"", "solver, rtol and atol are settings of a model-exchange unit"),
-        ("kind = \"model-exchange\"\nisolate = true", "a model-exchange unit cannot be isolated yet"),
     ] {
         let (code, _, _, log) = run(dir.path(), "bad", &(header(1.0, 0.1) + &unit("u", &dq, extra)));
         assert_eq!(code, 2, "{extra}: {log}");

@@ -63,8 +63,8 @@ pub fn export(folder: &str, units: &[&str]) -> PathBuf {
     out
 }
 
-/// Folder holding the FMI 3.0 builds of test_osc_mass1, test_osc_mass2 and
-/// test_types (`fmu-export --fmi 3`, once per test binary; the same file names
+/// Folder holding the FMI 3.0 builds of test_osc_mass1, test_osc_mass2,
+/// test_types and test_faulty (`fmu-export --fmi 3`, once per test binary; the same file names
 /// as the FMI 2.0 ones, so a folder of their own).
 pub fn fmus3() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
@@ -75,7 +75,7 @@ pub fn fmus3() -> &'static Path {
         let st = Command::new(cargo)
             .current_dir(workspace())
             .args(["run", "-q", "-p", "fmu-export", "--release", "--", "--fmi", "3"])
-            .args(["test_osc_mass1", "test_osc_mass2", "test_types", "--out"])
+            .args(["test_osc_mass1", "test_osc_mass2", "test_types", "test_faulty", "--out"])
             .arg(&out)
             .status()
             .expect("run the fmu-export packer");
@@ -287,4 +287,42 @@ pub fn write(dir: &Path, name: &str, text: &str) -> String {
 /// A run folder's `summary.json`.
 pub fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary.json written")).unwrap()
+}
+
+/// Compile C `sources` into the shared library `out` with `args` (after the sources).
+pub fn cc(out: &Path, sources: &[PathBuf], args: &[&str]) {
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
+    let o = Command::new(&cc)
+        .args(["-shared", "-fPIC", "-O1", "-o"])
+        .arg(out)
+        .args(sources)
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run the C compiler `{cc}`: {e}"));
+    assert!(o.status.success(), "{cc} failed: {}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// The C fixture `tests/data/<fixture>` (`modelDescription.xml` and
+/// `<fixture>.c`) as an unpacked FMU folder `dir/name`, its library built with
+/// the extra compiler `args`.
+pub fn c_fmu(dir: &Path, fixture: &str, name: &str, args: &[&str]) -> PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(fixture);
+    let fmu = dir.join(name);
+    let bin = fmu.join("binaries/linux64");
+    std::fs::create_dir_all(&bin).unwrap();
+    std::fs::copy(src.join("modelDescription.xml"), fmu.join("modelDescription.xml")).unwrap();
+    cc(&bin.join(format!("{fixture}.so")), &[src.join(format!("{fixture}.c"))], &[args, &["-lm"]].concat());
+    fmu
+}
+
+/// A built Reference FMU (BSD-2-Clause) from the folder the environment
+/// variable `var` names: `COSIM_REFERENCE_FMUS` (FMI 2.0) or
+/// `COSIM_REFERENCE_FMUS3` (FMI 3.0), both set by `.ci/run`.
+pub fn reference_fmu_in(var: &str, name: &str) -> PathBuf {
+    let dir = std::env::var_os(var).map(PathBuf::from).unwrap_or_else(|| {
+        panic!("{var} is not set: it names the folder of the built Reference FMUs (`.ci/run` sets it)")
+    });
+    let f = dir.join(format!("{name}.fmu"));
+    assert!(f.is_file(), "{var}={}: no {name}.fmu there", dir.display());
+    f
 }
