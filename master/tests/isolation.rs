@@ -247,6 +247,12 @@ fn build(dir: &Path, text: &str, isolate: bool) -> System {
     System::build(s).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The first unit's FMU loaded in this process (an isolated unit's plan only
+/// opened it: its library is loaded in the host alone).
+fn loaded(sys: &System) -> std::sync::Arc<cosim::fmi::Fmu> {
+    cosim::fmi::Fmu::load(&sys.units[0].fmu.source).unwrap()
+}
+
 /// Each unit's calls per FMI function.
 type Calls = Vec<(String, std::collections::BTreeMap<&'static str, u64>)>;
 
@@ -580,7 +586,7 @@ fn a_leak_grows_the_host_not_the_master() {
     // The host is gone once the instance is dropped.
     assert!(!Path::new(&format!("/proc/{host}/comm")).exists() || proc_state(host) == Some('Z'));
     // The control: in-process, the same leak is the master's.
-    let mut l = Instance::new(sys.units[0].fmu.clone(), "f", false).unwrap();
+    let mut l = Instance::new(loaded(&sys), "f", false).unwrap();
     let m2 = rss_bytes(me);
     drive(&mut l);
     let m3 = rss_bytes(me);
@@ -673,7 +679,7 @@ fn a_failed_deferred_set_is_reported_under_its_own_name_at_the_next_call() {
         i.exit_initialization_mode().unwrap();
         i.do_step(0.0, 0.25).unwrap();
     };
-    let mut local = Instance::new(sys.units[0].fmu.clone(), "f", false).unwrap();
+    let mut local = Instance::new(loaded(&sys), "f", false).unwrap();
     start(&mut local);
     let expected = local.set_real(&[99_999], &[1.0]).unwrap_err();
     let mut remote = Instance::for_unit(&sys.units[0], false).unwrap();

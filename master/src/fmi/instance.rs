@@ -299,6 +299,16 @@ pub(super) fn not_provided(s: &Site, call: &'static str, fmu: &Fmu) -> CallError
     }
 }
 
+/// Why an in-process unit of `fmu` cannot be made: its library is not loaded
+/// here (only opened, as for an isolated unit), or it is not of `version`.
+pub(super) fn not_loaded(fmu: &Fmu, version: &str) -> String {
+    if fmu.is_loaded() {
+        format!("{} is not an FMI {version} FMU", fmu.label())
+    } else {
+        format!("the library of {} is not loaded in this process (opened for an isolated unit)", fmu.label())
+    }
+}
+
 /// One instance of an FMU: a thin owner of the [`Unit`] that runs it (in this
 /// process or in a host process) and of the context of its calls.
 pub struct Instance {

@@ -14,7 +14,7 @@
 
 use super::ffi;
 use super::import::{Fmi2Functions, Fmu};
-use super::instance::{checked, not_provided, CallError, LogMessage, LogSink};
+use super::instance::{checked, not_loaded, not_provided, CallError, LogMessage, LogSink};
 use super::unit::{Site, Unit};
 use std::ffi::{CStr, CString};
 use std::os::raw::{c_char, c_int, c_void};
@@ -41,7 +41,7 @@ impl Local2 {
     /// on failure, what the FMU logged.
     pub(super) fn instantiate(fmu: Arc<Fmu>, name: &str, sink: LogSink, fmu_type: ffi::fmi2Type) -> Result<Local2, Vec<String>> {
         let Some(fns) = fmu.fns2().copied() else {
-            return Err(vec!["no FMI 2.0 functions bound".into()]);
+            return Err(vec![not_loaded(&fmu, "2.0")]);
         };
         let sink = Box::new(sink);
         let callbacks = Box::new(ffi::fmi2CallbackFunctions {

@@ -29,7 +29,7 @@
 //! algorithm drives the order).
 
 use super::import::{Fmi3Functions, Fmu};
-use super::instance::{checked, cosim_log_message, CallError, LogMessage, LogSink};
+use super::instance::{checked, cosim_log_message, not_loaded, CallError, LogMessage, LogSink};
 use super::md::{ArrayElement, StartValue};
 use super::unit::{Site, Unit};
 use std::sync::Arc;
@@ -180,7 +180,7 @@ impl Local3 {
     /// `fmi3InstantiateCoSimulation`; on failure, what the FMU logged.
     pub(super) fn instantiate(fmu: &Arc<Fmu>, name: &str, sink: LogSink) -> Result<Local3, Vec<String>> {
         let Some(fns) = fmu.fns3().copied() else {
-            return Err(vec!["not an FMI 3.0 FMU".into()]);
+            return Err(vec![not_loaded(fmu, "3.0")]);
         };
         let cname = CString::new(name).map_err(|_| vec!["instance name contains NUL".to_string()])?;
         let token = CString::new(fmu.md.guid.as_str()).map_err(|_| vec!["instantiationToken contains NUL".to_string()])?;
