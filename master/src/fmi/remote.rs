@@ -461,21 +461,30 @@ impl Unit for Remote {
     fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
         let call = self.names.get[0];
         match self.call(s, &Request::GetReal(Cow::Borrowed(vrs)), (call, true))? {
-            Payload::Reals(v) if v.len() == out.len() => Ok(out.copy_from_slice(&v)),
+            Payload::Reals(v) if v.len() == out.len() => {
+                out.copy_from_slice(&v);
+                Ok(())
+            }
             _ => Err(Remote::unexpected(s, call)),
         }
     }
     fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
         let call = self.names.get[1];
         match self.call(s, &Request::GetInteger(Cow::Borrowed(vrs)), (call, true))? {
-            Payload::Integers(v) if v.len() == out.len() => Ok(out.copy_from_slice(&v)),
+            Payload::Integers(v) if v.len() == out.len() => {
+                out.copy_from_slice(&v);
+                Ok(())
+            }
             _ => Err(Remote::unexpected(s, call)),
         }
     }
     fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
         let call = self.names.get[2];
         match self.call(s, &Request::GetBoolean(Cow::Borrowed(vrs)), (call, true))? {
-            Payload::Booleans(v) if v.len() == out.len() => Ok(out.copy_from_slice(&v)),
+            Payload::Booleans(v) if v.len() == out.len() => {
+                out.copy_from_slice(&v);
+                Ok(())
+            }
             _ => Err(Remote::unexpected(s, call)),
         }
     }
@@ -512,7 +521,10 @@ impl Unit for Remote {
         let call = self.names.directional;
         let req = Request::DirectionalDerivative(Cow::Borrowed(unknowns), Cow::Borrowed(knowns), Cow::Borrowed(seed));
         match self.call(s, &req, (call, true))? {
-            Payload::Reals(v) if v.len() == out.len() => Ok(out.copy_from_slice(&v)),
+            Payload::Reals(v) if v.len() == out.len() => {
+                out.copy_from_slice(&v);
+                Ok(())
+            }
             _ => Err(Remote::unexpected(s, call)),
         }
     }
