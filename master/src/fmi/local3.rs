@@ -790,6 +790,15 @@ impl Drop for Local3 {
     }
 }
 
+impl Local3 {
+    /// Make one FMI 3.0 call `f`, timed and checked under its name `call`.
+    fn timed(&mut self, s: &mut Site, call: &'static str, f: impl FnOnce(&mut Local3) -> fmi3Status) -> Result<(), CallError> {
+        let t = Instant::now();
+        let st = f(self);
+        checked(s, call, st, t, &self.env.sink)
+    }
+}
+
 /// The FMI 3.0 calls as the one unit interface: each status checked under its
 /// `fmi3*` name ([`checked`]).
 impl Unit for Local3 {
@@ -799,89 +808,57 @@ impl Unit for Local3 {
         Ok(())
     }
     fn enter_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_enter_initialization_mode();
-        checked(s, "fmi3EnterInitializationMode", st, t, &self.env.sink)
+        self.timed(s, "fmi3EnterInitializationMode", |l| l.c_enter_initialization_mode())
     }
     fn exit_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_exit_initialization_mode();
-        checked(s, "fmi3ExitInitializationMode", st, t, &self.env.sink)
+        self.timed(s, "fmi3ExitInitializationMode", |l| l.c_exit_initialization_mode())
     }
     fn terminate(&mut self, s: &mut Site) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_terminate();
-        checked(s, "fmi3Terminate", st, t, &self.env.sink)
+        self.timed(s, "fmi3Terminate", |l| l.c_terminate())
     }
     fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_get_real(vrs, out);
-        checked(s, "fmi3GetFloat64", st, t, &self.env.sink)
+        self.timed(s, "fmi3GetFloat64", |l| l.c_get_real(vrs, out))
     }
     fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_get_integer(vrs, out);
-        checked(s, "fmi3GetInt32", st, t, &self.env.sink)
+        self.timed(s, "fmi3GetInt32", |l| l.c_get_integer(vrs, out))
     }
     fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_get_boolean(vrs, out);
-        checked(s, "fmi3GetBoolean", st, t, &self.env.sink)
+        self.timed(s, "fmi3GetBoolean", |l| l.c_get_boolean(vrs, out))
     }
     fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_get_string(vrs, out);
-        checked(s, "fmi3GetString", st, t, &self.env.sink)
+        self.timed(s, "fmi3GetString", |l| l.c_get_string(vrs, out))
     }
     fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_set_real(vrs, values);
-        checked(s, "fmi3SetFloat64", st, t, &self.env.sink)
+        self.timed(s, "fmi3SetFloat64", |l| l.c_set_real(vrs, values))
     }
     fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_set_integer(vrs, values);
-        checked(s, "fmi3SetInt32", st, t, &self.env.sink)
+        self.timed(s, "fmi3SetInt32", |l| l.c_set_integer(vrs, values))
     }
     fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_set_boolean(vrs, values);
-        checked(s, "fmi3SetBoolean", st, t, &self.env.sink)
+        self.timed(s, "fmi3SetBoolean", |l| l.c_set_boolean(vrs, values))
     }
     fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_set_string(vrs, values);
-        checked(s, "fmi3SetString", st, t, &self.env.sink)
+        self.timed(s, "fmi3SetString", |l| l.c_set_string(vrs, values))
     }
     fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
         // FMI 3.0 has no such call: the derivatives are kept for the intermediate
         // updates of the next step (counted as `fmi3IntermediateUpdate`).
-        let t = Instant::now();
-        let st = self.c_set_real_input_derivatives(vrs, orders, values);
-        checked(s, "fmi3IntermediateUpdate", st, t, &self.env.sink)
+        self.timed(s, "fmi3IntermediateUpdate", |l| l.c_set_real_input_derivatives(vrs, orders, values))
     }
     fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_directional_derivative(unknowns, knowns, seed, out);
-        checked(s, "fmi3GetDirectionalDerivative", st, t, &self.env.sink)
+        self.timed(s, "fmi3GetDirectionalDerivative", |l| l.c_directional_derivative(unknowns, knowns, seed, out))
     }
     fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
-        let start = Instant::now();
-        let st = self.c_do_step(t, h);
-        checked(s, "fmi3DoStep", st, start, &self.env.sink)
+        self.timed(s, "fmi3DoStep", |l| l.c_do_step(t, h))
     }
     fn terminated(&mut self, _s: &mut Site) -> bool {
         self.terminate_requested()
     }
     fn save_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_save_state(slot);
-        checked(s, "fmi3GetFMUState", st, t, &self.env.sink)
+        self.timed(s, "fmi3GetFMUState", |l| l.c_save_state(slot))
     }
     fn restore_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
-        let t = Instant::now();
-        let st = self.c_restore_state(slot);
-        checked(s, "fmi3SetFMUState", st, t, &self.env.sink)
+        self.timed(s, "fmi3SetFMUState", |l| l.c_restore_state(slot))
     }
     fn free_states(&mut self) {
         let Some(free) = self.fns.free_fmu_state else {

@@ -251,6 +251,20 @@ impl Remote {
         self.call(s, req, (call, true)).map(drop)
     }
 
+    /// A waited-for call whose reply carries values: `pick` takes them out of
+    /// the payload (`None`: another kind of reply), one per element of `out`.
+    fn fetch<T>(&mut self, s: &mut Site, req: &Request, call: &'static str, out: &mut [T], pick: fn(Payload) -> Option<Vec<T>>) -> Result<(), CallError> {
+        match pick(self.call(s, req, (call, true))?) {
+            Some(v) if v.len() == out.len() => {
+                for (o, x) in out.iter_mut().zip(v) {
+                    *o = x;
+                }
+                Ok(())
+            }
+            _ => Err(Remote::unexpected(s, call)),
+        }
+    }
+
     /// A remote call's payload was of another kind than asked for.
     fn unexpected(s: &Site, call: &'static str) -> CallError {
         CallError {
@@ -460,45 +474,19 @@ impl Unit for Remote {
     }
     fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
         let call = self.names.get[0];
-        match self.call(s, &Request::GetReal(Cow::Borrowed(vrs)), (call, true))? {
-            Payload::Reals(v) if v.len() == out.len() => {
-                out.copy_from_slice(&v);
-                Ok(())
-            }
-            _ => Err(Remote::unexpected(s, call)),
-        }
+        self.fetch(s, &Request::GetReal(Cow::Borrowed(vrs)), call, out, |p| if let Payload::Reals(v) = p { Some(v) } else { None })
     }
     fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
         let call = self.names.get[1];
-        match self.call(s, &Request::GetInteger(Cow::Borrowed(vrs)), (call, true))? {
-            Payload::Integers(v) if v.len() == out.len() => {
-                out.copy_from_slice(&v);
-                Ok(())
-            }
-            _ => Err(Remote::unexpected(s, call)),
-        }
+        self.fetch(s, &Request::GetInteger(Cow::Borrowed(vrs)), call, out, |p| if let Payload::Integers(v) = p { Some(v) } else { None })
     }
     fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
         let call = self.names.get[2];
-        match self.call(s, &Request::GetBoolean(Cow::Borrowed(vrs)), (call, true))? {
-            Payload::Booleans(v) if v.len() == out.len() => {
-                out.copy_from_slice(&v);
-                Ok(())
-            }
-            _ => Err(Remote::unexpected(s, call)),
-        }
+        self.fetch(s, &Request::GetBoolean(Cow::Borrowed(vrs)), call, out, |p| if let Payload::Booleans(v) = p { Some(v) } else { None })
     }
     fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
         let call = self.names.get[3];
-        match self.call(s, &Request::GetString(Cow::Borrowed(vrs)), (call, true))? {
-            Payload::Strings(v) if v.len() == out.len() => {
-                for (o, x) in out.iter_mut().zip(v) {
-                    *o = x;
-                }
-                Ok(())
-            }
-            _ => Err(Remote::unexpected(s, call)),
-        }
+        self.fetch(s, &Request::GetString(Cow::Borrowed(vrs)), call, out, |p| if let Payload::Strings(v) = p { Some(v) } else { None })
     }
     fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
         self.done(s, &Request::SetReal(Cow::Borrowed(vrs), Cow::Borrowed(values)), self.names.set[0])
@@ -520,13 +508,7 @@ impl Unit for Remote {
     fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
         let call = self.names.directional;
         let req = Request::DirectionalDerivative(Cow::Borrowed(unknowns), Cow::Borrowed(knowns), Cow::Borrowed(seed));
-        match self.call(s, &req, (call, true))? {
-            Payload::Reals(v) if v.len() == out.len() => {
-                out.copy_from_slice(&v);
-                Ok(())
-            }
-            _ => Err(Remote::unexpected(s, call)),
-        }
+        self.fetch(s, &req, call, out, |p| if let Payload::Reals(v) = p { Some(v) } else { None })
     }
     fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
         self.done(s, &Request::DoStep { t, h }, self.names.step)
