@@ -168,7 +168,7 @@ pub(super) struct Local3 {
 }
 
 // SAFETY: FMI 3.0 allows an instance to be called from any thread as long as
-// calls to one instance are not concurrent; `Instance` methods take `&mut self`.
+// calls to one instance are not concurrent; every call takes `&mut self`.
 unsafe impl Send for Local3 {}
 
 /// The worse of two statuses (FMI 3.0 orders them OK < Warning < Discard < Error < Fatal).
