@@ -1,15 +1,18 @@
-//! SIGINT and SIGTERM as a request to end the run: [`Interrupt::install`]
-//! registers the handlers (the `cosim` binary does, once per process); the
-//! execution loop asks [`Interrupt::signal`] before every macro step and ends
-//! the run at that communication point, so results and summary are written
-//! as for any other end. A second signal ends the process at once with exit
-//! code 128 + signal (the contract's 130 / 143).
+//! A request to end the run: a handle the caller owns and gives to the run
+//! ([`crate::run::RunOptions::interrupt`]). The execution loop asks
+//! [`Interrupt::signal`] before every macro step and ends the run at that
+//! communication point, so results and summary are written as for any other
+//! end. Who raises it is the caller's business: the command line's SIGINT /
+//! SIGTERM handlers (`cli::install_signal_handlers`, where a second
+//! signal ends the process at once with exit code 128 + signal, the
+//! contract's 130 / 143), or the Python binding on a KeyboardInterrupt.
 //!
-//! Must never: act inside a unit call (an FMU is not re-entrant), or do more
-//! in a handler than set a flag (async-signal safety: signal-hook's flags).
+//! Must never: install a signal handler or keep process-wide state (two runs
+//! in one process each have their own handle), or act inside a unit call (an
+//! FMU is not re-entrant).
 
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, OnceLock};
+use std::sync::Arc;
 
 /// SIGINT, the terminal's Ctrl-C.
 pub const SIGINT: i32 = signal_hook::consts::SIGINT;
@@ -23,24 +26,11 @@ pub struct Interrupt {
 }
 
 impl Interrupt {
-    /// The process's interrupt, its SIGINT and SIGTERM handlers registered on
-    /// the first call (later calls return the same). Err when the operating
-    /// system refuses a handler.
-    pub fn install() -> std::io::Result<Interrupt> {
-        static GLOBAL: OnceLock<Interrupt> = OnceLock::new();
-        if let Some(i) = GLOBAL.get() {
-            return Ok(i.clone());
-        }
-        let i = Interrupt::default();
-        let seen = Arc::new(std::sync::atomic::AtomicBool::new(false));
-        for sig in [SIGINT, SIGTERM] {
-            // Registered in this order, so the first signal only sets the flags
-            // and a second one (flag already set) exits at once.
-            signal_hook::flag::register_conditional_shutdown(sig, 128 + sig, Arc::clone(&seen))?;
-            signal_hook::flag::register(sig, Arc::clone(&seen))?;
-            signal_hook::flag::register_usize(sig, Arc::clone(&i.signal), sig as usize)?;
-        }
-        Ok(GLOBAL.get_or_init(|| i).clone())
+    /// The flag a signal handler sets to the signal's number (signal-hook's
+    /// `flag::register_usize`); only the command line's handlers use it.
+    #[cfg(feature = "cli")]
+    pub(crate) fn flag(&self) -> Arc<AtomicUsize> {
+        Arc::clone(&self.signal)
     }
 
     /// The signal that asked to end the run, if any.

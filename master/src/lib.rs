@@ -10,12 +10,15 @@
 //! - [`sweep`]: design studies, one `cosim run` per point;
 //! - [`ssp`]: SSP 1.0 archives written from and read into scenarios;
 //! - [`me`]: the integrator and state-event location of model-exchange units (pure; `fmi::me` is its FMI side);
-//! - [`interrupt`]: SIGINT / SIGTERM as a request to end the run at the next communication point.
+//! - [`interrupt`]: a request to end the run at the next communication point, a handle the caller owns;
+//! - `cli` (feature `cli`): the command line, run by the `cosim` binary and the Python package's `cosim` command.
 //!
 //! Architecture invariant: the algorithm never writes files; observers never steer it.
 #![deny(unsafe_code)]
 #![deny(missing_docs)]
 pub mod algorithm;
+#[cfg(feature = "cli")]
+pub mod cli;
 pub mod coupling;
 // The FFI boundary: the only module of the master with `unsafe` (each block with a `// SAFETY:` comment).
 #[allow(unsafe_code)]

@@ -15,7 +15,8 @@
 //! which also warns), `scenario`, `algorithm`, `instances.NAME.{power_loss,
 //! calls, call_time_s, call_time_by_function_s}` (`power_loss`: time mean over the recorded span, only
 //! for units with that output), `error_estimate.{count, mean, max,
-//! accepted_max, min_step, max_step}`, `results.{file, rows, columns}`,
+//! accepted_max, min_step, max_step}`, `results.{file, rows, columns, units, types}` (`types`: each
+//! column's FMI type, `Real`, `Integer`, `Boolean`, `String`, ...),
 //! `warnings`, and on failure `failure.{unit, call, time, message, log,
 //! cycle_angle_deg}` (an isolated unit whose host died: `failure.crash.{signal,
 //! signal_number, exit_code, description}`; killed after its `timeout_s`:
@@ -130,6 +131,11 @@ pub struct RunOptions {
     pub extra: Vec<Box<dyn Observer>>,
     /// A signal here ends the run at the next communication point (status `interrupted`).
     pub interrupt: Option<crate::interrupt::Interrupt>,
+    /// The isolation host executable (`cosim-host`) for isolated units; `None`:
+    /// `$COSIM_HOST`, else beside the running executable
+    /// ([`crate::fmi::remote::host_executable`]). A program that embeds the
+    /// master (the Python package, whose running executable is python) names its own.
+    pub host: Option<PathBuf>,
 }
 
 impl RunOptions {
@@ -143,6 +149,7 @@ impl RunOptions {
             after_run: None,
             extra: Vec::new(),
             interrupt: None,
+            host: None,
         }
     }
 }
@@ -197,9 +204,10 @@ pub fn exit_code(status: &Status, initialized: bool, macro_steps: u64) -> i32 {
 /// and the cycle variable's start is checked), then freed. Writes nothing.
 /// `Err`: the failure a run would report before its first step, with the
 /// run's exit code. Only what happens after the first step (a NaN, a unit
-/// failing mid-run, the error test) is left to the run.
-pub fn dry_run(sys: &System) -> Result<(), (crate::algorithm::Failure, i32)> {
-    let mut m = Master::new(sys, scenario_mode(sys), false).map_err(|f| {
+/// failing mid-run, the error test) is left to the run. Isolated units in
+/// `host` as for [`RunOptions::host`].
+pub fn dry_run(sys: &System, host: Option<&Path>) -> Result<(), (crate::algorithm::Failure, i32)> {
+    let mut m = Master::with_host(sys, scenario_mode(sys), false, host).map_err(|f| {
         let code = exit_code(&Status::Failed(f.clone()), false, 0);
         (f, code)
     })?;
@@ -325,7 +333,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
     let mut recording = RecordingStart { angle: sys.cycle_variable, angle0: f64::NAN, began: None, last: (sys.scenario.start_time, f64::NAN) };
     let mode = opts.mode.take().unwrap_or_else(|| scenario_mode(sys));
     let mut extra = std::mem::take(&mut opts.extra);
-    let (outcome, calls, logs, angle) = match Master::new(sys, mode, opts.echo_log) {
+    let (outcome, calls, logs, angle) = match Master::with_host(sys, mode, opts.echo_log, opts.host.as_deref()) {
         Err(f) => {
             let o = Outcome {
                 status: Status::Failed(f),
@@ -407,7 +415,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         "instances": instances,
         "error_estimate": stats.errors,
         "recording": recording,
-        "results": { "file": "results.csv", "rows": csv.rows, "columns": sys.column_names, "units": column_units(sys) },
+        "results": { "file": "results.csv", "rows": csv.rows, "columns": sys.column_names, "units": column_units(sys), "types": sys.column_types.iter().map(|t| t.to_string()).collect::<Vec<_>>() },
         "warnings": outcome.warnings,
     });
     match &outcome.status {

@@ -98,9 +98,15 @@ pub struct Master<'s> {
 impl<'s> Master<'s> {
     /// Instantiate every unit and apply the settings (before initialization).
     pub fn new(sys: &'s System, mode: StepMode, echo_log: bool) -> Result<Master<'s>, Failure> {
+        Master::with_host(sys, mode, echo_log, None)
+    }
+
+    /// As [`Master::new`], with isolated units in the host executable `host`
+    /// (`None`: the default lookup, [`crate::fmi::remote::host_executable`]).
+    pub fn with_host(sys: &'s System, mode: StepMode, echo_log: bool, host: Option<&std::path::Path>) -> Result<Master<'s>, Failure> {
         let mut inst = Vec::new();
         for p in &sys.units {
-            let i = Instance::for_unit(p, echo_log).map_err(|e| {
+            let i = Instance::for_unit_hosted(p, echo_log, host).map_err(|e| {
                 Failure::Call(CallError {
                     instance: p.name.clone(),
                     call: "fmi2Instantiate",

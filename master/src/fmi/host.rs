@@ -35,7 +35,13 @@ const MAX_SLOTS: u32 = 1024;
 
 /// `cosim-host --parent PID`: serve one isolated unit for the master `PID`.
 pub fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+    main_with(std::env::args().skip(1).collect())
+}
+
+/// [`main`] with the arguments after the program name given: for a host
+/// command whose process has more arguments of its own (the Python package's
+/// `cosim-host`, a script run by the interpreter).
+pub fn main_with(args: Vec<String>) -> ExitCode {
     let parent = match args.as_slice() {
         [flag, pid] if flag == "--parent" => pid.parse::<i32>().ok(),
         _ => None,

@@ -339,8 +339,14 @@ impl Instance {
     /// Instantiate the unit `p` plans: in a host process when it is isolated
     /// (`isolate = true`, `--isolate-all`, `timeout_s`), else in this process.
     pub fn for_unit(p: &crate::system::UnitPlan, echo_log: bool) -> Result<Instance, InstantiateError> {
+        Instance::for_unit_hosted(p, echo_log, None)
+    }
+
+    /// As [`Instance::for_unit`], an isolated unit in the host executable `host`
+    /// (`None`: [`super::remote::host_executable`]'s default lookup).
+    pub fn for_unit_hosted(p: &crate::system::UnitPlan, echo_log: bool, host: Option<&std::path::Path>) -> Result<Instance, InstantiateError> {
         if p.isolate {
-            Instance::isolated(p.fmu.clone(), &p.name, echo_log, p.timeout_s.and_then(|t| Duration::try_from_secs_f64(t).ok()))
+            Instance::isolated(p.fmu.clone(), &p.name, echo_log, p.timeout_s.and_then(|t| Duration::try_from_secs_f64(t).ok()), host)
         } else {
             Instance::new_local(p.fmu.clone(), &p.name, echo_log, p.model_exchange)
         }
@@ -348,7 +354,7 @@ impl Instance {
 
     /// `fmi2Instantiate` in a `cosim-host` child process; every call then
     /// fails cleanly if the host dies, or takes longer than `timeout`.
-    pub fn isolated(fmu: Arc<Fmu>, name: &str, echo_log: bool, timeout: Option<Duration>) -> Result<Instance, InstantiateError> {
+    pub fn isolated(fmu: Arc<Fmu>, name: &str, echo_log: bool, timeout: Option<Duration>, host: Option<&std::path::Path>) -> Result<Instance, InstantiateError> {
         if fmu.md.is_fmi3() {
             return Err(InstantiateError {
                 fmu: fmu.source.display().to_string(),
@@ -356,7 +362,7 @@ impl Instance {
                 messages: vec!["isolated FMI 3.0 units (isolate = true, timeout_s, --isolate-all) are not supported yet; run it in-process".into()],
             });
         }
-        let remote = Remote::spawn(&fmu.dir, name, echo_log, timeout).map_err(|messages| InstantiateError {
+        let remote = Remote::spawn(&fmu.dir, name, echo_log, timeout, host).map_err(|messages| InstantiateError {
             fmu: fmu.source.display().to_string(),
             instance: name.into(),
             messages,

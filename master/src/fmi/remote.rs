@@ -14,8 +14,10 @@
 //! fails at once with the same status, so the run ends as after any failed
 //! call: partial results flushed, `summary.json` naming the unit and the cause.
 //!
-//! The host is found at `$COSIM_HOST`, else as `cosim-host` beside the
-//! running executable, else one folder up (a test binary in `target/*/deps/`).
+//! The host is the one the run options name (a program embedding the master,
+//! such as the Python package, gives its own), else `$COSIM_HOST`, else
+//! `cosim-host` beside the running executable, else one folder up (a test
+//! binary in `target/*/deps/`): [`host_executable`].
 //! It dies with the master: it exits on end of file on its stdin, and it asks
 //! the kernel for SIGKILL when its parent ends (`PR_SET_PDEATHSIG`; Linux sends
 //! that when the *thread* that started the host ends, which for `cosim run`
@@ -64,9 +66,12 @@ struct Fail {
     messages: Vec<String>,
 }
 
-/// Where the host executable is: `$COSIM_HOST`, else `cosim-host` beside the
-/// running executable or one folder up.
-pub fn host_executable() -> Result<PathBuf, String> {
+/// Where the host executable is: `configured` (the run options' host), else
+/// `$COSIM_HOST`, else `cosim-host` beside the running executable or one folder up.
+pub fn host_executable(configured: Option<&std::path::Path>) -> Result<PathBuf, String> {
+    if let Some(p) = configured {
+        return if p.is_file() { Ok(p.to_path_buf()) } else { Err(format!("isolation host {}: no such file", p.display())) };
+    }
     if let Some(p) = std::env::var_os("COSIM_HOST") {
         let p = PathBuf::from(p);
         return if p.is_file() {
@@ -91,8 +96,8 @@ pub fn host_executable() -> Result<PathBuf, String> {
 impl Remote {
     /// Start a host, load the FMU in it from its unpacked folder `dir` and
     /// instantiate it. `Err`: what the instantiation error should say.
-    pub fn spawn(dir: &std::path::Path, name: &str, echo_log: bool, timeout: Option<Duration>) -> Result<Remote, Vec<String>> {
-        let exe = host_executable().map_err(|e| vec![e])?;
+    pub fn spawn(dir: &std::path::Path, name: &str, echo_log: bool, timeout: Option<Duration>, host: Option<&std::path::Path>) -> Result<Remote, Vec<String>> {
+        let exe = host_executable(host).map_err(|e| vec![e])?;
         let mut child = Command::new(&exe)
             .arg("--parent")
             .arg(std::process::id().to_string())

@@ -2,12 +2,13 @@
 //! report its status, and aggregate it into `sweep.json` and the comparison.
 //! Bad input (exit 2) is found before anything runs or is submitted.
 
+use super::{Env, ExitCode};
+use crate as cosim;
 use clap::{Args, Subcommand};
 use cosim::sweep::slurm::{self, SlurmOptions};
 use cosim::sweep::study::{self, Backend, DesignSpec, PointSpec, Study};
 use cosim::sweep::{self as sw, design::Sampling};
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 
 #[derive(Args)]
 #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
@@ -91,11 +92,11 @@ fn bad(msg: impl std::fmt::Display) -> ExitCode {
 }
 
 /// The whole `cosim sweep` command.
-pub fn main(a: SweepArgs) -> ExitCode {
+pub fn main(a: SweepArgs, env: &Env) -> ExitCode {
     match &a.action {
         Some(Action::Status { out }) => return status(out),
         Some(Action::Aggregate { out }) => return aggregate_cmd(out),
-        Some(Action::Point { out, index }) => return point(out, *index),
+        Some(Action::Point { out, index }) => return point(out, *index, env),
         None => {}
     }
     if a.jobs == Some(0) {
@@ -122,7 +123,7 @@ pub fn main(a: SweepArgs) -> ExitCode {
         if a.scenario.is_some() || !a.vary.is_empty() || a.samples.is_some() || !a.set.is_empty() || a.stop.is_some() || a.isolate_all {
             return bad("--resume OUT takes the scenario, settings and design of the study in OUT: give no scenario, --vary, --samples, --set, --stop or --isolate-all");
         }
-        return resume(out, backend, &cli_slurm, &a);
+        return resume(out, backend, &cli_slurm, &a, env);
     }
     let Some(scenario) = &a.scenario else { return bad("a scenario is needed (or --resume OUT, or `cosim sweep status OUT`)") };
     if a.vary.is_empty() {
@@ -177,7 +178,7 @@ pub fn main(a: SweepArgs) -> ExitCode {
         format: 1,
         scenario: scenario_abs,
         scenario_sha256: sha,
-        cosim: exe(),
+        cosim: env.exe.clone(),
         out: study::absolute(&out),
         set: a.set.clone(),
         stop: a.stop,
@@ -194,18 +195,14 @@ pub fn main(a: SweepArgs) -> ExitCode {
         return bad(e);
     }
     let all: Vec<usize> = s.points.iter().map(|p| p.index).collect();
-    launch(s, &all, a.jobs, a.wait)
-}
-
-fn exe() -> PathBuf {
-    std::env::current_exe().unwrap_or_else(|_| PathBuf::from("cosim"))
+    launch(s, &all, a.jobs, a.wait, env)
 }
 
 /// Run or submit the points `indices` of a written study.
-fn launch(mut s: Study, indices: &[usize], jobs: Option<usize>, wait: bool) -> ExitCode {
-    s.cosim = exe();
+fn launch(mut s: Study, indices: &[usize], jobs: Option<usize>, wait: bool, env: &Env) -> ExitCode {
+    s.cosim = env.exe.clone();
     match s.backend {
-        Backend::Local => run_local(s, indices, jobs),
+        Backend::Local => run_local(s, indices, jobs, env),
         Backend::Slurm => {
             s.local_pid = None;
             let sub = match slurm::submit(&mut s, indices) {
@@ -242,12 +239,9 @@ fn launch(mut s: Study, indices: &[usize], jobs: Option<usize>, wait: bool) -> E
     }
 }
 
-fn run_local(mut s: Study, indices: &[usize], jobs: Option<usize>) -> ExitCode {
+fn run_local(mut s: Study, indices: &[usize], jobs: Option<usize>, env: &Env) -> ExitCode {
     let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let interrupt = cosim::interrupt::Interrupt::install().unwrap_or_else(|e| {
-        eprintln!("warning: no SIGINT/SIGTERM handler ({e}): a signal ends the sweep without its sweep.json");
-        cosim::interrupt::Interrupt::default()
-    });
+    let interrupt = (env.interrupt)();
     s.local_pid = Some(std::process::id());
     if let Err(e) = s.write() {
         return bad(e);
@@ -312,17 +306,16 @@ fn aggregate_cmd(out: &Path) -> ExitCode {
 /// One point, as a Slurm array task runs it. The scheduler's signals reach
 /// the run itself (same process group, not forwarded); this process outlives
 /// the first one to record the exit code.
-fn point(out: &Path, index: usize) -> ExitCode {
+fn point(out: &Path, index: usize, env: &Env) -> ExitCode {
     let s = match Study::read(out) {
         Ok(s) => s,
         Err(e) => return bad(e),
     };
     let Some(p) = s.points.iter().find(|p| p.index == index) else { return bad(format!("{}: the study has no point {index}", out.display())) };
-    if let Err(e) = cosim::interrupt::Interrupt::install() {
-        eprintln!("warning: no SIGTERM handler ({e}): a time limit loses this point's exit code");
-    }
+    // Handlers installed (the binary's Env), so a time limit's SIGTERM leaves this process to record the exit code.
+    let _ = (env.interrupt)();
     eprintln!("sweep: point {index} `{}` into {}", p.label, s.dir(p).display());
-    let code = sw::run_one(&exe(), &s, p, None);
+    let code = sw::run_one(&env.exe, &s, p, None);
     eprintln!("sweep: point {index}: exit code {code}");
     ExitCode::from(code.clamp(0, 255) as u8)
 }
@@ -399,7 +392,7 @@ fn status(out: &Path) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-fn resume(out: &Path, backend: Option<Backend>, cli_slurm: &SlurmOptions, a: &SweepArgs) -> ExitCode {
+fn resume(out: &Path, backend: Option<Backend>, cli_slurm: &SlurmOptions, a: &SweepArgs, env: &Env) -> ExitCode {
     let mut s = match Study::read(out) {
         Ok(s) => s,
         Err(e) => return bad(e),
@@ -449,5 +442,5 @@ fn resume(out: &Path, backend: Option<Backend>, cli_slurm: &SlurmOptions, a: &Sw
     if let Err(e) = s.write().and_then(|_| s.write_points()) {
         return bad(e);
     }
-    launch(s, &todo, a.jobs, a.wait)
+    launch(s, &todo, a.jobs, a.wait, env)
 }
