@@ -272,6 +272,9 @@ def run(
     code = answer["exit_code"]
     if answer["stage"] == "load":
         raise ScenarioError(answer["error"])
+    if answer.get("returned_early"):
+        # A second Ctrl-C: the run ends at its next communication point in the background.
+        raise KeyboardInterrupt(f"cosim.run: not waiting for the interrupted run to end (it writes into {folder})")
     r = Run(folder, code, tmp)
     if answer.get("interrupted"):
         raise Interrupted(r)

@@ -105,6 +105,11 @@ fn run(
             })
             .map_err(|e| PyOSError::new_err(format!("cannot start the run's thread: {e}")))?;
     }
+    // End the run at its next communication point and wait for it (before an error goes to Python).
+    let end_run = |py: Python<'_>| {
+        interrupt.raise(SIGINT);
+        py.detach(|| rx.lock().map(|r| r.recv().is_ok()).unwrap_or(false))
+    };
     let mut interrupted = false;
     let result = loop {
         match py.detach(|| rx.lock().map_err(|_| std::sync::mpsc::RecvTimeoutError::Disconnected)?.recv_timeout(POLL)) {
@@ -115,8 +120,7 @@ fn run(
         if let Err(e) = py.check_signals() {
             if !e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py) {
                 // Another signal handler raised: end the run, then let Python see its exception.
-                interrupt.raise(SIGINT);
-                let _ = py.detach(|| rx.lock().map(|r| r.recv().is_ok()).unwrap_or(false));
+                end_run(py);
                 return Err(e);
             }
             if interrupted {
@@ -127,7 +131,11 @@ fn run(
         }
         if let Some(cb) = &progress {
             let (t, share) = position.lock().map(|p| *p).unwrap_or((f64::NAN, None));
-            cb.call1(py, (t, share))?;
+            if let Err(e) = cb.call1(py, (t, share)) {
+                // A broken progress bar ends the run as an interrupt would, then says why.
+                end_run(py);
+                return Err(e);
+            }
         }
     };
     match result {
