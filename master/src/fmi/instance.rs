@@ -358,8 +358,14 @@ impl Instance {
     /// Instantiate the unit `p` plans: in a host process when it is isolated
     /// (`isolate = true`, `--isolate-all`, `timeout_s`), else in this process.
     pub fn for_unit(p: &crate::system::UnitPlan, echo_log: bool) -> Result<Instance, InstantiateError> {
+        Instance::for_unit_hosted(p, echo_log, None)
+    }
+
+    /// As [`Instance::for_unit`], an isolated unit in the host executable `host`
+    /// (`None`: [`super::remote::host_executable`]'s default lookup).
+    pub fn for_unit_hosted(p: &crate::system::UnitPlan, echo_log: bool, host: Option<&std::path::Path>) -> Result<Instance, InstantiateError> {
         if p.isolate {
-            Instance::isolated(p.fmu.clone(), &p.name, echo_log, p.timeout_s.and_then(|t| Duration::try_from_secs_f64(t).ok()), p.model_exchange)
+            Instance::isolated(p.fmu.clone(), &p.name, echo_log, p.timeout_s.and_then(|t| Duration::try_from_secs_f64(t).ok()), p.model_exchange, host)
         } else {
             Instance::new_local(p.fmu.clone(), &p.name, echo_log, p.model_exchange)
         }
@@ -369,8 +375,8 @@ impl Instance {
     /// with `me` a model-exchange unit integrated there); every call then
     /// fails cleanly if the host dies, or takes longer than `timeout`. Only
     /// the host loads the FMU's library.
-    pub fn isolated(fmu: Arc<Fmu>, name: &str, echo_log: bool, timeout: Option<Duration>, me: Option<MeSettings>) -> Result<Instance, InstantiateError> {
-        let remote = Remote::spawn(&fmu, name, echo_log, timeout, me).map_err(|messages| InstantiateError {
+    pub fn isolated(fmu: Arc<Fmu>, name: &str, echo_log: bool, timeout: Option<Duration>, me: Option<MeSettings>, host: Option<&std::path::Path>) -> Result<Instance, InstantiateError> {
+        let remote = Remote::spawn(&fmu, name, echo_log, timeout, me, host).map_err(|messages| InstantiateError {
             fmu: fmu.source.display().to_string(),
             instance: name.into(),
             messages,
