@@ -52,7 +52,7 @@
 //!   exchange only needs no `kind`). A model-exchange unit is integrated by the
 //!   master ([`crate::fmi`]'s `me`, [`crate::me`]) with `solver = "bdf" | "rk45"`
 //!   (default `"bdf"`) to the unit's own `rtol` (default 1e-6) and `atol`
-//!   (default 1e-8, times each state's nominal value); these three keys are
+//!   (default `1e-3 * rtol`, times each state's nominal value); these three keys are
 //!   refused on a co-simulation unit.
 //!
 //! Architecture invariant: no FMU is touched here.

@@ -316,7 +316,7 @@ fn model_exchange_settings(u: &crate::scenario::UnitDecl, fmu: &Fmu) -> Result<O
     Ok(Some(crate::fmi::me::MeSettings {
         method: u.solver.unwrap_or(crate::me::Method::Bdf),
         rtol: u.rtol.unwrap_or(1e-6),
-        atol: u.atol.unwrap_or(1e-8),
+        atol: u.atol.unwrap_or(crate::me::ATOL_PER_RTOL * u.rtol.unwrap_or(1e-6)),
     }))
 }
 

@@ -15,8 +15,15 @@
 //!   and order chosen with CVODE's bias factors (6 at orders `q` and `q - 1`,
 //!   10 at `q + 1`, i.e. aiming at a sixth of the tolerance), no change unless the step
 //!   grows by 1.5, at most tenfold;
-//! - a new step size or order only after `q + 1` steps at the current one
-//!   (CVODE's `qwait`), so `D` is rescaled rarely;
+//! - a new step size or order only after `q + 1` steps at the current order
+//!   (CVODE's `qwait`), so `D` is rescaled rarely, counted across the step
+//!   changes of failed attempts, and no change on the step after a failure
+//!   (CVODE's `etamax = 1`); the last correction is rescaled with `D` (as
+//!   `h^(q+1)`, CVODE's `cquot`) for the order-increase estimate. Counting from
+//!   the last change of step (SciPy's `n_equal_steps`) let a run of failures at
+//!   order 5 shrink the step on VanDerPol's smooth slow branch from 27 s to 2 ms
+//!   (mu = 1000, rtol 1e-6, atol 1e-9): order 5 kept while no `q + 1` equal steps
+//!   came; counted per order, 1,215 right-hand sides instead of 1,407 there;
 //! - Newton with CVODE's convergence test (the estimated iteration error times the
 //!   error constant below 0.1, with the convergence rate kept across steps, so a
 //!   step usually costs one right-hand side), at most 3 iterations, divergence when
@@ -225,8 +232,13 @@ impl Bdf {
     /// Change the step to `factor * h` (the history re-represented at the new spacing).
     fn rescale(&mut self, factor: f64) {
         change_d(&mut self.d, self.order, factor);
+        // The last correction, D^{q+1} y ~ h^{q+1} y^{(q+1)}, at the new spacing
+        // (CVODE's `cquot`), for the order-increase estimate.
+        let s = factor.powi(self.order as i32 + 1);
+        for v in &mut self.d[self.order + 1] {
+            *v *= s;
+        }
         self.h *= factor;
-        self.n_equal = 0;
     }
 
     /// A failed attempt: `StepTooSmall` once the step falls below the time resolution.
@@ -236,6 +248,7 @@ impl Bdf {
         if self.failures >= 3 && self.order > 1 {
             // CVODE after repeated failures: order 1 (the first difference kept).
             self.order = 1;
+            self.n_equal = 0;
         }
         self.rescale(factor);
         if self.h < time_resolution(self.t) {
@@ -367,13 +380,15 @@ impl Stepper for Bdf {
         self.t_old = t;
         self.t = t_new;
         self.n_equal += 1;
+        // After a failed attempt the step is kept for at least one step (CVODE's etamax = 1).
+        let after_failure = self.failures > 0;
         self.failures = 0;
         self.jac_current = false;
         self.jac_age += 1;
         self.lu_age += 1;
         stats.steps += 1;
         self.dense = (t_new, h, q, self.d[..=q].to_vec());
-        if self.n_equal < q + 1 {
+        if self.n_equal < q + 1 || after_failure {
             return Ok(true);
         }
         // Order and step for the next steps: the largest step of q - 1, q, q + 1.
@@ -400,6 +415,7 @@ impl Stepper for Bdf {
             return Ok(true);
         }
         self.order = new_q;
+        self.n_equal = 0;
         self.rescale(factor.min(MAX_FACTOR));
         Ok(true)
     }

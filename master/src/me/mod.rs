@@ -73,6 +73,19 @@ impl Method {
     }
 }
 
+/// The default absolute tolerance of a model-exchange unit over its relative
+/// one (`atol = 1e-3 rtol`, times each state's nominal): the solvers' error
+/// weights are CVODE's, `1 / (rtol |x_i| + atol nominal_i)`, and with fmpy's
+/// choice `atol = rtol` a state far below its nominal (VanDerPol's x1 on the slow
+/// branch, about 1e-3 at mu = 1000, nominal 1) is held only to `rtol / |x1|` =
+/// 1e3 rtol of itself; its error is integrated into x0's phase and shows
+/// where the slow branch ends: 67 rtol of x0's scale at rtol 1e-6 (CVode 166).
+/// At `1e-3 rtol` (the master's own default for coupling variables) the
+/// bound is relative down to a thousandth of the nominal: 9.5 rtol with 1.97 times
+/// CVode's right-hand sides; on the lag and Dahlquist within 1.8 rtol at
+/// 1-1.75 times CVode's (measured, `book/src/explanation/model-exchange-solver.md`).
+pub const ATOL_PER_RTOL: f64 = 1e-3;
+
 /// Tolerances of the local error: component `i` is weighted by
 /// `1 / (atol * nominal_i + rtol * |x_i|)`.
 #[derive(Clone, Debug)]
@@ -473,6 +486,16 @@ pub(crate) mod test_models {
             dx[1] = self.mu * (1.0 - x[0] * x[0]) * x[1] - x[0];
             Ok(())
         }
+        fn jacobian(&mut self, _t: f64, x: &[f64], jac: &mut [f64]) -> Result<bool, ()> {
+            // Column-major: d(x0')/dx0, d(x1')/dx0, d(x0')/dx1, d(x1')/dx1.
+            jac.copy_from_slice(&[0.0, -2.0 * self.mu * x[0] * x[1] - 1.0, 1.0, self.mu * (1.0 - x[0] * x[0])]);
+            Ok(true)
+        }
+        /// x0: its crossing of 0 in the jump from the right branch to the left.
+        fn indicators(&mut self, _t: f64, x: &[f64], z: &mut [f64]) -> Result<(), ()> {
+            z.copy_from_slice(&x[..z.len()]);
+            Ok(())
+        }
     }
 }
 
@@ -553,6 +576,73 @@ mod tests {
         assert!(te >= 2f64.ln() - 1e-5 && (te - 2f64.ln()).abs() < 1e-5, "event at {te}, exact ln 2");
         assert!(xe <= 0.5, "x = {xe} at the event");
         assert!(hist.order().is_none(), "the history is dropped at an event");
+    }
+
+    /// `ode` from `x0` over spans of `h` to `stop` as the model-exchange wrapper
+    /// runs a unit without inputs (the history kept, stepping past each span's end):
+    /// the states at the span ends (from t = 0), or up to the first state event
+    /// (indicators `z0` at t = 0) and its time.
+    fn spans<O: Ode>(ode: &mut O, m: Method, tol: &Tolerances, x0: &[f64], z0: &[f64], stop: f64, h: f64) -> (Vec<Vec<f64>>, Option<f64>) {
+        let mut x = x0.to_vec();
+        let mut out = vec![x.clone()];
+        let (mut hh, mut st, mut hist) = (0.0, Stats::default(), History::default());
+        for k in 0..(stop / h).round() as usize {
+            let (t0, t1) = (k as f64 * h, (k + 1) as f64 * h);
+            let Ok((t, stop)) = integrate(ode, m, tol, t0, t1, &mut x, z0, 1e-12, &mut hh, &mut st, &mut hist, Some(f64::INFINITY)) else { panic!("failed at {t0}") };
+            if matches!(stop, Stop::StateEvent { .. }) {
+                return (out, Some(t));
+            }
+            out.push(x.clone());
+        }
+        (out, None)
+    }
+
+    /// The tolerances of a unit that sets only `rtol` (the default `atol`), nominals 1.
+    fn default_tol(rtol: f64, n: usize) -> Tolerances {
+        tol(rtol, ATOL_PER_RTOL * rtol, n)
+    }
+
+    #[test]
+    fn bdf_at_the_default_atol_meets_10_rtol_on_dahlquist_at_every_communication_step() {
+        // x' = -x, x(0) = 1: x = exp(-t) (closed form), 0..10 s, scale 1; the
+        // history kept over spans of 1 ms to 10 s. Measured (the largest error
+        // over all spans, in rtol): 2.07, 0.71, 1.78 at rtol 1e-4, 1e-6, 1e-8.
+        for (rtol, measured) in [(1e-4, 2.07), (1e-6, 0.71), (1e-8, 1.78)] {
+            for h in [1e-3, 1e-2, 0.1, 1.0, 10.0] {
+                let mut ode = Decay { k: 1.0, level: -1.0, rhs_calls: 0 };
+                let (x, _) = spans(&mut ode, Method::Bdf, &default_tol(rtol, 1), &[1.0], &[], 10.0, h);
+                let err = x.iter().enumerate().map(|(i, x)| (x[0] - (-(i as f64) * h).exp()).abs()).fold(0.0, f64::max) / rtol;
+                assert!(err < 3.0 * measured, "rtol {rtol:e}, spans of {h} s: error {err} rtol ({} right-hand sides)", ode.rhs_calls);
+            }
+        }
+    }
+
+    #[test]
+    fn bdf_at_the_default_atol_meets_10_rtol_on_stiff_van_der_pol() {
+        // mu = 1000, x(0) = (2, 0), 0..1000 s in spans of 10 s, rtol 1e-6: x0 against
+        // a Dormand-Prince run at rtol 1e-12 on the same right-hand side (an explicit
+        // method sharing no code with the BDF but the error norm; its 4.3 million
+        // right-hand sides agree with fmpy's CVode at rtol 1e-12 on the Reference
+        // VanDerPol: both give this BDF the same error at atol = rtol, 66.6 rtol before
+        // this change), scale 2 (x0's amplitude). Measured 8.2 rtol, at t = 800 s where
+        // the slow branch ends (and 80.8 with fmpy's atol = rtol).
+        let rtol = 1e-6;
+        let mut r = VanDerPol { mu: 1000.0, rhs_calls: 0 };
+        let (reference, _) = spans(&mut r, Method::Rk45, &tol(1e-12, 1e-14, 2), &[2.0, 0.0], &[], 1000.0, 10.0);
+        let mut ode = VanDerPol { mu: 1000.0, rhs_calls: 0 };
+        let (x, _) = spans(&mut ode, Method::Bdf, &default_tol(rtol, 2), &[2.0, 0.0], &[], 1000.0, 10.0);
+        let err = x.iter().zip(&reference).map(|(a, b)| (a[0] - b[0]).abs()).fold(0.0, f64::max) / 2.0 / rtol;
+        assert!(err < 10.0, "error {err} rtol of x0's scale ({} right-hand sides)", ode.rhs_calls);
+        // The jump (x0 crossing 0, located on the dense output) in spans of 1 s: the
+        // reference at 807.0847 s, ours measured 2.67e-3 s early (3.3 rtol of the
+        // time; 2.67e-2 s with atol = rtol). On an output grid through the jump the
+        // error in x0 is this times x0' there (hundreds of rtol for both solvers).
+        let mut r = VanDerPol { mu: 1000.0, rhs_calls: 0 };
+        let (_, t_ref) = spans(&mut r, Method::Rk45, &tol(1e-12, 1e-14, 2), &[2.0, 0.0], &[2.0], 1000.0, 1.0);
+        let mut ode = VanDerPol { mu: 1000.0, rhs_calls: 0 };
+        let (_, t_jump) = spans(&mut ode, Method::Bdf, &default_tol(rtol, 2), &[2.0, 0.0], &[2.0], 1000.0, 1.0);
+        let (t_ref, t_jump) = (t_ref.expect("the reference jumps"), t_jump.expect("the BDF run jumps"));
+        assert!((t_jump - t_ref).abs() < 8e-3, "jump at {t_jump} s, reference {t_ref} s");
     }
 
     #[test]
