@@ -1,7 +1,8 @@
 //! Model-exchange units beside fmpy: the same FMU (FMI 2.0, model exchange),
-//! the same tolerances (`rtol`, and `atol = rtol` times each state's nominal, as
-//! fmpy sets CVode's) and output grid, run by `cosim` (the master's wrapper,
-//! `solver = "bdf" | "rk45"`) and by fmpy (CVode). Prints a Markdown table:
+//! the same `rtol` and output grid, run by `cosim` (the master's wrapper,
+//! `solver = "bdf" | "rk45"`, with its default `atol = 1e-3 rtol` times each
+//! state's nominal) and by fmpy (CVode, with fmpy's `atol = rtol` times each
+//! state's nominal). Prints a Markdown table:
 //! wall time (the best of 3; `cosim`: `summary.json` `wall_time_s`, the run
 //! without process start; fmpy: around `simulate_fmu`, which includes its
 //! extraction and loading of the FMU), right-hand-side evaluations
@@ -58,19 +59,34 @@ const fn case(model: &'static str, solver: &'static str, stop: f64, step: f64, r
 
 const VDP: &[(&str, f64)] = &[("mu", 1000.0)];
 
-const CASES: [Case; 12] = [
+const CASES: [Case; 27] = [
     case("lag_me", "bdf", 1.0, 1e-3, 1e-6, "v", Exact::Closed(lag), 1.0),
+    case("lag_me", "bdf", 1.0, 1e-2, 1e-6, "v", Exact::Closed(lag), 1.0),
+    case("lag_me", "bdf", 1.0, 0.1, 1e-6, "v", Exact::Closed(lag), 1.0),
+    case("lag_me", "bdf", 10.0, 1.0, 1e-6, "v", Exact::Closed(lag), 1.0),
+    case("lag_me", "bdf", 10.0, 10.0, 1e-6, "v", Exact::Closed(lag), 1.0),
     case("lag_me", "bdf", 1.0, 1e-3, 1e-8, "v", Exact::Closed(lag), 1.0),
-    case("Dahlquist", "bdf", 10.0, 0.1, 1e-4, "x", Exact::Closed(decay), 1.0),
+    case("lag_me", "bdf", 1.0, 0.1, 1e-8, "v", Exact::Closed(lag), 1.0),
+    case("Dahlquist", "bdf", 10.0, 1e-3, 1e-4, "x", Exact::Closed(decay), 1.0),
     case("Dahlquist", "bdf", 10.0, 0.01, 1e-4, "x", Exact::Closed(decay), 1.0),
-    case("Dahlquist", "bdf", 10.0, 0.1, 1e-6, "x", Exact::Closed(decay), 1.0),
+    case("Dahlquist", "bdf", 10.0, 0.1, 1e-4, "x", Exact::Closed(decay), 1.0),
+    case("Dahlquist", "bdf", 10.0, 1.0, 1e-4, "x", Exact::Closed(decay), 1.0),
+    case("Dahlquist", "bdf", 10.0, 10.0, 1e-4, "x", Exact::Closed(decay), 1.0),
+    case("Dahlquist", "bdf", 10.0, 1e-3, 1e-6, "x", Exact::Closed(decay), 1.0),
     case("Dahlquist", "bdf", 10.0, 0.01, 1e-6, "x", Exact::Closed(decay), 1.0),
-    case("Dahlquist", "bdf", 10.0, 0.1, 1e-8, "x", Exact::Closed(decay), 1.0),
+    case("Dahlquist", "bdf", 10.0, 0.1, 1e-6, "x", Exact::Closed(decay), 1.0),
+    case("Dahlquist", "bdf", 10.0, 1.0, 1e-6, "x", Exact::Closed(decay), 1.0),
+    case("Dahlquist", "bdf", 10.0, 10.0, 1e-6, "x", Exact::Closed(decay), 1.0),
+    case("Dahlquist", "bdf", 10.0, 1e-3, 1e-8, "x", Exact::Closed(decay), 1.0),
     case("Dahlquist", "bdf", 10.0, 0.01, 1e-8, "x", Exact::Closed(decay), 1.0),
+    case("Dahlquist", "bdf", 10.0, 0.1, 1e-8, "x", Exact::Closed(decay), 1.0),
+    case("Dahlquist", "bdf", 10.0, 1.0, 1e-8, "x", Exact::Closed(decay), 1.0),
+    case("Dahlquist", "bdf", 10.0, 10.0, 1e-8, "x", Exact::Closed(decay), 1.0),
     case("Dahlquist", "rk45", 10.0, 0.1, 1e-6, "x", Exact::Closed(decay), 1.0),
     Case { params: VDP, ..case("VanDerPol", "bdf", 1000.0, 10.0, 1e-6, "x0", Exact::Cvode, 2.0) },
     Case { params: VDP, ..case("VanDerPol", "bdf", 1000.0, 10.0, 1e-8, "x0", Exact::Cvode, 2.0) },
     Case { params: VDP, ..case("VanDerPol", "bdf", 1000.0, 1.0, 1e-6, "x0", Exact::Cvode, 2.0) },
+    Case { params: VDP, ..case("VanDerPol", "bdf", 1000.0, 0.1, 1e-6, "x0", Exact::Cvode, 2.0) },
 ];
 
 /// fmpy's CVode run; returns the table and the wall time printed by the tool.
@@ -106,8 +122,8 @@ fn main() {
         let fmu = if c.model == "lag_me" { lag.clone() } else { dir.join(format!("{}.fmu", c.model)) };
         let params: String = c.params.iter().map(|(n, v)| format!("{n} = {v:?}\n")).collect();
         let scenario = format!(
-            "[simulation]\nstop_time = {:?}\n\n[algorithm]\nkind = \"jacobi\"\nextrapolation = 0\nstep = {:?}\n\n[[unit]]\nname = \"u\"\nfmu = \"{}\"\nkind = \"model-exchange\"\nsolver = \"{}\"\nrtol = {:e}\natol = {:e}\n[unit.parameters]\n{params}",
-            c.stop, c.step, fmu.display(), c.solver, c.rtol, c.rtol
+            "[simulation]\nstop_time = {:?}\n\n[algorithm]\nkind = \"jacobi\"\nextrapolation = 0\nstep = {:?}\n\n[[unit]]\nname = \"u\"\nfmu = \"{}\"\nkind = \"model-exchange\"\nsolver = \"{}\"\nrtol = {:e}\n[unit.parameters]\n{params}",
+            c.stop, c.step, fmu.display(), c.solver, c.rtol
         );
         let path = tmp.path().join("s.toml");
         std::fs::write(&path, scenario).unwrap();

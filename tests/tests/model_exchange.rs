@@ -67,7 +67,9 @@ fn fmpy_me(dir: &Path, model: &str, stop: f64, h: f64, rtol: f64, start: &[&str]
     let out = dir.join(format!("{model}_fmpy_me.csv"));
     let f = reference_fmu(model);
     let (stop, h, rtol) = (format!("{stop:?}"), format!("{h:?}"), format!("{rtol:e}"));
-    let mut args = vec!["simulate", f.to_str().unwrap(), "--stop", &stop, "--step", &h, "--out", out.to_str().unwrap(), "--me", "--rtol", &rtol];
+    // CVode's steps per output interval raised from fmpy's 500 (too few for a
+    // reference run at rtol 1e-12 through VanDerPol's jump); where 500 suffice nothing changes.
+    let mut args = vec!["simulate", f.to_str().unwrap(), "--stop", &stop, "--step", &h, "--out", out.to_str().unwrap(), "--me", "--rtol", &rtol, "--max-steps", "1000000"];
     for s in start {
         args.extend(["--start", s]);
     }
@@ -187,38 +189,47 @@ fn bouncing_ball_me_only_bounces_at_the_analytic_times_with_and_without_rollback
     }
 }
 
-/// A model-exchange unit with the default solver (`bdf`), `atol = rtol` as fmpy
-/// sets it (`rtol` times each state's nominal): the largest error at the
+/// A model-exchange unit with the default solver (`bdf`) and the default `atol`
+/// (`1e-3 rtol` times each state's nominal): the largest error at the
 /// communication points over the scale of the solution, in units of `rtol`,
-/// against `exact`; and its right-hand sides beside fmpy's CVode on the same FMU,
-/// tolerance and grid.
+/// against `exact`; and its right-hand sides.
 #[allow(clippy::too_many_arguments)]
 fn default_solver_run(dir: &Path, name: &str, fmu: &Path, stop: f64, h: f64, rtol: f64, col: &str, exact: impl Fn(f64) -> f64, scale: f64) -> (f64, u64) {
-    let extra = format!("kind = \"model-exchange\"\nrtol = {rtol:e}\natol = {rtol:e}");
+    let extra = format!("kind = \"model-exchange\"\nrtol = {rtol:e}");
     let (r, sum) = ok_run(dir, name, &(header(stop, h) + &unit("u", fmu, &extra)));
     let err = r.col("time").iter().zip(r.col(&format!("u.{col}"))).map(|(t, x)| (x - exact(*t)).abs()).fold(0.0, f64::max) / scale / rtol;
     (err, our_rhs(&sum, "u"))
+}
+
+/// Issue #35's target for the default solver: within 10 rtol of the scale, and at
+/// most twice the right-hand sides of fmpy's CVode (`theirs`, on the same FMU,
+/// rtol and grid, with fmpy's `atol = rtol` times the nominals); `err` also
+/// within 3 times its `measured` figure.
+fn assert_target(case: &str, err: f64, measured: f64, rhs: u64, theirs: Option<u64>) {
+    eprintln!("{case}: error {err:.2} rtol, {rhs} right-hand sides, CVode {theirs:?}");
+    assert!(err < 10.0f64.min(3.0 * measured), "{case}: error {err} rtol of the scale (measured {measured})");
+    if let Some(theirs) = theirs {
+        assert!(rhs <= 2 * theirs, "{case}: {rhs} right-hand sides, CVode {theirs}");
+    }
 }
 
 #[test]
 fn the_default_solver_meets_its_tolerance_at_cvodes_cost_on_a_lag_with_a_step() {
     // tests/data/lag_me: M v' + B v = f, f steps from 0 to F at t = 0.1 s (a state
     // event), M = 1, B = 10, F = 10: v = (F / B) (1 - exp(-(B / M) (t - 0.1))) after
-    // the step (closed form), scale F / B = 1. Communication every 1 ms, 0..1 s.
+    // the step (closed form), scale F / B = 1.
     let dir = tempfile::tempdir().unwrap();
     let lag = e2e_tests::c_fmu(dir.path(), "lag_me");
     let exact = |t: f64| if t < 0.1 { 0.0 } else { 1.0 - (-10.0 * (t - 0.1)).exp() };
-    // (rtol, measured error in rtol, fmpy CVode's right-hand sides measured; the
-    // bound on ours is twice CVode's count of this run). Measured: ours 2.2 and
-    // 1.8 rtol with 96 and 175 right-hand sides; CVode 6.4 and 24.7 rtol with 116
-    // and 172 (book/src/explanation/model-exchange-solver.md). Before the history was kept (issue #35, an
-    // OpenModelica FMU of the same lag): 96 and 629 rtol.
-    for (rtol, measured) in [(1e-6, 2.2), (1e-8, 1.8)] {
-        let (err, rhs) = default_solver_run(dir.path(), &format!("lag{rtol:e}"), &lag, 1.0, 1e-3, rtol, "v", exact, 1.0);
-        let theirs = fmpy_rhs(dir.path(), &lag, 1.0, 1e-3, rtol, &[]);
-        eprintln!("lag rtol {rtol:e}: error {err:.2} rtol, {rhs} right-hand sides, CVode {theirs}");
-        assert!(err < 3.0 * measured, "lag rtol {rtol:e}: error {err} rtol of the scale");
-        assert!(rhs <= 2 * theirs, "lag rtol {rtol:e}: {rhs} right-hand sides, CVode {theirs}");
+    // (rtol, communication step, stop time, our measured error in rtol). Measured
+    // (book/src/explanation/model-exchange-solver.md): ours 0.40, 0.38, 0.17, 1.02,
+    // 0.97 rtol with 114, 114, 157, 200, 200 right-hand sides; fmpy's CVode 6.4, 6.6,
+    // 2.4, 24.7, 22.1 rtol with 116, 107, 167, 172, 170. Before the history was kept
+    // (issue #35, an OpenModelica FMU of the same lag): 96 and 629 rtol at 1 ms.
+    for (rtol, h, stop, measured) in [(1e-6, 1e-3, 1.0, 0.40), (1e-6, 0.1, 1.0, 0.38), (1e-6, 1.0, 10.0, 0.17), (1e-8, 1e-3, 1.0, 1.02), (1e-8, 0.1, 1.0, 0.97)] {
+        let (err, rhs) = default_solver_run(dir.path(), &format!("lag{rtol:e}_{h}"), &lag, stop, h, rtol, "v", exact, 1.0);
+        let theirs = fmpy_rhs(dir.path(), &lag, stop, h, rtol, &[]);
+        assert_target(&format!("lag rtol {rtol:e}, h {h}"), err, measured, rhs, Some(theirs));
     }
 }
 
@@ -241,24 +252,34 @@ fn the_solver_never_evaluates_an_fmu_after_its_announced_stop_time() {
 }
 
 #[test]
-fn dahlquist_meets_its_tolerance_and_van_der_pol_matches_fmpy_cvode() {
+fn dahlquist_meets_its_tolerance_at_cvodes_cost_at_every_communication_step() {
     let dir = tempfile::tempdir().unwrap();
     let dq = reference_fmu("Dahlquist");
     // x' = -k x, x(0) = 1, k = 1 (start values): x = exp(-t) (closed form), 0..10 s,
-    // scale 1. The default solver at communication steps 0.1 and 0.01 s (measured
-    // the same at both: 1.9, 1.5, 3.3 rtol at rtol 1e-4, 1e-6, 1e-8; fmpy's CVode
-    // 3.1-9.8, 4.4-4.7, 10.9 rtol; before the history was kept, issue #35: 11, 113, 103).
-    for (rtol, measured) in [(1e-4, 1.9), (1e-6, 1.5), (1e-8, 3.3)] {
-        for h in [0.1, 0.01] {
-            let (err, rhs) = default_solver_run(dir.path(), &format!("dq{rtol:e}_{h}"), &dq, 10.0, h, rtol, "x", |t| (-t).exp(), 1.0);
-            eprintln!("Dahlquist rtol {rtol:e} h {h}: error {err:.2} rtol, {rhs} right-hand sides");
-            assert!(err < 3.0 * measured, "Dahlquist rtol {rtol:e}, h {h}: error {err} rtol");
-            if rtol == 1e-6 && h == 0.1 {
-                // CVode: 100 right-hand sides (measured); ours 88.
-                let theirs = fmpy_rhs(dir.path(), &dq, 10.0, h, rtol, &[]);
-                assert!(rhs <= 2 * theirs, "Dahlquist: {rhs} right-hand sides, CVode {theirs}");
-            }
-        }
+    // scale 1. The default solver at communication steps from 1 ms to 1 s (at 10 s
+    // the one point has x = 4.5e-5, nothing to see at the scale). Measured: (rtol,
+    // step, error in rtol); right-hand sides 79, 123, 291 at rtol 1e-4, 1e-6, 1e-8 on
+    // every grid, fmpy's CVode 75-76, 99-102, 159-165 with 1.1-11.8, 3.1-4.7,
+    // 7.6-10.9 rtol; before the history was kept (issue #35): 11, 113, 103 rtol.
+    let measured = [
+        (1e-4, 1e-3, 2.07),
+        (1e-4, 1e-2, 2.06),
+        (1e-4, 0.1, 2.05),
+        (1e-4, 1.0, 0.99),
+        (1e-6, 1e-3, 0.71),
+        (1e-6, 1e-2, 0.71),
+        (1e-6, 0.1, 0.71),
+        (1e-6, 1.0, 0.71),
+        (1e-8, 1e-3, 1.78),
+        (1e-8, 1e-2, 1.76),
+        (1e-8, 0.1, 0.94),
+        (1e-8, 1.0, 0.16),
+    ];
+    for (rtol, h, measured) in measured {
+        let (err, rhs) = default_solver_run(dir.path(), &format!("dq{rtol:e}_{h}"), &dq, 10.0, h, rtol, "x", |t| (-t).exp(), 1.0);
+        // CVode's right-hand sides on the 0.1 s grid (the same on every grid within 3 %).
+        let theirs = (h == 0.1).then(|| fmpy_rhs(dir.path(), &dq, 10.0, h, rtol, &[]));
+        assert_target(&format!("Dahlquist rtol {rtol:e}, h {h}"), err, measured, rhs, theirs);
     }
     // rk45 within 3 rtol (as in the solver's own test, master/src/me).
     let rtol = 1e-8;
@@ -267,32 +288,35 @@ fn dahlquist_meets_its_tolerance_and_van_der_pol_matches_fmpy_cvode() {
         let e = (-t).exp();
         assert!((x - e).abs() <= 3.0 * rtol * e, "rk45: x({t}) = {x}, exp(-t) = {e}");
     }
-    // VanDerPol at mu = 1000 with the default solver (and the FMU's directional
-    // derivatives as Jacobian), against fmpy's CVode at the same rtol 1e-6 and
-    // atol (1e-6: rtol times the nominal 1), over the first slow branch and jump (at
-    // about (3/2 - ln 2) mu = 807 s). Both solvers' phase errors show most at the
-    // end of the slow branch: against CVode at rtol 1e-12, ours is 1.3e-4 off at
-    // t = 800 s, CVode 3.3e-4 (book/src/explanation/model-exchange-solver.md); the two differ by MEASURED_VDP.
+}
+
+#[test]
+fn stiff_van_der_pol_meets_its_tolerance_at_cvodes_cost() {
+    // VanDerPol at mu = 1000, 0..1000 s, grid 10 s, rtol 1e-6 with the default solver
+    // and atol (and the FMU's directional derivatives as Jacobian), over the first slow
+    // branch and jump (at about (3/2 - ln 2) mu = 807 s), against fmpy's CVode at rtol
+    // 1e-12 on the same FMU (CVODE, an independent implementation; the solver's own
+    // test checks the same against a Dormand-Prince run on a plain Rust right-hand
+    // side), scale 2 (x0's amplitude). The error shows most at t = 800 s, where the
+    // slow branch ends. Measured 8.26 rtol with 1,166 right-hand sides; fmpy's CVode
+    // at rtol 1e-6 (its atol = rtol) 166.5 rtol with 714; ours with atol = rtol was
+    // 66.6 rtol (book/src/explanation/model-exchange-solver.md).
+    let dir = tempfile::tempdir().unwrap();
     let vdp = reference_fmu("VanDerPol");
-    let s = header(1000.0, 10.0) + &unit("vdp", &vdp, "kind = \"model-exchange\"\nrtol = 1e-6\natol = 1e-6\n[unit.parameters]\nmu = 1000.0");
+    let rtol = 1e-6;
+    let s = header(1000.0, 10.0) + &unit("vdp", &vdp, &format!("kind = \"model-exchange\"\nrtol = {rtol:e}\n[unit.parameters]\nmu = 1000.0"));
     let (r, sum) = ok_run(dir.path(), "vdp", &s);
-    let theirs = fmpy_me(dir.path(), "VanDerPol", 1000.0, 10.0, 1e-6, &["mu=1000"]);
+    let reference = fmpy_me(dir.path(), "VanDerPol", 1000.0, 10.0, 1e-12, &["mu=1000"]);
     let times = r.col("time");
-    let (ours, fm) = (r.col("vdp.x0"), fmpy_at(&theirs, "x0", &times));
-    let worst = ours.iter().zip(&fm).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    eprintln!("VanDerPol: max |x0 - CVode's x0| = {worst:e}, {} right-hand sides", our_rhs(&sum, "vdp"));
-    assert!(worst < 3.0 * MEASURED_VDP, "max |x0 - fmpy's x0| = {worst}");
+    let (ours, fm) = (r.col("vdp.x0"), fmpy_at(&reference, "x0", &times));
+    let err = ours.iter().zip(&fm).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / 2.0 / rtol;
     // The jump happened: x0 went from the right branch (x0 > 1) to the left (x0 < -1).
     assert!(ours.last().unwrap() < &-1.0, "{:?}", ours.last());
     let calls = &sum["instances"]["vdp"]["calls"];
     assert!(calls["fmi2GetDirectionalDerivative"].as_u64().unwrap() > 0, "{calls}");
-    // Right-hand sides: CVode 714 (measured), ours 939.
-    let cv = fmpy_rhs(dir.path(), &vdp, 1000.0, 10.0, 1e-6, &["mu=1000"]);
-    assert!(our_rhs(&sum, "vdp") <= 2 * cv, "VanDerPol: {} right-hand sides, CVode {cv}", our_rhs(&sum, "vdp"));
+    let cv = fmpy_rhs(dir.path(), &vdp, 1000.0, 10.0, rtol, &["mu=1000"]);
+    assert_target("VanDerPol mu = 1000, rtol 1e-6, h 10", err, 8.26, our_rhs(&sum, "vdp"), Some(cv));
 }
-
-/// Measured max |x0 - CVode's x0| of VanDerPol above (m).
-const MEASURED_VDP: f64 = 2.0e-4;
 
 #[test]
 fn stair_steps_at_its_time_events_and_stops_when_it_asks() {
