@@ -81,9 +81,12 @@ impl Method {
 /// 1e3 rtol of itself; its error is integrated into x0's phase and shows
 /// where the slow branch ends: 67 rtol of x0's scale at rtol 1e-6 (CVode 166).
 /// At `1e-3 rtol` (the master's own default for coupling variables) the
-/// bound is relative down to a thousandth of the nominal: 9.5 rtol with 1.97 times
-/// CVode's right-hand sides; on the lag and Dahlquist within 1.8 rtol at
-/// 1-1.75 times CVode's (measured, `book/src/explanation/model-exchange-solver.md`).
+/// bound is relative down to a thousandth of the nominal: 8.3 rtol with 1.63 times
+/// CVode's right-hand sides (1,166 and 714); on the lag and Dahlquist within 2.1
+/// rtol at 0.92-1.83 times CVode's, on grids of 1 ms to 10 s (measured on the
+/// FMUs, `book/src/explanation/model-exchange-solver.md`). Tighter buys little
+/// there: pure relative control (`1e-6 rtol`) gives VanDerPol 5.7 rtol with
+/// 1,385 right-hand sides (plain Rust right-hand side, analytic Jacobian).
 pub const ATOL_PER_RTOL: f64 = 1e-3;
 
 /// Tolerances of the local error: component `i` is weighted by
