@@ -137,7 +137,7 @@ pub struct Bdf {
     d: Vec<Vec<f64>>,
     order: usize,
     h: f64,
-    /// Steps at the current step size and order.
+    /// Steps at the current order since it or the step was last chosen (CVODE's `qwait`, counted up).
     n_equal: usize,
     tol: Tolerances,
     jac: Option<DMatrix<f64>>,
