@@ -170,6 +170,30 @@ pub mod layout {
     pub const RING_BELOW_CROWN: f64 = 0.008;
 }
 
+/// The E6 as an inline multi-cylinder engine (`scenarios/i4_1800rpm.toml`). The
+/// thesis engine has one cylinder: every number here is an **assumption** made to
+/// build an inline-4 of E6 cylinders, with its reason; the cylinders, bearings and
+/// flywheel themselves are the E6's.
+pub mod inline {
+    /// Distance between neighbouring throws and between neighbouring main bearings, m.
+    /// **Assumption**: the E6's bearing span ([`super::layout::MB2_Z`] -
+    /// [`super::layout::MB1_Z`]), so that every throw sits between two bearings exactly
+    /// as the E6's does (a production inline-4 of 76 mm bore has about 90 mm, but its
+    /// bearings and webs are narrower than the E6's).
+    pub const THROW_PITCH: f64 = super::layout::MB2_Z - super::layout::MB1_Z;
+    /// Throw angles of the flat-plane inline-4, deg: 0-180-180-0, the standard crank of
+    /// a four-stroke inline-4 (Heywood, *Internal Combustion Engine Fundamentals*, sec.
+    /// 2.2; Taylor, *The Internal-Combustion Engine in Theory and Practice*, vol. 2 ch. 8).
+    pub const I4_THROWS_DEG: [f64; 4] = [0.0, 180.0, 180.0, 0.0];
+    /// Firing order 1-3-4-2, the usual one of that crank (same sources).
+    pub const I4_FIRING_ORDER: [usize; 4] = [1, 3, 4, 2];
+    /// Scale of the dynamometer torque against the single cylinder's: four cylinders at
+    /// the same operating point deliver four times the brake torque. **Assumption**: the
+    /// five main bearings' extra friction (against the E6's two) is left to the load
+    /// curve's slope, which absorbs it by a small change of speed.
+    pub const I4_LOAD_SCALE: f64 = 4.0;
+}
+
 /// Main journal bearings (thesis Table 5.6).
 pub mod bearing {
     /// Journal radius, m (Table 5.6: 30 mm).

@@ -40,11 +40,11 @@
 //! finite input; a failure is returned as [`StepError`].
 
 use super::jet::N;
-use super::linalg::{mat_vec, Lu, Mat, Vec7};
+use super::linalg::{mat_vec, LuK, MatK, VecK};
 use serde::{Deserialize, Serialize};
 
 /// What the integrator needs from a mechanical system with `n <= N` coordinates.
-pub trait MechSystem {
+pub trait MechSystem<const K: usize = N> {
     /// Number of coordinates.
     fn n(&self) -> usize;
     /// At time `tau` (measured from the macro step start) and state `(q, v)`:
@@ -52,7 +52,7 @@ pub trait MechSystem {
     /// terms) and the approximate Jacobians `k = -df/dq`, `c = -df/dv` (may
     /// omit the small terms; they only steer Newton). `k` and `c` are needed
     /// only when `jacobian` is true (otherwise they may be left stale).
-    fn eval(&mut self, tau: f64, q: &Vec7, v: &Vec7, jacobian: bool, out: &mut Eval) -> Result<(), String>;
+    fn eval(&mut self, tau: f64, q: &VecK<K>, v: &VecK<K>, jacobian: bool, out: &mut EvalK<K>) -> Result<(), String>;
     /// Quadrature hook: the last [`MechSystem::eval`] belonged to the final iterate of
     /// stage `stage` of the current attempt (0: the step start, 1: the trapezoidal stage
     /// at `gamma h`, 2: the BDF2 stage at `h`). A system integrating quadratures
@@ -71,16 +71,19 @@ pub const QUADRATURE_WEIGHTS: [f64; 3] = [W, W, D];
 
 /// The output of [`MechSystem::eval`].
 #[derive(Clone, Debug)]
-pub struct Eval {
-    pub m: Mat,
-    pub f: Vec7,
-    pub k: Mat,
-    pub c: Mat,
+pub struct EvalK<const K: usize> {
+    pub m: MatK<K>,
+    pub f: VecK<K>,
+    pub k: MatK<K>,
+    pub c: MatK<K>,
 }
 
-impl Default for Eval {
+/// [`EvalK`] of the crank train's size.
+pub type Eval = EvalK<N>;
+
+impl<const K: usize> Default for EvalK<K> {
     fn default() -> Self {
-        Eval { m: [[0.0; N]; N], f: [0.0; N], k: [[0.0; N]; N], c: [[0.0; N]; N] }
+        EvalK { m: [[0.0; K]; K], f: [0.0; K], k: [[0.0; K]; K], c: [[0.0; K]; K] }
     }
 }
 
@@ -147,10 +150,10 @@ const W: f64 = SQRT2 / 4.0;
 const E: [f64; 3] = [W - (1.0 - W) / 3.0, W - (3.0 * W + 1.0) / 3.0, D - D / 3.0];
 
 /// Result of one attempted internal step.
-struct Attempt {
-    q: Vec7,
-    v: Vec7,
-    a: Vec7,
+struct Attempt<const K: usize> {
+    q: VecK<K>,
+    v: VecK<K>,
+    a: VecK<K>,
     err: f64,
 }
 
@@ -160,7 +163,7 @@ impl TrBdf2 {
     }
 
     /// Advance `(q, v)` from `tau = 0` to `tau = big_h`.
-    pub fn advance<S: MechSystem>(&mut self, sys: &mut S, q: &mut Vec7, v: &mut Vec7, big_h: f64, tol: &Tolerances) -> Result<(), StepError> {
+    pub fn advance<const K: usize, S: MechSystem<K>>(&mut self, sys: &mut S, q: &mut VecK<K>, v: &mut VecK<K>, big_h: f64, tol: &Tolerances) -> Result<(), StepError> {
         self.advance_from(sys, q, v, None, big_h, tol)
     }
 
@@ -168,13 +171,13 @@ impl TrBdf2 {
     /// already known (`a0`, from an evaluation the caller did at the same state and
     /// inputs; the system's last evaluation must then be that one, for
     /// [`MechSystem::stage_done`]); `None` evaluates it.
-    pub fn advance_from<S: MechSystem>(&mut self, sys: &mut S, q: &mut Vec7, v: &mut Vec7, a0: Option<&Vec7>, big_h: f64, tol: &Tolerances) -> Result<(), StepError> {
+    pub fn advance_from<const K: usize, S: MechSystem<K>>(&mut self, sys: &mut S, q: &mut VecK<K>, v: &mut VecK<K>, a0: Option<&VecK<K>>, big_h: f64, tol: &Tolerances) -> Result<(), StepError> {
         self.stats = Stats::default();
         let n = sys.n();
         if n == 0 || big_h <= 0.0 {
             return Ok(());
         }
-        let mut ev = Eval::default();
+        let mut ev = EvalK::<K>::default();
         let mut a = match a0 {
             Some(a0) => *a0,
             None => self.accel(sys, 0.0, q, v, &mut ev)?,
@@ -234,32 +237,32 @@ impl TrBdf2 {
     }
 
     /// Acceleration `M^-1 f` at a state.
-    fn accel<S: MechSystem>(&mut self, sys: &mut S, tau: f64, q: &Vec7, v: &Vec7, ev: &mut Eval) -> Result<Vec7, StepError> {
+    fn accel<const K: usize, S: MechSystem<K>>(&mut self, sys: &mut S, tau: f64, q: &VecK<K>, v: &VecK<K>, ev: &mut EvalK<K>) -> Result<VecK<K>, StepError> {
         sys.eval(tau, q, v, false, ev).map_err(StepError::System)?;
         self.stats.evaluations += 1;
-        let lu = Lu::factor(&ev.m, sys.n()).map_err(|_| StepError::Singular { tau })?;
+        let lu = LuK::factor(&ev.m, sys.n()).map_err(|_| StepError::Singular { tau })?;
         Ok(lu.solve(&ev.f))
     }
 
     /// One TR-BDF2 step of size `h` from `(q0, v0)` with acceleration `a0` at `tau`.
     #[allow(clippy::too_many_arguments)]
-    fn attempt<S: MechSystem>(
+    fn attempt<const K: usize, S: MechSystem<K>>(
         &mut self,
         sys: &mut S,
         tau: f64,
         h: f64,
-        q0: &Vec7,
-        v0: &Vec7,
-        a0: &Vec7,
+        q0: &VecK<K>,
+        v0: &VecK<K>,
+        a0: &VecK<K>,
         tol: &Tolerances,
-        ev: &mut Eval,
-    ) -> Result<Attempt, AttemptFail> {
+        ev: &mut EvalK<K>,
+    ) -> Result<Attempt<K>, AttemptFail> {
         let n = sys.n();
         let hd = h * D;
         // stage 2: trapezoidal to tau + gamma h
-        let mut qb = [0.0; N];
-        let mut vb = [0.0; N];
-        let mut vp = [0.0; N];
+        let mut qb = [0.0; K];
+        let mut vb = [0.0; K];
+        let mut vp = [0.0; K];
         for i in 0..n {
             qb[i] = q0[i] + h * D * v0[i];
             vb[i] = v0[i] + h * D * a0[i];
@@ -275,7 +278,7 @@ impl TrBdf2 {
         }
         let (v3, a3) = self.stage(sys, tau + h, &qb, &vb, vp, hd, tol, ev)?;
         sys.stage_done(2);
-        let mut q1 = [0.0; N];
+        let mut q1 = [0.0; K];
         for i in 0..n {
             q1[i] = qb[i] + hd * v3[i];
         }
@@ -298,45 +301,45 @@ impl TrBdf2 {
     /// Solve one implicit stage for its velocity `V` (Newton, iteration matrix
     /// `M + hd C + hd^2 K` from the first evaluation). Returns `(V, A)`.
     #[allow(clippy::too_many_arguments)]
-    fn stage<S: MechSystem>(
+    fn stage<const K: usize, S: MechSystem<K>>(
         &mut self,
         sys: &mut S,
         t: f64,
-        qb: &Vec7,
-        vb: &Vec7,
-        mut vs: Vec7,
+        qb: &VecK<K>,
+        vb: &VecK<K>,
+        mut vs: VecK<K>,
         hd: f64,
         tol: &Tolerances,
-        ev: &mut Eval,
-    ) -> Result<(Vec7, Vec7), AttemptFail> {
+        ev: &mut EvalK<K>,
+    ) -> Result<(VecK<K>, VecK<K>), AttemptFail> {
         let n = sys.n();
-        let mut lu: Option<Lu> = None;
+        let mut lu: Option<LuK<K>> = None;
         let mut prev_norm = f64::INFINITY;
         for iter in 0..8 {
-            let mut qs = [0.0; N];
+            let mut qs = [0.0; K];
             for i in 0..n {
                 qs[i] = qb[i] + hd * vs[i];
             }
             sys.eval(t, &qs, &vs, lu.is_none(), ev).map_err(|e| AttemptFail::Fatal(StepError::System(e)))?;
             self.stats.evaluations += 1;
             self.stats.newton_iterations += 1;
-            let mut dv = [0.0; N];
+            let mut dv = [0.0; K];
             for i in 0..n {
                 dv[i] = vs[i] - vb[i];
             }
             let mdv = mat_vec(&ev.m, &dv, n);
-            let mut r = [0.0; N];
+            let mut r = [0.0; K];
             for i in 0..n {
                 r[i] = -(mdv[i] - hd * ev.f[i]);
             }
             if lu.is_none() {
-                let mut j = [[0.0; N]; N];
+                let mut j = [[0.0; K]; K];
                 for i in 0..n {
                     for k in 0..n {
                         j[i][k] = ev.m[i][k] + hd * ev.c[i][k] + hd * hd * ev.k[i][k];
                     }
                 }
-                lu = Some(Lu::factor(&j, n).map_err(|_| AttemptFail::Fatal(StepError::Singular { tau: t }))?);
+                lu = Some(LuK::factor(&j, n).map_err(|_| AttemptFail::Fatal(StepError::Singular { tau: t }))?);
             }
             let delta = lu.as_ref().expect("factored above").solve(&r);
             let mut s = 0.0;
@@ -362,7 +365,7 @@ impl TrBdf2 {
             };
             prev_norm = norm;
             if done {
-                let mut a = [0.0; N];
+                let mut a = [0.0; K];
                 for i in 0..n {
                     a[i] = (vs[i] - vb[i]) / hd;
                 }
@@ -381,6 +384,7 @@ enum AttemptFail {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::linalg::Vec7;
 
     /// Linear oscillator `m x'' + c x' + k x = F cos(W t)` (one coordinate).
     struct Osc {

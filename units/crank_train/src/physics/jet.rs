@@ -20,9 +20,14 @@ use std::ops::{Add, Mul, Neg, Sub};
 /// (locked unless `ideal_big_end = false`).
 pub const N: usize = 13;
 
+/// The crank train's jet (gradients over its [`N`] coordinates).
+pub type Jet = JetK<N>;
+/// The crank train's rate (gradients over its [`N`] coordinates).
+pub type Rate = RateK<N>;
+
 /// A position-level quantity `p(q)` along the motion `q(t)` with `q' = v`, `q'' = 0`.
 #[derive(Copy, Clone, Debug, PartialEq)]
-pub struct Jet {
+pub struct JetK<const K: usize> {
     /// Value `p(q)`.
     pub v: f64,
     /// Rate `dp/dt = g . v`.
@@ -30,101 +35,101 @@ pub struct Jet {
     /// Convective acceleration `d2p/dt2` with `q'' = 0`, i.e. `v^T (d2p/dq2) v`.
     pub dd: f64,
     /// Gradient `dp/dq` (one row of a Jacobian).
-    pub g: [f64; N],
+    pub g: [f64; K],
 }
 
-impl Jet {
+impl<const K: usize> JetK<K> {
     /// A constant.
-    pub const fn c(v: f64) -> Jet {
-        Jet { v, d: 0.0, dd: 0.0, g: [0.0; N] }
+    pub const fn c(v: f64) -> JetK<K> {
+        JetK { v, d: 0.0, dd: 0.0, g: [0.0; K] }
     }
     /// Generalised coordinate number `k` with value `q` and rate `qd`.
-    pub fn coord(k: usize, q: f64, qd: f64) -> Jet {
-        let mut g = [0.0; N];
+    pub fn coord(k: usize, q: f64, qd: f64) -> JetK<K> {
+        let mut g = [0.0; K];
         g[k] = 1.0;
-        Jet { v: q, d: qd, dd: 0.0, g }
+        JetK { v: q, d: qd, dd: 0.0, g }
     }
     /// `f(self)` given `f`, `f'` and `f''` at `self.v` (chain rule).
     #[inline]
-    pub fn chain(self, f: f64, f1: f64, f2: f64) -> Jet {
+    pub fn chain(self, f: f64, f1: f64, f2: f64) -> JetK<K> {
         let mut g = self.g;
         for x in &mut g {
             *x *= f1;
         }
-        Jet { v: f, d: f1 * self.d, dd: f1 * self.dd + f2 * self.d * self.d, g }
+        JetK { v: f, d: f1 * self.d, dd: f1 * self.dd + f2 * self.d * self.d, g }
     }
-    pub fn sin(self) -> Jet {
+    pub fn sin(self) -> JetK<K> {
         let (s, c) = self.v.sin_cos();
         self.chain(s, c, -s)
     }
-    pub fn cos(self) -> Jet {
+    pub fn cos(self) -> JetK<K> {
         let (s, c) = self.v.sin_cos();
         self.chain(c, -s, -c)
     }
     /// Square root; the caller guarantees `self.v > 0`.
-    pub fn sqrt(self) -> Jet {
+    pub fn sqrt(self) -> JetK<K> {
         let r = self.v.sqrt();
         self.chain(r, 0.5 / r, -0.25 / (r * self.v))
     }
     /// `self * k` for a constant `k`.
-    pub fn scale(self, k: f64) -> Jet {
+    pub fn scale(self, k: f64) -> JetK<K> {
         let mut g = self.g;
         for x in &mut g {
             *x *= k;
         }
-        Jet { v: self.v * k, d: self.d * k, dd: self.dd * k, g }
+        JetK { v: self.v * k, d: self.d * k, dd: self.dd * k, g }
     }
     /// `atan2(self, x)` (angle of the vector `(x, self)`).
-    pub fn atan2(self, x: Jet) -> Jet {
+    pub fn atan2(self, x: JetK<K>) -> JetK<K> {
         let (a, b) = (self, x);
         let s = a.v * a.v + b.v * b.v;
         let n = b.v * a.d - a.v * b.d;
         let sd = 2.0 * (a.v * a.d + b.v * b.d);
-        let mut g = [0.0; N];
-        for k in 0..N {
+        let mut g = [0.0; K];
+        for k in 0..K {
             g[k] = (b.v * a.g[k] - a.v * b.g[k]) / s;
         }
-        Jet { v: a.v.atan2(b.v), d: n / s, dd: (b.v * a.dd - a.v * b.dd) / s - n * sd / (s * s), g }
+        JetK { v: a.v.atan2(b.v), d: n / s, dd: (b.v * a.dd - a.v * b.dd) / s - n * sd / (s * s), g }
     }
 }
 
-impl Add for Jet {
-    type Output = Jet;
+impl<const K: usize> Add for JetK<K> {
+    type Output = JetK<K>;
     #[inline]
-    fn add(self, o: Jet) -> Jet {
+    fn add(self, o: JetK<K>) -> JetK<K> {
         let mut g = self.g;
-        for k in 0..N {
+        for k in 0..K {
             g[k] += o.g[k];
         }
-        Jet { v: self.v + o.v, d: self.d + o.d, dd: self.dd + o.dd, g }
+        JetK { v: self.v + o.v, d: self.d + o.d, dd: self.dd + o.dd, g }
     }
 }
-impl Sub for Jet {
-    type Output = Jet;
+impl<const K: usize> Sub for JetK<K> {
+    type Output = JetK<K>;
     #[inline]
-    fn sub(self, o: Jet) -> Jet {
+    fn sub(self, o: JetK<K>) -> JetK<K> {
         let mut g = self.g;
-        for k in 0..N {
+        for k in 0..K {
             g[k] -= o.g[k];
         }
-        Jet { v: self.v - o.v, d: self.d - o.d, dd: self.dd - o.dd, g }
+        JetK { v: self.v - o.v, d: self.d - o.d, dd: self.dd - o.dd, g }
     }
 }
-impl Neg for Jet {
-    type Output = Jet;
-    fn neg(self) -> Jet {
+impl<const K: usize> Neg for JetK<K> {
+    type Output = JetK<K>;
+    fn neg(self) -> JetK<K> {
         self.scale(-1.0)
     }
 }
-impl Mul for Jet {
-    type Output = Jet;
+impl<const K: usize> Mul for JetK<K> {
+    type Output = JetK<K>;
     #[inline]
-    fn mul(self, o: Jet) -> Jet {
-        let mut g = [0.0; N];
-        for k in 0..N {
+    fn mul(self, o: JetK<K>) -> JetK<K> {
+        let mut g = [0.0; K];
+        for k in 0..K {
             g[k] = self.g[k] * o.v + self.v * o.g[k];
         }
-        Jet {
+        JetK {
             v: self.v * o.v,
             d: self.d * o.v + self.v * o.d,
             dd: self.dd * o.v + 2.0 * self.d * o.d + self.v * o.dd,
@@ -136,54 +141,54 @@ impl Mul for Jet {
 /// A velocity-level quantity linear in `v`, `w = g(q) . v` (e.g. a body angular
 /// velocity component), with its convective derivative `dw/dt` at `q'' = 0`.
 #[derive(Copy, Clone, Debug, PartialEq)]
-pub struct Rate {
+pub struct RateK<const K: usize> {
     /// Value `w`.
     pub w: f64,
     /// `dw/dv` (row of the angular-velocity Jacobian).
-    pub g: [f64; N],
+    pub g: [f64; K],
     /// `dw/dt` with `q'' = 0`.
     pub bias: f64,
 }
 
-impl Rate {
+impl<const K: usize> RateK<K> {
     /// The rate of coordinate `k`, `v_k`.
-    pub fn coord(k: usize, qd: f64) -> Rate {
-        let mut g = [0.0; N];
+    pub fn coord(k: usize, qd: f64) -> RateK<K> {
+        let mut g = [0.0; K];
         g[k] = 1.0;
-        Rate { w: qd, g, bias: 0.0 }
+        RateK { w: qd, g, bias: 0.0 }
     }
     /// `self * p(q)`.
-    pub fn times(self, p: Jet) -> Rate {
+    pub fn times(self, p: JetK<K>) -> RateK<K> {
         let mut g = self.g;
         for x in &mut g {
             *x *= p.v;
         }
-        Rate { w: self.w * p.v, g, bias: self.bias * p.v + self.w * p.d }
+        RateK { w: self.w * p.v, g, bias: self.bias * p.v + self.w * p.d }
     }
     /// The rate of a position jet, `dp/dt`.
-    pub fn of(p: Jet) -> Rate {
-        Rate { w: p.d, g: p.g, bias: p.dd }
+    pub fn of(p: JetK<K>) -> RateK<K> {
+        RateK { w: p.d, g: p.g, bias: p.dd }
     }
 }
 
-impl Add for Rate {
-    type Output = Rate;
-    fn add(self, o: Rate) -> Rate {
+impl<const K: usize> Add for RateK<K> {
+    type Output = RateK<K>;
+    fn add(self, o: RateK<K>) -> RateK<K> {
         let mut g = self.g;
-        for k in 0..N {
+        for k in 0..K {
             g[k] += o.g[k];
         }
-        Rate { w: self.w + o.w, g, bias: self.bias + o.bias }
+        RateK { w: self.w + o.w, g, bias: self.bias + o.bias }
     }
 }
-impl Sub for Rate {
-    type Output = Rate;
-    fn sub(self, o: Rate) -> Rate {
+impl<const K: usize> Sub for RateK<K> {
+    type Output = RateK<K>;
+    fn sub(self, o: RateK<K>) -> RateK<K> {
         let mut g = self.g;
-        for k in 0..N {
+        for k in 0..K {
             g[k] -= o.g[k];
         }
-        Rate { w: self.w - o.w, g, bias: self.bias - o.bias }
+        RateK { w: self.w - o.w, g, bias: self.bias - o.bias }
     }
 }
 

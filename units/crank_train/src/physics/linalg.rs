@@ -8,27 +8,33 @@
 use super::jet::N;
 
 /// A square matrix of the maximal size; only the leading `n x n` block is used.
-pub type Mat = [[f64; N]; N];
+pub type Mat = MatK<N>;
+/// A square matrix of size `K`; only the leading `n x n` block is used.
+pub type MatK<const K: usize> = [[f64; K]; K];
 /// A vector of the maximal size; only the leading `n` entries are used.
 pub type Vec7 = [f64; N];
+/// A vector of size `K`.
+pub type VecK<const K: usize> = [f64; K];
+/// LU factors of the crank train's size.
+pub type Lu = LuK<N>;
 
 /// LU factors with row permutation of the leading `n x n` block of a matrix.
 #[derive(Clone, Debug)]
-pub struct Lu {
+pub struct LuK<const K: usize> {
     n: usize,
-    lu: Mat,
-    perm: [usize; N],
+    lu: MatK<K>,
+    perm: [usize; K],
 }
 
 /// Why a factorisation failed.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Singular;
 
-impl Lu {
+impl<const K: usize> LuK<K> {
     /// Factor `a` (leading `n x n` block) by Gaussian elimination with partial pivoting.
-    pub fn factor(a: &Mat, n: usize) -> Result<Lu, Singular> {
+    pub fn factor(a: &MatK<K>, n: usize) -> Result<LuK<K>, Singular> {
         let mut lu = *a;
-        let mut perm = [0usize; N];
+        let mut perm = [0usize; K];
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
@@ -59,13 +65,13 @@ impl Lu {
                 }
             }
         }
-        Ok(Lu { n, lu, perm })
+        Ok(LuK { n, lu, perm })
     }
 
     /// Solve `A x = b` for the leading `n` entries of `b`.
-    pub fn solve(&self, b: &Vec7) -> Vec7 {
+    pub fn solve(&self, b: &VecK<K>) -> VecK<K> {
         let n = self.n;
-        let mut x = [0.0; N];
+        let mut x = [0.0; K];
         for i in 0..n {
             x[i] = b[self.perm[i]];
         }
@@ -85,8 +91,8 @@ impl Lu {
 }
 
 /// `y = A x` on the leading `n x n` block.
-pub fn mat_vec(a: &Mat, x: &Vec7, n: usize) -> Vec7 {
-    let mut y = [0.0; N];
+pub fn mat_vec<const K: usize>(a: &MatK<K>, x: &VecK<K>, n: usize) -> VecK<K> {
+    let mut y = [0.0; K];
     for i in 0..n {
         let mut s = 0.0;
         for j in 0..n {

@@ -41,6 +41,7 @@
 
 pub mod integrator;
 pub mod kinematics;
+pub mod inline;
 pub mod jet;
 pub mod linalg;
 pub mod model;

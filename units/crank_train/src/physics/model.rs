@@ -42,7 +42,7 @@
 //! Architecture invariant: plain functions and data, SI units, no FMI types.
 
 use e6_data::admissibility::Inadmissible;
-use super::jet::{Jet, Rate, N};
+use super::jet::{Jet, JetK, Rate, N};
 use super::linalg::{Lu, Mat, Vec7};
 use super::table::LoadTorque;
 use serde::{Deserialize, Serialize};
@@ -628,7 +628,7 @@ impl Linear2 {
     pub fn spring(k: f64, c: f64) -> Linear2 {
         Linear2 { k: [[-k, 0.0], [0.0, -k]], c: [[-c, 0.0], [0.0, -c]], x_ref: [0.0; 2], v_ref: [0.0; 2] }
     }
-    fn force(&self, x: [&Jet; 2]) -> [f64; 2] {
+    pub(crate) fn force<const K: usize>(&self, x: [&JetK<K>; 2]) -> [f64; 2] {
         let dx = [x[0].v - self.x_ref[0], x[1].v - self.x_ref[1]];
         let dv = [x[0].d - self.v_ref[0], x[1].d - self.v_ref[1]];
         [0, 1].map(|i| self.k[i][0] * dx[0] + self.k[i][1] * dx[1] + self.c[i][0] * dv[0] + self.c[i][1] * dv[1])
@@ -689,7 +689,7 @@ pub struct Kinematics {
 }
 
 /// The rotation matrix `R = Ry(b) Rx(a) Rz(th)` as jets, from the sines and cosines.
-fn rotation(th: (Jet, Jet), a: (Jet, Jet), b: (Jet, Jet)) -> [[Jet; 3]; 3] {
+pub(crate) fn rotation<const K: usize>(th: (JetK<K>, JetK<K>), a: (JetK<K>, JetK<K>), b: (JetK<K>, JetK<K>)) -> [[JetK<K>; 3]; 3] {
     let (st, ct) = th;
     let (sa, ca) = a;
     let (sb, cb) = b;
@@ -703,9 +703,9 @@ fn rotation(th: (Jet, Jet), a: (Jet, Jet), b: (Jet, Jet)) -> [[Jet; 3]; 3] {
 }
 
 /// `R rho` for a constant body vector `rho` (zero components skipped).
-fn rotate(r: &[[Jet; 3]; 3], rho: [f64; 3]) -> [Jet; 3] {
+pub(crate) fn rotate<const K: usize>(r: &[[JetK<K>; 3]; 3], rho: [f64; 3]) -> [JetK<K>; 3] {
     [0, 1, 2].map(|i| {
-        let mut acc = Jet::c(0.0);
+        let mut acc = JetK::<K>::c(0.0);
         for k in 0..3 {
             if rho[k] != 0.0 {
                 acc = acc + r[i][k].scale(rho[k]);

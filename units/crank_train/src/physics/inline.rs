@@ -1,0 +1,1025 @@
+//! The N-cylinder inline crank train (N = 1..[`MAX_CYLINDERS`]): one rigid
+//! crank body (N throws and the flywheel) floating in N + 1 main bearings, and
+//! per cylinder a connecting rod and a piston with its secondary motion, each
+//! cylinder exactly the single-cylinder model of [`super::model`] with the
+//! ideal big end (docs/model.md section 4.8).
+//!
+//! Coordinates `q` ([`NI`] = 5 + 2 [`MAX_CYLINDERS`], those of absent cylinders
+//! locked at 0): `theta` ([`TH`]), the crank-body pose `X0, Y0, alpha, beta`
+//! ([`X0`] .. [`AY`], as in [`super::model`]: `R = Ry(beta) Rx(alpha) Rz(theta)`,
+//! `O = (X0, Y0, 0)` in the plane of throw 1), and per cylinder `c` (0-based)
+//! the lateral pin displacement [`xp`]`(c)` and the piston tilt [`gp`]`(c)`.
+//!
+//! Geometry: throw `c` at `z_c = c * spacing`, its crank pin the body point
+//! `(r sin phi_c, r cos phi_c, z_c)` (cylinder `c` is at its TDC when `theta = phi_c`);
+//! main bearing `j` at `z = mb1_z + j * spacing`; the flywheel at
+//! `(N - 1) spacing + flywheel_z`. Every throw carries one crankshaft segment
+//! with the single-cylinder crankshaft's mass, centre of mass and inertia
+//! turned with its throw ([`CrankBody`]). Cylinder `c` fires at
+//! `theta = fire_c = k 4 pi / N`, `k` its place in the firing order; its cycle
+//! angle `theta - fire_c` is the `theta_<c>` output its combustion unit takes,
+//! and its throw must point there (`phi_c = fire_c mod 2 pi`, checked).
+//!
+//! Forces as in [`super::model`] (signs of docs/model.md section 1), per
+//! cylinder and per bearing; the block's shaking force and moment are the
+//! inertia forces `-sum m a` and their moments (the gas forces on pistons and
+//! heads cancel inside the block; weight excluded).
+//!
+//! Architecture invariant: plain functions and data, SI units, no FMI types;
+//! the single-cylinder model [`super::model`] is not touched by anything here.
+
+use super::integrator::{EvalK, MechSystem, StepError, Tolerances, TrBdf2, QUADRATURE_WEIGHTS};
+use super::jet::{JetK, RateK};
+use super::linalg::{LuK, MatK, VecK};
+use super::model::{rotate, rotation, Linear2, Params};
+use e6_data::admissibility::Inadmissible;
+use serde::{Deserialize, Serialize};
+
+/// Most cylinders of one inline crank train.
+pub const MAX_CYLINDERS: usize = 6;
+/// Most main bearings (one more than the cylinders).
+pub const MAX_BEARINGS: usize = MAX_CYLINDERS + 1;
+/// Number of coordinates.
+pub const NI: usize = 5 + 2 * MAX_CYLINDERS;
+
+type Jet = JetK<NI>;
+type Rate = RateK<NI>;
+/// A state vector of the inline crank train.
+pub type VecI = VecK<NI>;
+type MatI = MatK<NI>;
+
+pub const TH: usize = 0;
+pub const X0: usize = 1;
+pub const Y0: usize = 2;
+pub const AX: usize = 3;
+pub const AY: usize = 4;
+/// Lateral pin displacement of cylinder `c` (0-based).
+pub const fn xp(c: usize) -> usize {
+    5 + 2 * c
+}
+/// Piston tilt of cylinder `c` (0-based).
+pub const fn gp(c: usize) -> usize {
+    6 + 2 * c
+}
+
+/// Work groups of the energy balance.
+pub const NW: usize = 6;
+pub const W_GAS: usize = 0;
+pub const W_LOAD: usize = 1;
+/// Work of all main bearings' inputs (forces, torques and their linearisation).
+pub const W_MB: usize = 2;
+pub const W_SKIRT: usize = 3;
+pub const W_RING: usize = 4;
+/// Work of the speed control (`prescribed_speed`).
+pub const W_DRIVE: usize = 5;
+/// FMI names of the work outputs, in index order.
+pub const WORK_NAMES: [&str; NW] = ["work_gas", "work_load", "work_mb", "work_skirt", "work_ring", "work_drive"];
+
+/// The engine: cylinder count, throws, firing order and the single-cylinder data.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Inline {
+    pub cylinders: usize,
+    /// Throw angle `phi_c` of each cylinder, rad (entries beyond `cylinders` unused).
+    pub throw_angles: [f64; MAX_CYLINDERS],
+    /// Cylinder numbers (1-based) in firing order.
+    pub firing_order: Vec<usize>,
+    /// Distance between neighbouring throws (and bearings), m.
+    pub spacing: f64,
+    /// Per-cylinder data (piston, rod, crank radius, one crankshaft segment), the
+    /// flywheel (`flywheel_z` beyond the last throw), `mb1_z` (front bearing from throw
+    /// 1), load, gravity and the idealisations. `mb2_z`, `journal_initial`,
+    /// `flexible` and `ideal_big_end` are not used (rigid, ideal big ends).
+    pub base: Params,
+}
+
+impl Inline {
+    /// The E6 as an N-cylinder inline engine: E6 cylinders, throws and firing order as given,
+    /// throw pitch the E6 bearing span (`e6_data::inline`).
+    pub fn e6(cylinders: usize, throw_angles_deg: &[f64], firing_order: &[usize]) -> Inline {
+        let mut throw_angles = [0.0; MAX_CYLINDERS];
+        for (t, a) in throw_angles.iter_mut().zip(throw_angles_deg) {
+            *t = a.to_radians();
+        }
+        Inline { cylinders, throw_angles, firing_order: firing_order.to_vec(), spacing: e6_data::inline::THROW_PITCH, base: Params::e6() }
+    }
+
+    pub fn bearings(&self) -> usize {
+        self.cylinders + 1
+    }
+    /// Axial position of throw `c`.
+    pub fn throw_z(&self, c: usize) -> f64 {
+        c as f64 * self.spacing
+    }
+    /// Axial position of main bearing `j` (0-based from the front).
+    pub fn bearing_z(&self, j: usize) -> f64 {
+        self.base.mb1_z + j as f64 * self.spacing
+    }
+    pub fn flywheel_z(&self) -> f64 {
+        self.throw_z(self.cylinders - 1) + self.base.flywheel_z
+    }
+    /// Crank angle of cylinder `c`'s firing TDC, in `[0, 4 pi)`.
+    pub fn firing_angle(&self, c: usize) -> f64 {
+        let k = self.firing_order.iter().position(|&x| x == c + 1).unwrap_or(0);
+        k as f64 * 4.0 * std::f64::consts::PI / self.cylinders as f64
+    }
+
+    /// Check the engine layout and the per-cylinder data; errors name the FMI parameter.
+    pub fn validate(&self) -> Result<(), Inadmissible> {
+        let n = self.cylinders;
+        if !(1..=MAX_CYLINDERS).contains(&n) {
+            return Err(Inadmissible::new("cylinders", n as f64, format!("must be 1 to {MAX_CYLINDERS}")));
+        }
+        let mut seen = self.firing_order.clone();
+        seen.sort_unstable();
+        if seen != (1..=n).collect::<Vec<_>>() {
+            let order = self.firing_order.iter().map(|c| c.to_string()).collect::<Vec<_>>().join("-");
+            return Err(Inadmissible::new("firing_order", f64::NAN, format!("`{order}` must name each of the cylinders 1 to {n} once")));
+        }
+        if !(self.spacing > 0.0 && self.spacing.is_finite()) {
+            return Err(Inadmissible::new("cylinder_spacing", self.spacing, "must be positive"));
+        }
+        let two_pi = 2.0 * std::f64::consts::PI;
+        for c in 0..n {
+            let phi = self.throw_angles[c];
+            let name = format!("throw_angle_{}", c + 1);
+            if !phi.is_finite() {
+                return Err(Inadmissible::new(&name, phi, "must be finite"));
+            }
+            // the throw must point where the firing order puts the cylinder's TDC
+            let d = (phi - self.firing_angle(c)).rem_euclid(two_pi);
+            if d.min(two_pi - d) > 1e-9 {
+                return Err(Inadmissible::new(
+                    &name,
+                    phi,
+                    format!("does not fit the firing order: cylinder {} fires at {:.1} deg, so its throw must be at {:.1} deg (mod 360)", c + 1, self.firing_angle(c).to_degrees(), self.firing_angle(c).to_degrees().rem_euclid(360.0)),
+                ));
+            }
+        }
+        let mut b = self.base.clone();
+        // the single-cylinder checks; the bearing span of one throw is the spacing
+        b.mb2_z = b.mb1_z + self.spacing;
+        b.journal_initial = [[0.0; 2]; 2];
+        b.flexible = false;
+        b.ideal_big_end = true;
+        b.validate()
+    }
+
+    /// Which coordinates are free.
+    pub fn free(&self) -> [bool; NI] {
+        let mut f = [false; NI];
+        f[TH] = !self.base.prescribed_speed;
+        for k in [X0, Y0, AX, AY] {
+            f[k] = !self.base.ideal_bearings;
+        }
+        for c in 0..self.cylinders {
+            f[xp(c)] = !self.base.ideal_piston_guide;
+            f[gp(c)] = !self.base.ideal_piston_guide;
+        }
+        f
+    }
+
+    /// Pin height at TDC with centred journals, `sqrt((L + r)^2 - delta^2)`.
+    pub fn pin_y_tdc(&self) -> f64 {
+        self.base.pin_y_tdc()
+    }
+}
+
+/// Mass properties of the rigid crank body (all crankshaft segments and the flywheel) in
+/// the body frame.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CrankBody {
+    pub mass: f64,
+    pub com: [f64; 3],
+    /// Inertia tensor about the centre of mass, body frame.
+    pub inertia: [[f64; 3]; 3],
+}
+
+/// `(x, y)` of a body vector of the single-cylinder crank (throw along `+y`) turned to
+/// the throw at `phi`: `(x cos phi + y sin phi, -x sin phi + y cos phi)`.
+fn turn(phi: f64, x: f64, y: f64) -> (f64, f64) {
+    let (s, c) = phi.sin_cos();
+    (x * c + y * s, -x * s + y * c)
+}
+
+impl CrankBody {
+    /// Sum of the segments (each the single-cylinder crankshaft turned to its throw, at
+    /// `z_c`) and the flywheel, by the parallel-axis rule.
+    pub fn of(e: &Inline) -> CrankBody {
+        let p = &e.base;
+        let mut parts: Vec<(f64, [f64; 3], [[f64; 3]; 3])> = Vec::new();
+        for c in 0..e.cylinders {
+            let phi = e.throw_angles[c];
+            let (x, y) = turn(phi, p.crankshaft_com[0], p.crankshaft_com[1]);
+            let (s, co) = phi.sin_cos();
+            // R diag(I) R^T with R the turn (rows (c, s), (-s, c))
+            let [ix, iy, iz] = p.crankshaft_inertia;
+            let ixx = co * co * ix + s * s * iy;
+            let iyy = s * s * ix + co * co * iy;
+            let ixy = -co * s * ix + s * co * iy;
+            parts.push((p.crankshaft_mass, [x, y, p.crankshaft_com[2] + e.throw_z(c)], [[ixx, ixy, 0.0], [ixy, iyy, 0.0], [0.0, 0.0, iz]]));
+        }
+        let fi = p.flywheel_inertia;
+        parts.push((p.flywheel_mass, [0.0, 0.0, e.flywheel_z()], [[fi[0], 0.0, 0.0], [0.0, fi[1], 0.0], [0.0, 0.0, fi[2]]]));
+        let mass: f64 = parts.iter().map(|p| p.0).sum();
+        let mut com = [0.0; 3];
+        for (m, c, _) in &parts {
+            for k in 0..3 {
+                com[k] += m * c[k] / mass;
+            }
+        }
+        let mut inertia = [[0.0; 3]; 3];
+        for (m, c, i) in &parts {
+            let d = [c[0] - com[0], c[1] - com[1], c[2] - com[2]];
+            let d2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            for a in 0..3 {
+                for b in 0..3 {
+                    inertia[a][b] += i[a][b] + m * (if a == b { d2 } else { 0.0 } - d[a] * d[b]);
+                }
+            }
+        }
+        CrankBody { mass, com, inertia }
+    }
+}
+
+/// One cylinder's bodies at a state.
+#[derive(Clone, Copy, Debug)]
+pub struct Cylinder {
+    pub crank_pin: [Jet; 2],
+    pub pin: [Jet; 2],
+    pub e_top: Jet,
+    pub e_bot: Jet,
+    pub tilt: Jet,
+    pub rod_angle: Jet,
+    pub rod_com: [Jet; 2],
+    pub piston_com: [Jet; 2],
+}
+
+/// Everything about the bodies at one state.
+#[derive(Clone, Debug)]
+pub struct Kin {
+    pub journal: [[Jet; 2]; MAX_BEARINGS],
+    pub w: [Rate; 3],
+    pub crank_com: [Jet; 3],
+    /// The crank body's rotation matrix (values).
+    pub rot: [[f64; 3]; 3],
+    pub cyl: [Cylinder; MAX_CYLINDERS],
+}
+
+/// The kinematic map; fails only if a rod cannot reach its pin.
+pub fn kinematics(e: &Inline, body: &CrankBody, q: &VecI, v: &VecI) -> Result<Kin, String> {
+    let p = &e.base;
+    let c = |k: usize| Jet::coord(k, q[k], v[k]);
+    let th = c(TH);
+    let (al, be) = (c(AX), c(AY));
+    let (x0, y0) = (c(X0), c(Y0));
+    let sct = (th.sin(), th.cos());
+    let sca = (al.sin(), al.cos());
+    let scb = (be.sin(), be.cos());
+    let rot = rotation(sct, sca, scb);
+    let point = |rho: [f64; 3]| {
+        let r = rotate(&rot, rho);
+        [x0 + r[0], y0 + r[1], r[2]]
+    };
+    let zero = Jet::c(0.0);
+    let mut journal = [[zero; 2]; MAX_BEARINGS];
+    for (j, jr) in journal.iter_mut().enumerate().take(e.bearings()) {
+        let pt = point([0.0, 0.0, e.bearing_z(j)]);
+        *jr = [pt[0], pt[1]];
+    }
+    let (ad, bd) = (Rate::coord(AX, v[AX]), Rate::coord(AY, v[AY]));
+    let w1 = ad.times(sct.1) + bd.times(sca.1 * sct.0);
+    let w2 = bd.times(sca.1 * sct.1) - ad.times(sct.0);
+    let w3 = Rate::coord(TH, v[TH]) - bd.times(sca.0);
+    let l = p.conrod_length;
+    let k = p.conrod_com_from_big_end / l;
+    let blank = Cylinder { crank_pin: [zero; 2], pin: [zero; 2], e_top: zero, e_bot: zero, tilt: zero, rod_angle: zero, rod_com: [zero; 2], piston_com: [zero; 2] };
+    let mut cyl = [blank; MAX_CYLINDERS];
+    for (ci, cy) in cyl.iter_mut().enumerate().take(e.cylinders) {
+        let phi = e.throw_angles[ci];
+        let cp = point([p.crank_radius * phi.sin(), p.crank_radius * phi.cos(), e.throw_z(ci)]);
+        let px = c(xp(ci)) + Jet::c(-p.crank_offset);
+        let dx = px - cp[0];
+        let s2 = Jet::c(l * l) - dx * dx;
+        if !(s2.v > 1e-6 * l * l) {
+            return Err(format!("the connecting rod of cylinder {} cannot reach the pin (lateral distance {:.6e} m >= L)", ci + 1, dx.v));
+        }
+        let sy = s2.sqrt();
+        let py = cp[1] + sy;
+        let g = c(gp(ci));
+        let (sg, cg) = (g.sin(), g.cos());
+        *cy = Cylinder {
+            crank_pin: [cp[0], cp[1]],
+            pin: [px, py],
+            e_top: c(xp(ci)) - sg.scale(p.skirt_top_above_pin),
+            e_bot: c(xp(ci)) + sg.scale(p.skirt_bottom_below_pin),
+            tilt: g,
+            rod_angle: (-dx).atan2(sy),
+            rod_com: [cp[0] + dx.scale(k), cp[1] + sy.scale(k)],
+            piston_com: [px - sg.scale(p.piston_com_above_pin), py + cg.scale(p.piston_com_above_pin)],
+        };
+    }
+    Ok(Kin { journal, w: [w1, w2, w3], crank_com: point(body.com), rot: rot.map(|r| r.map(|x| x.v)), cyl })
+}
+
+/// The force inputs.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct CylLoads {
+    pub f_gas: f64,
+    /// Skirt normal forces `[tt, ta, bt, ba]`.
+    pub skirt: [f64; 4],
+    pub skirt_friction: f64,
+    pub ring_friction: f64,
+}
+
+/// Main-bearing inputs `[fx, fy, torque]`.
+pub type BearingLoads = [f64; 3];
+
+/// All inputs at one instant.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct InlineLoads {
+    pub cyl: [CylLoads; MAX_CYLINDERS],
+    pub mb: [BearingLoads; MAX_BEARINGS],
+}
+
+/// Number of scalar inputs ([`InlineLoads::from_array`] order: per cylinder `f_gas`,
+/// `skirt_f_tt, ta, bt, ba`, `skirt_friction`, `ring_friction`; then per bearing `fx, fy, torque`).
+pub const N_INPUTS: usize = 7 * MAX_CYLINDERS + 3 * MAX_BEARINGS;
+
+impl InlineLoads {
+    pub fn from_array(a: &[f64; N_INPUTS]) -> InlineLoads {
+        let mut l = InlineLoads::default();
+        for c in 0..MAX_CYLINDERS {
+            let s = &a[7 * c..7 * c + 7];
+            l.cyl[c] = CylLoads { f_gas: s[0], skirt: [s[1], s[2], s[3], s[4]], skirt_friction: s[5], ring_friction: s[6] };
+        }
+        for j in 0..MAX_BEARINGS {
+            let s = &a[7 * MAX_CYLINDERS + 3 * j..7 * MAX_CYLINDERS + 3 * j + 3];
+            l.mb[j] = [s[0], s[1], s[2]];
+        }
+        l
+    }
+}
+
+/// The inputs over a macro step: values and up to three derivatives (Taylor polynomial).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InlinePath {
+    pub value: [f64; N_INPUTS],
+    pub derivatives: [[f64; 3]; N_INPUTS],
+}
+
+impl InlinePath {
+    pub fn held(value: [f64; N_INPUTS]) -> InlinePath {
+        InlinePath { value, derivatives: [[0.0; 3]; N_INPUTS] }
+    }
+    pub fn array_at(&self, tau: f64) -> [f64; N_INPUTS] {
+        let mut a = [0.0; N_INPUTS];
+        for i in 0..N_INPUTS {
+            let d = &self.derivatives[i];
+            a[i] = self.value[i] + tau * (d[0] + tau / 2.0 * (d[1] + tau / 3.0 * d[2]));
+        }
+        a
+    }
+    pub fn at(&self, tau: f64) -> InlineLoads {
+        InlineLoads::from_array(&self.array_at(tau))
+    }
+}
+
+/// Linearised coupling forces (interface Jacobians) per bearing and per skirt.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct InlineLin {
+    pub mb: [Option<Linear2>; MAX_BEARINGS],
+    pub skirt: [Option<Linear2>; MAX_CYLINDERS],
+}
+
+/// Interface partials as the master passes them: `mb[j][a][b]` (force `a` in `fx, fy`
+/// by `b` in `x, y, vx, vy`), `skirt[c][f][b]` (`f` in `tt, ta, bt, ba` by `b` in
+/// `e_top, e_bot, de_top, de_bot`), as [`super::sim::InterfacePartials`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct InlinePartials {
+    pub mb: [[[f64; 4]; 2]; MAX_BEARINGS],
+    pub skirt: [[[f64; 4]; 4]; MAX_CYLINDERS],
+}
+
+/// The equations of motion at one state.
+#[derive(Clone, Debug)]
+pub struct Asm {
+    pub m: MatI,
+    pub h: VecI,
+    pub q: VecI,
+    pub k: MatI,
+    pub c: MatI,
+    pub load_torque: f64,
+    pub power: [f64; NW],
+    /// Net lateral skirt forces `[top, bottom]` per cylinder (inputs and linearisation).
+    pub skirt_lateral: [[f64; 2]; MAX_CYLINDERS],
+    /// Journal forces of the linearisation per bearing.
+    pub journal_linear: [[f64; 2]; MAX_BEARINGS],
+}
+
+fn outer(m: &mut MatI, s: f64, a: &[f64; NI], b: &[f64; NI]) {
+    for i in 0..NI {
+        if a[i] == 0.0 {
+            continue;
+        }
+        for j in 0..NI {
+            m[i][j] += s * a[i] * b[j];
+        }
+    }
+}
+fn axpy(x: &mut VecI, s: f64, a: &[f64; NI]) {
+    for i in 0..NI {
+        x[i] += s * a[i];
+    }
+}
+fn linear(e: &Linear2, x: [&Jet; 2], out: &mut Asm, jac: bool) -> [f64; 2] {
+    let f = e.force(x);
+    for a in 0..2 {
+        axpy(&mut out.q, f[a], &x[a].g);
+        if jac {
+            for b in 0..2 {
+                outer(&mut out.k, -e.k[a][b], &x[a].g, &x[b].g);
+                outer(&mut out.c, -e.c[a][b], &x[a].g, &x[b].g);
+            }
+        }
+    }
+    f
+}
+
+/// Assemble `M`, `h`, `Q` (and with `jac` Newton's `k`, `c`).
+pub fn assemble(e: &Inline, body: &CrankBody, kin: &Kin, v: &VecI, loads: &InlineLoads, lin: &InlineLin, jac: bool) -> Asm {
+    let p = &e.base;
+    let mut out = Asm {
+        m: [[0.0; NI]; NI],
+        h: [0.0; NI],
+        q: [0.0; NI],
+        k: [[0.0; NI]; NI],
+        c: [[0.0; NI]; NI],
+        load_torque: 0.0,
+        power: [0.0; NW],
+        skirt_lateral: [[0.0; 2]; MAX_CYLINDERS],
+        journal_linear: [[0.0; 2]; MAX_BEARINGS],
+    };
+    let g = p.gravity;
+    let trans = |m: f64, comps: &[Jet], out: &mut Asm| {
+        for (i, c) in comps.iter().enumerate() {
+            outer(&mut out.m, m, &c.g, &c.g);
+            axpy(&mut out.h, m * c.dd, &c.g);
+            if i == 1 {
+                axpy(&mut out.q, -m * g, &c.g);
+            }
+        }
+    };
+    trans(body.mass, &kin.crank_com, &mut out);
+    // crank body rotation with the full inertia tensor: J_w^T (I w_bias + w x I w)
+    let ib = &body.inertia;
+    let w = kin.w.map(|r| r.w);
+    let iw = [0, 1, 2].map(|a| ib[a][0] * w[0] + ib[a][1] * w[1] + ib[a][2] * w[2]);
+    let gyro = [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]];
+    for a in 0..3 {
+        let ibias = ib[a][0] * kin.w[0].bias + ib[a][1] * kin.w[1].bias + ib[a][2] * kin.w[2].bias;
+        axpy(&mut out.h, ibias + gyro[a], &kin.w[a].g);
+        for b in 0..3 {
+            if ib[a][b] != 0.0 {
+                outer(&mut out.m, ib[a][b], &kin.w[a].g, &kin.w[b].g);
+            }
+        }
+    }
+    for ci in 0..e.cylinders {
+        let cy = &kin.cyl[ci];
+        let l = &loads.cyl[ci];
+        trans(p.conrod_mass, &cy.rod_com, &mut out);
+        trans(p.piston_mass, &cy.piston_com, &mut out);
+        for (inertia, a) in [(p.conrod_inertia, &cy.rod_angle), (p.piston_inertia, &cy.tilt)] {
+            outer(&mut out.m, inertia, &a.g, &a.g);
+            axpy(&mut out.h, inertia * a.dd, &a.g);
+        }
+        let fy = -l.f_gas + l.skirt_friction + l.ring_friction;
+        axpy(&mut out.q, fy, &cy.pin[1].g);
+        let pin_v = cy.pin[1].d;
+        out.power[W_GAS] -= l.f_gas * pin_v;
+        out.power[W_RING] += l.ring_friction * pin_v;
+        out.power[W_SKIRT] += l.skirt_friction * pin_v;
+        let [tt, ta, bt, ba] = l.skirt;
+        let mut lat = [ta - tt, ba - bt];
+        axpy(&mut out.q, lat[0], &cy.e_top.g);
+        axpy(&mut out.q, lat[1], &cy.e_bot.g);
+        out.power[W_SKIRT] += lat[0] * cy.e_top.d + lat[1] * cy.e_bot.d;
+        if let Some(s) = &lin.skirt[ci] {
+            let f = linear(s, [&cy.e_top, &cy.e_bot], &mut out, jac);
+            lat[0] += f[0];
+            lat[1] += f[1];
+            out.power[W_SKIRT] += f[0] * cy.e_top.d + f[1] * cy.e_bot.d;
+        }
+        out.skirt_lateral[ci] = lat;
+    }
+    let axis = &kin.w[2];
+    let mut torque = 0.0;
+    for j in 0..e.bearings() {
+        let [fx, fy, t] = loads.mb[j];
+        let jx = [&kin.journal[j][0], &kin.journal[j][1]];
+        axpy(&mut out.q, fx, &jx[0].g);
+        axpy(&mut out.q, fy, &jx[1].g);
+        out.power[W_MB] += fx * jx[0].d + fy * jx[1].d + t * axis.w;
+        torque += t;
+        if let Some(b) = &lin.mb[j] {
+            let f = linear(b, jx, &mut out, jac);
+            out.journal_linear[j] = f;
+            out.power[W_MB] += f[0] * jx[0].d + f[1] * jx[1].d;
+        }
+    }
+    let (tl, dtl) = p.load.eval(v[TH]);
+    out.load_torque = tl;
+    axpy(&mut out.q, torque - tl, &axis.g);
+    out.power[W_LOAD] = -tl * axis.w;
+    if jac {
+        let mut e_th = [0.0; NI];
+        e_th[TH] = 1.0;
+        outer(&mut out.c, dtl, &axis.g, &e_th);
+    }
+    out
+}
+
+/// Accelerations (0 on locked coordinates) and reactions `M a + h - Q` on locked rows.
+pub fn solve(free: &[bool; NI], a: &Asm) -> Result<(VecI, VecI), String> {
+    let idx: Vec<usize> = (0..NI).filter(|&i| free[i]).collect();
+    let n = idx.len();
+    let mut acc = [0.0; NI];
+    if n > 0 {
+        let mut m = [[0.0; NI]; NI];
+        let mut f = [0.0; NI];
+        for (r, &i) in idx.iter().enumerate() {
+            f[r] = a.q[i] - a.h[i];
+            for (c, &j) in idx.iter().enumerate() {
+                m[r][c] = a.m[i][j];
+            }
+        }
+        let x = LuK::factor(&m, n).map_err(|_| "singular mass matrix".to_string())?.solve(&f);
+        for (r, &i) in idx.iter().enumerate() {
+            acc[i] = x[r];
+        }
+    }
+    let mut res = [0.0; NI];
+    for i in 0..NI {
+        if !free[i] {
+            let mut s = a.h[i] - a.q[i];
+            for j in 0..NI {
+                s += a.m[i][j] * acc[j];
+            }
+            res[i] = s;
+        }
+    }
+    Ok((acc, res))
+}
+
+fn accel(j: &Jet, acc: &VecI) -> f64 {
+    j.dd + (0..NI).map(|k| j.g[k] * acc[k]).sum::<f64>()
+}
+
+/// Per-cylinder outputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct CylOut {
+    /// The cylinder's cycle angle `theta - fire_c` (0 at its firing TDC).
+    pub theta: f64,
+    pub piston_y: f64,
+    pub piston_s: f64,
+    pub piston_v: f64,
+    pub piston_a: f64,
+    /// Rigid slider-crank acceleration at the cylinder's crank angle and speed.
+    pub piston_a_kinematic: f64,
+    pub e_top: f64,
+    pub e_bot: f64,
+    pub de_top: f64,
+    pub de_bot: f64,
+    pub tilt: f64,
+}
+
+/// Everything the unit reports.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct InlineOutputs {
+    pub theta: f64,
+    pub omega: f64,
+    pub cyl: [CylOut; MAX_CYLINDERS],
+    /// Journal centres `[x, y]` and velocities per bearing.
+    pub mb: [[f64; 2]; MAX_BEARINGS],
+    pub mb_v: [[f64; 2]; MAX_BEARINGS],
+    /// The block's shaking force `-sum m a` (global X, Y), N.
+    pub shaking_force: [f64; 2],
+    /// The block's shaking moment about the crank axis point midway between the outer
+    /// main bearings: `-(sum (r x m a) + dL_rot/dt)`, global X (pitch), Y (yaw), Z (roll), N m.
+    pub shaking_moment: [f64; 3],
+    pub kinetic_energy: f64,
+    pub potential_energy: f64,
+    pub load_torque: f64,
+    pub drive_torque: f64,
+    pub work: [f64; NW],
+}
+
+/// The stepped inline crank train: state and everything to continue bit-identically.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct InlineTrain {
+    pub engine: Inline,
+    pub body: CrankBody,
+    pub q: VecI,
+    pub v: VecI,
+    pub integrator: TrBdf2,
+    pub tol: Tolerances,
+    pub lin: InlineLin,
+    pub work: [f64; NW],
+}
+
+struct Sys<'a> {
+    e: &'a Inline,
+    body: &'a CrankBody,
+    idx: [usize; NI],
+    n: usize,
+    q0: VecI,
+    v0: VecI,
+    path: &'a InlinePath,
+    lin: &'a InlineLin,
+    power_last: [f64; NW],
+    power_stage: [[f64; NW]; 3],
+    work: [f64; NW],
+}
+
+impl Sys<'_> {
+    fn full(&self, tau: f64, qf: &VecI, vf: &VecI) -> (VecI, VecI) {
+        let mut q = [0.0; NI];
+        let mut v = self.v0;
+        for i in 0..NI {
+            q[i] = self.q0[i] + self.v0[i] * tau;
+        }
+        for r in 0..self.n {
+            q[self.idx[r]] = qf[r];
+            v[self.idx[r]] = vf[r];
+        }
+        (q, v)
+    }
+}
+
+impl MechSystem<NI> for Sys<'_> {
+    fn n(&self) -> usize {
+        self.n
+    }
+    fn eval(&mut self, tau: f64, qf: &VecI, vf: &VecI, jacobian: bool, out: &mut EvalK<NI>) -> Result<(), String> {
+        let (q, v) = self.full(tau, qf, vf);
+        let kin = kinematics(self.e, self.body, &q, &v)?;
+        let a = assemble(self.e, self.body, &kin, &v, &self.path.at(tau), self.lin, jacobian);
+        self.power_last = a.power;
+        if self.e.base.prescribed_speed {
+            let (_, res) = solve(&self.e.free(), &a)?;
+            self.power_last[W_DRIVE] = res[TH] * v[TH];
+        }
+        for r in 0..self.n {
+            let i = self.idx[r];
+            out.f[r] = a.q[i] - a.h[i];
+            for c in 0..self.n {
+                let j = self.idx[c];
+                out.m[r][c] = a.m[i][j];
+                if jacobian {
+                    out.k[r][c] = a.k[i][j];
+                    out.c[r][c] = a.c[i][j];
+                }
+            }
+        }
+        Ok(())
+    }
+    fn stage_done(&mut self, stage: usize) {
+        self.power_stage[stage] = self.power_last;
+    }
+    fn step_accepted(&mut self, h: f64) {
+        let b = QUADRATURE_WEIGHTS;
+        let p = &self.power_stage;
+        for k in 0..NW {
+            self.work[k] += h * (b[0] * p[0][k] + b[1] * p[1][k] + b[2] * p[2][k]);
+        }
+        self.power_stage[0] = self.power_stage[2];
+    }
+}
+
+impl InlineTrain {
+    /// Initial state: `theta_initial`, `speed_initial`, journals centred, pistons centred.
+    pub fn new(engine: Inline, tol: Tolerances) -> Result<InlineTrain, String> {
+        engine.validate().map_err(|e| format!("parameter `{}` = {}: {}", e.parameter, e.value, e.reason))?;
+        let body = CrankBody::of(&engine);
+        let mut q = [0.0; NI];
+        let mut v = [0.0; NI];
+        q[TH] = engine.base.theta_initial;
+        v[TH] = engine.base.speed_initial;
+        kinematics(&engine, &body, &q, &v)?;
+        Ok(InlineTrain { engine, body, q, v, integrator: TrBdf2::new(0.0), tol, lin: InlineLin::default(), work: [0.0; NW] })
+    }
+
+    /// The linearisation for the coming step about the current kinematics.
+    pub fn set_linearisation(&mut self, partials: &InlinePartials) -> Result<(), String> {
+        let kin = kinematics(&self.engine, &self.body, &self.q, &self.v)?;
+        let nonzero = |rows: &[[f64; 4]]| rows.iter().flatten().any(|&x| x != 0.0);
+        let mut lin = InlineLin::default();
+        for j in 0..self.engine.bearings() {
+            let d = &partials.mb[j];
+            let jr = &kin.journal[j];
+            lin.mb[j] = nonzero(d).then(|| Linear2 { k: [[d[0][0], d[0][1]], [d[1][0], d[1][1]]], c: [[d[0][2], d[0][3]], [d[1][2], d[1][3]]], x_ref: [jr[0].v, jr[1].v], v_ref: [jr[0].d, jr[1].d] });
+        }
+        for c in 0..self.engine.cylinders {
+            let s = &partials.skirt[c];
+            let cy = &kin.cyl[c];
+            let (tt, ta, bt, ba) = (&s[0], &s[1], &s[2], &s[3]);
+            lin.skirt[c] = nonzero(s).then(|| Linear2 {
+                k: [[ta[0] - tt[0], ta[1] - tt[1]], [ba[0] - bt[0], ba[1] - bt[1]]],
+                c: [[ta[2] - tt[2], ta[3] - tt[3]], [ba[2] - bt[2], ba[3] - bt[3]]],
+                x_ref: [cy.e_top.v, cy.e_bot.v],
+                v_ref: [cy.e_top.d, cy.e_bot.d],
+            });
+        }
+        self.lin = lin;
+        Ok(())
+    }
+
+    /// Advance by `big_h` with the inputs following `path`.
+    pub fn step(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
+        let free = self.engine.free();
+        let mut idx = [0usize; NI];
+        let mut n = 0;
+        for i in 0..NI {
+            if free[i] {
+                idx[n] = i;
+                n += 1;
+            }
+        }
+        let mut qf = [0.0; NI];
+        let mut vf = [0.0; NI];
+        for r in 0..n {
+            qf[r] = self.q[idx[r]];
+            vf[r] = self.v[idx[r]];
+        }
+        let mut sys = Sys {
+            e: &self.engine,
+            body: &self.body,
+            idx,
+            n,
+            q0: self.q,
+            v0: self.v,
+            path,
+            lin: &self.lin,
+            power_last: [0.0; NW],
+            power_stage: [[0.0; NW]; 3],
+            work: self.work,
+        };
+        self.integrator.advance(&mut sys, &mut qf, &mut vf, big_h, &self.tol)?;
+        let (q, v) = sys.full(big_h, &qf, &vf);
+        self.work = sys.work;
+        self.q = q;
+        self.v = v;
+        Ok(())
+    }
+
+    /// All outputs at the current state with the given inputs and linearisation.
+    pub fn outputs(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
+        let (e, p) = (&self.engine, &self.engine.base);
+        let kin = kinematics(e, &self.body, &self.q, &self.v)?;
+        let asm = assemble(e, &self.body, &kin, &self.v, loads, lin, false);
+        let free = e.free();
+        let (acc, res) = solve(&free, &asm)?;
+        let mut o = InlineOutputs { theta: self.q[TH], omega: self.v[TH], load_torque: asm.load_torque, work: self.work, ..Default::default() };
+        if p.prescribed_speed {
+            o.drive_torque = res[TH];
+        }
+        for c in 0..e.cylinders {
+            let cy = &kin.cyl[c];
+            let theta_c = self.q[TH] - e.firing_angle(c);
+            o.cyl[c] = CylOut {
+                theta: theta_c,
+                piston_y: cy.pin[1].v,
+                piston_s: e.pin_y_tdc() - cy.pin[1].v,
+                piston_v: cy.pin[1].d,
+                piston_a: accel(&cy.pin[1], &acc),
+                piston_a_kinematic: super::kinematics::piston_acceleration(p.crank_radius, p.conrod_length, p.crank_offset, theta_c, self.v[TH]),
+                e_top: cy.e_top.v,
+                e_bot: cy.e_bot.v,
+                de_top: cy.e_top.d,
+                de_bot: cy.e_bot.d,
+                tilt: cy.tilt.v,
+            };
+        }
+        for j in 0..e.bearings() {
+            o.mb[j] = [kin.journal[j][0].v, kin.journal[j][1].v];
+            o.mb_v[j] = [kin.journal[j][0].d, kin.journal[j][1].d];
+        }
+        // shaking force and moment: the inertia forces of every body and their moments
+        // about (0, 0, z_ref) on the nominal axis
+        let z_ref = 0.5 * (e.bearing_z(0) + e.bearing_z(e.bearings() - 1));
+        let mut f = [0.0; 2];
+        let mut m = [0.0; 3];
+        let mut point_mass = |mass: f64, r: [f64; 3], a: [f64; 3]| {
+            let fi = [-mass * a[0], -mass * a[1], -mass * a[2]];
+            f[0] += fi[0];
+            f[1] += fi[1];
+            let d = [r[0], r[1], r[2] - z_ref];
+            m[0] += d[1] * fi[2] - d[2] * fi[1];
+            m[1] += d[2] * fi[0] - d[0] * fi[2];
+            m[2] += d[0] * fi[1] - d[1] * fi[0];
+        };
+        let cc = &kin.crank_com;
+        point_mass(self.body.mass, [cc[0].v, cc[1].v, cc[2].v], [accel(&cc[0], &acc), accel(&cc[1], &acc), accel(&cc[2], &acc)]);
+        let mut planar_iz = 0.0;
+        for c in 0..e.cylinders {
+            let cy = &kin.cyl[c];
+            let z = e.throw_z(c);
+            for (mass, com) in [(p.conrod_mass, &cy.rod_com), (p.piston_mass, &cy.piston_com)] {
+                point_mass(mass, [com[0].v, com[1].v, z], [accel(&com[0], &acc), accel(&com[1], &acc), 0.0]);
+            }
+            planar_iz += p.conrod_inertia * accel(&cy.rod_angle, &acc) + p.piston_inertia * accel(&cy.tilt, &acc);
+        }
+        // the crank body's rotational momentum rate R (I w' + w x I w)
+        let ib = &self.body.inertia;
+        let w = kin.w.map(|r| r.w);
+        let wd = kin.w.map(|r| r.bias + (0..NI).map(|k| r.g[k] * acc[k]).sum::<f64>());
+        let iw = [0, 1, 2].map(|a| ib[a][0] * w[0] + ib[a][1] * w[1] + ib[a][2] * w[2]);
+        let body_rate = [0, 1, 2].map(|a| ib[a][0] * wd[0] + ib[a][1] * wd[1] + ib[a][2] * wd[2] + [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]][a]);
+        for a in 0..3 {
+            let lr = kin.rot[a][0] * body_rate[0] + kin.rot[a][1] * body_rate[1] + kin.rot[a][2] * body_rate[2];
+            m[a] -= lr;
+        }
+        m[2] -= planar_iz;
+        o.shaking_force = f;
+        o.shaking_moment = m;
+        let mut t = 0.0;
+        for i in 0..NI {
+            for j in 0..NI {
+                t += 0.5 * self.v[i] * asm.m[i][j] * self.v[j];
+            }
+        }
+        o.kinetic_energy = t;
+        let mut u = self.body.mass * cc[1].v;
+        for c in 0..e.cylinders {
+            u += p.conrod_mass * kin.cyl[c].rod_com[1].v + p.piston_mass * kin.cyl[c].piston_com[1].v;
+        }
+        o.potential_energy = p.gravity * u;
+        Ok(o)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn i4() -> Inline {
+        Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER)
+    }
+
+    /// Prescribed speed on ideal bearings and guides: the shaking force over one
+    /// revolution, sampled at `n` crank angles.
+    fn shaking_over_a_revolution(e: &Inline, n: usize) -> Vec<[f64; 2]> {
+        let mut e = e.clone();
+        e.base.prescribed_speed = true;
+        e.base.ideal_bearings = true;
+        e.base.ideal_piston_guide = true;
+        e.base.gravity = 0.0;
+        let tol = Tolerances { rtol: 1e-6, atol_q: 1e-10, atol_v: 1e-6, max_steps: 1000 };
+        let mut t = InlineTrain::new(e, tol).unwrap();
+        (0..n)
+            .map(|k| {
+                t.q[TH] = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+                t.outputs(&InlineLoads::default(), &InlineLin::default()).unwrap().shaking_force
+            })
+            .collect()
+    }
+
+    /// Amplitude of harmonic `order` of a signal sampled evenly over one revolution.
+    fn harmonic(x: &[f64], order: usize) -> f64 {
+        let n = x.len() as f64;
+        let (mut a, mut b) = (0.0, 0.0);
+        for (k, v) in x.iter().enumerate() {
+            let ph = 2.0 * std::f64::consts::PI * order as f64 * k as f64 / n;
+            a += v * ph.cos();
+            b += v * ph.sin();
+        }
+        2.0 * a.hypot(b) / n
+    }
+
+    #[test]
+    fn flat_plane_i4_cancels_the_first_order_and_doubles_up_the_second() {
+        // Independent values (textbook balance of the inline-4, e.g. Heywood sec. 2.2 /
+        // Taylor vol. 2 ch. 8): the reciprocating mass m_rec = m_piston + m_rod a / L
+        // gives per cylinder the first-order force m_rec r w^2 cos(theta) and the
+        // second-order force m_rec r w^2 lambda cos(2 theta), lambda = r / L (the exact
+        // slider crank's second harmonic is lambda (1 + lambda^2 / 4 + ...), 1.3 % more for
+        // the E6's lambda = 0.23). On the flat-plane crank (0-180-180-0) the first orders
+        // cancel and the second orders add: 4 m_rec r w^2 lambda.
+        let e = i4();
+        let p = &e.base;
+        let w = p.speed_initial;
+        let m_rec = p.piston_mass + p.conrod_mass * p.conrod_com_from_big_end / p.conrod_length;
+        let lambda = p.crank_radius / p.conrod_length;
+        let second = 4.0 * m_rec * p.crank_radius * w * w * lambda;
+        let fy: Vec<f64> = shaking_over_a_revolution(&e, 360).iter().map(|f| f[1]).collect();
+        let single = Inline::e6(1, &[0.0], &[1]);
+        let fy1: Vec<f64> = shaking_over_a_revolution(&single, 360).iter().map(|f| f[1]).collect();
+        let first1 = harmonic(&fy1, 1);
+        // the single cylinder's first order by hand: reciprocating m_rec r, rotating rod
+        // share m_rod (1 - a / L) r, the crankshaft's unbalance m_cs y_cs (counterweights,
+        // -6.8 mm), all at w^2 (the exact slider crank has no other first harmonic):
+        // (0.07384 + 0.06284 - 0.10178) kg m x 35,532 /s^2 = 1,240 N
+        let rot = p.conrod_mass * (1.0 - p.conrod_com_from_big_end / p.conrod_length) * p.crank_radius;
+        let hand1 = (m_rec * p.crank_radius + rot + p.crankshaft_mass * p.crankshaft_com[1]).abs() * w * w;
+        assert!((first1 / hand1 - 1.0).abs() < 1e-9, "{first1} vs {hand1}");
+        // measured: 1st order 4e-13 of four single cylinders (cancels to round-off; the
+        // issue asks below 2 %)
+        let h1 = harmonic(&fy, 1);
+        assert!(h1 < 1e-11 * 4.0 * first1, "first order {h1} N against 4 x {first1} N");
+        // measured: 2nd order 1.33 % above 4 m_rec r w^2 lambda (2,401 N at 1800 rpm); the
+        // lambda^2 / 4 term accounts for 1.32 %: bound 4 % (3x)
+        let h2 = harmonic(&fy, 2);
+        assert!((h2 / second - 1.0).abs() < 0.04, "second order {h2} N against {second} N");
+        assert!((second - 2400.0).abs() < 50.0, "{second}");
+        // and with the lambda^2 / 4 correction of the exact slider crank to 0.1 %
+        let exact2 = second * (1.0 + lambda * lambda / 4.0);
+        assert!((h2 / exact2 - 1.0).abs() < 1e-3, "second order {h2} N against {exact2} N");
+    }
+
+    #[test]
+    fn one_cylinder_is_the_single_cylinder_model() {
+        // independent value: the single-cylinder model of physics::model (its own tests
+        // check it against the slider crank and the statics) at the same state gives the
+        // same mass matrix on the shared coordinates, to round-off
+        use super::super::model as m1;
+        let e = Inline::e6(1, &[0.0], &[1]);
+        let body = CrankBody::of(&e);
+        let mut q = [0.0; NI];
+        let mut v = [0.0; NI];
+        q[TH] = 0.7;
+        v[TH] = 188.0;
+        q[X0] = 3e-6;
+        q[Y0] = -2e-6;
+        q[xp(0)] = 5e-6;
+        q[gp(0)] = 1e-4;
+        v[xp(0)] = 1e-3;
+        v[AX] = 1e-3;
+        let kin = kinematics(&e, &body, &q, &v).unwrap();
+        let a = assemble(&e, &body, &kin, &v, &InlineLoads::default(), &InlineLin::default(), false);
+        let mut p1 = Params::e6();
+        p1.mb2_z = p1.mb1_z + e.spacing;
+        let mut q1 = [0.0; super::super::jet::N];
+        let mut v1 = [0.0; super::super::jet::N];
+        for (i1, i) in [(m1::TH, TH), (m1::X0, X0), (m1::Y0, Y0), (m1::AX, AX), (m1::AY, AY), (m1::XP, xp(0)), (m1::GP, gp(0))] {
+            q1[i1] = q[i];
+            v1[i1] = v[i];
+        }
+        let k1 = m1::kinematics(&p1, &q1, &v1).unwrap();
+        let a1 = m1::assemble(&p1, &k1, &v1, &m1::Loads::default(), &m1::Linearisation::default());
+        let map = [TH, X0, Y0, AX, AY, xp(0), gp(0)];
+        for r in 0..7 {
+            assert!((a.h[map[r]] - a1.h[r]).abs() <= 1e-9 * (1.0 + a1.h[r].abs()), "h[{r}] {} {}", a.h[map[r]], a1.h[r]);
+            assert!((a.q[map[r]] - a1.q[r]).abs() <= 1e-9 * (1.0 + a1.q[r].abs()), "q[{r}]");
+            for c in 0..7 {
+                assert!((a.m[map[r]][map[c]] - a1.m[r][c]).abs() <= 1e-12 * (1.0 + a1.m[r][c].abs()), "m[{r}][{c}] {} {}", a.m[map[r]][map[c]], a1.m[r][c]);
+            }
+        }
+    }
+
+    /// Energy drift `|T + U - sum work - (T0 + U0)|` over 100 steps of 0.1 ms, relative to
+    /// `T0`, at the internal tolerance `rtol` (rigid crank on ideal bearings, pistons on
+    /// ideal guides, a constant gas force on cylinder 1 doing work).
+    fn energy_drift(rtol: f64) -> f64 {
+        let mut e = i4();
+        e.base.ideal_bearings = true;
+        e.base.ideal_piston_guide = true;
+        let tol = Tolerances { rtol, atol_q: rtol * 1e-4, atol_v: rtol, max_steps: 1_000_000 };
+        let mut t = InlineTrain::new(e, tol).unwrap();
+        let mut loads = [0.0; N_INPUTS];
+        loads[0] = 5e3;
+        let path = InlinePath::held(loads);
+        let l = path.at(0.0);
+        let o0 = t.outputs(&l, &InlineLin::default()).unwrap();
+        for _ in 0..100 {
+            t.step(1e-4, &path).unwrap();
+        }
+        let o1 = t.outputs(&l, &InlineLin::default()).unwrap();
+        assert!(o1.work[W_GAS].abs() > 1.0, "{:?}", o1.work);
+        let e0 = o0.kinetic_energy + o0.potential_energy;
+        let e1 = o1.kinetic_energy + o1.potential_energy - o1.work.iter().sum::<f64>();
+        (e1 - e0).abs() / o0.kinetic_energy
+    }
+
+    #[test]
+    fn energy_balance_closes_and_converges_with_the_tolerance() {
+        // conservation law: T + U - sum(work) is constant; the integrator's error is the
+        // only departure, so it must fall with the tolerance (TR-BDF2, error per unit step
+        // controlled to rtol)
+        let coarse = energy_drift(1e-8);
+        let fine = energy_drift(1e-10);
+        // measured: 3.58e-7 at rtol 1e-8, 4.05e-8 at rtol 1e-10 (8.8 times less): bounds 3x
+        assert!(coarse < 1.1e-6, "{coarse:e}");
+        assert!(fine < 1.2e-7, "{fine:e}");
+        assert!(fine < coarse / 3.0, "{fine:e} vs {coarse:e}");
+    }
+
+    #[test]
+    fn throws_that_do_not_fit_the_firing_order_are_refused() {
+        let e = Inline::e6(4, &[0.0, 180.0, 0.0, 180.0], &[1, 3, 4, 2]);
+        let err = e.validate().unwrap_err();
+        assert_eq!(err.parameter, "throw_angle_3");
+        let e = Inline::e6(4, &[0.0, 180.0, 180.0, 0.0], &[1, 3, 3, 2]);
+        assert_eq!(e.validate().unwrap_err().parameter, "firing_order");
+        assert!(i4().validate().is_ok());
+    }
+}
