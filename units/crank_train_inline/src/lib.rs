@@ -1,0 +1,453 @@
+//! # crank_train_inline: the N-cylinder inline crank train as one FMU
+//!
+//! One rigid crankshaft-flywheel body with 1 to 6 throws floating in N + 1 main
+//! bearings, and per cylinder a connecting rod and a piston with its secondary
+//! motion (docs/model.md section 4.8; the physics is
+//! [`crank_train::physics::inline`], the single-cylinder model's bodies repeated per
+//! throw). `cylinders`, `throw_angle_<c>` and `firing_order` set the engine.
+//!
+//! ## Why one FMU with per-cylinder variables up to six
+//! The variables of cylinder `c` (1-based) carry the suffix `_<c>` (`f_gas_3`,
+//! `piston_s_3`, `theta_3`, `skirt_f_tt_3__d_piston_e_top_3`), those of main
+//! bearing `j` the prefix `mb<j>_` (`mb1_fx` .. `mb7_fx`): every variable exists for
+//! six cylinders and seven bearings whatever `cylinders` is, so the model
+//! description does not depend on a parameter and every FMI 2.0 importer reads it
+//! (FMI 3.0 arrays with a structural parameter would need an FMI 3.0 importer that
+//! resizes, and one build per cylinder count would multiply the FMUs). The outputs of
+//! absent cylinders and bearings are 0 and their inputs are ignored.
+//!
+//! Inputs, signs and the interface-Jacobian inputs `<F>__d_<k>` are those of the
+//! single-cylinder `crank_train` (docs/model.md sections 1, 4.6, 8), per cylinder and
+//! per bearing. `theta_<c>` is cylinder `c`'s own cycle angle (0 at its firing TDC),
+//! what its combustion unit takes as `theta`.
+//!
+//! Architecture invariant: this file only maps FMI variables to the physics; the whole
+//! state is the serialisable [`InlineCrankTrainUnit`].
+
+#![forbid(unsafe_code)]
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use crank_train::physics::inline::{self as phys, Inline, InlineLoads, InlinePartials, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS};
+use crank_train::physics::integrator::Tolerances;
+use crank_train::physics::model::Params;
+use crank_train::physics::table::{parse_table, LoadTorque};
+use fmu_export::{boolean, declare_variables, integer, real, string, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, VarSpec, Vr};
+use serde::{Deserialize, Serialize};
+
+/// Names of a cylinder's force inputs (suffix `_<c>`), in [`InlineLoads::from_array`] order.
+const CYL_INPUTS: [&str; 7] = ["f_gas", "skirt_f_tt", "skirt_f_ta", "skirt_f_bt", "skirt_f_ba", "skirt_friction", "ring_friction"];
+/// A cylinder's outputs (suffix `_<c>`), with unit and description.
+const CYL_OUTPUTS: [(&str, &str, &str); 11] = [
+    ("theta", "rad", "Cycle angle of this cylinder, 0 at its firing TDC (theta - its firing angle)"),
+    ("piston_y", "m", "Piston pin position along Y"),
+    ("piston_s", "m", "Piston distance below its TDC position"),
+    ("piston_v", "m/s", "Piston axial velocity, positive towards the head"),
+    ("piston_a_kinematic", "m/s2", "Piston axial acceleration of the rigid slider crank at this cylinder's crank angle and the crank speed"),
+    ("piston_e_top", "m", "Lateral displacement of the top skirt edge, + towards major thrust"),
+    ("piston_e_bot", "m", "Lateral displacement of the bottom skirt edge"),
+    ("piston_de_top", "m/s", "Lateral velocity of the top skirt edge"),
+    ("piston_de_bot", "m/s", "Lateral velocity of the bottom skirt edge"),
+    ("piston_tilt", "rad", "Piston tilt about +Z"),
+    ("piston_a", "m/s2", "Piston axial acceleration (depends on the force inputs)"),
+];
+const SKIRT_FORCES: [&str; 4] = ["tt", "ta", "bt", "ba"];
+const EDGE_KINEMATICS: [(&str, &str); 4] = [("e_top", "N/m"), ("e_bot", "N/m"), ("de_top", "N.s/m"), ("de_bot", "N.s/m")];
+const JOURNAL_KINEMATICS: [(&str, &str); 4] = [("x", "N/m"), ("y", "N/m"), ("vx", "N.s/m"), ("vy", "N.s/m")];
+
+/// The value references of one cylinder's variables.
+pub struct CylVars {
+    pub inputs: [Vr; 7],
+    /// `skirt_f_<f>_<c>__d_piston_<b>_<c>`, `f` in `tt, ta, bt, ba`, `b` in `e_top, e_bot, de_top, de_bot`.
+    pub partials: [[Vr; 4]; 4],
+    pub outputs: [Vr; 11],
+}
+
+impl CylVars {
+    pub const WIDTH: u32 = 7 + 16 + 11;
+    pub const fn at(first: u32) -> CylVars {
+        let mut v = CylVars { inputs: [Vr(0); 7], partials: [[Vr(0); 4]; 4], outputs: [Vr(0); 11] };
+        let mut k = 0;
+        while k < 7 {
+            v.inputs[k] = Vr(first + k as u32);
+            k += 1;
+        }
+        let mut k = 0;
+        while k < 16 {
+            v.partials[k / 4][k % 4] = Vr(first + 7 + k as u32);
+            k += 1;
+        }
+        let mut k = 0;
+        while k < 11 {
+            v.outputs[k] = Vr(first + 23 + k as u32);
+            k += 1;
+        }
+        v
+    }
+}
+
+fn cyl_vars(c: usize) -> Vec<VarSpec> {
+    let mut v = Vec::new();
+    for name in CYL_INPUTS {
+        v.push(real(&format!("{name}_{c}")).input().start(0.0).unit("N").describe(&format!("Cylinder {c}: {name} as in the single-cylinder crank_train")));
+    }
+    for f in SKIRT_FORCES {
+        for (k, unit) in EDGE_KINEMATICS {
+            v.push(real(&format!("skirt_f_{f}_{c}__d_piston_{k}_{c}")).input().start(0.0).unit(unit).describe(&format!("Interface Jacobian d skirt_f_{f}_{c} / d piston_{k}_{c} at the step start (0 = none)")));
+        }
+    }
+    for (name, unit, text) in CYL_OUTPUTS {
+        let o = real(&format!("{name}_{c}")).output().unit(unit).describe(&format!("Cylinder {c}: {text}"));
+        v.push(if name == "piston_a" { o } else { o.no_feedthrough() });
+    }
+    v
+}
+
+/// The value references of one main bearing's variables.
+pub struct MbVars {
+    /// `mb<j>_fx, mb<j>_fy, mb<j>_torque`.
+    pub inputs: [Vr; 3],
+    /// `mb<j>_f<a>__d_mb<j>_<b>`, `a` in `x, y`, `b` in `x, y, vx, vy`.
+    pub partials: [[Vr; 4]; 2],
+    /// `mb<j>_x, mb<j>_y, mb<j>_vx, mb<j>_vy`.
+    pub outputs: [Vr; 4],
+}
+
+impl MbVars {
+    pub const WIDTH: u32 = 3 + 8 + 4;
+    pub const fn at(first: u32) -> MbVars {
+        let mut v = MbVars { inputs: [Vr(0); 3], partials: [[Vr(0); 4]; 2], outputs: [Vr(0); 4] };
+        let mut k = 0;
+        while k < 3 {
+            v.inputs[k] = Vr(first + k as u32);
+            k += 1;
+        }
+        let mut k = 0;
+        while k < 8 {
+            v.partials[k / 4][k % 4] = Vr(first + 3 + k as u32);
+            k += 1;
+        }
+        let mut k = 0;
+        while k < 4 {
+            v.outputs[k] = Vr(first + 11 + k as u32);
+            k += 1;
+        }
+        v
+    }
+}
+
+fn mb_vars(j: usize) -> Vec<VarSpec> {
+    let mut v = vec![
+        real(&format!("mb{j}_fx")).input().start(0.0).unit("N").describe(&format!("Main bearing {j} (from the front): force on the journal, X")),
+        real(&format!("mb{j}_fy")).input().start(0.0).unit("N").describe(&format!("Main bearing {j}: force on the journal, Y")),
+        real(&format!("mb{j}_torque")).input().start(0.0).unit("N.m").describe(&format!("Main bearing {j}: torque on the crankshaft about +Z (friction opposing omega > 0 is negative)")),
+    ];
+    for a in ["x", "y"] {
+        for (b, unit) in JOURNAL_KINEMATICS {
+            v.push(real(&format!("mb{j}_f{a}__d_mb{j}_{b}")).input().start(0.0).unit(unit).describe(&format!("Interface Jacobian d mb{j}_f{a} / d mb{j}_{b} at the step start (0 = none)")));
+        }
+    }
+    for (b, unit, text) in [("x", "m", "journal centre X relative to the bushing centre"), ("y", "m", "journal centre Y"), ("vx", "m/s", "journal centre velocity X"), ("vy", "m/s", "journal centre velocity Y")] {
+        v.push(real(&format!("mb{j}_{b}")).output().no_feedthrough().unit(unit).describe(&format!("Main bearing {j}: {text}")));
+    }
+    v
+}
+
+declare_variables! {
+    pub fn variables;
+    CYL_1: CylVars = cyl_vars(1);
+    CYL_2: CylVars = cyl_vars(2);
+    CYL_3: CylVars = cyl_vars(3);
+    CYL_4: CylVars = cyl_vars(4);
+    CYL_5: CylVars = cyl_vars(5);
+    CYL_6: CylVars = cyl_vars(6);
+    MB_1: MbVars = mb_vars(1);
+    MB_2: MbVars = mb_vars(2);
+    MB_3: MbVars = mb_vars(3);
+    MB_4: MbVars = mb_vars(4);
+    MB_5: MbVars = mb_vars(5);
+    MB_6: MbVars = mb_vars(6);
+    MB_7: MbVars = mb_vars(7);
+    THETA = real("theta").output().no_feedthrough().unit("rad").describe("Crank angle, unwrapped, 0 at cylinder 1's firing TDC");
+    OMEGA = real("omega").output().no_feedthrough().unit("rad/s").describe("Crank speed");
+    KINETIC_ENERGY = real("kinetic_energy").output().no_feedthrough().unit("J").describe("Kinetic energy of all bodies");
+    POTENTIAL_ENERGY = real("potential_energy").output().no_feedthrough().unit("J").describe("Potential energy of gravity (kinetic_energy + potential_energy - sum of work_* is constant)");
+    LOAD_TORQUE_APPLIED = real("load_torque_applied").output().no_feedthrough().unit("N.m").describe("Resisting load torque at the current speed");
+    WORK_GAS = real("work_gas").output().no_feedthrough().unit("J").describe("Work of the gas forces on all pistons since instantiation");
+    WORK_LOAD = real("work_load").output().no_feedthrough().unit("J").describe("Work of the load torque since instantiation; negative when it absorbs");
+    WORK_MB = real("work_mb").output().no_feedthrough().unit("J").describe("Work of all main bearings' force and torque inputs since instantiation");
+    WORK_SKIRT = real("work_skirt").output().no_feedthrough().unit("J").describe("Work of the skirt forces and skirt friction on all pistons since instantiation");
+    WORK_RING = real("work_ring").output().no_feedthrough().unit("J").describe("Work of the ring friction on all pistons since instantiation");
+    WORK_DRIVE = real("work_drive").output().no_feedthrough().unit("J").describe("Work of the speed control (prescribed_speed), else 0");
+    INTERNAL_STEPS = real("internal_steps").output().no_feedthrough().describe("Internal integrator steps in the last macro step");
+    SHAKING_FX = real("shaking_fx").output().unit("N").describe("Shaking force on the block, X: the inertia force -sum m a of all moving bodies (gas forces cancel in the block; weight excluded)");
+    SHAKING_FY = real("shaking_fy").output().unit("N").describe("Shaking force on the block, Y (vertical)");
+    SHAKING_MX = real("shaking_mx").output().unit("N.m").describe("Shaking moment on the block about X (pitch) at the crank axis midway between the outer main bearings");
+    SHAKING_MY = real("shaking_my").output().unit("N.m").describe("Shaking moment on the block about Y (yaw), same point");
+    SHAKING_MZ = real("shaking_mz").output().unit("N.m").describe("Shaking moment on the block about Z (roll), same point");
+    DRIVE_TORQUE = real("drive_torque").output().unit("N.m").describe("Torque of the speed control (prescribed_speed), else 0");
+    CYLINDERS = integer("cylinders").parameter().start_int(4).describe("Number of cylinders, 1 to 6 (main bearings: cylinders + 1)");
+    FIRING_ORDER = string("firing_order").parameter().start_str("1-3-4-2").describe("Cylinder numbers in firing order, e.g. 1-3-4-2; cylinder k-th in it fires at (k - 1) 720 / cylinders deg");
+    THROW_ANGLE_1 = real("throw_angle_1").parameter().start(0.0).unit("rad").describe("Throw angle of cylinder 1 (cylinder at TDC when theta equals it); must fit the firing order mod 2 pi");
+    THROW_ANGLE_2 = real("throw_angle_2").parameter().start(std::f64::consts::PI).unit("rad").describe("Throw angle of cylinder 2");
+    THROW_ANGLE_3 = real("throw_angle_3").parameter().start(std::f64::consts::PI).unit("rad").describe("Throw angle of cylinder 3");
+    THROW_ANGLE_4 = real("throw_angle_4").parameter().start(0.0).unit("rad").describe("Throw angle of cylinder 4");
+    THROW_ANGLE_5 = real("throw_angle_5").parameter().start(0.0).unit("rad").describe("Throw angle of cylinder 5");
+    THROW_ANGLE_6 = real("throw_angle_6").parameter().start(0.0).unit("rad").describe("Throw angle of cylinder 6");
+    CYLINDER_SPACING = real("cylinder_spacing").parameter().start(e6_data::inline::THROW_PITCH).unit("m").describe("Distance between neighbouring throws and main bearings (assumed: the E6 bearing span)");
+    MB1_Z = real("mb1_z").parameter().start(e6_data::layout::MB1_Z).unit("m").describe("Front main bearing along Z from throw 1");
+    FLYWHEEL_Z = real("flywheel_z").parameter().start(e6_data::layout::FLYWHEEL_Z).unit("m").describe("Flywheel centre along Z beyond the last throw");
+    CRANK_RADIUS = real("crank_radius").parameter().start(e6_data::engine::CRANK_RADIUS).unit("m").describe("Crank radius");
+    CONROD_LENGTH = real("conrod_length").parameter().start(e6_data::engine::CONROD_LENGTH).unit("m").describe("Connecting rod length centre to centre");
+    CRANK_OFFSET = real("crank_offset").parameter().start(e6_data::engine::CRANK_OFFSET).unit("m").describe("Crank axis offset towards the major thrust side");
+    SPEED_INITIAL = real("speed_initial").parameter().start(e6_data::engine::SPEED).unit("rad/s").describe("Initial crank speed");
+    THETA_INITIAL = real("theta_initial").parameter().start(0.0).unit("rad").describe("Initial crank angle");
+    LOAD_TORQUE = real("load_torque").parameter().start(0.0).unit("N.m").describe("Constant resisting load torque (when load_table_file is empty)");
+    LOAD_TABLE_FILE = string("load_table_file").parameter().start_str("").describe("CSV of omega [rad/s], resisting torque [N m] (Akima); empty = constant");
+    GRAVITY = boolean("gravity").parameter().start_bool(true).describe("Gravity along -Y on or off");
+    GRAVITY_ACCELERATION = real("gravity_acceleration").parameter().start(e6_data::engine::GRAVITY).unit("m/s2").describe("Gravitational acceleration");
+    PISTON_MASS = real("piston_mass").parameter().start(e6_data::inertia::PISTON_MASS).unit("kg").describe("Piston mass, each cylinder");
+    PISTON_INERTIA = real("piston_inertia").parameter().start(e6_data::inertia::PISTON_INERTIA[2]).unit("kg.m2").describe("Piston inertia about the pin axis");
+    PISTON_COM_ABOVE_PIN = real("piston_com_above_pin").parameter().start(e6_data::layout::PISTON_COM_ABOVE_PIN).unit("m").describe("Piston centre of mass above the pin");
+    SKIRT_TOP_ABOVE_PIN = real("skirt_top_above_pin").parameter().start(e6_data::layout::SKIRT_TOP_ABOVE_PIN).unit("m").describe("Top skirt edge above the pin");
+    SKIRT_BOTTOM_BELOW_PIN = real("skirt_bottom_below_pin").parameter().start(e6_data::layout::SKIRT_BOTTOM_BELOW_PIN).unit("m").describe("Bottom skirt edge below the pin");
+    CONROD_MASS = real("conrod_mass").parameter().start(e6_data::inertia::CONROD_MASS).unit("kg").describe("Connecting rod mass, each cylinder");
+    CONROD_INERTIA = real("conrod_inertia").parameter().start(e6_data::inertia::CONROD_IZZ_COM).unit("kg.m2").describe("Connecting rod inertia about Z through its centre of mass");
+    CONROD_COM_FROM_BIG_END = real("conrod_com_from_big_end").parameter().start(e6_data::inertia::CONROD_COM_FROM_BIG_END).unit("m").describe("Conrod centre of mass from the big end");
+    CRANKSHAFT_MASS = real("crankshaft_mass").parameter().start(e6_data::inertia::CRANKSHAFT_MASS).unit("kg").describe("Crankshaft mass per throw (each throw one E6 crankshaft)");
+    CRANKSHAFT_IXX = real("crankshaft_ixx").parameter().start(e6_data::inertia::CRANKSHAFT_INERTIA_COM[0]).unit("kg.m2").describe("Crankshaft segment principal inertia about its centre of mass, x of its throw frame");
+    CRANKSHAFT_IYY = real("crankshaft_iyy").parameter().start(e6_data::inertia::CRANKSHAFT_INERTIA_COM[1]).unit("kg.m2").describe("Crankshaft segment inertia, y (throw direction)");
+    CRANKSHAFT_IZZ = real("crankshaft_izz").parameter().start(e6_data::inertia::CRANKSHAFT_INERTIA_COM[2]).unit("kg.m2").describe("Crankshaft segment inertia, z");
+    CRANKSHAFT_COM_Y = real("crankshaft_com_y").parameter().start(e6_data::inertia::CRANKSHAFT_COM[1]).unit("m").describe("Crankshaft segment centre of mass along its throw (E6 -6.80 mm, towards the counterweights)");
+    FLYWHEEL_MASS = real("flywheel_mass").parameter().start(e6_data::inertia::FLYWHEEL_MASS).unit("kg").describe("Flywheel mass");
+    FLYWHEEL_IXX = real("flywheel_ixx").parameter().start(e6_data::inertia::FLYWHEEL_INERTIA[0]).unit("kg.m2").describe("Flywheel inertia, x");
+    FLYWHEEL_IYY = real("flywheel_iyy").parameter().start(e6_data::inertia::FLYWHEEL_INERTIA[1]).unit("kg.m2").describe("Flywheel inertia, y");
+    FLYWHEEL_IZZ = real("flywheel_izz").parameter().start(e6_data::inertia::FLYWHEEL_INERTIA[2]).unit("kg.m2").describe("Flywheel inertia about the axis");
+    IDEAL_BEARINGS = boolean("ideal_bearings").parameter().start_bool(false).describe("Main bearings as ideal revolute joints");
+    IDEAL_PISTON_GUIDE = boolean("ideal_piston_guide").parameter().start_bool(false).describe("Pistons on ideal prismatic guides");
+    PRESCRIBED_SPEED = boolean("prescribed_speed").parameter().start_bool(false).describe("Crank held at speed_initial (validation)");
+    RTOL = real("rtol").parameter().start(1e-6).describe("Relative tolerance of the internal integration");
+    ATOL_POSITION = real("atol_position").parameter().start(1e-10).unit("m").describe("Absolute tolerance on coordinates (m or rad)");
+    ATOL_VELOCITY = real("atol_velocity").parameter().start(1e-6).unit("m/s").describe("Absolute tolerance on velocities (m/s or rad/s)");
+    MAX_INTERNAL_STEPS = integer("max_internal_steps").parameter().start_int(100000).describe("Most internal steps per macro step before the step is discarded");
+}
+
+const CYLS: [CylVars; MAX_CYLINDERS] = [CYL_1, CYL_2, CYL_3, CYL_4, CYL_5, CYL_6];
+const MBS: [MbVars; MAX_BEARINGS] = [MB_1, MB_2, MB_3, MB_4, MB_5, MB_6, MB_7];
+const THROW_ANGLES: [Vr; MAX_CYLINDERS] = [THROW_ANGLE_1, THROW_ANGLE_2, THROW_ANGLE_3, THROW_ANGLE_4, THROW_ANGLE_5, THROW_ANGLE_6];
+
+/// The input value references in [`InlineLoads::from_array`] order.
+fn inputs() -> [Vr; N_INPUTS] {
+    let mut a = [Vr(0); N_INPUTS];
+    for (c, cv) in CYLS.iter().enumerate() {
+        a[7 * c..7 * c + 7].copy_from_slice(&cv.inputs);
+    }
+    for (j, mv) in MBS.iter().enumerate() {
+        a[7 * MAX_CYLINDERS + 3 * j..7 * MAX_CYLINDERS + 3 * j + 3].copy_from_slice(&mv.inputs);
+    }
+    a
+}
+
+/// The firing order text `1-3-4-2` as cylinder numbers.
+pub fn parse_firing_order(text: &str) -> Result<Vec<usize>, UnitError> {
+    text.split(['-', ',', ' ']).filter(|s| !s.is_empty()).map(|s| s.trim().parse::<usize>().map_err(|_| UnitError::parameter("firing_order", text, "must be cylinder numbers joined by '-', e.g. 1-3-4-2"))).collect()
+}
+
+/// The engine from the store (validated by [`Inline::validate`] at instantiation).
+pub fn engine_from_store(s: &Store, ctx: &Ctx) -> Result<Inline, UnitError> {
+    let file = s.string(LOAD_TABLE_FILE).trim().to_string();
+    let load = if file.is_empty() {
+        LoadTorque::Constant(s.real(LOAD_TORQUE))
+    } else {
+        let path = ctx.resolve_path(&file);
+        let shown = std::path::absolute(&path).unwrap_or(path.clone()).display().to_string();
+        let text = std::fs::read_to_string(&path).map_err(|e| UnitError::File { file: shown.clone(), line: 0, reason: format!("cannot read the load table: {e}") })?;
+        LoadTorque::Table(parse_table(&text).map_err(|(line, reason)| UnitError::File { file: shown, line, reason })?)
+    };
+    let cylinders = s.integer(CYLINDERS);
+    if !(1..=MAX_CYLINDERS as i32).contains(&cylinders) {
+        return Err(UnitError::parameter("cylinders", cylinders, &format!("must be 1 to {MAX_CYLINDERS}")));
+    }
+    let mut base = Params::e6();
+    base.crank_radius = s.real(CRANK_RADIUS);
+    base.conrod_length = s.real(CONROD_LENGTH);
+    base.crank_offset = s.real(CRANK_OFFSET);
+    base.piston_mass = s.real(PISTON_MASS);
+    base.piston_inertia = s.real(PISTON_INERTIA);
+    base.piston_com_above_pin = s.real(PISTON_COM_ABOVE_PIN);
+    base.skirt_top_above_pin = s.real(SKIRT_TOP_ABOVE_PIN);
+    base.skirt_bottom_below_pin = s.real(SKIRT_BOTTOM_BELOW_PIN);
+    base.conrod_mass = s.real(CONROD_MASS);
+    base.conrod_inertia = s.real(CONROD_INERTIA);
+    base.conrod_com_from_big_end = s.real(CONROD_COM_FROM_BIG_END);
+    base.crankshaft_mass = s.real(CRANKSHAFT_MASS);
+    base.crankshaft_inertia = [s.real(CRANKSHAFT_IXX), s.real(CRANKSHAFT_IYY), s.real(CRANKSHAFT_IZZ)];
+    base.crankshaft_com = [0.0, s.real(CRANKSHAFT_COM_Y), 0.0];
+    base.flywheel_mass = s.real(FLYWHEEL_MASS);
+    base.flywheel_inertia = [s.real(FLYWHEEL_IXX), s.real(FLYWHEEL_IYY), s.real(FLYWHEEL_IZZ)];
+    base.flywheel_z = s.real(FLYWHEEL_Z);
+    base.mb1_z = s.real(MB1_Z);
+    base.gravity = if s.boolean(GRAVITY) { s.real(GRAVITY_ACCELERATION) } else { 0.0 };
+    base.ideal_bearings = s.boolean(IDEAL_BEARINGS);
+    base.ideal_piston_guide = s.boolean(IDEAL_PISTON_GUIDE);
+    base.prescribed_speed = s.boolean(PRESCRIBED_SPEED);
+    base.theta_initial = s.real(THETA_INITIAL);
+    base.speed_initial = s.real(SPEED_INITIAL);
+    base.load = load;
+    Ok(Inline {
+        cylinders: cylinders as usize,
+        throw_angles: THROW_ANGLES.map(|vr| s.real(vr)),
+        firing_order: parse_firing_order(s.string(FIRING_ORDER))?,
+        spacing: s.real(CYLINDER_SPACING),
+        base,
+    })
+}
+
+fn tolerances(s: &Store) -> Result<Tolerances, UnitError> {
+    let pos = |vr, name: &str| {
+        let x = s.real(vr);
+        if x > 0.0 && x.is_finite() {
+            Ok(x)
+        } else {
+            Err(UnitError::parameter(name, x, "must be positive"))
+        }
+    };
+    let max_steps = s.integer(MAX_INTERNAL_STEPS);
+    if max_steps < 1 {
+        return Err(UnitError::parameter("max_internal_steps", max_steps, "must be at least 1"));
+    }
+    Ok(Tolerances { rtol: pos(RTOL, "rtol")?, atol_q: pos(ATOL_POSITION, "atol_position")?, atol_v: pos(ATOL_VELOCITY, "atol_velocity")?, max_steps: max_steps as u32 })
+}
+
+fn partials(s: &Store) -> InlinePartials {
+    InlinePartials { mb: MBS.map(|m| m.partials.map(|a| a.map(|vr| s.real(vr)))), skirt: CYLS.map(|c| c.partials.map(|f| f.map(|vr| s.real(vr)))) }
+}
+
+fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
+    for (c, cv) in CYLS.iter().enumerate() {
+        let y = &o.cyl[c];
+        let vals = [y.theta, y.piston_y, y.piston_s, y.piston_v, y.piston_a_kinematic, y.e_top, y.e_bot, y.de_top, y.de_bot, y.tilt, y.piston_a];
+        for (vr, x) in cv.outputs.iter().zip(vals) {
+            store.set_real(*vr, x);
+        }
+    }
+    for (j, mv) in MBS.iter().enumerate() {
+        let vals = [o.mb[j][0], o.mb[j][1], o.mb_v[j][0], o.mb_v[j][1]];
+        for (vr, x) in mv.outputs.iter().zip(vals) {
+            store.set_real(*vr, x);
+        }
+    }
+    for (vr, x) in [
+        (THETA, o.theta),
+        (OMEGA, o.omega),
+        (KINETIC_ENERGY, o.kinetic_energy),
+        (POTENTIAL_ENERGY, o.potential_energy),
+        (LOAD_TORQUE_APPLIED, o.load_torque),
+        (WORK_GAS, o.work[phys::W_GAS]),
+        (WORK_LOAD, o.work[phys::W_LOAD]),
+        (WORK_MB, o.work[phys::W_MB]),
+        (WORK_SKIRT, o.work[phys::W_SKIRT]),
+        (WORK_RING, o.work[phys::W_RING]),
+        (WORK_DRIVE, o.work[phys::W_DRIVE]),
+        (INTERNAL_STEPS, steps as f64),
+        (SHAKING_FX, o.shaking_force[0]),
+        (SHAKING_FY, o.shaking_force[1]),
+        (SHAKING_MX, o.shaking_moment[0]),
+        (SHAKING_MY, o.shaking_moment[1]),
+        (SHAKING_MZ, o.shaking_moment[2]),
+        (DRIVE_TORQUE, o.drive_torque),
+    ] {
+        store.set_real(vr, x);
+    }
+}
+
+/// The inline crank-train unit: its whole state.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct InlineCrankTrainUnit {
+    pub sim: InlineTrain,
+}
+
+impl Unit for InlineCrankTrainUnit {
+    fn spec() -> ModelSpec {
+        let mut spec = ModelSpec::new(
+            "crank_train_inline",
+            env!("CARGO_CRATE_NAME"),
+            "Inline crank train of 1 to 6 E6 cylinders: pistons with secondary motion, connecting rods, one crankshaft-flywheel body floating in cylinders + 1 main bearings",
+            variables(),
+        );
+        spec.capabilities.can_interpolate_inputs = true;
+        spec.capabilities.max_output_derivative_order = 0;
+        spec
+    }
+
+    fn new(store: &Store, ctx: &mut Ctx) -> Result<Self, UnitError> {
+        let engine = engine_from_store(store, ctx)?;
+        engine.validate().map_err(|e| UnitError::parameter(&e.parameter, if e.value.is_nan() { store.string(FIRING_ORDER).to_string() } else { e.value.to_string() }, &e.reason))?;
+        let sim = InlineTrain::new(engine, tolerances(store)?).map_err(UnitError::Other)?;
+        Ok(InlineCrankTrainUnit { sim })
+    }
+
+    fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
+        let loads = InlineLoads::from_array(&inputs().map(|vr| store.real(vr)));
+        let o = self.sim.outputs(&loads, &Default::default()).map_err(UnitError::Other)?;
+        write_outputs(&o, self.sim.integrator.stats.steps, store);
+        Ok(())
+    }
+
+    fn do_step(&mut self, time: f64, h: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
+        let vrs = inputs();
+        let path = InlinePath { value: vrs.map(|vr| store.real(vr)), derivatives: vrs.map(|vr| [1, 2, 3].map(|k| store.input_derivative(vr, k))) };
+        self.sim.set_linearisation(&partials(store)).map_err(UnitError::Other)?;
+        if let Err(e) = self.sim.step(h, &path) {
+            return Ok(StepOutcome::Discard(format!("crank_train_inline: step {h:e} s at t = {time:e} s: {e}")));
+        }
+        let o = self.sim.outputs(&path.at(h), &self.sim.lin).map_err(UnitError::Other)?;
+        write_outputs(&o, self.sim.integrator.stats.steps, store);
+        Ok(StepOutcome::Completed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmu_export::testing::{check_spec, Harness};
+
+    #[test]
+    fn declaration_is_valid_and_numbers_cylinders_and_bearings() {
+        let spec = InlineCrankTrainUnit::spec();
+        check_spec(&spec).unwrap();
+        for name in ["f_gas_1", "f_gas_4", "theta_3", "piston_s_6", "mb5_fx", "mb7_y", "skirt_f_ba_2__d_piston_de_bot_2", "mb3_fy__d_mb3_vx", "shaking_fy"] {
+            assert!(spec.find(name).is_some(), "{name}");
+        }
+        assert_eq!(spec.variables[CYL_2.inputs[0].index()].name, "f_gas_2");
+        assert_eq!(spec.variables[MB_4.outputs[1].index()].name, "mb4_y");
+        assert_eq!(spec.variables[CYL_3.partials[1][2].index()].name, "skirt_f_ta_3__d_piston_de_top_3");
+    }
+
+    #[test]
+    fn a_bad_firing_order_is_a_parameter_error() {
+        let err = Harness::<InlineCrankTrainUnit>::new(|s| s.set_string(FIRING_ORDER, "1-2-3-4")).err().unwrap();
+        let text = err.to_string();
+        // 1-2-3-4 puts cylinder 3 at 360 deg: its throw (180 deg) does not fit
+        assert!(text.contains("throw_angle_3"), "{text}");
+        let err = Harness::<InlineCrankTrainUnit>::new(|s| s.set_string(FIRING_ORDER, "1-x-4-2")).err().unwrap();
+        assert!(err.to_string().contains("firing_order"), "{err}");
+    }
+
+    #[test]
+    fn cylinder_outputs_follow_the_firing_order() {
+        // cylinder c is at its firing TDC when theta = its firing angle: at theta = 0
+        // cylinder 1 (firing) and 4 (exhaust TDC, 360 deg on) are at TDC, 2 and 3 at BDC
+        let h = Harness::<InlineCrankTrainUnit>::new(|s| {
+            s.set_boolean(IDEAL_BEARINGS, true);
+            s.set_boolean(IDEAL_PISTON_GUIDE, true);
+        })
+        .unwrap();
+        let stroke = 2.0 * e6_data::engine::CRANK_RADIUS;
+        let s = |c: usize| h.store.real(CYLS[c].outputs[2]);
+        assert!(s(0).abs() < 1e-12 && s(3).abs() < 1e-12, "{} {}", s(0), s(3));
+        assert!((s(1) - stroke).abs() < 1e-12 && (s(2) - stroke).abs() < 1e-12);
+        // cycle angles: 1 fires at 0, 3 at 180, 4 at 360, 2 at 540 deg
+        let th = |c: usize| h.store.real(CYLS[c].outputs[0]).to_degrees();
+        assert!((th(0) - 0.0).abs() < 1e-9 && (th(2) + 180.0).abs() < 1e-9 && (th(3) + 360.0).abs() < 1e-9 && (th(1) + 540.0).abs() < 1e-9);
+    }
+}
