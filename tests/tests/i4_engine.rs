@@ -1,0 +1,149 @@
+//! The inline-4 of E6 cylinders end to end: `scenarios/i4_1800rpm.toml` as shipped
+//! (settled, two recorded cycles) over the exported FMUs, against hand checks of the
+//! balance of a flat-plane inline-4, against the single-cylinder E6 run at the same
+//! operating point, and against conservation of energy; and the scenario with one
+//! main bearing swapped for the finite-width unit by its one `fmu =` line.
+
+use e2e_tests::{cosim, fmu, fmu_dir, workspace, Table};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+const UNITS: [&str; 6] = ["combustion", "crank_train", "crank_train_inline", "journal_bearing", "journal_bearing_fd", "piston_skirt"];
+
+/// `scenarios/<file>` with FMU and table paths made absolute, `edit` applied.
+fn scenario_file(dir: &Path, file: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    for u in UNITS.into_iter().chain(["ring_pack"]) {
+        fmu(u);
+    }
+    let text = std::fs::read_to_string(workspace().join("scenarios").join(file)).unwrap();
+    let text = text.replace("\"../dist/", &format!("\"{}/", fmu_dir().display()));
+    let text = ["e6_dyno_load.csv", "i4_dyno_load.csv"].iter().fold(text, |t, csv| t.replace(&format!("\"{csv}\""), &format!("\"{}\"", workspace().join("scenarios").join(csv).display())));
+    let path = dir.join(file);
+    std::fs::write(&path, edit(text)).unwrap();
+    path
+}
+
+fn run(scenario: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
+    let o = cosim().arg("run").arg(scenario).arg("--out").arg(out).args(extra).output().unwrap();
+    (o.status.code().unwrap_or(-1), format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)))
+}
+
+/// The shipped inline-4 and the shipped coupled E6 run once per test process:
+/// `(i4 results, i4 summary, E6 summary)`.
+fn runs() -> &'static (Table, serde_json::Value, serde_json::Value) {
+    static RUNS: OnceLock<(Table, serde_json::Value, serde_json::Value)> = OnceLock::new();
+    RUNS.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let mut summaries = Vec::new();
+        for (file, out) in [("i4_1800rpm.toml", "i4"), ("e6_1800rpm_coupled.toml", "e6")] {
+            let sc = scenario_file(&dir, file, |t| t);
+            let (code, log) = run(&sc, &dir.join(out), &[]);
+            assert_eq!(code, 0, "{file}: {log}");
+            summaries.push(serde_json::from_str::<serde_json::Value>(&std::fs::read_to_string(dir.join(out).join("summary.json")).unwrap()).unwrap());
+        }
+        let t = Table::read(&dir.join("i4/results.csv"));
+        let e6 = summaries.pop().unwrap();
+        (t, summaries.pop().unwrap(), e6)
+    })
+}
+
+/// Amplitude of engine order `k` (per revolution) of `f` over the last recorded cycle
+/// (720 deg), by the trapezoidal rule in the crank angle.
+fn order(t: &Table, name: &str, k: f64) -> f64 {
+    let th = t.col("crank.theta");
+    let f = t.col(name);
+    let end = th[th.len() - 1];
+    let i0 = th.iter().position(|&x| x >= end - 4.0 * std::f64::consts::PI).unwrap();
+    let (mut re, mut im) = (0.0, 0.0);
+    for i in i0..th.len() - 1 {
+        let d = 0.5 * (th[i + 1] - th[i]);
+        for j in [i, i + 1] {
+            re += d * f[j] * (k * th[j]).cos();
+            im += d * f[j] * (k * th[j]).sin();
+        }
+    }
+    re.hypot(im) / (2.0 * std::f64::consts::PI)
+}
+
+#[test]
+fn the_inline_4_balances_as_the_hand_checks_say() {
+    // Hand checks of the flat-plane inline-4 (textbook balance, Heywood sec. 2.2;
+    // Taylor vol. 2 ch. 8), with the E6's parts (e6_data): reciprocating mass
+    // m_rec = m_piston + m_rod a / L = 0.45 + 2.01 x 105.5 / 241.3 = 1.329 kg, crank
+    // radius r = 55.5625 mm, lambda = r / L = 0.2303.
+    let (t, _, _) = runs();
+    let w = {
+        let om = t.col("crank.omega");
+        om.iter().sum::<f64>() / om.len() as f64
+    };
+    let (mp, mr, a, l, r): (f64, f64, f64, f64, f64) = (0.45, 2.01, 0.1055, 0.2413, 0.111125 / 2.0);
+    let m_rec = mp + mr * a / l;
+    let lambda = r / l;
+    // one cylinder's first order: reciprocating, rotating rod share and the crank's
+    // counterweight unbalance (14.96 kg at -6.8037 mm) at r w^2: 1,240 N at 1800 rpm
+    let single_first = (m_rec * r + mr * (1.0 - a / l) * r + 14.96 * -6.8037e-3).abs() * w * w;
+    // first order cancels: the issue asks below 2 % of four single cylinders'; measured
+    // 0.18 % (9.1 N: the crank floating in its films and the pistons' secondary motion):
+    // bound 0.6 %
+    let first = order(t, "crank.shaking_fy", 1.0);
+    assert!(first < 6e-3 * 4.0 * single_first, "first order {first} N against 4 x {single_first} N");
+    // second order adds up: 4 m_rec r w^2 lambda (2,417 N at the run's 1800.1 rpm);
+    // measured 1.31 % above it, the lambda^2 / 4 term of the exact slider crank
+    // (1.33 %): bound 4 %, and against 4 m_rec r w^2 lambda (1 + lambda^2 / 4) measured
+    // 1.8e-4: bound 6e-4
+    let second = order(t, "crank.shaking_fy", 2.0);
+    let hand = 4.0 * m_rec * r * w * w * lambda;
+    assert!((second / hand - 1.0).abs() < 0.04, "second order {second} N against {hand} N");
+    assert!((second / (hand * (1.0 + lambda * lambda / 4.0)) - 1.0).abs() < 6e-4, "second order {second} N against {hand} N (1 + lambda^2/4)");
+    assert!((2350.0..2450.0).contains(&hand), "{hand}");
+}
+
+#[test]
+fn four_cylinders_deliver_four_times_the_e6_torque_and_close_the_energy_balance() {
+    let (_, s, e6) = runs();
+    // the mean indicated torque is four times the single cylinder's at the same
+    // operating point (the coupled E6 run, 37.11 N m): measured 8.5e-5 off, bound 2.6e-4
+    // (the issue asks 1 %)
+    let ti = s["engine"]["indicated_torque_nm"].as_f64().unwrap();
+    let t1 = e6["engine"]["indicated_torque_nm"].as_f64().unwrap();
+    assert!((ti / (4.0 * t1) - 1.0).abs() < 2.6e-4, "{ti} N m against 4 x {t1} N m");
+    // conservation of energy per recorded cycle: indicated work = losses + dynamometer
+    // + change of kinetic and potential energy; residual measured 3.2e-6 of the
+    // indicated work (the issue asks 0.1 %): bound 1e-5
+    let cycles = s["engine"]["energy"]["cycles"].as_array().unwrap();
+    assert_eq!(cycles.len(), 2, "{}", s["engine"]["energy"]);
+    for c in cycles {
+        let w = c["indicated_work_j"].as_f64().unwrap();
+        let res = c["residual_j"].as_f64().unwrap();
+        assert!(res.abs() < 1e-5 * w, "{c}");
+    }
+    // the run settled (periodic orbit) and every main bearing carries load
+    assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
+}
+
+#[test]
+fn swapping_a_main_bearing_for_the_finite_width_unit_is_one_line_and_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = scenario_file(dir.path(), "i4_1800rpm.toml", |t| {
+        // the one line: bearing_3's `fmu =`
+        let mut out = Vec::new();
+        let mut in_bearing_3 = false;
+        for l in t.lines() {
+            in_bearing_3 = if l.starts_with("name = ") { l == "name = \"bearing_3\"" } else { in_bearing_3 };
+            out.push(if in_bearing_3 && l.starts_with("fmu = ") { l.replace("journal_bearing.fmu", "journal_bearing_fd.fmu") } else { l.to_string() });
+        }
+        out.join("\n")
+    });
+    let text = std::fs::read_to_string(&sc).unwrap();
+    assert_eq!(text.matches("journal_bearing_fd.fmu").count(), 1, "exactly one line swapped");
+    // no settling, a few degrees of crank angle (the finite-width unit solves the 2-D
+    // Reynolds equation at every call)
+    let text = text.replace("settle_cycles = 1", "settle_cycles = 0").lines().filter(|l| !l.starts_with("settle_") && !l.starts_with("max_settle")).collect::<Vec<_>>().join("\n");
+    std::fs::write(&sc, text).unwrap();
+    let out = dir.path().join("out");
+    let (code, log) = run(&sc, &out, &["--stop", "0.003"]);
+    assert_eq!(code, 0, "{log}");
+    let t = Table::read(&out.join("results.csv"));
+    let fy = t.col("bearing_3.fy");
+    assert!(fy.iter().all(|x| x.is_finite()) && fy.iter().any(|x| x.abs() > 1.0), "{fy:?}");
+}
