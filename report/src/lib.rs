@@ -129,6 +129,17 @@ fn with_big_end_if_present(run: &run::Run, opts: &ReportOptions) -> ReportOption
     o
 }
 
+/// `opts` with the main bearings of a multi-cylinder run (`bearing_1`, `bearing_2`, ...
+/// on the crank train's `mb1`, `mb2`, ...; `scenarios/i4_1800rpm.toml`) in place of the
+/// E6's two when the results hold none of the bearings `opts` names but `bearing_1`.
+fn with_numbered_bearings_if_present(run: &run::Run, opts: &ReportOptions) -> ReportOptions {
+    let mut o = opts.clone();
+    if !o.bearings.iter().any(|b| run.has_instance(&b.instance)) && run.has_instance("bearing_1") {
+        o.bearings = (1..).take_while(|j| run.has_instance(&format!("bearing_{j}"))).map(|j| BearingNames { instance: format!("bearing_{j}"), journal: format!("mb{j}") }).collect();
+    }
+    o
+}
+
 /// Why a report could not be made at all.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
@@ -159,7 +170,7 @@ fn write(path: &Path, text: &str) -> Result<(), ReportError> {
 /// returns the metrics.
 pub fn engine_report(run_dir: &Path, opts: &ReportOptions) -> Result<EngineMetrics, ReportError> {
     let run = run::Run::load(run_dir, opts)?;
-    let with_big_end = with_big_end_if_present(&run, opts);
+    let with_big_end = with_big_end_if_present(&run, &with_numbered_bearings_if_present(&run, opts));
     let opts = &with_big_end;
     let mut m = metrics::compute(&run, opts);
     let planned = figures::plan(&run, &m, opts);

@@ -205,6 +205,26 @@ pub fn report(
         let _ = writeln!(s);
     }
 
+    // Cylinders of a multi-cylinder run.
+    if !m.cylinders.is_empty() {
+        let _ = writeln!(s, "## Cylinders\n");
+        let _ = writeln!(s, "| cylinder | peak gas pressure [bar] | skirt minimum film [um] | skirt peak side force [N] | skirt power loss [W] | ring minimum film [um] | ring power loss [W] |\n|---|---|---|---|---|---|---|");
+        for c in &m.cylinders {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} | {} | {} |",
+                c.cylinder,
+                num(c.peak_gas_pressure_pa, 1e-5, 2),
+                num(c.skirt_min_film_m, 1e6, 3),
+                num(c.skirt_peak_side_force_n, 1.0, 0),
+                num(c.skirt_power_loss_w, 1.0, 2),
+                num(c.ring_min_film_m, 1e6, 4),
+                num(c.ring_power_loss_w, 1.0, 2)
+            );
+        }
+        let _ = writeln!(s);
+    }
+
     // Films.
     let _ = writeln!(s, "## Minimum films\n");
     if m.min_films.is_empty() {

@@ -92,6 +92,24 @@ pub struct RingMetrics {
     pub mean_abs_friction_n: Option<f64>,
 }
 
+/// One cylinder of a multi-cylinder run (instances `combustion_<c>`, `skirt_<c>`,
+/// `ring_<c>`, as in `scenarios/i4_1800rpm.toml`).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct CylinderMetrics {
+    /// Cylinder number (1-based).
+    pub cylinder: usize,
+    pub peak_gas_pressure_pa: Option<f64>,
+    /// Minimum of the skirt's `h_min` [m].
+    pub skirt_min_film_m: Option<f64>,
+    /// Largest |skirt lateral force| [N].
+    pub skirt_peak_side_force_n: Option<f64>,
+    /// Time mean of the skirt's and the ring's `power_loss` [W].
+    pub skirt_power_loss_w: Option<f64>,
+    /// Minimum of the ring's `h_min` [m].
+    pub ring_min_film_m: Option<f64>,
+    pub ring_power_loss_w: Option<f64>,
+}
+
 /// Minimum film of one conjunction.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 pub struct FilmMinimum {
@@ -202,6 +220,9 @@ pub struct EngineMetrics {
     /// Energy balance of each analysed cycle (empty without the crank train's work outputs).
     #[serde(default)]
     pub energy: crate::energy::EnergyBalance,
+    /// Per cylinder of a multi-cylinder run (empty for a single cylinder).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cylinders: Vec<CylinderMetrics>,
     /// Columns the report looked for and did not find.
     pub missing_columns: Vec<String>,
     /// Repairs and limits of the analysis (dropped rows, partial cycles, failed plots).
@@ -628,6 +649,7 @@ pub fn compute(run: &Run, opts: &ReportOptions) -> EngineMetrics {
         run.note_missing("*.power_loss (no instance reports a power loss)".into());
     }
 
+    let cylinders = cylinders(run, &mut min_films);
     let energy = crate::energy::balance(run, opts);
     let mut warnings = run.warnings.clone();
     for (k, e) in energy.cycles.iter().enumerate() {
@@ -678,9 +700,39 @@ pub fn compute(run: &Run, opts: &ReportOptions) -> EngineMetrics {
         crank_speed_orders,
         tilt_acceleration_orders,
         energy,
+        cylinders,
         missing_columns: run.missing(),
         warnings,
     }
+}
+
+/// The cylinders `c = 1, 2, ...` whose `combustion_<c>`, `skirt_<c>` or `ring_<c>` is in the
+/// results; their skirt and ring minimum films also go to `min_films`.
+fn cylinders(run: &Run, min_films: &mut Vec<FilmMinimum>) -> Vec<CylinderMetrics> {
+    let mut out = Vec::new();
+    for c in 1.. {
+        let (gas, sk, rg) = (format!("combustion_{c}"), format!("skirt_{c}"), format!("ring_{c}"));
+        if ![&gas, &sk, &rg].iter().any(|i| run.has_instance(i)) {
+            break;
+        }
+        let col = |inst: &str, v: &str| run.has(&format!("{inst}.{v}")).then(|| run.get(&format!("{inst}.{v}"))).flatten();
+        let mut low = |inst: &str| {
+            let a = col(inst, "h_min").and_then(|y| lowest(run, y))?;
+            min_films.push(FilmMinimum { conjunction: inst.to_string(), column: format!("{inst}.h_min"), h_min_m: a.value, angle_deg: a.angle_deg });
+            Some(a.value)
+        };
+        let (skirt_min_film_m, ring_min_film_m) = (low(&sk), low(&rg));
+        out.push(CylinderMetrics {
+            cylinder: c,
+            peak_gas_pressure_pa: col(&gas, "p_gas").and_then(|y| peak(run, y)).map(|a| a.value),
+            skirt_min_film_m,
+            skirt_peak_side_force_n: col(&sk, "lateral_force").and_then(|y| y.iter().map(|v| v.abs()).filter(|v| v.is_finite()).reduce(f64::max)),
+            skirt_power_loss_w: col(&sk, "power_loss").and_then(|y| run.window_mean(y)),
+            ring_min_film_m,
+            ring_power_loss_w: col(&rg, "power_loss").and_then(|y| run.window_mean(y)),
+        });
+    }
+    out
 }
 
 /// ": unit X failed at t = ..., cycle angle ... deg: message" from a summary's `failure`.

@@ -117,8 +117,36 @@ fn four_cylinders_deliver_four_times_the_e6_torque_and_close_the_energy_balance(
         let res = c["residual_j"].as_f64().unwrap();
         assert!(res.abs() < 1e-5 * w, "{c}");
     }
-    // the run settled (periodic orbit) and every main bearing carries load
+    // the run settled (periodic orbit)
     assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
+}
+
+#[test]
+fn the_main_bearings_carry_the_weight_and_the_mean_gas_forces() {
+    // statics of the throws over a periodic cycle (the inertia forces average out):
+    // the mean vertical bearing forces on the journals sum to the weight of the moving
+    // parts (four E6 crankshafts, rods and pistons and the flywheel, e6_data: 154.9 kg)
+    // plus the mean gas forces less the mean axial frictions; measured 4.4e-4 off
+    // (9,291 N; the trapezoidal means on the 2e-4 s grid): bound 1.3e-3
+    let (t, _, _) = runs();
+    let time = t.col("time");
+    let th = t.col("crank.theta");
+    let i0 = th.iter().position(|&x| x >= th[th.len() - 1] - 4.0 * std::f64::consts::PI).unwrap();
+    let mean = |name: &str| {
+        let y = t.col(name);
+        (i0..time.len() - 1).map(|i| 0.5 * (y[i] + y[i + 1]) * (time[i + 1] - time[i])).sum::<f64>() / (time[time.len() - 1] - time[i0])
+    };
+    let bearings: f64 = (1..=5).map(|j| mean(&format!("bearing_{j}.fy"))).sum();
+    let gas: f64 = (1..=4).map(|c| mean(&format!("combustion_{c}.f_gas"))).sum();
+    let friction: f64 = (1..=4).map(|c| mean(&format!("skirt_{c}.friction")) + mean(&format!("ring_{c}.friction"))).sum();
+    let weight = (4.0 * (14.96 + 2.01 + 0.45) + 85.23) * 9.81;
+    let statics = weight + gas - friction;
+    assert!((bearings / statics - 1.0).abs() < 1.3e-3, "{bearings} N against {statics} N");
+    // every bearing carries a share (the rigid shaft on five films is statically
+    // indeterminate: the shares follow the films, docs/model.md section 4.8)
+    for j in 1..=5 {
+        assert!(mean(&format!("bearing_{j}.fy")) > 0.1 * statics / 5.0, "bearing_{j}");
+    }
 }
 
 #[test]
