@@ -813,3 +813,62 @@ fn design_study_section_correlations_best_point_and_scatter() {
     let c = engine_report::compare_study(&runs, &out, &ReportOptions::default(), Some(&unknown)).unwrap();
     assert!(c.best.is_none() && c.warnings.iter().any(|w| w.contains("no response `nothing`")), "{:?}", c.warnings);
 }
+
+#[test]
+fn a_multi_cylinder_run_is_reported_per_cylinder_and_per_numbered_bearing() {
+    // Synthetic inline-2 (instances of scenarios/i4_1800rpm.toml's naming): analytic
+    // signals whose minima, peaks and means are known exactly.
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("run");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut cols: Vec<Signal> = vec![
+        ("crank.theta", Box::new(|p: f64| p.to_radians())),
+        ("crank.omega", Box::new(|_| W0)),
+    ];
+    for c in 1..=2usize {
+        let shift = 360.0 * (c - 1) as f64;
+        let k = c as f64;
+        let leak = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
+        // film minimum 2 um x c at the cylinder's firing TDC, peak pressure 30 bar x c
+        cols.push((leak(format!("skirt_{c}.h_min")), Box::new(move |p: f64| k * 2e-6 + 1e-6 * (1.0 - (cyc(p - shift)).to_radians().cos()))));
+        cols.push((leak(format!("skirt_{c}.power_loss")), Box::new(move |_| 10.0 * k)));
+        cols.push((leak(format!("ring_{c}.h_min")), Box::new(move |p: f64| k * 0.1e-6 + 0.5e-6 * (1.0 - (cyc(p - shift)).to_radians().cos()))));
+        cols.push((leak(format!("combustion_{c}.p_gas")), Box::new(move |p: f64| 1e5 + k * 29e5 * gauss(cyc(p - shift), 0.0, 20.0))));
+    }
+    for j in 1..=3usize {
+        let leak = |s: String| -> &'static str { Box::leak(s.into_boxed_str()) };
+        let f = 1000.0 * j as f64;
+        cols.push((leak(format!("bearing_{j}.fx")), Box::new(|_| 0.0)));
+        cols.push((leak(format!("bearing_{j}.fy")), Box::new(move |_| f)));
+    }
+    let mut s = String::from("time");
+    for (n, _) in &cols {
+        s.push(',');
+        s.push_str(n);
+    }
+    s.push('\n');
+    for i in 0..=2000 {
+        let phi = -500.0 + i as f64;
+        let _ = write!(s, "{}", i as f64 / 10800.0);
+        for (_, f) in &cols {
+            let _ = write!(s, ",{}", f(phi));
+        }
+        s.push('\n');
+    }
+    std::fs::write(dir.join("results.csv"), s).unwrap();
+    let m = engine_report(&dir, &opts_no_plots()).unwrap();
+    assert_eq!(m.cylinders.len(), 2, "{:?}", m.cylinders);
+    for (i, c) in m.cylinders.iter().enumerate() {
+        let k = (i + 1) as f64;
+        assert_eq!(c.cylinder, i + 1);
+        assert!(close(c.skirt_min_film_m.unwrap(), k * 2e-6, 1e-9), "{c:?}");
+        assert!(close(c.ring_min_film_m.unwrap(), k * 0.1e-6, 1e-9), "{c:?}");
+        assert!(close(c.skirt_power_loss_w.unwrap(), 10.0 * k, 1e-9), "{c:?}");
+        assert!(close(c.peak_gas_pressure_pa.unwrap(), 1e5 + k * 29e5, 1e-6), "{c:?}");
+    }
+    let names: Vec<&str> = m.bearings.iter().map(|b| b.instance.as_str()).collect();
+    assert_eq!(names, ["bearing_1", "bearing_2", "bearing_3"]);
+    assert!(close(m.bearings[2].mean_load_n.unwrap(), 3000.0, 1e-9));
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(md.contains("## Cylinders") && md.contains("| 2 | 59.00 |"), "{md}");
+}
