@@ -25,8 +25,11 @@
 //! docs/model.md sections 4.3-4.4 for the mean-axis frame and the neglected terms. The connecting rod's
 //! mode enters the loop closure instead: the rod's mean-axis frame is placed so that
 //! its deflected end centres sit on the crank pin and the piston pin (see [`model`]).
-//! A further modal body (flywheel) would follow the same pattern (raise `N`). The
-//! integrator is independent of `N` up to the stack-array size.
+//! A further modal body (flywheel) would follow the same pattern (raise `N`). Jets
+//! ([`jet::JetK`]), the LU ([`linalg::LuK`]) and the integrator ([`integrator::MechSystem`])
+//! are generic over the coordinate count; this model is their `N` = 13 instance (so
+//! its arithmetic is unchanged) and [`inline`], the N-cylinder inline crank train
+//! (docs/model.md section 4.8), their 17-coordinate one.
 //!
 //! Sources: thesis ch. 3 and 5 (bodies, joints, the ADAMS rigid model of
 //! Table 5.1, data of Table 5.2); docs/model.md sections 1, 2, 4, 8;
