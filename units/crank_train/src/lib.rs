@@ -374,17 +374,7 @@ impl CrankTrainUnit {
 
 /// Parameters from the store (no validation; see [`Params::validate`]).
 pub fn params_from_store(s: &Store, ctx: &Ctx) -> Result<Params, UnitError> {
-    let file = s.string(LOAD_TABLE_FILE).trim().to_string();
-    let load = if file.is_empty() {
-        LoadTorque::Constant(s.real(LOAD_TORQUE))
-    } else {
-        let path = ctx.resolve_path(&file);
-        // Where it was looked for: the absolute path.
-        let shown = std::path::absolute(&path).unwrap_or(path.clone()).display().to_string();
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| UnitError::File { file: shown.clone(), line: 0, reason: format!("cannot read the load table: {e}") })?;
-        LoadTorque::Table(parse_table(&text).map_err(|(line, reason)| UnitError::File { file: shown, line, reason })?)
-    };
+    let load = load_from_store(s, ctx, LOAD_TABLE_FILE, LOAD_TORQUE)?;
     Ok(Params {
         crank_radius: s.real(CRANK_RADIUS),
         conrod_length: s.real(CONROD_LENGTH),
@@ -429,7 +419,27 @@ pub fn params_from_store(s: &Store, ctx: &Ctx) -> Result<Params, UnitError> {
     })
 }
 
+/// The load torque: the table file named by `file` (resolved against the FMU's
+/// resources or the working folder) or, when it is empty, the constant `constant`.
+pub fn load_from_store(s: &Store, ctx: &Ctx, file: Vr, constant: Vr) -> Result<LoadTorque, UnitError> {
+    let file = s.string(file).trim().to_string();
+    if file.is_empty() {
+        return Ok(LoadTorque::Constant(s.real(constant)));
+    }
+    let path = ctx.resolve_path(&file);
+    // Where it was looked for: the absolute path.
+    let shown = std::path::absolute(&path).unwrap_or(path.clone()).display().to_string();
+    let text = std::fs::read_to_string(&path).map_err(|e| UnitError::File { file: shown.clone(), line: 0, reason: format!("cannot read the load table: {e}") })?;
+    Ok(LoadTorque::Table(parse_table(&text).map_err(|(line, reason)| UnitError::File { file: shown, line, reason })?))
+}
+
 fn tolerances(s: &Store) -> Result<Tolerances, UnitError> {
+    tolerances_from(s, [RTOL, ATOL_POSITION, ATOL_VELOCITY, MAX_INTERNAL_STEPS])
+}
+
+/// The internal integrator's tolerances from the parameters `[rtol, atol_position,
+/// atol_velocity, max_internal_steps]`, each checked.
+pub fn tolerances_from(s: &Store, [rtol, atol_position, atol_velocity, max_internal_steps]: [Vr; 4]) -> Result<Tolerances, UnitError> {
     let pos = |vr, name: &str| {
         let x = s.real(vr);
         if x > 0.0 && x.is_finite() {
@@ -438,11 +448,11 @@ fn tolerances(s: &Store) -> Result<Tolerances, UnitError> {
             Err(UnitError::parameter(name, x, "must be positive"))
         }
     };
-    let max_steps = s.integer(MAX_INTERNAL_STEPS);
+    let max_steps = s.integer(max_internal_steps);
     if max_steps < 1 {
         return Err(UnitError::parameter("max_internal_steps", max_steps, "must be at least 1"));
     }
-    Ok(Tolerances { rtol: pos(RTOL, "rtol")?, atol_q: pos(ATOL_POSITION, "atol_position")?, atol_v: pos(ATOL_VELOCITY, "atol_velocity")?, max_steps: max_steps as u32 })
+    Ok(Tolerances { rtol: pos(rtol, "rtol")?, atol_q: pos(atol_position, "atol_position")?, atol_v: pos(atol_velocity, "atol_velocity")?, max_steps: max_steps as u32 })
 }
 
 /// The current input values as [`Loads`].

@@ -30,7 +30,6 @@
 use crank_train::physics::inline::{self as phys, Inline, InlineLoads, InlinePartials, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS};
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::Params;
-use crank_train::physics::table::{parse_table, LoadTorque};
 use fmu_export::{boolean, declare_variables, integer, real, string, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, VarSpec, Vr};
 use serde::{Deserialize, Serialize};
 
@@ -254,15 +253,7 @@ pub fn parse_firing_order(text: &str) -> Result<Vec<usize>, UnitError> {
 
 /// The engine from the store (validated by [`Inline::validate`] at instantiation).
 pub fn engine_from_store(s: &Store, ctx: &Ctx) -> Result<Inline, UnitError> {
-    let file = s.string(LOAD_TABLE_FILE).trim().to_string();
-    let load = if file.is_empty() {
-        LoadTorque::Constant(s.real(LOAD_TORQUE))
-    } else {
-        let path = ctx.resolve_path(&file);
-        let shown = std::path::absolute(&path).unwrap_or(path.clone()).display().to_string();
-        let text = std::fs::read_to_string(&path).map_err(|e| UnitError::File { file: shown.clone(), line: 0, reason: format!("cannot read the load table: {e}") })?;
-        LoadTorque::Table(parse_table(&text).map_err(|(line, reason)| UnitError::File { file: shown, line, reason })?)
-    };
+    let load = crank_train::load_from_store(s, ctx, LOAD_TABLE_FILE, LOAD_TORQUE)?;
     let cylinders = s.integer(CYLINDERS);
     if !(1..=MAX_CYLINDERS as i32).contains(&cylinders) {
         return Err(UnitError::parameter("cylinders", cylinders, &format!("must be 1 to {MAX_CYLINDERS}")));
@@ -303,19 +294,7 @@ pub fn engine_from_store(s: &Store, ctx: &Ctx) -> Result<Inline, UnitError> {
 }
 
 fn tolerances(s: &Store) -> Result<Tolerances, UnitError> {
-    let pos = |vr, name: &str| {
-        let x = s.real(vr);
-        if x > 0.0 && x.is_finite() {
-            Ok(x)
-        } else {
-            Err(UnitError::parameter(name, x, "must be positive"))
-        }
-    };
-    let max_steps = s.integer(MAX_INTERNAL_STEPS);
-    if max_steps < 1 {
-        return Err(UnitError::parameter("max_internal_steps", max_steps, "must be at least 1"));
-    }
-    Ok(Tolerances { rtol: pos(RTOL, "rtol")?, atol_q: pos(ATOL_POSITION, "atol_position")?, atol_v: pos(ATOL_VELOCITY, "atol_velocity")?, max_steps: max_steps as u32 })
+    crank_train::tolerances_from(s, [RTOL, ATOL_POSITION, ATOL_VELOCITY, MAX_INTERNAL_STEPS])
 }
 
 fn partials(s: &Store) -> InlinePartials {
