@@ -16,7 +16,7 @@
 
 use crate::fmi::md::VarType;
 use crate::fmi::md::Causality;
-use crate::scenario::{Scenario, ScenarioError};
+use crate::scenario::{FmuKind, Scenario, ScenarioError, UnitDecl};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -31,7 +31,8 @@ const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValue
 pub const ANNOTATION_TYPE: &str = "org.cosim.scenario";
 const NS_COSIM: &str = "urn:cosim:ssp:scenario:1";
 /// Our annotation on a component: the `[[unit]]` options SSP has no element
-/// for (`stop_time_defined = false`), as attributes of `cosim:Unit`.
+/// for (`stop_time_defined`, `isolate`, `timeout_s`, `kind`, `solver`, `rtol`,
+/// `atol`), as attributes of `cosim:Unit`.
 pub const UNIT_ANNOTATION_TYPE: &str = "org.cosim.unit";
 const NS_COSIM_UNIT: &str = "urn:cosim:ssp:unit:1";
 /// The only component type we run.
@@ -52,8 +53,9 @@ fn xml_escape(s: &str) -> String {
 /// `resources/` folder of the unit's FMU (a copy of the FMU with it added), so
 /// a unit that resolves relative files against its resources (ours do, see
 /// fmu-export's `Ctx::resolve_path`) finds it wherever the archive is run.
-/// `stop_time_defined = false` goes into a component annotation
-/// ([`UNIT_ANNOTATION_TYPE`]).
+/// The `[[unit]]` options SSP has no element for (`stop_time_defined`,
+/// `isolate`, `timeout_s`, `kind`, `solver`, `rtol`, `atol`) go into a
+/// component annotation ([`UNIT_ANNOTATION_TYPE`]), so nothing is lost.
 pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
     let src = std::fs::read_to_string(&scenario.file).map_err(|e| format!("{}: {e}", scenario.file.display()))?;
     let table: toml::Table = toml::from_str(&src).map_err(|e| format!("{}: {e}", scenario.file.display()))?;
@@ -92,12 +94,6 @@ pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
     let _ = writeln!(ssd, "    <ssd:Elements>");
     let mut ssv_files: Vec<(String, String)> = Vec::new();
     for u in &scenario.units {
-        if u.kind.is_some() || u.solver.is_some() || u.rtol.is_some() || u.atol.is_some() {
-            return Err(format!(
-                "unit `{}`: kind, solver, rtol and atol have no SSP 1.0 element, so the archive would lose them; remove them to export (a model-exchange-only FMU runs as model exchange without them)",
-                u.name
-            ));
-        }
         let (_, md) = crate::fmi::import::read_model_description(&u.fmu).map_err(|e| e.to_string())?;
         // The data files this unit's String parameters name, with their names in the FMU's resources/.
         let mut data: Vec<(String, PathBuf)> = Vec::new();
@@ -164,11 +160,12 @@ pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
             let _ = writeln!(ssd, r#"        <ssd:ParameterBindings><ssd:ParameterBinding source="{}"/></ssd:ParameterBindings>"#, xml_escape(&entry));
             ssv_files.push((entry, ssv));
         }
-        if !u.stop_time_defined {
+        let options = unit_option_attributes(u);
+        if !options.is_empty() {
             // Our unit options, in our own namespace (SSP 1.0 has no element for them).
             let _ = writeln!(
                 ssd,
-                r#"        <ssd:Annotations><ssc:Annotation type="{UNIT_ANNOTATION_TYPE}"><cosim:Unit xmlns:cosim="{NS_COSIM_UNIT}" stop_time_defined="false"/></ssc:Annotation></ssd:Annotations>"#
+                r#"        <ssd:Annotations><ssc:Annotation type="{UNIT_ANNOTATION_TYPE}"><cosim:Unit xmlns:cosim="{NS_COSIM_UNIT}"{options}/></ssc:Annotation></ssd:Annotations>"#
             );
         }
         let _ = writeln!(ssd, "      </ssd:Component>");
@@ -474,15 +471,52 @@ fn unit_options(component: roxmltree::Node) -> Result<String, String> {
         .filter(|n| n.has_tag_name((NS_COSIM_UNIT, "Unit")));
     for unit in ours {
         for a in unit.attributes() {
-            match (a.name(), a.value()) {
-                ("stop_time_defined", v @ ("true" | "false")) => {
-                    let _ = writeln!(options, "stop_time_defined = {v}");
+            let (key, value) = (a.name(), a.value());
+            let line = match key {
+                "stop_time_defined" | "isolate" if matches!(value, "true" | "false") => format!("{key} = {value}"),
+                "timeout_s" | "rtol" | "atol" if value.parse::<f64>().is_ok_and(f64::is_finite) => format!("{key} = {:?}", value.parse::<f64>().unwrap_or_default()),
+                "kind" | "solver" => format!("{key} = {}", toml::Value::String(value.to_string())),
+                _ => {
+                    return Err(format!(
+                        "annotation {UNIT_ANNOTATION_TYPE}: option {key} = \"{value}\" is not one of: stop_time_defined, isolate = \"true\" | \"false\"; timeout_s, rtol, atol = a number; kind, solver = a name"
+                    ))
                 }
-                (k, v) => return Err(format!("annotation {UNIT_ANNOTATION_TYPE}: unknown option {k} = \"{v}\" (known: stop_time_defined = \"true\" | \"false\")")),
-            }
+            };
+            let _ = writeln!(options, "{line}");
         }
     }
     Ok(options)
+}
+
+/// The attributes of our unit annotation ([`UNIT_ANNOTATION_TYPE`]) for the
+/// `[[unit]]` options of `u` that differ from their defaults, each as
+/// ` key="value"` (empty when all are defaults). [`unit_options`] reads them
+/// back into the same `[[unit]]` keys, and the scenario parser checks them
+/// as it checks a TOML file.
+fn unit_option_attributes(u: &UnitDecl) -> String {
+    let mut attributes = String::new();
+    if !u.stop_time_defined {
+        attributes.push_str(r#" stop_time_defined="false""#);
+    }
+    match u.timeout_s {
+        Some(t) => attributes.push_str(&format!(r#" timeout_s="{t:?}""#)),
+        None if u.isolate => attributes.push_str(r#" isolate="true""#),
+        None => {}
+    }
+    match u.kind {
+        Some(FmuKind::ModelExchange) => attributes.push_str(r#" kind="model-exchange""#),
+        Some(FmuKind::CoSimulation) => attributes.push_str(r#" kind="co-simulation""#),
+        None => {}
+    }
+    if let Some(solver) = u.solver {
+        attributes.push_str(&format!(r#" solver="{}""#, solver.name()));
+    }
+    for (key, value) in [("rtol", u.rtol), ("atol", u.atol)] {
+        if let Some(x) = value {
+            attributes.push_str(&format!(r#" {key}="{x:?}""#));
+        }
+    }
+    attributes
 }
 
 /// A message about `scenario`, which [`load`] generated from the SSP system

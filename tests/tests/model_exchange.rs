@@ -351,13 +351,6 @@ fn bad_me_settings_are_exit_2_with_file_and_line() {
         assert_eq!(code, 2, "{extra}: {log}");
         assert!(log.contains(says) && log.contains("bad.toml:"), "{extra}: {log}");
     }
-    // An SSP archive has no element for the ME keys: export refuses rather than drop them.
-    let s = dir.path().join("me.toml");
-    std::fs::write(&s, header(1.0, 0.1) + &unit("u", &dq, "kind = \"model-exchange\"")).unwrap();
-    let r = Command::new(cosim_bin()).arg("export-ssp").arg(&s).arg("--out").arg(dir.path().join("me.ssp")).output().unwrap();
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert_eq!(r.status.code(), Some(2), "{err}");
-    assert!(err.contains("kind, solver, rtol and atol have no SSP 1.0 element"), "{err}");
 }
 
 /// The failing model-exchange FMU of `tests/data/bad_me`.

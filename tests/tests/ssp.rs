@@ -373,3 +373,52 @@ fn toml_and_ssp_defaults_agree() {
     // The bare SSD has no [output] either, so it records every output; the shared columns agree.
     assert!(results[0] == results[1] && results[1] == results[2], "the runs differ");
 }
+
+/// The `[[unit]]` options SSP 1.0 has no element for travel in our component
+/// annotation (`org.cosim.unit`) and come back on import: a model-exchange
+/// Reference Dahlquist with its solver and tolerances, an isolated unit with
+/// a timeout. The archive's run equals the scenario's bit for bit, and
+/// `summary.json` shows the same isolation and solver; x = exp(-t) (the
+/// Dahlquist closed form) at the tolerance asked, so the solver settings did
+/// arrive (the default solver at its default tolerance is 3e-7 off; rk45 at
+/// rtol 1e-10 measured 1.3e-11).
+#[test]
+fn unit_options_survive_the_archive() {
+    let Some(dq) = std::env::var_os("COSIM_REFERENCE_FMUS").map(|d| PathBuf::from(d).join("Dahlquist.fmu")) else {
+        panic!("COSIM_REFERENCE_FMUS is not set: this test needs the FMI 2.0 Reference FMUs (.ci/run builds them)");
+    };
+    assert!(dq.is_file(), "{} is missing", dq.display());
+    let d = tempfile::tempdir().unwrap();
+    let text = format!(
+        "[simulation]\nstop_time = 1.0\n\n[algorithm]\nstep = 0.1\n\n[[unit]]\nname = \"me\"\nfmu = \"{dq}\"\nkind = \"model-exchange\"\nsolver = \"rk45\"\nrtol = 1e-10\natol = 1e-12\n\n[[unit]]\nname = \"cs\"\nfmu = \"{dq}\"\ntimeout_s = 30.0\n\n[output]\nrecord = [\"me.x\", \"cs.x\"]\n",
+        dq = dq.display()
+    );
+    let scenario = d.path().join("options.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let ssp = d.path().join("options.ssp");
+    export(&scenario, &ssp);
+    let mut z = zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap();
+    let mut ssd = String::new();
+    std::io::Read::read_to_string(&mut z.by_name("SystemStructure.ssd").unwrap(), &mut ssd).unwrap();
+    assert!(ssd.contains(r#"kind="model-exchange" solver="rk45" rtol="1e-10" atol="1e-12""#), "{ssd}");
+    assert!(ssd.contains(r#"timeout_s="30.0""#), "{ssd}");
+    let (a, b) = (d.path().join("from_toml"), d.path().join("from_ssp"));
+    ok(&["run", scenario.to_str().unwrap(), "--out", a.to_str().unwrap()]);
+    ok(&["run", ssp.to_str().unwrap(), "--out", b.to_str().unwrap()]);
+    let (ta, tb) = (Table::read(&a.join("results.csv")), Table::read(&b.join("results.csv")));
+    assert_eq!(ta.col("me.x"), tb.col("me.x"));
+    assert_eq!(ta.col("cs.x"), tb.col("cs.x"));
+    for (t, x) in tb.col("time").iter().zip(tb.col("me.x")) {
+        // rk45 at rtol 1e-10: measured 1.3e-11 at most; the default bdf at rtol 1e-6 is far above the bound.
+        assert!((x - (-t).exp()).abs() < 4e-11, "me.x({t}) = {x}, exp(-t) = {}", (-t).exp());
+    }
+    let summary = |dir: &Path| -> serde_json::Value { serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap() };
+    let (sa, sb) = (summary(&a), summary(&b));
+    for unit in ["me", "cs"] {
+        for key in ["isolated", "model_exchange"] {
+            assert_eq!(sa["instances"][unit][key], sb["instances"][unit][key], "{unit}.{key}: {sa} / {sb}");
+        }
+    }
+    assert_eq!(sb["instances"]["cs"]["isolated"], serde_json::Value::Bool(true), "{sb}");
+    assert_eq!(sb["instances"]["me"]["model_exchange"]["solver"], "rk45", "{sb}");
+}
