@@ -873,3 +873,116 @@ mod tests {
     }
 
 }
+
+/// Cases the first tests left open (found by mutation testing,
+/// `scripts/mutants controller`): the order of the start steps, the step of
+/// a fixed grid that does not start at zero, the landing of a retry.
+/// Expected values are the module's laws worked by hand.
+#[cfg(test)]
+mod law_tests {
+    use super::*;
+    use crate::scenario::Norm;
+
+    fn control(on_jump: OnJump) -> ErrorControl {
+        ErrorControl {
+            rtol: 1e-3,
+            atol: 1e-6,
+            atol_for: Vec::new(),
+            norm: Norm::Rms,
+            safety: 0.9,
+            max_growth: 2.0,
+            max_shrink: 0.2,
+            max_rejections: 30,
+            accept_at_min_step: true,
+            on_jump,
+            jump_resolution: 1e-3,
+        }
+    }
+
+    /// Quadratic extrapolation (`k_full = 3`), first step 0.01 s.
+    fn quadratic(on_jump: OnJump) -> Controller {
+        let a = AlgorithmConfig { extrapolation: 2, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
+        Controller::new(StepMode::Controlled(control(on_jump)), &a, 0.0)
+    }
+
+    #[test]
+    fn a_start_step_is_judged_at_the_order_its_history_gives() {
+        // Rejection law h_new = h max(max_shrink, safety err^(-1/k)) with err = 4:
+        // order 0 (k = 1): 0.9 / 4 = 0.225; order 1 (k = 2): 0.9 / 2 = 0.45;
+        // order 2 and above (k = 3, the configured order caps it): 0.9 * 4^(-1/3).
+        for (q, fac) in [(0, 0.225), (1, 0.45), (2, 0.9 * 4f64.powf(-1.0 / 3.0)), (5, 0.9 * 4f64.powf(-1.0 / 3.0))] {
+            let mut c = quadratic(OnJump::MinStep);
+            c.use_order(q);
+            let p = c.propose(0.0, f64::INFINITY);
+            match c.judge(&p, Some(4.0), true) {
+                Verdict::Retry { next } => assert!((next - 0.01 * fac).abs() < 1e-15, "order {q}: retry {next}, expected {}", 0.01 * fac),
+                v => panic!("order {q}: {v:?}"),
+            }
+        }
+        // Acceptance law at order 0 (k = 1), err_prev = 1: 0.9 * 0.25^(-0.7) = 0.9 * 4^0.7
+        // (2.39), clamped to max_growth 2.
+        let mut c = quadratic(OnJump::MinStep);
+        c.use_order(0);
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(0.25), true);
+        assert_eq!(c.step(), 0.02);
+        // ... and at order 2 (k = 3): 0.9 * 4^(0.7/3) = 1.248, inside the clamp.
+        let mut c = quadratic(OnJump::MinStep);
+        c.use_order(2);
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(0.25), true);
+        let h = 0.01 * 0.9 * 4f64.powf(0.7 / 3.0);
+        assert!((c.step() - h).abs() < 1e-15, "{} vs {h}", c.step());
+    }
+
+    #[test]
+    fn a_flat_error_at_the_start_is_no_jump() {
+        // With on_jump = "restart", a defect that does not fall when the step is
+        // at least halved is a jump, except below the configured order (a signal
+        // starting at zero has the relative error 1 / rtol at order 0, flat in the
+        // step): there it is shrunk by the PI law, 0.9 * 80^(-1) = 0.01125 -> 0.2.
+        for (q, jump) in [(0, false), (2, true)] {
+            let mut c = quadratic(OnJump::Restart);
+            c.use_order(q);
+            let p = c.propose(0.0, f64::INFINITY);
+            assert_eq!(c.judge(&p, Some(100.0), true), Verdict::Retry { next: 0.2 * 0.01 });
+            let p = c.propose(0.0, f64::INFINITY);
+            // Same error at 0.002 <= 0.01 / 2: at full order a jump, bisected to 0.001.
+            let next = if jump { 0.001 } else { 0.2 * 0.002 };
+            assert_eq!(c.judge(&p, Some(80.0), true), Verdict::Retry { next }, "order {q}");
+        }
+    }
+
+    #[test]
+    fn a_fixed_step_off_a_zero_start_is_the_distance_to_the_next_grid_point() {
+        // Grid 2 + n 0.25 (exact binary fractions): from t = 2 the step is 0.25
+        // to 2.25, from 2.5 0.25 to 2.75; `h` is what the unit is asked to step,
+        // so it must be `end - t`, not only `end` on the grid.
+        let mut f = Controller::new(StepMode::Fixed(0.25), &AlgorithmConfig::default(), 2.0);
+        for (t, h, end) in [(2.0, 0.25, 2.25), (2.5, 0.25, 2.75)] {
+            let p = f.propose(t, f64::INFINITY);
+            assert_eq!((p.h, p.end), (h, end), "from t = {t}");
+        }
+    }
+
+    #[test]
+    fn a_retry_that_reaches_a_forced_point_within_rounding_lands_on_it() {
+        // A rejection of 0.01 with err 4 asks for 0.45 * 0.01 = 0.0045000000000000005
+        // (or within an ulp of it); an output point at 0.0045 lies within 1e-12 of that retry, so
+        // it lands there (no sliver of an ulp, no split into two 0.00225 steps)...
+        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
+        let mut c = Controller::new(StepMode::Controlled(control(OnJump::MinStep)), &a, 0.0);
+        let p = c.propose(0.0, f64::INFINITY);
+        let Verdict::Retry { next } = c.judge(&p, Some(4.0), true) else { panic!() };
+        assert!((next - 0.0045).abs() < 1e-15, "{next}");
+        let p = c.propose(0.0, 0.0045);
+        assert_eq!((p.h, p.end, p.lands), (0.0045, 0.0045, true));
+        // ... but is never stretched onto one 0.5 % beyond it (a fresh step would be):
+        // the two equal steps to 0.004522 instead.
+        let mut c = Controller::new(StepMode::Controlled(control(OnJump::MinStep)), &a, 0.0);
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(4.0), true);
+        let p = c.propose(0.0, 0.004522);
+        assert_eq!((p.h, p.lands, p.shortened), (0.5 * 0.004522, false, true));
+    }
+}
