@@ -985,4 +985,70 @@ mod law_tests {
         let p = c.propose(0.0, 0.004522);
         assert_eq!((p.h, p.lands, p.shortened), (0.5 * 0.004522, false, true));
     }
+
+    #[test]
+    fn an_error_of_exactly_one_passes() {
+        // The error test is err <= 1 (Hairer, Norsett, Wanner I, sec. II.4): err = 1
+        // is accepted, neither rejected nor, at min_step, counted as forced.
+        for step in [0.01, 1e-6] {
+            let a = AlgorithmConfig { extrapolation: 1, step, min_step: 1e-6, ..AlgorithmConfig::default() };
+            let mut c = Controller::new(StepMode::Controlled(control(OnJump::MinStep)), &a, 0.0);
+            let p = c.propose(0.0, f64::INFINITY);
+            assert_eq!(c.judge(&p, Some(1.0), true), Verdict::Accept { forced: false, jump: false }, "step {step}");
+        }
+    }
+
+    #[test]
+    fn a_located_jump_resumes_from_the_step_before_its_rejections() {
+        // An accepted step with err 0.25 grows the step to h1 = 0.01 * 0.9 * 2^0.7;
+        // a jump then located by bisection (as in the jump test above) is accepted
+        // and the controller goes on with h1, its step before the rejections.
+        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
+        let mut ec = control(OnJump::Restart);
+        ec.jump_resolution = 1e-3;
+        let mut c = Controller::new(StepMode::Controlled(ec), &a, 0.0);
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(0.25), true);
+        let h1 = c.step();
+        assert!((h1 - 0.01 * 0.9 * 2f64.powf(0.7)).abs() < 1e-15);
+        let t = p.end;
+        // err 100: PI shrink to 0.2 h1; err 80 there: a jump, bisected until the
+        // failing step is at most 1e-3 long, then accepted.
+        let mut verdicts = Vec::new();
+        let mut at = t;
+        for _ in 0..10 {
+            let p = c.propose(at, f64::INFINITY);
+            let e = if verdicts.is_empty() { 100.0 } else { 80.0 };
+            let v = c.judge(&p, Some(e), true);
+            verdicts.push(v);
+            if let Verdict::Accept { jump, .. } = v {
+                assert!(jump, "{verdicts:?}");
+                at = p.end;
+                break;
+            }
+        }
+        assert!(at > t, "{verdicts:?}");
+        assert_eq!(c.step(), h1, "{verdicts:?}");
+    }
+
+    #[test]
+    fn prescribed_steps_replay_their_jumps_and_land_only_within_rounding() {
+        // The replay of a run whose second accepted step carried a jump marks that
+        // step, and only it, as a jump (its extrapolation restart is replayed).
+        let mut c = Controller::new(StepMode::Prescribed { steps: vec![0.001; 3], jumps: vec![1] }, &AlgorithmConfig::default(), 0.0);
+        let mut t = 0.0;
+        let mut jumps = Vec::new();
+        for _ in 0..3 {
+            let p = c.propose(t, f64::INFINITY);
+            let Verdict::Accept { jump, .. } = c.judge(&p, None, true) else { panic!() };
+            jumps.push(jump);
+            t = p.end;
+        }
+        assert_eq!(jumps, [false, true, false]);
+        // A prescribed step lands on a forced point within 1e-9 of its length
+        // (rounding of the sums it came from), not 1e-8 s away from it.
+        let mut c = Controller::new(StepMode::Prescribed { steps: vec![0.001], jumps: vec![] }, &AlgorithmConfig::default(), 0.0);
+        assert!(c.propose(0.0, 0.001 * (1.0 + 1e-10)).lands);
+        assert!(!c.propose(0.0, 0.001 + 1e-8).lands);
+    }
 }
