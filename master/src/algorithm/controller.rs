@@ -1051,4 +1051,38 @@ mod law_tests {
         assert!(c.propose(0.0, 0.001 * (1.0 + 1e-10)).lands);
         assert!(!c.propose(0.0, 0.001 + 1e-8).lands);
     }
+
+    #[test]
+    fn an_error_that_halves_with_the_step_is_no_jump_for_on_jump_min_step() {
+        // err 100 at 0.01, then 40 at 0.002 (<= half the step): the error more than
+        // halved, so it is no jump (the rule: a retry with at most half the step that
+        // does not halve the error); PI shrink max(0.2, 0.9 * 40^(-1/2) = 0.142) = 0.2.
+        // (err 80 there is a jump: straight to min_step, the test further up.)
+        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
+        let mut c = Controller::new(StepMode::Controlled(control(OnJump::MinStep)), &a, 0.0);
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(100.0), true), Verdict::Retry { next: 0.2 * 0.01 });
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(40.0), true), Verdict::Retry { next: 0.2 * (0.2 * 0.01) });
+    }
+
+    #[test]
+    fn a_passing_step_while_a_jump_is_located_bisects_what_is_left() {
+        // on_jump = "restart", resolution 2.5e-4: err 100 at 0.01 -> 0.002; err 80
+        // there: a jump in (0, 0.002], bisected to 0.001. [0, 0.001] passes, so the
+        // jump lies in (0.001, 0.002]: the next step is half of that rest, 0.0005
+        // (not the PI law's step, which after a rejection stays at 0.001).
+        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
+        let mut ec = control(OnJump::Restart);
+        ec.jump_resolution = 2.5e-4;
+        let mut c = Controller::new(StepMode::Controlled(ec), &a, 0.0);
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(100.0), true), Verdict::Retry { next: 0.002 });
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(80.0), true), Verdict::Retry { next: 0.001 });
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(0.1), true), Verdict::Accept { forced: false, jump: false });
+        let p = c.propose(0.001, f64::INFINITY);
+        assert!((p.h - 0.0005).abs() < 1e-15, "{}", p.h);
+    }
 }
