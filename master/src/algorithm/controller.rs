@@ -1085,4 +1085,83 @@ mod law_tests {
         let p = c.propose(0.001, f64::INFINITY);
         assert!((p.h - 0.0005).abs() < 1e-15, "{}", p.h);
     }
+
+    /// on_jump = "restart" (resolution 1e-3) from t = 0 with step 0.01: the
+    /// verdicts on a sequence of rejected attempts at `t`, each with its error.
+    fn restart_verdicts(c: &mut Controller, t: f64, errors: &[f64]) -> Vec<(f64, Verdict)> {
+        errors
+            .iter()
+            .map(|&e| {
+                let p = c.propose(t, f64::INFINITY);
+                (p.h, c.judge(&p, Some(e), true))
+            })
+            .collect()
+    }
+
+    fn restart_controller() -> Controller {
+        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
+        Controller::new(StepMode::Controlled(control(OnJump::Restart)), &a, 0.0)
+    }
+
+    /// The retry is a bisection (half the attempt): the defect was taken for a jump.
+    fn bisected(h: f64, v: Verdict) -> bool {
+        matches!(v, Verdict::Retry { next } if (next - 0.5 * h).abs() < 1e-15)
+    }
+
+    #[test]
+    fn the_jump_reference_is_renewed_when_the_error_falls_as_h_to_the_k() {
+        // err 100 at 0.01 (reference), 4 at 0.002: the error fell 25x for a 5x
+        // shorter step, as an error of order h^2 does: no jump, and the reference
+        // becomes this rejection. Then 3 at 0.0009 (0.45 of 0.002): at most half
+        // the step, error not halved against 4: a jump, and 0.0009 <= 1e-3 is
+        // the resolution: accepted as the step carrying it. (Against the first
+        // reference, 100, the error 3 did halve: no jump.)
+        let mut c = restart_controller();
+        let v = restart_verdicts(&mut c, 0.0, &[100.0, 4.0, 3.0]);
+        assert_eq!(v[1].1, Verdict::Retry { next: 0.45 * 0.002 }, "{v:?}");
+        assert_eq!(v[2].1, Verdict::Accept { forced: false, jump: true }, "{v:?}");
+    }
+
+    #[test]
+    fn the_jump_reference_is_kept_while_the_step_shrinks_less_than_half() {
+        // err 1.5 at 0.01, then steps of 0.735, 0.76, 0.82 of the one before
+        // (PI law) with errors 1.4, 1.2, 1.1: no retry is half of 0.01 until
+        // 0.0046, where 1.1 >= 1.5 / 2: a jump against the first rejection, and
+        // 0.0046 > 1e-3: bisected. Before that, ordinary PI shrinks.
+        let mut c = restart_controller();
+        let v = restart_verdicts(&mut c, 0.0, &[1.5, 1.4, 1.2, 1.1]);
+        for (h, verdict) in &v[..3] {
+            assert!(*h > 0.005 && !bisected(*h, *verdict), "{v:?}");
+        }
+        assert!(v[3].0 <= 0.005 && bisected(v[3].0, v[3].1), "{v:?}");
+        // err 3 at 0.01, then 1.4 at 0.0052 (the step shrank less than half, the
+        // error more than half): the reference stays 3; then 1.5 at 0.0040 (<= half
+        // of 0.01, 1.5 >= 3 / 2): a jump, bisected.
+        let mut c = restart_controller();
+        let v = restart_verdicts(&mut c, 0.0, &[3.0, 1.4, 1.5]);
+        assert!(v[1].0 > 0.005 && !bisected(v[1].0, v[1].1), "{v:?}");
+        assert!(v[2].0 <= 0.005 && bisected(v[2].0, v[2].1), "{v:?}");
+    }
+
+    #[test]
+    fn a_rejection_beyond_the_suspected_interval_starts_a_new_reference() {
+        // err 100 on (0, 0.01] makes it the suspect; then (0, 0.002], (0.002, 0.004],
+        // (0.004, 0.008] pass (errors 1e-8, the step doubling after the first).
+        // The next attempt (0.008, 0.016] reaches beyond 0.01: it is its own
+        // reference (err 10), not judged against (0, 0.01]; its retry of 0.0023
+        // with err 6 (>= 10 / 2, at most half of 0.008) is a jump: bisected.
+        let mut c = restart_controller();
+        let mut t = 0.0;
+        let p = c.propose(t, f64::INFINITY);
+        c.judge(&p, Some(100.0), true);
+        for _ in 0..3 {
+            let p = c.propose(t, f64::INFINITY);
+            assert_eq!(c.judge(&p, Some(1e-8), true), Verdict::Accept { forced: false, jump: false });
+            t = p.end;
+        }
+        assert!((t - 0.008).abs() < 1e-15, "{t}");
+        let v = restart_verdicts(&mut c, t, &[10.0, 6.0]);
+        assert!(t + v[0].0 > 0.01 && !bisected(v[0].0, v[0].1), "{v:?}");
+        assert!(bisected(v[1].0, v[1].1), "{v:?}");
+    }
 }
