@@ -1164,4 +1164,41 @@ mod law_tests {
         assert!(t + v[0].0 > 0.01 && !bisected(v[0].0, v[0].1), "{v:?}");
         assert!(bisected(v[1].0, v[1].1), "{v:?}");
     }
+
+    #[test]
+    fn a_suspected_jump_outlives_passing_steps_inside_its_interval() {
+        // err 100 on (0, 0.01] makes it the suspect; (0, 0.002] passes, and
+        // (0.002, 0.004], still inside it, fails with 80 (at most half of 0.01, not
+        // half of 100): the jump, bisected, although a step passed in between.
+        let mut c = restart_controller();
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(100.0), true);
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(1e-8), true), Verdict::Accept { forced: false, jump: false });
+        let v = restart_verdicts(&mut c, p.end, &[80.0]);
+        assert!(bisected(v[0].0, v[0].1), "{v:?}");
+    }
+
+    #[test]
+    fn after_a_discard_and_a_jump_the_step_before_both_is_resumed() {
+        // Grown to h1 = 0.01 * 0.9 * 2^0.7; a unit discards h1 (retry h1 / 2);
+        // then err 100 and 80: a jump, located and accepted. The run of
+        // rejections began with the discard: the controller resumes with h1.
+        let mut c = restart_controller();
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(0.25), true);
+        let h1 = c.step();
+        assert_eq!(c.discarded(h1), Ok(0.5 * h1));
+        let mut t = p.end;
+        for e in [100.0, 80.0, 80.0, 80.0, 80.0] {
+            let p = c.propose(t, f64::INFINITY);
+            if let Verdict::Accept { jump, .. } = c.judge(&p, Some(e), true) {
+                assert!(jump);
+                t = p.end;
+                break;
+            }
+        }
+        assert!(t > p.end, "the jump was never accepted");
+        assert_eq!(c.step(), h1);
+    }
 }
