@@ -118,3 +118,35 @@ mod tests {
         assert_eq!(h.poly(0, 0, 2), (2.0, 0.0));
     }
 }
+
+/// The newest point and the history's shift at a jump (cases the first tests
+/// left open, found by mutation testing).
+#[cfg(test)]
+mod jump_tests {
+    use super::*;
+
+    #[test]
+    fn the_newest_point_is_the_last_pushed() {
+        let mut h = History::new(&[vec![0.0, 0.0], vec![0.0]]);
+        h.push(0.0, &[vec![1.0, 2.0], vec![3.0]]);
+        h.push(0.1, &[vec![4.0, 5.0], vec![6.0]]);
+        assert_eq!(h.newest(), &[vec![4.0, 5.0], vec![6.0]]);
+    }
+
+    #[test]
+    fn a_shift_at_a_jump_keeps_the_slope_of_the_signal() {
+        // y = 1 + 2 t at t = 0, 0.25, 0.5, then a jump of +5 in the last step:
+        // y(0.75) = 1 + 1.5 + 5 = 7.5. Moving the older points by the jump, the
+        // quadratic through the last three is 6 + 2 t again: slope 2, curvature 0
+        // (unshifted, the chord to 7.5 would have the slope (7.5 - 2) / 0.25 = 22).
+        let y = |t: f64| 1.0 + 2.0 * t;
+        let mut h = History::new(&[vec![0.0]]);
+        for t in [0.0, 0.25, 0.5] {
+            h.push(t, &[vec![y(t)]]);
+        }
+        h.push(0.75, &[vec![y(0.75) + 5.0]]);
+        h.shift_older(0, 0, 5.0);
+        assert_eq!(h.poly(0, 0, 2), (2.0, 0.0));
+        assert_eq!(h.poly(0, 0, 1), (2.0, 0.0));
+    }
+}
