@@ -119,7 +119,7 @@ mod tests {
     }
 }
 
-/// The newest point and the history's shift at a jump (cases the first tests
+/// The newest point, the history's shift at a jump and points at one time (cases the first tests
 /// left open, found by mutation testing).
 #[cfg(test)]
 mod jump_tests {
@@ -148,5 +148,21 @@ mod jump_tests {
         h.shift_older(0, 0, 5.0);
         assert_eq!(h.poly(0, 0, 2), (2.0, 0.0));
         assert_eq!(h.poly(0, 0, 1), (2.0, 0.0));
+    }
+
+    #[test]
+    fn points_at_one_time_define_no_slope() {
+        // A step below the time's resolution leaves two points at one time: no
+        // finite divided difference, so the order drops (0 for the newest pair,
+        // 1 for the older pair) instead of an infinite or NaN coefficient.
+        let mut h = History::new(&[vec![0.0]]);
+        h.push(1.0, &[vec![1.0]]);
+        h.push(1.0, &[vec![2.0]]);
+        assert_eq!(h.poly(0, 0, 2), (0.0, 0.0));
+        let mut h = History::new(&[vec![0.0]]);
+        h.push(1.0, &[vec![1.0]]);
+        h.push(1.0, &[vec![2.0]]);
+        h.push(1.5, &[vec![3.0]]);
+        assert_eq!(h.poly(0, 0, 2), (2.0, 0.0));
     }
 }
