@@ -165,4 +165,16 @@ mod jump_tests {
         h.push(1.5, &[vec![3.0]]);
         assert_eq!(h.poly(0, 0, 2), (2.0, 0.0));
     }
+
+    #[test]
+    fn a_quadratic_off_a_zero_time_is_reproduced() {
+        // y = 1 + 2 t + 3 t^2 at t = 0.25, 0.5, 1 (binary fractions, no point at
+        // t = 0): Taylor at t0 = 1 is c1 = y'(1) = 8, c2 = y''/2 = 3, exactly.
+        let y = |t: f64| 1.0 + 2.0 * t + 3.0 * t * t;
+        let mut h = History::new(&[vec![0.0]]);
+        for t in [0.25, 0.5, 1.0] {
+            h.push(t, &[vec![y(t)]]);
+        }
+        assert_eq!(h.poly(0, 0, 2), (8.0, 3.0));
+    }
 }
