@@ -495,7 +495,7 @@ mod tests {
     use crate::scenario::Norm;
 
     /// Error control with the scenario defaults (safety 0.9, growth 2, shrink 0.2).
-    fn control(accept_at_min_step: bool) -> ErrorControl {
+    pub(super) fn control(accept_at_min_step: bool) -> ErrorControl {
         ErrorControl {
             rtol: 1e-3,
             atol: 1e-6,
@@ -881,28 +881,22 @@ mod tests {
 #[cfg(test)]
 mod law_tests {
     use super::*;
-    use crate::scenario::Norm;
 
+    /// The scenario defaults (as in the tests above) with this `on_jump`.
     fn control(on_jump: OnJump) -> ErrorControl {
-        ErrorControl {
-            rtol: 1e-3,
-            atol: 1e-6,
-            atol_for: Vec::new(),
-            norm: Norm::Rms,
-            safety: 0.9,
-            max_growth: 2.0,
-            max_shrink: 0.2,
-            max_rejections: 30,
-            accept_at_min_step: true,
-            on_jump,
-            jump_resolution: 1e-3,
-        }
+        ErrorControl { on_jump, ..super::tests::control(true) }
     }
 
     /// Quadratic extrapolation (`k_full = 3`), first step 0.01 s.
     fn quadratic(on_jump: OnJump) -> Controller {
         let a = AlgorithmConfig { extrapolation: 2, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
         Controller::new(StepMode::Controlled(control(on_jump)), &a, 0.0)
+    }
+
+    /// Linear extrapolation (`k = 2`), first step 0.01 s, min_step 1e-6 s.
+    fn linear(ec: ErrorControl) -> Controller {
+        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
+        Controller::new(StepMode::Controlled(ec), &a, 0.0)
     }
 
     #[test]
@@ -968,10 +962,10 @@ mod law_tests {
     #[test]
     fn a_retry_that_reaches_a_forced_point_within_rounding_lands_on_it() {
         // A rejection of 0.01 with err 4 asks for 0.45 * 0.01 = 0.0045000000000000005
-        // (or within an ulp of it); an output point at 0.0045 lies within 1e-12 of that retry, so
-        // it lands there (no sliver of an ulp, no split into two 0.00225 steps)...
-        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
-        let mut c = Controller::new(StepMode::Controlled(control(OnJump::MinStep)), &a, 0.0);
+        // (or within an ulp of it); an output point at 0.0045 lies within 1e-12 of
+        // that retry, so it lands there (no sliver of an ulp, no split into two
+        // 0.00225 steps)...
+        let mut c = linear(control(OnJump::MinStep));
         let p = c.propose(0.0, f64::INFINITY);
         let Verdict::Retry { next } = c.judge(&p, Some(4.0), true) else { panic!() };
         assert!((next - 0.0045).abs() < 1e-15, "{next}");
@@ -979,7 +973,7 @@ mod law_tests {
         assert_eq!((p.h, p.end, p.lands), (0.0045, 0.0045, true));
         // ... but is never stretched onto one 0.5 % beyond it (a fresh step would be):
         // the two equal steps to 0.004522 instead.
-        let mut c = Controller::new(StepMode::Controlled(control(OnJump::MinStep)), &a, 0.0);
+        let mut c = linear(control(OnJump::MinStep));
         let p = c.propose(0.0, f64::INFINITY);
         c.judge(&p, Some(4.0), true);
         let p = c.propose(0.0, 0.004522);
@@ -1003,10 +997,7 @@ mod law_tests {
         // An accepted step with err 0.25 grows the step to h1 = 0.01 * 0.9 * 2^0.7;
         // a jump then located by bisection (as in the jump test above) is accepted
         // and the controller goes on with h1, its step before the rejections.
-        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
-        let mut ec = control(OnJump::Restart);
-        ec.jump_resolution = 1e-3;
-        let mut c = Controller::new(StepMode::Controlled(ec), &a, 0.0);
+        let mut c = restart_controller();
         let p = c.propose(0.0, f64::INFINITY);
         c.judge(&p, Some(0.25), true);
         let h1 = c.step();
@@ -1058,8 +1049,7 @@ mod law_tests {
         // halved, so it is no jump (the rule: a retry with at most half the step that
         // does not halve the error); PI shrink max(0.2, 0.9 * 40^(-1/2) = 0.142) = 0.2.
         // (err 80 there is a jump: straight to min_step, the test further up.)
-        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
-        let mut c = Controller::new(StepMode::Controlled(control(OnJump::MinStep)), &a, 0.0);
+        let mut c = linear(control(OnJump::MinStep));
         let p = c.propose(0.0, f64::INFINITY);
         assert_eq!(c.judge(&p, Some(100.0), true), Verdict::Retry { next: 0.2 * 0.01 });
         let p = c.propose(0.0, f64::INFINITY);
@@ -1072,10 +1062,9 @@ mod law_tests {
         // there: a jump in (0, 0.002], bisected to 0.001. [0, 0.001] passes, so the
         // jump lies in (0.001, 0.002]: the next step is half of that rest, 0.0005
         // (not the PI law's step, which after a rejection stays at 0.001).
-        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
         let mut ec = control(OnJump::Restart);
         ec.jump_resolution = 2.5e-4;
-        let mut c = Controller::new(StepMode::Controlled(ec), &a, 0.0);
+        let mut c = linear(ec);
         let p = c.propose(0.0, f64::INFINITY);
         assert_eq!(c.judge(&p, Some(100.0), true), Verdict::Retry { next: 0.002 });
         let p = c.propose(0.0, f64::INFINITY);
@@ -1099,8 +1088,7 @@ mod law_tests {
     }
 
     fn restart_controller() -> Controller {
-        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
-        Controller::new(StepMode::Controlled(control(OnJump::Restart)), &a, 0.0)
+        linear(control(OnJump::Restart))
     }
 
     /// The retry is a bisection (half the attempt): the defect was taken for a jump.
@@ -1171,11 +1159,9 @@ mod law_tests {
         // (0.002, 0.004], still inside it, fails with 80 (at most half of 0.01, not
         // half of 100): the jump, bisected, although a step passed in between.
         let mut c = restart_controller();
-        let p = c.propose(0.0, f64::INFINITY);
-        c.judge(&p, Some(100.0), true);
-        let p = c.propose(0.0, f64::INFINITY);
-        assert_eq!(c.judge(&p, Some(1e-8), true), Verdict::Accept { forced: false, jump: false });
-        let v = restart_verdicts(&mut c, p.end, &[80.0]);
+        let v = restart_verdicts(&mut c, 0.0, &[100.0, 1e-8]);
+        assert_eq!(v[1], (0.002, Verdict::Accept { forced: false, jump: false }));
+        let v = restart_verdicts(&mut c, 0.002, &[80.0]);
         assert!(bisected(v[0].0, v[0].1), "{v:?}");
     }
 
@@ -1185,20 +1171,11 @@ mod law_tests {
         // then err 100 and 80: a jump, located and accepted. The run of
         // rejections began with the discard: the controller resumes with h1.
         let mut c = restart_controller();
-        let p = c.propose(0.0, f64::INFINITY);
-        c.judge(&p, Some(0.25), true);
+        let v = restart_verdicts(&mut c, 0.0, &[0.25]);
         let h1 = c.step();
         assert_eq!(c.discarded(h1), Ok(0.5 * h1));
-        let mut t = p.end;
-        for e in [100.0, 80.0, 80.0, 80.0, 80.0] {
-            let p = c.propose(t, f64::INFINITY);
-            if let Verdict::Accept { jump, .. } = c.judge(&p, Some(e), true) {
-                assert!(jump);
-                t = p.end;
-                break;
-            }
-        }
-        assert!(t > p.end, "the jump was never accepted");
+        let v = restart_verdicts(&mut c, v[0].0, &[100.0, 80.0, 80.0]);
+        assert_eq!(v[2].1, Verdict::Accept { forced: false, jump: true }, "{v:?}");
         assert_eq!(c.step(), h1);
     }
 }
