@@ -16,7 +16,7 @@ declare_variables! {
     fn variables;
     U = real("u").input().start(1.0);
     TAU = real("tau").parameter().start(0.5).unit("s");
-    GAIN = real("gain").tunable().start(1.0);
+    GAIN = real("gain").tunable().start(1.0).min(0.0).max(10.0);
     PANIC_AT = real("panic_at").parameter().start(1e9).unit("s");
     LAZY = real("lazy_outputs").parameter().start(0.0).describe("1: do_step returns CompletedOutputsPending");
     X = real("x").output().no_feedthrough();
@@ -554,4 +554,18 @@ fn fmi3_fmu_state_and_serialization_round_trip_exactly() {
         assert_eq!(f3::fmi3FreeFMUState(c, std::ptr::null_mut()), FMI2_OK);
     }
     f3::fmi3FreeInstance(c);
+}
+
+/// A Real set outside its declared `[min, max]` is refused and the bounds
+/// themselves are accepted (`gain` is declared in [0, 10]; the check had no
+/// test until mutation testing, `scripts/mutants abi`, found it).
+#[test]
+fn a_real_outside_its_declared_range_is_refused_and_its_bounds_are_accepted() {
+    let c = initialized("range");
+    for (v, status) in [(-0.5, FMI2_ERROR), (0.0, FMI2_OK), (10.0, FMI2_OK), (10.5, FMI2_ERROR), (3.0, FMI2_OK)] {
+        assert_eq!(set(c, GAIN.0, v), status, "gain = {v}");
+    }
+    assert!(logged("outside [0, 10]"), "the refusal names the range");
+    assert_eq!(get(c, GAIN.0), (FMI2_OK, 3.0));
+    fmi2_free_instance::<Lag>(c);
 }
