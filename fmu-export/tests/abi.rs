@@ -569,3 +569,16 @@ fn a_real_outside_its_declared_range_is_refused_and_its_bounds_are_accepted() {
     assert_eq!(get(c, GAIN.0), (FMI2_OK, 3.0));
     fmi2_free_instance::<Lag>(c);
 }
+
+/// An output that overflows to infinity in a step fails the step
+/// (`fmi2Error`), never reaches the master as a number (a mutation-testing
+/// survivor: the finiteness check replaced by `Ok(())` went unnoticed).
+#[test]
+fn a_step_whose_output_overflows_is_an_error() {
+    let c = initialized("overflow");
+    // y = gain (x + u) = 10 (x + 1e308) > f64::MAX (1.8e308): infinite.
+    assert_eq!(set(c, U.0, 1e308), FMI2_OK);
+    assert_eq!(set(c, GAIN.0, 10.0), FMI2_OK);
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.1, 1), FMI2_ERROR);
+    fmi2_free_instance::<Lag>(c);
+}
