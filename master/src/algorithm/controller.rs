@@ -495,7 +495,7 @@ mod tests {
     use crate::scenario::Norm;
 
     /// Error control with the scenario defaults (safety 0.9, growth 2, shrink 0.2).
-    fn control(accept_at_min_step: bool) -> ErrorControl {
+    pub(super) fn control(accept_at_min_step: bool) -> ErrorControl {
         ErrorControl {
             rtol: 1e-3,
             atol: 1e-6,
@@ -872,4 +872,310 @@ mod tests {
         assert_eq!(cases, 2 * 2 * 4 * 36);
     }
 
+}
+
+/// Cases the first tests left open (found by mutation testing,
+/// `scripts/mutants controller`): the order of the start steps, the step of
+/// a fixed grid that does not start at zero, the landing of a retry.
+/// Expected values are the module's laws worked by hand.
+#[cfg(test)]
+mod law_tests {
+    use super::*;
+
+    /// The scenario defaults (as in the tests above) with this `on_jump`.
+    fn control(on_jump: OnJump) -> ErrorControl {
+        ErrorControl { on_jump, ..super::tests::control(true) }
+    }
+
+    /// Quadratic extrapolation (`k_full = 3`), first step 0.01 s.
+    fn quadratic(on_jump: OnJump) -> Controller {
+        let a = AlgorithmConfig { extrapolation: 2, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
+        Controller::new(StepMode::Controlled(control(on_jump)), &a, 0.0)
+    }
+
+    /// Linear extrapolation (`k = 2`), first step 0.01 s, min_step 1e-6 s.
+    fn linear(ec: ErrorControl) -> Controller {
+        let a = AlgorithmConfig { extrapolation: 1, step: 0.01, min_step: 1e-6, ..AlgorithmConfig::default() };
+        Controller::new(StepMode::Controlled(ec), &a, 0.0)
+    }
+
+    #[test]
+    fn a_start_step_is_judged_at_the_order_its_history_gives() {
+        // Rejection law h_new = h max(max_shrink, safety err^(-1/k)) with err = 4:
+        // order 0 (k = 1): 0.9 / 4 = 0.225; order 1 (k = 2): 0.9 / 2 = 0.45;
+        // order 2 and above (k = 3, the configured order caps it): 0.9 * 4^(-1/3).
+        for (q, fac) in [(0, 0.225), (1, 0.45), (2, 0.9 * 4f64.powf(-1.0 / 3.0)), (5, 0.9 * 4f64.powf(-1.0 / 3.0))] {
+            let mut c = quadratic(OnJump::MinStep);
+            c.use_order(q);
+            let p = c.propose(0.0, f64::INFINITY);
+            match c.judge(&p, Some(4.0), true) {
+                Verdict::Retry { next } => assert!((next - 0.01 * fac).abs() < 1e-15, "order {q}: retry {next}, expected {}", 0.01 * fac),
+                v => panic!("order {q}: {v:?}"),
+            }
+        }
+        // Acceptance law at order 0 (k = 1), err_prev = 1: 0.9 * 0.25^(-0.7) = 0.9 * 4^0.7
+        // (2.39), clamped to max_growth 2.
+        let mut c = quadratic(OnJump::MinStep);
+        c.use_order(0);
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(0.25), true);
+        assert_eq!(c.step(), 0.02);
+        // ... and at order 2 (k = 3): 0.9 * 4^(0.7/3) = 1.248, inside the clamp.
+        let mut c = quadratic(OnJump::MinStep);
+        c.use_order(2);
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(0.25), true);
+        let h = 0.01 * 0.9 * 4f64.powf(0.7 / 3.0);
+        assert!((c.step() - h).abs() < 1e-15, "{} vs {h}", c.step());
+    }
+
+    #[test]
+    fn a_flat_error_at_the_start_is_no_jump() {
+        // With on_jump = "restart", a defect that does not fall when the step is
+        // at least halved is a jump, except below the configured order (a signal
+        // starting at zero has the relative error 1 / rtol at order 0, flat in the
+        // step): there it is shrunk by the PI law, 0.9 * 80^(-1) = 0.01125 -> 0.2.
+        for (q, jump) in [(0, false), (2, true)] {
+            let mut c = quadratic(OnJump::Restart);
+            c.use_order(q);
+            let p = c.propose(0.0, f64::INFINITY);
+            assert_eq!(c.judge(&p, Some(100.0), true), Verdict::Retry { next: 0.2 * 0.01 });
+            let p = c.propose(0.0, f64::INFINITY);
+            // Same error at 0.002 <= 0.01 / 2: at full order a jump, bisected to 0.001.
+            let next = if jump { 0.001 } else { 0.2 * 0.002 };
+            assert_eq!(c.judge(&p, Some(80.0), true), Verdict::Retry { next }, "order {q}");
+        }
+    }
+
+    #[test]
+    fn a_fixed_step_off_a_zero_start_is_the_distance_to_the_next_grid_point() {
+        // Grid 2 + n 0.25 (exact binary fractions): from t = 2 the step is 0.25
+        // to 2.25, from 2.5 0.25 to 2.75; `h` is what the unit is asked to step,
+        // so it must be `end - t`, not only `end` on the grid.
+        let mut f = Controller::new(StepMode::Fixed(0.25), &AlgorithmConfig::default(), 2.0);
+        for (t, h, end) in [(2.0, 0.25, 2.25), (2.5, 0.25, 2.75)] {
+            let p = f.propose(t, f64::INFINITY);
+            assert_eq!((p.h, p.end), (h, end), "from t = {t}");
+        }
+    }
+
+    #[test]
+    fn a_retry_that_reaches_a_forced_point_within_rounding_lands_on_it() {
+        // A rejection of 0.01 with err 4 asks for 0.45 * 0.01 = 0.0045000000000000005
+        // (or within an ulp of it); an output point at 0.0045 lies within 1e-12 of
+        // that retry, so it lands there (no sliver of an ulp, no split into two
+        // 0.00225 steps)...
+        let mut c = linear(control(OnJump::MinStep));
+        let p = c.propose(0.0, f64::INFINITY);
+        let Verdict::Retry { next } = c.judge(&p, Some(4.0), true) else { panic!() };
+        assert!((next - 0.0045).abs() < 1e-15, "{next}");
+        let p = c.propose(0.0, 0.0045);
+        assert_eq!((p.h, p.end, p.lands), (0.0045, 0.0045, true));
+        // ... but is never stretched onto one 0.5 % beyond it (a fresh step would be):
+        // the two equal steps to 0.004522 instead.
+        let mut c = linear(control(OnJump::MinStep));
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(4.0), true);
+        let p = c.propose(0.0, 0.004522);
+        assert_eq!((p.h, p.lands, p.shortened), (0.5 * 0.004522, false, true));
+    }
+
+    #[test]
+    fn an_error_of_exactly_one_passes() {
+        // The error test is err <= 1 (Hairer, Norsett, Wanner I, sec. II.4): err = 1
+        // is accepted, neither rejected nor, at min_step, counted as forced.
+        for step in [0.01, 1e-6] {
+            let a = AlgorithmConfig { extrapolation: 1, step, min_step: 1e-6, ..AlgorithmConfig::default() };
+            let mut c = Controller::new(StepMode::Controlled(control(OnJump::MinStep)), &a, 0.0);
+            let p = c.propose(0.0, f64::INFINITY);
+            assert_eq!(c.judge(&p, Some(1.0), true), Verdict::Accept { forced: false, jump: false }, "step {step}");
+        }
+    }
+
+    #[test]
+    fn a_located_jump_resumes_from_the_step_before_its_rejections() {
+        // An accepted step with err 0.25 grows the step to h1 = 0.01 * 0.9 * 2^0.7;
+        // a jump then located by bisection (as in the jump test above) is accepted
+        // and the controller goes on with h1, its step before the rejections.
+        let mut c = restart_controller();
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(0.25), true);
+        let h1 = c.step();
+        assert!((h1 - 0.01 * 0.9 * 2f64.powf(0.7)).abs() < 1e-15);
+        let t = p.end;
+        // err 100: PI shrink to 0.2 h1; err 80 there: a jump, bisected until the
+        // failing step is at most 1e-3 long, then accepted.
+        let mut verdicts = Vec::new();
+        let mut at = t;
+        for _ in 0..10 {
+            let p = c.propose(at, f64::INFINITY);
+            let e = if verdicts.is_empty() { 100.0 } else { 80.0 };
+            let v = c.judge(&p, Some(e), true);
+            verdicts.push(v);
+            if let Verdict::Accept { jump, .. } = v {
+                assert!(jump, "{verdicts:?}");
+                at = p.end;
+                break;
+            }
+        }
+        assert!(at > t, "{verdicts:?}");
+        assert_eq!(c.step(), h1, "{verdicts:?}");
+    }
+
+    #[test]
+    fn prescribed_steps_replay_their_jumps_and_land_only_within_rounding() {
+        // The replay of a run whose second accepted step carried a jump marks that
+        // step, and only it, as a jump (its extrapolation restart is replayed).
+        let mut c = Controller::new(StepMode::Prescribed { steps: vec![0.001; 3], jumps: vec![1] }, &AlgorithmConfig::default(), 0.0);
+        let mut t = 0.0;
+        let mut jumps = Vec::new();
+        for _ in 0..3 {
+            let p = c.propose(t, f64::INFINITY);
+            let Verdict::Accept { jump, .. } = c.judge(&p, None, true) else { panic!() };
+            jumps.push(jump);
+            t = p.end;
+        }
+        assert_eq!(jumps, [false, true, false]);
+        // A prescribed step lands on a forced point within 1e-9 of its length
+        // (rounding of the sums it came from), not 1e-8 s away from it.
+        let mut c = Controller::new(StepMode::Prescribed { steps: vec![0.001], jumps: vec![] }, &AlgorithmConfig::default(), 0.0);
+        assert!(c.propose(0.0, 0.001 * (1.0 + 1e-10)).lands);
+        assert!(!c.propose(0.0, 0.001 + 1e-8).lands);
+    }
+
+    #[test]
+    fn an_error_that_halves_with_the_step_is_no_jump_for_on_jump_min_step() {
+        // err 100 at 0.01, then 40 at 0.002 (<= half the step): the error more than
+        // halved, so it is no jump (the rule: a retry with at most half the step that
+        // does not halve the error); PI shrink max(0.2, 0.9 * 40^(-1/2) = 0.142) = 0.2.
+        // (err 80 there is a jump: straight to min_step, the test further up.)
+        let mut c = linear(control(OnJump::MinStep));
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(100.0), true), Verdict::Retry { next: 0.2 * 0.01 });
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(40.0), true), Verdict::Retry { next: 0.2 * (0.2 * 0.01) });
+    }
+
+    #[test]
+    fn a_passing_step_while_a_jump_is_located_bisects_what_is_left() {
+        // on_jump = "restart", resolution 2.5e-4: err 100 at 0.01 -> 0.002; err 80
+        // there: a jump in (0, 0.002], bisected to 0.001. [0, 0.001] passes, so the
+        // jump lies in (0.001, 0.002]: the next step is half of that rest, 0.0005
+        // (not the PI law's step, which after a rejection stays at 0.001).
+        let mut ec = control(OnJump::Restart);
+        ec.jump_resolution = 2.5e-4;
+        let mut c = linear(ec);
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(100.0), true), Verdict::Retry { next: 0.002 });
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(80.0), true), Verdict::Retry { next: 0.001 });
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(0.1), true), Verdict::Accept { forced: false, jump: false });
+        let p = c.propose(0.001, f64::INFINITY);
+        assert!((p.h - 0.0005).abs() < 1e-15, "{}", p.h);
+    }
+
+    /// on_jump = "restart" (resolution 1e-3) from t = 0 with step 0.01: the
+    /// verdicts on a sequence of rejected attempts at `t`, each with its error.
+    fn restart_verdicts(c: &mut Controller, t: f64, errors: &[f64]) -> Vec<(f64, Verdict)> {
+        errors
+            .iter()
+            .map(|&e| {
+                let p = c.propose(t, f64::INFINITY);
+                (p.h, c.judge(&p, Some(e), true))
+            })
+            .collect()
+    }
+
+    fn restart_controller() -> Controller {
+        linear(control(OnJump::Restart))
+    }
+
+    /// The retry is a bisection (half the attempt): the defect was taken for a jump.
+    fn bisected(h: f64, v: Verdict) -> bool {
+        matches!(v, Verdict::Retry { next } if (next - 0.5 * h).abs() < 1e-15)
+    }
+
+    #[test]
+    fn the_jump_reference_is_renewed_when_the_error_falls_as_h_to_the_k() {
+        // err 100 at 0.01 (reference), 4 at 0.002: the error fell 25x for a 5x
+        // shorter step, as an error of order h^2 does: no jump, and the reference
+        // becomes this rejection. Then 3 at 0.0009 (0.45 of 0.002): at most half
+        // the step, error not halved against 4: a jump, and 0.0009 <= 1e-3 is
+        // the resolution: accepted as the step carrying it. (Against the first
+        // reference, 100, the error 3 did halve: no jump.)
+        let mut c = restart_controller();
+        let v = restart_verdicts(&mut c, 0.0, &[100.0, 4.0, 3.0]);
+        assert_eq!(v[1].1, Verdict::Retry { next: 0.45 * 0.002 }, "{v:?}");
+        assert_eq!(v[2].1, Verdict::Accept { forced: false, jump: true }, "{v:?}");
+    }
+
+    #[test]
+    fn the_jump_reference_is_kept_while_the_step_shrinks_less_than_half() {
+        // err 1.5 at 0.01, then steps of 0.735, 0.76, 0.82 of the one before
+        // (PI law) with errors 1.4, 1.2, 1.1: no retry is half of 0.01 until
+        // 0.0046, where 1.1 >= 1.5 / 2: a jump against the first rejection, and
+        // 0.0046 > 1e-3: bisected. Before that, ordinary PI shrinks.
+        let mut c = restart_controller();
+        let v = restart_verdicts(&mut c, 0.0, &[1.5, 1.4, 1.2, 1.1]);
+        for (h, verdict) in &v[..3] {
+            assert!(*h > 0.005 && !bisected(*h, *verdict), "{v:?}");
+        }
+        assert!(v[3].0 <= 0.005 && bisected(v[3].0, v[3].1), "{v:?}");
+        // err 3 at 0.01, then 1.4 at 0.0052 (the step shrank less than half, the
+        // error more than half): the reference stays 3; then 1.5 at 0.0040 (<= half
+        // of 0.01, 1.5 >= 3 / 2): a jump, bisected.
+        let mut c = restart_controller();
+        let v = restart_verdicts(&mut c, 0.0, &[3.0, 1.4, 1.5]);
+        assert!(v[1].0 > 0.005 && !bisected(v[1].0, v[1].1), "{v:?}");
+        assert!(v[2].0 <= 0.005 && bisected(v[2].0, v[2].1), "{v:?}");
+    }
+
+    #[test]
+    fn a_rejection_beyond_the_suspected_interval_starts_a_new_reference() {
+        // err 100 on (0, 0.01] makes it the suspect; then (0, 0.002], (0.002, 0.004],
+        // (0.004, 0.008] pass (errors 1e-8, the step doubling after the first).
+        // The next attempt (0.008, 0.016] reaches beyond 0.01: it is its own
+        // reference (err 10), not judged against (0, 0.01]; its retry of 0.0023
+        // with err 6 (>= 10 / 2, at most half of 0.008) is a jump: bisected.
+        let mut c = restart_controller();
+        let mut t = 0.0;
+        let p = c.propose(t, f64::INFINITY);
+        c.judge(&p, Some(100.0), true);
+        for _ in 0..3 {
+            let p = c.propose(t, f64::INFINITY);
+            assert_eq!(c.judge(&p, Some(1e-8), true), Verdict::Accept { forced: false, jump: false });
+            t = p.end;
+        }
+        assert!((t - 0.008).abs() < 1e-15, "{t}");
+        let v = restart_verdicts(&mut c, t, &[10.0, 6.0]);
+        assert!(t + v[0].0 > 0.01 && !bisected(v[0].0, v[0].1), "{v:?}");
+        assert!(bisected(v[1].0, v[1].1), "{v:?}");
+    }
+
+    #[test]
+    fn a_suspected_jump_outlives_passing_steps_inside_its_interval() {
+        // err 100 on (0, 0.01] makes it the suspect; (0, 0.002] passes, and
+        // (0.002, 0.004], still inside it, fails with 80 (at most half of 0.01, not
+        // half of 100): the jump, bisected, although a step passed in between.
+        let mut c = restart_controller();
+        let v = restart_verdicts(&mut c, 0.0, &[100.0, 1e-8]);
+        assert_eq!(v[1], (0.002, Verdict::Accept { forced: false, jump: false }));
+        let v = restart_verdicts(&mut c, 0.002, &[80.0]);
+        assert!(bisected(v[0].0, v[0].1), "{v:?}");
+    }
+
+    #[test]
+    fn after_a_discard_and_a_jump_the_step_before_both_is_resumed() {
+        // Grown to h1 = 0.01 * 0.9 * 2^0.7; a unit discards h1 (retry h1 / 2);
+        // then err 100 and 80: a jump, located and accepted. The run of
+        // rejections began with the discard: the controller resumes with h1.
+        let mut c = restart_controller();
+        let v = restart_verdicts(&mut c, 0.0, &[0.25]);
+        let h1 = c.step();
+        assert_eq!(c.discarded(h1), Ok(0.5 * h1));
+        let v = restart_verdicts(&mut c, v[0].0, &[100.0, 80.0, 80.0]);
+        assert_eq!(v[2].1, Verdict::Accept { forced: false, jump: true }, "{v:?}");
+        assert_eq!(c.step(), h1);
+    }
 }

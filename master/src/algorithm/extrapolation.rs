@@ -118,3 +118,63 @@ mod tests {
         assert_eq!(h.poly(0, 0, 2), (2.0, 0.0));
     }
 }
+
+/// The newest point, the history's shift at a jump and points at one time (cases the first tests
+/// left open, found by mutation testing).
+#[cfg(test)]
+mod jump_tests {
+    use super::*;
+
+    #[test]
+    fn the_newest_point_is_the_last_pushed() {
+        let mut h = History::new(&[vec![0.0, 0.0], vec![0.0]]);
+        h.push(0.0, &[vec![1.0, 2.0], vec![3.0]]);
+        h.push(0.1, &[vec![4.0, 5.0], vec![6.0]]);
+        assert_eq!(h.newest(), &[vec![4.0, 5.0], vec![6.0]]);
+    }
+
+    #[test]
+    fn a_shift_at_a_jump_keeps_the_slope_of_the_signal() {
+        // y = 1 + 2 t at t = 0, 0.25, 0.5, then a jump of +5 in the last step:
+        // y(0.75) = 1 + 1.5 + 5 = 7.5. Moving the older points by the jump, the
+        // quadratic through the last three is 6 + 2 t again: slope 2, curvature 0
+        // (unshifted, the chord to 7.5 would have the slope (7.5 - 2) / 0.25 = 22).
+        let y = |t: f64| 1.0 + 2.0 * t;
+        let mut h = History::new(&[vec![0.0]]);
+        for t in [0.0, 0.25, 0.5] {
+            h.push(t, &[vec![y(t)]]);
+        }
+        h.push(0.75, &[vec![y(0.75) + 5.0]]);
+        h.shift_older(0, 0, 5.0);
+        assert_eq!(h.poly(0, 0, 2), (2.0, 0.0));
+        assert_eq!(h.poly(0, 0, 1), (2.0, 0.0));
+    }
+
+    #[test]
+    fn points_at_one_time_define_no_slope() {
+        // A step below the time's resolution leaves two points at one time: no
+        // finite divided difference, so the order drops (0 for the newest pair,
+        // 1 for the older pair) instead of an infinite or NaN coefficient.
+        let mut h = History::new(&[vec![0.0]]);
+        h.push(1.0, &[vec![1.0]]);
+        h.push(1.0, &[vec![2.0]]);
+        assert_eq!(h.poly(0, 0, 2), (0.0, 0.0));
+        let mut h = History::new(&[vec![0.0]]);
+        h.push(1.0, &[vec![1.0]]);
+        h.push(1.0, &[vec![2.0]]);
+        h.push(1.5, &[vec![3.0]]);
+        assert_eq!(h.poly(0, 0, 2), (2.0, 0.0));
+    }
+
+    #[test]
+    fn a_quadratic_off_a_zero_time_is_reproduced() {
+        // y = 1 + 2 t + 3 t^2 at t = 0.25, 0.5, 1 (binary fractions, no point at
+        // t = 0): Taylor at t0 = 1 is c1 = y'(1) = 8, c2 = y''/2 = 3, exactly.
+        let y = |t: f64| 1.0 + 2.0 * t + 3.0 * t * t;
+        let mut h = History::new(&[vec![0.0]]);
+        for t in [0.25, 0.5, 1.0] {
+            h.push(t, &[vec![y(t)]]);
+        }
+        assert_eq!(h.poly(0, 0, 2), (8.0, 3.0));
+    }
+}
