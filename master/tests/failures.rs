@@ -13,9 +13,14 @@ fn faulty_scenario(params: &str, algorithm: &str, stop: f64) -> String {
     )
 }
 
+/// The number of data rows of `results.csv` and the time of the last; every
+/// row's time after the one before (a point is written once, a failed run's
+/// last point too).
 fn csv_last_time(dir: &Path) -> (usize, f64) {
     let text = std::fs::read_to_string(dir.join("results.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
+    let times: Vec<f64> = lines[1..].iter().map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "results.csv times not increasing: {:?}", &times[times.len().saturating_sub(4)..]);
     let last = lines
         .last()
         .unwrap()
@@ -108,8 +113,11 @@ fn nan_output_fails_the_run_naming_the_variable() {
     let sum = summary(&out);
     assert_eq!(sum["failure"]["unit"], "f");
     assert!((sum["failure"]["time"].as_f64().unwrap() - 0.3).abs() < 0.011);
-    let (rows, _) = csv_last_time(&out);
+    let (rows, last) = csv_last_time(&out);
     assert!(rows >= 30, "{rows}");
+    // The point where `y` turned NaN is the last row, NaN and all (test_faulty: y = t before it).
+    let text = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert!((last - 0.3).abs() < 0.011 && text.trim_end().lines().last().unwrap().contains("NaN"), "{}", text.lines().last().unwrap());
 }
 
 #[test]

@@ -99,7 +99,7 @@ def test_a_failing_unit_raises_simulation_error_with_partial_results(tmp_path, f
     assert "fmi2DoStep" in str(e.value) and r.summary["failure"]["unit"] == "f"
     # The steps up to the failing one (0.25 -> 0.375 passes 0.3) were recorded: y = t.
     t = r.results["time"]
-    assert list(np.unique(t)) == [0.0, 0.125, 0.25] and np.array_equal(r.results["f.y"], t)
+    assert list(t) == [0.0, 0.125, 0.25] and np.array_equal(r.results["f.y"], t)
     # As the command line writes them.
     code, err = cli_run(cosim_bin, s, tmp_path / "cli")
     assert code == 1 and (tmp_path / "cli/results.csv").read_bytes() == (tmp_path / "out/results.csv").read_bytes()
@@ -126,7 +126,7 @@ def test_an_isolated_unit_runs_in_the_package_host_bit_identical(tmp_path, fmus)
     with pytest.raises(cosim.SimulationError) as e:
         cosim.run(crash, isolate_all=True)
     assert e.value.run.summary["failure"]["crash"]["signal"] == "SIGSEGV"
-    assert list(np.unique(e.value.run.results["time"])) == [0.0, 0.125]
+    assert list(e.value.run.results["time"]) == [0.0, 0.125]
 
 
 def test_sigint_to_the_process_interrupts_the_run_with_partial_results(tmp_path, fmus):
