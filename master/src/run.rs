@@ -186,7 +186,29 @@ pub fn exit_code(status: &Status, initialized: bool, macro_steps: u64) -> i32 {
             if !initialized
                 && matches!(
                     c.call,
-                    "fmi2Instantiate" | "fmi2SetupExperiment" | "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" | "fmi2SetString" | "fmi2EnterInitializationMode"
+                    "fmi2Instantiate"
+                        | "fmi2SetupExperiment"
+                        | "fmi2SetReal"
+                        | "fmi2SetInteger"
+                        | "fmi2SetBoolean"
+                        | "fmi2SetString"
+                        | "fmi2EnterInitializationMode"
+                        | "fmi3InstantiateCoSimulation"
+                        | "fmi3InstantiateModelExchange"
+                        | "fmi3EnterInitializationMode"
+                        | "fmi3SetFloat32"
+                        | "fmi3SetFloat64"
+                        | "fmi3SetInt8"
+                        | "fmi3SetUInt8"
+                        | "fmi3SetInt16"
+                        | "fmi3SetUInt16"
+                        | "fmi3SetInt32"
+                        | "fmi3SetUInt32"
+                        | "fmi3SetInt64"
+                        | "fmi3SetUInt64"
+                        | "fmi3SetBoolean"
+                        | "fmi3SetString"
+                        | "fmi3SetBinary"
                 ) =>
         {
             2

@@ -96,6 +96,24 @@ fn a_refused_parameter_is_bad_input_with_the_units_message() {
     assert_eq!(sum["failure"]["call"], "fmi2EnterInitializationMode");
 }
 
+/// The same unit as FMI 3.0: refusing its parameter in
+/// `fmi3EnterInitializationMode` is bad input too (exit 2), as the contract
+/// says for any FMU version; it was exit 1 when only FMI 2.0 calls counted.
+#[test]
+fn an_fmi3_unit_refusing_a_parameter_is_bad_input() {
+    let d = tempfile::tempdir().unwrap();
+    let s = write(
+        d.path(),
+        "s.toml",
+        &format!("[simulation]\nstop_time = 1.0\n\n[algorithm]\nstep = 0.01\n\n[[unit]]\nname = \"m1\"\nfmu = \"{}\"\n[unit.parameters]\nm = -1.0\n", fmu3("test_osc_mass1")),
+    );
+    let out = d.path().join("out");
+    expect(&["run", &s, "--out", out.to_str().unwrap()], 2, "parameter `m` = -1");
+    let sum = summary(&out);
+    assert_eq!(sum["failure"]["unit"], "m1");
+    assert_eq!(sum["failure"]["call"], "fmi3EnterInitializationMode");
+}
+
 #[test]
 fn nan_output_fails_the_run_naming_the_variable() {
     let d = tempfile::tempdir().unwrap();
