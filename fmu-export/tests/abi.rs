@@ -19,6 +19,7 @@ declare_variables! {
     GAIN = real("gain").tunable().start(1.0).min(0.0).max(10.0);
     PANIC_AT = real("panic_at").parameter().start(1e9).unit("s");
     LAZY = real("lazy_outputs").parameter().start(0.0).describe("1: do_step returns CompletedOutputsPending");
+    WARN_ABOVE = real("warn_above").parameter().start(1e9).describe("do_step warns when x ends above this");
     X = real("x").output().no_feedthrough();
     Y = real("y").output();
     EVALS = real("evaluations").output().no_feedthrough().describe("compute_outputs calls so far");
@@ -30,6 +31,7 @@ struct Lag {
     tau: f64,
     panic_at: f64,
     lazy: bool,
+    warn_above: f64,
     evaluations: u32,
 }
 
@@ -37,11 +39,12 @@ impl Unit for Lag {
     fn spec() -> ModelSpec {
         ModelSpec::new("lag", "lag", "first-order lag", variables())
     }
-    fn new(s: &Store, _: &mut Ctx) -> Result<Self, UnitError> {
+    fn new(s: &Store, ctx: &mut Ctx) -> Result<Self, UnitError> {
         if s.real(TAU) <= 0.0 {
             return Err(UnitError::parameter("tau", s.real(TAU), "must be positive"));
         }
-        Ok(Lag { x: 0.0, tau: s.real(TAU), panic_at: s.real(PANIC_AT), lazy: s.real(LAZY) != 0.0, evaluations: 0 })
+        ctx.info(format!("built with tau = {}", s.real(TAU)));
+        Ok(Lag { x: 0.0, tau: s.real(TAU), panic_at: s.real(PANIC_AT), lazy: s.real(LAZY) != 0.0, warn_above: s.real(WARN_ABOVE), evaluations: 0 })
     }
     fn compute_outputs(&mut self, _: f64, s: &mut Store, _: &mut Ctx) -> Result<(), UnitError> {
         self.evaluations += 1;
@@ -57,6 +60,9 @@ impl Unit for Lag {
         // Exact solution for a held input: x(t+h) = u + (x - u) e^{-h/tau}.
         let u = s.real(U);
         self.x = u + (self.x - u) * (-h / self.tau).exp();
+        if self.x > self.warn_above {
+            ctx.warn(format!("x = {} ends above warn_above = {}", self.x, self.warn_above));
+        }
         if self.lazy {
             return Ok(StepOutcome::CompletedOutputsPending);
         }
@@ -492,9 +498,10 @@ fn fmi3_misuse_returns_error_with_a_message_and_leaves_the_instance_usable() {
         assert_eq!(step3(c, 1.0, 0.1).0, FMI2_ERROR);
         // An FMI 2.0 function on an FMI 3.0 instance, and the other way round.
         assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.1, 0), FMI2_ERROR);
-        assert!(logged3("fmi2DoStep: this instance was instantiated through FMI 3.0"));
+        assert!(logged3("fmi2DoStep: this instance was instantiated through FMI 3.0 and answers only fmi3* functions"));
         let c2 = initialized("fmi2-instance");
         assert_eq!(step3(c2, 0.0, 0.1).0, FMI2_ERROR);
+        assert!(logged("fmi3DoStep: this instance was instantiated through FMI 2.0 and answers only fmi2* functions"));
         fmi2_free_instance::<Lag>(c2);
         // What the FMU does not have.
         assert_eq!(f3::fmi3EnterEventMode(c), FMI2_ERROR);
@@ -580,5 +587,89 @@ fn a_step_whose_output_overflows_is_an_error() {
     assert_eq!(set(c, U.0, 1e308), FMI2_OK);
     assert_eq!(set(c, GAIN.0, 10.0), FMI2_OK);
     assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.1, 1), FMI2_ERROR);
+    fmi2_free_instance::<Lag>(c);
+}
+
+/// FMI 2.0 (section 2.1.3): `fmi2Warning` means the logger was called with
+/// the reason and the computation can go on. A unit's warning in a step makes
+/// `fmi2DoStep` return it, logged with status fmi2Warning, and the instance
+/// keeps stepping. Informative messages (status fmi2OK) reach the logger only
+/// with debug logging on (`loggingOn`, `fmi2SetDebugLogging`). A parameter set
+/// in initialization mode rebuilds the unit with it (the lag's closed form
+/// with the new `tau`). Mutation-testing survivors: the warning status, the
+/// logging switch and the rebuild after a set parameter went unnoticed.
+#[test]
+fn a_units_warning_makes_the_step_a_warning_and_info_needs_debug_logging() {
+    let c = instantiate("warns"); // loggingOn = false
+    assert_eq!(set(c, TAU.0, 0.375), FMI2_OK);
+    assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert!(!logged("built with tau = 0.375"), "an info message with debug logging off");
+    // SAFETY: no categories.
+    assert_eq!(unsafe { fmi2_set_debug_logging::<Lag>(c, 1, 0, std::ptr::null()) }, FMI2_OK);
+    assert_eq!(set(c, TAU.0, 0.625), FMI2_OK);
+    assert_eq!(set(c, WARN_ABOVE.0, 0.125), FMI2_OK);
+    assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+    assert!(logged("[0] built with tau = 0.625"), "the rebuild's info message, status fmi2OK");
+    // x(t) = 1 - e^{-t/tau} from x = 0, u = 1: 0.0769 at t = 0.05 (below
+    // 0.125), 0.1479 at t = 0.1 and 0.2134 at t = 0.15 (above).
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.05, 1), FMI2_OK);
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.05, 0.05, 1), FMI2_WARNING);
+    let warned = |l: &String| l.starts_with(&format!("[{FMI2_WARNING}] x = ")) && l.ends_with("ends above warn_above = 0.125");
+    assert!(LOG.lock().unwrap().iter().any(warned), "the warning, logged with status fmi2Warning");
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.1, 0.05, 1), FMI2_WARNING, "a warning leaves the instance stepping");
+    let x = get(c, X.0).1;
+    assert!((x - (1.0 - (-0.15f64 / 0.625).exp())).abs() < 1e-15, "x = {x}: the lag with tau = 0.625");
+    fmi2_free_instance::<Lag>(c);
+}
+
+/// FMI 2.0 (section 2.1.8): `fmi2GetFMUstate` with `*FMUstate` already a
+/// state of this instance overwrites that state (the pointer stays), and its
+/// serialization is then of the new content. Mutation-testing survivors: the
+/// overwrite (`Snapshot::clone_from`) replaced by nothing, and the stale
+/// serialization kept, went unnoticed.
+#[test]
+fn getting_the_state_into_an_existing_one_overwrites_it() {
+    let c = initialized("overwrite");
+    let step = |t: f64| fmi2_do_step::<Lag>(c, t, 0.1, 0);
+    let last_time = || {
+        let mut t = f64::NAN;
+        // SAFETY: one element.
+        assert_eq!(unsafe { fmi2_get_real_status::<Lag>(c, FMI2_LAST_SUCCESSFUL_TIME, &mut t) }, FMI2_OK);
+        t
+    };
+    let serialized = |s: *mut c_void| {
+        let mut size = 0usize;
+        // SAFETY: valid pointers, a buffer of the size asked for.
+        unsafe {
+            assert_eq!(fmi2_serialized_fmu_state_size::<Lag>(c, s, &mut size), FMI2_OK);
+            let mut buf = vec![0 as c_char; size];
+            assert_eq!(fmi2_serialize_fmu_state::<Lag>(c, s, buf.as_mut_ptr(), size), FMI2_OK);
+            buf
+        }
+    };
+    assert_eq!(step(0.0), FMI2_OK);
+    let mut s: *mut c_void = std::ptr::null_mut();
+    // SAFETY: valid out pointer.
+    assert_eq!(unsafe { fmi2_get_fmu_state::<Lag>(c, &mut s) }, FMI2_OK);
+    let at_01 = serialized(s);
+    assert_eq!(step(0.1), FMI2_OK);
+    let (first, x_02) = (s, get(c, X.0).1);
+    // SAFETY: `s` is a state of this instance.
+    assert_eq!(unsafe { fmi2_get_fmu_state::<Lag>(c, &mut s) }, FMI2_OK);
+    assert_eq!(s, first, "the existing state is overwritten, not a new one made");
+    assert_eq!(step(0.2), FMI2_OK);
+    assert_eq!(fmi2_set_fmu_state::<Lag>(c, s), FMI2_OK);
+    assert_eq!(last_time(), 0.2, "the state holds t = 0.1 + 0.1, not the first t = 0.1");
+    assert_eq!(get(c, X.0).1.to_bits(), x_02.to_bits());
+    assert_eq!(step(0.1), FMI2_ERROR, "a step from the overwritten time");
+    // The serialization follows the overwrite: it restores t = 0.2 too.
+    let at_02 = serialized(s);
+    assert_ne!(at_02, at_01);
+    let mut s2: *mut c_void = std::ptr::null_mut();
+    // SAFETY: the bytes just serialized; a null slot asks for a new state.
+    assert_eq!(unsafe { fmi2_deserialize_fmu_state::<Lag>(c, at_02.as_ptr(), at_02.len(), &mut s2) }, FMI2_OK);
+    assert_eq!(step(0.2), FMI2_OK);
+    assert_eq!(fmi2_set_fmu_state::<Lag>(c, s2), FMI2_OK);
+    assert_eq!(last_time(), 0.2);
     fmi2_free_instance::<Lag>(c);
 }
