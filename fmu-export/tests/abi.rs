@@ -673,3 +673,31 @@ fn getting_the_state_into_an_existing_one_overwrites_it() {
     assert_eq!(last_time(), 0.2);
     fmi2_free_instance::<Lag>(c);
 }
+
+/// FMI 2.0 (section 4.2.4): a tunable parameter may be set between steps; the
+/// unit goes on from its state with the new value (only initialization mode
+/// rebuilds the unit from its parameters). After 5 steps of 0.1 the lag is at
+/// x = 1 - e^{-0.5/0.5} = 1 - 1/e (closed form) whatever the gain; setting
+/// `gain` to 2 then makes y = 2 (x + u) at once. A mutation-testing survivor:
+/// a rebuild in step mode (the state back to x = 0) went unnoticed.
+#[test]
+fn a_tunable_parameter_set_between_steps_keeps_the_state() {
+    let c = initialized("tunable");
+    let mut t = 0.0;
+    for _ in 0..5 {
+        assert_eq!(fmi2_do_step::<Lag>(c, t, 0.1, 1), FMI2_OK);
+        t += 0.1;
+    }
+    let x_end = 1.0 - (-1.0f64).exp();
+    assert_eq!(set(c, GAIN.0, 2.0), FMI2_OK);
+    let (x, y) = (get(c, X.0).1, get(c, Y.0).1);
+    // Exact exponential steps agree with the closed form to rounding: measured
+    // 0 for x and y at t = 0.5, 1.1e-16 at t = 0.6; the bounds are two ulps
+    // (x near 0.63 and 0.70: 1.1e-16 each; y near 3.3: 4.4e-16) and 3x.
+    assert!((x - x_end).abs() < 2.3e-16, "x = {x}, closed form {x_end}");
+    assert!((y - 2.0 * (x_end + 1.0)).abs() < 9e-16, "y = {y}");
+    assert_eq!(fmi2_do_step::<Lag>(c, t, 0.1, 1), FMI2_OK);
+    let x6 = 1.0 - (-1.2f64).exp();
+    assert!((get(c, X.0).1 - x6).abs() < 3.4e-16);
+    fmi2_free_instance::<Lag>(c);
+}
