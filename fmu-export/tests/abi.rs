@@ -23,6 +23,7 @@ declare_variables! {
     X = real("x").output().no_feedthrough();
     Y = real("y").output();
     EVALS = real("evaluations").output().no_feedthrough().describe("compute_outputs calls so far");
+    TUNINGS = real("tunings").output().no_feedthrough().describe("tunable_changed calls so far");
 }
 
 #[derive(Clone, Serialize, Deserialize)]
@@ -32,7 +33,9 @@ struct Lag {
     panic_at: f64,
     lazy: bool,
     warn_above: f64,
+    gain: f64,
     evaluations: u32,
+    tunings: u32,
 }
 
 impl Unit for Lag {
@@ -44,13 +47,19 @@ impl Unit for Lag {
             return Err(UnitError::parameter("tau", s.real(TAU), "must be positive"));
         }
         ctx.info(format!("built with tau = {}", s.real(TAU)));
-        Ok(Lag { x: 0.0, tau: s.real(TAU), panic_at: s.real(PANIC_AT), lazy: s.real(LAZY) != 0.0, warn_above: s.real(WARN_ABOVE), evaluations: 0 })
+        Ok(Lag { x: 0.0, tau: s.real(TAU), panic_at: s.real(PANIC_AT), lazy: s.real(LAZY) != 0.0, warn_above: s.real(WARN_ABOVE), gain: s.real(GAIN), evaluations: 0, tunings: 0 })
     }
     fn compute_outputs(&mut self, _: f64, s: &mut Store, _: &mut Ctx) -> Result<(), UnitError> {
         self.evaluations += 1;
         s.set_real(X, self.x);
-        s.set_real(Y, s.real(GAIN) * (self.x + s.real(U)));
+        s.set_real(Y, self.gain * (self.x + s.real(U)));
         s.set_real(EVALS, self.evaluations as f64);
+        s.set_real(TUNINGS, self.tunings as f64);
+        Ok(())
+    }
+    fn tunable_changed(&mut self, s: &Store, _: &mut Ctx) -> Result<(), UnitError> {
+        self.gain = s.real(GAIN);
+        self.tunings += 1;
         Ok(())
     }
     fn do_step(&mut self, t: f64, h: f64, s: &mut Store, ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
@@ -678,8 +687,10 @@ fn getting_the_state_into_an_existing_one_overwrites_it() {
 /// unit goes on from its state with the new value (only initialization mode
 /// rebuilds the unit from its parameters). After 5 steps of 0.1 the lag is at
 /// x = 1 - e^{-0.5/0.5} = 1 - 1/e (closed form) whatever the gain; setting
-/// `gain` to 2 then makes y = 2 (x + u) at once. A mutation-testing survivor:
-/// a rebuild in step mode (the state back to x = 0) went unnoticed.
+/// `gain` to 2 then makes y = 2 (x + u) at once, through one call of the
+/// unit's `tunable_changed` (none while nothing changed). Mutation-testing
+/// survivors: a rebuild in step mode (the state back to x = 0), and
+/// `tunable_changed` skipped or called on every read, went unnoticed.
 #[test]
 fn a_tunable_parameter_set_between_steps_keeps_the_state() {
     let c = initialized("tunable");
@@ -699,5 +710,6 @@ fn a_tunable_parameter_set_between_steps_keeps_the_state() {
     assert_eq!(fmi2_do_step::<Lag>(c, t, 0.1, 1), FMI2_OK);
     let x6 = 1.0 - (-1.2f64).exp();
     assert!((get(c, X.0).1 - x6).abs() < 3.4e-16);
+    assert_eq!(get(c, TUNINGS.0).1, 1.0, "tunable_changed once, for the one change");
     fmi2_free_instance::<Lag>(c);
 }
