@@ -713,3 +713,31 @@ fn a_tunable_parameter_set_between_steps_keeps_the_state() {
     assert_eq!(get(c, TUNINGS.0).1, 1.0, "tunable_changed once, for the one change");
     fmi2_free_instance::<Lag>(c);
 }
+
+/// FMI 2.0 (section 4.2.1, `fmi2SetupExperiment`): the start time is the
+/// first communication point, and with `stopTimeDefined` a step beyond the
+/// stop time is an error; a stop time before the start time and a
+/// non-finite start time are refused. The lag from t0 = 2 by 0.25 reaches
+/// x = 1 - e^{-0.5/0.5} (closed form, tau = 0.5; the time shift does not matter). A
+/// mutation-testing survivor: `setup_experiment` replaced by `Ok(())` went
+/// unnoticed.
+#[test]
+fn the_experiment_sets_the_start_and_stop_time() {
+    let c = instantiate("experiment");
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, 2.0, 1, 1.0), FMI2_ERROR);
+    assert!(logged("stopTime 1 is before startTime 2"));
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, f64::INFINITY, 0, 0.0), FMI2_ERROR);
+    assert!(logged("startTime inf is not finite"));
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, 2.0, 1, 2.5), FMI2_OK);
+    assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.25, 1), FMI2_ERROR, "the first point is the start time, not 0");
+    assert_eq!(fmi2_do_step::<Lag>(c, 2.0, 0.25, 1), FMI2_OK);
+    assert_eq!(fmi2_do_step::<Lag>(c, 2.25, 0.5, 1), FMI2_ERROR, "2.75 is beyond the stop time 2.5");
+    assert!(logged("goes beyond the stop time 2.5"));
+    assert_eq!(fmi2_do_step::<Lag>(c, 2.25, 0.25, 1), FMI2_OK, "up to the stop time itself");
+    let x = get(c, X.0).1;
+    // Measured 0 against the closed form; the bound is two ulps near 0.63.
+    assert!((x - (1.0 - (-1.0f64).exp())).abs() < 2.3e-16, "x = {x}");
+    fmi2_free_instance::<Lag>(c);
+}
