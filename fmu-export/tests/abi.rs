@@ -19,6 +19,8 @@ declare_variables! {
     GAIN = real("gain").tunable().start(1.0).min(0.0).max(10.0);
     PANIC_AT = real("panic_at").parameter().start(1e9).unit("s");
     LAZY = real("lazy_outputs").parameter().start(0.0).describe("1: do_step returns CompletedOutputsPending");
+    DISCARD_H = real("discard_h").parameter().start(1e9).unit("s").describe("do_step discards steps longer than this");
+    END_AT = real("end_at").parameter().start(1e9).unit("s").describe("do_step asks to terminate at a step end from this time on");
     WARN_ABOVE = real("warn_above").parameter().start(1e9).describe("do_step warns when x ends above this");
     X = real("x").output().no_feedthrough();
     Y = real("y").output();
@@ -33,6 +35,8 @@ struct Lag {
     panic_at: f64,
     lazy: bool,
     warn_above: f64,
+    discard_h: f64,
+    end_at: f64,
     gain: f64,
     evaluations: u32,
     tunings: u32,
@@ -46,8 +50,8 @@ impl Unit for Lag {
         if s.real(TAU) <= 0.0 {
             return Err(UnitError::parameter("tau", s.real(TAU), "must be positive"));
         }
-        ctx.info(format!("built with tau = {}", s.real(TAU)));
-        Ok(Lag { x: 0.0, tau: s.real(TAU), panic_at: s.real(PANIC_AT), lazy: s.real(LAZY) != 0.0, warn_above: s.real(WARN_ABOVE), gain: s.real(GAIN), evaluations: 0, tunings: 0 })
+        ctx.info(format!("built with tau = {}, tolerance {:?}", s.real(TAU), ctx.tolerance));
+        Ok(Lag { x: 0.0, tau: s.real(TAU), panic_at: s.real(PANIC_AT), lazy: s.real(LAZY) != 0.0, warn_above: s.real(WARN_ABOVE), discard_h: s.real(DISCARD_H), end_at: s.real(END_AT), gain: s.real(GAIN), evaluations: 0, tunings: 0 })
     }
     fn compute_outputs(&mut self, _: f64, s: &mut Store, _: &mut Ctx) -> Result<(), UnitError> {
         self.evaluations += 1;
@@ -66,11 +70,18 @@ impl Unit for Lag {
         if t >= self.panic_at {
             panic!("deliberate panic at t = {t}");
         }
+        if h > self.discard_h {
+            return Ok(StepOutcome::Discard(format!("h = {h} is longer than discard_h")));
+        }
         // Exact solution for a held input: x(t+h) = u + (x - u) e^{-h/tau}.
         let u = s.real(U);
         self.x = u + (self.x - u) * (-h / self.tau).exp();
         if self.x > self.warn_above {
             ctx.warn(format!("x = {} ends above warn_above = {}", self.x, self.warn_above));
+        }
+        if t + h >= self.end_at {
+            self.compute_outputs(t + h, s, ctx)?;
+            return Ok(StepOutcome::Terminate(format!("end_at = {} reached", self.end_at)));
         }
         if self.lazy {
             return Ok(StepOutcome::CompletedOutputsPending);
@@ -717,19 +728,22 @@ fn a_tunable_parameter_set_between_steps_keeps_the_state() {
 /// FMI 2.0 (section 4.2.1, `fmi2SetupExperiment`): the start time is the
 /// first communication point, and with `stopTimeDefined` a step beyond the
 /// stop time is an error; a stop time before the start time and a
-/// non-finite start time are refused. The lag from t0 = 2 by 0.25 reaches
+/// non-finite start time are refused; a defined tolerance reaches the unit. The lag from t0 = 2 by 0.25 reaches
 /// x = 1 - e^{-0.5/0.5} (closed form, tau = 0.5; the time shift does not matter). A
 /// mutation-testing survivor: `setup_experiment` replaced by `Ok(())` went
 /// unnoticed.
 #[test]
 fn the_experiment_sets_the_start_and_stop_time() {
     let c = instantiate("experiment");
+    // SAFETY: no categories.
+    assert_eq!(unsafe { fmi2_set_debug_logging::<Lag>(c, 1, 0, std::ptr::null()) }, FMI2_OK);
     assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, 2.0, 1, 1.0), FMI2_ERROR);
     assert!(logged("stopTime 1 is before startTime 2"));
     assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, f64::INFINITY, 0, 0.0), FMI2_ERROR);
     assert!(logged("startTime inf is not finite"));
-    assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, 2.0, 1, 2.5), FMI2_OK);
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 1, 3.5e-7, 2.0, 1, 2.5), FMI2_OK);
     assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert!(logged("built with tau = 0.5, tolerance Some(3.5e-7)"), "the unit sees the defined tolerance");
     assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
     assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.25, 1), FMI2_ERROR, "the first point is the start time, not 0");
     assert_eq!(fmi2_do_step::<Lag>(c, 2.0, 0.25, 1), FMI2_OK);
@@ -740,4 +754,115 @@ fn the_experiment_sets_the_start_and_stop_time() {
     // Measured 0 against the closed form; the bound is two ulps near 0.63.
     assert!((x - (1.0 - (-1.0f64).exp())).abs() < 2.3e-16, "x = {x}");
     fmi2_free_instance::<Lag>(c);
+}
+
+/// The communication point must be the FMU's time and a step must not pass
+/// the stop time (FMI 2.0, section 4.2.2), up to a rounding tolerance of
+/// 1e-9 relative (at least 1e-9 absolute) for a master's accumulated sums:
+/// the tolerance itself is accepted, twice it is refused, and it scales with
+/// the time (at t = 1000 it is 1e-6). Mutation-testing survivors: the
+/// tolerances' arithmetic and their inclusive boundaries went unnoticed.
+#[test]
+fn communication_points_and_the_stop_time_are_matched_within_rounding() {
+    let c = instantiate("rounding");
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, 0.0, 1, 1.0), FMI2_OK);
+    assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+    // From the time 0: 2e-9 off is refused, 1e-9 off (the tolerance, exactly) accepted.
+    assert_eq!(fmi2_do_step::<Lag>(c, 2e-9, 0.5, 1), FMI2_ERROR);
+    assert_eq!(fmi2_do_step::<Lag>(c, 1e-9, 0.5, 1), FMI2_OK);
+    // The step ends at 1e-9 + 0.5; the stop time 1 with its tolerance 1e-9:
+    // a step to 1 + 2e-9 is refused, one to exactly 1 + 1e-9 accepted.
+    let t = 1e-9 + 0.5;
+    let end = 1.0 + 1e-9;
+    assert_eq!(fmi2_do_step::<Lag>(c, t, (1.0 + 2e-9) - t, 1), FMI2_ERROR);
+    assert!(logged("goes beyond the stop time 1"));
+    let h = end - t;
+    assert_eq!(t + h, end, "the step ends on the bound exactly");
+    assert_eq!(fmi2_do_step::<Lag>(c, t, h, 1), FMI2_OK);
+    fmi2_free_instance::<Lag>(c);
+    // At t = 1000 the tolerance is 1e-6: 5e-7 off is accepted, 2e-6 refused;
+    // past the stop time 1001 (tolerance 1.001e-6) likewise.
+    let c = instantiate("rounding-1000");
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, 1000.0, 1, 1001.0), FMI2_OK);
+    assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_do_step::<Lag>(c, 1000.0 + 2e-6, 0.5, 1), FMI2_ERROR);
+    assert_eq!(fmi2_do_step::<Lag>(c, 1000.0 + 5e-7, 0.5, 1), FMI2_OK);
+    let t = 1000.0 + 5e-7 + 0.5;
+    assert_eq!(fmi2_do_step::<Lag>(c, t, 1001.0 + 2e-6 - t, 1), FMI2_ERROR);
+    assert_eq!(fmi2_do_step::<Lag>(c, t, 1001.0 + 5e-7 - t, 1), FMI2_OK);
+    fmi2_free_instance::<Lag>(c);
+}
+
+/// A discarded step and a unit's request to terminate, as FMI 2.0 (section
+/// 4.2.2) reports them: both `fmi2Discard`; `fmi2GetBooleanStatus
+/// (fmi2Terminated)` tells them apart, and `fmi2LastSuccessfulTime` is the
+/// step's start for a discard (a shorter retry from there is accepted) and
+/// its end for a termination (after which no step is accepted). FMI 3.0
+/// (section 4.2.2): a discard is `fmi3Discard` with `lastSuccessfulTime` the
+/// start; the request to terminate is `fmi3OK` with `terminateSimulation`.
+/// The steps have no asynchronous part: `fmi2CancelStep` and
+/// `fmi2GetStatus` are errors, and so are the Integer and String statuses.
+/// Mutation-testing survivors: the time of a terminating step,
+/// `fmi2CancelStep` and the Integer and String statuses went unnoticed.
+#[test]
+fn a_discarded_step_stays_and_a_terminating_step_ends_the_run() {
+    let c = instantiate("discards");
+    assert_eq!(set(c, DISCARD_H.0, 0.2), FMI2_OK);
+    assert_eq!(set(c, END_AT.0, 0.5), FMI2_OK);
+    assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+    let status = || {
+        let (mut last, mut term) = (f64::NAN, -1);
+        // SAFETY: one element each.
+        unsafe {
+            assert_eq!(fmi2_get_real_status::<Lag>(c, FMI2_LAST_SUCCESSFUL_TIME, &mut last), FMI2_OK);
+            assert_eq!(fmi2_get_boolean_status::<Lag>(c, FMI2_TERMINATED, &mut term), FMI2_OK);
+        }
+        (last, term)
+    };
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.25, 1), FMI2_DISCARD);
+    assert!(logged("fmi2DoStep from t = 0 with h = 0.25 discarded: h = 0.25 is longer than discard_h"));
+    assert_eq!(status(), (0.0, 0));
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.25, 1), FMI2_DISCARD);
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.125, 1), FMI2_OK);
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.125, 0.125, 1), FMI2_OK);
+    assert_eq!(status(), (0.25, 0));
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.25, 0.125, 1), FMI2_OK);
+    // 0.375 + 0.125 = 0.5 = end_at: the unit asks to terminate at the step's end.
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.375, 0.125, 1), FMI2_DISCARD);
+    assert!(logged("the unit asks to terminate at t = 0.5: end_at = 0.5 reached"));
+    assert_eq!(status(), (0.5, 1));
+    // x(0.5) = 1 - e^{-0.5/0.5} (closed form; measured 0 apart, bound two ulps near 0.63).
+    assert!((get(c, X.0).1 - (1.0 - (-1.0f64).exp())).abs() < 2.3e-16);
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.5, 0.125, 1), FMI2_ERROR);
+    assert!(logged("the unit asked to terminate; no further steps"));
+    assert_eq!(fmi2_cancel_step::<Lag>(c), FMI2_ERROR);
+    assert!(logged("there is no pending step to cancel"));
+    let mut s = FMI2_OK;
+    // SAFETY: one element.
+    assert_eq!(unsafe { fmi2_get_status::<Lag>(c, FMI2_DO_STEP_STATUS, &mut s) }, FMI2_ERROR);
+    // FMI 2.0 defines no Integer status, and the String one (fmi2PendingStatus) only for a pending step.
+    assert_eq!(fmi2_get_integer_status::<Lag>(c, FMI2_DO_STEP_STATUS), FMI2_ERROR);
+    assert_eq!(fmi2_get_string_status::<Lag>(c, FMI2_PENDING_STATUS), FMI2_ERROR);
+    assert!(logged("has no String value"));
+    fmi2_free_instance::<Lag>(c);
+
+    let c = instantiate3("discards3", &exported::<Lag>().token3, false);
+    // SAFETY: one element each.
+    unsafe {
+        assert_eq!(f3::fmi3SetFloat64(c, &DISCARD_H.0, 1, &0.2, 1), FMI2_OK);
+        assert_eq!(f3::fmi3SetFloat64(c, &END_AT.0, 1, &0.5, 1), FMI2_OK);
+    }
+    assert_eq!(f3::fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), FMI2_OK);
+    assert_eq!(f3::fmi3ExitInitializationMode(c), FMI2_OK);
+    assert_eq!(step3(c, 0.0, 0.25), (sys3::FMI3_DISCARD, false, 0.0));
+    assert_eq!(step3(c, 0.0, 0.125), (FMI2_OK, false, 0.125));
+    assert_eq!(step3(c, 0.125, 0.375), (sys3::FMI3_DISCARD, false, 0.125));
+    assert_eq!(step3(c, 0.125, 0.125), (FMI2_OK, false, 0.25));
+    assert_eq!(step3(c, 0.25, 0.125), (FMI2_OK, false, 0.375));
+    assert_eq!(step3(c, 0.375, 0.125), (FMI2_OK, true, 0.5));
+    assert_eq!(step3(c, 0.5, 0.125).0, FMI2_ERROR);
+    f3::fmi3FreeInstance(c);
 }
