@@ -866,3 +866,27 @@ fn a_discarded_step_stays_and_a_terminating_step_ends_the_run() {
     assert_eq!(step3(c, 0.5, 0.125).0, FMI2_ERROR);
     f3::fmi3FreeInstance(c);
 }
+
+/// FMI 3.0 (section 4.2, the co-simulation state machine): `fmi3Terminate`
+/// is not allowed in the instantiated state, and `fmi3Reset` returns to it
+/// with the start values, so a new initialization and a first step from
+/// x = 0 give the closed form again, x(0.1) = 1 - e^{-0.1/0.5}.
+/// Mutation-testing survivors: both functions replaced by `fmi3OK` went unnoticed.
+#[test]
+fn fmi3_terminate_needs_step_mode_and_reset_starts_over() {
+    let c = instantiate3("reset3", &exported::<Lag>().token3, false);
+    assert_eq!(f3::fmi3Terminate(c), FMI2_ERROR);
+    assert!(logged3("fmi3Terminate is not allowed in state `instantiated`"));
+    assert_eq!(f3::fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), FMI2_OK);
+    assert_eq!(f3::fmi3ExitInitializationMode(c), FMI2_OK);
+    assert_eq!(step3(c, 0.0, 0.1).0, FMI2_OK);
+    assert_eq!(step3(c, 0.1, 0.1).0, FMI2_OK);
+    assert_eq!(f3::fmi3Terminate(c), FMI2_OK);
+    assert_eq!(f3::fmi3Reset(c), FMI2_OK);
+    assert_eq!(f3::fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), FMI2_OK, "reset: instantiated again");
+    assert_eq!(f3::fmi3ExitInitializationMode(c), FMI2_OK);
+    assert_eq!(step3(c, 0.0, 0.1), (FMI2_OK, false, 0.1));
+    // Measured 0 apart from the closed form; the bound is two ulps near 0.18.
+    assert!((get3(c, X.0).1 - (1.0 - (-0.2f64).exp())).abs() < 5.6e-17);
+    f3::fmi3FreeInstance(c);
+}
