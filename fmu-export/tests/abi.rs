@@ -890,3 +890,83 @@ fn fmi3_terminate_needs_step_mode_and_reset_starts_over() {
     assert!((get3(c, X.0).1 - (1.0 - (-0.2f64).exp())).abs() < 5.6e-17);
     f3::fmi3FreeInstance(c);
 }
+
+/// A unit with Int32 and Boolean variables (FMI 3.0 types), called through
+/// the generic FMI 3.0 getters and setters (one `export_fmu!` per binary).
+mod typed {
+    use super::*;
+    use fmu_export::abi::fmi3::{self, Type3};
+    use fmu_export::{boolean, integer};
+
+    declare_variables! {
+        fn variables;
+        N = integer("n").input().start_int(3);
+        ON = boolean("on").input().start_bool(false);
+        TWICE_N = integer("twice_n").output();
+        NOT_ON = boolean("not_on").output();
+    }
+
+    #[derive(Clone, Serialize, Deserialize)]
+    pub struct Typed;
+
+    impl Unit for Typed {
+        fn spec() -> ModelSpec {
+            ModelSpec::new("typed", "typed", "Int32 and Boolean variables", variables())
+        }
+        fn new(_: &Store, _: &mut Ctx) -> Result<Self, UnitError> {
+            Ok(Typed)
+        }
+        fn compute_outputs(&mut self, _: f64, s: &mut Store, _: &mut Ctx) -> Result<(), UnitError> {
+            s.set_integer(TWICE_N, 2 * s.integer(N));
+            s.set_boolean(NOT_ON, !s.boolean(ON));
+            Ok(())
+        }
+        fn do_step(&mut self, t: f64, h: f64, s: &mut Store, ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
+            self.compute_outputs(t + h, s, ctx)?;
+            Ok(StepOutcome::Completed)
+        }
+    }
+
+    fn get_int(c: *mut c_void, vr: u32) -> i32 {
+        let mut v = i32::MIN;
+        // SAFETY: one element each.
+        assert_eq!(unsafe { fmi3::fmi3_get::<Typed, i32>(c, "fmi3GetInt32", Type3::Int32, &vr, 1, &mut v, 1, fmi3::read_int32) }, FMI2_OK);
+        v
+    }
+
+    fn get_bool(c: *mut c_void, vr: u32) -> bool {
+        let mut v = 7u8;
+        // SAFETY: one element each; a C bool read back as its byte.
+        let s = unsafe { fmi3::fmi3_get::<Typed, bool>(c, "fmi3GetBoolean", Type3::Boolean, &vr, 1, (&mut v as *mut u8).cast::<bool>(), 1, fmi3::read_boolean) };
+        assert_eq!(s, FMI2_OK);
+        assert!(v <= 1, "a C bool is 0 or 1, got {v}");
+        v == 1
+    }
+
+    /// FMI 3.0 (section 2.2.6): `fmi3GetInt32` and `fmi3GetBoolean` read the
+    /// values the unit computed from the inputs `fmi3SetInt32` and
+    /// `fmi3SetBoolean` set (any non-zero byte is C `true`): twice_n = 2 n,
+    /// not_on = !on, exact integers and booleans. Mutation-testing survivors:
+    /// the Int32 and Boolean readers and the Boolean byte conversion went unnoticed.
+    #[test]
+    fn fmi3_int32_and_boolean_values_reach_the_unit_and_come_back() {
+        let token = CString::new(exported::<Typed>().token3.clone()).unwrap();
+        // SAFETY: valid strings; no callbacks.
+        let c = unsafe {
+            fmi3::fmi3_instantiate_co_simulation::<Typed>(c"typed".as_ptr(), token.as_ptr(), std::ptr::null(), false, false, false, false, std::ptr::null_mut(), None, None)
+        };
+        assert!(!c.is_null());
+        assert_eq!(fmi3::fmi3_enter_initialization_mode::<Typed>(c, false, 0.0, 0.0, false, 0.0), FMI2_OK);
+        assert_eq!(fmi3::fmi3_exit_initialization_mode::<Typed>(c), FMI2_OK);
+        assert_eq!((get_int(c, TWICE_N.0), get_bool(c, NOT_ON.0)), (6, true), "from the start values n = 3, on = false");
+        for (n, byte, not_on) in [(-21, 1u8, false), (7, 0, true), (0, 2, false)] {
+            // SAFETY: one element each.
+            unsafe {
+                assert_eq!(fmi3::fmi3_set::<Typed, i32>(c, "fmi3SetInt32", Type3::Int32, &N.0, 1, &n, 1, fmi3::value_int32), FMI2_OK);
+                assert_eq!(fmi3::fmi3_set::<Typed, u8>(c, "fmi3SetBoolean", Type3::Boolean, &ON.0, 1, &byte, 1, fmi3::value_boolean), FMI2_OK);
+            }
+            assert_eq!((get_int(c, TWICE_N.0), get_bool(c, NOT_ON.0)), (2 * n, not_on), "n = {n}, on byte {byte}");
+        }
+        fmi2_free_instance::<Typed>(c);
+    }
+}
