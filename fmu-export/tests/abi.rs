@@ -19,9 +19,13 @@ declare_variables! {
     GAIN = real("gain").tunable().start(1.0).min(0.0).max(10.0);
     PANIC_AT = real("panic_at").parameter().start(1e9).unit("s");
     LAZY = real("lazy_outputs").parameter().start(0.0).describe("1: do_step returns CompletedOutputsPending");
+    DISCARD_H = real("discard_h").parameter().start(1e9).unit("s").describe("do_step discards steps longer than this");
+    END_AT = real("end_at").parameter().start(1e9).unit("s").describe("do_step asks to terminate at a step end from this time on");
+    WARN_ABOVE = real("warn_above").parameter().start(1e9).describe("do_step warns when x ends above this");
     X = real("x").output().no_feedthrough();
     Y = real("y").output();
     EVALS = real("evaluations").output().no_feedthrough().describe("compute_outputs calls so far");
+    TUNINGS = real("tunings").output().no_feedthrough().describe("tunable_changed calls so far");
 }
 
 #[derive(Clone, Serialize, Deserialize)]
@@ -30,33 +34,55 @@ struct Lag {
     tau: f64,
     panic_at: f64,
     lazy: bool,
+    warn_above: f64,
+    discard_h: f64,
+    end_at: f64,
+    gain: f64,
     evaluations: u32,
+    tunings: u32,
 }
 
 impl Unit for Lag {
     fn spec() -> ModelSpec {
         ModelSpec::new("lag", "lag", "first-order lag", variables())
     }
-    fn new(s: &Store, _: &mut Ctx) -> Result<Self, UnitError> {
+    fn new(s: &Store, ctx: &mut Ctx) -> Result<Self, UnitError> {
         if s.real(TAU) <= 0.0 {
             return Err(UnitError::parameter("tau", s.real(TAU), "must be positive"));
         }
-        Ok(Lag { x: 0.0, tau: s.real(TAU), panic_at: s.real(PANIC_AT), lazy: s.real(LAZY) != 0.0, evaluations: 0 })
+        ctx.info(format!("built with tau = {}, tolerance {:?}", s.real(TAU), ctx.tolerance));
+        Ok(Lag { x: 0.0, tau: s.real(TAU), panic_at: s.real(PANIC_AT), lazy: s.real(LAZY) != 0.0, warn_above: s.real(WARN_ABOVE), discard_h: s.real(DISCARD_H), end_at: s.real(END_AT), gain: s.real(GAIN), evaluations: 0, tunings: 0 })
     }
     fn compute_outputs(&mut self, _: f64, s: &mut Store, _: &mut Ctx) -> Result<(), UnitError> {
         self.evaluations += 1;
         s.set_real(X, self.x);
-        s.set_real(Y, s.real(GAIN) * (self.x + s.real(U)));
+        s.set_real(Y, self.gain * (self.x + s.real(U)));
         s.set_real(EVALS, self.evaluations as f64);
+        s.set_real(TUNINGS, self.tunings as f64);
+        Ok(())
+    }
+    fn tunable_changed(&mut self, s: &Store, _: &mut Ctx) -> Result<(), UnitError> {
+        self.gain = s.real(GAIN);
+        self.tunings += 1;
         Ok(())
     }
     fn do_step(&mut self, t: f64, h: f64, s: &mut Store, ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
         if t >= self.panic_at {
             panic!("deliberate panic at t = {t}");
         }
+        if h > self.discard_h {
+            return Ok(StepOutcome::Discard(format!("h = {h} is longer than discard_h")));
+        }
         // Exact solution for a held input: x(t+h) = u + (x - u) e^{-h/tau}.
         let u = s.real(U);
         self.x = u + (self.x - u) * (-h / self.tau).exp();
+        if self.x > self.warn_above {
+            ctx.warn(format!("x = {} ends above warn_above = {}", self.x, self.warn_above));
+        }
+        if t + h >= self.end_at {
+            self.compute_outputs(t + h, s, ctx)?;
+            return Ok(StepOutcome::Terminate(format!("end_at = {} reached", self.end_at)));
+        }
         if self.lazy {
             return Ok(StepOutcome::CompletedOutputsPending);
         }
@@ -492,9 +518,10 @@ fn fmi3_misuse_returns_error_with_a_message_and_leaves_the_instance_usable() {
         assert_eq!(step3(c, 1.0, 0.1).0, FMI2_ERROR);
         // An FMI 2.0 function on an FMI 3.0 instance, and the other way round.
         assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.1, 0), FMI2_ERROR);
-        assert!(logged3("fmi2DoStep: this instance was instantiated through FMI 3.0"));
+        assert!(logged3("fmi2DoStep: this instance was instantiated through FMI 3.0 and answers only fmi3* functions"));
         let c2 = initialized("fmi2-instance");
         assert_eq!(step3(c2, 0.0, 0.1).0, FMI2_ERROR);
+        assert!(logged("fmi3DoStep: this instance was instantiated through FMI 2.0 and answers only fmi2* functions"));
         fmi2_free_instance::<Lag>(c2);
         // What the FMU does not have.
         assert_eq!(f3::fmi3EnterEventMode(c), FMI2_ERROR);
@@ -581,4 +608,365 @@ fn a_step_whose_output_overflows_is_an_error() {
     assert_eq!(set(c, GAIN.0, 10.0), FMI2_OK);
     assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.1, 1), FMI2_ERROR);
     fmi2_free_instance::<Lag>(c);
+}
+
+/// FMI 2.0 (section 2.1.3): `fmi2Warning` means the logger was called with
+/// the reason and the computation can go on. A unit's warning in a step makes
+/// `fmi2DoStep` return it, logged with status fmi2Warning, and the instance
+/// keeps stepping. Informative messages (status fmi2OK) reach the logger only
+/// with debug logging on (`loggingOn`, `fmi2SetDebugLogging`). A parameter set
+/// in initialization mode rebuilds the unit with it (the lag's closed form
+/// with the new `tau`). Mutation-testing survivors: the warning status, the
+/// logging switch and the rebuild after a set parameter went unnoticed.
+#[test]
+fn a_units_warning_makes_the_step_a_warning_and_info_needs_debug_logging() {
+    let c = instantiate("warns"); // loggingOn = false
+    assert_eq!(set(c, TAU.0, 0.375), FMI2_OK);
+    assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert!(!logged("built with tau = 0.375"), "an info message with debug logging off");
+    // SAFETY: no categories.
+    assert_eq!(unsafe { fmi2_set_debug_logging::<Lag>(c, 1, 0, std::ptr::null()) }, FMI2_OK);
+    assert_eq!(set(c, TAU.0, 0.625), FMI2_OK);
+    assert_eq!(set(c, WARN_ABOVE.0, 0.125), FMI2_OK);
+    assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+    assert!(logged("[0] built with tau = 0.625"), "the rebuild's info message, status fmi2OK");
+    // x(t) = 1 - e^{-t/tau} from x = 0, u = 1: 0.0769 at t = 0.05 (below
+    // 0.125), 0.1479 at t = 0.1 and 0.2134 at t = 0.15 (above).
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.05, 1), FMI2_OK);
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.05, 0.05, 1), FMI2_WARNING);
+    let warned = |l: &String| l.starts_with(&format!("[{FMI2_WARNING}] x = ")) && l.ends_with("ends above warn_above = 0.125");
+    assert!(LOG.lock().unwrap().iter().any(warned), "the warning, logged with status fmi2Warning");
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.1, 0.05, 1), FMI2_WARNING, "a warning leaves the instance stepping");
+    let x = get(c, X.0).1;
+    assert!((x - (1.0 - (-0.15f64 / 0.625).exp())).abs() < 1e-15, "x = {x}: the lag with tau = 0.625");
+    fmi2_free_instance::<Lag>(c);
+}
+
+/// FMI 2.0 (section 2.1.8): `fmi2GetFMUstate` with `*FMUstate` already a
+/// state of this instance overwrites that state (the pointer stays), and its
+/// serialization is then of the new content. Mutation-testing survivors: the
+/// overwrite (`Snapshot::clone_from`) replaced by nothing, and the stale
+/// serialization kept, went unnoticed.
+#[test]
+fn getting_the_state_into_an_existing_one_overwrites_it() {
+    let c = initialized("overwrite");
+    let step = |t: f64| fmi2_do_step::<Lag>(c, t, 0.1, 0);
+    let last_time = || {
+        let mut t = f64::NAN;
+        // SAFETY: one element.
+        assert_eq!(unsafe { fmi2_get_real_status::<Lag>(c, FMI2_LAST_SUCCESSFUL_TIME, &mut t) }, FMI2_OK);
+        t
+    };
+    let serialized = |s: *mut c_void| {
+        let mut size = 0usize;
+        // SAFETY: valid pointers, a buffer of the size asked for.
+        unsafe {
+            assert_eq!(fmi2_serialized_fmu_state_size::<Lag>(c, s, &mut size), FMI2_OK);
+            let mut buf = vec![0 as c_char; size];
+            assert_eq!(fmi2_serialize_fmu_state::<Lag>(c, s, buf.as_mut_ptr(), size), FMI2_OK);
+            buf
+        }
+    };
+    assert_eq!(step(0.0), FMI2_OK);
+    let mut s: *mut c_void = std::ptr::null_mut();
+    // SAFETY: valid out pointer.
+    assert_eq!(unsafe { fmi2_get_fmu_state::<Lag>(c, &mut s) }, FMI2_OK);
+    let at_01 = serialized(s);
+    assert_eq!(step(0.1), FMI2_OK);
+    let (first, x_02) = (s, get(c, X.0).1);
+    // SAFETY: `s` is a state of this instance.
+    assert_eq!(unsafe { fmi2_get_fmu_state::<Lag>(c, &mut s) }, FMI2_OK);
+    assert_eq!(s, first, "the existing state is overwritten, not a new one made");
+    assert_eq!(step(0.2), FMI2_OK);
+    assert_eq!(fmi2_set_fmu_state::<Lag>(c, s), FMI2_OK);
+    assert_eq!(last_time(), 0.2, "the state holds t = 0.1 + 0.1, not the first t = 0.1");
+    assert_eq!(get(c, X.0).1.to_bits(), x_02.to_bits());
+    assert_eq!(step(0.1), FMI2_ERROR, "a step from the overwritten time");
+    // The serialization follows the overwrite: it restores t = 0.2 too.
+    let at_02 = serialized(s);
+    assert_ne!(at_02, at_01);
+    let mut s2: *mut c_void = std::ptr::null_mut();
+    // SAFETY: the bytes just serialized; a null slot asks for a new state.
+    assert_eq!(unsafe { fmi2_deserialize_fmu_state::<Lag>(c, at_02.as_ptr(), at_02.len(), &mut s2) }, FMI2_OK);
+    assert_eq!(step(0.2), FMI2_OK);
+    assert_eq!(fmi2_set_fmu_state::<Lag>(c, s2), FMI2_OK);
+    assert_eq!(last_time(), 0.2);
+    fmi2_free_instance::<Lag>(c);
+}
+
+/// FMI 2.0 (section 4.2.4): a tunable parameter may be set between steps; the
+/// unit goes on from its state with the new value (only initialization mode
+/// rebuilds the unit from its parameters). After 5 steps of 0.1 the lag is at
+/// x = 1 - e^{-0.5/0.5} = 1 - 1/e (closed form) whatever the gain; setting
+/// `gain` to 2 then makes y = 2 (x + u) at once, through one call of the
+/// unit's `tunable_changed` (none while nothing changed). Mutation-testing
+/// survivors: a rebuild in step mode (the state back to x = 0), and
+/// `tunable_changed` skipped or called on every read, went unnoticed.
+#[test]
+fn a_tunable_parameter_set_between_steps_keeps_the_state() {
+    let c = initialized("tunable");
+    let mut t = 0.0;
+    for _ in 0..5 {
+        assert_eq!(fmi2_do_step::<Lag>(c, t, 0.1, 1), FMI2_OK);
+        t += 0.1;
+    }
+    let x_end = 1.0 - (-1.0f64).exp();
+    assert_eq!(set(c, GAIN.0, 2.0), FMI2_OK);
+    let (x, y) = (get(c, X.0).1, get(c, Y.0).1);
+    // Exact exponential steps agree with the closed form to rounding: measured
+    // 0 for x and y at t = 0.5, 1.1e-16 at t = 0.6; the bounds are two ulps
+    // (x near 0.63 and 0.70: 1.1e-16 each; y near 3.3: 4.4e-16) and 3x.
+    assert!((x - x_end).abs() < 2.3e-16, "x = {x}, closed form {x_end}");
+    assert!((y - 2.0 * (x_end + 1.0)).abs() < 9e-16, "y = {y}");
+    assert_eq!(fmi2_do_step::<Lag>(c, t, 0.1, 1), FMI2_OK);
+    let x6 = 1.0 - (-1.2f64).exp();
+    assert!((get(c, X.0).1 - x6).abs() < 3.4e-16);
+    assert_eq!(get(c, TUNINGS.0).1, 1.0, "tunable_changed once, for the one change");
+    fmi2_free_instance::<Lag>(c);
+}
+
+/// FMI 2.0 (section 4.2.1, `fmi2SetupExperiment`): the start time is the
+/// first communication point, and with `stopTimeDefined` a step beyond the
+/// stop time is an error; a stop time before the start time and a
+/// non-finite start time are refused; a defined tolerance reaches the unit. The lag from t0 = 2 by 0.25 reaches
+/// x = 1 - e^{-0.5/0.5} (closed form, tau = 0.5; the time shift does not matter). A
+/// mutation-testing survivor: `setup_experiment` replaced by `Ok(())` went
+/// unnoticed.
+#[test]
+fn the_experiment_sets_the_start_and_stop_time() {
+    let c = instantiate("experiment");
+    // SAFETY: no categories.
+    assert_eq!(unsafe { fmi2_set_debug_logging::<Lag>(c, 1, 0, std::ptr::null()) }, FMI2_OK);
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, 2.0, 1, 1.0), FMI2_ERROR);
+    assert!(logged("stopTime 1 is before startTime 2"));
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, f64::INFINITY, 0, 0.0), FMI2_ERROR);
+    assert!(logged("startTime inf is not finite"));
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 1, 3.5e-7, 2.0, 1, 2.5), FMI2_OK);
+    assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert!(logged("built with tau = 0.5, tolerance Some(3.5e-7)"), "the unit sees the defined tolerance");
+    assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.25, 1), FMI2_ERROR, "the first point is the start time, not 0");
+    assert_eq!(fmi2_do_step::<Lag>(c, 2.0, 0.25, 1), FMI2_OK);
+    assert_eq!(fmi2_do_step::<Lag>(c, 2.25, 0.5, 1), FMI2_ERROR, "2.75 is beyond the stop time 2.5");
+    assert!(logged("goes beyond the stop time 2.5"));
+    assert_eq!(fmi2_do_step::<Lag>(c, 2.25, 0.25, 1), FMI2_OK, "up to the stop time itself");
+    let x = get(c, X.0).1;
+    // Measured 0 against the closed form; the bound is two ulps near 0.63.
+    assert!((x - (1.0 - (-1.0f64).exp())).abs() < 2.3e-16, "x = {x}");
+    fmi2_free_instance::<Lag>(c);
+}
+
+/// The communication point must be the FMU's time and a step must not pass
+/// the stop time (FMI 2.0, section 4.2.2), up to a rounding tolerance of
+/// 1e-9 relative (at least 1e-9 absolute) for a master's accumulated sums:
+/// the tolerance itself is accepted, twice it is refused, and it scales with
+/// the time (at t = 1000 it is 1e-6). Mutation-testing survivors: the
+/// tolerances' arithmetic and their inclusive boundaries went unnoticed.
+#[test]
+fn communication_points_and_the_stop_time_are_matched_within_rounding() {
+    let c = instantiate("rounding");
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, 0.0, 1, 1.0), FMI2_OK);
+    assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+    // From the time 0: 2e-9 off is refused, 1e-9 off (the tolerance, exactly) accepted.
+    assert_eq!(fmi2_do_step::<Lag>(c, 2e-9, 0.5, 1), FMI2_ERROR);
+    assert_eq!(fmi2_do_step::<Lag>(c, 1e-9, 0.5, 1), FMI2_OK);
+    // The step ends at 1e-9 + 0.5; the stop time 1 with its tolerance 1e-9:
+    // a step to 1 + 2e-9 is refused, one to exactly 1 + 1e-9 accepted.
+    let t = 1e-9 + 0.5;
+    let end = 1.0 + 1e-9;
+    assert_eq!(fmi2_do_step::<Lag>(c, t, (1.0 + 2e-9) - t, 1), FMI2_ERROR);
+    assert!(logged("goes beyond the stop time 1"));
+    let h = end - t;
+    assert_eq!(t + h, end, "the step ends on the bound exactly");
+    assert_eq!(fmi2_do_step::<Lag>(c, t, h, 1), FMI2_OK);
+    fmi2_free_instance::<Lag>(c);
+    // At t = 1000 the tolerance is 1e-6: 5e-7 off is accepted, 2e-6 refused;
+    // past the stop time 1001 (tolerance 1.001e-6) likewise.
+    let c = instantiate("rounding-1000");
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, 1000.0, 1, 1001.0), FMI2_OK);
+    assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_do_step::<Lag>(c, 1000.0 + 2e-6, 0.5, 1), FMI2_ERROR);
+    assert_eq!(fmi2_do_step::<Lag>(c, 1000.0 + 5e-7, 0.5, 1), FMI2_OK);
+    let t = 1000.0 + 5e-7 + 0.5;
+    assert_eq!(fmi2_do_step::<Lag>(c, t, 1001.0 + 2e-6 - t, 1), FMI2_ERROR);
+    assert_eq!(fmi2_do_step::<Lag>(c, t, 1001.0 + 5e-7 - t, 1), FMI2_OK);
+    fmi2_free_instance::<Lag>(c);
+}
+
+/// A discarded step and a unit's request to terminate, as FMI 2.0 (section
+/// 4.2.2) reports them: both `fmi2Discard`; `fmi2GetBooleanStatus
+/// (fmi2Terminated)` tells them apart, and `fmi2LastSuccessfulTime` is the
+/// step's start for a discard (a shorter retry from there is accepted) and
+/// its end for a termination (after which no step is accepted). FMI 3.0
+/// (section 4.2.2): a discard is `fmi3Discard` with `lastSuccessfulTime` the
+/// start; the request to terminate is `fmi3OK` with `terminateSimulation`.
+/// The steps have no asynchronous part: `fmi2CancelStep` and
+/// `fmi2GetStatus` are errors, and so are the Integer and String statuses.
+/// Mutation-testing survivors: the time of a terminating step,
+/// `fmi2CancelStep` and the Integer and String statuses went unnoticed.
+#[test]
+fn a_discarded_step_stays_and_a_terminating_step_ends_the_run() {
+    let c = instantiate("discards");
+    assert_eq!(set(c, DISCARD_H.0, 0.2), FMI2_OK);
+    assert_eq!(set(c, END_AT.0, 0.5), FMI2_OK);
+    assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+    let status = || {
+        let (mut last, mut term) = (f64::NAN, -1);
+        // SAFETY: one element each.
+        unsafe {
+            assert_eq!(fmi2_get_real_status::<Lag>(c, FMI2_LAST_SUCCESSFUL_TIME, &mut last), FMI2_OK);
+            assert_eq!(fmi2_get_boolean_status::<Lag>(c, FMI2_TERMINATED, &mut term), FMI2_OK);
+        }
+        (last, term)
+    };
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.25, 1), FMI2_DISCARD);
+    assert!(logged("fmi2DoStep from t = 0 with h = 0.25 discarded: h = 0.25 is longer than discard_h"));
+    assert_eq!(status(), (0.0, 0));
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.25, 1), FMI2_DISCARD);
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.0, 0.125, 1), FMI2_OK);
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.125, 0.125, 1), FMI2_OK);
+    assert_eq!(status(), (0.25, 0));
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.25, 0.125, 1), FMI2_OK);
+    // 0.375 + 0.125 = 0.5 = end_at: the unit asks to terminate at the step's end.
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.375, 0.125, 1), FMI2_DISCARD);
+    assert!(logged("the unit asks to terminate at t = 0.5: end_at = 0.5 reached"));
+    assert_eq!(status(), (0.5, 1));
+    // x(0.5) = 1 - e^{-0.5/0.5} (closed form; measured 0 apart, bound two ulps near 0.63).
+    assert!((get(c, X.0).1 - (1.0 - (-1.0f64).exp())).abs() < 2.3e-16);
+    assert_eq!(fmi2_do_step::<Lag>(c, 0.5, 0.125, 1), FMI2_ERROR);
+    assert!(logged("the unit asked to terminate; no further steps"));
+    assert_eq!(fmi2_cancel_step::<Lag>(c), FMI2_ERROR);
+    assert!(logged("there is no pending step to cancel"));
+    let mut s = FMI2_OK;
+    // SAFETY: one element.
+    assert_eq!(unsafe { fmi2_get_status::<Lag>(c, FMI2_DO_STEP_STATUS, &mut s) }, FMI2_ERROR);
+    // FMI 2.0 defines no Integer status, and the String one (fmi2PendingStatus) only for a pending step.
+    assert_eq!(fmi2_get_integer_status::<Lag>(c, FMI2_DO_STEP_STATUS), FMI2_ERROR);
+    assert_eq!(fmi2_get_string_status::<Lag>(c, FMI2_PENDING_STATUS), FMI2_ERROR);
+    assert!(logged("has no String value"));
+    fmi2_free_instance::<Lag>(c);
+
+    let c = instantiate3("discards3", &exported::<Lag>().token3, false);
+    // SAFETY: one element each.
+    unsafe {
+        assert_eq!(f3::fmi3SetFloat64(c, &DISCARD_H.0, 1, &0.2, 1), FMI2_OK);
+        assert_eq!(f3::fmi3SetFloat64(c, &END_AT.0, 1, &0.5, 1), FMI2_OK);
+    }
+    assert_eq!(f3::fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), FMI2_OK);
+    assert_eq!(f3::fmi3ExitInitializationMode(c), FMI2_OK);
+    assert_eq!(step3(c, 0.0, 0.25), (sys3::FMI3_DISCARD, false, 0.0));
+    assert_eq!(step3(c, 0.0, 0.125), (FMI2_OK, false, 0.125));
+    assert_eq!(step3(c, 0.125, 0.375), (sys3::FMI3_DISCARD, false, 0.125));
+    assert_eq!(step3(c, 0.125, 0.125), (FMI2_OK, false, 0.25));
+    assert_eq!(step3(c, 0.25, 0.125), (FMI2_OK, false, 0.375));
+    assert_eq!(step3(c, 0.375, 0.125), (FMI2_OK, true, 0.5));
+    assert_eq!(step3(c, 0.5, 0.125).0, FMI2_ERROR);
+    f3::fmi3FreeInstance(c);
+}
+
+/// FMI 3.0 (section 4.2, the co-simulation state machine): `fmi3Terminate`
+/// is not allowed in the instantiated state, and `fmi3Reset` returns to it
+/// with the start values, so a new initialization and a first step from
+/// x = 0 give the closed form again, x(0.1) = 1 - e^{-0.1/0.5}.
+/// Mutation-testing survivors: both functions replaced by `fmi3OK` went unnoticed.
+#[test]
+fn fmi3_terminate_needs_step_mode_and_reset_starts_over() {
+    let c = instantiate3("reset3", &exported::<Lag>().token3, false);
+    assert_eq!(f3::fmi3Terminate(c), FMI2_ERROR);
+    assert!(logged3("fmi3Terminate is not allowed in state `instantiated`"));
+    assert_eq!(f3::fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), FMI2_OK);
+    assert_eq!(f3::fmi3ExitInitializationMode(c), FMI2_OK);
+    assert_eq!(step3(c, 0.0, 0.1).0, FMI2_OK);
+    assert_eq!(step3(c, 0.1, 0.1).0, FMI2_OK);
+    assert_eq!(f3::fmi3Terminate(c), FMI2_OK);
+    assert_eq!(f3::fmi3Reset(c), FMI2_OK);
+    assert_eq!(f3::fmi3EnterInitializationMode(c, false, 0.0, 0.0, false, 0.0), FMI2_OK, "reset: instantiated again");
+    assert_eq!(f3::fmi3ExitInitializationMode(c), FMI2_OK);
+    assert_eq!(step3(c, 0.0, 0.1), (FMI2_OK, false, 0.1));
+    // Measured 0 apart from the closed form; the bound is two ulps near 0.18.
+    assert!((get3(c, X.0).1 - (1.0 - (-0.2f64).exp())).abs() < 5.6e-17);
+    f3::fmi3FreeInstance(c);
+}
+
+/// A unit with Int32 and Boolean variables (FMI 3.0 types), called through
+/// the generic FMI 3.0 getters and setters (one `export_fmu!` per binary).
+mod typed {
+    use super::*;
+    use fmu_export::abi::fmi3::{self, Type3};
+    use fmu_export::{boolean, integer};
+
+    declare_variables! {
+        fn variables;
+        N = integer("n").input().start_int(3);
+        ON = boolean("on").input().start_bool(false);
+        TWICE_N = integer("twice_n").output();
+        NOT_ON = boolean("not_on").output();
+    }
+
+    #[derive(Clone, Serialize, Deserialize)]
+    pub struct Typed;
+
+    impl Unit for Typed {
+        fn spec() -> ModelSpec {
+            ModelSpec::new("typed", "typed", "Int32 and Boolean variables", variables())
+        }
+        fn new(_: &Store, _: &mut Ctx) -> Result<Self, UnitError> {
+            Ok(Typed)
+        }
+        fn compute_outputs(&mut self, _: f64, s: &mut Store, _: &mut Ctx) -> Result<(), UnitError> {
+            s.set_integer(TWICE_N, 2 * s.integer(N));
+            s.set_boolean(NOT_ON, !s.boolean(ON));
+            Ok(())
+        }
+        fn do_step(&mut self, t: f64, h: f64, s: &mut Store, ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
+            self.compute_outputs(t + h, s, ctx)?;
+            Ok(StepOutcome::Completed)
+        }
+    }
+
+    fn get_int(c: *mut c_void, vr: u32) -> i32 {
+        let mut v = i32::MIN;
+        // SAFETY: one element each.
+        assert_eq!(unsafe { fmi3::fmi3_get::<Typed, i32>(c, "fmi3GetInt32", Type3::Int32, &vr, 1, &mut v, 1, fmi3::read_int32) }, FMI2_OK);
+        v
+    }
+
+    fn get_bool(c: *mut c_void, vr: u32) -> bool {
+        let mut v = 7u8;
+        // SAFETY: one element each; a C bool read back as its byte.
+        let s = unsafe { fmi3::fmi3_get::<Typed, bool>(c, "fmi3GetBoolean", Type3::Boolean, &vr, 1, (&mut v as *mut u8).cast::<bool>(), 1, fmi3::read_boolean) };
+        assert_eq!(s, FMI2_OK);
+        assert!(v <= 1, "a C bool is 0 or 1, got {v}");
+        v == 1
+    }
+
+    /// FMI 3.0 (section 2.2.6): `fmi3GetInt32` and `fmi3GetBoolean` read the
+    /// values the unit computed from the inputs `fmi3SetInt32` and
+    /// `fmi3SetBoolean` set (any non-zero byte is C `true`): twice_n = 2 n,
+    /// not_on = !on, exact integers and booleans. Mutation-testing survivors:
+    /// the Int32 and Boolean readers and the Boolean byte conversion went unnoticed.
+    #[test]
+    fn fmi3_int32_and_boolean_values_reach_the_unit_and_come_back() {
+        let token = CString::new(exported::<Typed>().token3.clone()).unwrap();
+        // SAFETY: valid strings; no callbacks.
+        let c = unsafe {
+            fmi3::fmi3_instantiate_co_simulation::<Typed>(c"typed".as_ptr(), token.as_ptr(), std::ptr::null(), false, false, false, false, std::ptr::null_mut(), None, None)
+        };
+        assert!(!c.is_null());
+        assert_eq!(fmi3::fmi3_enter_initialization_mode::<Typed>(c, false, 0.0, 0.0, false, 0.0), FMI2_OK);
+        assert_eq!(fmi3::fmi3_exit_initialization_mode::<Typed>(c), FMI2_OK);
+        assert_eq!((get_int(c, TWICE_N.0), get_bool(c, NOT_ON.0)), (6, true), "from the start values n = 3, on = false");
+        for (n, byte, not_on) in [(-21, 1u8, false), (7, 0, true), (0, 2, false)] {
+            // SAFETY: one element each.
+            unsafe {
+                assert_eq!(fmi3::fmi3_set::<Typed, i32>(c, "fmi3SetInt32", Type3::Int32, &N.0, 1, &n, 1, fmi3::value_int32), FMI2_OK);
+                assert_eq!(fmi3::fmi3_set::<Typed, u8>(c, "fmi3SetBoolean", Type3::Boolean, &ON.0, 1, &byte, 1, fmi3::value_boolean), FMI2_OK);
+            }
+            assert_eq!((get_int(c, TWICE_N.0), get_bool(c, NOT_ON.0)), (2 * n, not_on), "n = {n}, on byte {byte}");
+        }
+        fmi2_free_instance::<Typed>(c);
+    }
 }
