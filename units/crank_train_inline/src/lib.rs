@@ -64,24 +64,23 @@ pub struct CylVars {
 impl CylVars {
     pub const WIDTH: u32 = 7 + 16 + 11;
     pub const fn at(first: u32) -> CylVars {
-        let mut v = CylVars { inputs: [Vr(0); 7], partials: [[Vr(0); 4]; 4], outputs: [Vr(0); 11] };
-        let mut k = 0;
-        while k < 7 {
-            v.inputs[k] = Vr(first + k as u32);
-            k += 1;
+        CylVars {
+            inputs: consecutive(first),
+            partials: [consecutive(first + 7), consecutive(first + 11), consecutive(first + 15), consecutive(first + 19)],
+            outputs: consecutive(first + 23),
         }
-        let mut k = 0;
-        while k < 16 {
-            v.partials[k / 4][k % 4] = Vr(first + 7 + k as u32);
-            k += 1;
-        }
-        let mut k = 0;
-        while k < 11 {
-            v.outputs[k] = Vr(first + 23 + k as u32);
-            k += 1;
-        }
-        v
     }
+}
+
+/// `N` value references numbered from `first` on.
+const fn consecutive<const N: usize>(first: u32) -> [Vr; N] {
+    let mut v = [Vr(0); N];
+    let mut k = 0;
+    while k < N {
+        v[k] = Vr(first + k as u32);
+        k += 1;
+    }
+    v
 }
 
 fn cyl_vars(c: usize) -> Vec<VarSpec> {
@@ -114,23 +113,7 @@ pub struct MbVars {
 impl MbVars {
     pub const WIDTH: u32 = 3 + 8 + 4;
     pub const fn at(first: u32) -> MbVars {
-        let mut v = MbVars { inputs: [Vr(0); 3], partials: [[Vr(0); 4]; 2], outputs: [Vr(0); 4] };
-        let mut k = 0;
-        while k < 3 {
-            v.inputs[k] = Vr(first + k as u32);
-            k += 1;
-        }
-        let mut k = 0;
-        while k < 8 {
-            v.partials[k / 4][k % 4] = Vr(first + 3 + k as u32);
-            k += 1;
-        }
-        let mut k = 0;
-        while k < 4 {
-            v.outputs[k] = Vr(first + 11 + k as u32);
-            k += 1;
-        }
-        v
+        MbVars { inputs: consecutive(first), partials: [consecutive(first + 3), consecutive(first + 7)], outputs: consecutive(first + 11) }
     }
 }
 
