@@ -128,10 +128,6 @@ pub struct CsvWriter {
     line: String,
     /// Data rows written so far (the header not counted).
     pub rows: u64,
-    /// The time of the last row written (the last point of a failed run is
-    /// the last accepted one when the failed step did not advance time, and
-    /// is then not written again).
-    last_time: Option<f64>,
 }
 
 impl CsvWriter {
@@ -144,7 +140,6 @@ impl CsvWriter {
             error: None,
             line: String::new(),
             rows: 0,
-            last_time: None,
         })
     }
     fn write(&mut self, s: &str) {
@@ -174,7 +169,6 @@ impl CsvWriter {
         self.write(&line);
         self.line = line;
         self.rows += 1;
-        self.last_time = Some(view.time);
         if self.last_flush.elapsed() >= std::time::Duration::from_secs(1) {
             self.last_flush = std::time::Instant::now();
             if let (Some(o), None) = (&mut self.out, &self.error) {
@@ -218,9 +212,8 @@ impl Observer for CsvWriter {
     }
     fn finish(&mut self, view: &View) {
         // The last point is always written (stop time, failure or stop request),
-        // unless it was just written as a sample, or is the point just written
-        // (a step that failed without advancing time).
-        if view.recording && !view.sample && self.last_time != Some(view.time) {
+        // unless it was just written as a sample.
+        if view.recording && !view.sample {
             self.row(view);
         }
         let _ = self.out.as_mut().map(|o| o.flush());

@@ -192,6 +192,8 @@ pub struct Execution<'a, 's> {
     next_out_k: u64,
     /// Whether the last accepted point was sampled.
     last_sample: bool,
+    /// The time of the last point the observers saw (the start, then each accepted point).
+    last_point_time: f64,
     macro_steps: u64,
     rejected: u64,
     /// Initialization completed and the observers were started.
@@ -256,6 +258,7 @@ impl<'a, 's> Execution<'a, 's> {
             recording: false,
             next_out_k: 1,
             last_sample: true,
+            last_point_time: t0,
             macro_steps: 0,
             rejected: 0,
             started: false,
@@ -608,6 +611,7 @@ impl<'a, 's> Execution<'a, 's> {
             true
         };
         self.last_sample = sample;
+        self.last_point_time = t_new;
         if let Some(s) = self.settling.as_mut() {
             if let Some(r) = settle_point(sys, s, &self.m.out, &mut self.signal_values) {
                 let cycles = self.cycle.map_or(0.0, |c| c.0);
@@ -672,8 +676,10 @@ impl<'a, 's> Execution<'a, 's> {
     /// End the run with `status`: tell the observers and count.
     pub fn finish(self, status: Status, observers: &mut [&mut dyn Observer]) -> Outcome {
         let m = self.m;
-        // After a failure mid-run the last point is not a sample of its own.
-        let sample = if self.started && matches!(status, Status::Failed(_)) {
+        // After a failure mid-run that left the run at a new time (a step whose
+        // outputs turned NaN), that last point is not a sample of its own; a
+        // step that failed without advancing leaves the last accepted point.
+        let sample = if self.started && matches!(status, Status::Failed(_)) && m.time != self.last_point_time {
             false
         } else {
             self.last_sample
