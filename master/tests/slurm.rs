@@ -1,4 +1,5 @@
-//! `cosim sweep --backend slurm` against a real Slurm: a single-node cluster
+//! `cosim sweep --backend slurm` (and `cosim.sweep(backend="slurm")` from the
+//! Python package) against a real Slurm: a single-node cluster
 //! started here (munged, slurmctld, slurmd on this machine, configuration and
 //! state in a temporary folder, stopped again by their process ids).
 //!
@@ -230,6 +231,50 @@ fn slurm_study_matches_the_local_backend_bit_for_bit() -> Result<(), Failed> {
     for i in 0..6 {
         let log = remote.join("slurm").join(format!("{}_{i}.out", sub["array_job"].as_str().unwrap()));
         check(log.exists(), || format!("no task output {}", log.display()))?;
+    }
+    Ok(())
+}
+
+/// `cosim.sweep(..., backend="slurm")` from Python (the package in
+/// `COSIM_PYTHON`'s interpreter, which `.ci/run` installs): the package's own
+/// `cosim` command submits the job array and, with `wait`, the call returns
+/// once the aggregation job has written sweep.json. Every point's results.csv
+/// is bit-identical to the CLI's local sweep of the same study, and the
+/// `Study` the call returns lists the same points, states and values. Without
+/// the interpreter or the package the test fails, saying so.
+fn slurm_sweep_from_python_matches_the_cli_bit_for_bit() -> Result<(), Failed> {
+    let c = cluster()?;
+    let py = std::env::var_os("COSIM_PYTHON").map(PathBuf::from).ok_or("COSIM_PYTHON is not set: the Python with the cosim package (`.ci/run` sets it and runs `pip install ./python`)")?;
+    let d = tempfile::tempdir()?;
+    let s = scenario(d.path());
+    let (local, remote) = (d.path().join("local"), d.path().join("python"));
+    let (code, _, err) = cosim(c, &["sweep", &s, "--vary", "m1.k=1,2,3", "--out", local.to_str().unwrap()]);
+    check(code == 0, || format!("local sweep: {err}"))?;
+    let script = r#"
+import json, sys, cosim
+study = cosim.sweep(sys.argv[1], vary={"m1.k": [1, 2, 3]}, out=sys.argv[2], backend="slurm", progress=False)
+print(json.dumps({"exit_code": study.exit_code, "points": [[p.label, p.state, p.settings, list(p.results["m1.x1"][-1:])] for p in study.points]}))
+"#;
+    let out = c.cmd(&py).args(["-c", script, &s, remote.to_str().unwrap()]).output()?;
+    let (stdout, stderr) = (String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    check(out.status.success(), || format!("python cosim.sweep(backend=\"slurm\") failed ({}):\n{stdout}\n{stderr}\n{}", out.status, c.logs()))?;
+    let answer: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap_or_default()).map_err(|e| format!("not the script's JSON ({e}): {stdout}"))?;
+    let (a, b) = (json(&local.join("sweep.json")), json(&remote.join("sweep.json")));
+    check(b["backend"] == "slurm" && b["aggregated_by_slurm_job"].is_string(), || format!("not a Slurm study: {b}"))?;
+    let (pa, pb) = (points(&a), points(&b));
+    check(pa.len() == 3 && pa.iter().all(|p| p.1 == 0 && p.2 == "ok" && !p.3.is_empty()), || format!("local points: {a}"))?;
+    check(pa == pb, || format!("the points differ between the CLI's local sweep and Python's Slurm sweep:\n{a}\n{b}"))?;
+    // What Python got: the same labels and states, and the last recorded m1.x1
+    // of each point equal to the CLI's results.csv's last row.
+    check(answer["exit_code"] == 0, || format!("{answer}"))?;
+    let got = answer["points"].as_array().ok_or("no points")?;
+    check(got.len() == 3, || format!("{answer}"))?;
+    for (g, p) in got.iter().zip(&pa) {
+        let csv = String::from_utf8_lossy(&p.3);
+        let header: Vec<&str> = csv.lines().next().unwrap_or_default().split(',').collect();
+        let col = header.iter().position(|h| *h == "m1.x1").ok_or("no m1.x1 column")?;
+        let last: f64 = csv.lines().last().unwrap_or_default().split(',').nth(col).and_then(|v| v.parse().ok()).ok_or("no last m1.x1")?;
+        check(g[0] == p.0.as_str() && g[1] == "ok" && g[3][0].as_f64() == Some(last), || format!("Python's point {g} against the CLI's {} (last m1.x1 {last})", p.0))?;
     }
     Ok(())
 }
@@ -639,8 +684,9 @@ fn main() {
     let args = Arguments::from_args();
     let missing: Vec<&str> = PROGRAMS.into_iter().filter(|p| program(p).is_none()).collect();
     let required = std::env::var("COSIM_REQUIRE_SLURM").is_ok_and(|v| v == "1");
-    let tests: [(&str, fn() -> Result<(), Failed>); 6] = [
+    let tests: [(&str, fn() -> Result<(), Failed>); 7] = [
         ("slurm_study_matches_the_local_backend_bit_for_bit", slurm_study_matches_the_local_backend_bit_for_bit),
+        ("slurm_sweep_from_python_matches_the_cli_bit_for_bit", slurm_sweep_from_python_matches_the_cli_bit_for_bit),
         ("slurm_resume_reruns_only_deleted_points_and_status_follows", slurm_resume_reruns_only_deleted_points_and_status_follows),
         ("slurm_refuses_an_unknown_partition_with_its_message", slurm_refuses_an_unknown_partition_with_its_message),
         ("slurm_tasks_that_left_the_queue_without_a_result_are_failed", slurm_tasks_that_left_the_queue_without_a_result_are_failed),
