@@ -151,3 +151,52 @@ fn a_recorded_input_shows_the_value_set_at_that_point() {
     }
     assert_ne!(rec.rows[1][0], rec.rows[5][0], "the coupling force changes over the run");
 }
+
+/// What the run (`run.rs`) reads from the master around the steps, through
+/// its accessors: `initialized()` is false until the first step initializes
+/// the units and true after; `outputs()` holds every unit's values at the
+/// last accepted point (m1.x1 and m2.x2 of the oscillator after 0.6 s at a
+/// 0.01 s step against the closed form `exact`: measured 1.8e-5 and 1.2e-5
+/// off, bounds 5e-5 and 4e-5); `strings()` has one list per unit (none of them has a String
+/// output); `recent_logs()` gives each unit's messages since last asked
+/// (`test_faulty` logs a warning in every step ending after `warn_time` =
+/// 0.25 s: of three 0.1 s steps, the one ending at 0.3 s), then nothing; `terminate_all()` calls
+/// `fmi2Terminate` once on every unit.
+#[test]
+fn the_masters_accessors_show_values_logs_and_termination() {
+    let dir = tempfile::tempdir().unwrap();
+    let sys = system(dir.path(), &oscillator(0.6, "extrapolation = 1\nstep = 0.01", "", "", ""));
+    let mut m = master_for(&sys);
+    assert!(!m.initialized(), "initialized before the first step");
+    let mut exec = Execution::start(&mut m, &mut []);
+    while let StepOutcome::Accepted { .. } = exec.step(&mut []) {}
+    drop(exec);
+    assert!(m.initialized());
+    let col = |u: usize, name: &str| sys.units[u].output_names.iter().position(|n| n == name).unwrap_or_else(|| panic!("no output {name}"));
+    let (x1, x2) = exact(0.6);
+    let (o1, o2) = (m.outputs()[0][col(0, "x1")], m.outputs()[1][col(1, "x2")]);
+    assert_eq!(m.outputs().len(), 2);
+    assert!((o1 - x1).abs() < 5e-5 && (o2 - x2).abs() < 4e-5, "x1 {o1} (exact {x1}), x2 {o2} (exact {x2})");
+    assert!(m.strings().len() == 2 && m.strings().iter().all(|s| s.is_empty()), "{:?}", m.strings());
+    m.terminate_all();
+    for (name, stats) in m.call_stats() {
+        assert_eq!(stats.count("fmi2Terminate"), Some(1), "{name} not terminated once");
+    }
+
+    let text = format!(
+        "[simulation]\nstop_time = 0.4\n\n[algorithm]\nstep = 0.1\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\nwarn_time = 0.25\n",
+        fmu("test_faulty")
+    );
+    let sys = system(dir.path(), &text);
+    let mut m = master_for(&sys);
+    let mut exec = Execution::start(&mut m, &mut []);
+    for _ in 0..3 {
+        assert!(matches!(exec.step(&mut []), StepOutcome::Accepted { .. }));
+    }
+    drop(exec);
+    let logs = m.recent_logs();
+    assert_eq!(logs.len(), 1);
+    assert_eq!(logs[0].0, "f");
+    assert_eq!(logs[0].1, vec!["[Warning] warn_time = 0.25 s passed at t = 0.30000000000000004 s".to_string()], "{logs:?}");
+    assert_eq!(m.recent_logs(), vec![("f".to_string(), Vec::new())], "messages given twice");
+}

@@ -19,6 +19,8 @@
 //!
 //! - `step_delay`: every `fmi2DoStep` first sleeps this long (a slow unit, for
 //!   the tests of what a long run shows while it runs).
+//! - `warn_time`: every step that ends at or after this time logs a warning
+//!   (`fmi2Warning`, "warn_time = T s passed at t = END s") and goes on.
 //!
 //! Output `y` is the integral of `1 + u` (no feedthrough), so results are checkable.
 //! Never panics.
@@ -38,6 +40,7 @@ declare_variables! {
     JUMP = real("jump").parameter().start(0.0).describe("size of the jump of y");
     CRASH_TIME = real("crash_time").parameter().start(-1.0).unit("s").describe("crash (crash_kind) when passing this time");
     CRASH_KIND = string("crash_kind").parameter().start_str("segfault").describe("segfault | abort | exit | hang | leak");
+    WARN_TIME = real("warn_time").parameter().start(-1.0).unit("s").describe("log a warning in every step ending after this time");
     STEP_DELAY = real("step_delay").parameter().start(0.0).unit("s").describe("sleep this long in every fmi2DoStep (a slow unit)");
     GAIN = real("gain").parameter().start(0.0).describe("z = gain * u + offset");
     OFFSET = real("offset").parameter().start(0.0).describe("z = gain * u + offset");
@@ -58,6 +61,7 @@ pub struct Faulty {
     crash_time: f64,
     crash_kind: Crash,
     step_delay: f64,
+    warn_time: f64,
     gain: f64,
     offset: f64,
     y: f64,
@@ -154,6 +158,7 @@ impl Unit for Faulty {
                 reason: "must be segfault, abort, exit, hang or leak".into(),
             })?,
             step_delay: store.real(STEP_DELAY),
+            warn_time: store.real(WARN_TIME),
             gain: store.real(GAIN),
             offset: store.real(OFFSET),
             y: 0.0,
@@ -208,6 +213,9 @@ impl Unit for Faulty {
             self.nan = true;
         }
         self.compute_outputs(end, store, ctx)?;
+        if reaches(self.warn_time) {
+            ctx.warn(format!("warn_time = {} s passed at t = {end} s", self.warn_time));
+        }
         if reaches(self.terminate_time) {
             return Ok(StepOutcome::Terminate(format!(
                 "terminate_time = {} s reached",
