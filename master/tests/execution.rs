@@ -45,8 +45,9 @@ fn fixed_steps_are_accepted_on_the_grid_then_the_stop_repeats() {
 /// untested start accepted) and retried smaller; rejections by the error test
 /// (error above 1, a smaller retry) each leave the run where it was; accepted
 /// steps advance time by their step with an error <= 1, but for the start's
-/// order-0 step, forced at `min_step`; the outcome's counters equal the
-/// reported accepts, rejects and forced steps.
+/// order-0 step, forced at `min_step`, whose warning names the connection
+/// that limited it with its defect (v1's, from the closed form); the outcome's
+/// counters equal the reported accepts, rejects and forced steps.
 #[test]
 fn a_rejected_step_stays_put_and_the_counts_match_the_outcome() {
     let dir = tempfile::tempdir().unwrap();
@@ -97,6 +98,19 @@ fn a_rejected_step_stays_put_and_the_counts_match_the_outcome() {
     let o = exec.finish(Status::Completed, &mut []);
     assert_eq!((o.macro_steps, o.rejected_steps, o.forced_steps), (accepted, rejected, forced));
     assert!(forced <= 1, "{forced} forced steps");
+    // The forced step names the connection that limited it: v1, whose
+    // order-0 prediction (held at 0) misses v1(h) = x1''(0) h = -2 h (from
+    // `exact`: x1 = (cos t + cos sqrt(3) t) / 2, so x1''(0) = -2) at h =
+    // min_step = 1e-9, i.e. a defect of -2e-9 and 20 times atol = 1e-10.
+    assert!(forced == 1 && o.warnings.len() == 1, "{forced} forced steps, warnings {:?}", o.warnings);
+    {
+        let w = &o.warnings[0];
+        let largest = w.split("largest: ").nth(1).unwrap_or_else(|| panic!("no largest connection: {w}"));
+        assert!(largest.starts_with("m1.v1 -> m2.v1 (defect "), "{w}");
+        let defect: f64 = largest["m1.v1 -> m2.v1 (defect ".len()..].split(',').next().unwrap().parse().unwrap();
+        assert!((defect / -2e-9 - 1.0).abs() < 1e-6, "defect {defect}, expected -2e-9: {w}");
+        assert!(largest.ends_with("weighted 20.000)"), "{w}");
+    }
 }
 
 /// A unit that returns fmi2Error at t = 0.05: the steps before are accepted,
