@@ -214,3 +214,68 @@ fn the_masters_accessors_show_values_logs_and_termination() {
     assert_eq!(logs[0].1, vec!["[Warning] warn_time = 0.25 s passed at t = 0.30000000000000004 s".to_string()], "{logs:?}");
     assert_eq!(m.recent_logs(), vec![("f".to_string(), Vec::new())], "messages given twice");
 }
+
+/// The error estimate where there is nothing to estimate: `test_faulty` `f`
+/// with `z = gain u + offset` = 1 for all time (gain 0, offset 1) feeds `g.u`,
+/// so the one coupling signal is constant and every step's defect is exactly
+/// 0 (a constant is extrapolated exactly at every order). Every step is
+/// accepted with error 0 (the RMS of one zero; never NaN), the step grows to
+/// `max_step`, and no connection is named as limiting a step (the largest
+/// weighted defect is 0, which limits nothing). `g.y` is the integral of 1 + 1.
+#[test]
+fn a_constant_coupling_signal_limits_no_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = fmu("test_faulty");
+    let text = format!(
+        "[simulation]\nstop_time = 1.0\n\n[algorithm]\nstep = 0.01\nmax_step = 0.25\nrtol = 1e-6\n\n[[unit]]\nname = \"f\"\nfmu = \"{f}\"\n[unit.parameters]\noffset = 1.0\n\n[[unit]]\nname = \"g\"\nfmu = \"{f}\"\n\n[[connection]]\nfrom = \"f.z\"\nto = \"g.u\"\n"
+    );
+    let sys = system(dir.path(), &text);
+    let mut m = master_for(&sys);
+    let mut exec = Execution::start(&mut m, &mut []);
+    let mut largest: f64 = 0.0;
+    loop {
+        match exec.step(&mut []) {
+            StepOutcome::Accepted { step, error, .. } => {
+                assert_eq!(error, Some(0.0), "a constant signal's defect");
+                largest = largest.max(step);
+            }
+            StepOutcome::Stopped(_) => break,
+            other => panic!("{other:?}"),
+        }
+    }
+    let o = exec.finish(Status::Completed, &mut []);
+    assert_eq!(largest, 0.25, "the step did not grow to max_step");
+    assert!(o.limiting.iter().all(|(_, acc, rej)| *acc == 0 && *rej == 0), "a constant signal limited steps: {:?}", o.limiting);
+    let y = m.outputs()[1][sys.units[1].output_names.iter().position(|n| n == "y").unwrap()];
+    assert!((y - 2.0).abs() < 1e-12, "g.y = {y}, the integral of 1 + 1 over 1 s is 2");
+}
+
+/// Error control on a unit with no coupling signal at all: nothing to
+/// estimate, so every step is accepted with error 0 (not the NaN of an RMS
+/// over no signals) and grows to `max_step`; `f.y` is the integral of 1.
+#[test]
+fn error_control_without_coupling_signals_accepts_every_step_with_error_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "[simulation]\nstop_time = 1.0\n\n[algorithm]\nstep = 0.01\nmax_step = 0.25\nrtol = 1e-6\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n",
+        fmu("test_faulty")
+    );
+    let sys = system(dir.path(), &text);
+    let mut m = master_for(&sys);
+    let mut exec = Execution::start(&mut m, &mut []);
+    let mut largest: f64 = 0.0;
+    loop {
+        match exec.step(&mut []) {
+            StepOutcome::Accepted { step, error, .. } => {
+                assert_eq!(error, Some(0.0), "without a coupling signal");
+                largest = largest.max(step);
+            }
+            StepOutcome::Stopped(_) => break,
+            other => panic!("{other:?}"),
+        }
+    }
+    drop(exec);
+    assert_eq!(largest, 0.25, "the step did not grow to max_step");
+    let y = m.outputs()[0][sys.units[0].output_names.iter().position(|n| n == "y").unwrap()];
+    assert!((y - 1.0).abs() < 1e-12, "f.y = {y}");
+}
