@@ -50,6 +50,10 @@ fn bouncing_ball() {
     let md = read(BOUNCING_BALL).unwrap();
     assert_eq!((md.fmi_version.as_str(), md.model_name.as_str()), ("3.0", "BouncingBall"));
     assert_eq!(md.instantiation_token, "{1AE5E10D-9521-4DE3-80B9-D0EAAA7D5AF1}");
+    assert_eq!(
+        md.model_exchange,
+        Some(ModelExchange { model_identifier: "BouncingBall".into(), can_get_and_set_fmu_state: true, can_serialize_fmu_state: true, ..ModelExchange::default() })
+    );
     let cs = md.co_simulation.as_ref().unwrap();
     assert_eq!(
         *cs,
@@ -117,6 +121,7 @@ fn bouncing_ball() {
             outputs: vec![unknown(1, Some(&[]), None), unknown(3, Some(&[]), None)],
             continuous_state_derivatives: vec![unknown(2, Some(&[3]), Some(&[K::Constant])), unknown(4, Some(&[5]), Some(&[K::Constant]))],
             initial_unknowns: vec![unknown(2, Some(&[3]), Some(&[K::Constant])), unknown(4, Some(&[5]), Some(&[K::Constant]))],
+            event_indicators: vec![unknown(1, None, None)],
         }
     );
 }

@@ -1,7 +1,8 @@
 //! FMI 3.0 C types (fmi3PlatformTypes.h), the enumerations of
 //! fmi3FunctionTypes.h as constants, the callback types, and one
-//! function-pointer typedef per FMI 3.0 function of the common and
-//! co-simulation interfaces (FMI 3.0 standard, sections 2.3 and 4). As in
+//! function-pointer typedef per FMI 3.0 function of the common,
+//! model-exchange and co-simulation interfaces the master calls (FMI 3.0
+//! standard, sections 2.3, 3 and 4). As in
 //! [`crate::fmi2`], enumerations are plain `c_int` constants, and pointers to
 //! callbacks are `Option`s so that NULL is representable.
 //!
@@ -229,6 +230,18 @@ pub type UpdateDiscreteStates = unsafe extern "C" fn(
     *mut fmi3Boolean,
     *mut fmi3Float64,
 ) -> fmi3Status;
+/// `fmi3SetTime(instance, time)`.
+pub type SetTime = unsafe extern "C" fn(fmi3Instance, fmi3Float64) -> fmi3Status;
+/// `fmi3SetContinuousStates(instance, continuousStates, nContinuousStates)`.
+pub type SetRealVector = unsafe extern "C" fn(fmi3Instance, *const fmi3Float64, usize) -> fmi3Status;
+/// `fmi3GetContinuousStateDerivatives`, `fmi3GetEventIndicators`, `fmi3GetContinuousStates`,
+/// `fmi3GetNominalsOfContinuousStates(instance, values, nValues)`.
+pub type GetRealVector = unsafe extern "C" fn(fmi3Instance, *mut fmi3Float64, usize) -> fmi3Status;
+/// `fmi3GetNumberOfEventIndicators` and `fmi3GetNumberOfContinuousStates(instance, &n)`.
+pub type GetNumber = unsafe extern "C" fn(fmi3Instance, *mut usize) -> fmi3Status;
+/// `fmi3CompletedIntegratorStep(instance, noSetFMUStatePriorToCurrentPoint,
+/// &enterEventMode, &terminateSimulation)`.
+pub type CompletedIntegratorStep = unsafe extern "C" fn(fmi3Instance, fmi3Boolean, *mut fmi3Boolean, *mut fmi3Boolean) -> fmi3Status;
 /// `fmi3GetOutputDerivatives(instance, valueReferences, nValueReferences, orders, values, nValues)`.
 pub type GetOutputDerivatives =
     unsafe extern "C" fn(fmi3Instance, *const fmi3ValueReference, usize, *const fmi3Int32, *mut fmi3Float64, usize) -> fmi3Status;

@@ -307,6 +307,7 @@ pub fn schema_fmi3(spec: &ModelSpec, token: &str) -> fmi3::ModelDescription {
             outputs: s.outputs.into_iter().map(unknown).collect(),
             continuous_state_derivatives: Vec::new(),
             initial_unknowns: s.initial_unknowns.into_iter().map(unknown).collect(),
+            event_indicators: Vec::new(),
         },
         ..fmi3::ModelDescription::default()
     }

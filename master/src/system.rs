@@ -270,11 +270,7 @@ fn model_exchange_settings(u: &crate::scenario::UnitDecl, fmu: &Fmu) -> Result<O
     let me = match u.kind {
         Some(FmuKind::ModelExchange) => {
             if md.model_exchange.is_none() {
-                return Err(if md.is_fmi3() {
-                    format!("unit `{}`: kind = \"model-exchange\": FMI 3.0 model exchange is not supported yet ({})", u.name, fmu.label())
-                } else {
-                    format!("unit `{}`: kind = \"model-exchange\" but {} has no <ModelExchange> interface", u.name, fmu.label())
-                });
+                return Err(format!("unit `{}`: kind = \"model-exchange\" but {} has no <ModelExchange> interface", u.name, fmu.label()));
             }
             true
         }

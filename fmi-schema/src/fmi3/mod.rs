@@ -240,6 +240,8 @@ pub struct ModelDescription {
     pub variable_naming_convention: Option<VariableNamingConvention>,
     /// `<CoSimulation>`, when the FMU supports co-simulation.
     pub co_simulation: Option<CoSimulation>,
+    /// `<ModelExchange>`, when the FMU supports model exchange.
+    pub model_exchange: Option<ModelExchange>,
     /// `<UnitDefinitions>`.
     pub unit_definitions: Vec<Unit>,
     /// `<TypeDefinitions>`.
@@ -315,6 +317,31 @@ pub struct CoSimulation {
     pub can_return_early_after_intermediate_update: bool,
     /// `hasEventMode`.
     pub has_event_mode: bool,
+    /// `providesEvaluateDiscreteStates`.
+    pub provides_evaluate_discrete_states: bool,
+}
+
+/// `<ModelExchange>`: the model-exchange interface and its capability flags (all default `false`).
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct ModelExchange {
+    /// `modelIdentifier`: the shared library's file stem.
+    pub model_identifier: String,
+    /// `needsExecutionTool`.
+    pub needs_execution_tool: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`.
+    pub can_be_instantiated_only_once_per_process: bool,
+    /// `canGetAndSetFMUState`.
+    pub can_get_and_set_fmu_state: bool,
+    /// `canSerializeFMUState`.
+    pub can_serialize_fmu_state: bool,
+    /// `providesDirectionalDerivatives`.
+    pub provides_directional_derivatives: bool,
+    /// `providesAdjointDerivatives`.
+    pub provides_adjoint_derivatives: bool,
+    /// `providesPerElementDependencies`.
+    pub provides_per_element_dependencies: bool,
+    /// `needsCompletedIntegratorStep`.
+    pub needs_completed_integrator_step: bool,
     /// `providesEvaluateDiscreteStates`.
     pub provides_evaluate_discrete_states: bool,
 }
@@ -510,6 +537,8 @@ pub struct ModelStructure {
     pub continuous_state_derivatives: Vec<Unknown>,
     /// `<InitialUnknown>`: what is computed during initialization, with its dependencies.
     pub initial_unknowns: Vec<Unknown>,
+    /// `<EventIndicator>`: the event indicators of model exchange, in `fmi3GetEventIndicators` order.
+    pub event_indicators: Vec<Unknown>,
 }
 
 /// An unknown of `<ModelStructure>`: a variable by value reference and what it depends on.

@@ -58,6 +58,9 @@ pub fn read(xml: &str) -> Result<ModelDescription, Error> {
     if let Some(e) = root.child("CoSimulation")? {
         md.co_simulation = Some(co_simulation(e)?);
     }
+    if let Some(e) = root.child("ModelExchange")? {
+        md.model_exchange = Some(model_exchange(e)?);
+    }
     if let Some(e) = root.child("UnitDefinitions")? {
         md.unit_definitions = e.children_named("Unit").map(unit).collect::<Result<_, _>>()?;
     }
@@ -90,6 +93,7 @@ pub fn read(xml: &str) -> Result<ModelDescription, Error> {
             outputs: list("Output")?,
             continuous_state_derivatives: list("ContinuousStateDerivative")?,
             initial_unknowns: list("InitialUnknown")?,
+            event_indicators: list("EventIndicator")?,
         };
         for (u, el) in md.model_structure.outputs.iter().zip(e.children_named("Output")) {
             let v = md.by_value_reference(u.value_reference).map(|v| (v.name.as_str(), v.causality));
@@ -119,6 +123,21 @@ fn co_simulation(e: &Element) -> Result<CoSimulation, Error> {
         might_return_early_from_do_step: e.flag("mightReturnEarlyFromDoStep")?,
         can_return_early_after_intermediate_update: e.flag("canReturnEarlyAfterIntermediateUpdate")?,
         has_event_mode: e.flag("hasEventMode")?,
+        provides_evaluate_discrete_states: e.flag("providesEvaluateDiscreteStates")?,
+    })
+}
+
+fn model_exchange(e: &Element) -> Result<ModelExchange, Error> {
+    Ok(ModelExchange {
+        model_identifier: e.required("modelIdentifier")?.to_string(),
+        needs_execution_tool: e.flag("needsExecutionTool")?,
+        can_be_instantiated_only_once_per_process: e.flag("canBeInstantiatedOnlyOncePerProcess")?,
+        can_get_and_set_fmu_state: e.flag("canGetAndSetFMUState")?,
+        can_serialize_fmu_state: e.flag("canSerializeFMUState")?,
+        provides_directional_derivatives: e.flag("providesDirectionalDerivatives")?,
+        provides_adjoint_derivatives: e.flag("providesAdjointDerivatives")?,
+        provides_per_element_dependencies: e.flag("providesPerElementDependencies")?,
+        needs_completed_integrator_step: e.flag("needsCompletedIntegratorStep")?,
         provides_evaluate_discrete_states: e.flag("providesEvaluateDiscreteStates")?,
     })
 }

@@ -29,6 +29,21 @@ pub fn write(md: &ModelDescription) -> String {
             .opt("generationDateAndTime", md.generation_date_and_time.as_deref())
             .opt("variableNamingConvention", md.variable_naming_convention.map(|v| v.as_str())),
     );
+    if let Some(me) = &md.model_exchange {
+        w.empty(
+            Tag::new("ModelExchange")
+                .attr("modelIdentifier", &me.model_identifier)
+                .flag("needsExecutionTool", me.needs_execution_tool)
+                .flag("canBeInstantiatedOnlyOncePerProcess", me.can_be_instantiated_only_once_per_process)
+                .flag("canGetAndSetFMUState", me.can_get_and_set_fmu_state)
+                .flag("canSerializeFMUState", me.can_serialize_fmu_state)
+                .flag("providesDirectionalDerivatives", me.provides_directional_derivatives)
+                .flag("providesAdjointDerivatives", me.provides_adjoint_derivatives)
+                .flag("providesPerElementDependencies", me.provides_per_element_dependencies)
+                .flag("needsCompletedIntegratorStep", me.needs_completed_integrator_step)
+                .flag("providesEvaluateDiscreteStates", me.provides_evaluate_discrete_states),
+        );
+    }
     if let Some(cs) = &md.co_simulation {
         w.empty(
             Tag::new("CoSimulation")
@@ -66,11 +81,11 @@ pub fn write(md: &ModelDescription) -> String {
     }
     w.end("ModelVariables");
     let s = &md.model_structure;
-    if s.outputs.is_empty() && s.continuous_state_derivatives.is_empty() && s.initial_unknowns.is_empty() {
+    if s.outputs.is_empty() && s.continuous_state_derivatives.is_empty() && s.initial_unknowns.is_empty() && s.event_indicators.is_empty() {
         w.empty(Tag::new("ModelStructure"));
     } else {
         w.start(Tag::new("ModelStructure"));
-        for (name, list) in [("Output", &s.outputs), ("ContinuousStateDerivative", &s.continuous_state_derivatives), ("InitialUnknown", &s.initial_unknowns)] {
+        for (name, list) in [("Output", &s.outputs), ("ContinuousStateDerivative", &s.continuous_state_derivatives), ("InitialUnknown", &s.initial_unknowns), ("EventIndicator", &s.event_indicators)] {
             for u in list {
                 let deps = u.dependencies.as_ref().map(|d| join(d, u32::to_string));
                 let kinds = u.dependencies_kind.as_ref().map(|k| join(k, |x| x.as_str().to_string()));

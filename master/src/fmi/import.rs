@@ -4,7 +4,9 @@
 //! binding every FMI 2.0 co-simulation function (and the model-exchange functions
 //! when the FMU has `<ModelExchange>`; an ME-only FMU needs no `fmi2DoStep`), or for an FMI 3.0 FMU
 //! (`binaries/x86_64-linux/`) the FMI 3.0 co-simulation functions this
-//! master calls ([`Fmi3Functions`]).
+//! master calls ([`Fmi3Functions`]; with `<ModelExchange>` also the FMI 3.0
+//! model-exchange ones, [`Fmi3MeFunctions`]; an ME-only FMU needs no
+//! `fmi3InstantiateCoSimulation` or `fmi3DoStep`).
 //!
 //! Architecture invariant: every failure names the FMU and the cause
 //! ([`ImportError`]); `unsafe` only where the library is loaded and symbols are bound.
@@ -121,8 +123,8 @@ pub enum Functions {
 /// master calls; the capability-dependent ones `None` when not declared).
 #[derive(Clone, Copy)]
 pub struct Fmi3Functions {
-    /// `fmi3InstantiateCoSimulation`.
-    pub instantiate: fmi3::InstantiateCoSimulation,
+    /// `fmi3InstantiateCoSimulation` (`None` for a model-exchange-only FMU).
+    pub instantiate: Option<fmi3::InstantiateCoSimulation>,
     /// `fmi3FreeInstance`.
     pub free_instance: fmi3::FreeInstance,
     /// `fmi3EnterInitializationMode`.
@@ -172,8 +174,8 @@ pub struct Fmi3Functions {
     pub get_string: fmi3::Get<fmi3::fmi3String>,
     /// `fmi3SetString`.
     pub set_string: fmi3::Set<fmi3::fmi3String>,
-    /// `fmi3DoStep`.
-    pub do_step: fmi3::DoStep,
+    /// `fmi3DoStep` (`None` for a model-exchange-only FMU).
+    pub do_step: Option<fmi3::DoStep>,
     /// `fmi3GetFMUState` (when `canGetAndSetFMUState`).
     pub get_fmu_state: Option<fmi3::GetFMUState>,
     /// `fmi3SetFMUState` (when `canGetAndSetFMUState`).
@@ -182,6 +184,40 @@ pub struct Fmi3Functions {
     pub free_fmu_state: Option<fmi3::FreeFMUState>,
     /// `fmi3GetDirectionalDerivative` (when `providesDirectionalDerivatives`).
     pub get_directional_derivative: Option<fmi3::GetDerivative>,
+    /// The model-exchange functions, when the FMU has `<ModelExchange>` (all required then).
+    pub me: Option<Fmi3MeFunctions>,
+}
+
+/// Bound FMI 3.0 model-exchange functions (FMI 3.0.2 section 3.2), the calls
+/// the master's wrapper of a model-exchange unit makes ([`super::me3`]).
+#[derive(Clone, Copy)]
+pub struct Fmi3MeFunctions {
+    /// `fmi3InstantiateModelExchange`.
+    pub instantiate: fmi3::InstantiateModelExchange,
+    /// `fmi3EnterEventMode`.
+    pub enter_event_mode: fmi3::InstanceFn,
+    /// `fmi3UpdateDiscreteStates`.
+    pub update_discrete_states: fmi3::UpdateDiscreteStates,
+    /// `fmi3EnterContinuousTimeMode`.
+    pub enter_continuous_time_mode: fmi3::InstanceFn,
+    /// `fmi3CompletedIntegratorStep`.
+    pub completed_integrator_step: fmi3::CompletedIntegratorStep,
+    /// `fmi3SetTime`.
+    pub set_time: fmi3::SetTime,
+    /// `fmi3SetContinuousStates`.
+    pub set_continuous_states: fmi3::SetRealVector,
+    /// `fmi3GetContinuousStateDerivatives`.
+    pub get_continuous_state_derivatives: fmi3::GetRealVector,
+    /// `fmi3GetEventIndicators`.
+    pub get_event_indicators: fmi3::GetRealVector,
+    /// `fmi3GetContinuousStates`.
+    pub get_continuous_states: fmi3::GetRealVector,
+    /// `fmi3GetNominalsOfContinuousStates`.
+    pub get_nominals_of_continuous_states: fmi3::GetRealVector,
+    /// `fmi3GetNumberOfEventIndicators`.
+    pub get_number_of_event_indicators: fmi3::GetNumber,
+    /// `fmi3GetNumberOfContinuousStates`.
+    pub get_number_of_continuous_states: fmi3::GetNumber,
 }
 
 /// Bound FMI 2.0 CS functions of one shared library.
@@ -527,14 +563,22 @@ impl Fmu {
     /// `<ModelExchange>` and exported).
     pub fn me_can_roll_back(&self) -> bool {
         self.md.model_exchange.as_ref().is_some_and(|m| m.caps.can_get_and_set_fmu_state)
-            && (!self.is_loaded() || self.fns2().is_some_and(|f| f.get_fmu_state.is_some() && f.set_fmu_state.is_some()))
+            && match &self.loaded {
+                Some((Functions::Fmi2(f), _)) => f.get_fmu_state.is_some() && f.set_fmu_state.is_some(),
+                Some((Functions::Fmi3(f), _)) => f.get_fmu_state.is_some() && f.set_fmu_state.is_some(),
+                None => true,
+            }
     }
 
     /// Whether its model-exchange interface provides directional derivatives
     /// (declared in `<ModelExchange>` and exported).
     pub fn me_provides_directional_derivative(&self) -> bool {
         self.md.model_exchange.as_ref().is_some_and(|m| m.caps.provides_directional_derivative)
-            && (!self.is_loaded() || self.fns2().is_some_and(|f| f.get_directional_derivative.is_some()))
+            && match &self.loaded {
+                Some((Functions::Fmi2(f), _)) => f.get_directional_derivative.is_some(),
+                Some((Functions::Fmi3(f), _)) => f.get_directional_derivative.is_some(),
+                None => true,
+            }
     }
 
     /// Whether the FMU provides directional derivatives (declared and exported).
@@ -797,8 +841,32 @@ fn bind3(lib: &libloading::Library, fmu: &Path, md: &ModelDescription) -> Result
         }};
     }
     let cs = &md.co_simulation;
+    let has_cs = md.has_co_simulation;
+    // An FMU with both interfaces declares each capability per interface: a
+    // function is required when either declares it.
+    let me_caps = md.model_exchange.as_ref().map(|m| &m.caps);
+    let states = cs.can_get_and_set_fmu_state || me_caps.is_some_and(|m| m.can_get_and_set_fmu_state);
+    let directional = cs.provides_directional_derivative || me_caps.is_some_and(|m| m.provides_directional_derivative);
+    let me = match md.model_exchange {
+        Some(_) => Some(Fmi3MeFunctions {
+            instantiate: req!("fmi3InstantiateModelExchange", fmi3::InstantiateModelExchange),
+            enter_event_mode: req!("fmi3EnterEventMode", fmi3::InstanceFn),
+            update_discrete_states: req!("fmi3UpdateDiscreteStates", fmi3::UpdateDiscreteStates),
+            enter_continuous_time_mode: req!("fmi3EnterContinuousTimeMode", fmi3::InstanceFn),
+            completed_integrator_step: req!("fmi3CompletedIntegratorStep", fmi3::CompletedIntegratorStep),
+            set_time: req!("fmi3SetTime", fmi3::SetTime),
+            set_continuous_states: req!("fmi3SetContinuousStates", fmi3::SetRealVector),
+            get_continuous_state_derivatives: req!("fmi3GetContinuousStateDerivatives", fmi3::GetRealVector),
+            get_event_indicators: req!("fmi3GetEventIndicators", fmi3::GetRealVector),
+            get_continuous_states: req!("fmi3GetContinuousStates", fmi3::GetRealVector),
+            get_nominals_of_continuous_states: req!("fmi3GetNominalsOfContinuousStates", fmi3::GetRealVector),
+            get_number_of_event_indicators: req!("fmi3GetNumberOfEventIndicators", fmi3::GetNumber),
+            get_number_of_continuous_states: req!("fmi3GetNumberOfContinuousStates", fmi3::GetNumber),
+        }),
+        None => None,
+    };
     Ok(Fmi3Functions {
-        instantiate: req!("fmi3InstantiateCoSimulation", fmi3::InstantiateCoSimulation),
+        instantiate: sym!("fmi3InstantiateCoSimulation", fmi3::InstantiateCoSimulation, has_cs),
         free_instance: req!("fmi3FreeInstance", fmi3::FreeInstance),
         enter_initialization_mode: req!("fmi3EnterInitializationMode", fmi3::EnterInitializationMode),
         exit_initialization_mode: req!("fmi3ExitInitializationMode", fmi3::InstanceFn),
@@ -823,14 +891,15 @@ fn bind3(lib: &libloading::Library, fmu: &Path, md: &ModelDescription) -> Result
         set_boolean: req!("fmi3SetBoolean", fmi3::Set<bool>),
         get_string: req!("fmi3GetString", fmi3::Get<fmi3::fmi3String>),
         set_string: req!("fmi3SetString", fmi3::Set<fmi3::fmi3String>),
-        do_step: req!("fmi3DoStep", fmi3::DoStep),
-        get_fmu_state: sym!("fmi3GetFMUState", fmi3::GetFMUState, cs.can_get_and_set_fmu_state),
-        set_fmu_state: sym!("fmi3SetFMUState", fmi3::SetFMUState, cs.can_get_and_set_fmu_state),
-        free_fmu_state: sym!("fmi3FreeFMUState", fmi3::FreeFMUState, cs.can_get_and_set_fmu_state),
+        do_step: sym!("fmi3DoStep", fmi3::DoStep, has_cs),
+        get_fmu_state: sym!("fmi3GetFMUState", fmi3::GetFMUState, states),
+        set_fmu_state: sym!("fmi3SetFMUState", fmi3::SetFMUState, states),
+        free_fmu_state: sym!("fmi3FreeFMUState", fmi3::FreeFMUState, states),
         get_directional_derivative: sym!(
             "fmi3GetDirectionalDerivative",
             fmi3::GetDerivative,
-            cs.provides_directional_derivative
+            directional
         ),
+        me,
     })
 }

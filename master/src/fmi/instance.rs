@@ -24,7 +24,7 @@ use super::ffi;
 use super::import::Fmu;
 use super::local2::Local2;
 use super::local3::Local3;
-use super::me::{MeSettings, MeUnit};
+use super::me::MeSettings;
 use super::remote::Remote;
 use super::unit::{Site, Unit};
 use std::ffi::CStr;
@@ -548,14 +548,9 @@ impl Instance {
 /// unit makes its unit here too.
 pub(super) fn local_unit(fmu: Arc<Fmu>, name: &str, echo_log: bool, me: Option<MeSettings>) -> Result<Box<dyn Unit>, Vec<String>> {
     let sink = LogSink::new(name, echo_log);
-    if fmu.md.is_fmi3() {
-        if me.is_some() {
-            return Err(vec!["FMI 3.0 model exchange is not supported".into()]);
-        }
-        return Ok(Box::new(Local3::instantiate(&fmu, name, sink)?));
-    }
     match me {
+        Some(settings) => super::me::instantiate(fmu, name, sink, settings),
+        None if fmu.md.is_fmi3() => Ok(Box::new(Local3::instantiate(&fmu, name, sink, false)?)),
         None => Ok(Box::new(Local2::instantiate(fmu, name, sink, ffi::FMI2_COSIMULATION)?)),
-        Some(settings) => Ok(Box::new(MeUnit::instantiate(fmu, name, sink, settings)?)),
     }
 }

@@ -140,7 +140,7 @@ extern "C" fn cosim_fmi3_intermediate_update(
 
 /// One FMI 3.0 instance in this process.
 pub(super) struct Local3 {
-    inst: fmi3Instance,
+    pub(super) inst: fmi3Instance,
     fns: Fmi3Functions,
     pub(super) env: Box<Env3>,
     states: Vec<fmi3::fmi3FMUState>,
@@ -177,15 +177,23 @@ fn worst(a: fmi3Status, b: fmi3Status) -> fmi3Status {
 }
 
 impl Local3 {
-    /// `fmi3InstantiateCoSimulation`; on failure, what the FMU logged.
-    pub(super) fn instantiate(fmu: &Arc<Fmu>, name: &str, sink: LogSink) -> Result<Local3, Vec<String>> {
+    /// `fmi3InstantiateCoSimulation`, or with `model_exchange`
+    /// `fmi3InstantiateModelExchange` (the FMU under the model-exchange adapter,
+    /// [`super::me3`]; no interpolated inputs); on failure, what the FMU logged.
+    pub(super) fn instantiate(fmu: &Arc<Fmu>, name: &str, sink: LogSink, model_exchange: bool) -> Result<Local3, Vec<String>> {
         let Some(fns) = fmu.fns3().copied() else {
             return Err(vec![not_loaded(fmu, "3.0")]);
         };
+        let (cs, me) = (fns.instantiate, fns.me.map(|m| m.instantiate));
+        let missing = if model_exchange { me.is_none() } else { cs.is_none() };
+        if missing {
+            let kind = if model_exchange { "<ModelExchange>" } else { "<CoSimulation>" };
+            return Err(vec![format!("{} has no {kind} interface", fmu.label())]);
+        }
         let cname = CString::new(name).map_err(|_| vec!["instance name contains NUL".to_string()])?;
         let token = CString::new(fmu.md.guid.as_str()).map_err(|_| vec!["instantiationToken contains NUL".to_string()])?;
         let res = CString::new(fmu.resource_path()).map_err(|_| vec!["path contains NUL".to_string()])?;
-        let vrs = fmu.interpolated_inputs();
+        let vrs = if model_exchange { Vec::new() } else { fmu.interpolated_inputs() };
         let interpolates = !vrs.is_empty();
         let env = Box::new(Env3 {
             sink,
@@ -209,32 +217,39 @@ impl Local3 {
                 fmi3::fmi3IntermediateUpdateCallback,
             >(cosim_fmi3_intermediate_update)
         };
-        let has_interpolation = fmu.md.co_simulation.can_interpolate_inputs;
-        // SAFETY: all strings are NUL-terminated and outlive the call; the
-        // environment pointer is the boxed `Env3`, owned by the returned Local3 and
-        // so alive until after fmi3FreeInstance (FMI 3.0 sec. 2.3.1); no
-        // intermediate variables (null, 0); the intermediate-update callback only
-        // for an FMU that provides intermediate update.
-        let inst = unsafe {
-            (fns.instantiate)(
-                cname.as_ptr(),
-                token.as_ptr(),
-                res.as_ptr(),
-                false,
-                true,
-                false,
-                false,
-                std::ptr::null(),
-                0,
-                &*env as *const Env3 as *mut c_void,
-                Some(cosim_fmi3_log),
-                has_interpolation.then_some(intermediate),
-            )
+        let has_interpolation = !model_exchange && fmu.md.co_simulation.can_interpolate_inputs;
+        let env_ptr = &*env as *const Env3 as *mut c_void;
+        let inst = match (model_exchange, me, cs) {
+            // SAFETY: all strings are NUL-terminated and outlive the call; the
+            // environment pointer is the boxed `Env3`, owned by the returned Local3 and
+            // so alive until after fmi3FreeInstance (FMI 3.0 sec. 2.3.1).
+            (true, Some(me), _) => unsafe { me(cname.as_ptr(), token.as_ptr(), res.as_ptr(), false, true, env_ptr, Some(cosim_fmi3_log)) },
+            // SAFETY: as for model exchange; no intermediate variables (null, 0);
+            // the intermediate-update callback only for an FMU that provides
+            // intermediate update.
+            (false, _, Some(cs)) => unsafe {
+                cs(
+                    cname.as_ptr(),
+                    token.as_ptr(),
+                    res.as_ptr(),
+                    false,
+                    true,
+                    false,
+                    false,
+                    std::ptr::null(),
+                    0,
+                    env_ptr,
+                    Some(cosim_fmi3_log),
+                    has_interpolation.then_some(intermediate),
+                )
+            },
+            _ => std::ptr::null_mut(),
         };
         if inst.is_null() {
             let mut msgs: Vec<String> =
                 env.sink.recent.lock().map(|m| m.iter().map(|m| m.message.clone()).collect()).unwrap_or_default();
-            msgs.insert(0, "fmi3InstantiateCoSimulation returned NULL".into());
+            let call = if model_exchange { "fmi3InstantiateModelExchange" } else { "fmi3InstantiateCoSimulation" };
+            msgs.insert(0, format!("{call} returned NULL"));
             return Err(msgs);
         }
         if let Ok(mut ip) = env.interpolation.lock() {
@@ -673,9 +688,11 @@ impl Local3 {
         if let Ok(mut ip) = self.env.interpolation.lock() {
             ip.t0 = Some(t);
         }
-        let s = unsafe {
-            (self.fns.do_step)(self.inst, t, h, false, b(&mut event), b(&mut terminate), b(&mut early), &mut last)
+        let Some(do_step) = self.fns.do_step else {
+            self.note("fmi3DoStep is not exported (a model-exchange-only FMU)".into());
+            return FMI3_ERROR;
         };
+        let s = unsafe { do_step(self.inst, t, h, false, b(&mut event), b(&mut terminate), b(&mut early), &mut last) };
         // The derivatives hold for this step only (as fmi2SetRealInputDerivatives').
         if let Ok(mut ip) = self.env.interpolation.lock() {
             ip.t0 = None;

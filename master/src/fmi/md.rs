@@ -219,6 +219,64 @@ fn model_exchange_info(schema: &fmi2::ModelDescription) -> Result<Option<ModelEx
     }))
 }
 
+/// The `<ModelExchange>` interface of an FMI 3.0 FMU on the same view as FMI
+/// 2.0's: the states in `<ContinuousStateDerivative>` order (each the variable
+/// its derivative's `derivative` attribute names; an array state is all its
+/// elements, row-major, as `fmi3GetContinuousStates` serializes them), the
+/// `<EventIndicator>` elements counted (an array by its elements), the FMI 3.0
+/// capability flags on FMI 2.0's (`completedIntegratorStepNotNeeded` is
+/// `needsCompletedIntegratorStep = false`). `variables` and `index` (the FMU's
+/// value references -> indices of the view's variables) are [`parse3`]'s.
+fn model_exchange_info3(
+    schema: &fmi3::ModelDescription,
+    variables: &[Variable],
+    index: &std::collections::HashMap<u32, Vec<usize>>,
+) -> Result<Option<ModelExchangeInfo>, MdError> {
+    let Some(me) = &schema.model_exchange else { return Ok(None) };
+    let (mut states, mut derivatives, mut state_names) = (Vec::new(), Vec::new(), Vec::new());
+    let view = |vr: u32, what: &str| -> Result<&Vec<usize>, MdError> {
+        index.get(&vr).ok_or_else(|| {
+            let name = schema.by_value_reference(vr).map_or("?", |v| v.name.as_str());
+            MdError::Unsupported(format!("model exchange: the {what} `{name}` (valueReference {vr}) is not imported{}", if name == "?" { "" } else { " (see its warning)" }))
+        })
+    };
+    for d in &schema.model_structure.continuous_state_derivatives {
+        // The reader checked that the value reference names a variable.
+        let dv = schema.by_value_reference(d.value_reference).ok_or_else(|| MdError::Unsupported(format!("<ContinuousStateDerivative valueReference=\"{}\"> names no variable", d.value_reference)))?;
+        let fmi3::VariableKind::Float(f) = &dv.kind else {
+            return Err(MdError::Unsupported(format!("<ContinuousStateDerivative> lists `{}`, which is not a Float64", dv.name)));
+        };
+        let Some(state) = f.derivative.filter(|vr| schema.by_value_reference(*vr).is_some()) else {
+            return Err(MdError::Unsupported(format!(
+                "<ContinuousStateDerivative> lists `{}`, which has no valid `derivative` attribute (the state it is the derivative of)",
+                dv.name
+            )));
+        };
+        let (xs, dxs) = (view(state, "state")?, view(d.value_reference, "state derivative")?);
+        if xs.len() != dxs.len() {
+            return Err(MdError::Unsupported(format!("state derivative `{}` has {} elements, its state {}", dv.name, dxs.len(), xs.len())));
+        }
+        for (&x, &dx) in xs.iter().zip(dxs) {
+            states.push(variables[x].vr);
+            derivatives.push(variables[dx].vr);
+            state_names.push(variables[x].name.clone());
+        }
+    }
+    let event_indicators = schema.model_structure.event_indicators.iter().map(|z| index.get(&z.value_reference).map_or(1, Vec::len)).sum();
+    let caps = fmi2::ModelExchange {
+        model_identifier: me.model_identifier.clone(),
+        needs_execution_tool: me.needs_execution_tool,
+        completed_integrator_step_not_needed: !me.needs_completed_integrator_step,
+        can_be_instantiated_only_once_per_process: me.can_be_instantiated_only_once_per_process,
+        can_not_use_memory_management_functions: true,
+        can_get_and_set_fmu_state: me.can_get_and_set_fmu_state,
+        can_serialize_fmu_state: me.can_serialize_fmu_state,
+        provides_directional_derivative: me.provides_directional_derivatives,
+        source_files: Vec::new(),
+    };
+    Ok(Some(ModelExchangeInfo { caps, states, derivatives, state_names, event_indicators }))
+}
+
 /// The whole model description as `fmi-schema` read it, by FMI version.
 #[derive(Clone, Debug)]
 pub enum Schema {
@@ -267,8 +325,8 @@ pub enum MdError {
     #[error("{0}")]
     /// An FMI 3.0 feature this master does not import (arrays, clocks, structural parameters), named.
     Unsupported(String),
-    #[error("the FMU supports model exchange only (no <CoSimulation> element); this master wraps FMI 2.0 model-exchange FMUs, FMI 3.0 model exchange is not supported yet")]
-    /// No `<CoSimulation>` element in an FMI 3.0 FMU, or neither interface in an FMI 2.0 one.
+    #[error("the FMU declares neither <CoSimulation> nor <ModelExchange>: no interface this master can run")]
+    /// Neither a `<CoSimulation>` nor a `<ModelExchange>` element.
     ModelExchangeOnly,
     #[error("invalid modelDescription.xml: {0}")]
     /// The XML is malformed or breaks FMI 2.0 (with element, attribute and line).
@@ -502,7 +560,21 @@ fn element_names(name: &str, shape: &[usize]) -> Vec<String> {
 /// Parse and check an FMI 3.0 description (see the module docs for the mapping).
 fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
     let schema = fmi3::read(xml)?;
-    let cs = schema.co_simulation.clone().ok_or(MdError::ModelExchangeOnly)?;
+    // A model-exchange-only FMU: what the master's wrapper offers, as for FMI 2.0.
+    let cs = match (&schema.co_simulation, &schema.model_exchange) {
+        (Some(cs), _) => cs.clone(),
+        (None, Some(me)) => fmi3::CoSimulation {
+            model_identifier: me.model_identifier.clone(),
+            needs_execution_tool: me.needs_execution_tool,
+            can_be_instantiated_only_once_per_process: me.can_be_instantiated_only_once_per_process,
+            can_get_and_set_fmu_state: me.can_get_and_set_fmu_state,
+            can_serialize_fmu_state: me.can_serialize_fmu_state,
+            provides_directional_derivatives: me.provides_directional_derivatives,
+            can_handle_variable_communication_step_size: true,
+            ..fmi3::CoSimulation::default()
+        },
+        (None, None) => return Err(MdError::ModelExchangeOnly),
+    };
     let mut warnings = Vec::new();
     let mut left_out = Vec::new();
     let mut variables: Vec<Variable> = Vec::new();
@@ -576,13 +648,17 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
         }
     }
     let has_initial_unknowns = !schema.model_structure.initial_unknowns.is_empty();
+    let model_exchange = model_exchange_info3(&schema, &variables, &index)?;
+    let has_co_simulation = schema.co_simulation.is_some();
     let co_simulation = CoSimulation {
         model_identifier: cs.model_identifier.clone(),
         needs_execution_tool: cs.needs_execution_tool,
         can_handle_variable_communication_step_size: cs.can_handle_variable_communication_step_size,
         // FMI 3.0's counterpart: intermediate update, in which the FMU asks for
         // inputs declared `intermediateUpdate` at times inside the step (fmi/local3.rs).
-        can_interpolate_inputs: cs.provides_intermediate_update
+        // A model-exchange-only FMU's wrapper keeps the input derivatives itself.
+        can_interpolate_inputs: !has_co_simulation
+            || cs.provides_intermediate_update
             && schema.model_variables.iter().any(|v| {
                 v.causality == fmi3::Causality::Input && v.var_type == fmi3::VarType::Float64 && v.intermediate_update == Some(true)
             }),
@@ -604,8 +680,8 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
         generation_tool: schema.generation_tool.clone().unwrap_or_default(),
         co_simulation,
         variables,
-        has_co_simulation: true,
-        model_exchange: None,
+        has_co_simulation,
+        model_exchange,
         has_initial_unknowns,
         warnings,
         arrays,

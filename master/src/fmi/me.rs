@@ -1,19 +1,23 @@
-//! The FMI 2.0 model-exchange side of a wrapped unit: an in-process FMI 2.0
-//! instance created as `fmi2ModelExchange` ([`super::local2::Local2`]) under
-//! the adapter [`MeAdapter`], which serves the one unit interface
-//! ([`super::unit::Unit`]) with the same calls as a co-simulation unit (so it
-//! runs in a `cosim-host` as well when isolated). Its `do_step(t, h)`
-//! integrates the FMU's continuous states from `t` to `t + h` with the unit's
-//! solver ([`crate::me`]) and handles the FMI 2.0 events on the way
-//! (FMI 2.0.4 section 3.2.3):
+//! The model-exchange adapter: an in-process model-exchange FMU instance of
+//! either FMI version ([`MeModel`]: FMI 2.0 [`super::me2::Model2`], FMI 3.0
+//! [`super::me3::Model3`]) under [`MeAdapter`], which serves the one unit
+//! interface ([`super::unit::Unit`]) with the same calls as a co-simulation
+//! unit (so it runs in a `cosim-host` as well when isolated). The adapter is
+//! written once, generic over the model; what differs between the versions is
+//! only the calls. Its `do_step(t, h)` integrates the FMU's continuous states
+//! from `t` to `t + h` with the unit's solver ([`crate::me`]) and handles the
+//! events on the way (FMI 2.0.4 section 3.2.3, FMI 3.0.2 section 3.2.2; the
+//! names below are FMI 2.0's, FMI 3.0's counterparts in parentheses):
 //!
 //! - time events: the solver stops at `nextEventTime` exactly;
 //! - state events: a sign change of an event indicator, located by bisection on the
 //!   solver's dense output to `EVENT_TOLERANCE` (relative to the time);
 //! - step events: `fmi2CompletedIntegratorStep` after every accepted step asks for
-//!   event mode;
-//! - at an event: `fmi2EnterEventMode`, the event iteration (`fmi2NewDiscreteStates`
-//!   until `newDiscreteStatesNeeded` is false, at most `MAX_EVENT_ITERATIONS`
+//!   event mode (not called when `completedIntegratorStepNotNeeded`, for FMI 3.0
+//!   unless `needsCompletedIntegratorStep`);
+//! - at an event: `fmi2EnterEventMode`, the event iteration (`fmi2NewDiscreteStates`,
+//!   `fmi3UpdateDiscreteStates`, until `newDiscreteStatesNeeded`
+//!   (`discreteStatesNeedUpdate`) is false, at most `MAX_EVENT_ITERATIONS`
 //!   calls, else the unit fails naming the call), `fmi2EnterContinuousTimeMode`,
 //!   states re-read when `valuesOfContinuousStatesChanged`, nominals when
 //!   `nominalsOfContinuousStatesChanged`, and the solver restarted;
@@ -40,19 +44,21 @@
 //! next step size, the solver's history, the inputs' last values): a rollback is
 //! exact, bit for bit.
 //!
-//! Architecture invariant: `unsafe` only in the FFI calls, each with a
-//! `// SAFETY:` comment; every failed call is a [`CallError`] naming the unit
-//! and the call; never panics on what an FMU returns.
+//! Architecture invariant: no `unsafe` (the FMU calls are the [`MeModel`]'s);
+//! every failed call is a [`CallError`] naming the unit and the call; never
+//! panics on what an FMU returns.
 
-use super::ffi;
-use super::import::{Fmi2Functions, Fmi2MeFunctions, Fmu};
-use super::instance::{not_provided, CallError, CallStats, FailStatus, LogMessage, LogSink};
-use super::local2::Local2;
+#![deny(unsafe_code)]
+
+use super::import::Fmu;
+use super::instance::{CallError, FailStatus, LogMessage, LogSink};
 use super::md::ModelExchangeInfo;
+use super::me2::Model2;
+use super::me3::Model3;
+use super::me_model::{at, MeModel};
 use super::unit::{Site, Unit};
 use std::sync::Arc;
 use crate::me::{self, Method, Ode, SolveError, Stats, Stop, Tolerances};
-use std::time::Instant;
 
 /// Event iterations (`fmi2NewDiscreteStates` calls) at one event before the unit fails.
 pub const MAX_EVENT_ITERATIONS: usize = 100;
@@ -88,13 +94,10 @@ struct Snapshot {
 
 /// The wrapper of one model-exchange instance.
 pub(super) struct MeUnit {
-    fns: Fmi2MeFunctions,
     info: ModelExchangeInfo,
     settings: MeSettings,
     /// Whether `fmi2GetDirectionalDerivative` gives the Jacobian.
-    directional: Option<ffi::GetDirectionalDerivative>,
-    set_real: ffi::SetReal,
-    get_real: ffi::GetReal,
+    directional: bool,
     /// Value references of the FMU's Real inputs.
     inputs: Vec<u32>,
     /// States, indicator values, nominals, pending time event, stop request, next step.
@@ -109,51 +112,16 @@ pub(super) struct MeUnit {
     pub(super) stop_time: Option<f64>,
 }
 
-/// What the calls need of the owning instance.
-pub(super) struct Ctx<'a> {
-    pub comp: ffi::fmi2Component,
-    pub sink: &'a LogSink,
-    pub stats: &'a mut CallStats,
-    pub name: &'a str,
-}
-
-impl Ctx<'_> {
-    /// Count and time a call, and turn its status into a `Result`.
-    fn call(&mut self, call: &'static str, t: f64, f: impl FnOnce() -> ffi::fmi2Status) -> Result<(), CallError> {
-        let start = Instant::now();
-        let s = f();
-        self.stats.record(call, start.elapsed());
-        match FailStatus::of(s) {
-            None => Ok(()),
-            Some(status) => Err(self.error(call, status, t, None)),
-        }
-    }
-
-    fn error(&self, call: &'static str, status: FailStatus, t: f64, why: Option<String>) -> CallError {
-        let mut messages: Vec<String> = self
-            .sink
-            .recent
-            .lock()
-            .map(|mut m| std::mem::take(&mut *m).into_iter().map(|m| m.message).collect())
-            .unwrap_or_default();
-        messages.extend(why);
-        CallError { instance: self.name.to_string(), call, status, time: t, messages }
-    }
-}
-
 impl MeUnit {
-    /// The wrapper of a fresh instance of an FMU with these functions.
+    /// The wrapper of a fresh instance of an FMU with this interface.
+    /// `directional`: whether the Jacobian comes from directional derivatives;
     /// `inputs`: the value references of its Real inputs.
-    pub(super) fn new(fns: &Fmi2Functions, info: &ModelExchangeInfo, settings: MeSettings, provides_dd: bool, inputs: Vec<u32>) -> Option<MeUnit> {
-        let me = fns.me?;
+    fn new(info: &ModelExchangeInfo, settings: MeSettings, directional: bool, inputs: Vec<u32>) -> MeUnit {
         let n = info.states.len();
-        Some(MeUnit {
-            fns: me,
+        MeUnit {
             info: info.clone(),
             settings,
-            directional: if provides_dd { fns.get_directional_derivative } else { None },
-            set_real: fns.set_real,
-            get_real: fns.get_real,
+            directional,
             inputs,
             now: Snapshot {
                 x: vec![0.0; n],
@@ -169,7 +137,7 @@ impl MeUnit {
             saved: Vec::new(),
             stats: Stats::default(),
             stop_time: None,
-        })
+        }
     }
 
     /// Whether the FMU asked to end the simulation (`terminateSimulation`).
@@ -199,88 +167,74 @@ impl MeUnit {
     /// After `fmi2ExitInitializationMode` (the FMU is in event mode): the initial
     /// event iteration, `fmi2EnterContinuousTimeMode`, and the states, nominals,
     /// indicators and next time event there.
-    pub(super) fn initialize(&mut self, ctx: &mut Ctx, t: f64) -> Result<(), CallError> {
+    fn initialize<M: MeModel>(&mut self, m: &mut M, s: &mut Site, t: f64) -> Result<(), CallError> {
         self.now.history.clear();
-        self.event_iteration(ctx, t)?;
-        self.continuous(ctx, t, true)
+        self.event_iteration(m, s, t)?;
+        self.continuous(m, s, t, true)
     }
 
     /// Event iteration at `t` (the FMU in event mode).
-    fn event_iteration(&mut self, ctx: &mut Ctx, t: f64) -> Result<bool, CallError> {
-        let f = self.fns.new_discrete_states;
-        let comp = ctx.comp;
+    fn event_iteration<M: MeModel>(&mut self, m: &mut M, s: &mut Site, t: f64) -> Result<bool, CallError> {
         let mut changed = false;
+        let s = &mut at(s, t);
         for _ in 0..MAX_EVENT_ITERATIONS {
-            let mut info = ffi::fmi2EventInfo::default();
-            // SAFETY: live component in event mode; `info` is a valid out-pointer of the C layout.
-            ctx.call("fmi2NewDiscreteStates", t, || unsafe { f(comp, &mut info) })?;
-            changed |= info.values_of_continuous_states_changed != ffi::FMI2_FALSE
-                || info.nominals_of_continuous_states_changed != ffi::FMI2_FALSE;
-            self.now.next_time_event = (info.next_event_time_defined != ffi::FMI2_FALSE).then_some(info.next_event_time);
-            if info.terminate_simulation != ffi::FMI2_FALSE {
+            let info = m.update_discrete_states(s)?;
+            changed |= info.values_changed || info.nominals_changed;
+            self.now.next_time_event = info.next_event_time;
+            if info.terminate {
                 self.now.terminated = true;
                 return Ok(changed);
             }
-            if info.new_discrete_states_needed == ffi::FMI2_FALSE {
+            if !info.needs_update {
                 return Ok(changed);
             }
         }
-        Err(ctx.error(
-            "fmi2NewDiscreteStates",
+        let call = M::UPDATE_DISCRETE_STATES;
+        Err(m.error(
+            s,
+            call,
             FailStatus::Error,
-            t,
             Some(format!(
-                "the event iteration did not converge: newDiscreteStatesNeeded still true after {MAX_EVENT_ITERATIONS} calls of fmi2NewDiscreteStates at t = {t} s"
+                "the event iteration did not converge: newDiscreteStatesNeeded still true after {MAX_EVENT_ITERATIONS} calls of {call} at t = {t} s"
             )),
         ))
     }
 
     /// `fmi2EnterContinuousTimeMode`, then read the states (when `reread`), the
     /// nominals and the indicators.
-    fn continuous(&mut self, ctx: &mut Ctx, t: f64, reread: bool) -> Result<(), CallError> {
+    fn continuous<M: MeModel>(&mut self, m: &mut M, s: &mut Site, t: f64, reread: bool) -> Result<(), CallError> {
         if self.now.terminated {
             return Ok(());
         }
-        let (f, comp) = (self.fns.enter_continuous_time_mode, ctx.comp);
-        // SAFETY: live component in event mode.
-        ctx.call("fmi2EnterContinuousTimeMode", t, || unsafe { f(comp) })?;
-        let n = self.now.x.len();
-        if reread && n > 0 {
-            let (g, p) = (self.fns.get_continuous_states, self.now.x.as_mut_ptr());
-            // SAFETY: live component; `x` has `n` elements, the number of states.
-            ctx.call("fmi2GetContinuousStates", t, || unsafe { g(comp, p, n) })?;
-            let (g, p) = (self.fns.get_nominals_of_continuous_states, self.now.nominals.as_mut_ptr());
-            // SAFETY: as above, for the nominals.
-            ctx.call("fmi2GetNominalsOfContinuousStates", t, || unsafe { g(comp, p, n) })?;
+        let s = &mut at(s, t);
+        m.enter_continuous_time_mode(s)?;
+        if reread && !self.now.x.is_empty() {
+            m.get_continuous_states(s, &mut self.now.x)?;
+            m.get_nominals(s, &mut self.now.nominals)?;
             for v in &mut self.now.nominals {
                 if !(v.is_finite() && *v != 0.0) {
                     *v = 1.0;
                 }
             }
         }
-        let nz = self.now.z.len();
-        if nz > 0 {
-            let (g, p) = (self.fns.get_event_indicators, self.now.z.as_mut_ptr());
-            // SAFETY: live component; `z` has `numberOfEventIndicators` elements.
-            ctx.call("fmi2GetEventIndicators", t, || unsafe { g(comp, p, nz) })?;
+        if !self.now.z.is_empty() {
+            m.get_event_indicators(s, &mut self.now.z)?;
         }
         Ok(())
     }
 
     /// Integrate from `t` to `t + h` (see the module docs).
-    pub(super) fn do_step(&mut self, ctx: &mut Ctx, t: f64, h: f64) -> Result<(), CallError> {
+    fn do_step<M: MeModel>(&mut self, m: &mut M, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
         let t_end = t + h;
         // The inputs' values at t (set by the master just before) start their polynomials.
         let vrs: Vec<u32> = self.derivatives.iter().map(|d| d.0).collect();
         let mut u0 = vec![0.0; vrs.len()];
         if !vrs.is_empty() {
-            let (g, comp) = (self.get_real, ctx.comp);
-            // SAFETY: live component; `vrs` and `u0` have the same length.
-            ctx.call("fmi2GetReal", t, || unsafe { g(comp, vrs.as_ptr(), vrs.len(), u0.as_mut_ptr()) })?;
+            m.unit().get_real(&mut at(s, t), &vrs, &mut u0)?;
         }
         let inputs = Inputs { t0: t, vrs, u0, d: self.derivatives.clone() };
         // The history holds only while the inputs go on continuously (no jump at t).
-        let u_now = self.read_inputs(ctx, t)?;
+        let u_now = self.read_inputs(m, s, t)?;
         if u_now != self.now.u_end {
             self.now.history.clear();
         }
@@ -302,7 +256,7 @@ impl MeUnit {
             let past = (!time_event && self.inputs.is_empty()).then_some(self.stop_time.unwrap_or(f64::INFINITY));
             let mut history = std::mem::take(&mut self.now.history);
             let (r, terminate) = {
-                let mut ode = FmuOde { unit: self, ctx, inputs: &inputs, terminate: false };
+                let mut ode = FmuOde { unit: self, model: &mut *m, s: &mut *s, inputs: &inputs, terminate: false };
                 let tol_t = EVENT_TOLERANCE * stop_at.abs().max(1.0);
                 let r = me::integrate(&mut ode, method, &tol, tc, stop_at, &mut x, &z0, tol_t, &mut hh, &mut st, &mut history, past);
                 (r, ode.terminate)
@@ -310,17 +264,17 @@ impl MeUnit {
             self.now.history = history;
             self.now.h_hint = hh;
             self.stats = st;
-            let (tr, stop) = r.map_err(|e| self.solve_error(ctx, e))?;
+            let (tr, stop) = r.map_err(|e| self.solve_error(m, s, e))?;
             if terminate {
                 self.now.terminated = true;
             }
             if tr <= tc {
                 events_here += 1;
                 if events_here > MAX_EVENT_ITERATIONS {
-                    return Err(ctx.error(
-                        "fmi2NewDiscreteStates",
+                    return Err(m.error(
+                        &at(s, tc),
+                        M::UPDATE_DISCRETE_STATES,
                         FailStatus::Error,
-                        tc,
                         Some(format!("{MAX_EVENT_ITERATIONS} events at t = {tc} s without time advancing (nextEventTime or an event indicator does not move on)")),
                     ));
                 }
@@ -331,17 +285,15 @@ impl MeUnit {
             self.now.x = x;
             let event = !matches!(stop, Stop::Reached) || time_event;
             // The FMU at the point reached: time, inputs, states.
-            self.set_point(ctx, &inputs, tc)?;
+            self.set_point(m, s, &inputs, tc)?;
             if self.now.terminated {
                 break;
             }
             if event {
                 self.now.history.clear();
-                let (f, comp) = (self.fns.enter_event_mode, ctx.comp);
-                // SAFETY: live component in continuous-time mode.
-                ctx.call("fmi2EnterEventMode", tc, || unsafe { f(comp) })?;
-                let changed = self.event_iteration(ctx, tc)?;
-                self.continuous(ctx, tc, changed)?;
+                m.enter_event_mode(&mut at(s, tc))?;
+                let changed = self.event_iteration(m, s, tc)?;
+                self.continuous(m, s, tc, changed)?;
                 if self.now.terminated {
                     break;
                 }
@@ -351,12 +303,12 @@ impl MeUnit {
             }
         }
         self.derivatives.clear();
-        self.now.u_end = self.read_inputs(ctx, tc)?;
+        self.now.u_end = self.read_inputs(m, s, tc)?;
         if self.now.terminated {
-            return Err(ctx.error(
-                "fmi2NewDiscreteStates",
+            return Err(m.error(
+                &at(s, tc),
+                M::UPDATE_DISCRETE_STATES,
                 FailStatus::Discard,
-                tc,
                 Some(format!("the model-exchange FMU set terminateSimulation at t = {tc} s")),
             ));
         }
@@ -364,40 +316,38 @@ impl MeUnit {
     }
 
     /// The FMU's Real inputs now (`fmi2GetReal`; none without inputs).
-    fn read_inputs(&mut self, ctx: &mut Ctx, t: f64) -> Result<Vec<f64>, CallError> {
+    fn read_inputs<M: MeModel>(&mut self, m: &mut M, s: &mut Site, t: f64) -> Result<Vec<f64>, CallError> {
         let mut u = vec![0.0; self.inputs.len()];
         if !u.is_empty() {
-            let (g, comp, vrs) = (self.get_real, ctx.comp, &self.inputs);
-            // SAFETY: live component; `vrs` and `u` have the same length.
-            ctx.call("fmi2GetReal", t, || unsafe { g(comp, vrs.as_ptr(), vrs.len(), u.as_mut_ptr()) })?;
+            m.unit().get_real(&mut at(s, t), &self.inputs, &mut u)?;
         }
         Ok(u)
     }
 
     /// Set time, inputs and states of the FMU to the point `t` (states `self.now.x`).
-    fn set_point(&mut self, ctx: &mut Ctx, inputs: &Inputs, t: f64) -> Result<(), CallError> {
+    fn set_point<M: MeModel>(&mut self, m: &mut M, s: &mut Site, inputs: &Inputs, t: f64) -> Result<(), CallError> {
         let x = self.now.x.clone();
-        let mut ode = FmuOde { unit: self, ctx, inputs, terminate: false };
+        let mut ode = FmuOde { unit: self, model: m, s, inputs, terminate: false };
         ode.set(t, &x)
     }
 
-    fn solve_error(&self, ctx: &Ctx, e: SolveError<CallError>) -> CallError {
+    fn solve_error<M: MeModel>(&self, m: &M, site: &mut Site, e: SolveError<CallError>) -> CallError {
         let s = &self.settings;
         match e {
             SolveError::Model(e) => e,
-            SolveError::NonFinite { t, state } => ctx.error(
-                "fmi2GetDerivatives",
+            SolveError::NonFinite { t, state } => m.error(
+                &at(site, t),
+                M::GET_DERIVATIVES,
                 FailStatus::Error,
-                t,
                 Some(format!(
                     "the derivative of state `{}` (or the state itself) is not finite at t = {t} s",
                     self.info.state_names.get(state).map(String::as_str).unwrap_or("?")
                 )),
             ),
-            SolveError::StepTooSmall { t, h } => ctx.error(
-                "fmi2GetDerivatives",
+            SolveError::StepTooSmall { t, h } => m.error(
+                &at(site, t),
+                M::GET_DERIVATIVES,
                 FailStatus::Error,
-                t,
                 Some(format!(
                     "the {} solver's step fell to {h:e} s at t = {t} s without meeting rtol = {:e}, atol = {:e}",
                     s.method.name(),
@@ -432,116 +382,113 @@ impl MeUnit {
     }
 }
 
-/// A model-exchange unit: the FMU's FMI 2.0 instance (created as
-/// `fmi2ModelExchange`) and the wrapper that integrates it, as one [`Unit`].
+/// A model-exchange unit: the FMU's model-exchange instance (either FMI
+/// version, [`MeModel`]) and the wrapper that integrates it, as one [`Unit`].
 /// Values are got and set on the FMU directly; a step is the wrapper's
 /// integration; a saved state is the FMU's plus the wrapper's [`Snapshot`],
 /// each taken or put back only after the FMU's own call succeeded.
-pub(super) struct MeAdapter {
-    fmu: Local2,
+pub(super) struct MeAdapter<M: MeModel> {
+    model: M,
     wrapper: MeUnit,
 }
 
-impl MeUnit {
-    /// `fmi2Instantiate` of `fmu` as `fmi2ModelExchange`, and its wrapper with `settings`.
-    pub(super) fn instantiate(fmu: Arc<Fmu>, name: &str, sink: LogSink, settings: MeSettings) -> Result<MeAdapter, Vec<String>> {
-        let (Some(fns), Some(info)) = (fmu.fns2(), &fmu.md.model_exchange) else {
+/// The model-exchange unit of `fmu` (FMI 2.0 or 3.0, by its description),
+/// integrated with `settings`.
+pub(super) fn instantiate(fmu: Arc<Fmu>, name: &str, sink: LogSink, settings: MeSettings) -> Result<Box<dyn Unit>, Vec<String>> {
+    if fmu.md.is_fmi3() {
+        Ok(Box::new(MeAdapter::new(Model3::instantiate(fmu.clone(), name, sink)?, &fmu, settings)?))
+    } else {
+        Ok(Box::new(MeAdapter::new(Model2::instantiate(fmu.clone(), name, sink)?, &fmu, settings)?))
+    }
+}
+
+impl<M: MeModel> MeAdapter<M> {
+    /// The adapter of the instance `model` of `fmu`, integrated with `settings`.
+    fn new(model: M, fmu: &Fmu, settings: MeSettings) -> Result<MeAdapter<M>, Vec<String>> {
+        let Some(info) = &fmu.md.model_exchange else {
             return Err(vec!["the FMU has no <ModelExchange> interface".into()]);
         };
-        let dd = info.caps.provides_directional_derivative;
         let inputs = fmu.md.variables.iter().filter(|v| v.causality == super::md::Causality::Input && v.var_type == super::md::VarType::Real).map(|v| v.vr).collect();
-        let Some(wrapper) = MeUnit::new(fns, info, settings, dd, inputs) else {
-            return Err(vec!["the model-exchange functions are not bound".into()]);
-        };
-        let fmu = Local2::instantiate(fmu, name, sink, ffi::FMI2_MODEL_EXCHANGE)?;
-        Ok(MeAdapter { fmu, wrapper })
+        let wrapper = MeUnit::new(info, settings, model.provides_jacobian(), inputs);
+        Ok(MeAdapter { model, wrapper })
     }
 }
 
-impl MeAdapter {
-    /// The wrapper and what its calls need.
-    fn parts<'a>(&'a mut self, s: &'a mut Site) -> (&'a mut MeUnit, Ctx<'a>) {
-        (&mut self.wrapper, Ctx { comp: self.fmu.comp, sink: &self.fmu.sink, stats: s.stats, name: s.name })
-    }
-}
-
-impl Unit for MeAdapter {
+impl<M: MeModel> Unit for MeAdapter<M> {
     fn setup_experiment(&mut self, s: &mut Site, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), CallError> {
         self.wrapper.stop_time = stop;
-        self.fmu.setup_experiment(s, tolerance, start, stop)
+        self.model.unit().setup_experiment(s, tolerance, start, stop)
     }
     fn enter_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
-        self.fmu.enter_initialization_mode(s)
+        self.model.unit().enter_initialization_mode(s)
     }
     fn exit_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
-        self.fmu.exit_initialization_mode(s)?;
+        self.model.unit().exit_initialization_mode(s)?;
         let t = s.time;
-        let (w, mut ctx) = self.parts(s);
-        w.initialize(&mut ctx, t)
+        self.wrapper.initialize(&mut self.model, s, t)
     }
     fn terminate(&mut self, s: &mut Site) -> Result<(), CallError> {
-        self.fmu.terminate(s)
+        self.model.unit().terminate(s)
     }
     fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
-        self.fmu.get_real(s, vrs, out)
+        self.model.unit().get_real(s, vrs, out)
     }
     fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
-        self.fmu.get_integer(s, vrs, out)
+        self.model.unit().get_integer(s, vrs, out)
     }
     fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
-        self.fmu.get_boolean(s, vrs, out)
+        self.model.unit().get_boolean(s, vrs, out)
     }
     fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
-        self.fmu.get_string(s, vrs, out)
+        self.model.unit().get_string(s, vrs, out)
     }
     fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
-        self.fmu.set_real(s, vrs, values)
+        self.model.unit().set_real(s, vrs, values)
     }
     fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
-        self.fmu.set_integer(s, vrs, values)
+        self.model.unit().set_integer(s, vrs, values)
     }
     fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
-        self.fmu.set_boolean(s, vrs, values)
+        self.model.unit().set_boolean(s, vrs, values)
     }
     fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
-        self.fmu.set_string(s, vrs, values)
+        self.model.unit().set_string(s, vrs, values)
     }
     fn set_real_input_derivatives(&mut self, _s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
         self.wrapper.set_input_derivatives(vrs, orders, values);
         Ok(())
     }
     fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
-        self.fmu.directional_derivative(s, unknowns, knowns, seed, out)
+        self.model.unit().directional_derivative(s, unknowns, knowns, seed, out)
     }
     fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
-        let (w, mut ctx) = self.parts(s);
-        w.do_step(&mut ctx, t, h)
+        self.wrapper.do_step(&mut self.model, s, t, h)
     }
     fn terminated(&mut self, _s: &mut Site) -> bool {
         self.wrapper.terminated()
     }
     fn save_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
-        self.fmu.save_state(s, slot)?;
+        self.model.get_fmu_state(s, slot)?;
         self.wrapper.save(slot);
         Ok(())
     }
     fn restore_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
         if !self.wrapper.has_saved(slot) {
-            return Err(not_provided(s, "fmi2SetFMUstate (no state saved)", self.fmu.fmu()));
+            return Err(self.model.error(s, M::NO_STATE_SAVED, FailStatus::Error, Some(format!("no state is saved in slot {slot}"))));
         }
         // The wrapper's snapshot only once the FMU is back at that state too.
-        self.fmu.set_state(s, slot)?;
+        self.model.set_fmu_state(s, slot)?;
         self.wrapper.restore(slot);
         Ok(())
     }
     fn free_states(&mut self) {
-        self.fmu.free_states();
+        self.model.free_fmu_states();
     }
     fn can_roll_back(&self) -> bool {
-        self.fmu.me_can_roll_back()
+        self.model.can_roll_back()
     }
     fn take_recent(&self) -> Vec<LogMessage> {
-        self.fmu.take_recent()
+        self.model.unit_ref().take_recent()
     }
     fn me_stats(&self) -> Option<Stats> {
         Some(self.wrapper.stats)
@@ -557,83 +504,67 @@ struct Inputs {
 }
 
 /// The FMU as the solver sees it, at one macro step.
-struct FmuOde<'a, 'b> {
+struct FmuOde<'a, 'b, M: MeModel> {
     unit: &'a mut MeUnit,
-    ctx: &'a mut Ctx<'b>,
+    model: &'a mut M,
+    s: &'a mut Site<'b>,
     inputs: &'a Inputs,
     /// `fmi2CompletedIntegratorStep` set `terminateSimulation`.
     terminate: bool,
 }
 
-impl FmuOde<'_, '_> {
+impl<M: MeModel> FmuOde<'_, '_, M> {
     /// `fmi2SetTime(t)`, the inputs at `t`, `fmi2SetContinuousStates(x)`.
     fn set(&mut self, t: f64, x: &[f64]) -> Result<(), CallError> {
-        let comp = self.ctx.comp;
-        let f = self.unit.fns.set_time;
-        // SAFETY: live component in continuous-time mode.
-        self.ctx.call("fmi2SetTime", t, || unsafe { f(comp, t) })?;
+        let s = &mut at(self.s, t);
+        self.model.set_time(s)?;
         let inp = self.inputs;
         if !inp.vrs.is_empty() {
             let dt = t - inp.t0;
             let u: Vec<f64> = inp.d.iter().zip(&inp.u0).map(|(d, u0)| u0 + dt * (d.1 + 0.5 * dt * d.2)).collect();
-            let s = self.unit.set_real;
-            // SAFETY: live component; `vrs` and `u` have the same length.
-            self.ctx.call("fmi2SetReal", t, || unsafe { s(comp, inp.vrs.as_ptr(), inp.vrs.len(), u.as_ptr()) })?;
+            self.model.unit().set_real(s, &inp.vrs, &u)?;
         }
         if !x.is_empty() {
-            let f = self.unit.fns.set_continuous_states;
-            // SAFETY: live component; `x` has the number of states.
-            self.ctx.call("fmi2SetContinuousStates", t, || unsafe { f(comp, x.as_ptr(), x.len()) })?;
+            self.model.set_continuous_states(s, x)?;
         }
         Ok(())
     }
 }
 
-impl FmuOde<'_, '_> {
-    /// At `(t, x)`: `fmi2GetDerivatives` or `fmi2GetEventIndicators` into `out`.
-    fn vector_at(&mut self, t: f64, x: &[f64], call: &'static str, f: ffi::GetRealVector, out: &mut [f64]) -> Result<(), CallError> {
-        self.set(t, x)?;
-        if out.is_empty() {
-            return Ok(());
-        }
-        let comp = self.ctx.comp;
-        // SAFETY: live component; `out` has the length the FMU expects (the number of
-        // states for the derivatives, `numberOfEventIndicators` for the indicators).
-        self.ctx.call(call, t, || unsafe { f(comp, out.as_mut_ptr(), out.len()) })
-    }
-}
-
-impl Ode for FmuOde<'_, '_> {
+impl<M: MeModel> Ode for FmuOde<'_, '_, M> {
     type Error = CallError;
 
     fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), CallError> {
-        let f = self.unit.fns.get_derivatives;
-        self.vector_at(t, x, "fmi2GetDerivatives", f, dx)
+        self.set(t, x)?;
+        if dx.is_empty() {
+            return Ok(());
+        }
+        self.model.get_derivatives(&mut at(self.s, t), dx)
     }
 
     fn jacobian(&mut self, t: f64, x: &[f64], jac: &mut [f64]) -> Result<bool, CallError> {
-        let Some(dd) = self.unit.directional else {
+        if !self.unit.directional {
             return Ok(false);
-        };
+        }
         self.set(t, x)?;
         let n = x.len();
-        let comp = self.ctx.comp;
-        let ders = self.unit.info.derivatives.clone();
+        let s = &mut at(self.s, t);
+        let info = &self.unit.info;
         for c in 0..n {
-            let known = [self.unit.info.states[c]];
+            let known = [info.states[c]];
             let seed = [1.0];
             let col = &mut jac[c * n..(c + 1) * n];
-            // SAFETY: live component; `ders` and `col` have n elements, `known` and `seed` one.
-            self.ctx.call("fmi2GetDirectionalDerivative", t, || unsafe {
-                dd(comp, ders.as_ptr(), n, known.as_ptr(), 1, seed.as_ptr(), col.as_mut_ptr())
-            })?;
+            self.model.unit().directional_derivative(s, &info.derivatives, &known, &seed, col)?;
         }
         Ok(true)
     }
 
     fn indicators(&mut self, t: f64, x: &[f64], z: &mut [f64]) -> Result<(), CallError> {
-        let f = self.unit.fns.get_event_indicators;
-        self.vector_at(t, x, "fmi2GetEventIndicators", f, z)
+        self.set(t, x)?;
+        if z.is_empty() {
+            return Ok(());
+        }
+        self.model.get_event_indicators(&mut at(self.s, t), z)
     }
 
     fn completed_step(&mut self, t: f64, x: &[f64]) -> Result<bool, CallError> {
@@ -641,15 +572,11 @@ impl Ode for FmuOde<'_, '_> {
             return Ok(false);
         }
         self.set(t, x)?;
-        let (f, comp) = (self.unit.fns.completed_integrator_step, self.ctx.comp);
-        let (mut enter, mut term) = (ffi::FMI2_FALSE, ffi::FMI2_FALSE);
-        // noSetFMUStatePriorToCurrentPoint = false: the master may roll back.
-        // SAFETY: live component; both out-pointers are valid.
-        self.ctx.call("fmi2CompletedIntegratorStep", t, || unsafe { f(comp, ffi::FMI2_FALSE, &mut enter, &mut term) })?;
-        if term != ffi::FMI2_FALSE {
+        let r = self.model.completed_integrator_step(&mut at(self.s, t))?;
+        if r.terminate {
             self.terminate = true;
             return Ok(true);
         }
-        Ok(enter != ffi::FMI2_FALSE)
+        Ok(r.enter_event_mode)
     }
 }
