@@ -8,73 +8,24 @@
 //! The FMUs are built by `.ci/run` into the folder it exports as
 //! `COSIM_REFERENCE_FMUS`; without it these tests fail, saying so.
 
+use e2e_tests::me::{analytic_bounces, bounces_seen, fmpy_at, ok_run, run, unit};
 use e2e_tests::reference::header;
-use e2e_tests::{cosim_bin, fmpy_tool, python, Table};
+use e2e_tests::{fmpy_tool, python};
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-/// The folder with the built Reference FMUs (`COSIM_REFERENCE_FMUS`).
+/// A Reference FMU for FMI 2.0 (`COSIM_REFERENCE_FMUS`).
 fn reference_fmu(model: &str) -> PathBuf {
-    let Some(dir) = std::env::var_os("COSIM_REFERENCE_FMUS").map(PathBuf::from) else {
-        panic!(
-            "COSIM_REFERENCE_FMUS is not set: it names the folder of the Reference FMUs built for FMI 2.0 \
-             (`.ci/run` builds them with cmake and sets it; by hand: `.ci/build-reference-fmus <Reference-FMUs sources> target/reference-fmus` \
-             and `export COSIM_REFERENCE_FMUS=$PWD/target/reference-fmus`)"
-        )
-    };
-    let f = dir.join(format!("{model}.fmu"));
-    assert!(f.is_file(), "COSIM_REFERENCE_FMUS={}: no {model}.fmu there", dir.display());
-    f
+    e2e_tests::me::reference_fmu("COSIM_REFERENCE_FMUS", model)
 }
 
 /// An unpacked copy of `model` without its `<CoSimulation>` element: a model-exchange-only FMU.
 fn me_only(model: &str, dir: &Path) -> PathBuf {
-    let out = dir.join(format!("{model}_me_only"));
-    let file = std::fs::File::open(reference_fmu(model)).unwrap();
-    zip::ZipArchive::new(file).unwrap().extract(&out).unwrap();
-    let md = out.join("modelDescription.xml");
-    let xml = std::fs::read_to_string(&md).unwrap();
-    let (a, b) = (xml.find("<CoSimulation").unwrap(), xml.find("</CoSimulation>").unwrap() + "</CoSimulation>".len());
-    std::fs::write(&md, format!("{}{}", &xml[..a], &xml[b..])).unwrap();
-    out
-}
-
-/// `cosim run` of `scenario` in `dir`: exit code, results (when written), summary, log.
-fn run(dir: &Path, name: &str, scenario: &str) -> (i32, Option<Table>, serde_json::Value, String) {
-    let path = dir.join(format!("{name}.toml"));
-    std::fs::write(&path, scenario).unwrap();
-    let out = dir.join(format!("{name}_out"));
-    let r = Command::new(cosim_bin()).arg("run").arg(&path).arg("--out").arg(&out).env("COSIM_CACHE_DIR", dir.join("cache")).output().unwrap();
-    let log = format!("{}{}", String::from_utf8_lossy(&r.stdout), String::from_utf8_lossy(&r.stderr));
-    let summary = std::fs::read_to_string(out.join("summary.json")).map(|s| serde_json::from_str(&s).unwrap()).unwrap_or(serde_json::Value::Null);
-    let results = out.join("results.csv");
-    (r.status.code().unwrap_or(-1), results.is_file().then(|| Table::read(&results)), summary, log)
-}
-
-fn ok_run(dir: &Path, name: &str, scenario: &str) -> (Table, serde_json::Value) {
-    let (code, t, s, log) = run(dir, name, scenario);
-    assert_eq!(code, 0, "{name}: {log}");
-    (t.unwrap(), s)
-}
-
-
-fn unit(name: &str, fmu: &Path, extra: &str) -> String {
-    format!("\n[[unit]]\nname = \"{name}\"\nfmu = \"{}\"\n{extra}\n", fmu.display())
+    e2e_tests::me::me_only(&reference_fmu(model), model, dir)
 }
 
 /// fmpy's model-exchange run (CVode to `rtol`) of `model`, output every `h`.
-fn fmpy_me(dir: &Path, model: &str, stop: f64, h: f64, rtol: f64, start: &[&str]) -> Table {
-    let out = dir.join(format!("{model}_fmpy_me.csv"));
-    let f = reference_fmu(model);
-    let (stop, h, rtol) = (format!("{stop:?}"), format!("{h:?}"), format!("{rtol:e}"));
-    // CVode's steps per output interval raised from fmpy's 500 (too few for a
-    // reference run at rtol 1e-12 through VanDerPol's jump); where 500 suffice nothing changes.
-    let mut args = vec!["simulate", f.to_str().unwrap(), "--stop", &stop, "--step", &h, "--out", out.to_str().unwrap(), "--me", "--rtol", &rtol, "--max-steps", "1000000"];
-    for s in start {
-        args.extend(["--start", s]);
-    }
-    fmpy_tool(&python(), &args);
-    Table::read(&out)
+fn fmpy_me(dir: &Path, model: &str, stop: f64, h: f64, rtol: f64, start: &[&str]) -> e2e_tests::Table {
+    e2e_tests::me::fmpy_me(dir, &reference_fmu(model), model, stop, h, rtol, start)
 }
 
 /// fmpy's CVode right-hand sides (`fmi2GetDerivatives` calls, counted by its
@@ -94,51 +45,6 @@ fn fmpy_rhs(dir: &Path, fmu: &Path, stop: f64, h: f64, rtol: f64, start: &[&str]
 /// Our right-hand sides in a run's summary.
 fn our_rhs(sum: &serde_json::Value, unit: &str) -> u64 {
     sum["instances"][unit]["calls"]["fmi2GetDerivatives"].as_u64().unwrap()
-}
-
-/// fmpy's value of `col` at each of `times`: its last row at that time (fmpy also
-/// records the points before and after each event).
-fn fmpy_at(t: &Table, col: &str, times: &[f64]) -> Vec<f64> {
-    let (tt, v) = (t.col("time"), t.col(col));
-    times
-        .iter()
-        .map(|&x| {
-            let i = tt.iter().rposition(|&y| (y - x).abs() < 1e-9).unwrap_or_else(|| panic!("fmpy has no row at t = {x}"));
-            v[i]
-        })
-        .collect()
-}
-
-/// BouncingBall's bounce times in closed form. Start values from its description:
-/// h0 = 1 m, v0 = 0, g = -9.81 m/s^2, e = 0.7, and v_min = 0.1 m/s (the ball stays
-/// down once it would leave the ground slower). Falling from rest: t1 = sqrt(2 h0 / |g|),
-/// impact speed v1 = |g| t1; after bounce k it leaves at e^k v1 and lands again
-/// 2 e^k v1 / |g| later: t_{k+1} = t_k + 2 e^k v1 / |g|, while e^k v1 >= v_min.
-fn analytic_bounces() -> Vec<f64> {
-    let (h0, g, e, v_min) = (1.0f64, 9.81f64, 0.7f64, 0.1f64);
-    let t1 = (2.0 * h0 / g).sqrt();
-    let v1 = g * t1;
-    let mut t = vec![t1];
-    let mut k = 1;
-    while e.powi(k) * v1 >= v_min {
-        let last = *t.last().unwrap();
-        t.push(last + 2.0 * e.powi(k) * v1 / g);
-        k += 1;
-    }
-    t
-}
-
-/// The bounce times a run shows: at the first sample (t, h, v) after each bounce (v
-/// rose), the ball has flown tau = t - t_b with h = v tau + |g| tau^2 / 2 (ballistic
-/// flight from the ground, v the velocity at the sample), so
-/// tau = (sqrt(v^2 + 2 |g| h) - v) / |g|.
-fn bounces_seen(r: &Table, prefix: &str) -> Vec<f64> {
-    let g = 9.81;
-    let (t, h, v) = (r.col("time"), r.col(&format!("{prefix}.h")), r.col(&format!("{prefix}.v")));
-    (1..t.len())
-        .filter(|&i| v[i] > v[i - 1] + 1e-9 && v[i] > 0.0)
-        .map(|i| t[i] - ((v[i] * v[i] + 2.0 * g * h[i]).sqrt() - v[i]) / g)
-        .collect()
 }
 
 #[test]

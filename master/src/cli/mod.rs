@@ -427,7 +427,8 @@ pub fn main(args: Vec<OsString>, env: &Env) -> ExitCode {
                 }
                 if let Some(me) = &md.model_exchange {
                     let _ = writeln!(text, 
-                        "model exchange{}: modelIdentifier={} states={} eventIndicators={} canGetAndSetFMUstate={} providesDirectionalDerivative={} completedIntegratorStepNotNeeded={}",
+                        "FMI {} model exchange{}: modelIdentifier={} states={} eventIndicators={} canGetAndSetFMUstate={} providesDirectionalDerivative={} completedIntegratorStepNotNeeded={}",
+                        if md.is_fmi3() { "3.0" } else { "2.0" },
                         if md.has_co_simulation { " (kind = \"model-exchange\")" } else { " only (the master integrates it)" },
                         me.caps.model_identifier,
                         me.state_names.join(","),

@@ -169,6 +169,13 @@ const FMI3: Names = Names {
     restore: "fmi3SetFMUState",
 };
 
+const FMI3_ME: Names = Names {
+    input_derivatives: ("fmi3IntermediateUpdate", false),
+    step: "modelExchangeStep",
+    terminated: ("fmi3DoStep", false),
+    ..FMI3
+};
+
 impl Remote {
     /// Start a host, load the FMU in it from its unpacked folder and
     /// instantiate it (with `me`, as a model-exchange unit integrated in the
@@ -198,7 +205,8 @@ impl Remote {
             }
         }
         let (names, can_roll_back) = match (&me, fmu.md.is_fmi3()) {
-            (Some(_), _) => (&FMI2_ME, fmu.me_can_roll_back()),
+            (Some(_), false) => (&FMI2_ME, fmu.me_can_roll_back()),
+            (Some(_), true) => (&FMI3_ME, fmu.me_can_roll_back()),
             (None, true) => (&FMI3, fmu.can_roll_back()),
             (None, false) => (&FMI2, fmu.can_roll_back()),
         };
