@@ -1,24 +1,28 @@
 //! A wrapped model-exchange unit through the `Instance` calls the algorithm
-//! makes: its rollback is exact. The Reference FMU BouncingBall (FMI 2.0,
-//! BSD-2) from `COSIM_REFERENCE_FMUS`; without it this test fails, saying so.
+//! makes: its rollback is exact. The Reference FMUs BouncingBall and VanDerPol
+//! (BSD-2) built for FMI 2.0 (`COSIM_REFERENCE_FMUS`) and FMI 3.0
+//! (`COSIM_REFERENCE_FMUS3`); without them these tests fail, saying so.
 
 use cosim::fmi::me::MeSettings;
 use cosim::fmi::{Fmu, Instance};
 use cosim::me::Method;
 use std::path::PathBuf;
 
-fn bouncing_ball() -> PathBuf {
-    let dir = std::env::var_os("COSIM_REFERENCE_FMUS").map(PathBuf::from).expect(
-        "COSIM_REFERENCE_FMUS is not set: it names the folder of the Reference FMUs built for FMI 2.0 (`.ci/run` sets it)",
-    );
-    dir.join("BouncingBall.fmu")
+/// `model` built for FMI 2.0 and for FMI 3.0, with the prefix of the version's call names.
+fn both_versions(model: &str) -> [(PathBuf, &'static str); 2] {
+    [("COSIM_REFERENCE_FMUS", "fmi2"), ("COSIM_REFERENCE_FMUS3", "fmi3")].map(|(var, v)| {
+        let dir = std::env::var_os(var).map(PathBuf::from).unwrap_or_else(|| {
+            panic!("{var} is not set: it names the folder of the Reference FMUs built for FMI {} (`.ci/run` sets it)", if v == "fmi3" { "3.0" } else { "2.0" })
+        });
+        (dir.join(format!("{model}.fmu")), v)
+    })
 }
 
 #[test]
 fn restoring_a_saved_state_repeats_the_steps_bit_for_bit_across_a_bounce() {
     std::env::set_var("COSIM_CACHE_DIR", std::env::temp_dir().join("cosim-me-rollback-cache"));
-    let fmu = Fmu::load(&bouncing_ball()).unwrap();
-    for method in [Method::Rk45, Method::Bdf] {
+    for ((path, v), method) in both_versions("BouncingBall").into_iter().flat_map(|p| [(p.clone(), Method::Rk45), (p, Method::Bdf)]) {
+        let fmu = Fmu::load(&path).unwrap();
         let me = MeSettings { method, rtol: 1e-8, atol: 1e-10 };
         let mut b = Instance::new_local(fmu.clone(), "ball", false, Some(me)).unwrap();
         assert!(b.can_roll_back());
@@ -44,8 +48,8 @@ fn restoring_a_saved_state_repeats_the_steps_bit_for_bit_across_a_bounce() {
             b.get_real(&vrs, &mut hv).unwrap();
             assert_eq!(hv.map(f64::to_bits), first[k].map(f64::to_bits), "{method:?} step {k}: {hv:?} against {:?}", first[k]);
         }
-        let events = b.stats.count("fmi2EnterEventMode");
-        assert_eq!(events, Some(2), "{method:?}: one bounce, taken twice");
+        let events = b.stats.count(&format!("{v}EnterEventMode"));
+        assert_eq!(events, Some(2), "{v} {method:?}: one bounce, taken twice");
         b.terminate().unwrap();
     }
 }
@@ -59,8 +63,8 @@ fn restoring_a_saved_state_repeats_the_steps_bit_for_bit_across_a_bounce() {
 #[test]
 fn a_rollback_restores_the_bdf_history_bit_for_bit() {
     std::env::set_var("COSIM_CACHE_DIR", std::env::temp_dir().join("cosim-me-rollback-cache"));
-    let dir = std::env::var_os("COSIM_REFERENCE_FMUS").map(PathBuf::from).expect("COSIM_REFERENCE_FMUS is not set (`.ci/run` sets it)");
-    let fmu = Fmu::load(&dir.join("VanDerPol.fmu")).unwrap();
+    for (path, v) in both_versions("VanDerPol") {
+    let fmu = Fmu::load(&path).unwrap();
     let vrs = [fmu.md.find("x0").unwrap().vr, fmu.md.find("x1").unwrap().vr];
     let start = || {
         let me = MeSettings { method: Method::Bdf, rtol: 1e-6, atol: 1e-8 };
@@ -94,6 +98,7 @@ fn a_rollback_restores_the_bdf_history_bit_for_bit() {
     b.restore_state(0).unwrap();
     let again = states(&mut b, 10, 40);
     for (k, (x, y)) in again.iter().zip(&straight[10..]).enumerate() {
-        assert_eq!(x, y, "t = {} s: after the rollback {:?}, straight {:?}", (k + 11) as f64 * h, x.map(f64::from_bits), y.map(f64::from_bits));
+        assert_eq!(x, y, "{v}: t = {} s: after the rollback {:?}, straight {:?}", (k + 11) as f64 * h, x.map(f64::from_bits), y.map(f64::from_bits));
+    }
     }
 }
