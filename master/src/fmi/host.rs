@@ -1,6 +1,6 @@
 //! The child's side of an isolated unit: the loop `cosim-host` runs. It
 //! loads one FMU, instantiates it in its own process as the in-process
-//! [`Unit`] of its kind (FMI 2.0 or 3.0 co-simulation, FMI 2.0 model exchange
+//! [`Unit`] of its kind (FMI 2.0 or 3.0 co-simulation or model exchange
 //! with the master's integrator; so every call, every check and every FMU
 //! state is exactly what an in-process unit would do), and answers the
 //! master's requests ([`super::protocol`]) over stdin and stdout until stdin

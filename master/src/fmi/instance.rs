@@ -2,8 +2,8 @@
 //!
 //! [`Instance`] is what the algorithm holds: a thin owner of the
 //! [`Unit`] that runs the FMU (chosen per unit by [`Instance::for_unit`]:
-//! FMI 2.0 co-simulation, FMI 3.0 co-simulation or the FMI 2.0 model-exchange
-//! adapter in this process, [`super::local2`], [`super::local3`],
+//! FMI 2.0 co-simulation, FMI 3.0 co-simulation or the model-exchange
+//! adapter (either version) in this process, [`super::local2`], [`super::local3`],
 //! [`super::me`]; or any of them in a `cosim-host` child process for an
 //! isolated unit, [`super::remote`]), with the unit's name, the communication
 //! time and the call counts every call needs ([`Site`]).
@@ -404,7 +404,7 @@ impl Instance {
     }
 
     /// Instantiate in this process: a co-simulation slave (FMI 2.0 or 3.0), or
-    /// with `me` an FMI 2.0 model-exchange instance that this master integrates
+    /// with `me` a model-exchange instance (FMI 2.0 or 3.0) that this master integrates
     /// with those settings.
     pub fn new_local(fmu: Arc<Fmu>, name: &str, echo_log: bool, me: Option<MeSettings>) -> Result<Instance, InstantiateError> {
         let unit = local_unit(fmu.clone(), name, echo_log, me).map_err(|messages| InstantiateError {

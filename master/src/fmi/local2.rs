@@ -2,7 +2,7 @@
 //! FMU's library loaded in this process, and every `fmi2*` call the master
 //! makes on it. Created as `fmi2CoSimulation` it is a co-simulation unit; created
 //! as `fmi2ModelExchange` it is the FMU under the model-exchange adapter
-//! ([`super::me::MeUnit`]), which uses its component and its typed get/set.
+//! (`super::me2::Model2`), which uses its component and its typed get/set.
 //!
 //! It owns the component pointer, a boxed callback struct and a boxed log sink
 //! (so their addresses never move while the FMU holds them) and the FMU states

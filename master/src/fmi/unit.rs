@@ -2,9 +2,9 @@
 //! trait in the spirit of libcosim's `slave` and proxy-fmu's `proxy_slave`.
 //! Every backend implements it: FMI 2.0 co-simulation in this process
 //! ([`super::local2::Local2`]), FMI 3.0 co-simulation in this process
-//! ([`super::local3::Local3`]), an FMI 2.0 model-exchange FMU integrated by
-//! this master ([`super::me::MeUnit`] over a `Local2` created as
-//! `fmi2ModelExchange`), and an isolated unit of any of these kinds in a
+//! ([`super::local3::Local3`]), a model-exchange FMU of either version
+//! integrated by this master (`super::me::MeAdapter` over an FMI 2.0 or 3.0
+//! model-exchange instance), and an isolated unit of any of these kinds in a
 //! `cosim-host` child process ([`super::remote::Remote`], whose host serves
 //! whichever `Unit` it instantiated). [`super::Instance`] owns one
 //! `Box<dyn Unit>` and the context of its calls ([`Site`]); the algorithm
