@@ -428,6 +428,25 @@ pub mod me {
             .collect()
     }
 
+    /// Stair (`fmu`, the version's call names starting with `v`) as a
+    /// model-exchange unit: counter = 1 from t = 0, +1 at each time event
+    /// t = 1, 2, ... (nextEventTime), terminateSimulation at counter = 10
+    /// (t = 9 s). On a grid through the events (0.25) the value at t = n is
+    /// the one after the event; on one across them (0.3) each step that
+    /// contains an event ends after it.
+    pub fn stair_steps_at_whole_seconds(dir: &Path, fmu: &Path, v: &str) {
+        for h in [0.25, 0.3] {
+            let (r, sum) = ok_run(dir, &format!("stair_{h}"), &(super::reference::header(10.0, h) + &unit("s", fmu, "kind = \"model-exchange\"")));
+            for (t, c) in r.col("time").iter().zip(r.col("s.counter")) {
+                assert_eq!(c, 1.0 + (t + 1e-9).floor().min(9.0), "h = {h}: counter at t = {t}");
+            }
+            assert_eq!(sum["status"], "terminated", "{sum}");
+            let end = sum["stop_time"].as_f64().unwrap();
+            assert!((9.0..9.0 + h).contains(&end), "h = {h}: stopped at {end}");
+            assert_eq!(sum["instances"]["s"]["calls"][format!("{v}EnterEventMode")], serde_json::json!(9), "{}", sum["instances"]["s"]);
+        }
+    }
+
     /// BouncingBall's bounce times in closed form. Start values from its description:
     /// h0 = 1 m, v0 = 0, g = -9.81 m/s^2, e = 0.7, and v_min = 0.1 m/s (the ball stays
     /// down once it would leave the ground slower). Falling from rest: t1 = sqrt(2 h0 / |g|),

@@ -228,20 +228,7 @@ fn stiff_van_der_pol_meets_its_tolerance_at_cvodes_cost() {
 fn stair_steps_at_its_time_events_and_stops_when_it_asks() {
     let dir = tempfile::tempdir().unwrap();
     let stair = reference_fmu("Stair");
-    // counter = 1 from t = 0, +1 at each time event t = 1, 2, ... (nextEventTime),
-    // terminateSimulation at counter = 10 (t = 9 s). On a grid through the events
-    // (0.25) the value at t = n is the one after the event; on one across them
-    // (0.3) each step that contains an event ends after it.
-    for h in [0.25, 0.3] {
-        let (r, sum) = ok_run(dir.path(), &format!("stair_{h}"), &(header(10.0, h) + &unit("s", &stair, "kind = \"model-exchange\"")));
-        for (t, c) in r.col("time").iter().zip(r.col("s.counter")) {
-            assert_eq!(c, 1.0 + (t + 1e-9).floor().min(9.0), "h = {h}: counter at t = {t}");
-        }
-        assert_eq!(sum["status"], "terminated", "{sum}");
-        let end = sum["stop_time"].as_f64().unwrap();
-        assert!((9.0..9.0 + h).contains(&end), "h = {h}: stopped at {end}");
-        assert_eq!(sum["instances"]["s"]["calls"]["fmi2EnterEventMode"], serde_json::json!(9), "{}", sum["instances"]["s"]);
-    }
+    e2e_tests::me::stair_steps_at_whole_seconds(dir.path(), &stair, "fmi2");
 }
 
 #[test]
