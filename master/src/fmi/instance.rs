@@ -2,8 +2,8 @@
 //!
 //! [`Instance`] is what the algorithm holds: a thin owner of the
 //! [`Unit`] that runs the FMU (chosen per unit by [`Instance::for_unit`]:
-//! FMI 2.0 co-simulation, FMI 3.0 co-simulation or the FMI 2.0 model-exchange
-//! adapter in this process, [`super::local2`], [`super::local3`],
+//! FMI 2.0 co-simulation, FMI 3.0 co-simulation or the model-exchange
+//! adapter (either version) in this process, [`super::local2`], [`super::local3`],
 //! [`super::me`]; or any of them in a `cosim-host` child process for an
 //! isolated unit, [`super::remote`]), with the unit's name, the communication
 //! time and the call counts every call needs ([`Site`]).
@@ -24,7 +24,7 @@ use super::ffi;
 use super::import::Fmu;
 use super::local2::Local2;
 use super::local3::Local3;
-use super::me::{MeSettings, MeUnit};
+use super::me::MeSettings;
 use super::remote::Remote;
 use super::unit::{Site, Unit};
 use std::ffi::CStr;
@@ -404,7 +404,7 @@ impl Instance {
     }
 
     /// Instantiate in this process: a co-simulation slave (FMI 2.0 or 3.0), or
-    /// with `me` an FMI 2.0 model-exchange instance that this master integrates
+    /// with `me` a model-exchange instance (FMI 2.0 or 3.0) that this master integrates
     /// with those settings.
     pub fn new_local(fmu: Arc<Fmu>, name: &str, echo_log: bool, me: Option<MeSettings>) -> Result<Instance, InstantiateError> {
         let unit = local_unit(fmu.clone(), name, echo_log, me).map_err(|messages| InstantiateError {
@@ -548,14 +548,9 @@ impl Instance {
 /// unit makes its unit here too.
 pub(super) fn local_unit(fmu: Arc<Fmu>, name: &str, echo_log: bool, me: Option<MeSettings>) -> Result<Box<dyn Unit>, Vec<String>> {
     let sink = LogSink::new(name, echo_log);
-    if fmu.md.is_fmi3() {
-        if me.is_some() {
-            return Err(vec!["FMI 3.0 model exchange is not supported".into()]);
-        }
-        return Ok(Box::new(Local3::instantiate(&fmu, name, sink)?));
-    }
     match me {
+        Some(settings) => super::me::instantiate(fmu, name, sink, settings),
+        None if fmu.md.is_fmi3() => Ok(Box::new(Local3::instantiate(&fmu, name, sink, false)?)),
         None => Ok(Box::new(Local2::instantiate(fmu, name, sink, ffi::FMI2_COSIMULATION)?)),
-        Some(settings) => Ok(Box::new(MeUnit::instantiate(fmu, name, sink, settings)?)),
     }
 }
