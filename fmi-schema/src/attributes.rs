@@ -3,9 +3,11 @@
 //! and `fmi2IntegerAttributes` of `fmi2AttributeGroups.xsd` (FMI 2.0.4
 //! section 2.2.3). FMI 3.0 has the same real group (`fmi3RealBaseAttributes`
 //! and `fmi3Float64Attributes` of its `Float32`/`Float64`), which
-//! [`crate::fmi3`] reads and writes with [`RealAttributes`]; its integer types
-//! take `min`/`max` in each type's own range, so they have their own
-//! `fmi3::IntegerAttributes` (one `i128` range for `Int8` .. `UInt64`).
+//! [`crate::fmi3`] reads and writes with [`RealAttributes`], and the same
+//! integer group but with `min`/`max` in each type's own range:
+//! [`IntegerAttributes`] is generic over the value type (`i32` for FMI 2.0,
+//! `i128`, holding every type from `Int8` to `UInt64`, for FMI 3.0), and each
+//! version passes the reader of its values.
 
 use crate::xml::{Element, Tag, BOOL, DOUBLE, INT};
 use crate::Error;
@@ -33,15 +35,16 @@ pub struct RealAttributes {
 }
 
 /// `IntegerAttributes`: `quantity`, `min` and `max` of an `<Integer>` (and, on
-/// a variable, of an `<Enumeration>`).
+/// a variable, of an `<Enumeration>`); `T` is the value type (FMI 2.0 `i32`,
+/// FMI 3.0 `i128`: `fmi3::IntegerAttributes`).
 #[derive(Clone, Debug, PartialEq, Default)]
-pub struct IntegerAttributes {
+pub struct IntegerAttributes<T = i32> {
     /// `quantity`.
     pub quantity: Option<String>,
     /// `min`.
-    pub min: Option<i32>,
+    pub min: Option<T>,
     /// `max`.
-    pub max: Option<i32>,
+    pub max: Option<T>,
 }
 
 impl RealAttributes {
@@ -71,13 +74,20 @@ impl RealAttributes {
     }
 }
 
-impl IntegerAttributes {
+impl IntegerAttributes<i32> {
     pub(crate) fn read(e: &Element) -> Result<IntegerAttributes, Error> {
-        Ok(IntegerAttributes { quantity: e.string("quantity"), min: e.scalar("min", &INT)?, max: e.scalar("max", &INT)? })
+        IntegerAttributes::read_with(e, |name| e.scalar(name, &INT))
+    }
+}
+
+impl<T: std::fmt::Display> IntegerAttributes<T> {
+    /// The attributes of `e`, `min` and `max` read with `value`.
+    pub(crate) fn read_with(e: &Element, value: impl Fn(&'static str) -> Result<Option<T>, Error>) -> Result<Self, Error> {
+        Ok(IntegerAttributes { quantity: e.string("quantity"), min: value("min")?, max: value("max")? })
     }
 
     /// `tag` with these attributes appended, in the schema's order.
     pub(crate) fn write(&self, tag: Tag) -> Tag {
-        tag.opt("quantity", self.quantity.as_deref()).show("min", self.min).show("max", self.max)
+        tag.opt("quantity", self.quantity.as_deref()).show("min", self.min.as_ref()).show("max", self.max.as_ref())
     }
 }

@@ -5,12 +5,14 @@
 //! the importer (`cosim`) and the exporter (`fmu-export`) alike, so both
 //! sides speak the same enums and structs.
 //!
-//! Layout: one module per standard version ([`fmi2`], [`fmi3`]; the FMI 3.0
-//! module reuses the FMI 2.0 unit, log-category and default-experiment
-//! elements, which the two versions share), and the enumerations on which FMI 2.0 and 3.0 agree
+//! Layout: one module per standard version ([`fmi2`], [`fmi3`]), each with
+//! only what differs between the versions; what they share (the unit,
+//! log-category and default-experiment elements, enumeration items, the root
+//! attributes, dependencies, with their reader and writer) is declared once
+//! and re-exported by both; the enumerations on which FMI 2.0 and 3.0 agree
 //! ([`Variability`], [`Initial`], [`VariableNamingConvention`]) and the
 //! attribute groups of the type elements ([`RealAttributes`],
-//! [`IntegerAttributes`]) at the crate root. [`fmi_version`] tells which module to use for a given file.
+//! [`IntegerAttributes`]) are at the crate root. [`fmi_version`] tells which module to use for a given file.
 //! [`uri`]: the `file:` URIs FMI passes (`fmuResourceLocation`), encoded and
 //! decoded in one place for both sides.
 //!

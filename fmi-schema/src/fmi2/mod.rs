@@ -14,147 +14,49 @@
 pub(crate) mod read;
 pub(crate) mod write;
 
+pub use crate::common::{BaseUnit, Category, DefaultExperiment, DependencyKind, DisplayUnit, EnumerationType, Item, Unit};
 pub use crate::{Initial, IntegerAttributes, RealAttributes, Variability, VariableNamingConvention};
 pub use read::read;
 pub use write::write;
 
-use std::fmt;
+use crate::common::xml_enum;
 
 /// The version string this module reads and writes.
 pub const FMI_VERSION: &str = "2.0";
 
-/// `causality` of a variable (FMI 2.0.4 section 2.2.7).
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Causality {
-    /// `parameter`: set by the environment, constant during the simulation.
-    Parameter,
-    /// `calculatedParameter`: computed from parameters during initialization.
-    CalculatedParameter,
-    /// `input`: set by the environment.
-    Input,
-    /// `output`: computed by the FMU, may be connected.
-    Output,
-    /// `local` (the default): computed by the FMU, not for connections.
-    #[default]
-    Local,
-    /// `independent`: the independent variable (usually time).
-    Independent,
-}
-
-impl Causality {
-    /// Every causality, in the order of the standard.
-    pub const ALL: [Causality; 6] = [
-        Causality::Parameter,
-        Causality::CalculatedParameter,
-        Causality::Input,
-        Causality::Output,
-        Causality::Local,
-        Causality::Independent,
-    ];
-
-    /// The XML value.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Causality::Parameter => "parameter",
-            Causality::CalculatedParameter => "calculatedParameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Local => "local",
-            Causality::Independent => "independent",
-        }
-    }
-
-    /// The causality with XML value `s`, if any.
-    pub fn from_xml(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|v| v.as_str() == s)
+xml_enum! {
+    /// `causality` of a variable (FMI 2.0.4 section 2.2.7).
+    #[derive(Default)]
+    pub enum Causality {
+        /// `parameter`: set by the environment, constant during the simulation.
+        Parameter = "parameter",
+        /// `calculatedParameter`: computed from parameters during initialization.
+        CalculatedParameter = "calculatedParameter",
+        /// `input`: set by the environment.
+        Input = "input",
+        /// `output`: computed by the FMU, may be connected.
+        Output = "output",
+        /// `local` (the default): computed by the FMU, not for connections.
+        #[default]
+        Local = "local",
+        /// `independent`: the independent variable (usually time).
+        Independent = "independent",
     }
 }
 
-impl fmt::Display for Causality {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.pad(self.as_str())
-    }
-}
-
-/// `dependenciesKind` of one dependency in `<ModelStructure>` (FMI 2.0.4 section 2.2.8).
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
-pub enum DependencyKind {
-    /// `dependent`: no particular structure.
-    Dependent,
-    /// `constant`: a constant factor.
-    Constant,
-    /// `fixed`: a factor fixed after initialization.
-    Fixed,
-    /// `tunable`: a factor that changes only when tunable parameters change.
-    Tunable,
-    /// `discrete`: a factor that changes only at events.
-    Discrete,
-}
-
-impl DependencyKind {
-    /// Every kind, in the order of the standard.
-    pub const ALL: [DependencyKind; 5] = [
-        DependencyKind::Dependent,
-        DependencyKind::Constant,
-        DependencyKind::Fixed,
-        DependencyKind::Tunable,
-        DependencyKind::Discrete,
-    ];
-
-    /// The XML value.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            DependencyKind::Dependent => "dependent",
-            DependencyKind::Constant => "constant",
-            DependencyKind::Fixed => "fixed",
-            DependencyKind::Tunable => "tunable",
-            DependencyKind::Discrete => "discrete",
-        }
-    }
-
-    /// The kind with XML value `s`, if any.
-    pub fn from_xml(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|v| v.as_str() == s)
-    }
-}
-
-impl fmt::Display for DependencyKind {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.pad(self.as_str())
-    }
-}
-
-/// The base type of a variable or simple type.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
-pub enum VarType {
-    /// `Real` (`fmi2Real`, a double).
-    Real,
-    /// `Integer` (`fmi2Integer`).
-    Integer,
-    /// `Boolean` (`fmi2Boolean`).
-    Boolean,
-    /// `String` (`fmi2String`).
-    String,
-    /// `Enumeration` (accessed as `fmi2Integer`).
-    Enumeration,
-}
-
-impl VarType {
-    /// The element name.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            VarType::Real => "Real",
-            VarType::Integer => "Integer",
-            VarType::Boolean => "Boolean",
-            VarType::String => "String",
-            VarType::Enumeration => "Enumeration",
-        }
-    }
-}
-
-impl fmt::Display for VarType {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.pad(self.as_str())
+xml_enum! {
+    /// The base type of a variable or simple type: its type element's name.
+    pub enum VarType {
+        /// `Real` (`fmi2Real`, a double).
+        Real = "Real",
+        /// `Integer` (`fmi2Integer`).
+        Integer = "Integer",
+        /// `Boolean` (`fmi2Boolean`).
+        Boolean = "Boolean",
+        /// `String` (`fmi2String`).
+        String = "String",
+        /// `Enumeration` (accessed as `fmi2Integer`).
+        Enumeration = "Enumeration",
     }
 }
 
@@ -284,71 +186,6 @@ pub struct ModelExchange {
     pub source_files: Vec<String>,
 }
 
-/// `<Unit>` of `<UnitDefinitions>`.
-#[derive(Clone, Debug, PartialEq, Default)]
-pub struct Unit {
-    /// `name`, e.g. `N.m`.
-    pub name: String,
-    /// `<BaseUnit>`: the unit in SI base units.
-    pub base_unit: Option<BaseUnit>,
-    /// `<DisplayUnit>`s.
-    pub display_units: Vec<DisplayUnit>,
-}
-
-/// `<BaseUnit>`: `factor * (kg^kg m^m s^s A^A K^K mol^mol cd^cd rad^rad) + offset`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct BaseUnit {
-    /// Exponent of kg.
-    pub kg: i32,
-    /// Exponent of m.
-    pub m: i32,
-    /// Exponent of s.
-    pub s: i32,
-    /// Exponent of A.
-    pub a: i32,
-    /// Exponent of K.
-    pub k: i32,
-    /// Exponent of mol.
-    pub mol: i32,
-    /// Exponent of cd.
-    pub cd: i32,
-    /// Exponent of rad.
-    pub rad: i32,
-    /// `factor` (default 1).
-    pub factor: f64,
-    /// `offset` (default 0).
-    pub offset: f64,
-}
-
-impl Default for BaseUnit {
-    fn default() -> Self {
-        BaseUnit { kg: 0, m: 0, s: 0, a: 0, k: 0, mol: 0, cd: 0, rad: 0, factor: 1.0, offset: 0.0 }
-    }
-}
-
-impl BaseUnit {
-    /// Exponents in the standard's order kg, m, s, A, K, mol, cd, rad.
-    pub fn exponents(&self) -> [i32; 8] {
-        [self.kg, self.m, self.s, self.a, self.k, self.mol, self.cd, self.rad]
-    }
-
-    /// A base unit with these exponents (kg, m, s, A, K, mol, cd, rad), factor 1, offset 0.
-    pub fn from_exponents(e: [i32; 8]) -> BaseUnit {
-        BaseUnit { kg: e[0], m: e[1], s: e[2], a: e[3], k: e[4], mol: e[5], cd: e[6], rad: e[7], ..BaseUnit::default() }
-    }
-}
-
-/// `<DisplayUnit>`: `display = factor * unit + offset`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct DisplayUnit {
-    /// `name`.
-    pub name: String,
-    /// `factor` (default 1).
-    pub factor: f64,
-    /// `offset` (default 0).
-    pub offset: f64,
-}
-
 /// `<SimpleType>` of `<TypeDefinitions>`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimpleType {
@@ -386,48 +223,6 @@ impl SimpleTypeKind {
             SimpleTypeKind::Enumeration(_) => VarType::Enumeration,
         }
     }
-}
-
-/// `<Enumeration>` of a simple type.
-#[derive(Clone, Debug, PartialEq, Default)]
-pub struct EnumerationType {
-    /// `quantity`.
-    pub quantity: Option<String>,
-    /// `<Item>`s.
-    pub items: Vec<Item>,
-}
-
-/// `<Item>` of an enumeration type.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Item {
-    /// `name`.
-    pub name: String,
-    /// `value`.
-    pub value: i32,
-    /// `description`.
-    pub description: Option<String>,
-}
-
-/// `<Category>` of `<LogCategories>`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Category {
-    /// `name`, as passed to `fmi2SetDebugLogging`.
-    pub name: String,
-    /// `description`.
-    pub description: Option<String>,
-}
-
-/// `<DefaultExperiment>`.
-#[derive(Clone, Debug, PartialEq, Default)]
-pub struct DefaultExperiment {
-    /// `startTime` (s).
-    pub start_time: Option<f64>,
-    /// `stopTime` (s).
-    pub stop_time: Option<f64>,
-    /// `tolerance` (relative).
-    pub tolerance: Option<f64>,
-    /// `stepSize` (s).
-    pub step_size: Option<f64>,
 }
 
 /// `<ScalarVariable>`.

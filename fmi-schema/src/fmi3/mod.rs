@@ -8,7 +8,8 @@
 //! (default `false`), which are resolved. The enums FMI 2.0 and 3.0 share
 //! ([`Variability`], [`Initial`], [`DependencyKind`]), the attribute group of
 //! `Float32`/`Float64` ([`RealAttributes`]) and the unit, log-category and
-//! default-experiment elements are those of [`crate::fmi2`].
+//! default-experiment elements are the same in both versions (declared once,
+//! with their reader and writer, and re-exported by both modules).
 //!
 //! FMI 3.0 differs from 2.0 where this module's types differ: one element per
 //! variable type (`<Float64 .../>`, not `<ScalarVariable><Real/>`), every
@@ -27,66 +28,39 @@
 mod read;
 mod write;
 
-pub use crate::fmi2::{BaseUnit, Category, DefaultExperiment, DependencyKind, DisplayUnit, Unit};
+pub use crate::common::{BaseUnit, Category, DefaultExperiment, DependencyKind, DisplayUnit, Unit};
 pub use crate::{Initial, RealAttributes, Variability, VariableNamingConvention};
 pub use read::read;
 pub use write::write;
 
-use std::fmt;
+use crate::common::xml_enum;
 
 /// The version string this module writes (it reads any `3.x`).
 pub const FMI_VERSION: &str = "3.0";
 
-/// `causality` of a variable (FMI 3.0 section 2.4.7.4).
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Causality {
-    /// `structuralParameter`: a parameter that may change the structure (array sizes).
-    StructuralParameter,
-    /// `parameter`: set by the environment, constant during the simulation.
-    Parameter,
-    /// `calculatedParameter`: computed from parameters during initialization.
-    CalculatedParameter,
-    /// `input`: set by the environment.
-    Input,
-    /// `output`: computed by the FMU, may be connected.
-    Output,
-    /// `local` (the default): computed by the FMU, not for connections.
-    #[default]
-    Local,
-    /// `independent`: the independent variable (usually time); exactly one per FMU.
-    Independent,
+xml_enum! {
+    /// `causality` of a variable (FMI 3.0 section 2.4.7.4).
+    #[derive(Default)]
+    pub enum Causality {
+        /// `structuralParameter`: a parameter that may change the structure (array sizes).
+        StructuralParameter = "structuralParameter",
+        /// `parameter`: set by the environment, constant during the simulation.
+        Parameter = "parameter",
+        /// `calculatedParameter`: computed from parameters during initialization.
+        CalculatedParameter = "calculatedParameter",
+        /// `input`: set by the environment.
+        Input = "input",
+        /// `output`: computed by the FMU, may be connected.
+        Output = "output",
+        /// `local` (the default): computed by the FMU, not for connections.
+        #[default]
+        Local = "local",
+        /// `independent`: the independent variable (usually time); exactly one per FMU.
+        Independent = "independent",
+    }
 }
 
 impl Causality {
-    /// Every causality, in the order of the standard.
-    pub const ALL: [Causality; 7] = [
-        Causality::StructuralParameter,
-        Causality::Parameter,
-        Causality::CalculatedParameter,
-        Causality::Input,
-        Causality::Output,
-        Causality::Local,
-        Causality::Independent,
-    ];
-
-    /// The XML value.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Causality::StructuralParameter => "structuralParameter",
-            Causality::Parameter => "parameter",
-            Causality::CalculatedParameter => "calculatedParameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Local => "local",
-            Causality::Independent => "independent",
-        }
-    }
-
-    /// The causality with XML value `s`, if any.
-    pub fn from_xml(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|v| v.as_str() == s)
-    }
-
     /// The FMI 2.0 causality of the same name (`None` for `structuralParameter`, which 2.0 lacks).
     pub fn to_fmi2(self) -> Option<crate::fmi2::Causality> {
         crate::fmi2::Causality::from_xml(self.as_str())
@@ -98,92 +72,47 @@ impl Causality {
     }
 }
 
-impl fmt::Display for Causality {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.pad(self.as_str())
+xml_enum! {
+    /// The type of a variable or type definition: its element name (`Float64`,
+    /// `Int32`, ...) and the C type of its `fmi3Get`/`fmi3Set` functions.
+    pub enum VarType {
+        /// `Float32` (`fmi3Float32`, a float).
+        Float32 = "Float32",
+        /// `Float64` (`fmi3Float64`, a double).
+        Float64 = "Float64",
+        /// `Int8`.
+        Int8 = "Int8",
+        /// `UInt8`.
+        UInt8 = "UInt8",
+        /// `Int16`.
+        Int16 = "Int16",
+        /// `UInt16`.
+        UInt16 = "UInt16",
+        /// `Int32`.
+        Int32 = "Int32",
+        /// `UInt32`.
+        UInt32 = "UInt32",
+        /// `Int64`.
+        Int64 = "Int64",
+        /// `UInt64`.
+        UInt64 = "UInt64",
+        /// `Boolean` (`fmi3Boolean`, a C `bool`).
+        Boolean = "Boolean",
+        /// `String` (`fmi3String`).
+        String = "String",
+        /// `Binary` (`fmi3Binary`, bytes with a length).
+        Binary = "Binary",
+        /// `Enumeration` (accessed as `fmi3Int64`).
+        Enumeration = "Enumeration",
+        /// `Clock`.
+        Clock = "Clock",
     }
-}
-
-/// The type of a variable or type definition: its element name (`Float64`,
-/// `Int32`, ...) and the C type of its `fmi3Get`/`fmi3Set` functions.
-#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
-pub enum VarType {
-    /// `Float32` (`fmi3Float32`, a float).
-    Float32,
-    /// `Float64` (`fmi3Float64`, a double).
-    Float64,
-    /// `Int8`.
-    Int8,
-    /// `UInt8`.
-    UInt8,
-    /// `Int16`.
-    Int16,
-    /// `UInt16`.
-    UInt16,
-    /// `Int32`.
-    Int32,
-    /// `UInt32`.
-    UInt32,
-    /// `Int64`.
-    Int64,
-    /// `UInt64`.
-    UInt64,
-    /// `Boolean` (`fmi3Boolean`, a C `bool`).
-    Boolean,
-    /// `String` (`fmi3String`).
-    String,
-    /// `Binary` (`fmi3Binary`, bytes with a length).
-    Binary,
-    /// `Enumeration` (accessed as `fmi3Int64`).
-    Enumeration,
-    /// `Clock`.
-    Clock,
 }
 
 impl VarType {
-    /// Every type, in the order of the standard.
-    pub const ALL: [VarType; 15] = [
-        VarType::Float32,
-        VarType::Float64,
-        VarType::Int8,
-        VarType::UInt8,
-        VarType::Int16,
-        VarType::UInt16,
-        VarType::Int32,
-        VarType::UInt32,
-        VarType::Int64,
-        VarType::UInt64,
-        VarType::Boolean,
-        VarType::String,
-        VarType::Binary,
-        VarType::Enumeration,
-        VarType::Clock,
-    ];
-
-    /// The variable element's name (a type definition's is this with `Type` appended).
-    pub fn as_str(self) -> &'static str {
-        match self {
-            VarType::Float32 => "Float32",
-            VarType::Float64 => "Float64",
-            VarType::Int8 => "Int8",
-            VarType::UInt8 => "UInt8",
-            VarType::Int16 => "Int16",
-            VarType::UInt16 => "UInt16",
-            VarType::Int32 => "Int32",
-            VarType::UInt32 => "UInt32",
-            VarType::Int64 => "Int64",
-            VarType::UInt64 => "UInt64",
-            VarType::Boolean => "Boolean",
-            VarType::String => "String",
-            VarType::Binary => "Binary",
-            VarType::Enumeration => "Enumeration",
-            VarType::Clock => "Clock",
-        }
-    }
-
     /// The type whose variable element is named `s`, if any.
     pub fn from_element(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|v| v.as_str() == s)
+        Self::from_xml(s)
     }
 
     /// Whether this is `Float32` or `Float64` (the types that may be continuous).
@@ -204,12 +133,6 @@ impl VarType {
             VarType::UInt64 => (0, u64::MAX.into()),
             _ => return None,
         })
-    }
-}
-
-impl fmt::Display for VarType {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.pad(self.as_str())
     }
 }
 
@@ -349,15 +272,7 @@ pub enum TypeDefinitionKind {
 
 /// `quantity`, `min` and `max` of an integer type or variable, in a range
 /// that holds every integer type (`min`/`max` are checked against the type's own range).
-#[derive(Clone, Debug, PartialEq, Default)]
-pub struct IntegerAttributes {
-    /// `quantity`.
-    pub quantity: Option<String>,
-    /// `min`.
-    pub min: Option<i128>,
-    /// `max`.
-    pub max: Option<i128>,
-}
+pub type IntegerAttributes = crate::attributes::IntegerAttributes<i128>;
 
 /// `mimeType` and `maxSize` of a `Binary` type or variable.
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -368,25 +283,11 @@ pub struct BinaryAttributes {
     pub max_size: Option<u64>,
 }
 
-/// `<EnumerationType>`.
-#[derive(Clone, Debug, PartialEq, Default)]
-pub struct EnumerationType {
-    /// `quantity`.
-    pub quantity: Option<String>,
-    /// `<Item>`s.
-    pub items: Vec<Item>,
-}
+/// `<EnumerationType>`, its items' values `xs:long`.
+pub type EnumerationType = crate::common::EnumerationType<i64>;
 
-/// `<Item>` of an enumeration type.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Item {
-    /// `name`.
-    pub name: String,
-    /// `value` (an `xs:long`).
-    pub value: i64,
-    /// `description`.
-    pub description: Option<String>,
-}
+/// `<Item>` of an enumeration type (`value` an `xs:long`).
+pub type Item = crate::common::Item<i64>;
 
 /// `<Dimension>` of an array variable: a fixed size, or the value reference of
 /// the (structural parameter or constant) variable that holds it.

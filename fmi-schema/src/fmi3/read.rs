@@ -1,15 +1,10 @@
 //! Reading an FMI 3.0 model description from its XML text.
 
 use super::*;
-use crate::fmi2::read::{default_experiment, log_categories, unit};
-use crate::xml::{self, Element, Scalar, BOOL, DOUBLE, INT, UINT};
+use crate::common::{header_fields, read_dependencies, read_log_categories_and_experiment, read_root, read_units, Header};
+use crate::xml::{Element, Scalar, BOOL, DOUBLE, INT, UINT};
 use crate::Error;
 use std::collections::HashSet;
-
-const CAUSALITIES: &str = "structuralParameter, parameter, calculatedParameter, input, output, local, independent";
-const VARIABILITIES: &str = "constant, fixed, tunable, discrete, continuous";
-const INITIALS: &str = "exact, approx, calculated";
-const KINDS: &str = "dependent, constant, fixed, tunable, discrete";
 
 /// `xs:unsignedLong`.
 const ULONG: Scalar<u64> = Scalar { what: "an unsigned integer (xs:unsignedLong)", parse: |s| s.trim().parse().ok() };
@@ -29,47 +24,17 @@ const LONG: Scalar<i64> = Scalar { what: "an integer (xs:long)", parse: |s| s.tr
 /// variable, or outputs that are not outputs; a `dependenciesKind` list whose
 /// length differs from `dependencies`.
 pub fn read(xml: &str) -> Result<ModelDescription, Error> {
-    let root = xml::parse(xml)?;
-    if root.name != "fmiModelDescription" {
-        return Err(Error::NotAModelDescription { found: root.name, line: root.line });
-    }
-    let version = root.attr("fmiVersion").unwrap_or("unknown");
-    if !version.starts_with("3.") {
-        return Err(Error::UnsupportedVersion { found: version.to_string(), expected: FMI_VERSION });
-    }
-    let mut md = ModelDescription {
-        fmi_version: version.to_string(),
-        model_name: root.required("modelName")?.to_string(),
-        instantiation_token: root.required("instantiationToken")?.to_string(),
-        description: root.string("description"),
-        author: root.string("author"),
-        version: root.string("version"),
-        copyright: root.string("copyright"),
-        license: root.string("license"),
-        generation_tool: root.string("generationTool"),
-        generation_date_and_time: root.string("generationDateAndTime"),
-        variable_naming_convention: root.enumeration(
-            "variableNamingConvention",
-            VariableNamingConvention::from_xml,
-            "flat, structured",
-        )?,
-        ..ModelDescription::default()
-    };
+    let (root, fmi_version) = read_root(xml, "3.", FMI_VERSION)?;
+    let mut md = ModelDescription { fmi_version, ..ModelDescription::default() };
+    header_fields!(into md.instantiation_token from Header::read(&root, "instantiationToken")?);
     if let Some(e) = root.child("CoSimulation")? {
         md.co_simulation = Some(co_simulation(e)?);
     }
-    if let Some(e) = root.child("UnitDefinitions")? {
-        md.unit_definitions = e.children_named("Unit").map(unit).collect::<Result<_, _>>()?;
-    }
+    md.unit_definitions = read_units(&root)?;
     if let Some(e) = root.child("TypeDefinitions")? {
         md.type_definitions = e.children.iter().map(type_definition).collect::<Result<_, _>>()?;
     }
-    if let Some(e) = root.child("LogCategories")? {
-        md.log_categories = log_categories(e)?;
-    }
-    if let Some(e) = root.child("DefaultExperiment")? {
-        md.default_experiment = Some(default_experiment(e)?);
-    }
+    (md.log_categories, md.default_experiment) = read_log_categories_and_experiment(&root)?;
     let vars = root.child("ModelVariables")?.ok_or_else(|| root.error("no <ModelVariables>"))?;
     let mut seen = HashSet::new();
     for e in &vars.children {
@@ -140,7 +105,7 @@ fn integer_start(e: &Element, ty: VarType) -> Result<Option<Vec<i128>>, Error> {
 }
 
 fn integer_attributes(e: &Element, ty: VarType) -> Result<IntegerAttributes, Error> {
-    Ok(IntegerAttributes { quantity: e.string("quantity"), min: integer(e, "min", ty)?, max: integer(e, "max", ty)? })
+    IntegerAttributes::read_with(e, |name| integer(e, name, ty))
 }
 
 fn binary_attributes(e: &Element) -> Result<BinaryAttributes, Error> {
@@ -157,19 +122,7 @@ fn type_definition(e: &Element) -> Result<TypeDefinition, Error> {
         VarType::Float32 | VarType::Float64 => TypeDefinitionKind::Float(RealAttributes::read(e)?),
         VarType::Boolean | VarType::String | VarType::Clock => TypeDefinitionKind::Plain,
         VarType::Binary => TypeDefinitionKind::Binary(binary_attributes(e)?),
-        VarType::Enumeration => TypeDefinitionKind::Enumeration(EnumerationType {
-            quantity: e.string("quantity"),
-            items: e
-                .children_named("Item")
-                .map(|i| {
-                    Ok(Item {
-                        name: i.required("name")?.to_string(),
-                        value: i.required_scalar("value", &LONG)?,
-                        description: i.string("description"),
-                    })
-                })
-                .collect::<Result<_, Error>>()?,
-        }),
+        VarType::Enumeration => TypeDefinitionKind::Enumeration(EnumerationType::read(e, &LONG)?),
         _ => TypeDefinitionKind::Integer(integer_attributes(e, var_type)?),
     };
     Ok(TypeDefinition { name: e.required("name")?.to_string(), description: e.string("description"), var_type, kind })
@@ -222,8 +175,8 @@ fn variable(e: &Element, types: &[TypeDefinition]) -> Result<Variable, Error> {
         }
         _ => VariableKind::Integer(IntegerVariable { attributes: integer_attributes(e, var_type)?, start: integer_start(e, var_type)? }),
     };
-    let causality = e.enumeration("causality", Causality::from_xml, CAUSALITIES)?.unwrap_or_default();
-    let variability = match e.enumeration("variability", Variability::from_xml, VARIABILITIES)? {
+    let causality = e.enumeration("causality", Causality::from_xml, &Causality::values())?.unwrap_or_default();
+    let variability = match e.enumeration("variability", Variability::from_xml, &Variability::values())? {
         Some(v) => v,
         None if matches!(causality, Causality::Parameter | Causality::CalculatedParameter | Causality::StructuralParameter) => Variability::Fixed,
         None if var_type.is_float() => Variability::Continuous,
@@ -239,7 +192,7 @@ fn variable(e: &Element, types: &[TypeDefinition]) -> Result<Variable, Error> {
         description: e.string("description"),
         causality,
         variability,
-        initial: e.enumeration("initial", Initial::from_xml, INITIALS)?,
+        initial: e.enumeration("initial", Initial::from_xml, &Initial::values())?,
         can_handle_multiple_set_per_time_instant: e.scalar("canHandleMultipleSetPerTimeInstant", &BOOL)?,
         intermediate_update: e.scalar("intermediateUpdate", &BOOL)?,
         previous: e.scalar("previous", &UINT)?,
@@ -257,17 +210,12 @@ fn unknown(e: &Element, known: &HashSet<u32>) -> Result<Unknown, Error> {
     if !known.contains(&value_reference) {
         return Err(e.invalid("valueReference", &value_reference.to_string(), "the value reference of a variable"));
     }
-    let dependencies = e.list("dependencies", |t| t.parse::<u32>().ok(), "value references")?;
-    if let Some(bad) = dependencies.iter().flatten().find(|d| !known.contains(d)) {
-        return Err(e.invalid("dependencies", e.attr("dependencies").unwrap_or(""), format!("a list of value references of variables ({bad} is none)")));
-    }
-    let dependencies_kind = e.list("dependenciesKind", DependencyKind::from_xml, KINDS)?;
-    match (&dependencies, &dependencies_kind) {
-        (None, Some(_)) => return Err(e.error("dependenciesKind without dependencies")),
-        (Some(d), Some(k)) if d.len() != k.len() => {
-            return Err(e.error(format!("{} dependencies but {} dependenciesKind", d.len(), k.len())));
+    let (dependencies, dependencies_kind) = read_dependencies(e, "value references", |d| {
+        if known.contains(&d) {
+            Ok(())
+        } else {
+            Err(format!("a list of value references of variables ({d} is none)"))
         }
-        _ => {}
-    }
+    })?;
     Ok(Unknown { value_reference, dependencies, dependencies_kind })
 }

@@ -1,13 +1,8 @@
 //! Writing an FMI 3.0 model description as XML text.
 
 use super::*;
-use crate::fmi2::write::{write_log_categories_and_experiment, write_units};
+use crate::common::{header_fields, join, write_dependencies, write_list, write_log_categories_and_experiment, write_units};
 use crate::xml::{fmt_bool, fmt_double, Tag, Writer};
-
-/// Space-separated items.
-fn join<T>(items: &[T], f: impl Fn(&T) -> String) -> String {
-    items.iter().map(f).collect::<Vec<_>>().join(" ")
-}
 
 /// The XML text of `md`: elements in the order of the schema, optional
 /// attributes only when present, each tag on its own line, reals in the
@@ -15,20 +10,7 @@ fn join<T>(items: &[T], f: impl Fn(&T) -> String) -> String {
 /// equals `md` (for a description [`read`] accepts).
 pub fn write(md: &ModelDescription) -> String {
     let mut w = Writer::new();
-    w.start(
-        Tag::new("fmiModelDescription")
-            .attr("fmiVersion", &md.fmi_version)
-            .attr("modelName", &md.model_name)
-            .attr("instantiationToken", &md.instantiation_token)
-            .opt("description", md.description.as_deref())
-            .opt("author", md.author.as_deref())
-            .opt("version", md.version.as_deref())
-            .opt("copyright", md.copyright.as_deref())
-            .opt("license", md.license.as_deref())
-            .opt("generationTool", md.generation_tool.as_deref())
-            .opt("generationDateAndTime", md.generation_date_and_time.as_deref())
-            .opt("variableNamingConvention", md.variable_naming_convention.map(|v| v.as_str())),
-    );
+    w.start(header_fields!(of md.instantiation_token).write(&md.fmi_version, "instantiationToken"));
     if let Some(cs) = &md.co_simulation {
         w.empty(
             Tag::new("CoSimulation")
@@ -52,13 +34,7 @@ pub fn write(md: &ModelDescription) -> String {
         );
     }
     write_units(&mut w, &md.unit_definitions);
-    if !md.type_definitions.is_empty() {
-        w.start(Tag::new("TypeDefinitions"));
-        for t in &md.type_definitions {
-            write_type_definition(&mut w, t);
-        }
-        w.end("TypeDefinitions");
-    }
+    write_list(&mut w, "TypeDefinitions", &md.type_definitions, write_type_definition);
     write_log_categories_and_experiment(&mut w, &md.log_categories, md.default_experiment.as_ref());
     w.start(Tag::new("ModelVariables"));
     for v in &md.model_variables {
@@ -72,24 +48,13 @@ pub fn write(md: &ModelDescription) -> String {
         w.start(Tag::new("ModelStructure"));
         for (name, list) in [("Output", &s.outputs), ("ContinuousStateDerivative", &s.continuous_state_derivatives), ("InitialUnknown", &s.initial_unknowns)] {
             for u in list {
-                let deps = u.dependencies.as_ref().map(|d| join(d, u32::to_string));
-                let kinds = u.dependencies_kind.as_ref().map(|k| join(k, |x| x.as_str().to_string()));
-                w.empty(
-                    Tag::new(name)
-                        .attr("valueReference", &u.value_reference.to_string())
-                        .opt("dependencies", deps.as_deref())
-                        .opt("dependenciesKind", kinds.as_deref()),
-                );
+                w.empty(write_dependencies(Tag::new(name).attr("valueReference", &u.value_reference.to_string()), &u.dependencies, &u.dependencies_kind));
             }
         }
         w.end("ModelStructure");
     }
     w.end("fmiModelDescription");
     w.finish()
-}
-
-fn integer_attributes(tag: Tag, a: &IntegerAttributes) -> Tag {
-    tag.opt("quantity", a.quantity.as_deref()).show("min", a.min).show("max", a.max)
 }
 
 fn binary_attributes(tag: Tag, a: &BinaryAttributes) -> Tag {
@@ -101,21 +66,10 @@ fn write_type_definition(w: &mut Writer, t: &TypeDefinition) {
     let tag = Tag::new(&element).attr("name", &t.name).opt("description", t.description.as_deref());
     match &t.kind {
         TypeDefinitionKind::Float(r) => w.empty(r.write(tag)),
-        TypeDefinitionKind::Integer(i) => w.empty(integer_attributes(tag, i)),
+        TypeDefinitionKind::Integer(i) => w.empty(i.write(tag)),
         TypeDefinitionKind::Plain => w.empty(tag),
         TypeDefinitionKind::Binary(b) => w.empty(binary_attributes(tag, b)),
-        TypeDefinitionKind::Enumeration(e) => {
-            let tag = tag.opt("quantity", e.quantity.as_deref());
-            if e.items.is_empty() {
-                w.empty(tag);
-                return;
-            }
-            w.start(tag);
-            for i in &e.items {
-                w.empty(Tag::new("Item").attr("name", &i.name).attr("value", &i.value.to_string()).opt("description", i.description.as_deref()));
-            }
-            w.end(&element);
-        }
+        TypeDefinitionKind::Enumeration(e) => e.write(w, tag, &element),
     }
 }
 
@@ -144,7 +98,7 @@ fn write_variable(w: &mut Writer, v: &Variable) {
                 .show("reinit", f.reinit);
         }
         VariableKind::Integer(i) | VariableKind::Enumeration(i) => {
-            tag = integer_attributes(tag, &i.attributes).opt("start", i.start.as_ref().map(|s| join(s, i128::to_string)).as_deref());
+            tag = i.attributes.write(tag).opt("start", i.start.as_ref().map(|s| join(s, i128::to_string)).as_deref());
         }
         VariableKind::Boolean(b) => tag = tag.opt("start", b.as_ref().map(|s| join(s, |x| fmt_bool(*x).to_string())).as_deref()),
         VariableKind::String(s) => starts = s,
