@@ -13,6 +13,11 @@
 //! the logger callback, the independent variable `time` FMI 3.0 declares,
 //! and how `fmi3DoStep` reports termination.
 //!
+//! The typed getter and setter bodies are written once for both versions in
+//! [`values`]; the lifecycle, step, derivative and FMU-state bodies once here,
+//! each `fmi2_*` / `fmi3_*` function passing its version ([`Api`]) and its C
+//! function's name.
+//!
 //! This module owns the FMI state machine and every check made on a call:
 //!
 //! - component and FMU-state pointers are opaque ids looked up in registries,
@@ -476,6 +481,8 @@ unsafe fn c_str(s: *const c_char) -> Option<String> {
 pub use fmi_schema::uri::file_uri_to_path;
 
 pub mod fmi3;
+pub mod values;
+use values::Want;
 
 // ---------------------------------------------------------------------------
 // The FMI functions. Each `# Safety` is the FMI 2.0 calling convention: array
@@ -494,7 +501,7 @@ pub unsafe fn fmi2_instantiate<U: Unit>(
     _visible: c_int,
     logging_on: c_int,
 ) -> *mut c_void {
-    let result = catch_unwind(AssertUnwindSafe(|| {
+    instantiate_guarded("fmi2Instantiate", || {
         let exported = exported::<U>();
         // SAFETY: `functions` is null or points to the master's callback struct.
         let (logger, env) = match unsafe { functions.as_ref() } {
@@ -522,9 +529,13 @@ pub unsafe fn fmi2_instantiate<U: Unit>(
             inst.ctx.resource_dir = file_uri_to_path(&loc);
         }
         inst.register()
-    }));
-    result.unwrap_or_else(|p| {
-        eprintln!("fmi2Instantiate panicked: {}", panic_message(&*p));
+    })
+}
+
+/// Run an instantiation function's body `f`: a panic in it is a null instance and a message on stderr.
+fn instantiate_guarded(func: &str, f: impl FnOnce() -> *mut c_void) -> *mut c_void {
+    catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|p| {
+        eprintln!("{func} panicked: {}", panic_message(&*p));
         std::ptr::null_mut()
     })
 }
@@ -639,16 +650,23 @@ pub fn fmi2_free_instance<U: Unit>(c: *mut c_void) {
 /// # Safety
 /// `categories` valid for `n` strings.
 pub unsafe fn fmi2_set_debug_logging<U: Unit>(c: *mut c_void, on: c_int, n: usize, categories: *const *const c_char) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2SetDebugLogging", |inst| {
+    // SAFETY: the caller's contract, passed on.
+    unsafe { set_debug_logging::<U>(c, Api::Fmi2, "fmi2SetDebugLogging", on != 0, n, categories) }
+}
+
+/// `fmi2SetDebugLogging` and `fmi3SetDebugLogging`: every category must be a string.
+///
+/// # Safety
+/// `categories` valid for `n` strings.
+unsafe fn set_debug_logging<U: Unit>(c: *mut c_void, api: Api, func: &'static str, on: bool, n: usize, categories: *const *const c_char) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
         // SAFETY: per the FMI calling convention.
         let cats = unsafe { slice(categories, n, "categories") }?;
-        for &cat in cats {
-            // SAFETY: each category is a NUL-terminated string.
-            if unsafe { c_str(cat) }.is_none() {
-                return Err("a log category is a null pointer".into());
-            }
+        // SAFETY: each category is a NUL-terminated string.
+        if cats.iter().any(|&cat| unsafe { c_str(cat) }.is_none()) {
+            return Err("a log category is a null pointer".into());
         }
-        inst.logging_on = on != 0;
+        inst.logging_on = on;
         Ok(FMI2_OK)
     })
 }
@@ -680,8 +698,13 @@ pub fn fmi2_enter_initialization_mode<U: Unit>(c: *mut c_void) -> fmi2Status {
 
 /// `fmi2ExitInitializationMode`.
 pub fn fmi2_exit_initialization_mode<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2ExitInitializationMode", |inst| {
-        inst.require_mode("fmi2ExitInitializationMode", &[Mode::Initialization])?;
+    exit_initialization_mode::<U>(c, Api::Fmi2, "fmi2ExitInitializationMode")
+}
+
+/// `fmi2ExitInitializationMode` and `fmi3ExitInitializationMode` (straight to step mode: no event mode).
+fn exit_initialization_mode<U: Unit>(c: *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
+        inst.require_mode(func, &[Mode::Initialization])?;
         inst.exit_initialization()?;
         Ok(FMI2_OK)
     })
@@ -689,8 +712,13 @@ pub fn fmi2_exit_initialization_mode<U: Unit>(c: *mut c_void) -> fmi2Status {
 
 /// `fmi2Terminate`.
 pub fn fmi2_terminate<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2Terminate", |inst| {
-        inst.require_mode("fmi2Terminate", &[Mode::StepComplete, Mode::Error])?;
+    terminate::<U>(c, Api::Fmi2, "fmi2Terminate")
+}
+
+/// `fmi2Terminate` and `fmi3Terminate`.
+fn terminate<U: Unit>(c: *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
+        inst.require_mode(func, &[Mode::StepComplete, Mode::Error])?;
         inst.now.mode = Mode::Terminated;
         Ok(FMI2_OK)
     })
@@ -698,73 +726,38 @@ pub fn fmi2_terminate<U: Unit>(c: *mut c_void) -> fmi2Status {
 
 /// `fmi2Reset`: back to the instantiated state with the declared start values (FMU states are kept).
 pub fn fmi2_reset<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2Reset", |inst| {
+    reset::<U>(c, Api::Fmi2, "fmi2Reset")
+}
+
+/// `fmi2Reset` and `fmi3Reset`.
+fn reset<U: Unit>(c: *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
         inst.reset();
         Ok(FMI2_OK)
     })
 }
 
-const GET_MODES: &[Mode] = &[Mode::Initialization, Mode::StepComplete, Mode::Terminated, Mode::Error];
-const SET_MODES: &[Mode] = &[Mode::Instantiated, Mode::Initialization, Mode::StepComplete];
+/// The FMI 2.0 getters and setters of one base type over the shared bodies of [`values`].
+macro_rules! fmi2_get_set {
+    ($($get:ident $get_c:literal, $set:ident $set_c:literal: $ty:ident $c:ty, $read:expr, $value:expr;)+) => {$(
+        #[doc = concat!("`", $get_c, "`.\n\n# Safety\n`vr` and `value` valid for `nvr` elements.")]
+        pub unsafe fn $get<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut $c) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on.
+            unsafe { values::get_values::<U, $c>(c, $get_c, Want::Fmi2(VarType::$ty), vr, nvr, value, nvr, $read) }
+        }
 
-/// `fmi2GetReal`.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_get_real<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut f64) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2GetReal", |inst| {
-        inst.require_mode("fmi2GetReal", GET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        let checked: Vec<Vr> = vrs.iter().map(|&r| inst.check_var(r, VarType::Real)).collect::<Result<_, _>>()?;
-        if inst.now.mode != Mode::Error {
-            inst.refresh_outputs().map_err(|e| e.to_string())?;
+        #[doc = concat!("`", $set_c, "`: all values are checked before any is written.\n\n# Safety\n`vr` and `value` valid for `nvr` elements.")]
+        pub unsafe fn $set<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const $c) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on.
+            unsafe { values::set_values::<U, $c>(c, $set_c, Want::Fmi2(VarType::$ty), vr, nvr, value, nvr, $value) }
         }
-        for (o, r) in out.iter_mut().zip(checked) {
-            *o = inst.now.store.real(r);
-        }
-        Ok(FMI2_OK)
-    })
+    )+};
 }
 
-/// `fmi2GetInteger`.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_get_integer<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut c_int) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2GetInteger", |inst| {
-        inst.require_mode("fmi2GetInteger", GET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        let checked: Vec<Vr> = vrs.iter().map(|&r| inst.check_var(r, VarType::Integer)).collect::<Result<_, _>>()?;
-        if inst.now.mode != Mode::Error {
-            inst.refresh_outputs().map_err(|e| e.to_string())?;
-        }
-        for (o, r) in out.iter_mut().zip(checked) {
-            *o = inst.now.store.integer(r);
-        }
-        Ok(FMI2_OK)
-    })
-}
-
-/// `fmi2GetBoolean`.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_get_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut c_int) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2GetBoolean", |inst| {
-        inst.require_mode("fmi2GetBoolean", GET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        let checked: Vec<Vr> = vrs.iter().map(|&r| inst.check_var(r, VarType::Boolean)).collect::<Result<_, _>>()?;
-        if inst.now.mode != Mode::Error {
-            inst.refresh_outputs().map_err(|e| e.to_string())?;
-        }
-        for (o, r) in out.iter_mut().zip(checked) {
-            *o = inst.now.store.boolean(r) as c_int;
-        }
-        Ok(FMI2_OK)
-    })
+fmi2_get_set! {
+    fmi2_get_real "fmi2GetReal", fmi2_set_real "fmi2SetReal": Real f64, values::read_float64, values::value_float64;
+    fmi2_get_integer "fmi2GetInteger", fmi2_set_integer "fmi2SetInteger": Integer c_int, values::read_int32, values::value_int32;
+    fmi2_get_boolean "fmi2GetBoolean", fmi2_set_boolean "fmi2SetBoolean": Boolean c_int, values::read_boolean_int, values::value_boolean;
 }
 
 /// `fmi2GetString`: the strings stay valid until the next call on this instance's strings.
@@ -772,90 +765,8 @@ pub unsafe fn fmi2_get_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: 
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements.
 pub unsafe fn fmi2_get_string<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut *const c_char) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2GetString", |inst| {
-        inst.require_mode("fmi2GetString", GET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        let checked: Vec<Vr> = vrs.iter().map(|&r| inst.check_var(r, VarType::String)).collect::<Result<_, _>>()?;
-        if inst.now.mode != Mode::Error {
-            inst.refresh_outputs().map_err(|e| e.to_string())?;
-        }
-        inst.strings_out = checked.iter().map(|&r| CString::new(inst.now.store.string(r).replace('\0', "")).unwrap_or_default()).collect();
-        for (o, s) in out.iter_mut().zip(&inst.strings_out) {
-            *o = s.as_ptr();
-        }
-        Ok(FMI2_OK)
-    })
-}
-
-/// `fmi2SetReal`: all values are checked before any is written.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_set_real<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const f64) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2SetReal", |inst| {
-        inst.require_mode("fmi2SetReal", SET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        let mut checked = Vec::with_capacity(nvr);
-        for (&r, &x) in vrs.iter().zip(vals) {
-            let r = inst.check_var(r, VarType::Real)?;
-            inst.check_settable(r)?;
-            inst.check_real_value(r, x)?;
-            checked.push((r, x));
-        }
-        for (r, x) in checked {
-            inst.now.store.set_real(r, x);
-            inst.mark_set(r);
-        }
-        Ok(FMI2_OK)
-    })
-}
-
-/// `fmi2SetInteger`.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_set_integer<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const c_int) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2SetInteger", |inst| {
-        inst.require_mode("fmi2SetInteger", SET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        let mut checked = Vec::with_capacity(nvr);
-        for (&r, &x) in vrs.iter().zip(vals) {
-            let r = inst.check_var(r, VarType::Integer)?;
-            inst.check_settable(r)?;
-            checked.push((r, x));
-        }
-        for (r, x) in checked {
-            inst.now.store.set_integer(r, x);
-            inst.mark_set(r);
-        }
-        Ok(FMI2_OK)
-    })
-}
-
-/// `fmi2SetBoolean`.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_set_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const c_int) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2SetBoolean", |inst| {
-        inst.require_mode("fmi2SetBoolean", SET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        let mut checked = Vec::with_capacity(nvr);
-        for (&r, &x) in vrs.iter().zip(vals) {
-            let r = inst.check_var(r, VarType::Boolean)?;
-            inst.check_settable(r)?;
-            checked.push((r, x != 0));
-        }
-        for (r, x) in checked {
-            inst.now.store.set_boolean(r, x);
-            inst.mark_set(r);
-        }
-        Ok(FMI2_OK)
-    })
+    // SAFETY: the caller's contract, passed on.
+    unsafe { values::get_strings::<U>(c, "fmi2GetString", Want::Fmi2(VarType::String), vr, nvr, value, nvr) }
 }
 
 /// `fmi2SetString`.
@@ -863,24 +774,8 @@ pub unsafe fn fmi2_set_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: 
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements, each string NUL-terminated.
 pub unsafe fn fmi2_set_string<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const *const c_char) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2SetString", |inst| {
-        inst.require_mode("fmi2SetString", SET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        let mut checked = Vec::with_capacity(nvr);
-        for (&r, &x) in vrs.iter().zip(vals) {
-            let r = inst.check_var(r, VarType::String)?;
-            inst.check_settable(r)?;
-            // SAFETY: per the FMI calling convention.
-            let s = unsafe { c_str(x) }.ok_or_else(|| format!("value for `{}` is a null pointer", inst.spec().variables[r.index()].name))?;
-            checked.push((r, s));
-        }
-        for (r, s) in checked {
-            inst.now.store.set_string(r, &s);
-            inst.mark_set(r);
-        }
-        Ok(FMI2_OK)
-    })
+    // SAFETY: the caller's contract, passed on.
+    unsafe { values::set_values::<U, *const c_char>(c, "fmi2SetString", Want::Fmi2(VarType::String), vr, nvr, value, nvr, values::value_string) }
 }
 
 /// How a step ended, for the version-specific status: [`Stepped::Discarded`]

@@ -1,6 +1,9 @@
 //! The FMI 3.0 co-simulation functions over the state machine of [`super`]:
 //! one `fmi3_*` function per C function, called by the shims
-//! [`crate::export_fmu!`] generates.
+//! [`crate::export_fmu!`] generates; most are one call into the body both
+//! versions share (in [`super`] and [`super::values`]), and what is FMI 3.0's
+//! own is here: instantiation, the experiment in initialization mode, the
+//! intermediate-update sampling of `fmi3DoStep`, the refused functions.
 //!
 //! The unit's variables map onto FMI 3.0 types as the model description
 //! declares them ([`crate::xml`]): `Real` is `Float64`, `Integer` `Int32`,
@@ -35,85 +38,13 @@
 //! every pointer from the caller is checked for null before use, and C
 //! `bool` arrays are read as bytes.
 
+use super::values::{self, scalar_sizes, Want};
 use super::*;
 use crate::spec::VarSpec;
-/// The FMI 3.0 variable types, naming what a getter or setter asks for.
-pub use fmi_schema::fmi3::VarType as Type3;
-
-/// What an FMI 3.0 value reference names: a variable of the unit, or `time`.
-#[derive(Copy, Clone, Debug)]
-pub enum Target {
-    /// The unit's variable.
-    Var(Vr),
-    /// The independent variable.
-    Time,
-}
-
-/// The FMI 3.0 type of a unit's variable.
-fn type3(t: VarType) -> Type3 {
-    match t {
-        VarType::Real => Type3::Float64,
-        VarType::Integer => Type3::Int32,
-        VarType::Boolean => Type3::Boolean,
-        VarType::String => Type3::String,
-        VarType::Enumeration => Type3::Enumeration,
-    }
-}
-
-/// `nValues` must equal `nValueReferences`: every variable is a scalar.
-fn scalar_sizes(n_vr: usize, n_values: usize) -> Result<(), String> {
-    if n_values != n_vr {
-        return Err(format!("nValues = {n_values} for {n_vr} value references: every variable of this FMU is a scalar"));
-    }
-    Ok(())
-}
-
-impl<U: Unit> Instance<U> {
-    /// Value reference `vr` as a variable of type `want`.
-    fn check3(&self, vr: u32, want: Type3) -> Result<Target, String> {
-        let spec = self.spec();
-        if vr == self.exported.time_vr {
-            return match want {
-                Type3::Float64 => Ok(Target::Time),
-                _ => Err(format!("value reference {vr} is `time`, a Float64 variable, not {want}")),
-            };
-        }
-        match spec.var(Vr(vr)) {
-            None => Err(format!("unknown value reference {vr} (this FMU has 0..={})", self.exported.time_vr)),
-            Some(v) if type3(v.var_type()) != want => {
-                Err(format!("value reference {vr} is `{}`, a {} variable, not {want}", v.name, type3(v.var_type())))
-            }
-            Some(_) => Ok(Target::Var(Vr(vr))),
-        }
-    }
-
-    /// Value reference `vr` as a settable variable of type `want`.
-    fn check3_settable(&self, vr: u32, want: Type3) -> Result<Vr, String> {
-        match self.check3(vr, want)? {
-            Target::Time => Err("`time` is the independent variable and cannot be set".into()),
-            Target::Var(r) => {
-                self.check_settable(r)?;
-                Ok(r)
-            }
-        }
-    }
-
-    /// The checks of every getter: state, sizes, arrays, value references; then outputs made current.
-    ///
-    /// # Safety
-    /// `vr` valid for `n_vr` elements (the FMI calling convention).
-    unsafe fn targets(&mut self, func: &str, want: Type3, vr: *const u32, n_vr: usize, n_values: usize) -> Result<Vec<Target>, String> {
-        self.require_mode(func, GET_MODES)?;
-        scalar_sizes(n_vr, n_values)?;
-        // SAFETY: per the FMI calling convention.
-        let vrs = unsafe { slice(vr, n_vr, "valueReferences") }?;
-        let targets = vrs.iter().map(|&r| self.check3(r, want)).collect::<Result<Vec<_>, _>>()?;
-        if self.now.mode != Mode::Error {
-            self.refresh_outputs().map_err(|e| e.to_string())?;
-        }
-        Ok(targets)
-    }
-}
+pub use super::values::{
+    read_boolean, read_float64, read_int32, read_none, value_boolean, value_float64, value_int32, value_none, value_string, Target, Type3,
+    Value,
+};
 
 /// `fmi3Get<Type>` for a value type `T`: `read` gives the value of each target.
 ///
@@ -130,45 +61,8 @@ pub unsafe fn fmi3_get<U: Unit, T>(
     n_values: usize,
     read: fn(&Store, f64, Target) -> T,
 ) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi3, func, |inst| {
-        // SAFETY: per the FMI calling convention.
-        let targets = unsafe { inst.targets(func, want, vr, n_vr, n_values) }?;
-        // SAFETY: per the FMI calling convention.
-        let out = unsafe { slice_mut(values, n_values, "values") }?;
-        for (o, t) in out.iter_mut().zip(targets) {
-            *o = read(&inst.now.store, inst.now.time, t);
-        }
-        Ok(FMI2_OK)
-    })
-}
-
-/// The value of a Float64 target: a Real variable, or the time.
-pub fn read_float64(s: &Store, time: f64, t: Target) -> f64 {
-    match t {
-        Target::Var(r) => s.real(r),
-        Target::Time => time,
-    }
-}
-
-/// The value of an Int32 target (only Float64 targets are ever `time`).
-pub fn read_int32(s: &Store, _: f64, t: Target) -> i32 {
-    match t {
-        Target::Var(r) => s.integer(r),
-        Target::Time => 0,
-    }
-}
-
-/// The value of a Boolean target (only Float64 targets are ever `time`).
-pub fn read_boolean(s: &Store, _: f64, t: Target) -> bool {
-    match t {
-        Target::Var(r) => s.boolean(r),
-        Target::Time => false,
-    }
-}
-
-/// A getter of a type this FMU has no variables of: every value reference is refused before this is called.
-pub fn read_none<T: Default>(_: &Store, _: f64, _: Target) -> T {
-    T::default()
+    // SAFETY: the caller's contract, passed on.
+    unsafe { values::get_values::<U, T>(c, func, Want::Fmi3(want), vr, n_vr, values, n_values, read) }
 }
 
 /// `fmi3GetString`: the strings stay valid until the next `fmi3GetString` on this instance.
@@ -176,42 +70,12 @@ pub fn read_none<T: Default>(_: &Store, _: f64, _: Target) -> T {
 /// # Safety
 /// `vr` valid for `n_vr` elements, `values` for `n_values`.
 pub unsafe fn fmi3_get_string<U: Unit>(c: *mut c_void, vr: *const u32, n_vr: usize, values: *mut *const c_char, n_values: usize) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi3, "fmi3GetString", |inst| {
-        // SAFETY: per the FMI calling convention.
-        let targets = unsafe { inst.targets("fmi3GetString", Type3::String, vr, n_vr, n_values) }?;
-        // SAFETY: per the FMI calling convention.
-        let out = unsafe { slice_mut(values, n_values, "values") }?;
-        let strings: Vec<CString> = targets
-            .iter()
-            .map(|t| match t {
-                Target::Var(r) => CString::new(inst.now.store.string(*r).replace('\0', "")).unwrap_or_default(),
-                Target::Time => CString::default(),
-            })
-            .collect();
-        inst.strings_out = strings;
-        for (o, s) in out.iter_mut().zip(&inst.strings_out) {
-            *o = s.as_ptr();
-        }
-        Ok(FMI2_OK)
-    })
-}
-
-/// A value a setter accepted, as the store holds it.
-#[derive(Clone, Debug)]
-pub enum Value {
-    /// A Real (from `fmi3SetFloat64`).
-    Real(f64),
-    /// An Integer (from `fmi3SetInt32`).
-    Integer(i32),
-    /// A Boolean.
-    Boolean(bool),
-    /// A String.
-    String(String),
+    // SAFETY: the caller's contract, passed on.
+    unsafe { values::get_strings::<U>(c, "fmi3GetString", Want::Fmi3(Type3::String), vr, n_vr, values, n_values) }
 }
 
 /// `fmi3Set<Type>`: `value` checks and converts each element (with the
 /// variable it goes to); nothing is written unless every element is accepted.
-/// `value` is `unsafe` for the string converter, which reads the caller's pointer.
 ///
 /// # Safety
 /// `vr` valid for `n_vr` elements, `values` for `n_values`.
@@ -226,72 +90,8 @@ pub unsafe fn fmi3_set<U: Unit, T: Copy>(
     n_values: usize,
     value: unsafe fn(&VarSpec, T) -> Result<Value, String>,
 ) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi3, func, |inst| {
-        let intermediate = inst.now.mode == Mode::IntermediateUpdate;
-        if !intermediate {
-            inst.require_mode(func, SET_MODES)?;
-        }
-        scalar_sizes(n_vr, n_values)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, vals) = unsafe { (slice(vr, n_vr, "valueReferences")?, slice(values, n_values, "values")?) };
-        let mut checked = Vec::with_capacity(n_vr);
-        for (&r, &x) in vrs.iter().zip(vals) {
-            let r = inst.check3_settable(r, want)?;
-            if intermediate && !inst.spec().interpolates(&inst.spec().variables[r.index()]) {
-                return Err(format!(
-                    "`{}` cannot be set in intermediate update mode (only inputs with intermediateUpdate=\"true\")",
-                    inst.spec().variables[r.index()].name
-                ));
-            }
-            // SAFETY: `x` is an element of the caller's array; a pointer element (a string)
-            // is null or NUL-terminated by the FMI calling convention.
-            let v = unsafe { value(&inst.spec().variables[r.index()], x) }?;
-            if let Value::Real(x) = v {
-                inst.check_real_value(r, x)?;
-            }
-            checked.push((r, v));
-        }
-        for (r, v) in checked {
-            match v {
-                Value::Real(x) => inst.now.store.set_real(r, x),
-                Value::Integer(x) => inst.now.store.set_integer(r, x),
-                Value::Boolean(x) => inst.now.store.set_boolean(r, x),
-                Value::String(x) => inst.now.store.set_string(r, &x),
-            }
-            inst.mark_set(r);
-        }
-        Ok(FMI2_OK)
-    })
-}
-
-/// A Float64 value (checked finite and in range by the setter).
-pub fn value_float64(_: &VarSpec, x: f64) -> Result<Value, String> {
-    Ok(Value::Real(x))
-}
-
-/// An Int32 value.
-pub fn value_int32(_: &VarSpec, x: i32) -> Result<Value, String> {
-    Ok(Value::Integer(x))
-}
-
-/// A Boolean value, read from the caller's byte (any non-zero byte is true).
-pub fn value_boolean(_: &VarSpec, x: u8) -> Result<Value, String> {
-    Ok(Value::Boolean(x != 0))
-}
-
-/// A String value from the caller's pointer.
-///
-/// # Safety
-/// `x` null or a NUL-terminated string.
-pub unsafe fn value_string(v: &VarSpec, x: *const c_char) -> Result<Value, String> {
-    // SAFETY: per the FMI calling convention, a non-null element is a NUL-terminated string.
-    let s = unsafe { c_str(x) }.ok_or_else(|| format!("value for `{}` is a null pointer", v.name))?;
-    Ok(Value::String(s))
-}
-
-/// A setter of a type this FMU has no variables of: every value reference is refused before this is called.
-pub fn value_none<T>(v: &VarSpec, _: T) -> Result<Value, String> {
-    Err(format!("`{}` is not of this type", v.name))
+    // SAFETY: the caller's contract, passed on.
+    unsafe { values::set_values::<U, T>(c, func, Want::Fmi3(want), vr, n_vr, values, n_values, value) }
 }
 
 /// `fmi3InstantiateCoSimulation`: refuses `eventModeUsed` (the FMU declares no
@@ -314,7 +114,7 @@ pub unsafe fn fmi3_instantiate_co_simulation<U: Unit>(
     logger: Option<sys3::fmi3LogMessageCallback>,
     intermediate_update: Option<sys3::fmi3IntermediateUpdateCallback>,
 ) -> *mut c_void {
-    let result = catch_unwind(AssertUnwindSafe(|| {
+    instantiate_guarded("fmi3InstantiateCoSimulation", || {
         let exported = exported::<U>();
         // SAFETY: strings per the FMI calling convention.
         let name = unsafe { c_str(instance_name) }.unwrap_or_default();
@@ -339,10 +139,6 @@ pub unsafe fn fmi3_instantiate_co_simulation<U: Unit>(
             inst.ctx.resource_dir = Some(std::path::PathBuf::from(dir));
         }
         inst.register()
-    }));
-    result.unwrap_or_else(|p| {
-        eprintln!("fmi3InstantiateCoSimulation panicked: {}", panic_message(&*p));
-        std::ptr::null_mut()
     })
 }
 
@@ -351,15 +147,11 @@ pub unsafe fn fmi3_instantiate_co_simulation<U: Unit>(
 /// # Safety
 /// `instance_name` null or NUL-terminated.
 pub unsafe fn fmi3_instantiate_other<U: Unit>(instance_name: *const c_char, env: *mut c_void, logger: Option<sys3::fmi3LogMessageCallback>, func: &str) -> *mut c_void {
-    let result = catch_unwind(AssertUnwindSafe(|| {
+    instantiate_guarded(func, || {
         // SAFETY: per the FMI calling convention.
         let name = unsafe { c_str(instance_name) }.unwrap_or_default();
         let inst = Instance::<U>::new(Api::Fmi3, &name, logger.map_or(Logger::None, Logger::Fmi3), env as usize, true);
         inst.refuse(func, "this FMU supports co-simulation only (fmi3InstantiateCoSimulation)")
-    }));
-    result.unwrap_or_else(|p| {
-        eprintln!("{func} panicked: {}", panic_message(&*p));
-        std::ptr::null_mut()
     })
 }
 
@@ -368,16 +160,8 @@ pub unsafe fn fmi3_instantiate_other<U: Unit>(instance_name: *const c_char, env:
 /// # Safety
 /// `categories` valid for `n` strings.
 pub unsafe fn fmi3_set_debug_logging<U: Unit>(c: *mut c_void, on: bool, n: usize, categories: *const *const c_char) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi3, "fmi3SetDebugLogging", |inst| {
-        // SAFETY: per the FMI calling convention.
-        let cats = unsafe { slice(categories, n, "categories") }?;
-        // SAFETY: each category is a NUL-terminated string.
-        if cats.iter().any(|&cat| unsafe { c_str(cat) }.is_none()) {
-            return Err("a log category is a null pointer".into());
-        }
-        inst.logging_on = on;
-        Ok(FMI2_OK)
-    })
+    // SAFETY: the caller's contract, passed on.
+    unsafe { set_debug_logging::<U>(c, Api::Fmi3, "fmi3SetDebugLogging", on, n, categories) }
 }
 
 /// `fmi3EnterInitializationMode`: the experiment (FMI 2.0's `fmi2SetupExperiment`), then the unit built from its parameters.
@@ -392,28 +176,17 @@ pub fn fmi3_enter_initialization_mode<U: Unit>(c: *mut c_void, tol_defined: bool
 
 /// `fmi3ExitInitializationMode`: straight to step mode (no event mode).
 pub fn fmi3_exit_initialization_mode<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi3, "fmi3ExitInitializationMode", |inst| {
-        inst.require_mode("fmi3ExitInitializationMode", &[Mode::Initialization])?;
-        inst.exit_initialization()?;
-        Ok(FMI2_OK)
-    })
+    exit_initialization_mode::<U>(c, Api::Fmi3, "fmi3ExitInitializationMode")
 }
 
 /// `fmi3Terminate`.
 pub fn fmi3_terminate<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi3, "fmi3Terminate", |inst| {
-        inst.require_mode("fmi3Terminate", &[Mode::StepComplete, Mode::Error])?;
-        inst.now.mode = Mode::Terminated;
-        Ok(FMI2_OK)
-    })
+    terminate::<U>(c, Api::Fmi3, "fmi3Terminate")
 }
 
 /// `fmi3Reset`: back to the instantiated state with the declared start values (FMU states are kept).
 pub fn fmi3_reset<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi3, "fmi3Reset", |inst| {
-        inst.reset();
-        Ok(FMI2_OK)
-    })
+    reset::<U>(c, Api::Fmi3, "fmi3Reset")
 }
 
 /// A function this FMU does not provide (its capability is declared false, or
