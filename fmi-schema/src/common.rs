@@ -530,3 +530,36 @@ pub(crate) fn write_dependencies(tag: Tag, dependencies: &Option<Vec<u32>>, kind
     tag.opt("dependencies", dependencies.as_ref().map(|d| join(d, u32::to_string)).as_deref())
         .opt("dependenciesKind", kinds.as_ref().map(|k| join(k, |x| x.as_str().to_string())).as_deref())
 }
+
+/// The attributes of an interface element (`<CoSimulation>`, `<ModelExchange>`)
+/// listed once, in the schema's order, for its reader and its writer: each
+/// field with its kind (`required` string, `flag` with default `false`,
+/// `uint`/`int` with default 0 and always written, optional `double`) and its
+/// XML name. Fields not listed (`source_files`) keep their default in
+/// `read_attributes` and are not written by `write_attributes`.
+macro_rules! interface_attributes {
+    ($ty:ident { $($field:ident: $kind:ident $xml:literal,)+ }) => {
+        impl $ty {
+            #[allow(clippy::needless_update)]
+            pub(crate) fn read_attributes(e: &$crate::xml::Element) -> Result<$ty, $crate::Error> {
+                Ok($ty { $($field: interface_attributes!(@read $kind e $xml),)+ ..$ty::default() })
+            }
+
+            pub(crate) fn write_attributes(&self, tag: $crate::xml::Tag) -> $crate::xml::Tag {
+                $(let tag = interface_attributes!(@write $kind tag $xml self.$field);)+
+                tag
+            }
+        }
+    };
+    (@read required $e:ident $xml:literal) => { $e.required($xml)?.to_string() };
+    (@read flag $e:ident $xml:literal) => { $e.flag($xml)? };
+    (@read uint $e:ident $xml:literal) => { $e.scalar($xml, &$crate::xml::UINT)?.unwrap_or(0) };
+    (@read int $e:ident $xml:literal) => { $e.scalar($xml, &$crate::xml::INT)?.unwrap_or(0) };
+    (@read double $e:ident $xml:literal) => { $e.scalar($xml, &$crate::xml::DOUBLE)? };
+    (@write required $t:ident $xml:literal $v:expr) => { $t.attr($xml, &$v) };
+    (@write flag $t:ident $xml:literal $v:expr) => { $t.flag($xml, $v) };
+    (@write uint $t:ident $xml:literal $v:expr) => { $t.attr($xml, &$v.to_string()) };
+    (@write int $t:ident $xml:literal $v:expr) => { $t.attr($xml, &$v.to_string()) };
+    (@write double $t:ident $xml:literal $v:expr) => { $t.double($xml, $v) };
+}
+pub(crate) use interface_attributes;

@@ -19,7 +19,7 @@ pub use crate::{Initial, IntegerAttributes, RealAttributes, Variability, Variabl
 pub use read::read;
 pub use write::write;
 
-use crate::common::xml_enum;
+use crate::common::{interface_attributes, xml_enum};
 
 /// The version string this module reads and writes.
 pub const FMI_VERSION: &str = "2.0";
@@ -184,6 +184,35 @@ pub struct ModelExchange {
     pub provides_directional_derivative: bool,
     /// `<SourceFiles>`: the `name` of each `<File>`.
     pub source_files: Vec<String>,
+}
+
+interface_attributes! {
+    CoSimulation {
+        model_identifier: required "modelIdentifier",
+        needs_execution_tool: flag "needsExecutionTool",
+        can_handle_variable_communication_step_size: flag "canHandleVariableCommunicationStepSize",
+        can_interpolate_inputs: flag "canInterpolateInputs",
+        max_output_derivative_order: uint "maxOutputDerivativeOrder",
+        can_run_asynchronuously: flag "canRunAsynchronuously",
+        can_be_instantiated_only_once_per_process: flag "canBeInstantiatedOnlyOncePerProcess",
+        can_not_use_memory_management_functions: flag "canNotUseMemoryManagementFunctions",
+        can_get_and_set_fmu_state: flag "canGetAndSetFMUstate",
+        can_serialize_fmu_state: flag "canSerializeFMUstate",
+        provides_directional_derivative: flag "providesDirectionalDerivative",
+    }
+}
+
+interface_attributes! {
+    ModelExchange {
+        model_identifier: required "modelIdentifier",
+        needs_execution_tool: flag "needsExecutionTool",
+        completed_integrator_step_not_needed: flag "completedIntegratorStepNotNeeded",
+        can_be_instantiated_only_once_per_process: flag "canBeInstantiatedOnlyOncePerProcess",
+        can_not_use_memory_management_functions: flag "canNotUseMemoryManagementFunctions",
+        can_get_and_set_fmu_state: flag "canGetAndSetFMUstate",
+        can_serialize_fmu_state: flag "canSerializeFMUstate",
+        provides_directional_derivative: flag "providesDirectionalDerivative",
+    }
 }
 
 /// `<SimpleType>` of `<TypeDefinitions>`.

@@ -20,10 +20,12 @@ pub fn read(xml: &str) -> Result<ModelDescription, Error> {
     header_fields!(into md.guid from Header::read(&root, "guid")?);
     md.number_of_event_indicators = root.scalar("numberOfEventIndicators", &UINT)?;
     if let Some(e) = root.child("ModelExchange")? {
-        md.model_exchange = Some(model_exchange(e)?);
+        let attributes = ModelExchange::read_attributes(e)?;
+        md.model_exchange = Some(ModelExchange { source_files: read_source_files(e)?, ..attributes });
     }
     if let Some(e) = root.child("CoSimulation")? {
-        md.co_simulation = Some(co_simulation(e)?);
+        let attributes = CoSimulation::read_attributes(e)?;
+        md.co_simulation = Some(CoSimulation { source_files: read_source_files(e)?, ..attributes });
     }
     md.unit_definitions = read_units(&root)?;
     if let Some(e) = root.child("TypeDefinitions")? {
@@ -48,37 +50,6 @@ pub fn read(xml: &str) -> Result<ModelDescription, Error> {
         };
     }
     Ok(md)
-}
-
-fn co_simulation(e: &Element) -> Result<CoSimulation, Error> {
-    Ok(CoSimulation {
-        model_identifier: e.required("modelIdentifier")?.to_string(),
-        needs_execution_tool: e.flag("needsExecutionTool")?,
-        can_handle_variable_communication_step_size: e.flag("canHandleVariableCommunicationStepSize")?,
-        can_interpolate_inputs: e.flag("canInterpolateInputs")?,
-        max_output_derivative_order: e.scalar("maxOutputDerivativeOrder", &UINT)?.unwrap_or(0),
-        can_run_asynchronuously: e.flag("canRunAsynchronuously")?,
-        can_be_instantiated_only_once_per_process: e.flag("canBeInstantiatedOnlyOncePerProcess")?,
-        can_not_use_memory_management_functions: e.flag("canNotUseMemoryManagementFunctions")?,
-        can_get_and_set_fmu_state: e.flag("canGetAndSetFMUstate")?,
-        can_serialize_fmu_state: e.flag("canSerializeFMUstate")?,
-        provides_directional_derivative: e.flag("providesDirectionalDerivative")?,
-        source_files: read_source_files(e)?,
-    })
-}
-
-fn model_exchange(e: &Element) -> Result<ModelExchange, Error> {
-    Ok(ModelExchange {
-        model_identifier: e.required("modelIdentifier")?.to_string(),
-        needs_execution_tool: e.flag("needsExecutionTool")?,
-        completed_integrator_step_not_needed: e.flag("completedIntegratorStepNotNeeded")?,
-        can_be_instantiated_only_once_per_process: e.flag("canBeInstantiatedOnlyOncePerProcess")?,
-        can_not_use_memory_management_functions: e.flag("canNotUseMemoryManagementFunctions")?,
-        can_get_and_set_fmu_state: e.flag("canGetAndSetFMUstate")?,
-        can_serialize_fmu_state: e.flag("canSerializeFMUstate")?,
-        provides_directional_derivative: e.flag("providesDirectionalDerivative")?,
-        source_files: read_source_files(e)?,
-    })
 }
 
 /// The one type element (`Real`, `Integer`, ...) of a variable or simple type.

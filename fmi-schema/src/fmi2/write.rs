@@ -12,31 +12,10 @@ pub fn write(md: &ModelDescription) -> String {
     let mut w = Writer::new();
     w.start(header_fields!(of md.guid).write(&md.fmi_version, "guid").show("numberOfEventIndicators", md.number_of_event_indicators));
     if let Some(me) = &md.model_exchange {
-        let tag = Tag::new("ModelExchange")
-            .attr("modelIdentifier", &me.model_identifier)
-            .flag("needsExecutionTool", me.needs_execution_tool)
-            .flag("completedIntegratorStepNotNeeded", me.completed_integrator_step_not_needed)
-            .flag("canBeInstantiatedOnlyOncePerProcess", me.can_be_instantiated_only_once_per_process)
-            .flag("canNotUseMemoryManagementFunctions", me.can_not_use_memory_management_functions)
-            .flag("canGetAndSetFMUstate", me.can_get_and_set_fmu_state)
-            .flag("canSerializeFMUstate", me.can_serialize_fmu_state)
-            .flag("providesDirectionalDerivative", me.provides_directional_derivative);
-        write_with_source_files(&mut w, "ModelExchange", tag, &me.source_files);
+        write_with_source_files(&mut w, "ModelExchange", me.write_attributes(Tag::new("ModelExchange")), &me.source_files);
     }
     if let Some(cs) = &md.co_simulation {
-        let tag = Tag::new("CoSimulation")
-            .attr("modelIdentifier", &cs.model_identifier)
-            .flag("needsExecutionTool", cs.needs_execution_tool)
-            .flag("canHandleVariableCommunicationStepSize", cs.can_handle_variable_communication_step_size)
-            .flag("canInterpolateInputs", cs.can_interpolate_inputs)
-            .attr("maxOutputDerivativeOrder", &cs.max_output_derivative_order.to_string())
-            .flag("canRunAsynchronuously", cs.can_run_asynchronuously)
-            .flag("canBeInstantiatedOnlyOncePerProcess", cs.can_be_instantiated_only_once_per_process)
-            .flag("canNotUseMemoryManagementFunctions", cs.can_not_use_memory_management_functions)
-            .flag("canGetAndSetFMUstate", cs.can_get_and_set_fmu_state)
-            .flag("canSerializeFMUstate", cs.can_serialize_fmu_state)
-            .flag("providesDirectionalDerivative", cs.provides_directional_derivative);
-        write_with_source_files(&mut w, "CoSimulation", tag, &cs.source_files);
+        write_with_source_files(&mut w, "CoSimulation", cs.write_attributes(Tag::new("CoSimulation")), &cs.source_files);
     }
     write_units(&mut w, &md.unit_definitions);
     write_list(&mut w, "TypeDefinitions", &md.type_definitions, write_simple_type);

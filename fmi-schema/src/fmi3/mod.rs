@@ -33,7 +33,7 @@ pub use crate::{Initial, RealAttributes, Variability, VariableNamingConvention};
 pub use read::read;
 pub use write::write;
 
-use crate::common::xml_enum;
+use crate::common::{interface_attributes, xml_enum};
 
 /// The version string this module writes (it reads any `3.x`).
 pub const FMI_VERSION: &str = "3.0";
@@ -240,6 +240,28 @@ pub struct CoSimulation {
     pub has_event_mode: bool,
     /// `providesEvaluateDiscreteStates`.
     pub provides_evaluate_discrete_states: bool,
+}
+
+interface_attributes! {
+    CoSimulation {
+        model_identifier: required "modelIdentifier",
+        needs_execution_tool: flag "needsExecutionTool",
+        can_be_instantiated_only_once_per_process: flag "canBeInstantiatedOnlyOncePerProcess",
+        can_get_and_set_fmu_state: flag "canGetAndSetFMUState",
+        can_serialize_fmu_state: flag "canSerializeFMUState",
+        provides_directional_derivatives: flag "providesDirectionalDerivatives",
+        provides_adjoint_derivatives: flag "providesAdjointDerivatives",
+        provides_per_element_dependencies: flag "providesPerElementDependencies",
+        can_handle_variable_communication_step_size: flag "canHandleVariableCommunicationStepSize",
+        fixed_internal_step_size: double "fixedInternalStepSize",
+        max_output_derivative_order: uint "maxOutputDerivativeOrder",
+        recommended_intermediate_input_smoothness: int "recommendedIntermediateInputSmoothness",
+        provides_intermediate_update: flag "providesIntermediateUpdate",
+        might_return_early_from_do_step: flag "mightReturnEarlyFromDoStep",
+        can_return_early_after_intermediate_update: flag "canReturnEarlyAfterIntermediateUpdate",
+        has_event_mode: flag "hasEventMode",
+        provides_evaluate_discrete_states: flag "providesEvaluateDiscreteStates",
+    }
 }
 
 /// A type definition of `<TypeDefinitions>` (`<Float64Type>`, `<EnumerationType>`, ...).

@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::common::{header_fields, read_dependencies, read_log_categories_and_experiment, read_root, read_units, Header};
-use crate::xml::{Element, Scalar, BOOL, DOUBLE, INT, UINT};
+use crate::xml::{Element, Scalar, BOOL, DOUBLE, UINT};
 use crate::Error;
 use std::collections::HashSet;
 
@@ -28,7 +28,7 @@ pub fn read(xml: &str) -> Result<ModelDescription, Error> {
     let mut md = ModelDescription { fmi_version, ..ModelDescription::default() };
     header_fields!(into md.instantiation_token from Header::read(&root, "instantiationToken")?);
     if let Some(e) = root.child("CoSimulation")? {
-        md.co_simulation = Some(co_simulation(e)?);
+        md.co_simulation = Some(CoSimulation::read_attributes(e)?);
     }
     md.unit_definitions = read_units(&root)?;
     if let Some(e) = root.child("TypeDefinitions")? {
@@ -64,28 +64,6 @@ pub fn read(xml: &str) -> Result<ModelDescription, Error> {
         }
     }
     Ok(md)
-}
-
-fn co_simulation(e: &Element) -> Result<CoSimulation, Error> {
-    Ok(CoSimulation {
-        model_identifier: e.required("modelIdentifier")?.to_string(),
-        needs_execution_tool: e.flag("needsExecutionTool")?,
-        can_be_instantiated_only_once_per_process: e.flag("canBeInstantiatedOnlyOncePerProcess")?,
-        can_get_and_set_fmu_state: e.flag("canGetAndSetFMUState")?,
-        can_serialize_fmu_state: e.flag("canSerializeFMUState")?,
-        provides_directional_derivatives: e.flag("providesDirectionalDerivatives")?,
-        provides_adjoint_derivatives: e.flag("providesAdjointDerivatives")?,
-        provides_per_element_dependencies: e.flag("providesPerElementDependencies")?,
-        can_handle_variable_communication_step_size: e.flag("canHandleVariableCommunicationStepSize")?,
-        fixed_internal_step_size: e.scalar("fixedInternalStepSize", &DOUBLE)?,
-        max_output_derivative_order: e.scalar("maxOutputDerivativeOrder", &UINT)?.unwrap_or(0),
-        recommended_intermediate_input_smoothness: e.scalar("recommendedIntermediateInputSmoothness", &INT)?.unwrap_or(0),
-        provides_intermediate_update: e.flag("providesIntermediateUpdate")?,
-        might_return_early_from_do_step: e.flag("mightReturnEarlyFromDoStep")?,
-        can_return_early_after_intermediate_update: e.flag("canReturnEarlyAfterIntermediateUpdate")?,
-        has_event_mode: e.flag("hasEventMode")?,
-        provides_evaluate_discrete_states: e.flag("providesEvaluateDiscreteStates")?,
-    })
 }
 
 /// An integer attribute of type `ty`, checked against the type's range.

@@ -12,26 +12,7 @@ pub fn write(md: &ModelDescription) -> String {
     let mut w = Writer::new();
     w.start(header_fields!(of md.instantiation_token).write(&md.fmi_version, "instantiationToken"));
     if let Some(cs) = &md.co_simulation {
-        w.empty(
-            Tag::new("CoSimulation")
-                .attr("modelIdentifier", &cs.model_identifier)
-                .flag("needsExecutionTool", cs.needs_execution_tool)
-                .flag("canBeInstantiatedOnlyOncePerProcess", cs.can_be_instantiated_only_once_per_process)
-                .flag("canGetAndSetFMUState", cs.can_get_and_set_fmu_state)
-                .flag("canSerializeFMUState", cs.can_serialize_fmu_state)
-                .flag("providesDirectionalDerivatives", cs.provides_directional_derivatives)
-                .flag("providesAdjointDerivatives", cs.provides_adjoint_derivatives)
-                .flag("providesPerElementDependencies", cs.provides_per_element_dependencies)
-                .flag("canHandleVariableCommunicationStepSize", cs.can_handle_variable_communication_step_size)
-                .double("fixedInternalStepSize", cs.fixed_internal_step_size)
-                .attr("maxOutputDerivativeOrder", &cs.max_output_derivative_order.to_string())
-                .attr("recommendedIntermediateInputSmoothness", &cs.recommended_intermediate_input_smoothness.to_string())
-                .flag("providesIntermediateUpdate", cs.provides_intermediate_update)
-                .flag("mightReturnEarlyFromDoStep", cs.might_return_early_from_do_step)
-                .flag("canReturnEarlyAfterIntermediateUpdate", cs.can_return_early_after_intermediate_update)
-                .flag("hasEventMode", cs.has_event_mode)
-                .flag("providesEvaluateDiscreteStates", cs.provides_evaluate_discrete_states),
-        );
+        w.empty(cs.write_attributes(Tag::new("CoSimulation")));
     }
     write_units(&mut w, &md.unit_definitions);
     write_list(&mut w, "TypeDefinitions", &md.type_definitions, write_type_definition);
