@@ -480,6 +480,50 @@ unsafe fn c_str(s: *const c_char) -> Option<String> {
 /// `file:///a/b%20c` -> `/a/b c` (the one decoder, shared with the importer: [`fmi_schema::uri`]).
 pub use fmi_schema::uri::file_uri_to_path;
 
+/// The six FMU-state functions of one version, each one call into the body
+/// both versions share (`get_fmu_state`, ...): the Rust names, the C names
+/// for messages, and the version's byte type of a serialized state
+/// (`fmi2Byte` is a C `char`, `fmi3Byte` a `uint8_t`).
+macro_rules! fmu_state_functions {
+    ($api:expr, $byte:ty; $get:ident $get_c:literal, $set:ident $set_c:literal, $free:ident $free_c:literal,
+     $size:ident $size_c:literal, $ser:ident $ser_c:literal, $de:ident $de_c:literal) => {
+        #[doc = concat!("`", $get_c, "`: a new state, or overwrite `*state` if it is one of this instance's.\n\n# Safety\n`state` valid or null.")]
+        pub unsafe fn $get<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on.
+            unsafe { get_fmu_state::<U>(c, state, $api, $get_c) }
+        }
+
+        #[doc = concat!("`", $set_c, "`.")]
+        pub fn $set<U: Unit>(c: *mut c_void, state: *mut c_void) -> fmi2Status {
+            set_fmu_state::<U>(c, state, $api, $set_c)
+        }
+
+        #[doc = concat!("`", $free_c, "`: null is accepted and ignored.\n\n# Safety\n`state` valid or null.")]
+        pub unsafe fn $free<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on.
+            unsafe { free_fmu_state::<U>(c, state, $api, $free_c) }
+        }
+
+        #[doc = concat!("`", $size_c, "`.\n\n# Safety\n`size` valid or null.")]
+        pub unsafe fn $size<U: Unit>(c: *mut c_void, state: *mut c_void, size: *mut usize) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on.
+            unsafe { serialized_fmu_state_size::<U>(c, state, size, $api, $size_c) }
+        }
+
+        #[doc = concat!("`", $ser_c, "`.\n\n# Safety\n`bytes` valid for `size` bytes.")]
+        pub unsafe fn $ser<U: Unit>(c: *mut c_void, state: *mut c_void, bytes: *mut $byte, size: usize) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on (a byte is a byte in either version).
+            unsafe { serialize_fmu_state::<U>(c, state, bytes.cast(), size, $api, $ser_c) }
+        }
+
+        #[doc = concat!("`", $de_c, "`: refuses bytes of another FMU or of a different interface.\n\n# Safety\n`bytes` valid for `size` bytes; `state` valid.")]
+        pub unsafe fn $de<U: Unit>(c: *mut c_void, bytes: *const $byte, size: usize, state: *mut *mut c_void) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on (a byte is a byte in either version).
+            unsafe { deserialize_fmu_state::<U>(c, bytes.cast(), size, state, $api, $de_c) }
+        }
+    };
+}
+
 pub mod fmi3;
 pub mod values;
 use values::Want;
@@ -1086,15 +1130,6 @@ unsafe fn get_directional_derivative<U: Unit>(
     })
 }
 
-/// `fmi2GetFMUstate`: a new state, or overwrite `*state` if it is one of this instance's.
-///
-/// # Safety
-/// `state` valid or null.
-pub unsafe fn fmi2_get_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { get_fmu_state::<U>(c, state, Api::Fmi2, "fmi2GetFMUstate") }
-}
-
 /// `fmi2GetFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
 ///
 /// # Safety
@@ -1123,11 +1158,6 @@ unsafe fn get_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void, api: A
     })
 }
 
-/// `fmi2SetFMUstate`.
-pub fn fmi2_set_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void) -> fmi2Status {
-    set_fmu_state::<U>(c, state, Api::Fmi2, "fmi2SetFMUstate")
-}
-
 /// `fmi2SetFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
 fn set_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, api: Api, func: &'static str) -> fmi2Status {
     with_instance::<U>(c, api, func, |inst| {
@@ -1135,15 +1165,6 @@ fn set_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, api: Api, func: &'
         inst.now = snap.clone();
         Ok(FMI2_OK)
     })
-}
-
-/// `fmi2FreeFMUstate`: null is accepted and ignored.
-///
-/// # Safety
-/// `state` valid or null.
-pub unsafe fn fmi2_free_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { free_fmu_state::<U>(c, state, Api::Fmi2, "fmi2FreeFMUstate") }
 }
 
 /// `fmi2FreeFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
@@ -1185,15 +1206,6 @@ impl<U: Unit> Instance<U> {
     }
 }
 
-/// `fmi2SerializedFMUstateSize`.
-///
-/// # Safety
-/// `size` valid or null.
-pub unsafe fn fmi2_serialized_fmu_state_size<U: Unit>(c: *mut c_void, state: *mut c_void, size: *mut usize) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { serialized_fmu_state_size::<U>(c, state, size, Api::Fmi2, "fmi2SerializedFMUstateSize") }
-}
-
 /// `fmi2SerializedFMUstateSize` and its FMI 3.0 counterpart; `func` names the C function in messages.
 ///
 /// # Safety
@@ -1207,52 +1219,34 @@ unsafe fn serialized_fmu_state_size<U: Unit>(c: *mut c_void, state: *mut c_void,
     })
 }
 
-/// `fmi2SerializeFMUstate`.
-///
-/// # Safety
-/// `bytes` valid for `size` bytes.
-pub unsafe fn fmi2_serialize_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, bytes: *mut c_char, size: usize) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { serialize_fmu_state::<U>(c, state, bytes, size, Api::Fmi2, "fmi2SerializeFMUstate") }
-}
-
 /// `fmi2SerializeFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
 ///
 /// # Safety
 /// As the C function.
-unsafe fn serialize_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, bytes: *mut c_char, size: usize, api: Api, func: &'static str) -> fmi2Status {
+unsafe fn serialize_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, bytes: *mut u8, size: usize, api: Api, func: &'static str) -> fmi2Status {
     with_instance::<U>(c, api, func, |inst| {
         let data = inst.serialized(state as usize)?.to_vec();
         if size < data.len() {
             return Err(format!("buffer of {size} bytes is smaller than the state ({} bytes)", data.len()));
         }
         // SAFETY: per the FMI calling convention.
-        let out = unsafe { slice_mut(bytes as *mut u8, data.len(), "serializedState") }?;
+        let out = unsafe { slice_mut(bytes, data.len(), "serializedState") }?;
         out.copy_from_slice(&data);
         Ok(FMI2_OK)
     })
-}
-
-/// `fmi2DeSerializeFMUstate`: refuses bytes of another FMU or of a different interface.
-///
-/// # Safety
-/// `bytes` valid for `size` bytes; `state` valid.
-pub unsafe fn fmi2_deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const c_char, size: usize, state: *mut *mut c_void) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { deserialize_fmu_state::<U>(c, bytes, size, state, Api::Fmi2, "fmi2DeSerializeFMUstate") }
 }
 
 /// `fmi2DeSerializeFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
 ///
 /// # Safety
 /// As the C function.
-unsafe fn deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const c_char, size: usize, state: *mut *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+unsafe fn deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const u8, size: usize, state: *mut *mut c_void, api: Api, func: &'static str) -> fmi2Status {
     with_instance::<U>(c, api, func, |inst| {
         if !inst.spec().capabilities.can_serialize_fmu_state {
             return Err("this FMU cannot serialize its state".into());
         }
         // SAFETY: per the FMI calling convention.
-        let (data, slot) = unsafe { (slice(bytes as *const u8, size, "serializedState")?, slice_mut(state, 1, "FMUstate")?) };
+        let (data, slot) = unsafe { (slice(bytes, size, "serializedState")?, slice_mut(state, 1, "FMUstate")?) };
         let parsed: SerializedState<U> = postcard::from_bytes(data).map_err(|e| format!("these bytes are not a state of this FMU: {e}"))?;
         if parsed.guid != inst.exported.guid {
             return Err(format!("the state belongs to an FMU with GUID {}, not {}", parsed.guid, inst.exported.guid));
@@ -1267,6 +1261,32 @@ unsafe fn deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const c_char, s
         slot[0] = id as *mut c_void;
         Ok(FMI2_OK)
     })
+}
+
+fmu_state_functions! {
+    Api::Fmi2, c_char;
+    fmi2_get_fmu_state "fmi2GetFMUstate", fmi2_set_fmu_state "fmi2SetFMUstate", fmi2_free_fmu_state "fmi2FreeFMUstate",
+    fmi2_serialized_fmu_state_size "fmi2SerializedFMUstateSize", fmi2_serialize_fmu_state "fmi2SerializeFMUstate",
+    fmi2_deserialize_fmu_state "fmi2DeSerializeFMUstate"
+}
+
+/// The `fmi3Get<Type>` and `fmi3Set<Type>` shims of the numeric types for
+/// [`export_fmu!`](crate::export_fmu) (each C name with its type, C value
+/// type, reader and converter of [`abi::values`](crate::abi::values)); expanded inside its module
+/// `__fmi3_exports`, whose `U` is the unit type.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi3_get_set_shims {
+    ($($get:ident $set:ident: $ty:ident $c:ty, $read:ident, $value:ident;)+) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $get(c: *mut ::std::ffi::c_void, vr: *const u32, n: usize, v: *mut $c, nv: usize) -> $crate::abi::sys3::fmi3Status {
+            $crate::abi::fmi3::fmi3_get::<U, $c>(c, stringify!($get), $crate::abi::fmi3::Type3::$ty, vr, n, v, nv, $crate::abi::fmi3::$read)
+        }
+        #[no_mangle]
+        pub unsafe extern "C" fn $set(c: *mut ::std::ffi::c_void, vr: *const u32, n: usize, v: *const $c, nv: usize) -> $crate::abi::sys3::fmi3Status {
+            $crate::abi::fmi3::fmi3_set::<U, $c>(c, stringify!($set), $crate::abi::fmi3::Type3::$ty, vr, n, v, nv, $crate::abi::fmi3::$value)
+        }
+    )+};
 }
 
 /// The `extern "C"` FMI 2.0 and FMI 3.0 co-simulation functions of a unit
@@ -1626,45 +1646,17 @@ macro_rules! export_fmu {
             pub extern "C" fn fmi3Reset(c: *mut c_void) -> St {
                 f::fmi3_reset::<U>(c)
             }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetFloat32(c: *mut c_void, vr: *const u32, n: usize, v: *mut f32, nv: usize) -> St {
-                f::fmi3_get::<U, f32>(c, "fmi3GetFloat32", T::Float32, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetFloat64(c: *mut c_void, vr: *const u32, n: usize, v: *mut f64, nv: usize) -> St {
-                f::fmi3_get::<U, f64>(c, "fmi3GetFloat64", T::Float64, vr, n, v, nv, f::read_float64)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetInt8(c: *mut c_void, vr: *const u32, n: usize, v: *mut i8, nv: usize) -> St {
-                f::fmi3_get::<U, i8>(c, "fmi3GetInt8", T::Int8, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt8(c: *mut c_void, vr: *const u32, n: usize, v: *mut u8, nv: usize) -> St {
-                f::fmi3_get::<U, u8>(c, "fmi3GetUInt8", T::UInt8, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetInt16(c: *mut c_void, vr: *const u32, n: usize, v: *mut i16, nv: usize) -> St {
-                f::fmi3_get::<U, i16>(c, "fmi3GetInt16", T::Int16, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt16(c: *mut c_void, vr: *const u32, n: usize, v: *mut u16, nv: usize) -> St {
-                f::fmi3_get::<U, u16>(c, "fmi3GetUInt16", T::UInt16, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetInt32(c: *mut c_void, vr: *const u32, n: usize, v: *mut i32, nv: usize) -> St {
-                f::fmi3_get::<U, i32>(c, "fmi3GetInt32", T::Int32, vr, n, v, nv, f::read_int32)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt32(c: *mut c_void, vr: *const u32, n: usize, v: *mut u32, nv: usize) -> St {
-                f::fmi3_get::<U, u32>(c, "fmi3GetUInt32", T::UInt32, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetInt64(c: *mut c_void, vr: *const u32, n: usize, v: *mut i64, nv: usize) -> St {
-                f::fmi3_get::<U, i64>(c, "fmi3GetInt64", T::Int64, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt64(c: *mut c_void, vr: *const u32, n: usize, v: *mut u64, nv: usize) -> St {
-                f::fmi3_get::<U, u64>(c, "fmi3GetUInt64", T::UInt64, vr, n, v, nv, f::read_none)
+            $crate::__fmi3_get_set_shims! {
+                fmi3GetFloat32 fmi3SetFloat32: Float32 f32, read_none, value_none;
+                fmi3GetFloat64 fmi3SetFloat64: Float64 f64, read_float64, value_float64;
+                fmi3GetInt8 fmi3SetInt8: Int8 i8, read_none, value_none;
+                fmi3GetUInt8 fmi3SetUInt8: UInt8 u8, read_none, value_none;
+                fmi3GetInt16 fmi3SetInt16: Int16 i16, read_none, value_none;
+                fmi3GetUInt16 fmi3SetUInt16: UInt16 u16, read_none, value_none;
+                fmi3GetInt32 fmi3SetInt32: Int32 i32, read_int32, value_int32;
+                fmi3GetUInt32 fmi3SetUInt32: UInt32 u32, read_none, value_none;
+                fmi3GetInt64 fmi3SetInt64: Int64 i64, read_none, value_none;
+                fmi3GetUInt64 fmi3SetUInt64: UInt64 u64, read_none, value_none;
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetBoolean(c: *mut c_void, vr: *const u32, n: usize, v: *mut bool, nv: usize) -> St {
@@ -1682,46 +1674,6 @@ macro_rules! export_fmu {
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetClock(c: *mut c_void, vr: *const u32, n: usize, v: *mut bool) -> St {
                 f::fmi3_get::<U, bool>(c, "fmi3GetClock", T::Clock, vr, n, v, n, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetFloat32(c: *mut c_void, vr: *const u32, n: usize, v: *const f32, nv: usize) -> St {
-                f::fmi3_set::<U, f32>(c, "fmi3SetFloat32", T::Float32, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetFloat64(c: *mut c_void, vr: *const u32, n: usize, v: *const f64, nv: usize) -> St {
-                f::fmi3_set::<U, f64>(c, "fmi3SetFloat64", T::Float64, vr, n, v, nv, f::value_float64)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetInt8(c: *mut c_void, vr: *const u32, n: usize, v: *const i8, nv: usize) -> St {
-                f::fmi3_set::<U, i8>(c, "fmi3SetInt8", T::Int8, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt8(c: *mut c_void, vr: *const u32, n: usize, v: *const u8, nv: usize) -> St {
-                f::fmi3_set::<U, u8>(c, "fmi3SetUInt8", T::UInt8, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetInt16(c: *mut c_void, vr: *const u32, n: usize, v: *const i16, nv: usize) -> St {
-                f::fmi3_set::<U, i16>(c, "fmi3SetInt16", T::Int16, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt16(c: *mut c_void, vr: *const u32, n: usize, v: *const u16, nv: usize) -> St {
-                f::fmi3_set::<U, u16>(c, "fmi3SetUInt16", T::UInt16, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetInt32(c: *mut c_void, vr: *const u32, n: usize, v: *const i32, nv: usize) -> St {
-                f::fmi3_set::<U, i32>(c, "fmi3SetInt32", T::Int32, vr, n, v, nv, f::value_int32)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt32(c: *mut c_void, vr: *const u32, n: usize, v: *const u32, nv: usize) -> St {
-                f::fmi3_set::<U, u32>(c, "fmi3SetUInt32", T::UInt32, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetInt64(c: *mut c_void, vr: *const u32, n: usize, v: *const i64, nv: usize) -> St {
-                f::fmi3_set::<U, i64>(c, "fmi3SetInt64", T::Int64, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt64(c: *mut c_void, vr: *const u32, n: usize, v: *const u64, nv: usize) -> St {
-                f::fmi3_set::<U, u64>(c, "fmi3SetUInt64", T::UInt64, vr, n, v, nv, f::value_none)
             }
             // C `bool` arrays are read as bytes: a byte other than 0 or 1 must not become a Rust bool.
             #[no_mangle]

@@ -294,54 +294,11 @@ pub unsafe fn fmi3_do_step<U: Unit>(
     })
 }
 
-/// `fmi3GetFMUState`.
-///
-/// # Safety
-/// `state` valid or null.
-pub unsafe fn fmi3_get_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { get_fmu_state::<U>(c, state, Api::Fmi3, "fmi3GetFMUState") }
-}
-
-/// `fmi3SetFMUState`.
-pub fn fmi3_set_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void) -> fmi2Status {
-    set_fmu_state::<U>(c, state, Api::Fmi3, "fmi3SetFMUState")
-}
-
-/// `fmi3FreeFMUState`: null is accepted and ignored.
-///
-/// # Safety
-/// `state` valid or null.
-pub unsafe fn fmi3_free_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { free_fmu_state::<U>(c, state, Api::Fmi3, "fmi3FreeFMUState") }
-}
-
-/// `fmi3SerializedFMUStateSize`.
-///
-/// # Safety
-/// `size` valid or null.
-pub unsafe fn fmi3_serialized_fmu_state_size<U: Unit>(c: *mut c_void, state: *mut c_void, size: *mut usize) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { serialized_fmu_state_size::<U>(c, state, size, Api::Fmi3, "fmi3SerializedFMUStateSize") }
-}
-
-/// `fmi3SerializeFMUState`.
-///
-/// # Safety
-/// `bytes` valid for `size` bytes.
-pub unsafe fn fmi3_serialize_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, bytes: *mut u8, size: usize) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { serialize_fmu_state::<U>(c, state, bytes.cast(), size, Api::Fmi3, "fmi3SerializeFMUState") }
-}
-
-/// `fmi3DeserializeFMUState`: refuses bytes of another FMU or of a different interface.
-///
-/// # Safety
-/// `bytes` valid for `size` bytes; `state` valid.
-pub unsafe fn fmi3_deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const u8, size: usize, state: *mut *mut c_void) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { deserialize_fmu_state::<U>(c, bytes.cast(), size, state, Api::Fmi3, "fmi3DeserializeFMUState") }
+fmu_state_functions! {
+    Api::Fmi3, u8;
+    fmi3_get_fmu_state "fmi3GetFMUState", fmi3_set_fmu_state "fmi3SetFMUState", fmi3_free_fmu_state "fmi3FreeFMUState",
+    fmi3_serialized_fmu_state_size "fmi3SerializedFMUStateSize", fmi3_serialize_fmu_state "fmi3SerializeFMUState",
+    fmi3_deserialize_fmu_state "fmi3DeserializeFMUState"
 }
 
 /// `fmi3GetDirectionalDerivative`: unknowns must be outputs, knowns inputs;
