@@ -891,6 +891,41 @@ fn fmi3_terminate_needs_step_mode_and_reset_starts_over() {
     f3::fmi3FreeInstance(c);
 }
 
+/// A getter refused for its arguments leaves the instance as it was (module
+/// doc of `abi`): with inputs just set, a call with a null value array computes
+/// no outputs. Counted by the unit's own `evaluations` output: each read of
+/// stale outputs is exactly one `compute_outputs` (n0 counts the first read);
+/// an input set after the refused call makes the outputs stale again, so the
+/// next read is one evaluation after n0, two had the refused call computed.
+/// The same body serves FMI 2.0 and 3.0, so both are checked.
+#[test]
+fn a_getter_refused_for_a_null_value_array_computes_no_outputs() {
+    let vr = Y.0;
+    // FMI 2.0.
+    let c = initialized("null-value2");
+    let n0 = get(c, EVALS.0).1;
+    assert_eq!(set(c, U.0, 2.0), FMI2_OK);
+    // SAFETY: deliberately null output pointer, checked by the ABI.
+    assert_eq!(unsafe { fmi2_get_real::<Lag>(c, &vr, 1, std::ptr::null_mut()) }, FMI2_ERROR);
+    assert!(logged("value is a null pointer with 1 elements"));
+    assert_eq!(set(c, U.0, 3.0), FMI2_OK);
+    assert_eq!(get(c, EVALS.0).1 - n0, 1.0, "one evaluation for the read after the input was set");
+    fmi2_free_instance::<Lag>(c);
+    // FMI 3.0.
+    let c = initialized3("null-value3");
+    let n0 = get3(c, EVALS.0).1;
+    let u = 2.0f64;
+    // SAFETY: one element each; then a deliberately null value array.
+    unsafe {
+        assert_eq!(f3::fmi3SetFloat64(c, &U.0, 1, &u, 1), FMI2_OK);
+        assert_eq!(f3::fmi3GetFloat64(c, &vr, 1, std::ptr::null_mut(), 1), FMI2_ERROR);
+        assert_eq!(f3::fmi3SetFloat64(c, &U.0, 1, &(u + 1.0), 1), FMI2_OK);
+    }
+    assert!(logged3("values is a null pointer with 1 elements"));
+    assert_eq!(get3(c, EVALS.0).1 - n0, 1.0, "one evaluation for the read after the input was set");
+    f3::fmi3FreeInstance(c);
+}
+
 /// A unit with Int32 and Boolean variables (FMI 3.0 types), called through
 /// the generic FMI 3.0 getters and setters (one `export_fmu!` per binary).
 mod typed {

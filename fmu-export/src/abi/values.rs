@@ -108,20 +108,32 @@ impl<U: Unit> Instance<U> {
         }
     }
 
-    /// The checks of every getter: state, sizes, value references; then outputs made current.
+    /// The checks of every getter (state, sizes, value references, the value
+    /// array), then outputs made current: the targets and the caller's values.
     ///
     /// # Safety
-    /// `vr` valid for `n_vr` elements (the FMI calling convention).
-    unsafe fn targets(&mut self, func: &str, want: Want, vr: *const u32, n_vr: usize, n_values: usize) -> Result<Vec<Target>, String> {
+    /// `vr` valid for `n_vr` elements, `values` for `n_values` (the FMI calling convention).
+    unsafe fn targets<'a, T>(
+        &mut self,
+        func: &str,
+        want: Want,
+        vr: *const u32,
+        n_vr: usize,
+        values: *mut T,
+        n_values: usize,
+    ) -> Result<(Vec<Target>, &'a mut [T]), String> {
         self.require_mode(func, GET_MODES)?;
         scalar_sizes(n_vr, n_values)?;
+        let (vr_name, values_name) = want.array_names();
         // SAFETY: per the FMI calling convention.
-        let vrs = unsafe { slice(vr, n_vr, want.array_names().0) }?;
+        let vrs = unsafe { slice(vr, n_vr, vr_name) }?;
         let targets = vrs.iter().map(|&r| self.target(r, want)).collect::<Result<Vec<_>, _>>()?;
+        // SAFETY: per the FMI calling convention.
+        let out = unsafe { slice_mut(values, n_values, values_name) }?;
         if self.now.mode != Mode::Error {
             self.refresh_outputs().map_err(|e| e.to_string())?;
         }
-        Ok(targets)
+        Ok((targets, out))
     }
 }
 
@@ -147,9 +159,7 @@ pub(crate) unsafe fn get_values<U: Unit, T>(
 ) -> fmi2Status {
     with_instance::<U>(c, want.api(), func, |inst| {
         // SAFETY: per the FMI calling convention.
-        let targets = unsafe { inst.targets(func, want, vr, n_vr, n_values) }?;
-        // SAFETY: per the FMI calling convention.
-        let out = unsafe { slice_mut(values, n_values, want.array_names().1) }?;
+        let (targets, out) = unsafe { inst.targets(func, want, vr, n_vr, values, n_values) }?;
         for (o, t) in out.iter_mut().zip(targets) {
             *o = read(&inst.now.store, inst.now.time, t);
         }
@@ -173,9 +183,7 @@ pub(crate) unsafe fn get_strings<U: Unit>(
 ) -> fmi2Status {
     with_instance::<U>(c, want.api(), func, |inst| {
         // SAFETY: per the FMI calling convention.
-        let targets = unsafe { inst.targets(func, want, vr, n_vr, n_values) }?;
-        // SAFETY: per the FMI calling convention.
-        let out = unsafe { slice_mut(values, n_values, want.array_names().1) }?;
+        let (targets, out) = unsafe { inst.targets(func, want, vr, n_vr, values, n_values) }?;
         inst.strings_out = targets
             .iter()
             .map(|t| match t {
