@@ -13,6 +13,11 @@
 //! the logger callback, the independent variable `time` FMI 3.0 declares,
 //! and how `fmi3DoStep` reports termination.
 //!
+//! The typed getter and setter bodies are written once for both versions in
+//! [`values`]; the lifecycle, step, derivative and FMU-state bodies once here,
+//! each `fmi2_*` / `fmi3_*` function passing its version ([`Api`]) and its C
+//! function's name.
+//!
 //! This module owns the FMI state machine and every check made on a call:
 //!
 //! - component and FMU-state pointers are opaque ids looked up in registries,
@@ -475,7 +480,53 @@ unsafe fn c_str(s: *const c_char) -> Option<String> {
 /// `file:///a/b%20c` -> `/a/b c` (the one decoder, shared with the importer: [`fmi_schema::uri`]).
 pub use fmi_schema::uri::file_uri_to_path;
 
+/// The six FMU-state functions of one version, each one call into the body
+/// both versions share (`get_fmu_state`, ...): the Rust names, the C names
+/// for messages, and the version's byte type of a serialized state
+/// (`fmi2Byte` is a C `char`, `fmi3Byte` a `uint8_t`).
+macro_rules! fmu_state_functions {
+    ($api:expr, $byte:ty; $get:ident $get_c:literal, $set:ident $set_c:literal, $free:ident $free_c:literal,
+     $size:ident $size_c:literal, $ser:ident $ser_c:literal, $de:ident $de_c:literal) => {
+        #[doc = concat!("`", $get_c, "`: a new state, or overwrite `*state` if it is one of this instance's.\n\n# Safety\n`state` valid or null.")]
+        pub unsafe fn $get<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on.
+            unsafe { get_fmu_state::<U>(c, state, $api, $get_c) }
+        }
+
+        #[doc = concat!("`", $set_c, "`.")]
+        pub fn $set<U: Unit>(c: *mut c_void, state: *mut c_void) -> fmi2Status {
+            set_fmu_state::<U>(c, state, $api, $set_c)
+        }
+
+        #[doc = concat!("`", $free_c, "`: null is accepted and ignored.\n\n# Safety\n`state` valid or null.")]
+        pub unsafe fn $free<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on.
+            unsafe { free_fmu_state::<U>(c, state, $api, $free_c) }
+        }
+
+        #[doc = concat!("`", $size_c, "`.\n\n# Safety\n`size` valid or null.")]
+        pub unsafe fn $size<U: Unit>(c: *mut c_void, state: *mut c_void, size: *mut usize) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on.
+            unsafe { serialized_fmu_state_size::<U>(c, state, size, $api, $size_c) }
+        }
+
+        #[doc = concat!("`", $ser_c, "`.\n\n# Safety\n`bytes` valid for `size` bytes.")]
+        pub unsafe fn $ser<U: Unit>(c: *mut c_void, state: *mut c_void, bytes: *mut $byte, size: usize) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on (a byte is a byte in either version).
+            unsafe { serialize_fmu_state::<U>(c, state, bytes.cast(), size, $api, $ser_c) }
+        }
+
+        #[doc = concat!("`", $de_c, "`: refuses bytes of another FMU or of a different interface.\n\n# Safety\n`bytes` valid for `size` bytes; `state` valid.")]
+        pub unsafe fn $de<U: Unit>(c: *mut c_void, bytes: *const $byte, size: usize, state: *mut *mut c_void) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on (a byte is a byte in either version).
+            unsafe { deserialize_fmu_state::<U>(c, bytes.cast(), size, state, $api, $de_c) }
+        }
+    };
+}
+
 pub mod fmi3;
+pub mod values;
+use values::Want;
 
 // ---------------------------------------------------------------------------
 // The FMI functions. Each `# Safety` is the FMI 2.0 calling convention: array
@@ -494,7 +545,7 @@ pub unsafe fn fmi2_instantiate<U: Unit>(
     _visible: c_int,
     logging_on: c_int,
 ) -> *mut c_void {
-    let result = catch_unwind(AssertUnwindSafe(|| {
+    instantiate_guarded("fmi2Instantiate", || {
         let exported = exported::<U>();
         // SAFETY: `functions` is null or points to the master's callback struct.
         let (logger, env) = match unsafe { functions.as_ref() } {
@@ -522,9 +573,13 @@ pub unsafe fn fmi2_instantiate<U: Unit>(
             inst.ctx.resource_dir = file_uri_to_path(&loc);
         }
         inst.register()
-    }));
-    result.unwrap_or_else(|p| {
-        eprintln!("fmi2Instantiate panicked: {}", panic_message(&*p));
+    })
+}
+
+/// Run an instantiation function's body `f`: a panic in it is a null instance and a message on stderr.
+fn instantiate_guarded(func: &str, f: impl FnOnce() -> *mut c_void) -> *mut c_void {
+    catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|p| {
+        eprintln!("{func} panicked: {}", panic_message(&*p));
         std::ptr::null_mut()
     })
 }
@@ -639,16 +694,23 @@ pub fn fmi2_free_instance<U: Unit>(c: *mut c_void) {
 /// # Safety
 /// `categories` valid for `n` strings.
 pub unsafe fn fmi2_set_debug_logging<U: Unit>(c: *mut c_void, on: c_int, n: usize, categories: *const *const c_char) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2SetDebugLogging", |inst| {
+    // SAFETY: the caller's contract, passed on.
+    unsafe { set_debug_logging::<U>(c, Api::Fmi2, "fmi2SetDebugLogging", on != 0, n, categories) }
+}
+
+/// `fmi2SetDebugLogging` and `fmi3SetDebugLogging`: every category must be a string.
+///
+/// # Safety
+/// `categories` valid for `n` strings.
+unsafe fn set_debug_logging<U: Unit>(c: *mut c_void, api: Api, func: &'static str, on: bool, n: usize, categories: *const *const c_char) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
         // SAFETY: per the FMI calling convention.
         let cats = unsafe { slice(categories, n, "categories") }?;
-        for &cat in cats {
-            // SAFETY: each category is a NUL-terminated string.
-            if unsafe { c_str(cat) }.is_none() {
-                return Err("a log category is a null pointer".into());
-            }
+        // SAFETY: each category is a NUL-terminated string.
+        if cats.iter().any(|&cat| unsafe { c_str(cat) }.is_none()) {
+            return Err("a log category is a null pointer".into());
         }
-        inst.logging_on = on != 0;
+        inst.logging_on = on;
         Ok(FMI2_OK)
     })
 }
@@ -680,8 +742,13 @@ pub fn fmi2_enter_initialization_mode<U: Unit>(c: *mut c_void) -> fmi2Status {
 
 /// `fmi2ExitInitializationMode`.
 pub fn fmi2_exit_initialization_mode<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2ExitInitializationMode", |inst| {
-        inst.require_mode("fmi2ExitInitializationMode", &[Mode::Initialization])?;
+    exit_initialization_mode::<U>(c, Api::Fmi2, "fmi2ExitInitializationMode")
+}
+
+/// `fmi2ExitInitializationMode` and `fmi3ExitInitializationMode` (straight to step mode: no event mode).
+fn exit_initialization_mode<U: Unit>(c: *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
+        inst.require_mode(func, &[Mode::Initialization])?;
         inst.exit_initialization()?;
         Ok(FMI2_OK)
     })
@@ -689,8 +756,13 @@ pub fn fmi2_exit_initialization_mode<U: Unit>(c: *mut c_void) -> fmi2Status {
 
 /// `fmi2Terminate`.
 pub fn fmi2_terminate<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2Terminate", |inst| {
-        inst.require_mode("fmi2Terminate", &[Mode::StepComplete, Mode::Error])?;
+    terminate::<U>(c, Api::Fmi2, "fmi2Terminate")
+}
+
+/// `fmi2Terminate` and `fmi3Terminate`.
+fn terminate<U: Unit>(c: *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
+        inst.require_mode(func, &[Mode::StepComplete, Mode::Error])?;
         inst.now.mode = Mode::Terminated;
         Ok(FMI2_OK)
     })
@@ -698,73 +770,38 @@ pub fn fmi2_terminate<U: Unit>(c: *mut c_void) -> fmi2Status {
 
 /// `fmi2Reset`: back to the instantiated state with the declared start values (FMU states are kept).
 pub fn fmi2_reset<U: Unit>(c: *mut c_void) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2Reset", |inst| {
+    reset::<U>(c, Api::Fmi2, "fmi2Reset")
+}
+
+/// `fmi2Reset` and `fmi3Reset`.
+fn reset<U: Unit>(c: *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+    with_instance::<U>(c, api, func, |inst| {
         inst.reset();
         Ok(FMI2_OK)
     })
 }
 
-const GET_MODES: &[Mode] = &[Mode::Initialization, Mode::StepComplete, Mode::Terminated, Mode::Error];
-const SET_MODES: &[Mode] = &[Mode::Instantiated, Mode::Initialization, Mode::StepComplete];
+/// The FMI 2.0 getters and setters of one base type over the shared bodies of [`values`].
+macro_rules! fmi2_get_set {
+    ($($get:ident $get_c:literal, $set:ident $set_c:literal: $ty:ident $c:ty, $read:expr, $value:expr;)+) => {$(
+        #[doc = concat!("`", $get_c, "`.\n\n# Safety\n`vr` and `value` valid for `nvr` elements.")]
+        pub unsafe fn $get<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut $c) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on.
+            unsafe { values::get_values::<U, $c>(c, $get_c, Want::Fmi2(VarType::$ty), vr, nvr, value, nvr, $read) }
+        }
 
-/// `fmi2GetReal`.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_get_real<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut f64) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2GetReal", |inst| {
-        inst.require_mode("fmi2GetReal", GET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        let checked: Vec<Vr> = vrs.iter().map(|&r| inst.check_var(r, VarType::Real)).collect::<Result<_, _>>()?;
-        if inst.now.mode != Mode::Error {
-            inst.refresh_outputs().map_err(|e| e.to_string())?;
+        #[doc = concat!("`", $set_c, "`: all values are checked before any is written.\n\n# Safety\n`vr` and `value` valid for `nvr` elements.")]
+        pub unsafe fn $set<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const $c) -> fmi2Status {
+            // SAFETY: the caller's contract, passed on.
+            unsafe { values::set_values::<U, $c>(c, $set_c, Want::Fmi2(VarType::$ty), vr, nvr, value, nvr, $value) }
         }
-        for (o, r) in out.iter_mut().zip(checked) {
-            *o = inst.now.store.real(r);
-        }
-        Ok(FMI2_OK)
-    })
+    )+};
 }
 
-/// `fmi2GetInteger`.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_get_integer<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut c_int) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2GetInteger", |inst| {
-        inst.require_mode("fmi2GetInteger", GET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        let checked: Vec<Vr> = vrs.iter().map(|&r| inst.check_var(r, VarType::Integer)).collect::<Result<_, _>>()?;
-        if inst.now.mode != Mode::Error {
-            inst.refresh_outputs().map_err(|e| e.to_string())?;
-        }
-        for (o, r) in out.iter_mut().zip(checked) {
-            *o = inst.now.store.integer(r);
-        }
-        Ok(FMI2_OK)
-    })
-}
-
-/// `fmi2GetBoolean`.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_get_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut c_int) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2GetBoolean", |inst| {
-        inst.require_mode("fmi2GetBoolean", GET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        let checked: Vec<Vr> = vrs.iter().map(|&r| inst.check_var(r, VarType::Boolean)).collect::<Result<_, _>>()?;
-        if inst.now.mode != Mode::Error {
-            inst.refresh_outputs().map_err(|e| e.to_string())?;
-        }
-        for (o, r) in out.iter_mut().zip(checked) {
-            *o = inst.now.store.boolean(r) as c_int;
-        }
-        Ok(FMI2_OK)
-    })
+fmi2_get_set! {
+    fmi2_get_real "fmi2GetReal", fmi2_set_real "fmi2SetReal": Real f64, values::read_float64, values::value_float64;
+    fmi2_get_integer "fmi2GetInteger", fmi2_set_integer "fmi2SetInteger": Integer c_int, values::read_int32, values::value_int32;
+    fmi2_get_boolean "fmi2GetBoolean", fmi2_set_boolean "fmi2SetBoolean": Boolean c_int, values::read_boolean_int, values::value_boolean;
 }
 
 /// `fmi2GetString`: the strings stay valid until the next call on this instance's strings.
@@ -772,90 +809,8 @@ pub unsafe fn fmi2_get_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: 
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements.
 pub unsafe fn fmi2_get_string<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *mut *const c_char) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2GetString", |inst| {
-        inst.require_mode("fmi2GetString", GET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, out) = unsafe { (slice(vr, nvr, "vr")?, slice_mut(value, nvr, "value")?) };
-        let checked: Vec<Vr> = vrs.iter().map(|&r| inst.check_var(r, VarType::String)).collect::<Result<_, _>>()?;
-        if inst.now.mode != Mode::Error {
-            inst.refresh_outputs().map_err(|e| e.to_string())?;
-        }
-        inst.strings_out = checked.iter().map(|&r| CString::new(inst.now.store.string(r).replace('\0', "")).unwrap_or_default()).collect();
-        for (o, s) in out.iter_mut().zip(&inst.strings_out) {
-            *o = s.as_ptr();
-        }
-        Ok(FMI2_OK)
-    })
-}
-
-/// `fmi2SetReal`: all values are checked before any is written.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_set_real<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const f64) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2SetReal", |inst| {
-        inst.require_mode("fmi2SetReal", SET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        let mut checked = Vec::with_capacity(nvr);
-        for (&r, &x) in vrs.iter().zip(vals) {
-            let r = inst.check_var(r, VarType::Real)?;
-            inst.check_settable(r)?;
-            inst.check_real_value(r, x)?;
-            checked.push((r, x));
-        }
-        for (r, x) in checked {
-            inst.now.store.set_real(r, x);
-            inst.mark_set(r);
-        }
-        Ok(FMI2_OK)
-    })
-}
-
-/// `fmi2SetInteger`.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_set_integer<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const c_int) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2SetInteger", |inst| {
-        inst.require_mode("fmi2SetInteger", SET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        let mut checked = Vec::with_capacity(nvr);
-        for (&r, &x) in vrs.iter().zip(vals) {
-            let r = inst.check_var(r, VarType::Integer)?;
-            inst.check_settable(r)?;
-            checked.push((r, x));
-        }
-        for (r, x) in checked {
-            inst.now.store.set_integer(r, x);
-            inst.mark_set(r);
-        }
-        Ok(FMI2_OK)
-    })
-}
-
-/// `fmi2SetBoolean`.
-///
-/// # Safety
-/// `vr` and `value` valid for `nvr` elements.
-pub unsafe fn fmi2_set_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const c_int) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2SetBoolean", |inst| {
-        inst.require_mode("fmi2SetBoolean", SET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        let mut checked = Vec::with_capacity(nvr);
-        for (&r, &x) in vrs.iter().zip(vals) {
-            let r = inst.check_var(r, VarType::Boolean)?;
-            inst.check_settable(r)?;
-            checked.push((r, x != 0));
-        }
-        for (r, x) in checked {
-            inst.now.store.set_boolean(r, x);
-            inst.mark_set(r);
-        }
-        Ok(FMI2_OK)
-    })
+    // SAFETY: the caller's contract, passed on.
+    unsafe { values::get_strings::<U>(c, "fmi2GetString", Want::Fmi2(VarType::String), vr, nvr, value, nvr) }
 }
 
 /// `fmi2SetString`.
@@ -863,24 +818,8 @@ pub unsafe fn fmi2_set_boolean<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: 
 /// # Safety
 /// `vr` and `value` valid for `nvr` elements, each string NUL-terminated.
 pub unsafe fn fmi2_set_string<U: Unit>(c: *mut c_void, vr: *const c_uint, nvr: usize, value: *const *const c_char) -> fmi2Status {
-    with_instance::<U>(c, Api::Fmi2, "fmi2SetString", |inst| {
-        inst.require_mode("fmi2SetString", SET_MODES)?;
-        // SAFETY: per the FMI calling convention.
-        let (vrs, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(value, nvr, "value")?) };
-        let mut checked = Vec::with_capacity(nvr);
-        for (&r, &x) in vrs.iter().zip(vals) {
-            let r = inst.check_var(r, VarType::String)?;
-            inst.check_settable(r)?;
-            // SAFETY: per the FMI calling convention.
-            let s = unsafe { c_str(x) }.ok_or_else(|| format!("value for `{}` is a null pointer", inst.spec().variables[r.index()].name))?;
-            checked.push((r, s));
-        }
-        for (r, s) in checked {
-            inst.now.store.set_string(r, &s);
-            inst.mark_set(r);
-        }
-        Ok(FMI2_OK)
-    })
+    // SAFETY: the caller's contract, passed on.
+    unsafe { values::set_values::<U, *const c_char>(c, "fmi2SetString", Want::Fmi2(VarType::String), vr, nvr, value, nvr, values::value_string) }
 }
 
 /// How a step ended, for the version-specific status: [`Stepped::Discarded`]
@@ -1191,15 +1130,6 @@ unsafe fn get_directional_derivative<U: Unit>(
     })
 }
 
-/// `fmi2GetFMUstate`: a new state, or overwrite `*state` if it is one of this instance's.
-///
-/// # Safety
-/// `state` valid or null.
-pub unsafe fn fmi2_get_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { get_fmu_state::<U>(c, state, Api::Fmi2, "fmi2GetFMUstate") }
-}
-
 /// `fmi2GetFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
 ///
 /// # Safety
@@ -1228,11 +1158,6 @@ unsafe fn get_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void, api: A
     })
 }
 
-/// `fmi2SetFMUstate`.
-pub fn fmi2_set_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void) -> fmi2Status {
-    set_fmu_state::<U>(c, state, Api::Fmi2, "fmi2SetFMUstate")
-}
-
 /// `fmi2SetFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
 fn set_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, api: Api, func: &'static str) -> fmi2Status {
     with_instance::<U>(c, api, func, |inst| {
@@ -1240,15 +1165,6 @@ fn set_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, api: Api, func: &'
         inst.now = snap.clone();
         Ok(FMI2_OK)
     })
-}
-
-/// `fmi2FreeFMUstate`: null is accepted and ignored.
-///
-/// # Safety
-/// `state` valid or null.
-pub unsafe fn fmi2_free_fmu_state<U: Unit>(c: *mut c_void, state: *mut *mut c_void) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { free_fmu_state::<U>(c, state, Api::Fmi2, "fmi2FreeFMUstate") }
 }
 
 /// `fmi2FreeFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
@@ -1290,15 +1206,6 @@ impl<U: Unit> Instance<U> {
     }
 }
 
-/// `fmi2SerializedFMUstateSize`.
-///
-/// # Safety
-/// `size` valid or null.
-pub unsafe fn fmi2_serialized_fmu_state_size<U: Unit>(c: *mut c_void, state: *mut c_void, size: *mut usize) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { serialized_fmu_state_size::<U>(c, state, size, Api::Fmi2, "fmi2SerializedFMUstateSize") }
-}
-
 /// `fmi2SerializedFMUstateSize` and its FMI 3.0 counterpart; `func` names the C function in messages.
 ///
 /// # Safety
@@ -1312,52 +1219,34 @@ unsafe fn serialized_fmu_state_size<U: Unit>(c: *mut c_void, state: *mut c_void,
     })
 }
 
-/// `fmi2SerializeFMUstate`.
-///
-/// # Safety
-/// `bytes` valid for `size` bytes.
-pub unsafe fn fmi2_serialize_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, bytes: *mut c_char, size: usize) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { serialize_fmu_state::<U>(c, state, bytes, size, Api::Fmi2, "fmi2SerializeFMUstate") }
-}
-
 /// `fmi2SerializeFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
 ///
 /// # Safety
 /// As the C function.
-unsafe fn serialize_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, bytes: *mut c_char, size: usize, api: Api, func: &'static str) -> fmi2Status {
+unsafe fn serialize_fmu_state<U: Unit>(c: *mut c_void, state: *mut c_void, bytes: *mut u8, size: usize, api: Api, func: &'static str) -> fmi2Status {
     with_instance::<U>(c, api, func, |inst| {
         let data = inst.serialized(state as usize)?.to_vec();
         if size < data.len() {
             return Err(format!("buffer of {size} bytes is smaller than the state ({} bytes)", data.len()));
         }
         // SAFETY: per the FMI calling convention.
-        let out = unsafe { slice_mut(bytes as *mut u8, data.len(), "serializedState") }?;
+        let out = unsafe { slice_mut(bytes, data.len(), "serializedState") }?;
         out.copy_from_slice(&data);
         Ok(FMI2_OK)
     })
-}
-
-/// `fmi2DeSerializeFMUstate`: refuses bytes of another FMU or of a different interface.
-///
-/// # Safety
-/// `bytes` valid for `size` bytes; `state` valid.
-pub unsafe fn fmi2_deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const c_char, size: usize, state: *mut *mut c_void) -> fmi2Status {
-    // SAFETY: the caller's contract, passed on.
-    unsafe { deserialize_fmu_state::<U>(c, bytes, size, state, Api::Fmi2, "fmi2DeSerializeFMUstate") }
 }
 
 /// `fmi2DeSerializeFMUstate` and its FMI 3.0 counterpart; `func` names the C function in messages.
 ///
 /// # Safety
 /// As the C function.
-unsafe fn deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const c_char, size: usize, state: *mut *mut c_void, api: Api, func: &'static str) -> fmi2Status {
+unsafe fn deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const u8, size: usize, state: *mut *mut c_void, api: Api, func: &'static str) -> fmi2Status {
     with_instance::<U>(c, api, func, |inst| {
         if !inst.spec().capabilities.can_serialize_fmu_state {
             return Err("this FMU cannot serialize its state".into());
         }
         // SAFETY: per the FMI calling convention.
-        let (data, slot) = unsafe { (slice(bytes as *const u8, size, "serializedState")?, slice_mut(state, 1, "FMUstate")?) };
+        let (data, slot) = unsafe { (slice(bytes, size, "serializedState")?, slice_mut(state, 1, "FMUstate")?) };
         let parsed: SerializedState<U> = postcard::from_bytes(data).map_err(|e| format!("these bytes are not a state of this FMU: {e}"))?;
         if parsed.guid != inst.exported.guid {
             return Err(format!("the state belongs to an FMU with GUID {}, not {}", parsed.guid, inst.exported.guid));
@@ -1372,6 +1261,32 @@ unsafe fn deserialize_fmu_state<U: Unit>(c: *mut c_void, bytes: *const c_char, s
         slot[0] = id as *mut c_void;
         Ok(FMI2_OK)
     })
+}
+
+fmu_state_functions! {
+    Api::Fmi2, c_char;
+    fmi2_get_fmu_state "fmi2GetFMUstate", fmi2_set_fmu_state "fmi2SetFMUstate", fmi2_free_fmu_state "fmi2FreeFMUstate",
+    fmi2_serialized_fmu_state_size "fmi2SerializedFMUstateSize", fmi2_serialize_fmu_state "fmi2SerializeFMUstate",
+    fmi2_deserialize_fmu_state "fmi2DeSerializeFMUstate"
+}
+
+/// The `fmi3Get<Type>` and `fmi3Set<Type>` shims of the numeric types for
+/// [`export_fmu!`](crate::export_fmu) (each C name with its type, C value
+/// type, reader and converter of [`abi::values`](crate::abi::values)); expanded inside its module
+/// `__fmi3_exports`, whose `U` is the unit type.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __fmi3_get_set_shims {
+    ($($get:ident $set:ident: $ty:ident $c:ty, $read:ident, $value:ident;)+) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $get(c: *mut ::std::ffi::c_void, vr: *const u32, n: usize, v: *mut $c, nv: usize) -> $crate::abi::sys3::fmi3Status {
+            $crate::abi::fmi3::fmi3_get::<U, $c>(c, stringify!($get), $crate::abi::fmi3::Type3::$ty, vr, n, v, nv, $crate::abi::fmi3::$read)
+        }
+        #[no_mangle]
+        pub unsafe extern "C" fn $set(c: *mut ::std::ffi::c_void, vr: *const u32, n: usize, v: *const $c, nv: usize) -> $crate::abi::sys3::fmi3Status {
+            $crate::abi::fmi3::fmi3_set::<U, $c>(c, stringify!($set), $crate::abi::fmi3::Type3::$ty, vr, n, v, nv, $crate::abi::fmi3::$value)
+        }
+    )+};
 }
 
 /// The `extern "C"` FMI 2.0 and FMI 3.0 co-simulation functions of a unit
@@ -1731,45 +1646,17 @@ macro_rules! export_fmu {
             pub extern "C" fn fmi3Reset(c: *mut c_void) -> St {
                 f::fmi3_reset::<U>(c)
             }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetFloat32(c: *mut c_void, vr: *const u32, n: usize, v: *mut f32, nv: usize) -> St {
-                f::fmi3_get::<U, f32>(c, "fmi3GetFloat32", T::Float32, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetFloat64(c: *mut c_void, vr: *const u32, n: usize, v: *mut f64, nv: usize) -> St {
-                f::fmi3_get::<U, f64>(c, "fmi3GetFloat64", T::Float64, vr, n, v, nv, f::read_float64)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetInt8(c: *mut c_void, vr: *const u32, n: usize, v: *mut i8, nv: usize) -> St {
-                f::fmi3_get::<U, i8>(c, "fmi3GetInt8", T::Int8, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt8(c: *mut c_void, vr: *const u32, n: usize, v: *mut u8, nv: usize) -> St {
-                f::fmi3_get::<U, u8>(c, "fmi3GetUInt8", T::UInt8, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetInt16(c: *mut c_void, vr: *const u32, n: usize, v: *mut i16, nv: usize) -> St {
-                f::fmi3_get::<U, i16>(c, "fmi3GetInt16", T::Int16, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt16(c: *mut c_void, vr: *const u32, n: usize, v: *mut u16, nv: usize) -> St {
-                f::fmi3_get::<U, u16>(c, "fmi3GetUInt16", T::UInt16, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetInt32(c: *mut c_void, vr: *const u32, n: usize, v: *mut i32, nv: usize) -> St {
-                f::fmi3_get::<U, i32>(c, "fmi3GetInt32", T::Int32, vr, n, v, nv, f::read_int32)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt32(c: *mut c_void, vr: *const u32, n: usize, v: *mut u32, nv: usize) -> St {
-                f::fmi3_get::<U, u32>(c, "fmi3GetUInt32", T::UInt32, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetInt64(c: *mut c_void, vr: *const u32, n: usize, v: *mut i64, nv: usize) -> St {
-                f::fmi3_get::<U, i64>(c, "fmi3GetInt64", T::Int64, vr, n, v, nv, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3GetUInt64(c: *mut c_void, vr: *const u32, n: usize, v: *mut u64, nv: usize) -> St {
-                f::fmi3_get::<U, u64>(c, "fmi3GetUInt64", T::UInt64, vr, n, v, nv, f::read_none)
+            $crate::__fmi3_get_set_shims! {
+                fmi3GetFloat32 fmi3SetFloat32: Float32 f32, read_none, value_none;
+                fmi3GetFloat64 fmi3SetFloat64: Float64 f64, read_float64, value_float64;
+                fmi3GetInt8 fmi3SetInt8: Int8 i8, read_none, value_none;
+                fmi3GetUInt8 fmi3SetUInt8: UInt8 u8, read_none, value_none;
+                fmi3GetInt16 fmi3SetInt16: Int16 i16, read_none, value_none;
+                fmi3GetUInt16 fmi3SetUInt16: UInt16 u16, read_none, value_none;
+                fmi3GetInt32 fmi3SetInt32: Int32 i32, read_int32, value_int32;
+                fmi3GetUInt32 fmi3SetUInt32: UInt32 u32, read_none, value_none;
+                fmi3GetInt64 fmi3SetInt64: Int64 i64, read_none, value_none;
+                fmi3GetUInt64 fmi3SetUInt64: UInt64 u64, read_none, value_none;
             }
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetBoolean(c: *mut c_void, vr: *const u32, n: usize, v: *mut bool, nv: usize) -> St {
@@ -1787,46 +1674,6 @@ macro_rules! export_fmu {
             #[no_mangle]
             pub unsafe extern "C" fn fmi3GetClock(c: *mut c_void, vr: *const u32, n: usize, v: *mut bool) -> St {
                 f::fmi3_get::<U, bool>(c, "fmi3GetClock", T::Clock, vr, n, v, n, f::read_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetFloat32(c: *mut c_void, vr: *const u32, n: usize, v: *const f32, nv: usize) -> St {
-                f::fmi3_set::<U, f32>(c, "fmi3SetFloat32", T::Float32, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetFloat64(c: *mut c_void, vr: *const u32, n: usize, v: *const f64, nv: usize) -> St {
-                f::fmi3_set::<U, f64>(c, "fmi3SetFloat64", T::Float64, vr, n, v, nv, f::value_float64)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetInt8(c: *mut c_void, vr: *const u32, n: usize, v: *const i8, nv: usize) -> St {
-                f::fmi3_set::<U, i8>(c, "fmi3SetInt8", T::Int8, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt8(c: *mut c_void, vr: *const u32, n: usize, v: *const u8, nv: usize) -> St {
-                f::fmi3_set::<U, u8>(c, "fmi3SetUInt8", T::UInt8, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetInt16(c: *mut c_void, vr: *const u32, n: usize, v: *const i16, nv: usize) -> St {
-                f::fmi3_set::<U, i16>(c, "fmi3SetInt16", T::Int16, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt16(c: *mut c_void, vr: *const u32, n: usize, v: *const u16, nv: usize) -> St {
-                f::fmi3_set::<U, u16>(c, "fmi3SetUInt16", T::UInt16, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetInt32(c: *mut c_void, vr: *const u32, n: usize, v: *const i32, nv: usize) -> St {
-                f::fmi3_set::<U, i32>(c, "fmi3SetInt32", T::Int32, vr, n, v, nv, f::value_int32)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt32(c: *mut c_void, vr: *const u32, n: usize, v: *const u32, nv: usize) -> St {
-                f::fmi3_set::<U, u32>(c, "fmi3SetUInt32", T::UInt32, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetInt64(c: *mut c_void, vr: *const u32, n: usize, v: *const i64, nv: usize) -> St {
-                f::fmi3_set::<U, i64>(c, "fmi3SetInt64", T::Int64, vr, n, v, nv, f::value_none)
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3SetUInt64(c: *mut c_void, vr: *const u32, n: usize, v: *const u64, nv: usize) -> St {
-                f::fmi3_set::<U, u64>(c, "fmi3SetUInt64", T::UInt64, vr, n, v, nv, f::value_none)
             }
             // C `bool` arrays are read as bytes: a byte other than 0 or 1 must not become a Rust bool.
             #[no_mangle]
