@@ -13,8 +13,8 @@
 //! began, at which time; with settling cycles, how long settling took in seconds
 //! and cycles, or how far it got when the run stopped before recording began,
 //! which also warns), `scenario`, `algorithm`, `instances.NAME.{power_loss,
-//! calls, call_time_s, call_time_by_function_s}` (`power_loss`: time mean over the recorded span, only
-//! for units with that output), `error_estimate.{count, mean, max,
+//! calls, call_time_s, call_time_by_function_s}` (`power_loss`: time mean over the recorded span of the
+//! unit's `[engine] power_loss` output, only for units with one), `error_estimate.{count, mean, max,
 //! accepted_max, min_step, max_step}`, `results.{file, rows, columns, units, types}` (`types`: each
 //! column's FMI type, `Real`, `Integer`, `Boolean`, `String`, ...),
 //! `warnings`, and on failure `failure.{unit, call, time, message, log,
@@ -74,8 +74,8 @@ impl Observer for RecordingStart {
 /// began, i.e. inside its settling cycles, so that `results.csv` has no rows.
 fn recording_summary(sys: &System, rec: &RecordingStart, t0: f64, status: &Status) -> (Value, Option<String>) {
     use crate::scenario::Stop;
-    let four_pi = 4.0 * std::f64::consts::PI;
-    let cycles = |a: f64| ((a - rec.angle0) / four_pi).max(0.0);
+    let period = sys.scenario.cycle.as_ref().map_or(f64::NAN, |c| c.period);
+    let cycles = |a: f64| ((a - rec.angle0) / period).max(0.0);
     let settle = match &sys.scenario.stop {
         Stop::Cycles { settle, adaptive, .. } if *settle > 0.0 || adaptive.is_some() => Some((*settle, adaptive.as_ref().map(|a| a.max_cycles))),
         _ => None,
@@ -111,8 +111,10 @@ fn recording_summary(sys: &System, rec: &RecordingStart, t0: f64, status: &Statu
     }
 }
 
-/// Called after a run with the output folder (plots come from the report crate through this).
-pub type AfterRun = Box<dyn Fn(&Path, &Value) -> Result<(), String>>;
+/// Called after a run with the output folder, the summary and the scenario
+/// (plots come from the report crate through this; the scenario's `[engine]`
+/// says whether the run gets the engine report).
+pub type AfterRun = Box<dyn Fn(&Path, &Value, &crate::scenario::Scenario) -> Result<(), String>>;
 
 /// How [`run`] runs a system: where it writes, what it shows, which hooks it calls.
 pub struct RunOptions {
@@ -387,7 +389,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
                 m.run(&mut obs)
             };
             let logs = m.recent_logs();
-            let angle = sys.angle_variable.map(|(u, o)| m.outputs()[u][o]);
+            let angle = sys.cycle_variable.map(|(u, o)| m.outputs()[u][o]);
             m.terminate_all();
             (outcome, m.call_stats(), logs, angle)
         }
@@ -465,10 +467,12 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
                     _ => {}
                 }
             }
-            if let Some(a) = angle {
-                // Crank angle in the cycle, -360..360 degrees, as the report plots it.
-                let deg = a.to_degrees().rem_euclid(720.0);
-                fj["cycle_angle_deg"] = json!(if deg >= 360.0 { deg - 720.0 } else { deg });
+            if let (Some(a), Some(c)) = (angle, &sys.scenario.cycle) {
+                // The angle in the cycle, in degrees of a cycle of 360 x period / (2 pi)
+                // degrees, centred on 0 (an engine's cycle_period = 4pi: -360..360, as the report plots it).
+                let full = c.period.to_degrees();
+                let deg = a.to_degrees().rem_euclid(full);
+                fj["cycle_angle_deg"] = json!(if deg >= full / 2.0 { deg - full } else { deg });
             }
             summary["failure"] = fj;
         }
@@ -493,7 +497,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
     std::fs::write(opts.out_dir.join("summary.json"), text)?;
     // A run that failed before its first row has nothing to plot or report.
     if let (Some(hook), true) = (&opts.after_run, csv.rows > 0) {
-        if let Err(e) = hook(&opts.out_dir, &summary) {
+        if let Err(e) = hook(&opts.out_dir, &summary, &sys.scenario) {
             eprintln!("warning: after-run hook: {e}");
         }
     }

@@ -4,11 +4,16 @@
 //! [`crate::system`].
 //!
 //! Keys beyond the contract (documented here):
-//! - `[simulation] start_time` (default 0), `cycles = N` (engine cycles: run
-//!   until the crank angle `cycle_variable` (default `"crank.theta"`, in rad) has
-//!   grown by `N * 4 pi`, i.e. two revolutions per four-stroke cycle, from its
-//!   value after initialization; the run ends at the first communication point
-//!   past that angle, so it overshoots by at most one macro step),
+//! - `[simulation] start_time` (default 0), `cycles = N` (cycles of a growing
+//!   variable: run until `cycle_variable` (`"instance.variable"`, e.g.
+//!   `"crank.theta"`) has grown by `N * cycle_period` from its value after
+//!   initialization; the run ends at the first communication point past that,
+//!   so it overshoots by at most one macro step). `cycle_period` is a positive
+//!   number in the variable's unit or `"<k>pi"` (`"4pi"`: a four-stroke
+//!   engine's crank angle, two revolutions per cycle; `"2pi"`: one revolution);
+//!   both keys are required with `cycles` (no variable or period is assumed),
+//!   and may be given without it, where they say what the failure report's
+//!   cycle angle is (`failure.cycle_angle_deg`).
 //!   `settle_cycles = M` (M more cycles run first and are not recorded),
 //!   `settle_tolerance = tol` with `settle_signals = ["crank.omega", ...]`
 //!   (adaptive settling: settle until two consecutive cycles agree, at equal
@@ -21,6 +26,14 @@
 //!   the work done over it, both taken at the exact cycle boundaries),
 //!   `stop_time` together with `cycles` (or `--stop`) is an upper bound on time:
 //!   the run ends there successfully, with a warning saying how far it got.
+//! - `[engine]`: what makes a run an engine run; without it no unit is treated
+//!   as an engine, whatever its name. `crank = "crank"` names the crank-train
+//!   instance whose outputs (`theta`, rad, 0 = firing TDC; `omega`, ...) the
+//!   engine report reads after the run (`report.md`, the `engine` section of
+//!   `summary.json`); `power_loss = ["*.power_loss"]` names the friction power
+//!   outputs (patterns on `instance.variable`, at most one output per unit)
+//!   whose time means over the recorded span `summary.json` gives as
+//!   `instances.NAME.power_loss`.
 //! - `[algorithm] threads` (Jacobi: step units on this many threads, default 1),
 //!   `norm = "rms" | "max"`, `safety`, `max_growth`, `max_shrink`,
 //!   `init_tolerance`, `init_max_iterations`, `max_rejections`,
@@ -92,6 +105,25 @@ pub(crate) struct RawScenario {
     /// `[sweep.slurm]`: options of a design study on Slurm (a run ignores it).
     #[serde(default)]
     pub(crate) sweep: Option<RawSweep>,
+    /// `[engine]`: the engine conventions (report, friction power), see [`Engine`].
+    #[serde(default)]
+    pub(crate) engine: Option<Spanned<RawEngine>>,
+}
+
+/// `[engine] crank = "instance", power_loss = ["pattern", ...]`.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawEngine {
+    pub(crate) crank: Option<String>,
+    pub(crate) power_loss: Option<Vec<String>>,
+}
+
+/// `cycle_period` as written: a number, or `"<k>pi"`.
+#[derive(Deserialize, Debug, Clone)]
+#[serde(untagged)]
+pub(crate) enum RawPeriod {
+    Number(f64),
+    Text(String),
 }
 
 /// `[sweep]`: what `cosim sweep` reads from the scenario.
@@ -129,6 +161,7 @@ pub(crate) struct RawSimulation {
     pub(crate) cycles: Option<f64>,
     pub(crate) settle_cycles: Option<f64>,
     pub(crate) cycle_variable: Option<String>,
+    pub(crate) cycle_period: Option<Spanned<RawPeriod>>,
     pub(crate) settle_tolerance: Option<f64>,
     pub(crate) max_settle_cycles: Option<u32>,
     pub(crate) settle_signals: Option<Vec<String>>,
@@ -371,11 +404,9 @@ pub struct ConnectionDecl {
 pub enum Stop {
     /// At this simulation time, s (`stop_time` without `cycles`).
     Time(f64),
-    /// Engine cycles of the angle variable `instance.variable`; `max_time` caps time.
+    /// Cycles of the scenario's [`Cycle`] variable; `max_time` caps time.
     Cycles {
-        /// The angle output, `(instance, variable)`, rad (`cycle_variable`, default `crank.theta`).
-        variable: (String, String),
-        /// Recorded cycles of `4 pi` each.
+        /// Recorded cycles of [`Cycle::period`] each.
         cycles: f64,
         /// Cycles run before recording (`settle_cycles`; the least number with adaptive settling).
         settle: f64,
@@ -394,6 +425,28 @@ impl Stop {
             _ => None,
         }
     }
+}
+
+/// What a cycle is (`[simulation] cycle_variable`, `cycle_period`).
+#[derive(Clone, Debug, serde::Serialize, PartialEq)]
+pub struct Cycle {
+    /// The growing output that counts cycles, `(instance, variable)`.
+    pub variable: (String, String),
+    /// How much it grows in one cycle, in its unit (`"4pi"`: 4 pi rad).
+    pub period: f64,
+    /// The period was written as a multiple of pi: the variable is an angle in rad.
+    pub angle: bool,
+}
+
+/// `[engine]`: which units the engine conventions apply to (see the module docs).
+#[derive(Clone, Debug, serde::Serialize, PartialEq)]
+pub struct Engine {
+    /// The crank-train instance the engine report reads (`crank`), if any.
+    pub crank: Option<String>,
+    /// `instance.variable` patterns of the friction power outputs (`power_loss`).
+    pub power_loss: Vec<String>,
+    /// Line of the `[engine]` table, for messages.
+    pub line: usize,
 }
 
 /// Settle until the last two settling cycles agree (see the module docs).
@@ -430,6 +483,10 @@ pub struct Scenario {
     pub start_time: f64,
     /// When the run ends.
     pub stop: Stop,
+    /// What a cycle is (required with `cycles`).
+    pub cycle: Option<Cycle>,
+    /// `[engine]`: the engine conventions, `None` for a system that is not an engine.
+    pub engine: Option<Engine>,
     /// The `[algorithm]` settings, validated.
     pub algorithm: AlgorithmConfig,
     /// The `[[unit]]` tables.
@@ -543,10 +600,11 @@ impl Scenario {
             };
         let start_time = sim.start_time.unwrap_or(0.0);
         let stop_time = positive(sim.stop_time, "stop_time", sim_line)?;
-        let stop = match (stop_time, positive(sim.cycles, "cycles", sim_line)?) {
+        let cycles = positive(sim.cycles, "cycles", sim_line)?;
+        let cycle = cycle_of(&sim, cycles.is_some(), src, sim_line, &err)?;
+        let stop = match (stop_time, cycles) {
             (Some(t), None) => {
                 if sim.settle_cycles.is_some()
-                    || sim.cycle_variable.is_some()
                     || sim.settle_tolerance.is_some()
                     || sim.settle_energy.is_some()
                     || sim.settle_signals.is_some()
@@ -554,7 +612,7 @@ impl Scenario {
                 {
                     return Err(err(
                         Some(sim_line),
-                        "`settle_cycles`/`settle_tolerance`/`settle_signals`/`max_settle_cycles`/`cycle_variable` need `cycles`".into(),
+                        "`settle_cycles`/`settle_tolerance`/`settle_signals`/`max_settle_cycles` need `cycles`".into(),
                     ));
                 }
                 if t <= start_time {
@@ -566,16 +624,6 @@ impl Scenario {
                 Stop::Time(t)
             }
             (max_time, Some(cycles)) => {
-                let var = sim
-                    .cycle_variable
-                    .clone()
-                    .unwrap_or_else(|| "crank.theta".into());
-                let variable = split_name(&var).ok_or_else(|| {
-                    err(
-                        Some(sim_line),
-                        format!("cycle_variable `{var}` is not `instance.variable`"),
-                    )
-                })?;
                 let settle = sim.settle_cycles.unwrap_or(0.0);
                 if !(settle.is_finite() && settle >= 0.0) {
                     return Err(err(
@@ -631,7 +679,6 @@ impl Scenario {
                     }
                 };
                 Stop::Cycles {
-                    variable,
                     cycles,
                     settle,
                     max_time,
@@ -908,10 +955,30 @@ impl Scenario {
                 }
             })
             .collect();
+        let engine = match raw.engine {
+            None => None,
+            Some(e) => {
+                let line = line_of(src, e.span().start);
+                let e = e.into_inner();
+                if let Some(c) = e.crank.as_deref().filter(|c| c.is_empty() || c.contains('.')) {
+                    return Err(err(Some(line), format!("[engine] crank = \"{c}\" is not an instance name (the crank-train unit, e.g. \"crank\")")));
+                }
+                let power_loss = e.power_loss.unwrap_or_default();
+                if let Some(p) = power_loss.iter().find(|p| split_name(p).is_none()) {
+                    return Err(err(Some(line), format!("[engine] power_loss: `{p}` is not `instance.variable` (wildcards allowed, e.g. \"*.power_loss\")")));
+                }
+                if e.crank.is_none() && power_loss.is_empty() {
+                    return Err(err(Some(line), "[engine] names neither `crank` (the crank-train instance the engine report reads) nor `power_loss` (the friction power outputs): remove the table or give one".into()));
+                }
+                Some(Engine { crank: e.crank, power_loss, line })
+            }
+        };
         Ok(Scenario {
             file: path.to_path_buf(),
             start_time,
             stop,
+            cycle,
+            engine,
             algorithm,
             units,
             connections,
@@ -961,6 +1028,46 @@ impl Scenario {
         });
         Ok(())
     }
+}
+
+/// `[simulation] cycle_variable` and `cycle_period`: both or neither, and both
+/// when `cycles` is given (`with_cycles`); errors name the key's line.
+fn cycle_of(
+    sim: &RawSimulation,
+    with_cycles: bool,
+    src: &str,
+    sim_line: usize,
+    err: &dyn Fn(Option<usize>, String) -> ScenarioError,
+) -> Result<Option<Cycle>, ScenarioError> {
+    const HINT: &str = "e.g. `cycle_variable = \"crank.theta\"` with `cycle_period = \"4pi\"` for a four-stroke engine, or `\"2pi\"` for one revolution";
+    let (var, period) = match (&sim.cycle_variable, &sim.cycle_period) {
+        (None, None) if !with_cycles => return Ok(None),
+        (None, None) => return Err(err(Some(sim_line), format!("`cycles` needs `cycle_variable` (the growing output that counts cycles) and `cycle_period` (how much it grows per cycle): {HINT}"))),
+        (None, Some(_)) => return Err(err(Some(sim_line), format!("`cycle_period` needs `cycle_variable`: {HINT}"))),
+        (Some(v), None) => return Err(err(Some(sim_line), format!("`cycle_variable = \"{v}\"` needs `cycle_period` (how much it grows per cycle; no period is assumed): {HINT}"))),
+        (Some(v), Some(p)) => (v, p),
+    };
+    let variable = split_name(var).ok_or_else(|| err(Some(sim_line), format!("cycle_variable `{var}` is not `instance.variable`")))?;
+    let line = Some(line_of(src, period.span().start));
+    let (value, angle) = match period.get_ref() {
+        RawPeriod::Number(x) => (*x, false),
+        RawPeriod::Text(t) => {
+            let k = t.trim().strip_suffix("pi").map(str::trim);
+            let k = match k {
+                Some("") => Some(1.0),
+                Some(k) => k.parse::<f64>().ok(),
+                None => None,
+            };
+            match k {
+                Some(k) => (k * std::f64::consts::PI, true),
+                None => return Err(err(line, format!("cycle_period = \"{t}\": expected a number or a multiple of pi such as \"4pi\""))),
+            }
+        }
+    };
+    if !(value.is_finite() && value > 0.0) {
+        return Err(err(line, format!("cycle_period must be positive, got {value}")));
+    }
+    Ok(Some(Cycle { variable, period: value, angle }))
 }
 
 /// A command-line value as TOML (number, boolean, quoted string) or a bare string.
@@ -1024,16 +1131,15 @@ mod tests {
             s.algorithm.control.unwrap().atol_for,
             vec![("a.p_gas".to_string(), 5.0), ("a.*".to_string(), 1e-2), ("*.*".to_string(), 1.0)]
         );
-        let s = parse(&OK.replace("stop_time = 1.0", "cycles = 2\nsettle_cycles = 3")).unwrap();
+        let s = parse(&OK.replace("stop_time = 1.0", "cycles = 2\nsettle_cycles = 3\ncycle_variable = \"a.y\"\ncycle_period = 6.5")).unwrap();
+        assert_eq!(s.cycle, Some(Cycle { variable: ("a".into(), "y".into()), period: 6.5, angle: false }));
         match s.stop {
             Stop::Cycles {
-                variable,
                 cycles,
                 settle,
                 max_time,
                 adaptive,
             } => {
-                assert_eq!(variable, ("crank".to_string(), "theta".to_string()));
                 assert_eq!((cycles, settle, max_time), (2.0, 3.0, None));
                 assert_eq!(adaptive, None);
             }
@@ -1042,7 +1148,7 @@ mod tests {
         // Adaptive settling: tolerance and signals together, a sane maximum.
         let s = parse(&OK.replace(
             "stop_time = 1.0",
-            "cycles = 2\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nmax_settle_cycles = 6",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nmax_settle_cycles = 6",
         ))
         .unwrap();
         match s.stop {
@@ -1055,7 +1161,7 @@ mod tests {
         }
         let s = parse(&OK.replace(
             "stop_time = 1.0",
-            "cycles = 2\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nsettle_energy = [\"crank.kinetic_energy\", \"crank.work_gas\"]",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nsettle_energy = [\"crank.kinetic_energy\", \"crank.work_gas\"]",
         ))
         .unwrap();
         let e = match s.stop {
@@ -1064,18 +1170,18 @@ mod tests {
         };
         assert_eq!((e.kinetic.1.as_str(), e.work.1.as_str(), e.tolerance), ("kinetic_energy", "work_gas", 1e-3));
         for bad in [
-            "cycles = 2\nsettle_tolerance = 1e-3",
-            "cycles = 2\nsettle_signals = [\"crank.omega\"]",
-            "cycles = 2\nsettle_tolerance = -1\nsettle_signals = [\"crank.omega\"]",
-            "cycles = 2\nsettle_tolerance = 1e-3\nsettle_signals = [\"omega\"]",
-            "cycles = 2\nsettle_cycles = 4\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nmax_settle_cycles = 3",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_tolerance = 1e-3",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_signals = [\"crank.omega\"]",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_tolerance = -1\nsettle_signals = [\"crank.omega\"]",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_tolerance = 1e-3\nsettle_signals = [\"omega\"]",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_cycles = 4\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nmax_settle_cycles = 3",
             "stop_time = 1.0\nsettle_tolerance = 1e-3",
             // The energy criterion: two outputs, a tolerance in (0, 1), only with adaptive settling.
-            "cycles = 2\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nsettle_energy = [\"crank.kinetic_energy\"]",
-            "cycles = 2\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nsettle_energy = [\"crank.kinetic_energy\", \"work\"]",
-            "cycles = 2\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nsettle_energy = [\"c.k\", \"c.w\"]\nsettle_energy_tolerance = 2",
-            "cycles = 2\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nsettle_energy_tolerance = 1e-3",
-            "cycles = 2\nsettle_energy = [\"c.k\", \"c.w\"]",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nsettle_energy = [\"crank.kinetic_energy\"]",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nsettle_energy = [\"crank.kinetic_energy\", \"work\"]",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nsettle_energy = [\"c.k\", \"c.w\"]\nsettle_energy_tolerance = 2",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]\nsettle_energy_tolerance = 1e-3",
+            "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_energy = [\"c.k\", \"c.w\"]",
             "stop_time = 1.0\nsettle_energy = [\"c.k\", \"c.w\"]",
         ] {
             let e = parse(&OK.replace("stop_time = 1.0", bad)).unwrap_err();
@@ -1083,6 +1189,55 @@ mod tests {
         }
         let e = parse(&OK.replace("stop_time = 1.0", "")).unwrap_err();
         assert!(e.message.contains("stop_time") && e.line == Some(1), "{e}");
+    }
+
+    #[test]
+    fn cycles_need_an_explicit_variable_and_period() {
+        // No default: `cycles` without the keys is refused naming both, at the [simulation] line.
+        for (bad, key) in [
+            ("cycles = 2", "cycle_variable"),
+            ("cycles = 2\ncycle_variable = \"crank.theta\"", "cycle_period"),
+            ("cycles = 2\ncycle_period = \"4pi\"", "needs `cycle_variable`"),
+            ("stop_time = 1.0\ncycle_variable = \"a.y\"", "cycle_period"),
+        ] {
+            let e = parse(&OK.replace("stop_time = 1.0", bad)).unwrap_err();
+            assert!(e.line == Some(1) && e.message.contains(key), "{bad}: {e}");
+        }
+        // "4pi" is the four-stroke cycle, bit for bit the 4 pi the E6 results were made with.
+        let period = |p: &str| parse(&OK.replace("stop_time = 1.0", &format!("cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = {p}"))).map(|s| s.cycle.unwrap());
+        assert_eq!(period("\"4pi\"").unwrap().period.to_bits(), (4.0 * std::f64::consts::PI).to_bits());
+        assert_eq!(period("\"4pi\"").unwrap().period, 12.566370614359172);
+        assert!(period("\"4pi\"").unwrap().angle);
+        assert_eq!(period("\"pi\"").unwrap().period, std::f64::consts::PI);
+        assert_eq!(period("\"2 pi\"").unwrap().period, 2.0 * std::f64::consts::PI);
+        assert_eq!(period("3").unwrap(), Cycle { variable: ("a".into(), "y".into()), period: 3.0, angle: false });
+        // A bad period names its own line (line 4: after `[simulation]`, `cycles`, `cycle_variable`).
+        for bad in ["\"4 rad\"", "-1.0", "0", "\"-2pi\"", "\"pie\""] {
+            let e = period(bad).unwrap_err();
+            assert_eq!(e.line, Some(4), "{bad}: {e}");
+            assert!(e.message.contains("cycle_period"), "{bad}: {e}");
+        }
+        // Given without `cycles`, the keys only say what a cycle is.
+        let s = parse(&OK.replace("stop_time = 1.0", "stop_time = 1.0\ncycle_variable = \"a.y\"\ncycle_period = \"2pi\"")).unwrap();
+        assert!(matches!(s.stop, Stop::Time(_)) && s.cycle.is_some());
+        assert!(parse(OK).unwrap().cycle.is_none());
+    }
+
+    #[test]
+    fn the_engine_table_is_explicit_and_checked() {
+        // OK has 13 lines, so `[engine]` is line 14.
+        assert_eq!(parse(OK).unwrap().engine, None);
+        let s = parse(&format!("{OK}[engine]\ncrank = \"a\"\npower_loss = [\"*.power_loss\"]\n")).unwrap();
+        assert_eq!(s.engine, Some(Engine { crank: Some("a".into()), power_loss: vec!["*.power_loss".into()], line: 14 }));
+        for (bad, needle) in [
+            ("crank = \"a.theta\"", "not an instance name"),
+            ("power_loss = [\"power_loss\"]", "not `instance.variable`"),
+            ("", "names neither"),
+            ("strokes = 4", "strokes"),
+        ] {
+            let e = parse(&format!("{OK}[engine]\n{bad}\n")).unwrap_err();
+            assert!(e.line.is_some_and(|l| l >= 14) && e.message.contains(needle), "{bad}: {e}");
+        }
     }
 
     #[test]

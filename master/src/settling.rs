@@ -1,7 +1,8 @@
 //! Adaptive settling of a cyclic run (`settle_tolerance`, [`crate::scenario`]):
 //! decide from the accepted points when a periodic steady state is reached.
 //!
-//! Each settling cycle (4 pi of the cycle variable: one four-stroke cycle) is
+//! Each settling cycle (one `period` of the cycle variable, as the scenario's
+//! `cycle_period` says: 4 pi of a four-stroke engine's crank angle) is
 //! sampled at `samples` equally spaced cycle angles by linear interpolation
 //! between accepted communication points. When a cycle is complete it is
 //! compared with the previous one: for every signal the largest difference at
@@ -20,10 +21,6 @@
 //! point at or past its end angle.
 //!
 //! Must never: touch an FMU, or decide on anything but whole cycles.
-
-use std::f64::consts::PI;
-
-const CYCLE: f64 = 4.0 * PI;
 
 /// How settling ended.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -50,6 +47,8 @@ pub struct Settling {
     min_cycles: u32,
     max_cycles: u32,
     samples: usize,
+    /// The growth of the cycle variable over one cycle.
+    period: f64,
     cycle_start: f64,
     done: u32,
     prev: Option<Vec<Vec<f64>>>,
@@ -60,10 +59,11 @@ pub struct Settling {
 }
 
 impl Settling {
-    /// Settling from `start_angle`, comparing `n_signals` signals on `samples`
-    /// points per cycle; `min_cycles` is raised to 2 (one comparison).
-    pub fn new(start_angle: f64, n_signals: usize, samples: usize, tolerance: f64, min_cycles: u32, max_cycles: u32) -> Settling {
+    /// Settling from `start_angle` in cycles of `period`, comparing `n_signals`
+    /// signals on `samples` points per cycle; `min_cycles` is raised to 2 (one comparison).
+    pub fn new(start_angle: f64, period: f64, n_signals: usize, samples: usize, tolerance: f64, min_cycles: u32, max_cycles: u32) -> Settling {
         Settling {
+            period,
             tolerance,
             min_cycles: min_cycles.max(2),
             max_cycles: max_cycles.max(2),
@@ -118,7 +118,7 @@ impl Settling {
         let mut verdict = None;
         while verdict.is_none() {
             let k = self.cur[0].len().min(self.samples);
-            let grid = self.cycle_start + CYCLE * k as f64 / self.samples as f64;
+            let grid = self.cycle_start + self.period * k as f64 / self.samples as f64;
             let crossed = grid <= angle && angle > a0;
             let w = if crossed { ((grid - a0) / (angle - a0)).clamp(0.0, 1.0) } else { 0.0 };
             let lerp = |i: usize| v0[i] + w * (values[i] - v0[i]);
@@ -168,7 +168,7 @@ impl Settling {
         };
         let fresh = vec![Vec::with_capacity(self.samples); self.cur.len()];
         let cur = std::mem::replace(&mut self.cur, fresh);
-        self.cycle_start += CYCLE;
+        self.cycle_start += self.period;
         let compared = self.prev.as_ref().map(|prev| difference(prev, &cur));
         self.prev = Some(cur);
         let (difference, signal) = compared.unwrap_or((f64::INFINITY, 0));
@@ -207,9 +207,12 @@ fn difference(prev: &[Vec<f64>], cur: &[Vec<f64>]) -> (f64, usize) {
 mod tests {
     use super::*;
 
+    /// The four-stroke cycle the tests were written for; [`other_periods_scale_the_cycle`] another.
+    const CYCLE: f64 = 4.0 * std::f64::consts::PI;
+
     /// Feed `y(angle)` at points spaced `da` from angle 0 until settling ends.
     fn run(tol: f64, min: u32, max: u32, da: f64, y: impl Fn(f64) -> f64) -> SettleReport {
-        let mut s = Settling::new(0.0, 1, 360, tol, min, max);
+        let mut s = Settling::new(0.0, CYCLE, 1, 360, tol, min, max);
         let mut a = 0.0;
         loop {
             if let Some(r) = s.point(a, &[y(a)]) {
@@ -265,7 +268,7 @@ mod tests {
 
     /// Feed a signal plus (kinetic energy, work) from `e(angle)` until settling ends.
     fn run_energy(tol_e: f64, da: f64, e: impl Fn(f64) -> (f64, f64)) -> SettleReport {
-        let mut s = Settling::new(0.0, 1, 360, 1e-2, 1, 20).with_energy(tol_e);
+        let mut s = Settling::new(0.0, CYCLE, 1, 360, 1e-2, 1, 20).with_energy(tol_e);
         let mut a = 0.0;
         loop {
             let (ke, w) = e(a);
@@ -306,7 +309,7 @@ mod tests {
     fn the_worst_signal_is_named_and_large_steps_are_interpolated() {
         // Two signals, the second one settling slowly; coarse points (larger than
         // the sample spacing 4 pi / 360) are interpolated.
-        let mut s = Settling::new(0.0, 2, 360, 1e-9, 1, 3);
+        let mut s = Settling::new(0.0, CYCLE, 2, 360, 1e-9, 1, 3);
         let mut a: f64 = 0.0;
         let r = loop {
             let v = [(a / 2.0).sin(), (-a / 50.0).exp()];
@@ -317,5 +320,30 @@ mod tests {
         };
         assert_eq!(r.signal, 1, "{r:?}");
         assert!(!r.converged);
+    }
+
+    #[test]
+    fn other_periods_scale_the_cycle() {
+        // A signal of period 1 in a variable counted in cycles of 1 (a phase in
+        // turns, not an angle): settled after two cycles, ending at exactly 2
+        // periods (closed form: the cycle boundaries are start + n * period).
+        // Read with the four-stroke 4 pi instead, the same signal repeats 4 pi
+        // times per cycle: 4 pi is not a whole number of its periods, so two
+        // cycles differ by the phase slip sin(2 pi * 4 pi) ~ 1 and never settle.
+        let feed = |period: f64| {
+            let mut s = Settling::new(0.0, period, 1, 360, 1e-3, 1, 4);
+            let mut a = 0.0;
+            loop {
+                if let Some(r) = s.point(a, &[(a * std::f64::consts::TAU).sin()]) {
+                    return r;
+                }
+                a += 1e-4;
+            }
+        };
+        let r = feed(1.0);
+        assert!(r.converged && r.cycles == 2, "{r:?}");
+        assert!((r.end_angle - 2.0).abs() < 1e-12, "{r:?}");
+        let r = feed(CYCLE);
+        assert!(!r.converged && r.difference > 0.5, "{r:?}");
     }
 }

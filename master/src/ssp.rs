@@ -26,8 +26,8 @@ use zip::write::SimpleFileOptions;
 const NS_SSD: &str = "http://ssp-standard.org/SSP1/SystemStructureDescription";
 const NS_SSC: &str = "http://ssp-standard.org/SSP1/SystemStructureCommon";
 const NS_SSV: &str = "http://ssp-standard.org/SSP1/SystemStructureParameterValues";
-/// Our annotation: the scenario's `[simulation]`, `[algorithm]`, `[output]`
-/// and `[[coupling]]` tables as TOML text.
+/// Our annotation: the scenario's `[simulation]`, `[algorithm]`, `[output]`,
+/// `[engine]` and `[[coupling]]` tables as TOML text.
 pub const ANNOTATION_TYPE: &str = "org.cosim.scenario";
 const NS_COSIM: &str = "urn:cosim:ssp:scenario:1";
 /// Our annotation on a component: the `[[unit]]` options SSP has no element
@@ -35,6 +35,8 @@ const NS_COSIM: &str = "urn:cosim:ssp:scenario:1";
 /// `atol`), as attributes of `cosim:Unit`.
 pub const UNIT_ANNOTATION_TYPE: &str = "org.cosim.unit";
 const NS_COSIM_UNIT: &str = "urn:cosim:ssp:unit:1";
+/// The scenario tables the archive carries in [`ANNOTATION_TYPE`] (and a sidecar may replace).
+const SETTINGS_TABLES: [&str; 5] = ["simulation", "algorithm", "output", "engine", "coupling"];
 /// The only component type we run.
 const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
 
@@ -60,7 +62,7 @@ pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
     let src = std::fs::read_to_string(&scenario.file).map_err(|e| format!("{}: {e}", scenario.file.display()))?;
     let table: toml::Table = toml::from_str(&src).map_err(|e| format!("{}: {e}", scenario.file.display()))?;
     let mut settings = toml::Table::new();
-    for key in ["simulation", "algorithm", "output", "coupling"] {
+    for key in SETTINGS_TABLES {
         if let Some(v) = table.get(key) {
             settings.insert(key.to_string(), v.clone());
         }
@@ -295,7 +297,7 @@ struct Flat {
 
 /// Read the SSP at `path` (an `.ssp` archive, an `.ssd` file or a folder
 /// holding `SystemStructure.ssd`) as a scenario. `sidecar`: a TOML file with
-/// `[simulation]`, `[algorithm]`, `[output]`, `[[coupling]]` tables that
+/// `[simulation]`, `[algorithm]`, `[output]`, `[engine]`, `[[coupling]]` tables that
 /// replace the archive's own (our annotation) and its default experiment.
 pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioError> {
     let fail = |message: String| ScenarioError { file: path.to_path_buf(), line: None, message };
@@ -399,8 +401,8 @@ pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioErr
         let side_text = std::fs::read_to_string(side).map_err(|e| ScenarioError { file: side.to_path_buf(), line: None, message: format!("cannot read: {e}") })?;
         let t: toml::Table = toml::from_str(&side_text).map_err(|e| ScenarioError { file: side.to_path_buf(), line: None, message: e.to_string() })?;
         for (k, v) in t {
-            if !matches!(k.as_str(), "simulation" | "algorithm" | "output" | "coupling") {
-                return Err(ScenarioError { file: side.to_path_buf(), line: None, message: format!("`{k}`: a sidecar holds only [simulation], [algorithm], [output] and [[coupling]]") });
+            if !SETTINGS_TABLES.contains(&k.as_str()) {
+                return Err(ScenarioError { file: side.to_path_buf(), line: None, message: format!("`{k}`: a sidecar holds only [simulation], [algorithm], [output], [engine] and [[coupling]]") });
             }
             settings.insert(k, v);
         }

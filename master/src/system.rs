@@ -152,7 +152,7 @@ pub struct UnitPlan {
     /// `canGetAndSetFMUstate`: its state can be saved for a rejected step (if any unit lacks it,
     /// error control is off and the run uses the fixed `step`).
     pub can_roll_back: bool,
-    /// Index into `outputs` of `power_loss`, when the unit has that output.
+    /// Index into `outputs` of its friction power output (`[engine] power_loss`).
     pub power_loss: Option<usize>,
     /// Hosted in a `cosim-host` child process (`isolate`, `timeout_s`, `--isolate-all`).
     pub isolate: bool,
@@ -182,10 +182,9 @@ pub struct System {
     pub column_names: Vec<String>,
     /// The type of each column (how `results.csv` writes it).
     pub column_types: Vec<VarType>,
-    /// For `cycles`: (unit, output index) of the crank angle.
+    /// The scenario's cycle variable (`cycle_variable`: counts `cycles`, and
+    /// gives `failure.cycle_angle_deg`): (unit, output index).
     pub cycle_variable: Option<(usize, usize)>,
-    /// The crank angle (rad) (cycle variable, or `crank.theta`), for `failure.cycle_angle_deg`.
-    pub angle_variable: Option<(usize, usize)>,
     /// Adaptive settling (`settle_signals`): (unit, output index) per signal.
     pub settle_signals: Vec<(usize, usize)>,
     /// Adaptive settling's energy criterion (`settle_energy`): the kinetic energy
@@ -615,16 +614,32 @@ impl System {
                 }
             }
         }
-        // Power loss and the cycle variable are always read.
-        for p in units.iter_mut() {
-            if let Some(v) = p
-                .fmu
-                .md
-                .find("power_loss")
-                .filter(|v| v.causality == Causality::Output && v.var_type == VarType::Real)
-            {
-                let vr = v.vr;
-                p.power_loss = Some(read_index(p, vr, "power_loss", VarType::Real));
+        // `[engine] power_loss`: the friction power outputs (at most one a unit), read for their means.
+        if let Some(engine) = &scenario.engine {
+            let line = Some(engine.line);
+            for pat in &engine.power_loss {
+                let mut hit = false;
+                for p in units.iter_mut() {
+                    let found: Vec<(u32, String)> = p
+                        .fmu
+                        .md
+                        .variables
+                        .iter()
+                        .filter(|v| v.causality == Causality::Output && v.var_type == VarType::Real && glob(pat, &format!("{}.{}", p.name, v.name)))
+                        .map(|v| (v.vr, v.name.clone()))
+                        .collect();
+                    for (vr, name) in found {
+                        let i = read_index(p, vr, &name, VarType::Real);
+                        if p.power_loss.is_some_and(|j| j != i) {
+                            return Err(err(line, format!("[engine] power_loss: unit `{}` has two power-loss outputs, `{}` and `{name}` (one a unit: its mean is `instances.{}.power_loss`)", p.name, p.output_names[p.power_loss.unwrap_or(i)], p.name)));
+                        }
+                        p.power_loss = Some(i);
+                        hit = true;
+                    }
+                }
+                if !hit {
+                    return Err(err(line, format!("[engine] power_loss: `{pat}` matches no Real output")));
+                }
             }
         }
         // A Real variable `inst.var` named in `[simulation]`, read as an output:
@@ -641,17 +656,18 @@ impl System {
                 .vr;
             Ok::<_, ScenarioError>((ui, read_index(&mut units[ui], vr, var, VarType::Real)))
         };
-        let cycle_variable = match &scenario.stop {
-            Stop::Cycles { variable: (inst, var), .. } => {
-                let found = sim_variable(&mut units, "cycle_variable", inst, var, " (set `cycle_variable = \"unit.angle\"`)")?;
-                // An engine cycle is 4 pi of the variable: it must be an angle.
+        let cycle_variable = match &scenario.cycle {
+            Some(c) => {
+                let (inst, var) = &c.variable;
+                let found = sim_variable(&mut units, "cycle_variable", inst, var, "")?;
+                // A period written in pi is an angle: the variable must be one.
                 let declared = units[found.0].fmu.md.find(var).and_then(|v| v.unit.clone());
-                if let Some(u) = declared.filter(|u| u != "rad") {
-                    return Err(err(line, format!("cycle_variable `{inst}.{var}` has unit `{u}`, not an angle in `rad`: cycles count 4 pi of a crank angle")));
+                if let Some(u) = declared.filter(|u| c.angle && u != "rad") {
+                    return Err(err(line, format!("cycle_variable `{inst}.{var}` has unit `{u}`, not an angle in `rad`: a cycle_period in pi counts an angle (give the period as a number in `{u}` otherwise)")));
                 }
                 Some(found)
             }
-            Stop::Time(_) => None,
+            None => None,
         };
         // Adaptive settling: the compared signals, as (unit, output index).
         let mut settle_signals = Vec::new();
@@ -666,17 +682,18 @@ impl System {
                 settle_energy = Some([ke, w]);
             }
         }
-        // The crank angle for failure reports: the cycle variable, else `crank.theta` if present.
-        let angle_variable = cycle_variable.or_else(|| {
-            let &ui = index.get("crank")?;
-            let v = units[ui]
-                .fmu
-                .md
-                .find("theta")
-                .filter(|v| v.var_type == VarType::Real && v.causality == Causality::Output)?;
-            let vr = v.vr;
-            Some((ui, read_index(&mut units[ui], vr, "theta", VarType::Real)))
-        });
+        // `[engine] crank`: the crank train the engine report reads, with its angle recorded.
+        if let Some(crank) = scenario.engine.as_ref().and_then(|e| e.crank.as_ref().map(|c| (c, e.line))) {
+            let (name, line) = (crank.0, Some(crank.1));
+            let &ui = index.get(name.as_str()).ok_or_else(|| err(line, format!("[engine] crank: no unit `{name}`")))?;
+            let theta = units[ui].fmu.md.find("theta").filter(|v| v.var_type == VarType::Real && v.causality == Causality::Output);
+            if theta.is_none() {
+                return Err(err(line, format!("[engine] crank: unit `{name}` has no Real output `theta` (the crank angle the engine report places every sample by)")));
+            }
+            if !column_names.iter().any(|c| *c == format!("{name}.theta")) {
+                return Err(err(line, format!("[engine] crank: `{name}.theta` is not recorded, and the engine report needs it: add it to [output] record")));
+            }
+        }
         for p in units.iter_mut() {
             p.output_groups = ByType::new(p.outputs.iter().copied().zip(p.output_types.iter().copied()));
             p.input_groups = ByType::new(p.inputs.iter().map(|i| (i.vr, i.var_type)));
@@ -784,7 +801,6 @@ impl System {
             column_names,
             column_types,
             cycle_variable,
-            angle_variable,
             settle_signals,
             settle_energy,
             warnings,

@@ -70,7 +70,7 @@ pub fn write_report(run_dir: &Path, engine: Option<(&str, &[&Figure])>) -> Resul
             }
             markdown_to_html(md, |stem| figures.iter().any(|f| f.stem == stem))
         }
-        None => format!("<h1>Run {}</h1>\n<p>Not an engine run (no <code>crank.theta</code> recorded): the recorded variables only.</p>\n", esc(&title)),
+        None => format!("<h1>Run {}</h1>\n<p>Not an engine run (the scenario has no <code>[engine] crank</code>): the recorded variables only.</p>\n", esc(&title)),
     };
     figures_json.push('}');
     let data = format!("{{\"figures\":{figures_json},\"timeseries\":{ts}}}");

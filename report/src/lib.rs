@@ -12,7 +12,9 @@
 //! `comparison.csv` and overlay plots; [`compare_study`] adds what a design
 //! study is read with (scatter plots, rank correlations, the best point).
 //!
-//! Crank angle: from `crank.theta` (unwrapped, rad, 0 = firing TDC), shown as
+//! Which run is an engine run is the scenario's to say (`[engine] crank`, the
+//! command line's after-run hook passes the instance as [`ReportOptions::crank`]).
+//! Crank angle: from `<crank>.theta` (unwrapped, rad, 0 = firing TDC), shown as
 //! the cycle angle -360..360 deg (suction -360..-180, compression -180..0,
 //! power 0..180, exhaust 180..360); the last `cycles` complete cycles are
 //! analysed (see `signal`).
@@ -73,7 +75,7 @@ pub struct ReportOptions {
     pub cycles: usize,
     /// Draw plots (PNG and SVG, and report.html). Off: metrics and report.md only.
     pub plots: bool,
-    /// Instance names (defaults: the E6 scenario's).
+    /// Instance names (defaults: the E6 scenario's); `crank` is the scenario's `[engine] crank`.
     pub crank: String,
     pub combustion: String,
     pub skirt: String,

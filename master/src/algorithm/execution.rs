@@ -1,5 +1,5 @@
 //! The execution loop: drives the [`Master`] from initialization to the end.
-//! It owns the stop criteria (stop time, cycles of the crank angle, a unit's
+//! It owns the stop criteria (stop time, cycles of the cycle variable, a unit's
 //! stop request), the forced communication points (the output grid and the
 //! stop time), adaptive settling ([`crate::settling`]) and the observers;
 //! each [`Execution::step`] makes one attempt of a macro step and says what
@@ -23,8 +23,6 @@ use crate::scenario::{ErrorControl, Kind, Stop};
 use crate::settling::{SettleReport, Settling};
 use crate::system::System;
 use std::time::Instant;
-
-const FOUR_PI: f64 = 4.0 * std::f64::consts::PI;
 
 /// Samples per cycle of the adaptive-settling comparison (every 2 deg of a 720 deg cycle).
 const SETTLE_SAMPLES: usize = 360;
@@ -176,6 +174,8 @@ pub struct Execution<'a, 's> {
     stop_time: f64,
     /// With `cycles`: (recorded cycles, settling cycles).
     cycle: Option<(f64, f64)>,
+    /// The growth of the cycle variable per cycle (`cycle_period`; NaN without a cycle).
+    period: f64,
     controller: Controller,
     /// Error estimate (also reported with fixed steps when the scenario sets a tolerance).
     estimate_with: Option<ErrorControl>,
@@ -220,8 +220,8 @@ fn settle_point(sys: &System, s: &mut Settling, out: &[Vec<f64>], values: &mut [
 /// Whether recording has started: the crank angle has reached `record_from` (always without cycles).
 fn recording_at(sys: &System, out: &[Vec<f64>], record_from: f64) -> bool {
     match sys.cycle_variable {
-        Some((u, o)) => out[u][o] >= record_from,
-        None => true,
+        Some((u, o)) if record_from > f64::NEG_INFINITY => out[u][o] >= record_from,
+        _ => true,
     }
 }
 
@@ -248,6 +248,7 @@ impl<'a, 's> Execution<'a, 's> {
             t0,
             stop_time,
             cycle,
+            period: sys.scenario.cycle.as_ref().map_or(f64::NAN, |c| c.period),
             controller,
             estimate_with: sys.scenario.algorithm.control.clone(),
             angle0: None,
@@ -271,15 +272,15 @@ impl<'a, 's> Execution<'a, 's> {
         }
         let out = &e.m.out;
         let angle0 = sys.cycle_variable.map(|(u, o)| out[u][o]);
-        if let (Some(a0), Some((c, s)), Stop::Cycles { variable, .. }) = (angle0, cycle, &sys.scenario.stop) {
+        if let (Some(a0), Some((c, s)), Some(crate::scenario::Cycle { variable, .. })) = (angle0, cycle, &sys.scenario.cycle) {
             // The cycles must be resolvable in floating point from the start angle.
-            let span = (s + c) * FOUR_PI;
+            let span = (s + c) * e.period;
             if !(a0.is_finite() && ((a0 + span) - a0 - span).abs() <= 1e-6 * span) {
                 e.pending = Some(StepOutcome::Failed(Failure::CycleVariable {
                     variable: format!("{}.{}", variable.0, variable.1),
                     value: a0,
                     time: t0,
-                    why: format!("starts at {a0:e} rad, where {span:.4} rad of cycles cannot be counted in floating point (set the start angle, e.g. theta_initial, near 0)"),
+                    why: format!("starts at {a0:e}, where {span:.4} of cycles cannot be counted in floating point (set its start near 0, e.g. a crank train's theta_initial)"),
                 }));
                 return e;
             }
@@ -287,7 +288,7 @@ impl<'a, 's> Execution<'a, 's> {
         // Adaptive settling: the recorded span is known once settling has ended.
         let mut settling = match (&sys.scenario.stop, angle0) {
             (Stop::Cycles { adaptive: Some(a), settle, .. }, Some(a0)) => {
-                let s = Settling::new(a0, sys.settle_signals.len(), SETTLE_SAMPLES, a.tolerance, settle.ceil() as u32, a.max_cycles);
+                let s = Settling::new(a0, e.period, sys.settle_signals.len(), SETTLE_SAMPLES, a.tolerance, settle.ceil() as u32, a.max_cycles);
                 Some(match &a.energy {
                     Some(en) => s.with_energy(en.tolerance),
                     None => s,
@@ -297,7 +298,7 @@ impl<'a, 's> Execution<'a, 's> {
         };
         let (record_from, angle_end) = match (cycle, angle0) {
             _ if settling.is_some() => (f64::INFINITY, f64::INFINITY),
-            (Some((c, s)), Some(a0)) => (a0 + s * FOUR_PI, a0 + (s + c) * FOUR_PI),
+            (Some((c, s)), Some(a0)) => (a0 + s * e.period, a0 + (s + c) * e.period),
             _ => (f64::NEG_INFINITY, f64::INFINITY),
         };
         let mut signal_values = vec![0.0; sys.settle_signals.len() + if sys.settle_energy.is_some() { 2 } else { 0 }];
@@ -348,14 +349,14 @@ impl<'a, 's> Execution<'a, 's> {
     /// rounding) ends the run saying so, instead of cycles that never end.
     fn cycle_variable_fault(&mut self) -> Option<Failure> {
         let sys = self.m.sys;
-        let ((u, o), Stop::Cycles { variable, .. }) = (sys.cycle_variable?, &sys.scenario.stop) else { return None };
+        let ((u, o), Stop::Cycles { .. }, Some(crate::scenario::Cycle { variable, .. })) = (sys.cycle_variable?, &sys.scenario.stop, &sys.scenario.cycle) else { return None };
         let (last, now) = (self.angle_last, self.m.out[u][o]);
         self.angle_last = now;
         (now < last - 1e-9 * last.abs().max(1.0)).then(|| Failure::CycleVariable {
             variable: format!("{}.{}", variable.0, variable.1),
             value: now,
             time: self.m.time,
-            why: format!("decreased from {last} to {now} rad at t = {} s: cycles count a growing crank angle", self.m.time),
+            why: format!("decreased from {last} to {now} at t = {} s: cycles count a growing variable (a crank angle, a phase)", self.m.time),
         })
     }
 
@@ -380,7 +381,7 @@ impl<'a, 's> Execution<'a, 's> {
             let done = sys
                 .cycle_variable
                 .zip(self.angle0)
-                .map(|((u, o), a0)| (self.m.out[u][o] - a0) / FOUR_PI)
+                .map(|((u, o), a0)| (self.m.out[u][o] - a0) / self.period)
                 .unwrap_or(0.0);
             self.m.warnings.push(format!(
                 "stop time {stop_time} s reached after {done:.3} of the requested cycles"
@@ -616,7 +617,7 @@ impl<'a, 's> Execution<'a, 's> {
             if let Some(r) = settle_point(sys, s, &self.m.out, &mut self.signal_values) {
                 let cycles = self.cycle.map_or(0.0, |c| c.0);
                 self.record_from = r.end_angle;
-                self.angle_end = r.end_angle + cycles * FOUR_PI;
+                self.angle_end = r.end_angle + cycles * self.period;
                 let (su, so) = sys.settle_signals[r.signal];
                 let name = format!("{}.{}", sys.units[su].name, sys.units[su].output_names[so]);
                 if !r.converged {
@@ -642,7 +643,7 @@ impl<'a, 's> Execution<'a, 's> {
                 // While settling adaptively the end is unknown: estimate it from
                 // the fewest settling cycles (progress then only ever jumps back once).
                 let end = match &self.settling {
-                    Some(s) => a0 + (s.min_cycles() as f64 + c) * FOUR_PI,
+                    Some(s) => a0 + (s.min_cycles() as f64 + c) * self.period,
                     None => self.angle_end,
                 };
                 ((out[u][o] - a0) / (end - a0)).min(1.0)

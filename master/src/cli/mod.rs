@@ -181,13 +181,11 @@ pub fn load_system(scenario: &Path, sidecar: Option<&Path>, set: &[String], stop
         }
         s.stop = match s.stop {
             cosim::scenario::Stop::Cycles {
-                variable,
                 cycles,
                 settle,
                 adaptive,
                 ..
             } => cosim::scenario::Stop::Cycles {
-                variable,
                 cycles,
                 settle,
                 max_time: Some(t),
@@ -206,25 +204,19 @@ pub fn load_system(scenario: &Path, sidecar: Option<&Path>, set: &[String], stop
 
 /// The command line's after-run hook (also the Python package's): every run gets `plots/timeseries.png|svg` (each recorded
 /// variable against time) and `report.html` (its time-series view); an engine
-/// run (one that records `crank.theta`) also gets the tribologist's report
+/// run (a scenario with `[engine] crank`) also gets the tribologist's report
 /// (`report.md`, the engine figures in `plots/`, the `engine` section of
 /// `summary.json`, and `report.html` with the report's tables and figures) from
-/// `engine-report`.
+/// `engine-report`, reading that crank train.
 pub fn after_run() -> Option<cosim::run::AfterRun> {
-    Some(Box::new(|dir: &std::path::Path, _summary: &serde_json::Value| {
-        use std::io::BufRead;
-        let header = std::fs::File::open(dir.join("results.csv"))
-            .ok()
-            .and_then(|f| std::io::BufReader::new(f).lines().next())
-            .and_then(Result::ok)
-            .unwrap_or_default();
+    Some(Box::new(|dir: &std::path::Path, _summary: &serde_json::Value, scenario: &cosim::scenario::Scenario| {
         // A run that failed before its first samples has nothing to plot: say so, go on.
         let overview = engine_report::time_series_overview(dir).map(|_| ()).map_err(|e| format!("time-series plots: {e}"));
-        if !header.split(',').any(|c| c.trim() == "crank.theta") {
+        let Some(crank) = scenario.engine.as_ref().and_then(|e| e.crank.clone()) else {
             let html = engine_report::html_report(dir).map(|_| ()).map_err(|e| format!("report.html: {e}"));
             return overview.and(html);
-        }
-        let opts = engine_report::ReportOptions::default();
+        };
+        let opts = engine_report::ReportOptions { crank, ..Default::default() };
         let metrics = engine_report::engine_report(dir, &opts).map_err(|e| format!("engine report: {e}"))?;
         engine_report::merge_into_summary(dir, &metrics).map_err(|e| format!("engine report: {e}"))?;
         overview
