@@ -158,7 +158,7 @@ fn a_run_stopped_inside_its_settling_warns_that_nothing_was_recorded() {
         ("adaptive", "settle_cycles = 1\nsettle_tolerance = 1e-3\nmax_settle_cycles = 3\nsettle_signals = [\"f.y\"]"),
     ] {
         let text = format!(
-            "[simulation]\ncycles = 1\ncycle_variable = \"f.y\"\n{settle}\n[algorithm]\nstep = 0.01\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n",
+            "[simulation]\ncycles = 1\ncycle_variable = \"f.y\"\ncycle_period = \"4pi\"\n{settle}\n[algorithm]\nstep = 0.01\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n",
             fmu("test_faulty")
         );
         let s = write(d.path(), &format!("{name}.toml"), &text);

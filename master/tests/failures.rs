@@ -285,7 +285,7 @@ fn cycles_stop_on_the_angle_variable() {
     // y integrates 1 + u = 1, so y = t: 1 cycle (4 pi) ends at t = 4 pi.
     let d = tempfile::tempdir().unwrap();
     let text = faulty_scenario("", "step = 0.01", 1.0)
-        .replace("stop_time = 1", "cycles = 1\ncycle_variable = \"f.y\"");
+        .replace("stop_time = 1", "cycles = 1\ncycle_variable = \"f.y\"\ncycle_period = \"4pi\"");
     let s = write(d.path(), "s.toml", &text);
     let out = d.path().join("out");
     let (c, _, err) = cli(&["run", &s, "--out", out.to_str().unwrap()]);
@@ -300,7 +300,7 @@ fn a_failure_reports_the_crank_angle_in_the_cycle() {
     // y = t is the "crank angle"; failing when passing t = 1 s: angle 1 rad = 57.3 deg.
     let d = tempfile::tempdir().unwrap();
     let text = faulty_scenario("error_time = 1.0", "step = 0.01", 1.0)
-        .replace("stop_time = 1", "cycles = 1\ncycle_variable = \"f.y\"");
+        .replace("stop_time = 1", "cycles = 1\ncycle_variable = \"f.y\"\ncycle_period = \"4pi\"");
     let s = write(d.path(), "s.toml", &text);
     let out = d.path().join("out");
     expect(
@@ -320,7 +320,7 @@ fn settle_cycles_are_not_recorded_and_stop_overrides_time() {
     let d = tempfile::tempdir().unwrap();
     let text = faulty_scenario("", "step = 0.01", 1.0).replace(
         "stop_time = 1",
-        "cycles = 1\nsettle_cycles = 1\ncycle_variable = \"f.y\"",
+        "cycles = 1\nsettle_cycles = 1\ncycle_variable = \"f.y\"\ncycle_period = \"4pi\"",
     );
     let s = write(d.path(), "s.toml", &text);
     let out = d.path().join("out");
@@ -364,7 +364,7 @@ fn adaptive_settling_that_never_settles_warns_and_bad_signals_are_bad_input() {
     let adaptive = |signals: &str| {
         faulty_scenario("", "step = 0.01", 1.0).replace(
             "stop_time = 1",
-            &format!("cycles = 1\nsettle_cycles = 1\ncycle_variable = \"f.y\"\nsettle_tolerance = 1e-3\nmax_settle_cycles = 3\nsettle_signals = [{signals}]"),
+            &format!("cycles = 1\nsettle_cycles = 1\ncycle_variable = \"f.y\"\ncycle_period = \"4pi\"\nsettle_tolerance = 1e-3\nmax_settle_cycles = 3\nsettle_signals = [{signals}]"),
         )
     };
     let s = write(d.path(), "s.toml", &adaptive("\"f.y\""));
@@ -629,7 +629,7 @@ fn check_and_run_refuse_the_same_nonsense_settings() {
     let osc = |alg: &str, out: &str| oscillator(1.0, alg, "", "", out);
     let faulty_cycles = |params: &str, var: &str| {
         format!(
-            "[simulation]\ncycles = 1\nstop_time = 1.0\ncycle_variable = \"{var}\"\n\n[algorithm]\nstep = 0.01\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\n{params}\n",
+            "[simulation]\ncycles = 1\nstop_time = 1.0\ncycle_variable = \"{var}\"\ncycle_period = \"4pi\"\n\n[algorithm]\nstep = 0.01\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\n{params}\n",
             fmu("test_faulty")
         )
     };
@@ -639,7 +639,7 @@ fn check_and_run_refuse_the_same_nonsense_settings() {
         ("interval", osc("step = 1e-3\nrtol = 1e-4", "interval = 1e-12"), &[], "interval = 1e-12 s is below min_step"),
         ("threads", osc("step = 1e-3\nthreads = 1000000", ""), &[], "threads = 1000000 exceeds the 2 units"),
         ("stop", osc("step = 1e-3", ""), &["--stop", "inf"], "must be a finite time"),
-        ("unit", oscillator(1.0, "step = 1e-3", "", "", "").replace("stop_time = 1", "cycles = 1\ncycle_variable = \"m1.x1\"\nstop_time = 1"), &[], "has unit `m`, not an angle"),
+        ("unit", oscillator(1.0, "step = 1e-3", "", "", "").replace("stop_time = 1", "cycles = 1\ncycle_variable = \"m1.x1\"\ncycle_period = \"4pi\"\nstop_time = 1"), &[], "has unit `m`, not an angle"),
         ("start", faulty_cycles("offset = 1e300", "f.z"), &[], "cannot be counted in floating point"),
     ];
     for (name, text, extra, needle) in cases {
@@ -667,7 +667,7 @@ fn check_and_run_refuse_the_same_nonsense_settings() {
 fn a_falling_cycle_variable_ends_the_run_saying_so() {
     let d = tempfile::tempdir().unwrap();
     let text = format!(
-        "[simulation]\ncycles = 1\ncycle_variable = \"f.y\"\n\n[algorithm]\nstep = 0.01\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\nu = -2.0\n",
+        "[simulation]\ncycles = 1\ncycle_variable = \"f.y\"\ncycle_period = \"4pi\"\n\n[algorithm]\nstep = 0.01\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\nu = -2.0\n",
         fmu("test_faulty")
     );
     let s = write(d.path(), "s.toml", &text);
