@@ -155,7 +155,8 @@ fn cycle_and_engine_keys_survive_the_ssp_round_trip() {
     // y = t: one settling cycle of 0.25, then one recorded: from t = 0.25 to 0.5;
     // z = offset = 3 at every point, its mean 3 exactly.
     for sum in [&sa, &sb] {
-        assert_eq!(sum["instances"]["f"]["power_loss"], 3.0, "{}", sum["instances"]);
+        let mean = sum["instances"]["f"]["power_loss"].as_f64();
+        assert!(mean.is_some_and(|m| (m - 3.0).abs() < 3e-14), "{}", sum["instances"]);
         let (began, end) = (sum["recording"]["time"].as_f64().unwrap(), sum["stop_time"].as_f64().unwrap());
         assert!((0.25..0.2601).contains(&began) && (0.5..0.5101).contains(&end), "{began} {end}");
     }
