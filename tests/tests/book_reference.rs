@@ -249,6 +249,7 @@ fn the_scenario_page_names_every_key_the_parser_accepts() {
         ("## `[[connection]]`", format!("{SIM}[[connection]]\nfrom = \"a.y\"\nto = \"b.u\"\nzz_not_a_key = 1\n")),
         ("## `[output]`", format!("{SIM}[output]\nzz_not_a_key = 1\n")),
         ("## `[[coupling]]`", format!("{SIM}[[coupling]]\nforce = \"a\"\nmotion = \"b\"\nzz_not_a_key = 1\n")),
+        ("## `[engine]`", format!("{SIM}[engine]\nzz_not_a_key = 1\n")),
         ("## `[sweep]`", format!("{SIM}[sweep]\nzz_not_a_key = 1\n")),
         ("## `[sweep.slurm]`", format!("{SIM}[sweep.slurm]\nzz_not_a_key = 1\n")),
     ];
@@ -266,9 +267,9 @@ fn the_scenario_page_names_every_key_the_parser_accepts() {
             }
         }
     }
-    // What the parser accepted on 2026-12-24: 7 top-level, 10 simulation, 19
-    // algorithm, 9 unit, 2 connection, 2 output, 2 coupling, 1 sweep, 6 slurm keys.
-    assert!(total >= 58, "only {total} keys found: the unknown-key messages changed form?");
+    // What the parser accepted on 2026-12-24: 8 top-level, 11 simulation, 19
+    // algorithm, 9 unit, 2 connection, 2 output, 2 coupling, 2 engine, 1 sweep, 6 slurm keys.
+    assert!(total >= 62, "only {total} keys found: the unknown-key messages changed form?");
     assert!(missing.is_empty(), "{} does not name these keys the parser accepts: {missing:?}", path.display());
 }
 
