@@ -359,33 +359,85 @@ pub struct UnitDecl {
     pub settings: Vec<Setting>,
     /// Line of the table, for messages.
     pub line: usize,
-    /// `isolate = true` (or `timeout_s`, or `--isolate-all`): the FMU runs in its own
-    /// `cosim-host` process, so a crash or a hang in its code fails the run cleanly.
-    pub isolate: bool,
-    /// `timeout_s`: the longest any one call on the isolated unit may take, s.
-    pub timeout_s: Option<f64>,
+    /// Where the FMU runs (`isolate`, `timeout_s`, `--isolate-all`).
+    pub hosting: Hosting,
     /// `stop_time_defined` (default true): whether the unit is told the stop
     /// time (`fmi2SetupExperiment` / `fmi3EnterInitializationMode`). `false`
     /// for FMUs that integrate to an announced stop time on their first step
     /// (OpenModelica 1.13's co-simulation FMUs).
     pub stop_time_defined: bool,
-    /// `kind`: the FMU interface asked for (`None`: co-simulation when the FMU has it).
-    pub kind: Option<FmuKind>,
-    /// `solver`, `rtol`, `atol` of a model-exchange unit, as written.
+    /// Which FMI interface it uses, with the settings only that interface has (`kind`,
+    /// `solver`, `rtol`, `atol`).
+    pub interface: Interface,
+}
+
+/// `[[unit]] kind` with its settings: a co-simulation unit has no solver
+/// settings to give, so none can be represented.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Interface {
+    /// No `kind`: co-simulation when the FMU has it, else model exchange with these settings
+    /// (settings given for an FMU that has co-simulation are refused by [`crate::system`]).
+    FmuDefault(MeOptions),
+    /// `kind = "co-simulation"`: the FMU steps itself (`fmi2DoStep`).
+    CoSimulation,
+    /// `kind = "model-exchange"`: the master integrates the FMU's states.
+    ModelExchange(MeOptions),
+}
+
+impl Interface {
+    /// The model-exchange settings as written, where the interface can take them.
+    pub fn me_options(&self) -> Option<&MeOptions> {
+        match self {
+            Interface::FmuDefault(o) | Interface::ModelExchange(o) => Some(o),
+            Interface::CoSimulation => None,
+        }
+    }
+}
+
+/// `solver`, `rtol`, `atol` of a model-exchange unit, as written (defaults in [`crate::system`]).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct MeOptions {
+    /// `solver`.
     pub solver: Option<crate::me::Method>,
-    /// See `solver`.
+    /// `rtol`.
     pub rtol: Option<f64>,
-    /// See `solver`.
+    /// `atol`.
     pub atol: Option<f64>,
 }
 
-/// `[[unit]] kind`: which FMI interface of the FMU a unit uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum FmuKind {
-    /// `"co-simulation"`: the FMU steps itself (`fmi2DoStep`).
-    CoSimulation,
-    /// `"model-exchange"`: the master integrates the FMU's states.
-    ModelExchange,
+impl MeOptions {
+    /// Whether any setting was written.
+    pub fn any(&self) -> bool {
+        self.solver.is_some() || self.rtol.is_some() || self.atol.is_some()
+    }
+}
+
+/// Where a unit's FMU runs: a timeout exists only for an isolated unit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Hosting {
+    /// In the master's process (the default).
+    InProcess,
+    /// In its own `cosim-host` process (`isolate = true`, `timeout_s`, `--isolate-all`),
+    /// so a crash or a hang in its code fails the run cleanly.
+    Isolated {
+        /// `timeout_s`: the longest any one call may take, s.
+        timeout_s: Option<f64>,
+    },
+}
+
+impl Hosting {
+    /// Whether the unit runs in a host process.
+    pub fn isolated(&self) -> bool {
+        matches!(self, Hosting::Isolated { .. })
+    }
+
+    /// The per-call timeout of an isolated unit, s.
+    pub fn timeout_s(&self) -> Option<f64> {
+        match self {
+            Hosting::Isolated { timeout_s } => *timeout_s,
+            Hosting::InProcess => None,
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -873,16 +925,7 @@ impl Scenario {
                 if !(t.is_finite() && t > 0.0 && t <= 1e6) {
                     return Err(err(Some(line), format!("unit `{}`: timeout_s = {t} must be a positive number of seconds (at most 1e6)", u.name)));
                 }
-                if u.isolate == Some(false) {
-                    return Err(err(Some(line), format!("unit `{}`: timeout_s needs the unit isolated (a hung call can only be abandoned in a child process): remove `isolate = false`", u.name)));
-                }
             }
-            let kind = match u.kind.as_deref() {
-                None => None,
-                Some("model-exchange") => Some(FmuKind::ModelExchange),
-                Some("co-simulation") => Some(FmuKind::CoSimulation),
-                Some(k) => return Err(err(Some(line), format!("unit `{}`: kind = \"{k}\" is not \"model-exchange\" or \"co-simulation\"", u.name))),
-            };
             let solver = match u.solver.as_deref() {
                 None => None,
                 Some("bdf") => Some(crate::me::Method::Bdf),
@@ -896,21 +939,29 @@ impl Scenario {
                     }
                 }
             }
-            if kind == Some(FmuKind::CoSimulation) && (solver.is_some() || u.rtol.is_some() || u.atol.is_some()) {
-                return Err(err(Some(line), format!("unit `{}`: solver, rtol and atol are settings of a model-exchange unit, not of kind = \"co-simulation\"", u.name)));
-            }
+            let me = MeOptions { solver, rtol: u.rtol, atol: u.atol };
+            let interface = match u.kind.as_deref() {
+                None => Interface::FmuDefault(me),
+                Some("model-exchange") => Interface::ModelExchange(me),
+                Some("co-simulation") if me.any() => return Err(err(Some(line), format!("unit `{}`: solver, rtol and atol are settings of a model-exchange unit, not of kind = \"co-simulation\"", u.name))),
+                Some("co-simulation") => Interface::CoSimulation,
+                Some(k) => return Err(err(Some(line), format!("unit `{}`: kind = \"{k}\" is not \"model-exchange\" or \"co-simulation\"", u.name))),
+            };
+            let hosting = match (u.isolate, u.timeout_s) {
+                (Some(false), Some(_)) => {
+                    return Err(err(Some(line), format!("unit `{}`: timeout_s needs the unit isolated (a hung call can only be abandoned in a child process): remove `isolate = false`", u.name)))
+                }
+                (Some(true), t) | (None, t @ Some(_)) => Hosting::Isolated { timeout_s: t },
+                (_, None) => Hosting::InProcess,
+            };
             units.push(UnitDecl {
                 name: u.name,
                 fmu: base.join(&u.fmu),
                 settings,
                 line,
-                isolate: u.isolate.unwrap_or(false) || u.timeout_s.is_some(),
-                timeout_s: u.timeout_s,
+                hosting,
                 stop_time_defined: u.stop_time_defined.unwrap_or(true),
-                kind,
-                solver,
-                rtol: u.rtol,
-                atol: u.atol,
+                interface,
             });
         }
         if units.is_empty() {
@@ -993,7 +1044,9 @@ impl Scenario {
     /// Isolate every unit (`--isolate-all`): each FMU in its own host process.
     pub fn isolate_all(&mut self) {
         for u in &mut self.units {
-            u.isolate = true;
+            if u.hosting == Hosting::InProcess {
+                u.hosting = Hosting::Isolated { timeout_s: None };
+            }
         }
     }
 
@@ -1238,6 +1291,32 @@ mod tests {
             let e = parse(&format!("{OK}[engine]\n{bad}\n")).unwrap_err();
             assert!(e.line.is_some_and(|l| l >= 14) && e.message.contains(needle), "{bad}: {e}");
         }
+    }
+
+    #[test]
+    fn interface_and_hosting_are_sum_types_of_the_unit_keys() {
+        let unit = |keys: &str| parse(&OK.replace("fmu = \"a.fmu\"", &format!("fmu = \"a.fmu\"\n{keys}"))).map(|s| (s.units[0].interface, s.units[0].hosting));
+        let me = |solver, rtol| MeOptions { solver, rtol, atol: None };
+        assert_eq!(unit("").unwrap(), (Interface::FmuDefault(MeOptions::default()), Hosting::InProcess));
+        assert_eq!(unit("isolate = false").unwrap().1, Hosting::InProcess);
+        assert_eq!(unit("isolate = true").unwrap().1, Hosting::Isolated { timeout_s: None });
+        assert_eq!(unit("timeout_s = 2.5").unwrap().1, Hosting::Isolated { timeout_s: Some(2.5) });
+        assert_eq!(unit("kind = \"co-simulation\"").unwrap().0, Interface::CoSimulation);
+        assert_eq!(unit("kind = \"model-exchange\"\nsolver = \"rk45\"\nrtol = 1e-4").unwrap().0, Interface::ModelExchange(me(Some(crate::me::Method::Rk45), Some(1e-4))));
+        // Settings without a kind are kept for an FMU with model exchange only (the system decides).
+        assert_eq!(unit("rtol = 1e-5").unwrap().0, Interface::FmuDefault(me(None, Some(1e-5))));
+        // What the types cannot hold is refused at the unit's line (6).
+        for bad in ["isolate = false\ntimeout_s = 1.0", "kind = \"co-simulation\"\nrtol = 1e-4", "kind = \"co-simulation\"\nsolver = \"bdf\""] {
+            let e = unit(bad).unwrap_err();
+            assert_eq!(e.line, Some(6), "{bad}: {e}");
+        }
+        // --isolate-all isolates and keeps a unit's own timeout.
+        let mut s = parse(&OK.replace("fmu = \"a.fmu\"", "fmu = \"a.fmu\"\ntimeout_s = 3.0")).unwrap();
+        s.isolate_all();
+        assert_eq!(s.units[0].hosting, Hosting::Isolated { timeout_s: Some(3.0) });
+        let mut s = parse(OK).unwrap();
+        s.isolate_all();
+        assert_eq!(s.units[0].hosting, Hosting::Isolated { timeout_s: None });
     }
 
     #[test]

@@ -16,7 +16,7 @@
 
 use crate::fmi::md::VarType;
 use crate::fmi::md::Causality;
-use crate::scenario::{FmuKind, Scenario, ScenarioError, UnitDecl};
+use crate::scenario::{Hosting, Interface, Scenario, ScenarioError, UnitDecl};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -500,22 +500,24 @@ fn unit_option_attributes(u: &UnitDecl) -> String {
     if !u.stop_time_defined {
         attributes.push_str(r#" stop_time_defined="false""#);
     }
-    match u.timeout_s {
-        Some(t) => attributes.push_str(&format!(r#" timeout_s="{t:?}""#)),
-        None if u.isolate => attributes.push_str(r#" isolate="true""#),
-        None => {}
+    match u.hosting {
+        Hosting::Isolated { timeout_s: Some(t) } => attributes.push_str(&format!(r#" timeout_s="{t:?}""#)),
+        Hosting::Isolated { timeout_s: None } => attributes.push_str(r#" isolate="true""#),
+        Hosting::InProcess => {}
     }
-    match u.kind {
-        Some(FmuKind::ModelExchange) => attributes.push_str(r#" kind="model-exchange""#),
-        Some(FmuKind::CoSimulation) => attributes.push_str(r#" kind="co-simulation""#),
-        None => {}
+    match u.interface {
+        Interface::ModelExchange(_) => attributes.push_str(r#" kind="model-exchange""#),
+        Interface::CoSimulation => attributes.push_str(r#" kind="co-simulation""#),
+        Interface::FmuDefault(_) => {}
     }
-    if let Some(solver) = u.solver {
-        attributes.push_str(&format!(r#" solver="{}""#, solver.name()));
-    }
-    for (key, value) in [("rtol", u.rtol), ("atol", u.atol)] {
-        if let Some(x) = value {
-            attributes.push_str(&format!(r#" {key}="{x:?}""#));
+    if let Some(o) = u.interface.me_options() {
+        if let Some(solver) = o.solver {
+            attributes.push_str(&format!(r#" solver="{}""#, solver.name()));
+        }
+        for (key, value) in [("rtol", o.rtol), ("atol", o.atol)] {
+            if let Some(x) = value {
+                attributes.push_str(&format!(r#" {key}="{x:?}""#));
+            }
         }
     }
     attributes

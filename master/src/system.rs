@@ -264,10 +264,10 @@ fn resolve_file_value(scenario: &Path, value: &str) -> String {
 /// Whether unit `u` runs the FMU's model-exchange interface, and its solver settings:
 /// `kind = "model-exchange"`, or no `kind` and no `<CoSimulation>`.
 fn model_exchange_settings(u: &crate::scenario::UnitDecl, fmu: &Fmu) -> Result<Option<crate::fmi::me::MeSettings>, String> {
-    use crate::scenario::FmuKind;
+    use crate::scenario::Interface;
     let md = &fmu.md;
-    let me = match u.kind {
-        Some(FmuKind::ModelExchange) => {
+    let (me, options) = match &u.interface {
+        Interface::ModelExchange(o) => {
             if md.model_exchange.is_none() {
                 return Err(if md.is_fmi3() {
                     format!("unit `{}`: kind = \"model-exchange\": FMI 3.0 model exchange is not supported yet ({})", u.name, fmu.label())
@@ -275,18 +275,18 @@ fn model_exchange_settings(u: &crate::scenario::UnitDecl, fmu: &Fmu) -> Result<O
                     format!("unit `{}`: kind = \"model-exchange\" but {} has no <ModelExchange> interface", u.name, fmu.label())
                 });
             }
-            true
+            (true, *o)
         }
-        Some(FmuKind::CoSimulation) => {
+        Interface::CoSimulation => {
             if !md.has_co_simulation {
                 return Err(format!("unit `{}`: kind = \"co-simulation\" but {} has model exchange only (remove `kind`)", u.name, fmu.label()));
             }
-            false
+            (false, Default::default())
         }
-        None => !md.has_co_simulation,
+        Interface::FmuDefault(o) => (!md.has_co_simulation, *o),
     };
     if !me {
-        if u.solver.is_some() || u.rtol.is_some() || u.atol.is_some() {
+        if options.any() {
             return Err(format!(
                 "unit `{}`: solver, rtol and atol are settings of a model-exchange unit; {} runs as co-simulation (add kind = \"model-exchange\")",
                 u.name,
@@ -307,9 +307,9 @@ fn model_exchange_settings(u: &crate::scenario::UnitDecl, fmu: &Fmu) -> Result<O
         }
     }
     Ok(Some(crate::fmi::me::MeSettings {
-        method: u.solver.unwrap_or(crate::me::Method::Bdf),
-        rtol: u.rtol.unwrap_or(1e-6),
-        atol: u.atol.unwrap_or(crate::me::ATOL_PER_RTOL * u.rtol.unwrap_or(1e-6)),
+        method: options.solver.unwrap_or(crate::me::Method::Bdf),
+        rtol: options.rtol.unwrap_or(1e-6),
+        atol: options.atol.unwrap_or(crate::me::ATOL_PER_RTOL * options.rtol.unwrap_or(1e-6)),
     }))
 }
 
@@ -329,11 +329,11 @@ impl System {
         let mut loaded: HashMap<(PathBuf, bool), Arc<Fmu>> = HashMap::new();
         let mut units: Vec<UnitPlan> = Vec::new();
         for u in &scenario.units {
-            let key = (u.fmu.canonicalize().unwrap_or(u.fmu.clone()), u.isolate);
+            let key = (u.fmu.canonicalize().unwrap_or(u.fmu.clone()), u.hosting.isolated());
             let fmu = match loaded.get(&key) {
                 Some(f) => f.clone(),
                 None => {
-                    let f = if u.isolate { Fmu::open(&u.fmu) } else { Fmu::load(&u.fmu) }
+                    let f = if u.hosting.isolated() { Fmu::open(&u.fmu) } else { Fmu::load(&u.fmu) }
                         .map_err(|e| err(Some(u.line), format!("unit `{}`: {e}", u.name)))?;
                     if !loaded.keys().any(|(p, _)| *p == key.0) {
                         for w in &f.md.warnings {
@@ -403,8 +403,8 @@ impl System {
             let model_exchange = model_exchange_settings(u, &fmu).map_err(|m| err(Some(u.line), m))?;
             units.push(UnitPlan {
                 name: u.name.clone(),
-                isolate: u.isolate,
-                timeout_s: u.timeout_s,
+                isolate: u.hosting.isolated(),
+                timeout_s: u.hosting.timeout_s(),
                 // The wrapper of a model-exchange unit takes input derivatives and keeps
                 // its solver's state with the FMU's (crate::fmi::me).
                 can_interpolate: model_exchange.is_some() || fmu.can_interpolate_inputs(),
