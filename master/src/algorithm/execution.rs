@@ -24,7 +24,7 @@ use crate::settling::{SettleReport, Settling};
 use crate::system::System;
 use std::time::Instant;
 
-/// Samples per cycle of the adaptive-settling comparison (every 2 deg of a 720 deg cycle).
+/// Samples per cycle of the adaptive-settling comparison (every 2 deg of an engine's 720 deg cycle).
 const SETTLE_SAMPLES: usize = 360;
 
 /// How the run ended.
@@ -179,12 +179,12 @@ pub struct Execution<'a, 's> {
     controller: Controller,
     /// Error estimate (also reported with fixed steps when the scenario sets a tolerance).
     estimate_with: Option<ErrorControl>,
-    /// The crank angle after initialization.
+    /// The cycle variable after initialization.
     angle0: Option<f64>,
     /// Adaptive settling until it ends.
     settling: Option<Settling>,
     signal_values: Vec<f64>,
-    /// Recording starts at this crank angle; the run ends at `angle_end`.
+    /// Recording starts at this value of the cycle variable; the run ends at `angle_end`.
     record_from: f64,
     angle_end: f64,
     recording: bool,
@@ -217,7 +217,7 @@ fn settle_point(sys: &System, s: &mut Settling, out: &[Vec<f64>], values: &mut [
     s.point(out[u][o], values)
 }
 
-/// Whether recording has started: the crank angle has reached `record_from` (always without cycles).
+/// Whether recording has started: the cycle variable has reached `record_from` (always without cycles).
 fn recording_at(sys: &System, out: &[Vec<f64>], record_from: f64) -> bool {
     match sys.cycle_variable {
         Some((u, o)) if record_from > f64::NEG_INFINITY => out[u][o] >= record_from,
@@ -345,7 +345,7 @@ impl<'a, 's> Execution<'a, 's> {
     }
 
     /// Whether the run is over at the current point, and why.
-    /// The cycle variable must grow like a crank angle: a decrease (beyond
+    /// The cycle variable must grow (a crank angle, a phase): a decrease (beyond
     /// rounding) ends the run saying so, instead of cycles that never end.
     fn cycle_variable_fault(&mut self) -> Option<Failure> {
         let sys = self.m.sys;
