@@ -19,10 +19,12 @@ pub struct View<'a> {
     /// Step that led here (0 at the initial point).
     pub step: f64,
     /// Current outputs of every unit (`System::units[i].outputs` order; Integers
-    /// and Enumerations as exact integers, Booleans 0/1, Strings 0 here).
+    /// and Enumerations as exact integers, Booleans 0/1, 64-bit integers
+    /// rounded to the nearest `f64`, Strings and Binaries 0 here).
     pub outputs: &'a [Vec<f64>],
-    /// The String outputs, by unit and output index (empty for units without any).
-    pub strings: &'a [Vec<String>],
+    /// The outputs an `f64` does not carry, exactly (Strings, 64-bit integers,
+    /// bytes), by unit and output index.
+    pub exact: &'a [crate::algorithm::Exact],
     /// Recorded columns: (unit, output index).
     pub columns: &'a [(usize, usize)],
     /// The type of each recorded column.
@@ -44,7 +46,15 @@ impl View<'_> {
     /// The text of recorded column `k` if it is a String column.
     pub fn text(&self, k: usize) -> Option<&str> {
         let (u, o) = self.columns[k];
-        (self.column_types.get(k) == Some(&crate::fmi::VarType::String)).then(|| self.strings[u][o].as_str())
+        (self.column_types.get(k) == Some(&crate::fmi::VarType::String)).then(|| self.exact[u].strings[o].as_str())
+    }
+
+    /// Append recorded column `k` exactly if its values are kept beside their
+    /// `f64` (a String quoted, an Int64/UInt64 in decimal, a Binary in hex);
+    /// `false`: it is a column of `f64` values ([`View::recorded`]).
+    pub fn write_exact(&self, k: usize, line: &mut String) -> bool {
+        let (u, o) = self.columns[k];
+        self.column_types.get(k).is_some_and(|&t| self.exact[u].write(t, o, line))
     }
 }
 
@@ -119,8 +129,9 @@ pub trait Observer {
 /// written at the sampled points in 1 MiB blocks, and flushed after a row at
 /// least once a second of wall time (a hard kill loses at most that). Reals
 /// in the shortest form that reads back to the same `f64`, Integers and
-/// Enumerations as integers, Booleans as 0/1, Strings quoted per RFC 4180
-/// (`"a ""b"""`). The first I/O error is kept and reported by [`CsvWriter::close`].
+/// Enumerations as integers (FMI 3.0 `Int64`, `UInt32` and `UInt64` exactly,
+/// in decimal), Booleans as 0/1, Strings quoted per RFC 4180 (`"a ""b"""`),
+/// Binaries in lower-case hex (`0a1b`). The first I/O error is kept and reported by [`CsvWriter::close`].
 pub struct CsvWriter {
     out: Option<std::io::BufWriter<std::fs::File>>,
     last_flush: std::time::Instant,
@@ -150,18 +161,12 @@ impl CsvWriter {
         }
     }
     fn row(&mut self, view: &View) {
-        use std::fmt::Write as _;
         self.line.clear();
         push_real(&mut self.line, view.time);
         for (k, x) in view.recorded().enumerate() {
-            match view.text(k) {
-                None => {
-                    self.line.push(',');
-                    push_real(&mut self.line, x);
-                }
-                Some(s) => {
-                    let _ = write!(self.line, ",{}", csv_quoted(s));
-                }
+            self.line.push(',');
+            if !view.write_exact(k, &mut self.line) {
+                push_real(&mut self.line, x);
             }
         }
         self.line.push('\n');

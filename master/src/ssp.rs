@@ -261,6 +261,9 @@ fn type_element(t: VarType) -> &'static str {
         VarType::Boolean => "Boolean",
         VarType::String => "String",
         VarType::Enumeration => "Integer",
+        // SSP 1.0 has one integer connector type.
+        VarType::Int64 | VarType::UInt64 => "Integer",
+        VarType::Binary => "Binary",
     }
 }
 

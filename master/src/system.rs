@@ -34,10 +34,16 @@ pub enum Value {
     Real(f64),
     /// For an `Integer` or `Enumeration` variable.
     Integer(i32),
+    /// For an FMI 3.0 `Int64` or `UInt32` variable (`fmi3SetInt64` / `fmi3SetUInt32`).
+    Int64(i64),
+    /// For an FMI 3.0 `UInt64` variable.
+    UInt64(u64),
     /// For a `Boolean` variable.
     Boolean(bool),
     /// For a `String` variable.
     String(String),
+    /// For an FMI 3.0 `Binary` variable.
+    Binary(Vec<u8>),
 }
 
 /// An input of a unit fed by a connection.
@@ -94,6 +100,12 @@ pub struct ByType {
     pub boolean: Group,
     /// `fmi2GetString` / `fmi2SetString`.
     pub string: Group,
+    /// `fmi3GetInt64` / `fmi3SetInt64` (FMI 3.0 `Int64` and `UInt32`).
+    pub int64: Group,
+    /// `fmi3GetUInt64` / `fmi3SetUInt64`.
+    pub uint64: Group,
+    /// `fmi3GetBinary` / `fmi3SetBinary`.
+    pub binary: Group,
 }
 
 impl ByType {
@@ -105,6 +117,9 @@ impl ByType {
                 VarType::Integer | VarType::Enumeration => &mut g.integer,
                 VarType::Boolean => &mut g.boolean,
                 VarType::String => &mut g.string,
+                VarType::Int64 => &mut g.int64,
+                VarType::UInt64 => &mut g.uint64,
+                VarType::Binary => &mut g.binary,
             };
             group.vrs.push(vr);
             group.at.push(k);
@@ -114,7 +129,12 @@ impl ByType {
 
     /// Whether every value is a Real (then one `fmi2GetReal`/`fmi2SetReal` of all, in order).
     pub fn only_real(&self) -> bool {
-        self.integer.vrs.is_empty() && self.boolean.vrs.is_empty() && self.string.vrs.is_empty()
+        self.integer.vrs.is_empty()
+            && self.boolean.vrs.is_empty()
+            && self.string.vrs.is_empty()
+            && self.int64.vrs.is_empty()
+            && self.uint64.vrs.is_empty()
+            && self.binary.vrs.is_empty()
     }
 }
 
@@ -390,6 +410,9 @@ impl System {
                     (VarType::Boolean, toml::Value::Boolean(b)) => Value::Boolean(*b),
                     (VarType::String, toml::Value::String(x)) => {
                         Value::String(resolve_file_value(&file, x))
+                    }
+                    (VarType::Int64 | VarType::UInt64 | VarType::Binary, val) => {
+                        wide_value(v, val).map_err(|why| bad(format!("`{}.{}` is {} but the value `{val}` is not: {why}", u.name, s.variable, v.type_name())))?
                     }
                     (t, val) => {
                         return Err(bad(format!(
@@ -799,6 +822,33 @@ impl System {
     }
 }
 
+/// A setting of an FMI 3.0 `Int64`, `UInt32`, `UInt64` or `Binary` variable
+/// `v`: an integer in the type's range, exactly (a `UInt64` above `i64::MAX`,
+/// which TOML cannot write as an integer, as a string of decimal digits), or for
+/// `Binary` the bytes as hex text (`"0a1b"`; `--set u.b=0a1b`). `Err`: why not.
+fn wide_value(v: &crate::fmi::Variable, value: &toml::Value) -> Result<Value, String> {
+    let (lo, hi) = v.ty().integer_range().unwrap_or((0, 0));
+    let x: i128 = match (v.var_type, value) {
+        (VarType::Binary, toml::Value::String(text)) => {
+            return crate::fmi::md::unhex(text).map(Value::Binary).ok_or_else(|| "Binary values are hex text, two digits a byte (`\"0a1b\"`)".into())
+        }
+        (VarType::Binary, _) => return Err("Binary values are hex text in quotes, two digits a byte (`\"0a1b\"`)".into()),
+        (_, toml::Value::Integer(x)) => i128::from(*x),
+        (VarType::UInt64, toml::Value::String(text)) if !text.is_empty() && text.bytes().all(|c| c.is_ascii_digit()) => {
+            text.parse::<u64>().map(i128::from).map_err(|_| format!("it is above the largest {}, {hi}", v.type_name()))?
+        }
+        _ => return Err(format!("a {} takes an integer", v.type_name())),
+    };
+    if x < lo || x > hi {
+        return Err(format!("it is outside the range of {}, [{lo}, {hi}]", v.type_name()));
+    }
+    // In the type's range, so in its carrier's.
+    Ok(match v.var_type {
+        VarType::UInt64 => Value::UInt64(x as u64),
+        _ => Value::Int64(x as i64),
+    })
+}
+
 /// Whether a setting's `value` of variable `v` (of unit `unit`) is one the
 /// model description admits: within the declared `min`/`max` (the variable's,
 /// else its declared type's) and, for an Enumeration, one of its items.
@@ -806,7 +856,11 @@ fn admissible(unit: &str, v: &crate::fmi::Variable, value: &Value) -> Result<(),
     let x = match value {
         Value::Real(x) => *x,
         Value::Integer(i) => f64::from(*i),
-        Value::Boolean(_) | Value::String(_) => return Ok(()),
+        // Declared bounds of 64-bit integers, compared as f64: exact below
+        // 2^53, and within one unit in the last place of the bound beyond.
+        Value::Int64(i) => *i as f64,
+        Value::UInt64(i) => *i as f64,
+        Value::Boolean(_) | Value::String(_) | Value::Binary(_) => return Ok(()),
     };
     if v.var_type == VarType::Enumeration && !v.items.is_empty() && v.item_name(x as i32).is_none() {
         return Err(enum_value_error(unit, v, &x.to_string()));
@@ -845,17 +899,26 @@ fn enum_value_error(unit: &str, v: &crate::fmi::Variable, value: &str) -> String
 
 /// Whether output `from` (named `fname`) may feed input `to` (`tname`): the
 /// same type, and for an Enumeration the same enumeration type (name and
-/// items); an Enumeration output may also feed an Integer input (both are
-/// `fmi2Integer`, and every item is an integer), not the other way round (an
-/// Integer may be no item of the type). Reals must have equal declared units
-/// (checked by the caller). Errors name both variables and their types.
+/// items); or a widening that loses nothing: an integer into an integer type
+/// holding its whole range (`Int8`..`Int32` -> `Int64`, `UInt8`..`UInt32` ->
+/// `UInt64`, `UInt32` -> `Int64`, `Int8` -> `Int16`, ...), `Float32` ->
+/// `Float64`, and an Enumeration into an integer type holding every item (in
+/// FMI 2.0 an Enumeration output may feed an Integer input: both are
+/// `fmi2Integer`), not the other way round (an integer may be no item of the
+/// type). Integers never feed Reals (a user who wants a conversion says so in a
+/// unit of its own). Reals must have equal declared units (checked by the
+/// caller). Errors name both variables and their types.
 fn connectable(from: &crate::fmi::Variable, fname: &str, to: &crate::fmi::Variable, tname: &str) -> Result<(), String> {
+    use crate::fmi::md::Type;
     let enum_type = |v: &crate::fmi::Variable| {
         let items: Vec<String> = v.items.iter().map(|(n, x)| format!("{n}={x}")).collect();
         format!("Enumeration `{}` ({})", v.declared_type.as_deref().unwrap_or("?"), items.join(", "))
     };
-    match (from.var_type, to.var_type) {
-        (VarType::Enumeration, VarType::Enumeration) => {
+    let (a, b) = (from.ty(), to.ty());
+    // Integer types (not Enumerations) hold ranges; a widening holds the source's.
+    let range = |t: Type| t.integer_range().filter(|_| t != Type::Enumeration);
+    match (a, b) {
+        (Type::Enumeration, Type::Enumeration) => {
             if from.declared_type == to.declared_type && from.items == to.items {
                 Ok(())
             } else {
@@ -866,14 +929,19 @@ fn connectable(from: &crate::fmi::Variable, fname: &str, to: &crate::fmi::Variab
                 ))
             }
         }
-        (VarType::Enumeration, VarType::Integer) => Ok(()),
-        (VarType::Integer, VarType::Enumeration) => Err(format!(
-            "type mismatch: `{fname}` is Integer but `{tname}` is {}: an Integer may take values that are no item; connect an Enumeration of that type (an Enumeration output may feed an Integer input, not the reverse)",
+        (Type::Enumeration, t) if range(t).is_some_and(|(lo, hi)| from.items.iter().all(|&(_, x)| (lo..=hi).contains(&i128::from(x)))) => Ok(()),
+        (t, Type::Enumeration) if range(t).is_some() => Err(format!(
+            "type mismatch: `{fname}` is {} but `{tname}` is {}: an integer may take values that are no item; connect an Enumeration of that type (an Enumeration output may feed an integer input, not the reverse)",
+            from.type_name(),
             enum_type(to)
         )),
         (a, b) if a == b => Ok(()),
-        (a, b) => Err(format!(
-            "type mismatch: `{fname}` is {a} but `{tname}` is {b}; a connection joins two variables of the same type (Real, Integer, Boolean, String, or Enumeration; also Enumeration -> Integer)"
+        (Type::Float32, Type::Float64) => Ok(()),
+        (a, b) if range(a).zip(range(b)).is_some_and(|((lo, hi), (tlo, thi))| tlo <= lo && hi <= thi) => Ok(()),
+        _ => Err(format!(
+            "type mismatch: `{fname}` is {} but `{tname}` is {}; a connection joins two variables of the same type, or widens one without loss (an integer into an integer type holding its range, e.g. Int32 -> Int64 or UInt32 -> UInt64; Float32 -> Float64; Enumeration -> Integer)",
+            from.type_name(),
+            to.type_name()
         )),
     }
 }

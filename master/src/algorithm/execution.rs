@@ -309,7 +309,7 @@ impl<'a, 's> Execution<'a, 's> {
             time: t0,
             step: 0.0,
             outputs: out,
-            strings: &e.m.strings,
+            exact: &e.m.exact,
             columns: &sys.columns,
             column_types: &sys.column_types,
             sample: true,
@@ -599,7 +599,7 @@ impl<'a, 's> Execution<'a, 's> {
             inst.time = t_new;
         }
         self.m.hist.push(t_new, &self.m.out);
-        self.m.accept_strings();
+        self.m.accept_exact();
         let sample = if sys.scenario.interval.is_some() {
             if on_grid {
                 self.next_out_k += 1;
@@ -653,7 +653,7 @@ impl<'a, 's> Execution<'a, 's> {
             time: t_new,
             step: h,
             outputs: out,
-            strings: &self.m.strings,
+            exact: &self.m.exact,
             columns: &sys.columns,
             column_types: &sys.column_types,
             sample,
@@ -688,7 +688,7 @@ impl<'a, 's> Execution<'a, 's> {
             time: m.time,
             step: 0.0,
             outputs: &m.out,
-            strings: &m.strings,
+            exact: &m.exact,
             columns: &m.sys.columns,
             column_types: &m.sys.column_types,
             sample,

@@ -37,6 +37,7 @@ mod propagation;
 mod rollback;
 mod step;
 mod values;
+pub use values::Exact;
 
 pub use controller::{Controller, StepMode};
 pub use execution::{Execution, Outcome, Rejection, Status, StepOutcome, Stopped};
@@ -72,10 +73,11 @@ pub struct Master<'s> {
     pub(crate) sys: &'s System,
     pub(crate) inst: Vec<Instance>,
     out: Vec<Vec<f64>>,
-    /// String outputs, by output index (empty for units without any; [`values`]).
-    strings: Vec<Vec<String>>,
-    /// `strings` at the last accepted point.
-    accepted_strings: Vec<Vec<String>>,
+    /// The outputs' values an `f64` does not carry (Strings, 64-bit
+    /// integers, bytes), by output index ([`values`]).
+    exact: Vec<values::Exact>,
+    /// `exact` at the last accepted point.
+    accepted_exact: Vec<values::Exact>,
     typed: Vec<values::TypedScratch>,
     hist: History,
     scratch: Vec<Scratch>,
@@ -123,14 +125,7 @@ impl<'s> Master<'s> {
             .map(|p| vec![0.0; p.outputs.len()])
             .collect();
         let hist = History::new(&out);
-        let strings: Vec<Vec<String>> = sys
-            .units
-            .iter()
-            .map(|p| {
-                let n = if p.output_groups.string.vrs.is_empty() { 0 } else { p.outputs.len() };
-                vec![String::new(); n]
-            })
-            .collect();
+        let exact: Vec<values::Exact> = sys.units.iter().map(values::Exact::for_unit).collect();
         let scratch = sys
             .units
             .iter()
@@ -162,8 +157,8 @@ impl<'s> Master<'s> {
             sys,
             inst,
             out,
-            accepted_strings: strings.clone(),
-            strings,
+            accepted_exact: exact.clone(),
+            exact,
             typed: vec![values::TypedScratch::default(); sys.units.len()],
             hist,
             scratch,
@@ -180,14 +175,14 @@ impl<'s> Master<'s> {
         })
     }
 
-    /// Current outputs of every unit (Strings: see [`Master::strings`]).
+    /// Current outputs of every unit (Strings, 64-bit integers, bytes exactly: see [`Master::exact`]).
     pub fn outputs(&self) -> &[Vec<f64>] {
         &self.out
     }
 
-    /// Current String outputs of every unit, by output index (empty for a unit without any).
-    pub fn strings(&self) -> &[Vec<String>] {
-        &self.strings
+    /// The exact values of every unit's Strings, 64-bit integers and bytes, by output index.
+    pub fn exact(&self) -> &[values::Exact] {
+        &self.exact
     }
 
     /// Set the scenario's settings, initialize every unit, and resolve the initial values.
@@ -211,6 +206,9 @@ impl<'s> Master<'s> {
                     Value::Integer(x) => inst.set_integer(&[*vr], &[*x]),
                     Value::Boolean(x) => inst.set_boolean(&[*vr], &[*x]),
                     Value::String(x) => inst.set_string(&[*vr], &[x.as_str()]),
+                    Value::Int64(x) => inst.set_int64(&[*vr], &[*x]),
+                    Value::UInt64(x) => inst.set_uint64(&[*vr], &[*x]),
+                    Value::Binary(x) => inst.set_binary(&[*vr], &[x.as_slice()]),
                 }
                 .map_err(Failure::Call)?;
             }
@@ -224,7 +222,7 @@ impl<'s> Master<'s> {
         self.propagate(t0, alg.init_tolerance, alg.init_max_iterations)?;
         self.check_finite(t0)?;
         self.hist.push(t0, &self.out);
-        self.accept_strings();
+        self.accept_exact();
         self.time = t0;
         self.initialized = true;
         Ok(())

@@ -38,7 +38,7 @@ impl Master<'_> {
         for (d, s) in self.out.iter_mut().zip(self.hist.newest()) {
             d.copy_from_slice(s);
         }
-        self.restore_strings();
+        self.restore_exact();
         Ok(())
     }
 }

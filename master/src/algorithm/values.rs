@@ -1,12 +1,17 @@
-//! Values of every FMI 2.0 type between the units: a unit's outputs are read
-//! and its connected inputs set with the `fmi2Get*`/`fmi2Set*` function of
-//! each type ([`crate::system::ByType`]). The master keeps every value but
-//! Strings as an `f64` (Integers and Enumerations exactly, Booleans as 0/1),
-//! so history, propagation, observers and rollback treat them alike; Strings
-//! live beside them (`Master::strings`, by output index) and are restored on
-//! rollback from the last accepted point. A unit whose values are all Real
-//! makes exactly one `fmi2GetReal`/`fmi2SetReal` of all of them, as before
-//! there were other types.
+//! Values of every type between the units: a unit's outputs are read and its
+//! connected inputs set with the `fmi2Get*`/`fmi2Set*` (FMI 3.0: `fmi3Get*`/
+//! `fmi3Set*`) function of each carrier ([`crate::system::ByType`]). The
+//! master keeps every value as an `f64` (Integers and Enumerations exactly,
+//! Booleans as 0/1, 64-bit integers rounded, Strings and bytes 0), so history,
+//! propagation, observers and rollback treat them alike; the values an `f64`
+//! cannot carry live beside it, exactly ([`Exact`]: Strings, `Int64`/`UInt32`
+//! as `i64`, `UInt64`, `Binary`; `Master::exact`, by output index), and are
+//! restored on rollback from the last accepted point. An input is set from
+//! its source's exact value, widened where the connection widens (`Int32`
+//! -> `Int64`, `UInt32` -> `UInt64`, ...: `crate::system` admits only
+//! widenings, so each conversion here is exact). A unit whose values are all
+//! Real makes exactly one `fmi2GetReal`/`fmi2SetReal` of all of them, as
+//! before there were other types.
 //!
 //! Discrete signals (every non-Real, and Reals that are not `continuous`) are
 //! held over a step: they are set at the communication points only (by the
@@ -16,7 +21,56 @@
 //! Architecture invariant: moves values only; never decides anything.
 
 use super::{Failure, Master};
-use crate::system::Group;
+use crate::fmi::VarType;
+use crate::system::{Group, UnitPlan};
+
+/// The exact values of one unit's outputs that their `f64` does not carry,
+/// by output index: each list is as long as the unit's outputs when it reads
+/// an output of that carrier, else empty.
+#[derive(Clone, Debug, Default)]
+pub struct Exact {
+    /// String outputs.
+    pub strings: Vec<String>,
+    /// FMI 3.0 `Int64` and `UInt32` outputs.
+    pub int64: Vec<i64>,
+    /// FMI 3.0 `UInt64` outputs.
+    pub uint64: Vec<u64>,
+    /// FMI 3.0 `Binary` outputs.
+    pub binary: Vec<Vec<u8>>,
+}
+
+impl Exact {
+    /// The lists `p`'s outputs need.
+    pub(super) fn for_unit(p: &UnitPlan) -> Exact {
+        let g = &p.output_groups;
+        let n = |g: &Group| if g.vrs.is_empty() { 0 } else { p.outputs.len() };
+        Exact {
+            strings: vec![String::new(); n(&g.string)],
+            int64: vec![0; n(&g.int64)],
+            uint64: vec![0; n(&g.uint64)],
+            binary: vec![Vec::new(); n(&g.binary)],
+        }
+    }
+
+    /// Append output `k` of carrier `ty` as `results.csv` writes it, if its
+    /// carrier is one kept here (`false`: it is not): a String quoted per RFC
+    /// 4180, an Int64 or UInt64 in decimal, a Binary in lower-case hex.
+    pub fn write(&self, ty: VarType, k: usize, line: &mut String) -> bool {
+        use std::fmt::Write as _;
+        match ty {
+            VarType::String => line.push_str(&crate::observer::csv_quoted(&self.strings[k])),
+            VarType::Int64 => {
+                let _ = write!(line, "{}", self.int64[k]);
+            }
+            VarType::UInt64 => {
+                let _ = write!(line, "{}", self.uint64[k]);
+            }
+            VarType::Binary => line.push_str(&crate::fmi::md::hex(&self.binary[k])),
+            _ => return false,
+        }
+        true
+    }
+}
 
 /// Scratch buffers for the non-Real values of one unit.
 #[derive(Default, Clone)]
@@ -25,6 +79,9 @@ pub(super) struct TypedScratch {
     ints: Vec<i32>,
     bools: Vec<bool>,
     strs: Vec<String>,
+    i64s: Vec<i64>,
+    u64s: Vec<u64>,
+    bins: Vec<Vec<u8>>,
 }
 
 fn gather_f64(g: &Group, src: impl Fn(usize) -> f64, buf: &mut Vec<f64>) {
@@ -33,7 +90,7 @@ fn gather_f64(g: &Group, src: impl Fn(usize) -> f64, buf: &mut Vec<f64>) {
 }
 
 impl Master<'_> {
-    /// Read every output of unit `u` into `self.out[u]` (and `self.strings[u]`).
+    /// Read every output of unit `u` into `self.out[u]` (and `self.exact[u]`).
     pub(super) fn read_unit(&mut self, u: usize) -> Result<(), Failure> {
         let p = &self.sys.units[u];
         let g = &p.output_groups;
@@ -64,12 +121,35 @@ impl Master<'_> {
                 out[k] = if b { 1.0 } else { 0.0 };
             }
         }
+        let exact = &mut self.exact[u];
         if !g.string.vrs.is_empty() {
             s.strs.resize(g.string.vrs.len(), String::new());
             inst.get_string(&g.string.vrs, &mut s.strs).map_err(Failure::Call)?;
-            let strings = &mut self.strings[u];
             for (&k, x) in g.string.at.iter().zip(&s.strs) {
-                strings[k].clone_from(x);
+                exact.strings[k].clone_from(x);
+            }
+        }
+        if !g.int64.vrs.is_empty() {
+            s.i64s.resize(g.int64.vrs.len(), 0);
+            inst.get_int64(&g.int64.vrs, &mut s.i64s).map_err(Failure::Call)?;
+            for (&k, &x) in g.int64.at.iter().zip(&s.i64s) {
+                exact.int64[k] = x;
+                out[k] = x as f64;
+            }
+        }
+        if !g.uint64.vrs.is_empty() {
+            s.u64s.resize(g.uint64.vrs.len(), 0);
+            inst.get_uint64(&g.uint64.vrs, &mut s.u64s).map_err(Failure::Call)?;
+            for (&k, &x) in g.uint64.at.iter().zip(&s.u64s) {
+                exact.uint64[k] = x;
+                out[k] = x as f64;
+            }
+        }
+        if !g.binary.vrs.is_empty() {
+            s.bins.resize(g.binary.vrs.len(), Vec::new());
+            inst.get_binary(&g.binary.vrs, &mut s.bins).map_err(Failure::Call)?;
+            for (&k, x) in g.binary.at.iter().zip(&s.bins) {
+                exact.binary[k].clone_from(x);
             }
         }
         Ok(())
@@ -109,10 +189,47 @@ impl Master<'_> {
                 .iter()
                 .map(|&j| {
                     let i = &p.inputs[j];
-                    self.strings[i.src_unit][i.src_out].as_str()
+                    self.exact[i.src_unit].strings[i.src_out].as_str()
                 })
                 .collect();
             inst.set_string(&g.string.vrs, &texts).map_err(Failure::Call)?;
+        }
+        // 64-bit inputs from their source's exact value, widened (`system`
+        // admits only connections whose every source value fits the input).
+        let src_type = |j: usize| {
+            let i = &p.inputs[j];
+            (self.sys.units[i.src_unit].output_types[i.src_out], &self.exact[i.src_unit], i.src_out, sc.values[j])
+        };
+        if !g.int64.vrs.is_empty() {
+            s.i64s.clear();
+            s.i64s.extend(g.int64.at.iter().map(|&j| match src_type(j) {
+                (VarType::Int64, e, k, _) => e.int64[k],
+                // An Integer (i32) or Enumeration: exact in the f64.
+                (_, _, _, x) => x as i64,
+            }));
+            inst.set_int64(&g.int64.vrs, &s.i64s).map_err(Failure::Call)?;
+        }
+        if !g.uint64.vrs.is_empty() {
+            s.u64s.clear();
+            s.u64s.extend(g.uint64.at.iter().map(|&j| match src_type(j) {
+                (VarType::UInt64, e, k, _) => e.uint64[k],
+                // A UInt32 (non-negative i64) or unsigned narrower integer.
+                (VarType::Int64, e, k, _) => e.int64[k] as u64,
+                (_, _, _, x) => x as u64,
+            }));
+            inst.set_uint64(&g.uint64.vrs, &s.u64s).map_err(Failure::Call)?;
+        }
+        if !g.binary.vrs.is_empty() {
+            let bytes: Vec<&[u8]> = g
+                .binary
+                .at
+                .iter()
+                .map(|&j| {
+                    let i = &p.inputs[j];
+                    self.exact[i.src_unit].binary[i.src_out].as_slice()
+                })
+                .collect();
+            inst.set_binary(&g.binary.vrs, &bytes).map_err(Failure::Call)?;
         }
         Ok(())
     }
@@ -134,16 +251,16 @@ impl Master<'_> {
         self.inst[u].set_real(&g.real.vrs, &s.reals).map_err(Failure::Call)
     }
 
-    /// The String outputs back to the last accepted point (after a rollback).
-    pub(super) fn restore_strings(&mut self) {
-        for (d, s) in self.strings.iter_mut().zip(&self.accepted_strings) {
+    /// The exact outputs back to the last accepted point (after a rollback).
+    pub(super) fn restore_exact(&mut self) {
+        for (d, s) in self.exact.iter_mut().zip(&self.accepted_exact) {
             d.clone_from(s);
         }
     }
 
-    /// The String outputs of the point just accepted, for a later rollback.
-    pub(super) fn accept_strings(&mut self) {
-        for (d, s) in self.accepted_strings.iter_mut().zip(&self.strings) {
+    /// The exact outputs of the point just accepted, for a later rollback.
+    pub(super) fn accept_exact(&mut self) {
+        for (d, s) in self.accepted_exact.iter_mut().zip(&self.exact) {
             d.clone_from(s);
         }
     }

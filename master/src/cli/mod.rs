@@ -441,17 +441,18 @@ pub fn main(args: Vec<OsString>, env: &Env) -> ExitCode {
                     let _ = writeln!(text, "warning: {w}");
                 }
                 let _ = writeln!(text, 
-                    "{:<28} {:<20} {:<11} {:<11} {:<8} {:<14} description",
-                    "name", "causality", "variability", "type", "unit", "start"
+                    "{:<28} {:<20} {:<11} {:<11} {:<8} {:<8} {:<14} description",
+                    "name", "causality", "variability", "type", "unit", "display", "start"
                 );
                 for v in &md.variables {
                     let _ = writeln!(text, 
-                        "{:<28} {:<20} {:<11} {:<11} {:<8} {:<14} {}",
+                        "{:<28} {:<20} {:<11} {:<11} {:<8} {:<8} {:<14} {}",
                         v.name,
                         v.causality,
                         v.variability,
-                        v.var_type.to_string(),
+                        v.type_name(),
                         v.unit.as_deref().unwrap_or(""),
+                        v.display_unit.as_deref().unwrap_or(""),
                         System::fmt_start(&v.start),
                         v.description
                     );

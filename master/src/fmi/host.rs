@@ -209,6 +209,31 @@ fn call(h: &mut Hosted, req: Request) -> Result<Payload, Failed> {
             let mut out = vec![String::new(); vrs.len()];
             i.get_string(s, &vrs, &mut out).map(|_| Payload::Strings(out)).map_err(e)
         }
+        Request::GetInt64(vrs) => {
+            let mut out = vec![0; vrs.len()];
+            i.get_int64(s, &vrs, &mut out).map(|_| Payload::Int64s(out)).map_err(e)
+        }
+        Request::GetUInt64(vrs) => {
+            let mut out = vec![0; vrs.len()];
+            i.get_uint64(s, &vrs, &mut out).map(|_| Payload::UInt64s(out)).map_err(e)
+        }
+        Request::GetBinary(vrs) => {
+            let mut out = vec![Vec::new(); vrs.len()];
+            i.get_binary(s, &vrs, &mut out).map(|_| Payload::Binaries(out)).map_err(e)
+        }
+        Request::SetInt64(vrs, v) => {
+            same_len(vrs.len(), v.len())?;
+            done(i.set_int64(s, &vrs, &v))
+        }
+        Request::SetUInt64(vrs, v) => {
+            same_len(vrs.len(), v.len())?;
+            done(i.set_uint64(s, &vrs, &v))
+        }
+        Request::SetBinary(vrs, v) => {
+            same_len(vrs.len(), v.len())?;
+            let v: Vec<&[u8]> = v.iter().map(|x| x.as_ref()).collect();
+            done(i.set_binary(s, &vrs, &v))
+        }
         Request::SetReal(vrs, v) => {
             same_len(vrs.len(), v.len())?;
             done(i.set_real(s, &vrs, &v))

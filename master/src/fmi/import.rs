@@ -159,10 +159,22 @@ pub struct Fmi3Functions {
     pub get_int32: fmi3::Get<i32>,
     /// `fmi3SetInt32`.
     pub set_int32: fmi3::Set<i32>,
-    /// `fmi3GetInt64` (Enumerations).
+    /// `fmi3GetUInt32`.
+    pub get_uint32: fmi3::Get<u32>,
+    /// `fmi3SetUInt32`.
+    pub set_uint32: fmi3::Set<u32>,
+    /// `fmi3GetInt64` (Int64 and Enumerations).
     pub get_int64: fmi3::Get<i64>,
-    /// `fmi3SetInt64` (Enumerations).
+    /// `fmi3SetInt64` (Int64 and Enumerations).
     pub set_int64: fmi3::Set<i64>,
+    /// `fmi3GetUInt64`.
+    pub get_uint64: fmi3::Get<u64>,
+    /// `fmi3SetUInt64`.
+    pub set_uint64: fmi3::Set<u64>,
+    /// `fmi3GetBinary`.
+    pub get_binary: fmi3::GetBinary,
+    /// `fmi3SetBinary`.
+    pub set_binary: fmi3::SetBinary,
     /// `fmi3GetBoolean`, bound with `u8` values (C `bool` is one byte): the
     /// master reads the bytes and never trusts an FMU to write only 0 or 1.
     pub get_boolean: fmi3::Get<u8>,
@@ -817,8 +829,14 @@ fn bind3(lib: &libloading::Library, fmu: &Path, md: &ModelDescription) -> Result
         set_uint16: req!("fmi3SetUInt16", fmi3::Set<u16>),
         get_int32: req!("fmi3GetInt32", fmi3::Get<i32>),
         set_int32: req!("fmi3SetInt32", fmi3::Set<i32>),
+        get_uint32: req!("fmi3GetUInt32", fmi3::Get<u32>),
+        set_uint32: req!("fmi3SetUInt32", fmi3::Set<u32>),
         get_int64: req!("fmi3GetInt64", fmi3::Get<i64>),
         set_int64: req!("fmi3SetInt64", fmi3::Set<i64>),
+        get_uint64: req!("fmi3GetUInt64", fmi3::Get<u64>),
+        set_uint64: req!("fmi3SetUInt64", fmi3::Set<u64>),
+        get_binary: req!("fmi3GetBinary", fmi3::GetBinary),
+        set_binary: req!("fmi3SetBinary", fmi3::SetBinary),
         get_boolean: req!("fmi3GetBoolean", fmi3::Get<u8>),
         set_boolean: req!("fmi3SetBoolean", fmi3::Set<bool>),
         get_string: req!("fmi3GetString", fmi3::Get<fmi3::fmi3String>),

@@ -497,6 +497,42 @@ impl Instance {
         forward!(self.set_string(vrs, values))
     }
 
+    /// `fmi3GetInt64` / `fmi3GetUInt32` of `vrs` into `out` (same length).
+    pub fn get_int64(&mut self, vrs: &[u32], out: &mut [i64]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), out.len());
+        forward!(self.get_int64(vrs, out))
+    }
+
+    /// `fmi3GetUInt64` of `vrs` into `out` (same length).
+    pub fn get_uint64(&mut self, vrs: &[u32], out: &mut [u64]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), out.len());
+        forward!(self.get_uint64(vrs, out))
+    }
+
+    /// `fmi3GetBinary` of `vrs` into `out` (same length), copied out at once.
+    pub fn get_binary(&mut self, vrs: &[u32], out: &mut [Vec<u8>]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), out.len());
+        forward!(self.get_binary(vrs, out))
+    }
+
+    /// `fmi3SetInt64` / `fmi3SetUInt32` of `vrs` to `values` (same length).
+    pub fn set_int64(&mut self, vrs: &[u32], values: &[i64]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len());
+        forward!(self.set_int64(vrs, values))
+    }
+
+    /// `fmi3SetUInt64` of `vrs` to `values` (same length).
+    pub fn set_uint64(&mut self, vrs: &[u32], values: &[u64]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len());
+        forward!(self.set_uint64(vrs, values))
+    }
+
+    /// `fmi3SetBinary` of `vrs` to `values` (same length).
+    pub fn set_binary(&mut self, vrs: &[u32], values: &[&[u8]]) -> Result<(), CallError> {
+        assert_eq!(vrs.len(), values.len());
+        forward!(self.set_binary(vrs, values))
+    }
+
     /// `fmi2SetRealInputDerivatives` for derivative `order` of each input.
     pub fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
         assert!(vrs.len() == orders.len() && vrs.len() == values.len());

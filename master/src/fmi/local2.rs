@@ -107,6 +107,19 @@ impl Local2 {
     }
 }
 
+/// A call of a type FMI 2.0 has not, refused without calling the FMU (the
+/// master's view of an FMI 2.0 FMU has no variable of such a type, so only a
+/// bug in the master gets here).
+fn fmi3_only(s: &Site, call: &'static str, types: &str) -> CallError {
+    CallError {
+        instance: s.name.into(),
+        call,
+        status: super::instance::FailStatus::Error,
+        time: s.time,
+        messages: vec![format!("an FMI 2.0 unit has no {types} variables ({call} is FMI 3.0's)")],
+    }
+}
+
 impl Unit for Local2 {
     fn setup_experiment(&mut self, s: &mut Site, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), CallError> {
         let t = Instant::now();
@@ -207,6 +220,24 @@ impl Unit for Local2 {
         self.check(s, "fmi2SetBoolean", st, t)
     }
 
+    fn get_int64(&mut self, s: &mut Site, _vrs: &[u32], _out: &mut [i64]) -> Result<(), CallError> {
+        Err(fmi3_only(s, "fmi3GetInt64", "Int64 or UInt32"))
+    }
+    fn get_uint64(&mut self, s: &mut Site, _vrs: &[u32], _out: &mut [u64]) -> Result<(), CallError> {
+        Err(fmi3_only(s, "fmi3GetUInt64", "UInt64"))
+    }
+    fn get_binary(&mut self, s: &mut Site, _vrs: &[u32], _out: &mut [Vec<u8>]) -> Result<(), CallError> {
+        Err(fmi3_only(s, "fmi3GetBinary", "Binary"))
+    }
+    fn set_int64(&mut self, s: &mut Site, _vrs: &[u32], _values: &[i64]) -> Result<(), CallError> {
+        Err(fmi3_only(s, "fmi3SetInt64", "Int64 or UInt32"))
+    }
+    fn set_uint64(&mut self, s: &mut Site, _vrs: &[u32], _values: &[u64]) -> Result<(), CallError> {
+        Err(fmi3_only(s, "fmi3SetUInt64", "UInt64"))
+    }
+    fn set_binary(&mut self, s: &mut Site, _vrs: &[u32], _values: &[&[u8]]) -> Result<(), CallError> {
+        Err(fmi3_only(s, "fmi3SetBinary", "Binary"))
+    }
     fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         let owned: Vec<CString> = values.iter().map(|s| CString::new(s.replace('\0', "")).unwrap_or_default()).collect();

@@ -1,14 +1,17 @@
 //! The in-process FMI 3.0 co-simulation backend of a [`Unit`]: one FMI 3.0
 //! co-simulation instance and every `fmi3*` call the master makes on it,
 //! shaped like the FMI 2.0 calls the algorithm already makes (Reals as `f64`,
-//! Integers and Enumerations as `i32`, Booleans, Strings), so the algorithm
+//! Integers and Enumerations as `i32`, Booleans, Strings) and the FMI 3.0
+//! types FMI 2.0 has not (`Int64` and `UInt32` as `i64`, `UInt64` as `u64`,
+//! `Binary` as bytes; every value converted exactly and range-checked into the
+//! variable's type, an out-of-range value refused naming it), so the algorithm
 //! does not know which version a unit is (the `fmi3*` names in the call counts
 //! tell). The same backend runs in a `cosim-host` for an isolated unit.
 //!
 //! Each variable's FMI 3.0 type ([`super::md::Variable::fmi3_type`]) picks the
 //! typed function (`fmi3GetFloat64`, `fmi3GetFloat32`, `fmi3GetInt8`, ...,
 //! `fmi3GetInt64` for an Enumeration); a batch of one type is one call, a
-//! mixed batch one call per type. The instance is created with
+//! mixed batch one call per type.
 //! An element of an array ([`super::md::ArrayElement`], a value reference only
 //! this master knows) is read by getting its whole array and set by setting
 //! its whole array from a copy kept here of the array's last values (its start
@@ -157,7 +160,7 @@ pub(super) struct Local3 {
     array_vrs: std::collections::HashSet<u32>,
     /// The last values set (at first the start values) of every array with
     /// elements the master may set, by the array's value reference.
-    set_arrays: HashMap<u32, Vec<f64>>,
+    set_arrays: HashMap<u32, Vec<u64>>,
     /// The last `fmi3DoStep` set `terminateSimulation`.
     terminate: bool,
     /// Tolerance, start and stop time for `fmi3EnterInitializationMode` (FMI 3.0
@@ -243,19 +246,22 @@ impl Local3 {
         let types = fmu.md.variables.iter().filter_map(|v| Some((v.vr, v.fmi3_type?))).collect();
         let elements: HashMap<u32, ArrayElement> = fmu.md.variables.iter().filter_map(|v| Some((v.vr, v.element?))).collect();
         let array_vrs = elements.values().map(|e| e.array_vr).collect();
-        let mut set_arrays: HashMap<u32, Vec<f64>> = HashMap::new();
+        let mut set_arrays: HashMap<u32, Vec<u64>> = HashMap::new();
         for v in &fmu.md.variables {
             let Some(e) = v.element else { continue };
             if !matches!(v.causality, super::md::Causality::Parameter | super::md::Causality::Input) {
                 continue;
             }
+            // In the bits of the carrier the element is set with.
             let start = match &v.start {
-                Some(StartValue::Real(x)) => *x,
-                Some(StartValue::Integer(x)) => f64::from(*x),
-                Some(StartValue::Boolean(b)) => f64::from(u8::from(*b)),
-                _ => 0.0,
+                Some(StartValue::Real(x)) => x.to_bits(),
+                Some(StartValue::Integer(x)) => x.to_bits64(),
+                Some(StartValue::Int64(x)) => x.to_bits64(),
+                Some(StartValue::UInt64(x)) => *x,
+                Some(StartValue::Boolean(b)) => b.to_bits64(),
+                _ => 0,
             };
-            set_arrays.entry(e.array_vr).or_insert_with(|| vec![0.0; e.len])[e.offset] = start;
+            set_arrays.entry(e.array_vr).or_insert_with(|| vec![0; e.len])[e.offset] = start;
         }
         Ok(Local3 {
             inst,
@@ -357,6 +363,7 @@ impl Local3 {
                 Some(u) => out[i] = u,
                 None => {
                     self.note(format!("value of value reference {} does not fit the master's 32-bit integer", vrs[i]));
+                    // (Only an Enumeration item beyond i32 gets here: every other type's values fit its carrier.)
                     return FMI3_ERROR;
                 }
             }
@@ -366,7 +373,7 @@ impl Local3 {
 
     /// `fmi3Set<T>` of the variables `idx` of `vrs` to `values[idx]`, converted;
     /// an array element sets its whole array (the others at their last values).
-    fn set_typed<T: Copy, U: Copy + AsF64>(
+    fn set_typed<T: Copy, U: Copy + Bits>(
         &mut self,
         f: fmi3::Set<T>,
         vrs: &[u32],
@@ -378,7 +385,7 @@ impl Local3 {
         let mut flat: Vec<Option<U>> = Vec::with_capacity(at.len());
         for &vr in &sub {
             match self.set_arrays.get(&vr) {
-                Some(last) => flat.extend(last.iter().map(|&x| Some(U::from_f64(x)))),
+                Some(last) => flat.extend(last.iter().map(|&x| Some(U::from_bits64(x)))),
                 None if self.array_vrs.contains(&vr) => {
                     self.note(format!("value reference {vr} is an array that is neither a parameter nor an input"));
                     return FMI3_ERROR;
@@ -405,7 +412,7 @@ impl Local3 {
             for &i in idx {
                 if let Some(e) = self.elements.get(&vrs[i]) {
                     if let Some(last) = self.set_arrays.get_mut(&e.array_vr) {
-                        last[e.offset] = values[i].as_f64();
+                        last[e.offset] = values[i].to_bits64();
                     }
                 }
             }
@@ -525,6 +532,98 @@ impl Local3 {
             }
         }
         s
+    }
+
+    /// `Int64` and `UInt32` as `i64`: `fmi3GetInt64` / `fmi3GetUInt32`.
+    fn c_get_int64(&mut self, vrs: &[u32], out: &mut [i64]) -> fmi3Status {
+        let f = self.fns;
+        self.per_type(vrs, "Int64", |l, t, idx| match t {
+            VarType::Int64 => Some(l.get_typed(f.get_int64, vrs, idx, out, Some)),
+            VarType::UInt32 => Some(l.get_typed(f.get_uint32, vrs, idx, out, |x| Some(i64::from(x)))),
+            _ => None,
+        })
+    }
+
+    /// `fmi3GetUInt64`.
+    fn c_get_uint64(&mut self, vrs: &[u32], out: &mut [u64]) -> fmi3Status {
+        let f = self.fns;
+        self.per_type(vrs, "UInt64", |l, t, idx| (t == VarType::UInt64).then(|| l.get_typed(f.get_uint64, vrs, idx, out, Some)))
+    }
+
+    /// `fmi3SetInt64` / `fmi3SetUInt32` (a value outside `0..=u32::MAX` is refused).
+    fn c_set_int64(&mut self, vrs: &[u32], values: &[i64]) -> fmi3Status {
+        let f = self.fns;
+        self.per_type(vrs, "Int64", |l, t, idx| match t {
+            VarType::Int64 => Some(l.set_typed(f.set_int64, vrs, idx, values, Some)),
+            VarType::UInt32 => Some(l.set_typed(f.set_uint32, vrs, idx, values, |x| u32::try_from(x).ok())),
+            _ => None,
+        })
+    }
+
+    /// `fmi3SetUInt64`.
+    fn c_set_uint64(&mut self, vrs: &[u32], values: &[u64]) -> fmi3Status {
+        let f = self.fns;
+        self.per_type(vrs, "UInt64", |l, t, idx| (t == VarType::UInt64).then(|| l.set_typed(f.set_uint64, vrs, idx, values, Some)))
+    }
+
+    /// One typed call per FMI 3.0 type among `vrs` (`call` answers `None` for
+    /// a type that is not accessed as `asked`); the worst status, stopping at the first error.
+    fn per_type(
+        &mut self,
+        vrs: &[u32],
+        asked: &str,
+        mut call: impl FnMut(&mut Local3, VarType, &[usize]) -> Option<fmi3Status>,
+    ) -> fmi3Status {
+        let groups = match self.groups(vrs) {
+            Ok(g) => g,
+            Err(s) => return s,
+        };
+        let mut s = FMI3_OK;
+        for (t, idx) in groups {
+            let st = match call(self, t, &idx) {
+                Some(st) => st,
+                None => self.wrong_type(vrs[idx[0]], t, asked),
+            };
+            s = worst(s, st);
+            if s > fmi3::FMI3_WARNING {
+                return s;
+            }
+        }
+        s
+    }
+
+    /// `fmi3GetBinary` of scalars (Binary arrays are refused at load), the
+    /// bytes copied out at once (valid only until the FMU's next call).
+    fn c_get_binary(&mut self, vrs: &[u32], out: &mut [Vec<u8>]) -> fmi3Status {
+        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::Binary)) {
+            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Clock), "Binary");
+        }
+        let mut sizes = vec![0usize; vrs.len()];
+        let mut ptrs: Vec<fmi3::fmi3Binary> = vec![std::ptr::null(); vrs.len()];
+        // SAFETY: live instance; `vrs`, `sizes` and `ptrs` have `vrs.len()` elements (scalars).
+        let s = unsafe { (self.fns.get_binary)(self.inst, vrs.as_ptr(), vrs.len(), sizes.as_mut_ptr(), ptrs.as_mut_ptr(), ptrs.len()) };
+        if s <= fmi3::FMI3_WARNING {
+            for ((o, &p), &n) in out.iter_mut().zip(&ptrs).zip(&sizes) {
+                o.clear();
+                if !p.is_null() && n > 0 {
+                    // SAFETY: the FMU returned `n` bytes at `p`, valid until its next call.
+                    o.extend_from_slice(unsafe { std::slice::from_raw_parts(p, n) });
+                }
+            }
+        }
+        s
+    }
+
+    /// `fmi3SetBinary` of scalars.
+    fn c_set_binary(&mut self, vrs: &[u32], values: &[&[u8]]) -> fmi3Status {
+        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::Binary)) {
+            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Clock), "Binary");
+        }
+        let sizes: Vec<usize> = values.iter().map(|b| b.len()).collect();
+        let ptrs: Vec<fmi3::fmi3Binary> = values.iter().map(|b| b.as_ptr()).collect();
+        // SAFETY: live instance; `vrs`, `sizes` and `ptrs` have `vrs.len()`
+        // elements; each pointer has its size in bytes and outlives the call (the FMU copies them).
+        unsafe { (self.fns.set_binary)(self.inst, vrs.as_ptr(), vrs.len(), sizes.as_ptr(), ptrs.as_ptr(), ptrs.len()) }
     }
 
     /// The values at the step start of the interpolated inputs among `vrs`.
@@ -750,34 +849,51 @@ impl Local3 {
     }
 }
 
-/// A master-side value (`f64`, `i32`, `bool`) kept as `f64` in the copy of
-/// an array's last values (exact for all three).
-trait AsF64 {
-    fn as_f64(self) -> f64;
-    fn from_f64(x: f64) -> Self;
+/// A master-side value (`f64`, `i32`, `i64`, `u64`, `bool`) kept as 64 bits
+/// in the copy of an array's last values (exact for all).
+trait Bits {
+    fn to_bits64(self) -> u64;
+    fn from_bits64(x: u64) -> Self;
 }
-impl AsF64 for f64 {
-    fn as_f64(self) -> f64 {
+impl Bits for f64 {
+    fn to_bits64(self) -> u64 {
+        self.to_bits()
+    }
+    fn from_bits64(x: u64) -> Self {
+        f64::from_bits(x)
+    }
+}
+impl Bits for i64 {
+    fn to_bits64(self) -> u64 {
+        self as u64
+    }
+    fn from_bits64(x: u64) -> Self {
+        x as i64
+    }
+}
+impl Bits for i32 {
+    fn to_bits64(self) -> u64 {
+        i64::from(self).to_bits64()
+    }
+    fn from_bits64(x: u64) -> Self {
+        // Only bits this impl wrote (an i32 sign-extended) are read back.
+        i64::from_bits64(x) as i32
+    }
+}
+impl Bits for u64 {
+    fn to_bits64(self) -> u64 {
         self
     }
-    fn from_f64(x: f64) -> Self {
+    fn from_bits64(x: u64) -> Self {
         x
     }
 }
-impl AsF64 for i32 {
-    fn as_f64(self) -> f64 {
-        f64::from(self)
+impl Bits for bool {
+    fn to_bits64(self) -> u64 {
+        u64::from(self)
     }
-    fn from_f64(x: f64) -> Self {
-        x as i32
-    }
-}
-impl AsF64 for bool {
-    fn as_f64(self) -> f64 {
-        f64::from(u8::from(self))
-    }
-    fn from_f64(x: f64) -> Self {
-        x != 0.0
+    fn from_bits64(x: u64) -> Self {
+        x != 0
     }
 }
 
@@ -830,6 +946,24 @@ impl Unit for Local3 {
     }
     fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
         self.timed(s, "fmi3SetFloat64", |l| l.c_set_real(vrs, values))
+    }
+    fn get_int64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i64]) -> Result<(), CallError> {
+        self.timed(s, "fmi3GetInt64", |l| l.c_get_int64(vrs, out))
+    }
+    fn get_uint64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [u64]) -> Result<(), CallError> {
+        self.timed(s, "fmi3GetUInt64", |l| l.c_get_uint64(vrs, out))
+    }
+    fn get_binary(&mut self, s: &mut Site, vrs: &[u32], out: &mut [Vec<u8>]) -> Result<(), CallError> {
+        self.timed(s, "fmi3GetBinary", |l| l.c_get_binary(vrs, out))
+    }
+    fn set_int64(&mut self, s: &mut Site, vrs: &[u32], values: &[i64]) -> Result<(), CallError> {
+        self.timed(s, "fmi3SetInt64", |l| l.c_set_int64(vrs, values))
+    }
+    fn set_uint64(&mut self, s: &mut Site, vrs: &[u32], values: &[u64]) -> Result<(), CallError> {
+        self.timed(s, "fmi3SetUInt64", |l| l.c_set_uint64(vrs, values))
+    }
+    fn set_binary(&mut self, s: &mut Site, vrs: &[u32], values: &[&[u8]]) -> Result<(), CallError> {
+        self.timed(s, "fmi3SetBinary", |l| l.c_set_binary(vrs, values))
     }
     fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
         self.timed(s, "fmi3SetInt32", |l| l.c_set_integer(vrs, values))

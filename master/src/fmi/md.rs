@@ -30,7 +30,78 @@
 
 use fmi_schema::fmi2::{self, VariableKind};
 use fmi_schema::fmi3;
-pub use fmi_schema::fmi2::{Causality, CoSimulation, VarType, Variability};
+pub use fmi_schema::fmi2::{Causality, CoSimulation, Variability};
+/// A variable's exact type: every FMI 3.0 type (`Float32` .. `UInt64`,
+/// `Boolean`, `String`, `Binary`, `Enumeration`; `Clock` is refused at load),
+/// FMI 2.0's mapped into it ([`Variable::ty`]: `Real` is `Float64`, `Integer`
+/// `Int32`, `Enumeration` `Enumeration`).
+pub use fmi_schema::fmi3::VarType as Type;
+
+/// How the master carries a variable's values between units, in the history and
+/// into `results.csv`: FMI 2.0's base types, and for the FMI 3.0 types an
+/// `f64` or `i32` cannot hold exactly, 64-bit integers and bytes. Which
+/// carrier serves an FMI 3.0 type: `Float64`, `Float32` are `Real` (`f64`);
+/// `Int8` .. `UInt16`, `Int32` are `Integer` (`i32`); `UInt32` and `Int64` are
+/// `Int64` (`i64`, exact for both); `UInt64` is `UInt64`; `Binary` is `Binary`
+/// (bytes); an `Enumeration` whose items fit an `i32` is `Enumeration`.
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
+pub enum VarType {
+    /// `f64`: FMI 2.0 `Real`, FMI 3.0 `Float64` and `Float32`.
+    Real,
+    /// `i32`: FMI 2.0 `Integer`, FMI 3.0 `Int8` .. `Int32`.
+    Integer,
+    /// `i64`: FMI 3.0 `Int64` and `UInt32`.
+    Int64,
+    /// `u64`: FMI 3.0 `UInt64`.
+    UInt64,
+    /// `bool`.
+    Boolean,
+    /// Text.
+    String,
+    /// Bytes: FMI 3.0 `Binary` (recorded as hex).
+    Binary,
+    /// An `i32` item of an enumeration type.
+    Enumeration,
+}
+
+impl VarType {
+    /// The name used in messages and `summary.json`: FMI 2.0's for its types.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Int64 => "Int64",
+            VarType::UInt64 => "UInt64",
+            VarType::Boolean => "Boolean",
+            VarType::String => "String",
+            VarType::Binary => "Binary",
+            VarType::Enumeration => "Enumeration",
+        }
+    }
+
+    /// The carrier of an FMI 2.0 base type.
+    pub fn of_fmi2(t: fmi2::VarType) -> VarType {
+        match t {
+            fmi2::VarType::Real => VarType::Real,
+            fmi2::VarType::Integer => VarType::Integer,
+            fmi2::VarType::Boolean => VarType::Boolean,
+            fmi2::VarType::String => VarType::String,
+            fmi2::VarType::Enumeration => VarType::Enumeration,
+        }
+    }
+
+    /// Whether the values are kept exactly beside their `f64` (64-bit integers,
+    /// Strings, bytes), not by the `f64` alone.
+    pub fn beside_f64(self) -> bool {
+        matches!(self, VarType::Int64 | VarType::UInt64 | VarType::String | VarType::Binary)
+    }
+}
+
+impl std::fmt::Display for VarType {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.pad(self.as_str())
+    }
+}
 
 /// A parsed start value.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
@@ -39,10 +110,16 @@ pub enum StartValue {
     Real(f64),
     /// An `Integer` (or `Enumeration`) start value.
     Integer(i32),
+    /// An `Int64` (or `UInt32`) start value.
+    Int64(i64),
+    /// A `UInt64` start value.
+    UInt64(u64),
     /// A `Boolean` start value.
     Boolean(bool),
     /// A `String` start value.
     String(String),
+    /// A `Binary` start value.
+    Binary(Vec<u8>),
 }
 
 impl std::fmt::Display for StartValue {
@@ -50,10 +127,39 @@ impl std::fmt::Display for StartValue {
         match self {
             StartValue::Real(x) => write!(f, "{x}"),
             StartValue::Integer(x) => write!(f, "{x}"),
+            StartValue::Int64(x) => write!(f, "{x}"),
+            StartValue::UInt64(x) => write!(f, "{x}"),
             StartValue::Boolean(x) => write!(f, "{x}"),
             StartValue::String(x) => write!(f, "{x:?}"),
+            StartValue::Binary(b) => f.write_str(&hex(b)),
         }
     }
+}
+
+/// Bytes as lower-case hex, two digits a byte (how `results.csv` and
+/// `cosim inspect` write a `Binary`, and how FMI 3.0 writes its start values).
+pub fn hex(bytes: &[u8]) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::with_capacity(2 * bytes.len());
+    for b in bytes {
+        let _ = write!(s, "{b:02x}");
+    }
+    s
+}
+
+/// Hex text (two digits a byte, either case; an optional `0x`; white space
+/// between bytes ignored) as bytes; `None` if it is no such text.
+pub fn unhex(text: &str) -> Option<Vec<u8>> {
+    let t = text.trim();
+    let t = t.strip_prefix("0x").or_else(|| t.strip_prefix("0X")).unwrap_or(t);
+    let digits: Vec<u8> = t.bytes().filter(|c| !c.is_ascii_whitespace()).collect();
+    if digits.len() % 2 != 0 {
+        return None;
+    }
+    digits
+        .chunks(2)
+        .map(|p| u8::from_str_radix(std::str::from_utf8(p).ok()?, 16).ok())
+        .collect()
 }
 
 /// One `ScalarVariable`, as the master uses it.
@@ -67,7 +173,8 @@ pub struct Variable {
     pub causality: Causality,
     /// FMI variability (constant, fixed, tunable, discrete, continuous).
     pub variability: Variability,
-    /// Base type.
+    /// How the master carries its values (the FMI 2.0 base type, or the
+    /// carrier of its FMI 3.0 type; the exact type: [`Variable::ty`]).
     pub var_type: VarType,
     /// Start value, when the description gives one.
     pub start: Option<StartValue>,
@@ -88,8 +195,10 @@ pub struct Variable {
     /// directly; `None` = unknown (assume all inputs).
     pub dependencies: Option<Vec<usize>>,
     /// The variable's FMI 3.0 type (which `fmi3Get`/`fmi3Set` function serves
-    /// it); `None` for an FMI 2.0 FMU.
+    /// it); `None` for an FMI 2.0 FMU (its type in FMI 3.0 terms: [`Variable::ty`]).
     pub fmi3_type: Option<fmi3::VarType>,
+    /// `displayUnit` (a Real's own, else its declared type's).
+    pub display_unit: Option<String>,
     /// For an element of an FMI 3.0 array: where it is (then `vr` is the
     /// element's own value reference, known only to this master).
     pub element: Option<ArrayElement>,
@@ -124,6 +233,30 @@ impl Variable {
     /// extrapolates it nor counts it in the error estimate.
     pub fn is_discrete(&self) -> bool {
         self.var_type != VarType::Real || self.variability != Variability::Continuous
+    }
+
+    /// The exact type: the FMI 3.0 type, or an FMI 2.0 type mapped into FMI
+    /// 3.0's (`Real` is `Float64`, `Integer` `Int32`).
+    pub fn ty(&self) -> Type {
+        match (self.fmi3_type, self.var_type) {
+            (Some(t), _) => t,
+            (None, VarType::Real) => Type::Float64,
+            (None, VarType::Integer) => Type::Int32,
+            (None, VarType::Int64) => Type::Int64,
+            (None, VarType::UInt64) => Type::UInt64,
+            (None, VarType::Boolean) => Type::Boolean,
+            (None, VarType::String) => Type::String,
+            (None, VarType::Binary) => Type::Binary,
+            (None, VarType::Enumeration) => Type::Enumeration,
+        }
+    }
+
+    /// The type's name as the FMU's standard writes it (FMI 2.0 `Real`, FMI 3.0 `Float32`, ...).
+    pub fn type_name(&self) -> &'static str {
+        match self.fmi3_type {
+            Some(t) => t.as_str(),
+            None => self.var_type.as_str(),
+        }
     }
 
     /// The name of an Enumeration's item with `value`.
@@ -311,8 +444,13 @@ fn variable(md: &fmi2::ModelDescription, v: &fmi2::ScalarVariable) -> Variable {
         (VariableKind::Enumeration(e), _) => (int(e.attributes.min), int(e.attributes.max), None, None),
         _ => (None, None, None, None),
     };
+    let display_unit = match (&v.kind, declared) {
+        (VariableKind::Real(r), Some(fmi2::SimpleTypeKind::Real(t))) => r.attributes.display_unit.clone().or_else(|| t.display_unit.clone()),
+        (VariableKind::Real(r), _) => r.attributes.display_unit.clone(),
+        _ => None,
+    };
     let items = match declared {
-        Some(fmi2::SimpleTypeKind::Enumeration(e)) if v.var_type() == VarType::Enumeration => {
+        Some(fmi2::SimpleTypeKind::Enumeration(e)) if v.var_type() == fmi2::VarType::Enumeration => {
             e.items.iter().map(|i| (i.name.clone(), i.value)).collect()
         }
         _ => Vec::new(),
@@ -322,9 +460,10 @@ fn variable(md: &fmi2::ModelDescription, v: &fmi2::ScalarVariable) -> Variable {
         vr: v.value_reference,
         causality: v.causality,
         variability: v.variability,
-        var_type: v.var_type(),
+        var_type: VarType::of_fmi2(v.var_type()),
         start,
         unit: md.unit_of(v).map(str::to_string),
+        display_unit,
         declared_type,
         min: min.or(type_min),
         max: max.or(type_max),
@@ -342,15 +481,8 @@ fn to_i32(x: i128) -> Option<i32> {
 }
 
 /// The master's view of one FMI 3.0 variable, before arrays are flattened: the
-/// variable (its `start` unset) and its start values, one per element;
-/// `Ok(None)` = left out (a type this master does not import), with the reason
-/// in `left_out` and `warnings`.
-fn variable3(
-    md: &fmi3::ModelDescription,
-    v: &fmi3::Variable,
-    warnings: &mut Vec<String>,
-    left_out: &mut Vec<(String, String)>,
-) -> Result<Option<(Variable, Vec<StartValue>)>, MdError> {
+/// variable (its `start` unset) and its start values, one per element.
+fn variable3(md: &fmi3::ModelDescription, v: &fmi3::Variable) -> Result<(Variable, Vec<StartValue>), MdError> {
     use fmi3::VarType as T;
     let name = &v.name;
     if v.var_type == T::Clock || v.clocks.is_some() {
@@ -365,6 +497,7 @@ fn variable3(
         )));
     };
     let declared = v.declared_type.as_deref().and_then(|t| md.type_definition(t)).map(|t| &t.kind);
+    let mut display_unit = None;
     let int_bounds = |a: &fmi3::IntegerAttributes| -> (Option<f64>, Option<f64>) {
         (a.min.map(|x| x as f64), a.max.map(|x| x as f64))
     };
@@ -384,6 +517,10 @@ fn variable3(
                 Some(fmi3::TypeDefinitionKind::Float(t)) => (t.min, t.max),
                 _ => (None, None),
             };
+            display_unit = f.attributes.display_unit.clone().or_else(|| match declared {
+                Some(fmi3::TypeDefinitionKind::Float(t)) => t.display_unit.clone(),
+                _ => None,
+            });
             let starts = f.start.as_deref().unwrap_or_default().iter().map(|&x| StartValue::Real(x)).collect();
             (VarType::Real, starts, f.attributes.min.or(tmin), f.attributes.max.or(tmax), Vec::new())
         }
@@ -399,6 +536,44 @@ fn variable3(
             };
             let (min, max) = int_bounds(&i.attributes);
             (VarType::Integer, int_starts(i)?, min.or(tmin).or(rmin), max.or(tmax).or(rmax), Vec::new())
+        }
+        (fmi3::VariableKind::Integer(i), T::UInt32 | T::Int64 | T::UInt64) => {
+            // Carried exactly: UInt32 and Int64 as i64, UInt64 as u64; the
+            // carrier's range is the type's, so only declared bounds are kept.
+            let (tmin, tmax) = match declared {
+                Some(fmi3::TypeDefinitionKind::Integer(t)) => int_bounds(t),
+                _ => (None, None),
+            };
+            let (min, max) = int_bounds(&i.attributes);
+            let (lo, hi) = v.var_type.integer_range().unwrap_or((0, 0));
+            let mut starts = Vec::new();
+            for &x in i.start.as_deref().unwrap_or_default() {
+                if x < lo || x > hi {
+                    return Err(MdError::Unsupported(format!("variable `{name}`: start value {x} is outside the range of {}", v.var_type)));
+                }
+                // In range of the type, so of its carrier.
+                starts.push(match v.var_type {
+                    T::UInt64 => StartValue::UInt64(x as u64),
+                    _ => StartValue::Int64(x as i64),
+                });
+            }
+            let carrier = if v.var_type == T::UInt64 { VarType::UInt64 } else { VarType::Int64 };
+            (carrier, starts, min.or(tmin), max.or(tmax), Vec::new())
+        }
+        (fmi3::VariableKind::Binary(b, _), T::Binary) if v.dimensions.is_empty() => {
+            let mut starts = Vec::new();
+            for text in b.iter().take(1) {
+                let bytes = unhex(text).ok_or_else(|| {
+                    MdError::Unsupported(format!("variable `{name}`: start value `{text}` is not hex text (two hex digits a byte)"))
+                })?;
+                starts.push(StartValue::Binary(bytes));
+            }
+            (VarType::Binary, starts, None, None, Vec::new())
+        }
+        (fmi3::VariableKind::Binary(..), T::Binary) => {
+            return Err(MdError::Unsupported(format!(
+                "variable `{name}` is a Binary array; this master imports Binary scalars only"
+            )))
         }
         (fmi3::VariableKind::Enumeration(e), T::Enumeration) => {
             let mut items = Vec::new();
@@ -429,15 +604,12 @@ fn variable3(
             )))
         }
         (_, t) => {
-            let why = format!(
-                "{t:?}; this master's FMI 3.0 import supports Float64, Float32, Int8..Int32 (not UInt32, Int64, UInt64), Boolean, String and Enumeration variables"
-            );
-            warnings.push(format!("variable `{name}` ({t:?}) is left out: this master's FMI 3.0 import supports Float64, Float32, Int8..Int32 (not UInt32, Int64, UInt64), Boolean, String and Enumeration variables"));
-            left_out.push((name.clone(), why));
-            return Ok(None);
+            return Err(MdError::Unsupported(format!(
+                "variable `{name}`: its type {t} does not match its element's attributes"
+            )))
         }
     };
-    Ok(Some((
+    Ok((
         Variable {
             name: name.clone(),
             vr: v.value_reference,
@@ -446,6 +618,7 @@ fn variable3(
             var_type,
             start: None,
             unit: md.unit_of(v).map(str::to_string),
+            display_unit,
             declared_type: v.declared_type.clone(),
             min,
             max,
@@ -456,7 +629,7 @@ fn variable3(
             element: None,
         },
         starts,
-    )))
+    ))
 }
 
 /// The size of one `<Dimension>`: its `start`, or the start value of the
@@ -503,7 +676,7 @@ fn element_names(name: &str, shape: &[usize]) -> Vec<String> {
 fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
     let schema = fmi3::read(xml)?;
     let cs = schema.co_simulation.clone().ok_or(MdError::ModelExchangeOnly)?;
-    let mut warnings = Vec::new();
+    let warnings = Vec::new();
     let mut left_out = Vec::new();
     let mut variables: Vec<Variable> = Vec::new();
     let mut arrays = Vec::new();
@@ -526,7 +699,7 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
             ));
             continue;
         }
-        let Some((var, starts)) = variable3(&schema, v, &mut warnings, &mut left_out)? else { continue };
+        let (var, starts) = variable3(&schema, v)?;
         if v.dimensions.is_empty() {
             if starts.len() > 1 {
                 return Err(MdError::Unsupported(format!("variable `{}`: a scalar with {} start values", v.name, starts.len())));

@@ -61,6 +61,12 @@ pub enum Request<'a> {
     GetBoolean(Cow<'a, [u32]>),
     /// `fmi2GetString`.
     GetString(Cow<'a, [u32]>),
+    /// `fmi3GetInt64` / `fmi3GetUInt32` (as `i64`).
+    GetInt64(Cow<'a, [u32]>),
+    /// `fmi3GetUInt64`.
+    GetUInt64(Cow<'a, [u32]>),
+    /// `fmi3GetBinary`.
+    GetBinary(Cow<'a, [u32]>),
     /// `fmi2SetReal`.
     SetReal(Cow<'a, [u32]>, Cow<'a, [f64]>),
     /// `fmi2SetInteger`.
@@ -69,6 +75,12 @@ pub enum Request<'a> {
     SetBoolean(Cow<'a, [u32]>, Cow<'a, [bool]>),
     /// `fmi2SetString`.
     SetString(Cow<'a, [u32]>, Vec<Cow<'a, str>>),
+    /// `fmi3SetInt64` / `fmi3SetUInt32`.
+    SetInt64(Cow<'a, [u32]>, Cow<'a, [i64]>),
+    /// `fmi3SetUInt64`.
+    SetUInt64(Cow<'a, [u32]>, Cow<'a, [u64]>),
+    /// `fmi3SetBinary`.
+    SetBinary(Cow<'a, [u32]>, Vec<Cow<'a, [u8]>>),
     /// `fmi2SetRealInputDerivatives`: value references, orders, values.
     SetRealInputDerivatives(Cow<'a, [u32]>, Cow<'a, [i32]>, Cow<'a, [f64]>),
     /// `fmi2GetDirectionalDerivative`: unknowns, knowns, seed.
@@ -102,6 +114,9 @@ impl Request<'_> {
                 | Request::SetInteger(..)
                 | Request::SetBoolean(..)
                 | Request::SetString(..)
+                | Request::SetInt64(..)
+                | Request::SetUInt64(..)
+                | Request::SetBinary(..)
                 | Request::SetRealInputDerivatives(..)
         )
     }
@@ -132,6 +147,12 @@ pub enum Payload {
     Booleans(Vec<bool>),
     /// `fmi2GetString` values.
     Strings(Vec<String>),
+    /// `fmi3GetInt64` / `fmi3GetUInt32` values.
+    Int64s(Vec<i64>),
+    /// `fmi3GetUInt64` values.
+    UInt64s(Vec<u64>),
+    /// `fmi3GetBinary` values.
+    Binaries(Vec<Vec<u8>>),
     /// A yes/no answer (`Terminated`).
     Flag(bool),
 }

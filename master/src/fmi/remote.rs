@@ -506,6 +506,26 @@ impl Unit for Remote {
         let req = Request::SetString(Cow::Borrowed(vrs), values.iter().map(|v| Cow::Borrowed(*v)).collect());
         self.done(s, &req, self.names.set[3])
     }
+    // The FMI 3.0-only types (an FMI 2.0 unit's host refuses them).
+    fn get_int64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i64]) -> Result<(), CallError> {
+        self.fetch(s, &Request::GetInt64(Cow::Borrowed(vrs)), "fmi3GetInt64", out, |p| if let Payload::Int64s(v) = p { Some(v) } else { None })
+    }
+    fn get_uint64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [u64]) -> Result<(), CallError> {
+        self.fetch(s, &Request::GetUInt64(Cow::Borrowed(vrs)), "fmi3GetUInt64", out, |p| if let Payload::UInt64s(v) = p { Some(v) } else { None })
+    }
+    fn get_binary(&mut self, s: &mut Site, vrs: &[u32], out: &mut [Vec<u8>]) -> Result<(), CallError> {
+        self.fetch(s, &Request::GetBinary(Cow::Borrowed(vrs)), "fmi3GetBinary", out, |p| if let Payload::Binaries(v) = p { Some(v) } else { None })
+    }
+    fn set_int64(&mut self, s: &mut Site, vrs: &[u32], values: &[i64]) -> Result<(), CallError> {
+        self.done(s, &Request::SetInt64(Cow::Borrowed(vrs), Cow::Borrowed(values)), "fmi3SetInt64")
+    }
+    fn set_uint64(&mut self, s: &mut Site, vrs: &[u32], values: &[u64]) -> Result<(), CallError> {
+        self.done(s, &Request::SetUInt64(Cow::Borrowed(vrs), Cow::Borrowed(values)), "fmi3SetUInt64")
+    }
+    fn set_binary(&mut self, s: &mut Site, vrs: &[u32], values: &[&[u8]]) -> Result<(), CallError> {
+        let req = Request::SetBinary(Cow::Borrowed(vrs), values.iter().map(|v| Cow::Borrowed(*v)).collect());
+        self.done(s, &req, "fmi3SetBinary")
+    }
     fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
         let req = Request::SetRealInputDerivatives(Cow::Borrowed(vrs), Cow::Borrowed(orders), Cow::Borrowed(values));
         self.call(s, &req, self.names.input_derivatives).map(drop)

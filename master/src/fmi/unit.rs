@@ -10,12 +10,16 @@
 //! `Box<dyn Unit>` and the context of its calls ([`Site`]); the algorithm
 //! talks only to the `Instance`.
 //!
-//! The calls are those of FMI 2.0 co-simulation, typed as the master keeps
-//! values (Reals `f64`, Integers and Enumerations `i32`, Booleans, Strings);
-//! a backend of another interface maps them onto its own (FMI 3.0: typed
-//! `fmi3Get/Set*`, the experiment passed to `fmi3EnterInitializationMode`,
-//! input derivatives answered by intermediate update; model exchange: an
-//! integration over the step).
+//! The calls are those of FMI 2.0 co-simulation, typed as the master carries
+//! values ([`super::md::VarType`]: Reals `f64`, Integers and Enumerations
+//! `i32`, Booleans, Strings), with the FMI 3.0 types FMI 2.0 has not: 64-bit
+//! integers (`i64` for `Int64` and `UInt32`, `u64` for `UInt64`) and bytes
+//! (`Binary`); a backend of another interface maps them onto its own (FMI
+//! 3.0: typed `fmi3Get/Set*`, each value converted exactly and range-checked
+//! into the variable's type, the experiment passed to
+//! `fmi3EnterInitializationMode`, input derivatives answered by intermediate
+//! update; model exchange: an integration over the step). An FMI 2.0 backend
+//! refuses the FMI 3.0-only calls (no FMI 2.0 variable has those types).
 //!
 //! Architecture invariant: declarations only; no FMU call and no `unsafe` here.
 
@@ -67,6 +71,19 @@ pub trait Unit: Send {
     fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError>;
     /// `fmi2SetString` (NUL characters removed).
     fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError>;
+
+    /// `fmi3GetInt64` / `fmi3GetUInt32` (an FMI 3.0 `Int64` or `UInt32`, as `i64`).
+    fn get_int64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i64]) -> Result<(), CallError>;
+    /// `fmi3GetUInt64`.
+    fn get_uint64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [u64]) -> Result<(), CallError>;
+    /// `fmi3GetBinary`, the bytes copied out at once.
+    fn get_binary(&mut self, s: &mut Site, vrs: &[u32], out: &mut [Vec<u8>]) -> Result<(), CallError>;
+    /// `fmi3SetInt64` / `fmi3SetUInt32` (a value outside a `UInt32` is an error).
+    fn set_int64(&mut self, s: &mut Site, vrs: &[u32], values: &[i64]) -> Result<(), CallError>;
+    /// `fmi3SetUInt64`.
+    fn set_uint64(&mut self, s: &mut Site, vrs: &[u32], values: &[u64]) -> Result<(), CallError>;
+    /// `fmi3SetBinary`.
+    fn set_binary(&mut self, s: &mut Site, vrs: &[u32], values: &[&[u8]]) -> Result<(), CallError>;
 
     /// `fmi2SetRealInputDerivatives`: derivative `orders[i]` of input `vrs[i]` for the next step.
     fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError>;
