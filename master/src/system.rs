@@ -585,9 +585,12 @@ impl System {
         let mut column_types = Vec::new();
         let mut add_column = |units: &mut Vec<UnitPlan>, ui: usize, vr: u32, var: &str, ty: VarType| {
             let oi = read_index(&mut units[ui], vr, var, ty);
-            if !columns.contains(&(ui, oi)) {
+            // One column per name: an alias (FMI 3.0 `<Alias>`, or FMI 2.0
+            // variables sharing a value reference) has its own column of the same values.
+            let name = format!("{}.{}", units[ui].name, var);
+            if !column_names.contains(&name) {
                 columns.push((ui, oi));
-                column_names.push(format!("{}.{}", units[ui].name, var));
+                column_names.push(name);
                 column_types.push(ty);
             }
         };

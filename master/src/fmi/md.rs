@@ -632,6 +632,18 @@ fn variable3(md: &fmi3::ModelDescription, v: &fmi3::Variable) -> Result<(Variabl
     ))
 }
 
+/// The variable `name` that FMI 3.0 `<Alias>` `a` makes of `of` (or of one of
+/// its elements): the same value reference, type, causality and start, with
+/// the alias's description and display unit where it gives them.
+fn aliased(of: &Variable, a: &super::alias::Alias, name: String) -> Variable {
+    Variable {
+        name,
+        description: a.description.clone().unwrap_or_else(|| of.description.clone()),
+        display_unit: a.display_unit.clone().or_else(|| of.display_unit.clone()),
+        ..of.clone()
+    }
+}
+
 /// The size of one `<Dimension>`: its `start`, or the start value of the
 /// structural parameter (or constant) it names.
 fn dimension_size(md: &fmi3::ModelDescription, array: &str, d: &fmi3::Dimension) -> Result<usize, MdError> {
@@ -678,6 +690,7 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
     let cs = schema.co_simulation.clone().ok_or(MdError::ModelExchangeOnly)?;
     let warnings = Vec::new();
     let mut left_out = Vec::new();
+    let aliases = super::alias::read(xml);
     let mut variables: Vec<Variable> = Vec::new();
     let mut arrays = Vec::new();
     // The FMU's value references -> indices of the view's variables (all
@@ -706,6 +719,10 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
             }
             index.entry(v.value_reference).or_default().push(variables.len());
             variables.push(Variable { start: starts.into_iter().next(), ..var });
+            for a in aliases.iter().filter(|a| a.of == v.name) {
+                index.entry(v.value_reference).or_default().push(variables.len());
+                variables.push(aliased(&variables[variables.len() - 1], a, a.name.clone()));
+            }
             continue;
         }
         let shape = v.dimensions.iter().map(|d| dimension_size(&schema, &v.name, d)).collect::<Result<Vec<_>, _>>()?;
@@ -733,6 +750,16 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
                 element: Some(ArrayElement { array_vr: v.value_reference, offset, len }),
                 ..var.clone()
             });
+        }
+        // An alias of an array is an array of the same elements under its own names.
+        for a in aliases.iter().filter(|a| a.of == v.name) {
+            let mut alias_elements = Vec::with_capacity(len);
+            for (k, name) in element_names(&a.name, &shape).into_iter().enumerate() {
+                index.entry(v.value_reference).or_default().push(variables.len());
+                alias_elements.push(variables.len());
+                variables.push(aliased(&variables[elements[k]], a, name));
+            }
+            arrays.push(Array { name: a.name.clone(), shape: shape.clone(), elements: alias_elements });
         }
         arrays.push(Array { name: v.name.clone(), shape, elements });
     }

@@ -7,6 +7,7 @@
 //! process or, for an isolated unit, in a `cosim-host` child process
 //! ([`remote`] the master's side, [`host`] the child's, [`protocol`] the
 //! messages between them; none of the three has `unsafe`).
+pub mod alias;
 pub mod ffi;
 pub mod host;
 pub mod import;
