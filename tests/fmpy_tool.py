@@ -42,7 +42,8 @@ def parse_assignments(items):
             values[name] = value == "true"
         else:
             try:
-                values[name] = float(value)
+                # An integer beyond 2^53 (an FMI 3.0 Int64 or UInt64) stays exact.
+                values[name] = int(value) if value.lstrip("-").isdigit() and abs(int(value)) > 2**53 else float(value)
             except ValueError:
                 values[name] = value
     return values
@@ -96,6 +97,14 @@ def array_start_values(fmu, values):
     return out
 
 
+def field(x):
+    """A recorded value as text: an integer exactly (FMI 3.0 Int64 and UInt64
+    beyond 2^53 too), anything else as the shortest repr of its double."""
+    if isinstance(x, (np.integer, int)) and not isinstance(x, (bool, np.bool_)):
+        return str(int(x))
+    return repr(float(x))
+
+
 def cmd_simulate(args):
     inputs = read_table(args.input) if args.input else None
     output = args.output.split(",") if args.output else None
@@ -138,7 +147,7 @@ def cmd_simulate(args):
     with open(args.out, "w") as f:
         f.write(",".join(c for c, _, _ in columns) + "\n")
         for row in result:
-            f.write(",".join(repr(float(row[n] if idx is None else row[n][idx])) for _, n, idx in columns) + "\n")
+            f.write(",".join(field(row[n] if idx is None else row[n][idx]) for _, n, idx in columns) + "\n")
     print(f"wrote {len(result)} rows to {args.out} in {wall:.4f} s")
     if args.count_calls:
         import json

@@ -826,8 +826,8 @@ impl System {
 }
 
 /// A setting of an FMI 3.0 `Int64`, `UInt32`, `UInt64` or `Binary` variable
-/// `v`: an integer in the type's range, exactly (a `UInt64` above `i64::MAX`,
-/// which TOML cannot write as an integer, as a string of decimal digits), or for
+/// `v`: an integer in the type's range, exactly (as a TOML integer, or as
+/// decimal text: a `UInt64` above `i64::MAX` cannot be a TOML integer), or for
 /// `Binary` the bytes as hex text (`"0a1b"`; `--set u.b=0a1b`). `Err`: why not.
 fn wide_value(v: &crate::fmi::Variable, value: &toml::Value) -> Result<Value, String> {
     let (lo, hi) = v.ty().integer_range().unwrap_or((0, 0));
@@ -837,10 +837,11 @@ fn wide_value(v: &crate::fmi::Variable, value: &toml::Value) -> Result<Value, St
         }
         (VarType::Binary, _) => return Err("Binary values are hex text in quotes, two digits a byte (`\"0a1b\"`)".into()),
         (_, toml::Value::Integer(x)) => i128::from(*x),
-        (VarType::UInt64, toml::Value::String(text)) if !text.is_empty() && text.bytes().all(|c| c.is_ascii_digit()) => {
-            text.parse::<u64>().map(i128::from).map_err(|_| format!("it is above the largest {}, {hi}", v.type_name()))?
+        // Decimal text: beyond i64, which TOML cannot write as an integer.
+        (_, toml::Value::String(text)) if text.strip_prefix('-').unwrap_or(text).bytes().all(|c| c.is_ascii_digit()) && !text.trim_start_matches('-').is_empty() => {
+            text.parse::<i128>().unwrap_or(i128::MAX)
         }
-        _ => return Err(format!("a {} takes an integer", v.type_name())),
+        _ => return Err(format!("{} values are integers", v.type_name())),
     };
     if x < lo || x > hi {
         return Err(format!("it is outside the range of {}, [{lo}, {hi}]", v.type_name()));

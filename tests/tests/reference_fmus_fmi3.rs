@@ -15,19 +15,18 @@ use e2e_tests::{cosim_bin, fmpy_tool, python, Table};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-/// (model, stop time, fixed step, fmpy's columns `cosim` does not record, with why).
-const MODELS: [(&str, f64, f64, &[&str]); 7] = [
-    // `h_ft` is an <Alias> of `h` (in feet for display): the master reads `h`.
-    ("BouncingBall", 3.0, 0.01, &["h_ft"]),
-    ("Dahlquist", 10.0, 0.1, &[]),
-    // UInt32, Int64, UInt64 are left out by the import (with a warning).
-    ("Feedthrough", 2.0, 0.1, &["UInt32_output", "Int64_output", "UInt64_output"]),
-    ("Stair", 10.0, 0.2, &[]),
-    ("VanDerPol", 20.0, 0.05, &[]),
+/// (model, stop time, fixed step).
+const MODELS: [(&str, f64, f64); 7] = [
+    // `h_ft` is an <Alias> of `h` (in feet for display): a column of its own, `h`'s values.
+    ("BouncingBall", 3.0, 0.01),
+    ("Dahlquist", 10.0, 0.1),
+    ("Feedthrough", 2.0, 0.1),
+    ("Stair", 10.0, 0.2),
+    ("VanDerPol", 20.0, 0.05),
     // Reads its output from resources/y.txt (the `fmuResourceLocation` of FMI 3.0).
-    ("Resource", 1.0, 0.5, &[]),
+    ("Resource", 1.0, 0.5),
     // y[1], y[2], y[3]: the array output, one column per element on both sides.
-    ("StateSpace", 2.0, 0.1, &[]),
+    ("StateSpace", 2.0, 0.1),
 ];
 
 /// The folder with the FMI 3.0 Reference FMUs (`COSIM_REFERENCE_FMUS3`).
@@ -52,10 +51,15 @@ fn fmu(name: &str) -> PathBuf {
 
 /// `cosim run` of `scenario` (text) in `dir`; the results and the run's log.
 fn run_cosim(dir: &Path, name: &str, scenario: &str) -> (Table, serde_json::Value, String) {
+    run_cosim_with(dir, name, scenario, &[])
+}
+
+/// As [`run_cosim`], with more arguments to `cosim run` (`--set`, `--isolate-all`).
+fn run_cosim_with(dir: &Path, name: &str, scenario: &str, args: &[&str]) -> (Table, serde_json::Value, String) {
     let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, scenario).unwrap();
     let out = dir.join(format!("{name}_out"));
-    let run = Command::new(cosim_bin()).arg("run").arg(&path).arg("--out").arg(&out).env("COSIM_CACHE_DIR", dir.join("cache")).output().unwrap();
+    let run = Command::new(cosim_bin()).arg("run").arg(&path).arg("--out").arg(&out).args(args).env("COSIM_CACHE_DIR", dir.join("cache")).output().unwrap();
     let log = format!("{}{}", String::from_utf8_lossy(&run.stdout), String::from_utf8_lossy(&run.stderr));
     assert_eq!(run.status.code(), Some(0), "{name}: {log}");
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -71,27 +75,75 @@ fn unit(name: &str, model: &str) -> String {
     reference::unit(name, &fmu(model))
 }
 
+/// Column `ours` of `a` equals fmpy's `theirs` of `b`: bit for bit as doubles,
+/// and an integer column (fmpy writes integers exactly, Int64 and UInt64
+/// beyond 2^53 too) digit for digit.
+fn same_values(model: &str, a: &Table, ours: &str, b: &Table, theirs: &str) {
+    same_bits(model, a, ours, b, theirs);
+    let (x, y) = (a.text_col(ours), b.text_col(theirs));
+    if y.iter().all(|t| !t.is_empty() && t.trim_start_matches('-').bytes().all(|c| c.is_ascii_digit())) {
+        assert_eq!(x, y, "{model}: {ours} against fmpy's {theirs}");
+    }
+}
+
 #[test]
 fn every_fmi3_reference_fmu_alone_equals_fmpy_bit_for_bit() {
     let py = python();
     let dir = tempfile::tempdir().unwrap();
-    for (model, stop, h, not_ours) in MODELS {
+    for (model, stop, h) in MODELS {
         let theirs = run_fmpy(&py, dir.path(), model, stop, h);
         let (ours, _, _) = run_cosim(dir.path(), model, &(header(stop, h) + &unit("u", model)));
         same_bits(model, &ours, "time", &theirs, "time");
         let mut compared = 0;
         for c in theirs.columns.iter().skip(1) {
-            if not_ours.contains(&c.as_str()) {
-                assert!(!ours.columns.contains(&format!("u.{c}")), "{model}: {c} is recorded after all");
-                continue;
-            }
-            same_bits(model, &ours, &format!("u.{c}"), &theirs, c);
+            same_values(model, &ours, &format!("u.{c}"), &theirs, c);
             compared += 1;
         }
         assert!(compared > 0, "{model}: nothing compared");
-        // fmpy records every output but Strings; so do we, less the left-out types.
-        let strings = if model == "Feedthrough" { 1 } else { 0 };
-        assert_eq!(ours.columns.len() - 1, compared + strings, "{model}: {:?} against fmpy's {:?}", ours.columns, theirs.columns);
+        // fmpy records every output but Strings and Binaries; we record those too.
+        let (strings, binaries) = if model == "Feedthrough" { (1, 1) } else { (0, 0) };
+        assert_eq!(ours.columns.len() - 1, compared + strings + binaries, "{model}: {:?} against fmpy's {:?}", ours.columns, theirs.columns);
+    }
+}
+
+/// The FMI 3.0 Feedthrough's 64-bit integers, `UInt32` and `Binary` set to
+/// values a double cannot hold (2^62 + 1, 2^64 - 1) and passed through a second
+/// Feedthrough: every output equals fmpy's of the same start values digit for
+/// digit, and the second Feedthrough's equal them (its model.c copies each input
+/// to its output); the Binary's bytes come back as the hex text they were set as.
+/// Set in the scenario or with `--set`, the same results.
+#[test]
+fn fmi3_64_bit_integers_and_binaries_are_exact_end_to_end() {
+    let py = python();
+    let dir = tempfile::tempdir().unwrap();
+    let starts = [("Int64", "4611686018427387905"), ("UInt64", "18446744073709551615"), ("UInt32", "4294967295")];
+    let f = fmu("Feedthrough");
+    let theirs = dir.path().join("ft64_fmpy.csv");
+    let mut args = vec!["simulate".to_string(), f.display().to_string(), "--stop".into(), "1.0".into(), "--step".into(), "0.5".into(), "--out".into(), theirs.display().to_string()];
+    for (t, v) in starts {
+        args.extend(["--start".to_string(), format!("{t}_input={v}")]);
+    }
+    fmpy_tool(&py, &args.iter().map(String::as_str).collect::<Vec<_>>());
+    let theirs = Table::read(&theirs);
+    let mut links = String::new();
+    for t in ["Int64", "UInt64", "UInt32", "Binary"] {
+        links += &format!("\n[[connection]]\nfrom = \"src.{t}_output\"\nto = \"ft.{t}_input\"\n");
+    }
+    // 2^64 - 1 is no TOML integer: a UInt64 above i64::MAX is written as decimal text.
+    let params = "[unit.parameters]\nInt64_input = 4611686018427387905\nUInt64_input = \"18446744073709551615\"\nUInt32_input = 4294967295\nBinary_input = \"00ff10AB\"\n";
+    let in_scenario = header(1.0, 0.5) + &unit("src", "Feedthrough") + params + &unit("ft", "Feedthrough") + &links;
+    let by_set = header(1.0, 0.5) + &unit("src", "Feedthrough") + &unit("ft", "Feedthrough") + &links;
+    let sets = ["--set", "src.Int64_input=4611686018427387905", "--set", "src.UInt64_input=18446744073709551615", "--set", "src.UInt32_input=4294967295", "--set", "src.Binary_input=00ff10ab"];
+    for (name, scenario, args) in [("ft64", in_scenario, &[][..]), ("ft64_set", by_set, &sets[..])] {
+        let (ours, _, _) = run_cosim_with(dir.path(), name, &scenario, args);
+        for (t, v) in starts {
+            let c = format!("{t}_output");
+            same_values(name, &ours, &format!("src.{c}"), &theirs, &c);
+            assert!(ours.text_col(&format!("ft.{c}")).iter().all(|x| x == v), "{name}: ft.{c} = {:?}", ours.text_col(&format!("ft.{c}")));
+        }
+        for u in ["src", "ft"] {
+            assert!(ours.text_col(&format!("{u}.Binary_output")).iter().all(|x| x == "00ff10ab"), "{name}: {:?}", ours.text_col(&format!("{u}.Binary_output")));
+        }
     }
 }
 
@@ -121,7 +173,7 @@ fn fmi3_reference_fmus_through_a_feedthrough_equal_fmpy() {
         ("VanDerPol", &[("x0", "Float64_continuous_input", "Float64_continuous_output"), ("x1", "Float64_discrete_input", "Float64_discrete_output")]),
     ];
     for (model, pairs) in links {
-        let (_, stop, h, _) = MODELS.iter().copied().find(|m| m.0 == model).unwrap();
+        let (_, stop, h) = MODELS.iter().copied().find(|m| m.0 == model).unwrap();
         let theirs = run_fmpy(&py, dir.path(), model, stop, h);
         let mut s = header(stop, h) + &unit("src", model) + &unit("ft", "Feedthrough");
         for (out, input, _) in pairs {
@@ -133,44 +185,109 @@ fn fmi3_reference_fmus_through_a_feedthrough_equal_fmpy() {
             same_bits(model, &ours, &format!("ft.{ft_out}"), &theirs, out);
         }
     }
-    // Feedthrough -> Feedthrough, every type the import supports.
+    // Feedthrough -> Feedthrough, every type: (variable, its setting, the text
+    // results.csv shows for it: the value set, as the Feedthrough copies it).
     let types = [
-        ("Float32_continuous", "1.25", 1.25),
-        ("Float64_continuous", "-3.5", -3.5),
-        ("Int8", "-7", -7.0),
-        ("UInt8", "200", 200.0),
-        ("Int16", "-300", -300.0),
-        ("UInt16", "60000", 60000.0),
-        ("Int32", "42", 42.0),
-        ("Boolean", "true", 1.0),
-        ("Enumeration", "\"Option 2\"", 2.0),
+        ("Float32_continuous", "1.25", "1.25"),
+        ("Float64_continuous", "-3.5", "-3.5"),
+        ("Int8", "-7", "-7"),
+        ("UInt8", "200", "200"),
+        ("Int16", "-300", "-300"),
+        ("UInt16", "60000", "60000"),
+        ("Int32", "42", "42"),
+        ("UInt32", "4000000000", "4000000000"),
+        ("Int64", "-4611686018427387905", "-4611686018427387905"),
+        ("UInt64", "\"18446744073709551615\"", "18446744073709551615"),
+        ("Boolean", "true", "1"),
+        ("Enumeration", "\"Option 2\"", "2"),
+        ("String", "'a \"quoted\", text'", "a \"quoted\", text"),
+        ("Binary", "\"deadbeef\"", "deadbeef"),
     ];
     let mut s = header(1.0, 0.5) + &unit("src", "Feedthrough") + "[unit.parameters]\n";
     for (t, v, _) in types {
         s += &format!("{t}_input = {v}\n");
     }
-    s += "String_input = 'a \"quoted\", text'\n";
     s += &unit("ft", "Feedthrough");
     for (t, _, _) in types {
         s += &format!("\n[[connection]]\nfrom = \"src.{t}_output\"\nto = \"ft.{t}_input\"\n");
     }
-    s += "\n[[connection]]\nfrom = \"src.String_output\"\nto = \"ft.String_input\"\n";
     let (ours, _, _) = run_cosim(dir.path(), "ft_ft", &s);
     for (t, _, x) in types {
         let c = format!("ft.{t}_output");
-        assert!(ours.col(&c).iter().all(|&y| y == x), "{c}: {:?}", ours.col(&c));
+        assert!(ours.text_col(&c).iter().all(|y| y == x), "{c}: {:?}", ours.text_col(&c));
     }
-    assert!(ours.text_col("ft.String_output").iter().all(|t| t == "a \"quoted\", text"));
+    // Isolated (each Feedthrough in its own host process): the same file, byte for byte.
+    run_cosim_with(dir.path(), "ft_ft_isolated", &s, &["--isolate-all"]);
+    let file = |n: &str| std::fs::read(dir.path().join(n).join("results.csv")).unwrap();
+    assert!(file("ft_ft_isolated_out") == file("ft_ft_out"), "isolated results differ from in-process");
 }
 
-/// A value outside an FMI 3.0 integer type's range is refused before the run,
-/// naming the variable; so is a left-out type, by its name.
+/// Connections between FMI 3.0 types: the widenings a user expects run and
+/// carry the value exactly (Int32 -> Int64, UInt32 -> UInt64 and -> Int64,
+/// Int8 -> Int16, UInt8 -> Int32, Float32 -> Float64); a connection that could
+/// lose values (a narrowing, signed into unsigned, an integer into a float) is
+/// exit 2 from `cosim check`, naming both variables and both types.
 #[test]
-fn fmi3_range_and_left_out_types_are_refused_by_name() {
+fn fmi3_connections_widen_without_loss_and_refuse_the_rest_naming_both_types() {
+    let dir = tempfile::tempdir().unwrap();
+    let widen = [
+        ("Int32", "-42", "Int64", "-42"),
+        ("UInt32", "4000000000", "UInt64", "4000000000"),
+        ("UInt32", "4000000000", "Int64", "4000000000"),
+        ("Int8", "-7", "Int16", "-7"),
+        ("UInt8", "200", "Int32", "200"),
+        ("Float32_continuous", "1.25", "Float64_continuous", "1.25"),
+    ];
+    for (k, (from, v, to, shown)) in widen.iter().enumerate() {
+        let s = header(1.0, 0.5)
+            + &unit("src", "Feedthrough")
+            + &format!("[unit.parameters]\n{from}_input = {v}\n")
+            + &unit("ft", "Feedthrough")
+            + &format!("\n[[connection]]\nfrom = \"src.{from}_output\"\nto = \"ft.{to}_input\"\n");
+        let (ours, _, _) = run_cosim(dir.path(), &format!("widen{k}"), &s);
+        let c = format!("ft.{to}_output");
+        assert!(ours.text_col(&c).iter().all(|y| y == shown), "{from} -> {to}: {c} = {:?}", ours.text_col(&c));
+    }
+    let refused = [
+        ("Int64", "Int32"),
+        ("UInt64", "Int64"),
+        ("Int8", "UInt64"),
+        ("Float64_continuous", "Float32_continuous"),
+        ("Int32", "Float64_continuous"),
+        ("Binary", "String"),
+    ];
+    for (k, (from, to)) in refused.iter().enumerate() {
+        let s = header(1.0, 0.5) + &unit("src", "Feedthrough") + &unit("ft", "Feedthrough") + &format!("\n[[connection]]\nfrom = \"src.{from}_output\"\nto = \"ft.{to}_input\"\n");
+        let path = dir.path().join(format!("refused{k}.toml"));
+        std::fs::write(&path, s).unwrap();
+        let run = Command::new(cosim_bin()).arg("check").arg(&path).env("COSIM_CACHE_DIR", dir.path().join("cache")).output().unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "{from} -> {to}: {err}");
+        let type_of = |v: &str| v.split('_').next().unwrap().to_string();
+        let needle = format!("`src.{from}_output` is {} but `ft.{to}_input` is {}", type_of(from), type_of(to));
+        assert!(err.contains(&needle), "{from} -> {to}: expected {needle:?} in {err}");
+    }
+}
+
+/// A value outside an FMI 3.0 integer type's range, or not of the type, is
+/// refused before the run, naming the variable and why.
+#[test]
+fn fmi3_values_out_of_range_or_type_are_refused_by_name() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("ft.toml");
     std::fs::write(&path, header(1.0, 0.5) + &unit("ft", "Feedthrough")).unwrap();
-    for (set, needle) in [("ft.Int8_input=300", "ft.Int8_input"), ("ft.UInt32_input=3", "UInt32_input")] {
+    let cases = [
+        ("ft.Int8_input=300", "ft.Int8_input"),
+        ("ft.UInt32_input=-1", "`ft.UInt32_input` is UInt32 but the value `-1` is not: it is outside the range of UInt32, [0, 4294967295]"),
+        ("ft.UInt32_input=4294967296", "outside the range of UInt32"),
+        ("ft.UInt64_input=-1", "`ft.UInt64_input` is UInt64 but the value `-1` is not: it is outside the range of UInt64"),
+        ("ft.UInt64_input=18446744073709551616", "outside the range of UInt64, [0, 18446744073709551615]"),
+        ("ft.Int64_input=9223372036854775808", "outside the range of Int64, [-9223372036854775808, 9223372036854775807]"),
+        ("ft.Int64_input=1.5", "`ft.Int64_input` is Int64 but the value `1.5` is not: Int64 values are integers"),
+        ("ft.Binary_input=12", "`ft.Binary_input` is Binary but the value `12` is not: Binary values are hex text in quotes"),
+        ("ft.Binary_input=0g", "Binary values are hex text"),
+    ];
+    for (set, needle) in cases {
         let run = Command::new(cosim_bin()).arg("check").arg(&path).args(["--set", set]).env("COSIM_CACHE_DIR", dir.path().join("cache")).output().unwrap();
         let err = String::from_utf8_lossy(&run.stderr);
         assert_eq!(run.status.code(), Some(2), "{set}: {err}");
