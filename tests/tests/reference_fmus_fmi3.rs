@@ -216,7 +216,9 @@ fn fmi3_reference_fmus_through_a_feedthrough_equal_fmpy() {
         let c = format!("ft.{t}_output");
         assert!(ours.text_col(&c).iter().all(|y| y == x), "{c}: {:?}", ours.text_col(&c));
     }
-    // Isolated (each Feedthrough in its own host process): the same file, byte for byte.
+    // Isolated (each Feedthrough in its own host process, beside `cosim`, built
+    // afresh): the same file, byte for byte.
+    e2e_tests::release_bin("cosim", "cosim-host");
     run_cosim_with(dir.path(), "ft_ft_isolated", &s, &["--isolate-all"]);
     let file = |n: &str| std::fs::read(dir.path().join(n).join("results.csv")).unwrap();
     assert!(file("ft_ft_isolated_out") == file("ft_ft_out"), "isolated results differ from in-process");
