@@ -976,6 +976,52 @@ mod tests {
     }
 
     #[test]
+    fn fmi3_types_map_onto_exact_carriers_and_aliases_are_variables() {
+        // The Reference FMUs' FMI 3.0 descriptions (fmi-schema/tests/data/fmi3, BSD-2-Clause).
+        let md = parse(include_str!("../../../fmi-schema/tests/data/fmi3/Feedthrough.xml")).unwrap();
+        let carrier = |n: &str| {
+            let v = md.find(n).unwrap();
+            (v.var_type, v.ty(), v.type_name())
+        };
+        assert_eq!(carrier("Int64_input"), (VarType::Int64, Type::Int64, "Int64"));
+        assert_eq!(carrier("UInt32_output"), (VarType::Int64, Type::UInt32, "UInt32"));
+        assert_eq!(carrier("UInt64_input"), (VarType::UInt64, Type::UInt64, "UInt64"));
+        assert_eq!(carrier("Float32_continuous_input"), (VarType::Real, Type::Float32, "Float32"));
+        // <Start value="666f6f"/>: the bytes of "foo".
+        assert_eq!(md.find("Binary_input").unwrap().start, Some(StartValue::Binary(b"foo".to_vec())));
+        assert!(md.left_out.is_empty() && md.warnings.is_empty());
+        // An FMI 2.0 Real is a Float64, its Integer an Int32.
+        let md2 = parse(MD).unwrap();
+        assert_eq!((md2.find("k").unwrap().ty(), md2.find("k").unwrap().type_name()), (Type::Float64, "Real"));
+
+        // Starts a double cannot hold stay exact; one outside the type is refused by name.
+        let xml = |body: &str| {
+            format!(
+                r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="t"><CoSimulation modelIdentifier="m"/><ModelVariables><Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>{body}</ModelVariables><ModelStructure/></fmiModelDescription>"#
+            )
+        };
+        let md = parse(&xml(r#"<Int64 name="a" valueReference="1" causality="parameter" variability="fixed" start="4611686018427387905"/><UInt64 name="b" valueReference="2" causality="parameter" variability="fixed" start="18446744073709551615"/>"#)).unwrap();
+        assert_eq!(md.find("a").unwrap().start, Some(StartValue::Int64((1 << 62) + 1)));
+        assert_eq!(md.find("b").unwrap().start, Some(StartValue::UInt64(u64::MAX)));
+        // (fmi-schema's reader checks ranges and hex text first.)
+        let err = parse(&xml(r#"<UInt32 name="c" valueReference="1" causality="parameter" variability="fixed" start="-1"/>"#)).unwrap_err().to_string();
+        assert!(err.contains(r#"UInt32 "c": start="-1""#), "{err}");
+        let err = parse(&xml(r#"<Binary name="d" valueReference="1" causality="parameter" variability="fixed"><Start value="0g"/></Binary>"#)).unwrap_err().to_string();
+        assert!(err.contains(r#"Binary "d" > Start: value="0g""#), "{err}");
+
+        // BouncingBall's <Alias name="h_ft" description="Position in feet" displayUnit="ft"/> of `h`.
+        let ball = parse(include_str!("../../../fmi-schema/tests/data/fmi3/BouncingBall.xml")).unwrap();
+        let (h, ft) = (ball.find("h").unwrap(), ball.find("h_ft").unwrap());
+        assert_eq!((ft.vr, ft.causality, ft.var_type, ft.start.clone()), (h.vr, h.causality, h.var_type, h.start.clone()));
+        assert_eq!((ft.display_unit.as_deref(), ft.description.as_str()), (Some("ft"), "Position in feet"));
+        assert_eq!((h.display_unit.as_deref(), ft.unit.as_deref()), (None, Some("m")));
+        assert_eq!(ft.dependencies, h.dependencies);
+        assert_eq!(hex(&[0, 0xab, 0x10]), "00ab10");
+        assert_eq!(unhex("0x00 AB10"), Some(vec![0, 0xab, 0x10]));
+        assert_eq!(unhex("abc"), None);
+    }
+
+    #[test]
     fn fmi3_arrays_are_flattened_row_major_with_their_starts_and_dependencies() {
         // The Reference FMU StateSpace (fmi-schema/tests/data/fmi3, BSD-2-Clause):
         // m = n = r = 3 structural parameters size A (n x n), u (m), y (r).
