@@ -8,9 +8,11 @@
 //! Rules checked (each error names the file, line and variable): FMUs open and
 //! load; variables exist; connections go from an output to an input of the
 //! same type (Reals with equal declared units, Enumerations of the same type,
-//! also Enumeration -> Integer: `connectable`); no input has two sources;
-//! settings name a parameter or input of a compatible type (an Enumeration
-//! also by item name); unconnected inputs have a start
+//! also Enumeration -> Integer) or widen it without loss (FMI 3.0: `Int32` ->
+//! `Int64`, `UInt32` -> `UInt64`, `Float32` -> `Float64`, ...: `connectable`);
+//! no input has two sources; settings name a parameter or input of a
+//! compatible type (an Enumeration also by item name; 64-bit integers exact,
+//! in the type's range; a Binary as hex text); unconnected inputs have a start
 //! value; recorded patterns match something; each `[[coupling]]`
 //! names two declared units, the force unit provides directional derivatives,
 //! the two are connected both ways, and every `<F_in>__d_<k>` input of the

@@ -6,11 +6,16 @@
 //! their unit (own or declared type), typed start value and direct output
 //! dependencies.
 //!
-//! FMI 3.0 is mapped onto the same view: `Float64` and `Float32` are `Real`,
-//! `Int8`..`UInt16` and `Int32` are `Integer`, an `Enumeration` (an `Int64`
-//! in FMI 3.0) is an `Enumeration` whose items fit an `i32`; each variable
-//! keeps its FMI 3.0 type ([`Variable::fmi3_type`]) for the typed
-//! `fmi3Get`/`fmi3Set` calls. An array (`<Dimension>`s) is flattened into
+//! The master's own types: [`Type`], every FMI 3.0 type, with FMI 2.0's
+//! mapped into it ([`Variable::ty`]: `Real` is `Float64`, `Integer` `Int32`),
+//! and [`VarType`], the carrier a variable's values travel in: `Float64` and
+//! `Float32` are `Real` (`f64`), `Int8`..`UInt16` and `Int32` are `Integer`
+//! (`i32`), `Int64` and `UInt32` are `Int64` (`i64`), `UInt64` is `UInt64`,
+//! `Binary` is `Binary` (bytes), an `Enumeration` (an `Int64` in FMI 3.0) is an
+//! `Enumeration` whose items fit an `i32`; each variable keeps its FMI 3.0
+//! type ([`Variable::fmi3_type`]) for the typed `fmi3Get`/`fmi3Set` calls.
+//! Start values are exact in their carrier ([`StartValue`]). An array
+//! (`<Dimension>`s) is flattened into
 //! one scalar [`Variable`] per element, named `y[1]`, `A[2,3]` (1-based,
 //! row-major: the order of FMI 3.0's serialization, section 2.2.4), each with
 //! a value reference of its own that no FMU variable has and its place in the
@@ -18,10 +23,11 @@
 //! whole-array calls); [`ModelDescription::arrays`] keeps the shapes for
 //! whole-array connections. Structural parameters are fixed at their start
 //! values (no configuration mode): they size the arrays and are left out of the
-//! view. Refused at load, naming the variable: clocks, String and Binary
-//! arrays. Left out of the view with a warning (so they cannot be connected,
-//! set or recorded): `UInt32`, `Int64`, `UInt64` and `Binary` variables;
-//! [`ModelDescription::left_out`] says why a name is missing.
+//! view ([`ModelDescription::left_out`] says why a name is missing). An
+//! `<Alias>` ([`super::alias`]) is a variable of its own name: the value
+//! reference, type and causality of the variable it names, its own
+//! description and `displayUnit`. Refused at load, naming the variable:
+//! clocks, String and Binary arrays.
 //!
 //! Architecture invariant: no `unsafe`, no I/O besides the string it is given,
 //! no XML here (that is fmi-schema's). Unknown elements and attributes are
@@ -153,7 +159,7 @@ pub fn unhex(text: &str) -> Option<Vec<u8>> {
     let t = text.trim();
     let t = t.strip_prefix("0x").or_else(|| t.strip_prefix("0X")).unwrap_or(t);
     let digits: Vec<u8> = t.bytes().filter(|c| !c.is_ascii_whitespace()).collect();
-    if digits.len() % 2 != 0 {
+    if !digits.len().is_multiple_of(2) {
         return None;
     }
     digits
@@ -298,7 +304,7 @@ pub struct ModelDescription {
     /// FMI 3.0 arrays (their elements are in `variables`).
     pub arrays: Vec<Array>,
     /// Variables of the file that are not in `variables`, with the reason
-    /// (FMI 3.0: left-out types, structural parameters).
+    /// (FMI 3.0: structural parameters).
     pub left_out: Vec<(String, String)>,
     /// The whole file as typed data.
     pub schema: Schema,
