@@ -178,15 +178,12 @@ fn fmi3_bad_arrays_clocks_and_unknown_versions_are_refused_naming_the_cause() {
     assert_ne!(bad, ss, "the edit must apply");
     let err = parse(&bad).unwrap_err().to_string();
     assert!(err.contains("array `x0` of 3 elements has 2 start values"), "{err}");
-    // Feedthrough: the types the import leaves out are named in warnings, the rest are there.
+    // Feedthrough: every type is there, none left out (64-bit integers and Binaries included).
     let ft = parse(&read("Feedthrough.xml")).unwrap();
-    for v in ["UInt32_input", "Int64_output", "UInt64_input", "Binary_output"] {
-        assert!(ft.find(v).is_none());
-        assert!(ft.warnings.iter().any(|w| w.contains(&format!("`{v}`"))), "{:?}", ft.warnings);
-    }
-    for v in ["Float32_continuous_input", "Int8_output", "UInt16_input", "Int32_output", "Boolean_input", "String_output", "Enumeration_input"] {
+    for v in ["UInt32_input", "Int64_output", "UInt64_input", "Binary_output", "Float32_continuous_input", "Int8_output", "UInt16_input", "Int32_output", "Boolean_input", "String_output", "Enumeration_input"] {
         assert!(ft.find(v).is_some(), "{v}");
     }
+    assert!(ft.warnings.is_empty() && ft.left_out.is_empty(), "{:?}", ft.warnings);
     assert_eq!(ft.find("Float32_continuous_input").unwrap().var_type, cosim::fmi::VarType::Real);
     // A clock is refused.
     let clocked = read("Dahlquist.xml").replace("<Float64 name=\"k\"", "<Clock name=\"tick\" valueReference=\"99\" causality=\"input\" variability=\"discrete\" intervalVariability=\"triggered\"/>\n    <Float64 name=\"k\"");
