@@ -171,8 +171,8 @@ fn a_recorded_input_shows_the_value_set_at_that_point() {
 /// the units and true after; `outputs()` holds every unit's values at the
 /// last accepted point (m1.x1 and m2.x2 of the oscillator after 0.6 s at a
 /// 0.01 s step against the closed form `exact`: measured 1.8e-5 and 1.2e-5
-/// off, bounds 5e-5 and 4e-5); `strings()` has one list per unit (none of them has a String
-/// output); `recent_logs()` gives each unit's messages since last asked
+/// off, bounds 5e-5 and 4e-5); `exact()` has one store per unit (both empty:
+/// the units have Real outputs only); `recent_logs()` gives each unit's messages since last asked
 /// (`test_faulty` logs a warning in every step ending after `warn_time` =
 /// 0.25 s: of three 0.1 s steps, the one ending at 0.3 s), then nothing; `terminate_all()` calls
 /// `fmi2Terminate` once on every unit.
@@ -191,7 +191,7 @@ fn the_masters_accessors_show_values_logs_and_termination() {
     let (o1, o2) = (m.outputs()[0][col(0, "x1")], m.outputs()[1][col(1, "x2")]);
     assert_eq!(m.outputs().len(), 2);
     assert!((o1 - x1).abs() < 5e-5 && (o2 - x2).abs() < 4e-5, "x1 {o1} (exact {x1}), x2 {o2} (exact {x2})");
-    assert!(m.strings().len() == 2 && m.strings().iter().all(|s| s.is_empty()), "{:?}", m.strings());
+    assert!(m.exact().len() == 2 && m.exact().iter().all(|e| e.strings.is_empty() && e.int64.is_empty() && e.uint64.is_empty() && e.binary.is_empty()), "exact values of Real-only units");
     m.terminate_all();
     for (name, stats) in m.call_stats() {
         assert_eq!(stats.count("fmi2Terminate"), Some(1), "{name} not terminated once");

@@ -454,24 +454,24 @@ impl<M: MeModel> Unit for MeAdapter<M> {
     fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
         self.model.unit().set_string(s, vrs, values)
     }
-    // The FMI 3.0-only types: forwarded (the model-exchange FMU answers or refuses them).
+    // The FMI 3.0-only types: forwarded to the instance (an FMI 2.0 one refuses them).
     fn get_int64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i64]) -> Result<(), CallError> {
-        self.fmu.get_int64(s, vrs, out)
+        self.model.unit().get_int64(s, vrs, out)
     }
     fn get_uint64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [u64]) -> Result<(), CallError> {
-        self.fmu.get_uint64(s, vrs, out)
+        self.model.unit().get_uint64(s, vrs, out)
     }
     fn get_binary(&mut self, s: &mut Site, vrs: &[u32], out: &mut [Vec<u8>]) -> Result<(), CallError> {
-        self.fmu.get_binary(s, vrs, out)
+        self.model.unit().get_binary(s, vrs, out)
     }
     fn set_int64(&mut self, s: &mut Site, vrs: &[u32], values: &[i64]) -> Result<(), CallError> {
-        self.fmu.set_int64(s, vrs, values)
+        self.model.unit().set_int64(s, vrs, values)
     }
     fn set_uint64(&mut self, s: &mut Site, vrs: &[u32], values: &[u64]) -> Result<(), CallError> {
-        self.fmu.set_uint64(s, vrs, values)
+        self.model.unit().set_uint64(s, vrs, values)
     }
     fn set_binary(&mut self, s: &mut Site, vrs: &[u32], values: &[&[u8]]) -> Result<(), CallError> {
-        self.fmu.set_binary(s, vrs, values)
+        self.model.unit().set_binary(s, vrs, values)
     }
     fn set_real_input_derivatives(&mut self, _s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
         self.wrapper.set_input_derivatives(vrs, orders, values);
