@@ -30,6 +30,7 @@
 use crank_train::physics::inline::{self as phys, Inline, InlineLoads, InlinePartials, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS};
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::Params;
+use crank_train::physics::torsion::{Damper, TorsionData};
 use fmu_export::{boolean, declare_variables, integer, real, string, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, VarSpec, Vr};
 use serde::{Deserialize, Serialize};
 
@@ -211,6 +212,37 @@ declare_variables! {
     ATOL_POSITION = real("atol_position").parameter().start(1e-10).unit("m").describe("Absolute tolerance on coordinates (m or rad)");
     ATOL_VELOCITY = real("atol_velocity").parameter().start(1e-6).unit("m/s").describe("Absolute tolerance on velocities (m/s or rad/s)");
     MAX_INTERNAL_STEPS = integer("max_internal_steps").parameter().start_int(100000).describe("Most internal steps per macro step before the step is discarded");
+    TWIST = real("twist").output().no_feedthrough().unit("rad").describe("Torsional twist of the front throw against the flywheel, superposed on the rigid rotation (+: front ahead)");
+    TWIST_RATE = real("twist_rate").output().no_feedthrough().unit("rad/s").describe("Rate of the front throw's twist against the flywheel");
+    DAMPER_TWIST = real("damper_twist").output().no_feedthrough().unit("rad").describe("Twist of the torsional damper's ring against the front throw (0 without damper)");
+    TORSION_ENERGY = real("torsion_energy").output().no_feedthrough().unit("J").describe("Kinetic and elastic energy of the twist");
+    TORSION_WORK = real("torsion_work").output().no_feedthrough().unit("J").describe("Work of the throws' torques on the twist since instantiation (torsion_energy without damping)");
+    THROW_TWISTS: ThrowTwists = throw_twists();
+    SHEAR_MODULUS = real("shear_modulus").parameter().start(e6_data::inline::torsion::SHEAR_MODULUS).unit("Pa").describe("Shear modulus of the crankshaft steel (torsion)");
+    JOURNAL_DIAMETER = real("journal_diameter").parameter().start(e6_data::inline::torsion::JOURNAL_DIAMETER).unit("m").describe("Main journal diameter (torsion)");
+    PIN_DIAMETER = real("pin_diameter").parameter().start(e6_data::inline::torsion::PIN_DIAMETER).unit("m").describe("Crank pin diameter (torsion)");
+    PIN_LENGTH = real("pin_length").parameter().start(e6_data::inline::torsion::PIN_LENGTH).unit("m").describe("Crank pin length between the webs (torsion)");
+    WEB_THICKNESS = real("web_thickness").parameter().start(e6_data::inline::torsion::WEB_THICKNESS).unit("m").describe("Crank web thickness, axial (torsion)");
+    WEB_WIDTH = real("web_width").parameter().start(e6_data::inline::torsion::WEB_WIDTH).unit("m").describe("Crank web width normal to the throw (torsion)");
+    TORSION_DAMPING_RATIO = real("torsion_damping_ratio").parameter().start(e6_data::inline::torsion::DAMPING_RATIO).describe("Damping ratio of the first torsional mode without damper (stiffness-proportional)");
+    DAMPER_INERTIA = real("damper_inertia").parameter().start(0.0).unit("kg.m2").describe("Inertia of the torsional damper's ring at the front throw; 0 = no damper");
+    DAMPER_OPTIMAL = boolean("damper_optimal").parameter().start_bool(true).describe("Tune the damper to Den Hartog's optimum for the first mode (else damper_stiffness and damper_damping)");
+    DAMPER_STIFFNESS = real("damper_stiffness").parameter().start(0.0).unit("N.m/rad").describe("Damper spring stiffness when damper_optimal is false");
+    DAMPER_DAMPING = real("damper_damping").parameter().start(0.0).unit("N.m.s/rad").describe("Damper dashpot when damper_optimal is false");
+}
+
+/// The value references of the per-throw twist outputs `throw_twist_<c>`.
+pub struct ThrowTwists(pub [Vr; MAX_CYLINDERS]);
+
+impl ThrowTwists {
+    pub const WIDTH: u32 = MAX_CYLINDERS as u32;
+    pub const fn at(first: u32) -> ThrowTwists {
+        ThrowTwists(consecutive(first))
+    }
+}
+
+fn throw_twists() -> Vec<VarSpec> {
+    (1..=MAX_CYLINDERS).map(|c| real(&format!("throw_twist_{c}")).output().no_feedthrough().unit("rad").describe(&format!("Cylinder {c}: torsional twist of its throw against the flywheel (0 for absent cylinders)"))).collect()
 }
 
 const CYLS: [CylVars; MAX_CYLINDERS] = [CYL_1, CYL_2, CYL_3, CYL_4, CYL_5, CYL_6];
@@ -273,7 +305,23 @@ pub fn engine_from_store(s: &Store, ctx: &Ctx) -> Result<Inline, UnitError> {
         firing_order: parse_firing_order(s.string(FIRING_ORDER))?,
         spacing: s.real(CYLINDER_SPACING),
         base,
+        torsion: torsion_from_store(s),
     })
+}
+
+fn torsion_from_store(s: &Store) -> TorsionData {
+    let j_d = s.real(DAMPER_INERTIA);
+    let optimal = s.boolean(DAMPER_OPTIMAL);
+    TorsionData {
+        shear_modulus: s.real(SHEAR_MODULUS),
+        journal_diameter: s.real(JOURNAL_DIAMETER),
+        pin_diameter: s.real(PIN_DIAMETER),
+        pin_length: s.real(PIN_LENGTH),
+        web_thickness: s.real(WEB_THICKNESS),
+        web_width: s.real(WEB_WIDTH),
+        damping_ratio: s.real(TORSION_DAMPING_RATIO),
+        damper: (j_d != 0.0).then(|| Damper { inertia: j_d, stiffness: (!optimal).then(|| s.real(DAMPER_STIFFNESS)), damping: (!optimal).then(|| s.real(DAMPER_DAMPING)) }),
+    }
 }
 
 fn tolerances(s: &Store) -> Result<Tolerances, UnitError> {
@@ -291,6 +339,9 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
         for (vr, x) in cv.outputs.iter().zip(vals) {
             store.set_real(*vr, x);
         }
+    }
+    for (vr, x) in THROW_TWISTS.0.iter().zip(o.throw_twist) {
+        store.set_real(*vr, x);
     }
     for (j, mv) in MBS.iter().enumerate() {
         let vals = [o.mb[j][0], o.mb[j][1], o.mb_v[j][0], o.mb_v[j][1]];
@@ -317,6 +368,11 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
         (SHAKING_MY, o.shaking_moment[1]),
         (SHAKING_MZ, o.shaking_moment[2]),
         (DRIVE_TORQUE, o.drive_torque),
+        (TWIST, o.twist),
+        (TWIST_RATE, o.twist_rate),
+        (DAMPER_TWIST, o.damper_twist),
+        (TORSION_ENERGY, o.torsion_energy),
+        (TORSION_WORK, o.torsion_work),
     ] {
         store.set_real(vr, x);
     }
@@ -377,12 +433,29 @@ mod tests {
     fn declaration_is_valid_and_numbers_cylinders_and_bearings() {
         let spec = InlineCrankTrainUnit::spec();
         check_spec(&spec).unwrap();
-        for name in ["f_gas_1", "f_gas_4", "theta_3", "piston_s_6", "mb5_fx", "mb7_y", "skirt_f_ba_2__d_piston_de_bot_2", "mb3_fy__d_mb3_vx", "shaking_fy"] {
+        for name in ["f_gas_1", "f_gas_4", "theta_3", "piston_s_6", "mb5_fx", "mb7_y", "skirt_f_ba_2__d_piston_de_bot_2", "mb3_fy__d_mb3_vx", "shaking_fy", "twist", "throw_twist_4", "damper_inertia"] {
             assert!(spec.find(name).is_some(), "{name}");
         }
         assert_eq!(spec.variables[CYL_2.inputs[0].index()].name, "f_gas_2");
         assert_eq!(spec.variables[MB_4.outputs[1].index()].name, "mb4_y");
         assert_eq!(spec.variables[CYL_3.partials[1][2].index()].name, "skirt_f_ta_3__d_piston_de_top_3");
+        assert_eq!(spec.variables[THROW_TWISTS.0[5].index()].name, "throw_twist_6");
+    }
+
+    #[test]
+    fn bad_torsion_parameters_are_parameter_errors() {
+        for (name, edit) in [
+            ("damper_inertia", Box::new(|s: &mut Store| s.set_real(DAMPER_INERTIA, -0.01)) as Box<dyn Fn(&mut Store)>),
+            ("web_width", Box::new(|s: &mut Store| s.set_real(WEB_WIDTH, 0.0))),
+            ("cylinder_spacing", Box::new(|s: &mut Store| s.set_real(PIN_LENGTH, 0.2))),
+            ("damper_stiffness", Box::new(|s: &mut Store| {
+                s.set_real(DAMPER_INERTIA, 0.01);
+                s.set_boolean(DAMPER_OPTIMAL, false);
+            })),
+        ] {
+            let err = Harness::<InlineCrankTrainUnit>::new(|s| edit(s)).err().unwrap();
+            assert!(err.to_string().contains(name), "{name}: {err}");
+        }
     }
 
     #[test]

@@ -192,6 +192,39 @@ pub mod inline {
     /// five main bearings' extra friction (against the E6's two) is left to the load
     /// curve's slope, which absorbs it by a small change of speed.
     pub const I4_LOAD_SCALE: f64 = 4.0;
+
+    /// The crankshaft's torsion across the throws (docs/model.md section 4.9): the
+    /// section dimensions of one throw that Carter's equivalent-length formula takes.
+    /// The thesis gives the E6 crankshaft's mass, inertia and modes (Tables 5.2, 6.3) but
+    /// no drawing; the pin and web dimensions are those of the E6 crankshaft's beam
+    /// model (`flexbody::e6::CrankshaftDims`), tuned so that its first two free-free
+    /// modes match Table 6.3's FE frequencies within 1.3 % and its mass and polar inertia
+    /// Table 5.2's within 4 %.
+    pub mod torsion {
+        use super::super::{big_end, bearing, flexible};
+        /// Shear modulus of the crankshaft steel, Pa: **derived**, `E / (2 (1 + nu))` of
+        /// Table 5.3 (205 GPa, 0.29): 79.5 GPa.
+        pub const SHEAR_MODULUS: f64 = flexible::STEEL_YOUNGS_MODULUS / (2.0 * (1.0 + flexible::STEEL_POISSON));
+        /// Main journal diameter, m: twice the main bearing radius (Table 5.6: 30 mm).
+        pub const JOURNAL_DIAMETER: f64 = 2.0 * bearing::RADIUS;
+        /// Crank pin diameter, m: twice the big end's radius (an **assumption** there:
+        /// 50 mm; the beam model's pin is the same 50 mm).
+        pub const PIN_DIAMETER: f64 = 2.0 * big_end::RADIUS;
+        /// Crank pin length between the webs, m. **Assumption**: the beam model's 36 mm
+        /// (room for the 22 mm big end, [`big_end::LENGTH`], with thrust faces).
+        pub const PIN_LENGTH: f64 = 0.036;
+        /// Web thickness (axial), m. **Assumption**: the beam model's tuned 26 mm.
+        pub const WEB_THICKNESS: f64 = 0.026;
+        /// Web width (normal to the throw), m. **Assumption**: the beam model's tuned
+        /// 70 mm (wider than the 50 mm pin and the 60 mm journal, as webs are).
+        pub const WEB_WIDTH: f64 = 0.070;
+        /// Damping ratio of the first torsional mode without damper. **Assumption**: the
+        /// thesis's 1 % modal damping of the flexible parts (sec. 3.1,
+        /// [`flexible::DAMPING_RATIO`]), for want of a measurement of the E6's torsional
+        /// damping: it stands for the steel's hysteresis and the oil films' shear, which a
+        /// plain crankshaft without a damper has little else of.
+        pub const DAMPING_RATIO: f64 = flexible::DAMPING_RATIO;
+    }
 }
 
 /// Main journal bearings (thesis Table 5.6).

@@ -32,6 +32,7 @@ use super::integrator::{EvalK, MechSystem, StepError, Tolerances, TrBdf2, QUADRA
 use super::jet::{JetK, RateK};
 use super::linalg::{LuK, MatK, VecK};
 use super::model::{rotate, rotation, Linear2, Params};
+use super::torsion::{Torsion, TorsionData, TorsionState};
 use e6_data::admissibility::Inadmissible;
 use serde::{Deserialize, Serialize};
 
@@ -90,6 +91,8 @@ pub struct Inline {
     /// 1), load, gravity and the idealisations. `mb2_z`, `journal_initial`,
     /// `flexible` and `ideal_big_end` are not used (rigid, ideal big ends).
     pub base: Params,
+    /// Throw sections, material and damping of the crankshaft's torsion, and the damper.
+    pub torsion: TorsionData,
 }
 
 impl Inline {
@@ -100,7 +103,48 @@ impl Inline {
         for (t, a) in throw_angles.iter_mut().zip(throw_angles_deg) {
             *t = a.to_radians();
         }
-        Inline { cylinders, throw_angles, firing_order: firing_order.to_vec(), spacing: e6_data::inline::THROW_PITCH, base: Params::e6() }
+        Inline { cylinders, throw_angles, firing_order: firing_order.to_vec(), spacing: e6_data::inline::THROW_PITCH, base: Params::e6(), torsion: TorsionData::e6() }
+    }
+
+    /// Polar inertia of one throw's crankshaft segment about the crank axis.
+    pub fn segment_polar_inertia(&self) -> f64 {
+        let p = &self.base;
+        p.crankshaft_inertia[2] + p.crankshaft_mass * (p.crankshaft_com[0].powi(2) + p.crankshaft_com[1].powi(2))
+    }
+
+    /// Torsional inertia lumped at one throw: the crankshaft segment, the rod's rotating
+    /// part `m_rod (1 - a / L) r^2` and the mean of the reciprocating part
+    /// `(m_piston + m_rod a / L) r^2 / 2` (the two-mass rod of Den Hartog, ch. 5).
+    pub fn throw_inertia(&self) -> f64 {
+        let p = &self.base;
+        let k = p.conrod_com_from_big_end / p.conrod_length;
+        let r2 = p.crank_radius * p.crank_radius;
+        self.segment_polar_inertia() + p.conrod_mass * (1.0 - k) * r2 + 0.5 * (p.piston_mass + p.conrod_mass * k) * r2
+    }
+
+    /// Journal length between the webs of neighbouring throws (the throw pitch less the
+    /// pin and two webs).
+    pub fn journal_length(&self) -> f64 {
+        self.spacing - self.torsion.pin_length - 2.0 * self.torsion.web_thickness
+    }
+
+    /// Plain journal-diameter shaft from the rear main bearing to the flywheel.
+    pub fn flywheel_shaft_length(&self) -> f64 {
+        self.base.flywheel_z - (self.base.mb1_z + self.spacing)
+    }
+
+    /// The torsional chain: `cylinders` throw inertias, the flywheel (and the damper
+    /// ring), throw-to-throw springs `G J / L_e` by Carter's formula, the last throw to
+    /// the flywheel `G J / (L_e / 2 + flywheel shaft)` (docs/model.md section 4.9).
+    pub fn torsion_model(&self) -> Result<Torsion, String> {
+        let t = &self.torsion;
+        let gj = t.shear_modulus * std::f64::consts::PI * t.journal_diameter.powi(4) / 32.0;
+        let le = super::torsion::carter_length(t, self.journal_length(), self.base.crank_radius);
+        let mut inertia = vec![self.throw_inertia(); self.cylinders];
+        inertia.push(self.base.flywheel_inertia[2]);
+        let mut springs = vec![gj / le; self.cylinders - 1];
+        springs.push(gj / (0.5 * le + self.flywheel_shaft_length()));
+        Torsion::chain(&inertia, &springs, t.damping_ratio, t.damper.as_ref())
     }
 
     pub fn bearings(&self) -> usize {
@@ -153,6 +197,32 @@ impl Inline {
                     phi,
                     format!("does not fit the firing order: cylinder {} fires at {:.1} deg, so its throw must be at {:.1} deg (mod 360)", c + 1, self.firing_angle(c).to_degrees(), self.firing_angle(c).to_degrees().rem_euclid(360.0)),
                 ));
+            }
+        }
+        let t = &self.torsion;
+        for (name, x) in [("shear_modulus", t.shear_modulus), ("journal_diameter", t.journal_diameter), ("pin_diameter", t.pin_diameter), ("pin_length", t.pin_length), ("web_thickness", t.web_thickness), ("web_width", t.web_width)] {
+            if !(x > 0.0 && x.is_finite()) {
+                return Err(Inadmissible::new(name, x, "must be positive"));
+            }
+        }
+        if !(self.journal_length() > 0.0) {
+            return Err(Inadmissible::new("cylinder_spacing", self.spacing, format!("leaves no journal between the throws: it must exceed pin_length + 2 web_thickness = {:.4} m", t.pin_length + 2.0 * t.web_thickness)));
+        }
+        if !(self.flywheel_shaft_length() >= 0.0) {
+            return Err(Inadmissible::new("flywheel_z", self.base.flywheel_z, format!("puts the flywheel inside the last throw: it must be at least mb1_z + cylinder_spacing = {:.4} m", self.base.mb1_z + self.spacing)));
+        }
+        if !(t.damping_ratio >= 0.0 && t.damping_ratio < 1.0) {
+            return Err(Inadmissible::new("torsion_damping_ratio", t.damping_ratio, "must be in [0, 1)"));
+        }
+        if let Some(d) = &t.damper {
+            if !(d.inertia > 0.0 && d.inertia.is_finite()) {
+                return Err(Inadmissible::new("damper_inertia", d.inertia, "must be positive (0 in the unit: no damper)"));
+            }
+            if let Some(k) = d.stiffness.filter(|k| !(*k > 0.0 && k.is_finite())) {
+                return Err(Inadmissible::new("damper_stiffness", k, "must be positive"));
+            }
+            if let Some(c) = d.damping.filter(|c| !(*c >= 0.0 && c.is_finite())) {
+                return Err(Inadmissible::new("damper_damping", c, "must not be negative"));
             }
         }
         let mut b = self.base.clone();
@@ -612,6 +682,17 @@ pub struct InlineOutputs {
     pub load_torque: f64,
     pub drive_torque: f64,
     pub work: [f64; NW],
+    /// Twist of each throw against the flywheel, rad (+: the throw ahead in rotation).
+    pub throw_twist: [f64; MAX_CYLINDERS],
+    /// Twist of the front throw against the flywheel, rad, and its rate, rad/s.
+    pub twist: f64,
+    pub twist_rate: f64,
+    /// Twist of the damper ring against the front throw, rad (0 without damper).
+    pub damper_twist: f64,
+    /// Kinetic and elastic energy of the twist, J, and the work done on it by the
+    /// throws' torques, J (equal without damping).
+    pub torsion_energy: f64,
+    pub torsion_work: f64,
 }
 
 /// The stepped inline crank train: state and everything to continue bit-identically.
@@ -625,6 +706,9 @@ pub struct InlineTrain {
     pub tol: Tolerances,
     pub lin: InlineLin,
     pub work: [f64; NW],
+    /// The torsional chain and its state, superposed on the rigid rotation.
+    pub torsion: Torsion,
+    pub twist: TorsionState,
 }
 
 struct Sys<'a> {
@@ -706,7 +790,52 @@ impl InlineTrain {
         q[TH] = engine.base.theta_initial;
         v[TH] = engine.base.speed_initial;
         kinematics(&engine, &body, &q, &v)?;
-        Ok(InlineTrain { engine, body, q, v, integrator: TrBdf2::new(0.0), tol, lin: InlineLin::default(), work: [0.0; NW] })
+        let torsion = engine.torsion_model()?;
+        let twist = TorsionState::at_rest(torsion.n());
+        Ok(InlineTrain { engine, body, q, v, integrator: TrBdf2::new(0.0), tol, lin: InlineLin::default(), work: [0.0; NW], torsion, twist })
+    }
+
+    /// The torques that drive the twist at the current state with `loads` (the elastic
+    /// part: the rigid-body share removed). On throw `c`: the torque of cylinder `c`'s
+    /// rod and piston about the crank axis at the rigid motion (gas, friction, gravity
+    /// and their inertia forces: the generalised force on `theta` of those bodies), half
+    /// of each neighbouring main bearing's friction torque, less the segment's
+    /// `J_segment theta''`; on the flywheel the load and drive torques less
+    /// `J_flywheel theta''`; on the damper ring `-J_ring theta''`.
+    pub fn torsion_forcing(&self, loads: &InlineLoads) -> Result<Vec<f64>, String> {
+        let (e, p) = (&self.engine, &self.engine.base);
+        let kin = kinematics(e, &self.body, &self.q, &self.v)?;
+        let asm = assemble(e, &self.body, &kin, &self.v, loads, &self.lin, false);
+        let (acc, res) = solve(&e.free(), &asm)?;
+        let n = e.cylinders;
+        let mut f = vec![0.0; self.torsion.n()];
+        let th_dd = acc[TH];
+        for c in 0..n {
+            let cy = &kin.cyl[c];
+            let l = &loads.cyl[c];
+            let mut t = 0.0;
+            for (mass, com) in [(p.conrod_mass, &cy.rod_com), (p.piston_mass, &cy.piston_com)] {
+                t -= mass * (accel(&com[0], &acc) * com[0].g[TH] + (accel(&com[1], &acc) + p.gravity) * com[1].g[TH]);
+            }
+            for (inertia, a) in [(p.conrod_inertia, &cy.rod_angle), (p.piston_inertia, &cy.tilt)] {
+                t -= inertia * accel(a, &acc) * a.g[TH];
+            }
+            t += (-l.f_gas + l.skirt_friction + l.ring_friction) * cy.pin[1].g[TH];
+            let lat = asm.skirt_lateral[c];
+            t += lat[0] * cy.e_top.g[TH] + lat[1] * cy.e_bot.g[TH];
+            f[c] = t - e.segment_polar_inertia() * th_dd;
+        }
+        for j in 0..e.bearings() {
+            let tq = loads.mb[j][2];
+            f[j.saturating_sub(1).min(n - 1)] += 0.5 * tq;
+            f[j.min(n - 1)] += 0.5 * tq;
+        }
+        let fw = self.torsion.flywheel();
+        f[fw] = -asm.load_torque + if p.prescribed_speed { res[TH] } else { 0.0 } - self.torsion.inertia[fw] * th_dd;
+        for (k, fk) in f.iter_mut().enumerate().skip(fw + 1) {
+            *fk = -self.torsion.inertia[k] * th_dd;
+        }
+        Ok(self.torsion.elastic_part(&f))
     }
 
     /// The linearisation for the coming step about the current kinematics.
@@ -764,11 +893,14 @@ impl InlineTrain {
             power_stage: [[0.0; NW]; 3],
             work: self.work,
         };
+        let f0 = self.torsion_forcing(&path.at(0.0)).map_err(StepError::System)?;
         self.integrator.advance(&mut sys, &mut qf, &mut vf, big_h, &self.tol)?;
         let (q, v) = sys.full(big_h, &qf, &vf);
         self.work = sys.work;
         self.q = q;
         self.v = v;
+        let f1 = self.torsion_forcing(&path.at(big_h)).map_err(StepError::System)?;
+        self.torsion.step(&mut self.twist, big_h, &f0, &f1);
         Ok(())
     }
 
@@ -854,6 +986,17 @@ impl InlineTrain {
             u += p.conrod_mass * kin.cyl[c].rod_com[1].v + p.piston_mass * kin.cyl[c].piston_com[1].v;
         }
         o.potential_energy = p.gravity * u;
+        let (tw, fw) = (&self.twist, self.torsion.flywheel());
+        for c in 0..e.cylinders {
+            o.throw_twist[c] = tw.phi[c] - tw.phi[fw];
+        }
+        o.twist = o.throw_twist[0];
+        o.twist_rate = tw.dphi[0] - tw.dphi[fw];
+        if self.torsion.n() > fw + 1 {
+            o.damper_twist = tw.phi[fw + 1] - tw.phi[0];
+        }
+        o.torsion_energy = self.torsion.energy(tw);
+        o.torsion_work = tw.work;
         Ok(o)
     }
 }
@@ -1021,5 +1164,156 @@ mod tests {
         let e = Inline::e6(4, &[0.0, 180.0, 180.0, 0.0], &[1, 3, 3, 2]);
         assert_eq!(e.validate().unwrap_err().parameter, "firing_order");
         assert!(i4().validate().is_ok());
+    }
+}
+
+#[cfg(test)]
+mod torsion_tests {
+    use super::*;
+
+    fn i4() -> Inline {
+        Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER)
+    }
+
+    /// Holzer's table (Den Hartog, Mechanical Vibrations, sec. 5.5; Ker Wilson vol. 1):
+    /// the residual torque beyond the last inertia of a free-free chain swinging at `w`
+    /// with amplitude 1 at the first; its zeros are the natural frequencies.
+    fn holzer_residual(j: &[f64], k: &[f64], w: f64) -> f64 {
+        let (mut theta, mut torque) = (1.0, 0.0);
+        for i in 0..j.len() {
+            torque += j[i] * w * w * theta;
+            if i < k.len() {
+                theta -= torque / k[i];
+            }
+        }
+        torque
+    }
+
+    /// Roots of the Holzer residual up to `w_max` by bisection on a fine scan.
+    fn holzer_frequencies(j: &[f64], k: &[f64], w_max: f64) -> Vec<f64> {
+        let mut roots = Vec::new();
+        let n = 20_000;
+        let mut prev = (1e-3, holzer_residual(j, k, 1e-3));
+        for i in 1..=n {
+            let w = w_max * i as f64 / n as f64;
+            let r = holzer_residual(j, k, w);
+            if r.signum() != prev.1.signum() {
+                let (mut a, mut b) = (prev.0, w);
+                for _ in 0..200 {
+                    let m = 0.5 * (a + b);
+                    if holzer_residual(j, k, m).signum() == holzer_residual(j, k, a).signum() {
+                        a = m;
+                    } else {
+                        b = m;
+                    }
+                }
+                roots.push(0.5 * (a + b));
+            }
+            prev = (w, r);
+        }
+        roots
+    }
+
+    #[test]
+    fn the_i4_torsional_modes_are_holzers_and_the_first_is_near_the_hand_estimate() {
+        let e = i4();
+        let t = e.torsion_model().unwrap();
+        // the chain by hand from the E6 data (e6_data::inline::torsion, Tables 5.2, 5.3, 5.6):
+        // G = 205 GPa / 2.58 = 79.46 GPa, J = pi 0.06^4 / 32 = 1.272e-6 m^4, G J = 1.011e5 N m^2;
+        // Carter's length of one throw: (52 + 0.8 x 26) + 0.75 x 36 x (60 / 50)^4
+        // + 1.5 x 55.56 x 60^4 / (26 x 70^3) = 72.8 + 56.0 + 121.1 = 249.9 mm, so
+        // k = 4.045e5 N m/rad; to the flywheel G J / (125.0 + 110) mm = 4.30e5 N m/rad.
+        // Throw inertia 0.030071 + 14.96 x 6.80e-3^2 (segment) + 2.01 x 0.563 x r^2 (rod,
+        // rotating) + 1.329 x r^2 / 2 (reciprocating mean) = 0.03561 kg m^2; flywheel 2.4546.
+        let k_hand = 79.46e9 * std::f64::consts::PI * 0.06f64.powi(4) / 32.0 / 0.2499;
+        let kf_hand = 79.46e9 * std::f64::consts::PI * 0.06f64.powi(4) / 32.0 / (0.12495 + 0.110);
+        let springs: Vec<f64> = (0..t.n() - 1).map(|i| -t.k[i][i + 1]).collect();
+        for (i, s) in springs.iter().enumerate() {
+            let hand = if i < 3 { k_hand } else { kf_hand };
+            assert!((s / hand - 1.0).abs() < 1e-3, "spring {i}: {s} vs {hand}");
+        }
+        assert!((t.inertia[0] - 0.03561).abs() < 1e-5 && t.inertia[4] == 2.454628, "{:?}", t.inertia);
+        // the natural frequencies against the Holzer table of the same chain
+        let holzer = holzer_frequencies(&t.inertia, &springs, 1.2 * t.omega[3]);
+        assert_eq!(holzer.len(), 4, "{holzer:?}");
+        for (m, h) in t.omega.iter().zip(&holzer) {
+            assert!((m / h - 1.0).abs() < 1e-9, "{m} vs Holzer {h}");
+        }
+        // Hand estimate of the first mode (two inertias): the four throws (0.1425 kg m^2)
+        // lumped midway between throws 2 and 3, 1 / (1 / 4.30e5 + 1.5 / 4.045e5) = 1.658e5
+        // N m/rad from the flywheel: w^2 = k (J1 + J2) / (J1 J2) = 1.231e6 /s^2, 176.6 Hz.
+        // The lumping puts all the throws' inertia at mid-length, so it lies low; measured
+        // 193.5 Hz (+9.6 %): the 10 %. Plausible: an inline-4 of this bore with a car's
+        // flywheel runs its first mode at several hundred hertz; the E6's research flywheel
+        // (2.45 kg m^2, ten times a car's) and the 140 mm throw pitch bring it down.
+        let f1 = t.omega[0] / (2.0 * std::f64::consts::PI);
+        assert!((f1 / 176.6 - 1.0).abs() < 0.10, "{f1} Hz");
+    }
+
+    /// The inline-4 on ideal bearings and guides, no gravity, with `edit` applied.
+    fn train(edit: impl Fn(&mut Inline)) -> InlineTrain {
+        let mut e = i4();
+        e.base.ideal_bearings = true;
+        e.base.ideal_piston_guide = true;
+        e.base.gravity = 0.0;
+        e.base.load = super::super::table::LoadTorque::Constant(0.0);
+        edit(&mut e);
+        let tol = Tolerances { rtol: 1e-8, atol_q: 1e-12, atol_v: 1e-8, max_steps: 1_000_000 };
+        InlineTrain::new(e, tol).unwrap()
+    }
+
+    #[test]
+    fn a_steady_torque_on_the_front_throw_twists_the_shaft_by_its_compliance() {
+        // statics: crank held at 90 deg (prescribed speed 0), a gas force F on cylinder 1:
+        // the slider crank's torque F r (sin + lambda sin cos / sqrt(..)) = F r at 90 deg
+        // (zero offset) enters at the front throw, the drive takes it at the flywheel, and
+        // the twist settles at F r (3 / k + 1 / k_f), k, k_f by hand as in the test above
+        let mut t = train(|e| {
+            e.base.prescribed_speed = true;
+            e.base.speed_initial = 0.0;
+            e.base.theta_initial = std::f64::consts::FRAC_PI_2;
+            e.torsion.damping_ratio = 0.5;
+        });
+        let f = 5e3;
+        let mut loads = [0.0; N_INPUTS];
+        loads[0] = f;
+        let path = InlinePath::held(loads);
+        for _ in 0..200 {
+            t.step(1e-4, &path).unwrap();
+        }
+        let o = t.outputs(&path.at(0.0), &InlineLin::default()).unwrap();
+        let gj = 79.46e9 * std::f64::consts::PI * 0.06f64.powi(4) / 32.0;
+        let hand = f * e6_data::engine::CRANK_RADIUS * (3.0 * 0.2499 + 0.12495 + 0.110) / gj;
+        // measured: 5.4e-5 relative (the hand figures' rounding): bound 1.6e-4
+        assert!((o.twist / hand - 1.0).abs() < 1.6e-4, "{} vs {hand}", o.twist);
+        // and each throw's twist falls towards the flywheel by F r / k per throw
+        // (measured: 5.3e-5)
+        assert!((o.throw_twist[1] / (hand - f * e6_data::engine::CRANK_RADIUS * 0.2499 / gj) - 1.0).abs() < 1.6e-4);
+    }
+
+    #[test]
+    fn without_damping_the_twists_energy_is_the_work_of_the_throws_torques() {
+        // conservation law: with damping zero and no load, the torsional energy changes by
+        // the work of its forcing only (a free-running inline-4, a constant gas force on
+        // cylinder 1, the inertia torques of all four); with damping, less
+        let run = |zeta: f64| {
+            let mut t = train(|e| e.torsion.damping_ratio = zeta);
+            let mut loads = [0.0; N_INPUTS];
+            loads[0] = 5e3;
+            let path = InlinePath::held(loads);
+            let mut peak: f64 = 0.0;
+            for _ in 0..200 {
+                t.step(1e-4, &path).unwrap();
+                peak = peak.max(t.outputs(&path.at(0.0), &InlineLin::default()).unwrap().twist.abs());
+            }
+            let o = t.outputs(&path.at(0.0), &InlineLin::default()).unwrap();
+            (o.torsion_energy, o.torsion_work, peak)
+        };
+        let (e, w, peak) = run(0.0);
+        // measured: peak twist 3.9e-3 rad; E - W 1.2e-14 of W (round-off): bound 4e-14
+        assert!(peak > 1e-3, "{peak}");
+        assert!(((e - w) / w).abs() < 4e-14, "{e} vs {w}");
+        let (e, w, _) = run(0.05);
+        assert!(e < w, "{e} vs {w}");
     }
 }

@@ -50,6 +50,7 @@ pub mod linalg;
 pub mod model;
 pub mod sim;
 pub mod table;
+pub mod torsion;
 
 #[cfg(test)]
 mod tests;
