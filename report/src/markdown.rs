@@ -55,6 +55,15 @@ fn sig(x: f64) -> String {
     }
 }
 
+/// The engine the report is about: `Inline-<n> engine` for a run with numbered cylinders
+/// (`combustion_<c>`, `skirt_<c>`, `ring_<c>`), else the single-cylinder `E6 engine`.
+pub fn engine_name(m: &EngineMetrics) -> String {
+    match m.cylinders.len() {
+        n if n > 1 => format!("Inline-{n} engine"),
+        _ => "E6 engine".to_string(),
+    }
+}
+
 pub fn report(
     title: &str,
     run: &Run,
@@ -63,7 +72,7 @@ pub fn report(
     drawn: &[Result<(), String>],
 ) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "# E6 engine report: {title}\n");
+    let _ = writeln!(s, "# {} report: {title}\n", engine_name(m));
 
     // Run.
     let _ = writeln!(s, "## Run\n");
@@ -388,6 +397,15 @@ pub fn report(
                 o.amplitude,
                 o.amplitude * 60.0 / (2.0 * std::f64::consts::PI)
             );
+        }
+        let _ = writeln!(s);
+    }
+    if !m.twist_orders.is_empty() {
+        let _ = writeln!(s, "## Crankshaft twist engine orders\n");
+        let _ = writeln!(s, "Amplitude of the torsional twist of the front throw against the flywheel (`twist`) at each engine order, Hann window over whole cycles; largest |twist| {} mdeg.\n", num(m.twist_peak_rad, 1e3 * 180.0 / std::f64::consts::PI, 1));
+        let _ = writeln!(s, "| order | amplitude [mrad] | amplitude [mdeg] |\n|---|---|---|");
+        for o in &m.twist_orders {
+            let _ = writeln!(s, "| {:.1} | {:.4} | {:.3} |", o.order, o.amplitude * 1e3, o.amplitude.to_degrees() * 1e3);
         }
         let _ = writeln!(s);
     }

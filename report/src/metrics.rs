@@ -223,6 +223,13 @@ pub struct EngineMetrics {
     /// Per cylinder of a multi-cylinder run (empty for a single cylinder).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cylinders: Vec<CylinderMetrics>,
+    /// Orders 0.5, 1, ..., 12 of the crankshaft's torsional twist `<crank>.twist` (front
+    /// throw against the flywheel) [rad]; empty without that column.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub twist_orders: Vec<OrderAmplitude>,
+    /// Largest |twist| over the analysed cycles [rad].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub twist_peak_rad: Option<f64>,
     /// Columns the report looked for and did not find.
     pub missing_columns: Vec<String>,
     /// Repairs and limits of the analysis (dropped rows, partial cycles, failed plots).
@@ -342,6 +349,13 @@ pub fn listed_orders() -> Vec<f64> {
     (1..=12).map(|k| 0.5 * k as f64).collect()
 }
 
+/// The engine orders of the twist table: 0.5 to 12 (the first torsional mode of an
+/// inline engine lies at several engine orders: the E6 inline-4's 193 Hz is order 6.5
+/// at 1800 rpm).
+pub fn twist_orders() -> Vec<f64> {
+    (1..=24).map(|k| 0.5 * k as f64).collect()
+}
+
 /// Resolution of the uniform crank-angle grid used for spectra [deg]: the median
 /// sample step, kept within 0.1..2 deg.
 pub fn spectrum_step(run: &Run) -> f64 {
@@ -424,6 +438,15 @@ pub fn compute(run: &Run, opts: &ReportOptions) -> EngineMetrics {
     let tilt_acceleration_orders = orders_of(
         col(c, "piston_tilt").and_then(|t| spectrum_of(run, &signal::second_derivative(time, t))),
     );
+    let twist = run.has(&format!("{c}.twist")).then(|| col(c, "twist")).flatten();
+    let twist_orders = match twist.and_then(|t| spectrum_of(run, t)) {
+        Some(s) => twist_orders().into_iter().filter_map(|o| Some(OrderAmplitude { order: o, amplitude: s.at_order(o)? })).collect(),
+        None => Vec::new(),
+    };
+    let twist_peak_rad = twist.and_then(|t| {
+        let abs: Vec<f64> = t.iter().map(|x| x.abs()).collect();
+        peak(run, &abs).map(|a| a.value)
+    });
 
     // Torques.
     let gas = &opts.combustion;
@@ -701,6 +724,8 @@ pub fn compute(run: &Run, opts: &ReportOptions) -> EngineMetrics {
         tilt_acceleration_orders,
         energy,
         cylinders,
+        twist_orders,
+        twist_peak_rad,
         missing_columns: run.missing(),
         warnings,
     }

@@ -824,6 +824,8 @@ fn a_multi_cylinder_run_is_reported_per_cylinder_and_per_numbered_bearing() {
     let mut cols: Vec<Signal> = vec![
         ("crank.theta", Box::new(|p: f64| p.to_radians())),
         ("crank.omega", Box::new(|_| W0)),
+        // the crankshaft's twist: orders 2 (1.5 mrad) and 6.5 (0.2 mrad) exactly
+        ("crank.twist", Box::new(|p: f64| 1.5e-3 * (2.0 * p.to_radians()).cos() + 0.2e-3 * (6.5 * p.to_radians() + 0.3).sin())),
     ];
     for c in 1..=2usize {
         let shift = 360.0 * (c - 1) as f64;
@@ -869,6 +871,18 @@ fn a_multi_cylinder_run_is_reported_per_cylinder_and_per_numbered_bearing() {
     let names: Vec<&str> = m.bearings.iter().map(|b| b.instance.as_str()).collect();
     assert_eq!(names, ["bearing_1", "bearing_2", "bearing_3"]);
     assert!(close(m.bearings[2].mean_load_n.unwrap(), 3000.0, 1e-9));
+    // independent values: the twist's orders are the amplitudes it was made of (the Hann
+    // window over whole cycles reads orders on bins exactly; measured 1.1e-15, bound 1e-9
+    // as the crank speed's orders elsewhere in this file), the others 0 (measured 4e-20)
+    let twist = |o: f64| m.twist_orders.iter().find(|a| a.order == o).unwrap().amplitude;
+    assert_eq!(m.twist_orders.len(), 24);
+    assert!(close(twist(2.0), 1.5e-3, 1e-9) && close(twist(6.5), 0.2e-3, 1e-9), "{:?}", m.twist_orders);
+    assert!(twist(1.0) < 1e-15 && twist(4.0) < 1e-15 && twist(12.0) < 1e-15, "{:?}", m.twist_orders);
+    // the largest |twist|: at most the sum of the amplitudes, 1.7 mrad (measured 1.696)
+    let peak = m.twist_peak_rad.unwrap();
+    assert!(peak <= 1.7e-3 + 1e-12 && peak > 1.69e-3, "{peak}");
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("## Cylinders") && md.contains("| 2 | 59.00 |"), "{md}");
+    assert!(md.starts_with("# Inline-2 engine report: run"), "{md}");
+    assert!(md.contains("## Crankshaft twist engine orders") && md.contains("| 2.0 | 1.5000 | 85.944 |"), "{md}");
 }
