@@ -19,6 +19,10 @@
 //! 1e-5 (peak bearing loads, eccentricities, smallest films) and the
 //! finite-width bearing's 72 x 16 grid against 144 x 32.
 //!
+//! With `-- i4` only: the shipped inline-4 (`i4_1800rpm.toml`, crankshaft torsion
+//! included) and the shipped coupled E6, 5 runs each, alternating, as above: wall time
+//! per engine cycle of each and the inline-4's cost against the E6's.
+//!
 //! Run: `cargo bench -p cosim --bench e6_cycle` (exports the FMUs into
 //! `target/bench-fmus` first; pin it, e.g. `taskset -c 1`, on a shared machine).
 
@@ -34,7 +38,7 @@ fn workspace() -> PathBuf {
 fn export() -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| workspace().join("target"));
     let out = target.join("bench-fmus");
-    let units: Vec<String> = ["combustion", "crank_train", "journal_bearing", "journal_bearing_fd", "piston_skirt", "ring_pack"].iter().map(|s| s.to_string()).collect();
+    let units: Vec<String> = ["combustion", "crank_train", "crank_train_inline", "journal_bearing", "journal_bearing_fd", "piston_skirt", "ring_pack"].iter().map(|s| s.to_string()).collect();
     let opts = fmu_export::pack::PackOptions { workspace: workspace(), out_dir: out.clone(), target_dir: Some(target), release: true, fmi: fmu_export::pack::FmiVersion::Fmi2 };
     fmu_export::pack::pack(&units, &opts).expect("export the E6 FMUs");
     // extract the archives under the build directory, not into the user's ~/.cache/cosim
@@ -259,8 +263,24 @@ fn shipped(fmus: &Path, n: usize) {
     }
 }
 
+/// The shipped inline-4 against the shipped coupled E6, `n` runs each, alternating.
+fn inline_four(fmus: &Path, n: usize) {
+    let (mut i4, mut e6) = (Vec::new(), Vec::new());
+    for _ in 0..n {
+        i4.push(shipped_run("i4_1800rpm.toml", fmus, &|t| t, &[]));
+        e6.push(shipped_run("e6_1800rpm_coupled.toml", fmus, &|t| t, &[]));
+    }
+    let a = per_step_table("shipped i4_1800rpm.toml", &i4);
+    let b = per_step_table("shipped e6_1800rpm_coupled.toml", &e6);
+    println!("inline-4 / coupled E6, wall time per cycle: {:.2}x", a / b);
+}
+
 fn main() {
     let fmus = export();
+    if std::env::args().any(|a| a == "i4") {
+        inline_four(&fmus, 5);
+        return;
+    }
     shipped(&fmus, 5);
     if std::env::args().any(|a| a == "shipped") {
         return;

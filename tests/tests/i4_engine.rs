@@ -150,6 +150,36 @@ fn the_main_bearings_carry_the_weight_and_the_mean_gas_forces() {
 }
 
 #[test]
+fn the_mean_twist_is_the_statics_of_the_shaft_and_absent_cylinders_are_not_recorded() {
+    // statics of the torsional chain over a periodic cycle (the inertia torques average
+    // out): each throw delivers a quarter of the mean load torque T, so the springs from
+    // the front carry T/4, T/2, 3T/4 and the flywheel's T: the mean twist of the front
+    // throw against the flywheel is T (1.5 / k + 1 / k_f), with Carter's stiffnesses by
+    // hand (G J = 1.011e5 N m^2 over 249.9 mm: k = 4.045e5 N m/rad; over 125.0 + 110 mm:
+    // k_f = 4.303e5 N m/rad; docs/model.md section 4.9). Measured 0.22 % above it (the
+    // five bearings' friction torques, 4 N m, also pass through the springs): bound 0.7 %
+    let (t, _, _) = runs();
+    let time = t.col("time");
+    let th = t.col("crank.theta");
+    let i0 = th.iter().position(|&x| x >= th[th.len() - 1] - 4.0 * std::f64::consts::PI).unwrap();
+    let mean = |name: &str| {
+        let y = t.col(name);
+        (i0..time.len() - 1).map(|i| 0.5 * (y[i] + y[i + 1]) * (time[i + 1] - time[i])).sum::<f64>() / (time[time.len() - 1] - time[i0])
+    };
+    let load = mean("crank.load_torque_applied");
+    let hand = load * (1.5 / 4.045e5 + 1.0 / 4.303e5);
+    let twist = mean("crank.twist");
+    assert!((twist / hand - 1.0).abs() < 7e-3, "mean twist {twist} rad against {hand} rad (load {load} N m)");
+    // the throws twist less towards the flywheel
+    assert!(mean("crank.throw_twist_1") > mean("crank.throw_twist_2") && mean("crank.throw_twist_3") > mean("crank.throw_twist_4"));
+    // the FMU declares six cylinders and seven bearings; the scenario records the four and five
+    assert!(t.columns.iter().any(|n| n == "crank.piston_s_4") && t.columns.iter().any(|n| n == "crank.mb5_x"));
+    for absent in ["crank.piston_s_5", "crank.theta_6", "crank.throw_twist_5", "crank.mb6_x", "crank.mb7_vy"] {
+        assert!(!t.columns.iter().any(|n| n == absent), "{absent} recorded");
+    }
+}
+
+#[test]
 fn swapping_a_main_bearing_for_the_finite_width_unit_is_one_line_and_runs() {
     let dir = tempfile::tempdir().unwrap();
     let sc = scenario_file(dir.path(), "i4_1800rpm.toml", |t| {
