@@ -65,6 +65,15 @@ fn order(t: &Table, name: &str, k: f64) -> f64 {
     re.hypot(im) / (2.0 * std::f64::consts::PI)
 }
 
+/// Time mean of `name` over the last recorded cycle (720 deg), by the trapezoidal rule.
+fn cycle_mean(t: &Table, name: &str) -> f64 {
+    let time = t.col("time");
+    let th = t.col("crank.theta");
+    let i0 = th.iter().position(|&x| x >= th[th.len() - 1] - 4.0 * std::f64::consts::PI).unwrap();
+    let y = t.col(name);
+    (i0..time.len() - 1).map(|i| 0.5 * (y[i] + y[i + 1]) * (time[i + 1] - time[i])).sum::<f64>() / (time[time.len() - 1] - time[i0])
+}
+
 #[test]
 fn the_inline_4_balances_as_the_hand_checks_say() {
     // Hand checks of the flat-plane inline-4 (textbook balance, Heywood sec. 2.2;
@@ -129,13 +138,7 @@ fn the_main_bearings_carry_the_weight_and_the_mean_gas_forces() {
     // plus the mean gas forces less the mean axial frictions; measured 4.4e-4 off
     // (9,291 N; the trapezoidal means on the 2e-4 s grid): bound 1.3e-3
     let (t, _, _) = runs();
-    let time = t.col("time");
-    let th = t.col("crank.theta");
-    let i0 = th.iter().position(|&x| x >= th[th.len() - 1] - 4.0 * std::f64::consts::PI).unwrap();
-    let mean = |name: &str| {
-        let y = t.col(name);
-        (i0..time.len() - 1).map(|i| 0.5 * (y[i] + y[i + 1]) * (time[i + 1] - time[i])).sum::<f64>() / (time[time.len() - 1] - time[i0])
-    };
+    let mean = |name: &str| cycle_mean(t, name);
     let bearings: f64 = (1..=5).map(|j| mean(&format!("bearing_{j}.fy"))).sum();
     let gas: f64 = (1..=4).map(|c| mean(&format!("combustion_{c}.f_gas"))).sum();
     let friction: f64 = (1..=4).map(|c| mean(&format!("skirt_{c}.friction")) + mean(&format!("ring_{c}.friction"))).sum();
@@ -159,13 +162,7 @@ fn the_mean_twist_is_the_statics_of_the_shaft_and_absent_cylinders_are_not_recor
     // k_f = 4.303e5 N m/rad; docs/model.md section 4.9). Measured 0.22 % above it (the
     // five bearings' friction torques, 4 N m, also pass through the springs): bound 0.7 %
     let (t, _, _) = runs();
-    let time = t.col("time");
-    let th = t.col("crank.theta");
-    let i0 = th.iter().position(|&x| x >= th[th.len() - 1] - 4.0 * std::f64::consts::PI).unwrap();
-    let mean = |name: &str| {
-        let y = t.col(name);
-        (i0..time.len() - 1).map(|i| 0.5 * (y[i] + y[i + 1]) * (time[i + 1] - time[i])).sum::<f64>() / (time[time.len() - 1] - time[i0])
-    };
+    let mean = |name: &str| cycle_mean(t, name);
     let load = mean("crank.load_torque_applied");
     let hand = load * (1.5 / 4.045e5 + 1.0 / 4.303e5);
     let twist = mean("crank.twist");

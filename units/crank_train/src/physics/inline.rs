@@ -211,7 +211,7 @@ impl Inline {
         if !(self.flywheel_shaft_length() >= 0.0) {
             return Err(Inadmissible::new("flywheel_z", self.base.flywheel_z, format!("puts the flywheel inside the last throw: it must be at least mb1_z + cylinder_spacing = {:.4} m", self.base.mb1_z + self.spacing)));
         }
-        if !(t.damping_ratio >= 0.0 && t.damping_ratio < 1.0) {
+        if !(0.0..1.0).contains(&t.damping_ratio) {
             return Err(Inadmissible::new("torsion_damping_ratio", t.damping_ratio, "must be in [0, 1)"));
         }
         if let Some(d) = &t.damper {
@@ -900,7 +900,7 @@ impl InlineTrain {
         self.q = q;
         self.v = v;
         let f1 = self.torsion_forcing(&path.at(big_h)).map_err(StepError::System)?;
-        self.torsion.step(&mut self.twist, big_h, &f0, &f1);
+        self.torsion.step(&mut self.twist, big_h, &f0, &f1).map_err(StepError::System)?;
         Ok(())
     }
 

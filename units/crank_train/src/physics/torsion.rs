@@ -32,6 +32,7 @@
 //! Architecture invariant: plain functions and data, SI units, no FMI types; nothing
 //! here feeds back into the rigid crank body.
 
+use super::linalg::LuK;
 use serde::{Deserialize, Serialize};
 
 /// The throw geometry and material the springs come from, and the damping.
@@ -131,6 +132,9 @@ impl Torsion {
     /// first mode without damper the ratio `damping_ratio`.
     pub fn chain(inertia: &[f64], springs: &[f64], damping_ratio: f64, damper: Option<&Damper>) -> Result<Torsion, String> {
         let n = inertia.len();
+        if n + usize::from(damper.is_some()) > MAX_DOF {
+            return Err(format!("a torsional chain has at most {MAX_DOF} inertias with the damper ({n} given)"));
+        }
         if n < 2 || springs.len() != n - 1 {
             return Err(format!("a torsional chain needs at least two inertias and one spring between each pair ({n} inertias, {} springs)", springs.len()));
         }
@@ -140,7 +144,7 @@ impl Torsion {
         if let Some(i) = springs.iter().position(|k| !(*k > 0.0 && k.is_finite())) {
             return Err(format!("torsional stiffness {} is {} N m/rad (must be positive)", i + 1, springs[i]));
         }
-        if !(damping_ratio >= 0.0 && damping_ratio < 1.0) {
+        if !(0.0..1.0).contains(&damping_ratio) {
             return Err(format!("torsional damping ratio {damping_ratio} must be in [0, 1)"));
         }
         let mut k = vec![vec![0.0; n]; n];
@@ -278,10 +282,10 @@ impl Torsion {
     /// Advance `s` by `h` with the forcing linear from `f0` to `f1` (each already the
     /// elastic part), Newmark average acceleration in sub-steps; adds the work of the
     /// forcing (trapezoidal in each sub-step, exact for the rule) to `s.work`.
-    pub fn step(&self, s: &mut TorsionState, h: f64, f0: &[f64], f1: &[f64]) {
+    pub fn step(&self, s: &mut TorsionState, h: f64, f0: &[f64], f1: &[f64]) -> Result<(), String> {
         let n = self.n();
         if h <= 0.0 {
-            return;
+            return Ok(());
         }
         let w_max = self.omega.last().copied().unwrap_or(0.0);
         let subs = ((h * w_max / 0.1).ceil() as usize).max(1);
@@ -289,7 +293,7 @@ impl Torsion {
         let (a0, a1) = (4.0 / (dt * dt), 2.0 / dt);
         // effective stiffness K + 2/dt C + 4/dt^2 M, factored once
         let keff: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| self.k[i][j] + a1 * self.c[i][j] + if i == j { a0 * self.inertia[i] } else { 0.0 }).collect()).collect();
-        let lu = Lu::factor(keff);
+        let lu = factor(&keff)?;
         let force = |tau: f64| -> Vec<f64> { (0..n).map(|i| f0[i] + (f1[i] - f0[i]) * tau / h).collect() };
         let mv = |m: &Vec<Vec<f64>>, x: &[f64], i: usize| (0..n).map(|j| m[i][j] * x[j]).sum::<f64>();
         let mut fa = force(0.0);
@@ -297,7 +301,7 @@ impl Torsion {
             let fb = force((k + 1) as f64 * dt);
             let acc: Vec<f64> = (0..n).map(|i| (fa[i] - mv(&self.c, &s.dphi, i) - mv(&self.k, &s.phi, i)) / self.inertia[i]).collect();
             let rhs: Vec<f64> = (0..n).map(|i| fb[i] + self.inertia[i] * (a0 * s.phi[i] + 2.0 * a1 * s.dphi[i] + acc[i]) + (0..n).map(|j| self.c[i][j] * (a1 * s.phi[j] + s.dphi[j])).sum::<f64>()).collect();
-            let x = lu.solve(&rhs);
+            let x = solve(&lu, &rhs);
             let v: Vec<f64> = (0..n).map(|i| a1 * (x[i] - s.phi[i]) - s.dphi[i]).collect();
             // work of the forcing: the rule's displacement increment is dt (v0 + v1) / 2,
             // so f . dphi by the trapezoid
@@ -306,11 +310,13 @@ impl Torsion {
             s.dphi = v;
             fa = fb;
         }
+        Ok(())
     }
 
     /// Steady-state complex amplitudes `X` of `(K - w^2 M + i w C) X = F` for a real
-    /// harmonic forcing amplitude `F`: `(re, im)` per degree of freedom.
-    pub fn frequency_response(&self, omega: f64, f: &[f64]) -> Vec<(f64, f64)> {
+    /// harmonic forcing amplitude `F`: `(re, im)` per degree of freedom (an error at an
+    /// undamped natural frequency).
+    pub fn frequency_response(&self, omega: f64, f: &[f64]) -> Result<Vec<(f64, f64)>, String> {
         let n = self.n();
         // [[A, -B], [B, A]] [re; im] = [F; 0], A = K - w^2 M, B = w C
         let mut m = vec![vec![0.0; 2 * n]; 2 * n];
@@ -326,8 +332,8 @@ impl Torsion {
         }
         let mut rhs = vec![0.0; 2 * n];
         rhs[..n].copy_from_slice(f);
-        let x = Lu::factor(m).solve(&rhs);
-        (0..n).map(|i| (x[i], x[n + i])).collect()
+        let x = solve(&factor(&m)?, &rhs);
+        Ok((0..n).map(|i| (x[i], x[n + i])).collect())
     }
 }
 
@@ -347,50 +353,25 @@ impl TorsionState {
     }
 }
 
-/// Dense LU with partial pivoting for the small systems here (at most 16 unknowns).
-struct Lu {
-    a: Vec<Vec<f64>>,
-    perm: Vec<usize>,
+/// Most degrees of freedom of a chain: six throws, the flywheel and the damper ring.
+pub const MAX_DOF: usize = super::inline::MAX_CYLINDERS + 2;
+/// Most unknowns of the systems solved here (the frequency response's real and
+/// imaginary parts).
+const NS: usize = 2 * MAX_DOF;
+
+/// The LU factors of the leading block `a` (at most [`NS`] square).
+fn factor(a: &[Vec<f64>]) -> Result<LuK<NS>, String> {
+    let mut m = [[0.0; NS]; NS];
+    for (row, r) in m.iter_mut().zip(a) {
+        row[..r.len()].copy_from_slice(r);
+    }
+    LuK::factor(&m, a.len()).map_err(|_| "singular torsional system".to_string())
 }
 
-impl Lu {
-    fn factor(mut a: Vec<Vec<f64>>) -> Lu {
-        let n = a.len();
-        let mut perm: Vec<usize> = (0..n).collect();
-        for k in 0..n {
-            let p = (k..n).max_by(|&i, &j| a[i][k].abs().total_cmp(&a[j][k].abs())).unwrap_or(k);
-            a.swap(k, p);
-            perm.swap(k, p);
-            let d = a[k][k];
-            if d == 0.0 {
-                continue;
-            }
-            for i in k + 1..n {
-                let l = a[i][k] / d;
-                a[i][k] = l;
-                for j in k + 1..n {
-                    a[i][j] -= l * a[k][j];
-                }
-            }
-        }
-        Lu { a, perm }
-    }
-    fn solve(&self, b: &[f64]) -> Vec<f64> {
-        let n = self.a.len();
-        let mut x: Vec<f64> = self.perm.iter().map(|&p| b[p]).collect();
-        for i in 0..n {
-            for j in 0..i {
-                x[i] -= self.a[i][j] * x[j];
-            }
-        }
-        for i in (0..n).rev() {
-            for j in i + 1..n {
-                x[i] -= self.a[i][j] * x[j];
-            }
-            x[i] /= self.a[i][i];
-        }
-        x
-    }
+fn solve(lu: &LuK<NS>, b: &[f64]) -> Vec<f64> {
+    let mut v = [0.0; NS];
+    v[..b.len()].copy_from_slice(b);
+    lu.solve(&v)[..b.len()].to_vec()
 }
 
 #[cfg(test)]
@@ -437,7 +418,7 @@ mod tests {
         let period = 2.0 * std::f64::consts::PI / w1;
         let steps = 200;
         for _ in 0..steps {
-            t.step(&mut s, 0.1 * period, &zero, &zero);
+            t.step(&mut s, 0.1 * period, &zero, &zero).unwrap();
         }
         // measured: 2.7e-12 (round-off over 200 steps of 8 sub-steps): bound 1e-11
         assert!(((t.energy(&s) - e0) / e0).abs() < 1e-11, "{}", (t.energy(&s) - e0) / e0);
@@ -463,7 +444,7 @@ mod tests {
             };
             let h = 1e-4;
             for k in 0..500 {
-                t.step(&mut s, h, &f(k as f64 * h), &f((k + 1) as f64 * h));
+                t.step(&mut s, h, &f(k as f64 * h), &f((k + 1) as f64 * h)).unwrap();
             }
             (t.energy(&s), s.work)
         };
@@ -500,7 +481,7 @@ mod tests {
         let mut peak: f64 = 0.0;
         for i in 1..400 {
             let g = 0.5 + i as f64 / 400.0;
-            let x = t.frequency_response(g * wn, &[1.0, 0.0, 0.0]);
+            let x = t.frequency_response(g * wn, &[1.0, 0.0, 0.0]).unwrap();
             let amp = (x[0].0 - x[1].0).hypot(x[0].1 - x[1].1) / x_st;
             let hand = den_hartog(mu, f, zeta, g);
             // measured: 3.6e-9 at most (the wall's finite inertia): bound 1e-8
