@@ -365,7 +365,7 @@ fn model_exchange_info(schema: &fmi2::ModelDescription) -> Result<Option<ModelEx
 /// `<EventIndicator>` elements counted (an array by its elements), the FMI 3.0
 /// capability flags on FMI 2.0's (`completedIntegratorStepNotNeeded` is
 /// `needsCompletedIntegratorStep = false`). `variables` and `index` (the FMU's
-/// value references -> indices of the view's variables) are [`parse3`]'s.
+/// value references -> indices of the view's variables, aliases left out) are [`parse3`]'s.
 fn model_exchange_info3(
     schema: &fmi3::ModelDescription,
     variables: &[Variable],
@@ -774,6 +774,8 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
     // The FMU's value references -> indices of the view's variables (all
     // elements of an array); elements get value references above the FMU's.
     let mut index: std::collections::HashMap<u32, Vec<usize>> = std::collections::HashMap::new();
+    // The rows of `variables` that are aliases (the same values under another name).
+    let mut alias_rows = std::collections::HashSet::new();
     let mut next_vr = schema.model_variables.iter().map(|v| u64::from(v.value_reference) + 1).max().unwrap_or(0);
     for v in &schema.model_variables {
         if v.causality == fmi3::Causality::StructuralParameter {
@@ -799,6 +801,7 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
             variables.push(Variable { start: starts.into_iter().next(), ..var });
             for a in aliases.iter().filter(|a| a.of == v.name) {
                 index.entry(v.value_reference).or_default().push(variables.len());
+                alias_rows.insert(variables.len());
                 variables.push(aliased(&variables[variables.len() - 1], a, a.name.clone()));
             }
             continue;
@@ -834,6 +837,7 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
             let mut alias_elements = Vec::with_capacity(len);
             for (k, name) in element_names(&a.name, &shape).into_iter().enumerate() {
                 index.entry(v.value_reference).or_default().push(variables.len());
+                alias_rows.insert(variables.len());
                 alias_elements.push(variables.len());
                 variables.push(aliased(&variables[elements[k]], a, name));
             }
@@ -854,7 +858,10 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
         }
     }
     let has_initial_unknowns = !schema.model_structure.initial_unknowns.is_empty();
-    let model_exchange = model_exchange_info3(&schema, &variables, &index)?;
+    // The states and indicators are the variables themselves, not their aliases.
+    let own: std::collections::HashMap<u32, Vec<usize>> =
+        index.iter().map(|(vr, rows)| (*vr, rows.iter().copied().filter(|r| !alias_rows.contains(r)).collect())).collect();
+    let model_exchange = model_exchange_info3(&schema, &variables, &own)?;
     let has_co_simulation = schema.co_simulation.is_some();
     let co_simulation = CoSimulation {
         model_identifier: cs.model_identifier.clone(),
