@@ -215,6 +215,22 @@ fn the_masters_accessors_show_values_logs_and_termination() {
     assert_eq!(m.recent_logs(), vec![("f".to_string(), Vec::new())], "messages given twice");
 }
 
+/// Step `exec` to its end, every step accepted with an error estimate of
+/// exactly 0; the largest step taken.
+fn largest_step_all_at_error_zero(exec: &mut Execution) -> f64 {
+    let mut largest: f64 = 0.0;
+    loop {
+        match exec.step(&mut []) {
+            StepOutcome::Accepted { step, error, time } => {
+                assert_eq!(error, Some(0.0), "the error estimate of the step to {time}");
+                largest = largest.max(step);
+            }
+            StepOutcome::Stopped(_) => return largest,
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
 /// The error estimate where there is nothing to estimate: `test_faulty` `f`
 /// with `z = gain u + offset` = 1 for all time (gain 0, offset 1) feeds `g.u`,
 /// so the one coupling signal is constant and every step's defect is exactly
@@ -232,19 +248,8 @@ fn a_constant_coupling_signal_limits_no_step() {
     let sys = system(dir.path(), &text);
     let mut m = master_for(&sys);
     let mut exec = Execution::start(&mut m, &mut []);
-    let mut largest: f64 = 0.0;
-    loop {
-        match exec.step(&mut []) {
-            StepOutcome::Accepted { step, error, .. } => {
-                assert_eq!(error, Some(0.0), "a constant signal's defect");
-                largest = largest.max(step);
-            }
-            StepOutcome::Stopped(_) => break,
-            other => panic!("{other:?}"),
-        }
-    }
+    assert_eq!(largest_step_all_at_error_zero(&mut exec), 0.25, "the step did not grow to max_step");
     let o = exec.finish(Status::Completed, &mut []);
-    assert_eq!(largest, 0.25, "the step did not grow to max_step");
     assert!(o.limiting.iter().all(|(_, acc, rej)| *acc == 0 && *rej == 0), "a constant signal limited steps: {:?}", o.limiting);
     let y = m.outputs()[1][sys.units[1].output_names.iter().position(|n| n == "y").unwrap()];
     assert!((y - 2.0).abs() < 1e-12, "g.y = {y}, the integral of 1 + 1 over 1 s is 2");
@@ -263,19 +268,8 @@ fn error_control_without_coupling_signals_accepts_every_step_with_error_zero() {
     let sys = system(dir.path(), &text);
     let mut m = master_for(&sys);
     let mut exec = Execution::start(&mut m, &mut []);
-    let mut largest: f64 = 0.0;
-    loop {
-        match exec.step(&mut []) {
-            StepOutcome::Accepted { step, error, .. } => {
-                assert_eq!(error, Some(0.0), "without a coupling signal");
-                largest = largest.max(step);
-            }
-            StepOutcome::Stopped(_) => break,
-            other => panic!("{other:?}"),
-        }
-    }
+    assert_eq!(largest_step_all_at_error_zero(&mut exec), 0.25, "the step did not grow to max_step");
     drop(exec);
-    assert_eq!(largest, 0.25, "the step did not grow to max_step");
     let y = m.outputs()[0][sys.units[0].output_names.iter().position(|n| n == "y").unwrap()];
     assert!((y - 1.0).abs() < 1e-12, "f.y = {y}");
 }
