@@ -28,7 +28,7 @@
 //! Architecture invariant: plain functions and data, SI units, no FMI types;
 //! the single-cylinder model [`super::model`] is not touched by anything here.
 
-use super::integrator::{EvalK, MechSystem, StepError, Tolerances, TrBdf2, QUADRATURE_WEIGHTS};
+use super::integrator::{EvalK, MechSystem, StepError, Tolerances, TrBdf2, advance_quadratures};
 use super::jet::{JetK, RateK};
 use super::linalg::{LuK, MatK, VecK};
 use super::model::{rotate, rotation, Linear2, Params};
@@ -771,12 +771,7 @@ impl MechSystem<NI> for Sys<'_> {
         self.power_stage[stage] = self.power_last;
     }
     fn step_accepted(&mut self, h: f64) {
-        let b = QUADRATURE_WEIGHTS;
-        let p = &self.power_stage;
-        for k in 0..NW {
-            self.work[k] += h * (b[0] * p[0][k] + b[1] * p[1][k] + b[2] * p[2][k]);
-        }
-        self.power_stage[0] = self.power_stage[2];
+        advance_quadratures(&mut self.work, &mut self.power_stage, h);
     }
 }
 

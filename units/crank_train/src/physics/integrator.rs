@@ -69,6 +69,17 @@ pub trait MechSystem<const K: usize = N> {
 /// integrated alongside (see [`MechSystem::step_accepted`]).
 pub const QUADRATURE_WEIGHTS: [f64; 3] = [W, W, D];
 
+/// [`MechSystem::step_accepted`] for quadratures recorded per stage in
+/// `stages` (by [`MechSystem::stage_done`]): each `w` advances by
+/// `h (b_1 g_0 + b_2 g_1 + b_3 g_2)`, and stage 2 becomes the next step's stage 0.
+pub fn advance_quadratures<const Q: usize>(w: &mut [f64; Q], stages: &mut [[f64; Q]; 3], h: f64) {
+    let b = QUADRATURE_WEIGHTS;
+    for k in 0..Q {
+        w[k] += h * (b[0] * stages[0][k] + b[1] * stages[1][k] + b[2] * stages[2][k]);
+    }
+    stages[0] = stages[2];
+}
+
 /// The output of [`MechSystem::eval`].
 #[derive(Clone, Debug)]
 pub struct EvalK<const K: usize> {

@@ -5,7 +5,7 @@
 //! linearisation, load table) lives in [`CrankTrain`], which is plain
 //! serialisable data.
 
-use super::integrator::{Eval, MechSystem, StepError, Tolerances, TrBdf2, QUADRATURE_WEIGHTS};
+use super::integrator::{Eval, MechSystem, StepError, Tolerances, TrBdf2, advance_quadratures};
 use super::jet::N;
 use super::linalg::Vec7;
 use super::model::*;
@@ -153,12 +153,7 @@ impl MechSystem for Sys<'_> {
         self.power_stage[stage] = self.power_last;
     }
     fn step_accepted(&mut self, h: f64) {
-        let b = QUADRATURE_WEIGHTS;
-        let p = &self.power_stage;
-        for k in 0..N_WORK {
-            self.work[k] += h * (b[0] * p[0][k] + b[1] * p[1][k] + b[2] * p[2][k]);
-        }
-        self.power_stage[0] = self.power_stage[2];
+        advance_quadratures(&mut self.work, &mut self.power_stage, h);
     }
 }
 
