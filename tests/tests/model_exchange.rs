@@ -340,3 +340,40 @@ fn a_model_exchange_force_unit_serves_the_interface_jacobian_coupling() {
     let blew_up = code != 0 || r.is_some_and(|r| r.col("m1.x1").iter().any(|x| !x.is_finite() || x.abs() > 10.0 * a));
     assert!(blew_up, "the explicit run at 100 times its stability limit stayed bounded: {log}");
 }
+
+/// A model-exchange unit whose inputs come extrapolated from a co-simulation
+/// unit: the symmetric two-mass oscillator (m1 = m2 = 1, k1 = k2 = kc = 1, mass
+/// 1 from x1 = 1 at rest; `test_osc_mass1` as co-simulation, mass 2 as the
+/// model-exchange `osc_me` with the default `bdf`), Jacobi with quadratic
+/// extrapolation under error control at rtol 1e-6. Its inputs jump at every
+/// communication point by the extrapolation error, which the error control
+/// holds near the tolerance: the unit's solver goes on across those jumps
+/// instead of restarting at order 1 at every point. Against the closed-form
+/// normal modes x1 = (cos t + cos sqrt3 t) / 2, x2 = (cos t - cos sqrt3 t) / 2.
+#[test]
+fn a_model_exchange_unit_with_extrapolated_inputs_keeps_its_solver_across_their_small_jumps() {
+    let dir = tempfile::tempdir().unwrap();
+    let me = e2e_tests::c_fmu(dir.path(), "osc_me");
+    let mut s = "[simulation]\nstop_time = 10.0\n\n[algorithm]\nkind = \"jacobi\"\nextrapolation = 2\nstep = 1e-3\nrtol = 1e-6\n".to_string();
+    s += &unit("m1", &e2e_tests::fmu("test_osc_mass1"), "");
+    s += &unit("m2", &me, "kind = \"model-exchange\"");
+    for (from, to) in [("m1.x1", "m2.x1"), ("m1.v1", "m2.v1"), ("m2.f_c", "m1.f_c")] {
+        s += &format!("\n[[connection]]\nfrom = \"{from}\"\nto = \"{to}\"\n");
+    }
+    s += "\n[output]\nrecord = [\"m1.x1\", \"m2.x2\"]\n";
+    let (r, sum) = ok_run(dir.path(), "extrapolated", &s);
+    let (t, x1, x2) = (r.col("time"), r.col("m1.x1"), r.col("m2.x2"));
+    let sq3 = 3f64.sqrt();
+    let err = t
+        .iter()
+        .zip(x1.iter().zip(&x2))
+        .map(|(t, (x1, x2))| (x1 - 0.5 * (t.cos() + (sq3 * t).cos())).abs().max((x2 - 0.5 * (t.cos() - (sq3 * t).cos())).abs()))
+        .fold(0.0, f64::max);
+    let rhs = our_rhs(&sum, "m2");
+    eprintln!("extrapolated inputs: error {err:.3e} (scale 1), {rhs} right-hand sides, {} macro steps ({} rejected)", sum["macro_steps"], sum["rejected_steps"]);
+    // Measured: 2.02e-7 with 9,265 right-hand sides over 3,654 macro steps. With the
+    // solver restarted at every communication point (before issue #35's change):
+    // 3.81e-5, 30,239 right-hand sides, the same macro steps.
+    assert!(err < 6e-7, "error {err:e} against the normal modes (measured 2.02e-7)");
+    assert!(rhs < 15_000, "{rhs} right-hand sides (measured 9,265; 30,239 restarting at every point)");
+}

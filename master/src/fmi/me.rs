@@ -38,8 +38,10 @@
 //! at every point, at 10 to 600 times its tolerance and up to 25 times CVODE's
 //! right-hand sides, `book/src/explanation/model-exchange-solver.md`); a unit with inputs lands on each
 //! communication point (the inputs there are the master's next values) and goes
-//! on with its history when all its inputs have the values they had at the end of
-//! the step before. A saved state is the FMU's state plus this wrapper's
+//! on with its history across the inputs' jump there (the master's new values
+//! against the end of the last step's polynomial: the extrapolation error) when
+//! the jump changes the right-hand side by less than the next step's local-error
+//! tolerance ([`me::History::keep_across_jump`]), else it restarts. A saved state is the FMU's state plus this wrapper's
 //! [`Snapshot`] (states, indicator values, pending time event, stop request,
 //! next step size, the solver's history, the inputs' last values): a rollback is
 //! exact, bit for bit.
@@ -233,10 +235,21 @@ impl MeUnit {
             m.unit().get_real(&mut at(s, t), &vrs, &mut u0)?;
         }
         let inputs = Inputs { t0: t, vrs, u0, d: self.derivatives.clone() };
-        // The history holds only while the inputs go on continuously (no jump at t).
+        // The history goes on across the inputs' jump at t (the master's new values
+        // against the polynomial's at the end of the step before: an extrapolation
+        // error) when the jump is within the solver's tolerance, else it restarts.
         let u_now = self.read_inputs(m, s, t)?;
-        if u_now != self.now.u_end {
-            self.now.history.clear();
+        if u_now != self.now.u_end && self.now.history.order().is_some() {
+            let tol = Tolerances { rtol: self.settings.rtol, atol: self.settings.atol, nominals: self.now.nominals.clone() };
+            let (x, mut st) = (self.now.x.clone(), self.stats);
+            let mut history = std::mem::take(&mut self.now.history);
+            let r = {
+                let mut ode = FmuOde { unit: self, model: &mut *m, s: &mut *s, inputs: &inputs, terminate: false };
+                history.keep_across_jump(&mut ode, t, &x, &tol, &mut st)
+            };
+            self.now.history = history;
+            self.stats = st;
+            r.map_err(|e| self.solve_error(m, s, e))?;
         }
         let mut tc = t;
         let mut events_here = 0;

@@ -189,6 +189,24 @@ impl Bdf {
         self.t_old <= t && t <= self.t && tol.rtol == self.tol.rtol && tol.atol == self.tol.atol && tol.nominals == self.tol.nominals
     }
 
+    /// The jump `||h f - h p'(t)||_wrms` of a right-hand side `f` at the current
+    /// point against the slope there of the interpolation polynomial
+    /// (`h p'(t) = sum_{j=1..q} D^j / j`, the BDF formula the last step solved),
+    /// at the next step `h`, weighted at the current state.
+    pub(crate) fn jump_norm(&self, f: &[f64]) -> f64 {
+        let n = f.len();
+        let mut e: Vec<f64> = f.iter().map(|v| self.h * v).collect();
+        for j in 1..=self.order {
+            let c = 1.0 / j as f64;
+            for (a, d) in e.iter_mut().zip(&self.d[j]) {
+                *a -= c * d;
+            }
+        }
+        let mut w = vec![0.0; n];
+        self.tol.weights(&self.d[0], &self.d[0], &mut w);
+        wrms(&e, &w)
+    }
+
     /// The current order (for tests and the module docs' measurements).
     pub fn order(&self) -> usize {
         self.order

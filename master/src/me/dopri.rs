@@ -207,7 +207,7 @@ mod tests {
             let tol = Tolerances { rtol: 1.0, atol: 1e9, nominals: vec![1.0] };
             let mut ode = Decay { k: 1.0, level: 0.0, rhs_calls: 0 };
             let mut st = Stats::default();
-            let mut s = Dopri::start(&mut ode, &Start { t: 0.0, x: &[1.0], tol: &tol, hint: h, span: h }, &mut st).unwrap();
+            let mut s = Dopri::start(&mut ode, &Start { t: 0.0, x: &[1.0], tol: &tol, hint: h, span: h, f0: None }, &mut st).unwrap();
             assert!(s.step(&mut ode, Some(h), &mut st).unwrap());
             let mut mid = [0.0];
             s.dense(0.5 * h, &mut mid);

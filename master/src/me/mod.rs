@@ -203,19 +203,64 @@ pub(crate) trait Stepper {
 /// Jacobian and LU), or none (the next span restarts it at order 1). Part of a
 /// model-exchange unit's saved state.
 #[derive(Clone, Debug, Default)]
-pub struct History(Option<bdf::Bdf>);
+pub struct History {
+    bdf: Option<bdf::Bdf>,
+    /// The right-hand side at a point where the solver was forgotten after a jump
+    /// (time, state, `f`): the restart there begins with it instead of evaluating it again.
+    start_rhs: Option<(f64, Vec<f64>, Vec<f64>)>,
+}
 
 impl History {
     /// Forget the solver: the next span restarts (after an event, or when the states changed).
     pub fn clear(&mut self) {
-        self.0 = None;
+        self.bdf = None;
+        self.start_rhs = None;
     }
 
     /// The kept solver's order (none after a restart).
     pub fn order(&self) -> Option<usize> {
-        self.0.as_ref().map(|b| b.order())
+        self.bdf.as_ref().map(|b| b.order())
+    }
+
+    /// Go on across a jump of the right-hand side at `t` (the model's inputs were
+    /// set to new values there, and `ode` sees the new ones), or forget the solver.
+    /// The kept solver goes on when the jump moves its next step by no more than
+    /// the step's local-error tolerance, `||h (f(t, x) - p'(t))||_wrms <= 1`
+    /// ([`JUMP_KEPT`]; `p` the kept interpolation polynomial, whose slope at `t`
+    /// is the right-hand side before the jump, `h` the next step, the error
+    /// weights at `x`): the next step's corrector absorbs a change of that size
+    /// and its error test sees it, so the history (order, step, Jacobian) holds;
+    /// a larger jump restarts at order 1 as at an event, from the right-hand side
+    /// evaluated here. Costs one right-hand side when the solver goes on, none
+    /// when it restarts; `x` must be the solver's state at `t` (the end of its
+    /// last step).
+    pub fn keep_across_jump<O: Ode>(&mut self, ode: &mut O, t: f64, x: &[f64], tol: &Tolerances, stats: &mut Stats) -> Result<(), SolveError<O::Error>> {
+        let Some(b) = &self.bdf else { return Ok(()) };
+        if !b.continues_at(t, tol) || b.t() != t {
+            self.clear();
+            return Ok(());
+        }
+        let mut f = vec![0.0; x.len()];
+        ode.rhs(t, x, &mut f)?;
+        stats.rhs += 1;
+        if !(b.jump_norm(&f) <= JUMP_KEPT) {
+            self.bdf = None;
+            self.start_rhs = Some((t, x.to_vec(), f));
+        }
+        Ok(())
     }
 }
+
+/// The largest jump of the right-hand side, `||h (f_after - f_before)||_wrms`,
+/// across which [`History::keep_across_jump`] keeps the solver: one local-error
+/// tolerance of the next step. Measured on a lag driven by an extrapolated sine
+/// (the test `bdf_goes_on_across_an_extrapolated_inputs_small_jumps_...`): with
+/// jumps near the tolerance the kept solver is closer and three times cheaper
+/// than restarting (0.43 rtol with 3,410 right-hand sides against 1.20 with
+/// 9,633); with jumps a thousand times the tolerance, keeping it regardless would
+/// cost more and err more than the restart (1.92 rtol with 2,717 against 0.88
+/// with 1,702).
+pub const JUMP_KEPT: f64 = 1.0;
 
 /// The time resolution at `t`: steps and event locations finer than this are not resolved.
 pub fn time_resolution(t: f64) -> f64 {
@@ -295,21 +340,23 @@ pub fn integrate<O: Ode>(
     match method {
         Method::Rk45 => {
             history.clear();
-            let start = Start { t: t0, x: &x0, tol, hint: *h_hint, span: t1 - t0 };
+            let start = Start { t: t0, x: &x0, tol, hint: *h_hint, span: t1 - t0, f0: None };
             let mut s = dopri::Dopri::start(ode, &start, stats)?;
             let r = run(ode, &mut s, t0, t1, None, x, z0, event_tol, stats);
             *h_hint = s.h();
             r
         }
         Method::Bdf => {
-            let mut s = match history.0.take() {
+            let known = history.start_rhs.take().filter(|(t, x, _)| *t == t0 && x[..] == x0[..]);
+            let f0 = known.as_ref().map(|(_, _, f)| &f[..]);
+            let mut s = match history.bdf.take() {
                 Some(b) if b.continues_at(t0, tol) => b,
-                _ => bdf::Bdf::start(ode, &Start { t: t0, x: &x0, tol, hint: 0.0, span: t1 - t0 }, stats)?,
+                _ => bdf::Bdf::start(ode, &Start { t: t0, x: &x0, tol, hint: 0.0, span: t1 - t0, f0 }, stats)?,
             };
             let r = run(ode, &mut s, t0, t1, past, x, z0, event_tol, stats)?;
             *h_hint = s.h();
             if matches!(r.1, Stop::Reached) {
-                history.0 = Some(s);
+                history.bdf = Some(s);
             }
             Ok(r)
         }
@@ -399,22 +446,30 @@ fn run<O: Ode, S: Stepper>(
 }
 
 /// Where a solver starts: time, state, tolerances, the step to try first
-/// (`hint`, 0: choose) and the length of the span.
+/// (`hint`, 0: choose), the length of the span, and the right-hand side there
+/// when it is known already (`f0`).
 pub(crate) struct Start<'a> {
     pub t: f64,
     pub x: &'a [f64],
     pub tol: &'a Tolerances,
     pub hint: f64,
     pub span: f64,
+    pub f0: Option<&'a [f64]>,
 }
 
 /// The first derivative at a restart and the first step: `hint` when positive
 /// (at most `span`), else [`initial_step`] for a method of `order`.
 fn restart<O: Ode>(ode: &mut O, s: &Start, order: usize, stats: &mut Stats) -> Result<(Vec<f64>, f64), SolveError<O::Error>> {
-    let Start { t, x, tol, hint, span } = *s;
-    let mut f0 = vec![0.0; x.len()];
-    ode.rhs(t, x, &mut f0)?;
-    stats.rhs += 1;
+    let Start { t, x, tol, hint, span, f0 } = *s;
+    let f0 = match f0 {
+        Some(f) => f.to_vec(),
+        None => {
+            let mut f = vec![0.0; x.len()];
+            ode.rhs(t, x, &mut f)?;
+            stats.rhs += 1;
+            f
+        }
+    };
     finite(t, &f0)?;
     let h = if hint > 0.0 { hint.min(span) } else { initial_step(ode, t, x, &f0, order, tol, span, stats)? };
     Ok((f0, h))
@@ -646,6 +701,118 @@ mod tests {
         let (_, t_jump) = spans(&mut ode, Method::Bdf, &default_tol(rtol, 2), &[2.0, 0.0], &[2.0], 1000.0, 1.0);
         let (t_ref, t_jump) = (t_ref.expect("the reference jumps"), t_jump.expect("the BDF run jumps"));
         assert!((t_jump - t_ref).abs() < 8e-3, "jump at {t_jump} s, reference {t_ref} s");
+    }
+
+    /// `x' = -k (x - u(t))` with an input `u` that is, on each span
+    /// `t_n..t_n + H`, the quadratic extrapolation of `sin(w t)` from its
+    /// values at `t_n`, `t_n - H`, `t_n - 2 H` (the master's `extrapolation =
+    /// 2`): continuous inside a span, jumping at each `t_n` by the extrapolation
+    /// error (about `H^3 w^3`).
+    struct Lag {
+        k: f64,
+        /// This span's polynomial `u = c0 + c1 s + c2 s^2`, `s = t - t_n`.
+        c: [f64; 3],
+        t_n: f64,
+        rhs_calls: u64,
+    }
+    impl Ode for Lag {
+        type Error = ();
+        fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+            self.rhs_calls += 1;
+            let s = t - self.t_n;
+            dx[0] = -self.k * (x[0] - (self.c[0] + s * (self.c[1] + s * self.c[2])));
+            Ok(())
+        }
+        fn jacobian(&mut self, _t: f64, _x: &[f64], jac: &mut [f64]) -> Result<bool, ()> {
+            jac[0] = -self.k;
+            Ok(true)
+        }
+    }
+
+    /// The extrapolation polynomial of `src` at `t_n` from `t_n, t_n - H, t_n - 2 H`
+    /// (Newton's backward form; lower order at the first spans).
+    fn extrapolation(src: impl Fn(f64) -> f64, t_n: f64, h: f64, n: usize) -> [f64; 3] {
+        let (y0, y1, y2) = (src(t_n), src(t_n - h), src(t_n - 2.0 * h));
+        match n {
+            0 => [y0, 0.0, 0.0],
+            1 => [y0, (y0 - y1) / h, 0.0],
+            _ => [y0, (3.0 * y0 - 4.0 * y1 + y2) / (2.0 * h), (y0 - 2.0 * y1 + y2) / (2.0 * h * h)],
+        }
+    }
+
+    /// The exact solution of `x' = -k (x - c0 - c1 s - c2 s^2)` after `s` from `x0`
+    /// (closed form: the particular solution `p(s) = c0 + c1 s + c2 s^2 - (c1 + 2 c2 s) / k
+    /// + 2 c2 / k^2` plus `(x0 - p(0)) exp(-k s)`).
+    fn lag_exact(k: f64, c: [f64; 3], x0: f64, s: f64) -> f64 {
+        let p = |s: f64| c[0] + s * (c[1] + s * c[2]) - (c[1] + 2.0 * c[2] * s) / k + 2.0 * c[2] / (k * k);
+        p(s) + (x0 - p(0.0)) * (-k * s).exp()
+    }
+
+    /// The lag over spans of `h` to `stop`, as the wrapper runs a unit with an
+    /// extrapolated input (landing on each span's end; at each span start either
+    /// [`History::keep_across_jump`] or a restart): the largest error at the span
+    /// ends against the closed form, in rtol of the scale 1, the right-hand sides,
+    /// and the span starts where the solver (re)started.
+    fn lag_spans(rtol: f64, h: f64, stop: f64, keep: bool, step_at: Option<f64>) -> (f64, u64, Vec<f64>) {
+        let k = 10.0;
+        let src = |t: f64| (t).sin() + if step_at.is_some_and(|ts| t >= ts) { 0.5 } else { 0.0 };
+        let tol = default_tol(rtol, 1);
+        let mut ode = Lag { k, c: [0.0; 3], t_n: 0.0, rhs_calls: 0 };
+        let (mut x, mut exact) = ([0.0], 0.0);
+        let (mut hh, mut st, mut hist) = (0.0, Stats::default(), History::default());
+        let (mut worst, mut restarts) = (0.0f64, Vec::new());
+        for n in 0..(stop / h).round() as usize {
+            let (t0, t1) = (n as f64 * h, (n + 1) as f64 * h);
+            ode.c = extrapolation(src, t0, h, n);
+            ode.t_n = t0;
+            if hist.order().is_some() {
+                if keep {
+                    hist.keep_across_jump(&mut ode, t0, &x, &tol, &mut st).unwrap();
+                } else {
+                    hist.clear();
+                }
+            }
+            if hist.order().is_none() {
+                restarts.push(t0);
+            }
+            integrate(&mut ode, Method::Bdf, &tol, t0, t1, &mut x, &[], 0.0, &mut hh, &mut st, &mut hist, None).unwrap();
+            exact = lag_exact(k, ode.c, exact, h);
+            worst = worst.max((x[0] - exact).abs() / rtol);
+        }
+        (worst, ode.rhs_calls, restarts)
+    }
+
+    #[test]
+    fn bdf_goes_on_across_an_extrapolated_inputs_small_jumps_and_restarts_at_a_large_one() {
+        // The lag x' = -10 (x - u) driven by the quadratic extrapolation of sin t over
+        // spans of H (jumps of about H^3 at each span start), 0..10 s, rtol 1e-6,
+        // against the closed form span by span (`lag_exact`), scale 1.
+        //
+        // H = 10 ms: jumps of about 1e-6, within the tolerance but where x is near
+        // zero. Measured: kept, 0.432 rtol with 3,410 right-hand sides and 26
+        // restarts (the first spans, where the extrapolation is of lower order, and
+        // near the zeros of x, where the relative weights are largest); restarted at
+        // every span, 1.198 rtol with 9,633.
+        let (err, rhs, restarts) = lag_spans(1e-6, 1e-2, 10.0, true, None);
+        let (err_restarted, rhs_restarted, all) = lag_spans(1e-6, 1e-2, 10.0, false, None);
+        assert_eq!(all.len(), 1000);
+        assert!(err < 1.3, "kept: error {err} rtol (measured 0.432)");
+        assert!(err_restarted < 3.6, "restarted: error {err_restarted} rtol (measured 1.198)");
+        assert!(restarts.len() < 78, "restarts at {restarts:?} (measured 26)");
+        assert!((rhs as f64) < 0.45 * rhs_restarted as f64, "kept {rhs} right-hand sides, restarted {rhs_restarted} (measured 3,410 and 9,633)");
+        // H = 0.1 s: jumps of about 1e-3, a thousand times the tolerance: a restart at
+        // every span, from the right-hand side the test of the jump evaluated: the same
+        // solution as restarting unconditionally, bit for bit, at the same cost.
+        let (err, rhs, restarts) = lag_spans(1e-6, 0.1, 10.0, true, None);
+        let (err_restarted, rhs_restarted, _) = lag_spans(1e-6, 0.1, 10.0, false, None);
+        assert_eq!(restarts.len(), 100);
+        assert_eq!(err.to_bits(), err_restarted.to_bits(), "{err} against {err_restarted} rtol (measured 0.881)");
+        assert_eq!(rhs, rhs_restarted);
+        // A step of 0.5 in the source at t = 5.005 s: the input jumps by 0.5 at the
+        // span starting at 5.01 s, and the solver restarts there. Measured 0.562 rtol.
+        let (err, _, restarts) = lag_spans(1e-6, 1e-2, 10.0, true, Some(5.005));
+        assert!(restarts.iter().any(|&t| (t - 5.01).abs() < 1e-9), "restarts at {restarts:?}");
+        assert!(err < 1.7, "with the step: error {err} rtol (measured 0.562)");
     }
 
     #[test]
