@@ -96,10 +96,9 @@ fn instantiate(dir: &std::path::Path, name: &str, echo_log: bool, me: Option<MeS
     let me = match me {
         None => None,
         Some(m) => Some(MeSettings {
-            method: match m.method.as_str() {
-                "bdf" => crate::me::Method::Bdf,
-                "rk45" => crate::me::Method::Rk45,
-                other => return Err(failed(&format!("unknown solver `{other}`"))),
+            method: match crate::me::Method::parse(&m.method) {
+                Some(method) => method,
+                None => return Err(failed(&format!("unknown solver `{}`", m.method))),
             },
             rtol: m.rtol,
             atol: m.atol,

@@ -64,12 +64,20 @@ pub enum Method {
 }
 
 impl Method {
-    /// The scenario spelling.
+    /// Every method, in the order the docs list them.
+    pub const ALL: [Method; 2] = [Method::Bdf, Method::Rk45];
+
+    /// The scenario spelling (also how an isolated unit's host is told).
     pub fn name(self) -> &'static str {
         match self {
             Method::Bdf => "bdf",
             Method::Rk45 => "rk45",
         }
+    }
+
+    /// The method of a scenario spelling ([`Method::name`]), none for another word.
+    pub fn parse(name: &str) -> Option<Method> {
+        Method::ALL.into_iter().find(|m| m.name() == name)
     }
 }
 
@@ -776,6 +784,8 @@ mod tests {
                 restarts.push(t0);
             }
             integrate(&mut ode, Method::Bdf, &tol, t0, t1, &mut x, &[], 0.0, &mut hh, &mut st, &mut hist, None).unwrap();
+            // The counters count every right-hand side, the test of a jump's included.
+            assert_eq!(st.rhs, ode.rhs_calls, "at t = {t1}");
             exact = lag_exact(k, ode.c, exact, h);
             worst = worst.max((x[0] - exact).abs() / rtol);
         }
@@ -813,6 +823,56 @@ mod tests {
         let (err, _, restarts) = lag_spans(1e-6, 1e-2, 10.0, true, Some(5.005));
         assert!(restarts.iter().any(|&t| (t - 5.01).abs() < 1e-9), "restarts at {restarts:?}");
         assert!(err < 1.7, "with the step: error {err} rtol (measured 0.562)");
+    }
+
+    #[test]
+    fn the_error_norm_is_cvodes_weighted_rms() {
+        // Hand values: w_i = 1 / (atol nominal_i + rtol max(|x_i|, |y_i|)) (CVODE's
+        // ewt), ||e|| = sqrt(sum (e_i w_i)^2 / n).
+        let tol = Tolerances { rtol: 1e-3, atol: 1e-6, nominals: vec![1.0, 10.0] };
+        let mut w = [0.0; 2];
+        tol.weights(&[2.0, -3.0], &[1.0, 5.0], &mut w);
+        assert_eq!(w, [1.0 / (1e-6 + 2e-3), 1.0 / (1e-5 + 5e-3)]);
+        assert_eq!(wrms(&[3.0, 4.0], &[1.0, 0.5]), 6.5f64.sqrt());
+        assert_eq!(wrms(&[], &[]), 0.0);
+    }
+
+    #[test]
+    fn a_model_without_a_jacobian_gets_one_by_finite_differences() {
+        // Stiff VanDerPol (mu = 1000) to 500 s, on the slow branch, with its analytic
+        // Jacobian and without (the solver's forward differences): the same solution
+        // to far inside the tolerance and the same steps. A solver that took a zero Jacobian would be a fixed-point iteration,
+        // which diverges at these steps (h |lambda| >> 1).
+        struct NoJacobian(VanDerPol);
+        impl Ode for NoJacobian {
+            type Error = ();
+            fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+                self.0.rhs(t, x, dx)
+            }
+        }
+        let tol = tol(1e-6, 1e-9, 2);
+        let (mut xa, mut xf) = ([2.0, 0.0], [2.0, 0.0]);
+        let (mut h, mut sa, mut sf) = (0.0, Stats::default(), Stats::default());
+        let mut analytic = VanDerPol { mu: 1000.0, rhs_calls: 0 };
+        integrate(&mut analytic, Method::Bdf, &tol, 0.0, 500.0, &mut xa, &[], 0.0, &mut h, &mut sa, &mut History::default(), None).unwrap();
+        let mut fd = NoJacobian(VanDerPol { mu: 1000.0, rhs_calls: 0 });
+        h = 0.0;
+        integrate(&mut fd, Method::Bdf, &tol, 0.0, 500.0, &mut xf, &[], 0.0, &mut h, &mut sf, &mut History::default(), None).unwrap();
+        // Measured: 127 steps each, x0 4.3e-13 apart (Newton's iterates differ only
+        // by the Jacobian's error).
+        assert!((xa[0] - xf[0]).abs() < 2e-12, "x0 {} against {}", xa[0], xf[0]);
+        assert!(sf.steps <= sa.steps + 3, "steps {} with finite differences, {} analytic", sf.steps, sa.steps);
+    }
+
+    #[test]
+    fn each_method_is_read_back_from_its_name() {
+        // The scenario's and the host protocol's spelling of a solver.
+        for m in Method::ALL {
+            assert_eq!(Method::parse(m.name()), Some(m));
+        }
+        assert_eq!(Method::Bdf.name(), "bdf");
+        assert_eq!(Method::Rk45.name(), "rk45");
+        assert_eq!(Method::parse("cvode"), None);
     }
 
     #[test]
