@@ -865,6 +865,89 @@ mod tests {
     }
 
     #[test]
+    fn the_time_resolution_is_1e_13_relative_above_one_second() {
+        // Hand values of `1e-13 max(1, |t|)`.
+        assert_eq!(time_resolution(0.25), 1e-13);
+        assert_eq!(time_resolution(-4.0), 4e-13);
+        assert_eq!(time_resolution(1e4), 1e-13 * 1e4);
+    }
+
+    #[test]
+    fn the_first_step_is_hairer_norsett_wanners_starting_step() {
+        // HNW I, II.4: d0 = ||x0||, d1 = ||f0||, h0 = 0.01 d0 / d1 (1e-6 when either is
+        // below 1e-5), d2 = ||f(x0 + h0 f0) - f0|| / h0, h1 = (0.01 / max(d1, d2))^(1 / (p + 1)),
+        // h = min(100 h0, h1, span); the norm weighted by 1 / (atol + rtol |x0|).
+        // Hand values for x' = -x from 1 (w = 1 / 1.001e-6): d0 = d1 = d2 = w, h0 = 0.01,
+        // h1 = (0.01 / w)^(1/2) at order 1, (..)^(1/6) at order 5.
+        let tol = tol(1e-6, 1e-9, 1);
+        let w: f64 = 1.0 / (1e-9 + 1e-6);
+        for (order, span, expected) in [(1, 10.0, (0.01 / w).sqrt()), (5, 10.0, (0.01 / w).powf(1.0 / 6.0)), (5, 1e-3, 1e-3)] {
+            let mut ode = Decay { k: 1.0, level: -1.0, rhs_calls: 0 };
+            let mut st = Stats::default();
+            let h = initial_step(&mut ode, 0.0, &[1.0], &[-1.0], order, &tol, span, &mut st).unwrap();
+            assert!((h - expected).abs() <= 1e-12 * expected, "order {order}, span {span}: h = {h:e}, by hand {expected:e}");
+            assert_eq!((st.rhs, ode.rhs_calls), (1, 1), "one right-hand side, counted");
+        }
+        // x' = 1 from 0 (d0 = 0: h0 = 1e-6; d2 = 0; d1 = 1 / atol = 1e9): h1 = (1e-11)^(1/2),
+        // below 100 h0 = 1e-4.
+        struct Ramp;
+        impl Ode for Ramp {
+            type Error = ();
+            fn rhs(&mut self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+                dx[0] = 1.0;
+                Ok(())
+            }
+        }
+        let h = initial_step(&mut Ramp, 0.0, &[0.0], &[1.0], 1, &tol, 10.0, &mut Stats::default()).unwrap();
+        assert!((h - 1e-11f64.sqrt()).abs() <= 1e-12 * h, "h = {h:e}");
+        // A right-hand side of zero: h1 = max(1e-3 h0, 1e-6) = 1e-6, below 100 h0.
+        struct Still;
+        impl Ode for Still {
+            type Error = ();
+            fn rhs(&mut self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+                dx[0] = 0.0;
+                Ok(())
+            }
+        }
+        let h = initial_step(&mut Still, 0.0, &[1.0], &[0.0], 1, &tol, 10.0, &mut Stats::default()).unwrap();
+        assert_eq!(h, 1e-6);
+    }
+
+    #[test]
+    fn a_kept_solver_or_right_hand_side_is_used_only_where_it_holds() {
+        // Decay over 0..1 s at rtol 1e-4 (the solver kept), then 1..2 s at rtol 1e-10:
+        // other tolerances restart it, so the second span is bit for bit a fresh run.
+        let run = |x: &mut [f64; 1], hist: &mut History, rtol: f64, t0: f64, t1: f64| {
+            let mut ode = Decay { k: 1.0, level: -1.0, rhs_calls: 0 };
+            let (mut h, mut st) = (0.0, Stats::default());
+            integrate(&mut ode, Method::Bdf, &tol(rtol, 1e-3 * rtol, 1), t0, t1, x, &[], 0.0, &mut h, &mut st, hist, None).unwrap();
+        };
+        let (mut x, mut hist) = ([1.0], History::default());
+        run(&mut x, &mut hist, 1e-4, 0.0, 1.0);
+        assert!(hist.order().is_some());
+        let mut fresh = x;
+        run(&mut x, &mut hist, 1e-10, 1.0, 2.0);
+        run(&mut fresh, &mut History::default(), 1e-10, 1.0, 2.0);
+        assert_eq!(x[0].to_bits(), fresh[0].to_bits(), "{} against a fresh run's {}", x[0], fresh[0]);
+        // The lag: a large jump at t = 1 s leaves the right-hand side there for the
+        // restart; started from another state at that time, the solver evaluates its
+        // own, so the span is bit for bit a fresh run from that state.
+        let tol = default_tol(1e-6, 1);
+        let mut ode = Lag { k: 10.0, c: [0.0; 3], t_n: 0.0, rhs_calls: 0 };
+        let (mut x, mut h, mut st, mut hist) = ([0.0], 0.0, Stats::default(), History::default());
+        integrate(&mut ode, Method::Bdf, &tol, 0.0, 1.0, &mut x, &[], 0.0, &mut h, &mut st, &mut hist, None).unwrap();
+        ode.c = [1.0, 0.0, 0.0];
+        ode.t_n = 1.0;
+        hist.keep_across_jump(&mut ode, 1.0, &x, &tol, &mut st).unwrap();
+        assert!(hist.order().is_none(), "a jump of 1 restarts");
+        let mut moved = [x[0] + 0.5];
+        let mut fresh = moved;
+        integrate(&mut ode, Method::Bdf, &tol, 1.0, 2.0, &mut moved, &[], 0.0, &mut h, &mut st, &mut hist, None).unwrap();
+        integrate(&mut ode, Method::Bdf, &tol, 1.0, 2.0, &mut fresh, &[], 0.0, &mut 0.0, &mut Stats::default(), &mut History::default(), None).unwrap();
+        assert_eq!(moved[0].to_bits(), fresh[0].to_bits(), "{} against a fresh run's {}", moved[0], fresh[0]);
+    }
+
+    #[test]
     fn each_method_is_read_back_from_its_name() {
         // The scenario's and the host protocol's spelling of a solver.
         for m in Method::ALL {
