@@ -948,6 +948,31 @@ mod tests {
     }
 
     #[test]
+    fn an_indicator_that_reaches_zero_and_stays_is_an_event() {
+        // FMI 2.0.4 section 3.1: an event is z changing from z > 0 to z <= 0 (or back),
+        // so an indicator z = max(0, 1 - t) that reaches 0 at t = 1 s and stays there
+        // is an event at 1 s (located to the tolerance), although it never turns negative.
+        assert!(!positive(0.0) && !positive(-0.0) && positive(f64::MIN_POSITIVE) && !positive(-1.0));
+        struct Touch;
+        impl Ode for Touch {
+            type Error = ();
+            fn rhs(&mut self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+                dx[0] = 1.0;
+                Ok(())
+            }
+            fn indicators(&mut self, t: f64, _x: &[f64], z: &mut [f64]) -> Result<(), ()> {
+                z[0] = (1.0 - t).max(0.0);
+                Ok(())
+            }
+        }
+        for m in Method::ALL {
+            let (mut x, mut h, mut st) = ([0.0], 0.0, Stats::default());
+            let (t, stop) = integrate(&mut Touch, m, &tol(1e-8, 1e-8, 1), 0.0, 2.0, &mut x, &[1.0], 1e-12, &mut h, &mut st, &mut History::default(), None).unwrap();
+            assert!(matches!(stop, Stop::StateEvent { indicator: 0, .. }) && (t - 1.0).abs() < 1e-11, "{m:?}: {stop:?} at {t}");
+        }
+    }
+
+    #[test]
     fn each_method_is_read_back_from_its_name() {
         // The scenario's and the host protocol's spelling of a solver.
         for m in Method::ALL {
