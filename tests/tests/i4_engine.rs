@@ -202,3 +202,171 @@ fn swapping_a_main_bearing_for_the_finite_width_unit_is_one_line_and_runs() {
     let fy = t.col("bearing_3.fy");
     assert!(fy.iter().all(|x| x.is_finite()) && fy.iter().any(|x| x.abs() > 1.0), "{fy:?}");
 }
+
+/// `scenarios/i4_1800rpm_damper.toml` as shipped (settled, two recorded cycles), run once
+/// per test process: `(results, summary)`.
+fn damper_run() -> &'static (Table, serde_json::Value) {
+    static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let sc = scenario_file(&dir, "i4_1800rpm_damper.toml", |t| t);
+        let (code, log) = run(&sc, &dir.join("out"), &[]);
+        assert_eq!(code, 0, "i4_1800rpm_damper.toml: {log}");
+        let summary = serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap()).unwrap();
+        (Table::read(&dir.join("out/results.csv")), summary)
+    })
+}
+
+/// The E6 inline-4's torsional chain by hand (docs/model.md section 4.9, as in the
+/// mean-twist test above): four throws of 0.03561 kg m^2 and the flywheel's 2.454628
+/// kg m^2 on Carter's springs 4.045e5 N m/rad (throw to throw) and 4.303e5 (to the
+/// flywheel).
+const CHAIN_INERTIA: [f64; 5] = [0.03561, 0.03561, 0.03561, 0.03561, 2.454628];
+const CHAIN_SPRINGS: [f64; 4] = [4.045e5, 4.045e5, 4.045e5, 4.303e5];
+/// The damper ring: 7850 kg/m^3 x pi x 25 mm x (80^4 - 55^4) mm^4 / 2 (e6_data's assumed
+/// ring, by hand).
+const RING_INERTIA: f64 = 0.0098058;
+/// Damping ratio of the first mode without damper (e6_data: the thesis's 1 %).
+const SHAFT_ZETA: f64 = 0.01;
+
+/// Holzer's table of the free-free chain at `w` (Den Hartog, Mechanical Vibrations,
+/// sec. 5.5): the amplitudes with 1 at the front throw and the residual torque beyond
+/// the flywheel (zero at a natural frequency).
+fn holzer(w: f64) -> (Vec<f64>, f64) {
+    let (mut theta, mut torque) = (vec![1.0], 0.0);
+    for (i, j) in CHAIN_INERTIA.iter().enumerate() {
+        torque += j * w * w * theta[i];
+        if i < CHAIN_SPRINGS.len() {
+            theta.push(theta[i] - torque / CHAIN_SPRINGS[i]);
+        }
+    }
+    (theta, torque)
+}
+
+/// The first mode by Holzer's table: its frequency (rad/s, bisection between 100 and
+/// 300 Hz) and its modal inertia referred to the front throw, `sum J_i theta_i^2` with
+/// `theta_0 = 1`.
+fn first_mode_by_holzer() -> (f64, f64) {
+    let (mut a, mut b) = (2.0 * std::f64::consts::PI * 100.0, 2.0 * std::f64::consts::PI * 300.0);
+    assert!(holzer(a).1.signum() != holzer(b).1.signum());
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if holzer(m).1.signum() == holzer(a).1.signum() {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    let w1 = 0.5 * (a + b);
+    let (theta, _) = holzer(w1);
+    (w1, CHAIN_INERTIA.iter().zip(&theta).map(|(j, t)| j * t * t).sum())
+}
+
+/// Complex numbers as `(re, im)` for the two-degree-of-freedom response below.
+fn cmul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+fn cdiv(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let d = b.0 * b.0 + b.1 * b.1;
+    ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
+}
+
+/// Den Hartog's damped absorber (Mechanical Vibrations, sec. 3.3) on the first mode as a
+/// two-degree-of-freedom system: main inertia `J_m` (the modal inertia at the front
+/// throw) on `k_m = J_m w1^2` with its 1 % damping `c_m = 2 zeta J_m w1`, the ring `J_d`
+/// on Den Hartog's optimum `k_d = J_d (w1 / (1 + mu))^2`, `c_d = 2 J_d w1 sqrt(3 mu / (8
+/// (1 + mu)^3))`. Returns `|X_with / X_without|` of the main inertia under a harmonic
+/// torque at `w`, and `(k_d, c_d)`.
+fn den_hartog_factor(w: f64) -> (f64, (f64, f64)) {
+    let (w1, jm) = first_mode_by_holzer();
+    let mu = RING_INERTIA / jm;
+    let kd = RING_INERTIA * (w1 / (1.0 + mu)).powi(2);
+    let cd = 2.0 * RING_INERTIA * w1 * (3.0 * mu / (8.0 * (1.0 + mu).powi(3))).sqrt();
+    let (km, cm) = (jm * w1 * w1, 2.0 * SHAFT_ZETA * jm * w1);
+    let main = (km - w * w * jm, w * cm);
+    let coupling = (kd, w * cd);
+    let ring = (kd - w * w * RING_INERTIA, w * cd);
+    // (main + coupling) X - coupling Y = F, -coupling X + ring Y = 0
+    let with = cdiv((1.0, 0.0), {
+        let c2 = cdiv(cmul(coupling, coupling), ring);
+        (main.0 + coupling.0 - c2.0, main.1 + coupling.1 - c2.1)
+    });
+    let without = cdiv((1.0, 0.0), main);
+    (with.0.hypot(with.1) / without.0.hypot(without.1), (kd, cd))
+}
+
+#[test]
+fn the_damper_cuts_the_first_mode_orders_by_den_hartogs_factor() {
+    // The hand estimate: the first torsional mode (Holzer, 193.5 Hz; modal inertia at the
+    // front throw 0.0838 kg m^2, so mu = 0.117) with Den Hartog's optimally tuned ring,
+    // against the same mode without it, at the engine orders next to the mode (order
+    // 6.45 at 1800 rpm): orders 6 and 6.5 of the twist (front throw against the flywheel).
+    // The twist's amplitude at an order near the mode is the mode's response to that
+    // order's torque, and the torque is the same with and without the ring (the twist
+    // does not act back), so the ratio of the two runs' amplitudes is the 2-DOF factor.
+    let (t0, _, _) = runs();
+    let (t1, _) = damper_run();
+    let (w1, jm) = first_mode_by_holzer();
+    assert!((w1 / (2.0 * std::f64::consts::PI) - 193.5).abs() < 0.1 && (jm - 0.0838).abs() < 1e-4, "{w1} {jm}");
+    let omega = cycle_mean(t1, "crank.omega");
+    for (k, bound) in [(6.0, 0.0), (6.5, 0.0)] {
+        let (hand, _) = den_hartog_factor(k * omega);
+        let without = order(t0, "crank.twist", k);
+        let with = order(t1, "crank.twist", k);
+        let measured = with / without;
+        eprintln!("order {k}: {without:e} -> {with:e} rad, factor {measured} against Den Hartog's {hand}");
+        assert!((measured / hand - 1.0).abs() < bound, "order {k}: factor {measured} against Den Hartog's {hand}");
+    }
+}
+
+/// Derivative of `y` on the evenly spaced times of `t` at sample `i` (two to
+/// `len - 3`): the five-point central difference, error `h^4 y^(5) / 30`.
+fn rate(y: &[f64], h: f64, i: usize) -> f64 {
+    (y[i - 2] - 8.0 * y[i - 1] + 8.0 * y[i + 1] - y[i + 2]) / (12.0 * h)
+}
+
+#[test]
+fn with_the_damper_the_energy_balances_close() {
+    let (t, s) = damper_run();
+    // the engine's cycle energy balance, as without the damper (the twist and the ring do
+    // not act back on the rigid crank train): residual below 1e-5 of the indicated work
+    let cycles = s["engine"]["energy"]["cycles"].as_array().unwrap();
+    assert_eq!(cycles.len(), 2, "{}", s["engine"]["energy"]);
+    for c in cycles {
+        let res = c["residual_j"].as_f64().unwrap();
+        assert!(res.abs() < 1e-5 * c["indicated_work_j"].as_f64().unwrap(), "{c}");
+    }
+    // the twist's balance over the last recorded cycle: the work of the throws' torques
+    // less the change of the twist's energy is what the shaft's damping and the damper's
+    // dashpot dissipate. Dissipation by hand from the recorded twists: the damper's
+    // c_d (d damper_twist / dt)^2 (c_d by Den Hartog's rule, above), the shaft's
+    // stiffness-proportional damping beta k (d(twist difference) / dt)^2 over each
+    // spring, beta = 2 zeta / w1 (w1 by Holzer), rates by five-point differences
+    let time = t.col("time");
+    let th = t.col("crank.theta");
+    let i0 = th.iter().position(|&x| x >= th[th.len() - 1] - 4.0 * std::f64::consts::PI).unwrap();
+    let h = time[i0 + 1] - time[i0];
+    for i in i0 - 2..time.len() - 1 {
+        assert!((time[i + 1] - time[i] - h).abs() < 1e-9 * h, "uneven output grid at {}", time[i]);
+    }
+    let (w1, _) = first_mode_by_holzer();
+    let (_, (_, cd)) = den_hartog_factor(w1);
+    let beta = 2.0 * SHAFT_ZETA / w1;
+    let throws: Vec<Vec<f64>> = (1..=4).map(|c| t.col(&format!("crank.throw_twist_{c}"))).collect();
+    let ring = t.col("crank.damper_twist");
+    let power = |i: usize| {
+        let mut p = cd * rate(&ring, h, i).powi(2);
+        for s in 0..4 {
+            let rel = rate(throws[s], h, i) - if s < 3 { rate(throws[s + 1], h, i) } else { 0.0 };
+            p += beta * CHAIN_SPRINGS[s] * rel * rel;
+        }
+        p
+    };
+    let last = time.len() - 3;
+    let hand: f64 = (i0..last).map(|i| 0.5 * (power(i) + power(i + 1)) * h).sum();
+    let work = t.col("crank.torsion_work");
+    let energy = t.col("crank.torsion_energy");
+    let model = (work[last] - work[i0]) - (energy[last] - energy[i0]);
+    eprintln!("dissipation over the cycle: model {model} J, by hand {hand} J; work {} J", work[last] - work[i0]);
+    assert!((model / hand - 1.0).abs() < 0.0, "dissipation {model} J against {hand} J by hand");
+}

@@ -225,6 +225,43 @@ pub mod inline {
         /// plain crankshaft without a damper has little else of.
         pub const DAMPING_RATIO: f64 = flexible::DAMPING_RATIO;
     }
+
+    /// The crankshaft's bending across the throws (docs/model.md section 4.10): the
+    /// straight Euler-Bernoulli beam of the journal, pin and web sections of
+    /// [`torsion`] (the same throw), of the steel of Table 5.3.
+    pub mod bending {
+        use super::super::{bearing, big_end, engine, flexible};
+        /// Young's modulus of the crankshaft steel, Pa (Table 5.3: 205 GPa).
+        pub const YOUNGS_MODULUS: f64 = flexible::STEEL_YOUNGS_MODULUS;
+        /// Depth of a web along its throw, m. **Assumption**: from the journal's far edge
+        /// to the pin's far edge, `r + (D_j + D_p) / 2` = 55.56 + 30 + 25 = 110.6 mm (the
+        /// counterweight, on the other side of the axis, not counted): the thesis gives no
+        /// drawing, and the beam model of the E6 crankshaft (`flexbody::e6`) models its
+        /// webs as radial members, which a straight beam cannot.
+        pub const WEB_DEPTH: f64 = engine::CRANK_RADIUS + bearing::RADIUS + big_end::RADIUS;
+    }
+
+    /// The torsional vibration damper of `scenarios/i4_1800rpm_damper.toml`: a steel
+    /// inertia ring at the free (front) end, tuned by Den Hartog's rule to the first
+    /// torsional mode (`crank_train::physics::torsion::den_hartog_optimum`). The E6 has no
+    /// damper (a single cylinder has no torsional mode to speak of), so the ring is an
+    /// **assumption**: the inertia ring of a pulley damper of a car inline-4's crank
+    /// pulley size (160 mm outside, 25 mm wide). With the E6 inline-4's first-mode modal
+    /// inertia referred to the front throw (0.0838 kg m^2, docs/model.md section 4.9) it
+    /// gives the mass ratio `mu = 0.117`, inside the 0.05-0.25 of tuned dampers (a
+    /// larger ring damps more but weighs on the crank nose).
+    pub mod damper {
+        use super::super::flexible;
+        /// Outside radius of the ring, m. **Assumption** (module docs): 80 mm.
+        pub const RING_OUTER_RADIUS: f64 = 0.080;
+        /// Inside radius of the ring (on its elastomer or spring), m. **Assumption**: 55 mm.
+        pub const RING_INNER_RADIUS: f64 = 0.055;
+        /// Axial width of the ring, m. **Assumption**: 25 mm.
+        pub const RING_WIDTH: f64 = 0.025;
+        /// Polar inertia of the ring, kg m^2: **derived**, the steel annulus
+        /// `rho pi w (R_o^4 - R_i^4) / 2` (density Table 5.3): 0.00981 kg m^2.
+        pub const INERTIA: f64 = flexible::STEEL_DENSITY * std::f64::consts::PI * RING_WIDTH * (RING_OUTER_RADIUS * RING_OUTER_RADIUS * RING_OUTER_RADIUS * RING_OUTER_RADIUS - RING_INNER_RADIUS * RING_INNER_RADIUS * RING_INNER_RADIUS * RING_INNER_RADIUS) / 2.0;
+    }
 }
 
 /// Main journal bearings (thesis Table 5.6).
@@ -547,6 +584,16 @@ mod tests {
         assert!((i[0] - (0.246534 - 6.925e-4)).abs() < 1e-7, "{i:?}");
         assert_eq!(i[1], 0.236228);
         assert!((i[2] - (0.030071 - 6.925e-4)).abs() < 1e-7, "{i:?}");
+    }
+
+    /// Damper ring: 7850 pi 0.025 (0.080^4 - 0.055^4) / 2 = 7850 x 0.078540 x
+    /// (4.0960e-5 - 9.1506e-6) / 2 = 0.0098058 kg m^2 (hand calculation); an annulus (inner
+    /// radius below the outer) of positive width, so physically admissible.
+    #[test]
+    fn damper_ring_is_the_steel_annulus() {
+        use inline::damper::*;
+        assert!((INERTIA - 0.0098058).abs() < 1e-7, "{INERTIA}");
+        assert!(RING_INNER_RADIUS > 0.0 && RING_INNER_RADIUS < RING_OUTER_RADIUS && RING_WIDTH > 0.0);
     }
 
     /// Ring mass: 7850 * 2 pi 0.037 * 0.003 * 0.0032 = 0.0175195 kg (hand calculation).

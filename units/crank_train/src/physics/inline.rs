@@ -1245,6 +1245,22 @@ mod torsion_tests {
         assert!((f1 / 176.6 - 1.0).abs() < 0.10, "{f1} Hz");
     }
 
+    #[test]
+    fn the_damper_scenario_takes_e6_datas_ring_and_its_mass_ratio_is_a_tuned_dampers() {
+        // the one home of the ring's inertia is e6_data; the scenario's number is its copy
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/i4_1800rpm_damper.toml")).unwrap();
+        let line = text.lines().find(|l| l.starts_with("damper_inertia")).expect("damper_inertia in the damper scenario");
+        let value: f64 = line.split('=').nth(1).unwrap().split('#').next().unwrap().trim().parse().unwrap();
+        assert_eq!(value, e6_data::inline::damper::INERTIA);
+        // mu = J_d / J_modal of the first mode at the front throw: by hand (Holzer
+        // amplitudes 1, 0.870, 0.627, 0.302, -0.041 of the chain above) J_modal = 0.03561
+        // (1 + 0.757 + 0.393 + 0.091) + 2.4546 x 0.00165 = 0.0838 kg m^2, mu = 0.117
+        let (j_modal, _) = i4().torsion_model().unwrap().modal_inertia_at(0, 0);
+        assert!((j_modal - 0.0838).abs() < 2e-4, "{j_modal}");
+        let mu = value / j_modal;
+        assert!((mu - 0.117).abs() < 2e-3, "{mu}");
+    }
+
     /// The inline-4 on ideal bearings and guides, no gravity, with `edit` applied.
     fn train(edit: impl Fn(&mut Inline)) -> InlineTrain {
         let mut e = i4();

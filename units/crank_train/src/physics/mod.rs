@@ -42,6 +42,7 @@
 // Index loops over small fixed-size arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod crank_beam;
 pub mod integrator;
 pub mod kinematics;
 pub mod inline;

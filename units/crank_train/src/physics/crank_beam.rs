@@ -1,0 +1,567 @@
+//! The inline crankshaft in bending across the throws: a straight Euler-Bernoulli beam
+//! on N + 1 elastic supports (the main-bearing films), quasi-static (docs/model.md
+//! section 4.10).
+//!
+//! What it is for: the static share of the main-bearing loads of a crankshaft that
+//! bends, a continuous beam on elastic supports, where the rigid crank body of
+//! [`super::inline`] on N + 1 films shares its loads by the films' stiffness alone; and
+//! the journal-station stiffness (static condensation) that the crank body's journals
+//! would move with.
+//!
+//! The beam: nodes at every main bearing, at both faces of every web and at every pin
+//! centre, and at the flywheel; between neighbouring nodes one Hermite-cubic
+//! Euler-Bernoulli element of the section there (journal `pi E D_j^4 / 64`, pin
+//! `pi E D_p^4 / 64`, web `E d w^3 / 12` of its width `w` and radial depth `d`, the
+//! smaller of the rectangle's two moments, so that the section is taken isotropic and
+//! the two bending planes are one). A straight beam does not model the offset of the pin
+//! from the journal axis or the web's own bending in the throw plane (the crank throw is
+//! softer than the straight beam says; see the docs for the size of it). Hermite
+//! elements solve `EI w'''' = 0` exactly between nodes, so point loads at the nodes and
+//! piecewise constant sections give the exact statics of the straight beam.
+//!
+//! Quasi-static: the beam's own bending inertia is left out. Its first bending mode on
+//! rigid supports with each throw's mass at its pin ([`CrankBeam::first_mode_on_rigid_supports`]:
+//! 1.57 kHz for the E6 inline-4) lies far above the firing orders (order 6 at 1800 rpm
+//! is 180 Hz, order 12 360 Hz), so its dynamic amplification is 1.3 % at order 6 and
+//! 5.6 % at order 12, where the gas force has little left.
+//!
+//! Architecture invariant: plain functions and data, SI units, no FMI types; nothing
+//! here is coupled into the rigid crank body's equations of motion yet (docs/model.md
+//! section 4.10 says what that needs).
+
+use super::inline::{Inline, MAX_CYLINDERS};
+use super::linalg::{LuK, MatK, VecK};
+use e6_data::admissibility::Inadmissible;
+
+/// Most beam nodes: per throw one bearing, two web faces each side and the pin centre,
+/// then the last bearing and the flywheel.
+pub const MAX_NODES: usize = 6 * MAX_CYLINDERS + 2;
+/// Most beam degrees of freedom (deflection and slope per node).
+const NB: usize = 2 * MAX_NODES;
+
+/// The sections and material of the straight beam.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BeamSections {
+    /// Young's modulus of the crankshaft steel, Pa.
+    pub youngs_modulus: f64,
+    /// Main journal diameter, m.
+    pub journal_diameter: f64,
+    /// Crank pin diameter, m.
+    pub pin_diameter: f64,
+    /// Crank pin length between the webs, m.
+    pub pin_length: f64,
+    /// Web thickness (axial), m.
+    pub web_thickness: f64,
+    /// Web width (normal to the throw), m.
+    pub web_width: f64,
+    /// Web depth along the throw, m.
+    pub web_depth: f64,
+}
+
+impl BeamSections {
+    /// The E6 inline engine's throw: journal, pin and web as in its torsion
+    /// (`e6_data::inline::torsion`), steel of Table 5.3, the web depth of
+    /// `e6_data::inline::bending`.
+    pub fn e6() -> BeamSections {
+        use e6_data::inline::{bending, torsion};
+        BeamSections {
+            youngs_modulus: bending::YOUNGS_MODULUS,
+            journal_diameter: torsion::JOURNAL_DIAMETER,
+            pin_diameter: torsion::PIN_DIAMETER,
+            pin_length: torsion::PIN_LENGTH,
+            web_thickness: torsion::WEB_THICKNESS,
+            web_width: torsion::WEB_WIDTH,
+            web_depth: bending::WEB_DEPTH,
+        }
+    }
+
+    /// Bending stiffness `E I` of the journal, the pin and the web, N m^2.
+    pub fn stiffness(&self) -> [f64; 3] {
+        let circle = |d: f64| std::f64::consts::PI * d.powi(4) / 64.0;
+        let web = self.web_depth * self.web_width.powi(3) / 12.0;
+        let web = web.min(self.web_width * self.web_depth.powi(3) / 12.0);
+        [self.youngs_modulus * circle(self.journal_diameter), self.youngs_modulus * circle(self.pin_diameter), self.youngs_modulus * web]
+    }
+
+    /// Physical admissibility: every dimension and the modulus positive and finite, the
+    /// web at least as wide as the pin it carries and deep enough to reach from the axis
+    /// to the pin (`d >= r`). Errors name the parameter.
+    pub fn validate(&self, crank_radius: f64) -> Result<(), Inadmissible> {
+        for (name, x) in [
+            ("youngs_modulus", self.youngs_modulus),
+            ("journal_diameter", self.journal_diameter),
+            ("pin_diameter", self.pin_diameter),
+            ("pin_length", self.pin_length),
+            ("web_thickness", self.web_thickness),
+            ("web_width", self.web_width),
+            ("web_depth", self.web_depth),
+        ] {
+            if !(x > 0.0 && x.is_finite()) {
+                return Err(Inadmissible::new(name, x, "must be positive"));
+            }
+        }
+        if self.web_width < self.pin_diameter {
+            return Err(Inadmissible::new("web_width", self.web_width, format!("is narrower than the pin it carries (pin_diameter = {} m)", self.pin_diameter)));
+        }
+        if self.web_depth < crank_radius {
+            return Err(Inadmissible::new("web_depth", self.web_depth, format!("does not reach from the axis to the pin (crank radius {crank_radius} m)")));
+        }
+        Ok(())
+    }
+}
+
+/// The beam: nodes along the crank axis and one element between each pair.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CrankBeam {
+    /// Axial position of each node, m (front to rear).
+    pub z: Vec<f64>,
+    /// `E I` of the element from node `i` to `i + 1`, N m^2.
+    pub ei: Vec<f64>,
+    /// Node of main bearing `j` (from the front).
+    pub bearing_node: Vec<usize>,
+    /// Node of throw `c`'s pin centre.
+    pub pin_node: Vec<usize>,
+    /// Node of the flywheel (beyond the last bearing).
+    pub flywheel_node: usize,
+}
+
+/// A point force on the beam: the node and the force, N (any one direction normal to the
+/// axis; the beam is isotropic, so the two planes are the same problem).
+pub type NodeLoad = (usize, f64);
+
+impl CrankBeam {
+    /// The beam of the inline engine `e` (throws, bearings and flywheel where `e` puts
+    /// them). Each span from bearing to bearing is half a journal, a web, the pin, a
+    /// web and half a journal, the throw centred between its bearings; from the last
+    /// bearing a journal-diameter shaft to the flywheel.
+    pub fn of(e: &Inline, s: &BeamSections) -> Result<CrankBeam, Inadmissible> {
+        s.validate(e.base.crank_radius)?;
+        let [ej, ep, ew] = s.stiffness();
+        let n = e.cylinders;
+        let (hp, h) = (0.5 * s.pin_length, s.web_thickness);
+        let mut z = Vec::new();
+        let mut ei = Vec::new();
+        let mut bearing_node = Vec::new();
+        let mut pin_node = Vec::new();
+        for c in 0..n {
+            let (zb, zc) = (e.bearing_z(c), e.throw_z(c));
+            // the throw must sit between its bearings with room for the journals
+            if !(zb < zc - hp - h && zc + hp + h < e.bearing_z(c + 1)) {
+                return Err(Inadmissible::new("mb1_z", e.base.mb1_z, format!("puts throw {} (pin and webs {:.4} m long) outside the span between its main bearings", c + 1, s.pin_length + 2.0 * h)));
+            }
+            bearing_node.push(z.len());
+            for (zi, eij) in [(zb, ej), (zc - hp - h, ew), (zc - hp, ep)] {
+                z.push(zi);
+                ei.push(eij);
+            }
+            pin_node.push(z.len());
+            for (zi, eij) in [(zc, ep), (zc + hp, ew), (zc + hp + h, ej)] {
+                z.push(zi);
+                ei.push(eij);
+            }
+        }
+        bearing_node.push(z.len());
+        z.push(e.bearing_z(n));
+        let flywheel_node = z.len();
+        let zf = e.flywheel_z();
+        if !(zf > e.bearing_z(n)) {
+            return Err(Inadmissible::new("flywheel_z", e.base.flywheel_z, "puts the flywheel inside the last main bearing"));
+        }
+        ei.push(ej);
+        z.push(zf);
+        Ok(CrankBeam { z, ei, bearing_node, pin_node, flywheel_node })
+    }
+
+    /// Number of nodes.
+    pub fn nodes(&self) -> usize {
+        self.z.len()
+    }
+
+    /// The beam's stiffness matrix (deflection `w` and slope `w'` per node, in that
+    /// order: degree of freedom `2 i`, `2 i + 1`), N/m, N, N m.
+    pub fn stiffness(&self) -> MatK<NB> {
+        let mut k = [[0.0; NB]; NB];
+        for (e, ei) in self.ei.iter().enumerate() {
+            let l = self.z[e + 1] - self.z[e];
+            let s = ei / (l * l * l);
+            let ke = [[12.0, 6.0 * l, -12.0, 6.0 * l], [6.0 * l, 4.0 * l * l, -6.0 * l, 2.0 * l * l], [-12.0, -6.0 * l, 12.0, -6.0 * l], [6.0 * l, 2.0 * l * l, -6.0 * l, 4.0 * l * l]];
+            for a in 0..4 {
+                for b in 0..4 {
+                    k[2 * e + a][2 * e + b] += s * ke[a][b];
+                }
+            }
+        }
+        k
+    }
+
+    /// Static deflection (and slope) of every node under `loads` with a spring of
+    /// `supports[j]` N/m at each main bearing: `(K + K_s) u = f`. An error if the
+    /// supports cannot hold the beam (fewer than two positive).
+    pub fn deflection(&self, supports: &[f64], loads: &[NodeLoad]) -> Result<Vec<f64>, String> {
+        if supports.len() != self.bearing_node.len() || supports.iter().any(|k| !(*k >= 0.0 && k.is_finite())) {
+            return Err(format!("the crank beam needs one non-negative support stiffness per main bearing ({} given for {})", supports.len(), self.bearing_node.len()));
+        }
+        let n = 2 * self.nodes();
+        let mut k = self.stiffness();
+        for (j, ks) in supports.iter().enumerate() {
+            k[2 * self.bearing_node[j]][2 * self.bearing_node[j]] += ks;
+        }
+        let mut f = [0.0; NB];
+        for &(node, force) in loads {
+            f[2 * node] += force;
+        }
+        let lu = LuK::factor(&k, n).map_err(|_| "the crank beam's supports do not hold it (singular stiffness)".to_string())?;
+        Ok(lu.solve(&f)[..n].to_vec())
+    }
+
+    /// The force each main bearing takes from the shaft, `k_j w_j`, N (positive along
+    /// the loads' direction).
+    pub fn bearing_loads(&self, supports: &[f64], loads: &[NodeLoad]) -> Result<Vec<f64>, String> {
+        let u = self.deflection(supports, loads)?;
+        Ok(self.bearing_node.iter().zip(supports).map(|(&i, k)| k * u[2 * i]).collect())
+    }
+
+    /// Static condensation (Guyan) onto the journals' deflections: the journal
+    /// stiffness `K_r = K_jj - K_jo K_oo^-1 K_oj` ((N + 1) x (N + 1), N/m; its null space
+    /// is the two rigid motions) and the load transfer `T = -K_oo^-1 K_oj` read as: a
+    /// force `F` at node `i` loads journal `j` by `T_ij F` (`T[i][j]`, the deflection of
+    /// node `i` when journal `j` moves by one and the others stay). The condensation is
+    /// exact in statics: `K_r w_j = f_j + T^T f` gives the full beam's journal deflections.
+    pub fn condensed(&self) -> Result<(Vec<Vec<f64>>, Vec<Vec<f64>>), String> {
+        let n = 2 * self.nodes();
+        let k = self.stiffness();
+        let masters: Vec<usize> = self.bearing_node.iter().map(|&i| 2 * i).collect();
+        let others: Vec<usize> = (0..n).filter(|d| !masters.contains(d)).collect();
+        let mut koo = [[0.0; NB]; NB];
+        for (a, &i) in others.iter().enumerate() {
+            for (b, &j) in others.iter().enumerate() {
+                koo[a][b] = k[i][j];
+            }
+        }
+        let lu = LuK::factor(&koo, others.len()).map_err(|_| "singular crank beam between its journals".to_string())?;
+        // column j of T: the other degrees of freedom when journal j moves by one
+        let nm = masters.len();
+        let mut t_dof = vec![vec![0.0; nm]; n];
+        for (j, &m) in masters.iter().enumerate() {
+            let mut rhs: VecK<NB> = [0.0; NB];
+            for (a, &i) in others.iter().enumerate() {
+                rhs[a] = -k[i][m];
+            }
+            let x = lu.solve(&rhs);
+            for (a, &i) in others.iter().enumerate() {
+                t_dof[i][j] = x[a];
+            }
+            t_dof[m][j] = 1.0;
+        }
+        let mut kr = vec![vec![0.0; nm]; nm];
+        for (a, &i) in masters.iter().enumerate() {
+            for b in 0..nm {
+                kr[a][b] = (0..n).map(|d| k[i][d] * t_dof[d][b]).sum();
+            }
+        }
+        let transfer = (0..self.nodes()).map(|i| t_dof[2 * i].clone()).collect();
+        Ok((kr, transfer))
+    }
+
+    /// Deflection of each pin node under a unit force at each pin node with a spring of
+    /// `support` N/m at every bearing (the pins' flexibility matrix, m/N).
+    pub fn pin_flexibility(&self, support: f64) -> Result<Vec<Vec<f64>>, String> {
+        let supports = vec![support; self.bearing_node.len()];
+        self.pin_node
+            .iter()
+            .map(|&p| {
+                let u = self.deflection(&supports, &[(p, 1.0)])?;
+                Ok(self.pin_node.iter().map(|&q| u[2 * q]).collect())
+            })
+            .collect()
+    }
+
+    /// The first bending frequency (rad/s) on rigid supports (`support` N/m, stiff) with
+    /// a mass `throw_mass` at each pin: `w^2 = 1 / lambda_max(D) / m` with `D` the pins'
+    /// flexibility, by power iteration (`D` is symmetric positive definite). Lumping the
+    /// throw's mass at its pin, mid-span, puts it where it deflects most, so this is
+    /// below the distributed beam's frequency.
+    pub fn first_mode_on_rigid_supports(&self, support: f64, throw_mass: f64) -> Result<f64, String> {
+        let d = self.pin_flexibility(support)?;
+        let n = d.len();
+        let mut x = vec![1.0; n];
+        let mut lambda = 0.0;
+        for _ in 0..500 {
+            let y: Vec<f64> = (0..n).map(|i| (0..n).map(|j| d[i][j] * x[j]).sum()).collect();
+            let norm = y.iter().map(|v| v * v).sum::<f64>().sqrt();
+            lambda = norm / x.iter().map(|v| v * v).sum::<f64>().sqrt();
+            x = y.iter().map(|v| v / norm).collect();
+        }
+        Ok((1.0 / (lambda * throw_mass)).sqrt())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn i4() -> Inline {
+        Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER)
+    }
+
+    /// The generalised three-moment equation (Clapeyron; e.g. Timoshenko, Strength of
+    /// Materials vol. 1, sec. 52, with the flexibility integrals for a span of varying
+    /// section): supports at `zs`, `EI(z)` piecewise constant on the breakpoints
+    /// `sections` `(z_start, EI)`, point loads `(z, P)` (downwards positive) in the spans
+    /// and on an overhang beyond the last support. Written by the force method: the
+    /// redundants are the support moments `M_1 .. M_{n-1}` (`M_0 = 0` at the free front
+    /// end, `M_n` the overhang's cantilever moment), slope continuity at each inner
+    /// support gives
+    /// `M_{i-1} f_LR(i) + M_i (f_RR(i) + f_LL(i+1)) + M_{i+1} f_LR(i+1) = -(g_R(i) + g_L(i+1))`
+    /// with `f_ab = int m_a m_b / EI`, `g_a = int M_0 m_a / EI` over the span (`m_L`,
+    /// `m_R` the unit end-moment diagrams, `M_0` the simply supported span's moment),
+    /// integrated exactly by Simpson's rule between breakpoints (the integrands are
+    /// quadratic there). Returns the support reactions.
+    fn clapeyron(zs: &[f64], sections: &[(f64, f64)], loads: &[(f64, f64)]) -> Vec<f64> {
+        let n = zs.len() - 1; // spans
+        let ei_at = |z: f64| sections.iter().rev().find(|s| z >= s.0 - 1e-15).map(|s| s.1).unwrap_or(sections[0].1);
+        let span_loads = |i: usize| loads.iter().filter(|l| l.0 > zs[i] && l.0 < zs[i + 1]).copied().collect::<Vec<_>>();
+        // simply supported moment of span i at z (sagging positive)
+        let m0 = |i: usize, z: f64| {
+            let (a, l) = (zs[i], zs[i + 1] - zs[i]);
+            span_loads(i).iter().map(|&(zp, p)| {
+                let (x, xp) = (z - a, zp - a);
+                if x <= xp { p * (l - xp) * x / l } else { p * xp * (l - x) / l }
+            }).sum::<f64>()
+        };
+        // integrate f over span i exactly for piecewise quadratics: Simpson between breakpoints
+        let integrate = |i: usize, f: &dyn Fn(f64) -> f64| {
+            let mut pts: Vec<f64> = vec![zs[i], zs[i + 1]];
+            pts.extend(sections.iter().map(|s| s.0).filter(|&z| z > zs[i] && z < zs[i + 1]));
+            pts.extend(span_loads(i).iter().map(|l| l.0));
+            pts.sort_by(f64::total_cmp);
+            pts.windows(2).map(|w| {
+                let (a, b) = (w[0], w[1]);
+                let m = 0.5 * (a + b);
+                let e = ei_at(m);
+                (b - a) / 6.0 * (f(a) + 4.0 * f(m) + f(b)) / e
+            }).sum::<f64>()
+        };
+        let ml = |i: usize, z: f64| (zs[i + 1] - z) / (zs[i + 1] - zs[i]);
+        let mr = |i: usize, z: f64| (z - zs[i]) / (zs[i + 1] - zs[i]);
+        let f_ll = |i: usize| integrate(i, &|z| ml(i, z) * ml(i, z));
+        let f_lr = |i: usize| integrate(i, &|z| ml(i, z) * mr(i, z));
+        let f_rr = |i: usize| integrate(i, &|z| mr(i, z) * mr(i, z));
+        let g_l = |i: usize| integrate(i, &|z| m0(i, z) * ml(i, z));
+        let g_r = |i: usize| integrate(i, &|z| m0(i, z) * mr(i, z));
+        // the overhang's moment at the last support (hogging: negative)
+        let m_last: f64 = -loads.iter().filter(|l| l.0 > zs[n]).map(|l| l.1 * (l.0 - zs[n])).sum::<f64>();
+        // unknowns M_1 .. M_{n-1}: tridiagonal, solved by Gaussian elimination
+        let k = n - 1;
+        let mut a = vec![vec![0.0; k + 1]; k];
+        for r in 0..k {
+            let i = r + 1; // support index
+            if r > 0 {
+                a[r][r - 1] = f_lr(i - 1);
+            }
+            a[r][r] = f_rr(i - 1) + f_ll(i);
+            let mut rhs = -(g_r(i - 1) + g_l(i));
+            if r + 1 < k {
+                a[r][r + 1] = f_lr(i);
+            } else {
+                rhs -= m_last * f_lr(i);
+            }
+            a[r][k] = rhs;
+        }
+        for c in 0..k {
+            for r in c + 1..k {
+                let f = a[r][c] / a[c][c];
+                for j in c..=k {
+                    a[r][j] -= f * a[c][j];
+                }
+            }
+        }
+        let mut m = vec![0.0; n + 1];
+        m[n] = m_last;
+        for r in (0..k).rev() {
+            let s: f64 = (r + 1..k).map(|j| a[r][j] * m[j + 1]).sum();
+            m[r + 1] = (a[r][k] - s) / a[r][r];
+        }
+        // reactions: each span's simple-support reactions plus (M_right - M_left) / L
+        let mut react = vec![0.0; n + 1];
+        for i in 0..n {
+            let l = zs[i + 1] - zs[i];
+            for (zp, p) in span_loads(i) {
+                react[i] += p * (zs[i + 1] - zp) / l;
+                react[i + 1] += p * (zp - zs[i]) / l;
+            }
+            react[i] += (m[i + 1] - m[i]) / l;
+            react[i + 1] -= (m[i + 1] - m[i]) / l;
+        }
+        react[n] += loads.iter().filter(|l| l.0 > zs[n]).map(|l| l.1).sum::<f64>();
+        react
+    }
+
+    /// Stiff supports: 1e13 N/m, four orders above the beam's span stiffness (about
+    /// 48 E I / L^3 = 2e9 N/m).
+    const STIFF: f64 = 1e13;
+
+    #[test]
+    fn a_uniform_beam_on_stiff_supports_has_the_textbook_continuous_beam_reactions() {
+        // Independent value: four equal spans, a load P at each mid-span, uniform EI: the
+        // three-moment equation by hand, M_0 = M_4 = 0, M_1 = M_3 = -9 P L / 56,
+        // M_2 = -3 P L / 28, so the reactions are 19/56, 17/14, 25/28, 17/14, 19/56 of P
+        // (0.339, 1.214, 0.893 P: the tabulated continuous-beam coefficients). The crank
+        // beam with every section the journal's and no flywheel load.
+        let e = i4();
+        let mut beam = CrankBeam::of(&e, &BeamSections::e6()).unwrap();
+        let [ej, _, _] = BeamSections::e6().stiffness();
+        beam.ei.iter_mut().for_each(|x| *x = ej);
+        let p = 1000.0;
+        let loads: Vec<NodeLoad> = beam.pin_node.iter().map(|&i| (i, p)).collect();
+        let r = beam.bearing_loads(&[STIFF; 5], &loads).unwrap();
+        let hand = [19.0 / 56.0, 17.0 / 14.0, 25.0 / 28.0, 17.0 / 14.0, 19.0 / 56.0];
+        for (j, (rj, h)) in r.iter().zip(hand).enumerate() {
+            // measured: 4.7e-5 at most (the supports' 1e13 N/m yield by 1e-10 m): bound 1.4e-4
+            assert!((rj / (h * p) - 1.0).abs() < 1.4e-4, "bearing {}: {rj} N against {} N", j + 1, h * p);
+        }
+    }
+
+    #[test]
+    fn the_e6_beam_on_stiff_supports_has_clapeyrons_reactions() {
+        // Independent value: the generalised three-moment equation (force method, above)
+        // for the E6 inline-4's sections (journal, web, pin by span) with the throws'
+        // static loads: at each pin the weight of the crankshaft segment, the rod and the
+        // piston (14.96 + 2.01 + 0.45 kg) and the mean gas force (7,778 N / 4, the shipped
+        // run's), at the flywheel its weight (85.23 kg) on the 110 mm overhang.
+        let e = i4();
+        let s = BeamSections::e6();
+        let beam = CrankBeam::of(&e, &s).unwrap();
+        let g = 9.81;
+        let throw = (14.96 + 2.01 + 0.45) * g + 7778.0 / 4.0;
+        let flywheel = 85.23 * g;
+        let mut loads: Vec<NodeLoad> = beam.pin_node.iter().map(|&i| (i, throw)).collect();
+        loads.push((beam.flywheel_node, flywheel));
+        let r = beam.bearing_loads(&[STIFF; 5], &loads).unwrap();
+        let zs: Vec<f64> = (0..5).map(|j| e.bearing_z(j)).collect();
+        let [ej, ep, ew] = s.stiffness();
+        let mut sections = vec![(zs[0], ej)];
+        for c in 0..4 {
+            let zc = e.throw_z(c);
+            let (hp, h) = (0.5 * s.pin_length, s.web_thickness);
+            sections.extend([(zc - hp - h, ew), (zc - hp, ep), (zc + hp, ew), (zc + hp + h, ej)]);
+        }
+        let pin_loads: Vec<(f64, f64)> = (0..4).map(|c| (e.throw_z(c), throw)).chain([(e.flywheel_z(), flywheel)]).collect();
+        let hand = clapeyron(&zs, &sections, &pin_loads);
+        let total: f64 = hand.iter().sum();
+        assert!((total - (4.0 * throw + flywheel)).abs() < 1e-9 * total, "{total}");
+        for (j, (rj, h)) in r.iter().zip(&hand).enumerate() {
+            // measured: 2.8e-5 at most (the supports' yield): bound 8e-5 (the issue asks 1-2 %)
+            assert!((rj / h - 1.0).abs() < 8e-5, "bearing {}: {rj} N against Clapeyron's {h} N", j + 1);
+        }
+        // and not the rigid shaft's shares: the continuous beam loads bearing 2 more than
+        // bearing 1 (the shipped rigid run has bearing 1 at 1,852 N, bearing 2 at 1,524 N)
+        assert!(r[1] > 1.5 * r[0], "{r:?}");
+    }
+
+    #[test]
+    fn on_soft_supports_the_beam_shares_its_load_as_a_rigid_shaft() {
+        // Independent value: a rigid shaft on equal springs k deflects linearly,
+        // w_j = a + b z_j, so its reactions R_j = k (a + b z_j) are fixed by the force and
+        // moment balance alone. With supports 1e4 N/m, five orders below the beam's span
+        // stiffness, the beam bends by 1e-5 of its rigid displacement.
+        let e = i4();
+        let beam = CrankBeam::of(&e, &BeamSections::e6()).unwrap();
+        let loads: Vec<NodeLoad> = beam.pin_node.iter().map(|&i| (i, 1000.0)).chain([(beam.flywheel_node, 800.0)]).collect();
+        let r = beam.bearing_loads(&[1e4; 5], &loads).unwrap();
+        let zs: Vec<f64> = (0..5).map(|j| e.bearing_z(j)).collect();
+        let zl: Vec<(f64, f64)> = (0..4).map(|c| (e.throw_z(c), 1000.0)).chain([(e.flywheel_z(), 800.0)]).collect();
+        let (f, m): (f64, f64) = (zl.iter().map(|l| l.1).sum(), zl.iter().map(|l| l.1 * l.0).sum());
+        // sum (a + b z_j) = F / k, sum (a + b z_j) z_j = M / k
+        let (s0, s1, s2) = (5.0, zs.iter().sum::<f64>(), zs.iter().map(|z| z * z).sum::<f64>());
+        let det = s0 * s2 - s1 * s1;
+        let (a, b) = ((f * s2 - m * s1) / det, (s0 * m - s1 * f) / det);
+        for (j, rj) in r.iter().enumerate() {
+            let hand = a + b * zs[j];
+            // measured: 2.6e-5 at most (the beam's own bending): bound 8e-5
+            assert!((rj / hand - 1.0).abs() < 8e-5, "bearing {}: {rj} N against {hand} N", j + 1);
+        }
+    }
+
+    #[test]
+    fn static_condensation_onto_the_journals_is_exact_and_keeps_the_rigid_motions() {
+        // Properties of Guyan's reduction: the condensed stiffness has the two rigid
+        // motions (translation, rotation about any point) as its null space, and with
+        // supports on the journals it gives the full beam's journal deflections exactly
+        let e = i4();
+        let beam = CrankBeam::of(&e, &BeamSections::e6()).unwrap();
+        let (kr, t) = beam.condensed().unwrap();
+        let zs: Vec<f64> = beam.bearing_node.iter().map(|&i| beam.z[i]).collect();
+        let scale = kr.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        for row in &kr {
+            let (t0, t1): (f64, f64) = (row.iter().sum(), row.iter().zip(&zs).map(|(k, z)| k * z).sum());
+            // measured: 3.7e-13 of the largest entry at most (round-off): bound 1.2e-12
+            assert!(t0.abs() < 1.2e-12 * scale && t1.abs() < 1.2e-12 * scale, "{t0} {t1} of {scale}");
+        }
+        let supports = [3e8, 5e8, 4e8, 6e8, 2e8];
+        let loads: Vec<NodeLoad> = beam.pin_node.iter().enumerate().map(|(c, &i)| (i, 1000.0 * (c as f64 + 1.0))).chain([(beam.flywheel_node, 800.0)]).collect();
+        let full = beam.deflection(&supports, &loads).unwrap();
+        // (K_r + K_s) w = T^T f
+        let nm = zs.len();
+        let mut a = [[0.0; NB]; NB];
+        let mut f = [0.0; NB];
+        for i in 0..nm {
+            for j in 0..nm {
+                a[i][j] = kr[i][j] + if i == j { supports[i] } else { 0.0 };
+            }
+            f[i] = loads.iter().map(|&(node, p)| t[node][i] * p).sum();
+        }
+        let w = LuK::factor(&a, nm).unwrap().solve(&f);
+        for j in 0..nm {
+            let wf = full[2 * beam.bearing_node[j]];
+            // measured: 2.5e-12 at most (round-off): bound 7.5e-12
+            assert!((w[j] / wf - 1.0).abs() < 7.5e-12, "journal {}: {} against {wf}", j + 1, w[j]);
+        }
+    }
+
+    #[test]
+    fn the_first_bending_mode_lies_far_above_the_firing_orders() {
+        // Independent value: on rigid supports with equal spans and equal masses m at the
+        // pins, the lowest mode is the alternating one (neighbouring spans swing opposite,
+        // no moment at the supports), so each span is simply supported and w^2 = k / m with
+        // the span's central stiffness by the unit-load method, 1 / k = (1 / 2) int_0^{L/2}
+        // x^2 / EI dx over half a span: journal 0-26 mm (EI 1.3041e5), web 26-52 mm
+        // (6.4797e5), pin 52-70 mm (6.2898e4 N m^2); m = 14.96 + 2.01 + 0.45 kg (segment,
+        // rod, piston), so k = 1.694e9 N/m and 1,569 Hz. That is 4.4 times order 12 at
+        // 1800 rpm (360 Hz), 8.7 times order 6: the dynamic amplification 1 / (1 - (f /
+        // f_1)^2) is 1.3 % at order 6 and 5.6 % at order 12, where the gas force has little
+        // left; quasi-static bending is the right model for the firing orders.
+        let e = i4();
+        let beam = CrankBeam::of(&e, &BeamSections::e6()).unwrap();
+        let m = 14.96 + 2.01 + 0.45;
+        let f = beam.first_mode_on_rigid_supports(STIFF, m).unwrap() / (2.0 * std::f64::consts::PI);
+        let (ej, ew, ep) = (205e9 * std::f64::consts::PI * 0.06f64.powi(4) / 64.0, 205e9 * 0.1105625 * 0.07f64.powi(3) / 12.0, 205e9 * std::f64::consts::PI * 0.05f64.powi(4) / 64.0);
+        let third = |a: f64, b: f64| (b * b * b - a * a * a) / 3.0;
+        let flex = 0.5 * (third(0.0, 0.026) / ej + third(0.026, 0.052) / ew + third(0.052, 0.070) / ep);
+        let hand = (1.0 / (flex * m)).sqrt() / (2.0 * std::f64::consts::PI);
+        // measured: 1,569.28 Hz against 1,569.29 Hz by hand (1.1e-5: the stiff supports'
+        // 1e13 N/m yield at the end bearings): bound 3e-5; and above 4 times order 12
+        assert!((f / hand - 1.0).abs() < 3e-5, "{f} Hz against {hand} Hz");
+        assert!(f > 4.0 * 360.0, "{f} Hz");
+    }
+
+    #[test]
+    fn inadmissible_sections_are_refused_by_name() {
+        let e = i4();
+        for (name, edit) in [
+            ("web_width", Box::new(|s: &mut BeamSections| s.web_width = 0.04) as Box<dyn Fn(&mut BeamSections)>),
+            ("web_depth", Box::new(|s: &mut BeamSections| s.web_depth = 0.03)),
+            ("youngs_modulus", Box::new(|s: &mut BeamSections| s.youngs_modulus = f64::NAN)),
+            ("pin_length", Box::new(|s: &mut BeamSections| s.pin_length = -1.0)),
+        ] {
+            let mut s = BeamSections::e6();
+            edit(&mut s);
+            assert_eq!(CrankBeam::of(&e, &s).unwrap_err().parameter, name);
+        }
+        // pin and webs longer than the span between the bearings
+        let mut s = BeamSections::e6();
+        s.pin_length = 0.10;
+        assert_eq!(CrankBeam::of(&e, &s).unwrap_err().parameter, "mb1_z");
+        assert!(CrankBeam::of(&e, &BeamSections::e6()).unwrap().deflection(&[0.0, 0.0, 0.0, 0.0, 1e8], &[(0, 1.0)]).is_err());
+    }
+}
