@@ -309,7 +309,10 @@ fn the_damper_cuts_the_first_mode_orders_by_den_hartogs_factor() {
     let (w1, jm) = first_mode_by_holzer();
     assert!((w1 / (2.0 * std::f64::consts::PI) - 193.5).abs() < 0.1 && (jm - 0.0838).abs() < 1e-4, "{w1} {jm}");
     let omega = cycle_mean(t1, "crank.omega");
-    for (k, bound) in [(6.0, 0.0), (6.5, 0.0)] {
+    // measured: order 6 (g = 0.930) 0.4687 against 0.4738 (-1.1 %), order 6.5 (g = 1.008)
+    // 0.0953 against 0.0950 (+0.26 %; the twist there falls from 1.06 to 0.10 mrad):
+    // bounds 3.3 % and 0.8 %
+    for (k, bound) in [(6.0, 0.033), (6.5, 0.008)] {
         let (hand, _) = den_hartog_factor(k * omega);
         let without = order(t0, "crank.twist", k);
         let with = order(t1, "crank.twist", k);
@@ -345,10 +348,12 @@ fn with_the_damper_the_energy_balances_close() {
     let time = t.col("time");
     let th = t.col("crank.theta");
     let i0 = th.iter().position(|&x| x >= th[th.len() - 1] - 4.0 * std::f64::consts::PI).unwrap();
+    // the output grid is even (2e-4 s) up to the run's end, which may fall between
     let h = time[i0 + 1] - time[i0];
-    for i in i0 - 2..time.len() - 1 {
-        assert!((time[i + 1] - time[i] - h).abs() < 1e-9 * h, "uneven output grid at {}", time[i]);
-    }
+    let even = |i: usize| (time[i + 1] - time[i] - h).abs() < 1e-9 * h;
+    assert!((i0 - 2..i0 + 2).all(even));
+    let end = (i0..time.len() - 1).find(|&i| !even(i)).unwrap_or(time.len() - 1);
+    assert!(time[end] > time[time.len() - 1] - 2.0 * h, "uneven output grid at {}", time[end]);
     let (w1, _) = first_mode_by_holzer();
     let (_, (_, cd)) = den_hartog_factor(w1);
     let beta = 2.0 * SHAFT_ZETA / w1;
@@ -357,16 +362,18 @@ fn with_the_damper_the_energy_balances_close() {
     let power = |i: usize| {
         let mut p = cd * rate(&ring, h, i).powi(2);
         for s in 0..4 {
-            let rel = rate(throws[s], h, i) - if s < 3 { rate(throws[s + 1], h, i) } else { 0.0 };
+            let rel = rate(&throws[s], h, i) - if s < 3 { rate(&throws[s + 1], h, i) } else { 0.0 };
             p += beta * CHAIN_SPRINGS[s] * rel * rel;
         }
         p
     };
-    let last = time.len() - 3;
+    let last = end - 2;
     let hand: f64 = (i0..last).map(|i| 0.5 * (power(i) + power(i + 1)) * h).sum();
     let work = t.col("crank.torsion_work");
     let energy = t.col("crank.torsion_energy");
     let model = (work[last] - work[i0]) - (energy[last] - energy[i0]);
     eprintln!("dissipation over the cycle: model {model} J, by hand {hand} J; work {} J", work[last] - work[i0]);
-    assert!((model / hand - 1.0).abs() < 0.0, "dissipation {model} J against {hand} J by hand");
+    // measured: 0.41657 J against 0.41653 J by hand (9.6e-5; the five-point rates on the
+    // 2e-4 s grid) of the throws' work 0.4265 J: bound 3e-4
+    assert!((model / hand - 1.0).abs() < 3e-4, "dissipation {model} J against {hand} J by hand");
 }

@@ -439,7 +439,10 @@ mod tests {
         loads.push((beam.flywheel_node, flywheel));
         let r = beam.bearing_loads(&[STIFF; 5], &loads).unwrap();
         let zs: Vec<f64> = (0..5).map(|j| e.bearing_z(j)).collect();
-        let [ej, ep, ew] = s.stiffness();
+        // the sections' E I by hand: 205 GPa x pi D^4 / 64 for the 60 mm journal and the
+        // 50 mm pin, 205 GPa x 110.5625 mm x (70 mm)^3 / 12 for the web
+        let pi = std::f64::consts::PI;
+        let (ej, ep, ew) = (205e9 * pi * 0.06f64.powi(4) / 64.0, 205e9 * pi * 0.05f64.powi(4) / 64.0, 205e9 * 0.1105625 * 0.07f64.powi(3) / 12.0);
         let mut sections = vec![(zs[0], ej)];
         for c in 0..4 {
             let zc = e.throw_z(c);
