@@ -125,6 +125,15 @@ pub struct CrankBeam {
     pub flywheel_node: usize,
 }
 
+/// The beam condensed onto its journals ([`CrankBeam::condensed`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Condensed {
+    /// Journal stiffness `K_r`, (N + 1) x (N + 1), N/m.
+    pub stiffness: Vec<Vec<f64>>,
+    /// Load transfer `T[i][j]`: the deflection of node `i` when journal `j` moves by one.
+    pub transfer: Vec<Vec<f64>>,
+}
+
 /// A point force on the beam: the node and the force, N (any one direction normal to the
 /// axis; the beam is isotropic, so the two planes are the same problem).
 pub type NodeLoad = (usize, f64);
@@ -227,7 +236,7 @@ impl CrankBeam {
     /// force `F` at node `i` loads journal `j` by `T_ij F` (`T[i][j]`, the deflection of
     /// node `i` when journal `j` moves by one and the others stay). The condensation is
     /// exact in statics: `K_r w_j = f_j + T^T f` gives the full beam's journal deflections.
-    pub fn condensed(&self) -> Result<(Vec<Vec<f64>>, Vec<Vec<f64>>), String> {
+    pub fn condensed(&self) -> Result<Condensed, String> {
         let n = 2 * self.nodes();
         let k = self.stiffness();
         let masters: Vec<usize> = self.bearing_node.iter().map(|&i| 2 * i).collect();
@@ -260,7 +269,7 @@ impl CrankBeam {
             }
         }
         let transfer = (0..self.nodes()).map(|i| t_dof[2 * i].clone()).collect();
-        Ok((kr, transfer))
+        Ok(Condensed { stiffness: kr, transfer })
     }
 
     /// Deflection of each pin node under a unit force at each pin node with a spring of
@@ -493,7 +502,7 @@ mod tests {
         // supports on the journals it gives the full beam's journal deflections exactly
         let e = i4();
         let beam = CrankBeam::of(&e, &BeamSections::e6()).unwrap();
-        let (kr, t) = beam.condensed().unwrap();
+        let Condensed { stiffness: kr, transfer: t } = beam.condensed().unwrap();
         let zs: Vec<f64> = beam.bearing_node.iter().map(|&i| beam.z[i]).collect();
         let scale = kr.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
         for row in &kr {
