@@ -1,8 +1,10 @@
 //! The inline-4 of E6 cylinders end to end: `scenarios/i4_1800rpm.toml` as shipped
 //! (settled, two recorded cycles) over the exported FMUs, against hand checks of the
 //! balance of a flat-plane inline-4, against the single-cylinder E6 run at the same
-//! operating point, and against conservation of energy; and the scenario with one
-//! main bearing swapped for the finite-width unit by its one `fmu =` line.
+//! operating point, and against conservation of energy; the scenario with one
+//! main bearing swapped for the finite-width unit by its one `fmu =` line; and
+//! `scenarios/i4_1800rpm_damper.toml` (the same engine with a tuned torsional damper)
+//! against Den Hartog's two-degree-of-freedom absorber and the twist's energy balance.
 
 use e2e_tests::{cosim, fmu, fmu_dir, workspace, Table};
 use std::path::{Path, PathBuf};

@@ -291,6 +291,9 @@ impl CrankBeam {
     /// throw's mass at its pin, mid-span, puts it where it deflects most, so this is
     /// below the distributed beam's frequency.
     pub fn first_mode_on_rigid_supports(&self, support: f64, throw_mass: f64) -> Result<f64, String> {
+        if !(throw_mass > 0.0 && throw_mass.is_finite()) {
+            return Err(format!("the throw mass of the crank beam's first mode is {throw_mass} kg (must be positive)"));
+        }
         let d = self.pin_flexibility(support)?;
         let n = d.len();
         let mut x = vec![1.0; n];
@@ -574,6 +577,9 @@ mod tests {
         let mut s = BeamSections::e6();
         s.pin_length = 0.10;
         assert_eq!(CrankBeam::of(&e, &s).unwrap_err().parameter, "mb1_z");
-        assert!(CrankBeam::of(&e, &BeamSections::e6()).unwrap().deflection(&[0.0, 0.0, 0.0, 0.0, 1e8], &[(0, 1.0)]).is_err());
+        let beam = CrankBeam::of(&e, &BeamSections::e6()).unwrap();
+        assert!(beam.deflection(&[0.0, 0.0, 0.0, 0.0, 1e8], &[(0, 1.0)]).is_err());
+        assert!(beam.deflection(&[1e8; 4], &[(0, 1.0)]).is_err());
+        assert!(beam.first_mode_on_rigid_supports(STIFF, 0.0).is_err());
     }
 }
