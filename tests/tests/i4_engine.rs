@@ -324,7 +324,7 @@ fn the_damper_cuts_the_first_mode_orders_by_den_hartogs_factor() {
     }
 }
 
-/// Derivative of `y` on the evenly spaced times of `t` at sample `i` (two to
+/// Derivative of `y`, sampled `h` apart, at sample `i` (two to
 /// `len - 3`): the five-point central difference, error `h^4 y^(5) / 30`.
 fn rate(y: &[f64], h: f64, i: usize) -> f64 {
     (y[i - 2] - 8.0 * y[i - 1] + 8.0 * y[i + 1] - y[i + 2]) / (12.0 * h)
