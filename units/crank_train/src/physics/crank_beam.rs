@@ -470,7 +470,7 @@ mod tests {
             assert!((rj / h - 1.0).abs() < 8e-5, "bearing {}: {rj} N against Clapeyron's {h} N", j + 1);
         }
         // and not the rigid shaft's shares: the continuous beam loads bearing 2 more than
-        // bearing 1 (the shipped rigid run has bearing 1 at 1,852 N, bearing 2 at 1,524 N)
+        // bearing 1 (the shipped rigid run's mean vertical loads: bearing 1 1,698 N, bearing 2 1,511 N)
         assert!(r[1] > 1.5 * r[0], "{r:?}");
     }
 
