@@ -298,7 +298,7 @@ fn den_hartog_factor(w: f64) -> (f64, (f64, f64)) {
 }
 
 #[test]
-fn the_damper_cuts_the_first_mode_orders_by_den_hartogs_factor() {
+fn the_damper_changes_the_twists_orders_by_den_hartogs_factor() {
     // The hand estimate: the first torsional mode (Holzer, 193.5 Hz; modal inertia at the
     // front throw 0.0838 kg m^2, so mu = 0.117) with Den Hartog's optimally tuned ring,
     // against the same mode without it, at the engine orders next to the mode (order
@@ -314,7 +314,10 @@ fn the_damper_cuts_the_first_mode_orders_by_den_hartogs_factor() {
     // measured: order 6 (g = 0.930) 0.4687 against 0.4738 (-1.1 %), order 6.5 (g = 1.008)
     // 0.0953 against 0.0950 (+0.26 %; the twist there falls from 1.06 to 0.10 mrad):
     // bounds 3.3 % and 0.8 %
-    for (k, bound) in [(6.0, 0.033), (6.5, 0.008)] {
+    // and below the mode the ring's own compliance raises the twist, by the same 2-DOF
+    // calculation: order 4 (g = 0.620) 1.14259 against 1.14254 (4.7e-5), order 5.5
+    // (g = 0.853) 1.0732 against 1.0824 (-0.86 %): bounds 1.5e-4 and 2.6 %
+    for (k, bound) in [(6.0, 0.033), (6.5, 0.008), (4.0, 1.5e-4), (5.5, 0.026)] {
         let (hand, _) = den_hartog_factor(k * omega);
         let without = order(t0, "crank.twist", k);
         let with = order(t1, "crank.twist", k);
