@@ -2,14 +2,17 @@
 """fmpy as the independent FMI peer of the interoperability tests.
 
     fmpy_tool.py validate FMU
-    fmpy_tool.py simulate FMU --stop T --step H --out CSV [--input CSV] [--output a,b] [--start name=value]...
+    fmpy_tool.py simulate FMU --stop T --step H --out CSV [--input CSV] [--output a,b] [--start name=value]... [--event-mode] [--early-return]
     fmpy_tool.py roundtrip FMU --step H --steps N [--set name=value]...
     fmpy_tool.py compare FMU_A FMU_B --step H --steps N [--set name=value]...
 
 `validate` runs fmpy's own checks (model description schema and rules, then
 fmpy.validation.validate_fmu) and prints VALID or the problems (exit 1).
 `simulate` runs fmpy.simulate_fmu (co-simulation) with an input signal table
-and writes every recorded column at full precision.
+and writes every recorded column at full precision; `--event-mode` and
+`--early-return` are fmpy's `use_event_mode` and `early_return_allowed` (FMI
+3.0 co-simulation: fmpy then records a row after each step and another after
+each event iteration, at the same time).
 `roundtrip` drives the FMU through fmpy's FMU2Slave: a get/set FMU state
 round trip and a serialize/deserialize round trip must continue
 bit-identically, and two instances stepped interleaved with different inputs
@@ -110,6 +113,10 @@ def cmd_simulate(args):
     output = args.output.split(",") if args.output else None
     # --me: fmpy's model-exchange run with CVode (SUNDIALS) to --rtol.
     extra = dict(solver="CVode", relative_tolerance=args.rtol) if args.me else {}
+    if args.event_mode:
+        extra["use_event_mode"] = True
+    if args.early_return:
+        extra["early_return_allowed"] = True
     if args.max_steps:
         # --max-steps: CVode's steps per output interval (fmpy's default 500 is too few
         # for a tight reference run across a stiff jump).
@@ -412,6 +419,8 @@ def main():
     s.add_argument("--rtol", type=float, default=1e-6)
     s.add_argument("--count-calls", action="store_true")
     s.add_argument("--max-steps", type=int)
+    s.add_argument("--event-mode", action="store_true")
+    s.add_argument("--early-return", action="store_true")
     r = sub.add_parser("roundtrip")
     r.add_argument("fmu")
     r.add_argument("--step", type=float, required=True)

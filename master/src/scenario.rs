@@ -60,6 +60,11 @@
 //!   `fmi3EnterInitializationMode` with `stopTimeDefined = false`), for FMUs
 //!   that integrate to an announced stop time on their first `fmi2DoStep`
 //!   (OpenModelica 1.13's co-simulation FMUs do; fmpy announces none).
+//! - `[[unit]] event_mode = true` / `early_return = true`: an FMI 3.0
+//!   co-simulation unit instantiated with `eventModeUsed` (its events handled
+//!   in event mode after each step that needs it) / `earlyReturnAllowed` (a
+//!   step it ends early makes that time a communication point of the run);
+//!   refused for units that cannot (`crate::fmi::instance::check_step_options`).
 //! - `[[unit]] kind = "model-exchange" | "co-simulation"`: which interface of an
 //!   FMU with both the unit uses (default co-simulation; an FMU with model
 //!   exchange only needs no `kind`). A model-exchange unit is integrated by the
@@ -214,6 +219,10 @@ pub(crate) struct RawUnit {
     #[serde(default)]
     pub(crate) stop_time_defined: Option<bool>,
     #[serde(default)]
+    pub(crate) event_mode: Option<bool>,
+    #[serde(default)]
+    pub(crate) early_return: Option<bool>,
+    #[serde(default)]
     pub(crate) kind: Option<String>,
     #[serde(default)]
     pub(crate) solver: Option<String>,
@@ -366,6 +375,9 @@ pub struct UnitDecl {
     /// for FMUs that integrate to an announced stop time on their first step
     /// (OpenModelica 1.13's co-simulation FMUs).
     pub stop_time_defined: bool,
+    /// `event_mode` and `early_return` (default false): an FMI 3.0
+    /// co-simulation unit instantiated with `eventModeUsed` / `earlyReturnAllowed`.
+    pub step_options: crate::fmi::unit::StepOptions,
     /// Which FMI interface it uses, with the settings only that interface has (`kind`,
     /// `solver`, `rtol`, `atol`).
     pub interface: Interface,
@@ -961,6 +973,7 @@ impl Scenario {
                 line,
                 hosting,
                 stop_time_defined: u.stop_time_defined.unwrap_or(true),
+                step_options: crate::fmi::unit::StepOptions { event_mode: u.event_mode.unwrap_or(false), early_return: u.early_return.unwrap_or(false) },
                 interface,
             });
         }

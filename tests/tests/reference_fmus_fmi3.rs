@@ -8,7 +8,10 @@
 //! folder it exports as `COSIM_REFERENCE_FMUS3`; without it these tests fail,
 //! saying so (they never pass having run nothing). StateSpace has arrays sized
 //! by structural parameters: its elements are connected, set and recorded one
-//! by one (`y[1]`) or whole (`y`). Not here: Clocks (refused: clocks and event mode).
+//! by one (`y[1]`) or whole (`y`). Event mode and early return (`event_mode`,
+//! `early_return`) against fmpy's `use_event_mode` and `early_return_allowed`,
+//! BouncingBall's bounce times against the closed form. Not here: Clocks
+//! (scheduled execution only; refused).
 
 use e2e_tests::reference::{self, header, same_bits};
 use e2e_tests::{cosim_bin, fmpy_tool, python, Table};
@@ -350,5 +353,225 @@ fn fmi3_array_misuse_is_refused_naming_the_shapes() {
         let err = String::from_utf8_lossy(&run.stderr);
         assert_eq!(run.status.code(), Some(2), "case {i}: {err}");
         assert!(err.contains(needle), "case {i}: expected {needle:?} in {err}");
+    }
+}
+
+/// The Reference FMUs that declare `hasEventMode`, with (stop time, fixed step):
+/// BouncingBall's bounces are state events, Stair's steps time events (its
+/// counter reaching 10 at 9 s sets `terminateSimulation` in the event
+/// iteration), Feedthrough and StateSpace have none.
+const EVENT_MODELS: [(&str, f64, f64); 4] = [("BouncingBall", 3.0, 0.01), ("Stair", 10.0, 0.2), ("Feedthrough", 2.0, 0.1), ("StateSpace", 2.0, 0.1)];
+
+/// fmpy's `simulate_fmu(..., use_event_mode=True, early_return_allowed=early)`
+/// of `model` alone at the output interval `h`.
+fn run_fmpy_events(py: &Path, dir: &Path, model: &str, stop: f64, h: f64, early: bool) -> Table {
+    let out = dir.join(format!("{model}_events_{early}_fmpy.csv"));
+    let f = fmu(model);
+    let (stop, h) = (format!("{stop:?}"), format!("{h:?}"));
+    let mut args = vec!["simulate", f.to_str().unwrap(), "--stop", &stop, "--step", &h, "--out", out.to_str().unwrap(), "--event-mode"];
+    if early {
+        args.push("--early-return");
+    }
+    fmpy_tool(py, &args);
+    Table::read(&out)
+}
+
+/// The row indices of `t` that are the last at their time: fmpy records a row
+/// after each step and another after each event iteration at the same time
+/// (before and after the event); a communication point of ours is one row,
+/// after the event iteration.
+fn last_at_each_time(t: &Table) -> Vec<usize> {
+    let times = t.col("time");
+    (0..times.len()).filter(|&k| k + 1 == times.len() || times[k + 1].to_bits() != times[k].to_bits()).collect()
+}
+
+/// The `[[unit]]` table of `model` with `event_mode = true` (and `early_return = true`).
+fn event_unit(name: &str, model: &str, early: bool) -> String {
+    unit(name, model) + "event_mode = true\n" + if early { "early_return = true\n" } else { "" }
+}
+
+/// Every row of ours equals fmpy's last row at its time (the row after the
+/// event iteration), bit for bit in every column fmpy records, and the times
+/// are the same up to `until` (fmpy's Stair goes on one step after a stop
+/// requested in the event iteration; we stop there, as for a stop request
+/// from `fmi3DoStep`). Returns the number of rows compared.
+fn same_rows_as_fmpy(label: &str, ours: &Table, theirs: &Table, until: f64) -> usize {
+    let last = last_at_each_time(theirs);
+    let their_time = theirs.col("time");
+    let kept: Vec<usize> = last.into_iter().filter(|&k| their_time[k] <= until).collect();
+    let our_time = ours.col("time");
+    assert_eq!(our_time.len(), kept.len(), "{label}: {} rows, fmpy's distinct times {} (ours {our_time:?})", our_time.len(), kept.len());
+    for c in theirs.columns.iter() {
+        let (x, y) = if c == "time" { (our_time.clone(), their_time.clone()) } else { (ours.col(&format!("u.{c}")), theirs.col(c)) };
+        for (r, &k) in kept.iter().enumerate() {
+            assert!(x[r].to_bits() == y[k].to_bits(), "{label}: {c} = {:e} but fmpy's {:e} at t = {} (row {r})", x[r], y[k], our_time[r]);
+        }
+    }
+    kept.len()
+}
+
+/// Event mode (`event_mode = true`: `eventModeUsed`, the initial event
+/// iteration, and after each step with `eventHandlingNeeded` event mode,
+/// `fmi3UpdateDiscreteStates` until no update is needed, step mode), with and
+/// without early return, for each Reference FMU that declares `hasEventMode`:
+/// every communication point equals fmpy's
+/// `simulate_fmu(use_event_mode=True, early_return_allowed=...)` at the same
+/// output interval, bit for bit; isolated the same `results.csv`, byte for byte.
+#[test]
+fn fmi3_event_mode_and_early_return_equal_fmpy_bit_for_bit() {
+    let py = python();
+    let dir = tempfile::tempdir().unwrap();
+    e2e_tests::release_bin("cosim", "cosim-host");
+    let file = |n: &str| std::fs::read(dir.path().join(format!("{n}_out")).join("results.csv")).unwrap();
+    for (model, stop, h) in EVENT_MODELS {
+        for early in [false, true] {
+            let label = format!("{model}_events_{early}");
+            let theirs = run_fmpy_events(&py, dir.path(), model, stop, h, early);
+            let scenario = header(stop, h) + &event_unit("u", model, early);
+            let (ours, sum, log) = run_cosim(dir.path(), &label, &scenario);
+            let until = if model == "Stair" { 9.0 } else { stop };
+            let rows = same_rows_as_fmpy(&label, &ours, &theirs, until);
+            // fmpy's events: its rows that repeat a time (the row after an event iteration).
+            let events = theirs.rows.len() - last_at_each_time(&theirs).len();
+            let calls = &sum["instances"]["u"]["calls"];
+            let entered = calls["fmi3EnterEventMode"].as_u64().unwrap_or(0) as usize;
+            assert_eq!(entered, events, "{label}: {calls}");
+            if model == "Stair" {
+                // Its last event (9 s) is the one whose iteration asks to stop.
+                assert_eq!(sum["status"], "terminated", "{label}: {sum}");
+                assert!(log.contains("fmi3UpdateDiscreteStates at t = 9 s returned terminateSimulation = true"), "{label}: {log}");
+            }
+            // The initial event iteration: one fmi3UpdateDiscreteStates more than event modes entered.
+            assert_eq!(calls["fmi3UpdateDiscreteStates"].as_u64().unwrap_or(0) as usize, entered + 1, "{label}: {calls}");
+            assert!(rows > 10, "{label}: {rows} rows");
+            if model == "BouncingBall" {
+                // With early return every event is a communication point (24 in 3 s,
+                // the bounces and the steps after them, where the FMU's event
+                // indicator crosses back); without, only those at a step's end (1).
+                assert!(if early { events > 20 } else { events < 5 }, "{label}: {events} events");
+            }
+            // Isolated: the early-return time crosses the pipe in the DoStep reply.
+            run_cosim_with(dir.path(), &format!("{label}_isolated"), &scenario, &["--isolate-all"]);
+            assert!(file(&format!("{label}_isolated")) == file(&label), "{label}: isolated results differ from in-process");
+        }
+    }
+}
+
+/// The times where `v` turns from falling to rising: the rows of a bounce.
+fn bounce_times(t: &Table, v: &str) -> Vec<f64> {
+    let (time, v) = (t.col("time"), t.col(v));
+    (1..v.len()).filter(|&k| v[k - 1] < 0.0 && v[k] > 0.0).map(|k| time[k]).collect()
+}
+
+/// BouncingBall with event mode and early return: each bounce is a
+/// communication point at the FMU's own event time, so the bounce times are
+/// those of the model (against the closed form of the ideal ball, h0 = 1 m,
+/// e = 0.7, g = 9.81 m/s^2: t1 = sqrt(2 h0 / g), t_{k+1} = t_k + 2 e^k
+/// sqrt(2 h0 / g)); without early return each is the end of the output
+/// interval holding it, the same events rounded up to the 0.01 s grid.
+#[test]
+fn fmi3_early_return_puts_the_bounces_at_their_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let (stop, h) = (3.0, 0.01);
+    let run = |early: bool| run_cosim(dir.path(), &format!("bounce_{early}"), &(header(stop, h) + &event_unit("u", "BouncingBall", early))).0;
+    let (early, late) = (bounce_times(&run(true), "u.v"), bounce_times(&run(false), "u.v"));
+    // 11 bounces before the ball rests (its velocity after the 11th, 4.43 * 0.7^11 = 0.088 m/s, is below v_min = 0.1 m/s).
+    assert_eq!((early.len(), late.len()), (11, 11), "{early:?} {late:?}");
+    let (g, e, h0) = (9.81f64, 0.7f64, 1.0f64);
+    let fall = (2.0 * h0 / g).sqrt();
+    let mut closed = vec![fall];
+    for k in 1..11 {
+        closed.push(closed[k - 1] + 2.0 * e.powi(k as i32) * fall);
+    }
+    // The first bounce by hand: the FMU integrates by forward Euler with dt = 1e-3 s
+    // (config.h FIXED_SOLVER_STEP), whose fall from rest h_n = h0 - g dt^2 n (n-1) / 2
+    // reaches 0 at t (t - dt) = 2 h0 / g, t = t1 + dt/2 to first order, and the event
+    // is found at the end of that solver step: t1 < bounce <= t1 + 1.5 dt
+    // (measured 0.453 s, t1 + 1.48e-3 s).
+    assert!(early[0] > closed[0] && early[0] <= closed[0] + 1.5e-3, "first bounce {} against {}", early[0], closed[0]);
+    // Later bounces drift from the ideal ball by the same Euler error, compounded
+    // over the shrinking flights (measured 5.3e-3 s at the 2nd, 1.7e-2 s at the 4th,
+    // 7.8e-2 s at the 11th): the model's, not the master's.
+    let drift: Vec<f64> = early.iter().zip(&closed).map(|(a, b)| a - b).collect();
+    assert!(drift.iter().all(|&d| d > 0.0 && d < 0.1), "{drift:?}");
+    for k in 0..11 {
+        // Early return: at the FMU's event time, on its solver grid (multiples of dt).
+        let n = early[k] / 1e-3;
+        assert!((n - n.round()).abs() < 1e-6, "bounce {k} at {} is off the FMU's 1e-3 s grid", early[k]);
+        // Without: the output point after it (h = 0.01 s), between 0 and one interval later.
+        let lag = late[k] - early[k];
+        assert!(lag >= 0.0 && lag < h, "bounce {k}: {} with early return, {} without", early[k], late[k]);
+        assert!(((late[k] / h).round() * h - late[k]).abs() < 1e-9, "bounce {k}: {} is no output point", late[k]);
+    }
+}
+
+/// An early return in a system: BouncingBall (early return) drives a
+/// Feedthrough. Each early return rolls both units back and retries the step
+/// to the bounce, so the ball's columns equal fmpy's ball alone with early
+/// return (the Feedthrough does not act back) and the Feedthrough's output is
+/// the ball's height at every point, bounces included; with fixed steps too
+/// (the states are saved for it), the steps after a bounce go on to the grid.
+#[test]
+fn fmi3_early_return_in_a_system_rolls_every_unit_back_to_the_event() {
+    let py = python();
+    let dir = tempfile::tempdir().unwrap();
+    let (stop, h) = (3.0, 0.01);
+    let theirs = run_fmpy_events(&py, dir.path(), "BouncingBall", stop, h, true);
+    let s = header(stop, h) + &event_unit("u", "BouncingBall", true) + &unit("ft", "Feedthrough")
+        + "\n[[connection]]\nfrom = \"u.h\"\nto = \"ft.Float64_continuous_input\"\n";
+    let (ours, sum, _) = run_cosim(dir.path(), "ball_ft", &s);
+    let rows = same_rows_as_fmpy("ball_ft", &ours, &theirs, stop);
+    same_bits("ball_ft", &ours, "ft.Float64_continuous_output", &ours, "u.h");
+    // One rollback per early return: per communication point off the output grid k h.
+    let off_grid = ours.col("time").iter().filter(|&&t| t.to_bits() != ((t / h).round() * h).to_bits()).count();
+    let rejected = sum["rejected_steps"].as_u64().unwrap() as usize;
+    assert!(off_grid > 20, "{off_grid} early points in {rows} rows");
+    assert_eq!(rejected, off_grid, "rollbacks against early points");
+    assert_eq!(sum["instances"]["ft"]["calls"]["fmi3SetFMUState"].as_u64().unwrap() as usize, rejected, "{}", sum["instances"]["ft"]);
+}
+
+/// A folder copy of Reference FMU `model` whose description is edited by `edit`.
+fn edited_fmu(dir: &Path, model: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+    let out = dir.join(format!("{model}_edited"));
+    let unzip = Command::new("unzip").arg("-q").arg("-o").arg(fmu(model)).arg("-d").arg(&out).status().unwrap();
+    assert!(unzip.success(), "unzip {model}");
+    let md = out.join("modelDescription.xml");
+    let text = std::fs::read_to_string(&md).unwrap();
+    let edited = edit(&text);
+    assert_ne!(edited, text, "{model}: the edit must apply");
+    std::fs::write(&md, edited).unwrap();
+    out
+}
+
+/// `event_mode` and `early_return` where they cannot be honoured are exit 2
+/// before the run, naming the unit and why: an FMU without `hasEventMode`, an
+/// FMI 2.0 FMU, an FMU that never returns early, and a system whose other
+/// unit cannot roll back (needed when the early unit stops before the others).
+#[test]
+fn fmi3_event_mode_and_early_return_are_refused_by_name_where_they_cannot_be() {
+    let dir = tempfile::tempdir().unwrap();
+    let fmi2_ball = std::env::var_os("COSIM_REFERENCE_FMUS").map(PathBuf::from).expect("COSIM_REFERENCE_FMUS names the FMI 2.0 Reference FMUs").join("BouncingBall.fmu");
+    assert!(fmi2_ball.is_file(), "{}", fmi2_ball.display());
+    let never_early = edited_fmu(dir.path(), "Dahlquist", |t| t.replace("canReturnEarlyAfterIntermediateUpdate=\"true\"", ""));
+    let stuck = edited_fmu(dir.path(), "Feedthrough", |t| t.replacen("canGetAndSetFMUState=\"true\"", "canGetAndSetFMUState=\"false\"", 2));
+    let unit_at = |name: &str, f: &Path, keys: &str| reference::unit(name, f) + keys;
+    let cases = [
+        (unit("u", "Dahlquist") + "event_mode = true\n", "event_mode = true: ", "does not declare hasEventMode=\"true\""),
+        (unit_at("u", &fmi2_ball, "event_mode = true\n"), "event_mode = true: ", "not an FMI 3.0 co-simulation unit"),
+        (unit_at("u", &never_early, "early_return = true\n"), "early_return = true: ", "declares neither mightReturnEarlyFromDoStep nor canReturnEarlyAfterIntermediateUpdate"),
+        (
+            event_unit("u", "BouncingBall", true) + &unit_at("ft", &stuck, ""),
+            "early_return = true on unit `u` cannot be honoured",
+            "unit `ft` cannot save its state",
+        ),
+    ];
+    for (k, (units, key, why)) in cases.iter().enumerate() {
+        let path = dir.path().join(format!("refused{k}.toml"));
+        std::fs::write(&path, header(1.0, 0.1) + units).unwrap();
+        let run = Command::new(cosim_bin()).arg("run").arg(&path).arg("--out").arg(dir.path().join(format!("refused{k}_out"))).env("COSIM_CACHE_DIR", dir.path().join("cache")).output().unwrap();
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(2), "case {k}: {err}");
+        assert!(err.contains(key) && err.contains(why), "case {k}: expected {key:?} and {why:?} in {err}");
+        assert!(err.contains("u: ") || err.contains("`u`"), "case {k}: the unit is not named in {err}");
     }
 }

@@ -168,7 +168,19 @@ pub struct Controller {
     consecutive: u32,
     /// Accepted steps (the index into prescribed steps).
     accepted: usize,
+    /// The retry of an attempt a unit returned early from ends exactly here.
+    early_end: Option<f64>,
+    /// Fixed steps: the grid point the attempt cut short by an early return
+    /// aimed at, where the steps go on to from the early point.
+    resume: Option<f64>,
+    /// Consecutive retries after early returns at one point.
+    early_retries: u32,
 }
+
+/// Consecutive early-return retries at one point before the run fails: each
+/// retry ends where a unit stopped, strictly before the attempt it replaces,
+/// so this bounds a unit that keeps stopping sooner (as `max_rejections`, 30 by default, bounds rejections).
+const MAX_EARLY_RETURNS: u32 = 30;
 
 /// The scalar settings of [`ErrorControl`] the verdict needs (copied, so
 /// judging borrows nothing).
@@ -226,6 +238,9 @@ impl Controller {
             locating: None,
             consecutive: 0,
             accepted: 0,
+            early_end: None,
+            resume: None,
+            early_retries: 0,
         }
     }
 
@@ -255,6 +270,11 @@ impl Controller {
     /// The step to attempt from `t` with the next forced point at `forced`
     /// (`f64::INFINITY` for none).
     pub fn propose(&mut self, t: f64, forced: f64) -> Proposal {
+        // The retry after an early return ends where the unit stopped (before
+        // `forced`: it lay inside the attempt, which ended at `forced` at the latest).
+        if let Some(end) = self.early_end.take().filter(|&end| end > t) {
+            return Proposal { h: end - t, end, lands: false, shortened: true };
+        }
         if let StepMode::Prescribed { steps, .. } = &self.mode {
             if let Some(&h) = steps.get(self.accepted) {
                 self.h = h;
@@ -266,8 +286,14 @@ impl Controller {
         // Fixed steps end on the grid t0 + k h (no drift from summing h).
         let mut grid_target = None;
         if let StepMode::Fixed(hf) = self.mode {
-            let k = ((t - self.t0) / hf).round();
-            let target = self.t0 + (k + 1.0) * hf;
+            // After a step cut short by an early return, on to the grid point it aimed at.
+            let target = match self.resume.take().filter(|&r| r > t) {
+                Some(r) => {
+                    self.resume = Some(r);
+                    r
+                }
+                None => self.t0 + (((t - self.t0) / hf).round() + 1.0) * hf,
+            };
             h = target - t;
             grid_target = Some(target);
         }
@@ -480,8 +506,40 @@ impl Controller {
         Ok(self.h)
     }
 
+    /// A unit returned early at `at` from the attempt `p` (`p.end - p.h < at <
+    /// p.end`) and the attempt was rolled back: the retry ends exactly at `at`,
+    /// a communication point for every unit (it is no rejection by the error
+    /// test: the controller's own step stays). `Err(retries)` after more than
+    /// [`MAX_EARLY_RETURNS`] such retries in a row.
+    pub fn returned_early(&mut self, p: &Proposal, at: f64) -> Result<(), u32> {
+        self.early_retries += 1;
+        if self.early_retries > MAX_EARLY_RETURNS {
+            return Err(self.early_retries);
+        }
+        self.early_end = Some(at);
+        self.note_cut(p);
+        Ok(())
+    }
+
+    /// Every unit returned early at `at` from the attempt `p` from `t`, so the
+    /// attempt is kept as a step to `at`: the proposal it amounts to (shortened,
+    /// so that its error is judged against the controller's own step).
+    pub fn cut_short(&mut self, p: &Proposal, t: f64, at: f64) -> Proposal {
+        self.note_cut(p);
+        Proposal { h: at - t, end: at, lands: false, shortened: true }
+    }
+
+    /// Fixed steps go on to the grid point of the attempt `p` that was cut
+    /// short (the first of a series of cuts at one point: a retry's end is no grid point).
+    fn note_cut(&mut self, p: &Proposal) {
+        if matches!(self.mode, StepMode::Fixed(_)) && self.resume.is_none_or(|r| r < p.end) {
+            self.resume = Some(p.end);
+        }
+    }
+
     /// Bookkeeping of an accepted step, whatever its step size rule.
     fn accept_untested(&mut self) {
+        self.early_retries = 0;
         self.last_reject = None;
         self.consecutive = 0;
         self.last_rejected = false;
@@ -689,6 +747,57 @@ mod tests {
         // Fixed and prescribed steps cannot roll back.
         assert!(!Controller::new(StepMode::Fixed(0.01), &alg(), 0.0).rolls_back());
         assert!(!Controller::new(StepMode::Prescribed { steps: vec![0.01], jumps: vec![] }, &alg(), 0.0).rolls_back());
+    }
+
+    #[test]
+    fn an_early_return_is_retried_to_its_time_and_fixed_steps_go_on_to_the_grid() {
+        // Fixed steps of 0.01 s: the step from 0.45 aims at 46 * 0.01 (fmpy's
+        // next output point start + (n + 1) interval); a unit stops at 0.4565,
+        // past the middle of the interval (so rounding 45.65 would aim at 0.47).
+        let mut c = Controller::new(StepMode::Fixed(0.01), &alg(), 0.0);
+        let t = 45.0 * 0.01;
+        let p = c.propose(t, f64::INFINITY);
+        assert_eq!(p.end, 46.0 * 0.01);
+        let at = 0.4565;
+        assert_eq!(c.returned_early(&p, at), Ok(()));
+        // The retry ends exactly where the unit stopped, shortened (no grid point).
+        let retry = c.propose(t, f64::INFINITY);
+        assert_eq!((retry.h, retry.end, retry.lands, retry.shortened), (at - t, at, false, true));
+        assert_eq!(c.judge(&retry, None, true), Verdict::Accept { forced: false, jump: false });
+        // On to the grid point the cut step aimed at, then the grid as before.
+        let next = c.propose(at, f64::INFINITY);
+        assert_eq!((next.h, next.end), (46.0 * 0.01 - at, 46.0 * 0.01));
+        c.judge(&next, None, true);
+        assert_eq!(c.propose(next.end, f64::INFINITY).end, 47.0 * 0.01);
+        // Every unit stopped at `at` (a unit alone): the attempt is kept as the step to `at`.
+        let mut c = Controller::new(StepMode::Fixed(0.01), &alg(), 0.0);
+        let p = c.propose(t, f64::INFINITY);
+        let kept = c.cut_short(&p, t, at);
+        assert_eq!((kept.h, kept.end, kept.lands, kept.shortened), (at - t, at, false, true));
+        c.judge(&kept, None, true);
+        assert_eq!(c.propose(at, f64::INFINITY).end, 46.0 * 0.01);
+        // A unit that keeps stopping ever earlier: at most 30 retries at one point.
+        let mut c = Controller::new(StepMode::Fixed(0.01), &alg(), 0.0);
+        for k in 0..30 {
+            let p = c.propose(0.0, f64::INFINITY);
+            assert_eq!(c.returned_early(&p, p.h / 2.0), Ok(()), "retry {k}");
+        }
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.returned_early(&p, p.h / 2.0), Err(31));
+    }
+
+    #[test]
+    fn a_controlled_step_cut_by_an_early_return_keeps_the_controllers_step() {
+        // The cut step (0.004 of the controller's 0.01, k = 2) with error 0.01 is
+        // judged as err ~ h^k scaled to 0.01: 0.01 * (0.01 / 0.004)^2 = 0.0625;
+        // the step grows from 0.01 by 0.9 * 0.0625^(-0.35) = 0.9 * 2^1.4 (about 2.38, clamped to 2).
+        let mut c = controlled(true);
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.returned_early(&p, 0.004), Ok(()));
+        let retry = c.propose(0.0, f64::INFINITY);
+        assert_eq!((retry.h, retry.end), (0.004, 0.004));
+        assert_eq!(c.judge(&retry, Some(0.01), true), Verdict::Accept { forced: false, jump: false });
+        assert_eq!(c.step(), 0.02);
     }
 
     #[test]

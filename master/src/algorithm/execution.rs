@@ -16,7 +16,7 @@
 //! views and never steer the run. Step sizes are the controller's, not
 //! decided here.
 
-use super::controller::{Controller, GiveUp, Verdict};
+use super::controller::{Controller, GiveUp, Proposal, Verdict};
 use super::{Failure, Master};
 use crate::observer::{Observer, StepEvent, View};
 use crate::scenario::{ErrorControl, Kind, Stop};
@@ -126,6 +126,14 @@ pub enum Rejection {
         error: f64,
         /// Step size of the retry, s.
         next: f64,
+    },
+    /// A unit returned early (FMI 3.0 `early_return`) at `at`, before the
+    /// step's end: every unit was rolled back, and the retry ends at `at`.
+    EarlyReturn {
+        /// The instance that returned early (the earliest, if several did).
+        unit: String,
+        /// The time it stopped at, the retry's end, s.
+        at: f64,
     },
     /// A unit discarded the step (`fmi2Discard`); the retry uses step `next`.
     Discarded {
@@ -456,7 +464,6 @@ impl<'a, 's> Execution<'a, 's> {
             Ok(a) => a,
             Err(f) => return StepOutcome::Failed(f),
         };
-        let t_new = p.end;
         if let Some((u, why)) = attempt.discarded {
             self.rejected(observers, t, h, None);
             let unit = sys.units[u].name.clone();
@@ -485,6 +492,11 @@ impl<'a, 's> Execution<'a, 's> {
                 }
             };
         }
+        let p = match self.early_return(observers, t, &p, &attempt.returned_early) {
+            Ok(p) => p,
+            Err(outcome) => return outcome,
+        };
+        let (h, t_new) = (p.h, p.end);
         let propagated = if let Some(stopped) = attempt.terminated_unit {
             // A unit that asked to stop accepts no more inputs: read every final
             // output, then pass them on to the other units.
@@ -587,6 +599,43 @@ impl<'a, 's> Execution<'a, 's> {
             step: h,
             error: err,
         }
+    }
+
+    /// The units that returned early from the attempt `p` from `t`
+    /// (`returned`: unit, time): the earliest time `at` before `p.end` is made
+    /// a communication point of the run. When every unit stopped there the
+    /// attempt is kept as the step to `at` (the proposal it amounts to is
+    /// returned); else every unit is rolled back and `Err` is the rejection
+    /// whose retry ends at `at`. `Ok(p)` unchanged when no unit stopped before `p.end`.
+    fn early_return(&mut self, observers: &mut [&mut dyn Observer], t: f64, p: &Proposal, returned: &[(usize, f64)]) -> Result<Proposal, StepOutcome> {
+        let Some((u, at)) = returned.iter().copied().filter(|&(_, at)| at < p.end).min_by(|a, b| a.1.total_cmp(&b.1)) else {
+            return Ok(*p);
+        };
+        let sys = self.m.sys;
+        let unit = sys.units[u].name.clone();
+        if at <= t {
+            let why = format!("fmi3DoStep from t = {t} s returned early at t = {at} s, not after the step's start (no progress)");
+            return Err(StepOutcome::Failed(Failure::CannotRetry { unit, time: t, why }));
+        }
+        if returned.len() == sys.units.len() && returned.iter().all(|&(_, a)| a == at) {
+            // Every unit is at `at`: nothing to roll back.
+            return Ok(self.controller.cut_short(p, t, at));
+        }
+        self.rejected(observers, t, p.h, None);
+        if !self.m.saves_states() {
+            let why = format!("returned early at t = {at} s, and the other units cannot be rolled back to t = {t} s");
+            return Err(StepOutcome::Failed(Failure::CannotRetry { unit, time: t, why }));
+        }
+        if let Err(f) = self.m.roll_back() {
+            return Err(StepOutcome::Failed(f));
+        }
+        Err(match self.controller.returned_early(p, at) {
+            Ok(()) => StepOutcome::Rejected { time: t, step: p.h, why: Rejection::EarlyReturn { unit, at } },
+            Err(rejections) => {
+                let worst = format!("`{unit}` returned early at t = {at} s, ever earlier");
+                StepOutcome::Failed(Failure::TooManyRejections { time: t, rejections, step: p.h, worst })
+            }
+        })
     }
 
     /// Move the run to the accepted point `t_new` (step `h` from `t`): history,

@@ -25,6 +25,15 @@
 //! asking to stop (`fmi2Discard` with `fmi2Terminated`) ends the run
 //! successfully after that step.
 //!
+//! An FMI 3.0 unit with `early_return` that stops at `t_e < t + h` makes
+//! `t_e` a communication point of the whole system: every unit is rolled
+//! back and the step retried to end exactly at `t_e` (when every unit
+//! stopped there, as a unit alone does, the attempt is kept instead);
+//! fixed steps then go on to the grid point the attempt aimed at. So a
+//! system with such a unit and more than one unit saves every state before
+//! each step, also with fixed steps, and needs every unit able to
+//! ([`rollback`]).
+//!
 //! Architecture invariant: this module never writes files; observers get read-only views.
 
 pub mod controller;
@@ -106,9 +115,10 @@ impl<'s> Master<'s> {
     /// As [`Master::new`], with isolated units in the host executable `host`
     /// (`None`: the default lookup, [`crate::fmi::remote::host_executable`]).
     pub fn with_host(sys: &'s System, mode: StepMode, echo_log: bool, host: Option<&std::path::Path>) -> Result<Master<'s>, Failure> {
+        rollback::check_early_return(sys)?;
         let mut inst = Vec::new();
-        for p in &sys.units {
-            let i = Instance::for_unit_hosted(p, echo_log, host).map_err(|e| {
+        for (p, decl) in sys.units.iter().zip(&sys.scenario.units) {
+            let i = Instance::for_unit_with(p, decl.step_options, echo_log, host).map_err(|e| {
                 Failure::Call(CallError {
                     instance: p.name.clone(),
                     call: "fmi2Instantiate",
@@ -147,7 +157,7 @@ impl<'s> Master<'s> {
             })
             .collect();
         let mode = rollback::effective_mode(sys, mode);
-        let save_states = matches!(mode, StepMode::Controlled(_));
+        let save_states = matches!(mode, StepMode::Controlled(_)) || rollback::early_return_needs_rollback(sys);
         let cpl = sys
             .couplings
             .iter()

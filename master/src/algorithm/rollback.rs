@@ -1,5 +1,6 @@
 //! Rollback: every unit's state is saved (`fmi2GetFMUstate`) before each
-//! attempt of a controlled step and restored (`fmi2SetFMUstate`) to retry it;
+//! attempt of a controlled step (and of every step when an FMI 3.0 unit may
+//! return early in a system of several units) and restored (`fmi2SetFMUstate`) to retry it;
 //! the outputs return to the last accepted point. Without every unit able to
 //! save its state there is no rollback, and error control becomes the fixed
 //! step `step` (`cosim check` warns).
@@ -9,6 +10,40 @@
 
 use super::{Failure, Master, StepMode};
 use crate::system::System;
+
+/// Whether a unit may return early (`early_return`) in a system where the
+/// others then have to be rolled back (more than one unit): every state is
+/// then saved before each step, whatever the step mode.
+pub(super) fn early_return_needs_rollback(sys: &System) -> bool {
+    sys.units.len() > 1 && sys.scenario.units.iter().any(|u| u.step_options.early_return)
+}
+
+/// `early_return` where it cannot be honoured: a unit that cannot roll back
+/// in a system whose early returns need rollback. `Err` names both units
+/// (exit 2: the scenario is refused before instantiation).
+pub(super) fn check_early_return(sys: &System) -> Result<(), Failure> {
+    if !early_return_needs_rollback(sys) {
+        return Ok(());
+    }
+    // `units` and `scenario.units` are in the same order (one plan per `[[unit]]`).
+    let (Some(early), Some(stuck)) = (
+        sys.scenario.units.iter().position(|u| u.step_options.early_return),
+        sys.units.iter().find(|p| !p.can_roll_back),
+    ) else {
+        return Ok(());
+    };
+    let unit = &sys.units[early];
+    Err(Failure::Call(crate::fmi::CallError {
+        instance: unit.name.clone(),
+        call: if unit.fmu.md.is_fmi3() { "fmi3InstantiateCoSimulation" } else { "fmi2Instantiate" },
+        status: crate::fmi::FailStatus::Error,
+        time: sys.scenario.start_time,
+        messages: vec![format!(
+            "early_return = true on unit `{}` cannot be honoured: when it returns early the other units are rolled back to the step's start, and unit `{}` cannot save its state (its FMU does not declare canGetAndSetFMUState)",
+            unit.name, stuck.name
+        )],
+    }))
+}
 
 /// The step mode a run can carry out: controlled steps need every unit's rollback.
 pub(super) fn effective_mode(sys: &System, mode: StepMode) -> StepMode {
@@ -20,7 +55,13 @@ pub(super) fn effective_mode(sys: &System, mode: StepMode) -> StepMode {
 }
 
 impl Master<'_> {
-    /// Save every unit's state (controlled steps only; a no-op otherwise).
+    /// Whether every unit's state is saved before each step (controlled
+    /// steps, or early returns that need rollback), so that a step can be retried.
+    pub(super) fn saves_states(&self) -> bool {
+        self.save_states
+    }
+
+    /// Save every unit's state (controlled steps, or early returns that need rollback; a no-op otherwise).
     pub(super) fn save_states(&mut self) -> Result<(), Failure> {
         if self.save_states {
             for inst in &mut self.inst {

@@ -13,6 +13,10 @@
 //! constant (one order better than holding the value at `t`). The value at
 //! the step end is kept as the prediction the error estimate compares with.
 //!
+//! A unit that returns early (FMI 3.0 `early_return`) is noted in the
+//! [`Attempt`] with the time it stopped at (Gauss-Seidel steps no later unit
+//! then); what follows is [`super::execution`]'s.
+//!
 //! Architecture invariant: one attempt only; never judges the result, never
 //! rolls back, never touches the history or the time.
 
@@ -29,13 +33,21 @@ pub(super) struct Attempt {
     pub terminate: Option<(String, String)>,
     /// Its index.
     pub terminated_unit: Option<usize>,
+    /// The units that returned early (FMI 3.0 `early_return`): index and the
+    /// time each stopped at, in the order they stepped.
+    pub returned_early: Vec<(usize, f64)>,
 }
 
 impl Attempt {
-    /// Sort one unit's `fmi2DoStep` result: discard and stop requests are noted, errors returned.
+    /// Sort one unit's `fmi2DoStep` result: discard and stop requests and early returns are noted, errors returned.
     fn handle(&mut self, u: usize, r: Result<(), CallError>, inst: &mut Instance) -> Result<(), Failure> {
         match r {
-            Ok(()) => Ok(()),
+            Ok(()) => {
+                if let Some(at) = inst.early_return() {
+                    self.returned_early.push((u, at));
+                }
+                Ok(())
+            }
             Err(e) if e.status == FailStatus::Discard => {
                 let why = e.messages.join(" | ");
                 if inst.terminated() {
@@ -236,6 +248,11 @@ impl Master<'_> {
                     }
                     self.read_unit(u)?;
                     stepped[u] = true;
+                    // A unit that returned early did not reach t + h: the later
+                    // units would be given outputs of another time (the step is retried).
+                    if !done.returned_early.is_empty() {
+                        break;
+                    }
                 }
             }
         }

@@ -23,10 +23,10 @@
 
 #![deny(unsafe_code)]
 
-use super::instance::{local_unit, CallError, CallStats, FailStatus};
+use super::instance::{local_unit_with, CallError, CallStats, FailStatus};
 use super::me::MeSettings;
 use super::protocol::{self, Failed, FrameError, MeSpec, Payload, Reply, Request};
-use super::unit::{Site, Unit};
+use super::unit::{Site, StepOptions, Unit};
 use super::Fmu;
 use std::io::Write;
 use std::os::fd::AsFd;
@@ -91,7 +91,7 @@ struct Hosted {
 }
 
 /// Load the FMU in `dir` and instantiate it as the master asked.
-fn instantiate(dir: &std::path::Path, name: &str, echo_log: bool, me: Option<MeSpec>) -> Result<Hosted, Failed> {
+fn instantiate(dir: &std::path::Path, name: &str, echo_log: bool, me: Option<MeSpec>, options: StepOptions) -> Result<Hosted, Failed> {
     let fmu = Fmu::load(dir).map_err(|e| failed(&e.to_string()))?;
     let me = match me {
         None => None,
@@ -105,7 +105,7 @@ fn instantiate(dir: &std::path::Path, name: &str, echo_log: bool, me: Option<MeS
             atol: m.atol,
         }),
     };
-    let unit = local_unit(fmu, name, echo_log, me).map_err(|messages| Failed { status: FailStatus::Error, messages })?;
+    let unit = local_unit_with(fmu, name, echo_log, me, options).map_err(|messages| Failed { status: FailStatus::Error, messages })?;
     Ok(Hosted { name: name.into(), time: 0.0, stats: CallStats::default(), unit })
 }
 
@@ -130,10 +130,10 @@ pub fn serve(input: &mut impl std::io::Read, output: &mut impl Write) -> ExitCod
                 eprintln!("cosim-host: {e}");
                 return ExitCode::from(3);
             }
-            Ok(Request::Instantiate { dir, name, echo_log, model_exchange }) => {
+            Ok(Request::Instantiate { dir, name, echo_log, model_exchange, options }) => {
                 let result = match &inst {
                     Some(_) => Err(failed("the host has an instance already")),
-                    None => instantiate(&dir, &name, echo_log, model_exchange).map(|h| {
+                    None => instantiate(&dir, &name, echo_log, model_exchange, options).map(|h| {
                         inst = Some(h);
                         Payload::Done
                     }),
@@ -261,7 +261,7 @@ fn call(h: &mut Hosted, req: Request) -> Result<Payload, Failed> {
             let mut out = vec![0.0; unknowns.len()];
             i.directional_derivative(s, &unknowns, &knowns, &seed, &mut out).map(|_| Payload::Reals(out)).map_err(e)
         }
-        Request::DoStep { t, h: step } => done(i.do_step(s, t, step)),
+        Request::DoStep { t, h: step } => i.do_step(s, t, step).map(|_| Payload::Stepped(i.early_return())).map_err(e),
         Request::Terminated => Ok(Payload::Flag(i.terminated(s))),
         Request::SaveState(slot) if slot < MAX_SLOTS => done(i.save_state(s, slot as usize)),
         Request::RestoreState(slot) if slot < MAX_SLOTS => done(i.restore_state(s, slot as usize)),

@@ -196,8 +196,23 @@ pub struct Fmi3Functions {
     pub free_fmu_state: Option<fmi3::FreeFMUState>,
     /// `fmi3GetDirectionalDerivative` (when `providesDirectionalDerivatives`).
     pub get_directional_derivative: Option<fmi3::GetDerivative>,
+    /// The co-simulation event-mode functions (`fmi3EnterEventMode`,
+    /// `fmi3UpdateDiscreteStates`, `fmi3EnterStepMode`), when all three are
+    /// exported; asked for only by a unit run with `event_mode` (fmi/local3.rs).
+    pub event_mode: Option<Fmi3EventFunctions>,
     /// The model-exchange functions, when the FMU has `<ModelExchange>` (all required then).
     pub me: Option<Fmi3MeFunctions>,
+}
+
+/// The functions of FMI 3.0 co-simulation's event mode (FMI 3.0.2 section 4.2.4).
+#[derive(Clone, Copy)]
+pub struct Fmi3EventFunctions {
+    /// `fmi3EnterEventMode`.
+    pub enter_event_mode: fmi3::InstanceFn,
+    /// `fmi3UpdateDiscreteStates`.
+    pub update_discrete_states: fmi3::UpdateDiscreteStates,
+    /// `fmi3EnterStepMode`.
+    pub enter_step_mode: fmi3::InstanceFn,
 }
 
 /// Bound FMI 3.0 model-exchange functions (FMI 3.0.2 section 3.2), the calls
@@ -918,6 +933,16 @@ fn bind3(lib: &libloading::Library, fmu: &Path, md: &ModelDescription) -> Result
             fmi3::GetDerivative,
             directional
         ),
+        event_mode: match (
+            sym!("fmi3EnterEventMode", fmi3::InstanceFn, false),
+            sym!("fmi3UpdateDiscreteStates", fmi3::UpdateDiscreteStates, false),
+            sym!("fmi3EnterStepMode", fmi3::InstanceFn, false),
+        ) {
+            (Some(enter_event_mode), Some(update_discrete_states), Some(enter_step_mode)) => {
+                Some(Fmi3EventFunctions { enter_event_mode, update_discrete_states, enter_step_mode })
+            }
+            _ => None,
+        },
         me,
     })
 }

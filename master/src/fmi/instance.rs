@@ -26,7 +26,7 @@ use super::local2::Local2;
 use super::local3::Local3;
 use super::me::MeSettings;
 use super::remote::Remote;
-use super::unit::{Site, Unit};
+use super::unit::{Site, StepOptions, Unit};
 use std::ffi::CStr;
 use std::os::raw::{c_char, c_int, c_void};
 use std::sync::{Arc, Mutex};
@@ -281,11 +281,18 @@ impl LogSink {
 /// logged (`sink`).
 pub(super) fn checked(s: &mut Site, call: &'static str, status: ffi::fmi2Status, started: Instant, sink: &LogSink) -> Result<(), CallError> {
     s.stats.record(call, started.elapsed());
-    let Some(fail) = FailStatus::of(status) else {
-        return Ok(());
-    };
+    match FailStatus::of(status) {
+        None => Ok(()),
+        Some(fail) => Err(failed(s, call, fail, sink)),
+    }
+}
+
+/// The failure `status` of `call` with what the unit logged (`sink`), for a
+/// call made and counted already, or one that is the master's verdict on
+/// what the call returned (a stop request in an FMI 3.0 event iteration).
+pub(super) fn failed(s: &Site, call: &'static str, status: FailStatus, sink: &LogSink) -> CallError {
     let messages = sink.take_recent().into_iter().map(|m| m.message).collect();
-    Err(CallError { instance: s.name.into(), call, status: fail, time: s.time, messages })
+    CallError { instance: s.name.into(), call, status, time: s.time, messages }
 }
 
 /// A call the FMU's library does not export.
@@ -364,10 +371,25 @@ impl Instance {
     /// As [`Instance::for_unit`], an isolated unit in the host executable `host`
     /// (`None`: [`super::remote::host_executable`]'s default lookup).
     pub fn for_unit_hosted(p: &crate::system::UnitPlan, echo_log: bool, host: Option<&std::path::Path>) -> Result<Instance, InstantiateError> {
+        Instance::for_unit_with(p, StepOptions::default(), echo_log, host)
+    }
+
+    /// As [`Instance::for_unit_hosted`], an FMI 3.0 co-simulation unit with
+    /// `options` (event mode, early return; [`check_step_options`] says whether its FMU allows them).
+    pub fn for_unit_with(p: &crate::system::UnitPlan, options: StepOptions, echo_log: bool, host: Option<&std::path::Path>) -> Result<Instance, InstantiateError> {
+        if let Err(why) = check_step_options(&p.fmu, p.model_exchange.is_some(), options) {
+            return Err(InstantiateError { fmu: p.fmu.source.display().to_string(), instance: p.name.clone(), messages: vec![why] });
+        }
         if p.isolate {
-            Instance::isolated(p.fmu.clone(), &p.name, echo_log, p.timeout_s.and_then(|t| Duration::try_from_secs_f64(t).ok()), p.model_exchange, host)
+            let timeout = p.timeout_s.and_then(|t| Duration::try_from_secs_f64(t).ok());
+            Instance::isolated_with(p.fmu.clone(), &p.name, echo_log, timeout, p.model_exchange, options, host)
         } else {
-            Instance::new_local(p.fmu.clone(), &p.name, echo_log, p.model_exchange)
+            let unit = local_unit_with(p.fmu.clone(), &p.name, echo_log, p.model_exchange, options).map_err(|messages| InstantiateError {
+                fmu: p.fmu.source.display().to_string(),
+                instance: p.name.clone(),
+                messages,
+            })?;
+            Ok(Instance::owning(p.fmu.clone(), &p.name, unit))
         }
     }
 
@@ -376,7 +398,20 @@ impl Instance {
     /// fails cleanly if the host dies, or takes longer than `timeout`. Only
     /// the host loads the FMU's library.
     pub fn isolated(fmu: Arc<Fmu>, name: &str, echo_log: bool, timeout: Option<Duration>, me: Option<MeSettings>, host: Option<&std::path::Path>) -> Result<Instance, InstantiateError> {
-        let remote = Remote::spawn(&fmu, name, echo_log, timeout, me, host).map_err(|messages| InstantiateError {
+        Instance::isolated_with(fmu, name, echo_log, timeout, me, StepOptions::default(), host)
+    }
+
+    /// As [`Instance::isolated`], an FMI 3.0 co-simulation unit with `options`.
+    fn isolated_with(
+        fmu: Arc<Fmu>,
+        name: &str,
+        echo_log: bool,
+        timeout: Option<Duration>,
+        me: Option<MeSettings>,
+        options: StepOptions,
+        host: Option<&std::path::Path>,
+    ) -> Result<Instance, InstantiateError> {
+        let remote = Remote::spawn(&fmu, name, echo_log, timeout, me, options, host).map_err(|messages| InstantiateError {
             fmu: fmu.source.display().to_string(),
             instance: name.into(),
             messages,
@@ -556,6 +591,12 @@ impl Instance {
         forward!(self.terminated())
     }
 
+    /// After a successful [`Instance::do_step`]: the time it returned early
+    /// at (an FMI 3.0 unit with `early_return`), `None` when it completed the step.
+    pub fn early_return(&self) -> Option<f64> {
+        self.unit.early_return()
+    }
+
     /// Whether this instance can save and restore its state.
     pub fn can_roll_back(&self) -> bool {
         self.unit.can_roll_back()
@@ -583,10 +624,49 @@ impl Instance {
 /// instance. `Err`: what the instantiation error says. The host of an isolated
 /// unit makes its unit here too.
 pub(super) fn local_unit(fmu: Arc<Fmu>, name: &str, echo_log: bool, me: Option<MeSettings>) -> Result<Box<dyn Unit>, Vec<String>> {
+    local_unit_with(fmu, name, echo_log, me, StepOptions::default())
+}
+
+/// As [`local_unit`], an FMI 3.0 co-simulation unit with `options` (checked
+/// by [`check_step_options`]: another kind of unit refuses any).
+pub(super) fn local_unit_with(fmu: Arc<Fmu>, name: &str, echo_log: bool, me: Option<MeSettings>, options: StepOptions) -> Result<Box<dyn Unit>, Vec<String>> {
+    check_step_options(&fmu, me.is_some(), options).map_err(|why| vec![why])?;
     let sink = LogSink::new(name, echo_log);
     match me {
         Some(settings) => super::me::instantiate(fmu, name, sink, settings),
-        None if fmu.md.is_fmi3() => Ok(Box::new(Local3::instantiate(&fmu, name, sink, false)?)),
+        None if fmu.md.is_fmi3() => Ok(Box::new(Local3::instantiate_with(&fmu, name, sink, false, options)?)),
         None => Ok(Box::new(Local2::instantiate(fmu, name, sink, ffi::FMI2_COSIMULATION)?)),
     }
+}
+
+/// Whether a unit of `fmu` (a model-exchange unit with `model_exchange`) can
+/// be run with `options`, from its description: event mode needs FMI 3.0
+/// co-simulation with `hasEventMode="true"`; early return FMI 3.0
+/// co-simulation with `mightReturnEarlyFromDoStep` or
+/// `canReturnEarlyAfterIntermediateUpdate` (an FMU declaring neither never
+/// returns early, so asking for it is a mistake). `Err`: why not, naming the
+/// scenario key and the FMU.
+pub fn check_step_options(fmu: &Fmu, model_exchange: bool, options: StepOptions) -> Result<(), String> {
+    let asked = [("event_mode", options.event_mode), ("early_return", options.early_return)];
+    let Some((key, _)) = asked.iter().find(|(_, on)| *on) else {
+        return Ok(());
+    };
+    let cs = match &fmu.md.schema {
+        super::md::Schema::Fmi3(d) if !model_exchange => d.co_simulation.as_ref(),
+        _ => None,
+    };
+    let Some(cs) = cs else {
+        let kind = if model_exchange { "a model-exchange unit (its events are the master's integrator's)" } else { "not an FMI 3.0 co-simulation unit" };
+        return Err(format!("{key} = true: {} is {kind}; event mode and early return are FMI 3.0 co-simulation's", fmu.label()));
+    };
+    if options.event_mode && !cs.has_event_mode {
+        return Err(format!("event_mode = true: {} does not declare hasEventMode=\"true\" in <CoSimulation>", fmu.label()));
+    }
+    if options.early_return && !(cs.might_return_early_from_do_step || cs.can_return_early_after_intermediate_update) {
+        return Err(format!(
+            "early_return = true: {} declares neither mightReturnEarlyFromDoStep nor canReturnEarlyAfterIntermediateUpdate in <CoSimulation> (it never returns early)",
+            fmu.label()
+        ));
+    }
+    Ok(())
 }

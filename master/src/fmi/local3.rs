@@ -19,22 +19,45 @@
 //! `fmi3Get` of an input is not allowed before initialization, when
 //! parameters are set. Directional derivatives of array elements are refused.
 //!
-//! The instance is created with
-//! `eventModeUsed = false` and `earlyReturnAllowed = false` and no
-//! intermediate-update callback: an FMU that still reports an early return
-//! fails the step with a message; `eventHandlingNeeded` is ignored, as the
-//! standard says for `eventModeUsed = false`; `terminateSimulation` is the
-//! unit's stop request (noted here, answered by [`Local3::terminate_requested`]).
+//! The instance is created with `eventModeUsed` and `earlyReturnAllowed` as
+//! the scenario asks ([`StepOptions`]; both `false` by default) and the
+//! intermediate-update callback only for interpolated inputs (it never asks
+//! the FMU to return early). `terminateSimulation` is the unit's stop request
+//! (noted here, answered by [`Local3::terminate_requested`]).
+//!
+//! Without event mode `eventHandlingNeeded` is ignored, as the standard says
+//! for `eventModeUsed = false` (FMI 3.0.2 section 4.2.4: the FMU handles its
+//! events inside `fmi3DoStep`). With event mode, after
+//! `fmi3ExitInitializationMode` (where the FMU is in event mode) and after
+//! every `fmi3DoStep` that returns `eventHandlingNeeded = true`, the unit
+//! makes the event iteration itself, inside the same [`Unit`] call:
+//! `fmi3EnterEventMode` (not after initialization), `fmi3UpdateDiscreteStates`
+//! until `discreteStatesNeedUpdate` is false (at most
+//! [`super::me::MAX_EVENT_ITERATIONS`]), then `fmi3EnterStepMode`. Between the
+//! master's calls the instance is therefore always in step mode: FMU states
+//! are saved and restored only there, so a rollback never depends on whether
+//! an FMU's state carries its mode. The inputs an event sees are those set
+//! for the step (the units are not event-iterated together: another unit's
+//! reaction reaches this one at the next step, as between FMI 2.0 units).
+//! `terminateSimulation` from `fmi3UpdateDiscreteStates` is a stop request as
+//! from `fmi3DoStep`; in the initial event iteration it is a failure (there
+//! is no step to keep).
+//!
+//! Without early return an FMU that still reports `earlyReturn` fails the
+//! step with a message. With it, the time the FMU stopped at
+//! (`lastSuccessfulTime`) is kept for [`Unit::early_return`] (events there
+//! handled as above); the master decides what to make of it
+//! (`crate::algorithm`: a communication point for every unit).
 //!
 //! Architecture invariant: `unsafe` only in the FFI calls, each with a
 //! `// SAFETY:` comment; returns statuses, never panics on what an FMU
 //! returns; makes no call the FMI 3.0 state machine forbids on its own (the
 //! algorithm drives the order).
 
-use super::import::{Fmi3Functions, Fmu};
-use super::instance::{checked, cosim_log_message, not_loaded, CallError, LogMessage, LogSink};
+use super::import::{Fmi3EventFunctions, Fmi3Functions, Fmu};
+use super::instance::{checked, cosim_log_message, failed, not_loaded, CallError, FailStatus, LogMessage, LogSink};
 use super::md::{ArrayElement, StartValue};
-use super::unit::{Site, Unit};
+use super::unit::{Site, StepOptions, Unit};
 use std::sync::Arc;
 use std::time::Instant;
 use fmi_schema::fmi3::VarType;
@@ -161,8 +184,16 @@ pub(super) struct Local3 {
     /// The last values set (at first the start values) of every array with
     /// elements the master may set, by the array's value reference.
     set_arrays: HashMap<u32, Vec<u64>>,
-    /// The last `fmi3DoStep` set `terminateSimulation`.
+    /// The last `fmi3DoStep` (or its event iteration) set `terminateSimulation`.
     terminate: bool,
+    /// `eventModeUsed` and `earlyReturnAllowed` as instantiated.
+    options: StepOptions,
+    /// The event-mode functions (bound when `options.event_mode`).
+    events: Option<Fmi3EventFunctions>,
+    /// The last `fmi3DoStep` returned `eventHandlingNeeded` at this time (event mode only).
+    event_at: Option<f64>,
+    /// The last `fmi3DoStep` returned early at this time (early return only).
+    early: Option<f64>,
     /// Tolerance, start and stop time for `fmi3EnterInitializationMode` (FMI 3.0
     /// has no `fmi2SetupExperiment`: [`Unit::setup_experiment`] keeps them here).
     experiment: (Option<f64>, f64, Option<f64>),
@@ -184,9 +215,24 @@ impl Local3 {
     /// `fmi3InstantiateModelExchange` (the FMU under the model-exchange adapter,
     /// [`super::me3`]; no interpolated inputs); on failure, what the FMU logged.
     pub(super) fn instantiate(fmu: &Arc<Fmu>, name: &str, sink: LogSink, model_exchange: bool) -> Result<Local3, Vec<String>> {
+        Local3::instantiate_with(fmu, name, sink, model_exchange, StepOptions::default())
+    }
+
+    /// As [`Local3::instantiate`], a co-simulation instance with `options`
+    /// (`eventModeUsed`, `earlyReturnAllowed`; a model-exchange instance has neither).
+    pub(super) fn instantiate_with(fmu: &Arc<Fmu>, name: &str, sink: LogSink, model_exchange: bool, options: StepOptions) -> Result<Local3, Vec<String>> {
         let Some(fns) = fmu.fns3().copied() else {
             return Err(vec![not_loaded(fmu, "3.0")]);
         };
+        if model_exchange && options != StepOptions::default() {
+            return Err(vec![format!("{}: event_mode and early_return are options of FMI 3.0 co-simulation, not of model exchange", fmu.label())]);
+        }
+        if options.event_mode && fns.event_mode.is_none() {
+            return Err(vec![format!(
+                "{} does not export fmi3EnterEventMode, fmi3UpdateDiscreteStates and fmi3EnterStepMode, which event_mode = true needs",
+                fmu.label()
+            )]);
+        }
         let (cs, me) = (fns.instantiate, fns.me.map(|m| m.instantiate));
         let missing = if model_exchange { me.is_none() } else { cs.is_none() };
         if missing {
@@ -227,7 +273,8 @@ impl Local3 {
             // environment pointer is the boxed `Env3`, owned by the returned Local3 and
             // so alive until after fmi3FreeInstance (FMI 3.0 sec. 2.3.1).
             (true, Some(me), _) => unsafe { me(cname.as_ptr(), token.as_ptr(), res.as_ptr(), false, true, env_ptr, Some(cosim_fmi3_log)) },
-            // SAFETY: as for model exchange; no intermediate variables (null, 0);
+            // SAFETY: as for model exchange; eventModeUsed and earlyReturnAllowed
+            // as asked; no intermediate variables (null, 0);
             // the intermediate-update callback only for an FMU that provides
             // intermediate update.
             (false, _, Some(cs)) => unsafe {
@@ -237,8 +284,8 @@ impl Local3 {
                     res.as_ptr(),
                     false,
                     true,
-                    false,
-                    false,
+                    options.event_mode,
+                    options.early_return,
                     std::ptr::null(),
                     0,
                     env_ptr,
@@ -290,6 +337,10 @@ impl Local3 {
             array_vrs,
             set_arrays,
             terminate: false,
+            options,
+            events: if options.event_mode { fns.event_mode } else { None },
+            event_at: None,
+            early: None,
             experiment: (None, 0.0, None),
             fmu: fmu.clone(),
         })
@@ -774,13 +825,18 @@ impl Local3 {
     /// `fmi3DoStep(t, h, noSetFMUStatePriorToCurrentPoint = false)`. A set
     /// `terminateSimulation` is noted for [`Local3::terminate_requested`] and
     /// the step returns `fmi3Discard`, as an FMI 2.0 unit's stop request does;
-    /// an early return (never allowed by this master) is an error.
+    /// with event mode an `eventHandlingNeeded` is noted in `event_at` (the
+    /// event iteration follows in [`Unit::do_step`]); with early return the
+    /// time it stopped at is noted in `early`, without it an early return is an error.
     fn c_do_step(&mut self, t: f64, h: f64) -> fmi3Status {
         // The C `bool` out-arguments are read back as bytes (nonzero = true), so
         // an FMU that writes another value than 0 or 1 cannot make an invalid `bool`.
         let (mut event, mut terminate, mut early) = (0u8, 0u8, 0u8);
         let mut last = t;
         let b = |x: &mut u8| x as *mut u8 as *mut bool;
+        self.terminate = false;
+        self.event_at = None;
+        self.early = None;
         // SAFETY: live instance; the out-pointers point to valid one-byte locals
         // (C `bool` is one byte) and an f64. The intermediate-update callback locks
         // the environment's interpolation, which is not locked during the call.
@@ -799,9 +855,7 @@ impl Local3 {
                 c[1..].fill(0.0);
             }
         }
-        let _ = event; // ignored with eventModeUsed = false (FMI 3.0 sec. 4.2.4)
-        let (terminate, early) = (terminate != 0, early != 0);
-        self.terminate = false;
+        let (event, terminate, early) = (event != 0, terminate != 0, early != 0);
         if s > fmi3::FMI3_WARNING {
             return s;
         }
@@ -810,13 +864,72 @@ impl Local3 {
             self.note(format!("fmi3DoStep from t = {t} s returned terminateSimulation = true"));
             return fmi3::FMI3_DISCARD;
         }
-        if early {
+        if early && !self.options.early_return {
             self.note(format!(
                 "fmi3DoStep from t = {t} s returned early at t = {last} s although the master instantiated it with earlyReturnAllowed = false"
             ));
             return FMI3_ERROR;
         }
+        let end = if early { last } else { t + h };
+        if early {
+            self.early = Some(last);
+        }
+        // Without event mode `eventHandlingNeeded` is ignored (FMI 3.0.2 sec. 4.2.4).
+        if event && self.options.event_mode {
+            self.event_at = Some(end);
+        }
         s
+    }
+
+    /// The event iteration at time `at` (FMI 3.0.2 section 4.3.3): with
+    /// `enter`, `fmi3EnterEventMode` first (after initialization the FMU is in
+    /// event mode already); `fmi3UpdateDiscreteStates` until
+    /// `discreteStatesNeedUpdate` is false or `terminateSimulation` is set;
+    /// then `fmi3EnterStepMode`, also after a stop request, so that the unit
+    /// is in step mode whenever the master holds it. `Ok(true)`: the unit
+    /// asked to end the simulation.
+    fn event_iteration(&mut self, s: &mut Site, enter: bool, at: f64) -> Result<bool, CallError> {
+        let Some(ev) = self.events else {
+            // Instantiation binds the functions whenever event mode is on.
+            self.note("event mode without the event-mode functions".into());
+            return Err(failed(s, "fmi3EnterEventMode", FailStatus::Error, &self.env.sink));
+        };
+        if enter {
+            // SAFETY: live instance in step mode (after fmi3DoStep returned eventHandlingNeeded).
+            self.timed(s, "fmi3EnterEventMode", |l| unsafe { (ev.enter_event_mode)(l.inst) })?;
+        }
+        let mut terminate = false;
+        let mut converged = false;
+        for _ in 0..super::me::MAX_EVENT_ITERATIONS {
+            // Read back as bytes, as fmi3DoStep's out-arguments.
+            let (mut update, mut term, mut nominals, mut values, mut next_defined) = (0u8, 0u8, 0u8, 0u8, 0u8);
+            let mut next_time = 0.0f64;
+            let b = |x: &mut u8| x as *mut u8 as *mut bool;
+            // SAFETY: live instance in event mode; every out-pointer points to a
+            // valid one-byte local (C `bool`) or an f64 local.
+            self.timed(s, "fmi3UpdateDiscreteStates", |l| unsafe {
+                (ev.update_discrete_states)(l.inst, b(&mut update), b(&mut term), b(&mut nominals), b(&mut values), b(&mut next_defined), &mut next_time)
+            })?;
+            if term != 0 {
+                terminate = true;
+                converged = true;
+                break;
+            }
+            if update == 0 {
+                converged = true;
+                break;
+            }
+        }
+        if !converged {
+            self.note(format!(
+                "the event iteration at t = {at} s did not end: fmi3UpdateDiscreteStates still returned discreteStatesNeedUpdate = true after {} calls",
+                super::me::MAX_EVENT_ITERATIONS
+            ));
+            return Err(failed(s, "fmi3UpdateDiscreteStates", FailStatus::Error, &self.env.sink));
+        }
+        // SAFETY: live instance in event mode.
+        self.timed(s, "fmi3EnterStepMode", |l| unsafe { (ev.enter_step_mode)(l.inst) })?;
+        Ok(terminate)
     }
 
     /// Whether the last `fmi3DoStep` asked to end the simulation.
@@ -944,7 +1057,16 @@ impl Unit for Local3 {
         self.timed(s, "fmi3EnterInitializationMode", |l| l.c_enter_initialization_mode())
     }
     fn exit_initialization_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
-        self.timed(s, "fmi3ExitInitializationMode", |l| l.c_exit_initialization_mode())
+        self.timed(s, "fmi3ExitInitializationMode", |l| l.c_exit_initialization_mode())?;
+        if self.options.event_mode {
+            // The FMU is in event mode now: the initial event iteration, then step mode.
+            let start = self.experiment.1;
+            if self.event_iteration(s, false, start)? {
+                self.note(format!("fmi3UpdateDiscreteStates in the initial event iteration at t = {start} s returned terminateSimulation = true"));
+                return Err(failed(s, "fmi3UpdateDiscreteStates", FailStatus::Error, &self.env.sink));
+            }
+        }
+        Ok(())
     }
     fn terminate(&mut self, s: &mut Site) -> Result<(), CallError> {
         self.timed(s, "fmi3Terminate", |l| l.c_terminate())
@@ -1000,10 +1122,22 @@ impl Unit for Local3 {
         self.timed(s, "fmi3GetDirectionalDerivative", |l| l.c_directional_derivative(unknowns, knowns, seed, out))
     }
     fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
-        self.timed(s, "fmi3DoStep", |l| l.c_do_step(t, h))
+        self.timed(s, "fmi3DoStep", |l| l.c_do_step(t, h))?;
+        if let Some(at) = self.event_at.take() {
+            if self.event_iteration(s, true, at)? {
+                // The step is done (events handled); the unit asks to stop after it.
+                self.terminate = true;
+                self.note(format!("fmi3UpdateDiscreteStates at t = {at} s returned terminateSimulation = true"));
+                return Err(failed(s, "fmi3UpdateDiscreteStates", FailStatus::Discard, &self.env.sink));
+            }
+        }
+        Ok(())
     }
     fn terminated(&mut self, _s: &mut Site) -> bool {
         self.terminate_requested()
+    }
+    fn early_return(&self) -> Option<f64> {
+        self.early
     }
     fn save_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError> {
         self.timed(s, "fmi3GetFMUState", |l| l.c_save_state(slot))

@@ -551,7 +551,7 @@ fn variable3(md: &fmi3::ModelDescription, v: &fmi3::Variable) -> Result<(Variabl
     let name = &v.name;
     if v.var_type == T::Clock || v.clocks.is_some() {
         return Err(MdError::Unsupported(format!(
-            "variable `{name}` is or depends on a clock; FMI 3.0 clocks (and the event mode they need) are not supported"
+            "variable `{name}` is or depends on a clock; FMI 3.0 clocks are not supported: they need scheduled execution (the Clocks Reference FMU has nothing else) or clocked co-simulation (clock ticks, fmi3ActivateModelPartition), which this master does not implement"
         )));
     }
     let Some(causality) = v.causality.to_fmi2() else {

@@ -14,6 +14,7 @@
 #![deny(unsafe_code)]
 
 use super::instance::{FailStatus, LogMessage};
+use super::unit::StepOptions;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::io::{Read, Write};
@@ -37,6 +38,8 @@ pub enum Request<'a> {
         echo_log: bool,
         /// A model-exchange unit's solver settings (`None`: co-simulation).
         model_exchange: Option<MeSpec>,
+        /// An FMI 3.0 co-simulation unit's event mode and early return.
+        options: StepOptions,
     },
     /// `fmi2SetupExperiment`.
     SetupExperiment {
@@ -85,7 +88,8 @@ pub enum Request<'a> {
     SetRealInputDerivatives(Cow<'a, [u32]>, Cow<'a, [i32]>, Cow<'a, [f64]>),
     /// `fmi2GetDirectionalDerivative`: unknowns, knowns, seed.
     DirectionalDerivative(Cow<'a, [u32]>, Cow<'a, [u32]>, Cow<'a, [f64]>),
-    /// `fmi2DoStep(t, h)`.
+    /// `fmi2DoStep(t, h)` (FMI 3.0: with the event iteration when in event
+    /// mode); answered by [`Payload::Stepped`].
     DoStep {
         /// Communication point, s.
         t: f64,
@@ -155,6 +159,9 @@ pub enum Payload {
     Binaries(Vec<Vec<u8>>),
     /// A yes/no answer (`Terminated`).
     Flag(bool),
+    /// A completed `DoStep`: the time the unit returned early at, if it did
+    /// ([`super::Unit::early_return`]).
+    Stepped(Option<f64>),
 }
 
 /// A call that failed in the host: the status and the unit's messages.

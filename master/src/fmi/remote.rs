@@ -10,7 +10,11 @@
 //! loaded in the host alone (a library that aborts while loading kills the
 //! host, not the master). The call counts are those of the requests, under
 //! the names the in-process unit of the same kind counts (a model-exchange
-//! step is one `modelExchangeStep`: its FMU calls are made in the host).
+//! step is one `modelExchangeStep`: its FMU calls are made in the host; so
+//! is an FMI 3.0 unit's event iteration, `fmi3EnterEventMode`,
+//! `fmi3UpdateDiscreteStates` and `fmi3EnterStepMode`, made inside the
+//! `DoStep` request and counted in the host). A `DoStep` reply carries the time
+//! the unit returned early at ([`Unit::early_return`], no request of its own).
 //!
 //! When the host dies during a call (a segfault, an abort, `exit()` in the
 //! FMU's code) the call returns a [`CallError`] with
@@ -42,7 +46,7 @@ use super::import::Fmu;
 use super::instance::{CallError, FailStatus, HostExit, LogMessage};
 use super::me::MeSettings;
 use super::protocol::{self, FrameError, Payload, Reply, Request};
-use super::unit::{Site, Unit};
+use super::unit::{Site, StepOptions, Unit};
 use nix::poll::PollFlags;
 use std::borrow::Cow;
 use std::io::{BufReader, Read, Write};
@@ -73,6 +77,8 @@ pub struct Remote {
     names: &'static Names,
     /// Declared in the description (the host refuses an FMU that does not export what it declares).
     can_roll_back: bool,
+    /// What the last `DoStep` reply said: the time the unit returned early at.
+    early: Option<f64>,
 }
 
 /// A failed call, before it becomes a [`CallError`] (a deferred call's failure
@@ -181,7 +187,15 @@ impl Remote {
     /// instantiate it (with `me`, as a model-exchange unit integrated in the
     /// host). Only the FMU's description is read here. `Err`: what the
     /// instantiation error should say.
-    pub fn spawn(fmu: &Fmu, name: &str, echo_log: bool, timeout: Option<Duration>, me: Option<MeSettings>, host: Option<&std::path::Path>) -> Result<Remote, Vec<String>> {
+    pub fn spawn(
+        fmu: &Fmu,
+        name: &str,
+        echo_log: bool,
+        timeout: Option<Duration>,
+        me: Option<MeSettings>,
+        options: StepOptions,
+        host: Option<&std::path::Path>,
+    ) -> Result<Remote, Vec<String>> {
         let exe = host_executable(host).map_err(|e| vec![e])?;
         let mut child = Command::new(&exe)
             .arg("--parent")
@@ -221,9 +235,10 @@ impl Remote {
             pending: Default::default(),
             names,
             can_roll_back,
+            early: None,
         };
         let model_exchange = me.map(|m| protocol::MeSpec { method: m.method.name().into(), rtol: m.rtol, atol: m.atol });
-        let req = Request::Instantiate { dir: fmu.dir.clone(), name: name.into(), echo_log, model_exchange };
+        let req = Request::Instantiate { dir: fmu.dir.clone(), name: name.into(), echo_log, model_exchange, options };
         let deadline = r.deadline();
         match r.exchange(&req, deadline) {
             Ok(Reply { result: Ok(_), logs }) => {
@@ -544,7 +559,17 @@ impl Unit for Remote {
         self.fetch(s, &req, call, out, |p| if let Payload::Reals(v) = p { Some(v) } else { None })
     }
     fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
-        self.done(s, &Request::DoStep { t, h }, self.names.step)
+        self.early = None;
+        match self.call(s, &Request::DoStep { t, h }, (self.names.step, true))? {
+            Payload::Stepped(early) => {
+                self.early = early;
+                Ok(())
+            }
+            _ => Err(Remote::unexpected(s, self.names.step)),
+        }
+    }
+    fn early_return(&self) -> Option<f64> {
+        self.early
     }
     fn terminated(&mut self, s: &mut Site) -> bool {
         matches!(self.call(s, &Request::Terminated, self.names.terminated), Ok(Payload::Flag(true)))

@@ -21,11 +21,31 @@
 //! update; model exchange: an integration over the step). An FMI 2.0 backend
 //! refuses the FMI 3.0-only calls (no FMI 2.0 variable has those types).
 //!
+//! An FMI 3.0 co-simulation unit may be asked for event mode and early
+//! return ([`StepOptions`], the scenario's `event_mode` and `early_return`):
+//! its `do_step` then also handles the events the FMU reports (event mode,
+//! the event iteration, back to step mode, all inside the one call, so that
+//! between calls the unit is always in step mode), and
+//! [`Unit::early_return`] says where the FMU stopped when it returned early.
+//!
 //! Architecture invariant: declarations only; no FMU call and no `unsafe` here.
 
 #![deny(unsafe_code)]
 
 use super::instance::{CallError, CallStats, LogMessage};
+
+/// How an FMI 3.0 co-simulation unit is instantiated beyond the defaults
+/// (both off unless the scenario asks: `[[unit]] event_mode`, `early_return`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct StepOptions {
+    /// `eventModeUsed = true`: after a step that reports `eventHandlingNeeded`
+    /// (and after initialization) the unit goes through event mode,
+    /// `fmi3UpdateDiscreteStates` until no update is needed, and back to step mode.
+    pub event_mode: bool,
+    /// `earlyReturnAllowed = true`: the FMU may end a step before its end
+    /// (at an event); the master makes that time a communication point.
+    pub early_return: bool,
+}
 
 /// What each call needs of the [`super::Instance`] that owns the unit: its
 /// name and the communication time (for errors), and the call counts and
@@ -94,6 +114,13 @@ pub trait Unit: Send {
     fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError>;
     /// After a discarded step: did the unit ask to end the simulation (`fmi2Terminated`)?
     fn terminated(&mut self, s: &mut Site) -> bool;
+    /// After a successful [`Unit::do_step`]: the time the unit stopped at when it
+    /// returned early (FMI 3.0 `earlyReturn`, its `lastSuccessfulTime`; it is then
+    /// at that time, events handled), `None` when it did not. Only a unit
+    /// instantiated with [`StepOptions::early_return`] returns early; no FMU call.
+    fn early_return(&self) -> Option<f64> {
+        None
+    }
 
     /// Save the state into `slot` (`fmi2GetFMUstate`; a slot's state is reused).
     fn save_state(&mut self, s: &mut Site, slot: usize) -> Result<(), CallError>;
