@@ -10,13 +10,15 @@
 //! connection transformations, components that are not FMI co-simulation
 //! FMUs) is refused by name, never ignored.
 //!
-//! Architecture invariant: data translation only. A loaded SSP becomes a
-//! scenario file written beside the extracted archive and read by
-//! [`Scenario::load`], so every check of a scenario applies to it unchanged.
+//! Architecture invariant: data translation only. A loaded SSP is made
+//! through the [`Scenario::builder`] (its settings tables and unit options
+//! through the TOML reader's functions), so every rule of a scenario applies
+//! to it unchanged, with messages naming the SSD element or `.ssv` parameter;
+//! an export writes the scenario in memory, never rereads its file.
 
 use crate::fmi::md::VarType;
 use crate::fmi::md::Causality;
-use crate::scenario::{Hosting, Interface, Scenario, ScenarioError, UnitDecl};
+use crate::scenario::{ConnectionKeys, Hosting, Interface, Origin, Scenario, ScenarioBuilder, ScenarioError, Setting, Source, UnitDecl, SETTINGS_TABLES};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -35,8 +37,6 @@ const NS_COSIM: &str = "urn:cosim:ssp:scenario:1";
 /// `atol`), as attributes of `cosim:Unit`.
 pub const UNIT_ANNOTATION_TYPE: &str = "org.cosim.unit";
 const NS_COSIM_UNIT: &str = "urn:cosim:ssp:unit:1";
-/// The scenario tables the archive carries in [`ANNOTATION_TYPE`] (and a sidecar may replace).
-const SETTINGS_TABLES: [&str; 5] = ["simulation", "algorithm", "output", "engine", "coupling"];
 /// The only component type we run.
 const FMU_TYPE: &str = "application/x-fmu-sharedlibrary";
 
@@ -49,7 +49,7 @@ fn xml_escape(s: &str) -> String {
     quick_xml::escape::escape(s).into_owned()
 }
 
-/// Write `scenario` (its file `source` for the algorithm tables) as an SSP
+/// Write `scenario` (as it is in memory, settings set in code included) as an SSP
 /// 1.0 archive at `out`. A String parameter naming a file relative to the
 /// scenario is bound to the file's bare name, and the file is packed into the
 /// `resources/` folder of the unit's FMU (a copy of the FMU with it added), so
@@ -59,16 +59,8 @@ fn xml_escape(s: &str) -> String {
 /// `isolate`, `timeout_s`, `kind`, `solver`, `rtol`, `atol`) go into a
 /// component annotation ([`UNIT_ANNOTATION_TYPE`]), so nothing is lost.
 pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
-    let src = std::fs::read_to_string(&scenario.file).map_err(|e| format!("{}: {e}", scenario.file.display()))?;
-    let table: toml::Table = toml::from_str(&src).map_err(|e| format!("{}: {e}", scenario.file.display()))?;
-    let mut settings = toml::Table::new();
-    for key in SETTINGS_TABLES {
-        if let Some(v) = table.get(key) {
-            settings.insert(key.to_string(), v.clone());
-        }
-    }
-    let settings_toml = toml::to_string(&settings).map_err(|e| e.to_string())?;
-    let base = scenario.file.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let settings_toml = scenario.settings_tables().to_string();
+    let base = scenario.dir.clone();
 
     // Resources: each distinct FMU once. A data file a String parameter names
     // (relative to the scenario) goes into the `resources/` folder of the FMU
@@ -283,16 +275,16 @@ struct Bound {
     value: toml::Value,
     /// The unit of measure it is given in, where declared.
     measure: Option<String>,
-    /// `file:line` of the parameter.
-    origin: String,
+    /// Where the parameter is.
+    origin: Origin,
 }
 
 /// What [`load`] collects from the system tree.
 #[derive(Default)]
 struct Flat {
     /// (flattened component name, FMU path relative to the root, its line in
-    /// the SSD, its `[[unit]]` option lines from our annotation).
-    components: Vec<(String, String, u32, String)>,
+    /// the SSD, its `[[unit]]` options from our annotation).
+    components: Vec<(String, String, u32, toml::Table)>,
     /// Connections between flattened ports, start -> end, with the SSD line of the connection.
     edges: Vec<(Port, Port, u32)>,
     parameters: Vec<Bound>,
@@ -389,84 +381,90 @@ pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioErr
         }
     }
 
-    // The run settings: the sidecar, else our annotation, else the default experiment.
-    let mut settings = toml::Table::new();
+    // The run settings: the sidecar's tables, else our annotation's, else the default experiment.
+    let mut b = Scenario::builder(root.clone()).file(path);
     if let Some(annotation) = top
         .children()
         .filter(|n| n.has_tag_name((NS_SSD, "Annotations")))
         .flat_map(|a| a.children())
         .find(|n| n.has_tag_name((NS_SSC, "Annotation")) && n.attribute("type") == Some(ANNOTATION_TYPE))
     {
-        let body: String = annotation.descendants().filter(|n| n.is_text()).filter_map(|n| n.text()).collect();
-        settings = toml::from_str(&body).map_err(|e| at(line(annotation), format!("annotation {ANNOTATION_TYPE}: {e}")))?;
+        // The TOML is the text of `cosim:Scenario`, so its lines are the SSD's from there on.
+        let body = annotation.descendants().filter(|n| n.is_text()).find(|n| n.text().is_some_and(|t| !t.trim().is_empty()));
+        let text = body.and_then(|n| n.text()).unwrap_or("");
+        let first_line = body.map_or(line(annotation), |n| line(n)) as usize;
+        crate::scenario::read_settings(&mut b, &Source { file: ssd_label.clone(), text, first_line })
+            .map_err(|e| ScenarioError { message: format!("annotation {ANNOTATION_TYPE}: {}", e.message), ..e })?;
     }
     if let Some(side) = sidecar {
         let side_text = std::fs::read_to_string(side).map_err(|e| ScenarioError { file: side.to_path_buf(), line: None, message: format!("cannot read: {e}") })?;
         let t: toml::Table = toml::from_str(&side_text).map_err(|e| ScenarioError { file: side.to_path_buf(), line: None, message: e.to_string() })?;
-        for (k, v) in t {
-            if !SETTINGS_TABLES.contains(&k.as_str()) {
-                return Err(ScenarioError { file: side.to_path_buf(), line: None, message: format!("`{k}`: a sidecar holds only [simulation], [algorithm], [output], [engine] and [[coupling]]") });
-            }
-            settings.insert(k, v);
+        if let Some(k) = t.keys().find(|k| !SETTINGS_TABLES.contains(&k.as_str())) {
+            return Err(ScenarioError { file: side.to_path_buf(), line: None, message: format!("`{k}`: a sidecar holds only [simulation], [algorithm], [output], [engine] and [[coupling]]") });
         }
+        crate::scenario::read_settings(&mut b, &Source { file: side.to_path_buf(), text: &side_text, first_line: 1 })?;
     }
-    let experiment = child(top, "DefaultExperiment");
-    let number = |name: &str| -> Result<Option<f64>, ScenarioError> {
-        match experiment.and_then(|e| e.attribute(name)) {
-            None => Ok(None),
-            Some(v) => v.trim().parse::<f64>().map(Some).map_err(|_| at(line(experiment.unwrap()), format!("DefaultExperiment {name} = `{v}` is not a number"))),
-        }
-    };
-    let (start, stop) = (number("startTime")?, number("stopTime")?);
-    let sim = settings.entry("simulation").or_insert_with(|| toml::Value::Table(toml::Table::new()));
-    if let toml::Value::Table(sim) = sim {
-        if let (Some(t), false) = (start, sim.contains_key("start_time")) {
-            sim.insert("start_time".into(), toml::Value::Float(t));
-        }
-        if let (Some(t), false, false) = (stop, sim.contains_key("stop_time"), sim.contains_key("cycles")) {
-            sim.insert("stop_time".into(), toml::Value::Float(t));
-        }
-        if !sim.contains_key("stop_time") && !sim.contains_key("cycles") {
-            return Err(fail("no stop time: the SSD has no DefaultExperiment stopTime and no sidecar gives [simulation] stop_time".into()));
-        }
-        // No [algorithm]: the scenario defaults apply, as for a TOML scenario
-        // without one (fixed step 1e-3 s, every step recorded).
+    if let Some(e) = child(top, "DefaultExperiment") {
+        default_experiment(&mut b, [e.attribute("startTime"), e.attribute("stopTime")], Origin::at(&ssd_label, Some(line(e) as usize)))?;
     }
+    if b.simulation.stop_time.is_none() && b.simulation.cycles.is_none() {
+        return Err(fail("no stop time: the SSD has no DefaultExperiment stopTime and no sidecar gives [simulation] stop_time".into()));
+    }
+    // No [algorithm]: the scenario defaults apply, as for a TOML scenario
+    // without one (fixed step 1e-3 s, every step recorded).
 
-    // The scenario: the settings, then the units and connections in TOML.
-    let mut scenario_text = toml::to_string(&settings).map_err(|e| fail(e.to_string()))?;
-    for (name, fmu, l, options) in &flat.components {
-        let _ = writeln!(scenario_text, "\n# {}:{l}\n[[unit]]  # {}:{l}\nname = {}\nfmu = {}\n{options}", ssd_label.display(), ssd_label.display(), toml::Value::String(name.clone()), toml::Value::String(fmu.clone()));
-        let params: Vec<_> = flat.parameters.iter().filter(|p| &p.unit == name).collect();
-        if !params.is_empty() {
-            let _ = writeln!(scenario_text, "[unit.parameters]");
-            for p in params {
-                let _ = writeln!(scenario_text, "{} = {}  # {}", toml::Value::String(p.variable.clone()), p.value, p.origin);
-            }
-        }
+    // The units and connections, each where the SSD (or its `.ssv`) has it.
+    let no_text = Source { file: ssd_label.clone(), text: "", first_line: 1 };
+    for (name, fmu, l, options) in flat.components {
+        let origin = Origin::at(&ssd_label, Some(l as usize));
+        let mut keys = options;
+        keys.insert("name".into(), toml::Value::String(name.clone()));
+        keys.insert("fmu".into(), toml::Value::String(fmu));
+        let raw: crate::scenario::RawUnit = toml::Value::Table(keys).try_into().map_err(|e| origin.error(format!("component `{name}`: annotation {UNIT_ANNOTATION_TYPE}: {e}")))?;
+        let mut unit = crate::scenario::read_unit(raw, origin, &no_text)?;
+        // In name order, as a `[unit.parameters]` table reads.
+        let mut params: Vec<&Bound> = flat.parameters.iter().filter(|p| p.unit == name).collect();
+        params.sort_by(|a, b| a.variable.cmp(&b.variable));
+        unit.settings = params.into_iter().map(|p| Setting { variable: p.variable.clone(), value: p.value.clone(), origin: p.origin.clone() }).collect();
+        b = b.unit(unit);
     }
-    for ((sc, sv), (ec, ev), l) in &connections {
-        let _ = writeln!(scenario_text, "\n[[connection]]  # {}:{l}\nfrom = {}\nto = {}", ssd_label.display(), toml::Value::String(format!("{sc}.{sv}")), toml::Value::String(format!("{ec}.{ev}")));
+    for ((sc, sv), (ec, ev), l) in connections {
+        b = b.connection(ConnectionKeys { from: format!("{sc}.{sv}"), to: format!("{ec}.{ev}"), origin: Origin::at(&ssd_label, Some(l as usize)) });
     }
-    let digest = sha2::Digest::finalize(<sha2::Sha256 as sha2::Digest>::new_with_prefix(scenario_text.as_bytes()));
-    let hex: String = digest.iter().take(8).map(|b| format!("{b:02x}")).collect();
-    let generated = root.join(format!(".cosim-scenario-{hex}.toml"));
-    std::fs::write(&generated, &scenario_text).map_err(|e| fail(format!("{}: {e}", generated.display())))?;
-    Scenario::load(&generated).map_err(|e| {
-        let at = format!("{}{}", e.file.display(), e.line.map(|l| format!(":{l}")).unwrap_or_default());
-        let origin = relabel_generated(&generated, path, &at);
-        if origin != at || e.file != generated {
-            ScenarioError { file: PathBuf::from(origin), line: None, message: e.message }
-        } else {
-            ScenarioError { file: path.to_path_buf(), line: None, message: format!("{} (in the scenario generated from its settings: {at})", e.message) }
-        }
-    })
+    b.build()
 }
 
-/// The `[[unit]]` option lines of a component from our annotation
-/// ([`UNIT_ANNOTATION_TYPE`]; other annotations are other tools' and ignored).
-fn unit_options(component: roxmltree::Node) -> Result<String, String> {
-    let mut options = String::new();
+/// The `DefaultExperiment` (at `at`) `[startTime, stopTime]` where the
+/// settings give no `start_time`, and neither `stop_time` nor `cycles`.
+fn default_experiment(b: &mut ScenarioBuilder, times: [Option<&str>; 2], at: Origin) -> Result<(), ScenarioError> {
+    let number = |name: &str, v: Option<&str>| -> Result<Option<f64>, ScenarioError> {
+        match v {
+            None => Ok(None),
+            Some(v) => v.trim().parse::<f64>().map(Some).map_err(|_| at.error(format!("DefaultExperiment {name} = `{v}` is not a number"))),
+        }
+    };
+    let (start, stop) = (number("startTime", times[0])?, number("stopTime", times[1])?);
+    let sim = &mut b.simulation;
+    let mut used = false;
+    if let (Some(t), None) = (start, sim.start_time) {
+        sim.start_time = Some(t);
+        used = true;
+    }
+    if let (Some(t), None, None) = (stop, sim.stop_time, sim.cycles) {
+        sim.stop_time = Some(t);
+        used = true;
+    }
+    if used && !b.origins.contains_key("simulation") {
+        b.section_at("simulation", at);
+    }
+    Ok(())
+}
+
+/// The `[[unit]]` options of a component from our annotation
+/// ([`UNIT_ANNOTATION_TYPE`]; other annotations are other tools' and ignored),
+/// as the keys of a `[[unit]]` table.
+fn unit_options(component: roxmltree::Node) -> Result<toml::Table, String> {
+    let mut options = toml::Table::new();
     let ours = component
         .children()
         .filter(|n| n.has_tag_name((NS_SSD, "Annotations")))
@@ -477,17 +475,17 @@ fn unit_options(component: roxmltree::Node) -> Result<String, String> {
     for unit in ours {
         for a in unit.attributes() {
             let (key, value) = (a.name(), a.value());
-            let line = match key {
-                "stop_time_defined" | "isolate" if matches!(value, "true" | "false") => format!("{key} = {value}"),
-                "timeout_s" | "rtol" | "atol" if value.parse::<f64>().is_ok_and(f64::is_finite) => format!("{key} = {:?}", value.parse::<f64>().unwrap_or_default()),
-                "kind" | "solver" => format!("{key} = {}", toml::Value::String(value.to_string())),
+            let option = match key {
+                "stop_time_defined" | "isolate" if matches!(value, "true" | "false") => toml::Value::Boolean(value == "true"),
+                "timeout_s" | "rtol" | "atol" if value.parse::<f64>().is_ok_and(f64::is_finite) => toml::Value::Float(value.parse::<f64>().unwrap_or_default()),
+                "kind" | "solver" => toml::Value::String(value.to_string()),
                 _ => {
                     return Err(format!(
                         "annotation {UNIT_ANNOTATION_TYPE}: option {key} = \"{value}\" is not one of: stop_time_defined, isolate = \"true\" | \"false\"; timeout_s, rtol, atol = a number; kind, solver = a name"
                     ))
                 }
             };
-            let _ = writeln!(options, "{line}");
+            options.insert(key.to_string(), option);
         }
     }
     Ok(options)
@@ -496,8 +494,8 @@ fn unit_options(component: roxmltree::Node) -> Result<String, String> {
 /// The attributes of our unit annotation ([`UNIT_ANNOTATION_TYPE`]) for the
 /// `[[unit]]` options of `u` that differ from their defaults, each as
 /// ` key="value"` (empty when all are defaults). [`unit_options`] reads them
-/// back into the same `[[unit]]` keys, and the scenario parser checks them
-/// as it checks a TOML file.
+/// back into the same `[[unit]]` keys, which the TOML reader's unit function
+/// and the rules check as they check a file's.
 fn unit_option_attributes(u: &UnitDecl) -> String {
     let mut attributes = String::new();
     if !u.stop_time_defined {
@@ -526,35 +524,14 @@ fn unit_option_attributes(u: &UnitDecl) -> String {
     attributes
 }
 
-/// A message about `scenario`, which [`load`] generated from the SSP system
-/// at `path`, pointing at what the user gave instead: `<generated file>:<line>`
-/// becomes the origin noted on that line (the SSD element or `.ssv`
-/// parameter, `system.ssp: SystemStructure.ssd:46`), and for an archive its
-/// extraction folder becomes `system.ssp: ` (an entry of the archive).
+/// A message about `scenario`, which [`load`] read from the SSP system at
+/// `path`: for an archive, paths inside its extraction folder become
+/// `system.ssp: ` and the entry (the FMU of a component, as the archive names it).
 pub fn relabel(scenario: &Scenario, path: &Path, message: &str) -> String {
-    relabel_generated(&scenario.file, path, message)
-}
-
-/// [`relabel`] by the generated file's path.
-fn relabel_generated(file: &Path, path: &Path, message: &str) -> String {
-    let generated = file.display().to_string();
-    let mut message = message.to_string();
-    if let Some(at) = message.find(&format!("{generated}:")) {
-        let rest = &message[at + generated.len() + 1..];
-        let digits: String = rest.chars().take_while(char::is_ascii_digit).collect();
-        let origin = digits.parse::<usize>().ok().and_then(|n| {
-            let text = std::fs::read_to_string(file).ok()?;
-            let line = text.lines().nth(n.checked_sub(1)?)?.to_string();
-            line.rsplit_once("  # ").map(|(_, o)| o.to_string())
-        });
-        if let Some(origin) = origin {
-            message.replace_range(at..at + generated.len() + 1 + digits.len(), &origin);
-        }
-    }
     let archive = !path.is_dir() && path.extension().and_then(|e| e.to_str()) != Some("ssd");
-    match file.parent().filter(|_| archive) {
-        Some(root) => message.replace(&format!("{}/", root.display()), &format!("{}: ", path.display())),
-        None => message,
+    match archive {
+        true => message.replace(&format!("{}/", scenario.dir.display()), &format!("{}: ", path.display())),
+        false => message.to_string(),
     }
 }
 
@@ -696,7 +673,7 @@ fn read_bindings(
             let params = set_doc.root_element().children().filter(|n| n.has_tag_name((NS_SSV, "Parameters"))).flat_map(|p| p.children());
             for p in params.filter(|n| n.has_tag_name((NS_SSV, "Parameter"))) {
                 let pline = set_doc.text_pos_at(p.range().start).row;
-                let origin = format!("{label}:{pline}");
+                let origin = Origin::at(&label, Some(pline as usize));
                 let name = p.attribute("name").unwrap_or("");
                 let name = name.strip_prefix(prefix).unwrap_or(name);
                 let (unit, var) = target(name).ok_or_else(|| at(b, format!("{origin}: parameter `{name}` names no component variable")))?;

@@ -335,12 +335,7 @@ impl System {
     /// Open the FMUs and check the scenario against them.
     pub fn build(scenario: Scenario) -> Result<System, ScenarioError> {
         scenario.check_bounds()?;
-        let file = scenario.file.clone();
-        let err = |line: Option<usize>, message: String| ScenarioError {
-            file: file.clone(),
-            line,
-            message,
-        };
+        let err = |at: &crate::scenario::Origin, message: String| at.error(message);
         let mut warnings = Vec::new();
         // An isolated unit's FMU is only opened (its description read): its
         // library is loaded in the unit's host process, never in this one.
@@ -352,7 +347,7 @@ impl System {
                 Some(f) => f.clone(),
                 None => {
                     let f = if u.hosting.isolated() { Fmu::open(&u.fmu) } else { Fmu::load(&u.fmu) }
-                        .map_err(|e| err(Some(u.line), format!("unit `{}`: {e}", u.name)))?;
+                        .map_err(|e| u.origin.error(format!("unit `{}`: {e}", u.name)))?;
                     if !loaded.keys().any(|(p, _)| *p == key.0) {
                         for w in &f.md.warnings {
                             warnings.push(format!("{}: {w}", u.fmu.display()));
@@ -364,22 +359,16 @@ impl System {
             };
             let mut settings = Vec::new();
             for s in &u.settings {
-                let v = fmu.md.find(&s.variable).ok_or_else(|| ScenarioError {
-                    file: PathBuf::from(&s.origin),
-                    line: None,
-                    message: format!(
+                let v = fmu.md.find(&s.variable).ok_or_else(|| {
+                    s.origin.error(format!(
                         "unit `{}` ({}) has no variable `{}`{}",
                         u.name,
                         fmu.label(),
                         s.variable,
                         fmu.md.why_missing(&s.variable)
-                    ),
+                    ))
                 })?;
-                let bad = |m: String| ScenarioError {
-                    file: PathBuf::from(&s.origin),
-                    line: None,
-                    message: m,
-                };
+                let bad = |m: String| s.origin.error(m);
                 if !matches!(v.causality, Causality::Parameter | Causality::Input) {
                     return Err(bad(format!(
                         "`{}.{}` is {} and cannot be set (only parameters and inputs)",
@@ -406,7 +395,7 @@ impl System {
                     },
                     (VarType::Boolean, toml::Value::Boolean(b)) => Value::Boolean(*b),
                     (VarType::String, toml::Value::String(x)) => {
-                        Value::String(resolve_file_value(&file, x))
+                        Value::String(resolve_file_value(&scenario.dir, x))
                     }
                     (VarType::Int64 | VarType::UInt64 | VarType::Binary, val) => {
                         wide_value(v, val).map_err(|why| bad(format!("`{}.{}` is {} but the value `{val}` is not: {why}", u.name, s.variable, v.type_name())))?
@@ -421,7 +410,7 @@ impl System {
                 admissible(&u.name, v, &value).map_err(bad)?;
                 settings.push((v.vr, s.variable.clone(), value));
             }
-            let model_exchange = model_exchange_settings(u, &fmu).map_err(|m| err(Some(u.line), m))?;
+            let model_exchange = model_exchange_settings(u, &fmu).map_err(|m| u.origin.error(m))?;
             units.push(UnitPlan {
                 name: u.name.clone(),
                 isolate: u.hosting.isolated(),
@@ -477,18 +466,18 @@ impl System {
                 (None, None) => connections.push(c.clone()),
                 (Some((fs, fe)), Some((ts, te))) if fs == ts => {
                     for (f, t) in fe.into_iter().zip(te) {
-                        connections.push(crate::scenario::ConnectionDecl { from: (c.from.0.clone(), f), to: (c.to.0.clone(), t), line: c.line });
+                        connections.push(crate::scenario::ConnectionDecl { from: (c.from.0.clone(), f), to: (c.to.0.clone(), t), origin: c.origin.clone() });
                     }
                 }
                 (Some((fs, _)), Some((ts, _))) => {
-                    return Err(err(Some(c.line), format!(
+                    return Err(c.origin.error(format!(
                         "`{}.{}` is an array of shape {fs:?} but `{}.{}` has shape {ts:?}; whole arrays connect only at the same shape (or connect elements, `{}.{}[1]`)",
                         c.from.0, c.from.1, c.to.0, c.to.1, c.from.0, c.from.1
                     )))
                 }
                 (Some((fs, _)), None) | (None, Some((fs, _))) => {
                     let (a, b) = if array(&c.from).is_some() { (&c.from, &c.to) } else { (&c.to, &c.from) };
-                    return Err(err(Some(c.line), format!(
+                    return Err(c.origin.error(format!(
                         "`{}.{}` is an array of shape {fs:?} and `{}.{}` is not; connect one element (`{}.{}[1]`) or two arrays of the same shape",
                         a.0, a.1, b.0, b.1, a.0, a.1
                     )));
@@ -497,9 +486,9 @@ impl System {
         }
         // Keyed by (unit, value reference, type): FMI 2.0 numbers each base
         // type on its own, so an Integer and a Real input may share a number.
-        let mut fed: HashMap<(usize, u32, VarType), usize> = HashMap::new();
+        let mut fed: HashMap<(usize, u32, VarType), crate::scenario::Origin> = HashMap::new();
         for c in &connections {
-            let here = Some(c.line);
+            let here = &c.origin;
             let find = |(inst, var): &(String, String)| -> Result<(usize, crate::fmi::Variable), ScenarioError> {
                 let &ui = index.get(inst.as_str()).ok_or_else(|| err(here, format!("connection names unit `{inst}`, which the scenario does not declare")))?;
                 let v = units[ui]
@@ -540,8 +529,8 @@ impl System {
                     ));
                 }
             }
-            if let Some(prev) = fed.insert((tu, tv.vr, tv.var_type), c.line) {
-                return Err(err(here, format!("input `{tname}` already has a source (connection at line {prev}); an input takes one source")));
+            if let Some(prev) = fed.insert((tu, tv.vr, tv.var_type), c.origin.clone()) {
+                return Err(err(here, format!("input `{tname}` already has a source (connection at {}); an input takes one source", prev.line_text())));
             }
             let src_out = read_index(&mut units[fu], fv.vr, &c.from.1, fv.var_type);
             let interpolated = units[tu].model_exchange.is_some() || units[tu].fmu.interpolates_input(tv.vr);
@@ -564,7 +553,7 @@ impl System {
                 let set = p.settings.iter().any(|(_, name, _)| *name == v.name);
                 if !connected && !set && v.start.is_none() {
                     return Err(err(
-                        Some(scenario.units[ui].line),
+                        &scenario.units[ui].origin,
                         format!(
                             "input `{}.{}` ({}) is not connected and has no start value",
                             p.name,
@@ -578,7 +567,7 @@ impl System {
         // Recorded columns.
         let mut columns = Vec::new();
         let mut column_names = Vec::new();
-        let out_line = scenario.lines.get("output").copied();
+        let out_line = scenario.section_origin("output");
         let mut column_types = Vec::new();
         let mut add_column = |units: &mut Vec<UnitPlan>, ui: usize, vr: u32, var: &str, ty: VarType| {
             let oi = read_index(&mut units[ui], vr, var, ty);
@@ -631,7 +620,7 @@ impl System {
                     }
                     if !hit {
                         return Err(err(
-                            out_line,
+                            &out_line,
                             format!("record pattern `{pat}` matches no Real variable, nor one of another type (wildcards match outputs, an exact `instance.variable` any variable)"),
                         ));
                     }
@@ -640,7 +629,7 @@ impl System {
         }
         // `[engine] power_loss`: the friction power outputs (at most one a unit), read for their means.
         if let Some(engine) = &scenario.engine {
-            let line = Some(engine.line);
+            let line = &engine.origin;
             for pat in &engine.power_loss {
                 let mut hit = false;
                 for p in units.iter_mut() {
@@ -668,7 +657,7 @@ impl System {
         }
         // A Real variable `inst.var` named in `[simulation]`, read as an output:
         // (unit, output index), or the error `what: ...` for the scenario's line.
-        let line = scenario.lines.get("simulation").copied();
+        let line = &scenario.section_origin("simulation");
         let sim_variable = |units: &mut Vec<UnitPlan>, what: &str, inst: &str, var: &str, hint: &str| {
             let &ui = index.get(inst).ok_or_else(|| err(line, format!("{what}: no unit `{inst}`{hint}")))?;
             let vr = units[ui]
@@ -707,8 +696,8 @@ impl System {
             }
         }
         // `[engine] crank`: the crank train the engine report reads, with its angle recorded.
-        if let Some(crank) = scenario.engine.as_ref().and_then(|e| e.crank.as_ref().map(|c| (c, e.line))) {
-            let (name, line) = (crank.0, Some(crank.1));
+        if let Some(crank) = scenario.engine.as_ref().and_then(|e| e.crank.as_ref().map(|c| (c, &e.origin))) {
+            let (name, line) = crank;
             let &ui = index.get(name.as_str()).ok_or_else(|| err(line, format!("[engine] crank: no unit `{name}`")))?;
             let theta = units[ui].fmu.md.find("theta").filter(|v| v.var_type == VarType::Real && v.causality == Causality::Output);
             if theta.is_none() {
@@ -758,14 +747,13 @@ impl System {
         // Interface-Jacobian couplings.
         let mut couplings: Vec<CouplingPlan> = Vec::new();
         for c in &scenario.couplings {
-            let plan = resolve_coupling(&c.force, &c.motion, c.line, &units, &index, &fed)
-                .map_err(|m| err(Some(c.line), m))?;
+            let plan = resolve_coupling(&c.force, &c.motion, c.origin.line.unwrap_or(0), &units, &index, &fed)
+                .map_err(|m| c.origin.error(m))?;
             if let Some(prev) = couplings
                 .iter()
                 .find(|q| q.force_unit == plan.force_unit && q.motion_unit == plan.motion_unit)
             {
-                return Err(err(
-                    Some(c.line),
+                return Err(c.origin.error(
                     format!(
                         "[[coupling]] force = \"{}\", motion = \"{}\" is declared twice (also at line {})",
                         c.force, c.motion, prev.line
@@ -965,7 +953,7 @@ fn connectable(from: &crate::fmi::Variable, fname: &str, to: &crate::fmi::Variab
 }
 
 /// Check one `[[coupling]]` against the resolved units and connections and plan it.
-/// `fed` maps (unit, input vr, type) to the line of the connection feeding it. Errors are
+/// `fed` maps (unit, input vr, type) to where the connection feeding it is. Errors are
 /// messages for the coupling's line.
 fn resolve_coupling(
     force: &str,
@@ -973,7 +961,7 @@ fn resolve_coupling(
     line: usize,
     units: &[UnitPlan],
     index: &HashMap<&str, usize>,
-    fed: &HashMap<(usize, u32, VarType), usize>,
+    fed: &HashMap<(usize, u32, VarType), crate::scenario::Origin>,
 ) -> Result<CouplingPlan, String> {
     let find = |role: &str, name: &str| {
         index.get(name).copied().ok_or_else(|| {
@@ -1047,7 +1035,8 @@ fn resolve_coupling(
             }
             if let Some(l) = fed.get(&(mu, v.vr, v.var_type)) {
                 return Err(format!(
-                    "[[coupling]] `{motion}.{name}` is set by the coupling and must not be connected (connection at line {l})"
+                    "[[coupling]] `{motion}.{name}` is set by the coupling and must not be connected (connection at {})",
+                    l.line_text()
                 ));
             }
             if mp.settings.iter().any(|(_, set, _)| *set == v.name) {

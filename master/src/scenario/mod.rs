@@ -1,7 +1,14 @@
-//! The scenario file (TOML) as data: parsing with `serde` (unknown keys
-//! refused, with file and line), and the values a run needs. Paths are
-//! resolved relative to the scenario file. Validation against the FMUs is in
-//! [`crate::system`].
+//! A scenario as data: the typed [`Scenario`] a run needs, and the three ways
+//! to make one, which all end in the same rule passes. The TOML reader
+//! (`read.rs`: text to raw `serde` tables with spans, unknown keys refused
+//! with file and line, then to a builder), the SSP reader ([`crate::ssp`],
+//! to a builder) and code ([`Scenario::builder`]) fill a [`ScenarioBuilder`]
+//! with the keys as written (`builder.rs`); its [`ScenarioBuilder::build`]
+//! checks them by the rules (`rules.rs`, one function per rule, each error
+//! naming where the key was written, an [`Origin`]) and assembles the
+//! scenario. [`Scenario::to_toml`] (`write.rs`) writes one back. Paths are
+//! resolved relative to the scenario's folder. Validation against the FMUs is
+//! in [`crate::system`].
 //!
 //! Keys beyond the contract (documented here):
 //! - `[simulation] start_time` (default 0), `cycles = N` (cycles of a growing
@@ -70,10 +77,18 @@
 //!
 //! Architecture invariant: no FMU is touched here.
 
+mod builder;
+mod read;
+mod rules;
+mod write;
+
+pub use builder::{AlgorithmKeys, ConnectionKeys, CyclePeriod, OutputKeys, ScenarioBuilder, SimulationKeys, BUILT_IN_CODE};
+pub use write::SETTINGS_TABLES;
+pub(crate) use read::{settings as read_settings, unit as read_unit, RawUnit, Source};
+
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use toml::Spanned;
 
 /// A bad scenario: file, line, message.
 #[derive(Debug, thiserror::Error, Clone)]
@@ -87,156 +102,70 @@ pub struct ScenarioError {
     pub message: String,
 }
 
-#[derive(Deserialize, Debug, Clone)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawScenario {
-    pub(crate) simulation: Spanned<RawSimulation>,
-    #[serde(default)]
-    pub(crate) algorithm: Option<Spanned<RawAlgorithm>>,
-    #[serde(default)]
-    pub(crate) unit: Vec<Spanned<RawUnit>>,
-    #[serde(default)]
-    pub(crate) connection: Vec<Spanned<RawConnection>>,
-    #[serde(default)]
-    pub(crate) output: Option<Spanned<RawOutput>>,
-    /// Interface-Jacobian couplings, one per `[[coupling]]` table ([`crate::coupling`]).
-    #[serde(default)]
-    pub(crate) coupling: Vec<Spanned<RawCoupling>>,
-    /// `[sweep.slurm]`: options of a design study on Slurm (a run ignores it).
-    #[serde(default)]
-    pub(crate) sweep: Option<RawSweep>,
-    /// `[engine]`: the engine conventions (report, friction power), see [`Engine`].
-    #[serde(default)]
-    pub(crate) engine: Option<Spanned<RawEngine>>,
+/// Where a part of a scenario was written: a file (or what stands for one:
+/// `system.ssp: SystemStructure.ssd`, `--set`, a scenario built in code) and
+/// its line, when there is one. Messages about that part name it.
+///
+/// Where something was written is not part of what it is: two origins always
+/// compare equal, so scenarios compare by content (a scenario saved with
+/// [`Scenario::to_toml`] and read back equals the one saved).
+#[derive(Clone, Debug, Default)]
+pub struct Origin {
+    /// The file, or its stand-in.
+    pub file: PathBuf,
+    /// Line in that file, 1-based.
+    pub line: Option<usize>,
 }
 
-/// `[engine] crank = "instance", power_loss = ["pattern", ...]`.
-#[derive(Deserialize, Debug, Clone)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawEngine {
-    pub(crate) crank: Option<String>,
-    pub(crate) power_loss: Option<Vec<String>>,
+impl Origin {
+    /// `file` at `line`.
+    pub fn at(file: impl Into<PathBuf>, line: Option<usize>) -> Origin {
+        Origin { file: file.into(), line }
+    }
+
+    /// The error `message` about what was written here.
+    pub fn error(&self, message: impl Into<String>) -> ScenarioError {
+        ScenarioError { file: self.file.clone(), line: self.line, message: message.into() }
+    }
+
+    /// `line N` for messages that point at another declaration of the same file,
+    /// `elsewhere` when it has no line (built in code).
+    pub fn line_text(&self) -> String {
+        self.line.map_or_else(|| "elsewhere".to_string(), |l| format!("line {l}"))
+    }
 }
 
-/// `cycle_period` as written: a number, or `"<k>pi"`.
-#[derive(Deserialize, Debug, Clone)]
-#[serde(untagged)]
-pub(crate) enum RawPeriod {
-    Number(f64),
-    Text(String),
+impl PartialEq for Origin {
+    fn eq(&self, _: &Origin) -> bool {
+        true
+    }
 }
 
-/// `[sweep]`: what `cosim sweep` reads from the scenario.
-#[derive(Deserialize, Debug, Clone, Default)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawSweep {
-    #[serde(default)]
-    pub(crate) slurm: crate::sweep::slurm::SlurmOptions,
+impl std::fmt::Display for Origin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.file.display())?;
+        match self.line {
+            Some(l) => write!(f, ":{l}"),
+            None => Ok(()),
+        }
+    }
 }
 
-/// `[[coupling]] force = "instance", motion = "instance"`.
-#[derive(Deserialize, Debug, Clone)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawCoupling {
-    pub(crate) force: String,
-    pub(crate) motion: String,
+impl serde::Serialize for Origin {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
 }
 
 /// An interface-Jacobian coupling as declared (validated in [`crate::system`]).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct CouplingDecl {
     /// Instance providing the directional derivatives of its force outputs.
     pub force: String,
     /// Instance with the `<F_in>__d_<k>` linearisation inputs.
     pub motion: String,
-    /// Line of the `[[coupling]]` table, for messages.
-    pub line: usize,
-}
-
-#[derive(Deserialize, Debug, Clone)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawSimulation {
-    pub(crate) start_time: Option<f64>,
-    pub(crate) stop_time: Option<f64>,
-    pub(crate) cycles: Option<f64>,
-    pub(crate) settle_cycles: Option<f64>,
-    pub(crate) cycle_variable: Option<String>,
-    pub(crate) cycle_period: Option<Spanned<RawPeriod>>,
-    pub(crate) settle_tolerance: Option<f64>,
-    pub(crate) max_settle_cycles: Option<u32>,
-    pub(crate) settle_signals: Option<Vec<String>>,
-    /// `["unit.kinetic_energy", "unit.cumulative_work"]`: adaptive settling also
-    /// needs the kinetic energy to change by at most `settle_energy_tolerance`
-    /// times the work of a cycle.
-    pub(crate) settle_energy: Option<Vec<String>>,
-    pub(crate) settle_energy_tolerance: Option<f64>,
-}
-
-#[derive(Deserialize, Debug, Clone, Default)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawAlgorithm {
-    pub(crate) kind: Option<String>,
-    pub(crate) extrapolation: Option<i64>,
-    pub(crate) step: Option<f64>,
-    pub(crate) min_step: Option<f64>,
-    pub(crate) max_step: Option<f64>,
-    pub(crate) rtol: Option<f64>,
-    pub(crate) atol: Option<f64>,
-    pub(crate) threads: Option<i64>,
-    pub(crate) norm: Option<String>,
-    pub(crate) safety: Option<f64>,
-    pub(crate) max_growth: Option<f64>,
-    pub(crate) max_shrink: Option<f64>,
-    pub(crate) init_tolerance: Option<f64>,
-    pub(crate) init_max_iterations: Option<i64>,
-    pub(crate) max_rejections: Option<i64>,
-    /// `"accept"` (default) or `"fail"`: what to do when the error test fails at `min_step`.
-    pub(crate) on_min_step: Option<String>,
-    /// `"restart"` (default) or `"min_step"`: what a detected jump of a coupling signal does.
-    pub(crate) on_jump: Option<String>,
-    /// How closely a jump is located in time with `on_jump = "restart"`, s (default `step / 10`).
-    pub(crate) jump_resolution: Option<f64>,
-    /// Absolute tolerances per coupling variable: `"pattern" = atol`, where the
-    /// pattern (with `*` wildcards) matches the source output `instance.variable`.
-    #[serde(default)]
-    pub(crate) atol_for: BTreeMap<String, f64>,
-}
-
-#[derive(Deserialize, Debug, Clone)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawUnit {
-    pub(crate) name: String,
-    pub(crate) fmu: String,
-    #[serde(default)]
-    pub(crate) isolate: Option<bool>,
-    #[serde(default)]
-    pub(crate) timeout_s: Option<f64>,
-    #[serde(default)]
-    pub(crate) stop_time_defined: Option<bool>,
-    #[serde(default)]
-    pub(crate) kind: Option<String>,
-    #[serde(default)]
-    pub(crate) solver: Option<String>,
-    #[serde(default)]
-    pub(crate) rtol: Option<f64>,
-    #[serde(default)]
-    pub(crate) atol: Option<f64>,
-    #[serde(default)]
-    pub(crate) parameters: BTreeMap<String, Spanned<toml::Value>>,
-}
-
-#[derive(Deserialize, Debug, Clone)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawConnection {
-    pub(crate) from: String,
-    pub(crate) to: String,
-}
-
-#[derive(Deserialize, Debug, Clone, Default)]
-#[serde(deny_unknown_fields)]
-pub(crate) struct RawOutput {
-    pub(crate) record: Option<Vec<String>>,
-    pub(crate) interval: Option<f64>,
+    /// Where the `[[coupling]]` table is, for messages.
+    pub origin: Origin,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
@@ -258,7 +187,7 @@ pub enum Norm {
 }
 
 /// Step-size control settings.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct ErrorControl {
     /// Relative tolerance of the defect of each connection.
     pub rtol: f64,
@@ -299,7 +228,7 @@ pub enum OnJump {
 }
 
 /// Validated algorithm settings.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct AlgorithmConfig {
     /// Jacobi or Gauss-Seidel.
     pub kind: Kind,
@@ -338,17 +267,17 @@ impl Default for AlgorithmConfig {
 }
 
 /// A parameter or start value given in the scenario or with `--set`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Setting {
     /// The variable name in the unit.
     pub variable: String,
     /// The value as written; typed against the variable in [`crate::system`].
     pub value: toml::Value,
     /// Where it came from, for messages (`file:line` or `--set`).
-    pub origin: String,
+    pub origin: Origin,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 /// A `[[unit]]` table.
 pub struct UnitDecl {
     /// Instance name, unique in the scenario.
@@ -357,8 +286,8 @@ pub struct UnitDecl {
     pub fmu: PathBuf,
     /// Its `[unit.parameters]`, then the matching `--set` values.
     pub settings: Vec<Setting>,
-    /// Line of the table, for messages.
-    pub line: usize,
+    /// Where the table is, for messages.
+    pub origin: Origin,
     /// Where the FMU runs (`isolate`, `timeout_s`, `--isolate-all`).
     pub hosting: Hosting,
     /// `stop_time_defined` (default true): whether the unit is told the stop
@@ -369,6 +298,32 @@ pub struct UnitDecl {
     /// Which FMI interface it uses, with the settings only that interface has (`kind`,
     /// `solver`, `rtol`, `atol`).
     pub interface: Interface,
+}
+
+impl UnitDecl {
+    /// Unit `name` of the FMU `fmu` (relative to the scenario's folder), in
+    /// process, with the FMU's default interface and no settings.
+    pub fn new(name: impl Into<String>, fmu: impl Into<PathBuf>) -> UnitDecl {
+        UnitDecl {
+            name: name.into(),
+            fmu: fmu.into(),
+            settings: Vec::new(),
+            origin: Origin::default(),
+            hosting: Hosting::InProcess,
+            stop_time_defined: true,
+            interface: Interface::FmuDefault(MeOptions::default()),
+        }
+    }
+
+    /// This unit with `variable` set to `value` (replacing an earlier value;
+    /// settings kept in name order, as a `[unit.parameters]` table reads).
+    pub fn set(mut self, variable: impl Into<String>, value: impl Into<toml::Value>) -> UnitDecl {
+        let variable = variable.into();
+        self.settings.retain(|s| s.variable != variable);
+        let at = self.settings.partition_point(|s| s.variable < variable);
+        self.settings.insert(at, Setting { variable, value: value.into(), origin: Origin::default() });
+        self
+    }
 }
 
 /// `[[unit]] kind` with its settings: a co-simulation unit has no solver
@@ -440,19 +395,19 @@ impl Hosting {
     }
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq)]
 /// A `[[connection]]`: an output feeding an input.
 pub struct ConnectionDecl {
     /// The source output, `(instance, variable)`.
     pub from: (String, String),
     /// The input it feeds, `(instance, variable)`.
     pub to: (String, String),
-    /// Line of the table, for messages.
-    pub line: usize,
+    /// Where the table is, for messages.
+    pub origin: Origin,
 }
 
 /// When the run ends.
-#[derive(Clone, Debug, serde::Serialize)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub enum Stop {
     /// At this simulation time, s (`stop_time` without `cycles`).
     Time(f64),
@@ -497,8 +452,8 @@ pub struct Engine {
     pub crank: Option<String>,
     /// `instance.variable` patterns of the friction power outputs (`power_loss`).
     pub power_loss: Vec<String>,
-    /// Line of the `[engine]` table, for messages.
-    pub line: usize,
+    /// Where the `[engine]` table is, for messages.
+    pub origin: Origin,
 }
 
 /// Settle until the last two settling cycles agree (see the module docs).
@@ -526,11 +481,19 @@ pub struct EnergyCriterion {
     pub tolerance: f64,
 }
 
-/// A parsed scenario, paths resolved.
-#[derive(Clone, Debug)]
+/// A scenario, paths resolved: read from TOML ([`Scenario::load`]), from SSP
+/// ([`crate::ssp::load`]) or built in code ([`Scenario::builder`]), checked by
+/// the same rules each way. Scenarios compare by content, not by where their
+/// parts were written ([`Origin`]).
+#[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
-    /// The scenario file.
+    /// The scenario file (for an SSP system the archive, `.ssd` or folder; for
+    /// one built in code what [`ScenarioBuilder::file`] names): what messages
+    /// and `summary.json` call the scenario.
     pub file: PathBuf,
+    /// The folder relative paths are resolved against (FMUs, files named by
+    /// String parameters): the scenario file's.
+    pub dir: PathBuf,
     /// Simulation start time, s (default 0).
     pub start_time: f64,
     /// When the run ends.
@@ -553,16 +516,19 @@ pub struct Scenario {
     pub couplings: Vec<CouplingDecl>,
     /// `[sweep.slurm]`: `sbatch` options for `cosim sweep --backend slurm`.
     pub sweep_slurm: crate::sweep::slurm::SlurmOptions,
-    /// Line of each section, for messages.
-    pub lines: BTreeMap<&'static str, usize>,
+    /// Where each section (`simulation`, `cycle_period`, `algorithm`, `output`) is, for messages.
+    pub origins: SectionOrigins,
 }
 
-fn line_of(src: &str, offset: usize) -> usize {
-    src[..offset.min(src.len())]
-        .bytes()
-        .filter(|&b| b == b'\n')
-        .count()
-        + 1
+/// Where each section of a scenario was written, by its key. Like an
+/// [`Origin`], not part of what the scenario is: always equal.
+#[derive(Clone, Debug, Default)]
+pub struct SectionOrigins(pub BTreeMap<&'static str, Origin>);
+
+impl PartialEq for SectionOrigins {
+    fn eq(&self, _: &SectionOrigins) -> bool {
+        true
+    }
 }
 
 /// Split `instance.variable` at the first dot.
@@ -588,7 +554,7 @@ impl Scenario {
     /// steps above the time's resolution at the largest time, the output
     /// interval not below the smallest step, threads at most the units.
     pub fn check_bounds(&self) -> Result<(), ScenarioError> {
-        let err = |key: &str, message: String| ScenarioError { file: self.file.clone(), line: self.lines.get(key).copied(), message };
+        let err = |key: &str, message: String| self.section_origin(key).error(message);
         let end = match &self.stop {
             Stop::Time(t) => *t,
             Stop::Cycles { max_time, .. } => max_time.unwrap_or(self.start_time),
@@ -626,419 +592,19 @@ impl Scenario {
 
     /// Parse scenario text; `path` is used for messages and to resolve FMU paths.
     pub fn parse(src: &str, path: &Path) -> Result<Scenario, ScenarioError> {
-        let err = |line: Option<usize>, message: String| ScenarioError {
-            file: path.to_path_buf(),
-            line,
-            message,
-        };
-        let raw: RawScenario = toml::from_str(src).map_err(|e| {
-            let line = e.span().map(|s| line_of(src, s.start));
-            err(line, e.message().to_string())
-        })?;
-        let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let mut lines = BTreeMap::new();
-        let sim_line = line_of(src, raw.simulation.span().start);
-        lines.insert("simulation", sim_line);
-        let sim = raw.simulation.into_inner();
-        let positive =
-            |x: Option<f64>, what: &str, line: usize| -> Result<Option<f64>, ScenarioError> {
-                match x {
-                    Some(v) if !(v.is_finite() && v > 0.0) => Err(err(
-                        Some(line),
-                        format!("`{what}` must be a positive number, got {v}"),
-                    )),
-                    _ => Ok(x),
-                }
-            };
-        let start_time = sim.start_time.unwrap_or(0.0);
-        let stop_time = positive(sim.stop_time, "stop_time", sim_line)?;
-        let cycles = positive(sim.cycles, "cycles", sim_line)?;
-        let cycle = cycle_of(&sim, cycles.is_some(), src, sim_line, &err)?;
-        let stop = match (stop_time, cycles) {
-            (Some(t), None) => {
-                if sim.settle_cycles.is_some()
-                    || sim.settle_tolerance.is_some()
-                    || sim.settle_energy.is_some()
-                    || sim.settle_signals.is_some()
-                    || sim.max_settle_cycles.is_some()
-                {
-                    return Err(err(
-                        Some(sim_line),
-                        "`settle_cycles`/`settle_tolerance`/`settle_signals`/`max_settle_cycles` need `cycles`".into(),
-                    ));
-                }
-                if t <= start_time {
-                    return Err(err(
-                        Some(sim_line),
-                        format!("stop_time {t} is not after start_time {start_time}"),
-                    ));
-                }
-                Stop::Time(t)
-            }
-            (max_time, Some(cycles)) => {
-                let settle = sim.settle_cycles.unwrap_or(0.0);
-                if !(settle.is_finite() && settle >= 0.0) {
-                    return Err(err(
-                        Some(sim_line),
-                        format!("settle_cycles must be >= 0, got {settle}"),
-                    ));
-                }
-                // `instance.variable` names of a settling key, each split in two.
-                let pairs = |key: &str, names: &[String]| {
-                    names
-                        .iter()
-                        .map(|n| split_name(n).ok_or_else(|| err(Some(sim_line), format!("{key}: `{n}` is not `instance.variable`"))))
-                        .collect::<Result<Vec<_>, _>>()
-                };
-                let adaptive = match (sim.settle_tolerance, &sim.settle_signals) {
-                    (None, None) if sim.max_settle_cycles.is_none() && sim.settle_energy.is_none() && sim.settle_energy_tolerance.is_none() => None,
-                    (Some(tol), Some(names)) if tol > 0.0 && tol.is_finite() && !names.is_empty() => {
-                        let signals = pairs("settle_signals", names)?;
-                        let max_cycles = sim.max_settle_cycles.unwrap_or(10);
-                        if (max_cycles as f64) < settle.max(2.0) {
-                            return Err(err(
-                                Some(sim_line),
-                                format!("max_settle_cycles = {max_cycles} is below the minimum of max(settle_cycles, 2) = {}", settle.max(2.0)),
-                            ));
-                        }
-                        let energy = match (&sim.settle_energy, sim.settle_energy_tolerance) {
-                            (None, None) => None,
-                            (Some(names), tol_e) => {
-                                let pair = pairs("settle_energy", names)?;
-                                if pair.len() != 2 {
-                                    return Err(err(
-                                        Some(sim_line),
-                                        format!("settle_energy takes two outputs, [kinetic energy, cumulative work], got {}", pair.len()),
-                                    ));
-                                }
-                                let tolerance = tol_e.unwrap_or(1e-3);
-                                if !(tolerance > 0.0 && tolerance < 1.0) {
-                                    return Err(err(Some(sim_line), format!("settle_energy_tolerance must lie in (0, 1), got {tolerance}")));
-                                }
-                                Some(EnergyCriterion { kinetic: pair[0].clone(), work: pair[1].clone(), tolerance })
-                            }
-                            (None, Some(_)) => {
-                                return Err(err(Some(sim_line), "settle_energy_tolerance needs settle_energy = [\"unit.kinetic_energy\", \"unit.work\"]".into()))
-                            }
-                        };
-                        Some(AdaptiveSettling { tolerance: tol, max_cycles, signals, energy })
-                    }
-                    _ => {
-                        return Err(err(
-                            Some(sim_line),
-                            "adaptive settling needs `settle_tolerance` > 0 and a non-empty `settle_signals` list (and optionally `max_settle_cycles`, `settle_energy`)".into(),
-                        ))
-                    }
-                };
-                Stop::Cycles {
-                    cycles,
-                    settle,
-                    max_time,
-                    adaptive,
-                }
-            }
-            (None, None) => {
-                return Err(err(
-                    Some(sim_line),
-                    "[simulation] needs `stop_time` or `cycles`".into(),
-                ))
-            }
-        };
+        read::scenario(src, path)
+    }
 
-        let mut algorithm = AlgorithmConfig::default();
-        if let Some(a) = raw.algorithm {
-            let line = line_of(src, a.span().start);
-            lines.insert("algorithm", line);
-            let a = a.into_inner();
-            algorithm.kind = match a.kind.as_deref() {
-                None | Some("jacobi") => Kind::Jacobi,
-                Some("gauss-seidel") | Some("gauss_seidel") => Kind::GaussSeidel,
-                Some(k) => {
-                    return Err(err(
-                        Some(line),
-                        format!("algorithm kind `{k}`: expected \"jacobi\" or \"gauss-seidel\""),
-                    ))
-                }
-            };
-            algorithm.extrapolation = match a.extrapolation.unwrap_or(0) {
-                e @ 0..=2 => e as u8,
-                e => {
-                    return Err(err(
-                        Some(line),
-                        format!("extrapolation order {e}: expected 0, 1 or 2"),
-                    ))
-                }
-            };
-            if let Some(s) = positive(a.step, "step", line)? {
-                algorithm.step = s;
-            }
-            if let Some(s) = positive(a.min_step, "min_step", line)? {
-                algorithm.min_step = s;
-            }
-            if let Some(s) = positive(a.max_step, "max_step", line)? {
-                algorithm.max_step = s;
-            }
-            if algorithm.min_step > algorithm.max_step {
-                return Err(err(
-                    Some(line),
-                    format!(
-                        "min_step {} > max_step {}",
-                        algorithm.min_step, algorithm.max_step
-                    ),
-                ));
-            }
-            if let Some(t) = a.threads {
-                if t < 1 {
-                    return Err(err(Some(line), format!("threads must be >= 1, got {t}")));
-                }
-                algorithm.threads = t as usize;
-            }
-            if let Some(t) = positive(a.init_tolerance, "init_tolerance", line)? {
-                algorithm.init_tolerance = t;
-            }
-            if let Some(n) = a.init_max_iterations {
-                if n < 1 {
-                    return Err(err(
-                        Some(line),
-                        format!("init_max_iterations must be >= 1, got {n}"),
-                    ));
-                }
-                algorithm.init_max_iterations = n as u32;
-            }
-            let norm = match a.norm.as_deref() {
-                None | Some("rms") => Norm::Rms,
-                Some("max") => Norm::Max,
-                Some(n) => {
-                    return Err(err(
-                        Some(line),
-                        format!("norm `{n}`: expected \"rms\" or \"max\""),
-                    ))
-                }
-            };
-            if let Some(rtol) = positive(a.rtol, "rtol", line)? {
-                let atol = a.atol.unwrap_or(rtol * 1e-3);
-                if !(atol.is_finite() && atol >= 0.0) {
-                    return Err(err(Some(line), format!("atol must be >= 0, got {atol}")));
-                }
-                let safety = positive(a.safety, "safety", line)?.unwrap_or(0.9);
-                let max_growth = positive(a.max_growth, "max_growth", line)?.unwrap_or(2.0);
-                let max_shrink = positive(a.max_shrink, "max_shrink", line)?.unwrap_or(0.2);
-                if safety >= 1.0 || max_growth <= 1.0 || max_shrink >= 1.0 {
-                    return Err(err(
-                        Some(line),
-                        "need safety < 1, max_growth > 1, max_shrink < 1".into(),
-                    ));
-                }
-                let max_rejections = a.max_rejections.unwrap_or(30).max(1) as u32;
-                let mut atol_for = Vec::new();
-                for (k, v) in &a.atol_for {
-                    if !(v.is_finite() && *v >= 0.0 && k.contains('.')) {
-                        return Err(err(Some(line), format!("atol_for: `{k}` = {v}: expected \"instance.variable\" (wildcards allowed) = atol >= 0")));
-                    }
-                    atol_for.push((k.clone(), *v));
-                }
-                // The most specific pattern wins: most literal (non-wildcard) characters
-                // first, then the name order, so `"combustion.p_gas"` overrides `"combustion.*"`.
-                let literal = |p: &str| p.chars().filter(|c| *c != '*' && *c != '?').count();
-                atol_for.sort_by(|a, b| literal(&b.0).cmp(&literal(&a.0)).then_with(|| a.0.cmp(&b.0)));
-                let accept_at_min_step = match a.on_min_step.as_deref() {
-                    None | Some("accept") => true,
-                    Some("fail") => false,
-                    Some(o) => {
-                        return Err(err(
-                            Some(line),
-                            format!("on_min_step `{o}`: expected \"accept\" or \"fail\""),
-                        ))
-                    }
-                };
-                let on_jump = match a.on_jump.as_deref() {
-                    None | Some("restart") => OnJump::Restart,
-                    Some("min_step") => OnJump::MinStep,
-                    Some(o) => return Err(err(Some(line), format!("on_jump `{o}`: expected \"restart\" or \"min_step\""))),
-                };
-                let jump_resolution = positive(a.jump_resolution, "jump_resolution", line)?.unwrap_or(0.1 * algorithm.step);
-                algorithm.control = Some(ErrorControl {
-                    accept_at_min_step,
-                    on_jump,
-                    jump_resolution,
-                    rtol,
-                    atol,
-                    atol_for,
-                    norm,
-                    safety,
-                    max_growth,
-                    max_shrink,
-                    max_rejections,
-                });
-            } else if a.atol.is_some()
-                || !a.atol_for.is_empty()
-                || a.safety.is_some()
-                || a.max_growth.is_some()
-                || a.max_shrink.is_some()
-                || a.on_jump.is_some()
-                || a.jump_resolution.is_some()
-            {
-                return Err(err(
-                    Some(line),
-                    "`atol`, `safety`, `max_growth`, `max_shrink`, `on_jump`, `jump_resolution` need `rtol` (error control)"
-                        .into(),
-                ));
-            }
-            if algorithm.control.is_none() && a.min_step.is_some() {
-                // harmless; min_step only matters with error control
-            }
-        }
+    /// A scenario made in code, relative paths resolved against `dir`; its
+    /// [`ScenarioBuilder::build`] checks it by the rules a file is checked by.
+    pub fn builder(dir: impl Into<PathBuf>) -> ScenarioBuilder {
+        ScenarioBuilder::new(dir.into())
+    }
 
-        let mut units = Vec::new();
-        let mut seen = std::collections::HashSet::new();
-        for u in raw.unit {
-            let line = line_of(src, u.span().start);
-            let u = u.into_inner();
-            if u.name.is_empty() || u.name.contains('.') {
-                return Err(err(
-                    Some(line),
-                    format!(
-                        "unit name `{}` must be non-empty and contain no `.`",
-                        u.name
-                    ),
-                ));
-            }
-            if !seen.insert(u.name.clone()) {
-                return Err(err(
-                    Some(line),
-                    format!("unit name `{}` is used twice", u.name),
-                ));
-            }
-            let settings = u
-                .parameters
-                .into_iter()
-                .map(|(k, v)| {
-                    let l = line_of(src, v.span().start);
-                    Setting {
-                        variable: k,
-                        value: v.into_inner(),
-                        origin: format!("{}:{l}", path.display()),
-                    }
-                })
-                .collect();
-            if let Some(t) = u.timeout_s {
-                if !(t.is_finite() && t > 0.0 && t <= 1e6) {
-                    return Err(err(Some(line), format!("unit `{}`: timeout_s = {t} must be a positive number of seconds (at most 1e6)", u.name)));
-                }
-            }
-            let solver = match u.solver.as_deref() {
-                None => None,
-                Some("bdf") => Some(crate::me::Method::Bdf),
-                Some("rk45") => Some(crate::me::Method::Rk45),
-                Some(k) => return Err(err(Some(line), format!("unit `{}`: solver = \"{k}\" is not \"bdf\" or \"rk45\"", u.name))),
-            };
-            for (key, v) in [("rtol", u.rtol), ("atol", u.atol)] {
-                if let Some(x) = v {
-                    if !(x.is_finite() && x > 0.0 && x < 1.0) {
-                        return Err(err(Some(line), format!("unit `{}`: {key} = {x} must be a number in (0, 1)", u.name)));
-                    }
-                }
-            }
-            let me = MeOptions { solver, rtol: u.rtol, atol: u.atol };
-            let interface = match u.kind.as_deref() {
-                None => Interface::FmuDefault(me),
-                Some("model-exchange") => Interface::ModelExchange(me),
-                Some("co-simulation") if me.any() => return Err(err(Some(line), format!("unit `{}`: solver, rtol and atol are settings of a model-exchange unit, not of kind = \"co-simulation\"", u.name))),
-                Some("co-simulation") => Interface::CoSimulation,
-                Some(k) => return Err(err(Some(line), format!("unit `{}`: kind = \"{k}\" is not \"model-exchange\" or \"co-simulation\"", u.name))),
-            };
-            let hosting = match (u.isolate, u.timeout_s) {
-                (Some(false), Some(_)) => {
-                    return Err(err(Some(line), format!("unit `{}`: timeout_s needs the unit isolated (a hung call can only be abandoned in a child process): remove `isolate = false`", u.name)))
-                }
-                (Some(true), t) | (None, t @ Some(_)) => Hosting::Isolated { timeout_s: t },
-                (_, None) => Hosting::InProcess,
-            };
-            units.push(UnitDecl {
-                name: u.name,
-                fmu: base.join(&u.fmu),
-                settings,
-                line,
-                hosting,
-                stop_time_defined: u.stop_time_defined.unwrap_or(true),
-                interface,
-            });
-        }
-        if units.is_empty() {
-            return Err(err(None, "the scenario declares no [[unit]]".into()));
-        }
-        let mut connections = Vec::new();
-        for c in raw.connection {
-            let line = line_of(src, c.span().start);
-            let c = c.into_inner();
-            let from = split_name(&c.from).ok_or_else(|| {
-                err(
-                    Some(line),
-                    format!("`from = \"{}\"` is not `instance.variable`", c.from),
-                )
-            })?;
-            let to = split_name(&c.to).ok_or_else(|| {
-                err(
-                    Some(line),
-                    format!("`to = \"{}\"` is not `instance.variable`", c.to),
-                )
-            })?;
-            connections.push(ConnectionDecl { from, to, line });
-        }
-        let (mut record, mut interval) = (None, None);
-        if let Some(o) = raw.output {
-            let line = line_of(src, o.span().start);
-            lines.insert("output", line);
-            let o = o.into_inner();
-            record = o.record;
-            interval = positive(o.interval, "interval", line)?;
-        }
-        let couplings = raw
-            .coupling
-            .into_iter()
-            .map(|c| {
-                let line = line_of(src, c.span().start);
-                let c = c.into_inner();
-                CouplingDecl {
-                    force: c.force,
-                    motion: c.motion,
-                    line,
-                }
-            })
-            .collect();
-        let engine = match raw.engine {
-            None => None,
-            Some(e) => {
-                let line = line_of(src, e.span().start);
-                let e = e.into_inner();
-                if let Some(c) = e.crank.as_deref().filter(|c| c.is_empty() || c.contains('.')) {
-                    return Err(err(Some(line), format!("[engine] crank = \"{c}\" is not an instance name (the crank-train unit, e.g. \"crank\")")));
-                }
-                let power_loss = e.power_loss.unwrap_or_default();
-                if let Some(p) = power_loss.iter().find(|p| split_name(p).is_none()) {
-                    return Err(err(Some(line), format!("[engine] power_loss: `{p}` is not `instance.variable` (wildcards allowed, e.g. \"*.power_loss\")")));
-                }
-                if e.crank.is_none() && power_loss.is_empty() {
-                    return Err(err(Some(line), "[engine] names neither `crank` (the crank-train instance the engine report reads) nor `power_loss` (the friction power outputs): remove the table or give one".into()));
-                }
-                Some(Engine { crank: e.crank, power_loss, line })
-            }
-        };
-        Ok(Scenario {
-            file: path.to_path_buf(),
-            start_time,
-            stop,
-            cycle,
-            engine,
-            algorithm,
-            units,
-            connections,
-            record,
-            interval,
-            couplings,
-            sweep_slurm: raw.sweep.map(|s| s.slurm).unwrap_or_default(),
-            lines,
-        })
+    /// Where section `key` (`simulation`, `cycle_period`, `algorithm`,
+    /// `output`) was written; the scenario's file when it was not.
+    pub fn section_origin(&self, key: &str) -> Origin {
+        self.origins.0.get(key).cloned().unwrap_or_else(|| Origin::at(&self.file, None))
     }
 
     /// Isolate every unit (`--isolate-all`): each FMU in its own host process.
@@ -1077,50 +643,10 @@ impl Scenario {
         u.settings.push(Setting {
             variable: var,
             value,
-            origin: "--set".into(),
+            origin: Origin::at("--set", None),
         });
         Ok(())
     }
-}
-
-/// `[simulation] cycle_variable` and `cycle_period`: both or neither, and both
-/// when `cycles` is given (`with_cycles`); errors name the key's line.
-fn cycle_of(
-    sim: &RawSimulation,
-    with_cycles: bool,
-    src: &str,
-    sim_line: usize,
-    err: &dyn Fn(Option<usize>, String) -> ScenarioError,
-) -> Result<Option<Cycle>, ScenarioError> {
-    const HINT: &str = "e.g. `cycle_variable = \"crank.theta\"` with `cycle_period = \"4pi\"` for a four-stroke engine, or `\"2pi\"` for one revolution";
-    let (var, period) = match (&sim.cycle_variable, &sim.cycle_period) {
-        (None, None) if !with_cycles => return Ok(None),
-        (None, None) => return Err(err(Some(sim_line), format!("`cycles` needs `cycle_variable` (the growing output that counts cycles) and `cycle_period` (how much it grows per cycle): {HINT}"))),
-        (None, Some(_)) => return Err(err(Some(sim_line), format!("`cycle_period` needs `cycle_variable`: {HINT}"))),
-        (Some(v), None) => return Err(err(Some(sim_line), format!("`cycle_variable = \"{v}\"` needs `cycle_period` (how much it grows per cycle; no period is assumed): {HINT}"))),
-        (Some(v), Some(p)) => (v, p),
-    };
-    let variable = split_name(var).ok_or_else(|| err(Some(sim_line), format!("cycle_variable `{var}` is not `instance.variable`")))?;
-    let line = Some(line_of(src, period.span().start));
-    let (value, angle) = match period.get_ref() {
-        RawPeriod::Number(x) => (*x, false),
-        RawPeriod::Text(t) => {
-            let k = t.trim().strip_suffix("pi").map(str::trim);
-            let k = match k {
-                Some("") => Some(1.0),
-                Some(k) => k.parse::<f64>().ok(),
-                None => None,
-            };
-            match k {
-                Some(k) => (k * std::f64::consts::PI, true),
-                None => return Err(err(line, format!("cycle_period = \"{t}\": expected a number or a multiple of pi such as \"4pi\""))),
-            }
-        }
-    };
-    if !(value.is_finite() && value > 0.0) {
-        return Err(err(line, format!("cycle_period must be positive, got {value}")));
-    }
-    Ok(Some(Cycle { variable, period: value, angle }))
 }
 
 /// A command-line value as TOML (number, boolean, quoted string) or a bare string.
@@ -1151,8 +677,8 @@ mod tests {
         assert!(matches!(s.stop, Stop::Time(t) if t == 1.0));
         assert_eq!(s.units[0].fmu, PathBuf::from("dir/a.fmu"));
         // Line numbers counted in OK: `k = 2.0` is line 10, `[[connection]]` line 11.
-        assert_eq!(s.units[0].settings[0].origin, "dir/s.toml:10");
-        assert_eq!(s.connections[0].line, 11);
+        assert_eq!(s.units[0].settings[0].origin.to_string(), "dir/s.toml:10");
+        assert_eq!(s.connections[0].origin.line, Some(11));
         assert_eq!(s.algorithm.control.as_ref().unwrap().rtol, 1e-4);
     }
 
@@ -1281,7 +807,8 @@ mod tests {
         // OK has 13 lines, so `[engine]` is line 14.
         assert_eq!(parse(OK).unwrap().engine, None);
         let s = parse(&format!("{OK}[engine]\ncrank = \"a\"\npower_loss = [\"*.power_loss\"]\n")).unwrap();
-        assert_eq!(s.engine, Some(Engine { crank: Some("a".into()), power_loss: vec!["*.power_loss".into()], line: 14 }));
+        let e = s.engine.unwrap();
+        assert_eq!((e.crank.as_deref(), e.power_loss, e.origin.line), (Some("a"), vec!["*.power_loss".to_string()], Some(14)));
         for (bad, needle) in [
             ("crank = \"a.theta\"", "not an instance name"),
             ("power_loss = [\"power_loss\"]", "not `instance.variable`"),
@@ -1330,9 +857,9 @@ mod tests {
             (
                 s.couplings[0].force.as_str(),
                 s.couplings[0].motion.as_str(),
-                s.couplings[0].line
+                s.couplings[0].origin.line
             ),
-            ("b", "a", 14)
+            ("b", "a", Some(14))
         );
         let e = parse(&format!(
             "{OK}[[coupling]]\nforce = \"b\"\nmotion = \"a\"\nstiff = 1\n"
