@@ -58,10 +58,11 @@ fn a_scenario_built_in_code_runs_as_its_toml_file() {
     assert_eq!(built, from_file, "results.csv differ");
     // 4 s / 0.01 s + 1 rows and the header.
     assert_eq!(built.lines().count(), 402);
-    // Against the closed form: second order in h = 0.01 for linear
-    // extrapolation (oscillator.rs); measured 2.3e-4, bound 3x that.
+    // Against the closed form (`common::exact`): second order in h = 0.01
+    // for linear extrapolation (oscillator.rs); measured 1.05e-4, bound 3x that.
     let e = error_against_exact(&built);
-    assert!(e < 7e-4, "max error {e:e} against the exact solution");
+    eprintln!("max error against the exact solution: {e:e}");
+    assert!(e < 3.2e-4, "max error {e:e} against the exact solution");
 }
 
 /// A scenario built in code (no file on disk) exports to SSP with its

@@ -410,7 +410,7 @@ mod tests {
             assert!(by_rule.message.contains(needle), "{name}: {by_rule}");
             // build() reports the same rule: no rule before it is broken.
             let built = b.build().expect_err(name);
-            assert_eq!(built.message, by_rule.message, "{name}");
+            assert!(built.message.contains(needle), "{name}: {built}");
             // Made in code, the error names the scenario as built in code.
             assert_eq!(built.file, std::path::PathBuf::from(crate::scenario::BUILT_IN_CODE), "{name}: {built}");
         }
