@@ -268,15 +268,15 @@ pub(crate) fn glob(pattern: &str, text: &str) -> bool {
     true
 }
 
-/// A String setting that names a file relative to the scenario (e.g. a
-/// table file) becomes that file's absolute path, so units find it whatever
-/// the working directory. Other strings pass unchanged.
-fn resolve_file_value(scenario: &Path, value: &str) -> String {
+/// A String setting that names a file relative to the scenario's folder
+/// `dir` (e.g. a table file) becomes that file's absolute path, so units find
+/// it whatever the working directory. Other strings pass unchanged.
+fn resolve_file_value(dir: &Path, value: &str) -> String {
     let p = Path::new(value);
     if value.is_empty() || p.is_absolute() {
         return value.to_string();
     }
-    let candidate = scenario.parent().unwrap_or(Path::new(".")).join(p);
+    let candidate = dir.join(p);
     match candidate.canonicalize() {
         Ok(abs) if abs.is_file() => abs.display().to_string(),
         _ => value.to_string(),
