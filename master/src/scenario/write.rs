@@ -60,16 +60,24 @@ impl Scenario {
             t.insert("fmu".into(), Value::String(fmu.display().to_string()));
             match u.hosting {
                 Hosting::InProcess => {}
-                Hosting::Isolated { timeout_s: None } => drop(t.insert("isolate".into(), Value::Boolean(true))),
-                Hosting::Isolated { timeout_s: Some(s) } => drop(t.insert("timeout_s".into(), Value::Float(s))),
+                Hosting::Isolated { timeout_s: None } => {
+                    t.insert("isolate".into(), Value::Boolean(true));
+                }
+                Hosting::Isolated { timeout_s: Some(s) } => {
+                    t.insert("timeout_s".into(), Value::Float(s));
+                }
             }
             if !u.stop_time_defined {
                 t.insert("stop_time_defined".into(), Value::Boolean(false));
             }
             match u.interface {
                 Interface::FmuDefault(_) => {}
-                Interface::CoSimulation => drop(t.insert("kind".into(), Value::String("co-simulation".into()))),
-                Interface::ModelExchange(_) => drop(t.insert("kind".into(), Value::String("model-exchange".into()))),
+                Interface::CoSimulation => {
+                    t.insert("kind".into(), Value::String("co-simulation".into()));
+                }
+                Interface::ModelExchange(_) => {
+                    t.insert("kind".into(), Value::String("model-exchange".into()));
+                }
             }
             if let Some(o) = u.interface.me_options() {
                 if let Some(m) = o.solver {
@@ -130,7 +138,9 @@ impl Scenario {
             t.insert("start_time".into(), Value::Float(self.start_time));
         }
         match &self.stop {
-            Stop::Time(s) => drop(t.insert("stop_time".into(), Value::Float(*s))),
+            Stop::Time(s) => {
+                t.insert("stop_time".into(), Value::Float(*s));
+            }
             Stop::Cycles { cycles, settle, max_time, adaptive } => {
                 t.insert("cycles".into(), Value::Float(*cycles));
                 if *settle != 0.0 {
