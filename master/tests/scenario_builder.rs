@@ -110,3 +110,28 @@ fn a_parameter_bound_twice_in_an_ssp_names_both_bindings() {
     assert!(e.message.contains("unit `m1`: `x0` is set twice (also at ") && e.message.contains("resources/m1.ssv:"), "{e}");
     assert!(e.to_string().starts_with(&format!("{}:", ssd.display())), "{e}");
 }
+
+/// A bad run setting of an SSP system is refused at its own line: in our
+/// annotation, the SSD line the key is on (the annotation's TOML lines are
+/// the SSD's, counted here in the SSD text), in a sidecar, the sidecar's line.
+#[test]
+fn a_bad_ssp_setting_names_its_line_in_the_ssd_or_the_sidecar() {
+    let d = tempfile::tempdir().unwrap();
+    let ssp = d.path().join("oscillator.ssp");
+    cosim::ssp::export(&oscillator_in_code(d.path()), &ssp).unwrap();
+    let unpacked = d.path().join("unpacked");
+    zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap().extract(&unpacked).unwrap();
+    let ssd = unpacked.join("SystemStructure.ssd");
+    let text = std::fs::read_to_string(&ssd).unwrap().replace("extrapolation = 1", "extrapolation = 5");
+    std::fs::write(&ssd, &text).unwrap();
+    let table_line = 1 + text.lines().position(|l| l.contains("[algorithm]")).expect("the annotation has [algorithm]");
+    let e = cosim::ssp::load(&unpacked, None).unwrap_err();
+    assert_eq!((e.file.as_path(), e.line), (ssd.as_path(), Some(table_line)), "{e}");
+    assert!(e.message.contains("extrapolation order 5: expected 0, 1 or 2"), "{e}");
+    // The sidecar replaces the annotation's [algorithm]; its error is its own, at line 3.
+    let side = d.path().join("side.toml");
+    std::fs::write(&side, "[simulation]\nstop_time = 1.0\n[algorithm]\nstep = -1.0\n").unwrap();
+    let e = cosim::ssp::load(&unpacked, Some(&side)).unwrap_err();
+    assert_eq!((e.file.as_path(), e.line), (side.as_path(), Some(3)), "{e}");
+    assert!(e.message.contains("`step` must be a positive number, got -1"), "{e}");
+}
