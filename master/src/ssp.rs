@@ -392,7 +392,7 @@ pub fn load(path: &Path, sidecar: Option<&Path>) -> Result<Scenario, ScenarioErr
         // The TOML is the text of `cosim:Scenario`, so its lines are the SSD's from there on.
         let body = annotation.descendants().filter(|n| n.is_text()).find(|n| n.text().is_some_and(|t| !t.trim().is_empty()));
         let text = body.and_then(|n| n.text()).unwrap_or("");
-        let first_line = body.map_or(line(annotation), |n| line(n)) as usize;
+        let first_line = body.map_or(line(annotation), line) as usize;
         crate::scenario::read_settings(&mut b, &Source { file: ssd_label.clone(), text, first_line })
             .map_err(|e| ScenarioError { message: format!("annotation {ANNOTATION_TYPE}: {}", e.message), ..e })?;
     }
