@@ -57,6 +57,7 @@
 use super::import::{Fmi3EventFunctions, Fmi3Functions, Fmu};
 use super::instance::{checked, cosim_log_message, failed, not_loaded, CallError, FailStatus, LogMessage, LogSink};
 use super::md::{ArrayElement, StartValue};
+use super::me_model::DiscreteStates;
 use super::unit::{Site, StepOptions, Unit};
 use std::sync::Arc;
 use std::time::Instant;
@@ -901,21 +902,13 @@ impl Local3 {
         let mut terminate = false;
         let mut converged = false;
         for _ in 0..super::me::MAX_EVENT_ITERATIONS {
-            // Read back as bytes, as fmi3DoStep's out-arguments.
-            let (mut update, mut term, mut nominals, mut values, mut next_defined) = (0u8, 0u8, 0u8, 0u8, 0u8);
-            let mut next_time = 0.0f64;
-            let b = |x: &mut u8| x as *mut u8 as *mut bool;
-            // SAFETY: live instance in event mode; every out-pointer points to a
-            // valid one-byte local (C `bool`) or an f64 local.
-            self.timed(s, "fmi3UpdateDiscreteStates", |l| unsafe {
-                (ev.update_discrete_states)(l.inst, b(&mut update), b(&mut term), b(&mut nominals), b(&mut values), b(&mut next_defined), &mut next_time)
-            })?;
-            if term != 0 {
+            let d = self.update_discrete_states(s, ev.update_discrete_states)?;
+            if d.terminate {
                 terminate = true;
                 converged = true;
                 break;
             }
-            if update == 0 {
+            if !d.needs_update {
                 converged = true;
                 break;
             }
@@ -930,6 +923,28 @@ impl Local3 {
         // SAFETY: live instance in event mode.
         self.timed(s, "fmi3EnterStepMode", |l| unsafe { (ev.enter_step_mode)(l.inst) })?;
         Ok(terminate)
+    }
+
+    /// One `fmi3UpdateDiscreteStates` (`f`: bound for co-simulation's event
+    /// mode, or for model exchange, [`super::me3`]) with its flags: the one
+    /// place this master makes the call. The instance must be in event mode.
+    pub(super) fn update_discrete_states(&mut self, s: &mut Site, f: fmi3::UpdateDiscreteStates) -> Result<DiscreteStates, CallError> {
+        // The C `bool` out-arguments read back as bytes (nonzero = true), as fmi3DoStep's.
+        let (mut needs, mut term, mut nominals, mut values, mut defined) = (0u8, 0u8, 0u8, 0u8, 0u8);
+        let mut next = 0.0f64;
+        let b = |x: &mut u8| x as *mut u8 as *mut bool;
+        // SAFETY: live instance in event mode; every out-pointer points to a
+        // valid one-byte local (C `bool`) or an f64 local.
+        self.timed(s, "fmi3UpdateDiscreteStates", |l| unsafe {
+            f(l.inst, b(&mut needs), b(&mut term), b(&mut nominals), b(&mut values), b(&mut defined), &mut next)
+        })?;
+        Ok(DiscreteStates {
+            needs_update: needs != 0,
+            terminate: term != 0,
+            nominals_changed: nominals != 0,
+            values_changed: values != 0,
+            next_event_time: (defined != 0).then_some(next),
+        })
     }
 
     /// Whether the last `fmi3DoStep` asked to end the simulation.

@@ -133,20 +133,7 @@ impl MeModel for Model3 {
     }
     fn update_discrete_states(&mut self, s: &mut Site) -> Result<DiscreteStates, CallError> {
         let f = self.fns.update_discrete_states;
-        let (mut needs, mut term, mut nominals, mut values, mut defined) = (0u8, 0u8, 0u8, 0u8, 0u8);
-        let mut next = 0.0;
-        // SAFETY: live instance in event mode; the out-pointers point to valid
-        // one-byte locals (C `bool` is one byte) and an f64.
-        self.call(s, "fmi3UpdateDiscreteStates", |i| unsafe {
-            f(i, out(&mut needs), out(&mut term), out(&mut nominals), out(&mut values), out(&mut defined), &mut next)
-        })?;
-        Ok(DiscreteStates {
-            needs_update: needs != 0,
-            terminate: term != 0,
-            nominals_changed: nominals != 0,
-            values_changed: values != 0,
-            next_event_time: (defined != 0).then_some(next),
-        })
+        self.fmu.update_discrete_states(s, f)
     }
     fn enter_continuous_time_mode(&mut self, s: &mut Site) -> Result<(), CallError> {
         let f = self.fns.enter_continuous_time_mode;
