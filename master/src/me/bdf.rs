@@ -495,6 +495,41 @@ mod tests {
     }
 
     #[test]
+    fn the_finite_difference_jacobian_is_the_analytic_one_to_its_truncation_error() {
+        // Stiff VanDerPol (mu = 1000) at y = (1.5, -0.3), where by hand
+        // J = [[0, 1], [-2 mu y0 y1 - 1, mu (1 - y0^2)]] = [[0, 1], [899, -1250]].
+        // Forward differences with increments 1.5e-8 max(|y_i|, atol / rtol, 1e-8):
+        // column 0 errs by f1's curvature, mu |y1| d = 6.75e-6 (7.5e-9 of 899),
+        // column 1 (f linear in y1) by rounding only. One Jacobian, n + 1 right-hand sides.
+        struct NoJacobian(super::super::test_models::VanDerPol);
+        impl Ode for NoJacobian {
+            type Error = ();
+            fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+                self.0.rhs(t, x, dx)
+            }
+        }
+        let tol = Tolerances { rtol: 1e-6, atol: 1e-9, nominals: vec![1.0, 1.0] };
+        let y = [1.5, -0.3];
+        let mut ode = NoJacobian(super::super::test_models::VanDerPol { mu: 1000.0, rhs_calls: 0 });
+        let mut st = Stats::default();
+        let start = Start { t: 0.0, x: &y, tol: &tol, hint: 1e-3, span: 1.0, f0: None };
+        let mut b = Bdf::start(&mut ode, &start, &mut st).unwrap();
+        let before = (st.rhs, ode.0.rhs_calls);
+        b.jacobian(&mut ode, 0.0, &y, &mut st).unwrap();
+        assert_eq!((st.jacobians, st.rhs - before.0, ode.0.rhs_calls - before.1), (1, 3, 3));
+        let j = b.jac.as_ref().unwrap();
+        let exact = [[0.0, 1.0], [899.0, -1250.0]];
+        for (r, row) in exact.iter().enumerate() {
+            for (c, e) in row.iter().enumerate() {
+                let err = (j[(r, c)] - e).abs();
+                // Measured: 9.6e-6 and 6.3e-6 in the second row (curvature and rounding,
+                // eps |f1| / d = 1.8e-5 at most), 3.6e-9 and 0 in the first.
+                assert!(err < 2e-5, "J[{r}][{c}] = {} by differences, {e} by hand", j[(r, c)]);
+            }
+        }
+    }
+
+    #[test]
     fn gamma_gives_the_textbook_bdf2() {
         // BDF2 (Hairer-Wanner II, III.1): 3/2 y_{n+1} - 2 y_n + 1/2 y_{n-1} = h f, i.e.
         // D y + D^2 y / 2 = h f: gamma_2 = 3/2, error constant 1/3.
