@@ -251,6 +251,7 @@ impl History {
         let mut f = vec![0.0; x.len()];
         ode.rhs(t, x, &mut f)?;
         stats.rhs += 1;
+        // Written so that a NaN norm (a non-finite right-hand side) restarts too.
         if !(b.jump_norm(&f) <= JUMP_KEPT) {
             self.bdf = None;
             self.start_rhs = Some((t, x.to_vec(), f));
