@@ -468,3 +468,72 @@ fn roll_back_warnings(scenario: &Scenario, units: &[UnitPlan]) -> Vec<String> {
         .collect()
 }
 
+
+#[cfg(test)]
+mod tests {
+    use crate::scenario::Scenario;
+    use crate::system::System;
+    use std::path::Path;
+
+    /// An FMI 2.0 co-simulation FMU as a folder: a parameter `k`, an input `u`
+    /// without a start value, an output `y`. Its library is an empty file: the
+    /// units are isolated, so `build` only reads the description (`Fmu::open`).
+    const DESCRIPTION: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="mini" guid="{mini}" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="mini"/>
+  <ModelVariables>
+    <ScalarVariable name="k" valueReference="0" causality="parameter" variability="fixed"><Real start="1"/></ScalarVariable>
+    <ScalarVariable name="u" valueReference="1" causality="input" variability="continuous"><Real/></ScalarVariable>
+    <ScalarVariable name="y" valueReference="2" causality="output" variability="continuous"><Real/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="3"/></Outputs></ModelStructure>
+</fmiModelDescription>
+"#;
+
+    /// The first error `System::build` finds in the scenario `sections` (after
+    /// `[simulation]` and `[algorithm]`), with units of the FMU above in `dir`.
+    fn first_error(dir: &Path, sections: &str) -> String {
+        let fmu = dir.join("mini");
+        std::fs::create_dir_all(fmu.join("binaries/linux64")).unwrap();
+        std::fs::write(fmu.join("binaries/linux64/mini.so"), "").unwrap();
+        std::fs::write(fmu.join("modelDescription.xml"), DESCRIPTION).unwrap();
+        let file = dir.join("s.toml");
+        std::fs::write(&file, format!("[simulation]\nstop_time = 1\n[algorithm]\nstep = 0.1\n{sections}")).unwrap();
+        let scenario = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
+        match System::build(scenario) {
+            Ok(_) => panic!("the scenario has errors:\n{sections}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    const UNIT_A: &str = "[[unit]]\nname = \"a\"\nfmu = \"mini\"\nisolate = true\n";
+    const UNIT_B: &str = "[[unit]]\nname = \"b\"\nfmu = \"mini\"\nisolate = true\n";
+
+    #[test]
+    fn of_two_errors_the_earlier_pass_reports_first() {
+        // Each scenario has two errors; the expected first one is what
+        // `cosim check` answered for the same file before `build` was split into
+        // passes (the binary built from the one 485-line function, run by hand).
+        let d = tempfile::tempdir().unwrap();
+        let dir = d.path();
+        let missing = "[[unit]]\nname = \"z\"\nfmu = \"nothing.fmu\"\n";
+        let cases = [
+            // Unit by unit: a bad setting of the first unit before a later unit's FMU fails to load...
+            (format!("{UNIT_A}[unit.parameters]\ny = 1.0\n{missing}"), "s.toml:10: `a.y` is an output and cannot be set"),
+            // ...and the first unit's FMU before a later unit's setting.
+            (format!("{missing}{UNIT_A}[unit.parameters]\ny = 1.0\n"), "s.toml:5: unit `z`: "),
+            // A connection's rule before the unconnected inputs and the record patterns.
+            (format!("[output]\nrecord = [\"nothing.*\"]\n{UNIT_A}{UNIT_B}[[connection]]\nfrom = \"a.u\"\nto = \"b.u\"\n"), "s.toml:15: `a.u` is an input, not an output"),
+            // An unconnected input (its unit's line, 7) before the record patterns.
+            (format!("[output]\nrecord = [\"nothing.*\"]\n{UNIT_A}{UNIT_B}[[connection]]\nfrom = \"a.y\"\nto = \"b.u\"\n"), "s.toml:7: input `a.u` ("),
+            // A record pattern before [engine] power_loss.
+            (format!("[output]\nrecord = [\"nothing.*\"]\n[engine]\npower_loss = [\"*.q\"]\n{UNIT_A}[unit.parameters]\nu = 0.0\n"), "s.toml:5: record pattern `nothing.*` matches no Real variable"),
+            // [engine] power_loss before a [[coupling]].
+            (format!("[engine]\npower_loss = [\"*.q\"]\n{UNIT_A}[unit.parameters]\nu = 0.0\n[[coupling]]\nforce = \"a\"\nmotion = \"nobody\"\n"), "s.toml:5: [engine] power_loss: `*.q` matches no Real output"),
+        ];
+        for (sections, expected) in &cases {
+            let e = first_error(dir, sections);
+            assert!(e.contains(expected), "expected `{expected}` first, got: {e}\nfor:\n{sections}");
+        }
+    }
+}
