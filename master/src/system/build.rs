@@ -85,6 +85,9 @@ impl UnitPlan {
     }
 }
 
+/// A value read at each communication point: (unit, index into its outputs).
+type OutputRef = (usize, usize);
+
 /// The FMUs opened so far, by canonical path and hosting: the units of one FMU
 /// (hosted alike) share it.
 type OpenedFmus = HashMap<(PathBuf, bool), Arc<Fmu>>;
@@ -223,7 +226,7 @@ fn recorded_variables(scenario: &Scenario, units: &[UnitPlan]) -> Result<Vec<(us
 /// names and types.
 #[derive(Default)]
 struct Columns {
-    columns: Vec<(usize, usize)>,
+    columns: Vec<OutputRef>,
     names: Vec<String>,
     types: Vec<VarType>,
 }
@@ -284,7 +287,7 @@ fn read_power_loss(scenario: &Scenario, units: &mut [UnitPlan]) -> Result<(), Sc
 
 /// Read the Real variable `inst.var` that a `[simulation]` key (`what`) names:
 /// (unit, index into its outputs), or the error `what: ...` at `[simulation]`.
-fn read_simulation_variable(scenario: &Scenario, units: &mut [UnitPlan], index: &UnitIndex, what: &str, inst: &str, var: &str) -> Result<(usize, usize), ScenarioError> {
+fn read_simulation_variable(scenario: &Scenario, units: &mut [UnitPlan], index: &UnitIndex, what: &str, inst: &str, var: &str) -> Result<OutputRef, ScenarioError> {
     let line = scenario.section_origin("simulation");
     let &ui = index.get(inst).ok_or_else(|| line.error(format!("{what}: no unit `{inst}`")))?;
     let vr = units[ui]
@@ -299,7 +302,7 @@ fn read_simulation_variable(scenario: &Scenario, units: &mut [UnitPlan], index: 
 
 /// `cycle_variable`: read it, and check that a `cycle_period` written in pi
 /// counts an angle (the variable's declared unit, when it has one, is `rad`).
-fn read_cycle_variable(scenario: &Scenario, units: &mut [UnitPlan], index: &UnitIndex) -> Result<Option<(usize, usize)>, ScenarioError> {
+fn read_cycle_variable(scenario: &Scenario, units: &mut [UnitPlan], index: &UnitIndex) -> Result<Option<OutputRef>, ScenarioError> {
     let Some(c) = &scenario.cycle else {
         return Ok(None);
     };
@@ -316,8 +319,7 @@ fn read_cycle_variable(scenario: &Scenario, units: &mut [UnitPlan], index: &Unit
 /// Adaptive settling: read the compared signals (`settle_signals`) and the
 /// energy criterion's kinetic energy and work (`settle_energy`), each as
 /// (unit, index into its outputs).
-#[allow(clippy::type_complexity)]
-fn read_settling(scenario: &Scenario, units: &mut [UnitPlan], index: &UnitIndex) -> Result<(Vec<(usize, usize)>, Option<[(usize, usize); 2]>), ScenarioError> {
+fn read_settling(scenario: &Scenario, units: &mut [UnitPlan], index: &UnitIndex) -> Result<(Vec<OutputRef>, Option<[OutputRef; 2]>), ScenarioError> {
     let mut settle_signals = Vec::new();
     let mut settle_energy = None;
     if let Stop::Cycles { adaptive: Some(a), .. } = &scenario.stop {
