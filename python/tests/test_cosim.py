@@ -132,11 +132,19 @@ def test_an_isolated_unit_runs_in_the_package_host_bit_identical(tmp_path, fmus)
 def test_sigint_to_the_process_interrupts_the_run_with_partial_results(tmp_path, fmus):
     # 0.01 s of sleep per step, 1000 steps: 10 s unless interrupted.
     s = faulty_scenario(tmp_path, fmus, stop=10.0, step=0.01, parameters="step_delay = 0.01")
+    # Python's own Ctrl-C handler, which a process started in the background by a
+    # non-interactive shell lacks (it inherits SIGINT ignored, and Python then
+    # installs none): the test is of the package under an interactive Python.
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     timer = threading.Timer(1.0, os.kill, (os.getpid(), signal.SIGINT))
     started = time.monotonic()
     timer.start()
-    with pytest.raises(cosim.Interrupted) as e:
-        cosim.run(s, out=tmp_path / "out", progress=False)
+    try:
+        with pytest.raises(cosim.Interrupted) as e:
+            cosim.run(s, out=tmp_path / "out", progress=False)
+    finally:
+        timer.cancel()
+        signal.signal(signal.SIGINT, previous)
     took = time.monotonic() - started
     r = e.value.run
     assert isinstance(e.value, KeyboardInterrupt) and r.status == "interrupted"
