@@ -650,6 +650,12 @@ mod tests {
     /// the states at the span ends (from t = 0), or up to the first state event
     /// (indicators `z0` at t = 0) and its time.
     fn spans<O: Ode>(ode: &mut O, m: Method, tol: &Tolerances, x0: &[f64], z0: &[f64], stop: f64, h: f64) -> (Vec<Vec<f64>>, Option<f64>) {
+        let (out, event, _) = spans_counted(ode, m, tol, x0, z0, stop, h);
+        (out, event)
+    }
+
+    /// [`spans`] with the solver's counters.
+    fn spans_counted<O: Ode>(ode: &mut O, m: Method, tol: &Tolerances, x0: &[f64], z0: &[f64], stop: f64, h: f64) -> (Vec<Vec<f64>>, Option<f64>, Stats) {
         let mut x = x0.to_vec();
         let mut out = vec![x.clone()];
         let (mut hh, mut st, mut hist) = (0.0, Stats::default(), History::default());
@@ -657,11 +663,11 @@ mod tests {
             let (t0, t1) = (k as f64 * h, (k + 1) as f64 * h);
             let Ok((t, stop)) = integrate(ode, m, tol, t0, t1, &mut x, z0, 1e-12, &mut hh, &mut st, &mut hist, Some(f64::INFINITY)) else { panic!("failed at {t0}") };
             if matches!(stop, Stop::StateEvent { .. }) {
-                return (out, Some(t));
+                return (out, Some(t), st);
             }
             out.push(x.clone());
         }
-        (out, None)
+        (out, None, st)
     }
 
     /// The tolerances of a unit that sets only `rtol` (the default `atol`), nominals 1.
@@ -697,9 +703,15 @@ mod tests {
         let mut r = VanDerPol { mu: 1000.0, rhs_calls: 0 };
         let (reference, _) = spans(&mut r, Method::Rk45, &tol(1e-12, 1e-14, 2), &[2.0, 0.0], &[], 1000.0, 10.0);
         let mut ode = VanDerPol { mu: 1000.0, rhs_calls: 0 };
-        let (x, _) = spans(&mut ode, Method::Bdf, &default_tol(rtol, 2), &[2.0, 0.0], &[], 1000.0, 10.0);
+        let (x, _, st) = spans_counted(&mut ode, Method::Bdf, &default_tol(rtol, 2), &[2.0, 0.0], &[], 1000.0, 10.0);
         let err = x.iter().zip(&reference).map(|(a, b)| (a[0] - b[0]).abs()).fold(0.0, f64::max) / 2.0 / rtol;
         assert!(err < 10.0, "error {err} rtol of x0's scale ({} right-hand sides)", ode.rhs_calls);
+        // And at its cost: every right-hand side counted; the measured cost (1,215
+        // right-hand sides, 885 steps, 77 rejected, 20 Jacobians) may not grow by a
+        // tenth (the Newton iteration, the refactorization and Jacobian ages, the
+        // step and order choice are what keeps it at 1.6 times CVode's on the FMU).
+        assert_eq!(st.rhs, ode.rhs_calls);
+        assert!(st.rhs <= 1336 && st.steps <= 973 && st.jacobians <= 22, "{st:?} (measured 1,215 right-hand sides, 885 steps, 20 Jacobians)");
         // The jump (x0 crossing 0, located on the dense output) in spans of 1 s: the
         // reference at 807.0847 s, ours measured 2.67e-3 s early (3.3 rtol of the
         // time; 2.67e-2 s with atol = rtol). On an output grid through the jump the
