@@ -40,24 +40,10 @@ use crate::scenario::Scenario;
 use std::collections::HashMap;
 use std::sync::Arc;
 
-/// A typed value to set before initialization.
-#[derive(Clone, Debug)]
-pub enum Value {
-    /// For a `Real` variable (`fmi2SetReal`).
-    Real(f64),
-    /// For an `Integer` or `Enumeration` variable.
-    Integer(i32),
-    /// For an FMI 3.0 `Int64` or `UInt32` variable (`fmi3SetInt64` / `fmi3SetUInt32`).
-    Int64(i64),
-    /// For an FMI 3.0 `UInt64` variable.
-    UInt64(u64),
-    /// For a `Boolean` variable.
-    Boolean(bool),
-    /// For a `String` variable.
-    String(String),
-    /// For an FMI 3.0 `Binary` variable.
-    Binary(Vec<u8>),
-}
+/// A typed value to set before initialization: a start value's variants
+/// (`Real` for `fmi2SetReal`, `Integer` for Integers and Enumerations,
+/// `Int64` / `UInt64` / `Binary` for the FMI 3.0 types, `Boolean`, `String`).
+pub type Value = StartValue;
 
 /// An input of a unit fed by a connection.
 #[derive(Clone, Debug)]
