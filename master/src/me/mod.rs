@@ -913,6 +913,24 @@ mod tests {
         }
         let h = initial_step(&mut Ramp, 0.0, &[0.0], &[1.0], 1, &tol, 10.0, &mut Stats::default()).unwrap();
         assert!((h - 1e-11f64.sqrt()).abs() <= 1e-12 * h, "h = {h:e}");
+        // x' = -1000 x from 1 at order 5: d0 / d1 = 1 / 1000, so 100 h0 = 1e-3 binds, below
+        // h1 = (0.01 / (w 1e6))^(1/6) = 4.6e-3 (d2 = w k^2).
+        let mut fast = Decay { k: 1000.0, level: -1.0, rhs_calls: 0 };
+        let h = initial_step(&mut fast, 0.0, &[1.0], &[-1000.0], 5, &tol, 10.0, &mut Stats::default()).unwrap();
+        assert!((h - 1e-3).abs() <= 1e-15, "h = {h:e}, by hand 1e-3");
+        // x' = x^2 from 1 at order 1 (nonlinear, so the probe's direction shows): h0 =
+        // 0.01, x1 = 1.01, d2 = w (1.01^2 - 1) / 0.01 = 2.01 w, h = (0.01 / (2.01 w))^(1/2).
+        struct Square;
+        impl Ode for Square {
+            type Error = ();
+            fn rhs(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+                dx[0] = x[0] * x[0];
+                Ok(())
+            }
+        }
+        let h = initial_step(&mut Square, 0.0, &[1.0], &[1.0], 1, &tol, 10.0, &mut Stats::default()).unwrap();
+        let expected = (0.01 / (((1.01f64 * 1.01 - 1.0) / 0.01) * w)).sqrt();
+        assert!((h - expected).abs() <= 1e-12 * expected, "h = {h:e}, by hand {expected:e}");
         // A right-hand side of zero: h1 = max(1e-3 h0, 1e-6) = 1e-6, below 100 h0.
         struct Still;
         impl Ode for Still {
