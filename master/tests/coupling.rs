@@ -279,6 +279,14 @@ fn bad_coupling_tables_exit_2_naming_file_and_line() {
                 .replace("k = 1.0\n", "k = 1.0\nf_c__d_x1 = 3.0\n"),
             "remove it from [unit.parameters]",
         ),
+        (
+            // A linearisation input fed by a connection (test_faulty's unitless y).
+            table("force = \"m2\"\nmotion = \"m1\"").replace(
+                "[[coupling]]",
+                &format!("[[unit]]\nname = \"f\"\nfmu = \"{}\"\n\n[[connection]]\nfrom = \"f.y\"\nto = \"m1.f_c__d_x1\"\n\n[[coupling]]", fmu("test_faulty")),
+            ),
+            "is set by the coupling and must not be connected",
+        ),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {
         let path = d.path().join("s.toml");
