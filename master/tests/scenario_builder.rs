@@ -91,17 +91,24 @@ fn a_scenario_built_in_code_exports_to_ssp_and_runs() {
     assert_eq!(back, loaded, "{}", loaded.to_toml());
 }
 
+/// The oscillator built in code, exported to `dir/oscillator.ssp` and unpacked
+/// into `dir/unpacked`: the folder and its `SystemStructure.ssd`, to be edited.
+fn exported_and_unpacked(dir: &std::path::Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let ssp = dir.join("oscillator.ssp");
+    cosim::ssp::export(&oscillator_in_code(dir), &ssp).unwrap();
+    let unpacked = dir.join("unpacked");
+    zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap().extract(&unpacked).unwrap();
+    let ssd = unpacked.join("SystemStructure.ssd");
+    (unpacked, ssd)
+}
+
 /// An SSP system whose parameter is bound twice (in the component's `.ssv`
 /// and on the system) is refused naming the second binding's file and line,
 /// as the rule for settings does for any scenario.
 #[test]
 fn a_parameter_bound_twice_in_an_ssp_names_both_bindings() {
     let d = tempfile::tempdir().unwrap();
-    let ssp = d.path().join("oscillator.ssp");
-    cosim::ssp::export(&oscillator_in_code(d.path()), &ssp).unwrap();
-    let unpacked = d.path().join("unpacked");
-    zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap().extract(&unpacked).unwrap();
-    let ssd = unpacked.join("SystemStructure.ssd");
+    let (unpacked, ssd) = exported_and_unpacked(d.path());
     let text = std::fs::read_to_string(&ssd).unwrap();
     let system_binding = r#"<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues><ssv:ParameterSet version="1.0" name="again"><ssv:Parameters><ssv:Parameter name="m1.x0"><ssv:Real value="2.0"/></ssv:Parameter></ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding></ssd:ParameterBindings>
   </ssd:System>"#;
@@ -117,11 +124,7 @@ fn a_parameter_bound_twice_in_an_ssp_names_both_bindings() {
 #[test]
 fn a_bad_ssp_setting_names_its_line_in_the_ssd_or_the_sidecar() {
     let d = tempfile::tempdir().unwrap();
-    let ssp = d.path().join("oscillator.ssp");
-    cosim::ssp::export(&oscillator_in_code(d.path()), &ssp).unwrap();
-    let unpacked = d.path().join("unpacked");
-    zip::ZipArchive::new(std::fs::File::open(&ssp).unwrap()).unwrap().extract(&unpacked).unwrap();
-    let ssd = unpacked.join("SystemStructure.ssd");
+    let (unpacked, ssd) = exported_and_unpacked(d.path());
     let text = std::fs::read_to_string(&ssd).unwrap().replace("extrapolation = 1", "extrapolation = 5");
     std::fs::write(&ssd, &text).unwrap();
     let table_line = 1 + text.lines().position(|l| l.contains("[algorithm]")).expect("the annotation has [algorithm]");

@@ -240,7 +240,7 @@ impl MeUnit {
         // error) when the jump is within the solver's tolerance, else it restarts.
         let u_now = self.read_inputs(m, s, t)?;
         if u_now != self.now.u_end && self.now.history.order().is_some() {
-            let tol = Tolerances { rtol: self.settings.rtol, atol: self.settings.atol, nominals: self.now.nominals.clone() };
+            let tol = self.tolerances();
             let (x, mut st) = (self.now.x.clone(), self.stats);
             let mut history = std::mem::take(&mut self.now.history);
             let r = {
@@ -261,8 +261,7 @@ impl MeUnit {
             };
             let mut x = self.now.x.clone();
             let z0 = self.now.z.clone();
-            // Nominals as of now (an event may have changed them).
-            let tol = Tolerances { rtol: self.settings.rtol, atol: self.settings.atol, nominals: self.now.nominals.clone() };
+            let tol = self.tolerances();
             let (mut hh, mut st, method) = (self.now.h_hint, self.stats, self.settings.method);
             // Past the point only when nothing happens there (no time event, no
             // inputs), and never past the stop time the FMU was told.
@@ -326,6 +325,12 @@ impl MeUnit {
             ));
         }
         Ok(())
+    }
+
+    /// The solver's tolerances now: the unit's settings, the states' nominals as of now
+    /// (an event may have changed them).
+    fn tolerances(&self) -> Tolerances {
+        Tolerances { rtol: self.settings.rtol, atol: self.settings.atol, nominals: self.now.nominals.clone() }
     }
 
     /// The FMU's Real inputs now (`fmi2GetReal`; none without inputs).

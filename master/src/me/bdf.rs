@@ -501,16 +501,10 @@ mod tests {
         // Forward differences with increments 1.5e-8 max(|y_i|, atol / rtol, 1e-8):
         // column 0 errs by f1's curvature, mu |y1| d = 6.75e-6 (7.5e-9 of 899),
         // column 1 (f linear in y1) by rounding only. One Jacobian, n + 1 right-hand sides.
-        struct NoJacobian(super::super::test_models::VanDerPol);
-        impl Ode for NoJacobian {
-            type Error = ();
-            fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
-                self.0.rhs(t, x, dx)
-            }
-        }
+        use super::super::test_models::{NoJacobian, VanDerPol};
         let tol = Tolerances { rtol: 1e-6, atol: 1e-9, nominals: vec![1.0, 1.0] };
         let y = [1.5, -0.3];
-        let mut ode = NoJacobian(super::super::test_models::VanDerPol { mu: 1000.0, rhs_calls: 0 });
+        let mut ode = NoJacobian(VanDerPol { mu: 1000.0, rhs_calls: 0 });
         let mut st = Stats::default();
         let start = Start { t: 0.0, x: &y, tol: &tol, hint: 1e-3, span: 1.0, f0: None };
         let mut b = Bdf::start(&mut ode, &start, &mut st).unwrap();

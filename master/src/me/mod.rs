@@ -497,6 +497,26 @@ pub(crate) mod test_models {
     //! Plain-Rust right-hand sides with closed forms, for the solver tests.
     use super::Ode;
 
+    /// A model without a Jacobian of its own (the solver then takes forward
+    /// differences): the right-hand side of the model it wraps.
+    pub struct NoJacobian<O>(pub O);
+    impl<O: Ode> Ode for NoJacobian<O> {
+        type Error = O::Error;
+        fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), O::Error> {
+            self.0.rhs(t, x, dx)
+        }
+    }
+
+    /// One state with `x' = f(x)`, no Jacobian, no indicators.
+    pub struct Scalar(pub fn(f64) -> f64);
+    impl Ode for Scalar {
+        type Error = ();
+        fn rhs(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+            dx[0] = (self.0)(x[0]);
+            Ok(())
+        }
+    }
+
     /// `x' = -k x` (Dahlquist's test equation), `x(t) = x0 exp(-k t)`; indicator `x - level`.
     pub struct Decay {
         pub k: f64,
@@ -856,13 +876,6 @@ mod tests {
         // Jacobian and without (the solver's forward differences): the same solution
         // to far inside the tolerance and the same steps. A solver that took a zero Jacobian would be a fixed-point iteration,
         // which diverges at these steps (h |lambda| >> 1).
-        struct NoJacobian(VanDerPol);
-        impl Ode for NoJacobian {
-            type Error = ();
-            fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
-                self.0.rhs(t, x, dx)
-            }
-        }
         let tol = tol(1e-6, 1e-9, 2);
         let (mut xa, mut xf) = ([2.0, 0.0], [2.0, 0.0]);
         let (mut h, mut sa, mut sf) = (0.0, Stats::default(), Stats::default());
@@ -903,15 +916,7 @@ mod tests {
         }
         // x' = 1 from 0 (d0 = 0: h0 = 1e-6; d2 = 0; d1 = 1 / atol = 1e9): h1 = (1e-11)^(1/2),
         // below 100 h0 = 1e-4.
-        struct Ramp;
-        impl Ode for Ramp {
-            type Error = ();
-            fn rhs(&mut self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
-                dx[0] = 1.0;
-                Ok(())
-            }
-        }
-        let h = initial_step(&mut Ramp, 0.0, &[0.0], &[1.0], 1, &tol, 10.0, &mut Stats::default()).unwrap();
+        let h = initial_step(&mut Scalar(|_| 1.0), 0.0, &[0.0], &[1.0], 1, &tol, 10.0, &mut Stats::default()).unwrap();
         assert!((h - 1e-11f64.sqrt()).abs() <= 1e-12 * h, "h = {h:e}");
         // x' = -1000 x from 1 at order 5: d0 / d1 = 1 / 1000, so 100 h0 = 1e-3 binds, below
         // h1 = (0.01 / (w 1e6))^(1/6) = 4.6e-3 (d2 = w k^2).
@@ -920,27 +925,11 @@ mod tests {
         assert!((h - 1e-3).abs() <= 1e-15, "h = {h:e}, by hand 1e-3");
         // x' = x^2 from 1 at order 1 (nonlinear, so the probe's direction shows): h0 =
         // 0.01, x1 = 1.01, d2 = w (1.01^2 - 1) / 0.01 = 2.01 w, h = (0.01 / (2.01 w))^(1/2).
-        struct Square;
-        impl Ode for Square {
-            type Error = ();
-            fn rhs(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
-                dx[0] = x[0] * x[0];
-                Ok(())
-            }
-        }
-        let h = initial_step(&mut Square, 0.0, &[1.0], &[1.0], 1, &tol, 10.0, &mut Stats::default()).unwrap();
+        let h = initial_step(&mut Scalar(|x| x * x), 0.0, &[1.0], &[1.0], 1, &tol, 10.0, &mut Stats::default()).unwrap();
         let expected = (0.01 / (((1.01f64 * 1.01 - 1.0) / 0.01) * w)).sqrt();
         assert!((h - expected).abs() <= 1e-12 * expected, "h = {h:e}, by hand {expected:e}");
         // A right-hand side of zero: h1 = max(1e-3 h0, 1e-6) = 1e-6, below 100 h0.
-        struct Still;
-        impl Ode for Still {
-            type Error = ();
-            fn rhs(&mut self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
-                dx[0] = 0.0;
-                Ok(())
-            }
-        }
-        let h = initial_step(&mut Still, 0.0, &[1.0], &[0.0], 1, &tol, 10.0, &mut Stats::default()).unwrap();
+        let h = initial_step(&mut Scalar(|_| 0.0), 0.0, &[1.0], &[0.0], 1, &tol, 10.0, &mut Stats::default()).unwrap();
         assert_eq!(h, 1e-6);
     }
 
