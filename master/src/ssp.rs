@@ -18,7 +18,7 @@
 
 use crate::fmi::md::VarType;
 use crate::fmi::md::Causality;
-use crate::scenario::{ConnectionKeys, Hosting, Interface, Origin, Scenario, ScenarioBuilder, ScenarioError, Setting, Source, UnitDecl, SETTINGS_TABLES};
+use crate::scenario::{ConnectionKeys, Origin, Scenario, ScenarioBuilder, ScenarioError, Setting, Source, UnitDecl, SETTINGS_TABLES};
 use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -497,37 +497,14 @@ fn unit_options(component: roxmltree::Node) -> Result<toml::Table, String> {
 /// back into the same `[[unit]]` keys, which the TOML reader's unit function
 /// and the rules check as they check a file's.
 fn unit_option_attributes(u: &UnitDecl) -> String {
-    let mut attributes = String::new();
-    if !u.stop_time_defined {
-        attributes.push_str(r#" stop_time_defined="false""#);
-    }
-    if u.step_options.event_mode {
-        attributes.push_str(r#" event_mode="true""#);
-    }
-    if u.step_options.early_return {
-        attributes.push_str(r#" early_return="true""#);
-    }
-    match u.hosting {
-        Hosting::Isolated { timeout_s: Some(t) } => attributes.push_str(&format!(r#" timeout_s="{t:?}""#)),
-        Hosting::Isolated { timeout_s: None } => attributes.push_str(r#" isolate="true""#),
-        Hosting::InProcess => {}
-    }
-    match u.interface {
-        Interface::ModelExchange(_) => attributes.push_str(r#" kind="model-exchange""#),
-        Interface::CoSimulation => attributes.push_str(r#" kind="co-simulation""#),
-        Interface::FmuDefault(_) => {}
-    }
-    if let Some(o) = u.interface.me_options() {
-        if let Some(solver) = o.solver {
-            attributes.push_str(&format!(r#" solver="{}""#, solver.name()));
-        }
-        for (key, value) in [("rtol", o.rtol), ("atol", o.atol)] {
-            if let Some(x) = value {
-                attributes.push_str(&format!(r#" {key}="{x:?}""#));
-            }
-        }
-    }
-    attributes
+    crate::scenario::unit_options(u)
+        .into_iter()
+        .map(|(key, value)| match value {
+            toml::Value::String(text) => format!(r#" {key}="{}""#, xml_escape(&text)),
+            toml::Value::Float(x) => format!(r#" {key}="{x:?}""#),
+            other => format!(r#" {key}="{other}""#),
+        })
+        .collect()
 }
 
 /// A message about `scenario`, which [`load`] read from the SSP system at

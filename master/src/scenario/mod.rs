@@ -89,6 +89,7 @@ mod write;
 
 pub use builder::{AlgorithmKeys, ConnectionKeys, CyclePeriod, OutputKeys, ScenarioBuilder, SimulationKeys, BUILT_IN_CODE};
 pub use write::SETTINGS_TABLES;
+pub(crate) use write::unit_options;
 pub(crate) use read::{settings as read_settings, unit as read_unit, RawUnit, Source};
 
 use serde::Deserialize;

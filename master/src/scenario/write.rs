@@ -5,7 +5,7 @@
 //!
 //! Must never: write a key the reader would refuse, or touch an FMU.
 
-use super::{AlgorithmConfig, Hosting, Interface, Kind, Norm, OnJump, Scenario, Stop};
+use super::{AlgorithmConfig, Hosting, Interface, Kind, Norm, OnJump, Scenario, Stop, UnitDecl};
 use toml::{Table, Value};
 
 /// The tables that say how a scenario runs (not what it couples): what an
@@ -58,43 +58,7 @@ impl Scenario {
             t.insert("name".into(), Value::String(u.name.clone()));
             let fmu = u.fmu.strip_prefix(&self.dir).unwrap_or(&u.fmu);
             t.insert("fmu".into(), Value::String(fmu.display().to_string()));
-            match u.hosting {
-                Hosting::InProcess => {}
-                Hosting::Isolated { timeout_s: None } => {
-                    t.insert("isolate".into(), Value::Boolean(true));
-                }
-                Hosting::Isolated { timeout_s: Some(s) } => {
-                    t.insert("timeout_s".into(), Value::Float(s));
-                }
-            }
-            if !u.stop_time_defined {
-                t.insert("stop_time_defined".into(), Value::Boolean(false));
-            }
-            if u.step_options.event_mode {
-                t.insert("event_mode".into(), Value::Boolean(true));
-            }
-            if u.step_options.early_return {
-                t.insert("early_return".into(), Value::Boolean(true));
-            }
-            match u.interface {
-                Interface::FmuDefault(_) => {}
-                Interface::CoSimulation => {
-                    t.insert("kind".into(), Value::String("co-simulation".into()));
-                }
-                Interface::ModelExchange(_) => {
-                    t.insert("kind".into(), Value::String("model-exchange".into()));
-                }
-            }
-            if let Some(o) = u.interface.me_options() {
-                if let Some(m) = o.solver {
-                    t.insert("solver".into(), Value::String(m.name().into()));
-                }
-                for (key, v) in [("rtol", o.rtol), ("atol", o.atol)] {
-                    if let Some(x) = v {
-                        t.insert(key.into(), Value::Float(x));
-                    }
-                }
-            }
+            t.extend(unit_options(u).into_iter().map(|(k, v)| (k.to_string(), v)));
             if !u.settings.is_empty() {
                 let parameters = u.settings.iter().map(|s| (s.variable.clone(), s.value.clone())).collect();
                 t.insert("parameters".into(), Value::Table(parameters));
@@ -226,6 +190,44 @@ fn algorithm_table(a: &AlgorithmConfig) -> Table {
         }
     }
     t
+}
+
+/// The `[[unit]]` keys of `u` besides `name`, `fmu` and `parameters` that differ
+/// from their defaults, in the order SSP export writes them as attributes of its
+/// unit annotation (`crate::ssp`): the stop time, the step options, the hosting,
+/// the interface and its solver settings. The one list of a unit's options.
+pub(crate) fn unit_options(u: &UnitDecl) -> Vec<(&'static str, Value)> {
+    let mut o = Vec::new();
+    if !u.stop_time_defined {
+        o.push(("stop_time_defined", Value::Boolean(false)));
+    }
+    if u.step_options.event_mode {
+        o.push(("event_mode", Value::Boolean(true)));
+    }
+    if u.step_options.early_return {
+        o.push(("early_return", Value::Boolean(true)));
+    }
+    match u.hosting {
+        Hosting::InProcess => {}
+        Hosting::Isolated { timeout_s: None } => o.push(("isolate", Value::Boolean(true))),
+        Hosting::Isolated { timeout_s: Some(s) } => o.push(("timeout_s", Value::Float(s))),
+    }
+    match u.interface {
+        Interface::FmuDefault(_) => {}
+        Interface::CoSimulation => o.push(("kind", Value::String("co-simulation".into()))),
+        Interface::ModelExchange(_) => o.push(("kind", Value::String("model-exchange".into()))),
+    }
+    if let Some(m) = u.interface.me_options() {
+        if let Some(solver) = m.solver {
+            o.push(("solver", Value::String(solver.name().into())));
+        }
+        for (key, v) in [("rtol", m.rtol), ("atol", m.atol)] {
+            if let Some(x) = v {
+                o.push((key, Value::Float(x)));
+            }
+        }
+    }
+    o
 }
 
 #[cfg(test)]
