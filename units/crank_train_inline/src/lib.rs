@@ -21,6 +21,10 @@
 //! per bearing. `theta_<c>` is cylinder `c`'s own cycle angle (0 at its firing TDC),
 //! what its combustion unit takes as `theta`.
 //!
+//! `crankshaft_bending = true` couples the crankshaft's bending across the throws into the
+//! dynamics (docs/model.md section 4.10): the beam of the torsion's throw sections
+//! (`journal_diameter` .. `web_width`) in `youngs_modulus`, with the webs `web_depth` deep.
+//!
 //! Architecture invariant: this file only maps FMI variables to the physics; the whole
 //! state is the serialisable [`InlineCrankTrainUnit`].
 
@@ -30,6 +34,7 @@
 use crank_train::physics::inline::{self as phys, Inline, InlineLoads, InlinePartials, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS};
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::Params;
+use crank_train::physics::crank_beam::BendingData;
 use crank_train::physics::torsion::{Damper, TorsionData};
 use fmu_export::{boolean, declare_variables, integer, real, string, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, VarSpec, Vr};
 use serde::{Deserialize, Serialize};
@@ -153,7 +158,7 @@ declare_variables! {
     THETA = real("theta").output().no_feedthrough().unit("rad").describe("Crank angle, unwrapped, 0 at cylinder 1's firing TDC");
     OMEGA = real("omega").output().no_feedthrough().unit("rad/s").describe("Crank speed");
     KINETIC_ENERGY = real("kinetic_energy").output().no_feedthrough().unit("J").describe("Kinetic energy of all bodies");
-    POTENTIAL_ENERGY = real("potential_energy").output().no_feedthrough().unit("J").describe("Potential energy of gravity (kinetic_energy + potential_energy - sum of work_* is constant)");
+    POTENTIAL_ENERGY = real("potential_energy").output().no_feedthrough().unit("J").describe("Potential energy of gravity and, with crankshaft_bending, the beam's strain (kinetic_energy + potential_energy - sum of work_* is constant)");
     LOAD_TORQUE_APPLIED = real("load_torque_applied").output().no_feedthrough().unit("N.m").describe("Resisting load torque at the current speed");
     WORK_GAS = real("work_gas").output().no_feedthrough().unit("J").describe("Work of the gas forces on all pistons since instantiation");
     WORK_LOAD = real("work_load").output().no_feedthrough().unit("J").describe("Work of the load torque since instantiation; negative when it absorbs");
@@ -219,16 +224,20 @@ declare_variables! {
     TORSION_WORK = real("torsion_work").output().no_feedthrough().unit("J").describe("Work of the throws' torques on the twist since instantiation (torsion_energy without damping)");
     THROW_TWISTS: ThrowTwists = throw_twists();
     SHEAR_MODULUS = real("shear_modulus").parameter().start(e6_data::inline::torsion::SHEAR_MODULUS).unit("Pa").describe("Shear modulus of the crankshaft steel (torsion)");
-    JOURNAL_DIAMETER = real("journal_diameter").parameter().start(e6_data::inline::torsion::JOURNAL_DIAMETER).unit("m").describe("Main journal diameter (torsion)");
-    PIN_DIAMETER = real("pin_diameter").parameter().start(e6_data::inline::torsion::PIN_DIAMETER).unit("m").describe("Crank pin diameter (torsion)");
-    PIN_LENGTH = real("pin_length").parameter().start(e6_data::inline::torsion::PIN_LENGTH).unit("m").describe("Crank pin length between the webs (torsion)");
-    WEB_THICKNESS = real("web_thickness").parameter().start(e6_data::inline::torsion::WEB_THICKNESS).unit("m").describe("Crank web thickness, axial (torsion)");
-    WEB_WIDTH = real("web_width").parameter().start(e6_data::inline::torsion::WEB_WIDTH).unit("m").describe("Crank web width normal to the throw (torsion)");
+    JOURNAL_DIAMETER = real("journal_diameter").parameter().start(e6_data::inline::torsion::JOURNAL_DIAMETER).unit("m").describe("Main journal diameter (torsion and bending)");
+    PIN_DIAMETER = real("pin_diameter").parameter().start(e6_data::inline::torsion::PIN_DIAMETER).unit("m").describe("Crank pin diameter (torsion and bending)");
+    PIN_LENGTH = real("pin_length").parameter().start(e6_data::inline::torsion::PIN_LENGTH).unit("m").describe("Crank pin length between the webs (torsion and bending)");
+    WEB_THICKNESS = real("web_thickness").parameter().start(e6_data::inline::torsion::WEB_THICKNESS).unit("m").describe("Crank web thickness, axial (torsion and bending)");
+    WEB_WIDTH = real("web_width").parameter().start(e6_data::inline::torsion::WEB_WIDTH).unit("m").describe("Crank web width normal to the throw (torsion and bending)");
     TORSION_DAMPING_RATIO = real("torsion_damping_ratio").parameter().start(e6_data::inline::torsion::DAMPING_RATIO).describe("Damping ratio of the first torsional mode without damper (stiffness-proportional)");
     DAMPER_INERTIA = real("damper_inertia").parameter().start(0.0).unit("kg.m2").describe("Inertia of the torsional damper's ring at the front throw; 0 = no damper");
     DAMPER_OPTIMAL = boolean("damper_optimal").parameter().start_bool(true).describe("Tune the damper to Den Hartog's optimum for the first mode (else damper_stiffness and damper_damping)");
     DAMPER_STIFFNESS = real("damper_stiffness").parameter().start(0.0).unit("N.m/rad").describe("Damper spring stiffness when damper_optimal is false");
     DAMPER_DAMPING = real("damper_damping").parameter().start(0.0).unit("N.m.s/rad").describe("Damper dashpot when damper_optimal is false");
+    CRANKSHAFT_BENDING = boolean("crankshaft_bending").parameter().start_bool(false).describe("Couple the crankshaft's bending across the throws into the dynamics: the interior journals' deflections as coordinates, the throw's journal, pin and web sections as a beam (docs/model.md section 4.10); false = rigid crank body");
+    YOUNGS_MODULUS = real("youngs_modulus").parameter().start(e6_data::inline::bending::YOUNGS_MODULUS).unit("Pa").describe("Young's modulus of the crankshaft steel (bending)");
+    WEB_DEPTH = real("web_depth").parameter().start(e6_data::inline::bending::WEB_DEPTH).unit("m").describe("Crank web depth along the throw (bending; at least the crank radius)");
+    BENDING_ENERGY = real("bending_energy").output().no_feedthrough().unit("J").describe("Strain energy of the crankshaft's bending (0 without crankshaft_bending; part of potential_energy)");
 }
 
 /// The value references of the per-throw twist outputs `throw_twist_<c>`.
@@ -306,6 +315,7 @@ pub fn engine_from_store(s: &Store, ctx: &Ctx) -> Result<Inline, UnitError> {
         spacing: s.real(CYLINDER_SPACING),
         base,
         torsion: torsion_from_store(s),
+        bending: s.boolean(CRANKSHAFT_BENDING).then(|| BendingData { youngs_modulus: s.real(YOUNGS_MODULUS), web_depth: s.real(WEB_DEPTH) }),
     })
 }
 
@@ -373,6 +383,7 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
         (DAMPER_TWIST, o.damper_twist),
         (TORSION_ENERGY, o.torsion_energy),
         (TORSION_WORK, o.torsion_work),
+        (BENDING_ENERGY, o.bending_energy),
     ] {
         store.set_real(vr, x);
     }

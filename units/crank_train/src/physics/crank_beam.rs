@@ -29,15 +29,37 @@
 //! here is coupled into the rigid crank body's equations of motion yet (docs/model.md
 //! section 4.10 says what that needs).
 
-use super::inline::{Inline, MAX_CYLINDERS};
+use super::inline::{Inline, MAX_BEARINGS, MAX_CYLINDERS};
 use super::linalg::{LuK, MatK, VecK};
+use super::torsion::TorsionData;
 use e6_data::admissibility::Inadmissible;
+use serde::{Deserialize, Serialize};
 
 /// Most beam nodes: per throw one bearing, two web faces each side and the pin centre,
 /// then the last bearing and the flywheel.
 pub const MAX_NODES: usize = 6 * MAX_CYLINDERS + 2;
 /// Most beam degrees of freedom (deflection and slope per node).
 const NB: usize = 2 * MAX_NODES;
+
+/// What the crankshaft's bending adds to the throw dimensions its torsion already has
+/// ([`TorsionData`]: journal, pin and webs are the same throw): the steel's Young's
+/// modulus and the webs' depth along the throw. Its presence in [`Inline::bending`] is the
+/// switch that couples the beam into the inline crank train's dynamics.
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct BendingData {
+    /// Young's modulus of the crankshaft steel, Pa.
+    pub youngs_modulus: f64,
+    /// Web depth along the throw, m.
+    pub web_depth: f64,
+}
+
+impl BendingData {
+    /// The E6 inline engine's (`e6_data::inline::bending`).
+    pub fn e6() -> BendingData {
+        use e6_data::inline::bending;
+        BendingData { youngs_modulus: bending::YOUNGS_MODULUS, web_depth: bending::WEB_DEPTH }
+    }
+}
 
 /// The sections and material of the straight beam.
 #[derive(Clone, Debug, PartialEq)]
@@ -63,15 +85,19 @@ impl BeamSections {
     /// (`e6_data::inline::torsion`), steel of Table 5.3, the web depth of
     /// `e6_data::inline::bending`.
     pub fn e6() -> BeamSections {
-        use e6_data::inline::{bending, torsion};
+        BeamSections::of(&TorsionData::e6(), &BendingData::e6())
+    }
+
+    /// The throw of `torsion` (journal, pin, webs) in the material of `bending`.
+    pub fn of(torsion: &TorsionData, bending: &BendingData) -> BeamSections {
         BeamSections {
-            youngs_modulus: bending::YOUNGS_MODULUS,
-            journal_diameter: torsion::JOURNAL_DIAMETER,
-            pin_diameter: torsion::PIN_DIAMETER,
-            pin_length: torsion::PIN_LENGTH,
-            web_thickness: torsion::WEB_THICKNESS,
-            web_width: torsion::WEB_WIDTH,
-            web_depth: bending::WEB_DEPTH,
+            youngs_modulus: bending.youngs_modulus,
+            journal_diameter: torsion.journal_diameter,
+            pin_diameter: torsion.pin_diameter,
+            pin_length: torsion.pin_length,
+            web_thickness: torsion.web_thickness,
+            web_width: torsion.web_width,
+            web_depth: bending.web_depth,
         }
     }
 
@@ -305,6 +331,113 @@ impl CrankBeam {
             x = y.iter().map(|v| v / norm).collect();
         }
         Ok((1.0 / (lambda * throw_mass)).sqrt())
+    }
+}
+
+/// Most interior main bearings (all but the outer two): the bending coordinates per plane.
+pub const MAX_INTERIOR: usize = MAX_BEARINGS - 2;
+
+/// The beam condensed onto the interior journals' deflections from the line through the
+/// outer journals, as the inline crank train's bending coordinates take it (docs/model.md
+/// section 4.10): `K_r` restricted to the interior journals (the outer ones are on the
+/// rigid body's line by definition, so it is positive definite), and the load transfer
+/// `T` of the pin and flywheel nodes restricted to the same columns. The beam is
+/// isotropic, so one matrix serves both planes.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct BeamCoupling {
+    /// Interior journals, `cylinders - 1`.
+    pub interior: usize,
+    /// `K_r[j + 1][k + 1]` of the interior journals `j`, `k`, N/m.
+    pub stiffness: [[f64; MAX_INTERIOR]; MAX_INTERIOR],
+    /// `T[pin c][k + 1]`: throw `c`'s pin (and its segment's mass) deflects by this per
+    /// unit deflection of interior journal `k`.
+    pub pin: [[f64; MAX_INTERIOR]; MAX_CYLINDERS],
+    /// `T[flywheel][k + 1]`: the same for the flywheel on its overhang.
+    pub flywheel: [f64; MAX_INTERIOR],
+}
+
+/// A symmetric matrix over the interior journals.
+pub type InteriorMatrix = [[f64; MAX_INTERIOR]; MAX_INTERIOR];
+
+impl BeamCoupling {
+    /// The coupling of `beam` (built by [`CrankBeam::of`]).
+    pub fn of(beam: &CrankBeam) -> Result<BeamCoupling, String> {
+        let Condensed { stiffness: kr, transfer: t } = beam.condensed()?;
+        let interior = beam.bearing_node.len() - 2;
+        let mut c = BeamCoupling { interior, stiffness: [[0.0; MAX_INTERIOR]; MAX_INTERIOR], pin: [[0.0; MAX_INTERIOR]; MAX_CYLINDERS], flywheel: [0.0; MAX_INTERIOR] };
+        for k in 0..interior {
+            for l in 0..interior {
+                c.stiffness[k][l] = kr[k + 1][l + 1];
+            }
+            for (row, &node) in c.pin.iter_mut().zip(&beam.pin_node) {
+                row[k] = t[node][k + 1];
+            }
+            c.flywheel[k] = t[beam.flywheel_node][k + 1];
+        }
+        Ok(c)
+    }
+
+    /// Elastic energy `sum over X, Y of d^T K d / 2` of the interior journals'
+    /// deflections `d[k] = [x, y]`, J.
+    pub fn energy(&self, d: &[[f64; 2]; MAX_INTERIOR]) -> f64 {
+        let mut u = 0.0;
+        for k in 0..self.interior {
+            for l in 0..self.interior {
+                u += 0.5 * self.stiffness[k][l] * (d[k][0] * d[l][0] + d[k][1] * d[l][1]);
+            }
+        }
+        u
+    }
+
+    /// The condensed mass on the bending coordinates of one plane of a point mass
+    /// `throw_mass` at every pin and `flywheel_mass` at the flywheel: `sum m T^T T` over
+    /// those nodes, kg.
+    pub fn condensed_mass(&self, throw_mass: f64, flywheel_mass: f64) -> InteriorMatrix {
+        let mut m = [[0.0; MAX_INTERIOR]; MAX_INTERIOR];
+        let rows = self.pin.iter().take(self.interior + 1).map(|r| (throw_mass, r)).chain([(flywheel_mass, &self.flywheel)]);
+        for (mass, row) in rows {
+            for k in 0..self.interior {
+                for l in 0..self.interior {
+                    m[k][l] += mass * row[k] * row[l];
+                }
+            }
+        }
+        m
+    }
+
+    /// The lowest natural frequency (rad/s) of the bending coordinates, `K phi = w^2 M phi`
+    /// for the mass matrix `mass` (the outer journals held, the interior ones free of any
+    /// support): inverse iteration, `phi <- K^-1 M phi`, to a Rayleigh quotient that no
+    /// longer changes.
+    pub fn first_frequency(&self, mass: &InteriorMatrix) -> Result<f64, String> {
+        let n = self.interior;
+        if n == 0 {
+            return Err("a crank beam on two main bearings has no bending coordinates".into());
+        }
+        let mut k = [[0.0; MAX_INTERIOR]; MAX_INTERIOR];
+        k[..n].iter_mut().zip(&self.stiffness).for_each(|(a, b)| a[..n].copy_from_slice(&b[..n]));
+        let lu = LuK::factor(&k, n).map_err(|_| "singular bending stiffness".to_string())?;
+        let mat_vec = |a: &InteriorMatrix, x: &[f64; MAX_INTERIOR]| {
+            let mut y = [0.0; MAX_INTERIOR];
+            for i in 0..n {
+                y[i] = (0..n).map(|j| a[i][j] * x[j]).sum();
+            }
+            y
+        };
+        let dot = |a: &[f64; MAX_INTERIOR], b: &[f64; MAX_INTERIOR]| (0..n).map(|i| a[i] * b[i]).sum::<f64>();
+        let mut x = [1.0; MAX_INTERIOR];
+        let mut w2 = f64::INFINITY;
+        for _ in 0..10_000 {
+            let y = lu.solve(&mat_vec(mass, &x));
+            let norm = dot(&y, &y).sqrt();
+            x = y.map(|v| v / norm);
+            let rayleigh = dot(&x, &mat_vec(&k, &x)) / dot(&x, &mat_vec(mass, &x));
+            if (rayleigh - w2).abs() <= 1e-15 * rayleigh {
+                return Ok(rayleigh.sqrt());
+            }
+            w2 = rayleigh;
+        }
+        Err("the bending frequency did not converge".into())
     }
 }
 

@@ -4,11 +4,14 @@
 //! cylinder exactly the single-cylinder model of [`super::model`] with the
 //! ideal big end (docs/model.md section 4.8).
 //!
-//! Coordinates `q` ([`NI`] = 5 + 2 [`MAX_CYLINDERS`], those of absent cylinders
-//! locked at 0): `theta` ([`TH`]), the crank-body pose `X0, Y0, alpha, beta`
-//! ([`X0`] .. [`AY`], as in [`super::model`]: `R = Ry(beta) Rx(alpha) Rz(theta)`,
-//! `O = (X0, Y0, 0)` in the plane of throw 1), and per cylinder `c` (0-based)
-//! the lateral pin displacement [`xp`]`(c)` and the piston tilt [`gp`]`(c)`.
+//! Coordinates `q` ([`NI`] = 5 + 2 [`MAX_CYLINDERS`] + 2 [`MAX_INTERIOR`], those of
+//! absent cylinders and bearings locked at 0): `theta` ([`TH`]), the crank-body pose
+//! `X0, Y0, alpha, beta` ([`X0`] .. [`AY`], as in [`super::model`]: `R = Ry(beta)
+//! Rx(alpha) Rz(theta)`, `O = (X0, Y0, 0)` in the plane of throw 1), per cylinder `c`
+//! (0-based) the lateral pin displacement [`xp`]`(c)` and the piston tilt [`gp`]`(c)`,
+//! and with the crankshaft's bending ([`Inline::bending`]; locked without it) the
+//! deflection of each interior journal from the line through the outer journals, global
+//! X and Y ([`bend`]`(k, axis)`; docs/model.md section 4.10).
 //!
 //! Geometry: throw `c` at `z_c = c * spacing`, its crank pin the body point
 //! `(r sin phi_c, r cos phi_c, z_c)` (cylinder `c` is at its TDC when `theta = phi_c`);
@@ -25,9 +28,19 @@
 //! inertia forces `-sum m a` and their moments (the gas forces on pistons and
 //! heads cancel inside the block; weight excluded).
 //!
+//! Bending (docs/model.md section 4.10): the beam of [`super::crank_beam`] condensed
+//! onto the interior journals ([`BeamCoupling`]). An interior journal sits at the rigid
+//! body's point plus its deflection; each crank pin, each crankshaft segment's mass and
+//! the flywheel are moved by the load transfer `T` times the deflections (global X, Y:
+//! the beam is isotropic, so the deflections need not turn with the shaft); the elastic
+//! force `-K_r d` acts on them and its energy is in `potential_energy`. Without bending
+//! the extra coordinates are locked and their jet entries are zeros, so the rigid
+//! engine's arithmetic is unchanged.
+//!
 //! Architecture invariant: plain functions and data, SI units, no FMI types;
 //! the single-cylinder model [`super::model`] is not touched by anything here.
 
+use super::crank_beam::{BeamCoupling, BeamSections, BendingData, CrankBeam, MAX_INTERIOR};
 use super::integrator::{EvalK, MechSystem, StepError, Tolerances, TrBdf2, advance_quadratures};
 use super::jet::{JetK, RateK};
 use super::linalg::{LuK, MatK, VecK};
@@ -41,7 +54,7 @@ pub const MAX_CYLINDERS: usize = 6;
 /// Most main bearings (one more than the cylinders).
 pub const MAX_BEARINGS: usize = MAX_CYLINDERS + 1;
 /// Number of coordinates.
-pub const NI: usize = 5 + 2 * MAX_CYLINDERS;
+pub const NI: usize = 5 + 2 * MAX_CYLINDERS + 2 * MAX_INTERIOR;
 
 type Jet = JetK<NI>;
 type Rate = RateK<NI>;
@@ -61,6 +74,11 @@ pub const fn xp(c: usize) -> usize {
 /// Piston tilt of cylinder `c` (0-based).
 pub const fn gp(c: usize) -> usize {
     6 + 2 * c
+}
+/// Deflection along global X (`axis` 0) or Y (1) of interior journal `k` (0-based: main
+/// bearing `k + 2` from the front) from the line through the outer journals.
+pub const fn bend(k: usize, axis: usize) -> usize {
+    5 + 2 * MAX_CYLINDERS + 2 * k + axis
 }
 
 /// Work groups of the energy balance.
@@ -93,6 +111,9 @@ pub struct Inline {
     pub base: Params,
     /// Throw sections, material and damping of the crankshaft's torsion, and the damper.
     pub torsion: TorsionData,
+    /// The crankshaft's bending across the throws coupled into the dynamics (the beam of
+    /// the [`torsion`](Self::torsion) throw in this material); `None`: the rigid crank body.
+    pub bending: Option<BendingData>,
 }
 
 impl Inline {
@@ -103,7 +124,20 @@ impl Inline {
         for (t, a) in throw_angles.iter_mut().zip(throw_angles_deg) {
             *t = a.to_radians();
         }
-        Inline { cylinders, throw_angles, firing_order: firing_order.to_vec(), spacing: e6_data::inline::THROW_PITCH, base: Params::e6(), torsion: TorsionData::e6() }
+        Inline { cylinders, throw_angles, firing_order: firing_order.to_vec(), spacing: e6_data::inline::THROW_PITCH, base: Params::e6(), torsion: TorsionData::e6(), bending: None }
+    }
+
+    /// The crankshaft as a beam (docs/model.md section 4.10), in the material of `bending`.
+    pub fn beam(&self, bending: &BendingData) -> Result<CrankBeam, Inadmissible> {
+        CrankBeam::of(self, &BeamSections::of(&self.torsion, bending))
+    }
+
+    /// Centre of mass of throw `c`'s crankshaft segment in the crank-body frame: the
+    /// single-cylinder crankshaft's, turned to the throw and moved to `z_c`.
+    pub fn segment_com(&self, c: usize) -> [f64; 3] {
+        let p = &self.base;
+        let (x, y) = turn(self.throw_angles[c], p.crankshaft_com[0], p.crankshaft_com[1]);
+        [x, y, p.crankshaft_com[2] + self.throw_z(c)]
     }
 
     /// Polar inertia of one throw's crankshaft segment about the crank axis.
@@ -225,6 +259,9 @@ impl Inline {
                 return Err(Inadmissible::new("damper_damping", c, "must not be negative"));
             }
         }
+        if let Some(bending) = &self.bending {
+            self.beam(bending)?;
+        }
         let mut b = self.base.clone();
         // the single-cylinder checks; the bearing span of one throw is the spacing
         b.mb2_z = b.mb1_z + self.spacing;
@@ -245,6 +282,12 @@ impl Inline {
             f[xp(c)] = !self.base.ideal_piston_guide;
             f[gp(c)] = !self.base.ideal_piston_guide;
         }
+        // ideal bearings hold every journal on the axis, so the beam has nothing to bend
+        for k in 0..self.bearings() - 2 {
+            for axis in 0..2 {
+                f[bend(k, axis)] = self.bending.is_some() && !self.base.ideal_bearings;
+            }
+        }
         f
     }
 
@@ -255,13 +298,15 @@ impl Inline {
 }
 
 /// Mass properties of the rigid crank body (all crankshaft segments and the flywheel) in
-/// the body frame.
+/// the body frame, and with the crankshaft's bending its coupling.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct CrankBody {
     pub mass: f64,
     pub com: [f64; 3],
     /// Inertia tensor about the centre of mass, body frame.
     pub inertia: [[f64; 3]; 3],
+    /// The beam condensed onto the interior journals ([`Inline::bending`]); `None`: rigid.
+    pub bending: Option<BeamCoupling>,
 }
 
 /// `(x, y)` of a body vector of the single-cylinder crank (throw along `+y`) turned to
@@ -273,20 +318,19 @@ fn turn(phi: f64, x: f64, y: f64) -> (f64, f64) {
 
 impl CrankBody {
     /// Sum of the segments (each the single-cylinder crankshaft turned to its throw, at
-    /// `z_c`) and the flywheel, by the parallel-axis rule.
-    pub fn of(e: &Inline) -> CrankBody {
+    /// `z_c`) and the flywheel, by the parallel-axis rule; the beam's coupling if `e` bends.
+    pub fn of(e: &Inline) -> Result<CrankBody, String> {
         let p = &e.base;
         let mut parts: Vec<(f64, [f64; 3], [[f64; 3]; 3])> = Vec::new();
         for c in 0..e.cylinders {
             let phi = e.throw_angles[c];
-            let (x, y) = turn(phi, p.crankshaft_com[0], p.crankshaft_com[1]);
             let (s, co) = phi.sin_cos();
             // R diag(I) R^T with R the turn (rows (c, s), (-s, c))
             let [ix, iy, iz] = p.crankshaft_inertia;
             let ixx = co * co * ix + s * s * iy;
             let iyy = s * s * ix + co * co * iy;
             let ixy = -co * s * ix + s * co * iy;
-            parts.push((p.crankshaft_mass, [x, y, p.crankshaft_com[2] + e.throw_z(c)], [[ixx, ixy, 0.0], [ixy, iyy, 0.0], [0.0, 0.0, iz]]));
+            parts.push((p.crankshaft_mass, e.segment_com(c), [[ixx, ixy, 0.0], [ixy, iyy, 0.0], [0.0, 0.0, iz]]));
         }
         let fi = p.flywheel_inertia;
         parts.push((p.flywheel_mass, [0.0, 0.0, e.flywheel_z()], [[fi[0], 0.0, 0.0], [0.0, fi[1], 0.0], [0.0, 0.0, fi[2]]]));
@@ -307,7 +351,11 @@ impl CrankBody {
                 }
             }
         }
-        CrankBody { mass, com, inertia }
+        let bending = match &e.bending {
+            Some(b) => Some(BeamCoupling::of(&e.beam(b).map_err(|x| format!("parameter `{}` = {}: {}", x.parameter, x.value, x.reason))?)?),
+            None => None,
+        };
+        Ok(CrankBody { mass, com, inertia, bending })
     }
 }
 
@@ -324,6 +372,17 @@ pub struct Cylinder {
     pub piston_com: [Jet; 2],
 }
 
+/// A mass of the crank body that its bending moves (a crankshaft segment, at its pin's
+/// deflection, or the flywheel): the rigid body's point and the deflection `T d`.
+#[derive(Clone, Copy, Debug)]
+pub struct BentMass {
+    pub mass: f64,
+    /// The mass's centre on the rigid crank body, global.
+    pub rigid: [Jet; 3],
+    /// Its deflection by the bending, global X and Y.
+    pub deflection: [Jet; 2],
+}
+
 /// Everything about the bodies at one state.
 #[derive(Clone, Debug)]
 pub struct Kin {
@@ -333,6 +392,11 @@ pub struct Kin {
     /// The crank body's rotation matrix (values).
     pub rot: [[f64; 3]; 3],
     pub cyl: [Cylinder; MAX_CYLINDERS],
+    /// With bending: the segments and the flywheel (the first `bent_count`).
+    pub bent: [BentMass; MAX_CYLINDERS + 1],
+    pub bent_count: usize,
+    /// With bending: the interior journals' deflections `[x, y]`, m.
+    pub deflection: [[f64; 2]; MAX_INTERIOR],
 }
 
 /// The kinematic map; fails only if a rod cannot reach its pin.
@@ -350,11 +414,27 @@ pub fn kinematics(e: &Inline, body: &CrankBody, q: &VecI, v: &VecI) -> Result<Ki
         let r = rotate(&rot, rho);
         [x0 + r[0], y0 + r[1], r[2]]
     };
+    let beam = body.bending.as_ref();
+    // a node's deflection by the bending along `axis`: the transfer row times the
+    // interior journals' deflections
+    let deflect = |row: &[f64; MAX_INTERIOR], axis: usize| {
+        let mut j = Jet::c(0.0);
+        for (k, t) in row.iter().enumerate().take(beam.map_or(0, |b| b.interior)) {
+            let i = bend(k, axis);
+            j.v += t * q[i];
+            j.d += t * v[i];
+            j.g[i] = *t;
+        }
+        j
+    };
     let zero = Jet::c(0.0);
     let mut journal = [[zero; 2]; MAX_BEARINGS];
     for (j, jr) in journal.iter_mut().enumerate().take(e.bearings()) {
         let pt = point([0.0, 0.0, e.bearing_z(j)]);
         *jr = [pt[0], pt[1]];
+        if beam.is_some() && j > 0 && j + 1 < e.bearings() {
+            *jr = [pt[0] + c(bend(j - 1, 0)), pt[1] + c(bend(j - 1, 1))];
+        }
     }
     let (ad, bd) = (Rate::coord(AX, v[AX]), Rate::coord(AY, v[AY]));
     let w1 = ad.times(sct.1) + bd.times(sca.1 * sct.0);
@@ -366,7 +446,11 @@ pub fn kinematics(e: &Inline, body: &CrankBody, q: &VecI, v: &VecI) -> Result<Ki
     let mut cyl = [blank; MAX_CYLINDERS];
     for (ci, cy) in cyl.iter_mut().enumerate().take(e.cylinders) {
         let phi = e.throw_angles[ci];
-        let cp = point([p.crank_radius * phi.sin(), p.crank_radius * phi.cos(), e.throw_z(ci)]);
+        let mut cp = point([p.crank_radius * phi.sin(), p.crank_radius * phi.cos(), e.throw_z(ci)]);
+        if let Some(b) = beam {
+            cp[0] = cp[0] + deflect(&b.pin[ci], 0);
+            cp[1] = cp[1] + deflect(&b.pin[ci], 1);
+        }
         let px = c(xp(ci)) + Jet::c(-p.crank_offset);
         let dx = px - cp[0];
         let s2 = Jet::c(l * l) - dx * dx;
@@ -388,7 +472,21 @@ pub fn kinematics(e: &Inline, body: &CrankBody, q: &VecI, v: &VecI) -> Result<Ki
             piston_com: [px - sg.scale(p.piston_com_above_pin), py + cg.scale(p.piston_com_above_pin)],
         };
     }
-    Ok(Kin { journal, w: [w1, w2, w3], crank_com: point(body.com), rot: rot.map(|r| r.map(|x| x.v)), cyl })
+    let mut bent = [BentMass { mass: 0.0, rigid: [zero; 3], deflection: [zero; 2] }; MAX_CYLINDERS + 1];
+    let mut bent_count = 0;
+    let mut deflection = [[0.0; 2]; MAX_INTERIOR];
+    if let Some(b) = beam {
+        let moved = |mass: f64, rho: [f64; 3], row: &[f64; MAX_INTERIOR]| BentMass { mass, rigid: point(rho), deflection: [deflect(row, 0), deflect(row, 1)] };
+        for ci in 0..e.cylinders {
+            bent[ci] = moved(p.crankshaft_mass, e.segment_com(ci), &b.pin[ci]);
+        }
+        bent[e.cylinders] = moved(p.flywheel_mass, [0.0, 0.0, e.flywheel_z()], &b.flywheel);
+        bent_count = e.cylinders + 1;
+        for (k, d) in deflection.iter_mut().enumerate().take(b.interior) {
+            *d = [q[bend(k, 0)], q[bend(k, 1)]];
+        }
+    }
+    Ok(Kin { journal, w: [w1, w2, w3], crank_com: point(body.com), rot: rot.map(|r| r.map(|x| x.v)), cyl, bent, bent_count, deflection })
 }
 
 /// The force inputs.
@@ -554,6 +652,31 @@ pub fn assemble(e: &Inline, body: &CrankBody, kin: &Kin, v: &VecI, loads: &Inlin
             }
         }
     }
+    if let Some(beam) = &body.bending {
+        // the bent masses: what their deflection adds to the rigid body's kinetic energy,
+        // m (r' . d' + d' . d' / 2), and their weight on it (d'' = 0 along the coordinates:
+        // the transfer is constant)
+        for bm in &kin.bent[..kin.bent_count] {
+            for (r, d) in bm.rigid.iter().zip(&bm.deflection) {
+                outer(&mut out.m, bm.mass, &r.g, &d.g);
+                outer(&mut out.m, bm.mass, &d.g, &r.g);
+                outer(&mut out.m, bm.mass, &d.g, &d.g);
+                axpy(&mut out.h, bm.mass * r.dd, &d.g);
+            }
+            axpy(&mut out.q, -bm.mass * g, &bm.deflection[1].g);
+        }
+        // the beam's elastic force -K_r d in each plane
+        for axis in 0..2 {
+            for k in 0..beam.interior {
+                for l in 0..beam.interior {
+                    out.q[bend(k, axis)] -= beam.stiffness[k][l] * kin.deflection[l][axis];
+                    if jac {
+                        out.k[bend(k, axis)][bend(l, axis)] -= beam.stiffness[k][l];
+                    }
+                }
+            }
+        }
+    }
     for ci in 0..e.cylinders {
         let cy = &kin.cyl[ci];
         let l = &loads.cyl[ci];
@@ -693,6 +816,8 @@ pub struct InlineOutputs {
     /// throws' torques, J (equal without damping).
     pub torsion_energy: f64,
     pub torsion_work: f64,
+    /// Strain energy of the crankshaft's bending, J (0 rigid; part of `potential_energy`).
+    pub bending_energy: f64,
 }
 
 /// The stepped inline crank train: state and everything to continue bit-identically.
@@ -779,7 +904,7 @@ impl InlineTrain {
     /// Initial state: `theta_initial`, `speed_initial`, journals centred, pistons centred.
     pub fn new(engine: Inline, tol: Tolerances) -> Result<InlineTrain, String> {
         engine.validate().map_err(|e| format!("parameter `{}` = {}: {}", e.parameter, e.value, e.reason))?;
-        let body = CrankBody::of(&engine);
+        let body = CrankBody::of(&engine)?;
         let mut q = [0.0; NI];
         let mut v = [0.0; NI];
         q[TH] = engine.base.theta_initial;
@@ -956,6 +1081,15 @@ impl InlineTrain {
             }
             planar_iz += p.conrod_inertia * accel(&cy.rod_angle, &acc) + p.piston_inertia * accel(&cy.tilt, &acc);
         }
+        // the bent masses: their inertia forces at the deflected place less the rigid
+        // body's share of them, counted above
+        for bm in &kin.bent[..kin.bent_count] {
+            let r = bm.rigid.map(|x| x.v);
+            let ar = bm.rigid.map(|x| accel(&x, &acc));
+            let (d, ad) = (bm.deflection.map(|x| x.v), bm.deflection.map(|x| accel(&x, &acc)));
+            point_mass(bm.mass, [r[0] + d[0], r[1] + d[1], r[2]], [ar[0] + ad[0], ar[1] + ad[1], ar[2]]);
+            point_mass(-bm.mass, r, ar);
+        }
         // the crank body's rotational momentum rate R (I w' + w x I w)
         let ib = &self.body.inertia;
         let w = kin.w.map(|r| r.w);
@@ -981,6 +1115,11 @@ impl InlineTrain {
             u += p.conrod_mass * kin.cyl[c].rod_com[1].v + p.piston_mass * kin.cyl[c].piston_com[1].v;
         }
         o.potential_energy = p.gravity * u;
+        if let Some(beam) = &self.body.bending {
+            let lift: f64 = kin.bent[..kin.bent_count].iter().map(|bm| bm.mass * bm.deflection[1].v).sum();
+            o.bending_energy = beam.energy(&kin.deflection);
+            o.potential_energy = p.gravity * (u + lift) + o.bending_energy;
+        }
         let (tw, fw) = (&self.twist, self.torsion.flywheel());
         for c in 0..e.cylinders {
             o.throw_twist[c] = tw.phi[c] - tw.phi[fw];
@@ -1081,7 +1220,7 @@ mod tests {
         // same mass matrix on the shared coordinates, to round-off
         use super::super::model as m1;
         let e = Inline::e6(1, &[0.0], &[1]);
-        let body = CrankBody::of(&e);
+        let body = CrankBody::of(&e).unwrap();
         let mut q = [0.0; NI];
         let mut v = [0.0; NI];
         q[TH] = 0.7;
@@ -1326,5 +1465,87 @@ mod torsion_tests {
         assert!(((e - w) / w).abs() < 4e-14, "{e} vs {w}");
         let (e, w, _) = run(0.05);
         assert!(e < w, "{e} vs {w}");
+    }
+}
+
+#[cfg(test)]
+mod bending_tests {
+    use super::*;
+    use crate::physics::crank_beam::BendingData;
+
+    fn i4() -> Inline {
+        Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER)
+    }
+
+    /// The E6 inline-4 held at `theta = 0` (prescribed speed 0), pistons on ideal guides,
+    /// each journal on a stiff linear film `k_film` N/m with a dashpot that settles it,
+    /// the mean gas force on every piston, bending on or off; stepped until static.
+    /// Returns the vertical bearing reactions on the journals, N (+: upwards).
+    fn static_reactions(bending: bool, k_film: f64) -> [f64; 5] {
+        let mut e = i4();
+        e.base.prescribed_speed = true;
+        e.base.speed_initial = 0.0;
+        e.base.theta_initial = 0.0;
+        e.base.ideal_piston_guide = true;
+        e.bending = bending.then(BendingData::e6);
+        let tol = Tolerances { rtol: 1e-8, atol_q: 1e-14, atol_v: 1e-10, max_steps: 1_000_000 };
+        let mut t = InlineTrain::new(e, tol).unwrap();
+        // dashpot: twice critical for the lightest coordinate (a few kg on k_film)
+        let film = Linear2::spring(k_film, 4.0 * (k_film * 5.0).sqrt());
+        t.lin.mb = [Some(film); MAX_BEARINGS];
+        let mut loads = [0.0; N_INPUTS];
+        for c in 0..4 {
+            // the shipped run's mean gas force, 7,778 N over four cylinders
+            loads[7 * c] = 7778.0 / 4.0;
+        }
+        let path = InlinePath::held(loads);
+        for _ in 0..100 {
+            t.step(2e-4, &path).unwrap();
+        }
+        let o = t.outputs(&path.at(0.0), &t.lin).unwrap();
+        let mut r = [0.0; 5];
+        for j in 0..5 {
+            assert!(o.mb_v[j][1].abs() < 1e-9, "bearing {} still moving: {:e} m/s", j + 1, o.mb_v[j][1]);
+            r[j] = -k_film * o.mb[j][1];
+        }
+        r
+    }
+
+    #[test]
+    fn on_stiff_films_the_bending_crank_shares_its_loads_as_the_continuous_beam() {
+        // Independent values: the continuous beam's reactions by the generalised
+        // three-moment (Clapeyron) equation for the E6 inline-4's sections with each
+        // throw's weight (segment, rod, piston: 17.42 kg x 9.81) and mean gas force
+        // (7,778 N / 4) at its pin and the flywheel's weight on its overhang, written by
+        // the force method in crank_beam.rs's tests (which the beam matches to 2.8e-5):
+        // 661, 2,594, 2,134, 1,571, 2,338 N (docs/model.md section 4.10). Films of 1e12 N/m,
+        // 500 times the beam's span stiffness, stand for rigid supports.
+        let clapeyron = [661.0, 2594.0, 2134.0, 1571.0, 2338.0];
+        let bent = static_reactions(true, 1e12);
+        eprintln!("bending on stiff films: {bent:?}");
+        for j in 0..5 {
+            // measured: 4e-4 at most (the quoted reactions rounded to the newton and the
+            // films' yield): bound 1.2e-3
+            assert!((bent[j] / clapeyron[j] - 1.0).abs() < 1.2e-3, "bearing {}: {} N against Clapeyron's {} N", j + 1, bent[j], clapeyron[j]);
+        }
+        // Independent value for the rigid crank on the same films: a rigid shaft on equal
+        // springs deflects linearly, so its reactions a + b z_j are fixed by the force and
+        // moment balance alone (the same loads at z = 0, 0.14, 0.28, 0.42 m, the flywheel
+        // at 0.60 m; bearings at -0.07 + 0.14 j)
+        let rigid = static_reactions(false, 1e12);
+        eprintln!("rigid on stiff films: {rigid:?}");
+        let g = e6_data::engine::GRAVITY;
+        let throw = (14.96 + 2.01 + 0.45) * g + 7778.0 / 4.0;
+        let zl = [(0.0, throw), (0.14, throw), (0.28, throw), (0.42, throw), (0.60, 85.23 * g)];
+        let (f, m): (f64, f64) = (zl.iter().map(|l| l.1).sum(), zl.iter().map(|l| l.1 * l.0).sum());
+        let zs: Vec<f64> = (0..5).map(|j| -0.07 + 0.14 * j as f64).collect();
+        let (s0, s1, s2) = (5.0, zs.iter().sum::<f64>(), zs.iter().map(|z| z * z).sum::<f64>());
+        let det = s0 * s2 - s1 * s1;
+        let (a, b) = ((f * s2 - m * s1) / det, (s0 * m - s1 * f) / det);
+        for j in 0..5 {
+            let hand = a + b * zs[j];
+            // measured: 1e-9 (round-off of the settled state): bound 3e-9
+            assert!((rigid[j] / hand - 1.0).abs() < 3e-9, "rigid bearing {}: {} N against {hand} N", j + 1, rigid[j]);
+        }
     }
 }
