@@ -382,3 +382,134 @@ fn with_the_damper_the_energy_balances_close() {
     // 2e-4 s grid) of the throws' work 0.4265 J: bound 3e-4
     assert!((model / hand - 1.0).abs() < 3e-4, "dissipation {model} J against {hand} J by hand");
 }
+
+/// `scenarios/i4_1800rpm.toml` with the crankshaft's bending coupled in
+/// (`--set crank.crankshaft_bending=true`; docs/model.md section 4.10), settled, two
+/// recorded cycles, run once per test process: `(results, summary)`.
+fn bending_run() -> &'static (Table, serde_json::Value) {
+    static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let sc = scenario_file(&dir, "i4_1800rpm.toml", |t| t);
+        let (code, log) = run(&sc, &dir.join("out"), &["--set", "crank.crankshaft_bending=true"]);
+        assert_eq!(code, 0, "i4_1800rpm.toml with crankshaft_bending: {log}");
+        let summary = serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap()).unwrap();
+        (Table::read(&dir.join("out/results.csv")), summary)
+    })
+}
+
+#[test]
+fn with_the_crank_bending_the_mean_film_forces_are_the_beams_statics() {
+    // Independent value: over a periodic cycle every body's mean acceleration is zero,
+    // so the crankshaft as a beam is in equilibrium under the mean forces on it: at each
+    // pin P_c, the mean gas force less the mean axial frictions plus the weight of the
+    // segment, rod and piston (14.96 + 2.01 + 0.45 kg), and at each journal its mean film
+    // force, and the flywheel's weight on its overhang. The force method (Timoshenko, Strength of Materials vol. 1, ch. 11) with the
+    // run's mean journal positions as support settlements gives the three interior film
+    // forces R_j: on the outer journals as simple supports, the interior journals' downward
+    // deflections from the chord are delta_i = int M_0 m_i / EI - sum_j R_j int m_i m_j / EI
+    // (M_0: the moment of the pin loads and the overhang, m_i: of a unit load at journal i; the unit-load
+    // method), so the run's deflections fix R. Sections by hand (205 GPa; 60 mm journal,
+    // 50 mm pin 36 mm long, webs 26 x 70 mm, 110.56 mm deep: docs/model.md section 4.10),
+    // integrated exactly by Simpson's rule between breakpoints (the integrands are
+    // quadratic there). A rigid crank's journals stay on a line, which makes R the
+    // continuous beam's reactions, not the films'.
+    let (t, s) = bending_run();
+    let mean = |name: &str| cycle_mean(t, name);
+    let g = 9.81;
+    let pi = std::f64::consts::PI;
+    let (ej, ep, ew) = (205e9 * pi * 0.06f64.powi(4) / 64.0, 205e9 * pi * 0.05f64.powi(4) / 64.0, 205e9 * 0.1105625 * 0.07f64.powi(3) / 12.0);
+    let zb: Vec<f64> = (0..5).map(|j| -0.07 + 0.14 * j as f64).collect();
+    let ei = |z: f64| {
+        let d = (z - 0.14 * (z / 0.14).round()).abs();
+        if d < 0.018 { ep } else if d < 0.044 { ew } else { ej }
+    };
+    let span = zb[4] - zb[0];
+    // moment of a downward unit load at zu on the outer journals (sagging positive)
+    let unit = |zu: f64, z: f64| if z <= zu { (zb[4] - zu) / span * (z - zb[0]) } else { (zu - zb[0]) / span * (zb[4] - z) };
+    let pins: Vec<(f64, f64)> = (0..4)
+        .map(|c| {
+            let friction = mean(&format!("skirt_{}.friction", c + 1)) + mean(&format!("ring_{}.friction", c + 1));
+            (0.14 * c as f64, mean(&format!("combustion_{}.f_gas", c + 1)) - friction + (14.96 + 2.01 + 0.45) * g)
+        })
+        .collect();
+    // and the flywheel's weight (85.23 kg) on its overhang, 110 mm beyond the rear journal:
+    // a hogging moment rising linearly from the front journal to W a at the rear one
+    let overhang = 85.23 * g * 0.11;
+    let m0 = |z: f64| pins.iter().map(|&(zc, p)| p * unit(zc, z)).sum::<f64>() - overhang * (z - zb[0]) / span;
+    let mut breaks: Vec<f64> = zb.clone();
+    for c in 0..4 {
+        let zc = 0.14 * c as f64;
+        breaks.extend([zc - 0.044, zc - 0.018, zc, zc + 0.018, zc + 0.044]);
+    }
+    breaks.sort_by(f64::total_cmp);
+    let integral = |f: &dyn Fn(f64) -> f64| breaks.windows(2).map(|w| (w[1] - w[0]) / 6.0 * (f(w[0]) + 4.0 * f(0.5 * (w[0] + w[1])) + f(w[1]))).sum::<f64>();
+    let y = |j: usize| mean(&format!("crank.mb{}_y", j + 1));
+    // sum_j f_ij R_j = delta0_i - deflection_i, i, j over the interior journals 2, 3, 4
+    let mut a = [[0.0; 4]; 3];
+    for i in 0..3 {
+        for j in 0..3 {
+            a[i][j] = integral(&|z| unit(zb[i + 1], z) * unit(zb[j + 1], z) / ei(z));
+        }
+        let chord = y(0) + (y(4) - y(0)) * (zb[i + 1] - zb[0]) / span;
+        let down = -(y(i + 1) - chord);
+        a[i][3] = integral(&|z| m0(z) * unit(zb[i + 1], z) / ei(z)) - down;
+    }
+    for c in 0..3 {
+        for r in c + 1..3 {
+            let f = a[r][c] / a[c][c];
+            for k in c..4 {
+                a[r][k] -= f * a[c][k];
+            }
+        }
+    }
+    let mut reaction = [0.0; 3];
+    for r in (0..3).rev() {
+        reaction[r] = (a[r][3] - (r + 1..3).map(|k| a[r][k] * reaction[k]).sum::<f64>()) / a[r][r];
+    }
+    for j in 0..3 {
+        let film = mean(&format!("bearing_{}.fy", j + 2));
+        eprintln!("bearing {}: mean film force {film} N, by the force method from the mean journal deflections {} N", j + 2, reaction[j]);
+        // measured: +2.1 %, -0.35 %, -1.9 % (2,149 / 2,042 / 2,037 N against 2,105 / 2,049 /
+        // 2,077 N; their sum to 4e-4). Unchanged with the master's rtol at 1e-5, so not its
+        // step error; what is left is the difference between the recorded film outputs and
+        // the forces the crank train applied (extrapolated inputs and the interface
+        // Jacobian's correction): bound 5 %. The rigid run's journals on their line give
+        // 2,547 / 2,173 / 1,551 N here against its films' 1,511 / 1,550 / 1,855 N (-41 %).
+        assert!((film / reaction[j] - 1.0).abs() < 0.05, "bearing {}: {film} N against {} N", j + 2, reaction[j]);
+    }
+    assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
+}
+
+#[test]
+fn with_the_crank_bending_the_energy_balance_closes_and_the_steps_stay_as_rigid() {
+    let (t, s) = bending_run();
+    let (t0, s0, _) = runs();
+    // conservation of energy per recorded cycle, the beam's strain energy in
+    // potential_energy: residual as for the rigid crank, below 1e-5 of the indicated work
+    let residuals = |s: &serde_json::Value| s["engine"]["energy"]["cycles"].as_array().unwrap().iter().map(|c| c["residual_j"].as_f64().unwrap() / c["indicated_work_j"].as_f64().unwrap()).collect::<Vec<_>>();
+    let (bent, rigid) = (residuals(s), residuals(s0));
+    eprintln!("energy residual per cycle: bending {bent:?}, rigid {rigid:?}");
+    assert_eq!(bent.len(), 2);
+    for r in &bent {
+        assert!(r.abs() < 1e-5, "{r:e}");
+    }
+    // the sum of the mean vertical bearing loads is still the statics of the throws
+    let sum = |t: &Table| (1..=5).map(|j| cycle_mean(t, &format!("bearing_{j}.fy"))).sum::<f64>();
+    assert!((sum(t) / sum(t0) - 1.0).abs() < 1.3e-3, "{} N against the rigid run's {} N", sum(t), sum(t0));
+    // the cost (step counts: deterministic, unlike wall time): the macro steps per engine
+    // cycle (settling and recording) and the crank train's internal steps per macro step (sampled at the
+    // output points of the last recorded cycle), against the rigid run. Measured: 626.4 against 623.8 macro steps per
+    // cycle (+0.4 %), 1,251 against 1,288 internal steps; the bending modes do not drive
+    // the step controller: bounds +1.2 % and +3 % (docs/model.md section 4.10)
+    let per_cycle = |s: &serde_json::Value| s["macro_steps"].as_f64().unwrap() / (s["settling"]["cycles"].as_f64().unwrap() + 2.0);
+    let internal = |t: &Table| {
+        let th = t.col("crank.theta");
+        let i0 = th.iter().position(|&x| x >= th[th.len() - 1] - 4.0 * std::f64::consts::PI).unwrap();
+        let n = t.col("crank.internal_steps");
+        n[i0 + 1..].iter().sum::<f64>() / (n.len() - i0 - 1) as f64
+    };
+    let (steps, steps0, inner, inner0) = (per_cycle(s), per_cycle(s0), internal(t), internal(t0));
+    eprintln!("macro steps per cycle: bending {steps}, rigid {steps0}; crank internal steps per macro step: bending {inner}, rigid {inner0}");
+    assert!(steps < 1.012 * steps0 && inner < 1.03 * inner0, "{steps} {steps0} {inner} {inner0}");
+}
