@@ -443,17 +443,23 @@ fn with_the_crank_bending_the_mean_film_forces_are_the_beams_statics() {
         breaks.extend([zc - 0.044, zc - 0.018, zc, zc + 0.018, zc + 0.044]);
     }
     breaks.sort_by(f64::total_cmp);
-    let integral = |f: &dyn Fn(f64) -> f64| breaks.windows(2).map(|w| (w[1] - w[0]) / 6.0 * (f(w[0]) + 4.0 * f(0.5 * (w[0] + w[1])) + f(w[1]))).sum::<f64>();
+    // int f / EI, EI constant between breakpoints (taken at the middle)
+    let integral = |f: &dyn Fn(f64) -> f64| {
+        breaks.windows(2).map(|w| {
+            let m = 0.5 * (w[0] + w[1]);
+            (w[1] - w[0]) / 6.0 * (f(w[0]) + 4.0 * f(m) + f(w[1])) / ei(m)
+        }).sum::<f64>()
+    };
     let y = |j: usize| mean(&format!("crank.mb{}_y", j + 1));
     // sum_j f_ij R_j = delta0_i - deflection_i, i, j over the interior journals 2, 3, 4
     let mut a = [[0.0; 4]; 3];
     for i in 0..3 {
         for j in 0..3 {
-            a[i][j] = integral(&|z| unit(zb[i + 1], z) * unit(zb[j + 1], z) / ei(z));
+            a[i][j] = integral(&|z| unit(zb[i + 1], z) * unit(zb[j + 1], z));
         }
         let chord = y(0) + (y(4) - y(0)) * (zb[i + 1] - zb[0]) / span;
         let down = -(y(i + 1) - chord);
-        a[i][3] = integral(&|z| m0(z) * unit(zb[i + 1], z) / ei(z)) - down;
+        a[i][3] = integral(&|z| m0(z) * unit(zb[i + 1], z)) - down;
     }
     for c in 0..3 {
         for r in c + 1..3 {
@@ -470,13 +476,12 @@ fn with_the_crank_bending_the_mean_film_forces_are_the_beams_statics() {
     for j in 0..3 {
         let film = mean(&format!("bearing_{}.fy", j + 2));
         eprintln!("bearing {}: mean film force {film} N, by the force method from the mean journal deflections {} N", j + 2, reaction[j]);
-        // measured: +2.1 %, -0.35 %, -1.9 % (2,149 / 2,042 / 2,037 N against 2,105 / 2,049 /
-        // 2,077 N; their sum to 4e-4). Unchanged with the master's rtol at 1e-5, so not its
-        // step error; what is left is the difference between the recorded film outputs and
-        // the forces the crank train applied (extrapolated inputs and the interface
-        // Jacobian's correction): bound 5 %. The rigid run's journals on their line give
-        // 2,547 / 2,173 / 1,551 N here against its films' 1,511 / 1,550 / 1,855 N (-41 %).
-        assert!((film / reaction[j] - 1.0).abs() < 0.05, "bearing {}: {film} N against {} N", j + 2, reaction[j]);
+        // measured: +4.4e-4, -7.4e-5, +5.1e-4 (2,149.4 / 2,041.8 / 2,037.3 N against 2,148.5 /
+        // 2,041.9 / 2,036.3 N; the trapezoidal means on the 2e-4 s output grid, 2e-4 with the
+        // window's start interpolated to 720 deg exactly): bound 1.5e-3. The rigid run's
+        // journals on their line give 2,596 / 2,137 / 1,559 N here against its films'
+        // 1,511 / 1,550 / 1,855 N (-42 %).
+        assert!((film / reaction[j] - 1.0).abs() < 1.5e-3, "bearing {}: {film} N against {} N", j + 2, reaction[j]);
     }
     assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
 }

@@ -1549,3 +1549,72 @@ mod bending_tests {
         }
     }
 }
+
+#[cfg(test)]
+mod bending_dynamics_tests {
+    use super::*;
+    use crate::physics::crank_beam::{BendingData, Condensed};
+
+    #[test]
+    fn over_a_revolution_the_bending_crank_keeps_the_beams_statics_on_average() {
+        // Conservation law: over a periodic motion every mass's mean acceleration is zero,
+        // and the bending coordinates' generalised inertia forces are the transfer T times
+        // the masses' Y accelerations (constant coefficients), so the cycle means obey the
+        // beam's statics exactly: K_r w = T^T f + R, with w the journals' mean Y
+        // positions, f the pins' and flywheel's static loads (weights and the constant gas
+        // forces) and R the films' mean forces. The inline-4 at a prescribed 1800 rpm, the
+        // pistons on ideal guides, each journal on a linear film (2e8 N/m, 5e4 N s/m), a
+        // constant gas force on each piston; settled over five revolutions, then one
+        // revolution's means by the trapezoidal rule (spectrally exact for a periodic
+        // signal).
+        let mut e = Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER);
+        e.base.prescribed_speed = true;
+        e.base.ideal_piston_guide = true;
+        e.bending = Some(BendingData::e6());
+        let w = e.base.speed_initial;
+        let tol = Tolerances { rtol: 1e-8, atol_q: 1e-14, atol_v: 1e-10, max_steps: 1_000_000 };
+        let mut t = InlineTrain::new(e.clone(), tol).unwrap();
+        let (k, c) = (2e8, 5e4);
+        t.lin.mb = [Some(Linear2::spring(k, c)); MAX_BEARINGS];
+        let f_gas = 7778.0 / 4.0;
+        let mut loads = [0.0; N_INPUTS];
+        for cyl in 0..4 {
+            loads[7 * cyl] = f_gas;
+        }
+        let path = InlinePath::held(loads);
+        let n = 720;
+        let h = 2.0 * std::f64::consts::PI / w / n as f64;
+        for _ in 0..5 * n {
+            t.step(h, &path).unwrap();
+        }
+        let sample = |t: &InlineTrain| {
+            let o = t.outputs(&path.at(0.0), &t.lin).unwrap();
+            [0, 1, 2, 3, 4].map(|j| (o.mb[j][1], -k * o.mb[j][1] - c * o.mb_v[j][1]))
+        };
+        let mut sums = [(0.0, 0.0); 5];
+        let mut add = |s: [(f64, f64); 5], weight: f64| {
+            for j in 0..5 {
+                sums[j].0 += weight * s[j].0 / n as f64;
+                sums[j].1 += weight * s[j].1 / n as f64;
+            }
+        };
+        add(sample(&t), 0.5);
+        for i in 0..n {
+            t.step(h, &path).unwrap();
+            add(sample(&t), if i + 1 == n { 0.5 } else { 1.0 });
+        }
+        let beam = e.beam(&BendingData::e6()).unwrap();
+        let Condensed { stiffness: kr, transfer: tr } = beam.condensed().unwrap();
+        let g = e.base.gravity;
+        let p = &e.base;
+        let mut f: Vec<(usize, f64)> = beam.pin_node.iter().map(|&i| (i, -f_gas - (p.crankshaft_mass + p.conrod_mass + p.piston_mass) * g)).collect();
+        f.push((beam.flywheel_node, -p.flywheel_mass * g));
+        for j in 1..4 {
+            let elastic: f64 = (0..5).map(|l| kr[j][l] * sums[l].0).sum();
+            let loads: f64 = f.iter().map(|&(node, x)| tr[node][j] * x).sum();
+            let statics = elastic - loads;
+            eprintln!("bearing {}: mean film force {} N, beam statics {statics} N", j + 1, sums[j].1);
+            assert!((sums[j].1 / statics - 1.0).abs() < 1e-3, "bearing {}: {} N against {statics} N", j + 1, sums[j].1);
+        }
+    }
+}
