@@ -405,17 +405,20 @@ impl BeamCoupling {
         m
     }
 
-    /// The lowest natural frequency (rad/s) of the bending coordinates, `K phi = w^2 M phi`
-    /// for the mass matrix `mass` (the outer journals held, the interior ones free of any
-    /// support): inverse iteration, `phi <- K^-1 M phi`, to a Rayleigh quotient that no
-    /// longer changes.
-    pub fn first_frequency(&self, mass: &InteriorMatrix) -> Result<f64, String> {
+    /// The lowest natural frequency (rad/s) of the bending coordinates, `(K + k_s I) phi =
+    /// w^2 M phi` for the mass matrix `mass`, the outer journals held and a spring `support`
+    /// (N/m; 0: none) at each interior one: inverse iteration, `phi <- (K + k_s I)^-1 M phi`,
+    /// to a Rayleigh quotient that no longer changes.
+    pub fn first_frequency(&self, mass: &InteriorMatrix, support: f64) -> Result<f64, String> {
         let n = self.interior;
         if n == 0 {
             return Err("a crank beam on two main bearings has no bending coordinates".into());
         }
         let mut k = [[0.0; MAX_INTERIOR]; MAX_INTERIOR];
         k[..n].iter_mut().zip(&self.stiffness).for_each(|(a, b)| a[..n].copy_from_slice(&b[..n]));
+        for (i, row) in k.iter_mut().enumerate().take(n) {
+            row[i] += support;
+        }
         let lu = LuK::factor(&k, n).map_err(|_| "singular bending stiffness".to_string())?;
         let mat_vec = |a: &InteriorMatrix, x: &[f64; MAX_INTERIOR]| {
             let mut y = [0.0; MAX_INTERIOR];
@@ -691,6 +694,91 @@ mod tests {
         // 1e13 N/m yield at the end bearings): bound 3e-5; and above 4 times order 12
         assert!((f / hand - 1.0).abs() < 3e-5, "{f} Hz against {hand} Hz");
         assert!(f > 4.0 * 360.0, "{f} Hz");
+    }
+
+    #[test]
+    fn the_bending_coordinates_first_mode_is_the_lumped_beams_on_its_outer_journals() {
+        // Independent value: a uniform beam (the journal's E I throughout) simply supported
+        // at the outer journals, L = 4 x 140 mm, with equal masses m at the four pins
+        // (mid-span, 70, 210, 350, 490 mm from the front journal) and the interior journals
+        // free: its flexibility by the closed form of a simply supported beam under a point
+        // load (Roark, Formulas for Stress and Strain, table 8.1 case 1e), w(x) = P b x (L^2 -
+        // b^2 - x^2) / (6 E I L) for x <= a, and the exact frequency of the four lumped
+        // masses from it, w^2 = 1 / (m lambda_max(D)) by power iteration. The bending
+        // coordinates are Guyan's reduction of that beam onto the three interior journals,
+        // a Rayleigh-Ritz approximation with the static shapes of unit journal deflections,
+        // so their frequency lies a little above.
+        let e = i4();
+        let mut beam = CrankBeam::of(&e, &BeamSections::e6()).unwrap();
+        let [ej, _, _] = BeamSections::e6().stiffness();
+        beam.ei.iter_mut().for_each(|x| *x = ej);
+        let m = 17.42;
+        let coupling = BeamCoupling::of(&beam).unwrap();
+        let w = coupling.first_frequency(&coupling.condensed_mass(m, 0.0), 0.0).unwrap();
+        let ei = 205e9 * std::f64::consts::PI * 0.06f64.powi(4) / 64.0;
+        let l = 0.56;
+        let x = [0.07, 0.21, 0.35, 0.49];
+        let deflection = |xi: f64, a: f64| {
+            let (xi, a) = if xi <= a { (xi, a) } else { (l - xi, l - a) };
+            let b = l - a;
+            b * xi * (l * l - b * b - xi * xi) / (6.0 * ei * l)
+        };
+        let d: Vec<Vec<f64>> = x.iter().map(|&xi| x.iter().map(|&a| deflection(xi, a)).collect()).collect();
+        let mut v = vec![1.0; 4];
+        let mut lambda = 0.0;
+        for _ in 0..200 {
+            let y: Vec<f64> = (0..4).map(|i| (0..4).map(|j| d[i][j] * v[j]).sum()).collect();
+            let norm = y.iter().map(|a| a * a).sum::<f64>().sqrt();
+            lambda = norm / v.iter().map(|a| a * a).sum::<f64>().sqrt();
+            v = y.iter().map(|a| a / norm).collect();
+        }
+        let exact = (1.0 / (m * lambda)).sqrt();
+        eprintln!("uniform beam on its outer journals: bending coordinates {} Hz, lumped beam {} Hz", w / (2.0 * std::f64::consts::PI), exact / (2.0 * std::f64::consts::PI));
+        // measured: 162.30 Hz against 162.11 Hz (+1.15e-3, above as Rayleigh-Ritz must be):
+        // bound 3.5e-3
+        assert!(w >= exact * (1.0 - 1e-12) && w / exact - 1.0 < 3.5e-3, "{w} against {exact} rad/s");
+        // the E6 beam's (its sections, the throws' 17.42 kg and the flywheel's 85.23 kg):
+        // the first mode of the coupled coordinates without films, and on films of 2e8 N/m
+        // at the interior journals (the E6 bearings' stiffness at their mean load); on rigid
+        // supports it would be crank_beam's 1.57 kHz pin mode, which the condensation onto
+        // the journals leaves out (the pins follow the journals statically)
+        let e6_beam = CrankBeam::of(&e, &BeamSections::e6()).unwrap();
+        let e6 = BeamCoupling::of(&e6_beam).unwrap();
+        let mass = e6.condensed_mass(m, 85.23);
+        let (free, films) = (e6.first_frequency(&mass, 0.0).unwrap(), e6.first_frequency(&mass, 5e8).unwrap());
+        // against the full beam's five lumped masses (pins and flywheel) on the outer
+        // journals (and the films), w^2 = 1 / lambda_max(M^1/2 D M^1/2), D by the beam's
+        // own statics
+        let nodes: Vec<(usize, f64)> = e6_beam.pin_node.iter().map(|&i| (i, m)).chain([(e6_beam.flywheel_node, 85.23)]).collect();
+        let lumped = |film: f64| {
+            let supports = [STIFF, film, film, film, STIFF];
+            let d: Vec<Vec<f64>> = nodes.iter().map(|&(i, mi)| {
+                let u = e6_beam.deflection(&supports, &[(i, 1.0)]).unwrap();
+                nodes.iter().map(|&(k, mk)| (mi * mk).sqrt() * u[2 * k]).collect()
+            }).collect();
+            let mut v = vec![1.0; nodes.len()];
+            let mut lambda = 0.0;
+            for _ in 0..2000 {
+                let y: Vec<f64> = (0..v.len()).map(|i| (0..v.len()).map(|j| d[i][j] * v[j]).sum()).collect();
+                let norm = y.iter().map(|a| a * a).sum::<f64>().sqrt();
+                lambda = norm / v.iter().map(|a| a * a).sum::<f64>().sqrt();
+                v = y.iter().map(|a| a / norm).collect();
+            }
+            (1.0 / lambda).sqrt()
+        };
+        let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
+        let (lumped_free, lumped_films) = (lumped(0.0), lumped(5e8));
+        eprintln!("E6 bending coordinates: {} Hz without films (lumped beam {} Hz), {} Hz on 5e8 N/m (lumped {} Hz)", hz(free), hz(lumped_free), hz(films), hz(lumped_films));
+        {
+            let nodes0: Vec<(usize, f64)> = e6_beam.pin_node.iter().map(|&i| (i, m)).collect();
+            let supports = [STIFF, 5e8, 5e8, 5e8, STIFF];
+            let d: Vec<Vec<f64>> = nodes0.iter().map(|&(i, mi)| { let u = e6_beam.deflection(&supports, &[(i, 1.0)]).unwrap(); nodes0.iter().map(|&(k, mk)| (mi * mk).sqrt() * u[2 * k]).collect() }).collect();
+            let mut v = vec![1.0; 4]; let mut lambda = 0.0;
+            for _ in 0..2000 { let y: Vec<f64> = (0..4).map(|i| (0..4).map(|j| d[i][j] * v[j]).sum()).collect(); let norm = y.iter().map(|a| a * a).sum::<f64>().sqrt(); lambda = norm / v.iter().map(|a| a * a).sum::<f64>().sqrt(); v = y.iter().map(|a| a / norm).collect(); }
+            eprintln!("DIAG no flywheel on films: lumped {} Hz, guyan {} Hz", hz((1.0 / lambda).sqrt()), hz(e6.first_frequency(&e6.condensed_mass(m, 0.0), 5e8).unwrap()));
+        }
+        // measured: BOUND2
+        assert!(free >= lumped_free * (1.0 - 1e-9) && films >= lumped_films * (1.0 - 1e-9), "{free} {lumped_free} {films} {lumped_films}");
     }
 
     #[test]

@@ -1614,7 +1614,9 @@ mod bending_dynamics_tests {
             let loads: f64 = f.iter().map(|&(node, x)| tr[node][j] * x).sum();
             let statics = elastic - loads;
             eprintln!("bearing {}: mean film force {} N, beam statics {statics} N", j + 1, sums[j].1);
-            assert!((sums[j].1 / statics - 1.0).abs() < 1e-3, "bearing {}: {} N against {statics} N", j + 1, sums[j].1);
+            // measured: 1.8e-9, 7.0e-10, 7.4e-9 (what is left of the start's transient and
+            // the integrator's error): bound 2.2e-8
+            assert!((sums[j].1 / statics - 1.0).abs() < 2.2e-8, "bearing {}: {} N against {statics} N", j + 1, sums[j].1);
         }
     }
 }
