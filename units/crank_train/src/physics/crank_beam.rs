@@ -263,9 +263,15 @@ impl CrankBeam {
     /// node `i` when journal `j` moves by one and the others stay). The condensation is
     /// exact in statics: `K_r w_j = f_j + T^T f` gives the full beam's journal deflections.
     pub fn condensed(&self) -> Result<Condensed, String> {
+        self.condensed_onto(&[])
+    }
+
+    /// [`Self::condensed`] onto the journals and the deflections of the nodes `extra` (the
+    /// masters in that order: journals front to rear, then `extra`).
+    pub fn condensed_onto(&self, extra: &[usize]) -> Result<Condensed, String> {
         let n = 2 * self.nodes();
         let k = self.stiffness();
-        let masters: Vec<usize> = self.bearing_node.iter().map(|&i| 2 * i).collect();
+        let masters: Vec<usize> = self.bearing_node.iter().chain(extra).map(|&i| 2 * i).collect();
         let others: Vec<usize> = (0..n).filter(|d| !masters.contains(d)).collect();
         let mut koo = [[0.0; NB]; NB];
         for (a, &i) in others.iter().enumerate() {
@@ -334,55 +340,70 @@ impl CrankBeam {
     }
 }
 
-/// Most interior main bearings (all but the outer two): the bending coordinates per plane.
+/// Most interior main bearings (all but the outer two).
 pub const MAX_INTERIOR: usize = MAX_BEARINGS - 2;
+/// Most bending coordinates per plane: the interior journals and the flywheel.
+pub const MAX_BENDING: usize = MAX_INTERIOR + 1;
 
-/// The beam condensed onto the interior journals' deflections from the line through the
-/// outer journals, as the inline crank train's bending coordinates take it (docs/model.md
-/// section 4.10): `K_r` restricted to the interior journals (the outer ones are on the
-/// rigid body's line by definition, so it is positive definite), and the load transfer
-/// `T` of the pin and flywheel nodes restricted to the same columns. The beam is
-/// isotropic, so one matrix serves both planes.
+/// The beam condensed onto the bending coordinates of the inline crank train
+/// (docs/model.md section 4.10): the deflections, from the line through the outer
+/// journals, of the interior journals and of the flywheel. `K_r` restricted to them (the
+/// outer journals are on the rigid body's line by definition, so it is positive
+/// definite), and the load transfer `T` of the pin nodes restricted to the same columns.
+/// The flywheel is a coordinate of its own rather than a node that follows the journals
+/// statically: on its overhang it has a bending mode of its own in the firing orders
+/// (about 185 Hz on the E6 films), which condensing it out would stiffen to twice that.
+/// The beam is isotropic, so one matrix serves both planes.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct BeamCoupling {
-    /// Interior journals, `cylinders - 1`.
+    /// Interior journals, `cylinders - 1`; the coordinates are these and the flywheel.
     pub interior: usize,
-    /// `K_r[j + 1][k + 1]` of the interior journals `j`, `k`, N/m.
-    pub stiffness: [[f64; MAX_INTERIOR]; MAX_INTERIOR],
-    /// `T[pin c][k + 1]`: throw `c`'s pin (and its segment's mass) deflects by this per
-    /// unit deflection of interior journal `k`.
-    pub pin: [[f64; MAX_INTERIOR]; MAX_CYLINDERS],
-    /// `T[flywheel][k + 1]`: the same for the flywheel on its overhang.
-    pub flywheel: [f64; MAX_INTERIOR],
+    /// `K_r` over the coordinates (interior journals front to rear, then the flywheel), N/m.
+    pub stiffness: BendingMatrix,
+    /// `T[pin c][k]`: throw `c`'s pin (and its segment's mass) deflects by this per unit
+    /// deflection of coordinate `k`.
+    pub pin: [[f64; MAX_BENDING]; MAX_CYLINDERS],
 }
 
-/// A symmetric matrix over the interior journals.
-pub type InteriorMatrix = [[f64; MAX_INTERIOR]; MAX_INTERIOR];
+/// A symmetric matrix over the bending coordinates.
+pub type BendingMatrix = [[f64; MAX_BENDING]; MAX_BENDING];
 
 impl BeamCoupling {
     /// The coupling of `beam` (built by [`CrankBeam::of`]).
     pub fn of(beam: &CrankBeam) -> Result<BeamCoupling, String> {
-        let Condensed { stiffness: kr, transfer: t } = beam.condensed()?;
+        let Condensed { stiffness: kr, transfer: t } = beam.condensed_onto(&[beam.flywheel_node])?;
         let interior = beam.bearing_node.len() - 2;
-        let mut c = BeamCoupling { interior, stiffness: [[0.0; MAX_INTERIOR]; MAX_INTERIOR], pin: [[0.0; MAX_INTERIOR]; MAX_CYLINDERS], flywheel: [0.0; MAX_INTERIOR] };
-        for k in 0..interior {
-            for l in 0..interior {
-                c.stiffness[k][l] = kr[k + 1][l + 1];
+        // master of coordinate k: the interior journals 1 ..= interior, the flywheel after
+        // the rear journal
+        let master = |k: usize| if k < interior { k + 1 } else { interior + 2 };
+        let mut c = BeamCoupling { interior, stiffness: [[0.0; MAX_BENDING]; MAX_BENDING], pin: [[0.0; MAX_BENDING]; MAX_CYLINDERS] };
+        for k in 0..=interior {
+            for l in 0..=interior {
+                c.stiffness[k][l] = kr[master(k)][master(l)];
             }
             for (row, &node) in c.pin.iter_mut().zip(&beam.pin_node) {
-                row[k] = t[node][k + 1];
+                row[k] = t[node][master(k)];
             }
-            c.flywheel[k] = t[beam.flywheel_node][k + 1];
         }
         Ok(c)
     }
 
-    /// Elastic energy `sum over X, Y of d^T K d / 2` of the interior journals'
-    /// deflections `d[k] = [x, y]`, J.
-    pub fn energy(&self, d: &[[f64; 2]; MAX_INTERIOR]) -> f64 {
+    /// Number of bending coordinates per plane: the interior journals and the flywheel.
+    pub fn coordinates(&self) -> usize {
+        self.interior + 1
+    }
+
+    /// The flywheel's coordinate.
+    pub fn flywheel(&self) -> usize {
+        self.interior
+    }
+
+    /// Elastic energy `sum over X, Y of d^T K d / 2` of the coordinates' deflections
+    /// `d[k] = [x, y]`, J.
+    pub fn energy(&self, d: &[[f64; 2]; MAX_BENDING]) -> f64 {
         let mut u = 0.0;
-        for k in 0..self.interior {
-            for l in 0..self.interior {
+        for k in 0..self.coordinates() {
+            for l in 0..self.coordinates() {
                 u += 0.5 * self.stiffness[k][l] * (d[k][0] * d[l][0] + d[k][1] * d[l][1]);
             }
         }
@@ -391,44 +412,41 @@ impl BeamCoupling {
 
     /// The condensed mass on the bending coordinates of one plane of a point mass
     /// `throw_mass` at every pin and `flywheel_mass` at the flywheel: `sum m T^T T` over
-    /// those nodes, kg.
-    pub fn condensed_mass(&self, throw_mass: f64, flywheel_mass: f64) -> InteriorMatrix {
-        let mut m = [[0.0; MAX_INTERIOR]; MAX_INTERIOR];
-        let rows = self.pin.iter().take(self.interior + 1).map(|r| (throw_mass, r)).chain([(flywheel_mass, &self.flywheel)]);
-        for (mass, row) in rows {
-            for k in 0..self.interior {
-                for l in 0..self.interior {
-                    m[k][l] += mass * row[k] * row[l];
+    /// the pins, the flywheel's on its own coordinate, kg.
+    pub fn condensed_mass(&self, throw_mass: f64, flywheel_mass: f64) -> BendingMatrix {
+        let mut m = [[0.0; MAX_BENDING]; MAX_BENDING];
+        for row in self.pin.iter().take(self.interior + 1) {
+            for k in 0..self.coordinates() {
+                for l in 0..self.coordinates() {
+                    m[k][l] += throw_mass * row[k] * row[l];
                 }
             }
         }
+        m[self.flywheel()][self.flywheel()] += flywheel_mass;
         m
     }
 
     /// The lowest natural frequency (rad/s) of the bending coordinates, `(K + k_s I) phi =
     /// w^2 M phi` for the mass matrix `mass`, the outer journals held and a spring `support`
-    /// (N/m; 0: none) at each interior one: inverse iteration, `phi <- (K + k_s I)^-1 M phi`,
-    /// to a Rayleigh quotient that no longer changes.
-    pub fn first_frequency(&self, mass: &InteriorMatrix, support: f64) -> Result<f64, String> {
-        let n = self.interior;
-        if n == 0 {
-            return Err("a crank beam on two main bearings has no bending coordinates".into());
-        }
-        let mut k = [[0.0; MAX_INTERIOR]; MAX_INTERIOR];
-        k[..n].iter_mut().zip(&self.stiffness).for_each(|(a, b)| a[..n].copy_from_slice(&b[..n]));
-        for (i, row) in k.iter_mut().enumerate().take(n) {
+    /// (N/m; 0: none) at each interior one, the flywheel free on its overhang: inverse
+    /// iteration, `phi <- (K + k_s I)^-1 M phi`, to a Rayleigh quotient that no longer
+    /// changes.
+    pub fn first_frequency(&self, mass: &BendingMatrix, support: f64) -> Result<f64, String> {
+        let n = self.coordinates();
+        let mut k = self.stiffness;
+        for (i, row) in k.iter_mut().enumerate().take(self.interior) {
             row[i] += support;
         }
         let lu = LuK::factor(&k, n).map_err(|_| "singular bending stiffness".to_string())?;
-        let mat_vec = |a: &InteriorMatrix, x: &[f64; MAX_INTERIOR]| {
-            let mut y = [0.0; MAX_INTERIOR];
+        let mat_vec = |a: &BendingMatrix, x: &[f64; MAX_BENDING]| {
+            let mut y = [0.0; MAX_BENDING];
             for i in 0..n {
                 y[i] = (0..n).map(|j| a[i][j] * x[j]).sum();
             }
             y
         };
-        let dot = |a: &[f64; MAX_INTERIOR], b: &[f64; MAX_INTERIOR]| (0..n).map(|i| a[i] * b[i]).sum::<f64>();
-        let mut x = [1.0; MAX_INTERIOR];
+        let dot = |a: &[f64; MAX_BENDING], b: &[f64; MAX_BENDING]| (0..n).map(|i| a[i] * b[i]).sum::<f64>();
+        let mut x = [1.0; MAX_BENDING];
         let mut w2 = f64::INFINITY;
         for _ in 0..10_000 {
             let y = lu.solve(&mat_vec(mass, &x));
@@ -769,14 +787,6 @@ mod tests {
         let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
         let (lumped_free, lumped_films) = (lumped(0.0), lumped(5e8));
         eprintln!("E6 bending coordinates: {} Hz without films (lumped beam {} Hz), {} Hz on 5e8 N/m (lumped {} Hz)", hz(free), hz(lumped_free), hz(films), hz(lumped_films));
-        {
-            let nodes0: Vec<(usize, f64)> = e6_beam.pin_node.iter().map(|&i| (i, m)).collect();
-            let supports = [STIFF, 5e8, 5e8, 5e8, STIFF];
-            let d: Vec<Vec<f64>> = nodes0.iter().map(|&(i, mi)| { let u = e6_beam.deflection(&supports, &[(i, 1.0)]).unwrap(); nodes0.iter().map(|&(k, mk)| (mi * mk).sqrt() * u[2 * k]).collect() }).collect();
-            let mut v = vec![1.0; 4]; let mut lambda = 0.0;
-            for _ in 0..2000 { let y: Vec<f64> = (0..4).map(|i| (0..4).map(|j| d[i][j] * v[j]).sum()).collect(); let norm = y.iter().map(|a| a * a).sum::<f64>().sqrt(); lambda = norm / v.iter().map(|a| a * a).sum::<f64>().sqrt(); v = y.iter().map(|a| a / norm).collect(); }
-            eprintln!("DIAG no flywheel on films: lumped {} Hz, guyan {} Hz", hz((1.0 / lambda).sqrt()), hz(e6.first_frequency(&e6.condensed_mass(m, 0.0), 5e8).unwrap()));
-        }
         // measured: BOUND2
         assert!(free >= lumped_free * (1.0 - 1e-9) && films >= lumped_films * (1.0 - 1e-9), "{free} {lumped_free} {films} {lumped_films}");
     }

@@ -4,14 +4,14 @@
 //! cylinder exactly the single-cylinder model of [`super::model`] with the
 //! ideal big end (docs/model.md section 4.8).
 //!
-//! Coordinates `q` ([`NI`] = 5 + 2 [`MAX_CYLINDERS`] + 2 [`MAX_INTERIOR`], those of
+//! Coordinates `q` ([`NI`] = 5 + 2 [`MAX_CYLINDERS`] + 2 [`MAX_BENDING`], those of
 //! absent cylinders and bearings locked at 0): `theta` ([`TH`]), the crank-body pose
 //! `X0, Y0, alpha, beta` ([`X0`] .. [`AY`], as in [`super::model`]: `R = Ry(beta)
 //! Rx(alpha) Rz(theta)`, `O = (X0, Y0, 0)` in the plane of throw 1), per cylinder `c`
 //! (0-based) the lateral pin displacement [`xp`]`(c)` and the piston tilt [`gp`]`(c)`,
 //! and with the crankshaft's bending ([`Inline::bending`]; locked without it) the
-//! deflection of each interior journal from the line through the outer journals, global
-//! X and Y ([`bend`]`(k, axis)`; docs/model.md section 4.10).
+//! deflections of each interior journal and of the flywheel from the line through the
+//! outer journals, global X and Y ([`bend`]`(k, axis)`; docs/model.md section 4.10).
 //!
 //! Geometry: throw `c` at `z_c = c * spacing`, its crank pin the body point
 //! `(r sin phi_c, r cos phi_c, z_c)` (cylinder `c` is at its TDC when `theta = phi_c`);
@@ -29,9 +29,10 @@
 //! heads cancel inside the block; weight excluded).
 //!
 //! Bending (docs/model.md section 4.10): the beam of [`super::crank_beam`] condensed
-//! onto the interior journals ([`BeamCoupling`]). An interior journal sits at the rigid
-//! body's point plus its deflection; each crank pin, each crankshaft segment's mass and
-//! the flywheel are moved by the load transfer `T` times the deflections (global X, Y:
+//! onto the interior journals and the flywheel ([`BeamCoupling`]). An interior journal
+//! and the flywheel sit at the rigid body's point plus their deflection; each crank pin
+//! and each crankshaft segment's mass are moved by the load transfer `T` times the
+//! deflections (global X, Y:
 //! the beam is isotropic, so the deflections need not turn with the shaft); the elastic
 //! force `-K_r d` acts on them and its energy is in `potential_energy`. Without bending
 //! the extra coordinates are locked and their jet entries are zeros, so the rigid
@@ -40,7 +41,7 @@
 //! Architecture invariant: plain functions and data, SI units, no FMI types;
 //! the single-cylinder model [`super::model`] is not touched by anything here.
 
-use super::crank_beam::{BeamCoupling, BeamSections, BendingData, CrankBeam, MAX_INTERIOR};
+use super::crank_beam::{BeamCoupling, BeamSections, BendingData, CrankBeam, MAX_BENDING};
 use super::integrator::{EvalK, MechSystem, StepError, Tolerances, TrBdf2, advance_quadratures};
 use super::jet::{JetK, RateK};
 use super::linalg::{LuK, MatK, VecK};
@@ -54,7 +55,7 @@ pub const MAX_CYLINDERS: usize = 6;
 /// Most main bearings (one more than the cylinders).
 pub const MAX_BEARINGS: usize = MAX_CYLINDERS + 1;
 /// Number of coordinates.
-pub const NI: usize = 5 + 2 * MAX_CYLINDERS + 2 * MAX_INTERIOR;
+pub const NI: usize = 5 + 2 * MAX_CYLINDERS + 2 * MAX_BENDING;
 
 type Jet = JetK<NI>;
 type Rate = RateK<NI>;
@@ -75,8 +76,9 @@ pub const fn xp(c: usize) -> usize {
 pub const fn gp(c: usize) -> usize {
     6 + 2 * c
 }
-/// Deflection along global X (`axis` 0) or Y (1) of interior journal `k` (0-based: main
-/// bearing `k + 2` from the front) from the line through the outer journals.
+/// Deflection along global X (`axis` 0) or Y (1) of bending coordinate `k` from the line
+/// through the outer journals: interior journal `k` (0-based: main bearing `k + 2` from the
+/// front) for `k < cylinders - 1`, the flywheel for `k = cylinders - 1`.
 pub const fn bend(k: usize, axis: usize) -> usize {
     5 + 2 * MAX_CYLINDERS + 2 * k + axis
 }
@@ -282,10 +284,10 @@ impl Inline {
             f[xp(c)] = !self.base.ideal_piston_guide;
             f[gp(c)] = !self.base.ideal_piston_guide;
         }
-        // ideal bearings hold every journal on the axis, so the beam has nothing to bend
-        for k in 0..self.bearings() - 2 {
+        // ideal bearings hold every journal on the axis; the flywheel's overhang still bends
+        for k in 0..self.bearings() - 1 {
             for axis in 0..2 {
-                f[bend(k, axis)] = self.bending.is_some() && !self.base.ideal_bearings;
+                f[bend(k, axis)] = self.bending.is_some() && (k == self.bearings() - 2 || !self.base.ideal_bearings);
             }
         }
         f
@@ -305,7 +307,7 @@ pub struct CrankBody {
     pub com: [f64; 3],
     /// Inertia tensor about the centre of mass, body frame.
     pub inertia: [[f64; 3]; 3],
-    /// The beam condensed onto the interior journals ([`Inline::bending`]); `None`: rigid.
+    /// The beam condensed onto the interior journals and the flywheel ([`Inline::bending`]); `None`: rigid.
     pub bending: Option<BeamCoupling>,
 }
 
@@ -395,8 +397,8 @@ pub struct Kin {
     /// With bending: the segments and the flywheel (the first `bent_count`).
     pub bent: [BentMass; MAX_CYLINDERS + 1],
     pub bent_count: usize,
-    /// With bending: the interior journals' deflections `[x, y]`, m.
-    pub deflection: [[f64; 2]; MAX_INTERIOR],
+    /// With bending: the bending coordinates (interior journals, flywheel) `[x, y]`, m.
+    pub deflection: [[f64; 2]; MAX_BENDING],
 }
 
 /// The kinematic map; fails only if a rod cannot reach its pin.
@@ -416,10 +418,10 @@ pub fn kinematics(e: &Inline, body: &CrankBody, q: &VecI, v: &VecI) -> Result<Ki
     };
     let beam = body.bending.as_ref();
     // a node's deflection by the bending along `axis`: the transfer row times the
-    // interior journals' deflections
-    let deflect = |row: &[f64; MAX_INTERIOR], axis: usize| {
+    // bending coordinates
+    let deflect = |row: &[f64; MAX_BENDING], axis: usize| {
         let mut j = Jet::c(0.0);
-        for (k, t) in row.iter().enumerate().take(beam.map_or(0, |b| b.interior)) {
+        for (k, t) in row.iter().enumerate().take(beam.map_or(0, |b| b.coordinates())) {
             let i = bend(k, axis);
             j.v += t * q[i];
             j.d += t * v[i];
@@ -474,15 +476,17 @@ pub fn kinematics(e: &Inline, body: &CrankBody, q: &VecI, v: &VecI) -> Result<Ki
     }
     let mut bent = [BentMass { mass: 0.0, rigid: [zero; 3], deflection: [zero; 2] }; MAX_CYLINDERS + 1];
     let mut bent_count = 0;
-    let mut deflection = [[0.0; 2]; MAX_INTERIOR];
+    let mut deflection = [[0.0; 2]; MAX_BENDING];
     if let Some(b) = beam {
-        let moved = |mass: f64, rho: [f64; 3], row: &[f64; MAX_INTERIOR]| BentMass { mass, rigid: point(rho), deflection: [deflect(row, 0), deflect(row, 1)] };
+        let moved = |mass: f64, rho: [f64; 3], row: &[f64; MAX_BENDING]| BentMass { mass, rigid: point(rho), deflection: [deflect(row, 0), deflect(row, 1)] };
         for ci in 0..e.cylinders {
             bent[ci] = moved(p.crankshaft_mass, e.segment_com(ci), &b.pin[ci]);
         }
-        bent[e.cylinders] = moved(p.flywheel_mass, [0.0, 0.0, e.flywheel_z()], &b.flywheel);
+        let mut flywheel = [0.0; MAX_BENDING];
+        flywheel[b.flywheel()] = 1.0;
+        bent[e.cylinders] = moved(p.flywheel_mass, [0.0, 0.0, e.flywheel_z()], &flywheel);
         bent_count = e.cylinders + 1;
-        for (k, d) in deflection.iter_mut().enumerate().take(b.interior) {
+        for (k, d) in deflection.iter_mut().enumerate().take(b.coordinates()) {
             *d = [q[bend(k, 0)], q[bend(k, 1)]];
         }
     }
@@ -667,8 +671,8 @@ pub fn assemble(e: &Inline, body: &CrankBody, kin: &Kin, v: &VecI, loads: &Inlin
         }
         // the beam's elastic force -K_r d in each plane
         for axis in 0..2 {
-            for k in 0..beam.interior {
-                for l in 0..beam.interior {
+            for k in 0..beam.coordinates() {
+                for l in 0..beam.coordinates() {
                     out.q[bend(k, axis)] -= beam.stiffness[k][l] * kin.deflection[l][axis];
                     if jac {
                         out.k[bend(k, axis)][bend(l, axis)] -= beam.stiffness[k][l];
@@ -1499,14 +1503,23 @@ mod bending_tests {
             loads[7 * c] = 7778.0 / 4.0;
         }
         let path = InlinePath::held(loads);
-        for _ in 0..100 {
+        for _ in 0..200 {
             t.step(2e-4, &path).unwrap();
         }
-        let o = t.outputs(&path.at(0.0), &t.lin).unwrap();
+        // the journals have settled on their dashpots; the flywheel on its overhang, with
+        // no film of its own, still swings a little about its static deflection: the mean
+        // over the next 0.1 s (some 20 periods of it) is the static state
         let mut r = [0.0; 5];
-        for j in 0..5 {
-            assert!(o.mb_v[j][1].abs() < 1e-9, "bearing {} still moving: {:e} m/s", j + 1, o.mb_v[j][1]);
-            r[j] = -k_film * o.mb[j][1];
+        let n = 500;
+        for i in 0..=n {
+            let o = t.outputs(&path.at(0.0), &t.lin).unwrap();
+            let weight = if i == 0 || i == n { 0.5 } else { 1.0 } / n as f64;
+            for j in 0..5 {
+                r[j] -= weight * k_film * o.mb[j][1];
+            }
+            if i < n {
+                t.step(2e-4, &path).unwrap();
+            }
         }
         r
     }
@@ -1524,8 +1537,9 @@ mod bending_tests {
         let bent = static_reactions(true, 1e12);
         eprintln!("bending on stiff films: {bent:?}");
         for j in 0..5 {
-            // measured: 4e-4 at most (the quoted reactions rounded to the newton and the
-            // films' yield): bound 1.2e-3
+            // measured: 9.2e-4 at most (bearing 5; 661.5 / 2,594.0 / 2,133.5 / 1,572.0 /
+            // 2,335.9 N: the quoted reactions rounded to the newton, the films' yield and what
+            // the flywheel's swing leaves in the mean): bound 1.2e-3
             assert!((bent[j] / clapeyron[j] - 1.0).abs() < 1.2e-3, "bearing {}: {} N against Clapeyron's {} N", j + 1, bent[j], clapeyron[j]);
         }
         // Independent value for the rigid crank on the same films: a rigid shaft on equal
@@ -1544,8 +1558,8 @@ mod bending_tests {
         let (a, b) = ((f * s2 - m * s1) / det, (s0 * m - s1 * f) / det);
         for j in 0..5 {
             let hand = a + b * zs[j];
-            // measured: 1e-9 (round-off of the settled state): bound 3e-9
-            assert!((rigid[j] / hand - 1.0).abs() < 3e-9, "rigid bearing {}: {} N against {hand} N", j + 1, rigid[j]);
+            // measured: 1.0e-14 at most (round-off): bound 3e-14
+            assert!((rigid[j] / hand - 1.0).abs() < 3e-14, "rigid bearing {}: {} N against {hand} N", j + 1, rigid[j]);
         }
     }
 }
@@ -1564,9 +1578,10 @@ mod bending_dynamics_tests {
         // positions, f the pins' and flywheel's static loads (weights and the constant gas
         // forces) and R the films' mean forces. The inline-4 at a prescribed 1800 rpm, the
         // pistons on ideal guides, each journal on a linear film (2e8 N/m, 5e4 N s/m), a
-        // constant gas force on each piston; settled over five revolutions, then one
+        // constant gas force on each piston; settled over twenty revolutions, then one
         // revolution's means by the trapezoidal rule (spectrally exact for a periodic
-        // signal).
+        // signal). The flywheel on its overhang has no film of its own and is damped only
+        // through the journals: twenty revolutions settle it.
         let mut e = Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER);
         e.base.prescribed_speed = true;
         e.base.ideal_piston_guide = true;
@@ -1584,7 +1599,7 @@ mod bending_dynamics_tests {
         let path = InlinePath::held(loads);
         let n = 720;
         let h = 2.0 * std::f64::consts::PI / w / n as f64;
-        for _ in 0..5 * n {
+        for _ in 0..20 * n {
             t.step(h, &path).unwrap();
         }
         let sample = |t: &InlineTrain| {
@@ -1614,9 +1629,9 @@ mod bending_dynamics_tests {
             let loads: f64 = f.iter().map(|&(node, x)| tr[node][j] * x).sum();
             let statics = elastic - loads;
             eprintln!("bearing {}: mean film force {} N, beam statics {statics} N", j + 1, sums[j].1);
-            // measured: 1.8e-9, 7.0e-10, 7.4e-9 (what is left of the start's transient and
-            // the integrator's error): bound 2.2e-8
-            assert!((sums[j].1 / statics - 1.0).abs() < 2.2e-8, "bearing {}: {} N against {statics} N", j + 1, sums[j].1);
+            // measured: 8.5e-10, 2.1e-10, 2.4e-9 (what is left of the start's transient and
+            // the integrator's error): bound 7.5e-9
+            assert!((sums[j].1 / statics - 1.0).abs() < 7.5e-9, "bearing {}: {} N against {statics} N", j + 1, sums[j].1);
         }
     }
 }
