@@ -752,14 +752,13 @@ mod tests {
         }
         let exact = (1.0 / (m * lambda)).sqrt();
         eprintln!("uniform beam on its outer journals: bending coordinates {} Hz, lumped beam {} Hz", w / (2.0 * std::f64::consts::PI), exact / (2.0 * std::f64::consts::PI));
-        // measured: 162.30 Hz against 162.11 Hz (+1.15e-3, above as Rayleigh-Ritz must be):
+        // measured: 162.30 Hz against 162.11 Hz (+1.14e-3, above as Rayleigh-Ritz must be):
         // bound 3.5e-3
         assert!(w >= exact * (1.0 - 1e-12) && w / exact - 1.0 < 3.5e-3, "{w} against {exact} rad/s");
-        // the E6 beam's (its sections, the throws' 17.42 kg and the flywheel's 85.23 kg):
-        // the first mode of the coupled coordinates without films, and on films of 2e8 N/m
-        // at the interior journals (the E6 bearings' stiffness at their mean load); on rigid
-        // supports it would be crank_beam's 1.57 kHz pin mode, which the condensation onto
-        // the journals leaves out (the pins follow the journals statically)
+        // The E6 beam (its sections, the throws' 17.42 kg and the flywheel's 85.23 kg on its
+        // overhang): the first mode of the bending coordinates without films and on films of
+        // 5e8 N/m at the interior journals (the secant of the bending run's bearing 3: 2,042
+        // N at 4.04 um), the outer journals held
         let e6_beam = CrankBeam::of(&e, &BeamSections::e6()).unwrap();
         let e6 = BeamCoupling::of(&e6_beam).unwrap();
         let mass = e6.condensed_mass(m, 85.23);
@@ -787,8 +786,15 @@ mod tests {
         let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
         let (lumped_free, lumped_films) = (lumped(0.0), lumped(5e8));
         eprintln!("E6 bending coordinates: {} Hz without films (lumped beam {} Hz), {} Hz on 5e8 N/m (lumped {} Hz)", hz(free), hz(lumped_free), hz(films), hz(lumped_films));
-        // measured: BOUND2
-        assert!(free >= lumped_free * (1.0 - 1e-9) && films >= lumped_films * (1.0 - 1e-9), "{free} {lumped_free} {films} {lumped_films}");
+        // measured: 103.74 Hz against 103.72 Hz (+1.9e-4) without films, 184.62 Hz against
+        // 184.61 Hz (+5.0e-5) on the films: bounds 6e-4 and 1.5e-4. (With the flywheel
+        // condensed out as a node that follows the journals, 378 Hz on the films: twice.)
+        // On rigid supports the pins' own mode, 1.57 kHz (above), is what the condensation
+        // leaves out: the pins follow their journals statically, which holds well below it.
+        for (w, lumped) in [(free, lumped_free), (films, lumped_films)] {
+            assert!(w >= lumped * (1.0 - 1e-9) && w / lumped - 1.0 < if lumped == lumped_free { 6e-4 } else { 1.5e-4 }, "{} Hz against {} Hz", hz(w), hz(lumped));
+        }
+        assert!((hz(films) - 184.6).abs() < 0.5, "{}", hz(films));
     }
 
     #[test]
