@@ -487,7 +487,7 @@ fn with_the_crank_bending_the_mean_film_forces_are_the_beams_statics() {
 }
 
 #[test]
-fn with_the_crank_bending_the_energy_balance_closes_and_the_steps_stay_as_rigid() {
+fn with_the_crank_bending_the_energy_balance_closes_and_the_master_takes_the_rigid_runs_steps() {
     let (t, s) = bending_run();
     let (t0, s0, _) = runs();
     // conservation of energy per recorded cycle, the beam's strain energy in

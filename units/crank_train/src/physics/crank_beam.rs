@@ -5,8 +5,8 @@
 //! What it is for: the static share of the main-bearing loads of a crankshaft that
 //! bends, a continuous beam on elastic supports, where the rigid crank body of
 //! [`super::inline`] on N + 1 films shares its loads by the films' stiffness alone; and
-//! the journal-station stiffness (static condensation) that the crank body's journals
-//! would move with.
+//! its static condensation onto the journals and the flywheel ([`BeamCoupling`]), which
+//! the inline crank train's bending coordinates move with (`crankshaft_bending`).
 //!
 //! The beam: nodes at every main bearing, at both faces of every web and at every pin
 //! centre, and at the flywheel; between neighbouring nodes one Hermite-cubic
@@ -19,15 +19,16 @@
 //! elements solve `EI w'''' = 0` exactly between nodes, so point loads at the nodes and
 //! piecewise constant sections give the exact statics of the straight beam.
 //!
-//! Quasi-static: the beam's own bending inertia is left out. Its first bending mode on
-//! rigid supports with each throw's mass at its pin ([`CrankBeam::first_mode_on_rigid_supports`]:
-//! 1.57 kHz for the E6 inline-4) lies far above the firing orders (order 6 at 1800 rpm
-//! is 180 Hz, order 12 360 Hz), so its dynamic amplification is 1.3 % at order 6 and
-//! 5.6 % at order 12, where the gas force has little left.
+//! Quasi-static between the masters: the pins follow the journals statically. Their
+//! own mode, the first bending mode with every journal held and each throw's mass at its
+//! pin ([`CrankBeam::first_mode_on_rigid_supports`]: 1.57 kHz for the E6 inline-4), lies
+//! far above the firing orders (order 6 at 1800 rpm is 180 Hz, order 12 360 Hz), so its
+//! dynamic amplification is 1.3 % at order 6 and 5.6 % at order 12, where the gas force
+//! has little left. The journals and the flywheel are the coupling's coordinates, whose
+//! modes on the films do lie in the firing orders (docs/model.md section 4.10).
 //!
-//! Architecture invariant: plain functions and data, SI units, no FMI types; nothing
-//! here is coupled into the rigid crank body's equations of motion yet (docs/model.md
-//! section 4.10 says what that needs).
+//! Architecture invariant: plain functions and data, SI units, no FMI types; the
+//! equations of motion are [`super::inline`]'s, which takes [`BeamCoupling`] as data.
 
 use super::inline::{Inline, MAX_BEARINGS, MAX_CYLINDERS};
 use super::linalg::{LuK, MatK, VecK};

@@ -29,7 +29,8 @@
 //! ([`jet::JetK`]), the LU ([`linalg::LuK`]) and the integrator ([`integrator::MechSystem`])
 //! are generic over the coordinate count; this model is their `N` = 13 instance (so
 //! its arithmetic is unchanged) and [`inline`], the N-cylinder inline crank train
-//! (docs/model.md section 4.8), their 17-coordinate one.
+//! (docs/model.md section 4.8), their 29-coordinate one (17 rigid, 12 of the crankshaft's
+//! bending across the throws, locked unless `crankshaft_bending`).
 //!
 //! Sources: thesis ch. 3 and 5 (bodies, joints, the ADAMS rigid model of
 //! Table 5.1, data of Table 5.2); docs/model.md sections 1, 2, 4, 8;
