@@ -1258,14 +1258,20 @@ mod tests {
     }
 
     /// Energy drift `|T + U - sum work - (T0 + U0)|` over 100 steps of 0.1 ms, relative to
-    /// `T0`, at the internal tolerance `rtol` (rigid crank on ideal bearings, pistons on
-    /// ideal guides, a constant gas force on cylinder 1 doing work).
-    fn energy_drift(rtol: f64) -> f64 {
+    /// `T0`, at the internal tolerance `rtol` (pistons on ideal guides, a constant gas
+    /// force on cylinder 1 doing work): the rigid crank on ideal bearings, or with
+    /// `films` on undamped linear films of 2e8 N/m (whose work is `work_mb`), and then
+    /// with `bending` the crank bending on them.
+    fn energy_drift(rtol: f64, films: bool, bending: bool) -> f64 {
         let mut e = i4();
-        e.base.ideal_bearings = true;
+        e.base.ideal_bearings = !films;
         e.base.ideal_piston_guide = true;
+        e.bending = bending.then(crate::physics::crank_beam::BendingData::e6);
         let tol = Tolerances { rtol, atol_q: rtol * 1e-4, atol_v: rtol, max_steps: 1_000_000 };
         let mut t = InlineTrain::new(e, tol).unwrap();
+        if films {
+            t.lin.mb = [Some(Linear2::spring(2e8, 0.0)); MAX_BEARINGS];
+        }
         let mut loads = [0.0; N_INPUTS];
         loads[0] = 5e3;
         let path = InlinePath::held(loads);
@@ -1286,12 +1292,23 @@ mod tests {
         // conservation law: T + U - sum(work) is constant; the integrator's error is the
         // only departure, so it must fall with the tolerance (TR-BDF2, error per unit step
         // controlled to rtol)
-        let coarse = energy_drift(1e-8);
-        let fine = energy_drift(1e-10);
+        let coarse = energy_drift(1e-8, false, false);
+        let fine = energy_drift(1e-10, false, false);
         // measured: 3.58e-7 at rtol 1e-8, 4.05e-8 at rtol 1e-10 (8.8 times less): bounds 3x
         assert!(coarse < 1.1e-6, "{coarse:e}");
         assert!(fine < 1.2e-7, "{fine:e}");
         assert!(fine < coarse / 3.0, "{fine:e} vs {coarse:e}");
+    }
+
+    #[test]
+    fn with_bending_the_energy_balance_closes_as_tightly_as_for_the_rigid_crank() {
+        // conservation law, as above, on films: the strain energy is in U, so T + U - sum(work)
+        // stays constant to the integrator's error with the crank bending as without
+        let rigid = energy_drift(1e-8, true, false);
+        let bent = energy_drift(1e-8, true, true);
+        eprintln!("energy drift on films at rtol 1e-8: rigid {rigid:e}, bending {bent:e}");
+        // measured: rigid 1.03e-9, bending 1.62e-11 (of T0 over 10 ms): bounds 3x each
+        assert!(rigid < 3.1e-9 && bent < 4.9e-11, "{bent:e} vs {rigid:e}");
     }
 
     #[test]
