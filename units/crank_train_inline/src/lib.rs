@@ -444,7 +444,7 @@ mod tests {
     fn declaration_is_valid_and_numbers_cylinders_and_bearings() {
         let spec = InlineCrankTrainUnit::spec();
         check_spec(&spec).unwrap();
-        for name in ["f_gas_1", "f_gas_4", "theta_3", "piston_s_6", "mb5_fx", "mb7_y", "skirt_f_ba_2__d_piston_de_bot_2", "mb3_fy__d_mb3_vx", "shaking_fy", "twist", "throw_twist_4", "damper_inertia"] {
+        for name in ["f_gas_1", "f_gas_4", "theta_3", "piston_s_6", "mb5_fx", "mb7_y", "skirt_f_ba_2__d_piston_de_bot_2", "mb3_fy__d_mb3_vx", "shaking_fy", "twist", "throw_twist_4", "damper_inertia", "crankshaft_bending", "youngs_modulus", "web_depth", "bending_energy"] {
             assert!(spec.find(name).is_some(), "{name}");
         }
         assert_eq!(spec.variables[CYL_2.inputs[0].index()].name, "f_gas_2");
@@ -467,6 +467,31 @@ mod tests {
             let err = Harness::<InlineCrankTrainUnit>::new(|s| edit(s)).err().unwrap();
             assert!(err.to_string().contains(name), "{name}: {err}");
         }
+    }
+
+    #[test]
+    fn the_bending_switch_builds_the_beam_and_refuses_bad_sections_by_name() {
+        // off (the default) no beam; on, the beam's coordinates free and its parameters
+        // checked: a web shallower than the crank radius (55.6 mm) cannot reach the pin
+        let rigid = Harness::<InlineCrankTrainUnit>::new(|_| ()).unwrap();
+        assert!(rigid.unit.sim.body.bending.is_none());
+        let bent = Harness::<InlineCrankTrainUnit>::new(|s| s.set_boolean(CRANKSHAFT_BENDING, true)).unwrap();
+        assert_eq!(bent.unit.sim.body.bending.as_ref().map(|b| b.coordinates()), Some(4));
+        assert_eq!(bent.unit.sim.engine.bending.map(|b| b.web_depth), Some(e6_data::inline::bending::WEB_DEPTH));
+        let err = Harness::<InlineCrankTrainUnit>::new(|s| {
+            s.set_boolean(CRANKSHAFT_BENDING, true);
+            s.set_real(WEB_DEPTH, 0.03);
+        })
+        .err()
+        .unwrap();
+        assert!(err.to_string().contains("web_depth"), "{err}");
+        let err = Harness::<InlineCrankTrainUnit>::new(|s| {
+            s.set_boolean(CRANKSHAFT_BENDING, true);
+            s.set_real(YOUNGS_MODULUS, -1.0);
+        })
+        .err()
+        .unwrap();
+        assert!(err.to_string().contains("youngs_modulus"), "{err}");
     }
 
     #[test]
