@@ -55,13 +55,29 @@ pub const MAX_CYLINDERS: usize = 6;
 /// Most main bearings (one more than the cylinders).
 pub const MAX_BEARINGS: usize = MAX_CYLINDERS + 1;
 /// Number of coordinates.
-pub const NI: usize = 5 + 2 * MAX_CYLINDERS + 2 * MAX_BENDING;
+pub const NI: usize = NI_RIGID + 2 * MAX_BENDING;
+/// Number of coordinates without the crankshaft's bending: the first of the [`NI`]. The
+/// rigid engine is integrated with these alone (the jets, the LU and TR-BDF2 are generic
+/// over the count), so that its arithmetic, and its cost, are what they were before the
+/// bending coordinates existed.
+pub const NI_RIGID: usize = 5 + 2 * MAX_CYLINDERS;
 
-type Jet = JetK<NI>;
-type Rate = RateK<NI>;
 /// A state vector of the inline crank train.
 pub type VecI = VecK<NI>;
-type MatI = MatK<NI>;
+
+/// The first `K` coordinates of a state.
+fn head<const K: usize>(x: &VecI) -> VecK<K> {
+    let mut h = [0.0; K];
+    h.copy_from_slice(&x[..K]);
+    h
+}
+
+/// A state of the first `K` coordinates, the others (locked) 0.
+fn widen<const K: usize>(x: &VecK<K>) -> VecI {
+    let mut w = [0.0; NI];
+    w[..K].copy_from_slice(x);
+    w
+}
 
 pub const TH: usize = 0;
 pub const X0: usize = 1;
@@ -363,48 +379,48 @@ impl CrankBody {
 
 /// One cylinder's bodies at a state.
 #[derive(Clone, Copy, Debug)]
-pub struct Cylinder {
-    pub crank_pin: [Jet; 2],
-    pub pin: [Jet; 2],
-    pub e_top: Jet,
-    pub e_bot: Jet,
-    pub tilt: Jet,
-    pub rod_angle: Jet,
-    pub rod_com: [Jet; 2],
-    pub piston_com: [Jet; 2],
+pub struct Cylinder<const K: usize> {
+    pub crank_pin: [JetK<K>; 2],
+    pub pin: [JetK<K>; 2],
+    pub e_top: JetK<K>,
+    pub e_bot: JetK<K>,
+    pub tilt: JetK<K>,
+    pub rod_angle: JetK<K>,
+    pub rod_com: [JetK<K>; 2],
+    pub piston_com: [JetK<K>; 2],
 }
 
 /// A mass of the crank body that its bending moves (a crankshaft segment, at its pin's
 /// deflection, or the flywheel): the rigid body's point and the deflection `T d`.
 #[derive(Clone, Copy, Debug)]
-pub struct BentMass {
+pub struct BentMass<const K: usize> {
     pub mass: f64,
     /// The mass's centre on the rigid crank body, global.
-    pub rigid: [Jet; 3],
+    pub rigid: [JetK<K>; 3],
     /// Its deflection by the bending, global X and Y.
-    pub deflection: [Jet; 2],
+    pub deflection: [JetK<K>; 2],
 }
 
 /// Everything about the bodies at one state.
 #[derive(Clone, Debug)]
-pub struct Kin {
-    pub journal: [[Jet; 2]; MAX_BEARINGS],
-    pub w: [Rate; 3],
-    pub crank_com: [Jet; 3],
+pub struct Kin<const K: usize> {
+    pub journal: [[JetK<K>; 2]; MAX_BEARINGS],
+    pub w: [RateK<K>; 3],
+    pub crank_com: [JetK<K>; 3],
     /// The crank body's rotation matrix (values).
     pub rot: [[f64; 3]; 3],
-    pub cyl: [Cylinder; MAX_CYLINDERS],
+    pub cyl: [Cylinder<K>; MAX_CYLINDERS],
     /// With bending: the segments and the flywheel (the first `bent_count`).
-    pub bent: [BentMass; MAX_CYLINDERS + 1],
+    pub bent: [BentMass<K>; MAX_CYLINDERS + 1],
     pub bent_count: usize,
     /// With bending: the bending coordinates (interior journals, flywheel) `[x, y]`, m.
     pub deflection: [[f64; 2]; MAX_BENDING],
 }
 
 /// The kinematic map; fails only if a rod cannot reach its pin.
-pub fn kinematics(e: &Inline, body: &CrankBody, q: &VecI, v: &VecI) -> Result<Kin, String> {
+pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: &VecK<K>) -> Result<Kin<K>, String> {
     let p = &e.base;
-    let c = |k: usize| Jet::coord(k, q[k], v[k]);
+    let c = |k: usize| JetK::<K>::coord(k, q[k], v[k]);
     let th = c(TH);
     let (al, be) = (c(AX), c(AY));
     let (x0, y0) = (c(X0), c(Y0));
@@ -420,7 +436,7 @@ pub fn kinematics(e: &Inline, body: &CrankBody, q: &VecI, v: &VecI) -> Result<Ki
     // a node's deflection by the bending along `axis`: the transfer row times the
     // bending coordinates
     let deflect = |row: &[f64; MAX_BENDING], axis: usize| {
-        let mut j = Jet::c(0.0);
+        let mut j = JetK::<K>::c(0.0);
         for (k, t) in row.iter().enumerate().take(beam.map_or(0, |b| b.coordinates())) {
             let i = bend(k, axis);
             j.v += t * q[i];
@@ -429,7 +445,7 @@ pub fn kinematics(e: &Inline, body: &CrankBody, q: &VecI, v: &VecI) -> Result<Ki
         }
         j
     };
-    let zero = Jet::c(0.0);
+    let zero = JetK::<K>::c(0.0);
     let mut journal = [[zero; 2]; MAX_BEARINGS];
     for (j, jr) in journal.iter_mut().enumerate().take(e.bearings()) {
         let pt = point([0.0, 0.0, e.bearing_z(j)]);
@@ -438,10 +454,10 @@ pub fn kinematics(e: &Inline, body: &CrankBody, q: &VecI, v: &VecI) -> Result<Ki
             *jr = [pt[0] + c(bend(j - 1, 0)), pt[1] + c(bend(j - 1, 1))];
         }
     }
-    let (ad, bd) = (Rate::coord(AX, v[AX]), Rate::coord(AY, v[AY]));
+    let (ad, bd) = (RateK::<K>::coord(AX, v[AX]), RateK::<K>::coord(AY, v[AY]));
     let w1 = ad.times(sct.1) + bd.times(sca.1 * sct.0);
     let w2 = bd.times(sca.1 * sct.1) - ad.times(sct.0);
-    let w3 = Rate::coord(TH, v[TH]) - bd.times(sca.0);
+    let w3 = RateK::<K>::coord(TH, v[TH]) - bd.times(sca.0);
     let l = p.conrod_length;
     let k = p.conrod_com_from_big_end / l;
     let blank = Cylinder { crank_pin: [zero; 2], pin: [zero; 2], e_top: zero, e_bot: zero, tilt: zero, rod_angle: zero, rod_com: [zero; 2], piston_com: [zero; 2] };
@@ -453,9 +469,9 @@ pub fn kinematics(e: &Inline, body: &CrankBody, q: &VecI, v: &VecI) -> Result<Ki
             cp[0] = cp[0] + deflect(&b.pin[ci], 0);
             cp[1] = cp[1] + deflect(&b.pin[ci], 1);
         }
-        let px = c(xp(ci)) + Jet::c(-p.crank_offset);
+        let px = c(xp(ci)) + JetK::<K>::c(-p.crank_offset);
         let dx = px - cp[0];
-        let s2 = Jet::c(l * l) - dx * dx;
+        let s2 = JetK::<K>::c(l * l) - dx * dx;
         if !(s2.v > 1e-6 * l * l) {
             return Err(format!("the connecting rod of cylinder {} cannot reach the pin (lateral distance {:.6e} m >= L)", ci + 1, dx.v));
         }
@@ -574,12 +590,12 @@ pub struct InlinePartials {
 
 /// The equations of motion at one state.
 #[derive(Clone, Debug)]
-pub struct Asm {
-    pub m: MatI,
-    pub h: VecI,
-    pub q: VecI,
-    pub k: MatI,
-    pub c: MatI,
+pub struct Asm<const K: usize> {
+    pub m: MatK<K>,
+    pub h: VecK<K>,
+    pub q: VecK<K>,
+    pub k: MatK<K>,
+    pub c: MatK<K>,
     pub load_torque: f64,
     pub power: [f64; NW],
     /// Net lateral skirt forces `[top, bottom]` per cylinder (inputs and linearisation).
@@ -588,22 +604,22 @@ pub struct Asm {
     pub journal_linear: [[f64; 2]; MAX_BEARINGS],
 }
 
-fn outer(m: &mut MatI, s: f64, a: &[f64; NI], b: &[f64; NI]) {
-    for i in 0..NI {
+fn outer<const K: usize>(m: &mut MatK<K>, s: f64, a: &[f64; K], b: &[f64; K]) {
+    for i in 0..K {
         if a[i] == 0.0 {
             continue;
         }
-        for j in 0..NI {
+        for j in 0..K {
             m[i][j] += s * a[i] * b[j];
         }
     }
 }
-fn axpy(x: &mut VecI, s: f64, a: &[f64; NI]) {
-    for i in 0..NI {
+fn axpy<const K: usize>(x: &mut VecK<K>, s: f64, a: &[f64; K]) {
+    for i in 0..K {
         x[i] += s * a[i];
     }
 }
-fn linear(e: &Linear2, x: [&Jet; 2], out: &mut Asm, jac: bool) -> [f64; 2] {
+fn linear<const K: usize>(e: &Linear2, x: [&JetK<K>; 2], out: &mut Asm<K>, jac: bool) -> [f64; 2] {
     let f = e.force(x);
     for a in 0..2 {
         axpy(&mut out.q, f[a], &x[a].g);
@@ -618,21 +634,21 @@ fn linear(e: &Linear2, x: [&Jet; 2], out: &mut Asm, jac: bool) -> [f64; 2] {
 }
 
 /// Assemble `M`, `h`, `Q` (and with `jac` Newton's `k`, `c`).
-pub fn assemble(e: &Inline, body: &CrankBody, kin: &Kin, v: &VecI, loads: &InlineLoads, lin: &InlineLin, jac: bool) -> Asm {
+pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &VecK<K>, loads: &InlineLoads, lin: &InlineLin, jac: bool) -> Asm<K> {
     let p = &e.base;
     let mut out = Asm {
-        m: [[0.0; NI]; NI],
-        h: [0.0; NI],
-        q: [0.0; NI],
-        k: [[0.0; NI]; NI],
-        c: [[0.0; NI]; NI],
+        m: [[0.0; K]; K],
+        h: [0.0; K],
+        q: [0.0; K],
+        k: [[0.0; K]; K],
+        c: [[0.0; K]; K],
         load_torque: 0.0,
         power: [0.0; NW],
         skirt_lateral: [[0.0; 2]; MAX_CYLINDERS],
         journal_linear: [[0.0; 2]; MAX_BEARINGS],
     };
     let g = p.gravity;
-    let trans = |m: f64, comps: &[Jet], out: &mut Asm| {
+    let trans = |m: f64, comps: &[JetK<K>], out: &mut Asm<K>| {
         for (i, c) in comps.iter().enumerate() {
             outer(&mut out.m, m, &c.g, &c.g);
             axpy(&mut out.h, m * c.dd, &c.g);
@@ -729,7 +745,7 @@ pub fn assemble(e: &Inline, body: &CrankBody, kin: &Kin, v: &VecI, loads: &Inlin
     axpy(&mut out.q, torque - tl, &axis.g);
     out.power[W_LOAD] = -tl * axis.w;
     if jac {
-        let mut e_th = [0.0; NI];
+        let mut e_th = [0.0; K];
         e_th[TH] = 1.0;
         outer(&mut out.c, dtl, &axis.g, &e_th);
     }
@@ -737,13 +753,13 @@ pub fn assemble(e: &Inline, body: &CrankBody, kin: &Kin, v: &VecI, loads: &Inlin
 }
 
 /// Accelerations (0 on locked coordinates) and reactions `M a + h - Q` on locked rows.
-pub fn solve(free: &[bool; NI], a: &Asm) -> Result<(VecI, VecI), String> {
-    let idx: Vec<usize> = (0..NI).filter(|&i| free[i]).collect();
+pub fn solve<const K: usize>(free: &[bool; NI], a: &Asm<K>) -> Result<(VecK<K>, VecK<K>), String> {
+    let idx: Vec<usize> = (0..K).filter(|&i| free[i]).collect();
     let n = idx.len();
-    let mut acc = [0.0; NI];
+    let mut acc = [0.0; K];
     if n > 0 {
-        let mut m = [[0.0; NI]; NI];
-        let mut f = [0.0; NI];
+        let mut m = [[0.0; K]; K];
+        let mut f = [0.0; K];
         for (r, &i) in idx.iter().enumerate() {
             f[r] = a.q[i] - a.h[i];
             for (c, &j) in idx.iter().enumerate() {
@@ -755,11 +771,11 @@ pub fn solve(free: &[bool; NI], a: &Asm) -> Result<(VecI, VecI), String> {
             acc[i] = x[r];
         }
     }
-    let mut res = [0.0; NI];
-    for i in 0..NI {
+    let mut res = [0.0; K];
+    for i in 0..K {
         if !free[i] {
             let mut s = a.h[i] - a.q[i];
-            for j in 0..NI {
+            for j in 0..K {
                 s += a.m[i][j] * acc[j];
             }
             res[i] = s;
@@ -768,8 +784,8 @@ pub fn solve(free: &[bool; NI], a: &Asm) -> Result<(VecI, VecI), String> {
     Ok((acc, res))
 }
 
-fn accel(j: &Jet, acc: &VecI) -> f64 {
-    j.dd + (0..NI).map(|k| j.g[k] * acc[k]).sum::<f64>()
+fn accel<const K: usize>(j: &JetK<K>, acc: &VecK<K>) -> f64 {
+    j.dd + (0..K).map(|k| j.g[k] * acc[k]).sum::<f64>()
 }
 
 /// Per-cylinder outputs.
@@ -840,13 +856,13 @@ pub struct InlineTrain {
     pub twist: TorsionState,
 }
 
-struct Sys<'a> {
+struct Sys<'a, const K: usize> {
     e: &'a Inline,
     body: &'a CrankBody,
-    idx: [usize; NI],
+    idx: [usize; K],
     n: usize,
-    q0: VecI,
-    v0: VecI,
+    q0: VecK<K>,
+    v0: VecK<K>,
     path: &'a InlinePath,
     lin: &'a InlineLin,
     power_last: [f64; NW],
@@ -854,11 +870,11 @@ struct Sys<'a> {
     work: [f64; NW],
 }
 
-impl Sys<'_> {
-    fn full(&self, tau: f64, qf: &VecI, vf: &VecI) -> (VecI, VecI) {
-        let mut q = [0.0; NI];
+impl<const K: usize> Sys<'_, K> {
+    fn full(&self, tau: f64, qf: &VecK<K>, vf: &VecK<K>) -> (VecK<K>, VecK<K>) {
+        let mut q = [0.0; K];
         let mut v = self.v0;
-        for i in 0..NI {
+        for i in 0..K {
             q[i] = self.q0[i] + self.v0[i] * tau;
         }
         for r in 0..self.n {
@@ -869,11 +885,11 @@ impl Sys<'_> {
     }
 }
 
-impl MechSystem<NI> for Sys<'_> {
+impl<const K: usize> MechSystem<K> for Sys<'_, K> {
     fn n(&self) -> usize {
         self.n
     }
-    fn eval(&mut self, tau: f64, qf: &VecI, vf: &VecI, jacobian: bool, out: &mut EvalK<NI>) -> Result<(), String> {
+    fn eval(&mut self, tau: f64, qf: &VecK<K>, vf: &VecK<K>, jacobian: bool, out: &mut EvalK<K>) -> Result<(), String> {
         let (q, v) = self.full(tau, qf, vf);
         let kin = kinematics(self.e, self.body, &q, &v)?;
         let a = assemble(self.e, self.body, &kin, &v, &self.path.at(tau), self.lin, jacobian);
@@ -913,7 +929,7 @@ impl InlineTrain {
         let mut v = [0.0; NI];
         q[TH] = engine.base.theta_initial;
         v[TH] = engine.base.speed_initial;
-        kinematics(&engine, &body, &q, &v)?;
+        kinematics::<NI>(&engine, &body, &q, &v)?;
         let torsion = engine.torsion_model()?;
         let twist = TorsionState::at_rest(torsion.n());
         Ok(InlineTrain { engine, body, q, v, integrator: TrBdf2::new(0.0), tol, lin: InlineLin::default(), work: [0.0; NW], torsion, twist })
@@ -927,9 +943,14 @@ impl InlineTrain {
     /// `J_segment theta''`; on the flywheel the load and drive torques less
     /// `J_flywheel theta''`; on the damper ring `-J_ring theta''`.
     pub fn torsion_forcing(&self, loads: &InlineLoads) -> Result<Vec<f64>, String> {
+        if self.body.bending.is_some() { self.torsion_forcing_k::<NI>(loads) } else { self.torsion_forcing_k::<NI_RIGID>(loads) }
+    }
+
+    fn torsion_forcing_k<const K: usize>(&self, loads: &InlineLoads) -> Result<Vec<f64>, String> {
         let (e, p) = (&self.engine, &self.engine.base);
-        let kin = kinematics(e, &self.body, &self.q, &self.v)?;
-        let asm = assemble(e, &self.body, &kin, &self.v, loads, &self.lin, false);
+        let (q, v) = (head::<K>(&self.q), head::<K>(&self.v));
+        let kin = kinematics(e, &self.body, &q, &v)?;
+        let asm = assemble(e, &self.body, &kin, &v, loads, &self.lin, false);
         let (acc, res) = solve(&e.free(), &asm)?;
         let n = e.cylinders;
         let mut f = vec![0.0; self.torsion.n()];
@@ -964,7 +985,8 @@ impl InlineTrain {
 
     /// The linearisation for the coming step about the current kinematics.
     pub fn set_linearisation(&mut self, partials: &InlinePartials) -> Result<(), String> {
-        let kin = kinematics(&self.engine, &self.body, &self.q, &self.v)?;
+        // values only, which do not depend on the coordinate count
+        let kin = kinematics::<NI>(&self.engine, &self.body, &self.q, &self.v)?;
         let nonzero = |rows: &[[f64; 4]]| rows.iter().flatten().any(|&x| x != 0.0);
         let mut lin = InlineLin::default();
         for j in 0..self.engine.bearings() {
@@ -989,17 +1011,21 @@ impl InlineTrain {
 
     /// Advance by `big_h` with the inputs following `path`.
     pub fn step(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
+        if self.body.bending.is_some() { self.step_k::<NI>(big_h, path) } else { self.step_k::<NI_RIGID>(big_h, path) }
+    }
+
+    fn step_k<const K: usize>(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
         let free = self.engine.free();
-        let mut idx = [0usize; NI];
+        let mut idx = [0usize; K];
         let mut n = 0;
-        for i in 0..NI {
+        for i in 0..K {
             if free[i] {
                 idx[n] = i;
                 n += 1;
             }
         }
-        let mut qf = [0.0; NI];
-        let mut vf = [0.0; NI];
+        let mut qf = [0.0; K];
+        let mut vf = [0.0; K];
         for r in 0..n {
             qf[r] = self.q[idx[r]];
             vf[r] = self.v[idx[r]];
@@ -1009,8 +1035,8 @@ impl InlineTrain {
             body: &self.body,
             idx,
             n,
-            q0: self.q,
-            v0: self.v,
+            q0: head(&self.q),
+            v0: head(&self.v),
             path,
             lin: &self.lin,
             power_last: [0.0; NW],
@@ -1021,8 +1047,8 @@ impl InlineTrain {
         self.integrator.advance(&mut sys, &mut qf, &mut vf, big_h, &self.tol)?;
         let (q, v) = sys.full(big_h, &qf, &vf);
         self.work = sys.work;
-        self.q = q;
-        self.v = v;
+        self.q = widen(&q);
+        self.v = widen(&v);
         let f1 = self.torsion_forcing(&path.at(big_h)).map_err(StepError::System)?;
         self.torsion.step(&mut self.twist, big_h, &f0, &f1).map_err(StepError::System)?;
         Ok(())
@@ -1030,9 +1056,14 @@ impl InlineTrain {
 
     /// All outputs at the current state with the given inputs and linearisation.
     pub fn outputs(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
+        if self.body.bending.is_some() { self.outputs_k::<NI>(loads, lin) } else { self.outputs_k::<NI_RIGID>(loads, lin) }
+    }
+
+    fn outputs_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
         let (e, p) = (&self.engine, &self.engine.base);
-        let kin = kinematics(e, &self.body, &self.q, &self.v)?;
-        let asm = assemble(e, &self.body, &kin, &self.v, loads, lin, false);
+        let (q, v) = (head::<K>(&self.q), head::<K>(&self.v));
+        let kin = kinematics(e, &self.body, &q, &v)?;
+        let asm = assemble(e, &self.body, &kin, &v, loads, lin, false);
         let free = e.free();
         let (acc, res) = solve(&free, &asm)?;
         let mut o = InlineOutputs { theta: self.q[TH], omega: self.v[TH], load_torque: asm.load_torque, work: self.work, ..Default::default() };
@@ -1097,7 +1128,7 @@ impl InlineTrain {
         // the crank body's rotational momentum rate R (I w' + w x I w)
         let ib = &self.body.inertia;
         let w = kin.w.map(|r| r.w);
-        let wd = kin.w.map(|r| r.bias + (0..NI).map(|k| r.g[k] * acc[k]).sum::<f64>());
+        let wd = kin.w.map(|r| r.bias + (0..K).map(|k| r.g[k] * acc[k]).sum::<f64>());
         let iw = [0, 1, 2].map(|a| ib[a][0] * w[0] + ib[a][1] * w[1] + ib[a][2] * w[2]);
         let body_rate = [0, 1, 2].map(|a| ib[a][0] * wd[0] + ib[a][1] * wd[1] + ib[a][2] * wd[2] + [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]][a]);
         for a in 0..3 {
@@ -1108,9 +1139,9 @@ impl InlineTrain {
         o.shaking_force = f;
         o.shaking_moment = m;
         let mut t = 0.0;
-        for i in 0..NI {
-            for j in 0..NI {
-                t += 0.5 * self.v[i] * asm.m[i][j] * self.v[j];
+        for i in 0..K {
+            for j in 0..K {
+                t += 0.5 * v[i] * asm.m[i][j] * v[j];
             }
         }
         o.kinetic_energy = t;
