@@ -410,9 +410,9 @@ pub struct Kin<const K: usize> {
     /// The crank body's rotation matrix (values).
     pub rot: [[f64; 3]; 3],
     pub cyl: [Cylinder<K>; MAX_CYLINDERS],
-    /// With bending: the segments and the flywheel (the first `bent_count`).
-    pub bent: [BentMass<K>; MAX_CYLINDERS + 1],
-    pub bent_count: usize,
+    /// With bending: the segments and the flywheel (empty without: nothing allocated, so
+    /// the rigid engine's state stays as small as it was).
+    pub bent: Vec<BentMass<K>>,
     /// With bending: the bending coordinates (interior journals, flywheel) `[x, y]`, m.
     pub deflection: [[f64; 2]; MAX_BENDING],
 }
@@ -490,23 +490,21 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
             piston_com: [px - sg.scale(p.piston_com_above_pin), py + cg.scale(p.piston_com_above_pin)],
         };
     }
-    let mut bent = [BentMass { mass: 0.0, rigid: [zero; 3], deflection: [zero; 2] }; MAX_CYLINDERS + 1];
-    let mut bent_count = 0;
+    let mut bent = Vec::new();
     let mut deflection = [[0.0; 2]; MAX_BENDING];
     if let Some(b) = beam {
         let moved = |mass: f64, rho: [f64; 3], row: &[f64; MAX_BENDING]| BentMass { mass, rigid: point(rho), deflection: [deflect(row, 0), deflect(row, 1)] };
         for ci in 0..e.cylinders {
-            bent[ci] = moved(p.crankshaft_mass, e.segment_com(ci), &b.pin[ci]);
+            bent.push(moved(p.crankshaft_mass, e.segment_com(ci), &b.pin[ci]));
         }
         let mut flywheel = [0.0; MAX_BENDING];
         flywheel[b.flywheel()] = 1.0;
-        bent[e.cylinders] = moved(p.flywheel_mass, [0.0, 0.0, e.flywheel_z()], &flywheel);
-        bent_count = e.cylinders + 1;
+        bent.push(moved(p.flywheel_mass, [0.0, 0.0, e.flywheel_z()], &flywheel));
         for (k, d) in deflection.iter_mut().enumerate().take(b.coordinates()) {
             *d = [q[bend(k, 0)], q[bend(k, 1)]];
         }
     }
-    Ok(Kin { journal, w: [w1, w2, w3], crank_com: point(body.com), rot: rot.map(|r| r.map(|x| x.v)), cyl, bent, bent_count, deflection })
+    Ok(Kin { journal, w: [w1, w2, w3], crank_com: point(body.com), rot: rot.map(|r| r.map(|x| x.v)), cyl, bent, deflection })
 }
 
 /// The force inputs.
@@ -676,7 +674,7 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
         // the bent masses: what their deflection adds to the rigid body's kinetic energy,
         // m (r' . d' + d' . d' / 2), and their weight on it (d'' = 0 along the coordinates:
         // the transfer is constant)
-        for bm in &kin.bent[..kin.bent_count] {
+        for bm in &kin.bent {
             for (r, d) in bm.rigid.iter().zip(&bm.deflection) {
                 outer(&mut out.m, bm.mass, &r.g, &d.g);
                 outer(&mut out.m, bm.mass, &d.g, &r.g);
@@ -1118,7 +1116,7 @@ impl InlineTrain {
         }
         // the bent masses: their inertia forces at the deflected place less the rigid
         // body's share of them, counted above
-        for bm in &kin.bent[..kin.bent_count] {
+        for bm in &kin.bent {
             let r = bm.rigid.map(|x| x.v);
             let ar = bm.rigid.map(|x| accel(&x, &acc));
             let (d, ad) = (bm.deflection.map(|x| x.v), bm.deflection.map(|x| accel(&x, &acc)));
@@ -1151,7 +1149,7 @@ impl InlineTrain {
         }
         o.potential_energy = p.gravity * u;
         if let Some(beam) = &self.body.bending {
-            let lift: f64 = kin.bent[..kin.bent_count].iter().map(|bm| bm.mass * bm.deflection[1].v).sum();
+            let lift: f64 = kin.bent.iter().map(|bm| bm.mass * bm.deflection[1].v).sum();
             o.bending_energy = beam.energy(&kin.deflection);
             o.potential_energy = p.gravity * (u + lift) + o.bending_energy;
         }
