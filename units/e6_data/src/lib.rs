@@ -228,7 +228,11 @@ pub mod inline {
 
     /// The crankshaft's bending across the throws (docs/model.md section 4.10): the
     /// straight Euler-Bernoulli beam of the journal, pin and web sections of
-    /// [`torsion`] (the same throw), of the steel of Table 5.3.
+    /// [`torsion`] (the same throw), of the steel of Table 5.3. The defaults of
+    /// `crank_train_inline`'s `youngs_modulus` and `web_depth` (with `crankshaft_bending`
+    /// the beam is coupled into the crank train's dynamics; it adds no other number: the
+    /// segments' masses are those of Table 5.2 at their pins, and there is no structural
+    /// damping to take from the thesis, the films damp the bending).
     pub mod bending {
         use super::super::{bearing, big_end, engine, flexible};
         /// Young's modulus of the crankshaft steel, Pa (Table 5.3: 205 GPa).

@@ -32,11 +32,11 @@
 //! onto the interior journals and the flywheel ([`BeamCoupling`]). An interior journal
 //! and the flywheel sit at the rigid body's point plus their deflection; each crank pin
 //! and each crankshaft segment's mass are moved by the load transfer `T` times the
-//! deflections (global X, Y:
-//! the beam is isotropic, so the deflections need not turn with the shaft); the elastic
-//! force `-K_r d` acts on them and its energy is in `potential_energy`. Without bending
-//! the extra coordinates are locked and their jet entries are zeros, so the rigid
-//! engine's arithmetic is unchanged.
+//! deflections (global X, Y: the beam is isotropic, so the deflections need not turn with
+//! the shaft); the elastic force `-K_r d` acts on them and its energy is in
+//! `potential_energy`. Without bending the extra coordinates are locked and the engine is
+//! integrated over its first [`NI_RIGID`] coordinates alone, so the rigid engine's
+//! arithmetic is unchanged.
 //!
 //! Architecture invariant: plain functions and data, SI units, no FMI types;
 //! the single-cylinder model [`super::model`] is not touched by anything here.
@@ -433,6 +433,9 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
         [x0 + r[0], y0 + r[1], r[2]]
     };
     let beam = body.bending.as_ref();
+    if beam.is_some() && K < NI {
+        return Err(format!("the bending crank train needs all {NI} coordinates ({K} given)"));
+    }
     // a node's deflection by the bending along `axis`: the transfer row times the
     // bending coordinates
     let deflect = |row: &[f64; MAX_BENDING], axis: usize| {
