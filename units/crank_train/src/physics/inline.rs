@@ -1574,6 +1574,33 @@ mod bending_tests {
     }
 
     #[test]
+    fn the_bending_coordinates_carry_the_condensed_mass() {
+        // Independent value: with every throw at TDC or BDC (theta = 0) a vertical
+        // deflection of a pin moves its rod and piston with it, as rigid bodies (the rod's
+        // angle depends on the lateral distance only), so the vertical bending coordinates'
+        // mass is sum m T^T T with m = segment + rod + piston (14.96 + 2.01 + 0.45 kg) at each
+        // pin, and the flywheel's 85.23 kg on its own coordinate: the condensed mass, by the
+        // formula of BeamCoupling::condensed_mass, against the mass matrix the jets assemble
+        let mut e = i4();
+        e.bending = Some(BendingData::e6());
+        let body = CrankBody::of(&e).unwrap();
+        let q = [0.0; NI];
+        let v = [0.0; NI];
+        let kin = kinematics(&e, &body, &q, &v).unwrap();
+        let a = assemble(&e, &body, &kin, &v, &InlineLoads::default(), &InlineLin::default(), false);
+        let beam = body.bending.as_ref().unwrap();
+        let hand = beam.condensed_mass(14.96 + 2.01 + 0.45, 85.23);
+        for k in 0..beam.coordinates() {
+            for l in 0..beam.coordinates() {
+                let m = a.m[bend(k, 1)][bend(l, 1)];
+                // measured: 4.2e-16 of the diagonal at most (round-off): bound 1.3e-15
+                assert!((m - hand[k][l]).abs() <= 1.3e-15 * hand[k][k].abs(), "M[{k}][{l}] {m} against {}", hand[k][l]);
+            }
+            assert!(a.m[bend(k, 1)][bend(k, 1)] > 1.0, "coordinate {k} massless");
+        }
+    }
+
+    #[test]
     fn on_stiff_films_the_bending_crank_shares_its_loads_as_the_continuous_beam() {
         // Independent values: the continuous beam's reactions by the generalised
         // three-moment (Clapeyron) equation for the E6 inline-4's sections with each
