@@ -1574,6 +1574,38 @@ mod bending_tests {
     }
 
     #[test]
+    fn every_cylinder_count_bends_and_keeps_its_energy() {
+        // one to six cylinders (firing in order, each throw at its firing angle), on
+        // undamped linear films, a constant gas force on cylinder 1: the bending
+        // coordinates are the N - 1 interior journals and the flywheel, and T + U - sum(work)
+        // stays constant to the integrator's error (conservation law)
+        for n in 1..=MAX_CYLINDERS {
+            let order: Vec<usize> = (1..=n).collect();
+            let throws: Vec<f64> = (0..n).map(|k| (k as f64 * 720.0 / n as f64).rem_euclid(360.0)).collect();
+            let mut e = Inline::e6(n, &throws, &order);
+            e.base.ideal_piston_guide = true;
+            e.bending = Some(BendingData::e6());
+            let tol = Tolerances { rtol: 1e-8, atol_q: 1e-12, atol_v: 1e-8, max_steps: 1_000_000 };
+            let mut t = InlineTrain::new(e, tol).unwrap();
+            assert_eq!(t.body.bending.as_ref().unwrap().coordinates(), n);
+            t.lin.mb = [Some(Linear2::spring(2e8, 0.0)); MAX_BEARINGS];
+            let mut loads = [0.0; N_INPUTS];
+            loads[0] = 5e3;
+            let path = InlinePath::held(loads);
+            let o0 = t.outputs(&path.at(0.0), &t.lin).unwrap();
+            for _ in 0..50 {
+                t.step(1e-4, &path).unwrap();
+            }
+            let o1 = t.outputs(&path.at(0.0), &t.lin).unwrap();
+            let drift = (o1.kinetic_energy + o1.potential_energy - o1.work.iter().sum::<f64>() - o0.kinetic_energy - o0.potential_energy).abs() / o0.kinetic_energy;
+            eprintln!("{n} cylinders: energy drift {drift:e}, strain energy {:e} J", o1.bending_energy);
+            // measured: 2.5e-10 at most (one cylinder; 6.6e-13 to 1.1e-10 for the others):
+            // bound 7.5e-10
+            assert!(drift < 7.5e-10 && o1.bending_energy > 0.0, "{n} cylinders: {drift:e}");
+        }
+    }
+
+    #[test]
     fn the_bending_coordinates_carry_the_condensed_mass() {
         // Independent value: with every throw at TDC or BDC (theta = 0) a vertical
         // deflection of a pin moves its rod and piston with it, as rigid bodies (the rod's
