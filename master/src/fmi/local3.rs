@@ -17,7 +17,9 @@
 //! its whole array from a copy kept here of the array's last values (its start
 //! values at first): FMI 3.0 accesses arrays only whole (section 2.2.6.2), and
 //! `fmi3Get` of an input is not allowed before initialization, when
-//! parameters are set. Directional derivatives of array elements are refused.
+//! parameters are set. A directional derivative of array elements is one
+//! `fmi3GetDirectionalDerivative` of the whole arrays, the seed zero on the
+//! elements not asked for (`WholeArrays`).
 //!
 //! The instance is created with `eventModeUsed` and `earlyReturnAllowed` as
 //! the scenario asks ([`StepOptions`]; both `false` by default) and the
@@ -379,33 +381,9 @@ impl Local3 {
         Ok(g)
     }
 
-    /// The FMU's value references for the variables `idx` of `vrs` (an array
-    /// once for all its elements there), the number of values they hold, and
-    /// where each variable's value is among them.
+    /// The FMU's value references for the variables `idx` of `vrs`: see [`layout`].
     fn layout(&self, vrs: &[u32], idx: &[usize]) -> (Vec<u32>, usize, Vec<usize>) {
-        if self.elements.is_empty() {
-            return (idx.iter().map(|&i| vrs[i]).collect(), idx.len(), (0..idx.len()).collect());
-        }
-        let (mut fmu_vrs, mut n, mut at) = (Vec::new(), 0, Vec::with_capacity(idx.len()));
-        let mut array_at: HashMap<u32, usize> = HashMap::new();
-        for &i in idx {
-            match self.elements.get(&vrs[i]) {
-                Some(e) => {
-                    let start = *array_at.entry(e.array_vr).or_insert_with(|| {
-                        fmu_vrs.push(e.array_vr);
-                        n += e.len;
-                        n - e.len
-                    });
-                    at.push(start + e.offset);
-                }
-                None => {
-                    fmu_vrs.push(vrs[i]);
-                    at.push(n);
-                    n += 1;
-                }
-            }
-        }
-        (fmu_vrs, n, at)
+        layout(&self.elements, vrs, idx)
     }
 
     /// `fmi3Get<T>` of the variables `idx` of `vrs`, converted into `out[idx]`.
@@ -797,30 +775,38 @@ impl Local3 {
         unsafe { (self.fns.set_string)(self.inst, vrs.as_ptr(), vrs.len(), ptrs.as_ptr(), ptrs.len()) }
     }
 
-    /// `fmi3GetDirectionalDerivative`: `out = J[unknowns, knowns] * seed`.
+    /// `fmi3GetDirectionalDerivative`: `out = J[unknowns, knowns] * seed`, for
+    /// scalars and array elements alike ([`WholeArrays`]: the FMU is asked
+    /// for whole arrays, the seed 0 on the elements not asked for, and the
+    /// elements asked for are picked out of its sensitivities).
     fn c_directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> fmi3Status {
-        if let Some(vr) = unknowns.iter().chain(knowns).find(|vr| self.elements.contains_key(vr)) {
-            self.note(format!("value reference {vr} is an array element: directional derivatives of arrays are not supported"));
-            return FMI3_ERROR;
-        }
         let Some(f) = self.fns.get_directional_derivative else {
             self.note("fmi3GetDirectionalDerivative is not exported".into());
             return FMI3_ERROR;
         };
-        // SAFETY: live instance; slice lengths as passed (scalars: nSeed = nKnowns, nSensitivity = nUnknowns).
-        unsafe {
+        let whole = WholeArrays::of(&self.elements, unknowns, knowns, seed);
+        let mut sensitivity = vec![0.0; whole.sensitivities];
+        // SAFETY: live instance; `whole.unknowns` and `whole.knowns` are the
+        // FMU's value references, and `whole.seed` and `sensitivity` have the
+        // numbers of values they hold (a scalar one, an array its length), the
+        // serialization FMI 3.0.2 section 2.2.11 asks for.
+        let s = unsafe {
             f(
                 self.inst,
-                unknowns.as_ptr(),
-                unknowns.len(),
-                knowns.as_ptr(),
-                knowns.len(),
-                seed.as_ptr(),
-                seed.len(),
-                out.as_mut_ptr(),
-                out.len(),
+                whole.unknowns.as_ptr(),
+                whole.unknowns.len(),
+                whole.knowns.as_ptr(),
+                whole.knowns.len(),
+                whole.seed.as_ptr(),
+                whole.seed.len(),
+                sensitivity.as_mut_ptr(),
+                sensitivity.len(),
             )
+        };
+        if s <= fmi3::FMI3_WARNING {
+            whole.pick(&sensitivity, out);
         }
+        s
     }
 
     /// `fmi3DoStep(t, h, noSetFMUStatePriorToCurrentPoint = false)`. A set
@@ -991,6 +977,86 @@ impl Local3 {
         }
         // SAFETY: live instance; `state` was created by fmi3GetFMUState of this instance.
         unsafe { f(self.inst, state) }
+    }
+}
+
+/// The FMU's value references for the variables `idx` of `vrs` (an array
+/// once for all its elements there; `elements`: the view's array elements by
+/// their own value reference), the number of values they hold (FMI 3.0's
+/// serialization: a scalar one, an array all its elements row-major), and
+/// where each variable's value is among them.
+fn layout(elements: &HashMap<u32, ArrayElement>, vrs: &[u32], idx: &[usize]) -> (Vec<u32>, usize, Vec<usize>) {
+    if elements.is_empty() {
+        return (idx.iter().map(|&i| vrs[i]).collect(), idx.len(), (0..idx.len()).collect());
+    }
+    let (mut fmu_vrs, mut n, mut at) = (Vec::new(), 0, Vec::with_capacity(idx.len()));
+    let mut array_at: HashMap<u32, usize> = HashMap::new();
+    for &i in idx {
+        match elements.get(&vrs[i]) {
+            Some(e) => {
+                let start = *array_at.entry(e.array_vr).or_insert_with(|| {
+                    fmu_vrs.push(e.array_vr);
+                    n += e.len;
+                    n - e.len
+                });
+                at.push(start + e.offset);
+            }
+            None => {
+                fmu_vrs.push(vrs[i]);
+                at.push(n);
+                n += 1;
+            }
+        }
+    }
+    (fmu_vrs, n, at)
+}
+
+/// A directional derivative of scalars and array elements as the whole-array
+/// call `fmi3GetDirectionalDerivative` takes (FMI 3.0.2 section 2.2.11: the
+/// unknowns and knowns are the FMU's variables, an array with all its
+/// elements, and seed and sensitivity are serialized over the elements,
+/// row-major). The knowns' seed is 0 on every element not asked for (so the
+/// sensitivities are the same linear combination of the Jacobian's columns
+/// the caller asked for); the caller's sensitivities are picked out of the
+/// FMU's. Without array elements this is the caller's call unchanged.
+struct WholeArrays {
+    /// The FMU's value references of the unknowns (each array once).
+    unknowns: Vec<u32>,
+    /// The FMU's value references of the knowns (each array once).
+    knowns: Vec<u32>,
+    /// The seed over the knowns' values.
+    seed: Vec<f64>,
+    /// The number of values of the unknowns (the length of the sensitivity).
+    sensitivities: usize,
+    /// Where each asked unknown is in the sensitivity.
+    at: Vec<usize>,
+}
+
+impl WholeArrays {
+    /// The call for `out = J[unknowns, knowns] * seed` (`elements`: the view's
+    /// array elements by their own value reference). A known named twice
+    /// gets the sum of its seeds (the derivative is linear in the seed).
+    fn of(elements: &HashMap<u32, ArrayElement>, unknowns: &[u32], knowns: &[u32], seed: &[f64]) -> WholeArrays {
+        let (unknowns_fmu, sensitivities, at) = layout(elements, unknowns, &(0..unknowns.len()).collect::<Vec<_>>());
+        let (knowns_fmu, n_seed, seed_at) = layout(elements, knowns, &(0..knowns.len()).collect::<Vec<_>>());
+        let mut whole_seed: Vec<Option<f64>> = vec![None; n_seed];
+        for (&k, &x) in seed_at.iter().zip(seed) {
+            whole_seed[k] = Some(whole_seed[k].map_or(x, |y| y + x));
+        }
+        WholeArrays {
+            unknowns: unknowns_fmu,
+            knowns: knowns_fmu,
+            seed: whole_seed.into_iter().map(|x| x.unwrap_or(0.0)).collect(),
+            sensitivities,
+            at,
+        }
+    }
+
+    /// The asked unknowns' values out of the FMU's `sensitivity` into `out`.
+    fn pick(&self, sensitivity: &[f64], out: &mut [f64]) {
+        for (o, &k) in out.iter_mut().zip(&self.at) {
+            *o = sensitivity[k];
+        }
     }
 }
 
@@ -1177,5 +1243,111 @@ impl Unit for Local3 {
     }
     fn take_recent(&self) -> Vec<LogMessage> {
         self.env.sink.take_recent()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    // A model the way FMI 3.0.2 section 2.2.11 serializes it: the FMU's
+    // variables (value reference, number of values) and its Jacobian over the
+    // serialized values. Knowns: scalar `s` (vr 1), array `x` (vr 11, 3
+    // elements), array `u` (vr 9, 2); unknowns: array `der_x` (vr 12, 3), scalar
+    // `z` (vr 20). Written by hand, independently of `WholeArrays`.
+    const KNOWNS: [(u32, usize); 3] = [(1, 1), (11, 3), (9, 2)];
+    const UNKNOWNS: [(u32, usize); 2] = [(12, 3), (20, 1)];
+    // Rows der_x[1..3], z; columns s, x[1..3], u[1..2].
+    const J: [[f64; 6]; 4] = [
+        [0.5, -1.0, 2.0, 0.25, 1.0, 0.0],
+        [0.0, 3.0, -4.0, 5.0, 0.0, 1.0],
+        [-0.5, 0.125, 6.0, -7.0, 2.0, -2.0],
+        [1.5, 8.0, 0.0, -9.0, 0.0, 3.0],
+    ];
+
+    /// The offsets of a variable's values in the serialized vector of `vars`.
+    fn offset(vars: &[(u32, usize)], vr: u32) -> (usize, usize) {
+        let mut at = 0;
+        for &(v, n) in vars {
+            if v == vr {
+                return (at, n);
+            }
+            at += n;
+        }
+        panic!("no variable {vr}")
+    }
+
+    /// The FMU's side of `fmi3GetDirectionalDerivative`: the lengths must be
+    /// those of the serialization, as the standard asks.
+    fn fmu_call(unknowns: &[u32], knowns: &[u32], seed: &[f64], sensitivity: &mut [f64]) {
+        let n_seed: usize = knowns.iter().map(|&k| offset(&KNOWNS, k).1).sum();
+        let n_sens: usize = unknowns.iter().map(|&u| offset(&UNKNOWNS, u).1).sum();
+        assert_eq!((seed.len(), sensitivity.len()), (n_seed, n_sens), "serialized lengths");
+        let mut row = 0;
+        for &u in unknowns {
+            let (u0, un) = offset(&UNKNOWNS, u);
+            for ui in 0..un {
+                let mut col = 0;
+                let mut acc = 0.0;
+                for &k in knowns {
+                    let (k0, kn) = offset(&KNOWNS, k);
+                    for ki in 0..kn {
+                        acc += J[u0 + ui][k0 + ki] * seed[col];
+                        col += 1;
+                    }
+                }
+                sensitivity[row] = acc;
+                row += 1;
+            }
+        }
+    }
+
+    /// The master's view: the elements' own value references 100.. for x, 110.. u, 120.. der_x.
+    fn elements() -> HashMap<u32, ArrayElement> {
+        let mut e = HashMap::new();
+        for (base, array_vr, len) in [(100, 11, 3), (110, 9, 2), (120, 12, 3)] {
+            for offset in 0..len {
+                e.insert(base + offset as u32, ArrayElement { array_vr, offset, len });
+            }
+        }
+        e
+    }
+
+    fn directional(unknowns: &[u32], knowns: &[u32], seed: &[f64]) -> (WholeArrays, Vec<f64>) {
+        let whole = WholeArrays::of(&elements(), unknowns, knowns, seed);
+        let mut sensitivity = vec![f64::NAN; whole.sensitivities];
+        fmu_call(&whole.unknowns, &whole.knowns, &whole.seed, &mut sensitivity);
+        let mut out = vec![f64::NAN; unknowns.len()];
+        whole.pick(&sensitivity, &mut out);
+        (whole, out)
+    }
+
+    #[test]
+    fn array_elements_are_differentiated_through_whole_arrays() {
+        // Each column of d(der_x)/dx, one element of x seeded: J's entries
+        // exactly (the seed's other elements are 0, so nothing else adds in).
+        for j in 0..3u32 {
+            let (whole, out) = directional(&[120, 121, 122], &[100 + j], &[1.0]);
+            assert_eq!((whole.unknowns.clone(), whole.knowns.clone()), (vec![12], vec![11]));
+            let mut seed = vec![0.0; 3];
+            seed[j as usize] = 1.0;
+            assert_eq!(whole.seed, seed);
+            let column: Vec<f64> = (0..3).map(|i| J[i][1 + j as usize]).collect();
+            assert_eq!(out, column, "column x[{}]", j + 1);
+        }
+        // Mixed scalars and elements, in any order, with seeds: by hand from J,
+        // der_x[2] = 5 * 1 + 0 * 2 + 0 * (-3) = 5 (x[3], s, u[1]);
+        // z = -9 * 1 + 1.5 * 2 + 0 * (-3) = -6.
+        let (whole, out) = directional(&[121, 20], &[102, 1, 110], &[1.0, 2.0, -3.0]);
+        assert_eq!((whole.unknowns.clone(), whole.knowns.clone()), (vec![12, 20], vec![11, 1, 9]));
+        assert_eq!(whole.seed, [0.0, 0.0, 1.0, 2.0, -3.0, 0.0]);
+        assert_eq!(out, [5.0, -6.0]);
+        // One element named twice gets the sum of its seeds: z by u[2] (3) with
+        // seed 0.5 + 1.5 = 2 is 6; der_x[3] by u[2] (-2) times 2 is -4.
+        let (_, out) = directional(&[20, 122], &[111, 111], &[0.5, 1.5]);
+        assert_eq!(out, [6.0, -4.0]);
+        // Scalars only: the call as asked, unchanged.
+        let w = WholeArrays::of(&HashMap::new(), &[20, 21], &[1, 2], &[0.25, -0.5]);
+        assert_eq!((w.unknowns, w.knowns, w.seed, w.sensitivities, w.at), (vec![20, 21], vec![1, 2], vec![0.25, -0.5], 2, vec![0, 1]));
     }
 }

@@ -28,8 +28,8 @@ use std::time::Instant;
 pub(super) struct Model3 {
     fmu: Local3,
     fns: Fmi3MeFunctions,
-    /// Directional derivatives serve as the Jacobian (declared, exported, and
-    /// no state an array element, which `Local3` cannot differentiate).
+    /// Directional derivatives serve as the Jacobian (declared and exported;
+    /// array states too: `Local3` asks the FMU for whole arrays).
     jacobian: bool,
     /// For `fmi3GetFMUState` and friends: whether `<ModelExchange>` declares them and they are exported.
     roll_back: bool,
@@ -47,7 +47,7 @@ impl Model3 {
         let (Some(fns), Some(info)) = (fmu.fns3().and_then(|f| f.me), fmu.md.model_exchange.as_ref()) else {
             return Err(vec!["the FMI 3.0 model-exchange functions are not bound".into()]);
         };
-        let jacobian = fmu.me_provides_directional_derivative() && info.states.iter().all(|vr| fmu.md.variables.iter().any(|v| v.vr == *vr && v.element.is_none()));
+        let jacobian = fmu.me_provides_directional_derivative();
         let roll_back = fmu.me_can_roll_back();
         let (nx, nz) = (info.states.len(), info.event_indicators);
         let local = Local3::instantiate(&fmu, name, sink, true)?;
