@@ -2,11 +2,16 @@
 //! makes: its rollback is exact. The Reference FMUs BouncingBall and VanDerPol
 //! (BSD-2) built for FMI 2.0 (`COSIM_REFERENCE_FMUS`) and FMI 3.0
 //! (`COSIM_REFERENCE_FMUS3`); without them these tests fail, saying so.
+//! An FMI 3.0 model-exchange FMU with array states (the C fixture
+//! `tests/data/array_me`, built with cc) gets its own directional
+//! derivatives as the Jacobian, asked for whole arrays.
 
 use cosim::fmi::me::MeSettings;
 use cosim::fmi::{Fmu, Instance};
 use cosim::me::Method;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+mod common;
 
 /// `model` built for FMI 2.0 and for FMI 3.0, with the prefix of the version's call names.
 fn both_versions(model: &str) -> [(PathBuf, &'static str); 2] {
@@ -101,4 +106,128 @@ fn a_rollback_restores_the_bdf_history_bit_for_bit() {
         assert_eq!(x, y, "{v}: t = {} s: after the rollback {:?}, straight {:?}", (k + 11) as f64 * h, x.map(f64::from_bits), y.map(f64::from_bits));
     }
     }
+}
+
+/// The C fixture `tests/data/array_me` (x' = A x + u, y = x + u, arrays of 2;
+/// FMI 3.0 model exchange) as an FMU folder `dir/name`, its description
+/// changed by `edit`.
+fn array_me(dir: &Path, name: &str, edit: impl Fn(&str) -> String) -> PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/array_me");
+    let fmu = dir.join(name);
+    let (platform, ext) = cosim::fmi::import::platform3();
+    let bin = fmu.join("binaries").join(platform);
+    std::fs::create_dir_all(&bin).unwrap();
+    let md = std::fs::read_to_string(src.join("modelDescription.xml")).unwrap();
+    std::fs::write(fmu.join("modelDescription.xml"), edit(&md)).unwrap();
+    common::cc(&bin.join(format!("array_me.{ext}")), &[src.join("array_me.c")], &[]);
+    fmu
+}
+
+/// One run of array_me as model exchange (bdf, rtol 1e-8) over 20 steps of
+/// 0.1 s: the states at each communication point, the unit's solver counters
+/// and its count of `fmi3GetDirectionalDerivative` calls.
+fn run_array_me(fmu: &Path, ask: impl FnOnce(&mut Instance, &cosim::fmi::ModelDescription)) -> (Vec<[f64; 2]>, cosim::me::Stats, u64) {
+    let fmu = Fmu::load(fmu).unwrap();
+    let me = MeSettings { method: Method::Bdf, rtol: 1e-8, atol: 1e-10 };
+    let mut u = Instance::new_local(fmu.clone(), "a", false, Some(me)).unwrap();
+    u.setup_experiment(None, 0.0, Some(2.0)).unwrap();
+    u.enter_initialization_mode().unwrap();
+    u.exit_initialization_mode().unwrap();
+    ask(&mut u, &fmu.md);
+    let x = [fmu.md.find("x[1]").unwrap().vr, fmu.md.find("x[2]").unwrap().vr];
+    let mut states = Vec::new();
+    for k in 0..20 {
+        u.do_step(k as f64 * 0.1, 0.1).unwrap();
+        let mut v = [0.0; 2];
+        u.get_real(&x, &mut v).unwrap();
+        states.push(v);
+    }
+    let stats = u.me_stats().unwrap();
+    let calls = u.stats.count("fmi3GetDirectionalDerivative").unwrap_or(0);
+    u.terminate().unwrap();
+    (states, stats, calls)
+}
+
+#[test]
+fn fmi3_array_states_get_the_fmus_jacobian_not_finite_differences() {
+    std::env::set_var("COSIM_CACHE_DIR", std::env::temp_dir().join("cosim-me-array-cache"));
+    let dir = tempfile::tempdir().unwrap();
+    let fmu = array_me(dir.path(), "array_me", str::to_string);
+    let (states, stats, calls) = run_array_me(&fmu, |u, md| {
+        let vr = |n: &str| md.find(n).unwrap().vr;
+        let (dx, x, y, inp) = ([vr("der(x)[1]"), vr("der(x)[2]")], [vr("x[1]"), vr("x[2]")], [vr("y[1]"), vr("y[2]")], [vr("u[1]"), vr("u[2]")]);
+        // The Jacobian d(der x)/dx, column by column, is the description's
+        // A = [[-1, 1], [0, -2]] (start="-1 1 0 -2", row-major), exactly: the
+        // model is linear and the FMU's derivative is analytic.
+        let mut col = [0.0; 2];
+        for (j, a) in [[-1.0, 0.0], [1.0, -2.0]].iter().enumerate() {
+            u.directional_derivative(&dx, &[x[j]], &[1.0], &mut col).unwrap();
+            assert_eq!(col, *a, "column x[{}] of d(der x)/dx", j + 1);
+        }
+        // Outputs by inputs (what [[coupling]] asks): y = x + u, so dy/du = I;
+        // unknowns in another order, a seed of 2 on u[1]: (dy2, dy1) = (0, 2).
+        u.directional_derivative(&[y[1], y[0]], &[inp[0]], &[2.0], &mut col).unwrap();
+        assert_eq!(col, [0.0, 2.0]);
+    });
+    // Every Jacobian the solver took is the FMU's: one call per state column
+    // (2 per Jacobian) besides the 3 asked above, and no finite differences.
+    assert!(stats.jacobians > 0, "{stats:?}");
+    assert_eq!(calls, 2 * stats.jacobians + 3, "{stats:?}");
+    // x(t) = (2 e^-t - e^-2t, e^-2t) for x' = A x, x(0) = (1, 1), by hand:
+    // x2' = -2 x2; x1' = -x1 + e^-2t, whose solution through x1(0) = 1 it is.
+    // Measured 2.7e-8 (absolute, states of order 1; rtol 1e-8).
+    let mut err: f64 = 0.0;
+    for (k, x) in states.iter().enumerate() {
+        let t = (k + 1) as f64 * 0.1;
+        let exact = [2.0 * (-t).exp() - (-2.0 * t).exp(), (-2.0 * t).exp()];
+        err = err.max((x[0] - exact[0]).abs()).max((x[1] - exact[1]).abs());
+    }
+    eprintln!("array_me with its Jacobian: error {err:e}, {stats:?}, {calls} fmi3GetDirectionalDerivative calls");
+    assert!(err < 8e-8, "error {err:e} against the closed form");
+
+    // The same FMU without providesDirectionalDerivatives: finite differences,
+    // n + 1 = 3 right-hand sides per Jacobian more.
+    let fd = array_me(dir.path(), "array_me_fd", |md| md.replace(r#" providesDirectionalDerivatives="true""#, ""));
+    let (_, fd_stats, fd_calls) = run_array_me(&fd, |_, _| ());
+    eprintln!("array_me by finite differences: {fd_stats:?}");
+    assert_eq!(fd_calls, 0);
+    // Measured: 219 right-hand sides (15 of them for its 5 Jacobians) against 199.
+    assert!(fd_stats.jacobians > 0 && fd_stats.rhs > stats.rhs, "{fd_stats:?} against {stats:?}");
+}
+
+/// The Reference FMU StateSpace (BSD-2, `COSIM_REFERENCE_FMUS3`) as model
+/// exchange: its array state x (3 elements, x' = A x + B u with A = B = I and
+/// u = (1, 2, 3), its start values) follows the closed form
+/// x_i = u_i (e^t - 1) from x(0) = 0. StateSpace declares no
+/// `providesDirectionalDerivatives` (its C code has no partial derivatives:
+/// its fmi3GetDirectionalDerivative returns an error), so its Jacobian is the
+/// finite differences' and no directional derivative is asked for.
+#[test]
+fn state_space_as_model_exchange_follows_its_closed_form() {
+    std::env::set_var("COSIM_CACHE_DIR", std::env::temp_dir().join("cosim-me-array-cache"));
+    let dir = std::env::var_os("COSIM_REFERENCE_FMUS3").map(PathBuf::from).expect("COSIM_REFERENCE_FMUS3 is not set: it names the folder of the Reference FMUs built for FMI 3.0 (`.ci/run` sets it)");
+    let fmu = Fmu::load(&dir.join("StateSpace.fmu")).unwrap();
+    assert!(!fmu.me_provides_directional_derivative());
+    let me = MeSettings { method: Method::Bdf, rtol: 1e-8, atol: 1e-10 };
+    let mut u = Instance::new_local(fmu.clone(), "ss", false, Some(me)).unwrap();
+    u.setup_experiment(None, 0.0, Some(1.0)).unwrap();
+    u.enter_initialization_mode().unwrap();
+    u.exit_initialization_mode().unwrap();
+    let x: Vec<u32> = (1..=3).map(|i| fmu.md.find(&format!("x[{i}]")).unwrap().vr).collect();
+    let mut err: f64 = 0.0;
+    for k in 0..10 {
+        u.do_step(k as f64 * 0.1, 0.1).unwrap();
+        let mut v = [0.0; 3];
+        u.get_real(&x, &mut v).unwrap();
+        let t = (k + 1) as f64 * 0.1;
+        for (i, xi) in v.iter().enumerate() {
+            err = err.max((xi - (i + 1) as f64 * t.exp_m1()).abs() / 3.0);
+        }
+    }
+    let stats = u.me_stats().unwrap();
+    eprintln!("StateSpace as model exchange: error {err:e} of the scale 3, {stats:?}");
+    // Measured 2.3e-8 relative to the scale 3 (rtol 1e-8).
+    assert!(err < 7e-8, "error {err:e}");
+    assert!(stats.jacobians > 0 && u.stats.count("fmi3GetDirectionalDerivative").is_none(), "{stats:?}");
+    u.terminate().unwrap();
 }
