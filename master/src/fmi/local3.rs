@@ -10,7 +10,8 @@
 //!
 //! Each variable's FMI 3.0 type ([`super::md::Variable::fmi3_type`]) picks the
 //! typed function (`fmi3GetFloat64`, `fmi3GetFloat32`, `fmi3GetInt8`, ...,
-//! `fmi3GetInt64` for an Enumeration); a batch of one type is one call, a
+//! `fmi3GetInt64` for an Enumeration, carried as `i32` or, with items beyond
+//! `i32`, as `i64`); a batch of one type is one call, a
 //! mixed batch one call per type.
 //! An element of an array ([`super::md::ArrayElement`], a value reference only
 //! this master knows) is read by getting its whole array and set by setting
@@ -579,11 +580,12 @@ impl Local3 {
         s
     }
 
-    /// `Int64` and `UInt32` as `i64`: `fmi3GetInt64` / `fmi3GetUInt32`.
+    /// `Int64`, `UInt32` and an Enumeration with items beyond `i32` as `i64`:
+    /// `fmi3GetInt64` / `fmi3GetUInt32`.
     fn c_get_int64(&mut self, vrs: &[u32], out: &mut [i64]) -> fmi3Status {
         let f = self.fns;
         self.per_type(vrs, "Int64", |l, t, idx| match t {
-            VarType::Int64 => Some(l.get_typed(f.get_int64, vrs, idx, out, Some)),
+            VarType::Int64 | VarType::Enumeration => Some(l.get_typed(f.get_int64, vrs, idx, out, Some)),
             VarType::UInt32 => Some(l.get_typed(f.get_uint32, vrs, idx, out, |x| Some(i64::from(x)))),
             _ => None,
         })
@@ -595,11 +597,12 @@ impl Local3 {
         self.per_type(vrs, "UInt64", |l, t, idx| (t == VarType::UInt64).then(|| l.get_typed(f.get_uint64, vrs, idx, out, Some)))
     }
 
-    /// `fmi3SetInt64` / `fmi3SetUInt32` (a value outside `0..=u32::MAX` is refused).
+    /// `fmi3SetInt64` (`Int64`, Enumerations) / `fmi3SetUInt32` (a value
+    /// outside `0..=u32::MAX` is refused).
     fn c_set_int64(&mut self, vrs: &[u32], values: &[i64]) -> fmi3Status {
         let f = self.fns;
         self.per_type(vrs, "Int64", |l, t, idx| match t {
-            VarType::Int64 => Some(l.set_typed(f.set_int64, vrs, idx, values, Some)),
+            VarType::Int64 | VarType::Enumeration => Some(l.set_typed(f.set_int64, vrs, idx, values, Some)),
             VarType::UInt32 => Some(l.set_typed(f.set_uint32, vrs, idx, values, |x| u32::try_from(x).ok())),
             _ => None,
         })

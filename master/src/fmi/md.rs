@@ -12,7 +12,8 @@
 //! `Float32` are `Real` (`f64`), `Int8`..`UInt16` and `Int32` are `Integer`
 //! (`i32`), `Int64` and `UInt32` are `Int64` (`i64`), `UInt64` is `UInt64`,
 //! `Binary` is `Binary` (bytes), an `Enumeration` (an `Int64` in FMI 3.0) is an
-//! `Enumeration` whose items fit an `i32`; each variable keeps its FMI 3.0
+//! `Enumeration` (`i32`) when its items, start and bounds fit an `i32`, else
+//! `Int64` (its items are kept exactly either way, [`Variable::items`]); each variable keeps its FMI 3.0
 //! type ([`Variable::fmi3_type`]) for the typed `fmi3Get`/`fmi3Set` calls.
 //! Start values are exact in their carrier ([`StartValue`]). An array
 //! (`<Dimension>`s) is flattened into
@@ -49,14 +50,15 @@ pub use fmi_schema::fmi3::VarType as Type;
 /// carrier serves an FMI 3.0 type: `Float64`, `Float32` are `Real` (`f64`);
 /// `Int8` .. `UInt16`, `Int32` are `Integer` (`i32`); `UInt32` and `Int64` are
 /// `Int64` (`i64`, exact for both); `UInt64` is `UInt64`; `Binary` is `Binary`
-/// (bytes); an `Enumeration` whose items fit an `i32` is `Enumeration`.
+/// (bytes); an `Enumeration` whose items fit an `i32` is `Enumeration`, one
+/// with an item beyond is `Int64`.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash)]
 pub enum VarType {
     /// `f64`: FMI 2.0 `Real`, FMI 3.0 `Float64` and `Float32`.
     Real,
     /// `i32`: FMI 2.0 `Integer`, FMI 3.0 `Int8` .. `Int32`.
     Integer,
-    /// `i64`: FMI 3.0 `Int64` and `UInt32`.
+    /// `i64`: FMI 3.0 `Int64`, `UInt32`, and an `Enumeration` with an item beyond `i32`.
     Int64,
     /// `u64`: FMI 3.0 `UInt64`.
     UInt64,
@@ -193,8 +195,9 @@ pub struct Variable {
     pub min: Option<f64>,
     /// See `min`.
     pub max: Option<f64>,
-    /// An Enumeration's items (name, value), from its declared type.
-    pub items: Vec<(String, i32)>,
+    /// An Enumeration's items (name, value), from its declared type; exact
+    /// (FMI 3.0 items are Int64).
+    pub items: Vec<(String, i64)>,
     /// Text of the `description` attribute (empty when absent).
     pub description: String,
     /// For outputs: indices (into `variables`) of the variables it depends on
@@ -266,7 +269,7 @@ impl Variable {
     }
 
     /// The name of an Enumeration's item with `value`.
-    pub fn item_name(&self, value: i32) -> Option<&str> {
+    pub fn item_name(&self, value: i64) -> Option<&str> {
         self.items.iter().find(|(_, v)| *v == value).map(|(n, _)| n.as_str())
     }
 }
@@ -515,7 +518,7 @@ fn variable(md: &fmi2::ModelDescription, v: &fmi2::ScalarVariable) -> Variable {
     };
     let items = match declared {
         Some(fmi2::SimpleTypeKind::Enumeration(e)) if v.var_type() == fmi2::VarType::Enumeration => {
-            e.items.iter().map(|i| (i.name.clone(), i.value)).collect()
+            e.items.iter().map(|i| (i.name.clone(), i64::from(i.value))).collect()
         }
         _ => Vec::new(),
     };
@@ -640,20 +643,29 @@ fn variable3(md: &fmi3::ModelDescription, v: &fmi3::Variable) -> Result<(Variabl
             )))
         }
         (fmi3::VariableKind::Enumeration(e), T::Enumeration) => {
-            let mut items = Vec::new();
-            if let Some(fmi3::TypeDefinitionKind::Enumeration(t)) = declared {
-                for it in &t.items {
-                    let value = i32::try_from(it.value).map_err(|_| {
-                        MdError::Unsupported(format!(
-                            "variable `{name}`: enumeration item `{}` = {} does not fit a 32-bit integer",
-                            it.name, it.value
-                        ))
-                    })?;
-                    items.push((it.name.clone(), value));
-                }
-            }
+            // FMI 3.0 items are Int64 (`xs:long`), kept exactly; the values
+            // travel as `i32` (`Enumeration`) when every item, start and
+            // bound fits one, else as `i64` (`Int64`, exact for every item).
+            let items: Vec<(String, i64)> = match declared {
+                Some(fmi3::TypeDefinitionKind::Enumeration(t)) => t.items.iter().map(|it| (it.name.clone(), it.value)).collect(),
+                _ => Vec::new(),
+            };
             let (min, max) = int_bounds(&e.attributes);
-            (VarType::Enumeration, int_starts(e)?, min, max, items)
+            let start = e.start.as_deref().unwrap_or_default();
+            let fits = |x: &i128| i32::try_from(*x).is_ok();
+            let narrow = items.iter().all(|(_, x)| i32::try_from(*x).is_ok())
+                && start.iter().chain(&e.attributes.min).chain(&e.attributes.max).all(fits);
+            if narrow {
+                (VarType::Enumeration, int_starts(e)?, min, max, items)
+            } else {
+                let mut starts = Vec::new();
+                for &x in start {
+                    // (fmi-schema's reader checked it is in Int64's range.)
+                    let x = i64::try_from(x).map_err(|_| MdError::Unsupported(format!("variable `{name}`: start value {x} is outside the range of Enumeration (Int64)")))?;
+                    starts.push(StartValue::Int64(x));
+                }
+                (VarType::Int64, starts, min, max, items)
+            }
         }
         (fmi3::VariableKind::Boolean(b), T::Boolean) => {
             let starts = b.as_deref().unwrap_or_default().iter().map(|&x| StartValue::Boolean(x)).collect();
@@ -1108,6 +1120,39 @@ mod tests {
         assert_eq!(hex(&[0, 0xab, 0x10]), "00ab10");
         assert_eq!(unhex("0x00 AB10"), Some(vec![0, 0xab, 0x10]));
         assert_eq!(unhex("abc"), None);
+    }
+
+    #[test]
+    fn fmi3_enumeration_items_beyond_32_bits_are_exact() {
+        // Hand-written per FMI 3.0.2 section 2.4.3 (items are xs:long): an item
+        // of 3e9 (above 2^31 - 1 = 2147483647) and one of 2^62 + 1.
+        let xml = r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="t"><CoSimulation modelIdentifier="m"/>
+<TypeDefinitions>
+  <EnumerationType name="Wide"><Item name="small" value="-1"/><Item name="big" value="3000000000"/><Item name="huge" value="4611686018427387905"/></EnumerationType>
+  <EnumerationType name="Narrow"><Item name="a" value="1"/><Item name="b" value="2147483647"/></EnumerationType>
+</TypeDefinitions>
+<ModelVariables><Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+  <Enumeration name="w" valueReference="1" declaredType="Wide" causality="parameter" variability="fixed" start="3000000000"/>
+  <Enumeration name="v" valueReference="4" declaredType="Wide" causality="parameter" variability="fixed" start="-1"/>
+  <Enumeration name="n" valueReference="2" declaredType="Narrow" causality="parameter" variability="fixed" start="2147483647"/>
+  <Enumeration name="m" valueReference="3" declaredType="Narrow" causality="parameter" variability="fixed" start="1" max="2147483648"/>
+</ModelVariables><ModelStructure/></fmiModelDescription>"#;
+        let md = parse(xml).unwrap();
+        let w = md.find("w").unwrap();
+        let items: Vec<(&str, i64)> = w.items.iter().map(|(n, x)| (n.as_str(), *x)).collect();
+        assert_eq!(items, [("small", -1), ("big", 3_000_000_000), ("huge", (1 << 62) + 1)]);
+        // Carried as i64, its start exact; still an Enumeration of its type.
+        assert_eq!((w.var_type, w.ty(), w.start.clone()), (VarType::Int64, Type::Enumeration, Some(StartValue::Int64(3_000_000_000))));
+        assert_eq!((w.item_name((1 << 62) + 1), w.item_name(3_000_000_000), w.item_name(3_000_000_001)), (Some("huge"), Some("big"), None));
+        // Of the same type at a start within i32: carried as i64 all the same (it may take any item).
+        let v = md.find("v").unwrap();
+        assert_eq!((v.var_type, v.start.clone()), (VarType::Int64, Some(StartValue::Int64(-1))));
+        // Items, start and bounds within i32 (2^31 - 1 the largest): the i32 carrier as before;
+        // a bound one above it (2^31) is carried as i64.
+        let n = md.find("n").unwrap();
+        assert_eq!((n.var_type, n.start.clone(), n.item_name(i64::from(i32::MAX))), (VarType::Enumeration, Some(StartValue::Integer(i32::MAX)), Some("b")));
+        let m = md.find("m").unwrap();
+        assert_eq!((m.var_type, m.start.clone(), m.max), (VarType::Int64, Some(StartValue::Int64(1)), Some(2147483648.0)));
     }
 
     #[test]

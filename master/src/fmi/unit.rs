@@ -92,7 +92,8 @@ pub trait Unit: Send {
     /// `fmi2SetString` (NUL characters removed).
     fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError>;
 
-    /// `fmi3GetInt64` / `fmi3GetUInt32` (an FMI 3.0 `Int64` or `UInt32`, as `i64`).
+    /// `fmi3GetInt64` / `fmi3GetUInt32` (an FMI 3.0 `Int64` or `UInt32`, or an
+    /// Enumeration with items beyond `i32`, as `i64`).
     fn get_int64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i64]) -> Result<(), CallError>;
     /// `fmi3GetUInt64`.
     fn get_uint64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [u64]) -> Result<(), CallError>;

@@ -56,12 +56,20 @@ fn resolve_setting(u: &UnitDecl, s: &Setting, fmu: &Fmu, dir: &Path) -> Result<(
             Value::Integer(*x as i32)
         }
         (VarType::Enumeration, toml::Value::String(name)) => match v.items.iter().find(|(n, _)| n == name) {
-            Some((_, x)) => Value::Integer(*x),
+            // An `Enumeration`'s items fit an i32 (crate::fmi::md): else it is carried as Int64.
+            Some((_, x)) => match i32::try_from(*x) {
+                Ok(x) => Value::Integer(x),
+                Err(_) => return Err(bad(enum_value_error(&u.name, v, &format!("`{name}` (= {x}, beyond 32 bits)")))),
+            },
             None => return Err(bad(enum_value_error(&u.name, v, &format!("`{name}`")))),
         },
         (VarType::Boolean, toml::Value::Boolean(b)) => Value::Boolean(*b),
         (VarType::String, toml::Value::String(x)) => {
             Value::String(resolve_file_value(dir, x))
+        }
+        // An FMI 3.0 Enumeration with items beyond 32 bits, set by an item's name.
+        (VarType::Int64, toml::Value::String(name)) if v.items.iter().any(|(n, _)| n == name) => {
+            Value::Int64(v.items.iter().find(|(n, _)| n == name).map_or(0, |(_, x)| *x))
         }
         (VarType::Int64 | VarType::UInt64 | VarType::Binary, val) => {
             wide_value(v, val).map_err(|why| bad(format!("`{}.{}` is {} but the value `{val}` is not: {why}", u.name, s.variable, v.type_name())))?
@@ -181,8 +189,14 @@ fn admissible(unit: &str, v: &crate::fmi::Variable, value: &Value) -> Result<(),
         Value::UInt64(i) => *i as f64,
         Value::Boolean(_) | Value::String(_) | Value::Binary(_) => return Ok(()),
     };
-    if v.var_type == VarType::Enumeration && !v.items.is_empty() && v.item_name(x as i32).is_none() {
-        return Err(enum_value_error(unit, v, &x.to_string()));
+    // An Enumeration's value is one of its items, compared exactly (FMI 3.0 items are Int64).
+    let item = match value {
+        Value::Integer(i) => Some(i64::from(*i)),
+        Value::Int64(i) => Some(*i),
+        _ => None,
+    };
+    if v.ty() == crate::fmi::md::Type::Enumeration && !v.items.is_empty() && item.is_some_and(|i| v.item_name(i).is_none()) {
+        return Err(enum_value_error(unit, v, &item.map_or(x.to_string(), |i| i.to_string())));
     }
     let below = v.min.is_some_and(|lo| x < lo);
     let above = v.max.is_some_and(|hi| x > hi);
