@@ -6,6 +6,11 @@
 //! an `.ssp` archive, an `.ssd` file or a folder holding one into a
 //! [`Scenario`], flattening nested systems through their connectors.
 //!
+//! Parameter values beyond SSP 1.0's types: a 64-bit integer that does not fit
+//! `ssv:Integer` (`xs:int`) is written as an `ssv:String` of its decimal
+//! digits and read back exactly (`wide_integer`); a `Binary` is an
+//! `ssv:Binary` (hex).
+//!
 //! What SSP has and we do not (signal dictionaries, parameter mappings,
 //! connection transformations, components that are not FMI co-simulation
 //! FMUs) is refused by name, never ignored.
@@ -139,7 +144,9 @@ pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
                     (toml::Value::Float(x), VarType::Real) => format!(r#"<ssv:Real value="{x:?}"/>"#),
                     (toml::Value::Integer(x), VarType::Real) => format!(r#"<ssv:Real value="{:?}"/>"#, *x as f64),
                     (toml::Value::Integer(x), VarType::Integer | VarType::Enumeration) => format!(r#"<ssv:Integer value="{x}"/>"#),
+                    (toml::Value::Integer(_) | toml::Value::String(_), VarType::Int64 | VarType::UInt64) => wide_integer(&s.value),
                     (toml::Value::Boolean(b), VarType::Boolean) => format!(r#"<ssv:Boolean value="{b}"/>"#),
+                    (toml::Value::String(text), VarType::Binary) => format!(r#"<ssv:Binary value="{}"/>"#, xml_escape(text.trim())),
                     (toml::Value::String(text), VarType::String) => {
                         let text = bound.get(&k).unwrap_or(text);
                         format!(r#"<ssv:String value="{}"/>"#, xml_escape(text))
@@ -215,6 +222,24 @@ pub fn export(scenario: &Scenario, out: &Path) -> Result<(), String> {
         std::fs::rename(&tmp, out)
     };
     write().map_err(|e| format!("{}: {e}", out.display()))
+}
+
+/// The `.ssv` element of a 64-bit integer setting (`Int64`, `UInt32`,
+/// `UInt64`; `value` a TOML integer or decimal text beyond `i64`). SSP 1.0's
+/// `ssv:Integer` is `xs:int`, 32 bits: a value that fits is an `ssv:Integer`,
+/// one beyond is an `ssv:String` of its decimal digits, which is valid SSP
+/// 1.0, loses nothing, and [`load`] reads back into the variable exactly (a
+/// setting of a 64-bit integer may be decimal text, as `--set` of a `UInt64`
+/// above 2^63 - 1 is). An `ssv:Integer` beyond `xs:int` would break the schema
+/// and be wrapped or refused by a 32-bit reader; a `String` is refused or
+/// converted by another tool, never silently cut.
+fn wide_integer(value: &toml::Value) -> String {
+    let digits = match value {
+        toml::Value::Integer(x) if i32::try_from(*x).is_ok() => return format!(r#"<ssv:Integer value="{x}"/>"#),
+        toml::Value::Integer(x) => x.to_string(),
+        other => other.as_str().unwrap_or_default().trim().to_string(),
+    };
+    format!(r#"<ssv:String value="{}"/>"#, xml_escape(&digits))
 }
 
 /// What [`export`] packs under an archive entry: an FMU, with the data files
@@ -665,7 +690,13 @@ fn read_bindings(
                 let bad = |what: &str| at(b, format!("{origin}: parameter `{name}` = `{raw}` is not a{what}"));
                 let value = match v.tag_name().name() {
                     "Real" => toml::Value::Float(raw.trim().parse().map_err(|_| bad(" number"))?),
-                    "Integer" => toml::Value::Integer(raw.trim().parse().map_err(|_| bad("n integer"))?),
+                    // Beyond i64 (another tool's UInt64 in an Integer): decimal text, as `--set` takes it.
+                    "Integer" => match raw.trim().parse() {
+                        Ok(x) => toml::Value::Integer(x),
+                        Err(_) if raw.trim().parse::<u64>().is_ok() => toml::Value::String(raw.trim().to_string()),
+                        Err(_) => return Err(bad("n integer")),
+                    },
+                    "Binary" => toml::Value::String(raw.trim().to_string()),
                     "Boolean" => toml::Value::Boolean(match raw.trim() {
                         "true" | "1" => true,
                         "false" | "0" => false,
