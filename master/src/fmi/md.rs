@@ -12,7 +12,7 @@
 //! `Float32` are `Real` (`f64`), `Int8`..`UInt16` and `Int32` are `Integer`
 //! (`i32`), `Int64` and `UInt32` are `Int64` (`i64`), `UInt64` is `UInt64`,
 //! `Binary` is `Binary` (bytes), an `Enumeration` (an `Int64` in FMI 3.0) is an
-//! `Enumeration` (`i32`) when its items, start and bounds fit an `i32`, else
+//! `Enumeration` (`i32`) when its items and start fit an `i32`, else
 //! `Int64` (its items are kept exactly either way, [`Variable::items`]); each variable keeps its FMI 3.0
 //! type ([`Variable::fmi3_type`]) for the typed `fmi3Get`/`fmi3Set` calls.
 //! Start values are exact in their carrier ([`StartValue`]). An array
@@ -644,17 +644,18 @@ fn variable3(md: &fmi3::ModelDescription, v: &fmi3::Variable) -> Result<(Variabl
         }
         (fmi3::VariableKind::Enumeration(e), T::Enumeration) => {
             // FMI 3.0 items are Int64 (`xs:long`), kept exactly; the values
-            // travel as `i32` (`Enumeration`) when every item, start and
-            // bound fits one, else as `i64` (`Int64`, exact for every item).
+            // travel as `i32` (`Enumeration`) when every item and the start
+            // fit one, else as `i64` (`Int64`, exact for every item). The
+            // bounds do not decide (a value is an item): so the variables of
+            // one enumeration type share a carrier, but for a start that is
+            // no item of 32 bits.
             let items: Vec<(String, i64)> = match declared {
                 Some(fmi3::TypeDefinitionKind::Enumeration(t)) => t.items.iter().map(|it| (it.name.clone(), it.value)).collect(),
                 _ => Vec::new(),
             };
             let (min, max) = int_bounds(&e.attributes);
             let start = e.start.as_deref().unwrap_or_default();
-            let fits = |x: &i128| i32::try_from(*x).is_ok();
-            let narrow = items.iter().all(|(_, x)| i32::try_from(*x).is_ok())
-                && start.iter().chain(&e.attributes.min).chain(&e.attributes.max).all(fits);
+            let narrow = items.iter().all(|(_, x)| i32::try_from(*x).is_ok()) && start.iter().all(|x| i32::try_from(*x).is_ok());
             if narrow {
                 (VarType::Enumeration, int_starts(e)?, min, max, items)
             } else {
@@ -1147,12 +1148,12 @@ mod tests {
         // Of the same type at a start within i32: carried as i64 all the same (it may take any item).
         let v = md.find("v").unwrap();
         assert_eq!((v.var_type, v.start.clone()), (VarType::Int64, Some(StartValue::Int64(-1))));
-        // Items, start and bounds within i32 (2^31 - 1 the largest): the i32 carrier as before;
-        // a bound one above it (2^31) is carried as i64.
+        // Items and start within i32 (2^31 - 1 the largest): the i32 carrier as
+        // before, also with a bound beyond (2^31: the values are items).
         let n = md.find("n").unwrap();
         assert_eq!((n.var_type, n.start.clone(), n.item_name(i64::from(i32::MAX))), (VarType::Enumeration, Some(StartValue::Integer(i32::MAX)), Some("b")));
         let m = md.find("m").unwrap();
-        assert_eq!((m.var_type, m.start.clone(), m.max), (VarType::Int64, Some(StartValue::Int64(1)), Some(2147483648.0)));
+        assert_eq!((m.var_type, m.start.clone(), m.max), (VarType::Enumeration, Some(StartValue::Integer(1)), Some(2147483648.0)));
     }
 
     #[test]
