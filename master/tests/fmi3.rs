@@ -241,3 +241,45 @@ fn an_fmi3_input_without_intermediate_update_gets_the_midpoint_value() {
     // Measured against common::exact: interpolated 1.32e-6, midpoint 5.36e-6.
     assert!(e_i < 4.0e-6 && e_m < 1.6e-5 && e_i < 0.5 * e_m, "interpolated {e_i:e}, midpoint {e_m:e}");
 }
+
+/// An FMI 3.0 Enumeration with an item beyond 32 bits (FMI 3.0 items are
+/// Int64): the Reference FMU Feedthrough (BSD-2, `COSIM_REFERENCE_FMUS3`)
+/// with `Option 3` = 3000000000 added to its type `Option` in its description.
+/// Its Enumeration_input is then carried as a 64-bit integer: set by an item's
+/// name it reaches the FMU and comes back through Enumeration_output exactly;
+/// the FMU's own C code knows only items 1 and 2, and its refusal of Option 3
+/// names the value it got, 3000000000, digit for digit; a value that is no
+/// item is exit 2 from `cosim check`, naming the items.
+#[test]
+fn fmi3_enumeration_items_beyond_32_bits_reach_the_fmu_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let wide = d.join("Feedthrough_wide_enum.fmu");
+    fmu_with_description(&reference_fmu_in("COSIM_REFERENCE_FMUS3", "Feedthrough"), &wide, |text| {
+        let item = r#"<Item name="Option 2" value="2" description="Second option"/>"#;
+        assert!(text.contains(item), "Feedthrough's description changed: no `{item}`");
+        text.replace(item, &format!(r#"{item}<Item name="Option 3" value="3000000000"/>"#))
+    });
+    let scenario = write(
+        d,
+        "enum.toml",
+        &format!(
+            "[simulation]\nstop_time = 0.2\n\n[algorithm]\nstep = 0.1\n\n[[unit]]\nname = \"ft\"\nfmu = \"{}\"\n\n[output]\nrecord = [\"ft.Enumeration_output\"]\n",
+            wide.display()
+        ),
+    );
+    let out = d.join("two");
+    let (code, o, e) = cli(&["run", &scenario, "--out", out.to_str().unwrap(), "--set", "ft.Enumeration_input=\"Option 2\""]);
+    assert_eq!(code, 0, "{o}{e}");
+    let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+    assert!(csv.lines().skip(1).all(|l| l.ends_with(",2")), "{csv}");
+    // Option 3 reaches the FMU as 3000000000 (fmi3SetInt64), which refuses it
+    // by value when the master sets it before initialization: exit 2, a setting the FMU refused.
+    let (code, o, e) = cli(&["run", &scenario, "--out", d.join("three").to_str().unwrap(), "--set", "ft.Enumeration_input=\"Option 3\""]);
+    assert_eq!(code, 2, "{o}{e}");
+    assert!(e.contains("3000000000 is not a legal value for Enumeration_input"), "{e}");
+    // Items are compared exactly: 3000000001 is none (an f64 comparison would not tell 3000000000.5).
+    let (code, o, e) = cli(&["check", &scenario, "--set", "ft.Enumeration_input=3000000001"]);
+    assert_eq!(code, 2, "{o}{e}");
+    assert!(e.contains("3000000001 is none of its items") && e.contains("Option 3 = 3000000000"), "{e}");
+}

@@ -8,7 +8,7 @@
 
 mod common;
 
-use std::io::{Read, Write};
+use std::io::Read;
 use std::path::Path;
 
 /// 2^62 + 1: no f64 holds it (the nearest is 2^62), nor an i32.
@@ -18,23 +18,11 @@ const UINT64: &str = "18446744073709551615";
 
 /// Feedthrough with the start value of `Int64_input` changed to 2^62 + 1 in its description, at `out`.
 fn feedthrough_with_wide_start(fmu: &Path, out: &Path) {
-    let mut archive = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
-    let mut w = zip::ZipWriter::new(std::fs::File::create(out).unwrap());
-    for k in 0..archive.len() {
-        let mut f = archive.by_index(k).unwrap();
-        let name = f.name().unwrap().to_string();
-        let mut bytes = Vec::new();
-        f.read_to_end(&mut bytes).unwrap();
-        if name == "modelDescription.xml" {
-            let text = String::from_utf8(bytes).unwrap();
-            let from = r#"<Int64 name="Int64_input" valueReference="23" causality="input" start="0"/>"#;
-            assert!(text.contains(from), "Feedthrough's description changed: no `{from}`");
-            bytes = text.replace(from, &from.replace(r#"start="0""#, &format!(r#"start="{INT64}""#))).into_bytes();
-        }
-        w.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
-        w.write_all(&bytes).unwrap();
-    }
-    w.finish().unwrap();
+    common::fmu_with_description(fmu, out, |text| {
+        let from = r#"<Int64 name="Int64_input" valueReference="23" causality="input" start="0"/>"#;
+        assert!(text.contains(from), "Feedthrough's description changed: no `{from}`");
+        text.replace(from, &from.replace(r#"start="0""#, &format!(r#"start="{INT64}""#)))
+    });
 }
 
 /// The text of `entry` in the archive `ssp`.

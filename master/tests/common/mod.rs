@@ -326,3 +326,23 @@ pub fn reference_fmu_in(var: &str, name: &str) -> PathBuf {
     assert!(f.is_file(), "{var}={}: no {name}.fmu there", dir.display());
     f
 }
+
+/// A copy at `out` of the FMU archive `fmu` with its `modelDescription.xml`
+/// replaced by `edit` of it (the library and everything else unchanged).
+pub fn fmu_with_description(fmu: &Path, out: &Path, edit: impl Fn(&str) -> String) {
+    use std::io::{Read, Write};
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+    let mut w = zip::ZipWriter::new(std::fs::File::create(out).unwrap());
+    for k in 0..archive.len() {
+        let mut f = archive.by_index(k).unwrap();
+        let name = f.name().unwrap().to_string();
+        let mut bytes = Vec::new();
+        f.read_to_end(&mut bytes).unwrap();
+        if name == "modelDescription.xml" {
+            bytes = edit(std::str::from_utf8(&bytes).unwrap()).into_bytes();
+        }
+        w.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
+        w.write_all(&bytes).unwrap();
+    }
+    w.finish().unwrap();
+}
