@@ -99,6 +99,14 @@ fn sixty_four_bit_and_binary_settings_survive_the_ssp_archive_exactly() {
     let (_, md) = cosim::fmi::import::read_model_description(&start.fmu).unwrap();
     assert_eq!(md.find("Int64_input").unwrap().start, Some(cosim::fmi::md::StartValue::Int64((1 << 62) + 1)));
 
+    // Another tool's UInt64 beyond i64 in an ssv:Integer (outside xs:int, but
+    // written by some): read as the same decimal text.
+    let other = d.join("other_tool.ssp");
+    common::rewrite_entry(&ssp, &other, "resources/set.ssv", |t| t.replace(&format!(r#"<ssv:String value="{UINT64}"/>"#), &format!(r#"<ssv:Integer value="{UINT64}"/>"#)));
+    let loaded = cosim::ssp::load(&other, None).unwrap();
+    let set = loaded.units.iter().find(|u| u.name == "set").unwrap();
+    assert_eq!(set.settings.iter().find(|s| s.variable == "UInt64_input").map(|s| s.value.clone()), Some(toml::Value::String(UINT64.into())));
+
     // The archive's run and the scenario's give the same results.csv, the values digit for digit.
     let (a, b) = (d.join("from_toml"), d.join("from_ssp"));
     let mut run = vec!["run", scenario.as_str(), "--out", a.to_str().unwrap()];

@@ -330,15 +330,21 @@ pub fn reference_fmu_in(var: &str, name: &str) -> PathBuf {
 /// A copy at `out` of the FMU archive `fmu` with its `modelDescription.xml`
 /// replaced by `edit` of it (the library and everything else unchanged).
 pub fn fmu_with_description(fmu: &Path, out: &Path, edit: impl Fn(&str) -> String) {
+    rewrite_entry(fmu, out, "modelDescription.xml", edit);
+}
+
+/// A copy at `out` of the zip archive `archive` (an FMU, an SSP) with the text
+/// of its entry `entry` replaced by `edit` of it.
+pub fn rewrite_entry(archive: &Path, out: &Path, entry: &str, edit: impl Fn(&str) -> String) {
     use std::io::{Read, Write};
-    let mut archive = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+    let mut zip_in = zip::ZipArchive::new(std::fs::File::open(archive).unwrap()).unwrap();
     let mut w = zip::ZipWriter::new(std::fs::File::create(out).unwrap());
-    for k in 0..archive.len() {
-        let mut f = archive.by_index(k).unwrap();
+    for k in 0..zip_in.len() {
+        let mut f = zip_in.by_index(k).unwrap();
         let name = f.name().unwrap().to_string();
         let mut bytes = Vec::new();
         f.read_to_end(&mut bytes).unwrap();
-        if name == "modelDescription.xml" {
+        if name == entry {
             bytes = edit(std::str::from_utf8(&bytes).unwrap()).into_bytes();
         }
         w.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
