@@ -523,6 +523,205 @@ mod tests {
         }
     }
 
+    /// Step `b` on `ode` until `t_end` (no stop point), recording each attempt as
+    /// (accepted, t before, h tried, order tried, h next, order next).
+    fn attempts<O: Ode>(b: &mut Bdf, ode: &mut O, t_end: f64, st: &mut Stats) -> Vec<(bool, f64, f64, usize, f64, usize)> {
+        let mut out = Vec::new();
+        while b.t < t_end {
+            let (t, h, q) = (b.t, b.h, b.order);
+            let ok = b.step(ode, None, st).map_err(|_| "solver error").unwrap();
+            out.push((ok, t, h, q, b.h, b.order));
+            assert!(out.len() < 100_000, "no end");
+        }
+        out
+    }
+
+    #[test]
+    fn every_accepted_step_solves_the_bdf_formula_and_interpolates_the_points_before() {
+        // The definition of the method (Hairer-Wanner II, III.1): the new point solves
+        // sum_{j=1..q} D^j y_{n+1} / j = h f(t_{n+1}, y_{n+1}) to Newton's tolerance
+        // (CVODE's test: the estimated iteration error times the error constant below
+        // NEWTON_COEF = 0.1 of the local error test; the estimate uses the convergence
+        // rate, so the true error may exceed it a little), and the differences represent
+        // the polynomial through the last q + 1 points, so it passes through the previous
+        // one (D^1 y_{n+1} = y_{n+1} - y_n).
+        use super::super::test_models::VanDerPol;
+        let tol = Tolerances { rtol: 1e-6, atol: 1e-9, nominals: vec![1.0, 1.0] };
+        let mut ode = VanDerPol { mu: 10.0, rhs_calls: 0 };
+        let mut st = Stats::default();
+        let y0 = [2.0, 0.0];
+        let mut b = Bdf::start(&mut ode, &Start { t: 0.0, x: &y0, tol: &tol, hint: 0.0, span: 20.0, f0: None }, &mut st).unwrap();
+        let (mut worst_residual, mut worst_prev, mut orders) = (0.0_f64, 0.0_f64, [0usize; MAX_ORDER + 1]);
+        while b.t < 20.0 {
+            let before = b.d[0].clone();
+            if !b.step(&mut ode, None, &mut st).unwrap() {
+                continue;
+            }
+            // The formula of the step just taken: its point, spacing, order and
+            // differences are the dense output's.
+            let (t, h, q, d) = (b.dense.0, b.dense.1, b.dense.2, &b.dense.3);
+            let mut f = [0.0; 2];
+            ode.rhs(t, &d[0], &mut f).unwrap();
+            // Newton's remaining error: the residual g = c f(y) - psi - corr (the BDF
+            // formula over gamma_q) through the exact iteration matrix, delta = (I - c J)^-1 g.
+            let c = h / gamma(q);
+            let mut g = DVector::zeros(2);
+            for i in 0..2 {
+                g[i] = c * f[i] - (1..=q).map(|j| d[j][i] / j as f64).sum::<f64>() / gamma(q);
+            }
+            let mut jac = [0.0; 4];
+            ode.jacobian(t, &d[0], &mut jac).unwrap();
+            let m = DMatrix::<f64>::identity(2, 2) - DMatrix::from_column_slice(2, 2, &jac) * c;
+            let delta = m.lu().solve(&g).unwrap();
+            let mut w = [0.0; 2];
+            tol.weights(&d[0], &d[0], &mut w);
+            // Times the error constant: what Newton's test holds below NEWTON_COEF.
+            worst_residual = worst_residual.max(error_const(q) * wrms(delta.as_slice(), &w));
+            let mut at_prev = [0.0; 2];
+            interpolate(t, h, q, d, t - h, &mut at_prev);
+            worst_prev = worst_prev.max(wrms(&[at_prev[0] - before[0], at_prev[1] - before[1]], &w));
+            orders[q] += 1;
+        }
+        // Measured: Newton's error times the error constant 0.154 at most; the previous
+        // point reproduced to 5.0e-7 of the tolerance (rounding: 1e-15 absolute on the
+        // state near zero, whose weight is 1 / atol); orders 1..5 all used (2, 9, 12,
+        // 92, 600 steps).
+        assert!(worst_residual < 0.3, "Newton's error {worst_residual} of the tolerance");
+        assert!(worst_prev < 2e-6, "previous point off by {worst_prev}");
+        assert!(orders[1..].iter().filter(|&&n| n > 0).count() >= 4, "orders used {orders:?}");
+    }
+
+    #[test]
+    fn the_order_rises_to_five_on_a_smooth_problem_at_a_tight_tolerance() {
+        // Variable-order BDF picks the highest order a smooth solution allows at a tight
+        // tolerance (Shampine-Reichelt 1997, sec. 2.3; CVODE's qmax = 5): on x' = -x at
+        // rtol 1e-10 every order from 1 to 5 is taken in turn, each for at least q + 1
+        // steps before the next change (CVODE's qwait), and x(10) = exp(-10) to within
+        // a few rtol.
+        use super::super::test_models::Decay;
+        let tol = Tolerances { rtol: 1e-10, atol: 1e-14, nominals: vec![1.0] };
+        let mut ode = Decay { k: 1.0, level: 0.0, rhs_calls: 0 };
+        let mut st = Stats::default();
+        let mut b = Bdf::start(&mut ode, &Start { t: 0.0, x: &[1.0], tol: &tol, hint: 0.0, span: 10.0, f0: None }, &mut st).unwrap();
+        let log = attempts(&mut b, &mut ode, 10.0, &mut st);
+        let accepted: Vec<_> = log.iter().filter(|a| a.0).collect();
+        let mut first_at = [usize::MAX; MAX_ORDER + 1];
+        let mut run = (accepted[0].3, 0usize);
+        for (k, a) in accepted.iter().enumerate() {
+            first_at[a.3] = first_at[a.3].min(k);
+            if a.3 == run.0 {
+                run.1 += 1;
+            } else {
+                // An order change comes only after q + 1 steps at the old order.
+                assert!(run.1 >= run.0 + 1, "order {} left after {} steps", run.0, run.1);
+                assert_eq!((a.3 as i64 - run.0 as i64).abs(), 1, "order jumps from {} to {}", run.0, a.3);
+                run = (a.3, 1);
+            }
+        }
+        assert!(first_at.iter().skip(1).all(|&k| k < usize::MAX), "orders reached {first_at:?}");
+        assert!(first_at[1] < first_at[2] && first_at[2] < first_at[3] && first_at[3] < first_at[4] && first_at[4] < first_at[5]);
+        // Measured: 68.5 rtol off exp(-t) relative at the last point (the global error
+        // of BDF on Dahlquist's equation, as in tests/model_exchange.rs).
+        let rel = (b.d[0][0] / (-b.t).exp() - 1.0).abs() / tol.rtol;
+        assert!(rel < 200.0, "x({}) off by {rel} rtol", b.t);
+    }
+
+    #[test]
+    fn the_step_lands_on_a_stop_point_within_a_tenth_of_a_step_and_the_next_step_is_h() {
+        // CVODE's tstop: a step ending within 10 % beyond the stop point is stretched or
+        // shortened onto it, never leaving a sliver; a stop point further away is not
+        // touched. Between, the step taken is the solver's `h`.
+        use super::super::test_models::Decay;
+        let tol = Tolerances { rtol: 1e-6, atol: 1e-10, nominals: vec![1.0] };
+        for (beyond, lands) in [(1.05, true), (0.95, true), (1.2, false)] {
+            let mut ode = Decay { k: 1.0, level: 0.0, rhs_calls: 0 };
+            let mut st = Stats::default();
+            let mut b = Bdf::start(&mut ode, &Start { t: 0.0, x: &[1.0], tol: &tol, hint: 1e-3, span: 1.0, f0: None }, &mut st).unwrap();
+            let h = b.h();
+            assert_eq!(h, 1e-3);
+            let stop = beyond * h;
+            assert!(b.step(&mut ode, Some(stop), &mut st).unwrap());
+            if lands {
+                assert_eq!(b.t(), stop, "stop at {beyond} h");
+            } else {
+                assert_eq!(b.t(), h, "stop at {beyond} h");
+            }
+            // And the state is the closed form there (order 1, one step: x = 1 / (1 + h), to O(h^2)).
+            let exact = 1.0 / (1.0 + b.t());
+            assert!((b.x()[0] - exact).abs() < 1e-9, "{} vs implicit Euler's {exact}", b.x()[0]);
+        }
+    }
+
+    #[test]
+    fn a_kink_cuts_the_step_by_cvodes_factors_and_three_failures_drop_the_order_to_one() {
+        // CVODE's rules after a failed error test (user guide, "Mathematical
+        // considerations"; cvode.c's cvHandleNFlag and cvSetEta): the step shrinks by
+        // 0.1 to 0.9; from the third failure of one step at most to a fifth
+        // (ETAMXF = 0.2), and the order is dropped to 1; after the step is passed the
+        // step is kept for one step (etamax = 1). The kink x' = 1 -> -1 at t = 1 (x = t,
+        // then 2 - t) fails the error test of a high-order step across it.
+        struct Kink;
+        impl Ode for Kink {
+            type Error = ();
+            fn rhs(&mut self, t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+                dx[0] = if t < 1.0 { 1.0 } else { -1.0 };
+                Ok(())
+            }
+            fn jacobian(&mut self, _t: f64, _x: &[f64], j: &mut [f64]) -> Result<bool, ()> {
+                j[0] = 0.0;
+                Ok(true)
+            }
+        }
+        // Grow the order on a smooth lead-in: x' = 1 is integrated exactly at any order,
+        // so the step grows tenfold at each change; start small so the order rises first.
+        let tol = Tolerances { rtol: 1e-8, atol: 1e-8, nominals: vec![1.0] };
+        let mut st = Stats::default();
+        let mut b = Bdf::start(&mut Kink, &Start { t: 0.0, x: &[0.0], tol: &tol, hint: 1e-4, span: 2.0, f0: None }, &mut st).unwrap();
+        let log = attempts(&mut b, &mut Kink, 2.0, &mut st);
+        let mut failures = 0;
+        let mut saw_third = false;
+        for (k, &(ok, _, h, q, h_next, q_next)) in log.iter().enumerate() {
+            if ok {
+                if failures > 0 {
+                    // The step after a failure is kept: no change of step or order.
+                    assert_eq!((h_next, q_next), (h, q), "attempt {k}: changed right after a failure");
+                }
+                failures = 0;
+                continue;
+            }
+            failures += 1;
+            let factor = h_next / h;
+            assert!((0.1 - 1e-12..=0.9 + 1e-12).contains(&factor), "attempt {k}: factor {factor}");
+            if failures >= 3 {
+                saw_third = true;
+                assert!(factor <= 0.2 + 1e-12, "attempt {k}, failure {failures}: factor {factor}");
+                assert_eq!(q_next, 1, "attempt {k}: order {q_next} after {failures} failures");
+            } else if q > 1 {
+                assert_eq!(q_next, q, "attempt {k}: order changed after {failures} failure(s)");
+            }
+        }
+        assert!(saw_third, "the kink never failed three times: {:?}", log.iter().filter(|a| !a.0).collect::<Vec<_>>());
+        // x = 2 - t after the kink by the closed form; the solver goes through it to the
+        // tolerance. Measured: 3e-9.
+        assert!((b.d[0][0] - (2.0 - b.t)).abs() < 1e-7, "x({}) = {}", b.t, b.d[0][0]);
+    }
+
+    #[test]
+    fn rescaling_scales_the_last_correction_as_h_to_the_order_plus_one() {
+        // D^{q+1} y ~ h^{q+1} y^{(q+1)} (CVODE's cquot): rescaling the step by r multiplies
+        // the stored last correction by r^(q+1), and the step by r.
+        use super::super::test_models::Decay;
+        let tol = Tolerances { rtol: 1e-6, atol: 1e-10, nominals: vec![1.0] };
+        let mut ode = Decay { k: 1.0, level: 0.0, rhs_calls: 0 };
+        let mut st = Stats::default();
+        let mut b = Bdf::start(&mut ode, &Start { t: 0.0, x: &[1.0], tol: &tol, hint: 1e-3, span: 1.0, f0: None }, &mut st).unwrap();
+        b.order = 3;
+        b.d[4] = vec![2.0];
+        b.rescale(0.5);
+        assert_eq!(b.d[4], vec![2.0 * 0.5_f64.powi(4)]);
+        assert_eq!(b.h, 0.5e-3);
+    }
+
     #[test]
     fn gamma_gives_the_textbook_bdf2() {
         // BDF2 (Hairer-Wanner II, III.1): 3/2 y_{n+1} - 2 y_n + 1/2 y_{n-1} = h f, i.e.
