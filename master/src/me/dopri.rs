@@ -198,6 +198,146 @@ mod tests {
     use super::super::test_models::Decay;
     use super::*;
 
+    fn solver<O: Ode>(ode: &mut O, x0: &[f64], hint: f64, tol: &Tolerances, st: &mut Stats) -> Dopri {
+        Dopri::start(ode, &Start { t: 0.0, x: x0, tol, hint, span: 1e9, f0: None }, st).map_err(|_| "start").unwrap()
+    }
+
+    fn tol1(rtol: f64, atol: f64) -> Tolerances {
+        Tolerances { rtol, atol, nominals: vec![1.0] }
+    }
+
+    #[test]
+    fn a_zero_error_step_grows_fivefold_and_a_step_after_a_rejection_does_not_grow() {
+        // The controller of Hairer-Norsett-Wanner I, II.4 (eq. 4.13) as DOPRI5 has it:
+        // h_new = h min(facmax, max(facmin, 0.9 err^(-1/5))), facmax = 5 (1 right after a
+        // rejection), facmin = 0.2. On x' = 0 every stage is 0, the estimate exactly 0:
+        // the step grows by 5 each time.
+        use super::super::test_models::Scalar;
+        let mut ode = Scalar(|_| 0.0);
+        let mut st = Stats::default();
+        let tol = tol1(1e-6, 1e-9);
+        let mut s = solver(&mut ode, &[1.0], 1e-3, &tol, &mut st);
+        for k in 1..=3 {
+            assert!(s.step(&mut ode, None, &mut st).unwrap());
+            assert!((s.h() / (1e-3 * 5f64.powi(k)) - 1.0).abs() < 1e-12, "step {k}: h = {}", s.h());
+        }
+        // x' = -100 x from a step of 0.5: rejected (its error is far above 1), the next
+        // tried between a fifth and all of it; accepted steps never grow more than 5x,
+        // and not at all right after a rejection.
+        let mut ode = Decay { k: 100.0, level: 0.0, rhs_calls: 0 };
+        let mut s = solver(&mut ode, &[1.0], 0.5, &tol, &mut st);
+        let mut rejected_last = false;
+        let mut rejections = 0;
+        while s.t() < 0.05 {
+            let h = s.h();
+            let ok = s.step(&mut ode, None, &mut st).unwrap();
+            let r = s.h() / h;
+            if ok {
+                assert!(r <= if rejected_last { 1.0 } else { 5.0 } && r >= 0.2, "accepted: factor {r} (after a rejection: {rejected_last})");
+            } else {
+                rejections += 1;
+                assert!((0.2..1.0).contains(&r), "rejected: factor {r}");
+            }
+            rejected_last = !ok;
+        }
+        assert!(rejections >= 2, "{rejections} rejections");
+        // And the result is the closed form to the tolerance (measured 1.4e-6 relative at rtol 1e-6).
+        let rel = (s.x()[0] / (-100.0 * s.t()).exp() - 1.0).abs();
+        assert!(rel < 5e-6, "x({}) off by {rel}", s.t());
+    }
+
+    #[test]
+    fn a_step_within_a_hundredth_of_the_stop_lands_on_it_and_the_controllers_step_is_kept() {
+        // No sliver at the end of a span: a step that would stop within 1 % of a step short
+        // of `stop` is stretched onto it; a step cut short by the span's end leaves the
+        // controller's own step for the next span (the span end is no error estimate).
+        use super::super::test_models::Scalar;
+        let tol = tol1(1e-6, 1e-9);
+        let mut st = Stats::default();
+        for (stop, lands) in [(1.005e-2, true), (1.02e-2, false)] {
+            let mut ode = Scalar(|_| 0.0);
+            let mut s = solver(&mut ode, &[1.0], 1e-2, &tol, &mut st);
+            assert!(s.step(&mut ode, Some(stop), &mut st).unwrap());
+            assert_eq!(s.t(), if lands { stop } else { 1e-2 }, "stop {stop}");
+        }
+        let mut ode = Scalar(|_| 0.0);
+        let mut s = solver(&mut ode, &[1.0], 1.0, &tol, &mut st);
+        assert!(s.step(&mut ode, Some(0.1), &mut st).unwrap());
+        assert_eq!((s.t(), s.h()), (0.1, 1.0));
+    }
+
+    #[test]
+    fn a_right_hand_side_that_turns_nan_is_named_after_the_step_falls_below_the_resolution() {
+        // Every attempt meets a NaN stage, is rejected, and quarters the step: from 1e-3
+        // the step falls below the time resolution at t = 0 (1e-13) at the 17th rejection
+        // (1e-3 / 4^k < 1e-13 first for k = 17, log 1e10 / log 4 = 16.6); then the
+        // failure is the non-finite right-hand side, named at the last attempt's end.
+        struct NanAfterStart;
+        impl Ode for NanAfterStart {
+            type Error = ();
+            fn rhs(&mut self, t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+                dx[0] = if t > 0.0 { f64::NAN } else { 1.0 };
+                Ok(())
+            }
+        }
+        let tol = tol1(1e-6, 1e-9);
+        let mut st = Stats::default();
+        let mut s = solver(&mut NanAfterStart, &[1.0], 1e-3, &tol, &mut st);
+        let err = loop {
+            match s.step(&mut NanAfterStart, None, &mut st) {
+                Ok(ok) => assert!(!ok, "a NaN step accepted"),
+                Err(e) => break e,
+            }
+        };
+        assert_eq!(st.rejected, 17);
+        let last = 1e-3 * 0.25f64.powi(16);
+        match err {
+            SolveError::NonFinite { t, state } => assert_eq!((t, state), (last, 0)),
+            _ => panic!("not NonFinite"),
+        }
+        // A finite right-hand side that no step passes ends as StepTooSmall: x' = -1e12
+        // above 1 and 1e12 below (a relay held at x = 1): every stage straddles the
+        // switch, and the estimate, about h 1e12 / 1e-6, stays far above 1 down to 1e-13.
+        let mut st = Stats::default();
+        let mut ode = super::super::test_models::Scalar(|x| if x > 1.0 { -1e12 } else { 1e12 });
+        let mut s = solver(&mut ode, &[1.0], 1e-3, &tol, &mut st);
+        let err = loop {
+            match s.step(&mut ode, None, &mut st) {
+                Ok(ok) => assert!(!ok, "a step of a blow-up accepted"),
+                Err(e) => break e,
+            }
+        };
+        assert!(matches!(err, SolveError::StepTooSmall { t, h } if t == 0.0 && h < 1e-13), "not StepTooSmall");
+    }
+
+    #[test]
+    fn the_dense_output_is_c1_with_the_step_at_both_ends() {
+        // HNW I, II.6: DOPRI5's continuous extension takes the values and the slopes
+        // f(t_old, x_old), f(t, x) of the step at its ends. On x' = -x, one step of 0.3.
+        let tol = tol1(1.0, 1e9);
+        let mut ode = Decay { k: 1.0, level: 0.0, rhs_calls: 0 };
+        let mut st = Stats::default();
+        let mut s = solver(&mut ode, &[1.0], 0.3, &tol, &mut st);
+        assert!(s.step(&mut ode, Some(0.3), &mut st).unwrap());
+        let x1 = s.x()[0];
+        let at = |s: &Dopri, t: f64| {
+            let mut o = [0.0];
+            s.dense(t, &mut o);
+            o[0]
+        };
+        assert_eq!(at(&s, 0.0), 1.0);
+        assert!((at(&s, 0.3 - 1e-15) - x1).abs() < 1e-14);
+        let d = 1e-6;
+        let slope0 = (at(&s, d) - at(&s, 0.0)) / d;
+        let slope1 = (at(&s, 0.3) - at(&s, 0.3 - d)) / d;
+        // Measured: 5.0e-7 and 3.7e-7, the difference quotients' own truncation |x''| d / 2
+        // (5e-7 and 3.7e-7): the extension's slopes are f at both ends.
+        assert!((slope0 - -1.0).abs() < 1e-6, "slope at the start {slope0}");
+        assert!((slope1 - -x1).abs() < 1e-6, "slope at the end {slope1} vs {}", -x1);
+        // Inside, the 4th-order extension: measured 9.8e-7 off exp(-t) at t = 0.15.
+        assert!((at(&s, 0.15) - (-0.15f64).exp()).abs() < 3e-6, "{}", at(&s, 0.15));
+    }
+
     #[test]
     fn the_step_is_fifth_order_and_the_dense_output_fourth() {
         // One step of size h on x' = -x from 1: local error C h^6 for the step
