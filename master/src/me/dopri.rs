@@ -338,6 +338,63 @@ mod tests {
         assert!((at(&s, 0.15) - (-0.15f64).exp()).abs() < 3e-6, "{}", at(&s, 0.15));
     }
 
+    /// `x' = (k + 1) t^k` (a quadrature, `x` not involved) or, with `coupled`, `x' = -2 t x`
+    /// (`x = x0 exp(t0^2 - t^2)`): time and state together, which only the stages' nodes
+    /// `c` couple.
+    struct InTime {
+        k: i32,
+        coupled: bool,
+    }
+    impl Ode for InTime {
+        type Error = ();
+        fn rhs(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+            dx[0] = if self.coupled { -2.0 * t * x[0] } else { f64::from(self.k + 1) * t.powi(self.k) };
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_polynomial_in_time_of_degree_four_is_integrated_exactly() {
+        // Order conditions (HNW I, II.1): a method of order 5 integrates x' = p(t) exactly
+        // for p of degree <= 4 (its nodes c and weights b satisfy sum b_i c_i^k = 1/(k+1),
+        // k <= 4), and the 4th-order continuous extension does so for degree <= 3 inside
+        // the step. x' = 5 t^4 from 0 over one step of 1: x(1) = 1; x' = 4 t^3: x(t) = t^4.
+        let tol = tol1(1.0, 1e9);
+        let mut st = Stats::default();
+        let mut ode = InTime { k: 4, coupled: false };
+        let mut s = solver(&mut ode, &[0.0], 1.0, &tol, &mut st);
+        assert!(s.step(&mut ode, Some(1.0), &mut st).unwrap());
+        assert!((s.x()[0] - 1.0).abs() < 1e-14, "x(1) = {}", s.x()[0]);
+        let mut ode = InTime { k: 3, coupled: false };
+        let mut s = solver(&mut ode, &[0.0], 1.0, &tol, &mut st);
+        assert!(s.step(&mut ode, Some(1.0), &mut st).unwrap());
+        for t in [0.25, 0.5, 0.9] {
+            let mut o = [0.0];
+            s.dense(t, &mut o);
+            assert!((o[0] - t.powi(4)).abs() < 1e-14, "x({t}) = {} by the dense output", o[0]);
+        }
+    }
+
+    #[test]
+    fn the_step_is_fifth_order_where_time_and_state_are_coupled() {
+        // The order conditions that involve the nodes c and the stage values together
+        // (sum b_i c_i a_ij ...) show only on a non-autonomous equation in x: x' = -2 t x
+        // from x(0.5) = 1, x(0.5 + h) = exp(0.25 - (0.5 + h)^2). The local error of one
+        // step is O(h^6): halving h divides it by ~64 (measured log2 ratio: see below).
+        let err = |h: f64| {
+            let tol = tol1(1.0, 1e9);
+            let mut st = Stats::default();
+            let mut ode = InTime { k: 0, coupled: true };
+            let mut s = Dopri::start(&mut ode, &Start { t: 0.5, x: &[1.0], tol: &tol, hint: h, span: h, f0: None }, &mut st).map_err(|_| "start").unwrap();
+            assert!(s.step(&mut ode, Some(0.5 + h), &mut st).unwrap());
+            (s.x()[0] - (0.25 - (0.5 + h) * (0.5 + h)).exp()).abs()
+        };
+        for h in [0.2, 0.1, 0.05, 0.025] { eprintln!("H {h} {} {}", err(h), (err(h) / err(h / 2.0)).log2()); }
+        let order = (err(0.1) / err(0.05)).log2();
+        // Measured: 5.96.
+        assert!((order - 6.0).abs() < 0.3, "local order {order}");
+    }
+
     #[test]
     fn the_step_is_fifth_order_and_the_dense_output_fourth() {
         // One step of size h on x' = -x from 1: local error C h^6 for the step
