@@ -389,10 +389,12 @@ mod tests {
             assert!(s.step(&mut ode, Some(0.5 + h), &mut st).unwrap());
             (s.x()[0] - (0.25 - (0.5 + h) * (0.5 + h)).exp()).abs()
         };
-        for h in [0.2, 0.1, 0.05, 0.025] { eprintln!("H {h} {} {}", err(h), (err(h) / err(h / 2.0)).log2()); }
-        let order = (err(0.1) / err(0.05)).log2();
-        // Measured: 5.96.
-        assert!((order - 6.0).abs() < 0.3, "local order {order}");
+        // Measured: log2 ratios 6.86, 6.53, 6.31, 6.22 from h = 0.2 to 0.025 (6 approached
+        // from above); the error at h = 0.05 1.44e-11. With the second node c_2 = 1/5 set to
+        // 1 (a mutant the autonomous tests cannot see) they are 5.17 and 2.9e-8.
+        let (e, order) = (err(0.05), (err(0.05) / err(0.025)).log2());
+        assert!((5.9..6.6).contains(&order), "local order {order}");
+        assert!(e < 4.5e-11, "local error {e} at h = 0.05");
     }
 
     #[test]
