@@ -701,6 +701,9 @@ mod tests {
             }
         }
         assert!(saw_third, "the kink never failed three times: {:?}", log.iter().filter(|a| !a.0).collect::<Vec<_>>());
+        // Every failed attempt counted, every accepted one a step.
+        let failed = log.iter().filter(|a| !a.0).count() as u64;
+        assert_eq!((st.rejected, st.steps), (failed, log.len() as u64 - failed));
         // x = 2 - t after the kink by the closed form; the solver goes through it to the
         // tolerance. Measured: 3e-9.
         assert!((b.d[0][0] - (2.0 - b.t)).abs() < 1e-7, "x({}) = {}", b.t, b.d[0][0]);
