@@ -455,7 +455,9 @@ impl Observer for Recorder {
 
 #[cfg(test)]
 mod tests {
-    use super::push_real;
+    use super::*;
+    use crate::algorithm::Exact;
+    use crate::fmi::VarType;
 
     fn text(x: f64) -> String {
         let mut s = String::new();
@@ -481,5 +483,199 @@ mod tests {
             let back: f64 = s.parse().unwrap_or_else(|e| panic!("{s}: {e}"));
             assert_eq!(back.to_bits(), v.to_bits(), "{v:e} printed as {s}");
         }
+    }
+
+    #[test]
+    fn the_boundary_of_the_integer_form_is_1e15() {
+        // Below 1e15 an integer value prints as an integer; from 1e15 on ryu's
+        // form, which keeps a ".0" (seen: ryu 1.0 writes 1e15 as "1000000000000000.0").
+        assert_eq!([text(999_999_999_999_999.0), text(1e15), text(-1e15)], ["999999999999999", "1000000000000000.0", "-1000000000000000.0"]);
+    }
+
+    /// Two units: unit 0 has Real outputs (1.5, -2) and unit 1 a String
+    /// output `a "b"` beside a Real 7; recorded: (0, 1), (1, 0) as String, (0, 0).
+    struct Fixture {
+        outputs: Vec<Vec<f64>>,
+        exact: Vec<Exact>,
+        columns: Vec<(usize, usize)>,
+        types: Vec<VarType>,
+    }
+
+    fn fixture() -> Fixture {
+        let text = Exact { strings: vec!["a \"b\"".into(), String::new()], ..Default::default() };
+        Fixture {
+            outputs: vec![vec![1.5, -2.0], vec![0.0, 7.0]],
+            exact: vec![Exact::default(), text],
+            columns: vec![(0, 1), (1, 0), (0, 0)],
+            types: vec![VarType::Real, VarType::String, VarType::Real],
+        }
+    }
+
+    fn view(f: &Fixture, time: f64, sample: bool, recording: bool) -> View<'_> {
+        View { time, step: 0.0, outputs: &f.outputs, exact: &f.exact, columns: &f.columns, column_types: &f.types, sample, recording, progress: None }
+    }
+
+    #[test]
+    fn a_view_reads_the_recorded_columns_and_the_text_of_string_columns() {
+        // Expected by hand from the fixture: column order (0,1), (1,0), (0,0).
+        let f = fixture();
+        let v = view(&f, 0.0, true, true);
+        assert_eq!(v.recorded().collect::<Vec<_>>(), [-2.0, 0.0, 1.5]);
+        assert_eq!([v.text(0), v.text(1), v.text(2)], [None, Some("a \"b\""), None]);
+        let mut line = String::new();
+        assert!(!v.write_exact(0, &mut line) && line.is_empty(), "a Real column is written from its f64");
+        assert!(v.write_exact(1, &mut line));
+        assert_eq!(line, "\"a \"\"b\"\"\"", "RFC 4180: in quotes, each quote doubled");
+    }
+
+    #[test]
+    fn the_csv_writer_writes_the_header_the_sampled_rows_and_the_last_point_once() {
+        // Expected: the CSV contract written out by hand. Header names with a comma
+        // or a quote are quoted; rows only while recording, at samples, plus the last
+        // point at the finish unless it was a sample.
+        let d = tempfile::tempdir().unwrap();
+        let path = d.path().join("r.csv");
+        let f = fixture();
+        let mut w = CsvWriter::create(&path).unwrap();
+        let names = ["u.x".to_string(), "a,b".into(), "q\"".into()];
+        w.start(&names, &view(&f, 0.0, true, false)); // settling: no row
+        w.point(&view(&f, 0.5, true, false)); // settling: no row
+        w.point(&view(&f, 1.0, true, true)); // row
+        w.point(&view(&f, 1.25, false, true)); // not on the grid: no row
+        w.finish(&view(&f, 1.25, false, true)); // the last point: a row
+        assert_eq!(w.rows, 2);
+        w.close().unwrap();
+        let body = "-2,\"a \"\"b\"\"\",1.5";
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), format!("time,u.x,\"a,b\",\"q\"\"\"\n1,{body}\n1.25,{body}\n"));
+
+        // Recording from the start, ending on a sample: the initial row, and the
+        // last row not written twice.
+        let mut w = CsvWriter::create(&path).unwrap();
+        w.start(&names[..1], &view(&f, 0.0, true, true));
+        w.point(&view(&f, 2.0, true, true));
+        w.finish(&view(&f, 2.0, true, true));
+        w.close().unwrap();
+        assert_eq!(w.rows, 2);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), format!("time,u.x\n0,{body}\n2,{body}\n"));
+
+        // Never recording (stopped while settling): the header alone.
+        let mut w = CsvWriter::create(&path).unwrap();
+        w.start(&names[..1], &view(&f, 0.0, true, false));
+        w.finish(&view(&f, 3.0, false, false));
+        w.close().unwrap();
+        assert_eq!((w.rows, std::fs::read_to_string(&path).unwrap()), (0, "time,u.x\n".to_string()));
+    }
+
+    #[test]
+    fn the_csv_writer_flushes_a_row_only_after_a_second() {
+        // The contract: rows stay in the 1 MiB buffer, and the first row written a
+        // second or more after the last flush is flushed to the file.
+        let d = tempfile::tempdir().unwrap();
+        let path = d.path().join("r.csv");
+        let f = fixture();
+        let mut w = CsvWriter::create(&path).unwrap();
+        w.start(&["u.x".to_string(), "s".into(), "v".into()], &view(&f, 0.0, true, true));
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "", "flushed before a second had passed");
+        std::thread::sleep(std::time::Duration::from_millis(1100));
+        w.point(&view(&f, 1.0, true, true));
+        let on_disk = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(on_disk.lines().count(), 3, "not flushed a second later: {on_disk:?}");
+        w.point(&view(&f, 2.0, true, true));
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), on_disk, "flushed again at once");
+        w.close().unwrap();
+        assert_eq!(std::fs::read_to_string(&path).unwrap().lines().count(), 4);
+    }
+
+    #[test]
+    fn a_write_error_is_kept_and_reported_by_close() {
+        // /dev/full accepts the open and refuses every write with ENOSPC.
+        let f = fixture();
+        let mut w = CsvWriter::create(Path::new("/dev/full")).unwrap();
+        w.start(&["u.x".to_string()], &view(&f, 0.0, true, true));
+        w.finish(&view(&f, 1.0, false, true));
+        let e = w.close().expect_err("a full device, yet close reports no error");
+        assert_eq!(e.raw_os_error(), Some(28), "ENOSPC expected: {e}");
+    }
+
+    /// The power-loss unit 0 output 0 at `(time, value)` points through `Stats`.
+    fn power_view(outputs: &[Vec<f64>], time: f64, recording: bool) -> View<'_> {
+        View { time, step: 0.0, outputs, exact: &[], columns: &[], column_types: &[], sample: true, recording, progress: None }
+    }
+
+    #[test]
+    fn power_loss_means_are_trapezoid_time_averages_over_the_recorded_span() {
+        // p(t) = 3 t^2 recorded at t = 1, 1.5, 3 (uneven), settling before at t = 0,
+        // 0.5 (p = 100, not recorded). Trapezoids by hand: 0.5 (3 + 6.75) 0.5 =
+        // 2.4375 and 0.5 (6.75 + 27) 1.5 = 25.3125, sum 27.75 over the span 2:
+        // mean 13.875 (the exact mean of 3 t^2 over [1, 3] is 13, the trapezoid
+        // overestimates a convex function). Unit 1's output 1 is 5 - t: linear, so
+        // the trapezoids are exact, mean 5 - 2 = 3 over [1, 3].
+        let mut s = Stats::new(vec![(0, 0, "a".into()), (1, 1, "b".into())]);
+        let at = |t: f64, rec: bool| {
+            let p = if rec { 3.0 * t * t } else { 100.0 };
+            vec![vec![p], vec![0.0, 5.0 - t]]
+        };
+        let o = at(0.0, false);
+        s.start(&[], &power_view(&o, 0.0, false));
+        let o = at(0.5, false);
+        s.point(&power_view(&o, 0.5, false));
+        for t in [1.0, 1.5, 3.0] {
+            let o = at(t, true);
+            s.point(&power_view(&o, t, true));
+        }
+        let m = s.power_loss_means();
+        assert_eq!(m.len(), 2);
+        assert_eq!((m[0].0.as_str(), m[1].0.as_str()), ("a", "b"));
+        assert!((m[0].1 - 13.875).abs() < 1e-14, "{m:?}");
+        assert!((m[1].1 - 3.0).abs() < 1e-15, "{m:?}");
+    }
+
+    #[test]
+    fn a_single_recorded_point_gives_its_value_as_the_mean() {
+        // No span to average over: the mean is the one value (not 0 / 0).
+        let mut s = Stats::new(vec![(0, 0, "a".into())]);
+        let o = vec![vec![42.0]];
+        s.start(&[], &power_view(&o, 2.0, true));
+        assert_eq!(s.power_loss_means(), [("a".to_string(), 42.0)]);
+        // Nothing recorded: no means.
+        assert!(Stats::new(vec![(0, 0, "a".into())]).power_loss_means().is_empty());
+    }
+
+    #[test]
+    fn error_statistics_count_every_estimate_and_the_steps_accepted() {
+        // Hand values: errors 0.5 (accepted, h 0.1), 4 (rejected, h 0.2), 1
+        // (accepted, h 0.05), none (accepted, h 0.3): count 3, mean 5.5 / 3, max 4,
+        // accepted max 1, steps 0.05..0.3 (the rejected 0.2 not among them).
+        let mut s = Stats::new(vec![]);
+        let e = |step: f64, error: Option<f64>, accepted: bool| StepEvent { time: 0.0, step, error, accepted, jump: false };
+        for ev in [e(0.1, Some(0.5), true), e(0.2, Some(4.0), false), e(0.05, Some(1.0), true), e(0.3, None, true)] {
+            s.step(&ev);
+        }
+        let r = &s.errors;
+        assert_eq!((r.count, r.max, r.accepted_max, r.min_step, r.max_step), (3, 4.0, 1.0, 0.05, 0.3));
+        assert!((r.mean - 5.5 / 3.0).abs() < 1e-15, "{r:?}");
+    }
+
+    #[test]
+    fn the_recorder_keeps_the_sampled_rows_the_steps_and_the_jumps() {
+        // By hand: the initial point while settling is not kept, a point off the
+        // grid is not kept; steps in order, the jump at index 1, one rejection.
+        let f = fixture();
+        let mut r = Recorder::default();
+        r.start(&["x".to_string()], &view(&f, 0.0, true, false));
+        r.point(&view(&f, 0.5, true, false));
+        r.point(&view(&f, 1.0, true, true));
+        r.point(&view(&f, 1.5, false, true));
+        let e = |step: f64, accepted: bool, jump: bool| StepEvent { time: 0.0, step, error: None, accepted, jump };
+        for ev in [e(0.5, true, false), e(0.25, false, false), e(0.125, true, true), e(0.5, true, false)] {
+            r.step(&ev);
+        }
+        assert_eq!(r.names, ["x"]);
+        assert_eq!(r.times, [1.0]);
+        assert_eq!(r.rows, [vec![-2.0, 0.0, 1.5]]);
+        assert_eq!((r.steps.as_slice(), r.jumps.as_slice(), r.rejected), (&[0.5, 0.125, 0.5][..], &[1][..], 1));
+        let mut r = Recorder::default();
+        r.start(&[], &view(&f, 0.0, false, true));
+        assert_eq!(r.times, [0.0], "the initial point is kept when recording from the start");
     }
 }
