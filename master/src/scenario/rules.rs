@@ -415,4 +415,218 @@ mod tests {
             assert_eq!(built.file, std::path::PathBuf::from(crate::scenario::BUILT_IN_CODE), "{name}: {built}");
         }
     }
+
+    /// `b` passes every rule (`Ok`) or breaks one with a message holding `needle`.
+    fn verdict(b: ScenarioBuilder) -> Result<(), String> {
+        check(&b).map_err(|e| e.message)
+    }
+
+    fn refused(b: ScenarioBuilder, needle: &str) {
+        match verdict(b) {
+            Err(m) => assert!(m.contains(needle), "refused, but with `{m}`, not `{needle}`"),
+            Ok(()) => panic!("accepted; expected a refusal with `{needle}`"),
+        }
+    }
+
+    fn accepted(b: ScenarioBuilder, what: &str) {
+        assert_eq!(verdict(b), Ok(()), "{what}");
+    }
+
+    /// The rules' edges, each key at the value it may still take and just past
+    /// it (the documented ranges of book/src/reference/scenario.md).
+    #[test]
+    fn positive_keys_take_any_positive_finite_number_only() {
+        let sim = |t: f64| valid().stop_time(t);
+        accepted(sim(1e-300), "a tiny stop_time is positive");
+        for bad in [0.0, f64::INFINITY, f64::NAN] {
+            refused(sim(bad), "`stop_time` must be a positive number");
+        }
+        refused(valid().simulation(SimulationKeys { stop_time: Some(1.0), cycles: Some(0.0), ..Default::default() }), "`cycles` must be a positive number");
+        let alg = |k: AlgorithmKeys| verdict(algorithm(k));
+        assert!(alg(AlgorithmKeys { step: Some(0.0), ..Default::default() }).unwrap_err().contains("`step` must be a positive"));
+        assert!(alg(AlgorithmKeys { min_step: Some(-1.0), ..Default::default() }).unwrap_err().contains("`min_step` must be a positive"));
+        assert!(alg(AlgorithmKeys { max_step: Some(f64::NAN), ..Default::default() }).unwrap_err().contains("`max_step` must be a positive"));
+        assert!(alg(AlgorithmKeys { init_tolerance: Some(0.0), ..Default::default() }).unwrap_err().contains("`init_tolerance` must be a positive"));
+        assert!(alg(AlgorithmKeys { rtol: Some(0.0), ..Default::default() }).unwrap_err().contains("`rtol` must be a positive"));
+        refused(valid().output(OutputKeys { interval: Some(-1.0), ..Default::default() }), "`interval` must be a positive");
+        accepted(valid().output(OutputKeys { interval: Some(0.5), ..Default::default() }), "interval 0.5");
+    }
+
+    #[test]
+    fn the_stop_is_after_the_start_and_steps_are_ordered() {
+        refused(valid().start_time(1.0), "stop_time 1 is not after start_time 1");
+        accepted(valid().start_time(0.5), "stop after start");
+        // With cycles the stop time is no end (cycles end the run).
+        let mut b = cycles();
+        b.simulation.stop_time = Some(1.0);
+        b.simulation.start_time = Some(5.0);
+        accepted(b, "cycles with an earlier stop_time");
+        accepted(algorithm(AlgorithmKeys { min_step: Some(0.5), max_step: Some(0.5), ..Default::default() }), "min_step = max_step");
+        // The defaults: min_step 1e-10, max_step infinite.
+        accepted(algorithm(AlgorithmKeys { min_step: Some(1e9), ..Default::default() }), "a large min_step under the infinite default max_step");
+        refused(algorithm(AlgorithmKeys { max_step: Some(1e-11), ..Default::default() }), "min_step 0.0000000001 > max_step 0.00000000001");
+        for (t, ok) in [(1, true), (0, false), (-1, false)] {
+            assert_eq!(verdict(algorithm(AlgorithmKeys { threads: Some(t), ..Default::default() })).is_ok(), ok, "threads = {t}");
+            assert_eq!(verdict(algorithm(AlgorithmKeys { init_max_iterations: Some(t), ..Default::default() })).is_ok(), ok, "init_max_iterations = {t}");
+        }
+        for (e, ok) in [(0, true), (2, true), (3, false), (-1, false)] {
+            assert_eq!(verdict(algorithm(AlgorithmKeys { extrapolation: Some(e), ..Default::default() })).is_ok(), ok, "extrapolation = {e}");
+        }
+    }
+
+    #[test]
+    fn cycle_keys_come_together_with_a_positive_period() {
+        use crate::scenario::CyclePeriod;
+        let sim = |keys: SimulationKeys| valid().simulation(keys);
+        let var = || Some("a.y".to_string());
+        accepted(sim(SimulationKeys { stop_time: Some(1.0), cycle_variable: var(), cycle_period: Some(CyclePeriod::Pi(2.0)), ..Default::default() }), "a cycle variable without cycles (counted, no stop)");
+        refused(sim(SimulationKeys { stop_time: Some(1.0), cycle_period: Some(CyclePeriod::Pi(2.0)), ..Default::default() }), "`cycle_period` needs `cycle_variable`");
+        refused(sim(SimulationKeys { stop_time: Some(1.0), cycle_variable: var(), ..Default::default() }), "`cycle_variable = \"a.y\"` needs `cycle_period`");
+        refused(sim(SimulationKeys { cycles: Some(1.0), cycle_variable: Some("ay".into()), cycle_period: Some(CyclePeriod::Pi(2.0)), ..Default::default() }), "cycle_variable `ay` is not `instance.variable`");
+        for p in [0.0, -1.0, f64::INFINITY] {
+            refused(sim(SimulationKeys { cycles: Some(1.0), cycle_variable: var(), cycle_period: Some(CyclePeriod::Pi(p)), ..Default::default() }), "cycle_period must be positive");
+        }
+    }
+
+    #[test]
+    fn settling_keys_need_cycles_and_adaptive_settling_its_limits() {
+        // Each settling key alone, with a stop time and no cycles: refused.
+        let alone: [fn(&mut SimulationKeys); 5] = [
+            |s| s.settle_cycles = Some(1.0),
+            |s| s.settle_tolerance = Some(1e-3),
+            |s| s.settle_energy = Some(vec!["a.k".into(), "a.w".into()]),
+            |s| s.settle_signals = Some(vec!["a.y".into()]),
+            |s| s.max_settle_cycles = Some(4),
+        ];
+        for set in alone {
+            let mut keys = SimulationKeys { stop_time: Some(1.0), ..Default::default() };
+            set(&mut keys);
+            refused(valid().simulation(keys), "need `cycles`");
+        }
+        // Settle cycles: 0 and more, not negative or NaN.
+        let settle = |x: f64| { let mut b = cycles(); b.simulation.settle_cycles = Some(x); b };
+        accepted(settle(0.0), "settle_cycles = 0");
+        refused(settle(-0.5), "settle_cycles must be >= 0, got -0.5");
+        refused(settle(f64::NAN), "settle_cycles must be >= 0, got NaN");
+        // Adaptive: a tolerance > 0, signals, max_settle_cycles >= max(settle_cycles, 2).
+        let adaptive = |tol: f64, signals: Vec<String>, settle: Option<f64>, max: Option<u32>| {
+            let mut b = cycles();
+            b.simulation.settle_tolerance = Some(tol);
+            b.simulation.settle_signals = Some(signals);
+            b.simulation.settle_cycles = settle;
+            b.simulation.max_settle_cycles = max;
+            b
+        };
+        let y = || vec!["a.y".to_string()];
+        accepted(adaptive(1e-3, y(), None, None), "adaptive settling, defaults");
+        accepted(adaptive(1e-3, y(), None, Some(2)), "max_settle_cycles = 2 = max(settle_cycles, 2)");
+        refused(adaptive(1e-3, y(), None, Some(1)), "max_settle_cycles = 1 is below the minimum of max(settle_cycles, 2) = 2");
+        accepted(adaptive(1e-3, y(), Some(3.5), Some(4)), "max_settle_cycles 4 >= 3.5");
+        refused(adaptive(1e-3, y(), Some(3.5), Some(3)), "max_settle_cycles = 3 is below the minimum of max(settle_cycles, 2) = 3.5");
+        refused(adaptive(1e-3, y(), Some(12.0), None), "max_settle_cycles = 10 is below");
+        for (tol, signals) in [(0.0, y()), (f64::INFINITY, y()), (1e-3, vec![])] {
+            refused(adaptive(tol, signals, None, None), "adaptive settling needs `settle_tolerance` > 0");
+        }
+        refused(adaptive(1e-3, vec!["ay".into()], None, None), "settle_signals: `ay` is not `instance.variable`");
+        // A settling key without the tolerance and signals: refused.
+        let mut b = cycles();
+        b.simulation.max_settle_cycles = Some(5);
+        refused(b, "adaptive settling needs");
+        let mut b = cycles();
+        b.simulation.settle_energy_tolerance = Some(0.1);
+        refused(b, "adaptive settling needs");
+        // The energy criterion: two outputs, a tolerance in (0, 1) (default 1e-3).
+        let energy = |names: Vec<&str>, tol: Option<f64>| {
+            let mut b = adaptive(1e-3, y(), None, None);
+            b.simulation.settle_energy = (!names.is_empty()).then(|| names.iter().map(|s| s.to_string()).collect());
+            b.simulation.settle_energy_tolerance = tol;
+            b
+        };
+        accepted(energy(vec!["a.k", "a.w"], None), "energy, default tolerance");
+        accepted(energy(vec!["a.k", "a.w"], Some(0.5)), "energy tolerance 0.5");
+        for tol in [0.0, 1.0, f64::NAN] {
+            refused(energy(vec!["a.k", "a.w"], Some(tol)), "settle_energy_tolerance must lie in (0, 1)");
+        }
+        refused(energy(vec!["a.k", "a.w", "a.x"], None), "settle_energy takes two outputs, [kinetic energy, cumulative work], got 3");
+        refused(energy(vec!["a.k", "aw"], None), "settle_energy: `aw` is not `instance.variable`");
+        refused(energy(vec![], Some(0.1)), "settle_energy_tolerance needs settle_energy");
+    }
+
+    #[test]
+    fn error_control_has_positive_tolerances_and_a_law_that_shrinks_and_grows() {
+        let ec = |k: AlgorithmKeys| algorithm(AlgorithmKeys { rtol: Some(1e-3), ..k });
+        accepted(ec(AlgorithmKeys::default()), "rtol alone (atol 1e-3 rtol)");
+        accepted(ec(AlgorithmKeys { atol: Some(0.0), ..Default::default() }), "atol = 0");
+        for bad in [-1e-9, f64::NAN, f64::INFINITY] {
+            refused(ec(AlgorithmKeys { atol: Some(bad), ..Default::default() }), "atol must be >= 0");
+        }
+        accepted(ec(AlgorithmKeys { safety: Some(0.99), max_growth: Some(1.01), max_shrink: Some(0.99), ..Default::default() }), "law just inside");
+        for k in [
+            AlgorithmKeys { safety: Some(1.0), ..Default::default() },
+            AlgorithmKeys { max_growth: Some(1.0), ..Default::default() },
+            AlgorithmKeys { max_shrink: Some(1.0), ..Default::default() },
+        ] {
+            refused(ec(k), "need safety < 1, max_growth > 1, max_shrink < 1");
+        }
+        refused(ec(AlgorithmKeys { safety: Some(0.0), ..Default::default() }), "`safety` must be a positive");
+        refused(ec(AlgorithmKeys { max_growth: Some(-2.0), ..Default::default() }), "`max_growth` must be a positive");
+        refused(ec(AlgorithmKeys { max_shrink: Some(0.0), ..Default::default() }), "`max_shrink` must be a positive");
+        refused(ec(AlgorithmKeys { jump_resolution: Some(0.0), ..Default::default() }), "`jump_resolution` must be a positive");
+        // atol_for: instance.variable patterns with an atol >= 0.
+        let pattern = |k: &str, v: f64| ec(AlgorithmKeys { atol_for: [(k.to_string(), v)].into(), ..Default::default() });
+        accepted(pattern("a.*", 0.0), "atol_for 0");
+        for (k, v) in [("a.y", -1.0), ("a.y", f64::NAN), ("a.y", f64::INFINITY), ("ay", 1.0)] {
+            refused(pattern(k, v), &format!("atol_for: `{k}` = {v}"));
+        }
+        // Without rtol, each error-control key alone is refused.
+        use crate::scenario::OnJump;
+        for k in [
+            AlgorithmKeys { atol: Some(1e-6), ..Default::default() },
+            AlgorithmKeys { atol_for: [("a.y".to_string(), 1.0)].into(), ..Default::default() },
+            AlgorithmKeys { safety: Some(0.8), ..Default::default() },
+            AlgorithmKeys { max_growth: Some(3.0), ..Default::default() },
+            AlgorithmKeys { max_shrink: Some(0.1), ..Default::default() },
+            AlgorithmKeys { on_jump: Some(OnJump::Restart), ..Default::default() },
+            AlgorithmKeys { jump_resolution: Some(1e-9), ..Default::default() },
+        ] {
+            refused(algorithm(k), "need `rtol` (error control)");
+        }
+    }
+
+    #[test]
+    fn units_have_valid_names_timeouts_and_tolerances() {
+        let one = |u: UnitDecl| Scenario::builder("dir").stop_time(1.0).unit(u);
+        refused(one(UnitDecl::new("", "a.fmu")), "unit name `` must be non-empty");
+        refused(one(UnitDecl::new("a.b", "a.fmu")), "unit name `a.b` must be non-empty and contain no `.`");
+        let isolated = |t: Option<f64>| one(UnitDecl { hosting: Hosting::Isolated { timeout_s: t }, ..UnitDecl::new("a", "a.fmu") });
+        accepted(isolated(None), "isolated, no timeout");
+        accepted(isolated(Some(1e6)), "timeout_s = 1e6");
+        accepted(isolated(Some(0.5)), "timeout_s = 0.5");
+        for t in [1e6 * (1.0 + f64::EPSILON), -1.0, f64::NAN, f64::INFINITY] {
+            refused(isolated(Some(t)), "must be a positive number of seconds (at most 1e6)");
+        }
+        let me = |rtol: Option<f64>, atol: Option<f64>| one(UnitDecl { interface: Interface::ModelExchange(MeOptions { rtol, atol, ..Default::default() }), ..UnitDecl::new("a", "a.fmu") });
+        accepted(me(Some(0.5), Some(1e-12)), "tolerances in (0, 1)");
+        accepted(me(None, None), "default tolerances");
+        refused(me(Some(1.0), None), "unit `a`: rtol = 1 must be a number in (0, 1)");
+        refused(me(Some(0.0), None), "unit `a`: rtol = 0 must be a number in (0, 1)");
+        refused(me(None, Some(1.0)), "unit `a`: atol = 1 must be a number in (0, 1)");
+        refused(me(None, Some(f64::NAN)), "unit `a`: atol = NaN must be a number in (0, 1)");
+        // A setting named twice is refused in any unit, not only the first.
+        let mut twice = UnitDecl::new("b", "b.fmu").set("k", 1.0).set("j", 2.0);
+        twice.settings.push(Setting { variable: "j".into(), value: toml::Value::Float(3.0), origin: Origin::default() });
+        refused(valid().unit(UnitDecl::new("c", "c.fmu").set("k", 1.0)).unit(twice), "unit `b`: `j` is set twice");
+        // A connection's `to` end is checked too.
+        refused(valid().connect("a.y", "au"), "`to = \"au\"` is not `instance.variable`");
+    }
+
+    #[test]
+    fn the_engine_table_names_a_crank_instance_or_power_loss_patterns() {
+        let e = |crank: Option<&str>, power: &[&str]| valid().engine(crank.map(String::from), power.iter().map(|s| s.to_string()).collect());
+        accepted(e(Some("crank"), &[]), "a crank alone");
+        accepted(e(None, &["*.power_loss"]), "power_loss alone");
+        refused(e(Some(""), &[]), "[engine] crank = \"\" is not an instance name");
+        refused(e(Some("crank.theta"), &[]), "[engine] crank = \"crank.theta\" is not an instance name");
+        refused(e(Some("crank"), &["power_loss"]), "[engine] power_loss: `power_loss` is not `instance.variable`");
+    }
 }

@@ -192,3 +192,57 @@ fn connectable(from: &Variable, fname: &str, to: &Variable, tname: &str) -> Resu
         )),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::connectable;
+    use crate::fmi::md::{Type, VarType};
+    use crate::system::test_variables::{enumeration, fmi3, variable};
+
+    fn joins(from: &crate::fmi::Variable, to: &crate::fmi::Variable) -> Result<(), String> {
+        connectable(from, "a.y", to, "b.u")
+    }
+
+    #[test]
+    fn integers_widen_only_into_a_type_holding_their_whole_range() {
+        // FMI 3.0 section 2.4.7.1 ranges: Int8 [-128, 127], UInt8 [0, 255], ...
+        // A widening holds the source's range: lo_to <= lo_from and hi_from <= hi_to.
+        let t = |a: Type, b: Type| joins(&fmi3("y", a), &fmi3("u", b));
+        for (a, b) in [(Type::Int8, Type::Int16), (Type::UInt8, Type::UInt16), (Type::UInt8, Type::Int16), (Type::UInt32, Type::Int64), (Type::Int32, Type::Int64), (Type::UInt32, Type::UInt64), (Type::Float32, Type::Float64), (Type::Int16, Type::Int16)] {
+            assert_eq!(t(a, b), Ok(()), "{a:?} -> {b:?}");
+        }
+        // Narrowings and sign changes lose values; floats never take integers.
+        for (a, b) in [(Type::Int16, Type::Int8), (Type::Int32, Type::UInt64), (Type::UInt64, Type::Int64), (Type::Int8, Type::UInt8), (Type::Float64, Type::Float32), (Type::Int32, Type::Float64), (Type::Boolean, Type::Int32)] {
+            let e = t(a, b).expect_err(&format!("{a:?} -> {b:?} accepted"));
+            assert!(e.starts_with(&format!("type mismatch: `a.y` is {} but `b.u` is {}", a.as_str(), b.as_str())), "{e}");
+        }
+        // FMI 2.0 Real and Integer are not the same type.
+        assert!(joins(&variable("y", VarType::Integer, None), &variable("u", VarType::Real, None)).is_err());
+        assert_eq!(joins(&variable("y", VarType::Integer, None), &variable("u", VarType::Integer, None)), Ok(()));
+    }
+
+    #[test]
+    fn an_enumeration_feeds_its_own_type_or_an_integer_holding_its_items() {
+        let gear = enumeration("y", "Gear", &[("low", 1), ("high", 2)]);
+        assert_eq!(joins(&gear, &enumeration("u", "Gear", &[("low", 1), ("high", 2)])), Ok(()));
+        // Same name, other items; other name, same items: both refused.
+        for other in [enumeration("u", "Gear", &[("low", 1), ("high", 3)]), enumeration("u", "Speed", &[("low", 1), ("high", 2)])] {
+            let e = joins(&gear, &other).unwrap_err();
+            assert!(e.starts_with("enumeration type mismatch: `a.y` is Enumeration `Gear` (low=1, high=2) but `b.u` is Enumeration"), "{e}");
+        }
+        // Into an integer: when every item fits (FMI 2.0 Integer, FMI 3.0 Int8), not
+        // when one does not (300 > 127), never into a Real.
+        assert_eq!(joins(&gear, &variable("u", VarType::Integer, None)), Ok(()));
+        assert_eq!(joins(&gear, &fmi3("u", Type::Int8)), Ok(()));
+        let wide = enumeration("y", "Wide", &[("a", -128), ("b", 300)]);
+        assert!(joins(&wide, &fmi3("u", Type::Int8)).unwrap_err().starts_with("type mismatch: `a.y` is Enumeration but `b.u` is Int8"));
+        assert_eq!(joins(&wide, &fmi3("u", Type::Int16)), Ok(()));
+        let neg = enumeration("y", "Neg", &[("a", -1)]);
+        assert!(joins(&neg, &fmi3("u", Type::UInt8)).is_err(), "-1 is no UInt8");
+        assert!(joins(&gear, &variable("u", VarType::Real, None)).is_err());
+        // An integer into an Enumeration: refused (it may take values that are no item).
+        let e = joins(&variable("y", VarType::Integer, None), &enumeration("u", "Gear", &[("low", 1)])).unwrap_err();
+        assert!(e.contains("an integer may take values that are no item"), "{e}");
+        assert!(joins(&variable("y", VarType::Real, None), &enumeration("u", "Gear", &[("low", 1)])).unwrap_err().starts_with("type mismatch: `a.y` is Real but"));
+    }
+}

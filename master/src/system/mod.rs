@@ -429,6 +429,64 @@ fn a_an(word: impl std::fmt::Display) -> String {
     format!("{} {w}", if vowel { "an" } else { "a" })
 }
 
+/// Variables written by hand for the unit tests of the checks on them
+/// (`connections::connectable`, the settings' value checks).
+#[cfg(test)]
+pub(super) mod test_variables {
+    use crate::fmi::md::{Causality, Type, VarType, Variability};
+    use crate::fmi::Variable;
+
+    /// A tunable parameter named `name`, carried as `var_type`, of FMI 3.0
+    /// type `fmi3` (`None`: an FMI 2.0 variable), no start, range or items.
+    pub fn variable(name: &str, var_type: VarType, fmi3: Option<Type>) -> Variable {
+        Variable {
+            name: name.into(),
+            vr: 0,
+            causality: Causality::Parameter,
+            variability: Variability::Tunable,
+            var_type,
+            start: None,
+            unit: None,
+            declared_type: None,
+            min: None,
+            max: None,
+            items: Vec::new(),
+            description: String::new(),
+            dependencies: None,
+            fmi3_type: fmi3,
+            display_unit: None,
+            element: None,
+        }
+    }
+
+    /// An FMI 3.0 variable of type `ty` with its carrier (`Float32` and
+    /// `Float64` as Real, `Int8`..`Int32` as Integer, `UInt32` and `Int64` as
+    /// Int64, as md.rs reads them).
+    pub fn fmi3(name: &str, ty: Type) -> Variable {
+        let carrier = match ty {
+            Type::Float32 | Type::Float64 => VarType::Real,
+            Type::Int8 | Type::UInt8 | Type::Int16 | Type::UInt16 | Type::Int32 => VarType::Integer,
+            Type::UInt32 | Type::Int64 => VarType::Int64,
+            Type::UInt64 => VarType::UInt64,
+            Type::Boolean => VarType::Boolean,
+            Type::String => VarType::String,
+            Type::Binary => VarType::Binary,
+            Type::Enumeration => VarType::Enumeration,
+            other => panic!("no carrier for {other:?} in these tests"),
+        };
+        variable(name, carrier, Some(ty))
+    }
+
+    /// An FMI 2.0 Enumeration of declared type `ty` with `items`.
+    pub fn enumeration(name: &str, ty: &str, items: &[(&str, i32)]) -> Variable {
+        Variable {
+            declared_type: Some(ty.into()),
+            items: items.iter().map(|&(n, x)| (n.to_string(), x)).collect(),
+            ..variable(name, VarType::Enumeration, None)
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #[test]

@@ -208,3 +208,110 @@ fn enum_value_error(unit: &str, v: &crate::fmi::Variable, value: &str) -> String
         items.join(", ")
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{admissible, resolve_file_value, wide_value, Value};
+    use crate::fmi::md::{Type, VarType};
+    use crate::fmi::Variable;
+    use crate::system::test_variables::{enumeration, fmi3, variable};
+
+    fn int(x: i64) -> toml::Value {
+        toml::Value::Integer(x)
+    }
+    fn text(s: &str) -> toml::Value {
+        toml::Value::String(s.into())
+    }
+
+    #[test]
+    fn wide_integers_are_taken_exactly_up_to_the_ends_of_their_range() {
+        // The ends of the FMI 3.0 ranges are admitted, one beyond refused.
+        let (u64v, i64v, u32v) = (fmi3("u", Type::UInt64), fmi3("i", Type::Int64), fmi3("w", Type::UInt32));
+        assert_eq!(wide_value(&u64v, &text("18446744073709551615")), Ok(Value::UInt64(u64::MAX)));
+        assert_eq!(wide_value(&u64v, &int(0)), Ok(Value::UInt64(0)));
+        assert_eq!(wide_value(&u64v, &text("18446744073709551616")), Err("it is outside the range of UInt64, [0, 18446744073709551615]".into()));
+        assert_eq!(wide_value(&u64v, &int(-1)), Err("it is outside the range of UInt64, [0, 18446744073709551615]".into()));
+        assert_eq!(wide_value(&i64v, &int(i64::MIN)), Ok(Value::Int64(i64::MIN)));
+        assert_eq!(wide_value(&i64v, &int(i64::MAX)), Ok(Value::Int64(i64::MAX)));
+        assert_eq!(wide_value(&i64v, &text("-5")), Ok(Value::Int64(-5)));
+        assert_eq!(wide_value(&u32v, &int(4_294_967_295)), Ok(Value::Int64(4_294_967_295)));
+        assert_eq!(wide_value(&u32v, &int(4_294_967_296)), Err("it is outside the range of UInt32, [0, 4294967295]".into()));
+        // Not decimal text: a lone sign, nothing, letters, a float.
+        for bad in [text("-"), text(""), text("12a"), text("1-2"), toml::Value::Float(1.0)] {
+            assert_eq!(wide_value(&i64v, &bad), Err("Int64 values are integers".into()), "{bad}");
+        }
+    }
+
+    #[test]
+    fn binary_values_are_hex_text() {
+        let b = fmi3("b", Type::Binary);
+        assert_eq!(wide_value(&b, &text("0a1B")), Ok(Value::Binary(vec![0x0a, 0x1b])));
+        assert_eq!(wide_value(&b, &text("0a1")), Err("Binary values are hex text, two digits a byte (`\"0a1b\"`)".into()));
+        assert_eq!(wide_value(&b, &int(10)), Err("Binary values are hex text in quotes, two digits a byte (`\"0a1b\"`)".into()));
+    }
+
+    fn ranged(min: Option<f64>, max: Option<f64>) -> Variable {
+        Variable { min, max, ..variable("p", VarType::Real, None) }
+    }
+
+    #[test]
+    fn a_value_is_admitted_within_its_declared_range_ends_included() {
+        let v = ranged(Some(0.0), Some(1.0));
+        for x in [0.0, 0.5, 1.0] {
+            assert_eq!(admissible("u", &v, &Value::Real(x)), Ok(()), "{x}");
+        }
+        for x in [-0.5, 1.5, f64::NAN] {
+            assert_eq!(
+                admissible("u", &v, &Value::Real(x)),
+                Err(format!("`u.p` = {x} is outside its declared range [0, 1] (min/max in the model description)")),
+                "{x}"
+            );
+        }
+        // One bound: the other shown as infinite; NaN refused with either bound.
+        assert_eq!(admissible("u", &ranged(Some(2.0), None), &Value::Real(1.0)), Err("`u.p` = 1 is outside its declared range [2, inf] (min/max in the model description)".into()));
+        assert_eq!(admissible("u", &ranged(None, Some(2.0)), &Value::Real(3.0)), Err("`u.p` = 3 is outside its declared range [-inf, 2] (min/max in the model description)".into()));
+        assert!(admissible("u", &ranged(None, Some(2.0)), &Value::Real(f64::NAN)).is_err());
+        assert!(admissible("u", &ranged(Some(2.0), None), &Value::Real(f64::NAN)).is_err());
+        // No bounds: anything, NaN too (nothing declared to compare with).
+        assert_eq!(admissible("u", &ranged(None, None), &Value::Real(f64::NAN)), Ok(()));
+        // Integers and 64-bit integers are compared the same way.
+        let n = Variable { min: Some(-3.0), max: Some(3.0), ..variable("n", VarType::Integer, None) };
+        assert_eq!(admissible("u", &n, &Value::Integer(3)), Ok(()));
+        assert!(admissible("u", &n, &Value::Integer(4)).is_err());
+        assert!(admissible("u", &Variable { min: Some(0.0), max: Some(10.0), ..fmi3("w", Type::Int64) }, &Value::Int64(11)).is_err());
+        assert!(admissible("u", &Variable { min: Some(0.0), max: Some(10.0), ..fmi3("w", Type::UInt64) }, &Value::UInt64(11)).is_err());
+        assert_eq!(admissible("u", &Variable { min: Some(0.0), max: Some(10.0), ..fmi3("w", Type::UInt64) }, &Value::UInt64(10)), Ok(()));
+        // Booleans and texts have no range.
+        assert_eq!(admissible("u", &ranged(Some(2.0), Some(3.0)), &Value::Boolean(true)), Ok(()));
+    }
+
+    #[test]
+    fn an_enumeration_value_must_be_one_of_its_items() {
+        let g = enumeration("g", "Gear", &[("low", 1), ("high", 2)]);
+        assert_eq!(admissible("u", &g, &Value::Integer(2)), Ok(()));
+        assert_eq!(
+            admissible("u", &g, &Value::Integer(3)),
+            Err("`u.g` is an Enumeration of type `Gear`: 3 is none of its items (low = 1, high = 2); give an item's name or value".into())
+        );
+        // An enumeration whose type lists no items: no item to check against.
+        assert_eq!(admissible("u", &enumeration("g", "Open", &[]), &Value::Integer(7)), Ok(()));
+        // An Integer is no Enumeration, whatever items it carries.
+        let n = Variable { items: vec![("a".into(), 1)], ..variable("n", VarType::Integer, None) };
+        assert_eq!(admissible("u", &n, &Value::Integer(5)), Ok(()));
+    }
+
+    #[test]
+    fn a_file_name_becomes_its_absolute_path_other_texts_stay() {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::write(d.path().join("table.csv"), "1,2\n").unwrap();
+        std::fs::create_dir(d.path().join("sub")).unwrap();
+        let abs = d.path().join("table.csv").canonicalize().unwrap().display().to_string();
+        assert_eq!(resolve_file_value(d.path(), "table.csv"), abs);
+        for same in ["", "missing.csv", "sub", "just text", "/no/such/file"] {
+            assert_eq!(resolve_file_value(d.path(), same), same);
+        }
+        // An absolute name stays as written (not canonicalized).
+        let written = format!("{}/./table.csv", d.path().display());
+        assert_eq!(resolve_file_value(d.path(), &written), written);
+    }
+}
