@@ -509,3 +509,72 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         extra,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::algorithm::Failure;
+    use crate::fmi::{CallError, FailStatus, HostExit};
+
+    fn call(name: &'static str, status: FailStatus) -> Status {
+        Status::Failed(Failure::Call(CallError { instance: "u".into(), call: name, status, time: 0.0, messages: vec![] }))
+    }
+
+    fn cycle_fault() -> Status {
+        Status::Failed(Failure::CycleVariable { variable: "crank.theta".into(), value: 0.0, time: 0.0, why: "falls".into() })
+    }
+
+    /// The exit-code contract as the book's command-line page states it: 0 a
+    /// success (completed, or stopped by a unit), 1 a run that failed after it
+    /// started, 2 bad input (refused before initialization ended), 128 + signal.
+    #[test]
+    fn exit_codes_follow_the_contract() {
+        let error = FailStatus::Error;
+        assert_eq!(exit_code(&Status::Completed, true, 10), 0);
+        assert_eq!(exit_code(&Status::Terminated { unit: "u".into(), message: String::new() }, true, 3), 0);
+        assert_eq!(exit_code(&Status::Interrupted { signal: crate::interrupt::SIGINT }, true, 3), 130);
+        assert_eq!(exit_code(&Status::Interrupted { signal: crate::interrupt::SIGTERM }, true, 3), 143);
+        // A unit refusing its instantiation or a setting before initialization
+        // ended: bad input. The same calls failing after initialization (a
+        // tunable parameter between steps) and any other call: a failed run.
+        for name in ["fmi2Instantiate", "fmi2SetReal", "fmi2EnterInitializationMode", "fmi3InstantiateCoSimulation", "fmi3SetFloat64", "fmi3SetBinary"] {
+            assert_eq!(exit_code(&call(name, error), false, 0), 2, "{name} before initialization");
+            assert_eq!(exit_code(&call(name, error), true, 0), 1, "{name} after initialization");
+        }
+        assert_eq!(exit_code(&call("fmi2ExitInitializationMode", error), false, 0), 1);
+        assert_eq!(exit_code(&call("fmi2DoStep", error), true, 5), 1);
+        // An isolated unit whose host died or hung is never bad input.
+        for lost in [FailStatus::Crashed(HostExit::Signal(11)), FailStatus::TimedOut { timeout_ms: 1000 }] {
+            assert_eq!(exit_code(&call("fmi2Instantiate", lost), false, 0), 1, "{lost:?}");
+        }
+        // A cycle variable that cannot count from its start is bad input; one
+        // that stops counting after steps is a failed run.
+        assert_eq!(exit_code(&cycle_fault(), true, 0), 2);
+        assert_eq!(exit_code(&cycle_fault(), true, 4), 1);
+        assert_eq!(exit_code(&Status::Failed(Failure::MaxTime { time: 1.0 }), true, 4), 1);
+    }
+
+    #[test]
+    fn a_report_gives_the_exit_code_of_its_outcome() {
+        let outcome = |status: Status, initialized: bool, macro_steps: u64| Outcome {
+            status,
+            start_time: 0.0,
+            end_time: 0.0,
+            macro_steps,
+            rejected_steps: 0,
+            wall_time_s: 0.0,
+            warnings: vec![],
+            initialized,
+            forced_steps: 0,
+            jump_steps: 0,
+            jumps: vec![],
+            limiting: vec![],
+            settling: None,
+        };
+        let report = |o: Outcome| RunReport { outcome: o, summary: Value::Null, extra: vec![] };
+        assert_eq!(report(outcome(call("fmi2SetReal", FailStatus::Error), false, 0)).exit_code(), 2);
+        assert_eq!(report(outcome(cycle_fault(), true, 0)).exit_code(), 2, "the outcome's step count is passed on");
+        assert_eq!(report(outcome(Status::Interrupted { signal: crate::interrupt::SIGTERM }, true, 1)).exit_code(), 143);
+        assert_eq!(report(outcome(Status::Completed, true, 1)).exit_code(), 0);
+    }
+}
