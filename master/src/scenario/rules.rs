@@ -503,6 +503,14 @@ mod tests {
             set(&mut keys);
             refused(valid().simulation(keys), "need `cycles`");
         }
+        // With cycles, a stop time beside the settling keys is no contradiction.
+        let mut b = cycles();
+        b.simulation.stop_time = Some(1.0);
+        b.simulation.settle_cycles = Some(1.0);
+        accepted(b, "cycles, settle_cycles and a stop time");
+        // Without cycles a negative settle_cycles is no error of its own: the
+        // missing stop is (settling keys without cycles are refused with a stop time).
+        refused(valid().simulation(SimulationKeys { settle_cycles: Some(-1.0), ..Default::default() }), "[simulation] needs `stop_time` or `cycles`");
         // Settle cycles: 0 and more, not negative or NaN.
         let settle = |x: f64| { let mut b = cycles(); b.simulation.settle_cycles = Some(x); b };
         accepted(settle(0.0), "settle_cycles = 0");
@@ -616,6 +624,8 @@ mod tests {
         let mut twice = UnitDecl::new("b", "b.fmu").set("k", 1.0).set("j", 2.0);
         twice.settings.push(Setting { variable: "j".into(), value: toml::Value::Float(3.0), origin: Origin::default() });
         refused(valid().unit(UnitDecl::new("c", "c.fmu").set("k", 1.0)).unit(twice), "unit `b`: `j` is set twice");
+        // Two different settings are no setting named twice.
+        accepted(valid().unit(UnitDecl::new("c", "c.fmu").set("k", 1.0).set("j", 2.0)), "two settings");
         // A connection's `to` end is checked too.
         refused(valid().connect("a.y", "au"), "`to = \"au\"` is not `instance.variable`");
     }
