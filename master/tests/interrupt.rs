@@ -180,20 +180,36 @@ fn sigterm_to_a_sweep_interrupts_its_runs_and_writes_sweep_json() {
 
 /// On a pipe (no terminal) a run prints a progress line now and then: here
 /// every 0.2 s of wall time (COSIM_PROGRESS_SECONDS) during a run of about a
-/// second, with time, steps, share done and time left.
+/// second, with time, steps, share done and time left. The figures are the
+/// run's: fixed steps of 1e-5 s, so the steps so far are t / 1e-5 (t printed
+/// to 1e-6 s), and the share done is t / 3 s (printed to 1 %); no more lines
+/// than one per 0.2 s of the run's wall time.
 #[test]
 fn a_run_on_a_pipe_prints_progress_lines() {
     let d = tempfile::tempdir().unwrap();
     let p = d.path().join("s.toml");
     std::fs::write(&p, oscillator(3.0, "step = 1e-5", "", "", "interval = 1e-2")).unwrap();
     let out = d.path().join("out");
+    let t0 = Instant::now();
     let o = Command::new(env!("CARGO_BIN_EXE_cosim"))
         .args(["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()])
         .env("COSIM_PROGRESS_SECONDS", "0.2")
         .output()
         .unwrap();
+    let wall = t0.elapsed().as_secs_f64();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("progress: t = ")).collect();
     assert!(!lines.is_empty() && lines.iter().all(|l| l.contains("macro steps") && l.contains("% done, about")), "{err}");
+    assert!(lines.len() as f64 <= wall / 0.2 + 1.0, "{} lines in {wall:.2} s at one per 0.2 s:\n{err}", lines.len());
+    for l in &lines {
+        // "progress: t = T s, N macro steps, P % done, about L s left"
+        let word = |after: &str| -> f64 {
+            let rest = &l[l.find(after).unwrap_or_else(|| panic!("no `{after}` in {l}")) + after.len()..];
+            rest.split([' ', ',']).next().unwrap().parse().unwrap_or_else(|e| panic!("{l}: {e}"))
+        };
+        let (t, n, share) = (word("t = "), word("s, "), word(" steps, "));
+        assert!((n * 1e-5 - t).abs() <= 1e-6, "{n} steps of 1e-5 s at t = {t}: {l}");
+        assert!((share - 100.0 * t / 3.0).abs() <= 0.5 + 1e-9, "{share} % done at t = {t} of 3 s: {l}");
+    }
 }
