@@ -137,6 +137,21 @@ fn each_unit_gets_its_own_calls_and_a_failure_its_own_unit_log() {
 }
 
 #[test]
+fn power_loss_means_and_column_units_belong_to_their_own_unit() {
+    // Two units, the power loss of `f` only: its `z` = offset = 3 W (input 0),
+    // whose time mean is 3; `g` has no power_loss entry.
+    let d = tempfile::tempdir().unwrap();
+    let more = format!("[[unit]]\nname = \"g\"\nfmu = \"{}\"\n\n[engine]\npower_loss = [\"f.z\"]\n", fmu("test_faulty"));
+    let s = run_in(d.path(), &faulty(0.0, "stop_time = 1.0", "offset = 3.0", &more));
+    assert_eq!(s["instances"]["f"]["power_loss"], 3.0, "{}", s["instances"]);
+    assert!(s["instances"]["g"].get("power_loss").is_none(), "{}", s["instances"]);
+    // The recorded columns' declared units and types (test_osc_mass1/2: x1, x2 in m).
+    let s = run_in(d.path(), &oscillator(0.1, "step = 0.01", "", "", ""));
+    assert_eq!(s["results"]["units"], serde_json::json!(["m", "m"]));
+    assert_eq!(s["results"]["types"], serde_json::json!(["Real", "Real"]));
+}
+
+#[test]
 fn a_failure_gives_the_angle_in_the_cycle_centred_on_zero() {
     // A 4 pi cycle spans 720 degrees, reported in [-360, 360). Failing when
     // passing t = 8 s (y = 8 rad = 458.37 deg): 458.37 - 720 = -261.63 deg.
