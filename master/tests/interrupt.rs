@@ -212,4 +212,16 @@ fn a_run_on_a_pipe_prints_progress_lines() {
         assert!((n * 1e-5 - t).abs() <= 1e-6, "{n} steps of 1e-5 s at t = {t}: {l}");
         assert!((share - 100.0 * t / 3.0).abs() <= 0.5 + 1e-9, "{share} % done at t = {t} of 3 s: {l}");
     }
+    // A period that is no duration (negative, infinite) is ignored: the default
+    // 10 s, so a run of a fraction of a second prints no line (and does not crash).
+    std::fs::write(&p, oscillator(0.1, "step = 1e-3", "", "", "")).unwrap();
+    for bad in ["-1", "inf"] {
+        let o = Command::new(env!("CARGO_BIN_EXE_cosim"))
+            .args(["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .env("COSIM_PROGRESS_SECONDS", bad)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success() && !err.contains("progress: "), "COSIM_PROGRESS_SECONDS={bad}: {err}");
+    }
 }
