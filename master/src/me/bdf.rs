@@ -658,13 +658,14 @@ mod tests {
         // considerations"; cvode.c's cvHandleNFlag and cvSetEta): the step shrinks by
         // 0.1 to 0.9; from the third failure of one step at most to a fifth
         // (ETAMXF = 0.2), and the order is dropped to 1; after the step is passed the
-        // step is kept for one step (etamax = 1). The kink x' = 1 -> -1 at t = 1 (x = t,
-        // then 2 - t) fails the error test of a high-order step across it.
+        // step is kept for one step (etamax = 1).
+        // A kink after a smooth lead-in that raises the order: x' = cos 3t, plus 2 from
+        // t = 1 on; the step across it fails at order 5, 4, then 3 and drops to 1.
         struct Kink;
         impl Ode for Kink {
             type Error = ();
             fn rhs(&mut self, t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
-                dx[0] = if t < 1.0 { 1.0 } else { -1.0 };
+                dx[0] = (3.0 * t).cos() + if t < 1.0 { 0.0 } else { 2.0 };
                 Ok(())
             }
             fn jacobian(&mut self, _t: f64, _x: &[f64], j: &mut [f64]) -> Result<bool, ()> {
@@ -672,8 +673,6 @@ mod tests {
                 Ok(true)
             }
         }
-        // Grow the order on a smooth lead-in: x' = 1 is integrated exactly at any order,
-        // so the step grows tenfold at each change; start small so the order rises first.
         let tol = Tolerances { rtol: 1e-8, atol: 1e-8, nominals: vec![1.0] };
         let mut st = Stats::default();
         let mut b = Bdf::start(&mut Kink, &Start { t: 0.0, x: &[0.0], tol: &tol, hint: 1e-4, span: 2.0, f0: None }, &mut st).unwrap();
@@ -704,9 +703,60 @@ mod tests {
         // Every failed attempt counted, every accepted one a step.
         let failed = log.iter().filter(|a| !a.0).count() as u64;
         assert_eq!((st.rejected, st.steps), (failed, log.len() as u64 - failed));
-        // x = 2 - t after the kink by the closed form; the solver goes through it to the
-        // tolerance. Measured: 3e-9.
-        assert!((b.d[0][0] - (2.0 - b.t)).abs() < 1e-7, "x({}) = {}", b.t, b.d[0][0]);
+        // x = sin(3 t) / 3 + 2 (t - 1) after the kink by the closed form; the solver goes
+        // through it to the tolerance. Measured: 5.2e-8.
+        let exact = (3.0 * b.t).sin() / 3.0 + 2.0 * (b.t - 1.0);
+        assert!((b.d[0][0] - exact).abs() < 1.5e-7, "x({}) = {} against {exact}", b.t, b.d[0][0]);
+    }
+
+    #[test]
+    fn a_right_hand_side_that_turns_nan_is_named_and_one_no_step_passes_is_step_too_small() {
+        // Newton meets NaN at every attempt after the start: each failure quarters the step
+        // (CVODE's ETACF = 0.25) until the next would be below the time resolution at t = 0
+        // (1e-13): from 1e-3, 1e-3 / 4^k < 1e-13 first at k = 17 (log 1e10 / log 4 = 16.6),
+        // so 16 failures shrink it and the 17th names the non-finite derivative.
+        struct NanAfterStart;
+        impl Ode for NanAfterStart {
+            type Error = ();
+            fn rhs(&mut self, t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+                dx[0] = if t > 0.0 { f64::NAN } else { 1.0 };
+                Ok(())
+            }
+            fn jacobian(&mut self, _t: f64, _x: &[f64], j: &mut [f64]) -> Result<bool, ()> {
+                j[0] = 0.0;
+                Ok(true)
+            }
+        }
+        let tol = Tolerances { rtol: 1e-6, atol: 1e-9, nominals: vec![1.0] };
+        let mut st = Stats::default();
+        let mut b = Bdf::start(&mut NanAfterStart, &Start { t: 0.0, x: &[1.0], tol: &tol, hint: 1e-3, span: 1.0, f0: None }, &mut st).unwrap();
+        let err = loop {
+            match b.step(&mut NanAfterStart, None, &mut st) {
+                Ok(ok) => assert!(!ok, "a NaN step accepted"),
+                Err(e) => break e,
+            }
+        };
+        assert!(matches!(err, SolveError::NonFinite { state: 0, t } if t > 0.0), "not NonFinite");
+        assert_eq!(st.rejected, 16);
+        // A finite right-hand side no step passes: x' = -1e12 above 1, 1e12 below (a relay
+        // held at 1): the error test fails down to the resolution, then StepTooSmall.
+        struct Relay;
+        impl Ode for Relay {
+            type Error = ();
+            fn rhs(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+                dx[0] = if x[0] > 1.0 { -1e12 } else { 1e12 };
+                Ok(())
+            }
+        }
+        let mut st = Stats::default();
+        let mut b = Bdf::start(&mut Relay, &Start { t: 0.0, x: &[1.0], tol: &tol, hint: 1e-3, span: 1.0, f0: None }, &mut st).unwrap();
+        let err = loop {
+            match b.step(&mut Relay, None, &mut st) {
+                Ok(_) => assert!(st.steps < 10_000, "no end"),
+                Err(e) => break e,
+            }
+        };
+        assert!(matches!(err, SolveError::StepTooSmall { h, .. } if h < 1e-13), "not StepTooSmall");
     }
 
     #[test]

@@ -247,6 +247,25 @@ mod tests {
     }
 
     #[test]
+    fn every_attempt_costs_six_right_hand_sides_and_each_is_counted() {
+        // Dormand-Prince has 7 stages and is first-same-as-last: the start evaluates f once,
+        // every attempt (accepted or rejected) 6 more. On x' = -100 x from a step of 0.5
+        // (some attempts rejected), the model's own count and the solver's agree with that.
+        let tol = tol1(1e-6, 1e-9);
+        let mut ode = Decay { k: 100.0, level: 0.0, rhs_calls: 0 };
+        let mut st = Stats::default();
+        let mut s = solver(&mut ode, &[1.0], 0.5, &tol, &mut st);
+        let mut attempts = 0;
+        while s.t() < 0.05 {
+            s.step(&mut ode, None, &mut st).unwrap();
+            attempts += 1;
+        }
+        assert!(st.rejected > 0 && st.steps > 0);
+        assert_eq!(st.steps + st.rejected, attempts);
+        assert_eq!((st.rhs, ode.rhs_calls), (1 + 6 * attempts, 1 + 6 * attempts));
+    }
+
+    #[test]
     fn a_step_within_a_hundredth_of_the_stop_lands_on_it_and_the_controllers_step_is_kept() {
         // No sliver at the end of a span: a step that would stop within 1 % of a step short
         // of `stop` is stretched onto it; a step cut short by the span's end leaves the
@@ -254,11 +273,12 @@ mod tests {
         use super::super::test_models::Scalar;
         let tol = tol1(1e-6, 1e-9);
         let mut st = Stats::default();
-        for (stop, lands) in [(1.005e-2, true), (1.02e-2, false)] {
+        // From t = 1 (the rest to the stop is measured from the current time).
+        for (stop, lands) in [(1.01005, true), (1.0102, false)] {
             let mut ode = Scalar(|_| 0.0);
-            let mut s = solver(&mut ode, &[1.0], 1e-2, &tol, &mut st);
+            let mut s = Dopri::start(&mut ode, &Start { t: 1.0, x: &[1.0], tol: &tol, hint: 1e-2, span: 1.0, f0: None }, &mut st).map_err(|_| "start").unwrap();
             assert!(s.step(&mut ode, Some(stop), &mut st).unwrap());
-            assert_eq!(s.t(), if lands { stop } else { 1e-2 }, "stop {stop}");
+            assert_eq!(s.t(), if lands { stop } else { 1.01 }, "stop {stop}");
         }
         let mut ode = Scalar(|_| 0.0);
         let mut s = solver(&mut ode, &[1.0], 1.0, &tol, &mut st);
