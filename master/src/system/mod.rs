@@ -481,7 +481,7 @@ pub(super) mod test_variables {
     pub fn enumeration(name: &str, ty: &str, items: &[(&str, i32)]) -> Variable {
         Variable {
             declared_type: Some(ty.into()),
-            items: items.iter().map(|&(n, x)| (n.to_string(), x)).collect(),
+            items: items.iter().map(|&(n, x)| (n.to_string(), i64::from(x))).collect(),
             ..variable(name, VarType::Enumeration, None)
         }
     }
