@@ -715,18 +715,7 @@ mod tests {
         // (CVODE's ETACF = 0.25) until the next would be below the time resolution at t = 0
         // (1e-13): from 1e-3, 1e-3 / 4^k < 1e-13 first at k = 17 (log 1e10 / log 4 = 16.6),
         // so 16 failures shrink it and the 17th names the non-finite derivative.
-        struct NanAfterStart;
-        impl Ode for NanAfterStart {
-            type Error = ();
-            fn rhs(&mut self, t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
-                dx[0] = if t > 0.0 { f64::NAN } else { 1.0 };
-                Ok(())
-            }
-            fn jacobian(&mut self, _t: f64, _x: &[f64], j: &mut [f64]) -> Result<bool, ()> {
-                j[0] = 0.0;
-                Ok(true)
-            }
-        }
+        use super::super::test_models::{NanAfterStart, Relay};
         let tol = Tolerances { rtol: 1e-6, atol: 1e-9, nominals: vec![1.0] };
         let mut st = Stats::default();
         let mut b = Bdf::start(&mut NanAfterStart, &Start { t: 0.0, x: &[1.0], tol: &tol, hint: 1e-3, span: 1.0, f0: None }, &mut st).unwrap();
@@ -740,14 +729,6 @@ mod tests {
         assert_eq!(st.rejected, 16);
         // A finite right-hand side no step passes: x' = -1e12 above 1, 1e12 below (a relay
         // held at 1): the error test fails down to the resolution, then StepTooSmall.
-        struct Relay;
-        impl Ode for Relay {
-            type Error = ();
-            fn rhs(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
-                dx[0] = if x[0] > 1.0 { -1e12 } else { 1e12 };
-                Ok(())
-            }
-        }
         let mut st = Stats::default();
         let mut b = Bdf::start(&mut Relay, &Start { t: 0.0, x: &[1.0], tol: &tol, hint: 1e-3, span: 1.0, f0: None }, &mut st).unwrap();
         let err = loop {

@@ -292,14 +292,7 @@ mod tests {
         // the step falls below the time resolution at t = 0 (1e-13) at the 17th rejection
         // (1e-3 / 4^k < 1e-13 first for k = 17, log 1e10 / log 4 = 16.6); then the
         // failure is the non-finite right-hand side, named at the last attempt's end.
-        struct NanAfterStart;
-        impl Ode for NanAfterStart {
-            type Error = ();
-            fn rhs(&mut self, t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
-                dx[0] = if t > 0.0 { f64::NAN } else { 1.0 };
-                Ok(())
-            }
-        }
+        use super::super::test_models::{NanAfterStart, Relay};
         let tol = tol1(1e-6, 1e-9);
         let mut st = Stats::default();
         let mut s = solver(&mut NanAfterStart, &[1.0], 1e-3, &tol, &mut st);
@@ -315,11 +308,9 @@ mod tests {
             SolveError::NonFinite { t, state } => assert_eq!((t, state), (last, 0)),
             _ => panic!("not NonFinite"),
         }
-        // A finite right-hand side that no step passes ends as StepTooSmall: x' = -1e12
-        // above 1 and 1e12 below (a relay held at x = 1): every stage straddles the
-        // switch, and the estimate, about h 1e12 / 1e-6, stays far above 1 down to 1e-13.
+        // A finite right-hand side that no step passes ends as StepTooSmall: the relay.
         let mut st = Stats::default();
-        let mut ode = super::super::test_models::Scalar(|x| if x > 1.0 { -1e12 } else { 1e12 });
+        let mut ode = Relay;
         let mut s = solver(&mut ode, &[1.0], 1e-3, &tol, &mut st);
         let err = loop {
             match s.step(&mut ode, None, &mut st) {

@@ -517,6 +517,31 @@ pub(crate) mod test_models {
         }
     }
 
+    /// `x' = 1` at `t = 0` and NaN after (its Jacobian 0): every step from 0 meets a NaN.
+    pub struct NanAfterStart;
+    impl Ode for NanAfterStart {
+        type Error = ();
+        fn rhs(&mut self, t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+            dx[0] = if t > 0.0 { f64::NAN } else { 1.0 };
+            Ok(())
+        }
+        fn jacobian(&mut self, _t: f64, _x: &[f64], j: &mut [f64]) -> Result<bool, ()> {
+            j[0] = 0.0;
+            Ok(true)
+        }
+    }
+
+    /// `x' = -1e12` above 1 and `1e12` below: a relay held at `x = 1`, whose error
+    /// estimate (about `h 1e12 / 1e-6` at rtol 1e-6) no step down to 1e-13 s passes.
+    pub struct Relay;
+    impl Ode for Relay {
+        type Error = ();
+        fn rhs(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+            dx[0] = if x[0] > 1.0 { -1e12 } else { 1e12 };
+            Ok(())
+        }
+    }
+
     /// `x' = -k x` (Dahlquist's test equation), `x(t) = x0 exp(-k t)`; indicator `x - level`.
     pub struct Decay {
         pub k: f64,
