@@ -59,8 +59,10 @@ impl View<'_> {
 }
 
 /// Appends `x` in the shortest form that reads back to the same `f64`: an
-/// integer value without a fraction ("3", "-1", "0", "-0"), other finite values
-/// by `ryu` ("1.5", "1.2345e-5"), else "NaN", "inf", "-inf". `ryu` rather than
+/// integer value below 1e15 in magnitude without a fraction ("3", "-1", "0",
+/// "-0"), other finite values by `ryu` ("1.5", "1.2345e-5", and integers from
+/// 1e15 on as `ryu` writes them: "1000000000000000.0", "1e300"), else
+/// "NaN", "inf", "-inf". `ryu` rather than
 /// `Display`: formatting the E6 run's 136 columns by `Display` took 160-220 ns
 /// a value, 10 % of the run's wall time, `ryu` 44-86 ns (measured on the
 /// recorded values of a shipped run, the machine loaded).
