@@ -729,6 +729,46 @@ fn rotate_jets(r: &[[Jet; 3]; 3], rho: &[Jet; 3], nonzero: [bool; 3]) -> [Jet; 3
     })
 }
 
+/// The rigid connecting rod from its big-end eye centre `E` to the piston pin, the pin
+/// `dx` to the side of `E` (`P_x - E_x`): the exact closure `P_y = E_y + rise`,
+/// `rise = sqrt(L^2 - dx^2)`, the rod angle `phi = atan2(-dx, rise)` about +Z and the
+/// centre of mass `a` from the eye on the line `E P` (docs/model.md sections 4.1, 4.7).
+/// The one closure of the rigid rod: the single-cylinder model and every cylinder of the
+/// inline engine (`super::inline`) use it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RigidRod<const K: usize> {
+    pub rise: JetK<K>,
+    pub angle: JetK<K>,
+    pub com: [JetK<K>; 2],
+}
+
+/// [`RigidRod`] of length `l`, centre of mass `a` from the eye `eye`; `None` if the rod
+/// cannot reach the pin (`|dx|` within `1e-3 L` of `L` or beyond).
+pub(crate) fn rigid_rod<const K: usize>(eye: [JetK<K>; 2], dx: JetK<K>, l: f64, a: f64) -> Option<RigidRod<K>> {
+    let s2 = JetK::<K>::c(l * l) - dx * dx;
+    if !(s2.v > 1e-6 * l * l) {
+        return None;
+    }
+    let rise = s2.sqrt();
+    let k = a / l;
+    Some(RigidRod { rise, angle: (-dx).atan2(rise), com: [eye[0] + dx.scale(k), eye[1] + rise.scale(k)] })
+}
+
+/// The floating big end's eye centre `E = B - e`: `e` the crank-pin centre `B` relative
+/// to the eye, global X/Y (coordinates [`BX`], [`BY`]; docs/model.md section 4.7).
+pub(crate) fn big_end_eye<const K: usize>(crank_pin: [JetK<K>; 2], e: [JetK<K>; 2]) -> [JetK<K>; 2] {
+    [crank_pin[0] - e[0], crank_pin[1] - e[1]]
+}
+
+/// The big-end bearing's journal position: the global eccentricity `e` in the rod frame
+/// of angle `phi` (`x` transverse, `y` along the rod towards the small end),
+/// `R(-phi) e = (e_x cos phi + e_y sin phi, e_y cos phi - e_x sin phi)`; its rates are
+/// those seen from the turning bush (docs/model.md section 4.7).
+pub(crate) fn in_rod_frame<const K: usize>(e: [JetK<K>; 2], phi: JetK<K>) -> [JetK<K>; 2] {
+    let (sphi, cphi) = (phi.sin(), phi.cos());
+    [e[0] * cphi + e[1] * sphi, e[1] * cphi - e[0] * sphi]
+}
+
 /// The kinematic map at `(q, v)`; fails only if the mechanism cannot close
 /// (`|P_x - B_x| >= L`).
 pub fn kinematics(p: &Params, q: &Vec7, v: &Vec7) -> Result<Kinematics, String> {
@@ -781,7 +821,7 @@ pub fn kinematics(p: &Params, q: &Vec7, v: &Vec7) -> Result<Kinematics, String> 
     let flywheel_w3 = w3 + Rate::coord(ET, v[ET]);
     // big-end eye centre: the crank pin with the ideal big end, E = B - e floating
     let ecc = [c(BX), c(BY)];
-    let eye = if p.ideal_big_end { [cp[0], cp[1]] } else { [cp[0] - ecc[0], cp[1] - ecc[1]] };
+    let eye = if p.ideal_big_end { [cp[0], cp[1]] } else { big_end_eye([cp[0], cp[1]], ecc) };
     // conrod loop closure (from the big-end eye)
     let l = p.conrod_length;
     let px = c(XP) + Jet::c(-p.crank_offset);
@@ -809,23 +849,12 @@ pub fn kinematics(p: &Params, q: &Vec7, v: &Vec7) -> Result<Kinematics, String> 
         let com = [eye[0] + ax * cph - ay * sp, eye[1] + ax * sp + ay * cph];
         (sy, com, phi, lc2.v.sqrt())
     } else {
-        let s2 = Jet::c(l * l) - dx * dx;
-        if !(s2.v > 1e-6 * l * l) {
-            return Err(format!("the connecting rod cannot reach the pin (lateral distance {:.6e} m >= L)", dx.v));
-        }
-        let sy = s2.sqrt();
-        let k = p.conrod_com_from_big_end / l;
-        let rod_com = [eye[0] + dx.scale(k), eye[1] + sy.scale(k)];
-        (sy, rod_com, (-dx).atan2(sy), l)
+        let rod = rigid_rod(eye, dx, l, p.conrod_com_from_big_end).ok_or_else(|| format!("the connecting rod cannot reach the pin (lateral distance {:.6e} m >= L)", dx.v))?;
+        (rod.rise, rod.com, rod.angle, l)
     };
     let py = eye[1] + sy;
     // the pin relative to the eye in the rod frame (x = (cos phi, sin phi), y = (-sin phi, cos phi))
-    let (sphi, cphi) = (phi.sin(), phi.cos());
-    let big_end = if p.ideal_big_end {
-        [Jet::c(0.0), Jet::c(0.0)]
-    } else {
-        [ecc[0] * cphi + ecc[1] * sphi, ecc[1] * cphi - ecc[0] * sphi]
-    };
+    let big_end = if p.ideal_big_end { [Jet::c(0.0), Jet::c(0.0)] } else { in_rod_frame(ecc, phi) };
     let big_end_omega = w3 - Rate::of(phi);
     // piston
     let g = c(GP);
