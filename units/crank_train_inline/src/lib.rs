@@ -21,6 +21,13 @@
 //! per bearing. `theta_<c>` is cylinder `c`'s own cycle angle (0 at its firing TDC),
 //! what its combustion unit takes as `theta`.
 //!
+//! `ideal_big_end = false` lets every crank pin float in its big-end clearance (docs/model.md
+//! sections 4.7, 4.8): per cylinder the inputs `be_fx_<c>, be_fy_<c>, be_torque_<c>` (a
+//! journal-bearing unit's film force in the rod frame and torque), their interface Jacobians
+//! `be_f<a>_<c>__d_be_<b>_<c>` and the outputs `be_x_<c>, be_y_<c>, be_vx_<c>, be_vy_<c>,
+//! be_omega_<c>`, in the frames and signs of the single-cylinder `crank_train`'s `be_*`.
+//! They are declared last, so that the value references of everything else stay as they were.
+//!
 //! `crankshaft_bending = true` couples the crankshaft's bending across the throws into the
 //! dynamics (docs/model.md section 4.10): the beam of the torsion's throw sections
 //! (`journal_diameter` .. `web_width`) in `youngs_modulus`, with the webs `web_depth` deep.
@@ -31,7 +38,7 @@
 #![forbid(unsafe_code)]
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use crank_train::physics::inline::{self as phys, Inline, InlineLoads, InlinePartials, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS};
+use crank_train::physics::inline::{self as phys, big_end_input, Inline, InlineLoads, InlinePartials, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS};
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::Params;
 use crank_train::physics::crank_beam::BendingData;
@@ -121,6 +128,48 @@ impl MbVars {
     pub const fn at(first: u32) -> MbVars {
         MbVars { inputs: consecutive(first), partials: [consecutive(first + 3), consecutive(first + 7)], outputs: consecutive(first + 11) }
     }
+}
+
+/// The value references of one cylinder's big-end variables (suffix `_<c>`).
+pub struct BeVars {
+    /// `be_fx_<c>, be_fy_<c>, be_torque_<c>`.
+    pub inputs: [Vr; 3],
+    /// `be_f<a>_<c>__d_be_<b>_<c>`, `a` in `x, y`, `b` in `x, y, vx, vy`.
+    pub partials: [[Vr; 4]; 2],
+    /// `be_x_<c>, be_y_<c>, be_vx_<c>, be_vy_<c>, be_omega_<c>`.
+    pub outputs: [Vr; 5],
+}
+
+impl BeVars {
+    pub const WIDTH: u32 = 3 + 8 + 5;
+    pub const fn at(first: u32) -> BeVars {
+        BeVars { inputs: consecutive(first), partials: [consecutive(first + 3), consecutive(first + 7)], outputs: consecutive(first + 11) }
+    }
+}
+
+/// Cylinder `c`'s big-end variables: those of the single-cylinder `crank_train` (`be_fx` ..
+/// `be_omega`, the same frames and signs) with the suffix `_<c>`.
+fn be_vars(c: usize) -> Vec<VarSpec> {
+    let mut v = vec![
+        real(&format!("be_fx_{c}")).input().start(0.0).unit("N").describe(&format!("Cylinder {c}: big-end bearing force on the crank pin, rod frame x (transverse in the swing plane; +X at TDC); ignored with ideal_big_end")),
+        real(&format!("be_fy_{c}")).input().start(0.0).unit("N").describe(&format!("Cylinder {c}: big-end bearing force on the crank pin, rod frame y (along the rod towards the small end); ignored with ideal_big_end")),
+        real(&format!("be_torque_{c}")).input().start(0.0).unit("N.m").describe(&format!("Cylinder {c}: big-end bearing torque on the crank pin about +Z (friction opposing be_omega_{c} > 0 is negative); the rod takes the reaction; ignored with ideal_big_end")),
+    ];
+    for a in ["x", "y"] {
+        for (b, unit) in JOURNAL_KINEMATICS {
+            v.push(real(&format!("be_f{a}_{c}__d_be_{b}_{c}")).input().start(0.0).unit(unit).describe(&format!("Interface Jacobian d be_f{a}_{c} / d be_{b}_{c} at the step start, rod frame (0 = none)")));
+        }
+    }
+    for (b, unit, text) in [
+        ("x", "m", "crank-pin centre relative to the big-end eye centre, rod frame x (0 with ideal_big_end)"),
+        ("y", "m", "crank-pin centre relative to the big-end eye centre, rod frame y (along the rod towards the small end)"),
+        ("vx", "m/s", "rate of be_x (velocity of the pin seen from the rotating big-end eye)"),
+        ("vy", "m/s", "rate of be_y"),
+        ("omega", "rad/s", "angular speed of the crank pin relative to the connecting rod, omega - rod angle' (the big-end bearing's omega)"),
+    ] {
+        v.push(real(&format!("be_{b}_{c}")).output().no_feedthrough().unit(unit).describe(&format!("Cylinder {c}: {text}")));
+    }
+    v
 }
 
 fn mb_vars(j: usize) -> Vec<VarSpec> {
@@ -238,6 +287,16 @@ declare_variables! {
     YOUNGS_MODULUS = real("youngs_modulus").parameter().start(e6_data::inline::bending::YOUNGS_MODULUS).unit("Pa").describe("Young's modulus of the crankshaft steel (bending)");
     WEB_DEPTH = real("web_depth").parameter().start(e6_data::inline::bending::WEB_DEPTH).unit("m").describe("Crank web depth along the throw (bending; at least the crank radius)");
     BENDING_ENERGY = real("bending_energy").output().no_feedthrough().unit("J").describe("Strain energy of the crankshaft's bending (0 without crankshaft_bending; part of potential_energy)");
+    // the floating big ends (docs/model.md section 4.8): declared last so that the value
+    // references of everything above stay as they were
+    IDEAL_BIG_END = boolean("ideal_big_end").parameter().start_bool(true).describe("Big ends as ideal revolute joints; false: every crank pin floats in its big-end clearance under be_fx_<c>, be_fy_<c>, be_torque_<c>");
+    WORK_BE = real("work_be").output().no_feedthrough().unit("J").describe("Work of all big-end bearings' force and torque inputs on crank pins and rods since instantiation (0 with ideal_big_end)");
+    BE_1: BeVars = be_vars(1);
+    BE_2: BeVars = be_vars(2);
+    BE_3: BeVars = be_vars(3);
+    BE_4: BeVars = be_vars(4);
+    BE_5: BeVars = be_vars(5);
+    BE_6: BeVars = be_vars(6);
 }
 
 /// The value references of the per-throw twist outputs `throw_twist_<c>`.
@@ -256,6 +315,7 @@ fn throw_twists() -> Vec<VarSpec> {
 
 const CYLS: [CylVars; MAX_CYLINDERS] = [CYL_1, CYL_2, CYL_3, CYL_4, CYL_5, CYL_6];
 const MBS: [MbVars; MAX_BEARINGS] = [MB_1, MB_2, MB_3, MB_4, MB_5, MB_6, MB_7];
+const BES: [BeVars; MAX_CYLINDERS] = [BE_1, BE_2, BE_3, BE_4, BE_5, BE_6];
 const THROW_ANGLES: [Vr; MAX_CYLINDERS] = [THROW_ANGLE_1, THROW_ANGLE_2, THROW_ANGLE_3, THROW_ANGLE_4, THROW_ANGLE_5, THROW_ANGLE_6];
 
 /// The input value references in [`InlineLoads::from_array`] order.
@@ -266,6 +326,9 @@ fn inputs() -> [Vr; N_INPUTS] {
     }
     for (j, mv) in MBS.iter().enumerate() {
         a[7 * MAX_CYLINDERS + 3 * j..7 * MAX_CYLINDERS + 3 * j + 3].copy_from_slice(&mv.inputs);
+    }
+    for (c, bv) in BES.iter().enumerate() {
+        a[big_end_input(c)..big_end_input(c) + 3].copy_from_slice(&bv.inputs);
     }
     a
 }
@@ -305,6 +368,7 @@ pub fn engine_from_store(s: &Store, ctx: &Ctx) -> Result<Inline, UnitError> {
     base.ideal_bearings = s.boolean(IDEAL_BEARINGS);
     base.ideal_piston_guide = s.boolean(IDEAL_PISTON_GUIDE);
     base.prescribed_speed = s.boolean(PRESCRIBED_SPEED);
+    base.ideal_big_end = s.boolean(IDEAL_BIG_END);
     base.theta_initial = s.real(THETA_INITIAL);
     base.speed_initial = s.real(SPEED_INITIAL);
     base.load = load;
@@ -339,7 +403,7 @@ fn tolerances(s: &Store) -> Result<Tolerances, UnitError> {
 }
 
 fn partials(s: &Store) -> InlinePartials {
-    InlinePartials { mb: MBS.map(|m| m.partials.map(|a| a.map(|vr| s.real(vr)))), skirt: CYLS.map(|c| c.partials.map(|f| f.map(|vr| s.real(vr)))) }
+    InlinePartials { mb: MBS.map(|m| m.partials.map(|a| a.map(|vr| s.real(vr)))), skirt: CYLS.map(|c| c.partials.map(|f| f.map(|vr| s.real(vr)))), be: BES.map(|b| b.partials.map(|a| a.map(|vr| s.real(vr)))) }
 }
 
 fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
@@ -347,6 +411,13 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
         let y = &o.cyl[c];
         let vals = [y.theta, y.piston_y, y.piston_s, y.piston_v, y.piston_a_kinematic, y.e_top, y.e_bot, y.de_top, y.de_bot, y.tilt, y.piston_a];
         for (vr, x) in cv.outputs.iter().zip(vals) {
+            store.set_real(*vr, x);
+        }
+    }
+    for (c, bv) in BES.iter().enumerate() {
+        let y = &o.cyl[c];
+        let vals = [y.big_end[0], y.big_end[1], y.big_end_v[0], y.big_end_v[1], y.big_end_omega];
+        for (vr, x) in bv.outputs.iter().zip(vals) {
             store.set_real(*vr, x);
         }
     }
@@ -371,6 +442,7 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
         (WORK_SKIRT, o.work[phys::W_SKIRT]),
         (WORK_RING, o.work[phys::W_RING]),
         (WORK_DRIVE, o.work[phys::W_DRIVE]),
+        (WORK_BE, o.work[phys::W_BE]),
         (INTERNAL_STEPS, steps as f64),
         (SHAKING_FX, o.shaking_force[0]),
         (SHAKING_FY, o.shaking_force[1]),
@@ -428,6 +500,10 @@ impl Unit for InlineCrankTrainUnit {
         self.sim.set_linearisation(&partials(store)).map_err(UnitError::Other)?;
         if let Err(e) = self.sim.step(h, &path) {
             return Ok(StepOutcome::Discard(format!("crank_train_inline: step {h:e} s at t = {time:e} s: {e}")));
+        }
+        // a floating big end without a bearing that holds it: a bad set-up, not a step to retry
+        if let Some(why) = self.sim.big_end_escaped() {
+            return Err(UnitError::Other(format!("crank_train_inline: at t = {:e} s: {why}", time + h)));
         }
         let o = self.sim.outputs(&path.at(h), &self.sim.lin).map_err(UnitError::Other)?;
         write_outputs(&o, self.sim.integrator.stats.steps, store);

@@ -5,7 +5,7 @@
 //! The pinned digests were recorded with the code before the floating big ends existed
 //! (commit 8e5b541); a change of any bit of any state or output changes them.
 
-use crank_train::physics::inline::{Inline, InlineLin, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS};
+use crank_train::physics::inline::{Inline, InlineLin, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, NI_BENT, N_INPUTS, W_BE};
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::Linear2;
 use crank_train::physics::torsion::Damper;
@@ -33,7 +33,7 @@ fn run(damper: bool) -> (u64, u64, u32) {
     }
     let tol = Tolerances { rtol: 1e-6, atol_q: 1e-10, atol_v: 1e-6, max_steps: 100_000 };
     let mut t = InlineTrain::new(e, tol).unwrap();
-    t.lin = InlineLin { mb: [Some(Linear2::spring(2e8, 5e4)); MAX_BEARINGS], skirt: [Some(Linear2::spring(1e7, 2e4)); MAX_CYLINDERS] };
+    t.lin = InlineLin { mb: [Some(Linear2::spring(2e8, 5e4)); MAX_BEARINGS], skirt: [Some(Linear2::spring(1e7, 2e4)); MAX_CYLINDERS], ..Default::default() };
     let mut loads = [0.0; N_INPUTS];
     for c in 0..4 {
         loads[7 * c] = 3e3 * (c + 1) as f64;
@@ -53,7 +53,7 @@ fn run(damper: bool) -> (u64, u64, u32) {
         evals += t.integrator.stats.evaluations;
         let o = t.outputs(&path.at(h), &t.lin).unwrap();
         outputs.extend([o.theta, o.omega, o.kinetic_energy, o.potential_energy, o.load_torque, o.drive_torque, o.twist, o.twist_rate, o.damper_twist, o.torsion_energy, o.torsion_work, o.bending_energy]);
-        outputs.extend(o.shaking_force.into_iter().chain(o.shaking_moment).chain(o.work).chain(o.throw_twist));
+        outputs.extend(o.shaking_force.into_iter().chain(o.shaking_moment).chain(o.work[..W_BE].iter().copied()).chain(o.throw_twist));
         for c in &o.cyl {
             outputs.extend([c.theta, c.piston_y, c.piston_s, c.piston_v, c.piston_a, c.piston_a_kinematic, c.e_top, c.e_bot, c.de_top, c.de_bot, c.tilt]);
         }
@@ -61,7 +61,10 @@ fn run(damper: bool) -> (u64, u64, u32) {
             outputs.extend(o.mb[j].into_iter().chain(o.mb_v[j]));
         }
     }
-    let state = digest(t.q.iter().chain(&t.v).chain(&t.work).copied().chain(t.twist.phi.iter().copied()).chain(t.twist.dphi.iter().copied()).chain([t.twist.work]));
+    // the coordinates and work groups that existed at 8e5b541 (the floating big ends' come
+    // after them and stay 0 here)
+    let (q, v, w) = (&t.q[..NI_BENT], &t.v[..NI_BENT], &t.work[..W_BE]);
+    let state = digest(q.iter().chain(v).chain(w).copied().chain(t.twist.phi.iter().copied()).chain(t.twist.dphi.iter().copied()).chain([t.twist.work]));
     (state, digest(outputs), evals)
 }
 

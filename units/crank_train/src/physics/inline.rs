@@ -1,17 +1,20 @@
 //! The N-cylinder inline crank train (N = 1..[`MAX_CYLINDERS`]): one rigid
 //! crank body (N throws and the flywheel) floating in N + 1 main bearings, and
 //! per cylinder a connecting rod and a piston with its secondary motion, each
-//! cylinder exactly the single-cylinder model of [`super::model`] with the
-//! ideal big end (docs/model.md section 4.8).
+//! cylinder exactly the single-cylinder model of [`super::model`] with the ideal or
+//! the floating big end (docs/model.md sections 4.7, 4.8).
 //!
-//! Coordinates `q` ([`NI`] = 5 + 2 [`MAX_CYLINDERS`] + 2 [`MAX_BENDING`], those of
-//! absent cylinders and bearings locked at 0): `theta` ([`TH`]), the crank-body pose
+//! Coordinates `q` ([`NI`] = 5 + 2 [`MAX_CYLINDERS`] + 2 [`MAX_BENDING`] + 2
+//! [`MAX_CYLINDERS`], those of absent cylinders and bearings locked at 0): `theta` ([`TH`]), the crank-body pose
 //! `X0, Y0, alpha, beta` ([`X0`] .. [`AY`], as in [`super::model`]: `R = Ry(beta)
 //! Rx(alpha) Rz(theta)`, `O = (X0, Y0, 0)` in the plane of throw 1), per cylinder `c`
 //! (0-based) the lateral pin displacement [`xp`]`(c)` and the piston tilt [`gp`]`(c)`,
 //! and with the crankshaft's bending ([`Inline::bending`]; locked without it) the
 //! deflections of each interior journal and of the flywheel from the line through the
-//! outer journals, global X and Y ([`bend`]`(k, axis)`; docs/model.md section 4.10).
+//! outer journals, global X and Y ([`bend`]`(k, axis)`; docs/model.md section 4.10), and
+//! with floating big ends (`base.ideal_big_end = false`; locked otherwise) each cylinder's
+//! crank-pin centre relative to its rod's big-end eye centre, global X and Y
+//! ([`be`]`(c, axis)`: the single-cylinder model's `e = B - E`, section 4.7).
 //!
 //! Geometry: throw `c` at `z_c = c * spacing`, its crank pin the body point
 //! `(r sin phi_c, r cos phi_c, z_c)` (cylinder `c` is at its TDC when `theta = phi_c`);
@@ -35,8 +38,15 @@
 //! deflections (global X, Y: the beam is isotropic, so the deflections need not turn with
 //! the shaft); the elastic force `-K_r d` acts on them and its energy is in
 //! `potential_energy`. Without bending the extra coordinates are locked and the engine is
-//! integrated over its first [`NI_RIGID`] coordinates alone, so the rigid engine's
-//! arithmetic is unchanged.
+//! integrated over its first [`NI_RIGID`] coordinates alone (with bending and ideal big
+//! ends over the first [`NI_BENT`]), so the rigid engine's arithmetic is unchanged.
+//!
+//! Floating big ends (docs/model.md section 4.8): each rod closes its loop from its eye
+//! centre `E = B - e` and carries its cylinder's big-end bearing inputs, the film force
+//! (rod frame) through the rod-frame eccentricity and the torque through the pin's
+//! rotation relative to the rod, `w3 - phi'`, by the single-cylinder model's helpers
+//! ([`super::model::rigid_rod`], [`super::model::big_end_eye`],
+//! [`super::model::in_rod_frame`]); their power is the work group [`W_BE`].
 //!
 //! Architecture invariant: plain functions and data, SI units, no FMI types;
 //! the single-cylinder model [`super::model`] is not touched by anything here.
@@ -45,7 +55,7 @@ use super::crank_beam::{BeamCoupling, BeamSections, BendingData, CrankBeam, MAX_
 use super::integrator::{EvalK, MechSystem, StepError, Tolerances, TrBdf2, advance_quadratures};
 use super::jet::{JetK, RateK};
 use super::linalg::{LuK, MatK, VecK};
-use super::model::{rotate, rotation, Linear2, Params};
+use super::model::{big_end_eye, in_rod_frame, rigid_rod, rotate, rotation, Linear2, Params};
 use super::torsion::{Torsion, TorsionData, TorsionState};
 use e6_data::admissibility::Inadmissible;
 use serde::{Deserialize, Serialize};
@@ -55,7 +65,11 @@ pub const MAX_CYLINDERS: usize = 6;
 /// Most main bearings (one more than the cylinders).
 pub const MAX_BEARINGS: usize = MAX_CYLINDERS + 1;
 /// Number of coordinates.
-pub const NI: usize = NI_RIGID + 2 * MAX_BENDING;
+pub const NI: usize = NI_BENT + 2 * MAX_CYLINDERS;
+/// Number of coordinates with the crankshaft's bending and ideal big ends: the first of the
+/// [`NI`] (the floating big ends' coordinates come last, so that the bending engine with
+/// ideal big ends is integrated over these alone, as before they existed).
+pub const NI_BENT: usize = NI_RIGID + 2 * MAX_BENDING;
 /// Number of coordinates without the crankshaft's bending: the first of the [`NI`]. The
 /// rigid engine is integrated with these alone (the jets, the LU and TR-BDF2 are generic
 /// over the count), so that its arithmetic, and its cost, are what they were before the
@@ -98,9 +112,15 @@ pub const fn gp(c: usize) -> usize {
 pub const fn bend(k: usize, axis: usize) -> usize {
     5 + 2 * MAX_CYLINDERS + 2 * k + axis
 }
+/// Floating big end of cylinder `c` (0-based): the crank-pin centre relative to the rod's
+/// big-end eye centre along global X (`axis` 0) or Y (1), the single-cylinder model's
+/// `BX`, `BY` (docs/model.md section 4.7).
+pub const fn be(c: usize, axis: usize) -> usize {
+    NI_BENT + 2 * c + axis
+}
 
 /// Work groups of the energy balance.
-pub const NW: usize = 6;
+pub const NW: usize = 7;
 pub const W_GAS: usize = 0;
 pub const W_LOAD: usize = 1;
 /// Work of all main bearings' inputs (forces, torques and their linearisation).
@@ -109,8 +129,11 @@ pub const W_SKIRT: usize = 3;
 pub const W_RING: usize = 4;
 /// Work of the speed control (`prescribed_speed`).
 pub const W_DRIVE: usize = 5;
+/// Work of all floating big ends' bearing inputs (film forces, torques and their
+/// linearisation; 0 with ideal big ends).
+pub const W_BE: usize = 6;
 /// FMI names of the work outputs, in index order.
-pub const WORK_NAMES: [&str; NW] = ["work_gas", "work_load", "work_mb", "work_skirt", "work_ring", "work_drive"];
+pub const WORK_NAMES: [&str; NW] = ["work_gas", "work_load", "work_mb", "work_skirt", "work_ring", "work_drive", "work_be"];
 
 /// The engine: cylinder count, throws, firing order and the single-cylinder data.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -124,8 +147,8 @@ pub struct Inline {
     pub spacing: f64,
     /// Per-cylinder data (piston, rod, crank radius, one crankshaft segment), the
     /// flywheel (`flywheel_z` beyond the last throw), `mb1_z` (front bearing from throw
-    /// 1), load, gravity and the idealisations. `mb2_z`, `journal_initial`,
-    /// `flexible` and `ideal_big_end` are not used (rigid, ideal big ends).
+    /// 1), load, gravity and the idealisations, `ideal_big_end` for every cylinder.
+    /// `mb2_z`, `journal_initial` and `flexible` are not used (no rod or crank modes).
     pub base: Params,
     /// Throw sections, material and damping of the crankshaft's torsion, and the damper.
     pub torsion: TorsionData,
@@ -285,7 +308,6 @@ impl Inline {
         b.mb2_z = b.mb1_z + self.spacing;
         b.journal_initial = [[0.0; 2]; 2];
         b.flexible = false;
-        b.ideal_big_end = true;
         b.validate()
     }
 
@@ -299,6 +321,8 @@ impl Inline {
         for c in 0..self.cylinders {
             f[xp(c)] = !self.base.ideal_piston_guide;
             f[gp(c)] = !self.base.ideal_piston_guide;
+            f[be(c, 0)] = !self.base.ideal_big_end;
+            f[be(c, 1)] = !self.base.ideal_big_end;
         }
         // ideal bearings hold every journal on the axis; the flywheel's overhang still bends
         for k in 0..self.bearings() - 1 {
@@ -388,6 +412,11 @@ pub struct Cylinder<const K: usize> {
     pub rod_angle: JetK<K>,
     pub rod_com: [JetK<K>; 2],
     pub piston_com: [JetK<K>; 2],
+    /// The crank-pin centre relative to the big-end eye in the rod frame (the big-end
+    /// bearing's journal position; 0 with the ideal big end).
+    pub big_end: [JetK<K>; 2],
+    /// The crank pin's rotation relative to the rod, `w3 - phi'` (the big-end bearing's `omega`).
+    pub big_end_omega: RateK<K>,
 }
 
 /// A mass of the crank body that its bending moves (a crankshaft segment, at its pin's
@@ -422,19 +451,22 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
     let p = &e.base;
     let c = |k: usize| JetK::<K>::coord(k, q[k], v[k]);
     let th = c(TH);
-    let (al, be) = (c(AX), c(AY));
+    let (al, beta) = (c(AX), c(AY));
     let (x0, y0) = (c(X0), c(Y0));
     let sct = (th.sin(), th.cos());
     let sca = (al.sin(), al.cos());
-    let scb = (be.sin(), be.cos());
+    let scb = (beta.sin(), beta.cos());
     let rot = rotation(sct, sca, scb);
     let point = |rho: [f64; 3]| {
         let r = rotate(&rot, rho);
         [x0 + r[0], y0 + r[1], r[2]]
     };
     let beam = body.bending.as_ref();
-    if beam.is_some() && K < NI {
-        return Err(format!("the bending crank train needs all {NI} coordinates ({K} given)"));
+    if beam.is_some() && K < NI_BENT {
+        return Err(format!("the bending crank train needs the first {NI_BENT} coordinates ({K} given)"));
+    }
+    if !p.ideal_big_end && K < NI {
+        return Err(format!("the crank train with floating big ends needs all {NI} coordinates ({K} given)"));
     }
     // a node's deflection by the bending along `axis`: the transfer row times the
     // bending coordinates
@@ -462,8 +494,8 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
     let w2 = bd.times(sca.1 * sct.1) - ad.times(sct.0);
     let w3 = RateK::<K>::coord(TH, v[TH]) - bd.times(sca.0);
     let l = p.conrod_length;
-    let k = p.conrod_com_from_big_end / l;
-    let blank = Cylinder { crank_pin: [zero; 2], pin: [zero; 2], e_top: zero, e_bot: zero, tilt: zero, rod_angle: zero, rod_com: [zero; 2], piston_com: [zero; 2] };
+    let still = RateK::<K> { w: 0.0, g: [0.0; K], bias: 0.0 };
+    let blank = Cylinder { crank_pin: [zero; 2], pin: [zero; 2], e_top: zero, e_bot: zero, tilt: zero, rod_angle: zero, rod_com: [zero; 2], piston_com: [zero; 2], big_end: [zero; 2], big_end_omega: still };
     let mut cyl = [blank; MAX_CYLINDERS];
     for (ci, cy) in cyl.iter_mut().enumerate().take(e.cylinders) {
         let phi = e.throw_angles[ci];
@@ -473,13 +505,13 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
             cp[1] = cp[1] + deflect(&b.pin[ci], 1);
         }
         let px = c(xp(ci)) + JetK::<K>::c(-p.crank_offset);
-        let dx = px - cp[0];
-        let s2 = JetK::<K>::c(l * l) - dx * dx;
-        if !(s2.v > 1e-6 * l * l) {
-            return Err(format!("the connecting rod of cylinder {} cannot reach the pin (lateral distance {:.6e} m >= L)", ci + 1, dx.v));
-        }
-        let sy = s2.sqrt();
-        let py = cp[1] + sy;
+        // the rod closes its loop from its big-end eye: the crank pin with the ideal big
+        // end, E = B - e floating (docs/model.md section 4.7)
+        let ecc = if p.ideal_big_end { [zero; 2] } else { [c(be(ci, 0)), c(be(ci, 1))] };
+        let eye = if p.ideal_big_end { [cp[0], cp[1]] } else { big_end_eye([cp[0], cp[1]], ecc) };
+        let dx = px - eye[0];
+        let rod = rigid_rod(eye, dx, l, p.conrod_com_from_big_end).ok_or_else(|| format!("the connecting rod of cylinder {} cannot reach the pin (lateral distance {:.6e} m >= L)", ci + 1, dx.v))?;
+        let py = eye[1] + rod.rise;
         let g = c(gp(ci));
         let (sg, cg) = (g.sin(), g.cos());
         *cy = Cylinder {
@@ -488,9 +520,11 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
             e_top: c(xp(ci)) - sg.scale(p.skirt_top_above_pin),
             e_bot: c(xp(ci)) + sg.scale(p.skirt_bottom_below_pin),
             tilt: g,
-            rod_angle: (-dx).atan2(sy),
-            rod_com: [cp[0] + dx.scale(k), cp[1] + sy.scale(k)],
+            rod_angle: rod.angle,
+            rod_com: rod.com,
             piston_com: [px - sg.scale(p.piston_com_above_pin), py + cg.scale(p.piston_com_above_pin)],
+            big_end: if p.ideal_big_end { [zero; 2] } else { in_rod_frame(ecc, rod.angle) },
+            big_end_omega: w3 - RateK::of(rod.angle),
         };
     }
     let mut bent = Vec::new();
@@ -518,6 +552,10 @@ pub struct CylLoads {
     pub skirt: [f64; 4],
     pub skirt_friction: f64,
     pub ring_friction: f64,
+    /// Big-end bearing inputs `[fx, fy, torque]`: the film force on the crank pin in the
+    /// rod frame and its torque on the pin about +Z, as the single-cylinder model's
+    /// `be_fx, be_fy, be_torque` (ignored with the ideal big end).
+    pub big_end: [f64; 3],
 }
 
 /// Main-bearing inputs `[fx, fy, torque]`.
@@ -531,15 +569,21 @@ pub struct InlineLoads {
 }
 
 /// Number of scalar inputs ([`InlineLoads::from_array`] order: per cylinder `f_gas`,
-/// `skirt_f_tt, ta, bt, ba`, `skirt_friction`, `ring_friction`; then per bearing `fx, fy, torque`).
-pub const N_INPUTS: usize = 7 * MAX_CYLINDERS + 3 * MAX_BEARINGS;
+/// `skirt_f_tt, ta, bt, ba`, `skirt_friction`, `ring_friction`; then per bearing `fx, fy,
+/// torque`; then per cylinder its big end's `fx, fy, torque`).
+pub const N_INPUTS: usize = 7 * MAX_CYLINDERS + 3 * MAX_BEARINGS + 3 * MAX_CYLINDERS;
+/// Index of cylinder `c`'s (0-based) big-end inputs `fx, fy, torque` in the input array.
+pub const fn big_end_input(c: usize) -> usize {
+    7 * MAX_CYLINDERS + 3 * MAX_BEARINGS + 3 * c
+}
 
 impl InlineLoads {
     pub fn from_array(a: &[f64; N_INPUTS]) -> InlineLoads {
         let mut l = InlineLoads::default();
         for c in 0..MAX_CYLINDERS {
             let s = &a[7 * c..7 * c + 7];
-            l.cyl[c] = CylLoads { f_gas: s[0], skirt: [s[1], s[2], s[3], s[4]], skirt_friction: s[5], ring_friction: s[6] };
+            let b = &a[big_end_input(c)..big_end_input(c) + 3];
+            l.cyl[c] = CylLoads { f_gas: s[0], skirt: [s[1], s[2], s[3], s[4]], skirt_friction: s[5], ring_friction: s[6], big_end: [b[0], b[1], b[2]] };
         }
         for j in 0..MAX_BEARINGS {
             let s = &a[7 * MAX_CYLINDERS + 3 * j..7 * MAX_CYLINDERS + 3 * j + 3];
@@ -578,15 +622,20 @@ impl InlinePath {
 pub struct InlineLin {
     pub mb: [Option<Linear2>; MAX_BEARINGS],
     pub skirt: [Option<Linear2>; MAX_CYLINDERS],
+    /// On each floating big end's film force (rod frame) against its rod-frame
+    /// eccentricity [`Cylinder::big_end`].
+    pub be: [Option<Linear2>; MAX_CYLINDERS],
 }
 
 /// Interface partials as the master passes them: `mb[j][a][b]` (force `a` in `fx, fy`
 /// by `b` in `x, y, vx, vy`), `skirt[c][f][b]` (`f` in `tt, ta, bt, ba` by `b` in
-/// `e_top, e_bot, de_top, de_bot`), as [`super::sim::InterfacePartials`].
+/// `e_top, e_bot, de_top, de_bot`), `be[c][a][b]` (big-end force `a` in `fx, fy` by `b` in
+/// `x, y, vx, vy`, rod frame), as [`super::sim::InterfacePartials`].
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct InlinePartials {
     pub mb: [[[f64; 4]; 2]; MAX_BEARINGS],
     pub skirt: [[[f64; 4]; 4]; MAX_CYLINDERS],
+    pub be: [[[f64; 4]; 2]; MAX_CYLINDERS],
 }
 
 /// The equations of motion at one state.
@@ -603,6 +652,8 @@ pub struct Asm<const K: usize> {
     pub skirt_lateral: [[f64; 2]; MAX_CYLINDERS],
     /// Journal forces of the linearisation per bearing.
     pub journal_linear: [[f64; 2]; MAX_BEARINGS],
+    /// Film force on each crank pin, rod frame (inputs and linearisation; 0 ideal).
+    pub big_end_force: [[f64; 2]; MAX_CYLINDERS],
 }
 
 fn outer<const K: usize>(m: &mut MatK<K>, s: f64, a: &[f64; K], b: &[f64; K]) {
@@ -647,6 +698,7 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
         power: [0.0; NW],
         skirt_lateral: [[0.0; 2]; MAX_CYLINDERS],
         journal_linear: [[0.0; 2]; MAX_BEARINGS],
+        big_end_force: [[0.0; 2]; MAX_CYLINDERS],
     };
     let g = p.gravity;
     let trans = |m: f64, comps: &[JetK<K>], out: &mut Asm<K>| {
@@ -725,6 +777,25 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
             out.power[W_SKIRT] += f[0] * cy.e_top.d + f[1] * cy.e_bot.d;
         }
         out.skirt_lateral[ci] = lat;
+        if !p.ideal_big_end {
+            // the film force on the pin relative to the eye (rod frame) works through the
+            // rod-frame eccentricity, the torque through w3 - phi' (pin + T, rod - T - (e x F)_z;
+            // docs/model.md section 4.7, as the single-cylinder model)
+            let ecc = [&cy.big_end[0], &cy.big_end[1]];
+            let [bfx, bfy, torque] = l.big_end;
+            let mut f = [bfx, bfy];
+            axpy(&mut out.q, f[0], &ecc[0].g);
+            axpy(&mut out.q, f[1], &ecc[1].g);
+            if let Some(b) = &lin.be[ci] {
+                let fl = linear(b, ecc, &mut out, jac);
+                f[0] += fl[0];
+                f[1] += fl[1];
+            }
+            out.big_end_force[ci] = f;
+            let rel = &cy.big_end_omega;
+            axpy(&mut out.q, torque, &rel.g);
+            out.power[W_BE] += f[0] * ecc[0].d + f[1] * ecc[1].d + torque * rel.w;
+        }
     }
     let axis = &kin.w[2];
     let mut torque = 0.0;
@@ -805,6 +876,14 @@ pub struct CylOut {
     pub de_top: f64,
     pub de_bot: f64,
     pub tilt: f64,
+    /// The big-end bearing's journal kinematics in the rod frame: the crank-pin centre
+    /// relative to the eye `[x, y]` and its rates (0 with the ideal big end), and the
+    /// pin's rotation relative to the rod `w3 - phi'` (docs/model.md section 4.7).
+    pub big_end: [f64; 2],
+    pub big_end_v: [f64; 2],
+    pub big_end_omega: f64,
+    /// The big end's film force on the pin, rod frame (inputs and linearisation; 0 ideal).
+    pub big_end_force: [f64; 2],
 }
 
 /// Everything the unit reports.
@@ -846,7 +925,9 @@ pub struct InlineOutputs {
 pub struct InlineTrain {
     pub engine: Inline,
     pub body: CrankBody,
+    #[serde(with = "state_vector")]
     pub q: VecI,
+    #[serde(with = "state_vector")]
     pub v: VecI,
     pub integrator: TrBdf2,
     pub tol: Tolerances,
@@ -855,6 +936,20 @@ pub struct InlineTrain {
     /// The torsional chain and its state, superposed on the rigid rotation.
     pub torsion: Torsion,
     pub twist: TorsionState,
+}
+
+/// A state vector ([`NI`] entries, more than serde's arrays) as a sequence of numbers; a
+/// sequence of another length is refused, naming the lengths.
+mod state_vector {
+    use super::{VecI, NI};
+    use serde::{Deserialize, Deserializer, Serializer};
+    pub fn serialize<S: Serializer>(x: &VecI, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(x.iter())
+    }
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<VecI, D::Error> {
+        let v = Vec::<f64>::deserialize(d)?;
+        v.as_slice().try_into().map_err(|_| serde::de::Error::custom(format!("a state vector of the inline crank train has {NI} entries ({} given)", v.len())))
+    }
 }
 
 struct Sys<'a, const K: usize> {
@@ -944,7 +1039,13 @@ impl InlineTrain {
     /// `J_segment theta''`; on the flywheel the load and drive torques less
     /// `J_flywheel theta''`; on the damper ring `-J_ring theta''`.
     pub fn torsion_forcing(&self, loads: &InlineLoads) -> Result<Vec<f64>, String> {
-        if self.body.bending.is_some() { self.torsion_forcing_k::<NI>(loads) } else { self.torsion_forcing_k::<NI_RIGID>(loads) }
+        if !self.engine.base.ideal_big_end {
+            self.torsion_forcing_k::<NI>(loads)
+        } else if self.body.bending.is_some() {
+            self.torsion_forcing_k::<NI_BENT>(loads)
+        } else {
+            self.torsion_forcing_k::<NI_RIGID>(loads)
+        }
     }
 
     fn torsion_forcing_k<const K: usize>(&self, loads: &InlineLoads) -> Result<Vec<f64>, String> {
@@ -969,6 +1070,12 @@ impl InlineTrain {
             t += (-l.f_gas + l.skirt_friction + l.ring_friction) * cy.pin[1].g[TH];
             let lat = asm.skirt_lateral[c];
             t += lat[0] * cy.e_top.g[TH] + lat[1] * cy.e_bot.g[TH];
+            if !p.ideal_big_end {
+                // the big-end film's share of the theta row (its force through the rod-frame
+                // eccentricity, its torque through w3 - phi')
+                let fb = asm.big_end_force[c];
+                t += fb[0] * cy.big_end[0].g[TH] + fb[1] * cy.big_end[1].g[TH] + l.big_end[2] * cy.big_end_omega.g[TH];
+            }
             f[c] = t - e.segment_polar_inertia() * th_dd;
         }
         for j in 0..e.bearings() {
@@ -1005,6 +1112,11 @@ impl InlineTrain {
                 x_ref: [cy.e_top.v, cy.e_bot.v],
                 v_ref: [cy.e_top.d, cy.e_bot.d],
             });
+            // the big end's block in the rod frame, about the rod-frame eccentricity (as the
+            // single-cylinder model's; none with the ideal big end)
+            let d = &partials.be[c];
+            let eb = &cy.big_end;
+            lin.be[c] = (!self.engine.base.ideal_big_end && nonzero(d)).then(|| Linear2 { k: [[d[0][0], d[0][1]], [d[1][0], d[1][1]]], c: [[d[0][2], d[0][3]], [d[1][2], d[1][3]]], x_ref: [eb[0].v, eb[1].v], v_ref: [eb[0].d, eb[1].d] });
         }
         self.lin = lin;
         Ok(())
@@ -1012,7 +1124,13 @@ impl InlineTrain {
 
     /// Advance by `big_h` with the inputs following `path`.
     pub fn step(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
-        if self.body.bending.is_some() { self.step_k::<NI>(big_h, path) } else { self.step_k::<NI_RIGID>(big_h, path) }
+        if !self.engine.base.ideal_big_end {
+            self.step_k::<NI>(big_h, path)
+        } else if self.body.bending.is_some() {
+            self.step_k::<NI_BENT>(big_h, path)
+        } else {
+            self.step_k::<NI_RIGID>(big_h, path)
+        }
     }
 
     fn step_k<const K: usize>(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
@@ -1055,9 +1173,34 @@ impl InlineTrain {
         Ok(())
     }
 
+    /// With floating big ends: why the state is no longer a crank pin in a bearing, when a
+    /// pin is farther than [`super::sim::BIG_END_ESCAPE`] from its eye centre (no big-end
+    /// bearing connected to that cylinder, or one that cannot hold the load); `None` otherwise.
+    pub fn big_end_escaped(&self) -> Option<String> {
+        if self.engine.base.ideal_big_end {
+            return None;
+        }
+        (0..self.engine.cylinders).find_map(|c| {
+            let e = self.q[be(c, 0)].hypot(self.q[be(c, 1)]);
+            (!(e <= super::sim::BIG_END_ESCAPE)).then(|| {
+                format!(
+                    "the crank pin of cylinder {} is {e:.3e} m from its big-end eye centre (more than {:e} m, far beyond any big-end clearance): with ideal_big_end = false a big-end bearing must be connected to be_fx_{0}, be_fy_{0}, be_torque_{0}",
+                    c + 1,
+                    super::sim::BIG_END_ESCAPE
+                )
+            })
+        })
+    }
+
     /// All outputs at the current state with the given inputs and linearisation.
     pub fn outputs(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
-        if self.body.bending.is_some() { self.outputs_k::<NI>(loads, lin) } else { self.outputs_k::<NI_RIGID>(loads, lin) }
+        if !self.engine.base.ideal_big_end {
+            self.outputs_k::<NI>(loads, lin)
+        } else if self.body.bending.is_some() {
+            self.outputs_k::<NI_BENT>(loads, lin)
+        } else {
+            self.outputs_k::<NI_RIGID>(loads, lin)
+        }
     }
 
     fn outputs_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
@@ -1086,6 +1229,10 @@ impl InlineTrain {
                 de_top: cy.e_top.d,
                 de_bot: cy.e_bot.d,
                 tilt: cy.tilt.v,
+                big_end: cy.big_end.map(|x| x.v),
+                big_end_v: cy.big_end.map(|x| x.d),
+                big_end_omega: cy.big_end_omega.w,
+                big_end_force: asm.big_end_force[c],
             };
         }
         for j in 0..e.bearings() {
