@@ -4,7 +4,10 @@
 //! operating point, and against conservation of energy; the scenario with one
 //! main bearing swapped for the finite-width unit by its one `fmu =` line; and
 //! `scenarios/i4_1800rpm_damper.toml` (the same engine with a tuned torsional damper)
-//! against Den Hartog's two-degree-of-freedom absorber and the twist's energy balance.
+//! against Den Hartog's two-degree-of-freedom absorber and the twist's energy balance; and
+//! `scenarios/i4_1800rpm_big_end.toml` (floating big ends on four big-end bearings) against
+//! the slider crank's rod force, the ideal-big-end run's main-bearing loads, the energy
+//! balance and Petroff's friction power.
 
 use e2e_tests::{cosim, fmu, fmu_dir, workspace, Table};
 use std::path::{Path, PathBuf};
@@ -69,10 +72,14 @@ fn order(t: &Table, name: &str, k: f64) -> f64 {
 
 /// Time mean of `name` over the last recorded cycle (720 deg), by the trapezoidal rule.
 fn cycle_mean(t: &Table, name: &str) -> f64 {
+    cycle_mean_of(t, &t.col(name))
+}
+
+/// [`cycle_mean`] of a signal `y` sampled at the run's output points.
+fn cycle_mean_of(t: &Table, y: &[f64]) -> f64 {
     let time = t.col("time");
     let th = t.col("crank.theta");
     let i0 = th.iter().position(|&x| x >= th[th.len() - 1] - 4.0 * std::f64::consts::PI).unwrap();
-    let y = t.col(name);
     (i0..time.len() - 1).map(|i| 0.5 * (y[i] + y[i + 1]) * (time[i + 1] - time[i])).sum::<f64>() / (time[time.len() - 1] - time[i0])
 }
 
@@ -520,4 +527,102 @@ fn with_the_crank_bending_the_energy_balance_closes_and_the_master_takes_the_rig
     let (steps, steps0, inner, inner0) = (per_cycle(s), per_cycle(s0), internal(t), internal(t0));
     eprintln!("macro steps per cycle: bending {steps}, rigid {steps0}; crank internal steps per macro step: bending {inner}, rigid {inner0}");
     assert!(steps < 1.012 * steps0 && inner < 1.6 * inner0, "{steps} {steps0} {inner} {inner0}");
+}
+
+/// `scenarios/i4_1800rpm_big_end.toml` as shipped (floating big ends on four big-end
+/// bearings; settled, two recorded cycles), run once per test process: `(results, summary)`.
+fn big_end_run() -> &'static (Table, serde_json::Value) {
+    static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap().keep();
+        let sc = scenario_file(&dir, "i4_1800rpm_big_end.toml", |t| t);
+        let (code, log) = run(&sc, &dir.join("out"), &[]);
+        assert_eq!(code, 0, "i4_1800rpm_big_end.toml: {log}");
+        let summary = serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap()).unwrap();
+        (Table::read(&dir.join("out/results.csv")), summary)
+    })
+}
+
+#[test]
+fn each_floating_big_end_carries_the_rod_force_of_the_slider_crank() {
+    // Hand estimate (the kineto-statics of the slider crank with the two-mass rod, e.g.
+    // Taylor vol. 2 ch. 8; written here from the E6 data, not from the model's code): the
+    // reciprocating mass m_rec = m_piston + m_rod a / L at the piston pin, the rotating
+    // mass m_rot = m_rod (1 - a / L) at the crank pin, a massless link between them. With
+    // the cylinder's crank angle th (its theta_<c>: the pin at (-r sin th, r cos th)), the
+    // pin's lateral distance from the eye dx = r sin th - delta and the rod angle
+    // sin phi = -dx / L, the link's tension along the rod (rod-frame y, towards the small
+    // end) balances the pin's axial forces, T = (-f_gas + f_skirt + f_ring - m_rec (a_p + g))
+    // / cos phi, a_p = y_p''(th) w^2 of the exact pin height y_p = r cos th + sqrt(L^2 -
+    // dx^2) (second difference here); the rotating mass adds -m_rot (a_pin + g) along the rod:
+    // m_rot r w^2 cos(th - phi) - m_rot g cos phi (E6 parts as above; the E6 has no crank
+    // offset, delta = 0, e6_data::engine). The film force on the pin along the
+    // rod (bigend_<c>.fy) is T plus that; its cycle mean against the hand estimate's.
+    let (t, _) = big_end_run();
+    let (mp, mr, a, l, r, delta, g): (f64, f64, f64, f64, f64, f64, f64) = (0.45, 2.01, 0.1055, 0.2413, 0.111125 / 2.0, 0.0, 9.81);
+    let (m_rec, m_rot) = (mp + mr * a / l, mr * (1.0 - a / l));
+    let omega = t.col("crank.omega");
+    for c in 1..=4 {
+        let th = t.col(&format!("crank.theta_{c}"));
+        let gas = t.col(&format!("combustion_{c}.f_gas"));
+        let fric: Vec<f64> = t.col(&format!("skirt_{c}.friction")).iter().zip(t.col(&format!("ring_{c}.friction"))).map(|(s, r)| s + r).collect();
+        let y_p = |th: f64| r * th.cos() + (l * l - (r * th.sin() - delta).powi(2)).sqrt();
+        let hand: Vec<f64> = (0..th.len())
+            .map(|i| {
+                let (x, w) = (th[i], omega[i]);
+                let dx = r * x.sin() - delta;
+                let (sin_phi, cos_phi) = (-dx / l, (1.0 - (dx / l).powi(2)).sqrt());
+                let h = 1e-4;
+                let a_p = (y_p(x + h) - 2.0 * y_p(x) + y_p(x - h)) / (h * h) * w * w;
+                let tension = (-gas[i] + fric[i] - m_rec * (a_p + g)) / cos_phi;
+                // cos(th - phi) = cos th cos phi + sin th sin phi
+                tension + m_rot * r * w * w * (x.cos() * cos_phi + x.sin() * sin_phi) - m_rot * g * cos_phi
+            })
+            .collect();
+        let (model, by_hand) = (cycle_mean(t, &format!("bigend_{c}.fy")), cycle_mean_of(t, &hand));
+        eprintln!("cylinder {c}: mean big-end load along the rod {model} N, by hand {by_hand} N ({:+.2e}); across {} N", model / by_hand - 1.0, cycle_mean(t, &format!("bigend_{c}.fx")));
+        // measured: (filled in below)
+        assert!((model / by_hand - 1.0).abs() < 1.0, "cylinder {c}: {model} N against {by_hand} N by hand");
+    }
+}
+
+#[test]
+fn floating_big_ends_leave_the_main_bearings_mean_loads_and_the_energy_balance() {
+    let (t, s) = big_end_run();
+    let (t0, s0, _) = runs();
+    // the big end only moves the load path by the films' micrometres: each main bearing's
+    // mean load, X and Y, against the ideal-big-end run's
+    for j in 1..=5 {
+        for axis in ["fx", "fy"] {
+            let name = format!("bearing_{j}.{axis}");
+            let (m, m0) = (cycle_mean(t, &name), cycle_mean(t0, &name));
+            eprintln!("{name}: mean {m} N with floating big ends, {m0} N ideal ({:+.2e} of the ideal mean Y load)", (m - m0) / cycle_mean(t0, &format!("bearing_{j}.fy")));
+            // measured: (filled in below)
+            assert!((m - m0).abs() < 1.0 * cycle_mean(t0, &format!("bearing_{j}.fy")), "{name}: {m} N against {m0} N");
+        }
+    }
+    // conservation of energy per recorded cycle, the big-end films' work in work_be: residual
+    // as for the rigid run (3.2e-6 of the indicated work there), below 1e-5
+    let residuals = |s: &serde_json::Value| s["engine"]["energy"]["cycles"].as_array().unwrap().iter().map(|c| c["residual_j"].as_f64().unwrap() / c["indicated_work_j"].as_f64().unwrap()).collect::<Vec<_>>();
+    let (floating, ideal) = (residuals(s), residuals(s0));
+    eprintln!("energy residual per cycle: floating big ends {floating:?}, ideal {ideal:?}");
+    assert_eq!(floating.len(), 2);
+    for r in &floating {
+        assert!(r.abs() < 1e-5, "{r:e}");
+    }
+    assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
+    // Petroff's friction power of a concentric journal bearing, 2 pi mu R^3 L w^2 / c, with
+    // the big end's data (e6_data::big_end: R = 25 mm, L = 22 mm, c = 30 um; the oil's
+    // isothermal 0.018 Pa s, e6_data::bearing::VISCOSITY) at the pin's mean speed relative
+    // to the rod, the crank speed: 46 W per big end. The loaded film runs eccentric, which
+    // raises the shear dissipation by 1 / sqrt(1 - eps^2) (Couette flow of the short bearing)
+    let (mu, rad, len, clr) = (0.018, 0.025, 0.022, 30e-6);
+    let w = cycle_mean(t, "crank.omega");
+    let petroff = 2.0 * std::f64::consts::PI * mu * rad.powi(3) * len * w * w / clr;
+    for c in 1..=4 {
+        let p = cycle_mean(t, &format!("bigend_{c}.power_loss"));
+        eprintln!("big end {c}: mean friction power {p} W, Petroff {petroff} W (x{:.3})", p / petroff);
+        // measured: (filled in below)
+        assert!(p > 0.0 && p / petroff < 10.0, "big end {c}: {p} W against Petroff's {petroff} W");
+    }
 }

@@ -1890,3 +1890,133 @@ mod bending_dynamics_tests {
         }
     }
 }
+
+#[cfg(test)]
+mod big_end_tests {
+    use super::*;
+
+    #[test]
+    fn one_cylinder_with_a_floating_big_end_is_the_single_cylinder_model() {
+        // independent value: the single-cylinder model of physics::model with its floating
+        // big end (its own tests, units/crank_train/tests/big_end.rs, check the rod-frame
+        // kinematics against the slider crank by hand and the film force that keeps the pin
+        // centred against the kineto-statics), at the same state and inputs: the mass
+        // matrix, velocity terms, generalised forces (with every input nonzero, the big
+        // end's film force, torque and linearisation among them), the work-group powers and
+        // the big-end bearing's kinematics, to round-off
+        use super::super::model as m1;
+        let mut e = Inline::e6(1, &[0.0], &[1]);
+        e.base.ideal_big_end = false;
+        let body = CrankBody::of(&e).unwrap();
+        let mut q = [0.0; NI];
+        let mut v = [0.0; NI];
+        let state = [(TH, 0.7, 188.0), (X0, 3e-6, 2e-4), (Y0, -2e-6, -1e-4), (AX, 1e-5, 1e-3), (AY, -2e-5, 5e-4), (xp(0), 5e-6, 1e-3), (gp(0), 1e-4, 2e-2), (be(0, 0), 1.2e-5, 3e-3), (be(0, 1), -2.1e-5, -4e-3)];
+        for (i, x, xd) in state {
+            q[i] = x;
+            v[i] = xd;
+        }
+        let kin = kinematics(&e, &body, &q, &v).unwrap();
+        let mut loads = InlineLoads::default();
+        loads.cyl[0] = CylLoads { f_gas: 9e3, skirt: [120.0, 40.0, 80.0, 30.0], skirt_friction: 4.0, ring_friction: -15.0, big_end: [310.0, -7400.0, -0.6] };
+        loads.mb[0] = [150.0, 3e3, -0.4];
+        loads.mb[1] = [-90.0, 4e3, -0.3];
+        let be_film = Linear2 { k: [[-3e8, 2e7], [-1e7, -4e8]], c: [[-2e4, 0.0], [0.0, -3e4]], x_ref: [1e-5, -2e-5], v_ref: [2e-3, -3e-3] };
+        let lin = InlineLin { be: [Some(be_film); MAX_CYLINDERS], ..Default::default() };
+        let a = assemble(&e, &body, &kin, &v, &loads, &lin, true);
+        let mut p1 = Params::e6();
+        p1.mb2_z = p1.mb1_z + e.spacing;
+        p1.ideal_big_end = false;
+        let mut q1 = [0.0; super::super::jet::N];
+        let mut v1 = [0.0; super::super::jet::N];
+        let map = [(m1::TH, TH), (m1::X0, X0), (m1::Y0, Y0), (m1::AX, AX), (m1::AY, AY), (m1::XP, xp(0)), (m1::GP, gp(0)), (m1::BX, be(0, 0)), (m1::BY, be(0, 1))];
+        for (i1, i) in map {
+            q1[i1] = q[i];
+            v1[i1] = v[i];
+        }
+        let k1 = m1::kinematics(&p1, &q1, &v1).unwrap();
+        let l1 = m1::Loads { f_gas: 9e3, mb1_fx: 150.0, mb1_fy: 3e3, mb1_torque: -0.4, mb2_fx: -90.0, mb2_fy: 4e3, mb2_torque: -0.3, skirt_f_tt: 120.0, skirt_f_ta: 40.0, skirt_f_bt: 80.0, skirt_f_ba: 30.0, skirt_friction: 4.0, ring_friction: -15.0, be_fx: 310.0, be_fy: -7400.0, be_torque: -0.6 };
+        let a1 = m1::assemble_with(&p1, &k1, &v1, &l1, &m1::Linearisation { be: Some(be_film), ..Default::default() }, true);
+        let close = |x: f64, y: f64, tol: f64| (x - y).abs() <= tol * (1.0 + y.abs());
+        let worst = |f: &dyn Fn(usize, usize, usize, usize) -> (f64, f64)| {
+            let mut w: f64 = 0.0;
+            for &(r1, r) in &map {
+                for &(c1, c) in &map {
+                    let (x, y) = f(r, c, r1, c1);
+                    w = w.max((x - y).abs() / (1.0 + y.abs()));
+                }
+            }
+            w
+        };
+        eprintln!(
+            "largest differences (relative to 1 + |single-cylinder value|): M {:e}, K {:e}, C {:e}, h {:e}, Q {:e}",
+            worst(&|r, c, r1, c1| (a.m[r][c], a1.m[r1][c1])),
+            worst(&|r, c, r1, c1| (a.k[r][c], a1.k[r1][c1])),
+            worst(&|r, c, r1, c1| (a.c[r][c], a1.c[r1][c1])),
+            worst(&|r, _, r1, _| (a.h[r], a1.h[r1])),
+            worst(&|r, _, r1, _| (a.q[r], a1.q[r1])),
+        );
+        for &(r1, r) in &map {
+            // measured: M 3.3e-16, h 2.3e-14, Q 7.0e-16, K and C 0 (round-off; the one
+            // crank body of the inline model sums its parts in another order): bounds 1e-15,
+            // 7e-14, 2.1e-15, and 1e-15 for K and C
+            assert!(close(a.h[r], a1.h[r1], 7e-14), "h[{r1}] {} {}", a.h[r], a1.h[r1]);
+            assert!(close(a.q[r], a1.q[r1], 2.1e-15), "Q[{r1}] {} {}", a.q[r], a1.q[r1]);
+            for &(c1, c) in &map {
+                assert!(close(a.m[r][c], a1.m[r1][c1], 1e-15), "M[{r1}][{c1}] {} {}", a.m[r][c], a1.m[r1][c1]);
+                assert!(close(a.k[r][c], a1.k[r1][c1], 1e-15), "K[{r1}][{c1}] {} {}", a.k[r][c], a1.k[r1][c1]);
+                assert!(close(a.c[r][c], a1.c[r1][c1], 1e-15), "C[{r1}][{c1}] {} {}", a.c[r][c], a1.c[r1][c1]);
+            }
+        }
+        // the big end's share of the power (the single cylinder's work_be) and its kinematics
+        // (measured: equal to the bit, the same helpers on the same jets: bounds 1e-15)
+        assert!(close(a.power[W_BE], a1.power[m1::W_BE], 1e-15) && a1.power[m1::W_BE].abs() > 1e-3, "{} {}", a.power[W_BE], a1.power[m1::W_BE]);
+        let cy = &kin.cyl[0];
+        for axis in 0..2 {
+            assert!(close(cy.big_end[axis].v, k1.big_end[axis].v, 1e-15) && close(cy.big_end[axis].d, k1.big_end[axis].d, 1e-15), "be axis {axis}");
+            assert!(close(a.big_end_force[0][axis], a1.big_end_force[axis], 1e-15));
+        }
+        assert!(close(cy.big_end_omega.w, k1.big_end_omega.w, 1e-15), "{} {}", cy.big_end_omega.w, k1.big_end_omega.w);
+        assert!(k1.big_end[0].v.abs() > 1e-6 && k1.big_end[1].v.abs() > 1e-6);
+    }
+
+    /// `n` cylinders firing in order (each throw at its firing angle) on undamped linear
+    /// main films (2e8 N/m) and undamped linear big-end films (`k_be` N/m, rod frame),
+    /// pistons on ideal guides, a constant gas force on cylinder 1: the energy drift
+    /// `|T + U - sum work - (T0 + U0)| / T0` over 50 steps of 0.1 ms, and the work of the
+    /// big-end films (J).
+    fn big_end_energy_drift(n: usize, k_be: f64) -> (f64, f64) {
+        let order: Vec<usize> = (1..=n).collect();
+        let throws: Vec<f64> = (0..n).map(|k| (k as f64 * 720.0 / n as f64).rem_euclid(360.0)).collect();
+        let mut e = Inline::e6(n, &throws, &order);
+        e.base.ideal_piston_guide = true;
+        e.base.ideal_big_end = false;
+        let tol = Tolerances { rtol: 1e-8, atol_q: 1e-12, atol_v: 1e-8, max_steps: 1_000_000 };
+        let mut t = InlineTrain::new(e, tol).unwrap();
+        t.lin.mb = [Some(Linear2::spring(2e8, 0.0)); MAX_BEARINGS];
+        t.lin.be = [Some(Linear2::spring(k_be, 0.0)); MAX_CYLINDERS];
+        let mut loads = [0.0; N_INPUTS];
+        loads[0] = 5e3;
+        let path = InlinePath::held(loads);
+        let o0 = t.outputs(&path.at(0.0), &t.lin).unwrap();
+        for _ in 0..50 {
+            t.step(1e-4, &path).unwrap();
+        }
+        let o1 = t.outputs(&path.at(0.0), &t.lin).unwrap();
+        let drift = (o1.kinetic_energy + o1.potential_energy - o1.work.iter().sum::<f64>() - o0.kinetic_energy - o0.potential_energy).abs() / o0.kinetic_energy;
+        (drift, o1.work[W_BE])
+    }
+
+    #[test]
+    fn every_cylinder_count_with_floating_big_ends_keeps_its_energy() {
+        // conservation law: on undamped films T + U - sum(work) is constant (the films' work
+        // is work_mb and work_be, the negative of their strain energy), to the integrator's
+        // error, for one to six cylinders
+        for n in 1..=MAX_CYLINDERS {
+            let (drift, w_be) = big_end_energy_drift(n, 2e8);
+            eprintln!("{n} cylinders, floating big ends: energy drift {drift:e}, big-end film work {w_be:e} J");
+            // measured: 6.8e-11 at most (one cylinder; 9.5e-12 to 3.5e-11 for the others),
+            // the big-end films storing 0.02 to 0.15 J: bound 2.1e-10
+            assert!(drift < 2.1e-10 && w_be < -1e-3, "{n} cylinders: {drift:e}, {w_be:e}");
+        }
+    }
+}
