@@ -581,15 +581,17 @@ fn each_floating_big_end_carries_the_rod_force_of_the_slider_crank() {
             .collect();
         let (model, by_hand) = (cycle_mean(t, &format!("bigend_{c}.fy")), cycle_mean_of(t, &hand));
         eprintln!("cylinder {c}: mean big-end load along the rod {model} N, by hand {by_hand} N ({:+.2e}); across {} N", model / by_hand - 1.0, cycle_mean(t, &format!("bigend_{c}.fx")));
-        // measured: (filled in below)
-        assert!((model / by_hand - 1.0).abs() < 1.0, "cylinder {c}: {model} N against {by_hand} N by hand");
+        // measured: -9.3e-3 on each cylinder (-2,227 N against -2,248 N by hand; the
+        // two-mass rod leaves out the rod's own rotary inertia, and the hand estimate the
+        // crank's speed fluctuation's acceleration): bound 2.8e-2
+        assert!((model / by_hand - 1.0).abs() < 2.8e-2, "cylinder {c}: {model} N against {by_hand} N by hand");
     }
 }
 
 #[test]
-fn floating_big_ends_leave_the_main_bearings_mean_loads_and_the_energy_balance() {
-    let (t, s) = big_end_run();
-    let (t0, s0, _) = runs();
+fn floating_big_ends_leave_the_main_bearings_mean_loads() {
+    let (t, _) = big_end_run();
+    let (t0, _, _) = runs();
     // the big end only moves the load path by the films' micrometres: each main bearing's
     // mean load, X and Y, against the ideal-big-end run's
     for j in 1..=5 {
@@ -597,32 +599,49 @@ fn floating_big_ends_leave_the_main_bearings_mean_loads_and_the_energy_balance()
             let name = format!("bearing_{j}.{axis}");
             let (m, m0) = (cycle_mean(t, &name), cycle_mean(t0, &name));
             eprintln!("{name}: mean {m} N with floating big ends, {m0} N ideal ({:+.2e} of the ideal mean Y load)", (m - m0) / cycle_mean(t0, &format!("bearing_{j}.fy")));
-            // measured: (filled in below)
-            assert!((m - m0).abs() < 1.0 * cycle_mean(t0, &format!("bearing_{j}.fy")), "{name}: {m} N against {m0} N");
+            // measured: 2.9e-3 at most (bearing_5.fy, 2,684.7 against 2,677.0 N; X and Y
+            // of the five bearings 1.8e-4 to 2.9e-3 of the mean Y load): bound 8.6e-3
+            assert!((m - m0).abs() < 8.6e-3 * cycle_mean(t0, &format!("bearing_{j}.fy")), "{name}: {m} N against {m0} N");
         }
     }
+}
+
+#[test]
+fn with_floating_big_ends_the_energy_balance_closes_as_for_the_rigid_run() {
+    let (_, s) = big_end_run();
+    let (_, s0, _) = runs();
     // conservation of energy per recorded cycle, the big-end films' work in work_be: residual
-    // as for the rigid run (3.2e-6 of the indicated work there), below 1e-5
+    // as for the rigid run (3.2e-6 of the indicated work there, whose bound is 1e-5).
+    // Measured: 4.1e-8 and 1.07e-7 (the crank train integrates the big ends' stiff films
+    // inside its own steps): bound 3.2e-7
     let residuals = |s: &serde_json::Value| s["engine"]["energy"]["cycles"].as_array().unwrap().iter().map(|c| c["residual_j"].as_f64().unwrap() / c["indicated_work_j"].as_f64().unwrap()).collect::<Vec<_>>();
     let (floating, ideal) = (residuals(s), residuals(s0));
     eprintln!("energy residual per cycle: floating big ends {floating:?}, ideal {ideal:?}");
     assert_eq!(floating.len(), 2);
     for r in &floating {
-        assert!(r.abs() < 1e-5, "{r:e}");
+        assert!(r.abs() < 3.2e-7, "{r:e}");
     }
+    // settled on the crank speed (the film forces do not repeat to 0.2 %: the scenario's
+    // comment)
     assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
+}
+
+#[test]
+fn each_big_ends_friction_power_is_petroffs_in_magnitude() {
+    let (t, _) = big_end_run();
     // Petroff's friction power of a concentric journal bearing, 2 pi mu R^3 L w^2 / c, with
     // the big end's data (e6_data::big_end: R = 25 mm, L = 22 mm, c = 30 um; the oil's
     // isothermal 0.018 Pa s, e6_data::bearing::VISCOSITY) at the pin's mean speed relative
     // to the rod, the crank speed: 46 W per big end. The loaded film runs eccentric, which
-    // raises the shear dissipation by 1 / sqrt(1 - eps^2) (Couette flow of the short bearing)
-    let (mu, rad, len, clr) = (0.018, 0.025, 0.022, 30e-6);
+    // raises the shear dissipation by 1 / sqrt(1 - eps^2) (Couette flow of the short bearing),
+    // so the film's mean power is Petroff's or more; stated factor: within 1 to 2 of it
+    let (mu, rad, len, clr): (f64, f64, f64, f64) = (0.018, 0.025, 0.022, 30e-6);
     let w = cycle_mean(t, "crank.omega");
     let petroff = 2.0 * std::f64::consts::PI * mu * rad.powi(3) * len * w * w / clr;
     for c in 1..=4 {
         let p = cycle_mean(t, &format!("bigend_{c}.power_loss"));
         eprintln!("big end {c}: mean friction power {p} W, Petroff {petroff} W (x{:.3})", p / petroff);
-        // measured: (filled in below)
-        assert!(p > 0.0 && p / petroff < 10.0, "big end {c}: {p} W against Petroff's {petroff} W");
+        // measured: 73.9 W, 1.605 times Petroff's, on each big end
+        assert!((1.0..2.0).contains(&(p / petroff)), "big end {c}: {p} W against Petroff's {petroff} W");
     }
 }

@@ -520,13 +520,45 @@ mod tests {
     fn declaration_is_valid_and_numbers_cylinders_and_bearings() {
         let spec = InlineCrankTrainUnit::spec();
         check_spec(&spec).unwrap();
-        for name in ["f_gas_1", "f_gas_4", "theta_3", "piston_s_6", "mb5_fx", "mb7_y", "skirt_f_ba_2__d_piston_de_bot_2", "mb3_fy__d_mb3_vx", "shaking_fy", "twist", "throw_twist_4", "damper_inertia", "crankshaft_bending", "youngs_modulus", "web_depth", "bending_energy"] {
+        for name in ["f_gas_1", "f_gas_4", "theta_3", "piston_s_6", "mb5_fx", "mb7_y", "skirt_f_ba_2__d_piston_de_bot_2", "mb3_fy__d_mb3_vx", "shaking_fy", "twist", "throw_twist_4", "damper_inertia", "crankshaft_bending", "youngs_modulus", "web_depth", "bending_energy", "ideal_big_end", "work_be", "be_fx_1", "be_torque_6", "be_fy_2__d_be_vx_2", "be_x_3", "be_omega_4"] {
             assert!(spec.find(name).is_some(), "{name}");
         }
         assert_eq!(spec.variables[CYL_2.inputs[0].index()].name, "f_gas_2");
         assert_eq!(spec.variables[MB_4.outputs[1].index()].name, "mb4_y");
         assert_eq!(spec.variables[CYL_3.partials[1][2].index()].name, "skirt_f_ta_3__d_piston_de_top_3");
         assert_eq!(spec.variables[THROW_TWISTS.0[5].index()].name, "throw_twist_6");
+        assert_eq!(spec.variables[BE_3.inputs[2].index()].name, "be_torque_3");
+        assert_eq!(spec.variables[BE_2.partials[1][3].index()].name, "be_fy_2__d_be_vy_2");
+        assert_eq!(spec.variables[BE_5.outputs[4].index()].name, "be_omega_5");
+        // the big ends' variables come after every other (the value references of the
+        // rest are those before they existed)
+        let first = spec.variables.iter().position(|v| v.name == "ideal_big_end").unwrap();
+        assert!(spec.variables[first..].iter().all(|v| v.name.starts_with("be_") || v.name == "ideal_big_end" || v.name == "work_be"));
+    }
+
+    #[test]
+    fn a_floating_big_end_without_its_bearing_stops_the_run_naming_the_cylinder() {
+        // ideal_big_end = false and nothing on be_fx_<c>, be_fy_<c>: the pins leave their
+        // eyes; once one is 1 mm out the unit fails (not a step to retry) naming a cylinder
+        // and the inputs to connect; with ideal big ends the same run goes on
+        let set = |ideal: bool| {
+            move |s: &mut Store| {
+                s.set_boolean(IDEAL_BIG_END, ideal);
+                s.set_boolean(IDEAL_BEARINGS, true);
+                s.set_boolean(IDEAL_PISTON_GUIDE, true);
+            }
+        };
+        let mut h = Harness::<InlineCrankTrainUnit>::new(set(false)).unwrap();
+        let err = (0..100).find_map(|_| h.step(1e-4).err()).expect("the pins escaped");
+        let text = err.to_string();
+        assert!(text.contains("big-end eye centre") && text.contains("cylinder ") && text.contains("be_fx_"), "{text}");
+        let mut h = Harness::<InlineCrankTrainUnit>::new(set(true)).unwrap();
+        for _ in 0..100 {
+            assert!(matches!(h.step(1e-4), Ok(StepOutcome::Completed)));
+        }
+        // an ideal big end reports no eccentricity, and the pin's speed relative to the rod
+        assert_eq!(h.store.real(BE_1.outputs[0]), 0.0);
+        assert!(h.store.real(BE_1.outputs[4]) > 100.0 && h.store.real(BE_6.outputs[4]) == 0.0);
     }
 
     #[test]
