@@ -44,7 +44,7 @@ fn master(steps: u64, kind: &str, ctrl: &str) -> f64 {
 
 fn direct(steps: u64) -> f64 {
     let fmu = Fmu::load(std::path::Path::new(&common::fmu("test_faulty"))).unwrap();
-    let vr = |n: &str| fmu.md.find(n).unwrap().vr;
+    let vr = |n: &str| fmu.md.find(n).unwrap().var_ref();
     let (u, y) = ([vr("u")], [vr("y")]);
     let mut a = Instance::new(fmu.clone(), "a", false).unwrap();
     let mut b = Instance::new(fmu.clone(), "b", false).unwrap();

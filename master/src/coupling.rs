@@ -18,9 +18,11 @@
 //! limits: docs/model.md section 9.
 //!
 //! Architecture invariant: no FMU calls and nothing imported from the rest of
-//! the crate: the method's data and arithmetic only; [`crate::system`]
-//! validates a `[[coupling]]` into a [`CouplingPlan`], [`crate::algorithm`]
-//! calls the units.
+//! the crate but the plain [`VarRef`] that names a variable: the method's data
+//! and arithmetic only; [`crate::system`] validates a `[[coupling]]` into a
+//! [`CouplingPlan`], [`crate::algorithm`] calls the units.
+
+use crate::fmi::md::VarRef;
 
 /// Separator of the linearisation inputs: `<F_in>__d_<k>`.
 pub const SEPARATOR: &str = "__d_";
@@ -42,8 +44,8 @@ pub struct CoupledForce {
 /// One `<F_in>__d_<k>` input of the motion unit.
 #[derive(Clone, Debug)]
 pub struct Partial {
-    /// Its value reference in the motion unit.
-    pub vr: u32,
+    /// The input in the motion unit.
+    pub vr: VarRef,
     /// Its name, `<F_in>__d_<k>`.
     pub name: String,
     /// Index into [`CouplingPlan::forces`].
@@ -60,9 +62,9 @@ pub struct CouplingPlan {
     /// Index of the motion unit (receiving the `__d_` inputs) in `System::units`.
     pub motion_unit: usize,
     /// Force unit outputs differentiated (value references).
-    pub unknowns: Vec<u32>,
+    pub unknowns: Vec<VarRef>,
     /// Force unit inputs differentiated against (value references).
-    pub knowns: Vec<u32>,
+    pub knowns: Vec<VarRef>,
     /// For each known: the motion unit's output (index into its `outputs`) feeding it.
     pub known_src: Vec<usize>,
     /// Coupled force connections that have at least one partial input.
@@ -80,7 +82,7 @@ pub(crate) struct CouplingState {
     pub jac: Vec<f64>,
     pub seed: Vec<f64>,
     pub column: Vec<f64>,
-    pub partial_vrs: Vec<u32>,
+    pub partial_vrs: Vec<VarRef>,
     pub partial_values: Vec<f64>,
 }
 

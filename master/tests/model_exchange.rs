@@ -134,7 +134,7 @@ fn run_array_me(fmu: &Path, ask: impl FnOnce(&mut Instance, &cosim::fmi::ModelDe
     u.enter_initialization_mode().unwrap();
     u.exit_initialization_mode().unwrap();
     ask(&mut u, &fmu.md);
-    let x = [fmu.md.find("x[1]").unwrap().vr, fmu.md.find("x[2]").unwrap().vr];
+    let x = [fmu.md.find("x[1]").unwrap().var_ref(), fmu.md.find("x[2]").unwrap().var_ref()];
     let mut states = Vec::new();
     for k in 0..20 {
         u.do_step(k as f64 * 0.1, 0.1).unwrap();
@@ -154,7 +154,7 @@ fn fmi3_array_states_get_the_fmus_jacobian_not_finite_differences() {
     let dir = tempfile::tempdir().unwrap();
     let fmu = array_me(dir.path(), "array_me", str::to_string);
     let (states, stats, calls) = run_array_me(&fmu, |u, md| {
-        let vr = |n: &str| md.find(n).unwrap().vr;
+        let vr = |n: &str| md.find(n).unwrap().var_ref();
         let (dx, x, y, inp) = ([vr("der(x)[1]"), vr("der(x)[2]")], [vr("x[1]"), vr("x[2]")], [vr("y[1]"), vr("y[2]")], [vr("u[1]"), vr("u[2]")]);
         // The Jacobian d(der x)/dx, column by column, is the description's
         // A = [[-1, 1], [0, -2]] (start="-1 1 0 -2", row-major), exactly: the
@@ -213,7 +213,7 @@ fn state_space_as_model_exchange_follows_its_closed_form() {
     u.setup_experiment(None, 0.0, Some(1.0)).unwrap();
     u.enter_initialization_mode().unwrap();
     u.exit_initialization_mode().unwrap();
-    let x: Vec<u32> = (1..=3).map(|i| fmu.md.find(&format!("x[{i}]")).unwrap().vr).collect();
+    let x: Vec<cosim::fmi::VarRef> = (1..=3).map(|i| fmu.md.find(&format!("x[{i}]")).unwrap().var_ref()).collect();
     let mut err: f64 = 0.0;
     for k in 0..10 {
         u.do_step(k as f64 * 0.1, 0.1).unwrap();

@@ -107,14 +107,14 @@ fn a_coupling_is_planned_on_the_connections_and_the_linearisation_inputs() {
     let sys = build(d.path(), &text).unwrap();
     let [c] = sys.couplings.as_slice() else { panic!("{} couplings", sys.couplings.len()) };
     let (m1, m2) = (&sys.units[0], &sys.units[1]);
-    let vr = |p: &cosim::system::UnitPlan, name: &str| p.fmu.md.find(name).unwrap().vr;
+    let vr = |p: &cosim::system::UnitPlan, name: &str| p.fmu.md.find(name).unwrap().var_ref();
     assert_eq!((c.force_unit, c.motion_unit), (1, 0));
     assert_eq!(c.unknowns, [vr(m2, "f_c")]);
     assert_eq!(m1.inputs[c.forces[0].input].name, "f_c");
     assert_eq!((c.forces.len(), c.forces[0].unknown), (1, 0));
     assert_eq!(c.knowns, [vr(m2, "x1"), vr(m2, "v1")]);
     assert_eq!(c.known_src, [0, 1]);
-    let partials: Vec<(&str, u32, usize, usize)> = c.partials.iter().map(|p| (p.name.as_str(), p.vr, p.force, p.known)).collect();
+    let partials: Vec<(&str, cosim::fmi::VarRef, usize, usize)> = c.partials.iter().map(|p| (p.name.as_str(), p.vr, p.force, p.known)).collect();
     assert_eq!(partials, [("f_c__d_x1", vr(m1, "f_c__d_x1"), 0, 0), ("f_c__d_v1", vr(m1, "f_c__d_v1"), 0, 1)]);
     assert_eq!(c.line, text.lines().position(|l| l == "[[coupling]]").unwrap() + 1);
 }
@@ -197,7 +197,7 @@ fn settings_are_typed_by_the_variable_they_name() {
     // (A TOML table's keys come in name order.)
     assert_eq!(got, [("Boolean_input", &V::Boolean(true)), ("Enumeration_input", &V::Integer(2)), ("Float64_tunable_parameter", &V::Real(3.0)), ("Int32_input", &V::Integer(i32::MIN)), ("Int64_input", &V::Int64(5_000_000_000))]);
     // Each with the value reference of its variable (Feedthrough's modelDescription.xml).
-    assert_eq!(s.iter().map(|(vr, _, _)| *vr).collect::<Vec<_>>(), [27, 33, 6, 19, 23]);
+    assert_eq!(s.iter().map(|(vr, _, _)| *vr).collect::<Vec<_>>(), [27, 33, 6, 19, 23].map(cosim::fmi::VarRef::scalar));
     refused(d.path(), &unit("Enumeration_input = \"Option 3\""), "`ft.Enumeration_input` is an Enumeration of type `Option`: `Option 3` is none of its items (Option 1 = 1, Option 2 = 2)");
     refused(d.path(), &unit("Int32_input = 2147483648"), "`ft.Int32_input` is Integer but the value `2147483648` is not");
     refused(d.path(), &unit("Float64_continuous_output = 1.0"), "`ft.Float64_continuous_output` is an output and cannot be set (only parameters and inputs)");

@@ -60,13 +60,13 @@ use extrapolation::History;
 /// Per-unit scratch buffers for setting inputs.
 #[derive(Default, Clone)]
 struct Scratch {
-    vrs: Vec<u32>,
+    vrs: Vec<crate::fmi::VarRef>,
     values: Vec<f64>,
     /// Polynomial per input: (c1, c2) and the predicted value at the step end.
     c1: Vec<f64>,
     c2: Vec<f64>,
     pred_end: Vec<f64>,
-    der_vrs: Vec<u32>,
+    der_vrs: Vec<crate::fmi::VarRef>,
     der_orders: Vec<i32>,
     der_values: Vec<f64>,
     old: Vec<f64>,

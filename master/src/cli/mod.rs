@@ -434,16 +434,18 @@ pub fn main(args: Vec<OsString>, env: &Env) -> ExitCode {
                     let _ = writeln!(text, "warning: {w}");
                 }
                 let _ = writeln!(text, 
-                    "{:<28} {:<20} {:<11} {:<11} {:<8} {:<8} {:<14} description",
-                    "name", "causality", "variability", "type", "unit", "display", "start"
+                    "{:<28} {:<20} {:<11} {:<11} {:<10} {:<8} {:<8} {:<14} description",
+                    "name", "causality", "variability", "type", "reference", "unit", "display", "start"
                 );
                 for v in &md.variables {
                     let _ = writeln!(text, 
-                        "{:<28} {:<20} {:<11} {:<11} {:<8} {:<8} {:<14} {}",
+                        "{:<28} {:<20} {:<11} {:<11} {:<10} {:<8} {:<8} {:<14} {}",
                         v.name,
                         v.causality,
                         v.variability,
                         v.type_name(),
+                        // The FMU's own value reference (an element: its array's, and its offset).
+                        v.var_ref().to_string(),
                         v.unit.as_deref().unwrap_or(""),
                         v.display_unit.as_deref().unwrap_or(""),
                         System::fmt_start(&v.start),

@@ -129,8 +129,12 @@ pub fn serve(input: &mut impl std::io::Read, output: &mut impl Write) -> ExitCod
                 eprintln!("cosim-host: {e}");
                 return ExitCode::from(3);
             }
-            Ok(Request::Instantiate { dir, name, echo_log, model_exchange, options }) => {
+            Ok(Request::Instantiate { version, dir, name, echo_log, model_exchange, options }) => {
                 let result = match &inst {
+                    _ if version != protocol::PROTOCOL_VERSION => Err(failed(&format!(
+                        "the master speaks protocol version {version}, this cosim-host {} (a host of another build: use the cosim-host built with this cosim)",
+                        protocol::PROTOCOL_VERSION
+                    ))),
                     Some(_) => Err(failed("the host has an instance already")),
                     None => instantiate(&dir, &name, echo_log, model_exchange, options).map(|h| {
                         inst = Some(h);

@@ -545,11 +545,11 @@ impl Fmu {
 
     /// Whether the master may pass the derivatives of input `vr` over a step
     /// ([`Fmu::can_interpolate_inputs`]; for FMI 3.0 only an input that
-    /// [`Fmu::interpolated_inputs`] lists).
-    pub fn interpolates_input(&self, vr: u32) -> bool {
+    /// [`Fmu::interpolated_inputs`] lists: scalars, no array element).
+    pub fn interpolates_input(&self, r: super::md::VarRef) -> bool {
         self.can_interpolate_inputs()
             && match &self.md.schema {
-                super::md::Schema::Fmi3(_) => self.interpolated_inputs().contains(&vr),
+                super::md::Schema::Fmi3(_) => r.element.is_none() && self.interpolated_inputs().contains(&r.vr),
                 _ => true,
             }
     }

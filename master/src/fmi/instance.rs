@@ -26,7 +26,9 @@ use super::local2::Local2;
 use super::local3::Local3;
 use super::me::MeSettings;
 use super::remote::Remote;
+use super::md::VarRef;
 use super::unit::{Site, StepOptions, Unit};
+use std::borrow::Cow;
 use std::ffi::CStr;
 use std::os::raw::{c_char, c_int, c_void};
 use std::sync::{Arc, Mutex};
@@ -354,6 +356,50 @@ pub struct InstantiateError {
 }
 
 /// Forward a call to the unit with this instance's context.
+/// The variables of a get or set: [`VarRef`]s as the algorithm holds them
+/// (borrowed, no copy), or plain value references of scalars (`u32`, as a
+/// test or a tool that knows only FMI 2.0 writes them; copied).
+pub trait Refs {
+    /// The references.
+    fn refs(&self) -> Cow<'_, [VarRef]>;
+}
+
+impl Refs for [VarRef] {
+    fn refs(&self) -> Cow<'_, [VarRef]> {
+        Cow::Borrowed(self)
+    }
+}
+
+impl<const N: usize> Refs for [VarRef; N] {
+    fn refs(&self) -> Cow<'_, [VarRef]> {
+        Cow::Borrowed(self)
+    }
+}
+
+impl Refs for Vec<VarRef> {
+    fn refs(&self) -> Cow<'_, [VarRef]> {
+        Cow::Borrowed(self)
+    }
+}
+
+impl Refs for [u32] {
+    fn refs(&self) -> Cow<'_, [VarRef]> {
+        Cow::Owned(self.iter().map(|&vr| VarRef::scalar(vr)).collect())
+    }
+}
+
+impl<const N: usize> Refs for [u32; N] {
+    fn refs(&self) -> Cow<'_, [VarRef]> {
+        self[..].refs()
+    }
+}
+
+impl Refs for Vec<u32> {
+    fn refs(&self) -> Cow<'_, [VarRef]> {
+        self[..].refs()
+    }
+}
+
 macro_rules! forward {
     ($self:ident . $method:ident ( $($arg:expr),* )) => {{
         let mut site = Site { name: &$self.name, time: $self.time, stats: &mut $self.stats };
@@ -484,100 +530,116 @@ impl Instance {
     }
 
     /// `fmi2GetReal` of `vrs` into `out` (same length).
-    pub fn get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
+    pub fn get_real(&mut self, vrs: &(impl Refs + ?Sized), out: &mut [f64]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), out.len());
-        forward!(self.get_real(vrs, out))
+        forward!(self.get_real(&vrs, out))
     }
 
     /// `fmi2GetInteger` of `vrs` into `out` (same length).
-    pub fn get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+    pub fn get_integer(&mut self, vrs: &(impl Refs + ?Sized), out: &mut [i32]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), out.len());
-        forward!(self.get_integer(vrs, out))
+        forward!(self.get_integer(&vrs, out))
     }
 
     /// `fmi2GetBoolean`; any nonzero `fmi2Boolean` is `true`.
-    pub fn get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+    pub fn get_boolean(&mut self, vrs: &(impl Refs + ?Sized), out: &mut [bool]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), out.len());
-        forward!(self.get_boolean(vrs, out))
+        forward!(self.get_boolean(&vrs, out))
     }
 
     /// `fmi2GetString`, copied out at once (the FMU's strings are valid only
     /// until its next call, FMI 2.0.4 section 2.1.7); a NULL string is empty.
-    pub fn get_string(&mut self, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
+    pub fn get_string(&mut self, vrs: &(impl Refs + ?Sized), out: &mut [String]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), out.len());
-        forward!(self.get_string(vrs, out))
+        forward!(self.get_string(&vrs, out))
     }
 
     /// `fmi2SetReal` of `vrs` to `values` (same length).
-    pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+    pub fn set_real(&mut self, vrs: &(impl Refs + ?Sized), values: &[f64]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), values.len());
-        forward!(self.set_real(vrs, values))
+        forward!(self.set_real(&vrs, values))
     }
 
     /// `fmi2SetInteger` of `vrs` to `values` (same length).
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+    pub fn set_integer(&mut self, vrs: &(impl Refs + ?Sized), values: &[i32]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), values.len());
-        forward!(self.set_integer(vrs, values))
+        forward!(self.set_integer(&vrs, values))
     }
 
     /// `fmi2SetBoolean` of `vrs` to `values` (same length).
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+    pub fn set_boolean(&mut self, vrs: &(impl Refs + ?Sized), values: &[bool]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), values.len());
-        forward!(self.set_boolean(vrs, values))
+        forward!(self.set_boolean(&vrs, values))
     }
 
     /// `fmi2SetString` of `vrs` to `values` (same length; NUL characters removed).
-    pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
+    pub fn set_string(&mut self, vrs: &(impl Refs + ?Sized), values: &[&str]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), values.len());
-        forward!(self.set_string(vrs, values))
+        forward!(self.set_string(&vrs, values))
     }
 
     /// `fmi3GetInt64` / `fmi3GetUInt32` of `vrs` into `out` (same length).
-    pub fn get_int64(&mut self, vrs: &[u32], out: &mut [i64]) -> Result<(), CallError> {
+    pub fn get_int64(&mut self, vrs: &(impl Refs + ?Sized), out: &mut [i64]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), out.len());
-        forward!(self.get_int64(vrs, out))
+        forward!(self.get_int64(&vrs, out))
     }
 
     /// `fmi3GetUInt64` of `vrs` into `out` (same length).
-    pub fn get_uint64(&mut self, vrs: &[u32], out: &mut [u64]) -> Result<(), CallError> {
+    pub fn get_uint64(&mut self, vrs: &(impl Refs + ?Sized), out: &mut [u64]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), out.len());
-        forward!(self.get_uint64(vrs, out))
+        forward!(self.get_uint64(&vrs, out))
     }
 
     /// `fmi3GetBinary` of `vrs` into `out` (same length), copied out at once.
-    pub fn get_binary(&mut self, vrs: &[u32], out: &mut [Vec<u8>]) -> Result<(), CallError> {
+    pub fn get_binary(&mut self, vrs: &(impl Refs + ?Sized), out: &mut [Vec<u8>]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), out.len());
-        forward!(self.get_binary(vrs, out))
+        forward!(self.get_binary(&vrs, out))
     }
 
     /// `fmi3SetInt64` / `fmi3SetUInt32` of `vrs` to `values` (same length).
-    pub fn set_int64(&mut self, vrs: &[u32], values: &[i64]) -> Result<(), CallError> {
+    pub fn set_int64(&mut self, vrs: &(impl Refs + ?Sized), values: &[i64]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), values.len());
-        forward!(self.set_int64(vrs, values))
+        forward!(self.set_int64(&vrs, values))
     }
 
     /// `fmi3SetUInt64` of `vrs` to `values` (same length).
-    pub fn set_uint64(&mut self, vrs: &[u32], values: &[u64]) -> Result<(), CallError> {
+    pub fn set_uint64(&mut self, vrs: &(impl Refs + ?Sized), values: &[u64]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), values.len());
-        forward!(self.set_uint64(vrs, values))
+        forward!(self.set_uint64(&vrs, values))
     }
 
     /// `fmi3SetBinary` of `vrs` to `values` (same length).
-    pub fn set_binary(&mut self, vrs: &[u32], values: &[&[u8]]) -> Result<(), CallError> {
+    pub fn set_binary(&mut self, vrs: &(impl Refs + ?Sized), values: &[&[u8]]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert_eq!(vrs.len(), values.len());
-        forward!(self.set_binary(vrs, values))
+        forward!(self.set_binary(&vrs, values))
     }
 
     /// `fmi2SetRealInputDerivatives` for derivative `order` of each input.
-    pub fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
+    pub fn set_real_input_derivatives(&mut self, vrs: &(impl Refs + ?Sized), orders: &[i32], values: &[f64]) -> Result<(), CallError> {
+        let vrs = vrs.refs();
         assert!(vrs.len() == orders.len() && vrs.len() == values.len());
-        forward!(self.set_real_input_derivatives(vrs, orders, values))
+        forward!(self.set_real_input_derivatives(&vrs, orders, values))
     }
 
     /// `fmi2GetDirectionalDerivative`: `out = J[unknowns, knowns] * seed`.
-    pub fn directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
+    pub fn directional_derivative(&mut self, unknowns: &(impl Refs + ?Sized), knowns: &(impl Refs + ?Sized), seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
+        let (unknowns, knowns) = (unknowns.refs(), knowns.refs());
         assert!(seed.len() == knowns.len() && out.len() == unknowns.len());
-        forward!(self.directional_derivative(unknowns, knowns, seed, out))
+        forward!(self.directional_derivative(&unknowns, &knowns, seed, out))
     }
 
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = false)`.

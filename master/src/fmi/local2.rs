@@ -15,6 +15,7 @@
 use super::ffi;
 use super::import::{Fmi2Functions, Fmu};
 use super::instance::{checked, not_loaded, not_provided, CallError, LogMessage, LogSink};
+use super::md::VarRef;
 use super::unit::{Site, Unit};
 use std::ffi::{CStr, CString};
 use std::os::raw::{c_char, c_int, c_void};
@@ -28,6 +29,11 @@ pub(super) struct Local2 {
     _callbacks: Box<ffi::fmi2CallbackFunctions>,
     pub(super) sink: Box<LogSink>,
     states: Vec<ffi::fmi2FMUstate>,
+    /// The value references of the call being made ([`scalars`]; kept, so that
+    /// a get or set allocates nothing once it has grown to the longest call).
+    vrs: Vec<u32>,
+    /// The knowns of a directional derivative, likewise.
+    knowns: Vec<u32>,
     /// The FMU (its library stays loaded while the instance lives).
     fmu: Arc<Fmu>,
 }
@@ -65,7 +71,7 @@ impl Local2 {
             msgs.insert(0, "it returned NULL".into());
             return Err(msgs);
         }
-        Ok(Local2 { comp, fns, _callbacks: callbacks, sink, states: Vec::new(), fmu })
+        Ok(Local2 { comp, fns, _callbacks: callbacks, sink, states: Vec::new(), vrs: Vec::new(), knowns: Vec::new(), fmu })
     }
 
     fn check(&self, s: &mut Site, call: &'static str, status: ffi::fmi2Status, started: Instant) -> Result<(), CallError> {
@@ -105,6 +111,27 @@ impl Local2 {
         let st = unsafe { f(self.comp, state) };
         self.check(s, call, st, t)
     }
+}
+
+/// The FMU's value references of `refs` into `buf` (cleared first; it keeps
+/// its capacity, so no call allocates once `buf` has grown). An FMI 2.0 unit
+/// has no arrays: an element is refused without calling the FMU, naming it
+/// (only a bug in the master or a wrong request to a host gets here).
+fn scalars(buf: &mut Vec<u32>, s: &Site, call: &'static str, refs: &[VarRef]) -> Result<(), CallError> {
+    buf.clear();
+    for r in refs {
+        if r.element.is_some() {
+            return Err(CallError {
+                instance: s.name.into(),
+                call,
+                status: super::instance::FailStatus::Error,
+                time: s.time,
+                messages: vec![format!("{r} is an array element; an FMI 2.0 unit has no arrays")],
+            });
+        }
+        buf.push(r.vr);
+    }
+    Ok(())
 }
 
 /// A call of a type FMI 2.0 has not, refused without calling the FMU (the
@@ -149,40 +176,44 @@ impl Unit for Local2 {
         self.plain(s, "fmi2Terminate", self.fns.terminate)
     }
 
-    fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
+    fn get_real(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
+        scalars(&mut self.vrs, s, "fmi2GetReal", vrs)?;
         let t = Instant::now();
         // SAFETY: live component; both slices have `vrs.len()` elements.
-        let st = unsafe { (self.fns.get_real)(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        let st = unsafe { (self.fns.get_real)(self.comp, self.vrs.as_ptr(), self.vrs.len(), out.as_mut_ptr()) };
         self.check(s, "fmi2GetReal", st, t)
     }
 
-    fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+    fn get_integer(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
+        scalars(&mut self.vrs, s, "fmi2GetInteger", vrs)?;
         let t = Instant::now();
         // SAFETY: live component; both slices have `vrs.len()` elements.
-        let st = unsafe { (self.fns.get_integer)(self.comp, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        let st = unsafe { (self.fns.get_integer)(self.comp, self.vrs.as_ptr(), self.vrs.len(), out.as_mut_ptr()) };
         self.check(s, "fmi2GetInteger", st, t)
     }
 
-    fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+    fn get_boolean(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
+        scalars(&mut self.vrs, s, "fmi2GetBoolean", vrs)?;
         let mut raw: Vec<ffi::fmi2Boolean> = vec![ffi::FMI2_FALSE; vrs.len()];
         let t = Instant::now();
         // SAFETY: live component; `vrs` and `raw` have `vrs.len()` elements.
-        let st = unsafe { (self.fns.get_boolean)(self.comp, vrs.as_ptr(), vrs.len(), raw.as_mut_ptr()) };
+        let st = unsafe { (self.fns.get_boolean)(self.comp, self.vrs.as_ptr(), self.vrs.len(), raw.as_mut_ptr()) };
         for (o, r) in out.iter_mut().zip(&raw) {
             *o = *r != ffi::FMI2_FALSE;
         }
         self.check(s, "fmi2GetBoolean", st, t)
     }
 
-    fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
+    fn get_string(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [String]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
+        scalars(&mut self.vrs, s, "fmi2GetString", vrs)?;
         let mut ptrs: Vec<ffi::fmi2String> = vec![std::ptr::null(); vrs.len()];
         let t = Instant::now();
         // SAFETY: live component; `vrs` and `ptrs` have `vrs.len()` elements.
-        let st = unsafe { (self.fns.get_string)(self.comp, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr()) };
+        let st = unsafe { (self.fns.get_string)(self.comp, self.vrs.as_ptr(), self.vrs.len(), ptrs.as_mut_ptr()) };
         if st == ffi::FMI2_OK || st == ffi::FMI2_WARNING {
             for (o, &p) in out.iter_mut().zip(&ptrs) {
                 o.clear();
@@ -195,80 +226,87 @@ impl Unit for Local2 {
         self.check(s, "fmi2GetString", st, t)
     }
 
-    fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+    fn set_real(&mut self, s: &mut Site, vrs: &[VarRef], values: &[f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
+        scalars(&mut self.vrs, s, "fmi2SetReal", vrs)?;
         let t = Instant::now();
         // SAFETY: live component; both slices have `vrs.len()` elements.
-        let st = unsafe { (self.fns.set_real)(self.comp, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        let st = unsafe { (self.fns.set_real)(self.comp, self.vrs.as_ptr(), self.vrs.len(), values.as_ptr()) };
         self.check(s, "fmi2SetReal", st, t)
     }
 
-    fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+    fn set_integer(&mut self, s: &mut Site, vrs: &[VarRef], values: &[i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
+        scalars(&mut self.vrs, s, "fmi2SetInteger", vrs)?;
         let t = Instant::now();
         // SAFETY: live component; both slices have `vrs.len()` elements.
-        let st = unsafe { (self.fns.set_integer)(self.comp, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        let st = unsafe { (self.fns.set_integer)(self.comp, self.vrs.as_ptr(), self.vrs.len(), values.as_ptr()) };
         self.check(s, "fmi2SetInteger", st, t)
     }
 
-    fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+    fn set_boolean(&mut self, s: &mut Site, vrs: &[VarRef], values: &[bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
+        scalars(&mut self.vrs, s, "fmi2SetBoolean", vrs)?;
         let v: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();
         let t = Instant::now();
         // SAFETY: live component; both slices have `vrs.len()` elements.
-        let st = unsafe { (self.fns.set_boolean)(self.comp, vrs.as_ptr(), vrs.len(), v.as_ptr()) };
+        let st = unsafe { (self.fns.set_boolean)(self.comp, self.vrs.as_ptr(), self.vrs.len(), v.as_ptr()) };
         self.check(s, "fmi2SetBoolean", st, t)
     }
 
-    fn get_int64(&mut self, s: &mut Site, _vrs: &[u32], _out: &mut [i64]) -> Result<(), CallError> {
+    fn get_int64(&mut self, s: &mut Site, _vrs: &[VarRef], _out: &mut [i64]) -> Result<(), CallError> {
         Err(fmi3_only(s, "fmi3GetInt64", "Int64 or UInt32"))
     }
-    fn get_uint64(&mut self, s: &mut Site, _vrs: &[u32], _out: &mut [u64]) -> Result<(), CallError> {
+    fn get_uint64(&mut self, s: &mut Site, _vrs: &[VarRef], _out: &mut [u64]) -> Result<(), CallError> {
         Err(fmi3_only(s, "fmi3GetUInt64", "UInt64"))
     }
-    fn get_binary(&mut self, s: &mut Site, _vrs: &[u32], _out: &mut [Vec<u8>]) -> Result<(), CallError> {
+    fn get_binary(&mut self, s: &mut Site, _vrs: &[VarRef], _out: &mut [Vec<u8>]) -> Result<(), CallError> {
         Err(fmi3_only(s, "fmi3GetBinary", "Binary"))
     }
-    fn set_int64(&mut self, s: &mut Site, _vrs: &[u32], _values: &[i64]) -> Result<(), CallError> {
+    fn set_int64(&mut self, s: &mut Site, _vrs: &[VarRef], _values: &[i64]) -> Result<(), CallError> {
         Err(fmi3_only(s, "fmi3SetInt64", "Int64 or UInt32"))
     }
-    fn set_uint64(&mut self, s: &mut Site, _vrs: &[u32], _values: &[u64]) -> Result<(), CallError> {
+    fn set_uint64(&mut self, s: &mut Site, _vrs: &[VarRef], _values: &[u64]) -> Result<(), CallError> {
         Err(fmi3_only(s, "fmi3SetUInt64", "UInt64"))
     }
-    fn set_binary(&mut self, s: &mut Site, _vrs: &[u32], _values: &[&[u8]]) -> Result<(), CallError> {
+    fn set_binary(&mut self, s: &mut Site, _vrs: &[VarRef], _values: &[&[u8]]) -> Result<(), CallError> {
         Err(fmi3_only(s, "fmi3SetBinary", "Binary"))
     }
-    fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
+    fn set_string(&mut self, s: &mut Site, vrs: &[VarRef], values: &[&str]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
+        scalars(&mut self.vrs, s, "fmi2SetString", vrs)?;
         let owned: Vec<CString> = values.iter().map(|s| CString::new(s.replace('\0', "")).unwrap_or_default()).collect();
         let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
         let t = Instant::now();
         // SAFETY: live component; the C strings outlive the call (FMI copies them).
-        let st = unsafe { (self.fns.set_string)(self.comp, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
+        let st = unsafe { (self.fns.set_string)(self.comp, self.vrs.as_ptr(), self.vrs.len(), ptrs.as_ptr()) };
         self.check(s, "fmi2SetString", st, t)
     }
 
-    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
+    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[VarRef], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
         assert!(vrs.len() == orders.len() && vrs.len() == values.len());
+        scalars(&mut self.vrs, s, "fmi2SetRealInputDerivatives", vrs)?;
         let call = "fmi2SetRealInputDerivatives";
         let Some(f) = self.fns.set_real_input_derivatives else {
             return Err(not_provided(s, call, &self.fmu));
         };
         let t = Instant::now();
         // SAFETY: live component; all slices have `vrs.len()` elements.
-        let st = unsafe { f(self.comp, vrs.as_ptr(), vrs.len(), orders.as_ptr(), values.as_ptr()) };
+        let st = unsafe { f(self.comp, self.vrs.as_ptr(), self.vrs.len(), orders.as_ptr(), values.as_ptr()) };
         self.check(s, call, st, t)
     }
 
-    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
+    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[VarRef], knowns: &[VarRef], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
         assert!(seed.len() == knowns.len() && out.len() == unknowns.len());
         let call = "fmi2GetDirectionalDerivative";
         let Some(f) = self.fns.get_directional_derivative else {
             return Err(not_provided(s, call, &self.fmu));
         };
+        scalars(&mut self.vrs, s, call, unknowns)?;
+        scalars(&mut self.knowns, s, call, knowns)?;
         let t = Instant::now();
         // SAFETY: live component; slice lengths as passed.
-        let st = unsafe { f(self.comp, unknowns.as_ptr(), unknowns.len(), knowns.as_ptr(), knowns.len(), seed.as_ptr(), out.as_mut_ptr()) };
+        let st = unsafe { f(self.comp, self.vrs.as_ptr(), self.vrs.len(), self.knowns.as_ptr(), self.knowns.len(), seed.as_ptr(), out.as_mut_ptr()) };
         self.check(s, call, st, t)
     }
 

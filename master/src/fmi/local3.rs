@@ -13,8 +13,8 @@
 //! `fmi3GetInt64` for an Enumeration, carried as `i32` or, with items beyond
 //! `i32`, as `i64`); a batch of one type is one call, a
 //! mixed batch one call per type.
-//! An element of an array ([`super::md::ArrayElement`], a value reference only
-//! this master knows) is read by getting its whole array and set by setting
+//! An element of an array (a [`VarRef`] with an element: the array's value
+//! reference and the element's offset) is read by getting its whole array and set by setting
 //! its whole array from a copy kept here of the array's last values (its start
 //! values at first): FMI 3.0 accesses arrays only whole (section 2.2.6.2), and
 //! `fmi3Get` of an input is not allowed before initialization, when
@@ -59,7 +59,7 @@
 
 use super::import::{Fmi3EventFunctions, Fmi3Functions, Fmu};
 use super::instance::{checked, cosim_log_message, failed, not_loaded, CallError, FailStatus, LogMessage, LogSink};
-use super::md::{ArrayElement, StartValue};
+use super::md::{StartValue, VarRef};
 use super::me_model::DiscreteStates;
 use super::unit::{Site, StepOptions, Unit};
 use std::sync::Arc;
@@ -181,10 +181,8 @@ pub(super) struct Local3 {
     interpolates: bool,
     /// The value reference's FMI 3.0 type, for every variable in the master's view.
     types: HashMap<u32, VarType>,
-    /// The array elements of the view, by their own value reference.
-    elements: HashMap<u32, ArrayElement>,
-    /// The FMU's value references of those arrays.
-    array_vrs: std::collections::HashSet<u32>,
+    /// The number of elements of every array of the view, by the array's value reference.
+    array_len: HashMap<u32, u32>,
     /// The last values set (at first the start values) of every array with
     /// elements the master may set, by the array's value reference.
     set_arrays: HashMap<u32, Vec<u64>>,
@@ -310,8 +308,7 @@ impl Local3 {
             ip.inst = inst;
         }
         let types = fmu.md.variables.iter().filter_map(|v| Some((v.vr, v.fmi3_type?))).collect();
-        let elements: HashMap<u32, ArrayElement> = fmu.md.variables.iter().filter_map(|v| Some((v.vr, v.element?))).collect();
-        let array_vrs = elements.values().map(|e| e.array_vr).collect();
+        let array_len: HashMap<u32, u32> = fmu.md.variables.iter().filter_map(|v| Some((v.vr, v.element?.len))).collect();
         let mut set_arrays: HashMap<u32, Vec<u64>> = HashMap::new();
         for v in &fmu.md.variables {
             let Some(e) = v.element else { continue };
@@ -327,7 +324,7 @@ impl Local3 {
                 Some(StartValue::Boolean(b)) => b.to_bits64(),
                 _ => 0,
             };
-            set_arrays.entry(e.array_vr).or_insert_with(|| vec![0; e.len])[e.offset] = start;
+            set_arrays.entry(v.vr).or_insert_with(|| vec![0; e.len as usize])[e.offset as usize] = start;
         }
         Ok(Local3 {
             inst,
@@ -337,8 +334,7 @@ impl Local3 {
             saved_inputs: Vec::new(),
             interpolates,
             types,
-            elements,
-            array_vrs,
+            array_len,
             set_arrays,
             terminate: false,
             options,
@@ -361,19 +357,33 @@ impl Local3 {
         }
     }
 
-    /// The FMI 3.0 type of `vr`, or an error status with a message.
-    fn type_of(&self, vr: u32) -> Result<VarType, fmi3Status> {
-        self.types.get(&vr).copied().ok_or_else(|| {
-            self.note(format!("value reference {vr} is no variable this master imports"));
+    /// The FMI 3.0 type of `r` (an element's is its array's), or an error status with a message.
+    fn type_of(&self, r: VarRef) -> Result<VarType, fmi3Status> {
+        self.types.get(&r.vr).copied().ok_or_else(|| {
+            self.note(format!("{r} is no variable this master imports"));
             FMI3_ERROR
         })
     }
 
+    /// The FMU's value references of `refs`, all scalars (the types that have
+    /// no arrays in the master's view: String, Binary), or an error status naming an element.
+    fn scalar_vrs(&self, refs: &[VarRef]) -> Result<Vec<u32>, fmi3Status> {
+        refs.iter()
+            .map(|r| match r.element {
+                None => Ok(r.vr),
+                Some(_) => {
+                    self.note(format!("{r} is an array element of a type the master accesses only as scalars"));
+                    Err(FMI3_ERROR)
+                }
+            })
+            .collect()
+    }
+
     /// The indices of `vrs` grouped by FMI 3.0 type, in first-seen order.
-    fn groups(&self, vrs: &[u32]) -> Result<Vec<(VarType, Vec<usize>)>, fmi3Status> {
+    fn groups(&self, vrs: &[VarRef]) -> Result<Vec<(VarType, Vec<usize>)>, fmi3Status> {
         let mut g: Vec<(VarType, Vec<usize>)> = Vec::new();
-        for (i, &vr) in vrs.iter().enumerate() {
-            let t = self.type_of(vr)?;
+        for (i, &r) in vrs.iter().enumerate() {
+            let t = self.type_of(r)?;
             match g.iter_mut().find(|(u, _)| *u == t) {
                 Some((_, v)) => v.push(i),
                 None => g.push((t, vec![i])),
@@ -382,21 +392,28 @@ impl Local3 {
         Ok(g)
     }
 
-    /// The FMU's value references for the variables `idx` of `vrs`: see [`layout`].
-    fn layout(&self, vrs: &[u32], idx: &[usize]) -> (Vec<u32>, usize, Vec<usize>) {
-        layout(&self.elements, vrs, idx)
+    /// The FMU's value references for the variables `idx` of `vrs`: see
+    /// [`layout`]; a reference that does not fit the arrays is an error status with a message.
+    fn layout(&self, vrs: &[VarRef], idx: &[usize]) -> Result<(Vec<u32>, usize, Vec<usize>), fmi3Status> {
+        layout(&self.array_len, vrs, idx).map_err(|why| {
+            self.note(why);
+            FMI3_ERROR
+        })
     }
 
     /// `fmi3Get<T>` of the variables `idx` of `vrs`, converted into `out[idx]`.
     fn get_typed<T: Copy + Default, U>(
         &self,
         f: fmi3::Get<T>,
-        vrs: &[u32],
+        vrs: &[VarRef],
         idx: &[usize],
         out: &mut [U],
         conv: impl Fn(T) -> Option<U>,
     ) -> fmi3Status {
-        let (sub, n, at) = self.layout(vrs, idx);
+        let (sub, n, at) = match self.layout(vrs, idx) {
+            Ok(l) => l,
+            Err(s) => return s,
+        };
         let mut vals = vec![T::default(); n];
         // SAFETY: live instance; `sub` lists value references whose values
         // (scalars one each, arrays their length) are `n` in all, the length of `vals`.
@@ -408,7 +425,7 @@ impl Local3 {
             match conv(vals[k]) {
                 Some(u) => out[i] = u,
                 None => {
-                    self.note(format!("value of value reference {} does not fit the master's 32-bit integer", vrs[i]));
+                    self.note(format!("value of {} does not fit the master's 32-bit integer", vrs[i]));
                     // (Only an Enumeration item beyond i32 gets here: every other type's values fit its carrier.)
                     return FMI3_ERROR;
                 }
@@ -422,17 +439,20 @@ impl Local3 {
     fn set_typed<T: Copy, U: Copy + Bits>(
         &mut self,
         f: fmi3::Set<T>,
-        vrs: &[u32],
+        vrs: &[VarRef],
         idx: &[usize],
         values: &[U],
         conv: impl Fn(U) -> Option<T>,
     ) -> fmi3Status {
-        let (sub, _, at) = self.layout(vrs, idx);
+        let (sub, _, at) = match self.layout(vrs, idx) {
+            Ok(l) => l,
+            Err(s) => return s,
+        };
         let mut flat: Vec<Option<U>> = Vec::with_capacity(at.len());
         for &vr in &sub {
             match self.set_arrays.get(&vr) {
                 Some(last) => flat.extend(last.iter().map(|&x| Some(U::from_bits64(x)))),
-                None if self.array_vrs.contains(&vr) => {
+                None if self.array_len.contains_key(&vr) => {
                     self.note(format!("value reference {vr} is an array that is neither a parameter nor an input"));
                     return FMI3_ERROR;
                 }
@@ -446,7 +466,7 @@ impl Local3 {
         for (k, v) in flat.iter().enumerate() {
             let Some(t) = v.and_then(&conv) else {
                 let i = at.iter().position(|&a| a == k).map_or(vrs[idx[0]], |j| vrs[idx[j]]);
-                self.note(format!("value for value reference {i} is out of the variable type's range"));
+                self.note(format!("value for {i} is out of the variable type's range"));
                 return FMI3_ERROR;
             };
             vals.push(t);
@@ -456,9 +476,9 @@ impl Local3 {
         let s = unsafe { f(self.inst, sub.as_ptr(), sub.len(), vals.as_ptr(), vals.len()) };
         if s <= fmi3::FMI3_WARNING {
             for &i in idx {
-                if let Some(e) = self.elements.get(&vrs[i]) {
-                    if let Some(last) = self.set_arrays.get_mut(&e.array_vr) {
-                        last[e.offset] = values[i].to_bits64();
+                if let Some(k) = vrs[i].element {
+                    if let Some(last) = self.set_arrays.get_mut(&vrs[i].vr) {
+                        last[k as usize] = values[i].to_bits64();
                     }
                 }
             }
@@ -495,7 +515,7 @@ impl Local3 {
     }
 
     /// Reals: `fmi3GetFloat64` / `fmi3GetFloat32`.
-    fn c_get_real(&mut self, vrs: &[u32], out: &mut [f64]) -> fmi3Status {
+    fn c_get_real(&mut self, vrs: &[VarRef], out: &mut [f64]) -> fmi3Status {
         let f = self.fns;
         let groups = match self.groups(vrs) {
             Ok(g) => g,
@@ -518,13 +538,13 @@ impl Local3 {
         s
     }
 
-    fn wrong_type(&self, vr: u32, t: VarType, asked: &str) -> fmi3Status {
-        self.note(format!("value reference {vr} is {t:?}, not accessed as {asked}"));
+    fn wrong_type(&self, r: VarRef, t: VarType, asked: &str) -> fmi3Status {
+        self.note(format!("{r} is {t:?}, not accessed as {asked}"));
         FMI3_ERROR
     }
 
     /// Integers and Enumerations: `fmi3GetInt8` .. `fmi3GetInt32`, `fmi3GetInt64` (Enumerations).
-    fn c_get_integer(&mut self, vrs: &[u32], out: &mut [i32]) -> fmi3Status {
+    fn c_get_integer(&mut self, vrs: &[VarRef], out: &mut [i32]) -> fmi3Status {
         let f = self.fns;
         let groups = match self.groups(vrs) {
             Ok(g) => g,
@@ -552,19 +572,23 @@ impl Local3 {
     }
 
     /// `fmi3GetBoolean` (read as bytes: nonzero is `true`).
-    fn c_get_boolean(&mut self, vrs: &[u32], out: &mut [bool]) -> fmi3Status {
-        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::Boolean)) {
-            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "Boolean");
+    fn c_get_boolean(&mut self, vrs: &[VarRef], out: &mut [bool]) -> fmi3Status {
+        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::Boolean)) {
+            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Binary), "Boolean");
         }
         let idx: Vec<usize> = (0..vrs.len()).collect();
         self.get_typed(self.fns.get_boolean, vrs, &idx, out, |b: u8| Some(b != 0))
     }
 
     /// `fmi3GetString`, copied out at once (valid only until the FMU's next call); NULL is empty.
-    fn c_get_string(&mut self, vrs: &[u32], out: &mut [String]) -> fmi3Status {
-        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::String)) {
-            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "String");
+    fn c_get_string(&mut self, vrs: &[VarRef], out: &mut [String]) -> fmi3Status {
+        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::String)) {
+            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Binary), "String");
         }
+        let vrs = match self.scalar_vrs(vrs) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
         let mut ptrs: Vec<fmi3::fmi3String> = vec![std::ptr::null(); vrs.len()];
         // SAFETY: live instance; `vrs` and `ptrs` have `vrs.len()` elements (scalars).
         let s = unsafe { (self.fns.get_string)(self.inst, vrs.as_ptr(), vrs.len(), ptrs.as_mut_ptr(), ptrs.len()) };
@@ -582,7 +606,7 @@ impl Local3 {
 
     /// `Int64`, `UInt32` and an Enumeration with items beyond `i32` as `i64`:
     /// `fmi3GetInt64` / `fmi3GetUInt32`.
-    fn c_get_int64(&mut self, vrs: &[u32], out: &mut [i64]) -> fmi3Status {
+    fn c_get_int64(&mut self, vrs: &[VarRef], out: &mut [i64]) -> fmi3Status {
         let f = self.fns;
         self.per_type(vrs, "Int64", |l, t, idx| match t {
             VarType::Int64 | VarType::Enumeration => Some(l.get_typed(f.get_int64, vrs, idx, out, Some)),
@@ -592,14 +616,14 @@ impl Local3 {
     }
 
     /// `fmi3GetUInt64`.
-    fn c_get_uint64(&mut self, vrs: &[u32], out: &mut [u64]) -> fmi3Status {
+    fn c_get_uint64(&mut self, vrs: &[VarRef], out: &mut [u64]) -> fmi3Status {
         let f = self.fns;
         self.per_type(vrs, "UInt64", |l, t, idx| (t == VarType::UInt64).then(|| l.get_typed(f.get_uint64, vrs, idx, out, Some)))
     }
 
     /// `fmi3SetInt64` (`Int64`, Enumerations) / `fmi3SetUInt32` (a value
     /// outside `0..=u32::MAX` is refused).
-    fn c_set_int64(&mut self, vrs: &[u32], values: &[i64]) -> fmi3Status {
+    fn c_set_int64(&mut self, vrs: &[VarRef], values: &[i64]) -> fmi3Status {
         let f = self.fns;
         self.per_type(vrs, "Int64", |l, t, idx| match t {
             VarType::Int64 | VarType::Enumeration => Some(l.set_typed(f.set_int64, vrs, idx, values, Some)),
@@ -609,7 +633,7 @@ impl Local3 {
     }
 
     /// `fmi3SetUInt64`.
-    fn c_set_uint64(&mut self, vrs: &[u32], values: &[u64]) -> fmi3Status {
+    fn c_set_uint64(&mut self, vrs: &[VarRef], values: &[u64]) -> fmi3Status {
         let f = self.fns;
         self.per_type(vrs, "UInt64", |l, t, idx| (t == VarType::UInt64).then(|| l.set_typed(f.set_uint64, vrs, idx, values, Some)))
     }
@@ -618,7 +642,7 @@ impl Local3 {
     /// a type that is not accessed as `asked`); the worst status, stopping at the first error.
     fn per_type(
         &mut self,
-        vrs: &[u32],
+        vrs: &[VarRef],
         asked: &str,
         mut call: impl FnMut(&mut Local3, VarType, &[usize]) -> Option<fmi3Status>,
     ) -> fmi3Status {
@@ -642,10 +666,14 @@ impl Local3 {
 
     /// `fmi3GetBinary` of scalars (Binary arrays are refused at load), the
     /// bytes copied out at once (valid only until the FMU's next call).
-    fn c_get_binary(&mut self, vrs: &[u32], out: &mut [Vec<u8>]) -> fmi3Status {
-        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::Binary)) {
-            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Clock), "Binary");
+    fn c_get_binary(&mut self, vrs: &[VarRef], out: &mut [Vec<u8>]) -> fmi3Status {
+        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::Binary)) {
+            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Clock), "Binary");
         }
+        let vrs = match self.scalar_vrs(vrs) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
         let mut sizes = vec![0usize; vrs.len()];
         let mut ptrs: Vec<fmi3::fmi3Binary> = vec![std::ptr::null(); vrs.len()];
         // SAFETY: live instance; `vrs`, `sizes` and `ptrs` have `vrs.len()` elements (scalars).
@@ -663,10 +691,14 @@ impl Local3 {
     }
 
     /// `fmi3SetBinary` of scalars.
-    fn c_set_binary(&mut self, vrs: &[u32], values: &[&[u8]]) -> fmi3Status {
-        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::Binary)) {
-            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Clock), "Binary");
+    fn c_set_binary(&mut self, vrs: &[VarRef], values: &[&[u8]]) -> fmi3Status {
+        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::Binary)) {
+            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Clock), "Binary");
         }
+        let vrs = match self.scalar_vrs(vrs) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
         let sizes: Vec<usize> = values.iter().map(|b| b.len()).collect();
         let ptrs: Vec<fmi3::fmi3Binary> = values.iter().map(|b| b.as_ptr()).collect();
         // SAFETY: live instance; `vrs`, `sizes` and `ptrs` have `vrs.len()`
@@ -675,13 +707,13 @@ impl Local3 {
     }
 
     /// The values at the step start of the interpolated inputs among `vrs`.
-    fn note_interpolated_values(&mut self, vrs: &[u32], values: &[f64]) {
+    fn note_interpolated_values(&mut self, vrs: &[VarRef], values: &[f64]) {
         if !self.interpolates {
             return;
         }
         let Ok(mut ip) = self.env.interpolation.lock() else { return };
-        for (vr, &x) in vrs.iter().zip(values) {
-            if let Some(&i) = ip.index.get(vr) {
+        for (r, &x) in vrs.iter().zip(values) {
+            if let (Some(&i), None) = (ip.index.get(&r.vr), r.element) {
                 ip.taylor[i][0] = x;
             }
         }
@@ -690,13 +722,13 @@ impl Local3 {
     /// The derivatives of the interpolated inputs for the next step (the
     /// meaning of `fmi2SetRealInputDerivatives`: order 1..=3 of each input);
     /// an input that is not interpolated is refused.
-    fn c_set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> fmi3Status {
+    fn c_set_real_input_derivatives(&mut self, vrs: &[VarRef], orders: &[i32], values: &[f64]) -> fmi3Status {
         let Ok(mut ip) = self.env.interpolation.lock() else { return FMI3_ERROR };
-        for ((vr, &k), &x) in vrs.iter().zip(orders).zip(values) {
-            let (Some(&i), 1..=3) = (ip.index.get(vr), k) else {
+        for ((r, &k), &x) in vrs.iter().zip(orders).zip(values) {
+            let (Some(&i), None, 1..=3) = (ip.index.get(&r.vr), r.element, k) else {
                 drop(ip);
                 self.note(format!(
-                    "value reference {vr}: no derivative of order {k} (interpolated are the continuous Float64 inputs with intermediateUpdate=\"true\", orders 1 to 3)"
+                    "{r}: no derivative of order {k} (interpolated are the continuous Float64 inputs with intermediateUpdate=\"true\", orders 1 to 3)"
                 ));
                 return FMI3_ERROR;
             };
@@ -706,7 +738,7 @@ impl Local3 {
     }
 
     /// Reals: `fmi3SetFloat64` / `fmi3SetFloat32`.
-    fn c_set_real(&mut self, vrs: &[u32], values: &[f64]) -> fmi3Status {
+    fn c_set_real(&mut self, vrs: &[VarRef], values: &[f64]) -> fmi3Status {
         self.note_interpolated_values(vrs, values);
         let f = self.fns;
         let groups = match self.groups(vrs) {
@@ -731,7 +763,7 @@ impl Local3 {
     }
 
     /// Integers and Enumerations, range-checked into the variable's type.
-    fn c_set_integer(&mut self, vrs: &[u32], values: &[i32]) -> fmi3Status {
+    fn c_set_integer(&mut self, vrs: &[VarRef], values: &[i32]) -> fmi3Status {
         let f = self.fns;
         let groups = match self.groups(vrs) {
             Ok(g) => g,
@@ -759,19 +791,23 @@ impl Local3 {
     }
 
     /// `fmi3SetBoolean`.
-    fn c_set_boolean(&mut self, vrs: &[u32], values: &[bool]) -> fmi3Status {
-        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::Boolean)) {
-            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "Boolean");
+    fn c_set_boolean(&mut self, vrs: &[VarRef], values: &[bool]) -> fmi3Status {
+        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::Boolean)) {
+            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Binary), "Boolean");
         }
         let idx: Vec<usize> = (0..vrs.len()).collect();
         self.set_typed(self.fns.set_boolean, vrs, &idx, values, Some)
     }
 
     /// `fmi3SetString` (NUL characters removed).
-    fn c_set_string(&mut self, vrs: &[u32], values: &[&str]) -> fmi3Status {
-        if let Some(&vr) = vrs.iter().find(|&&vr| self.types.get(&vr) != Some(&VarType::String)) {
-            return self.wrong_type(vr, self.types.get(&vr).copied().unwrap_or(VarType::Binary), "String");
+    fn c_set_string(&mut self, vrs: &[VarRef], values: &[&str]) -> fmi3Status {
+        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::String)) {
+            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Binary), "String");
         }
+        let vrs = match self.scalar_vrs(vrs) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
         let owned: Vec<CString> = values.iter().map(|s| CString::new(s.replace('\0', "")).unwrap_or_default()).collect();
         let ptrs: Vec<fmi3::fmi3String> = owned.iter().map(|c| c.as_ptr()).collect();
         // SAFETY: live instance; the C strings outlive the call (the FMU copies them).
@@ -782,12 +818,18 @@ impl Local3 {
     /// scalars and array elements alike ([`WholeArrays`]: the FMU is asked
     /// for whole arrays, the seed 0 on the elements not asked for, and the
     /// elements asked for are picked out of its sensitivities).
-    fn c_directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> fmi3Status {
+    fn c_directional_derivative(&mut self, unknowns: &[VarRef], knowns: &[VarRef], seed: &[f64], out: &mut [f64]) -> fmi3Status {
         let Some(f) = self.fns.get_directional_derivative else {
             self.note("fmi3GetDirectionalDerivative is not exported".into());
             return FMI3_ERROR;
         };
-        let whole = WholeArrays::of(&self.elements, unknowns, knowns, seed);
+        let whole = match WholeArrays::of(&self.array_len, unknowns, knowns, seed) {
+            Ok(w) => w,
+            Err(why) => {
+                self.note(why);
+                return FMI3_ERROR;
+            }
+        };
         let mut sensitivity = vec![0.0; whole.sensitivities];
         // SAFETY: live instance; `whole.unknowns` and `whole.knowns` are the
         // FMU's value references, and `whole.seed` and `sensitivity` have the
@@ -984,34 +1026,42 @@ impl Local3 {
 }
 
 /// The FMU's value references for the variables `idx` of `vrs` (an array
-/// once for all its elements there; `elements`: the view's array elements by
-/// their own value reference), the number of values they hold (FMI 3.0's
-/// serialization: a scalar one, an array all its elements row-major), and
-/// where each variable's value is among them.
-fn layout(elements: &HashMap<u32, ArrayElement>, vrs: &[u32], idx: &[usize]) -> (Vec<u32>, usize, Vec<usize>) {
-    if elements.is_empty() {
-        return (idx.iter().map(|&i| vrs[i]).collect(), idx.len(), (0..idx.len()).collect());
-    }
-    let (mut fmu_vrs, mut n, mut at) = (Vec::new(), 0, Vec::with_capacity(idx.len()));
-    let mut array_at: HashMap<u32, usize> = HashMap::new();
+/// once for all its elements there; `array_len`: the number of elements of
+/// each array of the view, by its value reference), the number of values they
+/// hold (FMI 3.0's serialization: a scalar one, an array all its elements
+/// row-major), and where each variable's value is among them. A reference
+/// that names an element of no array, an element past its array's end or a
+/// whole array is an error naming it (the master's view never makes one: a
+/// wrong request to a host could).
+fn layout(array_len: &HashMap<u32, u32>, vrs: &[VarRef], idx: &[usize]) -> Result<(Vec<u32>, usize, Vec<usize>), String> {
+    let (mut fmu_vrs, mut n, mut at) = (Vec::with_capacity(idx.len()), 0, Vec::with_capacity(idx.len()));
+    let mut array_at: Vec<(u32, usize)> = Vec::new();
     for &i in idx {
-        match elements.get(&vrs[i]) {
-            Some(e) => {
-                let start = *array_at.entry(e.array_vr).or_insert_with(|| {
-                    fmu_vrs.push(e.array_vr);
-                    n += e.len;
-                    n - e.len
-                });
-                at.push(start + e.offset);
+        let r = vrs[i];
+        match (r.element, array_len.get(&r.vr)) {
+            (Some(k), Some(&len)) if k < len => {
+                let start = match array_at.iter().find(|(vr, _)| *vr == r.vr) {
+                    Some(&(_, start)) => start,
+                    None => {
+                        fmu_vrs.push(r.vr);
+                        array_at.push((r.vr, n));
+                        n += len as usize;
+                        n - len as usize
+                    }
+                };
+                at.push(start + k as usize);
             }
-            None => {
-                fmu_vrs.push(vrs[i]);
+            (Some(_), Some(&len)) => return Err(format!("{r} is past the end of its array of {len} elements")),
+            (Some(_), None) => return Err(format!("{r} is an element, but value reference {} is no array", r.vr)),
+            (None, Some(&len)) => return Err(format!("{r} is an array of {len} elements: name one of its elements")),
+            (None, None) => {
+                fmu_vrs.push(r.vr);
                 at.push(n);
                 n += 1;
             }
         }
     }
-    (fmu_vrs, n, at)
+    Ok((fmu_vrs, n, at))
 }
 
 /// A directional derivative of scalars and array elements as the whole-array
@@ -1036,23 +1086,23 @@ struct WholeArrays {
 }
 
 impl WholeArrays {
-    /// The call for `out = J[unknowns, knowns] * seed` (`elements`: the view's
-    /// array elements by their own value reference). A known named twice
+    /// The call for `out = J[unknowns, knowns] * seed` (`array_len`: the
+    /// view's arrays' lengths, by value reference). A known named twice
     /// gets the sum of its seeds (the derivative is linear in the seed).
-    fn of(elements: &HashMap<u32, ArrayElement>, unknowns: &[u32], knowns: &[u32], seed: &[f64]) -> WholeArrays {
-        let (unknowns_fmu, sensitivities, at) = layout(elements, unknowns, &(0..unknowns.len()).collect::<Vec<_>>());
-        let (knowns_fmu, n_seed, seed_at) = layout(elements, knowns, &(0..knowns.len()).collect::<Vec<_>>());
+    fn of(array_len: &HashMap<u32, u32>, unknowns: &[VarRef], knowns: &[VarRef], seed: &[f64]) -> Result<WholeArrays, String> {
+        let (unknowns_fmu, sensitivities, at) = layout(array_len, unknowns, &(0..unknowns.len()).collect::<Vec<_>>())?;
+        let (knowns_fmu, n_seed, seed_at) = layout(array_len, knowns, &(0..knowns.len()).collect::<Vec<_>>())?;
         let mut whole_seed: Vec<Option<f64>> = vec![None; n_seed];
         for (&k, &x) in seed_at.iter().zip(seed) {
             whole_seed[k] = Some(whole_seed[k].map_or(x, |y| y + x));
         }
-        WholeArrays {
+        Ok(WholeArrays {
             unknowns: unknowns_fmu,
             knowns: knowns_fmu,
             seed: whole_seed.into_iter().map(|x| x.unwrap_or(0.0)).collect(),
             sensitivities,
             at,
-        }
+        })
     }
 
     /// The asked unknowns' values out of the FMU's `sensitivity` into `out`.
@@ -1155,54 +1205,54 @@ impl Unit for Local3 {
     fn terminate(&mut self, s: &mut Site) -> Result<(), CallError> {
         self.timed(s, "fmi3Terminate", |l| l.c_terminate())
     }
-    fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
+    fn get_real(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [f64]) -> Result<(), CallError> {
         self.timed(s, "fmi3GetFloat64", |l| l.c_get_real(vrs, out))
     }
-    fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+    fn get_integer(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [i32]) -> Result<(), CallError> {
         self.timed(s, "fmi3GetInt32", |l| l.c_get_integer(vrs, out))
     }
-    fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+    fn get_boolean(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [bool]) -> Result<(), CallError> {
         self.timed(s, "fmi3GetBoolean", |l| l.c_get_boolean(vrs, out))
     }
-    fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
+    fn get_string(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [String]) -> Result<(), CallError> {
         self.timed(s, "fmi3GetString", |l| l.c_get_string(vrs, out))
     }
-    fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+    fn set_real(&mut self, s: &mut Site, vrs: &[VarRef], values: &[f64]) -> Result<(), CallError> {
         self.timed(s, "fmi3SetFloat64", |l| l.c_set_real(vrs, values))
     }
-    fn get_int64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i64]) -> Result<(), CallError> {
+    fn get_int64(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [i64]) -> Result<(), CallError> {
         self.timed(s, "fmi3GetInt64", |l| l.c_get_int64(vrs, out))
     }
-    fn get_uint64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [u64]) -> Result<(), CallError> {
+    fn get_uint64(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [u64]) -> Result<(), CallError> {
         self.timed(s, "fmi3GetUInt64", |l| l.c_get_uint64(vrs, out))
     }
-    fn get_binary(&mut self, s: &mut Site, vrs: &[u32], out: &mut [Vec<u8>]) -> Result<(), CallError> {
+    fn get_binary(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [Vec<u8>]) -> Result<(), CallError> {
         self.timed(s, "fmi3GetBinary", |l| l.c_get_binary(vrs, out))
     }
-    fn set_int64(&mut self, s: &mut Site, vrs: &[u32], values: &[i64]) -> Result<(), CallError> {
+    fn set_int64(&mut self, s: &mut Site, vrs: &[VarRef], values: &[i64]) -> Result<(), CallError> {
         self.timed(s, "fmi3SetInt64", |l| l.c_set_int64(vrs, values))
     }
-    fn set_uint64(&mut self, s: &mut Site, vrs: &[u32], values: &[u64]) -> Result<(), CallError> {
+    fn set_uint64(&mut self, s: &mut Site, vrs: &[VarRef], values: &[u64]) -> Result<(), CallError> {
         self.timed(s, "fmi3SetUInt64", |l| l.c_set_uint64(vrs, values))
     }
-    fn set_binary(&mut self, s: &mut Site, vrs: &[u32], values: &[&[u8]]) -> Result<(), CallError> {
+    fn set_binary(&mut self, s: &mut Site, vrs: &[VarRef], values: &[&[u8]]) -> Result<(), CallError> {
         self.timed(s, "fmi3SetBinary", |l| l.c_set_binary(vrs, values))
     }
-    fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+    fn set_integer(&mut self, s: &mut Site, vrs: &[VarRef], values: &[i32]) -> Result<(), CallError> {
         self.timed(s, "fmi3SetInt32", |l| l.c_set_integer(vrs, values))
     }
-    fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+    fn set_boolean(&mut self, s: &mut Site, vrs: &[VarRef], values: &[bool]) -> Result<(), CallError> {
         self.timed(s, "fmi3SetBoolean", |l| l.c_set_boolean(vrs, values))
     }
-    fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
+    fn set_string(&mut self, s: &mut Site, vrs: &[VarRef], values: &[&str]) -> Result<(), CallError> {
         self.timed(s, "fmi3SetString", |l| l.c_set_string(vrs, values))
     }
-    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
+    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[VarRef], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
         // FMI 3.0 has no such call: the derivatives are kept for the intermediate
         // updates of the next step (counted as `fmi3IntermediateUpdate`).
         self.timed(s, "fmi3IntermediateUpdate", |l| l.c_set_real_input_derivatives(vrs, orders, values))
     }
-    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
+    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[VarRef], knowns: &[VarRef], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
         self.timed(s, "fmi3GetDirectionalDerivative", |l| l.c_directional_derivative(unknowns, knowns, seed, out))
     }
     fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
@@ -1305,19 +1355,22 @@ mod tests {
         }
     }
 
-    /// The master's view: the elements' own value references 100.. for x, 110.. u, 120.. der_x.
-    fn elements() -> HashMap<u32, ArrayElement> {
-        let mut e = HashMap::new();
-        for (base, array_vr, len) in [(100, 11, 3), (110, 9, 2), (120, 12, 3)] {
-            for offset in 0..len {
-                e.insert(base + offset as u32, ArrayElement { array_vr, offset, len });
-            }
-        }
-        e
+    /// The master's view of the arrays: x (vr 11) 3 elements, u (9) 2, der_x (12) 3.
+    fn arrays() -> HashMap<u32, u32> {
+        HashMap::from([(11, 3), (9, 2), (12, 3)])
     }
 
-    fn directional(unknowns: &[u32], knowns: &[u32], seed: &[f64]) -> (WholeArrays, Vec<f64>) {
-        let whole = WholeArrays::of(&elements(), unknowns, knowns, seed);
+    /// Element `k` (0-based) of the array `vr`.
+    fn el(vr: u32, k: u32) -> VarRef {
+        VarRef { vr, element: Some(k) }
+    }
+
+    fn sc(vrs: &[u32]) -> Vec<VarRef> {
+        vrs.iter().map(|&vr| VarRef::scalar(vr)).collect()
+    }
+
+    fn directional(unknowns: &[VarRef], knowns: &[VarRef], seed: &[f64]) -> (WholeArrays, Vec<f64>) {
+        let whole = WholeArrays::of(&arrays(), unknowns, knowns, seed).unwrap();
         let mut sensitivity = vec![f64::NAN; whole.sensitivities];
         fmu_call(&whole.unknowns, &whole.knowns, &whole.seed, &mut sensitivity);
         let mut out = vec![f64::NAN; unknowns.len()];
@@ -1330,7 +1383,7 @@ mod tests {
         // Each column of d(der_x)/dx, one element of x seeded: J's entries
         // exactly (the seed's other elements are 0, so nothing else adds in).
         for j in 0..3u32 {
-            let (whole, out) = directional(&[120, 121, 122], &[100 + j], &[1.0]);
+            let (whole, out) = directional(&[el(12, 0), el(12, 1), el(12, 2)], &[el(11, j)], &[1.0]);
             assert_eq!((whole.unknowns.clone(), whole.knowns.clone()), (vec![12], vec![11]));
             let mut seed = vec![0.0; 3];
             seed[j as usize] = 1.0;
@@ -1341,16 +1394,28 @@ mod tests {
         // Mixed scalars and elements, in any order, with seeds: by hand from J,
         // der_x[2] = 5 * 1 + 0 * 2 + 0 * (-3) = 5 (x[3], s, u[1]);
         // z = -9 * 1 + 1.5 * 2 + 0 * (-3) = -6.
-        let (whole, out) = directional(&[121, 20], &[102, 1, 110], &[1.0, 2.0, -3.0]);
+        let (whole, out) = directional(&[el(12, 1), VarRef::scalar(20)], &[el(11, 2), VarRef::scalar(1), el(9, 0)], &[1.0, 2.0, -3.0]);
         assert_eq!((whole.unknowns.clone(), whole.knowns.clone()), (vec![12, 20], vec![11, 1, 9]));
         assert_eq!(whole.seed, [0.0, 0.0, 1.0, 2.0, -3.0, 0.0]);
         assert_eq!(out, [5.0, -6.0]);
         // One element named twice gets the sum of its seeds: z by u[2] (3) with
         // seed 0.5 + 1.5 = 2 is 6; der_x[3] by u[2] (-2) times 2 is -4.
-        let (_, out) = directional(&[20, 122], &[111, 111], &[0.5, 1.5]);
+        let (_, out) = directional(&[VarRef::scalar(20), el(12, 2)], &[el(9, 1), el(9, 1)], &[0.5, 1.5]);
         assert_eq!(out, [6.0, -4.0]);
         // Scalars only: the call as asked, unchanged.
-        let w = WholeArrays::of(&HashMap::new(), &[20, 21], &[1, 2], &[0.25, -0.5]);
+        let w = WholeArrays::of(&HashMap::new(), &sc(&[20, 21]), &sc(&[1, 2]), &[0.25, -0.5]).unwrap();
         assert_eq!((w.unknowns, w.knowns, w.seed, w.sensitivities, w.at), (vec![20, 21], vec![1, 2], vec![0.25, -0.5], 2, vec![0, 1]));
+    }
+
+    #[test]
+    fn a_reference_that_does_not_fit_the_arrays_is_refused_naming_it() {
+        // x (vr 11) has 3 elements: offset 3 is past its end; vr 20 is a
+        // scalar, so it has no element 0; x named without an element is a whole array.
+        let a = arrays();
+        assert_eq!(layout(&a, &[el(11, 3)], &[0]).unwrap_err(), "vr 11 [3] is past the end of its array of 3 elements");
+        assert_eq!(layout(&a, &[el(20, 0)], &[0]).unwrap_err(), "vr 20 [0] is an element, but value reference 20 is no array");
+        assert_eq!(layout(&a, &[VarRef::scalar(11)], &[0]).unwrap_err(), "vr 11 is an array of 3 elements: name one of its elements");
+        // The elements of one array in any order: the array once, each value at its offset.
+        assert_eq!(layout(&a, &[el(11, 2), VarRef::scalar(1), el(11, 0)], &[0, 1, 2]).unwrap(), (vec![11, 1], 4, vec![2, 3, 0]));
     }
 }

@@ -19,8 +19,9 @@
 //! (`<Dimension>`s) is flattened into
 //! one scalar [`Variable`] per element, named `y[1]`, `A[2,3]` (1-based,
 //! row-major: the order of FMI 3.0's serialization, section 2.2.4), each with
-//! a value reference of its own that no FMU variable has and its place in the
-//! array ([`Variable::element`]; the FMI 3.0 backend turns element accesses into
+//! the array's own value reference and its place in the array
+//! ([`Variable::element`]; its [`VarRef`] is the pair, so the master never
+//! invents a value reference; the FMI 3.0 backend turns element accesses into
 //! whole-array calls); [`ModelDescription::arrays`] keeps the shapes for
 //! whole-array connections. Structural parameters are fixed at their start
 //! values (no configuration mode): they size the arrays and are left out of the
@@ -170,12 +171,52 @@ pub fn unhex(text: &str) -> Option<Vec<u8>> {
         .collect()
 }
 
+/// How the master names a variable to its unit: the FMU's own value
+/// reference and, for an element of an FMI 3.0 array, the element's row-major
+/// offset (0-based, the order of FMI 3.0's serialization, section 2.2.4) in
+/// the array whose value reference `vr` is. Together with the variable's type
+/// ([`VarType`]: FMI 2.0 value references are per type) it is a variable's
+/// identity in the master, in every backend and in the host protocol; no
+/// number here is one the FMU did not declare.
+///
+/// Shown as `vr 7` for a scalar and `vr 7 [2]` for an element (its offset).
+#[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+pub struct VarRef {
+    /// The FMU's value reference (of the array, for an element).
+    pub vr: u32,
+    /// For an element of an array: its row-major offset in the array.
+    pub element: Option<u32>,
+}
+
+impl VarRef {
+    /// A scalar variable's reference (FMI 2.0's only kind).
+    pub const fn scalar(vr: u32) -> VarRef {
+        VarRef { vr, element: None }
+    }
+}
+
+impl From<u32> for VarRef {
+    fn from(vr: u32) -> VarRef {
+        VarRef::scalar(vr)
+    }
+}
+
+impl std::fmt::Display for VarRef {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.element {
+            None => write!(f, "vr {}", self.vr),
+            Some(k) => write!(f, "vr {} [{k}]", self.vr),
+        }
+    }
+}
+
 /// One `ScalarVariable`, as the master uses it.
 #[derive(Clone, Debug)]
 pub struct Variable {
     /// Variable name.
     pub name: String,
-    /// Value reference.
+    /// The FMU's value reference (for an element of an FMI 3.0 array: the
+    /// array's; the element is [`Variable::element`], the pair [`Variable::var_ref`]).
     pub vr: u32,
     /// FMI causality (parameter, input, output, ...).
     pub causality: Causality,
@@ -208,20 +249,18 @@ pub struct Variable {
     pub fmi3_type: Option<fmi3::VarType>,
     /// `displayUnit` (a Real's own, else its declared type's).
     pub display_unit: Option<String>,
-    /// For an element of an FMI 3.0 array: where it is (then `vr` is the
-    /// element's own value reference, known only to this master).
+    /// For an element of an FMI 3.0 array: where it is in the array whose
+    /// value reference is `vr`.
     pub element: Option<ArrayElement>,
 }
 
 /// Where an element of an FMI 3.0 array variable is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ArrayElement {
-    /// The array variable's value reference (the one the FMU knows).
-    pub array_vr: u32,
     /// Index of the element in the row-major serialization of the array.
-    pub offset: usize,
+    pub offset: u32,
     /// Number of elements of the array.
-    pub len: usize,
+    pub len: u32,
 }
 
 /// An FMI 3.0 array variable, flattened into [`ModelDescription::variables`].
@@ -236,6 +275,12 @@ pub struct Array {
 }
 
 impl Variable {
+    /// How the master names the variable to its unit: the FMU's value
+    /// reference and, for an array element, its offset.
+    pub fn var_ref(&self) -> VarRef {
+        VarRef { vr: self.vr, element: self.element.map(|e| e.offset) }
+    }
+
     /// Whether the value changes only at events (FMI 2.0.4 section 2.2.7): every
     /// Integer, Boolean, String and Enumeration, and a Real that is not
     /// `continuous`. The master holds such a signal over a step; it never
@@ -319,10 +364,10 @@ pub struct ModelDescription {
 pub struct ModelExchangeInfo {
     /// The `<ModelExchange>` element and its capability flags.
     pub caps: fmi2::ModelExchange,
-    /// Value reference of each continuous state, in state-vector order.
-    pub states: Vec<u32>,
-    /// Value reference of each state derivative, in the same order.
-    pub derivatives: Vec<u32>,
+    /// Reference of each continuous state, in state-vector order.
+    pub states: Vec<VarRef>,
+    /// Reference of each state derivative, in the same order.
+    pub derivatives: Vec<VarRef>,
     /// Name of each state, for messages.
     pub state_names: Vec<String>,
     /// `numberOfEventIndicators`.
@@ -348,8 +393,8 @@ fn model_exchange_info(schema: &fmi2::ModelDescription) -> Result<Option<ModelEx
             )));
         };
         let sv = &vars[si as usize - 1];
-        states.push(sv.value_reference);
-        derivatives.push(dv.value_reference);
+        states.push(VarRef::scalar(sv.value_reference));
+        derivatives.push(VarRef::scalar(dv.value_reference));
         state_names.push(sv.name.clone());
     }
     Ok(Some(ModelExchangeInfo {
@@ -399,8 +444,8 @@ fn model_exchange_info3(
             return Err(MdError::Unsupported(format!("state derivative `{}` has {} elements, its state {}", dv.name, dxs.len(), xs.len())));
         }
         for (&x, &dx) in xs.iter().zip(dxs) {
-            states.push(variables[x].vr);
-            derivatives.push(variables[dx].vr);
+            states.push(variables[x].var_ref());
+            derivatives.push(variables[dx].var_ref());
             state_names.push(variables[x].name.clone());
         }
     }
@@ -785,11 +830,10 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
     let mut variables: Vec<Variable> = Vec::new();
     let mut arrays = Vec::new();
     // The FMU's value references -> indices of the view's variables (all
-    // elements of an array); elements get value references above the FMU's.
+    // elements of an array, which share the array's value reference).
     let mut index: std::collections::HashMap<u32, Vec<usize>> = std::collections::HashMap::new();
     // The rows of `variables` that are aliases (the same values under another name).
     let mut alias_rows = std::collections::HashSet::new();
-    let mut next_vr = schema.model_variables.iter().map(|v| u64::from(v.value_reference) + 1).max().unwrap_or(0);
     for v in &schema.model_variables {
         if v.causality == fmi3::Causality::StructuralParameter {
             let start = match &v.kind {
@@ -829,19 +873,17 @@ fn parse3(xml: &str, fmi_version: String) -> Result<ModelDescription, MdError> {
             n if n == len => Ok(Some(starts[k].clone())),
             n => Err(MdError::Unsupported(format!("array `{}` of {len} elements has {n} start values", v.name))),
         };
+        let too_large = || MdError::Unsupported(format!("array `{}`: {len} elements are more than this master addresses (2^32)", v.name));
+        let len32 = u32::try_from(len).map_err(|_| too_large())?;
         let mut elements = Vec::with_capacity(len);
         for (offset, name) in names.into_iter().enumerate() {
-            let vr = u32::try_from(next_vr).map_err(|_| {
-                MdError::Unsupported(format!("array `{}`: no value references left for its elements", v.name))
-            })?;
-            next_vr += 1;
             index.entry(v.value_reference).or_default().push(variables.len());
             elements.push(variables.len());
             variables.push(Variable {
                 name,
-                vr,
+                vr: v.value_reference,
                 start: start_of(offset)?,
-                element: Some(ArrayElement { array_vr: v.value_reference, offset, len }),
+                element: Some(ArrayElement { offset: u32::try_from(offset).map_err(|_| too_large())?, len: len32 }),
                 ..var.clone()
             });
         }
@@ -1036,7 +1078,7 @@ mod tests {
         // variable 3 with derivative="2", der(v) variable 5 with derivative="4"), one indicator.
         let me = ball.model_exchange.as_ref().unwrap();
         assert_eq!(me.state_names, ["h", "v"]);
-        assert_eq!((me.states.clone(), me.derivatives.clone()), (vec![1, 3], vec![2, 4]));
+        assert_eq!((me.states.clone(), me.derivatives.clone()), ([1, 3].map(VarRef::scalar).to_vec(), [2, 4].map(VarRef::scalar).to_vec()));
         assert_eq!(me.event_indicators, 1);
 
         // Stair: an output without dependencies attribute and no <InitialUnknowns>.
@@ -1172,13 +1214,24 @@ mod tests {
         assert_eq!(starts[4], StartValue::Real(1.0));
         let u2 = md.find("u[2]").unwrap();
         assert_eq!(u2.start, Some(StartValue::Real(2.0)));
-        assert_eq!(u2.element, Some(ArrayElement { array_vr: 9, offset: 1, len: 3 }));
-        // The elements' own value references are above every FMU value reference (0..=12) and distinct.
-        let mut vrs: Vec<u32> = md.variables.iter().filter(|v| v.element.is_some()).map(|v| v.vr).collect();
-        assert!(vrs.iter().all(|&vr| vr > 12));
-        let n = vrs.len();
-        vrs.dedup();
-        assert_eq!(vrs.len(), n);
+        assert_eq!(u2.element, Some(ArrayElement { offset: 1, len: 3 }));
+        // Its reference is the array's own value reference (u: 9 in the file) and the offset.
+        assert_eq!(u2.var_ref(), VarRef { vr: 9, element: Some(1) });
+        assert_eq!(u2.var_ref().to_string(), "vr 9 [1]");
+        // Every value reference of the view is one the file declares, and the
+        // references are distinct: A (vr 11), u (9), y (10), x (12) and their elements.
+        let declared: Vec<u32> = match &md.schema {
+            Schema::Fmi3(s) => s.model_variables.iter().map(|v| v.value_reference).collect(),
+            Schema::Fmi2(_) => unreachable!(),
+        };
+        assert!(md.variables.iter().all(|v| declared.contains(&v.vr)));
+        let mut refs: Vec<VarRef> = md.variables.iter().map(Variable::var_ref).collect();
+        let n = refs.len();
+        refs.sort();
+        refs.dedup();
+        assert_eq!(refs.len(), n);
+        let a22 = md.find("A[2,2]").unwrap();
+        assert_eq!((a22.var_ref(), a22.element), (VarRef { vr: 4, element: Some(4) }, Some(ArrayElement { offset: 4, len: 9 })));
         // <Output valueReference="10"/> without dependencies: every element may depend on everything.
         assert_eq!(md.find("y[3]").unwrap().dependencies, None);
         // Structural parameters are left out, saying why.

@@ -58,6 +58,7 @@ use super::md::ModelExchangeInfo;
 use super::me2::Model2;
 use super::me3::Model3;
 use super::me_model::{at, MeModel};
+use super::md::VarRef;
 use super::unit::{Site, Unit};
 use std::sync::Arc;
 use crate::me::{self, Method, Ode, SolveError, Stats, Stop, Tolerances};
@@ -101,11 +102,11 @@ pub(super) struct MeUnit {
     /// Whether `fmi2GetDirectionalDerivative` gives the Jacobian.
     directional: bool,
     /// Value references of the FMU's Real inputs.
-    inputs: Vec<u32>,
+    inputs: Vec<VarRef>,
     /// States, indicator values, nominals, pending time event, stop request, next step.
     now: Snapshot,
     /// This step's input polynomials: value reference, derivatives of order 1 and 2.
-    derivatives: Vec<(u32, f64, f64)>,
+    derivatives: Vec<(VarRef, f64, f64)>,
     saved: Vec<Option<Snapshot>>,
     /// The solver's counters over the run.
     pub(super) stats: Stats,
@@ -118,7 +119,7 @@ impl MeUnit {
     /// The wrapper of a fresh instance of an FMU with this interface.
     /// `directional`: whether the Jacobian comes from directional derivatives;
     /// `inputs`: the value references of its Real inputs.
-    fn new(info: &ModelExchangeInfo, settings: MeSettings, directional: bool, inputs: Vec<u32>) -> MeUnit {
+    fn new(info: &ModelExchangeInfo, settings: MeSettings, directional: bool, inputs: Vec<VarRef>) -> MeUnit {
         let n = info.states.len();
         MeUnit {
             info: info.clone(),
@@ -149,7 +150,7 @@ impl MeUnit {
 
     /// Keep this step's input derivatives (`fmi2SetRealInputDerivatives` of the
     /// wrapped unit; orders 1 and 2).
-    pub(super) fn set_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) {
+    pub(super) fn set_input_derivatives(&mut self, vrs: &[VarRef], orders: &[i32], values: &[f64]) {
         for ((&vr, &o), &v) in vrs.iter().zip(orders).zip(values) {
             let i = match self.derivatives.iter().position(|d| d.0 == vr) {
                 Some(i) => i,
@@ -229,7 +230,7 @@ impl MeUnit {
     fn do_step<M: MeModel>(&mut self, m: &mut M, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
         let t_end = t + h;
         // The inputs' values at t (set by the master just before) start their polynomials.
-        let vrs: Vec<u32> = self.derivatives.iter().map(|d| d.0).collect();
+        let vrs: Vec<VarRef> = self.derivatives.iter().map(|d| d.0).collect();
         let mut u0 = vec![0.0; vrs.len()];
         if !vrs.is_empty() {
             m.unit().get_real(&mut at(s, t), &vrs, &mut u0)?;
@@ -426,7 +427,7 @@ impl<M: MeModel> MeAdapter<M> {
         let Some(info) = &fmu.md.model_exchange else {
             return Err(vec!["the FMU has no <ModelExchange> interface".into()]);
         };
-        let inputs = fmu.md.variables.iter().filter(|v| v.causality == super::md::Causality::Input && v.var_type == super::md::VarType::Real).map(|v| v.vr).collect();
+        let inputs = fmu.md.variables.iter().filter(|v| v.causality == super::md::Causality::Input && v.var_type == super::md::VarType::Real).map(super::md::Variable::var_ref).collect();
         let wrapper = MeUnit::new(info, settings, model.provides_jacobian(), inputs);
         Ok(MeAdapter { model, wrapper })
     }
@@ -448,54 +449,54 @@ impl<M: MeModel> Unit for MeAdapter<M> {
     fn terminate(&mut self, s: &mut Site) -> Result<(), CallError> {
         self.model.unit().terminate(s)
     }
-    fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
+    fn get_real(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [f64]) -> Result<(), CallError> {
         self.model.unit().get_real(s, vrs, out)
     }
-    fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+    fn get_integer(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [i32]) -> Result<(), CallError> {
         self.model.unit().get_integer(s, vrs, out)
     }
-    fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+    fn get_boolean(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [bool]) -> Result<(), CallError> {
         self.model.unit().get_boolean(s, vrs, out)
     }
-    fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
+    fn get_string(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [String]) -> Result<(), CallError> {
         self.model.unit().get_string(s, vrs, out)
     }
-    fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+    fn set_real(&mut self, s: &mut Site, vrs: &[VarRef], values: &[f64]) -> Result<(), CallError> {
         self.model.unit().set_real(s, vrs, values)
     }
-    fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+    fn set_integer(&mut self, s: &mut Site, vrs: &[VarRef], values: &[i32]) -> Result<(), CallError> {
         self.model.unit().set_integer(s, vrs, values)
     }
-    fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+    fn set_boolean(&mut self, s: &mut Site, vrs: &[VarRef], values: &[bool]) -> Result<(), CallError> {
         self.model.unit().set_boolean(s, vrs, values)
     }
-    fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
+    fn set_string(&mut self, s: &mut Site, vrs: &[VarRef], values: &[&str]) -> Result<(), CallError> {
         self.model.unit().set_string(s, vrs, values)
     }
     // The FMI 3.0-only types: forwarded to the instance (an FMI 2.0 one refuses them).
-    fn get_int64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i64]) -> Result<(), CallError> {
+    fn get_int64(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [i64]) -> Result<(), CallError> {
         self.model.unit().get_int64(s, vrs, out)
     }
-    fn get_uint64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [u64]) -> Result<(), CallError> {
+    fn get_uint64(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [u64]) -> Result<(), CallError> {
         self.model.unit().get_uint64(s, vrs, out)
     }
-    fn get_binary(&mut self, s: &mut Site, vrs: &[u32], out: &mut [Vec<u8>]) -> Result<(), CallError> {
+    fn get_binary(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [Vec<u8>]) -> Result<(), CallError> {
         self.model.unit().get_binary(s, vrs, out)
     }
-    fn set_int64(&mut self, s: &mut Site, vrs: &[u32], values: &[i64]) -> Result<(), CallError> {
+    fn set_int64(&mut self, s: &mut Site, vrs: &[VarRef], values: &[i64]) -> Result<(), CallError> {
         self.model.unit().set_int64(s, vrs, values)
     }
-    fn set_uint64(&mut self, s: &mut Site, vrs: &[u32], values: &[u64]) -> Result<(), CallError> {
+    fn set_uint64(&mut self, s: &mut Site, vrs: &[VarRef], values: &[u64]) -> Result<(), CallError> {
         self.model.unit().set_uint64(s, vrs, values)
     }
-    fn set_binary(&mut self, s: &mut Site, vrs: &[u32], values: &[&[u8]]) -> Result<(), CallError> {
+    fn set_binary(&mut self, s: &mut Site, vrs: &[VarRef], values: &[&[u8]]) -> Result<(), CallError> {
         self.model.unit().set_binary(s, vrs, values)
     }
-    fn set_real_input_derivatives(&mut self, _s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
+    fn set_real_input_derivatives(&mut self, _s: &mut Site, vrs: &[VarRef], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
         self.wrapper.set_input_derivatives(vrs, orders, values);
         Ok(())
     }
-    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
+    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[VarRef], knowns: &[VarRef], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
         self.model.unit().directional_derivative(s, unknowns, knowns, seed, out)
     }
     fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError> {
@@ -535,9 +536,9 @@ impl<M: MeModel> Unit for MeAdapter<M> {
 /// The inputs' polynomials over one macro step.
 struct Inputs {
     t0: f64,
-    vrs: Vec<u32>,
+    vrs: Vec<VarRef>,
     u0: Vec<f64>,
-    d: Vec<(u32, f64, f64)>,
+    d: Vec<(VarRef, f64, f64)>,
 }
 
 /// The FMU as the solver sees it, at one macro step.

@@ -27,5 +27,5 @@ pub mod unit;
 
 pub use import::{Fmu, ImportError};
 pub use instance::{CallError, FailStatus, HostExit, Instance};
-pub use md::{ModelDescription, VarType, Variable};
+pub use md::{ModelDescription, VarRef, VarType, Variable};
 pub use unit::{Site, Unit};

@@ -14,11 +14,18 @@
 #![deny(unsafe_code)]
 
 use super::instance::{FailStatus, LogMessage};
+use super::md::VarRef;
 use super::unit::StepOptions;
 use serde::{Deserialize, Serialize};
 use std::borrow::Cow;
 use std::io::{Read, Write};
 use std::path::PathBuf;
+
+/// The version of these messages, sent with [`Request::Instantiate`]; a host
+/// of another version refuses the instance (a `cosim-host` left from another
+/// build). 2: variables are [`VarRef`]s (the FMU's value reference and an
+/// array element's offset), no longer value references of the master's own.
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// The largest frame either side accepts (a larger length is a broken peer).
 pub const MAX_FRAME: usize = 1 << 30;
@@ -30,6 +37,8 @@ pub enum Request<'a> {
     /// The first message: load the FMU from its unpacked folder and instantiate it
     /// (FMI 2.0 or 3.0 co-simulation, or FMI 2.0 model exchange).
     Instantiate {
+        /// The master's [`PROTOCOL_VERSION`].
+        version: u32,
         /// The unpacked FMU folder.
         dir: PathBuf,
         /// The instance name.
@@ -57,37 +66,37 @@ pub enum Request<'a> {
     /// `fmi2Terminate`.
     Terminate,
     /// `fmi2GetReal` of these value references.
-    GetReal(Cow<'a, [u32]>),
+    GetReal(Cow<'a, [VarRef]>),
     /// `fmi2GetInteger`.
-    GetInteger(Cow<'a, [u32]>),
+    GetInteger(Cow<'a, [VarRef]>),
     /// `fmi2GetBoolean`.
-    GetBoolean(Cow<'a, [u32]>),
+    GetBoolean(Cow<'a, [VarRef]>),
     /// `fmi2GetString`.
-    GetString(Cow<'a, [u32]>),
+    GetString(Cow<'a, [VarRef]>),
     /// `fmi3GetInt64` / `fmi3GetUInt32` (as `i64`).
-    GetInt64(Cow<'a, [u32]>),
+    GetInt64(Cow<'a, [VarRef]>),
     /// `fmi3GetUInt64`.
-    GetUInt64(Cow<'a, [u32]>),
+    GetUInt64(Cow<'a, [VarRef]>),
     /// `fmi3GetBinary`.
-    GetBinary(Cow<'a, [u32]>),
+    GetBinary(Cow<'a, [VarRef]>),
     /// `fmi2SetReal`.
-    SetReal(Cow<'a, [u32]>, Cow<'a, [f64]>),
+    SetReal(Cow<'a, [VarRef]>, Cow<'a, [f64]>),
     /// `fmi2SetInteger`.
-    SetInteger(Cow<'a, [u32]>, Cow<'a, [i32]>),
+    SetInteger(Cow<'a, [VarRef]>, Cow<'a, [i32]>),
     /// `fmi2SetBoolean`.
-    SetBoolean(Cow<'a, [u32]>, Cow<'a, [bool]>),
+    SetBoolean(Cow<'a, [VarRef]>, Cow<'a, [bool]>),
     /// `fmi2SetString`.
-    SetString(Cow<'a, [u32]>, Vec<Cow<'a, str>>),
+    SetString(Cow<'a, [VarRef]>, Vec<Cow<'a, str>>),
     /// `fmi3SetInt64` / `fmi3SetUInt32`.
-    SetInt64(Cow<'a, [u32]>, Cow<'a, [i64]>),
+    SetInt64(Cow<'a, [VarRef]>, Cow<'a, [i64]>),
     /// `fmi3SetUInt64`.
-    SetUInt64(Cow<'a, [u32]>, Cow<'a, [u64]>),
+    SetUInt64(Cow<'a, [VarRef]>, Cow<'a, [u64]>),
     /// `fmi3SetBinary`.
-    SetBinary(Cow<'a, [u32]>, Vec<Cow<'a, [u8]>>),
+    SetBinary(Cow<'a, [VarRef]>, Vec<Cow<'a, [u8]>>),
     /// `fmi2SetRealInputDerivatives`: value references, orders, values.
-    SetRealInputDerivatives(Cow<'a, [u32]>, Cow<'a, [i32]>, Cow<'a, [f64]>),
+    SetRealInputDerivatives(Cow<'a, [VarRef]>, Cow<'a, [i32]>, Cow<'a, [f64]>),
     /// `fmi2GetDirectionalDerivative`: unknowns, knowns, seed.
-    DirectionalDerivative(Cow<'a, [u32]>, Cow<'a, [u32]>, Cow<'a, [f64]>),
+    DirectionalDerivative(Cow<'a, [VarRef]>, Cow<'a, [VarRef]>, Cow<'a, [f64]>),
     /// `fmi2DoStep(t, h)` (FMI 3.0: with the event iteration when in event
     /// mode); answered by [`Payload::Stepped`].
     DoStep {
@@ -257,7 +266,7 @@ mod tests {
 
     #[test]
     fn requests_and_replies_round_trip_bit_for_bit() {
-        let vrs = [1u32, 7, 3];
+        let vrs = [VarRef::scalar(1), VarRef { vr: 7, element: Some(2) }, VarRef::scalar(3)];
         let values = [f64::NAN, -0.0, 1.0 / 3.0];
         let mut buf = Vec::new();
         encode(&Request::SetReal(Cow::Borrowed(&vrs), Cow::Borrowed(&values)), &mut buf).unwrap();

@@ -46,6 +46,7 @@ use super::import::Fmu;
 use super::instance::{CallError, FailStatus, HostExit, LogMessage};
 use super::me::MeSettings;
 use super::protocol::{self, FrameError, Payload, Reply, Request};
+use super::md::VarRef;
 use super::unit::{Site, StepOptions, Unit};
 use nix::poll::PollFlags;
 use std::borrow::Cow;
@@ -238,7 +239,7 @@ impl Remote {
             early: None,
         };
         let model_exchange = me.map(|m| protocol::MeSpec { method: m.method.name().into(), rtol: m.rtol, atol: m.atol });
-        let req = Request::Instantiate { dir: fmu.dir.clone(), name: name.into(), echo_log, model_exchange, options };
+        let req = Request::Instantiate { version: protocol::PROTOCOL_VERSION, dir: fmu.dir.clone(), name: name.into(), echo_log, model_exchange, options };
         let deadline = r.deadline();
         match r.exchange(&req, deadline) {
             Ok(Reply { result: Ok(_), logs }) => {
@@ -500,60 +501,60 @@ impl Unit for Remote {
     fn terminate(&mut self, s: &mut Site) -> Result<(), CallError> {
         self.done(s, &Request::Terminate, self.names.terminate)
     }
-    fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError> {
+    fn get_real(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [f64]) -> Result<(), CallError> {
         let call = self.names.get[0];
         self.fetch(s, &Request::GetReal(Cow::Borrowed(vrs)), call, out, |p| if let Payload::Reals(v) = p { Some(v) } else { None })
     }
-    fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError> {
+    fn get_integer(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [i32]) -> Result<(), CallError> {
         let call = self.names.get[1];
         self.fetch(s, &Request::GetInteger(Cow::Borrowed(vrs)), call, out, |p| if let Payload::Integers(v) = p { Some(v) } else { None })
     }
-    fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError> {
+    fn get_boolean(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [bool]) -> Result<(), CallError> {
         let call = self.names.get[2];
         self.fetch(s, &Request::GetBoolean(Cow::Borrowed(vrs)), call, out, |p| if let Payload::Booleans(v) = p { Some(v) } else { None })
     }
-    fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError> {
+    fn get_string(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [String]) -> Result<(), CallError> {
         let call = self.names.get[3];
         self.fetch(s, &Request::GetString(Cow::Borrowed(vrs)), call, out, |p| if let Payload::Strings(v) = p { Some(v) } else { None })
     }
-    fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError> {
+    fn set_real(&mut self, s: &mut Site, vrs: &[VarRef], values: &[f64]) -> Result<(), CallError> {
         self.done(s, &Request::SetReal(Cow::Borrowed(vrs), Cow::Borrowed(values)), self.names.set[0])
     }
-    fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError> {
+    fn set_integer(&mut self, s: &mut Site, vrs: &[VarRef], values: &[i32]) -> Result<(), CallError> {
         self.done(s, &Request::SetInteger(Cow::Borrowed(vrs), Cow::Borrowed(values)), self.names.set[1])
     }
-    fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError> {
+    fn set_boolean(&mut self, s: &mut Site, vrs: &[VarRef], values: &[bool]) -> Result<(), CallError> {
         self.done(s, &Request::SetBoolean(Cow::Borrowed(vrs), Cow::Borrowed(values)), self.names.set[2])
     }
-    fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError> {
+    fn set_string(&mut self, s: &mut Site, vrs: &[VarRef], values: &[&str]) -> Result<(), CallError> {
         let req = Request::SetString(Cow::Borrowed(vrs), values.iter().map(|v| Cow::Borrowed(*v)).collect());
         self.done(s, &req, self.names.set[3])
     }
     // The FMI 3.0-only types (an FMI 2.0 unit's host refuses them).
-    fn get_int64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i64]) -> Result<(), CallError> {
+    fn get_int64(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [i64]) -> Result<(), CallError> {
         self.fetch(s, &Request::GetInt64(Cow::Borrowed(vrs)), "fmi3GetInt64", out, |p| if let Payload::Int64s(v) = p { Some(v) } else { None })
     }
-    fn get_uint64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [u64]) -> Result<(), CallError> {
+    fn get_uint64(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [u64]) -> Result<(), CallError> {
         self.fetch(s, &Request::GetUInt64(Cow::Borrowed(vrs)), "fmi3GetUInt64", out, |p| if let Payload::UInt64s(v) = p { Some(v) } else { None })
     }
-    fn get_binary(&mut self, s: &mut Site, vrs: &[u32], out: &mut [Vec<u8>]) -> Result<(), CallError> {
+    fn get_binary(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [Vec<u8>]) -> Result<(), CallError> {
         self.fetch(s, &Request::GetBinary(Cow::Borrowed(vrs)), "fmi3GetBinary", out, |p| if let Payload::Binaries(v) = p { Some(v) } else { None })
     }
-    fn set_int64(&mut self, s: &mut Site, vrs: &[u32], values: &[i64]) -> Result<(), CallError> {
+    fn set_int64(&mut self, s: &mut Site, vrs: &[VarRef], values: &[i64]) -> Result<(), CallError> {
         self.done(s, &Request::SetInt64(Cow::Borrowed(vrs), Cow::Borrowed(values)), "fmi3SetInt64")
     }
-    fn set_uint64(&mut self, s: &mut Site, vrs: &[u32], values: &[u64]) -> Result<(), CallError> {
+    fn set_uint64(&mut self, s: &mut Site, vrs: &[VarRef], values: &[u64]) -> Result<(), CallError> {
         self.done(s, &Request::SetUInt64(Cow::Borrowed(vrs), Cow::Borrowed(values)), "fmi3SetUInt64")
     }
-    fn set_binary(&mut self, s: &mut Site, vrs: &[u32], values: &[&[u8]]) -> Result<(), CallError> {
+    fn set_binary(&mut self, s: &mut Site, vrs: &[VarRef], values: &[&[u8]]) -> Result<(), CallError> {
         let req = Request::SetBinary(Cow::Borrowed(vrs), values.iter().map(|v| Cow::Borrowed(*v)).collect());
         self.done(s, &req, "fmi3SetBinary")
     }
-    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
+    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[VarRef], orders: &[i32], values: &[f64]) -> Result<(), CallError> {
         let req = Request::SetRealInputDerivatives(Cow::Borrowed(vrs), Cow::Borrowed(orders), Cow::Borrowed(values));
         self.call(s, &req, self.names.input_derivatives).map(drop)
     }
-    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
+    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[VarRef], knowns: &[VarRef], seed: &[f64], out: &mut [f64]) -> Result<(), CallError> {
         let call = self.names.directional;
         let req = Request::DirectionalDerivative(Cow::Borrowed(unknowns), Cow::Borrowed(knowns), Cow::Borrowed(seed));
         self.fetch(s, &req, call, out, |p| if let Payload::Reals(v) = p { Some(v) } else { None })

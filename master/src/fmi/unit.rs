@@ -33,6 +33,7 @@
 #![deny(unsafe_code)]
 
 use super::instance::{CallError, CallStats, LogMessage};
+use super::md::VarRef;
 
 /// How an FMI 3.0 co-simulation unit is instantiated beyond the defaults
 /// (both off unless the scenario asks: `[[unit]] event_mode`, `early_return`).
@@ -76,40 +77,40 @@ pub trait Unit: Send {
     fn terminate(&mut self, s: &mut Site) -> Result<(), CallError>;
 
     /// `fmi2GetReal` of `vrs` into `out` (same length).
-    fn get_real(&mut self, s: &mut Site, vrs: &[u32], out: &mut [f64]) -> Result<(), CallError>;
+    fn get_real(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [f64]) -> Result<(), CallError>;
     /// `fmi2GetInteger` (Integers and Enumerations).
-    fn get_integer(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i32]) -> Result<(), CallError>;
+    fn get_integer(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [i32]) -> Result<(), CallError>;
     /// `fmi2GetBoolean`.
-    fn get_boolean(&mut self, s: &mut Site, vrs: &[u32], out: &mut [bool]) -> Result<(), CallError>;
+    fn get_boolean(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [bool]) -> Result<(), CallError>;
     /// `fmi2GetString`, copied out at once; a NULL string is empty.
-    fn get_string(&mut self, s: &mut Site, vrs: &[u32], out: &mut [String]) -> Result<(), CallError>;
+    fn get_string(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [String]) -> Result<(), CallError>;
     /// `fmi2SetReal` of `vrs` to `values` (same length).
-    fn set_real(&mut self, s: &mut Site, vrs: &[u32], values: &[f64]) -> Result<(), CallError>;
+    fn set_real(&mut self, s: &mut Site, vrs: &[VarRef], values: &[f64]) -> Result<(), CallError>;
     /// `fmi2SetInteger`.
-    fn set_integer(&mut self, s: &mut Site, vrs: &[u32], values: &[i32]) -> Result<(), CallError>;
+    fn set_integer(&mut self, s: &mut Site, vrs: &[VarRef], values: &[i32]) -> Result<(), CallError>;
     /// `fmi2SetBoolean`.
-    fn set_boolean(&mut self, s: &mut Site, vrs: &[u32], values: &[bool]) -> Result<(), CallError>;
+    fn set_boolean(&mut self, s: &mut Site, vrs: &[VarRef], values: &[bool]) -> Result<(), CallError>;
     /// `fmi2SetString` (NUL characters removed).
-    fn set_string(&mut self, s: &mut Site, vrs: &[u32], values: &[&str]) -> Result<(), CallError>;
+    fn set_string(&mut self, s: &mut Site, vrs: &[VarRef], values: &[&str]) -> Result<(), CallError>;
 
     /// `fmi3GetInt64` / `fmi3GetUInt32` (an FMI 3.0 `Int64` or `UInt32`, or an
     /// Enumeration with items beyond `i32`, as `i64`).
-    fn get_int64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [i64]) -> Result<(), CallError>;
+    fn get_int64(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [i64]) -> Result<(), CallError>;
     /// `fmi3GetUInt64`.
-    fn get_uint64(&mut self, s: &mut Site, vrs: &[u32], out: &mut [u64]) -> Result<(), CallError>;
+    fn get_uint64(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [u64]) -> Result<(), CallError>;
     /// `fmi3GetBinary`, the bytes copied out at once.
-    fn get_binary(&mut self, s: &mut Site, vrs: &[u32], out: &mut [Vec<u8>]) -> Result<(), CallError>;
+    fn get_binary(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [Vec<u8>]) -> Result<(), CallError>;
     /// `fmi3SetInt64` / `fmi3SetUInt32` (a value outside a `UInt32` is an error).
-    fn set_int64(&mut self, s: &mut Site, vrs: &[u32], values: &[i64]) -> Result<(), CallError>;
+    fn set_int64(&mut self, s: &mut Site, vrs: &[VarRef], values: &[i64]) -> Result<(), CallError>;
     /// `fmi3SetUInt64`.
-    fn set_uint64(&mut self, s: &mut Site, vrs: &[u32], values: &[u64]) -> Result<(), CallError>;
+    fn set_uint64(&mut self, s: &mut Site, vrs: &[VarRef], values: &[u64]) -> Result<(), CallError>;
     /// `fmi3SetBinary`.
-    fn set_binary(&mut self, s: &mut Site, vrs: &[u32], values: &[&[u8]]) -> Result<(), CallError>;
+    fn set_binary(&mut self, s: &mut Site, vrs: &[VarRef], values: &[&[u8]]) -> Result<(), CallError>;
 
     /// `fmi2SetRealInputDerivatives`: derivative `orders[i]` of input `vrs[i]` for the next step.
-    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[u32], orders: &[i32], values: &[f64]) -> Result<(), CallError>;
+    fn set_real_input_derivatives(&mut self, s: &mut Site, vrs: &[VarRef], orders: &[i32], values: &[f64]) -> Result<(), CallError>;
     /// `fmi2GetDirectionalDerivative`: `out = J[unknowns, knowns] * seed`.
-    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), CallError>;
+    fn directional_derivative(&mut self, s: &mut Site, unknowns: &[VarRef], knowns: &[VarRef], seed: &[f64], out: &mut [f64]) -> Result<(), CallError>;
 
     /// `fmi2DoStep(t, h, noSetFMUStatePriorToCurrentPoint = false)`.
     fn do_step(&mut self, s: &mut Site, t: f64, h: f64) -> Result<(), CallError>;

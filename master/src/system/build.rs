@@ -20,7 +20,7 @@ use super::couplings::resolve_couplings;
 use super::settings::{model_exchange_settings, resolve_settings};
 use super::{glob, ByType, InputPlan, Ordering, System, UnitIndex, UnitPlan, Value};
 use crate::coupling::CouplingPlan;
-use crate::fmi::md::{Causality, VarType};
+use crate::fmi::md::{Causality, VarRef, VarType};
 use crate::fmi::Fmu;
 use crate::scenario::{Scenario, ScenarioError, Stop, UnitDecl};
 use std::collections::HashMap;
@@ -74,7 +74,7 @@ impl UnitPlan {
     /// added to the values read at each communication point when it is not read
     /// yet. A value reference may alias variables of different types (FMI 2.0.4
     /// section 2.2.7): the type is part of the key.
-    fn read_output(&mut self, vr: u32, name: &str, ty: VarType) -> usize {
+    fn read_output(&mut self, vr: VarRef, name: &str, ty: VarType) -> usize {
         if let Some(i) = (0..self.outputs.len()).find(|&i| self.outputs[i] == vr && self.output_types[i] == ty) {
             return i;
         }
@@ -136,7 +136,7 @@ fn open_fmu(opened: &mut OpenedFmus, u: &UnitDecl, warnings: &mut Vec<String>) -
 fn unit_plan(
     u: &UnitDecl,
     fmu: Arc<Fmu>,
-    settings: Vec<(u32, String, Value)>,
+    settings: Vec<(VarRef, String, Value)>,
     model_exchange: Option<crate::fmi::me::MeSettings>,
 ) -> UnitPlan {
     UnitPlan {
@@ -172,11 +172,11 @@ fn unit_index(scenario: &Scenario) -> UnitIndex<'_> {
 /// planned later).
 fn add_inputs(units: &mut [UnitPlan], resolved: &[ResolvedConnection]) {
     for c in resolved {
-        let src_out = units[c.from_unit].read_output(c.from.vr, &c.decl.from.1, c.from.var_type);
+        let src_out = units[c.from_unit].read_output(c.from.var_ref(), &c.decl.from.1, c.from.var_type);
         let to = &mut units[c.to_unit];
-        let interpolated = to.model_exchange.is_some() || to.fmu.interpolates_input(c.to.vr);
+        let interpolated = to.model_exchange.is_some() || to.fmu.interpolates_input(c.to.var_ref());
         to.inputs.push(InputPlan {
-            vr: c.to.vr,
+            vr: c.to.var_ref(),
             name: c.decl.to.1.clone(),
             src_unit: c.from_unit,
             src_out,
@@ -239,7 +239,7 @@ fn add_columns(units: &mut [UnitPlan], recorded: &[(usize, usize)]) -> Columns {
     for &(ui, vi) in recorded {
         let fmu = units[ui].fmu.clone();
         let v = &fmu.md.variables[vi];
-        let oi = units[ui].read_output(v.vr, &v.name, v.var_type);
+        let oi = units[ui].read_output(v.var_ref(), &v.name, v.var_type);
         let name = format!("{}.{}", units[ui].name, v.name);
         if !c.names.contains(&name) {
             c.columns.push((ui, oi));
@@ -261,13 +261,13 @@ fn read_power_loss(scenario: &Scenario, units: &mut [UnitPlan]) -> Result<(), Sc
     for pat in &engine.power_loss {
         let mut hit = false;
         for p in units.iter_mut() {
-            let found: Vec<(u32, String)> = p
+            let found: Vec<(VarRef, String)> = p
                 .fmu
                 .md
                 .variables
                 .iter()
                 .filter(|v| v.causality == Causality::Output && v.var_type == VarType::Real && glob(pat, &format!("{}.{}", p.name, v.name)))
-                .map(|v| (v.vr, v.name.clone()))
+                .map(|v| (v.var_ref(), v.name.clone()))
                 .collect();
             for (vr, name) in found {
                 let i = p.read_output(vr, &name, VarType::Real);
@@ -296,7 +296,7 @@ fn read_simulation_variable(scenario: &Scenario, units: &mut [UnitPlan], index: 
         .find(var)
         .filter(|v| v.var_type == VarType::Real)
         .ok_or_else(|| line.error(format!("{what}: unit `{inst}` has no Real variable `{var}`")))?
-        .vr;
+        .var_ref();
     Ok((ui, units[ui].read_output(vr, var, VarType::Real)))
 }
 
@@ -375,14 +375,14 @@ fn plan_feedthrough(units: &mut [UnitPlan]) {
         let inputs: Vec<usize> = p
             .inputs
             .iter()
-            .filter_map(|i| md.variables.iter().position(|v| v.vr == i.vr && v.var_type == i.var_type))
+            .filter_map(|i| md.variables.iter().position(|v| v.var_ref() == i.vr && v.var_type == i.var_type))
             .collect();
         p.output_feedthrough = p
             .outputs
             .iter()
             .zip(&p.output_types)
             .map(|(&vr, &ty)| {
-                let Some(v) = md.variables.iter().find(|v| v.vr == vr && v.var_type == ty) else {
+                let Some(v) = md.variables.iter().find(|v| v.var_ref() == vr && v.var_type == ty) else {
                     return false;
                 };
                 if v.causality != Causality::Output {

@@ -9,7 +9,7 @@
 //! resolved (`build` adds the inputs and the outputs they read).
 
 use super::{a_an, UnitIndex, UnitPlan};
-use crate::fmi::md::{Causality, VarType};
+use crate::fmi::md::{Causality, VarRef, VarType};
 use crate::fmi::Variable;
 use crate::scenario::{ConnectionDecl, Origin, Scenario, ScenarioError};
 use std::collections::HashMap;
@@ -17,7 +17,7 @@ use std::collections::HashMap;
 /// The connected inputs: where the connection feeding each is written, keyed
 /// by (unit, value reference, type). FMI 2.0 numbers each base type on its
 /// own, so an Integer and a Real input may share a number.
-pub(super) type FedInputs = HashMap<(usize, u32, VarType), Origin>;
+pub(super) type FedInputs = HashMap<(usize, VarRef, VarType), Origin>;
 
 /// A connection with both ends found in the units' descriptions and checked.
 pub(super) struct ResolvedConnection<'a> {
@@ -116,7 +116,7 @@ pub(super) fn resolve_connections<'a>(
                 return Err(here.error(format!("unit mismatch: `{fname}` is in {a} but `{tname}` is in {b}")));
             }
         }
-        if let Some(prev) = fed.insert((tu, tv.vr, tv.var_type), c.origin.clone()) {
+        if let Some(prev) = fed.insert((tu, tv.var_ref(), tv.var_type), c.origin.clone()) {
             return Err(here.error(format!("input `{tname}` already has a source (connection at {}); an input takes one source", prev.line_text())));
         }
         resolved.push(ResolvedConnection { decl: c, from_unit: fu, from: fv, to_unit: tu, to: tv });
@@ -129,7 +129,7 @@ pub(super) fn resolve_connections<'a>(
 pub(super) fn check_unconnected_inputs(scenario: &Scenario, units: &[UnitPlan], fed: &FedInputs) -> Result<(), ScenarioError> {
     for (ui, p) in units.iter().enumerate() {
         for v in p.fmu.md.variables.iter().filter(|v| v.causality == Causality::Input) {
-            let connected = fed.contains_key(&(ui, v.vr, v.var_type));
+            let connected = fed.contains_key(&(ui, v.var_ref(), v.var_type));
             let set = p.settings.iter().any(|(_, name, _)| *name == v.name);
             if !connected && !set && v.start.is_none() {
                 return Err(scenario.units[ui].origin.error(format!(

@@ -118,7 +118,7 @@ fn resolve_coupling(
                     fin.name, a_an(v.var_type), v.causality
                 ));
             }
-            if let Some(l) = fed.get(&(mu, v.vr, v.var_type)) {
+            if let Some(l) = fed.get(&(mu, v.var_ref(), v.var_type)) {
                 return Err(format!(
                     "[[coupling]] `{motion}.{name}` is set by the coupling and must not be connected (connection at {})",
                     l.line_text()
@@ -153,7 +153,7 @@ fn resolve_coupling(
                 }
             };
             plan.partials.push(Partial {
-                vr: v.vr,
+                vr: v.var_ref(),
                 name,
                 force: force_i,
                 known,

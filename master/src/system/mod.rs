@@ -34,7 +34,7 @@ mod ordering;
 mod settings;
 
 use crate::coupling::CouplingPlan;
-use crate::fmi::md::{StartValue, VarType};
+use crate::fmi::md::{StartValue, VarRef, VarType};
 use crate::fmi::Fmu;
 use crate::scenario::Scenario;
 use std::collections::HashMap;
@@ -48,8 +48,8 @@ pub type Value = StartValue;
 /// An input of a unit fed by a connection.
 #[derive(Clone, Debug)]
 pub struct InputPlan {
-    /// Value reference of the input in its unit.
-    pub vr: u32,
+    /// The input in its unit (its value reference and, for an array element, its offset).
+    pub vr: VarRef,
     /// Its variable name.
     pub name: String,
     /// Source: unit index and index into that unit's `outputs`.
@@ -81,8 +81,8 @@ pub struct InputPlan {
 /// or `inputs`) their values belong to.
 #[derive(Clone, Debug, Default)]
 pub struct Group {
-    /// The value references, in call order.
-    pub vrs: Vec<u32>,
+    /// The variables, in call order.
+    pub vrs: Vec<VarRef>,
     /// For each, its position in the unit's `outputs` or `inputs`.
     pub at: Vec<usize>,
 }
@@ -108,7 +108,7 @@ pub struct ByType {
 }
 
 impl ByType {
-    fn new(types: impl Iterator<Item = (u32, VarType)>) -> ByType {
+    fn new(types: impl Iterator<Item = (VarRef, VarType)>) -> ByType {
         let mut g = ByType::default();
         for (k, (vr, t)) in types.enumerate() {
             let group = match t {
@@ -144,12 +144,12 @@ pub struct UnitPlan {
     pub name: String,
     /// The opened FMU (shared by the instances of one FMU; loaded in this process unless the unit is isolated).
     pub fmu: Arc<Fmu>,
-    /// Parameter and start values set before initialization: value reference, variable name, value.
-    pub settings: Vec<(u32, String, Value)>,
+    /// Parameter and start values set before initialization: variable, its name, value.
+    pub settings: Vec<(VarRef, String, Value)>,
     /// Variables read at each communication point (every type; the values of
     /// all but Strings are kept as `f64`: Integers and Enumerations exactly,
     /// Booleans as 0/1).
-    pub outputs: Vec<u32>,
+    pub outputs: Vec<VarRef>,
     /// Variable names of [`UnitPlan::outputs`].
     pub output_names: Vec<String>,
     /// FMI type of each of [`UnitPlan::outputs`].

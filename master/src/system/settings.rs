@@ -10,7 +10,7 @@
 //! resolved.
 
 use super::{a_an, Value};
-use crate::fmi::md::{Causality, VarType, Variability};
+use crate::fmi::md::{Causality, VarRef, VarType, Variability};
 use crate::fmi::Fmu;
 use crate::scenario::{ScenarioError, Setting, UnitDecl};
 use std::path::Path;
@@ -19,12 +19,12 @@ use std::path::Path;
 /// scenario's folder, for file names) in the order written: value reference,
 /// variable name and typed value of each. The first bad setting is the error,
 /// at its line.
-pub(super) fn resolve_settings(u: &UnitDecl, fmu: &Fmu, dir: &Path) -> Result<Vec<(u32, String, Value)>, ScenarioError> {
+pub(super) fn resolve_settings(u: &UnitDecl, fmu: &Fmu, dir: &Path) -> Result<Vec<(VarRef, String, Value)>, ScenarioError> {
     u.settings.iter().map(|s| resolve_setting(u, s, fmu, dir)).collect()
 }
 
 /// One setting `s` of unit `u`, as [`resolve_settings`] resolves it.
-fn resolve_setting(u: &UnitDecl, s: &Setting, fmu: &Fmu, dir: &Path) -> Result<(u32, String, Value), ScenarioError> {
+fn resolve_setting(u: &UnitDecl, s: &Setting, fmu: &Fmu, dir: &Path) -> Result<(VarRef, String, Value), ScenarioError> {
     let v = fmu.md.find(&s.variable).ok_or_else(|| {
         s.origin.error(format!(
             "unit `{}` ({}) has no variable `{}`{}",
@@ -82,7 +82,7 @@ fn resolve_setting(u: &UnitDecl, s: &Setting, fmu: &Fmu, dir: &Path) -> Result<(
         }
     };
     admissible(&u.name, v, &value).map_err(bad)?;
-    Ok((v.vr, s.variable.clone(), value))
+    Ok((v.var_ref(), s.variable.clone(), value))
 }
 
 /// A String setting that names a file relative to the scenario's folder
