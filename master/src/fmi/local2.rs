@@ -382,3 +382,22 @@ impl Drop for Local2 {
         unsafe { (self.fns.free_instance)(self.comp) };
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmi::instance::CallStats;
+
+    #[test]
+    fn scalars_are_passed_as_their_value_references_and_an_element_is_refused() {
+        let mut stats = CallStats::default();
+        let site = Site { name: "u", time: 0.5, stats: &mut stats };
+        // FMI 2.0 value references are per type: the same number twice is kept twice.
+        let mut buf = vec![99, 98, 97, 96];
+        scalars(&mut buf, &site, "fmi2GetReal", &[VarRef::scalar(7), VarRef::scalar(0), VarRef::scalar(7)]).unwrap();
+        assert_eq!(buf, [7, 0, 7]);
+        let e = scalars(&mut buf, &site, "fmi2SetReal", &[VarRef::scalar(1), VarRef { vr: 4, element: Some(2) }]).unwrap_err();
+        assert_eq!((e.instance.as_str(), e.call, e.time), ("u", "fmi2SetReal", 0.5));
+        assert_eq!(e.messages, ["vr 4 [2] is an array element; an FMI 2.0 unit has no arrays"]);
+    }
+}
