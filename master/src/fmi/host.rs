@@ -271,3 +271,37 @@ fn call(h: &mut Hosted, req: Request) -> Result<Payload, Failed> {
         Request::SaveState(slot) | Request::RestoreState(slot) => Err(failed(&format!("state slot {slot} out of range (at most {MAX_SLOTS})"))),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The host's reply to `Instantiate` of protocol `version` (an FMU folder
+    /// that does not exist: only a version it speaks gets as far as loading it).
+    fn reply_to_instantiate(version: u32) -> Reply {
+        let req = Request::Instantiate {
+            version,
+            dir: "/nonexistent/cosim-host-test.fmu".into(),
+            name: "u".into(),
+            echo_log: false,
+            model_exchange: None,
+            options: StepOptions::default(),
+        };
+        let mut input = Vec::new();
+        protocol::encode(&req, &mut input).unwrap();
+        let mut output = Vec::new();
+        assert_eq!(serve(&mut input.as_slice(), &mut output), ExitCode::SUCCESS);
+        let mut frame = Vec::new();
+        protocol::read_frame(&mut output.as_slice(), &mut frame).unwrap();
+        protocol::decode(&frame).unwrap()
+    }
+
+    #[test]
+    fn a_master_of_another_protocol_version_is_refused_naming_both() {
+        let Err(f) = reply_to_instantiate(protocol::PROTOCOL_VERSION - 1).result else { panic!("instantiated") };
+        assert!(f.messages[0].contains("protocol version 1, this cosim-host 2"), "{:?}", f.messages);
+        // Its own version is taken: the failure is then the FMU folder's.
+        let Err(f) = reply_to_instantiate(protocol::PROTOCOL_VERSION).result else { panic!("instantiated") };
+        assert!(!f.messages.iter().any(|m| m.contains("protocol version")), "{:?}", f.messages);
+    }
+}
