@@ -20,6 +20,9 @@
 //! `fmi3EnterInitializationMode`, input derivatives answered by intermediate
 //! update; model exchange: an integration over the step). An FMI 2.0 backend
 //! refuses the FMI 3.0-only calls (no FMI 2.0 variable has those types).
+//! Every call names its variables by [`VarRef`]: the FMU's own value
+//! reference and, for an element of an FMI 3.0 array, its offset (an FMI 2.0
+//! backend refuses elements; the FMI 3.0 one makes whole-array calls of them).
 //!
 //! An FMI 3.0 co-simulation unit may be asked for event mode and early
 //! return ([`StepOptions`], the scenario's `event_mode` and `early_return`):
