@@ -174,3 +174,49 @@ fn isolated_runs_of_array_fmus_write_the_same_results_csv() {
     assert!(local.lines().count() == 12, "{local}");
     assert!(local == isolated, "results.csv differ:\n{local}\n---\n{isolated}");
 }
+
+/// The FMI 3.0 backend keeps the calls of each list of references it is
+/// given (at most 64 lists, the oldest replaced): many distinct lists of
+/// StateSpace's parameter elements (A, B, C, D: 4 arrays of 9), each set and
+/// read back in another order, more lists than it keeps, then the first lists
+/// again, give back exactly the values set (the expectation is the values
+/// themselves; FMI 3.0 allows getting parameters in initialization mode).
+#[test]
+fn many_lists_of_array_elements_set_and_read_back_exactly() {
+    use cosim::fmi::{Fmu, Instance, VarRef};
+    let ss = reference_fmu_in("COSIM_REFERENCE_FMUS3", "StateSpace");
+    std::env::set_var("COSIM_CACHE_DIR", cache_dir());
+    let fmu = Fmu::load(&ss).unwrap();
+    let mut u = Instance::new_local(fmu.clone(), "ss", false, None).unwrap();
+    u.setup_experiment(None, 0.0, Some(1.0)).unwrap();
+    u.enter_initialization_mode().unwrap();
+    let elements: Vec<VarRef> = ["A", "B", "C", "D"]
+        .iter()
+        .flat_map(|m| (1..=3).flat_map(move |i| (1..=3).map(move |j| format!("{m}[{i},{j}]"))))
+        .map(|n| fmu.md.find(&n).unwrap_or_else(|| panic!("{n}")).var_ref())
+        .collect();
+    assert_eq!(elements.len(), 36);
+    let mut expected = vec![0.0; 36];
+    let mut lists = 0;
+    for round in 0..2 {
+        for a in 0..36 {
+            // Pairs (a, a + step), over two rounds 144 distinct lists, the
+            // first rounds' again at the end.
+            for step in [1, 5, 11, 17] {
+                let b = (a + step + round) % 36;
+                let value = [(a * 100 + b) as f64 + 0.25, -((b * 100 + a) as f64) - 0.5];
+                u.set_real(&[elements[a], elements[b]], &value).unwrap();
+                expected[a] = value[0];
+                expected[b] = value[1];
+                let mut back = [f64::NAN; 2];
+                u.get_real(&[elements[b], elements[a]], &mut back).unwrap();
+                assert_eq!(back, [expected[b], expected[a]], "list {lists}: elements {a}, {b}");
+                lists += 1;
+            }
+        }
+    }
+    let mut all = vec![f64::NAN; 36];
+    u.get_real(&elements, &mut all).unwrap();
+    assert_eq!(all, expected);
+    assert!(lists > 2 * 64, "{lists} lists");
+}

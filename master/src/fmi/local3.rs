@@ -183,6 +183,10 @@ pub(super) struct Local3 {
     types: HashMap<u32, VarType>,
     /// The number of elements of every array of the view, by the array's value reference.
     array_len: HashMap<u32, u32>,
+    /// The calls of the lists of references got or set so far ([`Local3::plan`]).
+    plans: Vec<Arc<CallPlan>>,
+    /// Which kept plan a new list replaces once [`MAX_PLANS`] are kept.
+    next_plan: usize,
     /// The last values set (at first the start values) of every array with
     /// elements the master may set, by the array's value reference.
     set_arrays: HashMap<u32, Vec<u64>>,
@@ -206,6 +210,32 @@ pub(super) struct Local3 {
 // SAFETY: FMI 3.0 allows an instance to be called from any thread as long as
 // calls to one instance are not concurrent; every call takes `&mut self`.
 unsafe impl Send for Local3 {}
+
+/// How many lists of references a unit keeps the calls of ([`Local3::plan`]):
+/// the algorithm's few hot lists (a unit's outputs by type, its inputs), with
+/// room for one-off lists (parameter settings) that replace each other.
+const MAX_PLANS: usize = 64;
+
+/// The calls that get or set one list of references: one [`TypedCall`] per
+/// FMI 3.0 type among them, in first-seen order.
+struct CallPlan {
+    /// The list.
+    refs: Vec<VarRef>,
+    /// Its calls.
+    groups: Vec<TypedCall>,
+}
+
+/// One typed `fmi3Get*`/`fmi3Set*` call of a list: the list's indices of its
+/// type `ty`, the FMU's value references the call names (an array once for
+/// all its elements there), the number of values they hold and where each
+/// asked value is among them ([`layout`]).
+struct TypedCall {
+    ty: VarType,
+    idx: Vec<usize>,
+    sub: Vec<u32>,
+    n: usize,
+    at: Vec<usize>,
+}
 
 /// The worse of two statuses (FMI 3.0 orders them OK < Warning < Discard < Error < Fatal).
 fn worst(a: fmi3Status, b: fmi3Status) -> fmi3Status {
@@ -335,6 +365,8 @@ impl Local3 {
             interpolates,
             types,
             array_len,
+            plans: Vec::new(),
+            next_plan: 0,
             set_arrays,
             terminate: false,
             options,
@@ -379,41 +411,50 @@ impl Local3 {
             .collect()
     }
 
-    /// The indices of `vrs` grouped by FMI 3.0 type, in first-seen order.
-    fn groups(&self, vrs: &[VarRef]) -> Result<Vec<(VarType, Vec<usize>)>, fmi3Status> {
-        let mut g: Vec<(VarType, Vec<usize>)> = Vec::new();
+    /// The calls for the list `vrs` ([`CallPlan`]): made once per list and
+    /// kept (up to [`MAX_PLANS`] lists, the oldest replaced), so that a list
+    /// the algorithm passes at every step is grouped and laid out once. A
+    /// reference of no imported variable or one that fits no array is an error
+    /// status with a message.
+    fn plan(&mut self, vrs: &[VarRef]) -> Result<Arc<CallPlan>, fmi3Status> {
+        if let Some(p) = self.plans.iter().find(|p| p.refs == vrs) {
+            return Ok(p.clone());
+        }
+        let mut groups: Vec<TypedCall> = Vec::new();
         for (i, &r) in vrs.iter().enumerate() {
-            let t = self.type_of(r)?;
-            match g.iter_mut().find(|(u, _)| *u == t) {
-                Some((_, v)) => v.push(i),
-                None => g.push((t, vec![i])),
+            let ty = self.type_of(r)?;
+            match groups.iter_mut().find(|g| g.ty == ty) {
+                Some(g) => g.idx.push(i),
+                None => groups.push(TypedCall { ty, idx: vec![i], sub: Vec::new(), n: 0, at: Vec::new() }),
             }
         }
-        Ok(g)
+        for g in &mut groups {
+            let (sub, n, at) = layout(&self.array_len, vrs, &g.idx).map_err(|why| {
+                self.note(why);
+                FMI3_ERROR
+            })?;
+            (g.sub, g.n, g.at) = (sub, n, at);
+        }
+        let plan = Arc::new(CallPlan { refs: vrs.to_vec(), groups });
+        if self.plans.len() < MAX_PLANS {
+            self.plans.push(plan.clone());
+        } else {
+            self.plans[self.next_plan % MAX_PLANS] = plan.clone();
+            self.next_plan = self.next_plan.wrapping_add(1);
+        }
+        Ok(plan)
     }
 
-    /// The FMU's value references for the variables `idx` of `vrs`: see
-    /// [`layout`]; a reference that does not fit the arrays is an error status with a message.
-    fn layout(&self, vrs: &[VarRef], idx: &[usize]) -> Result<(Vec<u32>, usize, Vec<usize>), fmi3Status> {
-        layout(&self.array_len, vrs, idx).map_err(|why| {
-            self.note(why);
-            FMI3_ERROR
-        })
-    }
-
-    /// `fmi3Get<T>` of the variables `idx` of `vrs`, converted into `out[idx]`.
+    /// `fmi3Get<T>` of the variables `tc.idx` of `vrs`, converted into `out[idx]`.
     fn get_typed<T: Copy + Default, U>(
         &self,
         f: fmi3::Get<T>,
         vrs: &[VarRef],
-        idx: &[usize],
+        tc: &TypedCall,
         out: &mut [U],
         conv: impl Fn(T) -> Option<U>,
     ) -> fmi3Status {
-        let (sub, n, at) = match self.layout(vrs, idx) {
-            Ok(l) => l,
-            Err(s) => return s,
-        };
+        let (sub, n, at, idx) = (&tc.sub, tc.n, &tc.at, &tc.idx);
         let mut vals = vec![T::default(); n];
         // SAFETY: live instance; `sub` lists value references whose values
         // (scalars one each, arrays their length) are `n` in all, the length of `vals`.
@@ -421,7 +462,7 @@ impl Local3 {
         if s > fmi3::FMI3_WARNING {
             return s;
         }
-        for (&i, &k) in idx.iter().zip(&at) {
+        for (&i, &k) in idx.iter().zip(at) {
             match conv(vals[k]) {
                 Some(u) => out[i] = u,
                 None => {
@@ -434,22 +475,19 @@ impl Local3 {
         s
     }
 
-    /// `fmi3Set<T>` of the variables `idx` of `vrs` to `values[idx]`, converted;
+    /// `fmi3Set<T>` of the variables `tc.idx` of `vrs` to `values[idx]`, converted;
     /// an array element sets its whole array (the others at their last values).
     fn set_typed<T: Copy, U: Copy + Bits>(
         &mut self,
         f: fmi3::Set<T>,
         vrs: &[VarRef],
-        idx: &[usize],
+        tc: &TypedCall,
         values: &[U],
         conv: impl Fn(U) -> Option<T>,
     ) -> fmi3Status {
-        let (sub, _, at) = match self.layout(vrs, idx) {
-            Ok(l) => l,
-            Err(s) => return s,
-        };
+        let (sub, at, idx) = (&tc.sub, &tc.at, &tc.idx);
         let mut flat: Vec<Option<U>> = Vec::with_capacity(at.len());
-        for &vr in &sub {
+        for &vr in sub {
             match self.set_arrays.get(&vr) {
                 Some(last) => flat.extend(last.iter().map(|&x| Some(U::from_bits64(x)))),
                 None if self.array_len.contains_key(&vr) => {
@@ -459,13 +497,13 @@ impl Local3 {
                 None => flat.push(None),
             }
         }
-        for (&i, &k) in idx.iter().zip(&at) {
+        for (&i, &k) in idx.iter().zip(at) {
             flat[k] = Some(values[i]);
         }
         let mut vals = Vec::with_capacity(flat.len());
         for (k, v) in flat.iter().enumerate() {
             let Some(t) = v.and_then(&conv) else {
-                let i = at.iter().position(|&a| a == k).map_or(vrs[idx[0]], |j| vrs[idx[j]]);
+                let i = at.iter().position(|&a| a == k).map_or(vrs[tc.idx[0]], |j| vrs[idx[j]]);
                 self.note(format!("value for {i} is out of the variable type's range"));
                 return FMI3_ERROR;
             };
@@ -475,7 +513,7 @@ impl Local3 {
         // (scalars one each, arrays their length) are `vals.len()` in all.
         let s = unsafe { f(self.inst, sub.as_ptr(), sub.len(), vals.as_ptr(), vals.len()) };
         if s <= fmi3::FMI3_WARNING {
-            for &i in idx {
+            for &i in idx.iter() {
                 if let Some(k) = vrs[i].element {
                     if let Some(last) = self.set_arrays.get_mut(&vrs[i].vr) {
                         last[k as usize] = values[i].to_bits64();
@@ -517,18 +555,19 @@ impl Local3 {
     /// Reals: `fmi3GetFloat64` / `fmi3GetFloat32`.
     fn c_get_real(&mut self, vrs: &[VarRef], out: &mut [f64]) -> fmi3Status {
         let f = self.fns;
-        let groups = match self.groups(vrs) {
-            Ok(g) => g,
+        let plan = match self.plan(vrs) {
+            Ok(p) => p,
             Err(s) => return s,
         };
         let mut s = FMI3_OK;
-        for (t, idx) in groups {
+        for tc in &plan.groups {
+            let t = tc.ty;
             s = worst(
                 s,
                 match t {
-                    VarType::Float64 => self.get_typed(f.get_float64, vrs, &idx, out, Some),
-                    VarType::Float32 => self.get_typed(f.get_float32, vrs, &idx, out, |x| Some(f64::from(x))),
-                    _ => self.wrong_type(vrs[idx[0]], t, "Real"),
+                    VarType::Float64 => self.get_typed(f.get_float64, vrs, tc, out, Some),
+                    VarType::Float32 => self.get_typed(f.get_float32, vrs, tc, out, |x| Some(f64::from(x))),
+                    _ => self.wrong_type(vrs[tc.idx[0]], t, "Real"),
                 },
             );
             if s > fmi3::FMI3_WARNING {
@@ -546,22 +585,23 @@ impl Local3 {
     /// Integers and Enumerations: `fmi3GetInt8` .. `fmi3GetInt32`, `fmi3GetInt64` (Enumerations).
     fn c_get_integer(&mut self, vrs: &[VarRef], out: &mut [i32]) -> fmi3Status {
         let f = self.fns;
-        let groups = match self.groups(vrs) {
-            Ok(g) => g,
+        let plan = match self.plan(vrs) {
+            Ok(p) => p,
             Err(s) => return s,
         };
         let mut s = FMI3_OK;
-        for (t, idx) in groups {
+        for tc in &plan.groups {
+            let t = tc.ty;
             s = worst(
                 s,
                 match t {
-                    VarType::Int32 => self.get_typed(f.get_int32, vrs, &idx, out, Some),
-                    VarType::Int8 => self.get_typed(f.get_int8, vrs, &idx, out, |x| Some(i32::from(x))),
-                    VarType::UInt8 => self.get_typed(f.get_uint8, vrs, &idx, out, |x| Some(i32::from(x))),
-                    VarType::Int16 => self.get_typed(f.get_int16, vrs, &idx, out, |x| Some(i32::from(x))),
-                    VarType::UInt16 => self.get_typed(f.get_uint16, vrs, &idx, out, |x| Some(i32::from(x))),
-                    VarType::Enumeration => self.get_typed(f.get_int64, vrs, &idx, out, |x| i32::try_from(x).ok()),
-                    _ => self.wrong_type(vrs[idx[0]], t, "Integer"),
+                    VarType::Int32 => self.get_typed(f.get_int32, vrs, tc, out, Some),
+                    VarType::Int8 => self.get_typed(f.get_int8, vrs, tc, out, |x| Some(i32::from(x))),
+                    VarType::UInt8 => self.get_typed(f.get_uint8, vrs, tc, out, |x| Some(i32::from(x))),
+                    VarType::Int16 => self.get_typed(f.get_int16, vrs, tc, out, |x| Some(i32::from(x))),
+                    VarType::UInt16 => self.get_typed(f.get_uint16, vrs, tc, out, |x| Some(i32::from(x))),
+                    VarType::Enumeration => self.get_typed(f.get_int64, vrs, tc, out, |x| i32::try_from(x).ok()),
+                    _ => self.wrong_type(vrs[tc.idx[0]], t, "Integer"),
                 },
             );
             if s > fmi3::FMI3_WARNING {
@@ -576,8 +616,14 @@ impl Local3 {
         if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::Boolean)) {
             return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Binary), "Boolean");
         }
-        let idx: Vec<usize> = (0..vrs.len()).collect();
-        self.get_typed(self.fns.get_boolean, vrs, &idx, out, |b: u8| Some(b != 0))
+        let plan = match self.plan(vrs) {
+            Ok(p) => p,
+            Err(s) => return s,
+        };
+        match plan.groups.first() {
+            Some(tc) => self.get_typed(self.fns.get_boolean, vrs, tc, out, |b: u8| Some(b != 0)),
+            None => FMI3_OK,
+        }
     }
 
     /// `fmi3GetString`, copied out at once (valid only until the FMU's next call); NULL is empty.
@@ -608,9 +654,9 @@ impl Local3 {
     /// `fmi3GetInt64` / `fmi3GetUInt32`.
     fn c_get_int64(&mut self, vrs: &[VarRef], out: &mut [i64]) -> fmi3Status {
         let f = self.fns;
-        self.per_type(vrs, "Int64", |l, t, idx| match t {
-            VarType::Int64 | VarType::Enumeration => Some(l.get_typed(f.get_int64, vrs, idx, out, Some)),
-            VarType::UInt32 => Some(l.get_typed(f.get_uint32, vrs, idx, out, |x| Some(i64::from(x)))),
+        self.per_type(vrs, "Int64", |l, t, tc| match t {
+            VarType::Int64 | VarType::Enumeration => Some(l.get_typed(f.get_int64, vrs, tc, out, Some)),
+            VarType::UInt32 => Some(l.get_typed(f.get_uint32, vrs, tc, out, |x| Some(i64::from(x)))),
             _ => None,
         })
     }
@@ -618,16 +664,16 @@ impl Local3 {
     /// `fmi3GetUInt64`.
     fn c_get_uint64(&mut self, vrs: &[VarRef], out: &mut [u64]) -> fmi3Status {
         let f = self.fns;
-        self.per_type(vrs, "UInt64", |l, t, idx| (t == VarType::UInt64).then(|| l.get_typed(f.get_uint64, vrs, idx, out, Some)))
+        self.per_type(vrs, "UInt64", |l, t, tc| (t == VarType::UInt64).then(|| l.get_typed(f.get_uint64, vrs, tc, out, Some)))
     }
 
     /// `fmi3SetInt64` (`Int64`, Enumerations) / `fmi3SetUInt32` (a value
     /// outside `0..=u32::MAX` is refused).
     fn c_set_int64(&mut self, vrs: &[VarRef], values: &[i64]) -> fmi3Status {
         let f = self.fns;
-        self.per_type(vrs, "Int64", |l, t, idx| match t {
-            VarType::Int64 | VarType::Enumeration => Some(l.set_typed(f.set_int64, vrs, idx, values, Some)),
-            VarType::UInt32 => Some(l.set_typed(f.set_uint32, vrs, idx, values, |x| u32::try_from(x).ok())),
+        self.per_type(vrs, "Int64", |l, t, tc| match t {
+            VarType::Int64 | VarType::Enumeration => Some(l.set_typed(f.set_int64, vrs, tc, values, Some)),
+            VarType::UInt32 => Some(l.set_typed(f.set_uint32, vrs, tc, values, |x| u32::try_from(x).ok())),
             _ => None,
         })
     }
@@ -635,7 +681,7 @@ impl Local3 {
     /// `fmi3SetUInt64`.
     fn c_set_uint64(&mut self, vrs: &[VarRef], values: &[u64]) -> fmi3Status {
         let f = self.fns;
-        self.per_type(vrs, "UInt64", |l, t, idx| (t == VarType::UInt64).then(|| l.set_typed(f.set_uint64, vrs, idx, values, Some)))
+        self.per_type(vrs, "UInt64", |l, t, tc| (t == VarType::UInt64).then(|| l.set_typed(f.set_uint64, vrs, tc, values, Some)))
     }
 
     /// One typed call per FMI 3.0 type among `vrs` (`call` answers `None` for
@@ -644,17 +690,18 @@ impl Local3 {
         &mut self,
         vrs: &[VarRef],
         asked: &str,
-        mut call: impl FnMut(&mut Local3, VarType, &[usize]) -> Option<fmi3Status>,
+        mut call: impl FnMut(&mut Local3, VarType, &TypedCall) -> Option<fmi3Status>,
     ) -> fmi3Status {
-        let groups = match self.groups(vrs) {
-            Ok(g) => g,
+        let plan = match self.plan(vrs) {
+            Ok(p) => p,
             Err(s) => return s,
         };
         let mut s = FMI3_OK;
-        for (t, idx) in groups {
-            let st = match call(self, t, &idx) {
+        for tc in &plan.groups {
+            let t = tc.ty;
+            let st = match call(self, t, tc) {
                 Some(st) => st,
-                None => self.wrong_type(vrs[idx[0]], t, asked),
+                None => self.wrong_type(vrs[tc.idx[0]], t, asked),
             };
             s = worst(s, st);
             if s > fmi3::FMI3_WARNING {
@@ -741,18 +788,19 @@ impl Local3 {
     fn c_set_real(&mut self, vrs: &[VarRef], values: &[f64]) -> fmi3Status {
         self.note_interpolated_values(vrs, values);
         let f = self.fns;
-        let groups = match self.groups(vrs) {
-            Ok(g) => g,
+        let plan = match self.plan(vrs) {
+            Ok(p) => p,
             Err(s) => return s,
         };
         let mut s = FMI3_OK;
-        for (t, idx) in groups {
+        for tc in &plan.groups {
+            let t = tc.ty;
             s = worst(
                 s,
                 match t {
-                    VarType::Float64 => self.set_typed(f.set_float64, vrs, &idx, values, Some),
-                    VarType::Float32 => self.set_typed(f.set_float32, vrs, &idx, values, |x| Some(x as f32)),
-                    _ => self.wrong_type(vrs[idx[0]], t, "Real"),
+                    VarType::Float64 => self.set_typed(f.set_float64, vrs, tc, values, Some),
+                    VarType::Float32 => self.set_typed(f.set_float32, vrs, tc, values, |x| Some(x as f32)),
+                    _ => self.wrong_type(vrs[tc.idx[0]], t, "Real"),
                 },
             );
             if s > fmi3::FMI3_WARNING {
@@ -765,22 +813,23 @@ impl Local3 {
     /// Integers and Enumerations, range-checked into the variable's type.
     fn c_set_integer(&mut self, vrs: &[VarRef], values: &[i32]) -> fmi3Status {
         let f = self.fns;
-        let groups = match self.groups(vrs) {
-            Ok(g) => g,
+        let plan = match self.plan(vrs) {
+            Ok(p) => p,
             Err(s) => return s,
         };
         let mut s = FMI3_OK;
-        for (t, idx) in groups {
+        for tc in &plan.groups {
+            let t = tc.ty;
             s = worst(
                 s,
                 match t {
-                    VarType::Int32 => self.set_typed(f.set_int32, vrs, &idx, values, Some),
-                    VarType::Int8 => self.set_typed(f.set_int8, vrs, &idx, values, |x| i8::try_from(x).ok()),
-                    VarType::UInt8 => self.set_typed(f.set_uint8, vrs, &idx, values, |x| u8::try_from(x).ok()),
-                    VarType::Int16 => self.set_typed(f.set_int16, vrs, &idx, values, |x| i16::try_from(x).ok()),
-                    VarType::UInt16 => self.set_typed(f.set_uint16, vrs, &idx, values, |x| u16::try_from(x).ok()),
-                    VarType::Enumeration => self.set_typed(f.set_int64, vrs, &idx, values, |x| Some(i64::from(x))),
-                    _ => self.wrong_type(vrs[idx[0]], t, "Integer"),
+                    VarType::Int32 => self.set_typed(f.set_int32, vrs, tc, values, Some),
+                    VarType::Int8 => self.set_typed(f.set_int8, vrs, tc, values, |x| i8::try_from(x).ok()),
+                    VarType::UInt8 => self.set_typed(f.set_uint8, vrs, tc, values, |x| u8::try_from(x).ok()),
+                    VarType::Int16 => self.set_typed(f.set_int16, vrs, tc, values, |x| i16::try_from(x).ok()),
+                    VarType::UInt16 => self.set_typed(f.set_uint16, vrs, tc, values, |x| u16::try_from(x).ok()),
+                    VarType::Enumeration => self.set_typed(f.set_int64, vrs, tc, values, |x| Some(i64::from(x))),
+                    _ => self.wrong_type(vrs[tc.idx[0]], t, "Integer"),
                 },
             );
             if s > fmi3::FMI3_WARNING {
@@ -795,8 +844,14 @@ impl Local3 {
         if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::Boolean)) {
             return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Binary), "Boolean");
         }
-        let idx: Vec<usize> = (0..vrs.len()).collect();
-        self.set_typed(self.fns.set_boolean, vrs, &idx, values, Some)
+        let plan = match self.plan(vrs) {
+            Ok(p) => p,
+            Err(s) => return s,
+        };
+        match plan.groups.first() {
+            Some(tc) => self.set_typed(self.fns.set_boolean, vrs, tc, values, Some),
+            None => FMI3_OK,
+        }
     }
 
     /// `fmi3SetString` (NUL characters removed).
