@@ -12,7 +12,9 @@
 //! typed function (`fmi3GetFloat64`, `fmi3GetFloat32`, `fmi3GetInt8`, ...,
 //! `fmi3GetInt64` for an Enumeration, carried as `i32` or, with items beyond
 //! `i32`, as `i64`); a batch of one type is one call, a
-//! mixed batch one call per type.
+//! mixed batch one call per type. The calls of a list of references are made
+//! once and kept (`Local3::plan`), so the lists the algorithm passes at every
+//! step are grouped and laid out only at their first use.
 //! An element of an array (a [`VarRef`] with an element: the array's value
 //! reference and the element's offset) is read by getting its whole array and set by setting
 //! its whole array from a copy kept here of the array's last values (its start
