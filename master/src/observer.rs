@@ -367,13 +367,41 @@ impl Progress {
             }
             b
         });
-        Progress {
-            bar,
-            last: std::time::Instant::now(),
-            started: std::time::Instant::now(),
-            points: 0,
-            every: line_every(),
+        Progress::with_bar(bar, line_every())
+    }
+
+    /// A display drawing on `bar` (`None`: progress lines every `every`).
+    fn with_bar(bar: Option<indicatif::ProgressBar>, every: std::time::Duration) -> Progress {
+        Progress { bar, last: std::time::Instant::now(), started: std::time::Instant::now(), points: 0, every }
+    }
+
+    /// Seconds left at the rate so far: `elapsed (1 - p) / p` after `elapsed`
+    /// with a share `p` done (a share past 1 leaves 0); `None` while nothing
+    /// is done (`p <= 0`), when the rate is unknown.
+    fn time_left(elapsed: std::time::Duration, done: f64) -> Option<f64> {
+        (done > 0.0).then(|| elapsed.as_secs_f64() * (1.0 - done.min(1.0)) / done)
+    }
+
+    /// The progress line printed on a pipe: time, macro steps so far, and,
+    /// when the share done is known and above 0, that share and the time
+    /// left after `elapsed` of wall time.
+    fn line(time: f64, points: u64, done: Option<f64>, elapsed: std::time::Duration) -> String {
+        let mut line = format!("progress: t = {time:.6} s, {points} macro steps");
+        if let Some((p, left)) = done.and_then(|p| Some((p, Progress::time_left(elapsed, p)?))) {
+            line.push_str(&format!(", {:.0} % done, about {left:.0} s left", 100.0 * p));
         }
+        line
+    }
+
+    /// The bar's position, in thousandths of the run, at a share `done`
+    /// (clamped to 0..1).
+    fn bar_position(done: f64) -> u64 {
+        (done.clamp(0.0, 1.0) * 1000.0) as u64
+    }
+
+    /// Whether the bar is redrawn `since` its last redraw: at most every 100 ms.
+    fn bar_due(since: std::time::Duration) -> bool {
+        since >= std::time::Duration::from_millis(100)
     }
 }
 
@@ -388,18 +416,13 @@ impl Observer for Progress {
         self.points += 1;
         if self.bar.is_none() && self.last.elapsed() >= self.every {
             self.last = std::time::Instant::now();
-            let mut line = format!("progress: t = {:.6} s, {} macro steps", view.time, self.points);
-            if let Some(p) = view.progress.filter(|p| *p > 0.0) {
-                let left = self.started.elapsed().as_secs_f64() * (1.0 - p.min(1.0)) / p;
-                line.push_str(&format!(", {:.0} % done, about {left:.0} s left", 100.0 * p));
-            }
-            eprintln!("{line}");
+            eprintln!("{}", Progress::line(view.time, self.points, view.progress, self.started.elapsed()));
         }
         if let Some(b) = &self.bar {
-            if self.last.elapsed().as_millis() >= 100 {
+            if Progress::bar_due(self.last.elapsed()) {
                 self.last = std::time::Instant::now();
                 if let Some(p) = view.progress {
-                    b.set_position((p.clamp(0.0, 1.0) * 1000.0) as u64);
+                    b.set_position(Progress::bar_position(p));
                 }
                 b.set_message(format!("{:.6} s", view.time));
             }
@@ -679,5 +702,69 @@ mod tests {
         let mut r = Recorder::default();
         r.start(&[], &view(&f, 0.0, false, true));
         assert_eq!(r.times, [0.0], "the initial point is kept when recording from the start");
+    }
+}
+
+#[cfg(test)]
+mod progress_tests {
+    //! The progress display's figures by hand, without a terminal or the
+    //! wall time: the pure functions the display calls, and the bar drawn
+    //! on a hidden target.
+    use super::*;
+    use std::time::{Duration, Instant};
+
+    #[test]
+    fn the_time_left_is_the_time_so_far_scaled_by_the_share_still_to_do() {
+        // At a constant rate, a share p done in `e` leaves e (1 - p) / p:
+        // a quarter in 30 s leaves 90 s, 80 % in 8 s leaves 2 s.
+        assert_eq!(Progress::time_left(Duration::from_secs(30), 0.25), Some(90.0));
+        assert_eq!(Progress::time_left(Duration::from_secs(8), 0.8).map(|s| (s * 1e12).round() / 1e12), Some(2.0));
+        assert_eq!(Progress::time_left(Duration::from_millis(1500), 0.5), Some(1.5));
+        // Done (or past the end, by rounding): nothing left.
+        assert_eq!(Progress::time_left(Duration::from_secs(30), 1.0), Some(0.0));
+        assert_eq!(Progress::time_left(Duration::from_secs(30), 1.5), Some(0.0));
+        // Nothing done yet: no rate, no estimate (not an infinite one).
+        assert_eq!(Progress::time_left(Duration::from_secs(30), 0.0), None);
+        assert_eq!(Progress::time_left(Duration::from_secs(30), -0.1), None);
+        assert_eq!(Progress::time_left(Duration::from_secs(30), f64::NAN), None);
+    }
+
+    #[test]
+    fn the_progress_line_reads_time_steps_share_and_time_left() {
+        // Written out by hand: t to 1e-6 s, the share and the time left to whole
+        // units (60 % done after 12 s: 8 s left).
+        assert_eq!(
+            Progress::line(1.5, 150_000, Some(0.6), Duration::from_secs(12)),
+            "progress: t = 1.500000 s, 150000 macro steps, 60 % done, about 8 s left"
+        );
+        // No share known, or none done: time and steps only.
+        assert_eq!(Progress::line(0.25, 7, None, Duration::from_secs(12)), "progress: t = 0.250000 s, 7 macro steps");
+        assert_eq!(Progress::line(0.0, 0, Some(0.0), Duration::from_secs(12)), "progress: t = 0.000000 s, 0 macro steps");
+    }
+
+    #[test]
+    fn the_bar_is_at_the_share_done_in_thousandths_and_redrawn_every_100_ms() {
+        assert_eq!([0.0, 0.25, 0.5004, 1.0].map(Progress::bar_position), [0, 250, 500, 1000]);
+        // Outside 0..1 (rounding at the ends): clamped.
+        assert_eq!([-0.1, 1.7].map(Progress::bar_position), [0, 1000]);
+        assert!(!Progress::bar_due(Duration::from_millis(99)));
+        assert!(Progress::bar_due(Duration::from_millis(100)));
+        assert!(Progress::bar_due(Duration::from_secs(3)));
+    }
+
+    #[test]
+    fn a_bar_follows_the_points_and_is_cleared_at_the_finish() {
+        // A bar drawn to a hidden target, its last redraw 200 ms ago (due):
+        // the point sets its position (a quarter: 250 of 1000) and the time.
+        let bar = indicatif::ProgressBar::with_draw_target(Some(1000), indicatif::ProgressDrawTarget::hidden());
+        let mut p = Progress::with_bar(Some(bar.clone()), Duration::from_secs(10));
+        p.last = Instant::now().checked_sub(Duration::from_millis(200)).unwrap();
+        let view = View { time: 0.75, step: 0.0, outputs: &[], exact: &[], columns: &[], column_types: &[], sample: true, recording: true, progress: Some(0.25) };
+        p.point(&view);
+        assert_eq!((bar.position(), bar.message()), (250, "0.750000 s".to_string()));
+        assert_eq!(p.points, 1);
+        assert!(!bar.is_finished());
+        p.finish(&view);
+        assert!(bar.is_finished(), "the bar is cleared at the finish");
     }
 }

@@ -585,6 +585,39 @@ pub(crate) mod test_models {
         }
     }
 
+    /// `x' = 1` (so `x(t) = x(0) + t`, which every Runge-Kutta step and the
+    /// dense output give exactly: the error estimate is 0), indicator `x - level`;
+    /// the times of every right-hand side and indicator evaluation are kept.
+    pub struct Ramp {
+        pub level: f64,
+        pub rhs_times: Vec<f64>,
+        pub indicator_times: Vec<f64>,
+    }
+    impl Ramp {
+        pub fn new(level: f64) -> Ramp {
+            Ramp { level, rhs_times: Vec::new(), indicator_times: Vec::new() }
+        }
+    }
+    impl Ode for Ramp {
+        type Error = ();
+        fn rhs(&mut self, t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), ()> {
+            self.rhs_times.push(t);
+            dx[0] = 1.0;
+            Ok(())
+        }
+        fn jacobian(&mut self, _t: f64, _x: &[f64], jac: &mut [f64]) -> Result<bool, ()> {
+            jac[0] = 0.0;
+            Ok(true)
+        }
+        fn indicators(&mut self, t: f64, x: &[f64], z: &mut [f64]) -> Result<(), ()> {
+            self.indicator_times.push(t);
+            for v in z.iter_mut() {
+                *v = x[0] - self.level;
+            }
+            Ok(())
+        }
+    }
+
     /// Van der Pol, `x0' = x1, x1' = mu (1 - x0^2) x1 - x0`, stiff for large `mu`.
     pub struct VanDerPol {
         pub mu: f64,
@@ -1080,5 +1113,69 @@ mod tests {
             let e = integrate(&mut Bad, m, &tol(1e-6, 1e-6, 2), 0.0, 1.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), None).unwrap_err();
             assert!(matches!(e, SolveError::NonFinite { state: 1, t } if t > 0.5 && t <= 1.0), "{m:?}: {e:?}");
         }
+    }
+
+    #[test]
+    fn the_event_bisection_stops_at_the_first_bracket_no_wider_than_the_tolerance() {
+        // x = t crosses 0.3 inside one step [0, 1] (the hint 1 is taken: x' = 1 has
+        // error estimate 0). Bisection by hand from [0, 1] with tolerance 2^-10:
+        // ten halvings leave the bracket [307, 308] / 1024 (0.3 * 1024 = 307.2), whose
+        // width 2^-10 is no longer above the tolerance, so the event is at 308 / 1024 =
+        // 0.30078125 exactly; an eleventh halving would give 615 / 2048.
+        let mut ode = Ramp::new(0.3);
+        let mut x = [0.0];
+        let (mut h, mut st) = (1.0, Stats::default());
+        let tol_event = 2f64.powi(-10);
+        let (t, stop) = integrate(&mut ode, Method::Rk45, &tol(1e-6, 1e-6, 1), 0.0, 1.0, &mut x, &[-0.3], tol_event, &mut h, &mut st, &mut History::default(), None).unwrap();
+        assert_eq!(st.steps, 1, "one step over [0, 1]");
+        assert_eq!(stop, Stop::StateEvent { t: 308.0 / 1024.0, indicator: 0 });
+        assert_eq!(t, 308.0 / 1024.0);
+        // The step's end and the ten bisection points, nothing else.
+        assert_eq!(ode.indicator_times.len(), 11, "{:?}", ode.indicator_times);
+    }
+
+    #[test]
+    fn indicators_are_evaluated_only_at_step_ends_and_bisection_points_and_only_if_there_are_any() {
+        // The indicators at t0 are the caller's `z0`: the solver asks for them first at
+        // its first step's end, never at t0 (a fresh solver starts there, nothing in
+        // hand). A unit without indicators is never asked for them.
+        for m in [Method::Rk45, Method::Bdf] {
+            let mut ode = Ramp::new(10.0);
+            let mut x = [0.0];
+            let (mut h, mut st) = (0.0, Stats::default());
+            integrate(&mut ode, m, &tol(1e-6, 1e-6, 1), 0.0, 1.0, &mut x, &[-10.0], 1e-12, &mut h, &mut st, &mut History::default(), None).unwrap();
+            assert!(!ode.indicator_times.is_empty(), "{m:?}");
+            assert!(ode.indicator_times.iter().all(|&t| t > 0.0), "{m:?}: indicators at {:?}", ode.indicator_times);
+            // No crossing: one evaluation per accepted step.
+            assert_eq!(ode.indicator_times.len() as u64, st.steps, "{m:?}");
+            let mut none = Ramp::new(10.0);
+            let mut x = [0.0];
+            integrate(&mut none, m, &tol(1e-6, 1e-6, 1), 0.0, 1.0, &mut x, &[], 1e-12, &mut h, &mut st, &mut History::default(), None).unwrap();
+            assert_eq!(none.indicator_times, Vec::<f64>::new(), "{m:?}: no indicators, none asked for");
+            assert!((x[0] - 1.0).abs() < 1e-12, "{m:?}: x(1) = {}, exact 1", x[0]);
+        }
+    }
+
+    #[test]
+    fn a_bdf_stepping_past_the_span_end_never_evaluates_the_model_past_its_limit() {
+        // `past = Some(limit)`: CVODE's stop time, after which the model is never
+        // evaluated (an FMU told the run's stop time). x' = 1 (error estimate 0, so
+        // the steps grow): free of a limit the BDF's step across t1 = 1 ends at
+        // 1.2222 (measured, with `Some(f64::INFINITY)`: no limit); with the limit
+        // 1.05 the last evaluation is at 1.05 (measured), the step landed on it.
+        let limit = 1.05;
+        let mut ode = Ramp::new(10.0);
+        let mut x = [0.0];
+        let (mut h, mut st) = (0.0, Stats::default());
+        let (t, stop) = integrate(&mut ode, Method::Bdf, &tol(1e-6, 1e-6, 1), 0.0, 1.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), Some(limit)).unwrap();
+        assert_eq!((t, stop), (1.0, Stop::Reached));
+        assert!((x[0] - 1.0).abs() < 1e-9, "x(1) = {}, exact 1", x[0]);
+        let latest = ode.rhs_times.iter().cloned().fold(f64::MIN, f64::max);
+        assert!(latest <= limit, "the model was evaluated at t = {latest}, past the limit {limit}");
+        let mut free = Ramp::new(10.0);
+        let mut x = [0.0];
+        integrate(&mut free, Method::Bdf, &tol(1e-6, 1e-6, 1), 0.0, 1.0, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), Some(f64::INFINITY)).unwrap();
+        let latest_free = free.rhs_times.iter().cloned().fold(f64::MIN, f64::max);
+        assert!(latest_free > limit, "without a limit the last step reaches {latest_free}, past 1.05");
     }
 }
