@@ -1178,4 +1178,24 @@ mod tests {
         let latest_free = free.rhs_times.iter().cloned().fold(f64::MIN, f64::max);
         assert!(latest_free > limit, "without a limit the last step reaches {latest_free}, past 1.05");
     }
+
+    #[test]
+    fn a_span_that_lands_on_its_end_evaluates_the_model_only_inside_it() {
+        // From t0 = 1 to t1 = 1.001, x' = 1 from x = 1: the starting step's probe
+        // (HNW II.4: h0 = 0.01 |x| / |f| = 0.01, by hand) is capped at the span,
+        // 0.001, and every stage of a step landing on t1 lies in [t0, t1]; the
+        // model is evaluated nowhere else (a span of `t1 + t0` or `t1 / t0` would
+        // probe at 1.01). x(1.001) = 1.001 (closed form, exact for any Runge-Kutta
+        // step and the BDF's Newton iteration on a linear solution, to rounding).
+        let (t0, t1) = (1.0, 1.001);
+        for m in [Method::Rk45, Method::Bdf] {
+            let mut ode = Ramp::new(10.0);
+            let mut x = [1.0];
+            let (mut h, mut st) = (0.0, Stats::default());
+            let (t, stop) = integrate(&mut ode, m, &tol(1e-6, 1e-6, 1), t0, t1, &mut x, &[], 0.0, &mut h, &mut st, &mut History::default(), None).unwrap();
+            assert_eq!((t, stop), (t1, Stop::Reached), "{m:?}");
+            assert!((x[0] - 1.001).abs() < 1e-12, "{m:?}: x(t1) = {}", x[0]);
+            assert!(ode.rhs_times.iter().all(|&t| (t0..=t1).contains(&t)), "{m:?}: evaluated at {:?}", ode.rhs_times);
+        }
+    }
 }
