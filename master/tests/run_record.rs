@@ -70,6 +70,27 @@ fn recording_after_settling_cycles_says_when_it_began_and_after_how_many_cycles(
 }
 
 #[test]
+fn settling_cycles_are_counted_from_the_cycle_variables_start_angle() {
+    // The cycle variable need not start at 0: `g.z = f.y + 2` (test_faulty's
+    // feedthrough output, gain 1 and offset 2, fed by `f.y = t - 1`) starts at
+    // 2 rad. Counted from there, as the first test's run: recording begins at
+    // 13.75 s after 12.75 s and 12.75 / (4 pi) cycles (not (12.75 + 2 + 2) / (4 pi),
+    // nor counted from 0: (12.75 + 2) / (4 pi)).
+    let d = tempfile::tempdir().unwrap();
+    let more = format!(
+        "[[unit]]\nname = \"g\"\nfmu = \"{}\"\n[unit.parameters]\ngain = 1.0\noffset = 2.0\n\n[[connection]]\nfrom = \"f.y\"\nto = \"g.u\"\n",
+        fmu("test_faulty")
+    );
+    let sim = "cycles = 1\nsettle_cycles = 1\ncycle_variable = \"g.z\"\ncycle_period = \"4pi\"";
+    let s = run_in(d.path(), &faulty(1.0, sim, "", &more));
+    let r = &s["recording"];
+    assert_eq!(r["began"], true, "{r}");
+    close(&r["time"], 13.75, "recording.time");
+    close(&r["settling_time_s"], 12.75, "recording.settling_time_s");
+    close(&r["settling_cycles"], 12.75 / (4.0 * PI), "recording.settling_cycles");
+}
+
+#[test]
 fn without_settling_recording_begins_at_the_start_and_counts_no_settling() {
     // Cycles without settle_cycles, and a cycle variable counted under a stop
     // time: recording begins at t0 = 0.5, the entry has no settling keys.
