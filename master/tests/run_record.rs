@@ -98,6 +98,9 @@ fn without_settling_recording_begins_at_the_start_and_counts_no_settling() {
     for sim in [format!("cycles = 1\n{CYCLE}"), format!("stop_time = 2.0\n{CYCLE}"), "stop_time = 2.0".to_string()] {
         let s = run_in(d.path(), &faulty(0.5, &sim, "", ""));
         assert_eq!(s["status"], "completed", "{sim}: {s}");
+        // Nothing to warn of: a cycles run without a time bound ends by its
+        // cycles, before no bound.
+        assert_eq!(s["warnings"], serde_json::json!([]), "{sim}");
         let r = s["recording"].as_object().unwrap();
         assert_eq!(r.len(), 2, "{sim}: {r:?}");
         assert_eq!((&r["began"], r["time"].as_f64()), (&Value::Bool(true), Some(0.5)), "{sim}: {r:?}");
