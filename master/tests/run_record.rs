@@ -149,7 +149,8 @@ fn each_unit_gets_its_own_calls_and_a_failure_its_own_unit_log() {
         fmu("test_types"),
         fmu("test_faulty")
     );
-    let s = run_in(d.path(), &faulty(0.0, "stop_time = 2.0", "error_time = 1.0", &more));
+    // `f` warns too, from t = 0.5 s: its own recent messages are in the failure's log.
+    let s = run_in(d.path(), &faulty(0.0, "stop_time = 2.0", "error_time = 1.0\nwarn_time = 0.5", &more));
     assert_eq!(s["status"], "failed", "{s}");
     let calls = |u: &str| s["instances"][u]["calls"].as_object().unwrap_or_else(|| panic!("no calls of {u}: {s}")).clone();
     assert!(calls("t").contains_key("fmi2GetString") && !calls("f").contains_key("fmi2GetString"), "{s}");
@@ -157,7 +158,8 @@ fn each_unit_gets_its_own_calls_and_a_failure_its_own_unit_log() {
     let f = &s["failure"];
     assert_eq!(f["unit"], "f", "{f}");
     let log = f["log"].to_string();
-    assert!(log.contains("deliberate failure") && !log.contains("warn"), "the failure's log holds another unit's messages: {log}");
+    assert!(log.contains("deliberate failure") && !log.contains("warn_time = 0 s"), "the failure's log holds another unit's messages: {log}");
+    assert!(log.contains("warn_time = 0.5 s passed at t = 0.75 s"), "the failure's log lacks its unit's recent messages: {log}");
 }
 
 #[test]
