@@ -260,3 +260,26 @@ fn the_manifest_lists_what_the_run_wrote_and_the_next_run_removes_only_that() {
     let e = run(&sys, RunOptions::new(&out)).err().expect("a folder in the manifest, yet the run went on");
     assert!(e.to_string().contains("sub"), "{e}");
 }
+
+#[test]
+fn the_after_run_hook_is_called_only_for_a_run_with_rows() {
+    // The hook plots and reports results.csv: a run that stopped inside its
+    // settling cycles (t = 5 s, as above) has no row and gets no call; the
+    // same unit without settling has rows and gets one.
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Arc;
+    let d = tempfile::tempdir().unwrap();
+    for (sim, calls) in [(format!("cycles = 1\nsettle_cycles = 1\n{CYCLE}"), 0), ("stop_time = 1.0".to_string(), 1)] {
+        let sys = system(d.path(), &faulty(0.0, &sim, "terminate_time = 5.0", ""));
+        let count = Arc::new(AtomicUsize::new(0));
+        let seen = count.clone();
+        let hook: cosim::run::AfterRun = Box::new(move |_, _, _| {
+            seen.fetch_add(1, Ordering::SeqCst);
+            Ok(())
+        });
+        let out = d.path().join("out");
+        let report = run(&sys, RunOptions { host: Some(env!("CARGO_BIN_EXE_cosim-host").into()), after_run: Some(hook), ..RunOptions::new(&out) }).unwrap();
+        let rows = report.summary["results"]["rows"].as_u64().unwrap();
+        assert_eq!((rows > 0, count.load(Ordering::SeqCst)), (calls == 1, calls), "{sim}: {rows} rows");
+    }
+}
