@@ -70,6 +70,27 @@ fn recording_after_settling_cycles_says_when_it_began_and_after_how_many_cycles(
 }
 
 #[test]
+fn settling_cycles_are_counted_from_the_cycle_variables_start_angle() {
+    // The cycle variable need not start at 0: `g.z = f.y + 2` (test_faulty's
+    // feedthrough output, gain 1 and offset 2, fed by `f.y = t - 1`) starts at
+    // 2 rad. Counted from there, as the first test's run: recording begins at
+    // 13.75 s after 12.75 s and 12.75 / (4 pi) cycles (not (12.75 + 2 + 2) / (4 pi),
+    // nor counted from 0: (12.75 + 2) / (4 pi)).
+    let d = tempfile::tempdir().unwrap();
+    let more = format!(
+        "[[unit]]\nname = \"g\"\nfmu = \"{}\"\n[unit.parameters]\ngain = 1.0\noffset = 2.0\n\n[[connection]]\nfrom = \"f.y\"\nto = \"g.u\"\n",
+        fmu("test_faulty")
+    );
+    let sim = "cycles = 1\nsettle_cycles = 1\ncycle_variable = \"g.z\"\ncycle_period = \"4pi\"";
+    let s = run_in(d.path(), &faulty(1.0, sim, "", &more));
+    let r = &s["recording"];
+    assert_eq!(r["began"], true, "{r}");
+    close(&r["time"], 13.75, "recording.time");
+    close(&r["settling_time_s"], 12.75, "recording.settling_time_s");
+    close(&r["settling_cycles"], 12.75 / (4.0 * PI), "recording.settling_cycles");
+}
+
+#[test]
 fn without_settling_recording_begins_at_the_start_and_counts_no_settling() {
     // Cycles without settle_cycles, and a cycle variable counted under a stop
     // time: recording begins at t0 = 0.5, the entry has no settling keys.
@@ -77,6 +98,9 @@ fn without_settling_recording_begins_at_the_start_and_counts_no_settling() {
     for sim in [format!("cycles = 1\n{CYCLE}"), format!("stop_time = 2.0\n{CYCLE}"), "stop_time = 2.0".to_string()] {
         let s = run_in(d.path(), &faulty(0.5, &sim, "", ""));
         assert_eq!(s["status"], "completed", "{sim}: {s}");
+        // Nothing to warn of: a cycles run without a time bound ends by its
+        // cycles, before no bound.
+        assert_eq!(s["warnings"], serde_json::json!([]), "{sim}");
         let r = s["recording"].as_object().unwrap();
         assert_eq!(r.len(), 2, "{sim}: {r:?}");
         assert_eq!((&r["began"], r["time"].as_f64()), (&Value::Bool(true), Some(0.5)), "{sim}: {r:?}");
@@ -125,7 +149,8 @@ fn each_unit_gets_its_own_calls_and_a_failure_its_own_unit_log() {
         fmu("test_types"),
         fmu("test_faulty")
     );
-    let s = run_in(d.path(), &faulty(0.0, "stop_time = 2.0", "error_time = 1.0", &more));
+    // `f` warns too, from t = 0.5 s: its own recent messages are in the failure's log.
+    let s = run_in(d.path(), &faulty(0.0, "stop_time = 2.0", "error_time = 1.0\nwarn_time = 0.5", &more));
     assert_eq!(s["status"], "failed", "{s}");
     let calls = |u: &str| s["instances"][u]["calls"].as_object().unwrap_or_else(|| panic!("no calls of {u}: {s}")).clone();
     assert!(calls("t").contains_key("fmi2GetString") && !calls("f").contains_key("fmi2GetString"), "{s}");
@@ -133,7 +158,8 @@ fn each_unit_gets_its_own_calls_and_a_failure_its_own_unit_log() {
     let f = &s["failure"];
     assert_eq!(f["unit"], "f", "{f}");
     let log = f["log"].to_string();
-    assert!(log.contains("deliberate failure") && !log.contains("warn"), "the failure's log holds another unit's messages: {log}");
+    assert!(log.contains("deliberate failure") && !log.contains("warn_time = 0 s"), "the failure's log holds another unit's messages: {log}");
+    assert!(log.contains("warn_time = 0.5 s passed at t = 0.75 s"), "the failure's log lacks its unit's recent messages: {log}");
 }
 
 #[test]
@@ -233,4 +259,27 @@ fn the_manifest_lists_what_the_run_wrote_and_the_next_run_removes_only_that() {
     std::fs::write(out.join("cosim-files.txt"), "sub\n").unwrap();
     let e = run(&sys, RunOptions::new(&out)).err().expect("a folder in the manifest, yet the run went on");
     assert!(e.to_string().contains("sub"), "{e}");
+}
+
+#[test]
+fn the_after_run_hook_is_called_only_for_a_run_with_rows() {
+    // The hook plots and reports results.csv: a run that stopped inside its
+    // settling cycles (t = 5 s, as above) has no row and gets no call; the
+    // same unit without settling has rows and gets one.
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Arc;
+    let d = tempfile::tempdir().unwrap();
+    for (sim, calls) in [(format!("cycles = 1\nsettle_cycles = 1\n{CYCLE}"), 0), ("stop_time = 1.0".to_string(), 1)] {
+        let sys = system(d.path(), &faulty(0.0, &sim, "terminate_time = 5.0", ""));
+        let count = Arc::new(AtomicUsize::new(0));
+        let seen = count.clone();
+        let hook: cosim::run::AfterRun = Box::new(move |_, _, _| {
+            seen.fetch_add(1, Ordering::SeqCst);
+            Ok(())
+        });
+        let out = d.path().join("out");
+        let report = run(&sys, RunOptions { host: Some(env!("CARGO_BIN_EXE_cosim-host").into()), after_run: Some(hook), ..RunOptions::new(&out) }).unwrap();
+        let rows = report.summary["results"]["rows"].as_u64().unwrap();
+        assert_eq!((rows > 0, count.load(Ordering::SeqCst)), (calls == 1, calls), "{sim}: {rows} rows");
+    }
 }
