@@ -21,7 +21,7 @@ fn each_output_is_read_once_under_its_own_value_reference() {
         let unit = &sys.units[u];
         let name = &unit.output_names[o];
         assert_eq!(sys.column_names[k], format!("{}.{name}", unit.name), "column {k}");
-        let declared = unit.fmu.md.find(name).unwrap_or_else(|| panic!("{name} not in the model description")).vr;
+        let declared = unit.fmu.md.find(name).unwrap_or_else(|| panic!("{name} not in the model description")).var_ref();
         assert_eq!(unit.outputs[o], declared, "{}.{name}: read under value reference {}, declared {declared}", unit.name, unit.outputs[o]);
         seen.push(sys.column_names[k].clone());
     }
