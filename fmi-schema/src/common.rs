@@ -228,18 +228,27 @@ pub struct Item<V = i32> {
     pub description: Option<String>,
 }
 
-/// The attributes of the root element both versions have, read and written
-/// in this order; `identity` is FMI 2.0's `guid` or FMI 3.0's `instantiationToken`.
-pub(crate) struct Header {
-    pub model_name: String,
-    pub identity: String,
+/// The descriptive attributes of the root element that both versions have
+/// (FMI 2.0.4 section 2.2.1, FMI 3.0 section 2.4.1), read and written in
+/// this order after `modelName` and the version's identity (FMI 2.0's
+/// `guid`, FMI 3.0's `instantiationToken`); declared once for both.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct About {
+    /// `description`.
     pub description: Option<String>,
+    /// `author`.
     pub author: Option<String>,
+    /// `version` (of the model).
     pub version: Option<String>,
+    /// `copyright`.
     pub copyright: Option<String>,
+    /// `license`.
     pub license: Option<String>,
+    /// `generationTool`.
     pub generation_tool: Option<String>,
+    /// `generationDateAndTime`.
     pub generation_date_and_time: Option<String>,
+    /// `variableNamingConvention`.
     pub variable_naming_convention: Option<VariableNamingConvention>,
 }
 
@@ -257,77 +266,42 @@ pub(crate) fn read_root(xml: &str, major: &str, expected: &'static str) -> Resul
     Ok((root, version))
 }
 
-impl Header {
-    /// The attributes of `root`; `identity` names the version's identity attribute.
-    pub(crate) fn read(root: &Element, identity: &'static str) -> Result<Header, Error> {
-        Ok(Header {
-            model_name: root.required("modelName")?.to_string(),
-            identity: root.required(identity)?.to_string(),
-            description: root.string("description"),
-            author: root.string("author"),
-            version: root.string("version"),
-            copyright: root.string("copyright"),
-            license: root.string("license"),
-            generation_tool: root.string("generationTool"),
-            generation_date_and_time: root.string("generationDateAndTime"),
-            variable_naming_convention: root.enumeration(
-                "variableNamingConvention",
-                VariableNamingConvention::from_xml,
-                &VariableNamingConvention::values(),
-            )?,
-        })
-    }
-
-    /// The root start tag with `fmiVersion` and these attributes; `identity` names the identity attribute.
-    pub(crate) fn write(&self, fmi_version: &str, identity: &str) -> Tag {
-        Tag::new("fmiModelDescription")
-            .attr("fmiVersion", fmi_version)
-            .attr("modelName", &self.model_name)
-            .attr(identity, &self.identity)
-            .opt("description", self.description.as_deref())
-            .opt("author", self.author.as_deref())
-            .opt("version", self.version.as_deref())
-            .opt("copyright", self.copyright.as_deref())
-            .opt("license", self.license.as_deref())
-            .opt("generationTool", self.generation_tool.as_deref())
-            .opt("generationDateAndTime", self.generation_date_and_time.as_deref())
-            .opt("variableNamingConvention", self.variable_naming_convention.map(|v| v.as_str()))
-    }
-}
-
-/// A [`Header`] moved into a version's `ModelDescription` (`into`), or
-/// copied out of one (`of`): the same field names in both versions, beside
-/// the identity (`guid`, `instantiation_token`).
-macro_rules! header_fields {
-    (into $md:ident . $identity:ident from $h:expr) => {{
-        let h: $crate::common::Header = $h;
-        $md.model_name = h.model_name;
-        $md.$identity = h.identity;
-        $md.description = h.description;
-        $md.author = h.author;
-        $md.version = h.version;
-        $md.copyright = h.copyright;
-        $md.license = h.license;
-        $md.generation_tool = h.generation_tool;
-        $md.generation_date_and_time = h.generation_date_and_time;
-        $md.variable_naming_convention = h.variable_naming_convention;
-    }};
-    (of $md:ident . $identity:ident) => {
-        $crate::common::Header {
-            model_name: $md.model_name.clone(),
-            identity: $md.$identity.clone(),
-            description: $md.description.clone(),
-            author: $md.author.clone(),
-            version: $md.version.clone(),
-            copyright: $md.copyright.clone(),
-            license: $md.license.clone(),
-            generation_tool: $md.generation_tool.clone(),
-            generation_date_and_time: $md.generation_date_and_time.clone(),
-            variable_naming_convention: $md.variable_naming_convention,
-        }
+/// `modelName`, the identity attribute named `identity` and the [`About`]
+/// attributes of `root`.
+pub(crate) fn read_header(root: &Element, identity: &'static str) -> Result<(String, String, About), Error> {
+    let about = About {
+        description: root.string("description"),
+        author: root.string("author"),
+        version: root.string("version"),
+        copyright: root.string("copyright"),
+        license: root.string("license"),
+        generation_tool: root.string("generationTool"),
+        generation_date_and_time: root.string("generationDateAndTime"),
+        variable_naming_convention: root.enumeration(
+            "variableNamingConvention",
+            VariableNamingConvention::from_xml,
+            &VariableNamingConvention::values(),
+        )?,
     };
+    Ok((root.required("modelName")?.to_string(), root.required(identity)?.to_string(), about))
 }
-pub(crate) use header_fields;
+
+/// The root start tag: `fmiVersion`, `modelName`, the identity attribute
+/// (named `identity`, of value `token`) and the [`About`] attributes present.
+pub(crate) fn write_header(fmi_version: &str, model_name: &str, identity: &str, token: &str, about: &About) -> Tag {
+    Tag::new("fmiModelDescription")
+        .attr("fmiVersion", fmi_version)
+        .attr("modelName", model_name)
+        .attr(identity, token)
+        .opt("description", about.description.as_deref())
+        .opt("author", about.author.as_deref())
+        .opt("version", about.version.as_deref())
+        .opt("copyright", about.copyright.as_deref())
+        .opt("license", about.license.as_deref())
+        .opt("generationTool", about.generation_tool.as_deref())
+        .opt("generationDateAndTime", about.generation_date_and_time.as_deref())
+        .opt("variableNamingConvention", about.variable_naming_convention.map(|v| v.as_str()))
+}
 
 /// `<UnitDefinitions>`: its `<Unit>`s (none when absent).
 pub(crate) fn read_units(root: &Element) -> Result<Vec<Unit>, Error> {

@@ -48,7 +48,7 @@ pub mod uri;
 mod xml;
 
 pub use attributes::{IntegerAttributes, RealAttributes};
-pub use common::{Initial, Variability, VariableNamingConvention};
+pub use common::{About, Initial, Variability, VariableNamingConvention};
 pub use error::Error;
 
 /// The `fmiVersion` attribute of the root element (`None` when it has none),

@@ -176,3 +176,44 @@ fn interface_elements_are_written_with_the_standards_names_in_order() {
         ]
     );
 }
+
+/// The root element's descriptive attributes (`About`, declared once for both
+/// versions): each one read into its own field and written back under its
+/// own name, in the order of the standards' tables (FMI 2.0.4 section 2.2.1,
+/// FMI 3.0 section 2.4.1; names and order typed in from there).
+#[test]
+fn the_root_attributes_read_into_their_own_fields_and_are_written_in_the_standards_order() {
+    let attributes = r#"description="d" author="a" version="v" copyright="c" license="l" generationTool="t" generationDateAndTime="2026-12-25T00:00:00Z" variableNamingConvention="structured""#;
+    let expected = fmi2::About {
+        description: Some("d".into()),
+        author: Some("a".into()),
+        version: Some("v".into()),
+        copyright: Some("c".into()),
+        license: Some("l".into()),
+        generation_tool: Some("t".into()),
+        generation_date_and_time: Some("2026-12-25T00:00:00Z".into()),
+        variable_naming_convention: Some(fmi2::VariableNamingConvention::Structured),
+    };
+    let order = ["description", "author", "version", "copyright", "license", "generationTool", "generationDateAndTime", "variableNamingConvention"];
+    let xml2 = format!(r#"<fmiModelDescription fmiVersion="2.0" modelName="m" guid="g" {attributes}/>"#);
+    let md2 = fmi2::read(&xml2).unwrap();
+    assert_eq!((md2.model_name.as_str(), md2.guid.as_str(), &md2.about), ("m", "g", &expected));
+    let written2 = fmi2::write(&md2);
+    let root2 = names(tag(&written2, "fmiModelDescription"));
+    assert_eq!(root2[..3], ["fmiVersion", "modelName", "guid"]);
+    assert_eq!(root2[3..11], order);
+    assert!(tag(&written2, "fmiModelDescription").contains(r#"author="a""#), "{written2}");
+    assert_eq!(fmi2::read(&written2).unwrap(), md2);
+
+    let xml3 = format!(
+        r#"<fmiModelDescription fmiVersion="3.0" modelName="m" instantiationToken="t0" {attributes}><ModelVariables><Float64 name="time" valueReference="0" causality="independent"/></ModelVariables></fmiModelDescription>"#
+    );
+    let md3 = fmi3::read(&xml3).unwrap();
+    assert_eq!((md3.model_name.as_str(), md3.instantiation_token.as_str(), &md3.about), ("m", "t0", &expected));
+    let written3 = fmi3::write(&md3);
+    let root3 = names(tag(&written3, "fmiModelDescription"));
+    assert_eq!(root3[..3], ["fmiVersion", "modelName", "instantiationToken"]);
+    assert_eq!(root3[3..], order);
+    assert!(tag(&written3, "fmiModelDescription").contains(r#"copyright="c""#), "{written3}");
+    assert_eq!(fmi3::read(&written3).unwrap(), md3);
+}

@@ -66,10 +66,10 @@ fn bouncing_ball() {
     assert_eq!(md.fmi_version, "2.0");
     assert_eq!(md.model_name, "BouncingBall");
     assert_eq!(md.guid, "{1AE5E10D-9521-4DE3-80B9-D0EAAA7D5AF1}");
-    assert_eq!(md.description.as_deref(), Some("This model calculates the trajectory, over time, of a ball dropped from a height of 1 m"));
-    assert_eq!(md.generation_tool.as_deref(), Some("Reference FMUs (development build)"));
+    assert_eq!(md.about.description.as_deref(), Some("This model calculates the trajectory, over time, of a ball dropped from a height of 1 m"));
+    assert_eq!(md.about.generation_tool.as_deref(), Some("Reference FMUs (development build)"));
     assert_eq!(md.number_of_event_indicators, Some(1));
-    assert_eq!(md.variable_naming_convention, None);
+    assert_eq!(md.about.variable_naming_convention, None);
     let me = md.model_exchange.as_ref().unwrap();
     assert_eq!(me.model_identifier, "BouncingBall");
     assert!(me.can_not_use_memory_management_functions && me.can_get_and_set_fmu_state && me.can_serialize_fmu_state);

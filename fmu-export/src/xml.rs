@@ -102,6 +102,19 @@ fn guid_of(body: &str) -> String {
     format!("{{{}-{}-{}-{}-{}}}", &hex[0..8], &hex[8..12], &hex[12..16], &hex[16..20], &hex[20..32])
 }
 
+/// The root element's descriptive attributes, the same for both versions:
+/// the spec's description and version, this packer as the generation tool,
+/// flat variable names.
+fn about(spec: &ModelSpec) -> fmi2::About {
+    fmi2::About {
+        description: Some(spec.description.clone()),
+        version: Some(spec.version.clone()),
+        generation_tool: Some(concat!("fmu-export ", env!("CARGO_PKG_VERSION")).to_string()),
+        variable_naming_convention: Some(fmi2::VariableNamingConvention::Flat),
+        ..Default::default()
+    }
+}
+
 /// The model description of a (valid) `spec` with `guid`, as schema types.
 pub fn schema(spec: &ModelSpec, guid: &str) -> fmi2::ModelDescription {
     let c = &spec.capabilities;
@@ -126,10 +139,7 @@ pub fn schema(spec: &ModelSpec, guid: &str) -> fmi2::ModelDescription {
         fmi_version: fmi2::FMI_VERSION.to_string(),
         model_name: spec.model_name.clone(),
         guid: guid.to_string(),
-        description: Some(spec.description.clone()),
-        version: Some(spec.version.clone()),
-        generation_tool: Some(concat!("fmu-export ", env!("CARGO_PKG_VERSION")).to_string()),
-        variable_naming_convention: Some(fmi2::VariableNamingConvention::Flat),
+        about: about(spec),
         number_of_event_indicators: Some(0),
         co_simulation: Some(co_simulation),
         unit_definitions,
@@ -295,10 +305,7 @@ pub fn schema_fmi3(spec: &ModelSpec, token: &str) -> fmi3::ModelDescription {
         fmi_version: fmi3::FMI_VERSION.to_string(),
         model_name: spec.model_name.clone(),
         instantiation_token: token.to_string(),
-        description: Some(spec.description.clone()),
-        version: Some(spec.version.clone()),
-        generation_tool: Some(concat!("fmu-export ", env!("CARGO_PKG_VERSION")).to_string()),
-        variable_naming_convention: Some(fmi2::VariableNamingConvention::Flat),
+        about: about(spec),
         co_simulation: Some(co_simulation),
         unit_definitions,
         default_experiment: default_experiment(spec),

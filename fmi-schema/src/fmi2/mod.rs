@@ -14,7 +14,7 @@
 pub(crate) mod read;
 pub(crate) mod write;
 
-pub use crate::common::{BaseUnit, Category, DefaultExperiment, DependencyKind, DisplayUnit, EnumerationType, Item, Unit};
+pub use crate::common::{About, BaseUnit, Category, DefaultExperiment, DependencyKind, DisplayUnit, EnumerationType, Item, Unit};
 pub use crate::{Initial, IntegerAttributes, RealAttributes, Variability, VariableNamingConvention};
 pub use read::read;
 pub use write::write;
@@ -69,22 +69,9 @@ pub struct ModelDescription {
     pub model_name: String,
     /// `guid`: must match the `fmuGUID` passed to `fmi2Instantiate`.
     pub guid: String,
-    /// `description`.
-    pub description: Option<String>,
-    /// `author`.
-    pub author: Option<String>,
-    /// `version` (of the model).
-    pub version: Option<String>,
-    /// `copyright`.
-    pub copyright: Option<String>,
-    /// `license`.
-    pub license: Option<String>,
-    /// `generationTool`.
-    pub generation_tool: Option<String>,
-    /// `generationDateAndTime`.
-    pub generation_date_and_time: Option<String>,
-    /// `variableNamingConvention`.
-    pub variable_naming_convention: Option<VariableNamingConvention>,
+    /// `description`, `author`, `version`, `copyright`, `license`,
+    /// `generationTool`, `generationDateAndTime`, `variableNamingConvention`.
+    pub about: About,
     /// `numberOfEventIndicators`.
     pub number_of_event_indicators: Option<u32>,
     /// `<ModelExchange>`, when the FMU supports model exchange.

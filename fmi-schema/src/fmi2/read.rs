@@ -1,7 +1,7 @@
 //! Reading an FMI 2.0 model description from its XML text.
 
 use super::*;
-use crate::common::{header_fields, read_dependencies, read_log_categories_and_experiment, read_root, read_source_files, read_units, Header};
+use crate::common::{read_dependencies, read_header, read_log_categories_and_experiment, read_root, read_source_files, read_units};
 use crate::xml::{Element, BOOL, DOUBLE, INT, UINT};
 use crate::Error;
 
@@ -17,7 +17,7 @@ use crate::Error;
 pub fn read(xml: &str) -> Result<ModelDescription, Error> {
     let (root, fmi_version) = read_root(xml, "2.", FMI_VERSION)?;
     let mut md = ModelDescription { fmi_version, ..ModelDescription::default() };
-    header_fields!(into md.guid from Header::read(&root, "guid")?);
+    (md.model_name, md.guid, md.about) = read_header(&root, "guid")?;
     md.number_of_event_indicators = root.scalar("numberOfEventIndicators", &UINT)?;
     if let Some(e) = root.child("ModelExchange")? {
         let attributes = ModelExchange::read_attributes(e)?;

@@ -1,7 +1,7 @@
 //! Writing an FMI 2.0 model description as XML text.
 
 use super::*;
-use crate::common::{header_fields, write_dependencies, write_list, write_log_categories_and_experiment, write_units, write_with_source_files};
+use crate::common::{write_dependencies, write_header, write_list, write_log_categories_and_experiment, write_units, write_with_source_files};
 use crate::xml::{Tag, Writer};
 
 /// The XML text of `md`: elements and attributes in the order of the schema,
@@ -10,7 +10,7 @@ use crate::xml::{Tag, Writer};
 /// to the same value. [`read`] of the result equals `md`.
 pub fn write(md: &ModelDescription) -> String {
     let mut w = Writer::new();
-    w.start(header_fields!(of md.guid).write(&md.fmi_version, "guid").show("numberOfEventIndicators", md.number_of_event_indicators));
+    w.start(write_header(&md.fmi_version, &md.model_name, "guid", &md.guid, &md.about).show("numberOfEventIndicators", md.number_of_event_indicators));
     if let Some(me) = &md.model_exchange {
         write_with_source_files(&mut w, "ModelExchange", me.write_attributes(Tag::new("ModelExchange")), &me.source_files);
     }

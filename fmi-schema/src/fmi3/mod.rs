@@ -27,7 +27,7 @@
 mod read;
 mod write;
 
-pub use crate::common::{BaseUnit, Category, DefaultExperiment, DependencyKind, DisplayUnit, Unit};
+pub use crate::common::{About, BaseUnit, Category, DefaultExperiment, DependencyKind, DisplayUnit, Unit};
 pub use crate::{Initial, RealAttributes, Variability, VariableNamingConvention};
 pub use read::read;
 pub use write::write;
@@ -144,22 +144,9 @@ pub struct ModelDescription {
     pub model_name: String,
     /// `instantiationToken`: must match the one passed to `fmi3InstantiateCoSimulation`.
     pub instantiation_token: String,
-    /// `description`.
-    pub description: Option<String>,
-    /// `author`.
-    pub author: Option<String>,
-    /// `version` (of the model).
-    pub version: Option<String>,
-    /// `copyright`.
-    pub copyright: Option<String>,
-    /// `license`.
-    pub license: Option<String>,
-    /// `generationTool`.
-    pub generation_tool: Option<String>,
-    /// `generationDateAndTime`.
-    pub generation_date_and_time: Option<String>,
-    /// `variableNamingConvention`.
-    pub variable_naming_convention: Option<VariableNamingConvention>,
+    /// `description`, `author`, `version`, `copyright`, `license`,
+    /// `generationTool`, `generationDateAndTime`, `variableNamingConvention`.
+    pub about: About,
     /// `<CoSimulation>`, when the FMU supports co-simulation.
     pub co_simulation: Option<CoSimulation>,
     /// `<ModelExchange>`, when the FMU supports model exchange.

@@ -1,7 +1,7 @@
 //! Reading an FMI 3.0 model description from its XML text.
 
 use super::*;
-use crate::common::{header_fields, read_dependencies, read_log_categories_and_experiment, read_root, read_units, Header};
+use crate::common::{read_dependencies, read_header, read_log_categories_and_experiment, read_root, read_units};
 use crate::xml::{Element, Scalar, BOOL, DOUBLE, UINT};
 use crate::Error;
 use std::collections::HashSet;
@@ -26,7 +26,7 @@ const LONG: Scalar<i64> = Scalar { what: "an integer (xs:long)", parse: |s| s.tr
 pub fn read(xml: &str) -> Result<ModelDescription, Error> {
     let (root, fmi_version) = read_root(xml, "3.", FMI_VERSION)?;
     let mut md = ModelDescription { fmi_version, ..ModelDescription::default() };
-    header_fields!(into md.instantiation_token from Header::read(&root, "instantiationToken")?);
+    (md.model_name, md.instantiation_token, md.about) = read_header(&root, "instantiationToken")?;
     if let Some(e) = root.child("CoSimulation")? {
         md.co_simulation = Some(CoSimulation::read_attributes(e)?);
     }

@@ -1,7 +1,7 @@
 //! Writing an FMI 3.0 model description as XML text.
 
 use super::*;
-use crate::common::{header_fields, join, write_dependencies, write_list, write_log_categories_and_experiment, write_units};
+use crate::common::{join, write_dependencies, write_header, write_list, write_log_categories_and_experiment, write_units};
 use crate::xml::{fmt_bool, fmt_double, Tag, Writer};
 
 /// The XML text of `md`: elements in the order of the schema, optional
@@ -10,7 +10,7 @@ use crate::xml::{fmt_bool, fmt_double, Tag, Writer};
 /// equals `md` (for a description [`read`] accepts).
 pub fn write(md: &ModelDescription) -> String {
     let mut w = Writer::new();
-    w.start(header_fields!(of md.instantiation_token).write(&md.fmi_version, "instantiationToken"));
+    w.start(write_header(&md.fmi_version, &md.model_name, "instantiationToken", &md.instantiation_token, &md.about));
     if let Some(me) = &md.model_exchange {
         w.empty(me.write_attributes(Tag::new("ModelExchange")));
     }
