@@ -220,3 +220,30 @@ fn many_lists_of_array_elements_set_and_read_back_exactly() {
     assert_eq!(all, expected);
     assert!(lists > 2 * 64, "{lists} lists");
 }
+
+/// A Boolean, String or Binary call of a reference that is not of that type,
+/// or of no variable at all, is refused naming the reference and the types
+/// (the FMI 3.0 backend's own check; the master's plan never makes such a
+/// call, a caller of the `Instance` API could). Feedthrough (FMI 3.0) has
+/// `Float64_continuous_input` and a `Boolean_input`.
+#[test]
+fn a_typed_call_of_a_reference_of_another_type_or_none_is_refused_naming_it() {
+    use cosim::fmi::{Fmu, Instance, VarRef};
+    let ft = reference_fmu_in("COSIM_REFERENCE_FMUS3", "Feedthrough");
+    std::env::set_var("COSIM_CACHE_DIR", cache_dir());
+    let fmu = Fmu::load(&ft).unwrap();
+    let mut u = Instance::new_local(fmu.clone(), "ft", false, None).unwrap();
+    u.setup_experiment(None, 0.0, Some(1.0)).unwrap();
+    u.enter_initialization_mode().unwrap();
+    let float = fmu.md.find("Float64_continuous_input").unwrap().var_ref();
+    let boolean = fmu.md.find("Boolean_input").unwrap().var_ref();
+    let mut b = [false; 2];
+    u.get_boolean(&[boolean], &mut b[..1]).unwrap();
+    let e = u.get_boolean(&[boolean, float], &mut b).unwrap_err().to_string();
+    assert!(e.contains(&format!("{float} is Float64, not accessed as Boolean")), "{e}");
+    let none = VarRef::scalar(9999);
+    let e = u.set_string(&[none], &["x"]).unwrap_err().to_string();
+    assert!(e.contains("vr 9999 is no variable of this FMU, not accessed as String"), "{e}");
+    let e = u.get_binary(&[boolean], &mut [Vec::new()]).unwrap_err().to_string();
+    assert!(e.contains(&format!("{boolean} is Boolean, not accessed as Binary")), "{e}");
+}

@@ -584,6 +584,22 @@ impl Local3 {
         FMI3_ERROR
     }
 
+    /// Every reference of `vrs` is a variable of type `ty` (asked for as
+    /// `asked`, the FMI 2.0-shaped call's type), or the error status with a
+    /// message naming the first that is not.
+    fn all_of(&self, vrs: &[VarRef], ty: VarType, asked: &str) -> Result<(), fmi3Status> {
+        match vrs.iter().find(|r| self.types.get(&r.vr) != Some(&ty)) {
+            None => Ok(()),
+            Some(&r) => Err(match self.types.get(&r.vr) {
+                Some(&t) => self.wrong_type(r, t, asked),
+                None => {
+                    self.note(format!("{r} is no variable of this FMU, not accessed as {asked}"));
+                    FMI3_ERROR
+                }
+            }),
+        }
+    }
+
     /// Integers and Enumerations: `fmi3GetInt8` .. `fmi3GetInt32`, `fmi3GetInt64` (Enumerations).
     fn c_get_integer(&mut self, vrs: &[VarRef], out: &mut [i32]) -> fmi3Status {
         let f = self.fns;
@@ -615,8 +631,8 @@ impl Local3 {
 
     /// `fmi3GetBoolean` (read as bytes: nonzero is `true`).
     fn c_get_boolean(&mut self, vrs: &[VarRef], out: &mut [bool]) -> fmi3Status {
-        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::Boolean)) {
-            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Binary), "Boolean");
+        if let Err(s) = self.all_of(vrs, VarType::Boolean, "Boolean") {
+            return s;
         }
         let plan = match self.plan(vrs) {
             Ok(p) => p,
@@ -630,8 +646,8 @@ impl Local3 {
 
     /// `fmi3GetString`, copied out at once (valid only until the FMU's next call); NULL is empty.
     fn c_get_string(&mut self, vrs: &[VarRef], out: &mut [String]) -> fmi3Status {
-        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::String)) {
-            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Binary), "String");
+        if let Err(s) = self.all_of(vrs, VarType::String, "String") {
+            return s;
         }
         let vrs = match self.scalar_vrs(vrs) {
             Ok(v) => v,
@@ -716,8 +732,8 @@ impl Local3 {
     /// `fmi3GetBinary` of scalars (Binary arrays are refused at load), the
     /// bytes copied out at once (valid only until the FMU's next call).
     fn c_get_binary(&mut self, vrs: &[VarRef], out: &mut [Vec<u8>]) -> fmi3Status {
-        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::Binary)) {
-            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Clock), "Binary");
+        if let Err(s) = self.all_of(vrs, VarType::Binary, "Binary") {
+            return s;
         }
         let vrs = match self.scalar_vrs(vrs) {
             Ok(v) => v,
@@ -741,8 +757,8 @@ impl Local3 {
 
     /// `fmi3SetBinary` of scalars.
     fn c_set_binary(&mut self, vrs: &[VarRef], values: &[&[u8]]) -> fmi3Status {
-        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::Binary)) {
-            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Clock), "Binary");
+        if let Err(s) = self.all_of(vrs, VarType::Binary, "Binary") {
+            return s;
         }
         let vrs = match self.scalar_vrs(vrs) {
             Ok(v) => v,
@@ -843,8 +859,8 @@ impl Local3 {
 
     /// `fmi3SetBoolean`.
     fn c_set_boolean(&mut self, vrs: &[VarRef], values: &[bool]) -> fmi3Status {
-        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::Boolean)) {
-            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Binary), "Boolean");
+        if let Err(s) = self.all_of(vrs, VarType::Boolean, "Boolean") {
+            return s;
         }
         let plan = match self.plan(vrs) {
             Ok(p) => p,
@@ -858,8 +874,8 @@ impl Local3 {
 
     /// `fmi3SetString` (NUL characters removed).
     fn c_set_string(&mut self, vrs: &[VarRef], values: &[&str]) -> fmi3Status {
-        if let Some(&r) = vrs.iter().find(|r| self.types.get(&r.vr) != Some(&VarType::String)) {
-            return self.wrong_type(r, self.types.get(&r.vr).copied().unwrap_or(VarType::Binary), "String");
+        if let Err(s) = self.all_of(vrs, VarType::String, "String") {
+            return s;
         }
         let vrs = match self.scalar_vrs(vrs) {
             Ok(v) => v,
