@@ -508,6 +508,46 @@ mod tests {
         }
     }
 
+    /// `System::build` of the scenario `sections` with units of the FMU above
+    /// given a Real output `theta` too (vr 3), in `dir`: its warnings, or the error.
+    fn build_with_theta(dir: &Path, algorithm: &str, sections: &str) -> Result<Vec<String>, String> {
+        let fmu = dir.join("mini");
+        std::fs::create_dir_all(fmu.join("binaries/linux64")).unwrap();
+        std::fs::write(fmu.join("binaries/linux64/mini.so"), "").unwrap();
+        let theta = r#"    <ScalarVariable name="theta" valueReference="3" causality="output" variability="continuous"><Real/></ScalarVariable>
+  </ModelVariables>"#;
+        let description = DESCRIPTION.replacen("  </ModelVariables>", theta, 1).replace(r#"<Unknown index="3"/>"#, r#"<Unknown index="3"/><Unknown index="4"/>"#);
+        std::fs::write(fmu.join("modelDescription.xml"), description).unwrap();
+        let file = dir.join("s.toml");
+        std::fs::write(&file, format!("[simulation]\nstop_time = 1\n[algorithm]\nstep = 0.1\n{algorithm}{sections}")).unwrap();
+        let scenario = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
+        System::build(scenario).map(|s| s.warnings).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn engine_crank_needs_the_cranks_theta_recorded() {
+        let d = tempfile::tempdir().unwrap();
+        let unit = "[[unit]]\nname = \"a\"\nfmu = \"mini\"\nisolate = true\n[unit.parameters]\nu = 0.0\n";
+        let recorded = |what: &str| format!("[output]\nrecord = [{what}]\n[engine]\ncrank = \"a\"\n{unit}");
+        assert!(build_with_theta(d.path(), "", &recorded("\"a.theta\", \"a.y\"")).is_ok());
+        let e = build_with_theta(d.path(), "", &recorded("\"a.y\"")).unwrap_err();
+        assert!(e.contains("[engine] crank: `a.theta` is not recorded"), "{e}");
+        let e = build_with_theta(d.path(), "", &recorded("\"a.theta\"").replace("crank = \"a\"", "crank = \"b\"")).unwrap_err();
+        assert!(e.contains("[engine] crank: no unit `b`"), "{e}");
+    }
+
+    #[test]
+    fn error_control_with_a_unit_that_cannot_roll_back_is_warned_of_by_name() {
+        // `mini` declares no canGetAndSetFMUstate: it cannot save its state
+        let d = tempfile::tempdir().unwrap();
+        let unit = "[[unit]]\nname = \"a\"\nfmu = \"mini\"\nisolate = true\n[unit.parameters]\nu = 0.0\n";
+        let controlled = build_with_theta(d.path(), "rtol = 1e-4\n", unit).unwrap();
+        let expected = "unit `a` cannot save and restore its state (canGetAndSetFMUstate=false): error control is off, fixed step 0.1 s";
+        assert!(controlled.iter().any(|w| w == expected), "{controlled:?}");
+        let fixed = build_with_theta(d.path(), "", unit).unwrap();
+        assert!(!fixed.iter().any(|w| w.contains("cannot save and restore")), "{fixed:?}");
+    }
+
     const UNIT_A: &str = "[[unit]]\nname = \"a\"\nfmu = \"mini\"\nisolate = true\n";
     const UNIT_B: &str = "[[unit]]\nname = \"b\"\nfmu = \"mini\"\nisolate = true\n";
 
