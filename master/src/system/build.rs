@@ -548,6 +548,25 @@ mod tests {
         assert!(!fixed.iter().any(|w| w.contains("cannot save and restore")), "{fixed:?}");
     }
 
+    #[test]
+    fn an_output_without_declared_dependencies_feeds_through_from_any_connected_input() {
+        // `mini`'s y is an <Unknown> without `dependencies`: FMI 2.0.4 section
+        // 2.2.8 reads that as depending on every input. b's input u is
+        // connected (from a.y), so b.y feeds through; a's u is set, not
+        // connected, so a.y does not.
+        let d = tempfile::tempdir().unwrap();
+        let fmu = d.path().join("mini");
+        std::fs::create_dir_all(fmu.join("binaries/linux64")).unwrap();
+        std::fs::write(fmu.join("binaries/linux64/mini.so"), "").unwrap();
+        std::fs::write(fmu.join("modelDescription.xml"), DESCRIPTION).unwrap();
+        let file = d.path().join("s.toml");
+        let text = format!("[simulation]\nstop_time = 1\n[algorithm]\nstep = 0.1\n{UNIT_A}[unit.parameters]\nu = 0.0\n{UNIT_B}[[connection]]\nfrom = \"a.y\"\nto = \"b.u\"\n");
+        std::fs::write(&file, text).unwrap();
+        let sys = System::build(Scenario::load(&file).unwrap()).unwrap_or_else(|e| panic!("{e}"));
+        let feeds = |name: &str| sys.units.iter().find(|u| u.name == name).unwrap().output_feedthrough.clone();
+        assert_eq!((feeds("a"), feeds("b")), (vec![false], vec![true]));
+    }
+
     const UNIT_A: &str = "[[unit]]\nname = \"a\"\nfmu = \"mini\"\nisolate = true\n";
     const UNIT_B: &str = "[[unit]]\nname = \"b\"\nfmu = \"mini\"\nisolate = true\n";
 
