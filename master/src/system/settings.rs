@@ -307,6 +307,14 @@ mod tests {
             admissible("u", &g, &Value::Integer(3)),
             Err("`u.g` is an Enumeration of type `Gear`: 3 is none of its items (low = 1, high = 2); give an item's name or value".into())
         );
+        // An FMI 3.0 Enumeration with an item beyond i32 is set as Int64: its
+        // value too must be an item, compared exactly.
+        let far = Variable { items: vec![("near".into(), 1), ("far".into(), 3_000_000_000)], ..enumeration("g", "Far", &[]) };
+        assert_eq!(admissible("u", &far, &Value::Int64(3_000_000_000)), Ok(()));
+        assert_eq!(
+            admissible("u", &far, &Value::Int64(3_000_000_001)),
+            Err("`u.g` is an Enumeration of type `Far`: 3000000001 is none of its items (near = 1, far = 3000000000); give an item's name or value".into())
+        );
         // An enumeration whose type lists no items: no item to check against.
         assert_eq!(admissible("u", &enumeration("g", "Open", &[]), &Value::Integer(7)), Ok(()));
         // An Integer is no Enumeration, whatever items it carries.
