@@ -492,13 +492,19 @@ mod tests {
 </fmiModelDescription>
 "#;
 
-    /// The first error `System::build` finds in the scenario `sections` (after
-    /// `[simulation]` and `[algorithm]`), with units of the FMU above in `dir`.
-    fn first_error(dir: &Path, sections: &str) -> String {
+    /// The FMU folder `dir/mini` with the model description `description`
+    /// and an empty library (never loaded: the units are isolated).
+    fn mini(dir: &Path, description: &str) {
         let fmu = dir.join("mini");
         std::fs::create_dir_all(fmu.join("binaries/linux64")).unwrap();
         std::fs::write(fmu.join("binaries/linux64/mini.so"), "").unwrap();
-        std::fs::write(fmu.join("modelDescription.xml"), DESCRIPTION).unwrap();
+        std::fs::write(fmu.join("modelDescription.xml"), description).unwrap();
+    }
+
+    /// The first error `System::build` finds in the scenario `sections` (after
+    /// `[simulation]` and `[algorithm]`), with units of the FMU above in `dir`.
+    fn first_error(dir: &Path, sections: &str) -> String {
+        mini(dir, DESCRIPTION);
         let file = dir.join("s.toml");
         std::fs::write(&file, format!("[simulation]\nstop_time = 1\n[algorithm]\nstep = 0.1\n{sections}")).unwrap();
         let scenario = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
@@ -511,13 +517,10 @@ mod tests {
     /// `System::build` of the scenario `sections` with units of the FMU above
     /// given a Real output `theta` too (vr 3), in `dir`: its warnings, or the error.
     fn build_with_theta(dir: &Path, algorithm: &str, sections: &str) -> Result<Vec<String>, String> {
-        let fmu = dir.join("mini");
-        std::fs::create_dir_all(fmu.join("binaries/linux64")).unwrap();
-        std::fs::write(fmu.join("binaries/linux64/mini.so"), "").unwrap();
         let theta = r#"    <ScalarVariable name="theta" valueReference="3" causality="output" variability="continuous"><Real/></ScalarVariable>
   </ModelVariables>"#;
         let description = DESCRIPTION.replacen("  </ModelVariables>", theta, 1).replace(r#"<Unknown index="3"/>"#, r#"<Unknown index="3"/><Unknown index="4"/>"#);
-        std::fs::write(fmu.join("modelDescription.xml"), description).unwrap();
+        mini(dir, &description);
         let file = dir.join("s.toml");
         std::fs::write(&file, format!("[simulation]\nstop_time = 1\n[algorithm]\nstep = 0.1\n{algorithm}{sections}")).unwrap();
         let scenario = Scenario::load(&file).unwrap_or_else(|e| panic!("{e}"));
@@ -555,10 +558,7 @@ mod tests {
         // connected (from a.y), so b.y feeds through; a's u is set, not
         // connected, so a.y does not.
         let d = tempfile::tempdir().unwrap();
-        let fmu = d.path().join("mini");
-        std::fs::create_dir_all(fmu.join("binaries/linux64")).unwrap();
-        std::fs::write(fmu.join("binaries/linux64/mini.so"), "").unwrap();
-        std::fs::write(fmu.join("modelDescription.xml"), DESCRIPTION).unwrap();
+        mini(d.path(), DESCRIPTION);
         let file = d.path().join("s.toml");
         let text = format!("[simulation]\nstop_time = 1\n[algorithm]\nstep = 0.1\n{UNIT_A}[unit.parameters]\nu = 0.0\n{UNIT_B}[[connection]]\nfrom = \"a.y\"\nto = \"b.u\"\n");
         std::fs::write(&file, text).unwrap();
