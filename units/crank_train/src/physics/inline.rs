@@ -1736,15 +1736,7 @@ mod bending_tests {
             let mut t = InlineTrain::new(e, tol).unwrap();
             assert_eq!(t.body.bending.as_ref().unwrap().coordinates(), n);
             t.lin.mb = [Some(Linear2::spring(2e8, 0.0)); MAX_BEARINGS];
-            let mut loads = [0.0; N_INPUTS];
-            loads[0] = 5e3;
-            let path = InlinePath::held(loads);
-            let o0 = t.outputs(&path.at(0.0), &t.lin).unwrap();
-            for _ in 0..50 {
-                t.step(1e-4, &path).unwrap();
-            }
-            let o1 = t.outputs(&path.at(0.0), &t.lin).unwrap();
-            let drift = (o1.kinetic_energy + o1.potential_energy - o1.work.iter().sum::<f64>() - o0.kinetic_energy - o0.potential_energy).abs() / o0.kinetic_energy;
+            let (drift, o1) = super::big_end_tests::held_gas_force_energy_drift(&mut t);
             eprintln!("{n} cylinders: energy drift {drift:e}, strain energy {:e} J", o1.bending_energy);
             // measured: 2.5e-10 at most (one cylinder; 6.6e-13 to 1.1e-10 for the others):
             // bound 7.5e-10
@@ -1994,6 +1986,14 @@ mod big_end_tests {
         let mut t = InlineTrain::new(e, tol).unwrap();
         t.lin.mb = [Some(Linear2::spring(2e8, 0.0)); MAX_BEARINGS];
         t.lin.be = [Some(Linear2::spring(k_be, 0.0)); MAX_CYLINDERS];
+        let (drift, o1) = held_gas_force_energy_drift(&mut t);
+        (drift, o1.work[W_BE])
+    }
+
+    /// `t` driven by a gas force of 5 kN on cylinder 1 held constant (every other
+    /// input 0) over 50 steps of 0.1 ms: the energy drift `|T + U - sum work - (T0 +
+    /// U0)| / T0` and the outputs at the end.
+    pub(super) fn held_gas_force_energy_drift(t: &mut InlineTrain) -> (f64, InlineOutputs) {
         let mut loads = [0.0; N_INPUTS];
         loads[0] = 5e3;
         let path = InlinePath::held(loads);
@@ -2003,7 +2003,7 @@ mod big_end_tests {
         }
         let o1 = t.outputs(&path.at(0.0), &t.lin).unwrap();
         let drift = (o1.kinetic_energy + o1.potential_energy - o1.work.iter().sum::<f64>() - o0.kinetic_energy - o0.potential_energy).abs() / o0.kinetic_energy;
-        (drift, o1.work[W_BE])
+        (drift, o1)
     }
 
     #[test]
