@@ -952,6 +952,21 @@ mod state_vector {
     }
 }
 
+/// `self.method::<K>(args)` with `K` the coordinates the engine integrates: all
+/// [`NI`] with floating big ends, the first [`NI_BENT`] with the crankshaft's bending
+/// and ideal big ends, the first [`NI_RIGID`] otherwise (the one place that choice is made).
+macro_rules! over_its_coordinates {
+    ($self:ident . $method:ident ( $($arg:expr),* )) => {
+        if !$self.engine.base.ideal_big_end {
+            $self.$method::<NI>($($arg),*)
+        } else if $self.body.bending.is_some() {
+            $self.$method::<NI_BENT>($($arg),*)
+        } else {
+            $self.$method::<NI_RIGID>($($arg),*)
+        }
+    };
+}
+
 struct Sys<'a, const K: usize> {
     e: &'a Inline,
     body: &'a CrankBody,
@@ -1039,13 +1054,7 @@ impl InlineTrain {
     /// `J_segment theta''`; on the flywheel the load and drive torques less
     /// `J_flywheel theta''`; on the damper ring `-J_ring theta''`.
     pub fn torsion_forcing(&self, loads: &InlineLoads) -> Result<Vec<f64>, String> {
-        if !self.engine.base.ideal_big_end {
-            self.torsion_forcing_k::<NI>(loads)
-        } else if self.body.bending.is_some() {
-            self.torsion_forcing_k::<NI_BENT>(loads)
-        } else {
-            self.torsion_forcing_k::<NI_RIGID>(loads)
-        }
+        over_its_coordinates!(self.torsion_forcing_k(loads))
     }
 
     fn torsion_forcing_k<const K: usize>(&self, loads: &InlineLoads) -> Result<Vec<f64>, String> {
@@ -1124,13 +1133,7 @@ impl InlineTrain {
 
     /// Advance by `big_h` with the inputs following `path`.
     pub fn step(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
-        if !self.engine.base.ideal_big_end {
-            self.step_k::<NI>(big_h, path)
-        } else if self.body.bending.is_some() {
-            self.step_k::<NI_BENT>(big_h, path)
-        } else {
-            self.step_k::<NI_RIGID>(big_h, path)
-        }
+        over_its_coordinates!(self.step_k(big_h, path))
     }
 
     fn step_k<const K: usize>(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
@@ -1194,13 +1197,7 @@ impl InlineTrain {
 
     /// All outputs at the current state with the given inputs and linearisation.
     pub fn outputs(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
-        if !self.engine.base.ideal_big_end {
-            self.outputs_k::<NI>(loads, lin)
-        } else if self.body.bending.is_some() {
-            self.outputs_k::<NI_BENT>(loads, lin)
-        } else {
-            self.outputs_k::<NI_RIGID>(loads, lin)
-        }
+        over_its_coordinates!(self.outputs_k(loads, lin))
     }
 
     fn outputs_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
