@@ -355,7 +355,6 @@ pub struct InstantiateError {
     pub messages: Vec<String>,
 }
 
-/// Forward a call to the unit with this instance's context.
 /// The variables of a get or set: [`VarRef`]s as the algorithm holds them
 /// (borrowed, no copy), or plain value references of scalars (`u32`, as a
 /// test or a tool that knows only FMI 2.0 writes them; copied).
@@ -400,6 +399,7 @@ impl Refs for Vec<u32> {
     }
 }
 
+/// Forward a call to the unit with this instance's context.
 macro_rules! forward {
     ($self:ident . $method:ident ( $($arg:expr),* )) => {{
         let mut site = Site { name: &$self.name, time: $self.time, stats: &mut $self.stats };

@@ -121,13 +121,7 @@ fn scalars(buf: &mut Vec<u32>, s: &Site, call: &'static str, refs: &[VarRef]) ->
     buf.clear();
     for r in refs {
         if r.element.is_some() {
-            return Err(CallError {
-                instance: s.name.into(),
-                call,
-                status: super::instance::FailStatus::Error,
-                time: s.time,
-                messages: vec![format!("{r} is an array element; an FMI 2.0 unit has no arrays")],
-            });
+            return Err(refused(s, call, format!("{r} is an array element; an FMI 2.0 unit has no arrays")));
         }
         buf.push(r.vr);
     }
@@ -138,13 +132,12 @@ fn scalars(buf: &mut Vec<u32>, s: &Site, call: &'static str, refs: &[VarRef]) ->
 /// master's view of an FMI 2.0 FMU has no variable of such a type, so only a
 /// bug in the master gets here).
 fn fmi3_only(s: &Site, call: &'static str, types: &str) -> CallError {
-    CallError {
-        instance: s.name.into(),
-        call,
-        status: super::instance::FailStatus::Error,
-        time: s.time,
-        messages: vec![format!("an FMI 2.0 unit has no {types} variables ({call} is FMI 3.0's)")],
-    }
+    refused(s, call, format!("an FMI 2.0 unit has no {types} variables ({call} is FMI 3.0's)"))
+}
+
+/// A call refused without calling the FMU, for the reason `message`.
+fn refused(s: &Site, call: &'static str, message: String) -> CallError {
+    CallError { instance: s.name.into(), call, status: super::instance::FailStatus::Error, time: s.time, messages: vec![message] }
 }
 
 impl Unit for Local2 {
