@@ -1748,23 +1748,29 @@ mod bending_tests {
         // angle depends on the lateral distance only), so the vertical bending coordinates'
         // mass is sum m T^T T with m = segment + rod + piston (14.96 + 2.01 + 0.45 kg) at each
         // pin, and the flywheel's 85.23 kg on its own coordinate: the condensed mass, by the
-        // formula of BeamCoupling::condensed_mass, against the mass matrix the jets assemble
-        let mut e = i4();
-        e.bending = Some(BendingData::e6());
-        let body = CrankBody::of(&e).unwrap();
-        let q = [0.0; NI];
-        let v = [0.0; NI];
-        let kin = kinematics(&e, &body, &q, &v).unwrap();
-        let a = assemble(&e, &body, &kin, &v, &InlineLoads::default(), &InlineLin::default(), false);
-        let beam = body.bending.as_ref().unwrap();
-        let hand = beam.condensed_mass(14.96 + 2.01 + 0.45, 85.23);
-        for k in 0..beam.coordinates() {
-            for l in 0..beam.coordinates() {
-                let m = a.m[bend(k, 1)][bend(l, 1)];
-                // measured: 4.2e-16 of the diagonal at most (round-off): bound 1.3e-15
-                assert!((m - hand[k][l]).abs() <= 1.3e-15 * hand[k][k].abs(), "M[{k}][{l}] {m} against {}", hand[k][l]);
+        // formula of BeamCoupling::condensed_mass, against the mass matrix the jets assemble.
+        // With floating big ends the same: at a fixed eccentricity the rod's eye moves with
+        // its pin (E = B - e), so the rod and piston still ride on the bending
+        for ideal_big_end in [true, false] {
+            let mut e = i4();
+            e.bending = Some(BendingData::e6());
+            e.base.ideal_big_end = ideal_big_end;
+            let body = CrankBody::of(&e).unwrap();
+            let q = [0.0; NI];
+            let v = [0.0; NI];
+            let kin = kinematics(&e, &body, &q, &v).unwrap();
+            let a = assemble(&e, &body, &kin, &v, &InlineLoads::default(), &InlineLin::default(), false);
+            let beam = body.bending.as_ref().unwrap();
+            let hand = beam.condensed_mass(14.96 + 2.01 + 0.45, 85.23);
+            for k in 0..beam.coordinates() {
+                for l in 0..beam.coordinates() {
+                    let m = a.m[bend(k, 1)][bend(l, 1)];
+                    // measured: 4.2e-16 of the diagonal at most (round-off), both kinds of big
+                    // end: bound 1.3e-15
+                    assert!((m - hand[k][l]).abs() <= 1.3e-15 * hand[k][k].abs(), "ideal big end {ideal_big_end}: M[{k}][{l}] {m} against {}", hand[k][l]);
+                }
+                assert!(a.m[bend(k, 1)][bend(k, 1)] > 1.0, "coordinate {k} massless");
             }
-            assert!(a.m[bend(k, 1)][bend(k, 1)] > 1.0, "coordinate {k} massless");
         }
     }
 
@@ -1985,6 +1991,35 @@ mod big_end_tests {
         t.lin.be = [Some(Linear2::spring(k_be, 0.0)); MAX_CYLINDERS];
         let (drift, o1) = held_gas_force_energy_drift(&mut t);
         (drift, o1.work[W_BE])
+    }
+
+    #[test]
+    fn floating_big_ends_on_a_bending_crank_keep_its_energy() {
+        // conservation law, as above, with both kinds of extra coordinates at once: the
+        // crankshaft's bending (the interior journals and the flywheel) and each cylinder's
+        // floating big end, on undamped linear main films (2e8 N/m) and big-end films
+        // (2e8 N/m), one to six cylinders: T + U - sum(work) constant to the integrator's
+        // error, the beam storing strain energy and the big-end films doing work
+        for n in 1..=MAX_CYLINDERS {
+            let order: Vec<usize> = (1..=n).collect();
+            let throws: Vec<f64> = (0..n).map(|k| (k as f64 * 720.0 / n as f64).rem_euclid(360.0)).collect();
+            let mut e = Inline::e6(n, &throws, &order);
+            e.base.ideal_piston_guide = true;
+            e.base.ideal_big_end = false;
+            e.bending = Some(BendingData::e6());
+            let tol = Tolerances { rtol: 1e-8, atol_q: 1e-12, atol_v: 1e-8, max_steps: 1_000_000 };
+            let mut t = InlineTrain::new(e, tol).unwrap();
+            assert_eq!(t.body.bending.as_ref().unwrap().coordinates(), n);
+            t.lin.mb = [Some(Linear2::spring(2e8, 0.0)); MAX_BEARINGS];
+            t.lin.be = [Some(Linear2::spring(2e8, 0.0)); MAX_CYLINDERS];
+            let (drift, o1) = held_gas_force_energy_drift(&mut t);
+            let pin = o1.cyl[0].big_end;
+            eprintln!("{n} cylinders, bending and floating big ends: energy drift {drift:e}, strain energy {:e} J, big-end work {:e} J, pin {pin:?}", o1.bending_energy, o1.work[W_BE]);
+            // measured: 7.7e-11 at most (five cylinders; 1.2e-11 to 6.0e-11 for the others),
+            // the beam storing 4.6e-3 to 5.3e-2 J and the big-end films 0.04 to 0.21 J: bound
+            // 2.3e-10
+            assert!(drift < 2.3e-10 && o1.bending_energy > 0.0 && o1.work[W_BE] < -1e-3, "{n} cylinders: {drift:e}");
+        }
     }
 
     /// `t` driven by a gas force of 5 kN on cylinder 1 held constant (every other
