@@ -163,6 +163,27 @@ fn each_unit_gets_its_own_calls_and_a_failure_its_own_unit_log() {
 }
 
 #[test]
+fn a_unit_whose_output_goes_nan_gets_its_own_recent_messages_in_the_failures_log() {
+    // A NaN output is found by the master, not returned by a call, so the failure
+    // carries no messages of its own: the failure's log is the unit's recent log
+    // alone. `t` (no messages) and `g` (warning from t = 0) beside it; `f` warns
+    // from t = 0.5 s and its output is NaN from t = 1 s.
+    let d = tempfile::tempdir().unwrap();
+    let more = format!(
+        "[[unit]]\nname = \"t\"\nfmu = \"{}\"\n\n[[unit]]\nname = \"g\"\nfmu = \"{}\"\n[unit.parameters]\nwarn_time = 0.0\n",
+        fmu("test_types"),
+        fmu("test_faulty")
+    );
+    let s = run_in(d.path(), &faulty(0.0, "stop_time = 2.0", "nan_time = 1.0\nwarn_time = 0.5", &more));
+    assert_eq!(s["status"], "failed", "{s}");
+    let f = &s["failure"];
+    assert_eq!(f["unit"], "f", "{f}");
+    let log = f["log"].to_string();
+    assert!(!log.contains("warn_time = 0 s"), "the failure's log holds another unit's messages: {log}");
+    assert!(log.contains("warn_time = 0.5 s passed at t = 0.75 s"), "the failure's log lacks its unit's recent messages: {log}");
+}
+
+#[test]
 fn power_loss_means_and_column_units_belong_to_their_own_unit() {
     // Two units, the power loss of `f` only: its `z` = offset = 3 W (input 0),
     // whose time mean is 3; `g` has no power_loss entry.
