@@ -145,7 +145,7 @@ fn at_a_fine_step_the_pin_orbit_repeats_without_a_whirl_line() {
     // from the dead centres (more than 0.5 deg from -360, -180, 0, 180, 360 deg) it is the
     // coupling's error at the big end's atol (1 N, 4.9e-4 of fx's 2.05 kN peak), well inside
     // settling's 0.2 %: measured fx 8.0e-4 (1.6 N at the rod-load reversal, 21 deg before
-    // firing TDC), fy 5.0e-5. Within them the ring's friction reverses and the floating big
+    // firing TDC), fy 5.2e-5. Within them the ring's friction reverses and the floating big
     // end passes the step to its film within microseconds (fy: 220 N, 2.3 % of its peak, at
     // firing TDC), which sampling at equal crank angle catches at whatever phase the steps
     // give it: measured fy 1.5e-2 there.
@@ -168,7 +168,9 @@ fn at_a_fine_step_the_pin_orbit_repeats_without_a_whirl_line() {
             }
         }
         assert!(away < away_bound, "{force}: cycles 7 and 8 differ by {away:e} of the peak away from the dead centres");
-        near_fy = near;
+        if force.ends_with(".fy") {
+            near_fy = near;
+        }
     }
     assert!(near_fy > 5e-3, "bearing_big_end.fy: {near_fy:e} of the peak near the dead centres");
 
