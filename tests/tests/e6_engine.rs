@@ -796,7 +796,9 @@ fn the_big_end_and_the_three_ring_pack_run_together() {
     eprintln!("{}", serde_json::to_string_pretty(&e["power_loss"]).unwrap());
     let c = &e["energy"]["cycles"][0];
     let w = c["indicated_work_j"].as_f64().unwrap();
-    // Measured: 5.0e-4 J of 466.6 J (1.07e-6 of the indicated work); bound 3x that.
+    eprintln!("energy residual {} J of {w} J", c["residual_j"]);
+    // Measured: 7.2e-4 J of 466.6 J (1.5e-6 of the indicated work; 5.0e-4 J
+    // before the big end got its own 1 N atol); bound 3.2e-6, about twice that.
     assert!(c["residual_j"].as_f64().unwrap().abs() < 3.2e-6 * w, "{c}");
     let shares: Vec<(String, f64, f64)> = e["power_loss"]
         .as_array()
@@ -822,6 +824,7 @@ fn the_big_end_and_the_three_ring_pack_run_together() {
     };
     for (name, mean_w, _) in &shares {
         let ours = mean(&t.col(&format!("{name}.power_loss")));
+        eprintln!("{name}: report {mean_w} W, trapezoid {ours} W, relative {:e}", (mean_w - ours).abs() / ours);
         assert!((mean_w - ours).abs() <= MEAN_POWER_REL * ours, "{name}: report {mean_w} W, trapezoid of results.csv {ours} W");
     }
     let (friction, speed) = (t.col("ring.friction"), t.col("crank.piston_v"));
@@ -832,8 +835,9 @@ fn the_big_end_and_the_three_ring_pack_run_together() {
 
 /// The report's cycle-mean friction power against a trapezoid of the same
 /// column by the test (the report places the cycle by crank angle): measured
-/// 2.5e-9 (front main) to 7.2e-7 (skirt, ring pack) relative.
-const MEAN_POWER_REL: f64 = 2.2e-6;
+/// 8.6e-9 (front main) to 2.5e-6 (skirt, ring pack) relative since the big end
+/// got its own atol (before: 2.5e-9 to 7.2e-7, at a bound of 2.2e-6).
+const MEAN_POWER_REL: f64 = 7.5e-6;
 
 #[test]
 fn the_coupled_finite_width_bearings_give_the_explicit_engine() {
