@@ -6,7 +6,11 @@
 //! bends, a continuous beam on elastic supports, where the rigid crank body of
 //! [`super::inline`] on N + 1 films shares its loads by the films' stiffness alone; and
 //! its static condensation onto the journals and the flywheel ([`BeamCoupling`]), which
-//! the inline crank train's bending coordinates move with (`crankshaft_bending`).
+//! the inline crank train's bending coordinates move with (`crankshaft_bending`). And
+//! the free-vibration analysis of the spinning bending crank with the flywheel's tilt
+//! ([`TiltCoupling`]: condensed onto the flywheel's deflection and slope, its diametral
+//! inertia and the gyroscopic moment of its spin; whirl frequencies forward and
+//! backward), an analysis only: the crank train's coordinates do not include the tilt.
 //!
 //! The beam: nodes at every main bearing, at both faces of every web and at every pin
 //! centre, and at the flywheel; between neighbouring nodes one Hermite-cubic
@@ -270,9 +274,20 @@ impl CrankBeam {
     /// [`Self::condensed`] onto the journals and the deflections of the nodes `extra` (the
     /// masters in that order: journals front to rear, then `extra`).
     pub fn condensed_onto(&self, extra: &[usize]) -> Result<Condensed, String> {
+        let extra_dofs: Vec<usize> = extra.iter().map(|&i| 2 * i).collect();
+        self.condensed_onto_dofs(&extra_dofs)
+    }
+
+    /// [`Self::condensed`] onto the journals' deflections and the degrees of freedom
+    /// `extra_dofs` (`2 i` the deflection of node `i`, `2 i + 1` its slope; the masters
+    /// in that order). The transfer's rows are the nodes' deflections.
+    pub fn condensed_onto_dofs(&self, extra_dofs: &[usize]) -> Result<Condensed, String> {
         let n = 2 * self.nodes();
         let k = self.stiffness();
-        let masters: Vec<usize> = self.bearing_node.iter().chain(extra).map(|&i| 2 * i).collect();
+        let masters: Vec<usize> = self.bearing_node.iter().map(|&i| 2 * i).chain(extra_dofs.iter().copied()).collect();
+        if let Some(d) = masters.iter().find(|&&d| d >= n) {
+            return Err(format!("the crank beam has no degree of freedom {d} (it has {n})"));
+        }
         let others: Vec<usize> = (0..n).filter(|d| !masters.contains(d)).collect();
         let mut koo = [[0.0; NB]; NB];
         for (a, &i) in others.iter().enumerate() {
@@ -460,6 +475,249 @@ impl BeamCoupling {
             w2 = rayleigh;
         }
         Err("the bending frequency did not converge".into())
+    }
+}
+
+/// Most coordinates per plane of the tilt analysis ([`TiltCoupling`]): the interior
+/// journals, the flywheel's deflection and the flywheel's slope.
+pub const MAX_TILT: usize = MAX_BENDING + 1;
+
+/// A symmetric matrix over one plane's coordinates of [`TiltCoupling`].
+pub type TiltMatrix = [[f64; MAX_TILT]; MAX_TILT];
+
+/// The flywheel as a rigid disc on the shaft's overhang: what its tilt needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlywheelInertia {
+    /// Mass, kg.
+    pub mass: f64,
+    /// Diametral (transverse) moment of inertia about its centre, kg m^2: what resists
+    /// its tilt.
+    pub diametral: f64,
+    /// Polar moment of inertia about the crank axis, kg m^2: with the spin, its
+    /// gyroscopic moment `J_p Omega` couples the two planes' tilt rates.
+    pub polar: f64,
+}
+
+impl FlywheelInertia {
+    /// The E6 flywheel (thesis Table 5.2, `e6_data::inertia::FLYWHEEL_MASS` and
+    /// `FLYWHEEL_INERTIA`: `Ixx = Iyy` diametral, `Izz` polar).
+    pub fn e6() -> FlywheelInertia {
+        use e6_data::inertia::{FLYWHEEL_INERTIA, FLYWHEEL_MASS};
+        FlywheelInertia { mass: FLYWHEEL_MASS, diametral: FLYWHEEL_INERTIA[0], polar: FLYWHEEL_INERTIA[2] }
+    }
+
+    /// Physical admissibility: mass positive, inertias finite and non-negative, and the
+    /// polar moment at most twice the diametral one (the triangle inequality of a body
+    /// symmetric about its axis, `Izz <= Ixx + Iyy`; equality is the thin disc). Errors
+    /// name the parameter.
+    pub fn validate(&self) -> Result<(), Inadmissible> {
+        if !(self.mass > 0.0 && self.mass.is_finite()) {
+            return Err(Inadmissible::new("flywheel_mass", self.mass, "must be positive"));
+        }
+        for (name, x) in [("flywheel_diametral_inertia", self.diametral), ("flywheel_polar_inertia", self.polar)] {
+            if !(x >= 0.0 && x.is_finite()) {
+                return Err(Inadmissible::new(name, x, "must be finite and >= 0"));
+            }
+        }
+        if self.polar > 2.0 * self.diametral * (1.0 + 1e-9) {
+            return Err(Inadmissible::new("flywheel_polar_inertia", self.polar, format!("exceeds twice the diametral inertia ({} kg m^2): no disc has it (triangle inequality)", self.diametral)));
+        }
+        Ok(())
+    }
+}
+
+/// One whirl mode of the spinning bending crank ([`TiltCoupling::whirl`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Whirl {
+    /// Natural frequency, rad/s (the eigenvalue's imaginary part, positive).
+    pub frequency: f64,
+    /// The eigenvalue's real part, 1/s: zero for the undamped system (a check of the
+    /// solution, not a damping).
+    pub growth: f64,
+    /// Sense of the whirl, from -1 to 1: `2 sum Im(X_k conj(Y_k)) / sum (|X_k|^2 +
+    /// |Y_k|^2)` over the mode's X and Y amplitudes (each coordinate times the square
+    /// root of its mass, so that metres and radians weigh alike). +1 is a circular forward whirl (in
+    /// the sense of the spin, X towards Y), -1 a circular backward one. Without spin
+    /// the two senses share one frequency and any mix of them is a mode.
+    pub direction: f64,
+}
+
+impl Whirl {
+    /// Forward (in the sense of the spin).
+    pub fn is_forward(&self) -> bool {
+        self.direction > 0.0
+    }
+}
+
+/// The bending crank condensed onto the interior journals' deflections and the
+/// flywheel's deflection AND slope (docs/model.md section 4.10, "The flywheel's tilt"):
+/// the free-vibration analysis of the flywheel's tilt on its overhang, its diametral
+/// inertia on the slope and the gyroscopic moment of its spin coupling the two planes.
+/// [`BeamCoupling`] is the same beam with the slope condensed out statically (the
+/// flywheel's tilt without inertia). Coordinates of one plane: the interior journals
+/// front to rear (deflection from the line through the outer journals, m), the
+/// flywheel's deflection (m), its slope (rad); X and Y the same matrices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TiltCoupling {
+    /// Interior journals, `cylinders - 1`.
+    pub interior: usize,
+    /// `K_r` over the coordinates, N/m, N, N m.
+    pub stiffness: TiltMatrix,
+    /// `T[pin c][k]`: throw `c`'s pin deflects by this per unit of coordinate `k`.
+    pub pin: [[f64; MAX_TILT]; MAX_CYLINDERS],
+}
+
+impl TiltCoupling {
+    /// The tilt coupling of `beam` (built by [`CrankBeam::of`]).
+    pub fn of(beam: &CrankBeam) -> Result<TiltCoupling, String> {
+        let f = beam.flywheel_node;
+        let Condensed { stiffness: kr, transfer: t } = beam.condensed_onto_dofs(&[2 * f, 2 * f + 1])?;
+        let interior = beam.bearing_node.len() - 2;
+        // master of coordinate k: interior journals 1 ..= interior, then (after the rear
+        // journal) the flywheel's deflection and its slope
+        let master = |k: usize| if k < interior { k + 1 } else { k + 2 };
+        let mut c = TiltCoupling { interior, stiffness: [[0.0; MAX_TILT]; MAX_TILT], pin: [[0.0; MAX_TILT]; MAX_CYLINDERS] };
+        for k in 0..interior + 2 {
+            for l in 0..interior + 2 {
+                c.stiffness[k][l] = kr[master(k)][master(l)];
+            }
+            for (row, &node) in c.pin.iter_mut().zip(&beam.pin_node) {
+                row[k] = t[node][master(k)];
+            }
+        }
+        Ok(c)
+    }
+
+    /// Coordinates per plane: interior journals, flywheel deflection, flywheel slope.
+    pub fn coordinates(&self) -> usize {
+        self.interior + 2
+    }
+
+    /// The flywheel's deflection coordinate.
+    pub fn flywheel(&self) -> usize {
+        self.interior
+    }
+
+    /// The flywheel's slope coordinate.
+    pub fn flywheel_slope(&self) -> usize {
+        self.interior + 1
+    }
+
+    /// The condensed mass of one plane: a point mass `throw_mass` at every pin (`sum m
+    /// T^T T`), the flywheel's mass on its deflection and its diametral inertia on its
+    /// slope (kg, kg m, kg m^2).
+    pub fn condensed_mass(&self, throw_mass: f64, flywheel: &FlywheelInertia) -> TiltMatrix {
+        let mut m = [[0.0; MAX_TILT]; MAX_TILT];
+        for row in self.pin.iter().take(self.interior + 1) {
+            for k in 0..self.coordinates() {
+                for l in 0..self.coordinates() {
+                    m[k][l] += throw_mass * row[k] * row[l];
+                }
+            }
+        }
+        m[self.flywheel()][self.flywheel()] += flywheel.mass;
+        m[self.flywheel_slope()][self.flywheel_slope()] += flywheel.diametral;
+        m
+    }
+
+    /// The whirl modes at the spin `spin` (rad/s, positive from X towards Y): `M q'' + G
+    /// q' + (K + k_s) q = 0` over both planes' coordinates (X then Y), `mass` in each
+    /// plane, a spring `support` (N/m; 0: none) at each interior journal, the outer
+    /// journals held; `G` the gyroscopic moment of the flywheel's polar inertia `polar`,
+    /// skew: `+J_p Omega` from the Y slope's rate into the X slope's equation, `-J_p
+    /// Omega` from the X slope's rate into the Y slope's (the moment `dH/dt` of the
+    /// spin's angular momentum `J_p Omega` as its axis tilts). First-order form `x' = A
+    /// x`, `x = (q, q')`, its eigenvalues by the real Schur decomposition (nalgebra),
+    /// each mode's sense from its eigenvector (inverse iteration at the eigenvalue).
+    /// Returns one [`Whirl`] per eigenvalue of positive imaginary part, by frequency.
+    pub fn whirl(&self, mass: &TiltMatrix, support: f64, polar: f64, spin: f64) -> Result<Vec<Whirl>, String> {
+        use nalgebra::{Complex, DMatrix, DVector};
+        let n = self.coordinates();
+        if !(support >= 0.0 && support.is_finite()) {
+            return Err(format!("the crank's whirl analysis needs a finite, non-negative film support ({support} N/m given)"));
+        }
+        if !(polar >= 0.0 && polar.is_finite()) {
+            return Err(format!("the crank's whirl analysis needs a finite, non-negative polar inertia ({polar} kg m^2 given)"));
+        }
+        if !spin.is_finite() {
+            return Err(format!("the crank's whirl analysis needs a finite spin ({spin} rad/s given)"));
+        }
+        if mass.iter().take(n).flat_map(|r| r.iter().take(n)).any(|x| !x.is_finite()) {
+            return Err("the crank's whirl analysis needs a finite mass matrix".into());
+        }
+        let mut k = self.stiffness;
+        for (i, row) in k.iter_mut().enumerate().take(self.interior) {
+            row[i] += support;
+        }
+        let lu = LuK::factor(mass, n).map_err(|_| "the crank's bending mass matrix is singular (a coordinate without mass: give the flywheel a diametral inertia)".to_string())?;
+        // M^-1 K and M^-1 G per plane: columns of the solves
+        let solve = |col: [f64; MAX_TILT]| lu.solve(&col);
+        let mut m_inv_k = [[0.0; MAX_TILT]; MAX_TILT];
+        let mut m_inv_e = [[0.0; MAX_TILT]; MAX_TILT]; // M^-1 e_slope e_slope^T
+        for j in 0..n {
+            let x = solve(std::array::from_fn(|i| k[i][j]));
+            for i in 0..n {
+                m_inv_k[i][j] = x[i];
+            }
+        }
+        let s = self.flywheel_slope();
+        let x = solve(std::array::from_fn(|i| if i == s { 1.0 } else { 0.0 }));
+        for i in 0..n {
+            m_inv_e[i][s] = x[i];
+        }
+        let g = polar * spin;
+        // x = (q_X, q_Y, q_X', q_Y'); q'' = -M^-1 K q - M^-1 G q'
+        let mut a = DMatrix::<f64>::zeros(4 * n, 4 * n);
+        for i in 0..2 * n {
+            a[(i, 2 * n + i)] = 1.0;
+        }
+        for plane in 0..2 {
+            let (r, c) = (2 * n + plane * n, plane * n);
+            for i in 0..n {
+                for j in 0..n {
+                    a[(r + i, c + j)] = -m_inv_k[i][j];
+                }
+            }
+        }
+        // G: X slope row <- +g Y slope rate; Y slope row <- -g X slope rate
+        for i in 0..n {
+            a[(2 * n + i, 2 * n + n + s)] = -g * m_inv_e[i][s];
+            a[(2 * n + n + i, 2 * n + s)] = g * m_inv_e[i][s];
+        }
+        // balance by a similarity (same eigenvalues): each coordinate by the square root
+        // of its mass (metres and radians alike become sqrt(kg) m), the rates by a
+        // reference frequency, so that the Schur solver sees entries of one size
+        let rate = (0..n).map(|i| m_inv_k[i][i]).fold(0.0f64, f64::max).sqrt().max(f64::MIN_POSITIVE);
+        let scale = |i: usize| {
+            let d = mass[i % n][i % n].abs().sqrt().max(f64::MIN_POSITIVE);
+            if i < 2 * n { d } else { d / rate }
+        };
+        let a = DMatrix::<f64>::from_fn(4 * n, 4 * n, |i, j| a[(i, j)] * scale(i) / scale(j));
+        let schur = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, 100_000).ok_or("the crank's whirl eigenvalues did not converge")?;
+        let lambdas = schur.complex_eigenvalues();
+        let ac = a.map(|v| Complex::new(v, 0.0));
+        let mut whirls = Vec::new();
+        for lambda in lambdas.iter().filter(|l| l.im > 0.0) {
+            // inverse iteration just beside the eigenvalue: the eigenvector
+            let shift = lambda * Complex::new(1.0 + 1e-9, 1e-9);
+            let shifted = &ac - DMatrix::<Complex<f64>>::identity(4 * n, 4 * n) * shift;
+            let lu = shifted.lu();
+            let mut v = DVector::<Complex<f64>>::from_fn(4 * n, |i, _| Complex::new(1.0 + 0.1 * i as f64, 0.3));
+            for _ in 0..3 {
+                v = lu.solve(&v).ok_or("the crank's whirl eigenvector could not be found")?;
+                let norm = v.norm();
+                v /= Complex::new(norm, 0.0);
+            }
+            let (mut cross, mut amplitude) = (0.0, 0.0);
+            for i in 0..n {
+                let (x, y) = (v[i], v[n + i]);
+                cross += (x * y.conj()).im;
+                amplitude += x.norm_sqr() + y.norm_sqr();
+            }
+            whirls.push(Whirl { frequency: lambda.im, growth: lambda.re, direction: 2.0 * cross / amplitude });
+        }
+        whirls.sort_by(|p, q| p.frequency.total_cmp(&q.frequency));
+        Ok(whirls)
     }
 }
 
@@ -796,6 +1054,322 @@ mod tests {
             assert!(w >= lumped * (1.0 - 1e-9) && w / lumped - 1.0 < if lumped == lumped_free { 6e-4 } else { 1.5e-4 }, "{} Hz against {} Hz", hz(w), hz(lumped));
         }
         assert!((hz(films) - 184.6).abs() < 0.5, "{}", hz(films));
+    }
+
+    /// The positive roots of `f` on (0, w_max) by a fine logarithmic scan and bisection.
+    fn positive_roots(f: &dyn Fn(f64) -> f64, w_max: f64) -> Vec<f64> {
+        let mut roots = Vec::new();
+        let steps = 200_000;
+        let grid = |i: usize| 1e-3 * (w_max / 1e-3f64).powf(i as f64 / steps as f64);
+        for i in 0..steps {
+            let (mut a, mut b) = (grid(i), grid(i + 1));
+            if f(a).signum() == f(b).signum() {
+                continue;
+            }
+            for _ in 0..200 {
+                let c = 0.5 * (a + b);
+                if f(c).signum() == f(a).signum() { a = c } else { b = c }
+            }
+            roots.push(0.5 * (a + b));
+        }
+        roots
+    }
+
+    /// A uniform shaft on two rigid supports `span` apart with the disc on an overhang
+    /// `overhang` beyond the second: three nodes, no throws.
+    fn overhung_shaft(span: f64, overhang: f64, ei: f64) -> CrankBeam {
+        CrankBeam { z: vec![0.0, span, span + overhang], ei: vec![ei, ei], bearing_node: vec![0, 1], pin_node: vec![], flywheel_node: 2 }
+    }
+
+    #[test]
+    fn an_overhung_disc_whirls_as_the_classical_gyroscopic_rotor() {
+        // Independent value: a massless uniform shaft simply supported at 0 and a, the disc
+        // (m, J_d, J_p) at the end of the overhang L beyond the second support. The tip's
+        // flexibility by hand (unit-load method: the overhang as a cantilever plus the
+        // span's end rotation M a / 3EI under the support moment; e.g. Roark table 8.1
+        // case 1b with an end moment): deflection per force L^2 (L + a) / 3EI, slope per
+        // force = deflection per moment L^2 / 2EI + L a / 3EI, slope per moment L / EI +
+        // a / 3EI. With a = 0 it is the cantilever's [L^3/3EI, L^2/2EI; L^2/2EI, L/EI].
+        // The whirl frequencies of the classical gyroscopic rotor (e.g. Genta, Dynamics
+        // of Rotating Systems, sec. 4.5; Lalanne & Ferraris ch. 2): per sense, with the
+        // stiffness K = F^-1, the characteristic polynomial
+        //   (k11 - m w^2) (k22 - J_d w^2 + s J_p Omega w) - k12^2 = 0,
+        // s = +1 forward (the gyroscopic moment stiffens the tilt), -1 backward; its
+        // positive roots by bisection here. A thin disc: J_p = 2 J_d.
+        let (a, l) = (0.14, 0.11);
+        let ei = 205e9 * std::f64::consts::PI * 0.06f64.powi(4) / 64.0;
+        let shaft = TiltCoupling::of(&overhung_shaft(a, l, ei)).unwrap();
+        let (f11, f12, f22) = (l * l * (l + a) / (3.0 * ei), l * l / (2.0 * ei) + l * a / (3.0 * ei), l / ei + a / (3.0 * ei));
+        let det = f11 * f22 - f12 * f12;
+        let hand_k = [[f22 / det, -f12 / det], [-f12 / det, f11 / det]];
+        let mut worst_k: f64 = 0.0;
+        for i in 0..2 {
+            for j in 0..2 {
+                worst_k = worst_k.max((shaft.stiffness[i][j] / hand_k[i][j] - 1.0).abs());
+            }
+        }
+        eprintln!("overhung disc: stiffness against the hand flexibility, worst {worst_k:e}");
+        // measured: 1.2e-15 (round-off): bound 4e-15
+        assert!(worst_k < 4e-15, "{:?} against {hand_k:?}", shaft.stiffness);
+        let disc = FlywheelInertia { mass: 85.23, diametral: 1.32959, polar: 2.0 * 1.32959 };
+        disc.validate().unwrap();
+        let mass = shaft.condensed_mass(0.0, &disc);
+        let rpm = std::f64::consts::PI / 30.0;
+        let (mut worst, mut worst_sense): (f64, f64) = (0.0, 0.0);
+        for spin in [0.0, 1800.0 * rpm, 6000.0 * rpm, 60_000.0 * rpm] {
+            let whirls = shaft.whirl(&mass, 0.0, disc.polar, spin).unwrap();
+            assert_eq!(whirls.len(), 4);
+            let [k11, k12, k22] = [hand_k[0][0], hand_k[0][1], hand_k[1][1]];
+            for sense in [1.0, -1.0] {
+                let poly = |w: f64| (k11 - disc.mass * w * w) * (k22 - disc.diametral * w * w + sense * disc.polar * spin * w) - k12 * k12;
+                let hand = positive_roots(&poly, 1e5);
+                assert_eq!(hand.len(), 2, "{hand:?}");
+                let model: Vec<f64> = if spin == 0.0 {
+                    // no spin: the two senses share each frequency
+                    whirls.iter().map(|w| w.frequency).step_by(2).collect()
+                } else {
+                    whirls.iter().filter(|w| w.is_forward() == (sense > 0.0)).map(|w| w.frequency).collect()
+                };
+                for (w, h) in model.iter().zip(&hand) {
+                    worst = worst.max((w / h - 1.0).abs());
+                    // measured: 2.7e-15 at most: bound 8e-15 (the bisection's own 1e-16)
+                    assert!((w / h - 1.0).abs() < 8e-15, "spin {spin} rad/s, sense {sense}: {w} against {h} rad/s");
+                }
+            }
+            if spin > 0.0 {
+                // circular whirls: the sense is +-1
+                for w in &whirls {
+                    worst_sense = worst_sense.max((w.direction.abs() - 1.0).abs());
+                }
+                // measured: 1 - |direction| 0 (to the last bit): bound 1e-14
+                assert!(worst_sense < 1e-14, "{whirls:?}");
+                // the forward conical mode stiffens with the spin, the backward softens
+                let conical = |forward: bool| whirls.iter().rfind(|w| w.is_forward() == forward).unwrap().frequency;
+                let still = shaft.whirl(&mass, 0.0, disc.polar, 0.0).unwrap()[3].frequency;
+                assert!(conical(true) > still && conical(false) < still, "{} {} {still}", conical(true), conical(false));
+            }
+        }
+        eprintln!("overhung disc: whirl against the characteristic polynomial, worst {worst:e}; 1 - |direction| {worst_sense:e}");
+    }
+
+    /// The E6 inline-4's throws: segment, rod and piston at each pin, kg.
+    const THROW_MASS: f64 = 14.96 + 2.01 + 0.45;
+    /// The films of the interior journals: the secant of the bending run's bearing 3
+    /// (2,042 N at 4.04 um), N/m.
+    const FILM: f64 = 5e8;
+
+    /// The full beam's frequencies (rad/s, ascending) with lumped masses at the pins
+    /// (deflection), the flywheel's mass on its deflection and its diametral inertia on
+    /// its slope, the outer journals held (`STIFF`) and `film` at the interior ones,
+    /// without spin: `w^-2` the eigenvalues of `M^1/2 D M^1/2`, `D` the flexibility of
+    /// the loaded degrees of freedom by the beam's own stiffness (no condensation).
+    fn lumped_beam_frequencies(beam: &CrankBeam, throw_mass: f64, flywheel: &FlywheelInertia, film: f64) -> Vec<f64> {
+        let n = 2 * beam.nodes();
+        let mut k = beam.stiffness();
+        let nb = beam.bearing_node.len();
+        for (j, &i) in beam.bearing_node.iter().enumerate() {
+            k[2 * i][2 * i] += if j == 0 || j == nb - 1 { STIFF } else { film };
+        }
+        let lu = LuK::factor(&k, n).unwrap();
+        let f = beam.flywheel_node;
+        let loaded: Vec<(usize, f64)> = beam.pin_node.iter().map(|&i| (2 * i, throw_mass)).chain([(2 * f, flywheel.mass), (2 * f + 1, flywheel.diametral)]).filter(|d| d.1 > 0.0).collect();
+        let d = nalgebra::DMatrix::<f64>::from_fn(loaded.len(), loaded.len(), |a, b| {
+            let mut unit = [0.0; NB];
+            unit[loaded[b].0] = 1.0;
+            (loaded[a].1 * loaded[b].1).sqrt() * lu.solve(&unit)[loaded[a].0]
+        });
+        let d = 0.5 * (&d + d.transpose());
+        let mut w: Vec<f64> = d.symmetric_eigenvalues().iter().map(|mu| 1.0 / mu.sqrt()).collect();
+        w.sort_by(f64::total_cmp);
+        w
+    }
+
+    #[test]
+    fn without_the_flywheels_rotary_inertia_the_tilt_coupling_is_the_bending_coordinates() {
+        // Independent values: static condensation is transitive, so condensing the
+        // flywheel's slope out of the tilt coupling's stiffness (the Schur complement
+        // K_dd - K_ds K_ss^-1 K_sd) must give `BeamCoupling`'s, and its pin transfers
+        // T_d + T_s (-K_ss^-1 K_sd); and with J_d = J_p = 0 the frequencies lie between
+        // the full lumped beam's (below: the exact frequencies of the same masses) and
+        // `BeamCoupling`'s (above: a Rayleigh-Ritz approximation on fewer static shapes).
+        let beam = CrankBeam::of(&i4(), &BeamSections::e6()).unwrap();
+        let tilt = TiltCoupling::of(&beam).unwrap();
+        let bending = BeamCoupling::of(&beam).unwrap();
+        let (n, s) = (bending.coordinates(), tilt.flywheel_slope());
+        let kss = tilt.stiffness[s][s];
+        let scale = bending.stiffness.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        let mut worst: f64 = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let schur = tilt.stiffness[i][j] - tilt.stiffness[i][s] * tilt.stiffness[s][j] / kss;
+                worst = worst.max((schur - bending.stiffness[i][j]).abs() / scale);
+            }
+            for c in 0..4 {
+                let t = tilt.pin[c][i] - tilt.pin[c][s] * tilt.stiffness[s][i] / kss;
+                worst = worst.max((t - bending.pin[c][i]).abs());
+            }
+        }
+        eprintln!("slope condensed out of the tilt coupling against BeamCoupling: {worst:e}");
+        // measured: 1.2e-13 (round-off of the Schur complement): bound 4e-13
+        assert!(worst < 4e-13, "{worst:e}");
+        let massless_disc = FlywheelInertia { mass: 85.23, diametral: 0.0, polar: 0.0 };
+        let mass = tilt.condensed_mass(THROW_MASS, &massless_disc);
+        for film in [0.0, FILM] {
+            let first = tilt.whirl(&mass, film, 0.0, 188.5).unwrap()[0].frequency;
+            let above = bending.first_frequency(&bending.condensed_mass(THROW_MASS, 85.23), film).unwrap();
+            let below = lumped_beam_frequencies(&beam, THROW_MASS, &massless_disc, film)[0];
+            let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
+            eprintln!("J_d = J_p = 0, film {film:e}: lumped beam {} Hz <= tilt coupling {} Hz <= bending coordinates {} Hz", hz(below), hz(first), hz(above));
+            // measured: above / first - 1 = 5.3e-7 without films and 1.3e-6 on them (the
+            // slope's static shape barely moves the pins), first / below - 1 = 1.9e-4 and
+            // 4.9e-5: bound 4e-6 on the first
+            assert!(below <= first * (1.0 + 1e-12) && first <= above * (1.0 + 1e-12), "{below} {first} {above}");
+            assert!(above / first - 1.0 < 4e-6, "{first} against {above}");
+        }
+    }
+
+    #[test]
+    fn the_spinning_e6_crank_whirls_undamped_and_splits_as_perturbation_theory_says() {
+        // Independent values: (1) an undamped gyroscopic system (M, K symmetric positive
+        // definite, G skew) is neutrally stable, its eigenvalues purely imaginary (e.g.
+        // Meirovitch, Methods of Analytical Dynamics, sec. 6.12), which the general
+        // (non-symmetric) Schur solver does not assume; (2) for small spin the split of a
+        // mode that is double without spin is first order in it: with the complex
+        // coordinate X + iY each sense obeys (K - w^2 M +- w Omega J_p e_s e_s^T) phi = 0,
+        // so w_f - w_b = Omega J_p phi_s^2 + O(Omega^3), phi the mode without spin
+        // normalised to phi^T M phi = 1 (here by a symmetric eigensolver of L^-1 K L^-T,
+        // L L^T = M), phi_s its flywheel slope.
+        let beam = CrankBeam::of(&i4(), &BeamSections::e6()).unwrap();
+        let tilt = TiltCoupling::of(&beam).unwrap();
+        let disc = FlywheelInertia::e6();
+        let mass = tilt.condensed_mass(THROW_MASS, &disc);
+        let n = tilt.coordinates();
+        let mut k = nalgebra::DMatrix::<f64>::from_fn(n, n, |i, j| tilt.stiffness[i][j]);
+        for i in 0..tilt.interior {
+            k[(i, i)] += FILM;
+        }
+        let m = nalgebra::DMatrix::<f64>::from_fn(n, n, |i, j| mass[i][j]);
+        let l = m.clone().cholesky().unwrap().l();
+        let l_inv = l.clone().try_inverse().unwrap();
+        let eig = (&l_inv * &k * l_inv.transpose()).symmetric_eigen();
+        let mut modes: Vec<(f64, f64)> = (0..n).map(|i| {
+            let phi = l_inv.transpose() * eig.eigenvectors.column(i);
+            (eig.eigenvalues[i].sqrt(), phi[tilt.flywheel_slope()])
+        }).collect();
+        modes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let rpm = std::f64::consts::PI / 30.0;
+        let mut worst_growth: f64 = 0.0;
+        let mut deviation = [[0.0f64; 2]; MAX_TILT];
+        for spin_rpm in [0.0, 6.0, 60.0, 1800.0, 6000.0] {
+            let whirls = tilt.whirl(&mass, FILM, disc.polar, spin_rpm * rpm).unwrap();
+            assert_eq!(whirls.len(), 2 * n);
+            for w in &whirls {
+                worst_growth = worst_growth.max((w.growth / w.frequency).abs());
+            }
+            if spin_rpm == 0.0 {
+                let mut worst_still: f64 = 0.0;
+                for (pair, mode) in whirls.chunks(2).zip(&modes) {
+                    worst_still = worst_still.max((pair[0].frequency / mode.0 - 1.0).abs()).max((pair[1].frequency / mode.0 - 1.0).abs());
+                }
+                eprintln!("no spin: whirl against the symmetric eigensolver, worst {worst_still:e}");
+                // measured: 1.8e-14 (the double eigenvalues): bound 5.5e-14
+                assert!(worst_still < 5.5e-14, "{whirls:?} against {modes:?}");
+                continue;
+            }
+            let forward: Vec<f64> = whirls.iter().filter(|w| w.is_forward()).map(|w| w.frequency).collect();
+            let backward: Vec<f64> = whirls.iter().filter(|w| !w.is_forward()).map(|w| w.frequency).collect();
+            assert_eq!((forward.len(), backward.len()), (n, n), "{whirls:?}");
+            for (i, mode) in modes.iter().enumerate() {
+                let split = forward[i] - backward[i];
+                let first_order = spin_rpm * rpm * disc.polar * mode.1 * mode.1;
+                eprintln!("{spin_rpm} rpm, mode {}: {:.3} Hz, forward - backward {:.6} Hz, first order {:.6} Hz", i + 1, mode.0 / (2.0 * std::f64::consts::PI), split / (2.0 * std::f64::consts::PI), first_order / (2.0 * std::f64::consts::PI));
+                if spin_rpm == 6.0 || spin_rpm == 60.0 {
+                    deviation[i][(spin_rpm == 60.0) as usize] = (split / first_order - 1.0).abs();
+                }
+                assert!(split > 0.0, "mode {}: the forward whirl must lie above the backward", i + 1);
+            }
+        }
+        for (i, d) in deviation.iter().enumerate().take(n) {
+            eprintln!("mode {}: split / first order - 1 = {:e} at 6 rpm, {:e} at 60 rpm", i + 1, d[0], d[1]);
+        }
+        eprintln!("largest |Re lambda| / Im lambda: {worst_growth:e}");
+        // measured: 7.0e-15: bound 2.1e-14
+        assert!(worst_growth < 2.1e-14, "{worst_growth:e}");
+        for (i, d) in deviation.iter().enumerate().take(n) {
+            // measured: 8.2e-6 at most at 60 rpm: bound 2.5e-5
+            assert!(d[1] < 2.5e-5, "mode {}: {d:?}", i + 1);
+        }
+        // the flywheel's two modes (the splits above 0.5 Hz at 60 rpm): the rest is second
+        // order in the spin, 100 times smaller at a tenth of it (measured 100.0 and 99.98)
+        for d in &deviation[..2] {
+            assert!((d[1] / d[0] - 100.0).abs() < 1.0, "{d:?}");
+        }
+    }
+
+    #[test]
+    fn the_e6_flywheels_tilt_lowers_its_mode_on_the_films() {
+        // Independent value: the full beam's lumped masses (pins, the flywheel's mass and
+        // its diametral inertia on its slope), no condensation, without spin
+        // (`lumped_beam_frequencies`); the tilt coupling is Guyan's reduction of it, so
+        // its frequencies lie a little above.
+        let e = i4();
+        let beam = CrankBeam::of(&e, &BeamSections::e6()).unwrap();
+        let tilt = TiltCoupling::of(&beam).unwrap();
+        let bending = BeamCoupling::of(&beam).unwrap();
+        let disc = FlywheelInertia::e6();
+        disc.validate().unwrap();
+        let mass = tilt.condensed_mass(THROW_MASS, &disc);
+        let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
+        let rpm = std::f64::consts::PI / 30.0;
+        for film in [0.0, FILM] {
+            let lumped = lumped_beam_frequencies(&beam, THROW_MASS, &disc, film);
+            let still = tilt.whirl(&mass, film, disc.polar, 0.0).unwrap();
+            let without_tilt = bending.first_frequency(&bending.condensed_mass(THROW_MASS, disc.mass), film).unwrap();
+            eprintln!("film {film:e}: without tilt {:.2} Hz; with tilt {:?} Hz; lumped beam {:?} Hz", hz(without_tilt), still.iter().step_by(2).map(|w| hz(w.frequency)).collect::<Vec<_>>(), lumped.iter().map(|w| hz(*w)).collect::<Vec<_>>());
+            for (i, (w, exact)) in still.iter().step_by(2).zip(&lumped).take(2).enumerate() {
+                eprintln!("  mode {}: tilt coupling / lumped beam - 1 = {:e}", i + 1, w.frequency / exact - 1.0);
+                // measured: mode 1 3.0e-5 without films, 7.4e-6 on them; mode 2 2.4e-3
+                // and 7.2e-4
+                let bound = [9e-5, 7e-3][i];
+                assert!(w.frequency >= exact * (1.0 - 1e-12) && w.frequency / exact - 1.0 < bound, "{} Hz against {} Hz", hz(w.frequency), hz(*exact));
+            }
+        }
+        // the dynamic amplification 1 / |1 - (f / f_n)^2| of the lowest modes at the
+        // flat-plane inline-4's firing orders 2, 4, 6 at 1800 rpm
+        let at_1800 = tilt.whirl(&mass, FILM, disc.polar, 1800.0 * rpm).unwrap();
+        let no_tilt = hz(bending.first_frequency(&bending.condensed_mass(THROW_MASS, disc.mass), FILM).unwrap());
+        let first = |forward: bool| hz(at_1800.iter().find(|w| w.is_forward() == forward).unwrap().frequency);
+        let second = |forward: bool| hz(at_1800.iter().filter(|w| w.is_forward() == forward).nth(1).unwrap().frequency);
+        let amplification = |f: f64, fn_: f64| 1.0 / (1.0 - (f / fn_).powi(2)).abs();
+        for (name, fn_) in [("without tilt", no_tilt), ("first forward", first(true)), ("first backward", first(false)), ("second forward", second(true)), ("second backward", second(false))] {
+            println!("1800 rpm, {name} {fn_:.2} Hz: amplification at 60 / 120 / 180 Hz {:.3} / {:.3} / {:.3}", amplification(60.0, fn_), amplification(120.0, fn_), amplification(180.0, fn_));
+        }
+        println!("Campbell diagram of the E6 bending crank on {FILM:e} N/m films (Hz, forward / backward):");
+        for spin_rpm in (0..=6000).step_by(600) {
+            let whirls = tilt.whirl(&mass, FILM, disc.polar, spin_rpm as f64 * rpm).unwrap();
+            let f: Vec<String> = whirls.iter().filter(|w| w.is_forward() || spin_rpm == 0).map(|w| format!("{:.2}", hz(w.frequency))).collect();
+            let b: Vec<String> = whirls.iter().filter(|w| !w.is_forward() || spin_rpm == 0).map(|w| format!("{:.2}", hz(w.frequency))).collect();
+            println!("{spin_rpm:5} rpm: forward {f:?}, backward {b:?}");
+        }
+    }
+
+    #[test]
+    fn an_inadmissible_flywheel_or_whirl_input_is_refused() {
+        for (name, disc) in [
+            ("flywheel_mass", FlywheelInertia { mass: 0.0, ..FlywheelInertia::e6() }),
+            ("flywheel_diametral_inertia", FlywheelInertia { diametral: f64::NAN, ..FlywheelInertia::e6() }),
+            ("flywheel_polar_inertia", FlywheelInertia { polar: -1.0, ..FlywheelInertia::e6() }),
+            ("flywheel_polar_inertia", FlywheelInertia { polar: 2.7, ..FlywheelInertia::e6() }),
+        ] {
+            assert_eq!(disc.validate().unwrap_err().parameter, name);
+        }
+        let tilt = TiltCoupling::of(&overhung_shaft(0.14, 0.11, 1.3e5)).unwrap();
+        let disc = FlywheelInertia { diametral: 0.0, polar: 0.0, ..FlywheelInertia::e6() };
+        // a flywheel without diametral inertia on a shaft without throws: a massless slope
+        assert!(tilt.whirl(&tilt.condensed_mass(0.0, &disc), 0.0, 0.0, 0.0).unwrap_err().contains("singular"));
+        let mass = tilt.condensed_mass(0.0, &FlywheelInertia::e6());
+        assert!(tilt.whirl(&mass, 0.0, 2.45, f64::NAN).unwrap_err().contains("spin"));
+        assert!(tilt.whirl(&mass, -1.0, 2.45, 100.0).unwrap_err().contains("support"));
     }
 
     #[test]
