@@ -62,7 +62,14 @@ pub mod inertia {
     /// Flywheel mass, kg (Table 5.2).
     pub const FLYWHEEL_MASS: f64 = 85.23;
     /// Flywheel inertias [Ixx, Iyy, Izz] about its centre, kg m^2 (Table 5.2;
-    /// a disc: Ixx = Iyy, and Izz < Ixx + Iyy holds).
+    /// a disc: Ixx = Iyy, and Izz < Ixx + Iyy holds). Ixx = Iyy is the diametral
+    /// inertia that resists the flywheel's tilt on its overhang (the bending crank's
+    /// whirl analysis, `crank_train::physics::crank_beam::FlywheelInertia`), Izz the
+    /// polar one of its spin: so the diametral inertia is the thesis's number, not an
+    /// assumption. Izz / Ixx = 1.846, not a thin disc's 2: they are to six figures the
+    /// inertias of a uniform disc 480 mm across and 120 mm thick with the table's 85.23
+    /// kg (`R^2 = 2 Izz / m`, `h^2 = 12 (Ixx - Izz / 2) / m`; test
+    /// `flywheel_inertias_are_a_uniform_discs`).
     pub const FLYWHEEL_INERTIA: [f64; 3] = [1.32959, 1.32959, 2.454628];
     /// Piston mass, kg (Table 5.2).
     pub const PISTON_MASS: f64 = 0.45;
@@ -578,6 +585,22 @@ mod tests {
             engine::CONROD_LENGTH,
         )
         .unwrap();
+    }
+
+    /// Table 5.2's flywheel inertias are a uniform disc's, J_p = m R^2 / 2 and J_d =
+    /// m R^2 / 4 + m h^2 / 12, of R = 240 mm and h = 120 mm (hand inversion: R^2 = 2 x
+    /// 2.454628 / 85.23 = 0.0576000 m^2, h^2 = 12 x (1.32959 - 1.227314) / 85.23 =
+    /// 0.0144000 m^2): so the diametral inertia Ixx belongs with the polar one, a
+    /// plausible flywheel of the 110 mm overhang's engine.
+    #[test]
+    fn flywheel_inertias_are_a_uniform_discs() {
+        let [ixx, iyy, izz] = inertia::FLYWHEEL_INERTIA;
+        let m = inertia::FLYWHEEL_MASS;
+        let (r, h) = (0.240, 0.120);
+        assert_eq!(ixx, iyy);
+        // measured: 1.6e-6 (Izz) and 1.5e-6 (Ixx), Table 5.2's six figures: bound 5e-6
+        assert!((izz / (m * r * r / 2.0) - 1.0).abs() < 5e-6, "{izz}");
+        assert!((ixx / (m * r * r / 4.0 + m * h * h / 12.0) - 1.0).abs() < 5e-6, "{ixx}");
     }
 
     /// The crankshaft's inertia about its centre of mass: Table 5.2 about the axis minus
