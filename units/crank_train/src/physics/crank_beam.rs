@@ -719,6 +719,43 @@ impl TiltCoupling {
         whirls.sort_by(|p, q| p.frequency.total_cmp(&q.frequency));
         Ok(whirls)
     }
+
+    /// The steady response to a harmonic force along Y: `force` the generalised forces on
+    /// one plane's coordinates (N on the deflections, N m on the slope: `T^T` of the nodal
+    /// forces), acting as `force cos(w t)` along Y at `frequency` w (rad/s); the
+    /// spin, `mass`, `support` and `polar` as in [`Self::whirl`]. Solves `(K + k_s - w^2 M +
+    /// i w G) Q = F` over both planes (complex LU), so that coordinate `k` moves as
+    /// `Re(Q e^{i w t})` along X (`[k][0]`) and Y (`[k][1]`): the gyroscopic moment turns
+    /// a force along one axis into an elliptical whirl. An error at a natural frequency.
+    pub fn forced_response(&self, mass: &TiltMatrix, support: f64, polar: f64, spin: f64, frequency: f64, force: &[f64; MAX_TILT]) -> Result<Vec<[nalgebra::Complex<f64>; 2]>, String> {
+        use nalgebra::{Complex, DMatrix, DVector};
+        let n = self.coordinates();
+        if !(support >= 0.0 && support.is_finite()) || !(polar >= 0.0 && polar.is_finite()) || !spin.is_finite() || !frequency.is_finite() {
+            return Err(format!("the crank's forced response needs a finite, non-negative film support and polar inertia and a finite spin and frequency ({support} N/m, {polar} kg m^2, {spin} rad/s, {frequency} rad/s given)"));
+        }
+        if force.iter().take(n).chain(mass.iter().take(n).flat_map(|r| r.iter().take(n))).any(|x| !x.is_finite()) {
+            return Err("the crank's forced response needs a finite mass matrix and force".into());
+        }
+        let (w, g, s) = (frequency, polar * spin, self.flywheel_slope());
+        let mut a = DMatrix::<Complex<f64>>::zeros(2 * n, 2 * n);
+        for plane in 0..2 {
+            for i in 0..n {
+                for j in 0..n {
+                    let film = if i == j && i < self.interior { support } else { 0.0 };
+                    a[(plane * n + i, plane * n + j)] = Complex::new(self.stiffness[i][j] + film - w * w * mass[i][j], 0.0);
+                }
+            }
+        }
+        // i w G: X slope row <- +g Y slope rate, Y slope row <- -g X slope rate
+        a[(s, n + s)] = Complex::new(0.0, w * g);
+        a[(n + s, s)] = Complex::new(0.0, -w * g);
+        let f = DVector::<Complex<f64>>::from_fn(2 * n, |i, _| if i >= n { Complex::new(force[i - n], 0.0) } else { Complex::new(0.0, 0.0) });
+        let q = a.lu().solve(&f).ok_or_else(|| format!("the crank is forced at one of its natural frequencies ({frequency} rad/s): no steady response"))?;
+        if q.iter().any(|z| !(z.re.is_finite() && z.im.is_finite())) {
+            return Err(format!("the crank is forced at one of its natural frequencies ({frequency} rad/s): no steady response"));
+        }
+        Ok((0..n).map(|k| [q[k], q[n + k]]).collect())
+    }
 }
 
 #[cfg(test)]
@@ -1350,6 +1387,94 @@ mod tests {
             let f: Vec<String> = whirls.iter().filter(|w| w.is_forward() || spin_rpm == 0).map(|w| format!("{:.2}", hz(w.frequency))).collect();
             let b: Vec<String> = whirls.iter().filter(|w| !w.is_forward() || spin_rpm == 0).map(|w| format!("{:.2}", hz(w.frequency))).collect();
             println!("{spin_rpm:5} rpm: forward {f:?}, backward {b:?}");
+        }
+    }
+
+    #[test]
+    fn a_force_on_the_spinning_disc_whirls_as_its_forward_and_backward_parts_say() {
+        // Independent value: with the complex coordinate r = x + i y the two senses
+        // separate, M r'' - i Omega P r' + K r = i F cos(w t) e (P = J_p on the slope, e
+        // the loaded coordinate): r = i a e^{i w t} + i b e^{-i w t} with the real 2 x 2
+        // solves (K - w^2 M + w Omega P) a = F e / 2 (forward) and (K - w^2 M - w Omega P) b
+        // = F e / 2 (backward), by Cramer's rule here, so that x = (b - a) sin(w t), y = (a +
+        // b) cos(w t): the amplitudes Q_x = i (a - b), Q_y = a + b. The overhung disc of the
+        // whirl test (hand flexibility), a force on the disc and then a moment.
+        let (a_span, l) = (0.14, 0.11);
+        let ei = 205e9 * std::f64::consts::PI * 0.06f64.powi(4) / 64.0;
+        let shaft = TiltCoupling::of(&overhung_shaft(a_span, l, ei)).unwrap();
+        let disc = FlywheelInertia::e6();
+        let mass = shaft.condensed_mass(0.0, &disc);
+        let k = shaft.stiffness;
+        let (spin, w) = (1800.0 * std::f64::consts::PI / 30.0, 2.0 * std::f64::consts::PI * 120.0);
+        let mut worst: f64 = 0.0;
+        for loaded in [0, 1] {
+            let mut force = [0.0; MAX_TILT];
+            force[loaded] = 1000.0;
+            let q = shaft.forced_response(&mass, 0.0, disc.polar, spin, w, &force).unwrap();
+            let solve = |sense: f64| {
+                let (m11, m12, m22) = (k[0][0] - w * w * disc.mass, k[0][1], k[1][1] - w * w * disc.diametral + sense * w * spin * disc.polar);
+                let det = m11 * m22 - m12 * m12;
+                let (f0, f1) = (force[0] / 2.0, force[1] / 2.0);
+                [(f0 * m22 - m12 * f1) / det, (m11 * f1 - m12 * f0) / det]
+            };
+            let (a, b) = (solve(1.0), solve(-1.0));
+            for c in 0..2 {
+                let (hand_x, hand_y) = (a[c] - b[c], a[c] + b[c]);
+                let size = hand_x.abs().max(hand_y.abs());
+                for err in [q[c][0].re, q[c][0].im - hand_x, q[c][1].re - hand_y, q[c][1].im] {
+                    worst = worst.max(err.abs() / size);
+                }
+            }
+        }
+        eprintln!("forced overhung disc against its forward and backward parts: {worst:e}");
+        // measured: 2.1e-15 (round-off): bound 6e-15
+        assert!(worst < 6e-15, "{worst:e}");
+    }
+
+    #[test]
+    fn the_flywheels_tilt_moves_the_films_dynamic_loads_at_the_firing_orders() {
+        // Independent value: at a vanishing frequency the response is the statics of the
+        // condensed beam, K Q = F, by the crate's LU; then the estimate of
+        // how much the tilt changes the interior films' loads under the flat-plane
+        // inline-4's even orders (equal forces at the four pins, in phase), per newton at
+        // each pin: k_s |Q_y| at bearings 2-4 and the flywheel's swing, with the flywheel's
+        // rotary inertia (J_d, J_p of Table 5.2) and without it (J_d = J_p = 0, the bending
+        // coordinates as coupled today to 1.3e-6, above).
+        let beam = CrankBeam::of(&i4(), &BeamSections::e6()).unwrap();
+        let tilt = TiltCoupling::of(&beam).unwrap();
+        let n = tilt.coordinates();
+        let mut force = [0.0; MAX_TILT];
+        for row in tilt.pin.iter().take(4) {
+            for k in 0..n {
+                force[k] += row[k];
+            }
+        }
+        let with = FlywheelInertia::e6();
+        let without = FlywheelInertia { diametral: 0.0, polar: 0.0, ..with };
+        let spin = 1800.0 * std::f64::consts::PI / 30.0;
+        let mut k = tilt.stiffness;
+        for (i, row) in k.iter_mut().enumerate().take(tilt.interior) {
+            row[i] += FILM;
+        }
+        let statics = LuK::factor(&k, n).unwrap().solve(&force);
+        let slow = tilt.forced_response(&tilt.condensed_mass(THROW_MASS, &with), FILM, with.polar, spin, 1e-9, &force).unwrap();
+        let errors: Vec<f64> = (0..n).map(|i| ((slow[i][1].re - statics[i]) / statics[i]).abs().max(slow[i][1].im.abs().max(slow[i][0].norm()) / statics[i].abs())).collect();
+        let worst = errors.iter().fold(0.0f64, |m, e| m.max(*e));
+        eprintln!("forced response at 1e-9 rad/s against the statics, per coordinate: {errors:?}");
+        // measured: 5.9e-13 at the flywheel's slope, 4e-15 at the front journal: the
+        // gyroscopic coupling w J_p Omega against the stiffness, first order in w (at
+        // 1e-3 rad/s 5.9e-7): bound 1.8e-12
+        assert!(worst < 1.8e-12, "{worst:e}");
+        for order in [2.0, 4.0, 6.0] {
+            let f = order * 30.0;
+            let w = 2.0 * std::f64::consts::PI * f;
+            let mut line = format!("order {order} ({f} Hz):");
+            for (name, disc) in [("without tilt", &without), ("with tilt", &with)] {
+                let q = tilt.forced_response(&tilt.condensed_mass(THROW_MASS, disc), FILM, disc.polar, spin, w, &force).unwrap();
+                let films: Vec<String> = (0..tilt.interior).map(|j| format!("{:.3}", FILM * q[j][1].norm())).collect();
+                line += &format!(" {name}: films {films:?} N/N (static {:?}), flywheel |Y| {:.3e} |X| {:.3e} m/N (static {:.3e});", (0..tilt.interior).map(|j| format!("{:.3}", FILM * statics[j])).collect::<Vec<_>>(), q[tilt.flywheel()][1].norm(), q[tilt.flywheel()][0].norm(), statics[tilt.flywheel()]);
+            }
+            println!("{line}");
         }
     }
 
