@@ -730,7 +730,8 @@ impl TiltCoupling {
     pub fn forced_response(&self, mass: &TiltMatrix, support: f64, polar: f64, spin: f64, frequency: f64, force: &[f64; MAX_TILT]) -> Result<Vec<[nalgebra::Complex<f64>; 2]>, String> {
         use nalgebra::{Complex, DMatrix, DVector};
         let n = self.coordinates();
-        if !(support >= 0.0 && support.is_finite()) || !(polar >= 0.0 && polar.is_finite()) || !spin.is_finite() || !frequency.is_finite() {
+        let admissible = support >= 0.0 && support.is_finite() && polar >= 0.0 && polar.is_finite() && spin.is_finite() && frequency.is_finite();
+        if !admissible {
             return Err(format!("the crank's forced response needs a finite, non-negative film support and polar inertia and a finite spin and frequency ({support} N/m, {polar} kg m^2, {spin} rad/s, {frequency} rad/s given)"));
         }
         if force.iter().take(n).chain(mass.iter().take(n).flat_map(|r| r.iter().take(n))).any(|x| !x.is_finite()) {
@@ -1495,6 +1496,13 @@ mod tests {
         let mass = tilt.condensed_mass(0.0, &FlywheelInertia::e6());
         assert!(tilt.whirl(&mass, 0.0, 2.45, f64::NAN).unwrap_err().contains("spin"));
         assert!(tilt.whirl(&mass, -1.0, 2.45, 100.0).unwrap_err().contains("support"));
+        let mut force = [0.0; MAX_TILT];
+        force[0] = 1.0;
+        assert!(tilt.forced_response(&mass, 0.0, 2.45, 100.0, f64::NAN, &force).unwrap_err().contains("finite"));
+        // forced at a natural frequency (without spin: the stiffness minus w^2 M singular)
+        let w = tilt.whirl(&mass, 0.0, 2.45, 0.0).unwrap()[0].frequency;
+        let resonant = tilt.forced_response(&mass, 0.0, 2.45, 0.0, w, &force);
+        assert!(resonant.as_ref().map_or(true, |q| q[0][1].norm() > 1e3 * tilt.forced_response(&mass, 0.0, 2.45, 0.0, 0.0, &force).unwrap()[0][1].norm()), "{resonant:?}");
     }
 
     #[test]
