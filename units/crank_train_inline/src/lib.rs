@@ -498,14 +498,16 @@ impl Unit for InlineCrankTrainUnit {
         let vrs = inputs();
         let path = InlinePath { value: vrs.map(|vr| store.real(vr)), derivatives: vrs.map(|vr| [1, 2, 3].map(|k| store.input_derivative(vr, k))) };
         self.sim.set_linearisation(&partials(store)).map_err(UnitError::Other)?;
-        if let Err(e) = self.sim.step(h, &path) {
-            return Ok(StepOutcome::Discard(format!("crank_train_inline: step {h:e} s at t = {time:e} s: {e}")));
-        }
+        // the outputs at the step's end come with the step (the evaluation the torsion's
+        // forcing at the end needs anyway: `outputs(&path.at(h), &self.sim.lin)` bit for bit)
+        let o = match self.sim.step_with_outputs(h, &path) {
+            Ok(o) => o,
+            Err(e) => return Ok(StepOutcome::Discard(format!("crank_train_inline: step {h:e} s at t = {time:e} s: {e}"))),
+        };
         // a floating big end without a bearing that holds it: a bad set-up, not a step to retry
         if let Some(why) = self.sim.big_end_escaped() {
             return Err(UnitError::Other(format!("crank_train_inline: at t = {:e} s: {why}", time + h)));
         }
-        let o = self.sim.outputs(&path.at(h), &self.sim.lin).map_err(UnitError::Other)?;
         write_outputs(&o, self.sim.integrator.stats.steps, store);
         Ok(StepOutcome::Completed)
     }

@@ -446,8 +446,29 @@ pub struct Kin<const K: usize> {
     pub deflection: [[f64; 2]; MAX_BENDING],
 }
 
+impl<const K: usize> Kin<K> {
+    /// Every body still at the origin: what [`kinematics_into`] fills (the absent
+    /// cylinders and bearings stay so).
+    pub fn blank() -> Kin<K> {
+        let zero = JetK::<K>::c(0.0);
+        let still = RateK::<K> { w: 0.0, g: [0.0; K], bias: 0.0 };
+        let cylinder = Cylinder { crank_pin: [zero; 2], pin: [zero; 2], e_top: zero, e_bot: zero, tilt: zero, rod_angle: zero, rod_com: [zero; 2], piston_com: [zero; 2], big_end: [zero; 2], big_end_omega: still };
+        Kin { journal: [[zero; 2]; MAX_BEARINGS], w: [still; 3], crank_com: [zero; 3], rot: [[0.0; 3]; 3], cyl: [cylinder; MAX_CYLINDERS], bent: Vec::new(), deflection: [[0.0; 2]; MAX_BENDING] }
+    }
+}
+
 /// The kinematic map; fails only if a rod cannot reach its pin.
 pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: &VecK<K>) -> Result<Kin<K>, String> {
+    let mut kin = Kin::blank();
+    kinematics_into(e, body, q, v, &mut kin)?;
+    Ok(kin)
+}
+
+/// [`kinematics`] into `out`, a [`Kin::blank`] or the last result of this engine (its
+/// absent cylinders and bearings are never written): no copy of the whole state, which
+/// the integrator's evaluations would pay for at every Newton iteration. On `Err` `out`
+/// is partly written.
+pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: &VecK<K>, out: &mut Kin<K>) -> Result<(), String> {
     let p = &e.base;
     let c = |k: usize| JetK::<K>::coord(k, q[k], v[k]);
     let th = c(TH);
@@ -481,8 +502,7 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
         j
     };
     let zero = JetK::<K>::c(0.0);
-    let mut journal = [[zero; 2]; MAX_BEARINGS];
-    for (j, jr) in journal.iter_mut().enumerate().take(e.bearings()) {
+    for (j, jr) in out.journal.iter_mut().enumerate().take(e.bearings()) {
         let pt = point([0.0, 0.0, e.bearing_z(j)]);
         *jr = [pt[0], pt[1]];
         if beam.is_some() && j > 0 && j + 1 < e.bearings() {
@@ -494,10 +514,7 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
     let w2 = bd.times(sca.1 * sct.1) - ad.times(sct.0);
     let w3 = RateK::<K>::coord(TH, v[TH]) - bd.times(sca.0);
     let l = p.conrod_length;
-    let still = RateK::<K> { w: 0.0, g: [0.0; K], bias: 0.0 };
-    let blank = Cylinder { crank_pin: [zero; 2], pin: [zero; 2], e_top: zero, e_bot: zero, tilt: zero, rod_angle: zero, rod_com: [zero; 2], piston_com: [zero; 2], big_end: [zero; 2], big_end_omega: still };
-    let mut cyl = [blank; MAX_CYLINDERS];
-    for (ci, cy) in cyl.iter_mut().enumerate().take(e.cylinders) {
+    for (ci, cy) in out.cyl.iter_mut().enumerate().take(e.cylinders) {
         let phi = e.throw_angles[ci];
         let mut cp = point([p.crank_radius * phi.sin(), p.crank_radius * phi.cos(), e.throw_z(ci)]);
         if let Some(b) = beam {
@@ -527,7 +544,8 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
             big_end_omega: w3 - RateK::of(rod.angle),
         };
     }
-    let mut bent = Vec::new();
+    let bent = &mut out.bent;
+    bent.clear();
     let mut deflection = [[0.0; 2]; MAX_BENDING];
     if let Some(b) = beam {
         let moved = |mass: f64, rho: [f64; 3], row: &[f64; MAX_BENDING]| BentMass { mass, rigid: point(rho), deflection: [deflect(row, 0), deflect(row, 1)] };
@@ -541,7 +559,11 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
             *d = [q[bend(k, 0)], q[bend(k, 1)]];
         }
     }
-    Ok(Kin { journal, w: [w1, w2, w3], crank_com: point(body.com), rot: rot.map(|r| r.map(|x| x.v)), cyl, bent, deflection })
+    out.w = [w1, w2, w3];
+    out.crank_com = point(body.com);
+    out.rot = rot.map(|r| r.map(|x| x.v));
+    out.deflection = deflection;
+    Ok(())
 }
 
 /// The force inputs.
@@ -656,13 +678,28 @@ pub struct Asm<const K: usize> {
     pub big_end_force: [[f64; 2]; MAX_CYLINDERS],
 }
 
+/// `m += s a b^T`, over the nonzero entries of `a` and `b` only (the gradients are
+/// sparse: a body's jets depend on a few coordinates). Bit for bit the full sum: a skipped
+/// term is a zero, and adding a zero leaves an entry as it is unless the entry is -0, which
+/// none is (the matrices start at +0 and only ever have terms added, and a sum that starts
+/// at +0 is never -0 in round-to-nearest). Assumes `s a_i` finite (an infinite one times a
+/// zero would have made a NaN).
 fn outer<const K: usize>(m: &mut MatK<K>, s: f64, a: &[f64; K], b: &[f64; K]) {
+    let mut nonzero = [0usize; K];
+    let mut n = 0;
+    for (j, &x) in b.iter().enumerate() {
+        if x != 0.0 {
+            nonzero[n] = j;
+            n += 1;
+        }
+    }
     for i in 0..K {
         if a[i] == 0.0 {
             continue;
         }
-        for j in 0..K {
-            m[i][j] += s * a[i] * b[j];
+        let sa = s * a[i];
+        for &j in &nonzero[..n] {
+            m[i][j] += sa * b[j];
         }
     }
 }
@@ -685,21 +722,48 @@ fn linear<const K: usize>(e: &Linear2, x: [&JetK<K>; 2], out: &mut Asm<K>, jac: 
     f
 }
 
+impl<const K: usize> Asm<K> {
+    /// All zero.
+    pub fn blank() -> Asm<K> {
+        Asm {
+            m: [[0.0; K]; K],
+            h: [0.0; K],
+            q: [0.0; K],
+            k: [[0.0; K]; K],
+            c: [[0.0; K]; K],
+            load_torque: 0.0,
+            power: [0.0; NW],
+            skirt_lateral: [[0.0; 2]; MAX_CYLINDERS],
+            journal_linear: [[0.0; 2]; MAX_BEARINGS],
+            big_end_force: [[0.0; 2]; MAX_CYLINDERS],
+        }
+    }
+}
+
 /// Assemble `M`, `h`, `Q` (and with `jac` Newton's `k`, `c`).
 pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &VecK<K>, loads: &InlineLoads, lin: &InlineLin, jac: bool) -> Asm<K> {
+    let mut out = Asm::blank();
+    assemble_into(e, body, kin, v, loads, lin, jac, &mut out);
+    out
+}
+
+/// [`assemble`] into `out`, any earlier result (no copy of the matrices out of the
+/// call); `k` and `c` are written only with `jac` (otherwise left as they were).
+#[allow(clippy::too_many_arguments)]
+pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &VecK<K>, loads: &InlineLoads, lin: &InlineLin, jac: bool, out: &mut Asm<K>) {
     let p = &e.base;
-    let mut out = Asm {
-        m: [[0.0; K]; K],
-        h: [0.0; K],
-        q: [0.0; K],
-        k: [[0.0; K]; K],
-        c: [[0.0; K]; K],
-        load_torque: 0.0,
-        power: [0.0; NW],
-        skirt_lateral: [[0.0; 2]; MAX_CYLINDERS],
-        journal_linear: [[0.0; 2]; MAX_BEARINGS],
-        big_end_force: [[0.0; 2]; MAX_CYLINDERS],
-    };
+    out.m = [[0.0; K]; K];
+    out.h = [0.0; K];
+    out.q = [0.0; K];
+    if jac {
+        out.k = [[0.0; K]; K];
+        out.c = [[0.0; K]; K];
+    }
+    out.load_torque = 0.0;
+    out.power = [0.0; NW];
+    out.skirt_lateral = [[0.0; 2]; MAX_CYLINDERS];
+    out.journal_linear = [[0.0; 2]; MAX_BEARINGS];
+    out.big_end_force = [[0.0; 2]; MAX_CYLINDERS];
     let g = p.gravity;
     let trans = |m: f64, comps: &[JetK<K>], out: &mut Asm<K>| {
         for (i, c) in comps.iter().enumerate() {
@@ -710,7 +774,7 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
             }
         }
     };
-    trans(body.mass, &kin.crank_com, &mut out);
+    trans(body.mass, &kin.crank_com, out);
     // crank body rotation with the full inertia tensor: J_w^T (I w_bias + w x I w)
     let ib = &body.inertia;
     let w = kin.w.map(|r| r.w);
@@ -753,8 +817,8 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
     for ci in 0..e.cylinders {
         let cy = &kin.cyl[ci];
         let l = &loads.cyl[ci];
-        trans(p.conrod_mass, &cy.rod_com, &mut out);
-        trans(p.piston_mass, &cy.piston_com, &mut out);
+        trans(p.conrod_mass, &cy.rod_com, out);
+        trans(p.piston_mass, &cy.piston_com, out);
         for (inertia, a) in [(p.conrod_inertia, &cy.rod_angle), (p.piston_inertia, &cy.tilt)] {
             outer(&mut out.m, inertia, &a.g, &a.g);
             axpy(&mut out.h, inertia * a.dd, &a.g);
@@ -771,7 +835,7 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
         axpy(&mut out.q, lat[1], &cy.e_bot.g);
         out.power[W_SKIRT] += lat[0] * cy.e_top.d + lat[1] * cy.e_bot.d;
         if let Some(s) = &lin.skirt[ci] {
-            let f = linear(s, [&cy.e_top, &cy.e_bot], &mut out, jac);
+            let f = linear(s, [&cy.e_top, &cy.e_bot], out, jac);
             lat[0] += f[0];
             lat[1] += f[1];
             out.power[W_SKIRT] += f[0] * cy.e_top.d + f[1] * cy.e_bot.d;
@@ -787,7 +851,7 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
             axpy(&mut out.q, f[0], &ecc[0].g);
             axpy(&mut out.q, f[1], &ecc[1].g);
             if let Some(b) = &lin.be[ci] {
-                let fl = linear(b, ecc, &mut out, jac);
+                let fl = linear(b, ecc, out, jac);
                 f[0] += fl[0];
                 f[1] += fl[1];
             }
@@ -807,7 +871,7 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
         out.power[W_MB] += fx * jx[0].d + fy * jx[1].d + t * axis.w;
         torque += t;
         if let Some(b) = &lin.mb[j] {
-            let f = linear(b, jx, &mut out, jac);
+            let f = linear(b, jx, out, jac);
             out.journal_linear[j] = f;
             out.power[W_MB] += f[0] * jx[0].d + f[1] * jx[1].d;
         }
@@ -821,7 +885,6 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
         e_th[TH] = 1.0;
         outer(&mut out.c, dtl, &axis.g, &e_th);
     }
-    out
 }
 
 /// Accelerations (0 on locked coordinates) and reactions `M a + h - Q` on locked rows.
@@ -967,6 +1030,22 @@ macro_rules! over_its_coordinates {
     };
 }
 
+/// The mechanics at one state with one set of inputs: the velocities, the kinematics,
+/// the assembled equations, the accelerations and the locked rows' reactions.
+struct Mechanics<const K: usize> {
+    v: VecK<K>,
+    kin: Kin<K>,
+    asm: Asm<K>,
+    acc: VecK<K>,
+    res: VecK<K>,
+}
+
+impl<const K: usize> Mechanics<K> {
+    fn blank() -> Mechanics<K> {
+        Mechanics { v: [0.0; K], kin: Kin::blank(), asm: Asm::blank(), acc: [0.0; K], res: [0.0; K] }
+    }
+}
+
 struct Sys<'a, const K: usize> {
     e: &'a Inline,
     body: &'a CrankBody,
@@ -979,6 +1058,10 @@ struct Sys<'a, const K: usize> {
     power_last: [f64; NW],
     power_stage: [[f64; NW]; 3],
     work: [f64; NW],
+    /// The last evaluation's kinematics and equations, overwritten by the next
+    /// (no copies of them per Newton iteration).
+    kin: Kin<K>,
+    asm: Asm<K>,
 }
 
 impl<const K: usize> Sys<'_, K> {
@@ -1002,8 +1085,9 @@ impl<const K: usize> MechSystem<K> for Sys<'_, K> {
     }
     fn eval(&mut self, tau: f64, qf: &VecK<K>, vf: &VecK<K>, jacobian: bool, out: &mut EvalK<K>) -> Result<(), String> {
         let (q, v) = self.full(tau, qf, vf);
-        let kin = kinematics(self.e, self.body, &q, &v)?;
-        let a = assemble(self.e, self.body, &kin, &v, &self.path.at(tau), self.lin, jacobian);
+        kinematics_into(self.e, self.body, &q, &v, &mut self.kin)?;
+        assemble_into(self.e, self.body, &self.kin, &v, &self.path.at(tau), self.lin, jacobian, &mut self.asm);
+        let a = &self.asm;
         self.power_last = a.power;
         if self.e.base.prescribed_speed {
             let (_, res) = solve(&self.e.free(), &a)?;
@@ -1058,11 +1142,26 @@ impl InlineTrain {
     }
 
     fn torsion_forcing_k<const K: usize>(&self, loads: &InlineLoads) -> Result<Vec<f64>, String> {
+        let mut at = Mechanics::blank();
+        self.mechanics_into::<K>(loads, &self.lin, &mut at)?;
+        Ok(self.torsion_forcing_at(&at, loads))
+    }
+
+    /// The mechanics of the current state with `loads` and `lin` into `at`: what the
+    /// torsion's forcing and the outputs read (one evaluation serves both at a step's end).
+    fn mechanics_into<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin, at: &mut Mechanics<K>) -> Result<(), String> {
+        let e = &self.engine;
+        at.v = head::<K>(&self.v);
+        kinematics_into(e, &self.body, &head::<K>(&self.q), &at.v, &mut at.kin)?;
+        assemble_into(e, &self.body, &at.kin, &at.v, loads, lin, false, &mut at.asm);
+        (at.acc, at.res) = solve(&e.free(), &at.asm)?;
+        Ok(())
+    }
+
+    /// [`InlineTrain::torsion_forcing`] from the mechanics `at` of the current state with `loads`.
+    fn torsion_forcing_at<const K: usize>(&self, at: &Mechanics<K>, loads: &InlineLoads) -> Vec<f64> {
         let (e, p) = (&self.engine, &self.engine.base);
-        let (q, v) = (head::<K>(&self.q), head::<K>(&self.v));
-        let kin = kinematics(e, &self.body, &q, &v)?;
-        let asm = assemble(e, &self.body, &kin, &v, loads, &self.lin, false);
-        let (acc, res) = solve(&e.free(), &asm)?;
+        let Mechanics { kin, asm, acc, res, .. } = at;
         let n = e.cylinders;
         let mut f = vec![0.0; self.torsion.n()];
         let th_dd = acc[TH];
@@ -1097,13 +1196,18 @@ impl InlineTrain {
         for (k, fk) in f.iter_mut().enumerate().skip(fw + 1) {
             *fk = -self.torsion.inertia[k] * th_dd;
         }
-        Ok(self.torsion.elastic_part(&f))
+        self.torsion.elastic_part(&f)
     }
 
     /// The linearisation for the coming step about the current kinematics.
     pub fn set_linearisation(&mut self, partials: &InlinePartials) -> Result<(), String> {
-        // values only, which do not depend on the coordinate count
-        let kin = kinematics::<NI>(&self.engine, &self.body, &self.q, &self.v)?;
+        over_its_coordinates!(self.set_linearisation_k(partials))
+    }
+
+    fn set_linearisation_k<const K: usize>(&mut self, partials: &InlinePartials) -> Result<(), String> {
+        // values only, which do not depend on the coordinate count (a jet's value and rate
+        // never read its gradient): the engine's own count, the cheapest
+        let kin = kinematics::<K>(&self.engine, &self.body, &head::<K>(&self.q), &head::<K>(&self.v))?;
         let nonzero = |rows: &[[f64; 4]]| rows.iter().flatten().any(|&x| x != 0.0);
         let mut lin = InlineLin::default();
         for j in 0..self.engine.bearings() {
@@ -1133,10 +1237,18 @@ impl InlineTrain {
 
     /// Advance by `big_h` with the inputs following `path`.
     pub fn step(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
+        self.step_with_outputs(big_h, path).map(|_| ())
+    }
+
+    /// [`InlineTrain::step`], returning the outputs at the step's end with the inputs
+    /// `path.at(big_h)` and the linearisation of the step (bit for bit
+    /// [`InlineTrain::outputs`] then: the same evaluation, made once for the torsion's
+    /// forcing at the end and the outputs).
+    pub fn step_with_outputs(&mut self, big_h: f64, path: &InlinePath) -> Result<InlineOutputs, StepError> {
         over_its_coordinates!(self.step_k(big_h, path))
     }
 
-    fn step_k<const K: usize>(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
+    fn step_k<const K: usize>(&mut self, big_h: f64, path: &InlinePath) -> Result<InlineOutputs, StepError> {
         let free = self.engine.free();
         let mut idx = [0usize; K];
         let mut n = 0;
@@ -1164,6 +1276,8 @@ impl InlineTrain {
             power_last: [0.0; NW],
             power_stage: [[0.0; NW]; 3],
             work: self.work,
+            kin: Kin::blank(),
+            asm: Asm::blank(),
         };
         let f0 = self.torsion_forcing(&path.at(0.0)).map_err(StepError::System)?;
         self.integrator.advance(&mut sys, &mut qf, &mut vf, big_h, &self.tol)?;
@@ -1171,9 +1285,12 @@ impl InlineTrain {
         self.work = sys.work;
         self.q = widen(&q);
         self.v = widen(&v);
-        let f1 = self.torsion_forcing(&path.at(big_h)).map_err(StepError::System)?;
+        let loads = path.at(big_h);
+        let mut end = Mechanics::blank();
+        self.mechanics_into::<K>(&loads, &self.lin, &mut end).map_err(StepError::System)?;
+        let f1 = self.torsion_forcing_at(&end, &loads);
         self.torsion.step(&mut self.twist, big_h, &f0, &f1).map_err(StepError::System)?;
-        Ok(())
+        Ok(self.outputs_at(&end))
     }
 
     /// With floating big ends: why the state is no longer a crank pin in a bearing, when a
@@ -1201,12 +1318,15 @@ impl InlineTrain {
     }
 
     fn outputs_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
+        let mut at = Mechanics::blank();
+        self.mechanics_into::<K>(loads, lin, &mut at)?;
+        Ok(self.outputs_at(&at))
+    }
+
+    /// [`InlineTrain::outputs`] from the mechanics `at` of the current state.
+    fn outputs_at<const K: usize>(&self, at: &Mechanics<K>) -> InlineOutputs {
         let (e, p) = (&self.engine, &self.engine.base);
-        let (q, v) = (head::<K>(&self.q), head::<K>(&self.v));
-        let kin = kinematics(e, &self.body, &q, &v)?;
-        let asm = assemble(e, &self.body, &kin, &v, loads, lin, false);
-        let free = e.free();
-        let (acc, res) = solve(&free, &asm)?;
+        let Mechanics { v, kin, asm, acc, res } = at;
         let mut o = InlineOutputs { theta: self.q[TH], omega: self.v[TH], load_torque: asm.load_torque, work: self.work, ..Default::default() };
         if p.prescribed_speed {
             o.drive_torque = res[TH];
@@ -1311,7 +1431,7 @@ impl InlineTrain {
         }
         o.torsion_energy = self.torsion.energy(tw);
         o.torsion_work = tw.work;
-        Ok(o)
+        o
     }
 }
 
