@@ -703,6 +703,38 @@ fn outer<const K: usize>(m: &mut MatK<K>, s: f64, a: &[f64; K], b: &[f64; K]) {
         }
     }
 }
+/// `m += s_1 a_1 b_1^T + s_2 a_2 b_2^T + ...`: every entry gets its terms in their order,
+/// so bit for bit the [`outer`] calls one after another (a term that `outer` skips for a
+/// zero factor is a zero here, which leaves the entry as it is, by the argument there), in
+/// one pass over the union of the nonzero rows and columns.
+fn outer_terms<const K: usize, const T: usize>(m: &mut MatK<K>, terms: [(f64, &[f64; K], &[f64; K]); T]) {
+    let (mut rows, mut cols) = ([0usize; K], [0usize; K]);
+    let (mut n_rows, mut n_cols) = (0, 0);
+    for i in 0..K {
+        if terms.iter().any(|t| t.1[i] != 0.0) {
+            rows[n_rows] = i;
+            n_rows += 1;
+        }
+        if terms.iter().any(|t| t.2[i] != 0.0) {
+            cols[n_cols] = i;
+            n_cols += 1;
+        }
+    }
+    let mut sa = [0.0; T];
+    for &i in &rows[..n_rows] {
+        for (x, t) in sa.iter_mut().zip(&terms) {
+            *x = t.0 * t.1[i];
+        }
+        let row = &mut m[i];
+        for &j in &cols[..n_cols] {
+            let mut x = row[j];
+            for (s, t) in sa.iter().zip(&terms) {
+                x += s * t.2[j];
+            }
+            row[j] = x;
+        }
+    }
+}
 fn axpy<const K: usize>(x: &mut VecK<K>, s: f64, a: &[f64; K]) {
     for i in 0..K {
         x[i] += s * a[i];
@@ -712,12 +744,11 @@ fn linear<const K: usize>(e: &Linear2, x: [&JetK<K>; 2], out: &mut Asm<K>, jac: 
     let f = e.force(x);
     for a in 0..2 {
         axpy(&mut out.q, f[a], &x[a].g);
-        if jac {
-            for b in 0..2 {
-                outer(&mut out.k, -e.k[a][b], &x[a].g, &x[b].g);
-                outer(&mut out.c, -e.c[a][b], &x[a].g, &x[b].g);
-            }
-        }
+    }
+    if jac {
+        let (g0, g1) = (&x[0].g, &x[1].g);
+        outer_terms(&mut out.k, [(-e.k[0][0], g0, g0), (-e.k[0][1], g0, g1), (-e.k[1][0], g1, g0), (-e.k[1][1], g1, g1)]);
+        outer_terms(&mut out.c, [(-e.c[0][0], g0, g0), (-e.c[0][1], g0, g1), (-e.c[1][0], g1, g0), (-e.c[1][1], g1, g1)]);
     }
     f
 }
@@ -765,15 +796,18 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
     out.journal_linear = [[0.0; 2]; MAX_BEARINGS];
     out.big_end_force = [[0.0; 2]; MAX_CYLINDERS];
     let g = p.gravity;
+    // a translating mass's share of h and q (its share of M by outer_terms, once for all
+    // its components)
     let trans = |m: f64, comps: &[JetK<K>], out: &mut Asm<K>| {
         for (i, c) in comps.iter().enumerate() {
-            outer(&mut out.m, m, &c.g, &c.g);
             axpy(&mut out.h, m * c.dd, &c.g);
             if i == 1 {
                 axpy(&mut out.q, -m * g, &c.g);
             }
         }
     };
+    let cc = &kin.crank_com;
+    outer_terms(&mut out.m, [(body.mass, &cc[0].g, &cc[0].g), (body.mass, &cc[1].g, &cc[1].g), (body.mass, &cc[2].g, &cc[2].g)]);
     trans(body.mass, &kin.crank_com, out);
     // crank body rotation with the full inertia tensor: J_w^T (I w_bias + w x I w)
     let ib = &body.inertia;
@@ -783,12 +817,10 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
     for a in 0..3 {
         let ibias = ib[a][0] * kin.w[0].bias + ib[a][1] * kin.w[1].bias + ib[a][2] * kin.w[2].bias;
         axpy(&mut out.h, ibias + gyro[a], &kin.w[a].g);
-        for b in 0..3 {
-            if ib[a][b] != 0.0 {
-                outer(&mut out.m, ib[a][b], &kin.w[a].g, &kin.w[b].g);
-            }
-        }
     }
+    // J_w^T I J_w, the terms (a, b) in order (a zero inertia adds zeros)
+    let wg = [&kin.w[0].g, &kin.w[1].g, &kin.w[2].g];
+    outer_terms(&mut out.m, [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|ab| (ib[ab / 3][ab % 3], wg[ab / 3], wg[ab % 3])));
     if let Some(beam) = &body.bending {
         // the bent masses: what their deflection adds to the rigid body's kinetic energy,
         // m (r' . d' + d' . d' / 2), and their weight on it (d'' = 0 along the coordinates:
@@ -817,10 +849,12 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
     for ci in 0..e.cylinders {
         let cy = &kin.cyl[ci];
         let l = &loads.cyl[ci];
+        // the rod's and the piston's translation and rotation, in this order
+        let (rc, pc, ra, tl) = (&cy.rod_com, &cy.piston_com, &cy.rod_angle.g, &cy.tilt.g);
+        outer_terms(&mut out.m, [(p.conrod_mass, &rc[0].g, &rc[0].g), (p.conrod_mass, &rc[1].g, &rc[1].g), (p.piston_mass, &pc[0].g, &pc[0].g), (p.piston_mass, &pc[1].g, &pc[1].g), (p.conrod_inertia, ra, ra), (p.piston_inertia, tl, tl)]);
         trans(p.conrod_mass, &cy.rod_com, out);
         trans(p.piston_mass, &cy.piston_com, out);
         for (inertia, a) in [(p.conrod_inertia, &cy.rod_angle), (p.piston_inertia, &cy.tilt)] {
-            outer(&mut out.m, inertia, &a.g, &a.g);
             axpy(&mut out.h, inertia * a.dd, &a.g);
         }
         let fy = -l.f_gas + l.skirt_friction + l.ring_friction;
