@@ -465,6 +465,12 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct InlineCrankTrainUnit {
     pub sim: InlineTrain,
+    /// The torsion's forcing of the last `compute_outputs` and the exact inputs (bits) it
+    /// was for, at the current state: the next step's start forcing when the step starts
+    /// from those inputs ([`InlineTrain::outputs_and_forcing`]; a cache, never a result of
+    /// its own: dropped by every step, absent in a serialized state).
+    #[serde(skip)]
+    start_forcing: Option<([u64; N_INPUTS], Vec<f64>)>,
 }
 
 impl Unit for InlineCrankTrainUnit {
@@ -484,12 +490,13 @@ impl Unit for InlineCrankTrainUnit {
         let engine = engine_from_store(store, ctx)?;
         engine.validate().map_err(|e| UnitError::parameter(&e.parameter, if e.value.is_nan() { store.string(FIRING_ORDER).to_string() } else { e.value.to_string() }, &e.reason))?;
         let sim = InlineTrain::new(engine, tolerances(store)?).map_err(UnitError::Other)?;
-        Ok(InlineCrankTrainUnit { sim })
+        Ok(InlineCrankTrainUnit { sim, start_forcing: None })
     }
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
-        let loads = InlineLoads::from_array(&inputs().map(|vr| store.real(vr)));
-        let o = self.sim.outputs(&loads, &Default::default()).map_err(UnitError::Other)?;
+        let values = inputs().map(|vr| store.real(vr));
+        let (o, forcing) = self.sim.outputs_and_forcing(&InlineLoads::from_array(&values), &Default::default()).map_err(UnitError::Other)?;
+        self.start_forcing = Some((values.map(f64::to_bits), forcing));
         write_outputs(&o, self.sim.integrator.stats.steps, store);
         Ok(())
     }
@@ -500,7 +507,10 @@ impl Unit for InlineCrankTrainUnit {
         self.sim.set_linearisation(&partials(store)).map_err(UnitError::Other)?;
         // the outputs at the step's end come with the step (the evaluation the torsion's
         // forcing at the end needs anyway: `outputs(&path.at(h), &self.sim.lin)` bit for bit)
-        let o = match self.sim.step_with_outputs(h, &path) {
+        // the start forcing of the outputs read at these very inputs, if they were
+        let start = path.array_at(0.0).map(f64::to_bits);
+        let start_forcing = self.start_forcing.take().and_then(|(at, f)| (at == start).then_some(f));
+        let o = match self.sim.step_from(h, &path, start_forcing) {
             Ok(o) => o,
             Err(e) => return Ok(StepOutcome::Discard(format!("crank_train_inline: step {h:e} s at t = {time:e} s: {e}"))),
         };

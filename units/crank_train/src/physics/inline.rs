@@ -1279,10 +1279,17 @@ impl InlineTrain {
     /// [`InlineTrain::outputs`] then: the same evaluation, made once for the torsion's
     /// forcing at the end and the outputs).
     pub fn step_with_outputs(&mut self, big_h: f64, path: &InlinePath) -> Result<InlineOutputs, StepError> {
-        over_its_coordinates!(self.step_k(big_h, path))
+        self.step_from(big_h, path, None)
     }
 
-    fn step_k<const K: usize>(&mut self, big_h: f64, path: &InlinePath) -> Result<InlineOutputs, StepError> {
+    /// [`InlineTrain::step_with_outputs`], with the torsion's forcing at the step's start
+    /// already known (`start_forcing`: [`InlineTrain::outputs_and_forcing`] at this state
+    /// with the inputs `path.at(0.0)`, bit for bit; `None` computes it).
+    pub fn step_from(&mut self, big_h: f64, path: &InlinePath, start_forcing: Option<Vec<f64>>) -> Result<InlineOutputs, StepError> {
+        over_its_coordinates!(self.step_k(big_h, path, start_forcing))
+    }
+
+    fn step_k<const K: usize>(&mut self, big_h: f64, path: &InlinePath, start_forcing: Option<Vec<f64>>) -> Result<InlineOutputs, StepError> {
         let free = self.engine.free();
         let mut idx = [0usize; K];
         let mut n = 0;
@@ -1313,7 +1320,10 @@ impl InlineTrain {
             kin: Kin::blank(),
             asm: Asm::blank(),
         };
-        let f0 = self.torsion_forcing(&path.at(0.0)).map_err(StepError::System)?;
+        let f0 = match start_forcing {
+            Some(f) => f,
+            None => self.torsion_forcing_k::<K>(&path.at(0.0)).map_err(StepError::System)?,
+        };
         self.integrator.advance(&mut sys, &mut qf, &mut vf, big_h, &self.tol)?;
         let (q, v) = sys.full(big_h, &qf, &vf);
         self.work = sys.work;
@@ -1349,6 +1359,22 @@ impl InlineTrain {
     /// All outputs at the current state with the given inputs and linearisation.
     pub fn outputs(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
         over_its_coordinates!(self.outputs_k(loads, lin))
+    }
+
+    /// [`InlineTrain::outputs`] and [`InlineTrain::torsion_forcing`] with `loads`, from
+    /// one evaluation. The forcing does not depend on `lin` when `lin` is this state's
+    /// linearisation or none (a linearised force is exactly 0 at the state it was
+    /// linearised about, `x - x_ref = +0`, and adding it changes no sum: the forcing is the
+    /// same bits), so the outputs a master reads before a step give the step's start
+    /// forcing ([`InlineTrain::step_from`]).
+    pub fn outputs_and_forcing(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<(InlineOutputs, Vec<f64>), String> {
+        over_its_coordinates!(self.outputs_and_forcing_k(loads, lin))
+    }
+
+    fn outputs_and_forcing_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<(InlineOutputs, Vec<f64>), String> {
+        let mut at = Mechanics::blank();
+        self.mechanics_into::<K>(loads, lin, &mut at)?;
+        Ok((self.outputs_at(&at), self.torsion_forcing_at(&at, loads)))
     }
 
     fn outputs_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
