@@ -38,7 +38,7 @@
 #![forbid(unsafe_code)]
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use crank_train::physics::inline::{self as phys, big_end_input, Inline, InlineLoads, InlinePartials, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS};
+use crank_train::physics::inline::{self as phys, big_end_input, Inline, InlineLoads, InlinePartials, InlinePath, InlineTrain, StepStart, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS};
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::Params;
 use crank_train::physics::crank_beam::BendingData;
@@ -465,12 +465,12 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct InlineCrankTrainUnit {
     pub sim: InlineTrain,
-    /// The torsion's forcing of the last `compute_outputs` and the exact inputs (bits) it
-    /// was for, at the current state: the next step's start forcing when the step starts
-    /// from those inputs ([`InlineTrain::outputs_and_forcing`]; a cache, never a result of
-    /// its own: dropped by every step, absent in a serialized state).
+    /// What a step from the current state needs first, from the last `compute_outputs`,
+    /// with the exact inputs (bits) it was for: the next step's start when the step starts
+    /// from those inputs ([`InlineTrain::outputs_and_step_start`]; a cache, never a result
+    /// of its own: dropped by every step, absent in a serialized state).
     #[serde(skip)]
-    start_forcing: Option<([u64; N_INPUTS], Vec<f64>)>,
+    step_start: Option<([u64; N_INPUTS], StepStart)>,
 }
 
 impl Unit for InlineCrankTrainUnit {
@@ -490,13 +490,13 @@ impl Unit for InlineCrankTrainUnit {
         let engine = engine_from_store(store, ctx)?;
         engine.validate().map_err(|e| UnitError::parameter(&e.parameter, if e.value.is_nan() { store.string(FIRING_ORDER).to_string() } else { e.value.to_string() }, &e.reason))?;
         let sim = InlineTrain::new(engine, tolerances(store)?).map_err(UnitError::Other)?;
-        Ok(InlineCrankTrainUnit { sim, start_forcing: None })
+        Ok(InlineCrankTrainUnit { sim, step_start: None })
     }
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
         let values = inputs().map(|vr| store.real(vr));
-        let (o, forcing) = self.sim.outputs_and_forcing(&InlineLoads::from_array(&values), &Default::default()).map_err(UnitError::Other)?;
-        self.start_forcing = Some((values.map(f64::to_bits), forcing));
+        let (o, start) = self.sim.outputs_and_step_start(&InlineLoads::from_array(&values), &Default::default()).map_err(UnitError::Other)?;
+        self.step_start = Some((values.map(f64::to_bits), start));
         write_outputs(&o, self.sim.integrator.stats.steps, store);
         Ok(())
     }
@@ -507,10 +507,10 @@ impl Unit for InlineCrankTrainUnit {
         self.sim.set_linearisation(&partials(store)).map_err(UnitError::Other)?;
         // the outputs at the step's end come with the step (the evaluation the torsion's
         // forcing at the end needs anyway: `outputs(&path.at(h), &self.sim.lin)` bit for bit)
-        // the start forcing of the outputs read at these very inputs, if they were
-        let start = path.array_at(0.0).map(f64::to_bits);
-        let start_forcing = self.start_forcing.take().and_then(|(at, f)| (at == start).then_some(f));
-        let o = match self.sim.step_from(h, &path, start_forcing) {
+        // the step's start from the outputs read at these very inputs, if they were
+        let inputs_at_start = path.array_at(0.0).map(f64::to_bits);
+        let start = self.step_start.take().and_then(|(at, s)| (at == inputs_at_start).then_some(s));
+        let o = match self.sim.step_from(h, &path, start) {
             Ok(o) => o,
             Err(e) => return Ok(StepOutcome::Discard(format!("crank_train_inline: step {h:e} s at t = {time:e} s: {e}"))),
         };

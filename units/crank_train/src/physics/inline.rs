@@ -457,6 +457,13 @@ impl<const K: usize> Kin<K> {
     }
 }
 
+/// `(j.sin(), j.cos())` from one sine and one cosine of the value (each of those calls
+/// takes both): the same bits.
+fn sin_cos<const K: usize>(j: JetK<K>) -> (JetK<K>, JetK<K>) {
+    let (s, c) = j.v.sin_cos();
+    (j.chain(s, c, -s), j.chain(c, -s, -c))
+}
+
 /// The kinematic map; fails only if a rod cannot reach its pin.
 pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: &VecK<K>) -> Result<Kin<K>, String> {
     let mut kin = Kin::blank();
@@ -474,9 +481,9 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
     let th = c(TH);
     let (al, beta) = (c(AX), c(AY));
     let (x0, y0) = (c(X0), c(Y0));
-    let sct = (th.sin(), th.cos());
-    let sca = (al.sin(), al.cos());
-    let scb = (beta.sin(), beta.cos());
+    let sct = sin_cos(th);
+    let sca = sin_cos(al);
+    let scb = sin_cos(beta);
     let rot = rotation(sct, sca, scb);
     let point = |rho: [f64; 3]| {
         let r = rotate(&rot, rho);
@@ -530,7 +537,7 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
         let rod = rigid_rod(eye, dx, l, p.conrod_com_from_big_end).ok_or_else(|| format!("the connecting rod of cylinder {} cannot reach the pin (lateral distance {:.6e} m >= L)", ci + 1, dx.v))?;
         let py = eye[1] + rod.rise;
         let g = c(gp(ci));
-        let (sg, cg) = (g.sin(), g.cos());
+        let (sg, cg) = sin_cos(g);
         *cy = Cylinder {
             crank_pin: [cp[0], cp[1]],
             pin: [px, py],
@@ -1064,6 +1071,18 @@ macro_rules! over_its_coordinates {
     };
 }
 
+/// What a step needs first, from an evaluation at its start state and inputs made already
+/// ([`InlineTrain::outputs_and_step_start`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepStart {
+    /// The torsion's forcing.
+    forcing: Vec<f64>,
+    /// The accelerations (0 on locked coordinates).
+    acc: VecI,
+    /// The work groups' powers (the quadratures' stage 0).
+    power: [f64; NW],
+}
+
 /// The mechanics at one state with one set of inputs: the velocities, the kinematics,
 /// the assembled equations, the accelerations and the locked rows' reactions.
 struct Mechanics<const K: usize> {
@@ -1282,14 +1301,14 @@ impl InlineTrain {
         self.step_from(big_h, path, None)
     }
 
-    /// [`InlineTrain::step_with_outputs`], with the torsion's forcing at the step's start
-    /// already known (`start_forcing`: [`InlineTrain::outputs_and_forcing`] at this state
-    /// with the inputs `path.at(0.0)`, bit for bit; `None` computes it).
-    pub fn step_from(&mut self, big_h: f64, path: &InlinePath, start_forcing: Option<Vec<f64>>) -> Result<InlineOutputs, StepError> {
-        over_its_coordinates!(self.step_k(big_h, path, start_forcing))
+    /// [`InlineTrain::step_with_outputs`], with what the step needs at its start already
+    /// known (`start`: from [`InlineTrain::outputs_and_step_start`] at this state with the
+    /// inputs `path.at(0.0)`; `None` computes it): the same bits, one evaluation fewer.
+    pub fn step_from(&mut self, big_h: f64, path: &InlinePath, start: Option<StepStart>) -> Result<InlineOutputs, StepError> {
+        over_its_coordinates!(self.step_k(big_h, path, start))
     }
 
-    fn step_k<const K: usize>(&mut self, big_h: f64, path: &InlinePath, start_forcing: Option<Vec<f64>>) -> Result<InlineOutputs, StepError> {
+    fn step_k<const K: usize>(&mut self, big_h: f64, path: &InlinePath, start: Option<StepStart>) -> Result<InlineOutputs, StepError> {
         let free = self.engine.free();
         let mut idx = [0usize; K];
         let mut n = 0;
@@ -1320,11 +1339,24 @@ impl InlineTrain {
             kin: Kin::blank(),
             asm: Asm::blank(),
         };
-        let f0 = match start_forcing {
-            Some(f) => f,
-            None => self.torsion_forcing_k::<K>(&path.at(0.0)).map_err(StepError::System)?,
+        let (f0, a0) = match start {
+            Some(start) => {
+                // the integrator's first evaluation, made already: its accelerations and
+                // its powers (the quadratures' stage 0)
+                sys.power_last = start.power;
+                let mut a0 = [0.0; K];
+                for r in 0..n {
+                    a0[r] = start.acc[idx[r]];
+                }
+                (start.forcing, Some(a0))
+            }
+            None => (self.torsion_forcing_k::<K>(&path.at(0.0)).map_err(StepError::System)?, None),
         };
-        self.integrator.advance(&mut sys, &mut qf, &mut vf, big_h, &self.tol)?;
+        self.integrator.advance_from(&mut sys, &mut qf, &mut vf, a0.as_ref(), big_h, &self.tol)?;
+        if a0.is_some() {
+            // counted where it was made, as the integrator would have counted it
+            self.integrator.stats.evaluations += 1;
+        }
         let (q, v) = sys.full(big_h, &qf, &vf);
         self.work = sys.work;
         self.q = widen(&q);
@@ -1361,20 +1393,26 @@ impl InlineTrain {
         over_its_coordinates!(self.outputs_k(loads, lin))
     }
 
-    /// [`InlineTrain::outputs`] and [`InlineTrain::torsion_forcing`] with `loads`, from
-    /// one evaluation. The forcing does not depend on `lin` when `lin` is this state's
-    /// linearisation or none (a linearised force is exactly 0 at the state it was
-    /// linearised about, `x - x_ref = +0`, and adding it changes no sum: the forcing is the
-    /// same bits), so the outputs a master reads before a step give the step's start
-    /// forcing ([`InlineTrain::step_from`]).
-    pub fn outputs_and_forcing(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<(InlineOutputs, Vec<f64>), String> {
-        over_its_coordinates!(self.outputs_and_forcing_k(loads, lin))
+    /// [`InlineTrain::outputs`] with `loads`, and from the same evaluation what a step from
+    /// here with the inputs `loads` at its start needs first ([`StepStart`]: the torsion's
+    /// forcing, [`InlineTrain::torsion_forcing`], and the integrator's first evaluation).
+    /// Neither depends on `lin` when `lin` is this state's linearisation or none: a
+    /// linearised force is exactly 0 at the state it was linearised about (`x - x_ref =
+    /// +0`), and adding it changes no sum, so the outputs a master reads before a step give
+    /// the step's start bit for bit ([`InlineTrain::step_from`]).
+    pub fn outputs_and_step_start(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<(InlineOutputs, StepStart), String> {
+        over_its_coordinates!(self.outputs_and_step_start_k(loads, lin))
     }
 
-    fn outputs_and_forcing_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<(InlineOutputs, Vec<f64>), String> {
+    fn outputs_and_step_start_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<(InlineOutputs, StepStart), String> {
         let mut at = Mechanics::blank();
         self.mechanics_into::<K>(loads, lin, &mut at)?;
-        Ok((self.outputs_at(&at), self.torsion_forcing_at(&at, loads)))
+        let mut power = at.asm.power;
+        if self.engine.base.prescribed_speed {
+            power[W_DRIVE] = at.res[TH] * at.v[TH];
+        }
+        let start = StepStart { forcing: self.torsion_forcing_at(&at, loads), acc: widen(&at.acc), power };
+        Ok((self.outputs_at(&at), start))
     }
 
     fn outputs_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
@@ -2194,6 +2232,175 @@ mod big_end_tests {
             // measured: 6.8e-11 at most (one cylinder; 9.5e-12 to 3.5e-11 for the others),
             // the big-end films storing 0.02 to 0.15 J: bound 2.1e-10
             assert!(drift < 2.1e-10 && w_be < -1e-3, "{n} cylinders: {drift:e}, {w_be:e}");
+        }
+    }
+}
+
+/// The hot path's shortcuts (written in place, sparse sums, one evaluation for two uses)
+/// against the plain computations they replace, bit for bit: a shortcut that changed a
+/// single bit would change the shipped runs' results.
+#[cfg(test)]
+mod in_place_tests {
+    use super::*;
+    use crate::physics::crank_beam::BendingData;
+
+    /// The i4 on films (bearings, skirts) and its variants: rigid, bending, floating big ends.
+    fn engines() -> Vec<Inline> {
+        let rigid = Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER);
+        let mut bent = rigid.clone();
+        bent.bending = Some(BendingData { youngs_modulus: e6_data::inline::bending::YOUNGS_MODULUS, web_depth: e6_data::inline::bending::WEB_DEPTH });
+        let mut floating = rigid.clone();
+        floating.base.ideal_big_end = false;
+        vec![rigid, bent, floating]
+    }
+
+    /// A state off the centre in every coordinate (so that no gradient is trivially 0).
+    fn state(k: f64) -> (VecI, VecI) {
+        let (mut q, mut v) = ([0.0; NI], [0.0; NI]);
+        for i in 0..NI {
+            q[i] = k * 1e-6 * (1.0 + 0.37 * i as f64).sin();
+            v[i] = k * 1e-3 * (0.5 + 0.21 * i as f64).cos();
+        }
+        q[TH] = 0.7 * k;
+        v[TH] = 188.5;
+        (q, v)
+    }
+
+    /// Every input nonzero, and a linearisation on every bearing, skirt and big end.
+    fn loads_and_partials() -> (InlineLoads, InlinePartials) {
+        let mut a = [0.0; N_INPUTS];
+        for (i, x) in a.iter_mut().enumerate() {
+            *x = 100.0 * (1.0 + 0.3 * i as f64).sin();
+        }
+        let mut p = InlinePartials::default();
+        let d = |s: f64| [[-2e8 * s, 3e6, -1e4, 20.0], [-4e6, -1.5e8 * s, 15.0, -2e4]];
+        p.mb = [0, 1, 2, 3, 4, 5, 6].map(|j| d(1.0 + 0.1 * j as f64));
+        p.be = [0, 1, 2, 3, 4, 5].map(|c| d(0.5 + 0.1 * c as f64));
+        p.skirt = [0, 1, 2, 3, 4, 5].map(|c| [0, 1, 2, 3].map(|f| [-1e7, 2e6, -3e3, 50.0].map(|x| x * (1.0 + 0.05 * (c * 4 + f) as f64))));
+        (InlineLoads::from_array(&a), p)
+    }
+
+    fn bits<T: std::fmt::Debug>(x: &T) -> String {
+        // Debug prints every f64 so that it reads back to the same bits, -0.0 as -0.0
+        format!("{x:?}")
+    }
+
+    #[test]
+    fn sin_cos_is_the_jets_sine_and_cosine() {
+        // independent value: JetK::sin and JetK::cos
+        for x in [-7.3, -0.2, 0.0, 1e-9, 2.1, 1e4] {
+            let j = JetK::<NI>::coord(3, x, 0.37 * x - 1.0);
+            assert_eq!(bits(&sin_cos(j)), bits(&(j.sin(), j.cos())));
+        }
+    }
+
+    #[test]
+    fn outer_terms_is_the_plain_sum_of_outer_products_bit_for_bit() {
+        // independent value: the textbook triple loop m_ij += s_t a_t,i b_t,j over every
+        // entry and every term in order, zeros included. Magnitudes 1e-8 .. 1e8 make the
+        // order of the terms visible in the last bits.
+        let vec = |seed: f64| {
+            let mut x = [0.0; 9];
+            for (i, xi) in x.iter_mut().enumerate() {
+                if (i as f64 * seed).sin() > -0.3 {
+                    *xi = (seed * (i + 1) as f64).cos() * 10f64.powi((i as i32 * 3) % 17 - 8);
+                }
+            }
+            x
+        };
+        let (a, b, c) = (vec(1.3), vec(2.9), vec(0.7));
+        let terms = [(3.1, &a, &b), (-1e5, &b, &c), (2e-7, &c, &a), (0.0, &a, &a)];
+        let mut m = [[0.0; 9]; 9];
+        m[2][3] = 5.5;
+        let mut plain = m;
+        for (s, x, y) in terms {
+            for i in 0..9 {
+                for j in 0..9 {
+                    plain[i][j] += s * x[i] * y[j];
+                }
+            }
+        }
+        outer_terms(&mut m, terms);
+        assert_eq!(bits(&m), bits(&plain));
+        let mut single = [[0.0; 9]; 9];
+        let mut plain = single;
+        outer(&mut single, -2.5, &c, &b);
+        for i in 0..9 {
+            for j in 0..9 {
+                plain[i][j] += -2.5 * c[i] * b[j];
+            }
+        }
+        assert_eq!(bits(&single), bits(&plain));
+    }
+
+    #[test]
+    fn kinematics_and_equations_written_over_an_earlier_result_are_the_fresh_ones() {
+        // independent value: kinematics and assemble into fresh (blank) storage; the
+        // in-place versions write over the result of another state (with Newton's k and c)
+        let (loads, partials) = loads_and_partials();
+        for e in engines() {
+            let body = CrankBody::of(&e).unwrap();
+            let mut t = InlineTrain::new(e.clone(), Tolerances { rtol: 1e-4, atol_q: 1e-9, atol_v: 1e-6, max_steps: 1000 }).unwrap();
+            (t.q, t.v) = state(1.0);
+            t.set_linearisation(&partials).unwrap();
+            let (q1, v1) = state(1.0);
+            let (q2, v2) = state(-2.0);
+            let mut kin = Kin::<NI>::blank();
+            let mut asm = Asm::<NI>::blank();
+            kinematics_into(&e, &body, &q2, &v2, &mut kin).unwrap();
+            assemble_into(&e, &body, &kin, &v2, &loads, &t.lin, true, &mut asm);
+            kinematics_into(&e, &body, &q1, &v1, &mut kin).unwrap();
+            let fresh = kinematics(&e, &body, &q1, &v1).unwrap();
+            assert_eq!(bits(&kin), bits(&fresh), "bending {:?} ideal big end {}", e.bending.is_some(), e.base.ideal_big_end);
+            for jac in [true, false] {
+                assemble_into(&e, &body, &kin, &v1, &loads, &t.lin, jac, &mut asm);
+                let fresh = assemble(&e, &body, &fresh, &v1, &loads, &t.lin, jac);
+                if jac {
+                    assert_eq!(bits(&asm), bits(&fresh));
+                } else {
+                    // without jac, k and c are left as they were (nothing reads them)
+                    assert_eq!(bits(&(asm.m, asm.h, asm.q, asm.power, asm.skirt_lateral, asm.journal_linear, asm.big_end_force, asm.load_torque)), bits(&(fresh.m, fresh.h, fresh.q, fresh.power, fresh.skirt_lateral, fresh.journal_linear, fresh.big_end_force, fresh.load_torque)));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_step_with_its_outputs_and_the_start_forcing_of_the_outputs_are_the_plain_calls() {
+        // independent value: step, then outputs with the step's end inputs and
+        // linearisation, as the unit did before; the forcing at the start with the step's
+        // linearisation (torsion_forcing) against the one from the outputs read before the
+        // linearisation was set (outputs_and_forcing with none)
+        let (loads, partials) = loads_and_partials();
+        for e in engines() {
+            let mut t = InlineTrain::new(e, Tolerances { rtol: 1e-4, atol_q: 1e-9, atol_v: 1e-6, max_steps: 1000 }).unwrap();
+            (t.q, t.v) = state(0.3);
+            let value = {
+                let mut a = [0.0; N_INPUTS];
+                for (i, x) in a.iter_mut().enumerate() {
+                    *x = 50.0 * (0.4 + 0.7 * i as f64).cos();
+                }
+                a
+            };
+            let mut path = InlinePath::held(value);
+            for (i, d) in path.derivatives.iter_mut().enumerate() {
+                *d = [1e4 * (i as f64).sin(), 1e7 * (i as f64).cos(), 0.0];
+            }
+            let (_, before) = t.outputs_and_step_start(&path.at(0.0), &InlineLin::default()).unwrap();
+            t.set_linearisation(&partials).unwrap();
+            assert!(t.lin.mb[0].is_some() && t.lin.skirt[3].is_some());
+            let forcing = t.torsion_forcing(&path.at(0.0)).unwrap();
+            assert_eq!(bits(&before.forcing), bits(&forcing));
+            let (mut plain, mut shortcut, mut cached) = (t.clone(), t.clone(), t.clone());
+            plain.step(2e-5, &path).unwrap();
+            let o_plain = plain.outputs(&path.at(2e-5), &plain.lin).unwrap();
+            let o_short = shortcut.step_with_outputs(2e-5, &path).unwrap();
+            let o_cached = cached.step_from(2e-5, &path, Some(before)).unwrap();
+            assert_eq!(bits(&o_short), bits(&o_plain));
+            assert_eq!(bits(&o_cached), bits(&o_plain));
+            assert_eq!(bits(&shortcut), bits(&plain));
+            assert_eq!(bits(&cached), bits(&plain));
+            let _ = loads;
         }
     }
 }
