@@ -217,7 +217,7 @@ struct Instance<U: Unit> {
     stop_time: Option<f64>,
     ctx: Ctx,
     now: Snapshot<U>,
-    states: HashMap<usize, Snapshot<U>>,
+    states: IdMap<Snapshot<U>>,
     serialized_cache: Option<(usize, Vec<u8>)>,
     strings_out: Vec<CString>,
     /// FMI 3.0: the importer's intermediate-update callback (`env` is its environment).
@@ -225,11 +225,39 @@ struct Instance<U: Unit> {
 }
 
 // SAFETY-free plumbing: the registries below hold instances behind ids.
-static INSTANCES: OnceLock<RwLock<HashMap<usize, Arc<dyn Any + Send + Sync>>>> = OnceLock::new();
+static INSTANCES: OnceLock<RwLock<IdMap<Arc<dyn Any + Send + Sync>>>> = OnceLock::new();
+
+/// A map keyed by the ids this module hands out (instances, FMU states), hashed by one
+/// multiplication: every FMI call looks its instance up, and SipHash of a `usize` cost
+/// more than the rest of a cheap call (the ids are ours, not an attacker's).
+type IdMap<V> = HashMap<usize, V, std::hash::BuildHasherDefault<IdHasher>>;
+
+/// The hasher of [`IdMap`]: Fibonacci hashing of the id, folded so that the high bits
+/// (hashbrown's control bytes) and the low bits (its buckets) both vary.
+#[derive(Default)]
+struct IdHasher(u64);
+
+impl std::hash::Hasher for IdHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(self.0.rotate_left(8) ^ b as u64);
+        }
+    }
+    fn write_usize(&mut self, id: usize) {
+        self.write_u64(id as u64);
+    }
+    fn write_u64(&mut self, x: u64) {
+        let h = (x ^ self.0).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        self.0 = h ^ (h >> 29);
+    }
+}
 static NEXT_ID: AtomicUsize = AtomicUsize::new(0x1000);
 
-fn instances() -> &'static RwLock<HashMap<usize, Arc<dyn Any + Send + Sync>>> {
-    INSTANCES.get_or_init(|| RwLock::new(HashMap::new()))
+fn instances() -> &'static RwLock<IdMap<Arc<dyn Any + Send + Sync>>> {
+    INSTANCES.get_or_init(|| RwLock::new(IdMap::default()))
 }
 
 fn next_id() -> usize {
@@ -606,7 +634,7 @@ impl<U: Unit> Instance<U> {
                 params_changed: true,
                 terminated_by_unit: false,
             },
-            states: HashMap::new(),
+            states: IdMap::default(),
             serialized_cache: None,
             strings_out: Vec::new(),
             intermediate_update: None,
