@@ -1260,7 +1260,8 @@ impl InlineTrain {
     fn set_linearisation_k<const K: usize>(&mut self, partials: &InlinePartials) -> Result<(), String> {
         // values only, which do not depend on the coordinate count (a jet's value and rate
         // never read its gradient): the engine's own count, the cheapest
-        let kin = kinematics::<K>(&self.engine, &self.body, &head::<K>(&self.q), &head::<K>(&self.v))?;
+        let mut kin = Kin::<K>::blank();
+        kinematics_into(&self.engine, &self.body, &head::<K>(&self.q), &head::<K>(&self.v), &mut kin)?;
         let nonzero = |rows: &[[f64; 4]]| rows.iter().flatten().any(|&x| x != 0.0);
         let mut lin = InlineLin::default();
         for j in 0..self.engine.bearings() {
