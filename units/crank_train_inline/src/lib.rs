@@ -33,7 +33,8 @@
 //! (`journal_diameter` .. `web_width`) in `youngs_modulus`, with the webs `web_depth` deep.
 //!
 //! Architecture invariant: this file only maps FMI variables to the physics; the whole
-//! state is the serialisable [`InlineCrankTrainUnit`].
+//! state is the serialisable [`InlineCrankTrainUnit`] (beside it, never serialized, a
+//! cache of the next step's start from the outputs last read, which changes no result).
 
 #![forbid(unsafe_code)]
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
