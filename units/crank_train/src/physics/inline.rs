@@ -2298,8 +2298,9 @@ mod in_place_tests {
     #[test]
     fn outer_terms_is_the_plain_sum_of_outer_products_bit_for_bit() {
         // independent value: the textbook triple loop m_ij += s_t a_t,i b_t,j over every
-        // entry and every term in order, zeros included. Magnitudes 1e-8 .. 1e8 make the
-        // order of the terms visible in the last bits.
+        // entry and every term in order, zeros included. A large term, a small one and
+        // most of the large one taken back make the order of the terms visible in the
+        // last bits (summed in another order, some entries differ).
         let vec = |seed: f64| {
             let mut x = [0.0; 9];
             for (i, xi) in x.iter_mut().enumerate() {
@@ -2310,7 +2311,7 @@ mod in_place_tests {
             x
         };
         let (a, b, c) = (vec(1.3), vec(2.9), vec(0.7));
-        let terms = [(3.1, &a, &b), (-1e5, &b, &c), (2e-7, &c, &a), (0.0, &a, &a)];
+        let terms = [(1.0, &a, &b), (1e-13, &c, &a), (-0.7, &a, &b), (0.0, &a, &a), (3.1, &b, &c)];
         let mut m = [[0.0; 9]; 9];
         m[2][3] = 5.5;
         let mut plain = m;
