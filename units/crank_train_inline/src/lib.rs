@@ -33,12 +33,13 @@
 //! (`journal_diameter` .. `web_width`) in `youngs_modulus`, with the webs `web_depth` deep.
 //!
 //! Architecture invariant: this file only maps FMI variables to the physics; the whole
-//! state is the serialisable [`InlineCrankTrainUnit`].
+//! state is the serialisable [`InlineCrankTrainUnit`] (beside it, never serialized, a
+//! cache of the next step's start from the outputs last read, which changes no result).
 
 #![forbid(unsafe_code)]
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use crank_train::physics::inline::{self as phys, big_end_input, Inline, InlineLoads, InlinePartials, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS};
+use crank_train::physics::inline::{self as phys, big_end_input, Inline, InlineLoads, InlinePartials, InlinePath, InlineTrain, StepStart, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS};
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::Params;
 use crank_train::physics::crank_beam::BendingData;
@@ -465,6 +466,12 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct InlineCrankTrainUnit {
     pub sim: InlineTrain,
+    /// What a step from the current state needs first, from the last `compute_outputs`,
+    /// with the exact inputs (bits) it was for: the next step's start when the step starts
+    /// from those inputs ([`InlineTrain::outputs_and_step_start`]; a cache, never a result
+    /// of its own: dropped by every step, absent in a serialized state).
+    #[serde(skip)]
+    step_start: Option<([u64; N_INPUTS], StepStart)>,
 }
 
 impl Unit for InlineCrankTrainUnit {
@@ -484,12 +491,13 @@ impl Unit for InlineCrankTrainUnit {
         let engine = engine_from_store(store, ctx)?;
         engine.validate().map_err(|e| UnitError::parameter(&e.parameter, if e.value.is_nan() { store.string(FIRING_ORDER).to_string() } else { e.value.to_string() }, &e.reason))?;
         let sim = InlineTrain::new(engine, tolerances(store)?).map_err(UnitError::Other)?;
-        Ok(InlineCrankTrainUnit { sim })
+        Ok(InlineCrankTrainUnit { sim, step_start: None })
     }
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
-        let loads = InlineLoads::from_array(&inputs().map(|vr| store.real(vr)));
-        let o = self.sim.outputs(&loads, &Default::default()).map_err(UnitError::Other)?;
+        let values = inputs().map(|vr| store.real(vr));
+        let (o, start) = self.sim.outputs_and_step_start(&InlineLoads::from_array(&values), &Default::default()).map_err(UnitError::Other)?;
+        self.step_start = Some((values.map(f64::to_bits), start));
         write_outputs(&o, self.sim.integrator.stats.steps, store);
         Ok(())
     }
@@ -498,14 +506,19 @@ impl Unit for InlineCrankTrainUnit {
         let vrs = inputs();
         let path = InlinePath { value: vrs.map(|vr| store.real(vr)), derivatives: vrs.map(|vr| [1, 2, 3].map(|k| store.input_derivative(vr, k))) };
         self.sim.set_linearisation(&partials(store)).map_err(UnitError::Other)?;
-        if let Err(e) = self.sim.step(h, &path) {
-            return Ok(StepOutcome::Discard(format!("crank_train_inline: step {h:e} s at t = {time:e} s: {e}")));
-        }
+        // the outputs at the step's end come with the step (the evaluation the torsion's
+        // forcing at the end needs anyway: `outputs(&path.at(h), &self.sim.lin)` bit for bit)
+        // the step's start from the outputs read at these very inputs, if they were
+        let inputs_at_start = path.array_at(0.0).map(f64::to_bits);
+        let start = self.step_start.take().and_then(|(at, s)| (at == inputs_at_start).then_some(s));
+        let o = match self.sim.step_from(h, &path, start) {
+            Ok(o) => o,
+            Err(e) => return Ok(StepOutcome::Discard(format!("crank_train_inline: step {h:e} s at t = {time:e} s: {e}"))),
+        };
         // a floating big end without a bearing that holds it: a bad set-up, not a step to retry
         if let Some(why) = self.sim.big_end_escaped() {
             return Err(UnitError::Other(format!("crank_train_inline: at t = {:e} s: {why}", time + h)));
         }
-        let o = self.sim.outputs(&path.at(h), &self.sim.lin).map_err(UnitError::Other)?;
         write_outputs(&o, self.sim.integrator.stats.steps, store);
         Ok(StepOutcome::Completed)
     }

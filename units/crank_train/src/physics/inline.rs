@@ -446,16 +446,44 @@ pub struct Kin<const K: usize> {
     pub deflection: [[f64; 2]; MAX_BENDING],
 }
 
+impl<const K: usize> Kin<K> {
+    /// Every body still at the origin: what [`kinematics_into`] fills (the absent
+    /// cylinders and bearings stay so).
+    pub fn blank() -> Kin<K> {
+        let zero = JetK::<K>::c(0.0);
+        let still = RateK::<K> { w: 0.0, g: [0.0; K], bias: 0.0 };
+        let cylinder = Cylinder { crank_pin: [zero; 2], pin: [zero; 2], e_top: zero, e_bot: zero, tilt: zero, rod_angle: zero, rod_com: [zero; 2], piston_com: [zero; 2], big_end: [zero; 2], big_end_omega: still };
+        Kin { journal: [[zero; 2]; MAX_BEARINGS], w: [still; 3], crank_com: [zero; 3], rot: [[0.0; 3]; 3], cyl: [cylinder; MAX_CYLINDERS], bent: Vec::new(), deflection: [[0.0; 2]; MAX_BENDING] }
+    }
+}
+
+/// `(j.sin(), j.cos())` from one sine and one cosine of the value (each of those calls
+/// takes both): the same bits.
+fn sin_cos<const K: usize>(j: JetK<K>) -> (JetK<K>, JetK<K>) {
+    let (s, c) = j.v.sin_cos();
+    (j.chain(s, c, -s), j.chain(c, -s, -c))
+}
+
 /// The kinematic map; fails only if a rod cannot reach its pin.
 pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: &VecK<K>) -> Result<Kin<K>, String> {
+    let mut kin = Kin::blank();
+    kinematics_into(e, body, q, v, &mut kin)?;
+    Ok(kin)
+}
+
+/// [`kinematics`] into `out`, a [`Kin::blank`] or the last result of this engine (its
+/// absent cylinders and bearings are never written): no copy of the whole state, which
+/// the integrator's evaluations would pay for at every Newton iteration. On `Err` `out`
+/// is partly written.
+pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: &VecK<K>, out: &mut Kin<K>) -> Result<(), String> {
     let p = &e.base;
     let c = |k: usize| JetK::<K>::coord(k, q[k], v[k]);
     let th = c(TH);
     let (al, beta) = (c(AX), c(AY));
     let (x0, y0) = (c(X0), c(Y0));
-    let sct = (th.sin(), th.cos());
-    let sca = (al.sin(), al.cos());
-    let scb = (beta.sin(), beta.cos());
+    let sct = sin_cos(th);
+    let sca = sin_cos(al);
+    let scb = sin_cos(beta);
     let rot = rotation(sct, sca, scb);
     let point = |rho: [f64; 3]| {
         let r = rotate(&rot, rho);
@@ -481,8 +509,7 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
         j
     };
     let zero = JetK::<K>::c(0.0);
-    let mut journal = [[zero; 2]; MAX_BEARINGS];
-    for (j, jr) in journal.iter_mut().enumerate().take(e.bearings()) {
+    for (j, jr) in out.journal.iter_mut().enumerate().take(e.bearings()) {
         let pt = point([0.0, 0.0, e.bearing_z(j)]);
         *jr = [pt[0], pt[1]];
         if beam.is_some() && j > 0 && j + 1 < e.bearings() {
@@ -494,10 +521,7 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
     let w2 = bd.times(sca.1 * sct.1) - ad.times(sct.0);
     let w3 = RateK::<K>::coord(TH, v[TH]) - bd.times(sca.0);
     let l = p.conrod_length;
-    let still = RateK::<K> { w: 0.0, g: [0.0; K], bias: 0.0 };
-    let blank = Cylinder { crank_pin: [zero; 2], pin: [zero; 2], e_top: zero, e_bot: zero, tilt: zero, rod_angle: zero, rod_com: [zero; 2], piston_com: [zero; 2], big_end: [zero; 2], big_end_omega: still };
-    let mut cyl = [blank; MAX_CYLINDERS];
-    for (ci, cy) in cyl.iter_mut().enumerate().take(e.cylinders) {
+    for (ci, cy) in out.cyl.iter_mut().enumerate().take(e.cylinders) {
         let phi = e.throw_angles[ci];
         let mut cp = point([p.crank_radius * phi.sin(), p.crank_radius * phi.cos(), e.throw_z(ci)]);
         if let Some(b) = beam {
@@ -513,7 +537,7 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
         let rod = rigid_rod(eye, dx, l, p.conrod_com_from_big_end).ok_or_else(|| format!("the connecting rod of cylinder {} cannot reach the pin (lateral distance {:.6e} m >= L)", ci + 1, dx.v))?;
         let py = eye[1] + rod.rise;
         let g = c(gp(ci));
-        let (sg, cg) = (g.sin(), g.cos());
+        let (sg, cg) = sin_cos(g);
         *cy = Cylinder {
             crank_pin: [cp[0], cp[1]],
             pin: [px, py],
@@ -527,7 +551,8 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
             big_end_omega: w3 - RateK::of(rod.angle),
         };
     }
-    let mut bent = Vec::new();
+    let bent = &mut out.bent;
+    bent.clear();
     let mut deflection = [[0.0; 2]; MAX_BENDING];
     if let Some(b) = beam {
         let moved = |mass: f64, rho: [f64; 3], row: &[f64; MAX_BENDING]| BentMass { mass, rigid: point(rho), deflection: [deflect(row, 0), deflect(row, 1)] };
@@ -541,7 +566,11 @@ pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: 
             *d = [q[bend(k, 0)], q[bend(k, 1)]];
         }
     }
-    Ok(Kin { journal, w: [w1, w2, w3], crank_com: point(body.com), rot: rot.map(|r| r.map(|x| x.v)), cyl, bent, deflection })
+    out.w = [w1, w2, w3];
+    out.crank_com = point(body.com);
+    out.rot = rot.map(|r| r.map(|x| x.v));
+    out.deflection = deflection;
+    Ok(())
 }
 
 /// The force inputs.
@@ -656,13 +685,60 @@ pub struct Asm<const K: usize> {
     pub big_end_force: [[f64; 2]; MAX_CYLINDERS],
 }
 
+/// `m += s a b^T`, over the nonzero entries of `a` and `b` only (the gradients are
+/// sparse: a body's jets depend on a few coordinates). Bit for bit the full sum: a skipped
+/// term is a zero, and adding a zero leaves an entry as it is unless the entry is -0, which
+/// none is (the matrices start at +0 and only ever have terms added, and a sum that starts
+/// at +0 is never -0 in round-to-nearest). Assumes `s a_i` finite (an infinite one times a
+/// zero would have made a NaN).
 fn outer<const K: usize>(m: &mut MatK<K>, s: f64, a: &[f64; K], b: &[f64; K]) {
+    let mut nonzero = [0usize; K];
+    let mut n = 0;
+    for (j, &x) in b.iter().enumerate() {
+        if x != 0.0 {
+            nonzero[n] = j;
+            n += 1;
+        }
+    }
     for i in 0..K {
         if a[i] == 0.0 {
             continue;
         }
-        for j in 0..K {
-            m[i][j] += s * a[i] * b[j];
+        let sa = s * a[i];
+        for &j in &nonzero[..n] {
+            m[i][j] += sa * b[j];
+        }
+    }
+}
+/// `m += s_1 a_1 b_1^T + s_2 a_2 b_2^T + ...`: every entry gets its terms in their order,
+/// so bit for bit the [`outer`] calls one after another (a term that `outer` skips for a
+/// zero factor is a zero here, which leaves the entry as it is, by the argument there), in
+/// one pass over the union of the nonzero rows and columns.
+fn outer_terms<const K: usize, const T: usize>(m: &mut MatK<K>, terms: [(f64, &[f64; K], &[f64; K]); T]) {
+    let (mut rows, mut cols) = ([0usize; K], [0usize; K]);
+    let (mut n_rows, mut n_cols) = (0, 0);
+    for i in 0..K {
+        if terms.iter().any(|t| t.1[i] != 0.0) {
+            rows[n_rows] = i;
+            n_rows += 1;
+        }
+        if terms.iter().any(|t| t.2[i] != 0.0) {
+            cols[n_cols] = i;
+            n_cols += 1;
+        }
+    }
+    let mut sa = [0.0; T];
+    for &i in &rows[..n_rows] {
+        for (x, t) in sa.iter_mut().zip(&terms) {
+            *x = t.0 * t.1[i];
+        }
+        let row = &mut m[i];
+        for &j in &cols[..n_cols] {
+            let mut x = row[j];
+            for (s, t) in sa.iter().zip(&terms) {
+                x += s * t.2[j];
+            }
+            row[j] = x;
         }
     }
 }
@@ -675,42 +751,71 @@ fn linear<const K: usize>(e: &Linear2, x: [&JetK<K>; 2], out: &mut Asm<K>, jac: 
     let f = e.force(x);
     for a in 0..2 {
         axpy(&mut out.q, f[a], &x[a].g);
-        if jac {
-            for b in 0..2 {
-                outer(&mut out.k, -e.k[a][b], &x[a].g, &x[b].g);
-                outer(&mut out.c, -e.c[a][b], &x[a].g, &x[b].g);
-            }
-        }
+    }
+    if jac {
+        let (g0, g1) = (&x[0].g, &x[1].g);
+        outer_terms(&mut out.k, [(-e.k[0][0], g0, g0), (-e.k[0][1], g0, g1), (-e.k[1][0], g1, g0), (-e.k[1][1], g1, g1)]);
+        outer_terms(&mut out.c, [(-e.c[0][0], g0, g0), (-e.c[0][1], g0, g1), (-e.c[1][0], g1, g0), (-e.c[1][1], g1, g1)]);
     }
     f
 }
 
+impl<const K: usize> Asm<K> {
+    /// All zero.
+    pub fn blank() -> Asm<K> {
+        Asm {
+            m: [[0.0; K]; K],
+            h: [0.0; K],
+            q: [0.0; K],
+            k: [[0.0; K]; K],
+            c: [[0.0; K]; K],
+            load_torque: 0.0,
+            power: [0.0; NW],
+            skirt_lateral: [[0.0; 2]; MAX_CYLINDERS],
+            journal_linear: [[0.0; 2]; MAX_BEARINGS],
+            big_end_force: [[0.0; 2]; MAX_CYLINDERS],
+        }
+    }
+}
+
 /// Assemble `M`, `h`, `Q` (and with `jac` Newton's `k`, `c`).
 pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &VecK<K>, loads: &InlineLoads, lin: &InlineLin, jac: bool) -> Asm<K> {
+    let mut out = Asm::blank();
+    assemble_into(e, body, kin, v, loads, lin, jac, &mut out);
+    out
+}
+
+/// [`assemble`] into `out`, any earlier result (no copy of the matrices out of the
+/// call); `k` and `c` are written only with `jac` (otherwise left as they were).
+#[allow(clippy::too_many_arguments)]
+pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &VecK<K>, loads: &InlineLoads, lin: &InlineLin, jac: bool, out: &mut Asm<K>) {
     let p = &e.base;
-    let mut out = Asm {
-        m: [[0.0; K]; K],
-        h: [0.0; K],
-        q: [0.0; K],
-        k: [[0.0; K]; K],
-        c: [[0.0; K]; K],
-        load_torque: 0.0,
-        power: [0.0; NW],
-        skirt_lateral: [[0.0; 2]; MAX_CYLINDERS],
-        journal_linear: [[0.0; 2]; MAX_BEARINGS],
-        big_end_force: [[0.0; 2]; MAX_CYLINDERS],
-    };
+    out.m = [[0.0; K]; K];
+    out.h = [0.0; K];
+    out.q = [0.0; K];
+    if jac {
+        out.k = [[0.0; K]; K];
+        out.c = [[0.0; K]; K];
+    }
+    out.load_torque = 0.0;
+    out.power = [0.0; NW];
+    out.skirt_lateral = [[0.0; 2]; MAX_CYLINDERS];
+    out.journal_linear = [[0.0; 2]; MAX_BEARINGS];
+    out.big_end_force = [[0.0; 2]; MAX_CYLINDERS];
     let g = p.gravity;
+    // a translating mass's share of h and q (its share of M by outer_terms, once for all
+    // its components)
     let trans = |m: f64, comps: &[JetK<K>], out: &mut Asm<K>| {
         for (i, c) in comps.iter().enumerate() {
-            outer(&mut out.m, m, &c.g, &c.g);
             axpy(&mut out.h, m * c.dd, &c.g);
             if i == 1 {
                 axpy(&mut out.q, -m * g, &c.g);
             }
         }
     };
-    trans(body.mass, &kin.crank_com, &mut out);
+    let cc = &kin.crank_com;
+    outer_terms(&mut out.m, [(body.mass, &cc[0].g, &cc[0].g), (body.mass, &cc[1].g, &cc[1].g), (body.mass, &cc[2].g, &cc[2].g)]);
+    trans(body.mass, &kin.crank_com, out);
     // crank body rotation with the full inertia tensor: J_w^T (I w_bias + w x I w)
     let ib = &body.inertia;
     let w = kin.w.map(|r| r.w);
@@ -719,12 +824,10 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
     for a in 0..3 {
         let ibias = ib[a][0] * kin.w[0].bias + ib[a][1] * kin.w[1].bias + ib[a][2] * kin.w[2].bias;
         axpy(&mut out.h, ibias + gyro[a], &kin.w[a].g);
-        for b in 0..3 {
-            if ib[a][b] != 0.0 {
-                outer(&mut out.m, ib[a][b], &kin.w[a].g, &kin.w[b].g);
-            }
-        }
     }
+    // J_w^T I J_w, the terms (a, b) in order (a zero inertia adds zeros)
+    let wg = [&kin.w[0].g, &kin.w[1].g, &kin.w[2].g];
+    outer_terms(&mut out.m, [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|ab| (ib[ab / 3][ab % 3], wg[ab / 3], wg[ab % 3])));
     if let Some(beam) = &body.bending {
         // the bent masses: what their deflection adds to the rigid body's kinetic energy,
         // m (r' . d' + d' . d' / 2), and their weight on it (d'' = 0 along the coordinates:
@@ -753,10 +856,12 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
     for ci in 0..e.cylinders {
         let cy = &kin.cyl[ci];
         let l = &loads.cyl[ci];
-        trans(p.conrod_mass, &cy.rod_com, &mut out);
-        trans(p.piston_mass, &cy.piston_com, &mut out);
+        // the rod's and the piston's translation and rotation, in this order
+        let (rc, pc, ra, tl) = (&cy.rod_com, &cy.piston_com, &cy.rod_angle.g, &cy.tilt.g);
+        outer_terms(&mut out.m, [(p.conrod_mass, &rc[0].g, &rc[0].g), (p.conrod_mass, &rc[1].g, &rc[1].g), (p.piston_mass, &pc[0].g, &pc[0].g), (p.piston_mass, &pc[1].g, &pc[1].g), (p.conrod_inertia, ra, ra), (p.piston_inertia, tl, tl)]);
+        trans(p.conrod_mass, &cy.rod_com, out);
+        trans(p.piston_mass, &cy.piston_com, out);
         for (inertia, a) in [(p.conrod_inertia, &cy.rod_angle), (p.piston_inertia, &cy.tilt)] {
-            outer(&mut out.m, inertia, &a.g, &a.g);
             axpy(&mut out.h, inertia * a.dd, &a.g);
         }
         let fy = -l.f_gas + l.skirt_friction + l.ring_friction;
@@ -771,7 +876,7 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
         axpy(&mut out.q, lat[1], &cy.e_bot.g);
         out.power[W_SKIRT] += lat[0] * cy.e_top.d + lat[1] * cy.e_bot.d;
         if let Some(s) = &lin.skirt[ci] {
-            let f = linear(s, [&cy.e_top, &cy.e_bot], &mut out, jac);
+            let f = linear(s, [&cy.e_top, &cy.e_bot], out, jac);
             lat[0] += f[0];
             lat[1] += f[1];
             out.power[W_SKIRT] += f[0] * cy.e_top.d + f[1] * cy.e_bot.d;
@@ -787,7 +892,7 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
             axpy(&mut out.q, f[0], &ecc[0].g);
             axpy(&mut out.q, f[1], &ecc[1].g);
             if let Some(b) = &lin.be[ci] {
-                let fl = linear(b, ecc, &mut out, jac);
+                let fl = linear(b, ecc, out, jac);
                 f[0] += fl[0];
                 f[1] += fl[1];
             }
@@ -807,7 +912,7 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
         out.power[W_MB] += fx * jx[0].d + fy * jx[1].d + t * axis.w;
         torque += t;
         if let Some(b) = &lin.mb[j] {
-            let f = linear(b, jx, &mut out, jac);
+            let f = linear(b, jx, out, jac);
             out.journal_linear[j] = f;
             out.power[W_MB] += f[0] * jx[0].d + f[1] * jx[1].d;
         }
@@ -821,7 +926,6 @@ pub fn assemble<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>, v: &
         e_th[TH] = 1.0;
         outer(&mut out.c, dtl, &axis.g, &e_th);
     }
-    out
 }
 
 /// Accelerations (0 on locked coordinates) and reactions `M a + h - Q` on locked rows.
@@ -967,6 +1071,34 @@ macro_rules! over_its_coordinates {
     };
 }
 
+/// What a step needs first, from an evaluation at its start state and inputs made already
+/// ([`InlineTrain::outputs_and_step_start`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepStart {
+    /// The torsion's forcing.
+    forcing: Vec<f64>,
+    /// The accelerations (0 on locked coordinates).
+    acc: VecI,
+    /// The work groups' powers (the quadratures' stage 0).
+    power: [f64; NW],
+}
+
+/// The mechanics at one state with one set of inputs: the velocities, the kinematics,
+/// the assembled equations, the accelerations and the locked rows' reactions.
+struct Mechanics<const K: usize> {
+    v: VecK<K>,
+    kin: Kin<K>,
+    asm: Asm<K>,
+    acc: VecK<K>,
+    res: VecK<K>,
+}
+
+impl<const K: usize> Mechanics<K> {
+    fn blank() -> Mechanics<K> {
+        Mechanics { v: [0.0; K], kin: Kin::blank(), asm: Asm::blank(), acc: [0.0; K], res: [0.0; K] }
+    }
+}
+
 struct Sys<'a, const K: usize> {
     e: &'a Inline,
     body: &'a CrankBody,
@@ -979,6 +1111,10 @@ struct Sys<'a, const K: usize> {
     power_last: [f64; NW],
     power_stage: [[f64; NW]; 3],
     work: [f64; NW],
+    /// The last evaluation's kinematics and equations, overwritten by the next
+    /// (no copies of them per Newton iteration).
+    kin: Kin<K>,
+    asm: Asm<K>,
 }
 
 impl<const K: usize> Sys<'_, K> {
@@ -1002,8 +1138,9 @@ impl<const K: usize> MechSystem<K> for Sys<'_, K> {
     }
     fn eval(&mut self, tau: f64, qf: &VecK<K>, vf: &VecK<K>, jacobian: bool, out: &mut EvalK<K>) -> Result<(), String> {
         let (q, v) = self.full(tau, qf, vf);
-        let kin = kinematics(self.e, self.body, &q, &v)?;
-        let a = assemble(self.e, self.body, &kin, &v, &self.path.at(tau), self.lin, jacobian);
+        kinematics_into(self.e, self.body, &q, &v, &mut self.kin)?;
+        assemble_into(self.e, self.body, &self.kin, &v, &self.path.at(tau), self.lin, jacobian, &mut self.asm);
+        let a = &self.asm;
         self.power_last = a.power;
         if self.e.base.prescribed_speed {
             let (_, res) = solve(&self.e.free(), &a)?;
@@ -1058,11 +1195,26 @@ impl InlineTrain {
     }
 
     fn torsion_forcing_k<const K: usize>(&self, loads: &InlineLoads) -> Result<Vec<f64>, String> {
+        let mut at = Mechanics::blank();
+        self.mechanics_into::<K>(loads, &self.lin, &mut at)?;
+        Ok(self.torsion_forcing_at(&at, loads))
+    }
+
+    /// The mechanics of the current state with `loads` and `lin` into `at`: what the
+    /// torsion's forcing and the outputs read (one evaluation serves both at a step's end).
+    fn mechanics_into<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin, at: &mut Mechanics<K>) -> Result<(), String> {
+        let e = &self.engine;
+        at.v = head::<K>(&self.v);
+        kinematics_into(e, &self.body, &head::<K>(&self.q), &at.v, &mut at.kin)?;
+        assemble_into(e, &self.body, &at.kin, &at.v, loads, lin, false, &mut at.asm);
+        (at.acc, at.res) = solve(&e.free(), &at.asm)?;
+        Ok(())
+    }
+
+    /// [`InlineTrain::torsion_forcing`] from the mechanics `at` of the current state with `loads`.
+    fn torsion_forcing_at<const K: usize>(&self, at: &Mechanics<K>, loads: &InlineLoads) -> Vec<f64> {
         let (e, p) = (&self.engine, &self.engine.base);
-        let (q, v) = (head::<K>(&self.q), head::<K>(&self.v));
-        let kin = kinematics(e, &self.body, &q, &v)?;
-        let asm = assemble(e, &self.body, &kin, &v, loads, &self.lin, false);
-        let (acc, res) = solve(&e.free(), &asm)?;
+        let Mechanics { kin, asm, acc, res, .. } = at;
         let n = e.cylinders;
         let mut f = vec![0.0; self.torsion.n()];
         let th_dd = acc[TH];
@@ -1097,13 +1249,19 @@ impl InlineTrain {
         for (k, fk) in f.iter_mut().enumerate().skip(fw + 1) {
             *fk = -self.torsion.inertia[k] * th_dd;
         }
-        Ok(self.torsion.elastic_part(&f))
+        self.torsion.elastic_part(&f)
     }
 
     /// The linearisation for the coming step about the current kinematics.
     pub fn set_linearisation(&mut self, partials: &InlinePartials) -> Result<(), String> {
-        // values only, which do not depend on the coordinate count
-        let kin = kinematics::<NI>(&self.engine, &self.body, &self.q, &self.v)?;
+        over_its_coordinates!(self.set_linearisation_k(partials))
+    }
+
+    fn set_linearisation_k<const K: usize>(&mut self, partials: &InlinePartials) -> Result<(), String> {
+        // values only, which do not depend on the coordinate count (a jet's value and rate
+        // never read its gradient): the engine's own count, the cheapest
+        let mut kin = Kin::<K>::blank();
+        kinematics_into(&self.engine, &self.body, &head::<K>(&self.q), &head::<K>(&self.v), &mut kin)?;
         let nonzero = |rows: &[[f64; 4]]| rows.iter().flatten().any(|&x| x != 0.0);
         let mut lin = InlineLin::default();
         for j in 0..self.engine.bearings() {
@@ -1133,10 +1291,25 @@ impl InlineTrain {
 
     /// Advance by `big_h` with the inputs following `path`.
     pub fn step(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
-        over_its_coordinates!(self.step_k(big_h, path))
+        self.step_with_outputs(big_h, path).map(|_| ())
     }
 
-    fn step_k<const K: usize>(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
+    /// [`InlineTrain::step`], returning the outputs at the step's end with the inputs
+    /// `path.at(big_h)` and the linearisation of the step (bit for bit
+    /// [`InlineTrain::outputs`] then: the same evaluation, made once for the torsion's
+    /// forcing at the end and the outputs).
+    pub fn step_with_outputs(&mut self, big_h: f64, path: &InlinePath) -> Result<InlineOutputs, StepError> {
+        self.step_from(big_h, path, None)
+    }
+
+    /// [`InlineTrain::step_with_outputs`], with what the step needs at its start already
+    /// known (`start`: from [`InlineTrain::outputs_and_step_start`] at this state with the
+    /// inputs `path.at(0.0)`; `None` computes it): the same bits, one evaluation fewer.
+    pub fn step_from(&mut self, big_h: f64, path: &InlinePath, start: Option<StepStart>) -> Result<InlineOutputs, StepError> {
+        over_its_coordinates!(self.step_k(big_h, path, start))
+    }
+
+    fn step_k<const K: usize>(&mut self, big_h: f64, path: &InlinePath, start: Option<StepStart>) -> Result<InlineOutputs, StepError> {
         let free = self.engine.free();
         let mut idx = [0usize; K];
         let mut n = 0;
@@ -1164,16 +1337,37 @@ impl InlineTrain {
             power_last: [0.0; NW],
             power_stage: [[0.0; NW]; 3],
             work: self.work,
+            kin: Kin::blank(),
+            asm: Asm::blank(),
         };
-        let f0 = self.torsion_forcing(&path.at(0.0)).map_err(StepError::System)?;
-        self.integrator.advance(&mut sys, &mut qf, &mut vf, big_h, &self.tol)?;
+        let (f0, a0) = match start {
+            Some(start) => {
+                // the integrator's first evaluation, made already: its accelerations and
+                // its powers (the quadratures' stage 0)
+                sys.power_last = start.power;
+                let mut a0 = [0.0; K];
+                for r in 0..n {
+                    a0[r] = start.acc[idx[r]];
+                }
+                (start.forcing, Some(a0))
+            }
+            None => (self.torsion_forcing_k::<K>(&path.at(0.0)).map_err(StepError::System)?, None),
+        };
+        self.integrator.advance_from(&mut sys, &mut qf, &mut vf, a0.as_ref(), big_h, &self.tol)?;
+        if a0.is_some() {
+            // counted where it was made, as the integrator would have counted it
+            self.integrator.stats.evaluations += 1;
+        }
         let (q, v) = sys.full(big_h, &qf, &vf);
         self.work = sys.work;
         self.q = widen(&q);
         self.v = widen(&v);
-        let f1 = self.torsion_forcing(&path.at(big_h)).map_err(StepError::System)?;
+        let loads = path.at(big_h);
+        let mut end = Mechanics::blank();
+        self.mechanics_into::<K>(&loads, &self.lin, &mut end).map_err(StepError::System)?;
+        let f1 = self.torsion_forcing_at(&end, &loads);
         self.torsion.step(&mut self.twist, big_h, &f0, &f1).map_err(StepError::System)?;
-        Ok(())
+        Ok(self.outputs_at(&end))
     }
 
     /// With floating big ends: why the state is no longer a crank pin in a bearing, when a
@@ -1200,13 +1394,38 @@ impl InlineTrain {
         over_its_coordinates!(self.outputs_k(loads, lin))
     }
 
+    /// [`InlineTrain::outputs`] with `loads`, and from the same evaluation what a step from
+    /// here with the inputs `loads` at its start needs first ([`StepStart`]: the torsion's
+    /// forcing, [`InlineTrain::torsion_forcing`], and the integrator's first evaluation).
+    /// Neither depends on `lin` when `lin` is this state's linearisation or none: a
+    /// linearised force is exactly 0 at the state it was linearised about (`x - x_ref =
+    /// +0`), and adding it changes no sum, so the outputs a master reads before a step give
+    /// the step's start bit for bit ([`InlineTrain::step_from`]).
+    pub fn outputs_and_step_start(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<(InlineOutputs, StepStart), String> {
+        over_its_coordinates!(self.outputs_and_step_start_k(loads, lin))
+    }
+
+    fn outputs_and_step_start_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<(InlineOutputs, StepStart), String> {
+        let mut at = Mechanics::blank();
+        self.mechanics_into::<K>(loads, lin, &mut at)?;
+        let mut power = at.asm.power;
+        if self.engine.base.prescribed_speed {
+            power[W_DRIVE] = at.res[TH] * at.v[TH];
+        }
+        let start = StepStart { forcing: self.torsion_forcing_at(&at, loads), acc: widen(&at.acc), power };
+        Ok((self.outputs_at(&at), start))
+    }
+
     fn outputs_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
+        let mut at = Mechanics::blank();
+        self.mechanics_into::<K>(loads, lin, &mut at)?;
+        Ok(self.outputs_at(&at))
+    }
+
+    /// [`InlineTrain::outputs`] from the mechanics `at` of the current state.
+    fn outputs_at<const K: usize>(&self, at: &Mechanics<K>) -> InlineOutputs {
         let (e, p) = (&self.engine, &self.engine.base);
-        let (q, v) = (head::<K>(&self.q), head::<K>(&self.v));
-        let kin = kinematics(e, &self.body, &q, &v)?;
-        let asm = assemble(e, &self.body, &kin, &v, loads, lin, false);
-        let free = e.free();
-        let (acc, res) = solve(&free, &asm)?;
+        let Mechanics { v, kin, asm, acc, res } = at;
         let mut o = InlineOutputs { theta: self.q[TH], omega: self.v[TH], load_torque: asm.load_torque, work: self.work, ..Default::default() };
         if p.prescribed_speed {
             o.drive_torque = res[TH];
@@ -1311,7 +1530,7 @@ impl InlineTrain {
         }
         o.torsion_energy = self.torsion.energy(tw);
         o.torsion_work = tw.work;
-        Ok(o)
+        o
     }
 }
 
@@ -2049,6 +2268,176 @@ mod big_end_tests {
             // measured: 6.8e-11 at most (one cylinder; 9.5e-12 to 3.5e-11 for the others),
             // the big-end films storing 0.02 to 0.15 J: bound 2.1e-10
             assert!(drift < 2.1e-10 && w_be < -1e-3, "{n} cylinders: {drift:e}, {w_be:e}");
+        }
+    }
+}
+
+/// The hot path's shortcuts (written in place, sparse sums, one evaluation for two uses)
+/// against the plain computations they replace, bit for bit: a shortcut that changed a
+/// single bit would change the shipped runs' results.
+#[cfg(test)]
+mod in_place_tests {
+    use super::*;
+    use crate::physics::crank_beam::BendingData;
+
+    /// The i4 on films (bearings, skirts) and its variants: rigid, bending, floating big ends.
+    fn engines() -> Vec<Inline> {
+        let rigid = Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER);
+        let mut bent = rigid.clone();
+        bent.bending = Some(BendingData { youngs_modulus: e6_data::inline::bending::YOUNGS_MODULUS, web_depth: e6_data::inline::bending::WEB_DEPTH });
+        let mut floating = rigid.clone();
+        floating.base.ideal_big_end = false;
+        vec![rigid, bent, floating]
+    }
+
+    /// A state off the centre in every coordinate (so that no gradient is trivially 0).
+    fn state(k: f64) -> (VecI, VecI) {
+        let (mut q, mut v) = ([0.0; NI], [0.0; NI]);
+        for i in 0..NI {
+            q[i] = k * 1e-6 * (1.0 + 0.37 * i as f64).sin();
+            v[i] = k * 1e-3 * (0.5 + 0.21 * i as f64).cos();
+        }
+        q[TH] = 0.7 * k;
+        v[TH] = 188.5;
+        (q, v)
+    }
+
+    /// Every input nonzero, and a linearisation on every bearing, skirt and big end.
+    fn loads_and_partials() -> (InlineLoads, InlinePartials) {
+        let mut a = [0.0; N_INPUTS];
+        for (i, x) in a.iter_mut().enumerate() {
+            *x = 100.0 * (1.0 + 0.3 * i as f64).sin();
+        }
+        let mut p = InlinePartials::default();
+        let d = |s: f64| [[-2e8 * s, 3e6, -1e4, 20.0], [-4e6, -1.5e8 * s, 15.0, -2e4]];
+        p.mb = [0, 1, 2, 3, 4, 5, 6].map(|j| d(1.0 + 0.1 * j as f64));
+        p.be = [0, 1, 2, 3, 4, 5].map(|c| d(0.5 + 0.1 * c as f64));
+        p.skirt = [0, 1, 2, 3, 4, 5].map(|c| [0, 1, 2, 3].map(|f| [-1e7, 2e6, -3e3, 50.0].map(|x| x * (1.0 + 0.05 * (c * 4 + f) as f64))));
+        (InlineLoads::from_array(&a), p)
+    }
+
+    fn bits<T: std::fmt::Debug>(x: &T) -> String {
+        // Debug prints every f64 so that it reads back to the same bits, -0.0 as -0.0
+        format!("{x:?}")
+    }
+
+    #[test]
+    fn sin_cos_is_the_jets_sine_and_cosine() {
+        // independent value: JetK::sin and JetK::cos
+        for x in [-7.3, -0.2, 0.0, 1e-9, 2.1, 1e4] {
+            let j = JetK::<NI>::coord(3, x, 0.37 * x - 1.0);
+            assert_eq!(bits(&sin_cos(j)), bits(&(j.sin(), j.cos())));
+        }
+    }
+
+    #[test]
+    fn outer_terms_is_the_plain_sum_of_outer_products_bit_for_bit() {
+        // independent value: the textbook triple loop m_ij += s_t a_t,i b_t,j over every
+        // entry and every term in order, zeros included. A large term, a small one and
+        // most of the large one taken back make the order of the terms visible in the
+        // last bits (summed in another order, some entries differ).
+        let vec = |seed: f64| {
+            let mut x = [0.0; 9];
+            for (i, xi) in x.iter_mut().enumerate() {
+                if (i as f64 * seed).sin() > -0.3 {
+                    *xi = (seed * (i + 1) as f64).cos() * 10f64.powi((i as i32 * 3) % 17 - 8);
+                }
+            }
+            x
+        };
+        let (a, b, c) = (vec(1.3), vec(2.9), vec(0.7));
+        let terms = [(1.0, &a, &b), (1e-13, &c, &a), (-0.7, &a, &b), (0.0, &a, &a), (3.1, &b, &c)];
+        let mut m = [[0.0; 9]; 9];
+        m[2][3] = 5.5;
+        let mut plain = m;
+        for (s, x, y) in terms {
+            for i in 0..9 {
+                for j in 0..9 {
+                    plain[i][j] += s * x[i] * y[j];
+                }
+            }
+        }
+        outer_terms(&mut m, terms);
+        assert_eq!(bits(&m), bits(&plain));
+        let mut single = [[0.0; 9]; 9];
+        let mut plain = single;
+        outer(&mut single, -2.5, &c, &b);
+        for i in 0..9 {
+            for j in 0..9 {
+                plain[i][j] += -2.5 * c[i] * b[j];
+            }
+        }
+        assert_eq!(bits(&single), bits(&plain));
+    }
+
+    #[test]
+    fn kinematics_and_equations_written_over_an_earlier_result_are_the_fresh_ones() {
+        // independent value: kinematics and assemble into fresh (blank) storage; the
+        // in-place versions write over the result of another state (with Newton's k and c)
+        let (loads, partials) = loads_and_partials();
+        for e in engines() {
+            let body = CrankBody::of(&e).unwrap();
+            let mut t = InlineTrain::new(e.clone(), Tolerances { rtol: 1e-4, atol_q: 1e-9, atol_v: 1e-6, max_steps: 1000 }).unwrap();
+            (t.q, t.v) = state(1.0);
+            t.set_linearisation(&partials).unwrap();
+            let (q1, v1) = state(1.0);
+            let (q2, v2) = state(-2.0);
+            let mut kin = Kin::<NI>::blank();
+            let mut asm = Asm::<NI>::blank();
+            kinematics_into(&e, &body, &q2, &v2, &mut kin).unwrap();
+            assemble_into(&e, &body, &kin, &v2, &loads, &t.lin, true, &mut asm);
+            kinematics_into(&e, &body, &q1, &v1, &mut kin).unwrap();
+            let fresh = kinematics(&e, &body, &q1, &v1).unwrap();
+            assert_eq!(bits(&kin), bits(&fresh), "bending {:?} ideal big end {}", e.bending.is_some(), e.base.ideal_big_end);
+            for jac in [true, false] {
+                assemble_into(&e, &body, &kin, &v1, &loads, &t.lin, jac, &mut asm);
+                let fresh = assemble(&e, &body, &fresh, &v1, &loads, &t.lin, jac);
+                if jac {
+                    assert_eq!(bits(&asm), bits(&fresh));
+                } else {
+                    // without jac, k and c are left as they were (nothing reads them)
+                    assert_eq!(bits(&(asm.m, asm.h, asm.q, asm.power, asm.skirt_lateral, asm.journal_linear, asm.big_end_force, asm.load_torque)), bits(&(fresh.m, fresh.h, fresh.q, fresh.power, fresh.skirt_lateral, fresh.journal_linear, fresh.big_end_force, fresh.load_torque)));
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_step_with_its_outputs_and_the_start_forcing_of_the_outputs_are_the_plain_calls() {
+        // independent value: step, then outputs with the step's end inputs and
+        // linearisation, as the unit did before; the forcing at the start with the step's
+        // linearisation (torsion_forcing) against the one from the outputs read before the
+        // linearisation was set (outputs_and_forcing with none)
+        let (loads, partials) = loads_and_partials();
+        for e in engines() {
+            let mut t = InlineTrain::new(e, Tolerances { rtol: 1e-4, atol_q: 1e-9, atol_v: 1e-6, max_steps: 1000 }).unwrap();
+            (t.q, t.v) = state(0.3);
+            let value = {
+                let mut a = [0.0; N_INPUTS];
+                for (i, x) in a.iter_mut().enumerate() {
+                    *x = 50.0 * (0.4 + 0.7 * i as f64).cos();
+                }
+                a
+            };
+            let mut path = InlinePath::held(value);
+            for (i, d) in path.derivatives.iter_mut().enumerate() {
+                *d = [1e4 * (i as f64).sin(), 1e7 * (i as f64).cos(), 0.0];
+            }
+            let (_, before) = t.outputs_and_step_start(&path.at(0.0), &InlineLin::default()).unwrap();
+            t.set_linearisation(&partials).unwrap();
+            assert!(t.lin.mb[0].is_some() && t.lin.skirt[3].is_some());
+            let forcing = t.torsion_forcing(&path.at(0.0)).unwrap();
+            assert_eq!(bits(&before.forcing), bits(&forcing));
+            let (mut plain, mut shortcut, mut cached) = (t.clone(), t.clone(), t.clone());
+            plain.step(2e-5, &path).unwrap();
+            let o_plain = plain.outputs(&path.at(2e-5), &plain.lin).unwrap();
+            let o_short = shortcut.step_with_outputs(2e-5, &path).unwrap();
+            let o_cached = cached.step_from(2e-5, &path, Some(before)).unwrap();
+            assert_eq!(bits(&o_short), bits(&o_plain));
+            assert_eq!(bits(&o_cached), bits(&o_plain));
+            assert_eq!(bits(&shortcut), bits(&plain));
+            assert_eq!(bits(&cached), bits(&plain));
+            let _ = loads;
         }
     }
 }
