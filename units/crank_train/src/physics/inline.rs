@@ -1943,10 +1943,7 @@ mod bending_tests {
         // coordinates are the N - 1 interior journals and the flywheel, and T + U - sum(work)
         // stays constant to the integrator's error (conservation law)
         for n in 1..=MAX_CYLINDERS {
-            let order: Vec<usize> = (1..=n).collect();
-            let throws: Vec<f64> = (0..n).map(|k| (k as f64 * 720.0 / n as f64).rem_euclid(360.0)).collect();
-            let mut e = Inline::e6(n, &throws, &order);
-            e.base.ideal_piston_guide = true;
+            let mut e = super::big_end_tests::firing_in_order(n);
             e.bending = Some(BendingData::e6());
             let tol = Tolerances { rtol: 1e-8, atol_q: 1e-12, atol_v: 1e-8, max_steps: 1_000_000 };
             let mut t = InlineTrain::new(e, tol).unwrap();
@@ -2199,10 +2196,7 @@ mod big_end_tests {
     /// `|T + U - sum work - (T0 + U0)| / T0` over 50 steps of 0.1 ms, and the work of the
     /// big-end films (J).
     fn big_end_energy_drift(n: usize, k_be: f64) -> (f64, f64) {
-        let order: Vec<usize> = (1..=n).collect();
-        let throws: Vec<f64> = (0..n).map(|k| (k as f64 * 720.0 / n as f64).rem_euclid(360.0)).collect();
-        let mut e = Inline::e6(n, &throws, &order);
-        e.base.ideal_piston_guide = true;
+        let mut e = firing_in_order(n);
         e.base.ideal_big_end = false;
         let tol = Tolerances { rtol: 1e-8, atol_q: 1e-12, atol_v: 1e-8, max_steps: 1_000_000 };
         let mut t = InlineTrain::new(e, tol).unwrap();
@@ -2220,10 +2214,7 @@ mod big_end_tests {
         // (2e8 N/m), one to six cylinders: T + U - sum(work) constant to the integrator's
         // error, the beam storing strain energy and the big-end films doing work
         for n in 1..=MAX_CYLINDERS {
-            let order: Vec<usize> = (1..=n).collect();
-            let throws: Vec<f64> = (0..n).map(|k| (k as f64 * 720.0 / n as f64).rem_euclid(360.0)).collect();
-            let mut e = Inline::e6(n, &throws, &order);
-            e.base.ideal_piston_guide = true;
+            let mut e = super::big_end_tests::firing_in_order(n);
             e.base.ideal_big_end = false;
             e.bending = Some(BendingData::e6());
             let tol = Tolerances { rtol: 1e-8, atol_q: 1e-12, atol_v: 1e-8, max_steps: 1_000_000 };
@@ -2239,6 +2230,16 @@ mod big_end_tests {
             // 2.3e-10
             assert!(drift < 2.3e-10 && o1.bending_energy > 0.0 && o1.work[W_BE] < -1e-3, "{n} cylinders: {drift:e}");
         }
+    }
+
+    /// The E6 inline engine of `n` cylinders firing in order, each throw at its firing
+    /// angle (`720 k / n` deg), its pistons on ideal guides.
+    pub(super) fn firing_in_order(n: usize) -> Inline {
+        let order: Vec<usize> = (1..=n).collect();
+        let throws: Vec<f64> = (0..n).map(|k| (k as f64 * 720.0 / n as f64).rem_euclid(360.0)).collect();
+        let mut e = Inline::e6(n, &throws, &order);
+        e.base.ideal_piston_guide = true;
+        e
     }
 
     /// `t` driven by a gas force of 5 kN on cylinder 1 held constant (every other
