@@ -273,3 +273,41 @@ fn error_control_without_coupling_signals_accepts_every_step_with_error_zero() {
     let y = m.outputs()[0][sys.units[0].output_names.iter().position(|n| n == "y").unwrap()];
     assert!((y - 1.0).abs() < 1e-12, "f.y = {y}");
 }
+
+/// The warning of a run whose adaptive settling never settles names the
+/// energy criterion only when the energy criterion failed. `test_faulty` `f`
+/// with no input has `y = t` (the integral of 1) and `z = offset` = 1 for all
+/// time. The cycle variable `y` grows by 4 pi a cycle, so two cycles of the
+/// settle signal `y` never agree and settling ends after `max_settle_cycles`
+/// = 3, not converged. The energy criterion takes the kinetic energy and the
+/// cumulative work at the cycle ends: with `[z, y]` the kinetic energy does
+/// not change (0 of the cycle's work 4 pi, by hand: 0 / 4 pi = 0, within the
+/// tolerance 0.1), so the warning says nothing of energy; with `[y, y]` it
+/// changes by exactly the cycle's work (ratio 1, by hand), beyond 0.1, and
+/// the warning says so with both figures.
+#[test]
+fn the_not_settled_warning_names_the_energy_only_when_it_changed_beyond_its_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = |energy: &str| {
+        format!(
+            "[simulation]\ncycles = 1\nsettle_cycles = 1\ncycle_variable = \"f.y\"\ncycle_period = \"4pi\"\nsettle_tolerance = 1e-3\nmax_settle_cycles = 3\nsettle_signals = [\"f.y\"]\nsettle_energy = {energy}\nsettle_energy_tolerance = 0.1\n\n[algorithm]\nstep = 0.01\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\noffset = 1.0\n",
+            fmu("test_faulty")
+        )
+    };
+    for (energy, change, clause) in [
+        ("[\"f.z\", \"f.y\"]", 0.0, None),
+        ("[\"f.y\", \"f.y\"]", 1.0, Some("; the kinetic energy changed by 1.000e0 of the cycle's work (settle_energy_tolerance 1.0e-1)")),
+    ] {
+        let sys = system(dir.path(), &scenario(energy));
+        let (o, _) = run(&sys, None);
+        assert!(matches!(o.status, Status::Completed), "{energy}: {:?}", o.status);
+        let (r, signal) = o.settling.as_ref().unwrap_or_else(|| panic!("{energy}: no settling report"));
+        assert!(!r.converged && r.cycles == 3 && signal == "f.y", "{energy}: {r:?} in {signal}");
+        assert_eq!(r.kinetic_energy_change, Some(change), "{energy}");
+        let warning = o.warnings.iter().find(|w| w.starts_with("not periodic after 3 settling cycles")).unwrap_or_else(|| panic!("{energy}: no not-settled warning in {:?}", o.warnings));
+        match clause {
+            Some(c) => assert!(warning.contains(c), "{energy}: {warning}"),
+            None => assert!(!warning.contains("kinetic energy"), "{energy}: {warning}"),
+        }
+    }
+}
