@@ -311,3 +311,78 @@ fn the_not_settled_warning_names_the_energy_only_when_it_changed_beyond_its_tole
         }
     }
 }
+
+/// Records the progress the run reports at every accepted point.
+#[derive(Default)]
+struct ProgressLog(Vec<(f64, Option<f64>)>);
+
+impl cosim::observer::Observer for ProgressLog {
+    fn point(&mut self, view: &cosim::observer::View) {
+        self.0.push((view.time, view.progress));
+    }
+}
+
+/// The share of a cycles run done, as the observers see it: the cycle
+/// variable's advance over the whole span of settling and recorded cycles.
+/// `test_faulty` `f` with no input has `y = t` (the integral of 1), from 0;
+/// with `cycle_variable = "f.y"`, a period of 1, one settling cycle and two
+/// recorded, the run ends at y = 3, so at every point the share is t / 3 by
+/// hand (and 1 at the end), whether the cycle variable starts at 0 or not.
+#[test]
+fn a_cycles_runs_progress_is_the_cycle_variables_share_of_the_whole_span() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "[simulation]\ncycles = 2\nsettle_cycles = 1\ncycle_variable = \"f.y\"\ncycle_period = 1.0\n\n[algorithm]\nstep = 0.125\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n",
+        fmu("test_faulty")
+    );
+    let sys = system(dir.path(), &text);
+    let mut m = master_for(&sys);
+    let mut log = ProgressLog::default();
+    let o = m.run(&mut [&mut log]);
+    assert!(matches!(o.status, Status::Completed), "{:?}", o.status);
+    assert_eq!(log.0.len(), 24, "{:?}", log.0);
+    for &(t, p) in &log.0 {
+        let p = p.unwrap_or_else(|| panic!("no progress at t = {t}"));
+        assert!((p - t / 3.0).abs() < 1e-15, "progress {p} at t = {t}, by hand {}", t / 3.0);
+    }
+    assert_eq!(log.0.last().unwrap().1, Some(1.0));
+}
+
+/// An algebraic loop whose fixed point has a value 0 converges by the
+/// absolute part of the loop tolerance, `tol (1 + |y|)` with tol = 1e-10
+/// (`init_tolerance`). Two `test_faulty` units, `z = gain u + offset`:
+/// `z_a = 0.5 z_b + 1` and `z_b = 0.5 z_a - 0.5`, fixed point z_a = 1, z_b = 0
+/// (by hand). Iterated from the units' first outputs (u = 0: z_a = 1, z_b =
+/// -0.5), each sweep multiplies z_b's distance from 0 by 0.5 * 0.5 = 0.25, so
+/// z_b changes by 0.375 * 0.25^(k-1) in sweep k and z_a by half of z_b's
+/// change the sweep before: all changes within the tolerance first in sweep
+/// 17 (z_b's 8.7e-11 <= 1e-10), and in sweep 16 the largest change is z_a's,
+/// 0.1875 * 0.25^14 = 6.98e-10 (all by hand). So the run completes with
+/// `init_max_iterations` = 17, with z_a = 1 and z_b within 1e-10 of 0, and
+/// fails with 16, reporting that change. A purely relative test (`tol |y|`)
+/// sees z_b change by three times its size in every sweep and passes only
+/// when the values are exact, some 28 sweeps on.
+#[test]
+fn an_algebraic_loop_with_a_fixed_point_at_zero_converges_by_the_absolute_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = fmu("test_faulty");
+    let text = |iterations: u32| {
+        format!(
+            "[simulation]\nstop_time = 0.1\n\n[algorithm]\nstep = 0.05\ninit_max_iterations = {iterations}\n\n[[unit]]\nname = \"a\"\nfmu = \"{f}\"\n[unit.parameters]\ngain = 0.5\noffset = 1.0\n\n[[unit]]\nname = \"b\"\nfmu = \"{f}\"\n[unit.parameters]\ngain = 0.5\noffset = -0.5\n\n[[connection]]\nfrom = \"a.z\"\nto = \"b.u\"\n[[connection]]\nfrom = \"b.z\"\nto = \"a.u\"\n\n[output]\nrecord = [\"a.z\", \"b.z\"]\n"
+        )
+    };
+    let sys = system(dir.path(), &text(17));
+    let (o, rec) = run(&sys, None);
+    assert!(matches!(o.status, Status::Completed), "{:?}", o.status);
+    assert_eq!(rec.rows.len(), 3);
+    for (t, r) in rec.times.iter().zip(&rec.rows) {
+        assert!((r[0] - 1.0).abs() < 1e-10 && r[1].abs() < 1e-10, "t = {t}: z_a = {}, z_b = {}", r[0], r[1]);
+    }
+    let sys = system(dir.path(), &text(16));
+    match run(&sys, None).0.status {
+        Status::Failed(Failure::LoopNotConverged { iterations: 16, residual, time, .. }) => {
+            assert!(time == 0.0 && (residual - 0.1875 * 0.25f64.powi(14)).abs() < 1e-20, "residual {residual} at t = {time}")
+        }
+        other => panic!("{other:?}"),
+    }
+}
