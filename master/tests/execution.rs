@@ -386,3 +386,41 @@ fn an_algebraic_loop_with_a_fixed_point_at_zero_converges_by_the_absolute_tolera
         other => panic!("{other:?}"),
     }
 }
+
+/// `early_return = true` in a system of several units: when that unit returns
+/// early the others are rolled back to the step's start, so every unit's
+/// state is saved before every step, fixed steps too, and a unit that cannot
+/// save its state makes the scenario refused before anything is instantiated,
+/// naming both units. FMI 3.0 `test_faulty` copies whose model descriptions
+/// declare `mightReturnEarlyFromDoStep` (unit `e`) and no
+/// `canGetAndSetFMUState` (unit `g`); the unit never returns early, so the
+/// saved states are not restored. Fixed steps of 0.1 s to 0.5 s: five steps,
+/// five saves of each unit's state (by hand; without `early_return`, none).
+#[test]
+fn early_return_in_a_system_of_several_units_saves_every_state_or_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let original = std::path::PathBuf::from(fmu3("test_faulty"));
+    let early = dir.path().join("early.fmu");
+    fmu_with_description(&original, &early, |t| t.replacen("mightReturnEarlyFromDoStep=\"false\"", "mightReturnEarlyFromDoStep=\"true\"", 1));
+    let stuck = dir.path().join("stuck.fmu");
+    fmu_with_description(&original, &stuck, |t| t.replacen("canGetAndSetFMUState=\"true\"", "canGetAndSetFMUState=\"false\"", 1));
+    let text = |options: &str, other: &std::path::Path| {
+        format!(
+            "[simulation]\nstop_time = 0.5\n\n[algorithm]\nstep = 0.1\n\n[[unit]]\nname = \"e\"\nfmu = \"{}\"\n{options}\n\n[[unit]]\nname = \"g\"\nfmu = \"{}\"\n",
+            early.display(),
+            other.display()
+        )
+    };
+    for (options, saves) in [("early_return = true", Some(5)), ("", None)] {
+        let sys = system(dir.path(), &text(options, &original));
+        let mut m = master_for(&sys);
+        let o = m.run(&mut []);
+        assert!(matches!(o.status, Status::Completed) && o.macro_steps == 5, "{options}: {:?} after {} steps", o.status, o.macro_steps);
+        for (name, stats) in m.call_stats() {
+            assert_eq!(stats.count("fmi3GetFMUState"), saves, "{options}: {name}'s saved states");
+        }
+    }
+    let sys = system(dir.path(), &text("early_return = true", &stuck));
+    let e = Master::new(&sys, cosim::run::scenario_mode(&sys), false).err().expect("early_return beside a unit that cannot roll back was accepted").to_string();
+    assert!(e.contains("early_return = true on unit `e` cannot be honoured") && e.contains("unit `g` cannot save its state"), "{e}");
+}
