@@ -424,3 +424,102 @@ fn early_return_in_a_system_of_several_units_saves_every_state_or_is_refused() {
     let e = Master::new(&sys, cosim::run::scenario_mode(&sys), false).err().expect("early_return beside a unit that cannot roll back was accepted").to_string();
     assert!(e.contains("early_return = true on unit `e` cannot be honoured") && e.contains("unit `g` cannot save its state"), "{e}");
 }
+
+/// An FMI 3.0 unit that returns early at an event, beside one that does not:
+/// the Reference FMU BouncingBall (from 1 m at rest, g = 9.81 m/s^2, event
+/// mode and `early_return` on) first touches the ground at sqrt(2 / 9.81) =
+/// 0.451524 s; the FMU integrates by explicit Euler at its
+/// `fixedInternalStepSize` of 1 ms, where after n steps the height is
+/// 1 - 9.81e-6 n (n - 1) / 2, at or below 0 first at n = 453 (by hand: 452 *
+/// 451 = 203852 < 2 / 9.81e-6 = 203873.6 <= 453 * 452), so it stops at
+/// 0.453 s, 1.5 ms after the exact impact. Fixed steps of 0.1 s: the steps to 0.1 ... 0.4 are
+/// accepted; the one from 0.4 comes back early at the impact, so the other
+/// unit (`test_faulty`, which went on to 0.5) is rolled back and the attempt
+/// is rejected as an early return of `ball` at that time, after the step's
+/// start; the retry ends exactly there.
+#[test]
+fn a_unit_returning_early_makes_the_step_end_at_its_event() {
+    let dir = tempfile::tempdir().unwrap();
+    let ball = reference_fmu_in("COSIM_REFERENCE_FMUS3", "BouncingBall");
+    let text = format!(
+        "[simulation]\nstop_time = 0.6\n\n[algorithm]\nstep = 0.1\n\n[[unit]]\nname = \"ball\"\nfmu = \"{}\"\nevent_mode = true\nearly_return = true\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n",
+        ball.display(),
+        fmu3("test_faulty")
+    );
+    let sys = system(dir.path(), &text);
+    let mut m = master_for(&sys);
+    let mut exec = Execution::start(&mut m, &mut []);
+    for k in 1..=4 {
+        match exec.step(&mut []) {
+            StepOutcome::Accepted { time, .. } => assert!((time - 0.1 * k as f64).abs() < 1e-12, "step {k} ends at {time}"),
+            other => panic!("step {k}: {other:?}"),
+        }
+    }
+    let impact = (2.0f64 / 9.81).sqrt();
+    let euler_impact = 0.453;
+    let at = match exec.step(&mut []) {
+        StepOutcome::Rejected { time, why: Rejection::EarlyReturn { unit, at }, .. } => {
+            assert!(time == 0.4 && unit == "ball", "rejected from {time} for {unit}");
+            at
+        }
+        other => panic!("the step over the impact: {other:?}"),
+    };
+    assert!((at - euler_impact).abs() < 1e-12 && at > impact, "returned early at {at}; explicit Euler's impact at 1 ms steps is {euler_impact}, the exact one {impact}");
+    match exec.step(&mut []) {
+        StepOutcome::Accepted { time, .. } => assert_eq!(time, at, "the retry ends at the early return"),
+        other => panic!("the retry: {other:?}"),
+    }
+}
+
+/// Gauss-Seidel: a unit stepped after its source gets the source's output
+/// over the step, interpolated linearly to its value at the step's end;
+/// Jacobi (extrapolation order 0) holds the value at the step's start.
+/// `test_faulty` `a` with no input has `y = t`; `b.u = a.y`, and `b.y`
+/// integrates `u + 1`. Ten fixed steps of 0.1 s to 1 s, by hand: under
+/// Gauss-Seidel `u` is `t` itself, interpolated exactly, so b.y(1) is the
+/// integral of 1 + t over [0, 1], 1.5; under Jacobi `u` is held at 0.1 k over
+/// step k, b.y(1) = the sum over k = 0..9 of 0.1 (0.1 k + 1) = 1.45.
+#[test]
+fn gauss_seidel_passes_the_stepped_sources_output_and_jacobi_the_one_before() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = fmu("test_faulty");
+    for (kind, by_hand) in [("gauss-seidel", 1.5), ("jacobi", 1.45)] {
+        let text = format!(
+            "[simulation]\nstop_time = 1.0\n\n[algorithm]\nkind = \"{kind}\"\nstep = 0.1\n\n[[unit]]\nname = \"a\"\nfmu = \"{f}\"\n\n[[unit]]\nname = \"b\"\nfmu = \"{f}\"\n\n[[connection]]\nfrom = \"a.y\"\nto = \"b.u\"\n"
+        );
+        let sys = system(dir.path(), &text);
+        let mut m = master_for(&sys);
+        let o = m.run(&mut []);
+        assert!(matches!(o.status, Status::Completed) && o.macro_steps == 10, "{kind}: {:?}", o.status);
+        let y = |u: usize| m.outputs()[u][sys.units[u].output_names.iter().position(|n| n == "y").unwrap()];
+        assert!((y(0) - 1.0).abs() < 1e-12, "{kind}: a.y = {}", y(0));
+        assert!((y(1) - by_hand).abs() < 1e-12, "{kind}: b.y = {}, by hand {by_hand}", y(1));
+    }
+}
+
+/// A cycles run cut off by its time bound says how many of the requested
+/// cycles it did: `test_faulty` `f`'s `y = t` as the cycle variable, a period
+/// of 1, five cycles asked and `stop_time = 2.5` as the bound, so 2.5 cycles
+/// done at t = 2.5 (by hand: (y - y0) / period = 2.5 / 1).
+#[test]
+fn a_cycles_run_stopped_by_its_time_bound_counts_the_cycles_done() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "[simulation]\ncycles = 5\ncycle_variable = \"f.y\"\ncycle_period = 1.0\nstop_time = 2.5\n\n[algorithm]\nstep = 0.125\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n",
+        fmu("test_faulty")
+    );
+    let sys = system(dir.path(), &text);
+    let mut m = master_for(&sys);
+    let mut exec = Execution::start(&mut m, &mut []);
+    let mut steps = 0;
+    let done = loop {
+        match exec.step(&mut []) {
+            StepOutcome::Accepted { .. } => steps += 1,
+            StepOutcome::Stopped(Stopped::TimeBeforeCycles { done }) => break done,
+            other => panic!("{other:?}"),
+        }
+    };
+    assert_eq!((steps, done), (20, 2.5), "20 steps of 0.125 s to 2.5 s, then 2.5 cycles done");
+    let o = exec.finish(Status::Completed, &mut []);
+    assert!(o.warnings.iter().any(|w| w == "stop time 2.5 s reached after 2.500 of the requested cycles"), "{:?}", o.warnings);
+}
