@@ -346,6 +346,24 @@ fn a_cycles_runs_progress_is_the_cycle_variables_share_of_the_whole_span() {
         assert!((p - t / 3.0).abs() < 1e-15, "progress {p} at t = {t}, by hand {}", t / 3.0);
     }
     assert_eq!(log.0.last().unwrap().1, Some(1.0));
+
+    // Adaptive settling (settle_signals = ["f.y"], which never settles: at
+    // least 2 and at most 3 settling cycles, then one recorded): while
+    // settling the end is estimated from the fewest settling cycles, y = 2 + 1
+    // = 3, so the share is t / 3; once settling has ended at y = 3 the end is
+    // known, y = 3 + 1, and the share is t / 4 (by hand).
+    let adaptive = text.replace("settle_cycles = 1\n", "settle_cycles = 1\nsettle_tolerance = 1e-3\nmax_settle_cycles = 3\nsettle_signals = [\"f.y\"]\n").replace("cycles = 2\n", "cycles = 1\n");
+    let sys = system(dir.path(), &adaptive);
+    let mut m = master_for(&sys);
+    let mut log = ProgressLog::default();
+    let o = m.run(&mut [&mut log]);
+    assert!(matches!(o.status, Status::Completed), "{:?}", o.status);
+    assert_eq!(log.0.len(), 32, "{:?}", log.0);
+    for &(t, p) in &log.0 {
+        let by_hand = if t < 3.0 { t / 3.0 } else { t / 4.0 };
+        let p = p.unwrap_or_else(|| panic!("no progress at t = {t}"));
+        assert!((p - by_hand).abs() < 1e-15, "adaptive settling: progress {p} at t = {t}, by hand {by_hand}");
+    }
 }
 
 /// An algebraic loop whose fixed point has a value 0 converges by the
