@@ -682,6 +682,19 @@ mod tests {
     const OK: &str = "[simulation]\nstop_time = 1.0\n[algorithm]\nstep = 1e-3\nrtol = 1e-4\n[[unit]]\nname = \"a\"\nfmu = \"a.fmu\"\n[unit.parameters]\nk = 2.0\n[[connection]]\nfrom = \"a.y\"\nto = \"a.u\"\n";
 
     #[test]
+    fn a_step_of_exactly_the_time_resolution_is_accepted_and_one_below_refused() {
+        // The resolution at t = 1 s is 16 ulp of 1, 16 * 2^-52 = 2^-48 s (by
+        // hand); a step "below" it does not advance time, one equal to it does.
+        let resolution = 2f64.powi(-48);
+        assert_eq!(super::time_resolution(1.0), resolution);
+        let text = |step: f64| format!("[simulation]\nstop_time = 1.0\n[algorithm]\nstep = {step:e}\n[[unit]]\nname = \"a\"\nfmu = \"a.fmu\"\n");
+        parse(&text(resolution)).unwrap().check_bounds().unwrap_or_else(|e| panic!("a step of the resolution: {e}"));
+        let below = f64::from_bits(resolution.to_bits() - 1);
+        let e = parse(&text(below)).unwrap().check_bounds().unwrap_err().to_string();
+        assert!(e.contains("is below the time resolution"), "{e}");
+    }
+
+    #[test]
     fn parses_the_contract_example_shape() {
         let s = parse(OK).unwrap();
         assert!(matches!(s.stop, Stop::Time(t) if t == 1.0));

@@ -506,5 +506,11 @@ mod tests {
         assert!(super::glob("*.fx", "bearing_rear.fx"));
         assert!(super::glob("b*_rear.f*", "bearing_rear.fx"));
         assert!(!super::glob("*.fx", "bearing_rear.fy"));
+        // A part between two stars is looked for after the part before it:
+        // "*x*x" needs two x's, the last at the end (by the definition of `*`).
+        assert!(super::glob("*x*x", "xax"));
+        assert!(!super::glob("*x*x", "ax"));
+        assert!(!super::glob("a*b*c", "acbc_"));
+        assert!(super::glob("a*b*c", "axbyc"));
     }
 }
