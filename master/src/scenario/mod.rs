@@ -695,6 +695,15 @@ mod tests {
     }
 
     #[test]
+    fn the_energy_tolerance_is_the_scenarios_and_only_with_the_energy_criterion() {
+        let cycles = "cycles = 2\ncycle_variable = \"a.y\"\ncycle_period = 6.5\nsettle_tolerance = 1e-3\nsettle_signals = [\"crank.omega\"]";
+        let energy = format!("{cycles}\nsettle_energy = [\"c.k\", \"c.w\"]\nsettle_energy_tolerance = 0.25");
+        assert_eq!(parse(&OK.replace("stop_time = 1.0", &energy)).unwrap().stop.energy_tolerance(), Some(0.25));
+        assert_eq!(parse(&OK.replace("stop_time = 1.0", cycles)).unwrap().stop.energy_tolerance(), None);
+        assert_eq!(parse(OK).unwrap().stop.energy_tolerance(), None);
+    }
+
+    #[test]
     fn parses_the_contract_example_shape() {
         let s = parse(OK).unwrap();
         assert!(matches!(s.stop, Stop::Time(t) if t == 1.0));

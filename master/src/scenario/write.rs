@@ -252,6 +252,18 @@ mod tests {
         }
     }
 
+    /// The loop iteration's tolerance and limit, off their defaults (1e-10,
+    /// 100), are written and read back as given.
+    #[test]
+    fn the_loop_iterations_settings_read_back() {
+        let text = "[simulation]\nstop_time = 1.0\n[algorithm]\nstep = 1e-3\ninit_tolerance = 1e-12\ninit_max_iterations = 7\n[[unit]]\nname = \"a\"\nfmu = \"a.fmu\"\n";
+        let path = Path::new("dir/s.toml");
+        let read = Scenario::parse(text, path).unwrap();
+        assert_eq!((read.algorithm.init_tolerance, read.algorithm.init_max_iterations), (1e-12, 7));
+        let back = Scenario::parse(&read.to_toml(), path).unwrap();
+        assert_eq!(back, read, "{}", read.to_toml());
+    }
+
     /// A period in pi reads back bit for bit, for the E6's 4 pi and 10,000
     /// multiples spread over (0, 100).
     #[test]

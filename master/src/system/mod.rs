@@ -500,6 +500,17 @@ mod tests {
     }
 
     #[test]
+    fn only_a_group_of_reals_alone_is_only_real() {
+        // One fmi2GetReal of everything is right only when no value is of
+        // another type: a Real beside one value of each other type is not.
+        let vr = || super::VarRef::scalar(1);
+        assert!(super::ByType::new([(vr(), super::VarType::Real)].into_iter()).only_real());
+        for t in [super::VarType::Integer, super::VarType::Enumeration, super::VarType::Boolean, super::VarType::String, super::VarType::Int64, super::VarType::UInt64, super::VarType::Binary] {
+            assert!(!super::ByType::new([(vr(), super::VarType::Real), (vr(), t)].into_iter()).only_real(), "a Real and a {t:?}");
+        }
+    }
+
+    #[test]
     fn glob_matches_stars() {
         assert!(super::glob("crank.*", "crank.theta"));
         assert!(!super::glob("crank.*", "cranks.theta"));
