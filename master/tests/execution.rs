@@ -273,3 +273,271 @@ fn error_control_without_coupling_signals_accepts_every_step_with_error_zero() {
     let y = m.outputs()[0][sys.units[0].output_names.iter().position(|n| n == "y").unwrap()];
     assert!((y - 1.0).abs() < 1e-12, "f.y = {y}");
 }
+
+/// The warning of a run whose adaptive settling never settles names the
+/// energy criterion only when the energy criterion failed. `test_faulty` `f`
+/// with no input has `y = t` (the integral of 1) and `z = offset` = 1 for all
+/// time. The cycle variable `y` grows by 4 pi a cycle, so two cycles of the
+/// settle signal `y` never agree and settling ends after `max_settle_cycles`
+/// = 3, not converged. The energy criterion takes the kinetic energy and the
+/// cumulative work at the cycle ends: with `[z, y]` the kinetic energy does
+/// not change (0 of the cycle's work 4 pi, by hand: 0 / 4 pi = 0, within the
+/// tolerance 0.1), so the warning says nothing of energy; with `[y, y]` it
+/// changes by exactly the cycle's work (ratio 1, by hand), beyond 0.1, and
+/// the warning says so with both figures.
+#[test]
+fn the_not_settled_warning_names_the_energy_only_when_it_changed_beyond_its_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = |energy: &str| {
+        format!(
+            "[simulation]\ncycles = 1\nsettle_cycles = 1\ncycle_variable = \"f.y\"\ncycle_period = \"4pi\"\nsettle_tolerance = 1e-3\nmax_settle_cycles = 3\nsettle_signals = [\"f.y\"]\nsettle_energy = {energy}\nsettle_energy_tolerance = 0.1\n\n[algorithm]\nstep = 0.01\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n[unit.parameters]\noffset = 1.0\n",
+            fmu("test_faulty")
+        )
+    };
+    for (energy, change, clause) in [
+        ("[\"f.z\", \"f.y\"]", 0.0, None),
+        ("[\"f.y\", \"f.y\"]", 1.0, Some("; the kinetic energy changed by 1.000e0 of the cycle's work (settle_energy_tolerance 1.0e-1)")),
+    ] {
+        let sys = system(dir.path(), &scenario(energy));
+        let (o, _) = run(&sys, None);
+        assert!(matches!(o.status, Status::Completed), "{energy}: {:?}", o.status);
+        let (r, signal) = o.settling.as_ref().unwrap_or_else(|| panic!("{energy}: no settling report"));
+        assert!(!r.converged && r.cycles == 3 && signal == "f.y", "{energy}: {r:?} in {signal}");
+        assert_eq!(r.kinetic_energy_change, Some(change), "{energy}");
+        let warning = o.warnings.iter().find(|w| w.starts_with("not periodic after 3 settling cycles")).unwrap_or_else(|| panic!("{energy}: no not-settled warning in {:?}", o.warnings));
+        match clause {
+            Some(c) => assert!(warning.contains(c), "{energy}: {warning}"),
+            None => assert!(!warning.contains("kinetic energy"), "{energy}: {warning}"),
+        }
+    }
+}
+
+/// Records the progress the run reports at every accepted point.
+#[derive(Default)]
+struct ProgressLog(Vec<(f64, Option<f64>)>);
+
+impl cosim::observer::Observer for ProgressLog {
+    fn point(&mut self, view: &cosim::observer::View) {
+        self.0.push((view.time, view.progress));
+    }
+}
+
+/// The share of a cycles run done, as the observers see it: the cycle
+/// variable's advance over the whole span of settling and recorded cycles.
+/// `test_faulty` `f` with no input has `y = t` (the integral of 1), from 0;
+/// with `cycle_variable = "f.y"`, a period of 1, one settling cycle and two
+/// recorded, the run ends at y = 3, so at every point the share is t / 3 by
+/// hand (and 1 at the end), whether the cycle variable starts at 0 or not.
+#[test]
+fn a_cycles_runs_progress_is_the_cycle_variables_share_of_the_whole_span() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "[simulation]\ncycles = 2\nsettle_cycles = 1\ncycle_variable = \"f.y\"\ncycle_period = 1.0\n\n[algorithm]\nstep = 0.125\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n",
+        fmu("test_faulty")
+    );
+    let sys = system(dir.path(), &text);
+    let mut m = master_for(&sys);
+    let mut log = ProgressLog::default();
+    let o = m.run(&mut [&mut log]);
+    assert!(matches!(o.status, Status::Completed), "{:?}", o.status);
+    assert_eq!(log.0.len(), 24, "{:?}", log.0);
+    for &(t, p) in &log.0 {
+        let p = p.unwrap_or_else(|| panic!("no progress at t = {t}"));
+        assert!((p - t / 3.0).abs() < 1e-15, "progress {p} at t = {t}, by hand {}", t / 3.0);
+    }
+    assert_eq!(log.0.last().unwrap().1, Some(1.0));
+
+    // Adaptive settling (settle_signals = ["f.y"], which never settles: at
+    // least 2 and at most 3 settling cycles, then one recorded): while
+    // settling the end is estimated from the fewest settling cycles, y = 2 + 1
+    // = 3, so the share is t / 3; once settling has ended at y = 3 the end is
+    // known, y = 3 + 1, and the share is t / 4 (by hand).
+    let adaptive = text.replace("settle_cycles = 1\n", "settle_cycles = 1\nsettle_tolerance = 1e-3\nmax_settle_cycles = 3\nsettle_signals = [\"f.y\"]\n").replace("cycles = 2\n", "cycles = 1\n");
+    let sys = system(dir.path(), &adaptive);
+    let mut m = master_for(&sys);
+    let mut log = ProgressLog::default();
+    let o = m.run(&mut [&mut log]);
+    assert!(matches!(o.status, Status::Completed), "{:?}", o.status);
+    assert_eq!(log.0.len(), 32, "{:?}", log.0);
+    for &(t, p) in &log.0 {
+        let by_hand = if t < 3.0 { t / 3.0 } else { t / 4.0 };
+        let p = p.unwrap_or_else(|| panic!("no progress at t = {t}"));
+        assert!((p - by_hand).abs() < 1e-15, "adaptive settling: progress {p} at t = {t}, by hand {by_hand}");
+    }
+}
+
+/// An algebraic loop whose fixed point has a value 0 converges by the
+/// absolute part of the loop tolerance, `tol (1 + |y|)` with tol = 1e-10
+/// (`init_tolerance`). Two `test_faulty` units, `z = gain u + offset`:
+/// `z_a = 0.5 z_b + 1` and `z_b = 0.5 z_a - 0.5`, fixed point z_a = 1, z_b = 0
+/// (by hand). Iterated from the units' first outputs (u = 0: z_a = 1, z_b =
+/// -0.5), each sweep multiplies z_b's distance from 0 by 0.5 * 0.5 = 0.25, so
+/// z_b changes by 0.375 * 0.25^(k-1) in sweep k and z_a by half of z_b's
+/// change the sweep before: all changes within the tolerance first in sweep
+/// 17 (z_b's 8.7e-11 <= 1e-10), and in sweep 16 the largest change is z_a's,
+/// 0.1875 * 0.25^14 = 6.98e-10 (all by hand). So the run completes with
+/// `init_max_iterations` = 17, with z_a = 1 and z_b within 1e-10 of 0, and
+/// fails with 16, reporting that change. A purely relative test (`tol |y|`)
+/// sees z_b change by three times its size in every sweep and passes only
+/// when the values are exact, some 28 sweeps on.
+#[test]
+fn an_algebraic_loop_with_a_fixed_point_at_zero_converges_by_the_absolute_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = fmu("test_faulty");
+    let text = |iterations: u32| {
+        format!(
+            "[simulation]\nstop_time = 0.1\n\n[algorithm]\nstep = 0.05\ninit_max_iterations = {iterations}\n\n[[unit]]\nname = \"a\"\nfmu = \"{f}\"\n[unit.parameters]\ngain = 0.5\noffset = 1.0\n\n[[unit]]\nname = \"b\"\nfmu = \"{f}\"\n[unit.parameters]\ngain = 0.5\noffset = -0.5\n\n[[connection]]\nfrom = \"a.z\"\nto = \"b.u\"\n[[connection]]\nfrom = \"b.z\"\nto = \"a.u\"\n\n[output]\nrecord = [\"a.z\", \"b.z\"]\n"
+        )
+    };
+    let sys = system(dir.path(), &text(17));
+    let (o, rec) = run(&sys, None);
+    assert!(matches!(o.status, Status::Completed), "{:?}", o.status);
+    assert_eq!(rec.rows.len(), 3);
+    for (t, r) in rec.times.iter().zip(&rec.rows) {
+        assert!((r[0] - 1.0).abs() < 1e-10 && r[1].abs() < 1e-10, "t = {t}: z_a = {}, z_b = {}", r[0], r[1]);
+    }
+    let sys = system(dir.path(), &text(16));
+    match run(&sys, None).0.status {
+        Status::Failed(Failure::LoopNotConverged { iterations: 16, residual, time, .. }) => {
+            assert!(time == 0.0 && (residual - 0.1875 * 0.25f64.powi(14)).abs() < 1e-20, "residual {residual} at t = {time}")
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+/// `early_return = true` in a system of several units: when that unit returns
+/// early the others are rolled back to the step's start, so every unit's
+/// state is saved before every step, fixed steps too, and a unit that cannot
+/// save its state makes the scenario refused before anything is instantiated,
+/// naming both units. FMI 3.0 `test_faulty` copies whose model descriptions
+/// declare `mightReturnEarlyFromDoStep` (unit `e`) and no
+/// `canGetAndSetFMUState` (unit `g`); the unit never returns early, so the
+/// saved states are not restored. Fixed steps of 0.1 s to 0.5 s: five steps,
+/// five saves of each unit's state (by hand; without `early_return`, none).
+#[test]
+fn early_return_in_a_system_of_several_units_saves_every_state_or_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let original = std::path::PathBuf::from(fmu3("test_faulty"));
+    let early = dir.path().join("early.fmu");
+    fmu_with_description(&original, &early, |t| t.replacen("mightReturnEarlyFromDoStep=\"false\"", "mightReturnEarlyFromDoStep=\"true\"", 1));
+    let stuck = dir.path().join("stuck.fmu");
+    fmu_with_description(&original, &stuck, |t| t.replacen("canGetAndSetFMUState=\"true\"", "canGetAndSetFMUState=\"false\"", 1));
+    let text = |options: &str, other: &std::path::Path| {
+        format!(
+            "[simulation]\nstop_time = 0.5\n\n[algorithm]\nstep = 0.1\n\n[[unit]]\nname = \"e\"\nfmu = \"{}\"\n{options}\n\n[[unit]]\nname = \"g\"\nfmu = \"{}\"\n",
+            early.display(),
+            other.display()
+        )
+    };
+    for (options, saves) in [("early_return = true", Some(5)), ("", None)] {
+        let sys = system(dir.path(), &text(options, &original));
+        let mut m = master_for(&sys);
+        let o = m.run(&mut []);
+        assert!(matches!(o.status, Status::Completed) && o.macro_steps == 5, "{options}: {:?} after {} steps", o.status, o.macro_steps);
+        for (name, stats) in m.call_stats() {
+            assert_eq!(stats.count("fmi3GetFMUState"), saves, "{options}: {name}'s saved states");
+        }
+    }
+    let sys = system(dir.path(), &text("early_return = true", &stuck));
+    let e = Master::new(&sys, cosim::run::scenario_mode(&sys), false).err().expect("early_return beside a unit that cannot roll back was accepted").to_string();
+    assert!(e.contains("early_return = true on unit `e` cannot be honoured") && e.contains("unit `g` cannot save its state"), "{e}");
+}
+
+/// An FMI 3.0 unit that returns early at an event, beside one that does not:
+/// the Reference FMU BouncingBall (from 1 m at rest, g = 9.81 m/s^2, event
+/// mode and `early_return` on) first touches the ground at sqrt(2 / 9.81) =
+/// 0.451524 s; the FMU integrates by explicit Euler at its
+/// `fixedInternalStepSize` of 1 ms, where after n steps the height is
+/// 1 - 9.81e-6 n (n - 1) / 2, at or below 0 first at n = 453 (by hand: 452 *
+/// 451 = 203852 < 2 / 9.81e-6 = 203873.6 <= 453 * 452), so it stops at
+/// 0.453 s, 1.5 ms after the exact impact. Fixed steps of 0.1 s: the steps to 0.1 ... 0.4 are
+/// accepted; the one from 0.4 comes back early at the impact, so the other
+/// unit (`test_faulty`, which went on to 0.5) is rolled back and the attempt
+/// is rejected as an early return of `ball` at that time, after the step's
+/// start; the retry ends exactly there.
+#[test]
+fn a_unit_returning_early_makes_the_step_end_at_its_event() {
+    let dir = tempfile::tempdir().unwrap();
+    let ball = reference_fmu_in("COSIM_REFERENCE_FMUS3", "BouncingBall");
+    let text = format!(
+        "[simulation]\nstop_time = 0.6\n\n[algorithm]\nstep = 0.1\n\n[[unit]]\nname = \"ball\"\nfmu = \"{}\"\nevent_mode = true\nearly_return = true\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n",
+        ball.display(),
+        fmu3("test_faulty")
+    );
+    let sys = system(dir.path(), &text);
+    let mut m = master_for(&sys);
+    let mut exec = Execution::start(&mut m, &mut []);
+    for k in 1..=4 {
+        match exec.step(&mut []) {
+            StepOutcome::Accepted { time, .. } => assert!((time - 0.1 * k as f64).abs() < 1e-12, "step {k} ends at {time}"),
+            other => panic!("step {k}: {other:?}"),
+        }
+    }
+    let impact = (2.0f64 / 9.81).sqrt();
+    let euler_impact = 0.453;
+    let at = match exec.step(&mut []) {
+        StepOutcome::Rejected { time, why: Rejection::EarlyReturn { unit, at }, .. } => {
+            assert!(time == 0.4 && unit == "ball", "rejected from {time} for {unit}");
+            at
+        }
+        other => panic!("the step over the impact: {other:?}"),
+    };
+    assert!((at - euler_impact).abs() < 1e-12 && at > impact, "returned early at {at}; explicit Euler's impact at 1 ms steps is {euler_impact}, the exact one {impact}");
+    match exec.step(&mut []) {
+        StepOutcome::Accepted { time, .. } => assert_eq!(time, at, "the retry ends at the early return"),
+        other => panic!("the retry: {other:?}"),
+    }
+}
+
+/// Gauss-Seidel: a unit stepped after its source gets the source's output
+/// over the step, interpolated linearly to its value at the step's end;
+/// Jacobi (extrapolation order 0) holds the value at the step's start.
+/// `test_faulty` `a` with no input has `y = t`; `b.u = a.y`, and `b.y`
+/// integrates `u + 1`. Ten fixed steps of 0.1 s to 1 s, by hand: under
+/// Gauss-Seidel `u` is `t` itself, interpolated exactly, so b.y(1) is the
+/// integral of 1 + t over [0, 1], 1.5; under Jacobi `u` is held at 0.1 k over
+/// step k, b.y(1) = the sum over k = 0..9 of 0.1 (0.1 k + 1) = 1.45.
+#[test]
+fn gauss_seidel_passes_the_stepped_sources_output_and_jacobi_the_one_before() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = fmu("test_faulty");
+    for (kind, by_hand) in [("gauss-seidel", 1.5), ("jacobi", 1.45)] {
+        let text = format!(
+            "[simulation]\nstop_time = 1.0\n\n[algorithm]\nkind = \"{kind}\"\nstep = 0.1\n\n[[unit]]\nname = \"a\"\nfmu = \"{f}\"\n\n[[unit]]\nname = \"b\"\nfmu = \"{f}\"\n\n[[connection]]\nfrom = \"a.y\"\nto = \"b.u\"\n"
+        );
+        let sys = system(dir.path(), &text);
+        let mut m = master_for(&sys);
+        let o = m.run(&mut []);
+        assert!(matches!(o.status, Status::Completed) && o.macro_steps == 10, "{kind}: {:?}", o.status);
+        let y = |u: usize| m.outputs()[u][sys.units[u].output_names.iter().position(|n| n == "y").unwrap()];
+        assert!((y(0) - 1.0).abs() < 1e-12, "{kind}: a.y = {}", y(0));
+        assert!((y(1) - by_hand).abs() < 1e-12, "{kind}: b.y = {}, by hand {by_hand}", y(1));
+    }
+}
+
+/// A cycles run cut off by its time bound says how many of the requested
+/// cycles it did: `test_faulty` `f`'s `y = t` as the cycle variable, a period
+/// of 1, five cycles asked and `stop_time = 2.5` as the bound, so 2.5 cycles
+/// done at t = 2.5 (by hand: (y - y0) / period = 2.5 / 1).
+#[test]
+fn a_cycles_run_stopped_by_its_time_bound_counts_the_cycles_done() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = format!(
+        "[simulation]\ncycles = 5\ncycle_variable = \"f.y\"\ncycle_period = 1.0\nstop_time = 2.5\n\n[algorithm]\nstep = 0.125\n\n[[unit]]\nname = \"f\"\nfmu = \"{}\"\n",
+        fmu("test_faulty")
+    );
+    let sys = system(dir.path(), &text);
+    let mut m = master_for(&sys);
+    let mut exec = Execution::start(&mut m, &mut []);
+    let mut steps = 0;
+    let done = loop {
+        match exec.step(&mut []) {
+            StepOutcome::Accepted { .. } => steps += 1,
+            StepOutcome::Stopped(Stopped::TimeBeforeCycles { done }) => break done,
+            other => panic!("{other:?}"),
+        }
+    };
+    assert_eq!((steps, done), (20, 2.5), "20 steps of 0.125 s to 2.5 s, then 2.5 cycles done");
+    let o = exec.finish(Status::Completed, &mut []);
+    assert!(o.warnings.iter().any(|w| w == "stop time 2.5 s reached after 2.500 of the requested cycles"), "{:?}", o.warnings);
+}
