@@ -384,6 +384,23 @@ pub struct BeamCoupling {
 /// A symmetric matrix over the bending coordinates.
 pub type BendingMatrix = [[f64; MAX_BENDING]; MAX_BENDING];
 
+/// The condensed stiffness `kr` and the pins' rows of the transfer `t` restricted to the
+/// first `n` coordinates, coordinate `k` being master `master(k)` of the condensation
+/// (the one place [`BeamCoupling`] and [`TiltCoupling`] take their matrices from it).
+fn restricted<const N: usize>(kr: &[Vec<f64>], t: &[Vec<f64>], pin_node: &[usize], n: usize, master: impl Fn(usize) -> usize) -> ([[f64; N]; N], [[f64; N]; MAX_CYLINDERS]) {
+    let mut stiffness = [[0.0; N]; N];
+    let mut pin = [[0.0; N]; MAX_CYLINDERS];
+    for k in 0..n {
+        for l in 0..n {
+            stiffness[k][l] = kr[master(k)][master(l)];
+        }
+        for (row, &node) in pin.iter_mut().zip(pin_node) {
+            row[k] = t[node][master(k)];
+        }
+    }
+    (stiffness, pin)
+}
+
 impl BeamCoupling {
     /// The coupling of `beam` (built by [`CrankBeam::of`]).
     pub fn of(beam: &CrankBeam) -> Result<BeamCoupling, String> {
@@ -392,16 +409,8 @@ impl BeamCoupling {
         // master of coordinate k: the interior journals 1 ..= interior, the flywheel after
         // the rear journal
         let master = |k: usize| if k < interior { k + 1 } else { interior + 2 };
-        let mut c = BeamCoupling { interior, stiffness: [[0.0; MAX_BENDING]; MAX_BENDING], pin: [[0.0; MAX_BENDING]; MAX_CYLINDERS] };
-        for k in 0..=interior {
-            for l in 0..=interior {
-                c.stiffness[k][l] = kr[master(k)][master(l)];
-            }
-            for (row, &node) in c.pin.iter_mut().zip(&beam.pin_node) {
-                row[k] = t[node][master(k)];
-            }
-        }
-        Ok(c)
+        let (stiffness, pin) = restricted(&kr, &t, &beam.pin_node, interior + 1, master);
+        Ok(BeamCoupling { interior, stiffness, pin })
     }
 
     /// Number of bending coordinates per plane: the interior journals and the flywheel.
@@ -576,16 +585,8 @@ impl TiltCoupling {
         // master of coordinate k: interior journals 1 ..= interior, then (after the rear
         // journal) the flywheel's deflection and its slope
         let master = |k: usize| if k < interior { k + 1 } else { k + 2 };
-        let mut c = TiltCoupling { interior, stiffness: [[0.0; MAX_TILT]; MAX_TILT], pin: [[0.0; MAX_TILT]; MAX_CYLINDERS] };
-        for k in 0..interior + 2 {
-            for l in 0..interior + 2 {
-                c.stiffness[k][l] = kr[master(k)][master(l)];
-            }
-            for (row, &node) in c.pin.iter_mut().zip(&beam.pin_node) {
-                row[k] = t[node][master(k)];
-            }
-        }
-        Ok(c)
+        let (stiffness, pin) = restricted(&kr, &t, &beam.pin_node, interior + 2, master);
+        Ok(TiltCoupling { interior, stiffness, pin })
     }
 
     /// Coordinates per plane: interior journals, flywheel deflection, flywheel slope.
