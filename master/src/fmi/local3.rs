@@ -631,10 +631,7 @@ impl Local3 {
 
     /// `fmi3GetBoolean` (read as bytes: nonzero is `true`).
     fn c_get_boolean(&mut self, vrs: &[VarRef], out: &mut [bool]) -> fmi3Status {
-        if let Err(s) = self.all_of(vrs, VarType::Boolean, "Boolean") {
-            return s;
-        }
-        let plan = match self.plan(vrs) {
+        let plan = match self.all_of(vrs, VarType::Boolean, "Boolean").and_then(|()| self.plan(vrs)) {
             Ok(p) => p,
             Err(s) => return s,
         };
@@ -859,10 +856,7 @@ impl Local3 {
 
     /// `fmi3SetBoolean`.
     fn c_set_boolean(&mut self, vrs: &[VarRef], values: &[bool]) -> fmi3Status {
-        if let Err(s) = self.all_of(vrs, VarType::Boolean, "Boolean") {
-            return s;
-        }
-        let plan = match self.plan(vrs) {
+        let plan = match self.all_of(vrs, VarType::Boolean, "Boolean").and_then(|()| self.plan(vrs)) {
             Ok(p) => p,
             Err(s) => return s,
         };
