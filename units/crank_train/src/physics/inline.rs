@@ -1291,20 +1291,16 @@ impl InlineTrain {
 
     /// Advance by `big_h` with the inputs following `path`.
     pub fn step(&mut self, big_h: f64, path: &InlinePath) -> Result<(), StepError> {
-        self.step_with_outputs(big_h, path).map(|_| ())
+        self.step_from(big_h, path, None).map(|_| ())
     }
 
     /// [`InlineTrain::step`], returning the outputs at the step's end with the inputs
     /// `path.at(big_h)` and the linearisation of the step (bit for bit
     /// [`InlineTrain::outputs`] then: the same evaluation, made once for the torsion's
-    /// forcing at the end and the outputs).
-    pub fn step_with_outputs(&mut self, big_h: f64, path: &InlinePath) -> Result<InlineOutputs, StepError> {
-        self.step_from(big_h, path, None)
-    }
-
-    /// [`InlineTrain::step_with_outputs`], with what the step needs at its start already
-    /// known (`start`: from [`InlineTrain::outputs_and_step_start`] at this state with the
-    /// inputs `path.at(0.0)`; `None` computes it): the same bits, one evaluation fewer.
+    /// forcing at the end and the outputs), with what the step needs at its start
+    /// already known (`start`: from [`InlineTrain::outputs_and_step_start`] at this state
+    /// with the inputs `path.at(0.0)`; `None` computes it): the same bits, one evaluation
+    /// fewer.
     pub fn step_from(&mut self, big_h: f64, path: &InlinePath, start: Option<StepStart>) -> Result<InlineOutputs, StepError> {
         over_its_coordinates!(self.step_k(big_h, path, start))
     }
@@ -2432,7 +2428,7 @@ mod in_place_tests {
             let (mut plain, mut shortcut, mut cached) = (t.clone(), t.clone(), t.clone());
             plain.step(2e-5, &path).unwrap();
             let o_plain = plain.outputs(&path.at(2e-5), &plain.lin).unwrap();
-            let o_short = shortcut.step_with_outputs(2e-5, &path).unwrap();
+            let o_short = shortcut.step_from(2e-5, &path, None).unwrap();
             let o_cached = cached.step_from(2e-5, &path, Some(before)).unwrap();
             assert_eq!(bits(&o_short), bits(&o_plain));
             assert_eq!(bits(&o_cached), bits(&o_plain));
