@@ -33,6 +33,17 @@ fn run(scenario: &Path, out: &Path, extra: &[&str]) -> (i32, String) {
     (o.status.code().unwrap_or(-1), format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr)))
 }
 
+/// `scenarios/<file>` as shipped with the `cosim run` arguments `extra`, into a kept
+/// temporary folder: `(results, summary)`; a failed run fails the test, with its log.
+fn shipped_run(file: &str, extra: &[&str]) -> (Table, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap().keep();
+    let sc = scenario_file(&dir, file, |t| t);
+    let (code, log) = run(&sc, &dir.join("out"), extra);
+    assert_eq!(code, 0, "{file} {extra:?}: {log}");
+    let summary = serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap()).unwrap();
+    (Table::read(&dir.join("out/results.csv")), summary)
+}
+
 /// The shipped inline-4 and the shipped coupled E6 run once per test process:
 /// `(i4 results, i4 summary, E6 summary)`.
 fn runs() -> &'static (Table, serde_json::Value, serde_json::Value) {
@@ -216,14 +227,7 @@ fn swapping_a_main_bearing_for_the_finite_width_unit_is_one_line_and_runs() {
 /// per test process: `(results, summary)`.
 fn damper_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
-    RUN.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap().keep();
-        let sc = scenario_file(&dir, "i4_1800rpm_damper.toml", |t| t);
-        let (code, log) = run(&sc, &dir.join("out"), &[]);
-        assert_eq!(code, 0, "i4_1800rpm_damper.toml: {log}");
-        let summary = serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap()).unwrap();
-        (Table::read(&dir.join("out/results.csv")), summary)
-    })
+    RUN.get_or_init(|| shipped_run("i4_1800rpm_damper.toml", &[]))
 }
 
 /// The E6 inline-4's torsional chain by hand (docs/model.md section 4.9, as in the
@@ -395,14 +399,7 @@ fn with_the_damper_the_energy_balances_close() {
 /// recorded cycles, run once per test process: `(results, summary)`.
 fn bending_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
-    RUN.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap().keep();
-        let sc = scenario_file(&dir, "i4_1800rpm.toml", |t| t);
-        let (code, log) = run(&sc, &dir.join("out"), &["--set", "crank.crankshaft_bending=true"]);
-        assert_eq!(code, 0, "i4_1800rpm.toml with crankshaft_bending: {log}");
-        let summary = serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap()).unwrap();
-        (Table::read(&dir.join("out/results.csv")), summary)
-    })
+    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true"]))
 }
 
 #[test]
@@ -533,14 +530,7 @@ fn with_the_crank_bending_the_energy_balance_closes_and_the_master_takes_the_rig
 /// bearings; settled, two recorded cycles), run once per test process: `(results, summary)`.
 fn big_end_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
-    RUN.get_or_init(|| {
-        let dir = tempfile::tempdir().unwrap().keep();
-        let sc = scenario_file(&dir, "i4_1800rpm_big_end.toml", |t| t);
-        let (code, log) = run(&sc, &dir.join("out"), &[]);
-        assert_eq!(code, 0, "i4_1800rpm_big_end.toml: {log}");
-        let summary = serde_json::from_str(&std::fs::read_to_string(dir.join("out/summary.json")).unwrap()).unwrap();
-        (Table::read(&dir.join("out/results.csv")), summary)
-    })
+    RUN.get_or_init(|| shipped_run("i4_1800rpm_big_end.toml", &[]))
 }
 
 #[test]
