@@ -177,19 +177,26 @@ fn isolated_runs_of_array_fmus_write_the_same_results_csv() {
 
 /// The FMI 3.0 backend keeps the calls of each list of references it is
 /// given (at most 64 lists, the oldest replaced): many distinct lists of
+/// The FMI 3.0 Reference FMU `name`, loaded and instantiated in this process,
+/// in initialization mode (start 0 s, stop 1 s).
+fn initializing(name: &str) -> (std::sync::Arc<cosim::fmi::Fmu>, cosim::fmi::Instance) {
+    let path = reference_fmu_in("COSIM_REFERENCE_FMUS3", name);
+    std::env::set_var("COSIM_CACHE_DIR", cache_dir());
+    let fmu = cosim::fmi::Fmu::load(&path).unwrap();
+    let mut u = cosim::fmi::Instance::new_local(fmu.clone(), name, false, None).unwrap();
+    u.setup_experiment(None, 0.0, Some(1.0)).unwrap();
+    u.enter_initialization_mode().unwrap();
+    (fmu, u)
+}
+
 /// StateSpace's parameter elements (A, B, C, D: 4 arrays of 9), each set and
 /// read back in another order, more lists than it keeps, then the first lists
 /// again, give back exactly the values set (the expectation is the values
 /// themselves; FMI 3.0 allows getting parameters in initialization mode).
 #[test]
 fn many_lists_of_array_elements_set_and_read_back_exactly() {
-    use cosim::fmi::{Fmu, Instance, VarRef};
-    let ss = reference_fmu_in("COSIM_REFERENCE_FMUS3", "StateSpace");
-    std::env::set_var("COSIM_CACHE_DIR", cache_dir());
-    let fmu = Fmu::load(&ss).unwrap();
-    let mut u = Instance::new_local(fmu.clone(), "ss", false, None).unwrap();
-    u.setup_experiment(None, 0.0, Some(1.0)).unwrap();
-    u.enter_initialization_mode().unwrap();
+    use cosim::fmi::VarRef;
+    let (fmu, mut u) = initializing("StateSpace");
     let elements: Vec<VarRef> = ["A", "B", "C", "D"]
         .iter()
         .flat_map(|m| (1..=3).flat_map(move |i| (1..=3).map(move |j| format!("{m}[{i},{j}]"))))
@@ -228,13 +235,8 @@ fn many_lists_of_array_elements_set_and_read_back_exactly() {
 /// `Float64_continuous_input` and a `Boolean_input`.
 #[test]
 fn a_typed_call_of_a_reference_of_another_type_or_none_is_refused_naming_it() {
-    use cosim::fmi::{Fmu, Instance, VarRef};
-    let ft = reference_fmu_in("COSIM_REFERENCE_FMUS3", "Feedthrough");
-    std::env::set_var("COSIM_CACHE_DIR", cache_dir());
-    let fmu = Fmu::load(&ft).unwrap();
-    let mut u = Instance::new_local(fmu.clone(), "ft", false, None).unwrap();
-    u.setup_experiment(None, 0.0, Some(1.0)).unwrap();
-    u.enter_initialization_mode().unwrap();
+    use cosim::fmi::VarRef;
+    let (fmu, mut u) = initializing("Feedthrough");
     let float = fmu.md.find("Float64_continuous_input").unwrap().var_ref();
     let boolean = fmu.md.find("Boolean_input").unwrap().var_ref();
     let mut b = [false; 2];

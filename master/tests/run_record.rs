@@ -138,17 +138,23 @@ fn a_run_that_stops_while_settling_warns_and_says_how_far_it_got() {
     assert_eq!(s["warnings"].as_array().map(Vec::len), Some(0), "{}", s["warnings"]);
 }
 
+/// Two more units for [`faulty`]'s `more`: `t` (test_types, no messages) and `g`
+/// (test_faulty, a warning in every step from t = 0).
+fn silent_and_warning_units() -> String {
+    format!(
+        "[[unit]]\nname = \"t\"\nfmu = \"{}\"\n\n[[unit]]\nname = \"g\"\nfmu = \"{}\"\n[unit.parameters]\nwarn_time = 0.0\n",
+        fmu("test_types"),
+        fmu("test_faulty")
+    )
+}
+
 #[test]
 fn each_unit_gets_its_own_calls_and_a_failure_its_own_unit_log() {
     // Two units of different FMUs: `t` (test_types) reads Integer, Boolean
     // and String outputs, `f` (test_faulty) Reals only. `g` warns in every step
     // from t = 0; `f` fails at t = 1 s. The failure's log is `f`'s, without `g`'s warnings.
     let d = tempfile::tempdir().unwrap();
-    let more = format!(
-        "[[unit]]\nname = \"t\"\nfmu = \"{}\"\n\n[[unit]]\nname = \"g\"\nfmu = \"{}\"\n[unit.parameters]\nwarn_time = 0.0\n",
-        fmu("test_types"),
-        fmu("test_faulty")
-    );
+    let more = silent_and_warning_units();
     // `f` warns too, from t = 0.5 s: its own recent messages are in the failure's log.
     let s = run_in(d.path(), &faulty(0.0, "stop_time = 2.0", "error_time = 1.0\nwarn_time = 0.5", &more));
     assert_eq!(s["status"], "failed", "{s}");
@@ -169,11 +175,7 @@ fn a_unit_whose_output_goes_nan_gets_its_own_recent_messages_in_the_failures_log
     // alone. `t` (no messages) and `g` (warning from t = 0) beside it; `f` warns
     // from t = 0.5 s and its output is NaN from t = 1 s.
     let d = tempfile::tempdir().unwrap();
-    let more = format!(
-        "[[unit]]\nname = \"t\"\nfmu = \"{}\"\n\n[[unit]]\nname = \"g\"\nfmu = \"{}\"\n[unit.parameters]\nwarn_time = 0.0\n",
-        fmu("test_types"),
-        fmu("test_faulty")
-    );
+    let more = silent_and_warning_units();
     let s = run_in(d.path(), &faulty(0.0, "stop_time = 2.0", "nan_time = 1.0\nwarn_time = 0.5", &more));
     assert_eq!(s["status"], "failed", "{s}");
     let f = &s["failure"];
