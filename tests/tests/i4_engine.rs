@@ -571,9 +571,9 @@ fn each_floating_big_end_carries_the_rod_force_of_the_slider_crank() {
             .collect();
         let (model, by_hand) = (cycle_mean(t, &format!("bigend_{c}.fy")), cycle_mean_of(t, &hand));
         eprintln!("cylinder {c}: mean big-end load along the rod {model} N, by hand {by_hand} N ({:+.2e}); across {} N", model / by_hand - 1.0, cycle_mean(t, &format!("bigend_{c}.fx")));
-        // measured: -9.3e-3 on each cylinder (-2,227 N against -2,248 N by hand; the
-        // two-mass rod leaves out the rod's own rotary inertia, and the hand estimate the
-        // crank's speed fluctuation's acceleration): bound 2.8e-2
+        // measured: -9.5e-3 on each cylinder (-2,221 to -2,235 N against -2,242 to -2,256
+        // N by hand; the two-mass rod leaves out the rod's own rotary inertia, and the hand
+        // estimate the crank's speed fluctuation's acceleration): bound 2.8e-2
         assert!((model / by_hand - 1.0).abs() < 2.8e-2, "cylinder {c}: {model} N against {by_hand} N by hand");
     }
 }
@@ -589,9 +589,10 @@ fn floating_big_ends_leave_the_main_bearings_mean_loads() {
             let name = format!("bearing_{j}.{axis}");
             let (m, m0) = (cycle_mean(t, &name), cycle_mean(t0, &name));
             eprintln!("{name}: mean {m} N with floating big ends, {m0} N ideal ({:+.2e} of the ideal mean Y load)", (m - m0) / cycle_mean(t0, &format!("bearing_{j}.fy")));
-            // measured: 2.9e-3 at most (bearing_5.fy, 2,684.7 against 2,677.0 N; X and Y
-            // of the five bearings 1.8e-4 to 2.9e-3 of the mean Y load): bound 8.6e-3
-            assert!((m - m0).abs() < 8.6e-3 * cycle_mean(t0, &format!("bearing_{j}.fy")), "{name}: {m} N against {m0} N");
+            // measured: 8.5e-4 at most (bearing_2.fx, 118.1 against 119.4 N; X and Y of the
+            // five bearings 5.3e-5 to 8.5e-4 of the mean Y load; 2.9e-3 before the big ends'
+            // forces settled, issue #33): bound 2.6e-3
+            assert!((m - m0).abs() < 2.6e-3 * cycle_mean(t0, &format!("bearing_{j}.fy")), "{name}: {m} N against {m0} N");
         }
     }
 }
@@ -602,18 +603,62 @@ fn with_floating_big_ends_the_energy_balance_closes_as_for_the_rigid_run() {
     let (_, s0, _) = runs();
     // conservation of energy per recorded cycle, the big-end films' work in work_be: residual
     // as for the rigid run (3.2e-6 of the indicated work there, whose bound is 1e-5).
-    // Measured: 4.1e-8 and 1.07e-7 (the crank train integrates the big ends' stiff films
-    // inside its own steps): bound 3.2e-7
+    // Measured: -1.68e-6 and -1.56e-6, below the rigid run's (with the big ends' atol at 10
+    // N it was 4.1e-8 and 1.07e-7: another step sequence, another residual): bound 5e-6
     let residuals = |s: &serde_json::Value| s["engine"]["energy"]["cycles"].as_array().unwrap().iter().map(|c| c["residual_j"].as_f64().unwrap() / c["indicated_work_j"].as_f64().unwrap()).collect::<Vec<_>>();
     let (floating, ideal) = (residuals(s), residuals(s0));
     eprintln!("energy residual per cycle: floating big ends {floating:?}, ideal {ideal:?}");
     assert_eq!(floating.len(), 2);
     for r in &floating {
-        assert!(r.abs() < 3.2e-7, "{r:e}");
+        assert!(r.abs() < 5e-6, "{r:e}");
     }
-    // settled on the crank speed (the film forces do not repeat to 0.2 %: the scenario's
-    // comment)
+    // settled on the crank speed and the film forces (the scenario's settle_signals)
     assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
+}
+
+#[test]
+fn with_their_own_atol_the_big_ends_forces_repeat_from_cycle_to_cycle() {
+    // A periodic engine repeats every 720 deg (conservation of the settled state: nothing
+    // in the model depends on the cycle count), so the two recorded cycles at equal crank
+    // angle differ by the coupling's error alone. The scenario gives the big ends' forces
+    // an atol of 0.3 N, below the 4 N that 0.2 % of their 2 kN fx peak asks; with the main
+    // bearings' 10 N they differed by 1.5-3.5 % of their peaks (issue #33). Compared at
+    // the first cycle's samples, the second interpolated linearly in the crank angle, more
+    // than 2 deg from a dead centre (there the ring friction reverses, a step that the
+    // output grid samples at another phase in each cycle).
+    let (t, _) = big_end_run();
+    let th = t.col("crank.theta");
+    let period = 4.0 * std::f64::consts::PI;
+    let start = th[th.len() - 1] - 2.0 * period;
+    let i0 = th.iter().position(|&x| x >= start).unwrap();
+    let i1 = th.iter().position(|&x| x >= start + period).unwrap();
+    let mut worst: f64 = 0.0;
+    for name in ["bigend_1.fx", "bigend_2.fx", "bigend_3.fx", "bigend_4.fx", "bigend_1.fy", "bigend_2.fy", "bigend_3.fy", "bigend_4.fy", "bearing_1.fy", "bearing_3.fy", "bearing_5.fy"] {
+        let y = t.col(name);
+        let peak = y[i0..].iter().fold(0.0_f64, |m, x| m.max(x.abs()));
+        let mut j = i1;
+        let mut diff: f64 = 0.0;
+        for i in i0..i1 {
+            let a = th[i] + period;
+            let dead_centre = (th[i].rem_euclid(std::f64::consts::PI)).to_degrees();
+            if !(2.0..178.0).contains(&dead_centre) {
+                continue;
+            }
+            while j + 2 < th.len() && th[j + 1] < a {
+                j += 1;
+            }
+            if th[j] > a {
+                continue;
+            }
+            let w = (a - th[j]) / (th[j + 1] - th[j]);
+            diff = diff.max((y[i] - (y[j] + w * (y[j + 1] - y[j]))).abs());
+        }
+        eprintln!("{name}: the recorded cycles {:.3} % of its peak {peak:.0} N apart", 100.0 * diff / peak);
+        worst = worst.max(diff / peak);
+    }
+    // measured: 0.17 % at most (bigend_1.fy; the others 0.09-0.15 %), against 1.5-3.5 % of
+    // the big ends' fx with their atol at the main bearings' 10 N: bound 0.5 %
+    assert!(worst < 5e-3, "the recorded cycles differ by {:.3} % of a peak", 100.0 * worst);
 }
 
 #[test]
