@@ -220,8 +220,26 @@ struct Instance<U: Unit> {
     states: IdMap<Snapshot<U>>,
     serialized_cache: Option<(usize, Vec<u8>)>,
     strings_out: Vec<CString>,
+    /// Buffers the getters, setters and derivative calls reuse (no allocation per call).
+    scratch: Scratch,
     /// FMI 3.0: the importer's intermediate-update callback (`env` is its environment).
     intermediate_update: Option<sys3::fmi3IntermediateUpdateCallback>,
+}
+
+/// Buffers of one instance that the value and derivative calls fill and empty
+/// within one call, kept so that a call allocates nothing once they have grown
+/// to the call's size. Never state: empty between calls, not in FMU states.
+#[derive(Default)]
+struct Scratch {
+    /// The checked value references of a getter.
+    targets: Vec<values::Target>,
+    /// The checked value references and values of a setter, before any is written.
+    set: Vec<(Vr, values::Value)>,
+    /// The checked input derivatives of `fmi2SetRealInputDerivatives`.
+    derivatives: Vec<(Vr, usize, f64)>,
+    /// The checked unknowns and knowns of a directional derivative.
+    unknowns: Vec<Vr>,
+    knowns: Vec<Vr>,
 }
 
 // SAFETY-free plumbing: the registries below hold instances behind ids.
@@ -637,6 +655,7 @@ impl<U: Unit> Instance<U> {
             states: IdMap::default(),
             serialized_cache: None,
             strings_out: Vec::new(),
+            scratch: Scratch::default(),
             intermediate_update: None,
         }
     }
@@ -1010,7 +1029,8 @@ pub unsafe fn fmi2_set_real_input_derivatives<U: Unit>(
         }
         // SAFETY: per the FMI calling convention.
         let (vrs, ords, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(order, nvr, "order")?, slice(value, nvr, "value")?) };
-        let mut checked = Vec::with_capacity(nvr);
+        let mut checked = std::mem::take(&mut inst.scratch.derivatives);
+        checked.clear();
         for ((&r, &k), &x) in vrs.iter().zip(ords).zip(vals) {
             let r = inst.check_var(r, VarType::Real)?;
             let v = &inst.spec().variables[r.index()];
@@ -1025,9 +1045,10 @@ pub unsafe fn fmi2_set_real_input_derivatives<U: Unit>(
             }
             checked.push((r, k as usize, x));
         }
-        for (r, k, x) in checked {
+        for &(r, k, x) in &checked {
             inst.now.store.set_input_derivative(r, k, x);
         }
+        inst.scratch.derivatives = checked;
         Ok(FMI2_OK)
     })
 }
@@ -1137,6 +1158,9 @@ unsafe fn get_directional_derivative<U: Unit>(
                 slice_mut(dv_unknown, n_unknown, "sensitivity")?,
             )
         };
+        let (mut unk_vr, mut kn_vr) = (std::mem::take(&mut inst.scratch.unknowns), std::mem::take(&mut inst.scratch.knowns));
+        unk_vr.clear();
+        kn_vr.clear();
         let check = |r: c_uint, want: Causality| -> Result<Vr, String> {
             let r = inst.check_var(r, VarType::Real)?;
             let v = &inst.spec().variables[r.index()];
@@ -1145,15 +1169,21 @@ unsafe fn get_directional_derivative<U: Unit>(
             }
             Ok(r)
         };
-        let unk: Vec<Vr> = unk.iter().map(|&r| check(r, Causality::Output)).collect::<Result<_, _>>()?;
-        let kn: Vec<Vr> = kn.iter().map(|&r| check(r, Causality::Input)).collect::<Result<_, _>>()?;
+        for &r in unk {
+            unk_vr.push(check(r, Causality::Output)?);
+        }
+        for &r in kn {
+            kn_vr.push(check(r, Causality::Input)?);
+        }
         if let Some(bad) = seed.iter().find(|x| !x.is_finite()) {
             return Err(format!("the seed holds a non-finite value {bad}"));
         }
         inst.refresh_outputs().map_err(|e| e.to_string())?;
         let time = inst.now.time;
         let unit = inst.now.unit.as_mut().ok_or("the unit was not built")?;
-        unit.directional_derivative(time, &mut inst.now.store, &unk, &kn, seed, out, &mut inst.ctx).map_err(|e| e.to_string())?;
+        let result = unit.directional_derivative(time, &mut inst.now.store, &unk_vr, &kn_vr, seed, out, &mut inst.ctx);
+        (inst.scratch.unknowns, inst.scratch.knowns) = (unk_vr, kn_vr);
+        result.map_err(|e| e.to_string())?;
         Ok(FMI2_OK)
     })
 }

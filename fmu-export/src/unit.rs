@@ -41,7 +41,17 @@ impl Clone for Store {
         self.reals.clone_from(&src.reals);
         self.integers.clone_from(&src.integers);
         self.booleans.clone_from(&src.booleans);
-        self.strings.clone_from(&src.strings);
+        // Most slots of `strings` belong to variables of other types and are
+        // empty: comparing first skips a call per slot (the crank train's 495).
+        if self.strings.len() == src.strings.len() {
+            for (d, s) in self.strings.iter_mut().zip(&src.strings) {
+                if !(d.is_empty() && s.is_empty()) {
+                    d.clone_from(s);
+                }
+            }
+        } else {
+            self.strings.clone_from(&src.strings);
+        }
         self.input_derivatives.clone_from(&src.input_derivatives);
     }
 }
@@ -364,4 +374,48 @@ pub fn finite_difference_directional_derivative<U: Unit>(
         out[i] = (plus[i] - minus[i]) / (2.0 * eps);
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::spec::{ModelSpec, Vr};
+    use crate::{declare_variables, real, string};
+
+    declare_variables! {
+        fn variables;
+        NAME = string("name").parameter().start_str("first");
+        NOTE = string("note").parameter().start_str("");
+        X = real("x").input().start(1.5);
+        Y = real("y").output();
+    }
+
+    fn store() -> Store {
+        Store::from_spec(&ModelSpec::new("s", "s", "store test", variables()))
+    }
+
+    /// `clone_from` (the FMU state save into an existing state) skips the
+    /// string slots empty on both sides; every other slot must be copied, in
+    /// both directions: a string set only in the source, one set only in the
+    /// destination, one set in both, and the numbers and input derivatives.
+    /// Expected: the destination equals the source (`PartialEq` of every slot).
+    /// Caught: a skip condition that also skips a slot empty on one side only.
+    #[test]
+    fn clone_from_copies_every_slot_whatever_the_destination_held() {
+        let mut src = store();
+        src.set_string(NOTE, "set in the source only");
+        src.set_real(Y, -2.0);
+        src.set_input_derivative(X, 2, 4.0);
+        let mut dst = store();
+        dst.set_string(NAME, "");
+        dst.set_string(Vr(2), "a stale string in a Real's slot");
+        dst.set_real(X, 9.0);
+        dst.clone_from(&src);
+        assert_eq!(dst, src);
+        assert_eq!((dst.string(NAME), dst.string(NOTE), dst.string(Vr(2))), ("first", "set in the source only", ""));
+        // and back: the destination's own strings overwritten by the source's empty ones
+        let mut back = src.clone();
+        back.clone_from(&store());
+        assert_eq!(back, store());
+    }
 }

@@ -1005,3 +1005,41 @@ mod typed {
         fmi2_free_instance::<Typed>(c);
     }
 }
+
+/// The getters and setters reuse one buffer per instance for the checked value
+/// references (no allocation per call). Every call must start from an empty
+/// buffer: a long read, a short one, a read refused half way (an unknown value
+/// reference after a good one) and a set refused half way must each see only
+/// their own references. Expected values from the closed form of the lag at
+/// t = 0 (x = 0, y = gain (x + u) = u, evaluations counted by the unit).
+/// Caught: the getter's buffer left uncleared (the short read then returned the
+/// long read's first value, 0.5). The refused set guards the setter's promise
+/// (nothing written unless every element is accepted) with its buffer.
+#[test]
+fn reused_buffers_hold_only_the_current_calls_references() {
+    let c = initialized("buffers");
+    let read = |vrs: &[u32]| {
+        let mut out = vec![f64::NAN; vrs.len()];
+        // SAFETY: arrays of vrs.len() elements.
+        let s = unsafe { fmi2_get_real::<Lag>(c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+        (s, out)
+    };
+    assert_eq!(set(c, U.0, 2.0), FMI2_OK);
+    let (s, long) = read(&[TAU.0, U.0, X.0, Y.0, GAIN.0]);
+    assert_eq!(s, FMI2_OK);
+    assert_eq!(long, vec![0.5, 2.0, 0.0, 2.0, 1.0]);
+    let (s, short) = read(&[Y.0]);
+    assert_eq!((s, short), (FMI2_OK, vec![2.0]));
+    // refused half way: an unknown reference after a good one; the next read is whole
+    let (s, _) = read(&[U.0, 999]);
+    assert_eq!(s, FMI2_ERROR);
+    assert_eq!(read(&[GAIN.0, U.0]), (FMI2_OK, vec![1.0, 2.0]));
+    // a set refused at its second element writes nothing, and the next set only its own
+    let (vrs, vals) = ([U.0, X.0], [5.0, 1.0]);
+    // SAFETY: arrays of 2 elements.
+    assert_eq!(unsafe { fmi2_set_real::<Lag>(c, vrs.as_ptr(), 2, vals.as_ptr()) }, FMI2_ERROR);
+    assert_eq!(read(&[U.0]), (FMI2_OK, vec![2.0]), "the refused set wrote nothing");
+    assert_eq!(set(c, GAIN.0, 3.0), FMI2_OK);
+    assert_eq!(read(&[U.0, GAIN.0, Y.0]), (FMI2_OK, vec![2.0, 3.0, 6.0]));
+    fmi2_free_instance::<Lag>(c);
+}

@@ -127,7 +127,12 @@ impl<U: Unit> Instance<U> {
         let (vr_name, values_name) = want.array_names();
         // SAFETY: per the FMI calling convention.
         let vrs = unsafe { slice(vr, n_vr, vr_name) }?;
-        let targets = vrs.iter().map(|&r| self.target(r, want)).collect::<Result<Vec<_>, _>>()?;
+        // The instance's buffer (handed back by the getter after use: no allocation per call).
+        let mut targets = std::mem::take(&mut self.scratch.targets);
+        targets.clear();
+        for &r in vrs {
+            targets.push(self.target(r, want)?);
+        }
         // SAFETY: per the FMI calling convention.
         let out = unsafe { slice_mut(values, n_values, values_name) }?;
         if self.now.mode != Mode::Error {
@@ -160,9 +165,10 @@ pub(crate) unsafe fn get_values<U: Unit, T>(
     with_instance::<U>(c, want.api(), func, |inst| {
         // SAFETY: per the FMI calling convention.
         let (targets, out) = unsafe { inst.targets(func, want, vr, n_vr, values, n_values) }?;
-        for (o, t) in out.iter_mut().zip(targets) {
+        for (o, &t) in out.iter_mut().zip(&targets) {
             *o = read(&inst.now.store, inst.now.time, t);
         }
+        inst.scratch.targets = targets;
         Ok(FMI2_OK)
     })
 }
@@ -194,6 +200,7 @@ pub(crate) unsafe fn get_strings<U: Unit>(
         for (o, s) in out.iter_mut().zip(&inst.strings_out) {
             *o = s.as_ptr();
         }
+        inst.scratch.targets = targets;
         Ok(FMI2_OK)
     })
 }
@@ -272,7 +279,9 @@ pub(crate) unsafe fn set_values<U: Unit, T: Copy>(
         let (vr_name, values_name) = want.array_names();
         // SAFETY: per the FMI calling convention.
         let (vrs, vals) = unsafe { (slice(vr, n_vr, vr_name)?, slice(values, n_values, values_name)?) };
-        let mut checked = Vec::with_capacity(n_vr);
+        // The instance's buffer (handed back after use: no allocation per call).
+        let mut checked = std::mem::take(&mut inst.scratch.set);
+        checked.clear();
         for (&r, &x) in vrs.iter().zip(vals) {
             let r = inst.settable_target(r, want)?;
             let var = &inst.spec().variables[r.index()];
@@ -287,7 +296,7 @@ pub(crate) unsafe fn set_values<U: Unit, T: Copy>(
             }
             checked.push((r, v));
         }
-        for (r, v) in checked {
+        for (r, v) in checked.drain(..) {
             match v {
                 Value::Real(x) => inst.now.store.set_real(r, x),
                 Value::Integer(x) => inst.now.store.set_integer(r, x),
@@ -296,6 +305,7 @@ pub(crate) unsafe fn set_values<U: Unit, T: Copy>(
             }
             inst.mark_set(r);
         }
+        inst.scratch.set = checked;
         Ok(FMI2_OK)
     })
 }

@@ -43,7 +43,7 @@ use crank_train::physics::inline::{self as phys, big_end_input, Inline, InlineLo
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::Params;
 use crank_train::physics::crank_beam::BendingData;
-use crank_train::physics::torsion::{Damper, TorsionData};
+use crank_train::physics::torsion::{Damper, Torsion, TorsionData, TorsionState};
 use fmu_export::{boolean, declare_variables, integer, real, string, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, VarSpec, Vr};
 use serde::{Deserialize, Serialize};
 
@@ -463,7 +463,13 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
 }
 
 /// The inline crank-train unit: its whole state.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+///
+/// `Clone` is written out for [`Clone::clone_from`]: the FMI shell overwrites
+/// the FMU state it saves before every macro step with `clone_from`, and a
+/// derived `clone_from` clones anew (every `Vec` of the torsion chain and its
+/// state reallocated: 0.3-0.8 us of the crank train's 1 us save, measured).
+/// [`copy_train_into`] copies field by field into the buffers already there.
+#[derive(Debug, Serialize, Deserialize)]
 pub struct InlineCrankTrainUnit {
     pub sim: InlineTrain,
     /// What a step from the current state needs first, from the last `compute_outputs`,
@@ -472,6 +478,50 @@ pub struct InlineCrankTrainUnit {
     /// of its own: dropped by every step, absent in a serialized state).
     #[serde(skip)]
     step_start: Option<([u64; N_INPUTS], StepStart)>,
+}
+
+impl Clone for InlineCrankTrainUnit {
+    fn clone(&self) -> Self {
+        InlineCrankTrainUnit { sim: self.sim.clone(), step_start: self.step_start.clone() }
+    }
+
+    fn clone_from(&mut self, src: &Self) {
+        copy_train_into(&mut self.sim, &src.sim);
+        self.step_start.clone_from(&src.step_start);
+    }
+}
+
+/// `*dst = src.clone()` bit for bit, reusing `dst`'s allocations (the torsion
+/// chain's matrices and state vectors, the firing order). Every field is named
+/// (destructured), so a field added to the physics' structs fails to compile
+/// here instead of going uncopied.
+pub fn copy_train_into(dst: &mut InlineTrain, src: &InlineTrain) {
+    let InlineTrain { engine, body, q, v, integrator, tol, lin, work, torsion, twist } = src;
+    let Inline { cylinders, throw_angles, firing_order, spacing, base, torsion: torsion_data, bending } = engine;
+    dst.engine.cylinders = *cylinders;
+    dst.engine.throw_angles = *throw_angles;
+    dst.engine.firing_order.clone_from(firing_order);
+    dst.engine.spacing = *spacing;
+    dst.engine.base.clone_from(base);
+    dst.engine.torsion.clone_from(torsion_data);
+    dst.engine.bending.clone_from(bending);
+    dst.body.clone_from(body);
+    dst.q = *q;
+    dst.v = *v;
+    dst.integrator.clone_from(integrator);
+    dst.tol.clone_from(tol);
+    dst.lin = *lin;
+    dst.work = *work;
+    let Torsion { inertia, k, c, throws, omega } = torsion;
+    dst.torsion.inertia.clone_from(inertia);
+    dst.torsion.k.clone_from(k);
+    dst.torsion.c.clone_from(c);
+    dst.torsion.throws = *throws;
+    dst.torsion.omega.clone_from(omega);
+    let TorsionState { phi, dphi, work: twist_work } = twist;
+    dst.twist.phi.clone_from(phi);
+    dst.twist.dphi.clone_from(dphi);
+    dst.twist.work = *twist_work;
 }
 
 impl Unit for InlineCrankTrainUnit {
@@ -613,6 +663,54 @@ mod tests {
         .err()
         .unwrap();
         assert!(err.to_string().contains("youngs_modulus"), "{err}");
+    }
+
+    /// The FMU state save overwrites a saved unit with `clone_from`
+    /// ([`copy_train_into`], field by field into the buffers there): the copy must
+    /// equal a fresh clone whatever the destination held, here a six-cylinder
+    /// engine with a torsional damper (torsion matrices 8 x 8 against the source's
+    /// 5 x 5, another firing order and load) overwritten by the four-cylinder
+    /// default after 20 steps under a gas force on cylinder 1 (twist, work and
+    /// integrator state nonzero).
+    /// Expected: the `Debug` text of both (every number in its shortest exact
+    /// form, the sign of zero included) and the next step's outputs to the bit.
+    /// Caught: a field left out of the copy (the twist rates `dphi`, the
+    /// torsion's stiffness `k` each tried).
+    #[test]
+    fn clone_from_equals_a_fresh_clone_whatever_the_destination_held() {
+        let ideal = |s: &mut Store| {
+            s.set_boolean(IDEAL_BEARINGS, true);
+            s.set_boolean(IDEAL_PISTON_GUIDE, true);
+        };
+        let mut src = Harness::<InlineCrankTrainUnit>::new(|s| {
+            ideal(s);
+            s.set_real(CYL_1.inputs[0], 2e4);
+        })
+        .unwrap();
+        for _ in 0..20 {
+            src.step(1e-4).unwrap();
+        }
+        assert!(src.unit.sim.twist.dphi.iter().any(|&w| w != 0.0) && src.unit.sim.work.iter().any(|&w| w != 0.0));
+        let mut dst = Harness::<InlineCrankTrainUnit>::new(|s| {
+            ideal(s);
+            s.set_integer(CYLINDERS, 6);
+            s.set_string(FIRING_ORDER, "1-5-3-6-2-4");
+            for (vr, deg) in THROW_ANGLES.iter().zip([0.0, 120.0, 240.0, 240.0, 120.0, 0.0_f64]) {
+                s.set_real(*vr, deg.to_radians());
+            }
+            s.set_real(DAMPER_INERTIA, 0.01);
+            s.set_real(LOAD_TORQUE, 20.0);
+        })
+        .unwrap();
+        assert_ne!(dst.unit.sim.torsion.k.len(), src.unit.sim.torsion.k.len());
+        dst.unit.clone_from(&src.unit);
+        assert_eq!(format!("{:?}", dst.unit), format!("{:?}", src.unit.clone()));
+        // and the copy steps as the source does
+        dst.store.clone_from(&src.store);
+        dst.time = src.time;
+        src.step(1e-4).unwrap();
+        dst.step(1e-4).unwrap();
+        assert_eq!(dst.store, src.store);
     }
 
     #[test]
