@@ -1043,3 +1043,38 @@ fn reused_buffers_hold_only_the_current_calls_references() {
     assert_eq!(read(&[U.0, GAIN.0, Y.0]), (FMI2_OK, vec![2.0, 3.0, 6.0]));
     fmi2_free_instance::<Lag>(c);
 }
+
+/// The instance the re-entrant logger below reads from, and what its read returned.
+static REENTRANT_TARGET: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+static REENTRANT_READS: Mutex<Vec<(c_int, f64)>> = Mutex::new(Vec::new());
+
+/// A logger that calls back into the FMU: it reads `y` of [`REENTRANT_TARGET`].
+unsafe extern "C" fn reentrant(_env: *mut c_void, _name: *const c_char, _status: c_int, _cat: *const c_char, _msg: *const c_char) {
+    let c = REENTRANT_TARGET.load(std::sync::atomic::Ordering::SeqCst) as *mut c_void;
+    REENTRANT_READS.lock().unwrap().push(get(c, Y.0));
+}
+
+/// The messages of a call reach the logger after the instance and the registry
+/// are unlocked, so a logger may call this FMU back, on the very instance that
+/// logged. Here a refused set (an output) logs an error whose logger reads `y`
+/// of the same instance: that read must succeed with y = gain (x + u) = 1 at
+/// t = 0 (closed form). Caught: the messages passed on inside the call (the
+/// read then found the instance locked: fmi2Error, "being called from
+/// another thread").
+#[test]
+fn a_logger_may_call_the_fmu_back_from_inside_a_message() {
+    // SAFETY (test only): as in `callbacks`, a non-variadic logger through the variadic type.
+    let logger: fmi2CallbackLogger = unsafe { std::mem::transmute(reentrant as unsafe extern "C" fn(_, _, _, _, _)) };
+    let cb = Box::leak(Box::new(fmi2CallbackFunctions { logger: Some(logger), allocate_memory: None, free_memory: None, step_finished: None, component_environment: std::ptr::null_mut() }));
+    let n = CString::new("reentrant").unwrap();
+    // SAFETY: valid strings and callbacks.
+    let c = unsafe { fmi2_instantiate::<Lag>(n.as_ptr(), FMI2_COSIMULATION, guid().as_ptr(), std::ptr::null(), cb, 0, 0) };
+    assert!(!c.is_null());
+    assert_eq!(fmi2_setup_experiment::<Lag>(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+    assert_eq!(fmi2_enter_initialization_mode::<Lag>(c), FMI2_OK);
+    assert_eq!(fmi2_exit_initialization_mode::<Lag>(c), FMI2_OK);
+    REENTRANT_TARGET.store(c as usize, std::sync::atomic::Ordering::SeqCst);
+    assert_eq!(set(c, X.0, 5.0), FMI2_ERROR, "an output cannot be set");
+    assert_eq!(*REENTRANT_READS.lock().unwrap(), vec![(FMI2_OK, 1.0)]);
+    fmi2_free_instance::<Lag>(c);
+}

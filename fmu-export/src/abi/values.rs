@@ -80,12 +80,13 @@ impl<U: Unit> Instance<U> {
                 _ => Err(format!("value reference {vr} is `time`, a Float64 variable, not {want}")),
             };
         }
-        match spec.var(Vr(vr)) {
-            None => Err(format!("unknown value reference {vr} (this FMU has 0..={})", self.exported.time_vr)),
-            Some(v) if type3(v.var_type()) != want => {
-                Err(format!("value reference {vr} is `{}`, a {} variable, not {want}", v.name, type3(v.var_type())))
-            }
-            Some(_) => Ok(Target::Var(Vr(vr))),
+        match self.exported.checks.get(vr as usize) {
+            Some(c) if type3(c.ty) == want => Ok(Target::Var(Vr(vr))),
+            // the messages name the variable from its declaration
+            _ => match spec.var(Vr(vr)) {
+                None => Err(format!("unknown value reference {vr} (this FMU has 0..={})", self.exported.time_vr)),
+                Some(v) => Err(format!("value reference {vr} is `{}`, a {} variable, not {want}", v.name, type3(v.var_type()))),
+            },
         }
     }
 
