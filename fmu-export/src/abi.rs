@@ -89,6 +89,8 @@ pub struct Exported {
     /// declarations themselves (names, descriptions: 200 bytes and more apart),
     /// so that a call over many references stays in a few cache lines.
     checks: Vec<VarCheck>,
+    /// The Real outputs, in declaration order (checked finite after every evaluation).
+    real_outputs: Vec<Vr>,
 }
 
 /// A variable's type, causality, variability and admissible range, as the
@@ -129,6 +131,7 @@ pub fn exported<U: Unit>() -> &'static Exported {
             token3,
             time_vr: crate::xml::time_value_reference(&spec),
             checks: spec.variables.iter().map(VarCheck::of).collect(),
+            real_outputs: spec.variables.iter().filter(|v| v.causality == Causality::Output && v.var_type() == VarType::Real).map(|v| v.vr).collect(),
             spec,
             guid,
         }))
@@ -462,12 +465,11 @@ impl<U: Unit> Instance<U> {
         if spec.allow_non_finite_outputs {
             return Ok(());
         }
-        for v in &spec.variables {
-            if v.causality == Causality::Output && v.var_type() == VarType::Real {
-                let x = self.now.store.real(v.vr);
-                if !x.is_finite() {
-                    return Err(UnitError::NonFinite { name: v.name.clone(), value: x, time: self.now.time });
-                }
+        // over the Real outputs' value references (a short dense list, not the declarations)
+        for &vr in &self.exported.real_outputs {
+            let x = self.now.store.real(vr);
+            if !x.is_finite() {
+                return Err(UnitError::NonFinite { name: spec.variables[vr.index()].name.clone(), value: x, time: self.now.time });
             }
         }
         Ok(())
