@@ -35,8 +35,8 @@
 //!
 //! Cost per call (issue #33): a call takes the registry's read lock and the
 //! instance's lock (four atomic operations), allocates nothing once the
-//! instance's buffers ([`Scratch`]) have grown, and checks value references
-//! against a dense table ([`VarCheck`]) rather than the declarations; an FMU
+//! instance's buffers (`Scratch`) have grown, and checks value references
+//! against a dense table (`VarCheck`) rather than the declarations; an FMU
 //! state save or restore copies into the buffers of the state it overwrites
 //! (`clone_from`). A call that does no work costs about 80 ns (was 125 ns).
 //!
@@ -85,7 +85,7 @@ pub struct Exported {
     /// The value reference of the FMI 3.0 independent variable `time`.
     pub time_vr: u32,
     /// What the checks of every get and set read of each variable, indexed by
-    /// value reference: a dense table (32 bytes a variable) instead of the
+    /// value reference: a dense table (24 bytes a variable) instead of the
     /// declarations themselves (names, descriptions: 200 bytes and more apart),
     /// so that a call over many references stays in a few cache lines.
     checks: Vec<VarCheck>,

@@ -4,7 +4,9 @@
 //! differs: the type it asks for ([`Want`]: an FMI 2.0 base type or an FMI
 //! 3.0 type, which also says which version's value references, messages and
 //! parameter names apply), the array sizes (FMI 3.0 passes `nValues`), and
-//! how a C value becomes a stored one and back.
+//! how a C value becomes a stored one and back. The checked value references
+//! and values go through buffers of the instance (`Scratch`), emptied at the
+//! start of every call, so that a call allocates nothing once they have grown.
 //!
 //! Must never: dereference a caller's pointer before its null check
 //! ([`super::slice`]), write a value before every element of the call was
