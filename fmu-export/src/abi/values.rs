@@ -4,7 +4,9 @@
 //! differs: the type it asks for ([`Want`]: an FMI 2.0 base type or an FMI
 //! 3.0 type, which also says which version's value references, messages and
 //! parameter names apply), the array sizes (FMI 3.0 passes `nValues`), and
-//! how a C value becomes a stored one and back.
+//! how a C value becomes a stored one and back. The checked value references
+//! and values go through buffers of the instance (`Scratch`), emptied at the
+//! start of every call, so that a call allocates nothing once they have grown.
 //!
 //! Must never: dereference a caller's pointer before its null check
 //! ([`super::slice`]), write a value before every element of the call was
@@ -80,12 +82,13 @@ impl<U: Unit> Instance<U> {
                 _ => Err(format!("value reference {vr} is `time`, a Float64 variable, not {want}")),
             };
         }
-        match spec.var(Vr(vr)) {
-            None => Err(format!("unknown value reference {vr} (this FMU has 0..={})", self.exported.time_vr)),
-            Some(v) if type3(v.var_type()) != want => {
-                Err(format!("value reference {vr} is `{}`, a {} variable, not {want}", v.name, type3(v.var_type())))
-            }
-            Some(_) => Ok(Target::Var(Vr(vr))),
+        match self.exported.checks.get(vr as usize) {
+            Some(c) if type3(c.ty) == want => Ok(Target::Var(Vr(vr))),
+            // the messages name the variable from its declaration
+            _ => match spec.var(Vr(vr)) {
+                None => Err(format!("unknown value reference {vr} (this FMU has 0..={})", self.exported.time_vr)),
+                Some(v) => Err(format!("value reference {vr} is `{}`, a {} variable, not {want}", v.name, type3(v.var_type()))),
+            },
         }
     }
 
@@ -127,7 +130,12 @@ impl<U: Unit> Instance<U> {
         let (vr_name, values_name) = want.array_names();
         // SAFETY: per the FMI calling convention.
         let vrs = unsafe { slice(vr, n_vr, vr_name) }?;
-        let targets = vrs.iter().map(|&r| self.target(r, want)).collect::<Result<Vec<_>, _>>()?;
+        // The instance's buffer (handed back by the getter after use: no allocation per call).
+        let mut targets = std::mem::take(&mut self.scratch.targets);
+        targets.clear();
+        for &r in vrs {
+            targets.push(self.target(r, want)?);
+        }
         // SAFETY: per the FMI calling convention.
         let out = unsafe { slice_mut(values, n_values, values_name) }?;
         if self.now.mode != Mode::Error {
@@ -160,9 +168,10 @@ pub(crate) unsafe fn get_values<U: Unit, T>(
     with_instance::<U>(c, want.api(), func, |inst| {
         // SAFETY: per the FMI calling convention.
         let (targets, out) = unsafe { inst.targets(func, want, vr, n_vr, values, n_values) }?;
-        for (o, t) in out.iter_mut().zip(targets) {
+        for (o, &t) in out.iter_mut().zip(&targets) {
             *o = read(&inst.now.store, inst.now.time, t);
         }
+        inst.scratch.targets = targets;
         Ok(FMI2_OK)
     })
 }
@@ -194,6 +203,7 @@ pub(crate) unsafe fn get_strings<U: Unit>(
         for (o, s) in out.iter_mut().zip(&inst.strings_out) {
             *o = s.as_ptr();
         }
+        inst.scratch.targets = targets;
         Ok(FMI2_OK)
     })
 }
@@ -272,7 +282,9 @@ pub(crate) unsafe fn set_values<U: Unit, T: Copy>(
         let (vr_name, values_name) = want.array_names();
         // SAFETY: per the FMI calling convention.
         let (vrs, vals) = unsafe { (slice(vr, n_vr, vr_name)?, slice(values, n_values, values_name)?) };
-        let mut checked = Vec::with_capacity(n_vr);
+        // The instance's buffer (handed back after use: no allocation per call).
+        let mut checked = std::mem::take(&mut inst.scratch.set);
+        checked.clear();
         for (&r, &x) in vrs.iter().zip(vals) {
             let r = inst.settable_target(r, want)?;
             let var = &inst.spec().variables[r.index()];
@@ -287,7 +299,7 @@ pub(crate) unsafe fn set_values<U: Unit, T: Copy>(
             }
             checked.push((r, v));
         }
-        for (r, v) in checked {
+        for (r, v) in checked.drain(..) {
             match v {
                 Value::Real(x) => inst.now.store.set_real(r, x),
                 Value::Integer(x) => inst.now.store.set_integer(r, x),
@@ -296,6 +308,7 @@ pub(crate) unsafe fn set_values<U: Unit, T: Copy>(
             }
             inst.mark_set(r);
         }
+        inst.scratch.set = checked;
         Ok(FMI2_OK)
     })
 }
