@@ -116,7 +116,9 @@ pub struct StepEvent {
 /// Something that watches a run; every method has an empty default. Called by the
 /// execution loop in this order: `start` once, then per attempt `step` (and, for an
 /// accepted step, `point` at its end), then `finish` once, also after a failure.
-pub trait Observer {
+/// `Send`: with `threads > 1` the run's loop, observers included, runs on a
+/// thread of the run's worker pool (`crate::algorithm::Master::run`).
+pub trait Observer: Send {
     /// After initialization, with the names of the recorded columns and the initial point.
     fn start(&mut self, _column_names: &[String], _view: &View) {}
     /// At every accepted communication point (after its `step`).

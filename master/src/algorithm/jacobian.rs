@@ -8,12 +8,36 @@
 //! zero-order hold at `extrapolation = 0`); their defect is taken against the
 //! linearised prediction `P_F(h) + J (k(t + h) - P_k(h))`.
 //!
+//! With the worker pool (`threads > 1`) the force units evaluate their
+//! Jacobians at once ([`super::parallel`]) when no force unit is also a
+//! motion unit; the checks and the motion units' inputs follow in coupling
+//! order, so values and the first failure are the serial order's.
+//!
 //! Architecture invariant: without `[[coupling]]` tables nothing here calls a
 //! unit or changes a value.
 
 use super::extrapolation::History;
+use super::parallel::{panicked, Phase};
 use super::{Failure, Master};
+use crate::coupling::{CouplingPlan, CouplingState};
+use crate::fmi::Instance;
 use crate::system::System;
+
+/// The Jacobian of coupling `plan`'s force outputs with respect to its
+/// kinematic inputs at the current point, into `st`: one
+/// `fmi2GetDirectionalDerivative` of the force unit `inst` per known, unit seed.
+fn force_jacobian(plan: &CouplingPlan, inst: &mut Instance, st: &mut CouplingState) -> Result<(), Failure> {
+    let nk = plan.knowns.len();
+    for k in 0..nk {
+        st.seed.iter_mut().for_each(|s| *s = 0.0);
+        st.seed[k] = 1.0;
+        inst.directional_derivative(&plan.unknowns, &plan.knowns, &st.seed, &mut st.column).map_err(Failure::Call)?;
+        for (u, &d) in st.column.iter().enumerate() {
+            st.jac[u * nk + k] = d;
+        }
+    }
+    Ok(())
+}
 
 impl Master<'_> {
     /// Interface-Jacobian coupling ([`crate::coupling`]): at every attempt of a step
@@ -24,19 +48,67 @@ impl Master<'_> {
     /// set it on the motion unit's `<F_in>__d_<k>` inputs. No-op without couplings.
     pub(super) fn step_start_hook(&mut self, t: f64) -> Result<(), Failure> {
         let sys = self.sys;
-        for (c, plan) in sys.couplings.iter().enumerate() {
-            let st = &mut self.cpl[c];
-            let nk = plan.knowns.len();
-            for k in 0..nk {
-                st.seed.iter_mut().for_each(|s| *s = 0.0);
-                st.seed[k] = 1.0;
-                self.inst[plan.force_unit]
-                    .directional_derivative(&plan.unknowns, &plan.knowns, &st.seed, &mut st.column)
-                    .map_err(Failure::Call)?;
-                for (u, &d) in st.column.iter().enumerate() {
-                    st.jac[u * nk + k] = d;
+        if sys.couplings.is_empty() {
+            return Ok(());
+        }
+        // On the pool: every force unit's Jacobians at once (they are independent
+        // when no force unit is also a motion unit, whose inputs the Jacobians set).
+        let independent = sys.couplings.iter().all(|a| sys.couplings.iter().all(|b| a.force_unit != b.motion_unit));
+        let mut evaluated: Vec<Option<Result<(), Failure>>> = vec![None; sys.couplings.len()];
+        if let (Some(workers), true) = (self.workers.as_mut(), independent) {
+            struct JacobianJob<'a> {
+                u: usize,
+                inst: &'a mut crate::fmi::Instance,
+                /// This unit's couplings: index and state.
+                couplings: Vec<(usize, &'a mut crate::coupling::CouplingState)>,
+                results: Vec<(usize, Result<(), Failure>)>,
+            }
+            let mut by_unit: Vec<Vec<(usize, &mut crate::coupling::CouplingState)>> =
+                (0..self.inst.len()).map(|_| Vec::new()).collect();
+            for (c, st) in self.cpl.iter_mut().enumerate() {
+                by_unit[sys.couplings[c].force_unit].push((c, st));
+            }
+            let mut jobs: Vec<JacobianJob> = self
+                .inst
+                .iter_mut()
+                .zip(by_unit)
+                .enumerate()
+                .filter(|(_, (_, cs))| !cs.is_empty())
+                .map(|(u, (inst, couplings))| JacobianJob { u, inst, couplings, results: Vec::new() })
+                .collect();
+            workers.run(
+                Phase::Jacobian,
+                &mut jobs,
+                |j| j.u,
+                |j| {
+                    j.results.clear();
+                    for (c, st) in j.couplings.iter_mut() {
+                        let r = force_jacobian(&sys.couplings[*c], j.inst, st);
+                        let failed = r.is_err();
+                        j.results.push((*c, r));
+                        if failed {
+                            // The serial order makes no later call of this unit.
+                            break;
+                        }
+                    }
+                },
+                |j| {
+                    let c = j.couplings[j.results.len().min(j.couplings.len() - 1)].0;
+                    j.results.push((c, Err(Failure::Call(panicked(&j.inst.name, "fmi2GetDirectionalDerivative", t)))));
+                },
+            );
+            for j in jobs {
+                for (c, r) in j.results {
+                    evaluated[c] = Some(r);
                 }
             }
+        }
+        for (c, plan) in sys.couplings.iter().enumerate() {
+            match evaluated[c].take() {
+                Some(r) => r?,
+                None => force_jacobian(plan, &mut self.inst[plan.force_unit], &mut self.cpl[c])?,
+            }
+            let st = &mut self.cpl[c];
             for (i, q) in plan.partials.iter().enumerate() {
                 let d = st.get(plan, plan.forces[q.force].unknown, q.known);
                 if !d.is_finite() {

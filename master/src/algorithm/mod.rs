@@ -13,7 +13,7 @@
 //! 3. each macro step `t -> t + h`: save every state (`fmi2GetFMUstate`, error
 //!    control only); the interface-Jacobian hook; input polynomials;
 //!    `fmi2DoStep` (Jacobi: all units on the values at `t`, serially or on
-//!    threads with identical results; Gauss-Seidel: in order, later units see
+//!    the worker pool with identical results, [`parallel`]; Gauss-Seidel: in order, later units see
 //!    earlier outputs at `t + h` as a linear interpolant); propagate at
 //!    `t + h`; estimate the error; accept, or roll back (`fmi2SetFMUstate`)
 //!    and retry.
@@ -42,6 +42,7 @@ pub mod execution;
 mod extrapolation;
 pub mod failure;
 mod jacobian;
+mod parallel;
 mod propagation;
 mod rollback;
 mod step;
@@ -104,6 +105,10 @@ pub struct Master<'s> {
     settled: Option<(crate::settling::SettleReport, String)>,
     /// Asked before every macro step: a signal ends the run there.
     pub interrupt: Option<crate::interrupt::Interrupt>,
+    /// The worker pool of `threads > 1` ([`parallel`]), made once per run.
+    workers: Option<parallel::Workers>,
+    /// Per unit: its place in the propagation order (`usize::MAX`: not in it).
+    propagation_position: Vec<usize>,
 }
 
 impl<'s> Master<'s> {
@@ -163,6 +168,23 @@ impl<'s> Master<'s> {
             .iter()
             .map(crate::coupling::CouplingState::new)
             .collect();
+        let mut warnings = sys.warnings.clone();
+        let threads = sys.scenario.algorithm.threads.min(sys.units.len());
+        let workers = if threads > 1 {
+            match parallel::Workers::new(threads, sys.units.len()) {
+                Ok(w) => Some(w),
+                Err(why) => {
+                    warnings.push(format!("threads = {threads}: {why}; the units run on one thread"));
+                    None
+                }
+            }
+        } else {
+            None
+        };
+        let mut propagation_position = vec![usize::MAX; sys.units.len()];
+        for (k, &u) in sys.ordering.propagation.iter().enumerate() {
+            propagation_position[u] = k;
+        }
         Ok(Master {
             sys,
             inst,
@@ -175,13 +197,15 @@ impl<'s> Master<'s> {
             mode,
             save_states,
             time: sys.scenario.start_time,
-            warnings: sys.warnings.clone(),
+            warnings,
             initialized: false,
             forced_steps: 0,
             jumps: 0,
             cpl,
             settled: None,
             interrupt: None,
+            workers,
+            propagation_position,
         })
     }
 
@@ -240,6 +264,16 @@ impl<'s> Master<'s> {
 
     /// Run to the end, telling `observers` about every point and step.
     pub fn run(&mut self, observers: &mut [&mut dyn crate::observer::Observer]) -> Outcome {
+        // With the worker pool, the whole loop runs on one of its threads
+        // ([`parallel`]: jobs then cost no hand-over between threads).
+        match self.workers.as_ref().map(|w| w.pool.clone()) {
+            Some(pool) => pool.install(|| self.run_here(observers)),
+            None => self.run_here(observers),
+        }
+    }
+
+    /// [`Master::run`] on the calling thread.
+    fn run_here(&mut self, observers: &mut [&mut dyn crate::observer::Observer]) -> Outcome {
         let mut exec = Execution::start(self, observers);
         loop {
             match exec.step(observers) {

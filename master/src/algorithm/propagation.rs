@@ -7,6 +7,16 @@
 //! output before that output is read, so a force computed from an
 //! extrapolated position is never passed on.
 //!
+//! With the worker pool (`threads > 1`, [`super::parallel`]) and no algebraic
+//! loop, the units go level by level ([`crate::system::Ordering::levels`]):
+//! the units of a level set their inputs and read their outputs at once, each
+//! into its own output slots (lent to it for the level), reading only outputs
+//! no unit of the level rewrites; so every value is the serial order's. A
+//! failure is the serial order's too: after a unit fails, only units earlier
+//! in the propagation order are propagated, and the failure reported is that
+//! of the earliest failing unit (later units of its level may have been
+//! called as well). Loops stay serial.
+//!
 //! Architecture invariant: works at one time point; never steps a unit and
 //! never touches the history or the step size.
 
@@ -30,6 +40,9 @@ impl Master<'_> {
         let sys = self.sys;
         let order = &sys.ordering.propagation;
         let has_loops = sys.ordering.has_loops;
+        if !has_loops && self.workers.is_some() {
+            return self.propagate_levels(t, skip);
+        }
         let mut iter = 0;
         loop {
             iter += 1;
@@ -78,6 +91,96 @@ impl Master<'_> {
                     time: t,
                 });
             }
+        }
+    }
+
+    /// The propagation without loops on the worker pool, level by level (module docs).
+    fn propagate_levels(&mut self, t: f64, skip: Option<usize>) -> Result<(), Failure> {
+        let position = std::mem::take(&mut self.propagation_position);
+        let r = self.propagate_levels_at(t, skip, &position);
+        self.propagation_position = position;
+        r
+    }
+
+    /// [`Master::propagate_levels`] with the units' places in the propagation order.
+    fn propagate_levels_at(&mut self, t: f64, skip: Option<usize>, position: &[usize]) -> Result<(), Failure> {
+        let sys = self.sys;
+        // The earliest failure so far: its place in the propagation order, and what it was.
+        let mut first: Option<(usize, Failure)> = None;
+        let rereads = |u: usize| sys.units[u].has_feedthrough() || sys.units[u].reads_connected_input;
+        let mut members = Vec::new();
+        for level in &sys.ordering.levels {
+            members.clear();
+            members.extend(level.iter().copied().filter(|&u| {
+                skip != Some(u) && first.as_ref().is_none_or(|(k, _)| position[u] < *k)
+            }));
+            let failed = |u: usize, f: Failure, first: &mut Option<(usize, Failure)>| {
+                let k = position[u];
+                if first.as_ref().is_none_or(|(k0, _)| k < *k0) {
+                    *first = Some((k, f));
+                }
+            };
+            if members.len() == 1 {
+                let u = members[0];
+                let r = self.set_unit_inputs(u).and_then(|()| if rereads(u) { self.read_unit(u) } else { Ok(()) });
+                if let Err(f) = r {
+                    failed(u, f, &mut first);
+                }
+                continue;
+            }
+            struct LevelJob<'a> {
+                u: usize,
+                inst: &'a mut crate::fmi::Instance,
+                scratch: &'a mut super::Scratch,
+                typed: &'a mut super::values::TypedScratch,
+                out: Vec<f64>,
+                exact: super::values::Exact,
+                result: Result<(), Failure>,
+            }
+            let mut lent: Vec<(Vec<f64>, super::values::Exact)> = members
+                .iter()
+                .map(|&u| (std::mem::take(&mut self.out[u]), std::mem::take(&mut self.exact[u])))
+                .collect();
+            let mut jobs: Vec<LevelJob> = Vec::with_capacity(members.len());
+            for (u, ((inst, scratch), typed)) in
+                self.inst.iter_mut().zip(self.scratch.iter_mut()).zip(self.typed.iter_mut()).enumerate()
+            {
+                if let Some(m) = members.iter().position(|&v| v == u) {
+                    let (out, exact) = std::mem::take(&mut lent[m]);
+                    jobs.push(LevelJob { u, inst, scratch, typed, out, exact, result: Ok(()) });
+                }
+            }
+            let (out_all, exact_all) = (&self.out, &self.exact);
+            let workers = self.workers.as_mut().expect("propagate_levels runs with the pool");
+            workers.run(
+                super::parallel::Phase::Propagate,
+                &mut jobs,
+                |j| j.u,
+                |j| {
+                    j.result = super::values::set_unit_inputs_from(sys, j.u, j.inst, j.scratch, j.typed, out_all, exact_all)
+                        .and_then(|()| {
+                            if rereads(j.u) {
+                                super::values::read_unit_into(&sys.units[j.u], j.inst, j.typed, &mut j.out, &mut j.exact)
+                            } else {
+                                Ok(())
+                            }
+                        });
+                },
+                |j| j.result = Err(Failure::Call(super::parallel::panicked(&j.inst.name, "the propagation (fmi2SetReal, fmi2GetReal)", t))),
+            );
+            let back: Vec<(usize, Vec<f64>, super::values::Exact, Result<(), Failure>)> =
+                jobs.into_iter().map(|j| (j.u, j.out, j.exact, j.result)).collect();
+            for (u, out, exact, result) in back {
+                self.out[u] = out;
+                self.exact[u] = exact;
+                if let Err(f) = result {
+                    failed(u, f, &mut first);
+                }
+            }
+        }
+        match first {
+            Some((_, f)) => Err(f),
+            None => Ok(()),
         }
     }
 

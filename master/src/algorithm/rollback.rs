@@ -5,10 +5,15 @@
 //! save its state there is no rollback, and error control becomes the fixed
 //! step `step` (`cosim check` warns).
 //!
+//! With the worker pool (`threads > 1`) the units save and restore at once
+//! ([`super::parallel`]), the first failure in unit order reported.
+//!
 //! Architecture invariant: only saves and restores; never decides whether to
 //! roll back (that is [`super::controller`]'s verdict).
 
+use super::parallel::{panicked, Phase};
 use super::{Failure, Master, StepMode};
+use crate::fmi::{CallError, Instance};
 use crate::system::System;
 
 /// Whether a unit may return early (`early_return`) in a system where the
@@ -64,18 +69,30 @@ impl Master<'_> {
     /// Save every unit's state (controlled steps, or early returns that need rollback; a no-op otherwise).
     pub(super) fn save_states(&mut self) -> Result<(), Failure> {
         if self.save_states {
-            for inst in &mut self.inst {
-                inst.save_state(0).map_err(Failure::Call)?;
-            }
+            self.every_state("fmi2GetFMUstate", |inst| inst.save_state(0))?;
         }
         Ok(())
     }
 
+    /// `call` (a state save or restore) on every unit: in unit order, or on the
+    /// worker pool ([`super::parallel`]) with the first failure in unit order.
+    fn every_state(&mut self, call: &'static str, f: impl Fn(&mut Instance) -> Result<(), CallError> + Sync) -> Result<(), Failure> {
+        let Some(workers) = self.workers.as_mut() else {
+            for inst in &mut self.inst {
+                f(inst).map_err(Failure::Call)?;
+            }
+            return Ok(());
+        };
+        let time = self.time;
+        let mut jobs: Vec<(usize, &mut Instance, Result<(), CallError>)> =
+            self.inst.iter_mut().enumerate().map(|(u, inst)| (u, inst, Ok(()))).collect();
+        workers.run(Phase::State, &mut jobs, |j| j.0, |j| j.2 = f(j.1), |j| j.2 = Err(panicked(&j.1.name, call, time)));
+        jobs.into_iter().try_for_each(|(_, _, r)| r).map_err(Failure::Call)
+    }
+
     /// Restore every unit's saved state and the outputs of the last accepted point.
     pub(super) fn roll_back(&mut self) -> Result<(), Failure> {
-        for inst in &mut self.inst {
-            inst.restore_state(0).map_err(Failure::Call)?;
-        }
+        self.every_state("fmi2SetFMUstate", |inst| inst.restore_state(0))?;
         for (d, s) in self.out.iter_mut().zip(self.hist.newest()) {
             d.copy_from_slice(s);
         }

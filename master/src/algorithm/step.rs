@@ -1,7 +1,8 @@
 //! One attempt of a macro step `t -> t + h`: the interface-Jacobian hook,
 //! the input polynomials, and `fmi2DoStep` of every unit, Jacobi (all units
-//! on the values at `t`, serially or on scoped threads with results handled
-//! in unit order, so bit-identical to serial) or Gauss-Seidel (units in data-
+//! on the values at `t`, serially or on the worker pool of `threads > 1`,
+//! [`super::parallel`], with results handled in unit order, so bit-identical
+//! to serial) or Gauss-Seidel (units in data-
 //! flow order; later units see earlier units' outputs at `t + h` as a linear
 //! interpolant).
 //!
@@ -20,6 +21,7 @@
 //! Architecture invariant: one attempt only; never judges the result, never
 //! rolls back, never touches the history or the time.
 
+use super::parallel::{panicked, Phase};
 use super::{Failure, Master};
 use crate::fmi::{CallError, FailStatus, Instance};
 use crate::scenario::Kind;
@@ -172,7 +174,6 @@ impl Master<'_> {
         let p_order = sys.scenario.algorithm.extrapolation as usize;
         let n = sys.units.len();
         let mut stepped = vec![false; n];
-        let threads = sys.scenario.algorithm.threads;
         let mut done = Attempt::default();
         match sys.scenario.algorithm.kind {
             Kind::Jacobi => {
@@ -180,44 +181,25 @@ impl Master<'_> {
                 for u in 0..n {
                     self.set_inputs(u, h, p_order, &stepped)?;
                 }
-                if threads > 1 && n > 1 {
-                    let chunk = n.div_ceil(threads.min(n));
-                    // One scoped thread per chunk of units; results are handled in unit
-                    // order afterwards, so the outcome does not depend on thread timing.
-                    let names: Vec<String> = self.inst.iter().map(|i| i.name.clone()).collect();
-                    let results: Vec<Result<(), CallError>> = std::thread::scope(|sc| {
-                        let handles: Vec<_> = self
-                            .inst
-                            .chunks_mut(chunk)
-                            .map(|c| {
-                                sc.spawn(move || {
-                                    c.iter_mut().map(|i| i.do_step(t, h)).collect::<Vec<_>>()
-                                })
-                            })
-                            .collect();
-                        handles
-                            .into_iter()
-                            .enumerate()
-                            .flat_map(|(k, hd)| {
-                                hd.join().unwrap_or_else(|_| {
-                                    names[k * chunk..((k + 1) * chunk).min(n)]
-                                        .iter()
-                                        .map(|name| {
-                                            Err(CallError {
-                                                instance: name.clone(),
-                                                call: "fmi2DoStep",
-                                                status: FailStatus::Fatal,
-                                                time: t,
-                                                messages: vec![
-                                                    "the stepping thread panicked".into()
-                                                ],
-                                            })
-                                        })
-                                        .collect()
-                                })
-                            })
-                            .collect()
-                    });
+                if let Some(workers) = self.workers.as_mut() {
+                    // Every unit's fmi2DoStep on the pool ([`super::parallel`]); the
+                    // results are handled in unit order afterwards, so the outcome
+                    // does not depend on thread timing.
+                    struct StepJob<'a> {
+                        u: usize,
+                        inst: &'a mut Instance,
+                        result: Result<(), CallError>,
+                    }
+                    let mut jobs: Vec<StepJob> =
+                        self.inst.iter_mut().enumerate().map(|(u, inst)| StepJob { u, inst, result: Ok(()) }).collect();
+                    workers.run(
+                        Phase::Step,
+                        &mut jobs,
+                        |j| j.u,
+                        |j| j.result = j.inst.do_step(t, h),
+                        |j| j.result = Err(panicked(&j.inst.name, "fmi2DoStep", t)),
+                    );
+                    let results: Vec<Result<(), CallError>> = jobs.into_iter().map(|j| j.result).collect();
                     for (u, r) in results.into_iter().enumerate() {
                         done.handle(u, r, &mut self.inst[u])?;
                     }

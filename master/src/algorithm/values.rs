@@ -20,9 +20,9 @@
 //!
 //! Architecture invariant: moves values only; never decides anything.
 
-use super::{Failure, Master};
-use crate::fmi::VarType;
-use crate::system::{Group, UnitPlan};
+use super::{Failure, Master, Scratch};
+use crate::fmi::{Instance, VarType};
+use crate::system::{Group, System, UnitPlan};
 
 /// The exact values of one unit's outputs that their `f64` does not carry,
 /// by output index: each list is as long as the unit's outputs when it reads
@@ -89,149 +89,163 @@ fn gather_f64(g: &Group, src: impl Fn(usize) -> f64, buf: &mut Vec<f64>) {
     buf.extend(g.at.iter().map(|&k| src(k)));
 }
 
+/// Read every output of the unit `p` plans (instance `inst`, scratch `s`)
+/// into `out` and `exact` ([`Master::read_unit`]; a free function so that the
+/// propagation's levels can read several units at once, [`super::parallel`]).
+pub(super) fn read_unit_into(p: &UnitPlan, inst: &mut Instance, s: &mut TypedScratch, out: &mut [f64], exact: &mut Exact) -> Result<(), Failure> {
+    let g = &p.output_groups;
+    if g.only_real() {
+        return inst.get_real(&p.outputs, out).map_err(Failure::Call);
+    }
+    if !g.real.vrs.is_empty() {
+        s.reals.resize(g.real.vrs.len(), 0.0);
+        inst.get_real(&g.real.vrs, &mut s.reals).map_err(Failure::Call)?;
+        for (&k, &x) in g.real.at.iter().zip(&s.reals) {
+            out[k] = x;
+        }
+    }
+    if !g.integer.vrs.is_empty() {
+        s.ints.resize(g.integer.vrs.len(), 0);
+        inst.get_integer(&g.integer.vrs, &mut s.ints).map_err(Failure::Call)?;
+        for (&k, &x) in g.integer.at.iter().zip(&s.ints) {
+            out[k] = f64::from(x);
+        }
+    }
+    if !g.boolean.vrs.is_empty() {
+        s.bools.resize(g.boolean.vrs.len(), false);
+        inst.get_boolean(&g.boolean.vrs, &mut s.bools).map_err(Failure::Call)?;
+        for (&k, &b) in g.boolean.at.iter().zip(&s.bools) {
+            out[k] = if b { 1.0 } else { 0.0 };
+        }
+    }
+    if !g.string.vrs.is_empty() {
+        s.strs.resize(g.string.vrs.len(), String::new());
+        inst.get_string(&g.string.vrs, &mut s.strs).map_err(Failure::Call)?;
+        for (&k, x) in g.string.at.iter().zip(&s.strs) {
+            exact.strings[k].clone_from(x);
+        }
+    }
+    if !g.int64.vrs.is_empty() {
+        s.i64s.resize(g.int64.vrs.len(), 0);
+        inst.get_int64(&g.int64.vrs, &mut s.i64s).map_err(Failure::Call)?;
+        for (&k, &x) in g.int64.at.iter().zip(&s.i64s) {
+            exact.int64[k] = x;
+            out[k] = x as f64;
+        }
+    }
+    if !g.uint64.vrs.is_empty() {
+        s.u64s.resize(g.uint64.vrs.len(), 0);
+        inst.get_uint64(&g.uint64.vrs, &mut s.u64s).map_err(Failure::Call)?;
+        for (&k, &x) in g.uint64.at.iter().zip(&s.u64s) {
+            exact.uint64[k] = x;
+            out[k] = x as f64;
+        }
+    }
+    if !g.binary.vrs.is_empty() {
+        s.bins.resize(g.binary.vrs.len(), Vec::new());
+        inst.get_binary(&g.binary.vrs, &mut s.bins).map_err(Failure::Call)?;
+        for (&k, x) in g.binary.at.iter().zip(&s.bins) {
+            exact.binary[k].clone_from(x);
+        }
+    }
+    Ok(())
+}
+
+/// Set every connected input of unit `u` (instance `inst`, scratch `sc` and
+/// `s`) to its source's current output in `out` and `exact`
+/// ([`Master::set_unit_inputs`]; free for the propagation's levels).
+pub(super) fn set_unit_inputs_from(
+    sys: &System,
+    u: usize,
+    inst: &mut Instance,
+    sc: &mut Scratch,
+    s: &mut TypedScratch,
+    out: &[Vec<f64>],
+    exact: &[Exact],
+) -> Result<(), Failure> {
+    let p = &sys.units[u];
+    for (j, i) in p.inputs.iter().enumerate() {
+        sc.values[j] = out[i.src_unit][i.src_out];
+    }
+    let g = &p.input_groups;
+    if g.only_real() {
+        return inst.set_real(&sc.vrs, &sc.values).map_err(Failure::Call);
+    }
+    if !g.real.vrs.is_empty() {
+        gather_f64(&g.real, |j| sc.values[j], &mut s.reals);
+        inst.set_real(&g.real.vrs, &s.reals).map_err(Failure::Call)?;
+    }
+    if !g.integer.vrs.is_empty() {
+        s.ints.clear();
+        s.ints.extend(g.integer.at.iter().map(|&j| sc.values[j] as i32));
+        inst.set_integer(&g.integer.vrs, &s.ints).map_err(Failure::Call)?;
+    }
+    if !g.boolean.vrs.is_empty() {
+        s.bools.clear();
+        s.bools.extend(g.boolean.at.iter().map(|&j| sc.values[j] != 0.0));
+        inst.set_boolean(&g.boolean.vrs, &s.bools).map_err(Failure::Call)?;
+    }
+    if !g.string.vrs.is_empty() {
+        let texts: Vec<&str> = g
+            .string
+            .at
+            .iter()
+            .map(|&j| {
+                let i = &p.inputs[j];
+                exact[i.src_unit].strings[i.src_out].as_str()
+            })
+            .collect();
+        inst.set_string(&g.string.vrs, &texts).map_err(Failure::Call)?;
+    }
+    // 64-bit inputs from their source's exact value, widened (`system`
+    // admits only connections whose every source value fits the input).
+    let src_type = |j: usize| {
+        let i = &p.inputs[j];
+        (sys.units[i.src_unit].output_types[i.src_out], &exact[i.src_unit], i.src_out, sc.values[j])
+    };
+    if !g.int64.vrs.is_empty() {
+        s.i64s.clear();
+        s.i64s.extend(g.int64.at.iter().map(|&j| match src_type(j) {
+            (VarType::Int64, e, k, _) => e.int64[k],
+            // An Integer (i32) or Enumeration: exact in the f64.
+            (_, _, _, x) => x as i64,
+        }));
+        inst.set_int64(&g.int64.vrs, &s.i64s).map_err(Failure::Call)?;
+    }
+    if !g.uint64.vrs.is_empty() {
+        s.u64s.clear();
+        s.u64s.extend(g.uint64.at.iter().map(|&j| match src_type(j) {
+            (VarType::UInt64, e, k, _) => e.uint64[k],
+            // A UInt32 (non-negative i64) or unsigned narrower integer.
+            (VarType::Int64, e, k, _) => e.int64[k] as u64,
+            (_, _, _, x) => x as u64,
+        }));
+        inst.set_uint64(&g.uint64.vrs, &s.u64s).map_err(Failure::Call)?;
+    }
+    if !g.binary.vrs.is_empty() {
+        let bytes: Vec<&[u8]> = g
+            .binary
+            .at
+            .iter()
+            .map(|&j| {
+                let i = &p.inputs[j];
+                exact[i.src_unit].binary[i.src_out].as_slice()
+            })
+            .collect();
+        inst.set_binary(&g.binary.vrs, &bytes).map_err(Failure::Call)?;
+    }
+    Ok(())
+}
+
 impl Master<'_> {
     /// Read every output of unit `u` into `self.out[u]` (and `self.exact[u]`).
     pub(super) fn read_unit(&mut self, u: usize) -> Result<(), Failure> {
-        let p = &self.sys.units[u];
-        let g = &p.output_groups;
-        let inst = &mut self.inst[u];
-        if g.only_real() {
-            return inst.get_real(&p.outputs, &mut self.out[u]).map_err(Failure::Call);
-        }
-        let s = &mut self.typed[u];
-        let out = &mut self.out[u];
-        if !g.real.vrs.is_empty() {
-            s.reals.resize(g.real.vrs.len(), 0.0);
-            inst.get_real(&g.real.vrs, &mut s.reals).map_err(Failure::Call)?;
-            for (&k, &x) in g.real.at.iter().zip(&s.reals) {
-                out[k] = x;
-            }
-        }
-        if !g.integer.vrs.is_empty() {
-            s.ints.resize(g.integer.vrs.len(), 0);
-            inst.get_integer(&g.integer.vrs, &mut s.ints).map_err(Failure::Call)?;
-            for (&k, &x) in g.integer.at.iter().zip(&s.ints) {
-                out[k] = f64::from(x);
-            }
-        }
-        if !g.boolean.vrs.is_empty() {
-            s.bools.resize(g.boolean.vrs.len(), false);
-            inst.get_boolean(&g.boolean.vrs, &mut s.bools).map_err(Failure::Call)?;
-            for (&k, &b) in g.boolean.at.iter().zip(&s.bools) {
-                out[k] = if b { 1.0 } else { 0.0 };
-            }
-        }
-        let exact = &mut self.exact[u];
-        if !g.string.vrs.is_empty() {
-            s.strs.resize(g.string.vrs.len(), String::new());
-            inst.get_string(&g.string.vrs, &mut s.strs).map_err(Failure::Call)?;
-            for (&k, x) in g.string.at.iter().zip(&s.strs) {
-                exact.strings[k].clone_from(x);
-            }
-        }
-        if !g.int64.vrs.is_empty() {
-            s.i64s.resize(g.int64.vrs.len(), 0);
-            inst.get_int64(&g.int64.vrs, &mut s.i64s).map_err(Failure::Call)?;
-            for (&k, &x) in g.int64.at.iter().zip(&s.i64s) {
-                exact.int64[k] = x;
-                out[k] = x as f64;
-            }
-        }
-        if !g.uint64.vrs.is_empty() {
-            s.u64s.resize(g.uint64.vrs.len(), 0);
-            inst.get_uint64(&g.uint64.vrs, &mut s.u64s).map_err(Failure::Call)?;
-            for (&k, &x) in g.uint64.at.iter().zip(&s.u64s) {
-                exact.uint64[k] = x;
-                out[k] = x as f64;
-            }
-        }
-        if !g.binary.vrs.is_empty() {
-            s.bins.resize(g.binary.vrs.len(), Vec::new());
-            inst.get_binary(&g.binary.vrs, &mut s.bins).map_err(Failure::Call)?;
-            for (&k, x) in g.binary.at.iter().zip(&s.bins) {
-                exact.binary[k].clone_from(x);
-            }
-        }
-        Ok(())
+        read_unit_into(&self.sys.units[u], &mut self.inst[u], &mut self.typed[u], &mut self.out[u], &mut self.exact[u])
     }
 
     /// Set every connected input of unit `u` to its source's current output.
     pub(super) fn set_unit_inputs(&mut self, u: usize) -> Result<(), Failure> {
-        let p = &self.sys.units[u];
-        let sc = &mut self.scratch[u];
-        for (j, i) in p.inputs.iter().enumerate() {
-            sc.values[j] = self.out[i.src_unit][i.src_out];
-        }
-        let g = &p.input_groups;
-        let inst = &mut self.inst[u];
-        if g.only_real() {
-            return inst.set_real(&sc.vrs, &sc.values).map_err(Failure::Call);
-        }
-        let s = &mut self.typed[u];
-        if !g.real.vrs.is_empty() {
-            gather_f64(&g.real, |j| sc.values[j], &mut s.reals);
-            inst.set_real(&g.real.vrs, &s.reals).map_err(Failure::Call)?;
-        }
-        if !g.integer.vrs.is_empty() {
-            s.ints.clear();
-            s.ints.extend(g.integer.at.iter().map(|&j| sc.values[j] as i32));
-            inst.set_integer(&g.integer.vrs, &s.ints).map_err(Failure::Call)?;
-        }
-        if !g.boolean.vrs.is_empty() {
-            s.bools.clear();
-            s.bools.extend(g.boolean.at.iter().map(|&j| sc.values[j] != 0.0));
-            inst.set_boolean(&g.boolean.vrs, &s.bools).map_err(Failure::Call)?;
-        }
-        if !g.string.vrs.is_empty() {
-            let texts: Vec<&str> = g
-                .string
-                .at
-                .iter()
-                .map(|&j| {
-                    let i = &p.inputs[j];
-                    self.exact[i.src_unit].strings[i.src_out].as_str()
-                })
-                .collect();
-            inst.set_string(&g.string.vrs, &texts).map_err(Failure::Call)?;
-        }
-        // 64-bit inputs from their source's exact value, widened (`system`
-        // admits only connections whose every source value fits the input).
-        let src_type = |j: usize| {
-            let i = &p.inputs[j];
-            (self.sys.units[i.src_unit].output_types[i.src_out], &self.exact[i.src_unit], i.src_out, sc.values[j])
-        };
-        if !g.int64.vrs.is_empty() {
-            s.i64s.clear();
-            s.i64s.extend(g.int64.at.iter().map(|&j| match src_type(j) {
-                (VarType::Int64, e, k, _) => e.int64[k],
-                // An Integer (i32) or Enumeration: exact in the f64.
-                (_, _, _, x) => x as i64,
-            }));
-            inst.set_int64(&g.int64.vrs, &s.i64s).map_err(Failure::Call)?;
-        }
-        if !g.uint64.vrs.is_empty() {
-            s.u64s.clear();
-            s.u64s.extend(g.uint64.at.iter().map(|&j| match src_type(j) {
-                (VarType::UInt64, e, k, _) => e.uint64[k],
-                // A UInt32 (non-negative i64) or unsigned narrower integer.
-                (VarType::Int64, e, k, _) => e.int64[k] as u64,
-                (_, _, _, x) => x as u64,
-            }));
-            inst.set_uint64(&g.uint64.vrs, &s.u64s).map_err(Failure::Call)?;
-        }
-        if !g.binary.vrs.is_empty() {
-            let bytes: Vec<&[u8]> = g
-                .binary
-                .at
-                .iter()
-                .map(|&j| {
-                    let i = &p.inputs[j];
-                    self.exact[i.src_unit].binary[i.src_out].as_slice()
-                })
-                .collect();
-            inst.set_binary(&g.binary.vrs, &bytes).map_err(Failure::Call)?;
-        }
-        Ok(())
+        set_unit_inputs_from(self.sys, u, &mut self.inst[u], &mut self.scratch[u], &mut self.typed[u], &self.out, &self.exact)
     }
 
     /// Set the Real inputs of unit `u` to the step's values in its scratch

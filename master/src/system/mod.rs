@@ -237,6 +237,12 @@ pub struct Ordering {
     pub read_after_inputs: Vec<bool>,
     /// Gauss-Seidel order: data flow; in a loop, units without feedthrough first.
     pub gauss_seidel: Vec<usize>,
+    /// `propagation` in levels that may run concurrently (`threads > 1`,
+    /// without algebraic loops): no unit of a level reads an output another
+    /// unit of the same level rewrites in the propagation, so running a level
+    /// at once gives the serial order's values. Each level keeps the
+    /// propagation order; the levels in turn are that order's units, regrouped.
+    pub levels: Vec<Vec<usize>>,
 }
 
 /// Whether `text` matches `pattern`, in which `*` matches any run of characters (the

@@ -1,6 +1,7 @@
 //! The feedthrough ordering of a resolved system ([`Ordering`]): the
 //! propagation order of direct feedthrough, its algebraic loops, which units
-//! are read once after their inputs, and the Gauss-Seidel order.
+//! are read once after their inputs, the Gauss-Seidel order, and the
+//! propagation's levels (units that can be propagated concurrently).
 //!
 //! Must never: fail (every scenario has an order; a cycle is broken
 //! deterministically), or touch an FMU.
@@ -42,12 +43,16 @@ impl Ordering {
                     })
             })
             .collect();
-        let propagation = order_ft
+        let propagation: Vec<usize> = order_ft
             .into_iter()
             .filter(|&u| !units[u].inputs.is_empty())
             .collect();
         let (gauss_seidel, _) = order(n, &all_edges, |u| !units[u].has_feedthrough());
+        // A unit's outputs change in the propagation only when it is read again there.
+        let rereads = |u: usize| units[u].has_feedthrough() || units[u].reads_connected_input;
+        let levels = levels(n, &propagation, &all_edges, rereads);
         Ordering {
+            levels,
             propagation,
             has_loops,
             loops: cycles(n, &ft_edges),
@@ -87,6 +92,53 @@ fn order(n: usize, edges: &[(usize, usize)], prefer: impl Fn(usize) -> bool) -> 
         }
     }
     (out, cyclic)
+}
+
+/// The propagation `order` in levels: a unit goes one level above every
+/// earlier unit (in `order`) it conflicts with over `edges` (a -> b: b reads
+/// an output of a): an earlier unit whose output it reads and that `rereads`
+/// (its outputs change when the propagation reads it again), or an earlier
+/// unit that reads one of its outputs when it itself `rereads`. Units of one
+/// level thus neither read what another of them rewrites nor rewrite what
+/// another reads, and running each level at once, level after level, gives
+/// the values of the serial order. When a unit reads its own output every
+/// unit gets a level of its own (the serial order: the concurrent
+/// propagation lends each unit of a level its own outputs only). Each level
+/// lists its units in `order`'s order.
+fn levels(n: usize, order: &[usize], edges: &[(usize, usize)], rereads: impl Fn(usize) -> bool) -> Vec<Vec<usize>> {
+    if order.iter().any(|&u| self_reading(edges, u)) {
+        return order.iter().map(|&u| vec![u]).collect();
+    }
+    let mut pos = vec![usize::MAX; n];
+    for (k, &u) in order.iter().enumerate() {
+        pos[u] = k;
+    }
+    let mut level = vec![0usize; n];
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for (k, &u) in order.iter().enumerate() {
+        let mut l = 0;
+        for &(a, b) in edges {
+            let other = if b == u && pos[a] < k && rereads(a) {
+                a
+            } else if a == u && pos[b] < k && rereads(u) {
+                b
+            } else {
+                continue;
+            };
+            l = l.max(level[other] + 1);
+        }
+        level[u] = l;
+        if out.len() <= l {
+            out.resize(l + 1, Vec::new());
+        }
+        out[l].push(u);
+    }
+    out
+}
+
+/// Whether unit `u` reads one of its own outputs.
+fn self_reading(edges: &[(usize, usize)], u: usize) -> bool {
+    edges.iter().any(|&(a, b)| a == u && b == u)
 }
 
 /// The cycles of the graph of `n` nodes over `edges`: its strongly connected
@@ -134,6 +186,24 @@ mod tests {
         let (o, cyclic) = super::order(3, &[(2, 1), (1, 0)], |_| false);
         assert!(!cyclic);
         assert_eq!(o, vec![2, 1, 0]);
+    }
+
+    #[test]
+    fn levels_separate_readers_from_the_units_they_read() {
+        // Hand-drawn: 0 is a motion unit (not re-read), 1 and 2 force units fed
+        // by 0, 3 reads 1 (a film fed by a force unit), 0 reads 1, 2 and 3.
+        // Order 1, 2, 3, 0: 1 and 2 share level 0; 3 reads 1 (re-read): level 1;
+        // 0 reads 3: level 2.
+        let edges = [(0, 1), (0, 2), (1, 3), (1, 0), (2, 0), (3, 0)];
+        let rereads = |u: usize| u != 0;
+        assert_eq!(super::levels(4, &[1, 2, 3, 0], &edges, rereads), vec![vec![1, 2], vec![3], vec![0]]);
+        // A re-read unit is also kept above an earlier unit that reads it: 2
+        // reads 1's output, 1 comes later and rewrites it.
+        assert_eq!(super::levels(3, &[2, 1], &[(1, 2)], |_| true), vec![vec![2], vec![1]]);
+        // ... but not when 1 is not re-read (its outputs stay as they are).
+        assert_eq!(super::levels(3, &[2, 1], &[(1, 2)], |u| u != 1), vec![vec![2, 1]]);
+        // A unit reading its own output: every unit alone, in order.
+        assert_eq!(super::levels(3, &[0, 1, 2], &[(1, 1)], |_| true), vec![vec![0], vec![1], vec![2]]);
     }
 
     #[test]
