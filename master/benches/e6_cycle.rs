@@ -20,11 +20,13 @@
 //! finite-width bearing's 72 x 16 grid against 144 x 32.
 //!
 //! With `-- i4` only: the shipped inline-4 (`i4_1800rpm.toml`, crankshaft torsion
-//! included) and the shipped coupled E6, 5 runs each, alternating, as above: wall time
-//! per engine cycle of each and the inline-4's cost against the E6's.
+//! included) with `threads = 1` and with `threads = 2`, and the shipped coupled E6,
+//! 5 runs each, alternating, as above: wall time per engine cycle of each, the
+//! two threads' against one's and the inline-4's cost against the E6's.
 //!
 //! Run: `cargo bench -p cosim --bench e6_cycle` (exports the FMUs into
-//! `target/bench-fmus` first; pin it, e.g. `taskset -c 1`, on a shared machine).
+//! `target/bench-fmus` first; on a shared machine pin it to two cores, e.g.
+//! `taskset -c 0,1`: one core would serialise the `threads = 2` runs).
 
 use cosim::run::{run, RunOptions};
 use cosim::scenario::Scenario;
@@ -263,16 +265,26 @@ fn shipped(fmus: &Path, n: usize) {
     }
 }
 
-/// The shipped inline-4 against the shipped coupled E6, `n` runs each, alternating.
+/// Scenario `text` with `[algorithm] threads = n` (its own `threads` line replaced).
+fn with_threads(text: String, n: usize) -> String {
+    let kept: Vec<&str> = text.lines().filter(|l| !l.trim_start().starts_with("threads")).collect();
+    kept.join("\n").replacen("[algorithm]\n", &format!("[algorithm]\nthreads = {n}\n"), 1)
+}
+
+/// The shipped inline-4 on one and on two threads (the worker pool) against
+/// the shipped coupled E6, `n` runs each, alternating.
 fn inline_four(fmus: &Path, n: usize) {
-    let (mut i4, mut e6) = (Vec::new(), Vec::new());
+    let (mut serial, mut two, mut e6) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..n {
-        i4.push(shipped_run("i4_1800rpm.toml", fmus, &|t| t, &[]));
+        serial.push(shipped_run("i4_1800rpm.toml", fmus, &|t| with_threads(t, 1), &[]));
+        two.push(shipped_run("i4_1800rpm.toml", fmus, &|t| with_threads(t, 2), &[]));
         e6.push(shipped_run("e6_1800rpm_coupled.toml", fmus, &|t| t, &[]));
     }
-    let a = per_step_table("shipped i4_1800rpm.toml", &i4);
+    let a = per_step_table("shipped i4_1800rpm.toml, threads = 1", &serial);
+    let a2 = per_step_table("shipped i4_1800rpm.toml, threads = 2 (the units' times overlap: the master's row is wall time minus their sum)", &two);
     let b = per_step_table("shipped e6_1800rpm_coupled.toml", &e6);
-    println!("inline-4 / coupled E6, wall time per cycle: {:.2}x", a / b);
+    println!("inline-4 threads = 2 / threads = 1, wall time per cycle: {:.3}x", a2 / a);
+    println!("inline-4 / coupled E6, wall time per cycle: {:.2}x (threads = 1), {:.2}x (threads = 2)", a / b, a2 / b);
 }
 
 fn main() {

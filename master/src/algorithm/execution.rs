@@ -457,9 +457,7 @@ impl<'a, 's> Execution<'a, 's> {
         let (forced, grid_hit) = self.forced_point();
         let p = self.controller.propose(t, forced);
         let h = p.h;
-        if let Err(f) = self.m.save_states() {
-            return StepOutcome::Failed(f);
-        }
+        // The attempt saves every state first (error control, early returns).
         let attempt = match self.m.attempt(t, h) {
             Ok(a) => a,
             Err(f) => return StepOutcome::Failed(f),

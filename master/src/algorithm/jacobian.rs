@@ -17,16 +17,21 @@
 //! unit or changes a value.
 
 use super::extrapolation::History;
-use super::parallel::{panicked, Phase};
 use super::{Failure, Master};
 use crate::coupling::{CouplingPlan, CouplingState};
 use crate::fmi::Instance;
 use crate::system::System;
 
+/// Whether the force units' Jacobians are independent of one another (may be
+/// evaluated at once): no force unit is a motion unit, whose inputs they set.
+pub(super) fn jacobians_independent(sys: &System) -> bool {
+    sys.couplings.iter().all(|a| sys.couplings.iter().all(|b| a.force_unit != b.motion_unit))
+}
+
 /// The Jacobian of coupling `plan`'s force outputs with respect to its
 /// kinematic inputs at the current point, into `st`: one
 /// `fmi2GetDirectionalDerivative` of the force unit `inst` per known, unit seed.
-fn force_jacobian(plan: &CouplingPlan, inst: &mut Instance, st: &mut CouplingState) -> Result<(), Failure> {
+pub(super) fn force_jacobian(plan: &CouplingPlan, inst: &mut Instance, st: &mut CouplingState) -> Result<(), Failure> {
     let nk = plan.knowns.len();
     for k in 0..nk {
         st.seed.iter_mut().for_each(|s| *s = 0.0);
@@ -47,62 +52,16 @@ impl Master<'_> {
     /// current point (one `fmi2GetDirectionalDerivative` per known, unit seed) and
     /// set it on the motion unit's `<F_in>__d_<k>` inputs. No-op without couplings.
     pub(super) fn step_start_hook(&mut self, t: f64) -> Result<(), Failure> {
+        let mut evaluated = vec![None; self.sys.couplings.len()];
+        self.set_coupled_partials(t, &mut evaluated)
+    }
+
+    /// [`Master::step_start_hook`] with the Jacobians `evaluated` already (on the
+    /// worker pool, [`super::step`]): in coupling order, each coupling's Jacobian
+    /// (its result if evaluated, else evaluated here), checked and set on the
+    /// motion unit; the first failure in that order is returned.
+    pub(super) fn set_coupled_partials(&mut self, t: f64, evaluated: &mut [Option<Result<(), Failure>>]) -> Result<(), Failure> {
         let sys = self.sys;
-        if sys.couplings.is_empty() {
-            return Ok(());
-        }
-        // On the pool: every force unit's Jacobians at once (they are independent
-        // when no force unit is also a motion unit, whose inputs the Jacobians set).
-        let independent = sys.couplings.iter().all(|a| sys.couplings.iter().all(|b| a.force_unit != b.motion_unit));
-        let mut evaluated: Vec<Option<Result<(), Failure>>> = vec![None; sys.couplings.len()];
-        if let (Some(workers), true) = (self.workers.as_mut(), independent) {
-            struct JacobianJob<'a> {
-                u: usize,
-                inst: &'a mut crate::fmi::Instance,
-                /// This unit's couplings: index and state.
-                couplings: Vec<(usize, &'a mut crate::coupling::CouplingState)>,
-                results: Vec<(usize, Result<(), Failure>)>,
-            }
-            let mut by_unit: Vec<Vec<(usize, &mut crate::coupling::CouplingState)>> =
-                (0..self.inst.len()).map(|_| Vec::new()).collect();
-            for (c, st) in self.cpl.iter_mut().enumerate() {
-                by_unit[sys.couplings[c].force_unit].push((c, st));
-            }
-            let mut jobs: Vec<JacobianJob> = self
-                .inst
-                .iter_mut()
-                .zip(by_unit)
-                .enumerate()
-                .filter(|(_, (_, cs))| !cs.is_empty())
-                .map(|(u, (inst, couplings))| JacobianJob { u, inst, couplings, results: Vec::new() })
-                .collect();
-            workers.run(
-                Phase::Jacobian,
-                &mut jobs,
-                |j| j.u,
-                |j| {
-                    j.results.clear();
-                    for (c, st) in j.couplings.iter_mut() {
-                        let r = force_jacobian(&sys.couplings[*c], j.inst, st);
-                        let failed = r.is_err();
-                        j.results.push((*c, r));
-                        if failed {
-                            // The serial order makes no later call of this unit.
-                            break;
-                        }
-                    }
-                },
-                |j| {
-                    let c = j.couplings[j.results.len().min(j.couplings.len() - 1)].0;
-                    j.results.push((c, Err(Failure::Call(panicked(&j.inst.name, "fmi2GetDirectionalDerivative", t)))));
-                },
-            );
-            for j in jobs {
-                for (c, r) in j.results {
-                    evaluated[c] = Some(r);
-                }
-            }
-        }
         for (c, plan) in sys.couplings.iter().enumerate() {
             match evaluated[c].take() {
                 Some(r) => r?,

@@ -266,8 +266,8 @@ impl<'s> Master<'s> {
     pub fn run(&mut self, observers: &mut [&mut dyn crate::observer::Observer]) -> Outcome {
         // With the worker pool, the whole loop runs on one of its threads
         // ([`parallel`]: jobs then cost no hand-over between threads).
-        match self.workers.as_ref().map(|w| w.pool.clone()) {
-            Some(pool) => pool.install(|| self.run_here(observers)),
+        match self.workers.as_ref().map(parallel::Workers::pool) {
+            Some((pool, threads)) => parallel::with_helpers_awake(&pool, threads, || self.run_here(observers)),
             None => self.run_here(observers),
         }
     }

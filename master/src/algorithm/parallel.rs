@@ -16,7 +16,8 @@
 //!
 //! [`super::Master::run`] runs the whole loop on one of the pool's threads, so
 //! that a list of jobs costs no hand-over between threads: the thread running
-//! the loop takes jobs too, and the others join in when they are free.
+//! the loop takes jobs too, and the others, kept awake for the run
+//! ([`with_helpers_awake`]), join in at once.
 //!
 //! Why `rayon-core` and not a pool of our own: a persistent thread that runs
 //! a job borrowing the master's buffers needs the borrow's lifetime erased,
@@ -40,10 +41,11 @@ pub(super) enum Phase {
     Step,
     /// One level of the propagation: set inputs, read outputs.
     Propagate,
-    /// `fmi2GetFMUstate` / `fmi2SetFMUstate`.
+    /// `fmi2GetFMUstate` / `fmi2SetFMUstate` alone.
     State,
-    /// `fmi2GetDirectionalDerivative` of the force units (interface-Jacobian coupling).
-    Jacobian,
+    /// An attempt's start: the state save and the force units'
+    /// `fmi2GetDirectionalDerivative` (interface-Jacobian coupling).
+    Start,
 }
 
 const PHASES: usize = 4;
@@ -131,6 +133,41 @@ impl Workers {
             *c = (3 * *c + t.load(Relaxed)) / 4;
         }
     }
+}
+
+impl Workers {
+    /// The pool and its size, for [`with_helpers_awake`].
+    pub(super) fn pool(&self) -> (std::sync::Arc<rayon_core::ThreadPool>, usize) {
+        (self.pool.clone(), self.threads)
+    }
+}
+
+/// Run `body` (a whole run's loop) on one of `pool`'s `threads` threads while the
+/// others wait for jobs awake: each runs a helper that takes the jobs
+/// `body`'s lists put out (`rayon_core::yield_now`) as soon as they
+/// appear, rather than sleeping between lists (a sleeping thread woken
+/// for a list of 20 to 60 us of jobs arrives too late on a loaded
+/// machine). The helpers end when `body` returns; one that never started
+/// runs then on the calling thread, finds the stop flag and returns.
+pub(super) fn with_helpers_awake<R: Send>(pool: &rayon_core::ThreadPool, threads: usize, body: impl FnOnce() -> R + Send) -> R {
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    pool.install(|| {
+        rayon_core::scope(|s| {
+            for _ in 1..threads {
+                s.spawn(|_| {
+                    while !stop.load(Relaxed) {
+                        match rayon_core::yield_now() {
+                            Some(rayon_core::Yield::Executed) => {}
+                            _ => std::thread::yield_now(),
+                        }
+                    }
+                });
+            }
+            let r = body();
+            stop.store(true, Relaxed);
+            r
+        })
+    })
 }
 
 /// The failure of a job that panicked on a worker thread, naming its unit and call.

@@ -70,22 +70,28 @@ impl Attempt {
     }
 }
 
-impl Master<'_> {
-    /// Set the extrapolation polynomials of unit `u`'s inputs for a step of `h`;
-    /// `stepped[src]`: source `src` has already taken this step (Gauss-Seidel).
-    pub(super) fn set_inputs(
-        &mut self,
-        u: usize,
-        h: f64,
-        p_order: usize,
-        stepped: &[bool],
-    ) -> Result<(), Failure> {
-        let sys = self.sys;
-        let p = &sys.units[u];
+/// What setting a unit's step inputs reads ([`Master::set_inputs`]): the
+/// history, the coupling Jacobians and the outputs at the step's start, the
+/// step. Shared (read only) by the jobs of the worker pool.
+struct StepInputs<'a> {
+    sys: &'a crate::system::System,
+    hist: &'a super::extrapolation::History,
+    cpl: &'a [crate::coupling::CouplingState],
+    out: &'a [Vec<f64>],
+    time: f64,
+    h: f64,
+    p_order: usize,
+    stepped: &'a [bool],
+}
+
+impl StepInputs<'_> {
+    /// [`Master::set_inputs`] of unit `u` with its instance and buffers.
+    fn set(&self, u: usize, inst: &mut Instance, s: &mut super::Scratch, typed: &mut super::values::TypedScratch) -> Result<(), Failure> {
+        let h = self.h;
+        let (sys, p) = (self.sys, &self.sys.units[u]);
         if p.inputs.is_empty() {
             return Ok(());
         }
-        let s = &mut self.scratch[u];
         let mut any_slope = false;
         let mut any_curv = false;
         for (j, i) in p.inputs.iter().enumerate() {
@@ -96,12 +102,12 @@ impl Master<'_> {
             } else if i.hold {
                 // Coupled force: extrapolated force minus the part the motion unit's
                 // linearisation accounts for (crate::coupling); order 0 = zero-order hold.
-                Self::coupled_force_poly(sys, &self.hist, &self.cpl, u, j, p_order)
-            } else if stepped[i.src_unit] {
+                Master::coupled_force_poly(sys, self.hist, self.cpl, u, j, self.p_order)
+            } else if self.stepped[i.src_unit] {
                 // Gauss-Seidel: linear interpolation to the source's new output.
                 ((self.out[i.src_unit][i.src_out] - y0) / h, 0.0)
             } else {
-                self.hist.poly(i.src_unit, i.src_out, p_order)
+                self.hist.poly(i.src_unit, i.src_out, self.p_order)
             };
             any_slope |= c1 != 0.0;
             any_curv |= c2 != 0.0;
@@ -147,12 +153,11 @@ impl Master<'_> {
                 }
             }
             if !s.der_vrs.is_empty() {
-                self.inst[u]
+                inst
                     .set_real_input_derivatives(&s.der_vrs, &s.der_orders, &s.der_values)
                     .map_err(Failure::Call)?;
             }
         }
-        let s = &mut self.scratch[u];
         let hm = 0.5 * h;
         let mut midpoint = false;
         for (j, i) in p.inputs.iter().enumerate() {
@@ -162,13 +167,107 @@ impl Master<'_> {
             }
         }
         if midpoint {
-            self.set_real_inputs(u)?;
+            super::values::set_real_inputs_of(p, inst, s, typed)?;
         }
         Ok(())
     }
+}
 
-    /// One attempt of a macro step `t -> t + h` by every unit. `Err`: a unit
-    /// failed; discard and stop requests are in the [`Attempt`].
+impl Master<'_> {
+    /// The attempt's start: every state saved when the run saves them
+    /// ([`super::rollback`]), then the interface Jacobians ([`super::jacobian`]).
+    /// On the worker pool one round of jobs, one per unit (its save, then its
+    /// Jacobians as a force unit); the failure reported is the serial order's
+    /// (the saves in unit order, then the couplings in order).
+    fn start(&mut self, t: f64) -> Result<(), Failure> {
+        let sys = self.sys;
+        let save = self.saves_states();
+        let merged = self.workers.is_some() && !sys.couplings.is_empty() && super::jacobian::jacobians_independent(sys);
+        if !merged {
+            self.save_states()?;
+            return self.step_start_hook(t);
+        }
+        struct StartJob<'a> {
+            u: usize,
+            inst: &'a mut Instance,
+            saved: Result<(), CallError>,
+            /// This unit's couplings as the force unit: index and state.
+            couplings: Vec<(usize, &'a mut crate::coupling::CouplingState)>,
+            evaluated: Vec<(usize, Result<(), Failure>)>,
+        }
+        let mut by_unit: Vec<Vec<(usize, &mut crate::coupling::CouplingState)>> =
+            (0..self.inst.len()).map(|_| Vec::new()).collect();
+        for (c, st) in self.cpl.iter_mut().enumerate() {
+            by_unit[sys.couplings[c].force_unit].push((c, st));
+        }
+        let mut jobs: Vec<StartJob> = self
+            .inst
+            .iter_mut()
+            .zip(by_unit)
+            .enumerate()
+            .filter(|(_, (_, cs))| save || !cs.is_empty())
+            .map(|(u, (inst, couplings))| StartJob { u, inst, saved: Ok(()), couplings, evaluated: Vec::new() })
+            .collect();
+        let workers = self.workers.as_mut().expect("merged only with the pool");
+        workers.run(
+            Phase::Start,
+            &mut jobs,
+            |j| j.u,
+            |j| {
+                j.evaluated.clear();
+                if save {
+                    j.saved = j.inst.save_state(0);
+                    if j.saved.is_err() {
+                        return;
+                    }
+                }
+                for (c, st) in j.couplings.iter_mut() {
+                    let r = super::jacobian::force_jacobian(&sys.couplings[*c], j.inst, st);
+                    let failed = r.is_err();
+                    j.evaluated.push((*c, r));
+                    if failed {
+                        // The serial order makes no later call of this unit.
+                        break;
+                    }
+                }
+            },
+            |j| match (&j.saved, j.couplings.get(j.evaluated.len())) {
+                (Ok(()), Some(&(c, _))) => {
+                    j.evaluated.push((c, Err(Failure::Call(panicked(&j.inst.name, "fmi2GetDirectionalDerivative", t)))))
+                }
+                _ => j.saved = Err(panicked(&j.inst.name, "fmi2GetFMUstate", t)),
+            },
+        );
+        let mut evaluated: Vec<Option<Result<(), Failure>>> = vec![None; sys.couplings.len()];
+        let mut saved = Ok(());
+        for j in jobs {
+            if saved.is_ok() {
+                saved = j.saved;
+            }
+            for (c, r) in j.evaluated {
+                evaluated[c] = Some(r);
+            }
+        }
+        saved.map_err(Failure::Call)?;
+        self.set_coupled_partials(t, &mut evaluated)
+    }
+
+    /// Set the extrapolation polynomials of unit `u`'s inputs for a step of `h`;
+    /// `stepped[src]`: source `src` has already taken this step (Gauss-Seidel).
+    pub(super) fn set_inputs(
+        &mut self,
+        u: usize,
+        h: f64,
+        p_order: usize,
+        stepped: &[bool],
+    ) -> Result<(), Failure> {
+        let at = StepInputs { sys: self.sys, hist: &self.hist, cpl: &self.cpl, out: &self.out, time: self.time, h, p_order, stepped };
+        at.set(u, &mut self.inst[u], &mut self.scratch[u], &mut self.typed[u])
+    }
+
+    /// One attempt of a macro step `t -> t + h` by every unit, the states saved
+    /// first when the run saves them. `Err`: a unit failed; discard and stop
+    /// requests are in the [`Attempt`].
     pub(super) fn attempt(&mut self, t: f64, h: f64) -> Result<Attempt, Failure> {
         let sys = self.sys;
         let p_order = sys.scenario.algorithm.extrapolation as usize;
@@ -177,33 +276,53 @@ impl Master<'_> {
         let mut done = Attempt::default();
         match sys.scenario.algorithm.kind {
             Kind::Jacobi => {
-                self.step_start_hook(t)?;
-                for u in 0..n {
-                    self.set_inputs(u, h, p_order, &stepped)?;
-                }
+                self.start(t)?;
                 if let Some(workers) = self.workers.as_mut() {
-                    // Every unit's fmi2DoStep on the pool ([`super::parallel`]); the
-                    // results are handled in unit order afterwards, so the outcome
-                    // does not depend on thread timing.
+                    // Every unit's inputs and fmi2DoStep on the pool ([`super::parallel`]),
+                    // one job per unit; the results are handled in the serial order
+                    // afterwards (every unit's inputs, then every step, in unit order),
+                    // so the outcome does not depend on thread timing.
                     struct StepJob<'a> {
                         u: usize,
                         inst: &'a mut Instance,
-                        result: Result<(), CallError>,
+                        scratch: &'a mut super::Scratch,
+                        typed: &'a mut super::values::TypedScratch,
+                        inputs: Result<(), Failure>,
+                        stepped: Result<(), CallError>,
                     }
-                    let mut jobs: Vec<StepJob> =
-                        self.inst.iter_mut().enumerate().map(|(u, inst)| StepJob { u, inst, result: Ok(()) }).collect();
+                    let at = StepInputs { sys, hist: &self.hist, cpl: &self.cpl, out: &self.out, time: self.time, h, p_order, stepped: &stepped };
+                    let mut jobs: Vec<StepJob> = self
+                        .inst
+                        .iter_mut()
+                        .zip(self.scratch.iter_mut())
+                        .zip(self.typed.iter_mut())
+                        .enumerate()
+                        .map(|(u, ((inst, scratch), typed))| StepJob { u, inst, scratch, typed, inputs: Ok(()), stepped: Ok(()) })
+                        .collect();
                     workers.run(
                         Phase::Step,
                         &mut jobs,
                         |j| j.u,
-                        |j| j.result = j.inst.do_step(t, h),
-                        |j| j.result = Err(panicked(&j.inst.name, "fmi2DoStep", t)),
+                        |j| {
+                            j.inputs = at.set(j.u, j.inst, j.scratch, j.typed);
+                            if j.inputs.is_ok() {
+                                j.stepped = j.inst.do_step(t, h);
+                            }
+                        },
+                        |j| j.stepped = Err(panicked(&j.inst.name, "fmi2DoStep", t)),
                     );
-                    let results: Vec<Result<(), CallError>> = jobs.into_iter().map(|j| j.result).collect();
+                    let mut results = Vec::with_capacity(n);
+                    for j in jobs {
+                        j.inputs?;
+                        results.push(j.stepped);
+                    }
                     for (u, r) in results.into_iter().enumerate() {
                         done.handle(u, r, &mut self.inst[u])?;
                     }
                 } else {
+                    for u in 0..n {
+                        self.set_inputs(u, h, p_order, &stepped)?;
+                    }
                     for u in 0..n {
                         let r = self.inst[u].do_step(t, h);
                         done.handle(u, r, &mut self.inst[u])?;
@@ -212,7 +331,7 @@ impl Master<'_> {
             }
             Kind::GaussSeidel => {
                 let order = &sys.ordering.gauss_seidel;
-                self.step_start_hook(t)?;
+                self.start(t)?;
                 for &u in order {
                     self.set_inputs(u, h, p_order, &stepped)?;
                 }

@@ -237,6 +237,21 @@ pub(super) fn set_unit_inputs_from(
     Ok(())
 }
 
+/// Set the Real inputs of the unit `p` plans (instance `inst`) to the step's
+/// values in its scratch `sc` (`values`, by input index; the other inputs stay
+/// as the propagation set them).
+pub(super) fn set_real_inputs_of(p: &UnitPlan, inst: &mut Instance, sc: &Scratch, s: &mut TypedScratch) -> Result<(), Failure> {
+    let g = &p.input_groups;
+    if g.only_real() {
+        return inst.set_real(&sc.vrs, &sc.values).map_err(Failure::Call);
+    }
+    gather_f64(&g.real, |j| sc.values[j], &mut s.reals);
+    if g.real.vrs.is_empty() {
+        return Ok(());
+    }
+    inst.set_real(&g.real.vrs, &s.reals).map_err(Failure::Call)
+}
+
 impl Master<'_> {
     /// Read every output of unit `u` into `self.out[u]` (and `self.exact[u]`).
     pub(super) fn read_unit(&mut self, u: usize) -> Result<(), Failure> {
@@ -246,23 +261,6 @@ impl Master<'_> {
     /// Set every connected input of unit `u` to its source's current output.
     pub(super) fn set_unit_inputs(&mut self, u: usize) -> Result<(), Failure> {
         set_unit_inputs_from(self.sys, u, &mut self.inst[u], &mut self.scratch[u], &mut self.typed[u], &self.out, &self.exact)
-    }
-
-    /// Set the Real inputs of unit `u` to the step's values in its scratch
-    /// (`values`, by input index; the other inputs stay as the propagation set them).
-    pub(super) fn set_real_inputs(&mut self, u: usize) -> Result<(), Failure> {
-        let p = &self.sys.units[u];
-        let sc = &self.scratch[u];
-        let g = &p.input_groups;
-        if g.only_real() {
-            return self.inst[u].set_real(&sc.vrs, &sc.values).map_err(Failure::Call);
-        }
-        let s = &mut self.typed[u];
-        gather_f64(&g.real, |j| sc.values[j], &mut s.reals);
-        if g.real.vrs.is_empty() {
-            return Ok(());
-        }
-        self.inst[u].set_real(&g.real.vrs, &s.reals).map_err(Failure::Call)
     }
 
     /// The exact outputs back to the last accepted point (after a rollback).
