@@ -159,13 +159,16 @@ fn units_step_at_once_and_keep_their_own_call_times() {
     let step_time = |u: &str| s[u]["call_time_by_function_s"]["fmi2DoStep"].as_f64().unwrap();
     let (fast, slow) = (step_time("fast"), step_time("slow"));
     eprintln!("fmi2DoStep: fast {fast} s, slow {slow} s; wall {} s", report.outcome.wall_time_s);
-    // Each sleep overshoots (measured at load 4: 0.67 ms per sleep, 13.4 ms over 20);
-    // allowed: 2 ms per sleep. Were a unit's time the phase's (both units'), the
-    // fast unit would show the slow one's 240 ms.
-    assert!((0.080..0.120).contains(&fast), "fast unit's fmi2DoStep time {fast} s, expected 20 x 4 ms");
-    assert!((0.240..0.280).contains(&slow), "slow unit's fmi2DoStep time {slow} s, expected 20 x 12 ms");
-    // At once: the wall time is the slow unit's, not the sum of both (serial:
-    // fast + slow, at least 0.32 s); allowed: half the fast unit's time on top.
+    // A sleep lasts at least its time and overshoots by the machine's wake-up
+    // latency (measured: 0.1 ms per sleep at load 2, 3.2 ms at load 7). Each
+    // unit's time is at least its own sleeps; the fast unit's stays below the
+    // slow unit's 240 ms, which it would reach if it were billed the whole
+    // list of jobs (both units' steps) rather than its own calls.
+    assert!((0.080..0.240).contains(&fast), "fast unit's fmi2DoStep time {fast} s, expected 20 x 4 ms");
+    assert!(slow >= 0.240, "slow unit's fmi2DoStep time {slow} s, expected 20 x 12 ms");
+    // At once: the wall time is the slow unit's plus a little (measured: 1 to
+    // 1.5 ms more), not the sum of both, which a serial run cannot beat (its
+    // calls follow one another); allowed: half the fast unit's time on top.
     let wall = report.outcome.wall_time_s;
     assert!(wall < slow + 0.5 * fast, "wall time {wall} s: the units did not step at once (serial: {} s)", fast + slow);
 }
