@@ -172,3 +172,36 @@ fn units_step_at_once_and_keep_their_own_call_times() {
     let wall = report.outcome.wall_time_s;
     assert!(wall < slow + 0.5 * fast, "wall time {wall} s: the units did not step at once (serial: {} s)", fast + slow);
 }
+
+#[test]
+fn model_exchange_and_isolated_units_are_bit_identical_on_two_threads() {
+    // Reference FMUs: VanDerPol and Dahlquist wrapped as model exchange (the
+    // master's BDF and Dormand-Prince), Feedthrough isolated in a `cosim-host`
+    // process fed by VanDerPol's x0 and feeding a second isolated Feedthrough
+    // (two propagation levels), under error control with rollback.
+    let fmu = |name: &str| reference_fmu_in("COSIM_REFERENCE_FMUS", name).display().to_string();
+    let (vdp, dq, ft) = (fmu("VanDerPol"), fmu("Dahlquist"), fmu("Feedthrough"));
+    let text = |threads: usize| {
+        format!(
+            "[simulation]\nstop_time = 2.0\n\n[algorithm]\nthreads = {threads}\nextrapolation = 1\nstep = 1e-3\nrtol = 1e-4\natol = 1e-6\n\n\
+             [[unit]]\nname = \"vdp\"\nfmu = \"{vdp}\"\nkind = \"model-exchange\"\n\
+             [[unit]]\nname = \"dq\"\nfmu = \"{dq}\"\nkind = \"model-exchange\"\nsolver = \"rk45\"\n\
+             [[unit]]\nname = \"ft1\"\nfmu = \"{ft}\"\nisolate = true\n\
+             [[unit]]\nname = \"ft2\"\nfmu = \"{ft}\"\nisolate = true\n\
+             [[connection]]\nfrom = \"vdp.x0\"\nto = \"ft1.Float64_continuous_input\"\n\
+             [[connection]]\nfrom = \"ft1.Float64_continuous_output\"\nto = \"ft2.Float64_continuous_input\"\n\n\
+             [output]\nrecord = [\"vdp.x0\", \"dq.x\", \"ft1.Float64_continuous_output\", \"ft2.Float64_continuous_output\"]\n"
+        )
+    };
+    let mut runs = Vec::new();
+    for threads in [1, 2] {
+        let dir = tempfile::tempdir().unwrap();
+        let sys = system(dir.path(), &text(threads));
+        let (outcome, rec) = run(&sys, None);
+        assert!(matches!(outcome.status, cosim::algorithm::Status::Completed), "threads = {threads}: {:?}", outcome.status);
+        let rows: Vec<Vec<u64>> = rec.rows.iter().map(|r| r.iter().map(|x| x.to_bits()).collect()).collect();
+        runs.push((outcome.macro_steps, outcome.rejected_steps, rec.times.iter().map(|t| t.to_bits()).collect::<Vec<_>>(), rows));
+    }
+    assert!(runs[0].0 > 10 && !runs[0].3.is_empty(), "the run made {} steps", runs[0].0);
+    assert_eq!(runs[0], runs[1], "model exchange and isolated units: threads = 1 and 2 differ");
+}
