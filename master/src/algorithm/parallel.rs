@@ -142,6 +142,11 @@ impl Workers {
     }
 }
 
+/// How long a helper stays awake after its last job ([`with_helpers_awake`]).
+const AWAKE_AFTER_JOB: std::time::Duration = std::time::Duration::from_micros(200);
+/// A helper's nap when no job came for [`AWAKE_AFTER_JOB`].
+const NAP: std::time::Duration = std::time::Duration::from_micros(100);
+
 /// Run `body` (a whole run's loop) on one of `pool`'s `threads` threads while the
 /// others wait for jobs awake: each runs a helper that takes the jobs
 /// `body`'s lists put out (`rayon_core::yield_now`) as soon as they
@@ -155,10 +160,15 @@ pub(super) fn with_helpers_awake<R: Send>(pool: &rayon_core::ThreadPool, threads
         rayon_core::scope(|s| {
             for _ in 1..threads {
                 s.spawn(|_| {
+                    let mut last_job = Instant::now();
                     while !stop.load(Relaxed) {
                         match rayon_core::yield_now() {
-                            Some(rayon_core::Yield::Executed) => {}
-                            _ => std::thread::yield_now(),
+                            Some(rayon_core::Yield::Executed) => last_job = Instant::now(),
+                            // Awake for a while after a job (the next list comes within
+                            // an attempt), then in short naps: a helper awake on a core
+                            // others want slows them, the loop among them.
+                            _ if last_job.elapsed() < AWAKE_AFTER_JOB => std::thread::yield_now(),
+                            _ => std::thread::sleep(NAP),
                         }
                     }
                 });
