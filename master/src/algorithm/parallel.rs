@@ -16,8 +16,9 @@
 //!
 //! [`super::Master::run`] runs the whole loop on one of the pool's threads, so
 //! that a list of jobs costs no hand-over between threads: the thread running
-//! the loop takes jobs too, and the others, kept awake for the run
-//! ([`with_helpers_awake`]), join in at once.
+//! the loop takes jobs too, and the others, kept ready for the run (awake
+//! for 200 us after a job, then in 100 us naps: [`with_helpers_awake`]),
+//! join in.
 //!
 //! Why `rayon-core` and not a pool of our own: a persistent thread that runs
 //! a job borrowing the master's buffers needs the borrow's lifetime erased,
@@ -148,12 +149,16 @@ const AWAKE_AFTER_JOB: std::time::Duration = std::time::Duration::from_micros(20
 const NAP: std::time::Duration = std::time::Duration::from_micros(100);
 
 /// Run `body` (a whole run's loop) on one of `pool`'s `threads` threads while the
-/// others wait for jobs awake: each runs a helper that takes the jobs
-/// `body`'s lists put out (`rayon_core::yield_now`) as soon as they
-/// appear, rather than sleeping between lists (a sleeping thread woken
-/// for a list of 20 to 60 us of jobs arrives too late on a loaded
-/// machine). The helpers end when `body` returns; one that never started
-/// runs then on the calling thread, finds the stop flag and returns.
+/// others wait for jobs: each runs a helper that takes the jobs `body`'s
+/// lists put out (`rayon_core::yield_now`), awake for [`AWAKE_AFTER_JOB`]
+/// after its last job (the next list of an attempt comes within it; a
+/// thread put to sleep by the pool and woken for a list of 20 to 60 us of
+/// jobs arrives too late), then in naps of [`NAP`] (a helper awake on a core
+/// other processes want slows them, the loop among them: the inline-4's
+/// end-to-end tests, running side by side, took five times as long with
+/// helpers awake throughout). A job a napping helper misses the loop runs
+/// itself, at no cost. The helpers end when `body` returns; one that never
+/// started runs then on the calling thread, finds the stop flag and returns.
 pub(super) fn with_helpers_awake<R: Send>(pool: &rayon_core::ThreadPool, threads: usize, body: impl FnOnce() -> R + Send) -> R {
     let stop = std::sync::atomic::AtomicBool::new(false);
     pool.install(|| {
