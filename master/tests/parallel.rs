@@ -177,8 +177,8 @@ fn units_step_at_once_and_keep_their_own_call_times() {
 fn model_exchange_and_isolated_units_are_bit_identical_on_two_threads() {
     // Reference FMUs: VanDerPol and Dahlquist wrapped as model exchange (the
     // master's BDF and Dormand-Prince), Feedthrough isolated in a `cosim-host`
-    // process fed by VanDerPol's x0 and feeding a second isolated Feedthrough
-    // (two propagation levels), under error control with rollback.
+    // processes, one fed by VanDerPol's x0, one by its x1 (one propagation level
+    // of two units of the same outputs), under error control with rollback.
     let fmu = |name: &str| reference_fmu_in("COSIM_REFERENCE_FMUS", name).display().to_string();
     let (vdp, dq, ft) = (fmu("VanDerPol"), fmu("Dahlquist"), fmu("Feedthrough"));
     let text = |threads: usize| {
@@ -189,7 +189,7 @@ fn model_exchange_and_isolated_units_are_bit_identical_on_two_threads() {
              [[unit]]\nname = \"ft1\"\nfmu = \"{ft}\"\nisolate = true\n\
              [[unit]]\nname = \"ft2\"\nfmu = \"{ft}\"\nisolate = true\n\
              [[connection]]\nfrom = \"vdp.x0\"\nto = \"ft1.Float64_continuous_input\"\n\
-             [[connection]]\nfrom = \"ft1.Float64_continuous_output\"\nto = \"ft2.Float64_continuous_input\"\n\n\
+             [[connection]]\nfrom = \"vdp.x1\"\nto = \"ft2.Float64_continuous_input\"\n\n\
              [output]\nrecord = [\"vdp.x0\", \"dq.x\", \"ft1.Float64_continuous_output\", \"ft2.Float64_continuous_output\"]\n"
         )
     };
@@ -197,6 +197,7 @@ fn model_exchange_and_isolated_units_are_bit_identical_on_two_threads() {
     for threads in [1, 2] {
         let dir = tempfile::tempdir().unwrap();
         let sys = system(dir.path(), &text(threads));
+        assert_eq!(sys.ordering.levels, vec![vec![2, 3]]);
         let (outcome, rec) = run(&sys, None);
         assert!(matches!(outcome.status, cosim::algorithm::Status::Completed), "threads = {threads}: {:?}", outcome.status);
         let rows: Vec<Vec<u64>> = rec.rows.iter().map(|r| r.iter().map(|x| x.to_bits()).collect()).collect();
