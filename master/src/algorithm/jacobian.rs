@@ -8,12 +8,41 @@
 //! zero-order hold at `extrapolation = 0`); their defect is taken against the
 //! linearised prediction `P_F(h) + J (k(t + h) - P_k(h))`.
 //!
+//! With the worker pool (`threads > 1`) the force units evaluate their
+//! Jacobians at once ([`super::parallel`]) when no force unit is also a
+//! motion unit; the checks and the motion units' inputs follow in coupling
+//! order, so values and the first failure are the serial order's.
+//!
 //! Architecture invariant: without `[[coupling]]` tables nothing here calls a
 //! unit or changes a value.
 
 use super::extrapolation::History;
 use super::{Failure, Master};
+use crate::coupling::{CouplingPlan, CouplingState};
+use crate::fmi::Instance;
 use crate::system::System;
+
+/// Whether the force units' Jacobians are independent of one another (may be
+/// evaluated at once): no force unit is a motion unit, whose inputs they set.
+pub(super) fn jacobians_independent(sys: &System) -> bool {
+    sys.couplings.iter().all(|a| sys.couplings.iter().all(|b| a.force_unit != b.motion_unit))
+}
+
+/// The Jacobian of coupling `plan`'s force outputs with respect to its
+/// kinematic inputs at the current point, into `st`: one
+/// `fmi2GetDirectionalDerivative` of the force unit `inst` per known, unit seed.
+pub(super) fn force_jacobian(plan: &CouplingPlan, inst: &mut Instance, st: &mut CouplingState) -> Result<(), Failure> {
+    let nk = plan.knowns.len();
+    for k in 0..nk {
+        st.seed.iter_mut().for_each(|s| *s = 0.0);
+        st.seed[k] = 1.0;
+        inst.directional_derivative(&plan.unknowns, &plan.knowns, &st.seed, &mut st.column).map_err(Failure::Call)?;
+        for (u, &d) in st.column.iter().enumerate() {
+            st.jac[u * nk + k] = d;
+        }
+    }
+    Ok(())
+}
 
 impl Master<'_> {
     /// Interface-Jacobian coupling ([`crate::coupling`]): at every attempt of a step
@@ -23,20 +52,22 @@ impl Master<'_> {
     /// current point (one `fmi2GetDirectionalDerivative` per known, unit seed) and
     /// set it on the motion unit's `<F_in>__d_<k>` inputs. No-op without couplings.
     pub(super) fn step_start_hook(&mut self, t: f64) -> Result<(), Failure> {
+        let mut evaluated = vec![None; self.sys.couplings.len()];
+        self.set_coupled_partials(t, &mut evaluated)
+    }
+
+    /// [`Master::step_start_hook`] with the Jacobians `evaluated` already (on the
+    /// worker pool, [`super::step`]): in coupling order, each coupling's Jacobian
+    /// (its result if evaluated, else evaluated here), checked and set on the
+    /// motion unit; the first failure in that order is returned.
+    pub(super) fn set_coupled_partials(&mut self, t: f64, evaluated: &mut [Option<Result<(), Failure>>]) -> Result<(), Failure> {
         let sys = self.sys;
         for (c, plan) in sys.couplings.iter().enumerate() {
-            let st = &mut self.cpl[c];
-            let nk = plan.knowns.len();
-            for k in 0..nk {
-                st.seed.iter_mut().for_each(|s| *s = 0.0);
-                st.seed[k] = 1.0;
-                self.inst[plan.force_unit]
-                    .directional_derivative(&plan.unknowns, &plan.knowns, &st.seed, &mut st.column)
-                    .map_err(Failure::Call)?;
-                for (u, &d) in st.column.iter().enumerate() {
-                    st.jac[u * nk + k] = d;
-                }
+            match evaluated[c].take() {
+                Some(r) => r?,
+                None => force_jacobian(plan, &mut self.inst[plan.force_unit], &mut self.cpl[c])?,
             }
+            let st = &mut self.cpl[c];
             for (i, q) in plan.partials.iter().enumerate() {
                 let d = st.get(plan, plan.forces[q.force].unknown, q.known);
                 if !d.is_finite() {
