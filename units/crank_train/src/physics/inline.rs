@@ -56,7 +56,7 @@ use super::integrator::{EvalK, MechSystem, StepError, Tolerances, TrBdf2, advanc
 use super::jet::{JetK, RateK};
 use super::linalg::{LuK, MatK, VecK};
 use super::model::{big_end_eye, in_rod_frame, rigid_rod, rotate, rotation, Linear2, Params};
-use super::torsion::{Torsion, TorsionData, TorsionState};
+use super::torsion::{Torsion, TorsionCoupling, TorsionData, TorsionState};
 use e6_data::admissibility::Inadmissible;
 use serde::{Deserialize, Serialize};
 
@@ -65,7 +65,11 @@ pub const MAX_CYLINDERS: usize = 6;
 /// Most main bearings (one more than the cylinders).
 pub const MAX_BEARINGS: usize = MAX_CYLINDERS + 1;
 /// Number of coordinates.
-pub const NI: usize = NI_BENT + 2 * MAX_CYLINDERS;
+pub const NI: usize = NI_BE + MAX_CYLINDERS + 1;
+/// Number of coordinates with floating big ends and the superposed torsion: the first of
+/// the [`NI`] (the coupled twist's coordinates come last, so that every engine with the
+/// superposed torsion is integrated over exactly the coordinates it had before they existed).
+pub const NI_BE: usize = NI_BENT + 2 * MAX_CYLINDERS;
 /// Number of coordinates with the crankshaft's bending and ideal big ends: the first of the
 /// [`NI`] (the floating big ends' coordinates come last, so that the bending engine with
 /// ideal big ends is integrated over these alone, as before they existed).
@@ -119,8 +123,16 @@ pub const fn be(c: usize, axis: usize) -> usize {
     NI_BENT + 2 * c + axis
 }
 
+/// Coupled torsion (`torsion.coupling = Coupled`; locked otherwise): the twist of throw `c`
+/// (0-based) against the flywheel, whose angle is `theta` (docs/model.md section 4.9).
+pub const fn tw(c: usize) -> usize {
+    NI_BE + c
+}
+/// Coupled torsion with a damper: the damper ring's angle against the flywheel.
+pub const TW_RING: usize = NI_BE + MAX_CYLINDERS;
+
 /// Work groups of the energy balance.
-pub const NW: usize = 7;
+pub const NW: usize = 8;
 pub const W_GAS: usize = 0;
 pub const W_LOAD: usize = 1;
 /// Work of all main bearings' inputs (forces, torques and their linearisation).
@@ -132,8 +144,11 @@ pub const W_DRIVE: usize = 5;
 /// Work of all floating big ends' bearing inputs (film forces, torques and their
 /// linearisation; 0 with ideal big ends).
 pub const W_BE: usize = 6;
+/// Work of the coupled torsion's damping (the shaft's stiffness-proportional damping and
+/// the damper's dashpot; 0 with the superposed torsion, whose twist is outside the balance).
+pub const W_TORSION: usize = 7;
 /// FMI names of the work outputs, in index order.
-pub const WORK_NAMES: [&str; NW] = ["work_gas", "work_load", "work_mb", "work_skirt", "work_ring", "work_drive", "work_be"];
+pub const WORK_NAMES: [&str; NW] = ["work_gas", "work_load", "work_mb", "work_skirt", "work_ring", "work_drive", "work_be", "work_torsion"];
 
 /// The engine: cylinder count, throws, firing order and the single-cylinder data.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -324,6 +339,12 @@ impl Inline {
             f[be(c, 0)] = !self.base.ideal_big_end;
             f[be(c, 1)] = !self.base.ideal_big_end;
         }
+        if self.torsion.coupling == TorsionCoupling::Coupled {
+            for c in 0..self.cylinders {
+                f[tw(c)] = true;
+            }
+            f[TW_RING] = self.torsion.damper.is_some();
+        }
         // ideal bearings hold every journal on the axis; the flywheel's overhang still bends
         for k in 0..self.bearings() - 1 {
             for axis in 0..2 {
@@ -349,6 +370,55 @@ pub struct CrankBody {
     pub inertia: [[f64; 3]; 3],
     /// The beam condensed onto the interior journals and the flywheel ([`Inline::bending`]); `None`: rigid.
     pub bending: Option<BeamCoupling>,
+    /// With the coupled torsion: the throws' segments as bodies of their own and the chain's
+    /// springs and dashpots (then `mass`, `com` and `inertia` are the flywheel's alone);
+    /// `None`: the superposed torsion, every segment in the one rigid body.
+    #[serde(default)]
+    pub twist: Option<CoupledTwist>,
+}
+
+/// The coupled torsion's bodies and forces (docs/model.md section 4.9): throw `c`'s segment
+/// turns with `theta + phi_c`, the damper ring with `theta + psi`; the chain's stiffness and
+/// damping matrices over those angles (the flywheel's row and column dropped: its angle is
+/// `theta`, the twists' reference).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CoupledTwist {
+    /// One segment's mass, kg.
+    pub segment_mass: f64,
+    /// Each segment's centre of mass (the rigid body's frame, turned back by its twist).
+    pub segment_com: Vec<[f64; 3]>,
+    /// Each segment's inertia tensor about its centre of mass, in that frame.
+    pub segment_inertia: Vec<[[f64; 3]; 3]>,
+    /// The coordinate of each of the chain's degrees of freedom but the flywheel, in the
+    /// chain's order (the throws' [`tw`], the ring's [`TW_RING`]).
+    pub coords: Vec<usize>,
+    /// The chain's stiffness, N m/rad, and damping, N m s/rad, over `coords`.
+    pub stiffness: Vec<Vec<f64>>,
+    pub damping: Vec<Vec<f64>>,
+    /// The damper ring's polar inertia, kg m^2 (0 without a damper).
+    pub ring_inertia: f64,
+}
+
+impl CoupledTwist {
+    /// The chain's strain energy at the state `q`, J: `phi^T K phi / 2`.
+    pub fn energy(&self, q: &[f64]) -> f64 {
+        let mut u = 0.0;
+        for (a, &i) in self.coords.iter().enumerate() {
+            for (b, &j) in self.coords.iter().enumerate() {
+                u += 0.5 * q[i] * self.stiffness[a][b] * q[j];
+            }
+        }
+        u
+    }
+}
+
+/// A throw's crankshaft segment as a body of its own (the coupled torsion): its centre of
+/// mass, its angular velocity in its own frame and its rotation matrix (values).
+#[derive(Clone, Copy, Debug)]
+pub struct Segment<const K: usize> {
+    pub com: [JetK<K>; 3],
+    pub w: [RateK<K>; 3],
+    pub rot: [[f64; 3]; 3],
 }
 
 /// `(x, y)` of a body vector of the single-cylinder crank (throw along `+y`) turned to
@@ -374,6 +444,27 @@ impl CrankBody {
             let ixy = -co * s * ix + s * co * iy;
             parts.push((p.crankshaft_mass, e.segment_com(c), [[ixx, ixy, 0.0], [ixy, iyy, 0.0], [0.0, 0.0, iz]]));
         }
+        let twist = match e.torsion.coupling {
+            TorsionCoupling::Superposed => None,
+            TorsionCoupling::Coupled => {
+                // the segments leave the rigid body: each turns with its own throw
+                let segments: Vec<_> = parts.drain(..).collect();
+                let chain = e.torsion_model()?;
+                let fw = chain.flywheel();
+                let dofs: Vec<usize> = (0..chain.n()).filter(|&i| i != fw).collect();
+                let coords = dofs.iter().map(|&i| if i < fw { tw(i) } else { TW_RING }).collect();
+                let over = |m: &Vec<Vec<f64>>| dofs.iter().map(|&i| dofs.iter().map(|&j| m[i][j]).collect()).collect();
+                Some(CoupledTwist {
+                    segment_mass: p.crankshaft_mass,
+                    segment_com: segments.iter().map(|s| s.1).collect(),
+                    segment_inertia: segments.iter().map(|s| s.2).collect(),
+                    coords,
+                    stiffness: over(&chain.k),
+                    damping: over(&chain.c),
+                    ring_inertia: if chain.n() > fw + 1 { chain.inertia[fw + 1] } else { 0.0 },
+                })
+            }
+        };
         let fi = p.flywheel_inertia;
         parts.push((p.flywheel_mass, [0.0, 0.0, e.flywheel_z()], [[fi[0], 0.0, 0.0], [0.0, fi[1], 0.0], [0.0, 0.0, fi[2]]]));
         let mass: f64 = parts.iter().map(|p| p.0).sum();
@@ -397,7 +488,7 @@ impl CrankBody {
             Some(b) => Some(BeamCoupling::of(&e.beam(b).map_err(|x| format!("parameter `{}` = {}: {}", x.parameter, x.value, x.reason))?)?),
             None => None,
         };
-        Ok(CrankBody { mass, com, inertia, bending })
+        Ok(CrankBody { mass, com, inertia, bending, twist })
     }
 }
 
@@ -444,6 +535,11 @@ pub struct Kin<const K: usize> {
     pub bent: Vec<BentMass<K>>,
     /// With bending: the bending coordinates (interior journals, flywheel) `[x, y]`, m.
     pub deflection: [[f64; 2]; MAX_BENDING],
+    /// With the coupled torsion: each throw's segment (empty without).
+    pub seg: Vec<Segment<K>>,
+    /// With the coupled torsion: the twist coordinates' values, [`tw`] and [`TW_RING`] from
+    /// [`NI_BE`] on, rad.
+    pub twist: [f64; MAX_CYLINDERS + 1],
 }
 
 impl<const K: usize> Kin<K> {
@@ -453,7 +549,7 @@ impl<const K: usize> Kin<K> {
         let zero = JetK::<K>::c(0.0);
         let still = RateK::<K> { w: 0.0, g: [0.0; K], bias: 0.0 };
         let cylinder = Cylinder { crank_pin: [zero; 2], pin: [zero; 2], e_top: zero, e_bot: zero, tilt: zero, rod_angle: zero, rod_com: [zero; 2], piston_com: [zero; 2], big_end: [zero; 2], big_end_omega: still };
-        Kin { journal: [[zero; 2]; MAX_BEARINGS], w: [still; 3], crank_com: [zero; 3], rot: [[0.0; 3]; 3], cyl: [cylinder; MAX_CYLINDERS], bent: Vec::new(), deflection: [[0.0; 2]; MAX_BENDING] }
+        Kin { journal: [[zero; 2]; MAX_BEARINGS], w: [still; 3], crank_com: [zero; 3], rot: [[0.0; 3]; 3], cyl: [cylinder; MAX_CYLINDERS], bent: Vec::new(), deflection: [[0.0; 2]; MAX_BENDING], seg: Vec::new(), twist: [0.0; MAX_CYLINDERS + 1] }
     }
 }
 
@@ -493,8 +589,12 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
     if beam.is_some() && K < NI_BENT {
         return Err(format!("the bending crank train needs the first {NI_BENT} coordinates ({K} given)"));
     }
-    if !p.ideal_big_end && K < NI {
-        return Err(format!("the crank train with floating big ends needs all {NI} coordinates ({K} given)"));
+    if !p.ideal_big_end && K < NI_BE {
+        return Err(format!("the crank train with floating big ends needs the first {NI_BE} coordinates ({K} given)"));
+    }
+    let twist = body.twist.as_ref();
+    if twist.is_some() && K < NI {
+        return Err(format!("the crank train with the coupled torsion needs all {NI} coordinates ({K} given)"));
     }
     // a node's deflection by the bending along `axis`: the transfer row times the
     // bending coordinates
@@ -521,9 +621,29 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
     let w2 = bd.times(sca.1 * sct.1) - ad.times(sct.0);
     let w3 = RateK::<K>::coord(TH, v[TH]) - bd.times(sca.0);
     let l = p.conrod_length;
-    for (ci, cy) in out.cyl.iter_mut().enumerate().take(e.cylinders) {
+    // the coupled torsion: throw c turns with theta + phi_c (R Rz(phi_c) = Ry Rx Rz(theta +
+    // phi_c)), its segment a body of its own with that angle's angular velocity
+    let crank_pin = |ci: usize| {
         let phi = e.throw_angles[ci];
-        let mut cp = point([p.crank_radius * phi.sin(), p.crank_radius * phi.cos(), e.throw_z(ci)]);
+        [p.crank_radius * phi.sin(), p.crank_radius * phi.cos(), e.throw_z(ci)]
+    };
+    let seg = &mut out.seg;
+    seg.clear();
+    let mut twisted_pin = [[zero; 3]; MAX_CYLINDERS];
+    if let Some(t) = twist {
+        for ci in 0..e.cylinders {
+            let thc = th + c(tw(ci));
+            let sc = sin_cos(thc);
+            let rc = rotation(sc, sca, scb);
+            let r = rotate(&rc, crank_pin(ci));
+            twisted_pin[ci] = [x0 + r[0], y0 + r[1], r[2]];
+            let r = rotate(&rc, t.segment_com[ci]);
+            let w3c = RateK::<K>::coord(TH, v[TH]) + RateK::<K>::coord(tw(ci), v[tw(ci)]) - bd.times(sca.0);
+            seg.push(Segment { com: [x0 + r[0], y0 + r[1], r[2]], w: [ad.times(sc.1) + bd.times(sca.1 * sc.0), bd.times(sca.1 * sc.1) - ad.times(sc.0), w3c], rot: rc.map(|r| r.map(|x| x.v)) });
+        }
+    }
+    for (ci, cy) in out.cyl.iter_mut().enumerate().take(e.cylinders) {
+        let mut cp = if twist.is_some() { twisted_pin[ci] } else { point(crank_pin(ci)) };
         if let Some(b) = beam {
             cp[0] = cp[0] + deflect(&b.pin[ci], 0);
             cp[1] = cp[1] + deflect(&b.pin[ci], 1);
@@ -557,7 +677,12 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
     if let Some(b) = beam {
         let moved = |mass: f64, rho: [f64; 3], row: &[f64; MAX_BENDING]| BentMass { mass, rigid: point(rho), deflection: [deflect(row, 0), deflect(row, 1)] };
         for ci in 0..e.cylinders {
-            bent.push(moved(p.crankshaft_mass, e.segment_com(ci), &b.pin[ci]));
+            let mut m = moved(p.crankshaft_mass, e.segment_com(ci), &b.pin[ci]);
+            if let Some(sg) = out.seg.get(ci) {
+                // the coupled torsion: the segment's own (twisted) centre
+                m.rigid = sg.com;
+            }
+            bent.push(m);
         }
         let mut flywheel = [0.0; MAX_BENDING];
         flywheel[b.flywheel()] = 1.0;
@@ -570,6 +695,9 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
     out.crank_com = point(body.com);
     out.rot = rot.map(|r| r.map(|x| x.v));
     out.deflection = deflection;
+    if twist.is_some() {
+        out.twist.copy_from_slice(&q[NI_BE..NI]);
+    }
     Ok(())
 }
 
@@ -828,6 +956,42 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
     // J_w^T I J_w, the terms (a, b) in order (a zero inertia adds zeros)
     let wg = [&kin.w[0].g, &kin.w[1].g, &kin.w[2].g];
     outer_terms(&mut out.m, [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|ab| (ib[ab / 3][ab % 3], wg[ab / 3], wg[ab % 3])));
+    if let Some(t) = &body.twist {
+        // the coupled torsion: each segment a rigid body of its own (translation, and its
+        // rotation with its inertia tensor and its own angular velocity), the ring's polar
+        // inertia at theta + psi, the chain's springs and dashpots on the twists
+        for (ci, sg) in kin.seg.iter().enumerate() {
+            let m = t.segment_mass;
+            outer_terms(&mut out.m, [(m, &sg.com[0].g, &sg.com[0].g), (m, &sg.com[1].g, &sg.com[1].g), (m, &sg.com[2].g, &sg.com[2].g)]);
+            trans(m, &sg.com, out);
+            let ib = &t.segment_inertia[ci];
+            let w = sg.w.map(|r| r.w);
+            let iw = [0, 1, 2].map(|a| ib[a][0] * w[0] + ib[a][1] * w[1] + ib[a][2] * w[2]);
+            let gyro = [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]];
+            for a in 0..3 {
+                let ibias = ib[a][0] * sg.w[0].bias + ib[a][1] * sg.w[1].bias + ib[a][2] * sg.w[2].bias;
+                axpy(&mut out.h, ibias + gyro[a], &sg.w[a].g);
+            }
+            let wg = [&sg.w[0].g, &sg.w[1].g, &sg.w[2].g];
+            outer_terms(&mut out.m, [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|ab| (ib[ab / 3][ab % 3], wg[ab / 3], wg[ab % 3])));
+        }
+        if t.ring_inertia > 0.0 {
+            let ring = ring_rate(kin, v);
+            outer(&mut out.m, t.ring_inertia, &ring.g, &ring.g);
+            axpy(&mut out.h, t.ring_inertia * ring.bias, &ring.g);
+        }
+        for (a, &i) in t.coords.iter().enumerate() {
+            for (b, &j) in t.coords.iter().enumerate() {
+                let damping = t.damping[a][b] * v[j];
+                out.q[i] -= t.stiffness[a][b] * kin.twist[j - NI_BE] + damping;
+                out.power[W_TORSION] -= v[i] * damping;
+                if jac {
+                    out.k[i][j] -= t.stiffness[a][b];
+                    out.c[i][j] -= t.damping[a][b];
+                }
+            }
+        }
+    }
     if let Some(beam) = &body.bending {
         // the bent masses: what their deflection adds to the rigid body's kinetic energy,
         // m (r' . d' + d' . d' / 2), and their weight on it (d'' = 0 along the coordinates:
@@ -909,8 +1073,18 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
         let jx = [&kin.journal[j][0], &kin.journal[j][1]];
         axpy(&mut out.q, fx, &jx[0].g);
         axpy(&mut out.q, fy, &jx[1].g);
-        out.power[W_MB] += fx * jx[0].d + fy * jx[1].d + t * axis.w;
-        torque += t;
+        if kin.seg.is_empty() {
+            out.power[W_MB] += fx * jx[0].d + fy * jx[1].d + t * axis.w;
+            torque += t;
+        } else {
+            // the coupled torsion: the friction torque on the throws beside the bearing
+            out.power[W_MB] += fx * jx[0].d + fy * jx[1].d;
+            for (share, on) in bearing_torque_shares(j) {
+                let w3 = if on < e.cylinders { &kin.seg[on].w[2] } else { axis };
+                axpy(&mut out.q, share * t, &w3.g);
+                out.power[W_MB] += share * t * w3.w;
+            }
+        }
         if let Some(b) = &lin.mb[j] {
             let f = linear(b, jx, out, jac);
             out.journal_linear[j] = f;
@@ -926,6 +1100,23 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
         e_th[TH] = 1.0;
         outer(&mut out.c, dtl, &axis.g, &e_th);
     }
+}
+
+/// Where main bearing `j`'s friction torque acts with the coupled torsion, `(share, throw)`
+/// (`throw = cylinders`: the flywheel, i.e. the rigid body): the front bearing on throw 1,
+/// an interior bearing half on each throw beside it, the rear bearing half on the last
+/// throw and half on the flywheel (as the superposed torsion's forcing shares it).
+pub fn bearing_torque_shares(j: usize) -> [(f64, usize); 2] {
+    if j == 0 {
+        [(1.0, 0), (0.0, 0)]
+    } else {
+        [(0.5, j - 1), (0.5, j)]
+    }
+}
+
+/// The damper ring's rotation rate with the coupled torsion: the rigid body's `w3` plus `psi'`.
+fn ring_rate<const K: usize>(kin: &Kin<K>, v: &VecK<K>) -> RateK<K> {
+    kin.w[2] + RateK::<K>::coord(TW_RING, v[TW_RING])
 }
 
 /// Accelerations (0 on locked coordinates) and reactions `M a + h - Q` on locked rows.
@@ -1056,13 +1247,16 @@ mod state_vector {
     }
 }
 
-/// `self.method::<K>(args)` with `K` the coordinates the engine integrates: all
-/// [`NI`] with floating big ends, the first [`NI_BENT`] with the crankshaft's bending
-/// and ideal big ends, the first [`NI_RIGID`] otherwise (the one place that choice is made).
+/// `self.method::<K>(args)` with `K` the coordinates the engine integrates: all [`NI`]
+/// with the coupled torsion, the first [`NI_BE`] with floating big ends, the first
+/// [`NI_BENT`] with the crankshaft's bending and ideal big ends, the first [`NI_RIGID`]
+/// otherwise (the one place that choice is made).
 macro_rules! over_its_coordinates {
     ($self:ident . $method:ident ( $($arg:expr),* )) => {
-        if !$self.engine.base.ideal_big_end {
+        if $self.body.twist.is_some() {
             $self.$method::<NI>($($arg),*)
+        } else if !$self.engine.base.ideal_big_end {
+            $self.$method::<NI_BE>($($arg),*)
         } else if $self.body.bending.is_some() {
             $self.$method::<NI_BENT>($($arg),*)
         } else {
@@ -1347,6 +1541,7 @@ impl InlineTrain {
                 }
                 (start.forcing, Some(a0))
             }
+            None if self.body.twist.is_some() => (Vec::new(), None),
             None => (self.torsion_forcing_k::<K>(&path.at(0.0)).map_err(StepError::System)?, None),
         };
         self.integrator.advance_from(&mut sys, &mut qf, &mut vf, a0.as_ref(), big_h, &self.tol)?;
@@ -1361,8 +1556,10 @@ impl InlineTrain {
         let loads = path.at(big_h);
         let mut end = Mechanics::blank();
         self.mechanics_into::<K>(&loads, &self.lin, &mut end).map_err(StepError::System)?;
-        let f1 = self.torsion_forcing_at(&end, &loads);
-        self.torsion.step(&mut self.twist, big_h, &f0, &f1).map_err(StepError::System)?;
+        if self.body.twist.is_none() {
+            let f1 = self.torsion_forcing_at(&end, &loads);
+            self.torsion.step(&mut self.twist, big_h, &f0, &f1).map_err(StepError::System)?;
+        }
         Ok(self.outputs_at(&end))
     }
 
@@ -1408,7 +1605,8 @@ impl InlineTrain {
         if self.engine.base.prescribed_speed {
             power[W_DRIVE] = at.res[TH] * at.v[TH];
         }
-        let start = StepStart { forcing: self.torsion_forcing_at(&at, loads), acc: widen(&at.acc), power };
+        let forcing = if self.body.twist.is_some() { Vec::new() } else { self.torsion_forcing_at(&at, loads) };
+        let start = StepStart { forcing, acc: widen(&at.acc), power };
         Ok((self.outputs_at(&at), start))
     }
 
@@ -1428,14 +1626,18 @@ impl InlineTrain {
         }
         for c in 0..e.cylinders {
             let cy = &kin.cyl[c];
-            let theta_c = self.q[TH] - e.firing_angle(c);
+            // the cylinder's own crank angle and speed: its throw's, with the coupled twist
+            let (theta_c, omega_c) = match self.body.twist {
+                None => (self.q[TH] - e.firing_angle(c), self.v[TH]),
+                Some(_) => (self.q[TH] + self.q[tw(c)] - e.firing_angle(c), self.v[TH] + self.v[tw(c)]),
+            };
             o.cyl[c] = CylOut {
                 theta: theta_c,
                 piston_y: cy.pin[1].v,
                 piston_s: e.pin_y_tdc() - cy.pin[1].v,
                 piston_v: cy.pin[1].d,
                 piston_a: accel(&cy.pin[1], &acc),
-                piston_a_kinematic: super::kinematics::piston_acceleration(p.crank_radius, p.conrod_length, p.crank_offset, theta_c, self.v[TH]),
+                piston_a_kinematic: super::kinematics::piston_acceleration(p.crank_radius, p.conrod_length, p.crank_offset, theta_c, omega_c),
                 e_top: cy.e_top.v,
                 e_bot: cy.e_bot.v,
                 de_top: cy.e_top.d,
@@ -1496,6 +1698,38 @@ impl InlineTrain {
             m[a] -= lr;
         }
         m[2] -= planar_iz;
+        if let Some(t) = &self.body.twist {
+            // the coupled torsion's segments: their inertia forces and rotational momentum
+            // rates, each with its own angular velocity; the ring's R (J wr' e_z + J wr w x e_z)
+            for (ci, sg) in kin.seg.iter().enumerate() {
+                let c3 = sg.com.map(|x| x.v);
+                let a3 = sg.com.map(|x| accel(&x, &acc));
+                let fi = a3.map(|a| -t.segment_mass * a);
+                f[0] += fi[0];
+                f[1] += fi[1];
+                let d = [c3[0], c3[1], c3[2] - z_ref];
+                m[0] += d[1] * fi[2] - d[2] * fi[1];
+                m[1] += d[2] * fi[0] - d[0] * fi[2];
+                m[2] += d[0] * fi[1] - d[1] * fi[0];
+                let ib = &t.segment_inertia[ci];
+                let w = sg.w.map(|r| r.w);
+                let wd = sg.w.map(|r| r.bias + (0..K).map(|k| r.g[k] * acc[k]).sum::<f64>());
+                let iw = [0, 1, 2].map(|a| ib[a][0] * w[0] + ib[a][1] * w[1] + ib[a][2] * w[2]);
+                let rate = [0, 1, 2].map(|a| ib[a][0] * wd[0] + ib[a][1] * wd[1] + ib[a][2] * wd[2] + [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]][a]);
+                for a in 0..3 {
+                    m[a] -= sg.rot[a][0] * rate[0] + sg.rot[a][1] * rate[1] + sg.rot[a][2] * rate[2];
+                }
+            }
+            if t.ring_inertia > 0.0 {
+                let ring = ring_rate(kin, v);
+                let (wr, wrd) = (ring.w, ring.bias + (0..K).map(|k| ring.g[k] * acc[k]).sum::<f64>());
+                let w = kin.w.map(|r| r.w);
+                let body_rate = [t.ring_inertia * wr * w[1], -t.ring_inertia * wr * w[0], t.ring_inertia * wrd];
+                for a in 0..3 {
+                    m[a] -= kin.rot[a][0] * body_rate[0] + kin.rot[a][1] * body_rate[1] + kin.rot[a][2] * body_rate[2];
+                }
+            }
+        }
         o.shaking_force = f;
         o.shaking_moment = m;
         let mut t = 0.0;
@@ -1509,11 +1743,32 @@ impl InlineTrain {
         for c in 0..e.cylinders {
             u += p.conrod_mass * kin.cyl[c].rod_com[1].v + p.piston_mass * kin.cyl[c].piston_com[1].v;
         }
+        if let Some(t) = &self.body.twist {
+            for sg in &kin.seg {
+                u += t.segment_mass * sg.com[1].v;
+            }
+        }
         o.potential_energy = p.gravity * u;
         if let Some(beam) = &self.body.bending {
             let lift: f64 = kin.bent.iter().map(|bm| bm.mass * bm.deflection[1].v).sum();
             o.bending_energy = beam.energy(&kin.deflection);
             o.potential_energy = p.gravity * (u + lift) + o.bending_energy;
+        }
+        if let Some(t) = &self.body.twist {
+            // the coupled twist: its coordinates, measured from the flywheel (theta); its
+            // energy the chain's strain energy (its kinetic energy is the bodies')
+            for c in 0..e.cylinders {
+                o.throw_twist[c] = self.q[tw(c)];
+            }
+            o.twist = o.throw_twist[0];
+            o.twist_rate = self.v[tw(0)];
+            if t.ring_inertia > 0.0 {
+                o.damper_twist = self.q[TW_RING] - self.q[tw(0)];
+            }
+            o.torsion_energy = t.energy(&self.q);
+            o.torsion_work = self.work[W_TORSION];
+            o.potential_energy += o.torsion_energy;
+            return o;
         }
         let (tw, fw) = (&self.twist, self.torsion.flywheel());
         for c in 0..e.cylinders {
@@ -2438,3 +2693,7 @@ mod in_place_tests {
         }
     }
 }
+
+#[cfg(test)]
+#[path = "inline_coupled_tests.rs"]
+mod coupled_torsion_tests;

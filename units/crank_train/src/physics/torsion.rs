@@ -29,8 +29,12 @@
 //! natural period's `1 / (2 pi)`: second order, unconditionally stable, and without
 //! damping and forcing it keeps the quadratic energy exactly.
 //!
+//! Coupled ([`TorsionCoupling::Coupled`]): the chain's stiffness and damping matrices are
+//! taken into the inline crank train's own equations of motion (`super::inline`), and
+//! nothing here is stepped.
+//!
 //! Architecture invariant: plain functions and data, SI units, no FMI types; nothing
-//! here feeds back into the rigid crank body.
+//! here feeds back into the rigid crank body (the coupled twist is `super::inline`'s).
 
 use super::linalg::LuK;
 use serde::{Deserialize, Serialize};
@@ -54,6 +58,22 @@ pub struct TorsionData {
     pub damping_ratio: f64,
     /// The tuned damper at the free end (front throw); `None`: no damper.
     pub damper: Option<Damper>,
+    /// How the twist meets the crank train's dynamics (docs/model.md section 4.9).
+    #[serde(default)]
+    pub coupling: TorsionCoupling,
+}
+
+/// How the crankshaft's twist meets the rest of the inline crank train.
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+pub enum TorsionCoupling {
+    /// One way: this module's chain, forced by what the rigid crank body's motion leaves
+    /// unbalanced and integrated on its own; nothing acts back on the rigid motion.
+    #[default]
+    Superposed,
+    /// The twists are coordinates of the crank train's own equations of motion (each throw
+    /// at its own angle, the chain's springs and damping forces in them): the chain's
+    /// stiffness and damping matrices are taken from here, its Newmark stepping is not used.
+    Coupled,
 }
 
 impl TorsionData {
@@ -69,6 +89,7 @@ impl TorsionData {
             web_width: t::WEB_WIDTH,
             damping_ratio: t::DAMPING_RATIO,
             damper: None,
+            coupling: TorsionCoupling::Superposed,
         }
     }
 }
