@@ -43,7 +43,7 @@ use crank_train::physics::inline::{self as phys, big_end_input, Inline, InlineLo
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::Params;
 use crank_train::physics::crank_beam::BendingData;
-use crank_train::physics::torsion::{Damper, TorsionData};
+use crank_train::physics::torsion::{Damper, TorsionCoupling, TorsionData};
 use fmu_export::{boolean, declare_variables, integer, real, string, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, VarSpec, Vr};
 use serde::{Deserialize, Serialize};
 
@@ -267,11 +267,11 @@ declare_variables! {
     ATOL_POSITION = real("atol_position").parameter().start(1e-10).unit("m").describe("Absolute tolerance on coordinates (m or rad)");
     ATOL_VELOCITY = real("atol_velocity").parameter().start(1e-6).unit("m/s").describe("Absolute tolerance on velocities (m/s or rad/s)");
     MAX_INTERNAL_STEPS = integer("max_internal_steps").parameter().start_int(100000).describe("Most internal steps per macro step before the step is discarded");
-    TWIST = real("twist").output().no_feedthrough().unit("rad").describe("Torsional twist of the front throw against the flywheel, superposed on the rigid rotation (+: front ahead)");
+    TWIST = real("twist").output().no_feedthrough().unit("rad").describe("Torsional twist of the front throw against the flywheel (+: front ahead); superposed on the rigid rotation, or with torsion_coupling = coupled the front throw's twist coordinate");
     TWIST_RATE = real("twist_rate").output().no_feedthrough().unit("rad/s").describe("Rate of the front throw's twist against the flywheel");
     DAMPER_TWIST = real("damper_twist").output().no_feedthrough().unit("rad").describe("Twist of the torsional damper's ring against the front throw (0 without damper)");
-    TORSION_ENERGY = real("torsion_energy").output().no_feedthrough().unit("J").describe("Kinetic and elastic energy of the twist");
-    TORSION_WORK = real("torsion_work").output().no_feedthrough().unit("J").describe("Work of the throws' torques on the twist since instantiation (torsion_energy without damping)");
+    TORSION_ENERGY = real("torsion_energy").output().no_feedthrough().unit("J").describe("Kinetic and elastic energy of the twist (superposed); with torsion_coupling = coupled the chain's strain energy, part of potential_energy");
+    TORSION_WORK = real("torsion_work").output().no_feedthrough().unit("J").describe("Work of the throws' torques on the twist since instantiation (torsion_energy without damping); with torsion_coupling = coupled, work_torsion");
     THROW_TWISTS: ThrowTwists = throw_twists();
     SHEAR_MODULUS = real("shear_modulus").parameter().start(e6_data::inline::torsion::SHEAR_MODULUS).unit("Pa").describe("Shear modulus of the crankshaft steel (torsion)");
     JOURNAL_DIAMETER = real("journal_diameter").parameter().start(e6_data::inline::torsion::JOURNAL_DIAMETER).unit("m").describe("Main journal diameter (torsion and bending)");
@@ -298,6 +298,10 @@ declare_variables! {
     BE_4: BeVars = be_vars(4);
     BE_5: BeVars = be_vars(5);
     BE_6: BeVars = be_vars(6);
+    // the coupled torsion (docs/model.md section 4.9): declared last, so that the value
+    // references of everything above stay as they were
+    TORSION_COUPLING = string("torsion_coupling").parameter().start_str("superposed").describe("How the crankshaft's twist meets the crank train: superposed (the lumped chain forced one way by the rigid motion, no feedback) or coupled (each throw's twist a coordinate of the crank train's own dynamics: pins, bearings, skirts, rings and combustion see each throw's own angle)");
+    WORK_TORSION = real("work_torsion").output().no_feedthrough().unit("J").describe("Work of the coupled torsion's damping (shaft and damper dashpot) since instantiation; 0 with torsion_coupling = superposed");
 }
 
 /// The value references of the per-throw twist outputs `throw_twist_<c>`.
@@ -379,15 +383,20 @@ pub fn engine_from_store(s: &Store, ctx: &Ctx) -> Result<Inline, UnitError> {
         firing_order: parse_firing_order(s.string(FIRING_ORDER))?,
         spacing: s.real(CYLINDER_SPACING),
         base,
-        torsion: torsion_from_store(s),
+        torsion: torsion_from_store(s)?,
         bending: s.boolean(CRANKSHAFT_BENDING).then(|| BendingData { youngs_modulus: s.real(YOUNGS_MODULUS), web_depth: s.real(WEB_DEPTH) }),
     })
 }
 
-fn torsion_from_store(s: &Store) -> TorsionData {
+fn torsion_from_store(s: &Store) -> Result<TorsionData, UnitError> {
     let j_d = s.real(DAMPER_INERTIA);
     let optimal = s.boolean(DAMPER_OPTIMAL);
-    TorsionData {
+    let coupling = match s.string(TORSION_COUPLING).trim() {
+        "superposed" => TorsionCoupling::Superposed,
+        "coupled" => TorsionCoupling::Coupled,
+        other => return Err(UnitError::parameter("torsion_coupling", other, "must be `superposed` or `coupled`")),
+    };
+    Ok(TorsionData {
         shear_modulus: s.real(SHEAR_MODULUS),
         journal_diameter: s.real(JOURNAL_DIAMETER),
         pin_diameter: s.real(PIN_DIAMETER),
@@ -396,7 +405,8 @@ fn torsion_from_store(s: &Store) -> TorsionData {
         web_width: s.real(WEB_WIDTH),
         damping_ratio: s.real(TORSION_DAMPING_RATIO),
         damper: (j_d != 0.0).then(|| Damper { inertia: j_d, stiffness: (!optimal).then(|| s.real(DAMPER_STIFFNESS)), damping: (!optimal).then(|| s.real(DAMPER_DAMPING)) }),
-    }
+        coupling,
+    })
 }
 
 fn tolerances(s: &Store) -> Result<Tolerances, UnitError> {
@@ -444,6 +454,7 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
         (WORK_RING, o.work[phys::W_RING]),
         (WORK_DRIVE, o.work[phys::W_DRIVE]),
         (WORK_BE, o.work[phys::W_BE]),
+        (WORK_TORSION, o.work[phys::W_TORSION]),
         (INTERNAL_STEPS, steps as f64),
         (SHAKING_FX, o.shaking_force[0]),
         (SHAKING_FY, o.shaking_force[1]),
@@ -546,7 +557,7 @@ mod tests {
         // the big ends' variables come after every other (the value references of the
         // rest are those before they existed)
         let first = spec.variables.iter().position(|v| v.name == "ideal_big_end").unwrap();
-        assert!(spec.variables[first..].iter().all(|v| v.name.starts_with("be_") || v.name == "ideal_big_end" || v.name == "work_be"));
+        assert!(spec.variables[first..].iter().all(|v| v.name.starts_with("be_") || ["ideal_big_end", "work_be", "torsion_coupling", "work_torsion"].contains(&v.name.as_str())));
     }
 
     #[test]
@@ -572,6 +583,15 @@ mod tests {
         // an ideal big end reports no eccentricity, and the pin's speed relative to the rod
         assert_eq!(h.store.real(BE_1.outputs[0]), 0.0);
         assert!(h.store.real(BE_1.outputs[4]) > 100.0 && h.store.real(BE_6.outputs[4]) == 0.0);
+    }
+
+    #[test]
+    fn an_unknown_torsion_coupling_is_a_parameter_error_naming_it() {
+        let err = Harness::<InlineCrankTrainUnit>::new(|s| s.set_string(TORSION_COUPLING, "both")).err().unwrap();
+        let text = err.to_string();
+        assert!(text.contains("torsion_coupling") && text.contains("both"), "{text}");
+        let coupled = Harness::<InlineCrankTrainUnit>::new(|s| s.set_string(TORSION_COUPLING, "coupled")).unwrap();
+        assert!(coupled.unit.sim.body.twist.is_some());
     }
 
     #[test]
