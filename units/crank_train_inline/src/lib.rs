@@ -30,7 +30,8 @@
 //!
 //! `crankshaft_bending = true` couples the crankshaft's bending across the throws into the
 //! dynamics (docs/model.md section 4.10): the beam of the torsion's throw sections
-//! (`journal_diameter` .. `web_width`) in `youngs_modulus`, with the webs `web_depth` deep.
+//! (`journal_diameter` .. `web_width`) in `youngs_modulus`, with the webs `web_depth` deep,
+//! and with `flywheel_tilt` (default) the flywheel's slope (outputs `flywheel_slope_x/y`).
 //!
 //! Architecture invariant: this file only maps FMI variables to the physics; the whole
 //! state is the serialisable [`InlineCrankTrainUnit`] (beside it, never serialized, a
@@ -298,6 +299,11 @@ declare_variables! {
     BE_4: BeVars = be_vars(4);
     BE_5: BeVars = be_vars(5);
     BE_6: BeVars = be_vars(6);
+    // the flywheel's tilt (docs/model.md section 4.10): declared after the big ends, so
+    // that the value references of everything above stay as they were
+    FLYWHEEL_TILT = boolean("flywheel_tilt").parameter().start_bool(true).describe("With crankshaft_bending: the flywheel's slope on its overhang as two more coordinates, with its diametral inertia and the gyroscopic moment of its spin (docs/model.md section 4.10); false: the slope condensed out statically (the coupling without the tilt)");
+    FLYWHEEL_SLOPE_X = real("flywheel_slope_x").output().no_feedthrough().unit("rad").describe("The flywheel's slope dx/dz relative to the line through the outer journals (a turn about +Y; 0 without crankshaft_bending and flywheel_tilt)");
+    FLYWHEEL_SLOPE_Y = real("flywheel_slope_y").output().no_feedthrough().unit("rad").describe("The flywheel's slope dy/dz relative to the line through the outer journals (a turn about -X)");
 }
 
 /// The value references of the per-throw twist outputs `throw_twist_<c>`.
@@ -380,7 +386,7 @@ pub fn engine_from_store(s: &Store, ctx: &Ctx) -> Result<Inline, UnitError> {
         spacing: s.real(CYLINDER_SPACING),
         base,
         torsion: torsion_from_store(s),
-        bending: s.boolean(CRANKSHAFT_BENDING).then(|| BendingData { youngs_modulus: s.real(YOUNGS_MODULUS), web_depth: s.real(WEB_DEPTH) }),
+        bending: s.boolean(CRANKSHAFT_BENDING).then(|| BendingData { youngs_modulus: s.real(YOUNGS_MODULUS), web_depth: s.real(WEB_DEPTH), flywheel_tilt: s.boolean(FLYWHEEL_TILT) }),
     })
 }
 
@@ -457,6 +463,8 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
         (TORSION_ENERGY, o.torsion_energy),
         (TORSION_WORK, o.torsion_work),
         (BENDING_ENERGY, o.bending_energy),
+        (FLYWHEEL_SLOPE_X, o.flywheel_slope[0]),
+        (FLYWHEEL_SLOPE_Y, o.flywheel_slope[1]),
     ] {
         store.set_real(vr, x);
     }
@@ -533,7 +541,7 @@ mod tests {
     fn declaration_is_valid_and_numbers_cylinders_and_bearings() {
         let spec = InlineCrankTrainUnit::spec();
         check_spec(&spec).unwrap();
-        for name in ["f_gas_1", "f_gas_4", "theta_3", "piston_s_6", "mb5_fx", "mb7_y", "skirt_f_ba_2__d_piston_de_bot_2", "mb3_fy__d_mb3_vx", "shaking_fy", "twist", "throw_twist_4", "damper_inertia", "crankshaft_bending", "youngs_modulus", "web_depth", "bending_energy", "ideal_big_end", "work_be", "be_fx_1", "be_torque_6", "be_fy_2__d_be_vx_2", "be_x_3", "be_omega_4"] {
+        for name in ["f_gas_1", "f_gas_4", "theta_3", "piston_s_6", "mb5_fx", "mb7_y", "skirt_f_ba_2__d_piston_de_bot_2", "mb3_fy__d_mb3_vx", "shaking_fy", "twist", "throw_twist_4", "damper_inertia", "crankshaft_bending", "youngs_modulus", "web_depth", "bending_energy", "ideal_big_end", "work_be", "be_fx_1", "be_torque_6", "be_fy_2__d_be_vx_2", "be_x_3", "be_omega_4", "flywheel_tilt", "flywheel_slope_x", "flywheel_slope_y"] {
             assert!(spec.find(name).is_some(), "{name}");
         }
         assert_eq!(spec.variables[CYL_2.inputs[0].index()].name, "f_gas_2");
@@ -543,10 +551,12 @@ mod tests {
         assert_eq!(spec.variables[BE_3.inputs[2].index()].name, "be_torque_3");
         assert_eq!(spec.variables[BE_2.partials[1][3].index()].name, "be_fy_2__d_be_vy_2");
         assert_eq!(spec.variables[BE_5.outputs[4].index()].name, "be_omega_5");
-        // the big ends' variables come after every other (the value references of the
-        // rest are those before they existed)
+        // the big ends' variables come after every other but the flywheel's tilt, which
+        // comes last (the value references of the rest are those before they existed)
         let first = spec.variables.iter().position(|v| v.name == "ideal_big_end").unwrap();
-        assert!(spec.variables[first..].iter().all(|v| v.name.starts_with("be_") || v.name == "ideal_big_end" || v.name == "work_be"));
+        let tilt = spec.variables.iter().position(|v| v.name == "flywheel_tilt").unwrap();
+        assert!(spec.variables[first..tilt].iter().all(|v| v.name.starts_with("be_") || v.name == "ideal_big_end" || v.name == "work_be"));
+        assert!(spec.variables[tilt..].iter().all(|v| v.name.starts_with("flywheel_")) && spec.variables.len() == tilt + 3);
     }
 
     #[test]
@@ -597,7 +607,15 @@ mod tests {
         let rigid = Harness::<InlineCrankTrainUnit>::new(|_| ()).unwrap();
         assert!(rigid.unit.sim.body.bending.is_none());
         let bent = Harness::<InlineCrankTrainUnit>::new(|s| s.set_boolean(CRANKSHAFT_BENDING, true)).unwrap();
-        assert_eq!(bent.unit.sim.body.bending.as_ref().map(|b| b.coordinates()), Some(4));
+        // the interior journals, the flywheel's deflection and its slope (flywheel_tilt, the
+        // default); without the tilt the slope is not a coordinate
+        assert_eq!(bent.unit.sim.body.bending.as_ref().map(|b| b.coordinates()), Some(5));
+        let untilted = Harness::<InlineCrankTrainUnit>::new(|s| {
+            s.set_boolean(CRANKSHAFT_BENDING, true);
+            s.set_boolean(FLYWHEEL_TILT, false);
+        })
+        .unwrap();
+        assert_eq!(untilted.unit.sim.body.bending.as_ref().map(|b| b.coordinates()), Some(4));
         assert_eq!(bent.unit.sim.engine.bending.map(|b| b.web_depth), Some(e6_data::inline::bending::WEB_DEPTH));
         let err = Harness::<InlineCrankTrainUnit>::new(|s| {
             s.set_boolean(CRANKSHAFT_BENDING, true);

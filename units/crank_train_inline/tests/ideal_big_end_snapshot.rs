@@ -5,7 +5,7 @@
 //! The pinned digests were recorded with the code before the floating big ends existed
 //! (commit 8e5b541); a change of any bit of any state or output changes them.
 
-use crank_train::physics::inline::{Inline, InlineLin, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, NI_BENT, N_INPUTS, W_BE};
+use crank_train::physics::inline::{slope, Inline, InlineLin, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS, W_BE};
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::Linear2;
 use crank_train::physics::torsion::Damper;
@@ -61,9 +61,11 @@ fn run(damper: bool) -> (u64, u64, u32) {
             outputs.extend(o.mb[j].into_iter().chain(o.mb_v[j]));
         }
     }
-    // the coordinates and work groups that existed at 8e5b541 (the floating big ends' come
-    // after them and stay 0 here)
-    let (q, v, w) = (&t.q[..NI_BENT], &t.v[..NI_BENT], &t.work[..W_BE]);
+    // the coordinates and work groups that existed at 8e5b541 (everything before the
+    // flywheel's slopes; the slopes and the floating big ends' come after them and stay 0
+    // here)
+    let existed = slope(0);
+    let (q, v, w) = (&t.q[..existed], &t.v[..existed], &t.work[..W_BE]);
     let state = digest(q.iter().chain(v).chain(w).copied().chain(t.twist.phi.iter().copied()).chain(t.twist.dphi.iter().copied()).chain([t.twist.work]));
     (state, digest(outputs), evals)
 }

@@ -48,21 +48,27 @@ const NB: usize = 2 * MAX_NODES;
 
 /// What the crankshaft's bending adds to the throw dimensions its torsion already has
 /// ([`TorsionData`]: journal, pin and webs are the same throw): the steel's Young's
-/// modulus and the webs' depth along the throw. Its presence in [`Inline::bending`] is the
-/// switch that couples the beam into the inline crank train's dynamics.
+/// modulus, the webs' depth along the throw and whether the flywheel's slope is a
+/// coordinate. Its presence in [`Inline::bending`] is the switch that couples the beam
+/// into the inline crank train's dynamics.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
 pub struct BendingData {
     /// Young's modulus of the crankshaft steel, Pa.
     pub youngs_modulus: f64,
     /// Web depth along the throw, m.
     pub web_depth: f64,
+    /// The flywheel's slope on its overhang as two coordinates with its diametral inertia
+    /// and the gyroscopic moment of its spin ([`TiltCoupling`]; the default); `false`: the
+    /// slope condensed out statically ([`BeamCoupling`], the coupling before the tilt, kept
+    /// to compare against).
+    pub flywheel_tilt: bool,
 }
 
 impl BendingData {
-    /// The E6 inline engine's (`e6_data::inline::bending`).
+    /// The E6 inline engine's (`e6_data::inline::bending`), with the flywheel's tilt.
     pub fn e6() -> BendingData {
         use e6_data::inline::bending;
-        BendingData { youngs_modulus: bending::YOUNGS_MODULUS, web_depth: bending::WEB_DEPTH }
+        BendingData { youngs_modulus: bending::YOUNGS_MODULUS, web_depth: bending::WEB_DEPTH, flywheel_tilt: true }
     }
 }
 
@@ -565,8 +571,10 @@ impl Whirl {
 /// [`BeamCoupling`] is the same beam with the slope condensed out statically (the
 /// flywheel's tilt without inertia). Coordinates of one plane: the interior journals
 /// front to rear (deflection from the line through the outer journals, m), the
-/// flywheel's deflection (m), its slope (rad); X and Y the same matrices.
-#[derive(Clone, Debug, PartialEq)]
+/// flywheel's deflection (m), its slope (rad); X and Y the same matrices. The slope of a
+/// plane is the derivative of that plane's deflection along the crank axis (`dx/dz`,
+/// `dy/dz`), so the X plane's slope turns the flywheel about +Y, the Y plane's about -X.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct TiltCoupling {
     /// Interior journals, `cylinders - 1`.
     pub interior: usize,
@@ -757,6 +765,83 @@ impl TiltCoupling {
             return Err(format!("the crank is forced at one of its natural frequencies ({frequency} rad/s): no steady response"));
         }
         Ok((0..n).map(|k| [q[k], q[n + k]]).collect())
+    }
+}
+
+/// The beam as the inline crank train's equations of motion take it ([`super::inline`],
+/// `crankshaft_bending`): with the flywheel's tilt ([`TiltCoupling`], the default) or with
+/// its slope condensed out statically ([`BeamCoupling`]). Per plane the coordinates are the
+/// interior journals, the flywheel's deflection and, with the tilt, the flywheel's slope.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub enum CrankCoupling {
+    /// The flywheel's slope condensed out (no rotary inertia on it).
+    Deflection(BeamCoupling),
+    /// The flywheel's slope a coordinate.
+    Tilt(TiltCoupling),
+}
+
+impl CrankCoupling {
+    /// The coupling of `beam`, with the flywheel's slope as a coordinate if `tilt`.
+    pub fn of(beam: &CrankBeam, tilt: bool) -> Result<CrankCoupling, String> {
+        Ok(if tilt { CrankCoupling::Tilt(TiltCoupling::of(beam)?) } else { CrankCoupling::Deflection(BeamCoupling::of(beam)?) })
+    }
+
+    /// Interior journals.
+    pub fn interior(&self) -> usize {
+        match self {
+            CrankCoupling::Deflection(b) => b.interior,
+            CrankCoupling::Tilt(t) => t.interior,
+        }
+    }
+
+    /// Coordinates per plane.
+    pub fn coordinates(&self) -> usize {
+        match self {
+            CrankCoupling::Deflection(b) => b.coordinates(),
+            CrankCoupling::Tilt(t) => t.coordinates(),
+        }
+    }
+
+    /// The flywheel's deflection coordinate.
+    pub fn flywheel(&self) -> usize {
+        self.interior()
+    }
+
+    /// The flywheel's slope coordinate (`None` without the tilt).
+    pub fn flywheel_slope(&self) -> Option<usize> {
+        match self {
+            CrankCoupling::Deflection(_) => None,
+            CrankCoupling::Tilt(t) => Some(t.flywheel_slope()),
+        }
+    }
+
+    /// `K_r[k][l]` over the coordinates (N/m, N, N m).
+    pub fn stiffness(&self, k: usize, l: usize) -> f64 {
+        match self {
+            CrankCoupling::Deflection(b) => b.stiffness[k][l],
+            CrankCoupling::Tilt(t) => t.stiffness[k][l],
+        }
+    }
+
+    /// Throw `c`'s pin deflects by `pin(c)[k]` per unit of coordinate `k` (entries beyond
+    /// [`Self::coordinates`] 0).
+    pub fn pin(&self, c: usize) -> [f64; MAX_TILT] {
+        match self {
+            CrankCoupling::Deflection(b) => std::array::from_fn(|k| if k < MAX_BENDING { b.pin[c][k] } else { 0.0 }),
+            CrankCoupling::Tilt(t) => t.pin[c],
+        }
+    }
+
+    /// Elastic energy `sum over X, Y of q^T K q / 2` of the coordinates `q[k] = [x, y]`, J.
+    pub fn energy(&self, q: &[[f64; 2]; MAX_TILT]) -> f64 {
+        let n = self.coordinates();
+        let mut u = 0.0;
+        for k in 0..n {
+            for l in 0..n {
+                u += 0.5 * self.stiffness(k, l) * (q[k][0] * q[l][0] + q[k][1] * q[l][1]);
+            }
+        }
+        u
     }
 }
 

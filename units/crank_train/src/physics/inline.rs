@@ -4,15 +4,16 @@
 //! cylinder exactly the single-cylinder model of [`super::model`] with the ideal or
 //! the floating big end (docs/model.md sections 4.7, 4.8).
 //!
-//! Coordinates `q` ([`NI`] = 5 + 2 [`MAX_CYLINDERS`] + 2 [`MAX_BENDING`] + 2
+//! Coordinates `q` ([`NI`] = 5 + 2 [`MAX_CYLINDERS`] + 2 [`MAX_BENDING`] + 2 + 2
 //! [`MAX_CYLINDERS`], those of absent cylinders and bearings locked at 0): `theta` ([`TH`]), the crank-body pose
 //! `X0, Y0, alpha, beta` ([`X0`] .. [`AY`], as in [`super::model`]: `R = Ry(beta)
 //! Rx(alpha) Rz(theta)`, `O = (X0, Y0, 0)` in the plane of throw 1), per cylinder `c`
 //! (0-based) the lateral pin displacement [`xp`]`(c)` and the piston tilt [`gp`]`(c)`,
 //! and with the crankshaft's bending ([`Inline::bending`]; locked without it) the
 //! deflections of each interior journal and of the flywheel from the line through the
-//! outer journals, global X and Y ([`bend`]`(k, axis)`; docs/model.md section 4.10), and
-//! with floating big ends (`base.ideal_big_end = false`; locked otherwise) each cylinder's
+//! outer journals, global X and Y ([`bend`]`(k, axis)`; docs/model.md section 4.10), the
+//! flywheel's slope relative to the rigid body's axis, `dx/dz` and `dy/dz` ([`slope`]`(axis)`;
+//! with the flywheel's tilt, the default with bending), and with floating big ends (`base.ideal_big_end = false`; locked otherwise) each cylinder's
 //! crank-pin centre relative to its rod's big-end eye centre, global X and Y
 //! ([`be`]`(c, axis)`: the single-cylinder model's `e = B - E`, section 4.7).
 //!
@@ -32,12 +33,19 @@
 //! heads cancel inside the block; weight excluded).
 //!
 //! Bending (docs/model.md section 4.10): the beam of [`super::crank_beam`] condensed
-//! onto the interior journals and the flywheel ([`BeamCoupling`]). An interior journal
-//! and the flywheel sit at the rigid body's point plus their deflection; each crank pin
-//! and each crankshaft segment's mass are moved by the load transfer `T` times the
-//! deflections (global X, Y: the beam is isotropic, so the deflections need not turn with
-//! the shaft); the elastic force `-K_r d` acts on them and its energy is in
-//! `potential_energy`. Without bending the extra coordinates are locked and the engine is
+//! onto the interior journals, the flywheel's deflection and its slope
+//! ([`CrankCoupling::Tilt`], or without the slope [`CrankCoupling::Deflection`]). An
+//! interior journal and the flywheel sit at the rigid body's point plus their deflection;
+//! each crank pin and each crankshaft segment's mass are moved by the load transfer `T`
+//! times the coordinates (global X, Y: the beam is isotropic, so the deflections need not
+//! turn with the shaft); the elastic force `-K_r d` acts on them and its energy is in
+//! `potential_energy`. With the tilt the flywheel is a body of its own for its rotation:
+//! its orientation is the rigid body's `R` turned by the small rotation of its slopes,
+//! `S R` with `S = Ry(dx/dz) Rx(-dy/dz)`, and its kinetic energy is written with that
+//! body's angular velocity, so that its diametral inertia on the slopes, the gyroscopic
+//! moment `J_p Omega` of its spin and the convective terms all come from the one kinetic
+//! energy, as for every other body; its rotary inertia is then left out of the rigid
+//! body's ([`CrankBody::flywheel_rotor`]), so that it is counted once. Without bending the extra coordinates are locked and the engine is
 //! integrated over its first [`NI_RIGID`] coordinates alone (with bending and ideal big
 //! ends over the first [`NI_BENT`]), so the rigid engine's arithmetic is unchanged.
 //!
@@ -51,7 +59,7 @@
 //! Architecture invariant: plain functions and data, SI units, no FMI types;
 //! the single-cylinder model [`super::model`] is not touched by anything here.
 
-use super::crank_beam::{BeamCoupling, BeamSections, BendingData, CrankBeam, MAX_BENDING};
+use super::crank_beam::{BeamSections, BendingData, CrankBeam, CrankCoupling, MAX_BENDING, MAX_TILT};
 use super::integrator::{EvalK, MechSystem, StepError, Tolerances, TrBdf2, advance_quadratures};
 use super::jet::{JetK, RateK};
 use super::linalg::{LuK, MatK, VecK};
@@ -69,7 +77,7 @@ pub const NI: usize = NI_BENT + 2 * MAX_CYLINDERS;
 /// Number of coordinates with the crankshaft's bending and ideal big ends: the first of the
 /// [`NI`] (the floating big ends' coordinates come last, so that the bending engine with
 /// ideal big ends is integrated over these alone, as before they existed).
-pub const NI_BENT: usize = NI_RIGID + 2 * MAX_BENDING;
+pub const NI_BENT: usize = NI_RIGID + 2 * MAX_BENDING + 2;
 /// Number of coordinates without the crankshaft's bending: the first of the [`NI`]. The
 /// rigid engine is integrated with these alone (the jets, the LU and TR-BDF2 are generic
 /// over the count), so that its arithmetic, and its cost, are what they were before the
@@ -111,6 +119,18 @@ pub const fn gp(c: usize) -> usize {
 /// front) for `k < cylinders - 1`, the flywheel for `k = cylinders - 1`.
 pub const fn bend(k: usize, axis: usize) -> usize {
     5 + 2 * MAX_CYLINDERS + 2 * k + axis
+}
+/// The flywheel's slope on its overhang relative to the rigid body's axis (the line through
+/// the outer journals): `dx/dz` (`axis` 0: a turn about +Y) or `dy/dz` (1: a turn about
+/// -X), the derivative of the X or Y deflection along the crank axis, rad (with the
+/// flywheel's tilt; locked without).
+pub const fn slope(axis: usize) -> usize {
+    5 + 2 * MAX_CYLINDERS + 2 * MAX_BENDING + axis
+}
+/// The state index of coordinate `k` of one plane of the coupling `b` along `axis`: the
+/// deflections' [`bend`], the flywheel's slope's [`slope`].
+fn coordinate_index(b: &CrankCoupling, k: usize, axis: usize) -> usize {
+    if b.flywheel_slope() == Some(k) { slope(axis) } else { bend(k, axis) }
 }
 /// Floating big end of cylinder `c` (0-based): the crank-pin centre relative to the rod's
 /// big-end eye centre along global X (`axis` 0) or Y (1), the single-cylinder model's
@@ -302,6 +322,16 @@ impl Inline {
         }
         if let Some(bending) = &self.bending {
             self.beam(bending)?;
+            let fi = self.base.flywheel_inertia;
+            if bending.flywheel_tilt {
+                // the slope's mass is the diametral inertia; a tilting disc is axisymmetric
+                if !(fi[0] > 0.0 && fi[0].is_finite()) {
+                    return Err(Inadmissible::new("flywheel_ixx", fi[0], "must be positive with flywheel_tilt (the diametral inertia is the mass of the flywheel's slope)"));
+                }
+                if fi[1] != fi[0] {
+                    return Err(Inadmissible::new("flywheel_iyy", fi[1], "must equal flywheel_ixx with flywheel_tilt (an axisymmetric flywheel)"));
+                }
+            }
         }
         let mut b = self.base.clone();
         // the single-cylinder checks; the bearing span of one throw is the spacing
@@ -330,6 +360,9 @@ impl Inline {
                 f[bend(k, axis)] = self.bending.is_some() && (k == self.bearings() - 2 || !self.base.ideal_bearings);
             }
         }
+        for axis in 0..2 {
+            f[slope(axis)] = self.bending.is_some_and(|b| b.flywheel_tilt);
+        }
         f
     }
 
@@ -348,7 +381,12 @@ pub struct CrankBody {
     /// Inertia tensor about the centre of mass, body frame.
     pub inertia: [[f64; 3]; 3],
     /// The beam condensed onto the interior journals and the flywheel ([`Inline::bending`]); `None`: rigid.
-    pub bending: Option<BeamCoupling>,
+    pub bending: Option<CrankCoupling>,
+    /// With the flywheel's tilt: the flywheel's own principal inertias `[J_d, J_d, J_p]`
+    /// (kg m^2), its rotation a body of its own (docs/model.md section 4.10), and then not
+    /// in [`Self::inertia`] (its mass is, and the parallel-axis part); `None`: the flywheel
+    /// turns with the rigid body and its inertia is in [`Self::inertia`].
+    pub flywheel_rotor: Option<[f64; 3]>,
 }
 
 /// `(x, y)` of a body vector of the single-cylinder crank (throw along `+y`) turned to
@@ -375,7 +413,10 @@ impl CrankBody {
             parts.push((p.crankshaft_mass, e.segment_com(c), [[ixx, ixy, 0.0], [ixy, iyy, 0.0], [0.0, 0.0, iz]]));
         }
         let fi = p.flywheel_inertia;
-        parts.push((p.flywheel_mass, [0.0, 0.0, e.flywheel_z()], [[fi[0], 0.0, 0.0], [0.0, fi[1], 0.0], [0.0, 0.0, fi[2]]]));
+        let flywheel_rotor = e.bending.is_some_and(|b| b.flywheel_tilt).then_some(fi);
+        // a tilting flywheel's rotation is its own body's (assemble_into): only its mass here
+        let own = if flywheel_rotor.is_some() { [0.0; 3] } else { fi };
+        parts.push((p.flywheel_mass, [0.0, 0.0, e.flywheel_z()], [[own[0], 0.0, 0.0], [0.0, own[1], 0.0], [0.0, 0.0, own[2]]]));
         let mass: f64 = parts.iter().map(|p| p.0).sum();
         let mut com = [0.0; 3];
         for (m, c, _) in &parts {
@@ -394,10 +435,10 @@ impl CrankBody {
             }
         }
         let bending = match &e.bending {
-            Some(b) => Some(BeamCoupling::of(&e.beam(b).map_err(|x| format!("parameter `{}` = {}: {}", x.parameter, x.value, x.reason))?)?),
+            Some(b) => Some(CrankCoupling::of(&e.beam(b).map_err(|x| format!("parameter `{}` = {}: {}", x.parameter, x.value, x.reason))?, b.flywheel_tilt)?),
             None => None,
         };
-        Ok(CrankBody { mass, com, inertia, bending })
+        Ok(CrankBody { mass, com, inertia, bending, flywheel_rotor })
     }
 }
 
@@ -442,8 +483,14 @@ pub struct Kin<const K: usize> {
     /// With bending: the segments and the flywheel (empty without: nothing allocated, so
     /// the rigid engine's state stays as small as it was).
     pub bent: Vec<BentMass<K>>,
-    /// With bending: the bending coordinates (interior journals, flywheel) `[x, y]`, m.
-    pub deflection: [[f64; 2]; MAX_BENDING],
+    /// With bending: the bending coordinates of each plane in the coupling's order
+    /// (interior journals, flywheel, with the tilt the flywheel's slope) `[x, y]`, m (rad).
+    pub deflection: [[f64; 2]; MAX_TILT],
+    /// With the flywheel's tilt: the flywheel's body-frame angular velocity (the rigid
+    /// body's `w` plus `R^T` times the slopes' rotation's; empty without).
+    pub flywheel_w: Vec<RateK<K>>,
+    /// With the flywheel's tilt: its rotation matrix `S R` (values; the rigid body's without).
+    pub flywheel_rot: [[f64; 3]; 3],
 }
 
 impl<const K: usize> Kin<K> {
@@ -453,7 +500,7 @@ impl<const K: usize> Kin<K> {
         let zero = JetK::<K>::c(0.0);
         let still = RateK::<K> { w: 0.0, g: [0.0; K], bias: 0.0 };
         let cylinder = Cylinder { crank_pin: [zero; 2], pin: [zero; 2], e_top: zero, e_bot: zero, tilt: zero, rod_angle: zero, rod_com: [zero; 2], piston_com: [zero; 2], big_end: [zero; 2], big_end_omega: still };
-        Kin { journal: [[zero; 2]; MAX_BEARINGS], w: [still; 3], crank_com: [zero; 3], rot: [[0.0; 3]; 3], cyl: [cylinder; MAX_CYLINDERS], bent: Vec::new(), deflection: [[0.0; 2]; MAX_BENDING] }
+        Kin { journal: [[zero; 2]; MAX_BEARINGS], w: [still; 3], crank_com: [zero; 3], rot: [[0.0; 3]; 3], cyl: [cylinder; MAX_CYLINDERS], bent: Vec::new(), deflection: [[0.0; 2]; MAX_TILT], flywheel_w: Vec::new(), flywheel_rot: [[0.0; 3]; 3] }
     }
 }
 
@@ -498,10 +545,11 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
     }
     // a node's deflection by the bending along `axis`: the transfer row times the
     // bending coordinates
-    let deflect = |row: &[f64; MAX_BENDING], axis: usize| {
+    let deflect = |row: &[f64; MAX_TILT], axis: usize| {
         let mut j = JetK::<K>::c(0.0);
-        for (k, t) in row.iter().enumerate().take(beam.map_or(0, |b| b.coordinates())) {
-            let i = bend(k, axis);
+        let Some(b) = beam else { return j };
+        for (k, t) in row.iter().enumerate().take(b.coordinates()) {
+            let i = coordinate_index(b, k, axis);
             j.v += t * q[i];
             j.d += t * v[i];
             j.g[i] = *t;
@@ -525,8 +573,9 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
         let phi = e.throw_angles[ci];
         let mut cp = point([p.crank_radius * phi.sin(), p.crank_radius * phi.cos(), e.throw_z(ci)]);
         if let Some(b) = beam {
-            cp[0] = cp[0] + deflect(&b.pin[ci], 0);
-            cp[1] = cp[1] + deflect(&b.pin[ci], 1);
+            let row = b.pin(ci);
+            cp[0] = cp[0] + deflect(&row, 0);
+            cp[1] = cp[1] + deflect(&row, 1);
         }
         let px = c(xp(ci)) + JetK::<K>::c(-p.crank_offset);
         // the rod closes its loop from its big-end eye: the crank pin with the ideal big
@@ -553,22 +602,48 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
     }
     let bent = &mut out.bent;
     bent.clear();
-    let mut deflection = [[0.0; 2]; MAX_BENDING];
+    let mut deflection = [[0.0; 2]; MAX_TILT];
+    let vals = rot.map(|r| r.map(|x| x.v));
+    out.flywheel_w.clear();
+    out.flywheel_rot = vals;
     if let Some(b) = beam {
-        let moved = |mass: f64, rho: [f64; 3], row: &[f64; MAX_BENDING]| BentMass { mass, rigid: point(rho), deflection: [deflect(row, 0), deflect(row, 1)] };
+        let moved = |mass: f64, rho: [f64; 3], row: &[f64; MAX_TILT]| BentMass { mass, rigid: point(rho), deflection: [deflect(row, 0), deflect(row, 1)] };
         for ci in 0..e.cylinders {
-            bent.push(moved(p.crankshaft_mass, e.segment_com(ci), &b.pin[ci]));
+            bent.push(moved(p.crankshaft_mass, e.segment_com(ci), &b.pin(ci)));
         }
-        let mut flywheel = [0.0; MAX_BENDING];
+        let mut flywheel = [0.0; MAX_TILT];
         flywheel[b.flywheel()] = 1.0;
         bent.push(moved(p.flywheel_mass, [0.0, 0.0, e.flywheel_z()], &flywheel));
         for (k, d) in deflection.iter_mut().enumerate().take(b.coordinates()) {
-            *d = [q[bend(k, 0)], q[bend(k, 1)]];
+            *d = [q[coordinate_index(b, k, 0)], q[coordinate_index(b, k, 1)]];
+        }
+        if b.flywheel_slope().is_some() {
+            // the flywheel turned by its slopes: S = Ry(a) Rx(b), a = dx/dz, b = -dy/dz, whose
+            // axis S e_z = (sin a cos b, -sin b, cos a cos b) is (dx/dz, dy/dz, 1) to first
+            // order; S's body-frame angular velocity (b', a' cos b, -a' sin b) (the rigid
+            // body's formula at theta = 0); the flywheel's, of S R, is w + R^T (that)
+            let a = c(slope(0));
+            let bb = -c(slope(1));
+            let (sa, ca) = sin_cos(a);
+            let (sb, cb) = sin_cos(bb);
+            let (ar, br) = (RateK::<K>::coord(slope(0), v[slope(0)]), RateK::<K>::coord(slope(1), v[slope(1)]));
+            let zero_rate = RateK::<K> { w: 0.0, g: [0.0; K], bias: 0.0 };
+            let u = [zero_rate - br, ar.times(cb), zero_rate - ar.times(sb)];
+            let w = [w1, w2, w3];
+            for i in 0..3 {
+                let mut wi = w[i];
+                for (j, uj) in u.iter().enumerate() {
+                    wi = wi + uj.times(rot[j][i]);
+                }
+                out.flywheel_w.push(wi);
+            }
+            let s = [[ca.v, sa.v * sb.v, sa.v * cb.v], [0.0, cb.v, -sb.v], [-sa.v, ca.v * sb.v, ca.v * cb.v]];
+            out.flywheel_rot = [0, 1, 2].map(|i| [0, 1, 2].map(|j| (0..3).map(|k| s[i][k] * vals[k][j]).sum()));
         }
     }
     out.w = [w1, w2, w3];
     out.crank_com = point(body.com);
-    out.rot = rot.map(|r| r.map(|x| x.v));
+    out.rot = vals;
     out.deflection = deflection;
     Ok(())
 }
@@ -844,13 +919,26 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
         // the beam's elastic force -K_r d in each plane
         for axis in 0..2 {
             for k in 0..beam.coordinates() {
+                let row = coordinate_index(beam, k, axis);
                 for l in 0..beam.coordinates() {
-                    out.q[bend(k, axis)] -= beam.stiffness[k][l] * kin.deflection[l][axis];
+                    let stiffness = beam.stiffness(k, l);
+                    out.q[row] -= stiffness * kin.deflection[l][axis];
                     if jac {
-                        out.k[bend(k, axis)][bend(l, axis)] -= beam.stiffness[k][l];
+                        out.k[row][coordinate_index(beam, l, axis)] -= stiffness;
                     }
                 }
             }
+        }
+        // the tilting flywheel's rotation, a body of its own with its principal inertias:
+        // J_f^T (I w_f_bias + w_f x I w_f) and J_f^T I J_f, as the rigid body's above
+        if let (Some(fi), [f0, f1, f2]) = (&body.flywheel_rotor, kin.flywheel_w.as_slice()) {
+            let wf = [f0.w, f1.w, f2.w];
+            let iw = [fi[0] * wf[0], fi[1] * wf[1], fi[2] * wf[2]];
+            let gyro = [wf[1] * iw[2] - wf[2] * iw[1], wf[2] * iw[0] - wf[0] * iw[2], wf[0] * iw[1] - wf[1] * iw[0]];
+            for (a, r) in [f0, f1, f2].into_iter().enumerate() {
+                axpy(&mut out.h, fi[a] * r.bias + gyro[a], &r.g);
+            }
+            outer_terms(&mut out.m, [(fi[0], &f0.g, &f0.g), (fi[1], &f1.g, &f1.g), (fi[2], &f2.g, &f2.g)]);
         }
     }
     for ci in 0..e.cylinders {
@@ -1022,6 +1110,9 @@ pub struct InlineOutputs {
     pub torsion_work: f64,
     /// Strain energy of the crankshaft's bending, J (0 rigid; part of `potential_energy`).
     pub bending_energy: f64,
+    /// The flywheel's slope `[dx/dz, dy/dz]` relative to the rigid body's axis, rad (0
+    /// without the tilt).
+    pub flywheel_slope: [f64; 2],
 }
 
 /// The stepped inline crank train: state and everything to continue bit-identically.
@@ -1495,6 +1586,17 @@ impl InlineTrain {
             let lr = kin.rot[a][0] * body_rate[0] + kin.rot[a][1] * body_rate[1] + kin.rot[a][2] * body_rate[2];
             m[a] -= lr;
         }
+        // the tilting flywheel's, S R (I_f w_f' + w_f x I_f w_f)
+        if let (Some(fi), [f0, f1, f2]) = (&self.body.flywheel_rotor, kin.flywheel_w.as_slice()) {
+            let wf = [f0.w, f1.w, f2.w];
+            let wfd = [f0, f1, f2].map(|r| r.bias + (0..K).map(|k| r.g[k] * acc[k]).sum::<f64>());
+            let iw = [fi[0] * wf[0], fi[1] * wf[1], fi[2] * wf[2]];
+            let gyro = [wf[1] * iw[2] - wf[2] * iw[1], wf[2] * iw[0] - wf[0] * iw[2], wf[0] * iw[1] - wf[1] * iw[0]];
+            let rate = [0, 1, 2].map(|a| fi[a] * wfd[a] + gyro[a]);
+            for a in 0..3 {
+                m[a] -= (0..3).map(|b| kin.flywheel_rot[a][b] * rate[b]).sum::<f64>();
+            }
+        }
         m[2] -= planar_iz;
         o.shaking_force = f;
         o.shaking_moment = m;
@@ -1513,6 +1615,9 @@ impl InlineTrain {
         if let Some(beam) = &self.body.bending {
             let lift: f64 = kin.bent.iter().map(|bm| bm.mass * bm.deflection[1].v).sum();
             o.bending_energy = beam.energy(&kin.deflection);
+            if let Some(k) = beam.flywheel_slope() {
+                o.flywheel_slope = kin.deflection[k];
+            }
             o.potential_energy = p.gravity * (u + lift) + o.bending_energy;
         }
         let (tw, fw) = (&self.twist, self.torsion.flywheel());
@@ -1915,13 +2020,18 @@ mod bending_tests {
             t.step(2e-4, &path).unwrap();
         }
         // the journals have settled on their dashpots; the flywheel on its overhang, with
-        // no film of its own, still swings a little about its static deflection: the mean
-        // over the next 0.1 s (some 20 periods of it) is the static state
+        // no film of its own, still swings about its static deflection (with its tilt at
+        // some 70 Hz and 480 Hz, undamped on films this stiff): the Hann-weighted mean over
+        // the next 0.1 s (7 and 48 periods), whose weights leave of a sinusoid's
+        // non-integer last period a residue falling as the cube of the periods, is the
+        // static state
         let mut r = [0.0; 5];
         let n = 500;
+        let hann = |i: usize| (std::f64::consts::PI * i as f64 / n as f64).sin().powi(2);
+        let total: f64 = (0..=n).map(hann).sum();
         for i in 0..=n {
             let o = t.outputs(&path.at(0.0), &t.lin).unwrap();
-            let weight = if i == 0 || i == n { 0.5 } else { 1.0 } / n as f64;
+            let weight = hann(i) / total;
             for j in 0..5 {
                 r[j] -= weight * k_film * o.mb[j][1];
             }
@@ -1943,13 +2053,17 @@ mod bending_tests {
             e.bending = Some(BendingData::e6());
             let tol = Tolerances { rtol: 1e-8, atol_q: 1e-12, atol_v: 1e-8, max_steps: 1_000_000 };
             let mut t = InlineTrain::new(e, tol).unwrap();
-            assert_eq!(t.body.bending.as_ref().unwrap().coordinates(), n);
+            // the interior journals, the flywheel's deflection and its slope
+            assert_eq!(t.body.bending.as_ref().unwrap().coordinates(), n + 1);
             t.lin.mb = [Some(Linear2::spring(2e8, 0.0)); MAX_BEARINGS];
             let (drift, o1) = super::big_end_tests::held_gas_force_energy_drift(&mut t);
-            eprintln!("{n} cylinders: energy drift {drift:e}, strain energy {:e} J", o1.bending_energy);
-            // measured: 2.5e-10 at most (one cylinder; 6.6e-13 to 1.1e-10 for the others):
-            // bound 7.5e-10
+            eprintln!("{n} cylinders: energy drift {drift:e}, strain energy {:e} J, flywheel slope {:?} rad", o1.bending_energy, o1.flywheel_slope);
+            // measured with the tilt (the flywheel's slope at 1e-4 rad, swinging at 1800
+            // rpm, so its gyroscopic and convective terms at work): 9.1e-11 at most (one
+            // cylinder; 1.7e-12 to 6.0e-11 for the others; without the tilt 2.5e-10 at most):
+            // bound 7.5e-10, as before
             assert!(drift < 7.5e-10 && o1.bending_energy > 0.0, "{n} cylinders: {drift:e}");
+            assert!(o1.flywheel_slope[0].hypot(o1.flywheel_slope[1]) > 1e-7, "{n} cylinders: the flywheel did not tilt ({:?})", o1.flywheel_slope);
         }
     }
 
@@ -1959,29 +2073,53 @@ mod bending_tests {
         // deflection of a pin moves its rod and piston with it, as rigid bodies (the rod's
         // angle depends on the lateral distance only), so the vertical bending coordinates'
         // mass is sum m T^T T with m = segment + rod + piston (14.96 + 2.01 + 0.45 kg) at each
-        // pin, and the flywheel's 85.23 kg on its own coordinate: the condensed mass, by the
-        // formula of BeamCoupling::condensed_mass, against the mass matrix the jets assemble.
+        // pin, the flywheel's 85.23 kg on its deflection and, with the tilt, its diametral
+        // inertia J_d = 1.32959 kg m^2 (Table 5.2) on its slope: at rest and untilted the
+        // flywheel's body-frame angular velocity along its diameters is the slopes' rates
+        // (-dy/dz', dx/dz'), so its kinetic energy J_d (dx/dz'^2 + dy/dz'^2) / 2. The condensed
+        // mass by the formulas of BeamCoupling::condensed_mass and TiltCoupling::condensed_mass
+        // (the beam's transfer, not the jets), against the mass matrix the jets assemble.
         // With floating big ends the same: at a fixed eccentricity the rod's eye moves with
         // its pin (E = B - e), so the rod and piston still ride on the bending
-        for ideal_big_end in [true, false] {
-            let mut e = i4();
-            e.bending = Some(BendingData::e6());
-            e.base.ideal_big_end = ideal_big_end;
-            let body = CrankBody::of(&e).unwrap();
-            let q = [0.0; NI];
-            let v = [0.0; NI];
-            let kin = kinematics(&e, &body, &q, &v).unwrap();
-            let a = assemble(&e, &body, &kin, &v, &InlineLoads::default(), &InlineLin::default(), false);
-            let beam = body.bending.as_ref().unwrap();
-            let hand = beam.condensed_mass(14.96 + 2.01 + 0.45, 85.23);
-            for k in 0..beam.coordinates() {
-                for l in 0..beam.coordinates() {
-                    let m = a.m[bend(k, 1)][bend(l, 1)];
-                    // measured: 4.2e-16 of the diagonal at most (round-off), both kinds of big
-                    // end: bound 1.3e-15
-                    assert!((m - hand[k][l]).abs() <= 1.3e-15 * hand[k][k].abs(), "ideal big end {ideal_big_end}: M[{k}][{l}] {m} against {}", hand[k][l]);
+        use crate::physics::crank_beam::{BeamCoupling, FlywheelInertia, TiltCoupling, MAX_TILT};
+        for tilt in [true, false] {
+            for ideal_big_end in [true, false] {
+                let mut e = i4();
+                e.bending = Some(BendingData { flywheel_tilt: tilt, ..BendingData::e6() });
+                e.base.ideal_big_end = ideal_big_end;
+                let body = CrankBody::of(&e).unwrap();
+                let q = [0.0; NI];
+                let v = [0.0; NI];
+                let kin = kinematics(&e, &body, &q, &v).unwrap();
+                let a = assemble(&e, &body, &kin, &v, &InlineLoads::default(), &InlineLin::default(), false);
+                let beam = body.bending.as_ref().unwrap();
+                let beam_of_e = e.beam(&BendingData::e6()).unwrap();
+                let throw = 14.96 + 2.01 + 0.45;
+                let hand: [[f64; MAX_TILT]; MAX_TILT] = if tilt {
+                    TiltCoupling::of(&beam_of_e).unwrap().condensed_mass(throw, &FlywheelInertia { mass: 85.23, diametral: 1.32959, polar: 2.454628 })
+                } else {
+                    let m = BeamCoupling::of(&beam_of_e).unwrap().condensed_mass(throw, 85.23);
+                    std::array::from_fn(|k| std::array::from_fn(|l| if k < MAX_BENDING && l < MAX_BENDING { m[k][l] } else { 0.0 }))
+                };
+                assert_eq!(beam.coordinates(), if tilt { 5 } else { 4 });
+                for k in 0..beam.coordinates() {
+                    for l in 0..beam.coordinates() {
+                        let m = a.m[coordinate_index(beam, k, 1)][coordinate_index(beam, l, 1)];
+                        // measured: 4.2e-16 of the diagonal at most (round-off), both kinds of
+                        // big end, with and without the tilt: bound 1.3e-15
+                        assert!((m - hand[k][l]).abs() <= 1.3e-15 * hand[k][k].abs(), "tilt {tilt}, ideal big end {ideal_big_end}: M[{k}][{l}] {m} against {}", hand[k][l]);
+                    }
+                    assert!(a.m[coordinate_index(beam, k, 1)][coordinate_index(beam, k, 1)] > 1.0, "coordinate {k} massless");
                 }
-                assert!(a.m[bend(k, 1)][bend(k, 1)] > 1.0, "coordinate {k} massless");
+                if tilt {
+                    // the slope's own mass is the diametral inertia in both planes (the X
+                    // plane's pins carry less of the rods and pistons, but the slope moves
+                    // the pins little): J_d plus the pins' share sum m T_s^2
+                    let s = beam.flywheel_slope().unwrap();
+                    let pins: f64 = (0..4).map(|c| throw * beam.pin(c)[s].powi(2)).sum();
+                    eprintln!("slope mass {} (Y), {} (X): J_d 1.32959 + pins' {pins:e}", a.m[slope(1)][slope(1)], a.m[slope(0)][slope(0)]);
+                    assert!((a.m[slope(1)][slope(1)] - 1.32959 - pins).abs() < 1e-14);
+                }
             }
         }
     }
@@ -1999,9 +2137,10 @@ mod bending_tests {
         let bent = static_reactions(true, 1e12);
         eprintln!("bending on stiff films: {bent:?}");
         for j in 0..5 {
-            // measured: 9.2e-4 at most (bearing 5; 661.5 / 2,594.0 / 2,133.5 / 1,572.0 /
-            // 2,335.9 N: the quoted reactions rounded to the newton, the films' yield and what
-            // the flywheel's swing leaves in the mean): bound 1.2e-3
+            // measured with the tilt: 7.3e-4 at most (bearing 1; 661.5 / 2,593.9 / 2,133.9 /
+            // 1,570.9 / 2,337.5 N: the quoted reactions rounded to the newton, the films' yield
+            // and what the flywheel's swing leaves in the Hann mean; without the tilt and a
+            // plain mean 9.2e-4): bound 1.2e-3
             assert!((bent[j] / clapeyron[j] - 1.0).abs() < 1.2e-3, "bearing {}: {} N against Clapeyron's {} N", j + 1, bent[j], clapeyron[j]);
         }
         // Independent value for the rigid crank on the same films: a rigid shaft on equal
@@ -2039,11 +2178,18 @@ mod bending_dynamics_tests {
         // beam's statics exactly: K_r w = T^T f + R, with w the journals' mean Y
         // positions, f the pins' and flywheel's static loads (weights and the constant gas
         // forces) and R the films' mean forces. The inline-4 at a prescribed 1800 rpm, the
-        // pistons on ideal guides, each journal on a linear film (2e8 N/m, 5e4 N s/m), a
+        // pistons on ideal guides, each journal on a linear film (2e8 N/m, 2e5 N s/m), a
         // constant gas force on each piston; settled over twenty revolutions, then one
         // revolution's means by the trapezoidal rule (spectrally exact for a periodic
         // signal). The flywheel on its overhang has no film of its own and is damped only
-        // through the journals: twenty revolutions settle it.
+        // through the journals: with its tilt its backward whirl (some 80 Hz) is damped
+        // little by 5e4 N s/m (twenty revolutions leave 1.9e-5 of bearing 2's mean, eighty
+        // 2.4e-9), by 2e5 N s/m enough for twenty.
+        // With the tilt the premise holds to second order only: the flywheel's angular
+        // velocity has terms of second order in its slopes (the rotation S R, e.g. the spin
+        // component's dx/dz' dy/dz), whose means over a whirl are not zero (a circular whirl's
+        // dx/dz' dy/dz has the mean -A^2 Omega / 2); that floor is some 1e-8 at the bearing
+        // next to the flywheel (1.55e-8 with 1e6 N s/m, 1.4e-8 with 2e5).
         let mut e = Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER);
         e.base.prescribed_speed = true;
         e.base.ideal_piston_guide = true;
@@ -2051,7 +2197,7 @@ mod bending_dynamics_tests {
         let w = e.base.speed_initial;
         let tol = Tolerances { rtol: 1e-8, atol_q: 1e-14, atol_v: 1e-10, max_steps: 1_000_000 };
         let mut t = InlineTrain::new(e.clone(), tol).unwrap();
-        let (k, c) = (2e8, 5e4);
+        let (k, c) = (2e8, 2e5);
         t.lin.mb = [Some(Linear2::spring(k, c)); MAX_BEARINGS];
         let f_gas = 7778.0 / 4.0;
         let mut loads = [0.0; N_INPUTS];
@@ -2091,9 +2237,10 @@ mod bending_dynamics_tests {
             let loads: f64 = f.iter().map(|&(node, x)| tr[node][j] * x).sum();
             let statics = elastic - loads;
             eprintln!("bearing {}: mean film force {} N, beam statics {statics} N", j + 1, sums[j].1);
-            // measured: 8.5e-10, 2.1e-10, 2.4e-9 (what is left of the start's transient and
-            // the integrator's error): bound 7.5e-9
-            assert!((sums[j].1 / statics - 1.0).abs() < 7.5e-9, "bearing {}: {} N against {statics} N", j + 1, sums[j].1);
+            // measured with the tilt: 1.6e-9, 3.2e-9, 1.4e-8 (the second-order floor above, what
+            // is left of the start's transient and the integrator's error; without the tilt
+            // 8.5e-10, 2.1e-10, 2.4e-9 with 5e4 N s/m): bound 4.5e-8
+            assert!((sums[j].1 / statics - 1.0).abs() < 4.5e-8, "bearing {}: {} N against {statics} N", j + 1, sums[j].1);
         }
     }
 }
@@ -2215,16 +2362,18 @@ mod big_end_tests {
             e.bending = Some(BendingData::e6());
             let tol = Tolerances { rtol: 1e-8, atol_q: 1e-12, atol_v: 1e-8, max_steps: 1_000_000 };
             let mut t = InlineTrain::new(e, tol).unwrap();
-            assert_eq!(t.body.bending.as_ref().unwrap().coordinates(), n);
+            // the interior journals, the flywheel's deflection and its slope
+            assert_eq!(t.body.bending.as_ref().unwrap().coordinates(), n + 1);
             t.lin.mb = [Some(Linear2::spring(2e8, 0.0)); MAX_BEARINGS];
             t.lin.be = [Some(Linear2::spring(2e8, 0.0)); MAX_CYLINDERS];
             let (drift, o1) = held_gas_force_energy_drift(&mut t);
             let pin = o1.cyl[0].big_end;
             eprintln!("{n} cylinders, bending and floating big ends: energy drift {drift:e}, strain energy {:e} J, big-end work {:e} J, pin {pin:?}", o1.bending_energy, o1.work[W_BE]);
-            // measured: 7.7e-11 at most (five cylinders; 1.2e-11 to 6.0e-11 for the others),
-            // the beam storing 4.6e-3 to 5.3e-2 J and the big-end films 0.04 to 0.21 J: bound
-            // 2.3e-10
+            // measured with the tilt: 7.0e-11 at most (five cylinders; 1.5e-11 to 4.5e-11 for
+            // the others; without the tilt 7.7e-11), the beam storing 6.8e-3 to 0.10 J and the
+            // big-end films 0.04 to 0.22 J: bound 2.3e-10, as before
             assert!(drift < 2.3e-10 && o1.bending_energy > 0.0 && o1.work[W_BE] < -1e-3, "{n} cylinders: {drift:e}");
+            assert!(o1.flywheel_slope[0].hypot(o1.flywheel_slope[1]) > 1e-7, "{n} cylinders: the flywheel did not tilt ({:?})", o1.flywheel_slope);
         }
     }
 
@@ -2281,7 +2430,7 @@ mod in_place_tests {
     fn engines() -> Vec<Inline> {
         let rigid = Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER);
         let mut bent = rigid.clone();
-        bent.bending = Some(BendingData { youngs_modulus: e6_data::inline::bending::YOUNGS_MODULUS, web_depth: e6_data::inline::bending::WEB_DEPTH });
+        bent.bending = Some(BendingData { youngs_modulus: e6_data::inline::bending::YOUNGS_MODULUS, web_depth: e6_data::inline::bending::WEB_DEPTH, flywheel_tilt: true });
         let mut floating = rigid.clone();
         floating.base.ideal_big_end = false;
         vec![rigid, bent, floating]
@@ -2435,6 +2584,251 @@ mod in_place_tests {
             assert_eq!(bits(&shortcut), bits(&plain));
             assert_eq!(bits(&cached), bits(&plain));
             let _ = loads;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tilt_tests {
+    //! The flywheel's tilt as coordinates (docs/model.md section 4.10): its gyroscopic
+    //! moment against the hand rule, its inertia counted once, and the coupled crank
+    //! train's linear modes against the tilt analysis ([`crate::physics::crank_beam::TiltCoupling`]).
+    use super::*;
+    use crate::physics::crank_beam::{FlywheelInertia, TiltCoupling};
+
+    fn i4() -> Inline {
+        Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER)
+    }
+
+    /// The assembled `h` (the inertia terms at `q'' = 0`) of the E6 inline-4 bending with
+    /// the tilt, at rest in position (`q = 0`), spinning at `spin` with the rates `rates`
+    /// (index, value) besides. The rods and pistons massless: the slopes move the pins, and
+    /// through them the rods, whose own Coriolis terms would add to the flywheel's (1.3e-5 of
+    /// it on the Y slope at theta = 0).
+    fn inertia_terms(spin: f64, rates: &[(usize, f64)]) -> VecK<NI> {
+        let mut e = i4();
+        e.bending = Some(BendingData::e6());
+        e.base.gravity = 0.0;
+        (e.base.conrod_mass, e.base.conrod_inertia, e.base.piston_mass, e.base.piston_inertia) = (0.0, 0.0, 0.0, 0.0);
+        let body = CrankBody::of(&e).unwrap();
+        let q = [0.0; NI];
+        let mut v = [0.0; NI];
+        v[TH] = spin;
+        for &(i, x) in rates {
+            v[i] = x;
+        }
+        let kin = kinematics(&e, &body, &q, &v).unwrap();
+        assemble(&e, &body, &kin, &v, &InlineLoads::default(), &InlineLin::default(), false).h
+    }
+
+    #[test]
+    fn a_slope_rate_of_the_spinning_flywheel_needs_the_hand_rules_gyroscopic_moment() {
+        // Independent value, the hand rule: the spin's angular momentum H = J_p Omega n along
+        // the flywheel's axis n (Omega about +Z); turning the axis at n' = w x n needs the
+        // moment dH/dt = J_p Omega n'. A slope rate w_x about +X (dy/dz' = -w_x: n' = (0,
+        // -w_x, 0)) needs -J_p Omega w_x about +Y on the flywheel, whose generalised force is
+        // on dx/dz (a turn about +Y); a slope rate w_y about +Y (dx/dz' = w_y: n' = (w_y, 0,
+        // 0)) needs +J_p Omega w_y about +X, on dy/dz (a turn about -X) the generalised
+        // force -J_p Omega w_y. (The flywheel's gyroscopic moment on the shaft is the
+        // opposite: +J_p Omega w_x about +Y.) J_p = 2.454628 kg m^2 (Table 5.2).
+        let (jp, omega, w) = (2.454628, 188.5, 0.37);
+        let still = inertia_terms(omega, &[]);
+        let about_x = inertia_terms(omega, &[(slope(1), -w)]);
+        let about_y = inertia_terms(omega, &[(slope(0), w)]);
+        let moment_y = about_x[slope(0)] - still[slope(0)];
+        let moment_x = -(about_y[slope(1)] - still[slope(1)]);
+        eprintln!("slope rate {w} rad/s about X at {omega} rad/s: moment about Y {moment_y} N m (hand {}); about Y: moment about X {moment_x} N m (hand {})", -jp * omega * w, jp * omega * w);
+        // measured: 0 and 1.3e-16 relative (round-off): bound 1e-14
+        assert!((moment_y / (-jp * omega * w) - 1.0).abs() < 1e-14, "{moment_y}");
+        assert!((moment_x / (jp * omega * w) - 1.0).abs() < 1e-14, "{moment_x}");
+        // skew, so no work: with both slope rates at once their power against the
+        // gyroscopic terms is zero (the quadratic rest, the centripetal terms of each rate
+        // alone, taken out)
+        let (a, b) = (0.37, -0.23);
+        let both = inertia_terms(omega, &[(slope(0), a), (slope(1), b)]);
+        let (only_a, only_b) = (inertia_terms(omega, &[(slope(0), a)]), inertia_terms(omega, &[(slope(1), b)]));
+        let cross = |i: usize| both[i] - only_a[i] - only_b[i] + still[i];
+        let gyro = [0, 1].map(|axis| (inertia_terms(omega, &[(slope(1 - axis), [a, b][1 - axis])])[slope(axis)] - still[slope(axis)]));
+        let power = a * gyro[0] + b * gyro[1];
+        eprintln!("gyroscopic forces {gyro:?} N m, their power {power:e} W (of {:e}), the rates' cross terms {:e} {:e}", (a * gyro[0]).abs(), cross(slope(0)), cross(slope(1)));
+        // measured: 0 W (the two terms cancel to the bit): bound 1e-13 of one term
+        assert!(power.abs() < 1e-13 * (a * gyro[0]).abs() && gyro[0].abs() > 1.0, "{power:e}");
+    }
+
+    #[test]
+    fn the_tilting_flywheels_inertia_is_counted_once() {
+        // Independent value: untilted (q = 0) the flywheel turns with the rigid body, so the
+        // rigid coordinates' mass (theta, X0, Y0, alpha, beta) must be the rigid engine's,
+        // whose body carries the flywheel's inertia (and whose mass matrix is checked against
+        // the single-cylinder model's): the flywheel's rotary inertia, left out of the rigid
+        // body with the tilt and carried by its own rotation, is counted once
+        let mut bent = i4();
+        bent.bending = Some(BendingData::e6());
+        let rigid = i4();
+        let (q, v) = ([0.0; NI], [0.0; NI]);
+        let mass = |e: &Inline| {
+            let body = CrankBody::of(e).unwrap();
+            let kin = kinematics(e, &body, &q, &v).unwrap();
+            (assemble(e, &body, &kin, &v, &InlineLoads::default(), &InlineLin::default(), false).m, body)
+        };
+        let (mb, body) = mass(&bent);
+        let (mr, _) = mass(&rigid);
+        assert_eq!(body.flywheel_rotor, Some(e6_data::inertia::FLYWHEEL_INERTIA));
+        for i in [TH, X0, Y0, AX, AY] {
+            for j in [TH, X0, Y0, AX, AY] {
+                // measured: 4.2e-16 of the diagonal at most (round-off): bound 1e-14
+                assert!((mb[i][j] - mr[i][j]).abs() <= 1e-14 * mr[i][i].abs().max(mr[j][j].abs()), "M[{i}][{j}] {} against the rigid engine's {}", mb[i][j], mr[i][j]);
+            }
+        }
+    }
+
+    /// The coupled inline-4's linear modes at a steady spin: the bending with the tilt, the
+    /// pistons on ideal guides, the speed prescribed, every throw at a dead centre (theta =
+    /// 0), the outer journals on stiff films (1e12 N/m) and the interior ones on `film`
+    /// N/m, no damping; linearised by central differences of the assembled `Q - h` (exact
+    /// for its quadratic dependence on the rates) about the state, the eigenvalues of the
+    /// first-order system by the real Schur decomposition. Returns per mode (frequency Hz,
+    /// sense of the flywheel's deflection: +1 forward, -1 backward), by frequency.
+    fn crank_train_modes(spin: f64, film: f64, outer_film: f64) -> Vec<(f64, f64)> {
+        use nalgebra::{Complex, DMatrix, DVector};
+        let mut e = i4();
+        e.bending = Some(BendingData::e6());
+        e.base.prescribed_speed = true;
+        e.base.ideal_piston_guide = true;
+        e.base.gravity = 0.0;
+        let body = CrankBody::of(&e).unwrap();
+        let free = e.free();
+        let idx: Vec<usize> = (0..NI_BENT).filter(|&i| free[i]).collect();
+        let n = idx.len();
+        let mut lin = InlineLin::default();
+        for j in 0..5 {
+            lin.mb[j] = Some(Linear2::spring(if j == 0 || j == 4 { outer_film } else { film }, 0.0));
+        }
+        let q0 = [0.0; NI_BENT];
+        let mut v0 = [0.0; NI_BENT];
+        v0[TH] = spin;
+        let eval = |q: &VecK<NI_BENT>, v: &VecK<NI_BENT>| {
+            let kin = kinematics(&e, &body, q, v).unwrap();
+            assemble(&e, &body, &kin, v, &InlineLoads::default(), &lin, false)
+        };
+        let at = eval(&q0, &v0);
+        let residual = |a: &Asm<NI_BENT>| idx.iter().map(|&i| a.q[i] - a.h[i]).collect::<Vec<f64>>();
+        let (dq, dv) = (1e-9, 1e-3);
+        let mut k = DMatrix::<f64>::zeros(n, n);
+        let mut c = DMatrix::<f64>::zeros(n, n);
+        for (col, &j) in idx.iter().enumerate() {
+            let (mut qp, mut qm, mut vp, mut vm) = (q0, q0, v0, v0);
+            qp[j] += dq;
+            qm[j] -= dq;
+            vp[j] += dv;
+            vm[j] -= dv;
+            let (fqp, fqm) = (residual(&eval(&qp, &v0)), residual(&eval(&qm, &v0)));
+            let (fvp, fvm) = (residual(&eval(&q0, &vp)), residual(&eval(&q0, &vm)));
+            for r in 0..n {
+                k[(r, col)] = -(fqp[r] - fqm[r]) / (2.0 * dq);
+                c[(r, col)] = -(fvp[r] - fvm[r]) / (2.0 * dv);
+            }
+        }
+        let m = DMatrix::<f64>::from_fn(n, n, |r, col| at.m[idx[r]][idx[col]]);
+        let m_inv = m.clone().try_inverse().unwrap();
+        let (mk, mc) = (&m_inv * &k, &m_inv * &c);
+        // balanced as TiltCoupling::whirl: coordinates by the square root of their mass,
+        // rates by a reference frequency
+        let rate = (0..n).map(|i| mk[(i, i)].abs()).fold(0.0f64, f64::max).sqrt();
+        let scale = |i: usize| {
+            let d = m[(i % n, i % n)].abs().sqrt();
+            if i < n { d } else { d / rate }
+        };
+        let a = DMatrix::<f64>::from_fn(2 * n, 2 * n, |r, col| {
+            let x = if r < n {
+                if col == r + n { 1.0 } else { 0.0 }
+            } else if col < n {
+                -mk[(r - n, col)]
+            } else {
+                -mc[(r - n, col - n)]
+            };
+            x * scale(r) / scale(col)
+        });
+        let lambdas = nalgebra::Schur::try_new(a.clone(), f64::EPSILON, 100_000).unwrap().complex_eigenvalues();
+        let ac = a.map(|x| Complex::new(x, 0.0));
+        let (fx, fy) = (idx.iter().position(|&i| i == bend(3, 0)).unwrap(), idx.iter().position(|&i| i == bend(3, 1)).unwrap());
+        let mut modes: Vec<(f64, f64)> = lambdas
+            .iter()
+            .filter(|l| l.im > 0.0)
+            .map(|lambda| {
+                let shift = lambda * Complex::new(1.0 + 1e-9, 1e-9);
+                let lu = (&ac - DMatrix::<Complex<f64>>::identity(2 * n, 2 * n) * shift).lu();
+                let mut x = DVector::<Complex<f64>>::from_fn(2 * n, |i, _| Complex::new(1.0 + 0.1 * i as f64, 0.3));
+                for _ in 0..3 {
+                    x = lu.solve(&x).unwrap();
+                    let norm = x.norm();
+                    x /= Complex::new(norm, 0.0);
+                }
+                let (px, py) = (x[fx], x[fy]);
+                (lambda.im / (2.0 * std::f64::consts::PI), 2.0 * (px * py.conj()).im / (px.norm_sqr() + py.norm_sqr()))
+            })
+            .collect();
+        modes.sort_by(|p, q| p.0.total_cmp(&q.0));
+        modes
+    }
+
+    #[test]
+    fn the_coupled_crank_trains_flywheel_mode_is_the_tilt_analysis_whirl() {
+        // Independent value: TiltCoupling::whirl, the beam condensed onto the interior
+        // journals and the flywheel's deflection and slope with the condensed mass (17.42 kg
+        // at each pin, the flywheel's 85.23 kg and J_d = 1.32959 kg m^2) and the skew
+        // gyroscopic matrix J_p Omega written by hand, the outer journals held, 5e8 N/m at the
+        // interior ones: 104.3 Hz at rest, 125.7 Hz forward and 86.3 Hz backward at 1800 rpm
+        // (docs/model.md section 4.10)
+        let beam = i4().beam(&BendingData::e6()).unwrap();
+        let tilt = TiltCoupling::of(&beam).unwrap();
+        let fw = FlywheelInertia::e6();
+        let film = 5e8;
+        let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
+        for rpm in [0.0, 1800.0] {
+            let spin = rpm * std::f64::consts::PI / 30.0;
+            let analysis = |throw_mass: f64| {
+                let whirls = tilt.whirl(&tilt.condensed_mass(throw_mass, &fw), film, fw.polar, spin).unwrap();
+                let first = |forward: bool| whirls.iter().find(|w| spin == 0.0 || w.is_forward() == forward).map(|w| hz(w.frequency)).unwrap();
+                (first(true), first(false))
+            };
+            let (forward, backward) = analysis(17.42);
+            let modes = crank_train_modes(spin, film, 1e12);
+            let stiffer = crank_train_modes(spin, film, 1e13);
+            let light = analysis(14.96);
+            eprintln!("{rpm} rpm: analysis {forward:.6} / {backward:.6} Hz (segments alone at the pins {light:?}); crank train {:?}; outer films 1e13: {:?}", &modes[..4], &stiffer[..2]);
+            // the two lowest modes are the flywheel's; at rest one per plane, spinning the
+            // backward whirl below and the forward above
+            for (mode, sense) in modes[..2].iter().zip([-1.0, 1.0]) {
+                let hand = if sense > 0.0 { forward } else { backward };
+                // How close, and why not closer. The crank train differs from the analysis in
+                // two ways. (1) Its outer journals are on films (1e12 N/m) rather than held,
+                // so the rigid body takes part a little and the mode is lower: at rest the
+                // Y plane's mode is 5.25e-5 below the analysis, 5.3e-6 below with films ten
+                // times stiffer (it falls as the films' compliance). (2) Along X a pin at a
+                // dead centre carries its segment but only part of its rod (which swings about
+                // the piston pin) and not the piston (on its guide): the X plane is lighter
+                // than the analysis's 17.42 kg at each pin, its mode lies between the analysis
+                // with the whole throw and with the segment alone (14.96 kg), and spinning
+                // both planes take part. Measured at 1e12 N/m: at rest -5.25e-5 (Y) and
+                // +5.4e-5 (X), at 1800 rpm -2.4e-6 backward and +5.5e-6 forward (the two
+                // causes nearly cancel): bound 1.6e-4
+                let off = mode.0 / hand - 1.0;
+                assert!(off.abs() < 1.6e-4, "{rpm} rpm: {} Hz against the analysis's {hand} Hz ({off:e})", mode.0);
+                if spin > 0.0 {
+                    // measured: |sense| 1 - 2.1e-7 (a circular whirl): bound 1e-6
+                    assert!((mode.1 - sense).abs() < 1e-6, "{rpm} rpm: the {} Hz whirl's sense {}", mode.0, mode.1);
+                }
+            }
+            // with the outer films ten times stiffer cause (1) is a tenth and each mode lies
+            // between the analysis with the whole throw and with the segment alone at the pins
+            // (cause (2)), to the outer films' share left (5.3e-6 at rest: bound 1.6e-5)
+            let bracket = [(backward, light.1), (forward, light.0)];
+            for (i, mode) in stiffer[..2].iter().enumerate() {
+                let (a, b) = if spin > 0.0 { bracket[i] } else { (forward, light.0) };
+                let (lo, hi) = (a.min(b) * (1.0 - 1.6e-5), a.max(b) * (1.0 + 1.6e-5));
+                assert!(lo <= mode.0 && mode.0 <= hi, "{rpm} rpm, outer films 1e13: {} Hz outside [{lo}, {hi}] Hz", mode.0);
+            }
         }
     }
 }
