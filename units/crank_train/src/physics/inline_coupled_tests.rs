@@ -248,3 +248,43 @@ fn the_coupled_twists_damping_dissipates_what_work_torsion_says() {
         assert!((-o.work[W_TORSION] / dissipated - 1.0).abs() < 4.5e-6, "{} vs {dissipated}", o.work[W_TORSION]);
     }
 }
+
+#[test]
+fn a_stiff_shaft_coupled_moves_the_journals_as_the_rigid_crank() {
+    // The limit: with the chain's springs stiffened by a factor s (the shear modulus times
+    // s) the twist falls as 1 / s, and with it its effect on the bearings; the rigid crank
+    // (the superposed torsion, which never acts back) is the limit. The inline-4 at 1800 rpm
+    // on undamped linear main films (2e8 N/m: the film force is the journal's displacement
+    // times the stiffness), a held gas force of 5 kN on cylinder 1, over 10 ms
+    let run = |e: Inline| {
+        let tol = Tolerances { rtol: 1e-8, atol_q: 1e-12, atol_v: 1e-8, max_steps: 1_000_000 };
+        let mut t = InlineTrain::new(e, tol).unwrap();
+        t.lin.mb = [Some(Linear2::spring(2e8, 0.0)); MAX_BEARINGS];
+        let mut loads = [0.0; N_INPUTS];
+        loads[0] = 5e3;
+        let path = InlinePath::held(loads);
+        let mut journals = Vec::new();
+        for _ in 0..100 {
+            t.step(1e-4, &path).unwrap();
+            journals.push(t.outputs(&path.at(0.0), &t.lin).unwrap().mb);
+        }
+        journals
+    };
+    let mut rigid = i4();
+    rigid.base.ideal_piston_guide = true;
+    let reference = run(rigid.clone());
+    let peak = reference.iter().flatten().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+    let mut last = f64::INFINITY;
+    let mut gaps = Vec::new();
+    for s in [1.0, 10.0, 100.0, 1000.0] {
+        let mut e = coupled(rigid.clone());
+        e.torsion.shear_modulus *= s;
+        let journals = run(e);
+        let gap = journals.iter().zip(&reference).flat_map(|(a, b)| a.iter().flatten().zip(b.iter().flatten()).map(|(x, y)| (x - y).abs())).fold(0.0f64, f64::max) / peak;
+        eprintln!("springs x {s}: the journals' largest departure from the rigid crank's {gap:e} of their peak {peak:e} m");
+        assert!(gap < last, "x {s}: {gap:e} vs {last:e}");
+        last = gap;
+        gaps.push(gap);
+    }
+    let _ = gaps;
+}
