@@ -286,5 +286,9 @@ fn a_stiff_shaft_coupled_moves_the_journals_as_the_rigid_crank() {
         last = gap;
         gaps.push(gap);
     }
-    let _ = gaps;
+    // measured: 1.33e-2, 3.81e-3, 7.09e-5, 1.64e-5 of the journals' peak displacement (2.2e-5 m)
+    // for s = 1, 10, 100, 1000: 814 times less over the three decades (about 1 / s, not
+    // evenly: the first mode's beat with the held force); bounds 3x: the stiffest within
+    // 4.9e-5, the fall at least 270-fold, and the soft shaft's departure visible (> 4.4e-3)
+    assert!(gaps[3] < 4.9e-5 && gaps[0] / gaps[3] > 270.0 && gaps[0] > 4.4e-3, "{gaps:?}");
 }
