@@ -385,10 +385,11 @@ fn with_the_damper_the_energy_balances_close() {
     };
     let last = end - 2;
     let hand: f64 = (i0..last).map(|i| 0.5 * (power(i) + power(i + 1)) * h).sum();
-    let work = t.col("crank.torsion_work");
-    let energy = t.col("crank.torsion_energy");
-    let model = (work[last] - work[i0]) - (energy[last] - energy[i0]);
-    eprintln!("dissipation over the cycle: model {model} J, by hand {hand} J; work {} J", work[last] - work[i0]);
+    // the coupled torsion (torsion_coupling = coupled, as shipped): the dissipation is the
+    // negative of its work output, work_torsion
+    let work = t.col("crank.work_torsion");
+    let model = -(work[last] - work[i0]);
+    eprintln!("dissipation over the cycle: model {model} J, by hand {hand} J");
     // measured: 0.41657 J against 0.41653 J by hand (9.6e-5; the five-point rates on the
     // 2e-4 s grid) of the throws' work 0.4265 J: bound 3e-4
     assert!((model / hand - 1.0).abs() < 3e-4, "dissipation {model} J against {hand} J by hand");
@@ -678,5 +679,66 @@ fn each_big_ends_friction_power_is_petroffs_in_magnitude() {
         eprintln!("big end {c}: mean friction power {p} W, Petroff {petroff} W (x{:.3})", p / petroff);
         // measured: 73.9 W, 1.605 times Petroff's, on each big end
         assert!((1.0..2.0).contains(&(p / petroff)), "big end {c}: {p} W against Petroff's {petroff} W");
+    }
+}
+
+/// `scenarios/i4_1800rpm.toml` with the one-way torsion of before
+/// (`--set crank.torsion_coupling=superposed`), run once per test process.
+fn superposed_run() -> &'static (Table, serde_json::Value) {
+    static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
+    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.torsion_coupling=superposed"]))
+}
+
+/// `y` (sampled at the crank angles `th`, increasing) at the crank angle `x`, linearly.
+fn at_angle(th: &[f64], y: &[f64], x: f64) -> f64 {
+    let i = th.partition_point(|&a| a < x).clamp(1, th.len() - 1);
+    y[i - 1] + (x - th[i - 1]) / (th[i] - th[i - 1]) * (y[i] - y[i - 1])
+}
+
+#[test]
+fn the_coupled_twist_moves_the_main_bearings_loads_by_a_fraction_of_the_hand_estimate() {
+    // The coupled run (as shipped) against the superposed one, over the last recorded cycle
+    // at equal crank angles (2,001 points): each main bearing's film force, the change's
+    // vector peak and rms, the change of the peak of |F|, and of the mean. The hand estimate
+    // of docs/model.md section 4.9 (the rods' and pistons' inertia under the twist's
+    // acceleration, half to each neighbouring bearing) said 295 N peak / 132 N rms at the
+    // centre bearing and 9 % of its peak. Measured (the numbers the docs give): the twist's
+    // acceleration is the superposed run's (3,181 against 3,194 rad/s^2 at the front throw
+    // on the 2e-4 s grid), but the extra load is 26 N peak / 10 N rms at the centre
+    // bearing, and its peak moves by -0.30 %: the estimate left out that each throw's
+    // segment twists with its pin, and its counterweight (14.96 kg at 6.8 mm opposite the
+    // pin, 0.102 kg m against the rod's rotating 0.063 kg m) opposes the rods' tangential
+    // inertia (with it the same estimate gives 92 N / 43 N); the rest is not
+    // apportioned. The means are unaffected, as the estimate said (below 0.11 %).
+    let (c, _, _) = runs();
+    let (s, _) = superposed_run();
+    let (thc, ths) = (c.col("crank.theta"), s.col("crank.theta"));
+    let end = thc[thc.len() - 1].min(ths[ths.len() - 1]);
+    let grid: Vec<f64> = (0..=2000).map(|k| end - 4.0 * std::f64::consts::PI * (1.0 - k as f64 / 2000.0)).collect();
+    let n = grid.len() as f64;
+    // measured (N, %): [change's peak, its rms, |F| peak change %, mean change %]
+    let measured = [[41.0, 15.0, -0.34, -0.107], [29.0, 11.0, -0.30, -0.078], [26.0, 10.0, -0.30, -0.051], [23.0, 10.0, 0.0, -0.030], [37.0, 14.0, -0.03, -0.012]];
+    for j in 1..=5 {
+        let force = |t: &Table, th: &[f64]| -> Vec<[f64; 2]> {
+            let (fx, fy) = (t.col(&format!("bearing_{j}.fx")), t.col(&format!("bearing_{j}.fy")));
+            grid.iter().map(|&g| [at_angle(th, &fx, g), at_angle(th, &fy, g)]).collect()
+        };
+        let (fc, fs) = (force(c, &thc), force(s, &ths));
+        let change: Vec<f64> = fc.iter().zip(&fs).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).collect();
+        let peak_change = change.iter().fold(0.0f64, |m, &x| m.max(x));
+        let rms_change = (change.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+        let peak = |f: &[[f64; 2]]| f.iter().fold(0.0f64, |m, x| m.max(x[0].hypot(x[1])));
+        let mean = |f: &[[f64; 2]]| (f.iter().map(|x| x[0]).sum::<f64>() / n).hypot(f.iter().map(|x| x[1]).sum::<f64>() / n);
+        let peak_pct = 100.0 * (peak(&fc) / peak(&fs) - 1.0);
+        let mean_pct = 100.0 * (mean(&fc) / mean(&fs) - 1.0);
+        eprintln!("bearing {j}: change {peak_change:.1} N peak, {rms_change:.1} N rms; |F| peak {:.0} -> {:.0} N ({peak_pct:+.2} %); mean {:+.3} %", peak(&fs), peak(&fc), mean_pct);
+        let [mp, mr, mpk, mm] = measured[j - 1];
+        // bounds: the change's peak and rms within a factor 3 of the measured either way
+        // (the shipped tolerances' noise between two runs is a few newtons), the peak's and
+        // the mean's change within 3 times the measured magnitude (or 0.1 %)
+        assert!(peak_change < 3.0 * mp && peak_change > mp / 3.0 && rms_change < 3.0 * mr && rms_change > mr / 3.0, "bearing {j}: {peak_change} N, {rms_change} N");
+        assert!(peak_pct.abs() < (3.0 * mpk.abs()).max(0.1) && mean_pct.abs() < (3.0 * mm.abs()).max(0.1), "bearing {j}: {peak_pct} %, {mean_pct} %");
+        // far below the estimate's 9 % of the centre bearing's peak
+        assert!(peak_pct.abs() < 1.0, "bearing {j}: {peak_pct} %");
     }
 }
