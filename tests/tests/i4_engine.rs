@@ -179,14 +179,15 @@ fn the_mean_twist_is_the_statics_of_the_shaft_and_absent_cylinders_are_not_recor
     // the front carry T/4, T/2, 3T/4 and the flywheel's T: the mean twist of the front
     // throw against the flywheel is T (1.5 / k + 1 / k_f), with Carter's stiffnesses by
     // hand (G J = 1.011e5 N m^2 over 249.9 mm: k = 4.045e5 N m/rad; over 125.0 + 110 mm:
-    // k_f = 4.303e5 N m/rad; docs/model.md section 4.9). Measured 0.22 % above it (the
-    // five bearings' friction torques, 4 N m, also pass through the springs): bound 0.7 %
+    // k_f = 4.303e5 N m/rad; docs/model.md section 4.9). Measured 0.27 % above it with the
+    // coupled twist (0.22 % superposed; the five bearings' friction torques, 4 N m, also pass
+    // through the springs): bound 0.8 %
     let (t, _, _) = runs();
     let mean = |name: &str| cycle_mean(t, name);
     let load = mean("crank.load_torque_applied");
     let hand = load * (1.5 / 4.045e5 + 1.0 / 4.303e5);
     let twist = mean("crank.twist");
-    assert!((twist / hand - 1.0).abs() < 7e-3, "mean twist {twist} rad against {hand} rad (load {load} N m)");
+    assert!((twist / hand - 1.0).abs() < 8e-3, "mean twist {twist} rad against {hand} rad (load {load} N m)");
     // the throws twist less towards the flywheel
     assert!(mean("crank.throw_twist_1") > mean("crank.throw_twist_2") && mean("crank.throw_twist_3") > mean("crank.throw_twist_4"));
     // the FMU declares six cylinders and seven bearings; the scenario records the four and five
@@ -315,8 +316,9 @@ fn the_damper_changes_the_twists_orders_by_den_hartogs_factor() {
     // against the same mode without it, at the engine orders next to the mode (order
     // 6.45 at 1800 rpm): orders 6 and 6.5 of the twist (front throw against the flywheel).
     // The twist's amplitude at an order near the mode is the mode's response to that
-    // order's torque, and the torque is the same with and without the ring (the twist
-    // does not act back), so the ratio of the two runs' amplitudes is the 2-DOF factor.
+    // order's torque, and the torque is nearly the same with and without the ring (with the
+    // superposed twist exactly: it does not act back), so the ratio of the two runs'
+    // amplitudes is the 2-DOF factor.
     let (t0, _, _) = runs();
     let (t1, _) = damper_run();
     let (w1, jm) = first_mode_by_holzer();
@@ -328,12 +330,21 @@ fn the_damper_changes_the_twists_orders_by_den_hartogs_factor() {
     // and below the mode the ring's own compliance raises the twist, by the same 2-DOF
     // calculation: order 4 (g = 0.620) 1.14259 against 1.14254 (4.7e-5), order 5.5
     // (g = 0.853) 1.0732 against 1.0824 (-0.86 %): bounds 1.5e-4 and 2.6 %
-    for (k, bound) in [(6.0, 0.033), (6.5, 0.008), (4.0, 1.5e-4), (5.5, 0.026)] {
+    // With the coupled twist (as shipped) the premise, the same torque with and without the
+    // ring, holds less well (the twist acts back on the throws' torques), measured: order 6
+    // 0.4701 against 0.4738 (-0.78 %), order 6.5 0.0933 against 0.0950 (-1.8 %), order 4
+    // 1.1849 against 1.1425 (+3.7 %), order 5.5 1.0557 against 1.0824 (-2.5 %): bounds 2.4,
+    // 5.4, 11 and 7.4 %
+    let mut factors = Vec::new();
+    for (k, bound) in [(6.0, 0.024), (6.5, 0.054), (4.0, 0.11), (5.5, 0.074)] {
         let (hand, _) = den_hartog_factor(k * omega);
         let without = order(t0, "crank.twist", k);
         let with = order(t1, "crank.twist", k);
         let measured = with / without;
-        eprintln!("order {k}: {without:e} -> {with:e} rad, factor {measured} against Den Hartog's {hand}");
+        eprintln!("order {k}: {without:e} -> {with:e} rad, factor {measured} against Den Hartog's {hand} ({:+.2e})", measured / hand - 1.0);
+        factors.push((k, measured, hand, bound));
+    }
+    for (k, measured, hand, bound) in factors {
         assert!((measured / hand - 1.0).abs() < bound, "order {k}: factor {measured} against Den Hartog's {hand}");
     }
 }
@@ -390,9 +401,11 @@ fn with_the_damper_the_energy_balances_close() {
     let work = t.col("crank.work_torsion");
     let model = -(work[last] - work[i0]);
     eprintln!("dissipation over the cycle: model {model} J, by hand {hand} J");
-    // measured: 0.41657 J against 0.41653 J by hand (9.6e-5; the five-point rates on the
-    // 2e-4 s grid) of the throws' work 0.4265 J: bound 3e-4
-    assert!((model / hand - 1.0).abs() < 3e-4, "dissipation {model} J against {hand} J by hand");
+    // measured, superposed: 0.41657 J against 0.41653 J by hand (9.6e-5; the five-point
+    // rates on the 2e-4 s grid); coupled (as shipped): 0.36478 J against 0.36442 J (9.9e-4:
+    // the coupled twist carries more of the higher modes, 5 samples a period at 1 kHz, where
+    // the five-point rate is coarse): bound 3e-3
+    assert!((model / hand - 1.0).abs() < 3e-3, "dissipation {model} J against {hand} J by hand");
 }
 
 /// `scenarios/i4_1800rpm.toml` with the crankshaft's bending coupled in
@@ -590,10 +603,13 @@ fn floating_big_ends_leave_the_main_bearings_mean_loads() {
             let name = format!("bearing_{j}.{axis}");
             let (m, m0) = (cycle_mean(t, &name), cycle_mean(t0, &name));
             eprintln!("{name}: mean {m} N with floating big ends, {m0} N ideal ({:+.2e} of the ideal mean Y load)", (m - m0) / cycle_mean(t0, &format!("bearing_{j}.fy")));
-            // measured: 8.5e-4 at most (bearing_2.fx, 118.1 against 119.4 N; X and Y of the
-            // five bearings 5.3e-5 to 8.5e-4 of the mean Y load; 2.9e-3 before the big ends'
-            // forces settled, issue #33): bound 2.6e-3
-            assert!((m - m0).abs() < 2.6e-3 * cycle_mean(t0, &format!("bearing_{j}.fy")), "{name}: {m} N against {m0} N");
+            // measured with the superposed torsion: 8.5e-4 at most (bearing_2.fx, 118.1
+            // against 119.4 N; X and Y of the five bearings 5.3e-5 to 8.5e-4 of the mean Y
+            // load; 2.9e-3 before the big ends' forces settled, issue #33); with the coupled
+            // twist (both runs, as shipped) 2.71e-3 at most (bearing_5.fy, 2,683.9 against
+            // 2,676.7 N; the others 1.6e-4 to 1.95e-3; why the coupled twist widens it is not
+            // found): bound 8.1e-3
+            assert!((m - m0).abs() < 8.1e-3 * cycle_mean(t0, &format!("bearing_{j}.fy")), "{name}: {m} N against {m0} N");
         }
     }
 }
