@@ -395,11 +395,48 @@ fn with_the_damper_the_energy_balances_close() {
 }
 
 /// `scenarios/i4_1800rpm.toml` with the crankshaft's bending coupled in
-/// (`--set crank.crankshaft_bending=true`; docs/model.md section 4.10), settled, two
-/// recorded cycles, run once per test process: `(results, summary)`.
+/// (`--set crank.crankshaft_bending=true`, with the flywheel's tilt, the default;
+/// docs/model.md section 4.10), settled, two recorded cycles, run once per test process:
+/// `(results, summary)`.
 fn bending_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
     RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true"]))
+}
+
+/// [`bending_run`] without the flywheel's tilt (`--set crank.flywheel_tilt=false`: the
+/// slope condensed out, the coupling before the tilt), run once per test process.
+fn untilted_bending_run() -> &'static (Table, serde_json::Value) {
+    static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
+    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true", "--set", "crank.flywheel_tilt=false"]))
+}
+
+#[test]
+fn with_the_flywheels_tilt_the_bearing_loads_resonance_moves_from_order_6_to_order_4() {
+    // Independent reference, the tilt analysis (TiltCoupling, docs/model.md section 4.10:
+    // the outer journals held, 5e8 N/m films): the flywheel's mode, 184.6 Hz without the
+    // tilt (2.6 % above order 6 at 1800 rpm), splits with it into 125.7 Hz forward (4.8 %
+    // above order 4) and 86.3 Hz backward, so order 6 falls next to the flywheel (bearing 4:
+    // -85 % per newton of in-phase pin force) and order 4 rises there. In the run the
+    // outer journal next to the flywheel (bearing 5, held in the analysis) is on its film
+    // and takes the order-4 whirl, vertically and, by the gyroscopic coupling,
+    // horizontally. Pinned figures of the two runs (deterministic; ratios to 1 %):
+    // bearing 4's fy order 6 293.3 -> 185.6 N (0.633), bearing 5's fy order 4 103.8 ->
+    // 207.5 N (2.00) and fx order 4 9.6 -> 175.3 N (18.3); the means within 0.7 %.
+    let (t, s) = bending_run();
+    let (u, su) = untilted_bending_run();
+    assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
+    assert_eq!(su["settling"]["converged"], true, "{}", su["settling"]);
+    let ratio = |name: &str, k: f64| order(t, name, k) / order(u, name, k);
+    let (b4_o6, b5_o4, b5x_o4) = (ratio("bearing_4.fy", 6.0), ratio("bearing_5.fy", 4.0), ratio("bearing_5.fx", 4.0));
+    eprintln!("tilt against no tilt: bearing 4 fy order 6 x{b4_o6}, bearing 5 fy order 4 x{b5_o4}, fx order 4 x{b5x_o4}");
+    for (got, pinned, what) in [(b4_o6, 0.633, "bearing 4's fy order 6"), (b5_o4, 2.00, "bearing 5's fy order 4"), (b5x_o4, 18.3, "bearing 5's fx order 4")] {
+        assert!((got / pinned - 1.0).abs() < 0.01, "{what}: x{got} with the tilt against the pinned x{pinned}");
+    }
+    for j in 1..=5 {
+        let (a, b) = (cycle_mean(t, &format!("bearing_{j}.fy")), cycle_mean(u, &format!("bearing_{j}.fy")));
+        // measured: 0.69 % at most (bearing 4; statics do not see the tilt's inertia): bound 2 %
+        assert!((a / b - 1.0).abs() < 0.02, "bearing {j}: mean {a} N with the tilt against {b} N");
+    }
 }
 
 #[test]

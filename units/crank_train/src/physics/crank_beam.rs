@@ -5,12 +5,14 @@
 //! What it is for: the static share of the main-bearing loads of a crankshaft that
 //! bends, a continuous beam on elastic supports, where the rigid crank body of
 //! [`super::inline`] on N + 1 films shares its loads by the films' stiffness alone; and
-//! its static condensation onto the journals and the flywheel ([`BeamCoupling`]), which
-//! the inline crank train's bending coordinates move with (`crankshaft_bending`). And
-//! the free-vibration analysis of the spinning bending crank with the flywheel's tilt
-//! ([`TiltCoupling`]: condensed onto the flywheel's deflection and slope, its diametral
-//! inertia and the gyroscopic moment of its spin; whirl frequencies forward and
-//! backward), an analysis only: the crank train's coordinates do not include the tilt.
+//! its static condensation onto the journals, the flywheel's deflection and its slope
+//! ([`TiltCoupling`]), which the inline crank train's bending coordinates move with
+//! (`crankshaft_bending`, [`CrankCoupling`]; without the slope, `flywheel_tilt = false`,
+//! [`BeamCoupling`]). And the free-vibration and forced-response analysis of the spinning
+//! bending crank with the flywheel's tilt ([`TiltCoupling::whirl`],
+//! [`TiltCoupling::forced_response`]: its diametral inertia and the gyroscopic moment of
+//! its spin; whirl frequencies forward and backward), against which the crank train's own
+//! linearised modes are checked.
 //!
 //! The beam: nodes at every main bearing, at both faces of every web and at every pin
 //! centre, and at the flywheel; between neighbouring nodes one Hermite-cubic
@@ -31,8 +33,10 @@
 //! has little left. The journals and the flywheel are the coupling's coordinates, whose
 //! modes on the films do lie in the firing orders (docs/model.md section 4.10).
 //!
-//! Architecture invariant: plain functions and data, SI units, no FMI types; the
-//! equations of motion are [`super::inline`]'s, which takes [`BeamCoupling`] as data.
+//! Architecture invariant: plain functions and data, SI units, no FMI types; never the
+//! equations of motion: those are [`super::inline`]'s, which takes [`CrankCoupling`] as
+//! data (the flywheel's rotary inertia included: the condensed masses here are the
+//! analysis's and the tests', not the crank train's).
 
 use super::inline::{Inline, MAX_BEARINGS, MAX_CYLINDERS};
 use super::linalg::{LuK, MatK, VecK};

@@ -2682,6 +2682,57 @@ mod tilt_tests {
         }
     }
 
+    #[test]
+    fn the_flywheels_angular_velocity_is_its_tilted_rotations() {
+        // Independent values: (1) the flywheel's axis is the rigid body's turned by its
+        // slopes, R_f e_z = R e_z + (dx/dz, dy/dz, 0) to second order in the small angles
+        // (the definition of the slopes); (2) its body-frame angular velocity is the one of
+        // its rotation matrix, vee(R_f^T dR_f/dt), by central differences of R_f along q(t)
+        // = q + v t, and its convective rate (the jets' bias) the central difference of that
+        // angular velocity. A general state: spinning, the rigid body tilted, both slopes
+        // and their rates
+        let mut e = i4();
+        e.bending = Some(BendingData::e6());
+        let body = CrankBody::of(&e).unwrap();
+        let mut q = [0.0; NI];
+        let mut v = [0.0; NI];
+        (q[TH], q[AX], q[AY], q[slope(0)], q[slope(1)]) = (0.7, 2e-4, -1e-4, 3e-3, -2e-3);
+        (v[TH], v[AX], v[AY], v[slope(0)], v[slope(1)], v[bend(3, 1)]) = (188.5, 0.05, -0.03, 0.4, -0.3, 0.02);
+        let at = |t: f64| {
+            let qt: VecK<NI> = std::array::from_fn(|i| q[i] + v[i] * t);
+            kinematics(&e, &body, &qt, &v).unwrap()
+        };
+        let k0 = at(0.0);
+        let axis = [0, 1, 2].map(|i| k0.flywheel_rot[i][2] - k0.rot[i][2]);
+        eprintln!("axis change {axis:?} against the slopes ({}, {})", q[slope(0)], q[slope(1)]);
+        // measured: 1.1e-8 and 1.8e-9 rad across (the second-order rest, the slopes times the
+        // rigid tilt and each other), -6.6e-6 along the axis (the cosines', (3e-3^2 + 2e-3^2)
+        // / 2 = 6.5e-6): bounds 3.3e-8 and 2e-5, against slopes of 3e-3 and 2e-3
+        assert!((axis[0] - q[slope(0)]).abs() < 3.3e-8 && (axis[1] - q[slope(1)]).abs() < 3.3e-8 && axis[2].abs() < 2e-5, "{axis:?}");
+        let dt = 1e-7;
+        let omega = |t: f64| {
+            let (p, m, c) = (at(t + dt).flywheel_rot, at(t - dt).flywheel_rot, at(t).flywheel_rot);
+            // R^T R' is skew: its (2, 1), (0, 2), (1, 0) entries are w_1, w_2, w_3
+            let rtd = |i: usize, j: usize| (0..3).map(|k| c[k][i] * (p[k][j] - m[k][j]) / (2.0 * dt)).sum::<f64>();
+            [rtd(2, 1), rtd(0, 2), rtd(1, 0)]
+        };
+        let w_fd = omega(0.0);
+        let w = [0, 1, 2].map(|a| k0.flywheel_w[a].w);
+        let bias_fd = [0, 1, 2].map(|a| (omega(1e-5)[a] - omega(-1e-5)[a]) / 2e-5);
+        let bias = [0, 1, 2].map(|a| k0.flywheel_w[a].bias);
+        let norm = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt();
+        let bias_norm = (bias[0] * bias[0] + bias[1] * bias[1] + bias[2] * bias[2]).sqrt();
+        let err = |x: [f64; 3], y: [f64; 3], n: f64| (0..3).map(|a| (x[a] - y[a]).abs() / n).fold(0.0, f64::max);
+        let (err_w, err_bias) = (err(w, w_fd, norm), err(bias, bias_fd, bias_norm));
+        eprintln!("w {w:?} against {w_fd:?} ({err_w:e} of |w|); bias {bias:?} against {bias_fd:?} ({err_bias:e} of |w'|)");
+        // measured: 6.0e-11 of |w| (the differences' truncation, (w dt)^2 / 6, and round-off),
+        // 7.1e-7 of |w'| (the round-off of w's differences over 2e-5 s): bounds 1.8e-10 and
+        // 2.1e-6. Against them a wrong sign in the slopes' rotation is 8.5e-6 of |w| (the
+        // second-order spin term 2 dx/dz' sin(dy/dz)), a wrong first-order term 3e-3
+        assert!(err_w < 1.8e-10, "w {w:?} against {w_fd:?}");
+        assert!(err_bias < 2.1e-6, "w' {bias:?} against {bias_fd:?}");
+    }
+
     /// The coupled inline-4's linear modes at a steady spin: the bending with the tilt, the
     /// pistons on ideal guides, the speed prescribed, every throw at a dead centre (theta =
     /// 0), the outer journals on stiff films (1e12 N/m) and the interior ones on `film`
