@@ -292,3 +292,24 @@ fn a_stiff_shaft_coupled_moves_the_journals_as_the_rigid_crank() {
     // 4.9e-5, the fall at least 270-fold, and the soft shaft's departure visible (> 4.4e-3)
     assert!(gaps[3] < 4.9e-5 && gaps[0] / gaps[3] > 270.0 && gaps[0] > 4.4e-3, "{gaps:?}");
 }
+
+#[test]
+fn the_coupled_twist_with_bending_tilt_and_floating_big_ends_keeps_its_energy() {
+    // Conservation law with every kind of coordinate at once: the coupled twist (no
+    // damping), the crankshaft's bending with the flywheel's tilt, floating big ends on
+    // undamped linear films (2e8 N/m, main and big end): T + U - sum(work) constant to the
+    // integrator's error, each bent segment at its twisted centre
+    for n in [2, 4, 6] {
+        let mut e = coupled(firing_in_order(n));
+        e.torsion.damping_ratio = 0.0;
+        e.base.ideal_big_end = false;
+        e.bending = Some(crate::physics::crank_beam::BendingData::e6());
+        let tol = Tolerances { rtol: 1e-8, atol_q: 1e-12, atol_v: 1e-8, max_steps: 1_000_000 };
+        let mut t = InlineTrain::new(e, tol).unwrap();
+        t.lin.mb = [Some(Linear2::spring(2e8, 0.0)); MAX_BEARINGS];
+        t.lin.be = [Some(Linear2::spring(2e8, 0.0)); MAX_CYLINDERS];
+        let (drift, o1) = super::big_end_tests::held_gas_force_energy_drift(&mut t);
+        eprintln!("{n} cylinders, coupled twist, bending, tilt, floating big ends: energy drift {drift:e}, strain energies: twist {:e} J, bending {:e} J", o1.torsion_energy, o1.bending_energy);
+        assert!(drift < 1e-9 && o1.torsion_energy > 0.0 && o1.bending_energy > 0.0, "{n} cylinders: {drift:e}");
+    }
+}
