@@ -310,6 +310,7 @@ fn the_coupled_twist_with_bending_tilt_and_floating_big_ends_keeps_its_energy() 
         t.lin.be = [Some(Linear2::spring(2e8, 0.0)); MAX_CYLINDERS];
         let (drift, o1) = super::big_end_tests::held_gas_force_energy_drift(&mut t);
         eprintln!("{n} cylinders, coupled twist, bending, tilt, floating big ends: energy drift {drift:e}, strain energies: twist {:e} J, bending {:e} J", o1.torsion_energy, o1.bending_energy);
-        assert!(drift < 1e-9 && o1.torsion_energy > 0.0 && o1.bending_energy > 0.0, "{n} cylinders: {drift:e}");
+        // measured: 6.4e-11 (two cylinders), 1.7e-11 (four), 3.9e-11 (six): bound 1.9e-10
+        assert!(drift < 1.9e-10 && o1.torsion_energy > 0.0 && o1.bending_energy > 0.0, "{n} cylinders: {drift:e}");
     }
 }
