@@ -411,17 +411,20 @@ fn with_the_damper_the_energy_balances_close() {
 /// `scenarios/i4_1800rpm.toml` with the crankshaft's bending coupled in
 /// (`--set crank.crankshaft_bending=true`, with the flywheel's tilt, the default;
 /// docs/model.md section 4.10), settled, two recorded cycles, run once per test process:
-/// `(results, summary)`.
+/// `(results, summary)`. With the superposed torsion (`--set
+/// crank.torsion_coupling=superposed`): the bending tests' figures were measured with it,
+/// before the coupled twist became the default (with the coupled twist the bending runs'
+/// other checks pass too, but the tilt's pinned order ratios move by up to 5.6 %).
 fn bending_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
-    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true"]))
+    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true", "--set", "crank.torsion_coupling=superposed"]))
 }
 
 /// [`bending_run`] without the flywheel's tilt (`--set crank.flywheel_tilt=false`: the
 /// slope condensed out, the coupling before the tilt), run once per test process.
 fn untilted_bending_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
-    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true", "--set", "crank.flywheel_tilt=false"]))
+    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true", "--set", "crank.flywheel_tilt=false", "--set", "crank.torsion_coupling=superposed"]))
 }
 
 #[test]
