@@ -411,17 +411,23 @@ fn with_the_damper_the_energy_balances_close() {
 /// `scenarios/i4_1800rpm.toml` with the crankshaft's bending coupled in
 /// (`--set crank.crankshaft_bending=true`, with the flywheel's tilt, the default;
 /// docs/model.md section 4.10), settled, two recorded cycles, run once per test process:
-/// `(results, summary)`. With the superposed torsion (`--set
-/// crank.torsion_coupling=superposed`): the bending tests' figures were measured with it,
-/// before the coupled twist became the default (with the coupled twist the bending runs'
-/// other checks pass too, but the tilt's pinned order ratios move by up to 5.6 %).
+/// `(results, summary)`, with the coupled twist as shipped.
 fn bending_run() -> &'static (Table, serde_json::Value) {
+    static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
+    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true"]))
+}
+
+/// [`bending_run`] with the superposed torsion (`--set crank.torsion_coupling=superposed`),
+/// run once per test process: the tilt's order ratios were pinned with it, before the coupled
+/// twist became the default (with the coupled twist they move by up to 5.6 %: 0.669, 2.107,
+/// 18.58 against the pinned 0.633, 2.00, 18.3).
+fn superposed_bending_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
     RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true", "--set", "crank.torsion_coupling=superposed"]))
 }
 
-/// [`bending_run`] without the flywheel's tilt (`--set crank.flywheel_tilt=false`: the
-/// slope condensed out, the coupling before the tilt), run once per test process.
+/// [`superposed_bending_run`] without the flywheel's tilt (`--set crank.flywheel_tilt=false`:
+/// the slope condensed out, the coupling before the tilt), run once per test process.
 fn untilted_bending_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
     RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true", "--set", "crank.flywheel_tilt=false", "--set", "crank.torsion_coupling=superposed"]))
@@ -439,7 +445,7 @@ fn with_the_flywheels_tilt_the_bearing_loads_resonance_moves_from_order_6_to_ord
     // horizontally. Pinned figures of the two runs (deterministic; ratios to 1 %):
     // bearing 4's fy order 6 293.3 -> 185.6 N (0.633), bearing 5's fy order 4 103.8 ->
     // 207.5 N (2.00) and fx order 4 9.6 -> 175.3 N (18.3); the means within 0.7 %.
-    let (t, s) = bending_run();
+    let (t, s) = superposed_bending_run();
     let (u, su) = untilted_bending_run();
     assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
     assert_eq!(su["settling"]["converged"], true, "{}", su["settling"]);

@@ -56,6 +56,16 @@
 //! ([`super::model::rigid_rod`], [`super::model::big_end_eye`],
 //! [`super::model::in_rod_frame`]); their power is the work group [`W_BE`].
 //!
+//! Coupled torsion (docs/model.md section 4.9; `torsion.coupling = Coupled`, locked
+//! otherwise): each throw's twist against the flywheel [`tw`]`(c)` and the damper ring's angle
+//! [`TW_RING`], after every other coordinate (so that every engine with the superposed torsion
+//! is integrated over exactly the coordinates it had before; [`NI_BE`]); `theta` is then the
+//! flywheel's angle. Throw `c`'s pin is `R Rz(phi_c) rho` and its crankshaft segment a body of
+//! its own turning with `theta + phi_c` ([`CoupledTwist`], [`Segment`]); the rigid body keeps
+//! the flywheel and the journals. The chain's springs are in `potential_energy`, its damping's
+//! power is the work group [`W_TORSION`], each main bearing's friction torque acts on the
+//! throws beside it ([`bearing_torque_shares`]).
+//!
 //! Architecture invariant: plain functions and data, SI units, no FMI types;
 //! the single-cylinder model [`super::model`] is not touched by anything here.
 
@@ -1468,6 +1478,9 @@ impl InlineTrain {
         Ok(InlineTrain { engine, body, q, v, integrator: TrBdf2::new(0.0), tol, lin: InlineLin::default(), work: [0.0; NW], torsion, twist })
     }
 
+    /// (The superposed torsion's; with the coupled torsion the twist has no forcing of its
+    /// own and this is not used.)
+    ///
     /// The torques that drive the twist at the current state with `loads` (the elastic
     /// part: the rigid-body share removed). On throw `c`: the torque of cylinder `c`'s
     /// rod and piston about the crank axis at the rigid motion (gas, friction, gravity
