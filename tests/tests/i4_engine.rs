@@ -456,7 +456,20 @@ fn with_the_crank_bending_the_mean_film_forces_are_the_beams_statics() {
     // quadratic there). A rigid crank's journals stay on a line, which makes R the
     // continuous beam's reactions, not the films'.
     let (t, s) = bending_run();
-    let mean = |name: &str| cycle_mean(t, name);
+    // the means over the last 720 deg exactly: the window's start interpolated between the
+    // output points (with the tilt the loads' order 4-6 content is larger, and a window
+    // that starts at the first output point after 720 deg, up to 2e-4 s late, leaves up to
+    // 1.5e-3 of a mean in bearing 4)
+    let mean = |name: &str| {
+        let (time, th, y) = (t.col("time"), t.col("crank.theta"), t.col(name));
+        let start = th[th.len() - 1] - 4.0 * std::f64::consts::PI;
+        let i0 = th.iter().position(|&x| x >= start).unwrap();
+        let f = (start - th[i0 - 1]) / (th[i0] - th[i0 - 1]);
+        let (t0, y0) = (time[i0 - 1] + f * (time[i0] - time[i0 - 1]), y[i0 - 1] + f * (y[i0] - y[i0 - 1]));
+        let head = 0.5 * (y0 + y[i0]) * (time[i0] - t0);
+        let body: f64 = (i0..time.len() - 1).map(|i| 0.5 * (y[i] + y[i + 1]) * (time[i + 1] - time[i])).sum();
+        (head + body) / (time[time.len() - 1] - t0)
+    };
     let g = 9.81;
     let pi = std::f64::consts::PI;
     let (ej, ep, ew) = (205e9 * pi * 0.06f64.powi(4) / 64.0, 205e9 * pi * 0.05f64.powi(4) / 64.0, 205e9 * 0.1105625 * 0.07f64.powi(3) / 12.0);
@@ -517,12 +530,13 @@ fn with_the_crank_bending_the_mean_film_forces_are_the_beams_statics() {
     for j in 0..3 {
         let film = mean(&format!("bearing_{}.fy", j + 2));
         eprintln!("bearing {}: mean film force {film} N, by the force method from the mean journal deflections {} N", j + 2, reaction[j]);
-        // measured: +4.2e-4, -4.9e-5, +5.4e-4 (2,148.9 / 2,042.1 / 2,037.4 N against 2,148.0 /
-        // 2,042.2 / 2,036.3 N; the trapezoidal means on the 2e-4 s output grid, 2e-4 with the
-        // window's start interpolated to 720 deg exactly): bound 1.5e-3. The rigid run's
-        // journals on their line give 2,596 / 2,137 / 1,559 N here against its films'
-        // 1,511 / 1,550 / 1,855 N (-42 %).
-        assert!((film / reaction[j] - 1.0).abs() < 1.5e-3, "bearing {}: {film} N against {} N", j + 2, reaction[j]);
+        // measured with the flywheel's tilt: +2.5e-4, +1.7e-4, +3.4e-4 (2,152.1 / 2,044.6 /
+        // 2,031.0 N against 2,151.6 / 2,044.3 / 2,030.3 N; the trapezoidal means on the 2e-4 s
+        // output grid from 720 deg exactly; from the first output point after it +1.05e-3,
+        // -9.3e-4, +1.5e-3; without the tilt, from that point, +4.2e-4, -4.9e-5, +5.4e-4):
+        // bound 1.05e-3. The rigid run's journals on their line give 2,596 / 2,137 / 1,559 N
+        // here against its films' 1,511 / 1,550 / 1,855 N (-42 %).
+        assert!((film / reaction[j] - 1.0).abs() < 1.05e-3, "bearing {}: {film} N against {} N", j + 2, reaction[j]);
     }
     assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
 }
@@ -549,7 +563,9 @@ fn with_the_crank_bending_the_energy_balance_closes_and_the_master_takes_the_rig
     // against 623.8 macro steps per cycle (+0.37 %: the master's steps are set by the rings'
     // and skirts' signals, not by the bending), 5.36 against 3.86 internal steps per macro
     // step (+39 %: the crank train resolves the flywheel's overhang mode, 185 Hz, and the
-    // journals' bending on their films inside its steps): bounds +1.2 % and +60 %
+    // journals' bending on their films inside its steps): bounds +1.2 % and +60 %. With the
+    // flywheel's tilt (this run): 627.3 macro steps per cycle (+0.56 %) and 5.29 internal
+    // steps per macro step (+37 %: its modes at 86 and 126 Hz), the bounds as they were
     // (docs/model.md section 4.10)
     let per_cycle = |s: &serde_json::Value| s["macro_steps"].as_f64().unwrap() / (s["settling"]["cycles"].as_f64().unwrap() + 2.0);
     let internal = |t: &Table| {
