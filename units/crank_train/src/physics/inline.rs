@@ -2020,11 +2020,11 @@ mod bending_tests {
             t.step(2e-4, &path).unwrap();
         }
         // the journals have settled on their dashpots; the flywheel on its overhang, with
-        // no film of its own, still swings about its static deflection (with its tilt at
-        // some 70 Hz and 480 Hz, undamped on films this stiff): the Hann-weighted mean over
-        // the next 0.1 s (7 and 48 periods), whose weights leave of a sinusoid's
-        // non-integer last period a residue falling as the cube of the periods, is the
-        // static state
+        // no film of its own, still swings about its static deflection (with its tilt in
+        // two modes of its own, undamped on films this stiff): the Hann-weighted mean over
+        // the next 0.1 s, whose weights leave of a sinusoid's non-integer last period a
+        // residue falling as the cube of the periods (a plain mean's falls as the periods),
+        // is the static state
         let mut r = [0.0; 5];
         let n = 500;
         let hann = |i: usize| (std::f64::consts::PI * i as f64 / n as f64).sin().powi(2);
