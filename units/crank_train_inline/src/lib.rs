@@ -209,7 +209,7 @@ declare_variables! {
     THETA = real("theta").output().no_feedthrough().unit("rad").describe("Crank angle, unwrapped, 0 at cylinder 1's firing TDC");
     OMEGA = real("omega").output().no_feedthrough().unit("rad/s").describe("Crank speed");
     KINETIC_ENERGY = real("kinetic_energy").output().no_feedthrough().unit("J").describe("Kinetic energy of all bodies");
-    POTENTIAL_ENERGY = real("potential_energy").output().no_feedthrough().unit("J").describe("Potential energy of gravity and, with crankshaft_bending, the beam's strain (kinetic_energy + potential_energy - sum of work_* is constant)");
+    POTENTIAL_ENERGY = real("potential_energy").output().no_feedthrough().unit("J").describe("Potential energy of gravity and, with crankshaft_bending, the beam's strain, and with torsion_coupling = coupled the twist's (kinetic_energy + potential_energy - sum of work_* is constant)");
     LOAD_TORQUE_APPLIED = real("load_torque_applied").output().no_feedthrough().unit("N.m").describe("Resisting load torque at the current speed");
     WORK_GAS = real("work_gas").output().no_feedthrough().unit("J").describe("Work of the gas forces on all pistons since instantiation");
     WORK_LOAD = real("work_load").output().no_feedthrough().unit("J").describe("Work of the load torque since instantiation; negative when it absorbs");
