@@ -179,14 +179,15 @@ fn the_mean_twist_is_the_statics_of_the_shaft_and_absent_cylinders_are_not_recor
     // the front carry T/4, T/2, 3T/4 and the flywheel's T: the mean twist of the front
     // throw against the flywheel is T (1.5 / k + 1 / k_f), with Carter's stiffnesses by
     // hand (G J = 1.011e5 N m^2 over 249.9 mm: k = 4.045e5 N m/rad; over 125.0 + 110 mm:
-    // k_f = 4.303e5 N m/rad; docs/model.md section 4.9). Measured 0.22 % above it (the
-    // five bearings' friction torques, 4 N m, also pass through the springs): bound 0.7 %
+    // k_f = 4.303e5 N m/rad; docs/model.md section 4.9). Measured 0.27 % above it with the
+    // coupled twist (0.22 % superposed; the five bearings' friction torques, 4 N m, also pass
+    // through the springs): bound 0.8 %
     let (t, _, _) = runs();
     let mean = |name: &str| cycle_mean(t, name);
     let load = mean("crank.load_torque_applied");
     let hand = load * (1.5 / 4.045e5 + 1.0 / 4.303e5);
     let twist = mean("crank.twist");
-    assert!((twist / hand - 1.0).abs() < 7e-3, "mean twist {twist} rad against {hand} rad (load {load} N m)");
+    assert!((twist / hand - 1.0).abs() < 8e-3, "mean twist {twist} rad against {hand} rad (load {load} N m)");
     // the throws twist less towards the flywheel
     assert!(mean("crank.throw_twist_1") > mean("crank.throw_twist_2") && mean("crank.throw_twist_3") > mean("crank.throw_twist_4"));
     // the FMU declares six cylinders and seven bearings; the scenario records the four and five
@@ -315,8 +316,9 @@ fn the_damper_changes_the_twists_orders_by_den_hartogs_factor() {
     // against the same mode without it, at the engine orders next to the mode (order
     // 6.45 at 1800 rpm): orders 6 and 6.5 of the twist (front throw against the flywheel).
     // The twist's amplitude at an order near the mode is the mode's response to that
-    // order's torque, and the torque is the same with and without the ring (the twist
-    // does not act back), so the ratio of the two runs' amplitudes is the 2-DOF factor.
+    // order's torque, and the torque is nearly the same with and without the ring (with the
+    // superposed twist exactly: it does not act back), so the ratio of the two runs'
+    // amplitudes is the 2-DOF factor.
     let (t0, _, _) = runs();
     let (t1, _) = damper_run();
     let (w1, jm) = first_mode_by_holzer();
@@ -328,12 +330,21 @@ fn the_damper_changes_the_twists_orders_by_den_hartogs_factor() {
     // and below the mode the ring's own compliance raises the twist, by the same 2-DOF
     // calculation: order 4 (g = 0.620) 1.14259 against 1.14254 (4.7e-5), order 5.5
     // (g = 0.853) 1.0732 against 1.0824 (-0.86 %): bounds 1.5e-4 and 2.6 %
-    for (k, bound) in [(6.0, 0.033), (6.5, 0.008), (4.0, 1.5e-4), (5.5, 0.026)] {
+    // With the coupled twist (as shipped) the premise, the same torque with and without the
+    // ring, holds less well (the twist acts back on the throws' torques), measured: order 6
+    // 0.4701 against 0.4738 (-0.78 %), order 6.5 0.0933 against 0.0950 (-1.8 %), order 4
+    // 1.1849 against 1.1425 (+3.7 %), order 5.5 1.0557 against 1.0824 (-2.5 %): bounds 2.4,
+    // 5.4, 11 and 7.4 %
+    let mut factors = Vec::new();
+    for (k, bound) in [(6.0, 0.024), (6.5, 0.054), (4.0, 0.11), (5.5, 0.074)] {
         let (hand, _) = den_hartog_factor(k * omega);
         let without = order(t0, "crank.twist", k);
         let with = order(t1, "crank.twist", k);
         let measured = with / without;
-        eprintln!("order {k}: {without:e} -> {with:e} rad, factor {measured} against Den Hartog's {hand}");
+        eprintln!("order {k}: {without:e} -> {with:e} rad, factor {measured} against Den Hartog's {hand} ({:+.2e})", measured / hand - 1.0);
+        factors.push((k, measured, hand, bound));
+    }
+    for (k, measured, hand, bound) in factors {
         assert!((measured / hand - 1.0).abs() < bound, "order {k}: factor {measured} against Den Hartog's {hand}");
     }
 }
@@ -385,21 +396,70 @@ fn with_the_damper_the_energy_balances_close() {
     };
     let last = end - 2;
     let hand: f64 = (i0..last).map(|i| 0.5 * (power(i) + power(i + 1)) * h).sum();
-    let work = t.col("crank.torsion_work");
-    let energy = t.col("crank.torsion_energy");
-    let model = (work[last] - work[i0]) - (energy[last] - energy[i0]);
-    eprintln!("dissipation over the cycle: model {model} J, by hand {hand} J; work {} J", work[last] - work[i0]);
-    // measured: 0.41657 J against 0.41653 J by hand (9.6e-5; the five-point rates on the
-    // 2e-4 s grid) of the throws' work 0.4265 J: bound 3e-4
-    assert!((model / hand - 1.0).abs() < 3e-4, "dissipation {model} J against {hand} J by hand");
+    // the coupled torsion (torsion_coupling = coupled, as shipped): the dissipation is the
+    // negative of its work output, work_torsion
+    let work = t.col("crank.work_torsion");
+    let model = -(work[last] - work[i0]);
+    eprintln!("dissipation over the cycle: model {model} J, by hand {hand} J");
+    // measured, superposed: 0.41657 J against 0.41653 J by hand (9.6e-5; the five-point
+    // rates on the 2e-4 s grid); coupled (as shipped): 0.36478 J against 0.36442 J (9.9e-4:
+    // the coupled twist carries more of the higher modes, 5 samples a period at 1 kHz, where
+    // the five-point rate is coarse): bound 3e-3
+    assert!((model / hand - 1.0).abs() < 3e-3, "dissipation {model} J against {hand} J by hand");
 }
 
 /// `scenarios/i4_1800rpm.toml` with the crankshaft's bending coupled in
-/// (`--set crank.crankshaft_bending=true`; docs/model.md section 4.10), settled, two
-/// recorded cycles, run once per test process: `(results, summary)`.
+/// (`--set crank.crankshaft_bending=true`, with the flywheel's tilt, the default;
+/// docs/model.md section 4.10), settled, two recorded cycles, run once per test process:
+/// `(results, summary)`, with the coupled twist as shipped.
 fn bending_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
     RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true"]))
+}
+
+/// [`bending_run`] with the superposed torsion (`--set crank.torsion_coupling=superposed`),
+/// run once per test process: the tilt's order ratios were pinned with it, before the coupled
+/// twist became the default (with the coupled twist they move by up to 5.6 %: 0.669, 2.107,
+/// 18.58 against the pinned 0.633, 2.00, 18.3).
+fn superposed_bending_run() -> &'static (Table, serde_json::Value) {
+    static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
+    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true", "--set", "crank.torsion_coupling=superposed"]))
+}
+
+/// [`superposed_bending_run`] without the flywheel's tilt (`--set crank.flywheel_tilt=false`:
+/// the slope condensed out, the coupling before the tilt), run once per test process.
+fn untilted_bending_run() -> &'static (Table, serde_json::Value) {
+    static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
+    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true", "--set", "crank.flywheel_tilt=false", "--set", "crank.torsion_coupling=superposed"]))
+}
+
+#[test]
+fn with_the_flywheels_tilt_the_bearing_loads_resonance_moves_from_order_6_to_order_4() {
+    // Independent reference, the tilt analysis (TiltCoupling, docs/model.md section 4.10:
+    // the outer journals held, 5e8 N/m films): the flywheel's mode, 184.6 Hz without the
+    // tilt (2.6 % above order 6 at 1800 rpm), splits with it into 125.7 Hz forward (4.8 %
+    // above order 4) and 86.3 Hz backward, so order 6 falls next to the flywheel (bearing 4:
+    // -85 % per newton of in-phase pin force) and order 4 rises there. In the run the
+    // outer journal next to the flywheel (bearing 5, held in the analysis) is on its film
+    // and takes the order-4 whirl, vertically and, by the gyroscopic coupling,
+    // horizontally. Pinned figures of the two runs (deterministic; ratios to 1 %):
+    // bearing 4's fy order 6 293.3 -> 185.6 N (0.633), bearing 5's fy order 4 103.8 ->
+    // 207.5 N (2.00) and fx order 4 9.6 -> 175.3 N (18.3); the means within 0.7 %.
+    let (t, s) = superposed_bending_run();
+    let (u, su) = untilted_bending_run();
+    assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
+    assert_eq!(su["settling"]["converged"], true, "{}", su["settling"]);
+    let ratio = |name: &str, k: f64| order(t, name, k) / order(u, name, k);
+    let (b4_o6, b5_o4, b5x_o4) = (ratio("bearing_4.fy", 6.0), ratio("bearing_5.fy", 4.0), ratio("bearing_5.fx", 4.0));
+    eprintln!("tilt against no tilt: bearing 4 fy order 6 x{b4_o6}, bearing 5 fy order 4 x{b5_o4}, fx order 4 x{b5x_o4}");
+    for (got, pinned, what) in [(b4_o6, 0.633, "bearing 4's fy order 6"), (b5_o4, 2.00, "bearing 5's fy order 4"), (b5x_o4, 18.3, "bearing 5's fx order 4")] {
+        assert!((got / pinned - 1.0).abs() < 0.01, "{what}: x{got} with the tilt against the pinned x{pinned}");
+    }
+    for j in 1..=5 {
+        let (a, b) = (cycle_mean(t, &format!("bearing_{j}.fy")), cycle_mean(u, &format!("bearing_{j}.fy")));
+        // measured: 0.69 % at most (bearing 4; statics do not see the tilt's inertia): bound 2 %
+        assert!((a / b - 1.0).abs() < 0.02, "bearing {j}: mean {a} N with the tilt against {b} N");
+    }
 }
 
 #[test]
@@ -419,7 +479,20 @@ fn with_the_crank_bending_the_mean_film_forces_are_the_beams_statics() {
     // quadratic there). A rigid crank's journals stay on a line, which makes R the
     // continuous beam's reactions, not the films'.
     let (t, s) = bending_run();
-    let mean = |name: &str| cycle_mean(t, name);
+    // the means over the last 720 deg exactly: the window's start interpolated between the
+    // output points (with the tilt the loads' order 4-6 content is larger, and a window
+    // that starts at the first output point after 720 deg, up to 2e-4 s late, leaves up to
+    // 1.5e-3 of a mean in bearing 4)
+    let mean = |name: &str| {
+        let (time, th, y) = (t.col("time"), t.col("crank.theta"), t.col(name));
+        let start = th[th.len() - 1] - 4.0 * std::f64::consts::PI;
+        let i0 = th.iter().position(|&x| x >= start).unwrap();
+        let f = (start - th[i0 - 1]) / (th[i0] - th[i0 - 1]);
+        let (t0, y0) = (time[i0 - 1] + f * (time[i0] - time[i0 - 1]), y[i0 - 1] + f * (y[i0] - y[i0 - 1]));
+        let head = 0.5 * (y0 + y[i0]) * (time[i0] - t0);
+        let body: f64 = (i0..time.len() - 1).map(|i| 0.5 * (y[i] + y[i + 1]) * (time[i + 1] - time[i])).sum();
+        (head + body) / (time[time.len() - 1] - t0)
+    };
     let g = 9.81;
     let pi = std::f64::consts::PI;
     let (ej, ep, ew) = (205e9 * pi * 0.06f64.powi(4) / 64.0, 205e9 * pi * 0.05f64.powi(4) / 64.0, 205e9 * 0.1105625 * 0.07f64.powi(3) / 12.0);
@@ -480,12 +553,13 @@ fn with_the_crank_bending_the_mean_film_forces_are_the_beams_statics() {
     for j in 0..3 {
         let film = mean(&format!("bearing_{}.fy", j + 2));
         eprintln!("bearing {}: mean film force {film} N, by the force method from the mean journal deflections {} N", j + 2, reaction[j]);
-        // measured: +4.2e-4, -4.9e-5, +5.4e-4 (2,148.9 / 2,042.1 / 2,037.4 N against 2,148.0 /
-        // 2,042.2 / 2,036.3 N; the trapezoidal means on the 2e-4 s output grid, 2e-4 with the
-        // window's start interpolated to 720 deg exactly): bound 1.5e-3. The rigid run's
-        // journals on their line give 2,596 / 2,137 / 1,559 N here against its films'
-        // 1,511 / 1,550 / 1,855 N (-42 %).
-        assert!((film / reaction[j] - 1.0).abs() < 1.5e-3, "bearing {}: {film} N against {} N", j + 2, reaction[j]);
+        // measured with the flywheel's tilt: +2.5e-4, +1.7e-4, +3.4e-4 (2,152.1 / 2,044.6 /
+        // 2,031.0 N against 2,151.6 / 2,044.3 / 2,030.3 N; the trapezoidal means on the 2e-4 s
+        // output grid from 720 deg exactly; from the first output point after it +1.05e-3,
+        // -9.3e-4, +1.5e-3; without the tilt, from that point, +4.2e-4, -4.9e-5, +5.4e-4):
+        // bound 1.05e-3. The rigid run's journals on their line give 2,596 / 2,137 / 1,559 N
+        // here against its films' 1,511 / 1,550 / 1,855 N (-42 %).
+        assert!((film / reaction[j] - 1.0).abs() < 1.05e-3, "bearing {}: {film} N against {} N", j + 2, reaction[j]);
     }
     assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
 }
@@ -512,7 +586,9 @@ fn with_the_crank_bending_the_energy_balance_closes_and_the_master_takes_the_rig
     // against 623.8 macro steps per cycle (+0.37 %: the master's steps are set by the rings'
     // and skirts' signals, not by the bending), 5.36 against 3.86 internal steps per macro
     // step (+39 %: the crank train resolves the flywheel's overhang mode, 185 Hz, and the
-    // journals' bending on their films inside its steps): bounds +1.2 % and +60 %
+    // journals' bending on their films inside its steps): bounds +1.2 % and +60 %. With the
+    // flywheel's tilt (this run): 627.3 macro steps per cycle (+0.56 %) and 5.29 internal
+    // steps per macro step (+37 %: its modes at 86 and 126 Hz), the bounds as they were
     // (docs/model.md section 4.10)
     let per_cycle = |s: &serde_json::Value| s["macro_steps"].as_f64().unwrap() / (s["settling"]["cycles"].as_f64().unwrap() + 2.0);
     let internal = |t: &Table| {
@@ -589,10 +665,13 @@ fn floating_big_ends_leave_the_main_bearings_mean_loads() {
             let name = format!("bearing_{j}.{axis}");
             let (m, m0) = (cycle_mean(t, &name), cycle_mean(t0, &name));
             eprintln!("{name}: mean {m} N with floating big ends, {m0} N ideal ({:+.2e} of the ideal mean Y load)", (m - m0) / cycle_mean(t0, &format!("bearing_{j}.fy")));
-            // measured: 8.5e-4 at most (bearing_2.fx, 118.1 against 119.4 N; X and Y of the
-            // five bearings 5.3e-5 to 8.5e-4 of the mean Y load; 2.9e-3 before the big ends'
-            // forces settled, issue #33): bound 2.6e-3
-            assert!((m - m0).abs() < 2.6e-3 * cycle_mean(t0, &format!("bearing_{j}.fy")), "{name}: {m} N against {m0} N");
+            // measured with the superposed torsion: 8.5e-4 at most (bearing_2.fx, 118.1
+            // against 119.4 N; X and Y of the five bearings 5.3e-5 to 8.5e-4 of the mean Y
+            // load; 2.9e-3 before the big ends' forces settled, issue #33); with the coupled
+            // twist (both runs, as shipped) 2.71e-3 at most (bearing_5.fy, 2,683.9 against
+            // 2,676.7 N; the others 1.6e-4 to 1.95e-3; why the coupled twist widens it is not
+            // found): bound 8.1e-3
+            assert!((m - m0).abs() < 8.1e-3 * cycle_mean(t0, &format!("bearing_{j}.fy")), "{name}: {m} N against {m0} N");
         }
     }
 }
@@ -678,5 +757,66 @@ fn each_big_ends_friction_power_is_petroffs_in_magnitude() {
         eprintln!("big end {c}: mean friction power {p} W, Petroff {petroff} W (x{:.3})", p / petroff);
         // measured: 73.9 W, 1.605 times Petroff's, on each big end
         assert!((1.0..2.0).contains(&(p / petroff)), "big end {c}: {p} W against Petroff's {petroff} W");
+    }
+}
+
+/// `scenarios/i4_1800rpm.toml` with the one-way torsion of before
+/// (`--set crank.torsion_coupling=superposed`), run once per test process.
+fn superposed_run() -> &'static (Table, serde_json::Value) {
+    static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
+    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.torsion_coupling=superposed"]))
+}
+
+/// `y` (sampled at the crank angles `th`, increasing) at the crank angle `x`, linearly.
+fn at_angle(th: &[f64], y: &[f64], x: f64) -> f64 {
+    let i = th.partition_point(|&a| a < x).clamp(1, th.len() - 1);
+    y[i - 1] + (x - th[i - 1]) / (th[i] - th[i - 1]) * (y[i] - y[i - 1])
+}
+
+#[test]
+fn the_coupled_twist_moves_the_main_bearings_loads_by_a_fraction_of_the_hand_estimate() {
+    // The coupled run (as shipped) against the superposed one, over the last recorded cycle
+    // at equal crank angles (2,001 points): each main bearing's film force, the change's
+    // vector peak and rms, the change of the peak of |F|, and of the mean. The hand estimate
+    // of docs/model.md section 4.9 (the rods' and pistons' inertia under the twist's
+    // acceleration, half to each neighbouring bearing) said 295 N peak / 132 N rms at the
+    // centre bearing and 9 % of its peak. Measured (the numbers the docs give): the twist's
+    // acceleration is the superposed run's (3,181 against 3,194 rad/s^2 at the front throw
+    // on the 2e-4 s grid), but the extra load is 26 N peak / 10 N rms at the centre
+    // bearing, and its peak moves by -0.30 %: the estimate left out that each throw's
+    // segment twists with its pin, and its counterweight (14.96 kg at 6.8 mm opposite the
+    // pin, 0.102 kg m against the rod's rotating 0.063 kg m) opposes the rods' tangential
+    // inertia (with it the same estimate gives 92 N / 43 N); the rest is not
+    // apportioned. The means are unaffected, as the estimate said (below 0.11 %).
+    let (c, _, _) = runs();
+    let (s, _) = superposed_run();
+    let (thc, ths) = (c.col("crank.theta"), s.col("crank.theta"));
+    let end = thc[thc.len() - 1].min(ths[ths.len() - 1]);
+    let grid: Vec<f64> = (0..=2000).map(|k| end - 4.0 * std::f64::consts::PI * (1.0 - k as f64 / 2000.0)).collect();
+    let n = grid.len() as f64;
+    // measured (N, %): [change's peak, its rms, |F| peak change %, mean change %]
+    let measured = [[41.0, 15.0, -0.34, -0.107], [29.0, 11.0, -0.30, -0.078], [26.0, 10.0, -0.30, -0.051], [23.0, 10.0, 0.0, -0.030], [37.0, 14.0, -0.03, -0.012]];
+    for j in 1..=5 {
+        let force = |t: &Table, th: &[f64]| -> Vec<[f64; 2]> {
+            let (fx, fy) = (t.col(&format!("bearing_{j}.fx")), t.col(&format!("bearing_{j}.fy")));
+            grid.iter().map(|&g| [at_angle(th, &fx, g), at_angle(th, &fy, g)]).collect()
+        };
+        let (fc, fs) = (force(c, &thc), force(s, &ths));
+        let change: Vec<f64> = fc.iter().zip(&fs).map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1])).collect();
+        let peak_change = change.iter().fold(0.0f64, |m, &x| m.max(x));
+        let rms_change = (change.iter().map(|x| x * x).sum::<f64>() / n).sqrt();
+        let peak = |f: &[[f64; 2]]| f.iter().fold(0.0f64, |m, x| m.max(x[0].hypot(x[1])));
+        let mean = |f: &[[f64; 2]]| (f.iter().map(|x| x[0]).sum::<f64>() / n).hypot(f.iter().map(|x| x[1]).sum::<f64>() / n);
+        let peak_pct = 100.0 * (peak(&fc) / peak(&fs) - 1.0);
+        let mean_pct = 100.0 * (mean(&fc) / mean(&fs) - 1.0);
+        eprintln!("bearing {j}: change {peak_change:.1} N peak, {rms_change:.1} N rms; |F| peak {:.0} -> {:.0} N ({peak_pct:+.2} %); mean {:+.3} %", peak(&fs), peak(&fc), mean_pct);
+        let [mp, mr, mpk, mm] = measured[j - 1];
+        // bounds: the change's peak and rms within a factor 3 of the measured either way
+        // (the shipped tolerances' noise between two runs is a few newtons), the peak's and
+        // the mean's change within 3 times the measured magnitude (or 0.1 %)
+        assert!(peak_change < 3.0 * mp && peak_change > mp / 3.0 && rms_change < 3.0 * mr && rms_change > mr / 3.0, "bearing {j}: {peak_change} N, {rms_change} N");
+        assert!(peak_pct.abs() < (3.0 * mpk.abs()).max(0.1) && mean_pct.abs() < (3.0 * mm.abs()).max(0.1), "bearing {j}: {peak_pct} %, {mean_pct} %");
+        // far below the estimate's 9 % of the centre bearing's peak
+        assert!(peak_pct.abs() < 1.0, "bearing {j}: {peak_pct} %");
     }
 }

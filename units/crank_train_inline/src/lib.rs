@@ -30,7 +30,8 @@
 //!
 //! `crankshaft_bending = true` couples the crankshaft's bending across the throws into the
 //! dynamics (docs/model.md section 4.10): the beam of the torsion's throw sections
-//! (`journal_diameter` .. `web_width`) in `youngs_modulus`, with the webs `web_depth` deep.
+//! (`journal_diameter` .. `web_width`) in `youngs_modulus`, with the webs `web_depth` deep,
+//! and with `flywheel_tilt` (default) the flywheel's slope (outputs `flywheel_slope_x/y`).
 //!
 //! Architecture invariant: this file only maps FMI variables to the physics; the whole
 //! state is the serialisable [`InlineCrankTrainUnit`] (beside it, never serialized, a
@@ -43,7 +44,7 @@ use crank_train::physics::inline::{self as phys, big_end_input, Inline, InlineLo
 use crank_train::physics::integrator::Tolerances;
 use crank_train::physics::model::Params;
 use crank_train::physics::crank_beam::BendingData;
-use crank_train::physics::torsion::{Damper, Torsion, TorsionData, TorsionState};
+use crank_train::physics::torsion::{Damper, Torsion, TorsionCoupling, TorsionData, TorsionState};
 use fmu_export::{boolean, declare_variables, integer, real, string, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, VarSpec, Vr};
 use serde::{Deserialize, Serialize};
 
@@ -208,7 +209,7 @@ declare_variables! {
     THETA = real("theta").output().no_feedthrough().unit("rad").describe("Crank angle, unwrapped, 0 at cylinder 1's firing TDC");
     OMEGA = real("omega").output().no_feedthrough().unit("rad/s").describe("Crank speed");
     KINETIC_ENERGY = real("kinetic_energy").output().no_feedthrough().unit("J").describe("Kinetic energy of all bodies");
-    POTENTIAL_ENERGY = real("potential_energy").output().no_feedthrough().unit("J").describe("Potential energy of gravity and, with crankshaft_bending, the beam's strain (kinetic_energy + potential_energy - sum of work_* is constant)");
+    POTENTIAL_ENERGY = real("potential_energy").output().no_feedthrough().unit("J").describe("Potential energy of gravity and, with crankshaft_bending, the beam's strain, and with torsion_coupling = coupled the twist's (kinetic_energy + potential_energy - sum of work_* is constant)");
     LOAD_TORQUE_APPLIED = real("load_torque_applied").output().no_feedthrough().unit("N.m").describe("Resisting load torque at the current speed");
     WORK_GAS = real("work_gas").output().no_feedthrough().unit("J").describe("Work of the gas forces on all pistons since instantiation");
     WORK_LOAD = real("work_load").output().no_feedthrough().unit("J").describe("Work of the load torque since instantiation; negative when it absorbs");
@@ -267,11 +268,11 @@ declare_variables! {
     ATOL_POSITION = real("atol_position").parameter().start(1e-10).unit("m").describe("Absolute tolerance on coordinates (m or rad)");
     ATOL_VELOCITY = real("atol_velocity").parameter().start(1e-6).unit("m/s").describe("Absolute tolerance on velocities (m/s or rad/s)");
     MAX_INTERNAL_STEPS = integer("max_internal_steps").parameter().start_int(100000).describe("Most internal steps per macro step before the step is discarded");
-    TWIST = real("twist").output().no_feedthrough().unit("rad").describe("Torsional twist of the front throw against the flywheel, superposed on the rigid rotation (+: front ahead)");
+    TWIST = real("twist").output().no_feedthrough().unit("rad").describe("Torsional twist of the front throw against the flywheel (+: front ahead); superposed on the rigid rotation, or with torsion_coupling = coupled the front throw's twist coordinate");
     TWIST_RATE = real("twist_rate").output().no_feedthrough().unit("rad/s").describe("Rate of the front throw's twist against the flywheel");
     DAMPER_TWIST = real("damper_twist").output().no_feedthrough().unit("rad").describe("Twist of the torsional damper's ring against the front throw (0 without damper)");
-    TORSION_ENERGY = real("torsion_energy").output().no_feedthrough().unit("J").describe("Kinetic and elastic energy of the twist");
-    TORSION_WORK = real("torsion_work").output().no_feedthrough().unit("J").describe("Work of the throws' torques on the twist since instantiation (torsion_energy without damping)");
+    TORSION_ENERGY = real("torsion_energy").output().no_feedthrough().unit("J").describe("Kinetic and elastic energy of the twist (superposed); with torsion_coupling = coupled the chain's strain energy, part of potential_energy");
+    TORSION_WORK = real("torsion_work").output().no_feedthrough().unit("J").describe("Work of the throws' torques on the twist since instantiation (torsion_energy without damping); with torsion_coupling = coupled, work_torsion");
     THROW_TWISTS: ThrowTwists = throw_twists();
     SHEAR_MODULUS = real("shear_modulus").parameter().start(e6_data::inline::torsion::SHEAR_MODULUS).unit("Pa").describe("Shear modulus of the crankshaft steel (torsion)");
     JOURNAL_DIAMETER = real("journal_diameter").parameter().start(e6_data::inline::torsion::JOURNAL_DIAMETER).unit("m").describe("Main journal diameter (torsion and bending)");
@@ -298,6 +299,15 @@ declare_variables! {
     BE_4: BeVars = be_vars(4);
     BE_5: BeVars = be_vars(5);
     BE_6: BeVars = be_vars(6);
+    // the flywheel's tilt (docs/model.md section 4.10): declared after the big ends, so
+    // that the value references of everything above stay as they were
+    FLYWHEEL_TILT = boolean("flywheel_tilt").parameter().start_bool(true).describe("With crankshaft_bending: the flywheel's slope on its overhang as two more coordinates, with its diametral inertia and the gyroscopic moment of its spin (docs/model.md section 4.10); false: the slope condensed out statically (the coupling without the tilt)");
+    FLYWHEEL_SLOPE_X = real("flywheel_slope_x").output().no_feedthrough().unit("rad").describe("The flywheel's slope dx/dz relative to the line through the outer journals (a turn about +Y; 0 without crankshaft_bending and flywheel_tilt)");
+    FLYWHEEL_SLOPE_Y = real("flywheel_slope_y").output().no_feedthrough().unit("rad").describe("The flywheel's slope dy/dz relative to the line through the outer journals (a turn about -X)");
+    // the coupled torsion (docs/model.md section 4.9): declared after the tilt, so that the value
+    // references of everything above stay as they were
+    TORSION_COUPLING = string("torsion_coupling").parameter().start_str("coupled").describe("How the crankshaft's twist meets the crank train: superposed (the lumped chain forced one way by the rigid motion, no feedback) or coupled (each throw's twist a coordinate of the crank train's own dynamics: pins, bearings, skirts, rings and combustion see each throw's own angle)");
+    WORK_TORSION = real("work_torsion").output().no_feedthrough().unit("J").describe("Work of the coupled torsion's damping (shaft and damper dashpot) since instantiation; 0 with torsion_coupling = superposed");
 }
 
 /// The value references of the per-throw twist outputs `throw_twist_<c>`.
@@ -379,15 +389,20 @@ pub fn engine_from_store(s: &Store, ctx: &Ctx) -> Result<Inline, UnitError> {
         firing_order: parse_firing_order(s.string(FIRING_ORDER))?,
         spacing: s.real(CYLINDER_SPACING),
         base,
-        torsion: torsion_from_store(s),
-        bending: s.boolean(CRANKSHAFT_BENDING).then(|| BendingData { youngs_modulus: s.real(YOUNGS_MODULUS), web_depth: s.real(WEB_DEPTH) }),
+        torsion: torsion_from_store(s)?,
+        bending: s.boolean(CRANKSHAFT_BENDING).then(|| BendingData { youngs_modulus: s.real(YOUNGS_MODULUS), web_depth: s.real(WEB_DEPTH), flywheel_tilt: s.boolean(FLYWHEEL_TILT) }),
     })
 }
 
-fn torsion_from_store(s: &Store) -> TorsionData {
+fn torsion_from_store(s: &Store) -> Result<TorsionData, UnitError> {
     let j_d = s.real(DAMPER_INERTIA);
     let optimal = s.boolean(DAMPER_OPTIMAL);
-    TorsionData {
+    let coupling = match s.string(TORSION_COUPLING).trim() {
+        "superposed" => TorsionCoupling::Superposed,
+        "coupled" => TorsionCoupling::Coupled,
+        other => return Err(UnitError::parameter("torsion_coupling", other, "must be `superposed` or `coupled`")),
+    };
+    Ok(TorsionData {
         shear_modulus: s.real(SHEAR_MODULUS),
         journal_diameter: s.real(JOURNAL_DIAMETER),
         pin_diameter: s.real(PIN_DIAMETER),
@@ -396,7 +411,8 @@ fn torsion_from_store(s: &Store) -> TorsionData {
         web_width: s.real(WEB_WIDTH),
         damping_ratio: s.real(TORSION_DAMPING_RATIO),
         damper: (j_d != 0.0).then(|| Damper { inertia: j_d, stiffness: (!optimal).then(|| s.real(DAMPER_STIFFNESS)), damping: (!optimal).then(|| s.real(DAMPER_DAMPING)) }),
-    }
+        coupling,
+    })
 }
 
 fn tolerances(s: &Store) -> Result<Tolerances, UnitError> {
@@ -444,6 +460,7 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
         (WORK_RING, o.work[phys::W_RING]),
         (WORK_DRIVE, o.work[phys::W_DRIVE]),
         (WORK_BE, o.work[phys::W_BE]),
+        (WORK_TORSION, o.work[phys::W_TORSION]),
         (INTERNAL_STEPS, steps as f64),
         (SHAKING_FX, o.shaking_force[0]),
         (SHAKING_FY, o.shaking_force[1]),
@@ -457,6 +474,8 @@ fn write_outputs(o: &phys::InlineOutputs, steps: u32, store: &mut Store) {
         (TORSION_ENERGY, o.torsion_energy),
         (TORSION_WORK, o.torsion_work),
         (BENDING_ENERGY, o.bending_energy),
+        (FLYWHEEL_SLOPE_X, o.flywheel_slope[0]),
+        (FLYWHEEL_SLOPE_Y, o.flywheel_slope[1]),
     ] {
         store.set_real(vr, x);
     }
@@ -583,7 +602,7 @@ mod tests {
     fn declaration_is_valid_and_numbers_cylinders_and_bearings() {
         let spec = InlineCrankTrainUnit::spec();
         check_spec(&spec).unwrap();
-        for name in ["f_gas_1", "f_gas_4", "theta_3", "piston_s_6", "mb5_fx", "mb7_y", "skirt_f_ba_2__d_piston_de_bot_2", "mb3_fy__d_mb3_vx", "shaking_fy", "twist", "throw_twist_4", "damper_inertia", "crankshaft_bending", "youngs_modulus", "web_depth", "bending_energy", "ideal_big_end", "work_be", "be_fx_1", "be_torque_6", "be_fy_2__d_be_vx_2", "be_x_3", "be_omega_4"] {
+        for name in ["f_gas_1", "f_gas_4", "theta_3", "piston_s_6", "mb5_fx", "mb7_y", "skirt_f_ba_2__d_piston_de_bot_2", "mb3_fy__d_mb3_vx", "shaking_fy", "twist", "throw_twist_4", "damper_inertia", "crankshaft_bending", "youngs_modulus", "web_depth", "bending_energy", "ideal_big_end", "work_be", "be_fx_1", "be_torque_6", "be_fy_2__d_be_vx_2", "be_x_3", "be_omega_4", "flywheel_tilt", "flywheel_slope_x", "flywheel_slope_y"] {
             assert!(spec.find(name).is_some(), "{name}");
         }
         assert_eq!(spec.variables[CYL_2.inputs[0].index()].name, "f_gas_2");
@@ -593,10 +612,14 @@ mod tests {
         assert_eq!(spec.variables[BE_3.inputs[2].index()].name, "be_torque_3");
         assert_eq!(spec.variables[BE_2.partials[1][3].index()].name, "be_fy_2__d_be_vy_2");
         assert_eq!(spec.variables[BE_5.outputs[4].index()].name, "be_omega_5");
-        // the big ends' variables come after every other (the value references of the
-        // rest are those before they existed)
+        // the big ends' variables come after every other but the flywheel's tilt and the
+        // coupled torsion's, which come last (the value references of the rest are those before they existed)
         let first = spec.variables.iter().position(|v| v.name == "ideal_big_end").unwrap();
-        assert!(spec.variables[first..].iter().all(|v| v.name.starts_with("be_") || v.name == "ideal_big_end" || v.name == "work_be"));
+        let tilt = spec.variables.iter().position(|v| v.name == "flywheel_tilt").unwrap();
+        assert!(spec.variables[first..tilt].iter().all(|v| v.name.starts_with("be_") || v.name == "ideal_big_end" || v.name == "work_be"));
+        assert!(spec.variables[tilt..tilt + 3].iter().all(|v| v.name.starts_with("flywheel_")));
+        // then the coupled torsion's two, last
+        assert!(spec.variables[tilt + 3..].iter().map(|v| v.name.as_str()).eq(["torsion_coupling", "work_torsion"]));
     }
 
     #[test]
@@ -625,6 +648,15 @@ mod tests {
     }
 
     #[test]
+    fn an_unknown_torsion_coupling_is_a_parameter_error_naming_it() {
+        let err = Harness::<InlineCrankTrainUnit>::new(|s| s.set_string(TORSION_COUPLING, "both")).err().unwrap();
+        let text = err.to_string();
+        assert!(text.contains("torsion_coupling") && text.contains("both"), "{text}");
+        let coupled = Harness::<InlineCrankTrainUnit>::new(|s| s.set_string(TORSION_COUPLING, "coupled")).unwrap();
+        assert!(coupled.unit.sim.body.twist.is_some());
+    }
+
+    #[test]
     fn bad_torsion_parameters_are_parameter_errors() {
         for (name, edit) in [
             ("damper_inertia", Box::new(|s: &mut Store| s.set_real(DAMPER_INERTIA, -0.01)) as Box<dyn Fn(&mut Store)>),
@@ -647,7 +679,15 @@ mod tests {
         let rigid = Harness::<InlineCrankTrainUnit>::new(|_| ()).unwrap();
         assert!(rigid.unit.sim.body.bending.is_none());
         let bent = Harness::<InlineCrankTrainUnit>::new(|s| s.set_boolean(CRANKSHAFT_BENDING, true)).unwrap();
-        assert_eq!(bent.unit.sim.body.bending.as_ref().map(|b| b.coordinates()), Some(4));
+        // the interior journals, the flywheel's deflection and its slope (flywheel_tilt, the
+        // default); without the tilt the slope is not a coordinate
+        assert_eq!(bent.unit.sim.body.bending.as_ref().map(|b| b.coordinates()), Some(5));
+        let untilted = Harness::<InlineCrankTrainUnit>::new(|s| {
+            s.set_boolean(CRANKSHAFT_BENDING, true);
+            s.set_boolean(FLYWHEEL_TILT, false);
+        })
+        .unwrap();
+        assert_eq!(untilted.unit.sim.body.bending.as_ref().map(|b| b.coordinates()), Some(4));
         assert_eq!(bent.unit.sim.engine.bending.map(|b| b.web_depth), Some(e6_data::inline::bending::WEB_DEPTH));
         let err = Harness::<InlineCrankTrainUnit>::new(|s| {
             s.set_boolean(CRANKSHAFT_BENDING, true);
