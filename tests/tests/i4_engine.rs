@@ -179,15 +179,14 @@ fn the_mean_twist_is_the_statics_of_the_shaft_and_absent_cylinders_are_not_recor
     // the front carry T/4, T/2, 3T/4 and the flywheel's T: the mean twist of the front
     // throw against the flywheel is T (1.5 / k + 1 / k_f), with Carter's stiffnesses by
     // hand (G J = 1.011e5 N m^2 over 249.9 mm: k = 4.045e5 N m/rad; over 125.0 + 110 mm:
-    // k_f = 4.303e5 N m/rad; docs/model.md section 4.9). Measured 0.27 % above it with the
-    // coupled twist (0.22 % superposed; the five bearings' friction torques, 4 N m, also pass
-    // through the springs): bound 0.8 %
+    // k_f = 4.303e5 N m/rad; docs/model.md section 4.9). Measured 0.22 % above it (the
+    // five bearings' friction torques, 4 N m, also pass through the springs): bound 0.7 %
     let (t, _, _) = runs();
     let mean = |name: &str| cycle_mean(t, name);
     let load = mean("crank.load_torque_applied");
     let hand = load * (1.5 / 4.045e5 + 1.0 / 4.303e5);
     let twist = mean("crank.twist");
-    assert!((twist / hand - 1.0).abs() < 8e-3, "mean twist {twist} rad against {hand} rad (load {load} N m)");
+    assert!((twist / hand - 1.0).abs() < 7e-3, "mean twist {twist} rad against {hand} rad (load {load} N m)");
     // the throws twist less towards the flywheel
     assert!(mean("crank.throw_twist_1") > mean("crank.throw_twist_2") && mean("crank.throw_twist_3") > mean("crank.throw_twist_4"));
     // the FMU declares six cylinders and seven bearings; the scenario records the four and five
@@ -316,9 +315,8 @@ fn the_damper_changes_the_twists_orders_by_den_hartogs_factor() {
     // against the same mode without it, at the engine orders next to the mode (order
     // 6.45 at 1800 rpm): orders 6 and 6.5 of the twist (front throw against the flywheel).
     // The twist's amplitude at an order near the mode is the mode's response to that
-    // order's torque, and the torque is nearly the same with and without the ring (with the
-    // superposed twist exactly: it does not act back), so the ratio of the two runs'
-    // amplitudes is the 2-DOF factor.
+    // order's torque, and the torque is the same with and without the ring (the twist
+    // does not act back), so the ratio of the two runs' amplitudes is the 2-DOF factor.
     let (t0, _, _) = runs();
     let (t1, _) = damper_run();
     let (w1, jm) = first_mode_by_holzer();
@@ -330,21 +328,12 @@ fn the_damper_changes_the_twists_orders_by_den_hartogs_factor() {
     // and below the mode the ring's own compliance raises the twist, by the same 2-DOF
     // calculation: order 4 (g = 0.620) 1.14259 against 1.14254 (4.7e-5), order 5.5
     // (g = 0.853) 1.0732 against 1.0824 (-0.86 %): bounds 1.5e-4 and 2.6 %
-    // With the coupled twist (as shipped) the premise, the same torque with and without the
-    // ring, holds less well (the twist acts back on the throws' torques), measured: order 6
-    // 0.4701 against 0.4738 (-0.78 %), order 6.5 0.0933 against 0.0950 (-1.8 %), order 4
-    // 1.1849 against 1.1425 (+3.7 %), order 5.5 1.0557 against 1.0824 (-2.5 %): bounds 2.4,
-    // 5.4, 11 and 7.4 %
-    let mut factors = Vec::new();
-    for (k, bound) in [(6.0, 0.024), (6.5, 0.054), (4.0, 0.11), (5.5, 0.074)] {
+    for (k, bound) in [(6.0, 0.033), (6.5, 0.008), (4.0, 1.5e-4), (5.5, 0.026)] {
         let (hand, _) = den_hartog_factor(k * omega);
         let without = order(t0, "crank.twist", k);
         let with = order(t1, "crank.twist", k);
         let measured = with / without;
-        eprintln!("order {k}: {without:e} -> {with:e} rad, factor {measured} against Den Hartog's {hand} ({:+.2e})", measured / hand - 1.0);
-        factors.push((k, measured, hand, bound));
-    }
-    for (k, measured, hand, bound) in factors {
+        eprintln!("order {k}: {without:e} -> {with:e} rad, factor {measured} against Den Hartog's {hand}");
         assert!((measured / hand - 1.0).abs() < bound, "order {k}: factor {measured} against Den Hartog's {hand}");
     }
 }
@@ -396,41 +385,29 @@ fn with_the_damper_the_energy_balances_close() {
     };
     let last = end - 2;
     let hand: f64 = (i0..last).map(|i| 0.5 * (power(i) + power(i + 1)) * h).sum();
-    // the coupled torsion (torsion_coupling = coupled, as shipped): the dissipation is the
-    // negative of its work output, work_torsion
-    let work = t.col("crank.work_torsion");
-    let model = -(work[last] - work[i0]);
-    eprintln!("dissipation over the cycle: model {model} J, by hand {hand} J");
-    // measured, superposed: 0.41657 J against 0.41653 J by hand (9.6e-5; the five-point
-    // rates on the 2e-4 s grid); coupled (as shipped): 0.36478 J against 0.36442 J (9.9e-4:
-    // the coupled twist carries more of the higher modes, 5 samples a period at 1 kHz, where
-    // the five-point rate is coarse): bound 3e-3
-    assert!((model / hand - 1.0).abs() < 3e-3, "dissipation {model} J against {hand} J by hand");
+    let work = t.col("crank.torsion_work");
+    let energy = t.col("crank.torsion_energy");
+    let model = (work[last] - work[i0]) - (energy[last] - energy[i0]);
+    eprintln!("dissipation over the cycle: model {model} J, by hand {hand} J; work {} J", work[last] - work[i0]);
+    // measured: 0.41657 J against 0.41653 J by hand (9.6e-5; the five-point rates on the
+    // 2e-4 s grid) of the throws' work 0.4265 J: bound 3e-4
+    assert!((model / hand - 1.0).abs() < 3e-4, "dissipation {model} J against {hand} J by hand");
 }
 
 /// `scenarios/i4_1800rpm.toml` with the crankshaft's bending coupled in
 /// (`--set crank.crankshaft_bending=true`, with the flywheel's tilt, the default;
 /// docs/model.md section 4.10), settled, two recorded cycles, run once per test process:
-/// `(results, summary)`, with the coupled twist as shipped.
+/// `(results, summary)`.
 fn bending_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
     RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true"]))
 }
 
-/// [`bending_run`] with the superposed torsion (`--set crank.torsion_coupling=superposed`),
-/// run once per test process: the tilt's order ratios were pinned with it, before the coupled
-/// twist became the default (with the coupled twist they move by up to 5.6 %: 0.669, 2.107,
-/// 18.58 against the pinned 0.633, 2.00, 18.3).
-fn superposed_bending_run() -> &'static (Table, serde_json::Value) {
-    static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
-    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true", "--set", "crank.torsion_coupling=superposed"]))
-}
-
-/// [`superposed_bending_run`] without the flywheel's tilt (`--set crank.flywheel_tilt=false`:
-/// the slope condensed out, the coupling before the tilt), run once per test process.
+/// [`bending_run`] without the flywheel's tilt (`--set crank.flywheel_tilt=false`: the
+/// slope condensed out, the coupling before the tilt), run once per test process.
 fn untilted_bending_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
-    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true", "--set", "crank.flywheel_tilt=false", "--set", "crank.torsion_coupling=superposed"]))
+    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.crankshaft_bending=true", "--set", "crank.flywheel_tilt=false"]))
 }
 
 #[test]
@@ -445,7 +422,7 @@ fn with_the_flywheels_tilt_the_bearing_loads_resonance_moves_from_order_6_to_ord
     // horizontally. Pinned figures of the two runs (deterministic; ratios to 1 %):
     // bearing 4's fy order 6 293.3 -> 185.6 N (0.633), bearing 5's fy order 4 103.8 ->
     // 207.5 N (2.00) and fx order 4 9.6 -> 175.3 N (18.3); the means within 0.7 %.
-    let (t, s) = superposed_bending_run();
+    let (t, s) = bending_run();
     let (u, su) = untilted_bending_run();
     assert_eq!(s["settling"]["converged"], true, "{}", s["settling"]);
     assert_eq!(su["settling"]["converged"], true, "{}", su["settling"]);
@@ -665,13 +642,10 @@ fn floating_big_ends_leave_the_main_bearings_mean_loads() {
             let name = format!("bearing_{j}.{axis}");
             let (m, m0) = (cycle_mean(t, &name), cycle_mean(t0, &name));
             eprintln!("{name}: mean {m} N with floating big ends, {m0} N ideal ({:+.2e} of the ideal mean Y load)", (m - m0) / cycle_mean(t0, &format!("bearing_{j}.fy")));
-            // measured with the superposed torsion: 8.5e-4 at most (bearing_2.fx, 118.1
-            // against 119.4 N; X and Y of the five bearings 5.3e-5 to 8.5e-4 of the mean Y
-            // load; 2.9e-3 before the big ends' forces settled, issue #33); with the coupled
-            // twist (both runs, as shipped) 2.71e-3 at most (bearing_5.fy, 2,683.9 against
-            // 2,676.7 N; the others 1.6e-4 to 1.95e-3; why the coupled twist widens it is not
-            // found): bound 8.1e-3
-            assert!((m - m0).abs() < 8.1e-3 * cycle_mean(t0, &format!("bearing_{j}.fy")), "{name}: {m} N against {m0} N");
+            // measured: 8.5e-4 at most (bearing_2.fx, 118.1 against 119.4 N; X and Y of the
+            // five bearings 5.3e-5 to 8.5e-4 of the mean Y load; 2.9e-3 before the big ends'
+            // forces settled, issue #33): bound 2.6e-3
+            assert!((m - m0).abs() < 2.6e-3 * cycle_mean(t0, &format!("bearing_{j}.fy")), "{name}: {m} N against {m0} N");
         }
     }
 }
@@ -760,11 +734,11 @@ fn each_big_ends_friction_power_is_petroffs_in_magnitude() {
     }
 }
 
-/// `scenarios/i4_1800rpm.toml` with the one-way torsion of before
-/// (`--set crank.torsion_coupling=superposed`), run once per test process.
-fn superposed_run() -> &'static (Table, serde_json::Value) {
+/// `scenarios/i4_1800rpm.toml` with the twist coupled into the crank train's dynamics
+/// (`--set crank.torsion_coupling=coupled`; shipped: superposed), run once per test process.
+fn coupled_run() -> &'static (Table, serde_json::Value) {
     static RUN: OnceLock<(Table, serde_json::Value)> = OnceLock::new();
-    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.torsion_coupling=superposed"]))
+    RUN.get_or_init(|| shipped_run("i4_1800rpm.toml", &["--set", "crank.torsion_coupling=coupled"]))
 }
 
 /// `y` (sampled at the crank angles `th`, increasing) at the crank angle `x`, linearly.
@@ -775,7 +749,7 @@ fn at_angle(th: &[f64], y: &[f64], x: f64) -> f64 {
 
 #[test]
 fn the_coupled_twist_moves_the_main_bearings_loads_by_a_fraction_of_the_hand_estimate() {
-    // The coupled run (as shipped) against the superposed one, over the last recorded cycle
+    // The coupled run against the superposed one (as shipped), over the last recorded cycle
     // at equal crank angles (2,001 points): each main bearing's film force, the change's
     // vector peak and rms, the change of the peak of |F|, and of the mean. The hand estimate
     // of docs/model.md section 4.9 (the rods' and pistons' inertia under the twist's
@@ -788,8 +762,15 @@ fn the_coupled_twist_moves_the_main_bearings_loads_by_a_fraction_of_the_hand_est
     // pin, 0.102 kg m against the rod's rotating 0.063 kg m) opposes the rods' tangential
     // inertia (with it the same estimate gives 92 N / 43 N); the rest is not
     // apportioned. The means are unaffected, as the estimate said (below 0.11 %).
-    let (c, _, _) = runs();
-    let (s, _) = superposed_run();
+    let (c, summary) = coupled_run();
+    let (s, _, _) = runs();
+    // the coupled run's cycle energy balance, its twist's damping among the losses
+    // (work_torsion): measured 2.0e-6 of the indicated work per cycle (the superposed
+    // run's 3.2e-6): bound 6e-6
+    for cycle in summary["engine"]["energy"]["cycles"].as_array().unwrap() {
+        let r = cycle["residual_j"].as_f64().unwrap() / cycle["indicated_work_j"].as_f64().unwrap();
+        assert!(r.abs() < 6e-6, "coupled twist: energy residual {r:e} of the indicated work");
+    }
     let (thc, ths) = (c.col("crank.theta"), s.col("crank.theta"));
     let end = thc[thc.len() - 1].min(ths[ths.len() - 1]);
     let grid: Vec<f64> = (0..=2000).map(|k| end - 4.0 * std::f64::consts::PI * (1.0 - k as f64 / 2000.0)).collect();

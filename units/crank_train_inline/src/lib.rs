@@ -306,7 +306,7 @@ declare_variables! {
     FLYWHEEL_SLOPE_Y = real("flywheel_slope_y").output().no_feedthrough().unit("rad").describe("The flywheel's slope dy/dz relative to the line through the outer journals (a turn about -X)");
     // the coupled torsion (docs/model.md section 4.9): declared after the tilt, so that the value
     // references of everything above stay as they were
-    TORSION_COUPLING = string("torsion_coupling").parameter().start_str("coupled").describe("How the crankshaft's twist meets the crank train: superposed (the lumped chain forced one way by the rigid motion, no feedback) or coupled (each throw's twist a coordinate of the crank train's own dynamics: pins, bearings, skirts, rings and combustion see each throw's own angle)");
+    TORSION_COUPLING = string("torsion_coupling").parameter().start_str("superposed").describe("How the crankshaft's twist meets the crank train: superposed (the lumped chain forced one way by the rigid motion, no feedback) or coupled (each throw's twist a coordinate of the crank train's own dynamics: pins, bearings, skirts, rings and combustion see each throw's own angle)");
     WORK_TORSION = real("work_torsion").output().no_feedthrough().unit("J").describe("Work of the coupled torsion's damping (shaft and damper dashpot) since instantiation; 0 with torsion_coupling = superposed");
 }
 

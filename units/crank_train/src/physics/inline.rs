@@ -2916,7 +2916,7 @@ mod tilt_tests {
         let both = inertia_terms(omega, &[(slope(0), a), (slope(1), b)]);
         let (only_a, only_b) = (inertia_terms(omega, &[(slope(0), a)]), inertia_terms(omega, &[(slope(1), b)]));
         let cross = |i: usize| both[i] - only_a[i] - only_b[i] + still[i];
-        let gyro = [0, 1].map(|axis| (inertia_terms(omega, &[(slope(1 - axis), [a, b][1 - axis])])[slope(axis)] - still[slope(axis)]));
+        let gyro = [0, 1].map(|axis| inertia_terms(omega, &[(slope(1 - axis), [a, b][1 - axis])])[slope(axis)] - still[slope(axis)]);
         let power = a * gyro[0] + b * gyro[1];
         eprintln!("gyroscopic forces {gyro:?} N m, their power {power:e} W (of {:e}), the rates' cross terms {:e} {:e}", (a * gyro[0]).abs(), cross(slope(0)), cross(slope(1)));
         // measured: 0 W (the two terms cancel to the bit): bound 1e-13 of one term
