@@ -2108,8 +2108,9 @@ mod torsion_tests {
         torque
     }
 
-    /// Roots of the Holzer residual up to `w_max` by bisection on a fine scan.
-    fn holzer_frequencies(j: &[f64], k: &[f64], w_max: f64) -> Vec<f64> {
+    /// Roots of the Holzer residual up to `w_max` by bisection on a fine scan (also the
+    /// coupled twist's tests').
+    pub(super) fn holzer_frequencies(j: &[f64], k: &[f64], w_max: f64) -> Vec<f64> {
         let mut roots = Vec::new();
         let n = 20_000;
         let mut prev = (1e-3, holzer_residual(j, k, 1e-3));

@@ -41,32 +41,9 @@ fn holzer(j: &[f64], k: &[f64], w: f64) -> (Vec<f64>, f64) {
     (amp, torque)
 }
 
-/// The natural frequencies (rad/s) below `w_max` of the chain: the Holzer residual's
-/// sign changes on a fine scan, refined by bisection.
-fn holzer_frequencies(j: &[f64], k: &[f64], w_max: f64) -> Vec<f64> {
-    let r = |w: f64| holzer(j, k, w).1;
-    let mut roots = Vec::new();
-    let n = 20_000;
-    let mut prev = (1e-3, r(1e-3));
-    for i in 1..=n {
-        let w = w_max * i as f64 / n as f64;
-        let x = r(w);
-        if x.signum() != prev.1.signum() {
-            let (mut a, mut b) = (prev.0, w);
-            for _ in 0..200 {
-                let m = 0.5 * (a + b);
-                if r(m).signum() == r(a).signum() {
-                    a = m;
-                } else {
-                    b = m;
-                }
-            }
-            roots.push(0.5 * (a + b));
-        }
-        prev = (w, x);
-    }
-    roots
-}
+/// The natural frequencies (rad/s) below `w_max` of the chain: the torsion tests' scan of
+/// the same Holzer residual.
+use super::torsion_tests::holzer_frequencies;
 
 /// At rest on ideal bearings and guides, no gravity, no load, no offset, no damping.
 fn at_rest(mut e: Inline) -> Inline {
