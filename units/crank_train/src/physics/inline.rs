@@ -973,6 +973,31 @@ fn linear<const K: usize>(e: &Linear2, x: [&JetK<K>; 2], out: &mut Asm<K>, jac: 
     f
 }
 
+/// A rigid body's rotation in the equations of motion, `I` its inertia tensor in the frame
+/// of its angular velocity `w`: `J_w^T (I w_bias + w x I w)` into `h` and `J_w^T I J_w` into
+/// `M`, the terms `(a, b)` in order (a zero inertia adds zeros). The crank body and, with the
+/// coupled twist, each crankshaft segment.
+fn rotation_terms<const K: usize>(ib: &[[f64; 3]; 3], wr: &[RateK<K>; 3], out: &mut Asm<K>) {
+    let w = [wr[0].w, wr[1].w, wr[2].w];
+    let iw = [0, 1, 2].map(|a| ib[a][0] * w[0] + ib[a][1] * w[1] + ib[a][2] * w[2]);
+    let gyro = [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]];
+    for a in 0..3 {
+        let ibias = ib[a][0] * wr[0].bias + ib[a][1] * wr[1].bias + ib[a][2] * wr[2].bias;
+        axpy(&mut out.h, ibias + gyro[a], &wr[a].g);
+    }
+    let wg = [&wr[0].g, &wr[1].g, &wr[2].g];
+    outer_terms(&mut out.m, [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|ab| (ib[ab / 3][ab % 3], wg[ab / 3], wg[ab % 3])));
+}
+
+/// A rigid body's rate of angular momentum in its own frame at the accelerations `acc`,
+/// `I w' + w x I w` ([`rotation_terms`]' body; the outputs' shaking moment).
+fn momentum_rate<const K: usize>(ib: &[[f64; 3]; 3], wr: &[RateK<K>; 3], acc: &VecK<K>) -> [f64; 3] {
+    let w = [wr[0].w, wr[1].w, wr[2].w];
+    let wd = wr.map(|r| r.bias + (0..K).map(|k| r.g[k] * acc[k]).sum::<f64>());
+    let iw = [0, 1, 2].map(|a| ib[a][0] * w[0] + ib[a][1] * w[1] + ib[a][2] * w[2]);
+    [0, 1, 2].map(|a| ib[a][0] * wd[0] + ib[a][1] * wd[1] + ib[a][2] * wd[2] + [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]][a])
+}
+
 impl<const K: usize> Asm<K> {
     /// All zero.
     pub fn blank() -> Asm<K> {
@@ -1029,18 +1054,8 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
     let cc = &kin.crank_com;
     outer_terms(&mut out.m, [(body.mass, &cc[0].g, &cc[0].g), (body.mass, &cc[1].g, &cc[1].g), (body.mass, &cc[2].g, &cc[2].g)]);
     trans(body.mass, &kin.crank_com, out);
-    // crank body rotation with the full inertia tensor: J_w^T (I w_bias + w x I w)
-    let ib = &body.inertia;
-    let w = kin.w.map(|r| r.w);
-    let iw = [0, 1, 2].map(|a| ib[a][0] * w[0] + ib[a][1] * w[1] + ib[a][2] * w[2]);
-    let gyro = [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]];
-    for a in 0..3 {
-        let ibias = ib[a][0] * kin.w[0].bias + ib[a][1] * kin.w[1].bias + ib[a][2] * kin.w[2].bias;
-        axpy(&mut out.h, ibias + gyro[a], &kin.w[a].g);
-    }
-    // J_w^T I J_w, the terms (a, b) in order (a zero inertia adds zeros)
-    let wg = [&kin.w[0].g, &kin.w[1].g, &kin.w[2].g];
-    outer_terms(&mut out.m, [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|ab| (ib[ab / 3][ab % 3], wg[ab / 3], wg[ab % 3])));
+    // crank body rotation with the full inertia tensor
+    rotation_terms(&body.inertia, &kin.w, out);
     if let Some(t) = &body.twist {
         // the coupled torsion: each segment a rigid body of its own (translation, and its
         // rotation with its inertia tensor and its own angular velocity), the ring's polar
@@ -1049,16 +1064,7 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
             let m = t.segment_mass;
             outer_terms(&mut out.m, [(m, &sg.com[0].g, &sg.com[0].g), (m, &sg.com[1].g, &sg.com[1].g), (m, &sg.com[2].g, &sg.com[2].g)]);
             trans(m, &sg.com, out);
-            let ib = &t.segment_inertia[ci];
-            let w = sg.w.map(|r| r.w);
-            let iw = [0, 1, 2].map(|a| ib[a][0] * w[0] + ib[a][1] * w[1] + ib[a][2] * w[2]);
-            let gyro = [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]];
-            for a in 0..3 {
-                let ibias = ib[a][0] * sg.w[0].bias + ib[a][1] * sg.w[1].bias + ib[a][2] * sg.w[2].bias;
-                axpy(&mut out.h, ibias + gyro[a], &sg.w[a].g);
-            }
-            let wg = [&sg.w[0].g, &sg.w[1].g, &sg.w[2].g];
-            outer_terms(&mut out.m, [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|ab| (ib[ab / 3][ab % 3], wg[ab / 3], wg[ab % 3])));
+            rotation_terms(&t.segment_inertia[ci], &sg.w, out);
         }
         if t.ring_inertia > 0.0 {
             let ring = ring_rate(kin, v);
@@ -1792,11 +1798,7 @@ impl InlineTrain {
             point_mass(-bm.mass, r, ar);
         }
         // the crank body's rotational momentum rate R (I w' + w x I w)
-        let ib = &self.body.inertia;
-        let w = kin.w.map(|r| r.w);
-        let wd = kin.w.map(|r| r.bias + (0..K).map(|k| r.g[k] * acc[k]).sum::<f64>());
-        let iw = [0, 1, 2].map(|a| ib[a][0] * w[0] + ib[a][1] * w[1] + ib[a][2] * w[2]);
-        let body_rate = [0, 1, 2].map(|a| ib[a][0] * wd[0] + ib[a][1] * wd[1] + ib[a][2] * wd[2] + [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]][a]);
+        let body_rate = momentum_rate(&self.body.inertia, &kin.w, &acc);
         for a in 0..3 {
             let lr = kin.rot[a][0] * body_rate[0] + kin.rot[a][1] * body_rate[1] + kin.rot[a][2] * body_rate[2];
             m[a] -= lr;
@@ -1826,11 +1828,7 @@ impl InlineTrain {
                 m[0] += d[1] * fi[2] - d[2] * fi[1];
                 m[1] += d[2] * fi[0] - d[0] * fi[2];
                 m[2] += d[0] * fi[1] - d[1] * fi[0];
-                let ib = &t.segment_inertia[ci];
-                let w = sg.w.map(|r| r.w);
-                let wd = sg.w.map(|r| r.bias + (0..K).map(|k| r.g[k] * acc[k]).sum::<f64>());
-                let iw = [0, 1, 2].map(|a| ib[a][0] * w[0] + ib[a][1] * w[1] + ib[a][2] * w[2]);
-                let rate = [0, 1, 2].map(|a| ib[a][0] * wd[0] + ib[a][1] * wd[1] + ib[a][2] * wd[2] + [w[1] * iw[2] - w[2] * iw[1], w[2] * iw[0] - w[0] * iw[2], w[0] * iw[1] - w[1] * iw[0]][a]);
+                let rate = momentum_rate(&t.segment_inertia[ci], &sg.w, &acc);
                 for a in 0..3 {
                     m[a] -= sg.rot[a][0] * rate[0] + sg.rot[a][1] * rate[1] + sg.rot[a][2] * rate[2];
                 }
