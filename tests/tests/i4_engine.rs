@@ -676,9 +676,9 @@ fn with_their_own_atol_the_big_ends_forces_repeat_from_cycle_to_cycle() {
     // angle differ by the coupling's error alone. The scenario gives the big ends' forces
     // an atol of 0.3 N, below the 4 N that 0.2 % of their 2 kN fx peak asks; with the main
     // bearings' 10 N they differed by 1.5-3.5 % of their peaks (issue #33). Compared at
-    // the first cycle's samples, the second interpolated linearly in the crank angle, more
-    // than 2 deg from a dead centre (there the ring friction reverses, a step that the
-    // output grid samples at another phase in each cycle).
+    // the first cycle's samples, the second interpolated linearly in the crank angle
+    // (at_angle), more than 2 deg from a dead centre (there the ring friction reverses, a
+    // step that the output grid samples at another phase in each cycle).
     let (t, _) = big_end_run();
     let th = t.col("crank.theta");
     let period = 4.0 * std::f64::consts::PI;
@@ -689,22 +689,14 @@ fn with_their_own_atol_the_big_ends_forces_repeat_from_cycle_to_cycle() {
     for name in ["bigend_1.fx", "bigend_2.fx", "bigend_3.fx", "bigend_4.fx", "bigend_1.fy", "bigend_2.fy", "bigend_3.fy", "bigend_4.fy", "bearing_1.fy", "bearing_3.fy", "bearing_5.fy"] {
         let y = t.col(name);
         let peak = y[i0..].iter().fold(0.0_f64, |m, x| m.max(x.abs()));
-        let mut j = i1;
         let mut diff: f64 = 0.0;
         for i in i0..i1 {
-            let a = th[i] + period;
             let dead_centre = (th[i].rem_euclid(std::f64::consts::PI)).to_degrees();
             if !(2.0..178.0).contains(&dead_centre) {
                 continue;
             }
-            while j + 2 < th.len() && th[j + 1] < a {
-                j += 1;
-            }
-            if th[j] > a {
-                continue;
-            }
-            let w = (a - th[j]) / (th[j + 1] - th[j]);
-            diff = diff.max((y[i] - (y[j] + w * (y[j + 1] - y[j]))).abs());
+            // the second cycle from the sample before its start: th[i] + period lies inside
+            diff = diff.max((y[i] - at_angle(&th[i1 - 1..], &y[i1 - 1..], th[i] + period)).abs());
         }
         eprintln!("{name}: the recorded cycles {:.3} % of its peak {peak:.0} N apart", 100.0 * diff / peak);
         worst = worst.max(diff / peak);
