@@ -13,7 +13,8 @@
 //! began, at which time; with settling cycles, how long settling took in seconds
 //! and cycles, or how far it got when the run stopped before recording began,
 //! which also warns), `scenario`, `algorithm`, `instances.NAME.{power_loss,
-//! calls, call_time_s, call_time_by_function_s}` (`power_loss`: time mean over the recorded span of the
+//! calls, call_time_s, call_time_by_function_s}` (the times estimated from one attempt in
+//! [`crate::fmi::instance::TIMED_ATTEMPT_EVERY`], see [`crate::fmi::instance::CallStats`]; `power_loss`: time mean over the recorded span of the
 //! unit's `[engine] power_loss` output, only for units with one), `error_estimate.{count, mean, max,
 //! accepted_max, min_step, max_step}`, `results.{file, rows, columns, units, types}` (`types`: each
 //! column's FMI type, `Real`, `Integer`, `Boolean`, `String`, ...),
@@ -410,7 +411,7 @@ pub fn run(sys: &System, mut opts: RunOptions) -> std::io::Result<RunReport> {
         }
         if let Some((_, c)) = calls.iter().find(|(n, _)| *n == p.name) {
             e.insert("calls".into(), json!(c.counts()));
-            e.insert("call_time_s".into(), json!(c.time.as_secs_f64()));
+            e.insert("call_time_s".into(), json!(c.time_s()));
             e.insert("call_time_by_function_s".into(), json!(c.times_s()));
         }
         e.insert("fmu".into(), json!(p.fmu.source.display().to_string()));

@@ -541,3 +541,33 @@ fn a_cycles_run_stopped_by_its_time_bound_counts_the_cycles_done() {
     let o = exec.finish(Status::Completed, &mut []);
     assert!(o.warnings.iter().any(|w| w == "stop time 2.5 s reached after 2.500 of the requested cycles"), "{:?}", o.warnings);
 }
+
+/// The call timing: every call counted, one attempt in `TIMED_ATTEMPT_EVERY` (8)
+/// timed, and the time of the timed calls scaled to all. `test_faulty` sleeps
+/// `step_delay` = 2 ms in each fmi2DoStep: 40 fixed steps take at least 40 x 2 ms
+/// = 80 ms of fmi2DoStep (the independent value: the sleeps), and the estimate,
+/// 40 times the mean of the 5 timed steps (attempts 0, 8, .., 32), is that plus
+/// the wake-up latency (measured: 0.1 ms per sleep at load 2, 3.2 ms at load 7;
+/// allowed: 5 ms per sleep, 200 ms more).
+#[test]
+fn one_attempt_in_eight_is_timed_and_the_time_of_all_is_estimated_from_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = fmu("test_faulty");
+    let text = format!(
+        "[simulation]\nstop_time = 0.4\n\n[algorithm]\nstep = 0.01\n\n\
+         [[unit]]\nname = \"sleeper\"\nfmu = \"{f}\"\n[unit.parameters]\nstep_delay = 0.002\n"
+    );
+    let sys = system(dir.path(), &text);
+    let mut m = master_for(&sys);
+    let mut exec = Execution::start(&mut m, &mut []);
+    while let StepOutcome::Accepted { .. } = exec.step(&mut []) {}
+    drop(exec);
+    let stats = &m.call_stats()[0].1;
+    assert_eq!(stats.count("fmi2DoStep"), Some(40));
+    assert_eq!(stats.timed("fmi2DoStep"), Some(5), "attempts 0, 8, 16, 24, 32 timed");
+    // calls outside the attempts are all timed
+    assert_eq!(stats.timed("fmi2ExitInitializationMode"), stats.count("fmi2ExitInitializationMode"));
+    let step = stats.times_s()["fmi2DoStep"];
+    assert!((0.080..0.280).contains(&step), "fmi2DoStep time {step} s, expected 40 x 2 ms");
+    assert!(stats.time_s() >= step);
+}

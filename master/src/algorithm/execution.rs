@@ -18,6 +18,7 @@
 
 use super::controller::{Controller, GiveUp, Proposal, Verdict};
 use super::{Failure, Master};
+use crate::fmi::instance::TIMED_ATTEMPT_EVERY;
 use crate::observer::{Observer, StepEvent, View};
 use crate::scenario::{ErrorControl, Kind, Stop};
 use crate::settling::{SettleReport, Settling};
@@ -204,6 +205,8 @@ pub struct Execution<'a, 's> {
     last_point_time: f64,
     macro_steps: u64,
     rejected: u64,
+    /// Calls of [`Execution::step`] so far (the call timing's sample, [`TIMED_ATTEMPT_EVERY`]).
+    attempts_made: u64,
     /// Initialization completed and the observers were started.
     started: bool,
     /// What the next [`Execution::step`] returns without stepping.
@@ -269,6 +272,7 @@ impl<'a, 's> Execution<'a, 's> {
             last_sample: true,
             last_point_time: t0,
             macro_steps: 0,
+            attempts_made: 0,
             rejected: 0,
             started: false,
             pending: None,
@@ -431,7 +435,14 @@ impl<'a, 's> Execution<'a, 's> {
     /// One attempt of a macro step from the current point, or why there is none.
     /// Once it has returned `Stopped` or `Failed` it returns the same again.
     pub fn step(&mut self, observers: &mut [&mut dyn Observer]) -> StepOutcome {
+        // The units' calls are timed in one attempt of every TIMED_ATTEMPT_EVERY
+        // (counted in all): reading the clock around every call cost 7 % of the
+        // inline-4's run (`CallStats`).
+        let timed = self.attempts_made % TIMED_ATTEMPT_EVERY == 0;
+        self.attempts_made += 1;
+        self.m.time_calls(timed);
         let o = self.attempt_step(observers);
+        self.m.time_calls(true);
         if matches!(o, StepOutcome::Stopped(_) | StepOutcome::Failed(_)) {
             self.pending = Some(o.clone());
         }

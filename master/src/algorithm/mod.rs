@@ -289,6 +289,14 @@ impl<'s> Master<'s> {
         self.initialized
     }
 
+    /// Whether the units' calls made from now on are timed (they are always
+    /// counted; see [`crate::fmi::instance::CallStats`]).
+    pub fn time_calls(&mut self, on: bool) {
+        for i in &mut self.inst {
+            i.stats.timing = on;
+        }
+    }
+
     /// Per-unit call statistics.
     pub fn call_stats(&self) -> Vec<(String, crate::fmi::instance::CallStats)> {
         self.inst

@@ -220,36 +220,87 @@ pub extern "C" fn cosim_log_message(
 }
 
 /// Call counts and time per FMI function, for the summary.
-#[derive(Clone, Debug, Default)]
+///
+/// Every call is counted. Its time is measured only while [`CallStats::timing`]
+/// is on: reading the clock twice costs about 60 ns here (a KVM guest's vDSO
+/// `clock_gettime`), which at the inline-4's 145 calls per macro-step attempt
+/// was 8 us of every 120 us attempt. The master keeps timing on outside its
+/// macro steps and during one attempt in [`TIMED_ATTEMPT_EVERY`]
+/// ([`crate::algorithm`]), so a function's time is the time of its timed calls
+/// scaled by its calls over its timed calls: an estimate from a systematic
+/// sample of whole attempts (every call of a sampled attempt is timed, so no
+/// call pattern inside an attempt can alias with the sampling).
+#[derive(Clone, Debug)]
 pub struct CallStats {
     /// One row per FMI function, in the order of their first call. A short list
     /// scanned by pointer (the names are literals) beats a map keyed by string:
     /// this is on the path of every FMU call.
     per_function: Vec<FunctionStats>,
-    /// Time spent inside the FMU's functions, all of them.
-    pub time: Duration,
+    /// Whether the calls made now are timed (counted they always are).
+    pub timing: bool,
 }
+
+impl Default for CallStats {
+    fn default() -> Self {
+        CallStats { per_function: Vec::new(), timing: true }
+    }
+}
+
+/// The master times the calls of one macro-step attempt in this many (all
+/// calls outside the attempts are timed): see [`CallStats`].
+pub const TIMED_ATTEMPT_EVERY: u64 = 8;
 
 #[derive(Clone, Debug)]
 struct FunctionStats {
     name: &'static str,
     calls: u64,
+    /// Calls whose time was measured, and their time.
+    timed: u64,
     time: Duration,
 }
 
+impl FunctionStats {
+    /// The time of all calls, estimated from the timed ones (s).
+    fn time_s(&self) -> f64 {
+        if self.timed == 0 {
+            0.0
+        } else {
+            self.time.as_secs_f64() * self.calls as f64 / self.timed as f64
+        }
+    }
+}
+
 impl CallStats {
-    /// Count one call of `call` that took `elapsed`.
-    pub fn record(&mut self, call: &'static str, elapsed: Duration) {
-        self.time += elapsed;
+    /// The start of a call to be timed: now if [`CallStats::timing`] is on.
+    pub fn clock(&self) -> Option<Instant> {
+        self.timing.then(Instant::now)
+    }
+    /// Count one call of `call` that took `elapsed` (`None`: not timed).
+    pub fn record(&mut self, call: &'static str, elapsed: Option<Duration>) {
         let row = match self.per_function.iter().position(|f| std::ptr::eq(f.name, call) || f.name == call) {
             Some(k) => &mut self.per_function[k],
             None => {
-                self.per_function.push(FunctionStats { name: call, calls: 0, time: Duration::ZERO });
+                self.per_function.push(FunctionStats { name: call, calls: 0, timed: 0, time: Duration::ZERO });
                 self.per_function.last_mut().expect("just pushed")
             }
         };
         row.calls += 1;
-        row.time += elapsed;
+        if let Some(e) = elapsed {
+            row.timed += 1;
+            row.time += e;
+        }
+    }
+    /// Count one call of `call` that started at `started` (from [`CallStats::clock`]) and ends now.
+    pub fn record_since(&mut self, call: &'static str, started: Option<Instant>) {
+        self.record(call, started.map(|t| t.elapsed()));
+    }
+    /// Time spent inside the FMU's functions, all of them (s; estimated, see [`CallStats`]).
+    pub fn time_s(&self) -> f64 {
+        self.per_function.iter().map(FunctionStats::time_s).sum()
+    }
+    /// How many of the calls of `call` were timed (`None`: never made).
+    pub fn timed(&self, call: &str) -> Option<u64> {
+        self.per_function.iter().find(|f| f.name == call).map(|f| f.timed)
     }
     /// How often `call` was made (`None`: never).
     pub fn count(&self, call: &str) -> Option<u64> {
@@ -261,7 +312,7 @@ impl CallStats {
     }
     /// Time per FMI function name, in seconds.
     pub fn times_s(&self) -> std::collections::BTreeMap<&'static str, f64> {
-        self.per_function.iter().map(|f| (f.name, f.time.as_secs_f64())).collect()
+        self.per_function.iter().map(|f| (f.name, f.time_s())).collect()
     }
 }
 
@@ -281,8 +332,8 @@ impl LogSink {
 /// OK, Warning, Discard, Error and Fatal) of an in-process call becomes a
 /// `Result`: the call is counted in `s`, and a failure carries what the unit
 /// logged (`sink`).
-pub(super) fn checked(s: &mut Site, call: &'static str, status: ffi::fmi2Status, started: Instant, sink: &LogSink) -> Result<(), CallError> {
-    s.stats.record(call, started.elapsed());
+pub(super) fn checked(s: &mut Site, call: &'static str, status: ffi::fmi2Status, started: Option<Instant>, sink: &LogSink) -> Result<(), CallError> {
+    s.stats.record_since(call, started);
     match FailStatus::of(status) {
         None => Ok(()),
         Some(fail) => Err(failed(s, call, fail, sink)),
@@ -731,4 +782,39 @@ pub fn check_step_options(fmu: &Fmu, model_exchange: bool, options: StepOptions)
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_functions_time_is_its_timed_calls_scaled_to_all_its_calls() {
+        // Hand arithmetic: 8 calls of which 2 timed, 3 ms and 5 ms: mean 4 ms, times 8
+        // calls = 32 ms; 1 call of another function, timed, 1 ms; the total 33 ms.
+        let mut st = CallStats::default();
+        for k in 0..8u64 {
+            let elapsed = match k {
+                0 => Some(Duration::from_millis(3)),
+                4 => Some(Duration::from_millis(5)),
+                _ => None,
+            };
+            st.record("fmi2DoStep", elapsed);
+        }
+        st.record("fmi2GetReal", Some(Duration::from_millis(1)));
+        assert_eq!((st.count("fmi2DoStep"), st.timed("fmi2DoStep")), (Some(8), Some(2)));
+        assert!((st.times_s()["fmi2DoStep"] - 0.032).abs() < 1e-12, "{:?}", st.times_s());
+        assert!((st.time_s() - 0.033).abs() < 1e-12, "{}", st.time_s());
+        // A function never timed has no time to scale (0, not NaN).
+        st.record("fmi2SetReal", None);
+        assert_eq!(st.times_s()["fmi2SetReal"], 0.0);
+    }
+
+    #[test]
+    fn the_clock_runs_only_while_timing_is_on() {
+        let mut st = CallStats::default();
+        assert!(st.timing && st.clock().is_some(), "timing is on by default");
+        st.timing = false;
+        assert!(st.clock().is_none());
+    }
 }

@@ -74,13 +74,13 @@ impl Local2 {
         Ok(Local2 { comp, fns, _callbacks: callbacks, sink, states: Vec::new(), vrs: Vec::new(), knowns: Vec::new(), fmu })
     }
 
-    fn check(&self, s: &mut Site, call: &'static str, status: ffi::fmi2Status, started: Instant) -> Result<(), CallError> {
+    fn check(&self, s: &mut Site, call: &'static str, status: ffi::fmi2Status, started: Option<Instant>) -> Result<(), CallError> {
         checked(s, call, status, started, &self.sink)
     }
 
     /// A call without arguments (`fmi2EnterInitializationMode`, `fmi2ExitInitializationMode`, `fmi2Terminate`).
     fn plain(&mut self, s: &mut Site, call: &'static str, f: ffi::ComponentFn) -> Result<(), CallError> {
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component.
         let st = unsafe { f(self.comp) };
         self.check(s, call, st, t)
@@ -106,7 +106,7 @@ impl Local2 {
         if state.is_null() {
             return Err(not_provided(s, "fmi2SetFMUstate (no state saved)", &self.fmu));
         }
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; `state` was created by fmi2GetFMUstate of this component.
         let st = unsafe { f(self.comp, state) };
         self.check(s, call, st, t)
@@ -142,7 +142,7 @@ fn refused(s: &Site, call: &'static str, message: String) -> CallError {
 
 impl Unit for Local2 {
     fn setup_experiment(&mut self, s: &mut Site, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Result<(), CallError> {
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; plain values.
         let st = unsafe {
             (self.fns.setup_experiment)(
@@ -172,7 +172,7 @@ impl Unit for Local2 {
     fn get_real(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
         scalars(&mut self.vrs, s, "fmi2GetReal", vrs)?;
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; both slices have `vrs.len()` elements.
         let st = unsafe { (self.fns.get_real)(self.comp, self.vrs.as_ptr(), self.vrs.len(), out.as_mut_ptr()) };
         self.check(s, "fmi2GetReal", st, t)
@@ -181,7 +181,7 @@ impl Unit for Local2 {
     fn get_integer(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
         scalars(&mut self.vrs, s, "fmi2GetInteger", vrs)?;
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; both slices have `vrs.len()` elements.
         let st = unsafe { (self.fns.get_integer)(self.comp, self.vrs.as_ptr(), self.vrs.len(), out.as_mut_ptr()) };
         self.check(s, "fmi2GetInteger", st, t)
@@ -191,7 +191,7 @@ impl Unit for Local2 {
         assert_eq!(vrs.len(), out.len());
         scalars(&mut self.vrs, s, "fmi2GetBoolean", vrs)?;
         let mut raw: Vec<ffi::fmi2Boolean> = vec![ffi::FMI2_FALSE; vrs.len()];
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; `vrs` and `raw` have `vrs.len()` elements.
         let st = unsafe { (self.fns.get_boolean)(self.comp, self.vrs.as_ptr(), self.vrs.len(), raw.as_mut_ptr()) };
         for (o, r) in out.iter_mut().zip(&raw) {
@@ -204,7 +204,7 @@ impl Unit for Local2 {
         assert_eq!(vrs.len(), out.len());
         scalars(&mut self.vrs, s, "fmi2GetString", vrs)?;
         let mut ptrs: Vec<ffi::fmi2String> = vec![std::ptr::null(); vrs.len()];
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; `vrs` and `ptrs` have `vrs.len()` elements.
         let st = unsafe { (self.fns.get_string)(self.comp, self.vrs.as_ptr(), self.vrs.len(), ptrs.as_mut_ptr()) };
         if st == ffi::FMI2_OK || st == ffi::FMI2_WARNING {
@@ -222,7 +222,7 @@ impl Unit for Local2 {
     fn set_real(&mut self, s: &mut Site, vrs: &[VarRef], values: &[f64]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         scalars(&mut self.vrs, s, "fmi2SetReal", vrs)?;
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; both slices have `vrs.len()` elements.
         let st = unsafe { (self.fns.set_real)(self.comp, self.vrs.as_ptr(), self.vrs.len(), values.as_ptr()) };
         self.check(s, "fmi2SetReal", st, t)
@@ -231,7 +231,7 @@ impl Unit for Local2 {
     fn set_integer(&mut self, s: &mut Site, vrs: &[VarRef], values: &[i32]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         scalars(&mut self.vrs, s, "fmi2SetInteger", vrs)?;
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; both slices have `vrs.len()` elements.
         let st = unsafe { (self.fns.set_integer)(self.comp, self.vrs.as_ptr(), self.vrs.len(), values.as_ptr()) };
         self.check(s, "fmi2SetInteger", st, t)
@@ -241,7 +241,7 @@ impl Unit for Local2 {
         assert_eq!(vrs.len(), values.len());
         scalars(&mut self.vrs, s, "fmi2SetBoolean", vrs)?;
         let v: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; both slices have `vrs.len()` elements.
         let st = unsafe { (self.fns.set_boolean)(self.comp, self.vrs.as_ptr(), self.vrs.len(), v.as_ptr()) };
         self.check(s, "fmi2SetBoolean", st, t)
@@ -270,7 +270,7 @@ impl Unit for Local2 {
         scalars(&mut self.vrs, s, "fmi2SetString", vrs)?;
         let owned: Vec<CString> = values.iter().map(|s| CString::new(s.replace('\0', "")).unwrap_or_default()).collect();
         let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; the C strings outlive the call (FMI copies them).
         let st = unsafe { (self.fns.set_string)(self.comp, self.vrs.as_ptr(), self.vrs.len(), ptrs.as_ptr()) };
         self.check(s, "fmi2SetString", st, t)
@@ -283,7 +283,7 @@ impl Unit for Local2 {
         let Some(f) = self.fns.set_real_input_derivatives else {
             return Err(not_provided(s, call, &self.fmu));
         };
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; all slices have `vrs.len()` elements.
         let st = unsafe { f(self.comp, self.vrs.as_ptr(), self.vrs.len(), orders.as_ptr(), values.as_ptr()) };
         self.check(s, call, st, t)
@@ -297,7 +297,7 @@ impl Unit for Local2 {
         };
         scalars(&mut self.vrs, s, call, unknowns)?;
         scalars(&mut self.knowns, s, call, knowns)?;
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; slice lengths as passed.
         let st = unsafe { f(self.comp, self.vrs.as_ptr(), self.vrs.len(), self.knowns.as_ptr(), self.knowns.len(), seed.as_ptr(), out.as_mut_ptr()) };
         self.check(s, call, st, t)
@@ -308,7 +308,7 @@ impl Unit for Local2 {
         let Some(f) = self.fns.do_step else {
             return Err(not_provided(s, call, &self.fmu));
         };
-        let start = Instant::now();
+        let start = s.stats.clock();
         // SAFETY: live component.
         let st = unsafe { f(self.comp, t, h, ffi::FMI2_FALSE) };
         self.check(s, call, st, start)
@@ -319,10 +319,10 @@ impl Unit for Local2 {
             return false;
         };
         let mut b: ffi::fmi2Boolean = ffi::FMI2_FALSE;
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; `b` is a valid out-pointer.
         let st = unsafe { get_boolean_status(self.comp, ffi::FMI2_TERMINATED, &mut b) };
-        s.stats.record("fmi2GetBooleanStatus", t.elapsed());
+        s.stats.record_since("fmi2GetBooleanStatus", t);
         st == ffi::FMI2_OK && b == ffi::FMI2_TRUE
     }
 
@@ -334,7 +334,7 @@ impl Unit for Local2 {
         while self.states.len() <= slot {
             self.states.push(std::ptr::null_mut());
         }
-        let t = Instant::now();
+        let t = s.stats.clock();
         // SAFETY: live component; the slot holds NULL or a state this component gave us
         // (FMI 2.0 sec. 2.1.8: a non-NULL pointer is updated in place).
         let st = unsafe { f(self.comp, &mut self.states[slot]) };

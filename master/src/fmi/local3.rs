@@ -65,7 +65,6 @@ use super::md::{StartValue, VarRef};
 use super::me_model::DiscreteStates;
 use super::unit::{Site, StepOptions, Unit};
 use std::sync::Arc;
-use std::time::Instant;
 use fmi_schema::fmi3::VarType;
 use fmi_sys::fmi3::{self, fmi3Instance, fmi3Status, FMI3_ERROR, FMI3_OK};
 use std::collections::HashMap;
@@ -1240,7 +1239,7 @@ impl Drop for Local3 {
 impl Local3 {
     /// Make one FMI 3.0 call `f`, timed and checked under its name `call`.
     fn timed(&mut self, s: &mut Site, call: &'static str, f: impl FnOnce(&mut Local3) -> fmi3Status) -> Result<(), CallError> {
-        let t = Instant::now();
+        let t = s.stats.clock();
         let st = f(self);
         checked(s, call, st, t, &self.env.sink)
     }

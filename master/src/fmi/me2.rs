@@ -15,7 +15,6 @@ use super::local2::Local2;
 use super::me_model::{DiscreteStates, MeModel, StepCompleted};
 use super::unit::{Site, Unit};
 use std::sync::Arc;
-use std::time::Instant;
 
 /// An FMI 2.0 model-exchange instance.
 pub(super) struct Model2 {
@@ -35,7 +34,7 @@ impl Model2 {
 
     /// Make one call `f` on the component, timed and checked under `call`.
     fn call(&mut self, s: &mut Site, call: &'static str, f: impl FnOnce(ffi::fmi2Component) -> ffi::fmi2Status) -> Result<(), CallError> {
-        let t = Instant::now();
+        let t = s.stats.clock();
         let st = f(self.fmu.comp);
         checked(s, call, st, t, &self.fmu.sink)
     }

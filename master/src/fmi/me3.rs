@@ -22,7 +22,6 @@ use super::me_model::{DiscreteStates, MeModel, StepCompleted};
 use super::unit::{Site, Unit};
 use fmi_sys::fmi3::{self, fmi3Instance, fmi3Status};
 use std::sync::Arc;
-use std::time::Instant;
 
 /// An FMI 3.0 model-exchange instance.
 pub(super) struct Model3 {
@@ -74,7 +73,7 @@ impl Model3 {
 
     /// Make one call `f` on the instance, timed and checked under `call`.
     fn call(&mut self, s: &mut Site, call: &'static str, f: impl FnOnce(fmi3Instance) -> fmi3Status) -> Result<(), CallError> {
-        let t = Instant::now();
+        let t = s.stats.clock();
         let st = f(self.fmu.inst);
         checked(s, call, st, t, &self.fmu.env.sink)
     }

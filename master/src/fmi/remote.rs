@@ -270,7 +270,7 @@ impl Remote {
         let started = Instant::now();
         let r = self.round_trip(req, call, s.time, self.timeout.map(|t| started + t));
         if counted {
-            s.stats.record(call, started.elapsed());
+            s.stats.record(call, Some(started.elapsed()));
         }
         r.map_err(|f| CallError { instance: s.name.into(), call: f.call, status: f.status, time: f.time, messages: f.messages })
     }
