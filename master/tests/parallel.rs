@@ -137,28 +137,48 @@ fn a_units_error_discard_or_stop_is_the_serial_runs_on_two_threads() {
     assert!(faulty_outcome(2, "discard_time = 0.3\ndiscard_max_step = 1e-3").2 > 0);
 }
 
+/// Two `test_faulty` units whose fmi2DoStep meet at a rendezvous (each writes a file
+/// for its step and waits up to 5 s for the other's) and then sleep 4 ms and 12 ms;
+/// 20 fixed steps. On two threads every step of both meets its peer's: they ran at
+/// the same time. Serially (the check that the rendezvous can fail) the first unit's
+/// step waits for one that comes only after it returns, and misses each time. Each
+/// unit's own fmi2DoStep time is at least 20 x its sleep (80 ms, 240 ms), whatever
+/// thread ran it, and the fast unit is not billed the slow one's time.
 #[test]
 fn units_step_at_once_and_keep_their_own_call_times() {
-    // Two units whose fmi2DoStep sleeps 4 ms and 12 ms; 20 fixed steps. Serially the
-    // steps take 20 x 16 = 320 ms of wall time; at once 20 x 12 = 240 ms. Each
-    // unit's own fmi2DoStep time is 20 x its sleep (80 ms, 240 ms), whatever
-    // thread ran it.
-    let dir = tempfile::tempdir().unwrap();
     let f = fmu("test_faulty");
-    let text = format!(
-        "[simulation]\nstop_time = 0.2\n\n[algorithm]\nthreads = 2\nstep = 0.01\n\n\
-         [[unit]]\nname = \"fast\"\nfmu = \"{f}\"\n[unit.parameters]\nstep_delay = 0.004\n\
-         [[unit]]\nname = \"slow\"\nfmu = \"{f}\"\n[unit.parameters]\nstep_delay = 0.012\n\
-         [[connection]]\nfrom = \"fast.y\"\nto = \"slow.u\"\n\n[output]\nrecord = [\"*.y\"]\n"
-    );
-    let sys = system(dir.path(), &text);
-    let out = dir.path().join("out");
-    let report = run_to(&sys, RunOptions::new(&out)).unwrap();
-    assert_eq!(report.outcome.macro_steps, 20);
-    let s = &report.summary["instances"];
+    let run = |threads: usize, steps: usize, wait: f64| {
+        let dir = tempfile::tempdir().unwrap();
+        let meet = dir.path().join("rendezvous");
+        std::fs::create_dir(&meet).unwrap();
+        let meet = meet.display().to_string();
+        let text = format!(
+            "[simulation]\nstop_time = {stop}\n\n[algorithm]\nthreads = {threads}\nstep = 0.01\n\n\
+             [[unit]]\nname = \"fast\"\nfmu = \"{f}\"\n[unit.parameters]\nstep_delay = 0.004\n\
+             rendezvous = \"{meet}\"\nrendezvous_self = \"fast\"\nrendezvous_peer = \"slow\"\nrendezvous_wait = {wait}\n\
+             [[unit]]\nname = \"slow\"\nfmu = \"{f}\"\n[unit.parameters]\nstep_delay = 0.012\n\
+             rendezvous = \"{meet}\"\nrendezvous_self = \"slow\"\nrendezvous_peer = \"fast\"\nrendezvous_wait = {wait}\n\
+             [[connection]]\nfrom = \"fast.y\"\nto = \"slow.u\"\n\n[output]\nrecord = [\"*.y\", \"*.rendezvous_missed\"]\n",
+            stop = 0.01 * steps as f64
+        );
+        let sys = system(dir.path(), &text);
+        let out = dir.path().join("out");
+        let report = run_to(&sys, RunOptions::new(&out)).unwrap();
+        assert_eq!(report.outcome.macro_steps, steps as u64);
+        let csv = std::fs::read_to_string(out.join("results.csv")).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let last: Vec<&str> = csv.lines().last().unwrap().split(',').collect();
+        let missed = |u: &str| last[header.iter().position(|h| *h == format!("{u}.rendezvous_missed")).unwrap()].parse::<f64>().unwrap();
+        (missed("fast"), missed("slow"), report.summary["instances"].clone())
+    };
+    // serially, with a short wait: the first unit (in unit order, `fast`) misses every step
+    let (fast_missed, slow_missed, _) = run(1, 3, 0.05);
+    assert_eq!((fast_missed, slow_missed), (3.0, 0.0), "serial rendezvous");
+    let (fast_missed, slow_missed, s) = run(2, 20, 5.0);
+    assert_eq!((fast_missed, slow_missed), (0.0, 0.0), "on two threads every step met its peer's: the units stepped at once");
     let step_time = |u: &str| s[u]["call_time_by_function_s"]["fmi2DoStep"].as_f64().unwrap();
     let (fast, slow) = (step_time("fast"), step_time("slow"));
-    eprintln!("fmi2DoStep: fast {fast} s, slow {slow} s; wall {} s", report.outcome.wall_time_s);
+    eprintln!("fmi2DoStep: fast {fast} s, slow {slow} s");
     // A sleep lasts at least its time and overshoots by the machine's wake-up
     // latency (measured: 0.1 ms per sleep at load 2, 3.2 ms at load 7). Each
     // unit's time is at least its own sleeps; the fast unit's stays below the
@@ -166,11 +186,6 @@ fn units_step_at_once_and_keep_their_own_call_times() {
     // list of jobs (both units' steps) rather than its own calls.
     assert!((0.080..0.240).contains(&fast), "fast unit's fmi2DoStep time {fast} s, expected 20 x 4 ms");
     assert!(slow >= 0.240, "slow unit's fmi2DoStep time {slow} s, expected 20 x 12 ms");
-    // At once: the wall time is the slow unit's plus a little (measured: 1 to
-    // 1.5 ms more), not the sum of both, which a serial run cannot beat (its
-    // calls follow one another); allowed: half the fast unit's time on top.
-    let wall = report.outcome.wall_time_s;
-    assert!(wall < slow + 0.5 * fast, "wall time {wall} s: the units did not step at once (serial: {} s)", fast + slow);
 }
 
 #[test]

@@ -21,13 +21,20 @@
 //!   the tests of what a long run shows while it runs).
 //! - `warn_time`: every step that ends at or after this time logs a warning
 //!   (`fmi2Warning`, "warn_time = T s passed at t = END s") and goes on.
+//! - `rendezvous` (a folder), `rendezvous_self`, `rendezvous_peer`, `rendezvous_wait`:
+//!   at the start of its `k`-th `fmi2DoStep` the unit writes the file
+//!   `rendezvous/<rendezvous_self>.<k>` and waits up to `rendezvous_wait` seconds for
+//!   `rendezvous/<rendezvous_peer>.<k>`; the integer output `rendezvous_missed` counts
+//!   the steps whose peer did not come. Two instances naming each other meet only
+//!   if their steps run at the same time: the proof, without a wall-clock bound, that
+//!   a master steps units at once (serially the first of them always misses).
 //!
 //! Output `y` is the integral of `1 + u` (no feedthrough), so results are checkable.
 //! Never panics.
 
 // `unsafe` only for the deliberate segfault of `crash_kind = "segfault"`.
 #![deny(unsafe_code)]
-use fmu_export::{declare_variables, real, string, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError};
+use fmu_export::{declare_variables, integer, real, string, Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError};
 
 declare_variables! {
     pub fn variables;
@@ -41,6 +48,11 @@ declare_variables! {
     CRASH_TIME = real("crash_time").parameter().start(-1.0).unit("s").describe("crash (crash_kind) when passing this time");
     CRASH_KIND = string("crash_kind").parameter().start_str("segfault").describe("segfault | abort | exit | hang | leak");
     WARN_TIME = real("warn_time").parameter().start(-1.0).unit("s").describe("log a warning in every step ending after this time");
+    RENDEZVOUS = string("rendezvous").parameter().start_str("").describe("folder of the step rendezvous (empty: none)");
+    RENDEZVOUS_SELF = string("rendezvous_self").parameter().start_str("").describe("this unit's name in the rendezvous files");
+    RENDEZVOUS_PEER = string("rendezvous_peer").parameter().start_str("").describe("the name of the unit this one waits for");
+    RENDEZVOUS_WAIT = real("rendezvous_wait").parameter().start(5.0).unit("s").describe("how long a step waits for its peer");
+    RENDEZVOUS_MISSED = integer("rendezvous_missed").output().no_feedthrough().describe("steps whose peer did not come within rendezvous_wait");
     STEP_DELAY = real("step_delay").parameter().start(0.0).unit("s").describe("sleep this long in every fmi2DoStep (a slow unit)");
     GAIN = real("gain").parameter().start(0.0).describe("z = gain * u + offset");
     OFFSET = real("offset").parameter().start(0.0).describe("z = gain * u + offset");
@@ -66,6 +78,38 @@ pub struct Faulty {
     offset: f64,
     y: f64,
     nan: bool,
+    rendezvous: Option<Rendezvous>,
+    /// Steps made (the rendezvous files' number) and steps whose peer did not come.
+    steps: u64,
+    missed: i32,
+}
+
+/// Where and with whom a step waits (`rendezvous`).
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+struct Rendezvous {
+    folder: std::path::PathBuf,
+    me: String,
+    peer: String,
+    wait: f64,
+}
+
+impl Rendezvous {
+    /// Announce step `k` and wait for the peer's; false if it did not come in time.
+    fn meet(&self, k: u64) -> bool {
+        // A file that cannot be written is a peer that never comes: counted as missed.
+        if std::fs::write(self.folder.join(format!("{}.{k}", self.me)), b"").is_err() {
+            return false;
+        }
+        let theirs = self.folder.join(format!("{}.{k}", self.peer));
+        let until = std::time::Instant::now() + std::time::Duration::from_secs_f64(self.wait.clamp(0.0, 60.0));
+        while !theirs.exists() {
+            if std::time::Instant::now() >= until {
+                return false;
+            }
+            std::thread::sleep(std::time::Duration::from_micros(100));
+        }
+        true
+    }
 }
 
 /// Bytes leaked per step by `crash_kind = "leak"` (1 MiB).
@@ -163,6 +207,14 @@ impl Unit for Faulty {
             offset: store.real(OFFSET),
             y: 0.0,
             nan: false,
+            rendezvous: (!store.string(RENDEZVOUS).is_empty()).then(|| Rendezvous {
+                folder: store.string(RENDEZVOUS).into(),
+                me: store.string(RENDEZVOUS_SELF).into(),
+                peer: store.string(RENDEZVOUS_PEER).into(),
+                wait: store.real(RENDEZVOUS_WAIT),
+            }),
+            steps: 0,
+            missed: 0,
         })
     }
 
@@ -174,6 +226,7 @@ impl Unit for Faulty {
     ) -> Result<(), UnitError> {
         store.set_real(Y, if self.nan { f64::NAN } else { self.y });
         store.set_real(Z, self.gain * store.real(U) + self.offset);
+        store.set_integer(RENDEZVOUS_MISSED, self.missed);
         Ok(())
     }
 
@@ -184,6 +237,12 @@ impl Unit for Faulty {
         store: &mut Store,
         ctx: &mut Ctx,
     ) -> Result<StepOutcome, UnitError> {
+        if let Some(r) = &self.rendezvous {
+            if !r.meet(self.steps) {
+                self.missed += 1;
+            }
+        }
+        self.steps += 1;
         if self.step_delay > 0.0 {
             std::thread::sleep(std::time::Duration::from_secs_f64(self.step_delay.min(60.0)));
         }
