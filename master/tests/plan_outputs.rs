@@ -8,8 +8,9 @@ use common::*;
 
 #[test]
 fn each_output_is_read_once_under_its_own_value_reference() {
-    // test_faulty has two Real outputs, y and z; every output is recorded (no
-    // `record`), and f.y also feeds g.u: f.y is read once for both.
+    // test_faulty has two Real outputs, y and z, and an Integer one,
+    // rendezvous_missed; every output is recorded (no `record`), and f.y also
+    // feeds g.u: f.y is read once for both.
     let d = tempfile::tempdir().unwrap();
     let f = fmu("test_faulty");
     let text = format!(
@@ -26,7 +27,7 @@ fn each_output_is_read_once_under_its_own_value_reference() {
         seen.push(sys.column_names[k].clone());
     }
     seen.sort();
-    assert_eq!(seen, ["f.y", "f.z", "g.y", "g.z"]);
+    assert_eq!(seen, ["f.rendezvous_missed", "f.y", "f.z", "g.rendezvous_missed", "g.y", "g.z"]);
     for unit in &sys.units {
         let mut vrs = unit.outputs.clone();
         vrs.sort();

@@ -48,17 +48,17 @@ declare_variables! {
     CRASH_TIME = real("crash_time").parameter().start(-1.0).unit("s").describe("crash (crash_kind) when passing this time");
     CRASH_KIND = string("crash_kind").parameter().start_str("segfault").describe("segfault | abort | exit | hang | leak");
     WARN_TIME = real("warn_time").parameter().start(-1.0).unit("s").describe("log a warning in every step ending after this time");
-    RENDEZVOUS = string("rendezvous").parameter().start_str("").describe("folder of the step rendezvous (empty: none)");
-    RENDEZVOUS_SELF = string("rendezvous_self").parameter().start_str("").describe("this unit's name in the rendezvous files");
-    RENDEZVOUS_PEER = string("rendezvous_peer").parameter().start_str("").describe("the name of the unit this one waits for");
-    RENDEZVOUS_WAIT = real("rendezvous_wait").parameter().start(5.0).unit("s").describe("how long a step waits for its peer");
-    RENDEZVOUS_MISSED = integer("rendezvous_missed").output().no_feedthrough().describe("steps whose peer did not come within rendezvous_wait");
     STEP_DELAY = real("step_delay").parameter().start(0.0).unit("s").describe("sleep this long in every fmi2DoStep (a slow unit)");
     GAIN = real("gain").parameter().start(0.0).describe("z = gain * u + offset");
     OFFSET = real("offset").parameter().start(0.0).describe("z = gain * u + offset");
     U = real("u").input().start(0.0).describe("input");
     Y = real("y").output().no_feedthrough().describe("integral of 1 + u");
     Z = real("z").output().depends_on(&["u"]).describe("gain * u + offset");
+    RENDEZVOUS = string("rendezvous").parameter().start_str("").describe("folder of the step rendezvous (empty: none)");
+    RENDEZVOUS_SELF = string("rendezvous_self").parameter().start_str("").describe("this unit's name in the rendezvous files");
+    RENDEZVOUS_PEER = string("rendezvous_peer").parameter().start_str("").describe("the name of the unit this one waits for");
+    RENDEZVOUS_WAIT = real("rendezvous_wait").parameter().start(5.0).unit("s").describe("how long a step waits for its peer");
+    RENDEZVOUS_MISSED = integer("rendezvous_missed").output().no_feedthrough().describe("steps whose peer did not come within rendezvous_wait");
 }
 
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
