@@ -41,7 +41,7 @@ use tribology::greenwood_tripp::{composite_modulus, AsperityModel, GreenwoodTrip
 use tribology::lubricant::{LinerTemperature, Vogel};
 use tribology::reynolds::{effective_film, effective_film_slope, LineContact, LineContactSolution};
 use tribology::average_flow::{mean_gap, AverageFlowContact, AverageFlowSolution, LogTable, Roughness, SteadyTable};
-use tribology::roots::brent;
+use tribology::roots::{brent, brent_from};
 
 /// Oil properties for the energy balance.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -482,6 +482,25 @@ struct FilmState {
     a_asp: f64,
 }
 
+/// Asperity load and real contact area of the whole ring at nominal separation
+/// `h`: from the tables (one cell location for both), else by the profile
+/// quadrature. The area only enters the boundary friction, which acts below
+/// `lambda_boundary`: above it the area is not computed (0) when the tables do
+/// not give it, which halves the quadrature of thick films (`h > 11 sigma`).
+fn asperity_load_and_area(p: &RingParams, t: &RingTables, h: f64) -> (f64, f64) {
+    match t.asperity.eval_with(&t.area, h / p.gt.sigma) {
+        (Some(w), Some(a)) => (w, a),
+        _ => {
+            let lc = p.circumference();
+            if p.gt.lambda(h) < p.lambda_boundary {
+                p.gt.load_and_area(p.asperity_model, h, p.face_radius, 0.5 * p.height, lc)
+            } else {
+                (p.gt.load_profile_or_uniform(p.asperity_model, h, p.face_radius, 0.5 * p.height, lc), 0.0)
+            }
+        }
+    }
+}
+
 fn film_state(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, h: f64, hdot: f64) -> FilmState {
     match (p.film_model, tables) {
         (FilmModel::AverageFlow, None) => film_state(p, Some(&ring_tables(p)), eta, u, h, hdot),
@@ -492,18 +511,19 @@ fn film_state(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, h: 
         (FilmModel::AverageFlow, Some(t)) => {
             let c = face_contact(p);
             // Steady: the tabulated solution (SteadyTable: its error bounds against the solve are tested).
-            let sol = if hdot == 0.0 { t.steady.solution(&c, eta, u, h) } else { None }.unwrap_or_else(|| c.solve(eta, u, h, hdot));
+            let tabulated = if hdot == 0.0 { t.steady.solution_and_load1(&c, eta, u, h) } else { None };
             let lc = p.circumference();
             let hr = h / p.gt.sigma;
-            let (w_a, a_a) = match (t.asperity.eval(hr), t.area.eval(hr)) {
-                (Some(w), Some(a)) => (w, a),
-                _ => p.gt.load_and_area(p.asperity_model, h, p.face_radius, 0.5 * p.height, lc),
-            };
+            let (w_a, a_a) = asperity_load_and_area(p, t, h);
             // The steady load from the same table the force balance used (it balances
             // to the root tolerance; the direct solve agrees to 3e-6).
-            let w_h = match t.steady.load1(hr) {
-                Some(w1) if hdot == 0.0 => lc * eta * u.abs() * w1,
-                _ => lc * sol.load_per_width,
+            let (sol, w1) = match tabulated {
+                Some((sol, w1)) => (sol, Some(w1)),
+                None => (c.solve(eta, u, h, hdot), if hdot == 0.0 { t.steady.load1(hr) } else { None }),
+            };
+            let w_h = match w1 {
+                Some(w1) => lc * eta * u.abs() * w1,
+                None => lc * sol.load_per_width,
             };
             FilmState { thesis: None, af: Some(sol), w_hydro: w_h, w_asp: w_a, a_asp: a_a }
         }
@@ -552,8 +572,7 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
     // The asperity load falls with h; above 11 sigma it is below W_a(11 sigma)
     // (~1e-27 N), and once that is below half an ulp of the hydrodynamic load,
     // adding it cannot change the sum: skipped there (exact, no quadrature).
-    let w_a11 = asp(11.0 * sigma);
-    let y_11 = 11f64.asinh();
+    let (w_a11, y_11) = (tables.w_a11, tables.y_11);
     let total_y = |y: f64| {
         let w_h = hydro_y(y);
         if y >= y_11 && w_h * 5e-17 > w_a11 {
@@ -563,18 +582,13 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
         }
     };
     let hi = p.h_lift;
-    let y_hi = (hi / sigma).asinh();
-    if !(f_net > total_y(y_hi)) {
+    let y_hi = tables.y_lift;
+    let w_hi = total_y(y_hi);
+    if !(f_net > w_hi) {
         return (hi, true);
     }
-    let resid = |y: f64| {
-        let w = total_y(y);
-        if w.is_finite() {
-            (w - f_net) / (w + f_net)
-        } else {
-            1.0
-        }
-    };
+    let resid_of = |w: f64| if w.is_finite() { (w - f_net) / (w + f_net) } else { 1.0 };
+    let resid = |y: f64| resid_of(total_y(y));
     let no_film = u == 0.0 && squeeze.is_none();
     if let Some((h0, eta0)) = near.filter(|&(h0, eta0)| !no_film && h0.is_finite() && h0 < hi && eta0 > 0.0) {
         let y0 = (h0 / sigma).asinh();
@@ -589,8 +603,9 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
             let y1 = if up { (y0 + d).min(y_hi) } else { y0 - d };
             let r1 = resid(y1);
             if (r1 > 0.0) != up || r1 == 0.0 {
-                let (a, b) = if up { (y0, y1) } else { (y1, y0) };
-                if let Ok(r) = brent(resid, a, b, 1e-11) {
+                // The ends' residuals are known: Brent from them (the same iterates).
+                let ((a, ra), (b, rb)) = if up { ((y0, r0), (y1, r1)) } else { ((y1, r1), (y0, r0)) };
+                if let Ok(r) = brent_from(resid, a, ra, b, rb, 1e-11) {
                     return (sigma * r.x.sinh(), false);
                 }
                 break;
@@ -604,19 +619,21 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
     // Asperity-only root (the bracket starts inside the asperity table, -6 sigma
     // carries about 150 times the load at contact, and widens into interference).
     let mut lo = -6.0 * sigma;
+    let mut w_lo = asp(lo);
     let mut k = 0;
-    while asp(lo) < f_net && k < 60 {
+    while w_lo < f_net && k < 60 {
         lo *= 2.0;
+        w_lo = asp(lo);
         k += 1;
     }
-    if asp(lo) < f_net {
+    if w_lo < f_net {
         return (lo, false); // beyond anything the model can carry (documented fallback)
     }
     // F_5/2 is cut to zero above lambda = 12; W_a(11 sigma) ~ 1e-27 N (table range).
     // Solved in y = asinh(h / sigma) (the table's coordinate) to 1e-14 in y,
     // i.e. to 1e-14 sigma cosh(y) in h (below 1e-12 sigma down to -60 sigma).
-    let top = if w_a11 < f_net { 11.0 * sigma } else { 12.0 * sigma };
-    let h_a = match brent(|y| asp_y(y) - f_net, (lo / sigma).asinh(), (top.min(hi) / sigma).asinh(), 1e-14) {
+    let y_top = if w_a11 < f_net { tables.y_top_11 } else { tables.y_top_12 };
+    let h_a = match brent(|y| asp_y(y) - f_net, (lo / sigma).asinh(), y_top, 1e-14) {
         Ok(r) => sigma * r.x.sinh(),
         Err(_) => lo,
     };
@@ -624,7 +641,7 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
         return (h_a, false);
     }
     let y_lo = (h_a / sigma).asinh();
-    match brent(resid, y_lo, y_hi, 1e-11) {
+    match brent_from(resid, y_lo, resid(y_lo), y_hi, resid_of(w_hi), 1e-11) {
         Ok(r) => (sigma * r.x.sinh(), false),
         Err(_) => (h_a, false), // resid(y_lo) >= 0 > resid(y_hi): cannot happen
     }
@@ -638,6 +655,15 @@ struct RingTables {
     asperity: LogTable,
     /// Real contact area of the whole ring \[m^2\] against `H_n`.
     area: LogTable,
+    /// Constants of the force balance for this geometry (computed once, as the
+    /// balance computed them each time): the asperity load at `11 sigma` from the
+    /// tables, `asinh(11)`, and in `y = asinh(h / sigma)` the lift-off film and the
+    /// top ends `min(11 sigma, h_lift)`, `min(12 sigma, h_lift)` of the asperity-only bracket.
+    w_a11: f64,
+    y_11: f64,
+    y_lift: f64,
+    y_top_11: f64,
+    y_top_12: f64,
 }
 
 /// The tables for `p` from a small process-wide cache keyed by the exact bits of
@@ -682,7 +708,19 @@ fn ring_tables(p: &RingParams) -> std::sync::Arc<RingTables> {
         11.0,
         0.004,
     );
-    let t = Arc::new(RingTables { steady: SteadyTable::new(c, -8.0, 1.01 * p.h_lift / sigma + 1.0), asperity, area });
+    let h11 = 11.0 * sigma;
+    let w_a11 = asperity.eval(h11 / sigma).unwrap_or_else(|| p.gt.load_profile_or_uniform(p.asperity_model, h11, p.face_radius, 0.5 * p.height, lc));
+    let hi = p.h_lift;
+    let t = Arc::new(RingTables {
+        steady: SteadyTable::new(c, -8.0, 1.01 * p.h_lift / sigma + 1.0),
+        asperity,
+        area,
+        w_a11,
+        y_11: 11f64.asinh(),
+        y_lift: (hi / sigma).asinh(),
+        y_top_11: ((11.0 * sigma).min(hi) / sigma).asinh(),
+        y_top_12: ((12.0 * sigma).min(hi) / sigma).asinh(),
+    });
     let mut g = cache.lock().unwrap_or_else(|e| e.into_inner());
     if g.len() >= 32 {
         g.remove(0);
@@ -724,11 +762,7 @@ fn friction_at(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, h:
         if let Some(v) = t.steady.shear_force_per_width(&c, eta, u, h, p.shear == ShearModel::EyringSwitch, p.boundary.tau0) {
             let lc = p.circumference();
             let bound = if p.gt.lambda(h) < p.lambda_boundary {
-                let hr = h / p.gt.sigma;
-                let (w_a, a_a) = match (t.asperity.eval(hr), t.area.eval(hr)) {
-                    (Some(w), Some(a)) => (w, a),
-                    _ => p.gt.load_and_area(p.asperity_model, h, p.face_radius, 0.5 * p.height, lc),
-                };
+                let (w_a, a_a) = asperity_load_and_area(p, t, h);
                 boundary_friction(&p.boundary, a_a, w_a)
             } else {
                 0.0

@@ -170,7 +170,7 @@ pub fn mean_gap_and_contact_factor(h_ratio: f64) -> (f64, f64) {
     }
     let s = (h_ratio - T_LO) / T_STEP;
     let tb = gap_table();
-    let i = (s.floor() as usize).min(tb.ln_ht.len() - 2);
+    let i = (s as usize).min(tb.ln_ht.len() - 2); // s >= 0: truncation is floor
     let t = s - i as f64;
     (hermite(&tb.ln_ht, &tb.dln_ht, i, t).exp(), hermite(&tb.ln_c, &tb.dln_c, i, t).exp())
 }
@@ -186,7 +186,7 @@ pub fn mean_gap(h_ratio: f64) -> f64 {
     }
     let s = (h_ratio - T_LO) / T_STEP;
     let tb = gap_table();
-    let i = (s.floor() as usize).min(tb.ln_ht.len() - 2);
+    let i = (s as usize).min(tb.ln_ht.len() - 2); // s >= 0: truncation is floor
     hermite(&tb.ln_ht, &tb.dln_ht, i, s - i as f64).exp()
 }
 
@@ -686,11 +686,20 @@ struct LazyNodes {
 }
 
 impl LazyNodes {
-    /// `ln` of value `k` at node `j` (computing its chunk if it is the first use).
+    /// Chunk `c` of the `ln` values (computing it if this is its first use).
     #[inline]
-    fn ln(&self, j: usize, k: usize) -> f64 {
-        let c = j / LogTable::CHUNK;
-        let chunk = self.chunks[c].get_or_init(|| {
+    fn chunk(&self, c: usize) -> &[f64] {
+        match self.chunks[c].get() {
+            Some(v) => v,
+            None => self.fill_chunk(c),
+        }
+    }
+
+    /// Compute chunk `c` (out of line: the hot path only reads).
+    #[cold]
+    #[inline(never)]
+    fn fill_chunk(&self, c: usize) -> &[f64] {
+        self.chunks[c].get_or_init(|| {
             let lo = c * LogTable::CHUNK;
             let hi = (lo + LogTable::CHUNK).min(self.len);
             let mut v = vec![0.0; (hi - lo) * self.kinds];
@@ -702,8 +711,29 @@ impl LazyNodes {
                 }
             }
             v.into_boxed_slice()
-        });
-        chunk[(j - c * LogTable::CHUNK) * self.kinds + k]
+        })
+    }
+
+    /// `ln` of value `k` at node `j`.
+    #[inline]
+    fn ln(&self, j: usize, k: usize) -> f64 {
+        let c = j / LogTable::CHUNK;
+        self.chunk(c)[(j - c * LogTable::CHUNK) * self.kinds + k]
+    }
+
+    /// `ln` of value `k` at the four nodes `i .. i + 3` of a spline cell: one
+    /// chunk read when they lie in one chunk (29 of 32 cells), else node by node.
+    #[inline]
+    fn ln4(&self, i: usize, k: usize) -> [f64; 4] {
+        let c = i / LogTable::CHUNK;
+        let off = i - c * LogTable::CHUNK;
+        if off + 3 < LogTable::CHUNK {
+            let n = self.kinds;
+            let v = &self.chunk(c)[off * n + k..off * n + k + 3 * n + 1];
+            [v[0], v[n], v[2 * n], v[3 * n]]
+        } else {
+            [self.ln(i, k), self.ln(i + 1, k), self.ln(i + 2, k), self.ln(i + 3, k)]
+        }
     }
 }
 
@@ -756,6 +786,19 @@ impl LogTable {
         self.at(i, t)
     }
 
+    /// `(self.eval(h), other.eval(h))` bit for bit, with one cell location when
+    /// `other` is a table of the same [`LogTable::new_many`] (same nodes).
+    #[inline]
+    pub fn eval_with(&self, other: &LogTable, h_ratio: f64) -> (Option<f64>, Option<f64>) {
+        if !std::sync::Arc::ptr_eq(&self.nodes, &other.nodes) {
+            return (self.eval(h_ratio), other.eval(h_ratio));
+        }
+        match self.locate(h_ratio) {
+            Some((i, t)) => (self.at(i, t), other.at(i, t)),
+            None => (None, None),
+        }
+    }
+
     /// `f` at `H = sinh(y)`, given the grid coordinate `y = asinh(H)` itself
     /// (for solvers that iterate in `y`: no `asinh` per evaluation).
     #[inline]
@@ -781,24 +824,31 @@ impl LogTable {
         if !(s >= 0.0) || !(s <= (len - 3) as f64) {
             return None;
         }
-        let i = (s.floor() as usize).min(len - 4);
+        // s >= 0 here: the conversion truncates, which is `floor` (no libm call).
+        let i = (s as usize).min(len - 4);
         Some((i, s - i as f64))
     }
 
     /// The spline in cell `i` at fraction `t` (from [`LogTable::locate`] of a table on the same grid).
     #[inline]
     fn at(&self, i: usize, t: f64) -> Option<f64> {
-        let ln = |j: usize| self.nodes.ln(j, self.k);
-        let (ym, y0, y1, y2) = (ln(i), ln(i + 1), ln(i + 2), ln(i + 3));
-        let (m0, m1) = (0.5 * (y1 - ym), 0.5 * (y2 - y0));
-        let t2 = t * t;
-        let t3 = t2 * t;
-        let v = (2.0 * t3 - 3.0 * t2 + 1.0) * y0 + (t3 - 2.0 * t2 + t) * m0 + (-2.0 * t3 + 3.0 * t2) * y1 + (t3 - t2) * m1;
-        if v.is_finite() {
-            Some(v.exp())
-        } else {
-            None
-        }
+        spline_exp(self.nodes.ln4(i, self.k), t)
+    }
+}
+
+/// `exp` of the Catmull-Rom spline through the four `ln` values `[y_-1, y_0, y_1, y_2]`
+/// of a cell at fraction `t`; `None` where it is not finite.
+#[inline]
+fn spline_exp(ln: [f64; 4], t: f64) -> Option<f64> {
+    let [ym, y0, y1, y2] = ln;
+    let (m0, m1) = (0.5 * (y1 - ym), 0.5 * (y2 - y0));
+    let t2 = t * t;
+    let t3 = t2 * t;
+    let v = (2.0 * t3 - 3.0 * t2 + 1.0) * y0 + (t3 - 2.0 * t2 + t) * m0 + (-2.0 * t3 + 3.0 * t2) * y1 + (t3 - t2) * m1;
+    if v.is_finite() {
+        Some(v.exp())
+    } else {
+        None
     }
 }
 
@@ -904,6 +954,12 @@ impl SteadyTable {
     /// `None` where the caller must call [`AverageFlowContact::solve`]: another
     /// contact, an asymmetric face, `u = 0` or not finite, `eta <= 0`, outside the table.
     pub fn solution(&self, contact: &AverageFlowContact, eta: f64, u: f64, h_n: f64) -> Option<AverageFlowSolution> {
+        self.solution_and_load1(contact, eta, u, h_n).map(|(s, _)| s)
+    }
+
+    /// [`SteadyTable::solution`] with the tabulated `W_1(H_n)` it was made from
+    /// (the bits [`SteadyTable::load1`] gives at `h_n / sigma`, without a second lookup).
+    pub fn solution_and_load1(&self, contact: &AverageFlowContact, eta: f64, u: f64, h_n: f64) -> Option<(AverageFlowSolution, f64)> {
         if *contact != self.contact || contact.x_lo != -contact.x_hi || u == 0.0 || !u.is_finite() || !(eta > 0.0) || !h_n.is_finite() {
             return None;
         }
@@ -912,7 +968,7 @@ impl SteadyTable {
         let (i, t) = self.load.locate(hr)?;
         let (w1, p1, xe, ge) = (self.load.at(i, t)?, self.p_max.at(i, t)?, self.x_exit.at(i, t)?, self.g_exit.at(i, t)?);
         let eu = eta * u.abs();
-        Some(AverageFlowSolution {
+        let sol = AverageFlowSolution {
             load_per_width: eu * w1,
             p_max: eu * p1,
             x_exit: if u < 0.0 { -xe } else { xe },
@@ -924,7 +980,8 @@ impl SteadyTable {
             viscosity: eta,
             speed: u.abs(),
             squeeze_velocity: 0.0,
-        })
+        };
+        Some((sol, w1))
     }
 }
 
@@ -1339,6 +1396,50 @@ mod tests {
             assert!((full.eval_asinh(y).unwrap() - want).abs() <= 1e-14 * want, "node {j}");
         }
         assert!(full.eval(-8.1).is_none() && lazy.eval(121.0).is_none() && lazy.eval(f64::NAN).is_none());
+    }
+
+    #[test]
+    fn spline_cells_across_chunk_borders_are_the_hand_spline_of_the_function() {
+        // Independent value: the Catmull-Rom spline of ln f written out here from f
+        // at the nodes (y_j = y0 + dy (j - 1), H = sinh y_j), for both functions of a
+        // two-function table, in every cell of the first chunks (the cells whose four
+        // nodes straddle a chunk border included) at two fractions: the same bits.
+        // And eval_with of two tables of one build is eval of each, bit for bit; of
+        // tables on different nodes, too (then located twice).
+        let f = |h: f64| [1.0 / (1.0 + h * h) + 1e-3, (0.2 * h).exp()];
+        let [a, b] = LogTable::new_many(f, -8.0, 120.0, 0.004);
+        let (y0, dy) = (a.nodes.y0, a.nodes.dy);
+        let ln_at = |j: usize, k: usize| f((y0 + dy * (j as f64 - 1.0)).sinh())[k].ln();
+        for i in 0..3 * LogTable::CHUNK {
+            for t in [0.25, 0.8125] {
+                for (k, table) in [(0, &a), (1, &b)] {
+                    let (ym, v0, v1, v2) = (ln_at(i, k), ln_at(i + 1, k), ln_at(i + 2, k), ln_at(i + 3, k));
+                    let (m0, m1) = (0.5 * (v1 - ym), 0.5 * (v2 - v0));
+                    let (t2, t3) = (t * t, t * t * t);
+                    let want = ((2.0 * t3 - 3.0 * t2 + 1.0) * v0 + (t3 - 2.0 * t2 + t) * m0 + (-2.0 * t3 + 3.0 * t2) * v1 + (t3 - t2) * m1).exp();
+                    let got = table.eval_asinh(y0 + dy * (i as f64 + t)).unwrap();
+                    // The cell's fraction is recomputed from y (one rounding): the spline's
+                    // slope times a few ulps of t bounds the difference.
+                    assert!((got - want).abs() <= 1e-12 * want, "cell {i} t {t} function {k}: {got} vs {want}");
+                    let (i2, t2_) = table.locate_asinh(y0 + dy * (i as f64 + t)).unwrap();
+                    assert_eq!(i2, i);
+                    assert_eq!(table.at(i, t2_).unwrap().to_bits(), got.to_bits());
+                    let want_exact = {
+                        let (t2, t3) = (t2_ * t2_, t2_ * t2_ * t2_);
+                        ((2.0 * t3 - 3.0 * t2 + 1.0) * v0 + (t3 - 2.0 * t2 + t2_) * m0 + (-2.0 * t3 + 3.0 * t2) * v1 + (t3 - t2) * m1).exp()
+                    };
+                    assert_eq!(got.to_bits(), want_exact.to_bits(), "cell {i} t {t} function {k}");
+                }
+            }
+        }
+        let other = LogTable::new(|h: f64| (0.2 * h).exp(), -9.0, 100.0, 0.005);
+        for h in [-7.5, -1.0, 0.0, 0.37, 11.0, 119.0, 121.0, -8.5, f64::NAN] {
+            let bits = |v: Option<f64>| v.map(f64::to_bits);
+            let (wa, wb) = a.eval_with(&b, h);
+            assert_eq!((bits(wa), bits(wb)), (bits(a.eval(h)), bits(b.eval(h))), "H {h}");
+            let (wa, wo) = a.eval_with(&other, h);
+            assert_eq!((bits(wa), bits(wo)), (bits(a.eval(h)), bits(other.eval(h))), "H {h}");
+        }
     }
 
     #[test]

@@ -30,9 +30,17 @@ pub struct Root {
 /// absolute tolerance `xtol` on `x` (plus a few ulps). Returns the point of the
 /// final bracket with the smaller `|f|`.
 pub fn brent<F: FnMut(f64) -> f64>(mut f: F, a: f64, b: f64, xtol: f64) -> Result<Root, RootError> {
+    let fa = f(a);
+    let fb = f(b);
+    brent_from(f, a, fa, b, fb, xtol)
+}
+
+/// [`brent`] with the end values already known: `fa = f(a)`, `fb = f(b)` (a
+/// caller that evaluated them to find the bracket saves two evaluations; given
+/// the same values, the same iterates and the same root bit for bit).
+pub fn brent_from<F: FnMut(f64) -> f64>(mut f: F, a: f64, fa: f64, b: f64, fb: f64, xtol: f64) -> Result<Root, RootError> {
     let (mut a, mut b) = (a, b);
-    let mut fa = f(a);
-    let mut fb = f(b);
+    let (mut fa, mut fb) = (fa, fb);
     if !fa.is_finite() {
         return Err(RootError::NonFinite { x: a });
     }
@@ -120,6 +128,23 @@ mod tests {
         // x^3 - 2 = 0 has the root 2^(1/3).
         let r = brent(|x| x * x * x - 2.0, 0.0, 5.0, 1e-15).unwrap();
         assert!((r.x - 2f64.cbrt()).abs() < 1e-14, "{r:?}");
+    }
+
+    #[test]
+    fn brent_from_known_ends_is_brent_with_two_evaluations_fewer() {
+        // cos x = x has the root 0.739085133215160641655... (the Dottie number, a
+        // published constant); from the ends' values the solver takes the same
+        // iterates: the same root bit for bit, with two calls fewer.
+        let dottie = 0.739_085_133_215_160_6;
+        let mut calls = [0u32; 2];
+        let r = brent(|x| { calls[0] += 1; x.cos() - x }, 0.0, 1.0, 1e-15).unwrap();
+        let r2 = brent_from(|x| { calls[1] += 1; x.cos() - x }, 0.0, 1.0, 1.0, 1f64.cos() - 1.0, 1e-15).unwrap();
+        assert!((r.x - dottie).abs() < 2e-16, "{r:?}");
+        assert_eq!((r2.x.to_bits(), r2.fx.to_bits(), r2.iterations), (r.x.to_bits(), r.fx.to_bits(), r.iterations));
+        assert_eq!(calls[1] + 2, calls[0]);
+        // The known values are checked as brent checks its own.
+        assert!(matches!(brent_from(|x| x.cos() - x, 0.0, 1.0, 1.0, 0.5, 1e-12), Err(RootError::NoBracket { .. })));
+        assert!(matches!(brent_from(|x| x, -1.0, f64::NAN, 1.0, 1.0, 1e-12), Err(RootError::NonFinite { .. })));
     }
 
     #[test]
