@@ -12,8 +12,10 @@
 //!   average_flow` ([`tribology::average_flow`], Patir and Cheng, with
 //!   Greenwood-Tripp; film `h_min = sigma F_1(-h_nominal/sigma) > 0`, no floor,
 //!   steady film solution and asperity loads tabulated once per geometry,
-//!   [`SteadyTable`]) or `thesis` (smooth 1-D Reynolds film,
-//!   [`tribology::reynolds`], floored at `h_floor`; Brent's method).
+//!   [`SteadyTable`]; Newton's method in `asinh(h / sigma)` on the tables'
+//!   splines, Brent's where they do not apply, [`solve_film_average_flow`]) or
+//!   `thesis` (smooth 1-D Reynolds film, [`tribology::reynolds`], floored at
+//!   `h_floor`; Brent's method).
 //! - Thermal loop (eqs 4.63, 4.66, 4.67) until `|h_new - h_old| <= tol |h_new|`:
 //!   `T_in` from the liner at `z = s + ring_position`; `q = (rho u c_p h / 4 +
 //!   k B / (2 h)) dT` with `q` the friction power (`heat_source =
@@ -532,25 +534,40 @@ fn film_state(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, h: 
 
 /// Average-flow film solving the radial balance for viscosity `eta`: `(h_nominal, lift_off)`.
 ///
-/// The hydrodynamic load is >= 0, so the root lies above the asperity-only root
-/// `h_a` (`W_a(h_a) = F_net`, Brent on a checked bracket that is widened
-/// into interference until it holds). The total load falls strictly with `h`;
-/// the residual `(W - F)/(W + F)` (finite also where the mean gap no longer
-/// conducts and `W = inf`) is solved in `y = asinh(h / sigma)` (linear near
-/// contact, logarithmic for thick films) by Brent's method on `[h_a, h_lift]`.
-/// Nothing here has a floor: `u = 0` gives `h_a` exactly.
+/// The total load falls strictly with `h`, so the root is unique. It is found
+/// in `y = asinh(h / sigma)` (linear near contact, logarithmic for thick
+/// films): by Newton's method on `ln W(y) - ln F_net` ([`newton_balance`])
+/// wherever the tables give the load and its slope (the steady film: no
+/// squeeze, inside the tables), started at the film a thick hydrodynamic film
+/// would have ([`hydrodynamic_start`]); else by Brent's method: the
+/// hydrodynamic load is >= 0, so the root lies above the asperity-only root
+/// `h_a` (`W_a(h_a) = F_net`, Brent on a checked bracket that is widened into
+/// interference until it holds), and the residual `(W - F)/(W + F)` (finite
+/// also where the mean gap no longer conducts and `W = inf`) is solved on
+/// `[h_a, h_lift]`. Nothing here has a floor: `u = 0` gives `h_a` exactly.
 pub fn solve_film_average_flow(p: &RingParams, eta: f64, u: f64, f_net: f64, squeeze: Option<SqueezeHistory>) -> (f64, bool) {
-    solve_film_average_flow_near(p, &ring_tables(p), eta, u, f_net, squeeze, None)
+    let (h, lift, _) = solve_film_average_flow_near(p, &ring_tables(p), eta, u, f_net, squeeze, None);
+    (h, lift)
 }
 
-/// [`solve_film_average_flow`] with a start: `near = (h, eta)` of a solved
-/// balance with the same net load (the previous pass of the thermal loop).
-/// The root is then bracketed around `asinh(h / sigma)` (half-width from the
-/// viscosity change: in the hydrodynamic limit `h ~ eta`, so the root moves by
-/// at most `|ln(eta / eta_near)|` in `asinh(h / sigma)`; the bracket widens
-/// until it holds) and solved by Brent's method to the same tolerance: the
-/// same root (unique: the load falls strictly with `h`), fewer evaluations.
-fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u: f64, f_net: f64, squeeze: Option<SqueezeHistory>, near: Option<(f64, f64)>) -> (f64, bool) {
+/// A solved balance the next one starts from (the previous pass of the thermal
+/// loop, with the same net load): its film, the viscosity it was solved for,
+/// and its `y = asinh(h / sigma)` where the solver had it.
+#[derive(Clone, Copy, Debug)]
+struct BalanceStart {
+    h: f64,
+    eta: f64,
+    y: Option<f64>,
+}
+
+/// [`solve_film_average_flow`] from a start `near` (returning the root's `y`
+/// too, where the solver had it). Newton's method then starts at the start's
+/// `y`. Where Brent's method is used, the root is bracketed around it
+/// (half-width from the viscosity change: in the hydrodynamic limit `h ~ eta`,
+/// so the root moves by at most `|ln(eta / eta_near)|` in `y`; the bracket
+/// widens until it holds) and solved to the same tolerance: the same root,
+/// fewer evaluations.
+fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u: f64, f_net: f64, squeeze: Option<SqueezeHistory>, near: Option<BalanceStart>) -> (f64, bool, Option<f64>) {
     let c = face_contact(p);
     let lc = p.circumference();
     let sigma = p.gt.sigma;
@@ -573,28 +590,37 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
     // (~1e-27 N), and once that is below half an ulp of the hydrodynamic load,
     // adding it cannot change the sum: skipped there (exact, no quadrature).
     let (w_a11, y_11) = (tables.w_a11, tables.y_11);
-    let total_y = |y: f64| {
-        let w_h = hydro_y(y);
-        if y >= y_11 && w_h * 5e-17 > w_a11 {
-            w_h
-        } else {
-            w_h + asp_y(y)
-        }
-    };
+    let total_of = |y: f64, w_h: f64, w_a: &dyn Fn() -> f64| if y >= y_11 && w_h * 5e-17 > w_a11 { w_h } else { w_h + w_a() };
+    let total_y = |y: f64| total_of(y, hydro_y(y), &|| asp_y(y));
     let hi = p.h_lift;
     let y_hi = tables.y_lift;
-    let w_hi = total_y(y_hi);
+    // The load at the lift-off film: the steady film's from the tables' constants there.
+    let w_hi = match (squeeze, tables.w1_lift) {
+        (None, Some(w1)) => total_of(y_hi, lc * eta_u * w1, &|| tables.w_a_lift),
+        _ => total_y(y_hi),
+    };
     if !(f_net > w_hi) {
-        return (hi, true);
+        return (hi, true, None);
     }
     let resid_of = |w: f64| if w.is_finite() { (w - f_net) / (w + f_net) } else { 1.0 };
     let resid = |y: f64| resid_of(total_y(y));
     let no_film = u == 0.0 && squeeze.is_none();
-    if let Some((h0, eta0)) = near.filter(|&(h0, eta0)| !no_film && h0.is_finite() && h0 < hi && eta0 > 0.0) {
+    let near = near.filter(|s| !no_film && s.h.is_finite() && s.h < hi && s.eta > 0.0);
+    // Newton's method where the tables give the load and its slope (steady film).
+    if !no_film && squeeze.is_none() {
+        let start = match near {
+            Some(s) => s.y.unwrap_or_else(|| (s.h / sigma).asinh()),
+            None => hydrodynamic_start(p, w_hi, f_net),
+        };
+        if let Some(y) = newton_balance(tables, lc * eta_u, f_net, start) {
+            return (sigma * y.sinh(), false, Some(y));
+        }
+    }
+    if let Some(BalanceStart { h: h0, eta: eta0, .. }) = near {
         let y0 = (h0 / sigma).asinh();
         let r0 = resid(y0);
         if r0 == 0.0 {
-            return (h0, false);
+            return (h0, false, None);
         }
         // r falls with y: the root lies above y0 iff r0 > 0.
         let up = r0 > 0.0;
@@ -606,7 +632,7 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
                 // The ends' residuals are known: Brent from them (the same iterates).
                 let ((a, ra), (b, rb)) = if up { ((y0, r0), (y1, r1)) } else { ((y1, r1), (y0, r0)) };
                 if let Ok(r) = brent_from(resid, a, ra, b, rb, 1e-11) {
-                    return (sigma * r.x.sinh(), false);
+                    return (sigma * r.x.sinh(), false, Some(r.x));
                 }
                 break;
             }
@@ -627,7 +653,7 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
         k += 1;
     }
     if w_lo < f_net {
-        return (lo, false); // beyond anything the model can carry (documented fallback)
+        return (lo, false, None); // beyond anything the model can carry (documented fallback)
     }
     // F_5/2 is cut to zero above lambda = 12; W_a(11 sigma) ~ 1e-27 N (table range).
     // Solved in y = asinh(h / sigma) (the table's coordinate) to 1e-14 in y,
@@ -638,13 +664,80 @@ fn solve_film_average_flow_near(p: &RingParams, tables: &RingTables, eta: f64, u
         Err(_) => lo,
     };
     if no_film {
-        return (h_a, false);
+        return (h_a, false, None);
     }
     let y_lo = (h_a / sigma).asinh();
     match brent_from(resid, y_lo, resid(y_lo), y_hi, resid_of(w_hi), 1e-11) {
-        Ok(r) => (sigma * r.x.sinh(), false),
-        Err(_) => (h_a, false), // resid(y_lo) >= 0 > resid(y_hi): cannot happen
+        Ok(r) => (sigma * r.x.sinh(), false, Some(r.x)),
+        Err(_) => (h_a, false, None), // resid(y_lo) >= 0 > resid(y_hi): cannot happen
     }
+}
+
+/// Newton steps of [`newton_balance`] at most before it gives way to Brent's method.
+const NEWTON_STEPS: u32 = 16;
+
+/// The step below which [`newton_balance`] stops, in `y = asinh(h / sigma)`:
+/// the step after it would be of order its square (quadratic convergence).
+const NEWTON_STEP_TOL: f64 = 1e-9;
+
+/// `ln` of the ratio below which the asperity load cannot change the total
+/// (`W_a < 5e-17 W_h`, less than half an ulp): `-ln(5e-17)`.
+const LN_NEGLIGIBLE: f64 = 37.534_508_668_465;
+
+/// The start of a cold film balance in `y = asinh(h / sigma)`: the separation at
+/// which a purely hydrodynamic thick film (`W ~ 1/h`) would carry `f_net`, given
+/// the load `w_hi` at the lift-off film; the lift-off film itself where that is
+/// not defined.
+fn hydrodynamic_start(p: &RingParams, w_hi: f64, f_net: f64) -> f64 {
+    let h_ratio = p.h_lift / p.gt.sigma * w_hi / f_net;
+    if h_ratio > 0.0 && h_ratio.is_finite() {
+        h_ratio.min(p.h_lift / p.gt.sigma).asinh()
+    } else {
+        (p.h_lift / p.gt.sigma).asinh()
+    }
+}
+
+/// The steady film balance `W(y) = f_net` by Newton's method in `y = asinh(h /
+/// sigma)` on `phi(y) = ln W(y) - ln f_net`, from `y_start`, with the loads and
+/// their slopes from the tables' splines (`W = scale W_1 + W_a`, `scale = 2 pi
+/// r_ring eta |u|`, the asperity load dropped where it is below half an ulp of
+/// the film's, as the Brent balance drops it). `ln W` falls strictly with `y`
+/// and is nearly linear in it (hydrodynamically `W ~ 1/h`), so Newton converges
+/// in a few steps; it stops once a step is below [`NEWTON_STEP_TOL`] (the root
+/// then to round-off, far inside Brent's 1e-11). `None` (the caller uses Brent's
+/// method) where a table does not apply, the slope is not negative, or it has
+/// not converged in [`NEWTON_STEPS`].
+fn newton_balance(tables: &RingTables, scale: f64, f_net: f64, y_start: f64) -> Option<f64> {
+    let (ln_f, ln_scale, ln_wa11, y_11) = (f_net.ln(), scale.ln(), tables.ln_w_a11, tables.y_11);
+    let ln_total = |y: f64| -> Option<(f64, f64)> {
+        let (v_h, s_h) = tables.steady.ln_load1_and_slope_asinh(y)?;
+        let ln_wh = ln_scale + v_h;
+        if y >= y_11 && ln_wh > ln_wa11 + LN_NEGLIGIBLE {
+            return Some((ln_wh, s_h));
+        }
+        let (ln_wa, s_a) = tables.asperity.ln_and_slope_asinh(y)?;
+        // ln(W_h + W_a) from the larger term: ln W = big + ln(1 + e), e = small / big.
+        let ((big, s_big), (small, s_small)) = if ln_wh >= ln_wa { ((ln_wh, s_h), (ln_wa, s_a)) } else { ((ln_wa, s_a), (ln_wh, s_h)) };
+        let e = (small - big).exp();
+        Some((big + e.ln_1p(), (s_big + e * s_small) / (1.0 + e)))
+    };
+    let mut y = y_start;
+    for _ in 0..NEWTON_STEPS {
+        let (ln_w, slope) = ln_total(y)?;
+        let phi = ln_w - ln_f;
+        if phi == 0.0 {
+            return Some(y);
+        }
+        if !(slope < 0.0) {
+            return None;
+        }
+        let step = -phi / slope;
+        y += step;
+        if step.abs() <= NEWTON_STEP_TOL {
+            return Some(y);
+        }
+    }
+    None
 }
 
 /// Tables of one ring geometry (made once per distinct parameter set, filled as used).
@@ -662,6 +755,11 @@ struct RingTables {
     w_a11: f64,
     y_11: f64,
     y_lift: f64,
+    /// `ln W_a(11 sigma)` (Newton's test for a negligible asperity load).
+    ln_w_a11: f64,
+    /// At the lift-off film: `W_1` from the steady table and the asperity load (what the balance computed there).
+    w1_lift: Option<f64>,
+    w_a_lift: f64,
     y_top_11: f64,
     y_top_12: f64,
 }
@@ -711,13 +809,20 @@ fn ring_tables(p: &RingParams) -> std::sync::Arc<RingTables> {
     let h11 = 11.0 * sigma;
     let w_a11 = asperity.eval(h11 / sigma).unwrap_or_else(|| p.gt.load_profile_or_uniform(p.asperity_model, h11, p.face_radius, 0.5 * p.height, lc));
     let hi = p.h_lift;
+    let steady = SteadyTable::new(c, -8.0, 1.01 * p.h_lift / sigma + 1.0);
+    let y_lift = (hi / sigma).asinh();
+    let w1_lift = steady.load1_asinh(y_lift);
+    let w_a_lift = asperity.eval_asinh(y_lift).unwrap_or_else(|| p.gt.load_profile_or_uniform(p.asperity_model, sigma * y_lift.sinh(), p.face_radius, 0.5 * p.height, lc));
     let t = Arc::new(RingTables {
-        steady: SteadyTable::new(c, -8.0, 1.01 * p.h_lift / sigma + 1.0),
+        steady,
         asperity,
         area,
         w_a11,
         y_11: 11f64.asinh(),
-        y_lift: (hi / sigma).asinh(),
+        y_lift,
+        ln_w_a11: w_a11.ln(),
+        w1_lift,
+        w_a_lift,
         y_top_11: ((11.0 * sigma).min(hi) / sigma).asinh(),
         y_top_12: ((12.0 * sigma).min(hi) / sigma).asinh(),
     });
@@ -799,10 +904,13 @@ fn loop_rise(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, h: f
     }
 }
 
-fn solve_film_model(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, f_net: f64, squeeze: Option<SqueezeHistory>, near: Option<(f64, f64)>) -> (f64, bool) {
+fn solve_film_model(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, f_net: f64, squeeze: Option<SqueezeHistory>, near: Option<BalanceStart>) -> (f64, bool, Option<f64>) {
     match (p.film_model, tables) {
         (FilmModel::AverageFlow, Some(t)) => solve_film_average_flow_near(p, t, eta, u, f_net, squeeze, near),
-        _ => solve_film(p, eta, u, f_net, squeeze),
+        _ => {
+            let (h, lift) = solve_film(p, eta, u, f_net, squeeze);
+            (h, lift, None)
+        }
     }
 }
 
@@ -866,7 +974,7 @@ pub fn evaluate_with_load(p: &RingParams, i: &RingInputs, squeeze: Option<Squeez
         FilmModel::Thesis => None,
     };
     let tables = tables.as_deref();
-    let (mut h, mut lift) = solve_film_model(p, tables, eta, i.u, f_net, squeeze, None);
+    let (mut h, mut lift, mut y) = solve_film_model(p, tables, eta, i.u, f_net, squeeze, None);
     let hdot_of = |h: f64| squeeze.map_or(0.0, |s| (h - s.h_prev) / s.dt);
     let mut iterations = 1;
     let mut converged = true;
@@ -901,8 +1009,9 @@ pub fn evaluate_with_load(p: &RingParams, i: &RingInputs, squeeze: Option<Squeez
             t_c = next;
             let eta_prev = eta;
             eta = p.oil.vogel.viscosity(t_c);
-            let near = if lift { None } else { Some((h, eta_prev)) };
-            let (h_new, l) = solve_film_model(p, tables, eta, i.u, f_net, squeeze, near);
+            let near = if lift { None } else { Some(BalanceStart { h, eta: eta_prev, y }) };
+            let (h_new, l, y_new) = solve_film_model(p, tables, eta, i.u, f_net, squeeze, near);
+            y = y_new;
             iterations += 1;
             let dh = (h_new - h).abs();
             h = h_new;
@@ -1298,6 +1407,72 @@ mod tests {
             assert!(((af.h_nominal - th.h_nominal) / th.h_nominal).abs() < 3e-3, "u {u}: {} vs {}", af.h_nominal, th.h_nominal);
             assert!(((af.p_max - th.p_max) / th.p_max).abs() < 5e-3, "u {u}: p_max {} vs {}", af.p_max, th.p_max);
         }
+    }
+
+    #[test]
+    fn newton_balance_is_the_bisection_root_of_the_tabulated_load() {
+        // Independent value: the root of the same tabulated load (the steady film's
+        // eta |u| W_1 and the asperity load, at h = sigma sinh y) by 200 bisections in
+        // y from [asinh(-6), asinh(h_lift / sigma)], for the viscosities, speeds and
+        // net loads of the synthetic cycle (both flanks' loads) and three viscosities
+        // each: the balance (Newton from the cold start) agrees to round-off, far
+        // inside the 1e-11 in y the Brent balance it replaced was solved to.
+        let p = RingParams::default();
+        let t = ring_tables(&p);
+        let (lc, sigma) = (p.circumference(), p.gt.sigma);
+        let mut worst = 0.0f64;
+        let mut n = 0;
+        for k in (0..720).step_by(3) {
+            let i = synthetic_cycle_inputs((k as f64 - 360.0).to_radians());
+            if i.u == 0.0 {
+                continue;
+            }
+            for f_net in [p.tension, p.tension + (i.p_gas - p.p_below).max(0.0) * p.height * lc] {
+                for eta in [4e-3, 8e-3, 2e-2] {
+                    let (h, lift) = solve_film_average_flow(&p, eta, i.u, f_net, None);
+                    if lift {
+                        continue;
+                    }
+                    let load = |y: f64| lc * eta * i.u.abs() * t.steady.load1_asinh(y).unwrap() + t.asperity.eval_asinh(y).unwrap_or(0.0);
+                    let (mut lo, mut hi) = ((-6.0f64).asinh(), t.y_lift);
+                    for _ in 0..200 {
+                        let m = 0.5 * (lo + hi);
+                        if load(m) > f_net { lo = m } else { hi = m }
+                    }
+                    let y_newton = (h / sigma).asinh();
+                    worst = worst.max((y_newton - 0.5 * (lo + hi)).abs());
+                    n += 1;
+                }
+            }
+        }
+        eprintln!("Newton balance against bisection: worst {worst:.2e} in y over {n} balances");
+        assert!(n > 1000, "{n}");
+        assert!(worst < 1.5e-14, "{worst:e}"); // measured 4.9e-15
+    }
+
+    #[test]
+    fn thermal_loop_is_the_fixed_point_of_the_film_and_temperature() {
+        // Independent check of a converged evaluation: at its film and contact
+        // temperature, the heat balance T_c = T_in + k_r dT(eta(T_c), h) holds (the
+        // loop's fixed point, to its film tolerance), and the film balances the net
+        // load with the viscosity of T_c (to round-off: Newton's root).
+        let p = RingParams::default();
+        let mut worst = [0.0f64; 2];
+        for k in (0..720).step_by(5) {
+            let i = synthetic_cycle_inputs((k as f64 - 360.0).to_radians());
+            let o = evaluate(&p, &i, None);
+            if o.lift_off || i.u == 0.0 {
+                continue;
+            }
+            assert!(o.converged);
+            let t = ring_tables(&p);
+            let g = o.t_inlet + p.relaxation * loop_rise(&p, Some(t.as_ref()), o.viscosity, i.u, o.h_nominal, 0.0);
+            worst[0] = worst[0].max((g - o.t_contact).abs() / (o.t_contact - o.t_inlet).max(1e-3));
+            worst[1] = worst[1].max(((o.w_hydro + o.w_asperity - o.f_net) / o.f_net).abs());
+        }
+        eprintln!("thermal loop fixed point: worst {:.2e} of the rise, balance {:.2e}", worst[0], worst[1]);
+        assert!(worst[0] < 6e-9, "{worst:?}"); // measured 1.8e-9 (the loop stops on the film's change, 1e-6)
+        assert!(worst[1] < 9e-15, "{worst:?}"); // measured 3.0e-15
     }
 
     #[test]

@@ -678,6 +678,9 @@ pub struct LogTable {
 struct LazyNodes {
     y0: f64,
     dy: f64,
+    /// `1 / dy` (for the spline's slope) and `len - 3` as a float (the last cell's end in `s`).
+    inv_dy: f64,
+    s_max: f64,
     len: usize,
     kinds: usize,
     /// `f(H, out)` writes the `kinds` values at `H` into `out`.
@@ -764,6 +767,8 @@ impl LogTable {
         let nodes = std::sync::Arc::new(LazyNodes {
             y0,
             dy,
+            inv_dy: 1.0 / dy,
+            s_max: (len - 3) as f64,
             len,
             kinds: K,
             f: Box::new(move |h, out| out.copy_from_slice(&f(h))),
@@ -807,6 +812,28 @@ impl LogTable {
         self.at(i, t)
     }
 
+    /// The spline's `ln f` at `H = sinh(y)` and its slope `d ln f / dy` there, the
+    /// exact derivative of the cubic (for Newton's method in `y`): `exp` of the first
+    /// is [`LogTable::eval_asinh`] bit for bit. `None` where that is `None` or the
+    /// slope is not finite.
+    #[inline]
+    pub fn ln_and_slope_asinh(&self, y: f64) -> Option<(f64, f64)> {
+        let (i, t) = self.locate_asinh(y)?;
+        let ln = self.nodes.ln4(i, self.k);
+        let v = spline(ln, t);
+        let [ym, y0, y1, y2] = ln;
+        let (m0, m1) = (0.5 * (y1 - ym), 0.5 * (y2 - y0));
+        let t2 = t * t;
+        // d/dt of the Hermite form in `spline`, per unit y (t = (y - y_i) / dy).
+        let dv_dt = (6.0 * t2 - 6.0 * t) * (y0 - y1) + (3.0 * t2 - 4.0 * t + 1.0) * m0 + (3.0 * t2 - 2.0 * t) * m1;
+        let slope = dv_dt * self.nodes.inv_dy;
+        if v.is_finite() && slope.is_finite() {
+            Some((v, slope))
+        } else {
+            None
+        }
+    }
+
     /// Cell and fraction of `H` in the grid (`None` outside).
     #[inline]
     fn locate(&self, h_ratio: f64) -> Option<(usize, f64)> {
@@ -821,7 +848,7 @@ impl LogTable {
     fn locate_asinh(&self, y: f64) -> Option<(usize, f64)> {
         let len = self.nodes.len;
         let s = (y - self.nodes.y0) / self.nodes.dy;
-        if !(s >= 0.0) || !(s <= (len - 3) as f64) {
+        if !(s >= 0.0) || !(s <= self.nodes.s_max) {
             return None;
         }
         // s >= 0 here: the conversion truncates, which is `floor` (no libm call).
@@ -836,15 +863,21 @@ impl LogTable {
     }
 }
 
-/// `exp` of the Catmull-Rom spline through the four `ln` values `[y_-1, y_0, y_1, y_2]`
-/// of a cell at fraction `t`; `None` where it is not finite.
+/// The Catmull-Rom spline through the four `ln` values `[y_-1, y_0, y_1, y_2]` of
+/// a cell at fraction `t` (cubic Hermite on the cell `[y_0, y_1]` with central-difference slopes).
 #[inline]
-fn spline_exp(ln: [f64; 4], t: f64) -> Option<f64> {
+fn spline(ln: [f64; 4], t: f64) -> f64 {
     let [ym, y0, y1, y2] = ln;
     let (m0, m1) = (0.5 * (y1 - ym), 0.5 * (y2 - y0));
     let t2 = t * t;
     let t3 = t2 * t;
-    let v = (2.0 * t3 - 3.0 * t2 + 1.0) * y0 + (t3 - 2.0 * t2 + t) * m0 + (-2.0 * t3 + 3.0 * t2) * y1 + (t3 - t2) * m1;
+    (2.0 * t3 - 3.0 * t2 + 1.0) * y0 + (t3 - 2.0 * t2 + t) * m0 + (-2.0 * t3 + 3.0 * t2) * y1 + (t3 - t2) * m1
+}
+
+/// `exp` of [`spline`]; `None` where the spline is not finite.
+#[inline]
+fn spline_exp(ln: [f64; 4], t: f64) -> Option<f64> {
+    let v = spline(ln, t);
     if v.is_finite() {
         Some(v.exp())
     } else {
@@ -942,6 +975,12 @@ impl SteadyTable {
     #[inline]
     pub fn load1(&self, h_ratio: f64) -> Option<f64> {
         self.load.eval(h_ratio)
+    }
+
+    /// `ln W_1` and `d ln W_1 / dy` at `H = sinh(y)` ([`LogTable::ln_and_slope_asinh`]).
+    #[inline]
+    pub fn ln_load1_and_slope_asinh(&self, y: f64) -> Option<(f64, f64)> {
+        self.load.ln_and_slope_asinh(y)
     }
 
     /// [`SteadyTable::load1`] at `H = sinh(y)` ([`LogTable::eval_asinh`]).
@@ -1440,6 +1479,40 @@ mod tests {
             let (wa, wo) = a.eval_with(&other, h);
             assert_eq!((bits(wa), bits(wo)), (bits(a.eval(h)), bits(other.eval(h))), "H {h}");
         }
+    }
+
+    #[test]
+    fn spline_slope_is_the_derivative_of_the_spline_and_of_the_function() {
+        // ln f of f(H) = exp(0.2 H) + 1 at H = sinh y has the closed-form slope
+        // d ln f / dy = 0.2 exp(0.2 H) cosh(y) / f. The spline's ln value is the ln of
+        // eval_asinh (its exp the same bits), its slope the central difference of that
+        // ln value inside a cell (step 1e-7 in y: rounding of ln f ~ 8 over 1e-7, ~1e-8)
+        // and the closed form to the spline's own accuracy (cubic Hermite with
+        // central-difference slopes, step 0.004: O(dy^2) in the slope).
+        let f = |h: f64| (0.2 * h).exp() + 1.0;
+        let t = LogTable::new(f, -8.0, 40.0, 0.004);
+        let (y0, dy) = (t.nodes.y0, t.nodes.dy);
+        let (mut worst_fd, mut worst_exact) = (0.0f64, 0.0f64);
+        for i in 1..1000 {
+            let y = y0 + dy * (1.0 + 0.9 * (i as f64 / 1000.0) * (t.nodes.s_max - 2.0)) + 0.37 * dy;
+            let (v, slope) = t.ln_and_slope_asinh(y).unwrap();
+            assert_eq!(v.exp().to_bits(), t.eval_asinh(y).unwrap().to_bits(), "y {y}");
+            let (s, _) = t.locate_asinh(y).unwrap();
+            let d = 1e-7;
+            let (a, b) = (y - d, y + d);
+            if t.locate_asinh(a).unwrap().0 != s || t.locate_asinh(b).unwrap().0 != s {
+                continue; // the difference would straddle a node, where the spline is only C1
+            }
+            let fd = (t.ln_and_slope_asinh(b).unwrap().0 - t.ln_and_slope_asinh(a).unwrap().0) / (2.0 * d);
+            worst_fd = worst_fd.max((slope - fd).abs() / fd.abs().max(1e-3));
+            let h = y.sinh();
+            let exact = 0.2 * (0.2 * h).exp() * y.cosh() / f(h);
+            worst_exact = worst_exact.max((slope - exact).abs() / exact.abs().max(1e-3));
+        }
+        eprintln!("spline slope: {worst_fd:.2e} from the central difference, {worst_exact:.2e} from the closed form");
+        assert!(worst_fd < 4e-8, "{worst_fd:e}"); // measured 1.4e-8
+        assert!(worst_exact < 1.3e-5, "{worst_exact:e}"); // measured 4.3e-6
+        assert!(t.ln_and_slope_asinh(y0 - 0.1).is_none() && t.ln_and_slope_asinh(f64::NAN).is_none());
     }
 
     #[test]
