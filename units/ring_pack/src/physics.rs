@@ -536,10 +536,10 @@ fn film_state(p: &RingParams, tables: Option<&RingTables>, eta: f64, u: f64, h: 
 ///
 /// The total load falls strictly with `h`, so the root is unique. It is found
 /// in `y = asinh(h / sigma)` (linear near contact, logarithmic for thick
-/// films): by Newton's method on `ln W(y) - ln F_net` ([`newton_balance`])
+/// films): by Newton's method on `ln W(y) - ln F_net`
 /// wherever the tables give the load and its slope (the steady film: no
 /// squeeze, inside the tables), started at the film a thick hydrodynamic film
-/// would have ([`hydrodynamic_start`]); else by Brent's method: the
+/// would have; else by Brent's method: the
 /// hydrodynamic load is >= 0, so the root lies above the asperity-only root
 /// `h_a` (`W_a(h_a) = F_net`, Brent on a checked bracket that is widened into
 /// interference until it holds), and the residual `(W - F)/(W + F)` (finite
