@@ -574,12 +574,13 @@ impl Unit for InlineCrankTrainUnit {
     fn do_step(&mut self, time: f64, h: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<StepOutcome, UnitError> {
         let vrs = inputs();
         let path = InlinePath { value: vrs.map(|vr| store.real(vr)), derivatives: vrs.map(|vr| [1, 2, 3].map(|k| store.input_derivative(vr, k))) };
-        self.sim.set_linearisation(&partials(store)).map_err(UnitError::Other)?;
-        // the outputs at the step's end come with the step (the evaluation the torsion's
-        // forcing at the end needs anyway: `outputs(&path.at(h), &self.sim.lin)` bit for bit)
         // the step's start from the outputs read at these very inputs, if they were
         let inputs_at_start = path.array_at(0.0).map(f64::to_bits);
         let start = self.step_start.take().and_then(|(at, s)| (at == inputs_at_start).then_some(s));
+        // about the kinematics of that evaluation (the current ones: no second evaluation)
+        self.sim.set_linearisation_from(&partials(store), start.as_ref()).map_err(UnitError::Other)?;
+        // the outputs at the step's end come with the step (the evaluation the torsion's
+        // forcing at the end needs anyway: `outputs(&path.at(h), &self.sim.lin)` bit for bit)
         let o = match self.sim.step_from(h, &path, start) {
             Ok(o) => o,
             Err(e) => return Ok(StepOutcome::Discard(format!("crank_train_inline: step {h:e} s at t = {time:e} s: {e}"))),

@@ -96,7 +96,20 @@ pub const NI_BENT: usize = NI_RIGID + 2 * MAX_BENDING + 2;
 /// rigid engine is integrated with these alone (the jets, the LU and TR-BDF2 are generic
 /// over the count), so that its arithmetic, and its cost, are what they were before the
 /// bending coordinates existed.
-pub const NI_RIGID: usize = 5 + 2 * MAX_CYLINDERS;
+pub const NI_RIGID: usize = rigid_coordinates(MAX_CYLINDERS);
+
+/// Number of coordinates of the rigid engine of `cylinders` cylinders (no bending, ideal
+/// big ends, the superposed torsion): the crank body's five and each cylinder's [`xp`],
+/// [`gp`], which are the first `5 + 2 cylinders` of the [`NI`] (cylinder `c`'s are `5 + 2c`
+/// and `6 + 2c`), so that the coordinates of the absent cylinders come after them. The
+/// rigid engine is integrated over [`rigid_coordinates`]`(2)` = 9, `(4)` = 13 or
+/// [`NI_RIGID`] = 17 coordinates, the least of these that holds its cylinders
+/// ([`InlineTrain`]'s one choice of the count): the dropped coordinates are locked, every
+/// gradient entry of theirs an exact zero that no sum adds, so the arithmetic is the same
+/// and the jets and the outer products are shorter (docs/model.md section 4.8).
+pub const fn rigid_coordinates(cylinders: usize) -> usize {
+    5 + 2 * cylinders
+}
 
 /// A state vector of the inline crank train.
 pub type VecI = VecK<NI>;
@@ -649,6 +662,9 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
     if !p.ideal_big_end && K < NI_BE {
         return Err(format!("the crank train with floating big ends needs the first {NI_BE} coordinates ({K} given)"));
     }
+    if K < rigid_coordinates(e.cylinders) {
+        return Err(format!("the crank train of {} cylinders needs the first {} coordinates ({K} given)", e.cylinders, rigid_coordinates(e.cylinders)));
+    }
     let twist = body.twist.as_ref();
     if twist.is_some() && K < NI {
         return Err(format!("the crank train with the coupled torsion needs all {NI} coordinates ({K} given)"));
@@ -923,38 +939,58 @@ fn outer<const K: usize>(m: &mut MatK<K>, s: f64, a: &[f64; K], b: &[f64; K]) {
         }
     }
 }
-/// `m += s_1 a_1 b_1^T + s_2 a_2 b_2^T + ...`: every entry gets its terms in their order,
+/// The entries at which any of a few gradients is nonzero, in increasing order: where a
+/// body's outer products can be nonzero.
+struct Support<const K: usize> {
+    at: [usize; K],
+    n: usize,
+}
+
+impl<const K: usize> Support<K> {
+    fn of<const V: usize>(vecs: [&[f64; K]; V]) -> Support<K> {
+        let mut at = [0usize; K];
+        let mut n = 0;
+        for i in 0..K {
+            if vecs.iter().any(|v| v[i] != 0.0) {
+                at[n] = i;
+                n += 1;
+            }
+        }
+        Support { at, n }
+    }
+}
+
+/// `m += s_1 a_1 b_1^T + s_2 a_2 b_2^T + ...` with the term `(s, a, b)` the scale and the
+/// indices into `vecs` of its two gradients: every entry gets its terms in their order,
 /// so bit for bit the [`outer`] calls one after another (a term that `outer` skips for a
 /// zero factor is a zero here, which leaves the entry as it is, by the argument there), in
-/// one pass over the union of the nonzero rows and columns.
-fn outer_terms<const K: usize, const T: usize>(m: &mut MatK<K>, terms: [(f64, &[f64; K], &[f64; K]); T]) {
-    let (mut rows, mut cols) = ([0usize; K], [0usize; K]);
-    let (mut n_rows, mut n_cols) = (0, 0);
-    for i in 0..K {
-        if terms.iter().any(|t| t.1[i] != 0.0) {
-            rows[n_rows] = i;
-            n_rows += 1;
-        }
-        if terms.iter().any(|t| t.2[i] != 0.0) {
-            cols[n_cols] = i;
-            n_cols += 1;
-        }
-    }
+/// one pass over the rows and columns of `over`, the [`Support`] of `vecs` (a term outside
+/// it is a zero too). The distinct gradients are scanned once, whatever the number of terms
+/// (the body's rotation has nine terms of three gradients, a linear force's `k` and `c` both
+/// the same two: [`linear`] scans them once for both).
+fn outer_terms<const K: usize, const V: usize, const T: usize>(m: &mut MatK<K>, over: &Support<K>, vecs: [&[f64; K]; V], terms: [(f64, usize, usize); T]) {
+    let at = &over.at[..over.n];
     let mut sa = [0.0; T];
-    for &i in &rows[..n_rows] {
+    for &i in at {
         for (x, t) in sa.iter_mut().zip(&terms) {
-            *x = t.0 * t.1[i];
+            *x = t.0 * vecs[t.1][i];
         }
         let row = &mut m[i];
-        for &j in &cols[..n_cols] {
+        for &j in at {
             let mut x = row[j];
             for (s, t) in sa.iter().zip(&terms) {
-                x += s * t.2[j];
+                x += s * vecs[t.2][j];
             }
             row[j] = x;
         }
     }
 }
+
+/// [`outer_terms`] over the [`Support`] of `vecs`.
+fn outer_sum<const K: usize, const V: usize, const T: usize>(m: &mut MatK<K>, vecs: [&[f64; K]; V], terms: [(f64, usize, usize); T]) {
+    outer_terms(m, &Support::of(vecs), vecs, terms);
+}
+
 fn axpy<const K: usize>(x: &mut VecK<K>, s: f64, a: &[f64; K]) {
     for i in 0..K {
         x[i] += s * a[i];
@@ -966,9 +1002,10 @@ fn linear<const K: usize>(e: &Linear2, x: [&JetK<K>; 2], out: &mut Asm<K>, jac: 
         axpy(&mut out.q, f[a], &x[a].g);
     }
     if jac {
-        let (g0, g1) = (&x[0].g, &x[1].g);
-        outer_terms(&mut out.k, [(-e.k[0][0], g0, g0), (-e.k[0][1], g0, g1), (-e.k[1][0], g1, g0), (-e.k[1][1], g1, g1)]);
-        outer_terms(&mut out.c, [(-e.c[0][0], g0, g0), (-e.c[0][1], g0, g1), (-e.c[1][0], g1, g0), (-e.c[1][1], g1, g1)]);
+        let g = [&x[0].g, &x[1].g];
+        let over = Support::of(g);
+        outer_terms(&mut out.k, &over, g, [(-e.k[0][0], 0, 0), (-e.k[0][1], 0, 1), (-e.k[1][0], 1, 0), (-e.k[1][1], 1, 1)]);
+        outer_terms(&mut out.c, &over, g, [(-e.c[0][0], 0, 0), (-e.c[0][1], 0, 1), (-e.c[1][0], 1, 0), (-e.c[1][1], 1, 1)]);
     }
     f
 }
@@ -986,7 +1023,7 @@ fn rotation_terms<const K: usize>(ib: &[[f64; 3]; 3], wr: &[RateK<K>; 3], out: &
         axpy(&mut out.h, ibias + gyro[a], &wr[a].g);
     }
     let wg = [&wr[0].g, &wr[1].g, &wr[2].g];
-    outer_terms(&mut out.m, [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|ab| (ib[ab / 3][ab % 3], wg[ab / 3], wg[ab % 3])));
+    outer_sum(&mut out.m, wg, [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|ab| (ib[ab / 3][ab % 3], ab / 3, ab % 3)));
 }
 
 /// A rigid body's rate of angular momentum in its own frame at the accelerations `acc`,
@@ -1052,7 +1089,7 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
         }
     };
     let cc = &kin.crank_com;
-    outer_terms(&mut out.m, [(body.mass, &cc[0].g, &cc[0].g), (body.mass, &cc[1].g, &cc[1].g), (body.mass, &cc[2].g, &cc[2].g)]);
+    outer_sum(&mut out.m, [&cc[0].g, &cc[1].g, &cc[2].g], [(body.mass, 0, 0), (body.mass, 1, 1), (body.mass, 2, 2)]);
     trans(body.mass, &kin.crank_com, out);
     // crank body rotation with the full inertia tensor
     rotation_terms(&body.inertia, &kin.w, out);
@@ -1062,7 +1099,7 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
         // inertia at theta + psi, the chain's springs and dashpots on the twists
         for (ci, sg) in kin.seg.iter().enumerate() {
             let m = t.segment_mass;
-            outer_terms(&mut out.m, [(m, &sg.com[0].g, &sg.com[0].g), (m, &sg.com[1].g, &sg.com[1].g), (m, &sg.com[2].g, &sg.com[2].g)]);
+            outer_sum(&mut out.m, [&sg.com[0].g, &sg.com[1].g, &sg.com[2].g], [(m, 0, 0), (m, 1, 1), (m, 2, 2)]);
             trans(m, &sg.com, out);
             rotation_terms(&t.segment_inertia[ci], &sg.w, out);
         }
@@ -1118,7 +1155,7 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
             for (a, r) in [f0, f1, f2].into_iter().enumerate() {
                 axpy(&mut out.h, fi[a] * r.bias + gyro[a], &r.g);
             }
-            outer_terms(&mut out.m, [(fi[0], &f0.g, &f0.g), (fi[1], &f1.g, &f1.g), (fi[2], &f2.g, &f2.g)]);
+            outer_sum(&mut out.m, [&f0.g, &f1.g, &f2.g], [(fi[0], 0, 0), (fi[1], 1, 1), (fi[2], 2, 2)]);
         }
     }
     for ci in 0..e.cylinders {
@@ -1126,7 +1163,7 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
         let l = &loads.cyl[ci];
         // the rod's and the piston's translation and rotation, in this order
         let (rc, pc, ra, tl) = (&cy.rod_com, &cy.piston_com, &cy.rod_angle.g, &cy.tilt.g);
-        outer_terms(&mut out.m, [(p.conrod_mass, &rc[0].g, &rc[0].g), (p.conrod_mass, &rc[1].g, &rc[1].g), (p.piston_mass, &pc[0].g, &pc[0].g), (p.piston_mass, &pc[1].g, &pc[1].g), (p.conrod_inertia, ra, ra), (p.piston_inertia, tl, tl)]);
+        outer_sum(&mut out.m, [&rc[0].g, &rc[1].g, &pc[0].g, &pc[1].g, ra, tl], [(p.conrod_mass, 0, 0), (p.conrod_mass, 1, 1), (p.piston_mass, 2, 2), (p.piston_mass, 3, 3), (p.conrod_inertia, 4, 4), (p.piston_inertia, 5, 5)]);
         trans(p.conrod_mass, &cy.rod_com, out);
         trans(p.piston_mass, &cy.piston_com, out);
         for (inertia, a) in [(p.conrod_inertia, &cy.rod_angle), (p.piston_inertia, &cy.tilt)] {
@@ -1225,8 +1262,14 @@ fn ring_rate<const K: usize>(kin: &Kin<K>, v: &VecK<K>) -> RateK<K> {
 
 /// Accelerations (0 on locked coordinates) and reactions `M a + h - Q` on locked rows.
 pub fn solve<const K: usize>(free: &[bool; NI], a: &Asm<K>) -> Result<(VecK<K>, VecK<K>), String> {
-    let idx: Vec<usize> = (0..K).filter(|&i| free[i]).collect();
-    let n = idx.len();
+    // the free coordinates (no allocation: this runs at every output evaluation)
+    let mut free_at = [0usize; K];
+    let mut n = 0;
+    for i in 0..K {
+        free_at[n] = i;
+        n += free[i] as usize;
+    }
+    let idx = &free_at[..n];
     let mut acc = [0.0; K];
     if n > 0 {
         let mut m = [[0.0; K]; K];
@@ -1356,8 +1399,9 @@ mod state_vector {
 
 /// `self.method::<K>(args)` with `K` the coordinates the engine integrates: all [`NI`]
 /// with the coupled torsion, the first [`NI_BE`] with floating big ends, the first
-/// [`NI_BENT`] with the crankshaft's bending and ideal big ends, the first [`NI_RIGID`]
-/// otherwise (the one place that choice is made).
+/// [`NI_BENT`] with the crankshaft's bending and ideal big ends, otherwise (the rigid
+/// engine) the first [`rigid_coordinates`] of 2, 4 or [`MAX_CYLINDERS`] cylinders, the
+/// least that holds the engine's (the one place that choice is made).
 macro_rules! over_its_coordinates {
     ($self:ident . $method:ident ( $($arg:expr),* )) => {
         if $self.body.twist.is_some() {
@@ -1366,6 +1410,10 @@ macro_rules! over_its_coordinates {
             $self.$method::<NI_BE>($($arg),*)
         } else if $self.body.bending.is_some() {
             $self.$method::<NI_BENT>($($arg),*)
+        } else if $self.engine.cylinders <= 2 {
+            $self.$method::<{ rigid_coordinates(2) }>($($arg),*)
+        } else if $self.engine.cylinders <= 4 {
+            $self.$method::<{ rigid_coordinates(4) }>($($arg),*)
         } else {
             $self.$method::<NI_RIGID>($($arg),*)
         }
@@ -1382,6 +1430,36 @@ pub struct StepStart {
     acc: VecI,
     /// The work groups' powers (the quadratures' stage 0).
     power: [f64; NW],
+    /// The interface kinematics the step's linearisation is taken about (they depend on the
+    /// state alone, not on the inputs).
+    about: LinearisationPoint,
+}
+
+/// The interface kinematics at one state that a linearisation is taken about
+/// ([`InlineTrain::set_linearisation`]): per main bearing the journal's `[x, y]` and rates,
+/// per cylinder the skirt edges' `[e_top, e_bot]` and rates and the big end's rod-frame
+/// eccentricity and rates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearisationPoint {
+    mb: [([f64; 2], [f64; 2]); MAX_BEARINGS],
+    skirt: [([f64; 2], [f64; 2]); MAX_CYLINDERS],
+    be: [([f64; 2], [f64; 2]); MAX_CYLINDERS],
+}
+
+impl LinearisationPoint {
+    fn of<const K: usize>(e: &Inline, kin: &Kin<K>) -> LinearisationPoint {
+        let value_and_rate = |x: &[JetK<K>; 2]| ([x[0].v, x[1].v], [x[0].d, x[1].d]);
+        let mut at = LinearisationPoint { mb: [([0.0; 2], [0.0; 2]); MAX_BEARINGS], skirt: [([0.0; 2], [0.0; 2]); MAX_CYLINDERS], be: [([0.0; 2], [0.0; 2]); MAX_CYLINDERS] };
+        for j in 0..e.bearings() {
+            at.mb[j] = value_and_rate(&kin.journal[j]);
+        }
+        for c in 0..e.cylinders {
+            let cy = &kin.cyl[c];
+            at.skirt[c] = value_and_rate(&[cy.e_top, cy.e_bot]);
+            at.be[c] = value_and_rate(&cy.big_end);
+        }
+        at
+    }
 }
 
 /// The mechanics at one state with one set of inputs: the velocities, the kinematics,
@@ -1446,6 +1524,18 @@ impl<const K: usize> MechSystem<K> for Sys<'_, K> {
         if self.e.base.prescribed_speed {
             let (_, res) = solve(&self.e.free(), &a)?;
             self.power_last[W_DRIVE] = res[TH] * v[TH];
+        }
+        if self.n == K {
+            // every coordinate free (the index map the identity): the matrices whole
+            for i in 0..K {
+                out.f[i] = a.q[i] - a.h[i];
+            }
+            out.m = a.m;
+            if jacobian {
+                out.k = a.k;
+                out.c = a.c;
+            }
+            return Ok(());
         }
         for r in 0..self.n {
             let i = self.idx[r];
@@ -1558,39 +1648,58 @@ impl InlineTrain {
 
     /// The linearisation for the coming step about the current kinematics.
     pub fn set_linearisation(&mut self, partials: &InlinePartials) -> Result<(), String> {
-        over_its_coordinates!(self.set_linearisation_k(partials))
+        let about = over_its_coordinates!(self.linearisation_point_k());
+        self.set_linearisation_about(partials, &about?);
+        Ok(())
     }
 
-    fn set_linearisation_k<const K: usize>(&mut self, partials: &InlinePartials) -> Result<(), String> {
+    /// [`InlineTrain::set_linearisation`] about the kinematics `start` was evaluated at
+    /// (from [`InlineTrain::outputs_and_step_start`] at the current state: the kinematics
+    /// depend on the state alone, so these are the current ones bit for bit, and the
+    /// kinematic map is not evaluated again); `None` evaluates them.
+    pub fn set_linearisation_from(&mut self, partials: &InlinePartials, start: Option<&StepStart>) -> Result<(), String> {
+        match start {
+            Some(s) => {
+                self.set_linearisation_about(partials, &s.about);
+                Ok(())
+            }
+            None => self.set_linearisation(partials),
+        }
+    }
+
+    fn linearisation_point_k<const K: usize>(&self) -> Result<LinearisationPoint, String> {
         // values only, which do not depend on the coordinate count (a jet's value and rate
         // never read its gradient): the engine's own count, the cheapest
         let mut kin = Kin::<K>::blank();
         kinematics_into(&self.engine, &self.body, &head::<K>(&self.q), &head::<K>(&self.v), &mut kin)?;
+        Ok(LinearisationPoint::of(&self.engine, &kin))
+    }
+
+    fn set_linearisation_about(&mut self, partials: &InlinePartials, about: &LinearisationPoint) {
         let nonzero = |rows: &[[f64; 4]]| rows.iter().flatten().any(|&x| x != 0.0);
         let mut lin = InlineLin::default();
         for j in 0..self.engine.bearings() {
             let d = &partials.mb[j];
-            let jr = &kin.journal[j];
-            lin.mb[j] = nonzero(d).then(|| Linear2 { k: [[d[0][0], d[0][1]], [d[1][0], d[1][1]]], c: [[d[0][2], d[0][3]], [d[1][2], d[1][3]]], x_ref: [jr[0].v, jr[1].v], v_ref: [jr[0].d, jr[1].d] });
+            let (x_ref, v_ref) = about.mb[j];
+            lin.mb[j] = nonzero(d).then(|| Linear2 { k: [[d[0][0], d[0][1]], [d[1][0], d[1][1]]], c: [[d[0][2], d[0][3]], [d[1][2], d[1][3]]], x_ref, v_ref });
         }
         for c in 0..self.engine.cylinders {
             let s = &partials.skirt[c];
-            let cy = &kin.cyl[c];
             let (tt, ta, bt, ba) = (&s[0], &s[1], &s[2], &s[3]);
+            let (x_ref, v_ref) = about.skirt[c];
             lin.skirt[c] = nonzero(s).then(|| Linear2 {
                 k: [[ta[0] - tt[0], ta[1] - tt[1]], [ba[0] - bt[0], ba[1] - bt[1]]],
                 c: [[ta[2] - tt[2], ta[3] - tt[3]], [ba[2] - bt[2], ba[3] - bt[3]]],
-                x_ref: [cy.e_top.v, cy.e_bot.v],
-                v_ref: [cy.e_top.d, cy.e_bot.d],
+                x_ref,
+                v_ref,
             });
             // the big end's block in the rod frame, about the rod-frame eccentricity (as the
             // single-cylinder model's; none with the ideal big end)
             let d = &partials.be[c];
-            let eb = &cy.big_end;
-            lin.be[c] = (!self.engine.base.ideal_big_end && nonzero(d)).then(|| Linear2 { k: [[d[0][0], d[0][1]], [d[1][0], d[1][1]]], c: [[d[0][2], d[0][3]], [d[1][2], d[1][3]]], x_ref: [eb[0].v, eb[1].v], v_ref: [eb[0].d, eb[1].d] });
+            let (x_ref, v_ref) = about.be[c];
+            lin.be[c] = (!self.engine.base.ideal_big_end && nonzero(d)).then(|| Linear2 { k: [[d[0][0], d[0][1]], [d[1][0], d[1][1]]], c: [[d[0][2], d[0][3]], [d[1][2], d[1][3]]], x_ref, v_ref });
         }
         self.lin = lin;
-        Ok(())
     }
 
     /// Advance by `big_h` with the inputs following `path`.
@@ -1660,11 +1769,14 @@ impl InlineTrain {
             self.integrator.stats.evaluations += 1;
         }
         let (q, v) = sys.full(big_h, &qf, &vf);
-        self.work = sys.work;
+        // the end's evaluation into the integrator's last one (kinematics_into and
+        // assemble_into overwrite an earlier result exactly as they fill a blank one)
+        let Sys { kin, asm, work, .. } = sys;
+        self.work = work;
         self.q = widen(&q);
         self.v = widen(&v);
         let loads = path.at(big_h);
-        let mut end = Mechanics::blank();
+        let mut end = Mechanics { v: [0.0; K], kin, asm, acc: [0.0; K], res: [0.0; K] };
         self.mechanics_into::<K>(&loads, &self.lin, &mut end).map_err(StepError::System)?;
         if self.body.twist.is_none() {
             let f1 = self.torsion_forcing_at(&end, &loads);
@@ -1716,7 +1828,7 @@ impl InlineTrain {
             power[W_DRIVE] = at.res[TH] * at.v[TH];
         }
         let forcing = if self.body.twist.is_some() { Vec::new() } else { self.torsion_forcing_at(&at, loads) };
-        let start = StepStart { forcing, acc: widen(&at.acc), power };
+        let start = StepStart { forcing, acc: widen(&at.acc), power, about: LinearisationPoint::of(&self.engine, &at.kin) };
         Ok((self.outputs_at(&at), start))
     }
 
@@ -2759,18 +2871,19 @@ mod in_place_tests {
             x
         };
         let (a, b, c) = (vec(1.3), vec(2.9), vec(0.7));
-        let terms = [(1.0, &a, &b), (1e-13, &c, &a), (-0.7, &a, &b), (0.0, &a, &a), (3.1, &b, &c)];
+        let vecs = [&a, &b, &c];
+        let terms = [(1.0, 0, 1), (1e-13, 2, 0), (-0.7, 0, 1), (0.0, 0, 0), (3.1, 1, 2)];
         let mut m = [[0.0; 9]; 9];
         m[2][3] = 5.5;
         let mut plain = m;
         for (s, x, y) in terms {
             for i in 0..9 {
                 for j in 0..9 {
-                    plain[i][j] += s * x[i] * y[j];
+                    plain[i][j] += s * vecs[x][i] * vecs[y][j];
                 }
             }
         }
-        outer_terms(&mut m, terms);
+        outer_sum(&mut m, vecs, terms);
         assert_eq!(bits(&m), bits(&plain));
         let mut single = [[0.0; 9]; 9];
         let mut plain = single;
@@ -2837,8 +2950,12 @@ mod in_place_tests {
                 *d = [1e4 * (i as f64).sin(), 1e7 * (i as f64).cos(), 0.0];
             }
             let (_, before) = t.outputs_and_step_start(&path.at(0.0), &InlineLin::default()).unwrap();
+            let mut about_start = t.clone();
             t.set_linearisation(&partials).unwrap();
             assert!(t.lin.mb[0].is_some() && t.lin.skirt[3].is_some());
+            // the linearisation about the start's kinematics is the one about the state's
+            about_start.set_linearisation_from(&partials, Some(&before)).unwrap();
+            assert_eq!(bits(&about_start.lin), bits(&t.lin));
             let forcing = t.torsion_forcing(&path.at(0.0)).unwrap();
             assert_eq!(bits(&before.forcing), bits(&forcing));
             let (mut plain, mut shortcut, mut cached) = (t.clone(), t.clone(), t.clone());
