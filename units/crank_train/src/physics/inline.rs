@@ -46,8 +46,18 @@
 //! moment `J_p Omega` of its spin and the convective terms all come from the one kinetic
 //! energy, as for every other body; its rotary inertia is then left out of the rigid
 //! body's ([`CrankBody::flywheel_rotor`]), so that it is counted once. Without bending the extra coordinates are locked and the engine is
-//! integrated over its first [`NI_RIGID`] coordinates alone (with bending and ideal big
+//! integrated over its first [`rigid_coordinates`] of 2, 4 or 6 cylinders alone, the least
+//! of these that holds its cylinders (9, 13 or [`NI_RIGID`] = 17; with bending and ideal big
 //! ends over the first [`NI_BENT`]), so the rigid engine's arithmetic is unchanged.
+//!
+//! Cost (what the profile of the shipped inline-4 showed, docs/model.md section 4.8): the
+//! jets carry one gradient entry per integrated coordinate, so the count is chosen by
+//! cylinders; the outer products of the equations of motion run over the entries where a
+//! body's gradients are nonzero ([`Support`], scanned once per body); the step start's
+//! evaluation (the unit's output evaluation) also gives the kinematics the step's
+//! linearisation is taken about ([`InlineTrain::set_linearisation_from`]). Each of these
+//! leaves every bit as it was. Never: a speed-up that reorders a sum, or a cache that
+//! outlives the state it was computed at.
 //!
 //! Floating big ends (docs/model.md section 4.8): each rod closes its loop from its eye
 //! centre `E = B - e` and carries its cylinder's big-end bearing inputs, the film force
@@ -73,7 +83,7 @@ use super::crank_beam::{BeamSections, BendingData, CrankBeam, CrankCoupling, MAX
 use super::integrator::{EvalK, MechSystem, StepError, Tolerances, TrBdf2, advance_quadratures};
 use super::jet::{JetK, RateK};
 use super::linalg::{LuK, MatK, VecK};
-use super::model::{big_end_eye, in_rod_frame, rigid_rod, rotate, rotation, Linear2, Params};
+use super::model::{big_end_eye, in_rod_frame, rigid_rod, rotation, Linear2, Params};
 use super::torsion::{Torsion, TorsionCoupling, TorsionData, TorsionState};
 use e6_data::admissibility::Inadmissible;
 use serde::{Deserialize, Serialize};
@@ -630,6 +640,22 @@ fn sin_cos<const K: usize>(j: JetK<K>) -> (JetK<K>, JetK<K>) {
     (j.chain(s, c, -s), j.chain(c, -s, -c))
 }
 
+/// `R rho` for a constant body vector `rho`, its zero components skipped: the arithmetic of
+/// [`super::model::rotate`] (the same terms in the same order, so the same bits) in plain
+/// loops, which the compiler inlines into the kinematic map (`rotate`'s array `map` stayed a
+/// call per component there: 4 % of the inline-4's step in the profile).
+fn rotated<const K: usize>(r: &[[JetK<K>; 3]; 3], rho: [f64; 3]) -> [JetK<K>; 3] {
+    let mut out = [JetK::<K>::c(0.0); 3];
+    for (o, row) in out.iter_mut().zip(r) {
+        for k in 0..3 {
+            if rho[k] != 0.0 {
+                *o = *o + row[k].scale(rho[k]);
+            }
+        }
+    }
+    out
+}
+
 /// The kinematic map; fails only if a rod cannot reach its pin.
 pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: &VecK<K>) -> Result<Kin<K>, String> {
     let mut kin = Kin::blank();
@@ -652,7 +678,7 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
     let scb = sin_cos(beta);
     let rot = rotation(sct, sca, scb);
     let point = |rho: [f64; 3]| {
-        let r = rotate(&rot, rho);
+        let r = rotated(&rot, rho);
         [x0 + r[0], y0 + r[1], r[2]]
     };
     let beam = body.bending.as_ref();
@@ -709,9 +735,9 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
             let thc = th + c(tw(ci));
             let sc = sin_cos(thc);
             let rc = rotation(sc, sca, scb);
-            let r = rotate(&rc, crank_pin(ci));
+            let r = rotated(&rc, crank_pin(ci));
             twisted_pin[ci] = [x0 + r[0], y0 + r[1], r[2]];
-            let r = rotate(&rc, t.segment_com[ci]);
+            let r = rotated(&rc, t.segment_com[ci]);
             let w3c = RateK::<K>::coord(TH, v[TH]) + RateK::<K>::coord(tw(ci), v[tw(ci)]) - bd.times(sca.0);
             seg.push(Segment { com: [x0 + r[0], y0 + r[1], r[2]], w: [ad.times(sc.1) + bd.times(sca.1 * sc.0), bd.times(sca.1 * sc.1) - ad.times(sc.0), w3c], rot: rc.map(|r| r.map(|x| x.v)) });
         }
@@ -1490,10 +1516,11 @@ struct Sys<'a, const K: usize> {
     power_last: [f64; NW],
     power_stage: [[f64; NW]; 3],
     work: [f64; NW],
-    /// The last evaluation's kinematics and equations, overwritten by the next
-    /// (no copies of them per Newton iteration).
-    kin: Kin<K>,
-    asm: Asm<K>,
+    /// The last evaluation's kinematics and equations, overwritten by the next (no copies
+    /// of them per Newton iteration; borrowed, so that the step's end is evaluated into
+    /// them without moving them, a copy of some 14 kB).
+    kin: &'a mut Kin<K>,
+    asm: &'a mut Asm<K>,
 }
 
 impl<const K: usize> Sys<'_, K> {
@@ -1517,9 +1544,9 @@ impl<const K: usize> MechSystem<K> for Sys<'_, K> {
     }
     fn eval(&mut self, tau: f64, qf: &VecK<K>, vf: &VecK<K>, jacobian: bool, out: &mut EvalK<K>) -> Result<(), String> {
         let (q, v) = self.full(tau, qf, vf);
-        kinematics_into(self.e, self.body, &q, &v, &mut self.kin)?;
-        assemble_into(self.e, self.body, &self.kin, &v, &self.path.at(tau), self.lin, jacobian, &mut self.asm);
-        let a = &self.asm;
+        kinematics_into(self.e, self.body, &q, &v, self.kin)?;
+        assemble_into(self.e, self.body, self.kin, &v, &self.path.at(tau), self.lin, jacobian, self.asm);
+        let a = &*self.asm;
         self.power_last = a.power;
         if self.e.base.prescribed_speed {
             let (_, res) = solve(&self.e.free(), &a)?;
@@ -1734,6 +1761,10 @@ impl InlineTrain {
             qf[r] = self.q[idx[r]];
             vf[r] = self.v[idx[r]];
         }
+        // the integrator's evaluations go into `end`'s kinematics and equations, and then
+        // the step end's (kinematics_into and assemble_into overwrite an earlier result
+        // exactly as they fill a blank one)
+        let mut end = Mechanics::blank();
         let mut sys = Sys {
             e: &self.engine,
             body: &self.body,
@@ -1746,8 +1777,8 @@ impl InlineTrain {
             power_last: [0.0; NW],
             power_stage: [[0.0; NW]; 3],
             work: self.work,
-            kin: Kin::blank(),
-            asm: Asm::blank(),
+            kin: &mut end.kin,
+            asm: &mut end.asm,
         };
         let (f0, a0) = match start {
             Some(start) => {
@@ -1769,14 +1800,10 @@ impl InlineTrain {
             self.integrator.stats.evaluations += 1;
         }
         let (q, v) = sys.full(big_h, &qf, &vf);
-        // the end's evaluation into the integrator's last one (kinematics_into and
-        // assemble_into overwrite an earlier result exactly as they fill a blank one)
-        let Sys { kin, asm, work, .. } = sys;
-        self.work = work;
+        self.work = sys.work;
         self.q = widen(&q);
         self.v = widen(&v);
         let loads = path.at(big_h);
-        let mut end = Mechanics { v: [0.0; K], kin, asm, acc: [0.0; K], res: [0.0; K] };
         self.mechanics_into::<K>(&loads, &self.lin, &mut end).map_err(StepError::System)?;
         if self.body.twist.is_none() {
             let f1 = self.torsion_forcing_at(&end, &loads);

@@ -38,7 +38,14 @@ impl<const K: usize> LuK<K> {
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
-        let scale = (0..n).flat_map(|i| (0..n).map(move |j| (i, j))).map(|(i, j)| a[i][j].abs()).fold(0.0, f64::max);
+        // the largest magnitude, entry by entry in row order (what a fold of `f64::max` over
+        // the flattened block gives; plain loops, which the compiler keeps free of calls)
+        let mut scale = 0.0_f64;
+        for row in &a[..n] {
+            for x in &row[..n] {
+                scale = scale.max(x.abs());
+            }
+        }
         if !(scale > 0.0) || !scale.is_finite() {
             return Err(Singular);
         }
