@@ -2997,6 +2997,71 @@ mod in_place_tests {
             let _ = loads;
         }
     }
+
+    /// `t` stepped over `K` coordinates (the first `K` of the [`NI`]).
+    fn stepped_over<const K: usize>(t: &InlineTrain, path: &InlinePath) -> (InlineOutputs, InlineTrain) {
+        let mut t = t.clone();
+        let o = t.step_k::<K>(2e-5, path, None).unwrap();
+        (o, t)
+    }
+
+    #[test]
+    fn the_rigid_engine_over_its_own_coordinates_is_the_engine_over_seventeen_bit_for_bit() {
+        // independent value: the same engine integrated over the 17 coordinates of six
+        // cylinders (NI_RIGID: what every rigid engine was integrated over before the count
+        // was chosen by cylinders), the coordinates of the absent cylinders locked at 0.
+        // The step, its outputs, the whole state after it and the output evaluation with
+        // the step's start (the unit's GetReal) must be the same to the bit for 1, 2, 3, 4
+        // and 6 cylinders (9, 9, 13, 13 and 17 coordinates).
+        let (loads, partials) = loads_and_partials();
+        for (n, throws, order) in [(1, &[0.0][..], &[1][..]), (2, &[0.0, 0.0], &[1, 2]), (3, &[0.0, 120.0, 240.0], &[1, 3, 2]), (4, &e6_data::inline::I4_THROWS_DEG[..], &e6_data::inline::I4_FIRING_ORDER[..]), (6, &[0.0, 120.0, 240.0, 240.0, 120.0, 0.0], &[1, 5, 3, 6, 2, 4])] {
+            let e = Inline::e6(n, throws, order);
+            let mut t = InlineTrain::new(e, Tolerances { rtol: 1e-4, atol_q: 1e-9, atol_v: 1e-6, max_steps: 1000 }).unwrap();
+            let (mut q, mut v) = state(0.4);
+            for i in rigid_coordinates(n)..NI {
+                (q[i], v[i]) = (0.0, 0.0);
+            }
+            (t.q, t.v) = (q, v);
+            t.set_linearisation(&partials).unwrap();
+            let mut path = InlinePath::held(std::array::from_fn(|i| 80.0 * (0.3 + 0.9 * i as f64).sin()));
+            path.derivatives[0] = [-3e6, 1e9, 0.0];
+            let (o17, t17) = stepped_over::<NI_RIGID>(&t, &path);
+            let mut own = t.clone();
+            let o = own.step_from(2e-5, &path, None).unwrap();
+            assert_eq!(bits(&o), bits(&o17), "{n} cylinders");
+            assert_eq!(bits(&own), bits(&t17), "{n} cylinders");
+            assert!(own.integrator.stats.evaluations > 1);
+            let read = t.outputs_and_step_start(&loads, &InlineLin::default()).unwrap();
+            let read17 = t.outputs_and_step_start_k::<NI_RIGID>(&loads, &InlineLin::default()).unwrap();
+            assert_eq!(bits(&read), bits(&read17), "{n} cylinders");
+        }
+    }
+
+    #[test]
+    fn too_few_coordinates_for_the_cylinders_are_an_error_naming_the_count() {
+        // an inline-4 needs its first 13 coordinates (5 + 2 x 4): over 9 the kinematic map
+        // refuses, naming both counts, rather than read past the state
+        let e = Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER);
+        let body = CrankBody::of(&e).unwrap();
+        let err = kinematics::<9>(&e, &body, &[0.0; 9], &[0.0; 9]).unwrap_err();
+        assert!(err.contains("4 cylinders") && err.contains("first 13") && err.contains("9 given"), "{err}");
+        assert!(kinematics::<13>(&e, &body, &[0.0; 13], &[0.0; 13]).is_ok());
+    }
+
+    #[test]
+    fn rotated_is_the_single_cylinder_models_rotate_bit_for_bit() {
+        // independent value: physics::model::rotate (the single-cylinder model's), on
+        // rotations of jets at several poses and body vectors with and without zero
+        // components (a zero component skipped, as there)
+        for k in 0..12 {
+            let x = k as f64;
+            let c = |i: usize, q: f64| JetK::<13>::coord(i, q, 0.3 * q - 0.1 * x);
+            let rot = rotation(sin_cos(c(TH, 0.9 * x - 3.0)), sin_cos(c(AX, 1e-3 * (x - 5.0))), sin_cos(c(AY, -7e-4 * x)));
+            for rho in [[0.0, 0.0, 0.17 * x], [0.0556 * (0.4 * x).sin(), 0.0556 * (0.4 * x).cos(), 0.12], [-0.02, 0.0, 0.0]] {
+                assert_eq!(bits(&rotated(&rot, rho)), bits(&super::super::model::rotate(&rot, rho)));
+            }
+        }
+    }
 }
 
 #[cfg(test)]
