@@ -46,8 +46,18 @@
 //! moment `J_p Omega` of its spin and the convective terms all come from the one kinetic
 //! energy, as for every other body; its rotary inertia is then left out of the rigid
 //! body's ([`CrankBody::flywheel_rotor`]), so that it is counted once. Without bending the extra coordinates are locked and the engine is
-//! integrated over its first [`NI_RIGID`] coordinates alone (with bending and ideal big
+//! integrated over its first [`rigid_coordinates`] of 2, 4 or 6 cylinders alone, the least
+//! of these that holds its cylinders (9, 13 or [`NI_RIGID`] = 17; with bending and ideal big
 //! ends over the first [`NI_BENT`]), so the rigid engine's arithmetic is unchanged.
+//!
+//! Cost (what the profile of the shipped inline-4 showed, docs/model.md section 4.8): the
+//! jets carry one gradient entry per integrated coordinate, so the count is chosen by
+//! cylinders; the outer products of the equations of motion run over the entries where a
+//! body's gradients are nonzero ([`Support`], scanned once per body); the step start's
+//! evaluation (the unit's output evaluation) also gives the kinematics the step's
+//! linearisation is taken about ([`InlineTrain::set_linearisation_from`]). Each of these
+//! leaves every bit as it was. Never: a speed-up that reorders a sum, or a cache that
+//! outlives the state it was computed at.
 //!
 //! Floating big ends (docs/model.md section 4.8): each rod closes its loop from its eye
 //! centre `E = B - e` and carries its cylinder's big-end bearing inputs, the film force
@@ -73,7 +83,7 @@ use super::crank_beam::{BeamSections, BendingData, CrankBeam, CrankCoupling, MAX
 use super::integrator::{EvalK, MechSystem, StepError, Tolerances, TrBdf2, advance_quadratures};
 use super::jet::{JetK, RateK};
 use super::linalg::{LuK, MatK, VecK};
-use super::model::{big_end_eye, in_rod_frame, rigid_rod, rotate, rotation, Linear2, Params};
+use super::model::{big_end_eye, in_rod_frame, rigid_rod, rotation, Linear2, Params};
 use super::torsion::{Torsion, TorsionCoupling, TorsionData, TorsionState};
 use e6_data::admissibility::Inadmissible;
 use serde::{Deserialize, Serialize};
@@ -96,7 +106,20 @@ pub const NI_BENT: usize = NI_RIGID + 2 * MAX_BENDING + 2;
 /// rigid engine is integrated with these alone (the jets, the LU and TR-BDF2 are generic
 /// over the count), so that its arithmetic, and its cost, are what they were before the
 /// bending coordinates existed.
-pub const NI_RIGID: usize = 5 + 2 * MAX_CYLINDERS;
+pub const NI_RIGID: usize = rigid_coordinates(MAX_CYLINDERS);
+
+/// Number of coordinates of the rigid engine of `cylinders` cylinders (no bending, ideal
+/// big ends, the superposed torsion): the crank body's five and each cylinder's [`xp`],
+/// [`gp`], which are the first `5 + 2 cylinders` of the [`NI`] (cylinder `c`'s are `5 + 2c`
+/// and `6 + 2c`), so that the coordinates of the absent cylinders come after them. The
+/// rigid engine is integrated over [`rigid_coordinates`]`(2)` = 9, `(4)` = 13 or
+/// [`NI_RIGID`] = 17 coordinates, the least of these that holds its cylinders
+/// ([`InlineTrain`]'s one choice of the count): the dropped coordinates are locked, every
+/// gradient entry of theirs an exact zero that no sum adds, so the arithmetic is the same
+/// and the jets and the outer products are shorter (docs/model.md section 4.8).
+pub const fn rigid_coordinates(cylinders: usize) -> usize {
+    5 + 2 * cylinders
+}
 
 /// A state vector of the inline crank train.
 pub type VecI = VecK<NI>;
@@ -617,6 +640,22 @@ fn sin_cos<const K: usize>(j: JetK<K>) -> (JetK<K>, JetK<K>) {
     (j.chain(s, c, -s), j.chain(c, -s, -c))
 }
 
+/// `R rho` for a constant body vector `rho`, its zero components skipped: the arithmetic of
+/// [`super::model::rotate`] (the same terms in the same order, so the same bits) in plain
+/// loops, which the compiler inlines into the kinematic map (`rotate`'s array `map` stayed a
+/// call per component there: 4 % of the inline-4's step in the profile).
+fn rotated<const K: usize>(r: &[[JetK<K>; 3]; 3], rho: [f64; 3]) -> [JetK<K>; 3] {
+    let mut out = [JetK::<K>::c(0.0); 3];
+    for (o, row) in out.iter_mut().zip(r) {
+        for k in 0..3 {
+            if rho[k] != 0.0 {
+                *o = *o + row[k].scale(rho[k]);
+            }
+        }
+    }
+    out
+}
+
 /// The kinematic map; fails only if a rod cannot reach its pin.
 pub fn kinematics<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>, v: &VecK<K>) -> Result<Kin<K>, String> {
     let mut kin = Kin::blank();
@@ -639,7 +678,7 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
     let scb = sin_cos(beta);
     let rot = rotation(sct, sca, scb);
     let point = |rho: [f64; 3]| {
-        let r = rotate(&rot, rho);
+        let r = rotated(&rot, rho);
         [x0 + r[0], y0 + r[1], r[2]]
     };
     let beam = body.bending.as_ref();
@@ -648,6 +687,9 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
     }
     if !p.ideal_big_end && K < NI_BE {
         return Err(format!("the crank train with floating big ends needs the first {NI_BE} coordinates ({K} given)"));
+    }
+    if K < rigid_coordinates(e.cylinders) {
+        return Err(format!("the crank train of {} cylinders needs the first {} coordinates ({K} given)", e.cylinders, rigid_coordinates(e.cylinders)));
     }
     let twist = body.twist.as_ref();
     if twist.is_some() && K < NI {
@@ -693,9 +735,9 @@ pub fn kinematics_into<const K: usize>(e: &Inline, body: &CrankBody, q: &VecK<K>
             let thc = th + c(tw(ci));
             let sc = sin_cos(thc);
             let rc = rotation(sc, sca, scb);
-            let r = rotate(&rc, crank_pin(ci));
+            let r = rotated(&rc, crank_pin(ci));
             twisted_pin[ci] = [x0 + r[0], y0 + r[1], r[2]];
-            let r = rotate(&rc, t.segment_com[ci]);
+            let r = rotated(&rc, t.segment_com[ci]);
             let w3c = RateK::<K>::coord(TH, v[TH]) + RateK::<K>::coord(tw(ci), v[tw(ci)]) - bd.times(sca.0);
             seg.push(Segment { com: [x0 + r[0], y0 + r[1], r[2]], w: [ad.times(sc.1) + bd.times(sca.1 * sc.0), bd.times(sca.1 * sc.1) - ad.times(sc.0), w3c], rot: rc.map(|r| r.map(|x| x.v)) });
         }
@@ -923,38 +965,58 @@ fn outer<const K: usize>(m: &mut MatK<K>, s: f64, a: &[f64; K], b: &[f64; K]) {
         }
     }
 }
-/// `m += s_1 a_1 b_1^T + s_2 a_2 b_2^T + ...`: every entry gets its terms in their order,
+/// The entries at which any of a few gradients is nonzero, in increasing order: where a
+/// body's outer products can be nonzero.
+struct Support<const K: usize> {
+    at: [usize; K],
+    n: usize,
+}
+
+impl<const K: usize> Support<K> {
+    fn of<const V: usize>(vecs: [&[f64; K]; V]) -> Support<K> {
+        let mut at = [0usize; K];
+        let mut n = 0;
+        for i in 0..K {
+            if vecs.iter().any(|v| v[i] != 0.0) {
+                at[n] = i;
+                n += 1;
+            }
+        }
+        Support { at, n }
+    }
+}
+
+/// `m += s_1 a_1 b_1^T + s_2 a_2 b_2^T + ...` with the term `(s, a, b)` the scale and the
+/// indices into `vecs` of its two gradients: every entry gets its terms in their order,
 /// so bit for bit the [`outer`] calls one after another (a term that `outer` skips for a
 /// zero factor is a zero here, which leaves the entry as it is, by the argument there), in
-/// one pass over the union of the nonzero rows and columns.
-fn outer_terms<const K: usize, const T: usize>(m: &mut MatK<K>, terms: [(f64, &[f64; K], &[f64; K]); T]) {
-    let (mut rows, mut cols) = ([0usize; K], [0usize; K]);
-    let (mut n_rows, mut n_cols) = (0, 0);
-    for i in 0..K {
-        if terms.iter().any(|t| t.1[i] != 0.0) {
-            rows[n_rows] = i;
-            n_rows += 1;
-        }
-        if terms.iter().any(|t| t.2[i] != 0.0) {
-            cols[n_cols] = i;
-            n_cols += 1;
-        }
-    }
+/// one pass over the rows and columns of `over`, the [`Support`] of `vecs` (a term outside
+/// it is a zero too). The distinct gradients are scanned once, whatever the number of terms
+/// (the body's rotation has nine terms of three gradients, a linear force's `k` and `c` both
+/// the same two: [`linear`] scans them once for both).
+fn outer_terms<const K: usize, const V: usize, const T: usize>(m: &mut MatK<K>, over: &Support<K>, vecs: [&[f64; K]; V], terms: [(f64, usize, usize); T]) {
+    let at = &over.at[..over.n];
     let mut sa = [0.0; T];
-    for &i in &rows[..n_rows] {
+    for &i in at {
         for (x, t) in sa.iter_mut().zip(&terms) {
-            *x = t.0 * t.1[i];
+            *x = t.0 * vecs[t.1][i];
         }
         let row = &mut m[i];
-        for &j in &cols[..n_cols] {
+        for &j in at {
             let mut x = row[j];
             for (s, t) in sa.iter().zip(&terms) {
-                x += s * t.2[j];
+                x += s * vecs[t.2][j];
             }
             row[j] = x;
         }
     }
 }
+
+/// [`outer_terms`] over the [`Support`] of `vecs`.
+fn outer_sum<const K: usize, const V: usize, const T: usize>(m: &mut MatK<K>, vecs: [&[f64; K]; V], terms: [(f64, usize, usize); T]) {
+    outer_terms(m, &Support::of(vecs), vecs, terms);
+}
+
 fn axpy<const K: usize>(x: &mut VecK<K>, s: f64, a: &[f64; K]) {
     for i in 0..K {
         x[i] += s * a[i];
@@ -966,9 +1028,10 @@ fn linear<const K: usize>(e: &Linear2, x: [&JetK<K>; 2], out: &mut Asm<K>, jac: 
         axpy(&mut out.q, f[a], &x[a].g);
     }
     if jac {
-        let (g0, g1) = (&x[0].g, &x[1].g);
-        outer_terms(&mut out.k, [(-e.k[0][0], g0, g0), (-e.k[0][1], g0, g1), (-e.k[1][0], g1, g0), (-e.k[1][1], g1, g1)]);
-        outer_terms(&mut out.c, [(-e.c[0][0], g0, g0), (-e.c[0][1], g0, g1), (-e.c[1][0], g1, g0), (-e.c[1][1], g1, g1)]);
+        let g = [&x[0].g, &x[1].g];
+        let over = Support::of(g);
+        outer_terms(&mut out.k, &over, g, [(-e.k[0][0], 0, 0), (-e.k[0][1], 0, 1), (-e.k[1][0], 1, 0), (-e.k[1][1], 1, 1)]);
+        outer_terms(&mut out.c, &over, g, [(-e.c[0][0], 0, 0), (-e.c[0][1], 0, 1), (-e.c[1][0], 1, 0), (-e.c[1][1], 1, 1)]);
     }
     f
 }
@@ -986,7 +1049,7 @@ fn rotation_terms<const K: usize>(ib: &[[f64; 3]; 3], wr: &[RateK<K>; 3], out: &
         axpy(&mut out.h, ibias + gyro[a], &wr[a].g);
     }
     let wg = [&wr[0].g, &wr[1].g, &wr[2].g];
-    outer_terms(&mut out.m, [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|ab| (ib[ab / 3][ab % 3], wg[ab / 3], wg[ab % 3])));
+    outer_sum(&mut out.m, wg, [0, 1, 2, 3, 4, 5, 6, 7, 8].map(|ab| (ib[ab / 3][ab % 3], ab / 3, ab % 3)));
 }
 
 /// A rigid body's rate of angular momentum in its own frame at the accelerations `acc`,
@@ -1052,7 +1115,7 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
         }
     };
     let cc = &kin.crank_com;
-    outer_terms(&mut out.m, [(body.mass, &cc[0].g, &cc[0].g), (body.mass, &cc[1].g, &cc[1].g), (body.mass, &cc[2].g, &cc[2].g)]);
+    outer_sum(&mut out.m, [&cc[0].g, &cc[1].g, &cc[2].g], [(body.mass, 0, 0), (body.mass, 1, 1), (body.mass, 2, 2)]);
     trans(body.mass, &kin.crank_com, out);
     // crank body rotation with the full inertia tensor
     rotation_terms(&body.inertia, &kin.w, out);
@@ -1062,7 +1125,7 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
         // inertia at theta + psi, the chain's springs and dashpots on the twists
         for (ci, sg) in kin.seg.iter().enumerate() {
             let m = t.segment_mass;
-            outer_terms(&mut out.m, [(m, &sg.com[0].g, &sg.com[0].g), (m, &sg.com[1].g, &sg.com[1].g), (m, &sg.com[2].g, &sg.com[2].g)]);
+            outer_sum(&mut out.m, [&sg.com[0].g, &sg.com[1].g, &sg.com[2].g], [(m, 0, 0), (m, 1, 1), (m, 2, 2)]);
             trans(m, &sg.com, out);
             rotation_terms(&t.segment_inertia[ci], &sg.w, out);
         }
@@ -1118,7 +1181,7 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
             for (a, r) in [f0, f1, f2].into_iter().enumerate() {
                 axpy(&mut out.h, fi[a] * r.bias + gyro[a], &r.g);
             }
-            outer_terms(&mut out.m, [(fi[0], &f0.g, &f0.g), (fi[1], &f1.g, &f1.g), (fi[2], &f2.g, &f2.g)]);
+            outer_sum(&mut out.m, [&f0.g, &f1.g, &f2.g], [(fi[0], 0, 0), (fi[1], 1, 1), (fi[2], 2, 2)]);
         }
     }
     for ci in 0..e.cylinders {
@@ -1126,7 +1189,7 @@ pub fn assemble_into<const K: usize>(e: &Inline, body: &CrankBody, kin: &Kin<K>,
         let l = &loads.cyl[ci];
         // the rod's and the piston's translation and rotation, in this order
         let (rc, pc, ra, tl) = (&cy.rod_com, &cy.piston_com, &cy.rod_angle.g, &cy.tilt.g);
-        outer_terms(&mut out.m, [(p.conrod_mass, &rc[0].g, &rc[0].g), (p.conrod_mass, &rc[1].g, &rc[1].g), (p.piston_mass, &pc[0].g, &pc[0].g), (p.piston_mass, &pc[1].g, &pc[1].g), (p.conrod_inertia, ra, ra), (p.piston_inertia, tl, tl)]);
+        outer_sum(&mut out.m, [&rc[0].g, &rc[1].g, &pc[0].g, &pc[1].g, ra, tl], [(p.conrod_mass, 0, 0), (p.conrod_mass, 1, 1), (p.piston_mass, 2, 2), (p.piston_mass, 3, 3), (p.conrod_inertia, 4, 4), (p.piston_inertia, 5, 5)]);
         trans(p.conrod_mass, &cy.rod_com, out);
         trans(p.piston_mass, &cy.piston_com, out);
         for (inertia, a) in [(p.conrod_inertia, &cy.rod_angle), (p.piston_inertia, &cy.tilt)] {
@@ -1225,8 +1288,14 @@ fn ring_rate<const K: usize>(kin: &Kin<K>, v: &VecK<K>) -> RateK<K> {
 
 /// Accelerations (0 on locked coordinates) and reactions `M a + h - Q` on locked rows.
 pub fn solve<const K: usize>(free: &[bool; NI], a: &Asm<K>) -> Result<(VecK<K>, VecK<K>), String> {
-    let idx: Vec<usize> = (0..K).filter(|&i| free[i]).collect();
-    let n = idx.len();
+    // the free coordinates (no allocation: this runs at every output evaluation)
+    let mut free_at = [0usize; K];
+    let mut n = 0;
+    for i in 0..K {
+        free_at[n] = i;
+        n += free[i] as usize;
+    }
+    let idx = &free_at[..n];
     let mut acc = [0.0; K];
     if n > 0 {
         let mut m = [[0.0; K]; K];
@@ -1356,8 +1425,9 @@ mod state_vector {
 
 /// `self.method::<K>(args)` with `K` the coordinates the engine integrates: all [`NI`]
 /// with the coupled torsion, the first [`NI_BE`] with floating big ends, the first
-/// [`NI_BENT`] with the crankshaft's bending and ideal big ends, the first [`NI_RIGID`]
-/// otherwise (the one place that choice is made).
+/// [`NI_BENT`] with the crankshaft's bending and ideal big ends, otherwise (the rigid
+/// engine) the first [`rigid_coordinates`] of 2, 4 or [`MAX_CYLINDERS`] cylinders, the
+/// least that holds the engine's (the one place that choice is made).
 macro_rules! over_its_coordinates {
     ($self:ident . $method:ident ( $($arg:expr),* )) => {
         if $self.body.twist.is_some() {
@@ -1366,6 +1436,10 @@ macro_rules! over_its_coordinates {
             $self.$method::<NI_BE>($($arg),*)
         } else if $self.body.bending.is_some() {
             $self.$method::<NI_BENT>($($arg),*)
+        } else if $self.engine.cylinders <= 2 {
+            $self.$method::<{ rigid_coordinates(2) }>($($arg),*)
+        } else if $self.engine.cylinders <= 4 {
+            $self.$method::<{ rigid_coordinates(4) }>($($arg),*)
         } else {
             $self.$method::<NI_RIGID>($($arg),*)
         }
@@ -1382,6 +1456,36 @@ pub struct StepStart {
     acc: VecI,
     /// The work groups' powers (the quadratures' stage 0).
     power: [f64; NW],
+    /// The interface kinematics the step's linearisation is taken about (they depend on the
+    /// state alone, not on the inputs).
+    about: LinearisationPoint,
+}
+
+/// The interface kinematics at one state that a linearisation is taken about
+/// ([`InlineTrain::set_linearisation`]): per main bearing the journal's `[x, y]` and rates,
+/// per cylinder the skirt edges' `[e_top, e_bot]` and rates and the big end's rod-frame
+/// eccentricity and rates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LinearisationPoint {
+    mb: [([f64; 2], [f64; 2]); MAX_BEARINGS],
+    skirt: [([f64; 2], [f64; 2]); MAX_CYLINDERS],
+    be: [([f64; 2], [f64; 2]); MAX_CYLINDERS],
+}
+
+impl LinearisationPoint {
+    fn of<const K: usize>(e: &Inline, kin: &Kin<K>) -> LinearisationPoint {
+        let value_and_rate = |x: &[JetK<K>; 2]| ([x[0].v, x[1].v], [x[0].d, x[1].d]);
+        let mut at = LinearisationPoint { mb: [([0.0; 2], [0.0; 2]); MAX_BEARINGS], skirt: [([0.0; 2], [0.0; 2]); MAX_CYLINDERS], be: [([0.0; 2], [0.0; 2]); MAX_CYLINDERS] };
+        for j in 0..e.bearings() {
+            at.mb[j] = value_and_rate(&kin.journal[j]);
+        }
+        for c in 0..e.cylinders {
+            let cy = &kin.cyl[c];
+            at.skirt[c] = value_and_rate(&[cy.e_top, cy.e_bot]);
+            at.be[c] = value_and_rate(&cy.big_end);
+        }
+        at
+    }
 }
 
 /// The mechanics at one state with one set of inputs: the velocities, the kinematics,
@@ -1412,10 +1516,11 @@ struct Sys<'a, const K: usize> {
     power_last: [f64; NW],
     power_stage: [[f64; NW]; 3],
     work: [f64; NW],
-    /// The last evaluation's kinematics and equations, overwritten by the next
-    /// (no copies of them per Newton iteration).
-    kin: Kin<K>,
-    asm: Asm<K>,
+    /// The last evaluation's kinematics and equations, overwritten by the next (no copies
+    /// of them per Newton iteration; borrowed, so that the step's end is evaluated into
+    /// them without moving them, a copy of some 14 kB).
+    kin: &'a mut Kin<K>,
+    asm: &'a mut Asm<K>,
 }
 
 impl<const K: usize> Sys<'_, K> {
@@ -1439,13 +1544,25 @@ impl<const K: usize> MechSystem<K> for Sys<'_, K> {
     }
     fn eval(&mut self, tau: f64, qf: &VecK<K>, vf: &VecK<K>, jacobian: bool, out: &mut EvalK<K>) -> Result<(), String> {
         let (q, v) = self.full(tau, qf, vf);
-        kinematics_into(self.e, self.body, &q, &v, &mut self.kin)?;
-        assemble_into(self.e, self.body, &self.kin, &v, &self.path.at(tau), self.lin, jacobian, &mut self.asm);
-        let a = &self.asm;
+        kinematics_into(self.e, self.body, &q, &v, self.kin)?;
+        assemble_into(self.e, self.body, self.kin, &v, &self.path.at(tau), self.lin, jacobian, self.asm);
+        let a = &*self.asm;
         self.power_last = a.power;
         if self.e.base.prescribed_speed {
             let (_, res) = solve(&self.e.free(), &a)?;
             self.power_last[W_DRIVE] = res[TH] * v[TH];
+        }
+        if self.n == K {
+            // every coordinate free (the index map the identity): the matrices whole
+            for i in 0..K {
+                out.f[i] = a.q[i] - a.h[i];
+            }
+            out.m = a.m;
+            if jacobian {
+                out.k = a.k;
+                out.c = a.c;
+            }
+            return Ok(());
         }
         for r in 0..self.n {
             let i = self.idx[r];
@@ -1558,39 +1675,58 @@ impl InlineTrain {
 
     /// The linearisation for the coming step about the current kinematics.
     pub fn set_linearisation(&mut self, partials: &InlinePartials) -> Result<(), String> {
-        over_its_coordinates!(self.set_linearisation_k(partials))
+        let about = over_its_coordinates!(self.linearisation_point_k());
+        self.set_linearisation_about(partials, &about?);
+        Ok(())
     }
 
-    fn set_linearisation_k<const K: usize>(&mut self, partials: &InlinePartials) -> Result<(), String> {
+    /// [`InlineTrain::set_linearisation`] about the kinematics `start` was evaluated at
+    /// (from [`InlineTrain::outputs_and_step_start`] at the current state: the kinematics
+    /// depend on the state alone, so these are the current ones bit for bit, and the
+    /// kinematic map is not evaluated again); `None` evaluates them.
+    pub fn set_linearisation_from(&mut self, partials: &InlinePartials, start: Option<&StepStart>) -> Result<(), String> {
+        match start {
+            Some(s) => {
+                self.set_linearisation_about(partials, &s.about);
+                Ok(())
+            }
+            None => self.set_linearisation(partials),
+        }
+    }
+
+    fn linearisation_point_k<const K: usize>(&self) -> Result<LinearisationPoint, String> {
         // values only, which do not depend on the coordinate count (a jet's value and rate
         // never read its gradient): the engine's own count, the cheapest
         let mut kin = Kin::<K>::blank();
         kinematics_into(&self.engine, &self.body, &head::<K>(&self.q), &head::<K>(&self.v), &mut kin)?;
+        Ok(LinearisationPoint::of(&self.engine, &kin))
+    }
+
+    fn set_linearisation_about(&mut self, partials: &InlinePartials, about: &LinearisationPoint) {
         let nonzero = |rows: &[[f64; 4]]| rows.iter().flatten().any(|&x| x != 0.0);
         let mut lin = InlineLin::default();
         for j in 0..self.engine.bearings() {
             let d = &partials.mb[j];
-            let jr = &kin.journal[j];
-            lin.mb[j] = nonzero(d).then(|| Linear2 { k: [[d[0][0], d[0][1]], [d[1][0], d[1][1]]], c: [[d[0][2], d[0][3]], [d[1][2], d[1][3]]], x_ref: [jr[0].v, jr[1].v], v_ref: [jr[0].d, jr[1].d] });
+            let (x_ref, v_ref) = about.mb[j];
+            lin.mb[j] = nonzero(d).then(|| Linear2 { k: [[d[0][0], d[0][1]], [d[1][0], d[1][1]]], c: [[d[0][2], d[0][3]], [d[1][2], d[1][3]]], x_ref, v_ref });
         }
         for c in 0..self.engine.cylinders {
             let s = &partials.skirt[c];
-            let cy = &kin.cyl[c];
             let (tt, ta, bt, ba) = (&s[0], &s[1], &s[2], &s[3]);
+            let (x_ref, v_ref) = about.skirt[c];
             lin.skirt[c] = nonzero(s).then(|| Linear2 {
                 k: [[ta[0] - tt[0], ta[1] - tt[1]], [ba[0] - bt[0], ba[1] - bt[1]]],
                 c: [[ta[2] - tt[2], ta[3] - tt[3]], [ba[2] - bt[2], ba[3] - bt[3]]],
-                x_ref: [cy.e_top.v, cy.e_bot.v],
-                v_ref: [cy.e_top.d, cy.e_bot.d],
+                x_ref,
+                v_ref,
             });
             // the big end's block in the rod frame, about the rod-frame eccentricity (as the
             // single-cylinder model's; none with the ideal big end)
             let d = &partials.be[c];
-            let eb = &cy.big_end;
-            lin.be[c] = (!self.engine.base.ideal_big_end && nonzero(d)).then(|| Linear2 { k: [[d[0][0], d[0][1]], [d[1][0], d[1][1]]], c: [[d[0][2], d[0][3]], [d[1][2], d[1][3]]], x_ref: [eb[0].v, eb[1].v], v_ref: [eb[0].d, eb[1].d] });
+            let (x_ref, v_ref) = about.be[c];
+            lin.be[c] = (!self.engine.base.ideal_big_end && nonzero(d)).then(|| Linear2 { k: [[d[0][0], d[0][1]], [d[1][0], d[1][1]]], c: [[d[0][2], d[0][3]], [d[1][2], d[1][3]]], x_ref, v_ref });
         }
         self.lin = lin;
-        Ok(())
     }
 
     /// Advance by `big_h` with the inputs following `path`.
@@ -1625,6 +1761,10 @@ impl InlineTrain {
             qf[r] = self.q[idx[r]];
             vf[r] = self.v[idx[r]];
         }
+        // the integrator's evaluations go into `end`'s kinematics and equations, and then
+        // the step end's (kinematics_into and assemble_into overwrite an earlier result
+        // exactly as they fill a blank one)
+        let mut end = Mechanics::blank();
         let mut sys = Sys {
             e: &self.engine,
             body: &self.body,
@@ -1637,8 +1777,8 @@ impl InlineTrain {
             power_last: [0.0; NW],
             power_stage: [[0.0; NW]; 3],
             work: self.work,
-            kin: Kin::blank(),
-            asm: Asm::blank(),
+            kin: &mut end.kin,
+            asm: &mut end.asm,
         };
         let (f0, a0) = match start {
             Some(start) => {
@@ -1664,7 +1804,6 @@ impl InlineTrain {
         self.q = widen(&q);
         self.v = widen(&v);
         let loads = path.at(big_h);
-        let mut end = Mechanics::blank();
         self.mechanics_into::<K>(&loads, &self.lin, &mut end).map_err(StepError::System)?;
         if self.body.twist.is_none() {
             let f1 = self.torsion_forcing_at(&end, &loads);
@@ -1716,7 +1855,7 @@ impl InlineTrain {
             power[W_DRIVE] = at.res[TH] * at.v[TH];
         }
         let forcing = if self.body.twist.is_some() { Vec::new() } else { self.torsion_forcing_at(&at, loads) };
-        let start = StepStart { forcing, acc: widen(&at.acc), power };
+        let start = StepStart { forcing, acc: widen(&at.acc), power, about: LinearisationPoint::of(&self.engine, &at.kin) };
         Ok((self.outputs_at(&at), start))
     }
 
@@ -2759,18 +2898,19 @@ mod in_place_tests {
             x
         };
         let (a, b, c) = (vec(1.3), vec(2.9), vec(0.7));
-        let terms = [(1.0, &a, &b), (1e-13, &c, &a), (-0.7, &a, &b), (0.0, &a, &a), (3.1, &b, &c)];
+        let vecs = [&a, &b, &c];
+        let terms = [(1.0, 0, 1), (1e-13, 2, 0), (-0.7, 0, 1), (0.0, 0, 0), (3.1, 1, 2)];
         let mut m = [[0.0; 9]; 9];
         m[2][3] = 5.5;
         let mut plain = m;
         for (s, x, y) in terms {
             for i in 0..9 {
                 for j in 0..9 {
-                    plain[i][j] += s * x[i] * y[j];
+                    plain[i][j] += s * vecs[x][i] * vecs[y][j];
                 }
             }
         }
-        outer_terms(&mut m, terms);
+        outer_sum(&mut m, vecs, terms);
         assert_eq!(bits(&m), bits(&plain));
         let mut single = [[0.0; 9]; 9];
         let mut plain = single;
@@ -2837,8 +2977,12 @@ mod in_place_tests {
                 *d = [1e4 * (i as f64).sin(), 1e7 * (i as f64).cos(), 0.0];
             }
             let (_, before) = t.outputs_and_step_start(&path.at(0.0), &InlineLin::default()).unwrap();
+            let mut about_start = t.clone();
             t.set_linearisation(&partials).unwrap();
             assert!(t.lin.mb[0].is_some() && t.lin.skirt[3].is_some());
+            // the linearisation about the start's kinematics is the one about the state's
+            about_start.set_linearisation_from(&partials, Some(&before)).unwrap();
+            assert_eq!(bits(&about_start.lin), bits(&t.lin));
             let forcing = t.torsion_forcing(&path.at(0.0)).unwrap();
             assert_eq!(bits(&before.forcing), bits(&forcing));
             let (mut plain, mut shortcut, mut cached) = (t.clone(), t.clone(), t.clone());
@@ -2851,6 +2995,71 @@ mod in_place_tests {
             assert_eq!(bits(&shortcut), bits(&plain));
             assert_eq!(bits(&cached), bits(&plain));
             let _ = loads;
+        }
+    }
+
+    /// `t` stepped over `K` coordinates (the first `K` of the [`NI`]).
+    fn stepped_over<const K: usize>(t: &InlineTrain, path: &InlinePath) -> (InlineOutputs, InlineTrain) {
+        let mut t = t.clone();
+        let o = t.step_k::<K>(2e-5, path, None).unwrap();
+        (o, t)
+    }
+
+    #[test]
+    fn the_rigid_engine_over_its_own_coordinates_is_the_engine_over_seventeen_bit_for_bit() {
+        // independent value: the same engine integrated over the 17 coordinates of six
+        // cylinders (NI_RIGID: what every rigid engine was integrated over before the count
+        // was chosen by cylinders), the coordinates of the absent cylinders locked at 0.
+        // The step, its outputs, the whole state after it and the output evaluation with
+        // the step's start (the unit's GetReal) must be the same to the bit for 1, 2, 3, 4
+        // and 6 cylinders (9, 9, 13, 13 and 17 coordinates).
+        let (loads, partials) = loads_and_partials();
+        for (n, throws, order) in [(1, &[0.0][..], &[1][..]), (2, &[0.0, 0.0], &[1, 2]), (3, &[0.0, 120.0, 240.0], &[1, 3, 2]), (4, &e6_data::inline::I4_THROWS_DEG[..], &e6_data::inline::I4_FIRING_ORDER[..]), (6, &[0.0, 120.0, 240.0, 240.0, 120.0, 0.0], &[1, 5, 3, 6, 2, 4])] {
+            let e = Inline::e6(n, throws, order);
+            let mut t = InlineTrain::new(e, Tolerances { rtol: 1e-4, atol_q: 1e-9, atol_v: 1e-6, max_steps: 1000 }).unwrap();
+            let (mut q, mut v) = state(0.4);
+            for i in rigid_coordinates(n)..NI {
+                (q[i], v[i]) = (0.0, 0.0);
+            }
+            (t.q, t.v) = (q, v);
+            t.set_linearisation(&partials).unwrap();
+            let mut path = InlinePath::held(std::array::from_fn(|i| 80.0 * (0.3 + 0.9 * i as f64).sin()));
+            path.derivatives[0] = [-3e6, 1e9, 0.0];
+            let (o17, t17) = stepped_over::<NI_RIGID>(&t, &path);
+            let mut own = t.clone();
+            let o = own.step_from(2e-5, &path, None).unwrap();
+            assert_eq!(bits(&o), bits(&o17), "{n} cylinders");
+            assert_eq!(bits(&own), bits(&t17), "{n} cylinders");
+            assert!(own.integrator.stats.evaluations > 1);
+            let read = t.outputs_and_step_start(&loads, &InlineLin::default()).unwrap();
+            let read17 = t.outputs_and_step_start_k::<NI_RIGID>(&loads, &InlineLin::default()).unwrap();
+            assert_eq!(bits(&read), bits(&read17), "{n} cylinders");
+        }
+    }
+
+    #[test]
+    fn too_few_coordinates_for_the_cylinders_are_an_error_naming_the_count() {
+        // an inline-4 needs its first 13 coordinates (5 + 2 x 4): over 9 the kinematic map
+        // refuses, naming both counts, rather than read past the state
+        let e = Inline::e6(4, &e6_data::inline::I4_THROWS_DEG, &e6_data::inline::I4_FIRING_ORDER);
+        let body = CrankBody::of(&e).unwrap();
+        let err = kinematics::<9>(&e, &body, &[0.0; 9], &[0.0; 9]).unwrap_err();
+        assert!(err.contains("4 cylinders") && err.contains("first 13") && err.contains("9 given"), "{err}");
+        assert!(kinematics::<13>(&e, &body, &[0.0; 13], &[0.0; 13]).is_ok());
+    }
+
+    #[test]
+    fn rotated_is_the_single_cylinder_models_rotate_bit_for_bit() {
+        // independent value: physics::model::rotate (the single-cylinder model's), on
+        // rotations of jets at several poses and body vectors with and without zero
+        // components (a zero component skipped, as there)
+        for k in 0..12 {
+            let x = k as f64;
+            let c = |i: usize, q: f64| JetK::<13>::coord(i, q, 0.3 * q - 0.1 * x);
+            let rot = rotation(sin_cos(c(TH, 0.9 * x - 3.0)), sin_cos(c(AX, 1e-3 * (x - 5.0))), sin_cos(c(AY, -7e-4 * x)));
+            for rho in [[0.0, 0.0, 0.17 * x], [0.0556 * (0.4 * x).sin(), 0.0556 * (0.4 * x).cos(), 0.12], [-0.02, 0.0, 0.0]] {
+                assert_eq!(bits(&rotated(&rot, rho)), bits(&super::super::model::rotate(&rot, rho)));
+            }
         }
     }
 }
