@@ -11,7 +11,8 @@
 //!     taskset -c 1 cargo run --release -p piston_skirt --example skirt_cost -- out/e6/results.csv
 //!
 //! (`-- out/e6/results.csv 7 values.bin` also writes every value read, to compare
-//! two builds value by value.)
+//! two builds value by value.) The `results.csv` of an inline-4 run
+//! (`scenarios/i4_1800rpm.toml`) works too: its four pistons are replayed in turn.
 use fmu_export::testing::Harness;
 use fmu_export::Unit;
 use piston_skirt::{PistonSkirtUnit, DE_BOT, DE_TOP, E_BOT, E_TOP, F_BA, F_BT, F_TA, F_TT, INPUTS};
@@ -19,25 +20,27 @@ use std::hint::black_box;
 use std::time::Instant;
 
 /// The skirt's inputs `[e_top, e_bot, de_top, de_bot, u, s]` at every row of
-/// `results.csv`, with a linear midpoint inserted between rows.
+/// `results.csv`, with a linear midpoint inserted between rows. An E6 run has
+/// one piston (`crank.piston_e_top`, ...); an inline-4 run has four
+/// (`crank.piston_e_top_1` .. `_4`): their traces are replayed one after the other.
 fn trace(path: &str) -> Vec<[f64; 6]> {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     let names = ["crank.piston_e_top", "crank.piston_e_bot", "crank.piston_de_top", "crank.piston_de_bot", "crank.piston_v", "crank.piston_s"];
-    let cols = names.map(|n| head.iter().position(|h| *h == n).unwrap_or_else(|| panic!("{path}: no column {n}")));
-    let rows: Vec<[f64; 6]> = lines
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            cols.map(|c| f[c].parse::<f64>().expect("number"))
-        })
-        .collect();
-    let mut out = Vec::with_capacity(2 * rows.len());
-    for w in rows.windows(2) {
-        out.push(w[0]);
-        out.push(std::array::from_fn(|k| 0.5 * (w[0][k] + w[1][k])));
+    let column = |n: &str| head.iter().position(|h| *h == n);
+    let suffixes: Vec<&str> = if column(names[0]).is_some() { vec![""] } else { vec!["_1", "_2", "_3", "_4"] };
+    let mut out = Vec::with_capacity(2 * rows.len() * suffixes.len());
+    for suffix in suffixes {
+        let cols = names.map(|n| column(&format!("{n}{suffix}")).unwrap_or_else(|| panic!("{path}: no column {n}{suffix}")));
+        let piston: Vec<[f64; 6]> = rows.iter().map(|f| cols.map(|c| f[c].parse::<f64>().expect("number"))).collect();
+        for w in piston.windows(2) {
+            out.push(w[0]);
+            out.push(std::array::from_fn(|k| 0.5 * (w[0][k] + w[1][k])));
+        }
+        out.extend(piston.last());
     }
-    out.extend(rows.last());
     out
 }
 
@@ -93,7 +96,7 @@ fn timed(h: &mut Harness<PistonSkirtUnit>, xs: &[[f64; 6]], passes: usize) -> (V
 }
 
 fn main() {
-    let path = std::env::args().nth(1).expect("usage: cost <results.csv of an E6 run> [passes]");
+    let path = std::env::args().nth(1).expect("usage: skirt_cost <results.csv of an E6 or inline-4 run> [passes] [dump file]");
     let passes: usize = std::env::args().nth(2).map_or(7, |s| s.parse().expect("passes"));
     let xs = trace(&path);
     let mut h = Harness::<PistonSkirtUnit>::new(|_| {}).unwrap();
