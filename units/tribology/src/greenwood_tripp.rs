@@ -31,6 +31,15 @@
 //! [`AsperityModel::Profile`] integrates these over a parabolic face,
 //! `lambda(x) = (h_m + x^2/(2R)) / sigma`, instead of applying the minimum-film
 //! `lambda` to the whole apparent area ([`AsperityModel::Uniform`], the thesis).
+//! Two ways: [`GreenwoodTripp::load_profile`] by a 64-point Gauss rule over the
+//! band `lambda < 12` (the ring pack's), and [`GreenwoodTripp::load_profile_closed_form`]
+//! (the skirt's): with `x = sqrt(2 R sigma) y`,
+//! `int F_n(lambda_m + y^2) dy = B(1/2, n+1) F_(n+1/2)(lambda_m)` over the whole
+//! line (swap the integrals: `int (a - y^2)^n dy = B(1/2, n+1) a^(n+1/2)` over
+//! `|y| < sqrt(a)`), so the load is `(5 pi/16) F_3`, the area `(16/15) F_5/2`,
+//! the load's slope `-(15 pi/16) F_2`: one table evaluation each, where the band
+//! lies inside the face ([`GreenwoodTripp::profile_has_closed_form`]; the
+//! quadrature elsewhere). Both agree to the quadrature's error (tested).
 //!
 //! Must never: panic, or return a negative or non-finite value for finite input
 //! (a film at or below zero gives a finite, growing load: `F_n(lambda)` grows like
@@ -266,6 +275,27 @@ pub fn f_3_2(lambda: f64) -> f64 {
     f_n_fast(1.5, table_3_2, lambda)
 }
 
+fn table_3() -> &'static Table {
+    static T: OnceLock<Table> = OnceLock::new();
+    T.get_or_init(|| Table::build(3.0))
+}
+
+/// `F_3(lambda)` (same method as [`f_5_2`]: spline of `ln F_3` with exact nodes
+/// and slopes `-3 F_2 / F_3` inside [-10, 13]). The band integral of `F_5/2`
+/// over a parabolic face is `(5 pi / 16) F_3` ([`GreenwoodTripp::load_profile_closed_form`]).
+pub fn f_3(lambda: f64) -> f64 {
+    f_n_fast(3.0, table_3, lambda)
+}
+
+/// `B(1/2, n + 1) = int_{-1}^{1} (1 - y^2)^n dy` for the orders the profile
+/// integrals need: `int_{-inf}^{inf} F_n(lambda + y^2) dy = B(1/2, n + 1) F_(n+1/2)(lambda)`
+/// (module docs). `B(1/2, 7/2) = Gamma(1/2) Gamma(7/2) / Gamma(4) = 5 pi / 16`.
+pub const BAND_FACTOR_5_2: f64 = 5.0 * std::f64::consts::PI / 16.0;
+/// `B(1/2, 3) = Gamma(1/2) Gamma(3) / Gamma(7/2) = 16 / 15` (the band integral of `F_2` is `16/15 F_5/2`).
+pub const BAND_FACTOR_2: f64 = 16.0 / 15.0;
+/// `B(1/2, 5/2) = Gamma(1/2) Gamma(5/2) / Gamma(3) = 3 pi / 8` (the band integral of `F_3/2` is `3 pi/8 F_2`).
+pub const BAND_FACTOR_3_2: f64 = 3.0 * std::f64::consts::PI / 8.0;
+
 /// Teodorescu et al. (2003) fit of `F_5/2` (thesis eq. 4.48); valid for lambda <= 1.5 only.
 pub fn teodorescu_f_5_2(l: f64) -> f64 {
     ((((-0.0046 * l + 0.0574) * l - 0.2958) * l + 0.7844) * l - 1.0776) * l + 0.6167
@@ -473,6 +503,84 @@ impl GreenwoodTripp {
         self.area_coefficient() * width * self.profile_integral(|l| self.functions.f_2(l), h_m, radius, half_len)
     }
 
+    /// Whether the profile integrals at minimum film `h_m` have the closed forms of
+    /// [`Self::load_profile_closed_form`]: exact statistical functions
+    /// ([`StatFunctions::Exact`]) and the band where `lambda(x) < PROFILE_LAMBDA_CUT`
+    /// wholly inside the face, `2 R sigma (12 - lambda_m) <= half_len^2` (false for a NaN film).
+    pub fn profile_has_closed_form(&self, h_m: f64, radius: f64, half_len: f64) -> bool {
+        self.functions == StatFunctions::Exact && 2.0 * radius * self.sigma * (PROFILE_LAMBDA_CUT - self.lambda(h_m)) <= half_len * half_len
+    }
+
+    /// `sqrt(2 R sigma)`: the face coordinate per unit of `y`, `lambda(x) = lambda_m + y^2`.
+    fn band_scale(&self, radius: f64) -> f64 {
+        (2.0 * radius * self.sigma).sqrt()
+    }
+
+    /// [`Self::load_profile`] in closed form where [`Self::profile_has_closed_form`]
+    /// (else `load_profile` itself): with `x = sqrt(2 R sigma) y`,
+    /// `int F_5/2(lambda_m + x^2/(2 R sigma)) dx = sqrt(2 R sigma) (5 pi/16) F_3(lambda_m)`
+    /// over the whole line (module docs). It leaves out what lies beyond
+    /// `lambda = 12` (below `1e-33` of the contact value `F_3(0)`), so it differs from
+    /// the quadrature by that and by the quadrature's own error (tested:
+    /// `profile_closed_form_matches_the_quadrature`); one table evaluation instead of 64.
+    /// Exactly 0 for `lambda_m >= 12`, as `load_profile`.
+    pub fn load_profile_closed_form(&self, h_m: f64, radius: f64, half_len: f64, width: f64) -> f64 {
+        let l_m = self.lambda(h_m);
+        if l_m >= PROFILE_LAMBDA_CUT {
+            return 0.0;
+        }
+        if !self.profile_has_closed_form(h_m, radius, half_len) {
+            return self.load_profile(h_m, radius, half_len, width);
+        }
+        self.load_coefficient() * width * self.band_scale(radius) * BAND_FACTOR_5_2 * f_3(l_m)
+    }
+
+    /// [`Self::area_profile`] in closed form (as [`Self::load_profile_closed_form`]):
+    /// `sqrt(2 R sigma) (16/15) F_5/2(lambda_m)`.
+    pub fn area_profile_closed_form(&self, h_m: f64, radius: f64, half_len: f64, width: f64) -> f64 {
+        let l_m = self.lambda(h_m);
+        if l_m >= PROFILE_LAMBDA_CUT {
+            return 0.0;
+        }
+        if !self.profile_has_closed_form(h_m, radius, half_len) {
+            return self.area_profile(h_m, radius, half_len, width);
+        }
+        self.area_coefficient() * width * self.band_scale(radius) * BAND_FACTOR_2 * f_5_2(l_m)
+    }
+
+    /// `d/dh_m` of [`Self::load_profile_closed_form`] where it has its closed form
+    /// (`None` elsewhere): `dF_3/dlambda = -3 F_2`, so
+    /// `dW_a/dh = -C b sqrt(2 R sigma) (15 pi/16) F_2(lambda_m) / sigma`
+    /// (`3 B(1/2, 7/2) = 5/2 B(1/2, 5/2)`: the same as differentiating under the
+    /// integral, `-5/2` times the band integral of `F_3/2`); 0 for `lambda_m >= 12`.
+    pub fn load_profile_closed_form_slope(&self, h_m: f64, radius: f64, half_len: f64, width: f64) -> Option<f64> {
+        let l_m = self.lambda(h_m);
+        if l_m >= PROFILE_LAMBDA_CUT {
+            return Some(0.0);
+        }
+        if !self.profile_has_closed_form(h_m, radius, half_len) {
+            return None;
+        }
+        Some(-3.0 * self.load_coefficient() * width * self.band_scale(radius) * BAND_FACTOR_5_2 * f_2_fast(l_m) / self.sigma)
+    }
+
+    /// Asperity load and real contact area for the chosen model, the profile
+    /// integrals in closed form ([`Self::load_profile_closed_form`]).
+    pub fn load_and_area_closed_form(&self, model: AsperityModel, h_m: f64, radius: f64, half_len: f64, width: f64) -> (f64, f64) {
+        match model {
+            AsperityModel::Profile => (self.load_profile_closed_form(h_m, radius, half_len, width), self.area_profile_closed_form(h_m, radius, half_len, width)),
+            AsperityModel::Uniform => self.load_and_area(model, h_m, radius, half_len, width),
+        }
+    }
+
+    /// Asperity load for the chosen model, the profile integral in closed form.
+    pub fn load_profile_or_uniform_closed_form(&self, model: AsperityModel, h_m: f64, radius: f64, half_len: f64, width: f64) -> f64 {
+        match model {
+            AsperityModel::Profile => self.load_profile_closed_form(h_m, radius, half_len, width),
+            AsperityModel::Uniform => self.load_profile_or_uniform(model, h_m, radius, half_len, width),
+        }
+    }
+
     /// Asperity load \[N\] for the chosen model (as [`Self::load_and_area`], without the area).
     pub fn load_profile_or_uniform(&self, model: AsperityModel, h_m: f64, radius: f64, half_len: f64, width: f64) -> f64 {
         match model {
@@ -596,6 +704,151 @@ mod tests {
             let (s2, c2) = (f_2_fast(l), f_2(l));
             assert!(((s2 - c2) / c2).abs() < 1e-9, "F_2 at lambda {l}: {s2} vs {c2}");
         }
+    }
+
+    #[test]
+    fn f_3_spline_matches_quadrature_between_nodes() {
+        // Reference: f_n_quadrature(3, .) (the table's nodes come from the pair
+        // quadrature; here off-node points, 0.31 of a step from the nearest node).
+        let mut worst: f64 = 0.0;
+        for i in 0..2300 {
+            let l = -10.0 + 0.01 * i as f64 + 0.0031;
+            let (s, q) = (f_3(l), f_n_quadrature(3.0, l));
+            worst = worst.max(((s - q) / q).abs());
+        }
+        eprintln!("F_3 spline, worst relative error off the nodes: {worst:e}");
+        // Measured 6.3e-13 (the ln F_3 spline's h^4 error).
+        assert!(worst < 2e-12, "{worst}");
+        // Closed form at 0: F_3(0) = 2^1 Gamma(2) / sqrt(2 pi) = 2 / sqrt(2 pi).
+        assert!((f_3(0.0) - 2.0 * INV_SQRT_2PI).abs() < 1e-12);
+        // Deep interference: the series terminates, F_3 = a^3 + 3a (E[(a + s)^3], s ~ N(0, 1)).
+        assert!((f_3(-20.0) - 8060.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn band_factors_are_the_beta_integrals() {
+        // Reference: composite Simpson of int_{-1}^{1} (1 - y^2)^n dy in y (no Gamma
+        // function), 2e5 intervals; the (1 - y^2)^n end points limit it to about 1e-11.
+        let simpson = |n: f64| {
+            let m = 200_000;
+            let h = 2.0 / m as f64;
+            let g = |y: f64| (1.0 - y * y).max(0.0).powf(n);
+            let mut sum = g(-1.0) + g(1.0);
+            for i in 1..m {
+                sum += if i % 2 == 1 { 4.0 } else { 2.0 } * g(-1.0 + h * i as f64);
+            }
+            sum * h / 3.0
+        };
+        for (n, factor) in [(2.5, BAND_FACTOR_5_2), (2.0, BAND_FACTOR_2), (1.5, BAND_FACTOR_3_2)] {
+            let want = simpson(n);
+            assert!(((factor - want) / want).abs() < 1e-11, "n {n}: {factor} vs {want}");
+        }
+        // 3 B(1/2, 7/2) = 5/2 B(1/2, 5/2): the slope of the F_5/2 band is -5/2 times the F_3/2 band.
+        assert!((3.0 * BAND_FACTOR_5_2 - 2.5 * BAND_FACTOR_3_2).abs() < 1e-15);
+    }
+
+    /// Reference for the profile integrals: composite Simpson in `x` over the
+    /// band `lambda(x) < 12` (capped at the face), 20 000 intervals, of the exact
+    /// function by quadrature (independent of the closed form and of the 64-point rule).
+    fn simpson_profile(gt: &GreenwoodTripp, n: f64, h_m: f64, r: f64, half: f64) -> f64 {
+        let l_m = gt.lambda(h_m);
+        let xe = (2.0 * r * gt.sigma * (12.0 - l_m)).sqrt().min(half);
+        let m = 20_000;
+        let dx = xe / m as f64;
+        let g = |x: f64| f_n_quadrature(n, l_m + x * x / (2.0 * r * gt.sigma));
+        let mut s = g(0.0) + g(xe);
+        for i in 1..m {
+            s += if i % 2 == 1 { 4.0 } else { 2.0 } * g(dx * i as f64);
+        }
+        2.0 * s * dx / 3.0
+    }
+
+    #[test]
+    fn profile_closed_form_matches_the_quadrature() {
+        // The E6 skirt face (R 0.5 m, L/2 10 mm, b 58 mm) and the E6 ring face
+        // (R 10 mm, h/2 1.5 mm, sigma 0.4 um), films from deep interference to the
+        // cut. References: the 64-point rule of load_profile / area_profile, and
+        // Simpson (simpson_profile).
+        let skirt = GreenwoodTripp::e6_skirt();
+        let ring = GreenwoodTripp { sigma: 0.4e-6, ..GreenwoodTripp::e6_skirt() };
+        let (mut worst_gauss, mut worst_gauss_film, mut worst_simpson): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        for (gt, r, half, b) in [(skirt, 0.5, 0.01, 0.058), (ring, 0.01, 1.5e-3, 0.232)] {
+            for i in 0..=100 {
+                let l = -30.0 + 0.4 * i as f64 + 0.013; // -29.987 .. 10.013
+                let h = l * gt.sigma;
+                assert!(gt.profile_has_closed_form(h, r, half));
+                let (w, a) = (gt.load_profile_closed_form(h, r, half, b), gt.area_profile_closed_form(h, r, half, b));
+                let (wq, aq) = (gt.load_profile(h, r, half, b), gt.area_profile(h, r, half, b));
+                let e = ((w - wq) / wq).abs().max(((a - aq) / aq).abs());
+                worst_gauss = worst_gauss.max(e);
+                if l > -5.0 {
+                    worst_gauss_film = worst_gauss_film.max(e);
+                }
+                if i % 10 == 0 {
+                    let ws = gt.load_coefficient() * b * simpson_profile(&gt, 2.5, h, r, half);
+                    let as_ = gt.area_coefficient() * b * simpson_profile(&gt, 2.0, h, r, half);
+                    worst_simpson = worst_simpson.max(((w - ws) / ws).abs()).max(((a - as_) / as_).abs());
+                }
+            }
+        }
+        eprintln!("profile closed form vs the 64-point rule: {worst_gauss:e} (lambda > -5: {worst_gauss_film:e}); vs Simpson: {worst_simpson:e}");
+        // Measured: against Simpson 1.9e-11 everywhere. Against the 64-point rule
+        // 3.9e-11 for lambda > -5 (films above -10 um on the skirt) and 2.0e-6 in
+        // deep interference (lambda -27: the rule's own error on the long band,
+        // where Simpson agrees with the closed form).
+        assert!(worst_simpson < 6e-11, "{worst_simpson}");
+        assert!(worst_gauss_film < 1.2e-10, "{worst_gauss_film}");
+        assert!(worst_gauss < 6e-6, "{worst_gauss}");
+        // Beyond the cut: exactly zero, as the quadrature.
+        assert_eq!(skirt.load_profile_closed_form(12.0 * skirt.sigma, 0.5, 0.01, 0.058), 0.0);
+        assert_eq!(skirt.area_profile_closed_form(30e-6, 0.5, 0.01, 0.058), 0.0);
+        assert_eq!(skirt.load_profile_closed_form_slope(30e-6, 0.5, 0.01, 0.058), Some(0.0));
+    }
+
+    #[test]
+    fn profile_closed_form_falls_back_to_the_quadrature_where_the_face_cuts_the_band() {
+        // Skirt face: 2 R sigma (12 - lambda) > (L/2)^2 for lambda < 12 - 50 = -38, and
+        // the Teodorescu fits have no closed form: there the quadrature itself, bit for bit.
+        let gt = GreenwoodTripp::e6_skirt();
+        let (r, half, b) = (0.5, 0.01, 0.058);
+        for h in [-80e-6, -76.1e-6] {
+            assert!(!gt.profile_has_closed_form(h, r, half));
+            assert_eq!(gt.load_profile_closed_form(h, r, half, b), gt.load_profile(h, r, half, b));
+            assert_eq!(gt.area_profile_closed_form(h, r, half, b), gt.area_profile(h, r, half, b));
+            assert_eq!(gt.load_profile_closed_form_slope(h, r, half, b), None);
+        }
+        assert!(gt.profile_has_closed_form(-75.9e-6, r, half));
+        // At the switch (h = -76 um) the two agree to the quadrature's accuracy there:
+        // a step of 4.4e-8 of the load (measured), in interference no skirt reaches.
+        let hs = (12.0 - half * half / (2.0 * r * gt.sigma)) * gt.sigma;
+        let (above, below) = (gt.load_profile_closed_form(hs + 1e-15, r, half, b), gt.load_profile_closed_form(hs - 1e-15, r, half, b));
+        assert!(((above - below) / below).abs() < 1.3e-7, "{above} vs {below}");
+        let mut fits = gt;
+        fits.functions = StatFunctions::Teodorescu;
+        assert!(!fits.profile_has_closed_form(1e-6, r, half));
+        assert_eq!(fits.load_profile_closed_form(1e-6, r, half, b), fits.load_profile(1e-6, r, half, b));
+        assert!(!gt.profile_has_closed_form(f64::NAN, r, half));
+    }
+
+    #[test]
+    fn profile_closed_form_slope_matches_differences_of_the_load() {
+        // Reference: Richardson-extrapolated central difference of load_profile_closed_form
+        // in h (step 1e-3 sigma), lambda from -29 to 11.
+        let gt = GreenwoodTripp::e6_skirt();
+        let (r, half, b) = (0.5, 0.01, 0.058);
+        let w = |h: f64| gt.load_profile_closed_form(h, r, half, b);
+        let mut worst: f64 = 0.0;
+        for i in 0..=40 {
+            let h = (-29.0 + i as f64 + 0.37) * gt.sigma;
+            let t = 1e-3 * gt.sigma;
+            let d = |t: f64| (w(h + t) - w(h - t)) / (2.0 * t);
+            let want = (4.0 * d(0.5 * t) - d(t)) / 3.0;
+            let got = gt.load_profile_closed_form_slope(h, r, half, b).expect("closed form");
+            worst = worst.max(((got - want) / want).abs());
+        }
+        eprintln!("closed-form slope vs differences of the load: {worst:e}");
+        // Measured 1.6e-10: the spline of F_2 against the derivative of the spline of F_3.
+        assert!(worst < 5e-10, "{worst}");
     }
 
     #[test]
