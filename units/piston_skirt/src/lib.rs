@@ -43,11 +43,14 @@
 //!   liner profile's interior slope on `[0, stroke]` and 0 outside.
 //!
 //! **Cache.** The unit keeps, keyed by the bit patterns of the six inputs, the
-//! four points' line-contact states of the last evaluation (`compute_outputs`)
-//! and the Jacobian built from them by the first derivative call. The master's
-//! four calls per step therefore cost one Jacobian (no Reynolds solve: the
-//! states of the output evaluation are reused; about 2-4 us) instead of eight
-//! full evaluations (about 80-100 us). Why it is safe: every cached value is a
+//! outputs and the four points' line-contact states of the last evaluation
+//! (`compute_outputs`) and the Jacobian built from them by the first derivative
+//! call. The master's four calls per step therefore cost one Jacobian (no
+//! Reynolds solve: the states of the output evaluation are reused) instead of
+//! eight full evaluations, and a second read of the outputs at the same inputs
+//! (the shell marks them stale after every step and every input set, even to
+//! the same values) writes the cached outputs instead of solving the four
+//! contacts again. Why it is safe: every cached value is a
 //! pure function of the parameters and of the key (the states are the very
 //! numbers the evaluation used; the Jacobian from cached states is bit-identical
 //! to one solved from scratch, tested), any other input bits discard the cache,
@@ -138,6 +141,9 @@ pub struct PistonSkirtUnit {
 struct DerivativeCache {
     /// Bit patterns of `[e_top, e_bot, de_top, de_bot, u, s]` the entries below belong to.
     key: Option<[u64; 6]>,
+    /// The outputs of the evaluation at `key` (a read at the same inputs, e.g.
+    /// after a step that changed none, writes them again instead of re-solving).
+    outputs: Option<SkirtOutputs>,
     /// The four points' hydrodynamic states of the evaluation at `key`.
     states: Option<[HydroState; 4]>,
     /// The Jacobian at `key`.
@@ -250,7 +256,7 @@ impl PistonSkirtUnit {
     pub fn jacobian(&mut self, x: &[f64; 6]) -> SkirtJacobian {
         let key = x.map(f64::to_bits);
         if self.cache.key != Some(key) {
-            self.cache = DerivativeCache { key: Some(key), states: None, jacobian: None };
+            self.cache = DerivativeCache { key: Some(key), ..DerivativeCache::default() };
         }
         if let Some(j) = self.cache.jacobian {
             return j;
@@ -274,6 +280,11 @@ impl PistonSkirtUnit {
     /// Whether a Jacobian is cached for exactly the inputs `x`.
     pub fn has_cached_jacobian(&self, x: &[f64; 6]) -> bool {
         self.cache.key == Some(x.map(f64::to_bits)) && self.cache.jacobian.is_some()
+    }
+
+    /// Whether the outputs are cached for exactly the inputs `x`.
+    pub fn has_cached_outputs(&self, x: &[f64; 6]) -> bool {
+        self.cache.key == Some(x.map(f64::to_bits)) && self.cache.outputs.is_some()
     }
 
     fn inputs(store: &Store) -> [f64; 6] {
@@ -311,11 +322,18 @@ impl Unit for PistonSkirtUnit {
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
         let x = Self::inputs(store);
-        let (o, states) = physics::evaluate_with_states(&self.params, &to_inputs(&x));
         let key = x.map(f64::to_bits);
-        if self.cache.key != Some(key) {
-            self.cache = DerivativeCache { key: Some(key), states: Some(states), jacobian: None };
+        if self.cache.key == Some(key) {
+            if let Some(o) = self.cache.outputs {
+                Self::write(store, &o);
+                return Ok(());
+            }
+        } else {
+            self.cache = DerivativeCache { key: Some(key), ..DerivativeCache::default() };
         }
+        let (o, states) = physics::evaluate_with_states(&self.params, &to_inputs(&x));
+        self.cache.outputs = Some(o);
+        self.cache.states = Some(states);
         Self::write(store, &o);
         Ok(())
     }

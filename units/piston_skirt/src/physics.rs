@@ -127,7 +127,7 @@ impl SkirtParams {
 }
 
 /// Result at one contact point.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactResult {
     /// Film h (can be <= 0: interference) \[m\].
     pub h: f64,
@@ -172,10 +172,10 @@ pub fn contact_with_solution(p: &SkirtParams, eta: f64, u: f64, h: f64, dh_dt: f
     let half = 0.5 * p.length;
     let lambda = p.gt.lambda(h);
     let (w_a, bound) = if lambda < p.lambda_boundary {
-        let (w_a, a_a) = p.gt.load_and_area(p.asperity_model, h, p.radius, half, p.width);
+        let (w_a, a_a) = p.gt.load_and_area_closed_form(p.asperity_model, h, p.radius, half, p.width);
         (w_a, boundary_friction(&p.boundary, a_a, w_a))
     } else {
-        (p.gt.load_profile_or_uniform(p.asperity_model, h, p.radius, half, p.width), 0.0)
+        (p.gt.load_profile_or_uniform_closed_form(p.asperity_model, h, p.radius, half, p.width), 0.0)
     };
     let visc = p.width * shear_force_per_width(p.shear, &sol, half, p.boundary.tau0);
     let dir = u.abs() / (u * u + p.u_reg * p.u_reg).sqrt();
@@ -209,7 +209,7 @@ pub struct SkirtInputs {
 }
 
 /// All outputs.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SkirtOutputs {
     /// Contacts in the order tt, ta, bt, ba.
     pub contacts: [ContactResult; 4],
@@ -381,7 +381,7 @@ mod tests {
     fn boundary_friction_appears_below_lambda_3() {
         let p = SkirtParams::default();
         let c = contact(&p, 0.01, 5.0, 4e-6, 0.0); // lambda = 2
-        let (w_a, a_a) = p.gt.load_and_area(p.asperity_model, 4e-6, p.radius, p.length / 2.0, p.width);
+        let (w_a, a_a) = p.gt.load_and_area_closed_form(p.asperity_model, 4e-6, p.radius, p.length / 2.0, p.width);
         assert!(w_a > 0.0);
         assert!((c.boundary_friction - (2e6 * a_a + 0.17 * w_a)).abs() < 1e-12 * c.boundary_friction);
     }

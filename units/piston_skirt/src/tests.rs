@@ -225,6 +225,36 @@ fn the_cache_never_answers_for_other_inputs() {
 }
 
 #[test]
+fn a_second_read_at_the_same_inputs_writes_the_cached_outputs_and_new_inputs_solve_afresh() {
+    // The shell marks the outputs stale after every step and every input set; at
+    // unchanged inputs the unit writes its cached outputs (no new solve), which are
+    // bit for bit the physics there (reference: physics::evaluate), and any other
+    // input bits evaluate afresh.
+    let mut h = harness_at(X_THIN);
+    let outs = all_outputs();
+    assert!(h.unit.has_cached_outputs(&X_THIN));
+    let want = output_values(&physics::evaluate(&h.unit.params, &to_inputs(&X_THIN)));
+    // Clobber the store's outputs: the cached read must write every one of them back.
+    for &vr in &outs {
+        h.store.set_real(vr, f64::NAN);
+    }
+    assert_eq!(h.step(1e-4).unwrap(), StepOutcome::CompletedOutputsPending);
+    for (vr, v) in want {
+        assert_eq!(h.store.real(vr).to_bits(), v.to_bits(), "output {}", vr.0);
+    }
+    // A change in the last bit of one input: a new evaluation, not the cached one.
+    let mut x1 = X_THIN;
+    x1[4] = f64::from_bits(X_THIN[4].to_bits() + 1);
+    h.store.set_real(U, x1[4]);
+    assert!(!h.unit.has_cached_outputs(&x1));
+    h.refresh().unwrap();
+    assert!(h.unit.has_cached_outputs(&x1));
+    for (vr, v) in output_values(&physics::evaluate(&h.unit.params, &to_inputs(&x1))) {
+        assert_eq!(h.store.real(vr).to_bits(), v.to_bits(), "output {}", vr.0);
+    }
+}
+
+#[test]
 fn serialized_state_with_a_warm_cache_restores_bit_identically() {
     // FMU-state round trip (the shell serializes the unit with postcard): the
     // restored unit, a clone, and a unit whose cache was cleared all give the same

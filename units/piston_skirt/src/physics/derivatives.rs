@@ -159,17 +159,21 @@ fn f_5_2_slope(lambda: f64) -> f64 {
     -2.5 * f_3_2(lambda)
 }
 
-/// `dW_a/dh` \[N/m\] of [`GreenwoodTripp::load_profile_or_uniform`] (module docs).
+/// `dW_a/dh` \[N/m\] of [`GreenwoodTripp::load_profile_or_uniform_closed_form`] (module docs).
 pub fn asperity_load_slope(gt: &GreenwoodTripp, model: AsperityModel, h_m: f64, radius: f64, half_len: f64, width: f64) -> f64 {
     if gt.functions == StatFunctions::Teodorescu {
         let d = 1e-6 * gt.sigma;
-        let w = |h: f64| gt.load_profile_or_uniform(model, h, radius, half_len, width);
+        let w = |h: f64| gt.load_profile_or_uniform_closed_form(model, h, radius, half_len, width);
         return (w(h_m + d) - w(h_m - d)) / (2.0 * d);
     }
     let c = gt.load_coefficient();
     match model {
         AsperityModel::Uniform => c * 2.0 * half_len * width * f_5_2_slope(gt.lambda(h_m)) / gt.sigma,
         AsperityModel::Profile => {
+            if let Some(slope) = gt.load_profile_closed_form_slope(h_m, radius, half_len, width) {
+                return slope;
+            }
+            // The face cuts the band (deep interference): the quadrature's slope.
             let l_m = gt.lambda(h_m);
             if !(l_m < PROFILE_LAMBDA_CUT) {
                 return 0.0;
@@ -346,14 +350,15 @@ mod tests {
 
     #[test]
     fn asperity_load_slope_matches_differences_of_the_load() {
-        // Reference: difference of tribology's load_profile_or_uniform in h, for films from
+        // Reference: difference of tribology's load_profile_or_uniform_closed_form (the load the
+        // evaluation uses) in h, for films from
         // deep interference (lambda = -12, quadrature branch of F_n) to lambda = 11.
         let p = SkirtParams::default();
         let (r, half, b) = (p.radius, 0.5 * p.length, p.width);
         for model in [AsperityModel::Profile, AsperityModel::Uniform] {
             for &h in &[-24e-6, -5e-6, -0.3e-6, 0.0, 1e-6, 3.3e-6, 8e-6, 16e-6, 22e-6] {
                 let got = asperity_load_slope(&p.gt, model, h, r, half, b);
-                let want = richardson(|x| p.gt.load_profile_or_uniform(model, x, r, half, b), h, 1e-3 * p.gt.sigma);
+                let want = richardson(|x| p.gt.load_profile_or_uniform_closed_form(model, x, r, half, b), h, 1e-3 * p.gt.sigma);
                 assert!(close(got, want, 1e-7, 1e-30), "{model:?} h {h}: {got} vs {want}");
                 assert!(got < 0.0, "the load falls as the film opens");
             }
@@ -510,14 +515,14 @@ mod tests {
 
     #[test]
     fn skipping_the_contact_area_above_the_boundary_limit_changes_nothing() {
-        // Reference: tribology's load_and_area (load and area always computed) for
+        // Reference: tribology's load_and_area_closed_form (load and area always computed) for
         // lambda from 0.5 to 11: the same normal force bit for bit, and boundary
         // friction exactly where lambda < 3.
         let p = SkirtParams::default();
         for k in 0..=21 {
             let h = 1e-6 + 1e-6 * k as f64;
             let c = contact(&p, 0.01, 7.0, h, -1e-3);
-            let (w_a, a_a) = p.gt.load_and_area(p.asperity_model, h, p.radius, 0.5 * p.length, p.width);
+            let (w_a, a_a) = p.gt.load_and_area_closed_form(p.asperity_model, h, p.radius, 0.5 * p.length, p.width);
             assert_eq!(c.asperity_force, w_a);
             let want_b = if h / p.gt.sigma < 3.0 { tribology::friction::boundary_friction(&p.boundary, a_a, w_a) } else { 0.0 };
             assert_eq!(c.boundary_friction, want_b);
