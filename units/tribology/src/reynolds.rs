@@ -109,7 +109,7 @@ pub fn k_fun(phi: f64) -> f64 {
 }
 
 /// `sin`, `cos`, `I2`, `I4` and `K` at one angle `phi` (see [`phi_trig`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct PhiTrig {
     pub sin: f64,
     pub cos: f64,
@@ -329,6 +329,11 @@ pub struct LineContactSolution {
     pub speed: f64,
     pub viscosity: f64,
     pub squeeze_velocity: f64,
+    /// [`phi_trig`] of `phi_e` where the rupture was solved (sliding with
+    /// `|S| < S_LIMIT`); all zero in the pure-approach, separation and
+    /// degenerate cases. Kept so that derivatives at this solution need no
+    /// second `sin_cos` (bit-identical to `phi_trig(phi_e)`).
+    pub trig_e: PhiTrig,
 }
 
 impl LineContactSolution {
@@ -395,6 +400,7 @@ impl LineContact {
         sol.phi_e = phi_e;
         sol.iterations = iters;
         let te = phi_trig(phi_e);
+        sol.trig_e = te;
         let (se, ce) = (te.sin, te.cos);
         let w = 3.0 * eta * uu * r * se * se / h_m + squeeze_full * te.k;
         sol.load_per_width = w.max(0.0);
@@ -512,6 +518,24 @@ mod tests {
             let want = 2.448 * ETA * u.abs() * R / h;
             assert!(((s.load_per_width - want) / want).abs() < 3e-4, "{} vs {want}", s.load_per_width);
         }
+    }
+
+    #[test]
+    fn solution_carries_the_trigonometry_of_its_rupture_angle() {
+        // The derivatives reuse trig_e instead of recomputing it: it must be
+        // phi_trig(phi_e) bit for bit wherever a rupture was solved, and Martin's
+        // angle for pure sliding (phi_e = pi/2 + atan 0.47513, Martin 1916).
+        let c = LineContact { radius: R };
+        for &(u, h, v) in &[(10.0, 10e-6, 0.0), (-6.0, 4e-6, 3e-3), (0.05, 8e-6, -0.02), (9.0, 1e-7, -1e-4)] {
+            let s = c.solve(ETA, u, h, v);
+            assert!(s.squeeze_number.abs() < S_LIMIT);
+            assert_eq!(s.trig_e, phi_trig(s.phi_e), "u {u} h {h} v {v}");
+        }
+        let martin = c.solve(ETA, 10.0, 10e-6, 0.0);
+        assert!((martin.trig_e.cos / martin.trig_e.sin + 0.47513).abs() < 1e-4);
+        // Pure approach and separation solve no rupture: nothing carried.
+        assert_eq!(c.solve(ETA, 0.0, 5e-6, -1e-3).trig_e, PhiTrig::default());
+        assert_eq!(c.solve(ETA, 0.0, 5e-6, 1e-3).trig_e, PhiTrig::default());
     }
 
     #[test]

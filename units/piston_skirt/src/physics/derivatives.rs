@@ -58,7 +58,7 @@ use super::{effective_film_slope, hydro_solution, SkirtInputs, SkirtParams};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use tribology::greenwood_tripp::{f_3_2, f_5_2, AsperityModel, GreenwoodTripp, StatFunctions, PROFILE_LAMBDA_CUT};
-use tribology::reynolds::{phi_trig, LineContactSolution, S_LIMIT};
+use tribology::reynolds::{LineContactSolution, PhiTrig, S_LIMIT};
 
 /// What the hydrodynamic partials need from one line-contact solution
 /// (a serializable copy of the relevant [`LineContactSolution`] fields).
@@ -78,6 +78,9 @@ pub struct HydroState {
     pub load_per_width: f64,
     /// Squeeze number S.
     pub squeeze_number: f64,
+    /// `sin`, `cos`, `I2`, `I4`, `K` of `phi_e` from the solve (zero where it
+    /// solved no rupture: the partials then do not use them).
+    pub trig_e: PhiTrig,
 }
 
 impl From<&LineContactSolution> for HydroState {
@@ -90,6 +93,7 @@ impl From<&LineContactSolution> for HydroState {
             viscosity: s.viscosity,
             load_per_width: s.load_per_width,
             squeeze_number: s.squeeze_number,
+            trig_e: s.trig_e,
         }
     }
 }
@@ -123,8 +127,8 @@ pub fn load_partials(radius: f64, st: &HydroState) -> LoadPartials {
         // Full-film pure approach: W' = q0 hdot pi/8.
         return LoadPartials { d_h_m: -1.5 * w / h, d_squeeze_velocity: q0 * PI / 8.0, d_speed: 0.0, d_viscosity: w / eta };
     }
-    let (s, phi) = (st.squeeze_number, st.phi_e);
-    let t = phi_trig(phi);
+    // The solve's phi_trig(phi_e), bit for bit (a sliding solution with |S| < S_LIMIT has it).
+    let (s, t) = (st.squeeze_number, st.trig_e);
     let (sn, cs) = (t.sin, t.cos);
     let a = 3.0 * eta * uu * r * sn * sn / h;
     let q = q0 * v;
