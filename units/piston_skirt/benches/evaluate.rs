@@ -35,6 +35,10 @@ fn bench(c: &mut Criterion) {
     let sol = lc.solve(eta, 14.0, h, hd);
     c.bench_function("skirt_part_shear", |b| b.iter(|| shear_force_per_width(p.shear, black_box(&sol), 0.5 * p.length, p.boundary.tau0)));
     c.bench_function("skirt_part_asperity_load_and_area", |b| {
+        b.iter(|| p.gt.load_and_area_closed_form(p.asperity_model, black_box(h), p.radius, 0.5 * p.length, p.width))
+    });
+    // The former path: the 64-point quadrature of each profile integral.
+    c.bench_function("skirt_part_asperity_load_and_area_quadrature", |b| {
         b.iter(|| p.gt.load_and_area(p.asperity_model, black_box(h), p.radius, 0.5 * p.length, p.width))
     });
 

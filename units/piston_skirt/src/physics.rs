@@ -41,10 +41,16 @@
 //! [`evaluate_with_states`] hands over the four line-contact states it solved so
 //! that the Jacobian at the same inputs needs no further Reynolds solve.
 //!
-//! Cost (criterion, `benches/evaluate.rs`): the Greenwood-Tripp profile integrals
-//! (64 spline evaluations per function per point with `lambda < 12`) and the
-//! Reynolds rupture root (about 1 us per point) dominate; the real contact area
-//! is only computed where it is used (boundary friction, `lambda < 3`).
+//! Asperity load and area over the parabolic face: the closed forms of
+//! [`GreenwoodTripp::load_profile_closed_form`] (`(5 pi/16) F_3` and
+//! `(16/15) F_5/2` of the minimum-film `lambda`, one table evaluation each; the
+//! 64-point quadrature only where the face cuts the band, films below -76 um).
+//!
+//! Cost (callgrind, `examples/cost.rs` over the inline-4 trace): about 8400
+//! instructions per evaluation of the four points, half of it the Reynolds
+//! solve (rupture root from a table guess and one Newton step, `phi_trig`), a
+//! fifth the viscous shear; the asperity part is a few hundred. The real
+//! contact area is only computed where it is used (boundary friction, `lambda < 3`).
 //!
 //! Must never: panic, or return non-finite outputs for finite inputs.
 

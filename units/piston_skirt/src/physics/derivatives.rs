@@ -35,12 +35,16 @@
 //! [`tribology::reynolds::effective_film`]: `h_eff(h)`, `hdot_eff = hdot h_eff'(h)`,
 //! hence `dF/dh = b (W_h h_eff' + W_hdot hdot h_eff'')` and `dF/dhdot = b W_hdot h_eff'`.
 //!
-//! **Asperity load** (exact statistical functions): `dF_5/2/dlambda = -5/2 F_3/2`,
-//! so for the profile model
-//! `dW_a/dh = -(5/2) / sigma * C b 2 int_0^x_end F_3/2(lambda(x)) dx + C b 2 F_5/2(12) dx_end/dh`,
-//! on the same graded Gauss-Legendre rule that
-//! [`tribology::greenwood_tripp::GreenwoodTripp::load_profile`] uses (cut at
-//! `lambda = 12`, `x_end = min(sqrt(2 R sigma (12 - lambda_m)), L/2)`); for the
+//! **Asperity load** (exact statistical functions): for the profile model the
+//! load is the closed form `C b sqrt(2 R sigma) (5 pi/16) F_3(lambda_m)` and
+//! `dF_3/dlambda = -3 F_2`, so `dW_a/dh = -C b sqrt(2 R sigma) (15 pi/16) F_2(lambda_m) / sigma`
+//! ([`tribology::greenwood_tripp::GreenwoodTripp::load_profile_closed_form_slope`],
+//! one table evaluation). Where the face cuts the band (films below -76 um) the
+//! load is the 64-point quadrature and so is its slope:
+//! `dW_a/dh = -(5/2) / sigma * C b 2 int_0^x_end F_3/2(lambda(x)) dx + C b 2 F_5/2(12) dx_end/dh`
+//! on the graded Gauss-Legendre rule of
+//! [`tribology::greenwood_tripp::GreenwoodTripp::load_profile`] (cut at
+//! `lambda = 12`, `x_end = min(sqrt(2 R sigma (12 - lambda_m)), L/2)`). For the
 //! uniform model `dW_a/dh = C A F_5/2'(lambda) / sigma`. With the Teodorescu fits
 //! (polynomial below `lambda = 1.5`, exact above: a jump there) the slope is a
 //! central difference of the asperity load alone (step `1e-6 sigma`).
@@ -48,8 +52,9 @@
 //! Accuracy: the formulas are exact derivatives of the closed-form solution; they
 //! differ from a derivative of the computed forces only by the root tolerance of
 //! `phi_e` (1e-14), by the difference between the derivative of the Hermite spline
-//! of `F_5/2` and the spline of `F_3/2` (both good to about 1e-9 relative), and by
-//! the quadrature error of the asperity integral. The tests check them against
+//! of `F_3` and the spline of `F_2` (2e-10 relative, tested in tribology), and,
+//! where the face cuts the band, by the quadrature error. The hydrodynamic
+//! partials reuse the solve's `phi_trig(phi_e)` (`HydroState::trig_e`). The tests check them against
 //! Richardson-extrapolated central differences of the full evaluation to 1e-7.
 //!
 //! Must never: panic, or return a non-finite value for finite inputs.
