@@ -254,22 +254,23 @@ impl PistonSkirtUnit {
 
     /// The analytic Jacobian at `x` (cached by the exact input bits).
     pub fn jacobian(&mut self, x: &[f64; 6]) -> SkirtJacobian {
+        *self.cached_jacobian(x)
+    }
+
+    /// [`Self::jacobian`] by reference into the cache (the four calls of a step
+    /// read it without copying it): built on the first call at `x` from the
+    /// cached states of the evaluation there, or from states solved here.
+    fn cached_jacobian(&mut self, x: &[f64; 6]) -> &SkirtJacobian {
         let key = x.map(f64::to_bits);
         if self.cache.key != Some(key) {
             self.cache = DerivativeCache { key: Some(key), ..DerivativeCache::default() };
         }
-        if let Some(j) = self.cache.jacobian {
-            return j;
-        }
-        let i = to_inputs(x);
-        let states = match self.cache.states {
-            Some(s) => s,
-            None => physics::derivatives::hydro_states(&self.params, &i),
-        };
-        let j = physics::jacobian(&self.params, &i, Some(&states));
-        self.cache.states = Some(states);
-        self.cache.jacobian = Some(j);
-        j
+        let (params, states) = (&self.params, &mut self.cache.states);
+        self.cache.jacobian.get_or_insert_with(|| {
+            let i = to_inputs(x);
+            let st = *states.get_or_insert_with(|| physics::derivatives::hydro_states(params, &i));
+            physics::jacobian(params, &i, Some(&st))
+        })
     }
 
     /// Forget the cached evaluation and Jacobian (results never depend on it).
@@ -370,7 +371,6 @@ impl Unit for PistonSkirtUnit {
             return Ok(());
         }
         let fast = unknowns.iter().any(|&vr| fast_row(vr).is_some());
-        let j = if fast { Some(self.jacobian(&x0)) } else { None };
         // The other outputs (friction, power loss, p_max, ...): central difference
         // of the full evaluation along the seed (one pair for all of them).
         let fd = if slow {
@@ -384,10 +384,11 @@ impl Unit for PistonSkirtUnit {
         } else {
             None
         };
+        let j = if fast { Some(self.cached_jacobian(&x0)) } else { None };
         for (o, &vr) in out.iter_mut().zip(unknowns) {
             // (j is Some whenever a fast row is asked for, fd whenever a slow one is.)
             *o = match fast_row(vr) {
-                Some(row) => j.as_ref().map_or(0.0, |j| fast_derivative(j, row, &dx)),
+                Some(row) => j.map_or(0.0, |j| fast_derivative(j, row, &dx)),
                 None => fd.as_ref().map_or(0.0, |(op, om, t)| match op.iter().position(|(v, _)| *v == vr) {
                     Some(i) if *t > 0.0 => (op[i].1 - om[i].1) / (2.0 * t),
                     _ => 0.0,
