@@ -717,8 +717,11 @@ fn fmi2_and_fmi3_scenarios(dir: &Path, edit: impl Fn(String) -> String) -> (Path
 /// shipped tolerance rtol 1e-4, rejections rolled back) the same steps are
 /// taken and rejected, and the answers agree to rounding carried through the
 /// cycle: measured relative differences, peak bearing loads 6.8e-16,
-/// eccentricities 2.6e-16, minimum films 2.6e-13, friction power 5.9e-16; the
-/// bounds are 3x those.
+/// eccentricities 5.6e-16 (bound 8e-16, 3x the 2.6e-16 measured before),
+/// minimum films 2.6e-13, friction power 4.4e-15 (bound 1.3e-14; it was
+/// 5.9e-16 before the skirt's closed-form asperity integrals moved the
+/// skirt's rounding by ~1e-13: a cycle mean of thousands of samples, each off
+/// by about an ulp, wanders by tens of ulp); the other bounds are 3x those.
 #[test]
 fn the_coupled_engine_with_every_unit_fmi3_equals_the_fmi2_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -770,7 +773,7 @@ fn the_coupled_engine_with_every_unit_fmi3_equals_the_fmi2_run() {
     for (x, y) in films(e2).iter().zip(films(e3)) {
         close("minimum film", *x, y, 8e-13);
     }
-    close("friction power", e2["power_loss_total_w"].as_f64().unwrap(), e3["power_loss_total_w"].as_f64().unwrap(), 2e-15);
+    close("friction power", e2["power_loss_total_w"].as_f64().unwrap(), e3["power_loss_total_w"].as_f64().unwrap(), 1.3e-14);
 }
 
 /// The E6 with both parts beyond the thesis (`scenarios/e6_1800rpm_big_end_ring_pack.toml`:
