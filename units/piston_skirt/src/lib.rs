@@ -43,11 +43,14 @@
 //!   liner profile's interior slope on `[0, stroke]` and 0 outside.
 //!
 //! **Cache.** The unit keeps, keyed by the bit patterns of the six inputs, the
-//! four points' line-contact states of the last evaluation (`compute_outputs`)
-//! and the Jacobian built from them by the first derivative call. The master's
-//! four calls per step therefore cost one Jacobian (no Reynolds solve: the
-//! states of the output evaluation are reused; about 2-4 us) instead of eight
-//! full evaluations (about 80-100 us). Why it is safe: every cached value is a
+//! outputs and the four points' line-contact states of the last evaluation
+//! (`compute_outputs`) and the Jacobian built from them by the first derivative
+//! call. The master's four calls per step therefore cost one Jacobian (no
+//! Reynolds solve: the states of the output evaluation are reused) instead of
+//! eight full evaluations, and a second read of the outputs at the same inputs
+//! (the shell marks them stale after every step and every input set, even to
+//! the same values) writes the cached outputs instead of solving the four
+//! contacts again. Why it is safe: every cached value is a
 //! pure function of the parameters and of the key (the states are the very
 //! numbers the evaluation used; the Jacobian from cached states is bit-identical
 //! to one solved from scratch, tested), any other input bits discard the cache,
@@ -138,6 +141,9 @@ pub struct PistonSkirtUnit {
 struct DerivativeCache {
     /// Bit patterns of `[e_top, e_bot, de_top, de_bot, u, s]` the entries below belong to.
     key: Option<[u64; 6]>,
+    /// The outputs of the evaluation at `key` (a read at the same inputs, e.g.
+    /// after a step that changed none, writes them again instead of re-solving).
+    outputs: Option<SkirtOutputs>,
     /// The four points' hydrodynamic states of the evaluation at `key`.
     states: Option<[HydroState; 4]>,
     /// The Jacobian at `key`.
@@ -248,22 +254,23 @@ impl PistonSkirtUnit {
 
     /// The analytic Jacobian at `x` (cached by the exact input bits).
     pub fn jacobian(&mut self, x: &[f64; 6]) -> SkirtJacobian {
+        *self.cached_jacobian(x)
+    }
+
+    /// [`Self::jacobian`] by reference into the cache (the four calls of a step
+    /// read it without copying it): built on the first call at `x` from the
+    /// cached states of the evaluation there, or from states solved here.
+    fn cached_jacobian(&mut self, x: &[f64; 6]) -> &SkirtJacobian {
         let key = x.map(f64::to_bits);
         if self.cache.key != Some(key) {
-            self.cache = DerivativeCache { key: Some(key), states: None, jacobian: None };
+            self.cache = DerivativeCache { key: Some(key), ..DerivativeCache::default() };
         }
-        if let Some(j) = self.cache.jacobian {
-            return j;
-        }
-        let i = to_inputs(x);
-        let states = match self.cache.states {
-            Some(s) => s,
-            None => physics::derivatives::hydro_states(&self.params, &i),
-        };
-        let j = physics::jacobian(&self.params, &i, Some(&states));
-        self.cache.states = Some(states);
-        self.cache.jacobian = Some(j);
-        j
+        let (params, states) = (&self.params, &mut self.cache.states);
+        self.cache.jacobian.get_or_insert_with(|| {
+            let i = to_inputs(x);
+            let st = *states.get_or_insert_with(|| physics::derivatives::hydro_states(params, &i));
+            physics::jacobian(params, &i, Some(&st))
+        })
     }
 
     /// Forget the cached evaluation and Jacobian (results never depend on it).
@@ -274,6 +281,11 @@ impl PistonSkirtUnit {
     /// Whether a Jacobian is cached for exactly the inputs `x`.
     pub fn has_cached_jacobian(&self, x: &[f64; 6]) -> bool {
         self.cache.key == Some(x.map(f64::to_bits)) && self.cache.jacobian.is_some()
+    }
+
+    /// Whether the outputs are cached for exactly the inputs `x`.
+    pub fn has_cached_outputs(&self, x: &[f64; 6]) -> bool {
+        self.cache.key == Some(x.map(f64::to_bits)) && self.cache.outputs.is_some()
     }
 
     fn inputs(store: &Store) -> [f64; 6] {
@@ -311,11 +323,18 @@ impl Unit for PistonSkirtUnit {
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
         let x = Self::inputs(store);
-        let (o, states) = physics::evaluate_with_states(&self.params, &to_inputs(&x));
         let key = x.map(f64::to_bits);
-        if self.cache.key != Some(key) {
-            self.cache = DerivativeCache { key: Some(key), states: Some(states), jacobian: None };
+        if self.cache.key == Some(key) {
+            if let Some(o) = self.cache.outputs {
+                Self::write(store, &o);
+                return Ok(());
+            }
+        } else {
+            self.cache = DerivativeCache { key: Some(key), ..DerivativeCache::default() };
         }
+        let (o, states) = physics::evaluate_with_states(&self.params, &to_inputs(&x));
+        self.cache.outputs = Some(o);
+        self.cache.states = Some(states);
         Self::write(store, &o);
         Ok(())
     }
@@ -352,7 +371,6 @@ impl Unit for PistonSkirtUnit {
             return Ok(());
         }
         let fast = unknowns.iter().any(|&vr| fast_row(vr).is_some());
-        let j = if fast { Some(self.jacobian(&x0)) } else { None };
         // The other outputs (friction, power loss, p_max, ...): central difference
         // of the full evaluation along the seed (one pair for all of them).
         let fd = if slow {
@@ -366,10 +384,11 @@ impl Unit for PistonSkirtUnit {
         } else {
             None
         };
+        let j = if fast { Some(self.cached_jacobian(&x0)) } else { None };
         for (o, &vr) in out.iter_mut().zip(unknowns) {
             // (j is Some whenever a fast row is asked for, fd whenever a slow one is.)
             *o = match fast_row(vr) {
-                Some(row) => j.as_ref().map_or(0.0, |j| fast_derivative(j, row, &dx)),
+                Some(row) => j.map_or(0.0, |j| fast_derivative(j, row, &dx)),
                 None => fd.as_ref().map_or(0.0, |(op, om, t)| match op.iter().position(|(v, _)| *v == vr) {
                     Some(i) if *t > 0.0 => (op[i].1 - om[i].1) / (2.0 * t),
                     _ => 0.0,

@@ -41,10 +41,16 @@
 //! [`evaluate_with_states`] hands over the four line-contact states it solved so
 //! that the Jacobian at the same inputs needs no further Reynolds solve.
 //!
-//! Cost (criterion, `benches/evaluate.rs`): the Greenwood-Tripp profile integrals
-//! (64 spline evaluations per function per point with `lambda < 12`) and the
-//! Reynolds rupture root (about 1 us per point) dominate; the real contact area
-//! is only computed where it is used (boundary friction, `lambda < 3`).
+//! Asperity load and area over the parabolic face: the closed forms of
+//! [`GreenwoodTripp::load_profile_closed_form`] (`(5 pi/16) F_3` and
+//! `(16/15) F_5/2` of the minimum-film `lambda`, one table evaluation each; the
+//! 64-point quadrature only where the face cuts the band, films below -76 um).
+//!
+//! Cost (callgrind, `examples/cost.rs` over the inline-4 trace): about 8400
+//! instructions per evaluation of the four points, half of it the Reynolds
+//! solve (rupture root from a table guess and one Newton step, `phi_trig`), a
+//! fifth the viscous shear; the asperity part is a few hundred. The real
+//! contact area is only computed where it is used (boundary friction, `lambda < 3`).
 //!
 //! Must never: panic, or return non-finite outputs for finite inputs.
 
@@ -127,7 +133,7 @@ impl SkirtParams {
 }
 
 /// Result at one contact point.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactResult {
     /// Film h (can be <= 0: interference) \[m\].
     pub h: f64,
@@ -172,10 +178,10 @@ pub fn contact_with_solution(p: &SkirtParams, eta: f64, u: f64, h: f64, dh_dt: f
     let half = 0.5 * p.length;
     let lambda = p.gt.lambda(h);
     let (w_a, bound) = if lambda < p.lambda_boundary {
-        let (w_a, a_a) = p.gt.load_and_area(p.asperity_model, h, p.radius, half, p.width);
+        let (w_a, a_a) = p.gt.load_and_area_closed_form(p.asperity_model, h, p.radius, half, p.width);
         (w_a, boundary_friction(&p.boundary, a_a, w_a))
     } else {
-        (p.gt.load_profile_or_uniform(p.asperity_model, h, p.radius, half, p.width), 0.0)
+        (p.gt.load_profile_or_uniform_closed_form(p.asperity_model, h, p.radius, half, p.width), 0.0)
     };
     let visc = p.width * shear_force_per_width(p.shear, &sol, half, p.boundary.tau0);
     let dir = u.abs() / (u * u + p.u_reg * p.u_reg).sqrt();
@@ -209,7 +215,7 @@ pub struct SkirtInputs {
 }
 
 /// All outputs.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SkirtOutputs {
     /// Contacts in the order tt, ta, bt, ba.
     pub contacts: [ContactResult; 4],
@@ -381,7 +387,7 @@ mod tests {
     fn boundary_friction_appears_below_lambda_3() {
         let p = SkirtParams::default();
         let c = contact(&p, 0.01, 5.0, 4e-6, 0.0); // lambda = 2
-        let (w_a, a_a) = p.gt.load_and_area(p.asperity_model, 4e-6, p.radius, p.length / 2.0, p.width);
+        let (w_a, a_a) = p.gt.load_and_area_closed_form(p.asperity_model, 4e-6, p.radius, p.length / 2.0, p.width);
         assert!(w_a > 0.0);
         assert!((c.boundary_friction - (2e6 * a_a + 0.17 * w_a)).abs() < 1e-12 * c.boundary_friction);
     }

@@ -35,12 +35,16 @@
 //! [`tribology::reynolds::effective_film`]: `h_eff(h)`, `hdot_eff = hdot h_eff'(h)`,
 //! hence `dF/dh = b (W_h h_eff' + W_hdot hdot h_eff'')` and `dF/dhdot = b W_hdot h_eff'`.
 //!
-//! **Asperity load** (exact statistical functions): `dF_5/2/dlambda = -5/2 F_3/2`,
-//! so for the profile model
-//! `dW_a/dh = -(5/2) / sigma * C b 2 int_0^x_end F_3/2(lambda(x)) dx + C b 2 F_5/2(12) dx_end/dh`,
-//! on the same graded Gauss-Legendre rule that
-//! [`tribology::greenwood_tripp::GreenwoodTripp::load_profile`] uses (cut at
-//! `lambda = 12`, `x_end = min(sqrt(2 R sigma (12 - lambda_m)), L/2)`); for the
+//! **Asperity load** (exact statistical functions): for the profile model the
+//! load is the closed form `C b sqrt(2 R sigma) (5 pi/16) F_3(lambda_m)` and
+//! `dF_3/dlambda = -3 F_2`, so `dW_a/dh = -C b sqrt(2 R sigma) (15 pi/16) F_2(lambda_m) / sigma`
+//! ([`tribology::greenwood_tripp::GreenwoodTripp::load_profile_closed_form_slope`],
+//! one table evaluation). Where the face cuts the band (films below -76 um) the
+//! load is the 64-point quadrature and so is its slope:
+//! `dW_a/dh = -(5/2) / sigma * C b 2 int_0^x_end F_3/2(lambda(x)) dx + C b 2 F_5/2(12) dx_end/dh`
+//! on the graded Gauss-Legendre rule of
+//! [`tribology::greenwood_tripp::GreenwoodTripp::load_profile`] (cut at
+//! `lambda = 12`, `x_end = min(sqrt(2 R sigma (12 - lambda_m)), L/2)`). For the
 //! uniform model `dW_a/dh = C A F_5/2'(lambda) / sigma`. With the Teodorescu fits
 //! (polynomial below `lambda = 1.5`, exact above: a jump there) the slope is a
 //! central difference of the asperity load alone (step `1e-6 sigma`).
@@ -48,8 +52,9 @@
 //! Accuracy: the formulas are exact derivatives of the closed-form solution; they
 //! differ from a derivative of the computed forces only by the root tolerance of
 //! `phi_e` (1e-14), by the difference between the derivative of the Hermite spline
-//! of `F_5/2` and the spline of `F_3/2` (both good to about 1e-9 relative), and by
-//! the quadrature error of the asperity integral. The tests check them against
+//! of `F_3` and the spline of `F_2` (2e-10 relative, tested in tribology), and,
+//! where the face cuts the band, by the quadrature error. The hydrodynamic
+//! partials reuse the solve's `phi_trig(phi_e)` (`HydroState::trig_e`). The tests check them against
 //! Richardson-extrapolated central differences of the full evaluation to 1e-7.
 //!
 //! Must never: panic, or return a non-finite value for finite inputs.
@@ -58,7 +63,7 @@ use super::{effective_film_slope, hydro_solution, SkirtInputs, SkirtParams};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use tribology::greenwood_tripp::{f_3_2, f_5_2, AsperityModel, GreenwoodTripp, StatFunctions, PROFILE_LAMBDA_CUT};
-use tribology::reynolds::{phi_trig, LineContactSolution, S_LIMIT};
+use tribology::reynolds::{LineContactSolution, PhiTrig, S_LIMIT};
 
 /// What the hydrodynamic partials need from one line-contact solution
 /// (a serializable copy of the relevant [`LineContactSolution`] fields).
@@ -78,6 +83,9 @@ pub struct HydroState {
     pub load_per_width: f64,
     /// Squeeze number S.
     pub squeeze_number: f64,
+    /// `sin`, `cos`, `I2`, `I4`, `K` of `phi_e` from the solve (zero where it
+    /// solved no rupture: the partials then do not use them).
+    pub trig_e: PhiTrig,
 }
 
 impl From<&LineContactSolution> for HydroState {
@@ -90,6 +98,7 @@ impl From<&LineContactSolution> for HydroState {
             viscosity: s.viscosity,
             load_per_width: s.load_per_width,
             squeeze_number: s.squeeze_number,
+            trig_e: s.trig_e,
         }
     }
 }
@@ -123,8 +132,8 @@ pub fn load_partials(radius: f64, st: &HydroState) -> LoadPartials {
         // Full-film pure approach: W' = q0 hdot pi/8.
         return LoadPartials { d_h_m: -1.5 * w / h, d_squeeze_velocity: q0 * PI / 8.0, d_speed: 0.0, d_viscosity: w / eta };
     }
-    let (s, phi) = (st.squeeze_number, st.phi_e);
-    let t = phi_trig(phi);
+    // The solve's phi_trig(phi_e), bit for bit (a sliding solution with |S| < S_LIMIT has it).
+    let (s, t) = (st.squeeze_number, st.trig_e);
     let (sn, cs) = (t.sin, t.cos);
     let a = 3.0 * eta * uu * r * sn * sn / h;
     let q = q0 * v;
@@ -159,17 +168,21 @@ fn f_5_2_slope(lambda: f64) -> f64 {
     -2.5 * f_3_2(lambda)
 }
 
-/// `dW_a/dh` \[N/m\] of [`GreenwoodTripp::load_profile_or_uniform`] (module docs).
+/// `dW_a/dh` \[N/m\] of [`GreenwoodTripp::load_profile_or_uniform_closed_form`] (module docs).
 pub fn asperity_load_slope(gt: &GreenwoodTripp, model: AsperityModel, h_m: f64, radius: f64, half_len: f64, width: f64) -> f64 {
     if gt.functions == StatFunctions::Teodorescu {
         let d = 1e-6 * gt.sigma;
-        let w = |h: f64| gt.load_profile_or_uniform(model, h, radius, half_len, width);
+        let w = |h: f64| gt.load_profile_or_uniform_closed_form(model, h, radius, half_len, width);
         return (w(h_m + d) - w(h_m - d)) / (2.0 * d);
     }
     let c = gt.load_coefficient();
     match model {
         AsperityModel::Uniform => c * 2.0 * half_len * width * f_5_2_slope(gt.lambda(h_m)) / gt.sigma,
         AsperityModel::Profile => {
+            if let Some(slope) = gt.load_profile_closed_form_slope(h_m, radius, half_len, width) {
+                return slope;
+            }
+            // The face cuts the band (deep interference): the quadrature's slope.
             let l_m = gt.lambda(h_m);
             if !(l_m < PROFILE_LAMBDA_CUT) {
                 return 0.0;
@@ -346,14 +359,15 @@ mod tests {
 
     #[test]
     fn asperity_load_slope_matches_differences_of_the_load() {
-        // Reference: difference of tribology's load_profile_or_uniform in h, for films from
+        // Reference: difference of tribology's load_profile_or_uniform_closed_form (the load the
+        // evaluation uses) in h, for films from
         // deep interference (lambda = -12, quadrature branch of F_n) to lambda = 11.
         let p = SkirtParams::default();
         let (r, half, b) = (p.radius, 0.5 * p.length, p.width);
         for model in [AsperityModel::Profile, AsperityModel::Uniform] {
             for &h in &[-24e-6, -5e-6, -0.3e-6, 0.0, 1e-6, 3.3e-6, 8e-6, 16e-6, 22e-6] {
                 let got = asperity_load_slope(&p.gt, model, h, r, half, b);
-                let want = richardson(|x| p.gt.load_profile_or_uniform(model, x, r, half, b), h, 1e-3 * p.gt.sigma);
+                let want = richardson(|x| p.gt.load_profile_or_uniform_closed_form(model, x, r, half, b), h, 1e-3 * p.gt.sigma);
                 assert!(close(got, want, 1e-7, 1e-30), "{model:?} h {h}: {got} vs {want}");
                 assert!(got < 0.0, "the load falls as the film opens");
             }
@@ -510,14 +524,14 @@ mod tests {
 
     #[test]
     fn skipping_the_contact_area_above_the_boundary_limit_changes_nothing() {
-        // Reference: tribology's load_and_area (load and area always computed) for
+        // Reference: tribology's load_and_area_closed_form (load and area always computed) for
         // lambda from 0.5 to 11: the same normal force bit for bit, and boundary
         // friction exactly where lambda < 3.
         let p = SkirtParams::default();
         for k in 0..=21 {
             let h = 1e-6 + 1e-6 * k as f64;
             let c = contact(&p, 0.01, 7.0, h, -1e-3);
-            let (w_a, a_a) = p.gt.load_and_area(p.asperity_model, h, p.radius, 0.5 * p.length, p.width);
+            let (w_a, a_a) = p.gt.load_and_area_closed_form(p.asperity_model, h, p.radius, 0.5 * p.length, p.width);
             assert_eq!(c.asperity_force, w_a);
             let want_b = if h / p.gt.sigma < 3.0 { tribology::friction::boundary_friction(&p.boundary, a_a, w_a) } else { 0.0 };
             assert_eq!(c.boundary_friction, want_b);
