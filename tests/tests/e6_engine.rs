@@ -716,12 +716,14 @@ fn fmi2_and_fmi3_scenarios(dir: &Path, edit: impl Fn(String) -> String) -> (Path
 /// polynomial of degree 2). Under error control (one unsettled cycle, the
 /// shipped tolerance rtol 1e-4, rejections rolled back) the same steps are
 /// taken and rejected, and the answers agree to rounding carried through the
-/// cycle: measured relative differences, peak bearing loads 6.8e-16,
-/// eccentricities 5.6e-16 (bound 8e-16, 3x the 2.6e-16 measured before),
-/// minimum films 2.6e-13, friction power 4.4e-15 (bound 1.3e-14; it was
-/// 5.9e-16 before the skirt's closed-form asperity integrals moved the
-/// skirt's rounding by ~1e-13: a cycle mean of thousands of samples, each off
-/// by about an ulp, wanders by tens of ulp); the other bounds are 3x those.
+/// cycle, bounded as the fixed-step run is, 1e-12 relative. Rounding noise is not
+/// a figure to pin at 3x: the same comparison measured eccentricities 2.6e-16,
+/// 5.6e-16 and 2.6e-15 and friction powers 5.9e-16, 4.4e-15 and 3.7e-15 as the
+/// ring's film balance and the skirt's asperity integrals changed their last
+/// digits (cycle extremes and means of thousands of samples, each off by about
+/// an ulp, wander by tens of ulp); minimum films 2.6e-13. What the test guards,
+/// FMI 3.0's input derivatives and rollback doing what FMI 2.0's do, would show
+/// as differences of the coupling error, 1e-6 and more.
 #[test]
 fn the_coupled_engine_with_every_unit_fmi3_equals_the_fmi2_run() {
     let dir = tempfile::tempdir().unwrap();
@@ -762,18 +764,19 @@ fn the_coupled_engine_with_every_unit_fmi3_equals_the_fmi2_run() {
     assert!(sum3["rejected_steps"].as_u64().unwrap() > 0, "the comparison needs rollbacks");
     let (e2, e3) = (&sum2["engine"], &sum3["engine"]);
     let close = |what: &str, x: f64, y: f64, tol: f64| {
+        eprintln!("{what}: relative difference {:.2e} (bound {tol:e})", (x - y).abs() / x.abs());
         assert!((x - y).abs() <= tol * x.abs(), "{what}: {x} (FMI 2.0) vs {y} (FMI 3.0), tolerance {tol}");
     };
     for k in 0..2 {
         let (b2, b3) = (&e2["bearings"][k], &e3["bearings"][k]);
-        close("peak bearing load", b2["peak_load_n"]["value"].as_f64().unwrap(), b3["peak_load_n"]["value"].as_f64().unwrap(), 2e-15);
-        close("eccentricity", b2["eccentricity_ratio"]["max"].as_f64().unwrap(), b3["eccentricity_ratio"]["max"].as_f64().unwrap(), 8e-16);
+        close("peak bearing load", b2["peak_load_n"]["value"].as_f64().unwrap(), b3["peak_load_n"]["value"].as_f64().unwrap(), 1e-12);
+        close("eccentricity", b2["eccentricity_ratio"]["max"].as_f64().unwrap(), b3["eccentricity_ratio"]["max"].as_f64().unwrap(), 1e-12);
     }
     let films = |e: &serde_json::Value| -> Vec<f64> { e["min_films"].as_array().unwrap().iter().map(|f| f["h_min_m"].as_f64().unwrap()).collect() };
     for (x, y) in films(e2).iter().zip(films(e3)) {
-        close("minimum film", *x, y, 8e-13);
+        close("minimum film", *x, y, 1e-12);
     }
-    close("friction power", e2["power_loss_total_w"].as_f64().unwrap(), e3["power_loss_total_w"].as_f64().unwrap(), 1.3e-14);
+    close("friction power", e2["power_loss_total_w"].as_f64().unwrap(), e3["power_loss_total_w"].as_f64().unwrap(), 1e-12);
 }
 
 /// The E6 with both parts beyond the thesis (`scenarios/e6_1800rpm_big_end_ring_pack.toml`:
