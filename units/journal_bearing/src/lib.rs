@@ -21,6 +21,18 @@
 //! with a step of 1e-6 of the natural scale of each input (clearance for
 //! positions, `c max(|omega|, 1/s)` and the speed itself for velocities).
 //!
+//! Nothing is computed twice for the same inputs: the master reads the outputs
+//! at a communication point (`compute_outputs`) and asks for the four columns
+//! of the interface Jacobian at the same inputs at the next step start. The
+//! unit keeps the [`physics::BearingState`] (kinematics and the film's closed
+//! form) of its last `compute_outputs` and the Jacobian of its last directional
+//! derivative, each keyed on the bit patterns of the six inputs, so the first
+//! column costs the film partials only and the other three a look-up. Both are
+//! caches of pure functions of the parameters and the inputs: results are the
+//! same to the bit with or without them (not serialized; an FMU-state restore
+//! keeps the live Jacobian, which is for the inputs the restored state holds
+//! after a rejected attempt).
+//!
 //! Architecture invariant: no physics here, and no `unsafe`.
 
 #![forbid(unsafe_code)]
@@ -29,7 +41,7 @@ pub mod physics;
 mod tests;
 
 use fmu_export::{Ctx, ModelSpec, StepOutcome, Store, Unit, UnitError, Vr};
-use physics::{BearingOutputs, BearingParams};
+use physics::{BearingOutputs, BearingParams, BearingState};
 use serde::{Deserialize, Serialize};
 use tribology_fmi::journal::ForceJacobianCache;
 
@@ -39,13 +51,39 @@ tribology_fmi::declare_journal_bearing_variables! {
 }
 
 /// The short-bearing unit: its parameters (the unit has no state).
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct JournalBearingUnit {
     pub params: BearingParams,
     /// The force Jacobian at the inputs of the last directional derivative. A cache
     /// of a pure function, not state (results never depend on it).
     #[serde(skip)]
     jacobian_cache: ForceJacobianCache,
+    /// The [`BearingState`] of the last outputs computed, with the bit patterns of
+    /// the six inputs it is for: the master reads the outputs at a communication
+    /// point and asks for the Jacobian at the same inputs at the next step start,
+    /// which then reuses the kinematics and the film's closed form. A cache of a
+    /// pure function, not state.
+    #[serde(skip)]
+    last_state: Option<([u64; 6], BearingState)>,
+}
+
+/// A copy carries the caches with it (they are pure functions of the
+/// parameters and the inputs' bits). `clone_from` (the FMU-state save and
+/// restore) keeps the destination's Jacobian cache when the parameters are the
+/// same: after a rejected attempt the restored unit is asked for the Jacobian
+/// at the inputs it was just computed for, which the saved copy does not hold.
+impl Clone for JournalBearingUnit {
+    fn clone(&self) -> Self {
+        JournalBearingUnit { params: self.params.clone(), jacobian_cache: self.jacobian_cache, last_state: self.last_state }
+    }
+
+    fn clone_from(&mut self, src: &Self) {
+        if self.params != src.params {
+            self.params.clone_from(&src.params);
+            self.jacobian_cache = src.jacobian_cache;
+        }
+        self.last_state = src.last_state;
+    }
 }
 
 /// Read the parameters from the store (no checks).
@@ -71,9 +109,22 @@ impl JournalBearingUnit {
         physics::evaluate(&self.params.at_oil_temperature(u[5]), u[0], u[1], u[2], u[3], u[4])
     }
 
-    /// [`physics::force_jacobian`] at the input vector (viscosity as in [`Self::eval`]).
+    /// [`physics::force_jacobian`] at the input vector (viscosity as in [`Self::eval`]),
+    /// from the kept [`BearingState`] when it is for these inputs (to the bit).
     pub fn force_jacobian(&self, u: &[f64; 6]) -> Option<[[f64; 5]; 2]> {
-        physics::force_jacobian(&self.params.at_oil_temperature(u[5]), u[0], u[1], u[2], u[3], u[4])
+        let params = self.params.at_oil_temperature(u[5]);
+        match &self.last_state {
+            Some((key, state)) if *key == u.map(f64::to_bits) => state.force_jacobian(&params),
+            _ => physics::force_jacobian(&params, u[0], u[1], u[2], u[3], u[4]),
+        }
+    }
+
+    /// [`Self::eval`], keeping the state for a Jacobian at the same inputs.
+    fn eval_and_keep(&mut self, u: &[f64; 6]) -> BearingOutputs {
+        let params = self.params.at_oil_temperature(u[5]);
+        let state = BearingState::new(&params, u[0], u[1], u[2], u[3], u[4]);
+        self.last_state = Some((u.map(f64::to_bits), state));
+        state.outputs(&params)
     }
 
     fn inputs(store: &Store, dt: f64) -> [f64; 6] {
@@ -96,11 +147,11 @@ impl Unit for JournalBearingUnit {
     fn new(store: &Store, _ctx: &mut Ctx) -> Result<Self, UnitError> {
         let params = params_from_store(store);
         params.validate().map_err(|e| UnitError::parameter(&e.parameter, e.value, &e.reason))?;
-        Ok(JournalBearingUnit { params, jacobian_cache: None })
+        Ok(JournalBearingUnit { params, jacobian_cache: None, last_state: None })
     }
 
     fn compute_outputs(&mut self, _time: f64, store: &mut Store, _ctx: &mut Ctx) -> Result<(), UnitError> {
-        let o = self.eval(&Self::inputs(store, 0.0));
+        let o = self.eval_and_keep(&Self::inputs(store, 0.0));
         write_outputs(store, &o);
         Ok(())
     }

@@ -87,31 +87,113 @@ pub use tribology::journal::JournalOutputs as BearingOutputs;
 /// Vogel viscosity of the oil from its temperature (the shared law with its clamp).
 pub use tribology::journal::oil_viscosity as vogel_viscosity;
 
+/// The closed form of the Guembel short-bearing film at one state: the
+/// Sommerfeld angles of the ends of the positive region, their trigonometry,
+/// and the three integrals `J_ss, J_sc, J_cc` of the module docs. Built once
+/// ([`ShortBearingFilm::new`]), it gives the film force
+/// ([`ShortBearingFilm::force`]) and its partials
+/// ([`ShortBearingFilm::partials`]) without computing its angles again: the
+/// force and the partials share every sine, cosine and arctangent, each
+/// computed by the same operations in the same order as when they were
+/// computed apart (so the results are the same to the bit).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShortBearingFilm {
+    /// `eta R L^3 / (2 c^2)` [N s].
+    pub k: f64,
+    pub eps: f64,
+    pub a: f64,
+    pub b: f64,
+    /// `1 - eps^2` and its square root.
+    q: f64,
+    sq: f64,
+    /// Per end of the positive region, `theta0` and `theta0 + pi`: the angle,
+    /// its reduction `r` to [-pi, pi) (`theta - 2 pi k`) with `sin r`, `cos r`,
+    /// the Sommerfeld angle `gamma` with `sin gamma`, `cos gamma`, `sin 2 gamma`.
+    theta: [f64; 2],
+    r: [f64; 2],
+    sin_r: [f64; 2],
+    cos_r: [f64; 2],
+    gamma: [f64; 2],
+    sin_g: [f64; 2],
+    cos_g: [f64; 2],
+    sin_2g: [f64; 2],
+    pub j_ss: f64,
+    pub j_sc: f64,
+    pub j_cc: f64,
+}
+
+impl ShortBearingFilm {
+    /// The film at eccentricity ratio `eps` in [0, 1) and kinematic factors
+    /// `a`, `b` [1/s] (module docs), `k = eta R L^3 / (2 c^2)`; `None` for
+    /// `(a, b) = (0, 0)` (no rotation and no motion: no film force).
+    pub fn new(k: f64, eps: f64, a: f64, b: f64) -> Option<ShortBearingFilm> {
+        if a == 0.0 && b == 0.0 {
+            return None;
+        }
+        let theta0 = b.atan2(a);
+        let theta = [theta0, theta0 + PI];
+        let q = 1.0 - eps * eps;
+        let sq = q.sqrt();
+        // gamma(theta), continuous and increasing: gamma(theta + 2 pi k) = gamma(theta) + 2 pi k.
+        let mut r = [0.0; 2];
+        let (mut sin_r, mut cos_r, mut gamma) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        let (mut sin_g, mut cos_g, mut sin_2g) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+        for i in 0..2 {
+            let kk = ((theta[i] + PI) / (2.0 * PI)).floor();
+            r[i] = theta[i] - 2.0 * PI * kk; // in [-pi, pi)
+            (sin_r[i], cos_r[i]) = r[i].sin_cos();
+            gamma[i] = 2.0 * PI * kk + (sq * sin_r[i]).atan2(cos_r[i] + eps);
+            (sin_g[i], cos_g[i]) = gamma[i].sin_cos();
+            sin_2g[i] = (2.0 * gamma[i]).sin();
+        }
+        let g_ss = |i: usize| 0.5 * gamma[i] - 0.25 * sin_2g[i];
+        let g_sc = |i: usize| 0.5 * sin_g[i].powi(2) + eps * cos_g[i];
+        let g_cc = |i: usize| (0.5 + eps * eps) * gamma[i] + 0.25 * sin_2g[i] - 2.0 * eps * sin_g[i];
+        let j_ss = (g_ss(1) - g_ss(0)) / (q * sq);
+        let j_sc = (g_sc(1) - g_sc(0)) / (q * q);
+        let j_cc = (g_cc(1) - g_cc(0)) / (q * q * sq);
+        Some(ShortBearingFilm { k, eps, a, b, q, sq, theta, r, sin_r, cos_r, gamma, sin_g, cos_g, sin_2g, j_ss, j_sc, j_cc })
+    }
+
+    /// The film force `(F_r, F_t)` [N] in the line-of-centres frame.
+    pub fn force(&self) -> (f64, f64) {
+        let ShortBearingFilm { k, a, b, j_ss, j_sc, j_cc, .. } = *self;
+        (k * (a * j_sc - b * j_cc), k * (a * j_ss - b * j_sc))
+    }
+
+    /// The partials of [`Self::force`], `([dF_r/da, dF_r/db, dF_r/deps], [dF_t/da, dF_t/db, dF_t/deps])`
+    /// (derivation: [`short_bearing_film_partials`]).
+    pub fn partials(&self) -> ([f64; 3], [f64; 3]) {
+        let ShortBearingFilm { k, eps, a, b, q, sq, j_ss, j_sc, j_cc, .. } = *self;
+        // d gamma / d eps at fixed theta; sin theta, cos theta are those of its
+        // reduction r when r is theta itself (bit for bit), else computed.
+        let dgamma = |i: usize| -> f64 {
+            let (s, c) = if self.r[i].to_bits() == self.theta[i].to_bits() { (self.sin_r[i], self.cos_r[i]) } else { (self.theta[i].sin(), self.theta[i].cos()) };
+            -s / (sq * (1.0 + eps * c))
+        };
+        let (dg1, dg2) = (dgamma(0), dgamma(1));
+        let (sin_g, cos_g, gamma) = (self.sin_g, self.cos_g, self.gamma);
+        let d_ss = |i: usize| sin_g[i].powi(2);
+        let d_sc = |i: usize| sin_g[i] * (cos_g[i] - eps);
+        let d_cc = |i: usize| 0.5 + eps * eps + 0.5 * (2.0 * gamma[i]).cos() - 2.0 * eps * cos_g[i];
+        let e_sc = |i: usize| cos_g[i];
+        let e_cc = |i: usize| 2.0 * eps * gamma[i] - 2.0 * sin_g[i];
+        let (q15, q2, q25) = (q * sq, q * q, q * q * sq);
+        let dj_ss = (d_ss(1) * dg2 - d_ss(0) * dg1) / q15 + 3.0 * eps * j_ss / q;
+        let dj_sc = (e_sc(1) - e_sc(0) + d_sc(1) * dg2 - d_sc(0) * dg1) / q2 + 4.0 * eps * j_sc / q;
+        let dj_cc = (e_cc(1) - e_cc(0) + d_cc(1) * dg2 - d_cc(0) * dg1) / q25 + 5.0 * eps * j_cc / q;
+        (
+            [k * j_sc, -k * j_cc, k * (a * dj_sc - b * dj_cc)],
+            [k * j_ss, -k * j_sc, k * (a * dj_ss - b * dj_sc)],
+        )
+    }
+}
+
 /// Film force components of the Guembel short bearing in the line-of-centres
 /// frame, `(F_r, F_t)` [N], for eccentricity ratio `eps` in [0, 1) and the
 /// kinematic factors `a`, `b` [1/s] of the module docs. `k = eta R L^3 / (2 c^2)`.
 pub fn short_bearing_film_force(k: f64, eps: f64, a: f64, b: f64) -> (f64, f64) {
-    if a == 0.0 && b == 0.0 {
-        return (0.0, 0.0);
-    }
-    let theta0 = b.atan2(a);
-    let (t1, t2) = (theta0, theta0 + PI);
-    let q = 1.0 - eps * eps;
-    let sq = q.sqrt();
-    // gamma(theta), continuous and increasing: gamma(theta + 2 pi k) = gamma(theta) + 2 pi k.
-    let gamma = |theta: f64| -> f64 {
-        let k = ((theta + PI) / (2.0 * PI)).floor();
-        let r = theta - 2.0 * PI * k; // in [-pi, pi)
-        2.0 * PI * k + (sq * r.sin()).atan2(r.cos() + eps)
-    };
-    let (g1, g2) = (gamma(t1), gamma(t2));
-    let g_ss = |g: f64| 0.5 * g - 0.25 * (2.0 * g).sin();
-    let g_sc = |g: f64| 0.5 * g.sin().powi(2) + eps * g.cos();
-    let g_cc = |g: f64| (0.5 + eps * eps) * g + 0.25 * (2.0 * g).sin() - 2.0 * eps * g.sin();
-    let j_ss = (g_ss(g2) - g_ss(g1)) / (q * sq);
-    let j_sc = (g_sc(g2) - g_sc(g1)) / (q * q);
-    let j_cc = (g_cc(g2) - g_cc(g1)) / (q * q * sq);
-    (k * (a * j_sc - b * j_cc), k * (a * j_ss - b * j_sc))
+    ShortBearingFilm::new(k, eps, a, b).map_or((0.0, 0.0), |f| f.force())
 }
 
 /// Partial derivatives of the Guembel short-bearing film force of
@@ -138,43 +220,59 @@ pub fn short_bearing_film_force(k: f64, eps: f64, a: f64, b: f64) -> (f64, f64) 
 /// At `(a, b) = (0, 0)` the force is only positively homogeneous in `(a, b)` (not
 /// differentiable); zeros are returned there and callers must not use them.
 pub fn short_bearing_film_partials(k: f64, eps: f64, a: f64, b: f64) -> ([f64; 3], [f64; 3]) {
-    if a == 0.0 && b == 0.0 {
-        return ([0.0; 3], [0.0; 3]);
-    }
-    let theta0 = b.atan2(a);
-    let (t1, t2) = (theta0, theta0 + PI);
-    let q = 1.0 - eps * eps;
-    let sq = q.sqrt();
-    let gamma = |theta: f64| -> f64 {
-        let k = ((theta + PI) / (2.0 * PI)).floor();
-        let r = theta - 2.0 * PI * k;
-        2.0 * PI * k + (sq * r.sin()).atan2(r.cos() + eps)
-    };
-    let dgamma = |theta: f64| -> f64 { -theta.sin() / (sq * (1.0 + eps * theta.cos())) };
-    let (g1, g2) = (gamma(t1), gamma(t2));
-    let (dg1, dg2) = (dgamma(t1), dgamma(t2));
-    let g_ss = |g: f64| 0.5 * g - 0.25 * (2.0 * g).sin();
-    let g_sc = |g: f64| 0.5 * g.sin().powi(2) + eps * g.cos();
-    let g_cc = |g: f64| (0.5 + eps * eps) * g + 0.25 * (2.0 * g).sin() - 2.0 * eps * g.sin();
-    let d_ss = |g: f64| g.sin().powi(2);
-    let d_sc = |g: f64| g.sin() * (g.cos() - eps);
-    let d_cc = |g: f64| 0.5 + eps * eps + 0.5 * (2.0 * g).cos() - 2.0 * eps * g.cos();
-    let e_sc = |g: f64| g.cos();
-    let e_cc = |g: f64| 2.0 * eps * g - 2.0 * g.sin();
-    let (q15, q2, q25) = (q * sq, q * q, q * q * sq);
-    let j_ss = (g_ss(g2) - g_ss(g1)) / q15;
-    let j_sc = (g_sc(g2) - g_sc(g1)) / q2;
-    let j_cc = (g_cc(g2) - g_cc(g1)) / q25;
-    let dj_ss = (d_ss(g2) * dg2 - d_ss(g1) * dg1) / q15 + 3.0 * eps * j_ss / q;
-    let dj_sc = (e_sc(g2) - e_sc(g1) + d_sc(g2) * dg2 - d_sc(g1) * dg1) / q2 + 4.0 * eps * j_sc / q;
-    let dj_cc = (e_cc(g2) - e_cc(g1) + d_cc(g2) * dg2 - d_cc(g1) * dg1) / q25 + 5.0 * eps * j_cc / q;
-    (
-        [k * j_sc, -k * j_cc, k * (a * dj_sc - b * dj_cc)],
-        [k * j_ss, -k * j_sc, k * (a * dj_ss - b * dj_sc)],
-    )
+    ShortBearingFilm::new(k, eps, a, b).map_or(([0.0; 3], [0.0; 3]), |f| f.partials())
 }
 
 pub use tribology::journal::ASPERITY_FD_STEP;
+
+/// Everything the outputs and the force Jacobian of one input state are
+/// computed from: the kinematics and the film's closed form (`None` without
+/// rotation and motion). A pure function of the parameters and the inputs
+/// ([`BearingState::new`]); the unit keeps the last one so that the Jacobian
+/// at the inputs it was computed for does not compute it again.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BearingState {
+    pub kinematics: JournalKinematics,
+    pub film: Option<ShortBearingFilm>,
+    /// The journal speed [rad/s].
+    pub omega: f64,
+}
+
+impl BearingState {
+    /// The state at journal position `(x, y)` [m], velocity `(vx, vy)` [m/s]
+    /// and speed `omega` [rad/s], viscosity `params.viscosity`.
+    ///
+    /// Never inlined: with constant parameters the compiler would fold `powi`
+    /// with the host's `pow`, which may round differently in the last bit from
+    /// the run-time multiplications; a call must give the same bits wherever it
+    /// is made (the unit is compared with [`evaluate`] bit for bit).
+    #[inline(never)]
+    pub fn new(params: &BearingParams, x: f64, y: f64, vx: f64, vy: f64, omega: f64) -> BearingState {
+        let (r, l, c, eta) = (params.radius, params.length, params.clearance, params.viscosity);
+        let kinematics = JournalKinematics::new(c, x, y, vx, vy, omega);
+        let film = ShortBearingFilm::new(eta * r * l.powi(3) / (2.0 * c * c), kinematics.eps_f, kinematics.a, kinematics.b);
+        BearingState { kinematics, film, omega }
+    }
+
+    /// The bearing outputs of this state (as [`evaluate`]). Never inlined, as [`Self::new`].
+    #[inline(never)]
+    pub fn outputs(&self, params: &BearingParams) -> BearingOutputs {
+        let film = self.film.map_or((0.0, 0.0), |f| f.force());
+        tribology::journal::assemble(params, &self.kinematics, self.omega, film, petroff_torque(params, self.omega, self.kinematics.eps_f))
+    }
+
+    /// The force Jacobian of this state (as [`force_jacobian`]). Never inlined, as [`Self::new`].
+    #[inline(never)]
+    pub fn force_jacobian(&self, params: &BearingParams) -> Option<[[f64; 5]; 2]> {
+        let e = self.kinematics.e;
+        if e.is_nan() || e <= 0.0 {
+            return None;
+        }
+        let film = self.film?;
+        let (dfr, dft) = film.partials();
+        Some(self.kinematics.force_jacobian(params, self.omega, film.force(), dfr, dft))
+    }
+}
 
 /// Exact Jacobian of the force on the journal `(fx, fy)` with respect to
 /// `(x, y, vx, vy, omega)` (rows fx, fy), viscosity `params.viscosity`.
@@ -186,35 +284,17 @@ pub use tribology::journal::ASPERITY_FD_STEP;
 /// undefined: at the bushing centre (`e = 0`) and for `(a, b) = (0, 0)` (no
 /// rotation and no motion); callers then fall back to finite differences.
 pub fn force_jacobian(params: &BearingParams, x: f64, y: f64, vx: f64, vy: f64, omega: f64) -> Option<[[f64; 5]; 2]> {
-    let (r, l, c, eta) = (params.radius, params.length, params.clearance, params.viscosity);
-    let kin = JournalKinematics::new(c, x, y, vx, vy, omega);
-    let JournalKinematics { e, eps_f, a, b, .. } = kin;
-    if e.is_nan() || e <= 0.0 {
-        return None;
-    }
-    if a == 0.0 && b == 0.0 {
-        return None;
-    }
-    let k = eta * r * l.powi(3) / (2.0 * c * c);
-    let (fr_film, ft_film) = short_bearing_film_force(k, eps_f, a, b);
-    let (dfr, dft) = short_bearing_film_partials(k, eps_f, a, b);
-    Some(kin.force_jacobian(params, omega, (fr_film, ft_film), dfr, dft))
+    BearingState::new(params, x, y, vx, vy, omega).force_jacobian(params)
 }
 
 /// The bearing outputs for journal position `(x, y)` [m], velocity `(vx, vy)`
 /// [m/s] and journal speed `omega` [rad/s] (bushing fixed), with the viscosity
 /// `params.viscosity` (the caller substitutes [`vogel_viscosity`] when wanted).
 ///
-/// Never inlined: with constant parameters the compiler would fold `powi`
-/// with the host's `pow`, which may round differently in the last bit from
-/// the run-time multiplications; a call must give the same bits wherever it
-/// is made (the unit is compared with this function bit for bit).
+/// Never inlined, as [`BearingState::new`].
 #[inline(never)]
 pub fn evaluate(params: &BearingParams, x: f64, y: f64, vx: f64, vy: f64, omega: f64) -> BearingOutputs {
-    let (r, l, c, eta) = (params.radius, params.length, params.clearance, params.viscosity);
-    let k = JournalKinematics::new(c, x, y, vx, vy, omega);
-    let film = short_bearing_film_force(eta * r * l.powi(3) / (2.0 * c * c), k.eps_f, k.a, k.b);
-    tribology::journal::assemble(params, &k, omega, film, petroff_torque(params, omega, k.eps_f))
+    BearingState::new(params, x, y, vx, vy, omega).outputs(params)
 }
 
 /// Steady closed forms of the short bearing (docs/model.md section 5, thesis

@@ -494,3 +494,152 @@ fn damping_near_the_centre_tends_to_the_concentric_value() {
     assert!(physics::force_jacobian(&p, 0.0, 0.0, 1e-3, 0.0, 188.5).is_none());
     assert!(physics::force_jacobian(&p, 5e-6, 0.0, 0.0, 0.0, 0.0).is_none());
 }
+
+// ----- nothing computed twice: shared trigonometry and the unit's caches -----
+
+/// The film force and partials as they were computed before they shared their
+/// angles (two separate functions, each with its own arctangents, sines and
+/// cosines; copied from the code before the change): the reference the shared
+/// [`physics::ShortBearingFilm`] must equal to the bit.
+fn separate_film_force_and_partials(k: f64, eps: f64, a: f64, b: f64) -> ((f64, f64), [f64; 3], [f64; 3]) {
+    let theta0 = b.atan2(a);
+    let (t1, t2) = (theta0, theta0 + PI);
+    let q = 1.0 - eps * eps;
+    let sq = q.sqrt();
+    let gamma = |theta: f64| -> f64 {
+        let k = ((theta + PI) / (2.0 * PI)).floor();
+        let r = theta - 2.0 * PI * k;
+        2.0 * PI * k + (sq * r.sin()).atan2(r.cos() + eps)
+    };
+    let dgamma = |theta: f64| -> f64 { -theta.sin() / (sq * (1.0 + eps * theta.cos())) };
+    let (g1, g2) = (gamma(t1), gamma(t2));
+    let (dg1, dg2) = (dgamma(t1), dgamma(t2));
+    let g_ss = |g: f64| 0.5 * g - 0.25 * (2.0 * g).sin();
+    let g_sc = |g: f64| 0.5 * g.sin().powi(2) + eps * g.cos();
+    let g_cc = |g: f64| (0.5 + eps * eps) * g + 0.25 * (2.0 * g).sin() - 2.0 * eps * g.sin();
+    let d_ss = |g: f64| g.sin().powi(2);
+    let d_sc = |g: f64| g.sin() * (g.cos() - eps);
+    let d_cc = |g: f64| 0.5 + eps * eps + 0.5 * (2.0 * g).cos() - 2.0 * eps * g.cos();
+    let e_sc = |g: f64| g.cos();
+    let e_cc = |g: f64| 2.0 * eps * g - 2.0 * g.sin();
+    let (q15, q2, q25) = (q * sq, q * q, q * q * sq);
+    let j_ss = (g_ss(g2) - g_ss(g1)) / q15;
+    let j_sc = (g_sc(g2) - g_sc(g1)) / q2;
+    let j_cc = (g_cc(g2) - g_cc(g1)) / q25;
+    let dj_ss = (d_ss(g2) * dg2 - d_ss(g1) * dg1) / q15 + 3.0 * eps * j_ss / q;
+    let dj_sc = (e_sc(g2) - e_sc(g1) + d_sc(g2) * dg2 - d_sc(g1) * dg1) / q2 + 4.0 * eps * j_sc / q;
+    let dj_cc = (e_cc(g2) - e_cc(g1) + d_cc(g2) * dg2 - d_cc(g1) * dg1) / q25 + 5.0 * eps * j_cc / q;
+    (
+        (k * (a * j_sc - b * j_cc), k * (a * j_ss - b * j_sc)),
+        [k * j_sc, -k * j_cc, k * (a * dj_sc - b * dj_cc)],
+        [k * j_ss, -k * j_sc, k * (a * dj_ss - b * dj_sc)],
+    )
+}
+
+#[test]
+fn shared_film_trigonometry_gives_the_separate_results_to_the_bit() {
+    // Over random states in every quadrant of theta0 = atan2(b, a) (the
+    // reduction of theta0 + pi is theta0 + pi - 2 pi, of theta0 itself none),
+    // and the edge cases theta0 = pi, -pi/2, 0 and a = 0 or b = 0 exactly.
+    let bits = |x: f64| x.to_bits();
+    let check = |eps: f64, a: f64, b: f64| {
+        let ((fr, ft), dr, dt) = separate_film_force_and_partials(3.7e3, eps, a, b);
+        let film = physics::ShortBearingFilm::new(3.7e3, eps, a, b).expect("(a, b) != 0");
+        let (gr, gt) = film.force();
+        let (er, et) = film.partials();
+        assert_eq!((bits(gr), bits(gt)), (bits(fr), bits(ft)), "force at eps {eps} a {a} b {b}");
+        assert_eq!((er.map(bits), et.map(bits)), (dr.map(bits), dt.map(bits)), "partials at eps {eps} a {a} b {b}");
+        assert_eq!(physics::short_bearing_film_force(3.7e3, eps, a, b), (gr, gt));
+    };
+    let mut rng = Rng(0x5EED);
+    for _ in 0..20_000 {
+        check(0.999 * rng.next(), 600.0 * (rng.next() - 0.5), 600.0 * (rng.next() - 0.5));
+    }
+    for (a, b) in [(-200.0, 0.0), (0.0, -50.0), (0.0, 50.0), (200.0, 0.0), (-1.0, -0.0), (1e-300, 1.0)] {
+        for eps in [0.0, 0.3, 0.999] {
+            check(eps, a, b);
+        }
+    }
+    assert!(physics::ShortBearingFilm::new(1.0, 0.5, 0.0, 0.0).is_none());
+    assert_eq!(physics::short_bearing_film_force(1.0, 0.5, 0.0, 0.0), (0.0, 0.0));
+}
+
+/// The four columns d(fx, fy)/d(x, y, vx, vy) of the unit at its store's inputs.
+fn jacobian_columns(u: &mut JournalBearingUnit, s: &mut Store) -> [u64; 8] {
+    let mut ctx = Ctx::new("t");
+    let mut cols = [0u64; 8];
+    for k in 0..4 {
+        let mut seed = [0.0; 4];
+        seed[k] = 1.0;
+        let mut out = [0.0; 2];
+        u.directional_derivative(0.0, s, &[FX, FY], &[X, Y, VX, VY], &seed, &mut out, &mut ctx).unwrap();
+        (cols[2 * k], cols[2 * k + 1]) = (out[0].to_bits(), out[1].to_bits());
+    }
+    cols
+}
+
+fn set_kinematic_inputs(s: &mut Store, u: [f64; 5]) {
+    for (vr, v) in [X, Y, VX, VY, OMEGA].into_iter().zip(u) {
+        s.set_real(vr, v);
+    }
+}
+
+#[test]
+fn the_jacobian_from_the_kept_outputs_state_is_the_fresh_one_to_the_bit() {
+    // Reference: the Jacobian of a unit that never computed outputs (no kept
+    // state), and physics::force_jacobian itself. The kept state must serve the
+    // inputs it is for and no others (inputs moved by one ulp in x, or the oil
+    // temperature changed with Vogel on).
+    let u0 = [6e-6, -14e-6, 2e-3, -1e-3, 188.5];
+    for use_vogel in [false, true] {
+        let mut s = store();
+        s.set_boolean(USE_VOGEL, use_vogel);
+        let mut ctx = Ctx::new("t");
+        let mut unit = JournalBearingUnit::new(&s, &mut ctx).unwrap();
+        set_kinematic_inputs(&mut s, u0);
+        unit.compute_outputs(0.0, &mut s, &mut ctx).unwrap();
+        let kept = jacobian_columns(&mut unit, &mut s);
+        let mut fresh_unit = JournalBearingUnit::new(&s, &mut ctx).unwrap();
+        assert_eq!(kept, jacobian_columns(&mut fresh_unit, &mut s));
+        let p = unit.params.at_oil_temperature(s.real(OIL_TEMPERATURE));
+        let j = physics::force_jacobian(&p, u0[0], u0[1], u0[2], u0[3], u0[4]).unwrap();
+        let by_physics: Vec<u64> = (0..4).flat_map(|k| [j[0][k].to_bits(), j[1][k].to_bits()]).collect();
+        assert_eq!(kept.to_vec(), by_physics);
+        // Inputs changed after the outputs: the kept state is not for them.
+        for (vr, v) in [(X, f64::from_bits(u0[0].to_bits() + 1)), (OIL_TEMPERATURE, 353.15)] {
+            unit.compute_outputs(0.0, &mut s, &mut ctx).unwrap();
+            s.set_real(vr, v);
+            let after = jacobian_columns(&mut unit, &mut s);
+            let mut fresh_unit = JournalBearingUnit::new(&s, &mut ctx).unwrap();
+            assert_eq!(after, jacobian_columns(&mut fresh_unit, &mut s), "after {vr:?} changed (Vogel {use_vogel})");
+        }
+    }
+}
+
+#[test]
+fn a_restore_keeps_the_live_jacobian_only_for_the_same_parameters() {
+    // A rejected attempt: state saved, Jacobian asked, state restored, Jacobian
+    // asked again at the same inputs; it must equal a fresh unit's, also when
+    // the restored state comes from an instance with other parameters (a
+    // deserialized state), whose Jacobian differs (clearance 10 % larger).
+    let u0 = [6e-6, -14e-6, 2e-3, -1e-3, 188.5];
+    let mut s = store();
+    let mut ctx = Ctx::new("t");
+    set_kinematic_inputs(&mut s, u0);
+    let mut unit = JournalBearingUnit::new(&s, &mut ctx).unwrap();
+    unit.compute_outputs(0.0, &mut s, &mut ctx).unwrap();
+    let saved = unit.clone();
+    let first = jacobian_columns(&mut unit, &mut s);
+    unit.clone_from(&saved);
+    assert_eq!(jacobian_columns(&mut unit, &mut s), first);
+    let mut other_store = store();
+    other_store.set_real(CLEARANCE, 1.1 * e6().clearance);
+    let mut other = JournalBearingUnit::new(&other_store, &mut ctx).unwrap();
+    set_kinematic_inputs(&mut other_store, u0);
+    let other_fresh = jacobian_columns(&mut other, &mut other_store);
+    assert_ne!(other_fresh, first);
+    let other_saved = JournalBearingUnit::new(&other_store, &mut ctx).unwrap();
+    unit.clone_from(&other_saved);
+    assert_eq!(unit.params, other_saved.params);
+    assert_eq!(jacobian_columns(&mut unit, &mut s), other_fresh);
+}

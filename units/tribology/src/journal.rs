@@ -158,7 +158,8 @@ impl JournalKinematics {
         let fr_asp = params.asperity_force(eps).0;
         let d = ASPERITY_FD_STEP * params.roughness.sigma / c;
         let (e_hi, e_lo) = (eps + d, (eps - d).max(0.0));
-        let dfr_asp = if fr_asp != 0.0 || params.asperity_force(e_hi).0 != 0.0 { (params.asperity_force(e_hi).0 - params.asperity_force(e_lo).0) / (e_hi - e_lo) } else { 0.0 };
+        let fr_asp_hi = params.asperity_force(e_hi).0;
+        let dfr_asp = if fr_asp != 0.0 || fr_asp_hi != 0.0 { (fr_asp_hi - params.asperity_force(e_lo).0) / (e_hi - e_lo) } else { 0.0 };
         let (fr, ft) = (fr_film + fr_asp, ft_film);
         let (fx, fy) = (fr * cp - ft * sp, fr * sp + ft * cp);
         let free = if eps < EPS_FILM_MAX { 1.0 } else { 0.0 };
