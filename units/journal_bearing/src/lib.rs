@@ -122,8 +122,7 @@ impl JournalBearingUnit {
     /// [`Self::eval`], keeping the state for a Jacobian at the same inputs.
     fn eval_and_keep(&mut self, u: &[f64; 6]) -> BearingOutputs {
         let params = self.params.at_oil_temperature(u[5]);
-        let state = BearingState::new(&params, u[0], u[1], u[2], u[3], u[4]);
-        self.last_state = Some((u.map(f64::to_bits), state));
+        let (_, state) = self.last_state.insert((u.map(f64::to_bits), BearingState::new(&params, u[0], u[1], u[2], u[3], u[4])));
         state.outputs(&params)
     }
 
@@ -174,13 +173,24 @@ impl Unit for JournalBearingUnit {
     ) -> Result<(), UnitError> {
         let u0 = Self::inputs(store, 0.0);
         let du = fmu_export::seed_on_inputs(&INPUTS, knowns, seed)?;
-        let (jac, cache) = tribology_fmi::journal::cached_force_jacobian(self.jacobian_cache, &u0, &du, || self.force_jacobian(&u0));
-        self.jacobian_cache = cache;
-        if tribology_fmi::journal::needs_finite_difference(jac.as_ref(), unknowns, [FX, FY]) {
+        // The Jacobian at u0 from the cache when it is for u0 (as
+        // tribology_fmi::journal::cached_force_jacobian, looked up in place: the
+        // four calls of a step ask at the same inputs); none for a seed along the
+        // oil temperature, which it does not cover.
+        let jac = if du[5] != 0.0 {
+            None
+        } else {
+            let key = u0.map(f64::to_bits);
+            if !matches!(&self.jacobian_cache, Some((k, _)) if *k == key) {
+                self.jacobian_cache = Some((key, self.force_jacobian(&u0)));
+            }
+            self.jacobian_cache.as_ref().and_then(|(_, j)| j.as_ref())
+        };
+        if tribology_fmi::journal::needs_finite_difference(jac, unknowns, [FX, FY]) {
             let t = tribology::journal::central_difference_step(&u0, self.params.clearance, &du, 1e-6);
             tribology_fmi::journal::central_difference(&u0, &du, t, unknowns, out, |u| output_values(&self.eval(u)))?;
         }
-        if let Some(j) = &jac {
+        if let Some(j) = jac {
             tribology_fmi::journal::apply_force_jacobian(j, &du, unknowns, [FX, FY], out);
         }
         Ok(())
