@@ -77,6 +77,14 @@
 //! 9.2 kN): stiffness `-dF/dq` = [[0.353, 0.995], [-0.370, 1.502]] e9 N/m
 //! (Frobenius norm 1.87e9), damping `-dF/dv` = [[3.93, 3.75], [3.75, 10.55]] e6 N s/m
 //! (symmetric, norm 1.25e7); at eps 0.8: norms 1.48e10 N/m and 6.37e7 N s/m.
+//!
+//! The force and its partials share one evaluation of the closed form's angles
+//! ([`ShortBearingFilm`]), and [`BearingState`] holds everything the outputs and
+//! the Jacobian of one input state come from, so that the unit can keep it from
+//! its outputs for the Jacobian at the same inputs. Each angle is computed by
+//! the same operations in the same order as when force and partials were
+//! computed apart: the results are the same to the bit (tests:
+//! `shared_film_trigonometry_gives_the_separate_results_to_the_bit`).
 
 use std::f64::consts::PI;
 pub use tribology::journal::{petroff_torque, JournalKinematics, EPS_FILM_MAX, OMEGA_REG, W_FLOOR};
