@@ -237,8 +237,13 @@ pub fn assemble(p: &JournalParams, k: &JournalKinematics, omega: f64, film: (f64
     let (fr, ft) = (fr_film + fr_asp, ft_film + ft_asp);
     let fx = fr * k.cp - ft * k.sp;
     let fy = fr * k.sp + ft * k.cp;
+    // Without contact (the usual case) the total force is the film's, to the bit
+    // up to the sign of a zero, which hypot ignores: one hypot serves both, and
+    // the asperity load is hypot(0, 0) = +0 exactly.
+    let no_contact = fr_asp == 0.0 && ft_asp == 0.0;
     let w = fr.hypot(ft);
-    let asperity_load = fr_asp.hypot(ft_asp);
+    let asperity_load = if no_contact { 0.0 } else { fr_asp.hypot(ft_asp) };
+    let film_load = if no_contact { w } else { fr_film.hypot(ft_film) };
     let sign_reg = omega / omega.hypot(OMEGA_REG);
     let torque = film_torque - p.boundary_shear_coefficient * asperity_load * r * sign_reg;
     let attitude_angle = if w > 0.0 { ft.atan2(-fr) } else { 0.0 };
@@ -255,7 +260,7 @@ pub fn assemble(p: &JournalParams, k: &JournalKinematics, omega: f64, film: (f64
         power_loss: (-torque * omega).max(0.0),
         sommerfeld: eta * n_rev * l * 2.0 * r * (r / c).powi(2) / w_eff,
         asperity_load,
-        film_load: fr_film.hypot(ft_film),
+        film_load,
         viscosity: eta,
     }
 }
@@ -297,6 +302,27 @@ mod tests {
         assert!((oil_viscosity(373.15) - expected).abs() < 1e-15);
         assert_eq!(oil_viscosity(100.0), oil_viscosity(223.15));
         assert_eq!(oil_viscosity(f64::NAN), oil_viscosity(373.15));
+    }
+
+    #[test]
+    fn film_and_asperity_loads_are_reported_apart_with_and_without_contact() {
+        // Hand values: a film force (F_r, F_t) = (3, 4) N has magnitude 5 N exactly;
+        // without contact (eps 0.5: the film is everywhere thicker than 8 sigma)
+        // the asperity load is +0 and the total is the film's; in contact (eps
+        // 1.02) the film load stays 5 N and the total is |(3 + F_asp, 4)|.
+        let p = JournalParams::default();
+        let c = p.clearance;
+        let free = JournalKinematics::new(c, 0.0, -0.5 * c, 0.0, 0.0, 188.5);
+        let o = assemble(&p, &free, 188.5, (3.0, 4.0), 0.0);
+        assert_eq!((o.film_load, o.asperity_load.to_bits()), (5.0, 0));
+        assert_eq!(o.attitude_angle, 4.0f64.atan2(-3.0));
+        let touching = JournalKinematics::new(c, 0.0, -1.02 * c, 0.0, 0.0, 188.5);
+        let o = assemble(&p, &touching, 188.5, (3.0, 4.0), 0.0);
+        let fr_asp = p.asperity_force(1.02).0;
+        assert!(fr_asp < -1.0, "contact at eps 1.02: {fr_asp}");
+        assert_eq!((o.film_load, o.asperity_load), (5.0, fr_asp.abs()));
+        let w = (3.0 + fr_asp).hypot(4.0);
+        assert_eq!(o.friction_coefficient, o.torque.abs() / (p.radius * w));
     }
 
     #[test]
