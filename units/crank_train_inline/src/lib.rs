@@ -515,7 +515,10 @@ impl Clone for InlineCrankTrainUnit {
 /// (destructured), so a field added to the physics' structs fails to compile
 /// here instead of going uncopied.
 pub fn copy_train_into(dst: &mut InlineTrain, src: &InlineTrain) {
-    let InlineTrain { engine, body, q, v, integrator, tol, lin, work, torsion, twist } = src;
+    let InlineTrain { engine, body, q, v, integrator, tol, lin, work, torsion, twist, state_cache: _ } = src;
+    // a cache of the state `dst` had (or of none): dropped, as a clone drops it (the next
+    // output evaluation computes the kinematics of the state copied in; the same bits)
+    dst.state_cache.clear();
     let Inline { cylinders, throw_angles, firing_order, spacing, base, torsion: torsion_data, bending } = engine;
     dst.engine.cylinders = *cylinders;
     dst.engine.throw_angles = *throw_angles;

@@ -55,8 +55,10 @@
 //! cylinders; the outer products of the equations of motion run over the entries where a
 //! body's gradients are nonzero ([`Support`], scanned once per body); the step start's
 //! evaluation (the unit's output evaluation) also gives the kinematics the step's
-//! linearisation is taken about ([`InlineTrain::set_linearisation_from`]). Each of these
-//! leaves every bit as it was. Never: a speed-up that reorders a sum, or a cache that
+//! linearisation is taken about ([`InlineTrain::set_linearisation_from`]); the kinematics
+//! and the mass matrix's LU factors at the state a step ended at are kept ([`StateCache`])
+//! for the output evaluation that follows there with the master's new inputs, and used only
+//! when the state is that one to the bit. Each of these leaves every bit as it was. Never: a speed-up that reorders a sum, or a cache that
 //! outlives the state it was computed at.
 //!
 //! Floating big ends (docs/model.md section 4.8): each rod closes its loop from its eye
@@ -1288,25 +1290,52 @@ fn ring_rate<const K: usize>(kin: &Kin<K>, v: &VecK<K>) -> RateK<K> {
 
 /// Accelerations (0 on locked coordinates) and reactions `M a + h - Q` on locked rows.
 pub fn solve<const K: usize>(free: &[bool; NI], a: &Asm<K>) -> Result<(VecK<K>, VecK<K>), String> {
-    // the free coordinates (no allocation: this runs at every output evaluation)
+    let lu = mass_lu(free, a)?;
+    Ok(solve_factored(free, a, lu.as_ref()))
+}
+
+/// The free coordinates among the first `K` (no allocation: this runs at every output
+/// evaluation) and their count.
+fn free_coordinates<const K: usize>(free: &[bool; NI]) -> ([usize; K], usize) {
     let mut free_at = [0usize; K];
     let mut n = 0;
     for i in 0..K {
         free_at[n] = i;
         n += free[i] as usize;
     }
+    (free_at, n)
+}
+
+/// The LU factors of the mass matrix `a.m` on the free coordinates (`None` when none is
+/// free). The mass matrix depends on the state alone, so these factors serve every
+/// evaluation at one state whatever its inputs ([`StateCache`]).
+pub fn mass_lu<const K: usize>(free: &[bool; NI], a: &Asm<K>) -> Result<Option<LuK<K>>, String> {
+    let (free_at, n) = free_coordinates::<K>(free);
+    if n == 0 {
+        return Ok(None);
+    }
+    let idx = &free_at[..n];
+    let mut m = [[0.0; K]; K];
+    for (r, &i) in idx.iter().enumerate() {
+        for (c, &j) in idx.iter().enumerate() {
+            m[r][c] = a.m[i][j];
+        }
+    }
+    LuK::factor(&m, n).map(Some).map_err(|_| "singular mass matrix".to_string())
+}
+
+/// [`solve`] with the mass matrix's factors `lu` ([`mass_lu`] of `a`, or of an assembly at
+/// the same state: the same factors bit for bit).
+pub fn solve_factored<const K: usize>(free: &[bool; NI], a: &Asm<K>, lu: Option<&LuK<K>>) -> (VecK<K>, VecK<K>) {
+    let (free_at, n) = free_coordinates::<K>(free);
     let idx = &free_at[..n];
     let mut acc = [0.0; K];
-    if n > 0 {
-        let mut m = [[0.0; K]; K];
+    if let Some(lu) = lu.filter(|_| n > 0) {
         let mut f = [0.0; K];
         for (r, &i) in idx.iter().enumerate() {
             f[r] = a.q[i] - a.h[i];
-            for (c, &j) in idx.iter().enumerate() {
-                m[r][c] = a.m[i][j];
-            }
         }
-        let x = LuK::factor(&m, n).map_err(|_| "singular mass matrix".to_string())?.solve(&f);
+        let x = lu.solve(&f);
         for (r, &i) in idx.iter().enumerate() {
             acc[i] = x[r];
         }
@@ -1321,7 +1350,7 @@ pub fn solve<const K: usize>(free: &[bool; NI], a: &Asm<K>) -> Result<(VecK<K>, 
             res[i] = s;
         }
     }
-    Ok((acc, res))
+    (acc, res)
 }
 
 fn accel<const K: usize>(j: &JetK<K>, acc: &VecK<K>) -> f64 {
@@ -1407,6 +1436,10 @@ pub struct InlineTrain {
     /// The torsional chain and its state, superposed on the rigid rotation.
     pub torsion: Torsion,
     pub twist: TorsionState,
+    /// The kinematics and the mass matrix's factors at the state the last step ended at,
+    /// for the next output evaluation ([`StateCache`]; not serialized).
+    #[serde(skip)]
+    pub state_cache: StateCache,
 }
 
 /// A state vector ([`NI`] entries, more than serde's arrays) as a sequence of numbers; a
@@ -1489,18 +1522,106 @@ impl LinearisationPoint {
 }
 
 /// The mechanics at one state with one set of inputs: the velocities, the kinematics,
-/// the assembled equations, the accelerations and the locked rows' reactions.
+/// the assembled equations, the mass matrix's LU factors, the accelerations and the
+/// locked rows' reactions.
 struct Mechanics<const K: usize> {
     v: VecK<K>,
     kin: Kin<K>,
     asm: Asm<K>,
+    lu: Option<LuK<K>>,
     acc: VecK<K>,
     res: VecK<K>,
 }
 
 impl<const K: usize> Mechanics<K> {
     fn blank() -> Mechanics<K> {
-        Mechanics { v: [0.0; K], kin: Kin::blank(), asm: Asm::blank(), acc: [0.0; K], res: [0.0; K] }
+        Mechanics { v: [0.0; K], kin: Kin::blank(), asm: Asm::blank(), lu: None, acc: [0.0; K], res: [0.0; K] }
+    }
+}
+
+/// What the mechanics of the state the last step ended at have that depends on that state
+/// alone: the kinematics and the mass matrix's LU factors, with the coordinates and
+/// velocities (bits) they were computed at. The next output evaluation (the master reads
+/// the outputs after setting the step end's new inputs: only the inputs changed) assembles
+/// the forces of its inputs into the kept mechanics, with those kinematics and factors,
+/// instead of computing them again, when the state is that one bit for bit; the inputs and
+/// the linearisation enter only the assembly, made anew. The engine and the crank body are
+/// not changed after [`InlineTrain::new`] (nothing changes them; another engine is another
+/// train). The step itself evaluates into the kept mechanics (no 30 kB blanked and moved
+/// per step; its evaluations overwrite them exactly as they fill blank ones).
+///
+/// A cache, never a result of its own: not serialized, emptied by a clone, equal to any
+/// other (two trains at the same state compute the same outputs whatever their caches
+/// hold). Behind a mutex taken with `try_lock` only, so that an output evaluation through
+/// `&self` can assemble into it; when it is busy the evaluation is made afresh.
+#[derive(Default)]
+pub struct StateCache(std::sync::Mutex<Option<Box<dyn std::any::Any + Send>>>);
+
+/// The kept part of [`StateCache`] for an engine integrated over `K` coordinates: the
+/// mechanics at `q`, `v` (their kinematics and mass factors; the assembly, the
+/// accelerations and the reactions those of the last inputs evaluated there).
+struct StatePart<const K: usize> {
+    q: VecK<K>,
+    v: VecK<K>,
+    at: Mechanics<K>,
+}
+
+impl StateCache {
+    /// What is kept, taken out (for a step, which evaluates into it) if it is of this
+    /// coordinate count; a blank one otherwise.
+    fn take<const K: usize>(&mut self) -> Box<StatePart<K>> {
+        let slot = self.0.get_mut().unwrap_or_else(|poisoned| poisoned.into_inner());
+        match slot.take().map(|b| b.downcast::<StatePart<K>>()) {
+            Some(Ok(part)) => part,
+            _ => Box::new(StatePart { q: [0.0; K], v: [0.0; K], at: Mechanics::blank() }),
+        }
+    }
+
+    /// Keep `part`, whose mechanics are those of its `q`, `v`.
+    fn keep<const K: usize>(&mut self, part: Box<StatePart<K>>) {
+        *self.0.get_mut().unwrap_or_else(|poisoned| poisoned.into_inner()) = Some(part);
+    }
+
+    /// `f` of the kept mechanics, if they are of exactly `q`, `v` (every bit) and of this
+    /// coordinate count, after `evaluate` has assembled the new inputs into them; `None`
+    /// (nothing called) otherwise.
+    fn with_kept<const K: usize, R>(&self, q: &VecK<K>, v: &VecK<K>, evaluate: impl FnOnce(&mut Mechanics<K>) -> Result<(), String>, f: impl FnOnce(&Mechanics<K>) -> R) -> Option<Result<R, String>> {
+        let mut slot = self.0.try_lock().ok()?;
+        let part = slot.as_mut()?.downcast_mut::<StatePart<K>>()?;
+        let same = |a: &VecK<K>, b: &VecK<K>| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        if !(same(&part.q, q) && same(&part.v, v)) {
+            return None;
+        }
+        Some(evaluate(&mut part.at).map(|()| f(&part.at)))
+    }
+
+    /// Whether something is kept (for the tests: that the cache is used at all).
+    pub fn holds(&self) -> bool {
+        self.0.try_lock().map(|slot| slot.is_some()).unwrap_or(false)
+    }
+
+    /// Drop what is kept.
+    pub fn clear(&mut self) {
+        *self.0.get_mut().unwrap_or_else(|poisoned| poisoned.into_inner()) = None;
+    }
+}
+
+impl Clone for StateCache {
+    fn clone(&self) -> Self {
+        StateCache::default()
+    }
+}
+
+impl PartialEq for StateCache {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for StateCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // the same for a kept and an empty cache: a train's printout is its state
+        f.write_str("StateCache")
     }
 }
 
@@ -1598,7 +1719,7 @@ impl InlineTrain {
         kinematics::<NI>(&engine, &body, &q, &v)?;
         let torsion = engine.torsion_model()?;
         let twist = TorsionState::at_rest(torsion.n());
-        Ok(InlineTrain { engine, body, q, v, integrator: TrBdf2::new(0.0), tol, lin: InlineLin::default(), work: [0.0; NW], torsion, twist })
+        Ok(InlineTrain { engine, body, q, v, integrator: TrBdf2::new(0.0), tol, lin: InlineLin::default(), work: [0.0; NW], torsion, twist, state_cache: StateCache::default() })
     }
 
     /// (The superposed torsion's; with the coupled torsion the twist has no forcing of its
@@ -1616,20 +1737,39 @@ impl InlineTrain {
     }
 
     fn torsion_forcing_k<const K: usize>(&self, loads: &InlineLoads) -> Result<Vec<f64>, String> {
-        let mut at = Mechanics::blank();
-        self.mechanics_into::<K>(loads, &self.lin, &mut at)?;
-        Ok(self.torsion_forcing_at(&at, loads))
+        self.with_mechanics::<K, _>(loads, &self.lin, |at| self.torsion_forcing_at(at, loads))
     }
 
     /// The mechanics of the current state with `loads` and `lin` into `at`: what the
     /// torsion's forcing and the outputs read (one evaluation serves both at a step's end).
-    fn mechanics_into<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin, at: &mut Mechanics<K>) -> Result<(), String> {
+    /// With `state_part_in_at` the kinematics and the mass matrix's factors in `at` are
+    /// those of the current state already ([`StateCache`]) and are not computed again.
+    fn mechanics_into<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin, at: &mut Mechanics<K>, state_part_in_at: bool) -> Result<(), String> {
         let e = &self.engine;
         at.v = head::<K>(&self.v);
-        kinematics_into(e, &self.body, &head::<K>(&self.q), &at.v, &mut at.kin)?;
+        if !state_part_in_at {
+            kinematics_into(e, &self.body, &head::<K>(&self.q), &at.v, &mut at.kin)?;
+        }
         assemble_into(e, &self.body, &at.kin, &at.v, loads, lin, false, &mut at.asm);
-        (at.acc, at.res) = solve(&e.free(), &at.asm)?;
+        if !state_part_in_at {
+            at.lu = mass_lu(&e.free(), &at.asm)?;
+        }
+        (at.acc, at.res) = solve_factored(&e.free(), &at.asm, at.lu.as_ref());
         Ok(())
+    }
+
+    /// `f` of the mechanics of the current state with `loads` and `lin`: assembled into
+    /// what [`StateCache`] keeps of the current state, if it keeps it, otherwise evaluated
+    /// afresh (the same bits either way).
+    fn with_mechanics<const K: usize, R>(&self, loads: &InlineLoads, lin: &InlineLin, f: impl FnOnce(&Mechanics<K>) -> R) -> Result<R, String> {
+        let (q, v) = (head::<K>(&self.q), head::<K>(&self.v));
+        let mut f = Some(f);
+        if let Some(r) = self.state_cache.with_kept::<K, R>(&q, &v, |at| self.mechanics_into::<K>(loads, lin, at, true), |at| (f.take().expect("called once"))(at)) {
+            return r;
+        }
+        let mut at = Mechanics::blank();
+        self.mechanics_into::<K>(loads, lin, &mut at, false)?;
+        Ok((f.take().expect("not called on the kept mechanics"))(&at))
     }
 
     /// [`InlineTrain::torsion_forcing`] from the mechanics `at` of the current state with `loads`.
@@ -1764,7 +1904,8 @@ impl InlineTrain {
         // the integrator's evaluations go into `end`'s kinematics and equations, and then
         // the step end's (kinematics_into and assemble_into overwrite an earlier result
         // exactly as they fill a blank one)
-        let mut end = Mechanics::blank();
+        let mut kept = self.state_cache.take::<K>();
+        let end = &mut kept.at;
         let mut sys = Sys {
             e: &self.engine,
             body: &self.body,
@@ -1804,12 +1945,16 @@ impl InlineTrain {
         self.q = widen(&q);
         self.v = widen(&v);
         let loads = path.at(big_h);
-        self.mechanics_into::<K>(&loads, &self.lin, &mut end).map_err(StepError::System)?;
+        self.mechanics_into::<K>(&loads, &self.lin, end, false).map_err(StepError::System)?;
         if self.body.twist.is_none() {
-            let f1 = self.torsion_forcing_at(&end, &loads);
+            let f1 = self.torsion_forcing_at(end, &loads);
             self.torsion.step(&mut self.twist, big_h, &f0, &f1).map_err(StepError::System)?;
         }
-        Ok(self.outputs_at(&end))
+        let outputs = self.outputs_at(end);
+        // the end state's mechanics, for the output evaluation that follows
+        (kept.q, kept.v) = (head(&self.q), head(&self.v));
+        self.state_cache.keep::<K>(kept);
+        Ok(outputs)
     }
 
     /// With floating big ends: why the state is no longer a crank pin in a bearing, when a
@@ -1848,27 +1993,25 @@ impl InlineTrain {
     }
 
     fn outputs_and_step_start_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<(InlineOutputs, StepStart), String> {
-        let mut at = Mechanics::blank();
-        self.mechanics_into::<K>(loads, lin, &mut at)?;
-        let mut power = at.asm.power;
-        if self.engine.base.prescribed_speed {
-            power[W_DRIVE] = at.res[TH] * at.v[TH];
-        }
-        let forcing = if self.body.twist.is_some() { Vec::new() } else { self.torsion_forcing_at(&at, loads) };
-        let start = StepStart { forcing, acc: widen(&at.acc), power, about: LinearisationPoint::of(&self.engine, &at.kin) };
-        Ok((self.outputs_at(&at), start))
+        self.with_mechanics::<K, _>(loads, lin, |at| {
+            let mut power = at.asm.power;
+            if self.engine.base.prescribed_speed {
+                power[W_DRIVE] = at.res[TH] * at.v[TH];
+            }
+            let forcing = if self.body.twist.is_some() { Vec::new() } else { self.torsion_forcing_at(at, loads) };
+            let start = StepStart { forcing, acc: widen(&at.acc), power, about: LinearisationPoint::of(&self.engine, &at.kin) };
+            (self.outputs_at(at), start)
+        })
     }
 
     fn outputs_k<const K: usize>(&self, loads: &InlineLoads, lin: &InlineLin) -> Result<InlineOutputs, String> {
-        let mut at = Mechanics::blank();
-        self.mechanics_into::<K>(loads, lin, &mut at)?;
-        Ok(self.outputs_at(&at))
+        self.with_mechanics::<K, _>(loads, lin, |at| self.outputs_at(at))
     }
 
     /// [`InlineTrain::outputs`] from the mechanics `at` of the current state.
     fn outputs_at<const K: usize>(&self, at: &Mechanics<K>) -> InlineOutputs {
         let (e, p) = (&self.engine, &self.engine.base);
-        let Mechanics { v, kin, asm, acc, res } = at;
+        let Mechanics { v, kin, asm, acc, res, .. } = at;
         let mut o = InlineOutputs { theta: self.q[TH], omega: self.v[TH], load_torque: asm.load_torque, work: self.work, ..Default::default() };
         if p.prescribed_speed {
             o.drive_torque = res[TH];
@@ -2995,6 +3138,49 @@ mod in_place_tests {
             assert_eq!(bits(&shortcut), bits(&plain));
             assert_eq!(bits(&cached), bits(&plain));
             let _ = loads;
+        }
+    }
+
+    #[test]
+    fn the_output_evaluation_after_a_step_takes_the_end_states_kinematics_bit_for_bit() {
+        // independent value: the same evaluation on a clone of the stepped train (a clone
+        // keeps nothing: its kinematics and mass factors are computed anew). After a step,
+        // with other inputs than the step end's (the master's new ones) and with the step's
+        // linearisation or none, for the rigid, the bent and the floating engine; then with
+        // the velocities moved (the coordinates kept) and with the coordinates moved (the
+        // velocities kept), where what is kept must not be used.
+        let (_, partials) = loads_and_partials();
+        for e in engines() {
+            let mut t = InlineTrain::new(e, Tolerances { rtol: 1e-4, atol_q: 1e-9, atol_v: 1e-6, max_steps: 1000 }).unwrap();
+            (t.q, t.v) = state(0.3);
+            let inputs = |phase: f64| {
+                let mut a = [0.0; N_INPUTS];
+                for (i, x) in a.iter_mut().enumerate() {
+                    *x = 50.0 * (phase + 0.7 * i as f64).cos();
+                }
+                InlinePath::held(a)
+            };
+            t.set_linearisation(&partials).unwrap();
+            assert!(!t.state_cache.holds());
+            t.step_from(2e-5, &inputs(0.4), None).unwrap();
+            assert!(t.state_cache.holds(), "the step keeps its end state's kinematics");
+            let read = |t: &InlineTrain| {
+                let new = inputs(1.9).at(0.0);
+                (bits(&t.outputs_and_step_start(&new, &InlineLin::default()).unwrap()), bits(&t.outputs(&new, &t.lin).unwrap()))
+            };
+            let fresh = t.clone();
+            assert!(!fresh.state_cache.holds());
+            assert_eq!(read(&t), read(&fresh));
+            let (q0, v0) = (t.q, t.v);
+            t.v[TH] += 3.0;
+            t.v[X0] += 1e-3;
+            assert_eq!(read(&t), read(&t.clone()), "velocities moved");
+            t.v = v0;
+            t.q[X0] += 2e-6;
+            t.q[TH] += 0.01;
+            assert_eq!(read(&t), read(&t.clone()), "coordinates moved");
+            t.q = q0;
+            assert_eq!(read(&t), read(&fresh), "back at the kept state");
         }
     }
 

@@ -303,34 +303,80 @@ impl Torsion {
     /// Advance `s` by `h` with the forcing linear from `f0` to `f1` (each already the
     /// elastic part), Newmark average acceleration in sub-steps; adds the work of the
     /// forcing (trapezoidal in each sub-step, exact for the rule) to `s.work`.
+    ///
+    /// On the stack (the chain has at most [`MAX_DOF`] inertias): the matrices copied once
+    /// into fixed arrays, no vector allocated per sub-step; every sum in the order it had
+    /// when the sub-steps' vectors were allocated (bit for bit the same twist, checked by
+    /// the test `the_step_on_the_stack_is_the_allocating_step_bit_for_bit`).
     pub fn step(&self, s: &mut TorsionState, h: f64, f0: &[f64], f1: &[f64]) -> Result<(), String> {
         let n = self.n();
         if h <= 0.0 {
             return Ok(());
         }
+        if n > MAX_DOF || self.k.len() != n || self.c.len() != n || s.phi.len() != n || s.dphi.len() != n || f0.len() != n || f1.len() != n {
+            return Err(format!(
+                "torsional step: the chain has {n} inertias (at most {MAX_DOF}) but {} stiffness rows, {} damping rows, {} angles, {} rates, {} and {} forcing entries",
+                self.k.len(),
+                self.c.len(),
+                s.phi.len(),
+                s.dphi.len(),
+                f0.len(),
+                f1.len()
+            ));
+        }
         let w_max = self.omega.last().copied().unwrap_or(0.0);
         let subs = ((h * w_max / 0.1).ceil() as usize).max(1);
         let dt = h / subs as f64;
         let (a0, a1) = (4.0 / (dt * dt), 2.0 / dt);
+        let mut k = [[0.0; MAX_DOF]; MAX_DOF];
+        let mut c = [[0.0; MAX_DOF]; MAX_DOF];
+        for i in 0..n {
+            if self.k[i].len() != n || self.c[i].len() != n {
+                return Err(format!("torsional step: row {i} of the stiffness or damping matrix has {} or {} entries ({n} inertias)", self.k[i].len(), self.c[i].len()));
+            }
+            k[i][..n].copy_from_slice(&self.k[i]);
+            c[i][..n].copy_from_slice(&self.c[i]);
+        }
+        let inertia = &self.inertia[..n];
         // effective stiffness K + 2/dt C + 4/dt^2 M, factored once
-        let keff: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| self.k[i][j] + a1 * self.c[i][j] + if i == j { a0 * self.inertia[i] } else { 0.0 }).collect()).collect();
-        let lu = factor(&keff)?;
-        let force = |tau: f64| -> Vec<f64> { (0..n).map(|i| f0[i] + (f1[i] - f0[i]) * tau / h).collect() };
-        let mv = |m: &Vec<Vec<f64>>, x: &[f64], i: usize| (0..n).map(|j| m[i][j] * x[j]).sum::<f64>();
+        let mut keff = [[0.0; MAX_DOF]; MAX_DOF];
+        for i in 0..n {
+            for j in 0..n {
+                keff[i][j] = k[i][j] + a1 * c[i][j] + if i == j { a0 * inertia[i] } else { 0.0 };
+            }
+        }
+        let lu = LuK::factor(&keff, n).map_err(|_| "singular torsional system".to_string())?;
+        let force = |tau: f64| -> [f64; MAX_DOF] {
+            let mut f = [0.0; MAX_DOF];
+            for i in 0..n {
+                f[i] = f0[i] + (f1[i] - f0[i]) * tau / h;
+            }
+            f
+        };
+        let mv = |m: &[[f64; MAX_DOF]; MAX_DOF], x: &[f64; MAX_DOF], i: usize| (0..n).map(|j| m[i][j] * x[j]).sum::<f64>();
+        let (mut phi, mut dphi) = ([0.0; MAX_DOF], [0.0; MAX_DOF]);
+        phi[..n].copy_from_slice(&s.phi);
+        dphi[..n].copy_from_slice(&s.dphi);
         let mut fa = force(0.0);
-        for k in 0..subs {
-            let fb = force((k + 1) as f64 * dt);
-            let acc: Vec<f64> = (0..n).map(|i| (fa[i] - mv(&self.c, &s.dphi, i) - mv(&self.k, &s.phi, i)) / self.inertia[i]).collect();
-            let rhs: Vec<f64> = (0..n).map(|i| fb[i] + self.inertia[i] * (a0 * s.phi[i] + 2.0 * a1 * s.dphi[i] + acc[i]) + (0..n).map(|j| self.c[i][j] * (a1 * s.phi[j] + s.dphi[j])).sum::<f64>()).collect();
-            let x = solve(&lu, &rhs);
-            let v: Vec<f64> = (0..n).map(|i| a1 * (x[i] - s.phi[i]) - s.dphi[i]).collect();
+        for step in 0..subs {
+            let fb = force((step + 1) as f64 * dt);
+            let mut rhs = [0.0; MAX_DOF];
+            for i in 0..n {
+                let acc = (fa[i] - mv(&c, &dphi, i) - mv(&k, &phi, i)) / inertia[i];
+                rhs[i] = fb[i] + inertia[i] * (a0 * phi[i] + 2.0 * a1 * dphi[i] + acc) + (0..n).map(|j| c[i][j] * (a1 * phi[j] + dphi[j])).sum::<f64>();
+            }
+            let x = lu.solve(&rhs);
             // work of the forcing: the rule's displacement increment is dt (v0 + v1) / 2,
             // so f . dphi by the trapezoid
-            s.work += (0..n).map(|i| 0.5 * (fa[i] + fb[i]) * (x[i] - s.phi[i])).sum::<f64>();
-            s.phi = x;
-            s.dphi = v;
+            s.work += (0..n).map(|i| 0.5 * (fa[i] + fb[i]) * (x[i] - phi[i])).sum::<f64>();
+            for i in 0..n {
+                dphi[i] = a1 * (x[i] - phi[i]) - dphi[i];
+            }
+            phi = x;
             fa = fb;
         }
+        s.phi.copy_from_slice(&phi[..n]);
+        s.dphi.copy_from_slice(&dphi[..n]);
         Ok(())
     }
 
@@ -515,5 +561,66 @@ mod tests {
         // infinite at g = 1)
         let fixed = (1.0 + 2.0 / mu).sqrt();
         assert!(peak > fixed && peak < 1.005 * fixed, "{peak} vs {fixed}");
+    }
+
+    /// The step as it was before it moved onto the stack (a vector allocated per sub-step
+    /// quantity), verbatim: the reference the stack step must equal bit for bit.
+    fn allocating_step(t: &Torsion, s: &mut TorsionState, h: f64, f0: &[f64], f1: &[f64]) {
+        let n = t.n();
+        let w_max = t.omega.last().copied().unwrap_or(0.0);
+        let subs = ((h * w_max / 0.1).ceil() as usize).max(1);
+        let dt = h / subs as f64;
+        let (a0, a1) = (4.0 / (dt * dt), 2.0 / dt);
+        let keff: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| t.k[i][j] + a1 * t.c[i][j] + if i == j { a0 * t.inertia[i] } else { 0.0 }).collect()).collect();
+        let lu = factor(&keff).unwrap();
+        let force = |tau: f64| -> Vec<f64> { (0..n).map(|i| f0[i] + (f1[i] - f0[i]) * tau / h).collect() };
+        let mv = |m: &Vec<Vec<f64>>, x: &[f64], i: usize| (0..n).map(|j| m[i][j] * x[j]).sum::<f64>();
+        let mut fa = force(0.0);
+        for k in 0..subs {
+            let fb = force((k + 1) as f64 * dt);
+            let acc: Vec<f64> = (0..n).map(|i| (fa[i] - mv(&t.c, &s.dphi, i) - mv(&t.k, &s.phi, i)) / t.inertia[i]).collect();
+            let rhs: Vec<f64> = (0..n).map(|i| fb[i] + t.inertia[i] * (a0 * s.phi[i] + 2.0 * a1 * s.dphi[i] + acc[i]) + (0..n).map(|j| t.c[i][j] * (a1 * s.phi[j] + s.dphi[j])).sum::<f64>()).collect();
+            let x = solve(&lu, &rhs);
+            let v: Vec<f64> = (0..n).map(|i| a1 * (x[i] - s.phi[i]) - s.dphi[i]).collect();
+            s.work += (0..n).map(|i| 0.5 * (fa[i] + fb[i]) * (x[i] - s.phi[i])).sum::<f64>();
+            s.phi = x;
+            s.dphi = v;
+            fa = fb;
+        }
+    }
+
+    #[test]
+    fn the_step_on_the_stack_is_the_allocating_step_bit_for_bit() {
+        // a pure speed-up: the same sums in the same order, so the same bits, over the
+        // i4-like chain with and without a damper, macro steps of 1e-4 s (the shipped
+        // inline-4's) and 3e-3 s (many sub-steps), a firing-like forcing on every throw
+        let damper = Damper { inertia: 0.01, stiffness: None, damping: None };
+        let chains = [i4_like(0.05), Torsion::chain(&[0.036, 0.036, 0.036, 0.036, 2.45], &[4.0e5, 4.0e5, 4.0e5, 4.3e5], 0.05, Some(&damper)).unwrap()];
+        for t in &chains {
+            for h in [1e-4, 3e-3] {
+                let n = t.n();
+                let f = |time: f64| {
+                    let f: Vec<f64> = (0..n).map(|i| 400.0 * (188.5 * time * (2 + i) as f64 + i as f64).sin() + if i == 0 { 50.0 } else { 0.0 }).collect();
+                    t.elastic_part(&f)
+                };
+                let (mut a, mut b) = (TorsionState::at_rest(n), TorsionState::at_rest(n));
+                for k in 0..300 {
+                    let (f0, f1) = (f(k as f64 * h), f((k + 1) as f64 * h));
+                    t.step(&mut a, h, &f0, &f1).unwrap();
+                    allocating_step(t, &mut b, h, &f0, &f1);
+                }
+                assert!(a.phi.iter().any(|x| x.abs() > 1e-6), "twist excited: {:?}", a.phi);
+                let bits = |s: &TorsionState| (s.phi.iter().chain(&s.dphi).map(|x| x.to_bits()).collect::<Vec<_>>(), s.work.to_bits());
+                assert_eq!(bits(&a), bits(&b), "n {n}, h {h}: {a:?} vs {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_step_of_mismatched_lengths_is_an_error_naming_them() {
+        let t = i4_like(0.05);
+        let mut s = TorsionState::at_rest(4);
+        let e = t.step(&mut s, 1e-4, &[0.0; 5], &[0.0; 5]).unwrap_err();
+        assert!(e.contains("5 inertias") && e.contains("4 angles"), "{e}");
     }
 }
