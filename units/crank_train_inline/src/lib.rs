@@ -35,7 +35,9 @@
 //!
 //! Architecture invariant: this file only maps FMI variables to the physics; the whole
 //! state is the serialisable [`InlineCrankTrainUnit`] (beside it, never serialized, a
-//! cache of the next step's start from the outputs last read, which changes no result).
+//! cache of the next step's start from the outputs last read, and in the train the end
+//! state's kinematics and mass factors, `StateCache`, dropped by every state copy; neither
+//! changes a result).
 
 #![forbid(unsafe_code)]
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
