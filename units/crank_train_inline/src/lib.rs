@@ -35,7 +35,9 @@
 //!
 //! Architecture invariant: this file only maps FMI variables to the physics; the whole
 //! state is the serialisable [`InlineCrankTrainUnit`] (beside it, never serialized, a
-//! cache of the next step's start from the outputs last read, which changes no result).
+//! cache of the next step's start from the outputs last read, and in the train the end
+//! state's kinematics and mass factors, `StateCache`, dropped by every state copy; neither
+//! changes a result).
 
 #![forbid(unsafe_code)]
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -515,7 +517,10 @@ impl Clone for InlineCrankTrainUnit {
 /// (destructured), so a field added to the physics' structs fails to compile
 /// here instead of going uncopied.
 pub fn copy_train_into(dst: &mut InlineTrain, src: &InlineTrain) {
-    let InlineTrain { engine, body, q, v, integrator, tol, lin, work, torsion, twist } = src;
+    let InlineTrain { engine, body, q, v, integrator, tol, lin, work, torsion, twist, state_cache: _ } = src;
+    // a cache of the state `dst` had (or of none): dropped, as a clone drops it (the next
+    // output evaluation computes the kinematics of the state copied in; the same bits)
+    dst.state_cache.clear();
     let Inline { cylinders, throw_angles, firing_order, spacing, base, torsion: torsion_data, bending } = engine;
     dst.engine.cylinders = *cylinders;
     dst.engine.throw_angles = *throw_angles;
