@@ -13,7 +13,7 @@
 //! began, at which time; with settling cycles, how long settling took in seconds
 //! and cycles, or how far it got when the run stopped before recording began,
 //! which also warns), `scenario`, `algorithm`, `instances.NAME.{power_loss,
-//! calls, call_time_s, call_time_by_function_s}` (the times estimated from one attempt in
+//! calls, call_time_s, call_time_by_function_s}` (the times, after the first attempts, estimated from one attempt in
 //! [`crate::fmi::instance::TIMED_ATTEMPT_EVERY`], see [`crate::fmi::instance::CallStats`]; `power_loss`: time mean over the recorded span of the
 //! unit's `[engine] power_loss` output, only for units with one), `error_estimate.{count, mean, max,
 //! accepted_max, min_step, max_step}`, `results.{file, rows, columns, units, types}` (`types`: each

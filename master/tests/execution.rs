@@ -542,15 +542,15 @@ fn a_cycles_run_stopped_by_its_time_bound_counts_the_cycles_done() {
     assert!(o.warnings.iter().any(|w| w == "stop time 2.5 s reached after 2.500 of the requested cycles"), "{:?}", o.warnings);
 }
 
-/// The call timing: every call counted, one attempt in `TIMED_ATTEMPT_EVERY` (8)
-/// timed, and the time of the timed calls scaled to all. `test_faulty` sleeps
-/// `step_delay` = 2 ms in each fmi2DoStep: 40 fixed steps take at least 40 x 2 ms
-/// = 80 ms of fmi2DoStep (the independent value: the sleeps), and the estimate,
-/// 40 times the mean of the 5 timed steps (attempts 0, 8, .., 32), is that plus
-/// the wake-up latency (measured: 0.1 ms per sleep at load 2, 3.2 ms at load 7;
-/// allowed: 5 ms per sleep, 200 ms more).
+/// The call timing: every call counted; the first `TIMED_ATTEMPT_EVERY` (8)
+/// attempts timed in full, then one in 8 as a sample whose mean stands for the
+/// calls not timed. `test_faulty` sleeps `step_delay` = 2 ms in each fmi2DoStep:
+/// 40 fixed steps take at least 40 x 2 ms = 80 ms of fmi2DoStep (the independent
+/// value: the sleeps), and the estimate is that plus the wake-up latency
+/// (measured: 0.1 ms per sleep at load 2, 3.2 ms at load 7; allowed: 5 ms per
+/// sleep, 200 ms more).
 #[test]
-fn one_attempt_in_eight_is_timed_and_the_time_of_all_is_estimated_from_it() {
+fn the_first_attempts_and_then_one_in_eight_are_timed_and_the_rest_estimated() {
     let dir = tempfile::tempdir().unwrap();
     let f = fmu("test_faulty");
     let text = format!(
@@ -564,7 +564,7 @@ fn one_attempt_in_eight_is_timed_and_the_time_of_all_is_estimated_from_it() {
     drop(exec);
     let stats = &m.call_stats()[0].1;
     assert_eq!(stats.count("fmi2DoStep"), Some(40));
-    assert_eq!(stats.timed("fmi2DoStep"), Some(5), "attempts 0, 8, 16, 24, 32 timed");
+    assert_eq!(stats.timed("fmi2DoStep"), Some(12), "attempts 0 to 7 timed, then 8, 16, 24, 32");
     // calls outside the attempts are all timed
     assert_eq!(stats.timed("fmi2ExitInitializationMode"), stats.count("fmi2ExitInitializationMode"));
     let step = stats.times_s()["fmi2DoStep"];

@@ -18,7 +18,7 @@
 
 use super::controller::{Controller, GiveUp, Proposal, Verdict};
 use super::{Failure, Master};
-use crate::fmi::instance::TIMED_ATTEMPT_EVERY;
+use crate::fmi::instance::{Timing, TIMED_ATTEMPT_EVERY};
 use crate::observer::{Observer, StepEvent, View};
 use crate::scenario::{ErrorControl, Kind, Stop};
 use crate::settling::{SettleReport, Settling};
@@ -435,14 +435,21 @@ impl<'a, 's> Execution<'a, 's> {
     /// One attempt of a macro step from the current point, or why there is none.
     /// Once it has returned `Stopped` or `Failed` it returns the same again.
     pub fn step(&mut self, observers: &mut [&mut dyn Observer]) -> StepOutcome {
-        // The units' calls are timed in one attempt of every TIMED_ATTEMPT_EVERY
+        // The units' calls are timed in full in the first TIMED_ATTEMPT_EVERY
+        // attempts, then in one attempt of every TIMED_ATTEMPT_EVERY as a sample
         // (counted in all): reading the clock around every call cost 7 % of the
         // inline-4's run (`CallStats`).
-        let timed = self.attempts_made % TIMED_ATTEMPT_EVERY == 0;
+        let k = self.attempts_made;
         self.attempts_made += 1;
-        self.m.time_calls(timed);
+        self.m.time_calls(if k < TIMED_ATTEMPT_EVERY {
+            Timing::Every
+        } else if k % TIMED_ATTEMPT_EVERY == 0 {
+            Timing::Sample
+        } else {
+            Timing::Off
+        });
         let o = self.attempt_step(observers);
-        self.m.time_calls(true);
+        self.m.time_calls(Timing::Every);
         if matches!(o, StepOutcome::Stopped(_) | StepOutcome::Failed(_)) {
             self.pending = Some(o.clone());
         }

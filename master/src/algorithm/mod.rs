@@ -289,11 +289,11 @@ impl<'s> Master<'s> {
         self.initialized
     }
 
-    /// Whether the units' calls made from now on are timed (they are always
+    /// How the units' calls made from now on are timed (they are always
     /// counted; see [`crate::fmi::instance::CallStats`]).
-    pub fn time_calls(&mut self, on: bool) {
+    pub fn time_calls(&mut self, timing: crate::fmi::instance::Timing) {
         for i in &mut self.inst {
-            i.stats.timing = on;
+            i.stats.timing = timing;
         }
     }
 

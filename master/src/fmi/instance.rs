@@ -221,73 +221,85 @@ pub extern "C" fn cosim_log_message(
 
 /// Call counts and time per FMI function, for the summary.
 ///
-/// Every call is counted. Its time is measured only while [`CallStats::timing`]
-/// is on: reading the clock twice costs about 60 ns here (a KVM guest's vDSO
+/// Every call is counted. Its time is measured according to [`CallStats::timing`]:
+/// reading the clock twice costs about 60 ns here (a KVM guest's vDSO
 /// `clock_gettime`), which at the inline-4's 145 calls per macro-step attempt
-/// was 8 us of every 120 us attempt. The master keeps timing on outside its
-/// macro steps and during one attempt in [`TIMED_ATTEMPT_EVERY`]
-/// ([`crate::algorithm`]), so a function's time is the time of its timed calls
-/// scaled by its calls over its timed calls: an estimate from a systematic
-/// sample of whole attempts (every call of a sampled attempt is timed, so no
-/// call pattern inside an attempt can alias with the sampling).
-#[derive(Clone, Debug)]
+/// was 8 us of every 120 us attempt. The master times every call outside its
+/// macro steps and in its first [`TIMED_ATTEMPT_EVERY`] attempts (where the
+/// one-off costs fall: tables filled at the first call), and after those one
+/// attempt in [`TIMED_ATTEMPT_EVERY`] as a sample ([`crate::algorithm`]). A
+/// function's time is the time of its calls timed in full plus, for its calls
+/// not timed, its sampled calls' mean (or, before any sample, its timed calls'
+/// mean): every call of a sampled attempt is timed, so no pattern of calls
+/// inside an attempt can alias with the sampling.
+#[derive(Clone, Debug, Default)]
 pub struct CallStats {
     /// One row per FMI function, in the order of their first call. A short list
     /// scanned by pointer (the names are literals) beats a map keyed by string:
     /// this is on the path of every FMU call.
     per_function: Vec<FunctionStats>,
-    /// Whether the calls made now are timed (counted they always are).
-    pub timing: bool,
+    /// How the calls made now are timed (counted they always are).
+    pub timing: Timing,
 }
 
-impl Default for CallStats {
-    fn default() -> Self {
-        CallStats { per_function: Vec::new(), timing: true }
-    }
+/// How [`CallStats`] times the calls made now.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Timing {
+    /// Every call timed, its time counted once.
+    #[default]
+    Every,
+    /// Every call timed as a sample: its mean stands for the calls not timed.
+    Sample,
+    /// Calls counted, not timed.
+    Off,
 }
 
-/// The master times the calls of one macro-step attempt in this many (all
-/// calls outside the attempts are timed): see [`CallStats`].
+/// The master times every call of its first attempts and then one attempt in
+/// this many (all calls outside the attempts are timed): see [`CallStats`].
 pub const TIMED_ATTEMPT_EVERY: u64 = 8;
 
 #[derive(Clone, Debug)]
 struct FunctionStats {
     name: &'static str,
     calls: u64,
-    /// Calls whose time was measured, and their time.
-    timed: u64,
-    time: Duration,
+    /// Calls timed in full ([`Timing::Every`]) and their time.
+    every: (u64, Duration),
+    /// Sampled calls ([`Timing::Sample`]) and their time.
+    sampled: (u64, Duration),
 }
 
 impl FunctionStats {
-    /// The time of all calls, estimated from the timed ones (s).
+    /// The time of all calls (s): those timed, and for the others the sampled
+    /// calls' mean (the fully timed calls' before any sample).
     fn time_s(&self) -> f64 {
-        if self.timed == 0 {
-            0.0
-        } else {
-            self.time.as_secs_f64() * self.calls as f64 / self.timed as f64
-        }
+        let mean = |(n, t): (u64, Duration)| if n == 0 { None } else { Some(t.as_secs_f64() / n as f64) };
+        let untimed = self.calls - self.every.0 - self.sampled.0;
+        let per_untimed = mean(self.sampled).or(mean(self.every)).unwrap_or(0.0);
+        self.every.1.as_secs_f64() + self.sampled.1.as_secs_f64() + untimed as f64 * per_untimed
     }
 }
 
 impl CallStats {
-    /// The start of a call to be timed: now if [`CallStats::timing`] is on.
+    /// The start of a call to be timed: now unless [`CallStats::timing`] is off.
     pub fn clock(&self) -> Option<Instant> {
-        self.timing.then(Instant::now)
+        (self.timing != Timing::Off).then(Instant::now)
     }
-    /// Count one call of `call` that took `elapsed` (`None`: not timed).
+    /// Count one call of `call` that took `elapsed` (`None`: not timed), timed
+    /// as [`CallStats::timing`] says.
     pub fn record(&mut self, call: &'static str, elapsed: Option<Duration>) {
+        let timing = self.timing;
         let row = match self.per_function.iter().position(|f| std::ptr::eq(f.name, call) || f.name == call) {
             Some(k) => &mut self.per_function[k],
             None => {
-                self.per_function.push(FunctionStats { name: call, calls: 0, timed: 0, time: Duration::ZERO });
+                self.per_function.push(FunctionStats { name: call, calls: 0, every: (0, Duration::ZERO), sampled: (0, Duration::ZERO) });
                 self.per_function.last_mut().expect("just pushed")
             }
         };
         row.calls += 1;
         if let Some(e) = elapsed {
-            row.timed += 1;
-            row.time += e;
+            let slot = if timing == Timing::Sample { &mut row.sampled } else { &mut row.every };
+            slot.0 += 1;
+            slot.1 += e;
         }
     }
     /// Count one call of `call` that started at `started` (from [`CallStats::clock`]) and ends now.
@@ -300,7 +312,7 @@ impl CallStats {
     }
     /// How many of the calls of `call` were timed (`None`: never made).
     pub fn timed(&self, call: &str) -> Option<u64> {
-        self.per_function.iter().find(|f| f.name == call).map(|f| f.timed)
+        self.per_function.iter().find(|f| f.name == call).map(|f| f.every.0 + f.sampled.0)
     }
     /// How often `call` was made (`None`: never).
     pub fn count(&self, call: &str) -> Option<u64> {
@@ -789,23 +801,36 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_functions_time_is_its_timed_calls_scaled_to_all_its_calls() {
-        // Hand arithmetic: 8 calls of which 2 timed, 3 ms and 5 ms: mean 4 ms, times 8
-        // calls = 32 ms; 1 call of another function, timed, 1 ms; the total 33 ms.
+    fn a_functions_time_is_its_timed_calls_and_the_samples_mean_for_the_rest() {
+        // Hand arithmetic: fmi2DoStep timed in full twice (a 20 ms first call: a
+        // table filled once, and 1 ms), then 6 calls of which 2 sampled (3 ms,
+        // 5 ms: mean 4 ms) and 4 not timed: 21 + 8 + 4 x 4 = 45 ms. The one-off
+        // 20 ms is counted once, not scaled. fmi2GetReal: one call timed in full
+        // (1 ms) and 3 not timed, no sample: the full calls' mean stands, 4 ms.
         let mut st = CallStats::default();
-        for k in 0..8u64 {
-            let elapsed = match k {
-                0 => Some(Duration::from_millis(3)),
-                4 => Some(Duration::from_millis(5)),
-                _ => None,
-            };
-            st.record("fmi2DoStep", elapsed);
-        }
+        st.record("fmi2DoStep", Some(Duration::from_millis(20)));
+        st.record("fmi2DoStep", Some(Duration::from_millis(1)));
         st.record("fmi2GetReal", Some(Duration::from_millis(1)));
-        assert_eq!((st.count("fmi2DoStep"), st.timed("fmi2DoStep")), (Some(8), Some(2)));
-        assert!((st.times_s()["fmi2DoStep"] - 0.032).abs() < 1e-12, "{:?}", st.times_s());
-        assert!((st.time_s() - 0.033).abs() < 1e-12, "{}", st.time_s());
-        // A function never timed has no time to scale (0, not NaN).
+        st.timing = Timing::Sample;
+        st.record("fmi2DoStep", Some(Duration::from_millis(3)));
+        st.timing = Timing::Off;
+        for _ in 0..2 {
+            st.record("fmi2DoStep", None);
+        }
+        st.timing = Timing::Sample;
+        st.record("fmi2DoStep", Some(Duration::from_millis(5)));
+        st.timing = Timing::Off;
+        for _ in 0..2 {
+            st.record("fmi2DoStep", None);
+        }
+        for _ in 0..3 {
+            st.record("fmi2GetReal", None);
+        }
+        assert_eq!((st.count("fmi2DoStep"), st.timed("fmi2DoStep")), (Some(8), Some(4)));
+        assert!((st.times_s()["fmi2DoStep"] - 0.045).abs() < 1e-12, "{:?}", st.times_s());
+        assert!((st.times_s()["fmi2GetReal"] - 0.004).abs() < 1e-12, "{:?}", st.times_s());
+        assert!((st.time_s() - 0.049).abs() < 1e-12, "{}", st.time_s());
+        // A function never timed has no time to estimate (0, not NaN).
         st.record("fmi2SetReal", None);
         assert_eq!(st.times_s()["fmi2SetReal"], 0.0);
     }
@@ -813,8 +838,10 @@ mod tests {
     #[test]
     fn the_clock_runs_only_while_timing_is_on() {
         let mut st = CallStats::default();
-        assert!(st.timing && st.clock().is_some(), "timing is on by default");
-        st.timing = false;
+        assert!(st.timing == Timing::Every && st.clock().is_some(), "timing is on by default");
+        st.timing = Timing::Sample;
+        assert!(st.clock().is_some());
+        st.timing = Timing::Off;
         assert!(st.clock().is_none());
     }
 }
