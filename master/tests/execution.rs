@@ -548,7 +548,7 @@ fn a_cycles_run_stopped_by_its_time_bound_counts_the_cycles_done() {
 /// 40 fixed steps take at least 40 x 2 ms = 80 ms of fmi2DoStep (the independent
 /// value: the sleeps), and the estimate is that plus the wake-up latency
 /// (measured: 0.1 ms per sleep at load 2, 3.2 ms at load 7; allowed: 5 ms per
-/// sleep, 200 ms more).
+/// sleep, 200 ms more). Measured estimate: 84.1 and 84.5 ms at load 1.2.
 #[test]
 fn the_first_attempts_and_then_one_in_eight_are_timed_and_the_rest_estimated() {
     let dir = tempfile::tempdir().unwrap();
@@ -568,6 +568,7 @@ fn the_first_attempts_and_then_one_in_eight_are_timed_and_the_rest_estimated() {
     // calls outside the attempts are all timed
     assert_eq!(stats.timed("fmi2ExitInitializationMode"), stats.count("fmi2ExitInitializationMode"));
     let step = stats.times_s()["fmi2DoStep"];
+    eprintln!("fmi2DoStep: {step} s estimated for 40 calls of 2 ms sleeps");
     assert!((0.080..0.280).contains(&step), "fmi2DoStep time {step} s, expected 40 x 2 ms");
     assert!(stats.time_s() >= step);
 }
