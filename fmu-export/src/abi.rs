@@ -38,7 +38,10 @@
 //! instance's buffers (`Scratch`) have grown, and checks value references
 //! against a dense table (`VarCheck`) rather than the declarations; an FMU
 //! state save or restore copies into the buffers of the state it overwrites
-//! (`clone_from`). A call that does no work costs about 80 ns (was 125 ns).
+//! (`clone_from`). The checks on each element are inlined comparisons, their
+//! messages written by cold functions; the getters, setters and
+//! input-derivative calls check the caller's arrays in a first pass and read
+//! or write in a second, with no buffer between.
 //!
 //! Argument errors (bad pointer, unknown reference, wrong state) leave the
 //! instance as it was; a failure of the unit's own computation in `fmi2DoStep`
@@ -120,10 +123,10 @@ pub fn exported<U: Unit>() -> &'static Exported {
     let mut t = table.lock().unwrap_or_else(|p| p.into_inner());
     t.entry(TypeId::of::<U>()).or_insert_with(|| {
         let spec = U::spec();
-        let xml = crate::xml::model_description(&spec).unwrap_or_else(|e| format!("<!-- invalid unit declaration: {e} -->"));
-        let guid = crate::xml::guid(&spec).unwrap_or_else(|e| format!("invalid: {e}"));
-        let xml3 = crate::xml::model_description_fmi3(&spec).unwrap_or_else(|e| format!("<!-- invalid unit declaration: {e} -->"));
-        let token3 = crate::xml::instantiation_token(&spec).unwrap_or_else(|e| format!("invalid: {e}"));
+        let invalid = |e: String| (format!("<!-- invalid unit declaration: {e} -->"), format!("invalid: {e}"));
+        // each description written once, its GUID or token with it
+        let (xml, guid) = crate::xml::model_description_and_guid(&spec).unwrap_or_else(invalid);
+        let (xml3, token3) = crate::xml::model_description_fmi3_and_token(&spec).unwrap_or_else(invalid);
         Box::leak(Box::new(Exported {
             guid_c: CString::new(guid.clone()).unwrap_or_default(),
             xml: CString::new(xml.replace('\0', "")).unwrap_or_default(),
@@ -267,18 +270,14 @@ struct Instance<U: Unit> {
     intermediate_update: Option<sys3::fmi3IntermediateUpdateCallback>,
 }
 
-/// Buffers of one instance that the value and derivative calls fill and empty
-/// within one call, kept so that a call allocates nothing once they have grown
-/// to the call's size. Never state: empty between calls, not in FMU states.
+/// Buffers of one instance that the directional-derivative calls fill and
+/// empty within one call, kept so that a call allocates nothing once they have
+/// grown to the call's size. Never state: empty between calls, not in FMU
+/// states. (The getters, setters and input-derivative calls need none: they
+/// check the caller's arrays in one pass and read or write in a second.)
 #[derive(Default)]
 struct Scratch {
-    /// The checked value references of a getter.
-    targets: Vec<values::Target>,
-    /// The checked value references and values of a setter, before any is written.
-    set: Vec<(Vr, values::Value)>,
-    /// The checked input derivatives of `fmi2SetRealInputDerivatives`.
-    derivatives: Vec<(Vr, usize, f64)>,
-    /// The checked unknowns and knowns of a directional derivative.
+    /// The checked unknowns and knowns of a directional derivative (the unit takes them as [`Vr`]s).
     unknowns: Vec<Vr>,
     knowns: Vec<Vr>,
 }
@@ -373,8 +372,20 @@ fn emit(logger: Logger, env: usize, name: &CStr, status: fmi2Status, category: &
 }
 
 impl<U: Unit> Instance<U> {
-    /// Forward what the unit logged; `Warning` if it warned.
+    /// Forward what the unit logged; `Warning` if it warned. Most calls log
+    /// nothing: that case is one length test, inlined into every call.
+    #[inline]
     fn flush_unit_messages(&mut self, status: fmi2Status) -> fmi2Status {
+        if !self.ctx.has_messages() {
+            return status;
+        }
+        self.forward_unit_messages(status)
+    }
+
+    /// The body of [`Instance::flush_unit_messages`] when the unit logged.
+    #[cold]
+    #[inline(never)]
+    fn forward_unit_messages(&mut self, status: fmi2Status) -> fmi2Status {
         let mut status = status;
         for (level, msg) in self.ctx.take_messages() {
             match level {
@@ -391,38 +402,58 @@ impl<U: Unit> Instance<U> {
         status
     }
 
+    // The checks below are made on every element of every call: each is a few
+    // comparisons on the dense table, inlined into the call, and the message
+    // of a refusal is written by a separate, cold function (`#[cold]`), so
+    // that formatting code does not sit in the loops.
+
+    #[inline]
     fn require_mode(&self, func: &str, allowed: &[Mode]) -> Result<(), String> {
         if allowed.contains(&self.now.mode) {
             Ok(())
         } else {
-            Err(format!("{func} is not allowed in state `{}`", self.now.mode.name()))
+            Err(self.wrong_mode(func))
         }
     }
 
+    #[cold]
+    #[inline(never)]
+    fn wrong_mode(&self, func: &str) -> String {
+        format!("{func} is not allowed in state `{}`", self.now.mode.name())
+    }
+
     /// The checks' entry of variable `vr` (which must exist).
+    #[inline]
     fn checks(&self, vr: Vr) -> &'static VarCheck {
         &self.exported.checks[vr.index()]
     }
 
+    #[inline]
     fn check_var(&self, vr: c_uint, ty: VarType) -> Result<Vr, String> {
         match self.exported.checks.get(vr as usize) {
             Some(c) if c.ty == ty => Ok(Vr(vr)),
-            // the messages name the variable from its declaration
-            _ => {
-                let spec = self.spec();
-                match spec.var(Vr(vr)) {
-                    None => Err(format!("unknown value reference {vr} (this FMU has 0..{})", spec.variables.len())),
-                    Some(v) => Err(format!("value reference {vr} is `{}`, a {} variable, not {ty}", v.name, v.var_type())),
-                }
-            }
+            _ => Err(self.wrong_var(vr, ty)),
+        }
+    }
+
+    /// Why `vr` is not a variable of type `ty`: the messages name the variable from its declaration.
+    #[cold]
+    #[inline(never)]
+    fn wrong_var(&self, vr: c_uint, ty: VarType) -> String {
+        let spec = self.spec();
+        match spec.var(Vr(vr)) {
+            None => format!("unknown value reference {vr} (this FMU has 0..{})", spec.variables.len()),
+            Some(v) => format!("value reference {vr} is `{}`, a {} variable, not {ty}", v.name, v.var_type()),
         }
     }
 
     /// The causality of variable `vr` (which must exist).
+    #[inline]
     fn causality(&self, vr: Vr) -> Causality {
         self.checks(vr).causality
     }
 
+    #[inline]
     fn check_settable(&self, vr: Vr) -> Result<(), String> {
         let c = self.checks(vr);
         let settable = matches!(c.causality, Causality::Input | Causality::Parameter);
@@ -432,27 +463,42 @@ impl<U: Unit> Instance<U> {
         if settable && !fixed_now {
             return Ok(());
         }
+        Err(self.not_settable(vr, settable))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_settable(&self, vr: Vr, settable: bool) -> String {
         let v = &self.spec().variables[vr.index()];
         if !settable {
-            return Err(format!("`{}` is an {} and cannot be set", v.name, v.causality.as_str()));
+            return format!("`{}` is an {} and cannot be set", v.name, v.causality.as_str());
         }
-        Err(format!("parameter `{}` is fixed after initialization", v.name))
+        format!("parameter `{}` is fixed after initialization", v.name)
     }
 
     /// A Real value a master sets must be finite and inside the declared `[min, max]`.
+    #[inline]
     fn check_real_value(&self, vr: Vr, x: f64) -> Result<(), String> {
         let c = self.checks(vr);
         // (x finite: below minus infinity or above plus infinity it never is)
         if x.is_finite() && !(x < c.min) && !(x > c.max) {
             return Ok(());
         }
-        let v = &self.spec().variables[vr.index()];
-        if !x.is_finite() {
-            return Err(format!("`{}` = {x} is not finite", v.name));
-        }
-        Err(format!("`{}` = {x} is outside [{}, {}]", v.name, c.min, c.max))
+        Err(self.real_refused(vr, x))
     }
 
+    #[cold]
+    #[inline(never)]
+    fn real_refused(&self, vr: Vr, x: f64) -> String {
+        let c = self.checks(vr);
+        let v = &self.spec().variables[vr.index()];
+        if !x.is_finite() {
+            return format!("`{}` = {x} is not finite", v.name);
+        }
+        format!("`{}` = {x} is outside [{}, {}]", v.name, c.min, c.max)
+    }
+
+    #[inline]
     fn mark_set(&mut self, vr: Vr) {
         self.now.outputs_stale = true;
         if self.causality(vr) == Causality::Parameter {
@@ -1124,26 +1170,25 @@ pub unsafe fn fmi2_set_real_input_derivatives<U: Unit>(
         }
         // SAFETY: per the FMI calling convention.
         let (vrs, ords, vals) = unsafe { (slice(vr, nvr, "vr")?, slice(order, nvr, "order")?, slice(value, nvr, "value")?) };
-        let mut checked = std::mem::take(&mut inst.scratch.derivatives);
-        checked.clear();
+        // Every element checked (on the dense table; the declaration only for a message), then written.
         for ((&r, &k), &x) in vrs.iter().zip(ords).zip(vals) {
             let r = inst.check_var(r, VarType::Real)?;
-            let v = &inst.spec().variables[r.index()];
-            if inst.causality(r) != Causality::Input {
-                return Err(format!("`{}` is not an input", v.name));
-            }
-            if !(1..=crate::unit::MAX_INPUT_DERIVATIVE_ORDER as c_int).contains(&k) {
-                return Err(format!("derivative order {k} for `{}` is outside 1..={}", v.name, crate::unit::MAX_INPUT_DERIVATIVE_ORDER));
-            }
-            if !x.is_finite() {
+            let input = inst.causality(r) == Causality::Input;
+            let order_ok = (1..=crate::unit::MAX_INPUT_DERIVATIVE_ORDER as c_int).contains(&k);
+            if !(input && order_ok && x.is_finite()) {
+                let v = &inst.spec().variables[r.index()];
+                if !input {
+                    return Err(format!("`{}` is not an input", v.name));
+                }
+                if !order_ok {
+                    return Err(format!("derivative order {k} for `{}` is outside 1..={}", v.name, crate::unit::MAX_INPUT_DERIVATIVE_ORDER));
+                }
                 return Err(format!("derivative of `{}` = {x} is not finite", v.name));
             }
-            checked.push((r, k as usize, x));
         }
-        for &(r, k, x) in &checked {
-            inst.now.store.set_input_derivative(r, k, x);
+        for ((&r, &k), &x) in vrs.iter().zip(ords).zip(vals) {
+            inst.now.store.set_input_derivative(Vr(r), k as usize, x);
         }
-        inst.scratch.derivatives = checked;
         Ok(FMI2_OK)
     })
 }

@@ -11,12 +11,21 @@ use std::path::PathBuf;
 /// Current values of all variables of one instance, indexed by value
 /// reference. Each typed vector has one slot per variable (slots of other
 /// types are unused), so access is a plain index.
-#[derive(Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct Store {
     reals: Vec<f64>,
     integers: Vec<i32>,
     booleans: Vec<bool>,
     strings: Vec<String>,
+    /// Names the contents of `strings`: a number no other contents ever had
+    /// in this process, drawn anew by every [`Store::set_string`], at
+    /// [`Store::from_spec`] and on deserializing, and handed on by `clone`
+    /// and `clone_from`. Two stores with the same number hold the same
+    /// strings, so that an FMU state save (`clone_from`) skips the string
+    /// slots when no string was set since the last save (the crank train has
+    /// 495 slots, all but a few empty). Not serialized; not compared.
+    #[serde(skip, default = "fresh_strings_id")]
+    strings_id: u64,
     /// Input derivatives set by `fmi2SetRealInputDerivatives` for the next
     /// step: `input_derivatives[vr][k-1]` is the k-th time derivative.
     input_derivatives: Vec<[f64; MAX_INPUT_DERIVATIVE_ORDER]>,
@@ -25,6 +34,23 @@ pub struct Store {
 /// Highest input derivative order a unit can receive.
 pub const MAX_INPUT_DERIVATIVE_ORDER: usize = 3;
 
+/// A number for [`Store::strings_id`] that no store's strings had before.
+fn fresh_strings_id() -> u64 {
+    static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+    NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Every value slot and input derivative (not [`Store::strings_id`], which only names contents).
+impl PartialEq for Store {
+    fn eq(&self, other: &Self) -> bool {
+        self.reals == other.reals
+            && self.integers == other.integers
+            && self.booleans == other.booleans
+            && self.strings == other.strings
+            && self.input_derivatives == other.input_derivatives
+    }
+}
+
 impl Clone for Store {
     fn clone(&self) -> Self {
         Store {
@@ -32,6 +58,7 @@ impl Clone for Store {
             integers: self.integers.clone(),
             booleans: self.booleans.clone(),
             strings: self.strings.clone(),
+            strings_id: self.strings_id,
             input_derivatives: self.input_derivatives.clone(),
         }
     }
@@ -41,6 +68,12 @@ impl Clone for Store {
         self.reals.clone_from(&src.reals);
         self.integers.clone_from(&src.integers);
         self.booleans.clone_from(&src.booleans);
+        self.input_derivatives.clone_from(&src.input_derivatives);
+        if self.strings_id == src.strings_id {
+            // the same contents (see `strings_id`): nothing to copy
+            return;
+        }
+        self.strings_id = src.strings_id;
         // Most slots of `strings` belong to variables of other types and are
         // empty: comparing first skips a call per slot (the crank train's 495).
         if self.strings.len() == src.strings.len() {
@@ -52,7 +85,6 @@ impl Clone for Store {
         } else {
             self.strings.clone_from(&src.strings);
         }
-        self.input_derivatives.clone_from(&src.input_derivatives);
     }
 }
 
@@ -65,6 +97,7 @@ impl Store {
             integers: vec![0; n],
             booleans: vec![false; n],
             strings: vec![String::new(); n],
+            strings_id: fresh_strings_id(),
             input_derivatives: vec![[0.0; MAX_INPUT_DERIVATIVE_ORDER]; n],
         };
         for (i, v) in spec.variables.iter().enumerate() {
@@ -114,6 +147,7 @@ impl Store {
     /// Set String variable `vr`.
     pub fn set_string(&mut self, vr: Vr, value: &str) {
         self.strings[vr.index()] = value.to_string();
+        self.strings_id = fresh_strings_id();
     }
 
     /// The `order`-th time derivative of input `vr` (1 ..= 3) for this step; 0 if not set.
@@ -183,6 +217,12 @@ impl Ctx {
     /// Take the messages logged so far.
     pub fn take_messages(&mut self) -> Vec<(LogLevel, String)> {
         std::mem::take(&mut self.messages)
+    }
+    /// Whether anything was logged since the messages were last taken (the
+    /// shell's test before forwarding, made on every call).
+    #[inline]
+    pub fn has_messages(&self) -> bool {
+        !self.messages.is_empty()
     }
     /// Resolve a file parameter: absolute paths as they are, relative paths
     /// against the resource folder when there is one, else the working directory.
@@ -417,5 +457,37 @@ mod tests {
         let mut back = src.clone();
         back.clone_from(&store());
         assert_eq!(back, store());
+    }
+
+    /// The save skips the string slots when both stores hold the same strings
+    /// (`strings_id`): a string set on either side since the last save or
+    /// restore, and a store read back from bytes, must still be copied. The
+    /// pattern of an FMU state: saved once (`clone`), then saved into and
+    /// restored from (`clone_from`). Expected: the strings last set, each time.
+    /// Caught: `set_string` not drawing a new id (the save after the live
+    /// store's string changed kept the old string), and deserialized stores
+    /// all given the same id (`#[serde(skip)]` alone: 0 for every one).
+    #[test]
+    fn a_string_set_since_the_last_save_is_copied_by_the_next() {
+        let mut live = store();
+        let mut saved = live.clone();
+        live.set_string(NOTE, "set after the first save");
+        saved.clone_from(&live);
+        assert_eq!(saved.string(NOTE), "set after the first save");
+        // restoring over a live string set since the save
+        live.set_string(NAME, "set after the second save");
+        live.clone_from(&saved);
+        assert_eq!((live.string(NAME), live.string(NOTE)), ("first", "set after the first save"));
+        assert_eq!(live, saved);
+        // the same strings on both sides: the skip leaves them as they are
+        saved.clone_from(&live);
+        assert_eq!(saved, live);
+        // two stores read back from bytes of different strings: each its own contents
+        let first: Store = postcard::from_bytes(&postcard::to_stdvec(&live).unwrap()).unwrap();
+        assert_eq!(first, live);
+        live.set_string(NOTE, "changed after writing");
+        let mut second: Store = postcard::from_bytes(&postcard::to_stdvec(&live).unwrap()).unwrap();
+        second.clone_from(&first);
+        assert_eq!(second.string(NOTE), "set after the first save");
     }
 }

@@ -84,10 +84,28 @@ fn initial_attr(v: &VarSpec) -> Option<Initial> {
 
 /// The XML text of `spec`, with its GUID.
 pub fn model_description(spec: &ModelSpec) -> Result<String, String> {
+    Ok(model_description_and_guid(spec)?.0)
+}
+
+/// [`model_description`] and [`guid`] at the cost of one: the description is
+/// written once, with the placeholder the GUID is the hash of, and the GUID
+/// put in its place (what writing it again with the GUID would give: see
+/// [`with_identity`]). The FMU's instantiation needs both (issue #33: the
+/// crank train's description written four times was most of its start-up).
+pub fn model_description_and_guid(spec: &ModelSpec) -> Result<(String, String), String> {
     spec.validate()?;
     let body = fmi2::write(&schema(spec, "{GUID}"));
     let guid = guid_of(&body);
-    Ok(fmi2::write(&schema(spec, &guid)))
+    Ok((with_identity(&body, "guid", "{GUID}", &guid), guid))
+}
+
+/// `body` with the root element's attribute `name="placeholder"` made
+/// `name="value"`. The root element is the first element written and the
+/// writer escapes every `"` inside an attribute value, so the first
+/// occurrence of ` name="placeholder"` is that attribute; `value` (a GUID or
+/// token: hex digits, braces and dashes) needs no escaping.
+fn with_identity(body: &str, name: &str, placeholder: &str, value: &str) -> String {
+    body.replacen(&format!(" {name}=\"{placeholder}\""), &format!(" {name}=\"{value}\""), 1)
 }
 
 /// The GUID that [`model_description`] writes for `spec`.
@@ -247,8 +265,16 @@ fn validate_fmi3(spec: &ModelSpec) -> Result<(), String> {
 
 /// The FMI 3.0 XML text of `spec`, with its instantiation token.
 pub fn model_description_fmi3(spec: &ModelSpec) -> Result<String, String> {
-    let token = instantiation_token(spec)?;
-    Ok(fmi3::write(&schema_fmi3(spec, &token)))
+    Ok(model_description_fmi3_and_token(spec)?.0)
+}
+
+/// [`model_description_fmi3`] and [`instantiation_token`] at the cost of one
+/// (as [`model_description_and_guid`]).
+pub fn model_description_fmi3_and_token(spec: &ModelSpec) -> Result<(String, String), String> {
+    validate_fmi3(spec)?;
+    let body = fmi3::write(&schema_fmi3(spec, "{TOKEN}"));
+    let token = guid_of(&body);
+    Ok((with_identity(&body, "instantiationToken", "{TOKEN}", &token), token))
 }
 
 /// The `instantiationToken` that [`model_description_fmi3`] writes for `spec`.
@@ -373,6 +399,26 @@ mod tests {
 
     fn spec() -> ModelSpec {
         ModelSpec::new("demo", "demo", "a demo", vars())
+    }
+
+    /// The descriptions written once with the GUID (token) spliced in are the
+    /// descriptions written from the schema with the GUID (token) given: the
+    /// definition, byte for byte, for a spec whose strings need escaping
+    /// (`FILE`'s start value has quotes) and whose description is the
+    /// placeholder itself. Caught: a splice that replaced every occurrence of
+    /// the placeholder (the description `{GUID}` became the GUID).
+    #[test]
+    fn descriptions_written_once_equal_those_written_with_the_guid() {
+        let mut odd = spec();
+        odd.description = "{GUID} guid={GUID} instantiationToken=\"{TOKEN}\"".into();
+        for s in [spec(), odd] {
+            let (xml, g) = model_description_and_guid(&s).unwrap();
+            assert_eq!(g, guid(&s).unwrap());
+            assert_eq!(xml, fmi2::write(&schema(&s, &g)));
+            let (xml3, t) = model_description_fmi3_and_token(&s).unwrap();
+            assert_eq!(t, instantiation_token(&s).unwrap());
+            assert_eq!(xml3, fmi3::write(&schema_fmi3(&s, &t)));
+        }
     }
 
     #[test]

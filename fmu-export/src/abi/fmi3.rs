@@ -59,7 +59,7 @@ pub unsafe fn fmi3_get<U: Unit, T>(
     n_vr: usize,
     values: *mut T,
     n_values: usize,
-    read: fn(&Store, f64, Target) -> T,
+    read: impl Fn(&Store, f64, Target) -> T,
 ) -> fmi2Status {
     // SAFETY: the caller's contract, passed on.
     unsafe { values::get_values::<U, T>(c, func, Want::Fmi3(want), vr, n_vr, values, n_values, read) }

@@ -4,9 +4,10 @@
 //! differs: the type it asks for ([`Want`]: an FMI 2.0 base type or an FMI
 //! 3.0 type, which also says which version's value references, messages and
 //! parameter names apply), the array sizes (FMI 3.0 passes `nValues`), and
-//! how a C value becomes a stored one and back. The checked value references
-//! and values go through buffers of the instance (`Scratch`), emptied at the
-//! start of every call, so that a call allocates nothing once they have grown.
+//! how a C value becomes a stored one and back. Each element is checked in a
+//! first pass over the caller's arrays and read or written in a second, so
+//! that a call keeps no copy of them and allocates nothing (string getters
+//! and setters aside: they copy the strings).
 //!
 //! Must never: dereference a caller's pointer before its null check
 //! ([`super::slice`]), write a value before every element of the call was
@@ -74,8 +75,8 @@ pub(crate) fn scalar_sizes(n_vr: usize, n_values: usize) -> Result<(), String> {
 
 impl<U: Unit> Instance<U> {
     /// Value reference `vr` as a variable of FMI 3.0 type `want` (or `time`).
+    #[inline]
     fn check3(&self, vr: u32, want: Type3) -> Result<Target, String> {
-        let spec = self.spec();
         if vr == self.exported.time_vr {
             return match want {
                 Type3::Float64 => Ok(Target::Time),
@@ -84,15 +85,22 @@ impl<U: Unit> Instance<U> {
         }
         match self.exported.checks.get(vr as usize) {
             Some(c) if type3(c.ty) == want => Ok(Target::Var(Vr(vr))),
-            // the messages name the variable from its declaration
-            _ => match spec.var(Vr(vr)) {
-                None => Err(format!("unknown value reference {vr} (this FMU has 0..={})", self.exported.time_vr)),
-                Some(v) => Err(format!("value reference {vr} is `{}`, a {} variable, not {want}", v.name, type3(v.var_type()))),
-            },
+            _ => Err(self.wrong_var3(vr, want)),
+        }
+    }
+
+    /// Why `vr` is not a variable of FMI 3.0 type `want`: the messages name the variable from its declaration.
+    #[cold]
+    #[inline(never)]
+    fn wrong_var3(&self, vr: u32, want: Type3) -> String {
+        match self.spec().var(Vr(vr)) {
+            None => format!("unknown value reference {vr} (this FMU has 0..={})", self.exported.time_vr),
+            Some(v) => format!("value reference {vr} is `{}`, a {} variable, not {want}", v.name, type3(v.var_type())),
         }
     }
 
     /// Value reference `vr` as a variable of type `want`.
+    #[inline]
     fn target(&self, vr: u32, want: Want) -> Result<Target, String> {
         match want {
             Want::Fmi2(t) => self.check_var(vr, t).map(Target::Var),
@@ -100,7 +108,20 @@ impl<U: Unit> Instance<U> {
         }
     }
 
+    /// What a value reference that [`Instance::target`] accepted names
+    /// (no check again: only FMI 3.0's `time` has the reference after the
+    /// last variable, and an FMI 2.0 call never gets that far with it).
+    #[inline]
+    fn accepted_target(&self, vr: u32) -> Target {
+        if vr == self.exported.time_vr {
+            Target::Time
+        } else {
+            Target::Var(Vr(vr))
+        }
+    }
+
     /// Value reference `vr` as a settable variable of type `want`.
+    #[inline]
     fn settable_target(&self, vr: u32, want: Want) -> Result<Vr, String> {
         match self.target(vr, want)? {
             Target::Time => Err("`time` is the independent variable and cannot be set".into()),
@@ -111,12 +132,14 @@ impl<U: Unit> Instance<U> {
         }
     }
 
-    /// The checks of every getter (state, sizes, value references, the value
-    /// array), then outputs made current: the targets and the caller's values.
+    /// The checks of every getter (state, sizes, each value reference, the
+    /// value array), then outputs made current: the caller's value references,
+    /// every one accepted (read them with [`Instance::accepted_target`]), and values.
     ///
     /// # Safety
     /// `vr` valid for `n_vr` elements, `values` for `n_values` (the FMI calling convention).
-    unsafe fn targets<'a, T>(
+    #[inline]
+    unsafe fn checked_get<'a, T>(
         &mut self,
         func: &str,
         want: Want,
@@ -124,24 +147,21 @@ impl<U: Unit> Instance<U> {
         n_vr: usize,
         values: *mut T,
         n_values: usize,
-    ) -> Result<(Vec<Target>, &'a mut [T]), String> {
+    ) -> Result<(&'a [u32], &'a mut [T]), String> {
         self.require_mode(func, GET_MODES)?;
         scalar_sizes(n_vr, n_values)?;
         let (vr_name, values_name) = want.array_names();
         // SAFETY: per the FMI calling convention.
         let vrs = unsafe { slice(vr, n_vr, vr_name) }?;
-        // The instance's buffer (handed back by the getter after use: no allocation per call).
-        let mut targets = std::mem::take(&mut self.scratch.targets);
-        targets.clear();
         for &r in vrs {
-            targets.push(self.target(r, want)?);
+            self.target(r, want)?;
         }
         // SAFETY: per the FMI calling convention.
         let out = unsafe { slice_mut(values, n_values, values_name) }?;
         if self.now.mode != Mode::Error {
             self.refresh_outputs().map_err(|e| e.to_string())?;
         }
-        Ok((targets, out))
+        Ok((vrs, out))
     }
 }
 
@@ -163,15 +183,14 @@ pub(crate) unsafe fn get_values<U: Unit, T>(
     n_vr: usize,
     values: *mut T,
     n_values: usize,
-    read: fn(&Store, f64, Target) -> T,
+    read: impl Fn(&Store, f64, Target) -> T,
 ) -> fmi2Status {
     with_instance::<U>(c, want.api(), func, |inst| {
         // SAFETY: per the FMI calling convention.
-        let (targets, out) = unsafe { inst.targets(func, want, vr, n_vr, values, n_values) }?;
-        for (o, &t) in out.iter_mut().zip(&targets) {
-            *o = read(&inst.now.store, inst.now.time, t);
+        let (vrs, out) = unsafe { inst.checked_get(func, want, vr, n_vr, values, n_values) }?;
+        for (o, &r) in out.iter_mut().zip(vrs) {
+            *o = read(&inst.now.store, inst.now.time, inst.accepted_target(r));
         }
-        inst.scratch.targets = targets;
         Ok(FMI2_OK)
     })
 }
@@ -192,18 +211,18 @@ pub(crate) unsafe fn get_strings<U: Unit>(
 ) -> fmi2Status {
     with_instance::<U>(c, want.api(), func, |inst| {
         // SAFETY: per the FMI calling convention.
-        let (targets, out) = unsafe { inst.targets(func, want, vr, n_vr, values, n_values) }?;
-        inst.strings_out = targets
+        let (vrs, out) = unsafe { inst.checked_get(func, want, vr, n_vr, values, n_values) }?;
+        let strings: Vec<CString> = vrs
             .iter()
-            .map(|t| match t {
-                Target::Var(r) => CString::new(inst.now.store.string(*r).replace('\0', "")).unwrap_or_default(),
+            .map(|&r| match inst.accepted_target(r) {
+                Target::Var(r) => CString::new(inst.now.store.string(r).replace('\0', "")).unwrap_or_default(),
                 Target::Time => CString::default(),
             })
             .collect();
+        inst.strings_out = strings;
         for (o, s) in out.iter_mut().zip(&inst.strings_out) {
             *o = s.as_ptr();
         }
-        inst.scratch.targets = targets;
         Ok(FMI2_OK)
     })
 }
@@ -259,6 +278,12 @@ pub enum Value {
 /// it goes to); nothing is written unless every element is accepted. `value`
 /// is `unsafe` for the string converter, which reads the caller's pointer.
 ///
+/// Two passes over the caller's arrays: the first checks every element (its
+/// reference, its conversion, a Real's range), the second converts again and
+/// writes. Converting twice costs a string setter a second copy of its
+/// strings (parameters, set once); a numeric setter it spares a buffer of
+/// converted values (a crank-train input set is 15 values).
+///
 /// # Safety
 /// `vr` valid for `n_vr` elements, `values` for `n_values`.
 #[allow(clippy::too_many_arguments)]
@@ -282,25 +307,24 @@ pub(crate) unsafe fn set_values<U: Unit, T: Copy>(
         let (vr_name, values_name) = want.array_names();
         // SAFETY: per the FMI calling convention.
         let (vrs, vals) = unsafe { (slice(vr, n_vr, vr_name)?, slice(values, n_values, values_name)?) };
-        // The instance's buffer (handed back after use: no allocation per call).
-        let mut checked = std::mem::take(&mut inst.scratch.set);
-        checked.clear();
+        let spec = inst.spec();
         for (&r, &x) in vrs.iter().zip(vals) {
             let r = inst.settable_target(r, want)?;
-            let var = &inst.spec().variables[r.index()];
-            if intermediate && !inst.spec().interpolates(var) {
+            let var = &spec.variables[r.index()];
+            if intermediate && !spec.interpolates(var) {
                 return Err(format!("`{}` cannot be set in intermediate update mode (only inputs with intermediateUpdate=\"true\")", var.name));
             }
             // SAFETY: `x` is an element of the caller's array; a pointer element (a string)
             // is null or NUL-terminated by the FMI calling convention.
-            let v = unsafe { value(var, x) }?;
-            if let Value::Real(x) = v {
+            if let Value::Real(x) = unsafe { value(var, x) }? {
                 inst.check_real_value(r, x)?;
             }
-            checked.push((r, v));
         }
-        for (r, v) in checked.drain(..) {
-            match v {
+        // Every element accepted: each reference is a settable variable and converts.
+        for (&r, &x) in vrs.iter().zip(vals) {
+            let r = Vr(r);
+            // SAFETY: as in the first pass (the same element).
+            match unsafe { value(&spec.variables[r.index()], x) }? {
                 Value::Real(x) => inst.now.store.set_real(r, x),
                 Value::Integer(x) => inst.now.store.set_integer(r, x),
                 Value::Boolean(x) => inst.now.store.set_boolean(r, x),
@@ -308,7 +332,6 @@ pub(crate) unsafe fn set_values<U: Unit, T: Copy>(
             }
             inst.mark_set(r);
         }
-        inst.scratch.set = checked;
         Ok(FMI2_OK)
     })
 }
