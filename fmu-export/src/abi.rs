@@ -34,14 +34,15 @@
 //!   the FMU back, even on the instance that logged).
 //!
 //! Cost per call (issue #33): a call takes the registry's read lock and the
-//! instance's lock (four atomic operations), allocates nothing once the
-//! instance's buffers (`Scratch`) have grown, and checks value references
-//! against a dense table (`VarCheck`) rather than the declarations; an FMU
-//! state save or restore copies into the buffers of the state it overwrites
-//! (`clone_from`). The checks on each element are inlined comparisons, their
-//! messages written by cold functions; the getters, setters and
-//! input-derivative calls check the caller's arrays in a first pass and read
-//! or write in a second, with no buffer between.
+//! instance's lock (four atomic operations), allocates nothing (string
+//! getters and setters aside), and checks value references against a dense
+//! table (`VarCheck`) rather than the declarations; an FMU state save or
+//! restore copies into the buffers of the state it overwrites (`clone_from`).
+//! The checks on each element are inlined comparisons, their messages
+//! written by cold functions; the getters, setters and input-derivative calls
+//! check the caller's arrays in a first pass and read or write in a second,
+//! with no buffer between; a directional derivative hands the unit the
+//! caller's checked arrays of value references as they are.
 //!
 //! Argument errors (bad pointer, unknown reference, wrong state) leave the
 //! instance as it was; a failure of the unit's own computation in `fmi2DoStep`
@@ -262,24 +263,24 @@ struct Instance<U: Unit> {
     states: IdMap<Snapshot<U>>,
     serialized_cache: Option<(usize, Vec<u8>)>,
     strings_out: Vec<CString>,
-    /// Buffers the getters, setters and derivative calls reuse (no allocation per call).
-    scratch: Scratch,
     /// Messages of the running call, for the logger once the call is over ([`Instance::log`]).
     pending_logs: Vec<(fmi2Status, &'static CStr, String)>,
     /// FMI 3.0: the importer's intermediate-update callback (`env` is its environment).
     intermediate_update: Option<sys3::fmi3IntermediateUpdateCallback>,
 }
 
-/// Buffers of one instance that the directional-derivative calls fill and
-/// empty within one call, kept so that a call allocates nothing once they have
-/// grown to the call's size. Never state: empty between calls, not in FMU
-/// states. (The getters, setters and input-derivative calls need none: they
-/// check the caller's arrays in one pass and read or write in a second.)
-#[derive(Default)]
-struct Scratch {
-    /// The checked unknowns and knowns of a directional derivative (the unit takes them as [`Vr`]s).
-    unknowns: Vec<Vr>,
-    knowns: Vec<Vr>,
+// `Vr` is `#[repr(transparent)]` over `u32`, and `c_uint` is `u32`: a C array
+// of value references is a `[Vr]` (`as_value_references`).
+const _: () = assert!(
+    std::mem::size_of::<Vr>() == std::mem::size_of::<c_uint>() && std::mem::align_of::<Vr>() == std::mem::align_of::<c_uint>()
+);
+
+/// The caller's value references as the [`Vr`]s a unit takes, without a copy.
+fn as_value_references(refs: &[c_uint]) -> &[Vr] {
+    // SAFETY: `Vr` is `#[repr(transparent)]` over `u32` (spec.rs) and `c_uint` is `u32`
+    // (size and alignment asserted above), so the memory of `refs` is a valid `[Vr]`
+    // of the same length, borrowed for the same lifetime; every bit pattern is a `Vr`.
+    unsafe { std::slice::from_raw_parts(refs.as_ptr().cast::<Vr>(), refs.len()) }
 }
 
 // SAFETY-free plumbing: the registries below hold instances behind ids.
@@ -795,7 +796,6 @@ impl<U: Unit> Instance<U> {
             states: IdMap::default(),
             serialized_cache: None,
             strings_out: Vec::new(),
-            scratch: Scratch::default(),
             pending_logs: Vec::new(),
             intermediate_update: None,
         }
@@ -1298,22 +1298,14 @@ unsafe fn get_directional_derivative<U: Unit>(
                 slice_mut(dv_unknown, n_unknown, "sensitivity")?,
             )
         };
-        let (mut unk_vr, mut kn_vr) = (std::mem::take(&mut inst.scratch.unknowns), std::mem::take(&mut inst.scratch.knowns));
-        unk_vr.clear();
-        kn_vr.clear();
-        let check = |r: c_uint, want: Causality| -> Result<Vr, String> {
-            let r = inst.check_var(r, VarType::Real)?;
-            if inst.causality(r) != want {
-                let v = &inst.spec().variables[r.index()];
-                return Err(format!("`{}` is a {} here; expected an {}", v.name, v.causality.as_str(), want.as_str()));
+        for (refs, want) in [(unk, Causality::Output), (kn, Causality::Input)] {
+            for &r in refs {
+                let r = inst.check_var(r, VarType::Real)?;
+                if inst.causality(r) != want {
+                    let v = &inst.spec().variables[r.index()];
+                    return Err(format!("`{}` is a {} here; expected an {}", v.name, v.causality.as_str(), want.as_str()));
+                }
             }
-            Ok(r)
-        };
-        for &r in unk {
-            unk_vr.push(check(r, Causality::Output)?);
-        }
-        for &r in kn {
-            kn_vr.push(check(r, Causality::Input)?);
         }
         if let Some(bad) = seed.iter().find(|x| !x.is_finite()) {
             return Err(format!("the seed holds a non-finite value {bad}"));
@@ -1321,9 +1313,9 @@ unsafe fn get_directional_derivative<U: Unit>(
         inst.refresh_outputs().map_err(|e| e.to_string())?;
         let time = inst.now.time;
         let unit = inst.now.unit.as_mut().ok_or("the unit was not built")?;
-        let result = unit.directional_derivative(time, &mut inst.now.store, &unk_vr, &kn_vr, seed, out, &mut inst.ctx);
-        (inst.scratch.unknowns, inst.scratch.knowns) = (unk_vr, kn_vr);
-        result.map_err(|e| e.to_string())?;
+        // every reference checked above: the caller's arrays are the unit's `[Vr]`s
+        let (unk, kn) = (as_value_references(unk), as_value_references(kn));
+        unit.directional_derivative(time, &mut inst.now.store, unk, kn, seed, out, &mut inst.ctx).map_err(|e| e.to_string())?;
         Ok(FMI2_OK)
     })
 }

@@ -9,7 +9,11 @@
 
 /// A value reference. Value references are numbered `0..n` in declaration
 /// order, across all types (a `Real` and an `Integer` never share a number).
+///
+/// `#[repr(transparent)]`: the export layer hands a unit a C array of value
+/// references as a `[Vr]` without copying it.
 #[derive(Copy, Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize)]
+#[repr(transparent)]
 pub struct Vr(pub u32);
 
 impl Vr {
