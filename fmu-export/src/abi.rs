@@ -95,6 +95,9 @@ pub struct Exported {
     checks: Vec<VarCheck>,
     /// The Real outputs, in declaration order (checked finite after every evaluation).
     real_outputs: Vec<Vr>,
+    /// The Real inputs, in declaration order: the only variables with input
+    /// derivatives (cleared after every step).
+    real_inputs: Vec<Vr>,
 }
 
 /// A variable's type, causality, variability and admissible range, as the
@@ -114,6 +117,17 @@ struct VarCheck {
 impl VarCheck {
     fn of(v: &crate::spec::VarSpec) -> Self {
         VarCheck { ty: v.var_type(), causality: v.causality, variability: v.variability, min: v.min.unwrap_or(f64::NEG_INFINITY), max: v.max.unwrap_or(f64::INFINITY) }
+    }
+
+    /// Whether a master may set the variable in `mode`: an input, or a
+    /// parameter (a fixed one only before initialization ends).
+    #[inline(always)]
+    fn may_be_set(&self, mode: Mode) -> bool {
+        let settable = matches!(self.causality, Causality::Input | Causality::Parameter);
+        let fixed_now = self.causality == Causality::Parameter
+            && self.variability == Variability::Fixed
+            && matches!(mode, Mode::StepComplete | Mode::Terminated);
+        settable && !fixed_now
     }
 }
 
@@ -136,6 +150,7 @@ pub fn exported<U: Unit>() -> &'static Exported {
             time_vr: crate::xml::time_value_reference(&spec),
             checks: spec.variables.iter().map(VarCheck::of).collect(),
             real_outputs: spec.variables.iter().filter(|v| v.causality == Causality::Output && v.var_type() == VarType::Real).map(|v| v.vr).collect(),
+            real_inputs: spec.variables.iter().filter(|v| v.causality == Causality::Input && v.var_type() == VarType::Real).map(|v| v.vr).collect(),
             spec,
             guid,
         }))
@@ -375,7 +390,7 @@ fn emit(logger: Logger, env: usize, name: &CStr, status: fmi2Status, category: &
 impl<U: Unit> Instance<U> {
     /// Forward what the unit logged; `Warning` if it warned. Most calls log
     /// nothing: that case is one length test, inlined into every call.
-    #[inline]
+    #[inline(always)]
     fn flush_unit_messages(&mut self, status: fmi2Status) -> fmi2Status {
         if !self.ctx.has_messages() {
             return status;
@@ -408,7 +423,7 @@ impl<U: Unit> Instance<U> {
     // of a refusal is written by a separate, cold function (`#[cold]`), so
     // that formatting code does not sit in the loops.
 
-    #[inline]
+    #[inline(always)]
     fn require_mode(&self, func: &str, allowed: &[Mode]) -> Result<(), String> {
         if allowed.contains(&self.now.mode) {
             Ok(())
@@ -424,12 +439,12 @@ impl<U: Unit> Instance<U> {
     }
 
     /// The checks' entry of variable `vr` (which must exist).
-    #[inline]
+    #[inline(always)]
     fn checks(&self, vr: Vr) -> &'static VarCheck {
         &self.exported.checks[vr.index()]
     }
 
-    #[inline]
+    #[inline(always)]
     fn check_var(&self, vr: c_uint, ty: VarType) -> Result<Vr, String> {
         match self.exported.checks.get(vr as usize) {
             Some(c) if c.ty == ty => Ok(Vr(vr)),
@@ -449,22 +464,17 @@ impl<U: Unit> Instance<U> {
     }
 
     /// The causality of variable `vr` (which must exist).
-    #[inline]
+    #[inline(always)]
     fn causality(&self, vr: Vr) -> Causality {
         self.checks(vr).causality
     }
 
-    #[inline]
     fn check_settable(&self, vr: Vr) -> Result<(), String> {
         let c = self.checks(vr);
-        let settable = matches!(c.causality, Causality::Input | Causality::Parameter);
-        let fixed_now = c.causality == Causality::Parameter
-            && c.variability == Variability::Fixed
-            && matches!(self.now.mode, Mode::StepComplete | Mode::Terminated);
-        if settable && !fixed_now {
+        if c.may_be_set(self.now.mode) {
             return Ok(());
         }
-        Err(self.not_settable(vr, settable))
+        Err(self.not_settable(vr, matches!(c.causality, Causality::Input | Causality::Parameter)))
     }
 
     #[cold]
@@ -478,7 +488,7 @@ impl<U: Unit> Instance<U> {
     }
 
     /// A Real value a master sets must be finite and inside the declared `[min, max]`.
-    #[inline]
+    #[inline(always)]
     fn check_real_value(&self, vr: Vr, x: f64) -> Result<(), String> {
         let c = self.checks(vr);
         // (x finite: below minus infinity or above plus infinity it never is)
@@ -499,7 +509,7 @@ impl<U: Unit> Instance<U> {
         format!("`{}` = {x} is outside [{}, {}]", v.name, c.min, c.max)
     }
 
-    #[inline]
+    #[inline(always)]
     fn mark_set(&mut self, vr: Vr) {
         self.now.outputs_stale = true;
         if self.causality(vr) == Causality::Parameter {
@@ -1047,7 +1057,9 @@ impl<U: Unit> Instance<U> {
             return Err("the unit was not built (initialization failed)".into());
         };
         let result = unit.do_step(time, h, &mut self.now.store, &mut self.ctx);
-        self.now.store.clear_input_derivatives();
+        // (only Real inputs are ever given derivatives: `fmi2SetRealInputDerivatives`
+        // and FMI 3.0's intermediate update accept no other variable)
+        self.now.store.clear_input_derivatives_of(&self.exported.real_inputs);
         match result {
             Ok(StepOutcome::Completed) => {
                 self.now.time = t + h;
@@ -2069,4 +2081,72 @@ macro_rules! export_fmu {
             };
         }
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{declare_variables, real};
+
+    declare_variables! {
+        fn variables;
+        U_IN = real("u").input().start(1.0);
+        Y_END = real("y").output().no_feedthrough().describe("u at the step end, from its Taylor polynomial");
+    }
+
+    /// A unit whose output is its input at the end of the step, from the
+    /// value and the derivatives the master passed ([`Store::input_at`]).
+    #[derive(Clone, Serialize, Deserialize)]
+    struct InputAtStepEnd;
+
+    impl Unit for InputAtStepEnd {
+        fn spec() -> ModelSpec {
+            let mut spec = ModelSpec::new("input_at_step_end", "input_at_step_end", "u at the step end", variables());
+            spec.capabilities.can_interpolate_inputs = true;
+            spec
+        }
+        fn new(_: &Store, _: &mut Ctx) -> Result<Self, UnitError> {
+            Ok(InputAtStepEnd)
+        }
+        fn compute_outputs(&mut self, _: f64, _: &mut Store, _: &mut Ctx) -> Result<(), UnitError> {
+            Ok(())
+        }
+        fn do_step(&mut self, _: f64, h: f64, s: &mut Store, _: &mut Ctx) -> Result<StepOutcome, UnitError> {
+            s.set_real(Y_END, s.input_at(U_IN, h));
+            Ok(StepOutcome::Completed)
+        }
+    }
+
+    /// Input derivatives apply to the one step after they were set (FMI 2.0
+    /// section 4.2.1): the shell forgets them after every step, clearing the
+    /// Real inputs' slots only. With u = 1, du/dt = 2 and d2u/dt2 = 4 set
+    /// before a step of h = 0.5, the Taylor polynomial at the step end is
+    /// 1 + 0.5 * 2 + 0.5^2 / 2 * 4 = 2.5 (hand calculation); the next step,
+    /// with nothing set, sees the constant u = 1.
+    /// Caught: the clearing after the step left out (the second step gave 2.5).
+    #[test]
+    fn input_derivatives_apply_to_one_step_only() {
+        let exported = exported::<InputAtStepEnd>();
+        assert_eq!(exported.real_inputs, vec![U_IN]);
+        // SAFETY: valid NUL-terminated strings; no callbacks.
+        let c = unsafe { fmi2_instantiate::<InputAtStepEnd>(c"one-step".as_ptr(), FMI2_COSIMULATION, exported.guid_c.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0) };
+        assert!(!c.is_null());
+        assert_eq!(fmi2_setup_experiment::<InputAtStepEnd>(c, 0, 0.0, 0.0, 0, 0.0), FMI2_OK);
+        assert_eq!(fmi2_enter_initialization_mode::<InputAtStepEnd>(c), FMI2_OK);
+        assert_eq!(fmi2_exit_initialization_mode::<InputAtStepEnd>(c), FMI2_OK);
+        let y = || {
+            let mut y = f64::NAN;
+            // SAFETY: one element each.
+            assert_eq!(unsafe { fmi2_get_real::<InputAtStepEnd>(c, &Y_END.0, 1, &mut y) }, FMI2_OK);
+            y
+        };
+        let (vrs, orders, values) = ([U_IN.0, U_IN.0], [1, 2], [2.0, 4.0]);
+        // SAFETY: arrays of two elements.
+        assert_eq!(unsafe { fmi2_set_real_input_derivatives::<InputAtStepEnd>(c, vrs.as_ptr(), 2, orders.as_ptr(), values.as_ptr()) }, FMI2_OK);
+        assert_eq!(fmi2_do_step::<InputAtStepEnd>(c, 0.0, 0.5, 1), FMI2_OK);
+        assert_eq!(y(), 2.5);
+        assert_eq!(fmi2_do_step::<InputAtStepEnd>(c, 0.5, 0.5, 1), FMI2_OK);
+        assert_eq!(y(), 1.0, "the derivatives of the first step are forgotten");
+        fmi2_free_instance::<InputAtStepEnd>(c);
+    }
 }

@@ -164,6 +164,16 @@ impl Store {
             *d = [0.0; MAX_INPUT_DERIVATIVE_ORDER];
         }
     }
+    /// Forget the input derivatives of `vrs`, the variables that can have
+    /// any: what the FMI shell does after every step, over the Real inputs
+    /// (the only variables `fmi2SetRealInputDerivatives` and FMI 3.0's
+    /// intermediate update accept) instead of every slot (the crank train:
+    /// 495 slots, 12 kB, for a few dozen inputs).
+    pub fn clear_input_derivatives_of(&mut self, vrs: &[Vr]) {
+        for &vr in vrs {
+            self.input_derivatives[vr.index()] = [0.0; MAX_INPUT_DERIVATIVE_ORDER];
+        }
+    }
     /// Input `vr` at `dt` after the step start: the Taylor polynomial of the
     /// input value and the derivatives the master passed (constant if none).
     pub fn input_at(&self, vr: Vr, dt: f64) -> f64 {

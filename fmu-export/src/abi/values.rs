@@ -100,7 +100,6 @@ impl<U: Unit> Instance<U> {
     }
 
     /// Value reference `vr` as a variable of type `want`.
-    #[inline]
     fn target(&self, vr: u32, want: Want) -> Result<Target, String> {
         match want {
             Want::Fmi2(t) => self.check_var(vr, t).map(Target::Var),
@@ -108,10 +107,52 @@ impl<U: Unit> Instance<U> {
         }
     }
 
+    /// Whether [`Instance::target`] accepts `vr` for `want`: the test made on
+    /// every element of a getter, a few comparisons inlined into its loop
+    /// (the message of a refusal is [`Instance::target`]'s, written only then).
+    #[inline(always)]
+    fn accepts(&self, vr: u32, want: Want) -> bool {
+        let check = self.exported.checks.get(vr as usize);
+        match want {
+            Want::Fmi2(t) => matches!(check, Some(c) if c.ty == t),
+            Want::Fmi3(t) => match check {
+                Some(c) => type3(c.ty) == t,
+                // the one reference after the unit's variables
+                None => vr == self.exported.time_vr && t == Type3::Float64,
+            },
+        }
+    }
+
+    /// Whether [`Instance::settable_target`] accepts `vr` for `want`, as
+    /// [`Instance::accepts`] for a setter (`time` is never settable).
+    #[inline(always)]
+    fn accepts_setting(&self, vr: u32, want: Want) -> bool {
+        let Some(c) = self.exported.checks.get(vr as usize) else { return false };
+        let type_ok = match want {
+            Want::Fmi2(t) => c.ty == t,
+            Want::Fmi3(t) => type3(c.ty) == t,
+        };
+        type_ok && c.may_be_set(self.now.mode)
+    }
+
+    /// Why [`Instance::target`] refuses `vr` (a refused element only).
+    #[cold]
+    #[inline(never)]
+    fn target_refusal(&self, vr: u32, want: Want) -> String {
+        self.target(vr, want).err().unwrap_or_else(|| format!("value reference {vr} refused"))
+    }
+
+    /// Why [`Instance::settable_target`] refuses `vr` (a refused element only).
+    #[cold]
+    #[inline(never)]
+    fn setting_refusal(&self, vr: u32, want: Want) -> String {
+        self.settable_target(vr, want).err().unwrap_or_else(|| format!("value reference {vr} refused"))
+    }
+
     /// What a value reference that [`Instance::target`] accepted names
     /// (no check again: only FMI 3.0's `time` has the reference after the
     /// last variable, and an FMI 2.0 call never gets that far with it).
-    #[inline]
+    #[inline(always)]
     fn accepted_target(&self, vr: u32) -> Target {
         if vr == self.exported.time_vr {
             Target::Time
@@ -121,7 +162,6 @@ impl<U: Unit> Instance<U> {
     }
 
     /// Value reference `vr` as a settable variable of type `want`.
-    #[inline]
     fn settable_target(&self, vr: u32, want: Want) -> Result<Vr, String> {
         match self.target(vr, want)? {
             Target::Time => Err("`time` is the independent variable and cannot be set".into()),
@@ -154,7 +194,9 @@ impl<U: Unit> Instance<U> {
         // SAFETY: per the FMI calling convention.
         let vrs = unsafe { slice(vr, n_vr, vr_name) }?;
         for &r in vrs {
-            self.target(r, want)?;
+            if !self.accepts(r, want) {
+                return Err(self.target_refusal(r, want));
+            }
         }
         // SAFETY: per the FMI calling convention.
         let out = unsafe { slice_mut(values, n_values, values_name) }?;
@@ -309,7 +351,10 @@ pub(crate) unsafe fn set_values<U: Unit, T: Copy>(
         let (vrs, vals) = unsafe { (slice(vr, n_vr, vr_name)?, slice(values, n_values, values_name)?) };
         let spec = inst.spec();
         for (&r, &x) in vrs.iter().zip(vals) {
-            let r = inst.settable_target(r, want)?;
+            if !inst.accepts_setting(r, want) {
+                return Err(inst.setting_refusal(r, want));
+            }
+            let r = Vr(r);
             let var = &spec.variables[r.index()];
             if intermediate && !spec.interpolates(var) {
                 return Err(format!("`{}` cannot be set in intermediate update mode (only inputs with intermediateUpdate=\"true\")", var.name));
