@@ -42,7 +42,16 @@
 //! written by cold functions; the getters, setters and input-derivative calls
 //! check the caller's arrays in a first pass and read or write in a second,
 //! with no buffer between; a directional derivative hands the unit the
-//! caller's checked arrays of value references as they are.
+//! caller's checked arrays of value references as they are; a step clears
+//! the input derivatives of the Real inputs only.
+//!
+//! Measured (callgrind, instructions per call, unit code included, the
+//! shipped inline-4's whole run, before and after these changes): the
+//! combustion unit's `fmi2SetReal` 554 -> 360, `fmi2GetReal` 1115 -> 882,
+//! `fmi2SetRealInputDerivatives` 400 -> 263, `fmi2GetFMUstate` 790 -> 543;
+//! the crank train's `fmi2SetReal` (15 values) 3123 -> 2024, `fmi2GetReal`
+//! (113 values) 20599 -> 15793; a skirt's `fmi2GetDirectionalDerivative`
+//! 1802 -> 1370. `Execution::step` over the run: 3.96 G -> 3.60 G instructions.
 //!
 //! Argument errors (bad pointer, unknown reference, wrong state) leave the
 //! instance as it was; a failure of the unit's own computation in `fmi2DoStep`
