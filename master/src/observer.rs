@@ -127,6 +127,16 @@ pub trait Observer: Send {
     fn step(&mut self, _event: &StepEvent) {}
     /// At the end of the run, with the last accepted point.
     fn finish(&mut self, _view: &View) {}
+    /// Whether this observer reads, at points that are not recorded
+    /// ([`View::recording`] false), outputs that feed nothing: no connection,
+    /// not the cycle variable, a settling or energy signal, a `power_loss`
+    /// or a coupling's kinematics. The master reads those only at recorded
+    /// points (and the initial one) unless an observer says yes here: then at
+    /// every attempt, as before. Elsewhere they keep their last values. Yes
+    /// unless an observer says no (the standard observers do).
+    fn reads_every_output(&self) -> bool {
+        true
+    }
 }
 
 /// Streams `results.csv`: `time`, then one column per recorded variable,
@@ -202,6 +212,10 @@ impl CsvWriter {
 }
 
 impl Observer for CsvWriter {
+    /// Reads the recorded columns at recorded points only.
+    fn reads_every_output(&self) -> bool {
+        false
+    }
     fn start(&mut self, names: &[String], view: &View) {
         let mut header = String::from("time");
         for n in names {
@@ -298,24 +312,31 @@ impl Stats {
         if !view.recording {
             return;
         }
-        let now: Vec<f64> = self
-            .power
-            .iter()
-            .map(|&(u, o, _)| view.outputs[u][o])
-            .collect();
-        if let Some((t0, prev)) = &self.last {
-            let dt = view.time - t0;
-            for (i, (a, b)) in prev.iter().zip(&now).enumerate() {
-                self.integral[i] += 0.5 * dt * (a + b);
+        let now = |&(u, o, _): &(usize, usize, String)| view.outputs[u][o];
+        match &mut self.last {
+            Some((t0, prev)) => {
+                // The last point's values are overwritten in place (no allocation per point).
+                let dt = view.time - *t0;
+                for (i, (a, p)) in prev.iter_mut().zip(&self.power).enumerate() {
+                    let b = now(p);
+                    self.integral[i] += 0.5 * dt * (*a + b);
+                    *a = b;
+                }
+                *t0 = view.time;
             }
-        } else {
-            self.t_first = Some(view.time);
+            None => {
+                self.t_first = Some(view.time);
+                self.last = Some((view.time, self.power.iter().map(now).collect()));
+            }
         }
-        self.last = Some((view.time, now));
     }
 }
 
 impl Observer for Stats {
+    /// Reads the `power_loss` outputs (read at every point) while recording.
+    fn reads_every_output(&self) -> bool {
+        false
+    }
     fn start(&mut self, _names: &[String], view: &View) {
         self.take(view);
     }
@@ -414,6 +435,10 @@ impl Default for Progress {
 }
 
 impl Observer for Progress {
+    /// Reads no output.
+    fn reads_every_output(&self) -> bool {
+        false
+    }
     fn point(&mut self, view: &View) {
         self.points += 1;
         if self.bar.is_none() && self.last.elapsed() >= self.every {
@@ -455,6 +480,10 @@ pub struct Recorder {
 }
 
 impl Observer for Recorder {
+    /// Reads the recorded columns at recorded points only.
+    fn reads_every_output(&self) -> bool {
+        false
+    }
     fn start(&mut self, names: &[String], view: &View) {
         self.names = names.to_vec();
         if view.recording {

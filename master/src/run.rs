@@ -55,6 +55,10 @@ impl RecordingStart {
 }
 
 impl Observer for RecordingStart {
+    /// Reads the cycle variable only (read at every point).
+    fn reads_every_output(&self) -> bool {
+        false
+    }
     fn start(&mut self, _column_names: &[String], view: &crate::observer::View) {
         self.angle0 = self.angle_of(view);
         self.last = (view.time, self.angle0);

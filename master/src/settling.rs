@@ -95,6 +95,17 @@ impl Settling {
         self.min_cycles
     }
 
+    /// Whether settling may end at a point at `angle` (the next [`Settling::point`]
+    /// may return a verdict): only once the angle has reached the current
+    /// cycle's last sample (a cycle ends when its samples are complete), and
+    /// with the energy criterion its end (the criterion's values are taken
+    /// there). The same sample angle as [`Settling::point`]'s, to the bit.
+    pub fn may_end_at(&self, angle: f64) -> bool {
+        let k = if self.energy.is_some() { self.samples } else { self.samples - 1 };
+        let grid = self.cycle_start + self.period * k as f64 / self.samples as f64;
+        !self.cur.is_empty() && self.last.is_some() && grid <= angle
+    }
+
     /// An accepted point: the cycle angle and the signals' values there.
     /// Returns the verdict when settling ends at a cycle completed by this point.
     pub fn point(&mut self, angle: f64, values: &[f64]) -> Option<SettleReport> {
@@ -150,7 +161,11 @@ impl Settling {
                 }
             }
         }
-        self.last = Some((angle, values.to_vec()));
+        // The last point's buffer, overwritten (no allocation per point).
+        let mut last = v0;
+        last.clear();
+        last.extend_from_slice(values);
+        self.last = Some((angle, last));
         verdict
     }
 
@@ -209,6 +224,47 @@ mod tests {
 
     /// The four-stroke cycle the tests were written for; [`other_periods_scale_the_cycle`] another.
     const CYCLE: f64 = 4.0 * std::f64::consts::PI;
+
+    #[test]
+    fn settling_ends_only_where_it_says_it_may() {
+        // Points at uneven spacings (0.7 to 1.3 of 0.01 rad, a fixed pattern) of a
+        // signal that never repeats (y = angle), so settling ends at max_cycles = 3,
+        // with and without the energy criterion: `may_end_at` is true at the point
+        // that ends it, and false before the cycle's last sample (2 deg before the
+        // end of a 720 deg cycle of 360 samples; with the energy criterion, before
+        // the end itself), so the master reads the recorded outputs only near a
+        // cycle's end while settling.
+        for energy in [false, true] {
+            let mut s = Settling::new(0.0, CYCLE, 1, 360, 1e-3, 2, 3);
+            if energy {
+                s = s.with_energy(1e-3);
+            }
+            let (mut a, mut k) = (0.0f64, 0u32);
+            let (mut may, mut cycle_end) = (0u32, CYCLE);
+            let verdict = loop {
+                let values = [a, 0.5 * a, a];
+                let vals = if energy { &values[..] } else { &values[..1] };
+                let says = s.may_end_at(a);
+                let last_sample = cycle_end - if energy { 0.0 } else { CYCLE / 360.0 };
+                if a < last_sample - 1e-12 {
+                    assert!(!says, "energy {energy}: may end at {a}, before {last_sample}");
+                }
+                may += says as u32;
+                if let Some(r) = s.point(a, vals) {
+                    assert!(says, "energy {energy}: ended at {a} where it said it would not");
+                    break r;
+                }
+                if a >= cycle_end {
+                    cycle_end += CYCLE;
+                }
+                k += 1;
+                a += 0.01 * (0.7 + 0.6 * f64::from(k % 7) / 6.0);
+            };
+            assert_eq!(verdict.cycles, 3, "energy {energy}");
+            // A point or two per cycle end at these spacings (2 deg = 0.035 rad): 3 to 12 in all.
+            assert!((3..=12).contains(&may), "energy {energy}: {may} points where it may end");
+        }
+    }
 
     /// Feed `y(angle)` at points spaced `da` from angle 0 until settling ends.
     fn run(tol: f64, min: u32, max: u32, da: f64, y: impl Fn(f64) -> f64) -> SettleReport {

@@ -306,3 +306,57 @@ fn the_after_run_hook_is_called_only_for_a_run_with_rows() {
         assert_eq!((rows > 0, count.load(Ordering::SeqCst)), (calls == 1, calls), "{sim}: {rows} rows");
     }
 }
+
+/// An observer that reads every output at every point (the default of
+/// `Observer::reads_every_output`): with it in the run, the master reads every
+/// output at every attempt, as it did before it deferred the ones that feed nothing.
+struct EveryOutput;
+impl cosim::observer::Observer for EveryOutput {}
+
+#[test]
+fn outputs_that_feed_nothing_are_current_in_every_recorded_row() {
+    // `a` and `b` (test_faulty) feed each other `y` (a.u = b.y, b.u = a.y); their
+    // `z = gain u + offset` feeds nothing, so the master reads it only where the
+    // point is recorded. Settling is adaptive on `a.y`, which never repeats:
+    // it ends after max_settle_cycles = 3, at a point found only when the cycle
+    // ends (recording starts there), then fixed settling cycles in a second run.
+    // Independent check: in every row, `z` is the unit's formula of the `u`
+    // set at that point, `a.z = 2 b.y + 0.5` and `b.z = -3 a.y + 0.25` (the
+    // same floating-point operations as the unit's), so a `z` left from an
+    // earlier point fails it; and the rows are byte-equal to those of a run
+    // in which an observer makes the master read every output at every attempt.
+    let units = |settle: &str| {
+        format!(
+            "[simulation]\ncycles = 1\ncycle_variable = \"a.y\"\ncycle_period = \"2pi\"\n{settle}\n\n[algorithm]\nstep = 0.05\nrtol = 1e-3\natol = 1e-6\nmax_step = 0.1\n\n\
+             [[unit]]\nname = \"a\"\nfmu = \"{f}\"\n[unit.parameters]\ngain = 2.0\noffset = 0.5\n\n\
+             [[unit]]\nname = \"b\"\nfmu = \"{f}\"\n[unit.parameters]\ngain = -3.0\noffset = 0.25\n\n\
+             [[connection]]\nfrom = \"b.y\"\nto = \"a.u\"\n[[connection]]\nfrom = \"a.y\"\nto = \"b.u\"\n\n\
+             [output]\ninterval = 0.1\nrecord = [\"a.y\", \"b.y\", \"a.z\", \"b.z\"]\n",
+            f = fmu("test_faulty")
+        )
+    };
+    for settle in ["settle_cycles = 1\nsettle_signals = [\"a.y\"]\nsettle_tolerance = 1e-3\nmax_settle_cycles = 3", "settle_cycles = 2"] {
+        let d = tempfile::tempdir().unwrap();
+        let sys = system(d.path(), &units(settle));
+        let run_with = |name: &str, extra: Vec<Box<dyn cosim::observer::Observer>>| {
+            let out = d.path().join(name);
+            let report = run(&sys, RunOptions { extra, ..RunOptions::new(&out) }).expect("the output folder is writable");
+            assert_eq!(report.summary["status"], "completed", "{}", report.summary);
+            (std::fs::read_to_string(out.join("results.csv")).unwrap(), report.summary)
+        };
+        let (deferred, s) = run_with("deferred", Vec::new());
+        let (every, s_every) = run_with("every", vec![Box::new(EveryOutput)]);
+        let rows: Vec<Vec<f64>> = deferred.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+        assert!(rows.len() > 20, "{settle}: {} rows", rows.len());
+        for r in &rows {
+            let (ay, by, az, bz) = (r[1], r[2], r[3], r[4]);
+            assert_eq!(az, 2.0 * by + 0.5, "{settle}: a.z at t = {} is not that of b.y there", r[0]);
+            assert_eq!(bz, -3.0 * ay + 0.25, "{settle}: b.z at t = {} is not that of a.y there", r[0]);
+        }
+        assert_eq!(deferred, every, "{settle}: results.csv depends on which outputs were read at unrecorded points");
+        assert_eq!(s["macro_steps"], s_every["macro_steps"]);
+        // The deferral happened: fewer fmi2GetReal of `a` (settling points read `y` only once).
+        let reads = |s: &Value| s["instances"]["a"]["calls"]["fmi2GetReal"].as_u64().unwrap();
+        assert!(reads(&s) < reads(&s_every), "{settle}: {} fmi2GetReal with deferral, {} without", reads(&s), reads(&s_every));
+    }
+}

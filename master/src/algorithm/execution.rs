@@ -242,6 +242,8 @@ impl<'a, 's> Execution<'a, 's> {
     pub fn start(m: &'a mut Master<'s>, observers: &mut [&mut dyn Observer]) -> Execution<'a, 's> {
         let wall = Instant::now();
         let sys = m.sys;
+        // Outputs that feed nothing are read at recorded points only, unless an observer reads them elsewhere.
+        m.always_read_all = observers.iter().any(|o| o.reads_every_output());
         let t0 = sys.scenario.start_time;
         let (stop_time, cycle) = match &sys.scenario.stop {
             Stop::Time(t) => (*t, None),
@@ -475,6 +477,10 @@ impl<'a, 's> Execution<'a, 's> {
         let (forced, grid_hit) = self.forced_point();
         let p = self.controller.propose(t, forced);
         let h = p.h;
+        // Once recording, every point may be recorded: every output is read in
+        // the one read of its unit, as without deferral (`values::ReadPlan`).
+        self.m.read_all = self.m.always_read_all || self.recording;
+        self.m.recorded_fresh = self.m.read_all;
         // The attempt saves every state first (error control, early returns).
         let attempt = match self.m.attempt(t, h) {
             Ok(a) => a,
@@ -530,6 +536,13 @@ impl<'a, 's> Execution<'a, 's> {
         };
         if let Err(f) = propagated {
             return StepOutcome::Failed(f);
+        }
+        // The outputs that feed nothing, where the point may be recorded (recording
+        // starts here); before the finiteness check, which sees them all.
+        if !self.m.recorded_fresh && self.may_be_recorded() {
+            if let Err(f) = self.m.read_recorded() {
+                return StepOutcome::Failed(f);
+            }
         }
         if let Err(f) = self.m.check_finite(t_new) {
             self.m.time = t_new;
@@ -654,6 +667,21 @@ impl<'a, 's> Execution<'a, 's> {
         })
     }
 
+    /// Whether the point just propagated may be recorded, so that its
+    /// deferred outputs are read (`Master::read_recorded`): recording is on
+    /// there, or adaptive settling may end there (recording then starts at
+    /// that point).
+    fn may_be_recorded(&self) -> bool {
+        let sys = self.m.sys;
+        if recording_at(sys, &self.m.out, self.record_from) {
+            return true;
+        }
+        match (&self.settling, sys.cycle_variable) {
+            (Some(s), Some((u, o))) => s.may_end_at(self.m.out[u][o]),
+            _ => false,
+        }
+    }
+
     /// Move the run to the accepted point `t_new` (step `h` from `t`): history,
     /// output grid, settling, recording, observers.
     #[allow(clippy::too_many_arguments)]
@@ -664,8 +692,6 @@ impl<'a, 's> Execution<'a, 's> {
         for inst in &mut self.m.inst {
             inst.time = t_new;
         }
-        self.m.hist.push(t_new, &self.m.out);
-        self.m.accept_exact();
         let sample = if sys.scenario.interval.is_some() {
             if on_grid {
                 self.next_out_k += 1;
@@ -702,6 +728,16 @@ impl<'a, 's> Execution<'a, 's> {
             }
         }
         self.recording = recording_at(sys, &self.m.out, self.record_from);
+        if self.recording && !self.m.recorded_fresh {
+            // `may_be_recorded` said no: read them now (the units are as the
+            // propagation left them, so the values are those of this point).
+            let read = self.m.read_recorded().and_then(|()| self.m.check_finite(t_new));
+            if let Err(f) = read {
+                self.pending = Some(StepOutcome::Failed(f));
+            }
+        }
+        self.m.hist.push(t_new, &self.m.out);
+        self.m.accept_exact();
         let out = &self.m.out;
         let progress = match (sys.cycle_variable, self.cycle) {
             (Some((u, o)), Some((c, _))) => self.angle0.map(|a0| {

@@ -16,7 +16,6 @@
 //! Architecture invariant: without `[[coupling]]` tables nothing here calls a
 //! unit or changes a value.
 
-use super::extrapolation::History;
 use super::{Failure, Master};
 use crate::coupling::{CouplingPlan, CouplingState};
 use crate::fmi::Instance;
@@ -26,6 +25,88 @@ use crate::system::System;
 /// evaluated at once): no force unit is a motion unit, whose inputs they set.
 pub(super) fn jacobians_independent(sys: &System) -> bool {
     sys.couplings.iter().all(|a| sys.couplings.iter().all(|b| a.force_unit != b.motion_unit))
+}
+
+/// The partial inputs of one motion unit over all couplings, set in one
+/// `fmi2SetReal` ([`Master::set_coupled_partials`]).
+#[derive(Clone, Debug)]
+pub(super) struct PartialBatch {
+    motion_unit: usize,
+    /// The `<F_in>__d_<k>` inputs: couplings in order, each coupling's partials in order.
+    vrs: Vec<crate::fmi::VarRef>,
+    /// For each: (coupling, index into its partials).
+    from: Vec<(usize, usize)>,
+    /// The values of the call (a buffer).
+    values: Vec<f64>,
+}
+
+/// The batches of [`Master::set_coupled_partials`], one per motion unit in
+/// the order of its first coupling; none when the Jacobians are not
+/// independent (a force unit is a motion unit: then each coupling's partials
+/// are set before the next Jacobian is evaluated, as before batching).
+pub(super) fn partial_batches(sys: &System) -> Vec<PartialBatch> {
+    if !jacobians_independent(sys) {
+        return Vec::new();
+    }
+    let mut batches: Vec<PartialBatch> = Vec::new();
+    for (c, plan) in sys.couplings.iter().enumerate() {
+        let k = match batches.iter().position(|b| b.motion_unit == plan.motion_unit) {
+            Some(k) => k,
+            None => {
+                batches.push(PartialBatch { motion_unit: plan.motion_unit, vrs: Vec::new(), from: Vec::new(), values: Vec::new() });
+                batches.len() - 1
+            }
+        };
+        let b = &mut batches[k];
+        for (i, q) in plan.partials.iter().enumerate() {
+            b.vrs.push(q.vr);
+            b.from.push((c, i));
+            b.values.push(0.0);
+        }
+    }
+    batches
+}
+
+/// One partial `dF/dk` of a coupled force input: its coupling, the force's
+/// unknown, the known, and the motion unit's output feeding that known.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ForceTerm {
+    coupling: usize,
+    unknown: usize,
+    known: usize,
+    known_src: usize,
+}
+
+/// Per unit, per input: the partials of a coupled force input, in the order
+/// [`Master::coupled_force_poly`] subtracts them (couplings in scenario order,
+/// each coupling's partials of that force in order); empty for other inputs.
+/// Made once per run: the search over every coupling at every input and
+/// attempt cost 16k instructions an attempt of the inline-4.
+pub(super) fn force_terms(sys: &System) -> Vec<Vec<Vec<ForceTerm>>> {
+    sys.units
+        .iter()
+        .enumerate()
+        .map(|(u, p)| {
+            (0..p.inputs.len())
+                .map(|j| {
+                    let mut terms = Vec::new();
+                    for (c, plan) in sys.couplings.iter().enumerate() {
+                        if plan.motion_unit != u {
+                            continue;
+                        }
+                        let Some(fi) = plan.forces.iter().position(|f| f.input == j) else {
+                            continue;
+                        };
+                        let unknown = plan.forces[fi].unknown;
+                        for q in plan.partials.iter().filter(|q| q.force == fi) {
+                            terms.push(ForceTerm { coupling: c, unknown, known: q.known, known_src: plan.known_src[q.known] });
+                        }
+                    }
+                    terms
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// The Jacobian of coupling `plan`'s force outputs with respect to its
@@ -52,16 +133,26 @@ impl Master<'_> {
     /// current point (one `fmi2GetDirectionalDerivative` per known, unit seed) and
     /// set it on the motion unit's `<F_in>__d_<k>` inputs. No-op without couplings.
     pub(super) fn step_start_hook(&mut self, t: f64) -> Result<(), Failure> {
-        let mut evaluated = vec![None; self.sys.couplings.len()];
-        self.set_coupled_partials(t, &mut evaluated)
+        // The buffer the master keeps (no allocation per attempt), all `None`.
+        let mut evaluated = std::mem::take(&mut self.evaluated);
+        evaluated.clear();
+        evaluated.resize(self.sys.couplings.len(), None);
+        let r = self.set_coupled_partials(t, &mut evaluated);
+        self.evaluated = evaluated;
+        r
     }
 
     /// [`Master::step_start_hook`] with the Jacobians `evaluated` already (on the
     /// worker pool, [`super::step`]): in coupling order, each coupling's Jacobian
     /// (its result if evaluated, else evaluated here), checked and set on the
-    /// motion unit; the first failure in that order is returned.
+    /// motion unit; the first failure in that order is returned. When the
+    /// Jacobians are independent ([`jacobians_independent`]) the partials of
+    /// all couplings go to each motion unit in one `fmi2SetReal` after the
+    /// last Jacobian ([`PartialBatch`]): the same values (plain inputs, each
+    /// set once), one call instead of one per coupling.
     pub(super) fn set_coupled_partials(&mut self, t: f64, evaluated: &mut [Option<Result<(), Failure>>]) -> Result<(), Failure> {
         let sys = self.sys;
+        let batched = !self.partial_batches.is_empty();
         for (c, plan) in sys.couplings.iter().enumerate() {
             match evaluated[c].take() {
                 Some(r) => r?,
@@ -80,9 +171,17 @@ impl Master<'_> {
                 }
                 st.partial_values[i] = d;
             }
-            self.inst[plan.motion_unit]
-                .set_real(&st.partial_vrs, &st.partial_values)
-                .map_err(Failure::Call)?;
+            if !batched {
+                self.inst[plan.motion_unit]
+                    .set_real(&st.partial_vrs, &st.partial_values)
+                    .map_err(Failure::Call)?;
+            }
+        }
+        for b in &mut self.partial_batches {
+            for (v, &(c, i)) in b.values.iter_mut().zip(&b.from) {
+                *v = self.cpl[c].partial_values[i];
+            }
+            self.inst[b.motion_unit].set_real(&b.vrs, &b.values).map_err(Failure::Call)?;
         }
         Ok(())
     }
@@ -91,34 +190,29 @@ impl Master<'_> {
     /// input `j` of motion unit `u`: `P_F(tau) - sum_k J (P_k(tau) - k(t))` with
     /// `P` the order-`p` extrapolations of the force and of the kinematics, so
     /// that the motion unit's `F_in(tau) + sum_k J (k(tau) - k(t))` is
-    /// `P_F(tau) + sum_k J (k(tau) - P_k(tau))` ([`crate::coupling`]).
+    /// `P_F(tau) + sum_k J (k(tau) - P_k(tau))` ([`crate::coupling`]). `terms`:
+    /// the input's partials ([`force_terms`]), in the order they are subtracted;
+    /// `polys`: the attempt's polynomials of the outputs (`History::poly`).
     pub(super) fn coupled_force_poly(
         sys: &System,
-        hist: &History,
+        polys: &[Vec<(f64, f64)>],
         cpl: &[crate::coupling::CouplingState],
+        terms: &[ForceTerm],
         u: usize,
         j: usize,
         p_order: usize,
     ) -> (f64, f64) {
         let i = &sys.units[u].inputs[j];
-        let (mut c1, mut c2) = hist.poly(i.src_unit, i.src_out, p_order);
+        let (mut c1, mut c2) = polys[i.src_unit][i.src_out];
         if c1 == 0.0 && c2 == 0.0 && p_order == 0 {
             return (0.0, 0.0);
         }
-        for (c, plan) in sys.couplings.iter().enumerate() {
-            if plan.motion_unit != u {
-                continue;
-            }
-            let Some(fi) = plan.forces.iter().position(|f| f.input == j) else {
-                continue;
-            };
-            let unknown = plan.forces[fi].unknown;
-            for q in plan.partials.iter().filter(|q| q.force == fi) {
-                let jac = cpl[c].get(plan, unknown, q.known);
-                let (k1, k2) = hist.poly(u, plan.known_src[q.known], p_order);
-                c1 -= jac * k1;
-                c2 -= jac * k2;
-            }
+        for t in terms {
+            let plan = &sys.couplings[t.coupling];
+            let jac = cpl[t.coupling].get(plan, t.unknown, t.known);
+            let (k1, k2) = polys[u][t.known_src];
+            c1 -= jac * k1;
+            c2 -= jac * k2;
         }
         (c1, c2)
     }

@@ -109,6 +109,28 @@ pub struct Master<'s> {
     workers: Option<parallel::Workers>,
     /// Per unit: its place in the propagation order (`usize::MAX`: not in it).
     propagation_position: Vec<usize>,
+    /// Per unit and input: the partials of a coupled force ([`jacobian::force_terms`]).
+    force_terms: Vec<Vec<Vec<jacobian::ForceTerm>>>,
+    /// The coupling partials per motion unit, set in one call ([`jacobian::partial_batches`]).
+    partial_batches: Vec<jacobian::PartialBatch>,
+    /// Per unit: which outputs are read at every point, which only at recorded ones ([`values::ReadPlan`]).
+    reads: Vec<values::ReadPlan>,
+    /// Every output read at the current point (during initialization, once
+    /// recording, and for the whole run when an observer asks for it,
+    /// [`crate::observer::Observer::reads_every_output`]).
+    pub(crate) read_all: bool,
+    /// `read_all` outside initialization.
+    pub(crate) always_read_all: bool,
+    /// Whether the deferred outputs were read at the current point ([`Master::read_recorded`]).
+    pub(crate) recorded_fresh: bool,
+    /// The outputs inputs and couplings extrapolate, each once ([`Master::fill_polys`]).
+    poly_sources: Vec<(usize, usize)>,
+    /// Their polynomials `(c1, c2)` at the current attempt, shaped like `out`.
+    polys: Vec<Vec<(f64, f64)>>,
+    /// An attempt's buffer: which units have stepped (Gauss-Seidel; [`step`]).
+    stepped: Vec<bool>,
+    /// An attempt's buffer: the couplings' Jacobians evaluated ([`jacobian`]).
+    evaluated: Vec<Option<Result<(), Failure>>>,
 }
 
 impl<'s> Master<'s> {
@@ -206,6 +228,16 @@ impl<'s> Master<'s> {
             interrupt: None,
             workers,
             propagation_position,
+            force_terms: jacobian::force_terms(sys),
+            partial_batches: jacobian::partial_batches(sys),
+            reads: values::read_plans(sys),
+            read_all: false,
+            always_read_all: false,
+            recorded_fresh: false,
+            poly_sources: step::poly_sources(sys),
+            polys: sys.units.iter().map(|p| vec![(0.0, 0.0); p.outputs.len()]).collect(),
+            stepped: Vec::with_capacity(sys.units.len()),
+            evaluated: Vec::with_capacity(sys.couplings.len()),
         })
     }
 
@@ -228,6 +260,16 @@ impl<'s> Master<'s> {
             Stop::Cycles { max_time, .. } => max_time,
         };
         let tol = sys.scenario.algorithm.control.as_ref().map(|c| c.rtol);
+        // Every output is read while initializing (the initial point is shown whole).
+        self.read_all = true;
+        let r = self.initialize_all(t0, stop, tol);
+        self.read_all = self.always_read_all;
+        r
+    }
+
+    /// [`Master::initialize`] with every output read.
+    fn initialize_all(&mut self, t0: f64, stop: Option<f64>, tol: Option<f64>) -> Result<(), Failure> {
+        let sys = self.sys;
         for (i, p) in sys.units.iter().enumerate() {
             let inst = &mut self.inst[i];
             // `stop_time_defined = false`: the unit is not told the stop time.

@@ -68,8 +68,9 @@ impl Master<'_> {
                             }
                         }
                     }
-                } else if p.reads_connected_input {
-                    // A recorded input shows the value just set (its outputs are unchanged).
+                } else if p.reads_connected_input && !self.defers(u) {
+                    // A recorded input shows the value just set (its outputs are unchanged;
+                    // a unit that defers its recorded values reads them at recorded points).
                     self.read_unit(u)?;
                 }
             }
@@ -107,7 +108,8 @@ impl Master<'_> {
         let sys = self.sys;
         // The earliest failure so far: its place in the propagation order, and what it was.
         let mut first: Option<(usize, Failure)> = None;
-        let rereads = |u: usize| sys.units[u].has_feedthrough() || sys.units[u].reads_connected_input;
+        // As in the serial propagation: read again after the inputs are set.
+        let rereads = |u: usize, defers: bool| sys.units[u].has_feedthrough() || (sys.units[u].reads_connected_input && !defers);
         let mut members = Vec::new();
         for level in &sys.ordering.levels {
             members.clear();
@@ -122,7 +124,8 @@ impl Master<'_> {
             };
             if members.len() == 1 {
                 let u = members[0];
-                let r = self.set_unit_inputs(u).and_then(|()| if rereads(u) { self.read_unit(u) } else { Ok(()) });
+                let again = rereads(u, self.defers(u));
+                let r = self.set_unit_inputs(u).and_then(|()| if again { self.read_unit(u) } else { Ok(()) });
                 if let Err(f) = r {
                     failed(u, f, &mut first);
                 }
@@ -135,19 +138,21 @@ impl Master<'_> {
                 typed: &'a mut super::values::TypedScratch,
                 out: Vec<f64>,
                 exact: super::values::Exact,
+                plan: &'a super::values::ReadPlan,
                 result: Result<(), Failure>,
             }
+            let read_all = self.read_all;
             let mut lent: Vec<(Vec<f64>, super::values::Exact)> = members
                 .iter()
                 .map(|&u| (std::mem::take(&mut self.out[u]), std::mem::take(&mut self.exact[u])))
                 .collect();
             let mut jobs: Vec<LevelJob> = Vec::with_capacity(members.len());
-            for (u, ((inst, scratch), typed)) in
-                self.inst.iter_mut().zip(self.scratch.iter_mut()).zip(self.typed.iter_mut()).enumerate()
+            for (u, (((inst, scratch), typed), plan)) in
+                self.inst.iter_mut().zip(self.scratch.iter_mut()).zip(self.typed.iter_mut()).zip(&self.reads).enumerate()
             {
                 if let Some(m) = members.iter().position(|&v| v == u) {
                     let (out, exact) = std::mem::take(&mut lent[m]);
-                    jobs.push(LevelJob { u, inst, scratch, typed, out, exact, result: Ok(()) });
+                    jobs.push(LevelJob { u, inst, scratch, typed, out, exact, plan, result: Ok(()) });
                 }
             }
             let (out_all, exact_all) = (&self.out, &self.exact);
@@ -159,8 +164,8 @@ impl Master<'_> {
                 |j| {
                     j.result = super::values::set_unit_inputs_from(sys, j.u, j.inst, j.scratch, j.typed, out_all, exact_all)
                         .and_then(|()| {
-                            if rereads(j.u) {
-                                super::values::read_unit_into(&sys.units[j.u], j.inst, j.typed, &mut j.out, &mut j.exact)
+                            if rereads(j.u, j.plan.defer && !read_all) {
+                                super::values::read_point_into(&sys.units[j.u], j.plan, read_all, j.inst, j.typed, &mut j.out, &mut j.exact)
                             } else {
                                 Ok(())
                             }

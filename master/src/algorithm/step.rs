@@ -70,13 +70,32 @@ impl Attempt {
     }
 }
 
+/// The outputs whose polynomials an attempt needs: the sources of the
+/// continuous inputs and the motion units' outputs feeding a coupling's knowns,
+/// each once, in the order first met.
+pub(super) fn poly_sources(sys: &crate::system::System) -> Vec<(usize, usize)> {
+    let mut sources = Vec::new();
+    let inputs = sys.units.iter().flat_map(|p| p.inputs.iter().filter(|i| !i.discrete).map(|i| (i.src_unit, i.src_out)));
+    let knowns = sys.couplings.iter().flat_map(|c| c.known_src.iter().map(move |&o| (c.motion_unit, o)));
+    for s in inputs.chain(knowns) {
+        if !sources.contains(&s) {
+            sources.push(s);
+        }
+    }
+    sources
+}
+
 /// What setting a unit's step inputs reads ([`Master::set_inputs`]): the
 /// history, the coupling Jacobians and the outputs at the step's start, the
 /// step. Shared (read only) by the jobs of the worker pool.
 struct StepInputs<'a> {
     sys: &'a crate::system::System,
     hist: &'a super::extrapolation::History,
+    /// The attempt's polynomials of the sources ([`Master::fill_polys`]).
+    polys: &'a [Vec<(f64, f64)>],
     cpl: &'a [crate::coupling::CouplingState],
+    /// Per unit and input: its coupled-force partials ([`super::jacobian::force_terms`]).
+    force_terms: &'a [Vec<Vec<super::jacobian::ForceTerm>>],
     out: &'a [Vec<f64>],
     time: f64,
     h: f64,
@@ -102,12 +121,12 @@ impl StepInputs<'_> {
             } else if i.hold {
                 // Coupled force: extrapolated force minus the part the motion unit's
                 // linearisation accounts for (crate::coupling); order 0 = zero-order hold.
-                Master::coupled_force_poly(sys, self.hist, self.cpl, u, j, self.p_order)
+                Master::coupled_force_poly(sys, self.polys, self.cpl, &self.force_terms[u][j], u, j, self.p_order)
             } else if self.stepped[i.src_unit] {
                 // Gauss-Seidel: linear interpolation to the source's new output.
                 ((self.out[i.src_unit][i.src_out] - y0) / h, 0.0)
             } else {
-                self.hist.poly(i.src_unit, i.src_out, self.p_order)
+                self.polys[i.src_unit][i.src_out]
             };
             any_slope |= c1 != 0.0;
             any_curv |= c2 != 0.0;
@@ -252,6 +271,17 @@ impl Master<'_> {
         self.set_coupled_partials(t, &mut evaluated)
     }
 
+    /// The extrapolation polynomials of order `p_order` of every output an
+    /// input or a coupling extrapolates, once per attempt (the history does
+    /// not change within one; an output feeding several inputs or partials
+    /// was extrapolated for each, 250 polynomials an attempt of the inline-4
+    /// for about 100 outputs).
+    fn fill_polys(&mut self, p_order: usize) {
+        for &(u, o) in &self.poly_sources {
+            self.polys[u][o] = self.hist.poly(u, o, p_order);
+        }
+    }
+
     /// Set the extrapolation polynomials of unit `u`'s inputs for a step of `h`;
     /// `stepped[src]`: source `src` has already taken this step (Gauss-Seidel).
     pub(super) fn set_inputs(
@@ -261,7 +291,7 @@ impl Master<'_> {
         p_order: usize,
         stepped: &[bool],
     ) -> Result<(), Failure> {
-        let at = StepInputs { sys: self.sys, hist: &self.hist, cpl: &self.cpl, out: &self.out, time: self.time, h, p_order, stepped };
+        let at = StepInputs { sys: self.sys, hist: &self.hist, polys: &self.polys, cpl: &self.cpl, force_terms: &self.force_terms, out: &self.out, time: self.time, h, p_order, stepped };
         at.set(u, &mut self.inst[u], &mut self.scratch[u], &mut self.typed[u])
     }
 
@@ -272,7 +302,20 @@ impl Master<'_> {
         let sys = self.sys;
         let p_order = sys.scenario.algorithm.extrapolation as usize;
         let n = sys.units.len();
-        let mut stepped = vec![false; n];
+        // The buffer the master keeps (no allocation per attempt), all false.
+        let mut stepped = std::mem::take(&mut self.stepped);
+        stepped.clear();
+        stepped.resize(n, false);
+        let done = self.attempt_with(t, h, p_order, &mut stepped);
+        self.stepped = stepped;
+        done
+    }
+
+    /// [`Master::attempt`] with the buffer `stepped` (all false, one per unit).
+    fn attempt_with(&mut self, t: f64, h: f64, p_order: usize, stepped: &mut [bool]) -> Result<Attempt, Failure> {
+        let sys = self.sys;
+        self.fill_polys(p_order);
+        let n = sys.units.len();
         let mut done = Attempt::default();
         match sys.scenario.algorithm.kind {
             Kind::Jacobi => {
@@ -290,7 +333,7 @@ impl Master<'_> {
                         inputs: Result<(), Failure>,
                         stepped: Result<(), CallError>,
                     }
-                    let at = StepInputs { sys, hist: &self.hist, cpl: &self.cpl, out: &self.out, time: self.time, h, p_order, stepped: &stepped };
+                    let at = StepInputs { sys, hist: &self.hist, polys: &self.polys, cpl: &self.cpl, force_terms: &self.force_terms, out: &self.out, time: self.time, h, p_order, stepped: &*stepped };
                     let mut jobs: Vec<StepJob> = self
                         .inst
                         .iter_mut()
@@ -321,7 +364,7 @@ impl Master<'_> {
                     }
                 } else {
                     for u in 0..n {
-                        self.set_inputs(u, h, p_order, &stepped)?;
+                        self.set_inputs(u, h, p_order, stepped)?;
                     }
                     for u in 0..n {
                         let r = self.inst[u].do_step(t, h);
@@ -333,13 +376,13 @@ impl Master<'_> {
                 let order = &sys.ordering.gauss_seidel;
                 self.start(t)?;
                 for &u in order {
-                    self.set_inputs(u, h, p_order, &stepped)?;
+                    self.set_inputs(u, h, p_order, stepped)?;
                 }
                 for (k, &u) in order.iter().enumerate() {
                     if k > 0 {
                         // Inputs from units stepped earlier in this macro step.
                         if sys.units[u].inputs.iter().any(|i| stepped[i.src_unit]) {
-                            self.set_inputs(u, h, p_order, &stepped)?;
+                            self.set_inputs(u, h, p_order, stepped)?;
                         }
                     }
                     let r = self.inst[u].do_step(t, h);

@@ -22,7 +22,7 @@
 
 use super::{Failure, Master, Scratch};
 use crate::fmi::{Instance, VarType};
-use crate::system::{Group, System, UnitPlan};
+use crate::system::{ByType, Group, System, UnitPlan};
 
 /// The exact values of one unit's outputs that their `f64` does not carry,
 /// by output index: each list is as long as the unit's outputs when it reads
@@ -89,6 +89,95 @@ fn gather_f64(g: &Group, src: impl Fn(usize) -> f64, buf: &mut Vec<f64>) {
     buf.extend(g.at.iter().map(|&k| src(k)));
 }
 
+/// What is read of one unit at a communication point. Outputs that feed
+/// nothing during the run (no connection reads them, and they are not the
+/// cycle variable, a settling or energy signal, a `power_loss` or a coupling's
+/// kinematics) are needed only where they are shown: at recorded points
+/// ([`Master::read_recorded`]). A unit defers them only when that later read
+/// sees the unit as its last read at the point did, and its every-point read
+/// still calls `fmi2GetReal` (a unit may compute its outputs there):
+/// it has a Real output that is needed, and no input is set after its last
+/// read at a point (it has no inputs, or the propagation reads it again after
+/// setting them: feedthrough or a recorded input).
+#[derive(Clone, Debug, Default)]
+pub(super) struct ReadPlan {
+    /// Whether some outputs wait for the recorded points.
+    pub defer: bool,
+    /// With `defer`: the outputs read at every point.
+    pub every: ByType,
+    /// With `defer`: the outputs read only at the recorded points.
+    pub recorded: ByType,
+}
+
+/// The [`ReadPlan`] of every unit of `sys`.
+pub(super) fn read_plans(sys: &System) -> Vec<ReadPlan> {
+    let mut needed: Vec<Vec<bool>> = sys.units.iter().map(|p| vec![false; p.outputs.len()]).collect();
+    for p in &sys.units {
+        for i in &p.inputs {
+            needed[i.src_unit][i.src_out] = true;
+        }
+    }
+    let signals = sys.cycle_variable.iter().chain(&sys.settle_signals).chain(sys.settle_energy.iter().flatten());
+    for &(u, o) in signals {
+        needed[u][o] = true;
+    }
+    for (u, p) in sys.units.iter().enumerate() {
+        if let Some(o) = p.power_loss {
+            needed[u][o] = true;
+        }
+    }
+    for c in &sys.couplings {
+        for &o in &c.known_src {
+            needed[c.motion_unit][o] = true;
+        }
+    }
+    sys.units
+        .iter()
+        .zip(&needed)
+        .map(|(p, needed)| {
+            let some_wait = needed.iter().any(|&n| !n);
+            let real_read = needed.iter().zip(&p.output_types).any(|(&n, &t)| n && t == VarType::Real);
+            let read_last = p.inputs.is_empty() || p.has_feedthrough() || p.reads_connected_input;
+            if !(some_wait && real_read && read_last) {
+                return ReadPlan::default();
+            }
+            let split = |g: &Group, keep: bool| {
+                let mut part = Group::default();
+                for (&vr, &k) in g.vrs.iter().zip(&g.at) {
+                    if needed[k] == keep {
+                        part.vrs.push(vr);
+                        part.at.push(k);
+                    }
+                }
+                part
+            };
+            let by = |keep: bool| {
+                let g = &p.output_groups;
+                ByType {
+                    real: split(&g.real, keep),
+                    integer: split(&g.integer, keep),
+                    boolean: split(&g.boolean, keep),
+                    string: split(&g.string, keep),
+                    int64: split(&g.int64, keep),
+                    uint64: split(&g.uint64, keep),
+                    binary: split(&g.binary, keep),
+                }
+            };
+            ReadPlan { defer: true, every: by(true), recorded: by(false) }
+        })
+        .collect()
+}
+
+/// Read the outputs of unit `p` that `plan` reads at every point (all of
+/// them without `defer`, or when `all`) into `out` and `exact`.
+pub(super) fn read_point_into(p: &UnitPlan, plan: &ReadPlan, all: bool, inst: &mut Instance, s: &mut TypedScratch, out: &mut [f64], exact: &mut Exact) -> Result<(), Failure> {
+    if plan.defer && !all {
+        read_groups_into(&plan.every, inst, s, out, exact)
+    } else {
+        read_unit_into(p, inst, s, out, exact)
+    }
+}
+
 /// Read every output of the unit `p` plans (instance `inst`, scratch `s`)
 /// into `out` and `exact` ([`Master::read_unit`]; a free function so that the
 /// propagation's levels can read several units at once, [`super::parallel`]).
@@ -97,6 +186,12 @@ pub(super) fn read_unit_into(p: &UnitPlan, inst: &mut Instance, s: &mut TypedScr
     if g.only_real() {
         return inst.get_real(&p.outputs, out).map_err(Failure::Call);
     }
+    read_groups_into(g, inst, s, out, exact)
+}
+
+/// Read the outputs of `g` (a unit's, or part of them) into their places in
+/// `out` and `exact`: one call per type, Reals first.
+fn read_groups_into(g: &ByType, inst: &mut Instance, s: &mut TypedScratch, out: &mut [f64], exact: &mut Exact) -> Result<(), Failure> {
     if !g.real.vrs.is_empty() {
         s.reals.resize(g.real.vrs.len(), 0.0);
         inst.get_real(&g.real.vrs, &mut s.reals).map_err(Failure::Call)?;
@@ -253,9 +348,27 @@ pub(super) fn set_real_inputs_of(p: &UnitPlan, inst: &mut Instance, sc: &Scratch
 }
 
 impl Master<'_> {
-    /// Read every output of unit `u` into `self.out[u]` (and `self.exact[u]`).
+    /// Read the outputs of unit `u` a point needs into `self.out[u]` (and
+    /// `self.exact[u]`): every output, or without those it defers ([`ReadPlan`]).
     pub(super) fn read_unit(&mut self, u: usize) -> Result<(), Failure> {
-        read_unit_into(&self.sys.units[u], &mut self.inst[u], &mut self.typed[u], &mut self.out[u], &mut self.exact[u])
+        read_point_into(&self.sys.units[u], &self.reads[u], self.read_all, &mut self.inst[u], &mut self.typed[u], &mut self.out[u], &mut self.exact[u])
+    }
+
+    /// Whether unit `u` leaves some outputs to [`Master::read_recorded`] now.
+    pub(super) fn defers(&self, u: usize) -> bool {
+        self.reads[u].defer && !self.read_all
+    }
+
+    /// Read the outputs every unit deferred ([`ReadPlan`]), after the
+    /// propagation of a point that is recorded: then every output is current.
+    pub(super) fn read_recorded(&mut self) -> Result<(), Failure> {
+        for u in 0..self.inst.len() {
+            if self.defers(u) {
+                read_groups_into(&self.reads[u].recorded, &mut self.inst[u], &mut self.typed[u], &mut self.out[u], &mut self.exact[u])?;
+            }
+        }
+        self.recorded_fresh = true;
+        Ok(())
     }
 
     /// Set every connected input of unit `u` to its source's current output.

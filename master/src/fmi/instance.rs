@@ -288,7 +288,14 @@ impl CallStats {
     /// as [`CallStats::timing`] says.
     pub fn record(&mut self, call: &'static str, elapsed: Option<Duration>) {
         let timing = self.timing;
-        let row = match self.per_function.iter().position(|f| std::ptr::eq(f.name, call) || f.name == call) {
+        // By pointer first (the literal of a call site is one address), then by
+        // text (one name may be several literals): a scan by text alone compares
+        // the strings of every row before the match.
+        let found = match self.per_function.iter().position(|f| std::ptr::eq(f.name, call)) {
+            Some(k) => Some(k),
+            None => self.per_function.iter().position(|f| f.name == call),
+        };
+        let row = match found {
             Some(k) => &mut self.per_function[k],
             None => {
                 self.per_function.push(FunctionStats { name: call, calls: 0, every: (0, Duration::ZERO), sampled: (0, Duration::ZERO) });

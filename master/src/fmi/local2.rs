@@ -34,6 +34,8 @@ pub(super) struct Local2 {
     vrs: Vec<u32>,
     /// The knowns of a directional derivative, likewise.
     knowns: Vec<u32>,
+    /// The `fmi2Boolean`s of a `fmi2GetBoolean`, likewise.
+    booleans: Vec<ffi::fmi2Boolean>,
     /// The FMU (its library stays loaded while the instance lives).
     fmu: Arc<Fmu>,
 }
@@ -71,7 +73,7 @@ impl Local2 {
             msgs.insert(0, "it returned NULL".into());
             return Err(msgs);
         }
-        Ok(Local2 { comp, fns, _callbacks: callbacks, sink, states: Vec::new(), vrs: Vec::new(), knowns: Vec::new(), fmu })
+        Ok(Local2 { comp, fns, _callbacks: callbacks, sink, states: Vec::new(), vrs: Vec::new(), knowns: Vec::new(), booleans: Vec::new(), fmu })
     }
 
     fn check(&self, s: &mut Site, call: &'static str, status: ffi::fmi2Status, started: Option<Instant>) -> Result<(), CallError> {
@@ -190,11 +192,13 @@ impl Unit for Local2 {
     fn get_boolean(&mut self, s: &mut Site, vrs: &[VarRef], out: &mut [bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), out.len());
         scalars(&mut self.vrs, s, "fmi2GetBoolean", vrs)?;
-        let mut raw: Vec<ffi::fmi2Boolean> = vec![ffi::FMI2_FALSE; vrs.len()];
+        let raw = &mut self.booleans;
+        raw.clear();
+        raw.resize(vrs.len(), ffi::FMI2_FALSE);
         let t = s.stats.clock();
         // SAFETY: live component; `vrs` and `raw` have `vrs.len()` elements.
         let st = unsafe { (self.fns.get_boolean)(self.comp, self.vrs.as_ptr(), self.vrs.len(), raw.as_mut_ptr()) };
-        for (o, r) in out.iter_mut().zip(&raw) {
+        for (o, r) in out.iter_mut().zip(raw.iter()) {
             *o = *r != ffi::FMI2_FALSE;
         }
         self.check(s, "fmi2GetBoolean", st, t)
@@ -240,7 +244,9 @@ impl Unit for Local2 {
     fn set_boolean(&mut self, s: &mut Site, vrs: &[VarRef], values: &[bool]) -> Result<(), CallError> {
         assert_eq!(vrs.len(), values.len());
         scalars(&mut self.vrs, s, "fmi2SetBoolean", vrs)?;
-        let v: Vec<c_int> = values.iter().map(|&b| b as c_int).collect();
+        let v = &mut self.booleans;
+        v.clear();
+        v.extend(values.iter().map(|&b| b as ffi::fmi2Boolean));
         let t = s.stats.clock();
         // SAFETY: live component; both slices have `vrs.len()` elements.
         let st = unsafe { (self.fns.set_boolean)(self.comp, self.vrs.as_ptr(), self.vrs.len(), v.as_ptr()) };
