@@ -315,24 +315,29 @@ impl cosim::observer::Observer for EveryOutput {}
 
 #[test]
 fn outputs_that_feed_nothing_are_current_in_every_recorded_row() {
-    // `a` and `b` (test_faulty) feed each other `y` (a.u = b.y, b.u = a.y); their
-    // `z = gain u + offset` feeds nothing, so the master reads it only where the
-    // point is recorded. Settling is adaptive on `a.y`, which never repeats:
-    // it ends after max_settle_cycles = 3, at a point found only when the cycle
-    // ends (recording starts there), then fixed settling cycles in a second run.
-    // Independent check: in every row, `z` is the unit's formula of the `u`
-    // set at that point, `a.z = 2 b.y + 0.5` and `b.z = -3 a.y + 0.25` (the
-    // same floating-point operations as the unit's), so a `z` left from an
-    // earlier point fails it; and the rows are byte-equal to those of a run
-    // in which an observer makes the master read every output at every attempt.
+    // `clock` (test_faulty, no input: y = t) is the cycle variable; `t`
+    // (test_types) gets x = clock.y and feeds y = x to `a` (test_faulty), whose
+    // `y` is its power_loss. Outputs that feed nothing: `a.z = 2 u + 0.5`,
+    // `t.steps`, `t.n_out`, `t.not_b`; the master reads them only where the
+    // point may be recorded. Settling is adaptive on `a.y`, which never
+    // repeats: it ends after max_settle_cycles = 3, at a point known only when
+    // the cycle ends (recording starts there); then fixed settling cycles.
+    // Independent check: in every row `a.z` is the unit's formula of the `u`
+    // set at that point, `a.z = 2 clock.y + 0.5` (t.y = x exactly; the same
+    // floating-point operations as the unit's), so a `z` left from an earlier
+    // point fails it; and the rows are byte-equal to those of a run in which an
+    // observer makes the master read every output at every attempt.
     let units = |settle: &str| {
         format!(
-            "[simulation]\ncycles = 1\ncycle_variable = \"a.y\"\ncycle_period = \"2pi\"\n{settle}\n\n[algorithm]\nstep = 0.05\nrtol = 1e-3\natol = 1e-6\nmax_step = 0.1\n\n\
+            "[simulation]\ncycles = 1\ncycle_variable = \"clock.y\"\ncycle_period = \"2pi\"\n{settle}\n\n[algorithm]\nstep = 0.05\nrtol = 1e-3\natol = 1e-3\nmax_step = 0.1\n\n\
+             [[unit]]\nname = \"clock\"\nfmu = \"{f}\"\n\n\
+             [[unit]]\nname = \"t\"\nfmu = \"{types}\"\n\n\
              [[unit]]\nname = \"a\"\nfmu = \"{f}\"\n[unit.parameters]\ngain = 2.0\noffset = 0.5\n\n\
-             [[unit]]\nname = \"b\"\nfmu = \"{f}\"\n[unit.parameters]\ngain = -3.0\noffset = 0.25\n\n\
-             [[connection]]\nfrom = \"b.y\"\nto = \"a.u\"\n[[connection]]\nfrom = \"a.y\"\nto = \"b.u\"\n\n\
-             [output]\ninterval = 0.1\nrecord = [\"a.y\", \"b.y\", \"a.z\", \"b.z\"]\n",
-            f = fmu("test_faulty")
+             [[connection]]\nfrom = \"clock.y\"\nto = \"t.x\"\n[[connection]]\nfrom = \"t.y\"\nto = \"a.u\"\n\n\
+             [engine]\npower_loss = [\"a.y\"]\n\n\
+             [output]\ninterval = 0.1\nrecord = [\"clock.y\", \"a.y\", \"a.z\", \"t.y\", \"t.steps\", \"t.n_out\", \"t.not_b\"]\n",
+            f = fmu("test_faulty"),
+            types = fmu("test_types")
         )
     };
     for settle in ["settle_cycles = 1\nsettle_signals = [\"a.y\"]\nsettle_tolerance = 1e-3\nmax_settle_cycles = 3", "settle_cycles = 2"] {
@@ -347,16 +352,15 @@ fn outputs_that_feed_nothing_are_current_in_every_recorded_row() {
         let (deferred, s) = run_with("deferred", Vec::new());
         let (every, s_every) = run_with("every", vec![Box::new(EveryOutput)]);
         let rows: Vec<Vec<f64>> = deferred.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
-        assert!(rows.len() > 20, "{settle}: {} rows", rows.len());
+        // One cycle of 2 pi s on a 0.1 s grid: 63 rows and the last point.
+        assert!(rows.len() > 60, "{settle}: {} rows", rows.len());
         for r in &rows {
-            let (ay, by, az, bz) = (r[1], r[2], r[3], r[4]);
-            assert_eq!(az, 2.0 * by + 0.5, "{settle}: a.z at t = {} is not that of b.y there", r[0]);
-            assert_eq!(bz, -3.0 * ay + 0.25, "{settle}: b.z at t = {} is not that of a.y there", r[0]);
+            assert_eq!(r[3], 2.0 * r[1] + 0.5, "{settle}: a.z at t = {} is not that of clock.y there", r[0]);
         }
         assert_eq!(deferred, every, "{settle}: results.csv depends on which outputs were read at unrecorded points");
         assert_eq!(s["macro_steps"], s_every["macro_steps"]);
-        // The deferral happened: fewer fmi2GetReal of `a` (settling points read `y` only once).
-        let reads = |s: &Value| s["instances"]["a"]["calls"]["fmi2GetReal"].as_u64().unwrap();
-        assert!(reads(&s) < reads(&s_every), "{settle}: {} fmi2GetReal with deferral, {} without", reads(&s), reads(&s_every));
+        // The deferral happened: `t`'s Integer outputs were read only near recorded points.
+        let reads = |s: &Value| s["instances"]["t"]["calls"]["fmi2GetInteger"].as_u64().unwrap();
+        assert!(reads(&s) < reads(&s_every), "{settle}: {} fmi2GetInteger with deferral, {} without", reads(&s), reads(&s_every));
     }
 }
