@@ -313,6 +313,29 @@ fn the_after_run_hook_is_called_only_for_a_run_with_rows() {
 struct EveryOutput;
 impl cosim::observer::Observer for EveryOutput {}
 
+/// At every point with `recording`, whether `a.z = 2 clock.y + 0.5` (test_faulty's
+/// `z = gain u + offset` with u = clock.y): the points counted, and the times where not.
+struct CheckRecorded {
+    clock_y: (usize, usize),
+    a_z: (usize, usize),
+    seen: std::sync::Arc<std::sync::Mutex<(u32, Vec<f64>)>>,
+}
+impl cosim::observer::Observer for CheckRecorded {
+    fn point(&mut self, view: &cosim::observer::View) {
+        if view.recording {
+            let (y, z) = (view.outputs[self.clock_y.0][self.clock_y.1], view.outputs[self.a_z.0][self.a_z.1]);
+            let mut seen = self.seen.lock().unwrap();
+            seen.0 += 1;
+            if z != 2.0 * y + 0.5 {
+                seen.1.push(view.time);
+            }
+        }
+    }
+    fn reads_every_output(&self) -> bool {
+        false
+    }
+}
+
 #[test]
 fn outputs_that_feed_nothing_are_current_in_every_recorded_row() {
     // `clock` (test_faulty, no input: y = t) is the cycle variable; `t`
@@ -349,7 +372,17 @@ fn outputs_that_feed_nothing_are_current_in_every_recorded_row() {
             assert_eq!(report.summary["status"], "completed", "{}", report.summary);
             (std::fs::read_to_string(out.join("results.csv")).unwrap(), report.summary)
         };
-        let (deferred, s) = run_with("deferred", Vec::new());
+        // At every point shown as recording (sampled or not: the last point is
+        // written whatever the grid), a.z must be current.
+        let at = |unit: &str, name: &str| {
+            let u = sys.units.iter().position(|p| p.name == unit).unwrap();
+            (u, sys.units[u].output_names.iter().position(|n| n == name).unwrap())
+        };
+        let seen = std::sync::Arc::new(std::sync::Mutex::new((0u32, Vec::new())));
+        let check = CheckRecorded { clock_y: at("clock", "y"), a_z: at("a", "z"), seen: seen.clone() };
+        let (deferred, s) = run_with("deferred", vec![Box::new(check)]);
+        let (points, stale) = seen.lock().unwrap().clone();
+        assert!(points > 60 && stale.is_empty(), "{settle}: {points} recording points, stale at {stale:?}");
         let (every, s_every) = run_with("every", vec![Box::new(EveryOutput)]);
         let rows: Vec<Vec<f64>> = deferred.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
         // One cycle of 2 pi s on a 0.1 s grid: 63 rows and the last point.
