@@ -306,3 +306,94 @@ fn the_after_run_hook_is_called_only_for_a_run_with_rows() {
         assert_eq!((rows > 0, count.load(Ordering::SeqCst)), (calls == 1, calls), "{sim}: {rows} rows");
     }
 }
+
+/// An observer that reads every output at every point (the default of
+/// `Observer::reads_every_output`): with it in the run, the master reads every
+/// output at every attempt, as it did before it deferred the ones that feed nothing.
+struct EveryOutput;
+impl cosim::observer::Observer for EveryOutput {}
+
+/// At every point with `recording`, whether `a.z = 2 clock.y + 0.5` (test_faulty's
+/// `z = gain u + offset` with u = clock.y): the points counted, and the times where not.
+struct CheckRecorded {
+    clock_y: (usize, usize),
+    a_z: (usize, usize),
+    seen: std::sync::Arc<std::sync::Mutex<(u32, Vec<f64>)>>,
+}
+impl cosim::observer::Observer for CheckRecorded {
+    fn point(&mut self, view: &cosim::observer::View) {
+        if view.recording {
+            let (y, z) = (view.outputs[self.clock_y.0][self.clock_y.1], view.outputs[self.a_z.0][self.a_z.1]);
+            let mut seen = self.seen.lock().unwrap();
+            seen.0 += 1;
+            if z != 2.0 * y + 0.5 {
+                seen.1.push(view.time);
+            }
+        }
+    }
+    fn reads_every_output(&self) -> bool {
+        false
+    }
+}
+
+#[test]
+fn outputs_that_feed_nothing_are_current_in_every_recorded_row() {
+    // `clock` (test_faulty, no input: y = t) is the cycle variable; `t`
+    // (test_types) gets x = clock.y and feeds y = x to `a` (test_faulty), whose
+    // `y` is its power_loss. Outputs that feed nothing: `a.z = 2 u + 0.5`,
+    // `t.steps`, `t.n_out`, `t.not_b`; the master reads them only where the
+    // point may be recorded. Settling is adaptive on `a.y`, which never
+    // repeats: it ends after max_settle_cycles = 3, at a point known only when
+    // the cycle ends (recording starts there); then fixed settling cycles.
+    // Independent check: in every row `a.z` is the unit's formula of the `u`
+    // set at that point, `a.z = 2 clock.y + 0.5` (t.y = x exactly; the same
+    // floating-point operations as the unit's), so a `z` left from an earlier
+    // point fails it; and the rows are byte-equal to those of a run in which an
+    // observer makes the master read every output at every attempt.
+    let units = |settle: &str| {
+        format!(
+            "[simulation]\ncycles = 1\ncycle_variable = \"clock.y\"\ncycle_period = \"2pi\"\n{settle}\n\n[algorithm]\nstep = 0.05\nrtol = 1e-3\natol = 1e-3\nmax_step = 0.1\n\n\
+             [[unit]]\nname = \"clock\"\nfmu = \"{f}\"\n\n\
+             [[unit]]\nname = \"t\"\nfmu = \"{types}\"\n\n\
+             [[unit]]\nname = \"a\"\nfmu = \"{f}\"\n[unit.parameters]\ngain = 2.0\noffset = 0.5\n\n\
+             [[connection]]\nfrom = \"clock.y\"\nto = \"t.x\"\n[[connection]]\nfrom = \"t.y\"\nto = \"a.u\"\n\n\
+             [engine]\npower_loss = [\"a.y\"]\n\n\
+             [output]\ninterval = 0.1\nrecord = [\"clock.y\", \"a.y\", \"a.z\", \"t.y\", \"t.steps\", \"t.n_out\", \"t.not_b\"]\n",
+            f = fmu("test_faulty"),
+            types = fmu("test_types")
+        )
+    };
+    for settle in ["settle_cycles = 1\nsettle_signals = [\"a.y\"]\nsettle_tolerance = 1e-3\nmax_settle_cycles = 3", "settle_cycles = 2"] {
+        let d = tempfile::tempdir().unwrap();
+        let sys = system(d.path(), &units(settle));
+        let run_with = |name: &str, extra: Vec<Box<dyn cosim::observer::Observer>>| {
+            let out = d.path().join(name);
+            let report = run(&sys, RunOptions { extra, ..RunOptions::new(&out) }).expect("the output folder is writable");
+            assert_eq!(report.summary["status"], "completed", "{}", report.summary);
+            (std::fs::read_to_string(out.join("results.csv")).unwrap(), report.summary)
+        };
+        // At every point shown as recording (sampled or not: the last point is
+        // written whatever the grid), a.z must be current.
+        let at = |unit: &str, name: &str| {
+            let u = sys.units.iter().position(|p| p.name == unit).unwrap();
+            (u, sys.units[u].output_names.iter().position(|n| n == name).unwrap())
+        };
+        let seen = std::sync::Arc::new(std::sync::Mutex::new((0u32, Vec::new())));
+        let check = CheckRecorded { clock_y: at("clock", "y"), a_z: at("a", "z"), seen: seen.clone() };
+        let (deferred, s) = run_with("deferred", vec![Box::new(check)]);
+        let (points, stale) = seen.lock().unwrap().clone();
+        assert!(points > 60 && stale.is_empty(), "{settle}: {points} recording points, stale at {stale:?}");
+        let (every, s_every) = run_with("every", vec![Box::new(EveryOutput)]);
+        let rows: Vec<Vec<f64>> = deferred.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+        // One cycle of 2 pi s on a 0.1 s grid: 63 rows and the last point.
+        assert!(rows.len() > 60, "{settle}: {} rows", rows.len());
+        for r in &rows {
+            assert_eq!(r[3], 2.0 * r[1] + 0.5, "{settle}: a.z at t = {} is not that of clock.y there", r[0]);
+        }
+        assert_eq!(deferred, every, "{settle}: results.csv depends on which outputs were read at unrecorded points");
+        assert_eq!(s["macro_steps"], s_every["macro_steps"]);
+        // The deferral happened: `t`'s Integer outputs were read only near recorded points.
+        let reads = |s: &Value| s["instances"]["t"]["calls"]["fmi2GetInteger"].as_u64().unwrap();
+        assert!(reads(&s) < reads(&s_every), "{settle}: {} fmi2GetInteger with deferral, {} without", reads(&s), reads(&s_every));
+    }
+}
