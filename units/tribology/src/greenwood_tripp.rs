@@ -16,6 +16,11 @@
 //! - `F_5/2` (and `F_3/2`) on the hot path by a cubic Hermite spline of `ln F_n`
 //!   on `lambda in [-10, 13]` (step 0.01) whose node values and node slopes are
 //!   exact: `dF_n / dlambda = -n F_(n-1)`. Outside the table: quadrature.
+//!   The tables (`F_5/2`, `F_3/2`, `F_3` by quadrature at 2301 nodes, 22k
+//!   instructions a node; `F_2` from its closed form) compute their nodes in
+//!   chunks of 32 when first read ([`crate::lazy_grid`]), so a unit pays only
+//!   for the range of `lambda` its films reach; the nodes, and every value
+//!   interpolated from them, are those of a whole build bit for bit.
 //!
 //! The Teodorescu et al. (2003) polynomial fits used by the thesis are offered
 //! as [`StatFunctions::Teodorescu`] only for `lambda <= 1.5` (they are good to
@@ -45,6 +50,7 @@
 //! (a film at or below zero gives a finite, growing load: `F_n(lambda)` grows like
 //! `|lambda|^n` for `lambda -> -inf`).
 
+use crate::lazy_grid::LazyGrid;
 use crate::quadrature::{gl16, gl64, integrate, integrate_with};
 use crate::special::{normal_pdf, normal_q};
 use e6_data::admissibility::{self, Inadmissible};
@@ -147,12 +153,15 @@ pub fn f_1(lambda: f64) -> f64 {
 /// cut: `F_n(12) < 1e-33`, nothing left to integrate.
 pub const PROFILE_LAMBDA_CUT: f64 = 12.0;
 
-/// Hermite table of ln F_n on a uniform grid, with exact node slopes.
+/// Hermite table of ln F_n on a uniform grid, with exact node slopes. The nodes
+/// are computed by chunk when first read ([`LazyGrid`]: a run pays for the part
+/// of `[-10, 13]` its films reach, 22k instructions a quadrature node; the values
+/// are the whole build's bit for bit).
 struct Table {
     lo: f64,
     step: f64,
-    ln_f: Vec<f64>,
-    dln_f: Vec<f64>,
+    /// Node `i` at `lambda = lo + step i`: `[ln F_n, d ln F_n / dlambda]`.
+    nodes: LazyGrid<2>,
 }
 
 const TABLE_LO: f64 = -10.0;
@@ -161,30 +170,27 @@ const TABLE_STEP: f64 = 0.01;
 
 impl Table {
     /// Table of `F_n` from `f`, which returns the exact `(F_n, F_(n-1))`.
-    fn build_with(n: f64, f: impl Fn(f64) -> (f64, f64)) -> Table {
+    fn build_with(n: f64, f: impl Fn(f64) -> (f64, f64) + Send + Sync + 'static) -> Table {
         let count = ((TABLE_HI - TABLE_LO) / TABLE_STEP).round() as usize + 1;
-        let mut ln_f = Vec::with_capacity(count);
-        let mut dln_f = Vec::with_capacity(count);
-        for i in 0..count {
+        let nodes = LazyGrid::new(count, move |i| {
             let l = TABLE_LO + TABLE_STEP * i as f64;
             let (fv, gv) = f(l);
-            ln_f.push(fv.ln());
-            dln_f.push(-n * gv / fv);
-        }
-        Table { lo: TABLE_LO, step: TABLE_STEP, ln_f, dln_f }
+            [fv.ln(), -n * gv / fv]
+        });
+        Table { lo: TABLE_LO, step: TABLE_STEP, nodes }
     }
 
     fn build(n: f64) -> Table {
-        Table::build_with(n, |l| f_n_pair_quadrature(n, l))
+        Table::build_with(n, move |l| f_n_pair_quadrature(n, l))
     }
 
     /// Returns (F, dF/dlambda) by cubic Hermite interpolation of ln F.
     fn eval(&self, lambda: f64) -> (f64, f64) {
         let s = (lambda - self.lo) / self.step;
-        let i = (s.floor() as usize).min(self.ln_f.len() - 2);
+        let i = (s.floor() as usize).min(self.nodes.len() - 2);
         let t = s - i as f64;
-        let (y0, y1) = (self.ln_f[i], self.ln_f[i + 1]);
-        let (m0, m1) = (self.dln_f[i] * self.step, self.dln_f[i + 1] * self.step);
+        let ([y0, d0], [y1, d1]) = (self.nodes.get(i), self.nodes.get(i + 1));
+        let (m0, m1) = (d0 * self.step, d1 * self.step);
         let t2 = t * t;
         let t3 = t2 * t;
         let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
@@ -604,6 +610,33 @@ impl GreenwoodTripp {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn lazy_table_nodes_are_the_quadrature_values_and_fill_only_where_read() {
+        // Reference: f_n_pair_quadrature called directly at the node's lambda
+        // (the definition of node i: [ln F_n, -n F_(n-1) / F_n] at -10 + 0.01 i).
+        let n = 3.0;
+        let table = Table::build(n);
+        assert_eq!(table.nodes.chunks_filled(), 0, "nothing is computed before the first read");
+        let (f, _) = table.eval(5.004);
+        // lambda = 5.004 lies in cell 1500 (nodes 1500 and 1501): both in chunk 46 (1472..1504).
+        assert_eq!(table.nodes.chunks_filled(), 1);
+        assert!(((f - f_n_quadrature(n, 5.004)) / f).abs() < 1e-9, "the spline still interpolates F_3");
+        for i in [0, 31, 32, 1499, 1500, 1501, 1503, 1504, 2299, 2300] {
+            let l = TABLE_LO + TABLE_STEP * i as f64;
+            let (fv, gv) = f_n_pair_quadrature(n, l);
+            let want = [fv.ln(), -n * gv / fv];
+            assert_eq!(table.nodes.get(i).map(f64::to_bits), want.map(f64::to_bits), "node {i}");
+        }
+        // A read across a chunk boundary (cell 1503: nodes 1503 and 1504) equals the
+        // interpolation of a table built whole.
+        let whole = Table::build(n);
+        whole.nodes.fill_all();
+        for l in [5.0305, -9.995, 12.9999, 0.0, 3.2] {
+            assert_eq!(table.eval(l).0.to_bits(), whole.eval(l).0.to_bits(), "lambda {l}");
+            assert_eq!(table.eval(l).1.to_bits(), whole.eval(l).1.to_bits(), "lambda {l}");
+        }
+    }
 
     #[test]
     fn pair_quadrature_is_two_single_quadratures() {

@@ -31,6 +31,7 @@ pub mod average_flow;
 pub mod friction;
 pub mod greenwood_tripp;
 pub mod journal;
+pub mod lazy_grid;
 pub mod lubricant;
 pub mod quadrature;
 pub mod reynolds;

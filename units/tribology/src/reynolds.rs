@@ -47,6 +47,7 @@
 //! effective film, see [`effective_film`]).
 
 use crate::quadrature::gl16;
+use crate::lazy_grid::LazyGrid;
 use crate::roots::brent;
 use std::f64::consts::PI;
 
@@ -168,12 +169,14 @@ pub fn rupture_angle_brent(s: f64) -> f64 {
 /// implicit function theorem `dphi_e/dS = -N_S / N_phi`) gives a start within
 /// about 1e-9 of the root; one Newton step on `N(phi, S)` from there squares
 /// that error (to round-off). A pure function of `S`, whatever was solved before.
+/// The nodes are computed by chunk when first read ([`LazyGrid`]: a Brent solve
+/// each; a run pays for the squeeze numbers it reaches, with the values of the
+/// whole build bit for bit).
 struct RuptureTable {
     t0: f64,
     dt: f64,
-    phi: Vec<f64>,
-    /// `dphi_e/dt` at the nodes.
-    slope: Vec<f64>,
+    /// Node `k` at `t = t0 + dt k`: `[phi_e, dphi_e/dt]`.
+    nodes: LazyGrid<2>,
 }
 
 const RUPTURE_T_MAX: f64 = 24.0;
@@ -182,8 +185,7 @@ const RUPTURE_DT: f64 = 0.02;
 impl RuptureTable {
     fn build() -> RuptureTable {
         let n = (2.0 * RUPTURE_T_MAX / RUPTURE_DT).round() as usize;
-        let (mut phi, mut slope) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
-        for k in 0..=n {
+        let nodes = LazyGrid::new(n + 1, |k| {
             let t = -RUPTURE_T_MAX + RUPTURE_DT * k as f64;
             let s = t.sinh();
             let p = rupture_angle_brent(s);
@@ -191,10 +193,9 @@ impl RuptureTable {
             let tr = phi_trig(p);
             let n_s = -(tr.sin.powi(6) / 4.0 - tr.sin * tr.cos * tr.i4);
             let (_, n_phi) = rupture_n(p, s);
-            phi.push(p);
-            slope.push(if n_phi != 0.0 { -n_s / n_phi * t.cosh() } else { 0.0 });
-        }
-        RuptureTable { t0: -RUPTURE_T_MAX, dt: RUPTURE_DT, phi, slope }
+            [p, if n_phi != 0.0 { -n_s / n_phi * t.cosh() } else { 0.0 }]
+        });
+        RuptureTable { t0: -RUPTURE_T_MAX, dt: RUPTURE_DT, nodes }
     }
 
     /// The table's start value at `S` (`None` outside the table).
@@ -204,13 +205,13 @@ impl RuptureTable {
         let y = (a + (a * a + 1.0).sqrt()).ln();
         let t = if s < 0.0 { -y } else { y };
         let x = (t - self.t0) / self.dt;
-        if !(x >= 0.0 && x < (self.phi.len() - 1) as f64) {
+        if !(x >= 0.0 && x < (self.nodes.len() - 1) as f64) {
             return None;
         }
         let i = x as usize; // x >= 0: truncation is floor
         let u = x - i as f64;
-        let (y0, y1) = (self.phi[i], self.phi[i + 1]);
-        let (m0, m1) = (self.slope[i] * self.dt, self.slope[i + 1] * self.dt);
+        let ([y0, d0], [y1, d1]) = (self.nodes.get(i), self.nodes.get(i + 1));
+        let (m0, m1) = (d0 * self.dt, d1 * self.dt);
         let u2 = u * u;
         let u3 = u2 * u;
         Some((2.0 * u3 - 3.0 * u2 + 1.0) * y0 + (u3 - 2.0 * u2 + u) * m0 + (-2.0 * u3 + 3.0 * u2) * y1 + (u3 - u2) * m1)
@@ -590,6 +591,28 @@ mod tests {
     fn rupture_tight(s: f64) -> f64 {
         let phi_lo = (0.1 / s.abs().max(1.0)).min(1e-3);
         brent(|phi| rupture_fn(phi, s), phi_lo, PI, 0.0).unwrap().x
+    }
+
+    #[test]
+    fn lazy_rupture_table_nodes_are_brent_roots_and_fill_only_where_read() {
+        // Reference: rupture_angle_brent at the node's squeeze number S = sinh(-24 + 0.02 k)
+        // (the definition of node k), and the implicit-function slope from rupture_n.
+        let table = RuptureTable::build();
+        assert_eq!(table.nodes.chunks_filled(), 0, "nothing is computed before the first read");
+        let s = 0.3;
+        let guess = table.guess(s).unwrap();
+        assert_eq!(table.nodes.chunks_filled(), 1, "S = 0.3 (t = 0.2955) needs nodes 1214 and 1215 (chunk 37)");
+        assert!((guess - rupture_tight(s)).abs() < 1e-8, "the start value is within the table's 1e-9 of the root");
+        for k in [0, 31, 32, 1200, 1214, 1215, 2400] {
+            let t = -RUPTURE_T_MAX + RUPTURE_DT * k as f64;
+            let sk = t.sinh();
+            let p = rupture_angle_brent(sk);
+            let tr = phi_trig(p);
+            let n_s = -(tr.sin.powi(6) / 4.0 - tr.sin * tr.cos * tr.i4);
+            let (_, n_phi) = rupture_n(p, sk);
+            let slope = if n_phi != 0.0 { -n_s / n_phi * t.cosh() } else { 0.0 };
+            assert_eq!(table.nodes.get(k).map(f64::to_bits), [p, slope].map(f64::to_bits), "node {k}");
+        }
     }
 
     #[test]
