@@ -189,7 +189,7 @@ impl Table {
         let s = (lambda - self.lo) / self.step;
         let i = (s.floor() as usize).min(self.nodes.len() - 2);
         let t = s - i as f64;
-        let ([y0, d0], [y1, d1]) = (self.nodes.get(i), self.nodes.get(i + 1));
+        let ([y0, d0], [y1, d1]) = self.nodes.get_pair(i);
         let (m0, m1) = (d0 * self.step, d1 * self.step);
         let t2 = t * t;
         let t3 = t2 * t;

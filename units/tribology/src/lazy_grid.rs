@@ -53,6 +53,25 @@ impl<const N: usize> LazyGrid<N> {
         chunk[i - c * Self::CHUNK]
     }
 
+    /// The values of nodes `i` and `i + 1` (`i + 1 < len`), the two ends of a
+    /// spline cell: one chunk read when both lie in it (31 cells of 32), the
+    /// same values as two [`Self::get`].
+    #[inline]
+    pub fn get_pair(&self, i: usize) -> ([f64; N], [f64; N]) {
+        let c = i / Self::CHUNK;
+        let off = i - c * Self::CHUNK;
+        if off + 1 < Self::CHUNK {
+            let chunk = match self.chunks[c].get() {
+                Some(v) => v,
+                None => self.fill(c),
+            };
+            if let [a, b, ..] = chunk[off..] {
+                return (a, b);
+            }
+        }
+        (self.get(i), self.get(i + 1))
+    }
+
     /// Chunk `c` computed (out of line: the hot path only reads).
     #[cold]
     #[inline(never)]
@@ -112,6 +131,11 @@ mod tests {
         assert_eq!(calls.load(Ordering::Relaxed), 100);
         g.fill_all();
         assert_eq!(calls.load(Ordering::Relaxed), 100);
+        // Pairs of neighbours, inside a chunk and across its end (31/32, 63/64), and the last cell.
+        for i in [0, 30, 31, 32, 63, 64, 97, 98] {
+            let (a, b) = g.get_pair(i);
+            assert_eq!((a.map(f64::to_bits), b.map(f64::to_bits)), (f(i).map(f64::to_bits), f(i + 1).map(f64::to_bits)), "cell {i}");
+        }
     }
 
     #[test]

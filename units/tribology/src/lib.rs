@@ -18,7 +18,8 @@
 //! - [`friction`]: viscous (Newtonian) and Eyring shear over the film, boundary
 //!   friction `tau0 A_a + varsigma W_a` (thesis Fig. 5.21 flow chart).
 //! - [`lubricant`]: Vogel viscosity, the linear TDC -> BDC liner temperature profile.
-//! - [`special`], [`quadrature`], [`roots`]: erfc, Gauss-Legendre, bracketed root solver.
+//! - [`special`], [`quadrature`], [`roots`]: erfc, Gauss-Legendre, bracketed root solver;
+//!   [`lazy_grid`]: table nodes computed by chunk when first read (the spline tables above).
 //!
 //! Architecture invariant: no FMI code and no unit state here; every function is
 //! a pure function of its arguments and never panics on finite input.

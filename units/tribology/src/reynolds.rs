@@ -210,7 +210,7 @@ impl RuptureTable {
         }
         let i = x as usize; // x >= 0: truncation is floor
         let u = x - i as f64;
-        let ([y0, d0], [y1, d1]) = (self.nodes.get(i), self.nodes.get(i + 1));
+        let ([y0, d0], [y1, d1]) = self.nodes.get_pair(i);
         let (m0, m1) = (d0 * self.dt, d1 * self.dt);
         let u2 = u * u;
         let u3 = u2 * u;
