@@ -11,6 +11,26 @@
 //! growth on the step after a rejection; the result is clamped to
 //! `[min_step, max_step]`.
 //!
+//! # Integral law (`step_law = "integral"`)
+//! The elementary controller (Hairer, Norsett, Wanner, Solving ODEs I, sec.
+//! II.4, eq. (4.13)): after an accepted step
+//! `h_new = h * clamp(safety * err^(-1/k), max_shrink, max_growth)`, the
+//! previous error left out; rejections, the clamps and the rule of no growth
+//! after a rejection are the PI law's, and so is the error test (`err <= 1`).
+//! It is for steps that grow back after a steep feature, such as the rings'
+//! friction reversal at a dead centre: there the error is about `C (h/d)^k`
+//! with `d` the distance from the feature, so steps `h = c d` keep the error
+//! constant while `d` grows by `1 + c` a step, and each law settles where its
+//! growth at that error is `1 + c`. The PI law's growth at a constant error is
+//! only `safety * err^(-0.3/k)`: for the inline-4's rings (`C = 5.4`, `k = 3`)
+//! it settles at `c = 0.21` (error 0.05, 20 times below the tolerance, 35
+//! steps to grow 1000x), the integral law at `c = 0.37` (error 0.28, 22
+//! steps) (unit test
+//! `away_from_a_steep_feature_the_integral_law_grows_faster_at_the_same_error_test`).
+//! The shipped inline-4 takes 12 % fewer attempts with it (4,063 to 3,591 a
+//! run); the PI law stays the default, and the E6 scenarios' pinned results
+//! were made with it.
+//!
 //! # Jumps and `min_step`
 //! A jump in a coupling signal (a bounce, a stair step, friction changing
 //! sign) gives a defect that does not shrink with the step: an error of order
@@ -66,7 +86,7 @@
 //! Architecture invariant: pure; no FMU, no clock, no observer. It sees only
 //! times, steps and error estimates.
 
-use crate::scenario::{AlgorithmConfig, ErrorControl, OnJump};
+use crate::scenario::{AlgorithmConfig, ErrorControl, OnJump, StepLaw};
 
 /// How step sizes are chosen.
 #[derive(Clone, Debug)]
@@ -193,6 +213,7 @@ struct Limits {
     max_shrink: f64,
     max_rejections: u32,
     jump_resolution: f64,
+    step_law: StepLaw,
 }
 
 impl Limits {
@@ -205,6 +226,7 @@ impl Limits {
             max_shrink: c.max_shrink,
             max_rejections: c.max_rejections,
             jump_resolution: c.jump_resolution,
+            step_law: c.step_law,
         }
     }
 }
@@ -395,7 +417,10 @@ impl Controller {
         } else {
             (h, e.max(1e-10))
         };
-        let mut fac = c.safety * e_eff.powf(-0.7 / k) * self.err_prev.powf(0.4 / k);
+        let mut fac = match c.step_law {
+            StepLaw::Pi => c.safety * e_eff.powf(-0.7 / k) * self.err_prev.powf(0.4 / k),
+            StepLaw::Integral => c.safety * e_eff.powf(-1.0 / k),
+        };
         fac = fac.clamp(c.max_shrink, c.max_growth);
         if self.last_rejected {
             fac = fac.min(1.0);
@@ -566,6 +591,7 @@ mod tests {
             accept_at_min_step,
             on_jump: OnJump::MinStep,
             jump_resolution: 1e-3,
+            step_law: StepLaw::Pi,
         }
     }
 
@@ -981,6 +1007,104 @@ mod tests {
         assert_eq!(cases, 2 * 2 * 4 * 36);
     }
 
+    /// Linear extrapolation (`k = 2`, first step 0.01 s) with `step_law = "integral"`.
+    fn integral() -> Controller {
+        let ec = ErrorControl { step_law: StepLaw::Integral, ..control(true) };
+        Controller::new(StepMode::Controlled(ec), &alg(), 0.0)
+    }
+
+    #[test]
+    fn the_integral_law_grows_by_the_error_alone() {
+        // k = 2: h_new = h * 0.9 * err^(-1/2), the previous error left out.
+        // err 0.25: 0.01 * 0.9 * 2 = 0.018; then err 0.5: 0.018 * 0.9 * 2^0.5
+        // (the PI law would give 0.018 * 0.9 * 0.5^(-0.35) * 0.25^(0.2)).
+        let mut c = integral();
+        let p = c.propose(0.0, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(0.25), true), Verdict::Accept { forced: false, jump: false });
+        assert!(close(c.step(), 0.018), "{}", c.step());
+        let p = c.propose(p.end, f64::INFINITY);
+        c.judge(&p, Some(0.5), true);
+        let h2 = 0.018 * 0.9 * 2f64.sqrt();
+        assert!(close(c.step(), h2), "{} vs {h2}", c.step());
+        // The same clamp (0.9 * 1e4 -> max_growth 2), the same rejection law
+        // (err 4: 0.9 * 4^(-1/2) = 0.45) and no growth on the step after a rejection.
+        let mut c = integral();
+        let p = c.propose(0.0, f64::INFINITY);
+        c.judge(&p, Some(1e-8), true);
+        assert_eq!(c.step(), 0.02);
+        let p = c.propose(0.02, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(4.0), true), Verdict::Retry { next: 0.45 * 0.02 });
+        let p = c.propose(0.02, f64::INFINITY);
+        assert_eq!(c.judge(&p, Some(1e-8), true), Verdict::Accept { forced: false, jump: false });
+        assert_eq!(c.step(), 0.45 * 0.02);
+    }
+
+    /// Steps away from a steep feature at t = 0 (a friction reversal) whose error
+    /// is `C (h / d)^3`, `d` the distance of the step's start from the feature
+    /// (quadratic extrapolation, k = 3): the accepted steps from `d = 1e-7 s`, `h
+    /// = 1e-9 s`, with rejected steps retried as the controller says.
+    fn steps_away_from_a_feature(law: StepLaw, c3: f64, n: usize) -> Vec<(f64, f64)> {
+        let a = AlgorithmConfig { extrapolation: 2, step: 1e-9, min_step: 1e-12, max_step: 1e6, ..AlgorithmConfig::default() };
+        let ec = ErrorControl { step_law: law, ..control(true) };
+        let mut c = Controller::new(StepMode::Controlled(ec), &a, 1e-7);
+        let (mut t, mut accepted) = (1e-7, Vec::new());
+        while accepted.len() < n {
+            let p = c.propose(t, f64::INFINITY);
+            let e = c3 * (p.h / t).powi(3);
+            if let Verdict::Accept { .. } = c.judge(&p, Some(e), true) {
+                accepted.push((p.h, e));
+                t = p.end;
+            }
+        }
+        accepted
+    }
+
+    #[test]
+    fn away_from_a_steep_feature_the_integral_law_grows_faster_at_the_same_error_test() {
+        // C = 5.4 is the inline-4's ring friction after a dead centre (the trace of
+        // scenarios/i4_1800rpm.toml: err 0.05 at h = 0.21 d). With h = c d the error
+        // C c^3 stays the same from step to step while d grows by 1 + c, so each law
+        // settles where its growth factor at that error is 1 + c (by hand):
+        // integral: 1 + c = 0.9 / (C^(1/3) c), i.e. c (1 + c) = 0.9 C^(-1/3), the root
+        //   c = (sqrt(1 + 4 * 0.9 C^(-1/3)) - 1) / 2 = 0.3735 (err 0.281);
+        // PI: 1 + c = 0.9 (C c^3)^(-0.7/3 + 0.4/3) = 0.9 C^(-0.1) c^(-0.3),
+        //   solved here by bisection: c = 0.2116 (err 0.0512).
+        // The trace shows the PI's: steps growing 1.21x a step at err 0.05.
+        let c3: f64 = 5.4;
+        let a = 0.9 * c3.powf(-1.0 / 3.0);
+        let c_integral = ((1.0 + 4.0 * a).sqrt() - 1.0) / 2.0;
+        let (mut lo, mut hi) = (1e-3, 1.0);
+        for _ in 0..100 {
+            let mid: f64 = 0.5 * (lo + hi);
+            if 1.0 + mid > 0.9 * c3.powf(-0.1) * mid.powf(-0.3) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        let c_pi = 0.5 * (lo + hi);
+        assert!((c_integral - 0.3735).abs() < 1e-4 && (c_pi - 0.2116).abs() < 1e-4, "{c_integral} {c_pi}");
+        // The integral law's map contracts by c / (1 + c) a step; the PI law's, with
+        // its memory of the previous error, more slowly. Measured after 60 steps:
+        // integral growth exactly 1 + c, error 2.2e-16 off C c^3 (bounds 1e-14, 1e-15);
+        // PI 6.5e-10 and 8.8e-9 off (bounds 2e-9, 2.7e-8).
+        for (law, c, growth_bound, error_bound) in [(StepLaw::Integral, c_integral, 1e-14, 1e-15), (StepLaw::Pi, c_pi, 2e-9, 2.7e-8)] {
+            let steps = steps_away_from_a_feature(law, c3, 60);
+            let (h1, _) = steps[58];
+            let (h2, e2) = steps[59];
+            assert!((h2 / h1 - (1.0 + c)).abs() < growth_bound, "{law:?}: growth {} against 1 + c = {}", h2 / h1, 1.0 + c);
+            assert!((e2 / (c3 * c.powi(3)) - 1.0).abs() < error_bound, "{law:?}: error {e2} against {}", c3 * c.powi(3));
+            assert!(steps.iter().all(|&(_, e)| e <= 1.0));
+        }
+        // So the step grows 1000x, from 1e-7 s to 1e-4 s, in about ln(1000) / ln(1 + c)
+        // steps: 21.7 against 36.0 (counted: 22 against 35).
+        let to_1000x = |law| {
+            let steps = steps_away_from_a_feature(law, c3, 60);
+            let at = |h0: f64| steps.iter().position(|&(h, _)| h >= h0).unwrap();
+            at(1e-4) - at(1e-7)
+        };
+        assert_eq!((to_1000x(StepLaw::Integral), to_1000x(StepLaw::Pi)), (22, 35));
+    }
 }
 
 /// Cases the first tests left open (found by mutation testing,

@@ -7,7 +7,7 @@
 //! built in code is checked exactly as a file is), or touch an FMU.
 
 use super::{
-    rules, split_name, AdaptiveSettling, AlgorithmConfig, ConnectionDecl, CouplingDecl, Cycle, EnergyCriterion, Engine, ErrorControl, Kind, Norm, OnJump, Origin,
+    rules, split_name, AdaptiveSettling, AlgorithmConfig, ConnectionDecl, CouplingDecl, Cycle, EnergyCriterion, Engine, ErrorControl, Kind, Norm, OnJump, Origin, StepLaw,
     Scenario, ScenarioError, Stop, UnitDecl,
 };
 use crate::sweep::slurm::SlurmOptions;
@@ -102,6 +102,8 @@ pub struct AlgorithmKeys {
     pub on_jump: Option<OnJump>,
     /// `jump_resolution`, s.
     pub jump_resolution: Option<f64>,
+    /// `step_law`.
+    pub step_law: Option<StepLaw>,
     /// `[algorithm.atol_for]`: `"pattern" = atol`.
     pub atol_for: BTreeMap<String, f64>,
 }
@@ -362,6 +364,7 @@ fn algorithm_config(a: &AlgorithmKeys) -> AlgorithmConfig {
             accept_at_min_step: a.accept_at_min_step.unwrap_or(true),
             on_jump: a.on_jump.unwrap_or(OnJump::Restart),
             jump_resolution: a.jump_resolution.unwrap_or(0.1 * step),
+            step_law: a.step_law.unwrap_or(StepLaw::Pi),
         }
     });
     AlgorithmConfig {

@@ -49,7 +49,9 @@
 //!   `on_jump = "restart" | "min_step"` (a defect that does not fall when the
 //!   step is halved is a jump: locate it to `jump_resolution`, default `step /
 //!   10`, accept the step that carries it and restart the extrapolation there,
-//!   the default; or step over it at `min_step`), and
+//!   the default; or step over it at `min_step`),
+//!   `step_law = "pi" | "integral"` (how an accepted step's error sets the
+//!   next step: PI control, the default, or the error alone), and
 //!   `[algorithm.atol_for]` (`"bearing_*.fx" = 1e-2`: absolute tolerance of the
 //!   coupling variables whose source output matches; the most specific pattern, the
 //!   one with the most non-wildcard characters, wins).
@@ -218,6 +220,21 @@ pub struct ErrorControl {
     pub on_jump: OnJump,
     /// With [`OnJump::Restart`]: the step that carries a jump is at most this long, s.
     pub jump_resolution: f64,
+    /// How an accepted step's error sets the next step (`step_law`).
+    pub step_law: StepLaw,
+}
+
+/// The law that sets the next step from an accepted step's error
+/// (`[algorithm] step_law`; the step controller's module doc has the formulas).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StepLaw {
+    /// PI control: the error and the previous accepted step's error (`"pi"`, the default).
+    Pi,
+    /// Integral (elementary) control: the error alone (`"integral"`); fewer
+    /// steps where the steps grow back after a steep feature (a friction
+    /// reversal), the same error test.
+    Integral,
 }
 
 /// What the step controller does with a jump of a coupling signal: a defect
@@ -712,6 +729,16 @@ mod tests {
         assert_eq!(s.units[0].settings[0].origin.to_string(), "dir/s.toml:10");
         assert_eq!(s.connections[0].origin.line, Some(11));
         assert_eq!(s.algorithm.control.as_ref().unwrap().rtol, 1e-4);
+    }
+
+    #[test]
+    fn the_step_law_defaults_to_pi_and_a_wrong_name_is_refused() {
+        let law = |text: &str| parse(text).unwrap().algorithm.control.unwrap().step_law;
+        assert_eq!(law(OK), StepLaw::Pi);
+        assert_eq!(law(&OK.replace("rtol = 1e-4", "rtol = 1e-4\nstep_law = \"integral\"")), StepLaw::Integral);
+        assert_eq!(law(&OK.replace("rtol = 1e-4", "rtol = 1e-4\nstep_law = \"pi\"")), StepLaw::Pi);
+        let e = parse(&OK.replace("rtol = 1e-4", "rtol = 1e-4\nstep_law = \"i\"")).unwrap_err().to_string();
+        assert!(e.contains("step_law `i`: expected \"pi\" or \"integral\""), "{e}");
     }
 
     #[test]

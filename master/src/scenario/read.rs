@@ -7,7 +7,7 @@
 //!
 //! Must never: check a value a rule checks (one place for each rule), or touch an FMU.
 
-use super::{AlgorithmKeys, ConnectionKeys, CouplingDecl, CyclePeriod, Engine, Hosting, Interface, Kind, MeOptions, Norm, OnJump, Origin, OutputKeys, Scenario, ScenarioBuilder, ScenarioError, Setting, SimulationKeys, UnitDecl};
+use super::{AlgorithmKeys, ConnectionKeys, CouplingDecl, CyclePeriod, Engine, Hosting, Interface, Kind, MeOptions, Norm, OnJump, Origin, StepLaw, OutputKeys, Scenario, ScenarioBuilder, ScenarioError, Setting, SimulationKeys, UnitDecl};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -167,6 +167,12 @@ fn algorithm(b: &mut ScenarioBuilder, raw: Spanned<RawAlgorithm>, src: &Source) 
         Some("min_step") => Some(OnJump::MinStep),
         Some(o) => return Err(at.error(format!("on_jump `{o}`: expected \"restart\" or \"min_step\""))),
     };
+    let step_law = match a.step_law.as_deref() {
+        None => None,
+        Some("pi") => Some(StepLaw::Pi),
+        Some("integral") => Some(StepLaw::Integral),
+        Some(o) => return Err(at.error(format!("step_law `{o}`: expected \"pi\" or \"integral\""))),
+    };
     b.algorithm = AlgorithmKeys {
         kind,
         extrapolation: a.extrapolation,
@@ -186,6 +192,7 @@ fn algorithm(b: &mut ScenarioBuilder, raw: Spanned<RawAlgorithm>, src: &Source) 
         accept_at_min_step,
         on_jump,
         jump_resolution: a.jump_resolution,
+        step_law,
         atol_for: a.atol_for,
     };
     Ok(())
@@ -350,6 +357,8 @@ pub(crate) struct RawAlgorithm {
     pub(crate) on_jump: Option<String>,
     /// How closely a jump is located in time with `on_jump = "restart"`, s (default `step / 10`).
     pub(crate) jump_resolution: Option<f64>,
+    /// `"pi"` (default) or `"integral"`: how an accepted step's error sets the next step.
+    pub(crate) step_law: Option<String>,
     /// Absolute tolerances per coupling variable: `"pattern" = atol`, where the
     /// pattern (with `*` wildcards) matches the source output `instance.variable`.
     #[serde(default)]

@@ -245,9 +245,9 @@ fn atol_for_patterns(b: &ScenarioBuilder) -> Result<(), ScenarioError> {
 /// Without `rtol` (fixed step) no key of error control.
 fn error_control_keys_need_rtol(b: &ScenarioBuilder) -> Result<(), ScenarioError> {
     let a = &b.algorithm;
-    let any = a.atol.is_some() || !a.atol_for.is_empty() || a.safety.is_some() || a.max_growth.is_some() || a.max_shrink.is_some() || a.on_jump.is_some() || a.jump_resolution.is_some();
+    let any = a.atol.is_some() || !a.atol_for.is_empty() || a.safety.is_some() || a.max_growth.is_some() || a.max_shrink.is_some() || a.on_jump.is_some() || a.jump_resolution.is_some() || a.step_law.is_some();
     if a.rtol.is_none() && any {
-        return Err(section(b, "algorithm").error("`atol`, `safety`, `max_growth`, `max_shrink`, `on_jump`, `jump_resolution` need `rtol` (error control)"));
+        return Err(section(b, "algorithm").error("`atol`, `safety`, `max_growth`, `max_shrink`, `on_jump`, `jump_resolution`, `step_law` need `rtol` (error control)"));
     }
     Ok(())
 }
@@ -596,6 +596,7 @@ mod tests {
             AlgorithmKeys { max_shrink: Some(0.1), ..Default::default() },
             AlgorithmKeys { on_jump: Some(OnJump::Restart), ..Default::default() },
             AlgorithmKeys { jump_resolution: Some(1e-9), ..Default::default() },
+            AlgorithmKeys { step_law: Some(crate::scenario::StepLaw::Integral), ..Default::default() },
         ] {
             refused(algorithm(k), "need `rtol` (error control)");
         }

@@ -5,7 +5,7 @@
 //!
 //! Must never: write a key the reader would refuse, or touch an FMU.
 
-use super::{AlgorithmConfig, Hosting, Interface, Kind, Norm, OnJump, Scenario, Stop, UnitDecl};
+use super::{AlgorithmConfig, Hosting, Interface, Kind, Norm, OnJump, Scenario, StepLaw, Stop, UnitDecl};
 use toml::{Table, Value};
 
 /// The tables that say how a scenario runs (not what it couples): what an
@@ -185,6 +185,9 @@ fn algorithm_table(a: &AlgorithmConfig) -> Table {
             t.insert("on_jump".into(), Value::String("min_step".into()));
         }
         t.insert("jump_resolution".into(), Value::Float(c.jump_resolution));
+        if c.step_law == StepLaw::Integral {
+            t.insert("step_law".into(), Value::String("integral".into()));
+        }
         if !c.atol_for.is_empty() {
             t.insert("atol_for".into(), Value::Table(c.atol_for.iter().map(|(k, v)| (k.clone(), Value::Float(*v))).collect()));
         }
