@@ -33,6 +33,7 @@ fn main() {
     let mut o = t.outputs(&InlinePath::held([0.0; N_INPUTS]).at(0.0), &InlineLin::default()).unwrap();
     let mut evaluations = 0u64;
     let mut internal = 0u64;
+    let (mut newton, mut factored, mut retried) = (0u64, 0u64, 0u64);
     for k in 0..steps {
         let tau = k as f64 * h;
         let mut value = [0.0; N_INPUTS];
@@ -67,6 +68,9 @@ fn main() {
         o = t.step_from(h, &path, Some(start)).unwrap();
         evaluations += t.integrator.stats.evaluations as u64;
         internal += (t.integrator.stats.steps + t.integrator.stats.rejected) as u64;
+        newton += t.integrator.stats.newton_iterations as u64;
+        factored += t.integrator.stats.factorizations as u64;
+        retried += t.integrator.stats.fresh_matrix_retries as u64;
     }
     let mut digest: u64 = 0xcbf29ce484222325;
     for x in t.q.iter().chain(&t.v).chain(&t.work) {
@@ -75,5 +79,5 @@ fn main() {
             digest = digest.wrapping_mul(0x100000001b3);
         }
     }
-    println!("{steps} macro steps: {internal} internal attempts, {evaluations} evaluations, theta {:.6} rad, state digest {digest:#018x}", t.q[0]);
+    println!("{steps} macro steps: {internal} internal attempts, {evaluations} evaluations, {newton} Newton iterations, {factored} iteration matrices factored ({retried} BDF2 stages retried with their own), theta {:.6} rad, state digest {digest:#018x}", t.q[0]);
 }

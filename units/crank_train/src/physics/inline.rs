@@ -1705,7 +1705,17 @@ impl<const K: usize> MechSystem<K> for Sys<'_, K> {
     fn step_accepted(&mut self, h: f64) {
         advance_quadratures(&mut self.work, &mut self.power_stage, h);
     }
+    fn reuse_iteration_matrix(&self) -> bool {
+        REUSE_ITERATION_MATRIX
+    }
 }
+
+/// Whether the inline crank train's BDF2 stage starts Newton from the trapezoidal stage's
+/// iteration matrix ([`MechSystem::reuse_iteration_matrix`]: one Jacobian assembly and one
+/// LU fewer per internal step). Measured on the shipped inline-4 (docs/model.md section
+/// 4.8): the whole run's bearing loads, films and energy balance move far below the unit's
+/// and the scenario's tolerances.
+pub const REUSE_ITERATION_MATRIX: bool = false;
 
 impl InlineTrain {
     /// Initial state: `theta_initial`, `speed_initial`, journals centred, pistons centred.

@@ -63,6 +63,18 @@ pub trait MechSystem<const K: usize = N> {
     /// [`QUADRATURE_WEIGHTS`] (the Runge-Kutta rule of the augmented system), and the
     /// stage-2 value becomes the next step's stage 0 (first same as last).
     fn step_accepted(&mut self, _h: f64) {}
+    /// Whether the BDF2 stage may start Newton's iteration from the trapezoidal stage's
+    /// iteration matrix instead of assembling and factoring its own (both are `M + hd C +
+    /// hd^2 K` at the same `hd`, the second at the state of `t + h` instead of `t + gamma
+    /// h`): one Jacobian evaluation and one LU fewer per internal step, and a Newton that
+    /// converges to the same tolerance from a matrix a stage older. If that Newton fails,
+    /// the stage is solved again with its own matrix (so a stale matrix never rejects a
+    /// step by itself). Off by default: it changes the arithmetic (not the bits of a
+    /// system whose `M`, `C`, `K` are constant), so a system takes it only where its results
+    /// were shown to move far below its tolerances.
+    fn reuse_iteration_matrix(&self) -> bool {
+        false
+    }
 }
 
 /// The weights `b` of the three stages (at `0`, `gamma h`, `h`) for quadratures
@@ -141,6 +153,13 @@ pub struct Stats {
     pub rejected: u32,
     pub evaluations: u32,
     pub newton_iterations: u32,
+    /// Iteration matrices assembled and factored.
+    #[serde(default)]
+    pub factorizations: u32,
+    /// BDF2 stages solved again with their own matrix after the trapezoidal stage's did
+    /// not converge ([`MechSystem::reuse_iteration_matrix`]).
+    #[serde(default)]
+    pub fresh_matrix_retries: u32,
 }
 
 /// The integrator's persistent state: the internal step size to try first in the next macro step.
@@ -279,15 +298,28 @@ impl TrBdf2 {
             vb[i] = v0[i] + h * D * a0[i];
             vp[i] = v0[i] + GAMMA * h * a0[i];
         }
-        let (v2, a2) = self.stage(sys, tau + GAMMA * h, &qb, &vb, vp, hd, tol, ev)?;
+        let mut lu = None;
+        let (v2, a2) = self.stage(sys, tau + GAMMA * h, &qb, &vb, vp, hd, tol, ev, &mut lu)?;
         sys.stage_done(1);
-        // stage 3: BDF2 to tau + h
+        // stage 3: BDF2 to tau + h (from stage 2's iteration matrix if the system takes it)
         for i in 0..n {
             qb[i] = q0[i] + h * W * (v0[i] + v2[i]);
             vb[i] = v0[i] + h * W * (a0[i] + a2[i]);
             vp[i] = v2[i] + (1.0 - GAMMA) * h * a2[i];
         }
-        let (v3, a3) = self.stage(sys, tau + h, &qb, &vb, vp, hd, tol, ev)?;
+        let reused = sys.reuse_iteration_matrix() && lu.is_some();
+        if !reused {
+            lu = None;
+        }
+        let (v3, a3) = match self.stage(sys, tau + h, &qb, &vb, vp, hd, tol, ev, &mut lu) {
+            Err(AttemptFail::Newton) if reused => {
+                // the older matrix did not converge: this stage's own
+                self.stats.fresh_matrix_retries += 1;
+                lu = None;
+                self.stage(sys, tau + h, &qb, &vb, vp, hd, tol, ev, &mut lu)?
+            }
+            r => r?,
+        };
         sys.stage_done(2);
         let mut q1 = [0.0; K];
         for i in 0..n {
@@ -310,7 +342,8 @@ impl TrBdf2 {
     }
 
     /// Solve one implicit stage for its velocity `V` (Newton, iteration matrix
-    /// `M + hd C + hd^2 K` from the first evaluation). Returns `(V, A)`.
+    /// `M + hd C + hd^2 K` from the first evaluation, or `lu` if it holds one already;
+    /// `lu` then holds the matrix used). Returns `(V, A)`.
     #[allow(clippy::too_many_arguments)]
     fn stage<const K: usize, S: MechSystem<K>>(
         &mut self,
@@ -322,9 +355,9 @@ impl TrBdf2 {
         hd: f64,
         tol: &Tolerances,
         ev: &mut EvalK<K>,
+        lu: &mut Option<LuK<K>>,
     ) -> Result<(VecK<K>, VecK<K>), AttemptFail> {
         let n = sys.n();
-        let mut lu: Option<LuK<K>> = None;
         let mut prev_norm = f64::INFINITY;
         for iter in 0..8 {
             let mut qs = [0.0; K];
@@ -350,7 +383,8 @@ impl TrBdf2 {
                         j[i][k] = ev.m[i][k] + hd * ev.c[i][k] + hd * hd * ev.k[i][k];
                     }
                 }
-                lu = Some(LuK::factor(&j, n).map_err(|_| AttemptFail::Fatal(StepError::Singular { tau: t }))?);
+                *lu = Some(LuK::factor(&j, n).map_err(|_| AttemptFail::Fatal(StepError::Singular { tau: t }))?);
+                self.stats.factorizations += 1;
             }
             let delta = lu.as_ref().expect("factored above").solve(&r);
             let mut s = 0.0;
@@ -416,6 +450,105 @@ mod tests {
             out.c[0][0] = self.c;
             Ok(())
         }
+    }
+
+    /// A system with [`MechSystem::reuse_iteration_matrix`] switched on or off.
+    struct Reusing<S>(S, bool);
+    impl<S: MechSystem> MechSystem for Reusing<S> {
+        fn n(&self) -> usize {
+            self.0.n()
+        }
+        fn eval(&mut self, t: f64, q: &Vec7, v: &Vec7, jacobian: bool, out: &mut Eval) -> Result<(), String> {
+            self.0.eval(t, q, v, jacobian, out)
+        }
+        fn reuse_iteration_matrix(&self) -> bool {
+            self.1
+        }
+    }
+
+    /// The plane pendulum `l theta'' = -g sin theta` (`k` its linearisation `g cos theta`).
+    struct Pendulum {
+        g_over_l: f64,
+    }
+    impl MechSystem for Pendulum {
+        fn n(&self) -> usize {
+            1
+        }
+        fn eval(&mut self, _t: f64, q: &Vec7, _v: &Vec7, _jacobian: bool, out: &mut Eval) -> Result<(), String> {
+            out.m[0][0] = 1.0;
+            out.f[0] = -self.g_over_l * q[0].sin();
+            out.k[0][0] = self.g_over_l * q[0].cos();
+            out.c[0][0] = 0.0;
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn with_constant_matrices_the_reused_iteration_matrix_gives_the_same_bits_with_half_the_factorizations() {
+        // M, C, K constant: the BDF2 stage's own matrix is the trapezoidal stage's, bit for
+        // bit, so reusing it changes no result; it is factored once per internal step
+        // instead of twice (the count of stages is the independent figure: 2 per attempt)
+        let run = |reuse: bool| {
+            let mut sys = Reusing(Osc { m: 1.0, c: 0.4, k: 4.0, f: 1.0, w: 3.0 }, reuse);
+            let mut it = TrBdf2::new(1e-3);
+            let (mut q, mut v) = ([0.0; N], [0.0; N]);
+            it.advance(&mut sys, &mut q, &mut v, 5.0, &tol(1e-8)).unwrap();
+            (q[0].to_bits(), v[0].to_bits(), it.stats)
+        };
+        let (own, reused) = (run(false), run(true));
+        assert_eq!((own.0, own.1), (reused.0, reused.1));
+        let attempts = own.2.steps + own.2.rejected;
+        assert_eq!(own.2.factorizations, 2 * attempts);
+        assert_eq!(reused.2.factorizations, attempts);
+        assert_eq!(reused.2.newton_iterations, own.2.newton_iterations);
+        assert_eq!(reused.2.fresh_matrix_retries, 0);
+    }
+
+    #[test]
+    fn a_reused_iteration_matrix_keeps_a_nonlinear_pendulum_at_its_tolerance_without_more_newton_iterations() {
+        // theta'' = -sin theta from theta = 2 rad at rest (nonlinear: K = cos theta changes
+        // sign over the swing); reference: classical RK4 with 1e6 steps over the 5 s,
+        // written here independently of the integrator (its error ~h^4 ~ 1e-22, nil)
+        let rk4 = {
+            let f = |y: [f64; 2]| [y[1], -y[0].sin()];
+            let (mut y, steps) = ([2.0f64, 0.0], 1_000_000);
+            let h = 5.0 / steps as f64;
+            for _ in 0..steps {
+                let k1 = f(y);
+                let k2 = f([y[0] + 0.5 * h * k1[0], y[1] + 0.5 * h * k1[1]]);
+                let k3 = f([y[0] + 0.5 * h * k2[0], y[1] + 0.5 * h * k2[1]]);
+                let k4 = f([y[0] + h * k3[0], y[1] + h * k3[1]]);
+                for i in 0..2 {
+                    y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                }
+            }
+            y
+        };
+        let run = |reuse: bool| {
+            let mut sys = Reusing(Pendulum { g_over_l: 1.0 }, reuse);
+            let mut it = TrBdf2::new(1e-3);
+            let (mut q, mut v) = ([0.0; N], [0.0; N]);
+            q[0] = 2.0;
+            let mut newton = 0;
+            let mut factored = 0;
+            // macro steps of 0.01 s, as a master would call
+            for _ in 0..500 {
+                it.advance(&mut sys, &mut q, &mut v, 0.01, &tol(1e-7)).unwrap();
+                newton += it.stats.newton_iterations;
+                factored += it.stats.factorizations;
+            }
+            (q[0], v[0], newton, factored)
+        };
+        let (own, reused) = (run(false), run(true));
+        let err = |r: &(f64, f64, u32, u32)| (r.0 - rk4[0]).abs().max((r.1 - rk4[1]).abs());
+        println!("own matrix: error {:e}, {} Newton iterations, {} factorizations; reused: error {:e}, {}, {}; difference {:e}", err(&own), own.2, own.3, err(&reused), reused.2, reused.3, (own.0 - reused.0).abs());
+        // measured: own matrix 7.738e-6, reused 7.738e-6 (the global error at rtol 1e-7 over 5 s)
+        assert!(err(&own) < 2.4e-5 && err(&reused) < 2.4e-5, "errors {} and {}", err(&own), err(&reused));
+        // the two differ by far less than either's error (measured 3.2e-13); Newton needs no
+        // more iterations (measured: 1742 both) and factors half as often (503 against 1006)
+        assert!((own.0 - reused.0).abs() < 1e-12, "{} vs {}", own.0, reused.0);
+        assert!(reused.2 <= own.2, "Newton iterations {} reused vs {} own", reused.2, own.2);
+        assert!(2 * reused.3 <= own.3, "factorizations {} reused vs {} own", reused.3, own.3);
     }
 
     fn tol(rtol: f64) -> Tolerances {

@@ -32,66 +32,106 @@ pub struct Singular;
 
 impl<const K: usize> LuK<K> {
     /// Factor `a` (leading `n x n` block) by Gaussian elimination with partial pivoting.
+    ///
+    /// The whole matrix (`n == K`, the crank trains' usual case) takes a copy of the same
+    /// loops with the size a constant, so that the compiler unrolls and vectorises them and
+    /// drops the bounds checks: the same operations on every entry in the same order (an
+    /// elimination's entries are independent of each other), so the same bits.
     pub fn factor(a: &MatK<K>, n: usize) -> Result<LuK<K>, Singular> {
+        if n == K {
+            Self::factor_leading(a, K)
+        } else {
+            Self::factor_leading(a, n)
+        }
+    }
+
+    #[inline(always)]
+    fn factor_leading(a: &MatK<K>, n: usize) -> Result<LuK<K>, Singular> {
+        let n = n.min(K);
         let mut lu = *a;
         let mut perm = [0usize; K];
         for (i, p) in perm.iter_mut().enumerate() {
             *p = i;
         }
         // the largest magnitude, entry by entry in row order (what a fold of `f64::max` over
-        // the flattened block gives; plain loops, which the compiler keeps free of calls)
+        // the flattened block gives: a NaN entry is passed over, as `max` passes it over,
+        // and the running value is never a NaN; plain loops, which the compiler keeps free of
+        // calls)
         let mut scale = 0.0_f64;
         for row in &a[..n] {
             for x in &row[..n] {
-                scale = scale.max(x.abs());
+                let m = x.abs();
+                if m > scale {
+                    scale = m;
+                }
             }
         }
         if !(scale > 0.0) || !scale.is_finite() {
             return Err(Singular);
         }
+        let tiny = 1e-300_f64.max(scale * 1e-15);
         for k in 0..n {
             let mut p = k;
-            for i in k + 1..n {
-                if lu[i][k].abs() > lu[p][k].abs() {
+            let mut best = lu[k][k].abs();
+            for (i, row) in lu.iter().enumerate().take(n).skip(k + 1) {
+                if row[k].abs() > best {
                     p = i;
+                    best = row[k].abs();
                 }
             }
-            if lu[p][k].abs() <= 1e-300_f64.max(scale * 1e-15) {
+            if best <= tiny {
                 return Err(Singular);
             }
             if p != k {
                 lu.swap(p, k);
                 perm.swap(p, k);
             }
-            let pivot = lu[k][k];
-            for i in k + 1..n {
-                let f = lu[i][k] / pivot;
-                lu[i][k] = f;
-                for j in k + 1..n {
-                    lu[i][j] -= f * lu[k][j];
+            let (upper, lower) = lu.split_at_mut(k + 1);
+            let pivot_row = &upper[k];
+            let pivot = pivot_row[k];
+            for row in &mut lower[..n - k - 1] {
+                let f = row[k] / pivot;
+                row[k] = f;
+                for (x, y) in row[k + 1..n].iter_mut().zip(&pivot_row[k + 1..n]) {
+                    *x -= f * y;
                 }
             }
         }
         Ok(LuK { n, lu, perm })
     }
 
-    /// Solve `A x = b` for the leading `n` entries of `b`.
+    /// Solve `A x = b` for the leading `n` entries of `b` (each row's sum in the order of
+    /// its columns; the whole matrix with the size a constant, as [`LuK::factor`]).
     pub fn solve(&self, b: &VecK<K>) -> VecK<K> {
-        let n = self.n;
+        if self.n == K {
+            self.solve_leading(b, K)
+        } else {
+            self.solve_leading(b, self.n)
+        }
+    }
+
+    #[inline(always)]
+    fn solve_leading(&self, b: &VecK<K>, n: usize) -> VecK<K> {
+        let n = n.min(K);
         let mut x = [0.0; K];
         for i in 0..n {
             x[i] = b[self.perm[i]];
         }
         for i in 0..n {
-            for j in 0..i {
-                x[i] -= self.lu[i][j] * x[j];
+            let (done, rest) = x.split_at_mut(i);
+            let mut s = rest[0];
+            for (l, xj) in self.lu[i][..i].iter().zip(done.iter()) {
+                s -= l * xj;
             }
+            rest[0] = s;
         }
         for i in (0..n).rev() {
-            for j in i + 1..n {
-                x[i] -= self.lu[i][j] * x[j];
+            let (head, done) = x.split_at_mut(i + 1);
+            let mut s = head[i];
+            for (u, xj) in self.lu[i][i + 1..n].iter().zip(done.iter()) {
+                s -= u * xj;
             }
-            x[i] /= self.lu[i][i];
+            head[i] = s / self.lu[i][i];
         }
         x
     }
