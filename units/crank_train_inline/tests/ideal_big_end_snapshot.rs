@@ -3,7 +3,12 @@
 //! engine's arithmetic alone: the rigid inline-4 on film-like springs, and the same
 //! engine with the tuned torsional damper of `scenarios/i4_1800rpm_damper.toml`.
 //! The pinned digests were recorded with the code before the floating big ends existed
-//! (commit 8e5b541); a change of any bit of any state or output changes them.
+//! (commit 8e5b541) and kept by every change since until the BDF2 stage started from the
+//! trapezoidal stage's iteration matrix (`inline::REUSE_ITERATION_MATRIX`, branch kcrank3:
+//! Newton converges to the same tolerance from another matrix, so the last bits moved;
+//! the evaluations stayed 1369, and the shipped inline-4's results moved by 1.6e-7 of a
+//! peak bearing load at most, docs/model.md section 4.8); re-recorded then. A change of
+//! any bit of any state or output changes them.
 
 use crank_train::physics::inline::{slope, Inline, InlineLin, InlinePath, InlineTrain, MAX_BEARINGS, MAX_CYLINDERS, N_INPUTS, W_BE};
 use crank_train::physics::integrator::Tolerances;
@@ -74,12 +79,12 @@ fn run(damper: bool) -> (u64, u64, u32) {
 fn the_rigid_inline_4_is_bit_pinned() {
     let (state, outputs, evals) = run(false);
     eprintln!("rigid: state {state:#018x}, outputs {outputs:#018x}, {evals} evaluations");
-    assert_eq!((state, outputs, evals), (0x9de38c1ab6848fc3, 0x24485f5301e0a5a9, 1369));
+    assert_eq!((state, outputs, evals), (0x74bddb42cc6122f9, 0x45ffde530cf98e15, 1369));
 }
 
 #[test]
 fn the_inline_4_with_its_damper_is_bit_pinned() {
     let (state, outputs, evals) = run(true);
     eprintln!("damper: state {state:#018x}, outputs {outputs:#018x}, {evals} evaluations");
-    assert_eq!((state, outputs, evals), (0xf8a6474295847305, 0x145e80f417d1292b, 1369));
+    assert_eq!((state, outputs, evals), (0x4fa0552a0c2bb98b, 0xf3210b2afdcc1ca9, 1369));
 }

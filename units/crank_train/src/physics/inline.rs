@@ -1715,7 +1715,7 @@ impl<const K: usize> MechSystem<K> for Sys<'_, K> {
 /// LU fewer per internal step). Measured on the shipped inline-4 (docs/model.md section
 /// 4.8): the whole run's bearing loads, films and energy balance move far below the unit's
 /// and the scenario's tolerances.
-pub const REUSE_ITERATION_MATRIX: bool = false;
+pub const REUSE_ITERATION_MATRIX: bool = true;
 
 impl InlineTrain {
     /// Initial state: `theta_initial`, `speed_initial`, journals centred, pistons centred.
