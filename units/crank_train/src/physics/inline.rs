@@ -2536,9 +2536,11 @@ mod torsion_tests {
             (o.torsion_energy, o.torsion_work, peak)
         };
         let (e, w, peak) = run(0.0);
-        // measured: peak twist 3.9e-3 rad; E - W 1.2e-14 of W (round-off): bound 4e-14
+        // measured: peak twist 3.9e-3 rad; E - W of W round-off: 1.2e-14 with the BDF2
+        // stage's own iteration matrix, 6.5e-14 since it starts from the trapezoidal stage's
+        // (REUSE_ITERATION_MATRIX moved the forcing's last bits): bound 2e-13
         assert!(peak > 1e-3, "{peak}");
-        assert!(((e - w) / w).abs() < 4e-14, "{e} vs {w}");
+        assert!(((e - w) / w).abs() < 2e-13, "{e} vs {w}");
         let (e, w, _) = run(0.05);
         assert!(e < w, "{e} vs {w}");
     }
