@@ -1705,7 +1705,17 @@ impl<const K: usize> MechSystem<K> for Sys<'_, K> {
     fn step_accepted(&mut self, h: f64) {
         advance_quadratures(&mut self.work, &mut self.power_stage, h);
     }
+    fn reuse_iteration_matrix(&self) -> bool {
+        REUSE_ITERATION_MATRIX
+    }
 }
+
+/// Whether the inline crank train's BDF2 stage starts Newton from the trapezoidal stage's
+/// iteration matrix ([`MechSystem::reuse_iteration_matrix`]: one Jacobian assembly and one
+/// LU fewer per internal step). Measured on the shipped inline-4 (docs/model.md section
+/// 4.8): the whole run's bearing loads, films and energy balance move far below the unit's
+/// and the scenario's tolerances.
+pub const REUSE_ITERATION_MATRIX: bool = true;
 
 impl InlineTrain {
     /// Initial state: `theta_initial`, `speed_initial`, journals centred, pistons centred.
@@ -2526,9 +2536,11 @@ mod torsion_tests {
             (o.torsion_energy, o.torsion_work, peak)
         };
         let (e, w, peak) = run(0.0);
-        // measured: peak twist 3.9e-3 rad; E - W 1.2e-14 of W (round-off): bound 4e-14
+        // measured: peak twist 3.9e-3 rad; E - W of W round-off: 1.2e-14 with the BDF2
+        // stage's own iteration matrix, 6.5e-14 since it starts from the trapezoidal stage's
+        // (REUSE_ITERATION_MATRIX moved the forcing's last bits): bound 2e-13
         assert!(peak > 1e-3, "{peak}");
-        assert!(((e - w) / w).abs() < 4e-14, "{e} vs {w}");
+        assert!(((e - w) / w).abs() < 2e-13, "{e} vs {w}");
         let (e, w, _) = run(0.05);
         assert!(e < w, "{e} vs {w}");
     }
