@@ -141,29 +141,8 @@ pub(super) fn read_plans(sys: &System) -> Vec<ReadPlan> {
             if !(some_wait && real_read && read_last) {
                 return ReadPlan::default();
             }
-            let split = |g: &Group, keep: bool| {
-                let mut part = Group::default();
-                for (&vr, &k) in g.vrs.iter().zip(&g.at) {
-                    if needed[k] == keep {
-                        part.vrs.push(vr);
-                        part.at.push(k);
-                    }
-                }
-                part
-            };
-            let by = |keep: bool| {
-                let g = &p.output_groups;
-                ByType {
-                    real: split(&g.real, keep),
-                    integer: split(&g.integer, keep),
-                    boolean: split(&g.boolean, keep),
-                    string: split(&g.string, keep),
-                    int64: split(&g.int64, keep),
-                    uint64: split(&g.uint64, keep),
-                    binary: split(&g.binary, keep),
-                }
-            };
-            ReadPlan { defer: true, every: by(true), recorded: by(false) }
+            let g = &p.output_groups;
+            ReadPlan { defer: true, every: g.subset(|k| needed[k]), recorded: g.subset(|k| !needed[k]) }
         })
         .collect()
 }

@@ -126,6 +126,30 @@ impl ByType {
         g
     }
 
+    /// The values whose index `k` (`Group::at`) `keep` accepts, in their groups and
+    /// order, with their indices kept.
+    pub fn subset(&self, keep: impl Fn(usize) -> bool) -> ByType {
+        let part = |g: &Group| {
+            let mut p = Group::default();
+            for (&vr, &k) in g.vrs.iter().zip(&g.at) {
+                if keep(k) {
+                    p.vrs.push(vr);
+                    p.at.push(k);
+                }
+            }
+            p
+        };
+        ByType {
+            real: part(&self.real),
+            integer: part(&self.integer),
+            boolean: part(&self.boolean),
+            string: part(&self.string),
+            int64: part(&self.int64),
+            uint64: part(&self.uint64),
+            binary: part(&self.binary),
+        }
+    }
+
     /// Whether every value is a Real (then one `fmi2GetReal`/`fmi2SetReal` of all, in order).
     pub fn only_real(&self) -> bool {
         self.integer.vrs.is_empty()

@@ -182,19 +182,24 @@ struct RuptureTable {
 const RUPTURE_T_MAX: f64 = 24.0;
 const RUPTURE_DT: f64 = 0.02;
 
+/// Node `k` of the rupture table, at `t = -RUPTURE_T_MAX + RUPTURE_DT k` (the squeeze
+/// number `S = sinh t`): `[phi_e, dphi_e/dt]`, the root by Brent's method and its slope
+/// by the implicit function theorem.
+fn rupture_node(k: usize) -> [f64; 2] {
+    let t = -RUPTURE_T_MAX + RUPTURE_DT * k as f64;
+    let s = t.sinh();
+    let p = rupture_angle_brent(s);
+    // dN/dS = -(sin^6/4 - sin cos I4); dS/dt = cosh t.
+    let tr = phi_trig(p);
+    let n_s = -(tr.sin.powi(6) / 4.0 - tr.sin * tr.cos * tr.i4);
+    let (_, n_phi) = rupture_n(p, s);
+    [p, if n_phi != 0.0 { -n_s / n_phi * t.cosh() } else { 0.0 }]
+}
+
 impl RuptureTable {
     fn build() -> RuptureTable {
         let n = (2.0 * RUPTURE_T_MAX / RUPTURE_DT).round() as usize;
-        let nodes = LazyGrid::new(n + 1, |k| {
-            let t = -RUPTURE_T_MAX + RUPTURE_DT * k as f64;
-            let s = t.sinh();
-            let p = rupture_angle_brent(s);
-            // dN/dS = -(sin^6/4 - sin cos I4); dS/dt = cosh t.
-            let tr = phi_trig(p);
-            let n_s = -(tr.sin.powi(6) / 4.0 - tr.sin * tr.cos * tr.i4);
-            let (_, n_phi) = rupture_n(p, s);
-            [p, if n_phi != 0.0 { -n_s / n_phi * t.cosh() } else { 0.0 }]
-        });
+        let nodes = LazyGrid::new(n + 1, rupture_node);
         RuptureTable { t0: -RUPTURE_T_MAX, dt: RUPTURE_DT, nodes }
     }
 
@@ -604,14 +609,10 @@ mod tests {
         assert_eq!(table.nodes.chunks_filled(), 1, "S = 0.3 (t = 0.2955) needs nodes 1214 and 1215 (chunk 37)");
         assert!((guess - rupture_tight(s)).abs() < 1e-8, "the start value is within the table's 1e-9 of the root");
         for k in [0, 31, 32, 1200, 1214, 1215, 2400] {
-            let t = -RUPTURE_T_MAX + RUPTURE_DT * k as f64;
-            let sk = t.sinh();
-            let p = rupture_angle_brent(sk);
-            let tr = phi_trig(p);
-            let n_s = -(tr.sin.powi(6) / 4.0 - tr.sin * tr.cos * tr.i4);
-            let (_, n_phi) = rupture_n(p, sk);
-            let slope = if n_phi != 0.0 { -n_s / n_phi * t.cosh() } else { 0.0 };
-            assert_eq!(table.nodes.get(k).map(f64::to_bits), [p, slope].map(f64::to_bits), "node {k}");
+            // node k is its function at k, wherever its chunk lies
+            assert_eq!(table.nodes.get(k).map(f64::to_bits), rupture_node(k).map(f64::to_bits), "node {k}");
+            let sk = (-RUPTURE_T_MAX + RUPTURE_DT * k as f64).sinh();
+            assert_eq!(rupture_node(k)[0].to_bits(), rupture_angle_brent(sk).to_bits(), "node {k} is the Brent root at S = {sk}");
         }
     }
 

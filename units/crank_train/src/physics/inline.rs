@@ -3009,6 +3009,15 @@ mod in_place_tests {
         (q, v)
     }
 
+    /// Every input held at `50 cos(phase + 0.7 i)`.
+    fn held_inputs(phase: f64) -> InlinePath {
+        let mut a = [0.0; N_INPUTS];
+        for (i, x) in a.iter_mut().enumerate() {
+            *x = 50.0 * (phase + 0.7 * i as f64).cos();
+        }
+        InlinePath::held(a)
+    }
+
     /// Every input nonzero, and a linearisation on every bearing, skirt and big end.
     fn loads_and_partials() -> (InlineLoads, InlinePartials) {
         let mut a = [0.0; N_INPUTS];
@@ -3120,14 +3129,7 @@ mod in_place_tests {
         for e in engines() {
             let mut t = InlineTrain::new(e, Tolerances { rtol: 1e-4, atol_q: 1e-9, atol_v: 1e-6, max_steps: 1000 }).unwrap();
             (t.q, t.v) = state(0.3);
-            let value = {
-                let mut a = [0.0; N_INPUTS];
-                for (i, x) in a.iter_mut().enumerate() {
-                    *x = 50.0 * (0.4 + 0.7 * i as f64).cos();
-                }
-                a
-            };
-            let mut path = InlinePath::held(value);
+            let mut path = held_inputs(0.4);
             for (i, d) in path.derivatives.iter_mut().enumerate() {
                 *d = [1e4 * (i as f64).sin(), 1e7 * (i as f64).cos(), 0.0];
             }
@@ -3165,13 +3167,7 @@ mod in_place_tests {
         for e in engines() {
             let mut t = InlineTrain::new(e, Tolerances { rtol: 1e-4, atol_q: 1e-9, atol_v: 1e-6, max_steps: 1000 }).unwrap();
             (t.q, t.v) = state(0.3);
-            let inputs = |phase: f64| {
-                let mut a = [0.0; N_INPUTS];
-                for (i, x) in a.iter_mut().enumerate() {
-                    *x = 50.0 * (phase + 0.7 * i as f64).cos();
-                }
-                InlinePath::held(a)
-            };
+            let inputs = held_inputs;
             t.set_linearisation(&partials).unwrap();
             assert!(!t.state_cache.holds());
             t.step_from(2e-5, &inputs(0.4), None).unwrap();
